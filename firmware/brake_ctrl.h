@@ -1,0 +1,103 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Brake-blending controller: the one step function the VCU calls every
+ * control tick (calib->tick_us, 5 ms for the shipped vehicles). It turns the
+ * driver's demand and what the VCU can measure into front/rear motor torque
+ * requests and front/rear hydraulic pressure requests. Pure: all state is in
+ * brake_ctrl_t, time comes in with the inputs, calibration is the const
+ * struct given to brake_ctrl_init().
+ */
+#ifndef BRAKE_CTRL_H
+#define BRAKE_CTRL_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "brake_calib.h"
+
+/* Wheel index order in every per-wheel array. */
+#define BRAKE_WHEEL_FL 0
+#define BRAKE_WHEEL_FR 1
+#define BRAKE_WHEEL_RL 2
+#define BRAKE_WHEEL_RR 3
+#define BRAKE_WHEELS 4
+
+/* Operating modes */
+#define BRAKE_MODE_DRIVE 0u     /* no braking demand: traction or coast */
+#define BRAKE_MODE_NORMAL 1u    /* 0 < z < z_emergency_on: blended braking */
+#define BRAKE_MODE_EMERGENCY 2u /* z >= z_emergency_on: regen off, hydraulic at beta_b */
+
+/* Error codes */
+#define BRAKE_OK 0
+#define BRAKE_ERR_NULL (-1)
+#define BRAKE_ERR_CALIB (-2)
+
+/* Diagnostic flags (bits of brake_outputs_t.diag_flags) */
+#define BRAKE_DIAG_CALIB_INVALID (1u << 0)
+#define BRAKE_DIAG_MOTOR_FRONT_FAULT (1u << 1)
+#define BRAKE_DIAG_MOTOR_REAR_FAULT (1u << 2)
+#define BRAKE_DIAG_REGEN_BATTERY_LIMITED (1u << 3)
+#define BRAKE_DIAG_REGEN_SPEED_FADE (1u << 4)
+#define BRAKE_DIAG_DEMAND_SATURATED (1u << 5)
+
+/* What a VCU can measure or is told over CAN, once per tick. */
+typedef struct {
+    uint32_t now_us;                          /* monotonic time of this tick */
+    int32_t master_cyl_pressure_kPa;          /* pedal-simulator / master-cylinder pressure */
+    int32_t brake_pedal_permille;             /* brake pedal travel, 0..1000 */
+    int32_t accel_pedal_permille;             /* accelerator pedal travel, 0..1000 */
+    int32_t wheel_speed_mradps[BRAKE_WHEELS]; /* wheel angular speeds, forward positive */
+    int32_t motor_speed_front_rpm;            /* from the front inverter, forward positive */
+    int32_t motor_speed_rear_rpm;
+    int32_t motor_regen_avail_front_mNm;      /* regen torque the inverter can give now, >= 0 */
+    int32_t motor_regen_avail_rear_mNm;
+    bool motor_fault_front;                   /* inverter reports a fault: no torque */
+    bool motor_fault_rear;
+    int32_t bms_charge_power_limit_W;         /* charge power the battery accepts now, >= 0 */
+    int32_t bms_charge_current_limit_mA;      /* charge current the battery accepts now, >= 0 */
+    int32_t bms_pack_voltage_mV;
+    int32_t bms_soc_permille;
+} brake_inputs_t;
+
+/* Actuator requests and diagnostics, once per tick. */
+typedef struct {
+    int32_t motor_torque_front_mNm;   /* shaft torque request: > 0 drive, < 0 regen */
+    int32_t motor_torque_rear_mNm;
+    int32_t hyd_pressure_front_kPa;   /* wheel-cylinder pressure requests, >= 0 */
+    int32_t hyd_pressure_rear_kPa;
+    uint8_t mode;                     /* BRAKE_MODE_* */
+    bool brake_lamp_on;
+
+    /* Diagnostics */
+    int32_t z_q15;                    /* braking strength demanded */
+    int32_t force_demand_N;           /* total braking force demanded, z G */
+    int32_t force_regen_front_N;      /* commanded regen force at the front tyres */
+    int32_t force_regen_rear_N;
+    int32_t force_hyd_front_N;        /* commanded hydraulic force at the front tyres */
+    int32_t force_hyd_rear_N;
+    int32_t curve_i_front_share_q15;  /* ideal front share at z */
+    int32_t speed_est_mmps;           /* vehicle speed estimate from wheel speeds */
+    uint32_t diag_flags;              /* BRAKE_DIAG_* */
+} brake_outputs_t;
+
+typedef struct {
+    const brake_calib_t *calib;
+    uint8_t mode;
+    int32_t regen_front_mNm;          /* last commanded regen torque magnitude (slew state) */
+    int32_t regen_rear_mNm;
+    int32_t hyd_front_kPa;            /* last commanded pressures (slew state) */
+    int32_t hyd_rear_kPa;
+    bool lamp_on;
+    bool started;
+    uint32_t last_us;
+} brake_ctrl_t;
+
+/* Validate calib and reset st. Returns BRAKE_OK, BRAKE_ERR_NULL or
+ * BRAKE_ERR_CALIB (tables not increasing, shares outside [0, 1], ...). */
+int brake_ctrl_init(brake_ctrl_t *st, const brake_calib_t *calib);
+
+/* One control tick. in->now_us must not go backwards. Always writes *out
+ * (safe outputs if st was not initialised). Returns BRAKE_OK or an error. */
+int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t *out);
+
+#endif /* BRAKE_CTRL_H */

@@ -1,0 +1,145 @@
+#!/usr/bin/env python3
+"""Run every test suite of the project and print one closing line.
+
+Suites: the integer-only check of firmware/, tables-check, every Unity test
+program (plain and AddressSanitizer+UBSan builds), and pytest. The last line
+is `N passed, N failed` summed over all suites; the exit code is non-zero if
+anything failed or a suite could not run.
+"""
+import argparse
+import os
+import re
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+
+UNITY_SUMMARY = re.compile(r"^(\d+) Tests (\d+) Failures (\d+) Ignored", re.M)
+FP_PATTERN = re.compile(r"\b(float|double)\b|<math\.h>|<tgmath\.h>|<complex\.h>")
+ALLOWED_UNDEFINED = {"memset", "memcpy", "memmove"}
+
+
+class Tally:
+    def __init__(self):
+        self.passed = 0
+        self.failed = 0
+
+    def add(self, name, passed, failed, detail=""):
+        self.passed += passed
+        self.failed += failed
+        status = "ok  " if failed == 0 else "FAIL"
+        print(f"[{status}] {name}: {passed} passed, {failed} failed{(' - ' + detail) if detail else ''}",
+              flush=True)
+
+
+def strip_comments(src: str) -> str:
+    src = re.sub(r"/\*.*?\*/", lambda m: "\n" * m.group(0).count("\n"), src, flags=re.S)
+    return re.sub(r"//[^\n]*", "", src)
+
+
+def check_no_float(tally, build):
+    bad = []
+    for d in ("firmware",):
+        for name in sorted(os.listdir(d)):
+            if not name.endswith((".c", ".h")):
+                continue
+            path = os.path.join(d, name)
+            with open(path, encoding="utf-8") as f:
+                for lineno, line in enumerate(strip_comments(f.read()).splitlines(), 1):
+                    if FP_PATTERN.search(line):
+                        bad.append(f"{path}:{lineno}: {line.strip()}")
+    tally.add("firmware source has no float/double/libm headers", 0 if bad else 1, 1 if bad else 0,
+              "; ".join(bad[:3]))
+    # Undefined symbols of the firmware objects: anything beyond mem* would be
+    # a libm or soft-float helper, i.e. a floating-point or library dependency.
+    objdir = os.path.join(build, "host", "obj", "firmware")
+    objs = sorted(os.path.join(objdir, o) for o in os.listdir(objdir) if o.endswith(".o"))
+    out = subprocess.run(["nm", "-u", *objs], capture_output=True, text=True, check=True).stdout
+    own = set(subprocess.run(["nm", "--defined-only", *objs], capture_output=True, text=True,
+                             check=True).stdout.split())
+    undefined = sorted({ln.split()[-1] for ln in out.splitlines()
+                        if ln.strip() and not ln.endswith(":") and " U " in f" {ln.strip()} "}
+                       - own - ALLOWED_UNDEFINED)
+    tally.add("firmware objects link no libm or float helpers", 0 if undefined else 1,
+              1 if undefined else 0, ", ".join(undefined))
+    fpobjs = os.path.join(build, "fpcheck", "firmware")
+    ok = os.path.isdir(fpobjs) and any(n.endswith(".o") for n in os.listdir(fpobjs))
+    tally.add("firmware compiles with FPU/SSE registers forbidden", 1 if ok else 0, 0 if ok else 1)
+
+
+def run_tables_check(tally, python):
+    r = subprocess.run([python, "tools/gen_tables.py", "--check"], capture_output=True, text=True)
+    tally.add("tables-check (tables/generated is up to date)", 1 if r.returncode == 0 else 0,
+              0 if r.returncode == 0 else 1, (r.stdout + r.stderr).strip().replace("\n", "; ")[:300])
+
+
+def run_unity(tally, build, results):
+    for variant in ("host", "asan"):
+        for kind in ("firmware", "sim"):
+            d = os.path.join(build, variant, "test", kind)
+            if not os.path.isdir(d):
+                continue
+            for name in sorted(os.listdir(d)):
+                exe = os.path.join(d, name)
+                if not os.access(exe, os.X_OK) or os.path.isdir(exe):
+                    continue
+                r = subprocess.run([exe], capture_output=True, text=True)
+                log = os.path.join(results, f"{variant}-{kind}-{name}.txt")
+                with open(log, "w", encoding="utf-8") as f:
+                    f.write(r.stdout + r.stderr)
+                m = UNITY_SUMMARY.search(r.stdout)
+                label = f"unity {variant}/{kind}/{name}"
+                if not m:
+                    tally.add(label, 0, 1, f"no Unity summary, exit {r.returncode}, see {log}")
+                    continue
+                total, failures = int(m.group(1)), int(m.group(2))
+                failed = failures + (1 if (r.returncode != 0 and failures == 0) else 0)
+                detail = ""
+                if failed:
+                    fails = [ln for ln in r.stdout.splitlines() if ":FAIL" in ln]
+                    detail = "; ".join(fails[:3]) or f"exit {r.returncode}, see {log}"
+                tally.add(label, total - failures, failed, detail)
+
+
+def run_pytest(tally, python, results):
+    dirs = [d for d in ("tests/tools", "tests/sim") if os.path.isdir(d)]
+    xml = os.path.join(results, "pytest.xml")
+    r = subprocess.run([python, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                        f"--junitxml={xml}", *dirs], capture_output=True, text=True)
+    with open(os.path.join(results, "pytest.txt"), "w", encoding="utf-8") as f:
+        f.write(r.stdout + r.stderr)
+    if not os.path.exists(xml):
+        tally.add("pytest", 0, 1, f"pytest did not run (exit {r.returncode})")
+        return
+    root = ET.parse(xml).getroot()
+    suite = root if root.tag == "testsuite" else root.find("testsuite")
+    total = int(suite.get("tests", 0))
+    failed = int(suite.get("failures", 0)) + int(suite.get("errors", 0))
+    skipped = int(suite.get("skipped", 0))
+    detail = ""
+    if failed:
+        detail = "; ".join(ln for ln in r.stdout.splitlines() if ln.startswith("FAILED"))[:400]
+    if total == 0:
+        failed = 1
+        detail = "no pytest test collected"
+    tally.add("pytest " + " ".join(dirs), total - failed - skipped, failed, detail)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--build", default="build", help="build folder (default: build)")
+    ap.add_argument("--python", default=sys.executable, help="venv python for pytest and tools")
+    args = ap.parse_args()
+    results = os.path.join(args.build, "test-results")
+    os.makedirs(results, exist_ok=True)
+    tally = Tally()
+    check_no_float(tally, args.build)
+    run_tables_check(tally, args.python)
+    run_unity(tally, args.build, results)
+    run_pytest(tally, args.python, results)
+    print(f"logs: {results}")
+    print(f"{tally.passed} passed, {tally.failed} failed")
+    return 0 if tally.failed == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
