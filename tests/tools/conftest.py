@@ -1,0 +1,39 @@
+"""Shared helpers for the tools tests: the repository root, a scratch copy of
+the parts of the tree the generator reads, and a runner for the CLI tools."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+
+SOURCE = "tables/ma2020.toml"
+
+
+def run_tool(script: Path, *args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, str(script), *args], cwd=cwd, capture_output=True, text=True, timeout=120)
+
+
+def snapshot(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.is_file()} if folder.is_dir() else {}
+
+
+@pytest.fixture
+def tree(tmp_path: Path) -> Path:
+    """A copy of tools/, tables/ and the two interface headers, generated."""
+    dst = tmp_path / "repo"
+    shutil.copytree(ROOT / "tools", dst / "tools", ignore=shutil.ignore_patterns("__pycache__"))
+    (dst / "tables").mkdir(parents=True)
+    shutil.copy(ROOT / SOURCE, dst / SOURCE)
+    for rel in ("firmware/brake_calib.h", "host_sim/plant_params.h"):
+        (dst / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(ROOT / rel, dst / rel)
+    res = run_tool(dst / "tools/gen_tables.py", cwd=dst)
+    assert res.returncode == 0, res.stderr
+    return dst

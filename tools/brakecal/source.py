@@ -1,0 +1,574 @@
+"""Load, validate and derive a calibration source (tables/<name>.toml).
+
+A source is TOML with sections of keys, each an inline table
+`{ value = ..., why = "..." }`. load() checks the shape, types and physics
+of every value and returns a Source; derive() turns it into the values of
+every brake_calib_t and plant_params_t field (physical units for the plant,
+integer engineering units / Q15 for the controller).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+import tomllib
+from dataclasses import dataclass
+from decimal import ROUND_HALF_UP, Decimal
+from pathlib import Path
+from typing import Any, Callable
+
+from .errors import CalibError
+
+Q15_ONE = 32768
+
+# --------------------------------------------------------------------------
+# Schema: section -> key -> (kind, check, list length or None)
+# kinds: "str", "int", "float" (int accepted), "int_list", "float_list".
+# List lengths name a header field whose count they must match.
+# --------------------------------------------------------------------------
+
+Check = Callable[[Any], "str | None"]
+
+
+def gt(lo: float) -> Check:
+    return lambda v: None if v > lo else f"must be > {lo:g} (got {v!r})"
+
+
+def ge(lo: float) -> Check:
+    return lambda v: None if v >= lo else f"must be >= {lo:g} (got {v!r})"
+
+
+def open_unit(v: float) -> str | None:
+    return None if 0.0 < v < 1.0 else f"must be inside (0, 1) (got {v!r})"
+
+
+def half_open_unit(v: float) -> str | None:
+    return None if 0.0 < v <= 1.0 else f"must be inside (0, 1] (got {v!r})"
+
+
+def closed_unit(v: float) -> str | None:
+    return None if 0.0 <= v <= 1.0 else f"must be inside [0, 1] (got {v!r})"
+
+
+def ident(v: str) -> str | None:
+    if not re.fullmatch(r"[a-z][a-z0-9_]*", v):
+        return f"must be a lower-case C identifier (got {v!r})"
+    if len(v) > 15:
+        return f"must be at most 15 characters (got {len(v)})"
+    return None
+
+
+def one_of(*choices: str) -> Check:
+    return lambda v: None if v in choices else f"must be one of {', '.join(choices)} (got {v!r})"
+
+
+def strictly_increasing(v: list) -> str | None:
+    for i in range(1, len(v)):
+        if not v[i] > v[i - 1]:
+            return f"must be strictly increasing (element {i}: {v[i]!r} after {v[i - 1]!r})"
+    return None
+
+
+def each(check: Check) -> Check:
+    def run(v: list) -> str | None:
+        for i, x in enumerate(v):
+            msg = check(x)
+            if msg:
+                return f"element {i} {msg}"
+        return None
+    return run
+
+
+def all_of(*checks: Check) -> Check:
+    def run(v: Any) -> str | None:
+        for c in checks:
+            msg = c(v)
+            if msg:
+                return msg
+        return None
+    return run
+
+
+POS = gt(0)
+NONNEG = ge(0)
+
+SCHEMA: dict[str, dict[str, tuple]] = {
+    "vehicle": {
+        "name": ("str", ident, None),
+        "mass_curb_kg": ("float", POS, None),
+        "mass_test_kg": ("float", POS, None),
+        "wheelbase_m": ("float", POS, None),
+        "cg_to_front_m": ("float", POS, None),
+        "cg_to_rear_m": ("float", POS, None),
+        "cg_height_m": ("float", POS, None),
+        "track_front_m": ("float", POS, None),
+        "track_rear_m": ("float", POS, None),
+        "frontal_area_m2": ("float", POS, None),
+        "drag_coeff": ("float", NONNEG, None),
+        "rolling_coeff": ("float", all_of(NONNEG, lambda v: None if v < 0.1 else f"must be < 0.1 (got {v!r})"), None),
+    },
+    "environment": {
+        "gravity_mps2": ("float", POS, None),
+        "air_density_kgpm3": ("float", NONNEG, None),
+    },
+    "tyre": {
+        "radius_unloaded_m": ("float", POS, None),
+        "radius_dynamic_m": ("float", POS, None),
+        "wheel_inertia_kgm2": ("float", POS, None),
+        "mf_B": ("float", POS, None),
+        "mf_C": ("float", POS, None),
+        "mf_E": ("float", lambda v: None if v <= 1.0 else f"must be <= 1 (got {v!r})", None),
+    },
+    "drivetrain": {
+        "gear_ratio_front": ("float", POS, None),
+        "gear_ratio_rear": ("float", POS, None),
+        "gear_eff": ("float", half_open_unit, None),
+    },
+    "motor": {
+        "voltage_nominal_V": ("float", POS, None),
+        "power_rated_W": ("float", POS, None),
+        "power_peak_W": ("float", POS, None),
+        "speed_rated_rpm": ("float", POS, None),
+        "speed_const_power_end_rpm": ("float", POS, None),
+        "speed_overspeed_rpm": ("float", POS, None),
+        "torque_peak_Nm": ("float", POS, None),
+        "torque_rated_Nm": ("float", POS, None),
+        "eff_rated": ("float", open_unit, None),
+        "loss_share_copper": ("float", closed_unit, None),
+        "loss_share_iron": ("float", closed_unit, None),
+        "loss_share_mech": ("float", closed_unit, None),
+        "inertia_kgm2": ("float", POS, None),
+        "tau_s": ("float", POS, None),
+        "env_speed_rpm": ("int_list", all_of(each(NONNEG), strictly_increasing), ("calib", "env_speed_rpm")),
+    },
+    "inverter": {
+        "regen_current_max_A": ("float", POS, None),
+        "k_sw_W_per_A": ("float", NONNEG, None),
+        "k_cond_W_per_A2": ("float", NONNEG, None),
+    },
+    "hydraulic": {
+        "mode": ("str", one_of("fixed", "independent"), None),
+        "beta_b": ("float", open_unit, None),
+        "gain_front_N_per_kPa": ("float", POS, None),
+        "tau_s": ("float", POS, None),
+        "rate_kPa_per_s": ("float", POS, None),
+        "pressure_max_kPa": ("float", POS, None),
+    },
+    "battery": {
+        "cells_series": ("int", gt(0), None),
+        "cells_parallel": ("int", gt(0), None),
+        "cell_capacity_Ah": ("float", POS, None),
+        "cell_v_nominal_V": ("float", POS, None),
+        "cell_v_max_V": ("float", POS, None),
+        "cell_v_min_V": ("float", POS, None),
+        "cell_r_charge_ohm": ("float", POS, None),
+        "cell_r_discharge_ohm": ("float", POS, None),
+        "cell_charge_current_max_A": ("float", POS, None),
+        "cell_ocv_V": ("float_list", all_of(each(POS), strictly_increasing), ("plant", "cell_ocv_V")),
+    },
+    "controller": {
+        "tick_us": ("int", gt(0), None),
+        "strategy": ("str", one_of("curve_i"), None),
+        "curve_i_z": ("float_list", all_of(each(closed_unit), strictly_increasing), ("calib", "curve_i_z_q15")),
+        "regen_cutoff_rpm": ("int", NONNEG, None),
+        "regen_fade_start_rpm": ("int", NONNEG, None),
+        "regen_torque_rate_Nm_per_s": ("float", POS, None),
+        "regen_chain_eff": ("float", half_open_unit, None),
+        "z_emergency_on": ("float", open_unit, None),
+        "z_emergency_off": ("float", open_unit, None),
+        "lamp_on_decel_mps2": ("float", POS, None),
+        "lamp_off_decel_mps2": ("float", POS, None),
+    },
+    "driver": {
+        "demand_source": ("str", one_of("mcp", "pedal"), None),
+        "mcp_zero_kPa": ("int", NONNEG, None),
+        "mcp_full_kPa": ("int", POS, None),
+        "mcp_breakpoints_kPa": ("int_list", all_of(each(NONNEG), strictly_increasing), ("calib", "demand_mcp_kPa")),
+        "pedal_zero_permille": ("int", NONNEG, None),
+        "pedal_full_permille": ("int", POS, None),
+        "pedal_breakpoints_permille": ("int_list", all_of(each(NONNEG), strictly_increasing), ("calib", "demand_pedal_permille")),
+    },
+}
+
+
+@dataclass
+class Source:
+    path: Path
+    display: str                    # path as shown in messages and banners
+    sha256: str
+    values: dict[str, dict[str, Any]]
+
+    def err(self, key: str, message: str) -> CalibError:
+        return CalibError(self.display, key, message)
+
+    def __getitem__(self, dotted: str) -> Any:
+        sec, key = dotted.split(".")
+        return self.values[sec][key]
+
+    @property
+    def name(self) -> str:
+        return self.values["vehicle"]["name"]
+
+
+def _type_name(v: Any) -> str:
+    if isinstance(v, bool):
+        return "boolean"
+    if isinstance(v, int):
+        return "integer"
+    if isinstance(v, float):
+        return "float"
+    if isinstance(v, str):
+        return "string"
+    if isinstance(v, list):
+        return "array"
+    if isinstance(v, dict):
+        return "table"
+    return type(v).__name__
+
+
+def _is_int(v: Any) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _is_num(v: Any) -> bool:
+    return (_is_int(v) or isinstance(v, float))
+
+
+def _coerce(kind: str, v: Any) -> tuple[Any, str | None]:
+    """Return (value, error message) for a raw TOML value of the given kind."""
+    if kind == "str":
+        return (v, None) if isinstance(v, str) else (None, f"must be a string (got {_type_name(v)})")
+    if kind == "int":
+        return (v, None) if _is_int(v) else (None, f"must be an integer (got {_type_name(v)} {v!r})")
+    if kind == "float":
+        if not _is_num(v):
+            return None, f"must be a number (got {_type_name(v)})"
+        if not math.isfinite(float(v)):
+            return None, f"must be finite (got {v!r})"
+        return float(v), None
+    if kind in ("int_list", "float_list"):
+        if not isinstance(v, list):
+            return None, f"must be an array (got {_type_name(v)})"
+        out = []
+        for i, x in enumerate(v):
+            if kind == "int_list" and not _is_int(x):
+                return None, f"element {i} must be an integer (got {_type_name(x)} {x!r})"
+            if kind == "float_list":
+                if not _is_num(x):
+                    return None, f"element {i} must be a number (got {_type_name(x)})"
+                if not math.isfinite(float(x)):
+                    return None, f"element {i} must be finite (got {x!r})"
+                x = float(x)
+            out.append(x)
+        return out, None
+    raise AssertionError(kind)
+
+
+def load(path: Path, display: str, counts: dict[tuple[str, str], tuple[int, str]]) -> Source:
+    """Read and validate one source. counts maps (which, field) -> (count,
+    'brake_calib_t.x in firmware/brake_calib.h') for the list lengths.
+    Raises CalibError naming the file and the first bad key."""
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise CalibError(display, "(file)", f"cannot read ({exc.strerror})") from None
+    sha = hashlib.sha256(raw).hexdigest()
+    try:
+        doc = tomllib.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise CalibError(display, "(file)", "not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise CalibError(display, "(toml)", f"syntax error: {exc}") from None
+
+    for sec in sorted(doc):
+        if sec not in SCHEMA:
+            raise CalibError(display, sec, f"unknown section (known: {', '.join(SCHEMA)})")
+        if not isinstance(doc[sec], dict):
+            raise CalibError(display, sec, "must be a [section] table")
+        for key in sorted(doc[sec]):
+            if key not in SCHEMA[sec]:
+                raise CalibError(display, f"{sec}.{key}", "unknown key")
+    values: dict[str, dict[str, Any]] = {}
+    for sec, keys in SCHEMA.items():
+        values[sec] = {}
+        for key, (kind, check, length) in keys.items():
+            dotted = f"{sec}.{key}"
+            if sec not in doc or key not in doc[sec]:
+                raise CalibError(display, dotted, "missing key")
+            entry = doc[sec][key]
+            if not isinstance(entry, dict) or "value" not in entry:
+                raise CalibError(display, dotted, 'must be { value = ..., why = "..." }')
+            extra = sorted(set(entry) - {"value", "why"})
+            if extra:
+                raise CalibError(display, dotted, f"unknown field {extra[0]!r} (only value and why)")
+            why = entry.get("why")
+            if not isinstance(why, str) or not why.strip():
+                raise CalibError(display, dotted, "missing 'why' (every value needs its justification)")
+            v, msg = _coerce(kind, entry["value"])
+            if msg:
+                raise CalibError(display, dotted, msg)
+            if length is not None:
+                n, where = counts[length]
+                if len(v) != n:
+                    raise CalibError(display, dotted, f"must have {n} values ({where}), got {len(v)}")
+            # Checked on the value as typed so messages quote it unchanged.
+            msg = check(entry["value"])
+            if msg:
+                raise CalibError(display, dotted, msg)
+            values[sec][key] = v
+    src = Source(path, display, sha, values)
+    _cross_checks(src)
+    return src
+
+
+def _cross_checks(s: Source) -> None:
+    """Relations between keys; each failure names the key that should change."""
+    def req(cond: bool, key: str, msg: str) -> None:
+        if not cond:
+            raise s.err(key, msg)
+
+    L, a, b, h = s["vehicle.wheelbase_m"], s["vehicle.cg_to_front_m"], s["vehicle.cg_to_rear_m"], s["vehicle.cg_height_m"]
+    req(abs(a + b - L) <= 1e-9 * L, "vehicle.cg_to_rear_m", f"cg_to_front_m + cg_to_rear_m must equal wheelbase_m ({a!r} + {b!r} != {L!r})")
+    req(s["vehicle.mass_test_kg"] >= s["vehicle.mass_curb_kg"], "vehicle.mass_test_kg",
+        f"must be >= mass_curb_kg {s['vehicle.mass_curb_kg']!r} (got {s['vehicle.mass_test_kg']!r})")
+    zs = s["controller.curve_i_z"]
+    req(zs[0] == 0.0 and zs[-1] == 1.0, "controller.curve_i_z", f"must run from 0 to 1 (got {zs[0]!r} .. {zs[-1]!r})")
+    req(h * zs[-1] < a, "vehicle.cg_height_m", f"rear axle would lift at z = {zs[-1]!r} (h_g z >= a: {h!r} x {zs[-1]!r} >= {a!r})")
+    req(s["tyre.radius_dynamic_m"] <= s["tyre.radius_unloaded_m"], "tyre.radius_dynamic_m",
+        f"must be <= radius_unloaded_m {s['tyre.radius_unloaded_m']!r} (got {s['tyre.radius_dynamic_m']!r})")
+    nr, ncp, nos = s["motor.speed_rated_rpm"], s["motor.speed_const_power_end_rpm"], s["motor.speed_overspeed_rpm"]
+    req(ncp >= nr, "motor.speed_const_power_end_rpm", f"must be >= speed_rated_rpm {nr!r} (got {ncp!r})")
+    req(nos >= ncp, "motor.speed_overspeed_rpm", f"must be >= speed_const_power_end_rpm {ncp!r} (got {nos!r})")
+    req(s["motor.power_peak_W"] >= s["motor.power_rated_W"], "motor.power_peak_W",
+        f"must be >= power_rated_W {s['motor.power_rated_W']!r} (got {s['motor.power_peak_W']!r})")
+    req(s["motor.torque_peak_Nm"] >= s["motor.torque_rated_Nm"], "motor.torque_peak_Nm",
+        f"must be >= torque_rated_Nm {s['motor.torque_rated_Nm']!r} (got {s['motor.torque_peak_Nm']!r})")
+    shares = s["motor.loss_share_copper"] + s["motor.loss_share_iron"] + s["motor.loss_share_mech"]
+    req(abs(shares - 1.0) <= 1e-9, "motor.loss_share_mech", f"loss shares must sum to 1 (got {shares!r})")
+    env = s["motor.env_speed_rpm"]
+    req(env[0] == 0, "motor.env_speed_rpm", f"must start at 0 rpm (got {env[0]!r})")
+    req(env[-1] == nos, "motor.env_speed_rpm", f"must end at speed_overspeed_rpm {nos!r} (got {env[-1]!r})")
+    vmin, vmax = s["battery.cell_v_min_V"], s["battery.cell_v_max_V"]
+    req(vmax > vmin, "battery.cell_v_max_V", f"must be > cell_v_min_V {vmin!r} (got {vmax!r})")
+    req(vmin <= s["battery.cell_v_nominal_V"] <= vmax, "battery.cell_v_nominal_V",
+        f"must be inside [cell_v_min_V, cell_v_max_V] (got {s['battery.cell_v_nominal_V']!r})")
+    ocv = s["battery.cell_ocv_V"]
+    req(vmin <= ocv[0] and ocv[-1] <= vmax, "battery.cell_ocv_V",
+        f"must stay inside [cell_v_min_V {vmin!r}, cell_v_max_V {vmax!r}] (got {ocv[0]!r} .. {ocv[-1]!r})")
+    req(s["controller.regen_fade_start_rpm"] > s["controller.regen_cutoff_rpm"], "controller.regen_fade_start_rpm",
+        f"must be > regen_cutoff_rpm {s['controller.regen_cutoff_rpm']!r} (got {s['controller.regen_fade_start_rpm']!r})")
+    req(s["controller.z_emergency_off"] < s["controller.z_emergency_on"], "controller.z_emergency_off",
+        f"must be < z_emergency_on {s['controller.z_emergency_on']!r} (got {s['controller.z_emergency_off']!r})")
+    req(s["controller.lamp_off_decel_mps2"] < s["controller.lamp_on_decel_mps2"], "controller.lamp_off_decel_mps2",
+        f"must be < lamp_on_decel_mps2 {s['controller.lamp_on_decel_mps2']!r} (got {s['controller.lamp_off_decel_mps2']!r})")
+    pmax = s["hydraulic.pressure_max_kPa"]
+    for kind, unit, top in (("mcp", "kPa", pmax), ("pedal", "permille", 1000)):
+        zero, full = s[f"driver.{kind}_zero_{unit}"], s[f"driver.{kind}_full_{unit}"]
+        bp = s[f"driver.{kind}_breakpoints_{unit}"]
+        req(full > zero, f"driver.{kind}_full_{unit}", f"must be > {kind}_zero_{unit} {zero!r} (got {full!r})")
+        req(bp[0] == 0, f"driver.{kind}_breakpoints_{unit}", f"must start at 0 (got {bp[0]!r})")
+        req(bp[-1] == top, f"driver.{kind}_breakpoints_{unit}", f"must end at {top:g} (got {bp[-1]!r})")
+        for point in (zero, full):
+            req(point in bp, f"driver.{kind}_breakpoints_{unit}",
+                f"must contain {kind}_zero_{unit} and {kind}_full_{unit} ({point!r} missing)")
+
+
+# --------------------------------------------------------------------------
+# Derived physics (shared with tools/quasi_static.py)
+# --------------------------------------------------------------------------
+
+def rpm_to_radps(n_rpm: float) -> float:
+    return n_rpm * 2.0 * math.pi / 60.0
+
+
+def envelope_torque_Nm(s: Source, n_rpm: float) -> float:
+    """Peak motor torque magnitude (both quadrants) at motor speed n_rpm:
+    constant torque to the rated speed, constant power to the end of the
+    constant-power range, power ~ 1/n beyond, zero above over-speed."""
+    n = abs(n_rpm)
+    t_pk, p_pk = s["motor.torque_peak_Nm"], s["motor.power_peak_W"]
+    n_r, n_cp, n_os = s["motor.speed_rated_rpm"], s["motor.speed_const_power_end_rpm"], s["motor.speed_overspeed_rpm"]
+    if n <= n_r:
+        return t_pk
+    if n > n_os:
+        return 0.0
+    p = p_pk if n <= n_cp else p_pk * n_cp / n
+    return min(t_pk, p / rpm_to_radps(n))
+
+
+def motor_loss_params(s: Source) -> tuple[float, float, float]:
+    """(k_cu, k_fe, k_mech) of P = k_cu T^2 + k_fe w^1.5 + k_mech w so that the
+    motoring efficiency at the rated point equals eff_rated with the given split."""
+    t_r = s["motor.torque_rated_Nm"]
+    w_r = rpm_to_radps(s["motor.speed_rated_rpm"])
+    eta = s["motor.eff_rated"]
+    p_mech = t_r * w_r
+    p_loss = p_mech * (1.0 - eta) / eta
+    return (s["motor.loss_share_copper"] * p_loss / (t_r * t_r),
+            s["motor.loss_share_iron"] * p_loss / (w_r ** 1.5),
+            s["motor.loss_share_mech"] * p_loss / w_r)
+
+
+def motor_loss_W(k: tuple[float, float, float], torque_Nm: float, w_radps: float) -> float:
+    w = abs(w_radps)
+    return k[0] * torque_Nm * torque_Nm + k[1] * w ** 1.5 + k[2] * w
+
+
+def curve_i_front_share(s: Source, z: float) -> float:
+    return (s["vehicle.cg_to_rear_m"] + z * s["vehicle.cg_height_m"]) / s["vehicle.wheelbase_m"]
+
+
+def hyd_gain_rear_N_per_kPa(s: Source) -> float:
+    beta = s["hydraulic.beta_b"]
+    return s["hydraulic.gain_front_N_per_kPa"] * (1.0 - beta) / beta
+
+
+def demand_z(zero: float, full: float, x: float) -> float:
+    return min(1.0, max(0.0, (x - zero) / (full - zero)))
+
+
+def round_half_away(x: float) -> int:
+    """Round to the nearest integer, ties away from zero, on the shortest
+    decimal form of x (so 0.5-ties typed in a source are ties)."""
+    return int(Decimal(repr(float(x))).quantize(Decimal(1), rounding=ROUND_HALF_UP))
+
+
+def to_fixed(x: float, scale: float) -> int:
+    """round_half_away(x * scale), with the product formed in decimal so a
+    typed 0.15 x 32768 is the exact 4915.2 and not its binary neighbour."""
+    d = Decimal(repr(float(x))) * Decimal(repr(float(scale)))
+    return int(d.quantize(Decimal(1), rounding=ROUND_HALF_UP))
+
+
+def q15(x: float) -> int:
+    return to_fixed(x, Q15_ONE)
+
+
+# --------------------------------------------------------------------------
+# Field values
+# --------------------------------------------------------------------------
+
+@dataclass
+class Value:
+    value: Any          # int / float / str / list, or an Enum
+    key: str            # source key to blame when the value does not fit
+
+
+@dataclass(frozen=True)
+class Enum:
+    macro: str          # printed in C files
+    number: int         # printed in images
+
+
+CALIB_ENUMS = {
+    ("demand_source", "mcp"): Enum("CALIB_DEMAND_SRC_MCP", 0),
+    ("demand_source", "pedal"): Enum("CALIB_DEMAND_SRC_PEDAL", 1),
+    ("strategy", "curve_i"): Enum("CALIB_STRATEGY_CURVE_I", 0),
+    ("hyd_mode", "fixed"): Enum("CALIB_HYD_FIXED", 0),
+    ("hyd_mode", "independent"): Enum("CALIB_HYD_INDEPENDENT", 1),
+}
+PLANT_ENUMS = {
+    ("hyd_mode", "fixed"): Enum("PLANT_HYD_FIXED", 0),
+    ("hyd_mode", "independent"): Enum("PLANT_HYD_INDEPENDENT", 1),
+}
+
+
+def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
+    """Values of every brake_calib_t and plant_params_t field."""
+    g = s["environment.gravity_mps2"]
+    env_rpm = s["motor.env_speed_rpm"]
+    env_Nm = [envelope_torque_Nm(s, n) for n in env_rpm]
+    k_cu, k_fe, k_mech = motor_loss_params(s)
+    zs = s["controller.curve_i_z"]
+    V = Value
+
+    def zmap(kind: str, unit: str) -> list[int]:
+        zero, full = s[f"driver.{kind}_zero_{unit}"], s[f"driver.{kind}_full_{unit}"]
+        return [q15(demand_z(zero, full, x)) for x in s[f"driver.{kind}_breakpoints_{unit}"]]
+
+    calib = {
+        "name": V(s.name, "vehicle.name"),
+        "source_hash": V(int(s.sha256[:8], 16), "vehicle.name"),
+        "tick_us": V(s["controller.tick_us"], "controller.tick_us"),
+        "weight_N": V(to_fixed(s["vehicle.mass_test_kg"] * g, 1), "vehicle.mass_test_kg"),
+        "wheel_radius_um": V(to_fixed(s["tyre.radius_dynamic_m"], 1e6), "tyre.radius_dynamic_m"),
+        "gear_ratio_front_milli": V(to_fixed(s["drivetrain.gear_ratio_front"], 1000), "drivetrain.gear_ratio_front"),
+        "gear_ratio_rear_milli": V(to_fixed(s["drivetrain.gear_ratio_rear"], 1000), "drivetrain.gear_ratio_rear"),
+        "gear_eff_q15": V(q15(s["drivetrain.gear_eff"]), "drivetrain.gear_eff"),
+        "curve_i_z_q15": V([q15(z) for z in zs], "controller.curve_i_z"),
+        "curve_i_front_share_q15": V([q15(curve_i_front_share(s, z)) for z in zs], "controller.curve_i_z"),
+        "demand_source": V(CALIB_ENUMS[("demand_source", s["driver.demand_source"])], "driver.demand_source"),
+        "demand_mcp_kPa": V(list(s["driver.mcp_breakpoints_kPa"]), "driver.mcp_breakpoints_kPa"),
+        "demand_mcp_z_q15": V(zmap("mcp", "kPa"), "driver.mcp_breakpoints_kPa"),
+        "demand_pedal_permille": V(list(s["driver.pedal_breakpoints_permille"]), "driver.pedal_breakpoints_permille"),
+        "demand_pedal_z_q15": V(zmap("pedal", "permille"), "driver.pedal_breakpoints_permille"),
+        "z_emergency_on_q15": V(q15(s["controller.z_emergency_on"]), "controller.z_emergency_on"),
+        "z_emergency_off_q15": V(q15(s["controller.z_emergency_off"]), "controller.z_emergency_off"),
+        "env_speed_rpm": V(list(env_rpm), "motor.env_speed_rpm"),
+        "env_torque_front_mNm": V([to_fixed(t, 1000) for t in env_Nm], "motor.torque_peak_Nm"),
+        "env_torque_rear_mNm": V([to_fixed(t, 1000) for t in env_Nm], "motor.torque_peak_Nm"),
+        "regen_cutoff_rpm": V(s["controller.regen_cutoff_rpm"], "controller.regen_cutoff_rpm"),
+        "regen_fade_start_rpm": V(s["controller.regen_fade_start_rpm"], "controller.regen_fade_start_rpm"),
+        "regen_torque_rate_mNm_per_s": V(to_fixed(s["controller.regen_torque_rate_Nm_per_s"], 1000), "controller.regen_torque_rate_Nm_per_s"),
+        "regen_chain_eff_q15": V(q15(s["controller.regen_chain_eff"]), "controller.regen_chain_eff"),
+        "hyd_mode": V(CALIB_ENUMS[("hyd_mode", s["hydraulic.mode"])], "hydraulic.mode"),
+        "beta_b_q15": V(q15(s["hydraulic.beta_b"]), "hydraulic.beta_b"),
+        "hyd_gain_front_mN_per_kPa": V(to_fixed(s["hydraulic.gain_front_N_per_kPa"], 1000), "hydraulic.gain_front_N_per_kPa"),
+        "hyd_gain_rear_mN_per_kPa": V(to_fixed(hyd_gain_rear_N_per_kPa(s), 1000), "hydraulic.gain_front_N_per_kPa"),
+        "hyd_pressure_max_kPa": V(to_fixed(s["hydraulic.pressure_max_kPa"], 1), "hydraulic.pressure_max_kPa"),
+        "hyd_pressure_rate_kPa_per_s": V(to_fixed(s["hydraulic.rate_kPa_per_s"], 1), "hydraulic.rate_kPa_per_s"),
+        "strategy": V(CALIB_ENUMS[("strategy", s["controller.strategy"])], "controller.strategy"),
+        "lamp_on_decel_mmps2": V(to_fixed(s["controller.lamp_on_decel_mps2"], 1000), "controller.lamp_on_decel_mps2"),
+        "lamp_off_decel_mmps2": V(to_fixed(s["controller.lamp_off_decel_mps2"], 1000), "controller.lamp_off_decel_mps2"),
+    }
+    plant = {
+        "name": V(s.name, "vehicle.name"),
+        "mass_kg": V(s["vehicle.mass_test_kg"], "vehicle.mass_test_kg"),
+        "wheelbase_m": V(s["vehicle.wheelbase_m"], "vehicle.wheelbase_m"),
+        "cg_to_front_m": V(s["vehicle.cg_to_front_m"], "vehicle.cg_to_front_m"),
+        "cg_to_rear_m": V(s["vehicle.cg_to_rear_m"], "vehicle.cg_to_rear_m"),
+        "cg_height_m": V(s["vehicle.cg_height_m"], "vehicle.cg_height_m"),
+        "track_front_m": V(s["vehicle.track_front_m"], "vehicle.track_front_m"),
+        "track_rear_m": V(s["vehicle.track_rear_m"], "vehicle.track_rear_m"),
+        "frontal_area_m2": V(s["vehicle.frontal_area_m2"], "vehicle.frontal_area_m2"),
+        "drag_coeff": V(s["vehicle.drag_coeff"], "vehicle.drag_coeff"),
+        "air_density_kgpm3": V(s["environment.air_density_kgpm3"], "environment.air_density_kgpm3"),
+        "rolling_coeff": V(s["vehicle.rolling_coeff"], "vehicle.rolling_coeff"),
+        "gravity_mps2": V(g, "environment.gravity_mps2"),
+        "wheel_radius_m": V(s["tyre.radius_dynamic_m"], "tyre.radius_dynamic_m"),
+        "wheel_inertia_kgm2": V(s["tyre.wheel_inertia_kgm2"], "tyre.wheel_inertia_kgm2"),
+        "tyre_B": V(s["tyre.mf_B"], "tyre.mf_B"),
+        "tyre_C": V(s["tyre.mf_C"], "tyre.mf_C"),
+        "tyre_E": V(s["tyre.mf_E"], "tyre.mf_E"),
+        "gear_ratio_front": V(s["drivetrain.gear_ratio_front"], "drivetrain.gear_ratio_front"),
+        "gear_ratio_rear": V(s["drivetrain.gear_ratio_rear"], "drivetrain.gear_ratio_rear"),
+        "gear_eff": V(s["drivetrain.gear_eff"], "drivetrain.gear_eff"),
+        "motor_inertia_kgm2": V(s["motor.inertia_kgm2"], "motor.inertia_kgm2"),
+        "motor_tau_s": V(s["motor.tau_s"], "motor.tau_s"),
+        "env_speed_rpm": V([float(n) for n in env_rpm], "motor.env_speed_rpm"),
+        "env_torque_front_Nm": V(env_Nm, "motor.torque_peak_Nm"),
+        "env_torque_rear_Nm": V(list(env_Nm), "motor.torque_peak_Nm"),
+        "motor_k_cu_W_per_Nm2": V(k_cu, "motor.eff_rated"),
+        "motor_k_fe_W_per_radps15": V(k_fe, "motor.eff_rated"),
+        "motor_k_mech_W_per_radps": V(k_mech, "motor.eff_rated"),
+        "inverter_k_sw_W_per_A": V(s["inverter.k_sw_W_per_A"], "inverter.k_sw_W_per_A"),
+        "inverter_k_cond_W_per_A2": V(s["inverter.k_cond_W_per_A2"], "inverter.k_cond_W_per_A2"),
+        "inverter_regen_current_max_A": V(s["inverter.regen_current_max_A"], "inverter.regen_current_max_A"),
+        "hyd_mode": V(PLANT_ENUMS[("hyd_mode", s["hydraulic.mode"])], "hydraulic.mode"),
+        "hyd_gain_front_N_per_kPa": V(s["hydraulic.gain_front_N_per_kPa"], "hydraulic.gain_front_N_per_kPa"),
+        "hyd_gain_rear_N_per_kPa": V(hyd_gain_rear_N_per_kPa(s), "hydraulic.gain_front_N_per_kPa"),
+        "hyd_tau_s": V(s["hydraulic.tau_s"], "hydraulic.tau_s"),
+        "hyd_rate_kPa_per_s": V(s["hydraulic.rate_kPa_per_s"], "hydraulic.rate_kPa_per_s"),
+        "hyd_pressure_max_kPa": V(s["hydraulic.pressure_max_kPa"], "hydraulic.pressure_max_kPa"),
+        "cells_series": V(s["battery.cells_series"], "battery.cells_series"),
+        "cells_parallel": V(s["battery.cells_parallel"], "battery.cells_parallel"),
+        "cell_capacity_Ah": V(s["battery.cell_capacity_Ah"], "battery.cell_capacity_Ah"),
+        "cell_r_charge_ohm": V(s["battery.cell_r_charge_ohm"], "battery.cell_r_charge_ohm"),
+        "cell_r_discharge_ohm": V(s["battery.cell_r_discharge_ohm"], "battery.cell_r_discharge_ohm"),
+        "cell_v_max": V(s["battery.cell_v_max_V"], "battery.cell_v_max_V"),
+        "cell_v_min": V(s["battery.cell_v_min_V"], "battery.cell_v_min_V"),
+        "cell_charge_current_max_A": V(s["battery.cell_charge_current_max_A"], "battery.cell_charge_current_max_A"),
+        "cell_ocv_V": V(list(s["battery.cell_ocv_V"]), "battery.cell_ocv_V"),
+    }
+    return calib, plant
