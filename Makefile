@@ -20,7 +20,7 @@ LDFLAGS_asan := -fsanitize=address,undefined
 # include in firmware/ fails to build.
 FW_INC   := -Ifirmware -Ihal -Itables/generated
 HOST_INC := -Ifirmware -Ihal -Ihost_sim -Itables/generated
-TEST_INC := $(HOST_INC) -Itests/fakes -I$(UNITY_DIR)
+TEST_INC := $(HOST_INC) -Itests/fakes -I$(UNITY_DIR) -DUNITY_INCLUDE_DOUBLE
 
 # One source list for the controller, whatever the target.
 FW_SRCS        := $(sort $(wildcard firmware/*.c))
@@ -111,7 +111,9 @@ $(BUILD)/host/sil: $(BUILD)/host/obj/host_sim/sil_main.o $(HOST_OBJS)
 $(BUILD)/host/bench: $(BUILD)/host/obj/host_sim/bench_main.o $(HOST_OBJS)
 	$(CC) $^ -lm -o $@
 
-all: $(BUILD)/.apt-stamp $(BUILD)/host/sil $(BUILD)/host/bench
+HAL_LINUX_OBJS := $(call obj,host,$(wildcard hal/linux/*.c))
+
+all: $(BUILD)/.apt-stamp $(BUILD)/host/sil $(BUILD)/host/bench $(HAL_LINUX_OBJS)
 
 FW_TEST_BINS  := $(foreach v,host asan,$(patsubst tests/firmware/%.c,$(BUILD)/$(v)/test/firmware/%,$(FW_TEST_SRCS)))
 SIM_TEST_BINS := $(foreach v,host asan,$(patsubst tests/sim/%.c,$(BUILD)/$(v)/test/sim/%,$(SIM_TEST_SRCS)))

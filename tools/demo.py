@@ -49,6 +49,7 @@ def main() -> int:
         raise SystemExit(f"demo: {udds}: drive cycle not found (--cycles-dir)")
     os.makedirs(args.out, exist_ok=True)
     py = sys.executable
+    qs_source = args.vehicle if os.path.isfile(args.vehicle) else os.path.join(ROOT, "tables", args.vehicle + ".toml")
 
     print(f"demo: vehicle {args.vehicle}, output in {os.path.abspath(args.out)}")
     cases = []
@@ -56,9 +57,9 @@ def main() -> int:
         tag = f"table4_z{int(round(z * 100)):03d}"
         js, csv = os.path.join(args.out, tag + ".json"), os.path.join(args.out, tag + ".csv")
         run([args.sil, "--vehicle", args.vehicle, "--brake-z", f"{z:.2f}", "--v0-kmh", "80",
-             "--launch", "--mu", "0.85", "--soc0", "0.40", "--summary-json", js, "--trace-csv", csv],
+             "--launch", "--ramp-s", "0", "--mu", "0.85", "--soc0", "0.40", "--summary-json", js, "--trace-csv", csv],
             f"SIL z = {z:.2f}")
-        qs = run([py, os.path.join(HERE, "quasi_static.py"), "--vehicle", args.vehicle,
+        qs = run([py, os.path.join(HERE, "quasi_static.py"), "--vehicle", qs_source,
                   "--brake-z", f"{z:.2f}", "--v0-kmh", "80", "--json"], f"quasi-static z = {z:.2f}")
         with open(js, encoding="utf-8") as f:
             summary = json.load(f)

@@ -1,0 +1,144 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * build/host/bench: (1) controller step cost: the brake_inputs_t of a UDDS
+ * closed-loop run are recorded, then replayed through brake_ctrl_step() in a
+ * tight loop, 15 times; median (min, max) ns per step. (2) SIL speed on the
+ * same cycle: simulated seconds per wall second, median of 5 runs.
+ * Prints a small table, or JSON with --json.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "cycle.h"
+#include "sil.h"
+#include "vehicle_load.h"
+
+#ifndef BRAKE_SOURCE_DIR
+#define BRAKE_SOURCE_DIR "."
+#endif
+
+#define BENCH_MAX_TICKS 600000u   /* 50 min of 5 ms ticks; UDDS needs 273 800 */
+#define STEP_REPEATS 15
+#define SIL_REPEATS 5
+#define ERR_LEN 1024
+
+static brake_inputs_t recorded[BENCH_MAX_TICKS];
+static size_t recorded_count;
+static cycle_t cycle_store;
+static vehicle_load_t vehicle_store;
+static volatile int32_t sink; /* keeps the replay loop from being optimised away */
+
+static int record(const sil_tick_t *t, void *user)
+{
+    (void)user;
+    if (recorded_count < BENCH_MAX_TICKS) {
+        recorded[recorded_count++] = *t->in;
+    }
+    return 0;
+}
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a;
+    double y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+int main(int argc, char **argv)
+{
+    char err[ERR_LEN];
+    char default_cycle[ERR_LEN];
+    snprintf(default_cycle, sizeof default_cycle, "%s/../shared/cycles/udds.csv", BRAKE_SOURCE_DIR);
+    const char *cycle_path = default_cycle;
+    const char *vehicle = "ma2020";
+    int json = 0;
+    for (int i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--json") == 0) {
+            json = 1;
+        } else if (strcmp(argv[i], "--cycle") == 0 && i + 1 < argc) {
+            cycle_path = argv[++i];
+        } else if (strcmp(argv[i], "--vehicle") == 0 && i + 1 < argc) {
+            vehicle = argv[++i];
+        } else if (strcmp(argv[i], "--help") == 0) {
+            printf("usage: bench [--json] [--cycle FILE] [--vehicle NAME|FILE]\n"
+                   "controller step cost (median of %d replays) and SIL speed (median of %d runs)\n",
+                   STEP_REPEATS, SIL_REPEATS);
+            return 0;
+        } else {
+            fprintf(stderr, "bench: %s: unknown option or missing value (see --help)\n", argv[i]);
+            return 2;
+        }
+    }
+    if (vehicle_load(vehicle, &vehicle_store, err, sizeof err) != VEHICLE_LOAD_OK ||
+        cycle_load(cycle_path, &cycle_store, err, sizeof err) != CYCLE_OK) {
+        fprintf(stderr, "bench: %s\n", err);
+        return 2;
+    }
+    sil_config_t cfg = {
+        .calib = &vehicle_store.calib,
+        .plant = &vehicle_store.plant,
+        .vehicle = vehicle,
+        .strategy = "curve_i",
+        .scenario = SIL_SCENARIO_CYCLE,
+        .cycle = &cycle_store,
+        .cycle_name = cycle_path,
+        .mu = 0.85,
+        .soc0 = 0.40,
+    };
+    sil_summary_t s;
+    double sil_rate[SIL_REPEATS];
+    for (int r = 0; r < SIL_REPEATS; r++) {
+        recorded_count = 0;
+        double t0 = now_s();
+        if (sil_run(&cfg, record, NULL, &s, err, sizeof err) != SIL_OK) {
+            fprintf(stderr, "bench: %s\n", err);
+            return 2;
+        }
+        sil_rate[r] = s.end_time_s / (now_s() - t0);
+    }
+    qsort(sil_rate, SIL_REPEATS, sizeof sil_rate[0], cmp_double);
+
+    double ns_per_step[STEP_REPEATS];
+    for (int r = 0; r < STEP_REPEATS; r++) {
+        brake_ctrl_t st;
+        brake_outputs_t out;
+        if (brake_ctrl_init(&st, cfg.calib) != BRAKE_OK) {
+            fprintf(stderr, "bench: %s: calib: rejected by brake_ctrl_init\n", vehicle);
+            return 2;
+        }
+        double t0 = now_s();
+        for (size_t k = 0; k < recorded_count; k++) {
+            (void)brake_ctrl_step(&st, &recorded[k], &out);
+            sink = out.hyd_pressure_front_kPa;
+        }
+        ns_per_step[r] = (now_s() - t0) * 1e9 / (double)recorded_count;
+    }
+    qsort(ns_per_step, STEP_REPEATS, sizeof ns_per_step[0], cmp_double);
+    double med_ns = ns_per_step[STEP_REPEATS / 2];
+    double med_rate = sil_rate[SIL_REPEATS / 2];
+    if (json) {
+        printf("{\"cycle\": \"%s\", \"steps\": %zu, \"step_ns_median\": %.2f, \"step_ns_min\": %.2f, "
+               "\"step_ns_max\": %.2f, \"sil_speed_median\": %.2f, \"sil_speed_min\": %.2f, "
+               "\"sil_speed_max\": %.2f}\n",
+               cycle_path, recorded_count, med_ns, ns_per_step[0], ns_per_step[STEP_REPEATS - 1], med_rate,
+               sil_rate[0], sil_rate[SIL_REPEATS - 1]);
+    } else {
+        printf("bench on %s (%zu controller ticks)\n", cycle_path, recorded_count);
+        printf("| measure | median | min | max |\n|---|---|---|---|\n");
+        printf("| brake_ctrl_step (ns/step, %d replays) | %.1f | %.1f | %.1f |\n", STEP_REPEATS, med_ns,
+               ns_per_step[0], ns_per_step[STEP_REPEATS - 1]);
+        printf("| SIL speed (simulated s / wall s, %d runs) | %.1f | %.1f | %.1f |\n", SIL_REPEATS, med_rate,
+               sil_rate[0], sil_rate[SIL_REPEATS - 1]);
+    }
+    return 0;
+}

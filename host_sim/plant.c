@@ -1,0 +1,441 @@
+/* SPDX-License-Identifier: MIT */
+#include "plant.h"
+
+#include <math.h>
+#include <stddef.h>
+
+#define TWO_PI 6.283185307179586
+#define RPM_PER_RADPS (60.0 / TWO_PI)
+#define BATTERY_ITERATIONS 4 /* terminal voltage fixed point; R is milliohms, converges in 2 */
+
+static double clamp(double x, double lo, double hi)
+{
+    return x < lo ? lo : (x > hi ? hi : x);
+}
+
+static int axle_of(int wheel)
+{
+    return wheel / 2;
+}
+
+static double gear_ratio(const plant_params_t *p, int axle)
+{
+    return axle == PLANT_AXLE_FRONT ? p->gear_ratio_front : p->gear_ratio_rear;
+}
+
+static double hyd_gain(const plant_params_t *p, int axle)
+{
+    return axle == PLANT_AXLE_FRONT ? p->hyd_gain_front_N_per_kPa : p->hyd_gain_rear_N_per_kPa;
+}
+
+/* Rotor inertia reflected to the wheels, half to each wheel of the axle. */
+static double wheel_inertia(const plant_params_t *p, int wheel)
+{
+    double g = gear_ratio(p, axle_of(wheel));
+    return p->wheel_inertia_kgm2 + 0.5 * p->motor_inertia_kgm2 * g * g;
+}
+
+double plant_magic_formula(const plant_params_t *p, double k)
+{
+    double bk = p->tyre_B * k;
+    double phi = bk - p->tyre_E * (bk - atan(bk));
+    return sin(p->tyre_C * atan(phi));
+}
+
+/* d(MF)/dk, for the semi-implicit wheel update. */
+static double magic_formula_slope(const plant_params_t *p, double k)
+{
+    double bk = p->tyre_B * k;
+    double phi = bk - p->tyre_E * (bk - atan(bk));
+    double dphi = p->tyre_B * (1.0 - p->tyre_E + p->tyre_E / (1.0 + bk * bk));
+    return cos(p->tyre_C * atan(phi)) * p->tyre_C / (1.0 + phi * phi) * dphi;
+}
+
+double plant_env_torque_Nm(const plant_params_t *p, int axle, double speed_rpm)
+{
+    const double *t = axle == PLANT_AXLE_FRONT ? p->env_torque_front_Nm : p->env_torque_rear_Nm;
+    const double *s = p->env_speed_rpm;
+    double n = fabs(speed_rpm);
+    if (n <= s[0]) {
+        return t[0];
+    }
+    for (int i = 1; i < PLANT_ENV_POINTS; i++) {
+        if (n <= s[i]) {
+            double f = (n - s[i - 1]) / (s[i] - s[i - 1]);
+            return t[i - 1] + f * (t[i] - t[i - 1]);
+        }
+    }
+    return 0.0;
+}
+
+static double cell_ocv(const plant_params_t *p, double soc)
+{
+    double x = clamp(soc, 0.0, 1.0) * (double)(PLANT_OCV_POINTS - 1);
+    int i = (int)x;
+    if (i >= PLANT_OCV_POINTS - 1) {
+        return p->cell_ocv_V[PLANT_OCV_POINTS - 1];
+    }
+    double f = x - (double)i;
+    return p->cell_ocv_V[i] + f * (p->cell_ocv_V[i + 1] - p->cell_ocv_V[i]);
+}
+
+static double pack_resistance(const plant_params_t *p, double current_A)
+{
+    double r = current_A > 0.0 ? p->cell_r_charge_ohm : p->cell_r_discharge_ohm;
+    return r * (double)p->cells_series / (double)p->cells_parallel;
+}
+
+static double motor_loss_W(const plant_params_t *p, double torque_Nm, double speed_radps)
+{
+    double w = fabs(speed_radps);
+    return p->motor_k_cu_W_per_Nm2 * torque_Nm * torque_Nm + p->motor_k_fe_W_per_radps15 * w * sqrt(w) +
+           p->motor_k_mech_W_per_radps * w;
+}
+
+/* DC current (A, + drawn) of an inverter whose motor side takes p_e_W, at
+ * bus voltage v_V: root of k_cond I^2 + k_sw |I| - V I + P_e = 0 in the
+ * cancellation-free form 2 P / (b + sqrt(b^2 - 4 k_cond P)). */
+static double inverter_current_A(const plant_params_t *p, double p_e_W, double v_V)
+{
+    double b = p_e_W >= 0.0 ? v_V - p->inverter_k_sw_W_per_A : v_V + p->inverter_k_sw_W_per_A;
+    double disc = b * b - 4.0 * p->inverter_k_cond_W_per_A2 * p_e_W;
+    if (disc < 0.0) {
+        disc = 0.0; /* more power than the bus can deliver: accounting keeps the balance */
+    }
+    double den = b + sqrt(disc);
+    return den > 0.0 ? 2.0 * p_e_W / den : 0.0;
+}
+
+/* Largest regen shaft torque whose DC generating current stays within the
+ * inverter limit at the present voltage, capped by the envelope. */
+static double regen_avail(const plant_t *pl, int axle)
+{
+    const plant_params_t *p = pl->p;
+    double w = fabs(pl->motor_speed_radps[axle]);
+    double t_env = plant_env_torque_Nm(p, axle, w * RPM_PER_RADPS);
+    double i_max = p->inverter_regen_current_max_A;
+    if (w < 1e-6 || i_max <= 0.0) {
+        return i_max <= 0.0 ? 0.0 : t_env;
+    }
+    double p_elec = i_max * pl->battery_voltage_V + p->inverter_k_sw_W_per_A * i_max +
+                    p->inverter_k_cond_W_per_A2 * i_max * i_max;
+    double c = p->motor_k_fe_W_per_radps15 * w * sqrt(w) + p->motor_k_mech_W_per_radps * w + p_elec;
+    double k = p->motor_k_cu_W_per_Nm2;
+    double t_i;
+    if (k <= 0.0) {
+        t_i = c / w;
+    } else {
+        double disc = w * w - 4.0 * k * c;
+        if (disc < 0.0) {
+            return t_env; /* the motor cannot generate that much power: envelope rules */
+        }
+        t_i = (w - sqrt(disc)) / (2.0 * k);
+    }
+    return t_i < t_env ? t_i : t_env;
+}
+
+static double kinetic_rot_J(const plant_t *pl)
+{
+    double e = 0.0;
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        e += 0.5 * wheel_inertia(pl->p, i) * pl->w_radps[i] * pl->w_radps[i];
+    }
+    return e;
+}
+
+static bool params_ok(const plant_params_t *p)
+{
+    const double pos[] = {p->mass_kg, p->wheelbase_m, p->cg_to_front_m, p->cg_to_rear_m, p->gravity_mps2,
+                          p->wheel_radius_m, p->wheel_inertia_kgm2, p->tyre_B, p->tyre_C,
+                          p->gear_ratio_front, p->gear_ratio_rear, p->gear_eff, p->cell_capacity_Ah,
+                          p->cell_r_charge_ohm, p->cell_r_discharge_ohm};
+    for (size_t i = 0; i < sizeof pos / sizeof pos[0]; i++) {
+        if (!(pos[i] > 0.0) || !isfinite(pos[i])) {
+            return false;
+        }
+    }
+    const double nonneg[] = {p->cg_height_m, p->frontal_area_m2, p->drag_coeff, p->air_density_kgpm3,
+                             p->rolling_coeff, p->motor_inertia_kgm2, p->motor_tau_s, p->hyd_tau_s,
+                             p->hyd_rate_kPa_per_s, p->hyd_pressure_max_kPa, p->hyd_gain_front_N_per_kPa,
+                             p->hyd_gain_rear_N_per_kPa, p->motor_k_cu_W_per_Nm2,
+                             p->motor_k_fe_W_per_radps15, p->motor_k_mech_W_per_radps,
+                             p->inverter_k_sw_W_per_A, p->inverter_k_cond_W_per_A2,
+                             p->inverter_regen_current_max_A};
+    for (size_t i = 0; i < sizeof nonneg / sizeof nonneg[0]; i++) {
+        if (!(nonneg[i] >= 0.0) || !isfinite(nonneg[i])) {
+            return false;
+        }
+    }
+    return p->gear_eff <= 1.0 && p->cells_series > 0 && p->cells_parallel > 0 &&
+           (p->hyd_mode == PLANT_HYD_FIXED || p->hyd_mode == PLANT_HYD_INDEPENDENT);
+}
+
+static void update_battery_report(plant_t *pl)
+{
+    const plant_params_t *p = pl->p;
+    pl->battery_ocv_V = cell_ocv(p, pl->soc) * (double)p->cells_series;
+    pl->battery_voltage_V = pl->battery_ocv_V + pl->battery_current_A * pack_resistance(p, pl->battery_current_A);
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        pl->regen_avail_Nm[a] = regen_avail(pl, a);
+    }
+}
+
+int plant_init(plant_t *pl, const plant_params_t *p, double v0_mps, double soc0, double mu, double grade_pct)
+{
+    if (pl == NULL || p == NULL) {
+        return PLANT_ERR_NULL;
+    }
+    if (!params_ok(p) || !(soc0 >= 0.0 && soc0 <= 1.0) || !(mu > 0.0) || !isfinite(mu) ||
+        !isfinite(v0_mps) || !isfinite(grade_pct)) {
+        return PLANT_ERR_PARAM;
+    }
+    *pl = (plant_t){0};
+    pl->p = p;
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        pl->mu[i] = mu;
+        pl->w_radps[i] = v0_mps / p->wheel_radius_m;
+    }
+    pl->grade_rad = atan(grade_pct / 100.0);
+    pl->v_mps = v0_mps;
+    pl->soc = soc0;
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        pl->motor_speed_radps[a] = gear_ratio(p, a) * v0_mps / p->wheel_radius_m;
+    }
+    double fz_total = p->mass_kg * p->gravity_mps2 * cos(pl->grade_rad);
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        double share = axle_of(i) == PLANT_AXLE_FRONT ? p->cg_to_rear_m : p->cg_to_front_m;
+        pl->fz_N[i] = 0.5 * fz_total * share / p->wheelbase_m;
+    }
+    update_battery_report(pl);
+    pl->e.ke_trans_init_J = 0.5 * p->mass_kg * v0_mps * v0_mps;
+    pl->e.ke_rot_init_J = kinetic_rot_J(pl);
+    pl->e.ke_trans_J = pl->e.ke_trans_init_J;
+    pl->e.ke_rot_J = pl->e.ke_rot_init_J;
+    return PLANT_OK;
+}
+
+/* Wheel spin update with the semi-implicit tyre and sticking friction brake.
+ * Writes the new speed, the friction torque used and the effective tyre force. */
+static void wheel_update(double w, double t_drive, double t_brake_cap, double fx0, double k_w, double a_coef,
+                         double r, double *w_new, double *t_fric, double *fx_eff)
+{
+    double s = w > 0.0 ? 1.0 : (w < 0.0 ? -1.0 : 0.0);
+    double tf = s * t_brake_cap;
+    double wn = w;
+    bool solved = false;
+    if (s != 0.0) {
+        wn = w + (t_drive - tf - r * fx0) / a_coef;
+        solved = wn * s >= 0.0;
+    }
+    if (!solved) {
+        double need = t_drive - r * fx0 + a_coef * w; /* friction torque that holds the wheel at 0 */
+        if (fabs(need) <= t_brake_cap) {
+            wn = 0.0;
+            tf = need;
+        } else {
+            tf = need > 0.0 ? t_brake_cap : -t_brake_cap;
+            wn = w + (t_drive - tf - r * fx0) / a_coef;
+        }
+    }
+    *w_new = wn;
+    *t_fric = tf;
+    *fx_eff = fx0 + k_w * (wn - w);
+}
+
+static void substep(plant_t *pl, const plant_cmd_t *cmd, double dt)
+{
+    const plant_params_t *p = pl->p;
+    plant_energy_t *e = &pl->e;
+    const double r = p->wheel_radius_m;
+    const double m = p->mass_kg;
+    const double g = p->gravity_mps2;
+    const double cos_t = cos(pl->grade_rad);
+    const double sin_t = sin(pl->grade_rad);
+
+    /* Hydraulics: first-order lag with a rate limit. */
+    double alpha_h = p->hyd_tau_s > 0.0 ? 1.0 - exp(-dt / p->hyd_tau_s) : 1.0;
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        double req = p->hyd_mode == PLANT_HYD_FIXED ? cmd->hyd_pressure_req_kPa[0] : cmd->hyd_pressure_req_kPa[a];
+        req = clamp(req, 0.0, p->hyd_pressure_max_kPa);
+        double dp = clamp((req - pl->hyd_pressure_kPa[a]) * alpha_h, -p->hyd_rate_kPa_per_s * dt,
+                          p->hyd_rate_kPa_per_s * dt);
+        pl->hyd_pressure_kPa[a] = clamp(pl->hyd_pressure_kPa[a] + dp, 0.0, p->hyd_pressure_max_kPa);
+    }
+
+    /* Motors: lag toward the request, clamped to the envelope and the inverter's regen limit. */
+    double alpha_m = p->motor_tau_s > 0.0 ? 1.0 - exp(-dt / p->motor_tau_s) : 1.0;
+    double t_axle_wheel[PLANT_AXLES];
+    double factor[PLANT_AXLES];
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        double wm = pl->motor_speed_radps[a];
+        double env = plant_env_torque_Nm(p, a, wm * RPM_PER_RADPS);
+        double req = clamp(cmd->motor_torque_req_Nm[a], -env, env);
+        if (req * wm < 0.0 && fabs(req) > pl->regen_avail_Nm[a]) {
+            req = req < 0.0 ? -pl->regen_avail_Nm[a] : pl->regen_avail_Nm[a];
+        }
+        double t = pl->motor_torque_Nm[a] + (req - pl->motor_torque_Nm[a]) * alpha_m;
+        pl->motor_torque_Nm[a] = clamp(t, -env, env);
+        /* Gear loss sides with the power flow: motoring loses on the way out, regen on the way in. */
+        factor[a] = pl->motor_torque_Nm[a] * wm >= 0.0 ? p->gear_eff : 1.0 / p->gear_eff;
+        t_axle_wheel[a] = pl->motor_torque_Nm[a] * gear_ratio(p, a) * factor[a];
+    }
+
+    /* Normal loads with the last substep's acceleration (eq. 4, plus grade). */
+    double fz_front = m * (g * cos_t * p->cg_to_rear_m - (pl->accel_mps2 + g * sin_t) * p->cg_height_m) /
+                      p->wheelbase_m;
+    fz_front = clamp(fz_front, 0.0, m * g * cos_t);
+    double fz_axle[PLANT_AXLES] = {fz_front, m * g * cos_t - fz_front};
+
+    double v = pl->v_mps;
+    double vd = fabs(v) > PLANT_V_FLOOR_MPS ? fabs(v) : PLANT_V_FLOOR_MPS;
+    double w_mid[PLANT_WHEELS];
+    double fx_sum = 0.0;
+    double t_drv[PLANT_WHEELS];
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        int a = axle_of(i);
+        double w = pl->w_radps[i];
+        double fz = 0.5 * fz_axle[a];
+        double d = pl->mu[i] * fz;
+        double k = (w * r - v) / vd;
+        double fx0 = d * plant_magic_formula(p, k);
+        double k_w = d * magic_formula_slope(p, k) * r / vd;
+        if (k_w < 0.0) {
+            k_w = 0.0; /* past the peak the slope is destabilising: keep that part explicit */
+        }
+        double jw = wheel_inertia(p, i);
+        double a_coef = jw / dt + r * k_w;
+        double cap = 0.5 * pl->hyd_pressure_kPa[a] * hyd_gain(p, a) * r;
+        double wn, tf, fx;
+        t_drv[i] = 0.5 * t_axle_wheel[a];
+        wheel_update(w, t_drv[i], cap, fx0, k_w, a_coef, r, &wn, &tf, &fx);
+        w_mid[i] = 0.5 * (w + wn);
+        pl->w_radps[i] = wn;
+        pl->brake_torque_Nm[i] = tf;
+        pl->fx_N[i] = fx;
+        pl->fz_N[i] = fz;
+        pl->slip[i] = k;
+        fx_sum += fx;
+        e->friction_brake_J += tf * w_mid[i] * dt;
+    }
+
+    /* Body. */
+    double f_aero = 0.5 * p->air_density_kgpm3 * p->drag_coeff * p->frontal_area_m2 * v * fabs(v);
+    double f_roll = p->rolling_coeff * m * g * cos_t * clamp(v / PLANT_V_ROLL_MPS, -1.0, 1.0);
+    double f_grade = m * g * sin_t;
+    double acc = (fx_sum - f_aero - f_roll - f_grade) / m;
+    double v_new = v + acc * dt;
+    double v_mid = 0.5 * (v + v_new);
+    pl->v_mps = v_new;
+    pl->accel_mps2 = acc;
+    pl->x_m += v_mid * dt;
+    e->aero_J += f_aero * v_mid * dt;
+    e->rolling_J += f_roll * v_mid * dt;
+    e->grade_J += f_grade * v_mid * dt;
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        e->tyre_slip_J += pl->fx_N[i] * (r * w_mid[i] - v_mid) * dt;
+    }
+
+    /* Motors, gears and inverters with the mid-substep motor speed. */
+    double p_e[PLANT_AXLES];
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        double wm_mid = gear_ratio(p, a) * 0.5 * (w_mid[2 * a] + w_mid[2 * a + 1]);
+        double t = pl->motor_torque_Nm[a];
+        double p_shaft = t * wm_mid;
+        double loss = motor_loss_W(p, t, wm_mid);
+        e->gear_loss_J += p_shaft * (1.0 - factor[a]) * dt;
+        e->motor_loss_J += loss * dt;
+        p_e[a] = p_shaft + loss;
+        pl->motor_power_W[a] = p_e[a];
+        pl->motor_speed_radps[a] = gear_ratio(p, a) * 0.5 * (pl->w_radps[2 * a] + pl->w_radps[2 * a + 1]);
+    }
+
+    /* Battery: solve bus voltage and currents together. */
+    double ocv = cell_ocv(p, pl->soc) * (double)p->cells_series;
+    double v_bus = pl->battery_voltage_V;
+    double i_inv[PLANT_AXLES] = {0.0, 0.0};
+    double i_batt = 0.0;
+    for (int it = 0; it < BATTERY_ITERATIONS; it++) {
+        i_batt = 0.0;
+        for (int a = 0; a < PLANT_AXLES; a++) {
+            i_inv[a] = inverter_current_A(p, p_e[a], v_bus);
+            i_batt -= i_inv[a];
+        }
+        double v_next = ocv + i_batt * pack_resistance(p, i_batt);
+        if (it == BATTERY_ITERATIONS - 1) {
+            break; /* keep the voltage the currents were solved with: exact accounting */
+        }
+        v_bus = v_next;
+    }
+    double p_term_in = v_bus * i_batt;
+    double p_chem_in = ocv * i_batt;
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        e->inverter_loss_J += (v_bus * i_inv[a] - p_e[a]) * dt;
+        pl->inverter_current_A[a] = i_inv[a];
+    }
+    e->battery_loss_J += (p_term_in - p_chem_in) * dt;
+    if (p_chem_in >= 0.0) {
+        e->chem_in_J += p_chem_in * dt;
+    } else {
+        e->chem_out_J -= p_chem_in * dt;
+    }
+    e->terminal_in_J += p_term_in * dt;
+    if (p_term_in > 0.0) {
+        e->terminal_charge_J += p_term_in * dt;
+    }
+    pl->battery_current_A = i_batt;
+    pl->soc += i_batt * dt / (p->cell_capacity_Ah * 3600.0 * (double)p->cells_parallel);
+    pl->battery_voltage_V = v_bus;
+    pl->time_s += dt;
+
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        double f = 0.0;
+        for (int i = 2 * a; i < 2 * a + 2; i++) {
+            f += (pl->brake_torque_Nm[i] - t_drv[i]) / r;
+        }
+        pl->axle_brake_force_N[a] = f;
+    }
+}
+
+int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s)
+{
+    if (pl == NULL || cmd == NULL || pl->p == NULL) {
+        return PLANT_ERR_NULL;
+    }
+    int n = (int)ceil(dt_s / PLANT_SUBSTEP_S - 1e-9);
+    if (n < 1) {
+        n = 1;
+    }
+    double dt = dt_s / (double)n;
+    for (int i = 0; i < n; i++) {
+        substep(pl, cmd, dt);
+    }
+    pl->e.ke_trans_J = 0.5 * pl->p->mass_kg * pl->v_mps * pl->v_mps;
+    pl->e.ke_rot_J = kinetic_rot_J(pl);
+    update_battery_report(pl);
+    return PLANT_OK;
+}
+
+void plant_bms_limits(const plant_t *pl, double *current_A, double *power_W)
+{
+    const plant_params_t *p = pl->p;
+    double ocv_cell = cell_ocv(p, pl->soc);
+    double i_cell = (p->cell_v_max - ocv_cell) / p->cell_r_charge_ohm;
+    if (i_cell > p->cell_charge_current_max_A) {
+        i_cell = p->cell_charge_current_max_A;
+    }
+    if (i_cell < 0.0) {
+        i_cell = 0.0;
+    }
+    double i_pack = i_cell * (double)p->cells_parallel;
+    double v_at_limit = pl->battery_ocv_V + i_pack * pack_resistance(p, 1.0);
+    *current_A = i_pack;
+    *power_W = i_pack * v_at_limit;
+}
+
+double plant_energy_residual_J(const plant_t *pl)
+{
+    const plant_energy_t *e = &pl->e;
+    return e->ke_trans_init_J + e->ke_rot_init_J + e->chem_out_J - e->chem_in_J - e->battery_loss_J -
+           e->inverter_loss_J - e->motor_loss_J - e->gear_loss_J - e->friction_brake_J - e->tyre_slip_J -
+           e->aero_J - e->rolling_J - e->grade_J - e->ke_trans_J - e->ke_rot_J;
+}

@@ -1,0 +1,135 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Plant simulator: longitudinal body with load transfer, four wheels with a
+ * Magic-Formula tyre, one motor per axle behind a gear and an open
+ * differential, inverters, a hydraulic friction brake and the battery pack,
+ * in SI doubles from plant_params_t. The SIL calls plant_step() once per
+ * controller tick with the actuator requests; the plant integrates
+ * PLANT_SUBSTEP_S substeps inside it and keeps a full energy account.
+ *
+ * Numerics: substep 0.25 ms. The wheel spin equation is stiff at low speed
+ * (tyre slip stiffness B C D r^2 / (v J) grows as 1/v), so each wheel is
+ * advanced semi-implicitly: the tyre force is linearised in the wheel speed
+ * (positive slope only; a falling slope past the peak stays explicit) and
+ * the linear part is solved implicitly, which is unconditionally stable.
+ * Slip uses max(|v|, PLANT_V_FLOOR_MPS) as denominator so it stays finite at
+ * standstill. The friction brake never reverses a wheel: when a wheel would
+ * cross zero it is held at 0 with the friction torque needed (static
+ * friction up to the brake's capacity). The body is explicit (its tyre
+ * stiffness per unit mass is small, lambda dt < 0.1 at the floor speed).
+ * Every power term is integrated with the mid-substep velocities and the
+ * very forces used in the update, so the energy balance closes to rounding.
+ * The rotor inertia J_m ratio^2 is lumped onto the axle's two wheels, half
+ * each (exact while the two wheels turn alike, as on a uniform road).
+ * Known limit: below the slip floor the tyre acts as a viscous contact, so a
+ * car held by its brakes on a grade creeps at m g sin / (sum mu Fz B C /
+ * v_floor), 1.6 mm/s on 5 % for ma2020.
+ * Inverters stay active at zero torque (as at speed in field weakening): the
+ * shaft torque follows the request and the motor's iron and mechanical
+ * losses are drawn from the battery, P_e = T w + losses, so a run without
+ * regen ends with a small net battery discharge.
+ */
+#ifndef PLANT_H
+#define PLANT_H
+
+#include <stdbool.h>
+
+#include "plant_params.h"
+
+#define PLANT_OK 0
+#define PLANT_ERR_NULL (-1)
+#define PLANT_ERR_PARAM (-2)
+
+#define PLANT_AXLES 2
+#define PLANT_AXLE_FRONT 0
+#define PLANT_AXLE_REAR 1
+#define PLANT_WHEELS 4            /* FL, FR, RL, RR as in brake_ctrl.h */
+
+#define PLANT_SUBSTEP_S 0.00025   /* integration substep */
+#define PLANT_V_FLOOR_MPS 0.5     /* slip denominator floor */
+#define PLANT_V_ROLL_MPS 0.05     /* rolling resistance fades in linearly below this speed */
+
+/* Actuator requests for one tick, SI. */
+typedef struct {
+    double motor_torque_req_Nm[PLANT_AXLES];   /* shaft torque, > 0 drive, < 0 regen */
+    double hyd_pressure_req_kPa[PLANT_AXLES];  /* wheel-cylinder pressure requests */
+} plant_cmd_t;
+
+/* Energy account, J, integrated every substep (all >= 0 except grade, chem). */
+typedef struct {
+    double ke_trans_init_J;
+    double ke_rot_init_J;        /* wheels + rotors (lumped) */
+    double ke_trans_J;           /* current */
+    double ke_rot_J;
+    double chem_out_J;           /* OCV x I while discharging */
+    double chem_in_J;            /* OCV x I while charging */
+    double battery_loss_J;       /* I^2 R */
+    double inverter_loss_J;
+    double motor_loss_J;
+    double gear_loss_J;
+    double friction_brake_J;
+    double tyre_slip_J;
+    double aero_J;
+    double rolling_J;
+    double grade_J;              /* potential energy gained (negative downhill) */
+    double terminal_in_J;        /* net battery terminal energy in (V I, I > 0 charging) */
+    double terminal_charge_J;    /* gross: only the charging part */
+} plant_energy_t;
+
+typedef struct {
+    const plant_params_t *p;
+    double mu[PLANT_WHEELS];             /* per-wheel adhesion (split-mu ready) */
+    double grade_rad;
+    double time_s;
+
+    double v_mps;                        /* true vehicle speed */
+    double x_m;
+    double accel_mps2;                   /* last substep's dv/dt */
+    double w_radps[PLANT_WHEELS];
+    double slip[PLANT_WHEELS];           /* (w r - v) / max(|v|, floor) */
+    double fx_N[PLANT_WHEELS];           /* tyre force on the body, + forward */
+    double fz_N[PLANT_WHEELS];
+    double brake_torque_Nm[PLANT_WHEELS];/* friction torque actually applied, + opposes forward */
+
+    double motor_torque_Nm[PLANT_AXLES]; /* actual shaft torque */
+    double motor_speed_radps[PLANT_AXLES];
+    double motor_power_W[PLANT_AXLES];   /* electrical, + drawn */
+    double regen_avail_Nm[PLANT_AXLES];  /* inverter's report: envelope and current limit */
+    double hyd_pressure_kPa[PLANT_AXLES];
+    double axle_brake_force_N[PLANT_AXLES]; /* brakes + drivetrain at the wheels, + braking */
+
+    double soc;
+    double battery_current_A;            /* + charging */
+    double battery_voltage_V;            /* terminal */
+    double battery_ocv_V;
+    double inverter_current_A[PLANT_AXLES]; /* DC, + drawn from the battery */
+
+    plant_energy_t e;
+} plant_t;
+
+/* Check params and set the vehicle rolling at v0_mps (wheels and rotors
+ * matching, no torque), battery at soc0 (0..1), uniform mu, grade in %.
+ * Returns PLANT_OK, PLANT_ERR_NULL or PLANT_ERR_PARAM. */
+int plant_init(plant_t *pl, const plant_params_t *p, double v0_mps, double soc0, double mu,
+               double grade_pct);
+
+/* Advance dt_s (> 0, a controller tick) under cmd, in whole substeps of at
+ * most PLANT_SUBSTEP_S. Returns PLANT_OK or PLANT_ERR_NULL. */
+int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s);
+
+/* Peak motor torque (N m, >= 0) at |speed_rpm| for the axle, linear between
+ * breakpoints, 0 above the last. */
+double plant_env_torque_Nm(const plant_params_t *p, int axle, double speed_rpm);
+
+/* Battery acceptance the BMS reports: charge current limit (A, >= 0) and
+ * charge power limit (W) at that current. */
+void plant_bms_limits(const plant_t *pl, double *current_A, double *power_W);
+
+/* Magic Formula longitudinal force per unit peak (D = 1) at slip k. */
+double plant_magic_formula(const plant_params_t *p, double k);
+
+/* Energy balance residual (J): initial KE + chemical out - chemical in -
+ * every loss - grade potential - current KE. Ideally 0. */
+double plant_energy_residual_J(const plant_t *pl);
+
+#endif /* PLANT_H */

@@ -1,0 +1,199 @@
+/* SPDX-License-Identifier: MIT */
+#define _POSIX_C_SOURCE 200809L
+#include "report.h"
+
+#include <errno.h>
+#include <math.h>
+#include <string.h>
+#include <unistd.h>
+
+static void json_string(FILE *f, const char *s)
+{
+    fputc('"', f);
+    for (const unsigned char *c = (const unsigned char *)(s != NULL ? s : ""); *c != '\0'; c++) {
+        if (*c == '"' || *c == '\\') {
+            fprintf(f, "\\%c", *c);
+        } else if (*c < 0x20u) {
+            fprintf(f, "\\u%04x", (unsigned)*c);
+        } else {
+            fputc(*c, f);
+        }
+    }
+    fputc('"', f);
+}
+
+static void json_number(FILE *f, double x)
+{
+    if (isfinite(x)) {
+        fprintf(f, "%.10g", x);
+    } else {
+        fputs("null", f);
+    }
+}
+
+static void field_num(FILE *f, const char *key, double x, bool last)
+{
+    fprintf(f, "  \"%s\": ", key);
+    json_number(f, x);
+    fputs(last ? "\n" : ",\n", f);
+}
+
+static int finish_file(FILE *f, const char *tmp, const char *path, char *err, size_t err_len)
+{
+    int bad = ferror(f) || fflush(f) != 0 || fsync(fileno(f)) != 0;
+    int saved = errno;
+    if (fclose(f) != 0) {
+        bad = 1;
+        saved = errno;
+    }
+    if (!bad && rename(tmp, path) != 0) {
+        bad = 1;
+        saved = errno;
+    }
+    if (bad) {
+        (void)unlink(tmp);
+        snprintf(err, err_len, "%s: cannot write (%s)", path, strerror(saved));
+        return REPORT_ERR_IO;
+    }
+    return REPORT_OK;
+}
+
+int report_write_summary_json(const char *path, const sil_config_t *cfg, const sil_summary_t *s, char *err,
+                              size_t err_len)
+{
+    char tmp[REPORT_PATH_MAX + 8];
+    if (strlen(path) >= REPORT_PATH_MAX) {
+        snprintf(err, err_len, "%.64s...: path too long", path);
+        return REPORT_ERR_IO;
+    }
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    FILE *f = fopen(tmp, "w");
+    if (f == NULL) {
+        snprintf(err, err_len, "%s: cannot create (%s)", tmp, strerror(errno));
+        return REPORT_ERR_IO;
+    }
+    bool cycle = s->scenario == SIL_SCENARIO_CYCLE;
+    fputs("{\n  \"vehicle\": ", f);
+    json_string(f, cfg->vehicle);
+    fputs(",\n  \"strategy\": ", f);
+    json_string(f, cfg->strategy != NULL ? cfg->strategy : "curve_i");
+    fputs(",\n  \"scenario\": ", f);
+    json_string(f, cycle ? "cycle" : "brake_z");
+    fputs(",\n  \"cycle\": ", f);
+    if (cycle) {
+        json_string(f, cfg->cycle_name);
+    } else {
+        fputs("null", f);
+    }
+    fputs(",\n", f);
+    field_num(f, "z", cycle ? NAN : s->z, false);
+    field_num(f, "v0_kmh", cycle ? NAN : s->v0_kmh, false);
+    fprintf(f, "  \"launch\": %s,\n", s->launch ? "true" : "false");
+    field_num(f, "mu", s->mu, false);
+    field_num(f, "soc0", s->soc0, false);
+    field_num(f, "grade_pct", s->grade_pct, false);
+    fprintf(f, "  \"stopped\": %s,\n", s->stopped ? "true" : "false");
+    field_num(f, "brake_start_s", s->brake_start_s, false);
+    field_num(f, "v_brake_start_mps", s->v_brake_start_mps, false);
+    field_num(f, "kinetic_energy_J", s->kinetic_energy_J, false);
+    field_num(f, "recovered_energy_J", s->recovered_energy_J, false);
+    field_num(f, "recovered_charge_J", s->recovered_charge_J, false);
+    field_num(f, "recovery_pct", s->recovery_pct, false);
+    field_num(f, "friction_energy_J", s->friction_energy_J, false);
+    field_num(f, "stop_distance_m", s->stop_distance_m, false);
+    field_num(f, "duration_s", s->duration_s, false);
+    field_num(f, "curve_i_violation_s", s->curve_i_violation_s, false);
+    field_num(f, "curve_i_violation_actual_s", s->curve_i_violation_actual_s, false);
+    field_num(f, "max_abs_slip_front", s->max_abs_slip_front, false);
+    field_num(f, "max_abs_slip_rear", s->max_abs_slip_rear, false);
+    field_num(f, "energy_balance_error_pct", s->energy_balance_error_pct, false);
+    field_num(f, "energy_residual_J", s->energy_residual_J, false);
+    field_num(f, "soc_end", s->soc_end, false);
+    field_num(f, "regen_off_time_s", s->regen_off_time_s, false);
+    field_num(f, "emergency_s", s->emergency_s, false);
+    field_num(f, "end_time_s", s->end_time_s, false);
+    fprintf(f, "  \"diag_flags_seen\": %u,\n", (unsigned)s->diag_flags_seen);
+    fprintf(f, "  \"ticks\": %llu,\n", (unsigned long long)s->ticks);
+    const plant_energy_t *e = &s->energy;
+    fputs("  \"energy\": {\n", f);
+    const struct {
+        const char *key;
+        double v;
+    } terms[] = {
+        {"ke_trans_init_J", e->ke_trans_init_J}, {"ke_rot_init_J", e->ke_rot_init_J},
+        {"ke_trans_end_J", e->ke_trans_J},       {"ke_rot_end_J", e->ke_rot_J},
+        {"chem_out_J", e->chem_out_J},           {"chem_in_J", e->chem_in_J},
+        {"battery_loss_J", e->battery_loss_J},   {"inverter_loss_J", e->inverter_loss_J},
+        {"motor_loss_J", e->motor_loss_J},       {"gear_loss_J", e->gear_loss_J},
+        {"friction_brake_J", e->friction_brake_J}, {"tyre_slip_J", e->tyre_slip_J},
+        {"aero_J", e->aero_J},                   {"rolling_J", e->rolling_J},
+        {"grade_J", e->grade_J},                 {"battery_terminal_in_J", e->terminal_in_J},
+        {"battery_terminal_charge_J", e->terminal_charge_J}, {"residual_J", s->energy_residual_J},
+    };
+    size_t nt = sizeof terms / sizeof terms[0];
+    for (size_t i = 0; i < nt; i++) {
+        fprintf(f, "    \"%s\": ", terms[i].key);
+        json_number(f, terms[i].v);
+        fputs(i + 1 < nt ? ",\n" : "\n", f);
+    }
+    fputs("  }\n}\n", f);
+    return finish_file(f, tmp, path, err, err_len);
+}
+
+int report_trace_open(report_trace_t *t, const char *path, unsigned every, char *err, size_t err_len)
+{
+    *t = (report_trace_t){0};
+    if (strlen(path) >= REPORT_PATH_MAX) {
+        snprintf(err, err_len, "%.64s...: path too long", path);
+        return REPORT_ERR_IO;
+    }
+    t->every = every == 0u ? 1u : every;
+    snprintf(t->path, sizeof t->path, "%s", path);
+    snprintf(t->tmp, sizeof t->tmp, "%s.tmp", path);
+    t->f = fopen(t->tmp, "w");
+    if (t->f == NULL) {
+        snprintf(err, err_len, "%s: cannot create (%s)", t->tmp, strerror(errno));
+        return REPORT_ERR_IO;
+    }
+    fputs(REPORT_TRACE_HEADER "\n", t->f);
+    return REPORT_OK;
+}
+
+int report_trace_row(report_trace_t *t, const sil_tick_t *k)
+{
+    if (t->f == NULL || k->tick % t->every != 0u) {
+        return REPORT_OK;
+    }
+    const plant_t *pl = k->plant;
+    const brake_outputs_t *o = k->out;
+    fprintf(t->f,
+            "%.4f,%.5f,%.4f,%.5f,%u,%.4f,%.4f,%.2f,%.2f,%d,%d,%d,%d,%d,%.2f,%.2f,%.4f,%.4f,%.2f,%.6f,"
+            "%.5f,%.5f,%.5f,%.5f\n",
+            pl->time_s, pl->v_mps, o->speed_est_mmps / 1000.0, o->z_q15 / 32768.0, (unsigned)o->mode,
+            pl->motor_torque_Nm[PLANT_AXLE_FRONT], pl->motor_torque_Nm[PLANT_AXLE_REAR],
+            pl->hyd_pressure_kPa[PLANT_AXLE_FRONT], pl->hyd_pressure_kPa[PLANT_AXLE_REAR],
+            (int)o->force_regen_front_N, (int)o->force_regen_rear_N, (int)o->force_hyd_front_N,
+            (int)o->force_hyd_rear_N, (int)o->force_demand_N, k->brake_force_front_N, k->brake_force_rear_N,
+            pl->battery_current_A, pl->battery_voltage_V, pl->e.terminal_in_J, pl->soc, pl->slip[0],
+            pl->slip[1], pl->slip[2], pl->slip[3]);
+    return ferror(t->f) ? REPORT_ERR_IO : REPORT_OK;
+}
+
+int report_trace_commit(report_trace_t *t, char *err, size_t err_len)
+{
+    if (t->f == NULL) {
+        return REPORT_OK;
+    }
+    FILE *f = t->f;
+    t->f = NULL;
+    return finish_file(f, t->tmp, t->path, err, err_len);
+}
+
+void report_trace_abort(report_trace_t *t)
+{
+    if (t->f != NULL) {
+        fclose(t->f);
+        t->f = NULL;
+        (void)unlink(t->tmp);
+    }
+}

@@ -1,0 +1,49 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Output files of a SIL run: the summary JSON (once, at the end) and the
+ * per-tick trace CSV (one row every N ticks, from the tick callback). Both
+ * are written to `<path>.tmp`, flushed, fsync'ed and renamed, so a reader
+ * never sees a partial file and a failed run leaves nothing behind.
+ */
+#ifndef REPORT_H
+#define REPORT_H
+
+#include <stdio.h>
+
+#include "sil.h"
+
+#define REPORT_OK 0
+#define REPORT_ERR_IO (-1)
+#define REPORT_PATH_MAX 4096
+
+#define REPORT_TRACE_HEADER                                                                                  \
+    "time_s,speed_mps,speed_est_mps,z_demand,mode,motor_torque_front_Nm,motor_torque_rear_Nm,"               \
+    "hyd_pressure_front_kPa,hyd_pressure_rear_kPa,force_regen_front_N,force_regen_rear_N,force_hyd_front_N," \
+    "force_hyd_rear_N,force_demand_N,brake_force_front_N,brake_force_rear_N,battery_current_A,"              \
+    "battery_voltage_V,battery_energy_J,soc,slip_fl,slip_fr,slip_rl,slip_rr"
+
+typedef struct {
+    FILE *f;
+    unsigned every;               /* ticks between rows, >= 1 */
+    char path[REPORT_PATH_MAX];
+    char tmp[REPORT_PATH_MAX + 8];
+} report_trace_t;
+
+/* Write the summary of a finished run to path atomically. Returns REPORT_OK
+ * or REPORT_ERR_IO with `<path>: <problem>` in err. */
+int report_write_summary_json(const char *path, const sil_config_t *cfg, const sil_summary_t *s, char *err,
+                              size_t err_len);
+
+/* Create `<path>.tmp` and write the header; every >= 1. */
+int report_trace_open(report_trace_t *t, const char *path, unsigned every, char *err, size_t err_len);
+
+/* Append the tick as a row if tick % every == 0. */
+int report_trace_row(report_trace_t *t, const sil_tick_t *tick);
+
+/* Flush, fsync and rename into place. On failure the temporary is removed. */
+int report_trace_commit(report_trace_t *t, char *err, size_t err_len);
+
+/* Close and remove the temporary (error paths). Safe to call twice. */
+void report_trace_abort(report_trace_t *t);
+
+#endif /* REPORT_H */

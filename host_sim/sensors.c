@@ -1,0 +1,47 @@
+/* SPDX-License-Identifier: MIT */
+#include "sensors.h"
+
+#include <math.h>
+
+#define RPM_PER_RADPS (60.0 / 6.283185307179586)
+
+int32_t sensors_round_sat_i32(double x)
+{
+    if (isnan(x)) {
+        return 0;
+    }
+    double r = round(x);
+    if (r >= 2147483647.0) {
+        return INT32_MAX;
+    }
+    if (r <= -2147483648.0) {
+        return INT32_MIN;
+    }
+    return (int32_t)r;
+}
+
+void sensors_measure(const plant_t *pl, const sensors_pedals_t *pedals, uint32_t now_us, brake_inputs_t *in)
+{
+    *in = (brake_inputs_t){0};
+    in->now_us = now_us;
+    in->master_cyl_pressure_kPa = sensors_round_sat_i32(pedals->master_cyl_pressure_kPa);
+    in->brake_pedal_permille = sensors_round_sat_i32(pedals->brake_pedal_permille);
+    in->accel_pedal_permille = sensors_round_sat_i32(pedals->accel_pedal_permille);
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        in->wheel_speed_mradps[i] = sensors_round_sat_i32(pl->w_radps[i] * 1000.0);
+    }
+    in->motor_speed_front_rpm = sensors_round_sat_i32(pl->motor_speed_radps[PLANT_AXLE_FRONT] * RPM_PER_RADPS);
+    in->motor_speed_rear_rpm = sensors_round_sat_i32(pl->motor_speed_radps[PLANT_AXLE_REAR] * RPM_PER_RADPS);
+    /* Truncate toward zero: the inverter never promises more than it has. */
+    in->motor_regen_avail_front_mNm = (int32_t)floor(pl->regen_avail_Nm[PLANT_AXLE_FRONT] * 1000.0);
+    in->motor_regen_avail_rear_mNm = (int32_t)floor(pl->regen_avail_Nm[PLANT_AXLE_REAR] * 1000.0);
+    in->motor_fault_front = false;
+    in->motor_fault_rear = false;
+    double i_lim_A = 0.0;
+    double p_lim_W = 0.0;
+    plant_bms_limits(pl, &i_lim_A, &p_lim_W);
+    in->bms_charge_power_limit_W = (int32_t)floor(p_lim_W);
+    in->bms_charge_current_limit_mA = (int32_t)floor(i_lim_A * 1000.0);
+    in->bms_pack_voltage_mV = sensors_round_sat_i32(pl->battery_voltage_V * 1000.0);
+    in->bms_soc_permille = sensors_round_sat_i32(pl->soc * 1000.0);
+}

@@ -1,0 +1,287 @@
+/* SPDX-License-Identifier: MIT */
+#include "sil.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "driver.h"
+#include "sensors.h"
+
+#define KMH_PER_MPS 3.6
+#define Q15_ONE 32768.0
+#define V0_MAX_KMH 300.0
+
+double sil_curve_i_rear_share(const plant_params_t *p, double z)
+{
+    double s = (p->cg_to_front_m - z * p->cg_height_m) / p->wheelbase_m;
+    return s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
+}
+
+static int check_config(const sil_config_t *c, char *err, size_t n)
+{
+    if (c->calib == NULL || c->plant == NULL) {
+        snprintf(err, n, "vehicle: no calibration or plant given");
+        return SIL_ERR_PARAM;
+    }
+    if (c->strategy != NULL && strcmp(c->strategy, "curve_i") != 0) {
+        snprintf(err, n, "--strategy: unknown strategy '%s' (known: curve_i)", c->strategy);
+        return SIL_ERR_PARAM;
+    }
+    if (c->calib->strategy != CALIB_STRATEGY_CURVE_I) {
+        snprintf(err, n, "calib.strategy: %u is not curve_i, the only strategy implemented",
+                 (unsigned)c->calib->strategy);
+        return SIL_ERR_PARAM;
+    }
+    if (!(c->mu > 0.0 && c->mu <= 2.0)) {
+        snprintf(err, n, "--mu: must be in (0, 2] (got %g)", c->mu);
+        return SIL_ERR_PARAM;
+    }
+    if (!(c->soc0 >= 0.0 && c->soc0 <= 1.0)) {
+        snprintf(err, n, "--soc0: must be in [0, 1] (got %g)", c->soc0);
+        return SIL_ERR_PARAM;
+    }
+    if (!(fabs(c->grade_pct) <= 50.0)) {
+        snprintf(err, n, "--grade-pct: must be within +-50 (got %g)", c->grade_pct);
+        return SIL_ERR_PARAM;
+    }
+    if (!(c->max_time_s <= 1e6) || isnan(c->max_time_s)) {
+        snprintf(err, n, "--max-time: must be <= 1e6 s (got %g)", c->max_time_s);
+        return SIL_ERR_PARAM;
+    }
+    if (c->calib->tick_us == 0u) {
+        snprintf(err, n, "calib.tick_us: must be > 0");
+        return SIL_ERR_CALIB;
+    }
+    if (c->scenario == SIL_SCENARIO_BRAKE_Z) {
+        if (!(c->z > 0.0 && c->z <= 1.0)) {
+            snprintf(err, n, "--brake-z: must be in (0, 1] (got %g)", c->z);
+            return SIL_ERR_PARAM;
+        }
+        if (!(c->ramp_s >= 0.0 && c->ramp_s <= 10.0)) {
+            snprintf(err, n, "--ramp-s: must be in [0, 10] (got %g)", c->ramp_s);
+            return SIL_ERR_PARAM;
+        }
+        if (!(c->v0_kmh > 0.0 && c->v0_kmh <= V0_MAX_KMH)) {
+            snprintf(err, n, "--v0-kmh: must be in (0, %g] (got %g)", V0_MAX_KMH, c->v0_kmh);
+            return SIL_ERR_PARAM;
+        }
+    } else if (c->scenario == SIL_SCENARIO_CYCLE) {
+        if (c->cycle == NULL || c->cycle->count < 2) {
+            snprintf(err, n, "--cycle: no drive cycle loaded");
+            return SIL_ERR_PARAM;
+        }
+    } else {
+        snprintf(err, n, "scenario: unknown scenario %d", c->scenario);
+        return SIL_ERR_PARAM;
+    }
+    return SIL_OK;
+}
+
+/* Tyre force (N, + braking) the actuator requests ask for, with the plant's
+ * own gear efficiency and hydraulic gains: the independent view of what the
+ * controller commanded. */
+static void commanded_forces(const plant_t *pl, const brake_outputs_t *out, double *front_N, double *rear_N)
+{
+    const plant_params_t *p = pl->p;
+    double t_req[PLANT_AXLES] = {out->motor_torque_front_mNm / 1000.0, out->motor_torque_rear_mNm / 1000.0};
+    double ratio[PLANT_AXLES] = {p->gear_ratio_front, p->gear_ratio_rear};
+    double f[PLANT_AXLES];
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        double factor = t_req[a] * pl->motor_speed_radps[a] >= 0.0 ? p->gear_eff : 1.0 / p->gear_eff;
+        f[a] = -t_req[a] * ratio[a] * factor / p->wheel_radius_m;
+    }
+    double p_front = out->hyd_pressure_front_kPa;
+    double p_rear = p->hyd_mode == PLANT_HYD_FIXED ? p_front : (double)out->hyd_pressure_rear_kPa;
+    *front_N = f[PLANT_AXLE_FRONT] + p_front * p->hyd_gain_front_N_per_kPa;
+    *rear_N = f[PLANT_AXLE_REAR] + p_rear * p->hyd_gain_rear_N_per_kPa;
+}
+
+static bool rear_above_curve_i(const plant_params_t *p, double z, double front_N, double rear_N)
+{
+    double total = front_N + rear_N;
+    return rear_N > sil_curve_i_rear_share(p, z) * total + SIL_CURVE_I_TOL_N;
+}
+
+int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *s, char *err, size_t err_len)
+{
+    if (cfg == NULL || s == NULL || err == NULL) {
+        return SIL_ERR_PARAM;
+    }
+    int rc = check_config(cfg, err, err_len);
+    if (rc != SIL_OK) {
+        return rc;
+    }
+    const brake_calib_t *calib = cfg->calib;
+    const plant_params_t *p = cfg->plant;
+    brake_ctrl_t ctrl;
+    int crc = brake_ctrl_init(&ctrl, calib);
+    if (crc != BRAKE_OK) {
+        snprintf(err, err_len, "calib: rejected by brake_ctrl_init (error %d)", crc);
+        return SIL_ERR_CALIB;
+    }
+
+    bool is_cycle = cfg->scenario == SIL_SCENARIO_CYCLE;
+    double v0_mps = cfg->v0_kmh / KMH_PER_MPS;
+    double t0_cycle = is_cycle ? cfg->cycle->time_s[0] : 0.0;
+    double v_start = is_cycle ? cfg->cycle->speed_mps[0] : (cfg->launch ? 0.0 : v0_mps);
+    plant_t pl;
+    if (plant_init(&pl, p, v_start, cfg->soc0, cfg->mu, cfg->grade_pct) != PLANT_OK) {
+        snprintf(err, err_len, "plant: parameters rejected by plant_init");
+        return SIL_ERR_CALIB;
+    }
+    driver_t drv;
+    if (is_cycle) {
+        (void)driver_init_cycle(&drv, calib, p);
+    } else {
+        (void)driver_init_brake(&drv, calib, p, cfg->z, v0_mps, cfg->launch, cfg->ramp_s);
+    }
+
+    *s = (sil_summary_t){0};
+    s->scenario = cfg->scenario;
+    s->z = cfg->z;
+    s->v0_kmh = cfg->v0_kmh;
+    s->mu = cfg->mu;
+    s->soc0 = cfg->soc0;
+    s->grade_pct = cfg->grade_pct;
+    s->launch = cfg->launch;
+    s->regen_off_time_s = -1.0;
+
+    const double dt = (double)calib->tick_us * 1e-6;
+    double max_time = cfg->max_time_s;
+    if (max_time <= 0.0) {
+        max_time = is_cycle ? cfg->cycle->time_s[cfg->cycle->count - 1] - t0_cycle : SIL_MAX_TIME_BRAKE_S;
+    }
+    const uint64_t max_ticks = (uint64_t)ceil(max_time / dt - 1e-9);
+
+    bool brake_phase_seen = false;
+    double x_brake_start = 0.0;
+    double ke_avail = 0.0;
+    brake_inputs_t in;
+    brake_outputs_t out;
+    for (uint64_t k = 0; k < max_ticks; k++) {
+        double now_s = (double)k * dt;
+        /* uint32 microsecond clock wraps after ~71 min, as on the VCU: deliberate. */
+        uint32_t now_us = (uint32_t)(k * (uint64_t)calib->tick_us);
+        sensors_pedals_t pedals;
+        if (is_cycle) {
+            double vt = 0.0;
+            double at = 0.0;
+            cycle_target(cfg->cycle, t0_cycle + now_s, &vt, &at);
+            driver_cycle_step(&drv, vt, at, pl.v_mps, dt, &pedals);
+        } else {
+            driver_brake_step(&drv, now_s, pl.v_mps, &pedals);
+        }
+        bool braking = is_cycle ? false : drv.phase == DRIVER_PHASE_BRAKE;
+        if (braking && !brake_phase_seen) {
+            brake_phase_seen = true;
+            s->brake_start_s = now_s;
+            s->v_brake_start_mps = pl.v_mps;
+            x_brake_start = pl.x_m;
+            s->kinetic_energy_J = 0.5 * p->mass_kg * pl.v_mps * pl.v_mps;
+        }
+        sensors_measure(&pl, &pedals, now_us, &in);
+        crc = brake_ctrl_step(&ctrl, &in, &out);
+        if (crc != BRAKE_OK) {
+            snprintf(err, err_len, "controller: brake_ctrl_step returned %d at %.3f s", crc, now_s);
+            return SIL_ERR_CTRL;
+        }
+        if (is_cycle) {
+            braking = out.mode != BRAKE_MODE_DRIVE;
+        }
+        plant_cmd_t cmd = {
+            .motor_torque_req_Nm = {out.motor_torque_front_mNm / 1000.0, out.motor_torque_rear_mNm / 1000.0},
+            .hyd_pressure_req_kPa = {(double)out.hyd_pressure_front_kPa, (double)out.hyd_pressure_rear_kPa},
+        };
+        double cmd_front = 0.0;
+        double cmd_rear = 0.0;
+        commanded_forces(&pl, &out, &cmd_front, &cmd_rear);
+        double v_prev = pl.v_mps;
+        plant_energy_t e_prev = pl.e;
+        (void)plant_step(&pl, &cmd, dt);
+        double t_end = now_s + dt;
+
+        if (braking) {
+            s->recovered_energy_J += pl.e.terminal_in_J - e_prev.terminal_in_J;
+            s->recovered_charge_J += pl.e.terminal_charge_J - e_prev.terminal_charge_J;
+            s->friction_energy_J += pl.e.friction_brake_J - e_prev.friction_brake_J;
+        }
+        if (is_cycle && pl.v_mps < v_prev) {
+            ke_avail += 0.5 * p->mass_kg * (v_prev * v_prev - pl.v_mps * pl.v_mps);
+        }
+        if (out.force_demand_N > 0 && out.mode != BRAKE_MODE_DRIVE) {
+            if (rear_above_curve_i(p, out.z_q15 / Q15_ONE, cmd_front, cmd_rear)) {
+                s->curve_i_violation_s += dt;
+            }
+        }
+        double f_app_front = pl.axle_brake_force_N[PLANT_AXLE_FRONT];
+        double f_app_rear = pl.axle_brake_force_N[PLANT_AXLE_REAR];
+        double f_app = f_app_front + f_app_rear;
+        if (braking && f_app > SIL_CURVE_I_TOL_N) {
+            /* Lock order follows the braking actually applied: z from the applied total. */
+            double z_app = f_app / (p->mass_kg * p->gravity_mps2);
+            if (rear_above_curve_i(p, z_app, f_app_front, f_app_rear)) {
+                s->curve_i_violation_actual_s += dt;
+            }
+        }
+        if (braking && pl.v_mps > PLANT_V_FLOOR_MPS) {
+            for (int i = 0; i < PLANT_WHEELS; i++) {
+                double a = fabs(pl.slip[i]);
+                double *mx = i < 2 ? &s->max_abs_slip_front : &s->max_abs_slip_rear;
+                if (a > *mx) {
+                    *mx = a;
+                }
+            }
+        }
+        if (out.motor_torque_front_mNm < 0 || out.motor_torque_rear_mNm < 0) {
+            s->regen_off_time_s = t_end;
+        }
+        if (out.mode == BRAKE_MODE_EMERGENCY) {
+            s->emergency_s += dt;
+        }
+        s->diag_flags_seen |= out.diag_flags;
+        s->ticks = k + 1;
+        s->end_time_s = t_end;
+
+        if (cb != NULL) {
+            sil_tick_t t = {
+                .tick = k,
+                .now_s = now_s,
+                .in = &in,
+                .out = &out,
+                .plant = &pl,
+                .speed_mps = pl.v_mps,
+                .decel_mps2 = -pl.accel_mps2,
+                .brake_force_front_N = f_app_front,
+                .brake_force_rear_N = f_app_rear,
+                .cmd_force_front_N = cmd_front,
+                .cmd_force_rear_N = cmd_rear,
+                .braking = braking,
+            };
+            if (cb(&t, user) != 0) {
+                snprintf(err, err_len, "callback: stopped the run at %.3f s", now_s);
+                return SIL_ERR_CALLBACK;
+            }
+        }
+        if (!is_cycle && braking && pl.v_mps < DRIVER_STOP_MPS) {
+            s->stopped = true;
+            break;
+        }
+    }
+
+    if (is_cycle) {
+        s->kinetic_energy_J = ke_avail;
+        s->stop_distance_m = pl.x_m;
+        s->duration_s = s->end_time_s;
+    } else {
+        s->stop_distance_m = brake_phase_seen ? pl.x_m - x_brake_start : 0.0;
+        s->duration_s = brake_phase_seen ? s->end_time_s - s->brake_start_s : 0.0;
+    }
+    s->recovery_pct = s->kinetic_energy_J > 0.0 ? 100.0 * s->recovered_energy_J / s->kinetic_energy_J : 0.0;
+    s->energy = pl.e;
+    s->energy_residual_J = plant_energy_residual_J(&pl);
+    double ref = s->kinetic_energy_J > 0.0 ? s->kinetic_energy_J : pl.e.ke_trans_init_J + pl.e.ke_rot_init_J;
+    s->energy_balance_error_pct = ref > 0.0 ? 100.0 * fabs(s->energy_residual_J) / ref : 0.0;
+    s->soc_end = pl.soc;
+    return SIL_OK;
+}

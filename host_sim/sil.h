@@ -1,0 +1,113 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Software-in-the-loop core shared by the sil CLI, the closed-loop tests and
+ * the bench: one call runs a whole scenario (constant braking strength, with
+ * or without the launch phase, or a drive cycle), stepping driver, sensors,
+ * brake_ctrl_step() and the plant once per controller tick (calib->tick_us),
+ * calling an optional per-tick callback, and fills a summary with the
+ * energy figures and invariant counters.
+ */
+#ifndef SIL_H
+#define SIL_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "brake_ctrl.h"
+#include "cycle.h"
+#include "plant.h"
+
+#define SIL_OK 0
+#define SIL_ERR_PARAM (-2)
+#define SIL_ERR_CALIB (-3)
+#define SIL_ERR_CTRL (-4)
+#define SIL_ERR_CALLBACK (-5)
+
+#define SIL_SCENARIO_BRAKE_Z 0
+#define SIL_SCENARIO_CYCLE 1
+
+#define SIL_MAX_TIME_BRAKE_S 600.0   /* default cap of a constant-z run */
+#define SIL_CURVE_I_TOL_N 1.0        /* rear force above curve I tolerated (rounding) */
+#define SIL_NAME_LEN 256
+
+typedef struct {
+    const brake_calib_t *calib;      /* controller calibration (validated by brake_ctrl_init) */
+    const plant_params_t *plant;     /* the plant's truth */
+    const char *vehicle;             /* name for the summary */
+    const char *strategy;            /* "curve_i" */
+    int scenario;                    /* SIL_SCENARIO_* */
+    double z;                        /* constant-z: braking strength 0..1 */
+    double v0_kmh;                   /* constant-z: speed at brake start */
+    bool launch;                     /* constant-z: accelerate from rest to v0 first */
+    double ramp_s;                   /* constant-z: pedal apply time (DRIVER_RAMP_S; 0 = step) */
+    const cycle_t *cycle;            /* cycle scenario */
+    const char *cycle_name;
+    double mu;
+    double soc0;                     /* 0..1 */
+    double grade_pct;
+    double max_time_s;               /* <= 0: default (cycle length, or SIL_MAX_TIME_BRAKE_S) */
+} sil_config_t;
+
+/* What the per-tick callback sees: the controller's view and the truth. */
+typedef struct {
+    uint64_t tick;
+    double now_s;                    /* controller time of this tick */
+    const brake_inputs_t *in;
+    const brake_outputs_t *out;
+    const plant_t *plant;            /* state after the tick's plant_step */
+    double speed_mps;                /* true speed after the tick */
+    double decel_mps2;               /* true deceleration, + braking */
+    double brake_force_front_N;      /* applied at the wheels by brakes + drivetrain, + braking */
+    double brake_force_rear_N;
+    double cmd_force_front_N;        /* the actuator requests as tyre forces (plant gains) */
+    double cmd_force_rear_N;
+    bool braking;                    /* run is in its braking phase (constant-z) or demand > 0 */
+} sil_tick_t;
+
+/* Return 0 to continue, non-zero to stop the run with SIL_ERR_CALLBACK. */
+typedef int (*sil_tick_fn)(const sil_tick_t *t, void *user);
+
+typedef struct {
+    int scenario;
+    double z;
+    double v0_kmh;
+    double mu;
+    double soc0;
+    double grade_pct;
+    bool launch;
+    bool stopped;                    /* constant-z: reached DRIVER_STOP_MPS */
+    double brake_start_s;
+    double v_brake_start_mps;
+    double kinetic_energy_J;         /* constant-z: 0.5 m v^2 at brake start; cycle: sum of KE decreases */
+    double recovered_energy_J;       /* net battery terminal energy in while braking */
+    double recovered_charge_J;       /* gross: charging part only */
+    double recovery_pct;
+    double friction_energy_J;        /* while braking */
+    double stop_distance_m;          /* constant-z: brake start to stop; cycle: whole distance */
+    double duration_s;               /* constant-z: brake start to stop; cycle: whole run */
+    double curve_i_violation_s;
+    double curve_i_violation_actual_s;
+    double max_abs_slip_front;
+    double max_abs_slip_rear;
+    double energy_balance_error_pct;
+    double energy_residual_J;
+    double soc_end;
+    double regen_off_time_s;         /* last tick with regen torque commanded (-1: never) */
+    double emergency_s;              /* time in BRAKE_MODE_EMERGENCY */
+    double end_time_s;
+    uint32_t diag_flags_seen;        /* OR of every tick's diag_flags */
+    uint64_t ticks;
+    plant_energy_t energy;           /* whole run */
+} sil_summary_t;
+
+/* Run cfg to the end. Returns SIL_OK, or a negative SIL_ERR_* with a one-line
+ * `<field>: <problem>` message in err. The summary is valid only on SIL_OK. */
+int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *summary, char *err,
+            size_t err_len);
+
+/* Ideal (curve I) rear share of the total braking force at z, from the
+ * plant's geometry: (a - z h_g) / L. */
+double sil_curve_i_rear_share(const plant_params_t *p, double z);
+
+#endif /* SIL_H */

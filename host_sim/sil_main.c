@@ -1,0 +1,257 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * build/host/sil: command-line front end of the SIL (sil.h). Parses the
+ * options, loads the vehicle and the cycle, runs, writes the summary JSON and
+ * the trace CSV. Every error is one line `sil: <file>: <field>: <problem>`
+ * or `sil: --option: <problem>` on stderr, exit status 2, no output files.
+ */
+#define _POSIX_C_SOURCE 200809L
+#include <errno.h>
+#include <math.h>
+#include <stdbool.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cycle.h"
+#include "driver.h"
+#include "report.h"
+#include "sil.h"
+#include "vehicle_load.h"
+
+#define EXIT_USAGE 2
+#define ERR_LEN 1024
+#define PROGRESS_EVERY_S 10.0
+
+static const char usage[] =
+    "usage: sil [options] (--brake-z Z [--v0-kmh V] [--launch] | --cycle FILE)\n"
+    "Closed-loop run of the brake controller on the host plant.\n"
+    "  --brake-z Z         constant braking strength 0 < Z <= 1 until standstill\n"
+    "  --v0-kmh V          speed at brake start (default 80)\n"
+    "  --launch            accelerate from rest with full pedal to V first (paper's test)\n"
+    "  --ramp-s S          brake pedal apply time (default 0.3; 0 = step, as the paper)\n"
+    "  --cycle FILE        drive cycle CSV, header time_s,speed_mps\n"
+    "  --vehicle NAME|FILE vehicle name, .cal image or calibration source (default ma2020)\n"
+    "  --strategy NAME     braking strategy (default curve_i, the only one)\n"
+    "  --mu MU             tyre-road adhesion (default 0.85)\n"
+    "  --soc0 SOC          initial state of charge 0..1 (default 0.40)\n"
+    "  --grade-pct G       road grade in percent, + uphill (default 0)\n"
+    "  --max-time S        stop after S simulated seconds (default: cycle length, or 600)\n"
+    "  --summary-json FILE write the run summary (atomic)\n"
+    "  --trace-csv FILE    write a per-tick trace (atomic)\n"
+    "  --trace-every N     trace every N-th tick (default 1)\n"
+    "  --help              this text\n"
+    "Errors: one line on stderr, exit status 2, no output files.\n";
+
+static cycle_t cycle_store;       /* large: static, not on the stack */
+static vehicle_load_t vehicle_store;
+
+typedef struct {
+    report_trace_t trace;
+    bool tracing;
+    bool progress;
+    double next_progress_s;
+    int io_error;
+} run_ctx_t;
+
+static int fail(const char *msg)
+{
+    fprintf(stderr, "sil: %s\n", msg);
+    return EXIT_USAGE;
+}
+
+static bool parse_double(const char *s, double *out)
+{
+    char *end = NULL;
+    errno = 0;
+    double x = strtod(s, &end);
+    if (end == s || *end != '\0' || errno == ERANGE || !isfinite(x)) {
+        return false;
+    }
+    *out = x;
+    return true;
+}
+
+static int on_tick(const sil_tick_t *t, void *user)
+{
+    run_ctx_t *c = user;
+    if (c->tracing && report_trace_row(&c->trace, t) != REPORT_OK) {
+        c->io_error = 1;
+        return 1;
+    }
+    if (c->progress && t->now_s >= c->next_progress_s) {
+        fprintf(stderr, "\rsil: t = %.0f s, v = %.1f km/h ", t->now_s, t->speed_mps * 3.6);
+        c->next_progress_s += PROGRESS_EVERY_S;
+    }
+    return 0;
+}
+
+/* Fail early, before a long run, if a file cannot be created there. */
+static bool can_create(const char *path, char *err, size_t n)
+{
+    char tmp[REPORT_PATH_MAX + 8];
+    if (strlen(path) >= REPORT_PATH_MAX) {
+        snprintf(err, n, "%.64s...: path too long", path);
+        return false;
+    }
+    snprintf(tmp, sizeof tmp, "%s.tmp", path);
+    FILE *f = fopen(tmp, "w");
+    if (f == NULL) {
+        snprintf(err, n, "%.900s: cannot create (%s)", tmp, strerror(errno));
+        return false;
+    }
+    fclose(f);
+    (void)unlink(tmp);
+    return true;
+}
+
+int main(int argc, char **argv)
+{
+    char err[ERR_LEN];
+    const char *vehicle = "ma2020";
+    const char *strategy = "curve_i";
+    const char *cycle_path = NULL;
+    const char *summary_path = NULL;
+    const char *trace_path = NULL;
+    double z = NAN;
+    double v0_kmh = 80.0;
+    double mu = 0.85;
+    double soc0 = 0.40;
+    double grade = 0.0;
+    double max_time = 0.0;
+    double every = 1.0;
+    double ramp_s = DRIVER_RAMP_S;
+    bool launch = false;
+
+    for (int i = 1; i < argc; i++) {
+        const char *opt = argv[i];
+        if (strcmp(opt, "--help") == 0 || strcmp(opt, "-h") == 0) {
+            fputs(usage, stdout);
+            return 0;
+        }
+        if (strcmp(opt, "--launch") == 0) {
+            launch = true;
+            continue;
+        }
+        const char *str_opts[] = {"--vehicle", "--strategy", "--cycle", "--summary-json", "--trace-csv"};
+        const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path};
+        const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
+                                  "--trace-every", "--ramp-s"};
+        double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s};
+        bool known = false;
+        for (size_t k = 0; k < sizeof str_opts / sizeof str_opts[0] && !known; k++) {
+            if (strcmp(opt, str_opts[k]) == 0) {
+                if (i + 1 >= argc) {
+                    snprintf(err, sizeof err, "%s: needs a value", opt);
+                    return fail(err);
+                }
+                *str_dst[k] = argv[++i];
+                known = true;
+            }
+        }
+        for (size_t k = 0; k < sizeof num_opts / sizeof num_opts[0] && !known; k++) {
+            if (strcmp(opt, num_opts[k]) == 0) {
+                if (i + 1 >= argc) {
+                    snprintf(err, sizeof err, "%s: needs a value", opt);
+                    return fail(err);
+                }
+                if (!parse_double(argv[i + 1], num_dst[k])) {
+                    snprintf(err, sizeof err, "%s: not a finite number '%.40s'", opt, argv[i + 1]);
+                    return fail(err);
+                }
+                i++;
+                known = true;
+            }
+        }
+        if (!known) {
+            snprintf(err, sizeof err, "%.80s: unknown option (see --help)", opt);
+            return fail(err);
+        }
+    }
+    if (strcmp(strategy, "curve_i") != 0) {
+        snprintf(err, sizeof err, "--strategy: unknown strategy '%.40s' (known: curve_i)", strategy);
+        return fail(err);
+    }
+    if ((cycle_path != NULL) == !isnan(z)) {
+        return fail("--brake-z: give exactly one of --brake-z and --cycle");
+    }
+    if (!(every >= 1.0 && every <= 1e6 && every == floor(every))) {
+        return fail("--trace-every: must be a whole number >= 1");
+    }
+    if (max_time < 0.0) {
+        return fail("--max-time: must be >= 0");
+    }
+    if (summary_path != NULL && trace_path != NULL && strcmp(summary_path, trace_path) == 0) {
+        return fail("--trace-csv: same file as --summary-json");
+    }
+
+    if (vehicle_load(vehicle, &vehicle_store, err, sizeof err) != VEHICLE_LOAD_OK) {
+        return fail(err);
+    }
+    sil_config_t cfg = {
+        .calib = &vehicle_store.calib,
+        .plant = &vehicle_store.plant,
+        .vehicle = vehicle_store.calib.name[0] != '\0' ? vehicle_store.calib.name : vehicle,
+        .strategy = strategy,
+        .scenario = cycle_path != NULL ? SIL_SCENARIO_CYCLE : SIL_SCENARIO_BRAKE_Z,
+        .z = z,
+        .v0_kmh = v0_kmh,
+        .launch = launch,
+        .ramp_s = ramp_s,
+        .cycle = NULL,
+        .cycle_name = cycle_path,
+        .mu = mu,
+        .soc0 = soc0,
+        .grade_pct = grade,
+        .max_time_s = max_time,
+    };
+    if (cycle_path != NULL) {
+        if (cycle_load(cycle_path, &cycle_store, err, sizeof err) != CYCLE_OK) {
+            return fail(err);
+        }
+        cfg.cycle = &cycle_store;
+    }
+    if (summary_path != NULL && !can_create(summary_path, err, sizeof err)) {
+        return fail(err);
+    }
+
+    run_ctx_t ctx = {0};
+    ctx.progress = isatty(STDERR_FILENO) != 0;
+    ctx.next_progress_s = PROGRESS_EVERY_S;
+    if (trace_path != NULL) {
+        if (report_trace_open(&ctx.trace, trace_path, (unsigned)every, err, sizeof err) != REPORT_OK) {
+            return fail(err);
+        }
+        ctx.tracing = true;
+    }
+    sil_summary_t s;
+    int rc = sil_run(&cfg, on_tick, &ctx, &s, err, sizeof err);
+    if (ctx.progress && ctx.next_progress_s > PROGRESS_EVERY_S) {
+        fputc('\n', stderr);
+    }
+    if (rc != SIL_OK) {
+        if (ctx.tracing) {
+            report_trace_abort(&ctx.trace);
+        }
+        if (ctx.io_error) {
+            snprintf(err, sizeof err, "%s: cannot write the trace", trace_path);
+        }
+        return fail(err);
+    }
+    if (ctx.tracing && report_trace_commit(&ctx.trace, err, sizeof err) != REPORT_OK) {
+        return fail(err);
+    }
+    if (summary_path != NULL && report_write_summary_json(summary_path, &cfg, &s, err, sizeof err) != REPORT_OK) {
+        if (trace_path != NULL) {
+            (void)unlink(trace_path);
+        }
+        return fail(err);
+    }
+    printf("sil: %s %s: E_k %.2f kJ, recovered %.2f kJ (%.2f %%), friction %.2f kJ, curve-I violation %.3f s, "
+           "energy balance error %.4f %%\n",
+           cfg.vehicle, cycle_path != NULL ? cycle_path : "brake_z", s.kinetic_energy_J / 1e3,
+           s.recovered_energy_J / 1e3, s.recovery_pct, s.friction_energy_J / 1e3, s.curve_i_violation_s,
+           s.energy_balance_error_pct);
+    return 0;
+}

@@ -1,0 +1,46 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Vehicle selection for the host SIL, once at start-up: a NAME from the
+ * generated registry (tables/generated/vehicles.h), a calibration image
+ * (`.cal`, the text `tools/gen_tables.py --image` writes), or a calibration
+ * source file, which is compiled into a temporary image by running the
+ * generator (python: $BRAKE_PYTHON, else <root>/build/venv/bin/python3 if
+ * present, else python3; <root> = BRAKE_SOURCE_DIR). Whatever the route,
+ * brake_ctrl_init() and plant_init() must accept the result.
+ */
+#ifndef VEHICLE_LOAD_H
+#define VEHICLE_LOAD_H
+
+#include <stddef.h>
+
+#include "brake_calib.h"
+#include "plant_params.h"
+
+#define VEHICLE_LOAD_OK 0
+#define VEHICLE_LOAD_ERR_NOT_FOUND (-1)
+#define VEHICLE_LOAD_ERR_FORMAT (-2)
+#define VEHICLE_LOAD_ERR_GENERATOR (-3)
+#define VEHICLE_LOAD_ERR_REJECTED (-4)
+
+#define VEHICLE_LOAD_NAME_LEN 256
+#define VEHICLE_LOAD_LINE_MAX 8192   /* longest image line (16 doubles in repr) is ~400 chars */
+#define VEHICLE_LOAD_MAX_FIELDS 256  /* calib + plant fields together */
+#define VEHICLE_LOAD_GEN_ERR_MAX 2048 /* generator stderr kept */
+
+typedef struct {
+    brake_calib_t calib;
+    plant_params_t plant;
+    char name[VEHICLE_LOAD_NAME_LEN]; /* registry name or the path given */
+} vehicle_load_t;
+
+/* Resolve name_or_path into *v. Returns VEHICLE_LOAD_OK or a negative
+ * VEHICLE_LOAD_ERR_* with one line `<file>[:<line>]: <key>: <problem>` in err. */
+int vehicle_load(const char *name_or_path, vehicle_load_t *v, char *err, size_t err_len);
+
+/* Parse a calibration image at image_path; errors name shown_path (the
+ * source the image came from). Every field exactly once, counts and ranges
+ * checked against calib_field_table. */
+int vehicle_load_image(const char *image_path, const char *shown_path, vehicle_load_t *v, char *err,
+                       size_t err_len);
+
+#endif /* VEHICLE_LOAD_H */

@@ -1,0 +1,149 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Open-loop checks of the plant (host_sim/plant.c) on the ma2020 parameters:
+ * envelope interpolation, inverter generating-current limit, stability at
+ * standstill under a held brake, locked-wheel stop without reversing, and
+ * the energy balance with every power path active.
+ */
+/* The Makefile builds unity.o with double support but not this object: match it. */
+#include <math.h>
+#include <string.h>
+
+#include "plant.h"
+#include "unity.h"
+#include "vehicles.h"
+
+#define TICK_S 0.005
+
+void setUp(void)
+{
+}
+
+void tearDown(void)
+{
+}
+
+static const plant_params_t *params(void)
+{
+    for (unsigned i = 0; i < vehicle_table_count; i++) {
+        if (strcmp(vehicle_table[i].name, "ma2020") == 0) {
+            return vehicle_table[i].plant;
+        }
+    }
+    TEST_FAIL_MESSAGE("vehicle ma2020 not in vehicle_table");
+    return NULL;
+}
+
+static void test_plant_env_torque_Nm_between_and_beyond_breakpoints_interpolates_then_zero(void)
+{
+    const plant_params_t *p = params();
+    double mid = 0.5 * (p->env_torque_front_Nm[7] + p->env_torque_front_Nm[8]);
+    double rpm = 0.5 * (p->env_speed_rpm[7] + p->env_speed_rpm[8]);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, mid, plant_env_torque_Nm(p, PLANT_AXLE_FRONT, rpm));
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, mid, plant_env_torque_Nm(p, PLANT_AXLE_FRONT, -rpm));
+    TEST_ASSERT_EQUAL_DOUBLE(0.0, plant_env_torque_Nm(p, PLANT_AXLE_REAR, p->env_speed_rpm[PLANT_ENV_POINTS - 1] + 1.0));
+}
+
+static void test_plant_init_at_speed_regen_avail_within_envelope_and_current_limit(void)
+{
+    const plant_params_t *p = params();
+    static plant_t pl;
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, p, 80.0 / 3.6, 0.4, 0.85, 0.0));
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        double w = pl.motor_speed_radps[a];
+        double env = plant_env_torque_Nm(p, a, w * 60.0 / 6.283185307179586);
+        TEST_ASSERT_TRUE(pl.regen_avail_Nm[a] <= env + 1e-9);
+        TEST_ASSERT_TRUE(pl.regen_avail_Nm[a] > 0.0);
+        /* Generating at the reported torque must not need more than the DC limit. */
+        double t = pl.regen_avail_Nm[a];
+        double p_e = t * w - (p->motor_k_cu_W_per_Nm2 * t * t + p->motor_k_fe_W_per_radps15 * pow(w, 1.5) +
+                              p->motor_k_mech_W_per_radps * w);
+        TEST_ASSERT_TRUE(p_e <= p->inverter_regen_current_max_A * pl.battery_voltage_V * 1.02 +
+                                     p->inverter_k_sw_W_per_A * 150.0 + p->inverter_k_cond_W_per_A2 * 22500.0);
+    }
+}
+
+static void test_plant_step_held_brake_at_standstill_stays_still(void)
+{
+    static plant_t pl;
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, params(), 0.0, 0.4, 0.85, 5.0));
+    plant_cmd_t cmd = {.hyd_pressure_req_kPa = {2000.0, 2000.0}};
+    for (int k = 0; k < 2000; k++) {
+        TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_step(&pl, &cmd, TICK_S));
+    }
+    /* 5 % grade, brake holds: wheels stay at 0, no chatter. Below the slip
+     * floor the tyre is a viscous contact, so the body creeps at
+     * v = m g sin(theta) v_floor / (sum mu Fz B C): the model's known limit
+     * (a relaxation-length tyre would hold it exactly). */
+    const plant_params_t *p = params();
+    double th = atan(0.05);
+    double creep = p->mass_kg * p->gravity_mps2 * sin(th) * PLANT_V_FLOOR_MPS /
+                   (0.85 * p->mass_kg * p->gravity_mps2 * cos(th) * p->tyre_B * p->tyre_C);
+    TEST_ASSERT_TRUE(pl.v_mps <= 0.0);
+    TEST_ASSERT_DOUBLE_WITHIN(0.1 * creep, -creep, pl.v_mps);
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        TEST_ASSERT_DOUBLE_WITHIN(1e-6, 0.0, pl.w_radps[i]);
+    }
+}
+
+static void test_plant_step_hard_brake_locks_without_reversing_balance_closes(void)
+{
+    static plant_t pl;
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, params(), 20.0, 0.4, 0.85, 0.0));
+    plant_cmd_t cmd = {.hyd_pressure_req_kPa = {16000.0, 16000.0}};
+    double min_w = 0.0;
+    for (int k = 0; k < 2000 && pl.v_mps > 0.01; k++) {
+        (void)plant_step(&pl, &cmd, TICK_S);
+        for (int i = 0; i < PLANT_WHEELS; i++) {
+            min_w = pl.w_radps[i] < min_w ? pl.w_radps[i] : min_w;
+        }
+    }
+    TEST_ASSERT_TRUE(pl.v_mps < 0.05);
+    TEST_ASSERT_EQUAL_DOUBLE(0.0, min_w);
+    double ek = 0.5 * params()->mass_kg * 400.0;
+    TEST_ASSERT_TRUE(fabs(plant_energy_residual_J(&pl)) < 1e-6 * ek);
+    TEST_ASSERT_TRUE(pl.e.tyre_slip_J > 0.1 * ek); /* locked wheels slide: most energy goes to the tyres */
+}
+
+static void test_plant_step_drive_then_regen_energy_balance_closes(void)
+{
+    static plant_t pl;
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, params(), 0.0, 0.4, 0.85, 2.0));
+    plant_cmd_t drive = {.motor_torque_req_Nm = {80.0, 80.0}};
+    plant_cmd_t regen = {.motor_torque_req_Nm = {-30.0, -30.0}, .hyd_pressure_req_kPa = {300.0, 300.0}};
+    for (int k = 0; k < 2000; k++) {
+        (void)plant_step(&pl, &drive, TICK_S);
+    }
+    TEST_ASSERT_TRUE(pl.v_mps > 10.0);
+    TEST_ASSERT_TRUE(pl.e.chem_out_J > 0.0);
+    for (int k = 0; k < 1000; k++) {
+        (void)plant_step(&pl, &regen, TICK_S);
+    }
+    TEST_ASSERT_TRUE(pl.e.chem_in_J > 0.0);
+    double scale = pl.e.chem_out_J;
+    TEST_ASSERT_TRUE(fabs(plant_energy_residual_J(&pl)) < 1e-9 * scale);
+    TEST_ASSERT_TRUE(pl.e.gear_loss_J > 0.0 && pl.e.motor_loss_J > 0.0 && pl.e.inverter_loss_J > 0.0);
+    TEST_ASSERT_TRUE(pl.e.battery_loss_J > 0.0 && pl.e.grade_J > 0.0 && pl.e.aero_J > 0.0);
+}
+
+static void test_plant_init_bad_params_rejected(void)
+{
+    static plant_t pl;
+    plant_params_t p = *params();
+    p.mass_kg = -1.0;
+    TEST_ASSERT_EQUAL_INT(PLANT_ERR_PARAM, plant_init(&pl, &p, 0.0, 0.4, 0.85, 0.0));
+    TEST_ASSERT_EQUAL_INT(PLANT_ERR_PARAM, plant_init(&pl, params(), 0.0, 1.5, 0.85, 0.0));
+    TEST_ASSERT_EQUAL_INT(PLANT_ERR_NULL, plant_init(NULL, params(), 0.0, 0.4, 0.85, 0.0));
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_plant_env_torque_Nm_between_and_beyond_breakpoints_interpolates_then_zero);
+    RUN_TEST(test_plant_init_at_speed_regen_avail_within_envelope_and_current_limit);
+    RUN_TEST(test_plant_step_held_brake_at_standstill_stays_still);
+    RUN_TEST(test_plant_step_hard_brake_locks_without_reversing_balance_closes);
+    RUN_TEST(test_plant_step_drive_then_regen_energy_balance_closes);
+    RUN_TEST(test_plant_init_bad_params_rejected);
+    return UNITY_END();
+}
