@@ -38,6 +38,8 @@ inc_for = $(if $(call fw_like,$(1)),$(FW_INC),$(if $(filter tests/%,$(1)),$(TEST
 obj = $(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(2))
 
 .DEFAULT_GOAL := all
+# Keep every object: they are intermediate files of the pattern chains.
+.SECONDARY:
 .PHONY: all setup apt venv unity tables tables-check test test-build demo bench clean distclean help fp-check
 
 help:

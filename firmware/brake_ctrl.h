@@ -39,6 +39,7 @@
 #define BRAKE_DIAG_REGEN_BATTERY_LIMITED (1u << 3)
 #define BRAKE_DIAG_REGEN_SPEED_FADE (1u << 4)
 #define BRAKE_DIAG_DEMAND_SATURATED (1u << 5)
+#define BRAKE_DIAG_ABOVE_CURVE_I (1u << 6) /* commanded rear share above curve I: must never be set */
 
 /* What a VCU can measure or is told over CAN, once per tick. */
 typedef struct {

@@ -42,13 +42,16 @@ double plant_magic_formula(const plant_params_t *p, double k)
     return sin(p->tyre_C * atan(phi));
 }
 
-/* d(MF)/dk, for the semi-implicit wheel update. */
-static double magic_formula_slope(const plant_params_t *p, double k)
+/* Magic Formula and its slope d(MF)/dk together (one atan pair, one sincos),
+ * for the semi-implicit wheel update: this is the plant's hottest code. */
+static void magic_formula_with_slope(const plant_params_t *p, double k, double *mf, double *slope)
 {
     double bk = p->tyre_B * k;
     double phi = bk - p->tyre_E * (bk - atan(bk));
     double dphi = p->tyre_B * (1.0 - p->tyre_E + p->tyre_E / (1.0 + bk * bk));
-    return cos(p->tyre_C * atan(phi)) * p->tyre_C / (1.0 + phi * phi) * dphi;
+    double arg = p->tyre_C * atan(phi);
+    *mf = sin(arg);
+    *slope = cos(arg) * p->tyre_C / (1.0 + phi * phi) * dphi;
 }
 
 double plant_env_torque_Nm(const plant_params_t *p, int axle, double speed_rpm)
@@ -191,6 +194,7 @@ int plant_init(plant_t *pl, const plant_params_t *p, double v0_mps, double soc0,
     }
     *pl = (plant_t){0};
     pl->p = p;
+    pl->substep_s = PLANT_SUBSTEP_S;
     for (int i = 0; i < PLANT_WHEELS; i++) {
         pl->mu[i] = mu;
         pl->w_radps[i] = v0_mps / p->wheel_radius_m;
@@ -242,18 +246,28 @@ static void wheel_update(double w, double t_drive, double t_brake_cap, double fx
     *fx_eff = fx0 + k_w * (wn - w);
 }
 
-static void substep(plant_t *pl, const plant_cmd_t *cmd, double dt)
+/* Factors that depend only on the substep length, computed once per tick. */
+typedef struct {
+    double dt;
+    double alpha_h;  /* hydraulic first-order lag factor */
+    double alpha_m;  /* motor torque lag factor */
+    double cos_t;    /* road grade */
+    double sin_t;
+} substep_k_t;
+
+static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
 {
+    const double dt = sk->dt;
     const plant_params_t *p = pl->p;
     plant_energy_t *e = &pl->e;
     const double r = p->wheel_radius_m;
     const double m = p->mass_kg;
     const double g = p->gravity_mps2;
-    const double cos_t = cos(pl->grade_rad);
-    const double sin_t = sin(pl->grade_rad);
+    const double cos_t = sk->cos_t;
+    const double sin_t = sk->sin_t;
 
     /* Hydraulics: first-order lag with a rate limit. */
-    double alpha_h = p->hyd_tau_s > 0.0 ? 1.0 - exp(-dt / p->hyd_tau_s) : 1.0;
+    const double alpha_h = sk->alpha_h;
     for (int a = 0; a < PLANT_AXLES; a++) {
         double req = p->hyd_mode == PLANT_HYD_FIXED ? cmd->hyd_pressure_req_kPa[0] : cmd->hyd_pressure_req_kPa[a];
         req = clamp(req, 0.0, p->hyd_pressure_max_kPa);
@@ -263,7 +277,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, double dt)
     }
 
     /* Motors: lag toward the request, clamped to the envelope and the inverter's regen limit. */
-    double alpha_m = p->motor_tau_s > 0.0 ? 1.0 - exp(-dt / p->motor_tau_s) : 1.0;
+    const double alpha_m = sk->alpha_m;
     double t_axle_wheel[PLANT_AXLES];
     double factor[PLANT_AXLES];
     for (int a = 0; a < PLANT_AXLES; a++) {
@@ -297,8 +311,10 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, double dt)
         double fz = 0.5 * fz_axle[a];
         double d = pl->mu[i] * fz;
         double k = (w * r - v) / vd;
-        double fx0 = d * plant_magic_formula(p, k);
-        double k_w = d * magic_formula_slope(p, k) * r / vd;
+        double mf, mf_slope;
+        magic_formula_with_slope(p, k, &mf, &mf_slope);
+        double fx0 = d * mf;
+        double k_w = d * mf_slope * r / vd;
         if (k_w < 0.0) {
             k_w = 0.0; /* past the peak the slope is destabilising: keep that part explicit */
         }
@@ -396,18 +412,36 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, double dt)
     }
 }
 
+int plant_set_substep(plant_t *pl, double substep_s)
+{
+    if (pl == NULL) {
+        return PLANT_ERR_NULL;
+    }
+    if (!(substep_s > 0.0 && substep_s <= 0.005)) {
+        return PLANT_ERR_PARAM;
+    }
+    pl->substep_s = substep_s;
+    return PLANT_OK;
+}
+
 int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s)
 {
     if (pl == NULL || cmd == NULL || pl->p == NULL) {
         return PLANT_ERR_NULL;
     }
-    int n = (int)ceil(dt_s / PLANT_SUBSTEP_S - 1e-9);
+    int n = (int)ceil(dt_s / pl->substep_s - 1e-9);
     if (n < 1) {
         n = 1;
     }
-    double dt = dt_s / (double)n;
+    const plant_params_t *p = pl->p;
+    substep_k_t sk;
+    sk.dt = dt_s / (double)n;
+    sk.alpha_h = p->hyd_tau_s > 0.0 ? 1.0 - exp(-sk.dt / p->hyd_tau_s) : 1.0;
+    sk.alpha_m = p->motor_tau_s > 0.0 ? 1.0 - exp(-sk.dt / p->motor_tau_s) : 1.0;
+    sk.cos_t = cos(pl->grade_rad);
+    sk.sin_t = sin(pl->grade_rad);
     for (int i = 0; i < n; i++) {
-        substep(pl, cmd, dt);
+        substep(pl, cmd, &sk);
     }
     pl->e.ke_trans_J = 0.5 * pl->p->mass_kg * pl->v_mps * pl->v_mps;
     pl->e.ke_rot_J = kinetic_rot_J(pl);

@@ -7,7 +7,8 @@
  * controller tick with the actuator requests; the plant integrates
  * PLANT_SUBSTEP_S substeps inside it and keeps a full energy account.
  *
- * Numerics: substep 0.25 ms. The wheel spin equation is stiff at low speed
+ * Numerics: substep 1 ms by default (5 per 5 ms controller tick); results
+ * agree with 0.125 ms to well under 0.1 % (tests/sim/test_plant.c checks it). The wheel spin equation is stiff at low speed
  * (tyre slip stiffness B C D r^2 / (v J) grows as 1/v), so each wheel is
  * advanced semi-implicitly: the tyre force is linearised in the wheel speed
  * (positive slope only; a falling slope past the peak stays explicit) and
@@ -45,7 +46,7 @@
 #define PLANT_AXLE_REAR 1
 #define PLANT_WHEELS 4            /* FL, FR, RL, RR as in brake_ctrl.h */
 
-#define PLANT_SUBSTEP_S 0.00025   /* integration substep */
+#define PLANT_SUBSTEP_S 0.001     /* default integration substep (plant_set_substep) */
 #define PLANT_V_FLOOR_MPS 0.5     /* slip denominator floor */
 #define PLANT_V_ROLL_MPS 0.05     /* rolling resistance fades in linearly below this speed */
 
@@ -105,11 +106,16 @@ typedef struct {
     double inverter_current_A[PLANT_AXLES]; /* DC, + drawn from the battery */
 
     plant_energy_t e;
+    double substep_s;                    /* integration substep, PLANT_SUBSTEP_S unless set */
 } plant_t;
 
 /* Check params and set the vehicle rolling at v0_mps (wheels and rotors
  * matching, no torque), battery at soc0 (0..1), uniform mu, grade in %.
  * Returns PLANT_OK, PLANT_ERR_NULL or PLANT_ERR_PARAM. */
+/* Change the integration substep (0 < substep_s <= 0.005 s), for convergence
+ * checks. Returns PLANT_OK, PLANT_ERR_NULL or PLANT_ERR_PARAM. */
+int plant_set_substep(plant_t *pl, double substep_s);
+
 int plant_init(plant_t *pl, const plant_params_t *p, double v0_mps, double soc0, double mu,
                double grade_pct);
 

@@ -130,6 +130,10 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         snprintf(err, err_len, "plant: parameters rejected by plant_init");
         return SIL_ERR_CALIB;
     }
+    if (cfg->plant_substep_s > 0.0 && plant_set_substep(&pl, cfg->plant_substep_s) != PLANT_OK) {
+        snprintf(err, err_len, "plant: substep %g s rejected", cfg->plant_substep_s);
+        return SIL_ERR_PARAM;
+    }
     driver_t drv;
     if (is_cycle) {
         (void)driver_init_cycle(&drv, calib, p);

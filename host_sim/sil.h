@@ -47,6 +47,7 @@ typedef struct {
     double soc0;                     /* 0..1 */
     double grade_pct;
     double max_time_s;               /* <= 0: default (cycle length, or SIL_MAX_TIME_BRAKE_S) */
+    double plant_substep_s;          /* <= 0: PLANT_SUBSTEP_S; set for convergence checks */
 } sil_config_t;
 
 /* What the per-tick callback sees: the controller's view and the truth. */

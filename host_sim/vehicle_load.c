@@ -23,7 +23,6 @@
 #endif
 
 _Static_assert(VEHICLE_LOAD_LINE_MAX > 512, "image lines hold 16 doubles");
-/* <limits.h> is shadowed by firmware/limits.h on the include path: use stdint bounds. */
 _Static_assert(sizeof(int) == sizeof(int32_t), "plant int fields are parsed as int32");
 
 static bool ends_with(const char *s, const char *suffix)

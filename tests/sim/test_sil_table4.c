@@ -7,7 +7,6 @@
  * pedal passes through normal braking on its way up and regen is allowed
  * there for a quarter of a second.
  */
-/* The Makefile builds unity.o with double support but not this object: match it. */
 #include <math.h>
 #include <string.h>
 
@@ -49,7 +48,7 @@ static int count_regen(const sil_tick_t *t, void *user)
     return 0;
 }
 
-static sil_summary_t run_table4(double z, tally_t *tally)
+static sil_summary_t run_table4_substep(double z, double substep_s, tally_t *tally)
 {
     const vehicle_entry_t *veh = NULL;
     for (unsigned i = 0; i < vehicle_table_count; i++) {
@@ -70,6 +69,7 @@ static sil_summary_t run_table4(double z, tally_t *tally)
         .ramp_s = 0.0,
         .mu = 0.85,
         .soc0 = 0.40,
+        .plant_substep_s = substep_s,
     };
     sil_summary_t s;
     char err[256];
@@ -80,6 +80,11 @@ static sil_summary_t run_table4(double z, tally_t *tally)
     TEST_ASSERT_TRUE_MESSAGE(s.energy_balance_error_pct < BALANCE_MAX_PCT, "energy balance error >= 0.5 %");
     TEST_ASSERT_EQUAL_DOUBLE(0.0, s.curve_i_violation_s);
     return s;
+}
+
+static sil_summary_t run_table4(double z, tally_t *tally)
+{
+    return run_table4_substep(z, 0.0, tally);
 }
 
 static void test_sil_run_table4_z010_recovery_near_paper(void)
@@ -112,6 +117,20 @@ static void test_sil_run_table4_z075_emergency_no_regen(void)
     /* Net terminal energy is the motors' zero-torque losses the battery supplies: <= 0. */
     TEST_ASSERT_TRUE(s.recovered_energy_J <= 0.0);
     TEST_ASSERT_TRUE(s.emergency_s > 0.0);
+    TEST_ASSERT_DOUBLE_WITHIN(RECOVERY_TOL_PP, 0.0, s.recovery_pct);
+}
+
+/* Numerical convergence of the plant's integration: the default substep
+ * (PLANT_SUBSTEP_S) against one eight times finer. 0.1 pp of recovery and
+ * 0.2 % of stopping distance are far below every physical effect the tests
+ * judge (the paper comparison is +-3 pp). */
+static void test_sil_run_substep_refined_eightfold_results_converge(void)
+{
+    tally_t t;
+    sil_summary_t coarse = run_table4_substep(0.35, PLANT_SUBSTEP_S, &t);
+    sil_summary_t fine = run_table4_substep(0.35, PLANT_SUBSTEP_S / 8.0, &t);
+    TEST_ASSERT_DOUBLE_WITHIN(0.1, fine.recovery_pct, coarse.recovery_pct);
+    TEST_ASSERT_DOUBLE_WITHIN(0.002 * fine.stop_distance_m, fine.stop_distance_m, coarse.stop_distance_m);
 }
 
 int main(void)
@@ -120,5 +139,6 @@ int main(void)
     RUN_TEST(test_sil_run_table4_z010_recovery_near_paper);
     RUN_TEST(test_sil_run_table4_z035_recovers_part);
     RUN_TEST(test_sil_run_table4_z075_emergency_no_regen);
+    RUN_TEST(test_sil_run_substep_refined_eightfold_results_converge);
     return UNITY_END();
 }

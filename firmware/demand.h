@@ -1,0 +1,37 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Driver braking demand: turns the master-cylinder pressure or the brake
+ * pedal travel (calib->demand_source) into a braking strength z and the total
+ * braking force z G the controller has to produce. Called once per tick by
+ * brake_ctrl_step(), before the mode decision.
+ */
+#ifndef DEMAND_H
+#define DEMAND_H
+
+#include <stdint.h>
+
+#include "brake_calib.h"
+
+/* Error codes */
+#define DEMAND_OK 0
+#define DEMAND_ERR_NULL (-1)
+#define DEMAND_ERR_SOURCE (-2) /* calib->demand_source is not a CALIB_DEMAND_SRC_* */
+
+/* Flags (demand_t.flags) */
+#define DEMAND_SATURATED (1u << 0) /* input above the table's last breakpoint */
+
+typedef struct {
+    int32_t z_q15;          /* braking strength, 0 .. FXP_Q15_ONE */
+    int32_t force_N;        /* total braking force demanded, z * weight_N, >= 0 */
+    uint32_t flags;         /* DEMAND_* */
+} demand_t;
+
+/* Look up z from the selected sensor's table (clamped at both ends, then to
+ * [0, 1.0] Q15) and form force_N = round(z * weight_N), saturating. Inputs in
+ * kPa or permille; below the first breakpoint is the released pedal and is
+ * not flagged. Returns DEMAND_OK, DEMAND_ERR_NULL or DEMAND_ERR_SOURCE (then
+ * *out is zero demand). */
+int demand_compute(const brake_calib_t *calib, int32_t master_cyl_pressure_kPa,
+                   int32_t brake_pedal_permille, demand_t *out);
+
+#endif /* DEMAND_H */

@@ -1,0 +1,92 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Fixed-point helpers: Q15 arithmetic, saturation, rounded division, table
+ * interpolation and rate limiting. Called from every controller module on
+ * every tick; pure functions without state. Rounding is round half away from
+ * zero everywhere unless a prototype says otherwise, so that positive and
+ * negative quantities are treated symmetrically. No routine has undefined
+ * behaviour for any argument value: products are formed in 64 bits and
+ * results saturate to the return type.
+ */
+#ifndef FXP_H
+#define FXP_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+/* Q15: value = raw / 32768. 1.0 is representable in int32_t and uint16_t. */
+#define FXP_Q15_SHIFT 15
+#define FXP_Q15_ONE 32768
+#define FXP_Q15_HALF 16384
+
+/* What the divisions return for a zero divisor (saturated toward the sign
+ * of the numerator; 0 / 0 is 0). */
+#define FXP_DIV0_POS INT32_MAX
+#define FXP_DIV0_NEG INT32_MIN
+
+/* Saturate a 64-bit value to int32_t range. */
+int32_t fxp_sat_i32(int64_t x);
+
+/* Saturate an int32_t to int16_t range. */
+int16_t fxp_sat_i16(int32_t x);
+
+/* Saturate an int32_t to uint16_t range (negative gives 0). */
+uint16_t fxp_sat_u16(int32_t x);
+
+/* Clamp x to [lo, hi]; if lo > hi the result is lo. */
+int32_t fxp_clamp_i32(int32_t x, int32_t lo, int32_t hi);
+
+/* Smaller / larger of a and b (exact, cannot overflow). */
+int32_t fxp_min_i32(int32_t a, int32_t b);
+int32_t fxp_max_i32(int32_t a, int32_t b);
+
+/* |x|, saturating: |INT32_MIN| gives INT32_MAX. */
+int32_t fxp_abs_sat_i32(int32_t x);
+
+/* a * b_q15 / 32768: the result has a's unit; 64-bit product, rounded half
+ * away from zero, saturated to int32_t. */
+int32_t fxp_q15_mul_sat(int32_t a, int32_t b_q15);
+
+/* num / den rounded half away from zero, int32 only; den == 0 gives
+ * FXP_DIV0_POS / FXP_DIV0_NEG / 0 by the sign of num; INT32_MIN / -1
+ * saturates to INT32_MAX. */
+int32_t fxp_div_round_sat(int32_t num, int32_t den);
+
+/* As fxp_div_round_sat for 64-bit operands, result saturated to int32_t.
+ * Uses a 64-bit division: keep it out of loops. */
+int32_t fxp_div64_round_sat(int64_t num, int64_t den);
+
+/* a * b / c with a 64-bit product, rounded half away from zero and saturated
+ * to int32_t; c == 0 behaves as in fxp_div_round_sat. */
+int32_t fxp_muldiv_round_sat(int32_t a, int32_t b, int32_t c);
+
+/* Linear interpolation of y over [x0, x1] at x, clamped to the segment ends;
+ * the step from y0 is rounded half up in magnitude (half away from y0, the
+ * same on rising and falling segments); never overflows (the result lies
+ * between y0 and y1). x1 <= x0 returns y0. */
+int32_t fxp_lerp_i32(int32_t x0, int32_t x1, int32_t y0, int32_t y1, int32_t x);
+
+/* Table lookup with linear interpolation over a strictly increasing axis xs
+ * of n points, clamped to ys[0] / ys[n-1] beyond the ends, rounded as
+ * fxp_lerp_i32. n == 0 returns 0. Variants differ only in element types. */
+int32_t fxp_interp1d_i32(const int32_t *xs, const int32_t *ys, size_t n, int32_t x);
+int32_t fxp_interp1d_i32_u16(const int32_t *xs, const uint16_t *ys, size_t n, int32_t x);
+int32_t fxp_interp1d_u16(const uint16_t *xs, const uint16_t *ys, size_t n, int32_t x);
+
+/* Bilinear interpolation on a grid: zs[i * ny + j] is the value at (xs[i],
+ * ys[j]); both axes strictly increasing; clamped at the edges; first along y
+ * on the two bracketing rows, then along x, each step rounded as
+ * fxp_lerp_i32 (total error below 1 unit). nx or ny == 0 returns 0. */
+int32_t fxp_interp2d_i32(const int32_t *xs, size_t nx, const int32_t *ys, size_t ny,
+                         const int32_t *zs, int32_t x, int32_t y);
+
+/* Move cur toward target by at most max_step (max_step < 0 acts as 0);
+ * the difference is formed in 64 bits, so no overflow for any input. */
+int32_t fxp_slew_i32(int32_t cur, int32_t target, int32_t max_step);
+
+/* True if xs[0..n-1] is strictly increasing (n <= 1 is true). */
+bool fxp_is_increasing_i32(const int32_t *xs, size_t n);
+bool fxp_is_increasing_u16(const uint16_t *xs, size_t n);
+
+#endif /* FXP_H */

@@ -1,0 +1,584 @@
+/* SPDX-License-Identifier: MIT */
+#include "brake_ctrl.h"
+#include "../fakes/calib_fixture.h"
+#include "distrib.h"
+#include "fxp.h"
+#include "limit.h"
+#include "unity.h"
+
+#define TICK_us 5000u
+#define G_N CALIB_FIXTURE_WEIGHT_N
+#define GAIN_SUM_mN_per_kPa (1270 + 423)
+
+static brake_calib_t cal;
+static brake_ctrl_t st;
+static brake_inputs_t in;
+static brake_outputs_t out;
+
+void setUp(void)
+{
+    cal = calib_fixture_ma2020();
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
+}
+void tearDown(void) {}
+
+/* Motor speed for a vehicle speed: n = v / r * i * 60 / (2 pi), 2 pi ~ 710 / 113. */
+static int32_t rpm_for_mmps(int32_t v_mmps)
+{
+    return (int32_t)(((int64_t)v_mmps * 60 * CALIB_FIXTURE_RATIO_milli * 113) /
+                     ((int64_t)710 * CALIB_FIXTURE_RADIUS_um));
+}
+
+/* Master-cylinder pressure for a braking strength (inverse of the fixture
+ * map z = (p - 100 kPa) / 10000 kPa). */
+static int32_t mcp_for_z_q15(int32_t z_q15)
+{
+    return 100 + fxp_muldiv_round_sat(z_q15, 10000, FXP_Q15_ONE);
+}
+
+/* Healthy car at a speed, ample battery, no pedal. */
+static void set_inputs(int32_t v_mmps, int32_t z_q15)
+{
+    const uint32_t now = in.now_us;
+    in = (brake_inputs_t){0};
+    in.now_us = now;
+    in.master_cyl_pressure_kPa = (z_q15 > 0) ? mcp_for_z_q15(z_q15) : 0;
+    const int32_t w_mradps = fxp_muldiv_round_sat(v_mmps, 1000000, CALIB_FIXTURE_RADIUS_um);
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        in.wheel_speed_mradps[i] = w_mradps;
+    }
+    in.motor_speed_front_rpm = rpm_for_mmps(v_mmps);
+    in.motor_speed_rear_rpm = rpm_for_mmps(v_mmps);
+    in.motor_regen_avail_front_mNm = 200000;
+    in.motor_regen_avail_rear_mNm = 200000;
+    in.bms_charge_power_limit_W = 100000;
+    in.bms_charge_current_limit_mA = 500000;
+    in.bms_pack_voltage_mV = 144000;
+    in.bms_soc_permille = 400;
+}
+
+static int32_t total_N(const brake_outputs_t *o)
+{
+    return o->force_regen_front_N + o->force_regen_rear_N + o->force_hyd_front_N +
+           o->force_hyd_rear_N;
+}
+
+static void assert_not_above_curve_i(const brake_outputs_t *o)
+{
+    const int32_t front = o->force_regen_front_N + o->force_hyd_front_N;
+    const int32_t rear = o->force_regen_rear_N + o->force_hyd_rear_N;
+    TEST_ASSERT_EQUAL_UINT32(0u, o->diag_flags & BRAKE_DIAG_ABOVE_CURVE_I);
+    TEST_ASSERT_FALSE(distrib_rear_above_curve_i(o->z_q15, front, rear, &cal));
+    const int32_t z_cmd = fxp_clamp_i32(fxp_muldiv_round_sat(front + rear, FXP_Q15_ONE, G_N), 0,
+                                        FXP_Q15_ONE);
+    TEST_ASSERT_FALSE(distrib_rear_above_curve_i(z_cmd, front, rear, &cal));
+}
+
+static void step(void)
+{
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_step(&st, &in, &out));
+    in.now_us += TICK_us;
+}
+
+static void run_ticks(int n)
+{
+    for (int i = 0; i < n; i++) {
+        step();
+        assert_not_above_curve_i(&out);
+    }
+}
+
+static void test_brake_ctrl_init_good_calib_returns_ok(void)
+{
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
+    TEST_ASSERT_EQUAL_PTR(&cal, st.calib);
+    TEST_ASSERT_EQUAL_UINT8(BRAKE_MODE_DRIVE, st.mode);
+    TEST_ASSERT_FALSE(st.started);
+}
+
+static void test_brake_ctrl_init_null_returns_err_null(void)
+{
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, brake_ctrl_init(NULL, &cal));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, brake_ctrl_init(&st, NULL));
+    TEST_ASSERT_NULL(st.calib);
+}
+
+static void test_brake_ctrl_init_bad_calib_returns_err_calib(void)
+{
+    brake_calib_t bad[32];
+    size_t n = 0u;
+    for (size_t i = 0u; i < 32u; i++) {
+        bad[i] = calib_fixture_ma2020();
+    }
+    bad[n++].tick_us = 0u;
+    bad[n++].weight_N = 0;
+    bad[n++].wheel_radius_um = -1;
+    bad[n++].gear_ratio_front_milli = 0;
+    bad[n++].gear_ratio_rear_milli = -5460;
+    bad[n++].gear_eff_q15 = 0u;
+    bad[n++].gear_eff_q15 = 40000u;
+    bad[n++].curve_i_z_q15[5] = 3277u; /* below its predecessor: not increasing */
+    bad[n++].curve_i_front_share_q15[3] = 40000u;        /* share above 1 */
+    bad[n++].demand_mcp_kPa[2] = 50;                     /* falls */
+    bad[n++].demand_source = 9u;
+    bad[n++].z_emergency_off_q15 = 23000u; /* off above on */
+    bad[n++].z_emergency_on_q15 = 0u;
+    bad[n++].env_speed_rpm[7] = 2000;
+    bad[n++].env_torque_rear_mNm[3] = -1;
+    bad[n++].regen_cutoff_rpm = 800; /* cutoff == fade start */
+    bad[n++].regen_torque_rate_mNm_per_s = 0;
+    bad[n++].regen_chain_eff_q15 = 0u;
+    bad[n++].hyd_mode = 7u;
+    bad[n++].beta_b_q15 = 0u;
+    bad[n++].beta_b_q15 = 32768u;
+    bad[n++].beta_b_q15 = 19661u; /* 0.6 < curve I share 0.6575 at z 0.7 */
+    bad[n++].hyd_gain_front_mN_per_kPa = 0;
+    bad[n++].hyd_pressure_max_kPa = 0;
+    bad[n++].hyd_pressure_rate_kPa_per_s = -1;
+    bad[n++].strategy = 3u;
+    bad[n++].lamp_off_decel_mmps2 = 1200; /* off above on */
+    bad[n++].wheel_radius_um = LIMIT_RADIUS_MAX_um + 1;
+    bad[n++].weight_N = LIMIT_FORCE_MAX_N + 1;
+    bad[n++].hyd_gain_rear_mN_per_kPa = 600; /* gains give 0.68, beta_b says 0.75 */
+    bad[n++].hyd_pressure_max_kPa = INT32_MAX; /* force at max pressure beyond range */
+    for (size_t i = 0u; i < n; i++) {
+        TEST_ASSERT_EQUAL_INT_MESSAGE(BRAKE_ERR_CALIB, brake_ctrl_init(&st, &bad[i]),
+                                      "bad calibration accepted");
+        TEST_ASSERT_NULL(st.calib);
+    }
+}
+
+static void test_brake_ctrl_init_pedal_source_ignores_mcp_table(void)
+{
+    cal.demand_source = CALIB_DEMAND_SRC_PEDAL;
+    cal.demand_mcp_kPa[2] = 0; /* unused table may be anything */
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
+}
+
+static void test_brake_ctrl_step_after_failed_init_gives_safe_outputs(void)
+{
+    cal.tick_us = 0u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, brake_ctrl_init(&st, &cal));
+    set_inputs(16667, 16384);
+    in.accel_pedal_permille = 500;
+    out.motor_torque_front_mNm = 123;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, brake_ctrl_step(&st, &in, &out));
+    TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_rear_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, out.hyd_pressure_front_kPa);
+    TEST_ASSERT_EQUAL_INT32(0, out.hyd_pressure_rear_kPa);
+    TEST_ASSERT_EQUAL_UINT8(BRAKE_MODE_DRIVE, out.mode);
+    TEST_ASSERT_EQUAL_UINT32(BRAKE_DIAG_CALIB_INVALID, out.diag_flags);
+}
+
+static void test_brake_ctrl_step_null_args_give_safe_outputs(void)
+{
+    set_inputs(16667, 16384);
+    out.hyd_pressure_front_kPa = 77;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, brake_ctrl_step(NULL, &in, &out));
+    TEST_ASSERT_EQUAL_INT32(0, out.hyd_pressure_front_kPa);
+    TEST_ASSERT_EQUAL_UINT32(BRAKE_DIAG_CALIB_INVALID, out.diag_flags);
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, brake_ctrl_step(&st, NULL, &out));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, brake_ctrl_step(&st, &in, NULL));
+}
+
+static void test_brake_ctrl_step_low_z_at_speed_settles_to_pure_regen(void)
+{
+    /* 60 km/h (~3100 rpm, ~1200 N per motor), z = 0.1: F = 1363 N, curve I
+     * 713 / 650 N, all regen once the 300 Nm/s ramps are through. */
+    set_inputs(16667, 3277);
+    run_ticks(200);
+    TEST_ASSERT_EQUAL_UINT8(BRAKE_MODE_NORMAL, out.mode);
+    TEST_ASSERT_EQUAL_INT32(3277, out.z_q15);
+    TEST_ASSERT_EQUAL_INT32(1363, out.force_demand_N);
+    TEST_ASSERT_EQUAL_INT32(713, out.force_regen_front_N);
+    TEST_ASSERT_EQUAL_INT32(650, out.force_regen_rear_N);
+    TEST_ASSERT_EQUAL_INT32(0, out.force_hyd_front_N + out.force_hyd_rear_N);
+    TEST_ASSERT_EQUAL_INT32(0, out.hyd_pressure_front_kPa);
+    TEST_ASSERT_EQUAL_INT32(0, out.hyd_pressure_rear_kPa);
+    TEST_ASSERT_EQUAL_INT32(-limit_torque_from_force_mNm(&cal, 713, CALIB_FIXTURE_RATIO_milli),
+                            out.motor_torque_front_mNm);
+    TEST_ASSERT_TRUE(out.motor_torque_rear_mNm < 0);
+    TEST_ASSERT_EQUAL_INT32(17121, out.curve_i_front_share_q15);
+    TEST_ASSERT_TRUE(out.brake_lamp_on);
+}
+
+static void test_brake_ctrl_step_first_tick_regen_slewed_hydraulic_makes_up(void)
+{
+    set_inputs(16667, 3277);
+    step();
+    /* ramp 300 Nm/s * 5 ms = 1.5 Nm per motor on the first tick (dt = tick_us) */
+    TEST_ASSERT_EQUAL_INT32(-1500, out.motor_torque_front_mNm);
+    /* the hydraulic apply ramp (40 MPa/s) gives 200 kPa on the first tick */
+    TEST_ASSERT_EQUAL_INT32(200, out.hyd_pressure_front_kPa);
+    TEST_ASSERT_TRUE(out.force_hyd_front_N > 0);
+    assert_not_above_curve_i(&out);
+    /* three ticks later hydraulic and regen together meet the demand */
+    run_ticks(3);
+    TEST_ASSERT_INT32_WITHIN(1, 1363, total_N(&out));
+}
+
+static void test_brake_ctrl_step_emergency_zero_regen_beta_split_at_once(void)
+{
+    set_inputs(16667, 3277);
+    run_ticks(200);
+    TEST_ASSERT_TRUE(out.force_regen_front_N > 0);
+    /* z = 0.8: F = 13633 * 26214 / 32768 = 10906.3 -> 10906 N; pressure
+     * 10906000 / 1693 = 6441.8 -> 6442 kPa at once, no apply ramp */
+    set_inputs(16667, 26214);
+    step();
+    TEST_ASSERT_EQUAL_UINT8(BRAKE_MODE_EMERGENCY, out.mode);
+    TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_rear_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N + out.force_regen_rear_N);
+    TEST_ASSERT_EQUAL_INT32(6442, out.hyd_pressure_front_kPa);
+    TEST_ASSERT_EQUAL_INT32(6442, out.hyd_pressure_rear_kPa);
+    /* forces from the pressure and the caliper gains (split 0.7501, beta_b
+     * 0.75): front floor(6442 * 1.270) = 8181 N, rear ceil(6442 * 0.423) =
+     * ceil(2724.97) = 2725 N */
+    TEST_ASSERT_EQUAL_INT32(10906, out.force_demand_N);
+    TEST_ASSERT_EQUAL_INT32(8181, out.force_hyd_front_N);
+    TEST_ASSERT_EQUAL_INT32(2725, out.force_hyd_rear_N);
+    assert_not_above_curve_i(&out);
+}
+
+static void test_brake_ctrl_step_emergency_hysteresis_keeps_regen_off(void)
+{
+    set_inputs(16667, 26214);
+    run_ticks(10);
+    /* 0.67 is inside the 0.65 .. 0.70 band: still emergency, no regen */
+    set_inputs(16667, 21955);
+    run_ticks(50);
+    TEST_ASSERT_EQUAL_UINT8(BRAKE_MODE_EMERGENCY, out.mode);
+    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N + out.force_regen_rear_N);
+    set_inputs(16667, 19661);
+    run_ticks(1);
+    TEST_ASSERT_EQUAL_UINT8(BRAKE_MODE_NORMAL, out.mode);
+}
+
+static void test_brake_ctrl_step_independent_hydraulics_pressures_per_axle(void)
+{
+    cal.hyd_mode = CALIB_HYD_INDEPENDENT;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
+    set_inputs(16667, 26214);
+    step();
+    /* 8180 N / 1.270 N/kPa = 6441 kPa; 2726 N / 0.423 = 6444.4 -> 6444 kPa */
+    TEST_ASSERT_EQUAL_INT32(6441, out.hyd_pressure_front_kPa);
+    TEST_ASSERT_EQUAL_INT32(6444, out.hyd_pressure_rear_kPa);
+    TEST_ASSERT_INT32_WITHIN(1, 10906, total_N(&out));
+    set_inputs(16667, 3277);
+    run_ticks(400);
+    TEST_ASSERT_INT32_WITHIN(1, 1363, total_N(&out));
+}
+
+static void test_brake_ctrl_step_below_cutoff_gives_point_c(void)
+{
+    /* 400 rpm motor speed: no regen at all, pure hydraulic at beta_b */
+    set_inputs(2150, 6554); /* ~390 rpm, z = 0.2 */
+    TEST_ASSERT_TRUE(in.motor_speed_front_rpm < 500);
+    run_ticks(100);
+    distrib_t c;
+    distrib_hydraulic_only(out.force_demand_N, CALIB_FIXTURE_BETA_B_q15, &c);
+    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N + out.force_regen_rear_N);
+    /* within the 1 kPa quantisation of the circuit pressure (1.7 N) */
+    TEST_ASSERT_INT32_WITHIN(2, c.hyd_front_N, out.force_hyd_front_N);
+    TEST_ASSERT_INT32_WITHIN(1, c.hyd_rear_N, out.force_hyd_rear_N);
+    TEST_ASSERT_EQUAL_INT32(out.hyd_pressure_front_kPa, out.hyd_pressure_rear_kPa);
+    TEST_ASSERT_TRUE((out.diag_flags & BRAKE_DIAG_REGEN_SPEED_FADE) != 0u);
+}
+
+static void test_brake_ctrl_step_hydraulic_apply_slewed_in_normal(void)
+{
+    set_inputs(2150, 16384); /* no regen, z = 0.5 */
+    step();
+    TEST_ASSERT_EQUAL_INT32(200, out.hyd_pressure_front_kPa); /* 40 MPa/s * 5 ms */
+    step();
+    TEST_ASSERT_EQUAL_INT32(400, out.hyd_pressure_front_kPa);
+    /* release is slewed too */
+    run_ticks(100);
+    set_inputs(2150, 0);
+    const int32_t p = out.hyd_pressure_front_kPa;
+    step();
+    TEST_ASSERT_EQUAL_INT32(p - 200, out.hyd_pressure_front_kPa);
+    TEST_ASSERT_EQUAL_UINT8(BRAKE_MODE_DRIVE, out.mode);
+}
+
+static void test_brake_ctrl_step_traction_when_no_brake_scales_envelope(void)
+{
+    set_inputs(16667, 0);
+    in.accel_pedal_permille = 500;
+    step();
+    const int32_t env = limit_envelope_front_mNm(&cal, in.motor_speed_front_rpm);
+    TEST_ASSERT_EQUAL_INT32(fxp_div_round_sat(env, 2), out.motor_torque_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(fxp_div_round_sat(env, 2), out.motor_torque_rear_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, out.hyd_pressure_front_kPa);
+    TEST_ASSERT_EQUAL_UINT8(BRAKE_MODE_DRIVE, out.mode);
+    TEST_ASSERT_FALSE(out.brake_lamp_on);
+    /* brake pedal overrides the accelerator */
+    set_inputs(16667, 3277);
+    in.accel_pedal_permille = 500;
+    step();
+    TEST_ASSERT_TRUE(out.motor_torque_front_mNm <= 0);
+    TEST_ASSERT_EQUAL_UINT8(BRAKE_MODE_NORMAL, out.mode);
+}
+
+static void test_brake_ctrl_step_motor_fault_hydraulic_covers(void)
+{
+    set_inputs(16667, 6554);
+    in.motor_fault_front = true;
+    run_ticks(200);
+    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N);
+    TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_front_mNm);
+    TEST_ASSERT_TRUE(out.force_regen_rear_N > 0);
+    TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
+    TEST_ASSERT_TRUE((out.diag_flags & BRAKE_DIAG_MOTOR_FRONT_FAULT) != 0u);
+    /* the rear motor then stops too: at once, and no hole */
+    in.motor_fault_rear = true;
+    step();
+    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_rear_N);
+    TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
+    TEST_ASSERT_TRUE((out.diag_flags & BRAKE_DIAG_MOTOR_REAR_FAULT) != 0u);
+    assert_not_above_curve_i(&out);
+}
+
+static void test_brake_ctrl_step_battery_full_flags_and_hydraulic_covers(void)
+{
+    set_inputs(16667, 3277);
+    run_ticks(200);
+    in.bms_charge_power_limit_W = 2000;
+    step();
+    TEST_ASSERT_TRUE((out.diag_flags & BRAKE_DIAG_REGEN_BATTERY_LIMITED) != 0u);
+    TEST_ASSERT_INT32_WITHIN(1, 1363, total_N(&out));
+    assert_not_above_curve_i(&out);
+    const int32_t p = limit_shaft_power_W(-out.motor_torque_front_mNm, in.motor_speed_front_rpm) +
+                      limit_shaft_power_W(-out.motor_torque_rear_mNm, in.motor_speed_rear_rpm);
+    TEST_ASSERT_TRUE(p <= 2000 * 32768 / 31130);
+}
+
+static void test_brake_ctrl_step_demand_beyond_table_flags_saturated(void)
+{
+    set_inputs(16667, 0);
+    in.master_cyl_pressure_kPa = 20000;
+    step();
+    TEST_ASSERT_TRUE((out.diag_flags & BRAKE_DIAG_DEMAND_SATURATED) != 0u);
+    TEST_ASSERT_EQUAL_INT32(G_N, out.force_demand_N);
+}
+
+static void test_brake_ctrl_step_speed_est_uses_fastest_wheel(void)
+{
+    set_inputs(10000, 0);
+    in.wheel_speed_mradps[0] = 30000;
+    in.wheel_speed_mradps[1] = 35000; /* 35 rad/s * 0.28 m = 9.8 m/s */
+    in.wheel_speed_mradps[2] = 20000;
+    in.wheel_speed_mradps[3] = 10000;
+    step();
+    TEST_ASSERT_EQUAL_INT32(9800, out.speed_est_mmps);
+}
+
+static void test_brake_ctrl_step_now_us_wrap_same_as_no_wrap(void)
+{
+    brake_outputs_t ref[6];
+    set_inputs(16667, 3277);
+    in.now_us = 1000000u;
+    for (int i = 0; i < 6; i++) {
+        step();
+        ref[i] = out;
+    }
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
+    in.now_us = UINT32_MAX - 2u * TICK_us + 1u; /* wraps between tick 2 and 3 */
+    for (int i = 0; i < 6; i++) {
+        step();
+        TEST_ASSERT_EQUAL_INT32(ref[i].motor_torque_front_mNm, out.motor_torque_front_mNm);
+        TEST_ASSERT_EQUAL_INT32(ref[i].hyd_pressure_front_kPa, out.hyd_pressure_front_kPa);
+    }
+    /* 6 ticks of 1.5 Nm */
+    TEST_ASSERT_EQUAL_INT32(-9000, out.motor_torque_front_mNm);
+}
+
+static void test_brake_ctrl_step_long_gap_limits_slew_to_dt_max(void)
+{
+    set_inputs(16667, 3277);
+    step();
+    in.now_us += 10000000u; /* 10 s late: slew as for 100 ms at most */
+    step();
+    TEST_ASSERT_EQUAL_INT32(-(1500 + 30000), out.motor_torque_front_mNm);
+}
+
+static void test_brake_ctrl_step_regen_lamp_hysteresis_after_release(void)
+{
+    /* 1500 rpm (~8 m/s): 1920 N per motor, z = 0.2 all regen: 2727 N, a =
+     * 2727 * 9807 / 13633 = 1962 mm/s^2 > 1.0 m/s^2 */
+    set_inputs(8060, 6554);
+    run_ticks(300);
+    TEST_ASSERT_EQUAL_INT32(0, out.hyd_pressure_front_kPa);
+    TEST_ASSERT_TRUE(out.brake_lamp_on);
+    /* release: regen ramps out at 30 N per motor per tick; lamp stays on
+     * while the regen deceleration is >= 0.7 m/s^2 (973 N) */
+    set_inputs(8060, 0);
+    bool was_on = true;
+    int ticks_on = 0;
+    for (int i = 0; i < 100; i++) {
+        step();
+        assert_not_above_curve_i(&out);
+        const int32_t regen_N = out.force_regen_front_N + out.force_regen_rear_N;
+        const int32_t a = fxp_muldiv_round_sat(regen_N, 9807, G_N);
+        if (out.brake_lamp_on) {
+            TEST_ASSERT_TRUE(was_on); /* never relights */
+            TEST_ASSERT_TRUE(a >= 700);
+            ticks_on++;
+        } else {
+            TEST_ASSERT_TRUE(a < 1000);
+        }
+        was_on = out.brake_lamp_on;
+    }
+    TEST_ASSERT_TRUE(ticks_on > 0);
+    TEST_ASSERT_FALSE(out.brake_lamp_on);
+    TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_front_mNm);
+}
+
+static void test_brake_ctrl_step_fade_out_no_deceleration_hole(void)
+{
+    /* decelerate at z = 0.1 through the 800 -> 500 rpm fade band: the total
+     * commanded force stays the demand on every tick */
+    set_inputs(8000, 3277);
+    run_ticks(200);
+    int32_t v = 8000;
+    while (v > 1000) {
+        set_inputs(v, 3277);
+        step();
+        assert_not_above_curve_i(&out);
+        TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
+        v -= 5; /* 1 m/s^2 */
+    }
+    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N + out.force_regen_rear_N);
+}
+
+/* Closed-loop-free sweep: for z over 0..1 and a range of speeds and battery
+ * limits, from rest of the controller, every tick is at or below curve I and
+ * after settling the total equals the demand within 2 % (1 N here). */
+static void test_brake_ctrl_step_sweep_never_above_curve_i_settles_to_demand(void)
+{
+    static const int32_t speeds_mmps[] = {0, 2150, 3200, 4300, 8000, 16667, 22222, 30000};
+    static const int32_t batt_W[] = {100000, 12000, 3000, 0};
+    for (size_t b = 0u; b < sizeof batt_W / sizeof batt_W[0]; b++) {
+        for (size_t s = 0u; s < sizeof speeds_mmps / sizeof speeds_mmps[0]; s++) {
+            for (int32_t z = 0; z <= FXP_Q15_ONE; z += 1024) {
+                TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
+                set_inputs(speeds_mmps[s], z);
+                in.bms_charge_power_limit_W = batt_W[b];
+                run_ticks(150);
+                TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
+                if (out.mode == BRAKE_MODE_EMERGENCY) {
+                    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N + out.force_regen_rear_N);
+                }
+                if (in.motor_speed_front_rpm <= cal.regen_cutoff_rpm) {
+                    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N + out.force_regen_rear_N);
+                }
+                TEST_ASSERT_TRUE(out.hyd_pressure_front_kPa >= 0);
+                TEST_ASSERT_TRUE(out.motor_torque_front_mNm <= 0);
+            }
+        }
+    }
+}
+
+/* Pseudo-random pedal and speed changes, including fast releases and
+ * re-applications while ramps are moving: never above curve I, and the
+ * regen command never exceeds what the limits allow. */
+static void test_brake_ctrl_step_random_transients_never_above_curve_i(void)
+{
+    uint32_t lcg = 12345u;
+    int32_t z = 0;
+    int32_t v = 20000;
+    set_inputs(v, z);
+    for (int i = 0; i < 40000; i++) {
+        lcg = lcg * 1664525u + 1013904223u;
+        if ((lcg >> 28) == 0u) {
+            z = (int32_t)((lcg >> 8) % 36000u) - 2000; /* some zero, some > 1 */
+            if (z < 0) {
+                z = 0;
+            }
+        }
+        v += ((lcg >> 20) & 1u) ? 3 : -4;
+        v = fxp_clamp_i32(v, 0, 30000);
+        set_inputs(v, fxp_min_i32(z, FXP_Q15_ONE));
+        in.bms_charge_power_limit_W = (int32_t)((lcg >> 12) % 3u) * 15000;
+        in.motor_fault_rear = ((lcg >> 4) % 97u) == 0u;
+        step();
+        assert_not_above_curve_i(&out);
+        TEST_ASSERT_TRUE(out.force_regen_front_N >= 0 && out.force_regen_rear_N >= 0);
+        TEST_ASSERT_TRUE(out.force_hyd_front_N >= 0 && out.force_hyd_rear_N >= 0);
+        TEST_ASSERT_TRUE(out.hyd_pressure_front_kPa <= cal.hyd_pressure_max_kPa);
+        if (in.motor_fault_rear) {
+            TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_rear_mNm);
+        }
+    }
+}
+
+/* Every input at its extremes, tick after tick: outputs stay in range and
+ * (under the sanitizers) no arithmetic overflows. */
+static void test_brake_ctrl_step_extreme_inputs_stay_in_range(void)
+{
+    static const int32_t vals[] = {INT32_MIN, -1, 0, 1, 4000, INT32_MAX};
+    const size_t nv = sizeof vals / sizeof vals[0];
+    in = (brake_inputs_t){0};
+    for (size_t k = 0u; k < 3000u; k++) {
+        const int32_t a = vals[k % nv];
+        const int32_t b = vals[(k / nv) % nv];
+        const int32_t d = vals[(k / (nv * nv)) % nv];
+        in.master_cyl_pressure_kPa = a;
+        in.brake_pedal_permille = b;
+        in.accel_pedal_permille = d;
+        for (int i = 0; i < BRAKE_WHEELS; i++) {
+            in.wheel_speed_mradps[i] = vals[(k + (size_t)i) % nv];
+        }
+        in.motor_speed_front_rpm = b;
+        in.motor_speed_rear_rpm = d;
+        in.motor_regen_avail_front_mNm = d;
+        in.motor_regen_avail_rear_mNm = a;
+        in.motor_fault_front = (k % 7u) == 0u;
+        in.bms_charge_power_limit_W = b;
+        in.bms_charge_current_limit_mA = a;
+        in.bms_pack_voltage_mV = d;
+        in.now_us += (k % 5u == 0u) ? UINT32_MAX / 3u : TICK_us;
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_step(&st, &in, &out));
+        TEST_ASSERT_TRUE(out.hyd_pressure_front_kPa >= 0);
+        TEST_ASSERT_TRUE(out.hyd_pressure_front_kPa <= cal.hyd_pressure_max_kPa);
+        TEST_ASSERT_TRUE(out.hyd_pressure_rear_kPa <= cal.hyd_pressure_max_kPa);
+        TEST_ASSERT_TRUE(out.z_q15 >= 0 && out.z_q15 <= FXP_Q15_ONE);
+        TEST_ASSERT_TRUE(out.force_demand_N >= 0 && out.force_demand_N <= G_N);
+        TEST_ASSERT_TRUE(out.motor_torque_front_mNm <= 95500 && out.motor_torque_front_mNm >= -95500);
+        TEST_ASSERT_TRUE(out.motor_torque_rear_mNm <= 95500 && out.motor_torque_rear_mNm >= -95500);
+        assert_not_above_curve_i(&out);
+    }
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_brake_ctrl_init_good_calib_returns_ok);
+    RUN_TEST(test_brake_ctrl_init_null_returns_err_null);
+    RUN_TEST(test_brake_ctrl_init_bad_calib_returns_err_calib);
+    RUN_TEST(test_brake_ctrl_init_pedal_source_ignores_mcp_table);
+    RUN_TEST(test_brake_ctrl_step_after_failed_init_gives_safe_outputs);
+    RUN_TEST(test_brake_ctrl_step_null_args_give_safe_outputs);
+    RUN_TEST(test_brake_ctrl_step_low_z_at_speed_settles_to_pure_regen);
+    RUN_TEST(test_brake_ctrl_step_first_tick_regen_slewed_hydraulic_makes_up);
+    RUN_TEST(test_brake_ctrl_step_emergency_zero_regen_beta_split_at_once);
+    RUN_TEST(test_brake_ctrl_step_emergency_hysteresis_keeps_regen_off);
+    RUN_TEST(test_brake_ctrl_step_independent_hydraulics_pressures_per_axle);
+    RUN_TEST(test_brake_ctrl_step_below_cutoff_gives_point_c);
+    RUN_TEST(test_brake_ctrl_step_hydraulic_apply_slewed_in_normal);
+    RUN_TEST(test_brake_ctrl_step_traction_when_no_brake_scales_envelope);
+    RUN_TEST(test_brake_ctrl_step_motor_fault_hydraulic_covers);
+    RUN_TEST(test_brake_ctrl_step_battery_full_flags_and_hydraulic_covers);
+    RUN_TEST(test_brake_ctrl_step_demand_beyond_table_flags_saturated);
+    RUN_TEST(test_brake_ctrl_step_speed_est_uses_fastest_wheel);
+    RUN_TEST(test_brake_ctrl_step_now_us_wrap_same_as_no_wrap);
+    RUN_TEST(test_brake_ctrl_step_long_gap_limits_slew_to_dt_max);
+    RUN_TEST(test_brake_ctrl_step_regen_lamp_hysteresis_after_release);
+    RUN_TEST(test_brake_ctrl_step_fade_out_no_deceleration_hole);
+    RUN_TEST(test_brake_ctrl_step_sweep_never_above_curve_i_settles_to_demand);
+    RUN_TEST(test_brake_ctrl_step_random_transients_never_above_curve_i);
+    RUN_TEST(test_brake_ctrl_step_extreme_inputs_stay_in_range);
+    return UNITY_END();
+}
