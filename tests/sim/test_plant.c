@@ -5,7 +5,6 @@
  * standstill under a held brake, locked-wheel stop without reversing, and
  * the energy balance with every power path active.
  */
-/* The Makefile builds unity.o with double support but not this object: match it. */
 #include <math.h>
 #include <string.h>
 

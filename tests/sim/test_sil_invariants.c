@@ -11,7 +11,6 @@
  * The two dynamic bounds are derived from the plant's actuator lags and the
  * calibration's slew rates below, not fitted to the output.
  */
-/* The Makefile builds unity.o with double support but not this object: match it. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -57,6 +56,7 @@ typedef struct {
     unsigned failures;
     unsigned settled_checks;  /* ticks the 2 % check ran: the test is not vacuous */
     unsigned fade_checks;     /* ticks the lag-hole check ran */
+    unsigned curve_i_checks;  /* braking ticks whose commanded split was checked */
     char first[MSG_LEN];
 } inv_ctx_t;
 
@@ -130,6 +130,7 @@ static int on_tick(const sil_tick_t *t, void *user)
 
     /* Commanded distribution never above curve I. */
     if (o->mode != BRAKE_MODE_DRIVE) {
+        c->curve_i_checks++;
         double total = t->cmd_force_front_N + t->cmd_force_rear_N;
         double limit = sil_curve_i_rear_share(p, o->z_q15 / 32768.0) * total + SIL_CURVE_I_TOL_N;
         if (t->cmd_force_rear_N > limit) {
@@ -204,6 +205,7 @@ static void sweep(double v0_kmh)
     unsigned bad_runs = 0;
     unsigned settled_checks = 0;
     unsigned fade_checks = 0;
+    unsigned curve_i_checks = 0;
     char report[4 * MSG_LEN] = "";
     for (int zp = Z_FIRST_PERMILLE; zp <= Z_LAST_PERMILLE; zp += Z_STEP_PERMILLE) {
         double z = zp / 1000.0;
@@ -234,6 +236,7 @@ static void sweep(double v0_kmh)
         TEST_ASSERT_TRUE_MESSAGE(s.stopped, "run did not reach standstill");
         settled_checks += ctx.settled_checks;
         fade_checks += ctx.fade_checks;
+        curve_i_checks += ctx.curve_i_checks;
         if (ctx.failures > 0u) {
             if (bad_runs++ < 3u) {
                 size_t used = strlen(report);
@@ -242,6 +245,8 @@ static void sweep(double v0_kmh)
             }
         }
     }
+    printf("sweep from %.0f km/h: %u braking ticks checked against curve I, %u settled 2 %% checks, "
+           "%u fade/slew checks\n", v0_kmh, curve_i_checks, settled_checks, fade_checks);
     char msg[sizeof report + 64];
     snprintf(msg, sizeof msg, "%u runs violated an invariant: %s", bad_runs, report);
     TEST_ASSERT_EQUAL_UINT_MESSAGE(0u, bad_runs, msg);
