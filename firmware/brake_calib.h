@@ -75,6 +75,8 @@ typedef struct {
     int32_t hyd_gain_rear_mN_per_kPa;
     int32_t hyd_pressure_max_kPa;
     int32_t hyd_pressure_rate_kPa_per_s;  /* slew limit of the pressure requests */
+    uint32_t hyd_lag_comp_us;        /* hydraulic lag minus motor lag: how far the make-up of a
+                                      * ramping-out regen leads (0 = no compensation) */
 
     /* Strategy */
     uint8_t strategy;                /* CALIB_STRATEGY_* */

@@ -17,6 +17,15 @@ _Static_assert(CALIB_DEMAND_POINTS >= 2, "demand map needs a segment");
  * slew; a stalled caller must not unlock an unlimited step. */
 #define BRAKE_DT_MAX_us 100000u
 
+/* The hydraulic lead applies to regen ramps up to this multiple of the
+ * regen slew per tick: the steepest low-speed fade (full torque over the
+ * fade band at z = 0.7) is about 1.3x the slew for ma2020, a dropout step
+ * is the whole regen force, 20x and more. */
+#define BRAKE_LEAD_RAMP_SLEW_MULT 4
+
+/* Upper bound of calib->hyd_lag_comp_us accepted by brake_ctrl_init(). */
+#define BRAKE_LAG_COMP_MAX_us 200000u
+
 /* Passes of the rear-regen trim to curve I (each cuts at least 1 N; two
  * suffice in practice, the rest is margin). */
 #define BRAKE_TRIM_PASSES 4
@@ -154,6 +163,10 @@ static bool calib_valid(const brake_calib_t *c)
     if (c->lamp_off_decel_mmps2 < 0 || c->lamp_off_decel_mmps2 > c->lamp_on_decel_mmps2) {
         return false;
     }
+    /* A lead longer than the slowest hydraulics anyone builds is a typo. */
+    if (c->hyd_lag_comp_us > BRAKE_LAG_COMP_MAX_us) {
+        return false;
+    }
     return true;
 }
 
@@ -202,7 +215,8 @@ static int32_t muldiv_ceil_pos(int32_t a, int32_t b, int32_t c)
  * gains, rear rounded up and front down, so the curve-I accounting never
  * counts less rear force than the hardware gives. */
 static void hyd_command(const brake_calib_t *c, const brake_ctrl_t *st, int32_t h_need_N,
-                        uint32_t dt_us, bool apply_unlimited, int32_t regen_drop_N, hyd_cmd_t *h)
+                        uint32_t dt_us, bool apply_unlimited, int32_t regen_drop_N, int32_t lead_N,
+                        hyd_cmd_t *h)
 {
     const int32_t g_front = c->hyd_gain_front_mN_per_kPa;
     const int32_t g_rear = c->hyd_gain_rear_mN_per_kPa;
@@ -215,7 +229,7 @@ static void hyd_command(const brake_calib_t *c, const brake_ctrl_t *st, int32_t 
                                          (int64_t)st->hyd_rear_kPa * g_rear,
                                      g_sum);
     }
-    const int32_t p_raw = fxp_muldiv_round_sat(h_need_N, MN_PER_N, g_sum);
+    const int32_t p_raw = fxp_muldiv_round_sat(fxp_sat_i32((int64_t)h_need_N + lead_N), MN_PER_N, g_sum);
     const int32_t p_target = fxp_clamp_i32(p_raw, 0, c->hyd_pressure_max_kPa);
     int32_t p;
     if (apply_unlimited && p_target > p_prev) {
@@ -264,6 +278,36 @@ static int32_t traction_mNm(int32_t accel_permille, int32_t envelope_mNm, bool f
     }
     const int32_t a = fxp_clamp_i32(accel_permille, 0, PEDAL_FULL_permille);
     return fxp_muldiv_round_sat(a, envelope_mNm, PEDAL_FULL_permille);
+}
+
+/* Lead of the hydraulic make-up while regen ramps out, N. A first-order
+ * actuator tracking a ramp trails it by rate x lag; the hydraulics lag the
+ * motors by hyd_lag_comp_us, so asking for the ramp's loss per tick times
+ * lag/dt more lets the brakes arrive with the motor's loss. The loss per
+ * tick is low-passed over the same lag (first order, unit DC gain, in mN so
+ * small ramps keep their resolution), since a raw difference of quantised
+ * speeds would make the pressure chatter. Only in normal braking and only
+ * for ramps no steeper than BRAKE_LEAD_RAMP_SLEW_MULT times the regen slew:
+ * a step (fault, battery, emergency) is taken over at once without a lead,
+ * so a dropout never over-brakes. Updates st->regen_drop_filt_mN; result
+ * 0 .. filtered loss x lag/dt, saturated. */
+static int32_t hyd_lead_N(const brake_calib_t *c, brake_ctrl_t *st, uint8_t mode, int32_t regen_drop_N,
+                          uint32_t dt_us)
+{
+    if (mode != BRAKE_MODE_NORMAL || c->hyd_lag_comp_us == 0u) {
+        st->regen_drop_filt_mN = 0;
+        return 0;
+    }
+    const int32_t slew_mNm = limit_slew_torque_mNm(c, 0, INT32_MAX, dt_us);
+    const int32_t ramp_max_N = limit_force_from_torque_N(c, slew_mNm, c->gear_ratio_front_milli) +
+                               limit_force_from_torque_N(c, slew_mNm, c->gear_ratio_rear_milli);
+    const bool ramp = regen_drop_N > 0 && regen_drop_N <= BRAKE_LEAD_RAMP_SLEW_MULT * ramp_max_N;
+    const int64_t x_mN = ramp ? (int64_t)regen_drop_N * MN_PER_N : 0;
+    const int64_t f_mN = st->regen_drop_filt_mN;
+    const int64_t den = (int64_t)c->hyd_lag_comp_us + (int64_t)dt_us;
+    st->regen_drop_filt_mN = fxp_sat_i32(f_mN + ((x_mN - f_mN) * (int64_t)dt_us) / den);
+    return fxp_sat_i32(((int64_t)st->regen_drop_filt_mN * (int64_t)c->hyd_lag_comp_us) /
+                       ((int64_t)dt_us * MN_PER_N));
 }
 
 /* Braking strength of a total axle force, Q15, for the curve-I check. */
@@ -340,9 +384,11 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
                                limit_force_from_torque_N(c, st->regen_rear_mNm, ratio_r);
 
     const bool apply_unlimited = mode_hyd_apply_unlimited(mode);
+    const int32_t drop_N = fxp_max_i32(reg_prev_N - reg_f_N - reg_r_N, 0);
+    const int32_t lead_N = hyd_lead_N(c, st, mode, drop_N, dt_us);
     hyd_cmd_t hyd;
     hyd_command(c, st, fxp_max_i32(dem.force_N - reg_f_N - reg_r_N, 0), dt_us, apply_unlimited,
-                fxp_max_i32(reg_prev_N - reg_f_N - reg_r_N, 0), &hyd);
+                drop_N, lead_N, &hyd);
     int32_t front_N = reg_f_N + hyd.force_front_N;
     int32_t rear_N = reg_r_N + hyd.force_rear_N;
 
@@ -365,7 +411,7 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
         reg_r_mNm = fxp_min_i32(limit_torque_from_force_mNm(c, keep_N, ratio_r), reg_r_mNm);
         reg_r_N = limit_force_from_torque_N(c, reg_r_mNm, ratio_r);
         hyd_command(c, st, fxp_max_i32(dem.force_N - reg_f_N - reg_r_N, 0), dt_us,
-                    apply_unlimited, fxp_max_i32(reg_prev_N - reg_f_N - reg_r_N, 0), &hyd);
+                    apply_unlimited, fxp_max_i32(reg_prev_N - reg_f_N - reg_r_N, 0), lead_N, &hyd);
         front_N = reg_f_N + hyd.force_front_N;
         rear_N = reg_r_N + hyd.force_rear_N;
     }

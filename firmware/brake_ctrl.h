@@ -88,6 +88,7 @@ typedef struct {
     int32_t regen_rear_mNm;
     int32_t hyd_front_kPa;            /* last commanded pressures (slew state) */
     int32_t hyd_rear_kPa;
+    int32_t regen_drop_filt_mN;       /* low-passed regen lost per tick while it ramps out (lead) */
     bool lamp_on;
     bool started;
     uint32_t last_us;

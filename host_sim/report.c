@@ -104,6 +104,7 @@ int report_write_summary_json(const char *path, const sil_config_t *cfg, const s
     field_num(f, "duration_s", s->duration_s, false);
     field_num(f, "curve_i_violation_s", s->curve_i_violation_s, false);
     field_num(f, "curve_i_violation_actual_s", s->curve_i_violation_actual_s, false);
+    field_num(f, "curve_i_excess_actual_max_N", s->curve_i_excess_actual_max_N, false);
     field_num(f, "max_abs_slip_front", s->max_abs_slip_front, false);
     field_num(f, "max_abs_slip_rear", s->max_abs_slip_rear, false);
     field_num(f, "energy_balance_error_pct", s->energy_balance_error_pct, false);

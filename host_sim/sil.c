@@ -221,11 +221,16 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         double f_app_front = pl.axle_brake_force_N[PLANT_AXLE_FRONT];
         double f_app_rear = pl.axle_brake_force_N[PLANT_AXLE_REAR];
         double f_app = f_app_front + f_app_rear;
-        if (braking && f_app > SIL_CURVE_I_TOL_N) {
+        /* At standstill the brakes only hold: no distribution to judge. */
+        if (braking && f_app > SIL_CURVE_I_TOL_N && pl.v_mps > DRIVER_STOP_MPS) {
             /* Lock order follows the braking actually applied: z from the applied total. */
             double z_app = f_app / (p->mass_kg * p->gravity_mps2);
             if (rear_above_curve_i(p, z_app, f_app_front, f_app_rear)) {
                 s->curve_i_violation_actual_s += dt;
+            }
+            double excess = f_app_rear - sil_curve_i_rear_share(p, z_app) * f_app;
+            if (excess > s->curve_i_excess_actual_max_N) {
+                s->curve_i_excess_actual_max_N = excess;
             }
         }
         if (braking && pl.v_mps > PLANT_V_FLOOR_MPS) {

@@ -88,7 +88,8 @@ typedef struct {
     double stop_distance_m;          /* constant-z: brake start to stop; cycle: whole distance */
     double duration_s;               /* constant-z: brake start to stop; cycle: whole run */
     double curve_i_violation_s;
-    double curve_i_violation_actual_s;
+    double curve_i_violation_actual_s; /* applied forces (after lags), moving, 1 N tolerance */
+    double curve_i_excess_actual_max_N; /* largest applied rear force above curve I, moving */
     double max_abs_slip_front;
     double max_abs_slip_rear;
     double energy_balance_error_pct;

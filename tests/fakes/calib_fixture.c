@@ -45,6 +45,7 @@ static const brake_calib_t fixture = {
     .strategy = CALIB_STRATEGY_CURVE_I,
     .lamp_on_decel_mmps2 = 1000,
     .lamp_off_decel_mmps2 = 700,
+    .hyd_lag_comp_us = 30000u,
 };
 
 brake_calib_t calib_fixture_ma2020(void)

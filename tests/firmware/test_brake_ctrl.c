@@ -436,10 +436,53 @@ static void test_brake_ctrl_step_regen_lamp_hysteresis_after_release(void)
     TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_front_mNm);
 }
 
-static void test_brake_ctrl_step_fade_out_no_deceleration_hole(void)
+/* Lead the fixture's hydraulics get over the motors (40 ms - 10 ms). */
+#define LAG_COMP_us 30000
+
+/* Decelerate at z = 0.1 through the 800 -> 500 rpm fade band at 1 m/s^2.
+ * The fade is a ramp far gentler than the regen slew, so the hydraulic
+ * make-up leads by the lag. On every tick the commanded total is at least
+ * the demand (no hole) and at most the demand plus the largest loss per tick
+ * x 30 ms / 5 ms (+ 2 N of whole-kPa rounding). The lead is a unit-DC-gain
+ * filter of the loss, so over the whole fade the extra force adds up to the
+ * regen lost x 30 ms / 5 ms (6 x the ~1360 N the motors give up, plus
+ * the jitter of quantised speeds), within 2 N of rounding per leading tick. */
+static void test_brake_ctrl_step_fade_out_leads_hydraulic_no_hole(void)
 {
-    /* decelerate at z = 0.1 through the 800 -> 500 rpm fade band: the total
-     * commanded force stays the demand on every tick */
+    set_inputs(8000, 3277);
+    run_ticks(200);
+    int32_t v = 8000;
+    int32_t regen_prev_N = out.force_regen_front_N + out.force_regen_rear_N;
+    int32_t drop_max_N = 0;
+    int64_t drop_sum_N = 0;
+    int64_t extra_sum_N = 0;
+    int32_t lead_ticks = 0;
+    while (v > 1000) {
+        set_inputs(v, 3277);
+        step();
+        assert_not_above_curve_i(&out);
+        const int32_t regen_N = out.force_regen_front_N + out.force_regen_rear_N;
+        const int32_t drop_N = regen_prev_N > regen_N ? regen_prev_N - regen_N : 0;
+        drop_max_N = drop_N > drop_max_N ? drop_N : drop_max_N;
+        drop_sum_N += drop_N;
+        extra_sum_N += total_N(&out) - out.force_demand_N;
+        lead_ticks += (total_N(&out) != out.force_demand_N) ? 1 : 0;
+        TEST_ASSERT_TRUE(total_N(&out) >= out.force_demand_N - 1);
+        TEST_ASSERT_TRUE(total_N(&out) <= out.force_demand_N + drop_max_N * LAG_COMP_us / (int32_t)TICK_us + 2);
+        regen_prev_N = regen_N;
+        v -= 5; /* 1 m/s^2 */
+    }
+    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N + out.force_regen_rear_N);
+    TEST_ASSERT_TRUE(drop_sum_N > 1300);
+    TEST_ASSERT_TRUE(lead_ticks > 50);
+    TEST_ASSERT_INT64_WITHIN((uint64_t)(2 * lead_ticks), drop_sum_N * LAG_COMP_us / TICK_us, extra_sum_N);
+}
+
+/* With the lag compensation off the make-up is exactly what regen lacks. */
+static void test_brake_ctrl_step_fade_out_no_lag_comp_total_is_demand(void)
+{
+    cal.hyd_lag_comp_us = 0u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
     set_inputs(8000, 3277);
     run_ticks(200);
     int32_t v = 8000;
@@ -448,9 +491,16 @@ static void test_brake_ctrl_step_fade_out_no_deceleration_hole(void)
         step();
         assert_not_above_curve_i(&out);
         TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
-        v -= 5; /* 1 m/s^2 */
+        v -= 5;
     }
     TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N + out.force_regen_rear_N);
+}
+
+/* A lag compensation beyond 200 ms is rejected as a calibration error. */
+static void test_brake_ctrl_init_lag_comp_too_long_rejected(void)
+{
+    cal.hyd_lag_comp_us = 200001u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, brake_ctrl_init(&st, &cal));
 }
 
 /* Closed-loop-free sweep: for z over 0..1 and a range of speeds and battery
@@ -576,7 +626,9 @@ int main(void)
     RUN_TEST(test_brake_ctrl_step_now_us_wrap_same_as_no_wrap);
     RUN_TEST(test_brake_ctrl_step_long_gap_limits_slew_to_dt_max);
     RUN_TEST(test_brake_ctrl_step_regen_lamp_hysteresis_after_release);
-    RUN_TEST(test_brake_ctrl_step_fade_out_no_deceleration_hole);
+    RUN_TEST(test_brake_ctrl_step_fade_out_leads_hydraulic_no_hole);
+    RUN_TEST(test_brake_ctrl_step_fade_out_no_lag_comp_total_is_demand);
+    RUN_TEST(test_brake_ctrl_init_lag_comp_too_long_rejected);
     RUN_TEST(test_brake_ctrl_step_sweep_never_above_curve_i_settles_to_demand);
     RUN_TEST(test_brake_ctrl_step_random_transients_never_above_curve_i);
     RUN_TEST(test_brake_ctrl_step_extreme_inputs_stay_in_range);

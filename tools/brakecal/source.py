@@ -179,6 +179,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "z_emergency_off": ("float", open_unit, None),
         "lamp_on_decel_mps2": ("float", POS, None),
         "lamp_off_decel_mps2": ("float", POS, None),
+        "hyd_lag_comp_s": ("float", NONNEG, None),
     },
     "driver": {
         "demand_source": ("str", one_of("mcp", "pedal"), None),
@@ -521,6 +522,7 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "strategy": V(CALIB_ENUMS[("strategy", s["controller.strategy"])], "controller.strategy"),
         "lamp_on_decel_mmps2": V(to_fixed(s["controller.lamp_on_decel_mps2"], 1000), "controller.lamp_on_decel_mps2"),
         "lamp_off_decel_mmps2": V(to_fixed(s["controller.lamp_off_decel_mps2"], 1000), "controller.lamp_off_decel_mps2"),
+        "hyd_lag_comp_us": V(to_fixed(s["controller.hyd_lag_comp_s"], 1000000), "controller.hyd_lag_comp_s"),
     }
     plant = {
         "name": V(s.name, "vehicle.name"),
