@@ -22,8 +22,15 @@
 #define CALIB_DEMAND_SRC_MCP 0u   /* master-cylinder (pedal simulator) pressure */
 #define CALIB_DEMAND_SRC_PEDAL 1u /* pedal travel sensor */
 
-/* Braking strategies (one implemented by the foundation issue). */
-#define CALIB_STRATEGY_CURVE_I 0u
+/* Braking strategies (firmware/strategy.h). */
+#define CALIB_STRATEGY_CURVE_I 0u           /* Ma & Sun 2020 eqs. 7-20, hydraulic at beta_b */
+#define CALIB_STRATEGY_EFFICIENCY 1u        /* Yang 2020 section 4.2.2, q map + curve I + fade */
+#define CALIB_STRATEGY_IDEAL_MOTOR_FIRST 2u /* curve-I split, each axle's motor first */
+
+/* Optimal rear share map of the efficiency strategy: speed x total regen force. */
+#define CALIB_Q_SPEED_POINTS 8
+#define CALIB_Q_FORCE_POINTS 8
+#define CALIB_Q_POINTS 64 /* CALIB_Q_SPEED_POINTS * CALIB_Q_FORCE_POINTS */
 
 /* Hydraulic hardware: one circuit pressure split by caliper sizes (fixed
  * beta_b), or front and rear pressures set separately. */
@@ -80,6 +87,14 @@ typedef struct {
 
     /* Strategy */
     uint8_t strategy;                /* CALIB_STRATEGY_* */
+
+    /* Efficiency strategy (Yang 2020 section 4.2.2); checked only when selected */
+    int32_t eff_q_speed_mmps[CALIB_Q_SPEED_POINTS]; /* vehicle speed axis, strictly increasing */
+    int32_t eff_q_force_N[CALIB_Q_FORCE_POINTS];    /* total regen tyre force axis, strictly increasing */
+    int32_t eff_q_rear_q15[CALIB_Q_POINTS];         /* optimal rear share, [speed * FORCE_POINTS + force], 0 .. 1.0 */
+    uint16_t eff_z_split_q15;        /* q split (no hydraulic) at or below this z, curve I above */
+    uint16_t eff_z_fade_q15;         /* motors fade linearly from here to out at z_emergency_on */
+    uint16_t r13h_k_coeff_q15;       /* R13-H minimum braking z >= 0.10 + coeff (k - 0.20), 0.7 for M1 */
 
     /* Stop lamp on regenerative deceleration (R13-H): on above, off below */
     int32_t lamp_on_decel_mmps2;

@@ -8,6 +8,7 @@
 #include "fxp.h"
 #include "limit.h"
 #include "mode.h"
+#include "strategy.h"
 
 _Static_assert(CALIB_CURVE_I_POINTS >= 2, "curve I needs a segment");
 _Static_assert(CALIB_ENV_POINTS >= 2, "envelope needs a segment");
@@ -75,6 +76,23 @@ static bool beta_below_curve_i_ok(const brake_calib_t *c)
         }
     }
     return distrib_curve_i_front_share_q15(c, c->z_emergency_on_q15) <= beta;
+}
+
+/* The efficiency strategy's map and thresholds (only when it is selected,
+ * so calibrations of the other strategies may leave them zero). */
+static bool efficiency_calib_ok(const brake_calib_t *c)
+{
+    if (!fxp_is_increasing_i32(c->eff_q_speed_mmps, CALIB_Q_SPEED_POINTS) ||
+        !fxp_is_increasing_i32(c->eff_q_force_N, CALIB_Q_FORCE_POINTS)) {
+        return false;
+    }
+    for (size_t i = 0u; i < CALIB_Q_POINTS; i++) {
+        if (c->eff_q_rear_q15[i] < 0 || c->eff_q_rear_q15[i] > FXP_Q15_ONE) {
+            return false;
+        }
+    }
+    return c->eff_z_split_q15 < c->eff_z_fade_q15 && c->eff_z_fade_q15 < c->z_emergency_on_q15 &&
+           c->r13h_k_coeff_q15 > 0u && c->r13h_k_coeff_q15 <= FXP_Q15_ONE;
 }
 
 static bool calib_valid(const brake_calib_t *c)
@@ -157,7 +175,11 @@ static bool calib_valid(const brake_calib_t *c)
             return false;
         }
     }
-    if (c->strategy != CALIB_STRATEGY_CURVE_I) {
+    if (c->strategy != CALIB_STRATEGY_CURVE_I && c->strategy != CALIB_STRATEGY_EFFICIENCY &&
+        c->strategy != CALIB_STRATEGY_IDEAL_MOTOR_FIRST) {
+        return false;
+    }
+    if (c->strategy == CALIB_STRATEGY_EFFICIENCY && !efficiency_calib_ok(c)) {
         return false;
     }
     if (c->lamp_off_decel_mmps2 < 0 || c->lamp_off_decel_mmps2 > c->lamp_on_decel_mmps2) {
@@ -209,14 +231,16 @@ static int32_t muldiv_ceil_pos(int32_t a, int32_t b, int32_t c)
 
 /* Hydraulic make-up of h_need_N. The slew limit acts on the equivalent
  * circuit pressure p = F / (gain_front + gain_rear), and in
- * CALIB_HYD_INDEPENDENT the force is split at beta_b after the slew, so a
- * lagging pressure never shifts the split toward the rear. The axle forces
+ * CALIB_HYD_INDEPENDENT the force is split after the slew with the rear
+ * share rear_share_q15 of the strategy's plan (1 - beta_b for curve_i, in
+ * point C and in emergency), so a lagging pressure never shifts the split
+ * toward the rear. The axle forces
  * reported are those the integer pressures produce with the calibrated
  * gains, rear rounded up and front down, so the curve-I accounting never
  * counts less rear force than the hardware gives. */
 static void hyd_command(const brake_calib_t *c, const brake_ctrl_t *st, int32_t h_need_N,
                         uint32_t dt_us, bool apply_unlimited, int32_t regen_drop_N, int32_t lead_N,
-                        hyd_cmd_t *h)
+                        int32_t rear_share_q15, hyd_cmd_t *h)
 {
     const int32_t g_front = c->hyd_gain_front_mN_per_kPa;
     const int32_t g_rear = c->hyd_gain_rear_mN_per_kPa;
@@ -250,7 +274,8 @@ static void hyd_command(const brake_calib_t *c, const brake_ctrl_t *st, int32_t 
         h->p_rear_kPa = p;
     } else {
         distrib_t split;
-        distrib_hydraulic_only(fxp_muldiv_round_sat(p, g_sum, MN_PER_N), c->beta_b_q15, &split);
+        distrib_hydraulic_only(fxp_muldiv_round_sat(p, g_sum, MN_PER_N), FXP_Q15_ONE - rear_share_q15,
+                               &split);
         h->p_front_kPa = fxp_min_i32(muldiv_ceil_pos(split.hyd_front_N, MN_PER_N, g_front),
                                      c->hyd_pressure_max_kPa);
         h->p_rear_kPa = fxp_min_i32(muldiv_floor_pos(split.hyd_rear_N, MN_PER_N, g_rear),
@@ -358,10 +383,15 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
 
     int32_t target_f_mNm = 0;
     int32_t target_r_mNm = 0;
+    const int32_t v_est_mmps = speed_est_mmps(c, in);
+    /* Point C and emergency braking split the hydraulics at beta_b. */
+    int32_t hyd_rear_share_q15 = FXP_Q15_ONE - (int32_t)c->beta_b_q15;
     if (mode_regen_allowed(mode)) {
-        distrib_t d;
-        (void)distrib_curve_i(c, dem.z_q15, dem.force_N, lim.force_front_N, lim.force_rear_N,
-                              c->beta_b_q15, &d);
+        strategy_plan_t plan;
+        (void)strategy_plan(c, dem.z_q15, dem.force_N, v_est_mmps, lim.force_front_N, lim.force_rear_N,
+                            &plan);
+        const distrib_t d = plan.split;
+        hyd_rear_share_q15 = plan.hyd_rear_share_q15;
         target_f_mNm = fxp_min_i32(limit_torque_from_force_mNm(c, d.reg_front_N, ratio_f),
                                    lim.torque_front_mNm);
         target_r_mNm = fxp_min_i32(limit_torque_from_force_mNm(c, d.reg_rear_N, ratio_r),
@@ -388,7 +418,7 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
     const int32_t lead_N = hyd_lead_N(c, st, mode, drop_N, dt_us);
     hyd_cmd_t hyd;
     hyd_command(c, st, fxp_max_i32(dem.force_N - reg_f_N - reg_r_N, 0), dt_us, apply_unlimited,
-                drop_N, lead_N, &hyd);
+                drop_N, lead_N, hyd_rear_share_q15, &hyd);
     int32_t front_N = reg_f_N + hyd.force_front_N;
     int32_t rear_N = reg_r_N + hyd.force_rear_N;
 
@@ -411,7 +441,8 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
         reg_r_mNm = fxp_min_i32(limit_torque_from_force_mNm(c, keep_N, ratio_r), reg_r_mNm);
         reg_r_N = limit_force_from_torque_N(c, reg_r_mNm, ratio_r);
         hyd_command(c, st, fxp_max_i32(dem.force_N - reg_f_N - reg_r_N, 0), dt_us,
-                    apply_unlimited, fxp_max_i32(reg_prev_N - reg_f_N - reg_r_N, 0), lead_N, &hyd);
+                    apply_unlimited, fxp_max_i32(reg_prev_N - reg_f_N - reg_r_N, 0), lead_N,
+                    hyd_rear_share_q15, &hyd);
         front_N = reg_f_N + hyd.force_front_N;
         rear_N = reg_r_N + hyd.force_rear_N;
     }
@@ -482,7 +513,7 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
     out->force_hyd_front_N = hyd.force_front_N;
     out->force_hyd_rear_N = hyd.force_rear_N;
     out->curve_i_front_share_q15 = distrib_curve_i_front_share_q15(c, dem.z_q15);
-    out->speed_est_mmps = speed_est_mmps(c, in);
+    out->speed_est_mmps = v_est_mmps;
     out->diag_flags = flags;
     return BRAKE_OK;
 }

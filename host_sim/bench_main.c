@@ -125,13 +125,42 @@ int main(int argc, char **argv)
     }
     qsort(ns_per_step, STEP_REPEATS, sizeof ns_per_step[0], cmp_double);
     double med_ns = ns_per_step[STEP_REPEATS / 2];
+
+    /* Step cost of every strategy on the same recorded inputs (open loop:
+     * the inputs come from the run above, the work per step is what counts). */
+    static const uint8_t strategies[] = {CALIB_STRATEGY_CURVE_I, CALIB_STRATEGY_IDEAL_MOTOR_FIRST,
+                                         CALIB_STRATEGY_EFFICIENCY};
+    double strat_ns[sizeof strategies];
+    for (size_t q = 0; q < sizeof strategies; q++) {
+        brake_calib_t cal = vehicle_store.calib;
+        cal.strategy = strategies[q];
+        double ns[STEP_REPEATS];
+        for (int r = 0; r < STEP_REPEATS; r++) {
+            brake_ctrl_t st;
+            brake_outputs_t out;
+            if (brake_ctrl_init(&st, &cal) != BRAKE_OK) {
+                fprintf(stderr, "bench: %s: calib: strategy %s rejected by brake_ctrl_init\n", vehicle,
+                        sil_strategy_name(strategies[q]));
+                return 2;
+            }
+            double t0 = now_s();
+            for (size_t k = 0; k < recorded_count; k++) {
+                (void)brake_ctrl_step(&st, &recorded[k], &out);
+                sink = out.hyd_pressure_front_kPa;
+            }
+            ns[r] = (now_s() - t0) * 1e9 / (double)recorded_count;
+        }
+        qsort(ns, STEP_REPEATS, sizeof ns[0], cmp_double);
+        strat_ns[q] = ns[STEP_REPEATS / 2];
+    }
     double med_rate = sil_rate[SIL_REPEATS / 2];
     if (json) {
         printf("{\"cycle\": \"%s\", \"steps\": %zu, \"step_ns_median\": %.2f, \"step_ns_min\": %.2f, "
                "\"step_ns_max\": %.2f, \"sil_speed_median\": %.2f, \"sil_speed_min\": %.2f, "
-               "\"sil_speed_max\": %.2f}\n",
+               "\"sil_speed_max\": %.2f, \"step_ns_median_by_strategy\": {\"curve_i\": %.2f, "
+               "\"ideal_motor_first\": %.2f, \"efficiency\": %.2f}}\n",
                cycle_path, recorded_count, med_ns, ns_per_step[0], ns_per_step[STEP_REPEATS - 1], med_rate,
-               sil_rate[0], sil_rate[SIL_REPEATS - 1]);
+               sil_rate[0], sil_rate[SIL_REPEATS - 1], strat_ns[0], strat_ns[1], strat_ns[2]);
     } else {
         printf("bench on %s (%zu controller ticks)\n", cycle_path, recorded_count);
         printf("| measure | median | min | max |\n|---|---|---|---|\n");
@@ -139,6 +168,10 @@ int main(int argc, char **argv)
                ns_per_step[0], ns_per_step[STEP_REPEATS - 1]);
         printf("| SIL speed (simulated s / wall s, %d runs) | %.1f | %.1f | %.1f |\n", SIL_REPEATS, med_rate,
                sil_rate[0], sil_rate[SIL_REPEATS - 1]);
+        for (size_t q = 0; q < sizeof strategies; q++) {
+            printf("| brake_ctrl_step, strategy %s (ns/step, median of %d replays) | %.1f | | |\n",
+                   sil_strategy_name(strategies[q]), STEP_REPEATS, strat_ns[q]);
+        }
     }
     return 0;
 }

@@ -88,11 +88,62 @@ static double pack_resistance(const plant_params_t *p, double current_A)
     return r * (double)p->cells_series / (double)p->cells_parallel;
 }
 
-static double motor_loss_W(const plant_params_t *p, double torque_Nm, double speed_radps)
+/* Copper + iron + mechanical loss (W) of axle a's PMSM at shaft torque
+ * torque_Nm (> 0 with the rotation = motoring) and speed_radps, Yang 2020
+ * eqs. 5-9 with the loss-minimising i_od of eq. 8 and L_d = L_q. The air-gap
+ * torque is the shaft torque plus the mechanical drag P_M / w, so that
+ * P_e = T w + P_cu + P_Fe + P_M in both quadrants. */
+static double pmsm_loss_W(const plant_params_t *p, int a, double torque_Nm, double speed_radps)
 {
+    const double w = fabs(speed_radps);
+    const double t_rel = speed_radps < 0.0 ? -torque_Nm : torque_Nm;
+    const double pp = p->pmsm_pole_pairs[a];
+    const double we = pp * w;
+    const double rc = p->pmsm_r_c_ohm[a];
+    const double l = p->pmsm_l_H[a];
+    const double psi = p->pmsm_psi_Wb[a];
+    const double rf = p->pmsm_r_f0_ohm[a] + p->pmsm_r_f_slope_ohm_per_radps[a] * we;
+    const double p_m = p->pmsm_k_mech_W_per_rpm[a] * w * RPM_PER_RADPS;
+    const double t_e = t_rel + (w > 0.0 ? p_m / w : 0.0);
+    const double i_oq = t_e / (1.5 * pp * psi);
+    const double i_od = -(psi * l * we * we * (rc + rf)) / (rc * rf * rf + we * we * l * l * (rc + rf));
+    const double i_cd = -we * l * i_oq / rf;
+    const double i_cq = we * (psi + l * i_od) / rf;
+    const double i_d = i_od + i_cd;
+    const double i_q = i_oq + i_cq;
+    return 1.5 * rc * (i_d * i_d + i_q * i_q) + 1.5 * rf * (i_cd * i_cd + i_cq * i_cq) + p_m;
+}
+
+static double motor_loss_W(const plant_params_t *p, int a, double torque_Nm, double speed_radps)
+{
+    if (p->motor_loss_model == PLANT_LOSS_PMSM) {
+        return pmsm_loss_W(p, a, torque_Nm, speed_radps);
+    }
     double w = fabs(speed_radps);
     return p->motor_k_cu_W_per_Nm2 * torque_Nm * torque_Nm + p->motor_k_fe_W_per_radps15 * w * sqrt(w) +
            p->motor_k_mech_W_per_radps * w;
+}
+
+/* Wheel-side torque over motor-side torque x ratio of the front path: gear
+ * and CVT efficiency in the direction of the power flow. The CVT efficiency
+ * (eff_peak - drop ln(i)^2) T_in / (T_in + drag) is taken at the CVT input
+ * (wheel side) torque, which in regen solves e T_in^2 = T_mi (T_in + drag)
+ * for the motor-side torque T_mi = |T_m| i. */
+static double front_path_factor(const plant_params_t *p, double torque_Nm, bool motoring)
+{
+    const double i = p->cvt_ratio;
+    const double li = log(i);
+    const double e = p->cvt_eff_peak - (i < 1.0 ? p->cvt_drop_underdrive : p->cvt_drop_overdrive) * li * li;
+    const double t_mi = fabs(torque_Nm) * i;
+    const double d = p->cvt_drag_torque_Nm;
+    if (motoring) {
+        return p->gear_eff * (t_mi > 0.0 ? e * t_mi / (t_mi + d) : e);
+    }
+    if (t_mi <= 0.0) {
+        return 1.0 / (p->gear_eff * e);
+    }
+    const double t_in = (t_mi + sqrt(t_mi * t_mi + 4.0 * e * t_mi * d)) / (2.0 * e);
+    return t_in / (t_mi * p->gear_eff);
 }
 
 /* DC current (A, + drawn) of an inverter whose motor side takes p_e_W, at
@@ -111,6 +162,30 @@ static double inverter_current_A(const plant_params_t *p, double p_e_W, double v
 
 /* Largest regen shaft torque whose DC generating current stays within the
  * inverter limit at the present voltage, capped by the envelope. */
+/* PMSM: the generating DC current grows with the braking torque up to the
+ * maximum-power point; bisect the torque whose current meets the limit. */
+static double regen_avail_pmsm(const plant_t *pl, int axle, double t_env, double i_max)
+{
+    const plant_params_t *p = pl->p;
+    const double wm = pl->motor_speed_radps[axle];
+    const double s = wm < 0.0 ? 1.0 : -1.0; /* torque sign that brakes */
+    double lo = 0.0;
+    double hi = t_env;
+    if (-inverter_current_A(p, s * hi * wm + motor_loss_W(p, axle, s * hi, wm), pl->battery_voltage_V) <= i_max) {
+        return t_env;
+    }
+    for (int k = 0; k < 40; k++) {
+        double mid = 0.5 * (lo + hi);
+        double i_gen = -inverter_current_A(p, s * mid * wm + motor_loss_W(p, axle, s * mid, wm), pl->battery_voltage_V);
+        if (i_gen <= i_max) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    return lo;
+}
+
 static double regen_avail(const plant_t *pl, int axle)
 {
     const plant_params_t *p = pl->p;
@@ -119,6 +194,9 @@ static double regen_avail(const plant_t *pl, int axle)
     double i_max = p->inverter_regen_current_max_A;
     if (w < 1e-6 || i_max <= 0.0) {
         return i_max <= 0.0 ? 0.0 : t_env;
+    }
+    if (p->motor_loss_model == PLANT_LOSS_PMSM) {
+        return regen_avail_pmsm(pl, axle, t_env, i_max);
     }
     double p_elec = i_max * pl->battery_voltage_V + p->inverter_k_sw_W_per_A * i_max +
                     p->inverter_k_cond_W_per_A2 * i_max * i_max;
@@ -168,6 +246,22 @@ static bool params_ok(const plant_params_t *p)
         if (!(nonneg[i] >= 0.0) || !isfinite(nonneg[i])) {
             return false;
         }
+    }
+    if (p->motor_loss_model == PLANT_LOSS_PMSM) {
+        for (int a = 0; a < PLANT_PMSM_AXLES; a++) {
+            if (!(p->pmsm_pole_pairs[a] > 0.0 && p->pmsm_r_c_ohm[a] > 0.0 && p->pmsm_l_H[a] > 0.0 &&
+                  p->pmsm_psi_Wb[a] > 0.0 && p->pmsm_r_f0_ohm[a] > 0.0 &&
+                  p->pmsm_r_f_slope_ohm_per_radps[a] >= 0.0 && p->pmsm_k_mech_W_per_rpm[a] >= 0.0)) {
+                return false;
+            }
+        }
+    } else if (p->motor_loss_model != PLANT_LOSS_EMPIRICAL) {
+        return false;
+    }
+    if (p->cvt_ratio != 0.0 &&
+        !(p->cvt_ratio > 0.0 && p->cvt_eff_peak > 0.0 && p->cvt_eff_peak <= 1.0 &&
+          p->cvt_drop_underdrive >= 0.0 && p->cvt_drop_overdrive >= 0.0 && p->cvt_drag_torque_Nm >= 0.0)) {
+        return false;
     }
     return p->gear_eff <= 1.0 && p->cells_series > 0 && p->cells_parallel > 0 &&
            (p->hyd_mode == PLANT_HYD_FIXED || p->hyd_mode == PLANT_HYD_INDEPENDENT);
@@ -280,6 +374,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     const double alpha_m = sk->alpha_m;
     double t_axle_wheel[PLANT_AXLES];
     double factor[PLANT_AXLES];
+    bool declutched[PLANT_AXLES];
     for (int a = 0; a < PLANT_AXLES; a++) {
         double wm = pl->motor_speed_radps[a];
         double env = plant_env_torque_Nm(p, a, wm * RPM_PER_RADPS);
@@ -289,8 +384,20 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         }
         double t = pl->motor_torque_Nm[a] + (req - pl->motor_torque_Nm[a]) * alpha_m;
         pl->motor_torque_Nm[a] = clamp(t, -env, env);
+        /* The CVT path has a clutch (Yang 2020 Fig. 5): with no torque asked
+         * and the torque decayed, it opens and the idle ISG and CVT cost nothing. */
+        declutched[a] = a == PLANT_AXLE_FRONT && p->cvt_ratio > 0.0 && req == 0.0 &&
+                        fabs(pl->motor_torque_Nm[a]) < PLANT_CLUTCH_OPEN_NM;
+        if (declutched[a]) {
+            pl->motor_torque_Nm[a] = 0.0;
+        }
         /* Gear loss sides with the power flow: motoring loses on the way out, regen on the way in. */
-        factor[a] = pl->motor_torque_Nm[a] * wm >= 0.0 ? p->gear_eff : 1.0 / p->gear_eff;
+        const bool motoring = pl->motor_torque_Nm[a] * wm >= 0.0;
+        if (a == PLANT_AXLE_FRONT && p->cvt_ratio > 0.0) {
+            factor[a] = front_path_factor(p, pl->motor_torque_Nm[a], motoring);
+        } else {
+            factor[a] = motoring ? p->gear_eff : 1.0 / p->gear_eff;
+        }
         t_axle_wheel[a] = pl->motor_torque_Nm[a] * gear_ratio(p, a) * factor[a];
     }
 
@@ -357,7 +464,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         double wm_mid = gear_ratio(p, a) * 0.5 * (w_mid[2 * a] + w_mid[2 * a + 1]);
         double t = pl->motor_torque_Nm[a];
         double p_shaft = t * wm_mid;
-        double loss = motor_loss_W(p, t, wm_mid);
+        double loss = declutched[a] ? 0.0 : motor_loss_W(p, a, t, wm_mid);
         e->gear_loss_J += p_shaft * (1.0 - factor[a]) * dt;
         e->motor_loss_J += loss * dt;
         p_e[a] = p_shaft + loss;
@@ -464,6 +571,31 @@ void plant_bms_limits(const plant_t *pl, double *current_A, double *power_W)
     double v_at_limit = pl->battery_ocv_V + i_pack * pack_resistance(p, 1.0);
     *current_A = i_pack;
     *power_W = i_pack * v_at_limit;
+}
+
+double plant_motor_loss_W(const plant_params_t *p, int axle, double torque_Nm, double speed_radps)
+{
+    return motor_loss_W(p, axle, torque_Nm, speed_radps);
+}
+
+double plant_inverter_current_A(const plant_params_t *p, double p_e_W, double v_V)
+{
+    return inverter_current_A(p, p_e_W, v_V);
+}
+
+double plant_regen_torque_for_wheel_Nm(const plant_params_t *p, int axle, double wheel_torque_Nm)
+{
+    const double tw = fabs(wheel_torque_Nm);
+    if (axle == PLANT_AXLE_FRONT && p->cvt_ratio > 0.0) {
+        /* Inverse of front_path_factor in regen: CVT input torque, then
+         * e T_in^2 / (T_in + drag) at the motor side, / ratio. */
+        const double i = p->cvt_ratio;
+        const double li = log(i);
+        const double e = p->cvt_eff_peak - (i < 1.0 ? p->cvt_drop_underdrive : p->cvt_drop_overdrive) * li * li;
+        const double t_in = tw * p->gear_eff / (p->gear_ratio_front / i);
+        return t_in > 0.0 ? e * t_in * t_in / (t_in + p->cvt_drag_torque_Nm) / i : 0.0;
+    }
+    return tw * p->gear_eff / gear_ratio(p, axle);
 }
 
 double plant_energy_residual_J(const plant_t *pl)

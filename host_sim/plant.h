@@ -49,6 +49,7 @@
 #define PLANT_SUBSTEP_S 0.001     /* default integration substep (plant_set_substep) */
 #define PLANT_V_FLOOR_MPS 0.5     /* slip denominator floor */
 #define PLANT_V_ROLL_MPS 0.05     /* rolling resistance fades in linearly below this speed */
+#define PLANT_CLUTCH_OPEN_NM 0.05 /* front clutch of a CVT path opens below this torque with none asked */
 
 /* Actuator requests for one tick, SI. */
 typedef struct {
@@ -133,6 +134,17 @@ void plant_bms_limits(const plant_t *pl, double *current_A, double *power_W);
 
 /* Magic Formula longitudinal force per unit peak (D = 1) at slip k. */
 double plant_magic_formula(const plant_params_t *p, double k);
+
+/* Loss (W) of axle's motor at shaft torque torque_Nm (> 0 with the rotation:
+ * motoring) and speed_radps, from the plant's truth model (empirical or PMSM). */
+double plant_motor_loss_W(const plant_params_t *p, int axle, double torque_Nm, double speed_radps);
+
+/* DC current (A, + drawn) of an inverter whose motor side takes p_e_W at bus voltage v_V. */
+double plant_inverter_current_A(const plant_params_t *p, double p_e_W, double v_V);
+
+/* Regen shaft torque magnitude (N m) of axle's motor that brakes its wheels
+ * with wheel_torque_Nm, through the gear (and the front CVT at cvt_ratio). */
+double plant_regen_torque_for_wheel_Nm(const plant_params_t *p, int axle, double wheel_torque_Nm);
 
 /* Energy balance residual (J): initial KE + chemical out - chemical in -
  * every loss - grade potential - current KE. Ideally 0. */

@@ -15,6 +15,10 @@
 #define PLANT_HYD_FIXED 0      /* one circuit pressure (the front request) on both axles */
 #define PLANT_HYD_INDEPENDENT 1
 
+#define PLANT_LOSS_EMPIRICAL 0 /* motor_k_* map, the same for both motors */
+#define PLANT_LOSS_PMSM 1      /* Yang 2020 eqs. 5-9 per motor (pmsm_* fields) */
+#define PLANT_PMSM_AXLES 2     /* front, rear */
+
 typedef struct {
     char name[PLANT_NAME_LEN];
 
@@ -75,6 +79,29 @@ typedef struct {
     double cell_v_min;
     double cell_charge_current_max_A;   /* per cell */
     double cell_ocv_V[PLANT_OCV_POINTS];
+
+    /* Motor losses from the PMSM model with iron-loss resistance (Yang 2020
+     * eqs. 5-9), per axle [front, rear], when motor_loss_model is
+     * PLANT_LOSS_PMSM: i_od of eq. 8, R_f = r_f0 + slope x omega_e (omega_e
+     * electrical rad/s), P_M = K n (n in rpm). Otherwise all 0. */
+    int motor_loss_model;         /* PLANT_LOSS_* */
+    double pmsm_pole_pairs[PLANT_PMSM_AXLES];
+    double pmsm_r_c_ohm[PLANT_PMSM_AXLES];
+    double pmsm_l_H[PLANT_PMSM_AXLES];
+    double pmsm_psi_Wb[PLANT_PMSM_AXLES];
+    double pmsm_r_f0_ohm[PLANT_PMSM_AXLES];
+    double pmsm_r_f_slope_ohm_per_radps[PLANT_PMSM_AXLES];
+    double pmsm_k_mech_W_per_rpm[PLANT_PMSM_AXLES];
+
+    /* CVT between the front final drive and the front motor, held at
+     * cvt_ratio (motor speed / CVT input speed; 0 = no CVT). gear_ratio_front
+     * already includes it. Efficiency wheel side -> motor side:
+     * (eff_peak - drop ln(i)^2) T / (T + drag), T the CVT input torque. */
+    double cvt_ratio;
+    double cvt_eff_peak;
+    double cvt_drop_underdrive;   /* drop for i < 1 */
+    double cvt_drop_overdrive;    /* drop for i >= 1 */
+    double cvt_drag_torque_Nm;
 } plant_params_t;
 
 #endif /* PLANT_PARAMS_H */

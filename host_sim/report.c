@@ -76,7 +76,11 @@ int report_write_summary_json(const char *path, const sil_config_t *cfg, const s
     fputs("{\n  \"vehicle\": ", f);
     json_string(f, cfg->vehicle);
     fputs(",\n  \"strategy\": ", f);
-    json_string(f, cfg->strategy != NULL ? cfg->strategy : "curve_i");
+    const char *strategy = cfg->strategy != NULL ? cfg->strategy : sil_strategy_name(cfg->calib->strategy);
+    json_string(f, strategy != NULL ? strategy : "unknown");
+    fputs(",\n  \"hydraulic\": ", f);
+    json_string(f, cfg->calib->hyd_mode == CALIB_HYD_INDEPENDENT ? "independent" : "fixed");
+    fprintf(f, ",\n  \"road_load\": %s", (cfg->plant->drag_coeff > 0.0 || cfg->plant->rolling_coeff > 0.0) ? "true" : "false");
     fputs(",\n  \"scenario\": ", f);
     json_string(f, cycle ? "cycle" : "brake_z");
     fputs(",\n  \"cycle\": ", f);
@@ -98,6 +102,8 @@ int report_write_summary_json(const char *path, const sil_config_t *cfg, const s
     field_num(f, "kinetic_energy_J", s->kinetic_energy_J, false);
     field_num(f, "recovered_energy_J", s->recovered_energy_J, false);
     field_num(f, "recovered_charge_J", s->recovered_charge_J, false);
+    field_num(f, "bound_energy_J", cfg->with_bound ? s->bound_energy_J : NAN, false);
+    field_num(f, "recovery_vs_bound_pct", cfg->with_bound ? s->recovery_vs_bound_pct : NAN, false);
     field_num(f, "recovery_pct", s->recovery_pct, false);
     field_num(f, "friction_energy_J", s->friction_energy_J, false);
     field_num(f, "stop_distance_m", s->stop_distance_m, false);

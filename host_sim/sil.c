@@ -1,6 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 #include "sil.h"
 
+#include "bound.h"
+
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -18,19 +20,45 @@ double sil_curve_i_rear_share(const plant_params_t *p, double z)
     return s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
 }
 
+static const char *const strategy_names[] = {
+    [CALIB_STRATEGY_CURVE_I] = "curve_i",
+    [CALIB_STRATEGY_EFFICIENCY] = "efficiency",
+    [CALIB_STRATEGY_IDEAL_MOTOR_FIRST] = "ideal_motor_first",
+};
+
+int sil_strategy_id(const char *name)
+{
+    for (size_t i = 0; name != NULL && i < sizeof strategy_names / sizeof strategy_names[0]; i++) {
+        if (strategy_names[i] != NULL && strcmp(name, strategy_names[i]) == 0) {
+            return (int)i;
+        }
+    }
+    return -1;
+}
+
+const char *sil_strategy_name(unsigned id)
+{
+    return id < sizeof strategy_names / sizeof strategy_names[0] ? strategy_names[id] : NULL;
+}
+
 static int check_config(const sil_config_t *c, char *err, size_t n)
 {
     if (c->calib == NULL || c->plant == NULL) {
         snprintf(err, n, "vehicle: no calibration or plant given");
         return SIL_ERR_PARAM;
     }
-    if (c->strategy != NULL && strcmp(c->strategy, "curve_i") != 0) {
-        snprintf(err, n, "--strategy: unknown strategy '%s' (known: curve_i)", c->strategy);
+    const char *calib_strategy = sil_strategy_name(c->calib->strategy);
+    if (calib_strategy == NULL) {
+        snprintf(err, n, "calib.strategy: %u is not a known strategy (%s)", (unsigned)c->calib->strategy,
+                 SIL_STRATEGY_NAMES);
         return SIL_ERR_PARAM;
     }
-    if (c->calib->strategy != CALIB_STRATEGY_CURVE_I) {
-        snprintf(err, n, "calib.strategy: %u is not curve_i, the only strategy implemented",
-                 (unsigned)c->calib->strategy);
+    if (c->strategy != NULL && sil_strategy_id(c->strategy) < 0) {
+        snprintf(err, n, "--strategy: unknown strategy '%s' (known: %s)", c->strategy, SIL_STRATEGY_NAMES);
+        return SIL_ERR_PARAM;
+    }
+    if (c->strategy != NULL && strcmp(c->strategy, calib_strategy) != 0) {
+        snprintf(err, n, "--strategy: '%s' but the calibration selects '%s'", c->strategy, calib_strategy);
         return SIL_ERR_PARAM;
     }
     if (!(c->mu > 0.0 && c->mu <= 2.0)) {
@@ -233,6 +261,14 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
                 s->curve_i_excess_actual_max_N = excess;
             }
         }
+        if (cfg->with_bound && braking && f_app > 0.0) {
+            double accept_A = 0.0;
+            double accept_W = 0.0;
+            plant_bms_limits(&pl, &accept_A, &accept_W);
+            s->bound_energy_J += bound_power_W(p, (double)calib->regen_cutoff_rpm, 0.5 * (v_prev + pl.v_mps), f_app,
+                                               pl.battery_voltage_V, accept_W) *
+                                 dt;
+        }
         if (braking && pl.v_mps > PLANT_V_FLOOR_MPS) {
             for (int i = 0; i < PLANT_WHEELS; i++) {
                 double a = fabs(pl.slip[i]);
@@ -287,6 +323,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         s->duration_s = brake_phase_seen ? s->end_time_s - s->brake_start_s : 0.0;
     }
     s->recovery_pct = s->kinetic_energy_J > 0.0 ? 100.0 * s->recovered_energy_J / s->kinetic_energy_J : 0.0;
+    s->recovery_vs_bound_pct = s->bound_energy_J > 0.0 ? 100.0 * s->recovered_energy_J / s->bound_energy_J : 0.0;
     s->energy = pl.e;
     s->energy_residual_J = plant_energy_residual_J(&pl);
     double ref = s->kinetic_energy_J > 0.0 ? s->kinetic_energy_J : pl.e.ke_trans_init_J + pl.e.ke_rot_init_J;

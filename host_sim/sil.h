@@ -35,7 +35,7 @@ typedef struct {
     const brake_calib_t *calib;      /* controller calibration (validated by brake_ctrl_init) */
     const plant_params_t *plant;     /* the plant's truth */
     const char *vehicle;             /* name for the summary */
-    const char *strategy;            /* "curve_i" */
+    const char *strategy;            /* name of calib->strategy (SIL_STRATEGY_NAMES), or NULL */
     int scenario;                    /* SIL_SCENARIO_* */
     double z;                        /* constant-z: braking strength 0..1 */
     double v0_kmh;                   /* constant-z: speed at brake start */
@@ -48,6 +48,7 @@ typedef struct {
     double grade_pct;
     double max_time_s;               /* <= 0: default (cycle length, or SIL_MAX_TIME_BRAKE_S) */
     double plant_substep_s;          /* <= 0: PLANT_SUBSTEP_S; set for convergence checks */
+    bool with_bound;                 /* integrate the recovery bound (bound.h; ~2x the run time) */
 } sil_config_t;
 
 /* What the per-tick callback sees: the controller's view and the truth. */
@@ -84,6 +85,8 @@ typedef struct {
     double recovered_energy_J;       /* net battery terminal energy in while braking */
     double recovered_charge_J;       /* gross: charging part only */
     double recovery_pct;
+    double bound_energy_J;           /* recovery bound (bound.h) integrated over the braking ticks */
+    double recovery_vs_bound_pct;    /* recovered / bound x 100 */
     double friction_energy_J;        /* while braking */
     double stop_distance_m;          /* constant-z: brake start to stop; cycle: whole distance */
     double duration_s;               /* constant-z: brake start to stop; cycle: whole run */
@@ -107,6 +110,15 @@ typedef struct {
  * `<field>: <problem>` message in err. The summary is valid only on SIL_OK. */
 int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *summary, char *err,
             size_t err_len);
+
+/* Strategy names of CALIB_STRATEGY_* (the SIL's --strategy and the summary). */
+#define SIL_STRATEGY_NAMES "curve_i, efficiency, ideal_motor_first"
+
+/* CALIB_STRATEGY_* of a strategy name, or -1 if unknown (or NULL). */
+int sil_strategy_id(const char *name);
+
+/* Name of CALIB_STRATEGY_* id, or NULL if unknown. */
+const char *sil_strategy_name(unsigned id);
 
 /* Ideal (curve I) rear share of the total braking force at z, from the
  * plant's geometry: (a - z h_g) / L. */

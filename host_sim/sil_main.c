@@ -33,7 +33,11 @@ static const char usage[] =
     "  --ramp-s S          brake pedal apply time (default 0.3; 0 = step, as the paper)\n"
     "  --cycle FILE        drive cycle CSV, header time_s,speed_mps\n"
     "  --vehicle NAME|FILE vehicle name, .cal image or calibration source (default ma2020)\n"
-    "  --strategy NAME     braking strategy (default curve_i, the only one)\n"
+    "  --strategy NAME     braking strategy: curve_i, efficiency, ideal_motor_first\n"
+    "                      (default: the calibration's)\n"
+    "  --hydraulic MODE    fixed (one circuit, beta_b) or independent (front and rear\n"
+    "                      pressures set separately; default: the calibration's)\n"
+    "  --no-road-load      no aerodynamic drag nor rolling resistance (Yang 2020 section 5.1)\n"
     "  --mu MU             tyre-road adhesion (default 0.85)\n"
     "  --soc0 SOC          initial state of charge 0..1 (default 0.40)\n"
     "  --grade-pct G       road grade in percent, + uphill (default 0)\n"
@@ -110,7 +114,9 @@ int main(int argc, char **argv)
 {
     char err[ERR_LEN];
     const char *vehicle = "ma2020";
-    const char *strategy = "curve_i";
+    const char *strategy = NULL;
+    const char *hydraulic = NULL;
+    bool no_road_load = false;
     const char *cycle_path = NULL;
     const char *summary_path = NULL;
     const char *trace_path = NULL;
@@ -134,8 +140,13 @@ int main(int argc, char **argv)
             launch = true;
             continue;
         }
-        const char *str_opts[] = {"--vehicle", "--strategy", "--cycle", "--summary-json", "--trace-csv"};
-        const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path};
+        if (strcmp(opt, "--no-road-load") == 0) {
+            no_road_load = true;
+            continue;
+        }
+        const char *str_opts[] = {"--vehicle", "--strategy", "--cycle", "--summary-json", "--trace-csv",
+                                  "--hydraulic"};
+        const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path, &hydraulic};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
                                   "--trace-every", "--ramp-s"};
         double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s};
@@ -169,8 +180,12 @@ int main(int argc, char **argv)
             return fail(err);
         }
     }
-    if (strcmp(strategy, "curve_i") != 0) {
-        snprintf(err, sizeof err, "--strategy: unknown strategy '%.40s' (known: curve_i)", strategy);
+    if (strategy != NULL && sil_strategy_id(strategy) < 0) {
+        snprintf(err, sizeof err, "--strategy: unknown strategy '%.40s' (known: %s)", strategy, SIL_STRATEGY_NAMES);
+        return fail(err);
+    }
+    if (hydraulic != NULL && strcmp(hydraulic, "fixed") != 0 && strcmp(hydraulic, "independent") != 0) {
+        snprintf(err, sizeof err, "--hydraulic: unknown mode '%.40s' (known: fixed, independent)", hydraulic);
         return fail(err);
     }
     if ((cycle_path != NULL) == !isnan(z)) {
@@ -189,6 +204,19 @@ int main(int argc, char **argv)
     if (vehicle_load(vehicle, &vehicle_store, err, sizeof err) != VEHICLE_LOAD_OK) {
         return fail(err);
     }
+    /* Options act on the SIL's copy of the calibration and plant. */
+    if (strategy != NULL) {
+        vehicle_store.calib.strategy = (uint8_t)sil_strategy_id(strategy);
+    }
+    if (hydraulic != NULL) {
+        const bool indep = strcmp(hydraulic, "independent") == 0;
+        vehicle_store.calib.hyd_mode = indep ? CALIB_HYD_INDEPENDENT : CALIB_HYD_FIXED;
+        vehicle_store.plant.hyd_mode = indep ? PLANT_HYD_INDEPENDENT : PLANT_HYD_FIXED;
+    }
+    if (no_road_load) {
+        vehicle_store.plant.drag_coeff = 0.0;
+        vehicle_store.plant.rolling_coeff = 0.0;
+    }
     sil_config_t cfg = {
         .calib = &vehicle_store.calib,
         .plant = &vehicle_store.plant,
@@ -205,6 +233,7 @@ int main(int argc, char **argv)
         .soc0 = soc0,
         .grade_pct = grade,
         .max_time_s = max_time,
+        .with_bound = true,
     };
     if (cycle_path != NULL) {
         if (cycle_load(cycle_path, &cycle_store, err, sizeof err) != CYCLE_OK) {

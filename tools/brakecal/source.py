@@ -169,7 +169,12 @@ SCHEMA: dict[str, dict[str, tuple]] = {
     },
     "controller": {
         "tick_us": ("int", gt(0), None),
-        "strategy": ("str", one_of("curve_i"), None),
+        "strategy": ("str", one_of("curve_i", "efficiency", "ideal_motor_first"), None),
+        "eff_z_split": ("float", open_unit, None),
+        "eff_z_fade": ("float", open_unit, None),
+        "r13h_k_coeff": ("float", half_open_unit, None),
+        "eff_q_speed_mps": ("float_list", all_of(each(NONNEG), strictly_increasing), ("calib", "eff_q_speed_mmps")),
+        "eff_q_force_N": ("float_list", all_of(each(NONNEG), strictly_increasing), ("calib", "eff_q_force_N")),
         "curve_i_z": ("float_list", all_of(each(closed_unit), strictly_increasing), ("calib", "curve_i_z_q15")),
         "regen_cutoff_rpm": ("int", NONNEG, None),
         "regen_fade_start_rpm": ("int", NONNEG, None),
@@ -193,6 +198,42 @@ SCHEMA: dict[str, dict[str, tuple]] = {
 }
 
 
+# Optional sections: absent = the vehicle does not have the part. When a
+# section is present every one of its keys is required.
+_MOTOR_KEYS = ("voltage_nominal_V", "power_rated_W", "power_peak_W", "speed_rated_rpm",
+               "speed_const_power_end_rpm", "speed_overspeed_rpm", "torque_peak_Nm", "torque_rated_Nm",
+               "eff_rated", "loss_share_copper", "loss_share_iron", "loss_share_mech", "inertia_kgm2", "tau_s")
+_PMSM_KEYS = {
+    "pole_pairs": ("int", gt(0), None),
+    "resistance_ohm": ("float", POS, None),
+    "inductance_H": ("float", POS, None),
+    "flux_linkage_Wb": ("float", POS, None),
+    "iron_resistance_base_ohm": ("float", POS, None),
+    "iron_resistance_slope_ohm_per_radps": ("float", NONNEG, None),
+    "mech_loss_W_per_rpm": ("float", NONNEG, None),
+}
+OPTIONAL_SCHEMA: dict[str, dict[str, tuple]] = {
+    # A rear motor different from [motor] (which is then the front one).
+    "motor_rear": {k: SCHEMA["motor"][k] for k in _MOTOR_KEYS},
+    # Physical PMSM loss model (Yang et al. 2020 eqs. 5-9) of each motor:
+    # the plant's truth for motor losses when present (both or neither).
+    "pmsm_front": dict(_PMSM_KEYS),
+    "pmsm_rear": dict(_PMSM_KEYS),
+    # CVT between the front final drive and the front motor (held at
+    # ratio_braking in the plant; see docs/CALIBRATION.md).
+    "cvt": {
+        "final_drive": ("float", POS, None),
+        "ratio_min": ("float", POS, None),
+        "ratio_max": ("float", POS, None),
+        "ratio_braking": ("float", POS, None),
+        "eff_peak": ("float", open_unit, None),
+        "drop_underdrive": ("float", NONNEG, None),
+        "drop_overdrive": ("float", NONNEG, None),
+        "drag_torque_Nm": ("float", NONNEG, None),
+    },
+}
+
+
 @dataclass
 class Source:
     path: Path
@@ -202,6 +243,9 @@ class Source:
 
     def err(self, key: str, message: str) -> CalibError:
         return CalibError(self.display, key, message)
+
+    def has(self, section: str) -> bool:
+        return section in self.values
 
     def __getitem__(self, dotted: str) -> Any:
         sec, key = dotted.split(".")
@@ -282,16 +326,17 @@ def load(path: Path, display: str, counts: dict[tuple[str, str], tuple[int, str]
     except tomllib.TOMLDecodeError as exc:
         raise CalibError(display, "(toml)", f"syntax error: {exc}") from None
 
+    schema = {**SCHEMA, **{k: v for k, v in OPTIONAL_SCHEMA.items() if k in doc}}
     for sec in sorted(doc):
-        if sec not in SCHEMA:
-            raise CalibError(display, sec, f"unknown section (known: {', '.join(SCHEMA)})")
+        if sec not in schema:
+            raise CalibError(display, sec, f"unknown section (known: {', '.join([*SCHEMA, *OPTIONAL_SCHEMA])})")
         if not isinstance(doc[sec], dict):
             raise CalibError(display, sec, "must be a [section] table")
         for key in sorted(doc[sec]):
-            if key not in SCHEMA[sec]:
+            if key not in schema[sec]:
                 raise CalibError(display, f"{sec}.{key}", "unknown key")
     values: dict[str, dict[str, Any]] = {}
-    for sec, keys in SCHEMA.items():
+    for sec, keys in schema.items():
         values[sec] = {}
         for key, (kind, check, length) in keys.items():
             dotted = f"{sec}.{key}"
@@ -350,6 +395,23 @@ def _cross_checks(s: Source) -> None:
     env = s["motor.env_speed_rpm"]
     req(env[0] == 0, "motor.env_speed_rpm", f"must start at 0 rpm (got {env[0]!r})")
     req(env[-1] == nos, "motor.env_speed_rpm", f"must end at speed_overspeed_rpm {nos!r} (got {env[-1]!r})")
+    if s.has("motor_rear"):
+        nr, ncp, nos = (s[f"motor_rear.{k}"] for k in ("speed_rated_rpm", "speed_const_power_end_rpm", "speed_overspeed_rpm"))
+        req(ncp >= nr, "motor_rear.speed_const_power_end_rpm", f"must be >= speed_rated_rpm {nr!r} (got {ncp!r})")
+        req(nos >= ncp, "motor_rear.speed_overspeed_rpm", f"must be >= speed_const_power_end_rpm {ncp!r} (got {nos!r})")
+        req(nos <= env[-1], "motor_rear.speed_overspeed_rpm",
+            f"must be <= the last motor.env_speed_rpm {env[-1]!r} (got {nos!r})")
+        sh = s["motor_rear.loss_share_copper"] + s["motor_rear.loss_share_iron"] + s["motor_rear.loss_share_mech"]
+        req(abs(sh - 1.0) <= 1e-9, "motor_rear.loss_share_mech", f"loss shares must sum to 1 (got {sh!r})")
+    req(s.has("pmsm_front") == s.has("pmsm_rear"), "pmsm_rear" if s.has("pmsm_front") else "pmsm_front",
+        "missing section: pmsm_front and pmsm_rear go together")
+    if s.has("cvt"):
+        lo, hi, ib = s["cvt.ratio_min"], s["cvt.ratio_max"], s["cvt.ratio_braking"]
+        req(hi > lo, "cvt.ratio_max", f"must be > ratio_min {lo!r} (got {hi!r})")
+        req(lo <= ib <= hi, "cvt.ratio_braking", f"must be inside [ratio_min, ratio_max] (got {ib!r})")
+        g = s["cvt.final_drive"] * ib
+        req(abs(s["drivetrain.gear_ratio_front"] - g) <= 1e-9 * g, "drivetrain.gear_ratio_front",
+            f"must equal cvt.final_drive x cvt.ratio_braking = {g!r} (got {s['drivetrain.gear_ratio_front']!r})")
     vmin, vmax = s["battery.cell_v_min_V"], s["battery.cell_v_max_V"]
     req(vmax > vmin, "battery.cell_v_max_V", f"must be > cell_v_min_V {vmin!r} (got {vmax!r})")
     req(vmin <= s["battery.cell_v_nominal_V"] <= vmax, "battery.cell_v_nominal_V",
@@ -359,6 +421,9 @@ def _cross_checks(s: Source) -> None:
         f"must stay inside [cell_v_min_V {vmin!r}, cell_v_max_V {vmax!r}] (got {ocv[0]!r} .. {ocv[-1]!r})")
     req(s["controller.regen_fade_start_rpm"] > s["controller.regen_cutoff_rpm"], "controller.regen_fade_start_rpm",
         f"must be > regen_cutoff_rpm {s['controller.regen_cutoff_rpm']!r} (got {s['controller.regen_fade_start_rpm']!r})")
+    req(s["controller.eff_z_split"] < s["controller.eff_z_fade"] < s["controller.z_emergency_on"], "controller.eff_z_fade",
+        f"must lie between eff_z_split {s['controller.eff_z_split']!r} and z_emergency_on {s['controller.z_emergency_on']!r} "
+        f"(got {s['controller.eff_z_fade']!r})")
     req(s["controller.z_emergency_off"] < s["controller.z_emergency_on"], "controller.z_emergency_off",
         f"must be < z_emergency_on {s['controller.z_emergency_on']!r} (got {s['controller.z_emergency_off']!r})")
     req(s["controller.lamp_off_decel_mps2"] < s["controller.lamp_on_decel_mps2"], "controller.lamp_off_decel_mps2",
@@ -383,13 +448,14 @@ def rpm_to_radps(n_rpm: float) -> float:
     return n_rpm * 2.0 * math.pi / 60.0
 
 
-def envelope_torque_Nm(s: Source, n_rpm: float) -> float:
+def envelope_torque_Nm(s: Source, n_rpm: float, section: str = "motor") -> float:
     """Peak motor torque magnitude (both quadrants) at motor speed n_rpm:
     constant torque to the rated speed, constant power to the end of the
-    constant-power range, power ~ 1/n beyond, zero above over-speed."""
+    constant-power range, power ~ 1/n beyond, zero above over-speed.
+    section is "motor" (front, and rear unless [motor_rear] exists) or "motor_rear"."""
     n = abs(n_rpm)
-    t_pk, p_pk = s["motor.torque_peak_Nm"], s["motor.power_peak_W"]
-    n_r, n_cp, n_os = s["motor.speed_rated_rpm"], s["motor.speed_const_power_end_rpm"], s["motor.speed_overspeed_rpm"]
+    t_pk, p_pk = s[f"{section}.torque_peak_Nm"], s[f"{section}.power_peak_W"]
+    n_r, n_cp, n_os = (s[f"{section}.{k}"] for k in ("speed_rated_rpm", "speed_const_power_end_rpm", "speed_overspeed_rpm"))
     if n <= n_r:
         return t_pk
     if n > n_os:
@@ -466,12 +532,16 @@ CALIB_ENUMS = {
     ("demand_source", "mcp"): Enum("CALIB_DEMAND_SRC_MCP", 0),
     ("demand_source", "pedal"): Enum("CALIB_DEMAND_SRC_PEDAL", 1),
     ("strategy", "curve_i"): Enum("CALIB_STRATEGY_CURVE_I", 0),
+    ("strategy", "efficiency"): Enum("CALIB_STRATEGY_EFFICIENCY", 1),
+    ("strategy", "ideal_motor_first"): Enum("CALIB_STRATEGY_IDEAL_MOTOR_FIRST", 2),
     ("hyd_mode", "fixed"): Enum("CALIB_HYD_FIXED", 0),
     ("hyd_mode", "independent"): Enum("CALIB_HYD_INDEPENDENT", 1),
 }
 PLANT_ENUMS = {
     ("hyd_mode", "fixed"): Enum("PLANT_HYD_FIXED", 0),
     ("hyd_mode", "independent"): Enum("PLANT_HYD_INDEPENDENT", 1),
+    ("loss", "empirical"): Enum("PLANT_LOSS_EMPIRICAL", 0),
+    ("loss", "pmsm"): Enum("PLANT_LOSS_PMSM", 1),
 }
 
 
@@ -480,6 +550,8 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
     g = s["environment.gravity_mps2"]
     env_rpm = s["motor.env_speed_rpm"]
     env_Nm = [envelope_torque_Nm(s, n) for n in env_rpm]
+    rear_sec = "motor_rear" if s.has("motor_rear") else "motor"
+    env_rear_Nm = [envelope_torque_Nm(s, n, rear_sec) for n in env_rpm]
     k_cu, k_fe, k_mech = motor_loss_params(s)
     zs = s["controller.curve_i_z"]
     V = Value
@@ -508,7 +580,7 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "z_emergency_off_q15": V(q15(s["controller.z_emergency_off"]), "controller.z_emergency_off"),
         "env_speed_rpm": V(list(env_rpm), "motor.env_speed_rpm"),
         "env_torque_front_mNm": V([to_fixed(t, 1000) for t in env_Nm], "motor.torque_peak_Nm"),
-        "env_torque_rear_mNm": V([to_fixed(t, 1000) for t in env_Nm], "motor.torque_peak_Nm"),
+        "env_torque_rear_mNm": V([to_fixed(t, 1000) for t in env_rear_Nm], f"{rear_sec}.torque_peak_Nm"),
         "regen_cutoff_rpm": V(s["controller.regen_cutoff_rpm"], "controller.regen_cutoff_rpm"),
         "regen_fade_start_rpm": V(s["controller.regen_fade_start_rpm"], "controller.regen_fade_start_rpm"),
         "regen_torque_rate_mNm_per_s": V(to_fixed(s["controller.regen_torque_rate_Nm_per_s"], 1000), "controller.regen_torque_rate_Nm_per_s"),
@@ -520,6 +592,12 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "hyd_pressure_max_kPa": V(to_fixed(s["hydraulic.pressure_max_kPa"], 1), "hydraulic.pressure_max_kPa"),
         "hyd_pressure_rate_kPa_per_s": V(to_fixed(s["hydraulic.rate_kPa_per_s"], 1), "hydraulic.rate_kPa_per_s"),
         "strategy": V(CALIB_ENUMS[("strategy", s["controller.strategy"])], "controller.strategy"),
+        "eff_q_speed_mmps": V([to_fixed(x, 1000) for x in s["controller.eff_q_speed_mps"]], "controller.eff_q_speed_mps"),
+        "eff_q_force_N": V([to_fixed(x, 1) for x in s["controller.eff_q_force_N"]], "controller.eff_q_force_N"),
+        "eff_q_rear_q15": V([q15(q) for row in _q_map(s) for q in row], "controller.eff_q_force_N"),
+        "eff_z_split_q15": V(q15(s["controller.eff_z_split"]), "controller.eff_z_split"),
+        "eff_z_fade_q15": V(q15(s["controller.eff_z_fade"]), "controller.eff_z_fade"),
+        "r13h_k_coeff_q15": V(q15(s["controller.r13h_k_coeff"]), "controller.r13h_k_coeff"),
         "lamp_on_decel_mmps2": V(to_fixed(s["controller.lamp_on_decel_mps2"], 1000), "controller.lamp_on_decel_mps2"),
         "lamp_off_decel_mmps2": V(to_fixed(s["controller.lamp_off_decel_mps2"], 1000), "controller.lamp_off_decel_mps2"),
         "hyd_lag_comp_us": V(to_fixed(s["controller.hyd_lag_comp_s"], 1000000), "controller.hyd_lag_comp_s"),
@@ -550,7 +628,7 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "motor_tau_s": V(s["motor.tau_s"], "motor.tau_s"),
         "env_speed_rpm": V([float(n) for n in env_rpm], "motor.env_speed_rpm"),
         "env_torque_front_Nm": V(env_Nm, "motor.torque_peak_Nm"),
-        "env_torque_rear_Nm": V(list(env_Nm), "motor.torque_peak_Nm"),
+        "env_torque_rear_Nm": V(env_rear_Nm, f"{rear_sec}.torque_peak_Nm"),
         "motor_k_cu_W_per_Nm2": V(k_cu, "motor.eff_rated"),
         "motor_k_fe_W_per_radps15": V(k_fe, "motor.eff_rated"),
         "motor_k_mech_W_per_radps": V(k_mech, "motor.eff_rated"),
@@ -573,4 +651,34 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "cell_charge_current_max_A": V(s["battery.cell_charge_current_max_A"], "battery.cell_charge_current_max_A"),
         "cell_ocv_V": V(list(s["battery.cell_ocv_V"]), "battery.cell_ocv_V"),
     }
+    plant.update(_plant_pmsm_cvt(s))
     return calib, plant
+
+
+def _q_map(s: Source) -> list[list[float]]:
+    from .motors import q_map  # motors imports this module
+    return q_map(s)
+
+
+def _plant_pmsm_cvt(s: Source) -> dict[str, Value]:
+    """Plant fields of the optional PMSM loss model and front CVT (zeros and
+    the empirical model when the source has no such sections)."""
+    V = Value
+    out: dict[str, Value] = {}
+    pm = s.has("pmsm_front")
+    out["motor_loss_model"] = V(PLANT_ENUMS[("loss", "pmsm" if pm else "empirical")],
+                                "pmsm_front" if pm else "motor.eff_rated")
+    fields = (("pmsm_pole_pairs", "pole_pairs"), ("pmsm_r_c_ohm", "resistance_ohm"),
+              ("pmsm_l_H", "inductance_H"), ("pmsm_psi_Wb", "flux_linkage_Wb"),
+              ("pmsm_r_f0_ohm", "iron_resistance_base_ohm"),
+              ("pmsm_r_f_slope_ohm_per_radps", "iron_resistance_slope_ohm_per_radps"),
+              ("pmsm_k_mech_W_per_rpm", "mech_loss_W_per_rpm"))
+    for field, key in fields:
+        vals = [float(s[f"{sec}.{key}"]) if pm else 0.0 for sec in ("pmsm_front", "pmsm_rear")]
+        out[field] = V(vals, f"pmsm_front.{key}" if pm else "motor.eff_rated")
+    cv = s.has("cvt")
+    for field, key in (("cvt_ratio", "ratio_braking"), ("cvt_eff_peak", "eff_peak"),
+                       ("cvt_drop_underdrive", "drop_underdrive"), ("cvt_drop_overdrive", "drop_overdrive"),
+                       ("cvt_drag_torque_Nm", "drag_torque_Nm")):
+        out[field] = V(s[f"cvt.{key}"] if cv else 0.0, f"cvt.{key}" if cv else "drivetrain.gear_ratio_front")
+    return out

@@ -1,0 +1,169 @@
+/* SPDX-License-Identifier: MIT */
+#include "strategy.h"
+
+#include <stddef.h>
+
+#include "fxp.h"
+
+/* floor(x * q / 32768) for x >= 0, 0 <= q <= 32768. */
+static int32_t q15_floor(int32_t x, int32_t q)
+{
+    return (int32_t)(((int64_t)x * (int64_t)q) >> FXP_Q15_SHIFT);
+}
+
+int32_t strategy_q_rear_q15(const brake_calib_t *calib, int32_t speed_mmps, int32_t force_N)
+{
+    const int32_t q = fxp_interp2d_i32(calib->eff_q_speed_mmps, CALIB_Q_SPEED_POINTS, calib->eff_q_force_N,
+                                       CALIB_Q_FORCE_POINTS, calib->eff_q_rear_q15, speed_mmps, force_N);
+    return fxp_clamp_i32(q, 0, FXP_Q15_ONE);
+}
+
+int32_t strategy_front_max_N(const brake_calib_t *calib, int32_t z_q15)
+{
+    const int32_t z = fxp_clamp_i32(z_q15, 0, FXP_Q15_ONE);
+    const int32_t coeff = fxp_max_i32((int32_t)calib->r13h_k_coeff_q15, 1);
+    const int64_t over = (int64_t)fxp_max_i32(z - STRATEGY_R13H_Z_MIN_q15, 0);
+    const int64_t k_q15 = STRATEGY_R13H_K_MIN_q15 + (over * FXP_Q15_ONE) / coeff;
+    const int64_t s_q15 = distrib_curve_i_front_share_q15(calib, z);
+    /* G k s: two Q15 factors, shifted out together (floor). */
+    return fxp_sat_i32(((int64_t)calib->weight_N * k_q15 * s_q15) >> (2 * FXP_Q15_SHIFT));
+}
+
+int32_t strategy_fade_q15(const brake_calib_t *calib, int32_t z_q15)
+{
+    const int32_t z0 = calib->eff_z_fade_q15;
+    const int32_t z1 = calib->z_emergency_on_q15;
+    if (z_q15 <= z0) {
+        return FXP_Q15_ONE;
+    }
+    if (z_q15 >= z1) {
+        return 0;
+    }
+    return fxp_lerp_i32(z0, z1, FXP_Q15_ONE, 0, z_q15);
+}
+
+void strategy_ideal_motor_first(int32_t force_N, int32_t front_share_q15, int32_t reg_max_front_N,
+                                int32_t reg_max_rear_N, distrib_t *out)
+{
+    if (out == NULL) {
+        return;
+    }
+    *out = (distrib_t){0};
+    const int32_t f = fxp_max_i32(force_N, 0);
+    const int32_t s = fxp_clamp_i32(front_share_q15, 0, FXP_Q15_ONE);
+    const int32_t f_ri = q15_floor(f, FXP_Q15_ONE - s);
+    const int32_t f_fi = f - f_ri;
+    out->curve_i_front_N = f_fi;
+    out->curve_i_rear_N = f_ri;
+    out->reg_front_N = fxp_clamp_i32(reg_max_front_N, 0, f_fi);
+    out->reg_rear_N = fxp_clamp_i32(reg_max_rear_N, 0, f_ri);
+    out->hyd_front_N = f_fi - out->reg_front_N;
+    out->hyd_rear_N = f_ri - out->reg_rear_N;
+    if (f == 0) {
+        out->case_id = DISTRIB_CASE_ZERO;
+    } else {
+        out->case_id = (out->hyd_front_N + out->hyd_rear_N == 0) ? DISTRIB_CASE_1 : DISTRIB_CASE_2_1;
+    }
+}
+
+/* Rear share of the planned hydraulic forces, rounded down (toward the
+ * front); 0 when none is planned, so a slew gap is made up at the front. */
+static int32_t hyd_rear_share_q15(const distrib_t *d)
+{
+    const int64_t sum = (int64_t)d->hyd_front_N + d->hyd_rear_N;
+    if (sum <= 0) {
+        return 0;
+    }
+    return (int32_t)(((int64_t)d->hyd_rear_N * FXP_Q15_ONE) / sum);
+}
+
+/* Yang 2020 eqs. 31-32 with the R13-H guard: rear = q F kept within
+ * [F - front_max, F_RI] (F_RI wins if both cannot hold), each motor capped
+ * by its availability with the shortfall moved to the other motor inside
+ * its own guard, the rest hydraulic (front only when independent). */
+static void efficiency_split(const brake_calib_t *c, int32_t z_q15, int32_t f, int32_t s, int32_t speed_mmps,
+                             int32_t avail_f, int32_t avail_r, distrib_t *out)
+{
+    *out = (distrib_t){0};
+    const int32_t f_ri = q15_floor(f, FXP_Q15_ONE - s);
+    out->curve_i_front_N = f - f_ri;
+    out->curve_i_rear_N = f_ri;
+    const int32_t front_max = strategy_front_max_N(c, z_q15);
+    const int32_t q = strategy_q_rear_q15(c, speed_mmps, f);
+    int32_t rear = q15_floor(f, q);
+    rear = fxp_max_i32(rear, fxp_max_i32(f - front_max, 0));
+    rear = fxp_min_i32(rear, f_ri);
+    const int32_t front = f - rear;
+
+    int32_t reg_r = fxp_min_i32(rear, avail_r);
+    int32_t reg_f = fxp_min_i32(front, avail_f);
+    if (reg_f < front) {
+        reg_r = fxp_min_i32(fxp_min_i32(reg_r + (front - reg_f), avail_r), fxp_max_i32(rear, f_ri));
+    } else if (reg_r < rear) {
+        reg_f = fxp_min_i32(fxp_min_i32(reg_f + (rear - reg_r), avail_f), fxp_max_i32(front, front_max));
+    }
+    out->reg_front_N = reg_f;
+    out->reg_rear_N = reg_r;
+    const int32_t h = f - reg_f - reg_r;
+    if (c->hyd_mode == CALIB_HYD_INDEPENDENT) {
+        out->hyd_front_N = h;
+    } else {
+        out->hyd_rear_N = q15_floor(h, FXP_Q15_ONE - (int32_t)c->beta_b_q15);
+        out->hyd_front_N = h - out->hyd_rear_N;
+    }
+    out->case_id = (h == 0) ? DISTRIB_CASE_1 : DISTRIB_CASE_2_1;
+    out->above_curve_i = (out->reg_rear_N + out->hyd_rear_N) > f_ri;
+}
+
+/* Curve I, motors first: per axle with independent hydraulics, the paper's
+ * eqs. 7-20 with one circuit pressure. */
+static void ideal_split(const brake_calib_t *c, int32_t f, int32_t s, int32_t avail_f, int32_t avail_r,
+                        distrib_t *out)
+{
+    if (c->hyd_mode == CALIB_HYD_INDEPENDENT) {
+        strategy_ideal_motor_first(f, s, avail_f, avail_r, out);
+    } else {
+        (void)distrib_split(f, s, avail_f, avail_r, c->beta_b_q15, out);
+    }
+}
+
+int strategy_plan(const brake_calib_t *calib, int32_t z_q15, int32_t force_N, int32_t speed_mmps,
+                  int32_t reg_max_front_N, int32_t reg_max_rear_N, strategy_plan_t *out)
+{
+    if (out == NULL) {
+        return STRATEGY_ERR_NULL;
+    }
+    *out = (strategy_plan_t){0};
+    if (calib == NULL) {
+        return STRATEGY_ERR_NULL;
+    }
+    const int32_t f = fxp_max_i32(force_N, 0);
+    const int32_t s = distrib_curve_i_front_share_q15(calib, z_q15);
+    const int32_t avail_f = fxp_clamp_i32(reg_max_front_N, 0, f);
+    const int32_t avail_r = fxp_clamp_i32(reg_max_rear_N, 0, f);
+    const int32_t one_minus_beta = FXP_Q15_ONE - (int32_t)calib->beta_b_q15;
+    switch (calib->strategy) {
+    case CALIB_STRATEGY_CURVE_I:
+        (void)distrib_split(f, s, avail_f, avail_r, calib->beta_b_q15, &out->split);
+        out->hyd_rear_share_q15 = one_minus_beta;
+        return STRATEGY_OK;
+    case CALIB_STRATEGY_IDEAL_MOTOR_FIRST:
+        ideal_split(calib, f, s, avail_f, avail_r, &out->split);
+        break;
+    case CALIB_STRATEGY_EFFICIENCY:
+        if (z_q15 <= (int32_t)calib->eff_z_split_q15) {
+            efficiency_split(calib, z_q15, f, s, speed_mmps, avail_f, avail_r, &out->split);
+        } else {
+            const int32_t fade = strategy_fade_q15(calib, z_q15);
+            ideal_split(calib, f, s, q15_floor(avail_f, fade), q15_floor(avail_r, fade), &out->split);
+        }
+        break;
+    default:
+        distrib_hydraulic_only(f, calib->beta_b_q15, &out->split);
+        out->hyd_rear_share_q15 = one_minus_beta;
+        return STRATEGY_ERR_UNKNOWN;
+    }
+    out->hyd_rear_share_q15 =
+        (calib->hyd_mode == CALIB_HYD_INDEPENDENT) ? hyd_rear_share_q15(&out->split) : one_minus_beta;
+    return STRATEGY_OK;
+}

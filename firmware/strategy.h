@@ -1,0 +1,71 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Braking strategy: the plan of regen and hydraulic forces per axle for one
+ * tick of normal braking, chosen by calib->strategy. CALIB_STRATEGY_CURVE_I
+ * is Ma & Sun 2020 (distrib_split); CALIB_STRATEGY_IDEAL_MOTOR_FIRST is the
+ * curve-I split with each axle's motor first and the hydraulics making up
+ * each axle (with fixed beta_b hardware that is exactly distrib_split);
+ * CALIB_STRATEGY_EFFICIENCY is Yang et al. 2020 section 4.2.2: at z <=
+ * eff_z_split the regen force is split by the optimal rear share q of the
+ * calibrated map, guarded by R13-H (rear never above curve I, front adhesion
+ * utilisation within the minimum-braking line), no hydraulic unless the
+ * motors cannot meet the demand; above it ideal_motor_first, with the motors
+ * fading out linearly between eff_z_fade and z_emergency_on. Called once
+ * per tick by brake_ctrl_step(); pure.
+ *
+ * Integer rules as distrib.h: rear forces are floors, fronts the remainder,
+ * so rounding only moves force to the front and the four forces sum to the
+ * demand.
+ */
+#ifndef STRATEGY_H
+#define STRATEGY_H
+
+#include <stdint.h>
+
+#include "brake_calib.h"
+#include "distrib.h"
+
+/* R13-H minimum braking for an axle using adhesion k, 0.2 <= k <= 0.8:
+ * z >= 0.10 + coeff (k - 0.20) (coeff is calib->r13h_k_coeff_q15). */
+#define STRATEGY_R13H_K_MIN_q15 6554 /* 0.20 */
+#define STRATEGY_R13H_Z_MIN_q15 3277 /* 0.10 */
+
+/* Error codes */
+#define STRATEGY_OK 0
+#define STRATEGY_ERR_NULL (-1)
+#define STRATEGY_ERR_UNKNOWN (-2) /* calib->strategy not a CALIB_STRATEGY_*: plan is point C */
+
+typedef struct {
+    distrib_t split;              /* regen and hydraulic forces per axle, N */
+    int32_t hyd_rear_share_q15;   /* rear share of the hydraulic make-up, 0 .. 1.0 */
+} strategy_plan_t;
+
+/* Plan for demand force_N (>= 0) at braking strength z_q15 (0 .. 1.0),
+ * vehicle speed speed_mmps and available regen tyre forces (N, < 0 taken as
+ * 0). Every product is 64-bit; no overflow for int32 inputs. Returns
+ * STRATEGY_OK, STRATEGY_ERR_NULL or STRATEGY_ERR_UNKNOWN. */
+int strategy_plan(const brake_calib_t *calib, int32_t z_q15, int32_t force_N, int32_t speed_mmps,
+                  int32_t reg_max_front_N, int32_t reg_max_rear_N, strategy_plan_t *out);
+
+/* Optimal rear share q (Q15, 0 .. 1.0) at speed_mmps and total regen force
+ * force_N: bilinear in the calibrated map, clamped at its edges, rounding
+ * as fxp_interp2d_i32 (error below 1 LSB). */
+int32_t strategy_q_rear_q15(const brake_calib_t *calib, int32_t speed_mmps, int32_t force_N);
+
+/* Largest front axle force (N, >= 0) R13-H allows at z_q15: adhesion
+ * utilisation k_f = F_f / F_z1 <= 0.20 + max(0, z - 0.10) / coeff, with
+ * F_z1 = G s(z) (the curve-I front share is F_z1 / G); rounded down,
+ * saturated. */
+int32_t strategy_front_max_N(const brake_calib_t *calib, int32_t z_q15);
+
+/* Motor fade factor of the efficiency strategy (Q15): 1.0 up to eff_z_fade,
+ * linear to 0 at z_emergency_on, 0 beyond; rounded as fxp_lerp_i32. */
+int32_t strategy_fade_q15(const brake_calib_t *calib, int32_t z_q15);
+
+/* Curve-I split with each axle's motor first and each axle's hydraulic
+ * making up its curve-I force (independent hydraulics). force_N >= 0,
+ * front_share_q15 0 .. 1.0, regen maxima < 0 taken as 0. */
+void strategy_ideal_motor_first(int32_t force_N, int32_t front_share_q15, int32_t reg_max_front_N,
+                                int32_t reg_max_rear_N, distrib_t *out);
+
+#endif /* STRATEGY_H */

@@ -1,0 +1,91 @@
+# SPDX-License-Identifier: MIT
+"""Must-show cases of issue 3 on the SIL (build/host/sil): the second paper's
+braking cases (Yang et al. 2020 section 5.1), NYCC efficiency against
+ideal_motor_first, independent against fixed hydraulics at z = 0.35, the
+recovery bound, and the new options' CLI contract."""
+import json
+import os
+import subprocess
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SIL = os.path.join(ROOT, "build", "host", "sil")
+CYCLES = os.path.join(os.path.dirname(ROOT), "shared", "cycles")
+
+# The SIL's numerical resolution: an eightfold finer plant substep moves
+# recovery by < 0.1 pp (tests/sim/test_plant.c); differences below it are noise.
+RESOLUTION_PP = 0.1
+
+
+def sil(tmp_path, *args):
+    if not os.access(SIL, os.X_OK):
+        pytest.fail(f"{SIL} is not built (run make)")
+    out = tmp_path / "s.json"
+    res = subprocess.run([SIL, *args, "--summary-json", str(out)], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    return json.loads(out.read_text())
+
+
+def paper_case(tmp_path, z, strategy="efficiency", hydraulic="fixed"):
+    return sil(tmp_path, "--vehicle", "yang2020", "--strategy", strategy, "--hydraulic", hydraulic,
+               "--brake-z", str(z), "--v0-kmh", "100", "--soc0", "0.7", "--ramp-s", "0", "--no-road-load")
+
+
+@pytest.mark.parametrize("z", [0.2, 0.4, 0.6])
+def test_yang2020_paper_case_physics_holds(tmp_path, z):
+    s = paper_case(tmp_path, z)
+    # E_k = 0.5 x 1800 x (100 / 3.6)^2 = 694.44 kJ; the paper prints 694.45 (rounded).
+    assert s["kinetic_energy_J"] == pytest.approx(694450.0, abs=10.0)
+    assert s["road_load"] is False and s["strategy"] == "efficiency"
+    assert s["curve_i_violation_s"] == 0
+    assert s["energy_balance_error_pct"] < 1e-6
+    # The bound is the best any allocation could do on the same braking.
+    assert s["recovered_energy_J"] <= s["bound_energy_J"]
+    assert s["stopped"] is True
+
+
+@pytest.mark.xfail(strict=True, reason="honest physics: our plant recovers about 60.7 % at z = 0.2 "
+                   "(docs/RESULTS.md explains why it is not the paper's 43.02 %); not tuned")
+def test_yang2020_z020_recovery_within_3pp_of_paper(tmp_path):
+    s = paper_case(tmp_path, 0.2)
+    assert abs(s["recovery_pct"] - 43.02) <= 3.0
+
+
+@pytest.mark.parametrize("hydraulic", ["fixed", "independent"])
+def test_nycc_efficiency_not_below_ideal_motor_first(tmp_path, hydraulic):
+    cyc = os.path.join(CYCLES, "nycc.csv")
+    runs = {st: sil(tmp_path, "--vehicle", "yang2020", "--strategy", st, "--hydraulic", hydraulic,
+                    "--cycle", cyc, "--soc0", "0.7")
+            for st in ("efficiency", "ideal_motor_first")}
+    gain = runs["efficiency"]["recovery_pct"] - runs["ideal_motor_first"]["recovery_pct"]
+    assert gain >= -RESOLUTION_PP
+    assert runs["efficiency"]["curve_i_violation_s"] == 0
+
+
+def test_independent_hydraulics_z035_recovers_more_than_fixed(tmp_path):
+    runs = {h: sil(tmp_path, "--vehicle", "ma2020", "--strategy", "ideal_motor_first", "--hydraulic", h,
+                   "--brake-z", "0.35", "--v0-kmh", "80", "--launch", "--ramp-s", "0")
+            for h in ("fixed", "independent")}
+    assert runs["independent"]["recovery_pct"] > runs["fixed"]["recovery_pct"] + RESOLUTION_PP
+    assert runs["independent"]["curve_i_violation_s"] == 0
+    assert runs["independent"]["hydraulic"] == "independent"
+
+
+def test_table4_z010_recovery_below_bound(tmp_path):
+    s = sil(tmp_path, "--brake-z", "0.1", "--v0-kmh", "80", "--launch", "--ramp-s", "0")
+    assert 0.0 < s["recovered_energy_J"] <= s["bound_energy_J"]
+    assert 0.0 < s["recovery_vs_bound_pct"] <= 100.0
+
+
+@pytest.mark.parametrize("args,field", [
+    (["--hydraulic", "split"], "--hydraulic"),
+    (["--strategy", "greedy"], "--strategy"),
+])
+def test_sil_bad_new_option_exits_2_one_line(tmp_path, args, field):
+    out = tmp_path / "s.json"
+    res = subprocess.run([SIL, "--brake-z", "0.1", *args, "--summary-json", str(out)], capture_output=True,
+                         text=True, timeout=60)
+    assert res.returncode == 2
+    assert res.stderr.count("\n") == 1 and field in res.stderr
+    assert not out.exists()
