@@ -47,6 +47,8 @@ help:
 	@echo "make demo       Table 4 cases + UDDS, side by side with the paper, plots in $(BUILD)/demo"
 	@echo "make test       every test (Unity unit + SIL, sanitizers, pytest, tables-check, no-FP check)"
 	@echo "make bench      controller step cost and SIL speed on UDDS"
+	@echo "make maps       loss, CVT and optimal-split maps of the second paper in $(BUILD)/maps"
+	@echo "make results    issue-3 results table (both vehicles, 3 cycles, all strategies) into docs/RESULTS.md"
 	@echo "make tables     regenerate tables/generated from tables/*.toml"
 	@echo "make tables-check  fail if tables/generated is stale"
 	@echo "make setup      install Debian packages, the venv and Unity (done by demo/test)"
@@ -140,10 +142,99 @@ demo: setup all
 bench: setup $(BUILD)/host/bench
 	@$(BUILD)/host/bench
 
+# Issue-3 results table (both vehicles, three cycles, every strategy and
+# hydraulic variant) into build/results and docs/RESULTS.md.
+.PHONY: results
+results: setup all
+	@$(PY) tools/results.py --sil $(BUILD)/host/sil --out $(BUILD)/results --doc docs/RESULTS.md
+
+# Efficiency, CVT-ratio and optimal-split maps of the second paper (PNG + JSON).
+.PHONY: maps
+maps: $(VENV)/.stamp
+	@$(PY) tools/effmaps.py --out $(BUILD)/maps
+
 clean:
 	rm -rf $(BUILD)/host $(BUILD)/asan $(BUILD)/fpcheck $(BUILD)/demo $(BUILD)/test-results
 
 distclean:
 	rm -rf $(BUILD)
+
+# ---- Cortex-M4 target (issue 5): STM32F405 VCU image, qemu PIL image, budgets
+# The firmware objects are FW_SRCS (+ the generated calibrations), the same
+# list as the host's, compiled with the same warnings and include paths.
+ARM_PREFIX   ?= arm-none-eabi-
+ARM_CC       := $(ARM_PREFIX)gcc
+QEMU_ARM     ?= qemu-system-arm
+TGT          := $(BUILD)/cortexm
+TGT_APT_PKGS := gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi qemu-system-arm
+TGT_ARCH     := -mcpu=cortex-m4 -mthumb -mfloat-abi=soft
+TGT_CFLAGS   := $(CSTD) $(WARN) $(TGT_ARCH) -Os -g -ffunction-sections -fdata-sections -fstack-usage
+TGT_LDFLAGS  := $(TGT_ARCH) --specs=nano.specs -nostartfiles -Wl,--gc-sections
+CORTEXM_INC  := $(FW_INC) -Ihal/cortexm
+VCU_HAL_SRCS := hal/cortexm/startup.c hal/cortexm/hal_stm32f4.c hal/cortexm/can_ring.c hal/cortexm/vcu_main.c
+PIL_HAL_SRCS := hal/cortexm/startup.c hal/cortexm/semihost.c hal/cortexm/pil_main.c hal/cortexm/pil_pack.c
+VCU_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(GEN_CALIB_SRCS) $(VCU_HAL_SRCS))
+PIL_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(PIL_HAL_SRCS))
+.PHONY: target pil target-report flash target-apt
+
+$(BUILD)/.tgt-apt-stamp: tools/setup/install_debs.sh
+	@mkdir -p $(BUILD)
+	@sh tools/setup/install_debs.sh $(TGT_APT_PKGS)
+	@touch $@
+target-apt: $(BUILD)/.tgt-apt-stamp
+
+$(TGT)/obj/%.o: %.c | $(BUILD)/.tgt-apt-stamp
+	@mkdir -p $(@D)
+	$(ARM_CC) $(TGT_CFLAGS) $(if $(call fw_like,$<),$(FW_INC),$(CORTEXM_INC)) -MMD -MP -c $< -o $@
+
+$(TGT)/vcu.elf: $(VCU_OBJS) hal/cortexm/stm32f405.ld
+	$(ARM_CC) $(TGT_LDFLAGS) -T hal/cortexm/stm32f405.ld -Wl,-Map=$(TGT)/vcu.map $(VCU_OBJS) -o $@
+	@printf '%s\n' $(VCU_OBJS:.o=.su) > $(TGT)/vcu.su.txt
+
+$(TGT)/pil.elf: $(PIL_OBJS) hal/cortexm/mps2_an386.ld
+	$(ARM_CC) $(TGT_LDFLAGS) -T hal/cortexm/mps2_an386.ld -Wl,-Map=$(TGT)/pil.map $(PIL_OBJS) -o $@
+
+$(TGT)/%.hex: $(TGT)/%.elf
+	$(ARM_PREFIX)objcopy -O ihex $< $@
+$(TGT)/%.bin: $(TGT)/%.elf
+	$(ARM_PREFIX)objcopy -O binary $< $@
+
+# Host recorder of controller input vectors for PIL (host flags, + the PIL format header).
+$(BUILD)/host/obj/host_sim/pil_record_main.o: host_sim/pil_record_main.c
+	@mkdir -p $(@D)
+	$(CC) $(CSTD) $(WARN) $(OPT_host) $(HOST_INC) -Ihal/cortexm -DBRAKE_SOURCE_DIR='"$(CURDIR)"' -MMD -MP -c $< -o $@
+$(BUILD)/host/pil_record: $(BUILD)/host/obj/host_sim/pil_record_main.o $(BUILD)/host/obj/hal/cortexm/pil_pack.o $(HOST_OBJS)
+	$(CC) $^ -lm -o $@
+
+target: $(TGT)/vcu.elf $(TGT)/vcu.hex $(TGT)/vcu.bin $(TGT)/pil.elf
+	@$(ARM_PREFIX)size $(TGT)/vcu.elf $(TGT)/pil.elf
+
+pil: $(BUILD)/.apt-stamp target $(BUILD)/host/pil_record
+	@$(SYS_PY) tools/pil.py --elf $(TGT)/pil.elf --recorder $(BUILD)/host/pil_record --out $(TGT)/pil \
+	    --qemu $(QEMU_ARM) --nm $(ARM_PREFIX)nm
+
+target-report: pil
+	@$(SYS_PY) tools/target_report.py --elf $(TGT)/vcu.elf --pil-elf $(TGT)/pil.elf --prefix $(ARM_PREFIX) \
+	    --su $$(cat $(TGT)/vcu.su.txt) --pil-results $(TGT)/pil/results.json --json $(TGT)/report.json
+
+flash: target
+	@if command -v st-flash >/dev/null 2>&1; then \
+	    st-flash --reset write $(TGT)/vcu.bin 0x08000000; \
+	elif command -v openocd >/dev/null 2>&1; then \
+	    openocd -f interface/stlink.cfg -f target/stm32f4x.cfg -c "program $(TGT)/vcu.elf verify reset exit"; \
+	else \
+	    echo "flash: neither st-flash (Debian package stlink-tools) nor openocd (package openocd) is installed;" \
+	         "install one, connect the ST-LINK and run make flash again" >&2; exit 1; \
+	fi
+
+# make test runs the PIL comparison and the budget checks (tools/run_tests.py).
+test-build: target $(BUILD)/host/pil_record
+clean: clean-cortexm
+clean-cortexm:
+	rm -rf $(TGT)
+.PHONY: clean-cortexm
+
+-include $(shell find $(TGT)/obj -name '*.d' 2>/dev/null)
+# ---- end Cortex-M4 target
 
 -include $(shell find $(BUILD)/host/obj $(BUILD)/asan/obj -name '*.d' 2>/dev/null)

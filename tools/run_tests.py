@@ -2,11 +2,13 @@
 """Run every test suite of the project and print one closing line.
 
 Suites: the integer-only check of firmware/, tables-check, every Unity test
-program (plain and AddressSanitizer+UBSan builds), and pytest. The last line
+program (plain and AddressSanitizer+UBSan builds), pytest, and the Cortex-M4
+target (no #if in firmware/, same sources as the host, PIL, budgets). The last line
 is `N passed, N failed` summed over all suites; the exit code is non-zero if
 anything failed or a suite could not run.
 """
 import argparse
+import json
 import os
 import re
 import subprocess
@@ -64,6 +66,74 @@ def check_no_float(tally, build):
     fpobjs = os.path.join(build, "fpcheck", "firmware")
     ok = os.path.isdir(fpobjs) and any(n.endswith(".o") for n in os.listdir(fpobjs))
     tally.add("firmware compiles with FPU/SSE registers forbidden", 1 if ok else 0, 0 if ok else 1)
+
+
+GUARD_IFNDEF = re.compile(r"^\s*#\s*ifndef\s+(\w+_H)\s*$")
+CONDITIONAL = re.compile(r"^\s*#\s*(if|ifdef|ifndef|elif|elifdef|elifndef)\b")
+
+
+def check_target(tally, build, python):
+    """Cortex-M4 target: firmware/ has no #if but include guards; the target builds exactly the
+    host's firmware sources; PIL bitwise over every tick (tools/pil.py); budgets
+    (tools/target_report.py)."""
+    bad = []
+    for name in sorted(os.listdir("firmware")):
+        if not name.endswith((".c", ".h")):
+            continue
+        path = os.path.join("firmware", name)
+        with open(path, encoding="utf-8") as f:
+            lines = strip_comments(f.read()).splitlines()
+        for i, line in enumerate(lines):
+            if not CONDITIONAL.match(line):
+                continue
+            m = GUARD_IFNDEF.match(line)
+            nxt = next((ln.strip() for ln in lines[i + 1:] if ln.strip()), "")
+            if name.endswith(".h") and m and re.fullmatch(r"#\s*define\s+" + m.group(1), nxt):
+                continue
+            bad.append(f"{path}:{i + 1}: {line.strip()}")
+    tally.add("firmware/ has no #if other than include guards", 0 if bad else 1, 1 if bad else 0,
+              "; ".join(bad[:3]))
+    tgt = os.path.join(build, "cortexm")
+    srcs = {n[:-2] for n in os.listdir("firmware") if n.endswith(".c")}
+    objs = {}
+    for variant, d in (("host", os.path.join(build, "host", "obj", "firmware")),
+                       ("target", os.path.join(tgt, "obj", "firmware"))):
+        objs[variant] = {n[:-2] for n in os.listdir(d) if n.endswith(".o")} if os.path.isdir(d) else set()
+    same = srcs == objs["host"] == objs["target"]
+    tally.add("target builds exactly the host's firmware sources (FW_SRCS)", 1 if same else 0, 0 if same else 1,
+              "" if same else f"sources {sorted(srcs)}, host {sorted(objs['host'])}, target {sorted(objs['target'])}")
+    r = subprocess.run([python, "tools/pil.py", "--elf", os.path.join(tgt, "pil.elf"),
+                        "--recorder", os.path.join(build, "host", "pil_record"), "--out", os.path.join(tgt, "pil")],
+                       capture_output=True, text=True)
+    print(r.stdout.strip(), flush=True)
+    res_path = os.path.join(tgt, "pil", "results.json")
+    if r.returncode not in (0, 1) or not os.path.exists(res_path):
+        tally.add("pil", 0, 1, (r.stdout + r.stderr).strip()[-300:])
+    else:
+        with open(res_path, encoding="utf-8") as f:
+            for res in json.load(f)["results"]:
+                if "skipped" in res:
+                    tally.add(f"pil {res['strategy']} {res['case']} SKIPPED", 0, 0, res["skipped"])
+                    continue
+                ok = bool(res.get("identical") and res.get("replay_reproduces_host"))
+                detail = res.get("error", "") or ("" if ok else json.dumps(res.get("first_difference")))
+                tally.add(f"pil {res['strategy']} {res['case']}: target outputs bitwise equal to host at every tick",
+                          1 if ok else 0, 0 if ok else 1, detail)
+    with open(os.path.join(tgt, "vcu.su.txt"), encoding="utf-8") as f:
+        su = f.read().split()
+    r = subprocess.run([python, "tools/target_report.py", "--elf", os.path.join(tgt, "vcu.elf"),
+                        "--pil-elf", os.path.join(tgt, "pil.elf"), "--su", *su,
+                        "--pil-results", res_path, "--json", os.path.join(tgt, "report.json")],
+                       capture_output=True, text=True)
+    print(r.stdout.strip(), flush=True)
+    rep_path = os.path.join(tgt, "report.json")
+    if not os.path.exists(rep_path):
+        tally.add("target budgets", 0, 1, (r.stdout + r.stderr).strip()[-300:])
+        return
+    with open(rep_path, encoding="utf-8") as f:
+        for c in json.load(f)["checks"]:
+            tally.add(f"target budget {c['name']}: {c['value']} <= {c['limit']}", 1 if c["ok"] else 0,
+                      0 if c["ok"] else 1)
 
 
 def run_tables_check(tally, python):
@@ -136,6 +206,7 @@ def main() -> int:
     run_tables_check(tally, args.python)
     run_unity(tally, args.build, results)
     run_pytest(tally, args.python, results)
+    check_target(tally, args.build, args.python)
     print(f"logs: {results}")
     print(f"{tally.passed} passed, {tally.failed} failed")
     return 0 if tally.failed == 0 else 1
