@@ -213,7 +213,14 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
             s->kinetic_energy_J = 0.5 * p->mass_kg * pl.v_mps * pl.v_mps;
         }
         sensors_measure(&pl, &pedals, now_us, &in);
-        crc = brake_ctrl_step(&ctrl, &in, &out);
+        if (cfg->ctrl != NULL) {
+            if (cfg->ctrl(cfg->ctrl_user, k, &in, &out, err, err_len) != 0) {
+                return SIL_ERR_CTRL;
+            }
+            crc = BRAKE_OK;
+        } else {
+            crc = brake_ctrl_step(&ctrl, &in, &out);
+        }
         if (crc != BRAKE_OK) {
             snprintf(err, err_len, "controller: brake_ctrl_step returned %d at %.3f s", crc, now_s);
             return SIL_ERR_CTRL;

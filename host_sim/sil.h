@@ -31,6 +31,12 @@
 #define SIL_CURVE_I_TOL_N 1.0        /* rear force above curve I tolerated (rounding) */
 #define SIL_NAME_LEN 256
 
+/* Optional replacement of the in-process brake_ctrl_step call (the CAN links,
+ * link.h): tick k's inputs in, the controller's outputs out. Returns 0, or
+ * non-zero with a one-line reason in err to stop the run with SIL_ERR_CTRL. */
+typedef int (*sil_ctrl_fn)(void *user, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,
+                           size_t err_len);
+
 typedef struct {
     const brake_calib_t *calib;      /* controller calibration (validated by brake_ctrl_init) */
     const plant_params_t *plant;     /* the plant's truth */
@@ -49,6 +55,8 @@ typedef struct {
     double max_time_s;               /* <= 0: default (cycle length, or SIL_MAX_TIME_BRAKE_S) */
     double plant_substep_s;          /* <= 0: PLANT_SUBSTEP_S; set for convergence checks */
     bool with_bound;                 /* integrate the recovery bound (bound.h; ~2x the run time) */
+    sil_ctrl_fn ctrl;                /* NULL: brake_ctrl_step in process; else the link's exchange */
+    void *ctrl_user;
 } sil_config_t;
 
 /* What the per-tick callback sees: the controller's view and the truth. */

@@ -16,6 +16,8 @@
 
 #include "cycle.h"
 #include "driver.h"
+#include "link.h"
+#include "link_lcm.h"
 #include "report.h"
 #include "sil.h"
 #include "vehicle_load.h"
@@ -45,6 +47,13 @@ static const char usage[] =
     "  --summary-json FILE write the run summary (atomic)\n"
     "  --trace-csv FILE    write a per-tick trace (atomic)\n"
     "  --trace-every N     trace every N-th tick (default 1)\n"
+    "  --link L            controller exchange: inproc (CAN frames in this process) or lcm\n"
+    "                      (CAN frames over LCM to build/host/brake_ecu, lockstep); default:\n"
+    "                      brake_ctrl_step called directly\n"
+    "  --ecu PATH          ECU program for --link lcm (default: brake_ecu beside sil)\n"
+    "  --lcm-url URL       LCM URL for --link lcm (default udpm://239.255.76.67:PORT?ttl=0)\n"
+    "  --link-fault K@T:D  with --link: inject fault K from T s for D s into the frames the\n"
+    "                      plant sends (inv-front-stop, bms-crc, bms-stale, bms-dlc, unknown-ids)\n"
     "  --help              this text\n"
     "Errors: one line on stderr, exit status 2, no output files.\n";
 
@@ -120,6 +129,10 @@ int main(int argc, char **argv)
     const char *cycle_path = NULL;
     const char *summary_path = NULL;
     const char *trace_path = NULL;
+    const char *link = NULL;
+    const char *ecu_path = NULL;
+    const char *lcm_url = NULL;
+    const char *fault_spec = NULL;
     double z = NAN;
     double v0_kmh = 80.0;
     double mu = 0.85;
@@ -145,8 +158,9 @@ int main(int argc, char **argv)
             continue;
         }
         const char *str_opts[] = {"--vehicle", "--strategy", "--cycle", "--summary-json", "--trace-csv",
-                                  "--hydraulic"};
-        const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path, &hydraulic};
+                                  "--hydraulic", "--link", "--ecu", "--lcm-url", "--link-fault"};
+        const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path, &hydraulic,
+                                  &link, &ecu_path, &lcm_url, &fault_spec};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
                                   "--trace-every", "--ramp-s"};
         double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s};
@@ -187,6 +201,33 @@ int main(int argc, char **argv)
     if (hydraulic != NULL && strcmp(hydraulic, "fixed") != 0 && strcmp(hydraulic, "independent") != 0) {
         snprintf(err, sizeof err, "--hydraulic: unknown mode '%.40s' (known: fixed, independent)", hydraulic);
         return fail(err);
+    }
+    if (link != NULL && strcmp(link, "inproc") != 0 && strcmp(link, "lcm") != 0) {
+        snprintf(err, sizeof err, "--link: unknown link '%.40s' (known: inproc, lcm)", link);
+        return fail(err);
+    }
+    if ((ecu_path != NULL || lcm_url != NULL) && (link == NULL || strcmp(link, "lcm") != 0)) {
+        return fail("--ecu: --ecu and --lcm-url need --link lcm");
+    }
+    link_fault_t fault = {0};
+    double fault_t0 = 0.0;
+    double fault_dur = 0.0;
+    if (fault_spec != NULL) {
+        char kind[32];
+        int used = 0;
+        if (link == NULL) {
+            return fail("--link-fault: needs --link inproc or --link lcm");
+        }
+        if (sscanf(fault_spec, "%31[a-z-]@%lf:%lf%n", kind, &fault_t0, &fault_dur, &used) != 3 ||
+            fault_spec[used] != '\0' || !(fault_t0 >= 0.0 && fault_t0 <= 1e6) || !(fault_dur > 0.0 && fault_dur <= 1e6)) {
+            snprintf(err, sizeof err, "--link-fault: expected KIND@T:D with T >= 0, D > 0 (got '%.60s')", fault_spec);
+            return fail(err);
+        }
+        fault.kind = link_fault_kind(kind);
+        if (fault.kind < 0) {
+            snprintf(err, sizeof err, "--link-fault: unknown fault '%.40s' (known: %s)", kind, LINK_FAULT_NAMES);
+            return fail(err);
+        }
     }
     if ((cycle_path != NULL) == !isnan(z)) {
         return fail("--brake-z: give exactly one of --brake-z and --cycle");
@@ -254,8 +295,61 @@ int main(int argc, char **argv)
         }
         ctx.tracing = true;
     }
+    static link_inproc_t inproc;
+    link_lcm_t *lcm_link = NULL;
+    link_plant_t *plant_side = NULL;
+    const double tick_s = (double)cfg.calib->tick_us * 1e-6;
+    fault.tick_from = (uint64_t)ceil(fault_t0 / tick_s - 1e-9);
+    fault.tick_to = fault.tick_from + (uint64_t)ceil(fault_dur / tick_s - 1e-9);
+    char ecu_default[REPORT_PATH_MAX];
+    if (link != NULL && strcmp(link, "inproc") == 0) {
+        if (link_inproc_init(&inproc, cfg.calib) != LINK_OK) {
+            return fail("calib: rejected by the ECU application");
+        }
+        cfg.ctrl = link_inproc_step;
+        cfg.ctrl_user = &inproc;
+        plant_side = &inproc.plant;
+    } else if (link != NULL) {
+        if (ecu_path == NULL) {
+            const char *slash = strrchr(argv[0], '/');
+            snprintf(ecu_default, sizeof ecu_default, "%.*sbrake_ecu", slash != NULL ? (int)(slash - argv[0] + 1) : 0,
+                     argv[0]);
+            ecu_path = ecu_default;
+        }
+        const char *extra[8] = {"--vehicle", vehicle};
+        size_t ne = 2;
+        if (strategy != NULL) {
+            extra[ne++] = "--strategy";
+            extra[ne++] = strategy;
+        }
+        if (hydraulic != NULL) {
+            extra[ne++] = "--hydraulic";
+            extra[ne++] = hydraulic;
+        }
+        extra[ne] = NULL;
+        lcm_link = link_lcm_open(lcm_url, ecu_path, extra, err, sizeof err);
+        if (lcm_link == NULL) {
+            if (ctx.tracing) {
+                report_trace_abort(&ctx.trace);
+            }
+            return fail(err);
+        }
+        cfg.ctrl = link_lcm_step;
+        cfg.ctrl_user = lcm_link;
+        plant_side = link_lcm_plant(lcm_link);
+    }
+    if (plant_side != NULL) {
+        plant_side->fault = fault;
+    }
     sil_summary_t s;
     int rc = sil_run(&cfg, on_tick, &ctx, &s, err, sizeof err);
+    can_msgs_e2e_counters_t ecu_cnt = {0};
+    if (plant_side != NULL) {
+        ecu_cnt = plant_side->ecu_counters;
+    }
+    if (lcm_link != NULL) {
+        (void)link_lcm_close(lcm_link);
+    }
     if (ctx.progress && ctx.next_progress_s > PROGRESS_EVERY_S) {
         fputc('\n', stderr);
     }
@@ -282,5 +376,10 @@ int main(int argc, char **argv)
            cfg.vehicle, cycle_path != NULL ? cycle_path : "brake_z", s.kinetic_energy_J / 1e3,
            s.recovered_energy_J / 1e3, s.recovery_pct, s.friction_energy_J / 1e3, s.curve_i_violation_s,
            s.energy_balance_error_pct);
+    if (plant_side != NULL) {
+        printf("sil: link %s: ECU rx errors crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", link,
+               (unsigned)ecu_cnt.crc_errors, (unsigned)ecu_cnt.counter_errors, (unsigned)ecu_cnt.dlc_errors,
+               (unsigned)ecu_cnt.timeouts, (unsigned)ecu_cnt.unknown_ids);
+    }
     return 0;
 }

@@ -1,27 +1,36 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * CAN identifiers of the VCU bus, the single list the receive filters and
- * the application use until issue 4 defines the DBC (its signal layout is
- * not decided here: only the IDs and their direction). 11-bit identifiers;
- * lower ID wins arbitration, so commands sit below status frames.
+ * CAN identifiers of the VCU bus as the Cortex-M4 HAL names them: aliases of
+ * firmware/can_msgs.h, whose identifiers tests/tools/test_can_dbc.py checks
+ * against dbc/brake.dbc (the source of truth). 11-bit identifiers; lower ID
+ * wins arbitration, so commands sit below status frames. The receive filters
+ * accept CAN_RX_ID_LIST; the pedal unit's DRIVER_DEMAND is not in it because
+ * this VCU reads pedal travel and MCP pressure on its own ADC.
  */
 #ifndef CAN_IDS_H
 #define CAN_IDS_H
 
 #include <stdint.h>
 
-/* Transmitted by the VCU */
-#define CAN_ID_VCU_MOTOR_REQ 0x100u   /* front and rear motor torque requests */
-#define CAN_ID_VCU_HYD_REQ 0x101u     /* front and rear wheel-pressure requests */
-#define CAN_ID_VCU_STATUS 0x120u      /* mode, stop lamp, diagnostic flags */
+#include "can_msgs.h"
 
-/* Received by the VCU (the receive filters accept exactly these) */
-#define CAN_ID_INV_FRONT_STATUS 0x180u /* motor speed, available regen torque, fault */
-#define CAN_ID_INV_REAR_STATUS 0x181u
-#define CAN_ID_BMS_LIMITS 0x200u       /* charge power and current limits */
-#define CAN_ID_BMS_STATE 0x201u        /* pack voltage, SOC */
-#define CAN_ID_WHEEL_SPEEDS_F 0x210u   /* front wheel speeds (ABS unit) */
-#define CAN_ID_WHEEL_SPEEDS_R 0x211u   /* rear wheel speeds */
+/* Transmitted by the VCU */
+#define CAN_ID_VCU_MOTOR_REQ CAN_MSGS_ID_VCU_MOTOR_REQ       /* front and rear motor torque requests */
+#define CAN_ID_VCU_HYD_REQ CAN_MSGS_ID_VCU_HYD_REQ           /* front and rear wheel-pressure requests */
+#define CAN_ID_VCU_STATUS CAN_MSGS_ID_VCU_STATUS             /* mode, diagnostic flags, z, force demand */
+#define CAN_ID_VCU_BRAKE_LAMP CAN_MSGS_ID_VCU_BRAKE_LAMP     /* stop lamp request */
+#define CAN_ID_VCU_DIAG_FORCES CAN_MSGS_ID_VCU_DIAG_FORCES
+#define CAN_ID_VCU_DIAG_SPEED CAN_MSGS_ID_VCU_DIAG_SPEED
+#define CAN_ID_VCU_E2E_COUNTERS CAN_MSGS_ID_VCU_E2E_COUNTERS
+
+/* Received by the VCU */
+#define CAN_ID_DRIVER_DEMAND CAN_MSGS_ID_DRIVER_DEMAND       /* pedal unit (host ECU; ADC on this VCU) */
+#define CAN_ID_INV_FRONT_STATUS CAN_MSGS_ID_INV_FRONT_STATUS /* motor speed, available regen torque, fault */
+#define CAN_ID_INV_REAR_STATUS CAN_MSGS_ID_INV_REAR_STATUS
+#define CAN_ID_BMS_LIMITS CAN_MSGS_ID_BMS_LIMITS             /* charge power and current limits */
+#define CAN_ID_BMS_STATE CAN_MSGS_ID_BMS_STATE               /* pack voltage, SOC */
+#define CAN_ID_WHEEL_SPEEDS_F CAN_MSGS_ID_WHEEL_SPEEDS_F     /* front wheel speeds (ABS unit) */
+#define CAN_ID_WHEEL_SPEEDS_R CAN_MSGS_ID_WHEEL_SPEEDS_R     /* rear wheel speeds */
 
 #define CAN_RX_ID_COUNT 6u
 /* List initialiser for a const uint32_t array of the received identifiers. */

@@ -1,0 +1,109 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Pack and unpack of every message of dbc/brake.dbc to and from the fields of
+ * brake_inputs_t (frames the VCU receives) and brake_outputs_t (frames it
+ * sends), including the E2E bytes (e2e.h). The DBC is the source of truth;
+ * tests/tools/test_can_dbc.py checks this code against it with cantools.
+ * Signal units are the firmware's integer units (scale 1; Q15 fields scale
+ * 2^-15), so a value inside a signal's range round-trips exactly; values
+ * outside saturate to the signal's DBC range. Called per frame by the ECU
+ * application (ecu.h) and by the plant side of the SIL links.
+ */
+#ifndef CAN_MSGS_H
+#define CAN_MSGS_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "brake_ctrl.h"
+#include "hal.h"
+
+/* Identifiers (11-bit). Lower wins arbitration: pedal, then commands, then status. */
+#define CAN_MSGS_ID_DRIVER_DEMAND 0x080u
+#define CAN_MSGS_ID_VCU_MOTOR_REQ 0x100u
+#define CAN_MSGS_ID_VCU_HYD_REQ 0x101u
+#define CAN_MSGS_ID_VCU_STATUS 0x120u
+#define CAN_MSGS_ID_VCU_BRAKE_LAMP 0x122u
+#define CAN_MSGS_ID_VCU_DIAG_FORCES 0x130u
+#define CAN_MSGS_ID_VCU_DIAG_SPEED 0x131u
+#define CAN_MSGS_ID_VCU_E2E_COUNTERS 0x132u
+#define CAN_MSGS_ID_INV_FRONT_STATUS 0x180u
+#define CAN_MSGS_ID_INV_REAR_STATUS 0x181u
+#define CAN_MSGS_ID_BMS_LIMITS 0x200u
+#define CAN_MSGS_ID_BMS_STATE 0x201u
+#define CAN_MSGS_ID_WHEEL_SPEEDS_F 0x210u
+#define CAN_MSGS_ID_WHEEL_SPEEDS_R 0x211u
+
+#define CAN_MSGS_DLC 8u            /* every message is 8 bytes */
+#define CAN_MSGS_PERIOD_US 5000u   /* every message's cycle time (GenMsgCycleTime 5 ms) */
+
+/* Messages the VCU receives, by index (also the bit of rx_timeout_mask). */
+#define CAN_MSGS_RX_DRIVER_DEMAND 0u
+#define CAN_MSGS_RX_INV_FRONT_STATUS 1u
+#define CAN_MSGS_RX_INV_REAR_STATUS 2u
+#define CAN_MSGS_RX_BMS_LIMITS 3u
+#define CAN_MSGS_RX_BMS_STATE 4u
+#define CAN_MSGS_RX_WHEEL_SPEEDS_F 5u
+#define CAN_MSGS_RX_WHEEL_SPEEDS_R 6u
+#define CAN_MSGS_RX_COUNT 7u
+
+/* Messages the VCU sends, by index. The first CAN_MSGS_TX_PROTECTED carry E2E. */
+#define CAN_MSGS_TX_VCU_MOTOR_REQ 0u
+#define CAN_MSGS_TX_VCU_HYD_REQ 1u
+#define CAN_MSGS_TX_VCU_STATUS 2u
+#define CAN_MSGS_TX_VCU_BRAKE_LAMP 3u
+#define CAN_MSGS_TX_VCU_DIAG_FORCES 4u
+#define CAN_MSGS_TX_VCU_DIAG_SPEED 5u
+#define CAN_MSGS_TX_VCU_E2E_COUNTERS 6u
+#define CAN_MSGS_TX_COUNT 7u
+#define CAN_MSGS_TX_PROTECTED 4u
+
+/* Error codes */
+#define CAN_MSGS_OK 0
+#define CAN_MSGS_ERR_NULL (-1)
+#define CAN_MSGS_ERR_INDEX (-2)   /* no such message index */
+#define CAN_MSGS_ERR_ID (-3)      /* frame identifier is not the message's */
+#define CAN_MSGS_ERR_DLC (-4)     /* frame length is not CAN_MSGS_DLC, or an extended frame */
+
+/* The receive-side figures VCU_E2E_COUNTERS carries (each saturates on the
+ * bus at its signal's maximum). */
+typedef struct {
+    uint32_t crc_errors;
+    uint32_t counter_errors;      /* repeated + sequence (stale) */
+    uint32_t dlc_errors;
+    uint32_t timeouts;
+    uint32_t unknown_ids;
+    uint8_t timeout_mask;         /* bit CAN_MSGS_RX_* set: that message is timed out now */
+} can_msgs_e2e_counters_t;
+
+/* Identifier of receive / transmit message idx, or 0 for an unknown index. */
+uint32_t can_msgs_rx_id(unsigned idx);
+uint32_t can_msgs_tx_id(unsigned idx);
+
+/* Index of a received / transmitted identifier, or CAN_MSGS_ERR_ID. */
+int can_msgs_rx_index(uint32_t id);
+int can_msgs_tx_index(uint32_t id);
+
+/* Alive counter (0..15) of a protected frame's payload. */
+uint8_t can_msgs_counter(const hal_can_frame_t *f);
+
+/* Frame of receive message idx from in's fields, with alive counter and CRC.
+ * Returns CAN_MSGS_OK, CAN_MSGS_ERR_NULL or CAN_MSGS_ERR_INDEX. */
+int can_msgs_pack_rx(unsigned idx, const brake_inputs_t *in, uint8_t counter, hal_can_frame_t *f);
+
+/* in's fields of receive message idx from frame f (other fields untouched;
+ * E2E is checked by e2e_rx_check, not here). Returns CAN_MSGS_OK or
+ * CAN_MSGS_ERR_NULL / _INDEX / _ID / _DLC (in untouched on error). */
+int can_msgs_unpack_rx(unsigned idx, const hal_can_frame_t *f, brake_inputs_t *in);
+
+/* Frame of transmit message idx from out (and cnt for VCU_E2E_COUNTERS; may
+ * be NULL for the others), counter and CRC on the protected ones. Returns
+ * CAN_MSGS_OK, CAN_MSGS_ERR_NULL or CAN_MSGS_ERR_INDEX. */
+int can_msgs_pack_tx(unsigned idx, const brake_outputs_t *out, const can_msgs_e2e_counters_t *cnt, uint8_t counter,
+                     hal_can_frame_t *f);
+
+/* out's (or cnt's, for VCU_E2E_COUNTERS; may be NULL for the others) fields
+ * of transmit message idx from f. Returns as can_msgs_unpack_rx. */
+int can_msgs_unpack_tx(unsigned idx, const hal_can_frame_t *f, brake_outputs_t *out, can_msgs_e2e_counters_t *cnt);
+
+#endif /* CAN_MSGS_H */

@@ -1,0 +1,112 @@
+/* SPDX-License-Identifier: MIT */
+#include "ecu.h"
+
+static void count(uint32_t *c)
+{
+    if (*c < UINT32_MAX) {
+        (*c)++;
+    }
+}
+
+static uint32_t add_sat(uint32_t a, uint32_t b)
+{
+    return (a > UINT32_MAX - b) ? UINT32_MAX : a + b;
+}
+
+int ecu_init(ecu_t *e, const brake_calib_t *calib)
+{
+    if (e == NULL || calib == NULL) {
+        return ECU_ERR_NULL;
+    }
+    *e = (ecu_t){0};
+    if (brake_ctrl_init(&e->ctrl, calib) != BRAKE_OK) {
+        return ECU_ERR_CALIB;
+    }
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        (void)e2e_rx_init(&e->rx[i], CAN_MSGS_PERIOD_US, (uint8_t)CAN_MSGS_DLC);
+    }
+    e->timeout_mask = (uint8_t)((1u << CAN_MSGS_RX_COUNT) - 1u);
+    return ECU_OK;
+}
+
+int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us)
+{
+    if (e == NULL || f == NULL) {
+        return ECU_ERR_NULL;
+    }
+    const int idx = f->extended ? CAN_MSGS_ERR_ID : can_msgs_rx_index(f->id);
+    if (idx < 0) {
+        count(&e->unknown_ids);
+        return ECU_ERR_UNKNOWN_ID;
+    }
+    const unsigned i = (unsigned)idx;
+    const int rc = e2e_rx_check(&e->rx[i], f->id, f->data, f->dlc, now_us);
+    if (rc != E2E_OK) {
+        return rc;
+    }
+    /* Same identifier and DLC as checked: cannot fail. */
+    (void)can_msgs_unpack_rx(i, f, &e->last);
+    return ECU_OK;
+}
+
+int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
+{
+    if (e == NULL || in == NULL) {
+        return ECU_ERR_NULL;
+    }
+    uint8_t m = 0u;
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        if (e2e_rx_timed_out(&e->rx[i], now_us)) {
+            m = (uint8_t)(m | (1u << i));
+        }
+    }
+    e->timeout_mask = m;
+    *in = e->last;
+    in->now_us = now_us;
+    const bool regen_off_all = (m & ((1u << CAN_MSGS_RX_DRIVER_DEMAND) | (1u << CAN_MSGS_RX_WHEEL_SPEEDS_F) |
+                                     (1u << CAN_MSGS_RX_WHEEL_SPEEDS_R))) != 0u;
+    if (regen_off_all || (m & (1u << CAN_MSGS_RX_INV_FRONT_STATUS)) != 0u) {
+        in->motor_fault_front = true;
+        in->motor_regen_avail_front_mNm = 0;
+    }
+    if (regen_off_all || (m & (1u << CAN_MSGS_RX_INV_REAR_STATUS)) != 0u) {
+        in->motor_fault_rear = true;
+        in->motor_regen_avail_rear_mNm = 0;
+    }
+    if ((m & ((1u << CAN_MSGS_RX_BMS_LIMITS) | (1u << CAN_MSGS_RX_BMS_STATE))) != 0u) {
+        in->bms_charge_power_limit_W = 0;
+        in->bms_charge_current_limit_mA = 0;
+    }
+    return ECU_OK;
+}
+
+int ecu_step(ecu_t *e, uint32_t now_us, brake_outputs_t *out, hal_can_frame_t tx[CAN_MSGS_TX_COUNT])
+{
+    if (e == NULL || tx == NULL) {
+        return ECU_ERR_NULL;
+    }
+    brake_inputs_t in;
+    (void)ecu_inputs(e, now_us, &in);
+    brake_outputs_t o;
+    const int rc = brake_ctrl_step(&e->ctrl, &in, &o);
+
+    can_msgs_e2e_counters_t c = {0};
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        const e2e_rx_t *r = &e->rx[i];
+        c.crc_errors = add_sat(c.crc_errors, r->crc_errors);
+        c.counter_errors = add_sat(c.counter_errors, add_sat(r->repeated_errors, r->sequence_errors));
+        c.dlc_errors = add_sat(c.dlc_errors, r->dlc_errors);
+        c.timeouts = add_sat(c.timeouts, r->timeouts);
+    }
+    c.unknown_ids = e->unknown_ids;
+    c.timeout_mask = e->timeout_mask;
+    e->counters = c;
+    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+        (void)can_msgs_pack_tx(i, &o, &c, e->tx_counter[i], &tx[i]);
+        e->tx_counter[i] = e2e_counter_next(e->tx_counter[i]);
+    }
+    if (out != NULL) {
+        *out = o;
+    }
+    return rc;
+}

@@ -1,0 +1,68 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * ECU application over CAN: the received frames (dbc/brake.dbc) become the
+ * controller's brake_inputs_t, checked end to end (e2e.h), with the
+ * documented reaction to lost or bad frames; the controller's outputs become
+ * the transmitted frames. The application loop calls ecu_rx_frame() for every
+ * received frame and ecu_step() once per control tick, time passed in; the
+ * same code runs in build/host/brake_ecu, the SIL's in-process link and (later)
+ * the VCU image.
+ *
+ * Reaction (a bad frame is dropped and counted; its message keeps the last
+ * valid values until it times out after E2E_TIMEOUT_PERIODS periods):
+ * - INV_FRONT/REAR_STATUS timed out: that motor counts as faulted with no
+ *   regen torque available;
+ * - BMS_LIMITS or BMS_STATE timed out: charge power and current limits 0;
+ * - WHEEL_SPEEDS_F/R or DRIVER_DEMAND timed out: both motors as faulted
+ *   (last valid wheel speeds and demand are held).
+ * Regen is then off, and the controller's hydraulic make-up of whatever regen
+ * does not deliver (brake_ctrl.h) takes over at beta_b without a deceleration
+ * hole. Before the first valid frame every message counts as timed out
+ * (demand and wheel speeds 0).
+ */
+#ifndef ECU_H
+#define ECU_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "brake_ctrl.h"
+#include "can_msgs.h"
+#include "e2e.h"
+#include "hal.h"
+
+/* Error codes (ecu_rx_frame returns a negative E2E_ERR_* for a rejected frame) */
+#define ECU_OK 0
+#define ECU_ERR_NULL (-1)
+#define ECU_ERR_CALIB (-2)
+#define ECU_ERR_UNKNOWN_ID (-10)   /* not a received message of the DBC */
+
+typedef struct {
+    brake_ctrl_t ctrl;
+    e2e_rx_t rx[CAN_MSGS_RX_COUNT];
+    brake_inputs_t last;                  /* last valid values of every received signal */
+    uint8_t tx_counter[CAN_MSGS_TX_COUNT];
+    uint32_t unknown_ids;                 /* frames with an identifier the VCU does not receive */
+    uint8_t timeout_mask;                 /* bit CAN_MSGS_RX_*: timed out at the last ecu_step */
+    can_msgs_e2e_counters_t counters;     /* as last sent in VCU_E2E_COUNTERS */
+} ecu_t;
+
+/* Reset e and the controller with calib. Returns ECU_OK, ECU_ERR_NULL or
+ * ECU_ERR_CALIB (rejected by brake_ctrl_init). */
+int ecu_init(ecu_t *e, const brake_calib_t *calib);
+
+/* Take one received frame at now_us: E2E check, then its signals. Returns
+ * ECU_OK, ECU_ERR_UNKNOWN_ID, a negative E2E_ERR_* (counted), or ECU_ERR_NULL. */
+int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us);
+
+/* One control tick at now_us: timeouts and reaction, brake_ctrl_step, and all
+ * CAN_MSGS_TX_COUNT transmit frames into tx (index CAN_MSGS_TX_*). out (may
+ * be NULL) gets the controller's outputs. Returns ECU_OK, ECU_ERR_NULL or the
+ * controller's error. */
+int ecu_step(ecu_t *e, uint32_t now_us, brake_outputs_t *out, hal_can_frame_t tx[CAN_MSGS_TX_COUNT]);
+
+/* The controller inputs ecu_step would use at now_us (timeouts evaluated,
+ * reaction applied) into *in. Returns ECU_OK or ECU_ERR_NULL. */
+int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in);
+
+#endif /* ECU_H */

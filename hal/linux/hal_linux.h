@@ -1,0 +1,47 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Linux HAL extras for a host ECU process (build/host/brake_ecu): the
+ * lockstep clock and the frame queues behind hal_can_send/hal_can_receive
+ * (hal_linux.c), and the LCM lockstep transport that fills and drains them
+ * (hal_lcm.c): one LCM message per direction and tick carrying the CAN frames
+ * of dbc/brake.dbc (lcm/brake_link.lcm).
+ */
+#ifndef HAL_LINUX_H
+#define HAL_LINUX_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "hal.h"
+
+#define HAL_LINUX_QUEUE_LEN 64u      /* frames per direction between two ticks */
+#define HAL_LINUX_END 1              /* hal_linux_lcm_wait: the plant ended the run */
+
+#define HAL_LINUX_LCM_CH_PLANT "BRAKE_PLANT_TX"  /* plant -> ECU frames */
+#define HAL_LINUX_LCM_CH_ECU "BRAKE_ECU_TX"      /* ECU -> plant frames */
+
+/* Lockstep: hal_time_now_us() returns now_us from here on (instead of the
+ * monotonic clock). */
+void hal_linux_set_time_us(uint32_t now_us);
+
+/* Transport side of the queues: queue a received frame for hal_can_receive
+ * (HAL_OK or HAL_ERR_BUSY when full); take a frame hal_can_send queued
+ * (HAL_OK or HAL_ERR_EMPTY). */
+int hal_linux_rx_push(const hal_can_frame_t *f);
+int hal_linux_tx_take(hal_can_frame_t *f);
+
+/* Open LCM at url (udpm://...?ttl=0) for run session. Returns HAL_OK or HAL_ERR_IO. */
+int hal_linux_lcm_open(const char *url, int64_t session);
+
+/* Wait up to timeout_ms for the plant's frames of the next tick; queue them
+ * for hal_can_receive and set *tick. A repeat of the last tick (the plant
+ * re-sent it) is answered again with the last reply and not passed on.
+ * Returns HAL_OK, HAL_ERR_EMPTY (timeout), HAL_LINUX_END or HAL_ERR_IO. */
+int hal_linux_lcm_wait(int timeout_ms, int64_t *tick);
+
+/* Publish every frame hal_can_send queued as tick's reply. HAL_OK or HAL_ERR_IO. */
+int hal_linux_lcm_publish(int64_t tick);
+
+void hal_linux_lcm_close(void);
+
+#endif /* HAL_LINUX_H */

@@ -1,0 +1,194 @@
+/* SPDX-License-Identifier: MIT */
+#define _POSIX_C_SOURCE 200809L
+#include "link_lcm.h"
+
+#include <errno.h>
+#include <lcm/lcm.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "brakelink_can_bundle_t.h"
+#include "hal_linux.h"
+
+#define MAX_FRAMES 64
+
+struct link_lcm {
+    lcm_t *lcm;
+    int64_t session;
+    pid_t child;
+    bool child_done;
+    int child_status;
+    link_plant_t plant;
+    int64_t want_tick;
+    bool got;
+    hal_can_frame_t reply[MAX_FRAMES];
+    size_t nreply;
+    char url[LINK_LCM_URL_LEN];
+};
+
+static void on_reply(const lcm_recv_buf_t *rbuf, const char *channel, const brakelink_can_bundle_t *msg, void *user)
+{
+    (void)rbuf;
+    (void)channel;
+    link_lcm_t *l = user;
+    if (msg->session != l->session || msg->tick != l->want_tick || l->got) {
+        return;
+    }
+    l->nreply = 0;
+    for (int32_t i = 0; i < msg->nframes && l->nreply < MAX_FRAMES; i++) {
+        const brakelink_can_frame_t *m = &msg->frames[i];
+        hal_can_frame_t *f = &l->reply[l->nreply++];
+        *f = (hal_can_frame_t){.id = (uint32_t)m->id, .dlc = (uint8_t)(m->dlc < 0 ? 0 : m->dlc)};
+        memcpy(f->data, m->data, sizeof f->data);
+    }
+    l->got = true;
+}
+
+static bool child_alive(link_lcm_t *l)
+{
+    if (l->child_done) {
+        return false;
+    }
+    int st = 0;
+    if (waitpid(l->child, &st, WNOHANG) == l->child) {
+        l->child_done = true;
+        l->child_status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+        return false;
+    }
+    return true;
+}
+
+link_lcm_t *link_lcm_open(const char *url, const char *ecu_path, const char *const *extra_args, char *err,
+                          size_t err_len)
+{
+    if (access(ecu_path, X_OK) != 0) {
+        snprintf(err, err_len, "--ecu: %.200s: not an executable (%s)", ecu_path, strerror(errno));
+        return NULL;
+    }
+    link_lcm_t *l = calloc(1, sizeof *l);
+    if (l == NULL) {
+        snprintf(err, err_len, "link: out of memory");
+        return NULL;
+    }
+    const pid_t pid = getpid();
+    if (url != NULL) {
+        snprintf(l->url, sizeof l->url, "%s", url);
+    } else {
+        /* A port per process keeps parallel runs apart; ttl=0 keeps packets on this host. */
+        snprintf(l->url, sizeof l->url, "udpm://239.255.76.67:%d?ttl=0", 20000 + (int)(pid % 20000));
+    }
+    l->session = ((int64_t)pid << 24) ^ (int64_t)time(NULL);
+    l->lcm = lcm_create(l->url);
+    if (l->lcm == NULL) {
+        snprintf(err, err_len, "--lcm-url: cannot open LCM at '%.100s'", l->url);
+        free(l);
+        return NULL;
+    }
+    (void)brakelink_can_bundle_t_subscribe(l->lcm, HAL_LINUX_LCM_CH_ECU, on_reply, l);
+
+    char session_s[32];
+    snprintf(session_s, sizeof session_s, "%lld", (long long)l->session);
+    const char *argv[LINK_LCM_MAX_ARGS + 6];
+    size_t n = 0;
+    argv[n++] = ecu_path;
+    argv[n++] = "--lcm-url";
+    argv[n++] = l->url;
+    argv[n++] = "--session";
+    argv[n++] = session_s;
+    for (size_t i = 0; extra_args != NULL && extra_args[i] != NULL && i < LINK_LCM_MAX_ARGS; i++) {
+        argv[n++] = extra_args[i];
+    }
+    argv[n] = NULL;
+    fflush(NULL);
+    l->child = fork();
+    if (l->child < 0) {
+        snprintf(err, err_len, "link: cannot start %.200s (%s)", ecu_path, strerror(errno));
+        lcm_destroy(l->lcm);
+        free(l);
+        return NULL;
+    }
+    if (l->child == 0) {
+        execv(ecu_path, (char *const *)argv);
+        _exit(127);
+    }
+    return l;
+}
+
+static void publish(link_lcm_t *l, int64_t tick, const hal_can_frame_t *frames, size_t n)
+{
+    brakelink_can_frame_t m[LINK_PLANT_MAX_FRAMES];
+    for (size_t i = 0; i < n && i < LINK_PLANT_MAX_FRAMES; i++) {
+        m[i].id = (int32_t)frames[i].id;
+        m[i].dlc = (int8_t)frames[i].dlc;
+        memcpy(m[i].data, frames[i].data, sizeof m[i].data);
+    }
+    brakelink_can_bundle_t b = {.session = l->session, .tick = tick, .nframes = (int32_t)n, .frames = m};
+    (void)brakelink_can_bundle_t_publish(l->lcm, HAL_LINUX_LCM_CH_PLANT, &b);
+}
+
+int link_lcm_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,
+                  size_t err_len)
+{
+    link_lcm_t *l = user;
+    hal_can_frame_t rx[LINK_PLANT_MAX_FRAMES];
+    const size_t nrx = link_plant_pack(&l->plant, tick, in, rx);
+    l->want_tick = (int64_t)tick;
+    l->got = false;
+    int waited_ms = 0;
+    publish(l, l->want_tick, rx, nrx);
+    while (!l->got) {
+        const int rc = lcm_handle_timeout(l->lcm, LINK_LCM_RESEND_MS);
+        if (rc < 0) {
+            snprintf(err, err_len, "link: LCM receive failed at tick %llu", (unsigned long long)tick);
+            return LINK_ERR_PEER;
+        }
+        if (rc == 0) {
+            waited_ms += LINK_LCM_RESEND_MS;
+            if (!child_alive(l)) {
+                snprintf(err, err_len, "link: brake_ecu exited (status %d) at tick %llu", l->child_status,
+                         (unsigned long long)tick);
+                return LINK_ERR_PEER;
+            }
+            if (waited_ms >= LINK_LCM_GIVE_UP_MS) {
+                snprintf(err, err_len, "link: no reply from brake_ecu for tick %llu in %d ms",
+                         (unsigned long long)tick, LINK_LCM_GIVE_UP_MS);
+                return LINK_ERR_PEER;
+            }
+            /* Lost or early (ECU not yet subscribed): the ECU answers a repeat without stepping. */
+            publish(l, l->want_tick, rx, nrx);
+        }
+    }
+    return link_plant_unpack(&l->plant, l->reply, l->nreply, out, err, err_len);
+}
+
+link_plant_t *link_lcm_plant(link_lcm_t *l)
+{
+    return l == NULL ? NULL : &l->plant;
+}
+
+int link_lcm_close(link_lcm_t *l)
+{
+    if (l == NULL) {
+        return 0;
+    }
+    int status = -1;
+    for (int k = 0; k < 20 && child_alive(l); k++) {
+        publish(l, -1, NULL, 0);
+        const struct timespec ts = {0, 100 * 1000 * 1000};
+        nanosleep(&ts, NULL);
+    }
+    if (child_alive(l)) {
+        kill(l->child, SIGKILL);
+        (void)waitpid(l->child, NULL, 0);
+    } else {
+        status = l->child_status;
+    }
+    lcm_destroy(l->lcm);
+    free(l);
+    return status;
+}

@@ -1,0 +1,76 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Plant side of the SIL's CAN links (issue 4): per controller tick, the
+ * sensor, inverter and BMS values become the received frames of
+ * dbc/brake.dbc (firmware/can_msgs.h, with alive counters and CRCs), and the
+ * ECU's transmitted frames become brake_outputs_t again. The in-process link
+ * runs the ECU application (firmware/ecu.h) in the same process; the LCM link
+ * (host_sim/lcm/link_lcm.h) carries the same frames to build/host/brake_ecu.
+ */
+#ifndef LINK_H
+#define LINK_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "brake_ctrl.h"
+#include "can_msgs.h"
+#include "ecu.h"
+#include "hal.h"
+
+#define LINK_OK 0
+#define LINK_ERR_PARAM (-2)
+#define LINK_ERR_FRAME (-3)   /* an ECU frame is missing, repeated, unknown or fails its CRC */
+#define LINK_ERR_PEER (-4)    /* the ECU process does not answer or exited */
+
+/* Faults the plant side can inject into the frames it sends (sil --link-fault). */
+#define LINK_FAULT_NONE 0
+#define LINK_FAULT_INV_FRONT_STOP 1  /* INV_FRONT_STATUS not sent */
+#define LINK_FAULT_BMS_CRC 2         /* BMS_LIMITS with one payload bit flipped after the CRC */
+#define LINK_FAULT_BMS_STALE 3       /* BMS_LIMITS with its alive counter frozen */
+#define LINK_FAULT_BMS_DLC 4         /* BMS_LIMITS with DLC 7 */
+#define LINK_FAULT_UNKNOWN_IDS 5     /* LINK_FLOOD_FRAMES extra frames with IDs nobody receives */
+#define LINK_FAULT_NAMES "inv-front-stop, bms-crc, bms-stale, bms-dlc, unknown-ids"
+#define LINK_FLOOD_FRAMES 8u
+#define LINK_PLANT_MAX_FRAMES (CAN_MSGS_RX_COUNT + LINK_FLOOD_FRAMES)
+
+typedef struct {
+    int kind;                           /* LINK_FAULT_* */
+    uint64_t tick_from;                 /* first tick with the fault */
+    uint64_t tick_to;                   /* first tick without it again */
+} link_fault_t;
+
+typedef struct {
+    uint8_t counter[CAN_MSGS_RX_COUNT]; /* alive counter of each frame the plant sends */
+    link_fault_t fault;
+    can_msgs_e2e_counters_t ecu_counters; /* the ECU's last VCU_E2E_COUNTERS */
+} link_plant_t;
+
+/* LINK_FAULT_* of a name, or -1. */
+int link_fault_kind(const char *name);
+
+/* The frames of tick's inputs into frames (counters advanced, the fault
+ * applied if tick is inside it); returns how many. */
+size_t link_plant_pack(link_plant_t *lp, uint64_t tick, const brake_inputs_t *in,
+                       hal_can_frame_t frames[LINK_PLANT_MAX_FRAMES]);
+
+/* brake_outputs_t from the ECU's n frames: every CAN_MSGS_TX_* message exactly
+ * once, protected ones with a good CRC; keeps the ECU's error counters in lp.
+ * Returns LINK_OK or LINK_ERR_FRAME with a one-line reason in err. */
+int link_plant_unpack(link_plant_t *lp, const hal_can_frame_t *frames, size_t n, brake_outputs_t *out, char *err,
+                      size_t err_len);
+
+typedef struct {
+    link_plant_t plant;
+    ecu_t ecu;
+    uint32_t tick_us;
+} link_inproc_t;
+
+/* ECU application with calib in this process. Returns LINK_OK or LINK_ERR_PARAM. */
+int link_inproc_init(link_inproc_t *l, const brake_calib_t *calib);
+
+/* One tick over in-process frames (user is a link_inproc_t). */
+int link_inproc_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,
+                     size_t err_len);
+
+#endif /* LINK_H */

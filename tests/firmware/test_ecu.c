@@ -1,0 +1,230 @@
+/* SPDX-License-Identifier: MIT */
+#include "../fakes/calib_fixture.h"
+#include "ecu.h"
+#include "fxp.h"
+#include "unity.h"
+
+#define TICK_US 5000u
+
+static brake_calib_t cal;
+static ecu_t ecu;
+static brake_inputs_t sent;
+static uint8_t counter[CAN_MSGS_RX_COUNT];
+static brake_outputs_t out;
+static hal_can_frame_t tx[CAN_MSGS_TX_COUNT];
+static uint32_t now;
+
+void setUp(void)
+{
+    cal = calib_fixture_ma2020();
+    TEST_ASSERT_EQUAL_INT(ECU_OK, ecu_init(&ecu, &cal));
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        counter[i] = 0u;
+    }
+    now = 0u;
+    /* 60 km/h, z about 0.2 by MCP, healthy motors and battery (as test_brake_ctrl). */
+    sent = (brake_inputs_t){0};
+    sent.master_cyl_pressure_kPa = 100 + fxp_muldiv_round_sat(6554, 10000, FXP_Q15_ONE);
+    const int32_t w = fxp_muldiv_round_sat(16667, 1000000, CALIB_FIXTURE_RADIUS_um);
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        sent.wheel_speed_mradps[i] = w;
+    }
+    const int32_t rpm = fxp_muldiv_round_sat(w, 60 * CALIB_FIXTURE_RATIO_milli, 6283 * 1000);
+    sent.motor_speed_front_rpm = rpm;
+    sent.motor_speed_rear_rpm = rpm;
+    sent.motor_regen_avail_front_mNm = 200000;
+    sent.motor_regen_avail_rear_mNm = 200000;
+    sent.bms_charge_power_limit_W = 100000;
+    sent.bms_charge_current_limit_mA = 500000;
+    sent.bms_pack_voltage_mV = 144000;
+    sent.bms_soc_permille = 400;
+}
+void tearDown(void) {}
+
+static void send(unsigned idx)
+{
+    hal_can_frame_t f;
+    (void)can_msgs_pack_rx(idx, &sent, counter[idx], &f);
+    counter[idx] = e2e_counter_next(counter[idx]);
+    TEST_ASSERT_EQUAL_INT(ECU_OK, ecu_rx_frame(&ecu, &f, now));
+}
+
+/* One tick: every received message except those in skip_mask, then the step. */
+static void tick(uint32_t skip_mask)
+{
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        if ((skip_mask & (1u << i)) == 0u) {
+            send(i);
+        }
+    }
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_step(&ecu, now, &out, tx));
+    now += TICK_US;
+}
+
+static int32_t total_N(const brake_outputs_t *o)
+{
+    return o->force_regen_front_N + o->force_regen_rear_N + o->force_hyd_front_N + o->force_hyd_rear_N;
+}
+
+static void test_ecu_init_null_or_bad_calib_returns_error(void)
+{
+    TEST_ASSERT_EQUAL_INT(ECU_ERR_NULL, ecu_init(NULL, &cal));
+    TEST_ASSERT_EQUAL_INT(ECU_ERR_NULL, ecu_init(&ecu, NULL));
+    cal.beta_b_q15 = 40000;
+    TEST_ASSERT_EQUAL_INT(ECU_ERR_CALIB, ecu_init(&ecu, &cal));
+}
+
+static void test_ecu_inputs_before_any_frame_regen_off_and_limits_zero(void)
+{
+    brake_inputs_t in;
+    TEST_ASSERT_EQUAL_INT(ECU_OK, ecu_inputs(&ecu, 0u, &in));
+    TEST_ASSERT_TRUE(in.motor_fault_front);
+    TEST_ASSERT_TRUE(in.motor_fault_rear);
+    TEST_ASSERT_EQUAL_INT32(0, in.bms_charge_power_limit_W);
+    TEST_ASSERT_EQUAL_INT32(0, in.master_cyl_pressure_kPa);
+    TEST_ASSERT_EQUAL_HEX8(0x7Fu, ecu.timeout_mask);
+}
+
+static void test_ecu_inputs_all_frames_valid_equals_sent(void)
+{
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        send(i);
+    }
+    brake_inputs_t in;
+    (void)ecu_inputs(&ecu, 1234u, &in);
+    TEST_ASSERT_EQUAL_UINT32(1234u, in.now_us);
+    TEST_ASSERT_EQUAL_INT32(sent.master_cyl_pressure_kPa, in.master_cyl_pressure_kPa);
+    TEST_ASSERT_EQUAL_INT32_ARRAY(sent.wheel_speed_mradps, in.wheel_speed_mradps, BRAKE_WHEELS);
+    TEST_ASSERT_EQUAL_INT32(sent.motor_regen_avail_rear_mNm, in.motor_regen_avail_rear_mNm);
+    TEST_ASSERT_FALSE(in.motor_fault_front);
+    TEST_ASSERT_EQUAL_INT32(sent.bms_soc_permille, in.bms_soc_permille);
+    TEST_ASSERT_EQUAL_HEX8(0u, ecu.timeout_mask);
+}
+
+static void test_ecu_rx_frame_unknown_id_counted(void)
+{
+    hal_can_frame_t f = {.id = 0x7FFu, .dlc = 8u};
+    TEST_ASSERT_EQUAL_INT(ECU_ERR_UNKNOWN_ID, ecu_rx_frame(&ecu, &f, 0u));
+    f.id = CAN_MSGS_ID_VCU_STATUS; /* our own transmit ID is not received */
+    TEST_ASSERT_EQUAL_INT(ECU_ERR_UNKNOWN_ID, ecu_rx_frame(&ecu, &f, 0u));
+    TEST_ASSERT_EQUAL_UINT32(2u, ecu.unknown_ids);
+}
+
+static void test_ecu_rx_frame_bad_crc_dropped_last_value_held(void)
+{
+    tick(0u);
+    hal_can_frame_t f;
+    sent.bms_charge_power_limit_W = 1;
+    (void)can_msgs_pack_rx(CAN_MSGS_RX_BMS_LIMITS, &sent, counter[CAN_MSGS_RX_BMS_LIMITS], &f);
+    f.data[3] ^= 0x10u;
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_CRC, ecu_rx_frame(&ecu, &f, now));
+    f.data[3] ^= 0x10u;
+    f.dlc = 6u;
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_DLC, ecu_rx_frame(&ecu, &f, now));
+    brake_inputs_t in;
+    (void)ecu_inputs(&ecu, now, &in);
+    TEST_ASSERT_EQUAL_INT32(100000, in.bms_charge_power_limit_W);
+    (void)ecu_step(&ecu, now, &out, tx);
+    can_msgs_e2e_counters_t c;
+    (void)can_msgs_unpack_tx(CAN_MSGS_TX_VCU_E2E_COUNTERS, &tx[CAN_MSGS_TX_VCU_E2E_COUNTERS], &out, &c);
+    TEST_ASSERT_EQUAL_UINT32(1u, c.crc_errors);
+    TEST_ASSERT_EQUAL_UINT32(1u, c.dlc_errors);
+}
+
+static void test_ecu_rx_frame_repeated_counter_counted(void)
+{
+    hal_can_frame_t f;
+    (void)can_msgs_pack_rx(CAN_MSGS_RX_DRIVER_DEMAND, &sent, 3u, &f);
+    TEST_ASSERT_EQUAL_INT(ECU_OK, ecu_rx_frame(&ecu, &f, 0u));
+    TEST_ASSERT_EQUAL_INT(E2E_ERR_REPEATED, ecu_rx_frame(&ecu, &f, TICK_US));
+    TEST_ASSERT_EQUAL_UINT32(1u, ecu.rx[CAN_MSGS_RX_DRIVER_DEMAND].repeated_errors);
+}
+
+static void test_ecu_step_inverter_front_timeout_regen_front_off_no_hole(void)
+{
+    for (int k = 0; k < 100; k++) {
+        tick(0u);
+    }
+    TEST_ASSERT_TRUE(out.force_regen_front_N > 0);
+    TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
+    const int32_t regen_before = out.force_regen_front_N;
+    /* Frames stop: three missed periods keep the last values... */
+    for (unsigned k = 0u; k < E2E_TIMEOUT_PERIODS - 1u; k++) {
+        tick(1u << CAN_MSGS_RX_INV_FRONT_STATUS);
+        TEST_ASSERT_EQUAL_INT32(regen_before, out.force_regen_front_N);
+    }
+    /* ...the fourth times out: regen front off at once, hydraulic covers. */
+    tick(1u << CAN_MSGS_RX_INV_FRONT_STATUS);
+    TEST_ASSERT_EQUAL_HEX8(1u << CAN_MSGS_RX_INV_FRONT_STATUS, ecu.timeout_mask);
+    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N);
+    TEST_ASSERT_TRUE(out.force_regen_rear_N > 0);
+    TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
+    TEST_ASSERT_TRUE((out.diag_flags & BRAKE_DIAG_MOTOR_FRONT_FAULT) != 0u);
+    TEST_ASSERT_EQUAL_UINT32(1u, ecu.rx[CAN_MSGS_RX_INV_FRONT_STATUS].timeouts);
+    /* Frames back: regen may return. */
+    for (int k = 0; k < 100; k++) {
+        tick(0u);
+    }
+    TEST_ASSERT_TRUE(out.force_regen_front_N > 0);
+    TEST_ASSERT_EQUAL_HEX8(0u, ecu.timeout_mask);
+}
+
+static void test_ecu_step_bms_timeout_all_regen_off_no_hole(void)
+{
+    for (int k = 0; k < 100; k++) {
+        tick(0u);
+    }
+    const uint32_t skip = 1u << CAN_MSGS_RX_BMS_LIMITS;
+    for (unsigned k = 0u; k < E2E_TIMEOUT_PERIODS + 100u; k++) {
+        tick(skip);
+        TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
+    }
+    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N);
+    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_rear_N);
+    TEST_ASSERT_TRUE(out.force_demand_N > 0);
+}
+
+static void test_ecu_step_wheel_speed_timeout_both_motors_off(void)
+{
+    for (int k = 0; k < 100; k++) {
+        tick(0u);
+    }
+    for (unsigned k = 0u; k < E2E_TIMEOUT_PERIODS; k++) {
+        tick(1u << CAN_MSGS_RX_WHEEL_SPEEDS_R);
+    }
+    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N);
+    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_rear_N);
+    TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
+}
+
+static void test_ecu_step_tx_frames_in_index_order_counters_advance(void)
+{
+    tick(0u);
+    tick(0u);
+    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+        TEST_ASSERT_EQUAL_UINT32(can_msgs_tx_id(i), tx[i].id);
+        if (i < CAN_MSGS_TX_PROTECTED) {
+            TEST_ASSERT_EQUAL_UINT8(1u, can_msgs_counter(&tx[i]));
+        }
+    }
+    brake_outputs_t back = {0};
+    (void)can_msgs_unpack_tx(CAN_MSGS_TX_VCU_MOTOR_REQ, &tx[CAN_MSGS_TX_VCU_MOTOR_REQ], &back, NULL);
+    TEST_ASSERT_EQUAL_INT32(out.motor_torque_front_mNm, back.motor_torque_front_mNm);
+    TEST_ASSERT_EQUAL_INT(ECU_ERR_NULL, ecu_step(&ecu, now, &out, NULL));
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_ecu_init_null_or_bad_calib_returns_error);
+    RUN_TEST(test_ecu_inputs_before_any_frame_regen_off_and_limits_zero);
+    RUN_TEST(test_ecu_inputs_all_frames_valid_equals_sent);
+    RUN_TEST(test_ecu_rx_frame_unknown_id_counted);
+    RUN_TEST(test_ecu_rx_frame_bad_crc_dropped_last_value_held);
+    RUN_TEST(test_ecu_rx_frame_repeated_counter_counted);
+    RUN_TEST(test_ecu_step_inverter_front_timeout_regen_front_off_no_hole);
+    RUN_TEST(test_ecu_step_bms_timeout_all_regen_off_no_hole);
+    RUN_TEST(test_ecu_step_wheel_speed_timeout_both_motors_off);
+    RUN_TEST(test_ecu_step_tx_frames_in_index_order_counters_advance);
+    return UNITY_END();
+}

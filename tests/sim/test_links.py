@@ -1,0 +1,78 @@
+# SPDX-License-Identifier: MIT
+"""Equivalence of the SIL's controller links (issue 4): the same scenario with
+brake_ctrl_step called directly, over in-process CAN frames (--link inproc)
+and over LCM to the separate build/host/brake_ecu process in lockstep
+(--link lcm, UDP multicast ttl=0) gives a byte-identical per-tick trace
+(controller outputs, actuator response, plant state) and summary JSON. The
+CAN signals map the firmware's integer units exactly, so all three are equal.
+Also the --link options' bad-input contract."""
+import os
+import subprocess
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SIL = os.path.join(ROOT, "build", "host", "sil")
+ECU = os.path.join(ROOT, "build", "host", "brake_ecu")
+
+CASES = {
+    "ma2020_z035_launch": ["--brake-z", "0.35", "--launch", "--ramp-s", "0"],
+    "ma2020_z075_emergency": ["--brake-z", "0.75", "--v0-kmh", "80", "--ramp-s", "0"],
+    "yang2020_efficiency_z02": ["--vehicle", "yang2020", "--strategy", "efficiency", "--brake-z", "0.2",
+                                "--v0-kmh", "100", "--no-road-load"],
+    "udds_first_120s_independent": ["--cycle", os.path.join(ROOT, "..", "shared", "cycles", "udds.csv"),
+                                    "--max-time", "120", "--hydraulic", "independent"],
+}
+
+
+def run(tmp_path, name, args, link):
+    tag = link or "direct"
+    summary = tmp_path / f"{name}.{tag}.json"
+    trace = tmp_path / f"{name}.{tag}.csv"
+    cmd = [SIL, *args, "--summary-json", str(summary), "--trace-csv", str(trace)]
+    if link:
+        cmd += ["--link", link]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    return summary.read_bytes(), trace.read_bytes()
+
+
+@pytest.mark.parametrize("name", sorted(CASES))
+def test_links_direct_inproc_lcm_identical_every_tick(tmp_path, name):
+    args = CASES[name]
+    if "--cycle" in args and not os.path.exists(args[args.index("--cycle") + 1]):
+        pytest.skip("../shared/cycles/udds.csv not present")
+    direct = run(tmp_path, name, args, None)
+    inproc = run(tmp_path, name, args, "inproc")
+    lcm = run(tmp_path, name, args, "lcm")
+    assert direct[1].count(b"\n") > 100
+    assert inproc[1] == direct[1], "inproc trace differs from the direct call"
+    assert lcm[1] == inproc[1], "LCM trace differs from inproc"
+    assert inproc[0] == direct[0] and lcm[0] == inproc[0], "summaries differ"
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--link", "vcan"], "--link: unknown link"),
+    (["--link", "inproc", "--ecu", ECU], "--ecu: --ecu and --lcm-url need --link lcm"),
+    (["--link", "lcm", "--ecu", "/nonexistent/brake_ecu"], "--ecu: /nonexistent/brake_ecu: not an executable"),
+    (["--link-fault", "bms-crc@1:0.1"], "--link-fault: needs --link inproc or --link lcm"),
+    (["--link", "inproc", "--link-fault", "bms-fire@1:0.1"], "--link-fault: unknown fault 'bms-fire'"),
+    (["--link", "inproc", "--link-fault", "bms-crc@1"], "--link-fault: expected KIND@T:D"),
+])
+def test_links_bad_option_one_line_exit_2_no_output(tmp_path, args, needle):
+    out = tmp_path / "s.json"
+    trace = tmp_path / "t.csv"
+    r = subprocess.run([SIL, "--brake-z", "0.2", *args, "--summary-json", str(out), "--trace-csv", str(trace)],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], r.stderr
+    assert not out.exists() and not trace.exists()
+    assert not any(tmp_path.iterdir())
+
+
+def test_brake_ecu_bad_option_one_line_exit_2():
+    r = subprocess.run([ECU, "--session", "x", "--lcm-url", "udpm://239.255.76.67:7667?ttl=0"],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2
+    assert r.stderr.strip() == "brake_ecu: --session: not a whole number >= 0"
