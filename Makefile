@@ -45,6 +45,7 @@ obj = $(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(2))
 help:
 	@echo "make            build build/host/sil, build/host/bench and build/host/brake_ecu"
 	@echo "make link-apt   Debian liblcm-dev + liblcm-bin for the LCM link (done by make and make test)"
+	@echo "make test-vcan  the vcan link inside a qemu Linux VM (virtme-ng): equivalence + candump/python-can readers"
 	@echo "make demo       Table 4 cases + UDDS, side by side with the paper, plots in $(BUILD)/demo"
 	@echo "make test       every test (Unity unit + SIL, sanitizers, pytest, tables-check, no-FP check)"
 	@echo "make bench      controller step cost and SIL speed on UDDS"
@@ -255,11 +256,13 @@ LCM_TYPES     := brakelink_can_frame_t brakelink_can_bundle_t
 LCM_GEN_C     := $(patsubst %,$(LCM_GEN)/%.c,$(LCM_TYPES))
 LCM_GEN_OBJS  := $(patsubst %,$(BUILD)/host/obj/lcm/%.o,$(LCM_TYPES))
 LCM_WARN      := $(filter-out -Wsign-conversion -Wconversion -Wshadow,$(WARN)) -Wno-unused-parameter
-LINK_INC      := $(HOST_INC) -Ihal/linux -Ihost_sim/lcm -I$(LCM_GEN)
+LINK_INC      := $(HOST_INC) -Ihal/linux -Ihost_sim/lcm -Ihost_sim/vcan -I$(LCM_GEN)
 SIL_LDLIBS    := -llcm
-SIL_LINK_OBJS := $(BUILD)/host/obj/host_sim/lcm/link_lcm.o $(LCM_GEN_OBJS)
+SIL_LINK_OBJS := $(BUILD)/host/obj/host_sim/lcm/link_lcm.o $(LCM_GEN_OBJS) \
+                 $(BUILD)/host/obj/host_sim/vcan/link_vcan.o $(BUILD)/host/obj/hal/linux/can_raw.o
 ECU_OBJS      := $(BUILD)/host/obj/host_sim/ecu/brake_ecu_main.o $(BUILD)/host/obj/hal/linux/hal_linux.o \
-                 $(BUILD)/host/obj/hal/linux/hal_lcm.o $(LCM_GEN_OBJS) $(HOST_OBJS)
+                 $(BUILD)/host/obj/hal/linux/hal_lcm.o $(BUILD)/host/obj/hal/linux/hal_socketcan.o \
+                 $(BUILD)/host/obj/hal/linux/can_raw.o $(LCM_GEN_OBJS) $(HOST_OBJS)
 .PHONY: link-apt
 
 $(BUILD)/.link-apt-stamp: tools/setup/install_debs.sh
@@ -285,6 +288,9 @@ $(BUILD)/host/obj/hal/linux/%.o: hal/linux/%.c $(LCM_GEN)/.stamp
 $(BUILD)/host/obj/host_sim/lcm/%.o: host_sim/lcm/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
 	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
+$(BUILD)/host/obj/host_sim/vcan/%.o: host_sim/vcan/%.c $(LCM_GEN)/.stamp
+	@mkdir -p $(@D)
+	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
 $(BUILD)/host/obj/host_sim/ecu/%.o: host_sim/ecu/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
 	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -DBRAKE_SOURCE_DIR='"$(CURDIR)"' -MMD -MP -c $< -o $@
@@ -302,6 +308,21 @@ $(BUILD)/host/can_msgs_tool: $(BUILD)/host/obj/host_sim/can_msgs_tool_main.o $(c
 
 all: $(BUILD)/host/brake_ecu
 test-build: $(BUILD)/host/brake_ecu $(BUILD)/host/can_msgs_tool
+
+# SocketCAN link: this machine's kernel has no AF_CAN, so tools/vcan_vm.py boots
+# Debian's kernel under virtme-ng (PyPI, in requirements.txt) / qemu without KVM,
+# creates vcan0 and runs the equivalence and outside-client checks inside
+# (results in $(BUILD)/vcan). make test runs it too (tools/run_tests.py).
+VCAN_APT_PKGS := linux-image-amd64 qemu-system-x86 busybox-static can-utils
+.PHONY: vcan-apt test-vcan
+$(BUILD)/.vcan-apt-stamp: tools/setup/install_debs.sh
+	@mkdir -p $(BUILD)
+	@sh tools/setup/install_debs.sh $(VCAN_APT_PKGS)
+	@touch $@
+vcan-apt: $(BUILD)/.vcan-apt-stamp
+test-build: $(BUILD)/.vcan-apt-stamp
+test-vcan: $(VENV)/.stamp $(BUILD)/.vcan-apt-stamp $(BUILD)/host/sil $(BUILD)/host/brake_ecu
+	@$(PY) tools/vcan_vm.py --out $(BUILD)/vcan
 # ---- end links (issue 4)
 
 -include $(shell find $(BUILD)/host/obj $(BUILD)/asan/obj -name '*.d' 2>/dev/null)

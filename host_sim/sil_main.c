@@ -18,6 +18,7 @@
 #include "driver.h"
 #include "link.h"
 #include "link_lcm.h"
+#include "link_vcan.h"
 #include "report.h"
 #include "sil.h"
 #include "vehicle_load.h"
@@ -47,11 +48,13 @@ static const char usage[] =
     "  --summary-json FILE write the run summary (atomic)\n"
     "  --trace-csv FILE    write a per-tick trace (atomic)\n"
     "  --trace-every N     trace every N-th tick (default 1)\n"
-    "  --link L            controller exchange: inproc (CAN frames in this process) or lcm\n"
-    "                      (CAN frames over LCM to build/host/brake_ecu, lockstep); default:\n"
+    "  --link L            controller exchange: inproc (CAN frames in this process), lcm\n"
+    "                      (CAN frames over LCM to build/host/brake_ecu, lockstep) or vcan (raw\n"
+    "                      SocketCAN frames to build/host/brake_ecu, lockstep); default:\n"
     "                      brake_ctrl_step called directly\n"
-    "  --ecu PATH          ECU program for --link lcm (default: brake_ecu beside sil)\n"
+    "  --ecu PATH          ECU program for --link lcm|vcan (default: brake_ecu beside sil)\n"
     "  --lcm-url URL       LCM URL for --link lcm (default udpm://239.255.76.67:PORT?ttl=0)\n"
+    "  --can-if NAME       SocketCAN interface for --link vcan (default vcan0)\n"
     "  --link-fault K@T:D  with --link: inject fault K from T s for D s into the frames the\n"
     "                      plant sends (inv-front-stop, bms-crc, bms-stale, bms-dlc, unknown-ids)\n"
     "  --help              this text\n"
@@ -132,6 +135,7 @@ int main(int argc, char **argv)
     const char *link = NULL;
     const char *ecu_path = NULL;
     const char *lcm_url = NULL;
+    const char *can_if = NULL;
     const char *fault_spec = NULL;
     double z = NAN;
     double v0_kmh = 80.0;
@@ -158,9 +162,10 @@ int main(int argc, char **argv)
             continue;
         }
         const char *str_opts[] = {"--vehicle", "--strategy", "--cycle", "--summary-json", "--trace-csv",
-                                  "--hydraulic", "--link", "--ecu", "--lcm-url", "--link-fault"};
+                                  "--hydraulic", "--link", "--ecu", "--lcm-url", "--link-fault",
+                                  "--can-if"};
         const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path, &hydraulic,
-                                  &link, &ecu_path, &lcm_url, &fault_spec};
+                                  &link, &ecu_path, &lcm_url, &fault_spec, &can_if};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
                                   "--trace-every", "--ramp-s"};
         double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s};
@@ -202,12 +207,19 @@ int main(int argc, char **argv)
         snprintf(err, sizeof err, "--hydraulic: unknown mode '%.40s' (known: fixed, independent)", hydraulic);
         return fail(err);
     }
-    if (link != NULL && strcmp(link, "inproc") != 0 && strcmp(link, "lcm") != 0) {
-        snprintf(err, sizeof err, "--link: unknown link '%.40s' (known: inproc, lcm)", link);
+    if (link != NULL && strcmp(link, "inproc") != 0 && strcmp(link, "lcm") != 0 && strcmp(link, "vcan") != 0) {
+        snprintf(err, sizeof err, "--link: unknown link '%.40s' (known: inproc, lcm, vcan)", link);
         return fail(err);
     }
-    if ((ecu_path != NULL || lcm_url != NULL) && (link == NULL || strcmp(link, "lcm") != 0)) {
-        return fail("--ecu: --ecu and --lcm-url need --link lcm");
+    const bool vcan = link != NULL && strcmp(link, "vcan") == 0;
+    if (ecu_path != NULL && (link == NULL || strcmp(link, "inproc") == 0)) {
+        return fail("--ecu: --ecu needs --link lcm or --link vcan");
+    }
+    if (lcm_url != NULL && (link == NULL || strcmp(link, "lcm") != 0)) {
+        return fail("--lcm-url: --lcm-url needs --link lcm");
+    }
+    if (can_if != NULL && !vcan) {
+        return fail("--can-if: --can-if needs --link vcan");
     }
     link_fault_t fault = {0};
     double fault_t0 = 0.0;
@@ -216,7 +228,7 @@ int main(int argc, char **argv)
         char kind[32];
         int used = 0;
         if (link == NULL) {
-            return fail("--link-fault: needs --link inproc or --link lcm");
+            return fail("--link-fault: needs --link inproc, lcm or vcan");
         }
         if (sscanf(fault_spec, "%31[a-z-]@%lf:%lf%n", kind, &fault_t0, &fault_dur, &used) != 3 ||
             fault_spec[used] != '\0' || !(fault_t0 >= 0.0 && fault_t0 <= 1e6) || !(fault_dur > 0.0 && fault_dur <= 1e6)) {
@@ -297,6 +309,7 @@ int main(int argc, char **argv)
     }
     static link_inproc_t inproc;
     link_lcm_t *lcm_link = NULL;
+    link_vcan_t *vcan_link = NULL;
     link_plant_t *plant_side = NULL;
     const double tick_s = (double)cfg.calib->tick_us * 1e-6;
     fault.tick_from = (uint64_t)ceil(fault_t0 / tick_s - 1e-9);
@@ -327,16 +340,26 @@ int main(int argc, char **argv)
             extra[ne++] = hydraulic;
         }
         extra[ne] = NULL;
-        lcm_link = link_lcm_open(lcm_url, ecu_path, extra, err, sizeof err);
-        if (lcm_link == NULL) {
+        if (vcan) {
+            vcan_link = link_vcan_open(can_if, ecu_path, extra, err, sizeof err);
+        } else {
+            lcm_link = link_lcm_open(lcm_url, ecu_path, extra, err, sizeof err);
+        }
+        if (lcm_link == NULL && vcan_link == NULL) {
             if (ctx.tracing) {
                 report_trace_abort(&ctx.trace);
             }
             return fail(err);
         }
-        cfg.ctrl = link_lcm_step;
-        cfg.ctrl_user = lcm_link;
-        plant_side = link_lcm_plant(lcm_link);
+        if (vcan) {
+            cfg.ctrl = link_vcan_step;
+            cfg.ctrl_user = vcan_link;
+            plant_side = link_vcan_plant(vcan_link);
+        } else {
+            cfg.ctrl = link_lcm_step;
+            cfg.ctrl_user = lcm_link;
+            plant_side = link_lcm_plant(lcm_link);
+        }
     }
     if (plant_side != NULL) {
         plant_side->fault = fault;
@@ -349,6 +372,9 @@ int main(int argc, char **argv)
     }
     if (lcm_link != NULL) {
         (void)link_lcm_close(lcm_link);
+    }
+    if (vcan_link != NULL) {
+        (void)link_vcan_close(vcan_link);
     }
     if (ctx.progress && ctx.next_progress_s > PROGRESS_EVERY_S) {
         fputc('\n', stderr);

@@ -3,7 +3,8 @@
 
 Suites: the integer-only check of firmware/, tables-check, every Unity test
 program (plain and AddressSanitizer+UBSan builds), pytest, and the Cortex-M4
-target (no #if in firmware/, same sources as the host, PIL, budgets). The last line
+target (no #if in firmware/, same sources as the host, PIL, budgets), and the SocketCAN link
+inside a qemu VM with vcan (tools/vcan_vm.py). The last line
 is `N passed, N failed` summed over all suites; the exit code is non-zero if
 anything failed or a suite could not run.
 """
@@ -136,6 +137,27 @@ def check_target(tally, build, python):
                       0 if c["ok"] else 1)
 
 
+def check_vcan(tally, build, python):
+    """SocketCAN link inside a real kernel (tools/vcan_vm.py: virtme-ng / qemu VM with vcan0):
+    direct vs --link vcan equivalence per scenario and the candump / python-can reader checks."""
+    out = os.path.join(build, "vcan")
+    r = subprocess.run([python, "tools/vcan_vm.py", "--out", out], capture_output=True, text=True)
+    print(r.stdout.strip(), flush=True)
+    res_path = os.path.join(out, "results.json")
+    if not os.path.exists(res_path):
+        tally.add("vcan VM", 0, 1, (r.stdout + r.stderr).strip()[-300:])
+        return
+    with open(res_path, encoding="utf-8") as f:
+        results = json.load(f)["results"]
+    if not results:
+        tally.add("vcan VM", 0, 1, "no results")
+    for res in results:
+        if res.get("skipped"):
+            tally.add(f"vcan {res['name']} SKIPPED", 0, 0, res["skipped"])
+            continue
+        tally.add(f"vcan {res['name']}", 1 if res["ok"] else 0, 0 if res["ok"] else 1, res.get("detail", ""))
+
+
 def run_tables_check(tally, python):
     r = subprocess.run([python, "tools/gen_tables.py", "--check"], capture_output=True, text=True)
     tally.add("tables-check (tables/generated is up to date)", 1 if r.returncode == 0 else 0,
@@ -207,6 +229,7 @@ def main() -> int:
     run_unity(tally, args.build, results)
     run_pytest(tally, args.python, results)
     check_target(tally, args.build, args.python)
+    check_vcan(tally, args.build, args.python)
     print(f"logs: {results}")
     print(f"{tally.passed} passed, {tally.failed} failed")
     return 0 if tally.failed == 0 else 1

@@ -1,8 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * Linux HAL: monotonic (or lockstep) clock, CAN frame queues, stop-lamp and
- * watchdog state for a host ECU process. The transports (hal_lcm.c; vcan
- * later) fill the receive queue and drain the transmit queue; the SIL's
+ * watchdog state for a host ECU process. The transports (hal_lcm.c and
+ * hal_socketcan.c) fill the receive queue and drain the transmit queue; the SIL's
  * in-process runner does not link this file.
  */
 #define _POSIX_C_SOURCE 200809L

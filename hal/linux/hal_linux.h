@@ -4,7 +4,9 @@
  * lockstep clock and the frame queues behind hal_can_send/hal_can_receive
  * (hal_linux.c), and the LCM lockstep transport that fills and drains them
  * (hal_lcm.c): one LCM message per direction and tick carrying the CAN frames
- * of dbc/brake.dbc (lcm/brake_link.lcm).
+ * of dbc/brake.dbc (lcm/brake_link.lcm); or the SocketCAN lockstep transport
+ * (hal_socketcan.c): the same frames as raw CAN_RAW frames on an interface
+ * (vcan0 in the VM of tools/vcan_vm.py), each tick closed by a sync frame.
  */
 #ifndef HAL_LINUX_H
 #define HAL_LINUX_H
@@ -43,5 +45,30 @@ int hal_linux_lcm_wait(int timeout_ms, int64_t *tick);
 int hal_linux_lcm_publish(int64_t tick);
 
 void hal_linux_lcm_close(void);
+
+/* SocketCAN lockstep: after its frames for tick k the plant sends
+ * HAL_LINUX_CAN_ID_PLANT_SYNC, the ECU answers its frames and then
+ * HAL_LINUX_CAN_ID_ECU_SYNC. Both: DLC 8, bytes 0-3 tick (little endian,
+ * HAL_LINUX_CAN_TICK_END ends the run, HAL_LINUX_CAN_TICK_READY is the ECU's
+ * "bound" announcement), bytes 4-7 the run session. The IDs are outside
+ * dbc/brake.dbc and never reach the application. One run per interface. */
+#define HAL_LINUX_CAN_ID_PLANT_SYNC 0x7F0u
+#define HAL_LINUX_CAN_ID_ECU_SYNC 0x7F1u
+#define HAL_LINUX_CAN_TICK_END 0xFFFFFFFFu
+#define HAL_LINUX_CAN_TICK_READY 0xFFFFFFFEu
+#define HAL_LINUX_CAN_IFNAME_LEN 16u  /* IFNAMSIZ */
+
+/* Open a CAN_RAW socket on interface ifname for run session and announce
+ * HAL_LINUX_CAN_TICK_READY. Returns HAL_OK or HAL_ERR_IO. */
+int hal_linux_can_open(const char *ifname, uint32_t session);
+
+/* Like hal_linux_lcm_wait: queue the frames received before the plant's sync
+ * of the next tick; HAL_OK, HAL_ERR_EMPTY (timeout), HAL_LINUX_END or HAL_ERR_IO. */
+int hal_linux_can_wait(int timeout_ms, int64_t *tick);
+
+/* Send every frame hal_can_send queued, then the ECU sync of tick. HAL_OK or HAL_ERR_IO. */
+int hal_linux_can_publish(int64_t tick);
+
+void hal_linux_can_close(void);
 
 #endif /* HAL_LINUX_H */

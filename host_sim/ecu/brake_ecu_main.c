@@ -2,7 +2,7 @@
 /*
  * build/host/brake_ecu: the firmware's ECU application (firmware/ecu.h) as a
  * Linux process on hal/linux, talking CAN frames over the LCM lockstep
- * transport (hal_linux.h). Per plant message for tick k: time = k x tick_us,
+ * transport or raw SocketCAN on an interface (--link vcan; hal_linux.h). Per plant message for tick k: time = k x tick_us,
  * every received frame to ecu_rx_frame(), ecu_step(), every transmit frame
  * to hal_can_send(), one reply. The calibration comes from --vehicle like
  * the SIL's (host loader; the control path is firmware only). Bad options:
@@ -25,8 +25,10 @@
 #define WAIT_MS 1000
 
 static const char usage[] =
-    "usage: brake_ecu --lcm-url URL --session N [--vehicle NAME|FILE] [--strategy S] [--hydraulic M] [--idle-s S]\n"
-    "The brake controller as a separate ECU process, lockstep over LCM (started by sil --link lcm).\n";
+    "usage: brake_ecu [--link lcm|vcan] (--lcm-url URL | --can-if NAME) --session N [--vehicle NAME|FILE]\n"
+    "                 [--strategy S] [--hydraulic M] [--idle-s S]\n"
+    "The brake controller as a separate ECU process, lockstep over LCM or SocketCAN\n"
+    "(started by sil --link lcm|vcan).\n";
 
 static vehicle_load_t veh;
 
@@ -51,6 +53,8 @@ static bool parse_ll(const char *s, long long lo, long long hi, long long *out)
 int main(int argc, char **argv)
 {
     const char *url = NULL;
+    const char *link = "lcm";
+    const char *can_if = NULL;
     const char *vehicle = "ma2020";
     const char *strategy = NULL;
     const char *hydraulic = NULL;
@@ -70,6 +74,10 @@ int main(int argc, char **argv)
         const char *val = argv[++i];
         if (strcmp(opt, "--lcm-url") == 0) {
             url = val;
+        } else if (strcmp(opt, "--link") == 0) {
+            link = val;
+        } else if (strcmp(opt, "--can-if") == 0) {
+            can_if = val;
         } else if (strcmp(opt, "--vehicle") == 0) {
             vehicle = val;
         } else if (strcmp(opt, "--strategy") == 0) {
@@ -89,7 +97,14 @@ int main(int argc, char **argv)
             return fail(err);
         }
     }
-    if (url == NULL || session < 0) {
+    const bool vcan = strcmp(link, "vcan") == 0;
+    if (!vcan && strcmp(link, "lcm") != 0) {
+        return fail("--link: unknown link (known: lcm, vcan)");
+    }
+    if (vcan && (can_if == NULL || session < 0 || session > UINT32_MAX)) {
+        return fail("--can-if: --link vcan needs --can-if and --session (0..4294967295)");
+    }
+    if (!vcan && (url == NULL || session < 0)) {
         return fail("--lcm-url: --lcm-url and --session are required");
     }
     if (vehicle_load(vehicle, &veh, err, sizeof err) != VEHICLE_LOAD_OK) {
@@ -113,7 +128,11 @@ int main(int argc, char **argv)
     if (ecu_init(&ecu, &veh.calib) != ECU_OK) {
         return fail("calib: rejected by brake_ctrl_init");
     }
-    if (hal_linux_lcm_open(url, (int64_t)session) != HAL_OK) {
+    if (vcan && hal_linux_can_open(can_if, (uint32_t)session) != HAL_OK) {
+        snprintf(err, sizeof err, "--can-if: cannot open SocketCAN interface '%.40s'", can_if);
+        return fail(err);
+    }
+    if (!vcan && hal_linux_lcm_open(url, (int64_t)session) != HAL_OK) {
         snprintf(err, sizeof err, "--lcm-url: cannot open LCM at '%.200s'", url);
         return fail(err);
     }
@@ -122,7 +141,7 @@ int main(int argc, char **argv)
     int status = 0;
     for (;;) {
         int64_t tick = 0;
-        const int rc = hal_linux_lcm_wait(WAIT_MS, &tick);
+        const int rc = vcan ? hal_linux_can_wait(WAIT_MS, &tick) : hal_linux_lcm_wait(WAIT_MS, &tick);
         if (rc == HAL_LINUX_END) {
             break;
         }
@@ -136,7 +155,7 @@ int main(int argc, char **argv)
             continue;
         }
         if (rc != HAL_OK) {
-            fprintf(stderr, "brake_ecu: LCM receive failed\n");
+            fprintf(stderr, "brake_ecu: %s receive failed\n", link);
             status = 1;
             break;
         }
@@ -155,8 +174,8 @@ int main(int argc, char **argv)
         }
         hal_brake_lamp_set(out.brake_lamp_on);
         hal_watchdog_kick();
-        if (hal_linux_lcm_publish(tick) != HAL_OK) {
-            fprintf(stderr, "brake_ecu: LCM publish failed\n");
+        if ((vcan ? hal_linux_can_publish(tick) : hal_linux_lcm_publish(tick)) != HAL_OK) {
+            fprintf(stderr, "brake_ecu: %s publish failed\n", link);
             status = 1;
             break;
         }
@@ -167,6 +186,10 @@ int main(int argc, char **argv)
             "brake_ecu: %llu ticks; rx errors: crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", ticks,
             (unsigned)c->crc_errors, (unsigned)c->counter_errors, (unsigned)c->dlc_errors, (unsigned)c->timeouts,
             (unsigned)c->unknown_ids);
-    hal_linux_lcm_close();
+    if (vcan) {
+        hal_linux_can_close();
+    } else {
+        hal_linux_lcm_close();
+    }
     return status;
 }

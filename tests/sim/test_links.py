@@ -52,10 +52,13 @@ def test_links_direct_inproc_lcm_identical_every_tick(tmp_path, name):
 
 
 @pytest.mark.parametrize("args,needle", [
-    (["--link", "vcan"], "--link: unknown link"),
-    (["--link", "inproc", "--ecu", ECU], "--ecu: --ecu and --lcm-url need --link lcm"),
+    (["--link", "can"], "--link: unknown link"),
+    (["--link", "inproc", "--ecu", ECU], "--ecu: --ecu needs --link lcm or --link vcan"),
+    (["--link", "vcan", "--lcm-url", "udpm://239.255.76.67:7667?ttl=0"], "--lcm-url: --lcm-url needs --link lcm"),
+    (["--link", "lcm", "--can-if", "vcan0"], "--can-if: --can-if needs --link vcan"),
+    (["--link", "vcan", "--can-if", "novcan9"], "--can-if: cannot open SocketCAN interface 'novcan9'"),
     (["--link", "lcm", "--ecu", "/nonexistent/brake_ecu"], "--ecu: /nonexistent/brake_ecu: not an executable"),
-    (["--link-fault", "bms-crc@1:0.1"], "--link-fault: needs --link inproc or --link lcm"),
+    (["--link-fault", "bms-crc@1:0.1"], "--link-fault: needs --link inproc, lcm or vcan"),
     (["--link", "inproc", "--link-fault", "bms-fire@1:0.1"], "--link-fault: unknown fault 'bms-fire'"),
     (["--link", "inproc", "--link-fault", "bms-crc@1"], "--link-fault: expected KIND@T:D"),
 ])

@@ -1,0 +1,98 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * SocketCAN lockstep transport of the host ECU (hal_linux.h): raw CAN frames
+ * on one interface. Application frames received before the plant's sync frame
+ * of tick k are queued for hal_can_receive; after ecu_step the frames
+ * hal_can_send queued go out, closed by the ECU's sync frame of tick k.
+ */
+#define _POSIX_C_SOURCE 200809L
+
+#include <string.h>
+
+#include "can_raw.h"
+#include "hal_linux.h"
+
+static int fd = -1;
+static uint32_t session;
+static int64_t last_tick = -1;   /* last tick passed to the application */
+
+static void put_u32(uint8_t *p, uint32_t v)
+{
+    for (unsigned i = 0; i < 4u; i++) {
+        p[i] = (uint8_t)(v >> (8u * i));
+    }
+}
+
+static uint32_t get_u32(const uint8_t *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+
+static int send_sync(uint32_t tick)
+{
+    hal_can_frame_t f = {.id = HAL_LINUX_CAN_ID_ECU_SYNC, .dlc = 8u};
+    put_u32(&f.data[0], tick);
+    put_u32(&f.data[4], session);
+    return can_raw_send(fd, &f);
+}
+
+int hal_linux_can_open(const char *ifname, uint32_t run_session)
+{
+    fd = can_raw_open(ifname);
+    if (fd < 0) {
+        return HAL_ERR_IO;
+    }
+    session = run_session;
+    return send_sync(HAL_LINUX_CAN_TICK_READY);
+}
+
+int hal_linux_can_wait(int timeout_ms, int64_t *tick)
+{
+    if (fd < 0 || tick == NULL) {
+        return HAL_ERR_NULL;
+    }
+    for (;;) {
+        hal_can_frame_t f;
+        const int rc = can_raw_recv(fd, timeout_ms, &f);
+        if (rc != HAL_OK) {
+            return rc;
+        }
+        if (f.extended || f.id != HAL_LINUX_CAN_ID_PLANT_SYNC) {
+            (void)hal_linux_rx_push(&f);
+            continue;
+        }
+        if (f.dlc != 8u || get_u32(&f.data[4]) != session) {
+            continue;   /* another run's sync: not ours */
+        }
+        const uint32_t t = get_u32(&f.data[0]);
+        if (t == HAL_LINUX_CAN_TICK_END) {
+            return HAL_LINUX_END;
+        }
+        if ((int64_t)t <= last_tick) {
+            continue;
+        }
+        last_tick = (int64_t)t;
+        *tick = last_tick;
+        return HAL_OK;
+    }
+}
+
+int hal_linux_can_publish(int64_t tick)
+{
+    if (fd < 0) {
+        return HAL_ERR_NULL;
+    }
+    hal_can_frame_t f;
+    while (hal_linux_tx_take(&f) == HAL_OK) {
+        if (can_raw_send(fd, &f) != HAL_OK) {
+            return HAL_ERR_IO;
+        }
+    }
+    return send_sync((uint32_t)tick);
+}
+
+void hal_linux_can_close(void)
+{
+    can_raw_close(fd);
+    fd = -1;
+}
