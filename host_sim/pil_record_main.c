@@ -16,6 +16,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "cli.h"
 #include "cycle.h"
 #include "driver.h"
 #include "pil_format.h"
@@ -50,18 +51,6 @@ static int fail(const char *msg)
 {
     fprintf(stderr, "pil_record: %s\n", msg);
     return EXIT_USAGE;
-}
-
-static bool parse_double(const char *s, double *out)
-{
-    char *end = NULL;
-    errno = 0;
-    double x = strtod(s, &end);
-    if (end == s || *end != '\0' || errno == ERANGE || !isfinite(x)) {
-        return false;
-    }
-    *out = x;
-    return true;
 }
 
 static int on_tick(const sil_tick_t *t, void *user)
@@ -141,7 +130,7 @@ int main(int argc, char **argv)
         }
         for (size_t k = 0; k < sizeof num_opts / sizeof num_opts[0] && !known; k++) {
             if (strcmp(opt, num_opts[k]) == 0) {
-                if (i + 1 >= argc || !parse_double(argv[i + 1], num_dst[k])) {
+                if (i + 1 >= argc || !cli_parse_double(argv[i + 1], num_dst[k])) {
                     snprintf(err, sizeof err, "%s: needs a finite number", opt);
                     return fail(err);
                 }

@@ -14,6 +14,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "cli.h"
 #include "cycle.h"
 #include "driver.h"
 #include "link.h"
@@ -75,18 +76,6 @@ static int fail(const char *msg)
 {
     fprintf(stderr, "sil: %s\n", msg);
     return EXIT_USAGE;
-}
-
-static bool parse_double(const char *s, double *out)
-{
-    char *end = NULL;
-    errno = 0;
-    double x = strtod(s, &end);
-    if (end == s || *end != '\0' || errno == ERANGE || !isfinite(x)) {
-        return false;
-    }
-    *out = x;
-    return true;
 }
 
 static int on_tick(const sil_tick_t *t, void *user)
@@ -186,7 +175,7 @@ int main(int argc, char **argv)
                     snprintf(err, sizeof err, "%s: needs a value", opt);
                     return fail(err);
                 }
-                if (!parse_double(argv[i + 1], num_dst[k])) {
+                if (!cli_parse_double(argv[i + 1], num_dst[k])) {
                     snprintf(err, sizeof err, "%s: not a finite number '%.40s'", opt, argv[i + 1]);
                     return fail(err);
                 }

@@ -2,17 +2,15 @@
 #define _POSIX_C_SOURCE 200809L
 #include "link_lcm.h"
 
-#include <errno.h>
 #include <lcm/lcm.h>
-#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
 #include "brakelink_can_bundle_t.h"
+#include "ecu_proc.h"
 #include "hal_linux.h"
 
 #define MAX_FRAMES 64
@@ -20,9 +18,7 @@
 struct link_lcm {
     lcm_t *lcm;
     int64_t session;
-    pid_t child;
-    bool child_done;
-    int child_status;
+    ecu_proc_t ecu;
     link_plant_t plant;
     int64_t want_tick;
     bool got;
@@ -49,25 +45,10 @@ static void on_reply(const lcm_recv_buf_t *rbuf, const char *channel, const brak
     l->got = true;
 }
 
-static bool child_alive(link_lcm_t *l)
-{
-    if (l->child_done) {
-        return false;
-    }
-    int st = 0;
-    if (waitpid(l->child, &st, WNOHANG) == l->child) {
-        l->child_done = true;
-        l->child_status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-        return false;
-    }
-    return true;
-}
-
 link_lcm_t *link_lcm_open(const char *url, const char *ecu_path, const char *const *extra_args, char *err,
                           size_t err_len)
 {
-    if (access(ecu_path, X_OK) != 0) {
-        snprintf(err, err_len, "--ecu: %.200s: not an executable (%s)", ecu_path, strerror(errno));
+    if (ecu_proc_check(ecu_path, err, err_len) != ECU_PROC_OK) {
         return NULL;
     }
     link_lcm_t *l = calloc(1, sizeof *l);
@@ -93,28 +74,11 @@ link_lcm_t *link_lcm_open(const char *url, const char *ecu_path, const char *con
 
     char session_s[32];
     snprintf(session_s, sizeof session_s, "%lld", (long long)l->session);
-    const char *argv[LINK_LCM_MAX_ARGS + 6];
-    size_t n = 0;
-    argv[n++] = ecu_path;
-    argv[n++] = "--lcm-url";
-    argv[n++] = l->url;
-    argv[n++] = "--session";
-    argv[n++] = session_s;
-    for (size_t i = 0; extra_args != NULL && extra_args[i] != NULL && i < LINK_LCM_MAX_ARGS; i++) {
-        argv[n++] = extra_args[i];
-    }
-    argv[n] = NULL;
-    fflush(NULL);
-    l->child = fork();
-    if (l->child < 0) {
-        snprintf(err, err_len, "link: cannot start %.200s (%s)", ecu_path, strerror(errno));
+    const char *link_args[] = {"--lcm-url", l->url, "--session", session_s, NULL};
+    if (ecu_proc_start(&l->ecu, ecu_path, link_args, extra_args, err, err_len) != ECU_PROC_OK) {
         lcm_destroy(l->lcm);
         free(l);
         return NULL;
-    }
-    if (l->child == 0) {
-        execv(ecu_path, (char *const *)argv);
-        _exit(127);
     }
     return l;
 }
@@ -149,8 +113,8 @@ int link_lcm_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_out
         }
         if (rc == 0) {
             waited_ms += LINK_LCM_RESEND_MS;
-            if (!child_alive(l)) {
-                snprintf(err, err_len, "link: brake_ecu exited (status %d) at tick %llu", l->child_status,
+            if (!ecu_proc_alive(&l->ecu)) {
+                snprintf(err, err_len, "link: brake_ecu exited (status %d) at tick %llu", l->ecu.status,
                          (unsigned long long)tick);
                 return LINK_ERR_PEER;
             }
@@ -171,23 +135,18 @@ link_plant_t *link_lcm_plant(link_lcm_t *l)
     return l == NULL ? NULL : &l->plant;
 }
 
+/* End-of-run message (tick -1), repeated while the ECU has not exited. */
+static void publish_end(void *user)
+{
+    publish(user, -1, NULL, 0);
+}
+
 int link_lcm_close(link_lcm_t *l)
 {
     if (l == NULL) {
         return 0;
     }
-    int status = -1;
-    for (int k = 0; k < 20 && child_alive(l); k++) {
-        publish(l, -1, NULL, 0);
-        const struct timespec ts = {0, 100 * 1000 * 1000};
-        nanosleep(&ts, NULL);
-    }
-    if (child_alive(l)) {
-        kill(l->child, SIGKILL);
-        (void)waitpid(l->child, NULL, 0);
-    } else {
-        status = l->child_status;
-    }
+    const int status = ecu_proc_stop(&l->ecu, publish_end, l);
     lcm_destroy(l->lcm);
     free(l);
     return status;

@@ -17,7 +17,6 @@
 
 #define LINK_LCM_RESEND_MS 200
 #define LINK_LCM_GIVE_UP_MS 10000
-#define LINK_LCM_MAX_ARGS 16
 #define LINK_LCM_URL_LEN 128
 
 typedef struct link_lcm link_lcm_t;

@@ -3,16 +3,15 @@
 #include "link_vcan.h"
 
 #include <errno.h>
-#include <signal.h>
 #include <stdbool.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
 
 #include "can_raw.h"
+#include "ecu_proc.h"
 #include "hal_linux.h"
 
 #define MAX_FRAMES 64
@@ -20,9 +19,7 @@
 struct link_vcan {
     int fd;
     uint32_t session;
-    pid_t child;
-    bool child_done;
-    int child_status;
+    ecu_proc_t ecu;
     bool ready;                      /* the ECU announced its socket */
     link_plant_t plant;
     hal_can_frame_t reply[MAX_FRAMES];
@@ -50,20 +47,6 @@ static int send_sync(link_vcan_t *l, uint32_t tick)
     return can_raw_send(l->fd, &f);
 }
 
-static bool child_alive(link_vcan_t *l)
-{
-    if (l->child_done) {
-        return false;
-    }
-    int st = 0;
-    if (waitpid(l->child, &st, WNOHANG) == l->child) {
-        l->child_done = true;
-        l->child_status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-        return false;
-    }
-    return true;
-}
-
 link_vcan_t *link_vcan_open(const char *ifname, const char *ecu_path, const char *const *extra_args, char *err,
                             size_t err_len)
 {
@@ -74,8 +57,7 @@ link_vcan_t *link_vcan_open(const char *ifname, const char *ecu_path, const char
         snprintf(err, err_len, "--can-if: interface name longer than %u characters", HAL_LINUX_CAN_IFNAME_LEN - 1u);
         return NULL;
     }
-    if (access(ecu_path, X_OK) != 0) {
-        snprintf(err, err_len, "--ecu: %.200s: not an executable (%s)", ecu_path, strerror(errno));
+    if (ecu_proc_check(ecu_path, err, err_len) != ECU_PROC_OK) {
         return NULL;
     }
     link_vcan_t *l = calloc(1, sizeof *l);
@@ -98,30 +80,11 @@ link_vcan_t *link_vcan_open(const char *ifname, const char *ecu_path, const char
     }
     char session_s[16];
     snprintf(session_s, sizeof session_s, "%lu", (unsigned long)l->session);
-    const char *argv[LINK_VCAN_MAX_ARGS + 8];
-    size_t n = 0;
-    argv[n++] = ecu_path;
-    argv[n++] = "--link";
-    argv[n++] = "vcan";
-    argv[n++] = "--can-if";
-    argv[n++] = l->ifname;
-    argv[n++] = "--session";
-    argv[n++] = session_s;
-    for (size_t i = 0; extra_args != NULL && extra_args[i] != NULL && i < LINK_VCAN_MAX_ARGS; i++) {
-        argv[n++] = extra_args[i];
-    }
-    argv[n] = NULL;
-    fflush(NULL);
-    l->child = fork();
-    if (l->child < 0) {
-        snprintf(err, err_len, "link: cannot start %.200s (%s)", ecu_path, strerror(errno));
+    const char *link_args[] = {"--link", "vcan", "--can-if", l->ifname, "--session", session_s, NULL};
+    if (ecu_proc_start(&l->ecu, ecu_path, link_args, extra_args, err, err_len) != ECU_PROC_OK) {
         can_raw_close(l->fd);
         free(l);
         return NULL;
-    }
-    if (l->child == 0) {
-        execv(ecu_path, (char *const *)argv);
-        _exit(127);
     }
     return l;
 }
@@ -142,8 +105,8 @@ static int collect(link_vcan_t *l, uint32_t want, uint64_t tick, char *err, size
         }
         if (rc == HAL_ERR_EMPTY) {
             waited_ms += LINK_VCAN_POLL_MS;
-            if (!child_alive(l)) {
-                snprintf(err, err_len, "link: brake_ecu exited (status %d) at tick %llu", l->child_status,
+            if (!ecu_proc_alive(&l->ecu)) {
+                snprintf(err, err_len, "link: brake_ecu exited (status %d) at tick %llu", l->ecu.status,
                          (unsigned long long)tick);
                 return LINK_ERR_PEER;
             }
@@ -205,18 +168,8 @@ int link_vcan_close(link_vcan_t *l)
     if (l == NULL) {
         return 0;
     }
-    int status = -1;
     (void)send_sync(l, HAL_LINUX_CAN_TICK_END);
-    for (int k = 0; k < 20 && child_alive(l); k++) {
-        const struct timespec ts = {0, 100 * 1000 * 1000};
-        nanosleep(&ts, NULL);
-    }
-    if (child_alive(l)) {
-        kill(l->child, SIGKILL);
-        (void)waitpid(l->child, NULL, 0);
-    } else {
-        status = l->child_status;
-    }
+    const int status = ecu_proc_stop(&l->ecu, NULL, NULL);
     can_raw_close(l->fd);
     free(l);
     return status;

@@ -17,7 +17,6 @@
 
 #define LINK_VCAN_POLL_MS 200
 #define LINK_VCAN_GIVE_UP_MS 10000
-#define LINK_VCAN_MAX_ARGS 16
 #define LINK_VCAN_DEFAULT_IF "vcan0"
 
 typedef struct link_vcan link_vcan_t;
