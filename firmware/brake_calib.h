@@ -37,6 +37,15 @@
 #define CALIB_HYD_FIXED 0u
 #define CALIB_HYD_INDEPENDENT 1u
 
+/* How far the rear axle may be braked. CURVE_I: never above curve I (the
+ * product's rule). R13H: below z = 0.15, where UN ECE R13-H sets no
+ * front-before-rear order, the efficiency strategy may brake the rear above
+ * curve I up to the R13-H minimum-braking line's adhesion (strategy.h);
+ * curve I from z = 0.15 on. Opt-in for calibrations that reproduce Yang
+ * 2020's rear-alone braking. */
+#define CALIB_REAR_LIMIT_CURVE_I 0u
+#define CALIB_REAR_LIMIT_R13H 1u
+
 typedef struct {
     char name[CALIB_NAME_LEN];      /* vehicle name, NUL terminated */
     uint32_t source_hash;           /* first 32 bits of the source file's SHA-256 */
@@ -95,6 +104,7 @@ typedef struct {
     uint16_t eff_z_split_q15;        /* q split (no hydraulic) at or below this z, curve I above */
     uint16_t eff_z_fade_q15;         /* motors fade linearly from here to out at z_emergency_on */
     uint16_t r13h_k_coeff_q15;       /* R13-H minimum braking z >= 0.10 + coeff (k - 0.20), 0.7 for M1 */
+    uint8_t rear_limit;              /* CALIB_REAR_LIMIT_* (checked for every strategy) */
 
     /* Stop lamp on regenerative deceleration (R13-H): on above, off below */
     int32_t lamp_on_decel_mmps2;

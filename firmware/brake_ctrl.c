@@ -182,6 +182,13 @@ static bool calib_valid(const brake_calib_t *c)
     if (c->strategy == CALIB_STRATEGY_EFFICIENCY && !efficiency_calib_ok(c)) {
         return false;
     }
+    if (c->rear_limit != CALIB_REAR_LIMIT_CURVE_I && c->rear_limit != CALIB_REAR_LIMIT_R13H) {
+        return false;
+    }
+    if (c->rear_limit == CALIB_REAR_LIMIT_R13H &&
+        (c->r13h_k_coeff_q15 == 0u || c->r13h_k_coeff_q15 > FXP_Q15_ONE)) {
+        return false;
+    }
     if (c->lamp_off_decel_mmps2 < 0 || c->lamp_off_decel_mmps2 > c->lamp_on_decel_mmps2) {
         return false;
     }
@@ -423,7 +430,8 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
     int32_t rear_N = reg_r_N + hyd.force_rear_N;
 
     /* While the ramps and the pressure slew are not settled, rear regen can
-     * lead the front; trim it to curve I exactly (no tolerance: the checker's
+     * lead the front; trim it to curve I exactly (or, with rear_limit R13H
+     * below z 0.15, to the larger R13-H rear allowance; no tolerance: the checker's
      * 1 N is left for actuator quantisation), judged at the stricter of the
      * demanded and the commanded braking strength, and let the hydraulic
      * make up the trimmed force. Adding hydraulic at beta_b moves the split
@@ -432,8 +440,11 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
      * can step by 1 N: hence a few passes, each cutting at least 1 N. */
     const int32_t z_eval = fxp_max_i32(dem.z_q15, z_of_force_q15(c, front_N + rear_N));
     const int32_t share_eval_q15 = distrib_curve_i_front_share_q15(c, z_eval);
+    /* The R13-H allowance grows with z: its stricter value is the smaller one. */
+    const int32_t rear_r13h_N = fxp_min_i32(strategy_rear_r13h_max_N(c, dem.z_q15),
+                                            strategy_rear_r13h_max_N(c, z_eval));
     for (int pass = 0; pass < BRAKE_TRIM_PASSES; pass++) {
-        const int32_t rear_max_N = distrib_rear_max_N(front_N, share_eval_q15, 0);
+        const int32_t rear_max_N = fxp_max_i32(distrib_rear_max_N(front_N, share_eval_q15, 0), rear_r13h_N);
         if (rear_N <= rear_max_N || reg_r_N <= 0) {
             break;
         }

@@ -18,15 +18,32 @@ int32_t strategy_q_rear_q15(const brake_calib_t *calib, int32_t speed_mmps, int3
     return fxp_clamp_i32(q, 0, FXP_Q15_ONE);
 }
 
+/* Largest adhesion utilisation (Q15) of an axle at z by the R13-H
+ * minimum-braking line: 0.20 + max(0, z - 0.10) / coeff. */
+static int64_t r13h_k_max_q15(const brake_calib_t *calib, int32_t z)
+{
+    const int32_t coeff = fxp_max_i32((int32_t)calib->r13h_k_coeff_q15, 1);
+    const int64_t over = (int64_t)fxp_max_i32(z - STRATEGY_R13H_Z_MIN_q15, 0);
+    return STRATEGY_R13H_K_MIN_q15 + (over * FXP_Q15_ONE) / coeff;
+}
+
 int32_t strategy_front_max_N(const brake_calib_t *calib, int32_t z_q15)
 {
     const int32_t z = fxp_clamp_i32(z_q15, 0, FXP_Q15_ONE);
-    const int32_t coeff = fxp_max_i32((int32_t)calib->r13h_k_coeff_q15, 1);
-    const int64_t over = (int64_t)fxp_max_i32(z - STRATEGY_R13H_Z_MIN_q15, 0);
-    const int64_t k_q15 = STRATEGY_R13H_K_MIN_q15 + (over * FXP_Q15_ONE) / coeff;
     const int64_t s_q15 = distrib_curve_i_front_share_q15(calib, z);
     /* G k s: two Q15 factors, shifted out together (floor). */
-    return fxp_sat_i32(((int64_t)calib->weight_N * k_q15 * s_q15) >> (2 * FXP_Q15_SHIFT));
+    return fxp_sat_i32(((int64_t)calib->weight_N * r13h_k_max_q15(calib, z) * s_q15) >> (2 * FXP_Q15_SHIFT));
+}
+
+int32_t strategy_rear_r13h_max_N(const brake_calib_t *calib, int32_t z_q15)
+{
+    const int32_t z = fxp_clamp_i32(z_q15, 0, FXP_Q15_ONE);
+    if (calib->rear_limit != CALIB_REAR_LIMIT_R13H || z >= STRATEGY_R13H_Z_ORDER_q15) {
+        return 0;
+    }
+    const int64_t rear_load_q15 = FXP_Q15_ONE - distrib_curve_i_front_share_q15(calib, z);
+    return fxp_sat_i32(((int64_t)calib->weight_N * r13h_k_max_q15(calib, z) * rear_load_q15) >>
+                       (2 * FXP_Q15_SHIFT));
 }
 
 int32_t strategy_fade_q15(const brake_calib_t *calib, int32_t z_q15)
@@ -78,7 +95,8 @@ static int32_t hyd_rear_share_q15(const distrib_t *d)
 }
 
 /* Yang 2020 eqs. 31-32 with the R13-H guard: rear = q F kept within
- * [F - front_max, F_RI] (F_RI wins if both cannot hold), each motor capped
+ * [F - front_max, rear_max] (rear_max wins if both cannot hold; rear_max is
+ * F_RI, or the R13-H rear allowance if larger), each motor capped
  * by its availability with the shortfall moved to the other motor inside
  * its own guard, the rest hydraulic (front only when independent). */
 static void efficiency_split(const brake_calib_t *c, int32_t z_q15, int32_t f, int32_t s, int32_t speed_mmps,
@@ -90,15 +108,16 @@ static void efficiency_split(const brake_calib_t *c, int32_t z_q15, int32_t f, i
     out->curve_i_rear_N = f_ri;
     const int32_t front_max = strategy_front_max_N(c, z_q15);
     const int32_t q = strategy_q_rear_q15(c, speed_mmps, f);
+    const int32_t rear_max = fxp_max_i32(f_ri, fxp_min_i32(f, strategy_rear_r13h_max_N(c, z_q15)));
     int32_t rear = q15_floor(f, q);
     rear = fxp_max_i32(rear, fxp_max_i32(f - front_max, 0));
-    rear = fxp_min_i32(rear, f_ri);
+    rear = fxp_min_i32(rear, rear_max);
     const int32_t front = f - rear;
 
     int32_t reg_r = fxp_min_i32(rear, avail_r);
     int32_t reg_f = fxp_min_i32(front, avail_f);
     if (reg_f < front) {
-        reg_r = fxp_min_i32(fxp_min_i32(reg_r + (front - reg_f), avail_r), fxp_max_i32(rear, f_ri));
+        reg_r = fxp_min_i32(fxp_min_i32(reg_r + (front - reg_f), avail_r), rear_max);
     } else if (reg_r < rear) {
         reg_f = fxp_min_i32(fxp_min_i32(reg_f + (rear - reg_r), avail_f), fxp_max_i32(front, front_max));
     }

@@ -7,8 +7,10 @@
  * each axle (with fixed beta_b hardware that is exactly distrib_split);
  * CALIB_STRATEGY_EFFICIENCY is Yang et al. 2020 section 4.2.2: at z <=
  * eff_z_split the regen force is split by the optimal rear share q of the
- * calibrated map, guarded by R13-H (rear never above curve I, front adhesion
- * utilisation within the minimum-braking line), no hydraulic unless the
+ * calibrated map, guarded by R13-H (rear never above curve I, or with
+ * calib->rear_limit CALIB_REAR_LIMIT_R13H below z 0.15 within
+ * strategy_rear_r13h_max_N; front adhesion utilisation within the
+ * minimum-braking line), no hydraulic unless the
  * motors cannot meet the demand; above it ideal_motor_first, with the motors
  * fading out linearly between eff_z_fade and z_emergency_on. Called once
  * per tick by brake_ctrl_step(); pure.
@@ -29,6 +31,8 @@
  * z >= 0.10 + coeff (k - 0.20) (coeff is calib->r13h_k_coeff_q15). */
 #define STRATEGY_R13H_K_MIN_q15 6554 /* 0.20 */
 #define STRATEGY_R13H_Z_MIN_q15 3277 /* 0.10 */
+/* R13-H front-before-rear lock order holds for 0.15 <= z <= 0.8. */
+#define STRATEGY_R13H_Z_ORDER_q15 4915 /* 0.15 */
 
 /* Error codes */
 #define STRATEGY_OK 0
@@ -57,6 +61,14 @@ int32_t strategy_q_rear_q15(const brake_calib_t *calib, int32_t speed_mmps, int3
  * F_z1 = G s(z) (the curve-I front share is F_z1 / G); rounded down,
  * saturated. */
 int32_t strategy_front_max_N(const brake_calib_t *calib, int32_t z_q15);
+
+/* Rear axle force (N, >= 0) calib->rear_limit allows regardless of curve I
+ * at z_q15: 0 with CALIB_REAR_LIMIT_CURVE_I or at z >= 0.15 (R13-H's
+ * front-before-rear band); with CALIB_REAR_LIMIT_R13H below it, rear
+ * adhesion utilisation k_r = F_r / F_z2 <= 0.20 + max(0, z - 0.10) / coeff
+ * (the minimum-braking line, as strategy_front_max_N), F_z2 = G (1 - s(z));
+ * rounded down, saturated. */
+int32_t strategy_rear_r13h_max_N(const brake_calib_t *calib, int32_t z_q15);
 
 /* Motor fade factor of the efficiency strategy (Q15): 1.0 up to eff_z_fade,
  * linear to 0 at z_emergency_on, 0 beyond; rounded as fxp_lerp_i32. */

@@ -95,14 +95,14 @@ static double total_dc_W(const ctx_t *c, double fr)
 }
 
 double bound_power_W(const plant_params_t *p, double regen_cutoff_rpm, double v_mps, double force_N,
-                     double v_bus_V, double accept_W)
+                     double v_bus_V, double accept_W, double rear_allow_N)
 {
     if (!(force_N > 0.0) || !(v_mps > 0.0)) {
         return 0.0;
     }
     const double z = force_N / (p->mass_kg * p->gravity_mps2);
     const double rear_share = (p->cg_to_front_m - z * p->cg_height_m) / p->wheelbase_m;
-    const double rear_i = fmax(0.0, force_N * rear_share);
+    const double rear_i = fmin(force_N, fmax(fmax(0.0, force_N * rear_share), rear_allow_N));
     ctx_t c = {p, regen_cutoff_rpm, v_mps, force_N, v_bus_V, 0.0};
     c.front_max_N = axle_force_max_N(p, PLANT_AXLE_FRONT, regen_cutoff_rpm, v_mps, force_N, v_bus_V);
     const double rear_max = axle_force_max_N(p, PLANT_AXLE_REAR, regen_cutoff_rpm, v_mps, rear_i, v_bus_V);

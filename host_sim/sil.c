@@ -20,6 +20,15 @@ double sil_curve_i_rear_share(const plant_params_t *p, double z)
     return s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
 }
 
+double sil_r13h_rear_max_N(const plant_params_t *p, double z)
+{
+    if (z >= SIL_R13H_Z_ORDER) {
+        return 0.0;
+    }
+    double k_max = 0.20 + fmax(0.0, z - 0.10) / SIL_R13H_K_COEFF;
+    return p->mass_kg * p->gravity_mps2 * sil_curve_i_rear_share(p, z) * k_max;
+}
+
 static const char *const strategy_names[] = {
     [CALIB_STRATEGY_CURVE_I] = "curve_i",
     [CALIB_STRATEGY_EFFICIENCY] = "efficiency",
@@ -249,8 +258,12 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
             ke_avail += 0.5 * p->mass_kg * (v_prev * v_prev - pl.v_mps * pl.v_mps);
         }
         if (out.force_demand_N > 0 && out.mode != BRAKE_MODE_DRIVE) {
-            if (rear_above_curve_i(p, out.z_q15 / Q15_ONE, cmd_front, cmd_rear)) {
+            const double z_cmd = out.z_q15 / Q15_ONE;
+            if (rear_above_curve_i(p, z_cmd, cmd_front, cmd_rear)) {
                 s->curve_i_violation_s += dt;
+                if (cmd_rear > sil_r13h_rear_max_N(p, z_cmd) + SIL_CURVE_I_TOL_N) {
+                    s->r13h_violation_s += dt;
+                }
             }
         }
         double f_app_front = pl.axle_brake_force_N[PLANT_AXLE_FRONT];
@@ -272,8 +285,11 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
             double accept_A = 0.0;
             double accept_W = 0.0;
             plant_bms_limits(&pl, &accept_A, &accept_W);
+            const double rear_allow_N = calib->rear_limit == CALIB_REAR_LIMIT_R13H
+                                            ? sil_r13h_rear_max_N(p, f_app / (p->mass_kg * p->gravity_mps2))
+                                            : 0.0;
             s->bound_energy_J += bound_power_W(p, (double)calib->regen_cutoff_rpm, 0.5 * (v_prev + pl.v_mps), f_app,
-                                               pl.battery_voltage_V, accept_W) *
+                                               pl.battery_voltage_V, accept_W, rear_allow_N) *
                                  dt;
         }
         if (braking && pl.v_mps > PLANT_V_FLOOR_MPS) {

@@ -29,6 +29,11 @@
 
 #define SIL_MAX_TIME_BRAKE_S 600.0   /* default cap of a constant-z run */
 #define SIL_CURVE_I_TOL_N 1.0        /* rear force above curve I tolerated (rounding) */
+/* UN ECE R13-H for M1 (DESIGN.md section 4): the front-before-rear lock order
+ * holds from z = 0.15; below it an axle's adhesion utilisation k is bounded by
+ * the minimum-braking line z >= 0.10 + 0.7 (k - 0.20). */
+#define SIL_R13H_Z_ORDER 0.15
+#define SIL_R13H_K_COEFF 0.7
 #define SIL_NAME_LEN 256
 
 /* Optional replacement of the in-process brake_ctrl_step call (the CAN links,
@@ -101,6 +106,8 @@ typedef struct {
     double curve_i_violation_s;
     double curve_i_violation_actual_s; /* applied forces (after lags), moving, 1 N tolerance */
     double curve_i_excess_actual_max_N; /* largest applied rear force above curve I, moving */
+    double r13h_violation_s;         /* commanded rear above both curve I and the R13-H rear
+                                      * allowance (sil_r13h_rear_max_N): 0 for every rear limit */
     double max_abs_slip_front;
     double max_abs_slip_rear;
     double energy_balance_error_pct;
@@ -124,6 +131,12 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
 
 /* CALIB_STRATEGY_* of a strategy name, or -1 if unknown (or NULL). */
 int sil_strategy_id(const char *name);
+
+/* Largest rear axle force (N) R13-H allows beyond curve I at braking strength z
+ * on plant p: 0 from z = SIL_R13H_Z_ORDER on; below it G (1 - s(z)) k_max(z)
+ * with k_max = 0.20 + max(0, z - 0.10) / SIL_R13H_K_COEFF. Independent double
+ * precision twin of firmware/strategy.h's strategy_rear_r13h_max_N. */
+double sil_r13h_rear_max_N(const plant_params_t *p, double z);
 
 /* Name of CALIB_STRATEGY_* id, or NULL if unknown. */
 const char *sil_strategy_name(unsigned id);

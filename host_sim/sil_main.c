@@ -41,6 +41,9 @@ static const char usage[] =
     "                      (default: the calibration's)\n"
     "  --hydraulic MODE    fixed (one circuit, beta_b) or independent (front and rear\n"
     "                      pressures set separately; default: the calibration's)\n"
+    "  --rear-limit L      curve-i (rear never above curve I) or r13h (below z 0.15 the\n"
+    "                      efficiency strategy may brake the rear above curve I within\n"
+    "                      R13-H; default: the calibration's)\n"
     "  --no-road-load      no aerodynamic drag nor rolling resistance (Yang 2020 section 5.1)\n"
     "  --mu MU             tyre-road adhesion (default 0.85)\n"
     "  --soc0 SOC          initial state of charge 0..1 (default 0.40)\n"
@@ -117,6 +120,7 @@ int main(int argc, char **argv)
     const char *vehicle = "ma2020";
     const char *strategy = NULL;
     const char *hydraulic = NULL;
+    const char *rear_limit = NULL;
     bool no_road_load = false;
     const char *cycle_path = NULL;
     const char *summary_path = NULL;
@@ -152,9 +156,9 @@ int main(int argc, char **argv)
         }
         const char *str_opts[] = {"--vehicle", "--strategy", "--cycle", "--summary-json", "--trace-csv",
                                   "--hydraulic", "--link", "--ecu", "--lcm-url", "--link-fault",
-                                  "--can-if"};
+                                  "--can-if", "--rear-limit"};
         const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path, &hydraulic,
-                                  &link, &ecu_path, &lcm_url, &fault_spec, &can_if};
+                                  &link, &ecu_path, &lcm_url, &fault_spec, &can_if, &rear_limit};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
                                   "--trace-every", "--ramp-s"};
         double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s};
@@ -194,6 +198,10 @@ int main(int argc, char **argv)
     }
     if (hydraulic != NULL && strcmp(hydraulic, "fixed") != 0 && strcmp(hydraulic, "independent") != 0) {
         snprintf(err, sizeof err, "--hydraulic: unknown mode '%.40s' (known: fixed, independent)", hydraulic);
+        return fail(err);
+    }
+    if (rear_limit != NULL && strcmp(rear_limit, "curve-i") != 0 && strcmp(rear_limit, "r13h") != 0) {
+        snprintf(err, sizeof err, "--rear-limit: unknown limit '%.40s' (known: curve-i, r13h)", rear_limit);
         return fail(err);
     }
     if (link != NULL && strcmp(link, "inproc") != 0 && strcmp(link, "lcm") != 0 && strcmp(link, "vcan") != 0) {
@@ -254,6 +262,10 @@ int main(int argc, char **argv)
         const bool indep = strcmp(hydraulic, "independent") == 0;
         vehicle_store.calib.hyd_mode = indep ? CALIB_HYD_INDEPENDENT : CALIB_HYD_FIXED;
         vehicle_store.plant.hyd_mode = indep ? PLANT_HYD_INDEPENDENT : PLANT_HYD_FIXED;
+    }
+    if (rear_limit != NULL) {
+        vehicle_store.calib.rear_limit =
+            strcmp(rear_limit, "r13h") == 0 ? CALIB_REAR_LIMIT_R13H : CALIB_REAR_LIMIT_CURVE_I;
     }
     if (no_road_load) {
         vehicle_store.plant.drag_coeff = 0.0;
@@ -318,7 +330,7 @@ int main(int argc, char **argv)
                      argv[0]);
             ecu_path = ecu_default;
         }
-        const char *extra[8] = {"--vehicle", vehicle};
+        const char *extra[16] = {"--vehicle", vehicle};
         size_t ne = 2;
         if (strategy != NULL) {
             extra[ne++] = "--strategy";
@@ -327,6 +339,10 @@ int main(int argc, char **argv)
         if (hydraulic != NULL) {
             extra[ne++] = "--hydraulic";
             extra[ne++] = hydraulic;
+        }
+        if (rear_limit != NULL) {
+            extra[ne++] = "--rear-limit";
+            extra[ne++] = rear_limit;
         }
         extra[ne] = NULL;
         if (vcan) {

@@ -26,7 +26,15 @@ ROOT = Path(__file__).resolve().parent.parent
 CYCLES_DIR = ROOT.parent / "shared" / "cycles"
 VEHICLES = {"ma2020": "0.40", "yang2020": "0.70"}   # paper's initial SOC of each vehicle
 CYCLES = {"UDDS": "udds.csv", "NYCC": "nycc.csv", "WLTC 3": "wltc_class3.csv"}
-STRATEGIES = ("curve_i", "ideal_motor_first", "efficiency")
+# Strategy variants: name in the tables and file names -> sil options. The rear
+# limit r13h only changes the efficiency strategy's plan (the others never plan
+# the rear above curve I), so only that one gets an r13h variant.
+STRATEGIES = {
+    "curve_i": ["--strategy", "curve_i"],
+    "ideal_motor_first": ["--strategy", "ideal_motor_first"],
+    "efficiency": ["--strategy", "efficiency"],
+    "efficiency_r13h": ["--strategy", "efficiency", "--rear-limit", "r13h"],
+}
 HYDRAULICS = ("fixed", "independent")
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
 PAPER = {0.2: "recovery 43.02 %", 0.4: "hydraulic 69.06 % of the losses", 0.6: "hydraulic 85.64 % of the losses"}
@@ -48,19 +56,19 @@ def jobs_list() -> list[tuple[str, list[str]]]:
                 for hyd in HYDRAULICS:
                     jobs.append((f"{veh}_{fname[:-4]}_{st}_{hyd}",
                                  ["--vehicle", veh, "--cycle", str(CYCLES_DIR / fname), "--soc0", soc,
-                                  "--strategy", st, "--hydraulic", hyd]))
+                                  *STRATEGIES[st], "--hydraulic", hyd]))
     for z in PAPER:
         for st in STRATEGIES:
             for hyd in HYDRAULICS:
                 jobs.append((f"yang2020_z{int(z * 100):03d}_{st}_{hyd}",
                              ["--vehicle", "yang2020", "--brake-z", str(z), "--v0-kmh", "100", "--soc0", "0.7",
-                              "--ramp-s", "0", "--no-road-load", "--strategy", st, "--hydraulic", hyd]))
+                              "--ramp-s", "0", "--no-road-load", *STRATEGIES[st], "--hydraulic", hyd]))
     for veh in VEHICLES:
         for st in STRATEGIES:
             for hyd in HYDRAULICS:
                 jobs.append((f"{veh}_z035_{st}_{hyd}",
                              ["--vehicle", veh, "--brake-z", "0.35", "--v0-kmh", "80", "--launch", "--ramp-s", "0",
-                              "--strategy", st, "--hydraulic", hyd]))
+                              *STRATEGIES[st], "--hydraulic", hyd]))
     return jobs
 
 
@@ -71,10 +79,13 @@ def pct(x: float) -> str:
 def render(r: dict[str, dict]) -> str:
     lines = ["### Drive cycles (`make results`)", "",
              "Recovered energy at the battery terminals over the braking kinetic energy, and over the recovery",
-             "bound (`recovery_vs_bound_pct`); commanded curve-I violation time / applied-force violation time.",
-             "SOC 0.40 (ma2020) and 0.70 (yang2020), road load on.", "",
-             "| vehicle | cycle | strategy | hydraulic | recovery | vs bound | curve-I violation (commanded / applied) |",
-             "|---|---|---|---|---|---|---|"]
+             "bound (`recovery_vs_bound_pct`); commanded curve-I violation time / applied-force violation time;",
+             "commanded time above both curve I and the R13-H rear allowance. SOC 0.40 (ma2020) and 0.70 (yang2020),",
+             "road load on. `efficiency_r13h` is `--strategy efficiency --rear-limit r13h`: below z = 0.15 the rear",
+             "may be braked above curve I within R13-H (the paper's rear-alone mode); its bound allows the same.", "",
+             "| vehicle | cycle | strategy | hydraulic | recovery | vs bound | curve-I violation (commanded / applied) "
+             "| R13-H violation |",
+             "|---|---|---|---|---|---|---|---|"]
     for veh in VEHICLES:
         for cyc, fname in CYCLES.items():
             for st in STRATEGIES:
@@ -82,14 +93,18 @@ def render(r: dict[str, dict]) -> str:
                     s = r[f"{veh}_{fname[:-4]}_{st}_{hyd}"]
                     lines.append(f"| {veh} | {cyc} | {st} | {hyd} | {pct(s['recovery_pct'])} | "
                                  f"{pct(s['recovery_vs_bound_pct'])} | {s['curve_i_violation_s']:.3f} s / "
-                                 f"{s['curve_i_violation_actual_s']:.3f} s |")
+                                 f"{s['curve_i_violation_actual_s']:.3f} s | {s['r13h_violation_s']:.3f} s |")
     lines += ["", "### NYCC: efficiency against ideal_motor_first (paper: +1.18 %)", "",
-              "| vehicle | hydraulic | efficiency | ideal_motor_first | gain (relative) |", "|---|---|---|---|---|"]
+              "| vehicle | hydraulic | rear limit | efficiency | ideal_motor_first | gain (recovery) | gain (relative) |",
+              "|---|---|---|---|---|---|---|"]
     for veh in VEHICLES:
         for hyd in HYDRAULICS:
-            e = r[f"{veh}_nycc_efficiency_{hyd}"]["recovered_energy_J"]
-            i = r[f"{veh}_nycc_ideal_motor_first_{hyd}"]["recovered_energy_J"]
-            lines.append(f"| {veh} | {hyd} | {e / 1e3:.2f} kJ | {i / 1e3:.2f} kJ | {100.0 * (e - i) / i:+.2f} % |")
+            i_s = r[f"{veh}_nycc_ideal_motor_first_{hyd}"]
+            for st, limit in (("efficiency", "curve I"), ("efficiency_r13h", "R13-H")):
+                e_s = r[f"{veh}_nycc_{st}_{hyd}"]
+                e, i = e_s["recovered_energy_J"], i_s["recovered_energy_J"]
+                lines.append(f"| {veh} | {hyd} | {limit} | {e / 1e3:.2f} kJ | {i / 1e3:.2f} kJ | "
+                             f"{e_s['recovery_pct'] - i_s['recovery_pct']:+.2f} pp | {100.0 * (e - i) / i:+.2f} % |")
     lines += ["", "### Yang 2020 braking cases: yang2020 from 100 km/h, SOC 0.7, no road load", "",
               "| z | strategy | hydraulic | recovery | vs bound | hydraulic share of the losses | paper |",
               "|---|---|---|---|---|---|---|"]
@@ -134,9 +149,17 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     args.out.mkdir(parents=True, exist_ok=True)
     jobs = jobs_list()
+    finished = [0]
+
+    def one(job: tuple[str, list[str]]) -> tuple[str, dict]:
+        res = run(args.sil, args.out, job[0], job[1])
+        finished[0] += 1
+        print(f"results: {finished[0]}/{len(jobs)} {job[0]}", file=sys.stderr, flush=True)
+        return job[0], res
+
     try:
         with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as ex:
-            done = list(ex.map(lambda j: (j[0], run(args.sil, args.out, j[0], j[1])), jobs))
+            done = list(ex.map(one, jobs))
     except RuntimeError as exc:
         print(f"results: {exc}", file=sys.stderr)
         return 2

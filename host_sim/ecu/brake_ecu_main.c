@@ -26,7 +26,7 @@
 
 static const char usage[] =
     "usage: brake_ecu [--link lcm|vcan] (--lcm-url URL | --can-if NAME) --session N [--vehicle NAME|FILE]\n"
-    "                 [--strategy S] [--hydraulic M] [--idle-s S]\n"
+    "                 [--strategy S] [--hydraulic M] [--rear-limit L] [--idle-s S]\n"
     "The brake controller as a separate ECU process, lockstep over LCM or SocketCAN\n"
     "(started by sil --link lcm|vcan).\n";
 
@@ -58,6 +58,7 @@ int main(int argc, char **argv)
     const char *vehicle = "ma2020";
     const char *strategy = NULL;
     const char *hydraulic = NULL;
+    const char *rear_limit = NULL;
     long long session = -1;
     long long idle_s = 10;
     char err[ERR_LEN];
@@ -84,6 +85,8 @@ int main(int argc, char **argv)
             strategy = val;
         } else if (strcmp(opt, "--hydraulic") == 0) {
             hydraulic = val;
+        } else if (strcmp(opt, "--rear-limit") == 0) {
+            rear_limit = val;
         } else if (strcmp(opt, "--session") == 0) {
             if (!parse_ll(val, 0, INT64_MAX, &session)) {
                 return fail("--session: not a whole number >= 0");
@@ -123,6 +126,12 @@ int main(int argc, char **argv)
             return fail("--hydraulic: unknown mode (known: fixed, independent)");
         }
         veh.calib.hyd_mode = strcmp(hydraulic, "independent") == 0 ? CALIB_HYD_INDEPENDENT : CALIB_HYD_FIXED;
+    }
+    if (rear_limit != NULL) {
+        if (strcmp(rear_limit, "curve-i") != 0 && strcmp(rear_limit, "r13h") != 0) {
+            return fail("--rear-limit: unknown limit (known: curve-i, r13h)");
+        }
+        veh.calib.rear_limit = strcmp(rear_limit, "r13h") == 0 ? CALIB_REAR_LIMIT_R13H : CALIB_REAR_LIMIT_CURVE_I;
     }
     static ecu_t ecu;
     if (ecu_init(&ecu, &veh.calib) != ECU_OK) {

@@ -133,6 +133,76 @@ static void test_strategy_plan_efficiency_tiny_q_front_guard_r13h(void)
     TEST_ASSERT_EQUAL_INT32(2547, p.split.reg_front_N);
 }
 
+static void test_strategy_rear_r13h_max_N_curve_i_limit_returns_zero(void)
+{
+    cal.rear_limit = CALIB_REAR_LIMIT_CURVE_I;
+    TEST_ASSERT_EQUAL_INT32(0, strategy_rear_r13h_max_N(&cal, 1638));
+}
+
+static void test_strategy_rear_r13h_max_N_low_z_uses_k_min(void)
+{
+    cal.rear_limit = CALIB_REAR_LIMIT_R13H;
+    /* z = 0.05: k = 0.20; F_z2 = G (1 - s) = 13633 x (32768 - 16753) / 32768;
+     * 13633 x 6554 x 16015 >> 30 = 1332 */
+    TEST_ASSERT_EQUAL_INT32(1332, strategy_rear_r13h_max_N(&cal, 1638));
+    /* z = 0.10: 1 - s = 32768 - 17121 = 15647: 13633 x 6554 x 15647 >> 30 = 1302 */
+    TEST_ASSERT_EQUAL_INT32(1302, strategy_rear_r13h_max_N(&cal, 3277));
+}
+
+static void test_strategy_rear_r13h_max_N_order_band_returns_zero(void)
+{
+    cal.rear_limit = CALIB_REAR_LIMIT_R13H;
+    /* From z = 0.15 R13-H wants the front to lock first: curve I only. */
+    TEST_ASSERT_EQUAL_INT32(0, strategy_rear_r13h_max_N(&cal, 4915));
+    TEST_ASSERT_NOT_EQUAL_INT32(0, strategy_rear_r13h_max_N(&cal, 4914));
+}
+
+static void test_strategy_plan_efficiency_r13h_q_above_curve_i_applied(void)
+{
+    strategy_plan_t p;
+    cal.rear_limit = CALIB_REAR_LIMIT_R13H;
+    /* As the clamped case: z = 0.1, F = 1363 N, q = 0.637 -> 868 N rear,
+     * now inside the R13-H rear allowance of 1302 N (above curve I's 650 N). */
+    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 3277, 1363, 12000, 5000, 5000, &p));
+    TEST_ASSERT_EQUAL_INT32(868, p.split.reg_rear_N);
+    TEST_ASSERT_EQUAL_INT32(495, p.split.reg_front_N);
+    TEST_ASSERT_EQUAL_INT32(0, p.split.hyd_front_N + p.split.hyd_rear_N);
+    TEST_ASSERT_TRUE(p.split.above_curve_i);
+}
+
+static void test_strategy_plan_efficiency_r13h_q_one_rear_alone(void)
+{
+    strategy_plan_t p;
+    cal.rear_limit = CALIB_REAR_LIMIT_R13H;
+    /* z = 0.05, F = 681 N, q = 1.0 (map up to 1000 N): Yang 2020 eq. 31, rear alone. */
+    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 1638, 681, 12000, 5000, 5000, &p));
+    TEST_ASSERT_EQUAL_INT32(681, p.split.reg_rear_N);
+    TEST_ASSERT_EQUAL_INT32(0, p.split.reg_front_N);
+}
+
+static void test_strategy_plan_efficiency_r13h_rear_beyond_allowance_capped(void)
+{
+    strategy_plan_t p;
+    cal.rear_limit = CALIB_REAR_LIMIT_R13H;
+    /* z = 0.10, F = 1363 N with q = 1.0 everywhere: rear capped at 1302 N, front 61 N. */
+    fill_q_map(32768);
+    for (int i = 0; i < CALIB_Q_POINTS; i++) {
+        cal.eff_q_rear_q15[i] = 32768;
+    }
+    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 3277, 1363, 12000, 5000, 5000, &p));
+    TEST_ASSERT_EQUAL_INT32(1302, p.split.reg_rear_N);
+    TEST_ASSERT_EQUAL_INT32(61, p.split.reg_front_N);
+}
+
+static void test_brake_ctrl_init_unknown_rear_limit_rejected(void)
+{
+    static brake_ctrl_t ctrl;
+    cal.rear_limit = 2u;
+    TEST_ASSERT_NOT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&ctrl, &cal));
+    cal.rear_limit = CALIB_REAR_LIMIT_R13H;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&ctrl, &cal));
+}
+
 static void test_strategy_plan_efficiency_front_short_moves_to_rear_then_hydraulic(void)
 {
     strategy_plan_t p;
@@ -267,6 +337,13 @@ int main(void)
     RUN_TEST(test_strategy_plan_efficiency_q_above_curve_i_clamped_to_curve_i);
     RUN_TEST(test_strategy_plan_efficiency_q_below_curve_i_applied);
     RUN_TEST(test_strategy_plan_efficiency_tiny_q_front_guard_r13h);
+    RUN_TEST(test_strategy_rear_r13h_max_N_curve_i_limit_returns_zero);
+    RUN_TEST(test_strategy_rear_r13h_max_N_low_z_uses_k_min);
+    RUN_TEST(test_strategy_rear_r13h_max_N_order_band_returns_zero);
+    RUN_TEST(test_strategy_plan_efficiency_r13h_q_above_curve_i_applied);
+    RUN_TEST(test_strategy_plan_efficiency_r13h_q_one_rear_alone);
+    RUN_TEST(test_strategy_plan_efficiency_r13h_rear_beyond_allowance_capped);
+    RUN_TEST(test_brake_ctrl_init_unknown_rear_limit_rejected);
     RUN_TEST(test_strategy_plan_efficiency_front_short_moves_to_rear_then_hydraulic);
     RUN_TEST(test_strategy_plan_efficiency_rear_short_moves_to_front);
     RUN_TEST(test_strategy_plan_efficiency_independent_hydraulic_front_only);

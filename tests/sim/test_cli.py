@@ -93,6 +93,18 @@ def test_sil_unknown_strategy_exit2_names_option(out_dir):
     assert_clean_error(r, out_dir, "--strategy", "nope")
 
 
+def test_sil_unknown_rear_limit_exit2_names_option(out_dir):
+    r = run_sil(["--brake-z", "0.1", "--rear-limit", "loose"], out_dir)
+    assert_clean_error(r, out_dir, "--rear-limit", "loose")
+
+
+def test_sil_calibration_rear_limit_unknown_exit2_names_file_and_key(out_dir, tmp_path):
+    src = edited_source(tmp_path, lambda t: t.replace('rear_limit = { value = "curve_i"',
+                                                      'rear_limit = { value = "rear_only"'))
+    r = run_sil(["--vehicle", src, "--brake-z", "0.1"], out_dir)
+    assert_clean_error(r, out_dir, src, "rear_limit")
+
+
 def test_sil_missing_calibration_file_exit2_names_file(out_dir, tmp_path):
     missing = str(tmp_path / "no_such_vehicle.toml")
     r = run_sil(["--vehicle", missing, "--brake-z", "0.1"], out_dir)

@@ -98,7 +98,7 @@ static void test_bound_power_W_beats_curve_i_and_single_axle_splits(void)
     const double z = f / (p->mass_kg * p->gravity_mps2);
     const double rear_i = f * sil_curve_i_rear_share(p, z);
     const double v_bus = 370.0;
-    double b = bound_power_W(p, 500.0, v, f, v_bus, 1e9);
+    double b = bound_power_W(p, 500.0, v, f, v_bus, 1e9, 0.0);
     TEST_ASSERT_TRUE(b >= split_W(p, v, f - rear_i, rear_i, v_bus) - 1e-6);
     TEST_ASSERT_TRUE(b >= split_W(p, v, f, 0.0, v_bus) - 1e-6);
     TEST_ASSERT_TRUE(b >= split_W(p, v, 0.0, rear_i, v_bus) - 1e-6);
@@ -108,7 +108,7 @@ static void test_bound_power_W_beats_curve_i_and_single_axle_splits(void)
 static void test_bound_power_W_acceptance_caps_it(void)
 {
     const plant_params_t *p = vehicle("yang2020");
-    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 5000.0, bound_power_W(p, 500.0, 15.0, 2000.0, 370.0, 5000.0));
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 5000.0, bound_power_W(p, 500.0, 15.0, 2000.0, 370.0, 5000.0, 0.0));
 }
 
 static void test_bound_power_W_below_cutoff_only_idle_losses(void)
@@ -116,14 +116,28 @@ static void test_bound_power_W_below_cutoff_only_idle_losses(void)
     /* 1 m/s: rear motor at 185 rpm, front 171 rpm, both below 500 rpm: no
      * regen; the direct rear motor still draws its idle losses. */
     const plant_params_t *p = vehicle("yang2020");
-    double b = bound_power_W(p, 500.0, 1.0, 2000.0, 370.0, 1e9);
+    double b = bound_power_W(p, 500.0, 1.0, 2000.0, 370.0, 1e9, 0.0);
     TEST_ASSERT_TRUE(b <= 0.0);
     TEST_ASSERT_DOUBLE_WITHIN(1e-9, split_W(p, 1.0, 0.0, 0.0, 370.0), b);
 }
 
 static void test_bound_power_W_no_force_zero(void)
 {
-    TEST_ASSERT_EQUAL_DOUBLE(0.0, bound_power_W(vehicle("ma2020"), 500.0, 10.0, 0.0, 144.0, 1e9));
+    TEST_ASSERT_EQUAL_DOUBLE(0.0, bound_power_W(vehicle("ma2020"), 500.0, 10.0, 0.0, 144.0, 1e9, 0.0));
+}
+
+static void test_bound_power_W_rear_allowance_reaches_rear_alone(void)
+{
+    /* 8 m/s, 600 N (z = 0.034): curve I gives the rear 44 % of it; with an
+     * allowance of the whole force the bound may brake the rear alone, so it
+     * is at least that split and at least the curve-I bound. */
+    const plant_params_t *p = vehicle("yang2020");
+    const double v = 8.0;
+    const double f = 600.0;
+    double b_i = bound_power_W(p, 500.0, v, f, 370.0, 1e9, 0.0);
+    double b_r = bound_power_W(p, 500.0, v, f, 370.0, 1e9, f);
+    TEST_ASSERT_TRUE(b_r >= b_i - 1e-6);
+    TEST_ASSERT_TRUE(b_r >= split_W(p, v, 0.0, f, 370.0) - 1e-6);
 }
 
 int main(void)
@@ -137,5 +151,6 @@ int main(void)
     RUN_TEST(test_bound_power_W_acceptance_caps_it);
     RUN_TEST(test_bound_power_W_below_cutoff_only_idle_losses);
     RUN_TEST(test_bound_power_W_no_force_zero);
+    RUN_TEST(test_bound_power_W_rear_allowance_reaches_rear_alone);
     return UNITY_END();
 }

@@ -63,6 +63,30 @@ def test_nycc_efficiency_not_below_ideal_motor_first(tmp_path, hydraulic):
     assert runs["efficiency"]["curve_i_violation_s"] == 0
 
 
+@pytest.mark.parametrize("hydraulic", ["fixed", "independent"])
+def test_nycc_efficiency_r13h_recovers_more_than_ideal_motor_first(tmp_path, hydraulic):
+    """Issue 3 must-show under --rear-limit r13h: with the rear allowed above
+    curve I below z = 0.15 (within R13-H), the paper's rear-alone mode gains;
+    the commanded rear never leaves the R13-H allowance and the run stays above
+    curve I only where R13-H permits it."""
+    cyc = os.path.join(CYCLES, "nycc.csv")
+    base = ["--vehicle", "yang2020", "--hydraulic", hydraulic, "--cycle", cyc, "--soc0", "0.7"]
+    eff = sil(tmp_path, *base, "--strategy", "efficiency", "--rear-limit", "r13h")
+    ideal = sil(tmp_path, *base, "--strategy", "ideal_motor_first")
+    assert eff["rear_limit"] == "r13h" and ideal["rear_limit"] == "curve-i"
+    assert eff["recovery_pct"] > ideal["recovery_pct"] + RESOLUTION_PP
+    assert eff["r13h_violation_s"] == 0
+    assert ideal["curve_i_violation_s"] == 0
+    assert eff["recovered_energy_J"] <= eff["bound_energy_J"]
+
+
+def test_r13h_rear_limit_z020_stays_on_curve_i(tmp_path):
+    """From z = 0.15 R13-H wants the front to lock first: r13h is curve I there."""
+    s = sil(tmp_path, "--vehicle", "yang2020", "--strategy", "efficiency", "--rear-limit", "r13h",
+            "--brake-z", "0.2", "--v0-kmh", "100", "--soc0", "0.7", "--ramp-s", "0", "--no-road-load")
+    assert s["curve_i_violation_s"] == 0
+
+
 def test_independent_hydraulics_z035_recovers_more_than_fixed(tmp_path):
     runs = {h: sil(tmp_path, "--vehicle", "ma2020", "--strategy", "ideal_motor_first", "--hydraulic", h,
                    "--brake-z", "0.35", "--v0-kmh", "80", "--launch", "--ramp-s", "0")

@@ -173,6 +173,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "eff_z_split": ("float", open_unit, None),
         "eff_z_fade": ("float", open_unit, None),
         "r13h_k_coeff": ("float", half_open_unit, None),
+        "rear_limit": ("str", one_of("curve_i", "r13h"), None),
         "eff_q_speed_mps": ("float_list", all_of(each(NONNEG), strictly_increasing), ("calib", "eff_q_speed_mmps")),
         "eff_q_force_N": ("float_list", all_of(each(NONNEG), strictly_increasing), ("calib", "eff_q_force_N")),
         "curve_i_z": ("float_list", all_of(each(closed_unit), strictly_increasing), ("calib", "curve_i_z_q15")),
@@ -536,6 +537,8 @@ CALIB_ENUMS = {
     ("strategy", "ideal_motor_first"): Enum("CALIB_STRATEGY_IDEAL_MOTOR_FIRST", 2),
     ("hyd_mode", "fixed"): Enum("CALIB_HYD_FIXED", 0),
     ("hyd_mode", "independent"): Enum("CALIB_HYD_INDEPENDENT", 1),
+    ("rear_limit", "curve_i"): Enum("CALIB_REAR_LIMIT_CURVE_I", 0),
+    ("rear_limit", "r13h"): Enum("CALIB_REAR_LIMIT_R13H", 1),
 }
 PLANT_ENUMS = {
     ("hyd_mode", "fixed"): Enum("PLANT_HYD_FIXED", 0),
@@ -598,6 +601,7 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "eff_z_split_q15": V(q15(s["controller.eff_z_split"]), "controller.eff_z_split"),
         "eff_z_fade_q15": V(q15(s["controller.eff_z_fade"]), "controller.eff_z_fade"),
         "r13h_k_coeff_q15": V(q15(s["controller.r13h_k_coeff"]), "controller.r13h_k_coeff"),
+        "rear_limit": V(CALIB_ENUMS[("rear_limit", s["controller.rear_limit"])], "controller.rear_limit"),
         "lamp_on_decel_mmps2": V(to_fixed(s["controller.lamp_on_decel_mps2"], 1000), "controller.lamp_on_decel_mps2"),
         "lamp_off_decel_mmps2": V(to_fixed(s["controller.lamp_off_decel_mps2"], 1000), "controller.lamp_off_decel_mps2"),
         "hyd_lag_comp_us": V(to_fixed(s["controller.hyd_lag_comp_s"], 1000000), "controller.hyd_lag_comp_s"),
