@@ -48,7 +48,7 @@ help:
 	@echo "make test-vcan  the vcan link inside a qemu Linux VM (virtme-ng): equivalence + candump/python-can readers"
 	@echo "make demo       Table 4 cases + UDDS, side by side with the paper, plots in $(BUILD)/demo"
 	@echo "make test       every test (Unity unit + SIL, sanitizers, pytest, tables-check, no-FP check)"
-	@echo "make bench      controller step cost and SIL speed on UDDS"
+	@echo "make bench      controller step cost and SIL speed on UDDS; link figures (tools/link_bench.py: LCM, vcan in the VM)"
 	@echo "make maps       loss, CVT and optimal-split maps of the second paper in $(BUILD)/maps"
 	@echo "make target     Cortex-M4 images (vcu.elf/.hex/.bin, pil.elf) in $(BUILD)/cortexm"
 	@echo "make pil        qemu processor-in-the-loop, bitwise against the host, every strategy"
@@ -58,6 +58,9 @@ help:
 	@echo "make tables     regenerate tables/generated from tables/*.toml"
 	@echo "make tables-check  fail if tables/generated is stale"
 	@echo "make setup      install Debian packages, the venv and Unity (done by demo/test)"
+	@echo "make fuzz-smoke / make fuzz  libFuzzer targets, 200k (in make test) / 10M executions each, in $(BUILD)/fuzz"
+	@echo "make misra      cppcheck MISRA C:2012 over firmware/ and hal/; fails on a finding not in tools/misra_deviations.txt"
+	@echo "make coverage   Unity + SIL tests with gcc --coverage, lcov report in $(BUILD)/coverage (>= 95 % lines, 90 % branches)"
 
 # ---------------------------------------------------------------- set-up
 APT_PKGS := build-essential python3 python3-venv python3-pip ca-certificates
@@ -145,12 +148,24 @@ test: test-build
 demo: setup all
 	@$(PY) tools/demo.py --sil $(BUILD)/host/sil --out $(BUILD)/demo
 
-bench: setup $(BUILD)/host/bench
+bench: setup $(BUILD)/host/bench $(BUILD)/host/sil $(BUILD)/host/brake_ecu $(BUILD)/.vcan-apt-stamp
 	@$(BUILD)/host/bench
+	@$(PY) tools/link_bench.py --sil $(BUILD)/host/sil --bench $(BUILD)/host/bench --vm --vm-out $(BUILD)/bench/vcan \
+	    --json $(BUILD)/bench/links.json
 
 # Issue-3 results table (both vehicles, three cycles, every strategy and
 # hydraulic variant) into build/results and docs/RESULTS.md.
 .PHONY: results
+# Full-pedal stops with ABS (issue 6): block in docs/RESULTS.md.
+.PHONY: abs-stops
+abs-stops: setup all
+	@$(PY) tools/abs_stops.py --sil $(BUILD)/host/sil --out $(BUILD)/abs_stops --doc docs/RESULTS.md
+
+# Fault matrix of the diagnostics table (issue 6): docs/FAULT_MATRIX.md.
+.PHONY: fault-matrix
+fault-matrix: setup all
+	@$(PY) tools/fault_matrix.py --sil $(BUILD)/host/sil --out $(BUILD)/fault_matrix --doc docs/FAULT_MATRIX.md
+
 results: setup all
 	@$(PY) tools/results.py --sil $(BUILD)/host/sil --out $(BUILD)/results --doc docs/RESULTS.md
 
@@ -324,5 +339,104 @@ test-build: $(BUILD)/.vcan-apt-stamp
 test-vcan: $(VENV)/.stamp $(BUILD)/.vcan-apt-stamp $(BUILD)/host/sil $(BUILD)/host/brake_ecu
 	@$(PY) tools/vcan_vm.py --out $(BUILD)/vcan
 # ---- end links (issue 4)
+
+# ---- hardening (issue 6): libFuzzer targets, MISRA C:2012 (cppcheck), coverage (lcov)
+# Fuzz targets (tests/fuzz/) are built with clang and libFuzzer + ASan + UBSan
+# into $(FUZZ); their seed corpora are generated here (fuzz_seeds from real
+# packed frames, the .cal images of tables/*.toml), never committed.
+# tools/fuzz_run.py runs them and counts libFuzzer's executions.
+HARD_APT_PKGS   := clang-14 libclang-rt-14-dev llvm-14 cppcheck lcov
+FUZZ_CC         ?= clang-14
+FUZZ            := $(BUILD)/fuzz
+FUZZ_SAN        := -fsanitize=address,undefined -fno-sanitize-recover=all
+FUZZ_CFLAGS     := $(CSTD) $(WARN) -O1 -g -fno-omit-frame-pointer $(FUZZ_SAN) -fsanitize=fuzzer-no-link
+FUZZ_TARGETS    := fuzz_can_rx fuzz_calib_image
+FUZZ_BINS       := $(patsubst %,$(FUZZ)/%,$(FUZZ_TARGETS))
+FUZZ_SEEDS      := $(patsubst %,$(FUZZ)/seeds/%/.stamp,$(FUZZ_TARGETS))
+FUZZ_SMOKE_RUNS ?= 200000
+FUZZ_LONG_RUNS  ?= 10000000
+FUZZ_RUN        = $(PY) tools/fuzz_run.py --fuzz-dir $(FUZZ) $(FUZZ_TARGETS)
+CALIB_TOMLS     := $(sort $(wildcard tables/*.toml))
+.PHONY: hard-apt fuzz-build fuzz fuzz-smoke misra coverage coverage-build
+
+$(BUILD)/.hard-apt-stamp: tools/setup/install_debs.sh
+	@mkdir -p $(BUILD)
+	@sh tools/setup/install_debs.sh $(HARD_APT_PKGS)
+	@touch $@
+hard-apt: $(BUILD)/.hard-apt-stamp
+
+# Comparison tracing (trace-cmp) is left out of the firmware objects: it cost
+# 2/3 of the time of fuzz_can_rx (CRC loops); coverage counters stay.
+$(FUZZ)/obj/%.o: %.c | $(BUILD)/.hard-apt-stamp $(UNITY_SRC)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) $(if $(call fw_like,$<),-fno-sanitize-coverage=trace-cmp) $(call inc_for,$<) \
+	    -DBRAKE_SOURCE_DIR='"$(CURDIR)"' -MMD -MP -c $< -o $@
+
+$(FUZZ)/fuzz_can_rx: $(patsubst %.c,$(FUZZ)/obj/%.o,tests/fuzz/fuzz_can_rx.c $(FW_SRCS) $(GEN_CALIB_SRCS))
+	$(FUZZ_CC) -fsanitize=fuzzer $(FUZZ_SAN) $^ -o $@
+$(FUZZ)/fuzz_calib_image: $(patsubst %.c,$(FUZZ)/obj/%.o,tests/fuzz/fuzz_calib_image.c $(FW_SRCS) $(GEN_CALIB_SRCS) \
+                           $(GEN_HOST_SRCS) $(HOST_LIB_SRCS))
+	$(FUZZ_CC) -fsanitize=fuzzer $(FUZZ_SAN) $^ -lm -o $@
+
+# The same CAN target with ticks of at least 1 us, to fuzz past the open dt = 0
+# finding (docs/RESULTS.md, Hardening); not part of make test.
+$(FUZZ)/obj/tests/fuzz/fuzz_can_rx_dt1.o: tests/fuzz/fuzz_can_rx.c | $(BUILD)/.hard-apt-stamp $(UNITY_SRC)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -DFUZZ_MIN_DT_us=1u $(FW_INC) -MMD -MP -c $< -o $@
+$(FUZZ)/fuzz_can_rx_dt1: $(patsubst %.c,$(FUZZ)/obj/%.o,tests/fuzz/fuzz_can_rx_dt1.c $(FW_SRCS) $(GEN_CALIB_SRCS))
+	$(FUZZ_CC) -fsanitize=fuzzer $(FUZZ_SAN) $^ -o $@
+fuzz-dt1: $(VENV)/.stamp $(FUZZ)/fuzz_can_rx_dt1 $(FUZZ_SEEDS)
+	@$(PY) tools/fuzz_run.py --fuzz-dir $(FUZZ) --runs $(FUZZ_LONG_RUNS) --mode long fuzz_can_rx_dt1
+.PHONY: fuzz-dt1
+
+$(BUILD)/host/fuzz_seeds: $(BUILD)/host/obj/tests/fuzz/fuzz_seeds_main.o $(call obj,host,$(FW_SRCS))
+	$(CC) $^ -o $@
+$(FUZZ)/seeds/fuzz_can_rx/.stamp: $(BUILD)/host/fuzz_seeds
+	@rm -rf $(@D) && mkdir -p $(@D)
+	@$(BUILD)/host/fuzz_seeds $(@D)
+	@touch $@
+# Seeds: the real images; dictionary: their keys, so mutations stay near the format.
+$(FUZZ)/seeds/fuzz_calib_image/.stamp: $(CALIB_TOMLS) tools/gen_tables.py $(VENV)/.stamp
+	@rm -rf $(@D) && mkdir -p $(@D)
+	@for t in $(CALIB_TOMLS); do $(PY) tools/gen_tables.py --image $(@D)/$$(basename $$t .toml).cal $$t || exit 1; done
+	@sed -n 's/^\([a-z]*\.[a-z_0-9]*\) = .*/"\1 = "/p' $(@D)/*.cal | sort -u > $(FUZZ)/fuzz_calib_image.dict
+	@touch $@
+
+fuzz-build: $(FUZZ_BINS) $(FUZZ_SEEDS)
+# Short run (make test runs the same through tools/run_tests.py).
+fuzz-smoke: $(VENV)/.stamp fuzz-build
+	@$(FUZZ_RUN) --runs $(FUZZ_SMOKE_RUNS) --mode smoke --max-total-time 300
+# Long run: FUZZ_LONG_RUNS executions per target, one core each in turn.
+fuzz: $(VENV)/.stamp fuzz-build
+	@$(FUZZ_RUN) --runs $(FUZZ_LONG_RUNS) --mode long
+
+# MISRA C:2012 with cppcheck's addon over firmware/, hal/ and the generated
+# calibrations linked into the VCU image; deviations in
+# tools/misra_deviations.txt (documented in docs/MISRA.md).
+# The file list (FW_SRCS, GEN_CALIB_SRCS, hal/linux, hal/cortexm) is the tool's default.
+misra: $(VENV)/.stamp $(BUILD)/.hard-apt-stamp $(LCM_GEN)/.stamp
+	@$(PY) tools/misra_check.py --build $(BUILD) --deviations tools/misra_deviations.txt
+
+# Coverage: the Unity firmware and SIL tests built with gcc --coverage into
+# $(BUILD)/cov, run by tools/coverage.py, lcov/genhtml report in $(BUILD)/coverage.
+OPT_cov     := -O0 -g --coverage
+LDFLAGS_cov := --coverage
+$(eval $(call variant_rules,cov))
+$(BUILD)/cov/obj/tests/%.o: | $(UNITY_SRC)
+COV_TEST_BINS := $(patsubst tests/firmware/%.c,$(BUILD)/cov/test/firmware/%,$(FW_TEST_SRCS)) \
+                 $(patsubst tests/sim/%.c,$(BUILD)/cov/test/sim/%,$(SIM_TEST_SRCS))
+COV_MIN_LINES    ?= 95
+COV_MIN_BRANCHES ?= 90
+coverage-build: $(COV_TEST_BINS) $(BUILD)/.hard-apt-stamp
+coverage: setup coverage-build
+	@$(PY) tools/coverage.py --build $(BUILD) --min-lines $(COV_MIN_LINES) --min-branches $(COV_MIN_BRANCHES)
+
+test-build: fuzz-build coverage-build $(BUILD)/.hard-apt-stamp $(LCM_GEN)/.stamp
+clean: clean-hardening
+clean-hardening:
+	rm -rf $(FUZZ)/obj $(FUZZ_BINS) $(BUILD)/cov $(BUILD)/coverage $(BUILD)/misra
+.PHONY: clean-hardening
+-include $(shell find $(FUZZ)/obj $(BUILD)/cov/obj -name '*.d' 2>/dev/null)
+# ---- end hardening (issue 6)
 
 -include $(shell find $(BUILD)/host/obj $(BUILD)/asan/obj -name '*.d' 2>/dev/null)

@@ -106,6 +106,17 @@ typedef struct {
     uint16_t r13h_k_coeff_q15;       /* R13-H minimum braking z >= 0.10 + coeff (k - 0.20), 0.7 for M1 */
     uint8_t rear_limit;              /* CALIB_REAR_LIMIT_* (checked for every strategy) */
 
+    /* ABS slip control (abs.h) */
+    uint16_t abs_slip_target_q15;    /* |slip| tracked: the optimum of the tyre's mu-slip curve */
+    uint16_t abs_slip_on_q15;        /* a wheel enters slip control above this |slip| */
+    uint16_t abs_slip_band_q15;      /* hold band half-width around the target */
+    int32_t abs_dump_rate_kPa_per_s; /* cap decrease while the slip is too deep */
+    int32_t abs_build_rate_kPa_per_s;/* cap increase while the slip is too shallow */
+    int32_t abs_speed_min_mmps;      /* no slip control at or below this reference speed */
+    int32_t abs_decel_max_mmps2;     /* fastest fall of the vehicle speed reference */
+    uint32_t abs_predict_us;         /* slip is judged this far ahead from its rate */
+    uint32_t hyd_tau_us;             /* first-order lag of the wheel pressures (the ABS's model) */
+
     /* Stop lamp on regenerative deceleration (R13-H): on above, off below */
     int32_t lamp_on_decel_mmps2;
     int32_t lamp_off_decel_mmps2;

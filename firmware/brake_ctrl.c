@@ -3,6 +3,7 @@
 
 #include <stddef.h>
 
+#include "abs.h"
 #include "demand.h"
 #include "distrib.h"
 #include "fxp.h"
@@ -40,6 +41,21 @@ _Static_assert(CALIB_DEMAND_POINTS >= 2, "demand map needs a segment");
 
 /* mN per N and pedal travel full scale. */
 #define MN_PER_N 1000
+/* ABS slips above 0.5 are past any tyre's optimum: a calibration typo. */
+#define BRAKE_ABS_SLIP_MAX_q15 16384u
+#define BRAKE_ABS_CAP_MAX_kPa (4095 * ABS_CAP_STEP_kPa)
+/* Diagnostics (diag.h). Pedal travel and pressure may differ by 0.05 in z
+ * (the pedal simulator's lag and the two maps' breakpoints); a wheel that
+ * falls by 3.3 rad/s in one 5 ms tick (~200 m/s^2 on a 0.3 m tyre, ten times
+ * what braking can do to a wheel) while another turns faster than 3 rad/s
+ * (~1 m/s) has lost its sensor. */
+#define BRAKE_PEDAL_DISAGREE_q15 1638
+#define BRAKE_SELF_CHECK_TOL_N 2   /* whole-kPa pressures of <= 1.6 N/kPa gains, plus rounding */
+#define BRAKE_WHEEL_JUMP_mradps 3300
+#define BRAKE_WHEEL_MOVING_mradps 3000
+_Static_assert(ABS_WHEELS == BRAKE_WHEELS, "abs.h and brake_ctrl.h share the wheel order");
+#define BRAKE_ABS_FRONT_MASK ((1u << BRAKE_WHEEL_FL) | (1u << BRAKE_WHEEL_FR))
+#define BRAKE_ABS_REAR_MASK ((1u << BRAKE_WHEEL_RL) | (1u << BRAKE_WHEEL_RR))
 #define PEDAL_FULL_permille 1000
 
 /* Wheel angular speed (mrad/s) times radius (um) is in nm/s. */
@@ -193,7 +209,20 @@ static bool calib_valid(const brake_calib_t *c)
         return false;
     }
     /* A lead longer than the slowest hydraulics anyone builds is a typo. */
-    if (c->hyd_lag_comp_us > BRAKE_LAG_COMP_MAX_us) {
+    if (c->hyd_lag_comp_us > BRAKE_LAG_COMP_MAX_us || c->hyd_tau_us > BRAKE_LAG_COMP_MAX_us ||
+        c->abs_predict_us > BRAKE_LAG_COMP_MAX_us) {
+        return false;
+    }
+    /* ABS: a band inside the target, slips of at most 0.5, positive rates. */
+    if (c->abs_slip_target_q15 == 0u || c->abs_slip_target_q15 > BRAKE_ABS_SLIP_MAX_q15 ||
+        c->abs_slip_band_q15 >= c->abs_slip_target_q15 || c->abs_slip_on_q15 > BRAKE_ABS_SLIP_MAX_q15 ||
+        c->abs_dump_rate_kPa_per_s <= 0 || c->abs_build_rate_kPa_per_s <= 0 || c->abs_speed_min_mmps < 0 ||
+        c->abs_decel_max_mmps2 <= 0) {
+        return false;
+    }
+    /* Every cap, the maximum pressure of inactive wheels included, is a whole
+     * number of CAN steps (VCU_ABS_REQ: 12 bits of ABS_CAP_STEP_kPa). */
+    if (c->hyd_pressure_max_kPa > BRAKE_ABS_CAP_MAX_kPa || (c->hyd_pressure_max_kPa % ABS_CAP_STEP_kPa) != 0) {
         return false;
     }
     return true;
@@ -213,6 +242,8 @@ int brake_ctrl_init(brake_ctrl_t *st, const brake_calib_t *calib)
         return BRAKE_ERR_CALIB;
     }
     st->calib = calib;
+    abs_init(&st->abs);
+    diag_init(&st->diag);
     return BRAKE_OK;
 }
 
@@ -292,17 +323,6 @@ static void hyd_command(const brake_calib_t *c, const brake_ctrl_t *st, int32_t 
     h->force_rear_N = muldiv_ceil_pos(h->p_rear_kPa, g_rear, MN_PER_N);
 }
 
-static int32_t speed_est_mmps(const brake_calib_t *c, const brake_inputs_t *in)
-{
-    int32_t w_max = in->wheel_speed_mradps[0];
-    for (size_t i = 1u; i < BRAKE_WHEELS; i++) {
-        w_max = fxp_max_i32(w_max, in->wheel_speed_mradps[i]);
-    }
-    /* Braking slip makes wheels slower than the car, so the fastest wheel
-     * is the best lower bound of the vehicle speed. */
-    return fxp_div64_round_sat((int64_t)w_max * c->wheel_radius_um, NMPS_PER_MMPS);
-}
-
 static int32_t traction_mNm(int32_t accel_permille, int32_t envelope_mNm, bool fault)
 {
     if (fault) {
@@ -330,6 +350,11 @@ static int32_t hyd_lead_N(const brake_calib_t *c, brake_ctrl_t *st, uint8_t mode
         st->regen_drop_filt_mN = 0;
         return 0;
     }
+    if (dt_us == 0u) {
+        /* A repeated time (allowed: time must only not go backwards): no
+         * new sample, no lead. */
+        return 0;
+    }
     const int32_t slew_mNm = limit_slew_torque_mNm(c, 0, INT32_MAX, dt_us);
     const int32_t ramp_max_N = limit_force_from_torque_N(c, slew_mNm, c->gear_ratio_front_milli) +
                                limit_force_from_torque_N(c, slew_mNm, c->gear_ratio_rear_milli);
@@ -347,6 +372,93 @@ static int32_t z_of_force_q15(const brake_calib_t *c, int32_t force_N)
 {
     return fxp_clamp_i32(fxp_muldiv_round_sat(force_N, FXP_Q15_ONE, c->weight_N), 0,
                          FXP_Q15_ONE);
+}
+
+/* Hydraulic braking force (N) of the ABS's model of the wheel pressures
+ * (abs.h): each wheel has half its axle's gain. */
+static int32_t hyd_model_N(const brake_calib_t *c, const abs_state_t *a)
+{
+    int64_t mN = 0;
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
+        const int32_t gain = (i < BRAKE_WHEEL_RL) ? c->hyd_gain_front_mN_per_kPa : c->hyd_gain_rear_mN_per_kPa;
+        mN += (int64_t)a->p_est_kPa[i] * gain;
+    }
+    return fxp_sat_i32(mN / (2 * MN_PER_N));
+}
+
+/* Diagnostic monitors of one tick (diag.h): raise each fault's condition,
+ * update the debounce, and apply the demand fallback to *dem. Keeps the
+ * wheel dropout state in st. Returns the active fault mask. */
+static uint16_t diag_monitors(const brake_calib_t *c, brake_ctrl_t *st, const brake_inputs_t *in, demand_t *dem)
+{
+    const uint8_t lost = in->inputs_lost_mask;
+    uint16_t cond = 0u;
+    if ((lost & BRAKE_LOST_DEMAND) != 0u) {
+        cond |= (uint16_t)(1u << DIAG_ID_DEMAND_LOST);
+    }
+    /* Both pedal sensors, whichever the calibration brakes on. */
+    demand_t d_mcp;
+    demand_t d_pedal;
+    (void)demand_compute_source(c, CALIB_DEMAND_SRC_MCP, in->master_cyl_pressure_kPa, in->brake_pedal_permille,
+                                &d_mcp);
+    (void)demand_compute_source(c, CALIB_DEMAND_SRC_PEDAL, in->master_cyl_pressure_kPa, in->brake_pedal_permille,
+                                &d_pedal);
+    const int32_t dz = d_mcp.z_q15 - d_pedal.z_q15;
+    if ((lost & BRAKE_LOST_DEMAND) == 0u && (dz > BRAKE_PEDAL_DISAGREE_q15 || -dz > BRAKE_PEDAL_DISAGREE_q15)) {
+        cond |= (uint16_t)(1u << DIAG_ID_PEDAL_DISAGREE);
+    }
+    /* Wheel speed dropout: a wheel falls to zero from above BRAKE_WHEEL_JUMP
+     * in one tick (no wheel decelerates that fast) while another still
+     * turns; it stays lost while it reads zero. A timed-out frame loses
+     * its pair. */
+    int32_t w_max = 0;
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
+        w_max = fxp_max_i32(w_max, in->wheel_speed_mradps[i]);
+    }
+    uint8_t wl = 0u;
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
+        const uint8_t bit = (uint8_t)(1u << i);
+        const int32_t w = in->wheel_speed_mradps[i];
+        const bool zero = w <= 0 && w_max > BRAKE_WHEEL_MOVING_mradps;
+        const bool jump = st->started && (int64_t)st->wheel_prev_mradps[i] - w > BRAKE_WHEEL_JUMP_mradps;
+        if (zero && (jump || (st->wheel_lost_mask & bit) != 0u)) {
+            wl |= bit;
+        }
+        st->wheel_prev_mradps[i] = w;
+    }
+    if ((lost & BRAKE_LOST_WHEELS_FRONT) != 0u) {
+        wl |= (uint8_t)((1u << BRAKE_WHEEL_FL) | (1u << BRAKE_WHEEL_FR));
+    }
+    if ((lost & BRAKE_LOST_WHEELS_REAR) != 0u) {
+        wl |= (uint8_t)((1u << BRAKE_WHEEL_RL) | (1u << BRAKE_WHEEL_RR));
+    }
+    st->wheel_lost_mask = wl;
+    if (wl != 0u) {
+        cond |= (uint16_t)(1u << DIAG_ID_WHEEL_SPEED_LOST);
+    }
+    if (in->motor_fault_front || (lost & BRAKE_LOST_INV_FRONT) != 0u) {
+        cond |= (uint16_t)(1u << DIAG_ID_INV_FRONT);
+    }
+    if (in->motor_fault_rear || (lost & BRAKE_LOST_INV_REAR) != 0u) {
+        cond |= (uint16_t)(1u << DIAG_ID_INV_REAR);
+    }
+    if ((lost & BRAKE_LOST_BMS) != 0u) {
+        cond |= (uint16_t)(1u << DIAG_ID_BMS_LOST);
+    }
+    if ((lost & BRAKE_LOST_ACCEL) != 0u) {
+        cond |= (uint16_t)(1u << DIAG_ID_ACCEL_LOST);
+    }
+    if (st->above_curve_i_prev) {
+        cond |= (uint16_t)(1u << DIAG_ID_CURVE_I);
+    }
+    const uint16_t active = diag_update(&st->diag, cond);
+    if ((diag_reactions(active) & DIAG_REACT_DEMAND_FALLBACK) != 0u && d_pedal.z_q15 > dem->z_q15) {
+        *dem = d_pedal;
+    }
+    if ((diag_reactions(active) & DIAG_REACT_DEMAND_FALLBACK) != 0u && d_mcp.z_q15 > dem->z_q15) {
+        *dem = d_mcp;
+    }
+    return active;
 }
 
 int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t *out)
@@ -375,6 +487,9 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
 
     demand_t dem;
     (void)demand_compute(c, in->master_cyl_pressure_kPa, in->brake_pedal_permille, &dem);
+    const uint16_t diag_mask = diag_monitors(c, st, in, &dem);
+    const uint8_t react = diag_reactions(diag_mask);
+    const bool safe_state = (react & DIAG_REACT_SAFE_STATE) != 0u;
     const uint8_t mode = mode_next(c, st->mode, dem.z_q15);
     const int32_t ratio_f = c->gear_ratio_front_milli;
     const int32_t ratio_r = c->gear_ratio_rear_milli;
@@ -390,10 +505,38 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
 
     int32_t target_f_mNm = 0;
     int32_t target_r_mNm = 0;
-    const int32_t v_est_mmps = speed_est_mmps(c, in);
-    /* Point C and emergency braking split the hydraulics at beta_b. */
+    const uint8_t wheel_ignore = ((react & DIAG_REACT_SPEED_FALLBACK) != 0u) ? st->wheel_lost_mask : 0u;
+    const int32_t v_est_mmps =
+        abs_speed_ref_update(c, &st->abs, in->wheel_speed_mradps, wheel_ignore, in->accel_long_mmps2, dt_us);
+    if (safe_state || (react & DIAG_REACT_REGEN_OFF_FRONT) != 0u) {
+        lim.torque_front_mNm = 0;
+        lim.force_front_N = 0;
+    }
+    if (safe_state || (react & DIAG_REACT_REGEN_OFF_REAR) != 0u) {
+        lim.torque_rear_mNm = 0;
+        lim.force_rear_N = 0;
+    }
+    /* A wheel under slip control takes its axle's regen out at once (the
+     * motor would work against the valves through the differential); the
+     * hydraulic make-up takes it over. */
+    if ((st->abs.active_mask & BRAKE_ABS_FRONT_MASK) != 0u) {
+        lim.torque_front_mNm = 0;
+        lim.force_front_N = 0;
+    }
+    if ((st->abs.active_mask & BRAKE_ABS_REAR_MASK) != 0u) {
+        lim.torque_rear_mNm = 0;
+        lim.force_rear_N = 0;
+    }
+    /* Point C splits the hydraulics at beta_b, and so does emergency braking
+     * on one circuit; with independent pressures emergency braking asks each
+     * axle for its curve-I share, so that both can reach their adhesion
+     * limit under the ABS (never above curve I). */
     int32_t hyd_rear_share_q15 = FXP_Q15_ONE - (int32_t)c->beta_b_q15;
-    if (mode_regen_allowed(mode)) {
+    if (mode == BRAKE_MODE_EMERGENCY && c->hyd_mode == CALIB_HYD_INDEPENDENT && !safe_state) {
+        hyd_rear_share_q15 = FXP_Q15_ONE - distrib_curve_i_front_share_q15(c, dem.z_q15);
+    }
+    /* The safe state brakes like point C: hydraulic only, at beta_b. */
+    if (mode_regen_allowed(mode) && !safe_state) {
         strategy_plan_t plan;
         (void)strategy_plan(c, dem.z_q15, dem.force_N, v_est_mmps, lim.force_front_N, lim.force_rear_N,
                             &plan);
@@ -405,6 +548,13 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
                                    lim.torque_rear_mNm);
     }
 
+    /* Rear motor lost: the front keeps at most the regen it had, and the
+     * hydraulics take the lost part; ramping the front in while the
+     * hydraulics release would overlap them by their 30 ms of extra lag and
+     * over-brake. (Front lost: the rear cannot take more anyway, curve I.) */
+    if ((diag_mask & (1u << DIAG_ID_INV_REAR)) != 0u) {
+        target_f_mNm = fxp_min_i32(target_f_mNm, st->regen_front_mNm);
+    }
     int32_t reg_f_mNm = 0;
     int32_t reg_r_mNm = 0;
     if (mode != BRAKE_MODE_EMERGENCY) {
@@ -415,14 +565,17 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
         reg_r_mNm = fxp_min_i32(limit_slew_torque_mNm(c, st->regen_rear_mNm, target_r_mNm, dt_us),
                                 lim.torque_rear_mNm);
     }
-    const int32_t reg_f_N = limit_force_from_torque_N(c, reg_f_mNm, ratio_f);
-    int32_t reg_r_N = limit_force_from_torque_N(c, reg_r_mNm, ratio_r);
     const int32_t reg_prev_N = limit_force_from_torque_N(c, st->regen_front_mNm, ratio_f) +
                                limit_force_from_torque_N(c, st->regen_rear_mNm, ratio_r);
+    int32_t reg_f_N = limit_force_from_torque_N(c, reg_f_mNm, ratio_f);
+    int32_t reg_r_N = limit_force_from_torque_N(c, reg_r_mNm, ratio_r);
 
     const bool apply_unlimited = mode_hyd_apply_unlimited(mode);
     const int32_t drop_N = fxp_max_i32(reg_prev_N - reg_f_N - reg_r_N, 0);
-    const int32_t lead_N = hyd_lead_N(c, st, mode, drop_N, dt_us);
+    /* A diagnostic regen cut hands over through the bridge below (its own
+     * model of the hydraulics), not through the ramp-out lead. */
+    const bool diag_cut = safe_state || (react & (DIAG_REACT_REGEN_OFF_FRONT | DIAG_REACT_REGEN_OFF_REAR)) != 0u;
+    const int32_t lead_N = hyd_lead_N(c, st, diag_cut ? BRAKE_MODE_DRIVE : mode, drop_N, dt_us);
     hyd_cmd_t hyd;
     hyd_command(c, st, fxp_max_i32(dem.force_N - reg_f_N - reg_r_N, 0), dt_us, apply_unlimited,
                 drop_N, lead_N, hyd_rear_share_q15, &hyd);
@@ -458,7 +611,88 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
         rear_N = reg_r_N + hyd.force_rear_N;
     }
 
+    /* Front wheels under slip control cannot take more: with one circuit
+     * pressure the rear then gets only beta_b's share of what the front can
+     * use. Let the circuit rise until the rear has its curve-I share of the
+     * demand (the front stays capped by its valves), as electronic brake
+     * force distribution does. Only raises the pressure, so the commanded
+     * split moves further below curve I. */
+    if (c->hyd_mode == CALIB_HYD_FIXED && (st->abs.active_mask & BRAKE_ABS_FRONT_MASK) != 0u &&
+        (st->abs.active_mask & BRAKE_ABS_REAR_MASK) == 0u && mode != BRAKE_MODE_DRIVE) {
+        const int32_t rear_share_N = dem.force_N - muldiv_ceil_pos(dem.force_N, share_eval_q15, FXP_Q15_ONE);
+        const int32_t need_N = fxp_max_i32(rear_share_N - reg_r_N, 0);
+        const int32_t p_need = fxp_min_i32(muldiv_ceil_pos(need_N, MN_PER_N, c->hyd_gain_rear_mN_per_kPa),
+                                           c->hyd_pressure_max_kPa);
+        if (p_need > hyd.p_front_kPa) {
+            const int32_t p = mode_hyd_apply_unlimited(mode)
+                                  ? p_need
+                                  : fxp_min_i32(p_need, limit_slew_pressure_kPa(c, st->hyd_front_kPa, p_need, dt_us));
+            hyd.p_front_kPa = fxp_max_i32(hyd.p_front_kPa, p);
+            hyd.p_rear_kPa = hyd.p_front_kPa;
+            hyd.force_front_N = muldiv_floor_pos(hyd.p_front_kPa, c->hyd_gain_front_mN_per_kPa, MN_PER_N);
+            hyd.force_rear_N = muldiv_ceil_pos(hyd.p_rear_kPa, c->hyd_gain_rear_mN_per_kPa, MN_PER_N);
+            front_N = reg_f_N + hyd.force_front_N;
+            rear_N = reg_r_N + hyd.force_rear_N;
+        }
+    }
+
+    /* ABS: each wheel's request is its axle's pressure; the caps go out
+     * beside them. */
+    abs_in_t abs_in = {.braking = dem.z_q15 > 0, .accel_long_mmps2 = in->accel_long_mmps2, .ignore_mask = wheel_ignore};
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
+        abs_in.wheel_speed_mradps[i] = in->wheel_speed_mradps[i];
+        abs_in.p_req_kPa[i] = (i < BRAKE_WHEEL_RL) ? hyd.p_front_kPa : hyd.p_rear_kPa;
+    }
+    abs_out_t abs_out;
+    (void)abs_step(c, &st->abs, &abs_in, dt_us, &abs_out);
+
+    /* Handover bridge: when the diagnostics take regen out of a healthy
+     * motor (battery, demand or speed information lost: the motor itself
+     * still works), the hydraulics are asked for the whole demand at once
+     * above, and the motor keeps braking what the hydraulics have not yet
+     * built (the ABS's model of the wheel pressures), never more than it gave
+     * the tick before, so the handover has no deceleration hole of the
+     * hydraulics' 40 ms lag. The bridge only shrinks, on each axle in the
+     * split it had, so the commanded distribution moves toward beta_b. */
+    const bool off_f = (safe_state || (react & DIAG_REACT_REGEN_OFF_FRONT) != 0u) && !in->motor_fault_front;
+    const bool off_r = (safe_state || (react & DIAG_REACT_REGEN_OFF_REAR) != 0u) && !in->motor_fault_rear;
+    if ((off_f || off_r) && mode != BRAKE_MODE_EMERGENCY && abs_out.active_mask == 0u) {
+        const int32_t gap_N = fxp_max_i32(dem.force_N - hyd_model_N(c, &st->abs), 0);
+        const int32_t prev_f_mNm = off_f ? st->regen_front_mNm : 0;
+        const int32_t prev_r_mNm = off_r ? st->regen_rear_mNm : 0;
+        const int32_t prev_f_N = limit_force_from_torque_N(c, prev_f_mNm, ratio_f);
+        const int32_t prev_r_N = limit_force_from_torque_N(c, prev_r_mNm, ratio_r);
+        const int32_t prev_N = prev_f_N + prev_r_N;
+        if (prev_N > 0 && gap_N > 0) {
+            const int32_t k_q15 = (gap_N >= prev_N) ? FXP_Q15_ONE : fxp_muldiv_round_sat(gap_N, FXP_Q15_ONE, prev_N);
+            const int32_t bf_mNm = (int32_t)(((int64_t)prev_f_mNm * k_q15) >> FXP_Q15_SHIFT);
+            const int32_t br_mNm = (int32_t)(((int64_t)prev_r_mNm * k_q15) >> FXP_Q15_SHIFT);
+            reg_f_mNm = fxp_max_i32(reg_f_mNm, bf_mNm);
+            reg_r_mNm = fxp_max_i32(reg_r_mNm, br_mNm);
+            const int32_t new_f_N = limit_force_from_torque_N(c, reg_f_mNm, ratio_f);
+            const int32_t new_r_N = limit_force_from_torque_N(c, reg_r_mNm, ratio_r);
+            front_N += new_f_N - reg_f_N;
+            rear_N += new_r_N - reg_r_N;
+            reg_f_N = new_f_N;
+            reg_r_N = new_r_N;
+            /* The bridge is regen of an earlier split: never let it put the
+             * rear above curve I at this tick's strength (as the trim). */
+            const int32_t rear_max_N =
+                fxp_max_i32(distrib_rear_max_N(front_N, share_eval_q15, 0), rear_r13h_N);
+            if (rear_N > rear_max_N && reg_r_N > 0) {
+                const int32_t keep_N = fxp_max_i32(reg_r_N - (rear_N - rear_max_N), 0);
+                reg_r_mNm = fxp_min_i32(limit_torque_from_force_mNm(c, keep_N, ratio_r), reg_r_mNm);
+                const int32_t r2_N = limit_force_from_torque_N(c, reg_r_mNm, ratio_r);
+                rear_N += r2_N - reg_r_N;
+                reg_r_N = r2_N;
+            }
+        }
+    }
+
     uint32_t flags = 0u;
+    if (abs_out.active_mask != 0u) {
+        flags |= BRAKE_DIAG_ABS_ACTIVE;
+    }
     if (distrib_rear_above_curve_i(dem.z_q15, front_N, rear_N, c) ||
         distrib_rear_above_curve_i(z_of_force_q15(c, front_N + rear_N), front_N, rear_N, c)) {
         flags |= BRAKE_DIAG_ABOVE_CURVE_I;
@@ -503,6 +737,8 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
         st->lamp_on = true;
     } else if (regen_decel_mmps2 < c->lamp_off_decel_mmps2) {
         st->lamp_on = false;
+    } else {
+        /* between the thresholds: keep (hysteresis) */
     }
 
     st->mode = mode;
@@ -526,5 +762,24 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
     out->curve_i_front_share_q15 = distrib_curve_i_front_share_q15(c, dem.z_q15);
     out->speed_est_mmps = v_est_mmps;
     out->diag_flags = flags;
+    out->abs_active_mask = abs_out.active_mask;
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
+        out->abs_cap_kPa[i] = abs_out.cap_kPa[i];
+    }
+    /* Self-check for the diagnostics (a latched safe state): the rear above
+     * curve I at the demanded braking strength (the strategy's yardstick, as
+     * the SIL judges it) and above the R13-H room of the calibration's rear
+     * limit, by more than the pressure quantisation. BRAKE_DIAG_ABOVE_CURVE_I
+     * is stricter (exact, also at the commanded strength, which a hydraulic
+     * lead raises) and only reported. */
+    st->above_curve_i_prev =
+        rear_N > fxp_max_i32(distrib_rear_max_N(front_N, distrib_curve_i_front_share_q15(c, dem.z_q15), 0),
+                             strategy_rear_r13h_max_N(c, dem.z_q15)) +
+                     BRAKE_SELF_CHECK_TOL_N;
+    out->diag_active_mask = st->diag.active_mask;
+    out->diag_latched_mask = st->diag.latched_mask;
+    out->diag_occ_id = st->diag_occ_next;
+    out->diag_occ_count = st->diag.occurrences[st->diag_occ_next];
+    st->diag_occ_next = (uint8_t)((st->diag_occ_next + 1u) % DIAG_ID_COUNT);
     return BRAKE_OK;
 }

@@ -13,7 +13,9 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "abs.h"
 #include "brake_calib.h"
+#include "diag.h"
 
 /* Wheel index order in every per-wheel array. */
 #define BRAKE_WHEEL_FL 0
@@ -40,6 +42,18 @@
 #define BRAKE_DIAG_REGEN_SPEED_FADE (1u << 4)
 #define BRAKE_DIAG_DEMAND_SATURATED (1u << 5)
 #define BRAKE_DIAG_ABOVE_CURVE_I (1u << 6) /* commanded rear share above curve I: must never be set */
+#define BRAKE_DIAG_ABS_ACTIVE (1u << 7)    /* a wheel is under ABS slip control */
+
+/* Inputs the layer below lost (brake_inputs_t.inputs_lost_mask): the ECU
+ * sets them from its CAN timeouts (ecu.h); their values are then the
+ * documented fallbacks. 0 when the inputs come straight from sensors. */
+#define BRAKE_LOST_DEMAND (1u << 0)
+#define BRAKE_LOST_WHEELS_FRONT (1u << 1)
+#define BRAKE_LOST_WHEELS_REAR (1u << 2)
+#define BRAKE_LOST_INV_FRONT (1u << 3)
+#define BRAKE_LOST_INV_REAR (1u << 4)
+#define BRAKE_LOST_BMS (1u << 5)
+#define BRAKE_LOST_ACCEL (1u << 6)
 
 /* What a VCU can measure or is told over CAN, once per tick. */
 typedef struct {
@@ -58,6 +72,9 @@ typedef struct {
     int32_t bms_charge_current_limit_mA;      /* charge current the battery accepts now, >= 0 */
     int32_t bms_pack_voltage_mV;
     int32_t bms_soc_permille;
+    int32_t accel_long_mmps2;                 /* longitudinal accelerometer (ESC sensor cluster): specific
+                                               * force, + forward; reads -F_brake/m while braking */
+    uint8_t inputs_lost_mask;                 /* BRAKE_LOST_* */
 } brake_inputs_t;
 
 /* Actuator requests and diagnostics, once per tick. */
@@ -77,8 +94,19 @@ typedef struct {
     int32_t force_hyd_front_N;        /* commanded hydraulic force at the front tyres */
     int32_t force_hyd_rear_N;
     int32_t curve_i_front_share_q15;  /* ideal front share at z */
-    int32_t speed_est_mmps;           /* vehicle speed estimate from wheel speeds */
+    int32_t speed_est_mmps;           /* vehicle speed reference (abs.h) from the wheel speeds */
     uint32_t diag_flags;              /* BRAKE_DIAG_* */
+
+    /* ABS: wheel i gets min(its axle's pressure request, abs_cap_kPa[i]) */
+    uint8_t abs_active_mask;          /* bit BRAKE_WHEEL_*: wheel under slip control */
+    int32_t abs_cap_kPa[BRAKE_WHEELS];/* cap of the active wheels, hyd_pressure_max otherwise */
+
+    /* Diagnostics (diag.h): faults active and latched, and one fault's
+     * occurrence counter per tick in turn (all of them over DIAG_ID_COUNT ticks) */
+    uint16_t diag_active_mask;        /* bit DIAG_ID_* */
+    uint16_t diag_latched_mask;
+    uint8_t diag_occ_id;              /* DIAG_ID_* whose counter diag_occ_count is */
+    uint16_t diag_occ_count;
 } brake_outputs_t;
 
 typedef struct {
@@ -92,6 +120,12 @@ typedef struct {
     bool lamp_on;
     bool started;
     uint32_t last_us;
+    abs_state_t abs;                  /* slip control and speed reference */
+    diag_t diag;                      /* faults, debounce, counters */
+    int32_t wheel_prev_mradps[BRAKE_WHEELS]; /* last tick's wheel speeds (dropout monitor) */
+    uint8_t wheel_lost_mask;          /* bit BRAKE_WHEEL_*: speed sensor dropped out */
+    uint8_t diag_occ_next;            /* next DIAG_ID_* to report its counter */
+    bool above_curve_i_prev;          /* last tick's self-check */
 } brake_ctrl_t;
 
 /* Validate calib and reset st. Returns BRAKE_OK, BRAKE_ERR_NULL or

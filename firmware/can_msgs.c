@@ -9,6 +9,8 @@
 _Static_assert(BRAKE_DIAG_ABOVE_CURVE_I <= 0x80u, "VCU_STATUS.diag_flags carries BRAKE_DIAG_* bits 0..7");
 _Static_assert(CAN_MSGS_DLC <= HAL_CAN_DLC_MAX, "classic CAN frames");
 _Static_assert(CAN_MSGS_RX_COUNT <= 8u, "rx_timeout_mask is 8 bits");
+_Static_assert(BRAKE_WHEELS == 4, "VCU_ABS_REQ carries four caps");
+#define ABS_CAP_RAW_MAX 4095        /* 12-bit cap signals, ABS_CAP_STEP_kPa each */
 
 static const uint32_t rx_ids[CAN_MSGS_RX_COUNT] = {
     [CAN_MSGS_RX_DRIVER_DEMAND] = CAN_MSGS_ID_DRIVER_DEMAND,
@@ -18,6 +20,7 @@ static const uint32_t rx_ids[CAN_MSGS_RX_COUNT] = {
     [CAN_MSGS_RX_BMS_STATE] = CAN_MSGS_ID_BMS_STATE,
     [CAN_MSGS_RX_WHEEL_SPEEDS_F] = CAN_MSGS_ID_WHEEL_SPEEDS_F,
     [CAN_MSGS_RX_WHEEL_SPEEDS_R] = CAN_MSGS_ID_WHEEL_SPEEDS_R,
+    [CAN_MSGS_RX_ESC_ACCEL] = CAN_MSGS_ID_ESC_ACCEL,
 };
 
 static const uint32_t tx_ids[CAN_MSGS_TX_COUNT] = {
@@ -25,9 +28,11 @@ static const uint32_t tx_ids[CAN_MSGS_TX_COUNT] = {
     [CAN_MSGS_TX_VCU_HYD_REQ] = CAN_MSGS_ID_VCU_HYD_REQ,
     [CAN_MSGS_TX_VCU_STATUS] = CAN_MSGS_ID_VCU_STATUS,
     [CAN_MSGS_TX_VCU_BRAKE_LAMP] = CAN_MSGS_ID_VCU_BRAKE_LAMP,
+    [CAN_MSGS_TX_VCU_ABS_REQ] = CAN_MSGS_ID_VCU_ABS_REQ,
     [CAN_MSGS_TX_VCU_DIAG_FORCES] = CAN_MSGS_ID_VCU_DIAG_FORCES,
     [CAN_MSGS_TX_VCU_DIAG_SPEED] = CAN_MSGS_ID_VCU_DIAG_SPEED,
     [CAN_MSGS_TX_VCU_E2E_COUNTERS] = CAN_MSGS_ID_VCU_E2E_COUNTERS,
+    [CAN_MSGS_TX_VCU_DIAG_FAULTS] = CAN_MSGS_ID_VCU_DIAG_FAULTS,
 };
 
 static uint64_t load(const uint8_t *d)
@@ -169,6 +174,9 @@ int can_msgs_pack_rx(unsigned idx, const brake_inputs_t *in, uint8_t counter, ha
         put_u(&v, s, 20u, in->bms_pack_voltage_mV, 1048575);
         put_u(&v, s + 20u, 10u, in->bms_soc_permille, 1000);
         break;
+    case CAN_MSGS_RX_ESC_ACCEL:
+        put_s(&v, s, 20u, in->accel_long_mmps2);
+        break;
     default: { /* wheel speeds, front or rear pair */
         const unsigned w = (idx == CAN_MSGS_RX_WHEEL_SPEEDS_F) ? BRAKE_WHEEL_FL : BRAKE_WHEEL_RL;
         put_s(&v, s, 24u, in->wheel_speed_mradps[w]);
@@ -219,6 +227,9 @@ int can_msgs_unpack_rx(unsigned idx, const hal_can_frame_t *f, brake_inputs_t *i
         in->bms_pack_voltage_mV = get_u(v, s, 20u);
         in->bms_soc_permille = get_u(v, s + 20u, 10u);
         break;
+    case CAN_MSGS_RX_ESC_ACCEL:
+        in->accel_long_mmps2 = get_s(v, s, 20u);
+        break;
     default: {
         const unsigned w = (idx == CAN_MSGS_RX_WHEEL_SPEEDS_F) ? BRAKE_WHEEL_FL : BRAKE_WHEEL_RL;
         in->wheel_speed_mradps[w] = get_s(v, s, 24u);
@@ -259,6 +270,12 @@ int can_msgs_pack_tx(unsigned idx, const brake_outputs_t *out, const can_msgs_e2
     case CAN_MSGS_TX_VCU_BRAKE_LAMP:
         put_u(&v, s, 1u, out->brake_lamp_on ? 1 : 0, 1);
         break;
+    case CAN_MSGS_TX_VCU_ABS_REQ:
+        put_u(&v, 12u, 4u, out->abs_active_mask & 0x0Fu, 15);
+        for (unsigned w = 0u; w < BRAKE_WHEELS; w++) {
+            put_u(&v, s + 12u * w, 12u, out->abs_cap_kPa[w] / ABS_CAP_STEP_kPa, ABS_CAP_RAW_MAX);
+        }
+        break;
     case CAN_MSGS_TX_VCU_DIAG_FORCES:
         put_s(&v, 0u, 16u, out->force_regen_front_N);
         put_s(&v, 16u, 16u, out->force_regen_rear_N);
@@ -268,6 +285,12 @@ int can_msgs_pack_tx(unsigned idx, const brake_outputs_t *out, const can_msgs_e2
     case CAN_MSGS_TX_VCU_DIAG_SPEED:
         put_s(&v, 0u, 24u, out->speed_est_mmps);
         put_u(&v, 24u, 16u, out->curve_i_front_share_q15, 65535);
+        break;
+    case CAN_MSGS_TX_VCU_DIAG_FAULTS:
+        put_u(&v, 0u, 16u, out->diag_active_mask, 65535);
+        put_u(&v, 16u, 16u, out->diag_latched_mask, 65535);
+        put_u(&v, 32u, 8u, out->diag_occ_id, 255);
+        put_u(&v, 40u, 16u, out->diag_occ_count, 65535);
         break;
     default: /* VCU_E2E_COUNTERS */
         put_u(&v, 0u, 12u, sat_u32(cnt->crc_errors, 4095u), 4095);
@@ -317,6 +340,12 @@ int can_msgs_unpack_tx(unsigned idx, const hal_can_frame_t *f, brake_outputs_t *
     case CAN_MSGS_TX_VCU_BRAKE_LAMP:
         out->brake_lamp_on = get_u(v, s, 1u) != 0;
         break;
+    case CAN_MSGS_TX_VCU_ABS_REQ:
+        out->abs_active_mask = (uint8_t)get_u(v, 12u, 4u);
+        for (unsigned w = 0u; w < BRAKE_WHEELS; w++) {
+            out->abs_cap_kPa[w] = get_u(v, s + 12u * w, 12u) * ABS_CAP_STEP_kPa;
+        }
+        break;
     case CAN_MSGS_TX_VCU_DIAG_FORCES:
         out->force_regen_front_N = get_s(v, 0u, 16u);
         out->force_regen_rear_N = get_s(v, 16u, 16u);
@@ -326,6 +355,12 @@ int can_msgs_unpack_tx(unsigned idx, const hal_can_frame_t *f, brake_outputs_t *
     case CAN_MSGS_TX_VCU_DIAG_SPEED:
         out->speed_est_mmps = get_s(v, 0u, 24u);
         out->curve_i_front_share_q15 = get_u(v, 24u, 16u);
+        break;
+    case CAN_MSGS_TX_VCU_DIAG_FAULTS:
+        out->diag_active_mask = (uint16_t)get_u(v, 0u, 16u);
+        out->diag_latched_mask = (uint16_t)get_u(v, 16u, 16u);
+        out->diag_occ_id = (uint8_t)get_u(v, 32u, 8u);
+        out->diag_occ_count = (uint16_t)get_u(v, 40u, 16u);
         break;
     default:
         cnt->crc_errors = (uint32_t)get_u(v, 0u, 12u);

@@ -6,6 +6,13 @@
 int demand_compute(const brake_calib_t *calib, int32_t master_cyl_pressure_kPa,
                    int32_t brake_pedal_permille, demand_t *out)
 {
+    return demand_compute_source(calib, (calib != NULL) ? calib->demand_source : 0u, master_cyl_pressure_kPa,
+                                 brake_pedal_permille, out);
+}
+
+int demand_compute_source(const brake_calib_t *calib, uint8_t source, int32_t master_cyl_pressure_kPa,
+                          int32_t brake_pedal_permille, demand_t *out)
+{
     if (out == NULL) {
         return DEMAND_ERR_NULL;
     }
@@ -19,11 +26,11 @@ int demand_compute(const brake_calib_t *calib, int32_t master_cyl_pressure_kPa,
     const int32_t *axis;
     const uint16_t *z_table;
     int32_t input;
-    if (calib->demand_source == CALIB_DEMAND_SRC_MCP) {
+    if (source == CALIB_DEMAND_SRC_MCP) {
         axis = calib->demand_mcp_kPa;
         z_table = calib->demand_mcp_z_q15;
         input = master_cyl_pressure_kPa;
-    } else if (calib->demand_source == CALIB_DEMAND_SRC_PEDAL) {
+    } else if (source == CALIB_DEMAND_SRC_PEDAL) {
         axis = calib->demand_pedal_permille;
         z_table = calib->demand_pedal_z_q15;
         input = brake_pedal_permille;

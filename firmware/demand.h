@@ -34,4 +34,9 @@ typedef struct {
 int demand_compute(const brake_calib_t *calib, int32_t master_cyl_pressure_kPa,
                    int32_t brake_pedal_permille, demand_t *out);
 
+/* As demand_compute, from the sensor source (CALIB_DEMAND_SRC_*) instead of
+ * calib->demand_source (the diagnostics compare both sensors). */
+int demand_compute_source(const brake_calib_t *calib, uint8_t source, int32_t master_cyl_pressure_kPa,
+                          int32_t brake_pedal_permille, demand_t *out);
+
 #endif /* DEMAND_H */

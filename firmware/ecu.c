@@ -46,6 +46,7 @@ int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us)
     }
     /* Same identifier and DLC as checked: cannot fail. */
     (void)can_msgs_unpack_rx(i, f, &e->last);
+    e->received_mask = (uint8_t)(e->received_mask | (1u << i));
     return ECU_OK;
 }
 
@@ -63,13 +64,11 @@ int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
     e->timeout_mask = m;
     *in = e->last;
     in->now_us = now_us;
-    const bool regen_off_all = (m & ((1u << CAN_MSGS_RX_DRIVER_DEMAND) | (1u << CAN_MSGS_RX_WHEEL_SPEEDS_F) |
-                                     (1u << CAN_MSGS_RX_WHEEL_SPEEDS_R))) != 0u;
-    if (regen_off_all || (m & (1u << CAN_MSGS_RX_INV_FRONT_STATUS)) != 0u) {
+    if ((m & (1u << CAN_MSGS_RX_INV_FRONT_STATUS)) != 0u) {
         in->motor_fault_front = true;
         in->motor_regen_avail_front_mNm = 0;
     }
-    if (regen_off_all || (m & (1u << CAN_MSGS_RX_INV_REAR_STATUS)) != 0u) {
+    if ((m & (1u << CAN_MSGS_RX_INV_REAR_STATUS)) != 0u) {
         in->motor_fault_rear = true;
         in->motor_regen_avail_rear_mNm = 0;
     }
@@ -77,6 +76,29 @@ int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
         in->bms_charge_power_limit_W = 0;
         in->bms_charge_current_limit_mA = 0;
     }
+    if ((m & (1u << CAN_MSGS_RX_ESC_ACCEL)) != 0u) {
+        in->accel_long_mmps2 = ECU_ACCEL_UNKNOWN_mmps2;
+    }
+    /* Tell the controller's diagnostics which inputs are fallbacks: only
+     * messages that came once can be lost (before the first frame the
+     * values are the power-up zeros, and a latched fault would stay). */
+    static const uint8_t lost_of_rx[CAN_MSGS_RX_COUNT] = {
+        [CAN_MSGS_RX_DRIVER_DEMAND] = BRAKE_LOST_DEMAND,
+        [CAN_MSGS_RX_INV_FRONT_STATUS] = BRAKE_LOST_INV_FRONT,
+        [CAN_MSGS_RX_INV_REAR_STATUS] = BRAKE_LOST_INV_REAR,
+        [CAN_MSGS_RX_BMS_LIMITS] = BRAKE_LOST_BMS,
+        [CAN_MSGS_RX_BMS_STATE] = BRAKE_LOST_BMS,
+        [CAN_MSGS_RX_WHEEL_SPEEDS_F] = BRAKE_LOST_WHEELS_FRONT,
+        [CAN_MSGS_RX_WHEEL_SPEEDS_R] = BRAKE_LOST_WHEELS_REAR,
+        [CAN_MSGS_RX_ESC_ACCEL] = BRAKE_LOST_ACCEL,
+    };
+    uint8_t lost = 0u;
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        if ((m & e->received_mask & (1u << i)) != 0u) {
+            lost = (uint8_t)(lost | lost_of_rx[i]);
+        }
+    }
+    in->inputs_lost_mask = lost;
     return ECU_OK;
 }
 

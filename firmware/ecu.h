@@ -13,12 +13,23 @@
  * - INV_FRONT/REAR_STATUS timed out: that motor counts as faulted with no
  *   regen torque available;
  * - BMS_LIMITS or BMS_STATE timed out: charge power and current limits 0;
- * - WHEEL_SPEEDS_F/R or DRIVER_DEMAND timed out: both motors as faulted
- *   (last valid wheel speeds and demand are held).
+ * - WHEEL_SPEEDS_F/R or DRIVER_DEMAND timed out: the last valid wheel
+ *   speeds and demand are held, and the controller's diagnostics take regen
+ *   out (diag.h: DIAG_ID_DEMAND_LOST safe state, DIAG_ID_WHEEL_SPEED_LOST
+ *   regen off with those wheels out of the speed reference and the ABS);
+ * - ESC_ACCEL timed out: the acceleration is ECU_ACCEL_UNKNOWN_mmps2, so the
+ *   ABS speed reference may fall as fast as abs_decel_max (the fastest
+ *   wheel leads it: slip control then cannot see four wheels sliding
+ *   together, but never releases the brakes of a car that is not sliding).
  * Regen is then off, and the controller's hydraulic make-up of whatever regen
  * does not deliver (brake_ctrl.h) takes over at beta_b without a deceleration
  * hole. Before the first valid frame every message counts as timed out
  * (demand and wheel speeds 0).
+ * Plant or bus dead (no frame at all; the caller keeps calling ecu_step on
+ * its own clock): every received message times out together 4 periods after
+ * the last frames, each counted once; regen off, and the hydraulic requests
+ * hold the last valid demand until frames come back
+ * (tests/sim/test_link_faults.py).
  */
 #ifndef ECU_H
 #define ECU_H
@@ -37,6 +48,9 @@
 #define ECU_ERR_CALIB (-2)
 #define ECU_ERR_UNKNOWN_ID (-10)   /* not a received message of the DBC */
 
+/* Acceleration reported to the controller while ESC_ACCEL is timed out. */
+#define ECU_ACCEL_UNKNOWN_mmps2 (-INT32_MAX)
+
 typedef struct {
     brake_ctrl_t ctrl;
     e2e_rx_t rx[CAN_MSGS_RX_COUNT];
@@ -44,6 +58,7 @@ typedef struct {
     uint8_t tx_counter[CAN_MSGS_TX_COUNT];
     uint32_t unknown_ids;                 /* frames with an identifier the VCU does not receive */
     uint8_t timeout_mask;                 /* bit CAN_MSGS_RX_*: timed out at the last ecu_step */
+    uint8_t received_mask;                /* bit CAN_MSGS_RX_*: a valid frame came at least once */
     can_msgs_e2e_counters_t counters;     /* as last sent in VCU_E2E_COUNTERS */
 } ecu_t;
 

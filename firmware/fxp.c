@@ -36,13 +36,14 @@ uint16_t fxp_sat_u16(int32_t x)
 
 int32_t fxp_clamp_i32(int32_t x, int32_t lo, int32_t hi)
 {
-    if (x > hi) {
-        x = hi;
+    int32_t r = x;
+    if (r > hi) {
+        r = hi;
     }
-    if (x < lo) {
-        x = lo;
+    if (r < lo) {
+        r = lo;
     }
-    return x;
+    return r;
 }
 
 int32_t fxp_min_i32(int32_t a, int32_t b)

@@ -132,7 +132,7 @@ int limit_regen(const brake_calib_t *calib, int32_t speed_front_rpm, int32_t spe
      * so the battery limit alone never moves the split toward the rear. */
     const int64_t p_sum = (int64_t)limit_shaft_power_W(tf, speed_front_rpm) +
                           (int64_t)limit_shaft_power_W(tr, speed_rear_rpm);
-    const int64_t eff = (calib->regen_chain_eff_q15 > 0u) ? calib->regen_chain_eff_q15 : 1;
+    const int64_t eff = (calib->regen_chain_eff_q15 > 0u) ? (int64_t)calib->regen_chain_eff_q15 : (int64_t)1;
     const int64_t p_allowed = ((int64_t)fxp_max_i32(battery_power_W, 0) * FXP_Q15_ONE) / eff;
     out->battery_scale_q15 = FXP_Q15_ONE;
     if (p_sum > p_allowed) {

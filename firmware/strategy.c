@@ -120,6 +120,8 @@ static void efficiency_split(const brake_calib_t *c, int32_t z_q15, int32_t f, i
         reg_r = fxp_min_i32(fxp_min_i32(reg_r + (front - reg_f), avail_r), rear_max);
     } else if (reg_r < rear) {
         reg_f = fxp_min_i32(fxp_min_i32(reg_f + (rear - reg_r), avail_f), fxp_max_i32(front, front_max));
+    } else {
+        /* both motors cover their axle: no shortfall to move */
     }
     out->reg_front_N = reg_f;
     out->reg_rear_N = reg_r;

@@ -4,9 +4,16 @@
  * closed-loop run are recorded, then replayed through brake_ctrl_step() in a
  * tight loop, 15 times; median (min, max) ns per step. (2) SIL speed on the
  * same cycle: simulated seconds per wall second, median of 5 runs.
- * Prints a small table, or JSON with --json.
+ * Prints a small table, or JSON with --json. --pacing S instead measures the
+ * machine's own timer jitter for the real-time link mode (tools/link_bench.py):
+ * S seconds of a bare periodic loop at the calibration's tick (clock_nanosleep
+ * TIMER_ABSTIME on CLOCK_MONOTONIC, as sil and brake_ecu --timing realtime
+ * use), wake-up lateness p50/p99/max and the periods woken later than half a
+ * tick (the margin each direction of the real-time link has).
  */
 #define _POSIX_C_SOURCE 200809L
+#include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -54,6 +61,51 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* Nearest-rank percentile p (0..100] of n sorted values. */
+static double rank_pct(const double *sorted, size_t n, double p)
+{
+    size_t r = (size_t)ceil(p / 100.0 * (double)n);
+    return sorted[(r == 0u ? 1u : r) - 1u];
+}
+
+static int pacing(double seconds, uint32_t tick_us, int json)
+{
+    const uint64_t tick_ns = (uint64_t)tick_us * 1000u;
+    const size_t n = (size_t)(seconds * 1e9 / (double)tick_ns);
+    if (n == 0u || n > BENCH_MAX_TICKS) {
+        fprintf(stderr, "bench: --pacing: 1 tick .. %u ticks of %u us\n", BENCH_MAX_TICKS, (unsigned)tick_us);
+        return 2;
+    }
+    static double late_us[BENCH_MAX_TICKS];
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    uint64_t next = (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+    size_t over_half = 0;
+    for (size_t k = 0; k < n; k++) {
+        next += tick_ns;
+        const struct timespec dl = {(time_t)(next / 1000000000u), (long)(next % 1000000000u)};
+        while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &dl, NULL) != 0) {
+        }
+        clock_gettime(CLOCK_MONOTONIC, &ts);
+        const uint64_t now = (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+        late_us[k] = (double)(now - next) / 1000.0;
+        over_half += late_us[k] * 1000.0 > (double)tick_ns / 2.0 ? 1u : 0u;
+    }
+    qsort(late_us, n, sizeof late_us[0], cmp_double);
+    const double p50 = rank_pct(late_us, n, 50.0);
+    const double p99 = rank_pct(late_us, n, 99.0);
+    if (json) {
+        printf("{\"pacing_periods\": %zu, \"tick_us\": %u, \"late_p50_us\": %.1f, \"late_p99_us\": %.1f, "
+               "\"late_max_us\": %.1f, \"late_over_half_tick\": %zu}\n",
+               n, (unsigned)tick_us, p50, p99, late_us[n - 1u], over_half);
+    } else {
+        printf("bare %u us loop, %zu periods: wake-up lateness p50 %.1f us, p99 %.1f us, max %.1f us; "
+               "%zu periods later than half a tick\n",
+               (unsigned)tick_us, n, p50, p99, late_us[n - 1u], over_half);
+    }
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     char err[ERR_LEN];
@@ -62,16 +114,25 @@ int main(int argc, char **argv)
     const char *cycle_path = default_cycle;
     const char *vehicle = "ma2020";
     int json = 0;
+    double pacing_s = 0.0;
     for (int i = 1; i < argc; i++) {
         if (strcmp(argv[i], "--json") == 0) {
             json = 1;
+        } else if (strcmp(argv[i], "--pacing") == 0 && i + 1 < argc) {
+            char *end = NULL;
+            pacing_s = strtod(argv[++i], &end);
+            if (end == argv[i] || *end != '\0' || !(pacing_s > 0.0 && pacing_s <= 3000.0)) {
+                fprintf(stderr, "bench: --pacing: seconds in (0, 3000] expected, got '%s'\n", argv[i]);
+                return 2;
+            }
         } else if (strcmp(argv[i], "--cycle") == 0 && i + 1 < argc) {
             cycle_path = argv[++i];
         } else if (strcmp(argv[i], "--vehicle") == 0 && i + 1 < argc) {
             vehicle = argv[++i];
         } else if (strcmp(argv[i], "--help") == 0) {
-            printf("usage: bench [--json] [--cycle FILE] [--vehicle NAME|FILE]\n"
-                   "controller step cost (median of %d replays) and SIL speed (median of %d runs)\n",
+            printf("usage: bench [--json] [--cycle FILE] [--vehicle NAME|FILE] [--pacing S]\n"
+                   "controller step cost (median of %d replays) and SIL speed (median of %d runs);\n"
+                   "--pacing S: timer jitter of a bare loop at the control tick for S seconds instead\n",
                    STEP_REPEATS, SIL_REPEATS);
             return 0;
         } else {
@@ -83,6 +144,9 @@ int main(int argc, char **argv)
         cycle_load(cycle_path, &cycle_store, err, sizeof err) != CYCLE_OK) {
         fprintf(stderr, "bench: %s\n", err);
         return 2;
+    }
+    if (pacing_s > 0.0) {
+        return pacing(pacing_s, vehicle_store.calib.tick_us, json);
     }
     sil_config_t cfg = {
         .calib = &vehicle_store.calib,

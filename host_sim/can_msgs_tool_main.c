@@ -23,7 +23,8 @@ static brake_inputs_t in;
 static brake_outputs_t out;
 static can_msgs_e2e_counters_t cnt;
 
-typedef enum { K_I32, K_BOOL, K_U8, K_U32 } kind_t;
+/* K_CAP: int32 in kPa whose raw signal counts ABS_CAP_STEP_kPa (DBC scale 4). */
+typedef enum { K_I32, K_BOOL, K_U8, K_U32, K_CAP, K_U16 } kind_t;
 typedef struct {
     const char *msg;
     const char *sig;
@@ -45,13 +46,16 @@ static const msg_ref_t msgs[] = {
     {"BMS_STATE", false, CAN_MSGS_RX_BMS_STATE},
     {"WHEEL_SPEEDS_F", false, CAN_MSGS_RX_WHEEL_SPEEDS_F},
     {"WHEEL_SPEEDS_R", false, CAN_MSGS_RX_WHEEL_SPEEDS_R},
+    {"ESC_ACCEL", false, CAN_MSGS_RX_ESC_ACCEL},
     {"VCU_MOTOR_REQ", true, CAN_MSGS_TX_VCU_MOTOR_REQ},
     {"VCU_HYD_REQ", true, CAN_MSGS_TX_VCU_HYD_REQ},
     {"VCU_STATUS", true, CAN_MSGS_TX_VCU_STATUS},
     {"VCU_BRAKE_LAMP", true, CAN_MSGS_TX_VCU_BRAKE_LAMP},
+    {"VCU_ABS_REQ", true, CAN_MSGS_TX_VCU_ABS_REQ},
     {"VCU_DIAG_FORCES", true, CAN_MSGS_TX_VCU_DIAG_FORCES},
     {"VCU_DIAG_SPEED", true, CAN_MSGS_TX_VCU_DIAG_SPEED},
     {"VCU_E2E_COUNTERS", true, CAN_MSGS_TX_VCU_E2E_COUNTERS},
+    {"VCU_DIAG_FAULTS", true, CAN_MSGS_TX_VCU_DIAG_FAULTS},
 };
 
 static const sig_ref_t sigs[] = {
@@ -72,6 +76,7 @@ static const sig_ref_t sigs[] = {
     {"WHEEL_SPEEDS_F", "wheel_speed_fr_mradps", K_I32, &in.wheel_speed_mradps[BRAKE_WHEEL_FR]},
     {"WHEEL_SPEEDS_R", "wheel_speed_rl_mradps", K_I32, &in.wheel_speed_mradps[BRAKE_WHEEL_RL]},
     {"WHEEL_SPEEDS_R", "wheel_speed_rr_mradps", K_I32, &in.wheel_speed_mradps[BRAKE_WHEEL_RR]},
+    {"ESC_ACCEL", "accel_long_mmps2", K_I32, &in.accel_long_mmps2},
     {"VCU_MOTOR_REQ", "motor_torque_front_mNm", K_I32, &out.motor_torque_front_mNm},
     {"VCU_MOTOR_REQ", "motor_torque_rear_mNm", K_I32, &out.motor_torque_rear_mNm},
     {"VCU_HYD_REQ", "hyd_pressure_front_kPa", K_I32, &out.hyd_pressure_front_kPa},
@@ -81,6 +86,11 @@ static const sig_ref_t sigs[] = {
     {"VCU_STATUS", "z_q15", K_I32, &out.z_q15},
     {"VCU_STATUS", "force_demand_N", K_I32, &out.force_demand_N},
     {"VCU_BRAKE_LAMP", "brake_lamp_on", K_BOOL, &out.brake_lamp_on},
+    {"VCU_ABS_REQ", "abs_active_mask", K_U8, &out.abs_active_mask},
+    {"VCU_ABS_REQ", "abs_cap_fl_kPa", K_CAP, &out.abs_cap_kPa[BRAKE_WHEEL_FL]},
+    {"VCU_ABS_REQ", "abs_cap_fr_kPa", K_CAP, &out.abs_cap_kPa[BRAKE_WHEEL_FR]},
+    {"VCU_ABS_REQ", "abs_cap_rl_kPa", K_CAP, &out.abs_cap_kPa[BRAKE_WHEEL_RL]},
+    {"VCU_ABS_REQ", "abs_cap_rr_kPa", K_CAP, &out.abs_cap_kPa[BRAKE_WHEEL_RR]},
     {"VCU_DIAG_FORCES", "force_regen_front_N", K_I32, &out.force_regen_front_N},
     {"VCU_DIAG_FORCES", "force_regen_rear_N", K_I32, &out.force_regen_rear_N},
     {"VCU_DIAG_FORCES", "force_hyd_front_N", K_I32, &out.force_hyd_front_N},
@@ -93,6 +103,10 @@ static const sig_ref_t sigs[] = {
     {"VCU_E2E_COUNTERS", "rx_timeouts", K_U32, &cnt.timeouts},
     {"VCU_E2E_COUNTERS", "rx_unknown_ids", K_U32, &cnt.unknown_ids},
     {"VCU_E2E_COUNTERS", "rx_timeout_mask", K_U8, &cnt.timeout_mask},
+    {"VCU_DIAG_FAULTS", "diag_active_mask", K_U16, &out.diag_active_mask},
+    {"VCU_DIAG_FAULTS", "diag_latched_mask", K_U16, &out.diag_latched_mask},
+    {"VCU_DIAG_FAULTS", "diag_occ_id", K_U8, &out.diag_occ_id},
+    {"VCU_DIAG_FAULTS", "diag_occ_count", K_U16, &out.diag_occ_count},
 };
 
 #define N_MSGS (sizeof msgs / sizeof msgs[0])
@@ -120,6 +134,12 @@ static void set_sig(const sig_ref_t *s, long long v)
     case K_U8:
         *(uint8_t *)s->p = (uint8_t)v;
         break;
+    case K_CAP:
+        *(int32_t *)s->p = (int32_t)(v * ABS_CAP_STEP_kPa);
+        break;
+    case K_U16:
+        *(uint16_t *)s->p = (uint16_t)v;
+        break;
     default:
         *(uint32_t *)s->p = (uint32_t)v;
         break;
@@ -135,6 +155,10 @@ static long long get_sig(const sig_ref_t *s)
         return *(const bool *)s->p ? 1 : 0;
     case K_U8:
         return *(const uint8_t *)s->p;
+    case K_CAP:
+        return *(const int32_t *)s->p / ABS_CAP_STEP_kPa;
+    case K_U16:
+        return *(const uint16_t *)s->p;
     default:
         return *(const uint32_t *)s->p;
     }

@@ -8,7 +8,9 @@
 
 int link_fault_kind(const char *name)
 {
-    static const char *const names[] = {"", "inv-front-stop", "bms-crc", "bms-stale", "bms-dlc", "unknown-ids"};
+    static const char *const names[] = {"",           "inv-front-stop", "bms-crc",    "bms-stale",
+                                        "bms-dlc",    "unknown-ids",    "demand-stop", "bms-stop",
+                                        "accel-stop", "wheels-front-stop", "inv-rear-stop"};
     for (int i = 1; name != NULL && i < (int)(sizeof names / sizeof names[0]); i++) {
         if (strcmp(name, names[i]) == 0) {
             return i;
@@ -24,7 +26,12 @@ size_t link_plant_pack(link_plant_t *lp, uint64_t tick, const brake_inputs_t *in
     const int kind = on ? lp->fault.kind : LINK_FAULT_NONE;
     size_t n = 0;
     for (unsigned i = 0; i < CAN_MSGS_RX_COUNT; i++) {
-        if (kind == LINK_FAULT_INV_FRONT_STOP && i == CAN_MSGS_RX_INV_FRONT_STATUS) {
+        if ((kind == LINK_FAULT_INV_FRONT_STOP && i == CAN_MSGS_RX_INV_FRONT_STATUS) ||
+            (kind == LINK_FAULT_INV_REAR_STOP && i == CAN_MSGS_RX_INV_REAR_STATUS) ||
+            (kind == LINK_FAULT_DEMAND_STOP && i == CAN_MSGS_RX_DRIVER_DEMAND) ||
+            (kind == LINK_FAULT_BMS_STOP && (i == CAN_MSGS_RX_BMS_LIMITS || i == CAN_MSGS_RX_BMS_STATE)) ||
+            (kind == LINK_FAULT_ACCEL_STOP && i == CAN_MSGS_RX_ESC_ACCEL) ||
+            (kind == LINK_FAULT_WHEELS_FRONT_STOP && i == CAN_MSGS_RX_WHEEL_SPEEDS_F)) {
             continue;
         }
         hal_can_frame_t *f = &frames[n++];

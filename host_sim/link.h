@@ -30,7 +30,14 @@
 #define LINK_FAULT_BMS_STALE 3       /* BMS_LIMITS with its alive counter frozen */
 #define LINK_FAULT_BMS_DLC 4         /* BMS_LIMITS with DLC 7 */
 #define LINK_FAULT_UNKNOWN_IDS 5     /* LINK_FLOOD_FRAMES extra frames with IDs nobody receives */
-#define LINK_FAULT_NAMES "inv-front-stop, bms-crc, bms-stale, bms-dlc, unknown-ids"
+#define LINK_FAULT_DEMAND_STOP 6     /* DRIVER_DEMAND not sent */
+#define LINK_FAULT_BMS_STOP 7        /* BMS_LIMITS and BMS_STATE not sent */
+#define LINK_FAULT_ACCEL_STOP 8      /* ESC_ACCEL not sent */
+#define LINK_FAULT_WHEELS_FRONT_STOP 9 /* WHEEL_SPEEDS_F not sent */
+#define LINK_FAULT_INV_REAR_STOP 10  /* INV_REAR_STATUS not sent */
+#define LINK_FAULT_NAMES                                                                                 \
+    "inv-front-stop, bms-crc, bms-stale, bms-dlc, unknown-ids, demand-stop, bms-stop, accel-stop, "     \
+    "wheels-front-stop, inv-rear-stop"
 #define LINK_FLOOD_FRAMES 8u
 #define LINK_PLANT_MAX_FRAMES (CAN_MSGS_RX_COUNT + LINK_FLOOD_FRAMES)
 

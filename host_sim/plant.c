@@ -229,7 +229,8 @@ static bool params_ok(const plant_params_t *p)
     const double pos[] = {p->mass_kg, p->wheelbase_m, p->cg_to_front_m, p->cg_to_rear_m, p->gravity_mps2,
                           p->wheel_radius_m, p->wheel_inertia_kgm2, p->tyre_B, p->tyre_C,
                           p->gear_ratio_front, p->gear_ratio_rear, p->gear_eff, p->cell_capacity_Ah,
-                          p->cell_r_charge_ohm, p->cell_r_discharge_ohm};
+                          p->cell_r_charge_ohm, p->cell_r_discharge_ohm, p->abs_valve_tau_s,
+                          p->abs_valve_rate_kPa_per_s};
     for (size_t i = 0; i < sizeof pos / sizeof pos[0]; i++) {
         if (!(pos[i] > 0.0) || !isfinite(pos[i])) {
             return false;
@@ -344,6 +345,7 @@ static void wheel_update(double w, double t_drive, double t_brake_cap, double fx
 typedef struct {
     double dt;
     double alpha_h;  /* hydraulic first-order lag factor */
+    double alpha_v;  /* ABS valve first-order lag factor */
     double alpha_m;  /* motor torque lag factor */
     double cos_t;    /* road grade */
     double sin_t;
@@ -368,6 +370,21 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         double dp = clamp((req - pl->hyd_pressure_kPa[a]) * alpha_h, -p->hyd_rate_kPa_per_s * dt,
                           p->hyd_rate_kPa_per_s * dt);
         pl->hyd_pressure_kPa[a] = clamp(pl->hyd_pressure_kPa[a] + dp, 0.0, p->hyd_pressure_max_kPa);
+    }
+    /* ABS valves: a wheel under slip control starts from its current
+     * pressure and follows its cap with the valves' lag and rate, never above
+     * its axle's circuit; a released wheel takes the circuit pressure again. */
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        const double p_axle = pl->hyd_pressure_kPa[axle_of(i)];
+        if ((cmd->abs_active_mask & (1u << (unsigned)i)) != 0u) {
+            double v = fmin(pl->abs_valve_kPa[i], p_axle);
+            double cap = clamp(cmd->abs_cap_kPa[i], 0.0, p->hyd_pressure_max_kPa);
+            double dv = clamp((cap - v) * sk->alpha_v, -p->abs_valve_rate_kPa_per_s * dt, p->abs_valve_rate_kPa_per_s * dt);
+            pl->abs_valve_kPa[i] = clamp(v + dv, 0.0, p_axle);
+        } else {
+            pl->abs_valve_kPa[i] = p_axle;
+        }
+        pl->wheel_pressure_kPa[i] = pl->abs_valve_kPa[i];
     }
 
     /* Motors: lag toward the request, clamped to the envelope and the inverter's regen limit. */
@@ -427,7 +444,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         }
         double jw = wheel_inertia(p, i);
         double a_coef = jw / dt + r * k_w;
-        double cap = 0.5 * pl->hyd_pressure_kPa[a] * hyd_gain(p, a) * r;
+        double cap = 0.5 * pl->wheel_pressure_kPa[i] * hyd_gain(p, a) * r;
         double wn, tf, fx;
         t_drv[i] = 0.5 * t_axle_wheel[a];
         wheel_update(w, t_drv[i], cap, fx0, k_w, a_coef, r, &wn, &tf, &fx);
@@ -544,6 +561,7 @@ int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s)
     substep_k_t sk;
     sk.dt = dt_s / (double)n;
     sk.alpha_h = p->hyd_tau_s > 0.0 ? 1.0 - exp(-sk.dt / p->hyd_tau_s) : 1.0;
+    sk.alpha_v = 1.0 - exp(-sk.dt / p->abs_valve_tau_s);
     sk.alpha_m = p->motor_tau_s > 0.0 ? 1.0 - exp(-sk.dt / p->motor_tau_s) : 1.0;
     sk.cos_t = cos(pl->grade_rad);
     sk.sin_t = sin(pl->grade_rad);

@@ -55,6 +55,8 @@
 typedef struct {
     double motor_torque_req_Nm[PLANT_AXLES];   /* shaft torque, > 0 drive, < 0 regen */
     double hyd_pressure_req_kPa[PLANT_AXLES];  /* wheel-cylinder pressure requests */
+    unsigned abs_active_mask;                  /* bit i: wheel i's ABS valves hold it to abs_cap_kPa[i] */
+    double abs_cap_kPa[PLANT_WHEELS];
 } plant_cmd_t;
 
 /* Energy account, J, integrated every substep (all >= 0 except grade, chem). */
@@ -97,7 +99,9 @@ typedef struct {
     double motor_speed_radps[PLANT_AXLES];
     double motor_power_W[PLANT_AXLES];   /* electrical, + drawn */
     double regen_avail_Nm[PLANT_AXLES];  /* inverter's report: envelope and current limit */
-    double hyd_pressure_kPa[PLANT_AXLES];
+    double hyd_pressure_kPa[PLANT_AXLES];   /* circuit pressure of each axle */
+    double abs_valve_kPa[PLANT_WHEELS];     /* ABS valve state: a wheel's pressure under slip control */
+    double wheel_pressure_kPa[PLANT_WHEELS];/* min(axle circuit, valve) when its ABS acts, else the axle's */
     double axle_brake_force_N[PLANT_AXLES]; /* brakes + drivetrain at the wheels, + braking */
 
     double soc;

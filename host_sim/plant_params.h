@@ -68,6 +68,8 @@ typedef struct {
     double hyd_tau_s;             /* first-order pressure lag */
     double hyd_rate_kPa_per_s;    /* pressure build/release rate limit */
     double hyd_pressure_max_kPa;
+    double abs_valve_tau_s;       /* ABS valves: first-order lag of a wheel's pressure toward its cap */
+    double abs_valve_rate_kPa_per_s; /* and their rate limit */
 
     /* Battery: cells in series x parallel */
     int cells_series;

@@ -58,8 +58,39 @@ static int finish_file(FILE *f, const char *tmp, const char *path, char *err, si
     return REPORT_OK;
 }
 
+static void json_latency(FILE *f, const char *key, int64_t us, bool last)
+{
+    if (us < 0) {
+        fprintf(f, "    \"%s\": null%s\n", key, last ? "" : ",");
+    } else {
+        fprintf(f, "    \"%s\": %lld%s\n", key, (long long)us, last ? "" : ",");
+    }
+}
+
+static void write_realtime(FILE *f, const report_realtime_t *rt)
+{
+    const link_rt_stats_t *st = &rt->stats;
+    fputs("  \"realtime\": {\n    \"link\": ", f);
+    json_string(f, rt->link);
+    fprintf(f, ",\n    \"tick_us\": %u,\n", (unsigned)st->tick_us);
+    fprintf(f, "    \"ticks\": %llu,\n", (unsigned long long)st->ticks);
+    fprintf(f, "    \"answered\": %llu,\n", (unsigned long long)st->answered);
+    fprintf(f, "    \"deadline_misses\": %llu,\n", (unsigned long long)st->misses);
+    fprintf(f, "    \"unanswered\": %llu,\n", (unsigned long long)st->unanswered);
+    json_latency(f, "latency_p50_us", st->p50_us, false);
+    json_latency(f, "latency_p99_us", st->p99_us, false);
+    json_latency(f, "latency_max_us", st->max_us, true);
+    fputs("  },\n", f);
+}
+
 int report_write_summary_json(const char *path, const sil_config_t *cfg, const sil_summary_t *s, char *err,
                               size_t err_len)
+{
+    return report_write_summary_json_rt(path, cfg, s, NULL, err, err_len);
+}
+
+int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, const sil_summary_t *s,
+                                 const report_realtime_t *rt, char *err, size_t err_len)
 {
     char tmp[REPORT_PATH_MAX + 8];
     if (strlen(path) >= REPORT_PATH_MAX) {
@@ -96,6 +127,8 @@ int report_write_summary_json(const char *path, const sil_config_t *cfg, const s
     field_num(f, "v0_kmh", cycle ? NAN : s->v0_kmh, false);
     fprintf(f, "  \"launch\": %s,\n", s->launch ? "true" : "false");
     field_num(f, "mu", s->mu, false);
+    field_num(f, "mu_left", s->mu_left, false);
+    field_num(f, "mu_right", s->mu_right, false);
     field_num(f, "soc0", s->soc0, false);
     field_num(f, "grade_pct", s->grade_pct, false);
     fprintf(f, "  \"stopped\": %s,\n", s->stopped ? "true" : "false");
@@ -121,9 +154,17 @@ int report_write_summary_json(const char *path, const sil_config_t *cfg, const s
     field_num(f, "soc_end", s->soc_end, false);
     field_num(f, "regen_off_time_s", s->regen_off_time_s, false);
     field_num(f, "emergency_s", s->emergency_s, false);
+    field_num(f, "abs_active_s", s->abs_active_s, false);
+    field_num(f, "wheel_lock_max_s", s->wheel_lock_max_s, false);
+    field_num(f, "yaw_moment_max_Nm", s->yaw_moment_max_Nm, false);
+    field_num(f, "decel_mean_mps2", s->decel_mean_mps2, false);
     field_num(f, "end_time_s", s->end_time_s, false);
     fprintf(f, "  \"diag_flags_seen\": %u,\n", (unsigned)s->diag_flags_seen);
+    fprintf(f, "  \"diag_faults_seen\": %u,\n", (unsigned)s->diag_faults_seen);
     fprintf(f, "  \"ticks\": %llu,\n", (unsigned long long)s->ticks);
+    if (rt != NULL) {
+        write_realtime(f, rt);
+    }
     const plant_energy_t *e = &s->energy;
     fputs("  \"energy\": {\n", f);
     const struct {
@@ -178,14 +219,14 @@ int report_trace_row(report_trace_t *t, const sil_tick_t *k)
     const brake_outputs_t *o = k->out;
     fprintf(t->f,
             "%.4f,%.5f,%.4f,%.5f,%u,%.4f,%.4f,%.2f,%.2f,%d,%d,%d,%d,%d,%.2f,%.2f,%.4f,%.4f,%.2f,%.6f,"
-            "%.5f,%.5f,%.5f,%.5f\n",
+            "%.5f,%.5f,%.5f,%.5f,%u,%u\n",
             pl->time_s, pl->v_mps, o->speed_est_mmps / 1000.0, o->z_q15 / 32768.0, (unsigned)o->mode,
             pl->motor_torque_Nm[PLANT_AXLE_FRONT], pl->motor_torque_Nm[PLANT_AXLE_REAR],
             pl->hyd_pressure_kPa[PLANT_AXLE_FRONT], pl->hyd_pressure_kPa[PLANT_AXLE_REAR],
             (int)o->force_regen_front_N, (int)o->force_regen_rear_N, (int)o->force_hyd_front_N,
             (int)o->force_hyd_rear_N, (int)o->force_demand_N, k->brake_force_front_N, k->brake_force_rear_N,
             pl->battery_current_A, pl->battery_voltage_V, pl->e.terminal_in_J, pl->soc, pl->slip[0],
-            pl->slip[1], pl->slip[2], pl->slip[3]);
+            pl->slip[1], pl->slip[2], pl->slip[3], (unsigned)o->abs_active_mask, (unsigned)o->diag_active_mask);
     return ferror(t->f) ? REPORT_ERR_IO : REPORT_OK;
 }
 

@@ -10,6 +10,7 @@
 
 #include <stdio.h>
 
+#include "link_rt.h"
 #include "sil.h"
 
 #define REPORT_OK 0
@@ -20,7 +21,7 @@
     "time_s,speed_mps,speed_est_mps,z_demand,mode,motor_torque_front_Nm,motor_torque_rear_Nm,"               \
     "hyd_pressure_front_kPa,hyd_pressure_rear_kPa,force_regen_front_N,force_regen_rear_N,force_hyd_front_N," \
     "force_hyd_rear_N,force_demand_N,brake_force_front_N,brake_force_rear_N,battery_current_A,"              \
-    "battery_voltage_V,battery_energy_J,soc,slip_fl,slip_fr,slip_rl,slip_rr"
+    "battery_voltage_V,battery_energy_J,soc,slip_fl,slip_fr,slip_rl,slip_rr,abs_active,diag_active"
 
 typedef struct {
     FILE *f;
@@ -33,6 +34,19 @@ typedef struct {
  * or REPORT_ERR_IO with `<path>: <problem>` in err. */
 int report_write_summary_json(const char *path, const sil_config_t *cfg, const sil_summary_t *s, char *err,
                               size_t err_len);
+
+/* The figures of a --timing realtime run (sil --link lcm|vcan). */
+typedef struct {
+    const char *link;            /* "lcm" or "vcan" */
+    link_rt_stats_t stats;
+} report_realtime_t;
+
+/* As report_write_summary_json, plus a "realtime" object (before "energy")
+ * when rt is not NULL: link, tick_us, ticks, answered, deadline_misses,
+ * unanswered, latency_p50_us, latency_p99_us, latency_max_us (null when the
+ * rank falls on an unanswered tick). */
+int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, const sil_summary_t *s,
+                                 const report_realtime_t *rt, char *err, size_t err_len);
 
 /* Create `<path>.tmp` and write the header; every >= 1. */
 int report_trace_open(report_trace_t *t, const char *path, unsigned every, char *err, size_t err_len);

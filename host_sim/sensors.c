@@ -44,4 +44,6 @@ void sensors_measure(const plant_t *pl, const sensors_pedals_t *pedals, uint32_t
     in->bms_charge_current_limit_mA = (int32_t)floor(i_lim_A * 1000.0);
     in->bms_pack_voltage_mV = sensors_round_sat_i32(pl->battery_voltage_V * 1000.0);
     in->bms_soc_permille = sensors_round_sat_i32(pl->soc * 1000.0);
+    /* A body-fixed accelerometer reads the specific force: dv/dt + g sin(grade). */
+    in->accel_long_mmps2 = sensors_round_sat_i32((pl->accel_mps2 + pl->p->gravity_mps2 * sin(pl->grade_rad)) * 1000.0);
 }

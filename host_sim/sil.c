@@ -29,6 +29,53 @@ double sil_r13h_rear_max_N(const plant_params_t *p, double z)
     return p->mass_kg * p->gravity_mps2 * sil_curve_i_rear_share(p, z) * k_max;
 }
 
+int sil_fault_kind(const char *name)
+{
+    static const char *const names[] = {"",          "mcp-zero",      "wheel-fl-zero", "wheel-fr-zero",
+                                        "wheel-rl-zero", "wheel-rr-zero", "inv-front",     "inv-rear"};
+    for (int i = 1; name != NULL && i < (int)(sizeof names / sizeof names[0]); i++) {
+        if (strcmp(name, names[i]) == 0) {
+            return i;
+        }
+    }
+    return -1;
+}
+
+/* The fault's effect on what the controller is told (and, for an inverter,
+ * on what the plant is asked: a faulted inverter gives no torque). */
+static bool fault_on(const sil_fault_t *f, double now_s)
+{
+    return f->kind != SIL_FAULT_NONE && now_s >= f->from_s && now_s < f->to_s;
+}
+
+static void fault_inputs(const sil_fault_t *f, double now_s, brake_inputs_t *in)
+{
+    if (!fault_on(f, now_s)) {
+        return;
+    }
+    switch (f->kind) {
+    case SIL_FAULT_MCP_ZERO:
+        in->master_cyl_pressure_kPa = 0;
+        break;
+    case SIL_FAULT_WHEEL_FL_ZERO:
+    case SIL_FAULT_WHEEL_FR_ZERO:
+    case SIL_FAULT_WHEEL_RL_ZERO:
+    case SIL_FAULT_WHEEL_RR_ZERO:
+        in->wheel_speed_mradps[f->kind - SIL_FAULT_WHEEL_FL_ZERO] = 0;
+        break;
+    case SIL_FAULT_INV_FRONT:
+        in->motor_fault_front = true;
+        in->motor_regen_avail_front_mNm = 0;
+        break;
+    case SIL_FAULT_INV_REAR:
+        in->motor_fault_rear = true;
+        in->motor_regen_avail_rear_mNm = 0;
+        break;
+    default:
+        break;
+    }
+}
+
 static const char *const strategy_names[] = {
     [CALIB_STRATEGY_CURVE_I] = "curve_i",
     [CALIB_STRATEGY_EFFICIENCY] = "efficiency",
@@ -72,6 +119,14 @@ static int check_config(const sil_config_t *c, char *err, size_t n)
     }
     if (!(c->mu > 0.0 && c->mu <= 2.0)) {
         snprintf(err, n, "--mu: must be in (0, 2] (got %g)", c->mu);
+        return SIL_ERR_PARAM;
+    }
+    if (!(c->mu_left == 0.0 || (c->mu_left > 0.0 && c->mu_left <= 2.0))) {
+        snprintf(err, n, "--mu-left: must be in (0, 2] (got %g)", c->mu_left);
+        return SIL_ERR_PARAM;
+    }
+    if (!(c->mu_right == 0.0 || (c->mu_right > 0.0 && c->mu_right <= 2.0))) {
+        snprintf(err, n, "--mu-right: must be in (0, 2] (got %g)", c->mu_right);
         return SIL_ERR_PARAM;
     }
     if (!(c->soc0 >= 0.0 && c->soc0 <= 1.0)) {
@@ -130,8 +185,17 @@ static void commanded_forces(const plant_t *pl, const brake_outputs_t *out, doub
     }
     double p_front = out->hyd_pressure_front_kPa;
     double p_rear = p->hyd_mode == PLANT_HYD_FIXED ? p_front : (double)out->hyd_pressure_rear_kPa;
-    *front_N = f[PLANT_AXLE_FRONT] + p_front * p->hyd_gain_front_N_per_kPa;
-    *rear_N = f[PLANT_AXLE_REAR] + p_rear * p->hyd_gain_rear_N_per_kPa;
+    /* Each wheel has half its axle's gain; the ABS caps the wheels it controls. */
+    double h[PLANT_AXLES] = {0.0, 0.0};
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        double pw = i < 2 ? p_front : p_rear;
+        if ((out->abs_active_mask & (1u << (unsigned)i)) != 0u) {
+            pw = fmin(pw, (double)out->abs_cap_kPa[i]);
+        }
+        h[i < 2 ? PLANT_AXLE_FRONT : PLANT_AXLE_REAR] += 0.5 * pw;
+    }
+    *front_N = f[PLANT_AXLE_FRONT] + h[PLANT_AXLE_FRONT] * p->hyd_gain_front_N_per_kPa;
+    *rear_N = f[PLANT_AXLE_REAR] + h[PLANT_AXLE_REAR] * p->hyd_gain_rear_N_per_kPa;
 }
 
 static bool rear_above_curve_i(const plant_params_t *p, double z, double front_N, double rear_N)
@@ -167,6 +231,12 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         snprintf(err, err_len, "plant: parameters rejected by plant_init");
         return SIL_ERR_CALIB;
     }
+    /* Split mu: the left wheels (FL, RL) and the right wheels (FR, RR). */
+    const double mu_side[2] = {cfg->mu_left > 0.0 ? cfg->mu_left : cfg->mu,
+                               cfg->mu_right > 0.0 ? cfg->mu_right : cfg->mu};
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        pl.mu[i] = mu_side[i % 2];
+    }
     if (cfg->plant_substep_s > 0.0 && plant_set_substep(&pl, cfg->plant_substep_s) != PLANT_OK) {
         snprintf(err, err_len, "plant: substep %g s rejected", cfg->plant_substep_s);
         return SIL_ERR_PARAM;
@@ -183,6 +253,8 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     s->z = cfg->z;
     s->v0_kmh = cfg->v0_kmh;
     s->mu = cfg->mu;
+    s->mu_left = mu_side[0];
+    s->mu_right = mu_side[1];
     s->soc0 = cfg->soc0;
     s->grade_pct = cfg->grade_pct;
     s->launch = cfg->launch;
@@ -196,6 +268,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     const uint64_t max_ticks = (uint64_t)ceil(max_time / dt - 1e-9);
 
     bool brake_phase_seen = false;
+    double lock_run_s[PLANT_WHEELS] = {0.0, 0.0, 0.0, 0.0};
     double x_brake_start = 0.0;
     double ke_avail = 0.0;
     brake_inputs_t in;
@@ -222,6 +295,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
             s->kinetic_energy_J = 0.5 * p->mass_kg * pl.v_mps * pl.v_mps;
         }
         sensors_measure(&pl, &pedals, now_us, &in);
+        fault_inputs(&cfg->fault, now_s, &in);
         if (cfg->ctrl != NULL) {
             if (cfg->ctrl(cfg->ctrl_user, k, &in, &out, err, err_len) != 0) {
                 return SIL_ERR_CTRL;
@@ -240,7 +314,17 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         plant_cmd_t cmd = {
             .motor_torque_req_Nm = {out.motor_torque_front_mNm / 1000.0, out.motor_torque_rear_mNm / 1000.0},
             .hyd_pressure_req_kPa = {(double)out.hyd_pressure_front_kPa, (double)out.hyd_pressure_rear_kPa},
+            .abs_active_mask = out.abs_active_mask,
         };
+        for (int i = 0; i < PLANT_WHEELS; i++) {
+            cmd.abs_cap_kPa[i] = (double)out.abs_cap_kPa[i];
+        }
+        if (fault_on(&cfg->fault, now_s) && cfg->fault.kind == SIL_FAULT_INV_FRONT) {
+            cmd.motor_torque_req_Nm[PLANT_AXLE_FRONT] = 0.0;
+        }
+        if (fault_on(&cfg->fault, now_s) && cfg->fault.kind == SIL_FAULT_INV_REAR) {
+            cmd.motor_torque_req_Nm[PLANT_AXLE_REAR] = 0.0;
+        }
         double cmd_front = 0.0;
         double cmd_rear = 0.0;
         commanded_forces(&pl, &out, &cmd_front, &cmd_rear);
@@ -257,7 +341,10 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         if (is_cycle && pl.v_mps < v_prev) {
             ke_avail += 0.5 * p->mass_kg * (v_prev * v_prev - pl.v_mps * pl.v_mps);
         }
-        if (out.force_demand_N > 0 && out.mode != BRAKE_MODE_DRIVE) {
+        /* While the ABS holds a wheel at its adhesion limit, the distribution
+         * is the road's, not the strategy's: curve I is judged without it. */
+        const bool abs_acting = out.abs_active_mask != 0u;
+        if (out.force_demand_N > 0 && out.mode != BRAKE_MODE_DRIVE && !abs_acting) {
             const double z_cmd = out.z_q15 / Q15_ONE;
             if (rear_above_curve_i(p, z_cmd, cmd_front, cmd_rear)) {
                 s->curve_i_violation_s += dt;
@@ -270,7 +357,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         double f_app_rear = pl.axle_brake_force_N[PLANT_AXLE_REAR];
         double f_app = f_app_front + f_app_rear;
         /* At standstill the brakes only hold: no distribution to judge. */
-        if (braking && f_app > SIL_CURVE_I_TOL_N && pl.v_mps > DRIVER_STOP_MPS) {
+        if (braking && f_app > SIL_CURVE_I_TOL_N && pl.v_mps > DRIVER_STOP_MPS && !abs_acting) {
             /* Lock order follows the braking actually applied: z from the applied total. */
             double z_app = f_app / (p->mass_kg * p->gravity_mps2);
             if (rear_above_curve_i(p, z_app, f_app_front, f_app_rear)) {
@@ -307,7 +394,26 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         if (out.mode == BRAKE_MODE_EMERGENCY) {
             s->emergency_s += dt;
         }
+        if (out.abs_active_mask != 0u) {
+            s->abs_active_s += dt;
+        }
+        /* Wheel lock: a wheel turning below SIL_LOCK_SLIP of the car's speed
+         * while the car moves faster than SIL_LOCK_V_MIN_MPS; the longest
+         * uninterrupted spell of any wheel. */
+        for (int i = 0; i < PLANT_WHEELS; i++) {
+            const bool locked = pl.v_mps > SIL_LOCK_V_MIN_MPS &&
+                                pl.w_radps[i] * p->wheel_radius_m < (1.0 - SIL_LOCK_SLIP) * pl.v_mps;
+            lock_run_s[i] = locked ? lock_run_s[i] + dt : 0.0;
+            s->wheel_lock_max_s = fmax(s->wheel_lock_max_s, lock_run_s[i]);
+        }
+        /* Yaw moment of the left/right difference of the tyre forces (fx < 0 braking). */
+        if (braking) {
+            const double mz = 0.5 * (p->track_front_m * (pl.fx_N[BRAKE_WHEEL_FR] - pl.fx_N[BRAKE_WHEEL_FL]) +
+                                     p->track_rear_m * (pl.fx_N[BRAKE_WHEEL_RR] - pl.fx_N[BRAKE_WHEEL_RL]));
+            s->yaw_moment_max_Nm = fmax(s->yaw_moment_max_Nm, fabs(mz));
+        }
         s->diag_flags_seen |= out.diag_flags;
+        s->diag_faults_seen |= out.diag_active_mask;
         s->ticks = k + 1;
         s->end_time_s = t_end;
 
@@ -344,6 +450,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     } else {
         s->stop_distance_m = brake_phase_seen ? pl.x_m - x_brake_start : 0.0;
         s->duration_s = brake_phase_seen ? s->end_time_s - s->brake_start_s : 0.0;
+        s->decel_mean_mps2 = s->duration_s > 0.0 ? (s->v_brake_start_mps - pl.v_mps) / s->duration_s : 0.0;
     }
     s->recovery_pct = s->kinetic_energy_J > 0.0 ? 100.0 * s->recovered_energy_J / s->kinetic_energy_J : 0.0;
     s->recovery_vs_bound_pct = s->bound_energy_J > 0.0 ? 100.0 * s->recovered_energy_J / s->bound_energy_J : 0.0;

@@ -32,6 +32,10 @@
 /* UN ECE R13-H for M1 (DESIGN.md section 4): the front-before-rear lock order
  * holds from z = 0.15; below it an axle's adhesion utilisation k is bounded by
  * the minimum-braking line z >= 0.10 + 0.7 (k - 0.20). */
+/* Wheel lock: turning below (1 - SIL_LOCK_SLIP) of the car's speed while
+ * the car moves faster than SIL_LOCK_V_MIN_MPS (the ABS's own lower limit). */
+#define SIL_LOCK_SLIP 0.9
+#define SIL_LOCK_V_MIN_MPS 1.0
 #define SIL_R13H_Z_ORDER 0.15
 #define SIL_R13H_K_COEFF 0.7
 #define SIL_NAME_LEN 256
@@ -41,6 +45,28 @@
  * non-zero with a one-line reason in err to stop the run with SIL_ERR_CTRL. */
 typedef int (*sil_ctrl_fn)(void *user, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,
                            size_t err_len);
+
+/* Sensor and actuator faults the SIL injects (sil --fault), the inputs side
+ * of the diagnostics table (firmware/diag.h); CAN-level faults are the
+ * links' (link.h). */
+#define SIL_FAULT_NONE 0
+#define SIL_FAULT_MCP_ZERO 1         /* master-cylinder pressure sensor reads 0 (pedal travel does not) */
+#define SIL_FAULT_WHEEL_FL_ZERO 2    /* a wheel speed sensor drops out (reads 0): FL, FR, RL, RR */
+#define SIL_FAULT_WHEEL_FR_ZERO 3
+#define SIL_FAULT_WHEEL_RL_ZERO 4
+#define SIL_FAULT_WHEEL_RR_ZERO 5
+#define SIL_FAULT_INV_FRONT 6        /* front inverter faults: reports it and gives no torque */
+#define SIL_FAULT_INV_REAR 7
+#define SIL_FAULT_NAMES "mcp-zero, wheel-fl-zero, wheel-fr-zero, wheel-rl-zero, wheel-rr-zero, inv-front, inv-rear"
+
+typedef struct {
+    int kind;                        /* SIL_FAULT_* */
+    double from_s;                   /* run time the fault starts */
+    double to_s;                     /* and ends */
+} sil_fault_t;
+
+/* SIL_FAULT_* of a name, or -1. */
+int sil_fault_kind(const char *name);
 
 typedef struct {
     const brake_calib_t *calib;      /* controller calibration (validated by brake_ctrl_init) */
@@ -55,11 +81,14 @@ typedef struct {
     const cycle_t *cycle;            /* cycle scenario */
     const char *cycle_name;
     double mu;
+    double mu_left;                  /* > 0: adhesion of the left wheels (FL, RL) instead of mu */
+    double mu_right;                 /* > 0: adhesion of the right wheels (FR, RR) instead of mu */
     double soc0;                     /* 0..1 */
     double grade_pct;
     double max_time_s;               /* <= 0: default (cycle length, or SIL_MAX_TIME_BRAKE_S) */
     double plant_substep_s;          /* <= 0: PLANT_SUBSTEP_S; set for convergence checks */
     bool with_bound;                 /* integrate the recovery bound (bound.h; ~2x the run time) */
+    sil_fault_t fault;               /* sensor/actuator fault to inject (kind SIL_FAULT_NONE: none) */
     sil_ctrl_fn ctrl;                /* NULL: brake_ctrl_step in process; else the link's exchange */
     void *ctrl_user;
 } sil_config_t;
@@ -88,6 +117,8 @@ typedef struct {
     double z;
     double v0_kmh;
     double mu;
+    double mu_left;                  /* adhesion of the left wheels (FL, RL) */
+    double mu_right;                 /* adhesion of the right wheels (FR, RR) */
     double soc0;
     double grade_pct;
     bool launch;
@@ -103,7 +134,8 @@ typedef struct {
     double friction_energy_J;        /* while braking */
     double stop_distance_m;          /* constant-z: brake start to stop; cycle: whole distance */
     double duration_s;               /* constant-z: brake start to stop; cycle: whole run */
-    double curve_i_violation_s;
+    double curve_i_violation_s;      /* commanded rear above curve I; ticks with a wheel under ABS
+                                      * slip control are not judged (the road sets the split) */
     double curve_i_violation_actual_s; /* applied forces (after lags), moving, 1 N tolerance */
     double curve_i_excess_actual_max_N; /* largest applied rear force above curve I, moving */
     double r13h_violation_s;         /* commanded rear above both curve I and the R13-H rear
@@ -115,8 +147,13 @@ typedef struct {
     double soc_end;
     double regen_off_time_s;         /* last tick with regen torque commanded (-1: never) */
     double emergency_s;              /* time in BRAKE_MODE_EMERGENCY */
+    double abs_active_s;             /* time with a wheel under ABS slip control */
+    double wheel_lock_max_s;         /* longest spell of a wheel locked (SIL_LOCK_*) */
+    double yaw_moment_max_Nm;        /* peak |yaw moment| of the left/right tyre force difference, braking */
+    double decel_mean_mps2;          /* constant-z: (v at brake start - v at the end) / duration */
     double end_time_s;
     uint32_t diag_flags_seen;        /* OR of every tick's diag_flags */
+    uint32_t diag_faults_seen;       /* OR of every tick's diag_active_mask (DIAG_ID_* bits) */
     uint64_t ticks;
     plant_energy_t energy;           /* whole run */
 } sil_summary_t;

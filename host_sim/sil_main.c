@@ -46,6 +46,8 @@ static const char usage[] =
     "                      R13-H; default: the calibration's)\n"
     "  --no-road-load      no aerodynamic drag nor rolling resistance (Yang 2020 section 5.1)\n"
     "  --mu MU             tyre-road adhesion (default 0.85)\n"
+    "  --mu-left MU        adhesion of the left wheels (split mu; default --mu)\n"
+    "  --mu-right MU       adhesion of the right wheels (split mu; default --mu)\n"
     "  --soc0 SOC          initial state of charge 0..1 (default 0.40)\n"
     "  --grade-pct G       road grade in percent, + uphill (default 0)\n"
     "  --max-time S        stop after S simulated seconds (default: cycle length, or 600)\n"
@@ -53,14 +55,23 @@ static const char usage[] =
     "  --trace-csv FILE    write a per-tick trace (atomic)\n"
     "  --trace-every N     trace every N-th tick (default 1)\n"
     "  --link L            controller exchange: inproc (CAN frames in this process), lcm\n"
-    "                      (CAN frames over LCM to build/host/brake_ecu, lockstep) or vcan (raw\n"
-    "                      SocketCAN frames to build/host/brake_ecu, lockstep); default:\n"
+    "                      (CAN frames over LCM to build/host/brake_ecu) or vcan (raw\n"
+    "                      SocketCAN frames to build/host/brake_ecu); default:\n"
     "                      brake_ctrl_step called directly\n"
+    "  --timing T          for --link lcm|vcan: lockstep (default; deterministic) or realtime\n"
+    "                      (paced at 1x wall clock; prints and records latency p50/p99/max and\n"
+    "                      deadline misses; a late reply keeps the last actuator outputs)\n"
+    "  --ecu-trace-csv F   for --link lcm|vcan: the ECU's own per-step record (brake_ecu\n"
+    "                      --trace-csv: F.tmp flushed per row, F when the ECU ends)\n"
     "  --ecu PATH          ECU program for --link lcm|vcan (default: brake_ecu beside sil)\n"
     "  --lcm-url URL       LCM URL for --link lcm (default udpm://239.255.76.67:PORT?ttl=0)\n"
     "  --can-if NAME       SocketCAN interface for --link vcan (default vcan0)\n"
+    "  --fault K@T[:D]     inject sensor/actuator fault K from T s (for D s; default: to the end):\n"
+    "                      mcp-zero, wheel-fl-zero, wheel-fr-zero, wheel-rl-zero, wheel-rr-zero,\n"
+    "                      inv-front, inv-rear (docs/FAULT_MATRIX.md)\n"
     "  --link-fault K@T:D  with --link: inject fault K from T s for D s into the frames the\n"
-    "                      plant sends (inv-front-stop, bms-crc, bms-stale, bms-dlc, unknown-ids)\n"
+    "                      plant sends (inv-front-stop, inv-rear-stop, bms-crc, bms-stale, bms-dlc,\n"
+    "                      bms-stop, demand-stop, accel-stop, wheels-front-stop, unknown-ids)\n"
     "  --help              this text\n"
     "Errors: one line on stderr, exit status 2, no output files.\n";
 
@@ -130,9 +141,14 @@ int main(int argc, char **argv)
     const char *lcm_url = NULL;
     const char *can_if = NULL;
     const char *fault_spec = NULL;
+    const char *sensor_fault_spec = NULL;
+    const char *timing_name = NULL;
+    const char *ecu_trace = NULL;
     double z = NAN;
     double v0_kmh = 80.0;
     double mu = 0.85;
+    double mu_left = NAN;
+    double mu_right = NAN;
     double soc0 = 0.40;
     double grade = 0.0;
     double max_time = 0.0;
@@ -155,13 +171,14 @@ int main(int argc, char **argv)
             continue;
         }
         const char *str_opts[] = {"--vehicle", "--strategy", "--cycle", "--summary-json", "--trace-csv",
-                                  "--hydraulic", "--link", "--ecu", "--lcm-url", "--link-fault",
-                                  "--can-if", "--rear-limit"};
+                                  "--hydraulic", "--link", "--ecu", "--lcm-url", "--link-fault", "--fault",
+                                  "--can-if", "--rear-limit", "--timing", "--ecu-trace-csv"};
         const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path, &hydraulic,
-                                  &link, &ecu_path, &lcm_url, &fault_spec, &can_if, &rear_limit};
+                                  &link, &ecu_path, &lcm_url, &fault_spec, &sensor_fault_spec, &can_if, &rear_limit, &timing_name,
+                                  &ecu_trace};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
-                                  "--trace-every", "--ramp-s"};
-        double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s};
+                                  "--trace-every", "--ramp-s", "--mu-left", "--mu-right"};
+        double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s, &mu_left, &mu_right};
         bool known = false;
         for (size_t k = 0; k < sizeof str_opts / sizeof str_opts[0] && !known; k++) {
             if (strcmp(opt, str_opts[k]) == 0) {
@@ -200,6 +217,14 @@ int main(int argc, char **argv)
         snprintf(err, sizeof err, "--hydraulic: unknown mode '%.40s' (known: fixed, independent)", hydraulic);
         return fail(err);
     }
+    if (!isnan(mu_left) && !(mu_left > 0.0 && mu_left <= 2.0)) {
+        snprintf(err, sizeof err, "--mu-left: must be in (0, 2] (got %g)", mu_left);
+        return fail(err);
+    }
+    if (!isnan(mu_right) && !(mu_right > 0.0 && mu_right <= 2.0)) {
+        snprintf(err, sizeof err, "--mu-right: must be in (0, 2] (got %g)", mu_right);
+        return fail(err);
+    }
     if (rear_limit != NULL && strcmp(rear_limit, "curve-i") != 0 && strcmp(rear_limit, "r13h") != 0) {
         snprintf(err, sizeof err, "--rear-limit: unknown limit '%.40s' (known: curve-i, r13h)", rear_limit);
         return fail(err);
@@ -217,6 +242,25 @@ int main(int argc, char **argv)
     }
     if (can_if != NULL && !vcan) {
         return fail("--can-if: --can-if needs --link vcan");
+    }
+    const bool ecu_link = link != NULL && strcmp(link, "inproc") != 0;
+    int timing = LINK_TIMING_LOCKSTEP;
+    if (timing_name != NULL) {
+        timing = link_timing_kind(timing_name);
+        if (timing < 0) {
+            snprintf(err, sizeof err, "--timing: unknown timing '%.40s' (known: %s)", timing_name, LINK_TIMING_NAMES);
+            return fail(err);
+        }
+        if (timing == LINK_TIMING_REALTIME && !ecu_link) {
+            return fail("--timing: realtime needs --link lcm or --link vcan");
+        }
+    }
+    if (ecu_trace != NULL && !ecu_link) {
+        return fail("--ecu-trace-csv: needs --link lcm or --link vcan");
+    }
+    if (ecu_trace != NULL && ((summary_path != NULL && strcmp(ecu_trace, summary_path) == 0) ||
+                              (trace_path != NULL && strcmp(ecu_trace, trace_path) == 0))) {
+        return fail("--ecu-trace-csv: same file as --summary-json or --trace-csv");
     }
     link_fault_t fault = {0};
     double fault_t0 = 0.0;
@@ -237,6 +281,24 @@ int main(int argc, char **argv)
             snprintf(err, sizeof err, "--link-fault: unknown fault '%.40s' (known: %s)", kind, LINK_FAULT_NAMES);
             return fail(err);
         }
+    }
+    sil_fault_t sensor_fault = {0};
+    if (sensor_fault_spec != NULL) {
+        char kind[32];
+        int used = 0;
+        double dur = 1e9;
+        const int n = sscanf(sensor_fault_spec, "%31[a-z-]@%lf%n:%lf%n", kind, &sensor_fault.from_s, &used, &dur, &used);
+        if (n < 2 || sensor_fault_spec[used] != '\0' || !(sensor_fault.from_s >= 0.0 && sensor_fault.from_s <= 1e6) ||
+            !(dur > 0.0)) {
+            snprintf(err, sizeof err, "--fault: expected KIND@T[:D] with T >= 0, D > 0 (got '%.60s')", sensor_fault_spec);
+            return fail(err);
+        }
+        sensor_fault.kind = sil_fault_kind(kind);
+        if (sensor_fault.kind < 0) {
+            snprintf(err, sizeof err, "--fault: unknown fault '%.40s' (known: %s)", kind, SIL_FAULT_NAMES);
+            return fail(err);
+        }
+        sensor_fault.to_s = sensor_fault.from_s + dur;
     }
     if ((cycle_path != NULL) == !isnan(z)) {
         return fail("--brake-z: give exactly one of --brake-z and --cycle");
@@ -284,6 +346,9 @@ int main(int argc, char **argv)
         .cycle = NULL,
         .cycle_name = cycle_path,
         .mu = mu,
+        .fault = sensor_fault,
+        .mu_left = isnan(mu_left) ? 0.0 : mu_left,
+        .mu_right = isnan(mu_right) ? 0.0 : mu_right,
         .soc0 = soc0,
         .grade_pct = grade,
         .max_time_s = max_time,
@@ -296,6 +361,9 @@ int main(int argc, char **argv)
         cfg.cycle = &cycle_store;
     }
     if (summary_path != NULL && !can_create(summary_path, err, sizeof err)) {
+        return fail(err);
+    }
+    if (ecu_trace != NULL && !can_create(ecu_trace, err, sizeof err)) {
         return fail(err);
     }
 
@@ -344,11 +412,15 @@ int main(int argc, char **argv)
             extra[ne++] = "--rear-limit";
             extra[ne++] = rear_limit;
         }
+        if (ecu_trace != NULL) {
+            extra[ne++] = "--trace-csv";
+            extra[ne++] = ecu_trace;
+        }
         extra[ne] = NULL;
         if (vcan) {
-            vcan_link = link_vcan_open(can_if, ecu_path, extra, err, sizeof err);
+            vcan_link = link_vcan_open(can_if, ecu_path, extra, timing, cfg.calib->tick_us, err, sizeof err);
         } else {
-            lcm_link = link_lcm_open(lcm_url, ecu_path, extra, err, sizeof err);
+            lcm_link = link_lcm_open(lcm_url, ecu_path, extra, timing, cfg.calib->tick_us, err, sizeof err);
         }
         if (lcm_link == NULL && vcan_link == NULL) {
             if (ctx.tracing) {
@@ -375,6 +447,14 @@ int main(int argc, char **argv)
     if (plant_side != NULL) {
         ecu_cnt = plant_side->ecu_counters;
     }
+    const bool realtime = timing == LINK_TIMING_REALTIME;
+    if (realtime && rc == SIL_OK) {
+        (void)(vcan ? link_vcan_rt_finish(vcan_link) : link_lcm_rt_finish(lcm_link));
+    }
+    report_realtime_t rt = {.link = link};
+    const int rt_rc = !realtime ? LINK_RT_OK
+                                : (vcan ? link_vcan_rt_stats(vcan_link, &rt.stats)
+                                        : link_lcm_rt_stats(lcm_link, &rt.stats));
     if (lcm_link != NULL) {
         (void)link_lcm_close(lcm_link);
     }
@@ -393,10 +473,17 @@ int main(int argc, char **argv)
         }
         return fail(err);
     }
+    if (rt_rc != LINK_RT_OK) {
+        if (ctx.tracing) {
+            report_trace_abort(&ctx.trace);
+        }
+        return fail("--timing: out of memory for the latency record");
+    }
     if (ctx.tracing && report_trace_commit(&ctx.trace, err, sizeof err) != REPORT_OK) {
         return fail(err);
     }
-    if (summary_path != NULL && report_write_summary_json(summary_path, &cfg, &s, err, sizeof err) != REPORT_OK) {
+    if (summary_path != NULL &&
+        report_write_summary_json_rt(summary_path, &cfg, &s, realtime ? &rt : NULL, err, sizeof err) != REPORT_OK) {
         if (trace_path != NULL) {
             (void)unlink(trace_path);
         }
@@ -411,6 +498,14 @@ int main(int argc, char **argv)
         printf("sil: link %s: ECU rx errors crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", link,
                (unsigned)ecu_cnt.crc_errors, (unsigned)ecu_cnt.counter_errors, (unsigned)ecu_cnt.dlc_errors,
                (unsigned)ecu_cnt.timeouts, (unsigned)ecu_cnt.unknown_ids);
+    }
+    if (realtime) {
+        const link_rt_stats_t *st = &rt.stats;
+        printf("sil: realtime %s: %llu ticks of %u us, latency p50 %lld us, p99 %lld us, max %lld us "
+               "(-1: an unanswered tick), deadline misses %llu, unanswered %llu\n",
+               link, (unsigned long long)st->ticks, (unsigned)st->tick_us, (long long)st->p50_us,
+               (long long)st->p99_us, (long long)st->max_us, (unsigned long long)st->misses,
+               (unsigned long long)st->unanswered);
     }
     return 0;
 }

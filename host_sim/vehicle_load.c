@@ -193,16 +193,23 @@ static int check_accepted(const char *shown, vehicle_load_t *v, char *err, size_
 
 int vehicle_load_image(const char *image_path, const char *shown, vehicle_load_t *v, char *err, size_t err_len)
 {
+    FILE *f = fopen(image_path, "r");
+    if (f == NULL) {
+        snprintf(err, err_len, "%s: image: cannot open (%s)", shown, strerror(errno));
+        return VEHICLE_LOAD_ERR_NOT_FOUND;
+    }
+    int rc = vehicle_load_image_stream(f, shown, v, err, err_len);
+    fclose(f);
+    return rc;
+}
+
+int vehicle_load_image_stream(FILE *f, const char *shown, vehicle_load_t *v, char *err, size_t err_len)
+{
     static char line[VEHICLE_LOAD_LINE_MAX];
     static bool seen[VEHICLE_LOAD_MAX_FIELDS];
     if (calib_field_count > VEHICLE_LOAD_MAX_FIELDS) {
         snprintf(err, err_len, "%s: image: %u fields exceed VEHICLE_LOAD_MAX_FIELDS", shown, calib_field_count);
         return VEHICLE_LOAD_ERR_FORMAT;
-    }
-    FILE *f = fopen(image_path, "r");
-    if (f == NULL) {
-        snprintf(err, err_len, "%s: image: cannot open (%s)", shown, strerror(errno));
-        return VEHICLE_LOAD_ERR_NOT_FOUND;
     }
     memset(seen, 0, sizeof seen);
     memset(&v->calib, 0, sizeof v->calib);
@@ -262,7 +269,6 @@ int vehicle_load_image(const char *image_path, const char *shown, vehicle_load_t
             rc = VEHICLE_LOAD_ERR_FORMAT;
         }
     }
-    fclose(f);
     if (rc != VEHICLE_LOAD_OK) {
         return rc;
     }

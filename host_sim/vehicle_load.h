@@ -12,6 +12,7 @@
 #define VEHICLE_LOAD_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #include "brake_calib.h"
 #include "plant_params.h"
@@ -42,5 +43,9 @@ int vehicle_load(const char *name_or_path, vehicle_load_t *v, char *err, size_t 
  * checked against calib_field_table. */
 int vehicle_load_image(const char *image_path, const char *shown_path, vehicle_load_t *v, char *err,
                        size_t err_len);
+
+/* As vehicle_load_image, from an open stream f (not closed here; the
+ * fuzz target tests/fuzz/fuzz_calib_image.c feeds it from memory). */
+int vehicle_load_image_stream(FILE *f, const char *shown_path, vehicle_load_t *v, char *err, size_t err_len);
 
 #endif /* VEHICLE_LOAD_H */

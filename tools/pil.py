@@ -41,7 +41,7 @@ def out_fields(header):
     """Output field names in file order, from PIL_OUT_FIELDS of pil_format.h."""
     text = open(header, encoding="utf-8").read()
     block = re.search(r"#define PIL_OUT_FIELDS\(X\)(.*?)\n\n", text, re.S).group(1)
-    return re.findall(r"X\((\w+)\)", block)
+    return re.findall(r"X\(([\w\[\]]+)\)", block)
 
 
 def read_outputs(path, nfields):

@@ -3,8 +3,9 @@
 
 Suites: the integer-only check of firmware/, tables-check, every Unity test
 program (plain and AddressSanitizer+UBSan builds), pytest, and the Cortex-M4
-target (no #if in firmware/, same sources as the host, PIL, budgets), and the SocketCAN link
-inside a qemu VM with vcan (tools/vcan_vm.py). The last line
+target (no #if in firmware/, same sources as the host, PIL, budgets), the SocketCAN link
+inside a qemu VM with vcan (tools/vcan_vm.py), and the hardening checks: libFuzzer smoke runs,
+MISRA (cppcheck) and firmware/ coverage. The last line
 is `N passed, N failed` summed over all suites; the exit code is non-zero if
 anything failed or a suite could not run.
 """
@@ -19,6 +20,8 @@ import xml.etree.ElementTree as ET
 UNITY_SUMMARY = re.compile(r"^(\d+) Tests (\d+) Failures (\d+) Ignored", re.M)
 FP_PATTERN = re.compile(r"\b(float|double)\b|<math\.h>|<tgmath\.h>|<complex\.h>")
 ALLOWED_UNDEFINED = {"memset", "memcpy", "memmove"}
+FUZZ_TARGETS = ("fuzz_can_rx", "fuzz_calib_image")
+FUZZ_SMOKE_RUNS = 200000
 
 
 class Tally:
@@ -158,6 +161,41 @@ def check_vcan(tally, build, python):
         tally.add(f"vcan {res['name']}", 1 if res["ok"] else 0, 0 if res["ok"] else 1, res.get("detail", ""))
 
 
+def check_hardening(tally, build, python):
+    """Issue 6: fuzz smoke (tools/fuzz_run.py, make fuzz-smoke), MISRA (tools/misra_check.py, make
+    misra) and coverage of firmware/ (tools/coverage.py, make coverage)."""
+    fuzz_dir = os.path.join(build, "fuzz")
+    r = subprocess.run([python, "tools/fuzz_run.py", "--fuzz-dir", fuzz_dir, "--runs", str(FUZZ_SMOKE_RUNS),
+                        "--mode", "smoke", "--max-total-time", "300", *FUZZ_TARGETS], capture_output=True, text=True)
+    res_path = os.path.join(fuzz_dir, "smoke", "results.json")
+    if r.returncode not in (0, 1) or not os.path.exists(res_path):
+        tally.add("fuzz smoke", 0, 1, (r.stdout + r.stderr).strip()[-300:])
+    else:
+        with open(res_path, encoding="utf-8") as f:
+            for res in json.load(f)["results"]:
+                tally.add(f"fuzz {res['target']}: {res['executions']} executions, no crash or sanitizer report",
+                          1 if res["ok"] else 0, 0 if res["ok"] else 1, res.get("detail", ""))
+    r = subprocess.run([python, "tools/misra_check.py", "--build", build, "--deviations",
+                        "tools/misra_deviations.txt"], capture_output=True, text=True)
+    last = (r.stdout.strip().splitlines() or [""])[-1]
+    bad = [ln for ln in r.stdout.splitlines() if "UNJUSTIFIED" in ln]
+    tally.add("misra (cppcheck MISRA C:2012, every finding a documented deviation)", 1 if r.returncode == 0 else 0,
+              0 if r.returncode == 0 else 1, last if r.returncode == 0 else "; ".join(bad[:3]) or
+              (r.stdout + r.stderr).strip()[-300:])
+    r = subprocess.run([python, "tools/coverage.py", "--build", build], capture_output=True, text=True)
+    sum_path = os.path.join(build, "coverage", "summary.json")
+    if r.returncode not in (0, 1) or not os.path.exists(sum_path):
+        tally.add("coverage firmware/", 0, 1, (r.stdout + r.stderr).strip()[-300:])
+        return
+    with open(sum_path, encoding="utf-8") as f:
+        s = json.load(f)
+    note = f"failing under coverage: {', '.join(s['failed_tests'])}" if s["failed_tests"] else ""
+    for key, label in (("lines", "lines"), ("branches", "branches")):
+        ok = s[f"{key}_pct"] >= s[f"min_{key}_pct"]
+        tally.add(f"coverage firmware/ {label} {s[key + '_pct']:.2f} % >= {s['min_' + key + '_pct']} %",
+                  1 if ok else 0, 0 if ok else 1, note)
+
+
 def run_tables_check(tally, python):
     r = subprocess.run([python, "tools/gen_tables.py", "--check"], capture_output=True, text=True)
     tally.add("tables-check (tables/generated is up to date)", 1 if r.returncode == 0 else 0,
@@ -230,6 +268,7 @@ def main() -> int:
     run_pytest(tally, args.python, results)
     check_target(tally, args.build, args.python)
     check_vcan(tally, args.build, args.python)
+    check_hardening(tally, args.build, args.python)
     print(f"logs: {results}")
     print(f"{tally.passed} passed, {tally.failed} failed")
     return 0 if tally.failed == 0 else 1

@@ -10,9 +10,15 @@ writable, creates vcan0 and runs this script again inside (`--guest`). In the gu
 2. outside clients: during the first scenario's vcan run, `candump -L vcan0` (can-utils) and a
    python-can socketcan reader listen; both must see every ECU message of dbc/brake.dbc once per
    tick, decode it with cantools, find a good CRC-8 and alive counter on protected frames and
-   agree with each other frame for frame.
+   agree with each other frame for frame;
+3. faults over vcan: the injected-fault cases of tests/sim/link_fault_cases.py (the table
+   tests/sim/test_link_faults.py runs over LCM) over `sil --link vcan`: same expected ECU
+   counts and hydraulic take-over checks; and the plant (sil, --timing realtime) killed
+   mid-brake, judged from the ECU's own record.
 Results go to OUT/results.json; the host prints one line per check (one clear line per failure)
 and exits 1 on any failure or when the VM did not produce results.
+With --bench the guest runs the link bench instead (tools/link_bench.py): lockstep ticks per
+second over vcan and real-time latency and deadline misses, RUNS repeats, into OUT/bench.json.
 """
 import argparse
 import glob
@@ -41,12 +47,16 @@ READER_READY_S = 20.0
 READER_RCVBUF_BYTES = 128 << 20
 
 
-def load_cases():
-    """The scenarios of tests/sim/test_links.py, so both checks run the same list."""
-    spec = importlib.util.spec_from_file_location("test_links", os.path.join(ROOT, "tests", "sim", "test_links.py"))
+def load_module(name):
+    spec = importlib.util.spec_from_file_location(name, os.path.join(ROOT, "tests", "sim", f"{name}.py"))
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    return mod.CASES
+    return mod
+
+
+def load_cases():
+    """The scenarios of tests/sim/test_links.py, so both checks run the same list."""
+    return load_module("test_links").CASES
 
 
 def crc8_j1850(frame_id: int, payload: bytes) -> int:
@@ -208,9 +218,42 @@ def guest_main(out):
             results.append({"name": f"outside client {name}: candump and python-can saw the same "
                                     f"{len(a)} frames in the same order", "ok": a == b and len(a) > 0,
                             "detail": "" if a == b else f"{len(a)} vs {len(b)} frames"})
+    results += fault_checks(out)
     with open(os.path.join(out, "results.json"), "w", encoding="utf-8") as f:
         json.dump({"results": results}, f, indent=1, sort_keys=True)
     return 0
+
+
+def fault_checks(out):
+    """The fault table of tests/sim/link_fault_cases.py over --link vcan, and the plant killed mid-brake."""
+    fc = load_module("link_fault_cases")
+    link = ["--link", "vcan", "--can-if", CAN_IF]
+    results = []
+    fdir = os.path.join(out, "faults")
+    os.makedirs(fdir, exist_ok=True)
+    try:
+        base = fc.run_fault(SIL, link, fdir, None, timeout_s=RUN_TIMEOUT_S)
+    except fc.RunError as e:
+        return [{"name": "faults over vcan: no-fault run", "ok": False, "detail": str(e)}]
+    takeover = dict(fc.TAKEOVER_CASES)
+    for fault, want in fc.COUNT_CASES:
+        try:
+            counts, rows = fc.run_fault(SIL, link, fdir, fault, timeout_s=RUN_TIMEOUT_S)
+        except fc.RunError as e:
+            results.append({"name": f"fault {fault} over vcan", "ok": False, "detail": str(e)})
+            continue
+        fails = fc.count_failures(counts, rows, want, base[1])
+        results.append({"name": f"fault {fault} over vcan: the ECU counts {want} (crc, counter, dlc, timeouts, "
+                                f"unknown ids), run reaches standstill", "ok": not fails, "detail": "; ".join(fails)})
+        if fault in takeover:
+            fails = fc.takeover_failures(base[1], rows, takeover[fault])
+            results.append({"name": f"fault {fault} over vcan: hydraulic take-over within the transient",
+                            "ok": not fails, "detail": "; ".join(fails[:3])})
+    fails, fig = fc.plant_kill(SIL, link, fdir, limit_s=120.0)
+    results.append({"name": "plant killed mid-brake over vcan (realtime): the ECU keeps stepping, times out and "
+                            "counts every message, regen off, hydraulic holds the demand",
+                    "ok": not fails, "detail": "; ".join(fails[:3]), "figures": fig})
+    return results
 
 
 def wait_quiet(paths, quiet_s=2.0, limit_s=300.0):
@@ -239,7 +282,7 @@ def find_kernel(explicit):
     return kernels[-1] if kernels else None
 
 
-def host_main(out, kernel):
+def host_main(out, kernel, guest_args="--guest", results="results.json"):
     kernel = find_kernel(kernel)
     beside = os.path.join(os.path.dirname(sys.executable), "vng")   # the venv's, as make installs it
     vng = beside if os.access(beside, os.X_OK) else shutil.which("vng")
@@ -255,7 +298,7 @@ def host_main(out, kernel):
     shutil.rmtree(out, ignore_errors=True)
     os.makedirs(out)
     guest = (f"modprobe vcan && ip link add dev {CAN_IF} type vcan && ip link set up {CAN_IF} && "
-             f"cd {ROOT} && {sys.executable} {os.path.abspath(__file__)} --guest --out {out}")
+             f"cd {ROOT} && {sys.executable} {os.path.abspath(__file__)} {guest_args} --out {out}")
     env = dict(os.environ)
     env["PATH"] = os.path.dirname(vng) + os.pathsep + env.get("PATH", "")   # vng calls virtme-run beside it
     t0 = time.monotonic()
@@ -267,11 +310,14 @@ def host_main(out, kernel):
         log = f"timeout after {VM_TIMEOUT_S} s\n{e.stdout or ''}{e.stderr or ''}"
     with open(os.path.join(out, "vm.log"), "w", encoding="utf-8") as f:
         f.write(log if isinstance(log, str) else log.decode(errors="replace"))
-    res_path = os.path.join(out, "results.json")
+    res_path = os.path.join(out, results)
     if not os.path.exists(res_path):
         tail = [ln for ln in str(log).strip().splitlines()][-3:]
         print(f"vcan_vm: FAIL the VM produced no {res_path} ({' | '.join(tail)[:300]})")
         return 1
+    if results != "results.json":
+        print(f"vcan_vm: VM run {time.monotonic() - t0:.0f} s, log {os.path.join(out, 'vm.log')}")
+        return 0
     with open(res_path, encoding="utf-8") as f:
         results = json.load(f)["results"]
     failed = 0
@@ -280,6 +326,8 @@ def host_main(out, kernel):
             print(f"[skip] {res['name']}: {res['skipped']}")
             continue
         extra = f" [{res['ticks_per_s']} ticks/s in the VM]" if "ticks_per_s" in res else ""
+        if res.get("figures"):
+            extra += " [" + ", ".join(f"{k} {v}" for k, v in sorted(res["figures"].items())) + "]"
         print(f"[{'ok  ' if res['ok'] else 'FAIL'}] {res['name']}{extra}"
               f"{(' - ' + res['detail']) if res.get('detail') else ''}")
         failed += 0 if res["ok"] else 1
@@ -287,18 +335,50 @@ def host_main(out, kernel):
     return 1 if failed or not results else 0
 
 
+def guest_bench(out, runs, lockstep_s, realtime_s):
+    """tools/link_bench.py over vcan inside the VM (with the guest's bare-loop baseline): OUT/bench.json."""
+    r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "link_bench.py"), "--links", "vcan",
+                        "--can-if", CAN_IF, "--runs", str(runs), "--lockstep-s", str(lockstep_s),
+                        "--realtime-s", str(realtime_s), "--pacing-s", str(realtime_s), "--json",
+                        os.path.join(out, "bench.json")], capture_output=True, text=True, timeout=VM_TIMEOUT_S)
+    with open(os.path.join(out, "bench.log"), "w", encoding="utf-8") as f:
+        f.write(r.stdout + r.stderr)
+    return r.returncode
+
+
+def host_bench(out, kernel, runs, lockstep_s, realtime_s):
+    """Boot the VM for the link bench; print its table. Returns the exit status."""
+    rc = host_main(out, kernel, guest_args=f"--guest-bench --runs {runs} --bench-lockstep-s {lockstep_s} "
+                                           f"--bench-realtime-s {realtime_s}", results="bench.json")
+    if rc == 0:
+        with open(os.path.join(out, "bench.log"), encoding="utf-8") as f:
+            print(f.read().strip())
+    return rc
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "vcan"), help="results folder (VM --rwdir)")
     ap.add_argument("--kernel", help="kernel image to boot (default: newest /boot/vmlinuz-*)")
+    ap.add_argument("--bench", action="store_true", help="run the link bench over vcan in the VM instead of the checks")
+    ap.add_argument("--runs", type=int, default=5, help="bench repeats (default 5)")
+    ap.add_argument("--bench-lockstep-s", type=float, default=60.0, help="bench: simulated s per lockstep run")
+    ap.add_argument("--bench-realtime-s", type=float, default=10.0, help="bench: s per realtime run")
     ap.add_argument("--guest", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--guest-bench", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--reader", help=argparse.SUPPRESS)
     ap.add_argument("--ready", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.reader:
         return reader_main(a.reader, a.ready)
+    if a.runs < 1:
+        ap.error("--runs: must be >= 1")
     if a.guest:
         return guest_main(a.out)
+    if a.guest_bench:
+        return guest_bench(a.out, a.runs, a.bench_lockstep_s, a.bench_realtime_s)
+    if a.bench:
+        return host_bench(a.out, a.kernel, a.runs, a.bench_lockstep_s, a.bench_realtime_s)
     return host_main(a.out, a.kernel)
 
 

@@ -19,9 +19,11 @@
 #define CAN_ID_VCU_HYD_REQ CAN_MSGS_ID_VCU_HYD_REQ           /* front and rear wheel-pressure requests */
 #define CAN_ID_VCU_STATUS CAN_MSGS_ID_VCU_STATUS             /* mode, diagnostic flags, z, force demand */
 #define CAN_ID_VCU_BRAKE_LAMP CAN_MSGS_ID_VCU_BRAKE_LAMP     /* stop lamp request */
+#define CAN_ID_VCU_ABS_REQ CAN_MSGS_ID_VCU_ABS_REQ           /* ABS slip control: wheels under control, caps */
 #define CAN_ID_VCU_DIAG_FORCES CAN_MSGS_ID_VCU_DIAG_FORCES
 #define CAN_ID_VCU_DIAG_SPEED CAN_MSGS_ID_VCU_DIAG_SPEED
 #define CAN_ID_VCU_E2E_COUNTERS CAN_MSGS_ID_VCU_E2E_COUNTERS
+#define CAN_ID_VCU_DIAG_FAULTS CAN_MSGS_ID_VCU_DIAG_FAULTS
 
 /* Received by the VCU */
 #define CAN_ID_DRIVER_DEMAND CAN_MSGS_ID_DRIVER_DEMAND       /* pedal unit (host ECU; ADC on this VCU) */
@@ -31,13 +33,14 @@
 #define CAN_ID_BMS_STATE CAN_MSGS_ID_BMS_STATE               /* pack voltage, SOC */
 #define CAN_ID_WHEEL_SPEEDS_F CAN_MSGS_ID_WHEEL_SPEEDS_F     /* front wheel speeds (ABS unit) */
 #define CAN_ID_WHEEL_SPEEDS_R CAN_MSGS_ID_WHEEL_SPEEDS_R     /* rear wheel speeds */
+#define CAN_ID_ESC_ACCEL CAN_MSGS_ID_ESC_ACCEL               /* longitudinal accelerometer (ESC) */
 
-#define CAN_RX_ID_COUNT 6u
+#define CAN_RX_ID_COUNT 7u
 /* List initialiser for a const uint32_t array of the received identifiers. */
 #define CAN_RX_ID_LIST                                                                                 \
     {                                                                                                  \
         CAN_ID_INV_FRONT_STATUS, CAN_ID_INV_REAR_STATUS, CAN_ID_BMS_LIMITS, CAN_ID_BMS_STATE,          \
-            CAN_ID_WHEEL_SPEEDS_F, CAN_ID_WHEEL_SPEEDS_R                                               \
+            CAN_ID_WHEEL_SPEEDS_F, CAN_ID_WHEEL_SPEEDS_R, CAN_ID_ESC_ACCEL                             \
     }
 
 #endif /* CAN_IDS_H */

@@ -47,7 +47,16 @@
     X(force_hyd_rear_N)                                                                                \
     X(curve_i_front_share_q15)                                                                         \
     X(speed_est_mmps)                                                                                  \
-    X(diag_flags)
+    X(diag_flags)                                                                                      \
+    X(abs_active_mask)                                                                                 \
+    X(abs_cap_kPa[0])                                                                                  \
+    X(abs_cap_kPa[1])                                                                                  \
+    X(abs_cap_kPa[2])                                                                                  \
+    X(abs_cap_kPa[3])                                                                                  \
+    X(diag_active_mask)                                                                                \
+    X(diag_latched_mask)                                                                               \
+    X(diag_occ_id)                                                                                     \
+    X(diag_occ_count)
 
 #define PIL_COUNT_FIELD(f) +1
 #define PIL_OUT_WORDS (0 PIL_OUT_FIELDS(PIL_COUNT_FIELD))

@@ -2,12 +2,16 @@
 /*
  * LCM lockstep transport of the host ECU (hal_linux.h): receives the plant's
  * bundle of CAN frames for tick k on HAL_LINUX_LCM_CH_PLANT, queues them, and
- * publishes the ECU's frames for tick k on HAL_LINUX_LCM_CH_ECU. UDP
+ * publishes the ECU's frames for tick k on HAL_LINUX_LCM_CH_ECU. In real
+ * time the ECU instead takes every bundle that arrived each period
+ * (hal_linux_lcm_take) and tags its reply with the newest tick. UDP
  * multicast with ttl=0 keeps every packet on this host.
  */
 #define _POSIX_C_SOURCE 200809L
 
+#include <errno.h>
 #include <lcm/lcm.h>
+#include <poll.h>
 #include <string.h>
 
 #include "brakelink_can_bundle_t.h"
@@ -24,6 +28,8 @@ static bool ended;
 static brakelink_can_frame_t reply[MAX_FRAMES];
 static int32_t reply_n;
 static bool have_reply;
+static bool draining;                   /* hal_linux_lcm_take: every newer bundle is taken */
+static uint32_t taken;                  /* bundles taken by the current drain */
 
 static void to_lcm(const hal_can_frame_t *f, brakelink_can_frame_t *m)
 {
@@ -43,11 +49,14 @@ static void on_bundle(const lcm_recv_buf_t *rbuf, const char *channel, const bra
     (void)rbuf;
     (void)channel;
     (void)user;
-    if (msg->session != session || have_new) {
+    if (msg->session != session || (have_new && !draining)) {
         return;
     }
-    if (msg->tick < 0) {
+    if (msg->tick == HAL_LINUX_LCM_TICK_END) {
         ended = true;
+        return;
+    }
+    if (msg->tick < 0 || (draining && msg->tick <= last_tick)) {
         return;
     }
     if (msg->tick <= last_tick) {
@@ -66,6 +75,10 @@ static void on_bundle(const lcm_recv_buf_t *rbuf, const char *channel, const bra
     }
     new_tick = msg->tick;
     have_new = true;
+    if (draining) {
+        last_tick = msg->tick;
+        taken++;
+    }
 }
 
 int hal_linux_lcm_open(const char *url, int64_t run_session)
@@ -115,6 +128,47 @@ int hal_linux_lcm_publish(int64_t tick)
     have_reply = true;
     brakelink_can_bundle_t b = {.session = session, .tick = tick, .nframes = reply_n, .frames = reply};
     return brakelink_can_bundle_t_publish(lcm, HAL_LINUX_LCM_CH_ECU, &b) == 0 ? HAL_OK : HAL_ERR_IO;
+}
+
+int hal_linux_lcm_ready(void)
+{
+    if (lcm == NULL) {
+        return HAL_ERR_NULL;
+    }
+    brakelink_can_bundle_t b = {.session = session, .tick = HAL_LINUX_LCM_TICK_READY, .nframes = 0, .frames = reply};
+    return brakelink_can_bundle_t_publish(lcm, HAL_LINUX_LCM_CH_ECU, &b) == 0 ? HAL_OK : HAL_ERR_IO;
+}
+
+int hal_linux_lcm_take(int64_t *tick, uint32_t *new_ticks)
+{
+    if (lcm == NULL || tick == NULL || new_ticks == NULL) {
+        return HAL_ERR_NULL;
+    }
+    const int fd = lcm_get_fileno(lcm);
+    int rc = HAL_OK;
+    draining = true;
+    taken = 0;
+    while (!ended) {
+        struct pollfd p = {.fd = fd, .events = POLLIN};
+        const int n = poll(&p, 1, 0);
+        if (n < 0 && errno == EINTR) {
+            continue;
+        }
+        if (n < 0 || (n > 0 && lcm_handle(lcm) != 0)) {
+            rc = HAL_ERR_IO;
+            break;
+        }
+        if (n == 0) {
+            break;
+        }
+    }
+    draining = false;
+    have_new = false;
+    *new_ticks = taken;
+    if (taken > 0u) {
+        *tick = new_tick;
+    }
+    return rc != HAL_OK ? rc : (ended ? HAL_LINUX_END : HAL_OK);
 }
 
 void hal_linux_lcm_close(void)

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * Linux HAL: monotonic (or lockstep) clock, CAN frame queues, stop-lamp and
+ * Linux HAL: monotonic (or lockstep) clock and an absolute-time sleep for
+ * the real-time loop, CAN frame queues, stop-lamp and
  * watchdog state for a host ECU process. The transports (hal_lcm.c and
  * hal_socketcan.c) fill the receive queue and drain the transmit queue; the SIL's
  * in-process runner does not link this file.
@@ -53,18 +54,28 @@ void hal_linux_set_time_us(uint32_t now_us)
     lockstep_us = now_us;
 }
 
+uint64_t hal_linux_mono_ns(void)
+{
+    struct timespec ts;
+    if (clock_gettime(CLOCK_MONOTONIC, &ts) != 0) {
+        return 0u;
+    }
+    return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
+}
+
+int hal_linux_sleep_until_ns(uint64_t t_ns)
+{
+    const struct timespec ts = {.tv_sec = (time_t)(t_ns / 1000000000u), .tv_nsec = (long)(t_ns % 1000000000u)};
+    return clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == 0 ? HAL_OK : HAL_ERR_BUSY;
+}
+
 uint32_t hal_time_now_us(void)
 {
     if (lockstep) {
         return lockstep_us;
     }
-    struct timespec ts;
-    if (clock_gettime(CLOCK_MONOTONIC, &ts) != 0) {
-        return 0u;
-    }
     /* Wraps at 2^32 us as the HAL contract says; unsigned arithmetic. */
-    uint64_t us = (uint64_t)ts.tv_sec * 1000000u + (uint64_t)ts.tv_nsec / 1000u;
-    return (uint32_t)us;
+    return (uint32_t)(hal_linux_mono_ns() / 1000u);
 }
 
 int hal_can_send(const hal_can_frame_t *frame)

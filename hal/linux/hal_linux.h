@@ -1,7 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * Linux HAL extras for a host ECU process (build/host/brake_ecu): the
- * lockstep clock and the frame queues behind hal_can_send/hal_can_receive
+ * lockstep clock, the monotonic clock and absolute-time sleep of the
+ * real-time loop, and the frame queues behind hal_can_send/hal_can_receive
  * (hal_linux.c), and the LCM lockstep transport that fills and drains them
  * (hal_lcm.c): one LCM message per direction and tick carrying the CAN frames
  * of dbc/brake.dbc (lcm/brake_link.lcm); or the SocketCAN lockstep transport
@@ -26,6 +27,14 @@
  * monotonic clock). */
 void hal_linux_set_time_us(uint32_t now_us);
 
+/* Real time (brake_ecu --timing realtime): CLOCK_MONOTONIC in ns, the clock
+ * hal_time_now_us() reads when not in lockstep. */
+uint64_t hal_linux_mono_ns(void);
+
+/* Sleep until the absolute CLOCK_MONOTONIC time t_ns (clock_nanosleep,
+ * TIMER_ABSTIME). HAL_OK, or HAL_ERR_BUSY when a signal woke it early. */
+int hal_linux_sleep_until_ns(uint64_t t_ns);
+
 /* Transport side of the queues: queue a received frame for hal_can_receive
  * (HAL_OK or HAL_ERR_BUSY when full); take a frame hal_can_send queued
  * (HAL_OK or HAL_ERR_EMPTY). */
@@ -43,6 +52,20 @@ int hal_linux_lcm_wait(int timeout_ms, int64_t *tick);
 
 /* Publish every frame hal_can_send queued as tick's reply. HAL_OK or HAL_ERR_IO. */
 int hal_linux_lcm_publish(int64_t tick);
+
+/* Plant -> ECU tick -1 ends the run; ECU -> plant HAL_LINUX_LCM_TICK_READY
+ * (no frames) says "subscribed, waiting for tick 0" in real time. */
+#define HAL_LINUX_LCM_TICK_END (-1)
+#define HAL_LINUX_LCM_TICK_READY (-2)
+
+/* Real time: publish HAL_LINUX_LCM_TICK_READY. HAL_OK or HAL_ERR_IO. */
+int hal_linux_lcm_ready(void);
+
+/* Real time: without waiting, queue the frames of every plant bundle that
+ * arrived since the last call (newer ticks only); *new_ticks gets their
+ * number and *tick the newest (untouched if none). HAL_OK, HAL_LINUX_END or
+ * HAL_ERR_IO. */
+int hal_linux_lcm_take(int64_t *tick, uint32_t *new_ticks);
 
 void hal_linux_lcm_close(void);
 
@@ -68,6 +91,10 @@ int hal_linux_can_wait(int timeout_ms, int64_t *tick);
 
 /* Send every frame hal_can_send queued, then the ECU sync of tick. HAL_OK or HAL_ERR_IO. */
 int hal_linux_can_publish(int64_t tick);
+
+/* Real time: like hal_linux_lcm_take, for every frame and plant sync the
+ * socket holds now (*new_ticks: plant syncs of newer ticks). */
+int hal_linux_can_take(int64_t *tick, uint32_t *new_ticks);
 
 void hal_linux_can_close(void);
 

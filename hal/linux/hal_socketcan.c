@@ -3,7 +3,9 @@
  * SocketCAN lockstep transport of the host ECU (hal_linux.h): raw CAN frames
  * on one interface. Application frames received before the plant's sync frame
  * of tick k are queued for hal_can_receive; after ecu_step the frames
- * hal_can_send queued go out, closed by the ECU's sync frame of tick k.
+ * hal_can_send queued go out, closed by the ECU's sync frame of tick k. In
+ * real time the ECU takes whatever the socket holds each period
+ * (hal_linux_can_take) and closes its frames with the newest plant tick.
  */
 #define _POSIX_C_SOURCE 200809L
 
@@ -46,6 +48,33 @@ int hal_linux_can_open(const char *ifname, uint32_t run_session)
     return send_sync(HAL_LINUX_CAN_TICK_READY);
 }
 
+#define TAKE_OTHER 0      /* take_frame: queued, or not ours */
+#define TAKE_NEW_TICK 2   /* take_frame: the plant's sync of a newer tick (distinct from HAL_LINUX_END) */
+_Static_assert(TAKE_NEW_TICK != HAL_LINUX_END && TAKE_OTHER != HAL_LINUX_END, "take_frame results are distinct");
+
+/* A received frame: application frames are queued; the plant's sync of this
+ * session ends the run (HAL_LINUX_END) or, for a newer tick, sets last_tick
+ * (TAKE_NEW_TICK); anything else is dropped (TAKE_OTHER). */
+static int take_frame(const hal_can_frame_t *f)
+{
+    if (f->extended || f->id != HAL_LINUX_CAN_ID_PLANT_SYNC) {
+        (void)hal_linux_rx_push(f);
+        return TAKE_OTHER;
+    }
+    if (f->dlc != 8u || get_u32(&f->data[4]) != session) {
+        return TAKE_OTHER;   /* another run's sync: not ours */
+    }
+    const uint32_t t = get_u32(&f->data[0]);
+    if (t == HAL_LINUX_CAN_TICK_END) {
+        return HAL_LINUX_END;
+    }
+    if ((int64_t)t <= last_tick) {
+        return TAKE_OTHER;
+    }
+    last_tick = (int64_t)t;
+    return TAKE_NEW_TICK;
+}
+
 int hal_linux_can_wait(int timeout_ms, int64_t *tick)
 {
     if (fd < 0 || tick == NULL) {
@@ -57,23 +86,40 @@ int hal_linux_can_wait(int timeout_ms, int64_t *tick)
         if (rc != HAL_OK) {
             return rc;
         }
-        if (f.extended || f.id != HAL_LINUX_CAN_ID_PLANT_SYNC) {
-            (void)hal_linux_rx_push(&f);
-            continue;
-        }
-        if (f.dlc != 8u || get_u32(&f.data[4]) != session) {
-            continue;   /* another run's sync: not ours */
-        }
-        const uint32_t t = get_u32(&f.data[0]);
-        if (t == HAL_LINUX_CAN_TICK_END) {
+        const int k = take_frame(&f);
+        if (k == HAL_LINUX_END) {
             return HAL_LINUX_END;
         }
-        if ((int64_t)t <= last_tick) {
-            continue;
+        if (k == TAKE_NEW_TICK) {
+            *tick = last_tick;
+            return HAL_OK;
         }
-        last_tick = (int64_t)t;
-        *tick = last_tick;
-        return HAL_OK;
+    }
+}
+
+int hal_linux_can_take(int64_t *tick, uint32_t *new_ticks)
+{
+    if (fd < 0 || tick == NULL || new_ticks == NULL) {
+        return HAL_ERR_NULL;
+    }
+    *new_ticks = 0;
+    for (;;) {
+        hal_can_frame_t f;
+        const int rc = can_raw_recv(fd, 0, &f);
+        if (rc == HAL_ERR_EMPTY) {
+            return HAL_OK;
+        }
+        if (rc != HAL_OK) {
+            return rc;
+        }
+        const int k = take_frame(&f);
+        if (k == HAL_LINUX_END) {
+            return HAL_LINUX_END;
+        }
+        if (k == TAKE_NEW_TICK) {
+            (*new_ticks)++;
+            *tick = last_tick;
+        }
     }
 }
 

@@ -1,15 +1,23 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * build/host/brake_ecu: the firmware's ECU application (firmware/ecu.h) as a
- * Linux process on hal/linux, talking CAN frames over the LCM lockstep
- * transport or raw SocketCAN on an interface (--link vcan; hal_linux.h). Per plant message for tick k: time = k x tick_us,
- * every received frame to ecu_rx_frame(), ecu_step(), every transmit frame
- * to hal_can_send(), one reply. The calibration comes from --vehicle like
- * the SIL's (host loader; the control path is firmware only). Bad options:
- * one line on stderr, exit status 2.
+ * Linux process on hal/linux, talking CAN frames over LCM or raw SocketCAN
+ * on an interface (--link vcan; hal_linux.h). Lockstep (default): per plant
+ * message for tick k, time = k x tick_us, every received frame to
+ * ecu_rx_frame(), ecu_step(), every transmit frame to hal_can_send(), one
+ * reply. Real time (--timing realtime): the ECU's own periodic loop at
+ * tick_us on CLOCK_MONOTONIC, starting half a period after the first plant
+ * frames; each period it takes whatever frames arrived, steps at
+ * hal_time_now_us() and sends its frames tagged with the newest plant tick
+ * it took. It keeps running without plant frames (the timeouts of
+ * firmware/ecu.h fire) until --idle-s. --trace-csv records every step
+ * (TRACE_HEADER). The calibration comes from --vehicle like the SIL's (host
+ * loader; the control path is firmware only). Bad options: one line on
+ * stderr, exit status 2.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,14 +31,229 @@
 #define EXIT_USAGE 2
 #define ERR_LEN 1024
 #define WAIT_MS 1000
+#define READY_REPEAT_MS 20     /* real time over LCM: READY again until the first plant frames */
+#define PATH_LEN 4096
+
+#define TRACE_HEADER                                                                                          \
+    "ecu_time_us,plant_tick,plant_ticks_new,rx_frames,timeout_mask,crc_errors,counter_errors,dlc_errors,"      \
+    "timeouts,unknown_ids,mode,force_demand_N,force_regen_front_N,force_regen_rear_N,force_hyd_front_N,"      \
+    "force_hyd_rear_N,motor_torque_front_mNm,motor_torque_rear_mNm,hyd_pressure_front_kPa,"                   \
+    "hyd_pressure_rear_kPa"
 
 static const char usage[] =
     "usage: brake_ecu [--link lcm|vcan] (--lcm-url URL | --can-if NAME) --session N [--vehicle NAME|FILE]\n"
     "                 [--strategy S] [--hydraulic M] [--rear-limit L] [--idle-s S]\n"
-    "The brake controller as a separate ECU process, lockstep over LCM or SocketCAN\n"
-    "(started by sil --link lcm|vcan).\n";
+    "                 [--timing lockstep|realtime] [--trace-csv FILE]\n"
+    "The brake controller as a separate ECU process over LCM or SocketCAN (started by\n"
+    "sil --link lcm|vcan). Lockstep: one step per plant tick at tick x tick_us. Real time: its own\n"
+    "periodic loop at tick_us on the monotonic clock, stepping with or without plant frames.\n"
+    "  --idle-s S       exit (status 1) after S s without plant frames (default 10)\n"
+    "  --trace-csv FILE every step: ECU time, plant tick, error counters, timeout mask, commanded\n"
+    "                   forces and actuator requests; FILE.tmp flushed per row, renamed to FILE\n"
+    "                   when the ECU ends (end of run, --idle-s, SIGTERM or SIGINT)\n";
 
 static vehicle_load_t veh;
+static volatile sig_atomic_t stop_signal;
+
+typedef struct {
+    bool vcan;
+    int (*wait)(int timeout_ms, int64_t *tick);
+    int (*take)(int64_t *tick, uint32_t *new_ticks);
+    int (*publish)(int64_t tick);
+} transport_t;
+
+typedef struct {
+    FILE *f;
+    char path[PATH_LEN];
+    char tmp[PATH_LEN + 8];
+} trace_t;
+
+typedef struct {
+    ecu_t ecu;
+    transport_t tr;
+    trace_t trace;
+    bool started;
+    uint32_t first_us;               /* ECU clock of the first step */
+    unsigned long long steps;
+} run_t;
+
+static void on_signal(int sig)
+{
+    stop_signal = sig;
+}
+
+static int trace_open(trace_t *t, const char *path, char *err, size_t err_len)
+{
+    if (strlen(path) >= PATH_LEN) {
+        snprintf(err, err_len, "--trace-csv: path too long");
+        return -1;
+    }
+    snprintf(t->path, sizeof t->path, "%s", path);
+    snprintf(t->tmp, sizeof t->tmp, "%s.tmp", path);
+    t->f = fopen(t->tmp, "w");
+    if (t->f == NULL) {
+        snprintf(err, err_len, "--trace-csv: %.900s: cannot create (%s)", t->tmp, strerror(errno));
+        return -1;
+    }
+    /* Line buffered: every row is in the file when its step ends, whatever ends the process later. */
+    (void)setvbuf(t->f, NULL, _IOLBF, 0);
+    fputs(TRACE_HEADER "\n", t->f);
+    return 0;
+}
+
+static int trace_close(trace_t *t)
+{
+    if (t->f == NULL) {
+        return 0;
+    }
+    const int bad = ferror(t->f) || fclose(t->f) != 0;
+    t->f = NULL;
+    if (bad || rename(t->tmp, t->path) != 0) {
+        fprintf(stderr, "brake_ecu: --trace-csv: %s: cannot write\n", t->path);
+        return -1;
+    }
+    return 0;
+}
+
+/* One control step at now_us on the frames queued since the last one; the
+ * reply is tagged plant_tick. HAL_OK or HAL_ERR_IO (publish failed). */
+static int step_once(run_t *r, uint32_t now_us, int64_t plant_tick, uint32_t new_ticks)
+{
+    if (!r->started) {
+        r->started = true;
+        r->first_us = now_us;
+    }
+    unsigned rx_frames = 0;
+    hal_can_frame_t f;
+    while (hal_can_receive(&f) == HAL_OK) {
+        (void)ecu_rx_frame(&r->ecu, &f, now_us);
+        rx_frames++;
+    }
+    brake_outputs_t out;
+    hal_can_frame_t tx[CAN_MSGS_TX_COUNT];
+    (void)ecu_step(&r->ecu, now_us, &out, tx);
+    for (unsigned i = 0; i < CAN_MSGS_TX_COUNT; i++) {
+        (void)hal_can_send(&tx[i]);
+    }
+    hal_brake_lamp_set(out.brake_lamp_on);
+    hal_watchdog_kick();
+    r->steps++;
+    if (r->trace.f != NULL) {
+        const can_msgs_e2e_counters_t *c = &r->ecu.counters;
+        fprintf(r->trace.f, "%lu,%lld,%u,%u,%u,%u,%u,%u,%u,%u,%u,%d,%d,%d,%d,%d,%d,%d,%d,%d\n",
+                (unsigned long)(uint32_t)(now_us - r->first_us), (long long)plant_tick, (unsigned)new_ticks,
+                rx_frames, (unsigned)c->timeout_mask, (unsigned)c->crc_errors, (unsigned)c->counter_errors,
+                (unsigned)c->dlc_errors, (unsigned)c->timeouts, (unsigned)c->unknown_ids, (unsigned)out.mode,
+                (int)out.force_demand_N, (int)out.force_regen_front_N, (int)out.force_regen_rear_N,
+                (int)out.force_hyd_front_N, (int)out.force_hyd_rear_N, (int)out.motor_torque_front_mNm,
+                (int)out.motor_torque_rear_mNm, (int)out.hyd_pressure_front_kPa, (int)out.hyd_pressure_rear_kPa);
+    }
+    return r->tr.publish(plant_tick) == HAL_OK ? HAL_OK : HAL_ERR_IO;
+}
+
+/* Lockstep: one step per plant tick, at tick x tick_us. Returns the exit status. */
+static int run_lockstep(run_t *r, long long idle_s)
+{
+    long long idle_ms = 0;
+    for (;;) {
+        int64_t tick = 0;
+        const int rc = r->tr.wait(WAIT_MS, &tick);
+        if (stop_signal != 0 || rc == HAL_LINUX_END) {
+            return 0;
+        }
+        if (rc == HAL_ERR_EMPTY) {
+            idle_ms += WAIT_MS;
+            if (idle_ms >= idle_s * 1000) {
+                fprintf(stderr, "brake_ecu: no plant frames for %lld s, exiting\n", idle_s);
+                return 1;
+            }
+            continue;
+        }
+        if (rc != HAL_OK) {
+            fprintf(stderr, "brake_ecu: receive failed\n");
+            return 1;
+        }
+        idle_ms = 0;
+        const uint32_t now_us = (uint32_t)((uint64_t)tick * veh.calib.tick_us);
+        hal_linux_set_time_us(now_us);
+        if (step_once(r, now_us, tick, 1u) != HAL_OK) {
+            fprintf(stderr, "brake_ecu: publish failed\n");
+            return 1;
+        }
+    }
+}
+
+/* Real time: wait for the first plant frames (over LCM announcing READY
+ * meanwhile), then step every tick_us, the first half a period after them,
+ * with whatever arrived. Returns the exit status; *overruns counts periods
+ * that began a period or more late (the schedule skips ahead). */
+static int run_realtime(run_t *r, long long idle_s, unsigned long long *overruns)
+{
+    const uint64_t tick_ns = (uint64_t)veh.calib.tick_us * 1000u;
+    const uint64_t idle_ns = (uint64_t)idle_s * 1000000000u;
+    int64_t tick = -1;
+    const uint64_t wait_from = hal_linux_mono_ns();
+    for (;;) {
+        if (!r->tr.vcan && hal_linux_lcm_ready() != HAL_OK) {
+            fprintf(stderr, "brake_ecu: publish failed\n");
+            return 1;
+        }
+        const int rc = r->tr.wait(READY_REPEAT_MS, &tick);
+        if (stop_signal != 0 || rc == HAL_LINUX_END) {
+            return 0;
+        }
+        if (rc == HAL_OK) {
+            break;
+        }
+        if (rc != HAL_ERR_EMPTY) {
+            fprintf(stderr, "brake_ecu: receive failed\n");
+            return 1;
+        }
+        if (hal_linux_mono_ns() - wait_from >= idle_ns) {
+            fprintf(stderr, "brake_ecu: no plant frames for %lld s, exiting\n", idle_s);
+            return 1;
+        }
+    }
+    uint32_t new_ticks = 1u;   /* the first bundle is queued */
+    uint64_t last_plant_ns = hal_linux_mono_ns();
+    uint64_t next_ns = last_plant_ns + tick_ns / 2u;
+    for (;;) {
+        while (hal_linux_sleep_until_ns(next_ns) != HAL_OK && stop_signal == 0) {
+        }
+        if (stop_signal != 0) {
+            return 0;
+        }
+        uint32_t n = 0;
+        const int rc = r->tr.take(&tick, &n);
+        if (rc == HAL_LINUX_END) {
+            return 0;
+        }
+        if (rc != HAL_OK) {
+            fprintf(stderr, "brake_ecu: receive failed\n");
+            return 1;
+        }
+        new_ticks += n;
+        const uint64_t now_ns = hal_linux_mono_ns();
+        if (new_ticks > 0u) {
+            last_plant_ns = now_ns;
+        } else if (now_ns - last_plant_ns >= idle_ns) {
+            fprintf(stderr, "brake_ecu: no plant frames for %lld s, exiting\n", idle_s);
+            return 1;
+        }
+        if (step_once(r, hal_time_now_us(), tick, new_ticks) != HAL_OK) {
+            fprintf(stderr, "brake_ecu: publish failed\n");
+            return 1;
+        }
+        new_ticks = 0;
+        next_ns += tick_ns;
+        const uint64_t after_ns = hal_linux_mono_ns();
+        if (after_ns >= next_ns + tick_ns) {
+            (*overruns)++;
+            next_ns += ((after_ns - next_ns) / tick_ns) * tick_ns;
+        }
+    }
+}
+
 
 static int fail(const char *msg)
 {
@@ -59,6 +282,8 @@ int main(int argc, char **argv)
     const char *strategy = NULL;
     const char *hydraulic = NULL;
     const char *rear_limit = NULL;
+    const char *timing = "lockstep";
+    const char *trace_path = NULL;
     long long session = -1;
     long long idle_s = 10;
     char err[ERR_LEN];
@@ -87,6 +312,10 @@ int main(int argc, char **argv)
             hydraulic = val;
         } else if (strcmp(opt, "--rear-limit") == 0) {
             rear_limit = val;
+        } else if (strcmp(opt, "--timing") == 0) {
+            timing = val;
+        } else if (strcmp(opt, "--trace-csv") == 0) {
+            trace_path = val;
         } else if (strcmp(opt, "--session") == 0) {
             if (!parse_ll(val, 0, INT64_MAX, &session)) {
                 return fail("--session: not a whole number >= 0");
@@ -103,6 +332,11 @@ int main(int argc, char **argv)
     const bool vcan = strcmp(link, "vcan") == 0;
     if (!vcan && strcmp(link, "lcm") != 0) {
         return fail("--link: unknown link (known: lcm, vcan)");
+    }
+    const bool realtime = strcmp(timing, "realtime") == 0;
+    if (!realtime && strcmp(timing, "lockstep") != 0) {
+        snprintf(err, sizeof err, "--timing: unknown timing '%.40s' (known: lockstep, realtime)", timing);
+        return fail(err);
     }
     if (vcan && (can_if == NULL || session < 0 || session > UINT32_MAX)) {
         return fail("--can-if: --link vcan needs --can-if and --session (0..4294967295)");
@@ -133,8 +367,8 @@ int main(int argc, char **argv)
         }
         veh.calib.rear_limit = strcmp(rear_limit, "r13h") == 0 ? CALIB_REAR_LIMIT_R13H : CALIB_REAR_LIMIT_CURVE_I;
     }
-    static ecu_t ecu;
-    if (ecu_init(&ecu, &veh.calib) != ECU_OK) {
+    static run_t run;
+    if (ecu_init(&run.ecu, &veh.calib) != ECU_OK) {
         return fail("calib: rejected by brake_ctrl_init");
     }
     if (vcan && hal_linux_can_open(can_if, (uint32_t)session) != HAL_OK) {
@@ -145,56 +379,38 @@ int main(int argc, char **argv)
         snprintf(err, sizeof err, "--lcm-url: cannot open LCM at '%.200s'", url);
         return fail(err);
     }
-    long long idle_ms = 0;
-    unsigned long long ticks = 0;
-    int status = 0;
-    for (;;) {
-        int64_t tick = 0;
-        const int rc = vcan ? hal_linux_can_wait(WAIT_MS, &tick) : hal_linux_lcm_wait(WAIT_MS, &tick);
-        if (rc == HAL_LINUX_END) {
-            break;
+    run.tr = vcan ? (transport_t){true, hal_linux_can_wait, hal_linux_can_take, hal_linux_can_publish}
+                  : (transport_t){false, hal_linux_lcm_wait, hal_linux_lcm_take, hal_linux_lcm_publish};
+    if (trace_path != NULL && trace_open(&run.trace, trace_path, err, sizeof err) != 0) {
+        if (vcan) {
+            hal_linux_can_close();
+        } else {
+            hal_linux_lcm_close();
         }
-        if (rc == HAL_ERR_EMPTY) {
-            idle_ms += WAIT_MS;
-            if (idle_ms >= idle_s * 1000) {
-                fprintf(stderr, "brake_ecu: no plant frames for %lld s, exiting\n", idle_s);
-                status = 1;
-                break;
-            }
-            continue;
-        }
-        if (rc != HAL_OK) {
-            fprintf(stderr, "brake_ecu: %s receive failed\n", link);
-            status = 1;
-            break;
-        }
-        idle_ms = 0;
-        const uint32_t now_us = (uint32_t)((uint64_t)tick * veh.calib.tick_us);
-        hal_linux_set_time_us(now_us);
-        hal_can_frame_t f;
-        while (hal_can_receive(&f) == HAL_OK) {
-            (void)ecu_rx_frame(&ecu, &f, hal_time_now_us());
-        }
-        brake_outputs_t out;
-        hal_can_frame_t tx[CAN_MSGS_TX_COUNT];
-        (void)ecu_step(&ecu, now_us, &out, tx);
-        for (unsigned i = 0; i < CAN_MSGS_TX_COUNT; i++) {
-            (void)hal_can_send(&tx[i]);
-        }
-        hal_brake_lamp_set(out.brake_lamp_on);
-        hal_watchdog_kick();
-        if ((vcan ? hal_linux_can_publish(tick) : hal_linux_lcm_publish(tick)) != HAL_OK) {
-            fprintf(stderr, "brake_ecu: %s publish failed\n", link);
-            status = 1;
-            break;
-        }
-        ticks++;
+        return fail(err);
     }
-    const can_msgs_e2e_counters_t *c = &ecu.counters;
+    /* No SA_RESTART: a signal ends the sleep or the wait, and the loop ends cleanly. */
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    (void)sigemptyset(&sa.sa_mask);
+    (void)sigaction(SIGTERM, &sa, NULL);
+    (void)sigaction(SIGINT, &sa, NULL);
+
+    unsigned long long overruns = 0;
+    int status = realtime ? run_realtime(&run, idle_s, &overruns) : run_lockstep(&run, idle_s);
+    const can_msgs_e2e_counters_t *c = &run.ecu.counters;
     fprintf(stderr,
-            "brake_ecu: %llu ticks; rx errors: crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", ticks,
-            (unsigned)c->crc_errors, (unsigned)c->counter_errors, (unsigned)c->dlc_errors, (unsigned)c->timeouts,
-            (unsigned)c->unknown_ids);
+            "brake_ecu: %llu %s; rx errors: crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", run.steps,
+            realtime ? "periods" : "ticks", (unsigned)c->crc_errors, (unsigned)c->counter_errors,
+            (unsigned)c->dlc_errors, (unsigned)c->timeouts, (unsigned)c->unknown_ids);
+    if (realtime) {
+        fprintf(stderr, "brake_ecu: real time: %llu periods began a period or more late%s\n", overruns,
+                stop_signal != 0 ? "; stopped by a signal" : "");
+    }
+    if (trace_close(&run.trace) != 0) {
+        status = 1;
+    }
     if (vcan) {
         hal_linux_can_close();
     } else {

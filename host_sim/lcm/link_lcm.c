@@ -25,6 +25,14 @@ struct link_lcm {
     hal_can_frame_t reply[MAX_FRAMES];
     size_t nreply;
     char url[LINK_LCM_URL_LEN];
+    /* Real time (link_rt.h) */
+    bool realtime;
+    bool ready;                 /* the ECU announced HAL_LINUX_LCM_TICK_READY */
+    link_rt_t rt;
+    bool fresh;                 /* reply holds a reply not unpacked yet */
+    int64_t reply_tag;          /* newest plant tick the reply covers */
+    brake_outputs_t last_out;   /* the last actuator outputs received */
+    uint64_t missed_in_row;
 };
 
 static void on_reply(const lcm_recv_buf_t *rbuf, const char *channel, const brakelink_can_bundle_t *msg, void *user)
@@ -32,7 +40,22 @@ static void on_reply(const lcm_recv_buf_t *rbuf, const char *channel, const brak
     (void)rbuf;
     (void)channel;
     link_lcm_t *l = user;
-    if (msg->session != l->session || msg->tick != l->want_tick || l->got) {
+    if (msg->session != l->session) {
+        return;
+    }
+    if (msg->tick == HAL_LINUX_LCM_TICK_READY) {
+        l->ready = true;
+        return;
+    }
+    if (l->realtime) {
+        if (msg->tick < 0) {
+            return;
+        }
+        /* Any reply is the newest actuator command; it answers every open tick <= its tag. */
+        l->reply_tag = msg->tick;
+        l->fresh = true;
+        link_rt_reply(&l->rt, msg->tick, link_rt_now_ns());
+    } else if (msg->tick != l->want_tick || l->got) {
         return;
     }
     l->nreply = 0;
@@ -45,8 +68,8 @@ static void on_reply(const lcm_recv_buf_t *rbuf, const char *channel, const brak
     l->got = true;
 }
 
-link_lcm_t *link_lcm_open(const char *url, const char *ecu_path, const char *const *extra_args, char *err,
-                          size_t err_len)
+link_lcm_t *link_lcm_open(const char *url, const char *ecu_path, const char *const *extra_args, int timing,
+                          uint32_t tick_us, char *err, size_t err_len)
 {
     if (ecu_proc_check(ecu_path, err, err_len) != ECU_PROC_OK) {
         return NULL;
@@ -64,6 +87,12 @@ link_lcm_t *link_lcm_open(const char *url, const char *ecu_path, const char *con
         snprintf(l->url, sizeof l->url, "udpm://239.255.76.67:%d?ttl=0", 20000 + (int)(pid % 20000));
     }
     l->session = ((int64_t)pid << 24) ^ (int64_t)time(NULL);
+    l->realtime = timing == LINK_TIMING_REALTIME;
+    if (l->realtime && link_rt_init(&l->rt, tick_us) != LINK_RT_OK) {
+        snprintf(err, err_len, "calib.tick_us: must be > 0 for --timing realtime");
+        free(l);
+        return NULL;
+    }
     l->lcm = lcm_create(l->url);
     if (l->lcm == NULL) {
         snprintf(err, err_len, "--lcm-url: cannot open LCM at '%.100s'", l->url);
@@ -74,9 +103,11 @@ link_lcm_t *link_lcm_open(const char *url, const char *ecu_path, const char *con
 
     char session_s[32];
     snprintf(session_s, sizeof session_s, "%lld", (long long)l->session);
-    const char *link_args[] = {"--lcm-url", l->url, "--session", session_s, NULL};
+    const char *link_args[] = {"--lcm-url", l->url, "--session", session_s, "--timing",
+                               l->realtime ? "realtime" : "lockstep", NULL};
     if (ecu_proc_start(&l->ecu, ecu_path, link_args, extra_args, err, err_len) != ECU_PROC_OK) {
         lcm_destroy(l->lcm);
+        link_rt_free(&l->rt);
         free(l);
         return NULL;
     }
@@ -95,10 +126,92 @@ static void publish(link_lcm_t *l, int64_t tick, const hal_can_frame_t *frames, 
     (void)brakelink_can_bundle_t_publish(l->lcm, HAL_LINUX_LCM_CH_PLANT, &b);
 }
 
+/* Real time: wait (before tick 0) for the ECU's READY. */
+static int await_ready(link_lcm_t *l, char *err, size_t err_len)
+{
+    int waited_ms = 0;
+    while (!l->ready) {
+        const int rc = lcm_handle_timeout(l->lcm, LINK_LCM_RESEND_MS);
+        if (rc < 0) {
+            snprintf(err, err_len, "link: LCM receive failed before tick 0");
+            return LINK_ERR_PEER;
+        }
+        if (rc == 0) {
+            waited_ms += LINK_LCM_RESEND_MS;
+            if (!ecu_proc_alive(&l->ecu)) {
+                snprintf(err, err_len, "link: brake_ecu exited (status %d) before tick 0", l->ecu.status);
+                return LINK_ERR_PEER;
+            }
+            if (waited_ms >= LINK_LCM_GIVE_UP_MS) {
+                snprintf(err, err_len, "link: brake_ecu not ready in %d ms", LINK_LCM_GIVE_UP_MS);
+                return LINK_ERR_PEER;
+            }
+        }
+    }
+    return LINK_OK;
+}
+
+/* Real time (link_rt.h): send at tick's deadline, wait for a reply covering
+ * it until the next deadline; a miss keeps the last outputs received. */
+static int step_realtime(link_lcm_t *l, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,
+                         size_t err_len)
+{
+    if (!l->ready && await_ready(l, err, err_len) != LINK_OK) {
+        return LINK_ERR_PEER;
+    }
+    hal_can_frame_t rx[LINK_PLANT_MAX_FRAMES];
+    const size_t nrx = link_plant_pack(&l->plant, tick, in, rx);
+    uint64_t until_ns = 0;
+    (void)link_rt_begin_tick(&l->rt, tick, &until_ns);
+    l->want_tick = (int64_t)tick;
+    publish(l, l->want_tick, rx, nrx);
+    const int fd = lcm_get_fileno(l->lcm);
+    bool answered = false;
+    while (!answered) {
+        const int rc = link_rt_wait_fd(fd, until_ns);
+        if (rc < 0 || (rc > 0 && lcm_handle(l->lcm) != 0)) {
+            snprintf(err, err_len, "link: LCM receive failed at tick %llu", (unsigned long long)tick);
+            return LINK_ERR_PEER;
+        }
+        if (rc == 0) {
+            break;
+        }
+        answered = l->fresh && l->reply_tag >= (int64_t)tick;
+    }
+    if (answered) {
+        l->missed_in_row = 0;
+    } else {
+        link_rt_miss(&l->rt);
+        l->missed_in_row++;
+        if (!ecu_proc_alive(&l->ecu)) {
+            snprintf(err, err_len, "link: brake_ecu exited (status %d) at tick %llu", l->ecu.status,
+                     (unsigned long long)tick);
+            return LINK_ERR_PEER;
+        }
+        if (l->missed_in_row * l->rt.tick_ns >= (uint64_t)LINK_LCM_GIVE_UP_MS * 1000000u) {
+            snprintf(err, err_len, "link: no reply from brake_ecu for %d ms at tick %llu", LINK_LCM_GIVE_UP_MS,
+                     (unsigned long long)tick);
+            return LINK_ERR_PEER;
+        }
+    }
+    if (l->fresh) {
+        l->fresh = false;
+        const int rc = link_plant_unpack(&l->plant, l->reply, l->nreply, &l->last_out, err, err_len);
+        if (rc != LINK_OK) {
+            return rc;
+        }
+    }
+    *out = l->last_out;
+    return LINK_OK;
+}
+
 int link_lcm_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,
                   size_t err_len)
 {
     link_lcm_t *l = user;
+    if (l->realtime) {
+        return step_realtime(l, tick, in, out, err, err_len);
+    }
     hal_can_frame_t rx[LINK_PLANT_MAX_FRAMES];
     const size_t nrx = link_plant_pack(&l->plant, tick, in, rx);
     l->want_tick = (int64_t)tick;
@@ -135,6 +248,30 @@ link_plant_t *link_lcm_plant(link_lcm_t *l)
     return l == NULL ? NULL : &l->plant;
 }
 
+int link_lcm_rt_finish(link_lcm_t *l)
+{
+    if (l == NULL || !l->realtime) {
+        return LINK_RT_ERR_PARAM;
+    }
+    const uint64_t until_ns = link_rt_now_ns() + (uint64_t)LINK_RT_FINISH_MS * 1000000u;
+    const int fd = lcm_get_fileno(l->lcm);
+    while (link_rt_open(&l->rt)) {
+        const int rc = link_rt_wait_fd(fd, until_ns);
+        if (rc <= 0 || lcm_handle(l->lcm) != 0) {
+            break;
+        }
+    }
+    return LINK_RT_OK;
+}
+
+int link_lcm_rt_stats(const link_lcm_t *l, link_rt_stats_t *s)
+{
+    if (l == NULL || s == NULL || !l->realtime) {
+        return LINK_RT_ERR_PARAM;
+    }
+    return link_rt_stats(&l->rt, s);
+}
+
 /* End-of-run message (tick -1), repeated while the ECU has not exited. */
 static void publish_end(void *user)
 {
@@ -148,6 +285,7 @@ int link_lcm_close(link_lcm_t *l)
     }
     const int status = ecu_proc_stop(&l->ecu, publish_end, l);
     lcm_destroy(l->lcm);
+    link_rt_free(&l->rt);
     free(l);
     return status;
 }

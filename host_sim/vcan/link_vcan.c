@@ -25,6 +25,15 @@ struct link_vcan {
     hal_can_frame_t reply[MAX_FRAMES];
     size_t nreply;
     char ifname[HAL_LINUX_CAN_IFNAME_LEN];
+    /* Real time (link_rt.h) */
+    bool realtime;
+    link_rt_t rt;
+    hal_can_frame_t coll[MAX_FRAMES]; /* ECU frames since its last sync */
+    size_t ncoll;
+    bool fresh;                       /* reply holds a complete reply not unpacked yet */
+    int64_t reply_tag;                /* newest plant tick the reply covers */
+    brake_outputs_t last_out;         /* the last actuator outputs received */
+    uint64_t missed_in_row;
 };
 
 static void put_u32(uint8_t *p, uint32_t v)
@@ -47,8 +56,8 @@ static int send_sync(link_vcan_t *l, uint32_t tick)
     return can_raw_send(l->fd, &f);
 }
 
-link_vcan_t *link_vcan_open(const char *ifname, const char *ecu_path, const char *const *extra_args, char *err,
-                            size_t err_len)
+link_vcan_t *link_vcan_open(const char *ifname, const char *ecu_path, const char *const *extra_args, int timing,
+                            uint32_t tick_us, char *err, size_t err_len)
 {
     if (ifname == NULL) {
         ifname = LINK_VCAN_DEFAULT_IF;
@@ -66,6 +75,12 @@ link_vcan_t *link_vcan_open(const char *ifname, const char *ecu_path, const char
         return NULL;
     }
     snprintf(l->ifname, sizeof l->ifname, "%s", ifname);
+    l->realtime = timing == LINK_TIMING_REALTIME;
+    if (l->realtime && link_rt_init(&l->rt, tick_us) != LINK_RT_OK) {
+        snprintf(err, err_len, "calib.tick_us: must be > 0 for --timing realtime");
+        free(l);
+        return NULL;
+    }
     /* Bind before the ECU starts so its READY sync cannot be missed. */
     l->fd = can_raw_open(ifname);
     if (l->fd < 0) {
@@ -80,9 +95,11 @@ link_vcan_t *link_vcan_open(const char *ifname, const char *ecu_path, const char
     }
     char session_s[16];
     snprintf(session_s, sizeof session_s, "%lu", (unsigned long)l->session);
-    const char *link_args[] = {"--link", "vcan", "--can-if", l->ifname, "--session", session_s, NULL};
+    const char *link_args[] = {"--link", "vcan", "--can-if", l->ifname, "--session", session_s,
+                               "--timing", l->realtime ? "realtime" : "lockstep", NULL};
     if (ecu_proc_start(&l->ecu, ecu_path, link_args, extra_args, err, err_len) != ECU_PROC_OK) {
         can_raw_close(l->fd);
+        link_rt_free(&l->rt);
         free(l);
         return NULL;
     }
@@ -129,6 +146,112 @@ static int collect(link_vcan_t *l, uint32_t want, uint64_t tick, char *err, size
     }
 }
 
+static int send_tick(link_vcan_t *l, uint64_t tick, const hal_can_frame_t *rx, size_t nrx, char *err,
+                     size_t err_len)
+{
+    for (size_t i = 0; i < nrx; i++) {
+        if (can_raw_send(l->fd, &rx[i]) != HAL_OK) {
+            snprintf(err, err_len, "link: SocketCAN send failed on %s at tick %llu", l->ifname,
+                     (unsigned long long)tick);
+            return LINK_ERR_PEER;
+        }
+    }
+    if (send_sync(l, (uint32_t)tick) != HAL_OK) {
+        snprintf(err, err_len, "link: SocketCAN send failed on %s at tick %llu", l->ifname, (unsigned long long)tick);
+        return LINK_ERR_PEER;
+    }
+    return LINK_OK;
+}
+
+/* Real time: take one frame arriving before until_ns. Returns 1 when it
+ * completed a reply (the ECU's sync), 0 for another frame or the deadline
+ * (*timed_out set), LINK_ERR_PEER when the socket fails. */
+static int rt_receive(link_vcan_t *l, uint64_t until_ns, bool *timed_out)
+{
+    *timed_out = false;
+    const int rc = link_rt_wait_fd(l->fd, until_ns);
+    if (rc == 0) {
+        *timed_out = true;
+        return 0;
+    }
+    hal_can_frame_t f;
+    const int rr = rc < 0 ? HAL_ERR_IO : can_raw_recv(l->fd, 0, &f);
+    if (rr == HAL_ERR_EMPTY) {
+        return 0;
+    }
+    if (rr != HAL_OK) {
+        return LINK_ERR_PEER;
+    }
+    if (f.extended || f.id != HAL_LINUX_CAN_ID_ECU_SYNC) {
+        if (l->ncoll < MAX_FRAMES) {
+            l->coll[l->ncoll++] = f;
+        }
+        return 0;
+    }
+    if (f.dlc != 8u || get_u32(&f.data[4]) != l->session || get_u32(&f.data[0]) >= HAL_LINUX_CAN_TICK_READY) {
+        return 0;
+    }
+    /* A complete reply: the newest actuator command, answering every open tick <= its tag. */
+    memcpy(l->reply, l->coll, l->ncoll * sizeof l->coll[0]);
+    l->nreply = l->ncoll;
+    l->ncoll = 0;
+    l->reply_tag = (int64_t)get_u32(&f.data[0]);
+    l->fresh = true;
+    link_rt_reply(&l->rt, l->reply_tag, link_rt_now_ns());
+    return 1;
+}
+
+/* Real time (link_rt.h): send at tick's deadline, wait for a complete reply
+ * (frames up to the ECU's sync) covering it until the next deadline; a miss
+ * keeps the last outputs received. */
+static int step_realtime(link_vcan_t *l, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,
+                         size_t err_len)
+{
+    hal_can_frame_t rx[LINK_PLANT_MAX_FRAMES];
+    const size_t nrx = link_plant_pack(&l->plant, tick, in, rx);
+    uint64_t until_ns = 0;
+    (void)link_rt_begin_tick(&l->rt, tick, &until_ns);
+    if (send_tick(l, tick, rx, nrx, err, err_len) != LINK_OK) {
+        return LINK_ERR_PEER;
+    }
+    bool answered = false;
+    bool timed_out = false;
+    while (!answered && !timed_out) {
+        const int rc = rt_receive(l, until_ns, &timed_out);
+        if (rc < 0) {
+            snprintf(err, err_len, "link: SocketCAN receive failed on %s at tick %llu", l->ifname,
+                     (unsigned long long)tick);
+            return LINK_ERR_PEER;
+        }
+        answered = rc == 1 && l->reply_tag >= (int64_t)tick;
+    }
+    if (answered) {
+        l->missed_in_row = 0;
+    } else {
+        link_rt_miss(&l->rt);
+        l->missed_in_row++;
+        if (!ecu_proc_alive(&l->ecu)) {
+            snprintf(err, err_len, "link: brake_ecu exited (status %d) at tick %llu", l->ecu.status,
+                     (unsigned long long)tick);
+            return LINK_ERR_PEER;
+        }
+        if (l->missed_in_row * l->rt.tick_ns >= (uint64_t)LINK_VCAN_GIVE_UP_MS * 1000000u) {
+            snprintf(err, err_len, "link: no reply from brake_ecu on %s for %d ms at tick %llu", l->ifname,
+                     LINK_VCAN_GIVE_UP_MS, (unsigned long long)tick);
+            return LINK_ERR_PEER;
+        }
+    }
+    if (l->fresh) {
+        l->fresh = false;
+        const int rc = link_plant_unpack(&l->plant, l->reply, l->nreply, &l->last_out, err, err_len);
+        if (rc != LINK_OK) {
+            return rc;
+        }
+    }
+    *out = l->last_out;
+    return LINK_OK;
+}
+
 int link_vcan_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,
                    size_t err_len)
 {
@@ -138,6 +261,9 @@ int link_vcan_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_ou
             return LINK_ERR_PEER;
         }
         l->ready = true;
+    }
+    if (l->realtime) {
+        return step_realtime(l, tick, in, out, err, err_len);
     }
     hal_can_frame_t rx[LINK_PLANT_MAX_FRAMES];
     const size_t nrx = link_plant_pack(&l->plant, tick, in, rx);
@@ -163,6 +289,29 @@ link_plant_t *link_vcan_plant(link_vcan_t *l)
     return l == NULL ? NULL : &l->plant;
 }
 
+int link_vcan_rt_finish(link_vcan_t *l)
+{
+    if (l == NULL || !l->realtime) {
+        return LINK_RT_ERR_PARAM;
+    }
+    const uint64_t until_ns = link_rt_now_ns() + (uint64_t)LINK_RT_FINISH_MS * 1000000u;
+    bool timed_out = false;
+    while (link_rt_open(&l->rt) && !timed_out) {
+        if (rt_receive(l, until_ns, &timed_out) < 0) {
+            break;
+        }
+    }
+    return LINK_RT_OK;
+}
+
+int link_vcan_rt_stats(const link_vcan_t *l, link_rt_stats_t *s)
+{
+    if (l == NULL || s == NULL || !l->realtime) {
+        return LINK_RT_ERR_PARAM;
+    }
+    return link_rt_stats(&l->rt, s);
+}
+
 int link_vcan_close(link_vcan_t *l)
 {
     if (l == NULL) {
@@ -171,6 +320,7 @@ int link_vcan_close(link_vcan_t *l)
     (void)send_sync(l, HAL_LINUX_CAN_TICK_END);
     const int status = ecu_proc_stop(&l->ecu, NULL, NULL);
     can_raw_close(l->fd);
+    link_rt_free(&l->rt);
     free(l);
     return status;
 }

@@ -36,6 +36,22 @@ static int32_t mcp_for_z_q15(int32_t z_q15)
     return 100 + fxp_muldiv_round_sat(z_q15, 10000, FXP_Q15_ONE);
 }
 
+/* Pedal travel for a braking strength: inverse of the fixture's pedal map
+ * (linear between its breakpoints), so both pedal sensors agree (the
+ * diagnostics compare them). */
+static int32_t pedal_for_z_q15(int32_t z_q15)
+{
+    const brake_calib_t *c = &cal;
+    for (int i = 1; i < CALIB_DEMAND_POINTS; i++) {
+        const int32_t z0 = c->demand_pedal_z_q15[i - 1];
+        const int32_t z1 = c->demand_pedal_z_q15[i];
+        if (z_q15 <= z1 && z1 > z0) {
+            return fxp_lerp_i32(z0, z1, c->demand_pedal_permille[i - 1], c->demand_pedal_permille[i], z_q15);
+        }
+    }
+    return c->demand_pedal_permille[CALIB_DEMAND_POINTS - 1];
+}
+
 /* Healthy car at a speed, ample battery, no pedal. */
 static void set_inputs(int32_t v_mmps, int32_t z_q15)
 {
@@ -43,6 +59,7 @@ static void set_inputs(int32_t v_mmps, int32_t z_q15)
     in = (brake_inputs_t){0};
     in.now_us = now;
     in.master_cyl_pressure_kPa = (z_q15 > 0) ? mcp_for_z_q15(z_q15) : 0;
+    in.brake_pedal_permille = (z_q15 > 0) ? pedal_for_z_q15(z_q15) : 0;
     const int32_t w_mradps = fxp_muldiv_round_sat(v_mmps, 1000000, CALIB_FIXTURE_RADIUS_um);
     for (int i = 0; i < BRAKE_WHEELS; i++) {
         in.wheel_speed_mradps[i] = w_mradps;
@@ -262,9 +279,12 @@ static void test_brake_ctrl_step_independent_hydraulics_pressures_per_axle(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
     set_inputs(16667, 26214);
     step();
-    /* 8180 N / 1.270 N/kPa = 6441 kPa; 2726 N / 0.423 = 6444.4 -> 6444 kPa */
-    TEST_ASSERT_EQUAL_INT32(6441, out.hyd_pressure_front_kPa);
-    TEST_ASSERT_EQUAL_INT32(6444, out.hyd_pressure_rear_kPa);
+    /* Emergency with independent pressures: curve-I split at z = 0.8 (front
+     * share 22282 / 32768 = 0.680). F = 10906 N: rear floor(10906 x 10486 /
+     * 32768) = 3489 N -> floor(3489 / 0.423) = 8248 kPa; front 7417 N ->
+     * ceil(7417 / 1.270) = 5841 kPa. */
+    TEST_ASSERT_EQUAL_INT32(5841, out.hyd_pressure_front_kPa);
+    TEST_ASSERT_EQUAL_INT32(8248, out.hyd_pressure_rear_kPa);
     TEST_ASSERT_INT32_WITHIN(1, 10906, total_N(&out));
     set_inputs(16667, 3277);
     run_ticks(400);
@@ -459,6 +479,7 @@ static void test_brake_ctrl_step_fade_out_leads_hydraulic_no_hole(void)
     int32_t lead_ticks = 0;
     while (v > 1000) {
         set_inputs(v, 3277);
+        in.accel_long_mmps2 = -1000; /* the accelerometer sees the 1 m/s^2 */
         step();
         assert_not_above_curve_i(&out);
         const int32_t regen_N = out.force_regen_front_N + out.force_regen_rear_N;
@@ -488,6 +509,7 @@ static void test_brake_ctrl_step_fade_out_no_lag_comp_total_is_demand(void)
     int32_t v = 8000;
     while (v > 1000) {
         set_inputs(v, 3277);
+        in.accel_long_mmps2 = -1000; /* the accelerometer sees the 1 m/s^2 */
         step();
         assert_not_above_curve_i(&out);
         TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));

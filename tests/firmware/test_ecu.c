@@ -25,6 +25,7 @@ void setUp(void)
     /* 60 km/h, z about 0.2 by MCP, healthy motors and battery (as test_brake_ctrl). */
     sent = (brake_inputs_t){0};
     sent.master_cyl_pressure_kPa = 100 + fxp_muldiv_round_sat(6554, 10000, FXP_Q15_ONE);
+    sent.brake_pedal_permille = 300; /* z 0.2 on the fixture's pedal map too (0.1 at 200, 0.3 at 400) */
     const int32_t w = fxp_muldiv_round_sat(16667, 1000000, CALIB_FIXTURE_RADIUS_um);
     for (int i = 0; i < BRAKE_WHEELS; i++) {
         sent.wheel_speed_mradps[i] = w;
@@ -82,7 +83,9 @@ static void test_ecu_inputs_before_any_frame_regen_off_and_limits_zero(void)
     TEST_ASSERT_TRUE(in.motor_fault_rear);
     TEST_ASSERT_EQUAL_INT32(0, in.bms_charge_power_limit_W);
     TEST_ASSERT_EQUAL_INT32(0, in.master_cyl_pressure_kPa);
-    TEST_ASSERT_EQUAL_HEX8(0x7Fu, ecu.timeout_mask);
+    TEST_ASSERT_EQUAL_HEX8(0xFFu, ecu.timeout_mask); /* all eight received messages */
+    /* No accelerometer: the ABS reference may fall at abs_decel_max. */
+    TEST_ASSERT_EQUAL_INT32(ECU_ACCEL_UNKNOWN_mmps2, in.accel_long_mmps2);
 }
 
 static void test_ecu_inputs_all_frames_valid_equals_sent(void)
@@ -175,12 +178,26 @@ static void test_ecu_step_bms_timeout_all_regen_off_no_hole(void)
         tick(0u);
     }
     const uint32_t skip = 1u << CAN_MSGS_RX_BMS_LIMITS;
+    int32_t regen_prev = out.force_regen_front_N + out.force_regen_rear_N;
+    TEST_ASSERT_TRUE(regen_prev > 0);
     for (unsigned k = 0u; k < E2E_TIMEOUT_PERIODS + 100u; k++) {
         tick(skip);
-        TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
+        const int32_t regen = out.force_regen_front_N + out.force_regen_rear_N;
+        if (k + 1u < E2E_TIMEOUT_PERIODS) {
+            /* below the timeout: last values held, nothing changes */
+            TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
+        } else {
+            /* timed out (BMS_LOST): the hydraulics are asked for the whole
+             * demand at once, and regen only bridges what the modelled
+             * pressure has not built yet, never growing (diag.h handover) */
+            TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, out.force_hyd_front_N + out.force_hyd_rear_N);
+            TEST_ASSERT_TRUE(regen <= regen_prev);
+            TEST_ASSERT_TRUE((out.diag_active_mask & (1u << DIAG_ID_BMS_LOST)) != 0u);
+        }
+        regen_prev = regen;
     }
-    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N);
-    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_rear_N);
+    /* 100 ticks = 12 hydraulic lags later: handed over (1 N of rounding per axle) */
+    TEST_ASSERT_TRUE(out.force_regen_front_N + out.force_regen_rear_N <= 2);
     TEST_ASSERT_TRUE(out.force_demand_N > 0);
 }
 
@@ -189,12 +206,19 @@ static void test_ecu_step_wheel_speed_timeout_both_motors_off(void)
     for (int k = 0; k < 100; k++) {
         tick(0u);
     }
+    const int32_t regen_before = out.force_regen_front_N + out.force_regen_rear_N;
     for (unsigned k = 0u; k < E2E_TIMEOUT_PERIODS; k++) {
         tick(1u << CAN_MSGS_RX_WHEEL_SPEEDS_R);
     }
-    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N);
-    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_rear_N);
-    TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
+    /* Timed out: WHEEL_SPEED_LOST takes regen out through the handover
+     * bridge: the hydraulics cover the demand, regen no more than before. */
+    TEST_ASSERT_TRUE((out.diag_active_mask & (1u << DIAG_ID_WHEEL_SPEED_LOST)) != 0u);
+    TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, out.force_hyd_front_N + out.force_hyd_rear_N);
+    TEST_ASSERT_TRUE(out.force_regen_front_N + out.force_regen_rear_N <= regen_before);
+    for (int k = 0; k < 100; k++) {
+        tick(1u << CAN_MSGS_RX_WHEEL_SPEEDS_R);
+    }
+    TEST_ASSERT_TRUE(out.force_regen_front_N + out.force_regen_rear_N <= 2);
 }
 
 static void test_ecu_step_tx_frames_in_index_order_counters_advance(void)

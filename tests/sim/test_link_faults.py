@@ -1,41 +1,36 @@
 # SPDX-License-Identifier: MIT
-"""Faults over the LCM link (issue 4): the plant side injects bad frames into
-what it sends to the separate build/host/brake_ecu process (sil
---link-fault). The ECU keeps running, counts each error in VCU_E2E_COUNTERS,
-and reacts as documented (firmware/ecu.h): frames below the 4-period timeout
-are dropped and the last values held; a timeout turns regen off and the
-hydraulic make-up takes over. Braking never falls below what the no-fault run
-applies by more than the regen lost, that deficit decays with the hydraulic
-lag (impulse <= lost force x 60 ms, 1.5 x the plant's 40 ms hydraulic lag),
-and 5 hydraulic lags (200 ms) after the timeout the applied braking is within 1 % of the
-demand."""
-import csv
+"""Faults over the LCM link (issue 4), with the case table and checks of
+tests/sim/link_fault_cases.py (tools/vcan_vm.py runs the same over vcan).
+
+Injected faults: the plant side injects bad frames into what it sends to the
+separate build/host/brake_ecu process (sil --link-fault). The ECU keeps
+running, counts each error in VCU_E2E_COUNTERS, and reacts as documented
+(firmware/ecu.h): frames below the 4-period timeout are dropped and the last
+values held; a timeout turns regen off and the hydraulic make-up takes over.
+Braking never falls below what the no-fault run applies by more than the regen
+lost, that deficit decays with the hydraulic lag (impulse <= lost force x
+60 ms, 1.5 x the plant's 40 ms hydraulic lag), and 5 hydraulic lags (200 ms)
+after the timeout the applied braking is within 1 % of the demand.
+
+Plant killed mid-brake (--timing realtime): judged from the ECU's own record,
+the ECU keeps stepping, every message times out after 4 periods and is counted
+once, regen is off and the hydraulic requests hold the last demand."""
 import os
-import re
-import subprocess
 
 import pytest
 
+import link_fault_cases as cases
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SIL = os.path.join(ROOT, "build", "host", "sil")
-BASE = ["--brake-z", "0.2", "--v0-kmh", "80", "--ramp-s", "0", "--link", "lcm"]
-T_FAULT_S = 3.0
-DT_S = 0.005
-TIMEOUT_S = 4 * DT_S
-HYD_LAG_S = 0.040
-COUNTS = re.compile(r"ECU rx errors crc (\d+), counter (\d+), dlc (\d+), timeouts (\d+), unknown ids (\d+)")
+LINK = ["--link", "lcm"]
 
 
 def run(tmp_path, fault):
-    trace = tmp_path / f"{fault or 'none'}.csv".replace("@", "_").replace(":", "_")
-    cmd = [SIL, *BASE, "--trace-csv", str(trace)] + (["--link-fault", fault] if fault else [])
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr
-    m = COUNTS.search(r.stdout)
-    assert m, r.stdout
-    with open(trace, encoding="utf-8") as f:
-        rows = list(csv.DictReader(f))
-    return tuple(int(x) for x in m.groups()), rows
+    try:
+        return cases.run_fault(SIL, LINK, str(tmp_path), fault, timeout_s=120)
+    except cases.RunError as e:
+        pytest.fail(str(e))
 
 
 @pytest.fixture(scope="module")
@@ -43,42 +38,36 @@ def baseline(tmp_path_factory):
     return run(tmp_path_factory.mktemp("none"), None)
 
 
-@pytest.mark.parametrize("fault,want", [
-    ("bms-crc@3:0.015", (3, 0, 0, 0, 0)),
-    ("bms-stale@3:0.015", (0, 3, 0, 0, 0)),
-    ("bms-dlc@3:0.015", (0, 0, 3, 0, 0)),
-    ("unknown-ids@3:0.05", (0, 0, 0, 0, 80)),
-    ("inv-front-stop@3:0.5", (0, 0, 0, 1, 0)),
-    ("bms-crc@3:0.5", (100, 0, 0, 1, 0)),
-])
+@pytest.mark.parametrize("fault,want", cases.COUNT_CASES)
 def test_link_fault_counted_by_ecu(tmp_path, baseline, fault, want):
     counts, rows = run(tmp_path, fault)
-    assert counts == want
-    assert len(rows) == len(baseline[1]), "the run reaches standstill like the no-fault run"
+    assert cases.count_failures(counts, rows, want, baseline[1]) == []
 
 
-def applied(r):
-    return float(r["brake_force_front_N"]) + float(r["brake_force_rear_N"])
-
-
-@pytest.mark.parametrize("fault,lost_cols", [
-    ("inv-front-stop@3:0.5", ("force_regen_front_N",)),
-    ("bms-crc@3:0.5", ("force_regen_front_N", "force_regen_rear_N")),
-])
+@pytest.mark.parametrize("fault,lost_cols", cases.TAKEOVER_CASES)
 def test_link_fault_timeout_hydraulic_takes_over_within_transient(tmp_path, baseline, fault, lost_cols):
     _, rows = run(tmp_path, fault)
-    base = baseline[1]
-    k0 = next(i for i, r in enumerate(base) if float(r["time_s"]) >= T_FAULT_S)
-    lost = sum(float(base[k0][c]) for c in lost_cols)
-    assert lost > 500.0, "the fault must hit while regen is braking"
-    deficit = [applied(a) - applied(b) for a, b in zip(base, rows)]
-    assert max(deficit) <= lost + 1.0
-    impulse = sum(max(d, 0.0) for d in deficit) * DT_S
-    assert impulse <= lost * 1.5 * HYD_LAG_S, f"impulse {impulse:.1f} N s for {lost:.0f} N lost"
-    t_back = T_FAULT_S + TIMEOUT_S + 5 * HYD_LAG_S
-    for r in rows:
-        t = float(r["time_s"])
-        if t_back <= t < T_FAULT_S + 0.5:
-            dem = float(r["force_demand_N"])
-            assert applied(r) >= 0.99 * dem, f"t {t}: applied {applied(r):.0f} N, demand {dem:.0f} N"
-            assert int(r["force_regen_front_N"]) == 0
+    assert cases.takeover_failures(baseline[1], rows, lost_cols) == []
+
+
+def test_link_plant_killed_mid_brake_ecu_times_out_regen_off_hydraulic_holds_demand(tmp_path):
+    fails, fig = cases.plant_kill(SIL, LINK, str(tmp_path))
+    assert fails == [], f"{fails} (figures {fig})"
+    assert fig["regen_at_kill_N"] >= cases.KILL_MIN_REGEN_N
+
+
+def test_plant_kill_failures_detect_regen_left_on():
+    """The plant-kill checks can fail: a record whose regen stays on after the timeout is rejected."""
+    head = {"plant_tick": 0, "plant_ticks_new": 1, "rx_frames": 7, "timeout_mask": 0, "crc_errors": 0,
+            "counter_errors": 0, "dlc_errors": 0, "timeouts": 0, "unknown_ids": 0, "mode": 1,
+            "force_demand_N": 3000, "force_regen_front_N": 1000, "force_regen_rear_N": 0,
+            "force_hyd_front_N": 1500, "force_hyd_rear_N": 500, "motor_torque_front_mNm": -20000,
+            "motor_torque_rear_mNm": 0, "hyd_pressure_front_kPa": 1150, "hyd_pressure_rear_kPa": 1150}
+    rows = [dict(head, ecu_time_us=0)]
+    for k in range(1, cases.OBSERVE_PERIODS + 2):
+        timed = k * 5000 >= cases.TIMEOUT_US
+        n_rx = cases.rx_messages()
+        rows.append(dict(head, ecu_time_us=k * 5000, plant_ticks_new=0, rx_frames=0,
+                         timeout_mask=(1 << n_rx) - 1 if timed else 0, timeouts=n_rx if timed else 0))
+    fails = cases.plant_kill_failures(rows, {})
+    assert fails and "regen still commanded" in fails[0]

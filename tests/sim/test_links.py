@@ -5,7 +5,11 @@ and over LCM to the separate build/host/brake_ecu process in lockstep
 (--link lcm, UDP multicast ttl=0) gives a byte-identical per-tick trace
 (controller outputs, actuator response, plant state) and summary JSON. The
 CAN signals map the firmware's integer units exactly, so all three are equal.
-Also the --link options' bad-input contract."""
+Also the --link options' bad-input contract, and the real-time mode (--timing
+realtime): a run completes and reports latency and deadline misses
+consistently, while lockstep summaries carry no real-time fields."""
+import csv
+import json
 import os
 import subprocess
 
@@ -61,6 +65,11 @@ def test_links_direct_inproc_lcm_identical_every_tick(tmp_path, name):
     (["--link-fault", "bms-crc@1:0.1"], "--link-fault: needs --link inproc, lcm or vcan"),
     (["--link", "inproc", "--link-fault", "bms-fire@1:0.1"], "--link-fault: unknown fault 'bms-fire'"),
     (["--link", "inproc", "--link-fault", "bms-crc@1"], "--link-fault: expected KIND@T:D"),
+    (["--link", "lcm", "--timing", "fast"], "--timing: unknown timing 'fast' (known: lockstep, realtime)"),
+    (["--timing", "realtime"], "--timing: realtime needs --link lcm or --link vcan"),
+    (["--link", "inproc", "--timing", "realtime"], "--timing: realtime needs --link lcm or --link vcan"),
+    (["--link", "inproc", "--ecu-trace-csv", "/tmp/ecu.csv"], "--ecu-trace-csv: needs --link lcm or --link vcan"),
+    (["--link", "lcm", "--ecu-trace-csv", "/nonexistent/dir/ecu.csv"], "/nonexistent/dir/ecu.csv.tmp: cannot create"),
 ])
 def test_links_bad_option_one_line_exit_2_no_output(tmp_path, args, needle):
     out = tmp_path / "s.json"
@@ -79,3 +88,61 @@ def test_brake_ecu_bad_option_one_line_exit_2():
                        capture_output=True, text=True, timeout=30)
     assert r.returncode == 2
     assert r.stderr.strip() == "brake_ecu: --session: not a whole number >= 0"
+
+
+@pytest.mark.parametrize("args,line", [
+    (["--timing", "fast"], "brake_ecu: --timing: unknown timing 'fast' (known: lockstep, realtime)"),
+    (["--trace-csv", "/nonexistent/dir/e.csv"],
+     "brake_ecu: --trace-csv: /nonexistent/dir/e.csv.tmp: cannot create (No such file or directory)"),
+])
+def test_brake_ecu_bad_timing_or_trace_one_line_exit_2(args, line):
+    r = subprocess.run([ECU, "--session", "1", "--lcm-url", "udpm://239.255.76.67:7667?ttl=0", *args],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2
+    assert r.stderr.strip() == line
+
+
+RT_ARGS = ["--brake-z", "0.5", "--v0-kmh", "30", "--ramp-s", "0"]   # about 1.9 s to standstill
+
+
+def test_links_realtime_lcm_completes_reports_latency_and_misses(tmp_path):
+    summary = tmp_path / "rt.json"
+    ecu_trace = tmp_path / "ecu.csv"
+    r = subprocess.run([SIL, *RT_ARGS, "--link", "lcm", "--timing", "realtime", "--summary-json", str(summary),
+                        "--ecu-trace-csv", str(ecu_trace)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    s = json.loads(summary.read_text())
+    assert s["stopped"], "the real-time run brakes to standstill"
+    rt = s["realtime"]
+    assert rt["link"] == "lcm" and rt["tick_us"] == 5000
+    assert rt["ticks"] == s["ticks"], "one real-time tick per SIL tick"
+    assert rt["answered"] + rt["unanswered"] == rt["ticks"]
+    assert 0 <= rt["deadline_misses"] <= rt["ticks"]
+    # A reply is a round trip, so no latency is zero, and the percentiles are ordered
+    # (all defined when every tick was answered).
+    lat = [rt["latency_p50_us"], rt["latency_p99_us"], rt["latency_max_us"]]
+    if rt["unanswered"] == 0:
+        assert 0 < lat[0] <= lat[1] <= lat[2], lat
+    assert f"sil: realtime lcm: {rt['ticks']} ticks of 5000 us" in r.stdout
+    # The ECU stepped on its own clock (not tick x 5 ms) and recorded every step.
+    with open(ecu_trace, encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) > 100
+    t = [int(x["ecu_time_us"]) for x in rows]
+    assert t == sorted(t) and any(b - a != 5000 for a, b in zip(t, t[1:]))
+    assert max(int(x["plant_tick"]) for x in rows) == s["ticks"] - 1
+
+
+def test_links_lockstep_summary_has_no_realtime_fields_ecu_trace_on_tick_clock(tmp_path):
+    summary = tmp_path / "ls.json"
+    ecu_trace = tmp_path / "ecu.csv"
+    r = subprocess.run([SIL, *RT_ARGS, "--link", "lcm", "--timing", "lockstep", "--summary-json", str(summary),
+                        "--ecu-trace-csv", str(ecu_trace)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    s = json.loads(summary.read_text())
+    assert "realtime" not in s and "realtime" not in r.stdout
+    with open(ecu_trace, encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == s["ticks"]
+    assert [int(x["ecu_time_us"]) for x in rows] == [5000 * k for k in range(len(rows))]
+    assert [int(x["plant_tick"]) for x in rows] == list(range(len(rows)))

@@ -155,6 +155,17 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "rate_kPa_per_s": ("float", POS, None),
         "pressure_max_kPa": ("float", POS, None),
     },
+    "abs": {
+        "slip_on": ("float", lambda v: None if 0.0 < v <= 0.5 else f"must be in (0, 0.5] (got {v!r})", None),
+        "slip_band": ("float", lambda v: None if 0.0 <= v < 0.5 else f"must be in [0, 0.5) (got {v!r})", None),
+        "dump_rate_kPa_per_s": ("float", POS, None),
+        "build_rate_kPa_per_s": ("float", POS, None),
+        "speed_min_mps": ("float", NONNEG, None),
+        "decel_max_mps2": ("float", POS, None),
+        "predict_s": ("float", lambda v: None if 0.0 <= v <= 0.1 else f"must be in [0, 0.1] s (got {v!r})", None),
+        "valve_tau_s": ("float", POS, None),
+        "valve_rate_kPa_per_s": ("float", POS, None),
+    },
     "battery": {
         "cells_series": ("int", gt(0), None),
         "cells_parallel": ("int", gt(0), None),
@@ -429,6 +440,13 @@ def _cross_checks(s: Source) -> None:
         f"must be < z_emergency_on {s['controller.z_emergency_on']!r} (got {s['controller.z_emergency_off']!r})")
     req(s["controller.lamp_off_decel_mps2"] < s["controller.lamp_on_decel_mps2"], "controller.lamp_off_decel_mps2",
         f"must be < lamp_on_decel_mps2 {s['controller.lamp_on_decel_mps2']!r} (got {s['controller.lamp_off_decel_mps2']!r})")
+    req(s["tyre.mf_C"] > 1.0, "tyre.mf_C",
+        f"must be > 1 so that the mu-slip curve has the peak the ABS tracks (got {s['tyre.mf_C']!r})")
+    if s["tyre.mf_C"] > 1.0:
+        target = optimal_slip(s)
+        req(s["abs.slip_band"] < target, "abs.slip_band",
+            f"must be < the optimal slip {target:.4f} of the tyre curve (got {s['abs.slip_band']!r})")
+        req(target <= 0.5, "tyre.mf_B", f"puts the optimal slip at {target:.4f}, above the ABS's 0.5 limit")
     pmax = s["hydraulic.pressure_max_kPa"]
     for kind, unit, top in (("mcp", "kPa", pmax), ("pedal", "permille", 1000)):
         zero, full = s[f"driver.{kind}_zero_{unit}"], s[f"driver.{kind}_full_{unit}"]
@@ -485,6 +503,28 @@ def motor_loss_W(k: tuple[float, float, float], torque_Nm: float, w_radps: float
 
 def curve_i_front_share(s: Source, z: float) -> float:
     return (s["vehicle.cg_to_rear_m"] + z * s["vehicle.cg_height_m"]) / s["vehicle.wheelbase_m"]
+
+
+def optimal_slip(s: Source) -> float:
+    """|slip| at the peak of the Magic Formula sin(C atan(B k - E (B k - atan(B k)))):
+    where its argument C atan(x) reaches pi/2, x* = tan(pi / (2 C)) (C > 1), and
+    x(k) = B k - E (B k - atan(B k)) is increasing for E <= 1; bisection on k."""
+    b, c, e = s["tyre.mf_B"], s["tyre.mf_C"], s["tyre.mf_E"]
+    x_star = math.tan(math.pi / (2.0 * c))
+
+    def x_of(k: float) -> float:
+        return b * k - e * (b * k - math.atan(b * k))
+
+    lo, hi = 0.0, 1.0
+    while x_of(hi) < x_star and hi < 1e6:
+        hi *= 2.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if x_of(mid) < x_star:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
 
 
 def hyd_gain_rear_N_per_kPa(s: Source) -> float:
@@ -602,6 +642,15 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "eff_z_fade_q15": V(q15(s["controller.eff_z_fade"]), "controller.eff_z_fade"),
         "r13h_k_coeff_q15": V(q15(s["controller.r13h_k_coeff"]), "controller.r13h_k_coeff"),
         "rear_limit": V(CALIB_ENUMS[("rear_limit", s["controller.rear_limit"])], "controller.rear_limit"),
+        "abs_slip_target_q15": V(q15(optimal_slip(s)), "tyre.mf_B"),
+        "abs_slip_on_q15": V(q15(s["abs.slip_on"]), "abs.slip_on"),
+        "abs_slip_band_q15": V(q15(s["abs.slip_band"]), "abs.slip_band"),
+        "abs_dump_rate_kPa_per_s": V(to_fixed(s["abs.dump_rate_kPa_per_s"], 1), "abs.dump_rate_kPa_per_s"),
+        "abs_build_rate_kPa_per_s": V(to_fixed(s["abs.build_rate_kPa_per_s"], 1), "abs.build_rate_kPa_per_s"),
+        "abs_speed_min_mmps": V(to_fixed(s["abs.speed_min_mps"], 1000), "abs.speed_min_mps"),
+        "abs_decel_max_mmps2": V(to_fixed(s["abs.decel_max_mps2"], 1000), "abs.decel_max_mps2"),
+        "abs_predict_us": V(to_fixed(s["abs.predict_s"], 1e6), "abs.predict_s"),
+        "hyd_tau_us": V(to_fixed(s["hydraulic.tau_s"], 1e6), "hydraulic.tau_s"),
         "lamp_on_decel_mmps2": V(to_fixed(s["controller.lamp_on_decel_mps2"], 1000), "controller.lamp_on_decel_mps2"),
         "lamp_off_decel_mmps2": V(to_fixed(s["controller.lamp_off_decel_mps2"], 1000), "controller.lamp_off_decel_mps2"),
         "hyd_lag_comp_us": V(to_fixed(s["controller.hyd_lag_comp_s"], 1000000), "controller.hyd_lag_comp_s"),
@@ -645,6 +694,8 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "hyd_tau_s": V(s["hydraulic.tau_s"], "hydraulic.tau_s"),
         "hyd_rate_kPa_per_s": V(s["hydraulic.rate_kPa_per_s"], "hydraulic.rate_kPa_per_s"),
         "hyd_pressure_max_kPa": V(s["hydraulic.pressure_max_kPa"], "hydraulic.pressure_max_kPa"),
+        "abs_valve_tau_s": V(s["abs.valve_tau_s"], "abs.valve_tau_s"),
+        "abs_valve_rate_kPa_per_s": V(s["abs.valve_rate_kPa_per_s"], "abs.valve_rate_kPa_per_s"),
         "cells_series": V(s["battery.cells_series"], "battery.cells_series"),
         "cells_parallel": V(s["battery.cells_parallel"], "battery.cells_parallel"),
         "cell_capacity_Ah": V(s["battery.cell_capacity_Ah"], "battery.cell_capacity_Ah"),

@@ -1,0 +1,261 @@
+/* SPDX-License-Identifier: MIT */
+#include "abs.h"
+
+#include <stddef.h>
+
+#include "fxp.h"
+
+#define NMPS_PER_MMPS 1000000
+#define US_PER_S 1000000
+#define US_PER_MS 1000
+#define UM_PER_MM 1000
+#define ABS_WHEEL_RL_IDX 2u
+#define ABS_WHEEL_RR_IDX 3u
+
+void abs_init(abs_state_t *st)
+{
+    if (st != NULL) {
+        *st = (abs_state_t){0};
+        st->anchor_wheel = ABS_NO_ANCHOR;
+        st->anchor_next = ABS_WHEEL_RL_IDX;
+    }
+}
+
+int32_t abs_decel_bound_mmps2(const brake_calib_t *calib, int32_t accel_long_mmps2)
+{
+    const int64_t decel = accel_long_mmps2 < 0 ? -(int64_t)accel_long_mmps2 : 0;
+    const int64_t a = (decel * ABS_DECEL_MARGIN_PCT) / 100;
+    return fxp_min_i32(fxp_sat_i32(a + ABS_DECEL_FLOOR_mmps2), calib->abs_decel_max_mmps2);
+}
+
+static int32_t wheel_mmps(const brake_calib_t *calib, int32_t wheel_mradps)
+{
+    return fxp_div64_round_sat((int64_t)wheel_mradps * calib->wheel_radius_um, NMPS_PER_MMPS);
+}
+
+/* Fastest trusted wheel (mm/s), 0 if none. */
+static int32_t fastest_wheel_mmps(const brake_calib_t *calib, const int32_t wheel_mradps[ABS_WHEELS],
+                                  uint8_t ignore_mask)
+{
+    int32_t v_max = 0;
+    for (size_t i = 0u; i < ABS_WHEELS; i++) {
+        if ((ignore_mask & (1u << i)) == 0u) {
+            v_max = fxp_max_i32(v_max, wheel_mmps(calib, wheel_mradps[i]));
+        }
+    }
+    return v_max;
+}
+
+int32_t abs_slip_q15(const brake_calib_t *calib, int32_t wheel_mradps, int32_t v_ref_mmps)
+{
+    const int64_t den = fxp_max_i32(v_ref_mmps, ABS_V_FLOOR_mmps);
+    const int64_t num = ((int64_t)wheel_mmps(calib, wheel_mradps) - v_ref_mmps) * FXP_Q15_ONE;
+    const int64_t s = num / den;
+    return (int32_t)(s < -FXP_Q15_ONE ? -FXP_Q15_ONE : (s > FXP_Q15_ONE - 1 ? FXP_Q15_ONE - 1 : s));
+}
+
+/* x rounded down to a multiple of ABS_CAP_STEP_kPa, x >= 0. */
+static int32_t cap_step(int32_t x)
+{
+    const int32_t v = fxp_max_i32(x, 0);
+    return v - (v % ABS_CAP_STEP_kPa);
+}
+
+/* rate_per_s x dt, at least one cap step when the rate is > 0. */
+static int32_t rate_step_kPa(int32_t rate_per_s, uint32_t dt_us)
+{
+    if (rate_per_s <= 0) {
+        return 0;
+    }
+    const int32_t d = fxp_sat_i32(((int64_t)rate_per_s * (int64_t)dt_us) / US_PER_S);
+    return fxp_max_i32(d, ABS_CAP_STEP_kPa);
+}
+
+/* First-order model of a wheel's pressure toward target with the calibrated
+ * lag and the slew limit of the pressure requests. */
+static int32_t pressure_model_kPa(const brake_calib_t *c, int32_t p_est, int32_t target, uint32_t dt_us)
+{
+    const int64_t den = (int64_t)c->hyd_tau_us + (int64_t)dt_us;
+    const int32_t diff = target - p_est;
+    int32_t step = fxp_sat_i32(((int64_t)diff * (int64_t)dt_us) / den);
+    if (step == 0 && diff != 0) {
+        step = (diff > 0) ? (int32_t)1 : (int32_t)-1; /* truncation must not leave the model short of its target */
+    }
+    const int32_t max_step = rate_step_kPa(c->hyd_pressure_rate_kPa_per_s, dt_us);
+    return fxp_clamp_i32(p_est + fxp_clamp_i32(step, -max_step, max_step), 0, c->hyd_pressure_max_kPa);
+}
+
+/* Reference anchoring (abs.h): start, follow and end the release of a rear
+ * wheel; may set the reference to the released wheel's speed. */
+static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_t *in, bool enabled, uint32_t dt_us)
+{
+    const int32_t near = (int32_t)c->abs_slip_target_q15 - (int32_t)c->abs_slip_band_q15;
+    if (!enabled) {
+        st->anchor_wheel = ABS_NO_ANCHOR;
+        st->unsupported_us = 0u;
+        return;
+    }
+    if (st->anchor_wheel < ABS_WHEELS) {
+        const unsigned w = st->anchor_wheel;
+        const int32_t v = wheel_mmps(c, in->wheel_speed_mradps[w]);
+        st->anchor_us += dt_us;
+        const bool spun_up = st->anchor_us >= ABS_ANCHOR_MIN_us && v <= st->anchor_prev_mmps;
+        st->anchor_prev_mmps = v;
+        if (spun_up || st->anchor_us >= ABS_ANCHOR_MAX_us) {
+            st->v_ref_mmps = v;
+            st->v_ref_umps = fxp_sat_i32((int64_t)v * UM_PER_MM);
+            st->anchor_wheel = ABS_NO_ANCHOR;
+        }
+        return;
+    }
+    bool supported = false;
+    for (size_t i = 0u; i < ABS_WHEELS; i++) {
+        if ((in->ignore_mask & (1u << i)) == 0u &&
+            -abs_slip_q15(c, in->wheel_speed_mradps[i], st->v_ref_mmps) < near) {
+            supported = true;
+        }
+    }
+    if (st->active_mask == 0u || supported) {
+        st->unsupported_us = 0u;
+        return;
+    }
+    st->unsupported_us += dt_us;
+    if (st->unsupported_us >= ABS_ANCHOR_AFTER_us) {
+        const uint8_t other = (st->anchor_next == ABS_WHEEL_RL_IDX) ? ABS_WHEEL_RR_IDX : ABS_WHEEL_RL_IDX;
+        if ((in->ignore_mask & (1u << st->anchor_next)) != 0u) {
+            st->anchor_next = other;
+        }
+        if ((in->ignore_mask & (1u << st->anchor_next)) != 0u) {
+            st->unsupported_us = 0u; /* both rear speeds lost: dead reckoning only */
+            return;
+        }
+        st->anchor_wheel = st->anchor_next;
+        st->anchor_next = (st->anchor_next == ABS_WHEEL_RL_IDX) ? ABS_WHEEL_RR_IDX : ABS_WHEEL_RL_IDX;
+        st->anchor_us = 0u;
+        st->anchor_prev_mmps = wheel_mmps(c, in->wheel_speed_mradps[st->anchor_wheel]);
+        st->unsupported_us = 0u;
+    }
+}
+
+static void all_inactive(const brake_calib_t *c, abs_out_t *out)
+{
+    for (size_t i = 0u; i < ABS_WHEELS; i++) {
+        out->cap_kPa[i] = (c != NULL) ? c->hyd_pressure_max_kPa : 0;
+        out->slip_q15[i] = 0;
+    }
+    out->active_mask = 0u;
+}
+
+int32_t abs_speed_ref_update(const brake_calib_t *calib, abs_state_t *st, const int32_t wheel_mradps[ABS_WHEELS],
+                             uint8_t ignore_mask, int32_t accel_long_mmps2, uint32_t dt_us)
+{
+    if (calib == NULL || st == NULL || wheel_mradps == NULL) {
+        return 0;
+    }
+    const int32_t v_max = fastest_wheel_mmps(calib, wheel_mradps, ignore_mask);
+    /* In um/s: mm/s^2 x us / 1000 = um/s. */
+    int32_t v_ref_um = fxp_sat_i32((int64_t)v_max * UM_PER_MM);
+    if (st->started) {
+        const int32_t fall_um = fxp_sat_i32(
+            ((int64_t)abs_decel_bound_mmps2(calib, accel_long_mmps2) * (int64_t)dt_us) / US_PER_MS);
+        v_ref_um = fxp_max_i32(v_ref_um, fxp_sat_i32((int64_t)st->v_ref_umps - fall_um));
+    }
+    st->v_ref_umps = v_ref_um;
+    st->v_ref_mmps = v_ref_um / UM_PER_MM;
+    st->started = true;
+    return st->v_ref_mmps;
+}
+
+int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, uint32_t dt_us, abs_out_t *out)
+{
+    if (out == NULL) {
+        return ABS_ERR_NULL;
+    }
+    if (calib == NULL || st == NULL || in == NULL) {
+        all_inactive(calib, out);
+        return ABS_ERR_NULL;
+    }
+    const brake_calib_t *c = calib;
+
+    const int32_t v_max = fastest_wheel_mmps(c, in->wheel_speed_mradps, in->ignore_mask);
+    const bool sliding = in->accel_long_mmps2 < -ABS_MOVING_DECEL_mmps2;
+    const bool enabled =
+        in->braking && ((st->v_ref_mmps > c->abs_speed_min_mmps && v_max > c->abs_speed_min_mmps) || sliding);
+    const int32_t target = c->abs_slip_target_q15;
+    const int32_t band = c->abs_slip_band_q15;
+    anchor_update(c, st, in, enabled, dt_us);
+    const int32_t v_ref = st->v_ref_mmps;
+    const int32_t dump = rate_step_kPa(c->abs_dump_rate_kPa_per_s, dt_us);
+    const int32_t build = rate_step_kPa(c->abs_build_rate_kPa_per_s, dt_us);
+    uint8_t mask = 0u;
+    for (size_t i = 0u; i < ABS_WHEELS; i++) {
+        const uint8_t bit = (uint8_t)(1u << i);
+        const int32_t slip = abs_slip_q15(c, in->wheel_speed_mradps[i], v_ref);
+        const int32_t depth_now = -slip; /* > 0: wheel slower than the car */
+        const int64_t rate = st->started_wheels ? (int64_t)depth_now - st->depth_prev_q15[i] : 0;
+        st->depth_prev_q15[i] = depth_now;
+        const int32_t depth = fxp_clamp_i32(
+            fxp_sat_i32((int64_t)depth_now + (rate * (int64_t)c->abs_predict_us) / (int64_t)fxp_max_i32((int32_t)dt_us, 1)),
+            -FXP_Q15_ONE, FXP_Q15_ONE);
+        const int32_t req = fxp_clamp_i32(in->p_req_kPa[i], 0, c->hyd_pressure_max_kPa);
+        out->slip_q15[i] = slip;
+        if ((in->ignore_mask & bit) != 0u) {
+            /* No speed, no slip control: the wheel gets its axle's pressure. */
+            if (i == st->anchor_wheel) {
+                st->anchor_wheel = ABS_NO_ANCHOR;
+            }
+            st->cap_kPa[i] = c->hyd_pressure_max_kPa;
+            out->cap_kPa[i] = c->hyd_pressure_max_kPa;
+            out->slip_q15[i] = 0;
+            st->p_est_kPa[i] = pressure_model_kPa(c, st->p_est_kPa[i], req, dt_us);
+            continue;
+        }
+        if (i == st->anchor_wheel) {
+            /* Released to anchor the reference; resumes at st->cap_kPa[i]. */
+            mask |= bit;
+            out->cap_kPa[i] = 0;
+            st->p_est_kPa[i] = pressure_model_kPa(c, st->p_est_kPa[i], 0, dt_us);
+            continue;
+        }
+        bool active = (st->active_mask & bit) != 0u;
+        int32_t cap = st->cap_kPa[i];
+        if (!enabled) {
+            active = false;
+        } else if (!active && depth_now > (int32_t)c->abs_slip_on_q15) {
+            active = true;
+            cap = cap_step(fxp_min_i32(req, st->p_est_kPa[i]) - dump);
+        } else if (active) {
+            if (depth > target + band) {
+                /* Dump from the modelled pressure (a cap above it would
+                 * have to fall through the gap first), faster the deeper. */
+                const int32_t over = fxp_min_i32(depth - target - band, band);
+                const int32_t d = fxp_max_i32(fxp_muldiv_round_sat(dump, over, fxp_max_i32(band, 1)), ABS_CAP_STEP_kPa);
+                cap = cap_step(fxp_min_i32(cap, st->p_est_kPa[i]) - d);
+            } else if (depth < target - band) {
+                const int32_t under = fxp_min_i32(target - band - depth, band);
+                const int32_t b = fxp_max_i32(fxp_muldiv_round_sat(build, under, fxp_max_i32(band, 1)), ABS_CAP_STEP_kPa);
+                cap = cap_step(fxp_min_i32(cap + b, c->hyd_pressure_max_kPa));
+            } else {
+                /* inside the band: hold */
+            }
+            if (req <= cap && depth <= target + band) {
+                active = false;
+            }
+        } else {
+            /* not under control and not slipping */
+        }
+        if (active) {
+            mask |= bit;
+            st->cap_kPa[i] = cap;
+            out->cap_kPa[i] = cap;
+        } else {
+            st->cap_kPa[i] = c->hyd_pressure_max_kPa;
+            out->cap_kPa[i] = c->hyd_pressure_max_kPa;
+        }
+        st->p_est_kPa[i] = pressure_model_kPa(c, st->p_est_kPa[i], fxp_min_i32(req, out->cap_kPa[i]), dt_us);
+    }
+    st->active_mask = mask;
+    st->started_wheels = true;
+    out->active_mask = mask;
+    return ABS_OK;
+}

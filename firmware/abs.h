@@ -1,0 +1,131 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * ABS slip control per wheel (issue 6; Ma & Sun 2020 section III: braking
+ * at z >= 0.7 is handed to slip control toward the optimal slip). Once per
+ * tick brake_ctrl_step() first updates the vehicle speed reference from the
+ * wheel speeds and the longitudinal accelerometer (abs_speed_ref_update),
+ * then, with each wheel's pressure request,
+ * abs_step() returns each wheel's slip and, for the wheels under slip
+ * control, a pressure cap the ABS valves hold the wheel to (the wheel gets
+ * min(axle request, cap)).
+ *
+ * Speed reference: the fastest wheel (braking slip only makes wheels
+ * slower), but falling at most as fast as the longitudinal accelerometer
+ * says the car decelerates (x ABS_DECEL_MARGIN_PCT plus ABS_DECEL_FLOOR for
+ * sensor offset), and never faster than calib->abs_decel_max_mmps2: with
+ * both axles driven and braked all four wheels can slip together, and then
+ * no wheel speed tells the car's speed (why all-wheel-drive ABS carries a
+ * longitudinal acceleration sensor). The margin is small on purpose: a
+ * reference that falls faster than the car drifts below it for the whole
+ * stop, since wheels under slip control never come back to its speed.
+ * Slip control is enabled while a braking demand is present and either the
+ * reference and the fastest wheel are above abs_speed_min, or the
+ * accelerometer reads more than ABS_MOVING_DECEL: four locked wheels on a
+ * sliding car still decelerate it, however low the reference has drifted; a
+ * car at rest on its brakes does not, so a reference left high (an uphill
+ * grade, which the accelerometer does not see) cannot release the brakes of
+ * a stopped car.
+ * Anchoring: while wheels are under slip control none of them turns near the
+ * reference, which is then dead reckoning; after ABS_ANCHOR_AFTER_us of that,
+ * one rear wheel (alternately RL and RR) is released fully until it has spun
+ * up (at least ABS_ANCHOR_MIN_us, and its speed no longer rises) or for at
+ * most ABS_ANCHOR_MAX_us; the unbraked wheel's speed then becomes the
+ * reference, whichever way it had drifted. The wheel resumes at the cap it
+ * had.
+ *
+ * Slip control (rule based, per wheel, in every braking mode): a wheel
+ * enters when its slip passes abs_slip_on while the reference is above
+ * abs_speed_min; its cap starts at the estimated wheel pressure (a first-
+ * order model of the hydraulics, hyd_tau_us and the pressure slew) and is
+ * dumped while the slip depth predicted abs_predict_us ahead (from its rate
+ * over the last tick, so the valves' and the tick's delay are anticipated) is
+ * deeper than the target plus the band, held inside the band, and rebuilt
+ * when it is shallower; dump and build rates grow linearly with the
+ * distance outside the band, up to abs_dump_rate / abs_build_rate at one
+ * band width; the wheel leaves slip control when its request falls to the cap
+ * with the slip inside or below the band, when the braking demand ends, or
+ * below abs_speed_min. Caps are multiples of ABS_CAP_STEP_kPa (the CAN
+ * signal's resolution). Pure but for the state it is given.
+ */
+#ifndef ABS_H
+#define ABS_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "brake_calib.h"
+
+#define ABS_WHEELS 4                 /* FL, FR, RL, RR: the order of brake_ctrl.h's BRAKE_WHEEL_* */
+
+#define ABS_OK 0
+#define ABS_ERR_NULL (-1)
+
+#define ABS_CAP_STEP_kPa 4           /* cap resolution (VCU_ABS_REQ signal) */
+#define ABS_DECEL_MARGIN_PCT 102     /* reference may fall 2 % faster than the accelerometer says */
+#define ABS_DECEL_FLOOR_mmps2 100    /* plus 0.1 m/s^2: accelerometer offset after zero-point calibration */
+#define ABS_MOVING_DECEL_mmps2 1000  /* deceleration that proves the car is still moving */
+#define ABS_ANCHOR_AFTER_us 300000u  /* reference unsupported by any wheel this long: release a rear wheel */
+#define ABS_ANCHOR_MIN_us 20000u     /* shortest release: the valves' lag and a tick */
+#define ABS_ANCHOR_MAX_us 150000u    /* longest release; then that wheel's speed is the car's */
+#define ABS_NO_ANCHOR 0xFFu
+#define ABS_V_FLOOR_mmps 500         /* slip denominator floor (as the plant's 0.5 m/s) */
+
+/* Inputs of one tick. */
+typedef struct {
+    int32_t wheel_speed_mradps[ABS_WHEELS];
+    int32_t p_req_kPa[ABS_WHEELS];   /* pressure each wheel is asked for before the ABS */
+    int32_t accel_long_mmps2;          /* longitudinal accelerometer, + forward */
+    uint8_t ignore_mask;               /* bit i: wheel i's speed is not trusted: never under control */
+    bool braking;                      /* a braking demand is present */
+} abs_in_t;
+
+/* Outputs of one tick. */
+typedef struct {
+    int32_t slip_q15[ABS_WHEELS];    /* (v_wheel - v_ref) / max(v_ref, floor), Q15, < 0 braking */
+    int32_t cap_kPa[ABS_WHEELS];     /* cap of the wheels under slip control, else hyd_pressure_max */
+    uint8_t active_mask;               /* bit i: wheel i under slip control */
+} abs_out_t;
+
+/* State of the speed reference, the caps and the pressure model. */
+typedef struct {
+    int32_t v_ref_mmps;
+    int32_t v_ref_umps;                /* the same in um/s: small decelerations move it every tick */
+    int32_t cap_kPa[ABS_WHEELS];
+    int32_t p_est_kPa[ABS_WHEELS];   /* modelled wheel pressure */
+    int32_t depth_prev_q15[ABS_WHEELS]; /* last tick's slip depth (-slip), for its rate */
+    uint8_t active_mask;
+    uint8_t anchor_wheel;              /* wheel released to anchor the reference, or ABS_NO_ANCHOR */
+    uint8_t anchor_next;               /* rear wheel to release next time */
+    uint32_t unsupported_us;           /* time no wheel has turned near the reference under control */
+    uint32_t anchor_us;                /* time the anchor wheel has been released */
+    int32_t anchor_prev_mmps;          /* the anchor wheel's speed last tick */
+    bool started;                      /* speed reference initialised */
+    bool started_wheels;               /* depth_prev_q15 valid */
+} abs_state_t;
+
+/* Reset st (no wheel under control, reference taken from the first tick). */
+void abs_init(abs_state_t *st);
+
+/* The speed reference of this tick from wheel_mradps (but the wheels of
+ * ignore_mask, whose speed sensor dropped out) and the longitudinal
+ * specific force accel_long_mmps2 (+ forward, as an accelerometer fixed to
+ * the body reads it), dt_us after the last; kept in st. Returns it (mm/s),
+ * or 0 for NULL arguments. */
+int32_t abs_speed_ref_update(const brake_calib_t *calib, abs_state_t *st, const int32_t wheel_mradps[ABS_WHEELS],
+                             uint8_t ignore_mask, int32_t accel_long_mmps2, uint32_t dt_us);
+
+/* Slip control for this tick (after abs_speed_ref_update), dt_us long.
+ * Returns ABS_OK or ABS_ERR_NULL (out is then all inactive if it is not
+ * NULL). */
+int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, uint32_t dt_us, abs_out_t *out);
+
+/* Largest fall of the speed reference per second (mm/s^2) at the measured
+ * accel_long_mmps2: max(0, -accel) x ABS_DECEL_MARGIN_PCT % +
+ * ABS_DECEL_FLOOR, at most calib->abs_decel_max_mmps2. */
+int32_t abs_decel_bound_mmps2(const brake_calib_t *calib, int32_t accel_long_mmps2);
+
+/* Slip of a wheel at wheel_mradps against v_ref_mmps (Q15, clamped to
+ * -1.0 .. +1.0 - 1 LSB). */
+int32_t abs_slip_q15(const brake_calib_t *calib, int32_t wheel_mradps, int32_t v_ref_mmps);
+
+#endif /* ABS_H */

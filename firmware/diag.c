@@ -1,0 +1,81 @@
+/* SPDX-License-Identifier: MIT */
+#include "diag.h"
+
+#include <stddef.h>
+
+/* Debounce and heal times are in controller ticks (5 ms for both calibrations). */
+const diag_def_t diag_table[DIAG_ID_COUNT] = {
+    /* The driver's demand is held from the last valid frame: brake on it with
+     * the hardware split only; a bus that comes back heals after 200 ms of
+     * valid frames (a real-time host link can miss a few periods). */
+    [DIAG_ID_DEMAND_LOST] = {DIAG_ID_DEMAND_LOST, DIAG_SEV_SAFE, DIAG_REACT_SAFE_STATE, false, 1u, 40u},
+    /* 4 ticks (20 ms) filter the pedal simulator's travel/pressure lag. */
+    [DIAG_ID_PEDAL_DISAGREE] = {DIAG_ID_PEDAL_DISAGREE, DIAG_SEV_SAFE,
+                                DIAG_REACT_SAFE_STATE | DIAG_REACT_DEMAND_FALLBACK, true, 4u, 0u},
+    /* A dropout is a jump no wheel can make, a lost frame is timed out
+     * already: no further debounce; heal after 200 ms of plausible readings. */
+    [DIAG_ID_WHEEL_SPEED_LOST] = {DIAG_ID_WHEEL_SPEED_LOST, DIAG_SEV_DEGRADED,
+                                  DIAG_REACT_SPEED_FALLBACK | DIAG_REACT_REGEN_OFF_FRONT | DIAG_REACT_REGEN_OFF_REAR,
+                                  false, 1u, 40u},
+    [DIAG_ID_INV_FRONT] = {DIAG_ID_INV_FRONT, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_FRONT, false, 1u, 20u},
+    [DIAG_ID_INV_REAR] = {DIAG_ID_INV_REAR, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_REAR, false, 1u, 20u},
+    [DIAG_ID_BMS_LOST] = {DIAG_ID_BMS_LOST, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_FRONT | DIAG_REACT_REGEN_OFF_REAR,
+                          false, 1u, 20u},
+    /* The ECU reports the acceleration unknown (ecu.h); the ABS reference
+     * then follows the fastest wheel. */
+    [DIAG_ID_ACCEL_LOST] = {DIAG_ID_ACCEL_LOST, DIAG_SEV_DEGRADED, DIAG_REACT_NONE, false, 1u, 20u},
+    [DIAG_ID_CURVE_I] = {DIAG_ID_CURVE_I, DIAG_SEV_SAFE, DIAG_REACT_SAFE_STATE, true, 1u, 0u},
+};
+
+void diag_init(diag_t *d)
+{
+    if (d != NULL) {
+        *d = (diag_t){0};
+    }
+}
+
+static uint16_t inc_sat(uint16_t x)
+{
+    return (x < UINT16_MAX) ? (uint16_t)(x + 1u) : x;
+}
+
+uint16_t diag_update(diag_t *d, uint16_t cond_mask)
+{
+    if (d == NULL) {
+        return 0u;
+    }
+    for (size_t i = 0u; i < DIAG_ID_COUNT; i++) {
+        const diag_def_t *def = &diag_table[i];
+        const uint16_t bit = (uint16_t)(1u << i);
+        const bool active = (d->active_mask & bit) != 0u;
+        if ((cond_mask & bit) != 0u) {
+            d->absent_ticks[i] = 0u;
+            d->present_ticks[i] = inc_sat(d->present_ticks[i]);
+            if (!active && d->present_ticks[i] >= def->debounce_ticks) {
+                d->active_mask = (uint16_t)(d->active_mask | bit);
+                d->occurrences[i] = inc_sat(d->occurrences[i]);
+                if (def->latched) {
+                    d->latched_mask = (uint16_t)(d->latched_mask | bit);
+                }
+            }
+        } else {
+            d->present_ticks[i] = 0u;
+            d->absent_ticks[i] = inc_sat(d->absent_ticks[i]);
+            if (active && !def->latched && d->absent_ticks[i] >= def->heal_ticks) {
+                d->active_mask = (uint16_t)(d->active_mask & (uint16_t)~bit);
+            }
+        }
+    }
+    return d->active_mask;
+}
+
+uint8_t diag_reactions(uint16_t active_mask)
+{
+    uint8_t r = DIAG_REACT_NONE;
+    for (size_t i = 0u; i < DIAG_ID_COUNT; i++) {
+        if ((active_mask & (1u << i)) != 0u) {
+            r = (uint8_t)(r | diag_table[i].reaction);
+        }
+    }
+    return r;
+}

@@ -1,0 +1,91 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Diagnostics of the brake controller (issue 6): one table of the faults it
+ * knows (diag_table), each with a debounce (ticks its condition must hold
+ * before the fault is active), a heal time (ticks without it before an
+ * unlatched fault clears), a severity and a reaction; latched faults stay
+ * until the controller is initialised again (ignition cycle). Every rising
+ * edge of a fault counts in its occurrence counter, which only goes up
+ * (saturating at UINT16_MAX). brake_ctrl_step() raises the conditions
+ * (monitors) once per tick, calls diag_update() and applies the reactions of
+ * the active faults; the state goes out in brake_outputs_t and on CAN
+ * (VCU_DIAG_FAULTS). Pure but for the state it is given.
+ *
+ * Reactions (docs/FAULT_MATRIX.md is the table with measured results):
+ * - DIAG_REACT_REGEN_OFF_FRONT / _REAR: that axle's regen torque is taken
+ *   out at once; the hydraulic make-up takes it over (no deceleration hole).
+ * - DIAG_REACT_SAFE_STATE: regen off on both axles and the hydraulics
+ *   split at beta_b (the first paper's hardware split, below curve I).
+ * - DIAG_REACT_DEMAND_FALLBACK: pedal travel and master-cylinder pressure
+ *   disagree: the demand is the larger of the two (a sensor reading low
+ *   must not take braking away from the driver).
+ * - DIAG_REACT_SPEED_FALLBACK: a wheel speed dropped out: that wheel leaves
+ *   the speed reference and its ABS control; the accelerometer-aided
+ *   reference continues on the others (the fault also takes regen out: the
+ *   degraded reference feeds the strategy's speed-dependent split).
+ */
+#ifndef DIAG_H
+#define DIAG_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+/* Fault identifiers: index into diag_table, bit of the masks. */
+#define DIAG_ID_DEMAND_LOST 0u      /* DRIVER_DEMAND timed out (last demand held) */
+#define DIAG_ID_PEDAL_DISAGREE 1u   /* pedal travel and master-cylinder pressure disagree */
+#define DIAG_ID_WHEEL_SPEED_LOST 2u /* a wheel speed dropped to zero at once, or its frame timed out */
+#define DIAG_ID_INV_FRONT 3u        /* front inverter reports a fault or its status timed out */
+#define DIAG_ID_INV_REAR 4u         /* rear inverter reports a fault or its status timed out */
+#define DIAG_ID_BMS_LOST 5u         /* BMS limits or state timed out (charge limits 0) */
+#define DIAG_ID_ACCEL_LOST 6u       /* ESC_ACCEL timed out */
+#define DIAG_ID_CURVE_I 7u          /* self-check: commanded rear share above curve I */
+#define DIAG_ID_COUNT 8u
+
+/* Severities */
+#define DIAG_SEV_INFO 0u      /* reported only */
+#define DIAG_SEV_DEGRADED 1u  /* a function is reduced (regen, speed reference) */
+#define DIAG_SEV_SAFE 2u      /* safe state: hydraulic braking only */
+
+/* Reaction bits */
+#define DIAG_REACT_NONE 0u
+#define DIAG_REACT_REGEN_OFF_FRONT (1u << 0)
+#define DIAG_REACT_REGEN_OFF_REAR (1u << 1)
+#define DIAG_REACT_SAFE_STATE (1u << 2)
+#define DIAG_REACT_DEMAND_FALLBACK (1u << 3)
+#define DIAG_REACT_SPEED_FALLBACK (1u << 4)
+
+/* Error codes */
+#define DIAG_OK 0
+#define DIAG_ERR_NULL (-1)
+
+typedef struct {
+    uint8_t id;              /* DIAG_ID_*, equal to its index */
+    uint8_t severity;        /* DIAG_SEV_* */
+    uint8_t reaction;        /* DIAG_REACT_* bits */
+    bool latched;            /* stays active until diag_init */
+    uint16_t debounce_ticks; /* condition present this many ticks in a row: active */
+    uint16_t heal_ticks;     /* condition absent this many ticks in a row: inactive (unlatched) */
+} diag_def_t;
+
+/* The table, index DIAG_ID_*. */
+extern const diag_def_t diag_table[DIAG_ID_COUNT];
+
+typedef struct {
+    uint16_t present_ticks[DIAG_ID_COUNT];
+    uint16_t absent_ticks[DIAG_ID_COUNT];
+    uint16_t occurrences[DIAG_ID_COUNT];  /* rising edges, only go up */
+    uint16_t active_mask;                 /* bit DIAG_ID_*: active now (latched ones included) */
+    uint16_t latched_mask;                /* bit DIAG_ID_*: latched */
+} diag_t;
+
+/* Reset d: nothing active, counters 0. */
+void diag_init(diag_t *d);
+
+/* One tick with the monitors' conditions cond_mask (bit DIAG_ID_*).
+ * Returns the active mask, or 0 for NULL. */
+uint16_t diag_update(diag_t *d, uint16_t cond_mask);
+
+/* OR of the reactions of the faults in active_mask. */
+uint8_t diag_reactions(uint16_t active_mask);
+
+#endif /* DIAG_H */

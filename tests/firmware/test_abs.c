@@ -1,0 +1,286 @@
+/* SPDX-License-Identifier: MIT */
+/* Unit tests of abs.c on the ma2020 fixture (wheel radius 0.280 m, optimal
+ * slip 0.180, on 0.20, band 0.04, dump 100 MPa/s, build 20 MPa/s, 5 ms
+ * ticks, prediction 20 ms, 40 ms hydraulic model). */
+#include "abs.h"
+
+#include "brake_ctrl.h"
+#include "calib_fixture.h"
+#include "fxp.h"
+#include "unity.h"
+
+#define TICK_us 5000u
+
+static brake_calib_t cal;
+static abs_state_t st;
+static abs_in_t in;
+static abs_out_t out;
+
+/* Wheel speed (mrad/s) of a linear speed (mm/s) on the fixture's radius. */
+static int32_t w_of(int32_t v_mmps)
+{
+    return fxp_muldiv_round_sat(v_mmps, 1000000, CALIB_FIXTURE_RADIUS_um);
+}
+
+static void all_wheels(int32_t v_mmps)
+{
+    for (int i = 0; i < ABS_WHEELS; i++) {
+        in.wheel_speed_mradps[i] = w_of(v_mmps);
+    }
+}
+
+/* One tick: reference from the wheels and accel, then slip control. */
+static void tick(void)
+{
+    (void)abs_speed_ref_update(&cal, &st, in.wheel_speed_mradps, in.ignore_mask, in.accel_long_mmps2, TICK_us);
+    TEST_ASSERT_EQUAL_INT(ABS_OK, abs_step(&cal, &st, &in, TICK_us, &out));
+}
+
+void setUp(void)
+{
+    cal = calib_fixture_ma2020();
+    abs_init(&st);
+    in = (abs_in_t){0};
+    out = (abs_out_t){0};
+}
+
+void tearDown(void) {}
+
+static void test_abs_decel_bound_mmps2_margin_floor_and_cap(void)
+{
+    /* 8000 x 102 / 100 + 100 = 8260 */
+    TEST_ASSERT_EQUAL_INT32(8260, abs_decel_bound_mmps2(&cal, -8000));
+    /* accelerating or coasting: the floor only */
+    TEST_ASSERT_EQUAL_INT32(100, abs_decel_bound_mmps2(&cal, 500));
+    /* never beyond abs_decel_max (12 m/s^2) */
+    TEST_ASSERT_EQUAL_INT32(12000, abs_decel_bound_mmps2(&cal, -20000));
+}
+
+static void test_abs_slip_q15_quarter_slower_wheel_minus_quarter(void)
+{
+    /* wheel at 15 m/s against 20 m/s: -0.25 = -8192 (within 1 LSB of rounding) */
+    TEST_ASSERT_INT32_WITHIN(2, -8192, abs_slip_q15(&cal, w_of(15000), 20000));
+    /* locked wheel: -1.0 */
+    TEST_ASSERT_EQUAL_INT32(-32768, abs_slip_q15(&cal, 0, 20000));
+    /* below the 0.5 m/s floor the denominator is the floor: (0 - 250) / 500 */
+    TEST_ASSERT_INT32_WITHIN(2, -16384, abs_slip_q15(&cal, 0, 250));
+}
+
+static void test_abs_speed_ref_update_falls_no_faster_than_accelerometer(void)
+{
+    all_wheels(20000);
+    in.accel_long_mmps2 = -2000;
+    TEST_ASSERT_EQUAL_INT32(20000, abs_speed_ref_update(&cal, &st, in.wheel_speed_mradps, 0u, -2000, TICK_us));
+    /* All four wheels drop to 10 m/s at once (slipping together): the
+     * reference falls by (2000 x 1.02 + 100) mm/s^2 x 5 ms = 10.7 mm/s only. */
+    all_wheels(10000);
+    const int32_t v = abs_speed_ref_update(&cal, &st, in.wheel_speed_mradps, 0u, -2000, TICK_us);
+    TEST_ASSERT_INT32_WITHIN(1, 20000 - 11, v);
+    /* A wheel faster than the reference lifts it at once. */
+    all_wheels(25000);
+    TEST_ASSERT_INT32_WITHIN(2, 25000, abs_speed_ref_update(&cal, &st, in.wheel_speed_mradps, 0u, -2000, TICK_us));
+}
+
+static void test_abs_speed_ref_update_small_decel_moves_every_tick(void)
+{
+    /* 0.3 m/s^2 is 1.5 mm/s per 5 ms tick: kept in um/s, 100 ticks fall by
+     * (300 x 1.02 + 100) x 0.5 s = 203 mm/s, not 100 (whole mm/s per tick). */
+    all_wheels(5000);
+    (void)abs_speed_ref_update(&cal, &st, in.wheel_speed_mradps, 0u, -300, TICK_us);
+    all_wheels(0);
+    int32_t v = 0;
+    for (int k = 0; k < 100; k++) {
+        v = abs_speed_ref_update(&cal, &st, in.wheel_speed_mradps, 0u, -300, TICK_us);
+    }
+    TEST_ASSERT_INT32_WITHIN(2, 5000 - 203, v);
+}
+
+static void test_abs_step_no_slip_inactive_caps_at_max(void)
+{
+    all_wheels(20000);
+    in.braking = true;
+    for (int i = 0; i < ABS_WHEELS; i++) {
+        in.p_req_kPa[i] = 6000;
+    }
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(0u, out.active_mask);
+    for (int i = 0; i < ABS_WHEELS; i++) {
+        TEST_ASSERT_EQUAL_INT32(cal.hyd_pressure_max_kPa, out.cap_kPa[i]);
+    }
+}
+
+static void test_abs_step_deep_slip_enters_and_dumps_below_model(void)
+{
+    all_wheels(20000);
+    in.braking = true;
+    in.accel_long_mmps2 = -8000;
+    for (int i = 0; i < ABS_WHEELS; i++) {
+        in.p_req_kPa[i] = 6000;
+    }
+    for (int k = 0; k < 40; k++) {
+        tick(); /* the pressure model settles toward 6000 kPa */
+    }
+    const int32_t p_est = st.p_est_kPa[BRAKE_WHEEL_FL];
+    TEST_ASSERT_TRUE(p_est > 5000 && p_est <= 6000);
+    /* FL at 0.30 slip (past slip_on 0.20): under control, cap below the model. */
+    in.wheel_speed_mradps[BRAKE_WHEEL_FL] = w_of(14000);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_FL, out.active_mask);
+    TEST_ASSERT_TRUE(out.cap_kPa[BRAKE_WHEEL_FL] < p_est);
+    TEST_ASSERT_EQUAL_INT32(0, out.cap_kPa[BRAKE_WHEEL_FL] % ABS_CAP_STEP_kPa);
+    /* Still too deep: the cap keeps falling, at most 100 MPa/s x 5 ms per tick. */
+    const int32_t cap1 = out.cap_kPa[BRAKE_WHEEL_FL];
+    tick();
+    TEST_ASSERT_TRUE(out.cap_kPa[BRAKE_WHEEL_FL] < cap1);
+    TEST_ASSERT_TRUE(cap1 - out.cap_kPa[BRAKE_WHEEL_FL] <= 500 + ABS_CAP_STEP_kPa);
+    /* The other wheels are untouched. */
+    TEST_ASSERT_EQUAL_INT32(cal.hyd_pressure_max_kPa, out.cap_kPa[BRAKE_WHEEL_FR]);
+}
+
+static void test_abs_step_inside_band_holds_then_shallow_builds_and_exits(void)
+{
+    all_wheels(20000);
+    in.braking = true;
+    in.accel_long_mmps2 = -8000;
+    for (int i = 0; i < ABS_WHEELS; i++) {
+        in.p_req_kPa[i] = 6000;
+    }
+    for (int k = 0; k < 40; k++) {
+        tick();
+    }
+    in.wheel_speed_mradps[BRAKE_WHEEL_FL] = w_of(14000);
+    tick();
+    tick();
+    /* Slip 0.18 (the target), steady: hold. The reference falls 1.02 x 8 m/s^2
+     * + 0.1 per tick, so keep the wheel at 0.82 of it. */
+    for (int k = 0; k < 3; k++) { /* the slip's rate settles (prediction 20 ms) */
+        in.wheel_speed_mradps[BRAKE_WHEEL_FL] = w_of(fxp_muldiv_round_sat(st.v_ref_mmps, 82, 100));
+        tick();
+    }
+    int32_t cap = out.cap_kPa[BRAKE_WHEEL_FL];
+    for (int k = 0; k < 10; k++) {
+        in.wheel_speed_mradps[BRAKE_WHEEL_FL] =
+            w_of(fxp_muldiv_round_sat(st.v_ref_mmps, 82, 100));
+        tick();
+    }
+    TEST_ASSERT_INT32_WITHIN(ABS_CAP_STEP_kPa, cap, out.cap_kPa[BRAKE_WHEEL_FL]);
+    /* Back to no slip: the cap rebuilds at <= 20 MPa/s, the wheel leaves
+     * control once the cap reaches its request. */
+    cap = out.cap_kPa[BRAKE_WHEEL_FL];
+    int ticks = 0;
+    while ((out.active_mask & (1u << BRAKE_WHEEL_FL)) != 0u && ticks < 1000) {
+        in.wheel_speed_mradps[BRAKE_WHEEL_FL] = w_of(st.v_ref_mmps);
+        tick();
+        ticks++;
+    }
+    TEST_ASSERT_TRUE(ticks < 1000);
+    /* (6000 - cap) / (20 MPa/s x 5 ms) ticks at least */
+    TEST_ASSERT_TRUE(ticks >= (6000 - cap) / 100);
+    TEST_ASSERT_EQUAL_INT32(cal.hyd_pressure_max_kPa, out.cap_kPa[BRAKE_WHEEL_FL]);
+}
+
+static void test_abs_step_no_demand_never_active(void)
+{
+    all_wheels(20000);
+    in.braking = false;
+    in.wheel_speed_mradps[BRAKE_WHEEL_RL] = 0;
+    tick();
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(0u, out.active_mask);
+}
+
+static void test_abs_step_standstill_no_decel_disabled(void)
+{
+    /* Reference left high (uphill the accelerometer does not see), wheels at
+     * rest, no deceleration: a stopped car keeps its brakes. */
+    all_wheels(3000);
+    in.braking = true;
+    tick();
+    all_wheels(0);
+    in.accel_long_mmps2 = 0;
+    tick();
+    TEST_ASSERT_TRUE(st.v_ref_mmps > cal.abs_speed_min_mmps);
+    TEST_ASSERT_EQUAL_UINT8(0u, out.active_mask);
+}
+
+static void test_abs_step_sliding_locked_low_reference_still_enabled(void)
+{
+    /* Four locked wheels and a reference that drifted below abs_speed_min,
+     * but the accelerometer still reads 2 m/s^2: the car slides, release. */
+    all_wheels(900);
+    in.braking = true;
+    tick();
+    all_wheels(0);
+    in.accel_long_mmps2 = -2000;
+    tick();
+    TEST_ASSERT_TRUE(st.v_ref_mmps < cal.abs_speed_min_mmps);
+    TEST_ASSERT_EQUAL_UINT8(0x0Fu, out.active_mask);
+}
+
+static void test_abs_step_unsupported_reference_releases_rear_wheel_and_anchors(void)
+{
+    all_wheels(20000);
+    in.braking = true;
+    in.accel_long_mmps2 = -3000;
+    for (int i = 0; i < ABS_WHEELS; i++) {
+        in.p_req_kPa[i] = 6000;
+    }
+    int32_t v_car = 20000;
+    for (int k = 0; k < 40; k++) { /* pressures build, no slip */
+        v_car -= 15;
+        all_wheels(v_car);
+        tick();
+    }
+    /* All four wheels at 0.25 slip of a car decelerating at 3 m/s^2: the
+     * reference is dead reckoning (falls 3.16 m/s^2). */
+    int ticks = 0;
+    while (st.anchor_wheel != BRAKE_WHEEL_RL) {
+        v_car -= 15;
+        all_wheels(fxp_muldiv_round_sat(v_car, 75, 100));
+        tick();
+        ticks++;
+        TEST_ASSERT_TRUE(ticks < 200);
+    }
+    /* Released after ABS_ANCHOR_AFTER_us unsupported (60 ticks) from the entry tick. */
+    TEST_ASSERT_INT32_WITHIN(2, (int32_t)(ABS_ANCHOR_AFTER_us / TICK_us), ticks);
+    TEST_ASSERT_EQUAL_UINT8(0x0Fu, out.active_mask);
+    TEST_ASSERT_EQUAL_INT32(0, out.cap_kPa[BRAKE_WHEEL_RL]);
+    /* The released wheel spins up to 0.97 of the car and stays there. */
+    for (int k = 0; k < 10; k++) {
+        v_car -= 15;
+        all_wheels(fxp_muldiv_round_sat(v_car, 75, 100));
+        in.wheel_speed_mradps[BRAKE_WHEEL_RL] = w_of(fxp_muldiv_round_sat(v_car, 97, 100) - (k < 4 ? 2000 : 0));
+        tick();
+    }
+    /* Anchored: the reference is that wheel's speed (within the ticks since). */
+    TEST_ASSERT_INT32_WITHIN(100, fxp_muldiv_round_sat(v_car, 97, 100), st.v_ref_mmps);
+    TEST_ASSERT_EQUAL_UINT8(ABS_NO_ANCHOR, st.anchor_wheel);
+    TEST_ASSERT_TRUE(out.cap_kPa[BRAKE_WHEEL_RL] > 0);
+}
+
+static void test_abs_step_null_arguments_all_inactive(void)
+{
+    TEST_ASSERT_EQUAL_INT(ABS_ERR_NULL, abs_step(&cal, NULL, &in, TICK_us, &out));
+    TEST_ASSERT_EQUAL_UINT8(0u, out.active_mask);
+    TEST_ASSERT_EQUAL_INT32(cal.hyd_pressure_max_kPa, out.cap_kPa[0]);
+    TEST_ASSERT_EQUAL_INT(ABS_ERR_NULL, abs_step(&cal, &st, &in, TICK_us, NULL));
+    TEST_ASSERT_EQUAL_INT32(0, abs_speed_ref_update(NULL, &st, in.wheel_speed_mradps, 0u, 0, TICK_us));
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_abs_decel_bound_mmps2_margin_floor_and_cap);
+    RUN_TEST(test_abs_slip_q15_quarter_slower_wheel_minus_quarter);
+    RUN_TEST(test_abs_speed_ref_update_falls_no_faster_than_accelerometer);
+    RUN_TEST(test_abs_speed_ref_update_small_decel_moves_every_tick);
+    RUN_TEST(test_abs_step_no_slip_inactive_caps_at_max);
+    RUN_TEST(test_abs_step_deep_slip_enters_and_dumps_below_model);
+    RUN_TEST(test_abs_step_inside_band_holds_then_shallow_builds_and_exits);
+    RUN_TEST(test_abs_step_no_demand_never_active);
+    RUN_TEST(test_abs_step_standstill_no_decel_disabled);
+    RUN_TEST(test_abs_step_sliding_locked_low_reference_still_enabled);
+    RUN_TEST(test_abs_step_unsupported_reference_releases_rear_wheel_and_anchors);
+    RUN_TEST(test_abs_step_null_arguments_all_inactive);
+    return UNITY_END();
+}

@@ -1,0 +1,320 @@
+# SPDX-License-Identifier: MIT
+"""Fault cases over the cross-process links (issue 4), one table and one set of
+checks for both callers: tests/sim/test_link_faults.py (LCM on the host) and
+tools/vcan_vm.py (SocketCAN inside the VM). Checks return a list of failure
+lines (empty: passed), so pytest asserts on them and the VM records them.
+
+1. Injected faults (sil --link-fault KIND@T:D): the ECU counts every bad frame
+   exactly (COUNT_CASES) and, when a timeout turns regen off, the hydraulic
+   make-up takes over (TAKEOVER_CASES): braking never falls below the no-fault
+   run by more than the regen lost, the deficit's impulse is at most the lost
+   force x 60 ms (1.5 x the plant's 40 ms hydraulic lag), and 5 hydraulic lags
+   (200 ms) after the timeout the applied braking is within 1 % of demand and
+   the regen left (the handover bridge of firmware/diag.h) under 1 % of it.
+2. Plant killed mid-brake (plant_kill): a --timing realtime run whose plant
+   (sil) is SIGKILLed while regen brakes; judged from the ECU's own record
+   (brake_ecu --trace-csv through sil --ecu-trace-csv). The ECU keeps stepping,
+   every message it receives (those of dbc/brake.dbc with receiver VCU) times
+   out 4 periods (20 ms) after the last plant frames and is counted once, regen is off from then on, the last demand is held, and the
+   commanded braking (the controller's forces, and the pressure requests times
+   the calibrated gains) stays at that demand within the rounding documented
+   in firmware/ecu.h (1 N; one kPa of both circuits for the pressures).
+"""
+import csv
+import os
+import re
+import signal
+import subprocess
+import time
+import tomllib
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+BASE = ["--brake-z", "0.2", "--v0-kmh", "80", "--ramp-s", "0"]
+T_FAULT_S = 3.0
+DT_S = 0.005
+TIMEOUT_S = 4 * DT_S                 # E2E_TIMEOUT_PERIODS x CAN_MSGS_PERIOD_US
+HYD_LAG_S = 0.040                    # plant hydraulic lag (tables/ma2020.toml hydraulic.tau_s)
+STOP_MPS = 0.05                      # a constant-z run ends below DRIVER_STOP_MPS (host_sim/driver.h)
+COUNTS = re.compile(r"ECU rx errors crc (\d+), counter (\d+), dlc (\d+), timeouts (\d+), unknown ids (\d+)")
+
+# fault -> (crc, counter, dlc, timeouts, unknown ids) the ECU must count
+COUNT_CASES = [
+    ("bms-crc@3:0.015", (3, 0, 0, 0, 0)),
+    ("bms-stale@3:0.015", (0, 3, 0, 0, 0)),
+    ("bms-dlc@3:0.015", (0, 0, 3, 0, 0)),
+    ("unknown-ids@3:0.05", (0, 0, 0, 0, 80)),
+    ("inv-front-stop@3:0.5", (0, 0, 0, 1, 0)),
+    ("bms-crc@3:0.5", (100, 0, 0, 1, 0)),
+]
+# fault -> the trace columns of the regen it takes away
+TAKEOVER_CASES = [
+    ("inv-front-stop@3:0.5", ("force_regen_front_N",)),
+    ("bms-crc@3:0.5", ("force_regen_front_N", "force_regen_rear_N")),
+]
+
+
+class RunError(Exception):
+    """sil failed: the message is its last stderr line."""
+
+
+def run_fault(sil, link_args, out_dir, fault, timeout_s=300):
+    """One BASE run with fault (None: no fault): (ECU counts, trace rows)."""
+    tag = (fault or "none").replace("@", "_").replace(":", "_")
+    trace = os.path.join(out_dir, f"fault_{tag}.csv")
+    cmd = [sil, *BASE, *link_args, "--trace-csv", trace] + (["--link-fault", fault] if fault else [])
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
+    if r.returncode != 0:
+        raise RunError((r.stderr.strip().splitlines() or [f"exit {r.returncode}"])[-1])
+    m = COUNTS.search(r.stdout)
+    if not m:
+        raise RunError(f"no ECU counts in the output: {r.stdout.strip()[-200:]}")
+    with open(trace, encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    return tuple(int(x) for x in m.groups()), rows
+
+
+def count_failures(counts, rows, want, base_rows):
+    fails = []
+    if counts != want:
+        fails.append(f"ECU counted {counts}, expected {want} (crc, counter, dlc, timeouts, unknown ids)")
+    # Both stop; the handover's transient may move the stop by a few ticks
+    # (1 % of the stop: a 0.5 s fault window shifts it by far less).
+    if float(rows[-1]["speed_mps"]) > STOP_MPS or abs(len(rows) - len(base_rows)) > 0.01 * len(base_rows):
+        fails.append(f"{len(rows)} ticks to standstill (last speed {rows[-1]['speed_mps']} m/s), "
+                     f"the no-fault run takes {len(base_rows)}")
+    return fails
+
+
+def applied(r):
+    return float(r["brake_force_front_N"]) + float(r["brake_force_rear_N"])
+
+
+def takeover_failures(base_rows, rows, lost_cols):
+    """Hydraulic take-over of the regen lost at the timeout, against the no-fault run."""
+    k0 = next(i for i, r in enumerate(base_rows) if float(r["time_s"]) >= T_FAULT_S)
+    lost = sum(float(base_rows[k0][c]) for c in lost_cols)
+    if lost <= 500.0:
+        return [f"the fault must hit while regen is braking ({lost:.0f} N of regen at {T_FAULT_S} s)"]
+    fails = []
+    deficit = [applied(a) - applied(b) for a, b in zip(base_rows, rows)]
+    if max(deficit) > lost + 1.0:
+        fails.append(f"applied braking dips {max(deficit):.0f} N below the no-fault run, more than the "
+                     f"{lost:.0f} N of regen lost")
+    impulse = sum(max(d, 0.0) for d in deficit) * DT_S
+    if impulse > lost * 1.5 * HYD_LAG_S:
+        fails.append(f"impulse {impulse:.1f} N s for {lost:.0f} N lost (limit {lost * 1.5 * HYD_LAG_S:.1f})")
+    t_back = T_FAULT_S + TIMEOUT_S + 5 * HYD_LAG_S
+    for r in rows:
+        t = float(r["time_s"])
+        if t_back <= t < T_FAULT_S + 0.5:
+            dem = float(r["force_demand_N"])
+            if applied(r) < 0.99 * dem:
+                fails.append(f"t {t}: applied {applied(r):.0f} N, demand {dem:.0f} N")
+                break
+            # Regen handed over (firmware/diag.h): what is left is the bridge's
+            # tail, the hydraulics' modelled residual, under 1 % of the demand.
+            left = sum(int(r[c]) for c in lost_cols)
+            if left > 0.01 * dem:
+                fails.append(f"t {t}: {left} N of the lost regen ({', '.join(lost_cols)}) during the fault, "
+                             f"above 1 % of the {dem:.0f} N demand")
+                break
+    return fails
+
+
+# ---------------------------------------------------------------- plant killed mid-brake
+
+KILL_ARGS = [*BASE, "--timing", "realtime", "--max-time", "10"]
+KILL_AFTER_TICK = 400        # plant tick (2 s of braking) from which the plant is killed ...
+KILL_MIN_REGEN_N = 500       # ... as soon as the ECU's last step commands at least this much regen
+OBSERVE_PERIODS = 100        # ECU steps recorded after the plant died (0.5 s) before SIGTERM
+CTRL_TOL_N = 1               # commanded total vs demand (firmware/ecu.h; tests/firmware/test_ecu.c)
+TIMEOUT_US = 20000           # E2E_TIMEOUT_PERIODS x CAN_MSGS_PERIOD_US
+
+
+def rx_messages():
+    """How many messages the VCU receives (CAN_MSGS_RX_COUNT), from dbc/brake.dbc, the source of truth."""
+    import cantools
+    db = cantools.database.load_file(os.path.join(ROOT, "dbc", "brake.dbc"))
+    return sum(1 for m in db.messages if "VCU" in m.receivers)
+
+
+def hyd_gains_N_per_kPa(vehicle="ma2020"):
+    """Front and rear tyre force per kPa from the calibration source (rear = front (1 - beta_b) / beta_b)."""
+    with open(os.path.join(ROOT, "tables", f"{vehicle}.toml"), "rb") as f:
+        hyd = tomllib.load(f)["hydraulic"]
+    front = hyd["gain_front_N_per_kPa"]["value"]
+    beta = hyd["beta_b"]["value"]
+    return front, front * (1.0 - beta) / beta
+
+
+def read_rows(path):
+    if not os.path.exists(path):
+        return []
+    with open(path, encoding="utf-8") as f:
+        lines = f.read().splitlines()
+    if len(lines) < 2:
+        return []
+    if not lines[-1].count(",") == lines[0].count(","):
+        lines = lines[:-1]       # a row being written
+    return [{k: int(v) for k, v in r.items()} for r in csv.DictReader(lines)]
+
+
+def _children(pid):
+    kids = []
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            with open(f"/proc/{d}/stat", encoding="utf-8") as f:
+                st = f.read()
+        except OSError:
+            continue
+        comm = st[st.index("(") + 1:st.rindex(")")]
+        ppid = int(st[st.rindex(")") + 2:].split()[1])
+        if ppid == pid:
+            kids.append((int(d), comm))
+    return kids
+
+
+def _running(pid):
+    try:
+        with open(f"/proc/{pid}/stat", encoding="utf-8") as f:
+            st = f.read()
+    except OSError:
+        return False
+    return st[st.rindex(")") + 2:].split()[0] not in ("Z", "X")
+
+
+def _wait(cond, limit_s, step_s=0.02):
+    t_end = time.monotonic() + limit_s
+    while time.monotonic() < t_end:
+        if cond():
+            return True
+        time.sleep(step_s)
+    return cond()
+
+
+def plant_kill(sil, link_args, out_dir, limit_s=30.0):
+    """Realtime run, SIGKILL the plant mid-brake, watch the ECU, SIGTERM it.
+    Returns (failures, figures)."""
+    trace = os.path.join(out_dir, "plant_kill_ecu.csv")
+    log_path = os.path.join(out_dir, "plant_kill.log")
+    fails, fig = [], {}
+    ecu_pid = None
+    with open(log_path, "w", encoding="utf-8") as log:
+        sil_p = subprocess.Popen([sil, *KILL_ARGS, *link_args, "--ecu-trace-csv", trace], stdout=log,
+                                 stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    try:
+        if not _wait(lambda: any(c == "brake_ecu" for _, c in _children(sil_p.pid)) or sil_p.poll() is not None,
+                     limit_s):
+            return ["brake_ecu did not start"], fig
+        kids = [p for p, c in _children(sil_p.pid) if c == "brake_ecu"]
+        if not kids:
+            return [f"sil ended (exit {sil_p.returncode}) before brake_ecu was seen"], fig
+        ecu_pid = kids[0]
+
+        def kill_point():
+            rows = read_rows(trace + ".tmp")
+            return bool(rows) and rows[-1]["plant_tick"] >= KILL_AFTER_TICK and rows[-1]["timeout_mask"] == 0 and \
+                rows[-1]["force_regen_front_N"] + rows[-1]["force_regen_rear_N"] >= KILL_MIN_REGEN_N
+        if not _wait(lambda: kill_point() or sil_p.poll() is not None, limit_s, 0.005) or sil_p.poll() is not None:
+            return [f"no kill point (plant tick >= {KILL_AFTER_TICK} with >= {KILL_MIN_REGEN_N} N regen) "
+                    f"before sil ended (exit {sil_p.returncode})"], fig
+        sil_p.send_signal(signal.SIGKILL)
+        sil_p.wait()
+
+        def observed():
+            rows = read_rows(trace + ".tmp")
+            last = max((i for i, r in enumerate(rows) if r["rx_frames"] > 0), default=None)
+            return last is not None and len(rows) - 1 - last >= OBSERVE_PERIODS
+        seen = _wait(observed, limit_s)
+        alive = _running(ecu_pid)
+        if not seen:
+            fails.append(f"the ECU recorded fewer than {OBSERVE_PERIODS} steps after the plant died "
+                         f"(running: {alive})")
+        if not alive:
+            fails.append("the ECU was not running any more after the plant died")
+        os.kill(ecu_pid, signal.SIGTERM)
+        if not _wait(lambda: os.path.exists(trace) and not _running(ecu_pid), 10.0):
+            fails.append("the ECU did not end cleanly on SIGTERM (trace not renamed into place)")
+            return fails, fig
+    finally:
+        if sil_p.poll() is None:
+            sil_p.kill()
+            sil_p.wait()
+        if ecu_pid is not None and _running(ecu_pid):
+            os.kill(ecu_pid, signal.SIGKILL)
+    with open(log_path, encoding="utf-8") as f:
+        log_text = f.read()
+    if "stopped by a signal" not in log_text:
+        fails.append("the ECU's closing line does not say it stopped on the signal")
+    fails += plant_kill_failures(read_rows(trace), fig)
+    return fails, fig
+
+
+def plant_kill_failures(rows, fig):
+    """Checks of the ECU's record after the plant died; fills fig with the figures."""
+    g_front, g_rear = hyd_gains_N_per_kPa()
+    n_rx = rx_messages()
+    all_rx = (1 << n_rx) - 1     # timeout mask with every received message timed out
+    last_any = max((i for i, r in enumerate(rows) if r["rx_frames"] > 0), default=None)
+    last_all = max((i for i, r in enumerate(rows) if r["plant_ticks_new"] > 0), default=None)
+    if last_any is None or last_all is None:
+        return ["the ECU record has no plant frames"]
+    ref = rows[last_all]
+    after = rows[last_any + 1:]
+    if len(after) < OBSERVE_PERIODS:
+        return [f"only {len(after)} ECU steps after the last plant frames"]
+    t_all, t_any = ref["ecu_time_us"], rows[last_any]["ecu_time_us"]
+    demand = ref["force_demand_N"]
+    regen = ref["force_regen_front_N"] + ref["force_regen_rear_N"]
+    fig.update(plant_tick_last=ref["plant_tick"], demand_N=demand, regen_at_kill_N=regen,
+               steps_after=len(after), observed_ms=(after[-1]["ecu_time_us"] - t_any) / 1000.0,
+               hyd_kPa_at_kill=(ref["hyd_pressure_front_kPa"], ref["hyd_pressure_rear_kPa"]))
+    fails = []
+    if regen < KILL_MIN_REGEN_N or ref["mode"] != 1:
+        fails.append(f"the plant must die while regen brakes (mode {ref['mode']}, {regen} N regen)")
+    timed = [r for r in after if r["ecu_time_us"] - t_any >= TIMEOUT_US]
+    held = [r for r in after if r["ecu_time_us"] - t_all < TIMEOUT_US]
+    if not timed:
+        fails.append("no ECU step 20 ms after the last plant frames")
+        return fails
+    fig["regen_off_after_us"] = timed[0]["ecu_time_us"] - t_any
+    fig["hyd_kPa_after"] = (timed[-1]["hyd_pressure_front_kPa"], timed[-1]["hyd_pressure_rear_kPa"])
+    for r in after:
+        t = r["ecu_time_us"] - t_any
+        if r["rx_frames"] != 0 or r["plant_ticks_new"] != 0:
+            fails.append(f"+{t} us: frames after the plant died")
+        for k in ("crc_errors", "counter_errors", "dlc_errors", "unknown_ids"):
+            if r[k] != rows[last_any][k]:
+                fails.append(f"+{t} us: {k} changed without frames")
+        if r["force_demand_N"] != demand:
+            fails.append(f"+{t} us: demand {r['force_demand_N']} N, the last demand {demand} N is not held")
+        total = r["force_regen_front_N"] + r["force_regen_rear_N"] + r["force_hyd_front_N"] + r["force_hyd_rear_N"]
+        if total < demand - CTRL_TOL_N:
+            fails.append(f"+{t} us: commanded {total} N below the held demand {demand} N")
+        if fails:
+            return fails[:3]
+    for r in held:
+        if r["timeout_mask"] != 0 or r["timeouts"] != ref["timeouts"]:
+            fails.append(f"+{r['ecu_time_us'] - t_all} us: timed out before 20 ms (mask {r['timeout_mask']:#x})")
+            return fails
+    tol_kPa_N = g_front + g_rear
+    for r in timed:
+        t = r["ecu_time_us"] - t_any
+        if r["timeout_mask"] != all_rx:
+            fails.append(f"+{t} us: timeout mask {r['timeout_mask']:#x}, expected {all_rx:#x}")
+        if r["timeouts"] != rows[last_any]["timeouts"] + n_rx:
+            fails.append(f"+{t} us: {r['timeouts'] - rows[last_any]['timeouts']} timeouts counted, "
+                         f"expected {n_rx} (one per message)")
+        if r["motor_torque_front_mNm"] != 0 or r["motor_torque_rear_mNm"] != 0 or \
+                r["force_regen_front_N"] != 0 or r["force_regen_rear_N"] != 0:
+            fails.append(f"+{t} us: regen still commanded ({r['motor_torque_front_mNm']}, "
+                         f"{r['motor_torque_rear_mNm']} mNm)")
+        hyd_N = r["hyd_pressure_front_kPa"] * g_front + r["hyd_pressure_rear_kPa"] * g_rear
+        if hyd_N < demand - tol_kPa_N:
+            fails.append(f"+{t} us: pressure requests give {hyd_N:.0f} N, below the held demand {demand} N")
+        if fails:
+            return fails[:3]
+    return fails

@@ -1,0 +1,45 @@
+# SPDX-License-Identifier: MIT
+"""Fault matrix of issue 6 (tools/fault_matrix.py, also `make fault-matrix`):
+every fault of the diagnostics table (firmware/diag.c) injected at z = 0.1,
+z = 0.35 and during UDDS is reported, the applied braking is back within 5 %
+of the demand within 100 ms of detection (beyond the no-fault run's own
+tracking error), and the commanded distribution never goes above curve I."""
+import importlib.util
+import os
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+SIL = os.path.join(ROOT, "build", "host", "sil")
+
+
+def load_tool():
+    spec = importlib.util.spec_from_file_location("fault_matrix", os.path.join(ROOT, "tools", "fault_matrix.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def matrix(tmp_path_factory):
+    if not os.access(SIL, os.X_OK):
+        pytest.fail(f"{SIL} is not built (run make)")
+    fm = load_tool()
+    return fm, fm.matrix(SIL, tmp_path_factory.mktemp("fault_matrix"))
+
+
+def test_fault_matrix_every_fault_injected_or_explained(matrix):
+    fm, (table, results) = matrix
+    names = {d["name"] for d in table}
+    covered = {r["fault"] for r in results} | set(fm.NOT_INJECTABLE)
+    assert names == covered
+    assert len(results) == len(fm.INJECTIONS) * len(fm.SCENARIOS)
+
+
+def test_fault_matrix_every_row_reported_recovered_no_curve_i_violation(matrix):
+    _, (_, results) = matrix
+    bad = [f"{r['scenario']} {r['label']}: reported {r['reported']}, excess {r['excess_pct']} %, "
+           f"curve-I {r['curve_i_violation_s']} s" for r in results if not r["ok"]]
+    assert not bad, "; ".join(bad)
+    for r in results:
+        assert r["judged_ticks"] > 0 and r["occurrences_seen"]
