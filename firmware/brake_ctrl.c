@@ -676,9 +676,12 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
             reg_f_N = new_f_N;
             reg_r_N = new_r_N;
             /* The bridge is regen of an earlier split: never let it put the
-             * rear above curve I at this tick's strength (as the trim). */
-            const int32_t rear_max_N =
-                fxp_max_i32(distrib_rear_max_N(front_N, share_eval_q15, 0), rear_r13h_N);
+             * rear above curve I at this tick's strength (as the trim), judged
+             * at the strength of the total with the bridge (the stricter: a
+             * cut only lowers it). */
+            const int32_t z_bridge = fxp_max_i32(z_eval, z_of_force_q15(c, front_N + rear_N));
+            const int32_t rear_max_N = fxp_max_i32(
+                distrib_rear_max_N(front_N, distrib_curve_i_front_share_q15(c, z_bridge), 0), rear_r13h_N);
             if (rear_N > rear_max_N && reg_r_N > 0) {
                 const int32_t keep_N = fxp_max_i32(reg_r_N - (rear_N - rear_max_N), 0);
                 reg_r_mNm = fxp_min_i32(limit_torque_from_force_mNm(c, keep_N, ratio_r), reg_r_mNm);
