@@ -610,6 +610,29 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
         front_N = reg_f_N + hyd.force_front_N;
         rear_N = reg_r_N + hyd.force_rear_N;
     }
+    /* With independent pressures and no rear regen left to trim, the rear
+     * hydraulic split of the plan (made at the demanded strength) can sit a
+     * few N above curve I at the commanded one, which the ramp-out lead
+     * raises: move that much rear pressure to the front. */
+    for (int pass = 0; pass < BRAKE_TRIM_PASSES && c->hyd_mode == CALIB_HYD_INDEPENDENT; pass++) {
+        const int32_t z_now = fxp_max_i32(dem.z_q15, z_of_force_q15(c, front_N + rear_N));
+        const int32_t rear_max_N = fxp_max_i32(
+            distrib_rear_max_N(front_N, distrib_curve_i_front_share_q15(c, z_now), 0), rear_r13h_N);
+        if (rear_N <= rear_max_N || hyd.p_rear_kPa <= 0) {
+            break;
+        }
+        const int32_t dp_r = muldiv_ceil_pos(rear_N - rear_max_N, MN_PER_N, c->hyd_gain_rear_mN_per_kPa);
+        const int32_t f_rear_old = hyd.force_rear_N;
+        hyd.p_rear_kPa = fxp_max_i32(hyd.p_rear_kPa - dp_r, 0);
+        hyd.force_rear_N = muldiv_ceil_pos(hyd.p_rear_kPa, c->hyd_gain_rear_mN_per_kPa, MN_PER_N);
+        const int32_t moved_N = f_rear_old - hyd.force_rear_N;
+        hyd.p_front_kPa = fxp_min_i32(
+            hyd.p_front_kPa + muldiv_ceil_pos(moved_N, MN_PER_N, c->hyd_gain_front_mN_per_kPa),
+            c->hyd_pressure_max_kPa);
+        hyd.force_front_N = muldiv_floor_pos(hyd.p_front_kPa, c->hyd_gain_front_mN_per_kPa, MN_PER_N);
+        front_N = reg_f_N + hyd.force_front_N;
+        rear_N = reg_r_N + hyd.force_rear_N;
+    }
 
     /* Front wheels under slip control cannot take more: with one circuit
      * pressure the rear then gets only beta_b's share of what the front can
