@@ -21,6 +21,11 @@ void abs_init(abs_state_t *st)
     }
 }
 
+int32_t abs_v_ref_mmps(const abs_state_t *st)
+{
+    return (st != NULL) ? st->v_ref_umps / UM_PER_MM : 0;
+}
+
 int32_t abs_decel_bound_mmps2(const brake_calib_t *calib, int32_t accel_long_mmps2)
 {
     const int64_t decel = accel_long_mmps2 < 0 ? -(int64_t)accel_long_mmps2 : 0;
@@ -102,7 +107,6 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
         const bool spun_up = st->anchor_us >= ABS_ANCHOR_MIN_us && v <= st->anchor_prev_mmps;
         st->anchor_prev_mmps = v;
         if (spun_up || st->anchor_us >= ABS_ANCHOR_MAX_us) {
-            st->v_ref_mmps = v;
             st->v_ref_umps = fxp_sat_i32((int64_t)v * UM_PER_MM);
             st->anchor_wheel = ABS_NO_ANCHOR;
         }
@@ -111,7 +115,7 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
     bool supported = false;
     for (size_t i = 0u; i < ABS_WHEELS; i++) {
         if ((in->ignore_mask & (1u << i)) == 0u &&
-            -abs_slip_q15(c, in->wheel_speed_mradps[i], st->v_ref_mmps) < near) {
+            -abs_slip_q15(c, in->wheel_speed_mradps[i], abs_v_ref_mmps(st)) < near) {
             supported = true;
         }
     }
@@ -161,9 +165,8 @@ int32_t abs_speed_ref_update(const brake_calib_t *calib, abs_state_t *st, const 
         v_ref_um = fxp_max_i32(v_ref_um, fxp_sat_i32((int64_t)st->v_ref_umps - fall_um));
     }
     st->v_ref_umps = v_ref_um;
-    st->v_ref_mmps = v_ref_um / UM_PER_MM;
     st->started = true;
-    return st->v_ref_mmps;
+    return abs_v_ref_mmps(st);
 }
 
 int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, uint32_t dt_us, abs_out_t *out)
@@ -180,11 +183,11 @@ int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, ui
     const int32_t v_max = fastest_wheel_mmps(c, in->wheel_speed_mradps, in->ignore_mask);
     const bool sliding = in->accel_long_mmps2 < -ABS_MOVING_DECEL_mmps2;
     const bool enabled =
-        in->braking && ((st->v_ref_mmps > c->abs_speed_min_mmps && v_max > c->abs_speed_min_mmps) || sliding);
+        in->braking && ((abs_v_ref_mmps(st) > c->abs_speed_min_mmps && v_max > c->abs_speed_min_mmps) || sliding);
     const int32_t target = c->abs_slip_target_q15;
     const int32_t band = c->abs_slip_band_q15;
     anchor_update(c, st, in, enabled, dt_us);
-    const int32_t v_ref = st->v_ref_mmps;
+    const int32_t v_ref = abs_v_ref_mmps(st);
     const int32_t dump = rate_step_kPa(c->abs_dump_rate_kPa_per_s, dt_us);
     const int32_t build = rate_step_kPa(c->abs_build_rate_kPa_per_s, dt_us);
     uint8_t mask = 0u;

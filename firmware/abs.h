@@ -61,6 +61,8 @@
 #define ABS_ERR_NULL (-1)
 
 #define ABS_CAP_STEP_kPa 4           /* cap resolution (VCU_ABS_REQ signal) */
+#define ABS_CAP_RAW_MAX 4095         /* the 12-bit cap signals' largest raw value */
+#define ABS_CAP_MAX_kPa (ABS_CAP_RAW_MAX * ABS_CAP_STEP_kPa)
 #define ABS_DECEL_MARGIN_PCT 102     /* reference may fall 2 % faster than the accelerometer says */
 #define ABS_DECEL_FLOOR_mmps2 100    /* plus 0.1 m/s^2: accelerometer offset after zero-point calibration */
 #define ABS_MOVING_DECEL_mmps2 1000  /* deceleration that proves the car is still moving */
@@ -88,8 +90,8 @@ typedef struct {
 
 /* State of the speed reference, the caps and the pressure model. */
 typedef struct {
-    int32_t v_ref_mmps;
-    int32_t v_ref_umps;                /* the same in um/s: small decelerations move it every tick */
+    int32_t v_ref_umps;                /* vehicle speed reference in um/s: small decelerations move it
+                                        * every tick (abs_v_ref_mmps gives it in mm/s) */
     int32_t cap_kPa[ABS_WHEELS];
     int32_t p_est_kPa[ABS_WHEELS];   /* modelled wheel pressure */
     int32_t depth_prev_q15[ABS_WHEELS]; /* last tick's slip depth (-slip), for its rate */
@@ -102,6 +104,9 @@ typedef struct {
     bool started;                      /* speed reference initialised */
     bool started_wheels;               /* depth_prev_q15 valid */
 } abs_state_t;
+
+/* The speed reference of st in mm/s (rounded down). */
+int32_t abs_v_ref_mmps(const abs_state_t *st);
 
 /* Reset st (no wheel under control, reference taken from the first tick). */
 void abs_init(abs_state_t *st);

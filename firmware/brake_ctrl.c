@@ -43,7 +43,6 @@ _Static_assert(CALIB_DEMAND_POINTS >= 2, "demand map needs a segment");
 #define MN_PER_N 1000
 /* ABS slips above 0.5 are past any tyre's optimum: a calibration typo. */
 #define BRAKE_ABS_SLIP_MAX_q15 16384u
-#define BRAKE_ABS_CAP_MAX_kPa (4095 * ABS_CAP_STEP_kPa)
 /* Diagnostics (diag.h). Pedal travel and pressure may differ by 0.05 in z
  * (the pedal simulator's lag and the two maps' breakpoints); a wheel that
  * falls by 3.3 rad/s in one 5 ms tick (~200 m/s^2 on a 0.3 m tyre, ten times
@@ -222,7 +221,7 @@ static bool calib_valid(const brake_calib_t *c)
     }
     /* Every cap, the maximum pressure of inactive wheels included, is a whole
      * number of CAN steps (VCU_ABS_REQ: 12 bits of ABS_CAP_STEP_kPa). */
-    if (c->hyd_pressure_max_kPa > BRAKE_ABS_CAP_MAX_kPa || (c->hyd_pressure_max_kPa % ABS_CAP_STEP_kPa) != 0) {
+    if (c->hyd_pressure_max_kPa > ABS_CAP_MAX_kPa || (c->hyd_pressure_max_kPa % ABS_CAP_STEP_kPa) != 0) {
         return false;
     }
     return true;
@@ -374,6 +373,16 @@ static int32_t z_of_force_q15(const brake_calib_t *c, int32_t force_N)
                          FXP_Q15_ONE);
 }
 
+/* Cut the rear regen by excess_N (> 0; not below 0): torque *reg_mNm and
+ * the tyre force *reg_N it gives (the curve-I trims). */
+static void trim_rear_regen(const brake_calib_t *c, int32_t excess_N, int32_t *reg_mNm, int32_t *reg_N)
+{
+    const int32_t ratio_r = c->gear_ratio_rear_milli;
+    const int32_t keep_N = fxp_max_i32(*reg_N - excess_N, 0);
+    *reg_mNm = fxp_min_i32(limit_torque_from_force_mNm(c, keep_N, ratio_r), *reg_mNm);
+    *reg_N = limit_force_from_torque_N(c, *reg_mNm, ratio_r);
+}
+
 /* Hydraulic braking force (N) of the ABS's model of the wheel pressures
  * (abs.h): each wheel has half its axle's gain. */
 static int32_t hyd_model_N(const brake_calib_t *c, const abs_state_t *a)
@@ -388,8 +397,10 @@ static int32_t hyd_model_N(const brake_calib_t *c, const abs_state_t *a)
 
 /* Diagnostic monitors of one tick (diag.h): raise each fault's condition,
  * update the debounce, and apply the demand fallback to *dem. Keeps the
- * wheel dropout state in st. Returns the active fault mask. */
-static uint16_t diag_monitors(const brake_calib_t *c, brake_ctrl_t *st, const brake_inputs_t *in, demand_t *dem)
+ * wheel dropout state in st. Returns the active fault mask, their
+ * reactions in *react. */
+static uint16_t diag_monitors(const brake_calib_t *c, brake_ctrl_t *st, const brake_inputs_t *in, demand_t *dem,
+                              uint8_t *react)
 {
     const uint8_t lost = in->inputs_lost_mask;
     uint16_t cond = 0u;
@@ -452,11 +463,13 @@ static uint16_t diag_monitors(const brake_calib_t *c, brake_ctrl_t *st, const br
         cond |= (uint16_t)(1u << DIAG_ID_CURVE_I);
     }
     const uint16_t active = diag_update(&st->diag, cond);
-    if ((diag_reactions(active) & DIAG_REACT_DEMAND_FALLBACK) != 0u && d_pedal.z_q15 > dem->z_q15) {
-        *dem = d_pedal;
-    }
-    if ((diag_reactions(active) & DIAG_REACT_DEMAND_FALLBACK) != 0u && d_mcp.z_q15 > dem->z_q15) {
-        *dem = d_mcp;
+    *react = diag_reactions(active);
+    if ((*react & DIAG_REACT_DEMAND_FALLBACK) != 0u) {
+        /* The larger of the two sensors (on a tie the pedal travel's). */
+        const demand_t *hi = (d_mcp.z_q15 > d_pedal.z_q15) ? &d_mcp : &d_pedal;
+        if (hi->z_q15 > dem->z_q15) {
+            *dem = *hi;
+        }
     }
     return active;
 }
@@ -487,9 +500,12 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
 
     demand_t dem;
     (void)demand_compute(c, in->master_cyl_pressure_kPa, in->brake_pedal_permille, &dem);
-    const uint16_t diag_mask = diag_monitors(c, st, in, &dem);
-    const uint8_t react = diag_reactions(diag_mask);
+    uint8_t react = DIAG_REACT_NONE;
+    const uint16_t diag_mask = diag_monitors(c, st, in, &dem, &react);
     const bool safe_state = (react & DIAG_REACT_SAFE_STATE) != 0u;
+    /* Regen taken out of an axle by the diagnostics (the safe state: both). */
+    const bool diag_off_f = safe_state || (react & DIAG_REACT_REGEN_OFF_FRONT) != 0u;
+    const bool diag_off_r = safe_state || (react & DIAG_REACT_REGEN_OFF_REAR) != 0u;
     const uint8_t mode = mode_next(c, st->mode, dem.z_q15);
     const int32_t ratio_f = c->gear_ratio_front_milli;
     const int32_t ratio_r = c->gear_ratio_rear_milli;
@@ -508,22 +524,14 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
     const uint8_t wheel_ignore = ((react & DIAG_REACT_SPEED_FALLBACK) != 0u) ? st->wheel_lost_mask : 0u;
     const int32_t v_est_mmps =
         abs_speed_ref_update(c, &st->abs, in->wheel_speed_mradps, wheel_ignore, in->accel_long_mmps2, dt_us);
-    if (safe_state || (react & DIAG_REACT_REGEN_OFF_FRONT) != 0u) {
+    /* So does a wheel under slip control, at once (the motor would work
+     * against the valves through the differential); the hydraulic make-up
+     * takes it over. */
+    if (diag_off_f || (st->abs.active_mask & BRAKE_ABS_FRONT_MASK) != 0u) {
         lim.torque_front_mNm = 0;
         lim.force_front_N = 0;
     }
-    if (safe_state || (react & DIAG_REACT_REGEN_OFF_REAR) != 0u) {
-        lim.torque_rear_mNm = 0;
-        lim.force_rear_N = 0;
-    }
-    /* A wheel under slip control takes its axle's regen out at once (the
-     * motor would work against the valves through the differential); the
-     * hydraulic make-up takes it over. */
-    if ((st->abs.active_mask & BRAKE_ABS_FRONT_MASK) != 0u) {
-        lim.torque_front_mNm = 0;
-        lim.force_front_N = 0;
-    }
-    if ((st->abs.active_mask & BRAKE_ABS_REAR_MASK) != 0u) {
+    if (diag_off_r || (st->abs.active_mask & BRAKE_ABS_REAR_MASK) != 0u) {
         lim.torque_rear_mNm = 0;
         lim.force_rear_N = 0;
     }
@@ -574,8 +582,7 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
     const int32_t drop_N = fxp_max_i32(reg_prev_N - reg_f_N - reg_r_N, 0);
     /* A diagnostic regen cut hands over through the bridge below (its own
      * model of the hydraulics), not through the ramp-out lead. */
-    const bool diag_cut = safe_state || (react & (DIAG_REACT_REGEN_OFF_FRONT | DIAG_REACT_REGEN_OFF_REAR)) != 0u;
-    const int32_t lead_N = hyd_lead_N(c, st, diag_cut ? BRAKE_MODE_DRIVE : mode, drop_N, dt_us);
+    const int32_t lead_N = hyd_lead_N(c, st, (diag_off_f || diag_off_r) ? BRAKE_MODE_DRIVE : mode, drop_N, dt_us);
     hyd_cmd_t hyd;
     hyd_command(c, st, fxp_max_i32(dem.force_N - reg_f_N - reg_r_N, 0), dt_us, apply_unlimited,
                 drop_N, lead_N, hyd_rear_share_q15, &hyd);
@@ -601,9 +608,7 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
         if (rear_N <= rear_max_N || reg_r_N <= 0) {
             break;
         }
-        const int32_t keep_N = fxp_max_i32(reg_r_N - (rear_N - rear_max_N), 0);
-        reg_r_mNm = fxp_min_i32(limit_torque_from_force_mNm(c, keep_N, ratio_r), reg_r_mNm);
-        reg_r_N = limit_force_from_torque_N(c, reg_r_mNm, ratio_r);
+        trim_rear_regen(c, rear_N - rear_max_N, &reg_r_mNm, &reg_r_N);
         hyd_command(c, st, fxp_max_i32(dem.force_N - reg_f_N - reg_r_N, 0), dt_us,
                     apply_unlimited, fxp_max_i32(reg_prev_N - reg_f_N - reg_r_N, 0), lead_N,
                     hyd_rear_share_q15, &hyd);
@@ -677,8 +682,8 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
      * the tick before, so the handover has no deceleration hole of the
      * hydraulics' 40 ms lag. The bridge only shrinks, on each axle in the
      * split it had, so the commanded distribution moves toward beta_b. */
-    const bool off_f = (safe_state || (react & DIAG_REACT_REGEN_OFF_FRONT) != 0u) && !in->motor_fault_front;
-    const bool off_r = (safe_state || (react & DIAG_REACT_REGEN_OFF_REAR) != 0u) && !in->motor_fault_rear;
+    const bool off_f = diag_off_f && !in->motor_fault_front;
+    const bool off_r = diag_off_r && !in->motor_fault_rear;
     if ((off_f || off_r) && mode != BRAKE_MODE_EMERGENCY && abs_out.active_mask == 0u) {
         const int32_t gap_N = fxp_max_i32(dem.force_N - hyd_model_N(c, &st->abs), 0);
         const int32_t prev_f_mNm = off_f ? st->regen_front_mNm : 0;
@@ -706,11 +711,9 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
             const int32_t rear_max_N = fxp_max_i32(
                 distrib_rear_max_N(front_N, distrib_curve_i_front_share_q15(c, z_bridge), 0), rear_r13h_N);
             if (rear_N > rear_max_N && reg_r_N > 0) {
-                const int32_t keep_N = fxp_max_i32(reg_r_N - (rear_N - rear_max_N), 0);
-                reg_r_mNm = fxp_min_i32(limit_torque_from_force_mNm(c, keep_N, ratio_r), reg_r_mNm);
-                const int32_t r2_N = limit_force_from_torque_N(c, reg_r_mNm, ratio_r);
-                rear_N += r2_N - reg_r_N;
-                reg_r_N = r2_N;
+                const int32_t before_N = reg_r_N;
+                trim_rear_regen(c, rear_N - rear_max_N, &reg_r_mNm, &reg_r_N);
+                rear_N += reg_r_N - before_N;
             }
         }
     }

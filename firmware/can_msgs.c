@@ -10,7 +10,6 @@ _Static_assert(BRAKE_DIAG_ABOVE_CURVE_I <= 0x80u, "VCU_STATUS.diag_flags carries
 _Static_assert(CAN_MSGS_DLC <= HAL_CAN_DLC_MAX, "classic CAN frames");
 _Static_assert(CAN_MSGS_RX_COUNT <= 8u, "rx_timeout_mask is 8 bits");
 _Static_assert(BRAKE_WHEELS == 4, "VCU_ABS_REQ carries four caps");
-#define ABS_CAP_RAW_MAX 4095        /* 12-bit cap signals, ABS_CAP_STEP_kPa each */
 
 static const uint32_t rx_ids[CAN_MSGS_RX_COUNT] = {
     [CAN_MSGS_RX_DRIVER_DEMAND] = CAN_MSGS_ID_DRIVER_DEMAND,

@@ -154,13 +154,13 @@ static void test_abs_step_inside_band_holds_then_shallow_builds_and_exits(void)
     /* Slip 0.18 (the target), steady: hold. The reference falls 1.02 x 8 m/s^2
      * + 0.1 per tick, so keep the wheel at 0.82 of it. */
     for (int k = 0; k < 3; k++) { /* the slip's rate settles (prediction 20 ms) */
-        in.wheel_speed_mradps[BRAKE_WHEEL_FL] = w_of(fxp_muldiv_round_sat(st.v_ref_mmps, 82, 100));
+        in.wheel_speed_mradps[BRAKE_WHEEL_FL] = w_of(fxp_muldiv_round_sat(abs_v_ref_mmps(&st), 82, 100));
         tick();
     }
     int32_t cap = out.cap_kPa[BRAKE_WHEEL_FL];
     for (int k = 0; k < 10; k++) {
         in.wheel_speed_mradps[BRAKE_WHEEL_FL] =
-            w_of(fxp_muldiv_round_sat(st.v_ref_mmps, 82, 100));
+            w_of(fxp_muldiv_round_sat(abs_v_ref_mmps(&st), 82, 100));
         tick();
     }
     TEST_ASSERT_INT32_WITHIN(ABS_CAP_STEP_kPa, cap, out.cap_kPa[BRAKE_WHEEL_FL]);
@@ -169,7 +169,7 @@ static void test_abs_step_inside_band_holds_then_shallow_builds_and_exits(void)
     cap = out.cap_kPa[BRAKE_WHEEL_FL];
     int ticks = 0;
     while ((out.active_mask & (1u << BRAKE_WHEEL_FL)) != 0u && ticks < 1000) {
-        in.wheel_speed_mradps[BRAKE_WHEEL_FL] = w_of(st.v_ref_mmps);
+        in.wheel_speed_mradps[BRAKE_WHEEL_FL] = w_of(abs_v_ref_mmps(&st));
         tick();
         ticks++;
     }
@@ -199,7 +199,7 @@ static void test_abs_step_standstill_no_decel_disabled(void)
     all_wheels(0);
     in.accel_long_mmps2 = 0;
     tick();
-    TEST_ASSERT_TRUE(st.v_ref_mmps > cal.abs_speed_min_mmps);
+    TEST_ASSERT_TRUE(abs_v_ref_mmps(&st) > cal.abs_speed_min_mmps);
     TEST_ASSERT_EQUAL_UINT8(0u, out.active_mask);
 }
 
@@ -213,7 +213,7 @@ static void test_abs_step_sliding_locked_low_reference_still_enabled(void)
     all_wheels(0);
     in.accel_long_mmps2 = -2000;
     tick();
-    TEST_ASSERT_TRUE(st.v_ref_mmps < cal.abs_speed_min_mmps);
+    TEST_ASSERT_TRUE(abs_v_ref_mmps(&st) < cal.abs_speed_min_mmps);
     TEST_ASSERT_EQUAL_UINT8(0x0Fu, out.active_mask);
 }
 
@@ -253,7 +253,7 @@ static void test_abs_step_unsupported_reference_releases_rear_wheel_and_anchors(
         tick();
     }
     /* Anchored: the reference is that wheel's speed (within the ticks since). */
-    TEST_ASSERT_INT32_WITHIN(100, fxp_muldiv_round_sat(v_car, 97, 100), st.v_ref_mmps);
+    TEST_ASSERT_INT32_WITHIN(100, fxp_muldiv_round_sat(v_car, 97, 100), abs_v_ref_mmps(&st));
     TEST_ASSERT_EQUAL_UINT8(ABS_NO_ANCHOR, st.anchor_wheel);
     TEST_ASSERT_TRUE(out.cap_kPa[BRAKE_WHEEL_RL] > 0);
 }
