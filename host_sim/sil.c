@@ -25,7 +25,7 @@ double sil_r13h_rear_max_N(const plant_params_t *p, double z)
     if (z >= SIL_R13H_Z_ORDER) {
         return 0.0;
     }
-    double k_max = 0.20 + fmax(0.0, z - 0.10) / SIL_R13H_K_COEFF;
+    double k_max = SIL_R13H_K_MIN + fmax(0.0, z - SIL_R13H_Z_MIN) / SIL_R13H_K_COEFF;
     return p->mass_kg * p->gravity_mps2 * sil_curve_i_rear_share(p, z) * k_max;
 }
 

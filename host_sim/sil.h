@@ -37,6 +37,8 @@
 #define SIL_LOCK_SLIP 0.9
 #define SIL_LOCK_V_MIN_MPS 1.0
 #define SIL_R13H_Z_ORDER 0.15
+#define SIL_R13H_K_MIN 0.20          /* the line's adhesion at and below z = SIL_R13H_Z_MIN */
+#define SIL_R13H_Z_MIN 0.10
 #define SIL_R13H_K_COEFF 0.7
 #define SIL_NAME_LEN 256
 

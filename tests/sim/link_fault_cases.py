@@ -130,6 +130,7 @@ KILL_MIN_REGEN_N = 500       # ... as soon as the ECU's last step commands at le
 OBSERVE_PERIODS = 100        # ECU steps recorded after the plant died (0.5 s) before SIGTERM
 CTRL_TOL_N = 1               # commanded total vs demand (firmware/ecu.h; tests/firmware/test_ecu.c)
 TIMEOUT_US = 20000           # E2E_TIMEOUT_PERIODS x CAN_MSGS_PERIOD_US
+PERIOD_US = 5000             # CAN_MSGS_PERIOD_US: one ECU period
 
 
 def rx_messages():
@@ -276,7 +277,11 @@ def plant_kill_failures(rows, fig):
     if regen < KILL_MIN_REGEN_N or ref["mode"] != 1:
         fails.append(f"the plant must die while regen brakes (mode {ref['mode']}, {regen} N regen)")
     timed = [r for r in after if r["ecu_time_us"] - t_any >= TIMEOUT_US]
-    held = [r for r in after if r["ecu_time_us"] - t_all < TIMEOUT_US]
+    # Nothing may time out while every message is younger than the timeout.
+    # t_all is the step that took the last plant tick's frames; over SocketCAN
+    # those frames arrive one by one and can straddle an ECU period, so a
+    # message's last frame may be one period older than t_all.
+    held = [r for r in after if r["ecu_time_us"] - t_all < TIMEOUT_US - PERIOD_US]
     if not timed:
         fails.append("no ECU step 20 ms after the last plant frames")
         return fails
