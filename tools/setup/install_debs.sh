@@ -2,6 +2,11 @@
 # Install the Debian packages named on the command line if any is missing.
 # Runs `apt-get update` first, as a fresh Debian 12 machine needs.
 set -eu
+# make -j runs several of these at once: one apt/dpkg at a time.
+if [ -z "${INSTALL_DEBS_LOCKED:-}" ] && command -v flock >/dev/null 2>&1; then
+    mkdir -p "${TMPDIR:-/tmp}"
+    INSTALL_DEBS_LOCKED=1 exec flock "${TMPDIR:-/tmp}/brake-install-debs.lock" sh "$0" "$@"
+fi
 missing=""
 for p in "$@"; do
     if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
