@@ -39,11 +39,11 @@ static int32_t wheel_mmps(const brake_calib_t *calib, int32_t wheel_mradps)
 }
 
 /* Fastest trusted wheel (mm/s), 0 if none. */
-static int32_t fastest_wheel_mmps(const brake_calib_t *calib, const int32_t wheel_mradps[ABS_WHEELS],
+static int32_t fastest_wheel_mmps(const brake_calib_t *calib, const int32_t wheel_mradps[BRAKE_WHEELS],
                                   uint8_t ignore_mask)
 {
     int32_t v_max = 0;
-    for (size_t i = 0u; i < ABS_WHEELS; i++) {
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
         if ((ignore_mask & (1u << i)) == 0u) {
             v_max = fxp_max_i32(v_max, wheel_mmps(calib, wheel_mradps[i]));
         }
@@ -100,7 +100,7 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
         st->unsupported_us = 0u;
         return;
     }
-    if (st->anchor_wheel < ABS_WHEELS) {
+    if (st->anchor_wheel < BRAKE_WHEELS) {
         const unsigned w = st->anchor_wheel;
         const int32_t v = wheel_mmps(c, in->wheel_speed_mradps[w]);
         st->anchor_us += dt_us;
@@ -113,7 +113,7 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
         return;
     }
     bool supported = false;
-    for (size_t i = 0u; i < ABS_WHEELS; i++) {
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
         if ((in->ignore_mask & (1u << i)) == 0u &&
             -abs_slip_q15(c, in->wheel_speed_mradps[i], abs_v_ref_mmps(st)) < near) {
             supported = true;
@@ -143,14 +143,14 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
 
 static void all_inactive(const brake_calib_t *c, abs_out_t *out)
 {
-    for (size_t i = 0u; i < ABS_WHEELS; i++) {
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
         out->cap_kPa[i] = (c != NULL) ? c->hyd_pressure_max_kPa : 0;
         out->slip_q15[i] = 0;
     }
     out->active_mask = 0u;
 }
 
-int32_t abs_speed_ref_update(const brake_calib_t *calib, abs_state_t *st, const int32_t wheel_mradps[ABS_WHEELS],
+int32_t abs_speed_ref_update(const brake_calib_t *calib, abs_state_t *st, const int32_t wheel_mradps[BRAKE_WHEELS],
                              uint8_t ignore_mask, int32_t accel_long_mmps2, uint32_t dt_us)
 {
     if (calib == NULL || st == NULL || wheel_mradps == NULL) {
@@ -191,7 +191,7 @@ int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, ui
     const int32_t dump = rate_step_kPa(c->abs_dump_rate_kPa_per_s, dt_us);
     const int32_t build = rate_step_kPa(c->abs_build_rate_kPa_per_s, dt_us);
     uint8_t mask = 0u;
-    for (size_t i = 0u; i < ABS_WHEELS; i++) {
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
         const uint8_t bit = (uint8_t)(1u << i);
         const int32_t slip = abs_slip_q15(c, in->wheel_speed_mradps[i], v_ref);
         const int32_t depth_now = -slip; /* > 0: wheel slower than the car */
@@ -261,4 +261,20 @@ int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, ui
     st->started_wheels = true;
     out->active_mask = mask;
     return ABS_OK;
+}
+
+void abs_tick(const brake_calib_t *calib, abs_state_t *st, const brake_inputs_t *in, brake_tick_t *t)
+{
+    abs_in_t abs_in = {.braking = t->dem.z_q15 > 0, .accel_long_mmps2 = in->accel_long_mmps2,
+                       .ignore_mask = t->wheel_ignore_mask};
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
+        abs_in.wheel_speed_mradps[i] = in->wheel_speed_mradps[i];
+        abs_in.p_req_kPa[i] = (i < BRAKE_WHEEL_RL) ? t->p_front_kPa : t->p_rear_kPa;
+    }
+    abs_out_t abs_out;
+    (void)abs_step(calib, st, &abs_in, t->dt_us, &abs_out);
+    t->abs_active_mask = abs_out.active_mask;
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
+        t->abs_cap_kPa[i] = abs_out.cap_kPa[i];
+    }
 }

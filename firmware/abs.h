@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * ABS slip control per wheel (issue 6; Ma & Sun 2020 section III: braking
+ * ABS slip control per wheel (Ma & Sun 2020 section III: braking
  * at z >= 0.7 is handed to slip control toward the optimal slip). Once per
  * tick brake_ctrl_step() first updates the vehicle speed reference from the
  * wheel speeds and the longitudinal accelerometer (abs_speed_ref_update),
@@ -54,8 +54,8 @@
 #include <stdint.h>
 
 #include "brake_calib.h"
-
-#define ABS_WHEELS 4                 /* FL, FR, RL, RR: the order of brake_ctrl.h's BRAKE_WHEEL_* */
+#include "brake_io.h"
+#include "brake_tick.h"
 
 #define ABS_OK 0
 #define ABS_ERR_NULL (-1)
@@ -74,8 +74,8 @@
 
 /* Inputs of one tick. */
 typedef struct {
-    int32_t wheel_speed_mradps[ABS_WHEELS];
-    int32_t p_req_kPa[ABS_WHEELS];   /* pressure each wheel is asked for before the ABS */
+    int32_t wheel_speed_mradps[BRAKE_WHEELS];
+    int32_t p_req_kPa[BRAKE_WHEELS];   /* pressure each wheel is asked for before the ABS */
     int32_t accel_long_mmps2;          /* longitudinal accelerometer, + forward */
     uint8_t ignore_mask;               /* bit i: wheel i's speed is not trusted: never under control */
     bool braking;                      /* a braking demand is present */
@@ -83,8 +83,8 @@ typedef struct {
 
 /* Outputs of one tick. */
 typedef struct {
-    int32_t slip_q15[ABS_WHEELS];    /* (v_wheel - v_ref) / max(v_ref, floor), Q15, < 0 braking */
-    int32_t cap_kPa[ABS_WHEELS];     /* cap of the wheels under slip control, else hyd_pressure_max */
+    int32_t slip_q15[BRAKE_WHEELS];    /* (v_wheel - v_ref) / max(v_ref, floor), Q15, < 0 braking */
+    int32_t cap_kPa[BRAKE_WHEELS];     /* cap of the wheels under slip control, else hyd_pressure_max */
     uint8_t active_mask;               /* bit i: wheel i under slip control */
 } abs_out_t;
 
@@ -92,9 +92,9 @@ typedef struct {
 typedef struct {
     int32_t v_ref_umps;                /* vehicle speed reference in um/s: small decelerations move it
                                         * every tick (abs_v_ref_mmps gives it in mm/s) */
-    int32_t cap_kPa[ABS_WHEELS];
-    int32_t p_est_kPa[ABS_WHEELS];   /* modelled wheel pressure */
-    int32_t depth_prev_q15[ABS_WHEELS]; /* last tick's slip depth (-slip), for its rate */
+    int32_t cap_kPa[BRAKE_WHEELS];
+    int32_t p_est_kPa[BRAKE_WHEELS];   /* modelled wheel pressure */
+    int32_t depth_prev_q15[BRAKE_WHEELS]; /* last tick's slip depth (-slip), for its rate */
     uint8_t active_mask;
     uint8_t anchor_wheel;              /* wheel released to anchor the reference, or ABS_NO_ANCHOR */
     uint8_t anchor_next;               /* rear wheel to release next time */
@@ -116,7 +116,7 @@ void abs_init(abs_state_t *st);
  * specific force accel_long_mmps2 (+ forward, as an accelerometer fixed to
  * the body reads it), dt_us after the last; kept in st. Returns it (mm/s),
  * or 0 for NULL arguments. */
-int32_t abs_speed_ref_update(const brake_calib_t *calib, abs_state_t *st, const int32_t wheel_mradps[ABS_WHEELS],
+int32_t abs_speed_ref_update(const brake_calib_t *calib, abs_state_t *st, const int32_t wheel_mradps[BRAKE_WHEELS],
                              uint8_t ignore_mask, int32_t accel_long_mmps2, uint32_t dt_us);
 
 /* Slip control for this tick (after abs_speed_ref_update), dt_us long.
@@ -132,5 +132,11 @@ int32_t abs_decel_bound_mmps2(const brake_calib_t *calib, int32_t accel_long_mmp
 /* Slip of a wheel at wheel_mradps against v_ref_mmps (Q15, clamped to
  * -1.0 .. +1.0 - 1 LSB). */
 int32_t abs_slip_q15(const brake_calib_t *calib, int32_t wheel_mradps, int32_t v_ref_mmps);
+
+/* Slip-control stage of brake_ctrl_step(): abs_step() with each wheel's
+ * request its axle's pressure of the tick (t->p_*), braking while there is
+ * a demand, the wheels of t->wheel_ignore_mask never under control; writes
+ * t->abs_active_mask and t->abs_cap_kPa. */
+void abs_tick(const brake_calib_t *calib, abs_state_t *st, const brake_inputs_t *in, brake_tick_t *t);
 
 #endif /* ABS_H */

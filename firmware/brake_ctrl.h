@@ -2,10 +2,12 @@
 /*
  * Brake-blending controller: the one step function the VCU calls every
  * control tick (calib->tick_us, 5 ms for the shipped vehicles). It turns the
- * driver's demand and what the VCU can measure into front/rear motor torque
- * requests and front/rear hydraulic pressure requests. Pure: all state is in
- * brake_ctrl_t, time comes in with the inputs, calibration is the const
- * struct given to brake_ctrl_init().
+ * driver's demand and what the VCU can measure (brake_io.h) into front/rear
+ * motor torque requests and front/rear hydraulic pressure requests, as a
+ * fixed sequence of stages (calib_check, demand, monitor, mode, abs, regen,
+ * strategy, hyd, guard, bridge, traction, lamp), each with its own slice of
+ * brake_ctrl_t. Pure: all state is in brake_ctrl_t, time comes in with the
+ * inputs, calibration is the const struct given to brake_ctrl_init().
  */
 #ifndef BRAKE_CTRL_H
 #define BRAKE_CTRL_H
@@ -15,121 +17,32 @@
 
 #include "abs.h"
 #include "brake_calib.h"
+#include "brake_err.h"
+#include "brake_io.h"
 #include "diag.h"
+#include "hyd.h"
+#include "mode.h"
+#include "monitor.h"
+#include "regen.h"
 
-/* Wheel index order in every per-wheel array. */
-#define BRAKE_WHEEL_FL 0
-#define BRAKE_WHEEL_FR 1
-#define BRAKE_WHEEL_RL 2
-#define BRAKE_WHEEL_RR 3
-#define BRAKE_WHEELS 4
-
-/* Operating modes */
-#define BRAKE_MODE_DRIVE 0u     /* no braking demand: traction or coast */
-#define BRAKE_MODE_NORMAL 1u    /* 0 < z < z_emergency_on: blended braking */
-#define BRAKE_MODE_EMERGENCY 2u /* z >= z_emergency_on: regen off, hydraulic at beta_b */
-
-/* Error codes */
-#define BRAKE_OK 0
-#define BRAKE_ERR_NULL (-1)
-#define BRAKE_ERR_CALIB (-2)
-
-/* Diagnostic flags (bits of brake_outputs_t.diag_flags) */
-#define BRAKE_DIAG_CALIB_INVALID (1u << 0)
-#define BRAKE_DIAG_MOTOR_FRONT_FAULT (1u << 1)
-#define BRAKE_DIAG_MOTOR_REAR_FAULT (1u << 2)
-#define BRAKE_DIAG_REGEN_BATTERY_LIMITED (1u << 3)
-#define BRAKE_DIAG_REGEN_SPEED_FADE (1u << 4)
-#define BRAKE_DIAG_DEMAND_SATURATED (1u << 5)
-#define BRAKE_DIAG_ABOVE_CURVE_I (1u << 6) /* commanded rear share above curve I: must never be set */
-#define BRAKE_DIAG_ABS_ACTIVE (1u << 7)    /* a wheel is under ABS slip control */
-
-/* Inputs the layer below lost (brake_inputs_t.inputs_lost_mask): the ECU
- * sets them from its CAN timeouts (ecu.h); their values are then the
- * documented fallbacks. 0 when the inputs come straight from sensors. */
-#define BRAKE_LOST_DEMAND (1u << 0)
-#define BRAKE_LOST_WHEELS_FRONT (1u << 1)
-#define BRAKE_LOST_WHEELS_REAR (1u << 2)
-#define BRAKE_LOST_INV_FRONT (1u << 3)
-#define BRAKE_LOST_INV_REAR (1u << 4)
-#define BRAKE_LOST_BMS (1u << 5)
-#define BRAKE_LOST_ACCEL (1u << 6)
-
-/* What a VCU can measure or is told over CAN, once per tick. */
-typedef struct {
-    uint32_t now_us;                          /* monotonic time of this tick */
-    int32_t master_cyl_pressure_kPa;          /* pedal-simulator / master-cylinder pressure */
-    int32_t brake_pedal_permille;             /* brake pedal travel, 0..1000 */
-    int32_t accel_pedal_permille;             /* accelerator pedal travel, 0..1000 */
-    int32_t wheel_speed_mradps[BRAKE_WHEELS]; /* wheel angular speeds, forward positive */
-    int32_t motor_speed_front_rpm;            /* from the front inverter, forward positive */
-    int32_t motor_speed_rear_rpm;
-    int32_t motor_regen_avail_front_mNm;      /* regen torque the inverter can give now, >= 0 */
-    int32_t motor_regen_avail_rear_mNm;
-    bool motor_fault_front;                   /* inverter reports a fault: no torque */
-    bool motor_fault_rear;
-    int32_t bms_charge_power_limit_W;         /* charge power the battery accepts now, >= 0 */
-    int32_t bms_charge_current_limit_mA;      /* charge current the battery accepts now, >= 0 */
-    int32_t bms_pack_voltage_mV;
-    int32_t bms_soc_permille;
-    int32_t accel_long_mmps2;                 /* longitudinal accelerometer (ESC sensor cluster): specific
-                                               * force, + forward; reads -F_brake/m while braking */
-    uint8_t inputs_lost_mask;                 /* BRAKE_LOST_* */
-} brake_inputs_t;
-
-/* Actuator requests and diagnostics, once per tick. */
-typedef struct {
-    int32_t motor_torque_front_mNm;   /* shaft torque request: > 0 drive, < 0 regen */
-    int32_t motor_torque_rear_mNm;
-    int32_t hyd_pressure_front_kPa;   /* wheel-cylinder pressure requests, >= 0 */
-    int32_t hyd_pressure_rear_kPa;
-    uint8_t mode;                     /* BRAKE_MODE_* */
-    bool brake_lamp_on;
-
-    /* Diagnostics */
-    int32_t z_q15;                    /* braking strength demanded */
-    int32_t force_demand_N;           /* total braking force demanded, z G */
-    int32_t force_regen_front_N;      /* commanded regen force at the front tyres */
-    int32_t force_regen_rear_N;
-    int32_t force_hyd_front_N;        /* commanded hydraulic force at the front tyres */
-    int32_t force_hyd_rear_N;
-    int32_t curve_i_front_share_q15;  /* ideal front share at z */
-    int32_t speed_est_mmps;           /* vehicle speed reference (abs.h) from the wheel speeds */
-    uint32_t diag_flags;              /* BRAKE_DIAG_* */
-
-    /* ABS: wheel i gets min(its axle's pressure request, abs_cap_kPa[i]) */
-    uint8_t abs_active_mask;          /* bit BRAKE_WHEEL_*: wheel under slip control */
-    int32_t abs_cap_kPa[BRAKE_WHEELS];/* cap of the active wheels, hyd_pressure_max otherwise */
-
-    /* Diagnostics (diag.h): faults active and latched, and one fault's
-     * occurrence counter per tick in turn (all of them over DIAG_ID_COUNT ticks) */
-    uint16_t diag_active_mask;        /* bit DIAG_ID_* */
-    uint16_t diag_latched_mask;
-    uint8_t diag_occ_id;              /* DIAG_ID_* whose counter diag_occ_count is */
-    uint16_t diag_occ_count;
-} brake_outputs_t;
+/* A late tick may move the actuators by at most this much time's worth of
+ * slew; a stalled caller must not unlock an unlimited step. */
+#define BRAKE_DT_MAX_us 100000u
 
 typedef struct {
     const brake_calib_t *calib;
-    uint8_t mode;
-    int32_t regen_front_mNm;          /* last commanded regen torque magnitude (slew state) */
-    int32_t regen_rear_mNm;
-    int32_t hyd_front_kPa;            /* last commanded pressures (slew state) */
-    int32_t hyd_rear_kPa;
-    int32_t regen_drop_filt_mN;       /* low-passed regen lost per tick while it ramps out (lead) */
-    bool lamp_on;
-    bool started;
+    uint8_t mode;                     /* BRAKE_MODE_* of the last tick (mode.c) */
+    bool started;                     /* a tick has run: last_us is valid */
     uint32_t last_us;
+    monitor_state_t monitor;          /* diagnostics, wheel dropout, self-check verdict */
+    regen_state_t regen;              /* commanded regen torques */
+    hyd_state_t hyd;                  /* commanded pressures, ramp-out lead filter */
     abs_state_t abs;                  /* slip control and speed reference */
-    diag_t diag;                      /* faults, debounce, counters */
-    int32_t wheel_prev_mradps[BRAKE_WHEELS]; /* last tick's wheel speeds (dropout monitor) */
-    uint8_t wheel_lost_mask;          /* bit BRAKE_WHEEL_*: speed sensor dropped out */
-    uint8_t diag_occ_next;            /* next DIAG_ID_* to report its counter */
-    bool above_curve_i_prev;          /* last tick's self-check */
+    bool lamp_regen_lit;              /* stop lamp hysteresis on regen deceleration (lamp.c) */
 } brake_ctrl_t;
 
-/* Validate calib and reset st. Returns BRAKE_OK, BRAKE_ERR_NULL or
- * BRAKE_ERR_CALIB (tables not increasing, shares outside [0, 1], ...). */
+/* Validate calib (calib_check.h) and reset st. Returns BRAKE_OK,
+ * BRAKE_ERR_NULL or BRAKE_ERR_CALIB. */
 int brake_ctrl_init(brake_ctrl_t *st, const brake_calib_t *calib);
 
 /* One control tick. in->now_us must not go backwards. Always writes *out

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * Diagnostics of the brake controller (issue 6): one table of the faults it
+ * Diagnostics of the brake controller: one table of the faults it
  * knows (diag_table), each with a debounce (ticks its condition must hold
  * before the fault is active), a heal time (ticks without it before an
  * unlatched fault clears), a severity and a reaction; latched faults stay

@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * Operating mode of the brake controller (BRAKE_MODE_* from brake_ctrl.h):
+ * Operating mode of the brake controller (BRAKE_MODE_*, defined here):
  * DRIVE without braking demand, NORMAL blended braking, EMERGENCY at high
  * braking strength with hysteresis (on at z_emergency_on, off below
  * z_emergency_off). Called once per tick by brake_ctrl_step() after the
@@ -13,7 +13,11 @@
 #include <stdint.h>
 
 #include "brake_calib.h"
-#include "brake_ctrl.h"
+
+/* Operating modes (brake_outputs_t.mode, brake_ctrl_t.mode) */
+#define BRAKE_MODE_DRIVE 0u     /* no braking demand: traction or coast */
+#define BRAKE_MODE_NORMAL 1u    /* 0 < z < z_emergency_on: blended braking */
+#define BRAKE_MODE_EMERGENCY 2u /* z >= z_emergency_on: regen off, hydraulic at beta_b */
 
 /* Next mode from the previous one and the braking strength z (Q15): DRIVE if
  * z <= 0, EMERGENCY if z >= on or (previous EMERGENCY and z >= off), else

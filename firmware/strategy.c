@@ -4,6 +4,8 @@
 #include <stddef.h>
 
 #include "fxp.h"
+#include "limit.h"
+#include "mode.h"
 
 /* floor(x * q / 32768) for x >= 0, 0 <= q <= 32768. */
 static int32_t q15_floor(int32_t x, int32_t q)
@@ -187,4 +189,31 @@ int strategy_plan(const brake_calib_t *calib, int32_t z_q15, int32_t force_N, in
     out->hyd_rear_share_q15 =
         (calib->hyd_mode == CALIB_HYD_INDEPENDENT) ? hyd_rear_share_q15(&out->split) : one_minus_beta;
     return STRATEGY_OK;
+}
+
+void strategy_tick(const brake_calib_t *calib, brake_tick_t *t)
+{
+    /* Point C splits the hydraulics at beta_b, and so does emergency braking
+     * on one circuit; with independent pressures emergency braking asks each
+     * axle for its curve-I share, so that both can reach their adhesion
+     * limit under the ABS (never above curve I). */
+    t->hyd_rear_share_q15 = FXP_Q15_ONE - (int32_t)calib->beta_b_q15;
+    if (t->mode == BRAKE_MODE_EMERGENCY && calib->hyd_mode == CALIB_HYD_INDEPENDENT && !t->safe_state) {
+        t->hyd_rear_share_q15 = FXP_Q15_ONE - distrib_curve_i_front_share_q15(calib, t->dem.z_q15);
+    }
+    t->target_front_mNm = 0;
+    t->target_rear_mNm = 0;
+    /* The safe state brakes like point C: hydraulic only, at beta_b. */
+    if (mode_regen_allowed(t->mode) && !t->safe_state) {
+        strategy_plan_t plan;
+        (void)strategy_plan(calib, t->dem.z_q15, t->dem.force_N, t->v_est_mmps, t->lim.force_front_N,
+                            t->lim.force_rear_N, &plan);
+        t->hyd_rear_share_q15 = plan.hyd_rear_share_q15;
+        t->target_front_mNm = fxp_min_i32(
+            limit_torque_from_force_mNm(calib, plan.split.reg_front_N, calib->gear_ratio_front_milli),
+            t->lim.torque_front_mNm);
+        t->target_rear_mNm = fxp_min_i32(
+            limit_torque_from_force_mNm(calib, plan.split.reg_rear_N, calib->gear_ratio_rear_milli),
+            t->lim.torque_rear_mNm);
+    }
 }

@@ -25,6 +25,7 @@
 #include <stdint.h>
 
 #include "brake_calib.h"
+#include "brake_tick.h"
 #include "distrib.h"
 
 /* R13-H minimum braking for an axle using adhesion k, 0.2 <= k <= 0.8:
@@ -79,5 +80,12 @@ int32_t strategy_fade_q15(const brake_calib_t *calib, int32_t z_q15);
  * front_share_q15 0 .. 1.0, regen maxima < 0 taken as 0. */
 void strategy_ideal_motor_first(int32_t force_N, int32_t front_share_q15, int32_t reg_max_front_N,
                                 int32_t reg_max_rear_N, distrib_t *out);
+
+/* Plan stage of brake_ctrl_step(): t->target_*_mNm (within t->lim) and
+ * t->hyd_rear_share_q15 from the tick's demand, mode, speed and available
+ * regen. Regen only in BRAKE_MODE_NORMAL outside the safe state; else the
+ * targets are 0 and the make-up is split at beta_b (with independent
+ * pressures in emergency: at curve I). */
+void strategy_tick(const brake_calib_t *calib, brake_tick_t *t);
 
 #endif /* STRATEGY_H */

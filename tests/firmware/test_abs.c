@@ -24,7 +24,7 @@ static int32_t w_of(int32_t v_mmps)
 
 static void all_wheels(int32_t v_mmps)
 {
-    for (int i = 0; i < ABS_WHEELS; i++) {
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
         in.wheel_speed_mradps[i] = w_of(v_mmps);
     }
 }
@@ -99,12 +99,12 @@ static void test_abs_step_no_slip_inactive_caps_at_max(void)
 {
     all_wheels(20000);
     in.braking = true;
-    for (int i = 0; i < ABS_WHEELS; i++) {
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
         in.p_req_kPa[i] = 6000;
     }
     tick();
     TEST_ASSERT_EQUAL_UINT8(0u, out.active_mask);
-    for (int i = 0; i < ABS_WHEELS; i++) {
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
         TEST_ASSERT_EQUAL_INT32(cal.hyd_pressure_max_kPa, out.cap_kPa[i]);
     }
 }
@@ -114,7 +114,7 @@ static void test_abs_step_deep_slip_enters_and_dumps_below_model(void)
     all_wheels(20000);
     in.braking = true;
     in.accel_long_mmps2 = -8000;
-    for (int i = 0; i < ABS_WHEELS; i++) {
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
         in.p_req_kPa[i] = 6000;
     }
     for (int k = 0; k < 40; k++) {
@@ -142,7 +142,7 @@ static void test_abs_step_inside_band_holds_then_shallow_builds_and_exits(void)
     all_wheels(20000);
     in.braking = true;
     in.accel_long_mmps2 = -8000;
-    for (int i = 0; i < ABS_WHEELS; i++) {
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
         in.p_req_kPa[i] = 6000;
     }
     for (int k = 0; k < 40; k++) {
@@ -222,7 +222,7 @@ static void test_abs_step_unsupported_reference_releases_rear_wheel_and_anchors(
     all_wheels(20000);
     in.braking = true;
     in.accel_long_mmps2 = -3000;
-    for (int i = 0; i < ABS_WHEELS; i++) {
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
         in.p_req_kPa[i] = 6000;
     }
     int32_t v_car = 20000;

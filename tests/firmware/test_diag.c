@@ -136,7 +136,7 @@ static void test_brake_ctrl_step_curve_i_self_check_latches_safe_state(void)
     TEST_ASSERT_EQUAL_UINT16(0u, out.diag_active_mask);
     /* No valid calibration lets the controller command above curve I, so the
      * self-check's input is forced here (white box). */
-    st.above_curve_i_prev = true;
+    st.monitor.self_check_failed = true;
     step();
     TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_CURVE_I), out.diag_latched_mask);
     for (int k = 0; k < 200; k++) {
@@ -181,7 +181,7 @@ static void test_brake_ctrl_step_wheel_dropout_excluded_from_reference(void)
     in.wheel_speed_mradps[BRAKE_WHEEL_FL] = 0; /* 16.7 m/s to 0 in one tick: a dropout */
     step();
     TEST_ASSERT_TRUE((out.diag_active_mask & BIT(DIAG_ID_WHEEL_SPEED_LOST)) != 0u);
-    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_FL, st.wheel_lost_mask);
+    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_FL, st.monitor.wheel_lost_mask);
     TEST_ASSERT_EQUAL_UINT8(0u, out.abs_active_mask); /* no slip control on a wheel without speed */
     TEST_ASSERT_INT32_WITHIN(5, v, out.speed_est_mmps);
     /* Back and plausible: heals after 40 ticks. */

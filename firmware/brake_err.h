@@ -1,0 +1,26 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The one set of error codes of the firmware: every firmware function that
+ * can fail returns BRAKE_OK (0) or one of these negative codes (as int, so a
+ * caller may compare with the names). The HAL keeps its own HAL_* codes
+ * (hal/hal.h): it is another layer. Types only.
+ */
+#ifndef BRAKE_ERR_H
+#define BRAKE_ERR_H
+
+typedef enum {
+    BRAKE_OK = 0,
+    BRAKE_ERR_NULL = -1,            /* a required pointer argument is NULL */
+    BRAKE_ERR_CALIB = -2,           /* calibration invalid, or the state not initialised with one */
+    BRAKE_ERR_DEMAND_SOURCE = -3,   /* calib->demand_source is not a CALIB_DEMAND_SRC_* */
+    BRAKE_ERR_STRATEGY = -4,        /* calib->strategy is not a CALIB_STRATEGY_* */
+    BRAKE_ERR_CAN_INDEX = -5,       /* no such CAN message index */
+    BRAKE_ERR_CAN_ID = -6,          /* frame identifier is not the message's */
+    BRAKE_ERR_CAN_DLC = -7,         /* frame or payload length is not the message's, or an extended frame */
+    BRAKE_ERR_E2E_CRC = -8,         /* end-to-end CRC does not match */
+    BRAKE_ERR_E2E_REPEATED = -9,    /* same counter as the last accepted frame */
+    BRAKE_ERR_E2E_SEQUENCE = -10,   /* counter jumped by more than E2E_MAX_DELTA (stale or out of order) */
+    BRAKE_ERR_UNKNOWN_ID = -11      /* not a received message of the DBC */
+} brake_err_t;
+
+#endif /* BRAKE_ERR_H */

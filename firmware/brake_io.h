@@ -1,0 +1,106 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * What goes into and comes out of the brake controller once per tick: the
+ * wheel order of every per-wheel array (BRAKE_WHEEL_*), the inputs a VCU
+ * measures or is told over CAN (brake_inputs_t, with the BRAKE_LOST_* mask
+ * the ECU sets from its timeouts) and the actuator requests and diagnostics
+ * (brake_outputs_t, with the BRAKE_DIAG_* flags). Filled by the ECU layer
+ * (ecu.c) or the SIL, read by brake_ctrl_step() and its stages, packed to
+ * CAN by can_msgs.c. Types only.
+ */
+#ifndef BRAKE_IO_H
+#define BRAKE_IO_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+/* Wheel index order in every per-wheel array. */
+#define BRAKE_WHEEL_FL 0
+#define BRAKE_WHEEL_FR 1
+#define BRAKE_WHEEL_RL 2
+#define BRAKE_WHEEL_RR 3
+#define BRAKE_WHEELS 4
+#define BRAKE_WHEELS_FRONT_MASK ((1u << BRAKE_WHEEL_FL) | (1u << BRAKE_WHEEL_FR)) /* bits of the wheel masks */
+#define BRAKE_WHEELS_REAR_MASK ((1u << BRAKE_WHEEL_RL) | (1u << BRAKE_WHEEL_RR))
+
+/* Diagnostic flags (bits of brake_outputs_t.diag_flags) */
+#define BRAKE_DIAG_CALIB_INVALID (1u << 0)
+#define BRAKE_DIAG_MOTOR_FRONT_FAULT (1u << 1)
+#define BRAKE_DIAG_MOTOR_REAR_FAULT (1u << 2)
+#define BRAKE_DIAG_REGEN_BATTERY_LIMITED (1u << 3)
+#define BRAKE_DIAG_REGEN_SPEED_FADE (1u << 4)
+#define BRAKE_DIAG_DEMAND_SATURATED (1u << 5)
+/* The commanded rear force (regen + hydraulic) exceeds the rear-limit guard
+ * (guard.h: curve I, or below z 0.15 the R13-H allowance when
+ * calib->rear_limit is CALIB_REAR_LIMIT_R13H) by more than GUARD_TOL_N,
+ * judged at the demanded and at the commanded braking strength, in every
+ * mode. Must never be set. */
+#define BRAKE_DIAG_ABOVE_CURVE_I (1u << 6)
+#define BRAKE_DIAG_ABS_ACTIVE (1u << 7)    /* a wheel is under ABS slip control */
+
+/* Inputs the layer below lost (brake_inputs_t.inputs_lost_mask): the ECU
+ * sets them from its CAN timeouts (ecu.h); their values are then the
+ * documented fallbacks. 0 when the inputs come straight from sensors. */
+#define BRAKE_LOST_DEMAND (1u << 0)
+#define BRAKE_LOST_WHEELS_FRONT (1u << 1)
+#define BRAKE_LOST_WHEELS_REAR (1u << 2)
+#define BRAKE_LOST_INV_FRONT (1u << 3)
+#define BRAKE_LOST_INV_REAR (1u << 4)
+#define BRAKE_LOST_BMS (1u << 5)
+#define BRAKE_LOST_ACCEL (1u << 6)
+
+/* What a VCU can measure or is told over CAN, once per tick. */
+typedef struct {
+    uint32_t now_us;                          /* monotonic time of this tick */
+    int32_t master_cyl_pressure_kPa;          /* pedal-simulator / master-cylinder pressure */
+    int32_t brake_pedal_permille;             /* brake pedal travel, 0..1000 */
+    int32_t accel_pedal_permille;             /* accelerator pedal travel, 0..1000 */
+    int32_t wheel_speed_mradps[BRAKE_WHEELS]; /* wheel angular speeds, forward positive */
+    int32_t motor_speed_front_rpm;            /* from the front inverter, forward positive */
+    int32_t motor_speed_rear_rpm;
+    int32_t motor_regen_avail_front_mNm;      /* regen torque the inverter can give now, >= 0 */
+    int32_t motor_regen_avail_rear_mNm;
+    bool motor_fault_front;                   /* inverter reports a fault: no torque */
+    bool motor_fault_rear;
+    int32_t bms_charge_power_limit_W;         /* charge power the battery accepts now, >= 0 */
+    int32_t bms_charge_current_limit_mA;      /* charge current the battery accepts now, >= 0 */
+    int32_t bms_pack_voltage_mV;
+    int32_t bms_soc_permille;
+    int32_t accel_long_mmps2;                 /* longitudinal accelerometer (ESC sensor cluster): specific
+                                               * force, + forward; reads -F_brake/m while braking */
+    uint8_t inputs_lost_mask;                 /* BRAKE_LOST_* */
+} brake_inputs_t;
+
+/* Actuator requests and diagnostics, once per tick. */
+typedef struct {
+    int32_t motor_torque_front_mNm;   /* shaft torque request: > 0 drive, < 0 regen */
+    int32_t motor_torque_rear_mNm;
+    int32_t hyd_pressure_front_kPa;   /* wheel-cylinder pressure requests, >= 0 */
+    int32_t hyd_pressure_rear_kPa;
+    uint8_t mode;                     /* BRAKE_MODE_* (mode.h) */
+    bool brake_lamp_on;
+
+    /* Diagnostics */
+    int32_t z_q15;                    /* braking strength demanded */
+    int32_t force_demand_N;           /* total braking force demanded, z G */
+    int32_t force_regen_front_N;      /* commanded regen force at the front tyres */
+    int32_t force_regen_rear_N;
+    int32_t force_hyd_front_N;        /* commanded hydraulic force at the front tyres */
+    int32_t force_hyd_rear_N;
+    int32_t curve_i_front_share_q15;  /* ideal front share at z */
+    int32_t speed_est_mmps;           /* vehicle speed reference (abs.h) from the wheel speeds */
+    uint32_t diag_flags;              /* BRAKE_DIAG_* */
+
+    /* ABS: wheel i gets min(its axle's pressure request, abs_cap_kPa[i]) */
+    uint8_t abs_active_mask;          /* bit BRAKE_WHEEL_*: wheel under slip control */
+    int32_t abs_cap_kPa[BRAKE_WHEELS];/* cap of the active wheels, hyd_pressure_max otherwise */
+
+    /* Diagnostics (diag.h): faults active and latched, and one fault's
+     * occurrence counter per tick in turn (all of them over DIAG_ID_COUNT ticks) */
+    uint16_t diag_active_mask;        /* bit DIAG_ID_* */
+    uint16_t diag_latched_mask;
+    uint8_t diag_occ_id;              /* DIAG_ID_* whose counter diag_occ_count is */
+    uint16_t diag_occ_count;
+} brake_outputs_t;
+
+#endif /* BRAKE_IO_H */

@@ -1,0 +1,41 @@
+/* SPDX-License-Identifier: MIT */
+#include "bridge.h"
+
+#include "fxp.h"
+#include "guard.h"
+#include "hyd.h"
+#include "limit.h"
+#include "mode.h"
+
+void bridge_apply(const brake_calib_t *calib, const brake_inputs_t *in, const abs_state_t *abs, brake_tick_t *t)
+{
+    const bool off_f = t->diag_off_front && !in->motor_fault_front;
+    const bool off_r = t->diag_off_rear && !in->motor_fault_rear;
+    if ((!off_f && !off_r) || t->mode == BRAKE_MODE_EMERGENCY || t->abs_active_mask != 0u) {
+        return;
+    }
+    const int32_t ratio_f = calib->gear_ratio_front_milli;
+    const int32_t ratio_r = calib->gear_ratio_rear_milli;
+    const int32_t gap_N = fxp_max_i32(t->dem.force_N - hyd_model_N(calib, abs->p_est_kPa), 0);
+    const int32_t prev_f_mNm = off_f ? t->prev_front_mNm : 0;
+    const int32_t prev_r_mNm = off_r ? t->prev_rear_mNm : 0;
+    const int32_t prev_N =
+        limit_force_from_torque_N(calib, prev_f_mNm, ratio_f) + limit_force_from_torque_N(calib, prev_r_mNm, ratio_r);
+    if (prev_N <= 0 || gap_N <= 0) {
+        return;
+    }
+    /* The bridge only shrinks, on each axle in the split it had, so the
+     * commanded distribution moves toward beta_b. */
+    const int32_t k_q15 = (gap_N >= prev_N) ? FXP_Q15_ONE : fxp_muldiv_round_sat(gap_N, FXP_Q15_ONE, prev_N);
+    t->reg_front_mNm = fxp_max_i32(t->reg_front_mNm, (int32_t)(((int64_t)prev_f_mNm * k_q15) >> FXP_Q15_SHIFT));
+    t->reg_rear_mNm = fxp_max_i32(t->reg_rear_mNm, (int32_t)(((int64_t)prev_r_mNm * k_q15) >> FXP_Q15_SHIFT));
+    t->reg_front_N = limit_force_from_torque_N(calib, t->reg_front_mNm, ratio_f);
+    t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, ratio_r);
+    /* The bridge is regen of an earlier split: never let it put the rear
+     * above the guard at this tick's strength (as the trim), judged at the
+     * strength of the total with the bridge (the stricter: a cut only
+     * lowers it). */
+    const int32_t z_bridge = fxp_max_i32(
+        t->z_eval_q15, guard_z_of_force_q15(calib, brake_tick_front_N(t) + brake_tick_rear_N(t)));
+    (void)guard_trim_rear_regen(calib, t, z_bridge);
+}

@@ -1,0 +1,183 @@
+/* SPDX-License-Identifier: MIT */
+#include "calib_check.h"
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#include "abs.h"
+#include "distrib.h"
+#include "fxp.h"
+#include "limit.h"
+
+_Static_assert(CALIB_CURVE_I_POINTS >= 2, "curve I needs a segment");
+_Static_assert(CALIB_ENV_POINTS >= 2, "envelope needs a segment");
+_Static_assert(CALIB_DEMAND_POINTS >= 2, "demand map needs a segment");
+
+#define CALIB_CHECK_MN_PER_N 1000
+
+static bool calib_share_ok(const uint16_t *v, size_t n)
+{
+    for (size_t i = 0u; i < n; i++) {
+        if (v[i] > FXP_Q15_ONE) {
+            return false;
+        }
+    }
+    return true;
+}
+
+/* beta_b at or above curve I over normal braking, so that point C (and any
+ * hydraulic make-up at beta_b) is never above curve I there: otherwise the
+ * paper's split has no answer that meets the demand. */
+static bool beta_below_curve_i_ok(const brake_calib_t *c)
+{
+    const int32_t beta = c->beta_b_q15;
+    for (size_t i = 0u; i < CALIB_CURVE_I_POINTS; i++) {
+        if (c->curve_i_z_q15[i] <= c->z_emergency_on_q15 &&
+            (int32_t)c->curve_i_front_share_q15[i] > beta) {
+            return false;
+        }
+    }
+    return distrib_curve_i_front_share_q15(c, c->z_emergency_on_q15) <= beta;
+}
+
+/* The efficiency strategy's map and thresholds (only when it is selected,
+ * so calibrations of the other strategies may leave them zero). */
+static bool efficiency_calib_ok(const brake_calib_t *c)
+{
+    if (!fxp_is_increasing_i32(c->eff_q_speed_mmps, CALIB_Q_SPEED_POINTS) ||
+        !fxp_is_increasing_i32(c->eff_q_force_N, CALIB_Q_FORCE_POINTS)) {
+        return false;
+    }
+    for (size_t i = 0u; i < CALIB_Q_POINTS; i++) {
+        if (c->eff_q_rear_q15[i] < 0 || c->eff_q_rear_q15[i] > FXP_Q15_ONE) {
+            return false;
+        }
+    }
+    return c->eff_z_split_q15 < c->eff_z_fade_q15 && c->eff_z_fade_q15 < c->z_emergency_on_q15 &&
+           c->r13h_k_coeff_q15 > 0u && c->r13h_k_coeff_q15 <= FXP_Q15_ONE;
+}
+
+static bool calib_valid(const brake_calib_t *c)
+{
+    /* Forces stay below LIMIT_FORCE_MAX_N, so sums of a few never overflow. */
+    if (c->tick_us == 0u || c->weight_N <= 0 || c->weight_N > LIMIT_FORCE_MAX_N ||
+        c->wheel_radius_um <= 0 ||
+        c->wheel_radius_um > LIMIT_RADIUS_MAX_um) {
+        return false;
+    }
+    if (c->gear_ratio_front_milli <= 0 || c->gear_ratio_front_milli > LIMIT_RATIO_MAX_milli ||
+        c->gear_ratio_rear_milli <= 0 || c->gear_ratio_rear_milli > LIMIT_RATIO_MAX_milli) {
+        return false;
+    }
+    if (c->gear_eff_q15 == 0u || c->gear_eff_q15 > FXP_Q15_ONE || c->regen_chain_eff_q15 == 0u ||
+        c->regen_chain_eff_q15 > FXP_Q15_ONE) {
+        return false;
+    }
+    if (!fxp_is_increasing_u16(c->curve_i_z_q15, CALIB_CURVE_I_POINTS) ||
+        !calib_share_ok(c->curve_i_z_q15, CALIB_CURVE_I_POINTS) ||
+        !calib_share_ok(c->curve_i_front_share_q15, CALIB_CURVE_I_POINTS)) {
+        return false;
+    }
+    /* Only the selected demand table has to be filled in. */
+    if (c->demand_source == CALIB_DEMAND_SRC_MCP) {
+        if (!fxp_is_increasing_i32(c->demand_mcp_kPa, CALIB_DEMAND_POINTS) ||
+            !calib_share_ok(c->demand_mcp_z_q15, CALIB_DEMAND_POINTS)) {
+            return false;
+        }
+    } else if (c->demand_source == CALIB_DEMAND_SRC_PEDAL) {
+        if (!fxp_is_increasing_i32(c->demand_pedal_permille, CALIB_DEMAND_POINTS) ||
+            !calib_share_ok(c->demand_pedal_z_q15, CALIB_DEMAND_POINTS)) {
+            return false;
+        }
+    } else {
+        return false;
+    }
+    if (c->z_emergency_on_q15 == 0u || c->z_emergency_on_q15 > FXP_Q15_ONE ||
+        c->z_emergency_off_q15 > c->z_emergency_on_q15) {
+        return false;
+    }
+    if (!fxp_is_increasing_i32(c->env_speed_rpm, CALIB_ENV_POINTS) || c->env_speed_rpm[0] < 0) {
+        return false;
+    }
+    for (size_t i = 0u; i < CALIB_ENV_POINTS; i++) {
+        if (c->env_torque_front_mNm[i] < 0 || c->env_torque_front_mNm[i] > LIMIT_TORQUE_MAX_mNm ||
+            c->env_torque_rear_mNm[i] < 0 || c->env_torque_rear_mNm[i] > LIMIT_TORQUE_MAX_mNm) {
+            return false;
+        }
+    }
+    if (c->regen_cutoff_rpm < 0 || c->regen_cutoff_rpm >= c->regen_fade_start_rpm ||
+        c->regen_torque_rate_mNm_per_s <= 0) {
+        return false;
+    }
+    if (c->hyd_mode != CALIB_HYD_FIXED && c->hyd_mode != CALIB_HYD_INDEPENDENT) {
+        return false;
+    }
+    if (c->beta_b_q15 == 0u || c->beta_b_q15 >= FXP_Q15_ONE || !beta_below_curve_i_ok(c)) {
+        return false;
+    }
+    if (c->hyd_gain_front_mN_per_kPa <= 0 || c->hyd_gain_rear_mN_per_kPa <= 0 ||
+        c->hyd_gain_front_mN_per_kPa > INT32_MAX - c->hyd_gain_rear_mN_per_kPa ||
+        c->hyd_pressure_max_kPa <= 0 || c->hyd_pressure_rate_kPa_per_s <= 0) {
+        return false;
+    }
+    const int64_t hyd_force_max_N = ((int64_t)c->hyd_pressure_max_kPa *
+                                     ((int64_t)c->hyd_gain_front_mN_per_kPa +
+                                      c->hyd_gain_rear_mN_per_kPa)) / CALIB_CHECK_MN_PER_N;
+    if (hyd_force_max_N > LIMIT_FORCE_MAX_N) {
+        return false;
+    }
+    if (c->hyd_mode == CALIB_HYD_FIXED) {
+        /* One circuit pressure: the caliper gains are the real beta_b, and
+         * the split is planned with beta_b_q15, so they must agree. */
+        const int64_t g_sum = (int64_t)c->hyd_gain_front_mN_per_kPa + c->hyd_gain_rear_mN_per_kPa;
+        int64_t err = (int64_t)c->hyd_gain_front_mN_per_kPa * FXP_Q15_ONE -
+                      (int64_t)c->beta_b_q15 * g_sum;
+        err = (err < 0) ? -err : err;
+        if (err > g_sum * CALIB_CHECK_BETA_GAIN_TOL_q15) {
+            return false;
+        }
+    }
+    if (c->strategy != CALIB_STRATEGY_CURVE_I && c->strategy != CALIB_STRATEGY_EFFICIENCY &&
+        c->strategy != CALIB_STRATEGY_IDEAL_MOTOR_FIRST) {
+        return false;
+    }
+    if (c->strategy == CALIB_STRATEGY_EFFICIENCY && !efficiency_calib_ok(c)) {
+        return false;
+    }
+    if (c->rear_limit != CALIB_REAR_LIMIT_CURVE_I && c->rear_limit != CALIB_REAR_LIMIT_R13H) {
+        return false;
+    }
+    if (c->rear_limit == CALIB_REAR_LIMIT_R13H &&
+        (c->r13h_k_coeff_q15 == 0u || c->r13h_k_coeff_q15 > FXP_Q15_ONE)) {
+        return false;
+    }
+    if (c->lamp_off_decel_mmps2 < 0 || c->lamp_off_decel_mmps2 > c->lamp_on_decel_mmps2) {
+        return false;
+    }
+    /* A lead longer than the slowest hydraulics anyone builds is a typo. */
+    if (c->hyd_lag_comp_us > CALIB_CHECK_LAG_MAX_us || c->hyd_tau_us > CALIB_CHECK_LAG_MAX_us ||
+        c->abs_predict_us > CALIB_CHECK_LAG_MAX_us) {
+        return false;
+    }
+    /* ABS: a band inside the target, slips of at most 0.5, positive rates. */
+    if (c->abs_slip_target_q15 == 0u || c->abs_slip_target_q15 > CALIB_CHECK_ABS_SLIP_MAX_q15 ||
+        c->abs_slip_band_q15 >= c->abs_slip_target_q15 || c->abs_slip_on_q15 > CALIB_CHECK_ABS_SLIP_MAX_q15 ||
+        c->abs_dump_rate_kPa_per_s <= 0 || c->abs_build_rate_kPa_per_s <= 0 || c->abs_speed_min_mmps < 0 ||
+        c->abs_decel_max_mmps2 <= 0) {
+        return false;
+    }
+    /* Every cap, the maximum pressure of inactive wheels included, is a whole
+     * number of CAN steps (VCU_ABS_REQ: 12 bits of ABS_CAP_STEP_kPa). */
+    if (c->hyd_pressure_max_kPa > ABS_CAP_MAX_kPa || (c->hyd_pressure_max_kPa % ABS_CAP_STEP_kPa) != 0) {
+        return false;
+    }
+    return true;
+}
+
+int calib_check(const brake_calib_t *calib)
+{
+    if (calib == NULL) {
+        return BRAKE_ERR_NULL;
+    }
+    return calib_valid(calib) ? BRAKE_OK : BRAKE_ERR_CALIB;
+}

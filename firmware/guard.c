@@ -1,0 +1,49 @@
+/* SPDX-License-Identifier: MIT */
+#include "guard.h"
+
+#include "distrib.h"
+#include "fxp.h"
+#include "limit.h"
+#include "strategy.h"
+
+int32_t guard_z_of_force_q15(const brake_calib_t *calib, int32_t force_N)
+{
+    return fxp_clamp_i32(fxp_muldiv_round_sat(force_N, FXP_Q15_ONE, calib->weight_N), 0, FXP_Q15_ONE);
+}
+
+int32_t guard_rear_max_N(const brake_calib_t *calib, int32_t front_N, int32_t z_dem_q15,
+                         int32_t z_cmd_q15)
+{
+    const int32_t z_hi = fxp_max_i32(z_dem_q15, z_cmd_q15);
+    const int32_t curve_i_N = distrib_rear_max_N(front_N, distrib_curve_i_front_share_q15(calib, z_hi), 0);
+    if (calib->rear_limit != CALIB_REAR_LIMIT_R13H) {
+        return curve_i_N;
+    }
+    /* The R13-H allowance is not monotonic in z (it ends at z 0.15): the
+     * smaller of its values at the two strengths. */
+    int32_t r13h_N = strategy_rear_r13h_max_N(calib, z_dem_q15);
+    if (z_cmd_q15 != z_dem_q15) {
+        r13h_N = fxp_min_i32(r13h_N, strategy_rear_r13h_max_N(calib, z_cmd_q15));
+    }
+    return fxp_max_i32(curve_i_N, r13h_N);
+}
+
+bool guard_rear_above(const brake_calib_t *calib, int32_t front_N, int32_t rear_N, int32_t z_dem_q15,
+                      int32_t z_cmd_q15)
+{
+    return (int64_t)rear_N > (int64_t)guard_rear_max_N(calib, front_N, z_dem_q15, z_cmd_q15) + GUARD_TOL_N;
+}
+
+bool guard_trim_rear_regen(const brake_calib_t *calib, brake_tick_t *t, int32_t z_cmd_q15)
+{
+    const int32_t rear_max_N = guard_rear_max_N(calib, brake_tick_front_N(t), t->dem.z_q15, z_cmd_q15);
+    const int32_t rear_N = brake_tick_rear_N(t);
+    if (rear_N <= rear_max_N || t->reg_rear_N <= 0) {
+        return false;
+    }
+    const int32_t ratio_r = calib->gear_ratio_rear_milli;
+    const int32_t keep_N = fxp_max_i32(t->reg_rear_N - (rear_N - rear_max_N), 0);
+    t->reg_rear_mNm = fxp_min_i32(limit_torque_from_force_mNm(calib, keep_N, ratio_r), t->reg_rear_mNm);
+    t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, ratio_r);
+    return true;
+}

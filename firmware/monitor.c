@@ -1,0 +1,107 @@
+/* SPDX-License-Identifier: MIT */
+#include "monitor.h"
+
+#include <stddef.h>
+
+#include "fxp.h"
+
+#define BIT16(id) ((uint16_t)(1u << (id)))
+
+void monitor_init(monitor_state_t *m)
+{
+    *m = (monitor_state_t){0};
+    diag_init(&m->diag);
+}
+
+/* Wheel speed dropout: a wheel falls to zero from above
+ * MONITOR_WHEEL_JUMP in one tick (no wheel decelerates that fast) while
+ * another still turns; it stays lost while it reads zero. A timed-out frame
+ * loses its pair. Keeps the speeds for the next tick. */
+static uint8_t wheels_lost(monitor_state_t *m, const brake_inputs_t *in)
+{
+    int32_t w_max = 0;
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
+        w_max = fxp_max_i32(w_max, in->wheel_speed_mradps[i]);
+    }
+    uint8_t wl = 0u;
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
+        const uint8_t bit = (uint8_t)(1u << i);
+        const int32_t w = in->wheel_speed_mradps[i];
+        const bool zero = w <= 0 && w_max > MONITOR_WHEEL_MOVING_mradps;
+        const bool jump = (int64_t)m->wheel_prev_mradps[i] - w > MONITOR_WHEEL_JUMP_mradps;
+        if (zero && (jump || (m->wheel_lost_mask & bit) != 0u)) {
+            wl |= bit;
+        }
+        m->wheel_prev_mradps[i] = w;
+    }
+    if ((in->inputs_lost_mask & BRAKE_LOST_WHEELS_FRONT) != 0u) {
+        wl |= (uint8_t)BRAKE_WHEELS_FRONT_MASK;
+    }
+    if ((in->inputs_lost_mask & BRAKE_LOST_WHEELS_REAR) != 0u) {
+        wl |= (uint8_t)BRAKE_WHEELS_REAR_MASK;
+    }
+    return wl;
+}
+
+void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_inputs_t *in, brake_tick_t *t)
+{
+    const uint8_t lost = in->inputs_lost_mask;
+    uint16_t cond = 0u;
+    if ((lost & BRAKE_LOST_DEMAND) != 0u) {
+        cond |= BIT16(DIAG_ID_DEMAND_LOST);
+    }
+    /* Both pedal sensors, whichever the calibration brakes on. */
+    demand_t d_mcp;
+    demand_t d_pedal;
+    (void)demand_compute_source(calib, CALIB_DEMAND_SRC_MCP, in->master_cyl_pressure_kPa, in->brake_pedal_permille,
+                                &d_mcp);
+    (void)demand_compute_source(calib, CALIB_DEMAND_SRC_PEDAL, in->master_cyl_pressure_kPa,
+                                in->brake_pedal_permille, &d_pedal);
+    const int32_t dz = d_mcp.z_q15 - d_pedal.z_q15;
+    if ((lost & BRAKE_LOST_DEMAND) == 0u && (dz > MONITOR_PEDAL_DISAGREE_q15 || -dz > MONITOR_PEDAL_DISAGREE_q15)) {
+        cond |= BIT16(DIAG_ID_PEDAL_DISAGREE);
+    }
+    m->wheel_lost_mask = wheels_lost(m, in);
+    if (m->wheel_lost_mask != 0u) {
+        cond |= BIT16(DIAG_ID_WHEEL_SPEED_LOST);
+    }
+    if (in->motor_fault_front || (lost & BRAKE_LOST_INV_FRONT) != 0u) {
+        cond |= BIT16(DIAG_ID_INV_FRONT);
+    }
+    if (in->motor_fault_rear || (lost & BRAKE_LOST_INV_REAR) != 0u) {
+        cond |= BIT16(DIAG_ID_INV_REAR);
+    }
+    if ((lost & BRAKE_LOST_BMS) != 0u) {
+        cond |= BIT16(DIAG_ID_BMS_LOST);
+    }
+    if ((lost & BRAKE_LOST_ACCEL) != 0u) {
+        cond |= BIT16(DIAG_ID_ACCEL_LOST);
+    }
+    if (m->self_check_failed) {
+        cond |= BIT16(DIAG_ID_CURVE_I);
+    }
+    t->diag_active_mask = diag_update(&m->diag, cond);
+    const uint8_t react = diag_reactions(t->diag_active_mask);
+    if ((react & DIAG_REACT_DEMAND_FALLBACK) != 0u) {
+        /* The larger of the two sensors (on a tie the pedal travel's). */
+        const demand_t *hi = (d_mcp.z_q15 > d_pedal.z_q15) ? &d_mcp : &d_pedal;
+        if (hi->z_q15 > t->dem.z_q15) {
+            t->dem = *hi;
+        }
+    }
+    t->safe_state = (react & DIAG_REACT_SAFE_STATE) != 0u;
+    /* Regen taken out of an axle by the diagnostics (the safe state: both). */
+    t->diag_off_front = t->safe_state || (react & DIAG_REACT_REGEN_OFF_FRONT) != 0u;
+    t->diag_off_rear = t->safe_state || (react & DIAG_REACT_REGEN_OFF_REAR) != 0u;
+    t->wheel_ignore_mask = ((react & DIAG_REACT_SPEED_FALLBACK) != 0u) ? m->wheel_lost_mask : 0u;
+}
+
+void monitor_report(monitor_state_t *m, bool self_check_failed, brake_outputs_t *out)
+{
+    m->self_check_failed = self_check_failed;
+    out->diag_active_mask = m->diag.active_mask;
+    out->diag_latched_mask = m->diag.latched_mask;
+    out->diag_occ_id = m->occ_next;
+    out->diag_occ_count = m->diag.occurrences[m->occ_next];
+    m->occ_next = (uint8_t)((m->occ_next + 1u) % DIAG_ID_COUNT);
+}
