@@ -172,11 +172,11 @@ int32_t abs_speed_ref_update(const brake_calib_t *calib, abs_state_t *st, const 
 int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, uint32_t dt_us, abs_out_t *out)
 {
     if (out == NULL) {
-        return ABS_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     if (calib == NULL || st == NULL || in == NULL) {
         all_inactive(calib, out);
-        return ABS_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     const brake_calib_t *c = calib;
 
@@ -260,7 +260,7 @@ int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, ui
     st->active_mask = mask;
     st->started_wheels = true;
     out->active_mask = mask;
-    return ABS_OK;
+    return BRAKE_OK;
 }
 
 void abs_tick(const brake_calib_t *calib, abs_state_t *st, const brake_inputs_t *in, brake_tick_t *t)

@@ -53,12 +53,11 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "brake_err.h"
 #include "brake_calib.h"
 #include "brake_io.h"
 #include "brake_tick.h"
 
-#define ABS_OK 0
-#define ABS_ERR_NULL (-1)
 
 #define ABS_CAP_STEP_kPa 4           /* cap resolution (VCU_ABS_REQ signal) */
 #define ABS_CAP_RAW_MAX 4095         /* the 12-bit cap signals' largest raw value */
@@ -120,7 +119,7 @@ int32_t abs_speed_ref_update(const brake_calib_t *calib, abs_state_t *st, const 
                              uint8_t ignore_mask, int32_t accel_long_mmps2, uint32_t dt_us);
 
 /* Slip control for this tick (after abs_speed_ref_update), dt_us long.
- * Returns ABS_OK or ABS_ERR_NULL (out is then all inactive if it is not
+ * Returns BRAKE_OK or BRAKE_ERR_NULL (out is then all inactive if it is not
  * NULL). */
 int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, uint32_t dt_us, abs_out_t *out);
 

@@ -106,7 +106,7 @@ int can_msgs_rx_index(uint32_t id)
             return (int)i;
         }
     }
-    return CAN_MSGS_ERR_ID;
+    return BRAKE_ERR_CAN_ID;
 }
 
 int can_msgs_tx_index(uint32_t id)
@@ -116,7 +116,7 @@ int can_msgs_tx_index(uint32_t id)
             return (int)i;
         }
     }
-    return CAN_MSGS_ERR_ID;
+    return BRAKE_ERR_CAN_ID;
 }
 
 uint8_t can_msgs_counter(const hal_can_frame_t *f)
@@ -135,18 +135,18 @@ static void frame_start(hal_can_frame_t *f, uint32_t id)
 static int frame_check(const hal_can_frame_t *f, uint32_t id)
 {
     if (f->extended || f->id != id) {
-        return CAN_MSGS_ERR_ID;
+        return BRAKE_ERR_CAN_ID;
     }
-    return f->dlc == CAN_MSGS_DLC ? CAN_MSGS_OK : CAN_MSGS_ERR_DLC;
+    return f->dlc == CAN_MSGS_DLC ? BRAKE_OK : BRAKE_ERR_CAN_DLC;
 }
 
 int can_msgs_pack_rx(unsigned idx, const brake_inputs_t *in, uint8_t counter, hal_can_frame_t *f)
 {
     if (in == NULL || f == NULL) {
-        return CAN_MSGS_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     if (idx >= CAN_MSGS_RX_COUNT) {
-        return CAN_MSGS_ERR_INDEX;
+        return BRAKE_ERR_CAN_INDEX;
     }
     frame_start(f, rx_ids[idx]);
     uint64_t v = 0u;
@@ -185,19 +185,19 @@ int can_msgs_pack_rx(unsigned idx, const brake_inputs_t *in, uint8_t counter, ha
     }
     store(f->data, v);
     (void)e2e_protect(f->id, counter, f->data, f->dlc);
-    return CAN_MSGS_OK;
+    return BRAKE_OK;
 }
 
 int can_msgs_unpack_rx(unsigned idx, const hal_can_frame_t *f, brake_inputs_t *in)
 {
     if (in == NULL || f == NULL) {
-        return CAN_MSGS_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     if (idx >= CAN_MSGS_RX_COUNT) {
-        return CAN_MSGS_ERR_INDEX;
+        return BRAKE_ERR_CAN_INDEX;
     }
     const int rc = frame_check(f, rx_ids[idx]);
-    if (rc != CAN_MSGS_OK) {
+    if (rc != BRAKE_OK) {
         return rc;
     }
     const uint64_t v = load(f->data);
@@ -236,17 +236,17 @@ int can_msgs_unpack_rx(unsigned idx, const hal_can_frame_t *f, brake_inputs_t *i
         break;
     }
     }
-    return CAN_MSGS_OK;
+    return BRAKE_OK;
 }
 
 int can_msgs_pack_tx(unsigned idx, const brake_outputs_t *out, const can_msgs_e2e_counters_t *cnt, uint8_t counter,
                      hal_can_frame_t *f)
 {
     if (out == NULL || f == NULL || (idx == CAN_MSGS_TX_VCU_E2E_COUNTERS && cnt == NULL)) {
-        return CAN_MSGS_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     if (idx >= CAN_MSGS_TX_COUNT) {
-        return CAN_MSGS_ERR_INDEX;
+        return BRAKE_ERR_CAN_INDEX;
     }
     frame_start(f, tx_ids[idx]);
     uint64_t v = 0u;
@@ -304,19 +304,19 @@ int can_msgs_pack_tx(unsigned idx, const brake_outputs_t *out, const can_msgs_e2
     if (idx < CAN_MSGS_TX_PROTECTED) {
         (void)e2e_protect(f->id, counter, f->data, f->dlc);
     }
-    return CAN_MSGS_OK;
+    return BRAKE_OK;
 }
 
 int can_msgs_unpack_tx(unsigned idx, const hal_can_frame_t *f, brake_outputs_t *out, can_msgs_e2e_counters_t *cnt)
 {
     if (out == NULL || f == NULL || (idx == CAN_MSGS_TX_VCU_E2E_COUNTERS && cnt == NULL)) {
-        return CAN_MSGS_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     if (idx >= CAN_MSGS_TX_COUNT) {
-        return CAN_MSGS_ERR_INDEX;
+        return BRAKE_ERR_CAN_INDEX;
     }
     const int rc = frame_check(f, tx_ids[idx]);
-    if (rc != CAN_MSGS_OK) {
+    if (rc != BRAKE_OK) {
         return rc;
     }
     const uint64_t v = load(f->data);
@@ -370,5 +370,5 @@ int can_msgs_unpack_tx(unsigned idx, const hal_can_frame_t *f, brake_outputs_t *
         cnt->timeout_mask = (uint8_t)get_u(v, 56u, 8u);
         break;
     }
-    return CAN_MSGS_OK;
+    return BRAKE_OK;
 }

@@ -15,8 +15,13 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "brake_err.h"
 #include "brake_ctrl.h"
 #include "hal.h"
+
+/* Errors are brake_err.h's; CAN_MSGS_OK is kept for the target main
+ * (hal/cortexm). */
+#define CAN_MSGS_OK BRAKE_OK
 
 /* Identifiers (11-bit). Lower wins arbitration: pedal, then commands, then status. */
 #define CAN_MSGS_ID_DRIVER_DEMAND 0x080u
@@ -64,13 +69,6 @@
 #define CAN_MSGS_TX_COUNT 9u
 #define CAN_MSGS_TX_PROTECTED 5u
 
-/* Error codes */
-#define CAN_MSGS_OK 0
-#define CAN_MSGS_ERR_NULL (-1)
-#define CAN_MSGS_ERR_INDEX (-2)   /* no such message index */
-#define CAN_MSGS_ERR_ID (-3)      /* frame identifier is not the message's */
-#define CAN_MSGS_ERR_DLC (-4)     /* frame length is not CAN_MSGS_DLC, or an extended frame */
-
 /* The receive-side figures VCU_E2E_COUNTERS carries (each saturates on the
  * bus at its signal's maximum). */
 typedef struct {
@@ -86,7 +84,7 @@ typedef struct {
 uint32_t can_msgs_rx_id(unsigned idx);
 uint32_t can_msgs_tx_id(unsigned idx);
 
-/* Index of a received / transmitted identifier, or CAN_MSGS_ERR_ID. */
+/* Index of a received / transmitted identifier, or BRAKE_ERR_CAN_ID. */
 int can_msgs_rx_index(uint32_t id);
 int can_msgs_tx_index(uint32_t id);
 
@@ -94,17 +92,17 @@ int can_msgs_tx_index(uint32_t id);
 uint8_t can_msgs_counter(const hal_can_frame_t *f);
 
 /* Frame of receive message idx from in's fields, with alive counter and CRC.
- * Returns CAN_MSGS_OK, CAN_MSGS_ERR_NULL or CAN_MSGS_ERR_INDEX. */
+ * Returns BRAKE_OK, BRAKE_ERR_NULL or BRAKE_ERR_CAN_INDEX. */
 int can_msgs_pack_rx(unsigned idx, const brake_inputs_t *in, uint8_t counter, hal_can_frame_t *f);
 
 /* in's fields of receive message idx from frame f (other fields untouched;
- * E2E is checked by e2e_rx_check, not here). Returns CAN_MSGS_OK or
- * CAN_MSGS_ERR_NULL / _INDEX / _ID / _DLC (in untouched on error). */
+ * E2E is checked by e2e_rx_check, not here). Returns BRAKE_OK or
+ * BRAKE_ERR_NULL / _INDEX / _ID / _DLC (in untouched on error). */
 int can_msgs_unpack_rx(unsigned idx, const hal_can_frame_t *f, brake_inputs_t *in);
 
 /* Frame of transmit message idx from out (and cnt for VCU_E2E_COUNTERS; may
  * be NULL for the others), counter and CRC on the protected ones. Returns
- * CAN_MSGS_OK, CAN_MSGS_ERR_NULL or CAN_MSGS_ERR_INDEX. */
+ * BRAKE_OK, BRAKE_ERR_NULL or BRAKE_ERR_CAN_INDEX. */
 int can_msgs_pack_tx(unsigned idx, const brake_outputs_t *out, const can_msgs_e2e_counters_t *cnt, uint8_t counter,
                      hal_can_frame_t *f);
 

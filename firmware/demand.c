@@ -14,13 +14,13 @@ int demand_compute_source(const brake_calib_t *calib, uint8_t source, int32_t ma
                           int32_t brake_pedal_permille, demand_t *out)
 {
     if (out == NULL) {
-        return DEMAND_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     out->z_q15 = 0;
     out->force_N = 0;
     out->flags = 0u;
     if (calib == NULL) {
-        return DEMAND_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
 
     const int32_t *axis;
@@ -35,7 +35,7 @@ int demand_compute_source(const brake_calib_t *calib, uint8_t source, int32_t ma
         z_table = calib->demand_pedal_z_q15;
         input = brake_pedal_permille;
     } else {
-        return DEMAND_ERR_SOURCE;
+        return BRAKE_ERR_DEMAND_SOURCE;
     }
 
     /* Beyond the top the driver asks for more than the map knows: report it
@@ -46,5 +46,5 @@ int demand_compute_source(const brake_calib_t *calib, uint8_t source, int32_t ma
     const int32_t z = fxp_interp1d_i32_u16(axis, z_table, CALIB_DEMAND_POINTS, input);
     out->z_q15 = fxp_clamp_i32(z, 0, FXP_Q15_ONE);
     out->force_N = fxp_max_i32(fxp_q15_mul_sat(calib->weight_N, out->z_q15), 0);
-    return DEMAND_OK;
+    return BRAKE_OK;
 }

@@ -10,12 +10,8 @@
 
 #include <stdint.h>
 
+#include "brake_err.h"
 #include "brake_calib.h"
-
-/* Error codes */
-#define DEMAND_OK 0
-#define DEMAND_ERR_NULL (-1)
-#define DEMAND_ERR_SOURCE (-2) /* calib->demand_source is not a CALIB_DEMAND_SRC_* */
 
 /* Flags (demand_t.flags) */
 #define DEMAND_SATURATED (1u << 0) /* input above the table's last breakpoint */
@@ -29,7 +25,7 @@ typedef struct {
 /* Look up z from the selected sensor's table (clamped at both ends, then to
  * [0, 1.0] Q15) and form force_N = round(z * weight_N), saturating. Inputs in
  * kPa or permille; below the first breakpoint is the released pedal and is
- * not flagged. Returns DEMAND_OK, DEMAND_ERR_NULL or DEMAND_ERR_SOURCE (then
+ * not flagged. Returns BRAKE_OK, BRAKE_ERR_NULL or BRAKE_ERR_DEMAND_SOURCE (then
  * *out is zero demand). */
 int demand_compute(const brake_calib_t *calib, int32_t master_cyl_pressure_kPa,
                    int32_t brake_pedal_permille, demand_t *out);

@@ -54,10 +54,6 @@
 #define DIAG_REACT_DEMAND_FALLBACK (1u << 3)
 #define DIAG_REACT_SPEED_FALLBACK (1u << 4)
 
-/* Error codes */
-#define DIAG_OK 0
-#define DIAG_ERR_NULL (-1)
-
 typedef struct {
     uint8_t id;              /* DIAG_ID_*, equal to its index */
     uint8_t severity;        /* DIAG_SEV_* */

@@ -49,7 +49,7 @@ int distrib_split(int32_t force_N, int32_t front_share_q15, int32_t reg_max_fron
                   int32_t reg_max_rear_N, int32_t beta_b_q15, distrib_t *out)
 {
     if (out == NULL) {
-        return DISTRIB_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     *out = (distrib_t){0};
     const int32_t f = fxp_max_i32(force_N, 0);
@@ -64,7 +64,7 @@ int distrib_split(int32_t force_N, int32_t front_share_q15, int32_t reg_max_fron
 
     if (f == 0) {
         out->case_id = DISTRIB_CASE_ZERO;
-        return DISTRIB_OK;
+        return BRAKE_OK;
     }
     const int32_t f_ri = q15_floor(f, FXP_Q15_ONE - s);
     const int32_t f_fi = f - f_ri;
@@ -108,7 +108,7 @@ int distrib_split(int32_t force_N, int32_t front_share_q15, int32_t reg_max_fron
         }
     }
     out->above_curve_i = (out->reg_rear_N + out->hyd_rear_N) > f_ri;
-    return DISTRIB_OK;
+    return BRAKE_OK;
 }
 
 int distrib_curve_i(const brake_calib_t *calib, int32_t z_q15, int32_t force_N,
@@ -119,7 +119,7 @@ int distrib_curve_i(const brake_calib_t *calib, int32_t z_q15, int32_t force_N,
         if (out != NULL) {
             *out = (distrib_t){0};
         }
-        return DISTRIB_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     return distrib_split(force_N, distrib_curve_i_front_share_q15(calib, z_q15), reg_max_front_N,
                          reg_max_rear_N, beta_b_q15, out);

@@ -18,6 +18,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "brake_err.h"
 #include "brake_calib.h"
 
 /* Which branch of the paper's algorithm produced the split. */
@@ -32,10 +33,6 @@
 /* Tolerance of the curve-I check: integer rounding of a re-split may put 1 N
  * more on the rear than floor(F (1 - s)). */
 #define DISTRIB_CURVE_I_TOL_N 1
-
-/* Error codes */
-#define DISTRIB_OK 0
-#define DISTRIB_ERR_NULL (-1)
 
 typedef struct {
     int32_t reg_front_N;      /* F_reg1, >= 0 */
@@ -55,7 +52,7 @@ int32_t distrib_curve_i_front_share_q15(const brake_calib_t *calib, int32_t z_q1
 /* The paper's split for demand force_N (>= 0) with front share s (Q15, 0 ..
  * 1.0), available regen tyre forces (N, negative taken as 0) and beta_b (Q15,
  * strictly inside 0 .. 1.0). 64-bit products, no overflow for int32 inputs.
- * Returns DISTRIB_OK or DISTRIB_ERR_NULL. */
+ * Returns BRAKE_OK or BRAKE_ERR_NULL. */
 int distrib_split(int32_t force_N, int32_t front_share_q15, int32_t reg_max_front_N,
                   int32_t reg_max_rear_N, int32_t beta_b_q15, distrib_t *out);
 

@@ -39,15 +39,15 @@ uint8_t e2e_frame_crc(uint32_t id, const uint8_t *data, uint8_t dlc)
 int e2e_protect(uint32_t id, uint8_t counter, uint8_t *data, uint8_t dlc)
 {
     if (data == NULL) {
-        return E2E_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     if (dlc < E2E_MIN_DLC) {
-        return E2E_ERR_DLC;
+        return BRAKE_ERR_CAN_DLC;
     }
     data[E2E_BYTE_COUNTER] = (uint8_t)((data[E2E_BYTE_COUNTER] & (uint8_t)~E2E_COUNTER_MASK) |
                                        (counter & E2E_COUNTER_MASK));
     data[E2E_BYTE_CRC] = e2e_frame_crc(id, data, dlc);
-    return E2E_OK;
+    return BRAKE_OK;
 }
 
 uint8_t e2e_counter_next(uint8_t c)
@@ -58,39 +58,39 @@ uint8_t e2e_counter_next(uint8_t c)
 int e2e_rx_init(e2e_rx_t *rx, uint32_t period_us, uint8_t dlc)
 {
     if (rx == NULL) {
-        return E2E_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     *rx = (e2e_rx_t){0};
     rx->period_us = period_us;
     rx->dlc = dlc;
     rx->timed_out = true;
-    return E2E_OK;
+    return BRAKE_OK;
 }
 
 int e2e_rx_check(e2e_rx_t *rx, uint32_t id, const uint8_t *data, uint8_t dlc, uint32_t now_us)
 {
     if (rx == NULL || data == NULL) {
-        return E2E_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     if (dlc != rx->dlc || dlc < E2E_MIN_DLC) {
         count(&rx->dlc_errors);
-        return E2E_ERR_DLC;
+        return BRAKE_ERR_CAN_DLC;
     }
     if (data[E2E_BYTE_CRC] != e2e_frame_crc(id, data, dlc)) {
         count(&rx->crc_errors);
-        return E2E_ERR_CRC;
+        return BRAKE_ERR_E2E_CRC;
     }
     const uint8_t ctr = (uint8_t)(data[E2E_BYTE_COUNTER] & E2E_COUNTER_MASK);
     if (rx->seen) {
         const uint8_t delta = (uint8_t)((ctr + E2E_COUNTER_MOD - rx->last_counter) & E2E_COUNTER_MASK);
         if (delta == 0u) {
             count(&rx->repeated_errors);
-            return E2E_ERR_REPEATED;
+            return BRAKE_ERR_E2E_REPEATED;
         }
         if (delta > E2E_MAX_DELTA) {
             count(&rx->sequence_errors);
             rx->last_counter = ctr;
-            return E2E_ERR_SEQUENCE;
+            return BRAKE_ERR_E2E_SEQUENCE;
         }
     }
     rx->seen = true;
@@ -98,7 +98,7 @@ int e2e_rx_check(e2e_rx_t *rx, uint32_t id, const uint8_t *data, uint8_t dlc, ui
     rx->last_counter = ctr;
     rx->last_ok_us = now_us;
     count(&rx->ok_frames);
-    return E2E_OK;
+    return BRAKE_OK;
 }
 
 bool e2e_rx_timed_out(e2e_rx_t *rx, uint32_t now_us)

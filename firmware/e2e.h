@@ -14,6 +14,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "brake_err.h"
+
 /* CRC-8 SAE J1850: x^8 + x^4 + x^3 + x^2 + 1, init 0xFF, xor-out 0xFF, not
  * reflected; check value of "123456789" is 0x4B. */
 #define E2E_CRC8_POLY 0x1Du
@@ -36,14 +38,6 @@
  * 0 is a repeat; larger steps (also a counter that went back) are a sequence
  * error. */
 #define E2E_MAX_DELTA E2E_TIMEOUT_PERIODS
-
-/* Error codes */
-#define E2E_OK 0
-#define E2E_ERR_NULL (-1)
-#define E2E_ERR_DLC (-2)       /* payload length is not the message's */
-#define E2E_ERR_CRC (-3)       /* CRC does not match */
-#define E2E_ERR_REPEATED (-4)  /* same counter as the last accepted frame */
-#define E2E_ERR_SEQUENCE (-5)  /* counter jumped by more than E2E_MAX_DELTA (stale or out of order) */
 
 /* Receive state of one protected message. Counters only go up (saturate at
  * UINT32_MAX). */
@@ -74,20 +68,20 @@ uint8_t e2e_crc8(const uint8_t *data, size_t len);
 uint8_t e2e_frame_crc(uint32_t id, const uint8_t *data, uint8_t dlc);
 
 /* Write counter (low 4 bits used) into byte 1's low nibble, then the CRC into
- * byte 0. Returns E2E_OK, E2E_ERR_NULL or E2E_ERR_DLC (dlc < E2E_MIN_DLC). */
+ * byte 0. Returns BRAKE_OK, BRAKE_ERR_NULL or BRAKE_ERR_CAN_DLC (dlc < E2E_MIN_DLC). */
 int e2e_protect(uint32_t id, uint8_t counter, uint8_t *data, uint8_t dlc);
 
 /* Next alive counter value: (c + 1) mod 16. */
 uint8_t e2e_counter_next(uint8_t c);
 
-/* Reset rx for a message of period_us (> 0) and payload dlc. Returns E2E_OK
- * or E2E_ERR_NULL. Until the first valid frame the message counts as timed out. */
+/* Reset rx for a message of period_us (> 0) and payload dlc. Returns BRAKE_OK
+ * or BRAKE_ERR_NULL. Until the first valid frame the message counts as timed out. */
 int e2e_rx_init(e2e_rx_t *rx, uint32_t period_us, uint8_t dlc);
 
 /* Check one received frame at now_us and count its verdict. The first frame
  * after init or a timeout is accepted with any counter; a sequence error
  * re-syncs to the received counter (the next in-sequence frame is accepted).
- * Returns E2E_OK (accept) or E2E_ERR_DLC / _CRC / _REPEATED / _SEQUENCE / _NULL. */
+ * Returns BRAKE_OK (accept) or BRAKE_ERR_CAN_DLC / _CRC / _REPEATED / _SEQUENCE / _NULL. */
 int e2e_rx_check(e2e_rx_t *rx, uint32_t id, const uint8_t *data, uint8_t dlc, uint32_t now_us);
 
 /* True when no valid frame was accepted for E2E_TIMEOUT_PERIODS periods up

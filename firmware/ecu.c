@@ -16,44 +16,44 @@ static uint32_t add_sat(uint32_t a, uint32_t b)
 int ecu_init(ecu_t *e, const brake_calib_t *calib)
 {
     if (e == NULL || calib == NULL) {
-        return ECU_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     *e = (ecu_t){0};
     if (brake_ctrl_init(&e->ctrl, calib) != BRAKE_OK) {
-        return ECU_ERR_CALIB;
+        return BRAKE_ERR_CALIB;
     }
     for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
         (void)e2e_rx_init(&e->rx[i], CAN_MSGS_PERIOD_US, (uint8_t)CAN_MSGS_DLC);
     }
     e->timeout_mask = (uint8_t)((1u << CAN_MSGS_RX_COUNT) - 1u);
-    return ECU_OK;
+    return BRAKE_OK;
 }
 
 int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us)
 {
     if (e == NULL || f == NULL) {
-        return ECU_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
-    const int idx = f->extended ? CAN_MSGS_ERR_ID : can_msgs_rx_index(f->id);
+    const int idx = f->extended ? BRAKE_ERR_CAN_ID : can_msgs_rx_index(f->id);
     if (idx < 0) {
         count(&e->unknown_ids);
-        return ECU_ERR_UNKNOWN_ID;
+        return BRAKE_ERR_UNKNOWN_ID;
     }
     const unsigned i = (unsigned)idx;
     const int rc = e2e_rx_check(&e->rx[i], f->id, f->data, f->dlc, now_us);
-    if (rc != E2E_OK) {
+    if (rc != BRAKE_OK) {
         return rc;
     }
     /* Same identifier and DLC as checked: cannot fail. */
     (void)can_msgs_unpack_rx(i, f, &e->last);
     e->received_mask = (uint8_t)(e->received_mask | (1u << i));
-    return ECU_OK;
+    return BRAKE_OK;
 }
 
 int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
 {
     if (e == NULL || in == NULL) {
-        return ECU_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     uint8_t m = 0u;
     for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
@@ -99,13 +99,13 @@ int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
         }
     }
     in->inputs_lost_mask = lost;
-    return ECU_OK;
+    return BRAKE_OK;
 }
 
 int ecu_step(ecu_t *e, uint32_t now_us, brake_outputs_t *out, hal_can_frame_t tx[CAN_MSGS_TX_COUNT])
 {
     if (e == NULL || tx == NULL) {
-        return ECU_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     brake_inputs_t in;
     (void)ecu_inputs(e, now_us, &in);

@@ -37,16 +37,15 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "brake_err.h"
 #include "brake_ctrl.h"
 #include "can_msgs.h"
 #include "e2e.h"
 #include "hal.h"
 
-/* Error codes (ecu_rx_frame returns a negative E2E_ERR_* for a rejected frame) */
-#define ECU_OK 0
-#define ECU_ERR_NULL (-1)
-#define ECU_ERR_CALIB (-2)
-#define ECU_ERR_UNKNOWN_ID (-10)   /* not a received message of the DBC */
+/* Errors are brake_err.h's (ecu_rx_frame returns the E2E or CAN code of a
+ * rejected frame). ECU_OK is kept for the target main (hal/cortexm). */
+#define ECU_OK BRAKE_OK
 
 /* Acceleration reported to the controller while ESC_ACCEL is timed out. */
 #define ECU_ACCEL_UNKNOWN_mmps2 (-INT32_MAX)
@@ -62,22 +61,22 @@ typedef struct {
     can_msgs_e2e_counters_t counters;     /* as last sent in VCU_E2E_COUNTERS */
 } ecu_t;
 
-/* Reset e and the controller with calib. Returns ECU_OK, ECU_ERR_NULL or
- * ECU_ERR_CALIB (rejected by brake_ctrl_init). */
+/* Reset e and the controller with calib. Returns BRAKE_OK, BRAKE_ERR_NULL or
+ * BRAKE_ERR_CALIB (rejected by brake_ctrl_init). */
 int ecu_init(ecu_t *e, const brake_calib_t *calib);
 
 /* Take one received frame at now_us: E2E check, then its signals. Returns
- * ECU_OK, ECU_ERR_UNKNOWN_ID, a negative E2E_ERR_* (counted), or ECU_ERR_NULL. */
+ * BRAKE_OK, BRAKE_ERR_UNKNOWN_ID, a BRAKE_ERR_E2E_* or BRAKE_ERR_CAN_DLC (counted), or BRAKE_ERR_NULL. */
 int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us);
 
 /* One control tick at now_us: timeouts and reaction, brake_ctrl_step, and all
  * CAN_MSGS_TX_COUNT transmit frames into tx (index CAN_MSGS_TX_*). out (may
- * be NULL) gets the controller's outputs. Returns ECU_OK, ECU_ERR_NULL or the
+ * be NULL) gets the controller's outputs. Returns BRAKE_OK, BRAKE_ERR_NULL or the
  * controller's error. */
 int ecu_step(ecu_t *e, uint32_t now_us, brake_outputs_t *out, hal_can_frame_t tx[CAN_MSGS_TX_COUNT]);
 
 /* The controller inputs ecu_step would use at now_us (timeouts evaluated,
- * reaction applied) into *in. Returns ECU_OK or ECU_ERR_NULL. */
+ * reaction applied) into *in. Returns BRAKE_OK or BRAKE_ERR_NULL. */
 int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in);
 
 #endif /* ECU_H */

@@ -103,11 +103,11 @@ int limit_regen(const brake_calib_t *calib, int32_t speed_front_rpm, int32_t spe
                  int32_t battery_power_W, limit_regen_t *out)
 {
     if (out == NULL) {
-        return LIMIT_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     *out = (limit_regen_t){0};
     if (calib == NULL) {
-        return LIMIT_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
 
     out->fade_front_q15 = limit_fade_q15(calib, speed_front_rpm);
@@ -147,7 +147,7 @@ int limit_regen(const brake_calib_t *calib, int32_t speed_front_rpm, int32_t spe
     out->torque_rear_mNm = tr;
     out->force_front_N = limit_force_from_torque_N(calib, tf, calib->gear_ratio_front_milli);
     out->force_rear_N = limit_force_from_torque_N(calib, tr, calib->gear_ratio_rear_milli);
-    return LIMIT_OK;
+    return BRAKE_OK;
 }
 
 int32_t limit_step_for_dt(int32_t rate_per_s, uint32_t dt_us)

@@ -12,6 +12,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "brake_err.h"
 #include "brake_calib.h"
 
 /* Input magnitudes beyond these are clamped so that every product below fits
@@ -32,10 +33,6 @@
 #define LIMIT_FLAG_FAULT_REAR (1u << 1)
 #define LIMIT_FLAG_SPEED_FADE (1u << 2)      /* a motor is below regen_fade_start_rpm */
 #define LIMIT_FLAG_BATTERY_LIMITED (1u << 3) /* both axles scaled to the battery limit */
-
-/* Error codes */
-#define LIMIT_OK 0
-#define LIMIT_ERR_NULL (-1)
 
 typedef struct {
     int32_t torque_front_mNm; /* regen torque available at the front motor shaft, >= 0 */
@@ -83,8 +80,8 @@ int32_t limit_torque_from_force_mNm(const brake_calib_t *calib, int32_t force_N,
  * inverter's reported availability) times the fade, 0 on a fault. Then if
  * the two shaft powers together exceed P_batt / regen_chain_eff, both torques
  * are scaled by the same factor P_allowed / (P_front + P_rear), rounded
- * toward zero so the pair never exceeds the battery. Returns LIMIT_OK or
- * LIMIT_ERR_NULL (then *out is all zero). */
+ * toward zero so the pair never exceeds the battery. Returns BRAKE_OK or
+ * BRAKE_ERR_NULL (then *out is all zero). */
 int limit_regen(const brake_calib_t *calib, int32_t speed_front_rpm, int32_t speed_rear_rpm,
                  int32_t avail_front_mNm, int32_t avail_rear_mNm, bool fault_front, bool fault_rear,
                  int32_t battery_power_W, limit_regen_t *out);

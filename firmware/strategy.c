@@ -154,11 +154,11 @@ int strategy_plan(const brake_calib_t *calib, int32_t z_q15, int32_t force_N, in
                   int32_t reg_max_front_N, int32_t reg_max_rear_N, strategy_plan_t *out)
 {
     if (out == NULL) {
-        return STRATEGY_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     *out = (strategy_plan_t){0};
     if (calib == NULL) {
-        return STRATEGY_ERR_NULL;
+        return BRAKE_ERR_NULL;
     }
     const int32_t f = fxp_max_i32(force_N, 0);
     const int32_t s = distrib_curve_i_front_share_q15(calib, z_q15);
@@ -169,7 +169,7 @@ int strategy_plan(const brake_calib_t *calib, int32_t z_q15, int32_t force_N, in
     case CALIB_STRATEGY_CURVE_I:
         (void)distrib_split(f, s, avail_f, avail_r, calib->beta_b_q15, &out->split);
         out->hyd_rear_share_q15 = one_minus_beta;
-        return STRATEGY_OK;
+        return BRAKE_OK;
     case CALIB_STRATEGY_IDEAL_MOTOR_FIRST:
         ideal_split(calib, f, s, avail_f, avail_r, &out->split);
         break;
@@ -184,11 +184,11 @@ int strategy_plan(const brake_calib_t *calib, int32_t z_q15, int32_t force_N, in
     default:
         distrib_hydraulic_only(f, calib->beta_b_q15, &out->split);
         out->hyd_rear_share_q15 = one_minus_beta;
-        return STRATEGY_ERR_UNKNOWN;
+        return BRAKE_ERR_STRATEGY;
     }
     out->hyd_rear_share_q15 =
         (calib->hyd_mode == CALIB_HYD_INDEPENDENT) ? hyd_rear_share_q15(&out->split) : one_minus_beta;
-    return STRATEGY_OK;
+    return BRAKE_OK;
 }
 
 void strategy_tick(const brake_calib_t *calib, brake_tick_t *t)

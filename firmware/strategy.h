@@ -24,6 +24,7 @@
 
 #include <stdint.h>
 
+#include "brake_err.h"
 #include "brake_calib.h"
 #include "brake_tick.h"
 #include "distrib.h"
@@ -35,11 +36,6 @@
 /* R13-H front-before-rear lock order holds for 0.15 <= z <= 0.8. */
 #define STRATEGY_R13H_Z_ORDER_q15 4915 /* 0.15 */
 
-/* Error codes */
-#define STRATEGY_OK 0
-#define STRATEGY_ERR_NULL (-1)
-#define STRATEGY_ERR_UNKNOWN (-2) /* calib->strategy not a CALIB_STRATEGY_*: plan is point C */
-
 typedef struct {
     distrib_t split;              /* regen and hydraulic forces per axle, N */
     int32_t hyd_rear_share_q15;   /* rear share of the hydraulic make-up, 0 .. 1.0 */
@@ -48,7 +44,7 @@ typedef struct {
 /* Plan for demand force_N (>= 0) at braking strength z_q15 (0 .. 1.0),
  * vehicle speed speed_mmps and available regen tyre forces (N, < 0 taken as
  * 0). Every product is 64-bit; no overflow for int32 inputs. Returns
- * STRATEGY_OK, STRATEGY_ERR_NULL or STRATEGY_ERR_UNKNOWN. */
+ * BRAKE_OK, BRAKE_ERR_NULL or BRAKE_ERR_STRATEGY. */
 int strategy_plan(const brake_calib_t *calib, int32_t z_q15, int32_t force_N, int32_t speed_mmps,
                   int32_t reg_max_front_N, int32_t reg_max_rear_N, strategy_plan_t *out);
 

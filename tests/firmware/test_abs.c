@@ -33,7 +33,7 @@ static void all_wheels(int32_t v_mmps)
 static void tick(void)
 {
     (void)abs_speed_ref_update(&cal, &st, in.wheel_speed_mradps, in.ignore_mask, in.accel_long_mmps2, TICK_us);
-    TEST_ASSERT_EQUAL_INT(ABS_OK, abs_step(&cal, &st, &in, TICK_us, &out));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, abs_step(&cal, &st, &in, TICK_us, &out));
 }
 
 void setUp(void)
@@ -260,10 +260,10 @@ static void test_abs_step_unsupported_reference_releases_rear_wheel_and_anchors(
 
 static void test_abs_step_null_arguments_all_inactive(void)
 {
-    TEST_ASSERT_EQUAL_INT(ABS_ERR_NULL, abs_step(&cal, NULL, &in, TICK_us, &out));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, abs_step(&cal, NULL, &in, TICK_us, &out));
     TEST_ASSERT_EQUAL_UINT8(0u, out.active_mask);
     TEST_ASSERT_EQUAL_INT32(cal.hyd_pressure_max_kPa, out.cap_kPa[0]);
-    TEST_ASSERT_EQUAL_INT(ABS_ERR_NULL, abs_step(&cal, &st, &in, TICK_us, NULL));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, abs_step(&cal, &st, &in, TICK_us, NULL));
     TEST_ASSERT_EQUAL_INT32(0, abs_speed_ref_update(NULL, &st, in.wheel_speed_mradps, 0u, 0, TICK_us));
 }
 

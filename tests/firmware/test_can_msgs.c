@@ -95,12 +95,12 @@ static void test_can_msgs_pack_rx_every_message_round_trips_exactly(void)
     brake_inputs_t back = {0};
     for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
         hal_can_frame_t f;
-        TEST_ASSERT_EQUAL_INT(CAN_MSGS_OK, can_msgs_pack_rx(i, &in, (uint8_t)i, &f));
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_pack_rx(i, &in, (uint8_t)i, &f));
         TEST_ASSERT_EQUAL_UINT32(can_msgs_rx_id(i), f.id);
         TEST_ASSERT_EQUAL_UINT8(CAN_MSGS_DLC, f.dlc);
         TEST_ASSERT_EQUAL_UINT8(i, can_msgs_counter(&f));
         TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc(f.id, f.data, f.dlc), f.data[0]);
-        TEST_ASSERT_EQUAL_INT(CAN_MSGS_OK, can_msgs_unpack_rx(i, &f, &back));
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_unpack_rx(i, &f, &back));
     }
     assert_inputs_equal(&in, &back);
 }
@@ -147,15 +147,15 @@ static void test_can_msgs_unpack_rx_wrong_id_dlc_or_extended_rejected(void)
     brake_inputs_t back = {0};
     hal_can_frame_t f;
     (void)can_msgs_pack_rx(CAN_MSGS_RX_BMS_LIMITS, &in, 0u, &f);
-    TEST_ASSERT_EQUAL_INT(CAN_MSGS_ERR_ID, can_msgs_unpack_rx(CAN_MSGS_RX_BMS_STATE, &f, &back));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CAN_ID, can_msgs_unpack_rx(CAN_MSGS_RX_BMS_STATE, &f, &back));
     f.dlc = 7u;
-    TEST_ASSERT_EQUAL_INT(CAN_MSGS_ERR_DLC, can_msgs_unpack_rx(CAN_MSGS_RX_BMS_LIMITS, &f, &back));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CAN_DLC, can_msgs_unpack_rx(CAN_MSGS_RX_BMS_LIMITS, &f, &back));
     f.dlc = 8u;
     f.extended = true;
-    TEST_ASSERT_EQUAL_INT(CAN_MSGS_ERR_ID, can_msgs_unpack_rx(CAN_MSGS_RX_BMS_LIMITS, &f, &back));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CAN_ID, can_msgs_unpack_rx(CAN_MSGS_RX_BMS_LIMITS, &f, &back));
     TEST_ASSERT_EQUAL_INT32(0, back.bms_charge_power_limit_W);
-    TEST_ASSERT_EQUAL_INT(CAN_MSGS_ERR_INDEX, can_msgs_unpack_rx(CAN_MSGS_RX_COUNT, &f, &back));
-    TEST_ASSERT_EQUAL_INT(CAN_MSGS_ERR_NULL, can_msgs_unpack_rx(0u, NULL, &back));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CAN_INDEX, can_msgs_unpack_rx(CAN_MSGS_RX_COUNT, &f, &back));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, can_msgs_unpack_rx(0u, NULL, &back));
 }
 
 static void test_can_msgs_pack_tx_every_message_round_trips_exactly(void)
@@ -167,13 +167,13 @@ static void test_can_msgs_pack_tx_every_message_round_trips_exactly(void)
     can_msgs_e2e_counters_t cb = {0};
     for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
         hal_can_frame_t f;
-        TEST_ASSERT_EQUAL_INT(CAN_MSGS_OK, can_msgs_pack_tx(i, &o, &c, 9u, &f));
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_pack_tx(i, &o, &c, 9u, &f));
         TEST_ASSERT_EQUAL_UINT32(can_msgs_tx_id(i), f.id);
         if (i < CAN_MSGS_TX_PROTECTED) {
             TEST_ASSERT_EQUAL_UINT8(9u, can_msgs_counter(&f));
             TEST_ASSERT_EQUAL_HEX8(e2e_frame_crc(f.id, f.data, f.dlc), f.data[0]);
         }
-        TEST_ASSERT_EQUAL_INT(CAN_MSGS_OK, can_msgs_unpack_tx(i, &f, &back, &cb));
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_unpack_tx(i, &f, &back, &cb));
     }
     assert_outputs_equal(&o, &back);
     TEST_ASSERT_EQUAL_UINT32(c.crc_errors, cb.crc_errors);
@@ -195,19 +195,19 @@ static void test_can_msgs_pack_tx_counters_above_field_saturate(void)
     (void)can_msgs_unpack_tx(CAN_MSGS_TX_VCU_E2E_COUNTERS, &f, &back, &cb);
     TEST_ASSERT_EQUAL_UINT32(4095u, cb.crc_errors);
     TEST_ASSERT_EQUAL_UINT32(255u, cb.unknown_ids);
-    TEST_ASSERT_EQUAL_INT(CAN_MSGS_ERR_NULL, can_msgs_pack_tx(CAN_MSGS_TX_VCU_E2E_COUNTERS, &o, NULL, 0u, &f));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, can_msgs_pack_tx(CAN_MSGS_TX_VCU_E2E_COUNTERS, &o, NULL, 0u, &f));
 }
 
 static void test_can_msgs_rx_index_known_and_unknown_ids(void)
 {
     for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
         TEST_ASSERT_EQUAL_INT((int)i, can_msgs_rx_index(can_msgs_rx_id(i)));
-        TEST_ASSERT_EQUAL_INT(CAN_MSGS_ERR_ID, can_msgs_tx_index(can_msgs_rx_id(i)));
+        TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CAN_ID, can_msgs_tx_index(can_msgs_rx_id(i)));
     }
     for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
         TEST_ASSERT_EQUAL_INT((int)i, can_msgs_tx_index(can_msgs_tx_id(i)));
     }
-    TEST_ASSERT_EQUAL_INT(CAN_MSGS_ERR_ID, can_msgs_rx_index(0x7FFu));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CAN_ID, can_msgs_rx_index(0x7FFu));
     TEST_ASSERT_EQUAL_UINT32(0u, can_msgs_rx_id(CAN_MSGS_RX_COUNT));
 }
 

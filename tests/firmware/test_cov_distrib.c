@@ -27,11 +27,11 @@ static void test_distrib_curve_i_null_calib_returns_err_null_out_zeroed(void)
 {
     distrib_t d;
     memset(&d, 0x5A, sizeof d);
-    TEST_ASSERT_EQUAL_INT(DISTRIB_ERR_NULL, distrib_curve_i(NULL, 3277, 1000, 100, 100, 24576, &d));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, distrib_curve_i(NULL, 3277, 1000, 100, 100, 24576, &d));
     TEST_ASSERT_EQUAL_INT32(0, d.reg_front_N);
     TEST_ASSERT_EQUAL_INT32(0, d.hyd_rear_N);
     TEST_ASSERT_EQUAL_UINT8(DISTRIB_CASE_ZERO, d.case_id);
-    TEST_ASSERT_EQUAL_INT(DISTRIB_ERR_NULL, distrib_curve_i(NULL, 3277, 1000, 100, 100, 24576, NULL));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, distrib_curve_i(NULL, 3277, 1000, 100, 100, 24576, NULL));
 }
 
 static void test_distrib_rear_above_curve_i_negative_total_taken_as_zero(void)
@@ -86,12 +86,12 @@ static void test_strategy_plan_independent_no_hydraulic_rear_share_0(void)
     c.hyd_mode = CALIB_HYD_INDEPENDENT;
     strategy_plan_t p;
     /* z 0.1: s = 17121, rear = floor(1000 * 15647 / 32768) = 477, front 523 */
-    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&c, 3277, 1000, 10000, 1000, 1000, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&c, 3277, 1000, 10000, 1000, 1000, &p));
     TEST_ASSERT_EQUAL_INT32(523, p.split.reg_front_N);
     TEST_ASSERT_EQUAL_INT32(477, p.split.reg_rear_N);
     TEST_ASSERT_EQUAL_INT32(0, p.hyd_rear_share_q15);
     /* no regen: all hydraulic, rear share floor(477 * 32768 / 1000) = 15630 */
-    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&c, 3277, 1000, 10000, 0, 0, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&c, 3277, 1000, 10000, 0, 0, &p));
     TEST_ASSERT_EQUAL_INT32(477, p.split.hyd_rear_N);
     TEST_ASSERT_EQUAL_INT32(15630, p.hyd_rear_share_q15);
 }
@@ -101,11 +101,11 @@ static void test_limit_regen_zero_chain_efficiency_not_battery_limited(void)
     brake_calib_t c = calib_fixture_ma2020();
     limit_regen_t out;
     /* 63.662 Nm at 3000 rpm is 20 kW per motor: 1 kW limits both */
-    TEST_ASSERT_EQUAL_INT(LIMIT_OK, limit_regen(&c, 3000, 3000, 95500, 95500, false, false, 1000, &out));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, limit_regen(&c, 3000, 3000, 95500, 95500, false, false, 1000, &out));
     TEST_ASSERT_TRUE((out.flags & LIMIT_FLAG_BATTERY_LIMITED) != 0u);
     /* a zero efficiency is taken as 1/32768: the allowance (32.8 MW) never binds */
     c.regen_chain_eff_q15 = 0u;
-    TEST_ASSERT_EQUAL_INT(LIMIT_OK, limit_regen(&c, 3000, 3000, 95500, 95500, false, false, 1000, &out));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, limit_regen(&c, 3000, 3000, 95500, 95500, false, false, 1000, &out));
     TEST_ASSERT_TRUE((out.flags & LIMIT_FLAG_BATTERY_LIMITED) == 0u);
     TEST_ASSERT_EQUAL_INT32(FXP_Q15_ONE, out.battery_scale_q15);
     TEST_ASSERT_EQUAL_INT32(63662, out.torque_front_mNm);

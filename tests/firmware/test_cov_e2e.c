@@ -21,7 +21,7 @@ static void test_e2e_frame_crc_no_payload_is_crc_of_data_id_only(void)
 
 static void test_e2e_rx_init_null_returns_err_null(void)
 {
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_NULL, e2e_rx_init(NULL, 5000u, 8u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, e2e_rx_init(NULL, 5000u, 8u));
 }
 
 static void test_e2e_rx_check_null_rx_or_data_returns_err_null_not_counted(void)
@@ -29,8 +29,8 @@ static void test_e2e_rx_check_null_rx_or_data_returns_err_null_not_counted(void)
     e2e_rx_t rx;
     (void)e2e_rx_init(&rx, 5000u, 8u);
     const uint8_t d[8] = {0};
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_NULL, e2e_rx_check(NULL, 0x180u, d, 8u, 0u));
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_NULL, e2e_rx_check(&rx, 0x180u, NULL, 8u, 0u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, e2e_rx_check(NULL, 0x180u, d, 8u, 0u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, e2e_rx_check(&rx, 0x180u, NULL, 8u, 0u));
     TEST_ASSERT_EQUAL_UINT32(0u, rx.dlc_errors + rx.crc_errors + rx.ok_frames);
 }
 
@@ -41,7 +41,7 @@ static void test_e2e_rx_check_message_shorter_than_e2e_bytes_rejected_as_dlc(voi
     e2e_rx_t rx;
     (void)e2e_rx_init(&rx, 5000u, 1u);
     const uint8_t d[1] = {0x6Au};
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_DLC, e2e_rx_check(&rx, 0x180u, d, 1u, 0u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CAN_DLC, e2e_rx_check(&rx, 0x180u, d, 1u, 0u));
     TEST_ASSERT_EQUAL_UINT32(1u, rx.dlc_errors);
     TEST_ASSERT_EQUAL_UINT32(0u, rx.ok_frames);
 }

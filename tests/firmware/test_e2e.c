@@ -62,15 +62,15 @@ static void test_e2e_frame_crc_is_crc8_of_id_and_payload(void)
 static void test_e2e_protect_counter_sets_low_nibble_only(void)
 {
     uint8_t d[8] = {0, 0xF0u, 0, 0, 0, 0, 0, 0};
-    TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_protect(ID, 0x1Au, d, 8u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, e2e_protect(ID, 0x1Au, d, 8u));
     TEST_ASSERT_EQUAL_HEX8(0xFAu, d[1]);
 }
 
 static void test_e2e_protect_short_dlc_returns_err_dlc(void)
 {
     uint8_t d[8] = {0};
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_DLC, e2e_protect(ID, 1u, d, 1u));
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_NULL, e2e_protect(ID, 1u, NULL, 8u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CAN_DLC, e2e_protect(ID, 1u, d, 1u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, e2e_protect(ID, 1u, NULL, 8u));
 }
 
 static void test_e2e_counter_next_15_wraps_to_0(void)
@@ -83,7 +83,7 @@ static void test_e2e_rx_check_first_frame_any_counter_accepted(void)
 {
     uint8_t d[8];
     frame(d, 9u);
-    TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&rx, ID, d, 8u, 100u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, e2e_rx_check(&rx, ID, d, 8u, 100u));
     TEST_ASSERT_EQUAL_UINT32(1u, rx.ok_frames);
     TEST_ASSERT_FALSE(e2e_rx_timed_out(&rx, 100u));
 }
@@ -93,7 +93,7 @@ static void test_e2e_rx_check_next_and_wrapped_counter_accepted(void)
     uint8_t d[8];
     for (uint32_t k = 0u; k < 40u; k++) {
         frame(d, (uint8_t)(k & 15u));
-        TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&rx, ID, d, 8u, k * P_US));
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, e2e_rx_check(&rx, ID, d, 8u, k * P_US));
     }
     TEST_ASSERT_EQUAL_UINT32(40u, rx.ok_frames);
 }
@@ -104,7 +104,7 @@ static void test_e2e_rx_check_one_lost_frame_accepted(void)
     frame(d, 14u);
     (void)e2e_rx_check(&rx, ID, d, 8u, 0u);
     frame(d, 0u); /* 15 lost */
-    TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&rx, ID, d, 8u, 2u * P_US));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, e2e_rx_check(&rx, ID, d, 8u, 2u * P_US));
 }
 
 static void test_e2e_rx_check_three_lost_frames_accepted_four_rejected(void)
@@ -113,9 +113,9 @@ static void test_e2e_rx_check_three_lost_frames_accepted_four_rejected(void)
     frame(d, 14u);
     (void)e2e_rx_check(&rx, ID, d, 8u, 0u);
     frame(d, 2u); /* 15, 0, 1 lost: step 4 */
-    TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&rx, ID, d, 8u, 3u * P_US));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, e2e_rx_check(&rx, ID, d, 8u, 3u * P_US));
     frame(d, 7u); /* 3, 4, 5, 6 lost: step 5 */
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_SEQUENCE, e2e_rx_check(&rx, ID, d, 8u, 3u * P_US + 1u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_E2E_SEQUENCE, e2e_rx_check(&rx, ID, d, 8u, 3u * P_US + 1u));
 }
 
 static void test_e2e_rx_check_repeated_counter_rejected(void)
@@ -123,7 +123,7 @@ static void test_e2e_rx_check_repeated_counter_rejected(void)
     uint8_t d[8];
     frame(d, 4u);
     (void)e2e_rx_check(&rx, ID, d, 8u, 0u);
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_REPEATED, e2e_rx_check(&rx, ID, d, 8u, P_US));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_E2E_REPEATED, e2e_rx_check(&rx, ID, d, 8u, P_US));
     TEST_ASSERT_EQUAL_UINT32(1u, rx.repeated_errors);
     TEST_ASSERT_EQUAL_UINT32(0u, rx.last_ok_us);
 }
@@ -134,11 +134,11 @@ static void test_e2e_rx_check_stale_counter_rejected_then_resyncs(void)
     frame(d, 4u);
     (void)e2e_rx_check(&rx, ID, d, 8u, 0u);
     frame(d, 3u); /* went back: delta 15 */
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_SEQUENCE, e2e_rx_check(&rx, ID, d, 8u, P_US));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_E2E_SEQUENCE, e2e_rx_check(&rx, ID, d, 8u, P_US));
     frame(d, 8u); /* jumped by 5 from 3 */
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_SEQUENCE, e2e_rx_check(&rx, ID, d, 8u, 2u * P_US));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_E2E_SEQUENCE, e2e_rx_check(&rx, ID, d, 8u, 2u * P_US));
     frame(d, 9u);
-    TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&rx, ID, d, 8u, 3u * P_US));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, e2e_rx_check(&rx, ID, d, 8u, 3u * P_US));
     TEST_ASSERT_EQUAL_UINT32(2u, rx.sequence_errors);
 }
 
@@ -147,7 +147,7 @@ static void test_e2e_rx_check_bad_crc_rejected(void)
     uint8_t d[8];
     frame(d, 1u);
     d[5] ^= 0x01u;
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_CRC, e2e_rx_check(&rx, ID, d, 8u, 0u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_E2E_CRC, e2e_rx_check(&rx, ID, d, 8u, 0u));
     TEST_ASSERT_EQUAL_UINT32(1u, rx.crc_errors);
     TEST_ASSERT_TRUE(e2e_rx_timed_out(&rx, 0u));
 }
@@ -156,17 +156,17 @@ static void test_e2e_rx_check_frame_on_other_id_rejected(void)
 {
     uint8_t d[8];
     frame(d, 1u);
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_CRC, e2e_rx_check(&rx, ID + 1u, d, 8u, 0u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_E2E_CRC, e2e_rx_check(&rx, ID + 1u, d, 8u, 0u));
 }
 
 static void test_e2e_rx_check_wrong_dlc_rejected(void)
 {
     uint8_t d[8];
     frame(d, 1u);
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_DLC, e2e_rx_check(&rx, ID, d, 7u, 0u));
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_DLC, e2e_rx_check(&rx, ID, d, 0u, 0u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CAN_DLC, e2e_rx_check(&rx, ID, d, 7u, 0u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CAN_DLC, e2e_rx_check(&rx, ID, d, 0u, 0u));
     TEST_ASSERT_EQUAL_UINT32(2u, rx.dlc_errors);
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_NULL, e2e_rx_check(NULL, ID, d, 8u, 0u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, e2e_rx_check(NULL, ID, d, 8u, 0u));
 }
 
 static void test_e2e_rx_timed_out_before_first_frame_true_not_counted(void)
@@ -203,7 +203,7 @@ static void test_e2e_rx_check_after_timeout_any_counter_accepted(void)
     (void)e2e_rx_check(&rx, ID, d, 8u, 0u);
     TEST_ASSERT_TRUE(e2e_rx_timed_out(&rx, 10u * P_US));
     frame(d, 1u); /* a restarted sender repeating its old counter */
-    TEST_ASSERT_EQUAL_INT(E2E_OK, e2e_rx_check(&rx, ID, d, 8u, 11u * P_US));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, e2e_rx_check(&rx, ID, d, 8u, 11u * P_US));
     TEST_ASSERT_FALSE(e2e_rx_timed_out(&rx, 11u * P_US));
 }
 

@@ -17,7 +17,7 @@ static uint32_t now;
 void setUp(void)
 {
     cal = calib_fixture_ma2020();
-    TEST_ASSERT_EQUAL_INT(ECU_OK, ecu_init(&ecu, &cal));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_init(&ecu, &cal));
     for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
         counter[i] = 0u;
     }
@@ -47,7 +47,7 @@ static void send(unsigned idx)
     hal_can_frame_t f;
     (void)can_msgs_pack_rx(idx, &sent, counter[idx], &f);
     counter[idx] = e2e_counter_next(counter[idx]);
-    TEST_ASSERT_EQUAL_INT(ECU_OK, ecu_rx_frame(&ecu, &f, now));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&ecu, &f, now));
 }
 
 /* One tick: every received message except those in skip_mask, then the step. */
@@ -69,16 +69,16 @@ static int32_t total_N(const brake_outputs_t *o)
 
 static void test_ecu_init_null_or_bad_calib_returns_error(void)
 {
-    TEST_ASSERT_EQUAL_INT(ECU_ERR_NULL, ecu_init(NULL, &cal));
-    TEST_ASSERT_EQUAL_INT(ECU_ERR_NULL, ecu_init(&ecu, NULL));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, ecu_init(NULL, &cal));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, ecu_init(&ecu, NULL));
     cal.beta_b_q15 = 40000;
-    TEST_ASSERT_EQUAL_INT(ECU_ERR_CALIB, ecu_init(&ecu, &cal));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, ecu_init(&ecu, &cal));
 }
 
 static void test_ecu_inputs_before_any_frame_regen_off_and_limits_zero(void)
 {
     brake_inputs_t in;
-    TEST_ASSERT_EQUAL_INT(ECU_OK, ecu_inputs(&ecu, 0u, &in));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_inputs(&ecu, 0u, &in));
     TEST_ASSERT_TRUE(in.motor_fault_front);
     TEST_ASSERT_TRUE(in.motor_fault_rear);
     TEST_ASSERT_EQUAL_INT32(0, in.bms_charge_power_limit_W);
@@ -107,9 +107,9 @@ static void test_ecu_inputs_all_frames_valid_equals_sent(void)
 static void test_ecu_rx_frame_unknown_id_counted(void)
 {
     hal_can_frame_t f = {.id = 0x7FFu, .dlc = 8u};
-    TEST_ASSERT_EQUAL_INT(ECU_ERR_UNKNOWN_ID, ecu_rx_frame(&ecu, &f, 0u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_UNKNOWN_ID, ecu_rx_frame(&ecu, &f, 0u));
     f.id = CAN_MSGS_ID_VCU_STATUS; /* our own transmit ID is not received */
-    TEST_ASSERT_EQUAL_INT(ECU_ERR_UNKNOWN_ID, ecu_rx_frame(&ecu, &f, 0u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_UNKNOWN_ID, ecu_rx_frame(&ecu, &f, 0u));
     TEST_ASSERT_EQUAL_UINT32(2u, ecu.unknown_ids);
 }
 
@@ -120,10 +120,10 @@ static void test_ecu_rx_frame_bad_crc_dropped_last_value_held(void)
     sent.bms_charge_power_limit_W = 1;
     (void)can_msgs_pack_rx(CAN_MSGS_RX_BMS_LIMITS, &sent, counter[CAN_MSGS_RX_BMS_LIMITS], &f);
     f.data[3] ^= 0x10u;
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_CRC, ecu_rx_frame(&ecu, &f, now));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_E2E_CRC, ecu_rx_frame(&ecu, &f, now));
     f.data[3] ^= 0x10u;
     f.dlc = 6u;
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_DLC, ecu_rx_frame(&ecu, &f, now));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CAN_DLC, ecu_rx_frame(&ecu, &f, now));
     brake_inputs_t in;
     (void)ecu_inputs(&ecu, now, &in);
     TEST_ASSERT_EQUAL_INT32(100000, in.bms_charge_power_limit_W);
@@ -138,8 +138,8 @@ static void test_ecu_rx_frame_repeated_counter_counted(void)
 {
     hal_can_frame_t f;
     (void)can_msgs_pack_rx(CAN_MSGS_RX_DRIVER_DEMAND, &sent, 3u, &f);
-    TEST_ASSERT_EQUAL_INT(ECU_OK, ecu_rx_frame(&ecu, &f, 0u));
-    TEST_ASSERT_EQUAL_INT(E2E_ERR_REPEATED, ecu_rx_frame(&ecu, &f, TICK_US));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&ecu, &f, 0u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_E2E_REPEATED, ecu_rx_frame(&ecu, &f, TICK_US));
     TEST_ASSERT_EQUAL_UINT32(1u, ecu.rx[CAN_MSGS_RX_DRIVER_DEMAND].repeated_errors);
 }
 
@@ -234,7 +234,7 @@ static void test_ecu_step_tx_frames_in_index_order_counters_advance(void)
     brake_outputs_t back = {0};
     (void)can_msgs_unpack_tx(CAN_MSGS_TX_VCU_MOTOR_REQ, &tx[CAN_MSGS_TX_VCU_MOTOR_REQ], &back, NULL);
     TEST_ASSERT_EQUAL_INT32(out.motor_torque_front_mNm, back.motor_torque_front_mNm);
-    TEST_ASSERT_EQUAL_INT(ECU_ERR_NULL, ecu_step(&ecu, now, &out, NULL));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, ecu_step(&ecu, now, &out, NULL));
 }
 
 int main(void)

@@ -100,7 +100,7 @@ static void test_limit_battery_power_W_min_of_power_and_vi(void)
 static void test_limit_regen_ample_battery_gives_envelope(void)
 {
     limit_regen_t l;
-    TEST_ASSERT_EQUAL_INT(LIMIT_OK,
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK,
                           limit_regen(&cal, 2000, 2000, 100000, 100000, false, false, 100000, &l));
     TEST_ASSERT_EQUAL_INT32(95500, l.torque_front_mNm);
     TEST_ASSERT_EQUAL_INT32(95500, l.torque_rear_mNm);
@@ -113,7 +113,7 @@ static void test_limit_regen_ample_battery_gives_envelope(void)
 static void test_limit_regen_inverter_lower_takes_min(void)
 {
     limit_regen_t l;
-    TEST_ASSERT_EQUAL_INT(LIMIT_OK,
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK,
                           limit_regen(&cal, 2000, 2000, 30000, -5, false, false, 100000, &l));
     TEST_ASSERT_EQUAL_INT32(30000, l.torque_front_mNm);
     TEST_ASSERT_EQUAL_INT32(0, l.torque_rear_mNm);
@@ -122,7 +122,7 @@ static void test_limit_regen_inverter_lower_takes_min(void)
 static void test_limit_regen_fault_gives_zero_and_flag(void)
 {
     limit_regen_t l;
-    TEST_ASSERT_EQUAL_INT(LIMIT_OK,
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK,
                           limit_regen(&cal, 2000, 2000, 100000, 100000, true, false, 100000, &l));
     TEST_ASSERT_EQUAL_INT32(0, l.torque_front_mNm);
     TEST_ASSERT_EQUAL_INT32(0, l.force_front_N);
@@ -134,13 +134,13 @@ static void test_limit_regen_fade_band_scales_and_flags(void)
 {
     limit_regen_t l;
     /* motor speeds 500 / 650 / 800 rpm: fade 0, 0.5, 1 of 95.5 Nm */
-    TEST_ASSERT_EQUAL_INT(LIMIT_OK,
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK,
                           limit_regen(&cal, 650, 500, 100000, 100000, false, false, 100000, &l));
     TEST_ASSERT_EQUAL_INT32(47750, l.torque_front_mNm);
     TEST_ASSERT_EQUAL_INT32(0, l.torque_rear_mNm);
     TEST_ASSERT_EQUAL_INT32(16384, l.fade_front_q15);
     TEST_ASSERT_TRUE((l.flags & LIMIT_FLAG_SPEED_FADE) != 0u);
-    TEST_ASSERT_EQUAL_INT(LIMIT_OK,
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK,
                           limit_regen(&cal, 800, 800, 100000, 100000, false, false, 100000, &l));
     TEST_ASSERT_EQUAL_INT32(95500, l.torque_front_mNm);
     TEST_ASSERT_EQUAL_UINT32(0u, l.flags);
@@ -152,7 +152,7 @@ static void test_limit_regen_battery_short_scales_both_equally(void)
     /* 20 kW battery / 0.95 chain = 21052 W shaft; envelopes 2 x 20001 W =
      * 40002 W; each torque 95500 * 21052 / 40002 = 50259.1 -> 50259 mNm;
      * factor 21052 * 32768 / 40002 = 17244.9 -> 17244 */
-    TEST_ASSERT_EQUAL_INT(LIMIT_OK,
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK,
                           limit_regen(&cal, 2000, 2000, 100000, 100000, false, false, 20000, &l));
     TEST_ASSERT_EQUAL_INT32(50259, l.torque_front_mNm);
     TEST_ASSERT_EQUAL_INT32(50259, l.torque_rear_mNm);
@@ -166,7 +166,7 @@ static void test_limit_regen_battery_short_scales_both_equally(void)
 static void test_limit_regen_battery_zero_gives_no_regen(void)
 {
     limit_regen_t l;
-    TEST_ASSERT_EQUAL_INT(LIMIT_OK,
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK,
                           limit_regen(&cal, 2000, 2000, 100000, 100000, false, false, 0, &l));
     TEST_ASSERT_EQUAL_INT32(0, l.torque_front_mNm);
     TEST_ASSERT_EQUAL_INT32(0, l.torque_rear_mNm);
@@ -176,10 +176,10 @@ static void test_limit_regen_battery_zero_gives_no_regen(void)
 static void test_limit_regen_null_returns_error(void)
 {
     limit_regen_t l;
-    TEST_ASSERT_EQUAL_INT(LIMIT_ERR_NULL,
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL,
                           limit_regen(NULL, 2000, 2000, 1, 1, false, false, 1, &l));
     TEST_ASSERT_EQUAL_INT32(0, l.torque_front_mNm);
-    TEST_ASSERT_EQUAL_INT(LIMIT_ERR_NULL,
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL,
                           limit_regen(&cal, 2000, 2000, 1, 1, false, false, 1, NULL));
 }
 

@@ -107,7 +107,7 @@ static void test_strategy_plan_efficiency_q_above_curve_i_clamped_to_curve_i(voi
     strategy_plan_t p;
     /* z = 0.1, F = 1363 N: q = 0.637 (20873) would put 868 N on the rear,
      * curve I allows floor(1363 x 15647 / 32768) = 650 N */
-    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 3277, 1363, 12000, 5000, 5000, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&cal, 3277, 1363, 12000, 5000, 5000, &p));
     TEST_ASSERT_EQUAL_INT32(650, p.split.reg_rear_N);
     TEST_ASSERT_EQUAL_INT32(713, p.split.reg_front_N);
     TEST_ASSERT_EQUAL_INT32(0, p.split.hyd_front_N + p.split.hyd_rear_N);
@@ -119,7 +119,7 @@ static void test_strategy_plan_efficiency_q_below_curve_i_applied(void)
     strategy_plan_t p;
     fill_q_map(6554); /* q = 0.2 from 2000 N */
     /* z = 0.2, F = 2726 N: rear = floor(2726 x 0.2) = 545 N, front 2181 <= 2547 */
-    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 6554, 2726, 12000, 5000, 5000, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&cal, 6554, 2726, 12000, 5000, 5000, &p));
     TEST_ASSERT_EQUAL_INT32(545, p.split.reg_rear_N);
     TEST_ASSERT_EQUAL_INT32(2181, p.split.reg_front_N);
 }
@@ -128,7 +128,7 @@ static void test_strategy_plan_efficiency_tiny_q_front_guard_r13h(void)
 {
     strategy_plan_t p;
     fill_q_map(1638); /* q = 0.05: rear 136 N, front 2590 N > 2547 N allowed */
-    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 6554, 2726, 12000, 5000, 5000, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&cal, 6554, 2726, 12000, 5000, 5000, &p));
     TEST_ASSERT_EQUAL_INT32(179, p.split.reg_rear_N);
     TEST_ASSERT_EQUAL_INT32(2547, p.split.reg_front_N);
 }
@@ -163,7 +163,7 @@ static void test_strategy_plan_efficiency_r13h_q_above_curve_i_applied(void)
     cal.rear_limit = CALIB_REAR_LIMIT_R13H;
     /* As the clamped case: z = 0.1, F = 1363 N, q = 0.637 -> 868 N rear,
      * now inside the R13-H rear allowance of 1302 N (above curve I's 650 N). */
-    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 3277, 1363, 12000, 5000, 5000, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&cal, 3277, 1363, 12000, 5000, 5000, &p));
     TEST_ASSERT_EQUAL_INT32(868, p.split.reg_rear_N);
     TEST_ASSERT_EQUAL_INT32(495, p.split.reg_front_N);
     TEST_ASSERT_EQUAL_INT32(0, p.split.hyd_front_N + p.split.hyd_rear_N);
@@ -175,7 +175,7 @@ static void test_strategy_plan_efficiency_r13h_q_one_rear_alone(void)
     strategy_plan_t p;
     cal.rear_limit = CALIB_REAR_LIMIT_R13H;
     /* z = 0.05, F = 681 N, q = 1.0 (map up to 1000 N): Yang 2020 eq. 31, rear alone. */
-    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 1638, 681, 12000, 5000, 5000, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&cal, 1638, 681, 12000, 5000, 5000, &p));
     TEST_ASSERT_EQUAL_INT32(681, p.split.reg_rear_N);
     TEST_ASSERT_EQUAL_INT32(0, p.split.reg_front_N);
 }
@@ -189,7 +189,7 @@ static void test_strategy_plan_efficiency_r13h_rear_beyond_allowance_capped(void
     for (int i = 0; i < CALIB_Q_POINTS; i++) {
         cal.eff_q_rear_q15[i] = 32768;
     }
-    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 3277, 1363, 12000, 5000, 5000, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&cal, 3277, 1363, 12000, 5000, 5000, &p));
     TEST_ASSERT_EQUAL_INT32(1302, p.split.reg_rear_N);
     TEST_ASSERT_EQUAL_INT32(61, p.split.reg_front_N);
 }
@@ -209,7 +209,7 @@ static void test_strategy_plan_efficiency_front_short_moves_to_rear_then_hydraul
     /* z = 0.1, F = 1363: planned 713 / 650; front gives 500, the rear takes
      * nothing more (at curve I), 213 N hydraulic at beta_b 0.75:
      * rear floor(213 x 0.25) = 53, front 160 */
-    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 3277, 1363, 12000, 500, 5000, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&cal, 3277, 1363, 12000, 500, 5000, &p));
     TEST_ASSERT_EQUAL_INT32(500, p.split.reg_front_N);
     TEST_ASSERT_EQUAL_INT32(650, p.split.reg_rear_N);
     TEST_ASSERT_EQUAL_INT32(160, p.split.hyd_front_N);
@@ -220,7 +220,7 @@ static void test_strategy_plan_efficiency_front_short_moves_to_rear_then_hydraul
 static void test_strategy_plan_efficiency_rear_short_moves_to_front(void)
 {
     strategy_plan_t p;
-    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 3277, 1363, 12000, 5000, 300, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&cal, 3277, 1363, 12000, 5000, 300, &p));
     TEST_ASSERT_EQUAL_INT32(300, p.split.reg_rear_N);
     TEST_ASSERT_EQUAL_INT32(1063, p.split.reg_front_N); /* 713 + 350 <= front max 1424 */
     TEST_ASSERT_EQUAL_INT32(0, p.split.hyd_front_N + p.split.hyd_rear_N);
@@ -230,7 +230,7 @@ static void test_strategy_plan_efficiency_independent_hydraulic_front_only(void)
 {
     strategy_plan_t p;
     cal.hyd_mode = CALIB_HYD_INDEPENDENT;
-    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 3277, 1363, 12000, 500, 5000, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&cal, 3277, 1363, 12000, 500, 5000, &p));
     TEST_ASSERT_EQUAL_INT32(213, p.split.hyd_front_N);
     TEST_ASSERT_EQUAL_INT32(0, p.split.hyd_rear_N);
     TEST_ASSERT_EQUAL_INT32(0, p.hyd_rear_share_q15);
@@ -242,7 +242,7 @@ static void test_strategy_plan_efficiency_fade_band_halves_regen(void)
     cal.hyd_mode = CALIB_HYD_INDEPENDENT;
     /* z = 0.6: fade 0.5 -> availability 1000 / 1000 of 2000 / 2000;
      * F = 8180, s(0.6) = 20808: F_RI = floor(8180 x 11960 / 32768) = 2985 */
-    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 19661, 8180, 12000, 2000, 2000, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&cal, 19661, 8180, 12000, 2000, 2000, &p));
     TEST_ASSERT_EQUAL_INT32(1000, p.split.reg_front_N);
     TEST_ASSERT_EQUAL_INT32(1000, p.split.reg_rear_N);
     TEST_ASSERT_EQUAL_INT32(8180 - 2985 - 1000, p.split.hyd_front_N);
@@ -256,7 +256,7 @@ static void test_strategy_plan_curve_i_equals_distrib_split(void)
     strategy_plan_t p;
     distrib_t d;
     cal.strategy = CALIB_STRATEGY_CURVE_I;
-    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 11469, 4771, 12000, 1500, 3000, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&cal, 11469, 4771, 12000, 1500, 3000, &p));
     (void)distrib_split(4771, distrib_curve_i_front_share_q15(&cal, 11469), 1500, 3000, cal.beta_b_q15, &d);
     assert_same_split(&d, &p.split);
     TEST_ASSERT_EQUAL_INT32(32768 - 24576, p.hyd_rear_share_q15);
@@ -279,7 +279,7 @@ static void test_strategy_plan_ideal_independent_rear_motor_fills_curve_i(void)
     cal.strategy = CALIB_STRATEGY_IDEAL_MOTOR_FIRST;
     cal.hyd_mode = CALIB_HYD_INDEPENDENT;
     /* z = 0.35, F = 4771, s = 18964: F_RI = floor(4771 x 13804 / 32768) = 2009 */
-    TEST_ASSERT_EQUAL_INT(STRATEGY_OK, strategy_plan(&cal, 11469, 4771, 12000, 1500, 3000, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&cal, 11469, 4771, 12000, 1500, 3000, &p));
     TEST_ASSERT_EQUAL_INT32(2009, p.split.reg_rear_N);
     TEST_ASSERT_EQUAL_INT32(1500, p.split.reg_front_N);
     TEST_ASSERT_EQUAL_INT32(4771 - 2009 - 1500, p.split.hyd_front_N);
@@ -290,7 +290,7 @@ static void test_strategy_plan_unknown_strategy_point_c(void)
 {
     strategy_plan_t p;
     cal.strategy = 9u;
-    TEST_ASSERT_EQUAL_INT(STRATEGY_ERR_UNKNOWN, strategy_plan(&cal, 3277, 1363, 12000, 5000, 5000, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_STRATEGY, strategy_plan(&cal, 3277, 1363, 12000, 5000, 5000, &p));
     TEST_ASSERT_EQUAL_INT32(0, p.split.reg_front_N + p.split.reg_rear_N);
     TEST_ASSERT_EQUAL_INT32(1363, total(&p.split));
 }
@@ -298,8 +298,8 @@ static void test_strategy_plan_unknown_strategy_point_c(void)
 static void test_strategy_plan_null_returns_err_null(void)
 {
     strategy_plan_t p;
-    TEST_ASSERT_EQUAL_INT(STRATEGY_ERR_NULL, strategy_plan(NULL, 0, 0, 0, 0, 0, &p));
-    TEST_ASSERT_EQUAL_INT(STRATEGY_ERR_NULL, strategy_plan(&cal, 0, 0, 0, 0, 0, NULL));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, strategy_plan(NULL, 0, 0, 0, 0, 0, &p));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, strategy_plan(&cal, 0, 0, 0, 0, 0, NULL));
 }
 
 static void test_brake_ctrl_init_efficiency_bad_map_rejected(void)

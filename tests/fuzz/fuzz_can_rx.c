@@ -7,7 +7,7 @@
  * clang -fsanitize=fuzzer,address,undefined (make fuzz, make fuzz-smoke).
  *
  * Invariants that hold for ANY input, abort() on violation:
- * - ecu_step returns ECU_OK; hydraulic requests and ABS caps in
+ * - ecu_step returns BRAKE_OK; hydraulic requests and ABS caps in
  *   0..hyd_pressure_max_kPa; |motor torque| within the axle's largest
  *   envelope torque; mode a BRAKE_MODE_*; BRAKE_DIAG_ABOVE_CURVE_I never set;
  * - every transmitted frame has its DBC identifier, 8 bytes, a valid CRC and
@@ -125,23 +125,23 @@ static void check_unpack_all(const hal_can_frame_t *f)
         const bool expect_ok = i < CAN_MSGS_RX_COUNT && !f->extended && f->id == can_msgs_rx_id(i) &&
                                f->dlc == CAN_MSGS_DLC;
         const int rc = can_msgs_unpack_rx(i, f, &a);
-        CHECK((rc == CAN_MSGS_OK) == expect_ok);
-        if (rc != CAN_MSGS_OK) {
-            CHECK(rc == CAN_MSGS_ERR_INDEX || rc == CAN_MSGS_ERR_ID || rc == CAN_MSGS_ERR_DLC);
+        CHECK((rc == BRAKE_OK) == expect_ok);
+        if (rc != BRAKE_OK) {
+            CHECK(rc == BRAKE_ERR_CAN_INDEX || rc == BRAKE_ERR_CAN_ID || rc == BRAKE_ERR_CAN_DLC);
             CHECK(memcmp(&a, &zero_in, sizeof a) == 0);
             continue;
         }
         hal_can_frame_t g;
-        CHECK(can_msgs_pack_rx(i, &a, can_msgs_counter(f), &g) == CAN_MSGS_OK);
+        CHECK(can_msgs_pack_rx(i, &a, can_msgs_counter(f), &g) == BRAKE_OK);
         CHECK(g.id == f->id && g.dlc == CAN_MSGS_DLC && !g.extended);
         CHECK(e2e_frame_crc(g.id, g.data, g.dlc) == g.data[E2E_BYTE_CRC]);
         CHECK(can_msgs_counter(&g) == can_msgs_counter(f));
         brake_inputs_t b = zero_in;
-        CHECK(can_msgs_unpack_rx(i, &g, &b) == CAN_MSGS_OK);
+        CHECK(can_msgs_unpack_rx(i, &g, &b) == BRAKE_OK);
         hal_can_frame_t h;
-        CHECK(can_msgs_pack_rx(i, &b, can_msgs_counter(f), &h) == CAN_MSGS_OK);
+        CHECK(can_msgs_pack_rx(i, &b, can_msgs_counter(f), &h) == BRAKE_OK);
         brake_inputs_t c = zero_in;
-        CHECK(can_msgs_unpack_rx(i, &h, &c) == CAN_MSGS_OK);
+        CHECK(can_msgs_unpack_rx(i, &h, &c) == BRAKE_OK);
         CHECK(memcmp(&b, &c, sizeof b) == 0);
     }
     for (unsigned i = 0u; i <= CAN_MSGS_TX_COUNT; i++) {
@@ -150,22 +150,22 @@ static void check_unpack_all(const hal_can_frame_t *f)
         const bool expect_ok = i < CAN_MSGS_TX_COUNT && !f->extended && f->id == can_msgs_tx_id(i) &&
                                f->dlc == CAN_MSGS_DLC;
         const int rc = can_msgs_unpack_tx(i, f, &o, &cnt);
-        CHECK((rc == CAN_MSGS_OK) == expect_ok);
-        if (rc != CAN_MSGS_OK) {
+        CHECK((rc == BRAKE_OK) == expect_ok);
+        if (rc != BRAKE_OK) {
             CHECK(memcmp(&o, &zero_out, sizeof o) == 0 && memcmp(&cnt, &zero_cnt, sizeof cnt) == 0);
             continue;
         }
         hal_can_frame_t g;
-        CHECK(can_msgs_pack_tx(i, &o, &cnt, can_msgs_counter(f), &g) == CAN_MSGS_OK);
+        CHECK(can_msgs_pack_tx(i, &o, &cnt, can_msgs_counter(f), &g) == BRAKE_OK);
         CHECK(g.id == f->id && g.dlc == CAN_MSGS_DLC && !g.extended);
         brake_outputs_t o2 = zero_out;
         can_msgs_e2e_counters_t cnt2 = zero_cnt;
-        CHECK(can_msgs_unpack_tx(i, &g, &o2, &cnt2) == CAN_MSGS_OK);
+        CHECK(can_msgs_unpack_tx(i, &g, &o2, &cnt2) == BRAKE_OK);
         hal_can_frame_t h;
-        CHECK(can_msgs_pack_tx(i, &o2, &cnt2, can_msgs_counter(f), &h) == CAN_MSGS_OK);
+        CHECK(can_msgs_pack_tx(i, &o2, &cnt2, can_msgs_counter(f), &h) == BRAKE_OK);
         brake_outputs_t o3 = zero_out;
         can_msgs_e2e_counters_t cnt3 = zero_cnt;
-        CHECK(can_msgs_unpack_tx(i, &h, &o3, &cnt3) == CAN_MSGS_OK);
+        CHECK(can_msgs_unpack_tx(i, &h, &o3, &cnt3) == BRAKE_OK);
         CHECK(memcmp(&o2, &o3, sizeof o2) == 0 && memcmp(&cnt2, &cnt3, sizeof cnt2) == 0);
     }
 }
@@ -173,14 +173,14 @@ static void check_unpack_all(const hal_can_frame_t *f)
 static void rx(const hal_can_frame_t *f)
 {
     const int rc = ecu_rx_frame(&fs.ecu, f, fs.now_us);
-    CHECK(rc == ECU_OK || rc == ECU_ERR_UNKNOWN_ID || rc == E2E_ERR_DLC || rc == E2E_ERR_CRC ||
-          rc == E2E_ERR_REPEATED || rc == E2E_ERR_SEQUENCE);
+    CHECK(rc == BRAKE_OK || rc == BRAKE_ERR_UNKNOWN_ID || rc == BRAKE_ERR_CAN_DLC || rc == BRAKE_ERR_E2E_CRC ||
+          rc == BRAKE_ERR_E2E_REPEATED || rc == BRAKE_ERR_E2E_SEQUENCE);
 }
 
 static void send_signal(unsigned idx, uint8_t counter)
 {
     hal_can_frame_t f;
-    CHECK(can_msgs_pack_rx(idx, &fs.plant, counter, &f) == CAN_MSGS_OK);
+    CHECK(can_msgs_pack_rx(idx, &fs.plant, counter, &f) == BRAKE_OK);
     CHECK(f.id == can_msgs_rx_id(idx) && f.dlc == CAN_MSGS_DLC && !f.extended);
     CHECK(can_msgs_counter(&f) == (counter & E2E_COUNTER_MASK));
     rx(&f);
@@ -202,7 +202,7 @@ static void step(uint32_t dt_us)
     fs.now_us += dt_us; /* wraps at 2^32 like the HAL clock */
     brake_outputs_t out;
     hal_can_frame_t tx[CAN_MSGS_TX_COUNT];
-    CHECK(ecu_step(&fs.ecu, fs.now_us, &out, tx) == ECU_OK);
+    CHECK(ecu_step(&fs.ecu, fs.now_us, &out, tx) == BRAKE_OK);
     const int32_t pmax = fs.calib->hyd_pressure_max_kPa;
     CHECK(out.hyd_pressure_front_kPa >= 0 && out.hyd_pressure_front_kPa <= pmax);
     CHECK(out.hyd_pressure_rear_kPa >= 0 && out.hyd_pressure_rear_kPa <= pmax);
@@ -228,14 +228,14 @@ static void step(uint32_t dt_us)
     }
     brake_outputs_t dec;
     memset(&dec, 0, sizeof dec);
-    CHECK(can_msgs_unpack_tx(CAN_MSGS_TX_VCU_HYD_REQ, &tx[CAN_MSGS_TX_VCU_HYD_REQ], &dec, NULL) == CAN_MSGS_OK);
+    CHECK(can_msgs_unpack_tx(CAN_MSGS_TX_VCU_HYD_REQ, &tx[CAN_MSGS_TX_VCU_HYD_REQ], &dec, NULL) == BRAKE_OK);
     CHECK(dec.hyd_pressure_front_kPa == out.hyd_pressure_front_kPa);
     CHECK(dec.hyd_pressure_rear_kPa == out.hyd_pressure_rear_kPa);
     CHECK(can_msgs_unpack_tx(CAN_MSGS_TX_VCU_MOTOR_REQ, &tx[CAN_MSGS_TX_VCU_MOTOR_REQ], &dec, NULL) ==
-          CAN_MSGS_OK);
+          BRAKE_OK);
     CHECK(dec.motor_torque_front_mNm == out.motor_torque_front_mNm);
     CHECK(dec.motor_torque_rear_mNm == out.motor_torque_rear_mNm);
-    CHECK(can_msgs_unpack_tx(CAN_MSGS_TX_VCU_STATUS, &tx[CAN_MSGS_TX_VCU_STATUS], &dec, NULL) == CAN_MSGS_OK);
+    CHECK(can_msgs_unpack_tx(CAN_MSGS_TX_VCU_STATUS, &tx[CAN_MSGS_TX_VCU_STATUS], &dec, NULL) == BRAKE_OK);
     CHECK(dec.mode == out.mode);
 
     CHECK(counters_not_down(&fs.ecu.counters, &fs.last_counters));
@@ -296,7 +296,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     reader_t r = {data, size, 0u};
     memset(&fs, 0, sizeof fs);
     fs.calib = (rd_u8(&r) & 1u) == 0u ? &calib_ma2020 : &calib_yang2020;
-    CHECK(ecu_init(&fs.ecu, fs.calib) == ECU_OK);
+    CHECK(ecu_init(&fs.ecu, fs.calib) == BRAKE_OK);
     fs.env_max_front_mNm = max_of(fs.calib->env_torque_front_mNm, CALIB_ENV_POINTS);
     fs.env_max_rear_mNm = max_of(fs.calib->env_torque_rear_mNm, CALIB_ENV_POINTS);
     fs.now_us = rd_u32(&r);
