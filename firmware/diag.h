@@ -6,9 +6,9 @@
  * unlatched fault clears), a severity and a reaction; latched faults stay
  * until the controller is initialised again (ignition cycle). Every rising
  * edge of a fault counts in its occurrence counter, which only goes up
- * (saturating at UINT16_MAX). brake_ctrl_step() raises the conditions
- * (monitors) once per tick, calls diag_update() and applies the reactions of
- * the active faults; the state goes out in brake_outputs_t and on CAN
+ * (saturating at UINT16_MAX). The monitor stage (monitor.c) raises the
+ * conditions once per tick, calls diag_update() and turns the reactions of
+ * the active faults into the tick's cuts; the state goes out in brake_outputs_t and on CAN
  * (VCU_DIAG_FAULTS). Pure but for the state it is given.
  *
  * Reactions (docs/FAULT_MATRIX.md is the table with measured results):

@@ -28,21 +28,58 @@ int32_t guard_rear_max_N(const brake_calib_t *calib, int32_t front_N, int32_t z_
     return fxp_max_i32(curve_i_N, r13h_N);
 }
 
+/* rear > max(curve I, R13-H) + tol_N, without the division of
+ * guard_rear_max_N (judged several times per tick on a core without a 64-bit
+ * divide): rear - tol > floor(front (1 - s) / s) holds exactly when
+ * (rear - tol) s > front (1 - s), rear - tol being an integer. */
+static bool rear_above_by(const brake_calib_t *calib, int32_t front_N, int32_t rear_N, int32_t z_dem_q15,
+                          int32_t z_cmd_q15, int32_t tol_N)
+{
+    const int64_t excess_N = (int64_t)rear_N - tol_N;
+    if (calib->rear_limit == CALIB_REAR_LIMIT_R13H) {
+        int32_t r13h_N = strategy_rear_r13h_max_N(calib, z_dem_q15);
+        if (z_cmd_q15 != z_dem_q15) {
+            r13h_N = fxp_min_i32(r13h_N, strategy_rear_r13h_max_N(calib, z_cmd_q15));
+        }
+        if (excess_N <= r13h_N) {
+            return false;
+        }
+    }
+    const int32_t s = fxp_clamp_i32(distrib_curve_i_front_share_q15(calib, fxp_max_i32(z_dem_q15, z_cmd_q15)), 0,
+                                    FXP_Q15_ONE);
+    if (s == 0) {
+        return false; /* no front share: no rear limit */
+    }
+    return excess_N * s > (int64_t)fxp_max_i32(front_N, 0) * (FXP_Q15_ONE - s);
+}
+
 bool guard_rear_above(const brake_calib_t *calib, int32_t front_N, int32_t rear_N, int32_t z_dem_q15,
                       int32_t z_cmd_q15)
 {
-    return (int64_t)rear_N > (int64_t)guard_rear_max_N(calib, front_N, z_dem_q15, z_cmd_q15) + GUARD_TOL_N;
+    return rear_above_by(calib, front_N, rear_N, z_dem_q15, z_cmd_q15, GUARD_TOL_N);
+}
+
+int32_t guard_rear_excess_N(const brake_calib_t *calib, int32_t front_N, int32_t rear_N, int32_t z_dem_q15,
+                            int32_t z_cmd_q15)
+{
+    if (!rear_above_by(calib, front_N, rear_N, z_dem_q15, z_cmd_q15, 0)) {
+        return 0;
+    }
+    return rear_N - guard_rear_max_N(calib, front_N, z_dem_q15, z_cmd_q15);
 }
 
 bool guard_trim_rear_regen(const brake_calib_t *calib, brake_tick_t *t, int32_t z_cmd_q15)
 {
-    const int32_t rear_max_N = guard_rear_max_N(calib, brake_tick_front_N(t), t->dem.z_q15, z_cmd_q15);
-    const int32_t rear_N = brake_tick_rear_N(t);
-    if (rear_N <= rear_max_N || t->reg_rear_N <= 0) {
+    if (t->reg_rear_N <= 0) {
+        return false;
+    }
+    const int32_t excess_N =
+        guard_rear_excess_N(calib, brake_tick_front_N(t), brake_tick_rear_N(t), t->dem.z_q15, z_cmd_q15);
+    if (excess_N <= 0) {
         return false;
     }
     const int32_t ratio_r = calib->gear_ratio_rear_milli;
-    const int32_t keep_N = fxp_max_i32(t->reg_rear_N - (rear_N - rear_max_N), 0);
+    const int32_t keep_N = fxp_max_i32(t->reg_rear_N - excess_N, 0);
     t->reg_rear_mNm = fxp_min_i32(limit_torque_from_force_mNm(calib, keep_N, ratio_r), t->reg_rear_mNm);
     t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, ratio_r);
     return true;

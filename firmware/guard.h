@@ -36,6 +36,11 @@ int32_t guard_rear_max_N(const brake_calib_t *calib, int32_t front_N, int32_t z_
 bool guard_rear_above(const brake_calib_t *calib, int32_t front_N, int32_t rear_N, int32_t z_dem_q15,
                       int32_t z_cmd_q15);
 
+/* How far rear_N is above guard_rear_max_N(front_N, z_dem, z_cmd), N; 0 if
+ * not above. */
+int32_t guard_rear_excess_N(const brake_calib_t *calib, int32_t front_N, int32_t rear_N, int32_t z_dem_q15,
+                            int32_t z_cmd_q15);
+
 /* If the tick's commanded rear force is above the guard at t->dem.z_q15 and
  * z_cmd_q15 and rear regen is left, cut the rear regen (t->reg_rear_mNm and
  * t->reg_rear_N, not below 0) by the excess. Returns true if it cut. */

@@ -120,12 +120,12 @@ static void shift_rear_to_front(const brake_calib_t *c, brake_tick_t *t)
     for (int pass = 0; pass < HYD_TRIM_PASSES; pass++) {
         const int32_t front_N = brake_tick_front_N(t);
         const int32_t rear_N = brake_tick_rear_N(t);
-        const int32_t rear_max_N =
-            guard_rear_max_N(c, front_N, t->dem.z_q15, guard_z_of_force_q15(c, front_N + rear_N));
-        if (rear_N <= rear_max_N || t->p_rear_kPa <= 0) {
+        const int32_t excess_N =
+            guard_rear_excess_N(c, front_N, rear_N, t->dem.z_q15, guard_z_of_force_q15(c, front_N + rear_N));
+        if (excess_N <= 0 || t->p_rear_kPa <= 0) {
             break;
         }
-        const int32_t dp_r = hyd_pressure_kPa(rear_N - rear_max_N, c->hyd_gain_rear_mN_per_kPa, HYD_ROUND_UP);
+        const int32_t dp_r = hyd_pressure_kPa(excess_N, c->hyd_gain_rear_mN_per_kPa, HYD_ROUND_UP);
         const int32_t f_rear_old = t->hyd_rear_N;
         const int32_t p_rear = fxp_max_i32(t->p_rear_kPa - dp_r, 0);
         const int32_t moved_N = f_rear_old - hyd_force_N(p_rear, c->hyd_gain_rear_mN_per_kPa, HYD_ROUND_UP);

@@ -52,6 +52,30 @@ static void test_guard_rear_above_within_tolerance_false(void)
     TEST_ASSERT_TRUE(guard_rear_above(&cal, 1000, 1000 + GUARD_TOL_N + 1, 0, 0));
 }
 
+static void test_guard_rear_above_agrees_with_rear_max_N_everywhere(void)
+{
+    cal.r13h_k_coeff_q15 = 22938;
+    for (int lim = 0; lim < 2; lim++) {
+        cal.rear_limit = (uint8_t)((lim == 0) ? CALIB_REAR_LIMIT_CURVE_I : CALIB_REAR_LIMIT_R13H);
+        for (int32_t z = 0; z <= 32768; z += 1024) {
+            for (int32_t front = 0; front <= 9000; front += 450) {
+                const int32_t z_cmd = (z * 3) / 4;
+                const int32_t rear_max = guard_rear_max_N(&cal, front, z, z_cmd);
+                TEST_ASSERT_FALSE(guard_rear_above(&cal, front, rear_max + GUARD_TOL_N, z, z_cmd));
+                TEST_ASSERT_TRUE(guard_rear_above(&cal, front, rear_max + GUARD_TOL_N + 1, z, z_cmd));
+            }
+        }
+    }
+}
+
+static void test_guard_rear_excess_N_above_gives_distance_below_zero(void)
+{
+    TEST_ASSERT_EQUAL_INT32(10, guard_rear_excess_N(&cal, 1000, 1010, 0, 0));
+    TEST_ASSERT_EQUAL_INT32(0, guard_rear_excess_N(&cal, 1000, 1000, 0, 0));
+    TEST_ASSERT_EQUAL_INT32(0, guard_rear_excess_N(&cal, 1000, 900, 0, 3277));
+    TEST_ASSERT_EQUAL_INT32(87, guard_rear_excess_N(&cal, 1000, 1000, 0, 3277));
+}
+
 static brake_tick_t tick_with_rear_regen(int32_t reg_rear_N)
 {
     brake_tick_t t = {0};
@@ -96,6 +120,8 @@ int main(void)
     RUN_TEST(test_guard_rear_max_N_two_strengths_gives_higher);
     RUN_TEST(test_guard_rear_max_N_r13h_allowance_raises_limit);
     RUN_TEST(test_guard_rear_above_within_tolerance_false);
+    RUN_TEST(test_guard_rear_above_agrees_with_rear_max_N_everywhere);
+    RUN_TEST(test_guard_rear_excess_N_above_gives_distance_below_zero);
     RUN_TEST(test_guard_trim_rear_regen_above_cuts_to_limit);
     RUN_TEST(test_guard_trim_rear_regen_below_limit_leaves_regen);
     RUN_TEST(test_guard_trim_rear_regen_no_rear_regen_false);
