@@ -368,7 +368,7 @@ int main(int argc, char **argv)
         veh.calib.rear_limit = strcmp(rear_limit, "r13h") == 0 ? CALIB_REAR_LIMIT_R13H : CALIB_REAR_LIMIT_CURVE_I;
     }
     static run_t run;
-    if (ecu_init(&run.ecu, &veh.calib) != BRAKE_OK) {
+    if (ecu_init(&run.ecu, &veh.calib) != ECU_OK) {
         return fail("calib: rejected by brake_ctrl_init");
     }
     if (vcan && hal_linux_can_open(can_if, (uint32_t)session) != HAL_OK) {
