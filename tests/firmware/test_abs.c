@@ -267,6 +267,25 @@ static void test_abs_step_null_arguments_all_inactive(void)
     TEST_ASSERT_EQUAL_INT32(0, abs_speed_ref_update(NULL, &st, in.wheel_speed_mradps, 0u, 0, TICK_us));
 }
 
+static void test_abs_tick_no_slip_gives_axle_requests_uncapped(void)
+{
+    brake_inputs_t bin = {0};
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        bin.wheel_speed_mradps[i] = 50000;
+    }
+    brake_tick_t t = {0};
+    t.dt_us = 5000u;
+    t.dem.z_q15 = 3277;
+    t.p_front_kPa = 800;
+    t.p_rear_kPa = 700;
+    (void)abs_speed_ref_update(&cal, &st, bin.wheel_speed_mradps, 0u, 0, t.dt_us);
+    abs_tick(&cal, &st, &bin, &t);
+    TEST_ASSERT_EQUAL_UINT8(0u, t.abs_active_mask);
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        TEST_ASSERT_EQUAL_INT32(cal.hyd_pressure_max_kPa, t.abs_cap_kPa[i]);
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -282,5 +301,6 @@ int main(void)
     RUN_TEST(test_abs_step_sliding_locked_low_reference_still_enabled);
     RUN_TEST(test_abs_step_unsupported_reference_releases_rear_wheel_and_anchors);
     RUN_TEST(test_abs_step_null_arguments_all_inactive);
+    RUN_TEST(test_abs_tick_no_slip_gives_axle_requests_uncapped);
     return UNITY_END();
 }

@@ -325,6 +325,48 @@ static void test_brake_ctrl_init_curve_i_ignores_empty_map(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, brake_ctrl_init(&st, &plain));
 }
 
+static brake_tick_t plan_tick(uint8_t mode)
+{
+    brake_tick_t t = {0};
+    t.mode = mode;
+    t.dem.z_q15 = 6554;
+    t.dem.force_N = 2727;
+    t.v_est_mmps = 15000;
+    t.lim.torque_front_mNm = 95500;
+    t.lim.torque_rear_mNm = 95500;
+    t.lim.force_front_N = 1900;
+    t.lim.force_rear_N = 1900;
+    return t;
+}
+
+static void test_strategy_tick_normal_gives_regen_targets(void)
+{
+    brake_tick_t t = plan_tick(BRAKE_MODE_NORMAL);
+    strategy_tick(&cal, &t);
+    TEST_ASSERT_TRUE(t.target_front_mNm > 0);
+    TEST_ASSERT_TRUE(t.target_rear_mNm > 0);
+    TEST_ASSERT_TRUE(t.target_front_mNm <= t.lim.torque_front_mNm);
+}
+
+static void test_strategy_tick_safe_state_gives_point_c(void)
+{
+    brake_tick_t t = plan_tick(BRAKE_MODE_NORMAL);
+    t.safe_state = true;
+    strategy_tick(&cal, &t);
+    TEST_ASSERT_EQUAL_INT32(0, t.target_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, t.target_rear_mNm);
+    TEST_ASSERT_EQUAL_INT32(FXP_Q15_ONE - CALIB_FIXTURE_BETA_B_q15, t.hyd_rear_share_q15);
+}
+
+static void test_strategy_tick_emergency_independent_gives_curve_i_share(void)
+{
+    cal.hyd_mode = CALIB_HYD_INDEPENDENT;
+    brake_tick_t t = plan_tick(BRAKE_MODE_EMERGENCY);
+    strategy_tick(&cal, &t);
+    TEST_ASSERT_EQUAL_INT32(0, t.target_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(FXP_Q15_ONE - distrib_curve_i_front_share_q15(&cal, 6554), t.hyd_rear_share_q15);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -355,5 +397,8 @@ int main(void)
     RUN_TEST(test_strategy_plan_null_returns_err_null);
     RUN_TEST(test_brake_ctrl_init_efficiency_bad_map_rejected);
     RUN_TEST(test_brake_ctrl_init_curve_i_ignores_empty_map);
+    RUN_TEST(test_strategy_tick_normal_gives_regen_targets);
+    RUN_TEST(test_strategy_tick_safe_state_gives_point_c);
+    RUN_TEST(test_strategy_tick_emergency_independent_gives_curve_i_share);
     return UNITY_END();
 }
