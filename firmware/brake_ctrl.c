@@ -8,6 +8,7 @@
 #include "calib_check.h"
 #include "demand.h"
 #include "distrib.h"
+#include "fxp.h"
 #include "guard.h"
 #include "lamp.h"
 #include "limit.h"
@@ -21,9 +22,9 @@ int brake_ctrl_init(brake_ctrl_t *st, const brake_calib_t *calib)
     }
     *st = (brake_ctrl_t){0};
     st->mode = BRAKE_MODE_DRIVE;
-    const int rc = calib_check(calib);
+    const brake_err_t rc = calib_check(calib);
     if (rc != BRAKE_OK) {
-        return rc;
+        return (int)rc;
     }
     st->calib = calib;
     abs_init(&st->abs);
@@ -52,17 +53,18 @@ static uint32_t tick_dt_us(brake_ctrl_t *st, uint32_t now_us)
 }
 
 /* BRAKE_DIAG_* of the tick. The curve-I flag is judged against the guard at
- * the demanded and the commanded strength; limit flags only mean something
- * while regen is wanted. */
+ * the demanded and at the commanded strength, the larger of the final
+ * total's and the one the hydraulic stage trimmed at (the R13-H allowance is
+ * not monotonic in z: a strength the trims never judged would report their
+ * rounding); limit flags only mean something while regen is wanted. */
 static uint32_t tick_flags(const brake_calib_t *c, const brake_inputs_t *in, const brake_tick_t *t)
 {
     const int32_t front_N = brake_tick_front_N(t);
     const int32_t rear_N = brake_tick_rear_N(t);
     uint32_t flags = 0u;
     flags |= (t->abs_active_mask != 0u) ? BRAKE_DIAG_ABS_ACTIVE : 0u;
-    flags |= guard_rear_above(c, front_N, rear_N, t->dem.z_q15, guard_z_of_force_q15(c, front_N + rear_N))
-                 ? BRAKE_DIAG_ABOVE_CURVE_I
-                 : 0u;
+    const int32_t z_cmd_q15 = fxp_max_i32(t->z_eval_q15, guard_z_of_force_q15(c, front_N + rear_N));
+    flags |= guard_rear_above(c, front_N, rear_N, t->dem.z_q15, z_cmd_q15) ? BRAKE_DIAG_ABOVE_CURVE_I : 0u;
     flags |= in->motor_fault_front ? BRAKE_DIAG_MOTOR_FRONT_FAULT : 0u;
     flags |= in->motor_fault_rear ? BRAKE_DIAG_MOTOR_REAR_FAULT : 0u;
     flags |= ((t->dem.flags & DEMAND_SATURATED) != 0u) ? BRAKE_DIAG_DEMAND_SATURATED : 0u;

@@ -32,8 +32,9 @@
 #define BRAKE_DIAG_DEMAND_SATURATED (1u << 5)
 /* The commanded rear force (regen + hydraulic) exceeds the rear-limit guard
  * (guard.h: curve I, or below z 0.15 the R13-H allowance when
- * calib->rear_limit is CALIB_REAR_LIMIT_R13H) by more than GUARD_TOL_N,
- * judged at the demanded and at the commanded braking strength, in every
+ * calib->rear_limit is CALIB_REAR_LIMIT_R13H) by more than GUARD_TOL_N, at
+ * the demanded braking strength or at the commanded one (the larger of the
+ * commanded total's and the one the hydraulic stage trimmed at), in every
  * mode. Must never be set. */
 #define BRAKE_DIAG_ABOVE_CURVE_I (1u << 6)
 #define BRAKE_DIAG_ABS_ACTIVE (1u << 7)    /* a wheel is under ABS slip control */

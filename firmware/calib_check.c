@@ -174,7 +174,7 @@ static bool calib_valid(const brake_calib_t *c)
     return true;
 }
 
-int calib_check(const brake_calib_t *calib)
+brake_err_t calib_check(const brake_calib_t *calib)
 {
     if (calib == NULL) {
         return BRAKE_ERR_NULL;

@@ -25,6 +25,6 @@
 
 /* BRAKE_OK if calib is usable, BRAKE_ERR_CALIB if not, BRAKE_ERR_NULL for
  * NULL. */
-int calib_check(const brake_calib_t *calib);
+brake_err_t calib_check(const brake_calib_t *calib);
 
 #endif /* CALIB_CHECK_H */

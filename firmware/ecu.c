@@ -19,7 +19,7 @@ int ecu_init(ecu_t *e, const brake_calib_t *calib)
         return BRAKE_ERR_NULL;
     }
     *e = (ecu_t){0};
-    if (brake_ctrl_init(&e->ctrl, calib) != BRAKE_OK) {
+    if (brake_ctrl_init(&e->ctrl, calib) != (int)BRAKE_OK) {
         return BRAKE_ERR_CALIB;
     }
     for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
@@ -34,14 +34,14 @@ int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us)
     if (e == NULL || f == NULL) {
         return BRAKE_ERR_NULL;
     }
-    const int idx = f->extended ? BRAKE_ERR_CAN_ID : can_msgs_rx_index(f->id);
+    const int idx = f->extended ? (int)BRAKE_ERR_CAN_ID : can_msgs_rx_index(f->id);
     if (idx < 0) {
         count(&e->unknown_ids);
         return BRAKE_ERR_UNKNOWN_ID;
     }
     const unsigned i = (unsigned)idx;
     const int rc = e2e_rx_check(&e->rx[i], f->id, f->data, f->dlc, now_us);
-    if (rc != BRAKE_OK) {
+    if (rc != (int)BRAKE_OK) {
         return rc;
     }
     /* Same identifier and DLC as checked: cannot fail. */

@@ -45,7 +45,7 @@
 
 /* Errors are brake_err.h's (ecu_rx_frame returns the E2E or CAN code of a
  * rejected frame). ECU_OK is kept for the target main (hal/cortexm). */
-#define ECU_OK BRAKE_OK
+#define ECU_OK ((int)BRAKE_OK)
 
 /* Acceleration reported to the controller while ESC_ACCEL is timed out. */
 #define ECU_ACCEL_UNKNOWN_mmps2 (-INT32_MAX)

@@ -50,7 +50,7 @@ static bool rear_above_by(const brake_calib_t *calib, int32_t front_N, int32_t r
     if (s == 0) {
         return false; /* no front share: no rear limit */
     }
-    return excess_N * s > (int64_t)fxp_max_i32(front_N, 0) * (FXP_Q15_ONE - s);
+    return (excess_N * s) > ((int64_t)fxp_max_i32(front_N, 0) * ((int64_t)FXP_Q15_ONE - s));
 }
 
 bool guard_rear_above(const brake_calib_t *calib, int32_t front_N, int32_t rear_N, int32_t z_dem_q15,

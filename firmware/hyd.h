@@ -45,22 +45,28 @@ typedef struct {
  * rounded as asked; 64-bit product, saturated. */
 static inline int32_t hyd_force_N(int32_t p_kPa, int32_t gain_mN_per_kPa, hyd_round_t round)
 {
+    int32_t force_N;
     if (round == HYD_ROUND_NEAREST) {
-        return fxp_muldiv_round_sat(p_kPa, gain_mN_per_kPa, HYD_MN_PER_N);
+        force_N = fxp_muldiv_round_sat(p_kPa, gain_mN_per_kPa, HYD_MN_PER_N);
+    } else {
+        const int64_t up_mN = (round == HYD_ROUND_UP) ? ((int64_t)HYD_MN_PER_N - 1) : 0;
+        force_N = fxp_sat_i32((((int64_t)p_kPa * gain_mN_per_kPa) + up_mN) / HYD_MN_PER_N);
     }
-    const int64_t mN = (int64_t)p_kPa * gain_mN_per_kPa + ((round == HYD_ROUND_UP) ? HYD_MN_PER_N - 1 : 0);
-    return fxp_sat_i32(mN / HYD_MN_PER_N);
+    return force_N;
 }
 
 /* Pressure (kPa) giving force_N (>= 0) on calipers of gain_mN_per_kPa
  * (> 0), rounded as asked; 64-bit product, saturated. */
 static inline int32_t hyd_pressure_kPa(int32_t force_N, int32_t gain_mN_per_kPa, hyd_round_t round)
 {
+    int32_t p_kPa;
     if (round == HYD_ROUND_NEAREST) {
-        return fxp_muldiv_round_sat(force_N, HYD_MN_PER_N, gain_mN_per_kPa);
+        p_kPa = fxp_muldiv_round_sat(force_N, HYD_MN_PER_N, gain_mN_per_kPa);
+    } else {
+        const int64_t up = (round == HYD_ROUND_UP) ? ((int64_t)gain_mN_per_kPa - 1) : 0;
+        p_kPa = fxp_sat_i32((((int64_t)force_N * HYD_MN_PER_N) + up) / gain_mN_per_kPa);
     }
-    const int64_t num = (int64_t)force_N * HYD_MN_PER_N + ((round == HYD_ROUND_UP) ? gain_mN_per_kPa - 1 : 0);
-    return fxp_sat_i32(num / gain_mN_per_kPa);
+    return p_kPa;
 }
 
 /* Lead of the make-up (N, >= 0) for regen_drop_N lost since the last tick,
