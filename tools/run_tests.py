@@ -1,13 +1,22 @@
 #!/usr/bin/env python3
 """Run every test suite of the project and print one closing line.
 
-Suites: the integer-only check of firmware/, tables-check, every Unity test
-program (plain and AddressSanitizer+UBSan builds), pytest, and the Cortex-M4
-target (no #if in firmware/, same sources as the host, PIL, budgets), the SocketCAN link
-inside a qemu VM with vcan (tools/vcan_vm.py), and the hardening checks: libFuzzer smoke runs,
-MISRA (cppcheck) and firmware/ coverage. The last line
-is `N passed, N failed` summed over all suites; the exit code is non-zero if
-anything failed or a suite could not run.
+Suites: the integer-only check of firmware/ (every file below it), tables-check, every Unity test
+program, pytest, the Cortex-M4 target (no #if in firmware/, same sources as the host, PIL in qemu,
+budgets), the SocketCAN link inside a qemu VM with vcan (tools/vcan_vm.py), and the hardening
+checks: libFuzzer smoke runs, MISRA (cppcheck) and firmware/ coverage.
+
+Counting: a test counts once per configuration that is genuinely different. Each Unity program is
+built twice (host-O2 and asan+ubsan) from the same source; one Unity test is therefore one test,
+passed only if it passes in both builds, failed if it fails (or is missing) in either. The PIL
+cases (cortex-m4 qemu) and the vcan cases (vcan vm) run the controller in another configuration
+and count on their own. A skip (pytest skip or xfail, Unity ignore, a skipped PIL or vcan case)
+is allowed only when tests/expected_skips.txt lists it with a reason; it is then shown with that
+reason and counted as skipped. Any other skip is a failure.
+
+The line before the last names the configurations that ran (`configurations: ...`); the last line
+is `N passed, N failed` (`, N skipped` appended when something was skipped), summed over all
+suites. The exit code is non-zero if anything failed or a suite could not run.
 """
 import argparse
 import json
@@ -18,6 +27,10 @@ import sys
 import xml.etree.ElementTree as ET
 
 UNITY_SUMMARY = re.compile(r"^(\d+) Tests (\d+) Failures (\d+) Ignored", re.M)
+# One result line per test: file:line:test_name:PASS | :FAIL: message | :IGNORE[: message].
+UNITY_RESULT = re.compile(r"([\w./-]+\.c):(\d+):(\w+):(PASS|FAIL|IGNORE)\b(?::\s*(.*))?")
+UNITY_VARIANTS = (("host", "host-O2"), ("asan", "asan+ubsan"))
+SKIP_LIST = os.path.join("tests", "expected_skips.txt")
 FP_PATTERN = re.compile(r"\b(float|double)\b|<math\.h>|<tgmath\.h>|<complex\.h>")
 ALLOWED_UNDEFINED = {"memset", "memcpy", "memmove"}
 FUZZ_TARGETS = ("fuzz_can_rx", "fuzz_calib_image")
@@ -25,16 +38,61 @@ FUZZ_SMOKE_RUNS = 200000
 
 
 class Tally:
-    def __init__(self):
+    def __init__(self, allowed_skips):
         self.passed = 0
         self.failed = 0
+        self.skipped = 0
+        self.allowed = allowed_skips        # id -> reason
+        self.seen_skips = []                # (id, reason) of allowed skips that happened
+        self.configurations = []
 
-    def add(self, name, passed, failed, detail=""):
+    def add(self, name, passed, failed, detail="", skipped=0):
         self.passed += passed
         self.failed += failed
+        self.skipped += skipped
         status = "ok  " if failed == 0 else "FAIL"
-        print(f"[{status}] {name}: {passed} passed, {failed} failed{(' - ' + detail) if detail else ''}",
+        extra = f", {skipped} skipped" if skipped else ""
+        print(f"[{status}] {name}: {passed} passed, {failed} failed{extra}{(' - ' + detail) if detail else ''}",
               flush=True)
+
+    def skip(self, skip_id, why):
+        """A skipped test: allowed (counted as skipped) only if the skip list names it; returns
+        (skipped, failed) for the caller's line."""
+        if skip_id in self.allowed:
+            self.seen_skips.append((skip_id, self.allowed[skip_id]))
+            return 1, 0
+        print(f"[FAIL] unexpected skip {skip_id}: {why} (not in {SKIP_LIST})", flush=True)
+        return 0, 1
+
+    def configuration(self, name):
+        if name not in self.configurations:
+            self.configurations.append(name)
+
+
+def load_skip_list(path):
+    """tests/expected_skips.txt: `<id> | <reason>` per line, # comments. Ids: pytest node ids,
+    unity:<kind>/<program>::<test>, pil:<strategy>/<case>, vcan:<name>."""
+    allowed = {}
+    if not os.path.exists(path):
+        return allowed
+    with open(path, encoding="utf-8") as f:
+        for lineno, line in enumerate(f, 1):
+            line = line.strip()
+            if not line or line.startswith("#"):
+                continue
+            skip_id, sep, reason = line.partition(" | ")
+            if not sep or not reason.strip():
+                raise SystemExit(f"run_tests: {path}:{lineno}: expected '<id> | <reason>'")
+            allowed[skip_id.strip()] = reason.strip()
+    return allowed
+
+
+def source_files(top, exts):
+    """Every file below top (recursively) ending in one of exts, sorted."""
+    out = []
+    for d, _, names in os.walk(top):
+        out.extend(os.path.join(d, n) for n in names if n.endswith(exts))
+    return sorted(out)
 
 
 def strip_comments(src: str) -> str:
@@ -44,31 +102,26 @@ def strip_comments(src: str) -> str:
 
 def check_no_float(tally, build):
     bad = []
-    for d in ("firmware",):
-        for name in sorted(os.listdir(d)):
-            if not name.endswith((".c", ".h")):
-                continue
-            path = os.path.join(d, name)
-            with open(path, encoding="utf-8") as f:
-                for lineno, line in enumerate(strip_comments(f.read()).splitlines(), 1):
-                    if FP_PATTERN.search(line):
-                        bad.append(f"{path}:{lineno}: {line.strip()}")
+    for path in source_files("firmware", (".c", ".h")):
+        with open(path, encoding="utf-8") as f:
+            for lineno, line in enumerate(strip_comments(f.read()).splitlines(), 1):
+                if FP_PATTERN.search(line):
+                    bad.append(f"{path}:{lineno}: {line.strip()}")
     tally.add("firmware source has no float/double/libm headers", 0 if bad else 1, 1 if bad else 0,
               "; ".join(bad[:3]))
     # Undefined symbols of the firmware objects: anything beyond mem* would be
     # a libm or soft-float helper, i.e. a floating-point or library dependency.
-    objdir = os.path.join(build, "host", "obj", "firmware")
-    objs = sorted(os.path.join(objdir, o) for o in os.listdir(objdir) if o.endswith(".o"))
+    objs = source_files(os.path.join(build, "host", "obj", "firmware"), (".o",))
     out = subprocess.run(["nm", "-u", *objs], capture_output=True, text=True, check=True).stdout
     own = set(subprocess.run(["nm", "--defined-only", *objs], capture_output=True, text=True,
                              check=True).stdout.split())
-    undefined = sorted({ln.split()[-1] for ln in out.splitlines()
-                        if ln.strip() and not ln.endswith(":") and " U " in f" {ln.strip()} "}
-                       - own - ALLOWED_UNDEFINED)
+    undefined = sorted(sym for sym in {ln.split()[-1] for ln in out.splitlines()
+                                       if ln.strip() and not ln.endswith(":") and " U " in f" {ln.strip()} "}
+                       - own - ALLOWED_UNDEFINED
+                       if not sym.startswith("hal_"))   # hal/hal.h is firmware's one allowed boundary
     tally.add("firmware objects link no libm or float helpers", 0 if undefined else 1,
               1 if undefined else 0, ", ".join(undefined))
-    fpobjs = os.path.join(build, "fpcheck", "firmware")
-    ok = os.path.isdir(fpobjs) and any(n.endswith(".o") for n in os.listdir(fpobjs))
+    ok = bool(source_files(os.path.join(build, "fpcheck", "firmware"), (".o",)))
     tally.add("firmware compiles with FPU/SSE registers forbidden", 1 if ok else 0, 0 if ok else 1)
 
 
@@ -81,10 +134,8 @@ def check_target(tally, build, python):
     host's firmware sources; PIL bitwise over every tick (tools/pil.py); budgets
     (tools/target_report.py)."""
     bad = []
-    for name in sorted(os.listdir("firmware")):
-        if not name.endswith((".c", ".h")):
-            continue
-        path = os.path.join("firmware", name)
+    for path in source_files("firmware", (".c", ".h")):
+        name = os.path.basename(path)
         with open(path, encoding="utf-8") as f:
             lines = strip_comments(f.read()).splitlines()
         for i, line in enumerate(lines):
@@ -98,11 +149,11 @@ def check_target(tally, build, python):
     tally.add("firmware/ has no #if other than include guards", 0 if bad else 1, 1 if bad else 0,
               "; ".join(bad[:3]))
     tgt = os.path.join(build, "cortexm")
-    srcs = {n[:-2] for n in os.listdir("firmware") if n.endswith(".c")}
+    srcs = {os.path.relpath(p, "firmware")[:-2] for p in source_files("firmware", (".c",))}
     objs = {}
     for variant, d in (("host", os.path.join(build, "host", "obj", "firmware")),
                        ("target", os.path.join(tgt, "obj", "firmware"))):
-        objs[variant] = {n[:-2] for n in os.listdir(d) if n.endswith(".o")} if os.path.isdir(d) else set()
+        objs[variant] = {os.path.relpath(p, d)[:-2] for p in source_files(d, (".o",))}
     same = srcs == objs["host"] == objs["target"]
     tally.add("target builds exactly the host's firmware sources (FW_SRCS)", 1 if same else 0, 0 if same else 1,
               "" if same else f"sources {sorted(srcs)}, host {sorted(objs['host'])}, target {sorted(objs['target'])}")
@@ -114,10 +165,12 @@ def check_target(tally, build, python):
     if r.returncode not in (0, 1) or not os.path.exists(res_path):
         tally.add("pil", 0, 1, (r.stdout + r.stderr).strip()[-300:])
     else:
+        tally.configuration("cortex-m4 qemu")
         with open(res_path, encoding="utf-8") as f:
             for res in json.load(f)["results"]:
                 if "skipped" in res:
-                    tally.add(f"pil {res['strategy']} {res['case']} SKIPPED", 0, 0, res["skipped"])
+                    skipped, failed = tally.skip(f"pil:{res['strategy']}/{res['case']}", res["skipped"])
+                    tally.add(f"pil {res['strategy']} {res['case']} skipped", 0, failed, res["skipped"], skipped)
                     continue
                 ok = bool(res.get("identical") and res.get("replay_reproduces_host"))
                 detail = res.get("error", "") or ("" if ok else json.dumps(res.get("first_difference")))
@@ -154,15 +207,18 @@ def check_vcan(tally, build, python):
         results = json.load(f)["results"]
     if not results:
         tally.add("vcan VM", 0, 1, "no results")
+    else:
+        tally.configuration("vcan vm")
     for res in results:
         if res.get("skipped"):
-            tally.add(f"vcan {res['name']} SKIPPED", 0, 0, res["skipped"])
+            skipped, failed = tally.skip(f"vcan:{res['name']}", res["skipped"])
+            tally.add(f"vcan {res['name']} skipped", 0, failed, res["skipped"], skipped)
             continue
         tally.add(f"vcan {res['name']}", 1 if res["ok"] else 0, 0 if res["ok"] else 1, res.get("detail", ""))
 
 
 def check_hardening(tally, build, python):
-    """Issue 6: fuzz smoke (tools/fuzz_run.py, make fuzz-smoke), MISRA (tools/misra_check.py, make
+    """Hardening: fuzz smoke (tools/fuzz_run.py, make fuzz-smoke), MISRA (tools/misra_check.py, make
     misra) and coverage of firmware/ (tools/coverage.py, make coverage)."""
     fuzz_dir = os.path.join(build, "fuzz")
     r = subprocess.run([python, "tools/fuzz_run.py", "--fuzz-dir", fuzz_dir, "--runs", str(FUZZ_SMOKE_RUNS),
@@ -171,6 +227,7 @@ def check_hardening(tally, build, python):
     if r.returncode not in (0, 1) or not os.path.exists(res_path):
         tally.add("fuzz smoke", 0, 1, (r.stdout + r.stderr).strip()[-300:])
     else:
+        tally.configuration("libfuzzer+asan+ubsan")
         with open(res_path, encoding="utf-8") as f:
             for res in json.load(f)["results"]:
                 tally.add(f"fuzz {res['target']}: {res['executions']} executions, no crash or sanitizer report",
@@ -189,11 +246,16 @@ def check_hardening(tally, build, python):
         return
     with open(sum_path, encoding="utf-8") as f:
         s = json.load(f)
-    note = f"failing under coverage: {', '.join(s['failed_tests'])}" if s["failed_tests"] else ""
+    # The coverage build (-O0 --coverage) runs every Unity program once more; its pass/fail is
+    # one check (the tests themselves are counted in run_unity), its thresholds two more.
+    tally.configuration("gcov -O0")
+    bad = s["failed_tests"]
+    tally.add(f"coverage build: all {len(s['tests'])} Unity programs pass under gcc -O0 --coverage",
+              0 if bad else 1, 1 if bad else 0, ", ".join(bad))
     for key, label in (("lines", "lines"), ("branches", "branches")):
         ok = s[f"{key}_pct"] >= s[f"min_{key}_pct"]
         tally.add(f"coverage firmware/ {label} {s[key + '_pct']:.2f} % >= {s['min_' + key + '_pct']} %",
-                  1 if ok else 0, 0 if ok else 1, note)
+                  1 if ok else 0, 0 if ok else 1)
 
 
 def run_tables_check(tally, python):
@@ -202,8 +264,21 @@ def run_tables_check(tally, python):
               0 if r.returncode == 0 else 1, (r.stdout + r.stderr).strip().replace("\n", "; ")[:300])
 
 
+def parse_unity(stdout):
+    """{test name: (status, message)} from a Unity program's result lines."""
+    res = {}
+    for line in stdout.splitlines():
+        for m in UNITY_RESULT.finditer(line):
+            res[m.group(3)] = (m.group(4), (m.group(5) or "").strip())
+    return res
+
+
 def run_unity(tally, build, results):
-    for variant in ("host", "asan"):
+    """Each Unity program of tests/firmware and tests/sim, run in every variant it was built in;
+    one test counts once: passed if it passed in every variant, failed if it failed or is missing
+    in one, skipped (if listed) when ignored in one."""
+    programs = {}       # (kind, name) -> {variant: (returncode, {test: (status, msg)}, summary, log)}
+    for variant, _label in UNITY_VARIANTS:
         for kind in ("firmware", "sim"):
             d = os.path.join(build, variant, "test", kind)
             if not os.path.isdir(d):
@@ -217,41 +292,96 @@ def run_unity(tally, build, results):
                 with open(log, "w", encoding="utf-8") as f:
                     f.write(r.stdout + r.stderr)
                 m = UNITY_SUMMARY.search(r.stdout)
-                label = f"unity {variant}/{kind}/{name}"
-                if not m:
-                    tally.add(label, 0, 1, f"no Unity summary, exit {r.returncode}, see {log}")
-                    continue
-                total, failures = int(m.group(1)), int(m.group(2))
-                failed = failures + (1 if (r.returncode != 0 and failures == 0) else 0)
-                detail = ""
-                if failed:
-                    fails = [ln for ln in r.stdout.splitlines() if ":FAIL" in ln]
-                    detail = "; ".join(fails[:3]) or f"exit {r.returncode}, see {log}"
-                tally.add(label, total - failures, failed, detail)
+                programs.setdefault((kind, name), {})[variant] = (
+                    r.returncode, parse_unity(r.stdout), (int(m.group(1)), int(m.group(2)), int(m.group(3))) if m else None,
+                    log)
+    ran = [label for variant, label in UNITY_VARIANTS
+           if any(variant in runs for runs in programs.values())]
+    for label in ran:
+        tally.configuration(label)
+    variants = [variant for variant, label in UNITY_VARIANTS if label in ran]
+    for (kind, name), runs in sorted(programs.items()):
+        label = f"unity {kind}/{name} ({', '.join(lbl for v, lbl in UNITY_VARIANTS if v in runs)})"
+        problems = []       # run-level failures, one count each
+        for variant in variants:
+            if variant not in runs:
+                problems.append(f"not built for {variant}")
+                continue
+            rc, tests, summary, log = runs[variant]
+            if summary is None:
+                problems.append(f"{variant}: no Unity summary, exit {rc}, see {log}")
+            elif summary[0] != len(tests):
+                problems.append(f"{variant}: {summary[0]} tests in the summary, {len(tests)} result lines, see {log}")
+            elif rc != 0 and summary[1] == 0:
+                problems.append(f"{variant}: exit {rc} with no failed test (sanitizer?), see {log}")
+        names = sorted({t for runs_v in runs.values() for t in runs_v[1]})
+        passed = failed = skipped = 0
+        fails = []
+        for t in names:
+            states = {v: runs[v][1].get(t, ("MISSING", "")) for v in runs}
+            bad = {v: st for v, st in states.items() if st[0] in ("FAIL", "MISSING")}
+            if bad:
+                failed += 1
+                v, (st, msg) = next(iter(sorted(bad.items())))
+                fails.append(f"{t} ({v}: {st.lower()}{': ' + msg if msg else ''})")
+            elif any(st[0] == "IGNORE" for st in states.values()):
+                why = next(st[1] for st in states.values() if st[0] == "IGNORE") or "ignored"
+                sk, fl = tally.skip(f"unity:{kind}/{name}::{t}", why)
+                skipped += sk
+                failed += fl
+            else:
+                passed += 1
+        failed += len(problems)
+        tally.add(label, passed, failed, "; ".join((fails + problems)[:3]), skipped)
 
 
 def run_pytest(tally, python, results):
     dirs = [d for d in ("tests/tools", "tests/sim") if os.path.isdir(d)]
     xml = os.path.join(results, "pytest.xml")
-    r = subprocess.run([python, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+    # xunit1 records each test's file, so the node id can be rebuilt for the skip list.
+    r = subprocess.run([python, "-m", "pytest", "-q", "-p", "no:cacheprovider", "-o", "junit_family=xunit1",
                         f"--junitxml={xml}", *dirs], capture_output=True, text=True)
     with open(os.path.join(results, "pytest.txt"), "w", encoding="utf-8") as f:
         f.write(r.stdout + r.stderr)
     if not os.path.exists(xml):
         tally.add("pytest", 0, 1, f"pytest did not run (exit {r.returncode})")
         return
-    root = ET.parse(xml).getroot()
-    suite = root if root.tag == "testsuite" else root.find("testsuite")
-    total = int(suite.get("tests", 0))
-    failed = int(suite.get("failures", 0)) + int(suite.get("errors", 0))
-    skipped = int(suite.get("skipped", 0))
-    detail = ""
-    if failed:
-        detail = "; ".join(ln for ln in r.stdout.splitlines() if ln.startswith("FAILED"))[:400]
-    if total == 0:
+    passed = failed = skipped = 0
+    fails = []
+    for tc in ET.parse(xml).getroot().iter("testcase"):
+        node = pytest_node_id(tc)
+        if tc.find("failure") is not None or tc.find("error") is not None:
+            failed += 1
+            fails.append(node)
+            continue
+        sk = tc.find("skipped")
+        if sk is not None:
+            kind = "xfail" if sk.get("type") == "pytest.xfail" else "skip"
+            s_, f_ = tally.skip(node, f"{kind}: {sk.get('message', '')}")
+            skipped += s_
+            failed += f_
+            continue
+        passed += 1
+    detail = "; ".join(fails)[:400]
+    if passed + failed + skipped == 0:
         failed = 1
         detail = "no pytest test collected"
-    tally.add("pytest " + " ".join(dirs), total - failed - skipped, failed, detail)
+    elif r.returncode not in (0, 1):
+        failed += 1
+        detail = (detail + f"; pytest exit {r.returncode}").lstrip("; ")
+    tally.add("pytest " + " ".join(dirs), passed, failed, detail, skipped)
+
+
+def pytest_node_id(tc):
+    """tests/sim/test_x.py::[Class::]test_name[param] from a xunit1 testcase."""
+    path = tc.get("file", "")
+    cls = tc.get("classname", "")
+    module = path[:-3].replace("/", ".") if path.endswith(".py") else ""
+    parts = [path or cls]
+    if module and cls.startswith(module + "."):
+        parts.extend(cls[len(module) + 1:].split("."))
+    parts.append(tc.get("name", ""))
+    return "::".join(parts)
 
 
 def main() -> int:
@@ -261,7 +391,7 @@ def main() -> int:
     args = ap.parse_args()
     results = os.path.join(args.build, "test-results")
     os.makedirs(results, exist_ok=True)
-    tally = Tally()
+    tally = Tally(load_skip_list(SKIP_LIST))
     check_no_float(tally, args.build)
     run_tables_check(tally, args.python)
     run_unity(tally, args.build, results)
@@ -270,7 +400,12 @@ def main() -> int:
     check_vcan(tally, args.build, args.python)
     check_hardening(tally, args.build, args.python)
     print(f"logs: {results}")
-    print(f"{tally.passed} passed, {tally.failed} failed")
+    if tally.seen_skips:
+        print(f"skipped, as {SKIP_LIST} allows:")
+        for skip_id, reason in tally.seen_skips:
+            print(f"  {skip_id}: {reason}")
+    print("configurations: " + (", ".join(tally.configurations) or "none"))
+    print(f"{tally.passed} passed, {tally.failed} failed" + (f", {tally.skipped} skipped" if tally.skipped else ""))
     return 0 if tally.failed == 0 else 1
 
 

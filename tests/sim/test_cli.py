@@ -176,7 +176,9 @@ def test_sil_good_cycle_writes_json_and_csv(out_dir, tmp_path):
     assert s["scenario"] == "cycle" and s["vehicle"] == "ma2020" and s["strategy"] == "curve_i"
     assert s["kinetic_energy_J"] > 0 and 0 < s["recovery_pct"] < 100
     assert s["energy_balance_error_pct"] < 0.5
-    assert s["curve_i_violation_s"] >= 0
+    # Default rear limit (curve-i): the commanded rear share is never above curve I by design (one
+    # rear-limit guard), so not a single tick may count.
+    assert s["rear_limit"] == "curve-i" and s["curve_i_violation_s"] == 0
     with open(out_dir / "t.csv", encoding="utf-8", newline="") as f:
         reader = csv.reader(f)
         header = next(reader)

@@ -117,7 +117,9 @@ def test_links_realtime_lcm_completes_reports_latency_and_misses(tmp_path):
     assert rt["link"] == "lcm" and rt["tick_us"] == 5000
     assert rt["ticks"] == s["ticks"], "one real-time tick per SIL tick"
     assert rt["answered"] + rt["unanswered"] == rt["ticks"]
-    assert 0 <= rt["deadline_misses"] <= rt["ticks"]
+    # Each tick begun is either answered before the next tick's deadline or counted as exactly one
+    # miss (host_sim/link_rt.h), so a tick never answered is always a miss, and no tick misses twice.
+    assert rt["unanswered"] <= rt["deadline_misses"] <= rt["ticks"]
     # A reply is a round trip, so no latency is zero, and the percentiles are ordered
     # (all defined when every tick was answered).
     lat = [rt["latency_p50_us"], rt["latency_p99_us"], rt["latency_max_us"]]
