@@ -109,8 +109,9 @@ def check_no_float(tally, build):
                     bad.append(f"{path}:{lineno}: {line.strip()}")
     tally.add("firmware source has no float/double/libm headers", 0 if bad else 1, 1 if bad else 0,
               "; ".join(bad[:3]))
-    # Undefined symbols of the firmware objects: anything beyond mem* would be
-    # a libm or soft-float helper, i.e. a floating-point or library dependency.
+    # Undefined symbols of the firmware objects: anything beyond mem* and the HAL
+    # (hal_*, the one boundary firmware may call) would be a libm or soft-float
+    # helper, i.e. a floating-point or library dependency.
     objs = source_files(os.path.join(build, "host", "obj", "firmware"), (".o",))
     out = subprocess.run(["nm", "-u", *objs], capture_output=True, text=True, check=True).stdout
     own = set(subprocess.run(["nm", "--defined-only", *objs], capture_output=True, text=True,
@@ -404,6 +405,9 @@ def main() -> int:
         print(f"skipped, as {SKIP_LIST} allows:")
         for skip_id, reason in tally.seen_skips:
             print(f"  {skip_id}: {reason}")
+    unused = sorted(set(tally.allowed) - {skip_id for skip_id, _ in tally.seen_skips})
+    if unused:
+        print(f"listed in {SKIP_LIST} but not skipped this run (remove if gone for good): {', '.join(unused)}")
     print("configurations: " + (", ".join(tally.configurations) or "none"))
     print(f"{tally.passed} passed, {tally.failed} failed" + (f", {tally.skipped} skipped" if tally.skipped else ""))
     return 0 if tally.failed == 0 else 1
