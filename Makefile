@@ -191,11 +191,16 @@ TGT_APT_PKGS := gcc-arm-none-eabi libnewlib-arm-none-eabi binutils-arm-none-eabi
 TGT_ARCH     := -mcpu=cortex-m4 -mthumb -mfloat-abi=soft
 TGT_CFLAGS   := $(CSTD) $(WARN) $(TGT_ARCH) -Os -g -ffunction-sections -fdata-sections -fstack-usage
 TGT_LDFLAGS  := $(TGT_ARCH) --specs=nano.specs -nostartfiles -Wl,--gc-sections
+# The VCU image is the one application loop (firmware/app/, FW_INC: it sees
+# hal/hal.h only) linked with hal/cortexm/; the PIL image is a test program
+# (tests/target/) on the same start-up and semihosting.
 CORTEXM_INC  := $(FW_INC) -Ihal/cortexm
-VCU_HAL_SRCS := hal/cortexm/startup.c hal/cortexm/hal_stm32f4.c hal/cortexm/can_ring.c hal/cortexm/vcu_main.c
-PIL_HAL_SRCS := hal/cortexm/startup.c hal/cortexm/semihost.c hal/cortexm/pil_main.c hal/cortexm/pil_pack.c
-VCU_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(GEN_CALIB_SRCS) $(VCU_HAL_SRCS))
-PIL_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(PIL_HAL_SRCS))
+APP_SRCS     := firmware/app/app.c
+VCU_APP_SRCS := $(APP_SRCS) firmware/app/vcu_main.c
+VCU_HAL_SRCS := hal/cortexm/startup.c hal/cortexm/hal_stm32f4.c hal/cortexm/can_ring.c
+PIL_SRCS     := hal/cortexm/startup.c hal/cortexm/semihost.c tests/target/pil_main.c hal/cortexm/pil_pack.c
+VCU_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(GEN_CALIB_SRCS) $(VCU_APP_SRCS) $(VCU_HAL_SRCS))
+PIL_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(PIL_SRCS))
 .PHONY: target pil target-report flash target-apt
 
 $(BUILD)/.tgt-apt-stamp: tools/setup/install_debs.sh
@@ -271,13 +276,20 @@ LCM_TYPES     := brakelink_can_frame_t brakelink_can_bundle_t
 LCM_GEN_C     := $(patsubst %,$(LCM_GEN)/%.c,$(LCM_TYPES))
 LCM_GEN_OBJS  := $(patsubst %,$(BUILD)/host/obj/lcm/%.o,$(LCM_TYPES))
 LCM_WARN      := $(filter-out -Wsign-conversion -Wconversion -Wshadow,$(WARN)) -Wno-unused-parameter
-LINK_INC      := $(HOST_INC) -Ihal/linux -Ihost_sim/lcm -Ihost_sim/vcan -I$(LCM_GEN)
+# hal/host/ is the public side of the host HAL (wire protocol, raw CAN socket,
+# the ECU process's board set-up); hal/linux/ is private to itself: the plant
+# side and brake_ecu's start-up never get -Ihal/linux, and hal/linux/ sees
+# neither firmware/ nor host_sim/.
+LINK_INC      := $(HOST_INC) -Ihal/host -Ihost_sim/lcm -Ihost_sim/vcan -I$(LCM_GEN)
+HAL_LINUX_INC := -Ihal -Ihal/linux -Ihal/host -I$(LCM_GEN)
+HAL_HOST_INC  := -Ihal -Ihal/host
 SIL_LDLIBS    := -llcm
 SIL_LINK_OBJS := $(BUILD)/host/obj/host_sim/lcm/link_lcm.o $(LCM_GEN_OBJS) \
-                 $(BUILD)/host/obj/host_sim/vcan/link_vcan.o $(BUILD)/host/obj/hal/linux/can_raw.o
-ECU_OBJS      := $(BUILD)/host/obj/host_sim/ecu/brake_ecu_main.o $(BUILD)/host/obj/hal/linux/hal_linux.o \
+                 $(BUILD)/host/obj/host_sim/vcan/link_vcan.o $(BUILD)/host/obj/hal/host/can_raw.o
+ECU_OBJS      := $(BUILD)/host/obj/host_sim/ecu/brake_ecu_main.o $(call obj,host,$(APP_SRCS)) \
+                 $(BUILD)/host/obj/hal/linux/hal_linux.o \
                  $(BUILD)/host/obj/hal/linux/hal_lcm.o $(BUILD)/host/obj/hal/linux/hal_socketcan.o \
-                 $(BUILD)/host/obj/hal/linux/can_raw.o $(LCM_GEN_OBJS) $(HOST_OBJS)
+                 $(BUILD)/host/obj/hal/host/can_raw.o $(LCM_GEN_OBJS) $(HOST_OBJS)
 .PHONY: link-apt
 
 $(BUILD)/.link-apt-stamp: tools/setup/install_debs.sh
@@ -299,7 +311,10 @@ $(BUILD)/host/obj/lcm/%.o: $(LCM_GEN)/%.c
 # Objects that see LCM, hal/linux or the link headers.
 $(BUILD)/host/obj/hal/linux/%.o: hal/linux/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
-	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
+	$(CC) $(CSTD) $(WARN) $(OPT_host) $(HAL_LINUX_INC) -MMD -MP -c $< -o $@
+$(BUILD)/host/obj/hal/host/%.o: hal/host/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CSTD) $(WARN) $(OPT_host) $(HAL_HOST_INC) -MMD -MP -c $< -o $@
 $(BUILD)/host/obj/host_sim/lcm/%.o: host_sim/lcm/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
 	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
@@ -308,7 +323,7 @@ $(BUILD)/host/obj/host_sim/vcan/%.o: host_sim/vcan/%.c $(LCM_GEN)/.stamp
 	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
 $(BUILD)/host/obj/host_sim/ecu/%.o: host_sim/ecu/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
-	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -DBRAKE_SOURCE_DIR='"$(CURDIR)"' -MMD -MP -c $< -o $@
+	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -Ifirmware/app -DBRAKE_SOURCE_DIR='"$(CURDIR)"' -MMD -MP -c $< -o $@
 $(BUILD)/host/obj/host_sim/sil_main.o: host_sim/sil_main.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
 	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -DBRAKE_SOURCE_DIR='"$(CURDIR)"' -MMD -MP -c $< -o $@

@@ -3,8 +3,11 @@
  * Hardware abstraction: the only boundary between the controller and a
  * target (time, CAN, analogue inputs, actuator outputs, watchdog, stop lamp).
  * One implementation is linked per binary (hal/linux/, hal/cortexm/); the
- * control algorithms never call it: the application loop reads inputs here,
- * passes them and the time to brake_ctrl_step(), and writes the outputs back.
+ * control algorithms never call it: the one application loop
+ * (firmware/app/app.h) waits here for each control tick, reads the inputs,
+ * passes them and the time to ecu_step(), and writes the outputs back. What a
+ * tick is belongs to the board: the VCU's SysTick, or in the host ECU process
+ * one plant message (lockstep) or its own monotonic period (real time).
  */
 #ifndef HAL_H
 #define HAL_H
@@ -21,6 +24,8 @@
 #define HAL_ERR_BUSY (-3)    /* transmit queue full */
 #define HAL_ERR_IO (-4)      /* driver or bus fault */
 #define HAL_ERR_CHANNEL (-5) /* unknown channel */
+#define HAL_ERR_RANGE (-6)   /* argument outside what the board supports */
+#define HAL_ERR_STOPPED (-7) /* the board ended the control loop (a host process's run is over) */
 
 typedef struct {
     uint32_t id;                   /* 11-bit or 29-bit identifier */
@@ -48,5 +53,25 @@ void hal_brake_lamp_set(bool on);
 
 /* Restart the watchdog period; call once per control tick. */
 void hal_watchdog_kick(void);
+
+/* Start the board and its periodic control tick of tick_us (the
+ * calibration's period, us); call once before hal_tick_wait. Returns HAL_OK
+ * or HAL_ERR_RANGE (period not supported; nothing started, no watchdog). */
+int hal_tick_start(uint32_t tick_us);
+
+/* Block until the next control tick begins; hal_time_now_us() is then that
+ * tick's time. Returns HAL_OK, or HAL_ERR_STOPPED when the board ends the
+ * loop (never on the VCU). */
+int hal_tick_wait(void);
+
+/* This tick's frames are all queued with hal_can_send: a transport that
+ * answers per tick sends its reply now. HAL_OK or HAL_ERR_IO (the loop ends). */
+int hal_tick_done(void);
+
+/* Driver demand from sensors wired to this board: brake pedal travel
+ * (0..1000 permille) and master-cylinder pressure (kPa), scaled by the board.
+ * HAL_OK, HAL_ERR_NULL, HAL_ERR_CHANNEL (the board has no such sensors; the
+ * demand then comes over CAN only) or HAL_ERR_IO (a conversion failed). */
+int hal_demand_read(int32_t *pedal_permille, int32_t *master_cyl_pressure_kPa);
 
 #endif /* HAL_H */

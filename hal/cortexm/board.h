@@ -2,8 +2,9 @@
 /*
  * The one place that states the VCU board assumptions of the STM32F405/407
  * image: clocks, pins, CAN bit timing, sensor scalings, watchdog timeout and
- * the control-tick scheduler. board_init() runs once from main() before the
- * control loop; board_tick_wait() blocks until the next control tick.
+ * the control-tick scheduler. board_init() runs once (through hal_tick_start,
+ * from the application's app_init) before the control loop; board_tick_wait()
+ * (through hal_tick_wait) blocks until the next control tick.
  *
  * Clocks: 8 MHz HSE crystal -> PLL (M 8, N 336, P 2, Q 7) -> SYSCLK 168 MHz,
  * AHB 168 MHz, APB1 42 MHz (TIM2 clock 84 MHz), APB2 84 MHz, 48 MHz for USB;

@@ -3,7 +3,8 @@
  * hal/hal.h for the STM32F405/407 VCU (board assumptions in board.h):
  * TIM2 as the microsecond clock, bxCAN1 with receive interrupt into a ring
  * and three transmit mailboxes, ADC1 single conversions, IWDG, stop-lamp
- * GPIO, and the SysTick control-tick scheduler.
+ * GPIO, the SysTick control tick behind hal_tick_*, and the scaling of the
+ * board's pedal-travel and master-cylinder sensors (hal_demand_read).
  */
 #include <stddef.h>
 
@@ -18,6 +19,7 @@
 #define CAN_INIT_LOOPS 1000000u    /* initialisation-mode handshake */
 #define PRIO_CAN_RX 0x40u          /* NVIC priority (upper 4 bits used) */
 #define PRIO_SYSTICK 0x80u
+#define PERMILLE_FULL 1000
 
 static can_ring_t can_rx;
 static volatile uint32_t tick_count;  /* SysTick interrupts since start */
@@ -279,4 +281,52 @@ void hal_brake_lamp_set(bool on)
 void hal_watchdog_kick(void)
 {
     IWDG_KR = IWDG_KEY_RELOAD;
+}
+
+int hal_tick_start(uint32_t tick_us)
+{
+    return board_init(tick_us) == BOARD_OK ? HAL_OK : HAL_ERR_RANGE;
+}
+
+int hal_tick_wait(void)
+{
+    (void)board_tick_wait(); /* missed ticks: the next step sees the elapsed time */
+    return HAL_OK;
+}
+
+/* bxCAN mailboxes send by themselves: nothing to flush per tick. */
+int hal_tick_done(void)
+{
+    return HAL_OK;
+}
+
+/* Linear sensor scaling, clamped to [0, full]; (mV - zero) <= 3300 and
+ * full <= 20000 keep the product far inside int32. */
+static int32_t scale_sensor(int32_t mV, int32_t zero_mV, int32_t full_mV, int32_t full)
+{
+    int32_t x = mV - zero_mV;
+    if (x < 0) {
+        x = 0;
+    }
+    const int32_t span = full_mV - zero_mV;
+    if (x > span) {
+        x = span;
+    }
+    return (x * full + span / 2) / span;
+}
+
+int hal_demand_read(int32_t *pedal_permille, int32_t *master_cyl_pressure_kPa)
+{
+    if (pedal_permille == NULL || master_cyl_pressure_kPa == NULL) {
+        return HAL_ERR_NULL;
+    }
+    int32_t pedal_mV = 0;
+    int32_t mcp_mV = 0;
+    if (hal_adc_read_mV(BOARD_ADC_CH_PEDAL, &pedal_mV) != HAL_OK ||
+        hal_adc_read_mV(BOARD_ADC_CH_MCP, &mcp_mV) != HAL_OK) {
+        return HAL_ERR_IO;
+    }
+    *pedal_permille = scale_sensor(pedal_mV, BOARD_PEDAL_ZERO_mV, BOARD_PEDAL_FULL_mV, PERMILLE_FULL);
+    *master_cyl_pressure_kPa = scale_sensor(mcp_mV, BOARD_MCP_ZERO_mV, BOARD_MCP_FULL_mV, BOARD_MCP_FULL_kPa);
+    return HAL_OK;
 }

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * Processor-in-the-loop file format, shared by the host recorder
- * (host_sim/record_main.c) and the qemu PIL image (hal/cortexm/pil_main.c),
+ * (host_sim/pil_record_main.c) and the qemu PIL image (tests/target/pil_main.c),
  * and read by tools/pil.py. All words little-endian (x86-64 and Cortex-M4).
  *
  * Inputs file (PIL_IN_MAGIC): struct pil_in_header_t, then calib_size bytes

@@ -3,7 +3,8 @@
  * Cortex-M4 start-up shared by the VCU and the qemu PIL image: the vector
  * table (16 core entries + STARTUP_IRQS device interrupts, STM32F405/407
  * numbering) and the reset handler, which copies .data from flash, zeroes
- * .bss and calls main(). Every handler is a weak alias of the default
+ * .bss and calls the image's main() (firmware/app/vcu_main.c,
+ * tests/target/pil_main.c). Every handler is a weak alias of the default
  * handler, so an image defines only those it uses. The linker scripts
  * (stm32f405.ld, mps2_an386.ld) provide the section symbols. Vector entries
  * of unused device interrupts are 0: those interrupts are never enabled.

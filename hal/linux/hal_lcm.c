@@ -1,8 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * LCM lockstep transport of the host ECU (hal_linux.h): receives the plant's
- * bundle of CAN frames for tick k on HAL_LINUX_LCM_CH_PLANT, queues them, and
- * publishes the ECU's frames for tick k on HAL_LINUX_LCM_CH_ECU. In real
+ * bundle of CAN frames for tick k on HOST_LINK_LCM_CH_PLANT, queues them, and
+ * publishes the ECU's frames for tick k on HOST_LINK_LCM_CH_ECU. In real
  * time the ECU instead takes every bundle that arrived each period
  * (hal_linux_lcm_take) and tags its reply with the newest tick. UDP
  * multicast with ttl=0 keeps every packet on this host.
@@ -41,7 +41,7 @@ static void to_lcm(const hal_can_frame_t *f, brakelink_can_frame_t *m)
 static void publish_reply(int64_t tick)
 {
     brakelink_can_bundle_t b = {.session = session, .tick = tick, .nframes = reply_n, .frames = reply};
-    (void)brakelink_can_bundle_t_publish(lcm, HAL_LINUX_LCM_CH_ECU, &b);
+    (void)brakelink_can_bundle_t_publish(lcm, HOST_LINK_LCM_CH_ECU, &b);
 }
 
 static void on_bundle(const lcm_recv_buf_t *rbuf, const char *channel, const brakelink_can_bundle_t *msg, void *user)
@@ -52,7 +52,7 @@ static void on_bundle(const lcm_recv_buf_t *rbuf, const char *channel, const bra
     if (msg->session != session || (have_new && !draining)) {
         return;
     }
-    if (msg->tick == HAL_LINUX_LCM_TICK_END) {
+    if (msg->tick == HOST_LINK_LCM_TICK_END) {
         ended = true;
         return;
     }
@@ -88,7 +88,7 @@ int hal_linux_lcm_open(const char *url, int64_t run_session)
         return HAL_ERR_IO;
     }
     session = run_session;
-    return brakelink_can_bundle_t_subscribe(lcm, HAL_LINUX_LCM_CH_PLANT, on_bundle, NULL) != NULL ? HAL_OK
+    return brakelink_can_bundle_t_subscribe(lcm, HOST_LINK_LCM_CH_PLANT, on_bundle, NULL) != NULL ? HAL_OK
                                                                                                    : HAL_ERR_IO;
 }
 
@@ -127,7 +127,7 @@ int hal_linux_lcm_publish(int64_t tick)
     }
     have_reply = true;
     brakelink_can_bundle_t b = {.session = session, .tick = tick, .nframes = reply_n, .frames = reply};
-    return brakelink_can_bundle_t_publish(lcm, HAL_LINUX_LCM_CH_ECU, &b) == 0 ? HAL_OK : HAL_ERR_IO;
+    return brakelink_can_bundle_t_publish(lcm, HOST_LINK_LCM_CH_ECU, &b) == 0 ? HAL_OK : HAL_ERR_IO;
 }
 
 int hal_linux_lcm_ready(void)
@@ -135,8 +135,8 @@ int hal_linux_lcm_ready(void)
     if (lcm == NULL) {
         return HAL_ERR_NULL;
     }
-    brakelink_can_bundle_t b = {.session = session, .tick = HAL_LINUX_LCM_TICK_READY, .nframes = 0, .frames = reply};
-    return brakelink_can_bundle_t_publish(lcm, HAL_LINUX_LCM_CH_ECU, &b) == 0 ? HAL_OK : HAL_ERR_IO;
+    brakelink_can_bundle_t b = {.session = session, .tick = HOST_LINK_LCM_TICK_READY, .nframes = 0, .frames = reply};
+    return brakelink_can_bundle_t_publish(lcm, HOST_LINK_LCM_CH_ECU, &b) == 0 ? HAL_OK : HAL_ERR_IO;
 }
 
 int hal_linux_lcm_take(int64_t *tick, uint32_t *new_ticks)

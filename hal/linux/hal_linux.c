@@ -1,18 +1,31 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * Linux HAL: monotonic (or lockstep) clock and an absolute-time sleep for
- * the real-time loop, CAN frame queues, stop-lamp and
- * watchdog state for a host ECU process. The transports (hal_lcm.c and
- * hal_socketcan.c) fill the receive queue and drain the transmit queue; the SIL's
- * in-process runner does not link this file.
+ * Linux HAL of the host ECU process: the control tick (hal_tick_* over the
+ * transport hal_host.h opened: lockstep per plant message, or real time on
+ * CLOCK_MONOTONIC with an absolute-time sleep), the lockstep or monotonic
+ * clock, CAN frame queues, stop-lamp and watchdog state. The transports
+ * (hal_lcm.c and hal_socketcan.c) fill the receive queue and drain the
+ * transmit queue; the SIL's in-process runner does not link this file.
  */
 #define _POSIX_C_SOURCE 200809L
 
+#include <signal.h>
 #include <stddef.h>
 #include <time.h>
 
 #include "hal.h"
+#include "hal_host.h"
 #include "hal_linux.h"
+
+#define WAIT_MS 1000           /* lockstep: one wait for plant frames, counted towards idle_s */
+#define READY_REPEAT_MS 20     /* real time over LCM: READY again until the first plant frames */
+#define NS_PER_US 1000u
+#define NS_PER_S 1000000000u
+#define MS_PER_S 1000u
+
+#define LINK_NONE 0
+#define LINK_LCM 1
+#define LINK_CAN 2
 
 typedef struct {
     hal_can_frame_t f[HAL_LINUX_QUEUE_LEN];
@@ -26,6 +39,22 @@ static bool lockstep;
 static uint32_t lockstep_us;
 static queue_t rxq;
 static queue_t txq;
+
+static int link = LINK_NONE;
+static bool realtime;
+static uint32_t idle_s = 10u;
+static uint32_t tick_us;
+static volatile sig_atomic_t stop_asked;
+static int stop_reason = HAL_HOST_RUNNING;
+static hal_host_tick_hook_t tick_hook;
+static void *tick_hook_user;
+static int64_t plant_tick = -1;   /* the plant tick this tick's reply is tagged with */
+static uint32_t new_ticks;        /* plant ticks taken since the last tick */
+static bool rt_started;           /* real time: the first plant frames came */
+static uint64_t tick_ns;
+static uint64_t next_ns;          /* real time: start of the next period */
+static uint64_t last_plant_ns;    /* real time: when plant ticks last came */
+static uint64_t overruns;
 
 static int push(queue_t *q, const hal_can_frame_t *f)
 {
@@ -48,13 +77,13 @@ static int pop(queue_t *q, hal_can_frame_t *f)
     return HAL_OK;
 }
 
-void hal_linux_set_time_us(uint32_t now_us)
+static void set_time_us(uint32_t now_us)
 {
     lockstep = true;
     lockstep_us = now_us;
 }
 
-uint64_t hal_linux_mono_ns(void)
+static uint64_t mono_ns(void)
 {
     struct timespec ts;
     if (clock_gettime(CLOCK_MONOTONIC, &ts) != 0) {
@@ -63,7 +92,9 @@ uint64_t hal_linux_mono_ns(void)
     return (uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec;
 }
 
-int hal_linux_sleep_until_ns(uint64_t t_ns)
+/* Sleep until the absolute CLOCK_MONOTONIC time t_ns; HAL_OK, or
+ * HAL_ERR_BUSY when a signal woke it early. */
+static int sleep_until_ns(uint64_t t_ns)
 {
     const struct timespec ts = {.tv_sec = (time_t)(t_ns / 1000000000u), .tv_nsec = (long)(t_ns % 1000000000u)};
     return clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, NULL) == 0 ? HAL_OK : HAL_ERR_BUSY;
@@ -75,7 +106,7 @@ uint32_t hal_time_now_us(void)
         return lockstep_us;
     }
     /* Wraps at 2^32 us as the HAL contract says; unsigned arithmetic. */
-    return (uint32_t)(hal_linux_mono_ns() / 1000u);
+    return (uint32_t)(mono_ns() / NS_PER_US);
 }
 
 int hal_can_send(const hal_can_frame_t *frame)
@@ -107,6 +138,12 @@ int hal_adc_read_mV(uint8_t ch, int32_t *out_mV)
     return (out_mV == NULL) ? HAL_ERR_NULL : HAL_ERR_CHANNEL;
 }
 
+/* The host process has no local sensors: the demand comes over the link. */
+int hal_demand_read(int32_t *pedal_permille, int32_t *master_cyl_pressure_kPa)
+{
+    return (pedal_permille == NULL || master_cyl_pressure_kPa == NULL) ? HAL_ERR_NULL : HAL_ERR_CHANNEL;
+}
+
 void hal_brake_lamp_set(bool on)
 {
     lamp_on = on;
@@ -115,4 +152,232 @@ void hal_brake_lamp_set(bool on)
 void hal_watchdog_kick(void)
 {
     watchdog_kicks++;
+}
+
+int hal_host_open_lcm(const char *url, int64_t session)
+{
+    if (url == NULL) {
+        return HAL_ERR_NULL;
+    }
+    if (hal_linux_lcm_open(url, session) != HAL_OK) {
+        return HAL_ERR_IO;
+    }
+    link = LINK_LCM;
+    return HAL_OK;
+}
+
+int hal_host_open_can(const char *ifname, uint32_t session)
+{
+    if (ifname == NULL) {
+        return HAL_ERR_NULL;
+    }
+    if (hal_linux_can_open(ifname, session) != HAL_OK) {
+        return HAL_ERR_IO;
+    }
+    link = LINK_CAN;
+    return HAL_OK;
+}
+
+void hal_host_close(void)
+{
+    if (link == LINK_CAN) {
+        hal_linux_can_close();
+    } else if (link == LINK_LCM) {
+        hal_linux_lcm_close();
+    } else {
+        /* nothing open */
+    }
+    link = LINK_NONE;
+}
+
+int hal_host_timing_set(bool rt, uint32_t idle_limit_s)
+{
+    if (idle_limit_s < 1u || idle_limit_s > HAL_HOST_IDLE_S_MAX) {
+        return HAL_ERR_RANGE;
+    }
+    realtime = rt;
+    idle_s = idle_limit_s;
+    return HAL_OK;
+}
+
+void hal_host_tick_hook_set(hal_host_tick_hook_t hook, void *user)
+{
+    tick_hook = hook;
+    tick_hook_user = user;
+}
+
+void hal_host_stop(void)
+{
+    stop_asked = 1;
+}
+
+int hal_host_stop_reason(void)
+{
+    return stop_reason;
+}
+
+uint64_t hal_host_overruns(void)
+{
+    return overruns;
+}
+
+/* The opened transport, as one set of calls. */
+static int link_wait(int timeout_ms, int64_t *tick)
+{
+    if (link == LINK_CAN) {
+        return hal_linux_can_wait(timeout_ms, tick);
+    }
+    return link == LINK_LCM ? hal_linux_lcm_wait(timeout_ms, tick) : HAL_ERR_IO;
+}
+
+static int link_take(int64_t *tick, uint32_t *n)
+{
+    if (link == LINK_CAN) {
+        return hal_linux_can_take(tick, n);
+    }
+    return link == LINK_LCM ? hal_linux_lcm_take(tick, n) : HAL_ERR_IO;
+}
+
+static int link_publish(int64_t tick)
+{
+    if (link == LINK_CAN) {
+        return hal_linux_can_publish(tick);
+    }
+    return link == LINK_LCM ? hal_linux_lcm_publish(tick) : HAL_ERR_IO;
+}
+
+static int stop(int reason)
+{
+    stop_reason = reason;
+    return HAL_ERR_STOPPED;
+}
+
+int hal_tick_start(uint32_t period_us)
+{
+    if (period_us == 0u) {
+        return HAL_ERR_RANGE;
+    }
+    tick_us = period_us;
+    tick_ns = (uint64_t)period_us * NS_PER_US;
+    return HAL_OK;
+}
+
+/* Lockstep: the next plant message for tick k, at time k x tick_us. */
+static int wait_lockstep(void)
+{
+    uint64_t idle_ms = 0u;
+    for (;;) {
+        int64_t tick = 0;
+        const int rc = link_wait(WAIT_MS, &tick);
+        if (stop_asked != 0 || rc == HAL_LINUX_END) {
+            return stop(HAL_HOST_STOP_END);
+        }
+        if (rc == HAL_ERR_EMPTY) {
+            idle_ms += WAIT_MS;
+            if (idle_ms >= (uint64_t)idle_s * MS_PER_S) {
+                return stop(HAL_HOST_STOP_IDLE);
+            }
+            continue;
+        }
+        if (rc != HAL_OK) {
+            return stop(HAL_HOST_STOP_RX);
+        }
+        plant_tick = tick;
+        new_ticks = 1u;
+        set_time_us((uint32_t)((uint64_t)tick * tick_us));
+        return HAL_OK;
+    }
+}
+
+/* Real time, before the first tick: wait for the first plant frames (over
+ * LCM announcing READY meanwhile); the first period starts half a period
+ * after them. */
+static int wait_first_frames(void)
+{
+    const uint64_t idle_ns = (uint64_t)idle_s * NS_PER_S;
+    const uint64_t wait_from = mono_ns();
+    for (;;) {
+        if (link == LINK_LCM && hal_linux_lcm_ready() != HAL_OK) {
+            return stop(HAL_HOST_STOP_TX);
+        }
+        const int rc = link_wait(READY_REPEAT_MS, &plant_tick);
+        if (stop_asked != 0 || rc == HAL_LINUX_END) {
+            return stop(HAL_HOST_STOP_END);
+        }
+        if (rc == HAL_OK) {
+            break;
+        }
+        if (rc != HAL_ERR_EMPTY) {
+            return stop(HAL_HOST_STOP_RX);
+        }
+        if (mono_ns() - wait_from >= idle_ns) {
+            return stop(HAL_HOST_STOP_IDLE);
+        }
+    }
+    new_ticks = 1u; /* the first bundle is queued */
+    last_plant_ns = mono_ns();
+    next_ns = last_plant_ns + tick_ns / 2u;
+    rt_started = true;
+    return HAL_OK;
+}
+
+/* Real time: sleep to the next period, then take whatever arrived. */
+static int wait_realtime(void)
+{
+    if (!rt_started) {
+        const int rc = wait_first_frames();
+        if (rc != HAL_OK) {
+            return rc;
+        }
+    }
+    while (sleep_until_ns(next_ns) != HAL_OK && stop_asked == 0) {
+    }
+    if (stop_asked != 0) {
+        return stop(HAL_HOST_STOP_END);
+    }
+    uint32_t n = 0u;
+    const int rc = link_take(&plant_tick, &n);
+    if (rc == HAL_LINUX_END) {
+        return stop(HAL_HOST_STOP_END);
+    }
+    if (rc != HAL_OK) {
+        return stop(HAL_HOST_STOP_RX);
+    }
+    new_ticks += n;
+    const uint64_t now_ns = mono_ns();
+    if (new_ticks > 0u) {
+        last_plant_ns = now_ns;
+    } else if (now_ns - last_plant_ns >= (uint64_t)idle_s * NS_PER_S) {
+        return stop(HAL_HOST_STOP_IDLE);
+    }
+    return HAL_OK;
+}
+
+int hal_tick_wait(void)
+{
+    if (stop_reason != HAL_HOST_RUNNING) {
+        return HAL_ERR_STOPPED;
+    }
+    return realtime ? wait_realtime() : wait_lockstep();
+}
+
+int hal_tick_done(void)
+{
+    if (tick_hook != NULL) {
+        tick_hook(tick_hook_user, plant_tick, new_ticks);
+    }
+    if (link_publish(plant_tick) != HAL_OK) {
+        (void)stop(HAL_HOST_STOP_TX);
+        return HAL_ERR_IO;
+    }
+    if (realtime) {
+        new_ticks = 0u;
+        next_ns += tick_ns;
+        const uint64_t after_ns = mono_ns();
+        if (after_ns >= next_ns + tick_ns) {
+            overruns++;
+            next_ns += ((after_ns - next_ns) / tick_ns) * tick_ns;
+        }
+    }
+    return HAL_OK;
 }

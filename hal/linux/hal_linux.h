@@ -1,13 +1,14 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * Linux HAL extras for a host ECU process (build/host/brake_ecu): the
- * lockstep clock, the monotonic clock and absolute-time sleep of the
- * real-time loop, and the frame queues behind hal_can_send/hal_can_receive
- * (hal_linux.c), and the LCM lockstep transport that fills and drains them
- * (hal_lcm.c): one LCM message per direction and tick carrying the CAN frames
- * of dbc/brake.dbc (lcm/brake_link.lcm); or the SocketCAN lockstep transport
- * (hal_socketcan.c): the same frames as raw CAN_RAW frames on an interface
- * (vcan0 in the VM of tools/vcan_vm.py), each tick closed by a sync frame.
+ * Private header of the Linux HAL (hal/linux/ only): the frame queues behind
+ * hal_can_send/hal_can_receive (hal_linux.c) and the two transports that
+ * fill and drain them for the host ECU process: LCM (hal_lcm.c), one LCM
+ * message per direction and tick carrying the CAN frames of dbc/brake.dbc
+ * (lcm/brake_link.lcm), or SocketCAN (hal_socketcan.c), the same frames as
+ * raw CAN_RAW frames on an interface (vcan0 in the VM of tools/vcan_vm.py),
+ * each tick closed by a sync frame. The wire constants are public
+ * (hal/host/host_link.h, shared with the plant); the process's start-up
+ * uses hal/host/hal_host.h, never this header.
  */
 #ifndef HAL_LINUX_H
 #define HAL_LINUX_H
@@ -16,24 +17,10 @@
 #include <stdint.h>
 
 #include "hal.h"
+#include "host_link.h"
 
 #define HAL_LINUX_QUEUE_LEN 64u      /* frames per direction between two ticks */
-#define HAL_LINUX_END 1              /* hal_linux_lcm_wait: the plant ended the run */
-
-#define HAL_LINUX_LCM_CH_PLANT "BRAKE_PLANT_TX"  /* plant -> ECU frames */
-#define HAL_LINUX_LCM_CH_ECU "BRAKE_ECU_TX"      /* ECU -> plant frames */
-
-/* Lockstep: hal_time_now_us() returns now_us from here on (instead of the
- * monotonic clock). */
-void hal_linux_set_time_us(uint32_t now_us);
-
-/* Real time (brake_ecu --timing realtime): CLOCK_MONOTONIC in ns, the clock
- * hal_time_now_us() reads when not in lockstep. */
-uint64_t hal_linux_mono_ns(void);
-
-/* Sleep until the absolute CLOCK_MONOTONIC time t_ns (clock_nanosleep,
- * TIMER_ABSTIME). HAL_OK, or HAL_ERR_BUSY when a signal woke it early. */
-int hal_linux_sleep_until_ns(uint64_t t_ns);
+#define HAL_LINUX_END 1              /* a transport's wait/take: the plant ended the run */
 
 /* Transport side of the queues: queue a received frame for hal_can_receive
  * (HAL_OK or HAL_ERR_BUSY when full); take a frame hal_can_send queued
@@ -53,12 +40,7 @@ int hal_linux_lcm_wait(int timeout_ms, int64_t *tick);
 /* Publish every frame hal_can_send queued as tick's reply. HAL_OK or HAL_ERR_IO. */
 int hal_linux_lcm_publish(int64_t tick);
 
-/* Plant -> ECU tick -1 ends the run; ECU -> plant HAL_LINUX_LCM_TICK_READY
- * (no frames) says "subscribed, waiting for tick 0" in real time. */
-#define HAL_LINUX_LCM_TICK_END (-1)
-#define HAL_LINUX_LCM_TICK_READY (-2)
-
-/* Real time: publish HAL_LINUX_LCM_TICK_READY. HAL_OK or HAL_ERR_IO. */
+/* Real time: publish HOST_LINK_LCM_TICK_READY. HAL_OK or HAL_ERR_IO. */
 int hal_linux_lcm_ready(void);
 
 /* Real time: without waiting, queue the frames of every plant bundle that
@@ -69,20 +51,8 @@ int hal_linux_lcm_take(int64_t *tick, uint32_t *new_ticks);
 
 void hal_linux_lcm_close(void);
 
-/* SocketCAN lockstep: after its frames for tick k the plant sends
- * HAL_LINUX_CAN_ID_PLANT_SYNC, the ECU answers its frames and then
- * HAL_LINUX_CAN_ID_ECU_SYNC. Both: DLC 8, bytes 0-3 tick (little endian,
- * HAL_LINUX_CAN_TICK_END ends the run, HAL_LINUX_CAN_TICK_READY is the ECU's
- * "bound" announcement), bytes 4-7 the run session. The IDs are outside
- * dbc/brake.dbc and never reach the application. One run per interface. */
-#define HAL_LINUX_CAN_ID_PLANT_SYNC 0x7F0u
-#define HAL_LINUX_CAN_ID_ECU_SYNC 0x7F1u
-#define HAL_LINUX_CAN_TICK_END 0xFFFFFFFFu
-#define HAL_LINUX_CAN_TICK_READY 0xFFFFFFFEu
-#define HAL_LINUX_CAN_IFNAME_LEN 16u  /* IFNAMSIZ */
-
 /* Open a CAN_RAW socket on interface ifname for run session and announce
- * HAL_LINUX_CAN_TICK_READY. Returns HAL_OK or HAL_ERR_IO. */
+ * HOST_LINK_CAN_TICK_READY. Returns HAL_OK or HAL_ERR_IO. */
 int hal_linux_can_open(const char *ifname, uint32_t session);
 
 /* Like hal_linux_lcm_wait: queue the frames received before the plant's sync

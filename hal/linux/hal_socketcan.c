@@ -32,7 +32,7 @@ static uint32_t get_u32(const uint8_t *p)
 
 static int send_sync(uint32_t tick)
 {
-    hal_can_frame_t f = {.id = HAL_LINUX_CAN_ID_ECU_SYNC, .dlc = 8u};
+    hal_can_frame_t f = {.id = HOST_LINK_CAN_ID_ECU_SYNC, .dlc = 8u};
     put_u32(&f.data[0], tick);
     put_u32(&f.data[4], session);
     return can_raw_send(fd, &f);
@@ -45,7 +45,7 @@ int hal_linux_can_open(const char *ifname, uint32_t run_session)
         return HAL_ERR_IO;
     }
     session = run_session;
-    return send_sync(HAL_LINUX_CAN_TICK_READY);
+    return send_sync(HOST_LINK_CAN_TICK_READY);
 }
 
 #define TAKE_OTHER 0      /* take_frame: queued, or not ours */
@@ -57,7 +57,7 @@ _Static_assert(TAKE_NEW_TICK != HAL_LINUX_END && TAKE_OTHER != HAL_LINUX_END, "t
  * (TAKE_NEW_TICK); anything else is dropped (TAKE_OTHER). */
 static int take_frame(const hal_can_frame_t *f)
 {
-    if (f->extended || f->id != HAL_LINUX_CAN_ID_PLANT_SYNC) {
+    if (f->extended || f->id != HOST_LINK_CAN_ID_PLANT_SYNC) {
         (void)hal_linux_rx_push(f);
         return TAKE_OTHER;
     }
@@ -65,7 +65,7 @@ static int take_frame(const hal_can_frame_t *f)
         return TAKE_OTHER;   /* another run's sync: not ours */
     }
     const uint32_t t = get_u32(&f->data[0]);
-    if (t == HAL_LINUX_CAN_TICK_END) {
+    if (t == HOST_LINK_CAN_TICK_END) {
         return HAL_LINUX_END;
     }
     if ((int64_t)t <= last_tick) {

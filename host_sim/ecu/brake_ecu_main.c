@@ -1,19 +1,20 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * build/host/brake_ecu: the firmware's ECU application (firmware/ecu.h) as a
- * Linux process on hal/linux, talking CAN frames over LCM or raw SocketCAN
- * on an interface (--link vcan; hal_linux.h). Lockstep (default): per plant
- * message for tick k, time = k x tick_us, every received frame to
- * ecu_rx_frame(), ecu_step(), every transmit frame to hal_can_send(), one
- * reply. Real time (--timing realtime): the ECU's own periodic loop at
- * tick_us on CLOCK_MONOTONIC, starting half a period after the first plant
- * frames; each period it takes whatever frames arrived, steps at
- * hal_time_now_us() and sends its frames tagged with the newest plant tick
- * it took. It keeps running without plant frames (the timeouts of
- * firmware/ecu.h fire) until --idle-s. --trace-csv records every step
- * (TRACE_HEADER). The calibration comes from --vehicle like the SIL's (host
- * loader; the control path is firmware only). Bad options: one line on
- * stderr, exit status 2.
+ * build/host/brake_ecu: the firmware's application loop (firmware/app/app.h,
+ * the same one as the VCU image's) as a Linux process on hal/linux, talking
+ * CAN frames over LCM or raw SocketCAN on an interface (--link vcan). This
+ * file is that board's start-up (hal/host/hal_host.h): options, the
+ * calibration, the transport, the timing and the trace; the ticks are the
+ * Linux HAL's. Lockstep (default): per plant message for tick k, time =
+ * k x tick_us, one application tick, one reply. Real time (--timing
+ * realtime): the ECU's own periodic tick at tick_us on CLOCK_MONOTONIC,
+ * starting half a period after the first plant frames; each period it takes
+ * whatever frames arrived, steps at hal_time_now_us() and sends its frames
+ * tagged with the newest plant tick it took. It keeps running without plant
+ * frames (the timeouts of firmware/ecu.h fire) until --idle-s. --trace-csv
+ * records every step (TRACE_HEADER). The calibration comes from --vehicle
+ * like the SIL's (host loader; the control path is firmware only). Bad
+ * options: one line on stderr, exit status 2.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
@@ -22,16 +23,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "ecu.h"
+#include "app.h"
 #include "hal.h"
-#include "hal_linux.h"
+#include "hal_host.h"
 #include "sil.h"
 #include "vehicle_load.h"
 
 #define EXIT_USAGE 2
 #define ERR_LEN 1024
-#define WAIT_MS 1000
-#define READY_REPEAT_MS 20     /* real time over LCM: READY again until the first plant frames */
 #define PATH_LEN 4096
 
 #define TRACE_HEADER                                                                                          \
@@ -56,21 +55,13 @@ static vehicle_load_t veh;
 static volatile sig_atomic_t stop_signal;
 
 typedef struct {
-    bool vcan;
-    int (*wait)(int timeout_ms, int64_t *tick);
-    int (*take)(int64_t *tick, uint32_t *new_ticks);
-    int (*publish)(int64_t tick);
-} transport_t;
-
-typedef struct {
     FILE *f;
     char path[PATH_LEN];
     char tmp[PATH_LEN + 8];
 } trace_t;
 
 typedef struct {
-    ecu_t ecu;
-    transport_t tr;
+    app_t app;
     trace_t trace;
     bool started;
     uint32_t first_us;               /* ECU clock of the first step */
@@ -80,6 +71,7 @@ typedef struct {
 static void on_signal(int sig)
 {
     stop_signal = sig;
+    hal_host_stop();
 }
 
 static int trace_open(trace_t *t, const char *path, char *err, size_t err_len)
@@ -115,145 +107,48 @@ static int trace_close(trace_t *t)
     return 0;
 }
 
-/* One control step at now_us on the frames queued since the last one; the
- * reply is tagged plant_tick. HAL_OK or HAL_ERR_IO (publish failed). */
-static int step_once(run_t *r, uint32_t now_us, int64_t plant_tick, uint32_t new_ticks)
+/* hal_tick_done's hook, after each application tick and before its reply
+ * (tagged plant_tick) goes out: counts the step and writes its trace row. */
+static void on_tick(void *user, int64_t plant_tick, uint32_t new_ticks)
 {
+    run_t *r = user;
+    const app_t *a = &r->app;
     if (!r->started) {
         r->started = true;
-        r->first_us = now_us;
+        r->first_us = a->now_us;
     }
-    unsigned rx_frames = 0;
-    hal_can_frame_t f;
-    while (hal_can_receive(&f) == HAL_OK) {
-        (void)ecu_rx_frame(&r->ecu, &f, now_us);
-        rx_frames++;
-    }
-    brake_outputs_t out;
-    hal_can_frame_t tx[CAN_MSGS_TX_COUNT];
-    (void)ecu_step(&r->ecu, now_us, &out, tx);
-    for (unsigned i = 0; i < CAN_MSGS_TX_COUNT; i++) {
-        (void)hal_can_send(&tx[i]);
-    }
-    hal_brake_lamp_set(out.brake_lamp_on);
-    hal_watchdog_kick();
     r->steps++;
     if (r->trace.f != NULL) {
-        const can_msgs_e2e_counters_t *c = &r->ecu.counters;
+        const can_msgs_e2e_counters_t *c = &a->ecu.counters;
+        const brake_outputs_t *out = &a->out;
         fprintf(r->trace.f, "%lu,%lld,%u,%u,%u,%u,%u,%u,%u,%u,%u,%d,%d,%d,%d,%d,%d,%d,%d,%d\n",
-                (unsigned long)(uint32_t)(now_us - r->first_us), (long long)plant_tick, (unsigned)new_ticks,
-                rx_frames, (unsigned)c->timeout_mask, (unsigned)c->crc_errors, (unsigned)c->counter_errors,
-                (unsigned)c->dlc_errors, (unsigned)c->timeouts, (unsigned)c->unknown_ids, (unsigned)out.mode,
-                (int)out.force_demand_N, (int)out.force_regen_front_N, (int)out.force_regen_rear_N,
-                (int)out.force_hyd_front_N, (int)out.force_hyd_rear_N, (int)out.motor_torque_front_mNm,
-                (int)out.motor_torque_rear_mNm, (int)out.hyd_pressure_front_kPa, (int)out.hyd_pressure_rear_kPa);
+                (unsigned long)(uint32_t)(a->now_us - r->first_us), (long long)plant_tick, (unsigned)new_ticks,
+                (unsigned)a->rx_frames, (unsigned)c->timeout_mask, (unsigned)c->crc_errors,
+                (unsigned)c->counter_errors, (unsigned)c->dlc_errors, (unsigned)c->timeouts, (unsigned)c->unknown_ids,
+                (unsigned)out->mode, (int)out->force_demand_N, (int)out->force_regen_front_N,
+                (int)out->force_regen_rear_N, (int)out->force_hyd_front_N, (int)out->force_hyd_rear_N,
+                (int)out->motor_torque_front_mNm, (int)out->motor_torque_rear_mNm, (int)out->hyd_pressure_front_kPa,
+                (int)out->hyd_pressure_rear_kPa);
     }
-    return r->tr.publish(plant_tick) == HAL_OK ? HAL_OK : HAL_ERR_IO;
 }
 
-/* Lockstep: one step per plant tick, at tick x tick_us. Returns the exit status. */
-static int run_lockstep(run_t *r, long long idle_s)
+/* The exit status for why the loop ended, with its one line on stderr. */
+static int run_status(long long idle_s)
 {
-    long long idle_ms = 0;
-    for (;;) {
-        int64_t tick = 0;
-        const int rc = r->tr.wait(WAIT_MS, &tick);
-        if (stop_signal != 0 || rc == HAL_LINUX_END) {
-            return 0;
-        }
-        if (rc == HAL_ERR_EMPTY) {
-            idle_ms += WAIT_MS;
-            if (idle_ms >= idle_s * 1000) {
-                fprintf(stderr, "brake_ecu: no plant frames for %lld s, exiting\n", idle_s);
-                return 1;
-            }
-            continue;
-        }
-        if (rc != HAL_OK) {
-            fprintf(stderr, "brake_ecu: receive failed\n");
-            return 1;
-        }
-        idle_ms = 0;
-        const uint32_t now_us = (uint32_t)((uint64_t)tick * veh.calib.tick_us);
-        hal_linux_set_time_us(now_us);
-        if (step_once(r, now_us, tick, 1u) != HAL_OK) {
-            fprintf(stderr, "brake_ecu: publish failed\n");
-            return 1;
-        }
+    switch (hal_host_stop_reason()) {
+    case HAL_HOST_STOP_IDLE:
+        fprintf(stderr, "brake_ecu: no plant frames for %lld s, exiting\n", idle_s);
+        return 1;
+    case HAL_HOST_STOP_RX:
+        fprintf(stderr, "brake_ecu: receive failed\n");
+        return 1;
+    case HAL_HOST_STOP_TX:
+        fprintf(stderr, "brake_ecu: publish failed\n");
+        return 1;
+    default:
+        return 0;
     }
 }
-
-/* Real time: wait for the first plant frames (over LCM announcing READY
- * meanwhile), then step every tick_us, the first half a period after them,
- * with whatever arrived. Returns the exit status; *overruns counts periods
- * that began a period or more late (the schedule skips ahead). */
-static int run_realtime(run_t *r, long long idle_s, unsigned long long *overruns)
-{
-    const uint64_t tick_ns = (uint64_t)veh.calib.tick_us * 1000u;
-    const uint64_t idle_ns = (uint64_t)idle_s * 1000000000u;
-    int64_t tick = -1;
-    const uint64_t wait_from = hal_linux_mono_ns();
-    for (;;) {
-        if (!r->tr.vcan && hal_linux_lcm_ready() != HAL_OK) {
-            fprintf(stderr, "brake_ecu: publish failed\n");
-            return 1;
-        }
-        const int rc = r->tr.wait(READY_REPEAT_MS, &tick);
-        if (stop_signal != 0 || rc == HAL_LINUX_END) {
-            return 0;
-        }
-        if (rc == HAL_OK) {
-            break;
-        }
-        if (rc != HAL_ERR_EMPTY) {
-            fprintf(stderr, "brake_ecu: receive failed\n");
-            return 1;
-        }
-        if (hal_linux_mono_ns() - wait_from >= idle_ns) {
-            fprintf(stderr, "brake_ecu: no plant frames for %lld s, exiting\n", idle_s);
-            return 1;
-        }
-    }
-    uint32_t new_ticks = 1u;   /* the first bundle is queued */
-    uint64_t last_plant_ns = hal_linux_mono_ns();
-    uint64_t next_ns = last_plant_ns + tick_ns / 2u;
-    for (;;) {
-        while (hal_linux_sleep_until_ns(next_ns) != HAL_OK && stop_signal == 0) {
-        }
-        if (stop_signal != 0) {
-            return 0;
-        }
-        uint32_t n = 0;
-        const int rc = r->tr.take(&tick, &n);
-        if (rc == HAL_LINUX_END) {
-            return 0;
-        }
-        if (rc != HAL_OK) {
-            fprintf(stderr, "brake_ecu: receive failed\n");
-            return 1;
-        }
-        new_ticks += n;
-        const uint64_t now_ns = hal_linux_mono_ns();
-        if (new_ticks > 0u) {
-            last_plant_ns = now_ns;
-        } else if (now_ns - last_plant_ns >= idle_ns) {
-            fprintf(stderr, "brake_ecu: no plant frames for %lld s, exiting\n", idle_s);
-            return 1;
-        }
-        if (step_once(r, hal_time_now_us(), tick, new_ticks) != HAL_OK) {
-            fprintf(stderr, "brake_ecu: publish failed\n");
-            return 1;
-        }
-        new_ticks = 0;
-        next_ns += tick_ns;
-        const uint64_t after_ns = hal_linux_mono_ns();
-        if (after_ns >= next_ns + tick_ns) {
-            (*overruns)++;
-            next_ns += ((after_ns - next_ns) / tick_ns) * tick_ns;
-        }
-    }
-}
-
 
 static int fail(const char *msg)
 {
@@ -368,27 +263,23 @@ int main(int argc, char **argv)
         veh.calib.rear_limit = strcmp(rear_limit, "r13h") == 0 ? CALIB_REAR_LIMIT_R13H : CALIB_REAR_LIMIT_CURVE_I;
     }
     static run_t run;
-    if (ecu_init(&run.ecu, &veh.calib) != ECU_OK) {
+    if (app_init(&run.app, &veh.calib) != APP_OK) {
         return fail("calib: rejected by brake_ctrl_init");
     }
-    if (vcan && hal_linux_can_open(can_if, (uint32_t)session) != HAL_OK) {
+    if (vcan && hal_host_open_can(can_if, (uint32_t)session) != HAL_OK) {
         snprintf(err, sizeof err, "--can-if: cannot open SocketCAN interface '%.40s'", can_if);
         return fail(err);
     }
-    if (!vcan && hal_linux_lcm_open(url, (int64_t)session) != HAL_OK) {
+    if (!vcan && hal_host_open_lcm(url, (int64_t)session) != HAL_OK) {
         snprintf(err, sizeof err, "--lcm-url: cannot open LCM at '%.200s'", url);
         return fail(err);
     }
-    run.tr = vcan ? (transport_t){true, hal_linux_can_wait, hal_linux_can_take, hal_linux_can_publish}
-                  : (transport_t){false, hal_linux_lcm_wait, hal_linux_lcm_take, hal_linux_lcm_publish};
     if (trace_path != NULL && trace_open(&run.trace, trace_path, err, sizeof err) != 0) {
-        if (vcan) {
-            hal_linux_can_close();
-        } else {
-            hal_linux_lcm_close();
-        }
+        hal_host_close();
         return fail(err);
     }
+    (void)hal_host_timing_set(realtime, (uint32_t)idle_s); /* idle_s checked above: 1..3600 */
+    hal_host_tick_hook_set(on_tick, &run);
     /* No SA_RESTART: a signal ends the sleep or the wait, and the loop ends cleanly. */
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
@@ -397,24 +288,20 @@ int main(int argc, char **argv)
     (void)sigaction(SIGTERM, &sa, NULL);
     (void)sigaction(SIGINT, &sa, NULL);
 
-    unsigned long long overruns = 0;
-    int status = realtime ? run_realtime(&run, idle_s, &overruns) : run_lockstep(&run, idle_s);
-    const can_msgs_e2e_counters_t *c = &run.ecu.counters;
+    (void)app_run(&run.app); /* ends with the reason in hal_host_stop_reason() */
+    int status = run_status(idle_s);
+    const can_msgs_e2e_counters_t *c = &run.app.ecu.counters;
     fprintf(stderr,
             "brake_ecu: %llu %s; rx errors: crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", run.steps,
             realtime ? "periods" : "ticks", (unsigned)c->crc_errors, (unsigned)c->counter_errors,
             (unsigned)c->dlc_errors, (unsigned)c->timeouts, (unsigned)c->unknown_ids);
     if (realtime) {
-        fprintf(stderr, "brake_ecu: real time: %llu periods began a period or more late%s\n", overruns,
-                stop_signal != 0 ? "; stopped by a signal" : "");
+        fprintf(stderr, "brake_ecu: real time: %llu periods began a period or more late%s\n",
+                (unsigned long long)hal_host_overruns(), stop_signal != 0 ? "; stopped by a signal" : "");
     }
     if (trace_close(&run.trace) != 0) {
         status = 1;
     }
-    if (vcan) {
-        hal_linux_can_close();
-    } else {
-        hal_linux_lcm_close();
-    }
+    hal_host_close();
     return status;
 }

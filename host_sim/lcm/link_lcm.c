@@ -11,7 +11,7 @@
 
 #include "brakelink_can_bundle_t.h"
 #include "ecu_proc.h"
-#include "hal_linux.h"
+#include "host_link.h"
 
 #define MAX_FRAMES 64
 
@@ -27,7 +27,7 @@ struct link_lcm {
     char url[LINK_LCM_URL_LEN];
     /* Real time (link_rt.h) */
     bool realtime;
-    bool ready;                 /* the ECU announced HAL_LINUX_LCM_TICK_READY */
+    bool ready;                 /* the ECU announced HOST_LINK_LCM_TICK_READY */
     link_rt_t rt;
     bool fresh;                 /* reply holds a reply not unpacked yet */
     int64_t reply_tag;          /* newest plant tick the reply covers */
@@ -43,7 +43,7 @@ static void on_reply(const lcm_recv_buf_t *rbuf, const char *channel, const brak
     if (msg->session != l->session) {
         return;
     }
-    if (msg->tick == HAL_LINUX_LCM_TICK_READY) {
+    if (msg->tick == HOST_LINK_LCM_TICK_READY) {
         l->ready = true;
         return;
     }
@@ -99,7 +99,7 @@ link_lcm_t *link_lcm_open(const char *url, const char *ecu_path, const char *con
         free(l);
         return NULL;
     }
-    (void)brakelink_can_bundle_t_subscribe(l->lcm, HAL_LINUX_LCM_CH_ECU, on_reply, l);
+    (void)brakelink_can_bundle_t_subscribe(l->lcm, HOST_LINK_LCM_CH_ECU, on_reply, l);
 
     char session_s[32];
     snprintf(session_s, sizeof session_s, "%lld", (long long)l->session);
@@ -123,7 +123,7 @@ static void publish(link_lcm_t *l, int64_t tick, const hal_can_frame_t *frames, 
         memcpy(m[i].data, frames[i].data, sizeof m[i].data);
     }
     brakelink_can_bundle_t b = {.session = l->session, .tick = tick, .nframes = (int32_t)n, .frames = m};
-    (void)brakelink_can_bundle_t_publish(l->lcm, HAL_LINUX_LCM_CH_PLANT, &b);
+    (void)brakelink_can_bundle_t_publish(l->lcm, HOST_LINK_LCM_CH_PLANT, &b);
 }
 
 /* Real time: wait (before tick 0) for the ECU's READY. */

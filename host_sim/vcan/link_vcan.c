@@ -12,7 +12,7 @@
 
 #include "can_raw.h"
 #include "ecu_proc.h"
-#include "hal_linux.h"
+#include "host_link.h"
 
 #define MAX_FRAMES 64
 
@@ -24,7 +24,7 @@ struct link_vcan {
     link_plant_t plant;
     hal_can_frame_t reply[MAX_FRAMES];
     size_t nreply;
-    char ifname[HAL_LINUX_CAN_IFNAME_LEN];
+    char ifname[HOST_LINK_CAN_IFNAME_LEN];
     /* Real time (link_rt.h) */
     bool realtime;
     link_rt_t rt;
@@ -50,7 +50,7 @@ static uint32_t get_u32(const uint8_t *p)
 
 static int send_sync(link_vcan_t *l, uint32_t tick)
 {
-    hal_can_frame_t f = {.id = HAL_LINUX_CAN_ID_PLANT_SYNC, .dlc = 8u};
+    hal_can_frame_t f = {.id = HOST_LINK_CAN_ID_PLANT_SYNC, .dlc = 8u};
     put_u32(&f.data[0], tick);
     put_u32(&f.data[4], l->session);
     return can_raw_send(l->fd, &f);
@@ -62,8 +62,8 @@ link_vcan_t *link_vcan_open(const char *ifname, const char *ecu_path, const char
     if (ifname == NULL) {
         ifname = LINK_VCAN_DEFAULT_IF;
     }
-    if (strlen(ifname) >= HAL_LINUX_CAN_IFNAME_LEN) {
-        snprintf(err, err_len, "--can-if: interface name longer than %u characters", HAL_LINUX_CAN_IFNAME_LEN - 1u);
+    if (strlen(ifname) >= HOST_LINK_CAN_IFNAME_LEN) {
+        snprintf(err, err_len, "--can-if: interface name longer than %u characters", HOST_LINK_CAN_IFNAME_LEN - 1u);
         return NULL;
     }
     if (ecu_proc_check(ecu_path, err, err_len) != ECU_PROC_OK) {
@@ -90,7 +90,7 @@ link_vcan_t *link_vcan_open(const char *ifname, const char *ecu_path, const char
         return NULL;
     }
     l->session = ((uint32_t)getpid() << 12) ^ (uint32_t)time(NULL);
-    if (l->session >= HAL_LINUX_CAN_TICK_READY) {
+    if (l->session >= HOST_LINK_CAN_TICK_READY) {
         l->session = 1u;
     }
     char session_s[16];
@@ -107,7 +107,7 @@ link_vcan_t *link_vcan_open(const char *ifname, const char *ecu_path, const char
 }
 
 /* Collect the ECU's frames until its sync of want (READY when want is
- * HAL_LINUX_CAN_TICK_READY). LINK_OK or LINK_ERR_PEER with a reason in err. */
+ * HOST_LINK_CAN_TICK_READY). LINK_OK or LINK_ERR_PEER with a reason in err. */
 static int collect(link_vcan_t *l, uint32_t want, uint64_t tick, char *err, size_t err_len)
 {
     int waited_ms = 0;
@@ -134,13 +134,13 @@ static int collect(link_vcan_t *l, uint32_t want, uint64_t tick, char *err, size
             }
             continue;
         }
-        if (!f.extended && f.id == HAL_LINUX_CAN_ID_ECU_SYNC) {
+        if (!f.extended && f.id == HOST_LINK_CAN_ID_ECU_SYNC) {
             if (f.dlc == 8u && get_u32(&f.data[4]) == l->session && get_u32(&f.data[0]) == want) {
                 return LINK_OK;
             }
             continue;
         }
-        if (want != HAL_LINUX_CAN_TICK_READY && l->nreply < MAX_FRAMES) {
+        if (want != HOST_LINK_CAN_TICK_READY && l->nreply < MAX_FRAMES) {
             l->reply[l->nreply++] = f;
         }
     }
@@ -182,13 +182,13 @@ static int rt_receive(link_vcan_t *l, uint64_t until_ns, bool *timed_out)
     if (rr != HAL_OK) {
         return LINK_ERR_PEER;
     }
-    if (f.extended || f.id != HAL_LINUX_CAN_ID_ECU_SYNC) {
+    if (f.extended || f.id != HOST_LINK_CAN_ID_ECU_SYNC) {
         if (l->ncoll < MAX_FRAMES) {
             l->coll[l->ncoll++] = f;
         }
         return 0;
     }
-    if (f.dlc != 8u || get_u32(&f.data[4]) != l->session || get_u32(&f.data[0]) >= HAL_LINUX_CAN_TICK_READY) {
+    if (f.dlc != 8u || get_u32(&f.data[4]) != l->session || get_u32(&f.data[0]) >= HOST_LINK_CAN_TICK_READY) {
         return 0;
     }
     /* A complete reply: the newest actuator command, answering every open tick <= its tag. */
@@ -257,7 +257,7 @@ int link_vcan_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_ou
 {
     link_vcan_t *l = user;
     if (!l->ready) {
-        if (collect(l, HAL_LINUX_CAN_TICK_READY, tick, err, err_len) != LINK_OK) {
+        if (collect(l, HOST_LINK_CAN_TICK_READY, tick, err, err_len) != LINK_OK) {
             return LINK_ERR_PEER;
         }
         l->ready = true;
@@ -317,7 +317,7 @@ int link_vcan_close(link_vcan_t *l)
     if (l == NULL) {
         return 0;
     }
-    (void)send_sync(l, HAL_LINUX_CAN_TICK_END);
+    (void)send_sync(l, HOST_LINK_CAN_TICK_END);
     const int status = ecu_proc_stop(&l->ecu, NULL, NULL);
     can_raw_close(l->fd);
     link_rt_free(&l->rt);

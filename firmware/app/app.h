@@ -1,0 +1,59 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The ECU application loop, written once against hal/hal.h and linked with a
+ * board's HAL: hal/cortexm/ in the VCU image (firmware/app/vcu_main.c), or
+ * hal/linux/ in the host ECU process build/host/brake_ecu (its start-up in
+ * host_sim/ecu/brake_ecu_main.c). Each control tick: every received frame to
+ * ecu_rx_frame(), the board's local demand sensors if it has any (as a
+ * locally built DRIVER_DEMAND frame), ecu_step(), every transmit frame to
+ * hal_can_send(), the stop lamp, the watchdog kick, and hal_tick_done() (a
+ * host transport's reply). What a tick is belongs to the board's
+ * hal_tick_wait(): the VCU's SysTick, one plant message in lockstep, or a
+ * monotonic period in real time.
+ *
+ * Local sensors enter the ECU as a DRIVER_DEMAND frame (counter and CRC
+ * included), so they pass the same checks as a bus frame; a failed
+ * conversion leaves the frame out, which times out after E2E_TIMEOUT_PERIODS
+ * ticks like a lost pedal unit (regen off, hydraulic braking). On the VCU
+ * DRIVER_DEMAND is not in the CAN receive filters, so no bus frame competes
+ * with the local one.
+ */
+#ifndef APP_H
+#define APP_H
+
+#include <stdint.h>
+
+#include "brake_calib.h"
+#include "brake_ctrl.h"
+#include "ecu.h"
+
+/* Error codes */
+#define APP_OK 0
+#define APP_ERR_NULL (-1)
+#define APP_ERR_TICK (-2)   /* the board refused the calibration's tick_us */
+#define APP_ERR_CALIB (-3)  /* rejected by ecu_init */
+#define APP_ERR_IO (-4)     /* hal_tick_done failed: the tick's frames did not go out */
+
+typedef struct {
+    ecu_t ecu;
+    brake_outputs_t out;      /* outputs of the last tick */
+    uint32_t now_us;          /* time of the last tick */
+    uint32_t rx_frames;       /* received frames the last tick took (local demand not counted) */
+    uint8_t demand_counter;   /* alive counter of the local DRIVER_DEMAND frame */
+} app_t;
+
+/* Start the board's tick at calib->tick_us, then reset the ECU with calib
+ * (which must outlive app). APP_OK, APP_ERR_NULL, APP_ERR_TICK (nothing
+ * started) or APP_ERR_CALIB. */
+int app_init(app_t *app, const brake_calib_t *calib);
+
+/* One control tick at now_us (the board's time of this tick). APP_OK,
+ * APP_ERR_NULL or APP_ERR_IO (hal_tick_done failed). */
+int app_tick(app_t *app, uint32_t now_us);
+
+/* The loop: wait for the tick, app_tick at hal_time_now_us(), repeat.
+ * Returns only when the board ends it: APP_OK (hal_tick_wait stopped),
+ * APP_ERR_NULL or APP_ERR_IO. */
+int app_run(app_t *app);
+
+#endif /* APP_H */

@@ -1,0 +1,23 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Entry of the STM32F405/407 VCU image (hal/cortexm/, called by its reset
+ * handler): the application loop (app.h) on the calibration generated into
+ * the image (calib_ma2020). The board's start-up, sensor scaling and tick
+ * live in hal/cortexm/; nothing here is board-specific.
+ */
+#include "app.h"
+#include "calib_ma2020.h"
+
+int main(void);
+
+static app_t app;
+
+int main(void)
+{
+    if (app_init(&app, &calib_ma2020) == APP_OK) {
+        (void)app_run(&app); /* returns only if the board stopped ticking */
+    }
+    /* No watchdog kicks from here on: the safe state is reset with actuators off. */
+    for (;;) {
+    }
+}

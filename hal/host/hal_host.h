@@ -1,0 +1,67 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Board set-up of the host ECU process (build/host/brake_ecu), the Linux
+ * counterpart of the VCU's board.h: its start-up (host_sim/ecu/
+ * brake_ecu_main.c) opens one transport to the plant, chooses the timing and
+ * installs a per-tick hook, then runs the application loop
+ * (firmware/app/app.h), whose hal_tick_wait()/hal_tick_done() the Linux HAL
+ * (hal/linux/hal_linux.c) implements on them:
+ * - lockstep: each tick is one plant message for tick k, at time k x tick_us,
+ *   answered by one reply;
+ * - real time: a period of tick_us on CLOCK_MONOTONIC, the first half a
+ *   period after the first plant frames; each takes whatever frames arrived
+ *   and tags its reply with the newest plant tick taken.
+ * The loop ends (HAL_ERR_STOPPED) at the plant's end of run, on
+ * hal_host_stop(), after idle_s without plant frames, or on a transport
+ * error; hal_host_stop_reason() says which.
+ */
+#ifndef HAL_HOST_H
+#define HAL_HOST_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "hal.h"
+
+/* Why the loop ended (hal_host_stop_reason). */
+#define HAL_HOST_RUNNING 0
+#define HAL_HOST_STOP_END 1      /* end of run from the plant, or hal_host_stop() */
+#define HAL_HOST_STOP_IDLE 2     /* no plant frames for idle_s */
+#define HAL_HOST_STOP_RX 3       /* receive failed */
+#define HAL_HOST_STOP_TX 4       /* publishing a reply (or READY) failed */
+
+#define HAL_HOST_IDLE_S_MAX 3600u
+
+/* Called by hal_tick_done() before the reply goes out, with the plant tick
+ * the reply is tagged with and the plant ticks taken since the last tick
+ * (1 in lockstep; 0 or more in real time). */
+typedef void (*hal_host_tick_hook_t)(void *user, int64_t plant_tick, uint32_t new_ticks);
+
+/* Open LCM at url (udpm://...?ttl=0) for run session as the transport.
+ * HAL_OK, HAL_ERR_NULL or HAL_ERR_IO. */
+int hal_host_open_lcm(const char *url, int64_t session);
+
+/* Open a CAN_RAW socket on ifname for run session as the transport and
+ * announce the ECU (HOST_LINK_CAN_TICK_READY). HAL_OK, HAL_ERR_NULL or HAL_ERR_IO. */
+int hal_host_open_can(const char *ifname, uint32_t session);
+
+/* Close the transport opened by hal_host_open_*; harmless if none. */
+void hal_host_close(void);
+
+/* Timing of the ticks: real time or lockstep (the default), and the idle
+ * limit idle_s (1..HAL_HOST_IDLE_S_MAX s). HAL_OK or HAL_ERR_RANGE. */
+int hal_host_timing_set(bool realtime, uint32_t idle_s);
+
+/* Per-tick hook (may be NULL: none) and its user pointer. */
+void hal_host_tick_hook_set(hal_host_tick_hook_t hook, void *user);
+
+/* Ask the loop to end at the next wait; async-signal-safe (for SIGTERM). */
+void hal_host_stop(void);
+
+/* HAL_HOST_RUNNING or the HAL_HOST_STOP_* that ended the loop. */
+int hal_host_stop_reason(void);
+
+/* Real time: periods that began a period or more late (the schedule skipped ahead). */
+uint64_t hal_host_overruns(void);
+
+#endif /* HAL_HOST_H */
