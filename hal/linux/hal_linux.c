@@ -40,10 +40,10 @@ static uint32_t lockstep_us;
 static queue_t rxq;
 static queue_t txq;
 
-static int link = LINK_NONE;
-static bool realtime;
-static uint32_t idle_s = 10u;
-static uint32_t tick_us;
+static int transport = LINK_NONE;
+static bool timing_realtime;
+static uint32_t idle_limit_s = 10u;
+static uint32_t tick_period_us;
 static volatile sig_atomic_t stop_asked;
 static int stop_reason = HAL_HOST_RUNNING;
 static hal_host_tick_hook_t tick_hook;
@@ -162,7 +162,7 @@ int hal_host_open_lcm(const char *url, int64_t session)
     if (hal_linux_lcm_open(url, session) != HAL_OK) {
         return HAL_ERR_IO;
     }
-    link = LINK_LCM;
+    transport = LINK_LCM;
     return HAL_OK;
 }
 
@@ -174,29 +174,29 @@ int hal_host_open_can(const char *ifname, uint32_t session)
     if (hal_linux_can_open(ifname, session) != HAL_OK) {
         return HAL_ERR_IO;
     }
-    link = LINK_CAN;
+    transport = LINK_CAN;
     return HAL_OK;
 }
 
 void hal_host_close(void)
 {
-    if (link == LINK_CAN) {
+    if (transport == LINK_CAN) {
         hal_linux_can_close();
-    } else if (link == LINK_LCM) {
+    } else if (transport == LINK_LCM) {
         hal_linux_lcm_close();
     } else {
         /* nothing open */
     }
-    link = LINK_NONE;
+    transport = LINK_NONE;
 }
 
-int hal_host_timing_set(bool rt, uint32_t idle_limit_s)
+int hal_host_timing_set(bool realtime, uint32_t idle_s)
 {
-    if (idle_limit_s < 1u || idle_limit_s > HAL_HOST_IDLE_S_MAX) {
+    if (idle_s < 1u || idle_s > HAL_HOST_IDLE_S_MAX) {
         return HAL_ERR_RANGE;
     }
-    realtime = rt;
-    idle_s = idle_limit_s;
+    timing_realtime = realtime;
+    idle_limit_s = idle_s;
     return HAL_OK;
 }
 
@@ -224,26 +224,26 @@ uint64_t hal_host_overruns(void)
 /* The opened transport, as one set of calls. */
 static int link_wait(int timeout_ms, int64_t *tick)
 {
-    if (link == LINK_CAN) {
+    if (transport == LINK_CAN) {
         return hal_linux_can_wait(timeout_ms, tick);
     }
-    return link == LINK_LCM ? hal_linux_lcm_wait(timeout_ms, tick) : HAL_ERR_IO;
+    return transport == LINK_LCM ? hal_linux_lcm_wait(timeout_ms, tick) : HAL_ERR_IO;
 }
 
 static int link_take(int64_t *tick, uint32_t *n)
 {
-    if (link == LINK_CAN) {
+    if (transport == LINK_CAN) {
         return hal_linux_can_take(tick, n);
     }
-    return link == LINK_LCM ? hal_linux_lcm_take(tick, n) : HAL_ERR_IO;
+    return transport == LINK_LCM ? hal_linux_lcm_take(tick, n) : HAL_ERR_IO;
 }
 
 static int link_publish(int64_t tick)
 {
-    if (link == LINK_CAN) {
+    if (transport == LINK_CAN) {
         return hal_linux_can_publish(tick);
     }
-    return link == LINK_LCM ? hal_linux_lcm_publish(tick) : HAL_ERR_IO;
+    return transport == LINK_LCM ? hal_linux_lcm_publish(tick) : HAL_ERR_IO;
 }
 
 static int stop(int reason)
@@ -252,13 +252,13 @@ static int stop(int reason)
     return HAL_ERR_STOPPED;
 }
 
-int hal_tick_start(uint32_t period_us)
+int hal_tick_start(uint32_t tick_us)
 {
-    if (period_us == 0u) {
+    if (tick_us == 0u) {
         return HAL_ERR_RANGE;
     }
-    tick_us = period_us;
-    tick_ns = (uint64_t)period_us * NS_PER_US;
+    tick_period_us = tick_us;
+    tick_ns = (uint64_t)tick_us * NS_PER_US;
     return HAL_OK;
 }
 
@@ -274,7 +274,7 @@ static int wait_lockstep(void)
         }
         if (rc == HAL_ERR_EMPTY) {
             idle_ms += WAIT_MS;
-            if (idle_ms >= (uint64_t)idle_s * MS_PER_S) {
+            if (idle_ms >= (uint64_t)idle_limit_s * MS_PER_S) {
                 return stop(HAL_HOST_STOP_IDLE);
             }
             continue;
@@ -284,7 +284,7 @@ static int wait_lockstep(void)
         }
         plant_tick = tick;
         new_ticks = 1u;
-        set_time_us((uint32_t)((uint64_t)tick * tick_us));
+        set_time_us((uint32_t)((uint64_t)tick * tick_period_us));
         return HAL_OK;
     }
 }
@@ -294,10 +294,10 @@ static int wait_lockstep(void)
  * after them. */
 static int wait_first_frames(void)
 {
-    const uint64_t idle_ns = (uint64_t)idle_s * NS_PER_S;
+    const uint64_t idle_ns = (uint64_t)idle_limit_s * NS_PER_S;
     const uint64_t wait_from = mono_ns();
     for (;;) {
-        if (link == LINK_LCM && hal_linux_lcm_ready() != HAL_OK) {
+        if (transport == LINK_LCM && hal_linux_lcm_ready() != HAL_OK) {
             return stop(HAL_HOST_STOP_TX);
         }
         const int rc = link_wait(READY_REPEAT_MS, &plant_tick);
@@ -347,7 +347,7 @@ static int wait_realtime(void)
     const uint64_t now_ns = mono_ns();
     if (new_ticks > 0u) {
         last_plant_ns = now_ns;
-    } else if (now_ns - last_plant_ns >= (uint64_t)idle_s * NS_PER_S) {
+    } else if (now_ns - last_plant_ns >= (uint64_t)idle_limit_s * NS_PER_S) {
         return stop(HAL_HOST_STOP_IDLE);
     }
     return HAL_OK;
@@ -358,7 +358,7 @@ int hal_tick_wait(void)
     if (stop_reason != HAL_HOST_RUNNING) {
         return HAL_ERR_STOPPED;
     }
-    return realtime ? wait_realtime() : wait_lockstep();
+    return timing_realtime ? wait_realtime() : wait_lockstep();
 }
 
 int hal_tick_done(void)
@@ -370,7 +370,7 @@ int hal_tick_done(void)
         (void)stop(HAL_HOST_STOP_TX);
         return HAL_ERR_IO;
     }
-    if (realtime) {
+    if (timing_realtime) {
         new_ticks = 0u;
         next_ns += tick_ns;
         const uint64_t after_ns = mono_ns();
