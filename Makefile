@@ -276,20 +276,20 @@ LCM_TYPES     := brakelink_can_frame_t brakelink_can_bundle_t
 LCM_GEN_C     := $(patsubst %,$(LCM_GEN)/%.c,$(LCM_TYPES))
 LCM_GEN_OBJS  := $(patsubst %,$(BUILD)/host/obj/lcm/%.o,$(LCM_TYPES))
 LCM_WARN      := $(filter-out -Wsign-conversion -Wconversion -Wshadow,$(WARN)) -Wno-unused-parameter
-# hal/host/ is the public side of the host HAL (wire protocol, raw CAN socket,
-# the ECU process's board set-up); hal/linux/ is private to itself: the plant
+# The host side's public headers are in hal/ (hal_host.h: the ECU process's
+# board set-up; host_link.h: the links' wire protocol; can_raw.h: the raw CAN
+# socket driver); hal/linux/ and its private hal_linux.h are its own: the plant
 # side and brake_ecu's start-up never get -Ihal/linux, and hal/linux/ sees
 # neither firmware/ nor host_sim/.
-LINK_INC      := $(HOST_INC) -Ihal/host -Ihost_sim/lcm -Ihost_sim/vcan -I$(LCM_GEN)
-HAL_LINUX_INC := -Ihal -Ihal/linux -Ihal/host -I$(LCM_GEN)
-HAL_HOST_INC  := -Ihal -Ihal/host
+LINK_INC      := $(HOST_INC) -Ihost_sim/lcm -Ihost_sim/vcan -I$(LCM_GEN)
+HAL_LINUX_INC := -Ihal -Ihal/linux -I$(LCM_GEN)
 SIL_LDLIBS    := -llcm
 SIL_LINK_OBJS := $(BUILD)/host/obj/host_sim/lcm/link_lcm.o $(LCM_GEN_OBJS) \
-                 $(BUILD)/host/obj/host_sim/vcan/link_vcan.o $(BUILD)/host/obj/hal/host/can_raw.o
+                 $(BUILD)/host/obj/host_sim/vcan/link_vcan.o $(BUILD)/host/obj/hal/linux/can_raw.o
 ECU_OBJS      := $(BUILD)/host/obj/host_sim/ecu/brake_ecu_main.o $(call obj,host,$(APP_SRCS)) \
                  $(BUILD)/host/obj/hal/linux/hal_linux.o \
                  $(BUILD)/host/obj/hal/linux/hal_lcm.o $(BUILD)/host/obj/hal/linux/hal_socketcan.o \
-                 $(BUILD)/host/obj/hal/host/can_raw.o $(LCM_GEN_OBJS) $(HOST_OBJS)
+                 $(BUILD)/host/obj/hal/linux/can_raw.o $(LCM_GEN_OBJS) $(HOST_OBJS)
 .PHONY: link-apt
 
 $(BUILD)/.link-apt-stamp: tools/setup/install_debs.sh
@@ -312,9 +312,6 @@ $(BUILD)/host/obj/lcm/%.o: $(LCM_GEN)/%.c
 $(BUILD)/host/obj/hal/linux/%.o: hal/linux/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
 	$(CC) $(CSTD) $(WARN) $(OPT_host) $(HAL_LINUX_INC) -MMD -MP -c $< -o $@
-$(BUILD)/host/obj/hal/host/%.o: hal/host/%.c
-	@mkdir -p $(@D)
-	$(CC) $(CSTD) $(WARN) $(OPT_host) $(HAL_HOST_INC) -MMD -MP -c $< -o $@
 $(BUILD)/host/obj/host_sim/lcm/%.o: host_sim/lcm/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
 	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@

@@ -10,10 +10,9 @@
 
 int main(void);
 
-static app_t app;
-
 int main(void)
 {
+    static app_t app; /* static: the ECU state stays off the 2 KiB stack budget */
     if (app_init(&app, &calib_ma2020) == APP_OK) {
         (void)app_run(&app); /* returns only if the board stopped ticking */
     }

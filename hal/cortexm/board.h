@@ -2,9 +2,9 @@
 /*
  * The one place that states the VCU board assumptions of the STM32F405/407
  * image: clocks, pins, CAN bit timing, sensor scalings, watchdog timeout and
- * the control-tick scheduler. board_init() runs once (through hal_tick_start,
- * from the application's app_init) before the control loop; board_tick_wait()
- * (through hal_tick_wait) blocks until the next control tick.
+ * the control-tick scheduler. hal_tick_start(calib->tick_us) (hal.h, from the
+ * application's app_init) starts the board once before the control loop;
+ * hal_tick_wait() blocks until the next SysTick control tick.
  *
  * Clocks: 8 MHz HSE crystal -> PLL (M 8, N 336, P 2, Q 7) -> SYSCLK 168 MHz,
  * AHB 168 MHz, APB1 42 MHz (TIM2 clock 84 MHz), APB2 84 MHz, 48 MHz for USB;
@@ -28,7 +28,7 @@
 #define BOARD_FLASH_WAIT_STATES 5u
 
 /* Control tick: the calibration's tick_us (5 ms for every shipped vehicle);
- * board_init() is given calib->tick_us and programs SysTick from it. */
+ * hal_tick_start() is given calib->tick_us and programs SysTick from it. */
 #define BOARD_TICK_US_MIN 1000u
 #define BOARD_TICK_US_MAX 50000u   /* SysTick is 24 bits: 99 ms at 168 MHz */
 
@@ -70,19 +70,6 @@ _Static_assert(BOARD_APB1_HZ / (BOARD_CAN_PRESCALER * (1u + BOARD_CAN_TS1_TQ + B
  * reload 200: 50 ms nominal, at least 34 ms, i.e. several control ticks. */
 #define BOARD_IWDG_PR_DIV8 1u
 #define BOARD_IWDG_RELOAD 200u
-
-/* Errors */
-#define BOARD_OK 0
-#define BOARD_ERR_TICK (-1)        /* tick_us outside BOARD_TICK_US_MIN..MAX */
-
-/* Clocks, GPIO, TIM2 (1 MHz free-running, hal_time_now_us), CAN1 with its
- * filters, ADC1, the watchdog and a SysTick at tick_us. Returns BOARD_OK or
- * BOARD_ERR_TICK (nothing started then). */
-int board_init(uint32_t tick_us);
-
-/* Sleep until the next SysTick control tick; returns the number of ticks
- * missed since the previous call (0 when the loop keeps up). */
-uint32_t board_tick_wait(void);
 
 /* CAN frames lost because the receive ring was full (only goes up). */
 uint32_t board_can_rx_dropped(void);

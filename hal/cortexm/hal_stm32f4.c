@@ -147,10 +147,13 @@ static void watchdog_init(void)
     IWDG_KR = IWDG_KEY_RELOAD;
 }
 
-int board_init(uint32_t tick_us)
+/* Clocks, GPIO, TIM2 (1 MHz free-running, hal_time_now_us), CAN1 with its
+ * filters, ADC1, the watchdog and a SysTick at tick_us; nothing is started
+ * for a period outside BOARD_TICK_US_MIN..MAX. */
+int hal_tick_start(uint32_t tick_us)
 {
     if (tick_us < BOARD_TICK_US_MIN || tick_us > BOARD_TICK_US_MAX) {
-        return BOARD_ERR_TICK;
+        return HAL_ERR_RANGE;
     }
     clock_init();
     gpio_init();
@@ -162,7 +165,7 @@ int board_init(uint32_t tick_us)
     CM_SYST_RVR = (BOARD_SYSCLK_HZ / 1000000u) * tick_us - 1u;
     CM_SYST_CVR = 0u;
     CM_SYST_CSR = CM_SYST_CSR_ENABLE | CM_SYST_CSR_TICKINT | CM_SYST_CSR_CLKSOURCE;
-    return BOARD_OK;
+    return HAL_OK;
 }
 
 void startup_isr_systick(void)
@@ -170,15 +173,15 @@ void startup_isr_systick(void)
     tick_count = tick_count + 1u;
 }
 
-uint32_t board_tick_wait(void)
+/* Sleep until the next SysTick control tick; ticks missed meanwhile are not
+ * caught up (the next step sees the elapsed time). */
+int hal_tick_wait(void)
 {
     while (tick_count == tick_seen) {
         cm_wait_for_interrupt();
     }
-    const uint32_t now = tick_count;
-    const uint32_t missed = now - tick_seen - 1u;
-    tick_seen = now;
-    return missed;
+    tick_seen = tick_count;
+    return HAL_OK;
 }
 
 uint32_t board_can_rx_dropped(void)
@@ -281,17 +284,6 @@ void hal_brake_lamp_set(bool on)
 void hal_watchdog_kick(void)
 {
     IWDG_KR = IWDG_KEY_RELOAD;
-}
-
-int hal_tick_start(uint32_t tick_us)
-{
-    return board_init(tick_us) == BOARD_OK ? HAL_OK : HAL_ERR_RANGE;
-}
-
-int hal_tick_wait(void)
-{
-    (void)board_tick_wait(); /* missed ticks: the next step sees the elapsed time */
-    return HAL_OK;
 }
 
 /* bxCAN mailboxes send by themselves: nothing to flush per tick. */

@@ -2,14 +2,13 @@
 /*
  * Linux HAL of the host ECU process: the control tick (hal_tick_* over the
  * transport hal_host.h opened: lockstep per plant message, or real time on
- * CLOCK_MONOTONIC with an absolute-time sleep), the lockstep or monotonic
+ * CLOCK_MONOTONIC with an absolute-time sleep; hal/hal_host.h), the lockstep or monotonic
  * clock, CAN frame queues, stop-lamp and watchdog state. The transports
  * (hal_lcm.c and hal_socketcan.c) fill the receive queue and drain the
  * transmit queue; the SIL's in-process runner does not link this file.
  */
 #define _POSIX_C_SOURCE 200809L
 
-#include <signal.h>
 #include <stddef.h>
 #include <time.h>
 
@@ -44,7 +43,7 @@ static int transport = LINK_NONE;
 static bool timing_realtime;
 static uint32_t idle_limit_s = 10u;
 static uint32_t tick_period_us;
-static volatile sig_atomic_t stop_asked;
+static hal_host_stop_query_t stop_query;
 static int stop_reason = HAL_HOST_RUNNING;
 static hal_host_tick_hook_t tick_hook;
 static void *tick_hook_user;
@@ -206,9 +205,14 @@ void hal_host_tick_hook_set(hal_host_tick_hook_t hook, void *user)
     tick_hook_user = user;
 }
 
-void hal_host_stop(void)
+void hal_host_stop_query_set(hal_host_stop_query_t query)
 {
-    stop_asked = 1;
+    stop_query = query;
+}
+
+static bool stop_asked(void)
+{
+    return stop_query != NULL && stop_query();
 }
 
 int hal_host_stop_reason(void)
@@ -269,11 +273,11 @@ static int wait_lockstep(void)
     for (;;) {
         int64_t tick = 0;
         const int rc = link_wait(WAIT_MS, &tick);
-        if (stop_asked != 0 || rc == HAL_LINUX_END) {
+        if (stop_asked() || rc == HAL_LINUX_END) {
             return stop(HAL_HOST_STOP_END);
         }
         if (rc == HAL_ERR_EMPTY) {
-            idle_ms += WAIT_MS;
+            idle_ms += (uint64_t)WAIT_MS;
             if (idle_ms >= (uint64_t)idle_limit_s * MS_PER_S) {
                 return stop(HAL_HOST_STOP_IDLE);
             }
@@ -301,7 +305,7 @@ static int wait_first_frames(void)
             return stop(HAL_HOST_STOP_TX);
         }
         const int rc = link_wait(READY_REPEAT_MS, &plant_tick);
-        if (stop_asked != 0 || rc == HAL_LINUX_END) {
+        if (stop_asked() || rc == HAL_LINUX_END) {
             return stop(HAL_HOST_STOP_END);
         }
         if (rc == HAL_OK) {
@@ -330,9 +334,9 @@ static int wait_realtime(void)
             return rc;
         }
     }
-    while (sleep_until_ns(next_ns) != HAL_OK && stop_asked == 0) {
+    while (sleep_until_ns(next_ns) != HAL_OK && !stop_asked()) {
     }
-    if (stop_asked != 0) {
+    if (stop_asked()) {
         return stop(HAL_HOST_STOP_END);
     }
     uint32_t n = 0u;
@@ -349,6 +353,8 @@ static int wait_realtime(void)
         last_plant_ns = now_ns;
     } else if (now_ns - last_plant_ns >= (uint64_t)idle_limit_s * NS_PER_S) {
         return stop(HAL_HOST_STOP_IDLE);
+    } else {
+        /* no plant frames this period, still within idle_s: step on the ECU's own clock */
     }
     return HAL_OK;
 }

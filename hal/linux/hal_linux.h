@@ -7,8 +7,8 @@
  * (lcm/brake_link.lcm), or SocketCAN (hal_socketcan.c), the same frames as
  * raw CAN_RAW frames on an interface (vcan0 in the VM of tools/vcan_vm.py),
  * each tick closed by a sync frame. The wire constants are public
- * (hal/host/host_link.h, shared with the plant); the process's start-up
- * uses hal/host/hal_host.h, never this header.
+ * (hal/host_link.h, shared with the plant); the process's start-up
+ * uses hal/hal_host.h, never this header.
  */
 #ifndef HAL_LINUX_H
 #define HAL_LINUX_H

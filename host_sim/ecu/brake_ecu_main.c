@@ -3,7 +3,7 @@
  * build/host/brake_ecu: the firmware's application loop (firmware/app/app.h,
  * the same one as the VCU image's) as a Linux process on hal/linux, talking
  * CAN frames over LCM or raw SocketCAN on an interface (--link vcan). This
- * file is that board's start-up (hal/host/hal_host.h): options, the
+ * file is that board's start-up (hal/hal_host.h): options, the
  * calibration, the transport, the timing and the trace; the ticks are the
  * Linux HAL's. Lockstep (default): per plant message for tick k, time =
  * k x tick_us, one application tick, one reply. Real time (--timing
@@ -71,7 +71,11 @@ typedef struct {
 static void on_signal(int sig)
 {
     stop_signal = sig;
-    hal_host_stop();
+}
+
+static bool stop_asked(void)
+{
+    return stop_signal != 0;
 }
 
 static int trace_open(trace_t *t, const char *path, char *err, size_t err_len)
@@ -280,6 +284,7 @@ int main(int argc, char **argv)
     }
     (void)hal_host_timing_set(realtime, (uint32_t)idle_s); /* idle_s checked above: 1..3600 */
     hal_host_tick_hook_set(on_tick, &run);
+    hal_host_stop_query_set(stop_asked);
     /* No SA_RESTART: a signal ends the sleep or the wait, and the loop ends cleanly. */
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);

@@ -2,7 +2,7 @@
 /*
  * Plant side of the LCM link: starts build/host/brake_ecu as a child process
  * and exchanges each tick's CAN frames with it (link.h frames; channels in
- * hal/host/host_link.h). Lockstep: publish the plant's frames for tick k,
+ * hal/host_link.h). Lockstep: publish the plant's frames for tick k,
  * wait for the ECU's frames for tick k, re-send after LINK_LCM_RESEND_MS, give
  * up after LINK_LCM_GIVE_UP_MS or when the child exits. Real time
  * (link_rt.h): wait for the ECU's READY, then publish at each tick's deadline

@@ -4,7 +4,7 @@
  * --link vcan as a child process and exchanges each tick's CAN frames (link.h
  * frames, dbc/brake.dbc) with it on a SocketCAN interface. Lockstep: send the
  * plant's frames for tick k and the plant sync frame, collect the ECU's frames
- * up to its sync frame of tick k (sync frames: hal/host/host_link.h). Real
+ * up to its sync frame of tick k (sync frames: hal/host_link.h). Real
  * time (link_rt.h): the same frames at each tick's deadline; the ECU's frames
  * up to a sync tagged >= k before the next deadline answer tick k. Gives up
  * after LINK_VCAN_GIVE_UP_MS without an answer or when the child exits.

@@ -2,8 +2,8 @@
 /*
  * Raw SocketCAN (PF_CAN, CAN_RAW) frames as hal_can_frame_t: open a socket
  * bound to one interface, send a frame, receive one with a timeout. A public
- * driver of the host side (hal/host/): used by the ECU's SocketCAN transport
- * (hal/linux/hal_socketcan.c) and by the plant-side gateway
+ * Linux driver (implemented in hal/linux/can_raw.c), shared by the ECU's
+ * SocketCAN transport (hal/linux/hal_socketcan.c) and the plant-side gateway
  * (host_sim/vcan/link_vcan.c), once per frame.
  */
 #ifndef CAN_RAW_H

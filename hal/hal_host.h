@@ -11,8 +11,8 @@
  * - real time: a period of tick_us on CLOCK_MONOTONIC, the first half a
  *   period after the first plant frames; each takes whatever frames arrived
  *   and tags its reply with the newest plant tick taken.
- * The loop ends (HAL_ERR_STOPPED) at the plant's end of run, on
- * hal_host_stop(), after idle_s without plant frames, or on a transport
+ * The loop ends (HAL_ERR_STOPPED) at the plant's end of run, when the stop
+ * query says so (a signal), after idle_s without plant frames, or on a transport
  * error; hal_host_stop_reason() says which.
  */
 #ifndef HAL_HOST_H
@@ -25,7 +25,7 @@
 
 /* Why the loop ended (hal_host_stop_reason). */
 #define HAL_HOST_RUNNING 0
-#define HAL_HOST_STOP_END 1      /* end of run from the plant, or hal_host_stop() */
+#define HAL_HOST_STOP_END 1      /* end of run from the plant, or the stop query said so */
 #define HAL_HOST_STOP_IDLE 2     /* no plant frames for idle_s */
 #define HAL_HOST_STOP_RX 3       /* receive failed */
 #define HAL_HOST_STOP_TX 4       /* publishing a reply (or READY) failed */
@@ -42,7 +42,7 @@ typedef void (*hal_host_tick_hook_t)(void *user, int64_t plant_tick, uint32_t ne
 int hal_host_open_lcm(const char *url, int64_t session);
 
 /* Open a CAN_RAW socket on ifname for run session as the transport and
- * announce the ECU (HOST_LINK_CAN_TICK_READY). HAL_OK, HAL_ERR_NULL or HAL_ERR_IO. */
+ * announce the ECU (HOST_LINK_CAN_TICK_READY, host_link.h). HAL_OK, HAL_ERR_NULL or HAL_ERR_IO. */
 int hal_host_open_can(const char *ifname, uint32_t session);
 
 /* Close the transport opened by hal_host_open_*; harmless if none. */
@@ -55,8 +55,11 @@ int hal_host_timing_set(bool realtime, uint32_t idle_s);
 /* Per-tick hook (may be NULL: none) and its user pointer. */
 void hal_host_tick_hook_set(hal_host_tick_hook_t hook, void *user);
 
-/* Ask the loop to end at the next wait; async-signal-safe (for SIGTERM). */
-void hal_host_stop(void);
+/* Asked during each wait whether to end the loop (true: end it), e.g. "a
+ * SIGTERM came": the start-up keeps the signal flag, the HAL only reads it.
+ * NULL: never. */
+typedef bool (*hal_host_stop_query_t)(void);
+void hal_host_stop_query_set(hal_host_stop_query_t query);
 
 /* HAL_HOST_RUNNING or the HAL_HOST_STOP_* that ended the loop. */
 int hal_host_stop_reason(void);
