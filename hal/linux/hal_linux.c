@@ -1,9 +1,9 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * Linux HAL of the host ECU process: the control tick (hal_tick_* over the
- * transport hal_host.h opened: lockstep per plant message, or real time on
- * CLOCK_MONOTONIC with an absolute-time sleep; hal/hal_host.h), the lockstep or monotonic
- * clock, CAN frame queues, stop-lamp and watchdog state. The transports
+ * transport, timing and hook set through hal/hal_host.h: lockstep per plant
+ * message, or real time on CLOCK_MONOTONIC with an absolute-time sleep), the
+ * lockstep or monotonic clock, CAN frame queues, stop-lamp and watchdog state. The transports
  * (hal_lcm.c and hal_socketcan.c) fill the receive queue and drain the
  * transmit queue; the SIL's in-process runner does not link this file.
  */
