@@ -3,7 +3,8 @@
  * hal/hal.h for the STM32F405/407 VCU (board assumptions in board.h):
  * TIM2 as the microsecond clock, bxCAN1 with receive interrupt into a ring
  * and three transmit mailboxes, ADC1 single conversions, IWDG, stop-lamp
- * GPIO, and the SysTick control-tick scheduler.
+ * GPIO, the SysTick control tick behind hal_tick_*, and the scaling of the
+ * board's pedal-travel and master-cylinder sensors (hal_demand_read).
  */
 #include <stddef.h>
 
@@ -18,6 +19,7 @@
 #define CAN_INIT_LOOPS 1000000u    /* initialisation-mode handshake */
 #define PRIO_CAN_RX 0x40u          /* NVIC priority (upper 4 bits used) */
 #define PRIO_SYSTICK 0x80u
+#define PERMILLE_FULL 1000
 
 static can_ring_t can_rx;
 static volatile uint32_t tick_count;  /* SysTick interrupts since start */
@@ -145,10 +147,13 @@ static void watchdog_init(void)
     IWDG_KR = IWDG_KEY_RELOAD;
 }
 
-int board_init(uint32_t tick_us)
+/* Clocks, GPIO, TIM2 (1 MHz free-running, hal_time_now_us), CAN1 with its
+ * filters, ADC1, the watchdog and a SysTick at tick_us; nothing is started
+ * for a period outside BOARD_TICK_US_MIN..MAX. */
+int hal_tick_start(uint32_t tick_us)
 {
     if (tick_us < BOARD_TICK_US_MIN || tick_us > BOARD_TICK_US_MAX) {
-        return BOARD_ERR_TICK;
+        return HAL_ERR_RANGE;
     }
     clock_init();
     gpio_init();
@@ -160,7 +165,7 @@ int board_init(uint32_t tick_us)
     CM_SYST_RVR = (BOARD_SYSCLK_HZ / 1000000u) * tick_us - 1u;
     CM_SYST_CVR = 0u;
     CM_SYST_CSR = CM_SYST_CSR_ENABLE | CM_SYST_CSR_TICKINT | CM_SYST_CSR_CLKSOURCE;
-    return BOARD_OK;
+    return HAL_OK;
 }
 
 void startup_isr_systick(void)
@@ -168,15 +173,15 @@ void startup_isr_systick(void)
     tick_count = tick_count + 1u;
 }
 
-uint32_t board_tick_wait(void)
+/* Sleep until the next SysTick control tick; ticks missed meanwhile are not
+ * caught up (the next step sees the elapsed time). */
+int hal_tick_wait(void)
 {
     while (tick_count == tick_seen) {
         cm_wait_for_interrupt();
     }
-    const uint32_t now = tick_count;
-    const uint32_t missed = now - tick_seen - 1u;
-    tick_seen = now;
-    return missed;
+    tick_seen = tick_count;
+    return HAL_OK;
 }
 
 uint32_t board_can_rx_dropped(void)
@@ -279,4 +284,41 @@ void hal_brake_lamp_set(bool on)
 void hal_watchdog_kick(void)
 {
     IWDG_KR = IWDG_KEY_RELOAD;
+}
+
+/* bxCAN mailboxes send by themselves: nothing to flush per tick. */
+int hal_tick_done(void)
+{
+    return HAL_OK;
+}
+
+/* Linear sensor scaling, clamped to [0, full]; (mV - zero) <= 3300 and
+ * full <= 20000 keep the product far inside int32. */
+static int32_t scale_sensor(int32_t mV, int32_t zero_mV, int32_t full_mV, int32_t full)
+{
+    int32_t x = mV - zero_mV;
+    if (x < 0) {
+        x = 0;
+    }
+    const int32_t span = full_mV - zero_mV;
+    if (x > span) {
+        x = span;
+    }
+    return (x * full + span / 2) / span;
+}
+
+int hal_demand_read(int32_t *pedal_permille, int32_t *master_cyl_pressure_kPa)
+{
+    if (pedal_permille == NULL || master_cyl_pressure_kPa == NULL) {
+        return HAL_ERR_NULL;
+    }
+    int32_t pedal_mV = 0;
+    int32_t mcp_mV = 0;
+    if (hal_adc_read_mV(BOARD_ADC_CH_PEDAL, &pedal_mV) != HAL_OK ||
+        hal_adc_read_mV(BOARD_ADC_CH_MCP, &mcp_mV) != HAL_OK) {
+        return HAL_ERR_IO;
+    }
+    *pedal_permille = scale_sensor(pedal_mV, BOARD_PEDAL_ZERO_mV, BOARD_PEDAL_FULL_mV, PERMILLE_FULL);
+    *master_cyl_pressure_kPa = scale_sensor(mcp_mV, BOARD_MCP_ZERO_mV, BOARD_MCP_FULL_mV, BOARD_MCP_FULL_kPa);
+    return HAL_OK;
 }
