@@ -20,7 +20,9 @@ typedef enum {
     BRAKE_ERR_E2E_CRC = -8,         /* end-to-end CRC does not match */
     BRAKE_ERR_E2E_REPEATED = -9,    /* same counter as the last accepted frame */
     BRAKE_ERR_E2E_SEQUENCE = -10,   /* counter jumped by more than E2E_MAX_DELTA (stale or out of order) */
-    BRAKE_ERR_UNKNOWN_ID = -11      /* not a received message of the DBC */
+    BRAKE_ERR_UNKNOWN_ID = -11,     /* not a received message of the DBC */
+    BRAKE_ERR_TICK = -12,           /* the board refused the calibration's tick period */
+    BRAKE_ERR_IO = -13              /* the board could not finish the tick (its frames did not go out) */
 } brake_err_t;
 
 #endif /* BRAKE_ERR_H */

@@ -19,9 +19,7 @@
 #include "brake_ctrl.h"
 #include "hal.h"
 
-/* Errors are brake_err.h's; CAN_MSGS_OK is kept for the target main
- * (hal/cortexm). */
-#define CAN_MSGS_OK ((int)BRAKE_OK)
+/* Errors are brake_err.h's. */
 
 /* Identifiers (11-bit). Lower wins arbitration: pedal, then commands, then status. */
 #define CAN_MSGS_ID_DRIVER_DEMAND 0x080u

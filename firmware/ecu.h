@@ -44,8 +44,7 @@
 #include "hal.h"
 
 /* Errors are brake_err.h's (ecu_rx_frame returns the E2E or CAN code of a
- * rejected frame). ECU_OK is kept for the target main (hal/cortexm). */
-#define ECU_OK ((int)BRAKE_OK)
+ * rejected frame). */
 
 /* Acceleration reported to the controller while ESC_ACCEL is timed out. */
 #define ECU_ACCEL_UNKNOWN_mmps2 (-INT32_MAX)

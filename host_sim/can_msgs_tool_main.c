@@ -194,7 +194,7 @@ static int do_pack(const msg_ref_t *m)
     hal_can_frame_t f;
     const int rc = m->tx ? can_msgs_pack_tx(m->idx, &out, &cnt, (uint8_t)counter, &f)
                          : can_msgs_pack_rx(m->idx, &in, (uint8_t)counter, &f);
-    if (rc != CAN_MSGS_OK) {
+    if (rc != (int)BRAKE_OK) {
         return -1;
     }
     for (unsigned i = 0; i < f.dlc; i++) {
@@ -219,7 +219,7 @@ static int do_unpack(const msg_ref_t *m)
     out = (brake_outputs_t){0};
     cnt = (can_msgs_e2e_counters_t){0};
     const int rc = m->tx ? can_msgs_unpack_tx(m->idx, &f, &out, &cnt) : can_msgs_unpack_rx(m->idx, &f, &in);
-    if (rc != CAN_MSGS_OK) {
+    if (rc != (int)BRAKE_OK) {
         return -1;
     }
     const char *sep = "";

@@ -74,7 +74,7 @@ int link_plant_unpack(link_plant_t *lp, const hal_can_frame_t *frames, size_t n,
             snprintf(err, err_len, "link: ECU frame 0x%03x fails its CRC", (unsigned)f->id);
             return LINK_ERR_FRAME;
         }
-        if (can_msgs_unpack_tx((unsigned)idx, f, out, &cnt) != CAN_MSGS_OK) {
+        if (can_msgs_unpack_tx((unsigned)idx, f, out, &cnt) != (int)BRAKE_OK) {
             snprintf(err, err_len, "link: ECU frame 0x%03x has DLC %u", (unsigned)f->id, (unsigned)f->dlc);
             return LINK_ERR_FRAME;
         }
@@ -96,7 +96,7 @@ int link_inproc_init(link_inproc_t *l, const brake_calib_t *calib)
     }
     *l = (link_inproc_t){0};
     l->tick_us = calib->tick_us;
-    return ecu_init(&l->ecu, calib) == ECU_OK ? LINK_OK : LINK_ERR_PARAM;
+    return ecu_init(&l->ecu, calib) == (int)BRAKE_OK ? LINK_OK : LINK_ERR_PARAM;
 }
 
 int link_inproc_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,

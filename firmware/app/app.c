@@ -10,16 +10,16 @@
 int app_init(app_t *app, const brake_calib_t *calib)
 {
     if (app == NULL || calib == NULL) {
-        return APP_ERR_NULL;
+        return (int)BRAKE_ERR_NULL;
     }
     app->now_us = 0u;
     app->rx_frames = 0u;
     app->demand_counter = 0u;
     /* Board first: on the VCU a refused period leaves everything off, watchdog included. */
     if (hal_tick_start(calib->tick_us) != HAL_OK) {
-        return APP_ERR_TICK;
+        return (int)BRAKE_ERR_TICK;
     }
-    return ecu_init(&app->ecu, calib) == ECU_OK ? APP_OK : APP_ERR_CALIB;
+    return (ecu_init(&app->ecu, calib) == (int)BRAKE_OK) ? (int)BRAKE_OK : (int)BRAKE_ERR_CALIB;
 }
 
 /* The board's demand sensors, as a local DRIVER_DEMAND frame into the ECU.
@@ -36,7 +36,7 @@ static void local_demand(app_t *app, uint32_t now_us)
     d.brake_pedal_permille = pedal_permille;
     d.master_cyl_pressure_kPa = mcp_kPa;
     hal_can_frame_t f;
-    if (can_msgs_pack_rx(CAN_MSGS_RX_DRIVER_DEMAND, &d, app->demand_counter, &f) == CAN_MSGS_OK) {
+    if (can_msgs_pack_rx(CAN_MSGS_RX_DRIVER_DEMAND, &d, app->demand_counter, &f) == (int)BRAKE_OK) {
         app->demand_counter = (uint8_t)((app->demand_counter + 1u) % E2E_COUNTER_MOD);
         (void)ecu_rx_frame(&app->ecu, &f, now_us);
     }
@@ -45,7 +45,7 @@ static void local_demand(app_t *app, uint32_t now_us)
 int app_tick(app_t *app, uint32_t now_us)
 {
     if (app == NULL) {
-        return APP_ERR_NULL;
+        return (int)BRAKE_ERR_NULL;
     }
     app->now_us = now_us;
     app->rx_frames = 0u;
@@ -63,20 +63,20 @@ int app_tick(app_t *app, uint32_t now_us)
     hal_brake_lamp_set(app->out.brake_lamp_on);
     /* The one kick, every tick: a loop that stops ticking lets the watchdog reset the VCU. */
     hal_watchdog_kick();
-    return hal_tick_done() == HAL_OK ? APP_OK : APP_ERR_IO;
+    return (hal_tick_done() == HAL_OK) ? (int)BRAKE_OK : (int)BRAKE_ERR_IO;
 }
 
 int app_run(app_t *app)
 {
     if (app == NULL) {
-        return APP_ERR_NULL;
+        return (int)BRAKE_ERR_NULL;
     }
     for (;;) {
         if (hal_tick_wait() != HAL_OK) {
-            return APP_OK;
+            return (int)BRAKE_OK;
         }
         const int rc = app_tick(app, hal_time_now_us());
-        if (rc != APP_OK) {
+        if (rc != (int)BRAKE_OK) {
             return rc;
         }
     }

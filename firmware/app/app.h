@@ -24,15 +24,9 @@
 #include <stdint.h>
 
 #include "brake_calib.h"
+#include "brake_err.h"
 #include "brake_ctrl.h"
 #include "ecu.h"
-
-/* Error codes */
-#define APP_OK 0
-#define APP_ERR_NULL (-1)
-#define APP_ERR_TICK (-2)   /* the board refused the calibration's tick_us */
-#define APP_ERR_CALIB (-3)  /* rejected by ecu_init */
-#define APP_ERR_IO (-4)     /* hal_tick_done failed: the tick's frames did not go out */
 
 typedef struct {
     ecu_t ecu;
@@ -43,17 +37,17 @@ typedef struct {
 } app_t;
 
 /* Start the board's tick at calib->tick_us, then reset the ECU with calib
- * (which must outlive app). APP_OK, APP_ERR_NULL, APP_ERR_TICK (nothing
- * started) or APP_ERR_CALIB. */
+ * (which must outlive app). BRAKE_OK, BRAKE_ERR_NULL, BRAKE_ERR_TICK (the board
+ * refused calib->tick_us; nothing started) or BRAKE_ERR_CALIB (rejected by ecu_init). */
 int app_init(app_t *app, const brake_calib_t *calib);
 
-/* One control tick at now_us (the board's time of this tick). APP_OK,
- * APP_ERR_NULL or APP_ERR_IO (hal_tick_done failed). */
+/* One control tick at now_us (the board's time of this tick). BRAKE_OK,
+ * BRAKE_ERR_NULL or BRAKE_ERR_IO (hal_tick_done failed). */
 int app_tick(app_t *app, uint32_t now_us);
 
 /* The loop: wait for the tick, app_tick at hal_time_now_us(), repeat.
- * Returns only when the board ends it: APP_OK (hal_tick_wait stopped),
- * APP_ERR_NULL or APP_ERR_IO. */
+ * Returns only when the board ends it: BRAKE_OK (hal_tick_wait stopped),
+ * BRAKE_ERR_NULL or BRAKE_ERR_IO. */
 int app_run(app_t *app);
 
 #endif /* APP_H */

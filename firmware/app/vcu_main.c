@@ -13,7 +13,7 @@ int main(void);
 int main(void)
 {
     static app_t app; /* static: the ECU state stays off the 2 KiB stack budget */
-    if (app_init(&app, &calib_ma2020) == APP_OK) {
+    if (app_init(&app, &calib_ma2020) == (int)BRAKE_OK) {
         (void)app_run(&app); /* returns only if the board stopped ticking */
     }
     /* No watchdog kicks from here on: the safe state is reset with actuators off. */

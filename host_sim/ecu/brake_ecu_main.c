@@ -267,7 +267,7 @@ int main(int argc, char **argv)
         veh.calib.rear_limit = strcmp(rear_limit, "r13h") == 0 ? CALIB_REAR_LIMIT_R13H : CALIB_REAR_LIMIT_CURVE_I;
     }
     static run_t run;
-    if (app_init(&run.app, &veh.calib) != APP_OK) {
+    if (app_init(&run.app, &veh.calib) != (int)BRAKE_OK) {
         return fail("calib: rejected by brake_ctrl_init");
     }
     if (vcan && hal_host_open_can(can_if, (uint32_t)session) != HAL_OK) {
