@@ -96,7 +96,7 @@ tables-check: $(VENV)/.stamp
 define variant_rules
 $(BUILD)/$(1)/obj/%.o: %.c
 	@mkdir -p $$(@D)
-	$$(CC) $$(CSTD) $$(WARN) $$(OPT_$(1)) $$(call inc_for,$$<) -DBRAKE_SOURCE_DIR='"$$(CURDIR)"' -MMD -MP -c $$< -o $$@
+	$$(CC) $$(CSTD) $$(WARN) $$(OPT_$(1)) $$(call inc_for,$$<) -MMD -MP -c $$< -o $$@
 
 $(BUILD)/$(1)/unity/unity.o: $$(UNITY_SRC)
 	@mkdir -p $$(@D)
@@ -223,7 +223,7 @@ $(TGT)/%.bin: $(TGT)/%.elf
 # Host recorder of controller input vectors for PIL (host flags, + the PIL format header).
 $(BUILD)/host/obj/host_sim/pil_record_main.o: host_sim/pil_record_main.c
 	@mkdir -p $(@D)
-	$(CC) $(CSTD) $(WARN) $(OPT_host) $(HOST_INC) -Ihal/cortexm -DBRAKE_SOURCE_DIR='"$(CURDIR)"' -MMD -MP -c $< -o $@
+	$(CC) $(CSTD) $(WARN) $(OPT_host) $(HOST_INC) -Ihal/cortexm -MMD -MP -c $< -o $@
 $(BUILD)/host/pil_record: $(BUILD)/host/obj/host_sim/pil_record_main.o $(BUILD)/host/obj/hal/cortexm/pil_pack.o $(HOST_OBJS)
 	$(CC) $^ -lm -o $@
 
@@ -308,10 +308,10 @@ $(BUILD)/host/obj/host_sim/vcan/%.o: host_sim/vcan/%.c $(LCM_GEN)/.stamp
 	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
 $(BUILD)/host/obj/host_sim/ecu/%.o: host_sim/ecu/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
-	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -DBRAKE_SOURCE_DIR='"$(CURDIR)"' -MMD -MP -c $< -o $@
+	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
 $(BUILD)/host/obj/host_sim/sil_main.o: host_sim/sil_main.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
-	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -DBRAKE_SOURCE_DIR='"$(CURDIR)"' -MMD -MP -c $< -o $@
+	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
 
 $(BUILD)/host/sil: $(SIL_LINK_OBJS)
 
@@ -370,7 +370,7 @@ hard-apt: $(BUILD)/.hard-apt-stamp
 $(FUZZ)/obj/%.o: %.c | $(BUILD)/.hard-apt-stamp $(UNITY_SRC)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) $(if $(call fw_like,$<),-fno-sanitize-coverage=trace-cmp) $(call inc_for,$<) \
-	    -DBRAKE_SOURCE_DIR='"$(CURDIR)"' -MMD -MP -c $< -o $@
+	    -MMD -MP -c $< -o $@
 
 $(FUZZ)/fuzz_can_rx: $(patsubst %.c,$(FUZZ)/obj/%.o,tests/fuzz/fuzz_can_rx.c $(FW_SRCS) $(GEN_CALIB_SRCS))
 	$(FUZZ_CC) -fsanitize=fuzzer $(FUZZ_SAN) $^ -o $@

@@ -23,10 +23,6 @@
 #include "sil.h"
 #include "vehicle_load.h"
 
-#ifndef BRAKE_SOURCE_DIR
-#define BRAKE_SOURCE_DIR "."
-#endif
-
 #define BENCH_MAX_TICKS 600000u   /* 50 min of 5 ms ticks; UDDS needs 273 800 */
 #define STEP_REPEATS 15
 #define SIL_REPEATS 5
@@ -109,8 +105,13 @@ static int pacing(double seconds, uint32_t tick_us, int json)
 int main(int argc, char **argv)
 {
     char err[ERR_LEN];
-    char default_cycle[ERR_LEN];
-    snprintf(default_cycle, sizeof default_cycle, "%s/../shared/cycles/udds.csv", BRAKE_SOURCE_DIR);
+    char root[VEHICLE_LOAD_PATH_LEN];
+    char default_cycle[VEHICLE_LOAD_PATH_LEN + 32];
+    /* Without a checkout the relative path lets the cycle loader name what is missing. */
+    snprintf(default_cycle, sizeof default_cycle, "tables/cycles/udds.csv");
+    if (vehicle_load_root(root, sizeof root) == VEHICLE_LOAD_OK) {
+        snprintf(default_cycle, sizeof default_cycle, "%s/tables/cycles/udds.csv", root);
+    }
     const char *cycle_path = default_cycle;
     const char *vehicle = "ma2020";
     int json = 0;

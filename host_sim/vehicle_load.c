@@ -18,10 +18,6 @@
 #include "plant.h"
 #include "vehicles.h"
 
-#ifndef BRAKE_SOURCE_DIR
-#define BRAKE_SOURCE_DIR "."
-#endif
-
 _Static_assert(VEHICLE_LOAD_LINE_MAX > 512, "image lines hold 16 doubles");
 _Static_assert(sizeof(int) == sizeof(int32_t), "plant int fields are parsed as int32");
 
@@ -282,13 +278,53 @@ int vehicle_load_image_stream(FILE *f, const char *shown, vehicle_load_t *v, cha
     return check_accepted(shown, v, err, err_len);
 }
 
-static const char *pick_python(char *buf, size_t n)
+/* The root is found at run time, not compiled in, so that a built checkout
+ * still works after it has been moved or copied. */
+int vehicle_load_root(char *buf, size_t n)
+{
+    const char *env = getenv("BRAKE_ROOT");
+    if (env != NULL && *env != '\0') {
+        if (strlen(env) >= n) {
+            return VEHICLE_LOAD_ERR_NOT_FOUND;
+        }
+        snprintf(buf, n, "%s", env);
+        return VEHICLE_LOAD_OK;
+    }
+    if (n < 2u) {
+        return VEHICLE_LOAD_ERR_NOT_FOUND;
+    }
+    ssize_t len = readlink("/proc/self/exe", buf, n - 1u);
+    if (len <= 0 || (size_t)len >= n - 1u) {
+        return VEHICLE_LOAD_ERR_NOT_FOUND;
+    }
+    buf[len] = '\0';
+    char probe[VEHICLE_LOAD_PATH_LEN + 32];
+    for (;;) {
+        char *slash = strrchr(buf, '/');
+        if (slash == NULL) {
+            return VEHICLE_LOAD_ERR_NOT_FOUND;
+        }
+        *slash = '\0';
+        snprintf(probe, sizeof probe, "%s/tools/gen_tables.py", buf);
+        if (access(probe, R_OK) == 0) {
+            if (*buf == '\0') {
+                snprintf(buf, n, "/");
+            }
+            return VEHICLE_LOAD_OK;
+        }
+        if (*buf == '\0') {
+            return VEHICLE_LOAD_ERR_NOT_FOUND;
+        }
+    }
+}
+
+static const char *pick_python(const char *root, char *buf, size_t n)
 {
     const char *env = getenv("BRAKE_PYTHON");
     if (env != NULL && *env != '\0') {
         return env;
     }
-    snprintf(buf, n, "%s/build/venv/bin/python3", BRAKE_SOURCE_DIR);
+    snprintf(buf, n, "%s/build/venv/bin/python3", root);
     if (access(buf, X_OK) == 0) {
         return buf;
     }
@@ -310,10 +346,20 @@ static void last_line(char *text, char *out, size_t n)
 
 static int run_generator(const char *src, vehicle_load_t *v, char *err, size_t err_len)
 {
-    char pybuf[VEHICLE_LOAD_NAME_LEN + 64];
-    char script[VEHICLE_LOAD_NAME_LEN + 64];
-    const char *py = pick_python(pybuf, sizeof pybuf);
-    snprintf(script, sizeof script, "%s/tools/gen_tables.py", BRAKE_SOURCE_DIR);
+    char root[VEHICLE_LOAD_PATH_LEN];
+    char pybuf[VEHICLE_LOAD_PATH_LEN + 64];
+    char script[VEHICLE_LOAD_PATH_LEN + 64];
+    if (vehicle_load_root(root, sizeof root) != VEHICLE_LOAD_OK) {
+        snprintf(err, err_len,
+                 "%s: vehicle: tools/gen_tables.py not found above this program (set BRAKE_ROOT to the checkout)", src);
+        return VEHICLE_LOAD_ERR_GENERATOR;
+    }
+    snprintf(script, sizeof script, "%s/tools/gen_tables.py", root);
+    if (access(script, R_OK) != 0) {
+        snprintf(err, err_len, "%s: vehicle: %s not found (BRAKE_ROOT must name the checkout)", src, script);
+        return VEHICLE_LOAD_ERR_GENERATOR;
+    }
+    const char *py = pick_python(root, pybuf, sizeof pybuf);
     const char *tmpdir = getenv("TMPDIR");
     char image[VEHICLE_LOAD_NAME_LEN + 32];
     snprintf(image, sizeof image, "%s/brake_image_XXXXXX", (tmpdir != NULL && *tmpdir != '\0') ? tmpdir : "/tmp");

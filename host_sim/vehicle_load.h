@@ -5,8 +5,9 @@
  * (`.cal`, the text `tools/gen_tables.py --image` writes), or a calibration
  * source file, which is compiled into a temporary image by running the
  * generator (python: $BRAKE_PYTHON, else <root>/build/venv/bin/python3 if
- * present, else python3; <root> = BRAKE_SOURCE_DIR). Whatever the route,
- * brake_ctrl_init() and plant_init() must accept the result.
+ * present, else python3; <root> = the checkout, see vehicle_load_root()).
+ * Whatever the route, brake_ctrl_init() and plant_init() must accept the
+ * result. Called by the SIL runners and build/host/bench at start-up.
  */
 #ifndef VEHICLE_LOAD_H
 #define VEHICLE_LOAD_H
@@ -27,6 +28,7 @@
 #define VEHICLE_LOAD_LINE_MAX 8192   /* longest image line (16 doubles in repr) is ~400 chars */
 #define VEHICLE_LOAD_MAX_FIELDS 256  /* calib + plant fields together */
 #define VEHICLE_LOAD_GEN_ERR_MAX 2048 /* generator stderr kept */
+#define VEHICLE_LOAD_PATH_LEN 4096    /* checkout root and the paths built on it */
 
 typedef struct {
     brake_calib_t calib;
@@ -37,6 +39,11 @@ typedef struct {
 /* Resolve name_or_path into *v. Returns VEHICLE_LOAD_OK or a negative
  * VEHICLE_LOAD_ERR_* with one line `<file>[:<line>]: <key>: <problem>` in err. */
 int vehicle_load(const char *name_or_path, vehicle_load_t *v, char *err, size_t err_len);
+
+/* The checkout's root folder into buf[n]: $BRAKE_ROOT if set, else the
+ * nearest folder above the running executable (/proc/self/exe) holding
+ * tools/gen_tables.py. Returns VEHICLE_LOAD_OK or VEHICLE_LOAD_ERR_NOT_FOUND. */
+int vehicle_load_root(char *buf, size_t n);
 
 /* Parse a calibration image at image_path; errors name shown_path (the
  * source the image came from). Every field exactly once, counts and ranges
