@@ -32,7 +32,7 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-CYCLES_DIR = ROOT.parent / "shared" / "cycles"
+CYCLES_DIR = ROOT / "tables" / "cycles"
 DIAG_H = ROOT / "firmware" / "diag.h"
 DIAG_C = ROOT / "firmware" / "diag.c"
 BEGIN, END = "<!-- fault-matrix:begin -->", "<!-- fault-matrix:end -->"

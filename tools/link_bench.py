@@ -23,7 +23,7 @@ import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-UDDS = os.path.join(ROOT, "..", "shared", "cycles", "udds.csv")
+UDDS = os.path.join(ROOT, "tables", "cycles", "udds.csv")
 RUN_TIMEOUT_S = 900
 
 

@@ -23,7 +23,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-CYCLES_DIR = ROOT.parent / "shared" / "cycles"
+CYCLES_DIR = ROOT / "tables" / "cycles"
 VEHICLES = {"ma2020": "0.40", "yang2020": "0.70"}   # paper's initial SOC of each vehicle
 CYCLES = {"UDDS": "udds.csv", "NYCC": "nycc.csv", "WLTC 3": "wltc_class3.csv"}
 # Strategy variants: name in the tables and file names -> sil options. The rear

@@ -171,9 +171,6 @@ def guest_main(out):
         f.write(f"{READER_RCVBUF_BYTES}\n")
     for name in sorted(cases):
         args = cases[name]
-        if "--cycle" in args and not os.path.exists(args[args.index("--cycle") + 1]):
-            results.append({"name": f"equivalence {name}", "ok": True, "skipped": "cycle file not present"})
-            continue
         d_sum, d_trace, _, err = run_sil(args, None, out, f"{name}.direct")
         if err:
             results.append({"name": f"equivalence {name}", "ok": False, "detail": f"direct run: {err}"})
@@ -322,9 +319,6 @@ def host_main(out, kernel, guest_args="--guest", results="results.json"):
         results = json.load(f)["results"]
     failed = 0
     for res in results:
-        if res.get("skipped"):
-            print(f"[skip] {res['name']}: {res['skipped']}")
-            continue
         extra = f" [{res['ticks_per_s']} ticks/s in the VM]" if "ticks_per_s" in res else ""
         if res.get("figures"):
             extra += " [" + ", ".join(f"{k} {v}" for k, v in sorted(res["figures"].items())) + "]"

@@ -24,7 +24,7 @@ CASES = {
     "ma2020_z075_emergency": ["--brake-z", "0.75", "--v0-kmh", "80", "--ramp-s", "0"],
     "yang2020_efficiency_z02": ["--vehicle", "yang2020", "--strategy", "efficiency", "--brake-z", "0.2",
                                 "--v0-kmh", "100", "--no-road-load"],
-    "udds_first_120s_independent": ["--cycle", os.path.join(ROOT, "..", "shared", "cycles", "udds.csv"),
+    "udds_first_120s_independent": ["--cycle", os.path.join(ROOT, "tables", "cycles", "udds.csv"),
                                     "--max-time", "120", "--hydraulic", "independent"],
 }
 
@@ -44,8 +44,6 @@ def run(tmp_path, name, args, link):
 @pytest.mark.parametrize("name", sorted(CASES))
 def test_links_direct_inproc_lcm_identical_every_tick(tmp_path, name):
     args = CASES[name]
-    if "--cycle" in args and not os.path.exists(args[args.index("--cycle") + 1]):
-        pytest.skip("../shared/cycles/udds.csv not present")
     direct = run(tmp_path, name, args, None)
     inproc = run(tmp_path, name, args, "inproc")
     lcm = run(tmp_path, name, args, "lcm")

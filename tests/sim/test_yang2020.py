@@ -11,7 +11,7 @@ import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SIL = os.path.join(ROOT, "build", "host", "sil")
-CYCLES = os.path.join(os.path.dirname(ROOT), "shared", "cycles")
+CYCLES = os.path.join(ROOT, "tables", "cycles")
 
 # The SIL's numerical resolution: an eightfold finer plant substep moves
 # recovery by < 0.1 pp (tests/sim/test_plant.c); differences below it are noise.
