@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 from .cheaders import C_TYPES, Field, Struct
 from .errors import CalibError
-from .source import Enum, Source, Value
+from .fields import Enum, Value
+from .source import Source
 
 GENERATOR = "tools/gen_tables.py"
 WRAP_COLUMNS = 96
@@ -31,7 +32,7 @@ def check_against_struct(values: dict[str, Value], struct: Struct, src: Source, 
     for name in names:
         if name not in values:
             raise CalibError(struct.header, f"{struct.typedef}.{name}",
-                             f"field has no value computed by {GENERATOR} (update tools/brakecal/source.py)")
+                             f"field has no value computed by {GENERATOR} (update tools/brakecal/fields.py)")
     for name in sorted(values):
         if name not in names:
             raise CalibError(struct.header, f"{struct.typedef}.{name}",

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import math
 
-from .pmsm import RPM_PER_RADPS, Axle, Cvt, Pmsm
+from .pmsm import RPM_PER_RADPS, Axle, Cvt, Pmsm, axle_torque_max_Nm
 from .source import Source
-from .split import Pair
+from .split import Pair, feasible_q, optimal_q
 
 # Assumptions of pmsm_from_rated (the first paper gives none of these).
 RATED_POLE_PAIRS = 4          # a 10 kW / 2000 rpm traction PMSM
@@ -93,9 +93,6 @@ def q_map(s: Source) -> list[list[float]]:
     (controller.eff_q_speed_mps x controller.eff_q_force_N), stdlib
     optimiser (split.optimal_q), rounded to 0.001 so the table is
     reproducible. Beyond both envelopes: the axles' share of capability."""
-    from .pmsm import axle_torque_max_Nm
-    from .split import feasible_q, optimal_q
-
     pair, ratios = plant_pair_of(s)
     r = pair.wheel_radius_m
     out = []

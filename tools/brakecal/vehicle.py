@@ -8,7 +8,8 @@ from pathlib import Path
 
 from . import emit
 from .cheaders import Struct, parse_struct
-from .source import Source, Value, derive, load
+from .fields import Value, derive
+from .source import Source, load
 
 CALIB_HEADER = "firmware/brake_calib.h"
 PLANT_HEADER = "host_sim/plant_params.h"
