@@ -4,28 +4,21 @@ every fault of the diagnostics table (firmware/diag.c) injected at z = 0.1,
 z = 0.35 and during UDDS is reported, the applied braking is back within 5 %
 of the demand within 100 ms of detection (beyond the no-fault run's own
 tracking error), and the commanded distribution never goes above curve I."""
-import importlib.util
 import os
 
 import pytest
 
+from brakesim import fault_matrix
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SIL = os.path.join(ROOT, "build", "host", "sil")
-
-
-def load_tool():
-    spec = importlib.util.spec_from_file_location("fault_matrix", os.path.join(ROOT, "tools", "fault_matrix.py"))
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
 
 
 @pytest.fixture(scope="module")
 def matrix(tmp_path_factory):
     if not os.access(SIL, os.X_OK):
         pytest.fail(f"{SIL} is not built (run make)")
-    fm = load_tool()
-    return fm, fm.matrix(SIL, tmp_path_factory.mktemp("fault_matrix"))
+    return fault_matrix, fault_matrix.matrix(SIL, tmp_path_factory.mktemp("fault_matrix"))
 
 
 def test_fault_matrix_every_fault_injected_or_explained(matrix):

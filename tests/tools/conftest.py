@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
+# The tool packages (tools/brakecal, ...) are on the path through pytest.ini's pythonpath.
 ROOT = Path(__file__).resolve().parents[2]
-sys.path.insert(0, str(ROOT / "tools"))
 
 SOURCE = "tables/ma2020.toml"
 

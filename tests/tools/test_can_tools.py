@@ -15,9 +15,9 @@ import uuid
 import can
 import pytest
 
-import can_inject
-import can_monitor
 from canlink import e2e
+from canlink import inject as can_inject
+from canlink import monitor as can_monitor
 from canlink.dbc import Codec, is_protected
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

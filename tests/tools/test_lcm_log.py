@@ -5,7 +5,7 @@ lcm-gen's Python types decode to the same frames, every frame of a log becomes a
 the firmware receiver's E2E verdict, repeats and end markers are dropped, and a truncated or
 foreign log ends with one line naming the event and its byte offset, exit 2, and no output."""
 import csv
-import importlib
+import importlib.util
 import os
 import re
 import shutil
@@ -38,11 +38,14 @@ def lcmgen_py(tmp_path_factory):
         pytest.skip("lcm-gen not installed (Debian liblcm-bin; make installs it)")
     out = tmp_path_factory.mktemp("lcmgen_py")
     subprocess.run(["lcm-gen", "-p", "--ppath", str(out), str(LCM_FILE)], check=True, capture_output=True)
-    sys.path.insert(0, str(out))
-    try:
-        return importlib.import_module("brakelink")
-    finally:
-        sys.path.remove(str(out))
+    # Loaded as a package from its folder (its modules import each other as brakelink.*).
+    pkg = out / "brakelink"
+    spec = importlib.util.spec_from_file_location("brakelink", pkg / "__init__.py",
+                                                  submodule_search_locations=[str(pkg)])
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules["brakelink"] = mod
+    spec.loader.exec_module(mod)
+    return mod
 
 
 def bundle(gen, session: int, tick: int, frames) -> bytes:

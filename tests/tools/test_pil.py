@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import struct
 
-import pil
-import target_report
+from brakecheck import pil, target_report
 
 FIELDS = ["a", "b", "c"]
 

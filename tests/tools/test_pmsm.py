@@ -105,7 +105,7 @@ def test_optimal_q_coarse_grid_matches_brute_force(src, v_kmh, share):
     # than the 0.005-step brute force by more than its own resolution
     # allows (0.2 % of the power), never better than the true optimum.
     assert p_std >= brute * (1.0 - 0.002)
-    import effmaps  # scipy version
+    from brakecal import effmaps  # scipy version
     q_sp, p_sp = effmaps.optimal_q_scipy(pair, t, w)
     best_ratio_p = p_sp  # continuous ratio: may beat the 43-ratio grid slightly
     assert best_ratio_p >= brute * (1.0 - 0.002)

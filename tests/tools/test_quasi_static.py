@@ -7,7 +7,7 @@ import json
 import pytest
 from conftest import ROOT, SOURCE, run_tool
 
-import quasi_static as qs
+from brakecal import quasi_static as qs
 from brakecal.source import curve_i_front_share
 from brakecal.vehicle import load_vehicle
 

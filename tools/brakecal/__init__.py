@@ -8,4 +8,7 @@ motors   -- the PMSM, CVT and axle models of a source
 vehicle  -- a named vehicle: source + headers -> field values
 cheaders -- learn field names, C types and counts from the interface headers
 emit     -- render generated C files and calibration images
+gen_tables   -- tools/gen_tables.py: write or check tables/generated, compile a source into an image
+effmaps      -- tools/effmaps.py: loss, CVT and optimal-split maps of the second paper
+quasi_static -- tools/quasi_static.py: independent quasi-static estimate of a braking case
 """

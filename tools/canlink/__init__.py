@@ -6,4 +6,8 @@ dbc     -- the bus database: load, encode a message with E2E, decode and check a
 bus     -- python-can bus options shared by the monitor and the injector
 lcmlog  -- lcm-logger event logs, LCM type fingerprints and brakelink_can_bundle_t
 errors  -- the one error type, rendered as the one line the tools print
+cli     -- the argument parser that reports a bad option as one line
+monitor -- tools/can_monitor.py: live or candump-log bus monitor with E2E verdicts
+inject  -- tools/can_inject.py: send DBC-encoded (and E2E-protected or corrupted) frames
+lcm_csv -- tools/lcm_log_csv.py: an lcm-logger log of the SIL's link to CSV and plots
 """

@@ -1,0 +1,104 @@
+"""Emergency stops with ABS (issue 6): full-pedal stops from 80 and 120 km/h
+on mu 0.85, 0.5 and 0.3 and on split mu 0.8 / 0.2, for both vehicles.
+
+  tools/abs_stops.py [--sil build/host/sil] [--out build/abs_stops] [--doc docs/RESULTS.md]
+
+Writes OUT/abs_stops.md and replaces the block between `<!-- abs:begin -->`
+and `<!-- abs:end -->` of DOC. The limits (tests/sim/test_abs.py checks the
+same): stopping distance within 110 % of v0^2 / (2 mu g), no wheel locked
+for more than 100 ms, split-mu mean deceleration at least 55 % of uniform mu
+0.8, yaw moment within (mu_high - mu_low) m g / 2 x track / 2. Exit 2 with
+one line on stderr if the SIL is missing or a run fails.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from brakeutil import paths
+from brakeutil.files import replace_block, write_atomic
+
+ROOT = paths.ROOT
+BEGIN, END = "<!-- abs:begin -->", "<!-- abs:end -->"
+G = 9.8
+VEHICLES = {"ma2020": (1391.1, 1.49), "yang2020": (1800.0, 1.58)}  # mass_test_kg, largest track (tables/*.toml)
+
+
+def run(sil: str, out: Path, tag: str, args: list[str]) -> dict:
+    path = out / f"{tag}.json"
+    r = subprocess.run([sil, "--brake-z", "1.0", "--ramp-s", "0", *args, "--summary-json", str(path)],
+                       capture_output=True, text=True, timeout=300)
+    if r.returncode != 0:
+        raise RuntimeError(f"{tag}: sil failed: {r.stderr.strip()}")
+    return json.loads(path.read_text())
+
+
+def render(sil: str, out: Path) -> tuple[str, bool]:
+    ok = True
+    lines = ["### Full-pedal stops (`make abs-stops`)", "",
+             "Brake-z 1.0 as a step, road load on, default hydraulics (fixed beta_b). Limit: 110 % of "
+             "v0^2 / (2 mu g); no wheel locked (below 10 % of the car's speed above 1 m/s) over 100 ms.", "",
+             "| vehicle | v0 | mu | distance | v0^2/(2 mu g) | ratio | longest lock | ABS active |",
+             "|---|---|---|---|---|---|---|---|"]
+    for veh in VEHICLES:
+        for v0 in (80, 120):
+            for mu in (0.85, 0.5, 0.3):
+                s = run(sil, out, f"{veh}_{v0}_{mu}", ["--vehicle", veh, "--v0-kmh", str(v0), "--mu", str(mu)])
+                ideal = (v0 / 3.6) ** 2 / (2 * mu * G)
+                ratio = s["stop_distance_m"] / ideal
+                good = ratio <= 1.10 and s["wheel_lock_max_s"] <= 0.100
+                ok &= good
+                lines.append(f"| {veh} | {v0} km/h | {mu} | {s['stop_distance_m']:.1f} m | {ideal:.1f} m | "
+                             f"{100 * ratio:.1f} %{'' if good else ' **FAIL**'} | {1000 * s['wheel_lock_max_s']:.0f} ms | "
+                             f"{s['abs_active_s']:.2f} s |")
+    lines += ["", "### Split mu 0.8 (left) / 0.2 (right)", "",
+              "Yaw moment: peak |left/right tyre force difference x track / 2| while braking; bound "
+              "(mu_high - mu_low) m g / 2 x track / 2, the most the two sides' adhesion can make. The ABS "
+              "controls each wheel alone (no yaw-moment build-up delay): the driver has to counter-steer "
+              "this much.", "",
+              "| vehicle | v0 | mean decel split | mean decel mu 0.8 | ratio (>= 55 %) | peak yaw moment | bound | "
+              "longest lock |", "|---|---|---|---|---|---|---|---|"]
+    for veh, (mass, track) in VEHICLES.items():
+        for v0 in (80, 120):
+            hi = run(sil, out, f"{veh}_{v0}_hi", ["--vehicle", veh, "--v0-kmh", str(v0), "--mu", "0.8"])
+            sp = run(sil, out, f"{veh}_{v0}_split", ["--vehicle", veh, "--v0-kmh", str(v0), "--mu-left", "0.8",
+                                                   "--mu-right", "0.2"])
+            bound = 0.6 * mass * G / 2 * track / 2
+            ratio = sp["decel_mean_mps2"] / hi["decel_mean_mps2"]
+            good = ratio >= 0.55 and sp["yaw_moment_max_Nm"] <= bound and sp["wheel_lock_max_s"] <= 0.100
+            ok &= good
+            lines.append(f"| {veh} | {v0} km/h | {sp['decel_mean_mps2']:.2f} m/s^2 | {hi['decel_mean_mps2']:.2f} m/s^2 | "
+                         f"{100 * ratio:.1f} %{'' if good else ' **FAIL**'} | {sp['yaw_moment_max_Nm']:.0f} Nm | "
+                         f"{bound:.0f} Nm | {1000 * sp['wheel_lock_max_s']:.0f} ms |")
+    return "\n".join(lines) + "\n", ok
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sil", default=str(ROOT / "build" / "host" / "sil"))
+    ap.add_argument("--out", type=Path, default=ROOT / "build" / "abs_stops")
+    ap.add_argument("--doc", type=Path, default=ROOT / "docs" / "RESULTS.md")
+    args = ap.parse_args(argv)
+    if not os.access(args.sil, os.X_OK):
+        print(f"abs-stops: {args.sil}: not built (run make)", file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    try:
+        text, ok = render(args.sil, args.out)
+    except RuntimeError as exc:
+        print(f"abs-stops: {exc}", file=sys.stderr)
+        return 2
+    write_atomic(args.out / "abs_stops.md", text)
+    if str(args.doc) and args.doc.is_file():
+        replace_block(args.doc, BEGIN, END, text)
+    print(f"{args.out}/abs_stops.md: {'all within the limits' if ok else 'LIMITS NOT MET'}")
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,169 @@
+"""Issue-3 results: every strategy and hydraulic variant of both vehicles on
+UDDS, NYCC and WLTC class 3, the second paper's braking cases, and fixed
+against independent hydraulics at z = 0.35 (what `make results` runs).
+
+  tools/results.py [--sil build/host/sil] [--out build/results] [--doc docs/RESULTS.md] [--jobs N]
+
+Writes one summary JSON per run into OUT, OUT/results.md, and replaces the
+block between the markers `<!-- results:begin -->` and `<!-- results:end -->`
+of DOC with the same tables (DOC is left alone if it has no markers).
+Exit 2 with one line on stderr if the SIL or a cycle is missing or a run fails.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+from brakeutil import paths
+from brakeutil.files import replace_block, write_atomic
+
+ROOT = paths.ROOT
+CYCLES_DIR = ROOT / "tables" / "cycles"
+VEHICLES = {"ma2020": "0.40", "yang2020": "0.70"}   # paper's initial SOC of each vehicle
+CYCLES = {"UDDS": "udds.csv", "NYCC": "nycc.csv", "WLTC 3": "wltc_class3.csv"}
+# Strategy variants: name in the tables and file names -> sil options. The rear
+# limit r13h only changes the efficiency strategy's plan (the others never plan
+# the rear above curve I), so only that one gets an r13h variant.
+STRATEGIES = {
+    "curve_i": ["--strategy", "curve_i"],
+    "ideal_motor_first": ["--strategy", "ideal_motor_first"],
+    "efficiency": ["--strategy", "efficiency"],
+    "efficiency_r13h": ["--strategy", "efficiency", "--rear-limit", "r13h"],
+}
+HYDRAULICS = ("fixed", "independent")
+BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
+PAPER = {0.2: "recovery 43.02 %", 0.4: "hydraulic 69.06 % of the losses", 0.6: "hydraulic 85.64 % of the losses"}
+
+
+def run(sil: str, out: Path, name: str, args: list[str]) -> dict:
+    path = out / f"{name}.json"
+    res = subprocess.run([sil, *args, "--summary-json", str(path)], capture_output=True, text=True, timeout=900)
+    if res.returncode != 0:
+        raise RuntimeError(f"{name}: sil failed: {res.stderr.strip()}")
+    return json.loads(path.read_text())
+
+
+def jobs_list() -> list[tuple[str, list[str]]]:
+    jobs = []
+    for veh, soc in VEHICLES.items():
+        for cyc, fname in CYCLES.items():
+            for st in STRATEGIES:
+                for hyd in HYDRAULICS:
+                    jobs.append((f"{veh}_{fname[:-4]}_{st}_{hyd}",
+                                 ["--vehicle", veh, "--cycle", str(CYCLES_DIR / fname), "--soc0", soc,
+                                  *STRATEGIES[st], "--hydraulic", hyd]))
+    for z in PAPER:
+        for st in STRATEGIES:
+            for hyd in HYDRAULICS:
+                jobs.append((f"yang2020_z{int(z * 100):03d}_{st}_{hyd}",
+                             ["--vehicle", "yang2020", "--brake-z", str(z), "--v0-kmh", "100", "--soc0", "0.7",
+                              "--ramp-s", "0", "--no-road-load", *STRATEGIES[st], "--hydraulic", hyd]))
+    for veh in VEHICLES:
+        for st in STRATEGIES:
+            for hyd in HYDRAULICS:
+                jobs.append((f"{veh}_z035_{st}_{hyd}",
+                             ["--vehicle", veh, "--brake-z", "0.35", "--v0-kmh", "80", "--launch", "--ramp-s", "0",
+                              *STRATEGIES[st], "--hydraulic", hyd]))
+    return jobs
+
+
+def pct(x: float) -> str:
+    return f"{x:.2f} %"
+
+
+def render(r: dict[str, dict]) -> str:
+    lines = ["### Drive cycles (`make results`)", "",
+             "Recovered energy at the battery terminals over the braking kinetic energy, and over the recovery",
+             "bound (`recovery_vs_bound_pct`); commanded curve-I violation time / applied-force violation time;",
+             "commanded time above both curve I and the R13-H rear allowance. SOC 0.40 (ma2020) and 0.70 (yang2020),",
+             "road load on. `efficiency_r13h` is `--strategy efficiency --rear-limit r13h`: below z = 0.15 the rear",
+             "may be braked above curve I within R13-H (the paper's rear-alone mode); its bound allows the same.", "",
+             "| vehicle | cycle | strategy | hydraulic | recovery | vs bound | curve-I violation (commanded / applied) "
+             "| R13-H violation |",
+             "|---|---|---|---|---|---|---|---|"]
+    for veh in VEHICLES:
+        for cyc, fname in CYCLES.items():
+            for st in STRATEGIES:
+                for hyd in HYDRAULICS:
+                    s = r[f"{veh}_{fname[:-4]}_{st}_{hyd}"]
+                    lines.append(f"| {veh} | {cyc} | {st} | {hyd} | {pct(s['recovery_pct'])} | "
+                                 f"{pct(s['recovery_vs_bound_pct'])} | {s['curve_i_violation_s']:.3f} s / "
+                                 f"{s['curve_i_violation_actual_s']:.3f} s | {s['r13h_violation_s']:.3f} s |")
+    lines += ["", "### NYCC: efficiency against ideal_motor_first (paper: +1.18 %)", "",
+              "| vehicle | hydraulic | rear limit | efficiency | ideal_motor_first | gain (recovery) | gain (relative) |",
+              "|---|---|---|---|---|---|---|"]
+    for veh in VEHICLES:
+        for hyd in HYDRAULICS:
+            i_s = r[f"{veh}_nycc_ideal_motor_first_{hyd}"]
+            for st, limit in (("efficiency", "curve I"), ("efficiency_r13h", "R13-H")):
+                e_s = r[f"{veh}_nycc_{st}_{hyd}"]
+                e, i = e_s["recovered_energy_J"], i_s["recovered_energy_J"]
+                lines.append(f"| {veh} | {hyd} | {limit} | {e / 1e3:.2f} kJ | {i / 1e3:.2f} kJ | "
+                             f"{e_s['recovery_pct'] - i_s['recovery_pct']:+.2f} pp | {100.0 * (e - i) / i:+.2f} % |")
+    lines += ["", "### Yang 2020 braking cases: yang2020 from 100 km/h, SOC 0.7, no road load", "",
+              "| z | strategy | hydraulic | recovery | vs bound | hydraulic share of the losses | paper |",
+              "|---|---|---|---|---|---|---|"]
+    for z, paper in PAPER.items():
+        for st in STRATEGIES:
+            for hyd in HYDRAULICS:
+                s = r[f"yang2020_z{int(z * 100):03d}_{st}_{hyd}"]
+                loss = s["kinetic_energy_J"] - s["recovered_energy_J"]
+                share = 100.0 * s["friction_energy_J"] / loss if loss > 0 else 0.0
+                lines.append(f"| {z:.1f} | {st} | {hyd} | {pct(s['recovery_pct'])} | {pct(s['recovery_vs_bound_pct'])} | "
+                             f"{share:.2f} % | {paper} |")
+    lines += ["", "### Fixed against independent hydraulics at z = 0.35 (from 80 km/h after the launch)", "",
+              "| vehicle | strategy | fixed beta_b | independent | difference |", "|---|---|---|---|---|"]
+    for veh in VEHICLES:
+        for st in STRATEGIES:
+            f = r[f"{veh}_z035_{st}_fixed"]["recovery_pct"]
+            i = r[f"{veh}_z035_{st}_independent"]["recovery_pct"]
+            lines.append(f"| {veh} | {st} | {pct(f)} | {pct(i)} | {i - f:+.2f} pp |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sil", default=str(ROOT / "build" / "host" / "sil"))
+    ap.add_argument("--out", type=Path, default=ROOT / "build" / "results")
+    ap.add_argument("--doc", type=Path, default=ROOT / "docs" / "RESULTS.md")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    args = ap.parse_args(argv)
+    if not os.access(args.sil, os.X_OK):
+        print(f"results: {args.sil}: not built (run make)", file=sys.stderr)
+        return 2
+    for fname in CYCLES.values():
+        if not (CYCLES_DIR / fname).is_file():
+            print(f"results: {CYCLES_DIR / fname}: missing cycle", file=sys.stderr)
+            return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    jobs = jobs_list()
+    finished = [0]
+
+    def one(job: tuple[str, list[str]]) -> tuple[str, dict]:
+        res = run(args.sil, args.out, job[0], job[1])
+        finished[0] += 1
+        print(f"results: {finished[0]}/{len(jobs)} {job[0]}", file=sys.stderr, flush=True)
+        return job[0], res
+
+    try:
+        with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as ex:
+            done = list(ex.map(one, jobs))
+    except RuntimeError as exc:
+        print(f"results: {exc}", file=sys.stderr)
+        return 2
+    text = render(dict(done))
+    write_atomic(args.out / "results.md", text)
+    if args.doc.is_file():
+        replace_block(args.doc, BEGIN, END, text)
+    print(f"{args.out}/results.md: {len(jobs)} runs")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,339 @@
+"""Live decoded monitor of a CAN bus carrying dbc/brake.dbc.
+
+  tools/can_monitor.py [--interface socketcan --channel vcan0 | --candump FILE]
+                       [--lines] [--duration S] [--count N] [--summary-json FILE]
+
+Every frame is decoded with cantools. A DBC message's DLC is checked; a protected one's CRC-8
+and alive counter are checked like the firmware receiver does (firmware/e2e.c: wrong DLC, bad
+CRC, repeated counter, jump above 4), and each verdict is counted per message. The link's sync
+frames 0x7F0 / 0x7F1 are shown as LINK_SYNC_PLANT / LINK_SYNC_ECU (tick and session) unless
+--hide-sync; other IDs outside the DBC are counted as unknown.
+Output: a table redrawn every --refresh-s on a terminal (printed once at the end otherwise), or
+one line per frame with --lines. It ends after --count frames, --duration seconds (bus time for
+a candump file), at the end of a candump file, or on Ctrl-C; --summary-json then gets per
+message the frame count, the error counts and the last valid decoded values (written atomically).
+A bad option or input file: one line on stderr, exit status 2.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+
+from brakeutil.files import write_atomic
+from . import e2e
+from .bus import add_bus_args, open_bus
+from .cli import OneLineParser
+from .dbc import DEFAULT_DBC, SYNC_IDS, Codec, FrameChecker, decode_sync, is_protected
+from .errors import ToolError
+
+PROG = "can_monitor"
+ERROR_KINDS = (e2e.ERR_DLC, e2e.ERR_CRC, e2e.ERR_REPEATED, e2e.ERR_SEQUENCE)
+CAN_ERR_FLAG = 0x20000000      # <linux/can.h>: error frame bit of a candump ID
+EFF_MASK = 0x1FFFFFFF
+EXAMPLES = """
+examples:
+  tools/can_monitor.py                                   # vcan0, live table, Ctrl-C ends
+  tools/can_monitor.py --lines --count 100 --hide-sync   # 100 frames, one line each
+  tools/can_monitor.py --candump dump.log --summary-json summary.json
+"""
+
+
+class Entry:
+    """What the monitor knows about one identifier."""
+
+    def __init__(self, key: str, frame_id: int, name: str, kind: str, protected: bool):
+        self.key = key
+        self.frame_id = frame_id
+        self.name = name
+        self.kind = kind              # "dbc", "sync" or "unknown"
+        self.protected = protected
+        self.count = 0
+        self.errors = {k: 0 for k in ERROR_KINDS}
+        self.last: dict | None = None          # last valid frame's decoded values
+        self.last_bad: dict | None = None      # last rejected frame: verdict and payload
+        self.first_t: float | None = None
+        self.last_t: float | None = None
+
+    def rate_hz(self) -> float | None:
+        if self.count < 2 or self.first_t is None or self.last_t is None or self.last_t <= self.first_t:
+            return None
+        return (self.count - 1) / (self.last_t - self.first_t)
+
+    def summary(self) -> dict:
+        out = {"id": self.frame_id, "kind": self.kind, "count": self.count}
+        if self.kind == "dbc":
+            out["protected"] = self.protected
+            out["errors"] = dict(self.errors)
+            out["errors"]["counter"] = self.errors[e2e.ERR_REPEATED] + self.errors[e2e.ERR_SEQUENCE]
+            out["errors"]["total"] = sum(self.errors.values())
+            out["last_bad"] = self.last_bad
+        out["last"] = self.last
+        rate = self.rate_hz()
+        out["rate_hz"] = round(rate, 3) if rate is not None else None
+        return out
+
+
+def _fmt_value(v) -> str:
+    if isinstance(v, float):
+        return str(int(v)) if v.is_integer() else f"{v:.6g}"
+    return str(v)
+
+
+class Monitor:
+    """Counts and decodes frames; independent of where they come from."""
+
+    def __init__(self, codec: Codec, hide_sync: bool = False):
+        self.codec = codec
+        self.checker = FrameChecker(codec)
+        self.hide_sync = hide_sync
+        self.entries: dict[str, Entry] = {}
+        self.frames = 0
+        self.error_frames = 0
+        self.remote_frames = 0
+        self.hidden_sync = 0
+        self.t0: float | None = None
+
+    def _entry(self, frame_id: int, extended: bool) -> Entry:
+        key = f"0x{frame_id:08X}x" if extended else f"0x{frame_id:03X}"
+        ent = self.entries.get(key)
+        if ent is None:
+            msg = None if extended else self.codec.by_id.get(frame_id)
+            if msg is not None:
+                ent = Entry(key, frame_id, msg.name, "dbc", is_protected(msg))
+            elif not extended and frame_id in SYNC_IDS:
+                ent = Entry(key, frame_id, SYNC_IDS[frame_id], "sync", False)
+            else:
+                ent = Entry(key, frame_id, "unknown", "unknown", False)
+            self.entries[key] = ent
+        return ent
+
+    def feed(self, t: float, frame_id: int, data: bytes, extended: bool = False, remote: bool = False,
+             error: bool = False) -> tuple[Entry | None, str]:
+        """Count one frame; returns its entry (None for error/remote/hidden frames) and verdict."""
+        if self.t0 is None:
+            self.t0 = t
+        self.frames += 1
+        if error:
+            self.error_frames += 1
+            return None, "error-frame"
+        if remote:
+            self.remote_frames += 1
+            return None, "remote"
+        if self.hide_sync and not extended and frame_id in SYNC_IDS:
+            self.hidden_sync += 1
+            return None, FrameChecker.SYNC
+        ent = self._entry(frame_id, extended)
+        ent.count += 1
+        ent.first_t = t if ent.first_t is None else ent.first_t
+        ent.last_t = t
+        if ent.kind == "sync":
+            ent.last = decode_sync(data)
+            return ent, FrameChecker.SYNC
+        if ent.kind == "unknown":
+            ent.last = {"data": bytes(data).hex()}
+            return ent, FrameChecker.UNKNOWN
+        verdict = self.checker.verdict(frame_id, data)
+        if verdict == e2e.OK:
+            ent.last = self.codec.decode(self.codec.by_id[frame_id], data)
+        else:
+            ent.errors[verdict] += 1
+            ent.last_bad = {"verdict": verdict, "data": bytes(data).hex()}
+        return ent, verdict
+
+    def line(self, t: float, ent: Entry, verdict: str, data: bytes) -> str:
+        rel = t - (self.t0 or t)
+        if ent.kind == "dbc" and verdict == e2e.OK:
+            vals = " ".join(f"{k}={_fmt_value(v)}" for k, v in ent.last.items() if k != "crc8")
+        elif ent.kind == "sync":
+            vals = " ".join(f"{k}={v}" for k, v in ent.last.items())
+        else:
+            vals = f"data={bytes(data).hex()}"
+        return f"{rel:12.6f} {ent.key:>6} {ent.name:<18} {verdict:<8} {vals}"
+
+    def table(self, width: int = 160) -> str:
+        head = (f"{'id':>6} {'message':<18} {'count':>8} {'Hz':>7} {'dlc':>5} {'crc':>5} {'rep':>5} {'seq':>5}"
+                f"  last values")
+        rows = [head, "-" * min(width, len(head) + 40)]
+        for ent in sorted(self.entries.values(), key=lambda e: (e.kind != "dbc", e.frame_id)):
+            rate = ent.rate_hz()
+            errs = ("".join(f" {ent.errors[k]:>5}" for k in ERROR_KINDS) if ent.kind == "dbc"
+                    else " " + f"{'-':>5} " * 3 + f"{'-':>5}")
+            last = ""
+            if ent.last:
+                last = " ".join(f"{k}={_fmt_value(v)}" for k, v in ent.last.items() if k != "crc8")
+            row = (f"{ent.key:>6} {ent.name:<18} {ent.count:>8} {(f'{rate:.1f}' if rate else '-'):>7}{errs}  {last}")
+            rows.append(row[:width])
+        rows.append(f"frames {self.frames}, error frames {self.error_frames}, remote frames {self.remote_frames}"
+                    + (f", sync frames hidden {self.hidden_sync}" if self.hide_sync else ""))
+        return "\n".join(rows)
+
+    def summary(self, source: str) -> dict:
+        dbc = {e.name: e.summary() for e in self.entries.values() if e.kind == "dbc"}
+        sync = {e.name: e.summary() for e in self.entries.values() if e.kind == "sync"}
+        unknown = {e.key: e.count for e in self.entries.values() if e.kind == "unknown"}
+        totals = {k: sum(m["errors"][k] for m in dbc.values()) for k in ERROR_KINDS}
+        return {"source": source, "dbc": self.codec.path, "frames": self.frames, "error_frames": self.error_frames,
+                "remote_frames": self.remote_frames, "errors": totals,
+                "messages": dict(sorted(dbc.items(), key=lambda kv: kv[1]["id"])),
+                "sync": sync, "sync_hidden": self.hidden_sync, "unknown_ids": dict(sorted(unknown.items())),
+                "unknown_frames": sum(unknown.values())}
+
+
+def parse_candump_line(path: str, lineno: int, line: str):
+    """(t, id, data, extended, remote, error) of one `candump -L` line, or None for a blank line."""
+    parts = line.split()
+    if not parts:
+        return None
+    bad = ToolError(f"{path}:{lineno}: not a candump -L line '(TIME) IF ID#DATA' ({line.strip()[:60]!r})")
+    if len(parts) != 3 or not (parts[0].startswith("(") and parts[0].endswith(")")) or "#" not in parts[2]:
+        raise bad
+    try:
+        t = float(parts[0][1:-1])
+        id_s, data_s = parts[2].split("#", 1)
+        raw_id = int(id_s, 16)
+    except ValueError:
+        raise bad from None
+    if not math.isfinite(t):
+        raise bad
+    extended = len(id_s) == 8
+    error = extended and bool(raw_id & CAN_ERR_FLAG)
+    remote = data_s.upper().startswith("R")
+    if data_s.startswith("#"):            # CAN FD: ID##<flags nibble><data>
+        data_s = data_s[2:]
+    data = b""
+    if not remote:
+        try:
+            data = bytes.fromhex(data_s)
+        except ValueError:
+            raise ToolError(f"{path}:{lineno}: bad payload {data_s!r} (hex bytes expected)") from None
+    return t, raw_id & EFF_MASK if extended else raw_id, data, extended, remote, error
+
+
+def _write_json(path: str, obj: dict) -> None:
+    write_atomic(Path(path), json.dumps(obj, indent=2, sort_keys=False) + "\n")
+
+
+def build_parser() -> OneLineParser:
+    ap = OneLineParser(prog="can_monitor.py", tool=PROG, description=__doc__.split("\n\n")[0],
+                       epilog=__doc__.split("\n\n", 1)[1] + EXAMPLES)
+    add_bus_args(ap)
+    ap.add_argument("--candump", metavar="FILE", help="read a `candump -L` log instead of a live bus")
+    ap.add_argument("--dbc", default=DEFAULT_DBC, metavar="FILE", help="CAN database (default dbc/brake.dbc)")
+    ap.add_argument("--lines", action="store_true", help="one line per frame instead of the table")
+    ap.add_argument("--hide-sync", action="store_true", help="hide the link's sync frames 0x7F0 / 0x7F1")
+    ap.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
+    ap.add_argument("--count", type=int, metavar="N", help="stop after N frames")
+    ap.add_argument("--refresh-s", type=float, default=0.5, metavar="S", help="table refresh period (0.5)")
+    ap.add_argument("--summary-json", metavar="FILE", help="write the summary at the end (atomic)")
+    return ap
+
+
+def _check_args(args) -> None:
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise ToolError(f"--duration: must be a positive number of seconds (got {args.duration})")
+    if args.count is not None and args.count <= 0:
+        raise ToolError(f"--count: must be a positive number of frames (got {args.count})")
+    if not (math.isfinite(args.refresh_s) and args.refresh_s > 0):
+        raise ToolError(f"--refresh-s: must be positive (got {args.refresh_s})")
+    if args.summary_json:
+        folder = os.path.dirname(os.path.abspath(args.summary_json))
+        if not os.path.isdir(folder):
+            raise ToolError(f"--summary-json {args.summary_json}: folder {folder} does not exist")
+
+
+def run(args, out=sys.stdout, on_ready=None, stop: threading.Event | None = None) -> int:
+    """The monitor; on_ready() is called once the bus is open (tests start injecting then)."""
+    _check_args(args)
+    codec = Codec.open(args.dbc)
+    mon = Monitor(codec, hide_sync=args.hide_sync)
+    stop = stop or threading.Event()
+    live_table = not args.lines and out.isatty()
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, lambda *_: stop.set())
+
+    def show(t, ent, verdict, data):
+        if args.lines and ent is not None:
+            print(mon.line(t, ent, verdict, data), file=out, flush=True)
+
+    source = args.candump or f"{args.interface}:{args.channel}"
+    try:
+        if args.candump:
+            try:
+                fh = open(args.candump, encoding="utf-8", errors="replace")
+            except OSError as exc:
+                raise ToolError(f"--candump {args.candump}: cannot open ({exc.strerror})") from None
+            with fh:
+                if on_ready:
+                    on_ready()
+                for lineno, line in enumerate(fh, 1):
+                    fr = parse_candump_line(args.candump, lineno, line)
+                    if fr is None:
+                        continue
+                    t, fid, data, ext, rem, err = fr
+                    if args.duration is not None and mon.t0 is not None and t - mon.t0 >= args.duration:
+                        break
+                    ent, verdict = mon.feed(t, fid, data, ext, rem, err)
+                    show(t, ent, verdict, data)
+                    if (args.count is not None and mon.frames >= args.count) or stop.is_set():
+                        break
+        else:
+            bus = open_bus(args.interface, args.channel)
+            try:
+                print(f"{PROG}: listening on {source} (Ctrl-C ends)", file=sys.stderr, flush=True)
+                if on_ready:
+                    on_ready()
+                start = time.monotonic()
+                next_draw = start
+                while not stop.is_set():
+                    now = time.monotonic()
+                    if args.duration is not None and now - start >= args.duration:
+                        break
+                    wait = 0.1 if args.duration is None else max(0.0, min(0.1, start + args.duration - now))
+                    msg = bus.recv(timeout=wait)
+                    if msg is not None:
+                        ent, verdict = mon.feed(msg.timestamp, msg.arbitration_id, bytes(msg.data),
+                                                msg.is_extended_id, msg.is_remote_frame, msg.is_error_frame)
+                        show(msg.timestamp, ent, verdict, bytes(msg.data))
+                        if args.count is not None and mon.frames >= args.count:
+                            break
+                    if live_table and time.monotonic() >= next_draw:
+                        out.write("\x1b[H\x1b[2J" + mon.table() + "\n")
+                        out.flush()
+                        next_draw = time.monotonic() + args.refresh_s
+            finally:
+                bus.shutdown()
+    except KeyboardInterrupt:
+        pass            # Ctrl-C ends the run; the summary follows
+    if not args.lines:
+        if live_table:
+            out.write("\x1b[H\x1b[2J")
+        print(mon.table(), file=out, flush=True)
+    summary = mon.summary(source)
+    if args.summary_json:
+        _write_json(args.summary_json, summary)
+    e = summary["errors"]
+    print(f"{PROG}: {summary['frames']} frames, {len(summary['messages'])} DBC messages, "
+          f"errors dlc {e['dlc']} crc {e['crc']} repeated {e['repeated']} sequence {e['sequence']}, "
+          f"unknown {summary['unknown_frames']}", file=sys.stderr)
+    return 0
+
+
+def main(argv=None, out=sys.stdout, on_ready=None, stop=None) -> int:
+    ap = build_parser()
+    args = ap.parse_args(argv)
+    try:
+        return run(args, out=out, on_ready=on_ready, stop=stop)
+    except ToolError as exc:
+        print(f"{PROG}: {exc}", file=sys.stderr)
+        return exc.exit_code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
