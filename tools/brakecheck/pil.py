@@ -186,7 +186,7 @@ def main():
     ap.add_argument("--elf", required=True, help="PIL image (build/cortexm/pil.elf)")
     ap.add_argument("--recorder", required=True, help="build/host/pil_record")
     ap.add_argument("--out", required=True, help="output folder")
-    ap.add_argument("--cycle", default=os.path.join(ROOT, "tables", "cycles", "udds.csv"))
+    ap.add_argument("--cycle", default=str(paths.CYCLES / "udds.csv"))
     ap.add_argument("--vehicle", default="ma2020")
     ap.add_argument("--qemu", default="qemu-system-arm")
     ap.add_argument("--nm", default="arm-none-eabi-nm")

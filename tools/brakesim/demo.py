@@ -37,7 +37,7 @@ def main() -> int:
     ap.add_argument("--sil", default=os.path.join(ROOT, "build", "host", "sil"), help="SIL runner")
     ap.add_argument("--out", default=os.path.join(ROOT, "build", "demo"), help="output folder")
     ap.add_argument("--vehicle", default="ma2020", help="vehicle name or calibration file")
-    ap.add_argument("--cycles-dir", default=os.path.join(ROOT, "tables", "cycles"),
+    ap.add_argument("--cycles-dir", default=str(paths.CYCLES),
                     help="folder of drive-cycle CSVs (default tables/cycles)")
     ap.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     args = ap.parse_args()

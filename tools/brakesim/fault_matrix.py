@@ -33,7 +33,7 @@ from brakeutil import paths
 from brakeutil.files import replace_block, write_atomic
 
 ROOT = paths.ROOT
-CYCLES_DIR = ROOT / "tables" / "cycles"
+CYCLES_DIR = paths.CYCLES
 DIAG_H = ROOT / "firmware" / "diag.h"
 DIAG_C = ROOT / "firmware" / "diag.c"
 BEGIN, END = "<!-- fault-matrix:begin -->", "<!-- fault-matrix:end -->"

@@ -25,7 +25,7 @@ from brakeutil import paths
 from brakeutil.files import write_atomic
 
 ROOT = str(paths.ROOT)
-UDDS = os.path.join(ROOT, "tables", "cycles", "udds.csv")
+UDDS = str(paths.CYCLES / "udds.csv")
 RUN_TIMEOUT_S = 900
 
 

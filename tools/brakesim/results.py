@@ -24,7 +24,7 @@ from brakeutil import paths
 from brakeutil.files import replace_block, write_atomic
 
 ROOT = paths.ROOT
-CYCLES_DIR = ROOT / "tables" / "cycles"
+CYCLES_DIR = paths.CYCLES
 VEHICLES = {"ma2020": "0.40", "yang2020": "0.70"}   # paper's initial SOC of each vehicle
 CYCLES = {"UDDS": "udds.csv", "NYCC": "nycc.csv", "WLTC 3": "wltc_class3.csv"}
 # Strategy variants: name in the tables and file names -> sil options. The rear
