@@ -7,6 +7,14 @@ VENV       := $(BUILD)/venv
 PY         := $(VENV)/bin/python3
 SYS_PY     ?= /usr/bin/python3
 CC         ?= gcc
+
+# Quiet build: one short line per step; `make V=1` prints the full commands.
+V ?= 0
+ifeq ($(V),1)
+step =
+else
+step = @printf '  %-8s %s\n' '$(1)' '$(2)';
+endif
 UNITY_DIR  ?= $(BUILD)/unity
 
 CSTD   := -std=c11
@@ -89,6 +97,7 @@ help:
 	@echo "  make clean-hardening  remove fuzz objects and binaries, coverage and MISRA outputs"
 	@echo "  make distclean     remove the whole $(BUILD)/"
 	@echo "  make help          this text"
+	@echo "Any target with V=1 prints the full compiler and tool commands (default: one short line per step)."
 
 # ---------------------------------------------------------------- set-up
 APT_PKGS := build-essential python3 python3-venv python3-pip ca-certificates
@@ -115,28 +124,28 @@ setup: apt venv unity
 
 # ---------------------------------------------------------------- tables
 tables: $(VENV)/.stamp
-	$(PY) tools/gen_tables.py
+	$(call step,GEN,$@)$(PY) tools/gen_tables.py
 
 tables-check: $(VENV)/.stamp
-	$(PY) tools/gen_tables.py --check
+	$(call step,GEN,$@)$(PY) tools/gen_tables.py --check
 
 # ---------------------------------------------------------------- objects
 define variant_rules
 $(BUILD)/$(1)/obj/%.o: %.c
 	@mkdir -p $$(@D)
-	$$(CC) $$(CSTD) $$(WARN) $$(OPT_$(1)) $$(call inc_for,$$<) -MMD -MP -c $$< -o $$@
+	$$(call step,CC,$$@)$$(CC) $$(CSTD) $$(WARN) $$(OPT_$(1)) $$(call inc_for,$$<) -MMD -MP -c $$< -o $$@
 
 $(BUILD)/$(1)/unity/unity.o: $$(UNITY_SRC)
 	@mkdir -p $$(@D)
-	$$(CC) $$(CSTD) $$(WARN) $$(OPT_$(1)) -DUNITY_INCLUDE_DOUBLE -I$$(UNITY_DIR) -c $$< -o $$@
+	$$(call step,CC,$$@)$$(CC) $$(CSTD) $$(WARN) $$(OPT_$(1)) -DUNITY_INCLUDE_DOUBLE -I$$(UNITY_DIR) -c $$< -o $$@
 
 $(BUILD)/$(1)/test/firmware/%: $(BUILD)/$(1)/obj/tests/firmware/%.o $(call obj,$(1),$(FW_SRCS) $(FAKE_SRCS)) $(BUILD)/$(1)/unity/unity.o
 	@mkdir -p $$(@D)
-	$$(CC) $$(LDFLAGS_$(1)) $$^ -o $$@
+	$$(call step,LD,$$@)$$(CC) $$(LDFLAGS_$(1)) $$^ -o $$@
 
 $(BUILD)/$(1)/test/sim/%: $(BUILD)/$(1)/obj/tests/sim/%.o $(call obj,$(1),$(FW_SRCS) $(GEN_CALIB_SRCS) $(GEN_HOST_SRCS) $(HOST_LIB_SRCS) $(FAKE_SRCS)) $(BUILD)/$(1)/unity/unity.o
 	@mkdir -p $$(@D)
-	$$(CC) $$(LDFLAGS_$(1)) $$^ -lm -o $$@
+	$$(call step,LD,$$@)$$(CC) $$(LDFLAGS_$(1)) $$^ -lm -o $$@
 endef
 $(eval $(call variant_rules,host))
 $(eval $(call variant_rules,asan))
@@ -147,10 +156,10 @@ $(BUILD)/host/obj/tests/%.o $(BUILD)/asan/obj/tests/%.o: | $(UNITY_SRC)
 HOST_OBJS := $(call obj,host,$(FW_SRCS) $(GEN_CALIB_SRCS) $(GEN_HOST_SRCS) $(HOST_LIB_SRCS))
 
 $(BUILD)/host/sil: $(BUILD)/host/obj/host_sim/sil_main.o $(HOST_OBJS)
-	$(CC) $^ -lm $(SIL_LDLIBS) -o $@
+	$(call step,LD,$@)$(CC) $^ -lm $(SIL_LDLIBS) -o $@
 
 $(BUILD)/host/bench: $(BUILD)/host/obj/host_sim/bench_main.o $(HOST_OBJS)
-	$(CC) $^ -lm -o $@
+	$(call step,LD,$@)$(CC) $^ -lm -o $@
 
 HAL_LINUX_OBJS := $(call obj,host,$(wildcard hal/linux/*.c))
 
@@ -181,15 +190,15 @@ bench: setup $(BUILD)/host/bench $(BUILD)/host/sil $(BUILD)/host/brake_ecu $(BUI
 	@$(PY) tools/link_bench.py --sil $(BUILD)/host/sil --bench $(BUILD)/host/bench --vm --vm-out $(BUILD)/bench/vcan \
 	    --json $(BUILD)/bench/links.json
 
-# Issue-3 results table (both vehicles, three cycles, every strategy and
+# Results table (both vehicles, three cycles, every strategy and
 # hydraulic variant) into build/results and docs/RESULTS.md.
 .PHONY: results
-# Full-pedal stops with ABS (issue 6): block in docs/RESULTS.md.
+# Full-pedal stops with ABS: block in docs/RESULTS.md.
 .PHONY: abs-stops
 abs-stops: setup all
 	@$(PY) tools/abs_stops.py --sil $(BUILD)/host/sil --out $(BUILD)/abs_stops --doc docs/RESULTS.md
 
-# Fault matrix of the diagnostics table (issue 6): docs/FAULT_MATRIX.md.
+# Fault matrix of the diagnostics table: docs/FAULT_MATRIX.md.
 .PHONY: fault-matrix
 fault-matrix: setup all
 	@$(PY) tools/fault_matrix.py --sil $(BUILD)/host/sil --out $(BUILD)/fault_matrix --doc docs/FAULT_MATRIX.md
@@ -203,12 +212,12 @@ maps: $(VENV)/.stamp
 	@$(PY) tools/effmaps.py --out $(BUILD)/maps
 
 clean:
-	rm -rf $(BUILD)/host $(BUILD)/asan $(BUILD)/fpcheck $(BUILD)/demo $(BUILD)/test-results
+	$(call step,RM,$(BUILD)/host $(BUILD)/asan $(BUILD)/fpcheck $(BUILD)/demo $(BUILD)/test-results)rm -rf $(BUILD)/host $(BUILD)/asan $(BUILD)/fpcheck $(BUILD)/demo $(BUILD)/test-results
 
 distclean:
-	rm -rf $(BUILD)
+	$(call step,RM,$(BUILD))rm -rf $(BUILD)
 
-# ---- Cortex-M4 target (issue 5): STM32F405 VCU image, qemu PIL image, budgets
+# ---- Cortex-M4 target: STM32F405 VCU image, qemu PIL image, budgets
 # The firmware objects are FW_SRCS (+ the generated calibrations), the same
 # list as the host's, compiled with the same warnings and include paths.
 ARM_PREFIX   ?= arm-none-eabi-
@@ -239,26 +248,26 @@ target-apt: $(BUILD)/.tgt-apt-stamp
 
 $(TGT)/obj/%.o: %.c | $(BUILD)/.tgt-apt-stamp
 	@mkdir -p $(@D)
-	$(ARM_CC) $(TGT_CFLAGS) $(if $(call fw_like,$<),$(FW_INC),$(CORTEXM_INC)) -MMD -MP -c $< -o $@
+	$(call step,CC,$@)$(ARM_CC) $(TGT_CFLAGS) $(if $(call fw_like,$<),$(FW_INC),$(CORTEXM_INC)) -MMD -MP -c $< -o $@
 
 $(TGT)/vcu.elf: $(VCU_OBJS) hal/cortexm/stm32f405.ld
-	$(ARM_CC) $(TGT_LDFLAGS) -T hal/cortexm/stm32f405.ld -Wl,-Map=$(TGT)/vcu.map $(VCU_OBJS) -o $@
+	$(call step,LD,$@)$(ARM_CC) $(TGT_LDFLAGS) -T hal/cortexm/stm32f405.ld -Wl,-Map=$(TGT)/vcu.map $(VCU_OBJS) -o $@
 	@printf '%s\n' $(VCU_OBJS:.o=.su) > $(TGT)/vcu.su.txt
 
 $(TGT)/pil.elf: $(PIL_OBJS) hal/cortexm/mps2_an386.ld
-	$(ARM_CC) $(TGT_LDFLAGS) -T hal/cortexm/mps2_an386.ld -Wl,-Map=$(TGT)/pil.map $(PIL_OBJS) -o $@
+	$(call step,LD,$@)$(ARM_CC) $(TGT_LDFLAGS) -T hal/cortexm/mps2_an386.ld -Wl,-Map=$(TGT)/pil.map $(PIL_OBJS) -o $@
 
 $(TGT)/%.hex: $(TGT)/%.elf
-	$(ARM_PREFIX)objcopy -O ihex $< $@
+	$(call step,OBJCOPY,$@)$(ARM_PREFIX)objcopy -O ihex $< $@
 $(TGT)/%.bin: $(TGT)/%.elf
-	$(ARM_PREFIX)objcopy -O binary $< $@
+	$(call step,OBJCOPY,$@)$(ARM_PREFIX)objcopy -O binary $< $@
 
 # Host recorder of controller input vectors for PIL (host flags, + the PIL format header).
 $(BUILD)/host/obj/host_sim/pil_record_main.o: host_sim/pil_record_main.c
 	@mkdir -p $(@D)
-	$(CC) $(CSTD) $(WARN) $(OPT_host) $(HOST_INC) -Ihal/cortexm -MMD -MP -c $< -o $@
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(HOST_INC) -Ihal/cortexm -MMD -MP -c $< -o $@
 $(BUILD)/host/pil_record: $(BUILD)/host/obj/host_sim/pil_record_main.o $(BUILD)/host/obj/hal/cortexm/pil_pack.o $(HOST_OBJS)
-	$(CC) $^ -lm -o $@
+	$(call step,LD,$@)$(CC) $^ -lm -o $@
 
 target: $(TGT)/vcu.elf $(TGT)/vcu.hex $(TGT)/vcu.bin $(TGT)/pil.elf
 	@$(ARM_PREFIX)size $(TGT)/vcu.elf $(TGT)/pil.elf
@@ -285,13 +294,13 @@ flash: target
 test-build: target $(BUILD)/host/pil_record
 clean: clean-cortexm
 clean-cortexm:
-	rm -rf $(TGT)
+	$(call step,RM,$(TGT))rm -rf $(TGT)
 .PHONY: clean-cortexm
 
 -include $(shell find $(TGT)/obj -name '*.d' 2>/dev/null)
 # ---- end Cortex-M4 target
 
-# ---- links (issue 4): CAN database, LCM link, host ECU process
+# ---- links: CAN database, LCM link, host ECU process
 # dbc/brake.dbc is the bus; firmware/can_msgs.c is checked against it by
 # tests/tools/test_can_dbc.py through build/host/can_msgs_tool. The LCM types
 # (lcm/*.lcm) are generated by lcm-gen into $(LCM_GEN) at build time and
@@ -328,38 +337,38 @@ link-apt: $(BUILD)/.link-apt-stamp
 
 $(LCM_GEN)/.stamp: $(LCM_SRCS_IDL) | $(BUILD)/.link-apt-stamp
 	@rm -rf $(LCM_GEN) && mkdir -p $(LCM_GEN)
-	lcm-gen -c --c-cpath $(LCM_GEN) --c-hpath $(LCM_GEN) $(LCM_SRCS_IDL)
+	$(call step,LCMGEN,$@)lcm-gen -c --c-cpath $(LCM_GEN) --c-hpath $(LCM_GEN) $(LCM_SRCS_IDL)
 	@touch $@
 $(LCM_GEN_C): $(LCM_GEN)/.stamp
 
 $(BUILD)/host/obj/lcm/%.o: $(LCM_GEN)/%.c
 	@mkdir -p $(@D)
-	$(CC) $(CSTD) $(LCM_WARN) $(OPT_host) -I$(LCM_GEN) -c $< -o $@
+	$(call step,CC,$@)$(CC) $(CSTD) $(LCM_WARN) $(OPT_host) -I$(LCM_GEN) -c $< -o $@
 
 # Objects that see LCM, hal/linux or the link headers.
 $(BUILD)/host/obj/hal/linux/%.o: hal/linux/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
-	$(CC) $(CSTD) $(WARN) $(OPT_host) $(HAL_LINUX_INC) -MMD -MP -c $< -o $@
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(HAL_LINUX_INC) -MMD -MP -c $< -o $@
 $(BUILD)/host/obj/host_sim/lcm/%.o: host_sim/lcm/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
-	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
 $(BUILD)/host/obj/host_sim/vcan/%.o: host_sim/vcan/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
-	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
 $(BUILD)/host/obj/host_sim/ecu/%.o: host_sim/ecu/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
-	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -Ifirmware/app -MMD -MP -c $< -o $@
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -Ifirmware/app -MMD -MP -c $< -o $@
 $(BUILD)/host/obj/host_sim/sil_main.o: host_sim/sil_main.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
-	$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
 
 $(BUILD)/host/sil: $(SIL_LINK_OBJS)
 
 $(BUILD)/host/brake_ecu: $(ECU_OBJS)
-	$(CC) $^ -lm -llcm -o $@
+	$(call step,LD,$@)$(CC) $^ -lm -llcm -o $@
 
 $(BUILD)/host/can_msgs_tool: $(BUILD)/host/obj/host_sim/can_msgs_tool_main.o $(call obj,host,$(FW_SRCS))
-	$(CC) $^ -o $@
+	$(call step,LD,$@)$(CC) $^ -o $@
 
 all: $(BUILD)/host/brake_ecu
 test-build: $(BUILD)/host/brake_ecu $(BUILD)/host/can_msgs_tool
@@ -378,9 +387,9 @@ vcan-apt: $(BUILD)/.vcan-apt-stamp
 test-build: $(BUILD)/.vcan-apt-stamp
 test-vcan: $(VENV)/.stamp $(BUILD)/.vcan-apt-stamp $(BUILD)/host/sil $(BUILD)/host/brake_ecu
 	@$(PY) tools/vcan_vm.py --out $(BUILD)/vcan
-# ---- end links (issue 4)
+# ---- end links
 
-# ---- hardening (issue 6): libFuzzer targets, MISRA C:2012 (cppcheck), coverage (lcov)
+# ---- hardening: libFuzzer targets, MISRA C:2012 (cppcheck), coverage (lcov)
 # Fuzz targets (tests/fuzz/) are built with clang and libFuzzer + ASan + UBSan
 # into $(FUZZ); their seed corpora are generated here (fuzz_seeds from real
 # packed frames, the .cal images of tables/*.toml), never committed.
@@ -409,28 +418,28 @@ hard-apt: $(BUILD)/.hard-apt-stamp
 # 2/3 of the time of fuzz_can_rx (CRC loops); coverage counters stay.
 $(FUZZ)/obj/%.o: %.c | $(BUILD)/.hard-apt-stamp $(UNITY_SRC)
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_CFLAGS) $(if $(call fw_like,$<),-fno-sanitize-coverage=trace-cmp) $(call inc_for,$<) \
+	$(call step,CC,$@)$(FUZZ_CC) $(FUZZ_CFLAGS) $(if $(call fw_like,$<),-fno-sanitize-coverage=trace-cmp) $(call inc_for,$<) \
 	    -MMD -MP -c $< -o $@
 
 $(FUZZ)/fuzz_can_rx: $(patsubst %.c,$(FUZZ)/obj/%.o,tests/fuzz/fuzz_can_rx.c $(FW_SRCS) $(GEN_CALIB_SRCS))
-	$(FUZZ_CC) -fsanitize=fuzzer $(FUZZ_SAN) $^ -o $@
+	$(call step,LD,$@)$(FUZZ_CC) -fsanitize=fuzzer $(FUZZ_SAN) $^ -o $@
 $(FUZZ)/fuzz_calib_image: $(patsubst %.c,$(FUZZ)/obj/%.o,tests/fuzz/fuzz_calib_image.c $(FW_SRCS) $(GEN_CALIB_SRCS) \
                            $(GEN_HOST_SRCS) $(HOST_LIB_SRCS))
-	$(FUZZ_CC) -fsanitize=fuzzer $(FUZZ_SAN) $^ -lm -o $@
+	$(call step,LD,$@)$(FUZZ_CC) -fsanitize=fuzzer $(FUZZ_SAN) $^ -lm -o $@
 
 # The same CAN target with ticks of at least 1 us, to fuzz past the open dt = 0
 # finding (docs/RESULTS.md, Hardening); not part of make test.
 $(FUZZ)/obj/tests/fuzz/fuzz_can_rx_dt1.o: tests/fuzz/fuzz_can_rx.c | $(BUILD)/.hard-apt-stamp $(UNITY_SRC)
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_CFLAGS) -DFUZZ_MIN_DT_us=1u $(FW_INC) -MMD -MP -c $< -o $@
+	$(call step,CC,$@)$(FUZZ_CC) $(FUZZ_CFLAGS) -DFUZZ_MIN_DT_us=1u $(FW_INC) -MMD -MP -c $< -o $@
 $(FUZZ)/fuzz_can_rx_dt1: $(patsubst %.c,$(FUZZ)/obj/%.o,tests/fuzz/fuzz_can_rx_dt1.c $(FW_SRCS) $(GEN_CALIB_SRCS))
-	$(FUZZ_CC) -fsanitize=fuzzer $(FUZZ_SAN) $^ -o $@
+	$(call step,LD,$@)$(FUZZ_CC) -fsanitize=fuzzer $(FUZZ_SAN) $^ -o $@
 fuzz-dt1: $(VENV)/.stamp $(FUZZ)/fuzz_can_rx_dt1 $(FUZZ_SEEDS)
 	@$(PY) tools/fuzz_run.py --fuzz-dir $(FUZZ) --runs $(FUZZ_LONG_RUNS) --mode long fuzz_can_rx_dt1
 .PHONY: fuzz-dt1
 
 $(BUILD)/host/fuzz_seeds: $(BUILD)/host/obj/tests/fuzz/fuzz_seeds_main.o $(call obj,host,$(FW_SRCS))
-	$(CC) $^ -o $@
+	$(call step,LD,$@)$(CC) $^ -o $@
 $(FUZZ)/seeds/fuzz_can_rx/.stamp: $(BUILD)/host/fuzz_seeds
 	@rm -rf $(@D) && mkdir -p $(@D)
 	@$(BUILD)/host/fuzz_seeds $(@D)
@@ -474,9 +483,9 @@ coverage: setup coverage-build
 test-build: fuzz-build coverage-build $(BUILD)/.hard-apt-stamp $(LCM_GEN)/.stamp
 clean: clean-hardening
 clean-hardening:
-	rm -rf $(FUZZ)/obj $(FUZZ_BINS) $(BUILD)/cov $(BUILD)/coverage $(BUILD)/misra
+	$(call step,RM,$(FUZZ)/obj $(FUZZ_BINS) $(BUILD)/cov $(BUILD)/coverage $(BUILD)/misra)rm -rf $(FUZZ)/obj $(FUZZ_BINS) $(BUILD)/cov $(BUILD)/coverage $(BUILD)/misra
 .PHONY: clean-hardening
 -include $(shell find $(FUZZ)/obj $(BUILD)/cov/obj -name '*.d' 2>/dev/null)
-# ---- end hardening (issue 6)
+# ---- end hardening
 
 -include $(shell find $(BUILD)/host/obj $(BUILD)/asan/obj -name '*.d' 2>/dev/null)
