@@ -1,6 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * Plant side of the SIL's CAN links (issue 4): per controller tick, the
+ * Plant side of the SIL's CAN links: per controller tick, the
  * sensor, inverter and BMS values become the received frames of
  * dbc/brake.dbc (firmware/can_msgs.h, with alive counters and CRCs), and the
  * ECU's transmitted frames become brake_outputs_t again. The in-process link

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Emergency stops with ABS (issue 6): full-pedal stops from 80 and 120 km/h
+"""Emergency stops with ABS: full-pedal stops from 80 and 120 km/h
 
 Command entry point; the tool is brakesim.abs_stops (tools/brakesim/abs_stops.py)."""
 import sys

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Fault matrix of the diagnostics table (issue 6): every fault of
+"""Fault matrix of the diagnostics table: every fault of
 
 Command entry point; the tool is brakesim.fault_matrix (tools/brakesim/fault_matrix.py)."""
 import sys

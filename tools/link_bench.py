@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Link bench (make bench, issue 4): lockstep ticks per second and real-time latency over the links.
+"""Link bench (make bench): lockstep ticks per second and real-time latency over the links.
 
 Command entry point; the tool is brakesim.link_bench (tools/brakesim/link_bench.py)."""
 import sys

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Issue-3 results: every strategy and hydraulic variant of both vehicles on
+"""Strategy results: every strategy and hydraulic variant of both vehicles on
 
 Command entry point; the tool is brakesim.results (tools/brakesim/results.py)."""
 import sys

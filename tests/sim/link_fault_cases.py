@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""Fault cases over the cross-process links (issue 4), one table and one set of
+"""Fault cases over the cross-process links, one table and one set of
 checks for both callers: tests/sim/test_link_faults.py (LCM on the host) and
 tools/vcan_vm.py (SocketCAN inside the VM). Checks return a list of failure
 lines (empty: passed), so pytest asserts on them and the VM records them.

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""Emergency braking with ABS slip control on the SIL (issue 6 must-show).
+"""Emergency braking with ABS slip control on the SIL: the required stopping behaviour.
 
 Full-pedal stops (brake-z 1.0 as a step) from 80 and 120 km/h on mu 0.85,
 0.5 and 0.3, both vehicles with their default hydraulics and road load:
@@ -18,9 +18,9 @@ import pytest
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SIL = os.path.join(ROOT, "build", "host", "sil")
 G = 9.8                      # the calibrations' gravity (tables/*.toml)
-DIST_LIMIT = 1.10            # issue 6: within 110 % of v0^2 / (2 mu g)
-LOCK_LIMIT_S = 0.100         # issue 6: no wheel locked for more than 100 ms
-SPLIT_RATIO_MIN = 0.55       # issue 6: split-mu mean deceleration >= 55 % of high mu
+DIST_LIMIT = 1.10            # required: within 110 % of v0^2 / (2 mu g)
+LOCK_LIMIT_S = 0.100         # required: no wheel locked for more than 100 ms
+SPLIT_RATIO_MIN = 0.55       # required: split-mu mean deceleration >= 55 % of high mu
 # Vehicle mass and largest track (tables/*.toml: mass_test_kg, track_*_m).
 VEHICLES = {"ma2020": (1391.1, 1.49), "yang2020": (1800.0, 1.58)}
 

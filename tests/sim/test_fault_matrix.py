@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""Fault matrix of issue 6 (tools/fault_matrix.py, also `make fault-matrix`):
+"""Fault matrix (tools/fault_matrix.py, also `make fault-matrix`):
 every fault of the diagnostics table (firmware/diag.c) injected at z = 0.1,
 z = 0.35 and during UDDS is reported, the applied braking is back within 5 %
 of the demand within 100 ms of detection (beyond the no-fault run's own

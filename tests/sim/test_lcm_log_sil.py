@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""A real lcm-logger log of `sil --link lcm` converted by tools/lcm_log_csv.py (issue 4, item 3).
+"""A real lcm-logger log of `sil --link lcm` converted by tools/lcm_log_csv.py.
 
 lcm-logger records a private ttl=0 LCM URL while the SIL runs ma2020 at z = 0.2 from 80 km/h
 over LCM. The converted log must hold every tick of the run on both channels, the ECU's decoded

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""Faults over the LCM link (issue 4), with the case table and checks of
+"""Faults over the LCM link, with the case table and checks of
 tests/sim/link_fault_cases.py (tools/vcan_vm.py runs the same over vcan).
 
 Injected faults: the plant side injects bad frames into what it sends to the

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""Equivalence of the SIL's controller links (issue 4): the same scenario with
+"""Equivalence of the SIL's controller links: the same scenario with
 brake_ctrl_step called directly, over in-process CAN frames (--link inproc)
 and over LCM to the separate build/host/brake_ecu process in lockstep
 (--link lcm, UDP multicast ttl=0) gives a byte-identical per-tick trace

@@ -3,7 +3,7 @@
 
 1. Against the paper, where the published parameters can get there: E_k
    within 1 % of 343.49 kJ for every case, recovery within +-3 pp of 78.55 %
-   at z = 0.10 and of 0 % at z = 0.75 (the issue's tolerance).
+   at z = 0.10 and of 0 % at z = 0.75 (the required tolerance).
 2. Against tools/quasi_static.py, an energy integration written apart from
    the C code that evaluates the same eqs. 7-20 with the same parameters but
    no tyre slip, no actuator lag and no slew. At z = 0.35 this is the only

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""Must-show cases of issue 3 on the SIL (build/host/sil): the second paper's
+"""Required cases of the efficiency strategy on the SIL (build/host/sil): the second paper's
 braking cases (Yang et al. 2020 section 5.1), NYCC efficiency against
 ideal_motor_first, independent against fixed hydraulics at z = 0.35, the
 recovery bound, and the new options' CLI contract."""
@@ -65,7 +65,7 @@ def test_nycc_efficiency_not_below_ideal_motor_first(tmp_path, hydraulic):
 
 @pytest.mark.parametrize("hydraulic", ["fixed", "independent"])
 def test_nycc_efficiency_r13h_recovers_more_than_ideal_motor_first(tmp_path, hydraulic):
-    """Issue 3 must-show under --rear-limit r13h: with the rear allowed above
+    """Under --rear-limit r13h: with the rear allowed above
     curve I below z = 0.15 (within R13-H), the paper's rear-alone mode gains;
     the commanded rear never leaves the R13-H allowance and the run stays above
     curve I only where R13-H permits it."""

@@ -1,4 +1,4 @@
-"""The issue-6 hardening tools fail when they must: tools/fuzz_run.py on a
+"""The hardening tools fail when they must: tools/fuzz_run.py on a
 crash, a sanitizer report or too few executions (stand-in fuzzers that print
 libFuzzer's final stats), tools/misra_check.py on a finding no deviation
 covers and on a malformed deviation list."""

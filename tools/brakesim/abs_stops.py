@@ -1,4 +1,4 @@
-"""Emergency stops with ABS (issue 6): full-pedal stops from 80 and 120 km/h
+"""Emergency stops with ABS: full-pedal stops from 80 and 120 km/h
 on mu 0.85, 0.5 and 0.3 and on split mu 0.8 / 0.2, for both vehicles.
 
   tools/abs_stops.py [--sil build/host/sil] [--out build/abs_stops] [--doc docs/RESULTS.md]

@@ -1,4 +1,4 @@
-"""Fault matrix of the diagnostics table (issue 6): every fault of
+"""Fault matrix of the diagnostics table: every fault of
 firmware/diag.c injected at z = 0.1, at z = 0.35 (from 80 km/h) and during
 UDDS, each run against the same run without the fault.
 
@@ -38,9 +38,9 @@ DIAG_H = ROOT / "firmware" / "diag.h"
 DIAG_C = ROOT / "firmware" / "diag.c"
 BEGIN, END = "<!-- fault-matrix:begin -->", "<!-- fault-matrix:end -->"
 TICK_S = 0.005
-RECOVERY_S = 0.100           # issue 6: back within 5 % of demand within 100 ms of detection
+RECOVERY_S = 0.100           # required: back within 5 % of demand within 100 ms of detection
 WINDOW_S = 1.0               # judged for this long after that
-TOL_FRAC = 0.05              # issue 6: within 5 % of demand
+TOL_FRAC = 0.05              # required: within 5 % of demand
 TOL_ABS_N = 1.0              # quantisation of the integer forces
 V_MIN_MPS = 1.0              # below it the car is stopping: regen is out anyway, brakes only hold
 

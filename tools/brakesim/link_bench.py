@@ -1,4 +1,4 @@
-"""Link bench (make bench, issue 4): lockstep ticks per second and real-time latency over the links.
+"""Link bench (make bench): lockstep ticks per second and real-time latency over the links.
 
 For each link (--links, default lcm; vcan needs AF_CAN, i.e. inside the VM of tools/vcan_vm.py,
 which --vm boots with `vcan_vm.py --bench`):

@@ -1,4 +1,4 @@
-"""Issue-3 results: every strategy and hydraulic variant of both vehicles on
+"""Strategy results: every strategy and hydraulic variant of both vehicles on
 UDDS, NYCC and WLTC class 3, the second paper's braking cases, and fixed
 against independent hydraulics at z = 0.35 (what `make results` runs).
 
