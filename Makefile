@@ -24,7 +24,7 @@ OPT_asan := -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-san
 LDFLAGS_host :=
 LDFLAGS_asan := -fsanitize=address,undefined
 
-# Each layer gets only the include paths it may use (DESIGN §2): a wrong
+# Each layer gets only the include paths it may use (docs/ARCHITECTURE.md): a wrong
 # include in firmware/ fails to build.
 FW_INC   := -Ifirmware -Ihal -Itables/generated
 HOST_INC := -Ifirmware -Ihal -Ihost_sim -Itables/generated

@@ -5,7 +5,7 @@
  * documented reaction to lost or bad frames; the controller's outputs become
  * the transmitted frames. The application loop calls ecu_rx_frame() for every
  * received frame and ecu_step() once per control tick, time passed in; the
- * same code runs in build/host/brake_ecu, the SIL's in-process link and (later)
+ * same code runs in build/host/brake_ecu, the SIL's in-process link and
  * the VCU image.
  *
  * Reaction (a bad frame is dropped and counted; its message keeps the last

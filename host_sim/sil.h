@@ -29,7 +29,7 @@
 
 #define SIL_MAX_TIME_BRAKE_S 600.0   /* default cap of a constant-z run */
 #define SIL_CURVE_I_TOL_N 1.0        /* rear force above curve I tolerated (rounding) */
-/* UN ECE R13-H for M1 (DESIGN.md section 4): the front-before-rear lock order
+/* UN ECE R13-H for M1 (distribution of braking between the axles): the front-before-rear lock order
  * holds from z = 0.15; below it an axle's adhesion utilisation k is bounded by
  * the minimum-braking line z >= 0.10 + 0.7 (k - 0.20). */
 /* Wheel lock: turning below (1 - SIL_LOCK_SLIP) of the car's speed while
