@@ -299,6 +299,8 @@ int plant_init(plant_t *pl, const plant_params_t *p, double v0_mps, double soc0,
     pl->soc = soc0;
     for (int a = 0; a < PLANT_AXLES; a++) {
         pl->motor_speed_radps[a] = gear_ratio(p, a) * v0_mps / p->wheel_radius_m;
+        pl->motor_torque_gain[a] = 1.0;
+        pl->hyd_pressure_gain[a] = 1.0;
     }
     double fz_total = p->mass_kg * p->gravity_mps2 * cos(pl->grade_rad);
     for (int i = 0; i < PLANT_WHEELS; i++) {
@@ -366,7 +368,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     const double alpha_h = sk->alpha_h;
     for (int a = 0; a < PLANT_AXLES; a++) {
         double req = p->hyd_mode == PLANT_HYD_FIXED ? cmd->hyd_pressure_req_kPa[0] : cmd->hyd_pressure_req_kPa[a];
-        req = clamp(req, 0.0, p->hyd_pressure_max_kPa);
+        req = clamp(req * pl->hyd_pressure_gain[a], 0.0, p->hyd_pressure_max_kPa);
         double dp = clamp((req - pl->hyd_pressure_kPa[a]) * alpha_h, -p->hyd_rate_kPa_per_s * dt,
                           p->hyd_rate_kPa_per_s * dt);
         pl->hyd_pressure_kPa[a] = clamp(pl->hyd_pressure_kPa[a] + dp, 0.0, p->hyd_pressure_max_kPa);
@@ -399,6 +401,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         if (req * wm < 0.0 && fabs(req) > pl->regen_avail_Nm[a]) {
             req = req < 0.0 ? -pl->regen_avail_Nm[a] : pl->regen_avail_Nm[a];
         }
+        req = clamp(req * pl->motor_torque_gain[a], -env, env);
         double t = pl->motor_torque_Nm[a] + (req - pl->motor_torque_Nm[a]) * alpha_m;
         pl->motor_torque_Nm[a] = clamp(t, -env, env);
         /* The CVT path has a clutch (Yang 2020 Fig. 5): with no torque asked

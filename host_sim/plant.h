@@ -110,6 +110,14 @@ typedef struct {
     double battery_ocv_V;
     double inverter_current_A[PLANT_AXLES]; /* DC, + drawn from the battery */
 
+    /* Actuator faults (sil --fault): delivered / requested, 1 when healthy
+     * (plant_init). The motor gain acts behind the inverter's own limits (the
+     * inverter believes it delivers the request), before the motor's torque
+     * envelope; the hydraulic gain scales an axle's circuit pressure request
+     * (in PLANT_HYD_FIXED mode too), before the pressure limit. */
+    double motor_torque_gain[PLANT_AXLES];
+    double hyd_pressure_gain[PLANT_AXLES];
+
     plant_energy_t e;
     double substep_s;                    /* integration substep, PLANT_SUBSTEP_S unless set */
 } plant_t;

@@ -58,6 +58,35 @@ static int finish_file(FILE *f, const char *tmp, const char *path, char *err, si
     return REPORT_OK;
 }
 
+/* The injected faults in command-line order with what the SIL saw of them. */
+static void write_faults(FILE *f, const sil_config_t *cfg, const sil_summary_t *s)
+{
+    fputs("  \"faults\": [", f);
+    for (size_t i = 0; i < cfg->fault_count && i < SIL_FAULTS_MAX; i++) {
+        const sil_fault_t *ft = &cfg->faults[i];
+        const sil_fault_result_t *r = &s->faults[i];
+        const char *detected = r->detected_id >= 0 ? sil_diag_name((unsigned)r->detected_id) : NULL;
+        fputs(i == 0 ? "\n    {\"kind\": " : ",\n    {\"kind\": ", f);
+        json_string(f, sil_fault_name(ft->kind));
+        fputs(", \"value\": ", f);
+        json_number(f, ft->value);
+        fputs(", \"t_inject_s\": ", f);
+        json_number(f, ft->from_s);
+        fputs(", \"duration_s\": ", f);
+        json_number(f, ft->duration_s);
+        fputs(", \"detected\": ", f);
+        if (detected != NULL) {
+            json_string(f, detected);
+        } else {
+            fputs("null", f);
+        }
+        fputs(", \"t_detect_s\": ", f);
+        json_number(f, detected != NULL ? r->t_detect_s : NAN);
+        fputc('}', f);
+    }
+    fputs(cfg->fault_count > 0 ? "\n  ],\n" : "],\n", f);
+}
+
 static void json_latency(FILE *f, const char *key, int64_t us, bool last)
 {
     if (us < 0) {
@@ -162,6 +191,9 @@ int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, cons
     fprintf(f, "  \"diag_flags_seen\": %u,\n", (unsigned)s->diag_flags_seen);
     fprintf(f, "  \"diag_faults_seen\": %u,\n", (unsigned)s->diag_faults_seen);
     fprintf(f, "  \"ticks\": %llu,\n", (unsigned long long)s->ticks);
+    field_num(f, "t_demand_lost_s", s->t_demand_lost_s, false);
+    field_num(f, "traction_after_demand_loss_max_Nm", s->traction_after_demand_loss_max_Nm, false);
+    write_faults(f, cfg, s);
     if (rt != NULL) {
         write_realtime(f, rt);
     }
@@ -191,7 +223,8 @@ int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, cons
     return finish_file(f, tmp, path, err, err_len);
 }
 
-int report_trace_open(report_trace_t *t, const char *path, unsigned every, char *err, size_t err_len)
+static int trace_open(report_trace_t *t, const char *path, unsigned every, const char *header, char *err,
+                      size_t err_len)
 {
     *t = (report_trace_t){0};
     if (strlen(path) >= REPORT_PATH_MAX) {
@@ -206,8 +239,36 @@ int report_trace_open(report_trace_t *t, const char *path, unsigned every, char 
         snprintf(err, err_len, "%s: cannot create (%s)", t->tmp, strerror(errno));
         return REPORT_ERR_IO;
     }
-    fputs(REPORT_TRACE_HEADER "\n", t->f);
+    fputs(header, t->f);
+    fputc('\n', t->f);
     return REPORT_OK;
+}
+
+int report_trace_open(report_trace_t *t, const char *path, unsigned every, char *err, size_t err_len)
+{
+    return trace_open(t, path, every, REPORT_TRACE_HEADER, err, err_len);
+}
+
+int report_ctrl_trace_open(report_trace_t *t, const char *path, unsigned every, char *err, size_t err_len)
+{
+    return trace_open(t, path, every, REPORT_CTRL_TRACE_HEADER, err, err_len);
+}
+
+int report_ctrl_trace_row(report_trace_t *t, const sil_tick_t *k)
+{
+    if (t->f == NULL || k->tick % t->every != 0u) {
+        return REPORT_OK;
+    }
+    const brake_inputs_t *in = k->in;
+    const brake_outputs_t *o = k->out;
+    fprintf(t->f, "%.4f,%d,%d,%d,%d,%d,%d,%d,%d,%u,%u,%u,%.3f,%.3f,%d,%d,%u\n", k->plant->time_s,
+            (int)in->master_cyl_pressure_kPa, (int)in->brake_pedal_permille, (int)in->accel_pedal_permille,
+            (int)in->wheel_speed_mradps[BRAKE_WHEEL_FL], (int)in->wheel_speed_mradps[BRAKE_WHEEL_FR],
+            (int)in->wheel_speed_mradps[BRAKE_WHEEL_RL], (int)in->wheel_speed_mradps[BRAKE_WHEEL_RR],
+            (int)in->accel_long_mmps2, in->motor_fault_front ? 1u : 0u, in->motor_fault_rear ? 1u : 0u,
+            (unsigned)in->inputs_lost_mask, o->motor_torque_front_mNm / 1000.0, o->motor_torque_rear_mNm / 1000.0,
+            (int)o->hyd_pressure_front_kPa, (int)o->hyd_pressure_rear_kPa, (unsigned)o->diag_active_mask);
+    return ferror(t->f) ? REPORT_ERR_IO : REPORT_OK;
 }
 
 int report_trace_row(report_trace_t *t, const sil_tick_t *k)

@@ -23,6 +23,16 @@
     "force_hyd_rear_N,force_demand_N,brake_force_front_N,brake_force_rear_N,battery_current_A,"              \
     "battery_voltage_V,battery_energy_J,soc,slip_fl,slip_fr,slip_rl,slip_rr,abs_active,diag_active"
 
+/* The controller's side of a tick (sil --ctrl-trace-csv): the inputs it was
+ * given (after the injected sensor faults) and the actuator commands it gave
+ * (before the injected actuator faults). time_s is the trace's (the end of
+ * the tick), so its rows join the trace's. */
+#define REPORT_CTRL_TRACE_HEADER                                                                              \
+    "time_s,master_cyl_pressure_kPa,brake_pedal_permille,accel_pedal_permille,wheel_speed_fl_mradps,"       \
+    "wheel_speed_fr_mradps,wheel_speed_rl_mradps,wheel_speed_rr_mradps,accel_long_mmps2,motor_fault_front," \
+    "motor_fault_rear,inputs_lost_mask,motor_torque_front_cmd_Nm,motor_torque_rear_cmd_Nm,"                  \
+    "hyd_pressure_front_cmd_kPa,hyd_pressure_rear_cmd_kPa,diag_active"
+
 typedef struct {
     FILE *f;
     unsigned every;               /* ticks between rows, >= 1 */
@@ -53,6 +63,13 @@ int report_trace_open(report_trace_t *t, const char *path, unsigned every, char 
 
 /* Append the tick as a row if tick % every == 0. */
 int report_trace_row(report_trace_t *t, const sil_tick_t *tick);
+
+/* Create `<path>.tmp` with REPORT_CTRL_TRACE_HEADER; every >= 1. Commit and
+ * abort as for the trace. */
+int report_ctrl_trace_open(report_trace_t *t, const char *path, unsigned every, char *err, size_t err_len);
+
+/* Append the tick's controller inputs and commands if tick % every == 0. */
+int report_ctrl_trace_row(report_trace_t *t, const sil_tick_t *tick);
 
 /* Flush, fsync and rename into place. On failure the temporary is removed. */
 int report_trace_commit(report_trace_t *t, char *err, size_t err_len);

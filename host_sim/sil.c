@@ -7,6 +7,8 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "cli.h"
+#include "diag.h"
 #include "driver.h"
 #include "sensors.h"
 
@@ -29,28 +31,200 @@ double sil_r13h_rear_max_N(const plant_params_t *p, double z)
     return p->mass_kg * p->gravity_mps2 * sil_curve_i_rear_share(p, z) * k_max;
 }
 
+/* Index SIL_FAULT_*; the gain and offset kinds take a VALUE. */
+static const struct {
+    const char *name;
+    bool takes_value;
+} fault_defs[SIL_FAULT_KINDS] = {
+    [SIL_FAULT_NONE] = {"", false},
+    [SIL_FAULT_MCP_ZERO] = {"mcp-zero", false},
+    [SIL_FAULT_WHEEL_FL_ZERO] = {"wheel-fl-zero", false},
+    [SIL_FAULT_WHEEL_FR_ZERO] = {"wheel-fr-zero", false},
+    [SIL_FAULT_WHEEL_RL_ZERO] = {"wheel-rl-zero", false},
+    [SIL_FAULT_WHEEL_RR_ZERO] = {"wheel-rr-zero", false},
+    [SIL_FAULT_INV_FRONT] = {"inv-front", false},
+    [SIL_FAULT_INV_REAR] = {"inv-rear", false},
+    [SIL_FAULT_WHEEL_FL_STUCK] = {"wheel-fl-stuck", false},
+    [SIL_FAULT_WHEEL_FR_STUCK] = {"wheel-fr-stuck", false},
+    [SIL_FAULT_WHEEL_RL_STUCK] = {"wheel-rl-stuck", false},
+    [SIL_FAULT_WHEEL_RR_STUCK] = {"wheel-rr-stuck", false},
+    [SIL_FAULT_PEDAL_A_HIGH] = {"pedal-a-high", false},
+    [SIL_FAULT_PEDAL_A_ZERO] = {"pedal-a-zero", false},
+    [SIL_FAULT_MCP_GAIN] = {"mcp-gain", true},
+    [SIL_FAULT_MCP_OFFSET] = {"mcp-offset", true},
+    [SIL_FAULT_MOTOR_FRONT_GAIN] = {"motor-front-gain", true},
+    [SIL_FAULT_MOTOR_REAR_GAIN] = {"motor-rear-gain", true},
+    [SIL_FAULT_HYD_FRONT_GAIN] = {"hyd-front-gain", true},
+    [SIL_FAULT_HYD_REAR_GAIN] = {"hyd-rear-gain", true},
+    [SIL_FAULT_ACCEL_STUCK] = {"accel-stuck", false},
+};
+
+/* The second pedal-travel sensor the brief of a pedal-b fault needs is not an
+ * input of brake_inputs_t (one brake_pedal_permille): the name is known so
+ * that asking for it says why it cannot be injected. */
+#define PEDAL_B_HIGH_NAME "pedal-b-high"
+
 int sil_fault_kind(const char *name)
 {
-    static const char *const names[] = {"",          "mcp-zero",      "wheel-fl-zero", "wheel-fr-zero",
-                                        "wheel-rl-zero", "wheel-rr-zero", "inv-front",     "inv-rear"};
-    for (int i = 1; name != NULL && i < (int)(sizeof names / sizeof names[0]); i++) {
-        if (strcmp(name, names[i]) == 0) {
+    for (int i = 1; name != NULL && i < SIL_FAULT_KINDS; i++) {
+        if (strcmp(name, fault_defs[i].name) == 0) {
             return i;
         }
     }
     return -1;
 }
 
-/* The fault's effect on what the controller is told (and, for an inverter,
- * on what the plant is asked: a faulted inverter gives no torque). */
+const char *sil_fault_name(int kind)
+{
+    return kind > SIL_FAULT_NONE && kind < SIL_FAULT_KINDS ? fault_defs[kind].name : NULL;
+}
+
+static bool fault_is_gain(int kind)
+{
+    return kind == SIL_FAULT_MCP_GAIN || kind == SIL_FAULT_MOTOR_FRONT_GAIN || kind == SIL_FAULT_MOTOR_REAR_GAIN ||
+           kind == SIL_FAULT_HYD_FRONT_GAIN || kind == SIL_FAULT_HYD_REAR_GAIN;
+}
+
+/* Copy s[0..n) into buf (of size cap) as a string; false if it does not fit. */
+static bool copy_part(char *buf, size_t cap, const char *s, size_t n)
+{
+    if (n >= cap) {
+        return false;
+    }
+    memcpy(buf, s, n);
+    buf[n] = '\0';
+    return true;
+}
+
+int sil_fault_parse(const char *spec, sil_fault_t *f, char *err, size_t err_len)
+{
+    if (spec == NULL || f == NULL || err == NULL) {
+        return SIL_ERR_PARAM;
+    }
+    char head[SIL_FAULT_SPEC_MAX + 1];
+    char num[SIL_FAULT_SPEC_MAX + 1];
+    const size_t len = strlen(spec);
+    const char *at = strchr(spec, '@');
+    if (len > SIL_FAULT_SPEC_MAX) {
+        snprintf(err, err_len, "longer than %d characters", SIL_FAULT_SPEC_MAX);
+        return SIL_ERR_PARAM;
+    }
+    if (at == NULL) {
+        snprintf(err, err_len, "expected KIND[=VALUE]@T[:D] with T >= 0, D > 0 (got '%s')", spec);
+        return SIL_ERR_PARAM;
+    }
+    (void)copy_part(head, sizeof head, spec, (size_t)(at - spec));
+    char *eq = strchr(head, '=');
+    const char *value_text = NULL;
+    if (eq != NULL) {
+        *eq = '\0';
+        value_text = eq + 1;
+    }
+    if (strcmp(head, PEDAL_B_HIGH_NAME) == 0) {
+        snprintf(err, err_len, "%s: needs the second pedal-travel sensor input, not modelled", PEDAL_B_HIGH_NAME);
+        return SIL_ERR_PARAM;
+    }
+    const int kind = sil_fault_kind(head);
+    if (kind < 0) {
+        snprintf(err, err_len, "unknown fault '%s' (known: %s)", head, SIL_FAULT_NAMES);
+        return SIL_ERR_PARAM;
+    }
+    double value = NAN;
+    if (fault_defs[kind].takes_value) {
+        if (value_text == NULL) {
+            snprintf(err, err_len, "%s: needs a value (%s=%s@T)", head, head,
+                     kind == SIL_FAULT_MCP_OFFSET ? "KPA" : "G");
+            return SIL_ERR_PARAM;
+        }
+        if (!cli_parse_double(value_text, &value)) {
+            snprintf(err, err_len, "%s: value '%s' is not a finite number", head, value_text);
+            return SIL_ERR_PARAM;
+        }
+        if (fault_is_gain(kind) && !(value >= 0.0 && value <= SIL_FAULT_GAIN_MAX)) {
+            snprintf(err, err_len, "%s: gain must be in [0, %g] (got %g)", head, SIL_FAULT_GAIN_MAX, value);
+            return SIL_ERR_PARAM;
+        }
+        if (kind == SIL_FAULT_MCP_OFFSET && !(fabs(value) <= SIL_FAULT_OFFSET_MAX_KPA)) {
+            snprintf(err, err_len, "%s: offset must be within +-%g kPa (got %g)", head, SIL_FAULT_OFFSET_MAX_KPA,
+                     value);
+            return SIL_ERR_PARAM;
+        }
+    } else if (value_text != NULL) {
+        snprintf(err, err_len, "%s: takes no value (got '=%s')", head, value_text);
+        return SIL_ERR_PARAM;
+    }
+    const char *colon = strchr(at + 1, ':');
+    const size_t t_len = colon != NULL ? (size_t)(colon - (at + 1)) : strlen(at + 1);
+    double from_s = NAN;
+    (void)copy_part(num, sizeof num, at + 1, t_len);
+    if (!cli_parse_double(num, &from_s) || !(from_s >= 0.0 && from_s <= SIL_FAULT_TIME_MAX_S)) {
+        snprintf(err, err_len, "%s: start time '%s' must be a number of seconds in [0, %g]", head, num,
+                 SIL_FAULT_TIME_MAX_S);
+        return SIL_ERR_PARAM;
+    }
+    double duration_s = NAN;
+    if (colon != NULL &&
+        (!cli_parse_double(colon + 1, &duration_s) || !(duration_s > 0.0 && duration_s <= SIL_FAULT_TIME_MAX_S))) {
+        snprintf(err, err_len, "%s: duration '%s' must be a number of seconds in (0, %g]", head, colon + 1,
+                 SIL_FAULT_TIME_MAX_S);
+        return SIL_ERR_PARAM;
+    }
+    *f = (sil_fault_t){
+        .kind = kind,
+        .value = value,
+        .from_s = from_s,
+        .to_s = from_s + (colon != NULL ? duration_s : SIL_FAULT_FOREVER_S),
+        .duration_s = duration_s,
+    };
+    return SIL_OK;
+}
+
+/* Index DIAG_ID_*, spelled as in firmware/diag.h. */
+static const char *const diag_names[] = {
+    [DIAG_ID_DEMAND_LOST] = "DIAG_ID_DEMAND_LOST",
+    [DIAG_ID_PEDAL_DISAGREE] = "DIAG_ID_PEDAL_DISAGREE",
+    [DIAG_ID_WHEEL_SPEED_LOST] = "DIAG_ID_WHEEL_SPEED_LOST",
+    [DIAG_ID_INV_FRONT] = "DIAG_ID_INV_FRONT",
+    [DIAG_ID_INV_REAR] = "DIAG_ID_INV_REAR",
+    [DIAG_ID_BMS_LOST] = "DIAG_ID_BMS_LOST",
+    [DIAG_ID_ACCEL_LOST] = "DIAG_ID_ACCEL_LOST",
+    [DIAG_ID_CURVE_I] = "DIAG_ID_CURVE_I",
+};
+_Static_assert(sizeof diag_names / sizeof diag_names[0] == DIAG_ID_COUNT, "one name per DIAG_ID_*");
+
+const char *sil_diag_name(unsigned id)
+{
+    return id < DIAG_ID_COUNT ? diag_names[id] : NULL;
+}
+
 static bool fault_on(const sil_fault_t *f, double now_s)
 {
     return f->kind != SIL_FAULT_NONE && now_s >= f->from_s && now_s < f->to_s;
 }
 
-static void fault_inputs(const sil_fault_t *f, double now_s, brake_inputs_t *in)
+/* Per-fault state of a run: the reading a stuck sensor keeps. */
+typedef struct {
+    bool held;
+    int32_t value;
+} fault_hold_t;
+
+/* *x frozen at its first value while the fault is on; released after it. */
+static void hold_value(fault_hold_t *h, int32_t *x)
+{
+    if (!h->held) {
+        h->held = true;
+        h->value = *x;
+    }
+    *x = h->value;
+}
+
+/* The fault's effect on what the controller is told (an inverter fault also
+ * reports itself; the gains of the actuators are fault_gains'). Faults act in
+ * command-line order, so a later one sees an earlier one's reading. */
+static void fault_inputs(const sil_fault_t *f, fault_hold_t *h, double now_s, brake_inputs_t *in)
 {
     if (!fault_on(f, now_s)) {
+        h->held = false;
         return;
     }
     switch (f->kind) {
@@ -71,9 +245,61 @@ static void fault_inputs(const sil_fault_t *f, double now_s, brake_inputs_t *in)
         in->motor_fault_rear = true;
         in->motor_regen_avail_rear_mNm = 0;
         break;
+    case SIL_FAULT_WHEEL_FL_STUCK:
+    case SIL_FAULT_WHEEL_FR_STUCK:
+    case SIL_FAULT_WHEEL_RL_STUCK:
+    case SIL_FAULT_WHEEL_RR_STUCK:
+        hold_value(h, &in->wheel_speed_mradps[f->kind - SIL_FAULT_WHEEL_FL_STUCK]);
+        break;
+    case SIL_FAULT_PEDAL_A_HIGH:
+        in->brake_pedal_permille = 1000;
+        break;
+    case SIL_FAULT_PEDAL_A_ZERO:
+        in->brake_pedal_permille = 0;
+        break;
+    case SIL_FAULT_MCP_GAIN:
+        in->master_cyl_pressure_kPa = sensors_round_sat_i32(f->value * (double)in->master_cyl_pressure_kPa);
+        break;
+    case SIL_FAULT_MCP_OFFSET:
+        in->master_cyl_pressure_kPa = sensors_round_sat_i32((double)in->master_cyl_pressure_kPa + f->value);
+        break;
+    case SIL_FAULT_ACCEL_STUCK:
+        hold_value(h, &in->accel_long_mmps2);
+        break;
     default:
         break;
     }
+}
+
+/* Delivered / requested factors of the actuators (plant_t's *_gain): the
+ * product of the gain faults on now, 1 without one. */
+static void fault_gains(const sil_config_t *cfg, double now_s, plant_t *pl)
+{
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        pl->motor_torque_gain[a] = 1.0;
+        pl->hyd_pressure_gain[a] = 1.0;
+    }
+    for (size_t i = 0; i < cfg->fault_count; i++) {
+        const sil_fault_t *f = &cfg->faults[i];
+        if (!fault_on(f, now_s)) {
+            continue;
+        }
+        if (f->kind == SIL_FAULT_MOTOR_FRONT_GAIN || f->kind == SIL_FAULT_MOTOR_REAR_GAIN) {
+            pl->motor_torque_gain[f->kind - SIL_FAULT_MOTOR_FRONT_GAIN] *= f->value;
+        } else if (f->kind == SIL_FAULT_HYD_FRONT_GAIN || f->kind == SIL_FAULT_HYD_REAR_GAIN) {
+            pl->hyd_pressure_gain[f->kind - SIL_FAULT_HYD_FRONT_GAIN] *= f->value;
+        }
+    }
+}
+
+static bool inverter_off(const sil_config_t *cfg, int kind, double now_s)
+{
+    for (size_t i = 0; i < cfg->fault_count; i++) {
+        if (cfg->faults[i].kind == kind && fault_on(&cfg->faults[i], now_s)) {
+            return true;
+        }
+    }
+    return false;
 }
 
 static const char *const strategy_names[] = {
@@ -140,6 +366,16 @@ static int check_config(const sil_config_t *c, char *err, size_t n)
     if (!(c->max_time_s <= 1e6) || isnan(c->max_time_s)) {
         snprintf(err, n, "--max-time: must be <= 1e6 s (got %g)", c->max_time_s);
         return SIL_ERR_PARAM;
+    }
+    if (c->fault_count > SIL_FAULTS_MAX) {
+        snprintf(err, n, "--fault: at most %d faults (got %zu)", SIL_FAULTS_MAX, c->fault_count);
+        return SIL_ERR_PARAM;
+    }
+    for (size_t i = 0; i < c->fault_count; i++) {
+        if (sil_fault_name(c->faults[i].kind) == NULL) {
+            snprintf(err, n, "--fault: unknown fault id %d", c->faults[i].kind);
+            return SIL_ERR_PARAM;
+        }
     }
     if (c->calib->tick_us == 0u) {
         snprintf(err, n, "calib.tick_us: must be > 0");
@@ -259,6 +495,13 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     s->grade_pct = cfg->grade_pct;
     s->launch = cfg->launch;
     s->regen_off_time_s = -1.0;
+    s->t_demand_lost_s = NAN;
+    for (size_t i = 0; i < SIL_FAULTS_MAX; i++) {
+        s->faults[i] = (sil_fault_result_t){.detected_id = -1, .t_detect_s = NAN};
+    }
+    fault_hold_t holds[SIL_FAULTS_MAX] = {{0}};
+    uint16_t diag_prev_mask = 0u;
+    bool demand_lost = false;
 
     const double dt = (double)calib->tick_us * 1e-6;
     double max_time = cfg->max_time_s;
@@ -295,7 +538,9 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
             s->kinetic_energy_J = 0.5 * p->mass_kg * pl.v_mps * pl.v_mps;
         }
         sensors_measure(&pl, &pedals, now_us, &in);
-        fault_inputs(&cfg->fault, now_s, &in);
+        for (size_t i = 0; i < cfg->fault_count; i++) {
+            fault_inputs(&cfg->faults[i], &holds[i], now_s, &in);
+        }
         if (cfg->ctrl != NULL) {
             if (cfg->ctrl(cfg->ctrl_user, k, &in, &out, err, err_len) != 0) {
                 return SIL_ERR_CTRL;
@@ -319,12 +564,13 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         for (int i = 0; i < PLANT_WHEELS; i++) {
             cmd.abs_cap_kPa[i] = (double)out.abs_cap_kPa[i];
         }
-        if (fault_on(&cfg->fault, now_s) && cfg->fault.kind == SIL_FAULT_INV_FRONT) {
+        if (inverter_off(cfg, SIL_FAULT_INV_FRONT, now_s)) {
             cmd.motor_torque_req_Nm[PLANT_AXLE_FRONT] = 0.0;
         }
-        if (fault_on(&cfg->fault, now_s) && cfg->fault.kind == SIL_FAULT_INV_REAR) {
+        if (inverter_off(cfg, SIL_FAULT_INV_REAR, now_s)) {
             cmd.motor_torque_req_Nm[PLANT_AXLE_REAR] = 0.0;
         }
+        fault_gains(cfg, now_s, &pl);
         double cmd_front = 0.0;
         double cmd_rear = 0.0;
         commanded_forces(&pl, &out, &cmd_front, &cmd_rear);
@@ -413,6 +659,32 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
             s->yaw_moment_max_Nm = fmax(s->yaw_moment_max_Nm, fabs(mz));
         }
         s->diag_flags_seen |= out.diag_flags;
+        /* A fault counts as detected by the first diagnostic that becomes
+         * active at or after its start (the lowest id of a tick's rises). */
+        const uint16_t rose = (uint16_t)(out.diag_active_mask & (uint16_t)~diag_prev_mask);
+        diag_prev_mask = out.diag_active_mask;
+        for (size_t i = 0; rose != 0u && i < cfg->fault_count; i++) {
+            if (s->faults[i].detected_id >= 0 || now_s < cfg->faults[i].from_s) {
+                continue;
+            }
+            for (unsigned id = 0; id < DIAG_ID_COUNT; id++) {
+                if ((rose & (1u << id)) != 0u) {
+                    s->faults[i] = (sil_fault_result_t){.detected_id = (int)id, .t_detect_s = now_s};
+                    break;
+                }
+            }
+        }
+        if (!demand_lost && ((in.inputs_lost_mask & BRAKE_LOST_DEMAND) != 0u ||
+                             (cfg->link_demand_stop && k >= cfg->link_demand_stop_tick))) {
+            demand_lost = true;
+            s->t_demand_lost_s = now_s;
+        }
+        if (demand_lost) {
+            const double traction_Nm = (fmax(0.0, (double)out.motor_torque_front_mNm) +
+                                        fmax(0.0, (double)out.motor_torque_rear_mNm)) /
+                                       1000.0;
+            s->traction_after_demand_loss_max_Nm = fmax(s->traction_after_demand_loss_max_Nm, traction_Nm);
+        }
         s->diag_faults_seen |= out.diag_active_mask;
         s->ticks = k + 1;
         s->end_time_s = t_end;

@@ -50,7 +50,10 @@ typedef int (*sil_ctrl_fn)(void *user, uint64_t tick, const brake_inputs_t *in, 
 
 /* Sensor and actuator faults the SIL injects (sil --fault), the inputs side
  * of the diagnostics table (firmware/diag.h); CAN-level faults are the
- * links' (link.h). */
+ * links' (link.h). Sensor faults change what the controller is told;
+ * actuator faults (inv-*, motor-*-gain, hyd-*-gain) change what the plant
+ * delivers and tell the controller nothing (inv-* excepted: an inverter
+ * reports its own fault). */
 #define SIL_FAULT_NONE 0
 #define SIL_FAULT_MCP_ZERO 1         /* master-cylinder pressure sensor reads 0 (pedal travel does not) */
 #define SIL_FAULT_WHEEL_FL_ZERO 2    /* a wheel speed sensor drops out (reads 0): FL, FR, RL, RR */
@@ -59,16 +62,60 @@ typedef int (*sil_ctrl_fn)(void *user, uint64_t tick, const brake_inputs_t *in, 
 #define SIL_FAULT_WHEEL_RR_ZERO 5
 #define SIL_FAULT_INV_FRONT 6        /* front inverter faults: reports it and gives no torque */
 #define SIL_FAULT_INV_REAR 7
-#define SIL_FAULT_NAMES "mcp-zero, wheel-fl-zero, wheel-fr-zero, wheel-rl-zero, wheel-rr-zero, inv-front, inv-rear"
+#define SIL_FAULT_WHEEL_FL_STUCK 8   /* a wheel speed sensor frozen at its reading at T: FL, FR, RL, RR */
+#define SIL_FAULT_WHEEL_FR_STUCK 9
+#define SIL_FAULT_WHEEL_RL_STUCK 10
+#define SIL_FAULT_WHEEL_RR_STUCK 11
+#define SIL_FAULT_PEDAL_A_HIGH 12    /* brake pedal travel sensor reads full travel (1000 permille) */
+#define SIL_FAULT_PEDAL_A_ZERO 13    /* brake pedal travel sensor reads 0 */
+#define SIL_FAULT_MCP_GAIN 14        /* master-cylinder pressure reads VALUE x true (0..SIL_FAULT_GAIN_MAX) */
+#define SIL_FAULT_MCP_OFFSET 15      /* master-cylinder pressure reads true + VALUE kPa */
+#define SIL_FAULT_MOTOR_FRONT_GAIN 16 /* front motor delivers VALUE x its torque request */
+#define SIL_FAULT_MOTOR_REAR_GAIN 17
+#define SIL_FAULT_HYD_FRONT_GAIN 18  /* front wheel cylinders get VALUE x the pressure request */
+#define SIL_FAULT_HYD_REAR_GAIN 19
+#define SIL_FAULT_ACCEL_STUCK 20     /* longitudinal accelerometer frozen at its reading at T */
+#define SIL_FAULT_KINDS 21           /* number of SIL_FAULT_* ids, NONE included */
+#define SIL_FAULT_NAMES                                                                                       \
+    "mcp-zero, wheel-fl-zero, wheel-fr-zero, wheel-rl-zero, wheel-rr-zero, inv-front, inv-rear, "           \
+    "wheel-fl-stuck, wheel-fr-stuck, wheel-rl-stuck, wheel-rr-stuck, pedal-a-high, pedal-a-zero, "          \
+    "mcp-gain=G, mcp-offset=KPA, motor-front-gain=G, motor-rear-gain=G, hyd-front-gain=G, hyd-rear-gain=G, " \
+    "accel-stuck"
+#define SIL_FAULTS_MAX 8             /* --fault options one run combines */
+#define SIL_FAULT_SPEC_MAX 64        /* longest KIND[=VALUE]@T[:D] accepted */
+#define SIL_FAULT_GAIN_MAX 10.0      /* largest gain VALUE (gains are >= 0) */
+#define SIL_FAULT_OFFSET_MAX_KPA 20000.0 /* largest |VALUE| of mcp-offset */
+#define SIL_FAULT_TIME_MAX_S 1e6     /* largest T and D */
+#define SIL_FAULT_FOREVER_S 1e9      /* duration of a fault without D: to the end of any run */
 
 typedef struct {
     int kind;                        /* SIL_FAULT_* */
+    double value;                    /* gain (1) or offset (kPa) of the kinds that take one; NAN otherwise */
     double from_s;                   /* run time the fault starts */
     double to_s;                     /* and ends */
+    double duration_s;               /* D as given; NAN: to the end (to_s = from_s + SIL_FAULT_FOREVER_S) */
 } sil_fault_t;
 
-/* SIL_FAULT_* of a name, or -1. */
+/* SIL_FAULT_* of a name (without =VALUE), or -1. */
 int sil_fault_kind(const char *name);
+
+/* Name of SIL_FAULT_* kind (without =VALUE), or NULL for NONE and unknown ids. */
+const char *sil_fault_name(int kind);
+
+/* Parse spec "KIND[=VALUE]@T[:D]" (T >= 0 s, D > 0 s, both <= SIL_FAULT_TIME_MAX_S)
+ * into *f. Returns SIL_OK, or SIL_ERR_PARAM with a one-line `<problem>` in err
+ * (unknown kind, missing, extra or bad VALUE, bad time). */
+int sil_fault_parse(const char *spec, sil_fault_t *f, char *err, size_t err_len);
+
+/* What the SIL saw of one injected fault: the first diagnostic whose active
+ * bit (brake_outputs_t.diag_active_mask) rose at or after the fault's start. */
+typedef struct {
+    int detected_id;                 /* DIAG_ID_*, or -1: none rose */
+    double t_detect_s;               /* controller time of that tick; NAN when none */
+} sil_fault_result_t;
+
+/* Name of DIAG_ID_* id ("DIAG_ID_WHEEL_SPEED_LOST"), or NULL if unknown. */
+const char *sil_diag_name(unsigned id);
 
 typedef struct {
     const brake_calib_t *calib;      /* controller calibration (validated by brake_ctrl_init) */
@@ -90,7 +137,10 @@ typedef struct {
     double max_time_s;               /* <= 0: default (cycle length, or SIL_MAX_TIME_BRAKE_S) */
     double plant_substep_s;          /* <= 0: PLANT_SUBSTEP_S; set for convergence checks */
     bool with_bound;                 /* integrate the recovery bound (bound.h; ~2x the run time) */
-    sil_fault_t fault;               /* sensor/actuator fault to inject (kind SIL_FAULT_NONE: none) */
+    sil_fault_t faults[SIL_FAULTS_MAX]; /* sensor/actuator faults to inject, in command-line order */
+    size_t fault_count;              /* 0..SIL_FAULTS_MAX */
+    bool link_demand_stop;           /* a demand-stop link fault (link.h) starts at link_demand_stop_tick */
+    uint64_t link_demand_stop_tick;
     sil_ctrl_fn ctrl;                /* NULL: brake_ctrl_step in process; else the link's exchange */
     void *ctrl_user;
 } sil_config_t;
@@ -157,6 +207,14 @@ typedef struct {
     uint32_t diag_flags_seen;        /* OR of every tick's diag_flags */
     uint32_t diag_faults_seen;       /* OR of every tick's diag_active_mask (DIAG_ID_* bits) */
     uint64_t ticks;
+    /* DRIVER_DEMAND lost: the first tick whose inputs carry BRAKE_LOST_DEMAND
+     * or on which a demand-stop link fault starts (cfg->link_demand_stop);
+     * the ECU's own inputs behind a link are not visible here, so the link
+     * fault's start stands for them. */
+    double t_demand_lost_s;          /* controller time of that tick; NAN: never lost */
+    double traction_after_demand_loss_max_Nm; /* largest sum of the positive (traction) motor torque
+                                      * commands on any tick from then on; 0 if never lost */
+    sil_fault_result_t faults[SIL_FAULTS_MAX]; /* one per cfg->faults[i] */
     plant_energy_t energy;           /* whole run */
 } sil_summary_t;
 

@@ -54,6 +54,8 @@ static const char usage[] =
     "  --summary-json FILE write the run summary (atomic)\n"
     "  --trace-csv FILE    write a per-tick trace (atomic)\n"
     "  --trace-every N     trace every N-th tick (default 1)\n"
+    "  --ctrl-trace-csv F  write the controller's inputs (after --fault) and commands per traced\n"
+    "                      tick (atomic; rows join the trace's on time_s)\n"
     "  --link L            controller exchange: inproc (CAN frames in this process), lcm\n"
     "                      (CAN frames over LCM to build/host/brake_ecu) or vcan (raw\n"
     "                      SocketCAN frames to build/host/brake_ecu); default:\n"
@@ -66,9 +68,12 @@ static const char usage[] =
     "  --ecu PATH          ECU program for --link lcm|vcan (default: brake_ecu beside sil)\n"
     "  --lcm-url URL       LCM URL for --link lcm (default udpm://239.255.76.67:PORT?ttl=0)\n"
     "  --can-if NAME       SocketCAN interface for --link vcan (default vcan0)\n"
-    "  --fault K@T[:D]     inject sensor/actuator fault K from T s (for D s; default: to the end):\n"
-    "                      mcp-zero, wheel-fl-zero, wheel-fr-zero, wheel-rl-zero, wheel-rr-zero,\n"
-    "                      inv-front, inv-rear (docs/FAULT_MATRIX.md)\n"
+    "  --fault K[=V]@T[:D] inject sensor/actuator fault K from T s (for D s; default: to the end);\n"
+    "                      repeat to combine up to 8: mcp-zero, wheel-fl-zero .. wheel-rr-zero,\n"
+    "                      wheel-fl-stuck .. wheel-rr-stuck, pedal-a-high, pedal-a-zero, accel-stuck,\n"
+    "                      inv-front, inv-rear, and with a value: mcp-gain=G, mcp-offset=KPA,\n"
+    "                      motor-front-gain=G, motor-rear-gain=G, hyd-front-gain=G, hyd-rear-gain=G\n"
+    "                      (0 <= G <= 10; docs/FAULT_MATRIX.md)\n"
     "  --link-fault K@T:D  with --link: inject fault K from T s for D s into the frames the\n"
     "                      plant sends (inv-front-stop, inv-rear-stop, bms-crc, bms-stale, bms-dlc,\n"
     "                      bms-stop, demand-stop, accel-stop, wheels-front-stop, unknown-ids)\n"
@@ -81,6 +86,7 @@ static vehicle_load_t vehicle_store;
 typedef struct {
     report_trace_t trace;
     bool tracing;
+    report_trace_t ctrl_trace;   /* --ctrl-trace-csv (f NULL: none) */
     bool progress;
     double next_progress_s;
     int io_error;
@@ -99,11 +105,22 @@ static int on_tick(const sil_tick_t *t, void *user)
         c->io_error = 1;
         return 1;
     }
+    if (report_ctrl_trace_row(&c->ctrl_trace, t) != REPORT_OK) {
+        c->io_error = 2;
+        return 1;
+    }
     if (c->progress && t->now_s >= c->next_progress_s) {
         fprintf(stderr, "\rsil: t = %.0f s, v = %.1f km/h ", t->now_s, t->speed_mps * 3.6);
         c->next_progress_s += PROGRESS_EVERY_S;
     }
     return 0;
+}
+
+/* Remove both traces' temporaries (error paths; safe when not open). */
+static void abort_traces(run_ctx_t *c)
+{
+    report_trace_abort(&c->trace);
+    report_trace_abort(&c->ctrl_trace);
 }
 
 /* Fail early, before a long run, if a file cannot be created there. */
@@ -136,12 +153,14 @@ int main(int argc, char **argv)
     const char *cycle_path = NULL;
     const char *summary_path = NULL;
     const char *trace_path = NULL;
+    const char *ctrl_trace_path = NULL;
     const char *link = NULL;
     const char *ecu_path = NULL;
     const char *lcm_url = NULL;
     const char *can_if = NULL;
     const char *fault_spec = NULL;
-    const char *sensor_fault_spec = NULL;
+    const char *sensor_fault_specs[SIL_FAULTS_MAX];
+    size_t sensor_fault_count = 0;
     const char *timing_name = NULL;
     const char *ecu_trace = NULL;
     double z = NAN;
@@ -170,12 +189,25 @@ int main(int argc, char **argv)
             no_road_load = true;
             continue;
         }
+        /* --fault repeats: every one given is injected. */
+        if (strcmp(opt, "--fault") == 0) {
+            if (i + 1 >= argc) {
+                return fail("--fault: needs a value");
+            }
+            if (sensor_fault_count == SIL_FAULTS_MAX) {
+                snprintf(err, sizeof err, "--fault: at most %d faults in one run (the next is '%.60s')",
+                         SIL_FAULTS_MAX, argv[i + 1]);
+                return fail(err);
+            }
+            sensor_fault_specs[sensor_fault_count++] = argv[++i];
+            continue;
+        }
         const char *str_opts[] = {"--vehicle", "--strategy", "--cycle", "--summary-json", "--trace-csv",
-                                  "--hydraulic", "--link", "--ecu", "--lcm-url", "--link-fault", "--fault",
-                                  "--can-if", "--rear-limit", "--timing", "--ecu-trace-csv"};
+                                  "--hydraulic", "--link", "--ecu", "--lcm-url", "--link-fault",
+                                  "--can-if", "--rear-limit", "--timing", "--ecu-trace-csv", "--ctrl-trace-csv"};
         const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path, &hydraulic,
-                                  &link, &ecu_path, &lcm_url, &fault_spec, &sensor_fault_spec, &can_if, &rear_limit, &timing_name,
-                                  &ecu_trace};
+                                  &link, &ecu_path, &lcm_url, &fault_spec, &can_if, &rear_limit, &timing_name,
+                                  &ecu_trace, &ctrl_trace_path};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
                                   "--trace-every", "--ramp-s", "--mu-left", "--mu-right"};
         double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s, &mu_left, &mu_right};
@@ -282,23 +314,13 @@ int main(int argc, char **argv)
             return fail(err);
         }
     }
-    sil_fault_t sensor_fault = {0};
-    if (sensor_fault_spec != NULL) {
-        char kind[32];
-        int used = 0;
-        double dur = 1e9;
-        const int n = sscanf(sensor_fault_spec, "%31[a-z-]@%lf%n:%lf%n", kind, &sensor_fault.from_s, &used, &dur, &used);
-        if (n < 2 || sensor_fault_spec[used] != '\0' || !(sensor_fault.from_s >= 0.0 && sensor_fault.from_s <= 1e6) ||
-            !(dur > 0.0)) {
-            snprintf(err, sizeof err, "--fault: expected KIND@T[:D] with T >= 0, D > 0 (got '%.60s')", sensor_fault_spec);
+    static sil_fault_t sensor_faults[SIL_FAULTS_MAX];
+    for (size_t k = 0; k < sensor_fault_count; k++) {
+        char why[ERR_LEN / 2];
+        if (sil_fault_parse(sensor_fault_specs[k], &sensor_faults[k], why, sizeof why) != SIL_OK) {
+            snprintf(err, sizeof err, "--fault: %s", why);
             return fail(err);
         }
-        sensor_fault.kind = sil_fault_kind(kind);
-        if (sensor_fault.kind < 0) {
-            snprintf(err, sizeof err, "--fault: unknown fault '%.40s' (known: %s)", kind, SIL_FAULT_NAMES);
-            return fail(err);
-        }
-        sensor_fault.to_s = sensor_fault.from_s + dur;
     }
     if ((cycle_path != NULL) == !isnan(z)) {
         return fail("--brake-z: give exactly one of --brake-z and --cycle");
@@ -311,6 +333,11 @@ int main(int argc, char **argv)
     }
     if (summary_path != NULL && trace_path != NULL && strcmp(summary_path, trace_path) == 0) {
         return fail("--trace-csv: same file as --summary-json");
+    }
+    if (ctrl_trace_path != NULL && ((summary_path != NULL && strcmp(ctrl_trace_path, summary_path) == 0) ||
+                                    (trace_path != NULL && strcmp(ctrl_trace_path, trace_path) == 0) ||
+                                    (ecu_trace != NULL && strcmp(ctrl_trace_path, ecu_trace) == 0))) {
+        return fail("--ctrl-trace-csv: same file as --summary-json, --trace-csv or --ecu-trace-csv");
     }
 
     if (vehicle_load(vehicle, &vehicle_store, err, sizeof err) != VEHICLE_LOAD_OK) {
@@ -346,7 +373,7 @@ int main(int argc, char **argv)
         .cycle = NULL,
         .cycle_name = cycle_path,
         .mu = mu,
-        .fault = sensor_fault,
+        .fault_count = sensor_fault_count,
         .mu_left = isnan(mu_left) ? 0.0 : mu_left,
         .mu_right = isnan(mu_right) ? 0.0 : mu_right,
         .soc0 = soc0,
@@ -354,6 +381,7 @@ int main(int argc, char **argv)
         .max_time_s = max_time,
         .with_bound = true,
     };
+    memcpy(cfg.faults, sensor_faults, sensor_fault_count * sizeof sensor_faults[0]);
     if (cycle_path != NULL) {
         if (cycle_load(cycle_path, &cycle_store, err, sizeof err) != CYCLE_OK) {
             return fail(err);
@@ -376,6 +404,11 @@ int main(int argc, char **argv)
         }
         ctx.tracing = true;
     }
+    if (ctrl_trace_path != NULL &&
+        report_ctrl_trace_open(&ctx.ctrl_trace, ctrl_trace_path, (unsigned)every, err, sizeof err) != REPORT_OK) {
+        abort_traces(&ctx);
+        return fail(err);
+    }
     static link_inproc_t inproc;
     link_lcm_t *lcm_link = NULL;
     link_vcan_t *vcan_link = NULL;
@@ -383,6 +416,8 @@ int main(int argc, char **argv)
     const double tick_s = (double)cfg.calib->tick_us * 1e-6;
     fault.tick_from = (uint64_t)ceil(fault_t0 / tick_s - 1e-9);
     fault.tick_to = fault.tick_from + (uint64_t)ceil(fault_dur / tick_s - 1e-9);
+    cfg.link_demand_stop = fault.kind == LINK_FAULT_DEMAND_STOP;
+    cfg.link_demand_stop_tick = fault.tick_from;
     char ecu_default[REPORT_PATH_MAX];
     if (link != NULL && strcmp(link, "inproc") == 0) {
         if (link_inproc_init(&inproc, cfg.calib) != LINK_OK) {
@@ -423,9 +458,7 @@ int main(int argc, char **argv)
             lcm_link = link_lcm_open(lcm_url, ecu_path, extra, timing, cfg.calib->tick_us, err, sizeof err);
         }
         if (lcm_link == NULL && vcan_link == NULL) {
-            if (ctx.tracing) {
-                report_trace_abort(&ctx.trace);
-            }
+            abort_traces(&ctx);
             return fail(err);
         }
         if (vcan) {
@@ -465,27 +498,33 @@ int main(int argc, char **argv)
         fputc('\n', stderr);
     }
     if (rc != SIL_OK) {
-        if (ctx.tracing) {
-            report_trace_abort(&ctx.trace);
-        }
-        if (ctx.io_error) {
-            snprintf(err, sizeof err, "%s: cannot write the trace", trace_path);
+        abort_traces(&ctx);
+        if (ctx.io_error != 0) {
+            snprintf(err, sizeof err, "%s: cannot write the trace", ctx.io_error == 1 ? trace_path : ctrl_trace_path);
         }
         return fail(err);
     }
     if (rt_rc != LINK_RT_OK) {
-        if (ctx.tracing) {
-            report_trace_abort(&ctx.trace);
-        }
+        abort_traces(&ctx);
         return fail("--timing: out of memory for the latency record");
     }
     if (ctx.tracing && report_trace_commit(&ctx.trace, err, sizeof err) != REPORT_OK) {
+        report_trace_abort(&ctx.ctrl_trace);
+        return fail(err);
+    }
+    if (report_trace_commit(&ctx.ctrl_trace, err, sizeof err) != REPORT_OK) {
+        if (trace_path != NULL) {
+            (void)unlink(trace_path);
+        }
         return fail(err);
     }
     if (summary_path != NULL &&
         report_write_summary_json_rt(summary_path, &cfg, &s, realtime ? &rt : NULL, err, sizeof err) != REPORT_OK) {
         if (trace_path != NULL) {
             (void)unlink(trace_path);
+        }
+        if (ctrl_trace_path != NULL) {
+            (void)unlink(ctrl_trace_path);
         }
         return fail(err);
     }
