@@ -194,3 +194,22 @@ def test_sil_source_file_vehicle_runs_like_registry(out_dir, tmp_path):
     b = run_sil(["--vehicle", SOURCE, "--brake-z", "0.3", "--v0-kmh", "30"])
     assert a.returncode == 0 and b.returncode == 0, a.stderr + b.stderr
     assert a.stdout == b.stdout
+
+
+def test_sil_ctrl_trace_same_file_as_summary_exit2_names_option(out_dir):
+    same = str(out_dir / "x.json")
+    r = run_sil(["--brake-z", "0.2", "--summary-json", same, "--ctrl-trace-csv", same])
+    assert_clean_error(r, out_dir, "--ctrl-trace-csv", "same file")
+
+
+def test_sil_fault_bad_gain_exit2_names_option(out_dir):
+    r = run_sil(["--brake-z", "0.2", "--fault", "hyd-front-gain=11@1"], out_dir)
+    assert_clean_error(r, out_dir, "--fault", "hyd-front-gain", "[0, 10]")
+
+
+def test_sil_fault_ninth_exit2_names_option(out_dir):
+    args = ["--brake-z", "0.2"]
+    for k in range(9):
+        args += ["--fault", f"wheel-fl-zero@{k}"]
+    r = run_sil(args, out_dir)
+    assert_clean_error(r, out_dir, "--fault", "at most 8")
