@@ -24,7 +24,8 @@
     "battery_voltage_V,battery_energy_J,soc,slip_fl,slip_fr,slip_rl,slip_rr,abs_active,diag_active"
 
 /* The controller's side of a tick (sil --ctrl-trace-csv): the inputs it was
- * given (after the injected sensor faults) and the actuator commands it gave
+ * given (after the injected sensor faults; with --link, what the SIL hands
+ * the link, before the ECU's CAN timeouts) and the actuator commands it gave
  * (before the injected actuator faults). time_s is the trace's (the end of
  * the tick), so its rows join the trace's. */
 #define REPORT_CTRL_TRACE_HEADER                                                                              \
@@ -41,7 +42,11 @@ typedef struct {
 } report_trace_t;
 
 /* Write the summary of a finished run to path atomically. Returns REPORT_OK
- * or REPORT_ERR_IO with `<path>: <problem>` in err. */
+ * or REPORT_ERR_IO with `<path>: <problem>` in err. After "ticks":
+ * "t_demand_lost_s" (null: DRIVER_DEMAND never lost), "traction_after_demand_loss_max_Nm"
+ * (always a number, 0 when never lost) and "faults": one object per cfg->faults[i]
+ * {kind, value (null: none), t_inject_s, duration_s (null: to the end),
+ * detected (DIAG_ID_* name or null), t_detect_s (null with detected null)}. */
 int report_write_summary_json(const char *path, const sil_config_t *cfg, const sil_summary_t *s, char *err,
                               size_t err_len);
 
