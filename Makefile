@@ -144,6 +144,11 @@ $(eval $(call variant_rules,asan))
 # tests/ objects need Unity's header to exist first
 $(BUILD)/host/obj/tests/%.o $(BUILD)/asan/obj/tests/%.o: | $(UNITY_SRC)
 
+# The application loop's test: firmware/app/ on the fake HAL of tests/fakes/ (every variant).
+APP_TEST_VARIANTS := host asan cov
+$(foreach v,$(APP_TEST_VARIANTS),$(BUILD)/$(v)/obj/tests/firmware/test_app.o): TEST_INC += -Ifirmware/app
+$(foreach v,$(APP_TEST_VARIANTS),$(BUILD)/$(v)/test/firmware/test_app): $(BUILD)/%/test/firmware/test_app: $(BUILD)/%/obj/firmware/app/app.o
+
 HOST_OBJS := $(call obj,host,$(FW_SRCS) $(GEN_CALIB_SRCS) $(GEN_HOST_SRCS) $(HOST_LIB_SRCS))
 
 $(BUILD)/host/sil: $(BUILD)/host/obj/host_sim/sil_main.o $(HOST_OBJS)
@@ -161,7 +166,7 @@ SIM_TEST_BINS := $(foreach v,host asan,$(patsubst tests/sim/%.c,$(BUILD)/$(v)/te
 
 # Firmware must stay integer-only: compile it once more with the x86 FPU and
 # SSE registers forbidden, so any float or double arithmetic fails to build.
-FP_CHECK_OBJS := $(patsubst %.c,$(BUILD)/fpcheck/%.o,$(FW_SRCS) $(GEN_CALIB_SRCS))
+FP_CHECK_OBJS := $(patsubst %.c,$(BUILD)/fpcheck/%.o,$(FW_SRCS) $(sort $(wildcard firmware/app/*.c)) $(GEN_CALIB_SRCS))
 $(BUILD)/fpcheck/%.o: %.c
 	@mkdir -p $(@D)
 	@$(CC) $(CSTD) $(WARN) -O2 -mgeneral-regs-only $(FW_INC) -c $< -o $@

@@ -1,0 +1,83 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * A scripted implementation of every hal/hal.h function for unit tests of the
+ * application loop (tests/firmware/test_app.c): a test resets it, queues the
+ * frames the board "receives", sets the return codes and the demand sensors,
+ * runs the loop, and reads back what the loop did (frames sent in order,
+ * watchdog kicks, stop lamp, the calls in order). One board per test program,
+ * state in the one fake_hal record; not thread-safe.
+ */
+#ifndef FAKE_HAL_H
+#define FAKE_HAL_H
+
+#include <stdbool.h>
+#include <stddef.h>
+#include <stdint.h>
+
+#include "hal.h"
+
+#define FAKE_HAL_RX_MAX 32u   /* frames a test can queue for hal_can_receive */
+#define FAKE_HAL_TX_MAX 64u   /* frames hal_can_send records (later ones only counted) */
+#define FAKE_HAL_LOG_MAX 256u /* calls recorded in order (later ones only counted) */
+
+/* What hal_* call came, in order (fake_hal.log). */
+typedef enum {
+    FAKE_HAL_CALL_TIME_NOW = 0,
+    FAKE_HAL_CALL_CAN_SEND,
+    FAKE_HAL_CALL_CAN_RECEIVE,
+    FAKE_HAL_CALL_ADC_READ,
+    FAKE_HAL_CALL_LAMP_SET,
+    FAKE_HAL_CALL_WATCHDOG_KICK,
+    FAKE_HAL_CALL_TICK_START,
+    FAKE_HAL_CALL_TICK_WAIT,
+    FAKE_HAL_CALL_TICK_DONE,
+    FAKE_HAL_CALL_DEMAND_READ
+} fake_hal_call_t;
+
+typedef struct {
+    /* Script, set by the test after fake_hal_reset(). */
+    hal_can_frame_t rx[FAKE_HAL_RX_MAX]; /* received in order, one per hal_can_receive */
+    size_t rx_count;                     /* frames queued in rx */
+    int tick_start_rc;                   /* hal_tick_start's return (HAL_OK after reset) */
+    int tick_done_rc;                    /* hal_tick_done's return */
+    int send_rc;                         /* hal_can_send's return */
+    int demand_rc;                       /* hal_demand_read's return (HAL_ERR_CHANNEL after reset: no sensors) */
+    int32_t demand_pedal_permille;       /* hal_demand_read's pedal travel, 0..1000 */
+    int32_t demand_mcp_kPa;              /* hal_demand_read's master-cylinder pressure */
+    uint32_t tick_wait_ok;               /* hal_tick_wait calls that return HAL_OK before HAL_ERR_STOPPED */
+    uint32_t now_us;                     /* hal_time_now_us's value */
+    uint32_t tick_step_us;               /* added to now_us by each hal_tick_wait that returns HAL_OK */
+
+    /* Record, written by the fake. */
+    size_t rx_next;                      /* next frame of rx to hand out */
+    hal_can_frame_t sent[FAKE_HAL_TX_MAX];
+    uint32_t send_calls;                 /* every hal_can_send call, also beyond FAKE_HAL_TX_MAX */
+    uint32_t kicks;                      /* hal_watchdog_kick calls */
+    uint32_t lamp_calls;                 /* hal_brake_lamp_set calls */
+    bool lamp_on;                        /* last value set */
+    uint32_t tick_start_calls;
+    uint32_t tick_start_us;              /* period of the last hal_tick_start */
+    uint32_t tick_wait_calls;
+    uint32_t tick_done_calls;
+    uint32_t demand_calls;
+    fake_hal_call_t log[FAKE_HAL_LOG_MAX];
+    uint32_t log_count;                  /* every call, also beyond FAKE_HAL_LOG_MAX */
+} fake_hal_t;
+
+/* The one fake board (defined in fake_hal.c). */
+extern fake_hal_t fake_hal;
+
+/* Clear the record and set the script to a board with no frames, no demand
+ * sensors (HAL_ERR_CHANNEL), every other call HAL_OK, time 0, no ticks.
+ * hal_adc_read_mV always answers HAL_ERR_CHANNEL (the loop reads no channel). */
+void fake_hal_reset(void);
+
+/* Queue f for hal_can_receive (a queue handed out completely starts over at
+ * rx[0]). Returns HAL_OK, HAL_ERR_NULL or HAL_ERR_BUSY (FAKE_HAL_RX_MAX
+ * frames waiting). */
+int fake_hal_rx_push(const hal_can_frame_t *f);
+
+/* Number of calls of kind c recorded in log (the first FAKE_HAL_LOG_MAX). */
+uint32_t fake_hal_calls(fake_hal_call_t c);
+
+#endif /* FAKE_HAL_H */

@@ -1,0 +1,376 @@
+/* SPDX-License-Identifier: MIT */
+#include <string.h>
+
+#include "../fakes/calib_fixture.h"
+#include "../fakes/fake_hal.h"
+#include "app.h"
+#include "can_msgs.h"
+#include "e2e.h"
+#include "fxp.h"
+#include "unity.h"
+
+#define TICK_US 5000u
+#define DEMAND_BIT (1u << CAN_MSGS_RX_DRIVER_DEMAND)
+
+static brake_calib_t cal;
+static app_t app;
+static brake_inputs_t bus;                  /* the signals every queued bus frame carries */
+static uint8_t counter[CAN_MSGS_RX_COUNT];  /* alive counters of the queued bus frames */
+
+void setUp(void)
+{
+    fake_hal_reset();
+    cal = calib_fixture_ma2020();
+    (void)memset(&app, 0xA5, sizeof app); /* app_init must not rely on a zeroed record */
+    (void)memset(counter, 0, sizeof counter);
+    /* 60 km/h, z about 0.2 by pedal and MCP, healthy motors and battery (as test_ecu). */
+    bus = (brake_inputs_t){0};
+    bus.master_cyl_pressure_kPa = 100 + fxp_muldiv_round_sat(6554, 10000, FXP_Q15_ONE);
+    bus.brake_pedal_permille = 300;
+    const int32_t w = fxp_muldiv_round_sat(16667, 1000000, CALIB_FIXTURE_RADIUS_um);
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        bus.wheel_speed_mradps[i] = w;
+    }
+    const int32_t rpm = fxp_muldiv_round_sat(w, 60 * CALIB_FIXTURE_RATIO_milli, 6283 * 1000);
+    bus.motor_speed_front_rpm = rpm;
+    bus.motor_speed_rear_rpm = rpm;
+    bus.motor_regen_avail_front_mNm = 200000;
+    bus.motor_regen_avail_rear_mNm = 200000;
+    bus.bms_charge_power_limit_W = 100000;
+    bus.bms_charge_current_limit_mA = 500000;
+    bus.bms_pack_voltage_mV = 144000;
+    bus.bms_soc_permille = 400;
+}
+void tearDown(void) {}
+
+/* Queue one bus frame of received message idx carrying bus's signals. */
+static void queue_rx(unsigned idx)
+{
+    hal_can_frame_t f;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_pack_rx(idx, &bus, counter[idx], &f));
+    counter[idx] = e2e_counter_next(counter[idx]);
+    TEST_ASSERT_EQUAL_INT(HAL_OK, fake_hal_rx_push(&f));
+}
+
+/* Queue every received message except those in skip_mask (bit CAN_MSGS_RX_*). */
+static void queue_all_rx(uint32_t skip_mask)
+{
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        if ((skip_mask & (1u << i)) == 0u) {
+            queue_rx(i);
+        }
+    }
+}
+
+static void init_ok(void)
+{
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_init(&app, &cal));
+    fake_hal_reset(); /* the record then holds the ticks only */
+}
+
+/* ---------------------------------------------------------------- app_init */
+
+static void test_app_init_null_returns_err_null(void)
+{
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, app_init(NULL, &cal));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, app_init(&app, NULL));
+    TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.log_count); /* the board is not touched */
+}
+
+static void test_app_init_tick_refused_returns_err_tick_nothing_started(void)
+{
+    fake_hal.tick_start_rc = HAL_ERR_RANGE;
+    app_t before;
+    (void)memcpy(&before, &app, sizeof before);
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_TICK, app_init(&app, &cal));
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.tick_start_calls);
+    TEST_ASSERT_EQUAL_UINT32(cal.tick_us, fake_hal.tick_start_us);
+    /* hal_tick_start was the only call: no frame, lamp, kick or tick */
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.log_count);
+    /* the ECU was not reset either */
+    TEST_ASSERT_EQUAL_MEMORY(&before.ecu, &app.ecu, sizeof app.ecu);
+}
+
+static void test_app_init_bad_calib_returns_err_calib(void)
+{
+    cal.beta_b_q15 = 40000; /* above 1.0: rejected by the calibration check */
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, app_init(&app, &cal));
+    TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.kicks);
+}
+
+static void test_app_init_good_calib_starts_tick_at_calib_period_returns_ok(void)
+{
+    cal.tick_us = 10000u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_init(&app, &cal));
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.tick_start_calls);
+    TEST_ASSERT_EQUAL_UINT32(10000u, fake_hal.tick_start_us);
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.log_count); /* ticks come from app_run, not init */
+    TEST_ASSERT_EQUAL_UINT32(0u, app.now_us);
+    TEST_ASSERT_EQUAL_UINT32(0u, app.rx_frames);
+    TEST_ASSERT_EQUAL_UINT8(0u, app.demand_counter);
+    TEST_ASSERT_EQUAL_HEX8(0u, app.ecu.received_mask); /* the ECU was reset over the 0xA5 fill */
+}
+
+/* ---------------------------------------------------------------- app_tick */
+
+static void test_app_tick_null_returns_err_null(void)
+{
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, app_tick(NULL, 0u));
+    TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.log_count);
+}
+
+static void test_app_tick_every_received_frame_reaches_ecu(void)
+{
+    init_ok();
+    queue_all_rx(0u);
+    hal_can_frame_t unknown = {.id = 0x7FFu, .dlc = 8u};
+    TEST_ASSERT_EQUAL_INT(HAL_OK, fake_hal_rx_push(&unknown));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, 0u));
+    TEST_ASSERT_EQUAL_size_t(fake_hal.rx_count, fake_hal.rx_next); /* the queue was drained */
+    TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_RX_COUNT + 1u, app.rx_frames);
+    TEST_ASSERT_EQUAL_UINT32(1u, app.ecu.unknown_ids);
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        TEST_ASSERT_EQUAL_UINT32(1u, app.ecu.rx[i].ok_frames);
+    }
+    TEST_ASSERT_EQUAL_HEX8(0xFFu, app.ecu.received_mask);
+    TEST_ASSERT_EQUAL_HEX8(0u, app.ecu.timeout_mask);
+    TEST_ASSERT_EQUAL_INT32(bus.bms_soc_permille, app.ecu.last.bms_soc_permille);
+    TEST_ASSERT_EQUAL_UINT32(0u, app.now_us);
+}
+
+static void test_app_tick_local_demand_packed_and_accepted_counter_advances(void)
+{
+    init_ok();
+    fake_hal.demand_rc = HAL_OK;
+    fake_hal.demand_pedal_permille = 420;
+    fake_hal.demand_mcp_kPa = 1234;
+    /* 20 ticks: past the counter's wrap at E2E_COUNTER_MOD, every frame in sequence */
+    for (uint32_t k = 0u; k < 20u; k++) {
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, k * TICK_US));
+    }
+    const e2e_rx_t *rx = &app.ecu.rx[CAN_MSGS_RX_DRIVER_DEMAND];
+    TEST_ASSERT_EQUAL_UINT32(20u, rx->ok_frames);
+    TEST_ASSERT_EQUAL_UINT32(0u, rx->crc_errors + rx->dlc_errors + rx->repeated_errors + rx->sequence_errors);
+    TEST_ASSERT_EQUAL_UINT32(19u * TICK_US, rx->last_ok_us);
+    TEST_ASSERT_EQUAL_UINT8(20u % E2E_COUNTER_MOD, app.demand_counter);
+    TEST_ASSERT_EQUAL_INT32(420, app.ecu.last.brake_pedal_permille);
+    TEST_ASSERT_EQUAL_INT32(1234, app.ecu.last.master_cyl_pressure_kPa);
+    TEST_ASSERT_EQUAL_UINT32(0u, app.rx_frames); /* the local frame is not a received one */
+    TEST_ASSERT_EQUAL_UINT32(20u, fake_hal.demand_calls);
+    TEST_ASSERT_EQUAL_HEX8(0u, app.ecu.timeout_mask & DEMAND_BIT);
+}
+
+/* One accepted local demand frame at 0, then the board's answer is rc: the
+ * DRIVER_DEMAND message must time out exactly E2E_TIMEOUT_PERIODS ticks later. */
+static void demand_absent_times_out(int rc)
+{
+    init_ok();
+    fake_hal.demand_rc = HAL_OK;
+    fake_hal.demand_pedal_permille = 300;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, 0u));
+    TEST_ASSERT_EQUAL_HEX8(0u, app.ecu.timeout_mask & DEMAND_BIT);
+    fake_hal.demand_rc = rc;
+    for (uint32_t k = 1u; k < E2E_TIMEOUT_PERIODS; k++) {
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, k * TICK_US));
+        TEST_ASSERT_EQUAL_HEX8(0u, app.ecu.timeout_mask & DEMAND_BIT);
+    }
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, E2E_TIMEOUT_PERIODS * TICK_US));
+    TEST_ASSERT_EQUAL_HEX8(DEMAND_BIT, app.ecu.timeout_mask & DEMAND_BIT);
+    TEST_ASSERT_EQUAL_UINT32(1u, app.ecu.rx[CAN_MSGS_RX_DRIVER_DEMAND].ok_frames);
+    TEST_ASSERT_EQUAL_UINT32(1u, app.ecu.rx[CAN_MSGS_RX_DRIVER_DEMAND].timeouts);
+    TEST_ASSERT_EQUAL_UINT8(1u, app.demand_counter); /* no frame was built after the first */
+    TEST_ASSERT_EQUAL_UINT32(E2E_TIMEOUT_PERIODS + 1u, fake_hal.kicks); /* the loop kept ticking */
+}
+
+static void test_app_tick_board_without_demand_sensors_demand_times_out_after_timeout_periods(void)
+{
+    demand_absent_times_out(HAL_ERR_CHANNEL);
+}
+
+static void test_app_tick_demand_conversion_failed_demand_times_out_after_timeout_periods(void)
+{
+    demand_absent_times_out(HAL_ERR_IO);
+}
+
+static void test_app_tick_every_tx_frame_sent_once_in_tx_order(void)
+{
+    init_ok();
+    /* The reference: a second ECU fed the same frames and stepped at the same times. */
+    ecu_t ref;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_init(&ref, &cal));
+    hal_can_frame_t ref_tx[CAN_MSGS_TX_COUNT];
+    for (uint32_t k = 0u; k < 3u; k++) {
+        fake_hal_reset();
+        queue_all_rx(0u);
+        const uint32_t now = k * TICK_US;
+        for (size_t j = 0u; j < fake_hal.rx_count; j++) {
+            TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&ref, &fake_hal.rx[j], now));
+        }
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_step(&ref, now, NULL, ref_tx));
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, now));
+        TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_TX_COUNT, fake_hal.send_calls);
+        for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+            TEST_ASSERT_EQUAL_INT(i, can_msgs_tx_index(fake_hal.sent[i].id));
+            TEST_ASSERT_EQUAL_MEMORY(&ref_tx[i], &fake_hal.sent[i], sizeof ref_tx[i]);
+        }
+    }
+}
+
+static void test_app_tick_mailbox_full_still_offers_every_frame_returns_ok(void)
+{
+    init_ok();
+    fake_hal.send_rc = HAL_ERR_BUSY;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, 0u));
+    TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_TX_COUNT, fake_hal.send_calls);
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.kicks);
+}
+
+static void test_app_tick_lamp_follows_outputs(void)
+{
+    init_ok();
+    /* pedal pressed: lit */
+    uint32_t now = 0u;
+    for (uint32_t k = 0u; k < 5u; k++) {
+        queue_all_rx(0u);
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, now));
+        now += TICK_US;
+    }
+    TEST_ASSERT_TRUE(app.out.brake_lamp_on);
+    TEST_ASSERT_TRUE(fake_hal.lamp_on);
+    /* pedal released, no regen left: off within a few ticks, and the lamp with it */
+    bus.brake_pedal_permille = 0;
+    bus.master_cyl_pressure_kPa = 0;
+    bus.motor_regen_avail_front_mNm = 0;
+    bus.motor_regen_avail_rear_mNm = 0;
+    for (uint32_t k = 0u; k < 50u; k++) {
+        queue_all_rx(0u);
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, now));
+        now += TICK_US;
+        TEST_ASSERT_EQUAL(app.out.brake_lamp_on, fake_hal.lamp_on);
+    }
+    TEST_ASSERT_FALSE(app.out.brake_lamp_on);
+    TEST_ASSERT_FALSE(fake_hal.lamp_on);
+    TEST_ASSERT_EQUAL_UINT32(55u, fake_hal.lamp_calls); /* once per tick */
+}
+
+static void test_app_tick_one_watchdog_kick_per_tick(void)
+{
+    init_ok();
+    for (uint32_t k = 0u; k < 7u; k++) {
+        /* with and without bus traffic: the kick does not depend on the inputs */
+        if ((k % 2u) == 0u) {
+            queue_all_rx(0u);
+        }
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, k * TICK_US));
+        TEST_ASSERT_EQUAL_UINT32(k + 1u, fake_hal.kicks);
+    }
+}
+
+static void test_app_tick_one_tick_calls_hal_in_loop_order(void)
+{
+    init_ok();
+    queue_rx(CAN_MSGS_RX_BMS_STATE);
+    fake_hal.demand_rc = HAL_OK;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, 0u));
+    /* frames in until the queue is empty, local demand, frames out, lamp, kick, done */
+    fake_hal_call_t want[2u + 1u + CAN_MSGS_TX_COUNT + 3u];
+    size_t n = 0u;
+    want[n++] = FAKE_HAL_CALL_CAN_RECEIVE;
+    want[n++] = FAKE_HAL_CALL_CAN_RECEIVE;
+    want[n++] = FAKE_HAL_CALL_DEMAND_READ;
+    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+        want[n++] = FAKE_HAL_CALL_CAN_SEND;
+    }
+    want[n++] = FAKE_HAL_CALL_LAMP_SET;
+    want[n++] = FAKE_HAL_CALL_WATCHDOG_KICK;
+    want[n++] = FAKE_HAL_CALL_TICK_DONE;
+    TEST_ASSERT_EQUAL_UINT32(n, fake_hal.log_count);
+    TEST_ASSERT_EQUAL_INT_ARRAY(want, fake_hal.log, n);
+}
+
+static void test_app_tick_tick_done_failed_returns_err_io(void)
+{
+    init_ok();
+    fake_hal.tick_done_rc = HAL_ERR_IO;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_IO, app_tick(&app, 0u));
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.tick_done_calls);
+    TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_TX_COUNT, fake_hal.send_calls); /* the tick itself was complete */
+}
+
+/* ---------------------------------------------------------------- app_run */
+
+static void test_app_run_null_returns_err_null(void)
+{
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, app_run(NULL));
+    TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.log_count);
+}
+
+static void test_app_run_board_stops_returns_ok_after_its_ticks(void)
+{
+    init_ok();
+    fake_hal.tick_wait_ok = 6u;
+    fake_hal.tick_step_us = TICK_US;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_run(&app));
+    TEST_ASSERT_EQUAL_UINT32(7u, fake_hal.tick_wait_calls); /* six ticks, then the stop */
+    TEST_ASSERT_EQUAL_UINT32(6u, fake_hal.kicks);
+    TEST_ASSERT_EQUAL_UINT32(6u, fake_hal.tick_done_calls);
+    TEST_ASSERT_EQUAL_UINT32(6u * CAN_MSGS_TX_COUNT, fake_hal.send_calls);
+}
+
+static void test_app_run_stopped_before_first_tick_returns_ok_no_tick(void)
+{
+    init_ok();
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_run(&app));
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.tick_wait_calls);
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.log_count); /* no kick without a tick */
+}
+
+static void test_app_run_ticks_at_hal_time_now_us(void)
+{
+    init_ok();
+    fake_hal.now_us = 0xFFFFFFFFu - 2u * TICK_US; /* across the 2^32 us wrap */
+    fake_hal.tick_wait_ok = 5u;
+    fake_hal.tick_step_us = TICK_US;
+    fake_hal.demand_rc = HAL_OK;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_run(&app));
+    TEST_ASSERT_EQUAL_UINT32(fake_hal.now_us, app.now_us);
+    TEST_ASSERT_EQUAL_UINT32(fake_hal.now_us, app.ecu.rx[CAN_MSGS_RX_DRIVER_DEMAND].last_ok_us);
+    TEST_ASSERT_EQUAL_UINT32(5u, app.ecu.rx[CAN_MSGS_RX_DRIVER_DEMAND].ok_frames);
+    TEST_ASSERT_EQUAL_UINT32(5u, fake_hal_calls(FAKE_HAL_CALL_TIME_NOW)); /* read once per tick */
+}
+
+static void test_app_run_tick_done_failed_returns_err_io_loop_ends(void)
+{
+    init_ok();
+    fake_hal.tick_wait_ok = 10u;
+    fake_hal.tick_done_rc = HAL_ERR_IO;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_IO, app_run(&app));
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.tick_wait_calls);
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.kicks);
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_app_init_null_returns_err_null);
+    RUN_TEST(test_app_init_tick_refused_returns_err_tick_nothing_started);
+    RUN_TEST(test_app_init_bad_calib_returns_err_calib);
+    RUN_TEST(test_app_init_good_calib_starts_tick_at_calib_period_returns_ok);
+    RUN_TEST(test_app_tick_null_returns_err_null);
+    RUN_TEST(test_app_tick_every_received_frame_reaches_ecu);
+    RUN_TEST(test_app_tick_local_demand_packed_and_accepted_counter_advances);
+    RUN_TEST(test_app_tick_board_without_demand_sensors_demand_times_out_after_timeout_periods);
+    RUN_TEST(test_app_tick_demand_conversion_failed_demand_times_out_after_timeout_periods);
+    RUN_TEST(test_app_tick_every_tx_frame_sent_once_in_tx_order);
+    RUN_TEST(test_app_tick_mailbox_full_still_offers_every_frame_returns_ok);
+    RUN_TEST(test_app_tick_lamp_follows_outputs);
+    RUN_TEST(test_app_tick_one_watchdog_kick_per_tick);
+    RUN_TEST(test_app_tick_one_tick_calls_hal_in_loop_order);
+    RUN_TEST(test_app_tick_tick_done_failed_returns_err_io);
+    RUN_TEST(test_app_run_null_returns_err_null);
+    RUN_TEST(test_app_run_board_stops_returns_ok_after_its_ticks);
+    RUN_TEST(test_app_run_stopped_before_first_tick_returns_ok_no_tick);
+    RUN_TEST(test_app_run_ticks_at_hal_time_now_us);
+    RUN_TEST(test_app_run_tick_done_failed_returns_err_io_loop_ends);
+    return UNITY_END();
+}
