@@ -455,10 +455,10 @@ fuzz-smoke: $(VENV)/.stamp fuzz-build
 fuzz: $(VENV)/.stamp fuzz-build
 	@$(FUZZ_RUN) --runs $(FUZZ_LONG_RUNS) --mode long
 
-# MISRA C:2012 with cppcheck's addon over firmware/, hal/ and the generated
-# calibrations linked into the VCU image; deviations in
-# tools/misra_deviations.txt (documented in docs/MISRA.md).
-# The file list (FW_SRCS, GEN_CALIB_SRCS, hal/linux, hal/cortexm) is the tool's default.
+# MISRA C:2012 with cppcheck's addon over firmware/ (with firmware/app/), hal/,
+# the generated calibrations linked into the VCU image and the PIL harness
+# tests/target/pil_main.c; deviations in tools/misra_deviations.txt (documented
+# in docs/MISRA.md). The file list is the tool's default.
 misra: $(VENV)/.stamp $(BUILD)/.hard-apt-stamp $(LCM_GEN)/.stamp
 	@$(PY) tools/misra_check.py --build $(BUILD) --deviations tools/misra_deviations.txt
 

@@ -2,8 +2,9 @@
 
   tools/misra_check.py --build build --deviations tools/misra_deviations.txt [SOURCES...]
 
-Two cppcheck runs: the VCU/PIL image (firmware/, the generated calibrations,
-hal/cortexm/) on the 32-bit platform of the Cortex-M4, and hal/linux/ on
+Two cppcheck runs: the VCU/PIL images (firmware/ with the application loop
+firmware/app/, the generated calibrations, hal/cortexm/, the PIL harness
+tests/target/pil_main.c) on the 32-bit platform of the Cortex-M4, and hal/linux/ on
 unix64; cppcheck's own warning and portability checks are on too. Every
 finding is matched against the deviations file (cppcheck suppression syntax,
 `ID:FILE-GLOB` a line, `#` comments; each entry is justified in
@@ -32,10 +33,11 @@ def fail(msg):
 
 
 def default_sources():
-    """The VCU/PIL image's C files (as the Makefile's FW_SRCS and GEN_CALIB_SRCS) and both HALs."""
+    """The C files of the VCU and PIL images (the Makefile's FW_SRCS and GEN_CALIB_SRCS, the
+    application loop firmware/app/, the PIL harness tests/target/pil_main.c) and both HALs."""
     gen = [p for p in glob.glob("tables/generated/calib_*.c") if not p.endswith("calib_fields.c")]
-    return (sorted(glob.glob("firmware/*.c")) + sorted(gen) + sorted(glob.glob("hal/linux/*.c")) +
-            sorted(glob.glob("hal/cortexm/*.c")))
+    return (sorted(glob.glob("firmware/*.c")) + sorted(glob.glob("firmware/app/*.c")) + sorted(gen) +
+            sorted(glob.glob("hal/linux/*.c")) + sorted(glob.glob("hal/cortexm/*.c")) + ["tests/target/pil_main.c"])
 
 
 def read_deviations(path):
@@ -77,8 +79,8 @@ def run_cppcheck(build, tag, platform, inc, srcs):
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("sources", nargs="*",
-                    help="C files (default: firmware/*.c, the generated calib_<vehicle>.c linked into the image, "
-                         "hal/linux/*.c, hal/cortexm/*.c)")
+                    help="C files (default: firmware/*.c, firmware/app/*.c, the generated calib_<vehicle>.c linked "
+                         "into the image, hal/linux/*.c, hal/cortexm/*.c, tests/target/pil_main.c)")
     ap.add_argument("--build", default="build", help="build folder (LCM headers, cache, report)")
     ap.add_argument("--deviations", required=True, help="deviation list (cppcheck suppression syntax)")
     args = ap.parse_args()
