@@ -131,9 +131,9 @@ CONDITIONAL = re.compile(r"^\s*#\s*(if|ifdef|ifndef|elif|elifdef|elifndef)\b")
 
 
 def check_target(tally, build, python):
-    """Cortex-M4 target: firmware/ has no #if but include guards; the target builds exactly the
-    host's firmware sources; PIL bitwise over every tick (tools/pil.py); budgets
-    (tools/target_report.py)."""
+    """Cortex-M4 target: firmware/ has no #if but include guards; the target builds the host's
+    firmware sources (controller and application loop) plus the VCU image's main; PIL bitwise over
+    every tick (tools/pil.py); budgets (tools/target_report.py)."""
     bad = []
     for path in source_files("firmware", (".c", ".h")):
         name = os.path.basename(path)
@@ -150,13 +150,19 @@ def check_target(tally, build, python):
     tally.add("firmware/ has no #if other than include guards", 0 if bad else 1, 1 if bad else 0,
               "; ".join(bad[:3]))
     tgt = os.path.join(build, "cortexm")
+    # The controller (firmware/*.c, FW_SRCS) and the application loop (firmware/app/) are built
+    # for both: the host's objects go into build/host/brake_ecu (and the tests), the target's into
+    # vcu.elf. The one target-only source is the VCU image's main(); the host ECU process starts
+    # from host_sim/ecu/brake_ecu_main.c instead.
+    target_only = {"app/vcu_main"}
     srcs = {os.path.relpath(p, "firmware")[:-2] for p in source_files("firmware", (".c",))}
     objs = {}
     for variant, d in (("host", os.path.join(build, "host", "obj", "firmware")),
                        ("target", os.path.join(tgt, "obj", "firmware"))):
         objs[variant] = {os.path.relpath(p, d)[:-2] for p in source_files(d, (".o",))}
-    same = srcs == objs["host"] == objs["target"]
-    tally.add("target builds exactly the host's firmware sources (FW_SRCS)", 1 if same else 0, 0 if same else 1,
+    same = objs["host"] == srcs - target_only and objs["target"] == srcs and target_only <= srcs
+    tally.add("target builds the host's firmware sources (firmware/*.c, firmware/app/) and the VCU main",
+              1 if same else 0, 0 if same else 1,
               "" if same else f"sources {sorted(srcs)}, host {sorted(objs['host'])}, target {sorted(objs['target'])}")
     r = subprocess.run([python, "tools/pil.py", "--elf", os.path.join(tgt, "pil.elf"),
                         "--recorder", os.path.join(build, "host", "pil_record"), "--out", os.path.join(tgt, "pil")],
