@@ -192,7 +192,7 @@ static void test_app_tick_demand_conversion_failed_demand_times_out_after_timeou
     demand_absent_times_out(HAL_ERR_IO);
 }
 
-static void test_app_tick_every_tx_frame_sent_once_in_tx_order(void)
+static void test_app_tick_all_frames_received_every_tx_frame_sent_once_in_tx_order(void)
 {
     init_ok();
     /* The reference: a second ECU fed the same frames and stepped at the same times. */
@@ -225,7 +225,7 @@ static void test_app_tick_mailbox_full_still_offers_every_frame_returns_ok(void)
     TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.kicks);
 }
 
-static void test_app_tick_lamp_follows_outputs(void)
+static void test_app_tick_pedal_pressed_then_released_lamp_follows_outputs(void)
 {
     init_ok();
     /* pedal pressed: lit */
@@ -253,7 +253,7 @@ static void test_app_tick_lamp_follows_outputs(void)
     TEST_ASSERT_EQUAL_UINT32(55u, fake_hal.lamp_calls); /* once per tick */
 }
 
-static void test_app_tick_one_watchdog_kick_per_tick(void)
+static void test_app_tick_with_or_without_frames_one_watchdog_kick_per_tick(void)
 {
     init_ok();
     for (uint32_t k = 0u; k < 7u; k++) {
@@ -266,7 +266,7 @@ static void test_app_tick_one_watchdog_kick_per_tick(void)
     }
 }
 
-static void test_app_tick_one_tick_calls_hal_in_loop_order(void)
+static void test_app_tick_frames_and_local_demand_calls_hal_in_loop_order(void)
 {
     init_ok();
     queue_rx(CAN_MSGS_RX_BMS_STATE);
@@ -325,7 +325,7 @@ static void test_app_run_stopped_before_first_tick_returns_ok_no_tick(void)
     TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.log_count); /* no kick without a tick */
 }
 
-static void test_app_run_ticks_at_hal_time_now_us(void)
+static void test_app_run_clock_across_wrap_ticks_at_hal_time_now_us(void)
 {
     init_ok();
     fake_hal.now_us = 0xFFFFFFFFu - 2u * TICK_US; /* across the 2^32 us wrap */
@@ -361,16 +361,16 @@ int main(void)
     RUN_TEST(test_app_tick_local_demand_packed_and_accepted_counter_advances);
     RUN_TEST(test_app_tick_board_without_demand_sensors_demand_times_out_after_timeout_periods);
     RUN_TEST(test_app_tick_demand_conversion_failed_demand_times_out_after_timeout_periods);
-    RUN_TEST(test_app_tick_every_tx_frame_sent_once_in_tx_order);
+    RUN_TEST(test_app_tick_all_frames_received_every_tx_frame_sent_once_in_tx_order);
     RUN_TEST(test_app_tick_mailbox_full_still_offers_every_frame_returns_ok);
-    RUN_TEST(test_app_tick_lamp_follows_outputs);
-    RUN_TEST(test_app_tick_one_watchdog_kick_per_tick);
-    RUN_TEST(test_app_tick_one_tick_calls_hal_in_loop_order);
+    RUN_TEST(test_app_tick_pedal_pressed_then_released_lamp_follows_outputs);
+    RUN_TEST(test_app_tick_with_or_without_frames_one_watchdog_kick_per_tick);
+    RUN_TEST(test_app_tick_frames_and_local_demand_calls_hal_in_loop_order);
     RUN_TEST(test_app_tick_tick_done_failed_returns_err_io);
     RUN_TEST(test_app_run_null_returns_err_null);
     RUN_TEST(test_app_run_board_stops_returns_ok_after_its_ticks);
     RUN_TEST(test_app_run_stopped_before_first_tick_returns_ok_no_tick);
-    RUN_TEST(test_app_run_ticks_at_hal_time_now_us);
+    RUN_TEST(test_app_run_clock_across_wrap_ticks_at_hal_time_now_us);
     RUN_TEST(test_app_run_tick_done_failed_returns_err_io_loop_ends);
     return UNITY_END();
 }
