@@ -25,6 +25,13 @@ const diag_def_t diag_table[DIAG_ID_COUNT] = {
      * then follows the fastest wheel. */
     [DIAG_ID_ACCEL_LOST] = {DIAG_ID_ACCEL_LOST, DIAG_SEV_DEGRADED, DIAG_REACT_NONE, false, 1u, 20u},
     [DIAG_ID_CURVE_I] = {DIAG_ID_CURVE_I, DIAG_SEV_SAFE, DIAG_REACT_SAFE_STATE, true, 1u, 0u},
+    /* The monitor debounces per wheel (MONITOR_FROZEN_TICKS,
+     * MONITOR_IMPLAUSIBLE_TICKS) and keeps the wheel out until init: active
+     * at once, latched. Reaction as a lost wheel. */
+    [DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE] = {DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE, DIAG_SEV_DEGRADED,
+                                         DIAG_REACT_SPEED_FALLBACK | DIAG_REACT_REGEN_OFF_FRONT |
+                                             DIAG_REACT_REGEN_OFF_REAR,
+                                         true, 1u, 0u},
 };
 
 void diag_init(diag_t *d)

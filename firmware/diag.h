@@ -22,7 +22,10 @@
  * - DIAG_REACT_SPEED_FALLBACK: a wheel speed dropped out: that wheel leaves
  *   the speed reference and its ABS control; the accelerometer-aided
  *   reference continues on the others (the fault also takes regen out: the
- *   degraded reference feeds the strategy's speed-dependent split).
+ *   degraded reference feeds the strategy's speed-dependent split). The
+ *   same for a wheel that failed the axle check (WHEEL_SPEED_IMPLAUSIBLE);
+ *   the excluded wheel's ABS channel follows its axle partner's cap
+ *   (select-low, abs.h).
  */
 #ifndef DIAG_H
 #define DIAG_H
@@ -39,7 +42,13 @@
 #define DIAG_ID_BMS_LOST 5u         /* BMS limits or state timed out (charge limits 0) */
 #define DIAG_ID_ACCEL_LOST 6u       /* ESC_ACCEL timed out */
 #define DIAG_ID_CURVE_I 7u          /* self-check: commanded rear share above curve I */
-#define DIAG_ID_COUNT 8u
+/* A wheel speed that contradicts its axle's motor speed (monitor.h). Its own
+ * identifier, not an extension of WHEEL_SPEED_LOST: it needs a debounce and
+ * latches (a frozen sensor can agree again by chance when the true speed
+ * passes its value), where a dropout is certain at once and heals; and a
+ * service reading tells a dead sensor or frame from a wrong reading. */
+#define DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE 8u /* a wheel speed contradicts its axle's motor speed (frozen or wrong) */
+#define DIAG_ID_COUNT 9u
 
 /* Severities */
 #define DIAG_SEV_INFO 0u      /* reported only */

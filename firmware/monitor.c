@@ -43,6 +43,58 @@ static uint8_t wheels_lost(monitor_state_t *m, const brake_inputs_t *in)
     return wl;
 }
 
+static uint8_t inc_sat_u8(uint8_t x)
+{
+    return (x < UINT8_MAX) ? (uint8_t)(x + 1u) : x;
+}
+
+/* The suspect wheel of axle a (index 2a or 2a+1) from the kinematic
+ * identity of its differential, or BRAKE_WHEELS for none: the residual is
+ * within MONITOR_AXLE_RESIDUAL, or both wheels deviate alike (the motor
+ * speed itself is off). */
+static size_t axle_suspect(int32_t ratio_milli, int32_t motor_rpm, const int32_t w_mradps[2])
+{
+    const int64_t w_axle = ((int64_t)motor_rpm * MONITOR_MRADPS_PER_RPM_MILLI) / fxp_max_i32(ratio_milli, 1);
+    const int64_t dev_l = (int64_t)w_mradps[0] - w_axle;
+    const int64_t dev_r = (int64_t)w_mradps[1] - w_axle;
+    const int64_t res = dev_l + dev_r;
+    size_t s = BRAKE_WHEELS;
+    if (res > MONITOR_AXLE_RESIDUAL_mradps) {
+        s = (dev_l > dev_r) ? 0u : ((dev_r > dev_l) ? 1u : BRAKE_WHEELS);
+    } else if (-res > MONITOR_AXLE_RESIDUAL_mradps) {
+        s = (dev_l < dev_r) ? 0u : ((dev_r < dev_l) ? 1u : BRAKE_WHEELS);
+    } else {
+        /* plausible */
+    }
+    return s;
+}
+
+/* Wheels that failed the axle check (monitor.h), before this tick's speeds
+ * replace the previous ones. An axle whose inverter is faulty or silent
+ * has no trusted motor speed and is not checked; its counters restart. */
+static uint8_t wheels_implausible(const brake_calib_t *calib, monitor_state_t *m, const brake_inputs_t *in)
+{
+    const int32_t ratio[2] = {calib->gear_ratio_front_milli, calib->gear_ratio_rear_milli};
+    const int32_t rpm[2] = {in->motor_speed_front_rpm, in->motor_speed_rear_rpm};
+    const bool trusted[2] = {!in->motor_fault_front && (in->inputs_lost_mask & BRAKE_LOST_INV_FRONT) == 0u,
+                             !in->motor_fault_rear && (in->inputs_lost_mask & BRAKE_LOST_INV_REAR) == 0u};
+    uint8_t bad = m->wheel_implausible_mask;
+    for (size_t a = 0u; a < 2u; a++) {
+        const size_t s = trusted[a] ? axle_suspect(ratio[a], rpm[a], &in->wheel_speed_mradps[2u * a]) : BRAKE_WHEELS;
+        for (size_t k = 0u; k < 2u; k++) {
+            const size_t i = (2u * a) + k;
+            const int64_t step = (int64_t)in->wheel_speed_mradps[i] - m->wheel_prev_mradps[i];
+            const bool frozen = step <= MONITOR_WHEEL_FROZEN_mradps && -step <= MONITOR_WHEEL_FROZEN_mradps;
+            m->suspect_ticks[i] = (s == k) ? inc_sat_u8(m->suspect_ticks[i]) : 0u;
+            m->frozen_ticks[i] = (s == k && frozen) ? inc_sat_u8(m->frozen_ticks[i]) : 0u;
+            if (m->frozen_ticks[i] >= MONITOR_FROZEN_TICKS || m->suspect_ticks[i] >= MONITOR_IMPLAUSIBLE_TICKS) {
+                bad |= (uint8_t)(1u << i);
+            }
+        }
+    }
+    return bad;
+}
+
 void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_inputs_t *in, brake_tick_t *t)
 {
     const uint8_t lost = in->inputs_lost_mask;
@@ -60,6 +112,10 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
     const int32_t dz = d_mcp.z_q15 - d_pedal.z_q15;
     if ((lost & BRAKE_LOST_DEMAND) == 0u && (dz > MONITOR_PEDAL_DISAGREE_q15 || -dz > MONITOR_PEDAL_DISAGREE_q15)) {
         cond |= BIT16(DIAG_ID_PEDAL_DISAGREE);
+    }
+    m->wheel_implausible_mask = wheels_implausible(calib, m, in);
+    if (m->wheel_implausible_mask != 0u) {
+        cond |= BIT16(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE);
     }
     m->wheel_lost_mask = wheels_lost(m, in);
     if (m->wheel_lost_mask != 0u) {
@@ -93,7 +149,8 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
     /* Regen taken out of an axle by the diagnostics (the safe state: both). */
     t->diag_off_front = t->safe_state || (react & DIAG_REACT_REGEN_OFF_FRONT) != 0u;
     t->diag_off_rear = t->safe_state || (react & DIAG_REACT_REGEN_OFF_REAR) != 0u;
-    t->wheel_ignore_mask = ((react & DIAG_REACT_SPEED_FALLBACK) != 0u) ? m->wheel_lost_mask : 0u;
+    t->wheel_ignore_mask =
+        ((react & DIAG_REACT_SPEED_FALLBACK) != 0u) ? (uint8_t)(m->wheel_lost_mask | m->wheel_implausible_mask) : 0u;
 }
 
 void monitor_report(monitor_state_t *m, bool self_check_failed, brake_outputs_t *out)

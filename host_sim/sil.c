@@ -189,6 +189,7 @@ static const char *const diag_names[] = {
     [DIAG_ID_BMS_LOST] = "DIAG_ID_BMS_LOST",
     [DIAG_ID_ACCEL_LOST] = "DIAG_ID_ACCEL_LOST",
     [DIAG_ID_CURVE_I] = "DIAG_ID_CURVE_I",
+    [DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE] = "DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE",
 };
 _Static_assert(sizeof diag_names / sizeof diag_names[0] == DIAG_ID_COUNT, "one name per DIAG_ID_*");
 

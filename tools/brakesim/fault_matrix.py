@@ -58,6 +58,7 @@ INJECTIONS = [
     ("DIAG_ID_WHEEL_SPEED_LOST", "FL wheel speed sensor drops out", ["--fault", "wheel-fl-zero@{t}"]),
     ("DIAG_ID_WHEEL_SPEED_LOST", "WHEEL_SPEEDS_F frames stop",
      ["--link", "inproc", "--link-fault", "wheels-front-stop@{t}:100000"]),
+    ("DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE", "FL wheel speed sensor freezes", ["--fault", "wheel-fl-stuck@{t}"]),
     ("DIAG_ID_INV_FRONT", "front inverter faults (no torque)", ["--fault", "inv-front@{t}"]),
     ("DIAG_ID_INV_FRONT", "INV_FRONT_STATUS frames stop",
      ["--link", "inproc", "--link-fault", "inv-front-stop@{t}:100000"]),
