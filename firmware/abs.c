@@ -203,14 +203,12 @@ int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, ui
         const int32_t req = fxp_clamp_i32(in->p_req_kPa[i], 0, c->hyd_pressure_max_kPa);
         out->slip_q15[i] = slip;
         if ((in->ignore_mask & bit) != 0u) {
-            /* No speed, no slip control: the wheel gets its axle's pressure. */
+            /* No speed, no slip control of its own: select-low after the loop. */
             if (i == st->anchor_wheel) {
                 st->anchor_wheel = ABS_NO_ANCHOR;
             }
             st->cap_kPa[i] = c->hyd_pressure_max_kPa;
-            out->cap_kPa[i] = c->hyd_pressure_max_kPa;
             out->slip_q15[i] = 0;
-            st->p_est_kPa[i] = pressure_model_kPa(c, st->p_est_kPa[i], req, dt_us);
             continue;
         }
         if (i == st->anchor_wheel) {
@@ -256,6 +254,23 @@ int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, ui
             out->cap_kPa[i] = c->hyd_pressure_max_kPa;
         }
         st->p_est_kPa[i] = pressure_model_kPa(c, st->p_est_kPa[i], fxp_min_i32(req, out->cap_kPa[i]), dt_us);
+    }
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
+        if ((in->ignore_mask & (1u << i)) == 0u) {
+            continue;
+        }
+        /* Select-low: a wheel without a trusted speed gets its axle
+         * partner's cap (the partner's slip stands for the axle's road; a
+         * released anchor partner stands for the cap it resumes at). With
+         * both speeds of the axle untrusted it gets its axle's pressure. */
+        const size_t j = i ^ 1u;
+        int32_t cap = c->hyd_pressure_max_kPa;
+        if ((in->ignore_mask & (1u << j)) == 0u) {
+            cap = (j == st->anchor_wheel) ? st->cap_kPa[j] : out->cap_kPa[j];
+        }
+        out->cap_kPa[i] = cap;
+        const int32_t req = fxp_clamp_i32(in->p_req_kPa[i], 0, c->hyd_pressure_max_kPa);
+        st->p_est_kPa[i] = pressure_model_kPa(c, st->p_est_kPa[i], fxp_min_i32(req, cap), dt_us);
     }
     st->active_mask = mask;
     st->started_wheels = true;

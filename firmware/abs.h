@@ -76,7 +76,8 @@ typedef struct {
     int32_t wheel_speed_mradps[BRAKE_WHEELS];
     int32_t p_req_kPa[BRAKE_WHEELS];   /* pressure each wheel is asked for before the ABS */
     int32_t accel_long_mmps2;          /* longitudinal accelerometer, + forward */
-    uint8_t ignore_mask;               /* bit i: wheel i's speed is not trusted: never under control */
+    uint8_t ignore_mask;               /* bit i: wheel i's speed is not trusted: never under control;
+                                        * its cap is its axle partner's (select-low), none if both */
     bool braking;                      /* a braking demand is present */
 } abs_in_t;
 

@@ -286,6 +286,71 @@ static void test_abs_tick_no_slip_gives_axle_requests_uncapped(void)
     }
 }
 
+/* Select-low: the front left speed is not trusted, the front right slips
+ * deep: FL gets FR's cap without being under control itself. */
+static void test_abs_step_ignored_wheel_follows_partner_cap(void)
+{
+    all_wheels(20000);
+    in.braking = true;
+    in.accel_long_mmps2 = -8000;
+    in.ignore_mask = 1u << BRAKE_WHEEL_FL;
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        in.p_req_kPa[i] = 6000;
+    }
+    for (int k = 0; k < 40; k++) {
+        tick();
+    }
+    TEST_ASSERT_EQUAL_INT32(cal.hyd_pressure_max_kPa, out.cap_kPa[BRAKE_WHEEL_FL]);
+    in.wheel_speed_mradps[BRAKE_WHEEL_FL] = w_of(5000); /* untrusted: no effect */
+    in.wheel_speed_mradps[BRAKE_WHEEL_FR] = w_of(14000);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_FR, out.active_mask);
+    TEST_ASSERT_TRUE(out.cap_kPa[BRAKE_WHEEL_FR] < 6000);
+    TEST_ASSERT_EQUAL_INT32(out.cap_kPa[BRAKE_WHEEL_FR], out.cap_kPa[BRAKE_WHEEL_FL]);
+    TEST_ASSERT_EQUAL_INT32(0, out.slip_q15[BRAKE_WHEEL_FL]);
+    /* Its modelled pressure falls with the cap as its partner's does. */
+    TEST_ASSERT_EQUAL_INT32(st.p_est_kPa[BRAKE_WHEEL_FR], st.p_est_kPa[BRAKE_WHEEL_FL]);
+}
+
+/* Both speeds of an axle untrusted: that axle's wheels get its pressure. */
+static void test_abs_step_ignored_axle_uncapped(void)
+{
+    all_wheels(20000);
+    in.braking = true;
+    in.accel_long_mmps2 = -8000;
+    in.ignore_mask = BRAKE_WHEELS_REAR_MASK;
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        in.p_req_kPa[i] = 6000;
+    }
+    in.wheel_speed_mradps[BRAKE_WHEEL_RL] = w_of(10000);
+    in.wheel_speed_mradps[BRAKE_WHEEL_RR] = w_of(10000);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(0u, out.active_mask);
+    TEST_ASSERT_EQUAL_INT32(cal.hyd_pressure_max_kPa, out.cap_kPa[BRAKE_WHEEL_RL]);
+    TEST_ASSERT_EQUAL_INT32(cal.hyd_pressure_max_kPa, out.cap_kPa[BRAKE_WHEEL_RR]);
+}
+
+/* The trusted rear partner is released to anchor the reference: the
+ * untrusted wheel keeps the cap the anchor resumes at, not the release. */
+static void test_abs_step_ignored_wheel_beside_anchor_keeps_resume_cap(void)
+{
+    all_wheels(20000);
+    in.braking = true;
+    in.accel_long_mmps2 = -3000;
+    in.ignore_mask = 1u << BRAKE_WHEEL_RR;
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        in.p_req_kPa[i] = 6000;
+    }
+    tick();
+    st.anchor_wheel = BRAKE_WHEEL_RL;
+    st.anchor_us = 0u;
+    st.cap_kPa[BRAKE_WHEEL_RL] = 3000;
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(BRAKE_WHEEL_RL, st.anchor_wheel);
+    TEST_ASSERT_EQUAL_INT32(0, out.cap_kPa[BRAKE_WHEEL_RL]);
+    TEST_ASSERT_EQUAL_INT32(3000, out.cap_kPa[BRAKE_WHEEL_RR]);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -302,5 +367,8 @@ int main(void)
     RUN_TEST(test_abs_step_unsupported_reference_releases_rear_wheel_and_anchors);
     RUN_TEST(test_abs_step_null_arguments_all_inactive);
     RUN_TEST(test_abs_tick_no_slip_gives_axle_requests_uncapped);
+    RUN_TEST(test_abs_step_ignored_wheel_follows_partner_cap);
+    RUN_TEST(test_abs_step_ignored_axle_uncapped);
+    RUN_TEST(test_abs_step_ignored_wheel_beside_anchor_keeps_resume_cap);
     return UNITY_END();
 }

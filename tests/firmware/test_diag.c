@@ -206,6 +206,20 @@ static void test_brake_ctrl_step_slow_wheel_is_no_dropout(void)
     TEST_ASSERT_EQUAL_UINT16(0u, out.diag_active_mask & BIT(DIAG_ID_WHEEL_SPEED_LOST));
 }
 
+static void test_diag_table_wheel_implausible_latched_speed_fallback_regen_off(void)
+{
+    const diag_def_t *def = &diag_table[DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE];
+    TEST_ASSERT_TRUE(def->latched);
+    TEST_ASSERT_EQUAL_UINT8(DIAG_SEV_DEGRADED, def->severity);
+    TEST_ASSERT_EQUAL_UINT8(diag_table[DIAG_ID_WHEEL_SPEED_LOST].reaction, def->reaction);
+    (void)diag_update(&d, BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE));
+    for (int k = 0; k < 100; k++) {
+        (void)diag_update(&d, 0u);
+    }
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE), d.active_mask);
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE), d.latched_mask);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -219,5 +233,6 @@ int main(void)
     RUN_TEST(test_brake_ctrl_step_mcp_reads_zero_pedal_travel_takes_over);
     RUN_TEST(test_brake_ctrl_step_wheel_dropout_excluded_from_reference);
     RUN_TEST(test_brake_ctrl_step_slow_wheel_is_no_dropout);
+    RUN_TEST(test_diag_table_wheel_implausible_latched_speed_fallback_regen_off);
     return UNITY_END();
 }

@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include "../fakes/calib_fixture.h"
+#include "fxp.h"
 #include "monitor.h"
 #include "unity.h"
 
@@ -23,6 +24,179 @@ static brake_tick_t tick(void)
     (void)demand_compute(&cal, in.master_cyl_pressure_kPa, in.brake_pedal_permille, &t.dem);
     monitor_step(&cal, &m, &in, &t);
     return t;
+}
+
+/* All four wheels at w_mradps and both motors at the speed their gear
+ * gives (rounded to the rpm), as an open differential has it. */
+static void rolling(int32_t w_mradps)
+{
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        in.wheel_speed_mradps[i] = w_mradps;
+    }
+    in.motor_speed_front_rpm = fxp_muldiv_round_sat(w_mradps, cal.gear_ratio_front_milli, MONITOR_MRADPS_PER_RPM_MILLI);
+    in.motor_speed_rear_rpm = fxp_muldiv_round_sat(w_mradps, cal.gear_ratio_rear_milli, MONITOR_MRADPS_PER_RPM_MILLI);
+}
+
+/* The car decelerates by 150 mrad/s per tick (a z 0.35 stop is ~60): a
+ * frozen wheel's residual passes MONITOR_AXLE_RESIDUAL (500) at the 4th
+ * tick (450 + 19 of rpm rounding < 500 < 600 - 19). */
+#define DECEL_mradps_PER_TICK 150
+#define FROZEN_RES_TICK 4
+
+static void test_monitor_step_frozen_wheel_flagged_after_debounce_not_before(void)
+{
+    int32_t w = 60000;
+    rolling(w);
+    (void)tick();
+    const int32_t frozen = w;
+    brake_tick_t t = {0};
+    const int flag_tick = FROZEN_RES_TICK + (int)MONITOR_FROZEN_TICKS - 1;
+    for (int k = 1; k < flag_tick; k++) {
+        w -= DECEL_mradps_PER_TICK;
+        rolling(w);
+        in.wheel_speed_mradps[BRAKE_WHEEL_FL] = frozen;
+        t = tick();
+        TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+        TEST_ASSERT_EQUAL_UINT8(0u, t.wheel_ignore_mask);
+    }
+    w -= DECEL_mradps_PER_TICK;
+    rolling(w);
+    in.wheel_speed_mradps[BRAKE_WHEEL_FL] = frozen;
+    t = tick();
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE), t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_FL, t.wheel_ignore_mask);
+    TEST_ASSERT_TRUE(t.diag_off_front);
+    TEST_ASSERT_TRUE(t.diag_off_rear);
+    TEST_ASSERT_FALSE(t.safe_state);
+}
+
+static void test_monitor_step_implausible_wheel_latched_until_init(void)
+{
+    int32_t w = 60000;
+    rolling(w);
+    (void)tick();
+    const int32_t frozen = w;
+    for (int k = 0; k < 20; k++) {
+        w -= DECEL_mradps_PER_TICK;
+        rolling(w);
+        in.wheel_speed_mradps[BRAKE_WHEEL_RR] = frozen;
+        (void)tick();
+    }
+    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_RR, m.wheel_implausible_mask);
+    /* Plausible again (the car speeds up through the frozen value): still out. */
+    brake_tick_t t = {0};
+    for (int k = 0; k < 200; k++) {
+        rolling(frozen);
+        t = tick();
+    }
+    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_RR, t.wheel_ignore_mask);
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE), m.diag.latched_mask);
+    TEST_ASSERT_EQUAL_UINT16(1u, m.diag.occurrences[DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE]);
+    monitor_init(&m);
+    t = tick();
+    TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT8(0u, t.wheel_ignore_mask);
+}
+
+/* ABS cycling of the front left wheel: down to 30 % slip in 8 ticks, held
+ * still at the bottom for 10 ticks (it does not move at all), back in 8.
+ * The front motor follows the differential's mean one tick late (the
+ * skew of an inverter frame a period older than the wheel frame): the
+ * residual passes MONITOR_AXLE_RESIDUAL on the ramps, but not while the
+ * wheel is still, and never for MONITOR_IMPLAUSIBLE_TICKS. */
+static void test_monitor_step_slipping_wheel_under_abs_not_flagged(void)
+{
+    int32_t v = 60000;
+    int32_t mean_prev = v;
+    brake_tick_t t = {0};
+    for (int k = 0; k < 400; k++) {
+        v -= 30;
+        const int32_t depth = (v * 3) / 10;
+        const int phase = k % 26;
+        int32_t fl = in.wheel_speed_mradps[BRAKE_WHEEL_FL];
+        if (phase < 8) {
+            fl = v - (depth * phase) / 8;
+        } else if (phase >= 18) {
+            fl = v - (depth * (26 - phase)) / 8;
+        } else {
+            /* held by the ABS at the bottom */
+        }
+        in.wheel_speed_mradps[BRAKE_WHEEL_FL] = fl;
+        in.wheel_speed_mradps[BRAKE_WHEEL_FR] = v;
+        in.wheel_speed_mradps[BRAKE_WHEEL_RL] = v;
+        in.wheel_speed_mradps[BRAKE_WHEEL_RR] = v;
+        in.motor_speed_front_rpm =
+            fxp_muldiv_round_sat(mean_prev, cal.gear_ratio_front_milli, MONITOR_MRADPS_PER_RPM_MILLI);
+        in.motor_speed_rear_rpm = fxp_muldiv_round_sat(v, cal.gear_ratio_rear_milli, MONITOR_MRADPS_PER_RPM_MILLI);
+        mean_prev = (fl + v) / 2;
+        t = tick();
+        TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+    }
+    TEST_ASSERT_EQUAL_UINT8(0u, m.wheel_implausible_mask);
+}
+
+/* A wheel reading 800 mrad/s high but moving with the car is no frozen
+ * wheel: it takes MONITOR_IMPLAUSIBLE_TICKS. */
+static void test_monitor_step_offset_wheel_flagged_after_long_debounce(void)
+{
+    int32_t w = 60000;
+    for (unsigned k = 1u; k < MONITOR_IMPLAUSIBLE_TICKS; k++) {
+        w -= DECEL_mradps_PER_TICK;
+        rolling(w);
+        in.wheel_speed_mradps[BRAKE_WHEEL_RL] = w + 800;
+        (void)tick();
+        TEST_ASSERT_EQUAL_UINT8(0u, m.wheel_implausible_mask);
+    }
+    rolling(w - DECEL_mradps_PER_TICK);
+    in.wheel_speed_mradps[BRAKE_WHEEL_RL] = w - DECEL_mradps_PER_TICK + 800;
+    (void)tick();
+    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_RL, m.wheel_implausible_mask);
+}
+
+/* Accelerating with the front right sensor frozen: it reads low, the
+ * residual is negative, the lower wheel is the suspect. */
+static void test_monitor_step_wheel_frozen_low_while_accelerating_flagged(void)
+{
+    int32_t w = 20000;
+    rolling(w);
+    (void)tick();
+    const int32_t frozen = w;
+    for (int k = 0; k < 20; k++) {
+        w += DECEL_mradps_PER_TICK;
+        rolling(w);
+        in.wheel_speed_mradps[BRAKE_WHEEL_FR] = frozen;
+        (void)tick();
+    }
+    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_FR, m.wheel_implausible_mask);
+}
+
+/* No trusted motor speed (inverter fault or silent), or a motor speed off
+ * for both wheels alike: no wheel can be blamed. */
+static void test_monitor_step_untrusted_or_common_motor_speed_blames_no_wheel(void)
+{
+    int32_t w = 60000;
+    rolling(w);
+    (void)tick();
+    const int32_t frozen = w;
+    for (int k = 0; k < 20; k++) {
+        w -= DECEL_mradps_PER_TICK;
+        rolling(w);
+        in.wheel_speed_mradps[BRAKE_WHEEL_FL] = frozen;
+        in.wheel_speed_mradps[BRAKE_WHEEL_RL] = frozen;
+        in.motor_fault_front = true;
+        in.inputs_lost_mask = BRAKE_LOST_INV_REAR;
+        (void)tick();
+    }
+    TEST_ASSERT_EQUAL_UINT8(0u, m.wheel_implausible_mask);
+    monitor_init(&m);
+    in = (brake_inputs_t){0};
+    for (int k = 0; k < 60; k++) {
+        w -= DECEL_mradps_PER_TICK;
+        rolling(w);
+        in.motor_speed_front_rpm = 0; /* both front wheels 60 rad/s off it */
+        (void)tick();
+    }
+    TEST_ASSERT_EQUAL_UINT8(0u, m.wheel_implausible_mask);
 }
 
 static void test_monitor_step_healthy_gives_no_fault(void)
@@ -99,5 +273,11 @@ int main(void)
     RUN_TEST(test_monitor_step_lost_wheel_frame_loses_pair);
     RUN_TEST(test_monitor_step_pressure_zero_falls_back_to_pedal);
     RUN_TEST(test_monitor_report_rotates_counter_and_keeps_verdict);
+    RUN_TEST(test_monitor_step_frozen_wheel_flagged_after_debounce_not_before);
+    RUN_TEST(test_monitor_step_implausible_wheel_latched_until_init);
+    RUN_TEST(test_monitor_step_slipping_wheel_under_abs_not_flagged);
+    RUN_TEST(test_monitor_step_offset_wheel_flagged_after_long_debounce);
+    RUN_TEST(test_monitor_step_wheel_frozen_low_while_accelerating_flagged);
+    RUN_TEST(test_monitor_step_untrusted_or_common_motor_speed_blames_no_wheel);
     return UNITY_END();
 }
