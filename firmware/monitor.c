@@ -5,7 +5,8 @@
 
 #include "fxp.h"
 
-#define BIT16(id) ((uint16_t)(1u << (id)))
+/* A 16-bit one: the ids reach past bit 7. */
+#define BIT16(id) ((uint16_t)((uint16_t)1u << (id)))
 
 void monitor_init(monitor_state_t *m)
 {
