@@ -72,13 +72,16 @@ static size_t axle_suspect(int32_t ratio_milli, int32_t motor_rpm, const int32_t
 
 /* Wheels that failed the axle check (monitor.h), before this tick's speeds
  * replace the previous ones. An axle whose inverter is faulty or silent
- * has no trusted motor speed and is not checked; its counters restart. */
+ * has no trusted motor speed, one whose wheel frame timed out only stale
+ * speeds (WHEEL_SPEED_LOST has them): it is not checked, its counters
+ * restart. */
 static uint8_t wheels_implausible(const brake_calib_t *calib, monitor_state_t *m, const brake_inputs_t *in)
 {
     const int32_t ratio[2] = {calib->gear_ratio_front_milli, calib->gear_ratio_rear_milli};
     const int32_t rpm[2] = {in->motor_speed_front_rpm, in->motor_speed_rear_rpm};
-    const bool trusted[2] = {!in->motor_fault_front && (in->inputs_lost_mask & BRAKE_LOST_INV_FRONT) == 0u,
-                             !in->motor_fault_rear && (in->inputs_lost_mask & BRAKE_LOST_INV_REAR) == 0u};
+    const uint8_t lost = in->inputs_lost_mask;
+    const bool trusted[2] = {!in->motor_fault_front && (lost & (BRAKE_LOST_INV_FRONT | BRAKE_LOST_WHEELS_FRONT)) == 0u,
+                             !in->motor_fault_rear && (lost & (BRAKE_LOST_INV_REAR | BRAKE_LOST_WHEELS_REAR)) == 0u};
     uint8_t bad = m->wheel_implausible_mask;
     for (size_t a = 0u; a < 2u; a++) {
         const size_t s = trusted[a] ? axle_suspect(ratio[a], rpm[a], &in->wheel_speed_mradps[2u * a]) : BRAKE_WHEELS;

@@ -170,8 +170,9 @@ static void test_monitor_step_wheel_frozen_low_while_accelerating_flagged(void)
     TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_FR, m.wheel_implausible_mask);
 }
 
-/* No trusted motor speed (inverter fault or silent), or a motor speed off
- * for both wheels alike: no wheel can be blamed. */
+/* No trusted motor speed (inverter fault or silent), no fresh wheel
+ * frame, or a motor speed off for both wheels alike: no wheel can be
+ * blamed. */
 static void test_monitor_step_untrusted_or_common_motor_speed_blames_no_wheel(void)
 {
     int32_t w = 60000;
@@ -185,6 +186,17 @@ static void test_monitor_step_untrusted_or_common_motor_speed_blames_no_wheel(vo
         in.wheel_speed_mradps[BRAKE_WHEEL_RL] = frozen;
         in.motor_fault_front = true;
         in.inputs_lost_mask = BRAKE_LOST_INV_REAR;
+        (void)tick();
+    }
+    TEST_ASSERT_EQUAL_UINT8(0u, m.wheel_implausible_mask);
+    /* Held speeds of a timed-out wheel frame: WHEEL_SPEED_LOST's, not this. */
+    in.motor_fault_front = false;
+    for (int k = 0; k < 20; k++) {
+        w -= DECEL_mradps_PER_TICK;
+        rolling(w);
+        in.wheel_speed_mradps[BRAKE_WHEEL_FL] = frozen;
+        in.wheel_speed_mradps[BRAKE_WHEEL_RL] = frozen;
+        in.inputs_lost_mask = BRAKE_LOST_WHEELS_FRONT | BRAKE_LOST_WHEELS_REAR;
         (void)tick();
     }
     TEST_ASSERT_EQUAL_UINT8(0u, m.wheel_implausible_mask);
