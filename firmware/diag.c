@@ -25,6 +25,13 @@ const diag_def_t diag_table[DIAG_ID_COUNT] = {
      * then follows the fastest wheel. */
     [DIAG_ID_ACCEL_LOST] = {DIAG_ID_ACCEL_LOST, DIAG_SEV_DEGRADED, DIAG_REACT_NONE, false, 1u, 20u},
     [DIAG_ID_CURVE_I] = {DIAG_ID_CURVE_I, DIAG_SEV_SAFE, DIAG_REACT_SAFE_STATE, true, 1u, 0u},
+    /* The monitor debounces per wheel (MONITOR_FROZEN_TICKS,
+     * MONITOR_IMPLAUSIBLE_TICKS) and keeps the wheel out until init: active
+     * at once, latched. Reaction as a lost wheel. */
+    [DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE] = {DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE, DIAG_SEV_DEGRADED,
+                                         DIAG_REACT_SPEED_FALLBACK | DIAG_REACT_REGEN_OFF_FRONT |
+                                             DIAG_REACT_REGEN_OFF_REAR,
+                                         true, 1u, 0u},
 };
 
 void diag_init(diag_t *d)
@@ -46,7 +53,7 @@ uint16_t diag_update(diag_t *d, uint16_t cond_mask)
     }
     for (size_t i = 0u; i < DIAG_ID_COUNT; i++) {
         const diag_def_t *def = &diag_table[i];
-        const uint16_t bit = (uint16_t)(1u << i);
+        const uint16_t bit = (uint16_t)((uint16_t)1u << i); /* 16-bit one: ids reach past bit 7 */
         const bool active = (d->active_mask & bit) != 0u;
         if ((cond_mask & bit) != 0u) {
             d->absent_ticks[i] = 0u;
@@ -73,7 +80,7 @@ uint8_t diag_reactions(uint16_t active_mask)
 {
     uint8_t r = DIAG_REACT_NONE;
     for (size_t i = 0u; i < DIAG_ID_COUNT; i++) {
-        if ((active_mask & (1u << i)) != 0u) {
+        if ((active_mask & ((uint16_t)1u << i)) != 0u) {
             r = (uint8_t)(r | diag_table[i].reaction);
         }
     }
