@@ -1,9 +1,16 @@
 /* SPDX-License-Identifier: MIT */
 #include "traction.h"
 
+#include "diag.h"
 #include "fxp.h"
 #include "limit.h"
 #include "mode.h"
+
+bool traction_demand_lost(const brake_inputs_t *in, uint16_t diag_active_mask)
+{
+    return (in->inputs_lost_mask & BRAKE_LOST_DEMAND) != 0u ||
+           (diag_active_mask & (uint16_t)(1u << DIAG_ID_DEMAND_LOST)) != 0u;
+}
 
 int32_t traction_torque_mNm(int32_t accel_permille, int32_t envelope_mNm, bool fault)
 {
@@ -18,6 +25,15 @@ void traction_tick(const brake_calib_t *calib, const brake_inputs_t *in, brake_t
 {
     t->trac_front_mNm = 0;
     t->trac_rear_mNm = 0;
+    /* The accelerator travel held from the last DRIVER_DEMAND frame is no
+     * longer the driver's: no drive torque from the tick the timeout is seen
+     * until the frames are back and DEMAND_LOST has healed, so a flapping
+     * link cannot pulse traction. Braking keeps its present reaction (last
+     * brake demand held, regen off, hydraulic make-up); bounding that hold
+     * and pushing the hydraulics through belong to a later change. */
+    if (traction_demand_lost(in, t->diag_active_mask)) {
+        return;
+    }
     if (t->mode == BRAKE_MODE_DRIVE) {
         t->trac_front_mNm = traction_torque_mNm(in->accel_pedal_permille,
                                                 limit_envelope_front_mNm(calib, in->motor_speed_front_rpm),

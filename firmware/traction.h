@@ -2,8 +2,9 @@
 /*
  * Traction stage of the control tick: without a braking demand the motors
  * drive with the accelerator pedal's share of their envelope torque (none
- * from a faulty inverter). Called by brake_ctrl_step() after the bridge;
- * pure.
+ * from a faulty inverter), and none while the driver's demand is lost
+ * (DRIVER_DEMAND timed out, or DIAG_ID_DEMAND_LOST not yet healed).
+ * Called by brake_ctrl_step() after the bridge; pure.
  */
 #ifndef TRACTION_H
 #define TRACTION_H
@@ -21,8 +22,13 @@
  * envelope_mNm, 0 if fault; rounded. */
 int32_t traction_torque_mNm(int32_t accel_permille, int32_t envelope_mNm, bool fault);
 
+/* True while the accelerator travel in in is not the driver's: in's
+ * BRAKE_LOST_DEMAND set or bit DIAG_ID_DEMAND_LOST of diag_active_mask (the
+ * tick's active faults) set. */
+bool traction_demand_lost(const brake_inputs_t *in, uint16_t diag_active_mask);
+
 /* t->trac_*_mNm: traction_torque_mNm of each motor in BRAKE_MODE_DRIVE, 0
- * while braking. */
+ * while braking or while traction_demand_lost(in, t->diag_active_mask). */
 void traction_tick(const brake_calib_t *calib, const brake_inputs_t *in, brake_tick_t *t);
 
 #endif /* TRACTION_H */

@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include "../fakes/calib_fixture.h"
+#include "diag.h"
 #include "ecu.h"
 #include "fxp.h"
 #include "unity.h"
@@ -221,6 +222,49 @@ static void test_ecu_step_wheel_speed_timeout_both_motors_off(void)
     TEST_ASSERT_TRUE(out.force_regen_front_N + out.force_regen_rear_N <= 2);
 }
 
+static int32_t drive_mNm(const brake_outputs_t *o)
+{
+    return fxp_max_i32(o->motor_torque_front_mNm, 0) + fxp_max_i32(o->motor_torque_rear_mNm, 0);
+}
+
+static void test_ecu_step_demand_timeout_traction_zero_until_healed(void)
+{
+    /* Accelerating: no brake demand, 80 % accelerator. */
+    sent.master_cyl_pressure_kPa = 0;
+    sent.brake_pedal_permille = 0;
+    sent.accel_pedal_permille = 800;
+    const uint32_t skip = 1u << CAN_MSGS_RX_DRIVER_DEMAND;
+    for (int k = 0; k < 100; k++) {
+        tick(0u);
+    }
+    TEST_ASSERT_TRUE(out.motor_torque_front_mNm > 0 && out.motor_torque_rear_mNm > 0);
+    /* Three missed periods keep the driver's traction... */
+    for (unsigned k = 0u; k < E2E_TIMEOUT_PERIODS - 1u; k++) {
+        tick(skip);
+        TEST_ASSERT_TRUE(drive_mNm(&out) > 0);
+    }
+    /* ...the timeout cuts it in the same tick. */
+    tick(skip);
+    TEST_ASSERT_EQUAL_HEX8(skip, ecu.timeout_mask);
+    TEST_ASSERT_EQUAL_INT32(0, drive_mNm(&out));
+    /* A flapping link (one frame back, then lost again) gives no pulse. */
+    tick(0u);
+    TEST_ASSERT_EQUAL_INT32(0, drive_mNm(&out));
+    for (unsigned k = 0u; k < 10u; k++) {
+        tick(skip);
+        TEST_ASSERT_EQUAL_INT32(0, drive_mNm(&out));
+    }
+    /* Frames back: no traction until DEMAND_LOST has healed (40 ticks). */
+    const uint16_t heal = diag_table[DIAG_ID_DEMAND_LOST].heal_ticks;
+    for (uint16_t k = 0u; k + 1u < heal; k++) {
+        tick(0u);
+        TEST_ASSERT_EQUAL_INT32(0, drive_mNm(&out));
+    }
+    tick(0u);
+    TEST_ASSERT_EQUAL_UINT16(0u, (uint16_t)(out.diag_active_mask & (1u << DIAG_ID_DEMAND_LOST)));
+    TEST_ASSERT_TRUE(out.motor_torque_front_mNm > 0 && out.motor_torque_rear_mNm > 0);
+}
+
 static void test_ecu_step_tx_frames_in_index_order_counters_advance(void)
 {
     tick(0u);
@@ -249,6 +293,7 @@ int main(void)
     RUN_TEST(test_ecu_step_inverter_front_timeout_regen_front_off_no_hole);
     RUN_TEST(test_ecu_step_bms_timeout_all_regen_off_no_hole);
     RUN_TEST(test_ecu_step_wheel_speed_timeout_both_motors_off);
+    RUN_TEST(test_ecu_step_demand_timeout_traction_zero_until_healed);
     RUN_TEST(test_ecu_step_tx_frames_in_index_order_counters_advance);
     return UNITY_END();
 }

@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include "../fakes/calib_fixture.h"
+#include "diag.h"
 #include "mode.h"
 #include "traction.h"
 #include "unity.h"
@@ -44,6 +45,51 @@ static void test_traction_tick_braking_gives_zero(void)
     TEST_ASSERT_EQUAL_INT32(0, t.trac_rear_mNm);
 }
 
+static void test_traction_demand_lost_lost_input_or_diag_active_gives_true(void)
+{
+    brake_inputs_t in = {0};
+    TEST_ASSERT_FALSE(traction_demand_lost(&in, 0u));
+    /* Other lost inputs and other faults leave traction to the driver. */
+    in.inputs_lost_mask = (uint8_t)(BRAKE_LOST_BMS | BRAKE_LOST_ACCEL);
+    TEST_ASSERT_FALSE(traction_demand_lost(&in, (uint16_t)(1u << DIAG_ID_BMS_LOST)));
+    in.inputs_lost_mask = BRAKE_LOST_DEMAND;
+    TEST_ASSERT_TRUE(traction_demand_lost(&in, 0u));
+    in.inputs_lost_mask = 0u;
+    TEST_ASSERT_TRUE(traction_demand_lost(&in, (uint16_t)(1u << DIAG_ID_DEMAND_LOST)));
+}
+
+static void test_traction_tick_demand_lost_held_pedal_gives_zero(void)
+{
+    brake_inputs_t in = {0};
+    in.accel_pedal_permille = 800; /* the held accelerator of the last DRIVER_DEMAND frame */
+    in.inputs_lost_mask = BRAKE_LOST_DEMAND;
+    brake_tick_t t = {0};
+    t.mode = BRAKE_MODE_DRIVE;
+    t.trac_front_mNm = 7;
+    t.trac_rear_mNm = 7;
+    traction_tick(&cal, &in, &t);
+    TEST_ASSERT_EQUAL_INT32(0, t.trac_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, t.trac_rear_mNm);
+}
+
+static void test_traction_tick_frames_back_diag_not_healed_gives_zero(void)
+{
+    brake_inputs_t in = {0};
+    in.accel_pedal_permille = 800;
+    brake_tick_t t = {0};
+    t.mode = BRAKE_MODE_DRIVE;
+    /* Frames are back (no lost input) but DEMAND_LOST is still active. */
+    t.diag_active_mask = (uint16_t)(1u << DIAG_ID_DEMAND_LOST);
+    traction_tick(&cal, &in, &t);
+    TEST_ASSERT_EQUAL_INT32(0, t.trac_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, t.trac_rear_mNm);
+    /* Healed: the pedal's share of the envelope again (0.8 x 95.5 Nm). */
+    t.diag_active_mask = 0u;
+    traction_tick(&cal, &in, &t);
+    TEST_ASSERT_EQUAL_INT32(76400, t.trac_front_mNm);
+    TEST_ASSERT_TRUE(t.trac_rear_mNm > 0);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -51,5 +97,8 @@ int main(void)
     RUN_TEST(test_traction_torque_mNm_out_of_range_pedal_clamped);
     RUN_TEST(test_traction_torque_mNm_fault_gives_zero);
     RUN_TEST(test_traction_tick_braking_gives_zero);
+    RUN_TEST(test_traction_demand_lost_lost_input_or_diag_active_gives_true);
+    RUN_TEST(test_traction_tick_demand_lost_held_pedal_gives_zero);
+    RUN_TEST(test_traction_tick_frames_back_diag_not_healed_gives_zero);
     return UNITY_END();
 }
