@@ -502,6 +502,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     fault_hold_t holds[SIL_FAULTS_MAX] = {{0}};
     uint16_t diag_prev_mask = 0u;
     bool demand_lost = false;
+    bool demand_loss_seen = false; /* the controller reports it: BRAKE_LOST_DEMAND or DIAG_ID_DEMAND_LOST */
 
     const double dt = (double)calib->tick_us * 1e-6;
     double max_time = cfg->max_time_s;
@@ -679,7 +680,15 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
             demand_lost = true;
             s->t_demand_lost_s = now_s;
         }
-        if (demand_lost) {
+        /* Traction counts from the tick the controller sees the loss: behind
+         * a link that is the timeout, E2E_TIMEOUT_PERIODS after the fault's
+         * start, and until then the ECU rightly drives on the last valid
+         * demand. */
+        if (demand_lost && !demand_loss_seen) {
+            demand_loss_seen = (in.inputs_lost_mask & BRAKE_LOST_DEMAND) != 0u ||
+                               (out.diag_active_mask & (1u << DIAG_ID_DEMAND_LOST)) != 0u;
+        }
+        if (demand_loss_seen) {
             const double traction_Nm = (fmax(0.0, (double)out.motor_torque_front_mNm) +
                                         fmax(0.0, (double)out.motor_torque_rear_mNm)) /
                                        1000.0;

@@ -213,7 +213,10 @@ typedef struct {
      * fault's start stands for them. */
     double t_demand_lost_s;          /* controller time of that tick; NAN: never lost */
     double traction_after_demand_loss_max_Nm; /* largest sum of the positive (traction) motor torque
-                                      * commands on any tick from then on; 0 if never lost */
+                                      * commands on any tick from the first one at or after
+                                      * t_demand_lost_s on which the controller reports the loss
+                                      * (BRAKE_LOST_DEMAND in, DIAG_ID_DEMAND_LOST active out; behind
+                                      * a link the timeout); 0 if never lost */
     sil_fault_result_t faults[SIL_FAULTS_MAX]; /* one per cfg->faults[i] */
     plant_energy_t energy;           /* whole run */
 } sil_summary_t;
