@@ -15,10 +15,17 @@ lines (empty: passed), so pytest asserts on them and the VM records them.
    (sil) is SIGKILLed while regen brakes; judged from the ECU's own record
    (brake_ecu --trace-csv through sil --ecu-trace-csv). The ECU keeps stepping,
    every message it receives (those of dbc/brake.dbc with receiver VCU) times
-   out 4 periods (20 ms) after the last plant frames and is counted once, regen is off from then on, the last demand is held, and the
+   out 4 periods (20 ms) after the last plant frames and is counted once, regen is off from then on, no traction is commanded,
+   the last braking demand is held, and the
    commanded braking (the controller's forces, and the pressure requests times
    the calibrated gains) stays at that demand within the rounding documented
    in firmware/ecu.h (1 N; one kPa of both circuits for the pressures).
+3. Driver demand lost while accelerating (DEMAND_CASES, demand_loss_failures):
+   DRIVER_DEMAND stops (sil --link-fault demand-stop) while the motors drive;
+   from the tick the controller sees the loss (DIAG_ID_DEMAND_LOST, at most two
+   ticks after the 20 ms timeout) both motors' commanded traction is 0 until
+   the frames are back; the speed rises only by what the inverters' decaying
+   torque gives (motor.tau_s, 10 ms) and not at all from 5 lags on.
 """
 import csv
 import os
@@ -119,6 +126,76 @@ def takeover_failures(base_rows, rows, lost_cols):
                 fails.append(f"t {t}: {left} N of the lost regen ({', '.join(lost_cols)}) during the fault, "
                              f"above 1 % of the {dem:.0f} N demand")
                 break
+    return fails
+
+
+# ---------------------------------------------------------------- driver demand lost while accelerating
+
+MOTOR_TAU_S = 0.010          # plant inverter torque lag (tables/ma2020.toml motor.tau_s)
+DEMAND_LOST_BIT = 1 << 0     # DIAG_ID_DEMAND_LOST in the diag_active columns
+SPEED_EPS_MPS = 1e-6         # trace rounding of speed_mps
+# (sil arguments, demand-stop start s): a full-pedal launch, 1.5 s in; flat road.
+DEMAND_CASES = [
+    (["--brake-z", "0.2", "--v0-kmh", "80", "--launch", "--ramp-s", "0", "--grade-pct", "0", "--max-time", "2.5"], 1.5),
+]
+
+
+def run_demand_stop(sil, link_args, out_dir, args, t_stop_s, dur_s=100000, timeout_s=300):
+    """One run with DRIVER_DEMAND stopped at t_stop_s for dur_s: (ctrl trace rows, plant trace rows)."""
+    ctrl, trace = os.path.join(out_dir, "demand_ctrl.csv"), os.path.join(out_dir, "demand_trace.csv")
+    cmd = [sil, *args, *link_args, "--link-fault", f"demand-stop@{t_stop_s}:{dur_s}",
+           "--ctrl-trace-csv", ctrl, "--trace-csv", trace]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
+    if r.returncode != 0:
+        raise RunError((r.stderr.strip().splitlines() or [f"exit {r.returncode}"])[-1])
+    rows = []
+    for path in (ctrl, trace):
+        with open(path, encoding="utf-8") as f:
+            rows.append(list(csv.DictReader(f)))
+    return rows[0], rows[1]
+
+
+def drive_Nm(r):
+    """Commanded traction of a ctrl trace row: the positive motor torques, Nm."""
+    return max(float(r["motor_torque_front_cmd_Nm"]), 0.0) + max(float(r["motor_torque_rear_cmd_Nm"]), 0.0)
+
+
+def demand_lost(r):
+    return (int(r["diag_active"]) & DEMAND_LOST_BIT) != 0
+
+
+def demand_loss_failures(ctrl, trace, t_stop_s, t_back_s, fig=None):
+    """Traction cut and speed after DRIVER_DEMAND stopped at t_stop_s (frames back at t_back_s)."""
+    fig = {} if fig is None else fig
+    k_stop = next(i for i, r in enumerate(ctrl) if float(r["time_s"]) >= t_stop_s - 1e-9)
+    k_lost = next((i for i, r in enumerate(ctrl) if i >= k_stop and demand_lost(r)), None)
+    if k_lost is None:
+        return ["DIAG_ID_DEMAND_LOST never active"]
+    k_back = next((i for i, r in enumerate(ctrl) if float(r["time_s"]) >= t_back_s - 1e-9), len(ctrl))
+    fails = []
+    fig.update(pedal_permille=int(ctrl[k_stop]["accel_pedal_permille"]), drive_before_Nm=drive_Nm(ctrl[k_stop - 1]),
+               t_lost_s=float(ctrl[k_lost]["time_s"]))
+    if fig["drive_before_Nm"] < 50.0 or float(trace[k_stop]["speed_mps"]) <= float(trace[k_stop - 1]["speed_mps"]):
+        fails.append(f"the fault must hit while the motors drive ({fig['drive_before_Nm']:.1f} Nm)")
+    if fig["t_lost_s"] - t_stop_s > TIMEOUT_S + 2 * DT_S + 1e-9:
+        fails.append(f"DEMAND_LOST only at {fig['t_lost_s']} s, the timeout is at {t_stop_s + TIMEOUT_S} s")
+    for r in ctrl[k_lost:k_back]:
+        if drive_Nm(r) != 0.0:
+            fails.append(f"{r['time_s']} s: {drive_Nm(r):.3f} Nm traction after the timeout")
+            break
+    # The inverters follow the cut with their lag: the speed may rise by what
+    # the decaying torque gives (acceleration at the timeout x tau, twice for
+    # margin), and not at all from 5 lags on until the frames are back.
+    v0 = float(trace[k_lost]["speed_mps"])
+    a0 = max((v0 - float(trace[k_lost - 1]["speed_mps"])) / DT_S, 0.0)
+    k_settled = k_lost + round(5 * MOTOR_TAU_S / DT_S)
+    fig["speed_rise_mps"] = max(float(r["speed_mps"]) for r in trace[k_lost:k_back]) - v0
+    if fig["speed_rise_mps"] > 2.0 * a0 * MOTOR_TAU_S:
+        fails.append(f"speed rises {fig['speed_rise_mps']:.4f} m/s after the timeout (a0 {a0:.2f} m/s2)")
+    for prev, r in zip(trace[k_settled:k_back], trace[k_settled + 1:k_back]):
+        if float(r["speed_mps"]) > float(prev["speed_mps"]) + SPEED_EPS_MPS:
+            fails.append(f"{r['time_s']} s: speed rises ({prev['speed_mps']} -> {r['speed_mps']} m/s)")
+            break
     return fails
 
 
@@ -313,6 +390,9 @@ def plant_kill_failures(rows, fig):
         if r["timeouts"] != rows[last_any]["timeouts"] + n_rx:
             fails.append(f"+{t} us: {r['timeouts'] - rows[last_any]['timeouts']} timeouts counted, "
                          f"expected {n_rx} (one per message)")
+        if r["motor_torque_front_mNm"] > 0 or r["motor_torque_rear_mNm"] > 0:
+            fails.append(f"+{t} us: traction commanded ({r['motor_torque_front_mNm']}, "
+                         f"{r['motor_torque_rear_mNm']} mNm)")
         if r["motor_torque_front_mNm"] != 0 or r["motor_torque_rear_mNm"] != 0 or \
                 r["force_regen_front_N"] != 0 or r["force_regen_rear_N"] != 0:
             fails.append(f"+{t} us: regen still commanded ({r['motor_torque_front_mNm']}, "

@@ -11,7 +11,8 @@ until the diagnostic has healed (200 ms of valid frames). The speed stops
 rising once the inverters' torque has decayed (motor.tau_s, 10 ms) and does not
 rise again until the frames are back. The summary's
 traction_after_demand_loss_max_Nm, counted from the tick the controller
-reports the loss, is 0 when the frames never return."""
+reports the loss, is 0 when the frames never return. The checks are
+tests/sim/link_fault_cases.py's (demand_loss_failures)."""
 import csv
 import json
 import os
@@ -19,18 +20,16 @@ import subprocess
 
 import pytest
 
+import link_fault_cases as cases
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SIL = os.path.join(ROOT, "build", "host", "sil")
 UDDS = os.path.join(ROOT, "tables", "cycles", "udds.csv")
 
 DT_S = 0.005
-TIMEOUT_S = 4 * DT_S           # E2E_TIMEOUT_PERIODS x CAN_MSGS_PERIOD_US
 HEAL_S = 0.200                 # DIAG_ID_DEMAND_LOST heal time (firmware/diag.c)
-MOTOR_TAU_S = 0.010            # plant inverter torque lag (tables/ma2020.toml motor.tau_s)
 T_STOP_S = 193.4               # UDDS: accelerating, the driver model's accelerator at ~80 %
 STOP_DUR_S = 2.0               # frames back at T_STOP_S + STOP_DUR_S
-DEMAND_LOST_BIT = 1 << 0       # DIAG_ID_DEMAND_LOST
-EPS_MPS = 1e-6                 # trace rounding of speed_mps
 
 
 def run(tmp_path, dur_s, max_time_s, link="inproc"):
@@ -51,46 +50,8 @@ def run(tmp_path, dur_s, max_time_s, link="inproc"):
     return c, t, s
 
 
-def drive_Nm(r):
-    return max(float(r["motor_torque_front_cmd_Nm"]), 0.0) + max(float(r["motor_torque_rear_cmd_Nm"]), 0.0)
-
-
-def lost(r):
-    return (int(r["diag_active"]) & DEMAND_LOST_BIT) != 0
-
-
-def figures(c, t, t_back_s):
-    """Index of the tick the controller sees the loss, and the checks' failures."""
-    k_stop = next(i for i, r in enumerate(c) if float(r["time_s"]) >= T_STOP_S - 1e-9)
-    k_lost = next(i for i, r in enumerate(c) if i >= k_stop and lost(r))
-    k_back = next((i for i, r in enumerate(c) if float(r["time_s"]) >= t_back_s - 1e-9), len(c))
-    fails = []
-    pedal = int(c[k_stop]["accel_pedal_permille"])
-    if not 780 <= pedal <= 830 or float(t[k_stop]["speed_mps"]) <= float(t[k_stop - 1]["speed_mps"]):
-        fails.append(f"the fault must hit while accelerating at ~80 % (pedal {pedal} permille)")
-    if drive_Nm(c[k_stop - 1]) < 50.0:
-        fails.append(f"only {drive_Nm(c[k_stop - 1]):.1f} Nm of traction before the fault")
-    # The timeout: 4 periods after the last frame, seen within two ticks.
-    if float(c[k_lost]["time_s"]) - T_STOP_S > TIMEOUT_S + 2 * DT_S + 1e-9:
-        fails.append(f"DEMAND_LOST only at {c[k_lost]['time_s']} s")
-    for r in c[k_lost:k_back]:
-        if drive_Nm(r) != 0.0:
-            fails.append(f"{r['time_s']} s: {drive_Nm(r):.3f} Nm traction after the timeout")
-            break
-    # The inverters follow the cut with their lag: the speed may rise by what
-    # the decaying torque gives (acceleration at the timeout x tau, twice for
-    # margin), and not at all from 5 lags on until the frames are back.
-    v0 = float(t[k_lost]["speed_mps"])
-    a0 = (v0 - float(t[k_lost - 1]["speed_mps"])) / DT_S
-    k_settled = k_lost + round(5 * MOTOR_TAU_S / DT_S)
-    rise = max(float(r["speed_mps"]) for r in t[k_lost:k_back]) - v0
-    if rise > 2.0 * max(a0, 0.0) * MOTOR_TAU_S:
-        fails.append(f"speed rises {rise:.4f} m/s after the timeout (a0 {a0:.2f} m/s2)")
-    for prev, r in zip(t[k_settled:k_back], t[k_settled + 1:k_back]):
-        if float(r["speed_mps"]) > float(prev["speed_mps"]) + EPS_MPS:
-            fails.append(f"{r['time_s']} s: speed rises ({prev['speed_mps']} -> {r['speed_mps']} m/s)")
-            break
-    return k_lost, k_back, fails
+drive_Nm = cases.drive_Nm
+lost = cases.demand_lost
 
 
 @pytest.fixture(scope="module")
@@ -100,8 +61,9 @@ def recovering(tmp_path_factory):
 
 def test_demand_stop_accelerating_traction_zero_speed_not_rising(recovering):
     c, t, _ = recovering
-    _, _, fails = figures(c, t, T_STOP_S + STOP_DUR_S)
-    assert fails == []
+    fig = {}
+    assert cases.demand_loss_failures(c, t, T_STOP_S, T_STOP_S + STOP_DUR_S, fig) == [], fig
+    assert 780 <= fig["pedal_permille"] <= 830
 
 
 def test_demand_stop_frames_back_traction_only_after_heal(recovering):
@@ -119,7 +81,6 @@ def test_demand_stop_frames_back_traction_only_after_heal(recovering):
 @pytest.mark.parametrize("link", ["inproc", "lcm"])
 def test_demand_stop_never_back_summary_no_traction_after_loss(tmp_path, link):
     c, t, s = run(tmp_path, 100000, T_STOP_S + 5.0, link)
-    _, _, fails = figures(c, t, float("inf"))
-    assert fails == []
+    assert cases.demand_loss_failures(c, t, T_STOP_S, float("inf")) == []
     assert s["t_demand_lost_s"] == pytest.approx(T_STOP_S)
     assert s["traction_after_demand_loss_max_Nm"] == 0

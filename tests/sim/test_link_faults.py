@@ -14,7 +14,12 @@ after the timeout the applied braking is within 1 % of the demand.
 
 Plant killed mid-brake (--timing realtime): judged from the ECU's own record,
 the ECU keeps stepping, every message times out after 4 periods and is counted
-once, regen is off and the hydraulic requests hold the last demand."""
+once, regen is off, no traction is commanded and the hydraulic requests hold
+the last braking demand.
+
+Driver demand lost while accelerating: from the DRIVER_DEMAND timeout on, no
+traction torque and the speed stops rising (tests/sim/test_demand_loss.py has
+the UDDS case over the in-process link)."""
 import os
 
 import pytest
@@ -48,6 +53,16 @@ def test_link_fault_counted_by_ecu(tmp_path, baseline, fault, want):
 def test_link_fault_timeout_hydraulic_takes_over_within_transient(tmp_path, baseline, fault, lost_cols):
     _, rows = run(tmp_path, fault)
     assert cases.takeover_failures(baseline[1], rows, lost_cols) == []
+
+
+@pytest.mark.parametrize("args,t_stop_s", cases.DEMAND_CASES)
+def test_link_demand_stop_accelerating_traction_zero_from_timeout(tmp_path, args, t_stop_s):
+    try:
+        ctrl, trace = cases.run_demand_stop(SIL, LINK, str(tmp_path), args, t_stop_s, timeout_s=120)
+    except cases.RunError as e:
+        pytest.fail(str(e))
+    fig = {}
+    assert cases.demand_loss_failures(ctrl, trace, t_stop_s, float("inf"), fig) == [], fig
 
 
 def test_link_plant_killed_mid_brake_ecu_times_out_regen_off_hydraulic_holds_demand(tmp_path):
