@@ -253,9 +253,11 @@ def generated_calib_outside_firmware(files):
 
 
 def firmware_tests_outside_layer(files):
-    """Unity tests of firmware/ see firmware/, tests/fakes/ and Unity: no host_sim/, no generated tables."""
+    """Unity tests of firmware/ see firmware/ (firmware/app/ for the application loop's test),
+    tests/fakes/ and Unity: no host_sim/, no generated tables."""
     return [str(i) for i in includes(files) if under(i.src, "tests/firmware") and not i.system
-            and not (under(i.target, "firmware") or under(i.target, "tests/fakes") or i.target == "<unity>")]
+            and not (under(i.target, "firmware") or under(i.target, "firmware/app")
+                     or under(i.target, "tests/fakes") or i.target == "<unity>")]
 
 
 def firmware_internal_outside_firmware(files):
