@@ -47,6 +47,11 @@ READER_READY_S = 20.0
 # The TCG-emulated guest's readers run slower than the lockstep pair: without a receive buffer
 # for the whole run their sockets drop frames. 128 MiB holds ~100 000 CAN frames.
 READER_RCVBUF_BYTES = 128 << 20
+# After a run the guest sends one frame with this identifier (neither in the DBC nor a sync frame):
+# a socket has received every earlier frame once it sees it, so the readers stop on it instead of
+# on a quiet spell, which the emulated guest's scheduling makes unreliable.
+END_ID = 0x7FE
+READER_END_S = 600.0
 
 
 def load_module(name):
@@ -88,6 +93,8 @@ def reader_main(out_path, ready_path):
                 if stop:
                     break       # asked to stop and the socket's backlog is drained
                 continue
+            if msg.arbitration_id == END_ID:
+                break           # every frame of the run came before it
             f.write(json.dumps({"id": msg.arbitration_id, "data": msg.data.hex()}) + "\n")
     return 0
 
@@ -192,11 +199,7 @@ def guest_main(out):
                 time.sleep(0.1)
             time.sleep(0.5)   # candump has no ready signal: give it time to bind
         v_sum, v_trace, dt, err = run_sil(args, "vcan", out, f"{name}.vcan")
-        if readers:
-            wait_quiet([cd_log, pc_log])
-        for p in readers:
-            p.send_signal(signal.SIGINT if p.args[0] == "candump" else signal.SIGTERM)
-            p.wait(timeout=30)
+        reader_err = stop_readers(readers, cd_log) if readers else ""
         if err:
             results.append({"name": f"equivalence {name}", "ok": False, "detail": f"vcan run: {err}"})
             continue
@@ -208,12 +211,14 @@ def guest_main(out):
                                 f"byte-identical ({ticks} ticks)",
                         "ok": same_t and same_s and ticks > 100, "detail": detail,
                         "ticks": ticks, "vcan_s": round(dt, 2), "ticks_per_s": round(ticks / dt) if dt else 0})
-        if readers:
+        if reader_err:
+            results.append({"name": f"outside client {name}: readers", "ok": False, "detail": reader_err})
+        elif readers:
             for tool, frames in (("candump", parse_candump(cd_log)), ("python-can", read_jsonl(pc_log))):
                 for cname, ok, det in check_frames(tool, frames, db, ticks):
                     results.append({"name": f"outside client {name}: {cname}", "ok": ok, "detail": det})
-            a = [(f["id"], f["data"]) for f in parse_candump(cd_log) if f["id"] not in SYNC_IDS]
-            b = [(f["id"], f["data"]) for f in read_jsonl(pc_log) if f["id"] not in SYNC_IDS]
+            a = [(f["id"], f["data"]) for f in parse_candump(cd_log) if f["id"] not in SYNC_IDS | {END_ID}]
+            b = [(f["id"], f["data"]) for f in read_jsonl(pc_log) if f["id"] not in SYNC_IDS | {END_ID}]
             results.append({"name": f"outside client {name}: candump and python-can saw the same "
                                     f"{len(a)} frames in the same order", "ok": a == b and len(a) > 0,
                             "detail": "" if a == b else f"{len(a)} vs {len(b)} frames"})
@@ -255,16 +260,30 @@ def fault_checks(out):
     return results
 
 
-def wait_quiet(paths, quiet_s=2.0, limit_s=300.0):
-    """Wait until the readers' logs stop growing: they may still work through their socket backlog."""
-    last, since, t_end = None, time.monotonic(), time.monotonic() + limit_s
+def stop_readers(readers, cd_log):
+    """Send the end frame; the python-can reader stops on it, candump once its log shows it.
+    Returns "" or what went wrong (a reader that never saw the end frame is stopped by signal)."""
+    subprocess.run(["cansend", CAN_IF, f"{END_ID:03X}#"], check=False)
+    t_end = time.monotonic() + READER_END_S
+    err = []
+    end_line = f" {END_ID:03X}#"
     while time.monotonic() < t_end:
-        sizes = [os.path.getsize(p) if os.path.exists(p) else 0 for p in paths]
-        if sizes != last:
-            last, since = sizes, time.monotonic()
-        elif time.monotonic() - since >= quiet_s:
-            return
+        with open(cd_log, encoding="utf-8") as f:
+            if end_line in f.read():
+                break
         time.sleep(0.2)
+    else:
+        err.append(f"candump did not log the end frame within {READER_END_S:g} s")
+    for p in readers:
+        if p.args[0] == "candump":
+            p.send_signal(signal.SIGINT)
+        try:
+            p.wait(timeout=max(t_end - time.monotonic(), 30.0))
+        except subprocess.TimeoutExpired:
+            err.append(f"{p.args[0]} still running {READER_END_S:g} s after the end frame")
+            p.send_signal(signal.SIGTERM)
+            p.wait(timeout=30)
+    return "; ".join(err)
 
 
 def read_jsonl(path):
