@@ -27,8 +27,8 @@ void bridge_apply(const brake_calib_t *calib, const brake_inputs_t *in, const ab
     /* The bridge only shrinks, on each axle in the split it had, so the
      * commanded distribution moves toward beta_b. */
     const int32_t k_q15 = (gap_N >= prev_N) ? FXP_Q15_ONE : fxp_muldiv_round_sat(gap_N, FXP_Q15_ONE, prev_N);
-    t->reg_front_mNm = fxp_max_i32(t->reg_front_mNm, (int32_t)(((int64_t)prev_f_mNm * k_q15) >> FXP_Q15_SHIFT));
-    t->reg_rear_mNm = fxp_max_i32(t->reg_rear_mNm, (int32_t)(((int64_t)prev_r_mNm * k_q15) >> FXP_Q15_SHIFT));
+    t->reg_front_mNm = fxp_max_i32(t->reg_front_mNm, fxp_q15_mul_floor_pos(prev_f_mNm, k_q15));
+    t->reg_rear_mNm = fxp_max_i32(t->reg_rear_mNm, fxp_q15_mul_floor_pos(prev_r_mNm, k_q15));
     t->reg_front_N = limit_force_from_torque_N(calib, t->reg_front_mNm, ratio_f);
     t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, ratio_r);
     /* The bridge is regen of an earlier split: never let it put the rear

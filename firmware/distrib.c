@@ -5,13 +5,6 @@
 
 #include "fxp.h"
 
-/* floor(x * q / 32768) for x >= 0, 0 <= q <= 32768: the shift of a
- * non-negative product is a floor. */
-static int32_t q15_floor(int32_t x, int32_t q)
-{
-    return (int32_t)(((int64_t)x * (int64_t)q) >> FXP_Q15_SHIFT);
-}
-
 int32_t distrib_curve_i_front_share_q15(const brake_calib_t *calib, int32_t z_q15)
 {
     return fxp_interp1d_u16(calib->curve_i_z_q15, calib->curve_i_front_share_q15,
@@ -26,7 +19,7 @@ void distrib_hydraulic_only(int32_t force_N, int32_t beta_b_q15, distrib_t *out)
     const int32_t f = fxp_max_i32(force_N, 0);
     const int32_t beta = fxp_clamp_i32(beta_b_q15, 0, FXP_Q15_ONE);
     *out = (distrib_t){0};
-    out->hyd_rear_N = q15_floor(f, FXP_Q15_ONE - beta);
+    out->hyd_rear_N = fxp_q15_mul_floor_pos(f, FXP_Q15_ONE - beta);
     out->hyd_front_N = f - out->hyd_rear_N;
     out->curve_i_front_N = out->hyd_front_N;
     out->curve_i_rear_N = out->hyd_rear_N;
@@ -41,7 +34,7 @@ static void point_b(int32_t f, int32_t reg_max_front, int32_t reg_rear, int32_t 
     out->reg_rear_N = reg_rear;
     out->reg_front_N = fxp_min_i32(reg_max_front, f - reg_rear);
     const int32_t h = f - out->reg_front_N - out->reg_rear_N;
-    out->hyd_rear_N = q15_floor(h, FXP_Q15_ONE - beta);
+    out->hyd_rear_N = fxp_q15_mul_floor_pos(h, FXP_Q15_ONE - beta);
     out->hyd_front_N = h - out->hyd_rear_N;
 }
 
@@ -66,7 +59,7 @@ int distrib_split(int32_t force_N, int32_t front_share_q15, int32_t reg_max_fron
         out->case_id = DISTRIB_CASE_ZERO;
         return BRAKE_OK;
     }
-    const int32_t f_ri = q15_floor(f, FXP_Q15_ONE - s);
+    const int32_t f_ri = fxp_q15_mul_floor_pos(f, FXP_Q15_ONE - s);
     const int32_t f_fi = f - f_ri;
     out->curve_i_front_N = f_fi;
     out->curve_i_rear_N = f_ri;

@@ -48,6 +48,14 @@ int32_t fxp_abs_sat_i32(int32_t x);
  * away from zero, saturated to int32_t. */
 int32_t fxp_q15_mul_sat(int32_t a, int32_t b_q15);
 
+/* floor(x * q_q15 / 32768) for x >= 0 and 0 <= q_q15 <= 32768, in x's unit:
+ * the shift of a non-negative 64-bit product is a floor, and the result is
+ * at most x, so it cannot overflow. Inline: it sits on the step's hot path. */
+static inline int32_t fxp_q15_mul_floor_pos(int32_t x, int32_t q_q15)
+{
+    return (int32_t)(((int64_t)x * (int64_t)q_q15) >> FXP_Q15_SHIFT);
+}
+
 /* num / den rounded half away from zero, int32 only; den == 0 gives
  * FXP_DIV0_POS / FXP_DIV0_NEG / 0 by the sign of num; INT32_MIN / -1
  * saturates to INT32_MAX. */

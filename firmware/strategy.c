@@ -7,12 +7,6 @@
 #include "limit.h"
 #include "mode.h"
 
-/* floor(x * q / 32768) for x >= 0, 0 <= q <= 32768. */
-static int32_t q15_floor(int32_t x, int32_t q)
-{
-    return (int32_t)(((int64_t)x * (int64_t)q) >> FXP_Q15_SHIFT);
-}
-
 int32_t strategy_q_rear_q15(const brake_calib_t *calib, int32_t speed_mmps, int32_t force_N)
 {
     const int32_t q = fxp_interp2d_i32(calib->eff_q_speed_mmps, CALIB_Q_SPEED_POINTS, calib->eff_q_force_N,
@@ -70,7 +64,7 @@ void strategy_ideal_motor_first(int32_t force_N, int32_t front_share_q15, int32_
     *out = (distrib_t){0};
     const int32_t f = fxp_max_i32(force_N, 0);
     const int32_t s = fxp_clamp_i32(front_share_q15, 0, FXP_Q15_ONE);
-    const int32_t f_ri = q15_floor(f, FXP_Q15_ONE - s);
+    const int32_t f_ri = fxp_q15_mul_floor_pos(f, FXP_Q15_ONE - s);
     const int32_t f_fi = f - f_ri;
     out->curve_i_front_N = f_fi;
     out->curve_i_rear_N = f_ri;
@@ -105,13 +99,13 @@ static void efficiency_split(const brake_calib_t *c, int32_t z_q15, int32_t f, i
                              int32_t avail_f, int32_t avail_r, distrib_t *out)
 {
     *out = (distrib_t){0};
-    const int32_t f_ri = q15_floor(f, FXP_Q15_ONE - s);
+    const int32_t f_ri = fxp_q15_mul_floor_pos(f, FXP_Q15_ONE - s);
     out->curve_i_front_N = f - f_ri;
     out->curve_i_rear_N = f_ri;
     const int32_t front_max = strategy_front_max_N(c, z_q15);
     const int32_t q = strategy_q_rear_q15(c, speed_mmps, f);
     const int32_t rear_max = fxp_max_i32(f_ri, fxp_min_i32(f, strategy_rear_r13h_max_N(c, z_q15)));
-    int32_t rear = q15_floor(f, q);
+    int32_t rear = fxp_q15_mul_floor_pos(f, q);
     rear = fxp_max_i32(rear, fxp_max_i32(f - front_max, 0));
     rear = fxp_min_i32(rear, rear_max);
     const int32_t front = f - rear;
@@ -131,7 +125,7 @@ static void efficiency_split(const brake_calib_t *c, int32_t z_q15, int32_t f, i
     if (c->hyd_mode == CALIB_HYD_INDEPENDENT) {
         out->hyd_front_N = h;
     } else {
-        out->hyd_rear_N = q15_floor(h, FXP_Q15_ONE - (int32_t)c->beta_b_q15);
+        out->hyd_rear_N = fxp_q15_mul_floor_pos(h, FXP_Q15_ONE - (int32_t)c->beta_b_q15);
         out->hyd_front_N = h - out->hyd_rear_N;
     }
     out->case_id = (h == 0) ? DISTRIB_CASE_1 : DISTRIB_CASE_2_1;
@@ -178,7 +172,7 @@ int strategy_plan(const brake_calib_t *calib, int32_t z_q15, int32_t force_N, in
             efficiency_split(calib, z_q15, f, s, speed_mmps, avail_f, avail_r, &out->split);
         } else {
             const int32_t fade = strategy_fade_q15(calib, z_q15);
-            ideal_split(calib, f, s, q15_floor(avail_f, fade), q15_floor(avail_r, fade), &out->split);
+            ideal_split(calib, f, s, fxp_q15_mul_floor_pos(avail_f, fade), fxp_q15_mul_floor_pos(avail_r, fade), &out->split);
         }
         break;
     default:

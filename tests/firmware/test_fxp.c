@@ -255,6 +255,15 @@ static void test_fxp_is_increasing_equal_or_falling_is_false(void)
     TEST_ASSERT_TRUE(fxp_is_increasing_i32(flat, 1u));
 }
 
+void test_fxp_q15_mul_floor_pos_fraction_rounds_down(void)
+{
+    TEST_ASSERT_EQUAL_INT32(1, fxp_q15_mul_floor_pos(3, 16384));        /* 1.5 -> 1 */
+    TEST_ASSERT_EQUAL_INT32(0, fxp_q15_mul_floor_pos(1, 32767));        /* 0.99997 -> 0 */
+    TEST_ASSERT_EQUAL_INT32(0, fxp_q15_mul_floor_pos(0, 32768));
+    TEST_ASSERT_EQUAL_INT32(INT32_MAX, fxp_q15_mul_floor_pos(INT32_MAX, FXP_Q15_ONE)); /* x 1.0 exact */
+    TEST_ASSERT_EQUAL_INT32(1073741823, fxp_q15_mul_floor_pos(INT32_MAX, 16384));     /* no overflow */
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -284,5 +293,6 @@ int main(void)
     RUN_TEST(test_fxp_slew_i32_negative_step_holds);
     RUN_TEST(test_fxp_slew_i32_extremes_no_overflow);
     RUN_TEST(test_fxp_is_increasing_equal_or_falling_is_false);
+    RUN_TEST(test_fxp_q15_mul_floor_pos_fraction_rounds_down);
     return UNITY_END();
 }
