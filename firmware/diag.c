@@ -53,7 +53,7 @@ uint16_t diag_update(diag_t *d, uint16_t cond_mask)
     }
     for (size_t i = 0u; i < DIAG_ID_COUNT; i++) {
         const diag_def_t *def = &diag_table[i];
-        const uint16_t bit = (uint16_t)((uint16_t)1u << i); /* 16-bit one: ids reach past bit 7 */
+        const uint16_t bit = DIAG_BIT(i);
         const bool active = (d->active_mask & bit) != 0u;
         if ((cond_mask & bit) != 0u) {
             d->absent_ticks[i] = 0u;
@@ -80,7 +80,7 @@ uint8_t diag_reactions(uint16_t active_mask)
 {
     uint8_t r = DIAG_REACT_NONE;
     for (size_t i = 0u; i < DIAG_ID_COUNT; i++) {
-        if ((active_mask & ((uint16_t)1u << i)) != 0u) {
+        if ((active_mask & DIAG_BIT(i)) != 0u) {
             r = (uint8_t)(r | diag_table[i].reaction);
         }
     }

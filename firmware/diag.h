@@ -50,6 +50,11 @@
 #define DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE 8u /* a wheel speed contradicts its axle's motor speed (frozen or wrong) */
 #define DIAG_ID_COUNT 9u
 
+/* The bit of fault id (DIAG_ID_*) in the 16-bit condition, active and
+ * latched masks: a 16-bit one, since the ids reach past bit 7. */
+#define DIAG_BIT(id) ((uint16_t)((uint16_t)1u << (id)))
+_Static_assert(DIAG_ID_COUNT <= 16u, "the fault masks are 16 bits");
+
 /* Severities */
 #define DIAG_SEV_INFO 0u      /* reported only */
 #define DIAG_SEV_DEGRADED 1u  /* a function is reduced (regen, speed reference) */

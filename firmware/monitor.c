@@ -5,9 +5,6 @@
 
 #include "fxp.h"
 
-/* A 16-bit one: the ids reach past bit 7. */
-#define BIT16(id) ((uint16_t)((uint16_t)1u << (id)))
-
 void monitor_init(monitor_state_t *m)
 {
     *m = (monitor_state_t){0};
@@ -104,7 +101,7 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
     const uint8_t lost = in->inputs_lost_mask;
     uint16_t cond = 0u;
     if ((lost & BRAKE_LOST_DEMAND) != 0u) {
-        cond |= BIT16(DIAG_ID_DEMAND_LOST);
+        cond |= DIAG_BIT(DIAG_ID_DEMAND_LOST);
     }
     /* Both pedal sensors, whichever the calibration brakes on. */
     demand_t d_mcp;
@@ -115,30 +112,30 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
                                 in->brake_pedal_permille, &d_pedal);
     const int32_t dz = d_mcp.z_q15 - d_pedal.z_q15;
     if ((lost & BRAKE_LOST_DEMAND) == 0u && (dz > MONITOR_PEDAL_DISAGREE_q15 || -dz > MONITOR_PEDAL_DISAGREE_q15)) {
-        cond |= BIT16(DIAG_ID_PEDAL_DISAGREE);
+        cond |= DIAG_BIT(DIAG_ID_PEDAL_DISAGREE);
     }
     m->wheel_implausible_mask = wheels_implausible(calib, m, in);
     if (m->wheel_implausible_mask != 0u) {
-        cond |= BIT16(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE);
+        cond |= DIAG_BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE);
     }
     m->wheel_lost_mask = wheels_lost(m, in);
     if (m->wheel_lost_mask != 0u) {
-        cond |= BIT16(DIAG_ID_WHEEL_SPEED_LOST);
+        cond |= DIAG_BIT(DIAG_ID_WHEEL_SPEED_LOST);
     }
     if (in->motor_fault_front || (lost & BRAKE_LOST_INV_FRONT) != 0u) {
-        cond |= BIT16(DIAG_ID_INV_FRONT);
+        cond |= DIAG_BIT(DIAG_ID_INV_FRONT);
     }
     if (in->motor_fault_rear || (lost & BRAKE_LOST_INV_REAR) != 0u) {
-        cond |= BIT16(DIAG_ID_INV_REAR);
+        cond |= DIAG_BIT(DIAG_ID_INV_REAR);
     }
     if ((lost & BRAKE_LOST_BMS) != 0u) {
-        cond |= BIT16(DIAG_ID_BMS_LOST);
+        cond |= DIAG_BIT(DIAG_ID_BMS_LOST);
     }
     if ((lost & BRAKE_LOST_ACCEL) != 0u) {
-        cond |= BIT16(DIAG_ID_ACCEL_LOST);
+        cond |= DIAG_BIT(DIAG_ID_ACCEL_LOST);
     }
     if (m->self_check_failed) {
-        cond |= BIT16(DIAG_ID_CURVE_I);
+        cond |= DIAG_BIT(DIAG_ID_CURVE_I);
     }
     t->diag_active_mask = diag_update(&m->diag, cond);
     const uint8_t react = diag_reactions(t->diag_active_mask);

@@ -34,7 +34,7 @@ void regen_slew(const brake_calib_t *calib, const regen_state_t *r, brake_tick_t
      * hydraulics take the lost part; ramping the front in while the
      * hydraulics release would overlap them by their 30 ms of extra lag and
      * over-brake. (Front lost: the rear cannot take more anyway, curve I.) */
-    if ((t->diag_active_mask & (1u << DIAG_ID_INV_REAR)) != 0u) {
+    if ((t->diag_active_mask & DIAG_BIT(DIAG_ID_INV_REAR)) != 0u) {
         t->target_front_mNm = fxp_min_i32(t->target_front_mNm, r->front_mNm);
     }
     t->reg_front_mNm = 0;

@@ -9,7 +9,7 @@
 bool traction_demand_lost(const brake_inputs_t *in, uint16_t diag_active_mask)
 {
     return (in->inputs_lost_mask & BRAKE_LOST_DEMAND) != 0u ||
-           (diag_active_mask & (1u << DIAG_ID_DEMAND_LOST)) != 0u;
+           (diag_active_mask & DIAG_BIT(DIAG_ID_DEMAND_LOST)) != 0u;
 }
 
 int32_t traction_torque_mNm(int32_t accel_permille, int32_t envelope_mNm, bool fault)
