@@ -207,7 +207,6 @@ KILL_MIN_REGEN_N = 500       # ... as soon as the ECU's last step commands at le
 OBSERVE_PERIODS = 100        # ECU steps recorded after the plant died (0.5 s) before SIGTERM
 CTRL_TOL_N = 1               # commanded total vs demand (firmware/ecu.h; tests/firmware/test_ecu.c)
 TIMEOUT_US = 20000           # E2E_TIMEOUT_PERIODS x CAN_MSGS_PERIOD_US
-PERIOD_US = 5000             # CAN_MSGS_PERIOD_US: one ECU period
 
 
 def rx_messages():
@@ -355,10 +354,16 @@ def plant_kill_failures(rows, fig):
         fails.append(f"the plant must die while regen brakes (mode {ref['mode']}, {regen} N regen)")
     timed = [r for r in after if r["ecu_time_us"] - t_any >= TIMEOUT_US]
     # Nothing may time out while every message is younger than the timeout.
-    # t_all is the step that took the last plant tick's frames; over SocketCAN
-    # those frames arrive one by one and can straddle an ECU period, so a
-    # message's last frame may be one period older than t_all.
-    held = [r for r in after if r["ecu_time_us"] - t_all < TIMEOUT_US - PERIOD_US]
+    # The plant sends every message each tick and then its tick frame, so a
+    # message's last good frame arrived no earlier than the first step with
+    # frames after the tick before the last one (over SocketCAN a loaded plant
+    # can straddle several ECU periods between its first and last frame).
+    # The ECU stamps a frame with the step's time and times it out at
+    # >= TIMEOUT_US (firmware/e2e.c), so before t_first + TIMEOUT_US nothing may.
+    prev_all = max((i for i, r in enumerate(rows[:last_all]) if r["plant_ticks_new"] > 0), default=-1)
+    t_first = next(r["ecu_time_us"] for r in rows[prev_all + 1:last_all + 1] if r["rx_frames"] > 0)
+    fig["last_tick_spread_us"] = t_all - t_first
+    held = [r for r in after if r["ecu_time_us"] - t_first < TIMEOUT_US]
     if not timed:
         fails.append("no ECU step 20 ms after the last plant frames")
         return fails
@@ -380,7 +385,8 @@ def plant_kill_failures(rows, fig):
             return fails[:3]
     for r in held:
         if r["timeout_mask"] != 0 or r["timeouts"] != ref["timeouts"]:
-            fails.append(f"+{r['ecu_time_us'] - t_all} us: timed out before 20 ms (mask {r['timeout_mask']:#x})")
+            fails.append(f"+{r['ecu_time_us'] - t_first} us after the last tick's first frame: timed out "
+                         f"before 20 ms (mask {r['timeout_mask']:#x})")
             return fails
     tol_kPa_N = g_front + g_rear
     for r in timed:

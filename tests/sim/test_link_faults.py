@@ -86,3 +86,45 @@ def test_plant_kill_failures_detect_regen_left_on():
                          timeout_mask=(1 << n_rx) - 1 if timed else 0, timeouts=n_rx if timed else 0))
     fails = cases.plant_kill_failures(rows, {})
     assert fails and "regen still commanded" in fails[0]
+
+
+def _kill_record(t_first_us, t_all_us, t_timeout_us):
+    """A plant-kill ECU record: the last tick's frames arrive from t_first_us to t_all_us (its tick
+    frame), every message times out at t_timeout_us, regen off and hydraulics holding from then."""
+    n_rx = cases.rx_messages()
+    g_front, g_rear = cases.hyd_gains_N_per_kPa()
+    demand = 3000
+    kPa = int(demand / (g_front + g_rear)) + 1
+    base = {"plant_tick": 0, "plant_ticks_new": 0, "rx_frames": 0, "timeout_mask": 0, "crc_errors": 0,
+            "counter_errors": 0, "dlc_errors": 0, "timeouts": 0, "unknown_ids": 0, "mode": 1,
+            "force_demand_N": demand, "force_regen_front_N": 1000, "force_regen_rear_N": 0,
+            "force_hyd_front_N": 1500, "force_hyd_rear_N": 500, "motor_torque_front_mNm": -20000,
+            "motor_torque_rear_mNm": 0, "hyd_pressure_front_kPa": 1150, "hyd_pressure_rear_kPa": 1150}
+    rows = [dict(base, ecu_time_us=-5000, plant_ticks_new=1, rx_frames=9)]
+    t = 0
+    while len(rows) < cases.OBSERVE_PERIODS + 20:
+        r = dict(base, ecu_time_us=t)
+        if t_first_us <= t <= t_all_us:
+            r["rx_frames"] = 1 + (t == t_all_us)
+            r["plant_ticks_new"] = int(t == t_all_us)
+        if t >= t_timeout_us:
+            r.update(timeout_mask=(1 << n_rx) - 1, timeouts=n_rx, force_regen_front_N=0,
+                     motor_torque_front_mNm=0, force_hyd_front_N=2500, hyd_pressure_front_kPa=kPa,
+                     hyd_pressure_rear_kPa=kPa)
+        rows.append(r)
+        t += 1000
+    return rows
+
+
+def test_plant_kill_failures_last_tick_straddling_periods_passes():
+    """A loaded plant whose last tick's frames straddle 7 ms: the first message times out 20 ms after
+    its own frame, 13 ms after the tick frame; that is the ECU doing its job, not an early timeout."""
+    fig = {}
+    assert cases.plant_kill_failures(_kill_record(0, 7000, cases.TIMEOUT_US), fig) == []
+    assert fig["last_tick_spread_us"] == 7000
+
+
+def test_plant_kill_failures_timeout_before_20ms_rejected():
+    """A message that times out 19 ms after the last tick's first frame is rejected."""
+    fails = cases.plant_kill_failures(_kill_record(0, 7000, cases.TIMEOUT_US - 1000), {})
+    assert fails and "timed out before 20 ms" in fails[0]
