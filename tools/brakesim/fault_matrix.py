@@ -2,7 +2,7 @@
 firmware/diag.c injected at z = 0.1, at z = 0.35 (from 80 km/h) and during
 UDDS, each run against the same run without the fault.
 
-  tools/fault_matrix.py [--sil build/host/sil] [--out build/fault_matrix] [--doc docs/FAULT_MATRIX.md]
+  tools/fault_matrix.py [--sil build/host/sil] [--out build/fault_matrix] [--doc docs/FAULT_MATRIX.md] [--table-only]
 
 A row passes when
 - the fault is reported: its DIAG_ID bit is set in the controller's
@@ -13,9 +13,12 @@ A row passes when
   hydraulics' own lag is not the fault's);
 - the commanded distribution never goes above curve I (curve_i_violation_s 0).
 Writes OUT/results.json and OUT/fault_matrix.md, replaces the block between
-`<!-- fault-matrix:begin -->` and `<!-- fault-matrix:end -->` of DOC, and
-exits 1 if a row fails, 2 (one line on stderr) if the SIL or a cycle is
-missing or a run fails.
+`<!-- fault-matrix:begin -->` and `<!-- fault-matrix:end -->` of DOC with the
+runs and the one between `<!-- diag-table:begin -->` and
+`<!-- diag-table:end -->` with the diagnostics table read from the firmware
+(brakeutil.firmware; `--table-only` rewrites that block alone, without a
+run), and exits 1 if a row fails, 2 (one line on stderr) if the SIL or a
+cycle is missing or a run fails.
 """
 
 from __future__ import annotations
@@ -29,14 +32,15 @@ import subprocess
 import sys
 from pathlib import Path
 
-from brakeutil import paths
+from brakeutil import firmware, paths
 from brakeutil.files import replace_block, write_atomic
 
 ROOT = paths.ROOT
 CYCLES_DIR = paths.CYCLES
-DIAG_H = ROOT / "firmware" / "diag.h"
 DIAG_C = ROOT / "firmware" / "diag.c"
 BEGIN, END = "<!-- fault-matrix:begin -->", "<!-- fault-matrix:end -->"
+# The diagnostics table alone, written from the firmware without a run (--table-only).
+TABLE_BEGIN, TABLE_END = "<!-- diag-table:begin -->", "<!-- diag-table:end -->"
 TICK_S = 0.005
 RECOVERY_S = 0.100           # required: back within 5 % of demand within 100 ms of detection
 WINDOW_S = 1.0               # judged for this long after that
@@ -75,24 +79,13 @@ class Failure(Exception):
 
 
 def diag_table() -> list[dict]:
-    """The faults of firmware/diag.h / diag.c: id, name, severity, reaction, latched, debounce, heal."""
-    h = DIAG_H.read_text(encoding="utf-8")
-    ids = {m.group(1): int(m.group(2)) for m in re.finditer(r"#define (DIAG_ID_\w+) (\d+)u", h)}
-    ids.pop("DIAG_ID_COUNT", None)
-    comments = {m.group(1): m.group(2).strip() for m in re.finditer(r"#define (DIAG_ID_\w+) \d+u\s*/\* (.*?) \*/", h)}
-    c = DIAG_C.read_text(encoding="utf-8")
-    rows = []
-    for name, num in sorted(ids.items(), key=lambda kv: kv[1]):
-        m = re.search(r"\[" + name + r"\]\s*=\s*\{(.*?)\},", c, re.S)
-        if m is None:
-            raise Failure(f"{DIAG_C}: no table entry for {name}")
-        fields = [f.strip() for f in re.sub(r"\s+", " ", m.group(1)).split(",")]
-        rows.append({"id": num, "name": name, "what": comments.get(name, ""),
-                     "severity": fields[1].replace("DIAG_SEV_", "").lower(),
-                     "reaction": " + ".join(r.strip().replace("DIAG_REACT_", "").lower() for r in fields[2].split("|")),
-                     "latched": fields[3] == "true", "debounce": int(fields[4].rstrip("u")),
-                     "heal": int(fields[5].rstrip("u"))})
-    return rows
+    """The faults of firmware/diag.h / diag.c (brakeutil.firmware, the parser
+    docs/SAFETY.md is generated with): id, name, severity, reaction, latched,
+    debounce, heal."""
+    try:
+        return firmware.diag_table(ROOT)
+    except firmware.FirmwareError as exc:
+        raise Failure(str(exc)) from None
 
 
 def run(sil: str, out: Path, tag: str, args: list[str]) -> tuple[dict, list[dict]]:
@@ -145,18 +138,26 @@ def judge(bit: int, t_inj: float, fault: tuple[dict, list[dict]], base: tuple[di
     return res
 
 
-def render(table: list[dict], results: list[dict]) -> str:
+def render_table(table: list[dict], tick_us: int) -> str:
+    """The diagnostics table of firmware/diag.c as markdown (the TABLE_BEGIN block);
+    tick_us: the calibrations' controller period the tick counts are in."""
     lines = ["### Diagnostics table (`firmware/diag.c`)", "",
-             "| id | fault | severity | reaction | latched | debounce / heal (5 ms ticks) |", "|---|---|---|---|---|---|"]
+             f"| id | fault | severity | reaction | latched | debounce / heal ({tick_us / 1000:g} ms ticks) |",
+             "|---|---|---|---|---|---|"]
     for d in table:
         lines.append(f"| {d['id']} | `{d['name']}`: {d['what']} | {d['severity']} | {d['reaction']} | "
                      f"{'yes' if d['latched'] else 'no'} | {d['debounce']} / {d['heal'] if not d['latched'] else '-'} |")
-    lines += ["", "### Injected (`make fault-matrix`)", "",
-              "Detection: from injection to the first tick the fault is active. Excess: the largest shortfall or "
-              "overshoot of the applied braking force against the demand, from 100 ms after detection for 1 s, "
-              "beyond the same tick of the run without the fault, in % of the demand (limit 5 %).", "",
-              "| fault | injected as | scenario | detected after | excess | curve-I violation | result |",
-              "|---|---|---|---|---|---|---|"]
+    return "\n".join(lines) + "\n"
+
+
+def render(results: list[dict]) -> str:
+    """The injected runs as markdown (the BEGIN block)."""
+    lines = ["### Injected (`make fault-matrix`)", "",
+             "Detection: from injection to the first tick the fault is active. Excess: the largest shortfall or "
+             "overshoot of the applied braking force against the demand, from 100 ms after detection for 1 s, "
+             "beyond the same tick of the run without the fault, in % of the demand (limit 5 %).", "",
+             "| fault | injected as | scenario | detected after | excess | curve-I violation | result |",
+             "|---|---|---|---|---|---|---|"]
     for r in results:
         det = f"{r['detect_ms']:.0f} ms" if r["detect_ms"] is not None else "not reported"
         exc = f"{r['excess_pct']:.2f} %" if r["excess_pct"] is not None else "-"
@@ -200,13 +201,34 @@ def matrix(sil: str, out: Path, progress=None) -> tuple[list[dict], list[dict]]:
     return table, results
 
 
+def write_table(doc: Path) -> bool:
+    """Rewrite only the diagnostics-table block of doc from the firmware (no SIL run)."""
+    try:
+        text = render_table(diag_table(), firmware.tick_us(ROOT))
+    except firmware.FirmwareError as exc:
+        raise Failure(str(exc)) from None
+    return replace_block(doc, TABLE_BEGIN, TABLE_END, text)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sil", default=str(ROOT / "build" / "host" / "sil"))
     ap.add_argument("--out", type=Path, default=ROOT / "build" / "fault_matrix")
     ap.add_argument("--doc", type=Path, default=ROOT / "docs" / "FAULT_MATRIX.md",
-                    help="document whose marked block is replaced ('' for none)")
+                    help="document whose marked blocks are replaced ('' for none)")
+    ap.add_argument("--table-only", action="store_true",
+                    help="rewrite only the diagnostics-table block of --doc from the firmware, no SIL run")
     args = ap.parse_args(argv)
+    if args.table_only:
+        try:
+            if not (str(args.doc) and args.doc.is_file() and write_table(args.doc)):
+                print(f"fault-matrix: {args.doc}: no document with {TABLE_BEGIN} ... {TABLE_END}", file=sys.stderr)
+                return 2
+        except Failure as exc:
+            print(f"fault-matrix: {exc}", file=sys.stderr)
+            return 2
+        print(f"{args.doc}: diagnostics table rewritten")
+        return 0
     if not os.access(args.sil, os.X_OK):
         print(f"fault-matrix: {args.sil}: not built (run make)", file=sys.stderr)
         return 2
@@ -215,13 +237,15 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         table, results = matrix(args.sil, args.out, progress=lambda m: print(m, file=sys.stderr, flush=True))
-    except Failure as exc:
+        table_text = render_table(table, firmware.tick_us(ROOT))
+    except (Failure, firmware.FirmwareError) as exc:
         print(f"fault-matrix: {exc}", file=sys.stderr)
         return 2
-    text = render(table, results)
-    write_atomic(args.out / "fault_matrix.md", text)
+    text = render(results)
+    write_atomic(args.out / "fault_matrix.md", table_text + "\n" + text)
     write_atomic(args.out / "results.json", json.dumps({"table": table, "results": results}, indent=1) + "\n")
     if str(args.doc) and args.doc.is_file():
+        replace_block(args.doc, TABLE_BEGIN, TABLE_END, table_text)
         replace_block(args.doc, BEGIN, END, text)
     bad = [r for r in results if not r["ok"]]
     print(f"{args.out}/fault_matrix.md: {len(results)} runs, {len(bad)} failed")
