@@ -81,6 +81,7 @@ help:
 	@echo "  make results       every strategy on both vehicles and three cycles, into docs/RESULTS.md"
 	@echo "  make abs-stops     full-pedal ABS stops and split mu, into docs/RESULTS.md"
 	@echo "  make fault-matrix  every fault of the diagnostics table injected, into docs/FAULT_MATRIX.md"
+	@echo "  make safety-doc    docs/SAFETY.md's tables from docs/safety/failure_modes.toml and firmware/diag.*"
 	@echo "  make maps          loss, CVT and optimal-split maps of the second paper in $(BUILD)/maps"
 	@echo "  make bench         controller step cost, SIL speed, link latency (LCM, vcan in the VM; ~8 min)"
 	@echo "Hardening:"
@@ -202,6 +203,14 @@ bench: setup $(BUILD)/host/bench $(BUILD)/host/sil $(BUILD)/host/brake_ecu $(BUI
 .PHONY: abs-stops
 abs-stops: setup all
 	@$(PY) tools/abs_stops.py --sil $(BUILD)/host/sil --out $(BUILD)/abs_stops --doc docs/RESULTS.md
+
+# Safety concept tables (hazards, failure modes, diagnostics) of docs/SAFETY.md
+# from docs/safety/failure_modes.toml and the firmware's diagnostics table; also
+# rewrites docs/FAULT_MATRIX.md's diagnostics table (no SIL run for either).
+.PHONY: safety-doc
+safety-doc: $(VENV)/.stamp
+	@$(PY) tools/fault_matrix.py --table-only --doc docs/FAULT_MATRIX.md
+	@$(PY) tools/safety_doc.py --doc docs/SAFETY.md
 
 # Fault matrix of the diagnostics table: docs/FAULT_MATRIX.md.
 .PHONY: fault-matrix
