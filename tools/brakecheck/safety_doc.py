@@ -103,14 +103,11 @@ def timing(m: dict, facts: Facts) -> tuple[float, str] | None:
         parts.append((facts.e2e_timeout_ms, "E2E timeout"))
     if m.get("extra_ms"):
         parts.append((float(m["extra_ms"]), "to be seen"))
-    ticks = 0
     if m.get("pre_ticks"):
         if m["pre_ticks"] not in facts.monitor:
             return None
-        ticks += facts.monitor[m["pre_ticks"]]
         parts.append((facts.monitor[m["pre_ticks"]] * tick, f"`{m['pre_ticks']}`"))
     if d is not None:
-        ticks += d["debounce"]
         parts.append((d["debounce"] * tick, f"debounce {d['debounce']}"))
     parts.append((tick, "1 tick to the actuators"))
     total = sum(p[0] for p in parts)
@@ -236,7 +233,6 @@ def _inject(m: dict) -> str:
 
 
 def render_modes(src: dict, facts: Facts) -> str:
-    hazards = {h["id"]: h["name"] for h in src["hazard"]}
     lines = [f"Times in ms; one tick is {facts.tick_ms:g} ms, the E2E timeout {facts.e2e_timeout_ms:g} ms. "
              f"Rows marked (changes the deceleration) must reach their safe state within "
              f"{DECEL_LIMIT_MS:g} ms, every implemented row within its hazards' FTTI.", "",
@@ -247,7 +243,6 @@ def render_modes(src: dict, facts: Facts) -> str:
         what = f"{m['mode']}: {m['what']}" + (" (changes the deceleration)" if m["decel"] else "")
         lines.append(f"| {_cell(m['item'])} | {_cell(what)} | {hz} | {_detected(m, facts)} | {_reaction(m, facts)} | "
                      f"{_time(m, facts)} | {_inject(m)} | {STATUS_TEXT.get(m['status'], m['status'])} |")
-    del hazards
     return "\n".join(lines) + "\n"
 
 
