@@ -61,6 +61,9 @@ typedef struct {
     int32_t motor_speed_rear_rpm;
     int32_t motor_regen_avail_front_mNm;      /* regen torque the inverter can give now, >= 0 */
     int32_t motor_regen_avail_rear_mNm;
+    int32_t motor_torque_actual_front_mNm;    /* shaft torque the inverter reports it delivers: > 0 drive,
+                                               * < 0 regen (the sign of the request) */
+    int32_t motor_torque_actual_rear_mNm;
     bool motor_fault_front;                   /* inverter reports a fault: no torque */
     bool motor_fault_rear;
     int32_t bms_charge_power_limit_W;         /* charge power the battery accepts now, >= 0 */

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 #include "bridge.h"
 
+#include "diag.h"
 #include "fxp.h"
 #include "guard.h"
 #include "hyd.h"
@@ -9,8 +10,12 @@
 
 void bridge_apply(const brake_calib_t *calib, const brake_inputs_t *in, const abs_state_t *abs, brake_tick_t *t)
 {
-    const bool off_f = t->diag_off_front && !in->motor_fault_front;
-    const bool off_r = t->diag_off_rear && !in->motor_fault_rear;
+    /* A motor that failed the torque monitor is not healthy: it does not
+     * bridge (its torque is not the one asked). */
+    const bool off_f = t->diag_off_front && !in->motor_fault_front &&
+                       (t->diag_active_mask & DIAG_BIT(DIAG_ID_TORQUE_FRONT)) == 0u;
+    const bool off_r = t->diag_off_rear && !in->motor_fault_rear &&
+                       (t->diag_active_mask & DIAG_BIT(DIAG_ID_TORQUE_REAR)) == 0u;
     if ((!off_f && !off_r) || t->mode == BRAKE_MODE_EMERGENCY || t->abs_active_mask != 0u) {
         return;
     }

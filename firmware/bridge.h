@@ -2,7 +2,7 @@
 /*
  * Handover bridge of the control tick: when the diagnostics take regen out
  * of a healthy motor (battery, demand or speed information lost: the motor
- * itself still works), the hydraulics are asked for the whole demand at
+ * itself still works; not an inverter fault nor a failed torque monitor), the hydraulics are asked for the whole demand at
  * once, and the motor keeps braking what the hydraulics have not yet built
  * (the ABS's model of the wheel pressures), never more than it gave the
  * tick before, so the handover has no deceleration hole of the hydraulics'

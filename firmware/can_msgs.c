@@ -71,6 +71,16 @@ static void put_s(uint64_t *v, unsigned start, unsigned len, int32_t x)
     *v = (*v & ~(mask(len) << start)) | (((uint64_t)c & mask(len)) << start);
 }
 
+/* x mNm in CAN_MSGS_TORQUE_ACTUAL_STEP_mNm steps, rounded half away from
+ * zero (put_s clamps it to the signal's range). */
+static int32_t torque_steps(int32_t x)
+{
+    const int64_t half = CAN_MSGS_TORQUE_ACTUAL_STEP_mNm / 2;
+    const int64_t r = (x < 0) ? (((int64_t)x - half) / CAN_MSGS_TORQUE_ACTUAL_STEP_mNm)
+                              : (((int64_t)x + half) / CAN_MSGS_TORQUE_ACTUAL_STEP_mNm);
+    return (int32_t)r;
+}
+
 static int32_t get_u(uint64_t v, unsigned start, unsigned len)
 {
     return (int32_t)((v >> start) & mask(len));
@@ -163,6 +173,8 @@ int can_msgs_pack_rx(unsigned idx, const brake_inputs_t *in, uint8_t counter, ha
         put_s(&v, s, 16u, front ? in->motor_speed_front_rpm : in->motor_speed_rear_rpm);
         put_u(&v, s + 16u, 20u, front ? in->motor_regen_avail_front_mNm : in->motor_regen_avail_rear_mNm, 1048575);
         put_u(&v, s + 36u, 1u, (front ? in->motor_fault_front : in->motor_fault_rear) ? 1 : 0, 1);
+        put_s(&v, s + 37u, 11u,
+              torque_steps(front ? in->motor_torque_actual_front_mNm : in->motor_torque_actual_rear_mNm));
         break;
     }
     case CAN_MSGS_RX_BMS_LIMITS:
@@ -212,11 +224,13 @@ int can_msgs_unpack_rx(unsigned idx, const hal_can_frame_t *f, brake_inputs_t *i
         in->motor_speed_front_rpm = get_s(v, s, 16u);
         in->motor_regen_avail_front_mNm = get_u(v, s + 16u, 20u);
         in->motor_fault_front = get_u(v, s + 36u, 1u) != 0;
+        in->motor_torque_actual_front_mNm = get_s(v, s + 37u, 11u) * CAN_MSGS_TORQUE_ACTUAL_STEP_mNm;
         break;
     case CAN_MSGS_RX_INV_REAR_STATUS:
         in->motor_speed_rear_rpm = get_s(v, s, 16u);
         in->motor_regen_avail_rear_mNm = get_u(v, s + 16u, 20u);
         in->motor_fault_rear = get_u(v, s + 36u, 1u) != 0;
+        in->motor_torque_actual_rear_mNm = get_s(v, s + 37u, 11u) * CAN_MSGS_TORQUE_ACTUAL_STEP_mNm;
         break;
     case CAN_MSGS_RX_BMS_LIMITS:
         in->bms_charge_power_limit_W = get_u(v, s, 24u);

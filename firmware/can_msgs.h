@@ -42,6 +42,9 @@
 
 #define CAN_MSGS_DLC 8u            /* every message is 8 bytes */
 #define CAN_MSGS_PERIOD_US 5000u   /* every message's cycle time (GenMsgCycleTime 5 ms) */
+/* INV_*_STATUS.motor_torque_actual_mNm counts this many mNm (DBC scale 256):
+ * 11 signed bits hold +-262 Nm; packing rounds to the nearest step. */
+#define CAN_MSGS_TORQUE_ACTUAL_STEP_mNm 256
 
 /* Messages the VCU receives, by index (also the bit of rx_timeout_mask). */
 #define CAN_MSGS_RX_DRIVER_DEMAND 0u

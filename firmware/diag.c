@@ -32,6 +32,17 @@ const diag_def_t diag_table[DIAG_ID_COUNT] = {
                                          DIAG_REACT_SPEED_FALLBACK | DIAG_REACT_REGEN_OFF_FRONT |
                                              DIAG_REACT_REGEN_OFF_REAR,
                                          true, 1u, 0u},
+    /* Assigned to other monitors; no condition raises them here. */
+    [9] = {9u, DIAG_SEV_INFO, DIAG_REACT_NONE, false, UINT16_MAX, 1u},
+    [10] = {10u, DIAG_SEV_INFO, DIAG_REACT_NONE, false, UINT16_MAX, 1u},
+    /* A motor whose delivered torque stays outside torque_mon.h's band for
+     * 4 ticks (20 ms, four status frames: one late or repeated frame is
+     * not a fault) gives no more regen or traction for the ignition cycle:
+     * a motor that once disobeyed cannot be trusted to blend. The
+     * deceleration it cost is back within 100 ms (detection ~20-40 ms,
+     * then the 40 ms hydraulic make-up). */
+    [DIAG_ID_TORQUE_FRONT] = {DIAG_ID_TORQUE_FRONT, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_FRONT, true, 4u, 0u},
+    [DIAG_ID_TORQUE_REAR] = {DIAG_ID_TORQUE_REAR, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_REAR, true, 4u, 0u},
 };
 
 void diag_init(diag_t *d)

@@ -26,6 +26,9 @@
  *   same for a wheel that failed the axle check (WHEEL_SPEED_IMPLAUSIBLE);
  *   the excluded wheel's ABS channel follows its axle partner's cap
  *   (select-low, abs.h).
+ * - DIAG_ID_TORQUE_FRONT / _REAR react with REGEN_OFF_FRONT / _REAR, and
+ *   the traction stage gives that axle no drive torque either (a motor
+ *   that delivers more than asked must not drive the car).
  */
 #ifndef DIAG_H
 #define DIAG_H
@@ -48,7 +51,12 @@
  * passes its value), where a dropout is certain at once and heals; and a
  * service reading tells a dead sensor or frame from a wrong reading. */
 #define DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE 8u /* a wheel speed contradicts its axle's motor speed (frozen or wrong) */
-#define DIAG_ID_COUNT 9u
+/* Ids 9 and 10 are assigned to other monitors (diag.c keeps them inert). */
+/* The torque an inverter reports delivering leaves the band around what its
+ * request should give (torque_mon.h): more drive, less or more regen. */
+#define DIAG_ID_TORQUE_FRONT 11u /* front motor delivers a torque other than its request */
+#define DIAG_ID_TORQUE_REAR 12u  /* rear motor delivers a torque other than its request */
+#define DIAG_ID_COUNT 13u
 
 /* The bit of fault id (DIAG_ID_*) in the 16-bit condition, active and
  * latched masks: a 16-bit one, since the ids reach past bit 7. */

@@ -67,10 +67,12 @@ int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
     if ((m & (1u << CAN_MSGS_RX_INV_FRONT_STATUS)) != 0u) {
         in->motor_fault_front = true;
         in->motor_regen_avail_front_mNm = 0;
+        in->motor_torque_actual_front_mNm = 0; /* not judged: the torque monitor skips a faulty inverter */
     }
     if ((m & (1u << CAN_MSGS_RX_INV_REAR_STATUS)) != 0u) {
         in->motor_fault_rear = true;
         in->motor_regen_avail_rear_mNm = 0;
+        in->motor_torque_actual_rear_mNm = 0;
     }
     if ((m & ((1u << CAN_MSGS_RX_BMS_LIMITS) | (1u << CAN_MSGS_RX_BMS_STATE))) != 0u) {
         in->bms_charge_power_limit_W = 0;

@@ -9,6 +9,7 @@ void monitor_init(monitor_state_t *m)
 {
     *m = (monitor_state_t){0};
     diag_init(&m->diag);
+    torque_mon_init(&m->torque);
 }
 
 /* Wheel speed dropout: a wheel falls to zero from above
@@ -128,6 +129,13 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
     if (in->motor_fault_rear || (lost & BRAKE_LOST_INV_REAR) != 0u) {
         cond |= DIAG_BIT(DIAG_ID_INV_REAR);
     }
+    const uint8_t torque_bad = torque_mon_check(&m->torque, in, t->dt_us);
+    if ((torque_bad & TORQUE_MON_FRONT) != 0u) {
+        cond |= DIAG_BIT(DIAG_ID_TORQUE_FRONT);
+    }
+    if ((torque_bad & TORQUE_MON_REAR) != 0u) {
+        cond |= DIAG_BIT(DIAG_ID_TORQUE_REAR);
+    }
     if ((lost & BRAKE_LOST_BMS) != 0u) {
         cond |= DIAG_BIT(DIAG_ID_BMS_LOST);
     }
@@ -157,6 +165,7 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
 void monitor_report(monitor_state_t *m, bool self_check_failed, brake_outputs_t *out)
 {
     m->self_check_failed = self_check_failed;
+    torque_mon_commit(&m->torque, out->motor_torque_front_mNm, out->motor_torque_rear_mNm);
     out->diag_active_mask = m->diag.active_mask;
     out->diag_latched_mask = m->diag.latched_mask;
     out->diag_occ_id = m->occ_next;

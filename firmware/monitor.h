@@ -12,7 +12,8 @@
  * wrong; the wheel that deviates in the residual's direction is the
  * suspect, and a suspect that keeps its residual (faster: that does not
  * change at all, a frozen sensor) is implausible for the rest of the
- * ignition cycle.
+ * ignition cycle. The torque each inverter reports delivering is checked
+ * against the controller's requests (torque_mon.h).
  * Called by brake_ctrl_step() right after the demand (monitor_step) and at
  * the end of the tick (monitor_report).
  */
@@ -26,6 +27,7 @@
 #include "brake_io.h"
 #include "brake_tick.h"
 #include "diag.h"
+#include "torque_mon.h"
 
 /* Pedal travel and pressure may differ by 0.05 in z (the pedal simulator's
  * lag and the two maps' breakpoints). */
@@ -73,6 +75,7 @@ typedef struct {
     uint8_t suspect_ticks[BRAKE_WHEELS];      /* ticks in a row suspect */
     uint8_t occ_next;                         /* next DIAG_ID_* to report its counter */
     bool self_check_failed;                   /* last tick's curve-I self-check (guard.h) */
+    torque_mon_t torque;                      /* delivered-torque monitor (requests and their model) */
 } monitor_state_t;
 
 /* Reset m: no fault, no wheel lost. */
@@ -83,8 +86,8 @@ void monitor_init(monitor_state_t *m);
  * pedal sensor under the demand fallback. */
 void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_inputs_t *in, brake_tick_t *t);
 
-/* End of the tick: keep the self-check's verdict for the next tick's
- * monitors and write the diagnostic outputs of out (masks and one fault's
+/* End of the tick: keep the self-check's verdict and the motor requests of
+ * out for the next tick's monitors and write the diagnostic outputs of out (masks and one fault's
  * occurrence counter per tick in turn). */
 void monitor_report(monitor_state_t *m, bool self_check_failed, brake_outputs_t *out);
 

@@ -37,9 +37,11 @@ void traction_tick(const brake_calib_t *calib, const brake_inputs_t *in, brake_t
     if (t->mode == BRAKE_MODE_DRIVE) {
         t->trac_front_mNm = traction_torque_mNm(in->accel_pedal_permille,
                                                 limit_envelope_front_mNm(calib, in->motor_speed_front_rpm),
-                                                in->motor_fault_front);
+                                                in->motor_fault_front ||
+                                                    (t->diag_active_mask & DIAG_BIT(DIAG_ID_TORQUE_FRONT)) != 0u);
         t->trac_rear_mNm = traction_torque_mNm(in->accel_pedal_permille,
                                                limit_envelope_rear_mNm(calib, in->motor_speed_rear_rpm),
-                                               in->motor_fault_rear);
+                                               in->motor_fault_rear ||
+                                                   (t->diag_active_mask & DIAG_BIT(DIAG_ID_TORQUE_REAR)) != 0u);
     }
 }

@@ -2,7 +2,8 @@
 /*
  * Traction stage of the control tick: without a braking demand the motors
  * drive with the accelerator pedal's share of their envelope torque (none
- * from a faulty inverter), and none while the driver's demand is lost
+ * from a faulty inverter, nor from a motor whose delivered torque failed
+ * the torque monitor, DIAG_ID_TORQUE_*), and none while the driver's demand is lost
  * (DRIVER_DEMAND timed out, or DIAG_ID_DEMAND_LOST not yet healed).
  * Called by brake_ctrl_step() after the bridge; pure.
  */

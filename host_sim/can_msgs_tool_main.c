@@ -23,8 +23,9 @@ static brake_inputs_t in;
 static brake_outputs_t out;
 static can_msgs_e2e_counters_t cnt;
 
-/* K_CAP: int32 in kPa whose raw signal counts ABS_CAP_STEP_kPa (DBC scale 4). */
-typedef enum { K_I32, K_BOOL, K_U8, K_U32, K_CAP, K_U16 } kind_t;
+/* K_CAP: int32 in kPa whose raw signal counts ABS_CAP_STEP_kPa (DBC scale 4);
+ * K_TQ: int32 in mNm whose raw signal counts CAN_MSGS_TORQUE_ACTUAL_STEP_mNm (scale 256). */
+typedef enum { K_I32, K_BOOL, K_U8, K_U32, K_CAP, K_U16, K_TQ } kind_t;
 typedef struct {
     const char *msg;
     const char *sig;
@@ -65,9 +66,11 @@ static const sig_ref_t sigs[] = {
     {"INV_FRONT_STATUS", "motor_speed_rpm", K_I32, &in.motor_speed_front_rpm},
     {"INV_FRONT_STATUS", "motor_regen_avail_mNm", K_I32, &in.motor_regen_avail_front_mNm},
     {"INV_FRONT_STATUS", "motor_fault", K_BOOL, &in.motor_fault_front},
+    {"INV_FRONT_STATUS", "motor_torque_actual_mNm", K_TQ, &in.motor_torque_actual_front_mNm},
     {"INV_REAR_STATUS", "motor_speed_rpm", K_I32, &in.motor_speed_rear_rpm},
     {"INV_REAR_STATUS", "motor_regen_avail_mNm", K_I32, &in.motor_regen_avail_rear_mNm},
     {"INV_REAR_STATUS", "motor_fault", K_BOOL, &in.motor_fault_rear},
+    {"INV_REAR_STATUS", "motor_torque_actual_mNm", K_TQ, &in.motor_torque_actual_rear_mNm},
     {"BMS_LIMITS", "bms_charge_power_limit_W", K_I32, &in.bms_charge_power_limit_W},
     {"BMS_LIMITS", "bms_charge_current_limit_mA", K_I32, &in.bms_charge_current_limit_mA},
     {"BMS_STATE", "bms_pack_voltage_mV", K_I32, &in.bms_pack_voltage_mV},
@@ -137,6 +140,9 @@ static void set_sig(const sig_ref_t *s, long long v)
     case K_CAP:
         *(int32_t *)s->p = (int32_t)(v * ABS_CAP_STEP_kPa);
         break;
+    case K_TQ:
+        *(int32_t *)s->p = (int32_t)(v * CAN_MSGS_TORQUE_ACTUAL_STEP_mNm);
+        break;
     case K_U16:
         *(uint16_t *)s->p = (uint16_t)v;
         break;
@@ -157,6 +163,8 @@ static long long get_sig(const sig_ref_t *s)
         return *(const uint8_t *)s->p;
     case K_CAP:
         return *(const int32_t *)s->p / ABS_CAP_STEP_kPa;
+    case K_TQ:
+        return *(const int32_t *)s->p / CAN_MSGS_TORQUE_ACTUAL_STEP_mNm;
     case K_U16:
         return *(const uint16_t *)s->p;
     default:

@@ -35,6 +35,11 @@ void sensors_measure(const plant_t *pl, const sensors_pedals_t *pedals, uint32_t
     /* Truncate toward zero: the inverter never promises more than it has. */
     in->motor_regen_avail_front_mNm = (int32_t)floor(pl->regen_avail_Nm[PLANT_AXLE_FRONT] * 1000.0);
     in->motor_regen_avail_rear_mNm = (int32_t)floor(pl->regen_avail_Nm[PLANT_AXLE_REAR] * 1000.0);
+    /* The shaft torque the motor gives after its response lag (and after an
+     * injected motor-*-gain fault): what an inverter estimates from its phase
+     * currents and reports. */
+    in->motor_torque_actual_front_mNm = sensors_round_sat_i32(pl->motor_torque_Nm[PLANT_AXLE_FRONT] * 1000.0);
+    in->motor_torque_actual_rear_mNm = sensors_round_sat_i32(pl->motor_torque_Nm[PLANT_AXLE_REAR] * 1000.0);
     in->motor_fault_front = false;
     in->motor_fault_rear = false;
     double i_lim_A = 0.0;

@@ -190,6 +190,10 @@ static const char *const diag_names[] = {
     [DIAG_ID_ACCEL_LOST] = "DIAG_ID_ACCEL_LOST",
     [DIAG_ID_CURVE_I] = "DIAG_ID_CURVE_I",
     [DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE] = "DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE",
+    [9] = "DIAG_ID_RESERVED_9",
+    [10] = "DIAG_ID_RESERVED_10",
+    [DIAG_ID_TORQUE_FRONT] = "DIAG_ID_TORQUE_FRONT",
+    [DIAG_ID_TORQUE_REAR] = "DIAG_ID_TORQUE_REAR",
 };
 _Static_assert(sizeof diag_names / sizeof diag_names[0] == DIAG_ID_COUNT, "one name per DIAG_ID_*");
 
