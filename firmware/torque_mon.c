@@ -13,11 +13,12 @@ void torque_mon_init(torque_mon_t *s)
 int32_t torque_mon_lag_mNm(int32_t model_mNm, int32_t cmd_mNm, uint32_t dt_us)
 {
     /* 1 - exp(-dt/tau) as 2 dt / (2 tau + dt): within 0.7 % of a step at
-     * dt = tau / 2 and exact in the limits 0 and 1, so a long tick cannot
+     * dt = tau / 2; held at 1 from dt = 2 tau on, so a long tick cannot
      * overshoot the request. */
+    const int64_t den = (2 * (int64_t)TORQUE_MON_TAU_us) + (int64_t)dt_us;
     const int64_t two_dt = 2 * (int64_t)dt_us;
-    const int64_t step = fxp_div64_round_sat(((int64_t)cmd_mNm - model_mNm) * two_dt,
-                                             (2 * (int64_t)TORQUE_MON_TAU_us) + (int64_t)dt_us);
+    const int64_t num = (two_dt < den) ? two_dt : den;
+    const int64_t step = fxp_div64_round_sat(((int64_t)cmd_mNm - model_mNm) * num, den);
     return fxp_sat_i32((int64_t)model_mNm + step);
 }
 

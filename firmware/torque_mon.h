@@ -52,7 +52,8 @@ typedef struct {
 void torque_mon_init(torque_mon_t *s);
 
 /* One step of the response model: model_mNm moved toward cmd_mNm over
- * dt_us, first order with TORQUE_MON_TAU_us (Pade 1-exp(-x) = 2x/(2+x)). */
+ * dt_us, first order with TORQUE_MON_TAU_us (1 - exp(-x) as 2x/(2+x), at
+ * most 1). */
 int32_t torque_mon_lag_mNm(int32_t model_mNm, int32_t cmd_mNm, uint32_t dt_us);
 
 /* True if delivered_mNm lies outside the band around the predictions

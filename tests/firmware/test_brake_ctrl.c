@@ -4,6 +4,7 @@
 #include "distrib.h"
 #include "fxp.h"
 #include "limit.h"
+#include "torque_mon.h"
 #include "unity.h"
 
 #define TICK_us 5000u
@@ -56,8 +57,12 @@ static int32_t pedal_for_z_q15(int32_t z_q15)
 static void set_inputs(int32_t v_mmps, int32_t z_q15)
 {
     const uint32_t now = in.now_us;
+    const int32_t tq_front_mNm = in.motor_torque_actual_front_mNm; /* the inverters' state, step() moves it */
+    const int32_t tq_rear_mNm = in.motor_torque_actual_rear_mNm;
     in = (brake_inputs_t){0};
     in.now_us = now;
+    in.motor_torque_actual_front_mNm = tq_front_mNm;
+    in.motor_torque_actual_rear_mNm = tq_rear_mNm;
     in.master_cyl_pressure_kPa = (z_q15 > 0) ? mcp_for_z_q15(z_q15) : 0;
     in.brake_pedal_permille = (z_q15 > 0) ? pedal_for_z_q15(z_q15) : 0;
     const int32_t w_mradps = fxp_muldiv_round_sat(v_mmps, 1000000, CALIB_FIXTURE_RADIUS_um);
@@ -95,6 +100,10 @@ static void step(void)
 {
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_step(&st, &in, &out));
     in.now_us += TICK_us;
+    /* Healthy inverters: they deliver their requests with the response the
+     * torque monitor expects (torque_mon.h). */
+    in.motor_torque_actual_front_mNm = torque_mon_lag_mNm(in.motor_torque_actual_front_mNm, out.motor_torque_front_mNm, TICK_us);
+    in.motor_torque_actual_rear_mNm = torque_mon_lag_mNm(in.motor_torque_actual_rear_mNm, out.motor_torque_rear_mNm, TICK_us);
 }
 
 static void run_ticks(int n)

@@ -6,6 +6,7 @@
 #include "brake_ctrl.h"
 #include "calib_fixture.h"
 #include "fxp.h"
+#include "torque_mon.h"
 #include "unity.h"
 
 #define TICK_us 5000u
@@ -101,8 +102,12 @@ static void test_diag_reactions_or_of_active_faults(void)
 static void healthy(void)
 {
     const uint32_t now = in.now_us;
+    const int32_t tq_front_mNm = in.motor_torque_actual_front_mNm; /* the inverters' state, step() moves it */
+    const int32_t tq_rear_mNm = in.motor_torque_actual_rear_mNm;
     in = (brake_inputs_t){0};
     in.now_us = now;
+    in.motor_torque_actual_front_mNm = tq_front_mNm;
+    in.motor_torque_actual_rear_mNm = tq_rear_mNm;
     in.master_cyl_pressure_kPa = 100 + 2000;
     in.brake_pedal_permille = 300;
     const int32_t w = fxp_muldiv_round_sat(16667, 1000000, CALIB_FIXTURE_RADIUS_um);
@@ -124,6 +129,10 @@ static void step(void)
 {
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_step(&st, &in, &out));
     in.now_us += TICK_us;
+    /* Healthy inverters: they deliver their requests with the response the
+     * torque monitor expects (torque_mon.h). */
+    in.motor_torque_actual_front_mNm = torque_mon_lag_mNm(in.motor_torque_actual_front_mNm, out.motor_torque_front_mNm, TICK_us);
+    in.motor_torque_actual_rear_mNm = torque_mon_lag_mNm(in.motor_torque_actual_rear_mNm, out.motor_torque_rear_mNm, TICK_us);
 }
 
 static void test_brake_ctrl_step_curve_i_self_check_latches_safe_state(void)

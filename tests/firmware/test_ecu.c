@@ -3,6 +3,7 @@
 #include "diag.h"
 #include "ecu.h"
 #include "fxp.h"
+#include "torque_mon.h"
 #include "unity.h"
 
 #define TICK_US 5000u
@@ -61,6 +62,10 @@ static void tick(uint32_t skip_mask)
     }
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_step(&ecu, now, &out, tx));
     now += TICK_US;
+    /* Healthy inverters deliver their requests with the response the torque
+     * monitor expects (torque_mon.h). */
+    sent.motor_torque_actual_front_mNm = torque_mon_lag_mNm(sent.motor_torque_actual_front_mNm, out.motor_torque_front_mNm, TICK_US);
+    sent.motor_torque_actual_rear_mNm = torque_mon_lag_mNm(sent.motor_torque_actual_rear_mNm, out.motor_torque_rear_mNm, TICK_US);
 }
 
 static int32_t total_N(const brake_outputs_t *o)

@@ -20,7 +20,7 @@ void tearDown(void) {}
 
 static brake_tick_t tick(void)
 {
-    brake_tick_t t = {0};
+    brake_tick_t t = {.dt_us = 5000u}; /* one tick of the fixture */
     (void)demand_compute(&cal, in.master_cyl_pressure_kPa, in.brake_pedal_permille, &t.dem);
     monitor_step(&cal, &m, &in, &t);
     return t;
@@ -276,6 +276,79 @@ static void test_monitor_report_rotates_counter_and_keeps_verdict(void)
     TEST_ASSERT_FALSE(m.self_check_failed);
 }
 
+/* Front motor asked for 40 Nm of regen (settled) but giving none: the
+ * torque fault is active on the 4th tick in a row, not the 3rd, takes the
+ * front regen out and stays latched when the torque is right again. */
+static void test_monitor_step_torque_front_debounced_4_ticks_latched_regen_off(void)
+{
+    brake_outputs_t out = {0};
+    in.motor_regen_avail_front_mNm = 90000;
+    in.motor_regen_avail_rear_mNm = 90000;
+    out.motor_torque_front_mNm = -40000;
+    for (int k = 0; k < 20; k++) { /* the motor follows, the model settles on the request */
+        in.motor_torque_actual_front_mNm = m.torque.model_mNm[0];
+        brake_tick_t t = tick();
+        monitor_report(&m, false, &out);
+        TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+    }
+    in.motor_torque_actual_front_mNm = 0;
+    for (int k = 0; k < 3; k++) {
+        brake_tick_t t = tick();
+        monitor_report(&m, false, &out);
+        TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask & BIT(DIAG_ID_TORQUE_FRONT));
+        TEST_ASSERT_FALSE(t.diag_off_front);
+    }
+    brake_tick_t t = tick();
+    monitor_report(&m, false, &out);
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_TORQUE_FRONT), t.diag_active_mask);
+    TEST_ASSERT_TRUE(t.diag_off_front);
+    TEST_ASSERT_FALSE(t.diag_off_rear);
+    TEST_ASSERT_FALSE(t.safe_state);
+    in.motor_torque_actual_front_mNm = -40000;
+    for (int k = 0; k < 100; k++) {
+        t = tick();
+        monitor_report(&m, false, &out);
+    }
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_TORQUE_FRONT), t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_TORQUE_FRONT), m.diag.latched_mask);
+    TEST_ASSERT_TRUE(t.diag_off_front);
+    monitor_init(&m);
+    t = tick();
+    TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+}
+
+/* Rear motor driving 50 % harder than asked: DIAG_ID_TORQUE_REAR, regen
+ * off the rear only; a deviation of 3 ticks that ends heals nothing up. */
+static void test_monitor_step_torque_rear_over_drive_flagged_short_blip_not(void)
+{
+    brake_outputs_t out = {0};
+    out.motor_torque_rear_mNm = 60000;
+    for (int k = 0; k < 20; k++) {
+        in.motor_torque_actual_rear_mNm = m.torque.model_mNm[1];
+        TEST_ASSERT_EQUAL_UINT16(0u, tick().diag_active_mask);
+        monitor_report(&m, false, &out);
+    }
+    for (int r = 0; r < 2; r++) {
+        in.motor_torque_actual_rear_mNm = 90000;
+        for (int k = 0; k < 3; k++) {
+            TEST_ASSERT_EQUAL_UINT16(0u, tick().diag_active_mask);
+            monitor_report(&m, false, &out);
+        }
+        in.motor_torque_actual_rear_mNm = 60000;
+        TEST_ASSERT_EQUAL_UINT16(0u, tick().diag_active_mask);
+        monitor_report(&m, false, &out);
+    }
+    in.motor_torque_actual_rear_mNm = 90000;
+    brake_tick_t t = {0};
+    for (int k = 0; k < 4; k++) {
+        t = tick();
+        monitor_report(&m, false, &out);
+    }
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_TORQUE_REAR), t.diag_active_mask);
+    TEST_ASSERT_TRUE(t.diag_off_rear);
+    TEST_ASSERT_FALSE(t.diag_off_front);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -291,5 +364,7 @@ int main(void)
     RUN_TEST(test_monitor_step_offset_wheel_flagged_after_long_debounce);
     RUN_TEST(test_monitor_step_wheel_frozen_low_while_accelerating_flagged);
     RUN_TEST(test_monitor_step_untrusted_or_common_motor_speed_blames_no_wheel);
+    RUN_TEST(test_monitor_step_torque_front_debounced_4_ticks_latched_regen_off);
+    RUN_TEST(test_monitor_step_torque_rear_over_drive_flagged_short_blip_not);
     return UNITY_END();
 }

@@ -90,6 +90,23 @@ static void test_traction_tick_frames_back_diag_not_healed_gives_zero(void)
     TEST_ASSERT_TRUE(t.trac_rear_mNm > 0);
 }
 
+/* A motor that failed the torque monitor drives no more; the other does. */
+static void test_traction_tick_torque_fault_axle_gives_zero(void)
+{
+    brake_inputs_t in = {0};
+    in.accel_pedal_permille = 1000;
+    brake_tick_t t = {0};
+    t.mode = BRAKE_MODE_DRIVE;
+    t.diag_active_mask = DIAG_BIT(DIAG_ID_TORQUE_FRONT);
+    traction_tick(&cal, &in, &t);
+    TEST_ASSERT_EQUAL_INT32(0, t.trac_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(95500, t.trac_rear_mNm);
+    t.diag_active_mask = DIAG_BIT(DIAG_ID_TORQUE_REAR);
+    traction_tick(&cal, &in, &t);
+    TEST_ASSERT_EQUAL_INT32(95500, t.trac_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, t.trac_rear_mNm);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -100,5 +117,6 @@ int main(void)
     RUN_TEST(test_traction_demand_lost_lost_input_or_diag_active_gives_true);
     RUN_TEST(test_traction_tick_demand_lost_held_pedal_gives_zero);
     RUN_TEST(test_traction_tick_frames_back_diag_not_healed_gives_zero);
+    RUN_TEST(test_traction_tick_torque_fault_axle_gives_zero);
     return UNITY_END();
 }
