@@ -82,6 +82,8 @@ static void write_faults(FILE *f, const sil_config_t *cfg, const sil_summary_t *
         }
         fputs(", \"t_detect_s\": ", f);
         json_number(f, detected != NULL ? r->t_detect_s : NAN);
+        fputs(", \"curve_i_violation_actual_after_detect_s\": ", f);
+        json_number(f, detected != NULL ? r->curve_i_violation_actual_after_detect_s : NAN);
         fputc('}', f);
     }
     fputs(cfg->fault_count > 0 ? "\n  ],\n" : "],\n", f);

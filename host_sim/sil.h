@@ -112,6 +112,7 @@ int sil_fault_parse(const char *spec, sil_fault_t *f, char *err, size_t err_len)
 typedef struct {
     int detected_id;                 /* DIAG_ID_*, or -1: none rose */
     double t_detect_s;               /* controller time of that tick; NAN when none */
+    double curve_i_violation_actual_after_detect_s; /* curve_i_violation_actual_s counted from the tick after t_detect_s */
 } sil_fault_result_t;
 
 /* Name of DIAG_ID_* id ("DIAG_ID_WHEEL_SPEED_LOST"), or NULL if unknown. */
