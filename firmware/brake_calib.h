@@ -93,6 +93,8 @@ typedef struct {
     int32_t hyd_pressure_rate_kPa_per_s;  /* slew limit of the pressure requests */
     uint32_t hyd_lag_comp_us;        /* hydraulic lag minus motor lag: how far the make-up of a
                                       * ramping-out regen leads (0 = no compensation) */
+    uint32_t demand_hold_us;         /* after DRIVER_DEMAND timed out, how long the last valid
+                                      * brake demand is held before hydraulic push-through */
 
     /* Strategy */
     uint8_t strategy;                /* CALIB_STRATEGY_* */

@@ -159,6 +159,12 @@ static bool calib_valid(const brake_calib_t *c)
         c->abs_predict_us > CALIB_CHECK_LAG_MAX_us) {
         return false;
     }
+    /* A hold of a lost demand longer than the fault-tolerant interval of a
+     * driver who starts or stops braking is no longer a bridge over a short
+     * outage (pushthru.h). */
+    if (c->demand_hold_us > CALIB_CHECK_DEMAND_HOLD_MAX_us) {
+        return false;
+    }
     /* ABS: a band inside the target, slips of at most 0.5, positive rates. */
     if (c->abs_slip_target_q15 == 0u || c->abs_slip_target_q15 > CALIB_CHECK_ABS_SLIP_MAX_q15 ||
         c->abs_slip_band_q15 >= c->abs_slip_target_q15 || c->abs_slip_on_q15 > CALIB_CHECK_ABS_SLIP_MAX_q15 ||

@@ -20,6 +20,10 @@
 /* Upper bound of hyd_lag_comp_us, hyd_tau_us and abs_predict_us: a lead
  * longer than the slowest hydraulics anyone builds is a typo. */
 #define CALIB_CHECK_LAG_MAX_us 200000u
+/* Upper bound of demand_hold_us: 0.5 s, five times the 0.1 s the vehicle
+ * tables use; beyond it a driver's change of demand is ignored for longer
+ * than a reaction time. */
+#define CALIB_CHECK_DEMAND_HOLD_MAX_us 500000u
 /* ABS slips above 0.5 are past any tyre's optimum: a calibration typo. */
 #define CALIB_CHECK_ABS_SLIP_MAX_q15 16384u
 

@@ -46,6 +46,7 @@ static const brake_calib_t fixture = {
     .lamp_on_decel_mmps2 = 1000,
     .lamp_off_decel_mmps2 = 700,
     .hyd_lag_comp_us = 30000u,
+    .demand_hold_us = 100000u,
     .abs_slip_target_q15 = 5905u,  /* 0.180: optimum of mf_B 10, mf_C 1.9, mf_E 0.97 */
     .abs_slip_on_q15 = 6554u,      /* 0.20 */
     .abs_slip_band_q15 = 1311u,    /* 0.04 */

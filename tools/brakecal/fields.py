@@ -113,6 +113,7 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "lamp_on_decel_mmps2": V(to_fixed(s["controller.lamp_on_decel_mps2"], 1000), "controller.lamp_on_decel_mps2"),
         "lamp_off_decel_mmps2": V(to_fixed(s["controller.lamp_off_decel_mps2"], 1000), "controller.lamp_off_decel_mps2"),
         "hyd_lag_comp_us": V(to_fixed(s["controller.hyd_lag_comp_s"], 1000000), "controller.hyd_lag_comp_s"),
+        "demand_hold_us": V(to_fixed(s["controller.demand_hold_s"], 1000000), "controller.demand_hold_s"),
     }
     plant = {
         "name": V(s.name, "vehicle.name"),

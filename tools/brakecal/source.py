@@ -198,6 +198,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "lamp_on_decel_mps2": ("float", POS, None),
         "lamp_off_decel_mps2": ("float", POS, None),
         "hyd_lag_comp_s": ("float", NONNEG, None),
+        "demand_hold_s": ("float", NONNEG, None),
     },
     "driver": {
         "demand_source": ("str", one_of("mcp", "pedal"), None),
