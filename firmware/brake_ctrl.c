@@ -12,6 +12,7 @@
 #include "guard.h"
 #include "lamp.h"
 #include "limit.h"
+#include "pushthru.h"
 #include "strategy.h"
 #include "traction.h"
 
@@ -29,6 +30,7 @@ int brake_ctrl_init(brake_ctrl_t *st, const brake_calib_t *calib)
     st->calib = calib;
     abs_init(&st->abs);
     monitor_init(&st->monitor);
+    pushthru_init(&st->pushthru);
     return BRAKE_OK;
 }
 
@@ -128,8 +130,10 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
     hyd_step(c, &st->hyd, &t);
     abs_tick(c, &st->abs, in, &t);
     bridge_apply(c, in, &st->abs, &t);
+    pushthru_tick(c, &st->pushthru, &st->hyd, in, &t);
     regen_commit(&st->regen, &t);
     traction_tick(c, in, &t);
+    out->hyd_push_through = t.push_through;
     out->brake_lamp_on = lamp_update(c, &st->lamp_regen_lit, &t);
     st->mode = t.mode;
     write_outputs(c, in, &t, out);

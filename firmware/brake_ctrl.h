@@ -23,6 +23,7 @@
 #include "hyd.h"
 #include "mode.h"
 #include "monitor.h"
+#include "pushthru.h"
 #include "regen.h"
 
 /* A late tick may move the actuators by at most this much time's worth of
@@ -37,6 +38,7 @@ typedef struct {
     monitor_state_t monitor;          /* diagnostics, wheel dropout, self-check verdict */
     regen_state_t regen;              /* commanded regen torques */
     hyd_state_t hyd;                  /* commanded pressures, ramp-out lead filter */
+    pushthru_state_t pushthru;        /* hold of a lost demand (pushthru.h) */
     abs_state_t abs;                  /* slip control and speed reference */
     bool lamp_regen_lit;              /* stop lamp hysteresis on regen deceleration (lamp.c) */
 } brake_ctrl_t;

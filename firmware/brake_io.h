@@ -49,6 +49,10 @@
 #define BRAKE_LOST_INV_REAR (1u << 4)
 #define BRAKE_LOST_BMS (1u << 5)
 #define BRAKE_LOST_ACCEL (1u << 6)
+/* DRIVER_DEMAND is overdue (ECU_DEMAND_OVERDUE_PERIODS without a valid
+ * frame) but not yet timed out: its values are still held and braked on,
+ * but the accelerator travel drives no more (traction.h). */
+#define BRAKE_LOST_DEMAND_OVERDUE (1u << 7)
 
 /* What a VCU can measure or is told over CAN, once per tick. */
 typedef struct {
@@ -78,6 +82,8 @@ typedef struct {
     int32_t motor_torque_rear_mNm;
     int32_t hyd_pressure_front_kPa;   /* wheel-cylinder pressure requests, >= 0 */
     int32_t hyd_pressure_rear_kPa;
+    bool hyd_push_through;            /* hydraulic unit: ignore the requests, open the isolation valves
+                                       * (driver's master-cylinder pressure to the wheels, at beta_b) */
     uint8_t mode;                     /* BRAKE_MODE_* (mode.h) */
     bool brake_lamp_on;
 

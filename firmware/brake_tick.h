@@ -25,6 +25,9 @@ typedef struct {
     demand_t dem;                 /* braking strength and force, after the demand fallback */
     uint16_t diag_active_mask;    /* bit DIAG_ID_*: faults active this tick */
     bool safe_state;              /* DIAG_REACT_SAFE_STATE: hydraulic only at beta_b */
+    bool traction_off;            /* DIAG_REACT_TRACTION_OFF: no drive torque */
+    bool push_through_armed;      /* DIAG_REACT_PUSH_THROUGH: push through after the hold (pushthru.h) */
+    bool push_through;            /* the hold is over: driver's pressure through, no requests */
     bool diag_off_front;          /* regen taken out of the axle by the diagnostics */
     bool diag_off_rear;
     uint8_t wheel_ignore_mask;    /* bit BRAKE_WHEEL_*: speed not trusted (speed fallback) */

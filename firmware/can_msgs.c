@@ -259,6 +259,7 @@ int can_msgs_pack_tx(unsigned idx, const brake_outputs_t *out, const can_msgs_e2
     case CAN_MSGS_TX_VCU_HYD_REQ:
         put_u(&v, s, 16u, out->hyd_pressure_front_kPa, 65535);
         put_u(&v, s + 16u, 16u, out->hyd_pressure_rear_kPa, 65535);
+        put_u(&v, s + 32u, 1u, out->hyd_push_through ? 1 : 0, 1);
         break;
     case CAN_MSGS_TX_VCU_STATUS:
         put_u(&v, s, 2u, out->mode, 2);
@@ -329,6 +330,7 @@ int can_msgs_unpack_tx(unsigned idx, const hal_can_frame_t *f, brake_outputs_t *
     case CAN_MSGS_TX_VCU_HYD_REQ:
         out->hyd_pressure_front_kPa = get_u(v, s, 16u);
         out->hyd_pressure_rear_kPa = get_u(v, s + 16u, 16u);
+        out->hyd_push_through = get_u(v, s + 32u, 1u) != 0;
         break;
     case CAN_MSGS_TX_VCU_STATUS:
         out->mode = (uint8_t)get_u(v, s, 2u);

@@ -5,10 +5,13 @@
 
 /* Debounce and heal times are in controller ticks (5 ms for both calibrations). */
 const diag_def_t diag_table[DIAG_ID_COUNT] = {
-    /* The driver's demand is held from the last valid frame: brake on it with
-     * the hardware split only; a bus that comes back heals after 200 ms of
-     * valid frames (a real-time host link can miss a few periods). */
-    [DIAG_ID_DEMAND_LOST] = {DIAG_ID_DEMAND_LOST, DIAG_SEV_SAFE, DIAG_REACT_SAFE_STATE, false, 1u, 40u},
+    /* The last valid brake demand is held for calib->demand_hold_us with the
+     * hardware split only, then the driver's master-cylinder pressure is
+     * pushed through; no traction. A bus that comes back heals after 200 ms
+     * of valid frames (a real-time host link can miss a few periods). */
+    [DIAG_ID_DEMAND_LOST] = {DIAG_ID_DEMAND_LOST, DIAG_SEV_SAFE,
+                             DIAG_REACT_SAFE_STATE | DIAG_REACT_TRACTION_OFF | DIAG_REACT_PUSH_THROUGH, false, 1u,
+                             40u},
     /* 4 ticks (20 ms) filter the pedal simulator's travel/pressure lag. */
     [DIAG_ID_PEDAL_DISAGREE] = {DIAG_ID_PEDAL_DISAGREE, DIAG_SEV_SAFE,
                                 DIAG_REACT_SAFE_STATE | DIAG_REACT_DEMAND_FALLBACK, true, 4u, 0u},

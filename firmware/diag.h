@@ -26,6 +26,11 @@
  *   same for a wheel that failed the axle check (WHEEL_SPEED_IMPLAUSIBLE);
  *   the excluded wheel's ABS channel follows its axle partner's cap
  *   (select-low, abs.h).
+ * - DIAG_REACT_TRACTION_OFF: no drive torque (the accelerator travel is not
+ *   the driver's).
+ * - DIAG_REACT_PUSH_THROUGH: after the calibrated hold of the last brake
+ *   demand, the hydraulic unit pushes the driver's master-cylinder pressure
+ *   through at beta_b and the VCU requests nothing (pushthru.h).
  */
 #ifndef DIAG_H
 #define DIAG_H
@@ -67,6 +72,8 @@ _Static_assert(DIAG_ID_COUNT <= 16u, "the fault masks are 16 bits");
 #define DIAG_REACT_SAFE_STATE (1u << 2)
 #define DIAG_REACT_DEMAND_FALLBACK (1u << 3)
 #define DIAG_REACT_SPEED_FALLBACK (1u << 4)
+#define DIAG_REACT_TRACTION_OFF (1u << 5)
+#define DIAG_REACT_PUSH_THROUGH (1u << 6)
 
 typedef struct {
     uint8_t id;              /* DIAG_ID_*, equal to its index */

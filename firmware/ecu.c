@@ -98,6 +98,13 @@ int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
             lost = (uint8_t)(lost | lost_of_rx[i]);
         }
     }
+    /* A demand frame overdue but not yet timed out: only traction reacts
+     * (brake_io.h); the timeout itself is E2E's. */
+    const e2e_rx_t *dd = &e->rx[CAN_MSGS_RX_DRIVER_DEMAND];
+    if ((m & (1u << CAN_MSGS_RX_DRIVER_DEMAND)) == 0u &&
+        (uint64_t)(uint32_t)(now_us - dd->last_ok_us) >= (uint64_t)dd->period_us * ECU_DEMAND_OVERDUE_PERIODS) {
+        lost = (uint8_t)(lost | BRAKE_LOST_DEMAND_OVERDUE);
+    }
     in->inputs_lost_mask = lost;
     return BRAKE_OK;
 }

@@ -13,9 +13,13 @@
  * - INV_FRONT/REAR_STATUS timed out: that motor counts as faulted with no
  *   regen torque available;
  * - BMS_LIMITS or BMS_STATE timed out: charge power and current limits 0;
- * - WHEEL_SPEEDS_F/R or DRIVER_DEMAND timed out: the last valid wheel
- *   speeds and demand are held, and the controller's diagnostics take regen
- *   out (diag.h: DIAG_ID_DEMAND_LOST safe state, DIAG_ID_WHEEL_SPEED_LOST
+ * - DRIVER_DEMAND overdue (ECU_DEMAND_OVERDUE_PERIODS): BRAKE_LOST_DEMAND_OVERDUE,
+ *   no traction; timed out: the last valid demand is held, the controller
+ *   holds its brake demand for calib->demand_hold_us and then pushes the
+ *   driver's master-cylinder pressure through (pushthru.h; diag.h:
+ *   DIAG_ID_DEMAND_LOST safe state, no traction);
+ * - WHEEL_SPEEDS_F/R timed out: the last valid wheel speeds are held, and
+ *   the controller's diagnostics take regen out (DIAG_ID_WHEEL_SPEED_LOST
  *   regen off with those wheels out of the speed reference and the ABS);
  * - ESC_ACCEL timed out: the acceleration is ECU_ACCEL_UNKNOWN_mmps2, so the
  *   ABS speed reference may fall as fast as abs_decel_max (the fastest
@@ -27,8 +31,9 @@
  * (demand and wheel speeds 0).
  * Plant or bus dead (no frame at all; the caller keeps calling ecu_step on
  * its own clock): every received message times out together 4 periods after
- * the last frames, each counted once; regen off, and the hydraulic requests
- * hold the last valid demand until frames come back
+ * the last frames, each counted once; regen off, the hydraulic requests
+ * hold the last valid demand for calib->demand_hold_us, then push-through
+ * until frames come back and DEMAND_LOST heals
  * (tests/sim/test_link_faults.py).
  */
 #ifndef ECU_H
@@ -45,6 +50,12 @@
 
 /* Errors are brake_err.h's (ecu_rx_frame returns the E2E or CAN code of a
  * rejected frame). */
+
+/* DRIVER_DEMAND is overdue (BRAKE_LOST_DEMAND_OVERDUE: traction off) once
+ * this many periods passed since its last valid frame: the frame due one
+ * period after it is missing; the timeout comes at E2E_TIMEOUT_PERIODS. */
+#define ECU_DEMAND_OVERDUE_PERIODS 2u
+_Static_assert(ECU_DEMAND_OVERDUE_PERIODS < E2E_TIMEOUT_PERIODS, "traction is cut before the demand times out");
 
 /* Acceleration reported to the controller while ESC_ACCEL is timed out. */
 #define ECU_ACCEL_UNKNOWN_mmps2 (-INT32_MAX)

@@ -147,6 +147,8 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
         }
     }
     t->safe_state = (react & DIAG_REACT_SAFE_STATE) != 0u;
+    t->traction_off = (react & DIAG_REACT_TRACTION_OFF) != 0u;
+    t->push_through_armed = (react & DIAG_REACT_PUSH_THROUGH) != 0u;
     /* Regen taken out of an axle by the diagnostics (the safe state: both). */
     t->diag_off_front = t->safe_state || (react & DIAG_REACT_REGEN_OFF_FRONT) != 0u;
     t->diag_off_rear = t->safe_state || (react & DIAG_REACT_REGEN_OFF_REAR) != 0u;

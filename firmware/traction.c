@@ -8,8 +8,8 @@
 
 bool traction_demand_lost(const brake_inputs_t *in, uint16_t diag_active_mask)
 {
-    return (in->inputs_lost_mask & BRAKE_LOST_DEMAND) != 0u ||
-           (diag_active_mask & DIAG_BIT(DIAG_ID_DEMAND_LOST)) != 0u;
+    return (in->inputs_lost_mask & (BRAKE_LOST_DEMAND | BRAKE_LOST_DEMAND_OVERDUE)) != 0u ||
+           (diag_reactions(diag_active_mask) & DIAG_REACT_TRACTION_OFF) != 0u;
 }
 
 int32_t traction_torque_mNm(int32_t accel_permille, int32_t envelope_mNm, bool fault)
@@ -26,11 +26,13 @@ void traction_tick(const brake_calib_t *calib, const brake_inputs_t *in, brake_t
     t->trac_front_mNm = 0;
     t->trac_rear_mNm = 0;
     /* The accelerator travel held from the last DRIVER_DEMAND frame is no
-     * longer the driver's: no drive torque from the tick the timeout is seen
+     * longer the driver's: no drive torque from the tick the frame is
+     * overdue (before the timeout, so the inverter's torque lag has decayed
+     * when the timeout is declared and the car does not speed up after it)
      * until the frames are back and DEMAND_LOST has healed, so a flapping
-     * link cannot pulse traction. Braking keeps its present reaction (last
-     * brake demand held, regen off, hydraulic make-up); bounding that hold
-     * and pushing the hydraulics through belong to a later change. */
+     * link cannot pulse traction. The brake side waits for the timeout
+     * (one lost frame is tolerated) and then holds and pushes through
+     * (pushthru.h). */
     if (traction_demand_lost(in, t->diag_active_mask)) {
         return;
     }

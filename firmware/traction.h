@@ -3,7 +3,8 @@
  * Traction stage of the control tick: without a braking demand the motors
  * drive with the accelerator pedal's share of their envelope torque (none
  * from a faulty inverter), and none while the driver's demand is lost
- * (DRIVER_DEMAND timed out, or DIAG_ID_DEMAND_LOST not yet healed).
+ * (DRIVER_DEMAND overdue or timed out, or DIAG_ID_DEMAND_LOST's
+ * DIAG_REACT_TRACTION_OFF not yet healed).
  * Called by brake_ctrl_step() after the bridge; pure.
  */
 #ifndef TRACTION_H
@@ -23,8 +24,8 @@
 int32_t traction_torque_mNm(int32_t accel_permille, int32_t envelope_mNm, bool fault);
 
 /* True while the accelerator travel in in is not the driver's: in's
- * BRAKE_LOST_DEMAND set or bit DIAG_ID_DEMAND_LOST of diag_active_mask (the
- * tick's active faults) set. */
+ * BRAKE_LOST_DEMAND or BRAKE_LOST_DEMAND_OVERDUE set, or an active fault of
+ * diag_active_mask (the tick's) has DIAG_REACT_TRACTION_OFF. */
 bool traction_demand_lost(const brake_inputs_t *in, uint16_t diag_active_mask);
 
 /* t->trac_*_mNm: traction_torque_mNm of each motor in BRAKE_MODE_DRIVE, 0

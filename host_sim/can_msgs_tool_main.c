@@ -81,6 +81,7 @@ static const sig_ref_t sigs[] = {
     {"VCU_MOTOR_REQ", "motor_torque_rear_mNm", K_I32, &out.motor_torque_rear_mNm},
     {"VCU_HYD_REQ", "hyd_pressure_front_kPa", K_I32, &out.hyd_pressure_front_kPa},
     {"VCU_HYD_REQ", "hyd_pressure_rear_kPa", K_I32, &out.hyd_pressure_rear_kPa},
+    {"VCU_HYD_REQ", "hyd_push_through", K_BOOL, &out.hyd_push_through},
     {"VCU_STATUS", "mode", K_U8, &out.mode},
     {"VCU_STATUS", "diag_flags", K_U32, &out.diag_flags},
     {"VCU_STATUS", "z_q15", K_I32, &out.z_q15},

@@ -364,11 +364,15 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     const double cos_t = sk->cos_t;
     const double sin_t = sk->sin_t;
 
-    /* Hydraulics: first-order lag with a rate limit. */
+    /* Hydraulics: first-order lag with a rate limit. Push-through opens the
+     * isolation valves: the master cylinder feeds both circuits with the
+     * driver's pressure, past the modulator (its gain faults do not apply),
+     * and the calipers split the force at beta_b. */
     const double alpha_h = sk->alpha_h;
     for (int a = 0; a < PLANT_AXLES; a++) {
         double req = p->hyd_mode == PLANT_HYD_FIXED ? cmd->hyd_pressure_req_kPa[0] : cmd->hyd_pressure_req_kPa[a];
-        req = clamp(req * pl->hyd_pressure_gain[a], 0.0, p->hyd_pressure_max_kPa);
+        req = cmd->hyd_push_through ? clamp(cmd->driver_mcp_kPa, 0.0, p->hyd_pressure_max_kPa)
+                                    : clamp(req * pl->hyd_pressure_gain[a], 0.0, p->hyd_pressure_max_kPa);
         double dp = clamp((req - pl->hyd_pressure_kPa[a]) * alpha_h, -p->hyd_rate_kPa_per_s * dt,
                           p->hyd_rate_kPa_per_s * dt);
         pl->hyd_pressure_kPa[a] = clamp(pl->hyd_pressure_kPa[a] + dp, 0.0, p->hyd_pressure_max_kPa);

@@ -55,6 +55,8 @@
 typedef struct {
     double motor_torque_req_Nm[PLANT_AXLES];   /* shaft torque, > 0 drive, < 0 regen */
     double hyd_pressure_req_kPa[PLANT_AXLES];  /* wheel-cylinder pressure requests */
+    bool hyd_push_through;                     /* isolation valves open: both circuits follow driver_mcp_kPa */
+    double driver_mcp_kPa;                     /* the driver's master-cylinder pressure (the foot's, not a sensor's) */
     unsigned abs_active_mask;                  /* bit i: wheel i's ABS valves hold it to abs_cap_kPa[i] */
     double abs_cap_kPa[PLANT_WHEELS];
 } plant_cmd_t;

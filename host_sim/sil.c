@@ -561,6 +561,8 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         plant_cmd_t cmd = {
             .motor_torque_req_Nm = {out.motor_torque_front_mNm / 1000.0, out.motor_torque_rear_mNm / 1000.0},
             .hyd_pressure_req_kPa = {(double)out.hyd_pressure_front_kPa, (double)out.hyd_pressure_rear_kPa},
+            .hyd_push_through = out.hyd_push_through,
+            .driver_mcp_kPa = pedals.master_cyl_pressure_kPa,
             .abs_active_mask = out.abs_active_mask,
         };
         for (int i = 0; i < PLANT_WHEELS; i++) {

@@ -37,6 +37,7 @@
     X(motor_torque_rear_mNm)                                                                           \
     X(hyd_pressure_front_kPa)                                                                          \
     X(hyd_pressure_rear_kPa)                                                                           \
+    X(hyd_push_through)                                                                                \
     X(mode)                                                                                            \
     X(brake_lamp_on)                                                                                   \
     X(z_q15)                                                                                           \
