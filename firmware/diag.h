@@ -39,7 +39,7 @@
 #include <stdint.h>
 
 /* Fault identifiers: index into diag_table, bit of the masks. */
-#define DIAG_ID_DEMAND_LOST 0u      /* DRIVER_DEMAND timed out (last braking demand held, no traction) */
+#define DIAG_ID_DEMAND_LOST 0u      /* DRIVER_DEMAND timed out (brake demand held, then push-through; no traction) */
 #define DIAG_ID_PEDAL_DISAGREE 1u   /* pedal travel and master-cylinder pressure disagree */
 #define DIAG_ID_WHEEL_SPEED_LOST 2u /* a wheel speed dropped to zero at once, or its frame timed out */
 #define DIAG_ID_INV_FRONT 3u        /* front inverter reports a fault or its status timed out */

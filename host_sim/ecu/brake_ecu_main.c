@@ -37,7 +37,7 @@
     "ecu_time_us,plant_tick,plant_ticks_new,rx_frames,timeout_mask,crc_errors,counter_errors,dlc_errors,"      \
     "timeouts,unknown_ids,mode,force_demand_N,force_regen_front_N,force_regen_rear_N,force_hyd_front_N,"      \
     "force_hyd_rear_N,motor_torque_front_mNm,motor_torque_rear_mNm,hyd_pressure_front_kPa,"                   \
-    "hyd_pressure_rear_kPa"
+    "hyd_pressure_rear_kPa,hyd_push_through"
 
 static const char usage[] =
     "usage: brake_ecu [--link lcm|vcan] (--lcm-url URL | --can-if NAME) --session N [--vehicle NAME|FILE]\n"
@@ -125,14 +125,14 @@ static void on_tick(void *user, int64_t plant_tick, uint32_t new_ticks)
     if (r->trace.f != NULL) {
         const can_msgs_e2e_counters_t *c = &a->ecu.counters;
         const brake_outputs_t *out = &a->out;
-        fprintf(r->trace.f, "%lu,%lld,%u,%u,%u,%u,%u,%u,%u,%u,%u,%d,%d,%d,%d,%d,%d,%d,%d,%d\n",
+        fprintf(r->trace.f, "%lu,%lld,%u,%u,%u,%u,%u,%u,%u,%u,%u,%d,%d,%d,%d,%d,%d,%d,%d,%d,%u\n",
                 (unsigned long)(uint32_t)(a->now_us - r->first_us), (long long)plant_tick, (unsigned)new_ticks,
                 (unsigned)a->rx_frames, (unsigned)c->timeout_mask, (unsigned)c->crc_errors,
                 (unsigned)c->counter_errors, (unsigned)c->dlc_errors, (unsigned)c->timeouts, (unsigned)c->unknown_ids,
                 (unsigned)out->mode, (int)out->force_demand_N, (int)out->force_regen_front_N,
                 (int)out->force_regen_rear_N, (int)out->force_hyd_front_N, (int)out->force_hyd_rear_N,
                 (int)out->motor_torque_front_mNm, (int)out->motor_torque_rear_mNm, (int)out->hyd_pressure_front_kPa,
-                (int)out->hyd_pressure_rear_kPa);
+                (int)out->hyd_pressure_rear_kPa, out->hyd_push_through ? 1u : 0u);
     }
 }
 

@@ -36,6 +36,16 @@ static void test_calib_check_lag_above_max_gives_err_calib(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calib_check(&cal));
 }
 
+static void test_calib_check_demand_hold_boundary(void)
+{
+    cal.demand_hold_us = CALIB_CHECK_DEMAND_HOLD_MAX_us;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, calib_check(&cal));
+    cal.demand_hold_us = 0u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, calib_check(&cal));
+    cal.demand_hold_us = CALIB_CHECK_DEMAND_HOLD_MAX_us + 1u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calib_check(&cal));
+}
+
 static void test_calib_check_abs_slip_above_max_gives_err_calib(void)
 {
     cal.abs_slip_on_q15 = CALIB_CHECK_ABS_SLIP_MAX_q15 + 1u;
@@ -61,6 +71,7 @@ int main(void)
     RUN_TEST(test_calib_check_null_gives_err_null);
     RUN_TEST(test_calib_check_gains_off_beta_gives_err_calib);
     RUN_TEST(test_calib_check_lag_above_max_gives_err_calib);
+    RUN_TEST(test_calib_check_demand_hold_boundary);
     RUN_TEST(test_calib_check_abs_slip_above_max_gives_err_calib);
     RUN_TEST(test_calib_check_pressure_not_cap_step_gives_err_calib);
     RUN_TEST(test_calib_check_unknown_rear_limit_gives_err_calib);

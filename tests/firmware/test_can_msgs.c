@@ -40,6 +40,7 @@ static brake_outputs_t sample_outputs(void)
     o.hyd_pressure_rear_kPa = 1234;
     o.mode = BRAKE_MODE_EMERGENCY;
     o.brake_lamp_on = true;
+    o.hyd_push_through = true;
     o.z_q15 = 32768;
     o.force_demand_N = 13633;
     o.force_regen_front_N = -32768;
@@ -78,6 +79,7 @@ static void assert_outputs_equal(const brake_outputs_t *a, const brake_outputs_t
     TEST_ASSERT_EQUAL_INT32(a->hyd_pressure_rear_kPa, b->hyd_pressure_rear_kPa);
     TEST_ASSERT_EQUAL_UINT8(a->mode, b->mode);
     TEST_ASSERT_EQUAL(a->brake_lamp_on, b->brake_lamp_on);
+    TEST_ASSERT_EQUAL(a->hyd_push_through, b->hyd_push_through);
     TEST_ASSERT_EQUAL_INT32(a->z_q15, b->z_q15);
     TEST_ASSERT_EQUAL_INT32(a->force_demand_N, b->force_demand_N);
     TEST_ASSERT_EQUAL_INT32(a->force_regen_front_N, b->force_regen_front_N);

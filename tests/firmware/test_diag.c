@@ -94,6 +94,8 @@ static void test_diag_reactions_or_of_active_faults(void)
                             diag_reactions(BIT(DIAG_ID_INV_FRONT) | BIT(DIAG_ID_INV_REAR)));
     TEST_ASSERT_EQUAL_UINT8(DIAG_REACT_SAFE_STATE | DIAG_REACT_DEMAND_FALLBACK,
                             diag_reactions(BIT(DIAG_ID_PEDAL_DISAGREE)));
+    TEST_ASSERT_EQUAL_UINT8(DIAG_REACT_SAFE_STATE | DIAG_REACT_TRACTION_OFF | DIAG_REACT_PUSH_THROUGH,
+                            diag_reactions(BIT(DIAG_ID_DEMAND_LOST)));
 }
 
 /* Healthy car at 60 km/h, z 0.2 on both pedal sensors (fixture maps:

@@ -238,12 +238,18 @@ static void test_ecu_step_demand_timeout_traction_zero_until_healed(void)
         tick(0u);
     }
     TEST_ASSERT_TRUE(out.motor_torque_front_mNm > 0 && out.motor_torque_rear_mNm > 0);
-    /* Three missed periods keep the driver's traction... */
-    for (unsigned k = 0u; k < E2E_TIMEOUT_PERIODS - 1u; k++) {
+    /* One period without a frame (a frame can come just after the tick)
+     * keeps the driver's traction... */
+    tick(skip);
+    TEST_ASSERT_TRUE(drive_mNm(&out) > 0);
+    /* ...a missing frame (overdue, two periods) cuts it before the timeout,
+     * so the inverters' lag has decayed when the timeout comes... */
+    for (unsigned k = ECU_DEMAND_OVERDUE_PERIODS; k < E2E_TIMEOUT_PERIODS; k++) {
         tick(skip);
-        TEST_ASSERT_TRUE(drive_mNm(&out) > 0);
+        TEST_ASSERT_EQUAL_HEX8(0u, ecu.timeout_mask);
+        TEST_ASSERT_EQUAL_INT32(0, drive_mNm(&out));
     }
-    /* ...the timeout cuts it in the same tick. */
+    /* ...and the timeout keeps it cut. */
     tick(skip);
     TEST_ASSERT_EQUAL_HEX8(skip, ecu.timeout_mask);
     TEST_ASSERT_EQUAL_INT32(0, drive_mNm(&out));
@@ -263,6 +269,80 @@ static void test_ecu_step_demand_timeout_traction_zero_until_healed(void)
     tick(0u);
     TEST_ASSERT_EQUAL_UINT16(0u, (uint16_t)(out.diag_active_mask & (1u << DIAG_ID_DEMAND_LOST)));
     TEST_ASSERT_TRUE(out.motor_torque_front_mNm > 0 && out.motor_torque_rear_mNm > 0);
+}
+
+static void test_ecu_inputs_one_demand_frame_lost_overdue_until_next_frame(void)
+{
+    const uint32_t skip = 1u << CAN_MSGS_RX_DRIVER_DEMAND;
+    brake_inputs_t in;
+    for (int k = 0; k < 10; k++) {
+        tick(0u);
+    }
+    tick(skip);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_inputs(&ecu, now, &in));
+    TEST_ASSERT_EQUAL_HEX8(BRAKE_LOST_DEMAND_OVERDUE, in.inputs_lost_mask);
+    /* The next frame ends it: one lost frame is tolerated, no timeout. */
+    send(CAN_MSGS_RX_DRIVER_DEMAND);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_inputs(&ecu, now, &in));
+    TEST_ASSERT_EQUAL_HEX8(0u, in.inputs_lost_mask);
+    TEST_ASSERT_EQUAL_UINT32(0u, ecu.rx[CAN_MSGS_RX_DRIVER_DEMAND].timeouts);
+}
+
+/* VCU_HYD_REQ as the hydraulic unit reads it. */
+static brake_outputs_t hyd_req_sent(void)
+{
+    brake_outputs_t o = {0};
+    can_msgs_e2e_counters_t c;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_unpack_tx(CAN_MSGS_TX_VCU_HYD_REQ, &tx[CAN_MSGS_TX_VCU_HYD_REQ], &o, &c));
+    return o;
+}
+
+static void test_ecu_step_demand_timeout_braking_held_then_push_through(void)
+{
+    const uint32_t skip = 1u << CAN_MSGS_RX_DRIVER_DEMAND;
+    for (int k = 0; k < 100; k++) {
+        tick(0u);
+    }
+    const int32_t demand_N = out.force_demand_N;
+    TEST_ASSERT_TRUE(demand_N > 0);
+    TEST_ASSERT_FALSE(out.hyd_push_through);
+    while (ecu.timeout_mask == 0u) {
+        tick(skip);
+    }
+    /* From the timeout tick the last demand is held (regen handed over to
+     * the hydraulics through the bridge, which overlaps them: the commanded
+     * total is never below the demand by more than the 1 N of ecu.h)... */
+    const uint32_t hold_ticks = cal.demand_hold_us / TICK_US;
+    for (uint32_t k = 0u; k < hold_ticks; k++) {
+        TEST_ASSERT_FALSE(out.hyd_push_through);
+        TEST_ASSERT_EQUAL_INT32(demand_N, out.force_demand_N);
+        TEST_ASSERT_TRUE(total_N(&out) >= demand_N - 1);
+        TEST_ASSERT_FALSE(hyd_req_sent().hyd_push_through);
+        tick(skip);
+    }
+    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N + out.force_regen_rear_N);
+    /* ...demand_hold_us after it, push-through: the VCU asks for nothing. */
+    for (int k = 0; k < 50; k++) {
+        TEST_ASSERT_TRUE(out.hyd_push_through);
+        TEST_ASSERT_EQUAL_INT32(0, out.hyd_pressure_front_kPa);
+        TEST_ASSERT_EQUAL_INT32(0, out.hyd_pressure_rear_kPa);
+        TEST_ASSERT_EQUAL_INT32(0, total_N(&out));
+        TEST_ASSERT_EQUAL_INT32(0, drive_mNm(&out));
+        const brake_outputs_t h = hyd_req_sent();
+        TEST_ASSERT_TRUE(h.hyd_push_through);
+        TEST_ASSERT_EQUAL_INT32(0, h.hyd_pressure_front_kPa);
+        tick(skip);
+    }
+    /* Frames back: push-through until DEMAND_LOST has healed, then the
+     * VCU's requests again. */
+    const uint16_t heal = diag_table[DIAG_ID_DEMAND_LOST].heal_ticks;
+    for (uint16_t k = 0u; k + 1u < heal; k++) {
+        tick(0u);
+        TEST_ASSERT_TRUE(out.hyd_push_through);
+    }
+    tick(0u);
+    TEST_ASSERT_FALSE(out.hyd_push_through);
+    TEST_ASSERT_TRUE(out.hyd_pressure_front_kPa > 0 || total_N(&out) > 0);
 }
 
 static void test_ecu_step_tx_frames_in_index_order_counters_advance(void)
@@ -294,6 +374,8 @@ int main(void)
     RUN_TEST(test_ecu_step_bms_timeout_all_regen_off_no_hole);
     RUN_TEST(test_ecu_step_wheel_speed_timeout_both_motors_off);
     RUN_TEST(test_ecu_step_demand_timeout_traction_zero_until_healed);
+    RUN_TEST(test_ecu_inputs_one_demand_frame_lost_overdue_until_next_frame);
+    RUN_TEST(test_ecu_step_demand_timeout_braking_held_then_push_through);
     RUN_TEST(test_ecu_step_tx_frames_in_index_order_counters_advance);
     return UNITY_END();
 }

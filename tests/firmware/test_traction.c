@@ -54,8 +54,26 @@ static void test_traction_demand_lost_lost_input_or_diag_active_gives_true(void)
     TEST_ASSERT_FALSE(traction_demand_lost(&in, (uint16_t)(1u << DIAG_ID_BMS_LOST)));
     in.inputs_lost_mask = BRAKE_LOST_DEMAND;
     TEST_ASSERT_TRUE(traction_demand_lost(&in, 0u));
+    in.inputs_lost_mask = BRAKE_LOST_DEMAND_OVERDUE;
+    TEST_ASSERT_TRUE(traction_demand_lost(&in, 0u));
     in.inputs_lost_mask = 0u;
     TEST_ASSERT_TRUE(traction_demand_lost(&in, (uint16_t)(1u << DIAG_ID_DEMAND_LOST)));
+}
+
+static void test_traction_tick_demand_overdue_gives_zero(void)
+{
+    brake_inputs_t in = {0};
+    in.accel_pedal_permille = 800;
+    in.inputs_lost_mask = BRAKE_LOST_DEMAND_OVERDUE;
+    brake_tick_t t = {0};
+    t.mode = BRAKE_MODE_DRIVE;
+    traction_tick(&cal, &in, &t);
+    TEST_ASSERT_EQUAL_INT32(0, t.trac_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, t.trac_rear_mNm);
+    /* The next frame came in time: the driver's traction again. */
+    in.inputs_lost_mask = 0u;
+    traction_tick(&cal, &in, &t);
+    TEST_ASSERT_EQUAL_INT32(76400, t.trac_front_mNm);
 }
 
 static void test_traction_tick_demand_lost_held_pedal_gives_zero(void)
@@ -99,6 +117,7 @@ int main(void)
     RUN_TEST(test_traction_tick_braking_gives_zero);
     RUN_TEST(test_traction_demand_lost_lost_input_or_diag_active_gives_true);
     RUN_TEST(test_traction_tick_demand_lost_held_pedal_gives_zero);
+    RUN_TEST(test_traction_tick_demand_overdue_gives_zero);
     RUN_TEST(test_traction_tick_frames_back_diag_not_healed_gives_zero);
     return UNITY_END();
 }

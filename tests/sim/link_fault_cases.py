@@ -16,18 +16,24 @@ lines (empty: passed), so pytest asserts on them and the VM records them.
    (brake_ecu --trace-csv through sil --ecu-trace-csv). The ECU keeps stepping,
    every message it receives (those of dbc/brake.dbc with receiver VCU) times
    out 4 periods (20 ms) after the last plant frames and is counted once, regen is off from then on, no traction is commanded,
-   the last braking demand is held, and the
-   commanded braking (the controller's forces, and the pressure requests times
-   the calibrated gains) stays at that demand within the rounding documented
-   in firmware/ecu.h (1 N; one kPa of both circuits for the pressures).
+   the last braking demand is held for controller.demand_hold_s (0.1 s) from the
+   timeout, with the commanded braking (the controller's forces, and the
+   pressure requests times the calibrated gains) at that demand within the
+   rounding documented in firmware/ecu.h (1 N; one kPa of both circuits for the
+   pressures); from the end of the hold the VCU asks for hydraulic
+   push-through (VCU_HYD_REQ.hyd_push_through) with no pressure request.
 3. Driver demand lost while accelerating (DEMAND_CASES, demand_loss_failures):
    DRIVER_DEMAND stops (sil --link-fault demand-stop) while the motors drive;
-   from the tick the controller sees the loss (DIAG_ID_DEMAND_LOST, at most two
-   ticks after the 20 ms timeout) both motors' commanded traction is 0 until
-   the frames are back; the speed rises only by what the inverters' decaying
-   torque gives (motor.tau_s, 10 ms) and not at all from 5 lags on.
+   the controller sees the timeout (DIAG_ID_DEMAND_LOST) at most two ticks
+   after the 20 ms; both motors' commanded traction is 0 from two ticks
+   before it (the frame overdue by one period, firmware/ecu.h
+   ECU_DEMAND_OVERDUE_PERIODS) until the frames are back, so at the timeout
+   the inverters' torque has decayed to e^-1 of the drive torque (first-order
+   lag motor.tau_s, 10 ms, over those 10 ms); the speed rises only by what
+   that decaying torque gives and not at all from 5 lags after the cut.
 """
 import csv
+import math
 import os
 import re
 import signal
@@ -132,6 +138,8 @@ def takeover_failures(base_rows, rows, lost_cols):
 # ---------------------------------------------------------------- driver demand lost while accelerating
 
 MOTOR_TAU_S = 0.010          # plant inverter torque lag (tables/ma2020.toml motor.tau_s)
+CUT_LEAD_TICKS = 2           # traction cut before the timeout: E2E_TIMEOUT_PERIODS - ECU_DEMAND_OVERDUE_PERIODS
+TORQUE_TRACE_REL = 0.01      # the plant trace's motor torque (4 decimals of ~64 Nm) and the lag's discretisation
 DEMAND_LOST_BIT = 1 << 0     # DIAG_ID_DEMAND_LOST in the diag_active columns
 SPEED_EPS_MPS = 1e-6         # trace rounding of speed_mps
 # (sil arguments, demand-stop start s): a full-pedal launch, 1.5 s in; flat road.
@@ -173,23 +181,38 @@ def demand_loss_failures(ctrl, trace, t_stop_s, t_back_s, fig=None):
         return ["DIAG_ID_DEMAND_LOST never active"]
     k_back = next((i for i, r in enumerate(ctrl) if float(r["time_s"]) >= t_back_s - 1e-9), len(ctrl))
     fails = []
+    k_cut = k_lost - CUT_LEAD_TICKS
     fig.update(pedal_permille=int(ctrl[k_stop]["accel_pedal_permille"]), drive_before_Nm=drive_Nm(ctrl[k_stop - 1]),
-               t_lost_s=float(ctrl[k_lost]["time_s"]))
+               t_lost_s=float(ctrl[k_lost]["time_s"]), t_cut_s=float(ctrl[k_cut]["time_s"]))
     if fig["drive_before_Nm"] < 50.0 or float(trace[k_stop]["speed_mps"]) <= float(trace[k_stop - 1]["speed_mps"]):
         fails.append(f"the fault must hit while the motors drive ({fig['drive_before_Nm']:.1f} Nm)")
     if fig["t_lost_s"] - t_stop_s > TIMEOUT_S + 2 * DT_S + 1e-9:
         fails.append(f"DEMAND_LOST only at {fig['t_lost_s']} s, the timeout is at {t_stop_s + TIMEOUT_S} s")
-    for r in ctrl[k_lost:k_back]:
+    if drive_Nm(ctrl[k_cut - 1]) <= 0.0:
+        fails.append(f"{ctrl[k_cut - 1]['time_s']} s: no traction before the frame was overdue")
+    for r in ctrl[k_cut:k_back]:
         if drive_Nm(r) != 0.0:
-            fails.append(f"{r['time_s']} s: {drive_Nm(r):.3f} Nm traction after the timeout")
+            fails.append(f"{r['time_s']} s: {drive_Nm(r):.3f} Nm traction {CUT_LEAD_TICKS} ticks before the "
+                         f"timeout or later")
             break
+    # The torque the inverters still give when the timeout is seen: the
+    # drive torque decayed over CUT_LEAD_TICKS ticks of the first-order lag.
+    def plant_Nm(r):
+        return max(float(r["motor_torque_front_Nm"]), 0.0) + max(float(r["motor_torque_rear_Nm"]), 0.0)
+    decay = math.exp(-CUT_LEAD_TICKS * DT_S / MOTOR_TAU_S)
+    fig.update(plant_Nm_before=plant_Nm(trace[k_cut - 1]), plant_Nm_at_timeout=plant_Nm(trace[k_lost - 1]))
+    if fig["plant_Nm_at_timeout"] > fig["plant_Nm_before"] * decay * (1.0 + TORQUE_TRACE_REL):
+        fails.append(f"{fig['plant_Nm_at_timeout']:.2f} Nm of drive torque at the timeout, more than "
+                     f"{decay:.3f} of the {fig['plant_Nm_before']:.2f} Nm before the cut")
     # The inverters follow the cut with their lag: the speed may rise by what
     # the decaying torque gives (acceleration at the timeout x tau, twice for
     # margin), and not at all from 5 lags on until the frames are back.
     v0 = float(trace[k_lost]["speed_mps"])
     a0 = max((v0 - float(trace[k_lost - 1]["speed_mps"])) / DT_S, 0.0)
-    k_settled = k_lost + round(5 * MOTOR_TAU_S / DT_S)
+    k_settled = k_cut + round(5 * MOTOR_TAU_S / DT_S)
     fig["speed_rise_mps"] = max(float(r["speed_mps"]) for r in trace[k_lost:k_back]) - v0
+    fig["speed_rise_from_timeout_mps"] = (max(float(r["speed_mps"]) for r in trace[k_lost:k_back]) -
+                                          float(trace[k_lost - 1]["speed_mps"]))
     if fig["speed_rise_mps"] > 2.0 * a0 * MOTOR_TAU_S:
         fails.append(f"speed rises {fig['speed_rise_mps']:.4f} m/s after the timeout (a0 {a0:.2f} m/s2)")
     for prev, r in zip(trace[k_settled:k_back], trace[k_settled + 1:k_back]):
@@ -223,6 +246,12 @@ def hyd_gains_N_per_kPa(vehicle="ma2020"):
     front = hyd["gain_front_N_per_kPa"]["value"]
     beta = hyd["beta_b"]["value"]
     return front, front * (1.0 - beta) / beta
+
+
+def demand_hold_us(vehicle="ma2020"):
+    """How long a timed-out brake demand is held before push-through (controller.demand_hold_s), us."""
+    with open(os.path.join(ROOT, "tables", f"{vehicle}.toml"), "rb") as f:
+        return round(tomllib.load(f)["controller"]["demand_hold_s"]["value"] * 1e6)
 
 
 def read_rows(path):
@@ -369,6 +398,14 @@ def plant_kill_failures(rows, fig):
         return fails
     fig["regen_off_after_us"] = timed[0]["ecu_time_us"] - t_any
     fig["hyd_kPa_after"] = (timed[-1]["hyd_pressure_front_kPa"], timed[-1]["hyd_pressure_rear_kPa"])
+    # The hold runs from the first step that saw DRIVER_DEMAND timed out
+    # (firmware/pushthru.c); whether that came in time is checked below.
+    hold_us = demand_hold_us()
+    t_timeout = next((r["ecu_time_us"] for r in after if r["timeout_mask"] != 0), timed[0]["ecu_time_us"])
+    if after[-1]["ecu_time_us"] - t_timeout < hold_us + TIMEOUT_US:
+        fails.append(f"the record ends {after[-1]['ecu_time_us'] - t_timeout} us after the timeout, "
+                     f"before the hold ({hold_us} us) is well over")
+        return fails
     for r in after:
         t = r["ecu_time_us"] - t_any
         if r["rx_frames"] != 0 or r["plant_ticks_new"] != 0:
@@ -379,8 +416,16 @@ def plant_kill_failures(rows, fig):
         if r["force_demand_N"] != demand:
             fails.append(f"+{t} us: demand {r['force_demand_N']} N, the last demand {demand} N is not held")
         total = r["force_regen_front_N"] + r["force_regen_rear_N"] + r["force_hyd_front_N"] + r["force_hyd_rear_N"]
-        if total < demand - CTRL_TOL_N:
+        pushing = r["ecu_time_us"] - t_timeout >= hold_us
+        if r["hyd_push_through"] != int(pushing):
+            fails.append(f"+{t} us: push-through {r['hyd_push_through']}, expected {int(pushing)} "
+                         f"({hold_us} us hold from the timeout)")
+        if not pushing and total < demand - CTRL_TOL_N:
             fails.append(f"+{t} us: commanded {total} N below the held demand {demand} N")
+        hyd_total = r["force_hyd_front_N"] + r["force_hyd_rear_N"]
+        if pushing and (hyd_total != 0 or r["hyd_pressure_front_kPa"] != 0 or r["hyd_pressure_rear_kPa"] != 0):
+            fails.append(f"+{t} us: push-through, yet {hyd_total} N and ({r['hyd_pressure_front_kPa']}, "
+                         f"{r['hyd_pressure_rear_kPa']}) kPa requested")
         if fails:
             return fails[:3]
     for r in held:
@@ -404,7 +449,7 @@ def plant_kill_failures(rows, fig):
             fails.append(f"+{t} us: regen still commanded ({r['motor_torque_front_mNm']}, "
                          f"{r['motor_torque_rear_mNm']} mNm)")
         hyd_N = r["hyd_pressure_front_kPa"] * g_front + r["hyd_pressure_rear_kPa"] * g_rear
-        if hyd_N < demand - tol_kPa_N:
+        if not r["hyd_push_through"] and hyd_N < demand - tol_kPa_N:
             fails.append(f"+{t} us: pressure requests give {hyd_N:.0f} N, below the held demand {demand} N")
         if fails:
             return fails[:3]

@@ -65,7 +65,7 @@ def test_link_demand_stop_accelerating_traction_zero_from_timeout(tmp_path, args
     assert cases.demand_loss_failures(ctrl, trace, t_stop_s, float("inf"), fig) == [], fig
 
 
-def test_link_plant_killed_mid_brake_ecu_times_out_regen_off_hydraulic_holds_demand(tmp_path):
+def test_link_plant_killed_mid_brake_ecu_times_out_regen_off_holds_demand_then_push_through(tmp_path):
     fails, fig = cases.plant_kill(SIL, LINK, str(tmp_path))
     assert fails == [], f"{fails} (figures {fig})"
     assert fig["regen_at_kill_N"] >= cases.KILL_MIN_REGEN_N
@@ -77,21 +77,28 @@ def test_plant_kill_failures_detect_regen_left_on():
             "counter_errors": 0, "dlc_errors": 0, "timeouts": 0, "unknown_ids": 0, "mode": 1,
             "force_demand_N": 3000, "force_regen_front_N": 1000, "force_regen_rear_N": 0,
             "force_hyd_front_N": 1500, "force_hyd_rear_N": 500, "motor_torque_front_mNm": -20000,
-            "motor_torque_rear_mNm": 0, "hyd_pressure_front_kPa": 1150, "hyd_pressure_rear_kPa": 1150}
+            "motor_torque_rear_mNm": 0, "hyd_pressure_front_kPa": 1150, "hyd_pressure_rear_kPa": 1150,
+            "hyd_push_through": 0}
     rows = [dict(head, ecu_time_us=0)]
     for k in range(1, cases.OBSERVE_PERIODS + 2):
         timed = k * 5000 >= cases.TIMEOUT_US
         n_rx = cases.rx_messages()
-        rows.append(dict(head, ecu_time_us=k * 5000, plant_ticks_new=0, rx_frames=0,
-                         timeout_mask=(1 << n_rx) - 1 if timed else 0, timeouts=n_rx if timed else 0))
+        r = dict(head, ecu_time_us=k * 5000, plant_ticks_new=0, rx_frames=0,
+                 timeout_mask=(1 << n_rx) - 1 if timed else 0, timeouts=n_rx if timed else 0)
+        if k * 5000 >= cases.TIMEOUT_US + cases.demand_hold_us():
+            r.update(hyd_push_through=1, force_hyd_front_N=0, force_hyd_rear_N=0, hyd_pressure_front_kPa=0,
+                     hyd_pressure_rear_kPa=0)
+        rows.append(r)
     fails = cases.plant_kill_failures(rows, {})
     assert fails and "regen still commanded" in fails[0]
 
 
 def _kill_record(t_first_us, t_all_us, t_timeout_us):
     """A plant-kill ECU record: the last tick's frames arrive from t_first_us to t_all_us (its tick
-    frame), every message times out at t_timeout_us, regen off and hydraulics holding from then."""
+    frame), every message times out at t_timeout_us, regen off and hydraulics holding from then,
+    push-through after the calibrated hold."""
     n_rx = cases.rx_messages()
+    hold_us = cases.demand_hold_us()
     g_front, g_rear = cases.hyd_gains_N_per_kPa()
     demand = 3000
     kPa = int(demand / (g_front + g_rear)) + 1
@@ -99,10 +106,11 @@ def _kill_record(t_first_us, t_all_us, t_timeout_us):
             "counter_errors": 0, "dlc_errors": 0, "timeouts": 0, "unknown_ids": 0, "mode": 1,
             "force_demand_N": demand, "force_regen_front_N": 1000, "force_regen_rear_N": 0,
             "force_hyd_front_N": 1500, "force_hyd_rear_N": 500, "motor_torque_front_mNm": -20000,
-            "motor_torque_rear_mNm": 0, "hyd_pressure_front_kPa": 1150, "hyd_pressure_rear_kPa": 1150}
+            "motor_torque_rear_mNm": 0, "hyd_pressure_front_kPa": 1150, "hyd_pressure_rear_kPa": 1150,
+            "hyd_push_through": 0}
     rows = [dict(base, ecu_time_us=-5000, plant_ticks_new=1, rx_frames=9)]
     t = 0
-    while len(rows) < cases.OBSERVE_PERIODS + 20:
+    while len(rows) < cases.OBSERVE_PERIODS + 20 or t < t_timeout_us + hold_us + 2 * cases.TIMEOUT_US:
         r = dict(base, ecu_time_us=t)
         if t_first_us <= t <= t_all_us:
             r["rx_frames"] = 1 + (t == t_all_us)
@@ -111,6 +119,9 @@ def _kill_record(t_first_us, t_all_us, t_timeout_us):
             r.update(timeout_mask=(1 << n_rx) - 1, timeouts=n_rx, force_regen_front_N=0,
                      motor_torque_front_mNm=0, force_hyd_front_N=2500, hyd_pressure_front_kPa=kPa,
                      hyd_pressure_rear_kPa=kPa)
+        if t >= t_timeout_us + hold_us:
+            r.update(force_hyd_front_N=0, force_hyd_rear_N=0, hyd_pressure_front_kPa=0, hyd_pressure_rear_kPa=0,
+                     hyd_push_through=1)
         rows.append(r)
         t += 1000
     return rows
@@ -122,6 +133,16 @@ def test_plant_kill_failures_last_tick_straddling_periods_passes():
     fig = {}
     assert cases.plant_kill_failures(_kill_record(0, 7000, cases.TIMEOUT_US), fig) == []
     assert fig["last_tick_spread_us"] == 7000
+
+
+def test_plant_kill_failures_demand_held_forever_rejected():
+    """A record that keeps the held demand's pressure past the hold (no push-through) is rejected."""
+    rows = _kill_record(0, 7000, cases.TIMEOUT_US)
+    for r in rows:
+        if r["hyd_push_through"]:
+            r.update(hyd_push_through=0, force_hyd_front_N=2500, force_hyd_rear_N=500)
+    fails = cases.plant_kill_failures(rows, {})
+    assert fails and "push-through 0, expected 1" in fails[0]
 
 
 def test_plant_kill_failures_timeout_before_20ms_rejected():

@@ -12,6 +12,12 @@ A row passes when
   tracking error the run without the fault has at the same tick (the
   hydraulics' own lag is not the fault's);
 - the commanded distribution never goes above curve I (curve_i_violation_s 0).
+A fault whose reaction pushes the hydraulics through (push_through: the
+driver's demand lost) promises something else once its hold
+(controller.demand_hold_s) is over: the wheels brake with the driver's own
+master-cylinder pressure times the calipers' gains, whatever the held
+demand; from 100 ms after the push-through on (for 1 s) the applied force is
+judged against that, within the same 5 %.
 Writes OUT/results.json and OUT/fault_matrix.md, replaces the block between
 `<!-- fault-matrix:begin -->` and `<!-- fault-matrix:end -->` of DOC, and
 exits 1 if a row fails, 2 (one line on stderr) if the SIL or a cycle is
@@ -23,10 +29,12 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import os
 import re
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 from brakeutil import paths
@@ -95,15 +103,51 @@ def diag_table() -> list[dict]:
     return rows
 
 
-def run(sil: str, out: Path, tag: str, args: list[str]) -> tuple[dict, list[dict]]:
-    summary, trace = out / f"{tag}.json", out / f"{tag}.csv"
-    r = subprocess.run([sil, *args, "--summary-json", str(summary), "--trace-csv", str(trace)],
-                       capture_output=True, text=True, timeout=600)
+def push_through_params(vehicle: str = "ma2020") -> dict:
+    """The vehicle table's demand hold (s), tyre force per kPa of both circuits (N/kPa) and the
+    hydraulics' first-order lag (s) and rate limit (kPa/s)."""
+    with open(ROOT / "tables" / f"{vehicle}.toml", "rb") as f:
+        src = tomllib.load(f)
+    hyd = src["hydraulic"]
+    front = hyd["gain_front_N_per_kPa"]["value"]
+    beta = hyd["beta_b"]["value"]
+    return {"hold_s": src["controller"]["demand_hold_s"]["value"], "gain_N_per_kPa": front + front * (1.0 - beta) / beta,
+            "tau_s": hyd["tau_s"]["value"], "rate_kPa_per_s": hyd["rate_kPa_per_s"]["value"]}
+
+
+def push_through_expected_N(rows: list[dict], crows: list[dict], t_push: float) -> list[float | None]:
+    """Per tick, the braking force the driver's master-cylinder pressure gives from t_push on
+    (None before): the pressure through the hydraulics' first-order lag and rate limit, from the
+    circuit pressure at t_push, times the calipers' gains."""
+    pt = push_through_params()
+    alpha = 1.0 - math.exp(-TICK_S / pt["tau_s"])
+    step_max = pt["rate_kPa_per_s"] * TICK_S
+    out: list[float | None] = []
+    p = None
+    for r, c in zip(rows, crows):
+        if float(r["time_s"]) < t_push - 1e-9:
+            out.append(None)
+            prev = float(r["hyd_pressure_front_kPa"])
+            continue
+        if p is None:
+            p = prev
+        p += max(min((float(c["master_cyl_pressure_kPa"]) - p) * alpha, step_max), -step_max)
+        out.append(p * pt["gain_N_per_kPa"])
+    return out
+
+
+def run(sil: str, out: Path, tag: str, args: list[str]) -> tuple[dict, list[dict], list[dict]]:
+    """(summary, plant trace rows, controller trace rows) of one run."""
+    summary, trace, ctrl = out / f"{tag}.json", out / f"{tag}.csv", out / f"{tag}_ctrl.csv"
+    r = subprocess.run([sil, *args, "--summary-json", str(summary), "--trace-csv", str(trace),
+                        "--ctrl-trace-csv", str(ctrl)], capture_output=True, text=True, timeout=600)
     if r.returncode != 0:
         raise Failure(f"{tag}: sil failed: {(r.stderr.strip().splitlines() or ['exit %d' % r.returncode])[-1]}")
     with open(trace, encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
-    return json.loads(summary.read_text()), rows
+    with open(ctrl, encoding="utf-8") as f:
+        ctrl_rows = list(csv.DictReader(f))
+    return json.loads(summary.read_text()), rows, ctrl_rows
 
 
 def udds_inject_time(rows: list[dict]) -> float:
@@ -115,9 +159,9 @@ def udds_inject_time(rows: list[dict]) -> float:
     raise Failure("UDDS: no braking phase with z >= 0.08 above 8 m/s after 100 s")
 
 
-def judge(bit: int, t_inj: float, fault: tuple[dict, list[dict]], base: tuple[dict, list[dict]]) -> dict:
-    s, rows = fault
-    _, brows = base
+def judge(bit: int, t_inj: float, fault: tuple, base: tuple, push_through: bool = False) -> dict:
+    s, rows, crows = fault
+    _, brows, _ = base
     det = next((float(r["time_s"]) for r in rows
                 if float(r["time_s"]) >= t_inj and int(r["diag_active"]) & (1 << bit)), None)
     res = {"t_inject_s": t_inj, "reported": det is not None, "curve_i_violation_s": s["curve_i_violation_s"],
@@ -126,17 +170,23 @@ def judge(bit: int, t_inj: float, fault: tuple[dict, list[dict]], base: tuple[di
         res.update(ok=False, detect_ms=None, excess_pct=None, judged_ticks=0)
         return res
     res["detect_ms"] = round((det - t_inj) * 1000.0 + TICK_S * 1000.0, 1)
+    t_push = det + push_through_params()["hold_s"]
+    t_from = (t_push if push_through else det) + RECOVERY_S
+    expect = push_through_expected_N(rows, crows, t_push) if push_through else [None] * len(rows)
     worst = 0.0
     n = 0
-    for r, b in zip(rows, brows):
+    for r, b, e in zip(rows, brows, expect):
         t = float(r["time_s"])
-        if t < det + RECOVERY_S or t > det + RECOVERY_S + WINDOW_S:
+        if t < t_from or t > t_from + WINDOW_S:
             continue
-        dem = float(r["force_demand_N"])
+        # Pushed through, the driver's pressure brakes: no controller demand,
+        # and its own lag is in the expectation, not in a baseline.
+        dem = e if push_through else float(r["force_demand_N"])
         if dem <= 0.0 or float(r["speed_mps"]) < V_MIN_MPS:
             continue
         err = abs(float(r["brake_force_front_N"]) + float(r["brake_force_rear_N"]) - dem)
-        base_err = abs(float(b["brake_force_front_N"]) + float(b["brake_force_rear_N"]) - float(b["force_demand_N"]))
+        base_err = 0.0 if push_through else abs(float(b["brake_force_front_N"]) + float(b["brake_force_rear_N"]) -
+                                                float(b["force_demand_N"]))
         worst = max(worst, (err - base_err - TOL_ABS_N) / dem)
         n += 1
     res["excess_pct"] = round(100.0 * max(worst, 0.0), 2)
@@ -154,7 +204,9 @@ def render(table: list[dict], results: list[dict]) -> str:
     lines += ["", "### Injected (`make fault-matrix`)", "",
               "Detection: from injection to the first tick the fault is active. Excess: the largest shortfall or "
               "overshoot of the applied braking force against the demand, from 100 ms after detection for 1 s, "
-              "beyond the same tick of the run without the fault, in % of the demand (limit 5 %).", "",
+              "beyond the same tick of the run without the fault, in % of the demand (limit 5 %); for a fault "
+              "that pushes the hydraulics through, against the driver's master-cylinder pressure times the "
+              "calipers' gains, from 100 ms after the demand hold.", "",
               "| fault | injected as | scenario | detected after | excess | curve-I violation | result |",
               "|---|---|---|---|---|---|---|"]
     for r in results:
@@ -170,6 +222,7 @@ def render(table: list[dict], results: list[dict]) -> str:
 def matrix(sil: str, out: Path, progress=None) -> tuple[list[dict], list[dict]]:
     table = diag_table()
     bits = {d["name"]: d["id"] for d in table}
+    pushes = {d["name"] for d in table if "push_through" in d["reaction"].split(" + ")}
     injected = {name for name, _, _ in INJECTIONS} | set(NOT_INJECTABLE)
     missing = set(bits) - injected
     if missing:
@@ -192,7 +245,8 @@ def matrix(sil: str, out: Path, progress=None) -> tuple[list[dict], list[dict]]:
             if "--link" in args and link_base is None:
                 link_base = run(sil, out, f"base_{tag}_inproc", sc_args + ["--link", "inproc"])
             ftag = f"{tag}_{re.sub(r'[^a-z0-9]+', '_', label.lower())}"
-            res = judge(bits[name], t, run(sil, out, ftag, sc_args + args), link_base if "--link" in args else base)
+            res = judge(bits[name], t, run(sil, out, ftag, sc_args + args), link_base if "--link" in args else base,
+                        name in pushes)
             res.update(fault=name, label=label, scenario=sc)
             results.append(res)
             if progress:
