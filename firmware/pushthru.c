@@ -1,6 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 #include "pushthru.h"
 
+#include "fxp.h"
+
 void pushthru_init(pushthru_state_t *s)
 {
     *s = (pushthru_state_t){0};
@@ -42,8 +44,12 @@ void pushthru_tick(const brake_calib_t *calib, pushthru_state_t *s, hyd_state_t 
         t->reg_rear_mNm = 0;
         t->reg_front_N = 0;
         t->reg_rear_N = 0;
-        h->p_front_kPa = 0;
-        h->p_rear_kPa = 0;
+        /* Both circuits have the master cylinder's pressure: the slew starts
+         * from it when the VCU takes over again (the frames are back by
+         * then, so the value is fresh), and braking does not dip. */
+        const int32_t p_mcp_kPa = fxp_clamp_i32(in->master_cyl_pressure_kPa, 0, calib->hyd_pressure_max_kPa);
+        h->p_front_kPa = p_mcp_kPa;
+        h->p_rear_kPa = p_mcp_kPa;
         h->regen_drop_filt_mN = 0;
     }
 }

@@ -64,7 +64,8 @@ bool pushthru_due(const brake_calib_t *calib, pushthru_state_t *s, bool armed, b
 
 /* t->push_through from pushthru_due(in's BRAKE_LOST_DEMAND); while set, the
  * tick's pressure requests, hydraulic and regen forces and torques are 0
- * and the hydraulic slew state h restarts from 0. */
+ * and the hydraulic slew state h holds in's master-cylinder pressure (the
+ * circuits' pressure), so the VCU's requests take over from it. */
 void pushthru_tick(const brake_calib_t *calib, pushthru_state_t *s, hyd_state_t *h, const brake_inputs_t *in,
                    brake_tick_t *t);
 

@@ -340,9 +340,11 @@ static void test_ecu_step_demand_timeout_braking_held_then_push_through(void)
         tick(0u);
         TEST_ASSERT_TRUE(out.hyd_push_through);
     }
+    /* Healed: the VCU's requests take over from the circuits' pressure (the
+     * driver's MCP), so braking does not dip below the demand. */
     tick(0u);
     TEST_ASSERT_FALSE(out.hyd_push_through);
-    TEST_ASSERT_TRUE(out.hyd_pressure_front_kPa > 0 || total_N(&out) > 0);
+    TEST_ASSERT_TRUE(total_N(&out) >= demand_N - 1);
 }
 
 static void test_ecu_step_tx_frames_in_index_order_counters_advance(void)

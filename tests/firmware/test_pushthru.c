@@ -103,12 +103,19 @@ static void test_pushthru_tick_push_through_zeroes_requests(void)
     t.hyd_rear_N = 800;
     t.reg_rear_mNm = 5;
     t.reg_rear_N = 5;
+    in.master_cyl_pressure_kPa = 3600;
     hyd_state_t h = {.p_front_kPa = 2000, .p_rear_kPa = 2000, .regen_drop_filt_mN = 7};
     pushthru_tick(&cal, &st, &h, &in, &t);
     TEST_ASSERT_TRUE(t.push_through);
     TEST_ASSERT_EQUAL_INT32(0, t.p_front_kPa + t.p_rear_kPa + t.hyd_front_N + t.hyd_rear_N);
     TEST_ASSERT_EQUAL_INT32(0, t.reg_front_mNm + t.reg_rear_mNm + t.reg_front_N + t.reg_rear_N);
-    TEST_ASSERT_EQUAL_INT32(0, h.p_front_kPa + h.p_rear_kPa + h.regen_drop_filt_mN);
+    /* The slew state is the circuits' pressure: the master cylinder's. */
+    TEST_ASSERT_EQUAL_INT32(3600, h.p_front_kPa);
+    TEST_ASSERT_EQUAL_INT32(3600, h.p_rear_kPa);
+    TEST_ASSERT_EQUAL_INT32(0, h.regen_drop_filt_mN);
+    in.master_cyl_pressure_kPa = cal.hyd_pressure_max_kPa + 1;
+    pushthru_tick(&cal, &st, &h, &in, &t);
+    TEST_ASSERT_EQUAL_INT32(cal.hyd_pressure_max_kPa, h.p_front_kPa);
 }
 
 static void test_pushthru_tick_holding_keeps_requests(void)
