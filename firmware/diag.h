@@ -29,6 +29,11 @@
  * - DIAG_ID_TORQUE_FRONT / _REAR react with REGEN_OFF_FRONT / _REAR, and
  *   the traction stage gives that axle no drive torque either (a motor
  *   that delivers more than asked must not drive the car).
+ * - DIAG_REACT_TRACTION_OFF: no drive torque (the accelerator travel is not
+ *   the driver's).
+ * - DIAG_REACT_PUSH_THROUGH: after the calibrated hold of the last brake
+ *   demand, the hydraulic unit pushes the driver's master-cylinder pressure
+ *   through at beta_b and the VCU requests nothing (pushthru.h).
  */
 #ifndef DIAG_H
 #define DIAG_H
@@ -37,7 +42,7 @@
 #include <stdint.h>
 
 /* Fault identifiers: index into diag_table, bit of the masks. */
-#define DIAG_ID_DEMAND_LOST 0u      /* DRIVER_DEMAND timed out (last braking demand held, no traction) */
+#define DIAG_ID_DEMAND_LOST 0u      /* DRIVER_DEMAND timed out (brake demand held, then push-through; no traction) */
 #define DIAG_ID_PEDAL_DISAGREE 1u   /* pedal travel and master-cylinder pressure disagree */
 #define DIAG_ID_WHEEL_SPEED_LOST 2u /* a wheel speed dropped to zero at once, or its frame timed out */
 #define DIAG_ID_INV_FRONT 3u        /* front inverter reports a fault or its status timed out */
@@ -75,6 +80,8 @@ _Static_assert(DIAG_ID_COUNT <= 16u, "the fault masks are 16 bits");
 #define DIAG_REACT_SAFE_STATE (1u << 2)
 #define DIAG_REACT_DEMAND_FALLBACK (1u << 3)
 #define DIAG_REACT_SPEED_FALLBACK (1u << 4)
+#define DIAG_REACT_TRACTION_OFF (1u << 5)
+#define DIAG_REACT_PUSH_THROUGH (1u << 6)
 
 typedef struct {
     uint8_t id;              /* DIAG_ID_*, equal to its index */
