@@ -115,7 +115,10 @@ typedef struct {
     int32_t abs_speed_min_mmps;      /* no slip control at or below this reference speed */
     int32_t abs_decel_max_mmps2;     /* fastest fall of the vehicle speed reference */
     uint32_t abs_predict_us;         /* slip is judged this far ahead from its rate */
-    uint32_t hyd_tau_us;             /* first-order lag of the wheel pressures (the ABS's model) */
+    uint32_t hyd_tau_us;             /* first-order lag of the wheel pressures (the ABS's and the
+                                      * applied-force observer's model) */
+    uint32_t motor_tau_us;           /* first-order lag of each motor's torque (the applied-force
+                                      * observer's model) */
 
     /* Stop lamp on regenerative deceleration (R13-H): on above, off below */
     int32_t lamp_on_decel_mmps2;

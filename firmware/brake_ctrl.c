@@ -125,9 +125,11 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
     regen_available(c, in, &t);
     strategy_tick(c, &t);
     regen_slew(c, &st->regen, &t);
-    hyd_step(c, &st->hyd, &t);
+    applied_advance(c, &st->applied, t.dt_us);
+    hyd_step(c, &st->hyd, &st->applied, &t);
     abs_tick(c, &st->abs, in, &t);
     bridge_apply(c, in, &st->abs, &t);
+    applied_commit(&st->applied, &t);
     regen_commit(&st->regen, &t);
     traction_tick(c, in, &t);
     out->brake_lamp_on = lamp_update(c, &st->lamp_regen_lit, &t);

@@ -16,6 +16,7 @@
 #include <stdint.h>
 
 #include "abs.h"
+#include "applied.h"
 #include "brake_calib.h"
 #include "brake_err.h"
 #include "brake_io.h"
@@ -37,6 +38,7 @@ typedef struct {
     monitor_state_t monitor;          /* diagnostics, wheel dropout, self-check verdict */
     regen_state_t regen;              /* commanded regen torques */
     hyd_state_t hyd;                  /* commanded pressures, ramp-out lead filter */
+    applied_state_t applied;          /* modelled applied forces and the commands acting on them */
     abs_state_t abs;                  /* slip control and speed reference */
     bool lamp_regen_lit;              /* stop lamp hysteresis on regen deceleration (lamp.c) */
 } brake_ctrl_t;

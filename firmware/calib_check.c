@@ -156,7 +156,7 @@ static bool calib_valid(const brake_calib_t *c)
     }
     /* A lead longer than the slowest hydraulics anyone builds is a typo. */
     if (c->hyd_lag_comp_us > CALIB_CHECK_LAG_MAX_us || c->hyd_tau_us > CALIB_CHECK_LAG_MAX_us ||
-        c->abs_predict_us > CALIB_CHECK_LAG_MAX_us) {
+        c->motor_tau_us > CALIB_CHECK_LAG_MAX_us || c->abs_predict_us > CALIB_CHECK_LAG_MAX_us) {
         return false;
     }
     /* ABS: a band inside the target, slips of at most 0.5, positive rates. */

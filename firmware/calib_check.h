@@ -17,7 +17,7 @@
 /* In CALIB_HYD_FIXED, gain_front / (gain_front + gain_rear) may differ from
  * beta_b by at most this much (0.01 in Q15). */
 #define CALIB_CHECK_BETA_GAIN_TOL_q15 328
-/* Upper bound of hyd_lag_comp_us, hyd_tau_us and abs_predict_us: a lead
+/* Upper bound of hyd_lag_comp_us, hyd_tau_us, motor_tau_us and abs_predict_us: a lead
  * longer than the slowest hydraulics anyone builds is a typo. */
 #define CALIB_CHECK_LAG_MAX_us 200000u
 /* ABS slips above 0.5 are past any tyre's optimum: a calibration typo. */

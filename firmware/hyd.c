@@ -3,6 +3,7 @@
 
 #include <stddef.h>
 
+#include "applied.h"
 #include "distrib.h"
 #include "guard.h"
 #include "limit.h"
@@ -162,7 +163,7 @@ static void brake_force_distribution(const brake_calib_t *c, const hyd_state_t *
     }
 }
 
-void hyd_step(const brake_calib_t *calib, hyd_state_t *h, brake_tick_t *t)
+void hyd_step(const brake_calib_t *calib, hyd_state_t *h, const applied_state_t *applied, brake_tick_t *t)
 {
     const int32_t regen_prev_N = limit_force_from_torque_N(calib, t->prev_front_mNm, calib->gear_ratio_front_milli) +
                                  limit_force_from_torque_N(calib, t->prev_rear_mNm, calib->gear_ratio_rear_milli);
@@ -172,6 +173,14 @@ void hyd_step(const brake_calib_t *calib, hyd_state_t *h, brake_tick_t *t)
     const uint8_t lead_mode = (t->diag_off_front || t->diag_off_rear) ? BRAKE_MODE_DRIVE : t->mode;
     t->lead_N = hyd_lead_N(calib, h, lead_mode, drop_N, t->dt_us);
     make_up(calib, h, t, regen_prev_N);
+    /* The applied front trails its command while regen moves to the
+     * slower hydraulics: hold the rear regen back until the force the
+     * observer predicts for the rear is within the guard at the front the
+     * actuators will have delivered; the make-up takes over the cut. */
+    for (int pass = 0; applied != NULL && pass < HYD_TRIM_PASSES && applied_trim_rear_regen(calib, applied, t);
+         pass++) {
+        make_up(calib, h, t, regen_prev_N);
+    }
     /* While the ramps and the pressure slew are not settled, rear regen can
      * lead the front: trim it to the guard exactly (the judges' tolerance is
      * left for actuator quantisation), judged at the stricter of the

@@ -14,6 +14,7 @@
 #include <stdbool.h>
 #include <stdint.h>
 
+#include "applied.h"
 #include "brake_calib.h"
 #include "brake_tick.h"
 #include "fxp.h"
@@ -82,7 +83,8 @@ int32_t hyd_model_N(const brake_calib_t *calib, const int32_t p_kPa[BRAKE_WHEELS
 
 /* The tick's pressures and hydraulic forces (t->p_*, t->hyd_*, t->lead_N,
  * t->z_eval_q15) from its demand, mode, regen and plan; trims t->reg_rear_*
- * to the guard; keeps the pressures and the lead filter in h. */
-void hyd_step(const brake_calib_t *calib, hyd_state_t *h, brake_tick_t *t);
+ * to the guard at the forces applied predicts (none if applied is NULL),
+ * then at the commanded ones; keeps the pressures and the lead filter in h. */
+void hyd_step(const brake_calib_t *calib, hyd_state_t *h, const applied_state_t *applied, brake_tick_t *t);
 
 #endif /* HYD_H */

@@ -76,6 +76,7 @@ const brake_calib_t calib_ma2020 = {
     .abs_decel_max_mmps2 = 12000,
     .abs_predict_us = 20000u,
     .hyd_tau_us = 40000u,
+    .motor_tau_us = 10000u,
     .lamp_on_decel_mmps2 = 1000,
     .lamp_off_decel_mmps2 = 700,
 };

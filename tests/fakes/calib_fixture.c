@@ -55,6 +55,7 @@ static const brake_calib_t fixture = {
     .abs_decel_max_mmps2 = 12000,
     .abs_predict_us = 20000u,
     .hyd_tau_us = 40000u,
+    .motor_tau_us = 10000u,
 };
 
 brake_calib_t calib_fixture_ma2020(void)

@@ -72,7 +72,7 @@ static brake_tick_t demand_tick(uint8_t mode, int32_t force_N)
 static void test_hyd_step_fixed_normal_slews_pressure(void)
 {
     brake_tick_t t = demand_tick(BRAKE_MODE_NORMAL, 5000);
-    hyd_step(&cal, &h, &t);
+    hyd_step(&cal, &h, NULL, &t);
     TEST_ASSERT_EQUAL_INT32(200, t.p_front_kPa);
     TEST_ASSERT_EQUAL_INT32(200, t.p_rear_kPa);
     TEST_ASSERT_EQUAL_INT32(254, t.hyd_front_N); /* 200 x 1.270, down */
@@ -83,7 +83,7 @@ static void test_hyd_step_fixed_normal_slews_pressure(void)
 static void test_hyd_step_emergency_applies_unlimited(void)
 {
     brake_tick_t t = demand_tick(BRAKE_MODE_EMERGENCY, 5000);
-    hyd_step(&cal, &h, &t);
+    hyd_step(&cal, &h, NULL, &t);
     TEST_ASSERT_EQUAL_INT32(2953, t.p_front_kPa); /* 5000 N / 1.693 N/kPa */
 }
 
@@ -91,7 +91,7 @@ static void test_hyd_step_independent_split_by_plan_share(void)
 {
     cal.hyd_mode = CALIB_HYD_INDEPENDENT;
     brake_tick_t t = demand_tick(BRAKE_MODE_EMERGENCY, 5000);
-    hyd_step(&cal, &h, &t);
+    hyd_step(&cal, &h, NULL, &t);
     /* Circuit 2953 kPa = 4999 N; rear share 0.25: 1249 N (2952 kPa, down), front 3750 N (2953 kPa, up). */
     TEST_ASSERT_EQUAL_INT32(2953, t.p_front_kPa);
     TEST_ASSERT_EQUAL_INT32(2952, t.p_rear_kPa);
@@ -102,7 +102,7 @@ static void test_hyd_step_regen_dropout_taken_over_at_once(void)
 {
     brake_tick_t t = demand_tick(BRAKE_MODE_NORMAL, 2000);
     t.prev_front_mNm = 95000; /* ~1900 N of regen the tick before, gone now */
-    hyd_step(&cal, &h, &t);
+    hyd_step(&cal, &h, NULL, &t);
     TEST_ASSERT_TRUE(t.p_front_kPa > 1000);
 }
 

@@ -110,6 +110,7 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "abs_decel_max_mmps2": V(to_fixed(s["abs.decel_max_mps2"], 1000), "abs.decel_max_mps2"),
         "abs_predict_us": V(to_fixed(s["abs.predict_s"], 1e6), "abs.predict_s"),
         "hyd_tau_us": V(to_fixed(s["hydraulic.tau_s"], 1e6), "hydraulic.tau_s"),
+        "motor_tau_us": V(to_fixed(s["motor.tau_s"], 1e6), "motor.tau_s"),
         "lamp_on_decel_mmps2": V(to_fixed(s["controller.lamp_on_decel_mps2"], 1000), "controller.lamp_on_decel_mps2"),
         "lamp_off_decel_mmps2": V(to_fixed(s["controller.lamp_off_decel_mps2"], 1000), "controller.lamp_off_decel_mps2"),
         "hyd_lag_comp_us": V(to_fixed(s["controller.hyd_lag_comp_s"], 1000000), "controller.hyd_lag_comp_s"),

@@ -1,0 +1,105 @@
+/* SPDX-License-Identifier: MIT */
+#include "applied.h"
+
+#include "fxp.h"
+#include "guard.h"
+#include "limit.h"
+#include "mode.h"
+
+#define APPLIED_MN_PER_N 1000
+#define APPLIED_PA_PER_KPA 1000
+#define APPLIED_US_PER_S 1000000
+
+int32_t applied_alpha_q15(uint32_t tau_us, uint32_t dt_us)
+{
+    const int64_t den = 2 * (int64_t)tau_us + (int64_t)dt_us;
+    if (den == 0) {
+        return 0;
+    }
+    return fxp_clamp_i32(fxp_sat_i32((2 * (int64_t)dt_us * FXP_Q15_ONE) / den), 0, FXP_Q15_ONE);
+}
+
+/* x + (u - x) alpha, rounded toward u so the model never stalls short of
+ * its command. */
+static int32_t lag_step(int32_t x, int32_t u, int32_t alpha_q15)
+{
+    const int64_t d = ((int64_t)u - (int64_t)x) * alpha_q15;
+    const int64_t step = (d >= 0) ? ((d + FXP_Q15_ONE - 1) / FXP_Q15_ONE) : -((-d + FXP_Q15_ONE - 1) / FXP_Q15_ONE);
+    return fxp_sat_i32((int64_t)x + step);
+}
+
+/* The pressure lag with the calibrated rate limit of the hydraulic unit. */
+static int32_t pressure_step_Pa(const brake_calib_t *c, int32_t p_Pa, int32_t cmd_kPa, uint32_t dt_us)
+{
+    const int32_t target_Pa = fxp_sat_i32((int64_t)fxp_max_i32(cmd_kPa, 0) * APPLIED_PA_PER_KPA);
+    const int32_t next_Pa = lag_step(p_Pa, target_Pa, applied_alpha_q15(c->hyd_tau_us, dt_us));
+    const int32_t rate_Pa =
+        fxp_sat_i32(((int64_t)c->hyd_pressure_rate_kPa_per_s * APPLIED_PA_PER_KPA * (int64_t)dt_us) / APPLIED_US_PER_S);
+    return fxp_clamp_i32(next_Pa, fxp_sat_i32((int64_t)p_Pa - rate_Pa), fxp_sat_i32((int64_t)p_Pa + rate_Pa));
+}
+
+static int32_t motor_step_mN(const brake_calib_t *c, int32_t f_mN, int32_t cmd_N, uint32_t dt_us)
+{
+    return lag_step(f_mN, fxp_sat_i32((int64_t)cmd_N * APPLIED_MN_PER_N), applied_alpha_q15(c->motor_tau_us, dt_us));
+}
+
+static int64_t hyd_mN(int32_t p_Pa, int32_t gain_mN_per_kPa)
+{
+    return ((int64_t)p_Pa * gain_mN_per_kPa) / APPLIED_PA_PER_KPA;
+}
+
+static int32_t mN_to_N(int64_t mN)
+{
+    return fxp_div64_round_sat(mN, APPLIED_MN_PER_N);
+}
+
+void applied_advance(const brake_calib_t *calib, applied_state_t *a, uint32_t dt_us)
+{
+    a->motor_front_mN = motor_step_mN(calib, a->motor_front_mN, a->cmd_motor_front_N, dt_us);
+    a->motor_rear_mN = motor_step_mN(calib, a->motor_rear_mN, a->cmd_motor_rear_N, dt_us);
+    a->p_front_Pa = pressure_step_Pa(calib, a->p_front_Pa, a->cmd_p_front_kPa, dt_us);
+    a->p_rear_Pa = pressure_step_Pa(calib, a->p_rear_Pa, a->cmd_p_rear_kPa, dt_us);
+}
+
+applied_forces_t applied_predict(const brake_calib_t *calib, const applied_state_t *a, const brake_tick_t *t)
+{
+    const uint32_t dt_us = calib->tick_us;
+    const int32_t mf = motor_step_mN(calib, a->motor_front_mN, t->reg_front_N, dt_us);
+    const int32_t mr = motor_step_mN(calib, a->motor_rear_mN, t->reg_rear_N, dt_us);
+    const int32_t pf = pressure_step_Pa(calib, a->p_front_Pa, t->p_front_kPa, dt_us);
+    const int32_t pr = pressure_step_Pa(calib, a->p_rear_Pa, t->p_rear_kPa, dt_us);
+    applied_forces_t f;
+    f.front_N = mN_to_N((int64_t)mf + hyd_mN(pf, calib->hyd_gain_front_mN_per_kPa));
+    f.rear_N = mN_to_N((int64_t)mr + hyd_mN(pr, calib->hyd_gain_rear_mN_per_kPa));
+    return f;
+}
+
+bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *a, brake_tick_t *t)
+{
+    if (t->mode == BRAKE_MODE_DRIVE || t->reg_rear_N <= 0) {
+        return false;
+    }
+    const applied_forces_t f = applied_predict(calib, a, t);
+    const int32_t excess_N = guard_rear_excess_N(calib, f.front_N, f.rear_N, t->dem.z_q15,
+                                                 guard_z_of_force_q15(calib, f.front_N + f.rear_N));
+    if (excess_N <= 0) {
+        return false;
+    }
+    /* The predicted rear moves by alpha of a command change: cut the
+     * command by excess / alpha, rounded up. */
+    const int32_t alpha_q15 = fxp_max_i32(applied_alpha_q15(calib->motor_tau_us, calib->tick_us), 1);
+    const int32_t cut_N = fxp_sat_i32(((int64_t)excess_N * FXP_Q15_ONE + alpha_q15 - 1) / alpha_q15);
+    const int32_t ratio_r = calib->gear_ratio_rear_milli;
+    const int32_t keep_N = fxp_max_i32(t->reg_rear_N - cut_N, 0);
+    t->reg_rear_mNm = fxp_min_i32(limit_torque_from_force_mNm(calib, keep_N, ratio_r), t->reg_rear_mNm);
+    t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, ratio_r);
+    return true;
+}
+
+void applied_commit(applied_state_t *a, const brake_tick_t *t)
+{
+    a->cmd_motor_front_N = t->reg_front_N;
+    a->cmd_motor_rear_N = t->reg_rear_N;
+    a->cmd_p_front_kPa = t->p_front_kPa;
+    a->cmd_p_rear_kPa = t->p_rear_kPa;
+}

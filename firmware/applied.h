@@ -1,0 +1,69 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * Observer of the braking forces the actuators actually apply, and the trim
+ * of the rear command that keeps them on the rear limit. The commanded split
+ * is never above curve I, but the motors answer within ~10 ms and the
+ * hydraulics within ~40 ms: when regen moves from the front motor to the
+ * front hydraulics (the low-speed fade, a harder pedal), the applied front
+ * force trails its command while the rear motor's does not, and the applied
+ * rear force rises above curve I. The observer models each axle's motor
+ * force and circuit pressure as first-order lags of their commands
+ * (calib->motor_tau_us, calib->hyd_tau_us, the pressure rate limit), and the
+ * hydraulic stage cuts the rear regen until the force predicted one tick
+ * ahead is within the guard (guard.h) at the predicted front force; the
+ * make-up takes over what it cuts. brake_ctrl_step() advances the observer
+ * first in the tick (applied_advance), hyd_step() trims
+ * (applied_trim_rear_regen), and brake_ctrl_step() keeps the tick's final
+ * commands (applied_commit).
+ */
+#ifndef APPLIED_H
+#define APPLIED_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "brake_calib.h"
+#include "brake_tick.h"
+
+/* State slice of brake_ctrl_t: the modelled applied state now, and the
+ * commands acting on it since the last tick. */
+typedef struct {
+    int32_t motor_front_mN;   /* modelled regen tyre force of each motor */
+    int32_t motor_rear_mN;
+    int32_t p_front_Pa;       /* modelled circuit pressure of each axle */
+    int32_t p_rear_Pa;
+    int32_t cmd_motor_front_N; /* last tick's final commands */
+    int32_t cmd_motor_rear_N;
+    int32_t cmd_p_front_kPa;
+    int32_t cmd_p_rear_kPa;
+} applied_state_t;
+
+/* Modelled applied axle forces (N), front and rear. */
+typedef struct {
+    int32_t front_N;
+    int32_t rear_N;
+} applied_forces_t;
+
+/* Step factor of a first-order lag of tau_us over dt_us, Q15: the bilinear
+ * 2 dt / (2 tau + dt), which is never below the exact 1 - exp(-dt / tau),
+ * so a rising rear is never predicted short. 1.0 for tau_us = 0. */
+int32_t applied_alpha_q15(uint32_t tau_us, uint32_t dt_us);
+
+/* Advance the model by dt_us under the commands kept by applied_commit(). */
+void applied_advance(const brake_calib_t *calib, applied_state_t *a, uint32_t dt_us);
+
+/* The axle forces the model predicts one calibrated tick ahead if the
+ * tick's commands in t (regen forces, pressures) are applied. */
+applied_forces_t applied_predict(const brake_calib_t *calib, const applied_state_t *a, const brake_tick_t *t);
+
+/* If the predicted rear force is above the guard at the predicted front
+ * force (at t->dem.z_q15 and the predicted total's strength) and rear regen
+ * is left, cut t->reg_rear_mNm / t->reg_rear_N (not below 0) so the
+ * predicted rear falls by the excess. Returns true if it cut. Not in
+ * BRAKE_MODE_DRIVE. */
+bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *a, brake_tick_t *t);
+
+/* Keep the tick's final regen forces and pressures for the next advance. */
+void applied_commit(applied_state_t *a, const brake_tick_t *t);
+
+#endif /* APPLIED_H */
