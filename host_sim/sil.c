@@ -22,6 +22,11 @@ double sil_curve_i_rear_share(const plant_params_t *p, double z)
     return s < 0.0 ? 0.0 : (s > 1.0 ? 1.0 : s);
 }
 
+double sil_curve_i_tol_N(const plant_params_t *p)
+{
+    return SIL_PRESSURE_STEP_KPA * fmax(p->hyd_gain_front_N_per_kPa, p->hyd_gain_rear_N_per_kPa);
+}
+
 double sil_r13h_rear_max_N(const plant_params_t *p, double z)
 {
     if (z >= SIL_R13H_Z_ORDER) {
@@ -438,7 +443,7 @@ static void commanded_forces(const plant_t *pl, const brake_outputs_t *out, doub
 static bool rear_above_curve_i(const plant_params_t *p, double z, double front_N, double rear_N)
 {
     double total = front_N + rear_N;
-    return rear_N > sil_curve_i_rear_share(p, z) * total + SIL_CURVE_I_TOL_N;
+    return rear_N > sil_curve_i_rear_share(p, z) * total + sil_curve_i_tol_N(p);
 }
 
 int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *s, char *err, size_t err_len)
@@ -596,7 +601,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
             const double z_cmd = out.z_q15 / Q15_ONE;
             if (rear_above_curve_i(p, z_cmd, cmd_front, cmd_rear)) {
                 s->curve_i_violation_s += dt;
-                if (cmd_rear > sil_r13h_rear_max_N(p, z_cmd) + SIL_CURVE_I_TOL_N) {
+                if (cmd_rear > sil_r13h_rear_max_N(p, z_cmd) + sil_curve_i_tol_N(p)) {
                     s->r13h_violation_s += dt;
                 }
             }
@@ -605,7 +610,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         double f_app_rear = pl.axle_brake_force_N[PLANT_AXLE_REAR];
         double f_app = f_app_front + f_app_rear;
         /* At standstill the brakes only hold: no distribution to judge. */
-        if (braking && f_app > SIL_CURVE_I_TOL_N && pl.v_mps > DRIVER_STOP_MPS && !abs_acting) {
+        if (braking && f_app > sil_curve_i_tol_N(p) && pl.v_mps > DRIVER_STOP_MPS && !abs_acting) {
             /* Lock order follows the braking actually applied: z from the applied total. */
             double z_app = f_app / (p->mass_kg * p->gravity_mps2);
             if (rear_above_curve_i(p, z_app, f_app_front, f_app_rear)) {

@@ -28,7 +28,11 @@
 #define SIL_SCENARIO_CYCLE 1
 
 #define SIL_MAX_TIME_BRAKE_S 600.0   /* default cap of a constant-z run */
-#define SIL_CURVE_I_TOL_N 1.0        /* rear force above curve I tolerated (rounding) */
+/* The rear force above curve I the judges tolerate is one step of the
+ * pressure request (VCU_HYD_REQ carries whole kPa) on the larger axle gain
+ * (sil_curve_i_tol_N): the controller cannot place the split finer than
+ * that, on either axle. */
+#define SIL_PRESSURE_STEP_KPA 1.0
 /* UN ECE R13-H for M1 (distribution of braking between the axles): the front-before-rear lock order
  * holds from z = 0.15; below it an axle's adhesion utilisation k is bounded by
  * the minimum-braking line z >= 0.10 + 0.7 (k - 0.20). */
@@ -188,7 +192,7 @@ typedef struct {
     double duration_s;               /* constant-z: brake start to stop; cycle: whole run */
     double curve_i_violation_s;      /* commanded rear above curve I; ticks with a wheel under ABS
                                       * slip control are not judged (the road sets the split) */
-    double curve_i_violation_actual_s; /* applied forces (after lags), moving, 1 N tolerance */
+    double curve_i_violation_actual_s; /* applied forces (after lags), moving, sil_curve_i_tol_N */
     double curve_i_excess_actual_max_N; /* largest applied rear force above curve I, moving */
     double r13h_violation_s;         /* commanded rear above both curve I and the R13-H rear
                                       * allowance (sil_r13h_rear_max_N): 0 for every rear limit */
@@ -244,5 +248,8 @@ const char *sil_strategy_name(unsigned id);
 /* Ideal (curve I) rear share of the total braking force at z, from the
  * plant's geometry: (a - z h_g) / L. */
 double sil_curve_i_rear_share(const plant_params_t *p, double z);
+/* Tolerance (N) of the curve-I and R13-H judges: SIL_PRESSURE_STEP_KPA on
+ * the larger of the plant's two hydraulic gains. */
+double sil_curve_i_tol_N(const plant_params_t *p);
 
 #endif /* SIL_H */

@@ -469,6 +469,12 @@ static void test_brake_ctrl_step_regen_lamp_hysteresis_after_release(void)
  * the jitter of quantised speeds), within 2 N of rounding per leading tick. */
 static void test_brake_ctrl_step_fade_out_leads_hydraulic_no_hole(void)
 {
+    /* Actuators modelled without lag: the applied-force observer's trim is
+     * then the commanded guard's, and every regen drop is the fade's ramp
+     * (test_applied.c covers the trim itself). */
+    cal.motor_tau_us = 0u;
+    cal.hyd_tau_us = 0u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
     set_inputs(8000, 3277);
     run_ticks(200);
     int32_t v = 8000;

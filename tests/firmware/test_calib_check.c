@@ -36,6 +36,14 @@ static void test_calib_check_lag_above_max_gives_err_calib(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calib_check(&cal));
 }
 
+static void test_calib_check_motor_tau_above_max_gives_err_calib(void)
+{
+    cal.motor_tau_us = CALIB_CHECK_LAG_MAX_us;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, calib_check(&cal));
+    cal.motor_tau_us = CALIB_CHECK_LAG_MAX_us + 1u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calib_check(&cal));
+}
+
 static void test_calib_check_abs_slip_above_max_gives_err_calib(void)
 {
     cal.abs_slip_on_q15 = CALIB_CHECK_ABS_SLIP_MAX_q15 + 1u;
@@ -61,6 +69,7 @@ int main(void)
     RUN_TEST(test_calib_check_null_gives_err_null);
     RUN_TEST(test_calib_check_gains_off_beta_gives_err_calib);
     RUN_TEST(test_calib_check_lag_above_max_gives_err_calib);
+    RUN_TEST(test_calib_check_motor_tau_above_max_gives_err_calib);
     RUN_TEST(test_calib_check_abs_slip_above_max_gives_err_calib);
     RUN_TEST(test_calib_check_pressure_not_cap_step_gives_err_calib);
     RUN_TEST(test_calib_check_unknown_rear_limit_gives_err_calib);

@@ -3,7 +3,7 @@
  * Closed-loop invariants of the curve-I controller on the host plant, over
  * constant braking strengths z = 0.02 .. 0.69 (step 0.01) from 20, 50 and
  * 80 km/h, checked on every controller tick through the sil_run callback:
- *  - the commanded distribution is never above curve I (1 N tolerance);
+ *  - the commanded distribution is never above curve I (sil_curve_i_tol_N: one kPa step on the larger gain);
  *  - no regen is commanded at or below the cut-off speed, nor in emergency;
  *  - once settled, the applied total brake force is within 2 % of demand;
  *  - while regen fades or slews, the applied total changes per tick by no
@@ -132,7 +132,7 @@ static int on_tick(const sil_tick_t *t, void *user)
     if (o->mode != BRAKE_MODE_DRIVE) {
         c->curve_i_checks++;
         double total = t->cmd_force_front_N + t->cmd_force_rear_N;
-        double limit = sil_curve_i_rear_share(p, o->z_q15 / 32768.0) * total + SIL_CURVE_I_TOL_N;
+        double limit = sil_curve_i_rear_share(p, o->z_q15 / 32768.0) * total + sil_curve_i_tol_N(p);
         if (t->cmd_force_rear_N > limit) {
             fail_once(c, t, "commanded rear force above curve I", t->cmd_force_rear_N, limit);
         }
