@@ -31,7 +31,8 @@ static void test_applied_alpha_q15_bilinear_not_below_exact(void)
     TEST_ASSERT_EQUAL_INT32(3855, applied_alpha_q15(40000u, 5000u)); /* 10 / 85 */
     TEST_ASSERT_TRUE(applied_alpha_q15(40000u, 5000u) >= EXACT_HYD_ALPHA_q15);
     TEST_ASSERT_EQUAL_INT32(32768, applied_alpha_q15(0u, 5000u));
-    TEST_ASSERT_EQUAL_INT32(0, applied_alpha_q15(10000u, 0u));
+    TEST_ASSERT_EQUAL_INT32(0, applied_alpha_q15(10000u, 0u)); /* a repeated time: no step */
+    TEST_ASSERT_EQUAL_INT32(0, applied_alpha_q15(0u, 0u));
 }
 
 static void test_applied_advance_motor_lag_reaches_command(void)
