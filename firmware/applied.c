@@ -79,9 +79,14 @@ bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *
     if (t->mode == BRAKE_MODE_DRIVE || t->reg_rear_N <= 0) {
         return false;
     }
+    /* Curve I at the highest of the demanded, the predicted and the
+     * commanded strength (its front share grows with z); the R13-H allowance
+     * (not monotonic in z) at the lower of the commanded one and the others,
+     * as the commanded trim judges it. */
     const applied_forces_t f = applied_predict(calib, a, t);
-    const int32_t excess_N = guard_rear_excess_N(calib, f.front_N, f.rear_N, t->dem.z_q15,
-                                                 guard_z_of_force_q15(calib, f.front_N + f.rear_N));
+    const int32_t z_pred_q15 = fxp_max_i32(t->dem.z_q15, guard_z_of_force_q15(calib, f.front_N + f.rear_N));
+    const int32_t z_cmd_q15 = guard_z_of_force_q15(calib, brake_tick_front_N(t) + brake_tick_rear_N(t));
+    const int32_t excess_N = guard_rear_excess_N(calib, f.front_N, f.rear_N, z_pred_q15, z_cmd_q15);
     if (excess_N <= 0) {
         return false;
     }

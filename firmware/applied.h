@@ -57,7 +57,9 @@ void applied_advance(const brake_calib_t *calib, applied_state_t *a, uint32_t dt
 applied_forces_t applied_predict(const brake_calib_t *calib, const applied_state_t *a, const brake_tick_t *t);
 
 /* If the predicted rear force is above the guard at the predicted front
- * force (at t->dem.z_q15 and the predicted total's strength) and rear regen
+ * force (curve I at the highest of t->dem.z_q15, the predicted and the
+ * commanded total's strength; R13-H at the commanded one, or the larger of
+ * the other two if that is lower) and rear regen
  * is left, cut t->reg_rear_mNm / t->reg_rear_N (not below 0) so the
  * predicted rear falls by the excess. Returns true if it cut. Not in
  * BRAKE_MODE_DRIVE. */
