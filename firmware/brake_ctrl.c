@@ -28,6 +28,7 @@ int brake_ctrl_init(brake_ctrl_t *st, const brake_calib_t *calib)
     }
     st->calib = calib;
     abs_init(&st->abs);
+    vote_init(&st->vote);
     monitor_init(&st->monitor);
     return BRAKE_OK;
 }
@@ -91,6 +92,7 @@ static void write_outputs(const brake_calib_t *c, const brake_inputs_t *in, cons
     out->force_hyd_rear_N = t->hyd_rear_N;
     out->curve_i_front_share_q15 = distrib_curve_i_front_share_q15(c, t->dem.z_q15);
     out->speed_est_mmps = t->v_est_mmps;
+    out->demand_excluded_mask = t->demand_excluded_mask;
     out->diag_flags = tick_flags(c, in, t);
     out->abs_active_mask = t->abs_active_mask;
     for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
@@ -116,7 +118,7 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
     brake_tick_t t = {0};
 
     t.dt_us = tick_dt_us(st, in->now_us);
-    (void)demand_compute(c, in->master_cyl_pressure_kPa, in->brake_pedal_permille, &t.dem);
+    (void)vote_step(c, &st->vote, in, &t);
     monitor_step(c, &st->monitor, in, &t);
     t.mode = mode_next(c, st->mode, t.dem.z_q15);
     t.v_est_mmps = abs_speed_ref_update(c, &st->abs, in->wheel_speed_mradps, t.wheel_ignore_mask,

@@ -24,6 +24,7 @@
 #include "mode.h"
 #include "monitor.h"
 #include "regen.h"
+#include "vote.h"
 
 /* A late tick may move the actuators by at most this much time's worth of
  * slew; a stalled caller must not unlock an unlimited step. */
@@ -34,6 +35,7 @@ typedef struct {
     uint8_t mode;                     /* BRAKE_MODE_* of the last tick (mode.c) */
     bool started;                     /* a tick has run: last_us is valid */
     uint32_t last_us;
+    vote_state_t vote;                /* 2oo3 demand vote: excluded source, debounce */
     monitor_state_t monitor;          /* diagnostics, wheel dropout, self-check verdict */
     regen_state_t regen;              /* commanded regen torques */
     hyd_state_t hyd;                  /* commanded pressures, ramp-out lead filter */

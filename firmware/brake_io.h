@@ -54,7 +54,8 @@
 typedef struct {
     uint32_t now_us;                          /* monotonic time of this tick */
     int32_t master_cyl_pressure_kPa;          /* pedal-simulator / master-cylinder pressure */
-    int32_t brake_pedal_permille;             /* brake pedal travel, 0..1000 */
+    int32_t brake_pedal_permille;             /* brake pedal travel, sensor A, 0..1000 */
+    int32_t brake_pedal_b_permille;           /* brake pedal travel, independent sensor B, 0..1000 */
     int32_t accel_pedal_permille;             /* accelerator pedal travel, 0..1000 */
     int32_t wheel_speed_mradps[BRAKE_WHEELS]; /* wheel angular speeds, forward positive */
     int32_t motor_speed_front_rpm;            /* from the front inverter, forward positive */
@@ -102,6 +103,7 @@ typedef struct {
     uint16_t diag_latched_mask;
     uint8_t diag_occ_id;              /* DIAG_ID_* whose counter diag_occ_count is */
     uint16_t diag_occ_count;
+    uint8_t demand_excluded_mask;     /* bit VOTE_SRC_* (vote.h): demand source outvoted, until init */
 } brake_outputs_t;
 
 #endif /* BRAKE_IO_H */

@@ -22,7 +22,9 @@ typedef struct {
     uint32_t dt_us;               /* time since the last tick, at most BRAKE_DT_MAX_us */
 
     /* Demand and monitors */
-    demand_t dem;                 /* braking strength and force, after the demand fallback */
+    demand_t dem;                 /* braking strength and force, after the 2oo3 vote (vote.h) */
+    uint8_t demand_excluded_mask; /* bit VOTE_SRC_*: demand source outvoted and excluded */
+    bool demand_implausible;      /* no two demand sources agree this tick (vote.h) */
     uint16_t diag_active_mask;    /* bit DIAG_ID_*: faults active this tick */
     bool safe_state;              /* DIAG_REACT_SAFE_STATE: hydraulic only at beta_b */
     bool diag_off_front;          /* regen taken out of the axle by the diagnostics */

@@ -156,6 +156,7 @@ int can_msgs_pack_rx(unsigned idx, const brake_inputs_t *in, uint8_t counter, ha
         put_u(&v, s, 16u, in->master_cyl_pressure_kPa, 65535);
         put_u(&v, s + 16u, 11u, in->brake_pedal_permille, 1000);
         put_u(&v, s + 27u, 11u, in->accel_pedal_permille, 1000);
+        put_u(&v, s + 38u, 10u, in->brake_pedal_b_permille, 1000);
         break;
     case CAN_MSGS_RX_INV_FRONT_STATUS:
     case CAN_MSGS_RX_INV_REAR_STATUS: {
@@ -207,6 +208,7 @@ int can_msgs_unpack_rx(unsigned idx, const hal_can_frame_t *f, brake_inputs_t *i
         in->master_cyl_pressure_kPa = get_u(v, s, 16u);
         in->brake_pedal_permille = get_u(v, s + 16u, 11u);
         in->accel_pedal_permille = get_u(v, s + 27u, 11u);
+        in->brake_pedal_b_permille = get_u(v, s + 38u, 10u);
         break;
     case CAN_MSGS_RX_INV_FRONT_STATUS:
         in->motor_speed_front_rpm = get_s(v, s, 16u);

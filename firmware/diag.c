@@ -3,15 +3,19 @@
 
 #include <stddef.h>
 
+#include "vote.h"
+
 /* Debounce and heal times are in controller ticks (5 ms for both calibrations). */
 const diag_def_t diag_table[DIAG_ID_COUNT] = {
     /* The driver's demand is held from the last valid frame: brake on it with
      * the hardware split only; a bus that comes back heals after 200 ms of
      * valid frames (a real-time host link can miss a few periods). */
     [DIAG_ID_DEMAND_LOST] = {DIAG_ID_DEMAND_LOST, DIAG_SEV_SAFE, DIAG_REACT_SAFE_STATE, false, 1u, 40u},
-    /* 4 ticks (20 ms) filter the pedal simulator's travel/pressure lag. */
-    [DIAG_ID_PEDAL_DISAGREE] = {DIAG_ID_PEDAL_DISAGREE, DIAG_SEV_SAFE,
-                                DIAG_REACT_SAFE_STATE | DIAG_REACT_DEMAND_FALLBACK, true, 4u, 0u},
+    /* The vote debounces (VOTE_DEBOUNCE_TICKS) and leaves the outvoted
+     * source out of the demand until init: active at once, latched. The two
+     * agreeing sources still confirm each other, so braking and regen go on
+     * as demanded; a second sensor fault is then DEMAND_IMPLAUSIBLE. */
+    [DIAG_ID_DEMAND_SENSOR] = {DIAG_ID_DEMAND_SENSOR, DIAG_SEV_DEGRADED, DIAG_REACT_NONE, true, 1u, 0u},
     /* A dropout is a jump no wheel can make, a lost frame is timed out
      * already: no further debounce; heal after 200 ms of plausible readings. */
     [DIAG_ID_WHEEL_SPEED_LOST] = {DIAG_ID_WHEEL_SPEED_LOST, DIAG_SEV_DEGRADED,
@@ -32,6 +36,12 @@ const diag_def_t diag_table[DIAG_ID_COUNT] = {
                                          DIAG_REACT_SPEED_FALLBACK | DIAG_REACT_REGEN_OFF_FRONT |
                                              DIAG_REACT_REGEN_OFF_REAR,
                                          true, 1u, 0u},
+    /* No two demand sources agree: no reading is confirmed, so no regen that
+     * a wrong demand could put on the wrong axle; hydraulics at beta_b on the
+     * vote's bounded demand (vote.h). Debounced as an outvoted source
+     * (VOTE_DEBOUNCE_TICKS), latched: two sensors are wrong. */
+    [DIAG_ID_DEMAND_IMPLAUSIBLE] = {DIAG_ID_DEMAND_IMPLAUSIBLE, DIAG_SEV_SAFE, DIAG_REACT_SAFE_STATE, true,
+                                    VOTE_DEBOUNCE_TICKS, 0u},
 };
 
 void diag_init(diag_t *d)

@@ -16,9 +16,8 @@
  *   out at once; the hydraulic make-up takes it over (no deceleration hole).
  * - DIAG_REACT_SAFE_STATE: regen off on both axles and the hydraulics
  *   split at beta_b (the first paper's hardware split, below curve I).
- * - DIAG_REACT_DEMAND_FALLBACK: pedal travel and master-cylinder pressure
- *   disagree: the demand is the larger of the two (a sensor reading low
- *   must not take braking away from the driver).
+ * - The demand vote (vote.h) needs no reaction bit: it leaves an outvoted
+ *   source out of the demand itself; DEMAND_IMPLAUSIBLE adds the safe state.
  * - DIAG_REACT_SPEED_FALLBACK: a wheel speed dropped out: that wheel leaves
  *   the speed reference and its ABS control; the accelerometer-aided
  *   reference continues on the others (the fault also takes regen out: the
@@ -35,7 +34,7 @@
 
 /* Fault identifiers: index into diag_table, bit of the masks. */
 #define DIAG_ID_DEMAND_LOST 0u      /* DRIVER_DEMAND timed out (last braking demand held, no traction) */
-#define DIAG_ID_PEDAL_DISAGREE 1u   /* pedal travel and master-cylinder pressure disagree */
+#define DIAG_ID_DEMAND_SENSOR 1u    /* one brake-demand source outvoted by the other two (vote.h) */
 #define DIAG_ID_WHEEL_SPEED_LOST 2u /* a wheel speed dropped to zero at once, or its frame timed out */
 #define DIAG_ID_INV_FRONT 3u        /* front inverter reports a fault or its status timed out */
 #define DIAG_ID_INV_REAR 4u         /* rear inverter reports a fault or its status timed out */
@@ -48,7 +47,8 @@
  * passes its value), where a dropout is certain at once and heals; and a
  * service reading tells a dead sensor or frame from a wrong reading. */
 #define DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE 8u /* a wheel speed contradicts its axle's motor speed (frozen or wrong) */
-#define DIAG_ID_COUNT 9u
+#define DIAG_ID_DEMAND_IMPLAUSIBLE 9u /* no two brake-demand sources agree (vote.h) */
+#define DIAG_ID_COUNT 10u
 
 /* The bit of fault id (DIAG_ID_*) in the 16-bit condition, active and
  * latched masks: a 16-bit one, since the ids reach past bit 7. */
@@ -65,7 +65,6 @@ _Static_assert(DIAG_ID_COUNT <= 16u, "the fault masks are 16 bits");
 #define DIAG_REACT_REGEN_OFF_FRONT (1u << 0)
 #define DIAG_REACT_REGEN_OFF_REAR (1u << 1)
 #define DIAG_REACT_SAFE_STATE (1u << 2)
-#define DIAG_REACT_DEMAND_FALLBACK (1u << 3)
 #define DIAG_REACT_SPEED_FALLBACK (1u << 4)
 
 typedef struct {

@@ -103,16 +103,12 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
     if ((lost & BRAKE_LOST_DEMAND) != 0u) {
         cond |= DIAG_BIT(DIAG_ID_DEMAND_LOST);
     }
-    /* Both pedal sensors, whichever the calibration brakes on. */
-    demand_t d_mcp;
-    demand_t d_pedal;
-    (void)demand_compute_source(calib, CALIB_DEMAND_SRC_MCP, in->master_cyl_pressure_kPa, in->brake_pedal_permille,
-                                &d_mcp);
-    (void)demand_compute_source(calib, CALIB_DEMAND_SRC_PEDAL, in->master_cyl_pressure_kPa,
-                                in->brake_pedal_permille, &d_pedal);
-    const int32_t dz = d_mcp.z_q15 - d_pedal.z_q15;
-    if ((lost & BRAKE_LOST_DEMAND) == 0u && (dz > MONITOR_PEDAL_DISAGREE_q15 || -dz > MONITOR_PEDAL_DISAGREE_q15)) {
-        cond |= DIAG_BIT(DIAG_ID_PEDAL_DISAGREE);
+    /* The demand stage's 2oo3 vote (vote.h) debounced and latched its verdicts. */
+    if (t->demand_excluded_mask != 0u) {
+        cond |= DIAG_BIT(DIAG_ID_DEMAND_SENSOR);
+    }
+    if (t->demand_implausible) {
+        cond |= DIAG_BIT(DIAG_ID_DEMAND_IMPLAUSIBLE);
     }
     m->wheel_implausible_mask = wheels_implausible(calib, m, in);
     if (m->wheel_implausible_mask != 0u) {
@@ -139,13 +135,6 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
     }
     t->diag_active_mask = diag_update(&m->diag, cond);
     const uint8_t react = diag_reactions(t->diag_active_mask);
-    if ((react & DIAG_REACT_DEMAND_FALLBACK) != 0u) {
-        /* The larger of the two sensors (on a tie the pedal travel's). */
-        const demand_t *hi = (d_mcp.z_q15 > d_pedal.z_q15) ? &d_mcp : &d_pedal;
-        if (hi->z_q15 > t->dem.z_q15) {
-            t->dem = *hi;
-        }
-    }
     t->safe_state = (react & DIAG_REACT_SAFE_STATE) != 0u;
     /* Regen taken out of an axle by the diagnostics (the safe state: both). */
     t->diag_off_front = t->safe_state || (react & DIAG_REACT_REGEN_OFF_FRONT) != 0u;

@@ -1,10 +1,10 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * Input monitors of the control tick (diag.h): raise each fault's condition
- * from the inputs (lost CAN inputs, pedal travel against master-cylinder
- * pressure, wheel speed dropouts, inverter faults, last tick's curve-I
- * self-check), debounce them, and turn the active faults' reactions into
- * the tick's regen cuts, safe state, wheels to ignore and demand fallback.
+ * from the inputs (lost CAN inputs, the demand vote's verdicts (vote.h),
+ * wheel speed dropouts, inverter faults, last tick's curve-I self-check),
+ * debounce them, and turn the active faults' reactions into the tick's
+ * regen cuts, safe state and wheels to ignore.
  * Each wheel speed is also checked against its axle's motor speed: behind
  * an open differential (w_left + w_right) / 2 = motor speed / gear ratio
  * holds at every instant, slip or not, so a residual beyond the sensors'
@@ -13,7 +13,7 @@
  * suspect, and a suspect that keeps its residual (faster: that does not
  * change at all, a frozen sensor) is implausible for the rest of the
  * ignition cycle.
- * Called by brake_ctrl_step() right after the demand (monitor_step) and at
+ * Called by brake_ctrl_step() right after the demand vote (monitor_step) and at
  * the end of the tick (monitor_report).
  */
 #ifndef MONITOR_H
@@ -27,9 +27,6 @@
 #include "brake_tick.h"
 #include "diag.h"
 
-/* Pedal travel and pressure may differ by 0.05 in z (the pedal simulator's
- * lag and the two maps' breakpoints). */
-#define MONITOR_PEDAL_DISAGREE_q15 1638
 /* A wheel that falls by 3.3 rad/s in one 5 ms tick (~200 m/s^2 on a 0.3 m
  * tyre, ten times what braking can do to a wheel) while another turns
  * faster than 3 rad/s (~1 m/s) has lost its sensor. */
@@ -79,8 +76,7 @@ typedef struct {
 void monitor_init(monitor_state_t *m);
 
 /* Monitors of one tick: sets t->diag_active_mask, t->safe_state,
- * t->diag_off_*, t->wheel_ignore_mask, and raises t->dem to the larger
- * pedal sensor under the demand fallback. */
+ * t->diag_off_* and t->wheel_ignore_mask. */
 void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_inputs_t *in, brake_tick_t *t);
 
 /* End of the tick: keep the self-check's verdict for the next tick's

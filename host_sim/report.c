@@ -82,6 +82,8 @@ static void write_faults(FILE *f, const sil_config_t *cfg, const sil_summary_t *
         }
         fputs(", \"t_detect_s\": ", f);
         json_number(f, detected != NULL ? r->t_detect_s : NAN);
+        fputs(", \"curve_i_violation_actual_after_detect_s\": ", f);
+        json_number(f, detected != NULL ? r->curve_i_violation_actual_after_detect_s : NAN);
         fputc('}', f);
     }
     fputs(cfg->fault_count > 0 ? "\n  ],\n" : "],\n", f);
@@ -261,8 +263,9 @@ int report_ctrl_trace_row(report_trace_t *t, const sil_tick_t *k)
     }
     const brake_inputs_t *in = k->in;
     const brake_outputs_t *o = k->out;
-    fprintf(t->f, "%.4f,%d,%d,%d,%d,%d,%d,%d,%d,%u,%u,%u,%.3f,%.3f,%d,%d,%u\n", k->plant->time_s,
-            (int)in->master_cyl_pressure_kPa, (int)in->brake_pedal_permille, (int)in->accel_pedal_permille,
+    fprintf(t->f, "%.4f,%d,%d,%d,%d,%d,%d,%d,%d,%d,%u,%u,%u,%.3f,%.3f,%d,%d,%u\n", k->plant->time_s,
+            (int)in->master_cyl_pressure_kPa, (int)in->brake_pedal_permille, (int)in->brake_pedal_b_permille,
+            (int)in->accel_pedal_permille,
             (int)in->wheel_speed_mradps[BRAKE_WHEEL_FL], (int)in->wheel_speed_mradps[BRAKE_WHEEL_FR],
             (int)in->wheel_speed_mradps[BRAKE_WHEEL_RL], (int)in->wheel_speed_mradps[BRAKE_WHEEL_RR],
             (int)in->accel_long_mmps2, in->motor_fault_front ? 1u : 0u, in->motor_fault_rear ? 1u : 0u,

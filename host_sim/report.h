@@ -29,7 +29,8 @@
  * (before the injected actuator faults). time_s is the trace's (the end of
  * the tick), so its rows join the trace's. */
 #define REPORT_CTRL_TRACE_HEADER                                                                              \
-    "time_s,master_cyl_pressure_kPa,brake_pedal_permille,accel_pedal_permille,wheel_speed_fl_mradps,"       \
+    "time_s,master_cyl_pressure_kPa,brake_pedal_permille,brake_pedal_b_permille,accel_pedal_permille,"         \
+    "wheel_speed_fl_mradps,"                                                                                \
     "wheel_speed_fr_mradps,wheel_speed_rl_mradps,wheel_speed_rr_mradps,accel_long_mmps2,motor_fault_front," \
     "motor_fault_rear,inputs_lost_mask,motor_torque_front_cmd_Nm,motor_torque_rear_cmd_Nm,"                  \
     "hyd_pressure_front_cmd_kPa,hyd_pressure_rear_cmd_kPa,diag_active"

@@ -25,7 +25,10 @@ void sensors_measure(const plant_t *pl, const sensors_pedals_t *pedals, uint32_t
     *in = (brake_inputs_t){0};
     in->now_us = now_us;
     in->master_cyl_pressure_kPa = sensors_round_sat_i32(pedals->master_cyl_pressure_kPa);
+    /* Two independent travel sensors on the one pedal: same travel, each
+     * rounded on its own channel (a fault injected on one leaves the other). */
     in->brake_pedal_permille = sensors_round_sat_i32(pedals->brake_pedal_permille);
+    in->brake_pedal_b_permille = sensors_round_sat_i32(pedals->brake_pedal_permille);
     in->accel_pedal_permille = sensors_round_sat_i32(pedals->accel_pedal_permille);
     for (int i = 0; i < BRAKE_WHEELS; i++) {
         in->wheel_speed_mradps[i] = sensors_round_sat_i32(pl->w_radps[i] * 1000.0);

@@ -57,12 +57,9 @@ static const struct {
     [SIL_FAULT_HYD_FRONT_GAIN] = {"hyd-front-gain", true},
     [SIL_FAULT_HYD_REAR_GAIN] = {"hyd-rear-gain", true},
     [SIL_FAULT_ACCEL_STUCK] = {"accel-stuck", false},
+    [SIL_FAULT_PEDAL_B_HIGH] = {"pedal-b-high", false},
+    [SIL_FAULT_PEDAL_B_ZERO] = {"pedal-b-zero", false},
 };
-
-/* The second pedal-travel sensor the brief of a pedal-b fault needs is not an
- * input of brake_inputs_t (one brake_pedal_permille): the name is known so
- * that asking for it says why it cannot be injected. */
-#define PEDAL_B_HIGH_NAME "pedal-b-high"
 
 int sil_fault_kind(const char *name)
 {
@@ -119,10 +116,6 @@ int sil_fault_parse(const char *spec, sil_fault_t *f, char *err, size_t err_len)
     if (eq != NULL) {
         *eq = '\0';
         value_text = eq + 1;
-    }
-    if (strcmp(head, PEDAL_B_HIGH_NAME) == 0) {
-        snprintf(err, err_len, "%s: needs the second pedal-travel sensor input, not modelled", PEDAL_B_HIGH_NAME);
-        return SIL_ERR_PARAM;
     }
     const int kind = sil_fault_kind(head);
     if (kind < 0) {
@@ -182,7 +175,7 @@ int sil_fault_parse(const char *spec, sil_fault_t *f, char *err, size_t err_len)
 /* Index DIAG_ID_*, spelled as in firmware/diag.h. */
 static const char *const diag_names[] = {
     [DIAG_ID_DEMAND_LOST] = "DIAG_ID_DEMAND_LOST",
-    [DIAG_ID_PEDAL_DISAGREE] = "DIAG_ID_PEDAL_DISAGREE",
+    [DIAG_ID_DEMAND_SENSOR] = "DIAG_ID_DEMAND_SENSOR",
     [DIAG_ID_WHEEL_SPEED_LOST] = "DIAG_ID_WHEEL_SPEED_LOST",
     [DIAG_ID_INV_FRONT] = "DIAG_ID_INV_FRONT",
     [DIAG_ID_INV_REAR] = "DIAG_ID_INV_REAR",
@@ -190,6 +183,7 @@ static const char *const diag_names[] = {
     [DIAG_ID_ACCEL_LOST] = "DIAG_ID_ACCEL_LOST",
     [DIAG_ID_CURVE_I] = "DIAG_ID_CURVE_I",
     [DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE] = "DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE",
+    [DIAG_ID_DEMAND_IMPLAUSIBLE] = "DIAG_ID_DEMAND_IMPLAUSIBLE",
 };
 _Static_assert(sizeof diag_names / sizeof diag_names[0] == DIAG_ID_COUNT, "one name per DIAG_ID_*");
 
@@ -257,6 +251,12 @@ static void fault_inputs(const sil_fault_t *f, fault_hold_t *h, double now_s, br
         break;
     case SIL_FAULT_PEDAL_A_ZERO:
         in->brake_pedal_permille = 0;
+        break;
+    case SIL_FAULT_PEDAL_B_HIGH:
+        in->brake_pedal_b_permille = 1000;
+        break;
+    case SIL_FAULT_PEDAL_B_ZERO:
+        in->brake_pedal_b_permille = 0;
         break;
     case SIL_FAULT_MCP_GAIN:
         in->master_cyl_pressure_kPa = sensors_round_sat_i32(f->value * (double)in->master_cyl_pressure_kPa);
@@ -498,7 +498,8 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     s->regen_off_time_s = -1.0;
     s->t_demand_lost_s = NAN;
     for (size_t i = 0; i < SIL_FAULTS_MAX; i++) {
-        s->faults[i] = (sil_fault_result_t){.detected_id = -1, .t_detect_s = NAN};
+        s->faults[i] = (sil_fault_result_t){.detected_id = -1, .t_detect_s = NAN,
+                                            .curve_i_violation_actual_after_detect_s = 0.0};
     }
     fault_hold_t holds[SIL_FAULTS_MAX] = {{0}};
     uint16_t diag_prev_mask = 0u;
@@ -610,6 +611,11 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
             double z_app = f_app / (p->mass_kg * p->gravity_mps2);
             if (rear_above_curve_i(p, z_app, f_app_front, f_app_rear)) {
                 s->curve_i_violation_actual_s += dt;
+                for (size_t i = 0; i < cfg->fault_count; i++) {
+                    if (s->faults[i].detected_id >= 0) {
+                        s->faults[i].curve_i_violation_actual_after_detect_s += dt;
+                    }
+                }
             }
             double excess = f_app_rear - sil_curve_i_rear_share(p, z_app) * f_app;
             if (excess > s->curve_i_excess_actual_max_N) {
@@ -671,7 +677,8 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
             }
             for (unsigned id = 0; id < DIAG_ID_COUNT; id++) {
                 if ((rose & (1u << id)) != 0u) {
-                    s->faults[i] = (sil_fault_result_t){.detected_id = (int)id, .t_detect_s = now_s};
+                    s->faults[i] = (sil_fault_result_t){.detected_id = (int)id, .t_detect_s = now_s,
+                                                        .curve_i_violation_actual_after_detect_s = 0.0};
                     break;
                 }
             }

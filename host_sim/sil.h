@@ -75,10 +75,13 @@ typedef int (*sil_ctrl_fn)(void *user, uint64_t tick, const brake_inputs_t *in, 
 #define SIL_FAULT_HYD_FRONT_GAIN 18  /* front wheel cylinders get VALUE x the pressure request */
 #define SIL_FAULT_HYD_REAR_GAIN 19
 #define SIL_FAULT_ACCEL_STUCK 20     /* longitudinal accelerometer frozen at its reading at T */
-#define SIL_FAULT_KINDS 21           /* number of SIL_FAULT_* ids, NONE included */
+#define SIL_FAULT_PEDAL_B_HIGH 21    /* second brake pedal travel sensor reads full travel (1000 permille) */
+#define SIL_FAULT_PEDAL_B_ZERO 22    /* second brake pedal travel sensor reads 0 */
+#define SIL_FAULT_KINDS 23           /* number of SIL_FAULT_* ids, NONE included */
 #define SIL_FAULT_NAMES                                                                                       \
     "mcp-zero, wheel-fl-zero, wheel-fr-zero, wheel-rl-zero, wheel-rr-zero, inv-front, inv-rear, "           \
     "wheel-fl-stuck, wheel-fr-stuck, wheel-rl-stuck, wheel-rr-stuck, pedal-a-high, pedal-a-zero, "          \
+    "pedal-b-high, pedal-b-zero, "                                                                          \
     "mcp-gain=G, mcp-offset=KPA, motor-front-gain=G, motor-rear-gain=G, hyd-front-gain=G, hyd-rear-gain=G, " \
     "accel-stuck"
 #define SIL_FAULTS_MAX 8             /* --fault options one run combines */
@@ -112,6 +115,7 @@ int sil_fault_parse(const char *spec, sil_fault_t *f, char *err, size_t err_len)
 typedef struct {
     int detected_id;                 /* DIAG_ID_*, or -1: none rose */
     double t_detect_s;               /* controller time of that tick; NAN when none */
+    double curve_i_violation_actual_after_detect_s; /* curve_i_violation_actual_s counted from t_detect_s on */
 } sil_fault_result_t;
 
 /* Name of DIAG_ID_* id ("DIAG_ID_WHEEL_SPEED_LOST"), or NULL if unknown. */

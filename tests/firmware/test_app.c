@@ -27,6 +27,7 @@ void setUp(void)
     bus = (brake_inputs_t){0};
     bus.master_cyl_pressure_kPa = 100 + fxp_muldiv_round_sat(6554, 10000, FXP_Q15_ONE);
     bus.brake_pedal_permille = 300;
+    bus.brake_pedal_b_permille = 300;
     const int32_t w = fxp_muldiv_round_sat(16667, 1000000, CALIB_FIXTURE_RADIUS_um);
     for (int i = 0; i < BRAKE_WHEELS; i++) {
         bus.wheel_speed_mradps[i] = w;
@@ -239,6 +240,7 @@ static void test_app_tick_pedal_pressed_then_released_lamp_follows_outputs(void)
     TEST_ASSERT_TRUE(fake_hal.lamp_on);
     /* pedal released, no regen left: off within a few ticks, and the lamp with it */
     bus.brake_pedal_permille = 0;
+    bus.brake_pedal_b_permille = 0;
     bus.master_cyl_pressure_kPa = 0;
     bus.motor_regen_avail_front_mNm = 0;
     bus.motor_regen_avail_rear_mNm = 0;

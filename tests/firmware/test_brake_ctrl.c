@@ -60,6 +60,7 @@ static void set_inputs(int32_t v_mmps, int32_t z_q15)
     in.now_us = now;
     in.master_cyl_pressure_kPa = (z_q15 > 0) ? mcp_for_z_q15(z_q15) : 0;
     in.brake_pedal_permille = (z_q15 > 0) ? pedal_for_z_q15(z_q15) : 0;
+    in.brake_pedal_b_permille = in.brake_pedal_permille;
     const int32_t w_mradps = fxp_muldiv_round_sat(v_mmps, 1000000, CALIB_FIXTURE_RADIUS_um);
     for (int i = 0; i < BRAKE_WHEELS; i++) {
         in.wheel_speed_mradps[i] = w_mradps;
@@ -379,6 +380,8 @@ static void test_brake_ctrl_step_demand_beyond_table_flags_saturated(void)
 {
     set_inputs(16667, 0);
     in.master_cyl_pressure_kPa = 20000;
+    in.brake_pedal_permille = 1000; /* full travel on both: the three agree on z 1.0 */
+    in.brake_pedal_b_permille = 1000;
     step();
     TEST_ASSERT_TRUE((out.diag_flags & BRAKE_DIAG_DEMAND_SATURATED) != 0u);
     TEST_ASSERT_EQUAL_INT32(G_N, out.force_demand_N);
@@ -599,6 +602,7 @@ static void test_brake_ctrl_step_extreme_inputs_stay_in_range(void)
         const int32_t d = vals[(k / (nv * nv)) % nv];
         in.master_cyl_pressure_kPa = a;
         in.brake_pedal_permille = b;
+        in.brake_pedal_b_permille = d;
         in.accel_pedal_permille = d;
         for (int i = 0; i < BRAKE_WHEELS; i++) {
             in.wheel_speed_mradps[i] = vals[(k + (size_t)i) % nv];

@@ -13,6 +13,7 @@ static brake_inputs_t sample_inputs(void)
     brake_inputs_t in = {0};
     in.master_cyl_pressure_kPa = 4321;
     in.brake_pedal_permille = 1000;
+    in.brake_pedal_b_permille = 999;
     in.accel_pedal_permille = 7;
     in.wheel_speed_mradps[0] = 297000;
     in.wheel_speed_mradps[1] = -8388608;
@@ -56,6 +57,7 @@ static void assert_inputs_equal(const brake_inputs_t *a, const brake_inputs_t *b
 {
     TEST_ASSERT_EQUAL_INT32(a->master_cyl_pressure_kPa, b->master_cyl_pressure_kPa);
     TEST_ASSERT_EQUAL_INT32(a->brake_pedal_permille, b->brake_pedal_permille);
+    TEST_ASSERT_EQUAL_INT32(a->brake_pedal_b_permille, b->brake_pedal_b_permille);
     TEST_ASSERT_EQUAL_INT32(a->accel_pedal_permille, b->accel_pedal_permille);
     TEST_ASSERT_EQUAL_INT32_ARRAY(a->wheel_speed_mradps, b->wheel_speed_mradps, BRAKE_WHEELS);
     TEST_ASSERT_EQUAL_INT32(a->motor_speed_front_rpm, b->motor_speed_front_rpm);
@@ -111,10 +113,11 @@ static void test_can_msgs_pack_rx_driver_demand_known_bytes(void)
     in.master_cyl_pressure_kPa = 0x1234;
     in.brake_pedal_permille = 0x3E8; /* 1000 */
     in.accel_pedal_permille = 0x001;
+    in.brake_pedal_b_permille = 0x2A5; /* 677 */
     hal_can_frame_t f;
     (void)can_msgs_pack_rx(CAN_MSGS_RX_DRIVER_DEMAND, &in, 5u, &f);
-    /* bits 16..31 = 0x1234; 32..42 = 0x3E8; 43..53 = 0x001 */
-    const uint8_t want[8] = {f.data[0], 0x05, 0x34, 0x12, 0xE8, 0x0B, 0x00, 0x00};
+    /* bits 16..31 = 0x1234; 32..42 = 0x3E8; 43..53 = 0x001; 54..63 = 0x2A5 */
+    const uint8_t want[8] = {f.data[0], 0x05, 0x34, 0x12, 0xE8, 0x0B, 0x40, 0xA9};
     TEST_ASSERT_EQUAL_HEX8_ARRAY(want, f.data, 8);
 }
 
@@ -123,6 +126,7 @@ static void test_can_msgs_pack_rx_out_of_range_saturates_to_dbc_range(void)
     brake_inputs_t in = {0};
     in.master_cyl_pressure_kPa = -5;
     in.brake_pedal_permille = 1500;
+    in.brake_pedal_b_permille = 1023;
     in.wheel_speed_mradps[0] = INT32_MAX;
     in.wheel_speed_mradps[1] = INT32_MIN;
     in.motor_regen_avail_front_mNm = -1;
@@ -135,6 +139,7 @@ static void test_can_msgs_pack_rx_out_of_range_saturates_to_dbc_range(void)
     }
     TEST_ASSERT_EQUAL_INT32(0, back.master_cyl_pressure_kPa);
     TEST_ASSERT_EQUAL_INT32(1000, back.brake_pedal_permille);
+    TEST_ASSERT_EQUAL_INT32(1000, back.brake_pedal_b_permille);
     TEST_ASSERT_EQUAL_INT32(8388607, back.wheel_speed_mradps[0]);
     TEST_ASSERT_EQUAL_INT32(-8388608, back.wheel_speed_mradps[1]);
     TEST_ASSERT_EQUAL_INT32(0, back.motor_regen_avail_front_mNm);

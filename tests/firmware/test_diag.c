@@ -38,19 +38,19 @@ static void test_diag_table_ids_equal_their_index(void)
     }
 }
 
-static void test_diag_update_pedal_disagree_after_4_ticks_latched_counted_once(void)
+static void test_diag_update_demand_implausible_after_4_ticks_latched_counted_once(void)
 {
     for (int k = 0; k < 3; k++) {
-        TEST_ASSERT_EQUAL_UINT16(0u, diag_update(&d, BIT(DIAG_ID_PEDAL_DISAGREE)));
+        TEST_ASSERT_EQUAL_UINT16(0u, diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE)));
     }
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_PEDAL_DISAGREE), diag_update(&d, BIT(DIAG_ID_PEDAL_DISAGREE)));
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE)));
     for (int k = 0; k < 100; k++) {
         (void)diag_update(&d, 0u);
     }
     /* latched: stays until diag_init */
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_PEDAL_DISAGREE), d.active_mask);
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_PEDAL_DISAGREE), d.latched_mask);
-    TEST_ASSERT_EQUAL_UINT16(1u, d.occurrences[DIAG_ID_PEDAL_DISAGREE]);
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), d.active_mask);
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), d.latched_mask);
+    TEST_ASSERT_EQUAL_UINT16(1u, d.occurrences[DIAG_ID_DEMAND_IMPLAUSIBLE]);
 }
 
 static void test_diag_update_inverter_heals_after_20_ticks_counts_each_edge(void)
@@ -70,13 +70,13 @@ static void test_diag_update_inverter_heals_after_20_ticks_counts_each_edge(void
 
 static void test_diag_update_interrupted_condition_restarts_debounce(void)
 {
-    (void)diag_update(&d, BIT(DIAG_ID_PEDAL_DISAGREE));
-    (void)diag_update(&d, BIT(DIAG_ID_PEDAL_DISAGREE));
+    (void)diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE));
+    (void)diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE));
     (void)diag_update(&d, 0u);
     for (int k = 0; k < 3; k++) {
-        TEST_ASSERT_EQUAL_UINT16(0u, diag_update(&d, BIT(DIAG_ID_PEDAL_DISAGREE)));
+        TEST_ASSERT_EQUAL_UINT16(0u, diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE)));
     }
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_PEDAL_DISAGREE), diag_update(&d, BIT(DIAG_ID_PEDAL_DISAGREE)));
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE)));
 }
 
 static void test_diag_update_occurrences_saturate_never_wrap(void)
@@ -92,8 +92,9 @@ static void test_diag_reactions_or_of_active_faults(void)
     TEST_ASSERT_EQUAL_UINT8(DIAG_REACT_NONE, diag_reactions(0u));
     TEST_ASSERT_EQUAL_UINT8(DIAG_REACT_REGEN_OFF_FRONT | DIAG_REACT_REGEN_OFF_REAR,
                             diag_reactions(BIT(DIAG_ID_INV_FRONT) | BIT(DIAG_ID_INV_REAR)));
-    TEST_ASSERT_EQUAL_UINT8(DIAG_REACT_SAFE_STATE | DIAG_REACT_DEMAND_FALLBACK,
-                            diag_reactions(BIT(DIAG_ID_PEDAL_DISAGREE)));
+    TEST_ASSERT_EQUAL_UINT8(DIAG_REACT_SAFE_STATE, diag_reactions(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE)));
+    /* An outvoted source is left out by the vote itself: no actuator reaction. */
+    TEST_ASSERT_EQUAL_UINT8(DIAG_REACT_NONE, diag_reactions(BIT(DIAG_ID_DEMAND_SENSOR)));
 }
 
 /* Healthy car at 60 km/h, z 0.2 on both pedal sensors (fixture maps:
@@ -105,6 +106,7 @@ static void healthy(void)
     in.now_us = now;
     in.master_cyl_pressure_kPa = 100 + 2000;
     in.brake_pedal_permille = 300;
+    in.brake_pedal_b_permille = 300;
     const int32_t w = fxp_muldiv_round_sat(16667, 1000000, CALIB_FIXTURE_RADIUS_um);
     for (int i = 0; i < BRAKE_WHEELS; i++) {
         in.wheel_speed_mradps[i] = w;
@@ -150,7 +152,7 @@ static void test_brake_ctrl_step_curve_i_self_check_latches_safe_state(void)
     TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_CURVE_I), out.diag_active_mask);
 }
 
-static void test_brake_ctrl_step_mcp_reads_zero_pedal_travel_takes_over(void)
+static void test_brake_ctrl_step_mcp_reads_zero_outvoted_by_pedals_demand_kept(void)
 {
     healthy();
     for (int k = 0; k < 100; k++) {
@@ -158,16 +160,20 @@ static void test_brake_ctrl_step_mcp_reads_zero_pedal_travel_takes_over(void)
     }
     const int32_t demand = out.force_demand_N;
     TEST_ASSERT_TRUE(demand > 0);
-    /* The pressure sensor fails to 0: for the 4-tick debounce the demand
-     * follows it, then the pedal travel (the larger) is the demand again. */
+    /* The pressure sensor fails to 0: both pedal sensors outvote it from the
+     * first tick, so the demand never dips (the pedal map gives z 0.2 within
+     * one Q15 step of the MCP map: weight / 32768 + 1 N); after the 4-tick
+     * debounce it is reported and excluded, no safe state. */
     for (int k = 0; k < 4; k++) {
         healthy();
         in.master_cyl_pressure_kPa = 0;
         step();
+        TEST_ASSERT_INT32_WITHIN(CALIB_FIXTURE_WEIGHT_N / 32768 + 1, demand, out.force_demand_N);
+        TEST_ASSERT_EQUAL_UINT16((k < 3) ? 0u : BIT(DIAG_ID_DEMAND_SENSOR), out.diag_active_mask);
     }
-    TEST_ASSERT_TRUE((out.diag_active_mask & BIT(DIAG_ID_PEDAL_DISAGREE)) != 0u);
-    TEST_ASSERT_EQUAL_INT32(demand, out.force_demand_N);
+    TEST_ASSERT_EQUAL_UINT8(1u << VOTE_SRC_MCP, out.demand_excluded_mask);
     TEST_ASSERT_EQUAL_UINT8(BRAKE_MODE_NORMAL, out.mode);
+    TEST_ASSERT_TRUE(out.force_regen_front_N + out.force_regen_rear_N > 0); /* regen goes on */
 }
 
 static void test_brake_ctrl_step_wheel_dropout_excluded_from_reference(void)
@@ -224,13 +230,13 @@ int main(void)
 {
     UNITY_BEGIN();
     RUN_TEST(test_diag_table_ids_equal_their_index);
-    RUN_TEST(test_diag_update_pedal_disagree_after_4_ticks_latched_counted_once);
+    RUN_TEST(test_diag_update_demand_implausible_after_4_ticks_latched_counted_once);
     RUN_TEST(test_diag_update_inverter_heals_after_20_ticks_counts_each_edge);
     RUN_TEST(test_diag_update_interrupted_condition_restarts_debounce);
     RUN_TEST(test_diag_update_occurrences_saturate_never_wrap);
     RUN_TEST(test_diag_reactions_or_of_active_faults);
     RUN_TEST(test_brake_ctrl_step_curve_i_self_check_latches_safe_state);
-    RUN_TEST(test_brake_ctrl_step_mcp_reads_zero_pedal_travel_takes_over);
+    RUN_TEST(test_brake_ctrl_step_mcp_reads_zero_outvoted_by_pedals_demand_kept);
     RUN_TEST(test_brake_ctrl_step_wheel_dropout_excluded_from_reference);
     RUN_TEST(test_brake_ctrl_step_slow_wheel_is_no_dropout);
     RUN_TEST(test_diag_table_wheel_implausible_latched_speed_fallback_regen_off);

@@ -27,6 +27,7 @@ void setUp(void)
     sent = (brake_inputs_t){0};
     sent.master_cyl_pressure_kPa = 100 + fxp_muldiv_round_sat(6554, 10000, FXP_Q15_ONE);
     sent.brake_pedal_permille = 300; /* z 0.2 on the fixture's pedal map too (0.1 at 200, 0.3 at 400) */
+    sent.brake_pedal_b_permille = 300;
     const int32_t w = fxp_muldiv_round_sat(16667, 1000000, CALIB_FIXTURE_RADIUS_um);
     for (int i = 0; i < BRAKE_WHEELS; i++) {
         sent.wheel_speed_mradps[i] = w;
@@ -232,6 +233,7 @@ static void test_ecu_step_demand_timeout_traction_zero_until_healed(void)
     /* Accelerating: no brake demand, 80 % accelerator. */
     sent.master_cyl_pressure_kPa = 0;
     sent.brake_pedal_permille = 0;
+    sent.brake_pedal_b_permille = 0;
     sent.accel_pedal_permille = 800;
     const uint32_t skip = 1u << CAN_MSGS_RX_DRIVER_DEMAND;
     for (int k = 0; k < 100; k++) {

@@ -2,6 +2,7 @@
 #include "../fakes/calib_fixture.h"
 #include "fxp.h"
 #include "monitor.h"
+#include "vote.h"
 #include "unity.h"
 
 #define BIT(id) ((uint16_t)(1u << (id)))
@@ -253,16 +254,43 @@ static void test_monitor_step_lost_wheel_frame_loses_pair(void)
     TEST_ASSERT_EQUAL_UINT8(BRAKE_WHEELS_FRONT_MASK, m.wheel_lost_mask);
 }
 
-static void test_monitor_step_pressure_zero_falls_back_to_pedal(void)
+/* The vote's verdicts (vote.h) as the demand stage leaves them in t. */
+static brake_tick_t tick_vote(uint8_t excluded_mask, bool implausible)
 {
-    in.master_cyl_pressure_kPa = 0;
-    in.brake_pedal_permille = 400; /* z 0.30 on the pedal map */
     brake_tick_t t = {0};
-    for (int k = 0; k < 100 && (t.diag_active_mask & BIT(DIAG_ID_PEDAL_DISAGREE)) == 0u; k++) {
-        t = tick();
+    t.demand_excluded_mask = excluded_mask;
+    t.demand_implausible = implausible;
+    monitor_step(&cal, &m, &in, &t);
+    return t;
+}
+
+static void test_monitor_step_demand_source_excluded_raises_demand_sensor_at_once_no_cut(void)
+{
+    const brake_tick_t t = tick_vote(1u << VOTE_SRC_PEDAL_A, false);
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_DEMAND_SENSOR), t.diag_active_mask);
+    TEST_ASSERT_FALSE(t.safe_state);
+    TEST_ASSERT_FALSE(t.diag_off_front);
+    TEST_ASSERT_FALSE(t.diag_off_rear);
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_DEMAND_SENSOR), m.diag.latched_mask);
+}
+
+static void test_monitor_step_demand_implausible_after_debounce_safe_state_latched(void)
+{
+    brake_tick_t t = {0};
+    for (unsigned k = 1u; k < VOTE_DEBOUNCE_TICKS; k++) {
+        t = tick_vote(0u, true);
+        TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+        TEST_ASSERT_FALSE(t.safe_state);
     }
-    TEST_ASSERT_TRUE((t.diag_active_mask & BIT(DIAG_ID_PEDAL_DISAGREE)) != 0u);
-    TEST_ASSERT_EQUAL_INT32(9830, t.dem.z_q15);
+    t = tick_vote(0u, true);
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), t.diag_active_mask);
+    TEST_ASSERT_TRUE(t.safe_state);
+    TEST_ASSERT_TRUE(t.diag_off_front && t.diag_off_rear);
+    /* The sources agreeing again does not clear it (two sensors were wrong). */
+    for (int k = 0; k < 100; k++) {
+        t = tick_vote(0u, false);
+    }
+    TEST_ASSERT_TRUE(t.safe_state);
 }
 
 static void test_monitor_report_rotates_counter_and_keeps_verdict(void)
@@ -283,7 +311,8 @@ int main(void)
     RUN_TEST(test_monitor_step_inverter_lost_cuts_its_axle);
     RUN_TEST(test_monitor_step_wheel_jump_to_zero_marks_lost);
     RUN_TEST(test_monitor_step_lost_wheel_frame_loses_pair);
-    RUN_TEST(test_monitor_step_pressure_zero_falls_back_to_pedal);
+    RUN_TEST(test_monitor_step_demand_source_excluded_raises_demand_sensor_at_once_no_cut);
+    RUN_TEST(test_monitor_step_demand_implausible_after_debounce_safe_state_latched);
     RUN_TEST(test_monitor_report_rotates_counter_and_keeps_verdict);
     RUN_TEST(test_monitor_step_frozen_wheel_flagged_after_debounce_not_before);
     RUN_TEST(test_monitor_step_implausible_wheel_latched_until_init);

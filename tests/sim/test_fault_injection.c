@@ -75,12 +75,15 @@ static void test_sil_fault_parse_bad_specs_rejected_fault_untouched(void)
     }
 }
 
-static void test_sil_fault_parse_pedal_b_high_rejected_says_not_modelled(void)
+static void test_sil_fault_parse_pedal_b_kinds_accepted_without_value(void)
 {
     sil_fault_t f;
     char err[ERR_LEN] = "";
-    TEST_ASSERT_EQUAL_INT(SIL_ERR_PARAM, sil_fault_parse("pedal-b-high@1", &f, err, sizeof err));
-    TEST_ASSERT_EQUAL_STRING("pedal-b-high: needs the second pedal-travel sensor input, not modelled", err);
+    TEST_ASSERT_EQUAL_INT(SIL_OK, sil_fault_parse("pedal-b-high@1", &f, err, sizeof err));
+    TEST_ASSERT_EQUAL_INT(SIL_FAULT_PEDAL_B_HIGH, f.kind);
+    TEST_ASSERT_EQUAL_INT(SIL_OK, sil_fault_parse("pedal-b-zero@2:0.5", &f, err, sizeof err));
+    TEST_ASSERT_EQUAL_INT(SIL_FAULT_PEDAL_B_ZERO, f.kind);
+    TEST_ASSERT_EQUAL_INT(SIL_ERR_PARAM, sil_fault_parse("pedal-b-high=1@1", &f, err, sizeof err));
 }
 
 static void test_sil_fault_kind_every_name_round_trips(void)
@@ -93,7 +96,7 @@ static void test_sil_fault_kind_every_name_round_trips(void)
         TEST_ASSERT_EQUAL_INT(k, sil_fault_kind(name));
         TEST_ASSERT_NOT_NULL_MESSAGE(strstr(SIL_FAULT_NAMES, name), name);
     }
-    TEST_ASSERT_EQUAL_INT(-1, sil_fault_kind("pedal-b-high"));
+    TEST_ASSERT_EQUAL_INT(-1, sil_fault_kind("pedal-c-high"));
 }
 
 static void test_sil_diag_name_every_id_named_unknown_null(void)
@@ -217,7 +220,7 @@ int main(void)
     RUN_TEST(test_sil_fault_parse_gain_with_value_and_duration_fills_fault);
     RUN_TEST(test_sil_fault_parse_no_value_no_duration_value_and_duration_nan);
     RUN_TEST(test_sil_fault_parse_bad_specs_rejected_fault_untouched);
-    RUN_TEST(test_sil_fault_parse_pedal_b_high_rejected_says_not_modelled);
+    RUN_TEST(test_sil_fault_parse_pedal_b_kinds_accepted_without_value);
     RUN_TEST(test_sil_fault_kind_every_name_round_trips);
     RUN_TEST(test_sil_diag_name_every_id_named_unknown_null);
     RUN_TEST(test_plant_step_motor_gain_half_delivers_half_the_request);

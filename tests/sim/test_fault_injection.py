@@ -21,9 +21,9 @@ STOP = ["--brake-z", "0.35", "--v0-kmh", "80"]
 # bounds what a gain above 1 can deliver (at z 0.35 the commands sit on it).
 GENTLE = ["--brake-z", "0.10", "--v0-kmh", "50"]
 DIAG_NAMES = {
-    "DIAG_ID_DEMAND_LOST", "DIAG_ID_PEDAL_DISAGREE", "DIAG_ID_WHEEL_SPEED_LOST", "DIAG_ID_INV_FRONT",
+    "DIAG_ID_DEMAND_LOST", "DIAG_ID_DEMAND_SENSOR", "DIAG_ID_WHEEL_SPEED_LOST", "DIAG_ID_INV_FRONT",
     "DIAG_ID_INV_REAR", "DIAG_ID_BMS_LOST", "DIAG_ID_ACCEL_LOST", "DIAG_ID_CURVE_I",
-    "DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE",
+    "DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE", "DIAG_ID_DEMAND_IMPLAUSIBLE",
 }
 WHEELS = ("fl", "fr", "rl", "rr")
 
@@ -110,19 +110,22 @@ def test_fault_wheel_stuck_with_duration_released_after_d(tmp_path):
     assert run.summary["faults"][0]["duration_s"] == 1
 
 
-@pytest.mark.parametrize("kind,reading", [("pedal-a-high", 1000.0), ("pedal-a-zero", 0.0)])
-def test_fault_pedal_a_after_t_reads_fixed_travel(tmp_path, healthy, kind, reading):
+PEDAL_COL = {"a": "brake_pedal_permille", "b": "brake_pedal_b_permille"}
+
+
+@pytest.mark.parametrize("kind,reading", [("pedal-a-high", 1000.0), ("pedal-a-zero", 0.0),
+                                          ("pedal-b-high", 1000.0), ("pedal-b-zero", 0.0)])
+def test_fault_pedal_after_t_reads_fixed_travel_other_sensor_untouched(tmp_path, healthy, kind, reading):
     run = Run(tmp_path, kind, [*STOP, "--fault", f"{kind}@1"])
-    assert {c["brake_pedal_permille"] for _, c in run.after(1.0)} == {reading}
-    healthy_travel = {c["brake_pedal_permille"] for _, c in healthy.after(1.0)}
+    col = PEDAL_COL[kind.split("-")[1]]
+    other = PEDAL_COL["b" if col == PEDAL_COL["a"] else "a"]
+    assert {c[col] for _, c in run.after(1.0)} == {reading}
+    healthy_travel = {c[col] for _, c in healthy.after(1.0)}
     assert reading not in healthy_travel
-    assert [c["brake_pedal_permille"] for _, c in run.before(1.0)] == \
-        [c["brake_pedal_permille"] for _, c in healthy.before(1.0)]
-
-
-def test_fault_pedal_b_high_exit2_not_modelled(tmp_path):
-    r = sil([*STOP, "--fault", "pedal-b-high@1"], tmp_path)
-    assert_clean_error(r, tmp_path, "--fault", "pedal-b-high: needs the second pedal-travel sensor input, not modelled")
+    assert [c[col] for _, c in run.before(1.0)] == [c[col] for _, c in healthy.before(1.0)]
+    # the other sensor reads the true travel: the same as the healthy run's while the car is on the same path
+    assert [c[other] for _, c in run.before(1.0)] == [c[other] for _, c in healthy.before(1.0)]
+    assert {c[other] for _, c in run.after(1.0)} != {reading}
 
 
 def test_fault_mcp_gain_reads_g_times_true(tmp_path, healthy):
@@ -221,8 +224,10 @@ def test_fault_summary_faults_entry_per_fault_with_detection_fields(tmp_path):
     faults = run.summary["faults"]
     assert len(faults) == 2
     for f in faults:
-        assert set(f) == {"kind", "value", "t_inject_s", "duration_s", "detected", "t_detect_s"}
+        assert set(f) == {"kind", "value", "t_inject_s", "duration_s", "detected", "t_detect_s",
+                          "curve_i_violation_actual_after_detect_s"}
         assert (f["detected"] is None) == (f["t_detect_s"] is None)
+        assert (f["detected"] is None) == (f["curve_i_violation_actual_after_detect_s"] is None)
         if f["detected"] is not None:
             assert f["detected"] in DIAG_NAMES
             assert f["t_detect_s"] >= f["t_inject_s"]
