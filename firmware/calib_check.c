@@ -78,18 +78,13 @@ static bool calib_valid(const brake_calib_t *c)
         !calib_share_ok(c->curve_i_front_share_q15, CALIB_CURVE_I_POINTS)) {
         return false;
     }
-    /* Only the selected demand table has to be filled in. */
-    if (c->demand_source == CALIB_DEMAND_SRC_MCP) {
-        if (!fxp_is_increasing_i32(c->demand_mcp_kPa, CALIB_DEMAND_POINTS) ||
-            !calib_share_ok(c->demand_mcp_z_q15, CALIB_DEMAND_POINTS)) {
-            return false;
-        }
-    } else if (c->demand_source == CALIB_DEMAND_SRC_PEDAL) {
-        if (!fxp_is_increasing_i32(c->demand_pedal_permille, CALIB_DEMAND_POINTS) ||
-            !calib_share_ok(c->demand_pedal_z_q15, CALIB_DEMAND_POINTS)) {
-            return false;
-        }
-    } else {
+    /* Both demand tables: the vote (vote.h) reads every source whichever
+     * one the calibration prefers. */
+    if ((c->demand_source != CALIB_DEMAND_SRC_MCP && c->demand_source != CALIB_DEMAND_SRC_PEDAL) ||
+        !fxp_is_increasing_i32(c->demand_mcp_kPa, CALIB_DEMAND_POINTS) ||
+        !calib_share_ok(c->demand_mcp_z_q15, CALIB_DEMAND_POINTS) ||
+        !fxp_is_increasing_i32(c->demand_pedal_permille, CALIB_DEMAND_POINTS) ||
+        !calib_share_ok(c->demand_pedal_z_q15, CALIB_DEMAND_POINTS)) {
         return false;
     }
     if (c->z_emergency_on_q15 == 0u || c->z_emergency_on_q15 > FXP_Q15_ONE ||

@@ -40,9 +40,10 @@ const diag_def_t diag_table[DIAG_ID_COUNT] = {
      * a wrong demand could put on the wrong axle; hydraulics at beta_b on the
      * vote's bounded demand (vote.h). Debounced as an outvoted source
      * (VOTE_DEBOUNCE_TICKS), latched: two sensors are wrong. */
-    [DIAG_ID_DEMAND_IMPLAUSIBLE] = {DIAG_ID_DEMAND_IMPLAUSIBLE, DIAG_SEV_SAFE, DIAG_REACT_SAFE_STATE, true,
-                                    VOTE_DEBOUNCE_TICKS, 0u},
+    [DIAG_ID_DEMAND_IMPLAUSIBLE] = {DIAG_ID_DEMAND_IMPLAUSIBLE, DIAG_SEV_SAFE, DIAG_REACT_SAFE_STATE, true, 4u, 0u},
 };
+/* The table's literal (tools read it) is the vote's debounce. */
+_Static_assert(VOTE_DEBOUNCE_TICKS == 4u, "DEMAND_IMPLAUSIBLE debounces as the vote (vote.h)");
 
 void diag_init(diag_t *d)
 {

@@ -68,10 +68,11 @@ int hal_tick_wait(void);
  * answers per tick sends its reply now. HAL_OK or HAL_ERR_IO (the loop ends). */
 int hal_tick_done(void);
 
-/* Driver demand from sensors wired to this board: brake pedal travel
- * (0..1000 permille) and master-cylinder pressure (kPa), scaled by the board.
+/* Driver demand from sensors wired to this board: the two independent brake
+ * pedal travel sensors A and B (0..1000 permille each) and master-cylinder
+ * pressure (kPa), scaled by the board.
  * HAL_OK, HAL_ERR_NULL, HAL_ERR_CHANNEL (the board has no such sensors; the
  * demand then comes over CAN only) or HAL_ERR_IO (a conversion failed). */
-int hal_demand_read(int32_t *pedal_permille, int32_t *master_cyl_pressure_kPa);
+int hal_demand_read(int32_t *pedal_permille, int32_t *pedal_b_permille, int32_t *master_cyl_pressure_kPa);
 
 #endif /* HAL_H */

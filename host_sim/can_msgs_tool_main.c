@@ -62,6 +62,7 @@ static const sig_ref_t sigs[] = {
     {"DRIVER_DEMAND", "master_cyl_pressure_kPa", K_I32, &in.master_cyl_pressure_kPa},
     {"DRIVER_DEMAND", "brake_pedal_permille", K_I32, &in.brake_pedal_permille},
     {"DRIVER_DEMAND", "accel_pedal_permille", K_I32, &in.accel_pedal_permille},
+    {"DRIVER_DEMAND", "brake_pedal_b_permille", K_I32, &in.brake_pedal_b_permille},
     {"INV_FRONT_STATUS", "motor_speed_rpm", K_I32, &in.motor_speed_front_rpm},
     {"INV_FRONT_STATUS", "motor_regen_avail_mNm", K_I32, &in.motor_regen_avail_front_mNm},
     {"INV_FRONT_STATUS", "motor_fault", K_BOOL, &in.motor_fault_front},

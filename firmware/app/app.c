@@ -28,12 +28,14 @@ int app_init(app_t *app, const brake_calib_t *calib)
 static void local_demand(app_t *app, uint32_t now_us)
 {
     int32_t pedal_permille = 0;
+    int32_t pedal_b_permille = 0;
     int32_t mcp_kPa = 0;
-    if (hal_demand_read(&pedal_permille, &mcp_kPa) != HAL_OK) {
+    if (hal_demand_read(&pedal_permille, &pedal_b_permille, &mcp_kPa) != HAL_OK) {
         return;
     }
     brake_inputs_t d = {0};
     d.brake_pedal_permille = pedal_permille;
+    d.brake_pedal_b_permille = pedal_b_permille;
     d.master_cyl_pressure_kPa = mcp_kPa;
     hal_can_frame_t f;
     if (can_msgs_pack_rx(CAN_MSGS_RX_DRIVER_DEMAND, &d, app->demand_counter, &f) == (int)BRAKE_OK) {

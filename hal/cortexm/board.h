@@ -11,8 +11,9 @@
  * flash 5 wait states (3.3 V supply, RM0090 table 10). No FPU use: the
  * firmware is integer-only and the image is built soft-float.
  * Pins: CAN1 RX PB8 / TX PB9 (AF9) to a 3.3 V transceiver; pedal travel
- * sensor PA0 (ADC1_IN0); master-cylinder pressure sensor PA1 (ADC1_IN1),
- * both through a divider to 0..3.3 V; brake-lamp high-side driver enable
+ * sensor A PA0 (ADC1_IN0); master-cylinder pressure sensor PA1 (ADC1_IN1);
+ * pedal travel sensor B PA2 (ADC1_IN2, its own supply and wiring: the
+ * demand vote needs it independent of A), all through a divider to 0..3.3 V; brake-lamp high-side driver enable
  * PC6, push-pull, high = lamp on.
  */
 #ifndef BOARD_H
@@ -54,13 +55,14 @@ _Static_assert(BOARD_APB1_HZ / (BOARD_CAN_PRESCALER * (1u + BOARD_CAN_TS1_TQ + B
 #define BOARD_ADC_FULL_SCALE 4095
 #define BOARD_ADC_CH_PEDAL 0u      /* ADC1_IN0, PA0 */
 #define BOARD_ADC_CH_MCP 1u        /* ADC1_IN1, PA1 */
-#define BOARD_ADC_CHANNELS 2u
+#define BOARD_ADC_CH_PEDAL_B 2u    /* ADC1_IN2, PA2 */
+#define BOARD_ADC_CHANNELS 3u
 #define BOARD_ADC_TIMEOUT_LOOPS 10000u /* a conversion takes ~5 us; give up after ~0.3 ms */
 
 /* Sensor scalings at the ADC pin (after the divider), linear between the
  * points; outside them the sensor is considered broken. */
 #define BOARD_PEDAL_ZERO_mV 330    /* 0 permille travel */
-#define BOARD_PEDAL_FULL_mV 2970   /* 1000 permille travel */
+#define BOARD_PEDAL_FULL_mV 2970   /* 1000 permille travel (both pedal sensors) */
 #define BOARD_MCP_ZERO_mV 330      /* 0 kPa */
 #define BOARD_MCP_FULL_mV 2970     /* BOARD_MCP_FULL_kPa */
 #define BOARD_MCP_FULL_kPa 20000

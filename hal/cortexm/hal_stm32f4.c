@@ -73,6 +73,7 @@ static void gpio_init(void)
     RCC_AHB1ENR |= RCC_AHB1ENR_GPIOAEN | RCC_AHB1ENR_GPIOBEN | RCC_AHB1ENR_GPIOCEN;
     gpio_mode(GPIO_PORT_A, BOARD_ADC_CH_PEDAL, GPIO_MODE_ANALOG); /* PA0 = IN0 */
     gpio_mode(GPIO_PORT_A, BOARD_ADC_CH_MCP, GPIO_MODE_ANALOG);   /* PA1 = IN1 */
+    gpio_mode(GPIO_PORT_A, BOARD_ADC_CH_PEDAL_B, GPIO_MODE_ANALOG); /* PA2 = IN2 */
     gpio_af(GPIO_PORT_B, BOARD_CAN_RX_PIN, BOARD_CAN_AF);
     gpio_af(GPIO_PORT_B, BOARD_CAN_TX_PIN, BOARD_CAN_AF);
     GPIO_BSRR(GPIO_PORT_C) = 1u << (BOARD_LAMP_PIN + 16u); /* lamp off before the pin drives */
@@ -132,7 +133,8 @@ static void adc_init(void)
     RCC_APB2ENR |= RCC_APB2ENR_ADC1EN;
     ADC_CCR = ADC_CCR_ADCPRE_DIV4; /* 84 MHz / 4 = 21 MHz, below the 36 MHz limit */
     ADC1_CR1 = 0u;                 /* 12 bits, no scan */
-    ADC1_SMPR2 = (ADC_SMP_84_CYCLES << (3u * BOARD_ADC_CH_PEDAL)) | (ADC_SMP_84_CYCLES << (3u * BOARD_ADC_CH_MCP));
+    ADC1_SMPR2 = (ADC_SMP_84_CYCLES << (3u * BOARD_ADC_CH_PEDAL)) | (ADC_SMP_84_CYCLES << (3u * BOARD_ADC_CH_MCP)) |
+                 (ADC_SMP_84_CYCLES << (3u * BOARD_ADC_CH_PEDAL_B));
     ADC1_SQR1 = 0u;                /* one conversion per sequence */
     ADC1_CR2 = ADC_CR2_ADON;
 }
@@ -307,18 +309,21 @@ static int32_t scale_sensor(int32_t mV, int32_t zero_mV, int32_t full_mV, int32_
     return (x * full + span / 2) / span;
 }
 
-int hal_demand_read(int32_t *pedal_permille, int32_t *master_cyl_pressure_kPa)
+int hal_demand_read(int32_t *pedal_permille, int32_t *pedal_b_permille, int32_t *master_cyl_pressure_kPa)
 {
-    if (pedal_permille == NULL || master_cyl_pressure_kPa == NULL) {
+    if (pedal_permille == NULL || pedal_b_permille == NULL || master_cyl_pressure_kPa == NULL) {
         return HAL_ERR_NULL;
     }
     int32_t pedal_mV = 0;
+    int32_t pedal_b_mV = 0;
     int32_t mcp_mV = 0;
     if (hal_adc_read_mV(BOARD_ADC_CH_PEDAL, &pedal_mV) != HAL_OK ||
+        hal_adc_read_mV(BOARD_ADC_CH_PEDAL_B, &pedal_b_mV) != HAL_OK ||
         hal_adc_read_mV(BOARD_ADC_CH_MCP, &mcp_mV) != HAL_OK) {
         return HAL_ERR_IO;
     }
     *pedal_permille = scale_sensor(pedal_mV, BOARD_PEDAL_ZERO_mV, BOARD_PEDAL_FULL_mV, PERMILLE_FULL);
+    *pedal_b_permille = scale_sensor(pedal_b_mV, BOARD_PEDAL_ZERO_mV, BOARD_PEDAL_FULL_mV, PERMILLE_FULL);
     *master_cyl_pressure_kPa = scale_sensor(mcp_mV, BOARD_MCP_ZERO_mV, BOARD_MCP_FULL_mV, BOARD_MCP_FULL_kPa);
     return HAL_OK;
 }

@@ -56,7 +56,8 @@
     X(diag_active_mask)                                                                                \
     X(diag_latched_mask)                                                                               \
     X(diag_occ_id)                                                                                     \
-    X(diag_occ_count)
+    X(diag_occ_count)                                                                                  \
+    X(demand_excluded_mask)
 
 #define PIL_COUNT_FIELD(f) +1
 #define PIL_OUT_WORDS (0 PIL_OUT_FIELDS(PIL_COUNT_FIELD))

@@ -138,9 +138,10 @@ int hal_adc_read_mV(uint8_t ch, int32_t *out_mV)
 }
 
 /* The host process has no local sensors: the demand comes over the link. */
-int hal_demand_read(int32_t *pedal_permille, int32_t *master_cyl_pressure_kPa)
+int hal_demand_read(int32_t *pedal_permille, int32_t *pedal_b_permille, int32_t *master_cyl_pressure_kPa)
 {
-    return (pedal_permille == NULL || master_cyl_pressure_kPa == NULL) ? HAL_ERR_NULL : HAL_ERR_CHANNEL;
+    return (pedal_permille == NULL || pedal_b_permille == NULL || master_cyl_pressure_kPa == NULL) ? HAL_ERR_NULL
+                                                                                                 : HAL_ERR_CHANNEL;
 }
 
 void hal_brake_lamp_set(bool on)

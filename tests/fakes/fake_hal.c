@@ -126,17 +126,18 @@ int hal_tick_done(void)
     return fake_hal.tick_done_rc;
 }
 
-int hal_demand_read(int32_t *pedal_permille, int32_t *master_cyl_pressure_kPa)
+int hal_demand_read(int32_t *pedal_permille, int32_t *pedal_b_permille, int32_t *master_cyl_pressure_kPa)
 {
     record(FAKE_HAL_CALL_DEMAND_READ);
     fake_hal.demand_calls++;
-    if (pedal_permille == NULL || master_cyl_pressure_kPa == NULL) {
+    if (pedal_permille == NULL || pedal_b_permille == NULL || master_cyl_pressure_kPa == NULL) {
         return HAL_ERR_NULL;
     }
     if (fake_hal.demand_rc != HAL_OK) {
         return fake_hal.demand_rc;
     }
     *pedal_permille = fake_hal.demand_pedal_permille;
+    *pedal_b_permille = fake_hal.demand_pedal_b_permille;
     *master_cyl_pressure_kPa = fake_hal.demand_mcp_kPa;
     return HAL_OK;
 }

@@ -42,7 +42,8 @@ typedef struct {
     int tick_done_rc;                    /* hal_tick_done's return */
     int send_rc;                         /* hal_can_send's return */
     int demand_rc;                       /* hal_demand_read's return (HAL_ERR_CHANNEL after reset: no sensors) */
-    int32_t demand_pedal_permille;       /* hal_demand_read's pedal travel, 0..1000 */
+    int32_t demand_pedal_permille;       /* hal_demand_read's pedal travel A, 0..1000 */
+    int32_t demand_pedal_b_permille;     /* hal_demand_read's pedal travel B, 0..1000 */
     int32_t demand_mcp_kPa;              /* hal_demand_read's master-cylinder pressure */
     uint32_t tick_wait_ok;               /* hal_tick_wait calls that return HAL_OK before HAL_ERR_STOPPED */
     uint32_t now_us;                     /* hal_time_now_us's value */

@@ -144,6 +144,7 @@ static void test_app_tick_local_demand_packed_and_accepted_counter_advances(void
     init_ok();
     fake_hal.demand_rc = HAL_OK;
     fake_hal.demand_pedal_permille = 420;
+    fake_hal.demand_pedal_b_permille = 417;
     fake_hal.demand_mcp_kPa = 1234;
     /* 20 ticks: past the counter's wrap at E2E_COUNTER_MOD, every frame in sequence */
     for (uint32_t k = 0u; k < 20u; k++) {
@@ -155,6 +156,7 @@ static void test_app_tick_local_demand_packed_and_accepted_counter_advances(void
     TEST_ASSERT_EQUAL_UINT32(19u * TICK_US, rx->last_ok_us);
     TEST_ASSERT_EQUAL_UINT8(20u % E2E_COUNTER_MOD, app.demand_counter);
     TEST_ASSERT_EQUAL_INT32(420, app.ecu.last.brake_pedal_permille);
+    TEST_ASSERT_EQUAL_INT32(417, app.ecu.last.brake_pedal_b_permille);
     TEST_ASSERT_EQUAL_INT32(1234, app.ecu.last.master_cyl_pressure_kPa);
     TEST_ASSERT_EQUAL_UINT32(0u, app.rx_frames); /* the local frame is not a received one */
     TEST_ASSERT_EQUAL_UINT32(20u, fake_hal.demand_calls);

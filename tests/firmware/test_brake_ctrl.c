@@ -166,11 +166,17 @@ static void test_brake_ctrl_init_bad_calib_returns_err_calib(void)
     }
 }
 
-static void test_brake_ctrl_init_pedal_source_ignores_mcp_table(void)
+static void test_brake_ctrl_init_pedal_source_still_checks_mcp_table(void)
 {
+    /* The vote reads all three sources: the table the calibration does not
+     * prefer is used as well and must be valid. */
     cal.demand_source = CALIB_DEMAND_SRC_PEDAL;
-    cal.demand_mcp_kPa[2] = 0; /* unused table may be anything */
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
+    cal.demand_mcp_kPa[2] = 0;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, brake_ctrl_init(&st, &cal));
+    cal = calib_fixture_ma2020();
+    cal.demand_pedal_permille[3] = cal.demand_pedal_permille[2]; /* MCP source: the pedal table too */
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, brake_ctrl_init(&st, &cal));
 }
 
 static void test_brake_ctrl_step_after_failed_init_gives_safe_outputs(void)
@@ -634,7 +640,7 @@ int main(void)
     RUN_TEST(test_brake_ctrl_init_good_calib_returns_ok);
     RUN_TEST(test_brake_ctrl_init_null_returns_err_null);
     RUN_TEST(test_brake_ctrl_init_bad_calib_returns_err_calib);
-    RUN_TEST(test_brake_ctrl_init_pedal_source_ignores_mcp_table);
+    RUN_TEST(test_brake_ctrl_init_pedal_source_still_checks_mcp_table);
     RUN_TEST(test_brake_ctrl_step_after_failed_init_gives_safe_outputs);
     RUN_TEST(test_brake_ctrl_step_null_args_give_safe_outputs);
     RUN_TEST(test_brake_ctrl_step_low_z_at_speed_settles_to_pure_regen);

@@ -55,6 +55,7 @@ static void run_stop(const brake_calib_t *c)
     for (uint32_t k = 0u; k < STOP_TICKS; k++) {
         in.now_us = now_us;
         in.brake_pedal_permille = (int32_t)(k * 1000u / STOP_TICKS);
+        in.brake_pedal_b_permille = in.brake_pedal_permille;
         in.master_cyl_pressure_kPa = (int32_t)(k * 16000u / STOP_TICKS);
         for (unsigned w = 0u; w < BRAKE_WHEELS; w++) {
             in.wheel_speed_mradps[w] = 80000;

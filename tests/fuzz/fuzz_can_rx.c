@@ -265,6 +265,7 @@ static void set_signals(reader_t *r)
     p->bms_pack_voltage_mV = w[13];
     p->bms_soc_permille = w[14];
     p->accel_long_mmps2 = w[15];
+    p->brake_pedal_b_permille = w[16];
     p->motor_fault_front = (bools & 1u) != 0u;
     p->motor_fault_rear = (bools & 2u) != 0u;
 }

@@ -8,7 +8,7 @@
  *   FUZZ_OP_RAW    id-select u8, [id u16 | u32], dlc u8 (% 9), 8 data bytes,
  *                  gap u8 (x10 us before the frame): one arbitrary frame
  *   FUZZ_OP_SIGNAL rx index u8, counter u8 (bit 7: use the tracked next
- *                  counter), 16 x u32 signal values, 1 u8 of bools: set the
+ *                  counter), 17 x u32 signal values, 1 u8 of bools: set the
  *                  "plant" signals and send that message packed (valid CRC)
  *   FUZZ_OP_STEP   dt u16 (x10 us): one control tick
  *   FUZZ_OP_BURST  n u8 (% 8): n periods of 5 ms, each all eight received
@@ -29,7 +29,7 @@
 #define FUZZ_ID_SELECT_KNOWN_MAX 0x80u  /* below: known identifier */
 #define FUZZ_ID_SELECT_EXTENDED 0x40u
 #define FUZZ_COUNTER_TRACKED 0x80u
-#define FUZZ_SIGNAL_WORDS 16u
+#define FUZZ_SIGNAL_WORDS 17u
 #define FUZZ_STEP_UNIT_us 10u
 #define FUZZ_BURST_MAX 8u
 

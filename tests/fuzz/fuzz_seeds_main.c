@@ -53,6 +53,7 @@ static brake_inputs_t plant_at(int32_t speed_mps, int32_t mcp_kPa, int32_t pedal
     const int32_t motor_rpm = (int32_t)((int64_t)wheel_mradps * 5460 * 60 / 1000 / 1000 / 6283);
     in.master_cyl_pressure_kPa = mcp_kPa;
     in.brake_pedal_permille = pedal_permille;
+    in.brake_pedal_b_permille = pedal_permille;
     for (unsigned w = 0u; w < BRAKE_WHEELS; w++) {
         in.wheel_speed_mradps[w] = wheel_mradps;
     }
@@ -79,7 +80,7 @@ static void put_signal(buf_t *s, unsigned idx, const brake_inputs_t *in, int tra
         in->wheel_speed_mradps[3],       in->motor_speed_front_rpm,      in->motor_speed_rear_rpm,
         in->motor_regen_avail_front_mNm, in->motor_regen_avail_rear_mNm, in->bms_charge_power_limit_W,
         in->bms_charge_current_limit_mA, in->bms_pack_voltage_mV,        in->bms_soc_permille,
-        in->accel_long_mmps2,
+        in->accel_long_mmps2,            in->brake_pedal_b_permille,
     };
     for (unsigned i = 0u; i < FUZZ_SIGNAL_WORDS; i++) {
         put32(s, (uint32_t)w[i]);

@@ -54,7 +54,10 @@ Z_INJECT_S = 3.0             # constant-z runs: well inside the stop, pedal sett
 # How each fault of the table is injected: (diag id name, label, sil options with {t}).
 INJECTIONS = [
     ("DIAG_ID_DEMAND_LOST", "DRIVER_DEMAND frames stop", ["--link", "inproc", "--link-fault", "demand-stop@{t}:100000"]),
-    ("DIAG_ID_PEDAL_DISAGREE", "master-cylinder pressure sensor reads 0", ["--fault", "mcp-zero@{t}"]),
+    ("DIAG_ID_DEMAND_SENSOR", "master-cylinder pressure sensor reads 0", ["--fault", "mcp-zero@{t}"]),
+    ("DIAG_ID_DEMAND_SENSOR", "pedal-travel sensor A stuck at full travel", ["--fault", "pedal-a-high@{t}"]),
+    ("DIAG_ID_DEMAND_IMPLAUSIBLE", "pedal A at full travel and MCP at 0 (no two agree)",
+     ["--fault", "pedal-a-high@{t}", "--fault", "mcp-zero@{t}"]),
     ("DIAG_ID_WHEEL_SPEED_LOST", "FL wheel speed sensor drops out", ["--fault", "wheel-fl-zero@{t}"]),
     ("DIAG_ID_WHEEL_SPEED_LOST", "WHEEL_SPEEDS_F frames stop",
      ["--link", "inproc", "--link-fault", "wheels-front-stop@{t}:100000"]),
