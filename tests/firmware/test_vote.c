@@ -126,13 +126,17 @@ static void test_vote_step_odd_for_one_tick_less_than_debounce_not_excluded(void
     TEST_ASSERT_EQUAL_UINT8(0u, vote(MCP_Z30_kPa, 1000, PEDAL_Z30_permille).demand_excluded_mask);
 }
 
+/* The band vote.h derives from the sensor tolerances: 0.05 in z. Written
+ * out here so that a changed constant fails the boundary test. */
+#define BAND_Z005_q15 1638
+
 /* A pedal reading near z 0.30 and an MCP reading whose z is exactly
- * VOTE_AGREE_q15 + extra above it (the two maps' slopes, 33 and 3.3 q15 per
+ * BAND_Z005_q15 + extra above it (the two maps' slopes, 33 and 3.3 q15 per
  * unit, hit every difference somewhere). */
 static void pair_at_dz(int32_t extra, int32_t *mcp_kPa, int32_t *pedal_permille)
 {
     for (int32_t p = 350; p <= 450; p++) {
-        const int32_t target = z_pedal(p).z_q15 + VOTE_AGREE_q15 + extra;
+        const int32_t target = z_pedal(p).z_q15 + BAND_Z005_q15 + extra;
         for (int32_t kPa = 2600; kPa <= 6100; kPa++) {
             if (z_mcp(kPa).z_q15 == target) {
                 *mcp_kPa = kPa;
@@ -161,6 +165,21 @@ static void test_vote_step_band_boundary_agree_at_band_outvoted_one_above(void)
     }
     TEST_ASSERT_EQUAL_UINT8(1u << VOTE_SRC_MCP, t.demand_excluded_mask);
     TEST_ASSERT_EQUAL_INT32(z_pedal(ped).z_q15, t.dem.z_q15);
+}
+
+static void test_vote_step_mcp_25pct_high_at_z035_outvoted(void)
+{
+    /* z 0.35: 3600 kPa on the fixture's MCP map, 25 % high is 4500 kPa
+     * (z 0.44): the issue's drift must not go unnoticed. */
+    const int32_t ped = 450; /* z 0.35 on the pedal map */
+    TEST_ASSERT_INT32_WITHIN(40, 11469, z_pedal(ped).z_q15);
+    TEST_ASSERT_INT32_WITHIN(40, 11469, z_mcp(3600).z_q15);
+    brake_tick_t t = {0};
+    for (unsigned k = 0u; k < VOTE_DEBOUNCE_TICKS; k++) {
+        t = vote(4500, ped, ped);
+        TEST_ASSERT_EQUAL_INT32(z_pedal(ped).z_q15, t.dem.z_q15);
+    }
+    TEST_ASSERT_EQUAL_UINT8(1u << VOTE_SRC_MCP, t.demand_excluded_mask);
 }
 
 static void test_vote_step_chain_middle_source_decides_no_fault(void)
@@ -253,6 +272,7 @@ int main(void)
     RUN_TEST(test_vote_step_mcp_outvoted_mean_of_pedals);
     RUN_TEST(test_vote_step_odd_for_one_tick_less_than_debounce_not_excluded);
     RUN_TEST(test_vote_step_band_boundary_agree_at_band_outvoted_one_above);
+    RUN_TEST(test_vote_step_mcp_25pct_high_at_z035_outvoted);
     RUN_TEST(test_vote_step_chain_middle_source_decides_no_fault);
     RUN_TEST(test_vote_step_none_agree_median_implausible_each_tick);
     RUN_TEST(test_vote_step_excluded_then_survivors_disagree_mean_implausible);

@@ -98,9 +98,9 @@ def test_clean_stop_raises_no_demand_diagnostic(clean_stop):
     assert clean_stop["diag_faults_seen"] & (diag_bit(SENSOR) | diag_bit(IMPLAUSIBLE)) == 0
 
 
-CLEAN = [pytest.param([f"--brake-z={z}", "--v0-kmh=80", "--launch", "--ramp-s=0"], id=f"t4_z{z}")
+CLEAN = [pytest.param(["--brake-z", z, "--v0-kmh", "80", "--launch", "--ramp-s", "0"], id=f"t4_z{z}")
          for z in ("0.10", "0.35", "0.75")] + \
-        [pytest.param(["--brake-z=0.35", "--v0-kmh=80"], id="stop_z0.35_ramp")] + \
+        [pytest.param(["--brake-z", z, "--v0-kmh", "80"], id=f"stop_z{z}_ramp") for z in ("0.10", "0.35", "0.75")] + \
         [pytest.param(["--cycle", os.path.join(CYCLES, f"{c}.csv")], id=c) for c in ("udds", "nycc", "hwfet")]
 
 
