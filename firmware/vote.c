@@ -66,7 +66,10 @@ static demand_t vote_three(const brake_calib_t *calib, const demand_t d[VOTE_SOU
     const bool a_ma = agree(d, VOTE_SRC_MCP, VOTE_SRC_PEDAL_A);
     const bool a_mb = agree(d, VOTE_SRC_MCP, VOTE_SRC_PEDAL_B);
     const bool a_ab = agree(d, VOTE_SRC_PEDAL_A, VOTE_SRC_PEDAL_B);
-    const unsigned pairs = (a_ma ? 1u : 0u) + (a_mb ? 1u : 0u) + (a_ab ? 1u : 0u);
+    unsigned pairs = 0u;
+    pairs += a_ma ? 1u : 0u;
+    pairs += a_mb ? 1u : 0u;
+    pairs += a_ab ? 1u : 0u;
     demand_t r;
     *odd = VOTE_SOURCES;
     *none_agree = false;
@@ -109,7 +112,10 @@ int vote_step(const brake_calib_t *calib, vote_state_t *v, const brake_inputs_t 
     (void)demand_compute_source(calib, CALIB_DEMAND_SRC_MCP, in->master_cyl_pressure_kPa, 0, &d[VOTE_SRC_MCP]);
     (void)demand_compute_source(calib, CALIB_DEMAND_SRC_PEDAL, 0, in->brake_pedal_permille, &d[VOTE_SRC_PEDAL_A]);
     (void)demand_compute_source(calib, CALIB_DEMAND_SRC_PEDAL, 0, in->brake_pedal_b_permille, &d[VOTE_SRC_PEDAL_B]);
-    const size_t primary = (calib->demand_source == CALIB_DEMAND_SRC_PEDAL) ? VOTE_SRC_PEDAL_A : VOTE_SRC_MCP;
+    size_t primary = VOTE_SRC_MCP;
+    if (calib->demand_source == CALIB_DEMAND_SRC_PEDAL) {
+        primary = VOTE_SRC_PEDAL_A;
+    }
 
     size_t odd = VOTE_SOURCES;
     bool none_agree = false;
@@ -118,8 +124,14 @@ int vote_step(const brake_calib_t *calib, vote_state_t *v, const brake_inputs_t 
     } else {
         /* One source is out: the other two must agree. Disagreeing, their
          * mean (the excluded one has no say, neither survivor alone). */
-        const size_t i = ((v->excluded_mask & (1u << VOTE_SRC_MCP)) != 0u) ? VOTE_SRC_PEDAL_A : VOTE_SRC_MCP;
-        const size_t j = ((v->excluded_mask & (1u << VOTE_SRC_PEDAL_B)) != 0u) ? VOTE_SRC_PEDAL_A : VOTE_SRC_PEDAL_B;
+        size_t i = VOTE_SRC_MCP;
+        size_t j = VOTE_SRC_PEDAL_B;
+        if ((v->excluded_mask & (1u << VOTE_SRC_MCP)) != 0u) {
+            i = VOTE_SRC_PEDAL_A;
+        }
+        if ((v->excluded_mask & (1u << VOTE_SRC_PEDAL_B)) != 0u) {
+            j = VOTE_SRC_PEDAL_A;
+        }
         none_agree = !agree(d, i, j);
         *dem = pair_demand(calib, d, none_agree ? VOTE_SOURCES : primary, i, j);
     }
