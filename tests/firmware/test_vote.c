@@ -88,6 +88,10 @@ static void test_vote_step_pedal_b_zero_outvoted_mcp_decides(void)
         TEST_ASSERT_EQUAL_INT32(z_mcp(MCP_Z30_kPa).z_q15, t.dem.z_q15);
     }
     TEST_ASSERT_EQUAL_UINT8(1u << VOTE_SRC_PEDAL_B, t.demand_excluded_mask);
+    /* MCP and A left: they agree, the MCP decides; B has no say. */
+    t = vote(MCP_Z30_kPa, PEDAL_Z30_permille + 10, 1000);
+    TEST_ASSERT_EQUAL_INT32(z_mcp(MCP_Z30_kPa).z_q15, t.dem.z_q15);
+    TEST_ASSERT_FALSE(t.demand_implausible);
 }
 
 static void test_vote_step_mcp_outvoted_mean_of_pedals(void)
@@ -213,6 +217,20 @@ static void test_vote_step_none_agree_median_implausible_each_tick(void)
     TEST_ASSERT_FALSE(vote(MCP_Z30_kPa, PEDAL_Z30_permille, PEDAL_Z30_permille).demand_implausible);
 }
 
+static void test_vote_step_none_agree_every_order_middle_z_decides(void)
+{
+    /* z 0.1, 0.3 and 0.5 on each map, 0.2 apart: no pair agrees. */
+    const int32_t mcp[3] = {1100, MCP_Z30_kPa, 5100};
+    const int32_t ped[3] = {200, PEDAL_Z30_permille, 600};
+    static const unsigned order[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+    for (unsigned k = 0u; k < 6u; k++) {
+        vote_init(&v);
+        const brake_tick_t t = vote(mcp[order[k][0]], ped[order[k][1]], ped[order[k][2]]);
+        TEST_ASSERT_TRUE(t.demand_implausible);
+        TEST_ASSERT_INT32_WITHIN(1, 9830, t.dem.z_q15); /* z 0.30, whichever sensor reads it */
+    }
+}
+
 static void test_vote_step_excluded_then_survivors_disagree_mean_implausible(void)
 {
     for (unsigned k = 0u; k < VOTE_DEBOUNCE_TICKS; k++) {
@@ -275,6 +293,7 @@ int main(void)
     RUN_TEST(test_vote_step_mcp_25pct_high_at_z035_outvoted);
     RUN_TEST(test_vote_step_chain_middle_source_decides_no_fault);
     RUN_TEST(test_vote_step_none_agree_median_implausible_each_tick);
+    RUN_TEST(test_vote_step_none_agree_every_order_middle_z_decides);
     RUN_TEST(test_vote_step_excluded_then_survivors_disagree_mean_implausible);
     RUN_TEST(test_vote_step_demand_lost_counts_nothing_still_votes);
     RUN_TEST(test_vote_step_outvoted_pair_saturation_flag_kept);
