@@ -4,7 +4,7 @@
  * control tick (calib->tick_us, 5 ms for the shipped vehicles). It turns the
  * driver's demand and what the VCU can measure (brake_io.h) into front/rear
  * motor torque requests and front/rear hydraulic pressure requests, as a
- * fixed sequence of stages (calib_check, demand, monitor, mode, abs, regen,
+ * fixed sequence of stages (calib_check, demand vote, monitor, mode, abs, regen,
  * strategy, hyd, guard, bridge, traction, lamp), each with its own slice of
  * brake_ctrl_t. Pure: all state is in brake_ctrl_t, time comes in with the
  * inputs, calibration is the const struct given to brake_ctrl_init().

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * Firmware-internal: the record of one control tick that brake_ctrl_step()
- * passes by pointer along its stages (monitor, mode, regen, strategy, hyd,
+ * passes by pointer along its stages (vote, monitor, mode, regen, strategy, hyd,
  * guard, abs, bridge, traction, lamp). Each stage reads what the earlier
  * ones wrote and fills its own fields; nothing in it outlives the tick (the
  * state that does is in brake_ctrl_t's slices). Not for callers of

@@ -1,9 +1,10 @@
 /* SPDX-License-Identifier: MIT */
 /*
- * Driver braking demand: turns the master-cylinder pressure or the brake
- * pedal travel (calib->demand_source) into a braking strength z and the total
- * braking force z G the controller has to produce. Called once per tick by
- * brake_ctrl_step(), before the mode decision.
+ * Driver braking demand of one sensor: turns the master-cylinder pressure or
+ * a brake pedal travel into a braking strength z and the total braking force
+ * z G the controller has to produce. The demand vote (vote.c) calls it for
+ * each of its three sources once per tick; demand_compute follows
+ * calib->demand_source alone.
  */
 #ifndef DEMAND_H
 #define DEMAND_H
