@@ -4,7 +4,7 @@
  * control tick (calib->tick_us, 5 ms for the shipped vehicles). It turns the
  * driver's demand and what the VCU can measure (brake_io.h) into front/rear
  * motor torque requests and front/rear hydraulic pressure requests, as a
- * fixed sequence of stages (calib_check, demand, monitor, mode, abs, regen,
+ * fixed sequence of stages (calib_check, demand vote, monitor, mode, abs, regen,
  * strategy, hyd, guard, bridge, traction, lamp), each with its own slice of
  * brake_ctrl_t. Pure: all state is in brake_ctrl_t, time comes in with the
  * inputs, calibration is the const struct given to brake_ctrl_init().
@@ -26,6 +26,7 @@
 #include "monitor.h"
 #include "pushthru.h"
 #include "regen.h"
+#include "vote.h"
 
 /* A late tick may move the actuators by at most this much time's worth of
  * slew; a stalled caller must not unlock an unlimited step. */
@@ -36,6 +37,7 @@ typedef struct {
     uint8_t mode;                     /* BRAKE_MODE_* of the last tick (mode.c) */
     bool started;                     /* a tick has run: last_us is valid */
     uint32_t last_us;
+    vote_state_t vote;                /* 2oo3 demand vote: excluded source, debounce */
     monitor_state_t monitor;          /* diagnostics, wheel dropout, self-check verdict */
     regen_state_t regen;              /* commanded regen torques */
     hyd_state_t hyd;                  /* commanded pressures, ramp-out lead filter */

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * Firmware-internal: the record of one control tick that brake_ctrl_step()
- * passes by pointer along its stages (monitor, mode, regen, strategy, hyd,
+ * passes by pointer along its stages (vote, monitor, mode, regen, strategy, hyd,
  * guard, abs, bridge, traction, lamp). Each stage reads what the earlier
  * ones wrote and fills its own fields; nothing in it outlives the tick (the
  * state that does is in brake_ctrl_t's slices). Not for callers of
@@ -22,7 +22,9 @@ typedef struct {
     uint32_t dt_us;               /* time since the last tick, at most BRAKE_DT_MAX_us */
 
     /* Demand and monitors */
-    demand_t dem;                 /* braking strength and force, after the demand fallback */
+    demand_t dem;                 /* braking strength and force, after the 2oo3 vote (vote.h) */
+    uint8_t demand_excluded_mask; /* bit VOTE_SRC_*: demand source outvoted and excluded */
+    bool demand_implausible;      /* no two demand sources agree this tick (vote.h) */
     uint16_t diag_active_mask;    /* bit DIAG_ID_*: faults active this tick */
     bool safe_state;              /* DIAG_REACT_SAFE_STATE: hydraulic only at beta_b */
     bool traction_off;            /* DIAG_REACT_TRACTION_OFF: no drive torque */

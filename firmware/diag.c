@@ -3,6 +3,8 @@
 
 #include <stddef.h>
 
+#include "vote.h"
+
 /* Debounce and heal times are in controller ticks (5 ms for both calibrations). */
 const diag_def_t diag_table[DIAG_ID_COUNT] = {
     /* The last valid brake demand is held for calib->demand_hold_us with the
@@ -12,9 +14,11 @@ const diag_def_t diag_table[DIAG_ID_COUNT] = {
     [DIAG_ID_DEMAND_LOST] = {DIAG_ID_DEMAND_LOST, DIAG_SEV_SAFE,
                              DIAG_REACT_SAFE_STATE | DIAG_REACT_TRACTION_OFF | DIAG_REACT_PUSH_THROUGH, false, 1u,
                              40u},
-    /* 4 ticks (20 ms) filter the pedal simulator's travel/pressure lag. */
-    [DIAG_ID_PEDAL_DISAGREE] = {DIAG_ID_PEDAL_DISAGREE, DIAG_SEV_SAFE,
-                                DIAG_REACT_SAFE_STATE | DIAG_REACT_DEMAND_FALLBACK, true, 4u, 0u},
+    /* The vote debounces (VOTE_DEBOUNCE_TICKS) and leaves the outvoted
+     * source out of the demand until init: active at once, latched. The two
+     * agreeing sources still confirm each other, so braking and regen go on
+     * as demanded; a second sensor fault is then DEMAND_IMPLAUSIBLE. */
+    [DIAG_ID_DEMAND_SENSOR] = {DIAG_ID_DEMAND_SENSOR, DIAG_SEV_DEGRADED, DIAG_REACT_NONE, true, 1u, 0u},
     /* A dropout is a jump no wheel can make, a lost frame is timed out
      * already: no further debounce; heal after 200 ms of plausible readings. */
     [DIAG_ID_WHEEL_SPEED_LOST] = {DIAG_ID_WHEEL_SPEED_LOST, DIAG_SEV_DEGRADED,
@@ -35,9 +39,11 @@ const diag_def_t diag_table[DIAG_ID_COUNT] = {
                                          DIAG_REACT_SPEED_FALLBACK | DIAG_REACT_REGEN_OFF_FRONT |
                                              DIAG_REACT_REGEN_OFF_REAR,
                                          true, 1u, 0u},
-    /* Assigned to other monitors; no condition raises them here. */
-    [9] = {9u, DIAG_SEV_INFO, DIAG_REACT_NONE, false, UINT16_MAX, 1u},
-    [10] = {10u, DIAG_SEV_INFO, DIAG_REACT_NONE, false, UINT16_MAX, 1u},
+    /* No two demand sources agree: no reading is confirmed, so no regen that
+     * a wrong demand could put on the wrong axle; hydraulics at beta_b on the
+     * vote's bounded demand (vote.h). Debounced as an outvoted source
+     * (VOTE_DEBOUNCE_TICKS), latched: two sensors are wrong. */
+    [DIAG_ID_DEMAND_IMPLAUSIBLE] = {DIAG_ID_DEMAND_IMPLAUSIBLE, DIAG_SEV_SAFE, DIAG_REACT_SAFE_STATE, true, 4u, 0u},
     /* A motor whose delivered torque stays outside torque_mon.h's band for
      * 4 ticks (20 ms, four status frames: one late or repeated frame is
      * not a fault) gives no more regen or traction for the ignition cycle:
@@ -47,6 +53,8 @@ const diag_def_t diag_table[DIAG_ID_COUNT] = {
     [DIAG_ID_TORQUE_FRONT] = {DIAG_ID_TORQUE_FRONT, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_FRONT, true, 4u, 0u},
     [DIAG_ID_TORQUE_REAR] = {DIAG_ID_TORQUE_REAR, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_REAR, true, 4u, 0u},
 };
+/* The table's literal (tools read it) is the vote's debounce. */
+_Static_assert(VOTE_DEBOUNCE_TICKS == 4u, "DEMAND_IMPLAUSIBLE debounces as the vote (vote.h)");
 
 void diag_init(diag_t *d)
 {

@@ -65,6 +65,7 @@ static void set_inputs(int32_t v_mmps, int32_t z_q15)
     in.motor_torque_actual_rear_mNm = tq_rear_mNm;
     in.master_cyl_pressure_kPa = (z_q15 > 0) ? mcp_for_z_q15(z_q15) : 0;
     in.brake_pedal_permille = (z_q15 > 0) ? pedal_for_z_q15(z_q15) : 0;
+    in.brake_pedal_b_permille = in.brake_pedal_permille;
     const int32_t w_mradps = fxp_muldiv_round_sat(v_mmps, 1000000, CALIB_FIXTURE_RADIUS_um);
     for (int i = 0; i < BRAKE_WHEELS; i++) {
         in.wheel_speed_mradps[i] = w_mradps;
@@ -174,11 +175,17 @@ static void test_brake_ctrl_init_bad_calib_returns_err_calib(void)
     }
 }
 
-static void test_brake_ctrl_init_pedal_source_ignores_mcp_table(void)
+static void test_brake_ctrl_init_pedal_source_still_checks_mcp_table(void)
 {
+    /* The vote reads all three sources: the table the calibration does not
+     * prefer is used as well and must be valid. */
     cal.demand_source = CALIB_DEMAND_SRC_PEDAL;
-    cal.demand_mcp_kPa[2] = 0; /* unused table may be anything */
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
+    cal.demand_mcp_kPa[2] = 0;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, brake_ctrl_init(&st, &cal));
+    cal = calib_fixture_ma2020();
+    cal.demand_pedal_permille[3] = cal.demand_pedal_permille[2]; /* MCP source: the pedal table too */
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, brake_ctrl_init(&st, &cal));
 }
 
 static void test_brake_ctrl_step_after_failed_init_gives_safe_outputs(void)
@@ -388,6 +395,8 @@ static void test_brake_ctrl_step_demand_beyond_table_flags_saturated(void)
 {
     set_inputs(16667, 0);
     in.master_cyl_pressure_kPa = 20000;
+    in.brake_pedal_permille = 1000; /* full travel on both: the three agree on z 1.0 */
+    in.brake_pedal_b_permille = 1000;
     step();
     TEST_ASSERT_TRUE((out.diag_flags & BRAKE_DIAG_DEMAND_SATURATED) != 0u);
     TEST_ASSERT_EQUAL_INT32(G_N, out.force_demand_N);
@@ -614,6 +623,7 @@ static void test_brake_ctrl_step_extreme_inputs_stay_in_range(void)
         const int32_t d = vals[(k / (nv * nv)) % nv];
         in.master_cyl_pressure_kPa = a;
         in.brake_pedal_permille = b;
+        in.brake_pedal_b_permille = d;
         in.accel_pedal_permille = d;
         for (int i = 0; i < BRAKE_WHEELS; i++) {
             in.wheel_speed_mradps[i] = vals[(k + (size_t)i) % nv];
@@ -645,7 +655,7 @@ int main(void)
     RUN_TEST(test_brake_ctrl_init_good_calib_returns_ok);
     RUN_TEST(test_brake_ctrl_init_null_returns_err_null);
     RUN_TEST(test_brake_ctrl_init_bad_calib_returns_err_calib);
-    RUN_TEST(test_brake_ctrl_init_pedal_source_ignores_mcp_table);
+    RUN_TEST(test_brake_ctrl_init_pedal_source_still_checks_mcp_table);
     RUN_TEST(test_brake_ctrl_step_after_failed_init_gives_safe_outputs);
     RUN_TEST(test_brake_ctrl_step_null_args_give_safe_outputs);
     RUN_TEST(test_brake_ctrl_step_low_z_at_speed_settles_to_pure_regen);
