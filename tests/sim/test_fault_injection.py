@@ -4,13 +4,17 @@ KIND[=VALUE]@T[:D], repeatable): each kind changes what the controller is
 told (the --ctrl-trace-csv columns) or what the plant delivers (the trace's
 plant columns against the commands) in the intended direction, repeated faults
 combine, the summary lists one `faults` entry per fault, and bad input is one
-line on stderr, exit status 2 and no output files. The controller does not
-react to most of these faults yet: nothing here asserts a detection."""
+line on stderr, exit status 2 and no output files. Detection and reaction are
+the monitors' tests (test_demand_vote, test_torque_monitor,
+test_wheel_plausibility); here only the motor gains look at the torque
+monitor, which ends the window their delivered torque can be judged in."""
 import csv
 import json
 import os
+import math
 import subprocess
 import sys
+import tomllib
 
 import pytest
 
@@ -23,7 +27,7 @@ GENTLE = ["--brake-z", "0.10", "--v0-kmh", "50"]
 DIAG_NAMES = {
     "DIAG_ID_DEMAND_LOST", "DIAG_ID_DEMAND_SENSOR", "DIAG_ID_WHEEL_SPEED_LOST", "DIAG_ID_INV_FRONT",
     "DIAG_ID_INV_REAR", "DIAG_ID_BMS_LOST", "DIAG_ID_ACCEL_LOST", "DIAG_ID_CURVE_I",
-    "DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE", "DIAG_ID_DEMAND_IMPLAUSIBLE",
+    "DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE", "DIAG_ID_DEMAND_IMPLAUSIBLE", "DIAG_ID_TORQUE_FRONT", "DIAG_ID_TORQUE_REAR",
 }
 WHEELS = ("fl", "fr", "rl", "rr")
 
@@ -151,19 +155,32 @@ def test_fault_mcp_zero_after_t_reads_zero(tmp_path):
     assert max(c["master_cyl_pressure_kPa"] for _, c in run.before(1.0)) > 100.0
 
 
+def motor_tau_s(vehicle="ma2020"):
+    """The plant's first-order motor torque lag (s), from the vehicle table the plant is generated from."""
+    with open(os.path.join(ROOT, "tables", f"{vehicle}.toml"), "rb") as f:
+        return tomllib.load(f)["motor"]["tau_s"]["value"]
+
+
 @pytest.mark.parametrize("axle,gain", [("front", 0.5), ("front", 1.5), ("rear", 1.5), ("rear", 0.0)])
 def test_fault_motor_gain_delivered_torque_is_g_times_command(tmp_path, axle, gain):
+    """The motor delivers G x its (steady) command through its first-order lag from the injection on,
+    until the torque monitor takes that motor's regen out (DIAG_ID_TORQUE_*): then it follows the cut."""
     run = Run(tmp_path, f"{axle}{gain}", [*GENTLE, "--fault", f"motor-{axle}-gain={gain:g}@1"])
-    pairs = steady(run.after(1.0), f"motor_torque_{axle}_cmd_Nm", 5.0)
-    assert len(pairs) > 10
-    for t, c in pairs:
-        delivered = t[f"motor_torque_{axle}_Nm"]
-        commanded = c[f"motor_torque_{axle}_cmd_Nm"]
-        assert abs(delivered - gain * commanded) <= 0.03 * abs(commanded) + 0.05, (t["time_s"], delivered, commanded)
-    before = steady(run.before(1.0), f"motor_torque_{axle}_cmd_Nm", 5.0)
+    col_cmd, col = f"motor_torque_{axle}_cmd_Nm", f"motor_torque_{axle}_Nm"
+    before = steady(run.before(1.0), col_cmd, 5.0)
+    assert len(before) > 10
     for t, c in before:
-        assert abs(t[f"motor_torque_{axle}_Nm"] - c[f"motor_torque_{axle}_cmd_Nm"]) <= 0.03 * abs(
-            c[f"motor_torque_{axle}_cmd_Nm"])
+        assert abs(t[col] - c[col_cmd]) <= 0.03 * abs(c[col_cmd])
+    t_det = run.summary["faults"][0]["t_detect_s"]
+    assert run.summary["faults"][0]["detected"] == f"DIAG_ID_TORQUE_{axle.upper()}"
+    tau = motor_tau_s()
+    cmd0 = before[-1][1][col_cmd]
+    window = [(t, c) for t, c in run.after(1.0) if t["time_s"] <= t_det and abs(c[col_cmd] - cmd0) <= 0.01 * abs(cmd0)]
+    assert len(window) >= 3, (t_det, len(window))
+    for t, c in window:
+        # From the injection the delivered torque moves from the command to G x command with the lag.
+        expect = c[col_cmd] * (1.0 + (gain - 1.0) * (1.0 - math.exp(-(t["time_s"] - 1.0) / tau)))
+        assert abs(t[col] - expect) <= 0.03 * abs(c[col_cmd]) + 0.05, (t["time_s"], t[col], expect)
 
 
 @pytest.mark.parametrize("hydraulic", ["fixed", "independent"])
