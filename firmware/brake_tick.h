@@ -64,6 +64,10 @@ typedef struct {
     /* Motor torque requests besides regen */
     int32_t trac_front_mNm;
     int32_t trac_rear_mNm;
+    /* Shaft torque the inverters deliver now by the torque monitor's model
+     * of their response (torque_mon.h; > 0 drive), front and rear. */
+    int32_t motor_model_front_mNm;
+    int32_t motor_model_rear_mNm;
 } brake_tick_t;
 
 /* Commanded front axle force: regen plus hydraulic, N. */

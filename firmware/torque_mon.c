@@ -22,6 +22,19 @@ int32_t torque_mon_lag_mNm(int32_t model_mNm, int32_t cmd_mNm, uint32_t dt_us)
     return fxp_sat_i32((int64_t)model_mNm + step);
 }
 
+int32_t torque_mon_zeroing_mNm(int32_t model_mNm, uint32_t dt_us)
+{
+    /* torque_mon_lag_mNm's step is (cmd - model) num / den; it lands on 0
+     * for cmd = model (num - den) / num. */
+    const int64_t den = (2 * (int64_t)TORQUE_MON_TAU_us) + (int64_t)dt_us;
+    const int64_t two_dt = 2 * (int64_t)dt_us;
+    const int64_t num = (two_dt < den) ? two_dt : den;
+    if (num <= 0) {
+        return 0;
+    }
+    return fxp_sat_i32(fxp_div64_round_sat((int64_t)model_mNm * (num - den), num));
+}
+
 bool torque_mon_deviates(int32_t lo_mNm, int32_t hi_mNm, int32_t delivered_mNm, int32_t regen_avail_mNm)
 {
     /* The inverter gives no more regen than it reports available now (it

@@ -56,6 +56,12 @@ void torque_mon_init(torque_mon_t *s);
  * most 1). */
 int32_t torque_mon_lag_mNm(int32_t model_mNm, int32_t cmd_mNm, uint32_t dt_us);
 
+/* The request that takes a delivered torque model_mNm to 0 within one tick
+ * of dt_us by the same model (a request of the opposite sign while the
+ * lag decays; 0 from dt = 2 tau on). The traction stage uses it to take a
+ * drive torque out at once. */
+int32_t torque_mon_zeroing_mNm(int32_t model_mNm, uint32_t dt_us);
+
 /* True if delivered_mNm lies outside the band around the predictions
  * [lo_mNm, hi_mNm] (either bound in either order), given the regen the
  * inverter reports available (>= 0); see the module comment. */

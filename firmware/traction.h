@@ -5,7 +5,9 @@
  * from a faulty inverter, nor from a motor whose delivered torque failed
  * the torque monitor, DIAG_ID_TORQUE_*), and none while the driver's demand is lost
  * (DRIVER_DEMAND overdue or timed out, or DIAG_ID_DEMAND_LOST's
- * DIAG_REACT_TRACTION_OFF not yet healed).
+ * DIAG_REACT_TRACTION_OFF not yet healed); then a drive torque the
+ * inverters still deliver (the torque monitor's model, brake_tick_t) is
+ * taken to 0 within one tick by a request of the opposite sign.
  * Called by brake_ctrl_step() after the bridge; pure.
  */
 #ifndef TRACTION_H
@@ -31,6 +33,11 @@ bool traction_demand_lost(const brake_inputs_t *in, uint16_t diag_active_mask);
 
 /* t->trac_*_mNm: traction_torque_mNm of each motor in BRAKE_MODE_DRIVE, 0
  * while braking or while traction_demand_lost(in, t->diag_active_mask). */
+/* The request that takes a modelled drive torque model_mNm (> 0) to 0 in
+ * one tick of dt_us (torque_mon_zeroing_mNm), no stronger than the motor's
+ * envelope_mNm; 0 for a model at or below 0. */
+int32_t traction_zeroing_mNm(int32_t model_mNm, uint32_t dt_us, int32_t envelope_mNm);
+
 void traction_tick(const brake_calib_t *calib, const brake_inputs_t *in, brake_tick_t *t);
 
 #endif /* TRACTION_H */

@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include "../fakes/calib_fixture.h"
+#include "torque_mon.h"
 #include "diag.h"
 #include "mode.h"
 #include "traction.h"
@@ -90,6 +91,34 @@ static void test_traction_tick_demand_lost_held_pedal_gives_zero(void)
     TEST_ASSERT_EQUAL_INT32(0, t.trac_rear_mNm);
 }
 
+static void test_traction_tick_demand_overdue_driving_model_takes_torque_to_zero(void)
+{
+    /* The inverters still deliver 60 Nm (the monitor's model) when the frame
+     * is overdue: one tick of the opposite request brings the model to 0. */
+    brake_inputs_t in = {0};
+    in.accel_pedal_permille = 800;
+    in.inputs_lost_mask = BRAKE_LOST_DEMAND_OVERDUE;
+    in.motor_speed_front_rpm = 1000; /* below base speed: the envelope is the peak torque */
+    in.motor_speed_rear_rpm = 1000;
+    brake_tick_t t = {0};
+    t.mode = BRAKE_MODE_DRIVE;
+    t.dt_us = 5000u;
+    t.motor_model_front_mNm = 60000;
+    t.motor_model_rear_mNm = -20000; /* braking torque is the brake side's: no request */
+    traction_tick(&cal, &in, &t);
+    TEST_ASSERT_LESS_THAN_INT32(0, t.trac_front_mNm);
+    TEST_ASSERT_INT32_WITHIN(1, 0, torque_mon_lag_mNm(60000, t.trac_front_mNm, 5000u));
+    TEST_ASSERT_EQUAL_INT32(0, t.trac_rear_mNm);
+}
+
+static void test_traction_zeroing_mNm_bounded_by_envelope(void)
+{
+    TEST_ASSERT_EQUAL_INT32(-90000, traction_zeroing_mNm(60000, 5000u, 200000)); /* 1.5 x at dt = tau / 2 */
+    TEST_ASSERT_EQUAL_INT32(-50000, traction_zeroing_mNm(60000, 5000u, 50000));
+    TEST_ASSERT_EQUAL_INT32(0, traction_zeroing_mNm(0, 5000u, 50000));
+    TEST_ASSERT_EQUAL_INT32(0, traction_zeroing_mNm(60000, 20000u, 50000)); /* dt >= 2 tau: the lag settles in one tick */
+}
+
 static void test_traction_tick_frames_back_diag_not_healed_gives_zero(void)
 {
     brake_inputs_t in = {0};
@@ -135,6 +164,8 @@ int main(void)
     RUN_TEST(test_traction_demand_lost_lost_input_or_diag_active_gives_true);
     RUN_TEST(test_traction_tick_demand_lost_held_pedal_gives_zero);
     RUN_TEST(test_traction_tick_demand_overdue_gives_zero);
+    RUN_TEST(test_traction_tick_demand_overdue_driving_model_takes_torque_to_zero);
+    RUN_TEST(test_traction_zeroing_mNm_bounded_by_envelope);
     RUN_TEST(test_traction_tick_frames_back_diag_not_healed_gives_zero);
     RUN_TEST(test_traction_tick_torque_fault_axle_gives_zero);
     return UNITY_END();
