@@ -89,6 +89,7 @@ help:
 	@echo "  make fuzz          10 000 000 executions per fuzz target (~45 min)"
 	@echo "  make fuzz-dt1      the CAN fuzz target with ticks at least 1 us apart, 10 000 000 executions"
 	@echo "  make misra         cppcheck MISRA C:2012; fails on a finding not in tools/misra_deviations.txt"
+	@echo "  make mutation      every firmware mutant of tests/mutants.toml must fail the tests (results in $(BUILD)/mutation)"
 	@echo "  make coverage-build  Unity + SIL tests built with gcc --coverage in $(BUILD)/cov"
 	@echo "  make coverage      run them; lcov report in $(BUILD)/coverage (>= 95 % lines, 90 % branches)"
 	@echo "Cleaning:"
@@ -486,6 +487,16 @@ coverage: setup coverage-build
 	@$(PY) tools/coverage.py --build $(BUILD) --min-lines $(COV_MIN_LINES) --min-branches $(COV_MIN_BRANCHES)
 
 test-build: fuzz-build coverage-build $(BUILD)/.hard-apt-stamp $(LCM_GEN)/.stamp
+
+# Mutation check: each mutant of tests/mutants.toml (a diagnostic reaction
+# removed, a heal or debounce time cut, a threshold doubled, an E2E check
+# relaxed) applied to a scratch copy in $(BUILD)/mutation/src, built, and run
+# against the host Unity programs and the SIL fault tests; fails if one
+# survives, exit 2 on a snippet that does not match or a mutant that does not
+# build. Not part of make test (its length is in README.md).
+.PHONY: mutation
+mutation: setup
+	@$(PY) tools/mutation.py --build $(BUILD) --python $(PY)
 clean: clean-hardening
 clean-hardening:
 	$(call step,RM,$(FUZZ)/obj $(FUZZ_BINS) $(BUILD)/cov $(BUILD)/coverage $(BUILD)/misra)rm -rf $(FUZZ)/obj $(FUZZ_BINS) $(BUILD)/cov $(BUILD)/coverage $(BUILD)/misra

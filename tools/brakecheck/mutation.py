@@ -105,9 +105,11 @@ def source_files(root: Path) -> list[str]:
     return sorted(out)
 
 
-def sync_scratch(root: Path, build: Path, scratch: Path) -> None:
+def sync_scratch(root: Path, scratch: Path) -> None:
     """Make scratch a copy of root's sources; unchanged files keep their time
-    stamps, so the kept objects stay valid. Its build/ links venv and Unity."""
+    stamps, so the kept objects stay valid. Its build/ has no venv and no
+    Unity of its own: make is given the checkout's Unity (make_cmd), and no
+    target built here needs the venv."""
     files = source_files(root)
     wanted = set(files)
     for rel in files:
@@ -127,12 +129,7 @@ def sync_scratch(root: Path, build: Path, scratch: Path) -> None:
             rel = str(rel_dir / f) if rel_dir != Path(".") else f
             if rel not in wanted:
                 (scratch / rel).unlink()
-    sb = scratch / "build"
-    sb.mkdir(exist_ok=True)
-    for name in ("venv", "unity", "dl"):
-        link, target = sb / name, (build / name).resolve()
-        if target.exists() and not link.exists():
-            link.symlink_to(target)
+    (scratch / "build").mkdir(exist_ok=True)
 
 
 def unity_sources(tree: Path) -> list[str]:
@@ -144,9 +141,14 @@ def build_targets(tree: Path) -> list[str]:
     return ["build/host/sil", "build/host/brake_ecu", *progs]
 
 
-def make(tree: Path, jobs: int) -> subprocess.CompletedProcess:
-    return subprocess.run(["make", f"-j{jobs}", "--no-print-directory", *build_targets(tree)], cwd=tree,
-                          capture_output=True, text=True, check=False)
+def make(tree: Path, build: Path, jobs: int) -> subprocess.CompletedProcess:
+    # UNITY_DIR: the checkout's copy, so the scratch build never fetches
+    # Unity or builds a venv (their rules hang off build/venv/.stamp).
+    unity = build / "unity"
+    if not (unity / "unity.c").is_file():
+        raise ListError(f"{unity}/unity.c missing (run make unity)")
+    return subprocess.run(["make", f"-j{jobs}", "--no-print-directory", f"UNITY_DIR={unity}", *build_targets(tree)],
+                          cwd=tree, capture_output=True, text=True, check=False)
 
 
 def run_suite(tree: Path, python: str, pytest_files: list[str]) -> tuple[bool, str]:
@@ -234,8 +236,12 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     t_all = time.monotonic()
     print(f"mutation: {len(mutants)} mutants; scratch copy {scratch}", flush=True)
-    sync_scratch(ROOT, build, scratch)
-    r = make(scratch, a.jobs)
+    try:
+        sync_scratch(ROOT, scratch)
+        r = make(scratch, build, a.jobs)
+    except ListError as e:
+        print(f"mutation: {e}", file=sys.stderr)
+        return 2
     if r.returncode != 0:
         print(f"mutation: the unmutated copy does not build:\n{r.stdout[-3000:]}{r.stderr[-3000:]}", file=sys.stderr)
         return 2
@@ -256,7 +262,7 @@ def main(argv: list[str] | None = None) -> int:
         path.write_text(original.replace(m["find"], m["replace"], 1), encoding="utf-8")
         touch_now(path)
         try:
-            r = make(scratch, a.jobs)
+            r = make(scratch, build, a.jobs)
             if r.returncode != 0:
                 tail = "\n".join((r.stdout + r.stderr).splitlines()[-15:])
                 print(f"mutation: {a.mutants}: mutant {m['id']} ({m['file']}) does not compile:\n{tail}",
