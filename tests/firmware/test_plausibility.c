@@ -1,0 +1,92 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * The plausibility limits of the monitors and the curve-I judge against
+ * the physics they stand for (not against their own constants): a reading
+ * no real wheel or force can produce must be caught.
+ */
+#include "../fakes/calib_fixture.h"
+#include "fxp.h"
+#include "guard.h"
+#include "monitor.h"
+#include "unity.h"
+
+static brake_calib_t cal;
+static monitor_state_t m;
+static brake_inputs_t in;
+
+void setUp(void)
+{
+    cal = calib_fixture_ma2020();
+    monitor_init(&m);
+    in = (brake_inputs_t){0};
+}
+void tearDown(void) {}
+
+static brake_tick_t tick(void)
+{
+    brake_tick_t t = {0};
+    (void)demand_compute(&cal, in.master_cyl_pressure_kPa, in.brake_pedal_permille, &t.dem);
+    monitor_step(&cal, &m, &in, &t);
+    return t;
+}
+
+/* All four wheels at w_mradps, both motors at the speed their gear gives. */
+static void rolling(int32_t w_mradps)
+{
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        in.wheel_speed_mradps[i] = w_mradps;
+    }
+    in.motor_speed_front_rpm = fxp_muldiv_round_sat(w_mradps, cal.gear_ratio_front_milli, MONITOR_MRADPS_PER_RPM_MILLI);
+    in.motor_speed_rear_rpm = fxp_muldiv_round_sat(w_mradps, cal.gear_ratio_rear_milli, MONITOR_MRADPS_PER_RPM_MILLI);
+}
+
+/* A car rolling at 4 rad/s (1.1 m/s on the fixture's 0.28 m tyre: above
+ * the ABS's 0.5 m/s slip floor, so ABS still acts on that wheel) whose one
+ * wheel reads 0 in the next 5 ms tick: 800 rad/s^2, 224 m/s^2 at the tyre,
+ * over ten times what braking can do to a wheel. That is a dead sensor. */
+static void test_monitor_step_wheel_drops_to_zero_at_walking_pace_lost(void)
+{
+    rolling(4000);
+    brake_tick_t t = tick();
+    TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+    in.wheel_speed_mradps[BRAKE_WHEEL_FR] = 0;
+    t = tick();
+    TEST_ASSERT_TRUE((t.diag_active_mask & DIAG_BIT(DIAG_ID_WHEEL_SPEED_LOST)) != 0u);
+    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_FR, t.wheel_ignore_mask & (1u << BRAKE_WHEEL_FR));
+    TEST_ASSERT_TRUE(t.diag_off_front && t.diag_off_rear);
+}
+
+/* The same fall while the car stops for real: every wheel reaches 0
+ * together from a crawl (0.3 rad/s, 0.08 m/s: a 5 ms tick at 1.6 m/s^2)
+ * raises nothing. */
+static void test_monitor_step_all_wheels_stop_together_no_fault(void)
+{
+    rolling(300);
+    (void)tick();
+    rolling(0);
+    const brake_tick_t t = tick();
+    TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+}
+
+/* The judge's rounding allowance: a judged force comes from a whole-kPa
+ * pressure at up to 1.6 N/kPa (rear rounded up) plus the split's 1 N of
+ * rounding, 2.6 N at most. A rear force 3 N above the limit is a real
+ * excess and must be judged above; one within 2 N is rounding. */
+static void test_guard_rear_above_excess_beyond_rounding_detected(void)
+{
+    const int32_t z = 11469; /* z 0.35 */
+    for (int32_t front = 500; front <= 6000; front += 500) {
+        const int32_t rear_max = guard_rear_max_N(&cal, front, z, z);
+        TEST_ASSERT_TRUE(guard_rear_above(&cal, front, rear_max + 3, z, z));
+        TEST_ASSERT_FALSE(guard_rear_above(&cal, front, rear_max + 2, z, z));
+    }
+}
+
+int main(void)
+{
+    UNITY_BEGIN();
+    RUN_TEST(test_monitor_step_wheel_drops_to_zero_at_walking_pace_lost);
+    RUN_TEST(test_monitor_step_all_wheels_stop_together_no_fault);
+    RUN_TEST(test_guard_rear_above_excess_beyond_rounding_detected);
+    return UNITY_END();
+}
