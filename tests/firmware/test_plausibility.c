@@ -68,6 +68,59 @@ static void test_monitor_step_all_wheels_stop_together_no_fault(void)
     TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
 }
 
+/* A z 0.35 stop on the fixture's 0.28 m tyre: 3.43 m/s^2 / 0.28 m x 5 ms
+ * = 61 mrad/s less per tick on every wheel. */
+#define Z035_mradps_PER_TICK 61
+/* Ticks of 5 ms: a fault that changes the deceleration is detected within
+ * 100 ms (the issue's requirement). */
+#define DETECT_100ms_TICKS 20
+
+/* A stuck sensor whose output dithers by one LSB (quantisation of a
+ * frozen value) is still frozen: during a z 0.35 stop it is excluded
+ * within 100 ms of freezing. */
+static void test_monitor_step_frozen_wheel_dithering_one_lsb_excluded_within_100ms(void)
+{
+    int32_t w = 60000;
+    rolling(w);
+    (void)tick();
+    const int32_t frozen = w;
+    int excluded_at = -1;
+    for (int k = 1; k <= 3 * DETECT_100ms_TICKS && excluded_at < 0; k++) {
+        w -= Z035_mradps_PER_TICK;
+        rolling(w);
+        in.wheel_speed_mradps[BRAKE_WHEEL_RL] = frozen + (k & 1);
+        const brake_tick_t t = tick();
+        if ((t.wheel_ignore_mask & (1u << BRAKE_WHEEL_RL)) != 0u) {
+            excluded_at = k;
+        }
+    }
+    TEST_ASSERT_TRUE(excluded_at > 0);
+    TEST_ASSERT_LESS_OR_EQUAL_INT(DETECT_100ms_TICKS, excluded_at);
+}
+
+/* A sensor that reads moving but wrong (a constant 0.8 rad/s offset: 3 %
+ * at this speed, a wrong tone wheel) is excluded within one full cycle of
+ * the slowest ABS (4 Hz: 250 ms), so it steers at most one release and
+ * re-apply; and not within half such a cycle (125 ms), the longest skew
+ * transient of a wheel spinning back up under ABS. */
+static void test_monitor_step_offset_wheel_excluded_between_half_and_one_abs_cycle(void)
+{
+    int32_t w = 30000;
+    int excluded_at = -1;
+    for (int k = 0; k <= 100 && excluded_at < 0; k++) {
+        rolling(w);
+        in.wheel_speed_mradps[BRAKE_WHEEL_FL] = w + 800;
+        const brake_tick_t t = tick();
+        if ((t.wheel_ignore_mask & (1u << BRAKE_WHEEL_FL)) != 0u) {
+            excluded_at = k;
+        }
+        w -= Z035_mradps_PER_TICK;
+    }
+    TEST_ASSERT_TRUE(excluded_at > 0);
+    TEST_ASSERT_GREATER_THAN_INT(25, excluded_at);    /* 125 ms */
+    TEST_ASSERT_LESS_OR_EQUAL_INT(50, excluded_at);   /* 250 ms */
+}
+
 /* The brake demand's sources may differ by 0.05 in z in health (the pedal
  * simulator's travel/pressure lag and the two maps' breakpoints); a
  * pressure sensor reading 0.08 in z below the pedal travel, held for
@@ -117,5 +170,7 @@ int main(void)
     RUN_TEST(test_monitor_step_all_wheels_stop_together_no_fault);
     RUN_TEST(test_guard_rear_above_excess_beyond_rounding_detected);
     RUN_TEST(test_monitor_step_demand_sources_apart_by_0_08_reported);
+    RUN_TEST(test_monitor_step_frozen_wheel_dithering_one_lsb_excluded_within_100ms);
+    RUN_TEST(test_monitor_step_offset_wheel_excluded_between_half_and_one_abs_cycle);
     return UNITY_END();
 }

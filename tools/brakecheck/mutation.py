@@ -28,6 +28,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -132,6 +133,24 @@ def sync_scratch(root: Path, scratch: Path) -> None:
     (scratch / "build").mkdir(exist_ok=True)
 
 
+def run_tree(cmd: list[str], cwd: Path, timeout_s: float, env: dict | None = None) -> subprocess.CompletedProcess:
+    """Run cmd in its own process group; on a timeout or an interruption the
+    whole group goes (pytest's SIL runs and their ECU processes with it).
+    TimeoutExpired is raised again for the caller."""
+    p = subprocess.Popen(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                         start_new_session=True)
+    try:
+        out, err = p.communicate(timeout=timeout_s)
+    except BaseException:
+        try:
+            os.killpg(p.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        p.communicate()
+        raise
+    return subprocess.CompletedProcess(cmd, p.returncode, out, err)
+
+
 def unity_sources(tree: Path) -> list[str]:
     return sorted(glob.glob("tests/firmware/test_*.c", root_dir=tree) + glob.glob("tests/sim/test_*.c", root_dir=tree))
 
@@ -147,16 +166,15 @@ def make(tree: Path, build: Path, jobs: int) -> subprocess.CompletedProcess:
     unity = build / "unity"
     if not (unity / "unity.c").is_file():
         raise ListError(f"{unity}/unity.c missing (run make unity)")
-    return subprocess.run(["make", f"-j{jobs}", "--no-print-directory", f"UNITY_DIR={unity}", *build_targets(tree)],
-                          cwd=tree, capture_output=True, text=True, check=False)
+    return run_tree(["make", f"-j{jobs}", "--no-print-directory", f"UNITY_DIR={unity}", *build_targets(tree)], tree,
+                    PYTEST_TIMEOUT_S)
 
 
 def run_suite(tree: Path, python: str, pytest_files: list[str]) -> tuple[bool, str]:
     """(passed, what failed first): every host Unity program, then pytest -x."""
     for prog in build_targets(tree)[2:]:
         try:
-            r = subprocess.run([str(tree / prog)], cwd=tree, capture_output=True, text=True,
-                               timeout=UNITY_TIMEOUT_S, check=False)
+            r = run_tree([str(tree / prog)], tree, UNITY_TIMEOUT_S)
         except subprocess.TimeoutExpired:
             return False, f"{prog}: no end within {UNITY_TIMEOUT_S} s"
         if r.returncode != 0:
@@ -168,8 +186,7 @@ def run_suite(tree: Path, python: str, pytest_files: list[str]) -> tuple[bool, s
     env = dict(os.environ, BRAKE_PYTHON=python)
     cmd = [python, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *pytest_files]
     try:
-        r = subprocess.run(cmd, cwd=tree, capture_output=True, text=True, env=env, timeout=PYTEST_TIMEOUT_S,
-                           check=False)
+        r = run_tree(cmd, tree, PYTEST_TIMEOUT_S, env)
     except subprocess.TimeoutExpired:
         return False, f"pytest: no end within {PYTEST_TIMEOUT_S} s"
     if r.returncode == 0:
@@ -198,7 +215,12 @@ def report_md(results: list[dict], total_s: float) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _terminate(signum, _frame):
+    raise SystemExit(128 + signum)
+
+
 def main(argv: list[str] | None = None) -> int:
+    signal.signal(signal.SIGTERM, _terminate)  # restore the mutated file and end the child group
     ap = argparse.ArgumentParser(description="Apply each listed firmware mutant; the kill suite (every host "
                                  "Unity program + the list's pytest files) must fail on every one.")
     ap.add_argument("--mutants", type=Path, default=DEFAULT_LIST, help="mutant list (default tests/mutants.toml)")
