@@ -109,7 +109,7 @@ def source_files(root: Path) -> list[str]:
 def sync_scratch(root: Path, scratch: Path) -> None:
     """Make scratch a copy of root's sources; unchanged files keep their time
     stamps, so the kept objects stay valid. Its build/ has no venv and no
-    Unity of its own: make is given the checkout's Unity (make_cmd), and no
+    Unity of its own: make is given the checkout's Unity (see make), and no
     target built here needs the venv."""
     files = source_files(root)
     wanted = set(files)
