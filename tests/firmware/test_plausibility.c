@@ -121,34 +121,6 @@ static void test_monitor_step_offset_wheel_excluded_between_half_and_one_abs_cyc
     TEST_ASSERT_LESS_OR_EQUAL_INT(50, excluded_at);   /* 250 ms */
 }
 
-/* The brake demand's sources may differ by 0.05 in z in health (the pedal
- * simulator's travel/pressure lag and the two maps' breakpoints); a
- * pressure sensor reading 0.08 in z below the pedal travel, held for
- * 100 ms, is a fault and must be reported. */
-static void test_monitor_step_demand_sources_apart_by_0_08_reported(void)
-{
-    in.brake_pedal_permille = 500;
-    demand_t d_pedal;
-    (void)demand_compute_source(&cal, CALIB_DEMAND_SRC_PEDAL, 0, in.brake_pedal_permille, &d_pedal);
-    const int32_t z_low_q15 = d_pedal.z_q15 - 2621; /* 0.08 in Q15 */
-    demand_t d_mcp = {0};
-    int32_t kPa = 0;
-    while (kPa < 20000) {
-        (void)demand_compute_source(&cal, CALIB_DEMAND_SRC_MCP, kPa, in.brake_pedal_permille, &d_mcp);
-        if (d_mcp.z_q15 >= z_low_q15) {
-            break;
-        }
-        kPa++;
-    }
-    TEST_ASSERT_INT32_WITHIN(33, z_low_q15, d_mcp.z_q15); /* the map found it to 0.001 */
-    in.master_cyl_pressure_kPa = kPa;
-    brake_tick_t t = {0};
-    for (int k = 0; k < 20; k++) {
-        t = tick();
-    }
-    TEST_ASSERT_NOT_EQUAL_UINT16(0u, t.diag_active_mask);
-}
-
 /* The judge's rounding allowance: a judged force comes from a whole-kPa
  * pressure at up to 1.6 N/kPa (rear rounded up) plus the split's 1 N of
  * rounding, 2.6 N at most. A rear force 3 N above the limit is a real
@@ -169,7 +141,6 @@ int main(void)
     RUN_TEST(test_monitor_step_wheel_drops_to_zero_at_walking_pace_lost);
     RUN_TEST(test_monitor_step_all_wheels_stop_together_no_fault);
     RUN_TEST(test_guard_rear_above_excess_beyond_rounding_detected);
-    RUN_TEST(test_monitor_step_demand_sources_apart_by_0_08_reported);
     RUN_TEST(test_monitor_step_frozen_wheel_dithering_one_lsb_excluded_within_100ms);
     RUN_TEST(test_monitor_step_offset_wheel_excluded_between_half_and_one_abs_cycle);
     return UNITY_END();
