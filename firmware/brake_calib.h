@@ -120,6 +120,11 @@ typedef struct {
     /* Stop lamp on regenerative deceleration (R13-H): on above, off below */
     int32_t lamp_on_decel_mmps2;
     int32_t lamp_off_decel_mmps2;
+
+    /* Integrity: CRC-32 (IEEE 802.3) of every byte of the struct before this
+     * member, as laid out in memory (calib_check_crc32); written by the
+     * generator, checked by the application at start and all along. Last. */
+    uint32_t crc32;
 } brake_calib_t;
 
 #endif /* BRAKE_CALIB_H */

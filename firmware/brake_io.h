@@ -50,6 +50,17 @@
 #define BRAKE_LOST_BMS (1u << 5)
 #define BRAKE_LOST_ACCEL (1u << 6)
 
+/* Execution faults of the board and the application
+ * (brake_inputs_t.exec_fault_mask): set by the application loop
+ * (firmware/app/app.c) from the HAL's execution faults and its own
+ * calibration CRC scan; 0 where the controller runs without a board (SIL,
+ * PIL). Firmware-side names so the controller never sees hal.h. */
+#define BRAKE_EXEC_TICK_OVERRUN (1u << 0) /* a control tick overran or was missed */
+#define BRAKE_EXEC_CALIB_CRC (1u << 1)    /* the calibration in flash no longer matches its CRC */
+#define BRAKE_EXEC_RX_OVERFLOW (1u << 2)  /* received CAN frames were lost */
+#define BRAKE_EXEC_BUS_OFF (1u << 3)      /* the CAN controller is bus-off */
+#define BRAKE_EXEC_TX_ERROR (1u << 4)     /* frames could not be sent, or the controller reports transmit errors */
+
 /* What a VCU can measure or is told over CAN, once per tick. */
 typedef struct {
     uint32_t now_us;                          /* monotonic time of this tick */
@@ -70,6 +81,7 @@ typedef struct {
     int32_t accel_long_mmps2;                 /* longitudinal accelerometer (ESC sensor cluster): specific
                                                * force, + forward; reads -F_brake/m while braking */
     uint8_t inputs_lost_mask;                 /* BRAKE_LOST_* */
+    uint8_t exec_fault_mask;                  /* BRAKE_EXEC_* */
 } brake_inputs_t;
 
 /* Actuator requests and diagnostics, once per tick. */

@@ -15,6 +15,39 @@ _Static_assert(CALIB_DEMAND_POINTS >= 2, "demand map needs a segment");
 
 #define CALIB_CHECK_MN_PER_N 1000
 
+/* The CRC covers every byte before crc32, and crc32 is the struct's last
+ * bytes (no trailing padding), so the generator's layout ends there too. */
+#define CALIB_CHECK_CRC_BYTES ((uint32_t)offsetof(brake_calib_t, crc32))
+_Static_assert(offsetof(brake_calib_t, crc32) + sizeof(uint32_t) == sizeof(brake_calib_t),
+               "crc32 must be the last member of brake_calib_t");
+#define CALIB_CHECK_CRC_INIT 0xFFFFFFFFu
+
+/* CRC-32 a nibble at a time: a 16-entry table (64 bytes of flash) instead
+ * of 1 KiB, two lookups per byte. Entry i is the CRC register after shifting
+ * the 4 bits i out through the reflected polynomial 0xEDB88320. */
+static const uint32_t crc_nibble[16] = {
+    0x00000000u, 0x1DB71064u, 0x3B6E20C8u, 0x26D930ACu, 0x76DC4190u, 0x6B6B51F4u, 0x4DB26158u, 0x5005713Cu,
+    0xEDB88320u, 0xF00F9344u, 0xD6D6A3E8u, 0xCB61B38Cu, 0x9B64C2B0u, 0x86D3D2D4u, 0xA00AE278u, 0xBDBDF21Cu,
+};
+
+static uint32_t crc_update(uint32_t crc, const uint8_t *p, uint32_t n)
+{
+    uint32_t c = crc;
+    for (uint32_t i = 0u; i < n; i++) {
+        c ^= p[i];
+        c = (c >> 4) ^ crc_nibble[c & 15u];
+        c = (c >> 4) ^ crc_nibble[c & 15u];
+    }
+    return c;
+}
+
+/* The calibration as the bytes the CRC covers (a character-type view of an
+ * object, which C allows for any object). */
+static const uint8_t *calib_bytes(const brake_calib_t *calib)
+{
+    return (const uint8_t *)(const void *)calib;
+}
+
 static bool calib_share_ok(const uint16_t *v, size_t n)
 {
     for (size_t i = 0u; i < n; i++) {
@@ -180,4 +213,53 @@ brake_err_t calib_check(const brake_calib_t *calib)
         return BRAKE_ERR_NULL;
     }
     return calib_valid(calib) ? BRAKE_OK : BRAKE_ERR_CALIB;
+}
+
+uint32_t calib_check_crc32(const brake_calib_t *calib)
+{
+    if (calib == NULL) {
+        return 0u;
+    }
+    return ~crc_update(CALIB_CHECK_CRC_INIT, calib_bytes(calib), CALIB_CHECK_CRC_BYTES);
+}
+
+brake_err_t calib_check_crc(const brake_calib_t *calib)
+{
+    if (calib == NULL) {
+        return BRAKE_ERR_NULL;
+    }
+    return (calib_check_crc32(calib) == calib->crc32) ? BRAKE_OK : BRAKE_ERR_CALIB;
+}
+
+void calib_check_scan_init(calib_check_scan_t *s)
+{
+    if (s != NULL) {
+        s->offset_bytes = 0u;
+        s->crc = CALIB_CHECK_CRC_INIT;
+        s->passes = 0u;
+    }
+}
+
+brake_err_t calib_check_scan_step(calib_check_scan_t *s, const brake_calib_t *calib)
+{
+    if (s == NULL || calib == NULL) {
+        return BRAKE_ERR_NULL;
+    }
+    /* A corrupted offset restarts the scan rather than reading past the image. */
+    const uint32_t at = (s->offset_bytes < CALIB_CHECK_CRC_BYTES) ? s->offset_bytes : 0u;
+    const uint32_t left = CALIB_CHECK_CRC_BYTES - at;
+    const uint32_t n = (left < CALIB_CHECK_SCAN_CHUNK_BYTES) ? left : CALIB_CHECK_SCAN_CHUNK_BYTES;
+    const uint32_t crc = crc_update((at == 0u) ? CALIB_CHECK_CRC_INIT : s->crc, &calib_bytes(calib)[at], n);
+    if (at + n < CALIB_CHECK_CRC_BYTES) {
+        s->offset_bytes = at + n;
+        s->crc = crc;
+        return BRAKE_OK;
+    }
+    s->offset_bytes = 0u;
+    s->crc = CALIB_CHECK_CRC_INIT;
+    if (~crc != calib->crc32) {
+        return BRAKE_ERR_CALIB;
+    }
+    s->passes++;
+    return BRAKE_OK;
 }

@@ -7,9 +7,14 @@
  * selected demand table and strategy filled in, ABS and lamp thresholds
  * consistent, caps a whole number of CAN steps. Called by brake_ctrl_init()
  * (and by the tools that load calibration images); pure.
+ * Also the calibration's integrity: the CRC-32 of its bytes against its
+ * crc32 field, at once (calib_check_crc, the application's start) or a
+ * bounded chunk per call (calib_check_scan_step, the application's ticks).
  */
 #ifndef CALIB_CHECK_H
 #define CALIB_CHECK_H
+
+#include <stdint.h>
 
 #include "brake_calib.h"
 #include "brake_err.h"
@@ -26,5 +31,36 @@
 /* BRAKE_OK if calib is usable, BRAKE_ERR_CALIB if not, BRAKE_ERR_NULL for
  * NULL. */
 brake_err_t calib_check(const brake_calib_t *calib);
+
+/* Bytes of the calibration one calib_check_scan_step covers: 64 bytes cost
+ * about 1 000 Cortex-M4 instructions (well inside the step's 20 000 budget)
+ * and cover the whole image in sizeof(brake_calib_t) / 64 ticks (under 70 ms
+ * at 5 ms ticks). */
+#define CALIB_CHECK_SCAN_CHUNK_BYTES 64u
+
+/* Where a periodic scan is (calib_check_scan_*). */
+typedef struct {
+    uint32_t offset_bytes; /* next byte to cover */
+    uint32_t crc;          /* running CRC register over bytes 0 .. offset_bytes - 1 */
+    uint32_t passes;       /* whole images checked good; only goes up */
+} calib_check_scan_t;
+
+/* CRC-32 (IEEE 802.3, reflected, initial and final value 0xFFFFFFFF: the
+ * zlib.crc32 of the generator) of calib's bytes before its crc32 field; 0
+ * for NULL. */
+uint32_t calib_check_crc32(const brake_calib_t *calib);
+
+/* BRAKE_OK if calib->crc32 is the CRC of calib, BRAKE_ERR_CALIB if not,
+ * BRAKE_ERR_NULL for NULL. */
+brake_err_t calib_check_crc(const brake_calib_t *calib);
+
+/* Start a scan at the first byte. */
+void calib_check_scan_init(calib_check_scan_t *s);
+
+/* Cover the next CALIB_CHECK_SCAN_CHUNK_BYTES of calib; at the end of the
+ * image compare with calib->crc32 and start over. BRAKE_OK (in progress or
+ * the image good), BRAKE_ERR_CALIB (the image just finished does not match)
+ * or BRAKE_ERR_NULL. */
+brake_err_t calib_check_scan_step(calib_check_scan_t *s, const brake_calib_t *calib);
 
 #endif /* CALIB_CHECK_H */

@@ -32,6 +32,26 @@ const diag_def_t diag_table[DIAG_ID_COUNT] = {
                                          DIAG_REACT_SPEED_FALLBACK | DIAG_REACT_REGEN_OFF_FRONT |
                                              DIAG_REACT_REGEN_OFF_REAR,
                                          true, 1u, 0u},
+    /* Reserved for other monitors: never raised in this table. */
+    [9] = {9u, DIAG_SEV_INFO, DIAG_REACT_NONE, false, 1u, 1u},
+    [10] = {10u, DIAG_SEV_INFO, DIAG_REACT_NONE, false, 1u, 1u},
+    [11] = {11u, DIAG_SEV_INFO, DIAG_REACT_NONE, false, 1u, 1u},
+    [12] = {12u, DIAG_SEV_INFO, DIAG_REACT_NONE, false, 1u, 1u},
+    /* A tick that overran or a calibration that fails its CRC means the
+     * controller's own timing or data cannot be trusted: one occurrence is
+     * enough (no debounce), and nothing it computes may take over again in
+     * this ignition cycle (latched). The safe state needs no regen and no
+     * timing-critical blending; on the VCU the missing watchdog kicks then
+     * reset the board within the watchdog time (board.h). */
+    [DIAG_ID_EXEC] = {DIAG_ID_EXEC, DIAG_SEV_SAFE, DIAG_REACT_SAFE_STATE, true, 1u, 0u},
+    /* Frames lost or not sent: the E2E checks catch every message that
+     * stops, but regen depends on frames both ways (inverter commands out,
+     * status in), so it is taken out while the bus is in trouble and the
+     * hydraulics, which take their own frame, make up for it. At once (a
+     * bus-off drops every frame), healed after 200 ms of a clean bus, like
+     * DEMAND_LOST, so a bus that recovers gives regen back. */
+    [DIAG_ID_CAN_BUS] = {DIAG_ID_CAN_BUS, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_FRONT | DIAG_REACT_REGEN_OFF_REAR,
+                         false, 1u, 40u},
 };
 
 void diag_init(diag_t *d)

@@ -26,6 +26,9 @@
  *   same for a wheel that failed the axle check (WHEEL_SPEED_IMPLAUSIBLE);
  *   the excluded wheel's ABS channel follows its axle partner's cap
  *   (select-low, abs.h).
+ * The execution faults (DIAG_ID_EXEC, DIAG_ID_CAN_BUS) come from the board
+ * through brake_inputs_t.exec_fault_mask; on the VCU a latched EXEC also
+ * stops the watchdog kicks (firmware/app/app.h), so the board resets.
  */
 #ifndef DIAG_H
 #define DIAG_H
@@ -48,7 +51,10 @@
  * passes its value), where a dropout is certain at once and heals; and a
  * service reading tells a dead sensor or frame from a wrong reading. */
 #define DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE 8u /* a wheel speed contradicts its axle's motor speed (frozen or wrong) */
-#define DIAG_ID_COUNT 9u
+/* Identifiers 9 to 12 belong to other monitors (reserved rows here). */
+#define DIAG_ID_EXEC 13u    /* the execution cannot be trusted: a tick overran, or the calibration CRC failed */
+#define DIAG_ID_CAN_BUS 14u /* the CAN bus lost frames: receive overflow, bus-off or transmit errors */
+#define DIAG_ID_COUNT 15u
 
 /* The bit of fault id (DIAG_ID_*) in the 16-bit condition, active and
  * latched masks: a 16-bit one, since the ids reach past bit 7. */

@@ -99,6 +99,7 @@ int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
         }
     }
     in->inputs_lost_mask = lost;
+    in->exec_fault_mask = e->exec_fault_mask;
     return BRAKE_OK;
 }
 

@@ -137,6 +137,12 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
     if (m->self_check_failed) {
         cond |= DIAG_BIT(DIAG_ID_CURVE_I);
     }
+    if ((in->exec_fault_mask & (BRAKE_EXEC_TICK_OVERRUN | BRAKE_EXEC_CALIB_CRC)) != 0u) {
+        cond |= DIAG_BIT(DIAG_ID_EXEC);
+    }
+    if ((in->exec_fault_mask & (BRAKE_EXEC_RX_OVERFLOW | BRAKE_EXEC_BUS_OFF | BRAKE_EXEC_TX_ERROR)) != 0u) {
+        cond |= DIAG_BIT(DIAG_ID_CAN_BUS);
+    }
     t->diag_active_mask = diag_update(&m->diag, cond);
     const uint8_t react = diag_reactions(t->diag_active_mask);
     if ((react & DIAG_REACT_DEMAND_FALLBACK) != 0u) {

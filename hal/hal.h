@@ -51,7 +51,8 @@ int hal_adc_read_mV(uint8_t ch, int32_t *out_mV);
 /* Stop lamp driver on or off. */
 void hal_brake_lamp_set(bool on);
 
-/* Restart the watchdog period; call once per control tick. */
+/* Restart the watchdog period; called once per control tick that finished
+ * in time with its self-checks passed (app.h), never otherwise. */
 void hal_watchdog_kick(void);
 
 /* Start the board and its periodic control tick of tick_us (the
@@ -71,7 +72,21 @@ int hal_tick_done(void);
 /* Driver demand from sensors wired to this board: brake pedal travel
  * (0..1000 permille) and master-cylinder pressure (kPa), scaled by the board.
  * HAL_OK, HAL_ERR_NULL, HAL_ERR_CHANNEL (the board has no such sensors; the
- * demand then comes over CAN only) or HAL_ERR_IO (a conversion failed). */
+ * demand then comes over CAN only), HAL_ERR_IO (a conversion failed) or
+ * HAL_ERR_RANGE (a sensor voltage is outside its range and margin: broken
+ * wire or supply; no value is given, HAL_EXEC_SENSOR_RANGE is raised). */
 int hal_demand_read(int32_t *pedal_permille, int32_t *master_cyl_pressure_kPa);
+
+/* Execution faults (bits of hal_exec_faults). */
+#define HAL_EXEC_TICK_OVERRUN (1u << 0) /* a control tick began before the last one finished, or was missed */
+#define HAL_EXEC_RX_OVERFLOW (1u << 1)  /* received frames were lost (receive queue or controller FIFO full) */
+#define HAL_EXEC_BUS_OFF (1u << 2)      /* the CAN controller is bus-off (reported while it lasts) */
+#define HAL_EXEC_TX_ERROR (1u << 3)     /* a frame could not be sent, or the controller reports transmit errors */
+#define HAL_EXEC_SENSOR_RANGE (1u << 4) /* a demand sensor read outside its range widened by the board's margin */
+
+/* The execution faults (HAL_EXEC_* bits) seen since the last call; events
+ * are cleared by the call, states (bus-off, a sensor out of range) are
+ * reported again while they last. Never blocks. */
+uint32_t hal_exec_faults(void);
 
 #endif /* HAL_H */

@@ -161,6 +161,7 @@ int main(int argc, char **argv)
     }
     if (strategy_id >= 0.0) {
         vehicle_store.calib.strategy = (uint8_t)strategy_id;
+        vehicle_load_reseal(&vehicle_store);
     }
     sil_config_t cfg = {
         .calib = &vehicle_store.calib,

@@ -190,6 +190,12 @@ static const char *const diag_names[] = {
     [DIAG_ID_ACCEL_LOST] = "DIAG_ID_ACCEL_LOST",
     [DIAG_ID_CURVE_I] = "DIAG_ID_CURVE_I",
     [DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE] = "DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE",
+    [9] = "reserved_9",
+    [10] = "reserved_10",
+    [11] = "reserved_11",
+    [12] = "reserved_12",
+    [DIAG_ID_EXEC] = "DIAG_ID_EXEC",
+    [DIAG_ID_CAN_BUS] = "DIAG_ID_CAN_BUS",
 };
 _Static_assert(sizeof diag_names / sizeof diag_names[0] == DIAG_ID_COUNT, "one name per DIAG_ID_*");
 

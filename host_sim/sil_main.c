@@ -356,6 +356,7 @@ int main(int argc, char **argv)
         vehicle_store.calib.rear_limit =
             strcmp(rear_limit, "r13h") == 0 ? CALIB_REAR_LIMIT_R13H : CALIB_REAR_LIMIT_CURVE_I;
     }
+    vehicle_load_reseal(&vehicle_store); /* the SIL's copy carries a valid CRC, as the image would */
     if (no_road_load) {
         vehicle_store.plant.drag_coeff = 0.0;
         vehicle_store.plant.rolling_coeff = 0.0;

@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "brake_ctrl.h"
+#include "calib_check.h"
 #include "calib_fields.h"
 #include "plant.h"
 #include "vehicles.h"
@@ -454,7 +455,8 @@ int vehicle_load(const char *name_or_path, vehicle_load_t *v, char *err, size_t 
     }
     for (unsigned i = 0; i < vehicle_table_count; i++) {
         if (strcmp(vehicle_table[i].name, name_or_path) == 0) {
-            v->calib = *vehicle_table[i].calib;
+            /* Byte for byte, padding included: the CRC covers the bytes. */
+            memcpy(&v->calib, vehicle_table[i].calib, sizeof v->calib);
             v->plant = *vehicle_table[i].plant;
             snprintf(v->name, sizeof v->name, "%s", name_or_path);
             return check_accepted(name_or_path, v, err, err_len);
@@ -469,4 +471,11 @@ int vehicle_load(const char *name_or_path, vehicle_load_t *v, char *err, size_t 
         return vehicle_load_image(name_or_path, name_or_path, v, err, err_len);
     }
     return run_generator(name_or_path, v, err, err_len);
+}
+
+void vehicle_load_reseal(vehicle_load_t *v)
+{
+    if (v != NULL) {
+        v->calib.crc32 = calib_check_crc32(&v->calib);
+    }
 }

@@ -55,4 +55,10 @@ int vehicle_load_image(const char *image_path, const char *shown_path, vehicle_l
  * fuzz target tests/fuzz/fuzz_calib_image.c feeds it from memory). */
 int vehicle_load_image_stream(FILE *f, const char *shown_path, vehicle_load_t *v, char *err, size_t err_len);
 
+/* After a tool changed calibration fields on purpose (--strategy,
+ * --hydraulic, --rear-limit), make v->calib.crc32 match them again; the
+ * loaded calibration carries the generator's CRC, which the application
+ * checks (app_init). */
+void vehicle_load_reseal(vehicle_load_t *v);
+
 #endif /* VEHICLE_LOAD_H */

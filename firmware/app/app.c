@@ -3,7 +3,9 @@
 
 #include <stddef.h>
 
+#include "calib_check.h"
 #include "can_msgs.h"
+#include "diag.h"
 #include "e2e.h"
 #include "hal.h"
 
@@ -15,6 +17,16 @@ int app_init(app_t *app, const brake_calib_t *calib)
     app->now_us = 0u;
     app->rx_frames = 0u;
     app->demand_counter = 0u;
+    app->calib = calib;
+    app->exec_late = 0u;
+    app->calib_crc_failed = false;
+    app->kicked = false;
+    calib_check_scan_init(&app->crc_scan);
+    /* A calibration that fails its CRC is never used: nothing is started, so
+     * on the VCU the actuators stay off and no watchdog runs. */
+    if (calib_check_crc(calib) != BRAKE_OK) {
+        return (int)BRAKE_ERR_CALIB;
+    }
     /* Board first: on the VCU a refused period leaves everything off, watchdog included. */
     if (hal_tick_start(calib->tick_us) != HAL_OK) {
         return (int)BRAKE_ERR_TICK;
@@ -22,9 +34,30 @@ int app_init(app_t *app, const brake_calib_t *calib)
     return (ecu_init(&app->ecu, calib) == (int)BRAKE_OK) ? (int)BRAKE_OK : (int)BRAKE_ERR_CALIB;
 }
 
+/* The board's execution faults as the controller's BRAKE_EXEC_* bits (a
+ * sensor out of range reaches it as a lost demand instead: local_demand). */
+static uint8_t exec_bits(uint32_t hal_faults)
+{
+    uint8_t m = 0u;
+    if ((hal_faults & HAL_EXEC_TICK_OVERRUN) != 0u) {
+        m |= (uint8_t)BRAKE_EXEC_TICK_OVERRUN;
+    }
+    if ((hal_faults & HAL_EXEC_RX_OVERFLOW) != 0u) {
+        m |= (uint8_t)BRAKE_EXEC_RX_OVERFLOW;
+    }
+    if ((hal_faults & HAL_EXEC_BUS_OFF) != 0u) {
+        m |= (uint8_t)BRAKE_EXEC_BUS_OFF;
+    }
+    if ((hal_faults & HAL_EXEC_TX_ERROR) != 0u) {
+        m |= (uint8_t)BRAKE_EXEC_TX_ERROR;
+    }
+    return m;
+}
+
 /* The board's demand sensors, as a local DRIVER_DEMAND frame into the ECU.
- * No frame when the board has none or a conversion fails: over a bus the
- * message comes from the pedal unit, on the VCU it then times out. */
+ * No frame when the board has none, a conversion fails or a sensor is out
+ * of range: over a bus the message comes from the pedal unit, on the VCU it
+ * then times out (DEMAND_LOST) rather than braking on a broken reading. */
 static void local_demand(app_t *app, uint32_t now_us)
 {
     int32_t pedal_permille = 0;
@@ -49,20 +82,49 @@ int app_tick(app_t *app, uint32_t now_us)
     }
     app->now_us = now_us;
     app->rx_frames = 0u;
+    app->kicked = false;
     hal_can_frame_t f;
     while (hal_can_receive(&f) == HAL_OK) {
         (void)ecu_rx_frame(&app->ecu, &f, now_us); /* rejected frames are counted by the ECU */
         app->rx_frames++;
     }
     local_demand(app, now_us);
+    /* One chunk of the calibration per tick; a mismatch stays (the flash
+     * does not heal). */
+    if (calib_check_scan_step(&app->crc_scan, app->calib) != BRAKE_OK) {
+        app->calib_crc_failed = true;
+    }
+    /* Faults since the last tick, and those that came after its step. */
+    uint8_t exec = (uint8_t)(app->exec_late | exec_bits(hal_exec_faults()));
+    if (app->calib_crc_failed) {
+        exec |= (uint8_t)BRAKE_EXEC_CALIB_CRC;
+    }
+    app->ecu.exec_fault_mask = exec;
     hal_can_frame_t tx[CAN_MSGS_TX_COUNT];
-    (void)ecu_step(&app->ecu, now_us, &app->out, tx); /* always writes safe outputs and frames */
+    const int rc = ecu_step(&app->ecu, now_us, &app->out, tx); /* always writes safe outputs and frames */
+    bool sent_all = true;
     for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
-        (void)hal_can_send(&tx[i]); /* a full mailbox drops this tick's frame; the next tick resends */
+        if (hal_can_send(&tx[i]) != HAL_OK) {
+            sent_all = false; /* a full mailbox drops this tick's frame; the next tick resends */
+        }
     }
     hal_brake_lamp_set(app->out.brake_lamp_on);
-    /* The one kick, every tick: a loop that stops ticking lets the watchdog reset the VCU. */
-    hal_watchdog_kick();
+    /* What happened while the step ran goes to the next tick's step; an
+     * overrun found now means this step did not finish in time. */
+    const uint32_t late = hal_exec_faults();
+    app->exec_late = exec_bits(late);
+    if (!sent_all) {
+        app->exec_late |= (uint8_t)BRAKE_EXEC_TX_ERROR;
+    }
+    /* The kick only for a step that finished in time with its self-checks
+     * passed: a loop that stops, overruns, fails its step or runs on a bad
+     * calibration lets the watchdog reset the VCU. */
+    const bool exec_latched = (app->out.diag_latched_mask & DIAG_BIT(DIAG_ID_EXEC)) != 0u;
+    if (rc == (int)BRAKE_OK && !exec_latched && !app->calib_crc_failed && (late & HAL_EXEC_TICK_OVERRUN) == 0u &&
+        (exec & (uint8_t)BRAKE_EXEC_TICK_OVERRUN) == 0u) {
+        hal_watchdog_kick();
+        app->kicked = true;
+    }
     return (hal_tick_done() == HAL_OK) ? (int)BRAKE_OK : (int)BRAKE_ERR_IO;
 }
 

@@ -7,7 +7,20 @@
  * ecu_rx_frame(), the board's local demand sensors if it has any (as a
  * locally built DRIVER_DEMAND frame), ecu_step(), every transmit frame to
  * hal_can_send(), the stop lamp, the watchdog kick, and hal_tick_done() (a
- * host transport's reply). What a tick is belongs to the board's
+ * host transport's reply).
+ *
+ * Execution integrity: app_init refuses a calibration whose CRC fails
+ * (nothing starts); each tick checks one chunk of it (calib_check_scan_step,
+ * the whole image every sizeof(brake_calib_t) / CALIB_CHECK_SCAN_CHUNK_BYTES
+ * ticks) and hands the board's execution faults (hal_exec_faults) to the
+ * controller as brake_inputs_t.exec_fault_mask: tick overrun and CRC failure
+ * raise DIAG_ID_EXEC (latched safe state), receive overflow, bus-off and
+ * transmit errors DIAG_ID_CAN_BUS (regen off while present). Faults found
+ * after the step (an overrun of the step itself, a frame that did not go
+ * out) go to the next tick's step. The watchdog is kicked only when the step
+ * returned BRAKE_OK, finished before the next tick began, the calibration
+ * scan has found nothing and DIAG_ID_EXEC is not latched: otherwise the
+ * kicks stop and the watchdog resets the VCU. What a tick is belongs to the board's
  * hal_tick_wait(): the VCU's SysTick, one plant message in lockstep, or a
  * monotonic period in real time.
  *
@@ -21,11 +34,13 @@
 #ifndef APP_H
 #define APP_H
 
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "brake_calib.h"
 #include "brake_err.h"
 #include "brake_ctrl.h"
+#include "calib_check.h"
 #include "ecu.h"
 
 typedef struct {
@@ -34,11 +49,17 @@ typedef struct {
     uint32_t now_us;          /* time of the last tick */
     uint32_t rx_frames;       /* received frames the last tick took (local demand not counted) */
     uint8_t demand_counter;   /* alive counter of the local DRIVER_DEMAND frame */
+    const brake_calib_t *calib;       /* the calibration in use (its CRC is scanned) */
+    calib_check_scan_t crc_scan;      /* the periodic CRC scan over *calib */
+    bool calib_crc_failed;            /* a scan found *calib changed: stays until app_init */
+    uint8_t exec_late;                /* BRAKE_EXEC_* found after the last step, for the next one */
+    bool kicked;                      /* the last tick kicked the watchdog */
 } app_t;
 
-/* Start the board's tick at calib->tick_us, then reset the ECU with calib
- * (which must outlive app). BRAKE_OK, BRAKE_ERR_NULL, BRAKE_ERR_TICK (the board
- * refused calib->tick_us; nothing started) or BRAKE_ERR_CALIB (rejected by ecu_init). */
+/* Check calib's CRC, start the board's tick at calib->tick_us, then reset the
+ * ECU with calib (which must outlive app). BRAKE_OK, BRAKE_ERR_NULL,
+ * BRAKE_ERR_TICK (the board refused calib->tick_us; nothing started) or
+ * BRAKE_ERR_CALIB (CRC failed, nothing started; or rejected by ecu_init). */
 int app_init(app_t *app, const brake_calib_t *calib);
 
 /* One control tick at now_us (the board's time of this tick). BRAKE_OK,

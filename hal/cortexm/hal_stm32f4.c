@@ -3,8 +3,9 @@
  * hal/hal.h for the STM32F405/407 VCU (board assumptions in board.h):
  * TIM2 as the microsecond clock, bxCAN1 with receive interrupt into a ring
  * and three transmit mailboxes, ADC1 single conversions, IWDG, stop-lamp
- * GPIO, the SysTick control tick behind hal_tick_*, and the scaling of the
- * board's pedal-travel and master-cylinder sensors (hal_demand_read).
+ * GPIO, the SysTick control tick behind hal_tick_*, the scaling and range
+ * check of the board's pedal-travel and master-cylinder sensors
+ * (hal_demand_read), and the execution faults (hal_exec_faults).
  */
 #include <stddef.h>
 
@@ -24,6 +25,10 @@
 static can_ring_t can_rx;
 static volatile uint32_t tick_count;  /* SysTick interrupts since start */
 static uint32_t tick_seen;            /* last tick_count the loop acted on */
+static bool ticks_missed;             /* hal_tick_wait found more than one tick elapsed */
+static volatile uint32_t can_fifo_overruns; /* frames the CAN FIFO lost before the interrupt took them */
+static uint32_t rx_lost_seen;         /* can_rx.dropped + can_fifo_overruns at the last hal_exec_faults */
+static bool sensor_out_of_range;      /* the last hal_demand_read found a sensor outside range + margin */
 static const uint32_t can_rx_ids[CAN_RX_ID_COUNT] = CAN_RX_ID_LIST;
 _Static_assert(CAN_RX_ID_COUNT <= 2u * 14u, "two IDs per CAN1 filter bank, 14 banks");
 
@@ -174,13 +179,18 @@ void startup_isr_systick(void)
 }
 
 /* Sleep until the next SysTick control tick; ticks missed meanwhile are not
- * caught up (the next step sees the elapsed time). */
+ * caught up (the next step sees the elapsed time) but reported as
+ * HAL_EXEC_TICK_OVERRUN. */
 int hal_tick_wait(void)
 {
     while (tick_count == tick_seen) {
         cm_wait_for_interrupt();
     }
-    tick_seen = tick_count;
+    const uint32_t now = tick_count;
+    if (now - tick_seen > 1u) {
+        ticks_missed = true; /* a step outlasted a whole period: reported by hal_exec_faults */
+    }
+    tick_seen = now;
     return HAL_OK;
 }
 
@@ -209,12 +219,57 @@ void startup_isr_can1_rx0(void)
         (void)can_ring_push(&can_rx, &f); /* a full ring counts the loss */
         CAN_RF0R = CAN_RF0R_RFOM0;
     }
-    CAN_RF0R = CAN_RF0R_FOVR0; /* hardware overrun: the frame is gone, clear the flag */
+    if ((CAN_RF0R & CAN_RF0R_FOVR0) != 0u) {
+        can_fifo_overruns = can_fifo_overruns + 1u; /* hardware overrun: a frame is gone */
+        CAN_RF0R = CAN_RF0R_FOVR0;
+    }
 }
 
 uint32_t hal_time_now_us(void)
 {
     return TIM2_CNT;
+}
+
+/* Overrun: a tick was missed, or the next SysTick already came while this
+ * step still runs. Receive overflow: the ring or the FIFO lost frames since
+ * the last call. Transmit error: a mailbox reported an error (cleared here)
+ * or the controller is error passive. Bus-off and sensor range: states. */
+uint32_t hal_exec_faults(void)
+{
+    uint32_t f = 0u;
+    if (ticks_missed || tick_count != tick_seen) {
+        f |= HAL_EXEC_TICK_OVERRUN;
+        ticks_missed = false;
+    }
+    const uint32_t lost = can_rx.dropped + can_fifo_overruns;
+    if (lost != rx_lost_seen) {
+        f |= HAL_EXEC_RX_OVERFLOW;
+        rx_lost_seen = lost;
+    }
+    const uint32_t esr = CAN_ESR;
+    if ((esr & CAN_ESR_BOFF) != 0u) {
+        f |= HAL_EXEC_BUS_OFF;
+    }
+    const uint32_t terr = CAN_TSR_TERR0 | (CAN_TSR_TERR0 << 8) | (CAN_TSR_TERR0 << 16);
+    const uint32_t tsr = CAN_TSR;
+    if ((tsr & terr) != 0u || (esr & CAN_ESR_EPVF) != 0u) {
+        f |= HAL_EXEC_TX_ERROR;
+    }
+    /* Clear the error flags of the mailboxes that completed with one (RQCP
+     * write-1-to-clear also clears TXOK, ALST and TERR of that mailbox). */
+    uint32_t clear = 0u;
+    for (uint32_t mb = 0u; mb < 3u; mb++) {
+        if ((tsr & (CAN_TSR_TERR0 << (8u * mb))) != 0u) {
+            clear |= CAN_TSR_RQCP0 << (8u * mb);
+        }
+    }
+    if (clear != 0u) {
+        CAN_TSR = clear;
+    }
+    if (sensor_out_of_range) {
+        f |= HAL_EXEC_SENSOR_RANGE;
+    }
+    return f;
 }
 
 int hal_can_send(const hal_can_frame_t *frame)
@@ -292,8 +347,16 @@ int hal_tick_done(void)
     return HAL_OK;
 }
 
-/* Linear sensor scaling, clamped to [0, full]; (mV - zero) <= 3300 and
- * full <= 20000 keep the product far inside int32. */
+/* A sensor voltage outside its end points widened by BOARD_SENSOR_MARGIN_mV
+ * is a broken wire, short or supply fault, not a reading. */
+static bool sensor_in_range(int32_t mV, int32_t zero_mV, int32_t full_mV)
+{
+    return mV >= zero_mV - BOARD_SENSOR_MARGIN_mV && mV <= full_mV + BOARD_SENSOR_MARGIN_mV;
+}
+
+/* Linear sensor scaling, clamped to [0, full] inside the margin only
+ * (sensor_in_range is checked first); (mV - zero) <= 3300 and full <= 20000
+ * keep the product far inside int32. */
 static int32_t scale_sensor(int32_t mV, int32_t zero_mV, int32_t full_mV, int32_t full)
 {
     int32_t x = mV - zero_mV;
@@ -317,6 +380,13 @@ int hal_demand_read(int32_t *pedal_permille, int32_t *master_cyl_pressure_kPa)
     if (hal_adc_read_mV(BOARD_ADC_CH_PEDAL, &pedal_mV) != HAL_OK ||
         hal_adc_read_mV(BOARD_ADC_CH_MCP, &mcp_mV) != HAL_OK) {
         return HAL_ERR_IO;
+    }
+    /* Out of range: no value at all, so the application leaves the demand
+     * frame out and the controller sees the demand lost (app.h). */
+    sensor_out_of_range = !sensor_in_range(pedal_mV, BOARD_PEDAL_ZERO_mV, BOARD_PEDAL_FULL_mV) ||
+                          !sensor_in_range(mcp_mV, BOARD_MCP_ZERO_mV, BOARD_MCP_FULL_mV);
+    if (sensor_out_of_range) {
+        return HAL_ERR_RANGE;
     }
     *pedal_permille = scale_sensor(pedal_mV, BOARD_PEDAL_ZERO_mV, BOARD_PEDAL_FULL_mV, PERMILLE_FULL);
     *master_cyl_pressure_kPa = scale_sensor(mcp_mV, BOARD_MCP_ZERO_mV, BOARD_MCP_FULL_mV, BOARD_MCP_FULL_kPa);

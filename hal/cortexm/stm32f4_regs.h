@@ -117,6 +117,9 @@
 #define CAN_RF0R_RFOM0 (1u << 5)
 #define CAN_IER_FMPIE0 (1u << 1)
 #define CAN_ESR_BOFF (1u << 2)
+#define CAN_ESR_EPVF (1u << 1)  /* error passive: TEC or REC above 127 */
+#define CAN_TSR_RQCP0 (1u << 0) /* written 1: clears mailbox 0's RQCP, TXOK, ALST and TERR; 1 and 2 at +8, +16 */
+#define CAN_TSR_TERR0 (1u << 3) /* mailbox 0 transmission error; 1 and 2 at +8, +16 */
 #define CAN_BTR_TS1_SHIFT 16u
 #define CAN_BTR_TS2_SHIFT 20u
 #define CAN_BTR_SJW_SHIFT 24u

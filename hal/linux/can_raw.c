@@ -4,12 +4,28 @@
 
 #include <errno.h>
 #include <linux/can.h>
+#include <linux/can/error.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
 #include <poll.h>
 #include <string.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
+
+#define NS_PER_MS 1000000
+
+static can_raw_counters_t counters;
+static uint32_t rxq_dropped_last; /* the kernel's SO_RXQ_OVFL count at the last read */
+
+static int64_t mono_ms(void)
+{
+    struct timespec ts;
+    if (clock_gettime(CLOCK_MONOTONIC, &ts) != 0) {
+        return 0;
+    }
+    return (int64_t)ts.tv_sec * 1000 + (int64_t)(ts.tv_nsec / NS_PER_MS);
+}
 
 int can_raw_open(const char *ifname)
 {
@@ -22,6 +38,13 @@ int can_raw_open(const char *ifname)
     }
     const int rcvbuf = CAN_RAW_RCVBUF_BYTES;
     (void)setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
+    /* The kernel tells each read how many frames it dropped, and delivers
+     * the controller's error frames: both are counted, never silently lost. */
+    const int on = 1;
+    (void)setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on);
+    const can_err_mask_t err_mask = CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_BUSOFF | CAN_ERR_BUSERROR |
+                                    CAN_ERR_RESTARTED;
+    (void)setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask);
     struct sockaddr_can addr;
     memset(&addr, 0, sizeof addr);
     addr.can_family = AF_CAN;
@@ -44,21 +67,52 @@ int can_raw_send(int fd, const hal_can_frame_t *f)
     cf.can_id = f->extended ? ((f->id & CAN_EFF_MASK) | CAN_EFF_FLAG) : (f->id & CAN_SFF_MASK);
     cf.can_dlc = f->dlc > 8u ? 8u : f->dlc;
     memcpy(cf.data, f->data, sizeof cf.data);
+    const int64_t deadline_ms = mono_ms() + CAN_RAW_SEND_WAIT_MS;
     for (;;) {
-        const ssize_t n = write(fd, &cf, sizeof cf);
+        const ssize_t n = send(fd, &cf, sizeof cf, MSG_DONTWAIT);
         if (n == (ssize_t)sizeof cf) {
             return HAL_OK;
         }
-        if (n < 0 && errno == ENOBUFS) {
-            /* Transmit queue full for a moment: wait for room, never drop a lockstep frame. */
+        if (n < 0 && (errno == ENOBUFS || errno == EAGAIN)) {
+            /* Queue full: wait for room, but only so long; a signal (SIGTERM
+             * asking the process to stop) ends the wait at once. */
+            const int64_t left_ms = deadline_ms - mono_ms();
             struct pollfd p = {.fd = fd, .events = POLLOUT};
-            (void)poll(&p, 1, 10);
+            if (left_ms <= 0 || (poll(&p, 1, (int)left_ms) < 0 && errno == EINTR)) {
+                counters.tx_dropped++;
+                return HAL_ERR_BUSY;
+            }
             continue;
         }
         if (n < 0 && errno == EINTR) {
-            continue;
+            counters.tx_dropped++;
+            return HAL_ERR_BUSY;
         }
         return HAL_ERR_IO;
+    }
+}
+
+/* Classify one error frame (linux/can/error.h). */
+static void count_error_frame(const struct can_frame *cf)
+{
+    counters.error_frames++;
+    const canid_t cls = cf->can_id & CAN_ERR_MASK;
+    if ((cls & CAN_ERR_BUSOFF) != 0u) {
+        counters.bus_off = true;
+    }
+    if ((cls & CAN_ERR_RESTARTED) != 0u) {
+        counters.bus_off = false;
+    }
+    bool tx = (cls & CAN_ERR_TX_TIMEOUT) != 0u;
+    if ((cls & CAN_ERR_CRTL) != 0u) {
+        const uint8_t c = cf->data[1];
+        tx = tx || (c & (CAN_ERR_CRTL_TX_OVERFLOW | CAN_ERR_CRTL_TX_WARNING | CAN_ERR_CRTL_TX_PASSIVE)) != 0u;
+        if ((c & CAN_ERR_CRTL_RX_OVERFLOW) != 0u) {
+            counters.rx_errors++;
+        }
+    }
+    if (tx) {
+        counters.tx_errors++;
     }
 }
 
@@ -76,11 +130,37 @@ int can_raw_recv(int fd, int timeout_ms, hal_can_frame_t *f)
         return HAL_ERR_IO;
     }
     struct can_frame cf;
-    const ssize_t n = read(fd, &cf, sizeof cf);
+    struct iovec iov = {.iov_base = &cf, .iov_len = sizeof cf};
+    union {
+        char buf[CMSG_SPACE(sizeof(uint32_t))];
+        struct cmsghdr align;
+    } ctrl;
+    struct msghdr msg;
+    memset(&msg, 0, sizeof msg);
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = ctrl.buf;
+    msg.msg_controllen = sizeof ctrl.buf;
+    const ssize_t n = recvmsg(fd, &msg, MSG_DONTWAIT);
+    if (n < 0 && (errno == EAGAIN || errno == EINTR)) {
+        return HAL_ERR_EMPTY;
+    }
     if (n != (ssize_t)sizeof cf) {
         return HAL_ERR_IO;
     }
-    if ((cf.can_id & (CAN_ERR_FLAG | CAN_RTR_FLAG)) != 0u) {
+    for (struct cmsghdr *c = CMSG_FIRSTHDR(&msg); c != NULL; c = CMSG_NXTHDR(&msg, c)) {
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
+            uint32_t dropped = 0u;
+            memcpy(&dropped, CMSG_DATA(c), sizeof dropped);
+            counters.rx_dropped += dropped - rxq_dropped_last; /* the kernel's count only goes up */
+            rxq_dropped_last = dropped;
+        }
+    }
+    if ((cf.can_id & CAN_ERR_FLAG) != 0u) {
+        count_error_frame(&cf);
+        return HAL_ERR_EMPTY;
+    }
+    if ((cf.can_id & CAN_RTR_FLAG) != 0u) {
         return HAL_ERR_EMPTY;
     }
     memset(f, 0, sizeof *f);
@@ -89,6 +169,13 @@ int can_raw_recv(int fd, int timeout_ms, hal_can_frame_t *f)
     f->dlc = cf.can_dlc;
     memcpy(f->data, cf.data, sizeof f->data);
     return HAL_OK;
+}
+
+void can_raw_counters(can_raw_counters_t *out)
+{
+    if (out != NULL) {
+        *out = counters;
+    }
 }
 
 void can_raw_close(int fd)

@@ -54,6 +54,8 @@ static uint64_t tick_ns;
 static uint64_t next_ns;          /* real time: start of the next period */
 static uint64_t last_plant_ns;    /* real time: when plant ticks last came */
 static uint64_t overruns;
+static bool rx_lost;              /* a received frame found the receive queue full */
+static bool tx_lost;              /* a frame to send found the transmit queue full */
 
 static int push(queue_t *q, const hal_can_frame_t *f)
 {
@@ -113,7 +115,14 @@ int hal_can_send(const hal_can_frame_t *frame)
     if (frame == NULL) {
         return HAL_ERR_NULL;
     }
-    return frame->dlc > HAL_CAN_DLC_MAX ? HAL_ERR_IO : push(&txq, frame);
+    if (frame->dlc > HAL_CAN_DLC_MAX) {
+        return HAL_ERR_IO;
+    }
+    const int rc = push(&txq, frame);
+    if (rc != HAL_OK) {
+        tx_lost = true;
+    }
+    return rc;
 }
 
 int hal_can_receive(hal_can_frame_t *frame)
@@ -123,7 +132,35 @@ int hal_can_receive(hal_can_frame_t *frame)
 
 int hal_linux_rx_push(const hal_can_frame_t *f)
 {
-    return f == NULL ? HAL_ERR_NULL : push(&rxq, f);
+    if (f == NULL) {
+        return HAL_ERR_NULL;
+    }
+    const int rc = push(&rxq, f);
+    if (rc != HAL_OK) {
+        rx_lost = true;
+    }
+    return rc;
+}
+
+/* The queues' losses and the SocketCAN counters. The host is no real-time
+ * target: a real-time period it misses is counted (hal_host_overruns) but is
+ * no execution fault, or a loaded build machine would put every real-time
+ * run into the safe state. */
+uint32_t hal_exec_faults(void)
+{
+    uint32_t f = 0u;
+    if (rx_lost) {
+        f |= HAL_EXEC_RX_OVERFLOW;
+    }
+    if (tx_lost) {
+        f |= HAL_EXEC_TX_ERROR;
+    }
+    rx_lost = false;
+    tx_lost = false;
+    if (transport == LINK_CAN) {
+        f |= hal_linux_can_exec_faults();
+    }
+    return f;
 }
 
 int hal_linux_tx_take(hal_can_frame_t *f)

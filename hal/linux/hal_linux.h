@@ -66,6 +66,10 @@ int hal_linux_can_publish(int64_t tick);
  * socket holds now (*new_ticks: plant syncs of newer ticks). */
 int hal_linux_can_take(int64_t *tick, uint32_t *new_ticks);
 
+/* HAL_EXEC_RX_OVERFLOW, _TX_ERROR (new since the last call) and _BUS_OFF
+ * (while it lasts) from the socket's counters (can_raw.h). */
+uint32_t hal_linux_can_exec_faults(void);
+
 void hal_linux_can_close(void);
 
 #endif /* HAL_LINUX_H */

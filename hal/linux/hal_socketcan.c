@@ -130,11 +130,32 @@ int hal_linux_can_publish(int64_t tick)
     }
     hal_can_frame_t f;
     while (hal_linux_tx_take(&f) == HAL_OK) {
-        if (can_raw_send(fd, &f) != HAL_OK) {
+        /* A frame the queue had no room for is dropped and counted
+         * (can_raw_counters, a transmit error); only a dead socket ends the run. */
+        if (can_raw_send(fd, &f) == HAL_ERR_IO) {
             return HAL_ERR_IO;
         }
     }
     return send_sync((uint32_t)tick);
+}
+
+uint32_t hal_linux_can_exec_faults(void)
+{
+    static can_raw_counters_t seen;
+    can_raw_counters_t now;
+    can_raw_counters(&now);
+    uint32_t f = 0u;
+    if (now.rx_dropped != seen.rx_dropped || now.rx_errors != seen.rx_errors) {
+        f |= HAL_EXEC_RX_OVERFLOW;
+    }
+    if (now.tx_dropped != seen.tx_dropped || now.tx_errors != seen.tx_errors) {
+        f |= HAL_EXEC_TX_ERROR;
+    }
+    if (now.bus_off) {
+        f |= HAL_EXEC_BUS_OFF;
+    }
+    seen = now;
+    return f;
 }
 
 void hal_linux_can_close(void)

@@ -266,9 +266,12 @@ int main(int argc, char **argv)
         }
         veh.calib.rear_limit = strcmp(rear_limit, "r13h") == 0 ? CALIB_REAR_LIMIT_R13H : CALIB_REAR_LIMIT_CURVE_I;
     }
+    if (strategy != NULL || hydraulic != NULL || rear_limit != NULL) {
+        vehicle_load_reseal(&veh);
+    }
     static run_t run;
     if (app_init(&run.app, &veh.calib) != (int)BRAKE_OK) {
-        return fail("calib: rejected by brake_ctrl_init");
+        return fail("calib: rejected (CRC or brake_ctrl_init)");
     }
     if (vcan && hal_host_open_can(can_if, (uint32_t)session) != HAL_OK) {
         snprintf(err, sizeof err, "--can-if: cannot open SocketCAN interface '%.40s'", can_if);

@@ -78,4 +78,5 @@ const brake_calib_t calib_ma2020 = {
     .hyd_tau_us = 40000u,
     .lamp_on_decel_mmps2 = 1000,
     .lamp_off_decel_mmps2 = 700,
+    .crc32 = 0x0dc023b6u,
 };

@@ -1,6 +1,8 @@
 /* SPDX-License-Identifier: MIT */
 #include "calib_fixture.h"
 
+#include "calib_check.h"
+
 /* Ma & Sun 2020: G = 13633 N (1391 kg), r = 0.280 m, i = 5.46, beta_b 0.75;
  * motor 95.5 Nm to 2000 rpm, then 20 kW to 3750 rpm, then P = 20 kW * 3750 /
  * n to 5000 rpm (T = P / w, w = n 2 pi / 60); curve I share (1.2 + 0.54 z) /
@@ -59,5 +61,7 @@ static const brake_calib_t fixture = {
 
 brake_calib_t calib_fixture_ma2020(void)
 {
-    return fixture;
+    brake_calib_t c = fixture;
+    c.crc32 = calib_check_crc32(&c); /* valid over the copy's bytes (a copy of it may need a reseal) */
+    return c;
 }

@@ -60,6 +60,8 @@ int hal_can_send(const hal_can_frame_t *frame)
     if (frame == NULL) {
         return HAL_ERR_NULL;
     }
+    fake_hal.exec_events |= fake_hal.exec_events_late;
+    fake_hal.exec_events_late = 0u;
     if (fake_hal.send_calls < FAKE_HAL_TX_MAX) {
         fake_hal.sent[fake_hal.send_calls] = *frame;
     }
@@ -139,4 +141,13 @@ int hal_demand_read(int32_t *pedal_permille, int32_t *master_cyl_pressure_kPa)
     *pedal_permille = fake_hal.demand_pedal_permille;
     *master_cyl_pressure_kPa = fake_hal.demand_mcp_kPa;
     return HAL_OK;
+}
+
+uint32_t hal_exec_faults(void)
+{
+    record(FAKE_HAL_CALL_EXEC_FAULTS);
+    fake_hal.exec_calls++;
+    const uint32_t f = fake_hal.exec_events | fake_hal.exec_states;
+    fake_hal.exec_events = 0u;
+    return f;
 }

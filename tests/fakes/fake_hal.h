@@ -4,7 +4,8 @@
  * application loop (tests/firmware/test_app.c): a test resets it, queues the
  * frames the board "receives", sets the return codes and the demand sensors,
  * runs the loop, and reads back what the loop did (frames sent in order,
- * watchdog kicks, stop lamp, the calls in order). One board per test program,
+ * watchdog kicks, stop lamp, the calls in order); the execution faults it
+ * reports are settable (exec_events, exec_states, exec_events_late). One board per test program,
  * state in the one fake_hal record; not thread-safe.
  */
 #ifndef FAKE_HAL_H
@@ -31,7 +32,8 @@ typedef enum {
     FAKE_HAL_CALL_TICK_START,
     FAKE_HAL_CALL_TICK_WAIT,
     FAKE_HAL_CALL_TICK_DONE,
-    FAKE_HAL_CALL_DEMAND_READ
+    FAKE_HAL_CALL_DEMAND_READ,
+    FAKE_HAL_CALL_EXEC_FAULTS
 } fake_hal_call_t;
 
 typedef struct {
@@ -47,6 +49,10 @@ typedef struct {
     uint32_t tick_wait_ok;               /* hal_tick_wait calls that return HAL_OK before HAL_ERR_STOPPED */
     uint32_t now_us;                     /* hal_time_now_us's value */
     uint32_t tick_step_us;               /* added to now_us by each hal_tick_wait that returns HAL_OK */
+    uint32_t exec_events;                /* HAL_EXEC_* bits the next hal_exec_faults returns once, then cleared */
+    uint32_t exec_states;                /* HAL_EXEC_* bits every hal_exec_faults returns while set */
+    uint32_t exec_events_late;           /* HAL_EXEC_* bits raised by the first hal_can_send of a tick
+                                          * (a fault that comes while the step runs), then cleared */
 
     /* Record, written by the fake. */
     size_t rx_next;                      /* next frame of rx to hand out */
@@ -60,6 +66,7 @@ typedef struct {
     uint32_t tick_wait_calls;
     uint32_t tick_done_calls;
     uint32_t demand_calls;
+    uint32_t exec_calls;                 /* hal_exec_faults calls */
     fake_hal_call_t log[FAKE_HAL_LOG_MAX];
     uint32_t log_count;                  /* every call, also beyond FAKE_HAL_LOG_MAX */
 } fake_hal_t;

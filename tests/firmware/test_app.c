@@ -1,10 +1,13 @@
 /* SPDX-License-Identifier: MIT */
+#include <stddef.h>
 #include <string.h>
 
 #include "../fakes/calib_fixture.h"
 #include "../fakes/fake_hal.h"
 #include "app.h"
+#include "calib_check.h"
 #include "can_msgs.h"
+#include "diag.h"
 #include "e2e.h"
 #include "fxp.h"
 #include "unity.h"
@@ -21,6 +24,7 @@ void setUp(void)
 {
     fake_hal_reset();
     cal = calib_fixture_ma2020();
+    cal.crc32 = calib_check_crc32(&cal); /* over this copy's bytes */
     (void)memset(&app, 0xA5, sizeof app); /* app_init must not rely on a zeroed record */
     (void)memset(counter, 0, sizeof counter);
     /* 60 km/h, z about 0.2 by pedal and MCP, healthy motors and battery (as test_ecu). */
@@ -94,6 +98,7 @@ static void test_app_init_tick_refused_returns_err_tick_nothing_started(void)
 static void test_app_init_bad_calib_returns_err_calib(void)
 {
     cal.beta_b_q15 = 40000; /* above 1.0: rejected by the calibration check */
+    cal.crc32 = calib_check_crc32(&cal); /* a good CRC: the content check must reject it */
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, app_init(&app, &cal));
     TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.kicks);
 }
@@ -101,6 +106,7 @@ static void test_app_init_bad_calib_returns_err_calib(void)
 static void test_app_init_good_calib_starts_tick_at_calib_period_returns_ok(void)
 {
     cal.tick_us = 10000u;
+    cal.crc32 = calib_check_crc32(&cal);
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_init(&app, &cal));
     TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.tick_start_calls);
     TEST_ASSERT_EQUAL_UINT32(10000u, fake_hal.tick_start_us);
@@ -272,16 +278,19 @@ static void test_app_tick_frames_and_local_demand_calls_hal_in_loop_order(void)
     queue_rx(CAN_MSGS_RX_BMS_STATE);
     fake_hal.demand_rc = HAL_OK;
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, 0u));
-    /* frames in until the queue is empty, local demand, frames out, lamp, kick, done */
-    fake_hal_call_t want[2u + 1u + CAN_MSGS_TX_COUNT + 3u];
+    /* frames in until the queue is empty, local demand, execution faults,
+     * frames out, lamp, execution faults after the step, kick, done */
+    fake_hal_call_t want[2u + 2u + CAN_MSGS_TX_COUNT + 4u];
     size_t n = 0u;
     want[n++] = FAKE_HAL_CALL_CAN_RECEIVE;
     want[n++] = FAKE_HAL_CALL_CAN_RECEIVE;
     want[n++] = FAKE_HAL_CALL_DEMAND_READ;
+    want[n++] = FAKE_HAL_CALL_EXEC_FAULTS;
     for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
         want[n++] = FAKE_HAL_CALL_CAN_SEND;
     }
     want[n++] = FAKE_HAL_CALL_LAMP_SET;
+    want[n++] = FAKE_HAL_CALL_EXEC_FAULTS;
     want[n++] = FAKE_HAL_CALL_WATCHDOG_KICK;
     want[n++] = FAKE_HAL_CALL_TICK_DONE;
     TEST_ASSERT_EQUAL_UINT32(n, fake_hal.log_count);
@@ -295,6 +304,189 @@ static void test_app_tick_tick_done_failed_returns_err_io(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_IO, app_tick(&app, 0u));
     TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.tick_done_calls);
     TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_TX_COUNT, fake_hal.send_calls); /* the tick itself was complete */
+}
+
+/* ------------------------------------------------- execution integrity */
+
+static void test_app_init_calib_crc_wrong_returns_err_calib_nothing_started(void)
+{
+    cal.crc32 ^= 1u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, app_init(&app, &cal));
+    TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.log_count); /* no tick, no watchdog */
+}
+
+static void test_app_init_calib_one_byte_flipped_returns_err_calib(void)
+{
+    ((uint8_t *)&cal)[offsetof(brake_calib_t, beta_b_q15)] ^= 0x01u; /* still a valid calibration */
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, calib_check(&cal));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, app_init(&app, &cal));
+    TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.tick_start_calls);
+}
+
+/* Ticks with the bus healthy, returning the kicks they made. */
+static uint32_t run_ticks(uint32_t n, uint32_t *now)
+{
+    const uint32_t k0 = fake_hal.kicks;
+    for (uint32_t k = 0u; k < n; k++) {
+        queue_all_rx(0u);
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, *now));
+        *now += TICK_US;
+    }
+    return fake_hal.kicks - k0;
+}
+
+static void test_app_tick_good_tick_kicks_no_exec_fault(void)
+{
+    init_ok();
+    uint32_t now = 0u;
+    TEST_ASSERT_EQUAL_UINT32(1u, run_ticks(1u, &now));
+    TEST_ASSERT_TRUE(app.kicked);
+    TEST_ASSERT_EQUAL_HEX16(0u, app.out.diag_active_mask & (DIAG_BIT(DIAG_ID_EXEC) | DIAG_BIT(DIAG_ID_CAN_BUS)));
+}
+
+static void test_app_tick_overrun_before_step_no_kick_exec_latched_safe_state(void)
+{
+    init_ok();
+    uint32_t now = 0u;
+    TEST_ASSERT_EQUAL_UINT32(3u, run_ticks(3u, &now));
+    fake_hal.exec_events = HAL_EXEC_TICK_OVERRUN;
+    TEST_ASSERT_EQUAL_UINT32(0u, run_ticks(1u, &now));
+    TEST_ASSERT_EQUAL_HEX8(BRAKE_EXEC_TICK_OVERRUN, app.ecu.exec_fault_mask);
+    TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_latched_mask & DIAG_BIT(DIAG_ID_EXEC));
+    /* latched: the safe state (regen handed over to the hydraulics, bridge.h)
+     * and never another kick */
+    TEST_ASSERT_EQUAL_UINT32(0u, run_ticks(100u, &now));
+    TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_EXEC));
+    TEST_ASSERT_EQUAL_INT32(0, app.out.force_regen_front_N);
+    TEST_ASSERT_EQUAL_INT32(0, app.out.force_regen_rear_N);
+    TEST_ASSERT_TRUE(app.out.hyd_pressure_front_kPa > 0); /* the driver still brakes, hydraulically */
+}
+
+static void test_app_tick_overrun_during_step_this_tick_not_kicked_next_tick_exec(void)
+{
+    init_ok();
+    uint32_t now = 0u;
+    fake_hal.exec_events_late = HAL_EXEC_TICK_OVERRUN; /* comes while the step runs */
+    TEST_ASSERT_EQUAL_UINT32(0u, run_ticks(1u, &now));
+    TEST_ASSERT_FALSE(app.kicked);
+    TEST_ASSERT_EQUAL_HEX16(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_EXEC)); /* not known to this step */
+    TEST_ASSERT_EQUAL_UINT32(0u, run_ticks(1u, &now));
+    TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_latched_mask & DIAG_BIT(DIAG_ID_EXEC));
+}
+
+static void test_app_tick_step_failed_not_kicked(void)
+{
+    init_ok();
+    uint32_t now = 0u;
+    TEST_ASSERT_EQUAL_UINT32(1u, run_ticks(1u, &now));
+    app.ecu.ctrl.calib = NULL; /* the controller refuses to step: BRAKE_ERR_CALIB */
+    queue_all_rx(0u);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, now));
+    TEST_ASSERT_FALSE(app.kicked);
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.kicks);
+    TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_TX_COUNT * 2u, fake_hal.send_calls); /* safe frames still go out */
+}
+
+static void test_app_tick_calib_changed_in_flash_exec_latched_within_one_scan_no_kick(void)
+{
+    init_ok();
+    uint32_t now = 0u;
+    TEST_ASSERT_EQUAL_UINT32(2u, run_ticks(2u, &now));
+    /* One byte of the calibration flips under the running controller. */
+    ((uint8_t *)&cal)[offsetof(brake_calib_t, lamp_on_decel_mmps2)] ^= 0x10u;
+    const uint32_t scan_ticks =
+        (uint32_t)((offsetof(brake_calib_t, crc32) + CALIB_CHECK_SCAN_CHUNK_BYTES - 1u) / CALIB_CHECK_SCAN_CHUNK_BYTES);
+    /* found at the latest at the end of the scan after the one under way */
+    uint32_t k = 0u;
+    while (!app.calib_crc_failed && k < 2u * scan_ticks) {
+        (void)run_ticks(1u, &now);
+        k++;
+    }
+    TEST_ASSERT_TRUE(app.calib_crc_failed);
+    TEST_ASSERT_TRUE(k <= 2u * scan_ticks);
+    TEST_ASSERT_FALSE(app.kicked);
+    TEST_ASSERT_NOT_EQUAL(0u, app.ecu.exec_fault_mask & BRAKE_EXEC_CALIB_CRC);
+    TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_latched_mask & DIAG_BIT(DIAG_ID_EXEC));
+    TEST_ASSERT_EQUAL_UINT32(0u, run_ticks(5u, &now));
+}
+
+static void test_app_tick_good_calib_scanned_many_times_kicks_every_tick(void)
+{
+    init_ok();
+    uint32_t now = 0u;
+    TEST_ASSERT_EQUAL_UINT32(100u, run_ticks(100u, &now));
+    TEST_ASSERT_TRUE(app.crc_scan.passes >= 2u);
+    TEST_ASSERT_FALSE(app.calib_crc_failed);
+}
+
+static void test_app_tick_bus_off_regen_off_kicks_heals_after_clean_bus(void)
+{
+    init_ok();
+    uint32_t now = 0u;
+    (void)run_ticks(5u, &now);
+    TEST_ASSERT_TRUE(app.out.force_regen_front_N + app.out.force_regen_rear_N > 0); /* braking on regen */
+    fake_hal.exec_states = HAL_EXEC_BUS_OFF;
+    const int32_t regen0_N = app.out.force_regen_front_N + app.out.force_regen_rear_N;
+    TEST_ASSERT_EQUAL_UINT32(1u, run_ticks(1u, &now)); /* a bus fault is no reason to reset */
+    TEST_ASSERT_EQUAL_HEX8(BRAKE_EXEC_BUS_OFF, app.ecu.exec_fault_mask);
+    TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_CAN_BUS));
+    /* regen handed over to the hydraulics (bridge.h): never more than before, gone in 0.5 s */
+    TEST_ASSERT_TRUE(app.out.force_regen_front_N + app.out.force_regen_rear_N <= regen0_N);
+    TEST_ASSERT_EQUAL_UINT32(100u, run_ticks(100u, &now));
+    TEST_ASSERT_EQUAL_INT32(0, app.out.force_regen_front_N);
+    TEST_ASSERT_EQUAL_INT32(0, app.out.force_regen_rear_N);
+    fake_hal.exec_states = 0u;
+    /* the first tick still carries the bus-off read after the last step */
+    (void)run_ticks(1u, &now);
+    TEST_ASSERT_EQUAL_HEX8(BRAKE_EXEC_BUS_OFF, app.ecu.exec_fault_mask);
+    const uint16_t heal = diag_table[DIAG_ID_CAN_BUS].heal_ticks;
+    (void)run_ticks(heal - 1u, &now);
+    TEST_ASSERT_EQUAL_HEX8(0u, app.ecu.exec_fault_mask);
+    TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_CAN_BUS));
+    (void)run_ticks(1u, &now);
+    TEST_ASSERT_EQUAL_HEX16(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_CAN_BUS));
+}
+
+static void test_app_tick_each_bus_fault_raises_can_bus(void)
+{
+    const uint32_t faults[] = {HAL_EXEC_RX_OVERFLOW, HAL_EXEC_BUS_OFF, HAL_EXEC_TX_ERROR};
+    for (size_t i = 0u; i < sizeof faults / sizeof faults[0]; i++) {
+        setUp();
+        init_ok();
+        uint32_t now = 0u;
+        fake_hal.exec_events = faults[i];
+        (void)run_ticks(1u, &now);
+        TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_CAN_BUS));
+        TEST_ASSERT_EQUAL_HEX16(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_EXEC));
+    }
+}
+
+static void test_app_tick_frame_not_sent_tx_error_next_tick(void)
+{
+    init_ok();
+    uint32_t now = 0u;
+    fake_hal.send_rc = HAL_ERR_BUSY;
+    (void)run_ticks(1u, &now);
+    TEST_ASSERT_EQUAL_HEX16(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_CAN_BUS));
+    fake_hal.send_rc = HAL_OK;
+    (void)run_ticks(1u, &now);
+    TEST_ASSERT_NOT_EQUAL(0u, app.ecu.exec_fault_mask & BRAKE_EXEC_TX_ERROR);
+    TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_CAN_BUS));
+}
+
+static void test_app_tick_demand_sensor_out_of_range_demand_times_out_after_timeout_periods(void)
+{
+    /* no frame from a broken reading: lost after the timeout, never braked on */
+    demand_absent_times_out(HAL_ERR_RANGE);
+}
+
+static void test_app_tick_sensor_range_fault_alone_no_exec_fault_bits(void)
+{
+    init_ok();
+    fake_hal.exec_states = HAL_EXEC_SENSOR_RANGE;
+    uint32_t now = 0u;
+    TEST_ASSERT_EQUAL_UINT32(1u, run_ticks(1u, &now));
+    TEST_ASSERT_EQUAL_HEX8(0u, app.ecu.exec_fault_mask); /* it reaches the controller as a lost demand */
 }
 
 /* ---------------------------------------------------------------- app_run */
@@ -367,6 +559,19 @@ int main(void)
     RUN_TEST(test_app_tick_with_or_without_frames_one_watchdog_kick_per_tick);
     RUN_TEST(test_app_tick_frames_and_local_demand_calls_hal_in_loop_order);
     RUN_TEST(test_app_tick_tick_done_failed_returns_err_io);
+    RUN_TEST(test_app_init_calib_crc_wrong_returns_err_calib_nothing_started);
+    RUN_TEST(test_app_init_calib_one_byte_flipped_returns_err_calib);
+    RUN_TEST(test_app_tick_good_tick_kicks_no_exec_fault);
+    RUN_TEST(test_app_tick_overrun_before_step_no_kick_exec_latched_safe_state);
+    RUN_TEST(test_app_tick_overrun_during_step_this_tick_not_kicked_next_tick_exec);
+    RUN_TEST(test_app_tick_step_failed_not_kicked);
+    RUN_TEST(test_app_tick_calib_changed_in_flash_exec_latched_within_one_scan_no_kick);
+    RUN_TEST(test_app_tick_good_calib_scanned_many_times_kicks_every_tick);
+    RUN_TEST(test_app_tick_bus_off_regen_off_kicks_heals_after_clean_bus);
+    RUN_TEST(test_app_tick_each_bus_fault_raises_can_bus);
+    RUN_TEST(test_app_tick_frame_not_sent_tx_error_next_tick);
+    RUN_TEST(test_app_tick_demand_sensor_out_of_range_demand_times_out_after_timeout_periods);
+    RUN_TEST(test_app_tick_sensor_range_fault_alone_no_exec_fault_bits);
     RUN_TEST(test_app_run_null_returns_err_null);
     RUN_TEST(test_app_run_board_stops_returns_ok_after_its_ticks);
     RUN_TEST(test_app_run_stopped_before_first_tick_returns_ok_no_tick);

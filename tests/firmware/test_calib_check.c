@@ -1,4 +1,8 @@
 /* SPDX-License-Identifier: MIT */
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
 #include "../fakes/calib_fixture.h"
 #include "abs.h"
 #include "calib_check.h"
@@ -9,6 +13,7 @@ static brake_calib_t cal;
 void setUp(void)
 {
     cal = calib_fixture_ma2020();
+    cal.crc32 = calib_check_crc32(&cal);
 }
 void tearDown(void) {}
 
@@ -54,6 +59,105 @@ static void test_calib_check_unknown_rear_limit_gives_err_calib(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calib_check(&cal));
 }
 
+/* ---------------------------------------------------------------- CRC */
+
+static void test_calib_check_crc32_known_bytes_gives_zlib_crc(void)
+{
+    /* The published check value of CRC-32/IEEE ("123456789" -> 0xCBF43926),
+     * as the first bytes of a zeroed calibration: the rest of the covered
+     * bytes are zeros, which the textbook bitwise algorithm below carries on. */
+    static brake_calib_t z;
+    (void)memset(&z, 0, sizeof z);
+    (void)memcpy(&z, "123456789", 9u);
+    const uint32_t n = (uint32_t)offsetof(brake_calib_t, crc32);
+    TEST_ASSERT_TRUE(n > 9u);
+    /* zlib.crc32(b"123456789" + bytes(n - 9)): the check value extended
+     * bitwise over the zero bytes (not the nibble table under test) */
+    uint32_t want = ~0xCBF43926u;
+    for (uint32_t i = 9u; i < n; i++) {
+        for (int b = 0; b < 8; b++) {
+            want = ((want & 1u) != 0u) ? ((want >> 1) ^ 0xEDB88320u) : (want >> 1);
+        }
+    }
+    want = ~want;
+    TEST_ASSERT_EQUAL_HEX32(want, calib_check_crc32(&z));
+}
+
+static void test_calib_check_crc_fixture_sealed_gives_ok(void)
+{
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, calib_check_crc(&cal));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, calib_check_crc(NULL));
+    TEST_ASSERT_EQUAL_HEX32(0u, calib_check_crc32(NULL));
+}
+
+static void test_calib_check_crc_any_one_byte_flipped_gives_err_calib(void)
+{
+    const size_t n = offsetof(brake_calib_t, crc32) + sizeof cal.crc32;
+    for (size_t i = 0u; i < n; i++) {
+        brake_calib_t c = cal;
+        ((uint8_t *)&c)[i] ^= 0x01u;
+        TEST_ASSERT_EQUAL_INT_MESSAGE(BRAKE_ERR_CALIB, calib_check_crc(&c), "a flipped byte went unnoticed");
+    }
+}
+
+/* Scan steps until a whole image is done; returns the last result. */
+static int scan_whole(calib_check_scan_t *s, const brake_calib_t *c, uint32_t *steps)
+{
+    const uint32_t n = (uint32_t)offsetof(brake_calib_t, crc32);
+    const uint32_t per_image = (n + CALIB_CHECK_SCAN_CHUNK_BYTES - 1u) / CALIB_CHECK_SCAN_CHUNK_BYTES;
+    int rc = BRAKE_OK;
+    for (uint32_t k = 0u; k < per_image; k++) {
+        rc = calib_check_scan_step(s, c);
+        (*steps)++;
+    }
+    return rc;
+}
+
+static void test_calib_check_scan_good_image_ok_every_step_pass_counted(void)
+{
+    calib_check_scan_t s;
+    calib_check_scan_init(&s);
+    uint32_t steps = 0u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, scan_whole(&s, &cal, &steps));
+    TEST_ASSERT_EQUAL_UINT32(1u, s.passes);
+    TEST_ASSERT_EQUAL_UINT32(0u, s.offset_bytes); /* starts over */
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, scan_whole(&s, &cal, &steps));
+    TEST_ASSERT_EQUAL_UINT32(2u, s.passes);
+}
+
+static void test_calib_check_scan_flipped_byte_err_calib_at_end_of_image(void)
+{
+    calib_check_scan_t s;
+    calib_check_scan_init(&s);
+    ((uint8_t *)&cal)[offsetof(brake_calib_t, hyd_gain_rear_mN_per_kPa)] ^= 0x80u;
+    const uint32_t n = (uint32_t)offsetof(brake_calib_t, crc32);
+    const uint32_t per_image = (n + CALIB_CHECK_SCAN_CHUNK_BYTES - 1u) / CALIB_CHECK_SCAN_CHUNK_BYTES;
+    for (uint32_t k = 0u; k + 1u < per_image; k++) {
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, calib_check_scan_step(&s, &cal)); /* not known before the end */
+    }
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calib_check_scan_step(&s, &cal));
+    TEST_ASSERT_EQUAL_UINT32(0u, s.passes);
+}
+
+static void test_calib_check_scan_corrupted_offset_restarts_never_reads_past(void)
+{
+    calib_check_scan_t s;
+    calib_check_scan_init(&s);
+    s.offset_bytes = 0xFFFFFFF0u;
+    uint32_t steps = 0u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, scan_whole(&s, &cal, &steps)); /* restarted at 0: a whole good image */
+    TEST_ASSERT_EQUAL_UINT32(1u, s.passes);
+}
+
+static void test_calib_check_scan_null_gives_err_null(void)
+{
+    calib_check_scan_t s;
+    calib_check_scan_init(&s);
+    calib_check_scan_init(NULL);
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, calib_check_scan_step(NULL, &cal));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, calib_check_scan_step(&s, NULL));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -64,5 +168,12 @@ int main(void)
     RUN_TEST(test_calib_check_abs_slip_above_max_gives_err_calib);
     RUN_TEST(test_calib_check_pressure_not_cap_step_gives_err_calib);
     RUN_TEST(test_calib_check_unknown_rear_limit_gives_err_calib);
+    RUN_TEST(test_calib_check_crc32_known_bytes_gives_zlib_crc);
+    RUN_TEST(test_calib_check_crc_fixture_sealed_gives_ok);
+    RUN_TEST(test_calib_check_crc_any_one_byte_flipped_gives_err_calib);
+    RUN_TEST(test_calib_check_scan_good_image_ok_every_step_pass_counted);
+    RUN_TEST(test_calib_check_scan_flipped_byte_err_calib_at_end_of_image);
+    RUN_TEST(test_calib_check_scan_corrupted_offset_restarts_never_reads_past);
+    RUN_TEST(test_calib_check_scan_null_gives_err_null);
     return UNITY_END();
 }

@@ -276,10 +276,53 @@ static void test_monitor_report_rotates_counter_and_keeps_verdict(void)
     TEST_ASSERT_FALSE(m.self_check_failed);
 }
 
+static void test_monitor_step_each_exec_fault_raises_exec_latched_safe_state(void)
+{
+    const uint8_t bits[] = {BRAKE_EXEC_TICK_OVERRUN, BRAKE_EXEC_CALIB_CRC};
+    for (size_t i = 0u; i < sizeof bits; i++) {
+        setUp();
+        rolling(20000);
+        in.exec_fault_mask = bits[i];
+        brake_tick_t t = tick();
+        TEST_ASSERT_EQUAL_HEX16(BIT(DIAG_ID_EXEC), t.diag_active_mask); /* at once */
+        TEST_ASSERT_TRUE(t.safe_state && t.diag_off_front && t.diag_off_rear);
+        in.exec_fault_mask = 0u;
+        for (int k = 0; k < 1000; k++) {
+            t = tick();
+        }
+        TEST_ASSERT_EQUAL_HEX16(BIT(DIAG_ID_EXEC), t.diag_active_mask & BIT(DIAG_ID_EXEC)); /* latched */
+        TEST_ASSERT_TRUE(t.safe_state);
+    }
+}
+
+static void test_monitor_step_each_bus_fault_raises_can_bus_regen_off_heals(void)
+{
+    const uint8_t bits[] = {BRAKE_EXEC_RX_OVERFLOW, BRAKE_EXEC_BUS_OFF, BRAKE_EXEC_TX_ERROR};
+    for (size_t i = 0u; i < sizeof bits; i++) {
+        setUp();
+        rolling(20000);
+        in.exec_fault_mask = bits[i];
+        brake_tick_t t = tick();
+        TEST_ASSERT_EQUAL_HEX16(BIT(DIAG_ID_CAN_BUS), t.diag_active_mask);
+        TEST_ASSERT_TRUE(t.diag_off_front && t.diag_off_rear);
+        TEST_ASSERT_FALSE(t.safe_state);
+        in.exec_fault_mask = 0u;
+        for (uint16_t k = 1u; k < diag_table[DIAG_ID_CAN_BUS].heal_ticks; k++) {
+            t = tick();
+            TEST_ASSERT_TRUE(t.diag_off_front && t.diag_off_rear);
+        }
+        t = tick();
+        TEST_ASSERT_EQUAL_HEX16(0u, t.diag_active_mask);
+        TEST_ASSERT_FALSE(t.diag_off_front || t.diag_off_rear);
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
     RUN_TEST(test_monitor_step_healthy_gives_no_fault);
+    RUN_TEST(test_monitor_step_each_exec_fault_raises_exec_latched_safe_state);
+    RUN_TEST(test_monitor_step_each_bus_fault_raises_can_bus_regen_off_heals);
     RUN_TEST(test_monitor_step_inverter_lost_cuts_its_axle);
     RUN_TEST(test_monitor_step_wheel_jump_to_zero_marks_lost);
     RUN_TEST(test_monitor_step_lost_wheel_frame_loses_pair);

@@ -6,7 +6,7 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-from . import emit
+from . import crc, emit
 from .cheaders import Struct, parse_struct
 from .fields import Value, derive
 from .source import Source, load
@@ -41,7 +41,8 @@ def compile_source(path: Path, display: str, calib: Struct, plant: Struct
     """Validated source and the values of every calib and plant field (CalibError otherwise)."""
     src = load(path, display, list_counts(calib, plant))
     cvals, pvals = derive(src)
-    emit.check_against_struct(cvals, calib, src, "calib")
+    emit.check_against_struct({**cvals, crc.CRC_FIELD: Value(0, "vehicle.name")}, calib, src, "calib")
+    crc.seal(calib, cvals)
     emit.check_against_struct(pvals, plant, src, "plant")
     return src, cvals, pvals
 

@@ -67,7 +67,13 @@ INJECTIONS = [
     ("DIAG_ID_ACCEL_LOST", "ESC_ACCEL frames stop", ["--link", "inproc", "--link-fault", "accel-stop@{t}:100000"]),
 ]
 NOT_INJECTABLE = {"DIAG_ID_CURVE_I": "self-check of the firmware's own output: no outside fault makes it; "
-                                     "tests/firmware/test_diag.c forces it and checks the latched safe state"}
+                                     "tests/firmware/test_diag.c forces it and checks the latched safe state",
+                 "DIAG_ID_EXEC": "a VCU execution fault (tick overrun, calibration CRC), raised by the application "
+                                 "loop, not the SIL: tests/firmware/test_app.c and test_monitor.c check the latched "
+                                 "safe state and the stopped watchdog kicks",
+                 "DIAG_ID_CAN_BUS": "a VCU bus fault (receive overflow, bus-off, transmit errors) from the HAL, not "
+                                    "the SIL: tests/firmware/test_app.c and test_monitor.c check regen off while "
+                                    "present and the heal"}
 
 
 class Failure(Exception):
