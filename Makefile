@@ -158,6 +158,9 @@ APP_TEST_VARIANTS := host asan cov
 $(foreach v,$(APP_TEST_VARIANTS),$(BUILD)/$(v)/obj/tests/firmware/test_app.o): TEST_INC += -Ifirmware/app
 $(foreach v,$(APP_TEST_VARIANTS),$(BUILD)/$(v)/test/firmware/test_app): $(BUILD)/%/test/firmware/test_app: $(BUILD)/%/obj/firmware/app/app.o
 
+# hal/linux/can_raw.c's bounded send, on a socket pair (no CAN interface needed).
+$(foreach v,$(APP_TEST_VARIANTS),$(BUILD)/$(v)/test/sim/test_can_raw): $(BUILD)/%/test/sim/test_can_raw: $(BUILD)/%/obj/hal/linux/can_raw.o
+
 HOST_OBJS := $(call obj,host,$(FW_SRCS) $(GEN_CALIB_SRCS) $(GEN_HOST_SRCS) $(HOST_LIB_SRCS))
 
 $(BUILD)/host/sil: $(BUILD)/host/obj/host_sim/sil_main.o $(HOST_OBJS)
