@@ -33,9 +33,8 @@
 brake_err_t calib_check(const brake_calib_t *calib);
 
 /* Bytes of the calibration one calib_check_scan_step covers: 64 bytes cost
- * about 1 000 Cortex-M4 instructions (well inside the step's 20 000 budget)
- * and cover the whole image in sizeof(brake_calib_t) / 64 ticks (under 70 ms
- * at 5 ms ticks). */
+ * about 740 Cortex-M4 instructions (11 a byte; well inside the tick's 20 000
+ * budget) and cover the 832-byte image in 13 ticks (65 ms at 5 ms ticks). */
 #define CALIB_CHECK_SCAN_CHUNK_BYTES 64u
 
 /* Where a periodic scan is (calib_check_scan_*). */
