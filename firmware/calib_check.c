@@ -25,13 +25,12 @@ _Static_assert(offsetof(brake_calib_t, crc32) + sizeof(uint32_t) == sizeof(brake
 /* CRC-32 a nibble at a time: a 16-entry table (64 bytes of flash) instead
  * of 1 KiB, two lookups per byte. Entry i is the CRC register after shifting
  * the 4 bits i out through the reflected polynomial 0xEDB88320. */
-static const uint32_t crc_nibble[16] = {
-    0x00000000u, 0x1DB71064u, 0x3B6E20C8u, 0x26D930ACu, 0x76DC4190u, 0x6B6B51F4u, 0x4DB26158u, 0x5005713Cu,
-    0xEDB88320u, 0xF00F9344u, 0xD6D6A3E8u, 0xCB61B38Cu, 0x9B64C2B0u, 0x86D3D2D4u, 0xA00AE278u, 0xBDBDF21Cu,
-};
-
 static uint32_t crc_update(uint32_t crc, const uint8_t *p, uint32_t n)
 {
+    static const uint32_t crc_nibble[16] = {
+        0x00000000u, 0x1DB71064u, 0x3B6E20C8u, 0x26D930ACu, 0x76DC4190u, 0x6B6B51F4u, 0x4DB26158u, 0x5005713Cu,
+        0xEDB88320u, 0xF00F9344u, 0xD6D6A3E8u, 0xCB61B38Cu, 0x9B64C2B0u, 0x86D3D2D4u, 0xA00AE278u, 0xBDBDF21Cu,
+    };
     uint32_t c = crc;
     for (uint32_t i = 0u; i < n; i++) {
         c ^= p[i];
@@ -42,10 +41,10 @@ static uint32_t crc_update(uint32_t crc, const uint8_t *p, uint32_t n)
 }
 
 /* The calibration as the bytes the CRC covers (a character-type view of an
- * object, which C allows for any object). */
+ * object, which C and MISRA rule 11.3 allow for any object). */
 static const uint8_t *calib_bytes(const brake_calib_t *calib)
 {
-    return (const uint8_t *)(const void *)calib;
+    return (const uint8_t *)calib;
 }
 
 static bool calib_share_ok(const uint16_t *v, size_t n)

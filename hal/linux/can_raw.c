@@ -14,9 +14,9 @@
 #include <unistd.h>
 
 #define NS_PER_MS 1000000
+#define CMSG_WORDS 8u /* 64 bytes of ancillary data: the SO_RXQ_OVFL count needs 24 */
 
 static can_raw_counters_t counters;
-static uint32_t rxq_dropped_last; /* the kernel's SO_RXQ_OVFL count at the last read */
 
 static int64_t mono_ms(void)
 {
@@ -130,17 +130,17 @@ int can_raw_recv(int fd, int timeout_ms, hal_can_frame_t *f)
         return HAL_ERR_IO;
     }
     struct can_frame cf;
+    static uint32_t rxq_dropped_last; /* the kernel's SO_RXQ_OVFL count at the last read */
     struct iovec iov = {.iov_base = &cf, .iov_len = sizeof cf};
-    union {
-        char buf[CMSG_SPACE(sizeof(uint32_t))];
-        struct cmsghdr align;
-    } ctrl;
+    /* Ancillary data buffer, 8-byte aligned as struct cmsghdr needs. */
+    uint64_t ctrl[CMSG_WORDS];
+    _Static_assert(sizeof ctrl >= CMSG_SPACE(sizeof(uint32_t)), "room for the SO_RXQ_OVFL count");
     struct msghdr msg;
     memset(&msg, 0, sizeof msg);
     msg.msg_iov = &iov;
     msg.msg_iovlen = 1;
-    msg.msg_control = ctrl.buf;
-    msg.msg_controllen = sizeof ctrl.buf;
+    msg.msg_control = ctrl;
+    msg.msg_controllen = sizeof ctrl;
     const ssize_t n = recvmsg(fd, &msg, MSG_DONTWAIT);
     if (n < 0 && (errno == EAGAIN || errno == EINTR)) {
         return HAL_ERR_EMPTY;
