@@ -52,6 +52,21 @@ const diag_def_t diag_table[DIAG_ID_COUNT] = {
      * then the 40 ms hydraulic make-up). */
     [DIAG_ID_TORQUE_FRONT] = {DIAG_ID_TORQUE_FRONT, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_FRONT, true, 4u, 0u},
     [DIAG_ID_TORQUE_REAR] = {DIAG_ID_TORQUE_REAR, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_REAR, true, 4u, 0u},
+    /* A tick that overran or a calibration that fails its CRC means the
+     * controller's own timing or data cannot be trusted: one occurrence is
+     * enough (no debounce), and nothing it computes may take over again in
+     * this ignition cycle (latched). The safe state needs no regen and no
+     * timing-critical blending; on the VCU the missing watchdog kicks then
+     * reset the board within the watchdog time (board.h). */
+    [DIAG_ID_EXEC] = {DIAG_ID_EXEC, DIAG_SEV_SAFE, DIAG_REACT_SAFE_STATE, true, 1u, 0u},
+    /* Frames lost or not sent: the E2E checks catch every message that
+     * stops, but regen depends on frames both ways (inverter commands out,
+     * status in), so it is taken out while the bus is in trouble and the
+     * hydraulics, which take their own frame, make up for it. At once (a
+     * bus-off drops every frame), healed after 200 ms of a clean bus, like
+     * DEMAND_LOST, so a bus that recovers gives regen back. */
+    [DIAG_ID_CAN_BUS] = {DIAG_ID_CAN_BUS, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_FRONT | DIAG_REACT_REGEN_OFF_REAR,
+                         false, 1u, 40u},
 };
 /* The table's literal (tools read it) is the vote's debounce. */
 _Static_assert(VOTE_DEBOUNCE_TICKS == 4u, "DEMAND_IMPLAUSIBLE debounces as the vote (vote.h)");

@@ -33,6 +33,9 @@
  * - DIAG_REACT_PUSH_THROUGH: after the calibrated hold of the last brake
  *   demand, the hydraulic unit pushes the driver's master-cylinder pressure
  *   through at beta_b and the VCU requests nothing (pushthru.h).
+ * The execution faults (DIAG_ID_EXEC, DIAG_ID_CAN_BUS) come from the board
+ * through brake_inputs_t.exec_fault_mask; on the VCU a latched EXEC also
+ * stops the watchdog kicks (firmware/app/app.h), so the board resets.
  */
 #ifndef DIAG_H
 #define DIAG_H
@@ -60,7 +63,9 @@
  * request should give (torque_mon.h): more drive, less or more regen. */
 #define DIAG_ID_TORQUE_FRONT 10u /* front motor delivers a torque other than its request */
 #define DIAG_ID_TORQUE_REAR 11u  /* rear motor delivers a torque other than its request */
-#define DIAG_ID_COUNT 12u
+#define DIAG_ID_EXEC 12u    /* the execution cannot be trusted: a tick overran, or the calibration CRC failed */
+#define DIAG_ID_CAN_BUS 13u /* the CAN bus lost frames: receive overflow, bus-off or transmit errors */
+#define DIAG_ID_COUNT 14u
 
 /* The bit of fault id (DIAG_ID_*) in the 16-bit condition, active and
  * latched masks: a 16-bit one, since the ids reach past bit 7. */

@@ -108,6 +108,7 @@ int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
         lost = (uint8_t)(lost | BRAKE_LOST_DEMAND_OVERDUE);
     }
     in->inputs_lost_mask = lost;
+    in->exec_fault_mask = e->exec_fault_mask;
     return BRAKE_OK;
 }
 

@@ -80,4 +80,5 @@ const brake_calib_t calib_ma2020 = {
     .motor_tau_us = 10000u,
     .lamp_on_decel_mmps2 = 1000,
     .lamp_off_decel_mmps2 = 700,
+    .crc32 = 0xab4394bdu,
 };
