@@ -37,7 +37,7 @@
     "ecu_time_us,plant_tick,plant_ticks_new,rx_frames,timeout_mask,crc_errors,counter_errors,dlc_errors,"      \
     "timeouts,unknown_ids,mode,force_demand_N,force_regen_front_N,force_regen_rear_N,force_hyd_front_N,"      \
     "force_hyd_rear_N,motor_torque_front_mNm,motor_torque_rear_mNm,hyd_pressure_front_kPa,"                   \
-    "hyd_pressure_rear_kPa,hyd_push_through"
+    "hyd_pressure_rear_kPa,hyd_push_through,rx_ok_mask"
 
 static const char usage[] =
     "usage: brake_ecu [--link lcm|vcan] (--lcm-url URL | --can-if NAME) --session N [--vehicle NAME|FILE]\n"
@@ -66,6 +66,7 @@ typedef struct {
     bool started;
     uint32_t first_us;               /* ECU clock of the first step */
     unsigned long long steps;
+    uint32_t ok_frames[CAN_MSGS_RX_COUNT]; /* each received message's accepted frames at the last step */
 } run_t;
 
 static void on_signal(int sig)
@@ -122,17 +123,26 @@ static void on_tick(void *user, int64_t plant_tick, uint32_t new_ticks)
         r->first_us = a->now_us;
     }
     r->steps++;
+    /* Messages that got a valid frame this step (bit CAN_MSGS_RX_*): what a
+     * message's timeout is timed from. */
+    unsigned rx_ok_mask = 0u;
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        if (a->ecu.rx[i].ok_frames != r->ok_frames[i]) {
+            rx_ok_mask |= 1u << i;
+            r->ok_frames[i] = a->ecu.rx[i].ok_frames;
+        }
+    }
     if (r->trace.f != NULL) {
         const can_msgs_e2e_counters_t *c = &a->ecu.counters;
         const brake_outputs_t *out = &a->out;
-        fprintf(r->trace.f, "%lu,%lld,%u,%u,%u,%u,%u,%u,%u,%u,%u,%d,%d,%d,%d,%d,%d,%d,%d,%d,%u\n",
+        fprintf(r->trace.f, "%lu,%lld,%u,%u,%u,%u,%u,%u,%u,%u,%u,%d,%d,%d,%d,%d,%d,%d,%d,%d,%u,%u\n",
                 (unsigned long)(uint32_t)(a->now_us - r->first_us), (long long)plant_tick, (unsigned)new_ticks,
                 (unsigned)a->rx_frames, (unsigned)c->timeout_mask, (unsigned)c->crc_errors,
                 (unsigned)c->counter_errors, (unsigned)c->dlc_errors, (unsigned)c->timeouts, (unsigned)c->unknown_ids,
                 (unsigned)out->mode, (int)out->force_demand_N, (int)out->force_regen_front_N,
                 (int)out->force_regen_rear_N, (int)out->force_hyd_front_N, (int)out->force_hyd_rear_N,
                 (int)out->motor_torque_front_mNm, (int)out->motor_torque_rear_mNm, (int)out->hyd_pressure_front_kPa,
-                (int)out->hyd_pressure_rear_kPa, out->hyd_push_through ? 1u : 0u);
+                (int)out->hyd_pressure_rear_kPa, out->hyd_push_through ? 1u : 0u, rx_ok_mask);
     }
 }
 

@@ -372,7 +372,7 @@ def plant_kill_failures(rows, fig):
     after = rows[last_any + 1:]
     if len(after) < OBSERVE_PERIODS:
         return [f"only {len(after)} ECU steps after the last plant frames"]
-    t_all, t_any = ref["ecu_time_us"], rows[last_any]["ecu_time_us"]
+    t_any = rows[last_any]["ecu_time_us"]
     demand = ref["force_demand_N"]
     regen = ref["force_regen_front_N"] + ref["force_regen_rear_N"]
     fig.update(plant_tick_last=ref["plant_tick"], demand_N=demand, regen_at_kill_N=regen,
@@ -382,17 +382,19 @@ def plant_kill_failures(rows, fig):
     if regen < KILL_MIN_REGEN_N or ref["mode"] != 1:
         fails.append(f"the plant must die while regen brakes (mode {ref['mode']}, {regen} N regen)")
     timed = [r for r in after if r["ecu_time_us"] - t_any >= TIMEOUT_US]
-    # Nothing may time out while every message is younger than the timeout.
-    # The plant sends every message each tick and then its tick frame, so a
-    # message's last good frame arrived no earlier than the first step with
-    # frames after the tick before the last one (over SocketCAN a loaded plant
-    # can straddle several ECU periods between its first and last frame).
-    # The ECU stamps a frame with the step's time and times it out at
-    # >= TIMEOUT_US (firmware/e2e.c), so before t_first + TIMEOUT_US nothing may.
-    prev_all = max((i for i, r in enumerate(rows[:last_all]) if r["plant_ticks_new"] > 0), default=-1)
-    t_first = next(r["ecu_time_us"] for r in rows[prev_all + 1:last_all + 1] if r["rx_frames"] > 0)
-    fig["last_tick_spread_us"] = t_all - t_first
-    held = [r for r in after if r["ecu_time_us"] - t_first < TIMEOUT_US]
+    # No message may time out before TIMEOUT_US after its own last valid
+    # frame: the ECU stamps a frame with the step's time and times it out at
+    # >= TIMEOUT_US (firmware/e2e.c). rx_ok_mask says which messages got a
+    # valid frame at each step (a loaded plant's last tick can straddle
+    # several ECU periods, or miss a message).
+    last_ok_us = {}
+    for r in rows[:last_any + 1]:
+        for i in range(n_rx):
+            if r["rx_ok_mask"] >> i & 1:
+                last_ok_us[i] = r["ecu_time_us"]
+    if len(last_ok_us) != n_rx:
+        return [f"messages {sorted(set(range(n_rx)) - set(last_ok_us))} never got a valid frame"]
+    fig["last_frames_spread_us"] = max(last_ok_us.values()) - min(last_ok_us.values())
     if not timed:
         fails.append("no ECU step 20 ms after the last plant frames")
         return fails
@@ -428,9 +430,12 @@ def plant_kill_failures(rows, fig):
                          f"{r['hyd_pressure_rear_kPa']}) kPa requested")
         if fails:
             return fails[:3]
-    for r in held:
-        if r["timeout_mask"] != 0 or r["timeouts"] != ref["timeouts"]:
-            fails.append(f"+{r['ecu_time_us'] - t_first} us after the last tick's first frame: timed out "
+    for r in after:
+        early = [i for i in range(n_rx)
+                 if r["timeout_mask"] >> i & 1 and r["ecu_time_us"] - last_ok_us[i] < TIMEOUT_US]
+        if early:
+            i = early[0]
+            fails.append(f"message {i} timed out {r['ecu_time_us'] - last_ok_us[i]} us after its last valid frame, "
                          f"before 20 ms (mask {r['timeout_mask']:#x})")
             return fails
     tol_kPa_N = g_front + g_rear

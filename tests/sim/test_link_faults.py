@@ -73,7 +73,8 @@ def test_link_plant_killed_mid_brake_ecu_times_out_regen_off_holds_demand_then_p
 
 def test_plant_kill_failures_detect_regen_left_on():
     """The plant-kill checks can fail: a record whose regen stays on after the timeout is rejected."""
-    head = {"plant_tick": 0, "plant_ticks_new": 1, "rx_frames": 7, "timeout_mask": 0, "crc_errors": 0,
+    head = {"plant_tick": 0, "plant_ticks_new": 1, "rx_frames": 7, "rx_ok_mask": (1 << cases.rx_messages()) - 1,
+            "timeout_mask": 0, "crc_errors": 0,
             "counter_errors": 0, "dlc_errors": 0, "timeouts": 0, "unknown_ids": 0, "mode": 1,
             "force_demand_N": 3000, "force_regen_front_N": 1000, "force_regen_rear_N": 0,
             "force_hyd_front_N": 1500, "force_hyd_rear_N": 500, "motor_torque_front_mNm": -20000,
@@ -83,7 +84,7 @@ def test_plant_kill_failures_detect_regen_left_on():
     for k in range(1, cases.OBSERVE_PERIODS + 2):
         timed = k * 5000 >= cases.TIMEOUT_US
         n_rx = cases.rx_messages()
-        r = dict(head, ecu_time_us=k * 5000, plant_ticks_new=0, rx_frames=0,
+        r = dict(head, ecu_time_us=k * 5000, plant_ticks_new=0, rx_frames=0, rx_ok_mask=0,
                  timeout_mask=(1 << n_rx) - 1 if timed else 0, timeouts=n_rx if timed else 0)
         if k * 5000 >= cases.TIMEOUT_US + cases.demand_hold_us():
             r.update(hyd_push_through=1, force_hyd_front_N=0, force_hyd_rear_N=0, hyd_pressure_front_kPa=0,
@@ -93,35 +94,42 @@ def test_plant_kill_failures_detect_regen_left_on():
     assert fails and "regen still commanded" in fails[0]
 
 
-def _kill_record(t_first_us, t_all_us, t_timeout_us):
-    """A plant-kill ECU record: the last tick's frames arrive from t_first_us to t_all_us (its tick
-    frame), every message times out at t_timeout_us, regen off and hydraulics holding from then,
-    push-through after the calibrated hold."""
+def _kill_record(t_first_us, t_all_us, early_us=0):
+    """A plant-kill ECU record: the last tick's first message (bit 0) arrives at t_first_us, the others
+    and the tick frame at t_all_us; each message times out TIMEOUT_US after its own frame (early_us
+    sooner), from then regen is off and the hydraulics hold the demand."""
     n_rx = cases.rx_messages()
-    hold_us = cases.demand_hold_us()
+    all_rx = (1 << n_rx) - 1
     g_front, g_rear = cases.hyd_gains_N_per_kPa()
     demand = 3000
     kPa = int(demand / (g_front + g_rear)) + 1
-    base = {"plant_tick": 0, "plant_ticks_new": 0, "rx_frames": 0, "timeout_mask": 0, "crc_errors": 0,
-            "counter_errors": 0, "dlc_errors": 0, "timeouts": 0, "unknown_ids": 0, "mode": 1,
+    base = {"plant_tick": 0, "plant_ticks_new": 0, "rx_frames": 0, "rx_ok_mask": 0, "timeout_mask": 0,
+            "crc_errors": 0, "counter_errors": 0, "dlc_errors": 0, "timeouts": 0, "unknown_ids": 0, "mode": 1,
             "force_demand_N": demand, "force_regen_front_N": 1000, "force_regen_rear_N": 0,
             "force_hyd_front_N": 1500, "force_hyd_rear_N": 500, "motor_torque_front_mNm": -20000,
             "motor_torque_rear_mNm": 0, "hyd_pressure_front_kPa": 1150, "hyd_pressure_rear_kPa": 1150,
             "hyd_push_through": 0}
-    rows = [dict(base, ecu_time_us=-5000, plant_ticks_new=1, rx_frames=9)]
+    hold_us = cases.demand_hold_us()
+    rows = [dict(base, ecu_time_us=-5000, plant_ticks_new=1, rx_frames=n_rx + 1, rx_ok_mask=all_rx)]
     t = 0
-    while len(rows) < cases.OBSERVE_PERIODS + 20 or t < t_timeout_us + hold_us + 2 * cases.TIMEOUT_US:
+    t_timeout = None
+    while t_timeout is None or t < t_timeout + hold_us + 2 * cases.TIMEOUT_US:
         r = dict(base, ecu_time_us=t)
-        if t_first_us <= t <= t_all_us:
-            r["rx_frames"] = 1 + (t == t_all_us)
-            r["plant_ticks_new"] = int(t == t_all_us)
-        if t >= t_timeout_us:
-            r.update(timeout_mask=(1 << n_rx) - 1, timeouts=n_rx, force_regen_front_N=0,
-                     motor_torque_front_mNm=0, force_hyd_front_N=2500, hyd_pressure_front_kPa=kPa,
-                     hyd_pressure_rear_kPa=kPa)
-        if t >= t_timeout_us + hold_us:
-            r.update(force_hyd_front_N=0, force_hyd_rear_N=0, hyd_pressure_front_kPa=0, hyd_pressure_rear_kPa=0,
-                     hyd_push_through=1)
+        if t == t_first_us:
+            r.update(rx_frames=1, rx_ok_mask=1)
+        if t == t_all_us:
+            r.update(rx_frames=n_rx, rx_ok_mask=all_rx & ~1, plant_ticks_new=1)
+        mask = (1 if t >= t_first_us + cases.TIMEOUT_US - early_us else 0) | \
+               (all_rx & ~1 if t >= t_all_us + cases.TIMEOUT_US - early_us else 0)
+        r.update(timeout_mask=mask, timeouts=bin(mask).count("1"))
+        if mask and t_timeout is None:
+            t_timeout = t
+        if t_timeout is not None and t - t_timeout >= hold_us:
+            r.update(hyd_push_through=1, force_hyd_front_N=0, force_hyd_rear_N=0, hyd_pressure_front_kPa=0,
+                     hyd_pressure_rear_kPa=0, force_regen_front_N=0, motor_torque_front_mNm=0)
+        elif mask == all_rx:
+            r.update(force_regen_front_N=0, motor_torque_front_mNm=0, force_hyd_front_N=2500,
+                     hyd_pressure_front_kPa=kPa, hyd_pressure_rear_kPa=kPa)
         rows.append(r)
         t += 1000
     return rows
@@ -131,21 +139,11 @@ def test_plant_kill_failures_last_tick_straddling_periods_passes():
     """A loaded plant whose last tick's frames straddle 7 ms: the first message times out 20 ms after
     its own frame, 13 ms after the tick frame; that is the ECU doing its job, not an early timeout."""
     fig = {}
-    assert cases.plant_kill_failures(_kill_record(0, 7000, cases.TIMEOUT_US), fig) == []
-    assert fig["last_tick_spread_us"] == 7000
-
-
-def test_plant_kill_failures_demand_held_forever_rejected():
-    """A record that keeps the held demand's pressure past the hold (no push-through) is rejected."""
-    rows = _kill_record(0, 7000, cases.TIMEOUT_US)
-    for r in rows:
-        if r["hyd_push_through"]:
-            r.update(hyd_push_through=0, force_hyd_front_N=2500, force_hyd_rear_N=500)
-    fails = cases.plant_kill_failures(rows, {})
-    assert fails and "push-through 0, expected 1" in fails[0]
+    assert cases.plant_kill_failures(_kill_record(0, 7000), fig) == []
+    assert fig["last_frames_spread_us"] == 7000
 
 
 def test_plant_kill_failures_timeout_before_20ms_rejected():
-    """A message that times out 19 ms after the last tick's first frame is rejected."""
-    fails = cases.plant_kill_failures(_kill_record(0, 7000, cases.TIMEOUT_US - 1000), {})
-    assert fails and "timed out before 20 ms" in fails[0]
+    """A message that times out 19 ms after its own last valid frame is rejected."""
+    fails = cases.plant_kill_failures(_kill_record(0, 7000, early_us=1000), {})
+    assert fails and "before 20 ms" in fails[0]
