@@ -28,19 +28,33 @@ static int32_t lag_step(int32_t x, int32_t u, int32_t alpha_q15)
     return fxp_sat_i32((int64_t)x + step);
 }
 
-/* The pressure lag with the calibrated rate limit of the hydraulic unit. */
-static int32_t pressure_step_Pa(const brake_calib_t *c, int32_t p_Pa, int32_t cmd_kPa, uint32_t dt_us)
+/* The hydraulic unit's pressure rate over dt_us (Pa). */
+static int32_t rate_Pa(const brake_calib_t *c, uint32_t dt_us)
 {
-    const int32_t target_Pa = fxp_sat_i32((int64_t)fxp_max_i32(cmd_kPa, 0) * APPLIED_PA_PER_KPA);
-    const int32_t next_Pa = lag_step(p_Pa, target_Pa, applied_alpha_q15(c->hyd_tau_us, dt_us));
-    const int32_t rate_Pa =
-        fxp_sat_i32(((int64_t)c->hyd_pressure_rate_kPa_per_s * APPLIED_PA_PER_KPA * (int64_t)dt_us) / APPLIED_US_PER_S);
-    return fxp_clamp_i32(next_Pa, fxp_sat_i32((int64_t)p_Pa - rate_Pa), fxp_sat_i32((int64_t)p_Pa + rate_Pa));
+    return fxp_sat_i32(((int64_t)c->hyd_pressure_rate_kPa_per_s * APPLIED_PA_PER_KPA * (int64_t)dt_us) /
+                       APPLIED_US_PER_S);
 }
 
-static int32_t motor_step_mN(const brake_calib_t *c, int32_t f_mN, int32_t cmd_N, uint32_t dt_us)
+/* The pressure lag (step factor alpha_q15) with the rate limit rate_Pa. */
+static int32_t pressure_step_Pa(int32_t p_Pa, int32_t cmd_kPa, int32_t alpha_q15, int32_t step_Pa)
 {
-    return lag_step(f_mN, fxp_sat_i32((int64_t)cmd_N * APPLIED_MN_PER_N), applied_alpha_q15(c->motor_tau_us, dt_us));
+    const int32_t target_Pa = fxp_sat_i32((int64_t)fxp_max_i32(cmd_kPa, 0) * APPLIED_PA_PER_KPA);
+    const int32_t next_Pa = lag_step(p_Pa, target_Pa, alpha_q15);
+    return fxp_clamp_i32(next_Pa, fxp_sat_i32((int64_t)p_Pa - step_Pa), fxp_sat_i32((int64_t)p_Pa + step_Pa));
+}
+
+static int32_t motor_step_mN(int32_t f_mN, int32_t cmd_N, int32_t alpha_q15)
+{
+    return lag_step(f_mN, fxp_sat_i32((int64_t)cmd_N * APPLIED_MN_PER_N), alpha_q15);
+}
+
+applied_consts_t applied_consts(const brake_calib_t *calib)
+{
+    applied_consts_t k;
+    k.alpha_motor_q15 = applied_alpha_q15(calib->motor_tau_us, calib->tick_us);
+    k.alpha_hyd_q15 = applied_alpha_q15(calib->hyd_tau_us, calib->tick_us);
+    k.rate_Pa = rate_Pa(calib, calib->tick_us);
+    return k;
 }
 
 static int64_t hyd_mN(int32_t p_Pa, int32_t gain_mN_per_kPa)
@@ -55,26 +69,50 @@ static int32_t mN_to_N(int64_t mN)
 
 void applied_advance(const brake_calib_t *calib, applied_state_t *a, uint32_t dt_us)
 {
-    a->motor_front_mN = motor_step_mN(calib, a->motor_front_mN, a->cmd_motor_front_N, dt_us);
-    a->motor_rear_mN = motor_step_mN(calib, a->motor_rear_mN, a->cmd_motor_rear_N, dt_us);
-    a->p_front_Pa = pressure_step_Pa(calib, a->p_front_Pa, a->cmd_p_front_kPa, dt_us);
-    a->p_rear_Pa = pressure_step_Pa(calib, a->p_rear_Pa, a->cmd_p_rear_kPa, dt_us);
+    const int32_t alpha_motor_q15 = applied_alpha_q15(calib->motor_tau_us, dt_us);
+    const int32_t alpha_hyd_q15 = applied_alpha_q15(calib->hyd_tau_us, dt_us);
+    const int32_t step_Pa = rate_Pa(calib, dt_us);
+    a->motor_front_mN = motor_step_mN(a->motor_front_mN, a->cmd_motor_front_N, alpha_motor_q15);
+    a->motor_rear_mN = motor_step_mN(a->motor_rear_mN, a->cmd_motor_rear_N, alpha_motor_q15);
+    a->p_front_Pa = pressure_step_Pa(a->p_front_Pa, a->cmd_p_front_kPa, alpha_hyd_q15, step_Pa);
+    a->p_rear_Pa = pressure_step_Pa(a->p_rear_Pa, a->cmd_p_rear_kPa, alpha_hyd_q15, step_Pa);
 }
 
-applied_forces_t applied_predict(const brake_calib_t *calib, const applied_state_t *a, const brake_tick_t *t)
+/* The regen tyre force (mN) a reported shaft torque gives (regen < 0). */
+static int32_t reported_regen_mN(const brake_calib_t *calib, int32_t torque_mNm, int32_t ratio_milli)
 {
-    const uint32_t dt_us = calib->tick_us;
-    const int32_t mf = motor_step_mN(calib, a->motor_front_mN, t->reg_front_N, dt_us);
-    const int32_t mr = motor_step_mN(calib, a->motor_rear_mN, t->reg_rear_N, dt_us);
-    const int32_t pf = pressure_step_Pa(calib, a->p_front_Pa, t->p_front_kPa, dt_us);
-    const int32_t pr = pressure_step_Pa(calib, a->p_rear_Pa, t->p_rear_kPa, dt_us);
+    const int32_t regen_mNm = fxp_max_i32(-fxp_max_i32(torque_mNm, -INT32_MAX), 0);
+    return fxp_sat_i32((int64_t)limit_force_from_torque_N(calib, regen_mNm, ratio_milli) * APPLIED_MN_PER_N);
+}
+
+void applied_measure(const brake_calib_t *calib, applied_state_t *a, const brake_inputs_t *in)
+{
+    const uint8_t lost = in->inputs_lost_mask;
+    if (!in->motor_fault_front && (lost & BRAKE_LOST_INV_FRONT) == 0u) {
+        a->motor_front_mN = fxp_min_i32(a->motor_front_mN, reported_regen_mN(calib, in->motor_torque_actual_front_mNm,
+                                                                             calib->gear_ratio_front_milli));
+    }
+    if (!in->motor_fault_rear && (lost & BRAKE_LOST_INV_REAR) == 0u) {
+        a->motor_rear_mN = fxp_max_i32(a->motor_rear_mN, reported_regen_mN(calib, in->motor_torque_actual_rear_mNm,
+                                                                           calib->gear_ratio_rear_milli));
+    }
+}
+
+applied_forces_t applied_predict(const brake_calib_t *calib, const applied_state_t *a, const applied_consts_t *k,
+                                 const brake_tick_t *t)
+{
+    const int32_t mf = motor_step_mN(a->motor_front_mN, t->reg_front_N, k->alpha_motor_q15);
+    const int32_t mr = motor_step_mN(a->motor_rear_mN, t->reg_rear_N, k->alpha_motor_q15);
+    const int32_t pf = pressure_step_Pa(a->p_front_Pa, t->p_front_kPa, k->alpha_hyd_q15, k->rate_Pa);
+    const int32_t pr = pressure_step_Pa(a->p_rear_Pa, t->p_rear_kPa, k->alpha_hyd_q15, k->rate_Pa);
     applied_forces_t f;
     f.front_N = mN_to_N((int64_t)mf + hyd_mN(pf, calib->hyd_gain_front_mN_per_kPa));
     f.rear_N = mN_to_N((int64_t)mr + hyd_mN(pr, calib->hyd_gain_rear_mN_per_kPa));
     return f;
 }
 
-bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *a, brake_tick_t *t)
+bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *a, const applied_consts_t *k,
+                             brake_tick_t *t)
 {
     if (t->mode == BRAKE_MODE_DRIVE || t->reg_rear_N <= 0) {
         return false;
@@ -83,7 +121,7 @@ bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *
      * commanded strength (its front share grows with z); the R13-H allowance
      * (not monotonic in z) at the lower of the commanded one and the others,
      * as the commanded trim judges it. */
-    const applied_forces_t f = applied_predict(calib, a, t);
+    const applied_forces_t f = applied_predict(calib, a, k, t);
     const int32_t z_pred_q15 = fxp_max_i32(t->dem.z_q15, guard_z_of_force_q15(calib, f.front_N + f.rear_N));
     const int32_t z_cmd_q15 = guard_z_of_force_q15(calib, brake_tick_front_N(t) + brake_tick_rear_N(t));
     const int32_t excess_N = guard_rear_excess_N(calib, f.front_N, f.rear_N, z_pred_q15, z_cmd_q15);
@@ -92,7 +130,7 @@ bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *
     }
     /* The predicted rear moves by alpha of a command change: cut the
      * command by excess / alpha, rounded up. */
-    const int32_t alpha_q15 = fxp_max_i32(applied_alpha_q15(calib->motor_tau_us, calib->tick_us), 1);
+    const int32_t alpha_q15 = fxp_max_i32(k->alpha_motor_q15, 1);
     const int32_t cut_N = fxp_sat_i32(((int64_t)excess_N * FXP_Q15_ONE + alpha_q15 - 1) / alpha_q15);
     const int32_t ratio_r = calib->gear_ratio_rear_milli;
     const int32_t keep_N = fxp_max_i32(t->reg_rear_N - cut_N, 0);

@@ -38,6 +38,15 @@ typedef struct {
     int32_t cmd_p_rear_kPa;
 } applied_state_t;
 
+/* The model's step factors over one calibrated tick (calib->tick_us),
+ * computed once per tick by applied_consts(): the prediction and the trim
+ * passes share them instead of dividing again. */
+typedef struct {
+    int32_t alpha_motor_q15;  /* applied_alpha_q15(motor_tau_us, tick_us) */
+    int32_t alpha_hyd_q15;    /* applied_alpha_q15(hyd_tau_us, tick_us) */
+    int32_t rate_Pa;          /* the hydraulic unit's pressure rate over one tick */
+} applied_consts_t;
+
 /* Modelled applied axle forces (N), front and rear. */
 typedef struct {
     int32_t front_N;
@@ -49,12 +58,24 @@ typedef struct {
  * so a rising rear is never predicted short. 1.0 for tau_us = 0. */
 int32_t applied_alpha_q15(uint32_t tau_us, uint32_t dt_us);
 
+/* Correct the motor forces by what the inverters report delivering
+ * (in->motor_torque_actual_*_mNm, regen < 0), where the inverter is
+ * trusted (no fault, status not lost): the front no higher and the rear no
+ * lower than reported, so a motor that gives less at the front or more at
+ * the rear than asked is trimmed against at once, before the torque monitor
+ * takes it out. Call after applied_advance(). */
+void applied_measure(const brake_calib_t *calib, applied_state_t *a, const brake_inputs_t *in);
+
+/* The step factors of calib's tick for applied_predict / _trim_rear_regen. */
+applied_consts_t applied_consts(const brake_calib_t *calib);
+
 /* Advance the model by dt_us under the commands kept by applied_commit(). */
 void applied_advance(const brake_calib_t *calib, applied_state_t *a, uint32_t dt_us);
 
 /* The axle forces the model predicts one calibrated tick ahead if the
  * tick's commands in t (regen forces, pressures) are applied. */
-applied_forces_t applied_predict(const brake_calib_t *calib, const applied_state_t *a, const brake_tick_t *t);
+applied_forces_t applied_predict(const brake_calib_t *calib, const applied_state_t *a, const applied_consts_t *k,
+                                 const brake_tick_t *t);
 
 /* If the predicted rear force is above the guard at the predicted front
  * force (curve I at the highest of t->dem.z_q15, the predicted and the
@@ -63,7 +84,8 @@ applied_forces_t applied_predict(const brake_calib_t *calib, const applied_state
  * is left, cut t->reg_rear_mNm / t->reg_rear_N (not below 0) so the
  * predicted rear falls by the excess. Returns true if it cut. Not in
  * BRAKE_MODE_DRIVE. */
-bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *a, brake_tick_t *t);
+bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *a, const applied_consts_t *k,
+                             brake_tick_t *t);
 
 /* Keep the tick's final regen forces and pressures for the next advance. */
 void applied_commit(applied_state_t *a, const brake_tick_t *t);

@@ -177,9 +177,11 @@ void hyd_step(const brake_calib_t *calib, hyd_state_t *h, const applied_state_t 
      * slower hydraulics: hold the rear regen back until the force the
      * observer predicts for the rear is within the guard at the front the
      * actuators will have delivered; the make-up takes over the cut. */
-    for (int pass = 0; applied != NULL && pass < HYD_TRIM_PASSES && applied_trim_rear_regen(calib, applied, t);
-         pass++) {
-        make_up(calib, h, t, regen_prev_N);
+    if (applied != NULL) {
+        const applied_consts_t k = applied_consts(calib);
+        for (int pass = 0; pass < HYD_TRIM_PASSES && applied_trim_rear_regen(calib, applied, &k, t); pass++) {
+            make_up(calib, h, t, regen_prev_N);
+        }
     }
     /* While the ramps and the pressure slew are not settled, rear regen can
      * lead the front: trim it to the guard exactly (the judges' tolerance is

@@ -11,11 +11,13 @@
  * gains 1270 / 423 mN/kPa, one circuit. */
 static brake_calib_t cal;
 static applied_state_t a;
+static applied_consts_t kc;
 
 void setUp(void)
 {
     cal = calib_fixture_ma2020();
     a = (applied_state_t){0};
+    kc = applied_consts(&cal);
 }
 void tearDown(void) {}
 
@@ -80,16 +82,48 @@ static brake_tick_t handover_tick(void)
     return t;
 }
 
+/* A front motor giving less and a rear motor giving more than the model:
+ * the reported torque wins on that side only; a faulty or silent inverter's
+ * report is not used. */
+static void test_applied_measure_front_lower_rear_higher_taken(void)
+{
+    a.motor_front_mN = 1000000;
+    a.motor_rear_mN = 500000;
+    brake_inputs_t in = {0};
+    const int32_t t_front_mNm = limit_torque_from_force_mNm(&cal, 600, cal.gear_ratio_front_milli);
+    const int32_t t_rear_mNm = limit_torque_from_force_mNm(&cal, 800, cal.gear_ratio_rear_milli);
+    in.motor_torque_actual_front_mNm = -t_front_mNm;
+    in.motor_torque_actual_rear_mNm = -t_rear_mNm;
+    applied_measure(&cal, &a, &in);
+    TEST_ASSERT_INT32_WITHIN(2000, 600000, a.motor_front_mN);
+    TEST_ASSERT_INT32_WITHIN(2000, 800000, a.motor_rear_mN);
+    /* Reports the other way round change nothing. */
+    in.motor_torque_actual_front_mNm = -2 * t_front_mNm;
+    in.motor_torque_actual_rear_mNm = 0;
+    const applied_state_t before = a;
+    applied_measure(&cal, &a, &in);
+    TEST_ASSERT_EQUAL_INT32(before.motor_front_mN, a.motor_front_mN);
+    TEST_ASSERT_EQUAL_INT32(before.motor_rear_mN, a.motor_rear_mN);
+    /* An untrusted inverter's report is ignored. */
+    in.motor_torque_actual_front_mNm = 0;
+    in.motor_torque_actual_rear_mNm = -4 * t_rear_mNm;
+    in.motor_fault_front = true;
+    in.inputs_lost_mask = BRAKE_LOST_INV_REAR;
+    applied_measure(&cal, &a, &in);
+    TEST_ASSERT_EQUAL_INT32(before.motor_front_mN, a.motor_front_mN);
+    TEST_ASSERT_EQUAL_INT32(before.motor_rear_mN, a.motor_rear_mN);
+}
+
 static void test_applied_trim_rear_regen_handover_cuts_to_guard(void)
 {
     brake_tick_t t = handover_tick();
-    const applied_forces_t before = applied_predict(&cal, &a, &t);
+    const applied_forces_t before = applied_predict(&cal, &a, &kc, &t);
     TEST_ASSERT_TRUE(guard_rear_excess_N(&cal, before.front_N, before.rear_N, t.dem.z_q15,
                                          guard_z_of_force_q15(&cal, before.front_N + before.rear_N)) > 0);
-    TEST_ASSERT_TRUE(applied_trim_rear_regen(&cal, &a, &t));
+    TEST_ASSERT_TRUE(applied_trim_rear_regen(&cal, &a, &kc, &t));
     TEST_ASSERT_TRUE(t.reg_rear_N < 850 && t.reg_rear_N >= 0);
     TEST_ASSERT_EQUAL_INT32(t.reg_rear_N, limit_force_from_torque_N(&cal, t.reg_rear_mNm, cal.gear_ratio_rear_milli));
-    const applied_forces_t after = applied_predict(&cal, &a, &t);
+    const applied_forces_t after = applied_predict(&cal, &a, &kc, &t);
     TEST_ASSERT_EQUAL_INT32(0, guard_rear_excess_N(&cal, after.front_N, after.rear_N, t.dem.z_q15,
                                                    guard_z_of_force_q15(&cal, after.front_N + after.rear_N)));
     /* The cut is no deeper than the excess over alpha plus a newton of rounding. */
@@ -106,7 +140,7 @@ static void test_applied_trim_rear_regen_settled_within_guard_no_cut(void)
     t.p_front_kPa = 0;
     t.p_rear_kPa = 0;
     const int32_t mNm = t.reg_rear_mNm;
-    TEST_ASSERT_FALSE(applied_trim_rear_regen(&cal, &a, &t));
+    TEST_ASSERT_FALSE(applied_trim_rear_regen(&cal, &a, &kc, &t));
     TEST_ASSERT_EQUAL_INT32(mNm, t.reg_rear_mNm);
 }
 
@@ -114,7 +148,7 @@ static void test_applied_trim_rear_regen_drive_mode_no_cut(void)
 {
     brake_tick_t t = handover_tick();
     t.mode = BRAKE_MODE_DRIVE;
-    TEST_ASSERT_FALSE(applied_trim_rear_regen(&cal, &a, &t));
+    TEST_ASSERT_FALSE(applied_trim_rear_regen(&cal, &a, &kc, &t));
     TEST_ASSERT_EQUAL_INT32(850, t.reg_rear_N);
 }
 
@@ -148,7 +182,7 @@ static void test_hyd_step_with_observer_handover_rear_regen_made_up(void)
     TEST_ASSERT_TRUE(t1.reg_rear_N < t0.reg_rear_N);
     TEST_ASSERT_TRUE(t1.p_front_kPa > t0.p_front_kPa);
     TEST_ASSERT_TRUE(brake_tick_front_N(&t1) + brake_tick_rear_N(&t1) >= t1.dem.force_N - 1);
-    const applied_forces_t f = applied_predict(&cal, &a, &t1);
+    const applied_forces_t f = applied_predict(&cal, &a, &kc, &t1);
     TEST_ASSERT_EQUAL_INT32(0, guard_rear_excess_N(&cal, f.front_N, f.rear_N, t1.dem.z_q15,
                                                    guard_z_of_force_q15(&cal, f.front_N + f.rear_N)));
 }
@@ -159,6 +193,7 @@ int main(void)
     RUN_TEST(test_applied_alpha_q15_bilinear_not_below_exact);
     RUN_TEST(test_applied_advance_motor_lag_reaches_command);
     RUN_TEST(test_applied_advance_pressure_step_rate_limited);
+    RUN_TEST(test_applied_measure_front_lower_rear_higher_taken);
     RUN_TEST(test_applied_trim_rear_regen_handover_cuts_to_guard);
     RUN_TEST(test_applied_trim_rear_regen_settled_within_guard_no_cut);
     RUN_TEST(test_applied_trim_rear_regen_drive_mode_no_cut);

@@ -253,6 +253,12 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
     build = a.build.resolve()
+    # The suites run inside the scratch copy: a relative interpreter path
+    # (make passes build/venv/bin/python3) must not be looked up there.
+    a.python = os.path.abspath(a.python)
+    if not os.access(a.python, os.X_OK):
+        print(f"mutation: --python {a.python} is not an executable", file=sys.stderr)
+        return 2
     out = build / "mutation"
     scratch = out / "src"
     out.mkdir(parents=True, exist_ok=True)
