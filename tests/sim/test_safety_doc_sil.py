@@ -6,16 +6,24 @@ diagnostic its row names, no later than the row's time to the safe state
 less the tick the reaction needs to reach the actuators (the SIL reports
 the tick the diagnostic became active); a row that changes the
 deceleration keeps the stop within 5 % of the no-fault run (the issue's
-bound for single-point faults). Planned rows are not run: their mechanism
+bound for single-point faults). A row whose diagnostic pushes the
+hydraulics through (the demand lost) brakes after its hold with the driver's
+master-cylinder pressure times the calipers' gains, which for the same
+pressure give more force than the demand map: its stop may not be longer
+than the no-fault run's plus 5 % (no loss of braking) nor shorter than that
+run's times the map-to-caliper force ratio, less 5 %. Planned rows are not run: their mechanism
 does not exist yet."""
 import csv
 import json
 import os
 import subprocess
 
+import tomllib
+
 import pytest
 
 from brakecheck import safety_doc
+from brakesim import fault_matrix
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SIL = os.path.join(ROOT, "build", "host", "sil")
@@ -28,6 +36,17 @@ SOURCE = safety_doc.load_source(safety_doc.SOURCE)
 FACTS = safety_doc.Facts()
 ROWS = [m for m in SOURCE["mode"] if m["status"] == "implemented" and m.get("diag")
         and (m.get("fault") or m.get("link_fault"))]
+
+
+def push_through_floor_frac(vehicle: str = "ma2020") -> float:
+    """Demand-map force per kPa over the calipers' force per kPa: the shortest stop a
+    push-through can give, as a fraction of the by-wire stop (distance ~ 1 / force)."""
+    with open(os.path.join(ROOT, "tables", f"{vehicle}.toml"), "rb") as f:
+        src = tomllib.load(f)
+    mass_kg = src["vehicle"]["mass_test_kg"]["value"]
+    dem = src["driver"]
+    map_N_per_kPa = mass_kg * 9.81 / (dem["mcp_full_kPa"]["value"] - dem["mcp_zero_kPa"]["value"])
+    return map_N_per_kPa / fault_matrix.push_through_params(vehicle)["gain_N_per_kPa"]
 
 
 def _id(m):
@@ -71,4 +90,8 @@ def test_safety_doc_row_detected_by_its_diag_within_its_time(m, tmp_path, clean_
     assert detect_ms <= total_ms - FACTS.tick_ms + 1e-6, f"detected after {detect_ms:.1f} ms; SAFETY.md: {how}"
     if m["decel"]:
         stop_m = json.loads(summary.read_text())["stop_distance_m"]
-        assert abs(stop_m - clean_stop_m) <= STOP_TOL_FRAC * clean_stop_m, (stop_m, clean_stop_m)
+        if "push_through" in FACTS.diag[m["diag"]]["reaction"].split(" + "):
+            floor = push_through_floor_frac() * (1.0 - STOP_TOL_FRAC) * clean_stop_m
+            assert floor <= stop_m <= (1.0 + STOP_TOL_FRAC) * clean_stop_m, (stop_m, floor, clean_stop_m)
+        else:
+            assert abs(stop_m - clean_stop_m) <= STOP_TOL_FRAC * clean_stop_m, (stop_m, clean_stop_m)

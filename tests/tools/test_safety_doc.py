@@ -55,6 +55,19 @@ def row(source: dict, **match) -> dict:
     return hits[0]
 
 
+def add_diag(fw: Path, name: str, entry: str) -> None:
+    """Add DIAG_ID name with diag_table entry (the initialiser's fields) to fw's diag.h / diag.c."""
+    h = fw / "firmware" / "diag.h"
+    count = len(firmware.diag_ids(ROOT))
+    h.write_text(h.read_text().replace(f"#define DIAG_ID_COUNT {count}u",
+                                       f"#define {name} {count}u /* new */\n#define DIAG_ID_COUNT {count + 1}u"))
+    c = fw / "firmware" / "diag.c"
+    text = c.read_text()
+    start = text.index("diag_table[DIAG_ID_COUNT] = {")
+    end = text.index("\n};\n", start)
+    c.write_text(text[:end] + f"\n    [{name}] = {{{name}, {entry}}}," + text[end:])
+
+
 def test_safety_doc_document_regenerated_unchanged():
     old, new, bad = safety_doc.generate(DOC, SOURCE)
     assert old == new, "docs/SAFETY.md is stale: run make safety-doc"
@@ -87,15 +100,7 @@ def test_safety_doc_current_source_no_problems(source, facts):
 
 
 def test_problems_diag_id_in_no_row_reported(fw: Path, source):
-    h = fw / "firmware" / "diag.h"
-    c = fw / "firmware" / "diag.c"
-    count = len(firmware.diag_ids(ROOT))
-    text = h.read_text().replace(f"#define DIAG_ID_COUNT {count}u",
-                                 f"#define DIAG_ID_NEW_CHECK {count}u /* new */\n#define DIAG_ID_COUNT {count + 1}u")
-    h.write_text(text)
-    c.write_text(c.read_text().replace("};\n\nvoid diag_init",
-                                       "    [DIAG_ID_NEW_CHECK] = {DIAG_ID_NEW_CHECK, DIAG_SEV_INFO, DIAG_REACT_NONE, "
-                                       "false, 1u, 1u},\n};\n\nvoid diag_init"))
+    add_diag(fw, "DIAG_ID_NEW_CHECK", "DIAG_SEV_INFO, DIAG_REACT_NONE, false, 1u, 1u")
     bad = safety_doc.problems(source, safety_doc.Facts(fw))
     assert any("DIAG_ID_NEW_CHECK is in no failure-mode row" in b for b in bad), bad
 
@@ -124,31 +129,27 @@ def test_problems_fault_kinds_read_from_sil_source(fw: Path, source):
 
 
 def test_problems_planned_id_that_exists_must_switch(fw: Path, source):
-    planned = row(source, status="planned", planned_diag="DIAG_ID_TORQUE_FRONT")
-    h = fw / "firmware" / "diag.h"
-    count = len(firmware.diag_ids(ROOT))
-    h.write_text(h.read_text().replace(f"#define DIAG_ID_COUNT {count}u",
-                                       f"#define DIAG_ID_TORQUE_FRONT {count}u /* torque */\n"
-                                       f"#define DIAG_ID_COUNT {count + 1}u"))
-    c = fw / "firmware" / "diag.c"
-    c.write_text(c.read_text().replace("};\n\nvoid diag_init",
-                                       "    [DIAG_ID_TORQUE_FRONT] = {DIAG_ID_TORQUE_FRONT, DIAG_SEV_DEGRADED, "
-                                       "DIAG_REACT_REGEN_OFF_FRONT, false, 4u, 20u},\n};\n\nvoid diag_init"))
-    bad = safety_doc.problems(source, safety_doc.Facts(fw))
-    assert any("DIAG_ID_TORQUE_FRONT exists in firmware/diag.h now: make the row implemented" in b
+    """A planned row naming an id that then appears in diag.h must switch (a
+    deceleration monitor's id, which no row or firmware has yet)."""
+    src = copy.deepcopy(source)
+    planned = row(src, status="planned", item="Delivered torque signal (front, rear)")
+    planned["planned_diag"] = "DIAG_ID_DECEL_MON"
+    assert not any("DIAG_ID_DECEL_MON" in b for b in safety_doc.problems(src, safety_doc.Facts(fw)))
+    add_diag(fw, "DIAG_ID_DECEL_MON", "DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_FRONT, false, 4u, 20u")
+    bad = safety_doc.problems(src, safety_doc.Facts(fw))
+    assert any("DIAG_ID_DECEL_MON exists in firmware/diag.h now: make the row implemented" in b
                for b in bad), bad
     # Switched as the message says (and the new id then covered), the rule is met.
-    src = copy.deepcopy(source)
-    r = row(src, status="planned", planned_diag="DIAG_ID_TORQUE_FRONT", what=planned["what"])
-    r["status"] = "implemented"
-    r["diag"] = r.pop("planned_diag")
+    planned["status"] = "implemented"
+    planned["diag"] = planned.pop("planned_diag")
+    planned.pop("today")
     bad = safety_doc.problems(src, safety_doc.Facts(fw))
-    assert not any("DIAG_ID_TORQUE_FRONT" in b for b in bad), bad
+    assert not any("DIAG_ID_DECEL_MON" in b for b in bad), bad
 
 
 def test_problems_planned_fault_kind_that_exists_must_switch(source, facts):
     src = copy.deepcopy(source)
-    row(src, planned_fault="pedal-b-high")["planned_fault"] = "pedal-a-high"
+    row(src, status="planned", item="Accelerometer", mode="offset")["planned_fault"] = "pedal-a-high"
     bad = safety_doc.problems(src, facts)
     assert any("'pedal-a-high' exists now" in b for b in bad), bad
 
@@ -194,7 +195,7 @@ def test_problems_gap_that_meets_its_limit_must_switch(source, facts):
 
 def test_problems_planned_row_without_today_reported(source, facts):
     src = copy.deepcopy(source)
-    del row(src, status="planned", planned_diag="DIAG_ID_EXEC")["today"]
+    del row(src, status="planned", item="Accelerometer", mode="offset")["today"]
     assert any("says nothing of today's behaviour" in b for b in safety_doc.problems(src, facts))
 
 
