@@ -78,6 +78,9 @@ INJECTIONS = [
     ("DIAG_ID_INV_FRONT", "INV_FRONT_STATUS frames stop",
      ["--link", "inproc", "--link-fault", "inv-front-stop@{t}:100000"]),
     ("DIAG_ID_INV_REAR", "rear inverter faults (no torque)", ["--fault", "inv-rear@{t}"]),
+    ("DIAG_ID_TORQUE_FRONT", "front motor delivers 50 % of its request",
+     ["--fault", "motor-front-gain=0.5@{t}"]),
+    ("DIAG_ID_TORQUE_REAR", "rear motor delivers no torque", ["--fault", "motor-rear-gain=0@{t}"]),
     ("DIAG_ID_BMS_LOST", "BMS frames stop", ["--link", "inproc", "--link-fault", "bms-stop@{t}:100000"]),
     ("DIAG_ID_ACCEL_LOST", "ESC_ACCEL frames stop", ["--link", "inproc", "--link-fault", "accel-stop@{t}:100000"]),
 ]
