@@ -38,7 +38,7 @@ BLOCKS = ("hazards", "modes", "diag", "summary")
 MODES = ("stuck", "drift", "offset", "gain", "noise", "loss", "late", "repeated", "corrupt", "wrong")
 STATUSES = ("implemented", "planned", "gap", "external")
 E2E_KINDS = ("timeout", "crc", "dlc", "counter", "repeat", "unknown-id")
-DECEL_LIMIT_MS = 100.0   # the issue: at most 100 ms for anything that changes the deceleration
+DECEL_LIMIT_MS = 100.0   # the safety requirement: at most 100 ms for anything that changes the deceleration
 STATUS_TEXT = {"implemented": "implemented", "planned": "**planned**", "gap": "**gap**", "external": "external"}
 E2E_TEXT = {"timeout": "E2E timeout", "crc": "E2E CRC", "dlc": "E2E length", "counter": "E2E alive counter",
             "repeat": "E2E alive counter (repeat)", "unknown-id": "identifier filter"}
