@@ -163,24 +163,21 @@ def motor_tau_s(vehicle="ma2020"):
 
 @pytest.mark.parametrize("axle,gain", [("front", 0.5), ("front", 1.5), ("rear", 1.5), ("rear", 0.0)])
 def test_fault_motor_gain_delivered_torque_is_g_times_command(tmp_path, axle, gain):
-    """The motor delivers G x its (steady) command through its first-order lag from the injection on,
-    until the torque monitor takes that motor's regen out (DIAG_ID_TORQUE_*): then it follows the cut."""
+    """Each tick the motor moves from the torque it gave toward G x the tick's command through its
+    first-order lag (motor.tau_s; G = 1 before the fault), whatever the controller does with the
+    command (the observer trims it, the torque monitor takes the axle out)."""
     run = Run(tmp_path, f"{axle}{gain}", [*GENTLE, "--fault", f"motor-{axle}-gain={gain:g}@1"])
     col_cmd, col = f"motor_torque_{axle}_cmd_Nm", f"motor_torque_{axle}_Nm"
-    before = steady(run.before(1.0), col_cmd, 5.0)
-    assert len(before) > 10
-    for t, c in before:
-        assert abs(t[col] - c[col_cmd]) <= 0.03 * abs(c[col_cmd])
-    t_det = run.summary["faults"][0]["t_detect_s"]
-    assert run.summary["faults"][0]["detected"] == f"DIAG_ID_TORQUE_{axle.upper()}"
-    tau = motor_tau_s()
-    cmd0 = before[-1][1][col_cmd]
-    window = [(t, c) for t, c in run.after(1.0) if t["time_s"] <= t_det and abs(c[col_cmd] - cmd0) <= 0.01 * abs(cmd0)]
-    assert len(window) >= 3, (t_det, len(window))
-    for t, c in window:
-        # From the injection the delivered torque moves from the command to G x command with the lag.
-        expect = c[col_cmd] * (1.0 + (gain - 1.0) * (1.0 - math.exp(-(t["time_s"] - 1.0) / tau)))
+    step = 1.0 - math.exp(-0.005 / motor_tau_s())
+    pairs = list(zip(run.trace, run.ctrl))
+    judged = 0
+    for (t_prev, _), (t, c) in zip(pairs, pairs[1:]):
+        g = gain if t_prev["time_s"] >= 1.0 - 1e-9 else 1.0
+        expect = t_prev[col] + (g * c[col_cmd] - t_prev[col]) * step
         assert abs(t[col] - expect) <= 0.03 * abs(c[col_cmd]) + 0.05, (t["time_s"], t[col], expect)
+        judged += abs(c[col_cmd]) > 5.0 and t["time_s"] > 1.0
+    assert judged >= 3
+    assert run.summary["faults"][0]["detected"] == f"DIAG_ID_TORQUE_{axle.upper()}"
 
 
 @pytest.mark.parametrize("hydraulic", ["fixed", "independent"])
