@@ -3,6 +3,8 @@
 
 #include <math.h>
 
+#include "can_msgs.h"
+
 #define RPM_PER_RADPS (60.0 / 6.283185307179586)
 
 int32_t sensors_round_sat_i32(double x)
@@ -18,6 +20,19 @@ int32_t sensors_round_sat_i32(double x)
         return INT32_MIN;
     }
     return (int32_t)r;
+}
+
+/* The inverter reports its torque in the steps the bus carries
+ * (CAN_MSGS_TORQUE_ACTUAL_STEP_mNm, rounded half away from zero, within the
+ * signal's 11 signed bits, as can_msgs packs it): the controller sees the
+ * same value whether it runs in this process or over a link. */
+static int32_t reported_torque_mNm(double torque_Nm)
+{
+    const int64_t x = sensors_round_sat_i32(torque_Nm * 1000.0);
+    const int64_t half = CAN_MSGS_TORQUE_ACTUAL_STEP_mNm / 2;
+    int64_t steps = (x < 0) ? ((x - half) / CAN_MSGS_TORQUE_ACTUAL_STEP_mNm) : ((x + half) / CAN_MSGS_TORQUE_ACTUAL_STEP_mNm);
+    steps = steps < -1024 ? -1024 : (steps > 1023 ? 1023 : steps);
+    return (int32_t)(steps * CAN_MSGS_TORQUE_ACTUAL_STEP_mNm);
 }
 
 void sensors_measure(const plant_t *pl, const sensors_pedals_t *pedals, uint32_t now_us, brake_inputs_t *in)
@@ -41,8 +56,8 @@ void sensors_measure(const plant_t *pl, const sensors_pedals_t *pedals, uint32_t
     /* The shaft torque the motor gives after its response lag (and after an
      * injected motor-*-gain fault): what an inverter estimates from its phase
      * currents and reports. */
-    in->motor_torque_actual_front_mNm = sensors_round_sat_i32(pl->motor_torque_Nm[PLANT_AXLE_FRONT] * 1000.0);
-    in->motor_torque_actual_rear_mNm = sensors_round_sat_i32(pl->motor_torque_Nm[PLANT_AXLE_REAR] * 1000.0);
+    in->motor_torque_actual_front_mNm = reported_torque_mNm(pl->motor_torque_Nm[PLANT_AXLE_FRONT]);
+    in->motor_torque_actual_rear_mNm = reported_torque_mNm(pl->motor_torque_Nm[PLANT_AXLE_REAR]);
     in->motor_fault_front = false;
     in->motor_fault_rear = false;
     double i_lim_A = 0.0;
