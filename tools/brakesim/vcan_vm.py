@@ -43,7 +43,11 @@ SO_RCVBUFFORCE = 33             # <asm-generic/socket.h>; Python's socket module
 SYNC_IDS = {0x7F0, 0x7F1}       # lockstep sync frames (hal/host_link.h), not in the DBC
 VM_TIMEOUT_S = 900
 RUN_TIMEOUT_S = 600
-READER_READY_S = 20.0
+# Before a run the guest sends frames with this identifier until both readers have logged one:
+# a reader that sees it is receiving, so no frame of the run can come before it binds (a fixed
+# wait is not enough when the emulated guest is slow to start Python).
+START_ID = 0x7FD
+READER_READY_S = 300.0
 # The TCG-emulated guest's readers run slower than the lockstep pair: without a receive buffer
 # for the whole run their sockets drop frames. 128 MiB holds ~100 000 CAN frames.
 READER_RCVBUF_BYTES = 128 << 20
@@ -85,14 +89,17 @@ def reader_main(out_path, ready_path):
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
     with can.Bus(interface="socketcan", channel=CAN_IF) as bus, open(out_path, "w", encoding="utf-8") as f:
         bus.socket.setsockopt(socket.SOL_SOCKET, SO_RCVBUFFORCE, READER_RCVBUF_BYTES)
-        with open(ready_path, "w", encoding="utf-8") as r:
-            r.write("ready\n")
         while True:
             msg = bus.recv(timeout=0.2)
             if msg is None:
                 if stop:
                     break       # asked to stop and the socket's backlog is drained
                 continue
+            if msg.arbitration_id == START_ID:
+                if not os.path.exists(ready_path):
+                    with open(ready_path, "w", encoding="utf-8") as r:
+                        r.write("ready\n")
+                continue        # the harness's probe, not a frame of the run
             if msg.arbitration_id == END_ID:
                 break           # every frame of the run came before it
             f.write(json.dumps({"id": msg.arbitration_id, "data": msg.data.hex()}) + "\n")
@@ -106,7 +113,8 @@ def parse_candump(path):
             parts = line.split()
             if len(parts) == 3 and "#" in parts[2]:
                 can_id, data = parts[2].split("#", 1)
-                frames.append({"id": int(can_id, 16), "data": data.lower()})
+                if int(can_id, 16) != START_ID:
+                    frames.append({"id": int(can_id, 16), "data": data.lower()})
     return frames
 
 
@@ -194,10 +202,11 @@ def guest_main(out):
                                                 stdout=f))
             readers.append(subprocess.Popen([sys.executable, ENTRY, "--reader", pc_log,
                                              "--ready", ready]))
-            t_end = time.monotonic() + READER_READY_S
-            while not os.path.exists(ready) and time.monotonic() < t_end:
-                time.sleep(0.1)
-            time.sleep(0.5)   # candump has no ready signal: give it time to bind
+            not_ready = wait_readers(ready, cd_log)
+            if not_ready:
+                stop_readers(readers, cd_log)
+                results.append({"name": f"outside client {name}: readers", "ok": False, "detail": not_ready})
+                readers = []
         v_sum, v_trace, dt, err = run_sil(args, "vcan", out, f"{name}.vcan")
         reader_err = stop_readers(readers, cd_log) if readers else ""
         if err:
@@ -258,6 +267,21 @@ def fault_checks(out):
                             "counts every message, regen off, hydraulic holds the demand",
                     "ok": not fails, "detail": "; ".join(fails[:3]), "figures": fig})
     return results
+
+
+def wait_readers(ready, cd_log):
+    """Send START_ID frames until the python-can reader (its ready file) and candump (its log) have
+    each received one. Returns "" or what did not come up within READER_READY_S."""
+    t_end = time.monotonic() + READER_READY_S
+    start_line = f" {START_ID:03X}#"
+    while time.monotonic() < t_end:
+        subprocess.run(["cansend", CAN_IF, f"{START_ID:03X}#"], check=False)
+        time.sleep(0.2)
+        with open(cd_log, encoding="utf-8") as f:
+            cd_ok = start_line in f.read()
+        if cd_ok and os.path.exists(ready):
+            return ""
+    return f"the readers did not receive a probe frame within {READER_READY_S:g} s"
 
 
 def stop_readers(readers, cd_log):
