@@ -19,7 +19,12 @@
 #include "hal.h"
 #include "host_link.h"
 
-#define HAL_LINUX_QUEUE_LEN 64u      /* frames per direction between two ticks */
+/* Frames per direction between two ticks. The host is no real-time target:
+ * a real-time ECU on a loaded machine (or in an emulated guest) can start a
+ * period tens of milliseconds late and then finds every plant frame since;
+ * 1024 frames hold over half a second of the 9 frames a plant tick sends,
+ * so only a link that really loses frames raises HAL_EXEC_RX_OVERFLOW. */
+#define HAL_LINUX_QUEUE_LEN 1024u
 #define HAL_LINUX_END 1              /* a transport's wait/take: the plant ended the run */
 
 /* Transport side of the queues: queue a received frame for hal_can_receive
