@@ -88,11 +88,13 @@ static int32_t reported_regen_mN(const brake_calib_t *calib, int32_t torque_mNm,
 void applied_measure(const brake_calib_t *calib, applied_state_t *a, const brake_inputs_t *in)
 {
     const uint8_t lost = in->inputs_lost_mask;
-    if (!in->motor_fault_front && (lost & BRAKE_LOST_INV_FRONT) == 0u) {
+    if (!in->motor_fault_front && (lost & BRAKE_LOST_INV_FRONT) == 0u &&
+        in->motor_torque_actual_front_mNm != BRAKE_TORQUE_UNKNOWN_mNm) {
         a->motor_front_mN = fxp_min_i32(a->motor_front_mN, reported_regen_mN(calib, in->motor_torque_actual_front_mNm,
                                                                              calib->gear_ratio_front_milli));
     }
-    if (!in->motor_fault_rear && (lost & BRAKE_LOST_INV_REAR) == 0u) {
+    if (!in->motor_fault_rear && (lost & BRAKE_LOST_INV_REAR) == 0u &&
+        in->motor_torque_actual_rear_mNm != BRAKE_TORQUE_UNKNOWN_mNm) {
         a->motor_rear_mN = fxp_max_i32(a->motor_rear_mN, reported_regen_mN(calib, in->motor_torque_actual_rear_mNm,
                                                                            calib->gear_ratio_rear_milli));
     }

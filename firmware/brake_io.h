@@ -49,6 +49,12 @@
 #define BRAKE_LOST_INV_REAR (1u << 4)
 #define BRAKE_LOST_BMS (1u << 5)
 #define BRAKE_LOST_ACCEL (1u << 6)
+
+/* motor_torque_actual_*_mNm when no status frame came since the last tick
+ * (a late frame on a loaded link): the torque monitor does not judge it and
+ * the applied-force observer does not take it; a frame that stays away
+ * times out (BRAKE_LOST_INV_*). */
+#define BRAKE_TORQUE_UNKNOWN_mNm (-INT32_MAX)
 /* DRIVER_DEMAND is overdue (ECU_DEMAND_OVERDUE_PERIODS without a valid
  * frame) but not yet timed out: its values are still held and braked on,
  * but the accelerator travel drives no more (traction.h). */

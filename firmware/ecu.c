@@ -64,6 +64,17 @@ int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
     e->timeout_mask = m;
     *in = e->last;
     in->now_us = now_us;
+    /* A delivered torque is judged only in the tick its frame came: a late
+     * frame's value belongs to an older request. */
+    static const unsigned inv_rx[2] = {CAN_MSGS_RX_INV_FRONT_STATUS, CAN_MSGS_RX_INV_REAR_STATUS};
+    int32_t *const actual[2] = {&in->motor_torque_actual_front_mNm, &in->motor_torque_actual_rear_mNm};
+    for (unsigned a = 0u; a < 2u; a++) {
+        const uint32_t ok = e->rx[inv_rx[a]].ok_frames;
+        if (ok == e->inv_ok_frames[a]) {
+            *actual[a] = BRAKE_TORQUE_UNKNOWN_mNm;
+        }
+        e->inv_ok_frames[a] = ok;
+    }
     if ((m & (1u << CAN_MSGS_RX_INV_FRONT_STATUS)) != 0u) {
         in->motor_fault_front = true;
         in->motor_regen_avail_front_mNm = 0;

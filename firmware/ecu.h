@@ -70,6 +70,7 @@ typedef struct {
     uint8_t received_mask;                /* bit CAN_MSGS_RX_*: a valid frame came at least once */
     can_msgs_e2e_counters_t counters;     /* as last sent in VCU_E2E_COUNTERS */
     uint8_t exec_fault_mask;              /* BRAKE_EXEC_*, set by the application before ecu_step */
+    uint32_t inv_ok_frames[2];            /* INV_FRONT/REAR_STATUS valid frames at the last ecu_inputs */
 } ecu_t;
 
 /* Reset e and the controller with calib. Returns BRAKE_OK, BRAKE_ERR_NULL or

@@ -67,7 +67,7 @@ uint8_t torque_mon_check(torque_mon_t *s, const brake_inputs_t *in, uint32_t dt_
          * frame late, the last one's. */
         const int32_t prev_mNm = s->model_mNm[a];
         s->model_mNm[a] = torque_mon_lag_mNm(prev_mNm, s->cmd_mNm[a], dt_us);
-        if (judged[a] && torque_mon_deviates(prev_mNm, s->model_mNm[a], delivered[a], avail[a])) {
+        if (judged[a] && delivered[a] != BRAKE_TORQUE_UNKNOWN_mNm && torque_mon_deviates(prev_mNm, s->model_mNm[a], delivered[a], avail[a])) {
             bad = (uint8_t)(bad | (1u << a));
         }
     }

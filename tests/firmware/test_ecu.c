@@ -111,6 +111,27 @@ static void test_ecu_inputs_all_frames_valid_equals_sent(void)
     TEST_ASSERT_EQUAL_HEX8(0u, ecu.timeout_mask);
 }
 
+/* A step without a new inverter status frame (late on a loaded link) reports
+ * that axle's delivered torque unknown: the torque monitor must not judge
+ * an old value against a new request. */
+static void test_ecu_inputs_no_new_inverter_frame_torque_unknown(void)
+{
+    sent.motor_torque_actual_front_mNm = -20224;
+    sent.motor_torque_actual_rear_mNm = -10240;
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        send(i);
+    }
+    brake_inputs_t in;
+    (void)ecu_inputs(&ecu, 1000u, &in);
+    TEST_ASSERT_EQUAL_INT32(-20224, in.motor_torque_actual_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(-10240, in.motor_torque_actual_rear_mNm);
+    send(CAN_MSGS_RX_INV_REAR_STATUS);
+    (void)ecu_inputs(&ecu, 6000u, &in);
+    TEST_ASSERT_EQUAL_INT32(BRAKE_TORQUE_UNKNOWN_mNm, in.motor_torque_actual_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(-10240, in.motor_torque_actual_rear_mNm);
+    TEST_ASSERT_EQUAL_HEX8(0u, ecu.timeout_mask);
+}
+
 static void test_ecu_rx_frame_unknown_id_counted(void)
 {
     hal_can_frame_t f = {.id = 0x7FFu, .dlc = 8u};
@@ -376,6 +397,7 @@ int main(void)
     RUN_TEST(test_ecu_init_null_or_bad_calib_returns_error);
     RUN_TEST(test_ecu_inputs_before_any_frame_regen_off_and_limits_zero);
     RUN_TEST(test_ecu_inputs_all_frames_valid_equals_sent);
+    RUN_TEST(test_ecu_inputs_no_new_inverter_frame_torque_unknown);
     RUN_TEST(test_ecu_rx_frame_unknown_id_counted);
     RUN_TEST(test_ecu_rx_frame_bad_crc_dropped_last_value_held);
     RUN_TEST(test_ecu_rx_frame_repeated_counter_counted);

@@ -96,6 +96,16 @@ static void test_torque_mon_check_follows_committed_request(void)
 
 /* A faulty or silent inverter is not judged (DIAG_ID_INV_* has it), but its
  * model keeps following the requests. */
+static void test_torque_mon_check_unknown_torque_not_judged(void)
+{
+    torque_mon_commit(&s, -80000, -80000);
+    in.motor_regen_avail_front_mNm = 100000;
+    in.motor_regen_avail_rear_mNm = 100000;
+    in.motor_torque_actual_front_mNm = BRAKE_TORQUE_UNKNOWN_mNm;
+    in.motor_torque_actual_rear_mNm = 40000; /* driving while regen was asked: judged */
+    TEST_ASSERT_EQUAL_UINT8(TORQUE_MON_REAR, torque_mon_check(&s, &in, 5000u));
+}
+
 static void test_torque_mon_check_faulty_or_lost_inverter_not_judged(void)
 {
     torque_mon_commit(&s, -50000, -50000);
@@ -122,6 +132,7 @@ int main(void)
     RUN_TEST(test_torque_mon_deviates_drive_less_accepted_more_flagged);
     RUN_TEST(test_torque_mon_deviates_nothing_asked_absolute_band_only);
     RUN_TEST(test_torque_mon_check_follows_committed_request);
+    RUN_TEST(test_torque_mon_check_unknown_torque_not_judged);
     RUN_TEST(test_torque_mon_check_faulty_or_lost_inverter_not_judged);
     return UNITY_END();
 }
