@@ -301,7 +301,7 @@ def _wait(cond, limit_s, step_s=0.02):
     return cond()
 
 
-def plant_kill(sil, link_args, out_dir, limit_s=30.0):
+def plant_kill(sil, link_args, out_dir, limit_s=30.0, min_regen_N=KILL_MIN_REGEN_N):
     """Realtime run, SIGKILL the plant mid-brake, watch the ECU, SIGTERM it.
     Returns (failures, figures)."""
     trace = os.path.join(out_dir, "plant_kill_ecu.csv")
@@ -323,9 +323,9 @@ def plant_kill(sil, link_args, out_dir, limit_s=30.0):
         def kill_point():
             rows = read_rows(trace + ".tmp")
             return bool(rows) and rows[-1]["plant_tick"] >= KILL_AFTER_TICK and rows[-1]["timeout_mask"] == 0 and \
-                rows[-1]["force_regen_front_N"] + rows[-1]["force_regen_rear_N"] >= KILL_MIN_REGEN_N
+                rows[-1]["force_regen_front_N"] + rows[-1]["force_regen_rear_N"] >= min_regen_N
         if not _wait(lambda: kill_point() or sil_p.poll() is not None, limit_s, 0.005) or sil_p.poll() is not None:
-            return [f"no kill point (plant tick >= {KILL_AFTER_TICK} with >= {KILL_MIN_REGEN_N} N regen) "
+            return [f"no kill point (plant tick >= {KILL_AFTER_TICK} with >= {min_regen_N} N regen) "
                     f"before sil ended (exit {sil_p.returncode})"], fig
         sil_p.send_signal(signal.SIGKILL)
         sil_p.wait()
@@ -355,11 +355,11 @@ def plant_kill(sil, link_args, out_dir, limit_s=30.0):
         log_text = f.read()
     if "stopped by a signal" not in log_text:
         fails.append("the ECU's closing line does not say it stopped on the signal")
-    fails += plant_kill_failures(read_rows(trace), fig)
+    fails += plant_kill_failures(read_rows(trace), fig, min_regen_N)
     return fails, fig
 
 
-def plant_kill_failures(rows, fig):
+def plant_kill_failures(rows, fig, min_regen_N=KILL_MIN_REGEN_N):
     """Checks of the ECU's record after the plant died; fills fig with the figures."""
     g_front, g_rear = hyd_gains_N_per_kPa()
     n_rx = rx_messages()
@@ -379,7 +379,7 @@ def plant_kill_failures(rows, fig):
                steps_after=len(after), observed_ms=(after[-1]["ecu_time_us"] - t_any) / 1000.0,
                hyd_kPa_at_kill=(ref["hyd_pressure_front_kPa"], ref["hyd_pressure_rear_kPa"]))
     fails = []
-    if regen < KILL_MIN_REGEN_N or ref["mode"] != 1:
+    if regen < min_regen_N or ref["mode"] != 1:
         fails.append(f"the plant must die while regen brakes (mode {ref['mode']}, {regen} N regen)")
     timed = [r for r in after if r["ecu_time_us"] - t_any >= TIMEOUT_US]
     # No message may time out before TIMEOUT_US after its own last valid

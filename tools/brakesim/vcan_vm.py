@@ -262,7 +262,12 @@ def fault_checks(out):
             fails = fc.takeover_failures(base[1], rows, takeover[fault])
             results.append({"name": f"fault {fault} over vcan: hydraulic take-over within the transient",
                             "ok": not fails, "detail": "; ".join(fails[:3])})
-    fails, fig = fc.plant_kill(SIL, link, fdir, limit_s=120.0)
+    # The emulated guest cannot hold real time (most of the plant's deadlines are missed, latencies
+    # of a few hundred ms): the inverters then apply requests late, the torque monitor sees the
+    # delivered torque off its model and rightly takes regen out, so the plant may die with no
+    # regen left. The case still checks the timeouts, the held demand and the push-through; the
+    # host's LCM case (tests/sim/test_link_faults.py) keeps the >= KILL_MIN_REGEN_N N condition.
+    fails, fig = fc.plant_kill(SIL, link, fdir, limit_s=120.0, min_regen_N=0)
     results.append({"name": "plant killed mid-brake over vcan (realtime): the ECU keeps stepping, times out and "
                             "counts every message, regen off, hydraulic holds the demand",
                     "ok": not fails, "detail": "; ".join(fails[:3]), "figures": fig})
