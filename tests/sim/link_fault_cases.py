@@ -230,6 +230,8 @@ KILL_MIN_REGEN_N = 500       # ... as soon as the ECU's last step commands at le
 OBSERVE_PERIODS = 100        # ECU steps recorded after the plant died (0.5 s) before SIGTERM
 CTRL_TOL_N = 1               # commanded total vs demand (firmware/ecu.h; tests/firmware/test_ecu.c)
 TIMEOUT_US = 20000           # E2E_TIMEOUT_PERIODS x CAN_MSGS_PERIOD_US
+HEAL_TICKS = 40              # DIAG_ID_DEMAND_LOST heals after this many ticks without the timeout
+DT_MAX_US = 100000           # BRAKE_DT_MAX_us: the controller's longest tick
 
 
 def rx_messages():
@@ -404,6 +406,27 @@ def plant_kill_failures(rows, fig, min_regen_N=KILL_MIN_REGEN_N):
     # (firmware/pushthru.c); whether that came in time is checked below.
     hold_us = demand_hold_us()
     t_timeout = next((r["ecu_time_us"] for r in after if r["timeout_mask"] != 0), timed[0]["ecu_time_us"])
+    # firmware/pushthru.c times the hold over the ticks DRIVER_DEMAND is timed out, from the first
+    # of an episode that DEMAND_LOST has not healed (HEAL_TICKS ticks without the timeout), with
+    # the controller's dt (at most DT_MAX_US): a timeout shortly before the kill on a loaded link
+    # may have started it already.
+    push_due = {}
+    timing, lost_us, clean, prev_t = False, 0, HEAL_TICKS, None
+    for r in rows:
+        t = r["ecu_time_us"]
+        dt = min(t - prev_t, DT_MAX_US) if prev_t is not None else 0
+        prev_t = t
+        if r["timeout_mask"] & 1:
+            if not timing:
+                timing, lost_us = True, 0
+            else:
+                lost_us += dt
+            clean = 0
+        else:
+            clean += 1
+            if clean >= HEAL_TICKS:
+                timing = False
+        push_due[t] = timing and lost_us >= hold_us
     if after[-1]["ecu_time_us"] - t_timeout < hold_us + TIMEOUT_US:
         fails.append(f"the record ends {after[-1]['ecu_time_us'] - t_timeout} us after the timeout, "
                      f"before the hold ({hold_us} us) is well over")
@@ -418,7 +441,7 @@ def plant_kill_failures(rows, fig, min_regen_N=KILL_MIN_REGEN_N):
         if r["force_demand_N"] != demand:
             fails.append(f"+{t} us: demand {r['force_demand_N']} N, the last demand {demand} N is not held")
         total = r["force_regen_front_N"] + r["force_regen_rear_N"] + r["force_hyd_front_N"] + r["force_hyd_rear_N"]
-        pushing = r["ecu_time_us"] - t_timeout >= hold_us
+        pushing = push_due[r["ecu_time_us"]]
         if r["hyd_push_through"] != int(pushing):
             fails.append(f"+{t} us: push-through {r['hyd_push_through']}, expected {int(pushing)} "
                          f"({hold_us} us hold from the timeout)")
