@@ -152,8 +152,11 @@ endef
 $(eval $(call variant_rules,host))
 $(eval $(call variant_rules,asan))
 
-# tests/ objects need Unity's header to exist first
-$(BUILD)/host/obj/tests/%.o $(BUILD)/asan/obj/tests/%.o: | $(UNITY_SRC)
+# tests/ objects need Unity's header to exist first. Named explicitly: a
+# pattern rule without a recipe adds no prerequisite to another pattern rule,
+# so make -j could compile a test before Unity was fetched.
+TEST_OBJ_SRCS := $(FW_TEST_SRCS) $(SIM_TEST_SRCS) $(sort $(wildcard tests/sim/*.c tests/fakes/*.c tests/fuzz/*.c))
+$(foreach v,host asan cov,$(call obj,$(v),$(TEST_OBJ_SRCS))): | $(UNITY_SRC)
 
 # The application loop's test: firmware/app/ on the fake HAL of tests/fakes/ (every variant).
 APP_TEST_VARIANTS := host asan cov
@@ -489,7 +492,6 @@ misra: $(VENV)/.stamp $(BUILD)/.hard-apt-stamp $(LCM_GEN)/.stamp
 OPT_cov     := -O0 -g --coverage
 LDFLAGS_cov := --coverage
 $(eval $(call variant_rules,cov))
-$(BUILD)/cov/obj/tests/%.o: | $(UNITY_SRC)
 COV_TEST_BINS := $(patsubst tests/firmware/%.c,$(BUILD)/cov/test/firmware/%,$(FW_TEST_SRCS)) \
                  $(patsubst tests/sim/%.c,$(BUILD)/cov/test/sim/%,$(SIM_TEST_SRCS))
 COV_MIN_LINES    ?= 95

@@ -79,6 +79,19 @@ def test_sil_help_exit0_prints_usage():
     assert "usage: sil" in r.stdout and "--brake-z" in r.stdout and "--cycle" in r.stdout
 
 
+def test_sil_help_fault_kinds_every_kind_listed():
+    """Every --fault kind the SIL accepts (host_sim/sil.c) is named in --help
+    ("wheel-fl-K .. wheel-rr-K" stands for the four wheels)."""
+    with open(os.path.join(ROOT, "host_sim", "sil.c"), encoding="utf-8") as f:
+        kinds = re.findall(r'\[SIL_FAULT_\w+\] = \{"([a-z-]+)"', f.read())
+    assert len(kinds) > 10
+    text = run_sil(["--help"]).stdout
+    text = re.sub(r"wheel-fl-([a-z]+) \.\. wheel-rr-\1",
+                  lambda m: " ".join(f"wheel-{w}-{m.group(1)}" for w in ("fl", "fr", "rl", "rr")), text)
+    listed = set(re.findall(r"[a-z][a-z-]+[a-z]", text))
+    assert [k for k in kinds if k not in listed] == []
+
+
 def test_sil_unknown_option_exit2_one_line(out_dir):
     r = run_sil(["--brake-z", "0.1", "--frobnicate"], out_dir)
     assert_clean_error(r, out_dir, "--frobnicate")
