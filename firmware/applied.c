@@ -12,11 +12,11 @@
 
 int32_t applied_alpha_q15(uint32_t tau_us, uint32_t dt_us)
 {
-    const int64_t den = 2 * (int64_t)tau_us + (int64_t)dt_us;
-    if (den == 0) {
+    const fxp_lag_t l = fxp_lag(tau_us, dt_us);
+    if (l.den == 0) {
         return 0;
     }
-    return fxp_clamp_i32(fxp_sat_i32((2 * (int64_t)dt_us * FXP_Q15_ONE) / den), 0, FXP_Q15_ONE);
+    return fxp_sat_i32((l.num * FXP_Q15_ONE) / l.den);
 }
 
 /* x + (u - x) alpha, rounded toward u so the model never stalls short of

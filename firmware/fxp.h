@@ -56,6 +56,27 @@ static inline int32_t fxp_q15_mul_floor_pos(int32_t x, int32_t q_q15)
     return (int32_t)(((int64_t)x * (int64_t)q_q15) >> FXP_Q15_SHIFT);
 }
 
+/* One step of a first-order lag of time constant tau over dt, 1 - exp(-dt/tau),
+ * as the bilinear (Tustin) fraction num / den = 2 dt / (2 tau + dt): within
+ * 0.7 % of the exact step at dt = tau / 2. num is held at den from dt = 2 tau
+ * on, so one long tick cannot overshoot the target. Every lag model of the
+ * controller (torque_mon.h, applied.h) takes its step from here. */
+typedef struct {
+    int64_t num; /* 0 .. den */
+    int64_t den; /* 2 tau + dt, us; 0 only for tau = dt = 0 */
+} fxp_lag_t;
+
+static inline fxp_lag_t fxp_lag(uint32_t tau_us, uint32_t dt_us)
+{
+    fxp_lag_t l;
+    l.den = (2 * (int64_t)tau_us) + (int64_t)dt_us;
+    l.num = 2 * (int64_t)dt_us;
+    if (l.num > l.den) {
+        l.num = l.den;
+    }
+    return l;
+}
+
 /* num / den rounded half away from zero, int32 only; den == 0 gives
  * FXP_DIV0_POS / FXP_DIV0_NEG / 0 by the sign of num; INT32_MIN / -1
  * saturates to INT32_MAX. */

@@ -125,7 +125,7 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
     if (in->motor_fault_rear || (lost & BRAKE_LOST_INV_REAR) != 0u) {
         cond |= DIAG_BIT(DIAG_ID_INV_REAR);
     }
-    const uint8_t torque_bad = torque_mon_check(&m->torque, in, t->dt_us);
+    const uint8_t torque_bad = torque_mon_check(&m->torque, in, calib->motor_tau_us, t->dt_us);
     t->motor_model_front_mNm = m->torque.model_mNm[0];
     t->motor_model_rear_mNm = m->torque.model_mNm[1];
     if ((torque_bad & TORQUE_MON_FRONT) != 0u) {

@@ -10,29 +10,22 @@ void torque_mon_init(torque_mon_t *s)
     *s = (torque_mon_t){0};
 }
 
-int32_t torque_mon_lag_mNm(int32_t model_mNm, int32_t cmd_mNm, uint32_t dt_us)
+int32_t torque_mon_lag_mNm(int32_t model_mNm, int32_t cmd_mNm, uint32_t tau_us, uint32_t dt_us)
 {
-    /* 1 - exp(-dt/tau) as 2 dt / (2 tau + dt): within 0.7 % of a step at
-     * dt = tau / 2; held at 1 from dt = 2 tau on, so a long tick cannot
-     * overshoot the request. */
-    const int64_t den = (2 * (int64_t)TORQUE_MON_TAU_us) + (int64_t)dt_us;
-    const int64_t two_dt = 2 * (int64_t)dt_us;
-    const int64_t num = (two_dt < den) ? two_dt : den;
-    const int64_t step = fxp_div64_round_sat(((int64_t)cmd_mNm - model_mNm) * num, den);
+    const fxp_lag_t l = fxp_lag(tau_us, dt_us);
+    const int64_t step = fxp_div64_round_sat(((int64_t)cmd_mNm - model_mNm) * l.num, l.den);
     return fxp_sat_i32((int64_t)model_mNm + step);
 }
 
-int32_t torque_mon_zeroing_mNm(int32_t model_mNm, uint32_t dt_us)
+int32_t torque_mon_zeroing_mNm(int32_t model_mNm, uint32_t tau_us, uint32_t dt_us)
 {
     /* torque_mon_lag_mNm's step is (cmd - model) num / den; it lands on 0
      * for cmd = model (num - den) / num. */
-    const int64_t den = (2 * (int64_t)TORQUE_MON_TAU_us) + (int64_t)dt_us;
-    const int64_t two_dt = 2 * (int64_t)dt_us;
-    const int64_t num = (two_dt < den) ? two_dt : den;
-    if (num <= 0) {
+    const fxp_lag_t l = fxp_lag(tau_us, dt_us);
+    if (l.num <= 0) {
         return 0;
     }
-    return fxp_sat_i32(fxp_div64_round_sat((int64_t)model_mNm * (num - den), num));
+    return fxp_sat_i32(fxp_div64_round_sat((int64_t)model_mNm * (l.num - l.den), l.num));
 }
 
 bool torque_mon_deviates(int32_t lo_mNm, int32_t hi_mNm, int32_t delivered_mNm, int32_t regen_avail_mNm)
@@ -54,7 +47,7 @@ bool torque_mon_deviates(int32_t lo_mNm, int32_t hi_mNm, int32_t delivered_mNm, 
     return over || under;
 }
 
-uint8_t torque_mon_check(torque_mon_t *s, const brake_inputs_t *in, uint32_t dt_us)
+uint8_t torque_mon_check(torque_mon_t *s, const brake_inputs_t *in, uint32_t tau_us, uint32_t dt_us)
 {
     const uint8_t lost = in->inputs_lost_mask;
     const bool judged[TORQUE_MON_AXLES] = {!in->motor_fault_front && (lost & BRAKE_LOST_INV_FRONT) == 0u,
@@ -66,7 +59,7 @@ uint8_t torque_mon_check(torque_mon_t *s, const brake_inputs_t *in, uint32_t dt_
         /* The reported torque may be this tick's prediction or, a status
          * frame late, the last one's. */
         const int32_t prev_mNm = s->model_mNm[a];
-        s->model_mNm[a] = torque_mon_lag_mNm(prev_mNm, s->cmd_mNm[a], dt_us);
+        s->model_mNm[a] = torque_mon_lag_mNm(prev_mNm, s->cmd_mNm[a], tau_us, dt_us);
         if (judged[a] && delivered[a] != BRAKE_TORQUE_UNKNOWN_mNm && torque_mon_deviates(prev_mNm, s->model_mNm[a], delivered[a], avail[a])) {
             bad = (uint8_t)(bad | (1u << a));
         }

@@ -3,7 +3,7 @@
  * Delivered-torque monitor: each inverter reports the shaft torque it gives
  * (brake_inputs_t.motor_torque_actual_*_mNm); this module predicts what it
  * should give from the controller's own requests through a model of the
- * inverter's response (first order, TORQUE_MON_TAU_us), and reports each
+ * inverter's response (first order, the calibration's motor_tau_us), and reports each
  * axle whose delivered torque lies outside the band around that prediction.
  * A frame of transport skew is allowed (the prediction of this tick or of
  * the last one may hold), and so are the inverter's documented limits: less
@@ -23,10 +23,6 @@
 
 #include "brake_io.h"
 
-/* Time constant of the inverter's torque response: a current-controlled
- * PMSM inverter settles a torque step as a first-order lag of about 10 ms
- * (the plant's motor.tau_s of both calibrations says the same). */
-#define TORQUE_MON_TAU_us 10000
 /* Band around the prediction: automotive traction inverters specify their
  * torque accuracy as +-5 % of the request or +-5 Nm at low torque,
  * whichever is larger; the relative part is doubled for the error of a
@@ -52,24 +48,24 @@ typedef struct {
 void torque_mon_init(torque_mon_t *s);
 
 /* One step of the response model: model_mNm moved toward cmd_mNm over
- * dt_us, first order with TORQUE_MON_TAU_us (1 - exp(-x) as 2x/(2+x), at
- * most 1). */
-int32_t torque_mon_lag_mNm(int32_t model_mNm, int32_t cmd_mNm, uint32_t dt_us);
+ * dt_us, first order with time constant tau_us (the calibration's
+ * motor_tau_us; the step is fxp_lag's). */
+int32_t torque_mon_lag_mNm(int32_t model_mNm, int32_t cmd_mNm, uint32_t tau_us, uint32_t dt_us);
 
 /* The request that takes a delivered torque model_mNm to 0 within one tick
  * of dt_us by the same model (a request of the opposite sign while the
  * lag decays; 0 from dt = 2 tau on). The traction stage uses it to take a
  * drive torque out at once. */
-int32_t torque_mon_zeroing_mNm(int32_t model_mNm, uint32_t dt_us);
+int32_t torque_mon_zeroing_mNm(int32_t model_mNm, uint32_t tau_us, uint32_t dt_us);
 
 /* True if delivered_mNm lies outside the band around the predictions
  * [lo_mNm, hi_mNm] (either bound in either order), given the regen the
  * inverter reports available (>= 0); see the module comment. */
 bool torque_mon_deviates(int32_t lo_mNm, int32_t hi_mNm, int32_t delivered_mNm, int32_t regen_avail_mNm);
 
-/* Advance the model by dt_us and judge this tick's reported torques:
- * TORQUE_MON_FRONT / _REAR bits of the axles outside the band. */
-uint8_t torque_mon_check(torque_mon_t *s, const brake_inputs_t *in, uint32_t dt_us);
+/* Advance the model by dt_us (lag tau_us) and judge this tick's reported
+ * torques: TORQUE_MON_FRONT / _REAR bits of the axles outside the band. */
+uint8_t torque_mon_check(torque_mon_t *s, const brake_inputs_t *in, uint32_t tau_us, uint32_t dt_us);
 
 /* Keep the requests this tick sends (shaft torque, > 0 drive) for the
  * next tick's check. */

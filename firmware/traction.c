@@ -22,12 +22,12 @@ int32_t traction_torque_mNm(int32_t accel_permille, int32_t envelope_mNm, bool f
     return fxp_muldiv_round_sat(a, envelope_mNm, TRACTION_PEDAL_FULL_permille);
 }
 
-int32_t traction_zeroing_mNm(int32_t model_mNm, uint32_t dt_us, int32_t envelope_mNm)
+int32_t traction_zeroing_mNm(int32_t model_mNm, uint32_t tau_us, uint32_t dt_us, int32_t envelope_mNm)
 {
     if (model_mNm <= 0) {
         return 0;
     }
-    return fxp_max_i32(torque_mon_zeroing_mNm(model_mNm, dt_us), -fxp_max_i32(envelope_mNm, 0));
+    return fxp_max_i32(torque_mon_zeroing_mNm(model_mNm, tau_us, dt_us), -fxp_max_i32(envelope_mNm, 0));
 }
 
 void traction_tick(const brake_calib_t *calib, const brake_inputs_t *in, brake_tick_t *t)
@@ -49,9 +49,9 @@ void traction_tick(const brake_calib_t *calib, const brake_inputs_t *in, brake_t
          * the modelled torque to 0 within one tick, within the motor's
          * envelope; once it is 0 the request is 0 too. Braking torque is
          * the brake side's (hold, push-through). */
-        t->trac_front_mNm = traction_zeroing_mNm(t->motor_model_front_mNm, t->dt_us,
+        t->trac_front_mNm = traction_zeroing_mNm(t->motor_model_front_mNm, calib->motor_tau_us, t->dt_us,
                                                  limit_envelope_front_mNm(calib, in->motor_speed_front_rpm));
-        t->trac_rear_mNm = traction_zeroing_mNm(t->motor_model_rear_mNm, t->dt_us,
+        t->trac_rear_mNm = traction_zeroing_mNm(t->motor_model_rear_mNm, calib->motor_tau_us, t->dt_us,
                                                 limit_envelope_rear_mNm(calib, in->motor_speed_rear_rpm));
         return;
     }

@@ -34,9 +34,9 @@ bool traction_demand_lost(const brake_inputs_t *in, uint16_t diag_active_mask);
 /* t->trac_*_mNm: traction_torque_mNm of each motor in BRAKE_MODE_DRIVE, 0
  * while braking or while traction_demand_lost(in, t->diag_active_mask). */
 /* The request that takes a modelled drive torque model_mNm (> 0) to 0 in
- * one tick of dt_us (torque_mon_zeroing_mNm), no stronger than the motor's
- * envelope_mNm; 0 for a model at or below 0. */
-int32_t traction_zeroing_mNm(int32_t model_mNm, uint32_t dt_us, int32_t envelope_mNm);
+ * one tick of dt_us through the motor's lag tau_us (torque_mon_zeroing_mNm),
+ * no stronger than the motor's envelope_mNm; 0 for a model at or below 0. */
+int32_t traction_zeroing_mNm(int32_t model_mNm, uint32_t tau_us, uint32_t dt_us, int32_t envelope_mNm);
 
 void traction_tick(const brake_calib_t *calib, const brake_inputs_t *in, brake_tick_t *t);
 

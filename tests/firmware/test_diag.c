@@ -8,6 +8,7 @@
 #include "fxp.h"
 #include "torque_mon.h"
 #include "unity.h"
+#define MOTOR_TAU_us 10000u /* the motors' torque lag: calib_fixture.c's and both vehicles' motor_tau_us */
 
 #define TICK_us 5000u
 
@@ -135,8 +136,8 @@ static void step(void)
     in.now_us += TICK_us;
     /* Healthy inverters: they deliver their requests with the response the
      * torque monitor expects (torque_mon.h). */
-    in.motor_torque_actual_front_mNm = torque_mon_lag_mNm(in.motor_torque_actual_front_mNm, out.motor_torque_front_mNm, TICK_us);
-    in.motor_torque_actual_rear_mNm = torque_mon_lag_mNm(in.motor_torque_actual_rear_mNm, out.motor_torque_rear_mNm, TICK_us);
+    in.motor_torque_actual_front_mNm = torque_mon_lag_mNm(in.motor_torque_actual_front_mNm, out.motor_torque_front_mNm, MOTOR_TAU_us, TICK_us);
+    in.motor_torque_actual_rear_mNm = torque_mon_lag_mNm(in.motor_torque_actual_rear_mNm, out.motor_torque_rear_mNm, MOTOR_TAU_us, TICK_us);
 }
 
 static void test_brake_ctrl_step_curve_i_self_check_latches_safe_state(void)

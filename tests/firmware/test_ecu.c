@@ -5,6 +5,7 @@
 #include "fxp.h"
 #include "torque_mon.h"
 #include "unity.h"
+#define MOTOR_TAU_us 10000u /* the motors' torque lag: calib_fixture.c's and both vehicles' motor_tau_us */
 
 #define TICK_US 5000u
 
@@ -65,8 +66,8 @@ static void tick(uint32_t skip_mask)
     now += TICK_US;
     /* Healthy inverters deliver their requests with the response the torque
      * monitor expects (torque_mon.h). */
-    sent.motor_torque_actual_front_mNm = torque_mon_lag_mNm(sent.motor_torque_actual_front_mNm, out.motor_torque_front_mNm, TICK_US);
-    sent.motor_torque_actual_rear_mNm = torque_mon_lag_mNm(sent.motor_torque_actual_rear_mNm, out.motor_torque_rear_mNm, TICK_US);
+    sent.motor_torque_actual_front_mNm = torque_mon_lag_mNm(sent.motor_torque_actual_front_mNm, out.motor_torque_front_mNm, MOTOR_TAU_us, TICK_US);
+    sent.motor_torque_actual_rear_mNm = torque_mon_lag_mNm(sent.motor_torque_actual_rear_mNm, out.motor_torque_rear_mNm, MOTOR_TAU_us, TICK_US);
 }
 
 static int32_t total_N(const brake_outputs_t *o)

@@ -264,6 +264,19 @@ void test_fxp_q15_mul_floor_pos_fraction_rounds_down(void)
     TEST_ASSERT_EQUAL_INT32(1073741823, fxp_q15_mul_floor_pos(INT32_MAX, 16384));     /* no overflow */
 }
 
+static void test_fxp_lag_long_tick_held_at_one(void)
+{
+    const fxp_lag_t half = fxp_lag(10000u, 5000u); /* dt = tau / 2: 2/5 */
+    TEST_ASSERT_EQUAL_INT64(10000, half.num);
+    TEST_ASSERT_EQUAL_INT64(25000, half.den);
+    const fxp_lag_t longer = fxp_lag(10000u, 30000u); /* dt > 2 tau: the whole step, not more */
+    TEST_ASSERT_EQUAL_INT64(50000, longer.num);
+    TEST_ASSERT_EQUAL_INT64(50000, longer.den);
+    const fxp_lag_t none = fxp_lag(0u, 0u);
+    TEST_ASSERT_EQUAL_INT64(0, none.num);
+    TEST_ASSERT_EQUAL_INT64(0, none.den);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -294,5 +307,6 @@ int main(void)
     RUN_TEST(test_fxp_slew_i32_extremes_no_overflow);
     RUN_TEST(test_fxp_is_increasing_equal_or_falling_is_false);
     RUN_TEST(test_fxp_q15_mul_floor_pos_fraction_rounds_down);
+    RUN_TEST(test_fxp_lag_long_tick_held_at_one);
     return UNITY_END();
 }

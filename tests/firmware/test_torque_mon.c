@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 #include "torque_mon.h"
 #include "unity.h"
+#define MOTOR_TAU_us 10000u /* the motors' torque lag: calib_fixture.c's and both vehicles' motor_tau_us */
 
 static torque_mon_t s;
 static brake_inputs_t in;
@@ -15,19 +16,19 @@ void tearDown(void) {}
 /* Hand-computed: 2 dt / (2 tau + dt) = 10 / 25 of the gap at dt = 5 ms. */
 static void test_torque_mon_lag_mNm_half_tau_step_moves_two_fifths(void)
 {
-    TEST_ASSERT_EQUAL_INT32(40000, torque_mon_lag_mNm(0, 100000, 5000u));
-    TEST_ASSERT_EQUAL_INT32(-40000, torque_mon_lag_mNm(0, -100000, 5000u));
-    TEST_ASSERT_EQUAL_INT32(70000, torque_mon_lag_mNm(100000, 25000, 5000u));
+    TEST_ASSERT_EQUAL_INT32(40000, torque_mon_lag_mNm(0, 100000, MOTOR_TAU_us, 5000u));
+    TEST_ASSERT_EQUAL_INT32(-40000, torque_mon_lag_mNm(0, -100000, MOTOR_TAU_us, 5000u));
+    TEST_ASSERT_EQUAL_INT32(70000, torque_mon_lag_mNm(100000, 25000, MOTOR_TAU_us, 5000u));
 }
 
 static void test_torque_mon_lag_mNm_long_tick_never_overshoots(void)
 {
-    TEST_ASSERT_EQUAL_INT32(0, torque_mon_lag_mNm(0, 0, 5000u));
-    const int32_t y = torque_mon_lag_mNm(0, 100000, 1000000u);
+    TEST_ASSERT_EQUAL_INT32(0, torque_mon_lag_mNm(0, 0, MOTOR_TAU_us, 5000u));
+    const int32_t y = torque_mon_lag_mNm(0, 100000, MOTOR_TAU_us, 1000000u);
     TEST_ASSERT_EQUAL_INT32(100000, y);
-    TEST_ASSERT_EQUAL_INT32(100000, torque_mon_lag_mNm(0, 100000, 20000u)); /* dt = 2 tau: alpha 1 */
-    TEST_ASSERT_EQUAL_INT32(66667, torque_mon_lag_mNm(0, 100000, 10000u)); /* dt = tau: 2/3 */
-    TEST_ASSERT_EQUAL_INT32(5, torque_mon_lag_mNm(5, 5, 0u));
+    TEST_ASSERT_EQUAL_INT32(100000, torque_mon_lag_mNm(0, 100000, MOTOR_TAU_us, 20000u)); /* dt = 2 tau: alpha 1 */
+    TEST_ASSERT_EQUAL_INT32(66667, torque_mon_lag_mNm(0, 100000, MOTOR_TAU_us, 10000u)); /* dt = tau: 2/3 */
+    TEST_ASSERT_EQUAL_INT32(5, torque_mon_lag_mNm(5, 5, MOTOR_TAU_us, 0u));
 }
 
 /* Regen -50 Nm asked: band 5 Nm + 10 % of 50 Nm = 10 Nm either way. */
@@ -85,13 +86,13 @@ static void test_torque_mon_check_follows_committed_request(void)
     in.motor_regen_avail_rear_mNm = 100000;
     in.motor_torque_actual_front_mNm = -20000;
     in.motor_torque_actual_rear_mNm = 12000;
-    TEST_ASSERT_EQUAL_UINT8(0u, torque_mon_check(&s, &in, 5000u));
+    TEST_ASSERT_EQUAL_UINT8(0u, torque_mon_check(&s, &in, MOTOR_TAU_us, 5000u));
     TEST_ASSERT_EQUAL_INT32(-20000, s.model_mNm[0]);
     TEST_ASSERT_EQUAL_INT32(12000, s.model_mNm[1]);
     /* Next tick: front gives half its prediction, rear twice its. */
     in.motor_torque_actual_front_mNm = -10000; /* predictions -20 .. -32 Nm, band 8.2 Nm */
     in.motor_torque_actual_rear_mNm = 39000;   /* predictions 12 .. 19.2 Nm, band 6.9 Nm */
-    TEST_ASSERT_EQUAL_UINT8(TORQUE_MON_FRONT | TORQUE_MON_REAR, torque_mon_check(&s, &in, 5000u));
+    TEST_ASSERT_EQUAL_UINT8(TORQUE_MON_FRONT | TORQUE_MON_REAR, torque_mon_check(&s, &in, MOTOR_TAU_us, 5000u));
 }
 
 /* A faulty or silent inverter is not judged (DIAG_ID_INV_* has it), but its
@@ -103,7 +104,7 @@ static void test_torque_mon_check_unknown_torque_not_judged(void)
     in.motor_regen_avail_rear_mNm = 100000;
     in.motor_torque_actual_front_mNm = BRAKE_TORQUE_UNKNOWN_mNm;
     in.motor_torque_actual_rear_mNm = 40000; /* driving while regen was asked: judged */
-    TEST_ASSERT_EQUAL_UINT8(TORQUE_MON_REAR, torque_mon_check(&s, &in, 5000u));
+    TEST_ASSERT_EQUAL_UINT8(TORQUE_MON_REAR, torque_mon_check(&s, &in, MOTOR_TAU_us, 5000u));
 }
 
 static void test_torque_mon_check_faulty_or_lost_inverter_not_judged(void)
@@ -113,12 +114,12 @@ static void test_torque_mon_check_faulty_or_lost_inverter_not_judged(void)
     in.motor_torque_actual_rear_mNm = 90000;
     in.motor_fault_front = true;
     in.inputs_lost_mask = BRAKE_LOST_INV_REAR;
-    TEST_ASSERT_EQUAL_UINT8(0u, torque_mon_check(&s, &in, 5000u));
+    TEST_ASSERT_EQUAL_UINT8(0u, torque_mon_check(&s, &in, MOTOR_TAU_us, 5000u));
     TEST_ASSERT_EQUAL_INT32(-20000, s.model_mNm[0]);
     in.motor_fault_front = false;
-    TEST_ASSERT_EQUAL_UINT8(TORQUE_MON_FRONT, torque_mon_check(&s, &in, 5000u));
+    TEST_ASSERT_EQUAL_UINT8(TORQUE_MON_FRONT, torque_mon_check(&s, &in, MOTOR_TAU_us, 5000u));
     in.inputs_lost_mask = 0u;
-    TEST_ASSERT_EQUAL_UINT8(TORQUE_MON_FRONT | TORQUE_MON_REAR, torque_mon_check(&s, &in, 5000u));
+    TEST_ASSERT_EQUAL_UINT8(TORQUE_MON_FRONT | TORQUE_MON_REAR, torque_mon_check(&s, &in, MOTOR_TAU_us, 5000u));
 }
 
 int main(void)

@@ -5,6 +5,7 @@
 #include "mode.h"
 #include "traction.h"
 #include "unity.h"
+#define MOTOR_TAU_us 10000u /* the motors' torque lag: calib_fixture.c's and both vehicles' motor_tau_us */
 
 static brake_calib_t cal;
 
@@ -107,16 +108,16 @@ static void test_traction_tick_demand_overdue_driving_model_takes_torque_to_zero
     t.motor_model_rear_mNm = -20000; /* braking torque is the brake side's: no request */
     traction_tick(&cal, &in, &t);
     TEST_ASSERT_LESS_THAN_INT32(0, t.trac_front_mNm);
-    TEST_ASSERT_INT32_WITHIN(1, 0, torque_mon_lag_mNm(60000, t.trac_front_mNm, 5000u));
+    TEST_ASSERT_INT32_WITHIN(1, 0, torque_mon_lag_mNm(60000, t.trac_front_mNm, MOTOR_TAU_us, 5000u));
     TEST_ASSERT_EQUAL_INT32(0, t.trac_rear_mNm);
 }
 
 static void test_traction_zeroing_mNm_bounded_by_envelope(void)
 {
-    TEST_ASSERT_EQUAL_INT32(-90000, traction_zeroing_mNm(60000, 5000u, 200000)); /* 1.5 x at dt = tau / 2 */
-    TEST_ASSERT_EQUAL_INT32(-50000, traction_zeroing_mNm(60000, 5000u, 50000));
-    TEST_ASSERT_EQUAL_INT32(0, traction_zeroing_mNm(0, 5000u, 50000));
-    TEST_ASSERT_EQUAL_INT32(0, traction_zeroing_mNm(60000, 20000u, 50000)); /* dt >= 2 tau: the lag settles in one tick */
+    TEST_ASSERT_EQUAL_INT32(-90000, traction_zeroing_mNm(60000, MOTOR_TAU_us, 5000u, 200000)); /* 1.5 x at dt = tau / 2 */
+    TEST_ASSERT_EQUAL_INT32(-50000, traction_zeroing_mNm(60000, MOTOR_TAU_us, 5000u, 50000));
+    TEST_ASSERT_EQUAL_INT32(0, traction_zeroing_mNm(0, MOTOR_TAU_us, 5000u, 50000));
+    TEST_ASSERT_EQUAL_INT32(0, traction_zeroing_mNm(60000, MOTOR_TAU_us, 20000u, 50000)); /* dt >= 2 tau: the lag settles in one tick */
 }
 
 static void test_traction_tick_frames_back_diag_not_healed_gives_zero(void)
