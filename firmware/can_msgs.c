@@ -81,6 +81,14 @@ static int32_t torque_steps(int32_t x)
     return (int32_t)r;
 }
 
+int32_t can_msgs_torque_report_mNm(int32_t x_mNm)
+{
+    const int32_t hi = (int32_t)mask(CAN_MSGS_TORQUE_ACTUAL_BITS - 1u);
+    const int32_t steps = torque_steps(x_mNm);
+    const int32_t c = (steps < (-hi - 1)) ? (-hi - 1) : ((steps > hi) ? hi : steps);
+    return c * CAN_MSGS_TORQUE_ACTUAL_STEP_mNm;
+}
+
 static int32_t get_u(uint64_t v, unsigned start, unsigned len)
 {
     return (int32_t)((v >> start) & mask(len));
@@ -174,7 +182,7 @@ int can_msgs_pack_rx(unsigned idx, const brake_inputs_t *in, uint8_t counter, ha
         put_s(&v, s, 16u, front ? in->motor_speed_front_rpm : in->motor_speed_rear_rpm);
         put_u(&v, s + 16u, 20u, front ? in->motor_regen_avail_front_mNm : in->motor_regen_avail_rear_mNm, 1048575);
         put_u(&v, s + 36u, 1u, (front ? in->motor_fault_front : in->motor_fault_rear) ? 1 : 0, 1);
-        put_s(&v, s + 37u, 11u,
+        put_s(&v, s + 37u, CAN_MSGS_TORQUE_ACTUAL_BITS,
               torque_steps(front ? in->motor_torque_actual_front_mNm : in->motor_torque_actual_rear_mNm));
         break;
     }
@@ -226,13 +234,13 @@ int can_msgs_unpack_rx(unsigned idx, const hal_can_frame_t *f, brake_inputs_t *i
         in->motor_speed_front_rpm = get_s(v, s, 16u);
         in->motor_regen_avail_front_mNm = get_u(v, s + 16u, 20u);
         in->motor_fault_front = get_u(v, s + 36u, 1u) != 0;
-        in->motor_torque_actual_front_mNm = get_s(v, s + 37u, 11u) * CAN_MSGS_TORQUE_ACTUAL_STEP_mNm;
+        in->motor_torque_actual_front_mNm = get_s(v, s + 37u, CAN_MSGS_TORQUE_ACTUAL_BITS) * CAN_MSGS_TORQUE_ACTUAL_STEP_mNm;
         break;
     case CAN_MSGS_RX_INV_REAR_STATUS:
         in->motor_speed_rear_rpm = get_s(v, s, 16u);
         in->motor_regen_avail_rear_mNm = get_u(v, s + 16u, 20u);
         in->motor_fault_rear = get_u(v, s + 36u, 1u) != 0;
-        in->motor_torque_actual_rear_mNm = get_s(v, s + 37u, 11u) * CAN_MSGS_TORQUE_ACTUAL_STEP_mNm;
+        in->motor_torque_actual_rear_mNm = get_s(v, s + 37u, CAN_MSGS_TORQUE_ACTUAL_BITS) * CAN_MSGS_TORQUE_ACTUAL_STEP_mNm;
         break;
     case CAN_MSGS_RX_BMS_LIMITS:
         in->bms_charge_power_limit_W = get_u(v, s, 24u);

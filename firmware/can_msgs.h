@@ -45,6 +45,7 @@
 /* INV_*_STATUS.motor_torque_actual_mNm counts this many mNm (DBC scale 256):
  * 11 signed bits hold +-262 Nm; packing rounds to the nearest step. */
 #define CAN_MSGS_TORQUE_ACTUAL_STEP_mNm 256
+#define CAN_MSGS_TORQUE_ACTUAL_BITS 11u
 
 /* Messages the VCU receives, by index (also the bit of rx_timeout_mask). */
 #define CAN_MSGS_RX_DRIVER_DEMAND 0u
@@ -82,6 +83,13 @@ typedef struct {
 } can_msgs_e2e_counters_t;
 
 /* Identifier of receive / transmit message idx, or 0 for an unknown index. */
+/* The delivered torque x_mNm as INV_*_STATUS carries it: rounded to the
+ * nearest CAN_MSGS_TORQUE_ACTUAL_STEP_mNm (half away from zero) and clamped
+ * to the signal's CAN_MSGS_TORQUE_ACTUAL_BITS signed bits, back in mNm. A
+ * sensor model that reports through the same rounding gives the controller
+ * the same value in-process as over a link. */
+int32_t can_msgs_torque_report_mNm(int32_t x_mNm);
+
 uint32_t can_msgs_rx_id(unsigned idx);
 uint32_t can_msgs_tx_id(unsigned idx);
 

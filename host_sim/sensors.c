@@ -23,16 +23,11 @@ int32_t sensors_round_sat_i32(double x)
 }
 
 /* The inverter reports its torque in the steps the bus carries
- * (CAN_MSGS_TORQUE_ACTUAL_STEP_mNm, rounded half away from zero, within the
- * signal's 11 signed bits, as can_msgs packs it): the controller sees the
- * same value whether it runs in this process or over a link. */
+ * (can_msgs_torque_report_mNm): the controller sees the same value whether
+ * it runs in this process or over a link. */
 static int32_t reported_torque_mNm(double torque_Nm)
 {
-    const int64_t x = sensors_round_sat_i32(torque_Nm * 1000.0);
-    const int64_t half = CAN_MSGS_TORQUE_ACTUAL_STEP_mNm / 2;
-    int64_t steps = (x < 0) ? ((x - half) / CAN_MSGS_TORQUE_ACTUAL_STEP_mNm) : ((x + half) / CAN_MSGS_TORQUE_ACTUAL_STEP_mNm);
-    steps = steps < -1024 ? -1024 : (steps > 1023 ? 1023 : steps);
-    return (int32_t)(steps * CAN_MSGS_TORQUE_ACTUAL_STEP_mNm);
+    return can_msgs_torque_report_mNm(sensors_round_sat_i32(torque_Nm * 1000.0));
 }
 
 void sensors_measure(const plant_t *pl, const sensors_pedals_t *pedals, uint32_t now_us, brake_inputs_t *in)

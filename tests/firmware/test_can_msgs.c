@@ -218,6 +218,27 @@ static void test_can_msgs_rx_index_known_and_unknown_ids(void)
     TEST_ASSERT_EQUAL_UINT32(0u, can_msgs_rx_id(CAN_MSGS_RX_COUNT));
 }
 
+/* The report helper gives exactly what an INV_REAR_STATUS frame carries back:
+ * steps rounded half away from zero, clamped to the 11-bit range. */
+static void test_can_msgs_torque_report_mNm_any_torque_equals_bus_round_trip(void)
+{
+    const int32_t xs[] = {0, 127, 128, -128, -129, 1000, -47700, 261888, 262016, 300000, -262144, -262272, -300000, INT32_MAX,
+                          INT32_MIN};
+    for (size_t k = 0u; k < sizeof xs / sizeof xs[0]; k++) {
+        brake_inputs_t in = {0};
+        brake_inputs_t back = {0};
+        hal_can_frame_t f;
+        in.motor_torque_actual_rear_mNm = xs[k];
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_pack_rx(CAN_MSGS_RX_INV_REAR_STATUS, &in, 0u, &f));
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_unpack_rx(CAN_MSGS_RX_INV_REAR_STATUS, &f, &back));
+        TEST_ASSERT_EQUAL_INT32(back.motor_torque_actual_rear_mNm, can_msgs_torque_report_mNm(xs[k]));
+    }
+    TEST_ASSERT_EQUAL_INT32(256, can_msgs_torque_report_mNm(128));
+    TEST_ASSERT_EQUAL_INT32(-256, can_msgs_torque_report_mNm(-128));
+    TEST_ASSERT_EQUAL_INT32(1023 * 256, can_msgs_torque_report_mNm(INT32_MAX));
+    TEST_ASSERT_EQUAL_INT32(-1024 * 256, can_msgs_torque_report_mNm(INT32_MIN));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -228,5 +249,6 @@ int main(void)
     RUN_TEST(test_can_msgs_pack_tx_every_message_round_trips_exactly);
     RUN_TEST(test_can_msgs_pack_tx_counters_above_field_saturate);
     RUN_TEST(test_can_msgs_rx_index_known_and_unknown_ids);
+    RUN_TEST(test_can_msgs_torque_report_mNm_any_torque_equals_bus_round_trip);
     return UNITY_END();
 }
