@@ -408,6 +408,10 @@ static void test_app_tick_calib_changed_in_flash_exec_latched_within_one_scan_no
     }
     TEST_ASSERT_TRUE(app.calib_crc_failed);
     TEST_ASSERT_TRUE(k <= 2u * scan_ticks);
+    /* The worst case (changed just after its chunk was scanned: two passes
+     * less one tick), the latch and the safe frames' tick stay within the
+     * 100 ms a change of deceleration may take (docs/SAFETY.md). */
+    TEST_ASSERT_TRUE(((2u * scan_ticks) - 1u + 2u) * cal.tick_us <= 100000u);
     TEST_ASSERT_FALSE(app.kicked);
     TEST_ASSERT_NOT_EQUAL(0u, app.ecu.exec_fault_mask & BRAKE_EXEC_CALIB_CRC);
     TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_latched_mask & DIAG_BIT(DIAG_ID_EXEC));
