@@ -71,12 +71,19 @@
 #define BRAKE_EXEC_BUS_OFF (1u << 3)      /* the CAN controller is bus-off */
 #define BRAKE_EXEC_TX_ERROR (1u << 4)     /* frames could not be sent, or the controller reports transmit errors */
 
+/* A brake-demand sensor (master_cyl_pressure_kPa, brake_pedal_permille,
+ * brake_pedal_b_permille) that reports itself broken: its voltage outside
+ * its range and margin on the VCU board, "signal not available" on the bus
+ * (can_msgs.h). The vote leaves that source out at once (vote.h); a
+ * demand with fewer than two valid sources is a lost demand (ecu.h). */
+#define BRAKE_SENSOR_INVALID (-1)
+
 /* What a VCU can measure or is told over CAN, once per tick. */
 typedef struct {
     uint32_t now_us;                          /* monotonic time of this tick */
-    int32_t master_cyl_pressure_kPa;          /* pedal-simulator / master-cylinder pressure */
-    int32_t brake_pedal_permille;             /* brake pedal travel, sensor A, 0..1000 */
-    int32_t brake_pedal_b_permille;           /* brake pedal travel, independent sensor B, 0..1000 */
+    int32_t master_cyl_pressure_kPa;          /* pedal-simulator / master-cylinder pressure, or BRAKE_SENSOR_INVALID */
+    int32_t brake_pedal_permille;             /* brake pedal travel, sensor A, 0..1000, or BRAKE_SENSOR_INVALID */
+    int32_t brake_pedal_b_permille;           /* brake pedal travel, independent sensor B, 0..1000, or BRAKE_SENSOR_INVALID */
     int32_t accel_pedal_permille;             /* accelerator pedal travel, 0..1000 */
     int32_t wheel_speed_mradps[BRAKE_WHEELS]; /* wheel angular speeds, forward positive */
     int32_t motor_speed_front_rpm;            /* from the front inverter, forward positive */

@@ -62,6 +62,18 @@ static void put_u(uint64_t *v, unsigned start, unsigned len, int64_t x, int64_t 
     *v = (*v & ~(mask(len) << start)) | (((uint64_t)c & mask(len)) << start);
 }
 
+/* A brake-demand sensor signal: BRAKE_SENSOR_INVALID as the all-ones raw
+ * value ("signal not available"), any other value clamped to [0, max]
+ * (max below all-ones). */
+static void put_sna(uint64_t *v, unsigned start, unsigned len, int32_t x, int32_t max)
+{
+    if (x == BRAKE_SENSOR_INVALID) {
+        *v = *v | (mask(len) << start);
+    } else {
+        put_u(v, start, len, x, max);
+    }
+}
+
 /* Signed two's-complement signal, clamped to the len-bit range. */
 static void put_s(uint64_t *v, unsigned start, unsigned len, int32_t x)
 {
@@ -92,6 +104,13 @@ int32_t can_msgs_torque_report_mNm(int32_t x_mNm)
 static int32_t get_u(uint64_t v, unsigned start, unsigned len)
 {
     return (int32_t)((v >> start) & mask(len));
+}
+
+/* put_sna's signal: all ones is BRAKE_SENSOR_INVALID. */
+static int32_t get_sna(uint64_t v, unsigned start, unsigned len)
+{
+    const uint64_t raw = (v >> start) & mask(len);
+    return (raw == mask(len)) ? BRAKE_SENSOR_INVALID : (int32_t)raw;
 }
 
 static int32_t get_s(uint64_t v, unsigned start, unsigned len)
@@ -171,10 +190,10 @@ int can_msgs_pack_rx(unsigned idx, const brake_inputs_t *in, uint8_t counter, ha
     const unsigned s = SIG_PAYLOAD_START;
     switch (idx) {
     case CAN_MSGS_RX_DRIVER_DEMAND:
-        put_u(&v, s, 16u, in->master_cyl_pressure_kPa, 65535);
-        put_u(&v, s + 16u, 11u, in->brake_pedal_permille, 1000);
+        put_sna(&v, s, 16u, in->master_cyl_pressure_kPa, CAN_MSGS_MCP_MAX_kPa);
+        put_sna(&v, s + 16u, 11u, in->brake_pedal_permille, 1000);
         put_u(&v, s + 27u, 11u, in->accel_pedal_permille, 1000);
-        put_u(&v, s + 38u, 10u, in->brake_pedal_b_permille, 1000);
+        put_sna(&v, s + 38u, 10u, in->brake_pedal_b_permille, 1000);
         break;
     case CAN_MSGS_RX_INV_FRONT_STATUS:
     case CAN_MSGS_RX_INV_REAR_STATUS: {
@@ -225,10 +244,10 @@ int can_msgs_unpack_rx(unsigned idx, const hal_can_frame_t *f, brake_inputs_t *i
     const unsigned s = SIG_PAYLOAD_START;
     switch (idx) {
     case CAN_MSGS_RX_DRIVER_DEMAND:
-        in->master_cyl_pressure_kPa = get_u(v, s, 16u);
-        in->brake_pedal_permille = get_u(v, s + 16u, 11u);
+        in->master_cyl_pressure_kPa = get_sna(v, s, 16u);
+        in->brake_pedal_permille = get_sna(v, s + 16u, 11u);
         in->accel_pedal_permille = get_u(v, s + 27u, 11u);
-        in->brake_pedal_b_permille = get_u(v, s + 38u, 10u);
+        in->brake_pedal_b_permille = get_sna(v, s + 38u, 10u);
         break;
     case CAN_MSGS_RX_INV_FRONT_STATUS:
         in->motor_speed_front_rpm = get_s(v, s, 16u);

@@ -46,6 +46,11 @@
  * 11 signed bits hold +-262 Nm; packing rounds to the nearest step. */
 #define CAN_MSGS_TORQUE_ACTUAL_STEP_mNm 256
 #define CAN_MSGS_TORQUE_ACTUAL_BITS 11u
+/* DRIVER_DEMAND's brake sensors carry BRAKE_SENSOR_INVALID as all ones of
+ * their signal ("SNA" in the DBC): 65535 for the pressure, whose readings
+ * therefore stop at 65534 kPa, and 2047 / 1023 for pedal A / B (readings
+ * 0..1000). */
+#define CAN_MSGS_MCP_MAX_kPa 65534
 
 /* Messages the VCU receives, by index (also the bit of rx_timeout_mask). */
 #define CAN_MSGS_RX_DRIVER_DEMAND 0u

@@ -50,6 +50,15 @@ int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us)
     return BRAKE_OK;
 }
 
+unsigned ecu_demand_sources_valid(const brake_inputs_t *in)
+{
+    unsigned n = 0u;
+    n += (in->master_cyl_pressure_kPa != BRAKE_SENSOR_INVALID) ? 1u : 0u;
+    n += (in->brake_pedal_permille != BRAKE_SENSOR_INVALID) ? 1u : 0u;
+    n += (in->brake_pedal_b_permille != BRAKE_SENSOR_INVALID) ? 1u : 0u;
+    return n;
+}
+
 int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
 {
     if (e == NULL || in == NULL) {
@@ -110,6 +119,11 @@ int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
         if ((m & e->received_mask & (1u << i)) != 0u) {
             lost = (uint8_t)(lost | lost_of_rx[i]);
         }
+    }
+    /* A demand that fewer than two brake sensors still give cannot be voted
+     * on (vote.h): lost, as a frame that stopped (hold, then push-through). */
+    if ((m & (1u << CAN_MSGS_RX_DRIVER_DEMAND)) == 0u && ecu_demand_sources_valid(in) < 2u) {
+        lost = (uint8_t)(lost | BRAKE_LOST_DEMAND);
     }
     /* A demand frame overdue but not yet timed out: only traction reacts
      * (brake_io.h); the timeout itself is E2E's. */

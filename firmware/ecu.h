@@ -17,7 +17,10 @@
  *   no traction; timed out: the last valid demand is held, the controller
  *   holds its brake demand for calib->demand_hold_us and then pushes the
  *   driver's master-cylinder pressure through (pushthru.h; diag.h:
- *   DIAG_ID_DEMAND_LOST safe state, no traction);
+ *   DIAG_ID_DEMAND_LOST safe state, no traction); a valid frame in which
+ *   fewer than two of the three brake sensors give a reading (the others
+ *   BRAKE_SENSOR_INVALID) is a lost demand at once (BRAKE_LOST_DEMAND), with
+ *   the same hold and push-through: no vote is possible;
  * - WHEEL_SPEEDS_F/R timed out: the last valid wheel speeds are held, and
  *   the controller's diagnostics take regen out (DIAG_ID_WHEEL_SPEED_LOST
  *   regen off with those wheels out of the speed reference and the ABS);
@@ -86,6 +89,10 @@ int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us);
  * be NULL) gets the controller's outputs. Returns BRAKE_OK, BRAKE_ERR_NULL or the
  * controller's error. */
 int ecu_step(ecu_t *e, uint32_t now_us, brake_outputs_t *out, hal_can_frame_t tx[CAN_MSGS_TX_COUNT]);
+
+/* How many of in's three brake-demand sensors give a reading (are not
+ * BRAKE_SENSOR_INVALID): 0..3. */
+unsigned ecu_demand_sources_valid(const brake_inputs_t *in);
 
 /* The controller inputs ecu_step would use at now_us (timeouts evaluated,
  * reaction applied) into *in. Returns BRAKE_OK or BRAKE_ERR_NULL. */

@@ -98,6 +98,25 @@ static demand_t vote_three(const brake_calib_t *calib, const demand_t d[VOTE_SOU
     return r;
 }
 
+/* VOTE_SRC_* bits of the sensors that read BRAKE_SENSOR_INVALID. */
+static uint8_t invalid_sources(const brake_inputs_t *in)
+{
+    uint8_t m = 0u;
+    m |= (in->master_cyl_pressure_kPa == BRAKE_SENSOR_INVALID) ? (uint8_t)(1u << VOTE_SRC_MCP) : 0u;
+    m |= (in->brake_pedal_permille == BRAKE_SENSOR_INVALID) ? (uint8_t)(1u << VOTE_SRC_PEDAL_A) : 0u;
+    m |= (in->brake_pedal_b_permille == BRAKE_SENSOR_INVALID) ? (uint8_t)(1u << VOTE_SRC_PEDAL_B) : 0u;
+    return m;
+}
+
+static size_t excluded_count(uint8_t mask)
+{
+    size_t n = 0u;
+    for (size_t s = 0u; s < VOTE_SOURCES; s++) {
+        n += ((mask & (1u << s)) != 0u) ? 1u : 0u;
+    }
+    return n;
+}
+
 int vote_step(const brake_calib_t *calib, vote_state_t *v, const brake_inputs_t *in, brake_tick_t *t)
 {
     if (t == NULL) {
@@ -117,10 +136,29 @@ int vote_step(const brake_calib_t *calib, vote_state_t *v, const brake_inputs_t 
         primary = VOTE_SRC_PEDAL_A;
     }
 
+    /* Held readings of a lost frame are not new samples: count nothing. */
+    const bool fresh = (in->inputs_lost_mask & BRAKE_LOST_DEMAND) == 0u;
+    if (fresh) {
+        /* A sensor that reports itself broken is out at once: that is no
+         * disagreement that chance could make. */
+        v->excluded_mask = (uint8_t)(v->excluded_mask | invalid_sources(in));
+    }
     size_t odd = VOTE_SOURCES;
     bool none_agree = false;
-    if (v->excluded_mask == 0u) {
+    const size_t out = excluded_count(v->excluded_mask);
+    if (out == 0u) {
         *dem = vote_three(calib, d, primary, &odd, &none_agree);
+    } else if (out >= 2u) {
+        /* A second sensor fault: nothing is confirmed. The one source left
+         * (if any) bounds nothing, but it is the driver's only reading. */
+        none_agree = true;
+        size_t left = median_source(d);
+        for (size_t s = 0u; s < VOTE_SOURCES; s++) {
+            if ((v->excluded_mask & (1u << s)) == 0u) {
+                left = s;
+            }
+        }
+        *dem = d[left];
     } else {
         /* One source is out: the other two must agree. Disagreeing, their
          * mean (the excluded one has no say, neither survivor alone). */
@@ -136,8 +174,6 @@ int vote_step(const brake_calib_t *calib, vote_state_t *v, const brake_inputs_t 
         *dem = pair_demand(calib, d, none_agree ? VOTE_SOURCES : primary, i, j);
     }
 
-    /* Held readings of a lost frame are not new samples: count nothing. */
-    const bool fresh = (in->inputs_lost_mask & BRAKE_LOST_DEMAND) == 0u;
     for (size_t s = 0u; s < VOTE_SOURCES; s++) {
         v->odd_ticks[s] = (fresh && s == odd) ? inc_sat_u8(v->odd_ticks[s]) : 0u;
         if (v->odd_ticks[s] >= VOTE_DEBOUNCE_TICKS) {

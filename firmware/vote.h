@@ -11,7 +11,10 @@
  * again by chance when the true travel passes its value). No two agree
  * (or the two left after an exclusion disagree): the tick is implausible
  * (diag.c debounces and latches it) and the demand is bounded by the
- * sources that are left, so no single sensor decides. While the demand frame is lost the readings are
+ * sources that are left, so no single sensor decides. A sensor that reads
+ * BRAKE_SENSOR_INVALID (it reports itself broken) is excluded at once; with
+ * two sources out the one left gives the demand and every tick is
+ * implausible (a second fault). While the demand frame is lost the readings are
  * the ECU's held ones: the vote still forms the demand but counts nothing.
  * Called once per tick by brake_ctrl_step() as its demand stage, before the
  * monitors (monitor.c turns its verdict into DIAG_ID_DEMAND_SENSOR and

@@ -69,13 +69,16 @@ int hal_tick_wait(void);
  * answers per tick sends its reply now. HAL_OK or HAL_ERR_IO (the loop ends). */
 int hal_tick_done(void);
 
+/* A demand sensor's value when its voltage is outside its range and margin
+ * (broken wire or supply): it gives no reading. */
+#define HAL_SENSOR_INVALID (-1)
+
 /* Driver demand from sensors wired to this board: the two independent brake
  * pedal travel sensors A and B (0..1000 permille each) and master-cylinder
- * pressure (kPa), scaled by the board.
+ * pressure (kPa), scaled by the board, each HAL_SENSOR_INVALID when that
+ * sensor is out of range (HAL_EXEC_SENSOR_RANGE is then raised too).
  * HAL_OK, HAL_ERR_NULL, HAL_ERR_CHANNEL (the board has no such sensors; the
- * demand then comes over CAN only), HAL_ERR_IO (a conversion failed) or
- * HAL_ERR_RANGE (a sensor voltage is outside its range and margin: broken
- * wire or supply; no value is given, HAL_EXEC_SENSOR_RANGE is raised). */
+ * demand then comes over CAN only) or HAL_ERR_IO (a conversion failed). */
 int hal_demand_read(int32_t *pedal_permille, int32_t *pedal_b_permille, int32_t *master_cyl_pressure_kPa);
 
 /* Execution faults (bits of hal_exec_faults). */

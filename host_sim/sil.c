@@ -64,6 +64,9 @@ static const struct {
     [SIL_FAULT_ACCEL_STUCK] = {"accel-stuck", false},
     [SIL_FAULT_PEDAL_B_HIGH] = {"pedal-b-high", false},
     [SIL_FAULT_PEDAL_B_ZERO] = {"pedal-b-zero", false},
+    [SIL_FAULT_PEDAL_A_OPEN] = {"pedal-a-open", false},
+    [SIL_FAULT_PEDAL_B_OPEN] = {"pedal-b-open", false},
+    [SIL_FAULT_MCP_OPEN] = {"mcp-open", false},
 };
 
 int sil_fault_kind(const char *name)
@@ -267,11 +270,22 @@ static void fault_inputs(const sil_fault_t *f, fault_hold_t *h, double now_s, br
     case SIL_FAULT_PEDAL_B_ZERO:
         in->brake_pedal_b_permille = 0;
         break;
+    case SIL_FAULT_PEDAL_A_OPEN:
+        in->brake_pedal_permille = BRAKE_SENSOR_INVALID;
+        break;
+    case SIL_FAULT_PEDAL_B_OPEN:
+        in->brake_pedal_b_permille = BRAKE_SENSOR_INVALID;
+        break;
+    case SIL_FAULT_MCP_OPEN:
+        in->master_cyl_pressure_kPa = BRAKE_SENSOR_INVALID;
+        break;
     case SIL_FAULT_MCP_GAIN:
         in->master_cyl_pressure_kPa = sensors_round_sat_i32(f->value * (double)in->master_cyl_pressure_kPa);
         break;
     case SIL_FAULT_MCP_OFFSET:
-        in->master_cyl_pressure_kPa = sensors_round_sat_i32((double)in->master_cyl_pressure_kPa + f->value);
+        /* A pressure sensor reads no less than its zero (below its range it
+         * would report itself broken: BRAKE_SENSOR_INVALID). */
+        in->master_cyl_pressure_kPa = sensors_round_sat_i32(fmax((double)in->master_cyl_pressure_kPa + f->value, 0.0));
         break;
     case SIL_FAULT_ACCEL_STUCK:
         hold_value(h, &in->accel_long_mmps2);

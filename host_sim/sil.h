@@ -81,11 +81,16 @@ typedef int (*sil_ctrl_fn)(void *user, uint64_t tick, const brake_inputs_t *in, 
 #define SIL_FAULT_ACCEL_STUCK 20     /* longitudinal accelerometer frozen at its reading at T */
 #define SIL_FAULT_PEDAL_B_HIGH 21    /* second brake pedal travel sensor reads full travel (1000 permille) */
 #define SIL_FAULT_PEDAL_B_ZERO 22    /* second brake pedal travel sensor reads 0 */
-#define SIL_FAULT_KINDS 23           /* number of SIL_FAULT_* ids, NONE included */
+/* A sensor wire open: its voltage leaves the range, it gives no reading
+ * (BRAKE_SENSOR_INVALID; "signal not available" on the bus). */
+#define SIL_FAULT_PEDAL_A_OPEN 23
+#define SIL_FAULT_PEDAL_B_OPEN 24
+#define SIL_FAULT_MCP_OPEN 25
+#define SIL_FAULT_KINDS 26           /* number of SIL_FAULT_* ids, NONE included */
 #define SIL_FAULT_NAMES                                                                                       \
     "mcp-zero, wheel-fl-zero, wheel-fr-zero, wheel-rl-zero, wheel-rr-zero, inv-front, inv-rear, "           \
     "wheel-fl-stuck, wheel-fr-stuck, wheel-rl-stuck, wheel-rr-stuck, pedal-a-high, pedal-a-zero, "          \
-    "pedal-b-high, pedal-b-zero, "                                                                          \
+    "pedal-b-high, pedal-b-zero, pedal-a-open, pedal-b-open, mcp-open, "                                    \
     "mcp-gain=G, mcp-offset=KPA, motor-front-gain=G, motor-rear-gain=G, hyd-front-gain=G, hyd-rear-gain=G, " \
     "accel-stuck"
 #define SIL_FAULTS_MAX 8             /* --fault options one run combines */

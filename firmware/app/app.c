@@ -35,7 +35,7 @@ int app_init(app_t *app, const brake_calib_t *calib)
 }
 
 /* The board's execution faults as the controller's BRAKE_EXEC_* bits (a
- * sensor out of range reaches it as a lost demand instead: local_demand). */
+ * sensor out of range reaches it as an invalid reading instead: local_demand). */
 static uint8_t exec_bits(uint32_t hal_faults)
 {
     uint8_t m = 0u;
@@ -54,10 +54,18 @@ static uint8_t exec_bits(uint32_t hal_faults)
     return m;
 }
 
+/* A board reading as the controller's: an out-of-range sensor gives none. */
+static int32_t sensor_value(int32_t hal_value)
+{
+    return (hal_value == HAL_SENSOR_INVALID) ? BRAKE_SENSOR_INVALID : hal_value;
+}
+
 /* The board's demand sensors, as a local DRIVER_DEMAND frame into the ECU.
- * No frame when the board has none, a conversion fails or a sensor is out
- * of range: over a bus the message comes from the pedal unit, on the VCU it
- * then times out (DEMAND_LOST) rather than braking on a broken reading. */
+ * No frame when the board has none or a conversion fails: over a bus the
+ * message comes from the pedal unit, on the VCU it then times out
+ * (DEMAND_LOST). A sensor out of range goes in as BRAKE_SENSOR_INVALID:
+ * the vote leaves it out, and with fewer than two left the ECU counts the
+ * demand lost (ecu.h) rather than braking on a broken reading. */
 static void local_demand(app_t *app, uint32_t now_us)
 {
     int32_t pedal_permille = 0;
@@ -67,9 +75,9 @@ static void local_demand(app_t *app, uint32_t now_us)
         return;
     }
     brake_inputs_t d = {0};
-    d.brake_pedal_permille = pedal_permille;
-    d.brake_pedal_b_permille = pedal_b_permille;
-    d.master_cyl_pressure_kPa = mcp_kPa;
+    d.brake_pedal_permille = sensor_value(pedal_permille);
+    d.brake_pedal_b_permille = sensor_value(pedal_b_permille);
+    d.master_cyl_pressure_kPa = sensor_value(mcp_kPa);
     hal_can_frame_t f;
     if (can_msgs_pack_rx(CAN_MSGS_RX_DRIVER_DEMAND, &d, app->demand_counter, &f) == (int)BRAKE_OK) {
         app->demand_counter = (uint8_t)((app->demand_counter + 1u) % E2E_COUNTER_MOD);

@@ -385,16 +385,17 @@ int hal_demand_read(int32_t *pedal_permille, int32_t *pedal_b_permille, int32_t 
         hal_adc_read_mV(BOARD_ADC_CH_MCP, &mcp_mV) != HAL_OK) {
         return HAL_ERR_IO;
     }
-    /* Out of range: no value at all, so the application leaves the demand
-     * frame out and the controller sees the demand lost (app.h). */
-    sensor_out_of_range = !sensor_in_range(pedal_mV, BOARD_PEDAL_ZERO_mV, BOARD_PEDAL_FULL_mV) ||
-                          !sensor_in_range(pedal_b_mV, BOARD_PEDAL_ZERO_mV, BOARD_PEDAL_FULL_mV) ||
-                          !sensor_in_range(mcp_mV, BOARD_MCP_ZERO_mV, BOARD_MCP_FULL_mV);
-    if (sensor_out_of_range) {
-        return HAL_ERR_RANGE;
-    }
-    *pedal_permille = scale_sensor(pedal_mV, BOARD_PEDAL_ZERO_mV, BOARD_PEDAL_FULL_mV, PERMILLE_FULL);
-    *pedal_b_permille = scale_sensor(pedal_b_mV, BOARD_PEDAL_ZERO_mV, BOARD_PEDAL_FULL_mV, PERMILLE_FULL);
-    *master_cyl_pressure_kPa = scale_sensor(mcp_mV, BOARD_MCP_ZERO_mV, BOARD_MCP_FULL_mV, BOARD_MCP_FULL_kPa);
+    /* Out of range: that sensor gives no value (HAL_SENSOR_INVALID), the
+     * others still do; the controller's vote leaves it out (app.h). */
+    const bool pedal_ok = sensor_in_range(pedal_mV, BOARD_PEDAL_ZERO_mV, BOARD_PEDAL_FULL_mV);
+    const bool pedal_b_ok = sensor_in_range(pedal_b_mV, BOARD_PEDAL_ZERO_mV, BOARD_PEDAL_FULL_mV);
+    const bool mcp_ok = sensor_in_range(mcp_mV, BOARD_MCP_ZERO_mV, BOARD_MCP_FULL_mV);
+    sensor_out_of_range = !pedal_ok || !pedal_b_ok || !mcp_ok;
+    *pedal_permille =
+        pedal_ok ? scale_sensor(pedal_mV, BOARD_PEDAL_ZERO_mV, BOARD_PEDAL_FULL_mV, PERMILLE_FULL) : HAL_SENSOR_INVALID;
+    *pedal_b_permille = pedal_b_ok ? scale_sensor(pedal_b_mV, BOARD_PEDAL_ZERO_mV, BOARD_PEDAL_FULL_mV, PERMILLE_FULL)
+                                   : HAL_SENSOR_INVALID;
+    *master_cyl_pressure_kPa =
+        mcp_ok ? scale_sensor(mcp_mV, BOARD_MCP_ZERO_mV, BOARD_MCP_FULL_mV, BOARD_MCP_FULL_kPa) : HAL_SENSOR_INVALID;
     return HAL_OK;
 }

@@ -482,10 +482,44 @@ static void test_app_tick_frame_not_sent_tx_error_next_tick(void)
     TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_CAN_BUS));
 }
 
-static void test_app_tick_demand_sensor_out_of_range_demand_times_out_after_timeout_periods(void)
+/* The board's sensors for n ticks from *now, pedal B as given. */
+static void local_demand_ticks(uint32_t n, uint32_t *now, int32_t pedal_b, int32_t mcp_kPa)
 {
-    /* no frame from a broken reading: lost after the timeout, never braked on */
-    demand_absent_times_out(HAL_ERR_RANGE);
+    fake_hal.demand_rc = HAL_OK;
+    fake_hal.demand_pedal_permille = 300;
+    fake_hal.demand_pedal_b_permille = pedal_b;
+    fake_hal.demand_mcp_kPa = mcp_kPa;
+    for (uint32_t k = 0u; k < n; k++) {
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, *now));
+        *now += TICK_US;
+    }
+}
+
+static void test_app_tick_one_demand_sensor_out_of_range_only_that_source_excluded(void)
+{
+    init_ok();
+    uint32_t now = 0u;
+    local_demand_ticks(3u, &now, 300, 900);
+    TEST_ASSERT_EQUAL_HEX8(0u, app.out.demand_excluded_mask);
+    /* pedal B's wire breaks: the frame still comes, B reads "not available" */
+    local_demand_ticks(1u, &now, HAL_SENSOR_INVALID, 900);
+    TEST_ASSERT_EQUAL_INT32(BRAKE_SENSOR_INVALID, app.ecu.last.brake_pedal_b_permille);
+    TEST_ASSERT_EQUAL_HEX8(1u << VOTE_SRC_PEDAL_B, app.out.demand_excluded_mask); /* at once, no debounce */
+    TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_DEMAND_SENSOR));
+    TEST_ASSERT_EQUAL(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_DEMAND_LOST));
+    TEST_ASSERT_EQUAL_UINT32(4u, app.ecu.rx[CAN_MSGS_RX_DRIVER_DEMAND].ok_frames);
+    TEST_ASSERT_EQUAL_UINT32(0u, app.ecu.rx[CAN_MSGS_RX_DRIVER_DEMAND].timeouts);
+}
+
+static void test_app_tick_two_demand_sensors_out_of_range_demand_lost_at_once(void)
+{
+    init_ok();
+    uint32_t now = 0u;
+    local_demand_ticks(3u, &now, 300, 900);
+    /* a common cause (the sensors' supply): only pedal A still reads */
+    local_demand_ticks(1u, &now, HAL_SENSOR_INVALID, HAL_SENSOR_INVALID);
+    TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_DEMAND_LOST));
+    TEST_ASSERT_EQUAL_UINT32(0u, app.ecu.rx[CAN_MSGS_RX_DRIVER_DEMAND].timeouts); /* no timeout: the frame says so */
 }
 
 static void test_app_tick_sensor_range_fault_alone_no_exec_fault_bits(void)
@@ -494,7 +528,7 @@ static void test_app_tick_sensor_range_fault_alone_no_exec_fault_bits(void)
     fake_hal.exec_states = HAL_EXEC_SENSOR_RANGE;
     uint32_t now = 0u;
     TEST_ASSERT_EQUAL_UINT32(1u, run_ticks(1u, &now));
-    TEST_ASSERT_EQUAL_HEX8(0u, app.ecu.exec_fault_mask); /* it reaches the controller as a lost demand */
+    TEST_ASSERT_EQUAL_HEX8(0u, app.ecu.exec_fault_mask); /* it reaches the controller as an invalid reading */
 }
 
 /* ---------------------------------------------------------------- app_run */
@@ -578,7 +612,8 @@ int main(void)
     RUN_TEST(test_app_tick_bus_off_regen_off_kicks_heals_after_clean_bus);
     RUN_TEST(test_app_tick_each_bus_fault_raises_can_bus);
     RUN_TEST(test_app_tick_frame_not_sent_tx_error_next_tick);
-    RUN_TEST(test_app_tick_demand_sensor_out_of_range_demand_times_out_after_timeout_periods);
+    RUN_TEST(test_app_tick_one_demand_sensor_out_of_range_only_that_source_excluded);
+    RUN_TEST(test_app_tick_two_demand_sensors_out_of_range_demand_lost_at_once);
     RUN_TEST(test_app_tick_sensor_range_fault_alone_no_exec_fault_bits);
     RUN_TEST(test_app_run_null_returns_err_null);
     RUN_TEST(test_app_run_board_stops_returns_ok_after_its_ticks);

@@ -239,6 +239,32 @@ static void test_can_msgs_torque_report_mNm_any_torque_equals_bus_round_trip(voi
     TEST_ASSERT_EQUAL_INT32(-1024 * 256, can_msgs_torque_report_mNm(INT32_MIN));
 }
 
+static void test_can_msgs_pack_rx_sensor_invalid_is_all_ones_round_trips(void)
+{
+    brake_inputs_t in = {0};
+    brake_inputs_t back = {0};
+    hal_can_frame_t f;
+    in.master_cyl_pressure_kPa = BRAKE_SENSOR_INVALID;
+    in.brake_pedal_permille = BRAKE_SENSOR_INVALID;
+    in.brake_pedal_b_permille = BRAKE_SENSOR_INVALID;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_pack_rx(CAN_MSGS_RX_DRIVER_DEMAND, &in, 0u, &f));
+    TEST_ASSERT_EQUAL_HEX8(0xFFu, f.data[2]); /* MCP 16 bits all ones */
+    TEST_ASSERT_EQUAL_HEX8(0xFFu, f.data[3]);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_unpack_rx(CAN_MSGS_RX_DRIVER_DEMAND, &f, &back));
+    TEST_ASSERT_EQUAL_INT32(BRAKE_SENSOR_INVALID, back.master_cyl_pressure_kPa);
+    TEST_ASSERT_EQUAL_INT32(BRAKE_SENSOR_INVALID, back.brake_pedal_permille);
+    TEST_ASSERT_EQUAL_INT32(BRAKE_SENSOR_INVALID, back.brake_pedal_b_permille);
+    /* A reading never packs as "not available": it stops below all ones. */
+    in.master_cyl_pressure_kPa = 70000;
+    in.brake_pedal_permille = 5000;
+    in.brake_pedal_b_permille = -7;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_pack_rx(CAN_MSGS_RX_DRIVER_DEMAND, &in, 1u, &f));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_unpack_rx(CAN_MSGS_RX_DRIVER_DEMAND, &f, &back));
+    TEST_ASSERT_EQUAL_INT32(CAN_MSGS_MCP_MAX_kPa, back.master_cyl_pressure_kPa);
+    TEST_ASSERT_EQUAL_INT32(1000, back.brake_pedal_permille);
+    TEST_ASSERT_EQUAL_INT32(0, back.brake_pedal_b_permille);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -250,5 +276,6 @@ int main(void)
     RUN_TEST(test_can_msgs_pack_tx_counters_above_field_saturate);
     RUN_TEST(test_can_msgs_rx_index_known_and_unknown_ids);
     RUN_TEST(test_can_msgs_torque_report_mNm_any_torque_equals_bus_round_trip);
+    RUN_TEST(test_can_msgs_pack_rx_sensor_invalid_is_all_ones_round_trips);
     return UNITY_END();
 }

@@ -392,6 +392,21 @@ static void test_ecu_step_tx_frames_in_index_order_counters_advance(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, ecu_step(&ecu, now, &out, NULL));
 }
 
+static void test_ecu_inputs_fewer_than_two_brake_sensors_valid_demand_lost(void)
+{
+    brake_inputs_t in;
+    sent.brake_pedal_b_permille = BRAKE_SENSOR_INVALID;
+    tick(0u);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_inputs(&ecu, now, &in));
+    TEST_ASSERT_EQUAL_HEX8(0u, in.inputs_lost_mask & BRAKE_LOST_DEMAND); /* two left: the vote goes on */
+    TEST_ASSERT_EQUAL_UINT(2u, ecu_demand_sources_valid(&in));
+    sent.master_cyl_pressure_kPa = BRAKE_SENSOR_INVALID;
+    send(CAN_MSGS_RX_DRIVER_DEMAND);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_inputs(&ecu, now, &in));
+    TEST_ASSERT_EQUAL_HEX8(BRAKE_LOST_DEMAND, in.inputs_lost_mask & BRAKE_LOST_DEMAND);
+    TEST_ASSERT_EQUAL_UINT32(0u, ecu.rx[CAN_MSGS_RX_DRIVER_DEMAND].timeouts);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -409,5 +424,6 @@ int main(void)
     RUN_TEST(test_ecu_inputs_one_demand_frame_lost_overdue_until_next_frame);
     RUN_TEST(test_ecu_step_demand_timeout_braking_held_then_push_through);
     RUN_TEST(test_ecu_step_tx_frames_in_index_order_counters_advance);
+    RUN_TEST(test_ecu_inputs_fewer_than_two_brake_sensors_valid_demand_lost);
     return UNITY_END();
 }

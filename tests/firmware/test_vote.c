@@ -281,6 +281,30 @@ static void test_vote_step_null_arguments_rejected_zero_demand(void)
     vote_init(NULL); /* no crash */
 }
 
+static void test_vote_step_sensor_invalid_excluded_at_once_second_leaves_one_implausible(void)
+{
+    /* Pedal A reports itself broken: out from the first tick, MCP and B vote. */
+    brake_tick_t t = vote(MCP_Z30_kPa, BRAKE_SENSOR_INVALID, PEDAL_Z30_permille);
+    TEST_ASSERT_EQUAL_UINT8(1u << VOTE_SRC_PEDAL_A, t.demand_excluded_mask);
+    TEST_ASSERT_FALSE(t.demand_implausible);
+    TEST_ASSERT_EQUAL_INT32(z_mcp(MCP_Z30_kPa).z_q15, t.dem.z_q15);
+    /* Then B too: the MCP alone, every tick implausible (a second fault). */
+    t = vote(MCP_Z30_kPa, BRAKE_SENSOR_INVALID, BRAKE_SENSOR_INVALID);
+    TEST_ASSERT_EQUAL_UINT8((1u << VOTE_SRC_PEDAL_A) | (1u << VOTE_SRC_PEDAL_B), t.demand_excluded_mask);
+    TEST_ASSERT_TRUE(t.demand_implausible);
+    TEST_ASSERT_EQUAL_INT32(z_mcp(MCP_Z30_kPa).z_q15, t.dem.z_q15);
+    /* B reads again: it stays out for the ignition cycle. */
+    t = vote(MCP_Z30_kPa, PEDAL_Z30_permille, PEDAL_Z30_permille);
+    TEST_ASSERT_TRUE(t.demand_implausible);
+}
+
+static void test_vote_step_sensor_invalid_in_lost_frame_not_excluded(void)
+{
+    in.inputs_lost_mask = BRAKE_LOST_DEMAND;
+    const brake_tick_t t = vote(MCP_Z30_kPa, BRAKE_SENSOR_INVALID, PEDAL_Z30_permille);
+    TEST_ASSERT_EQUAL_UINT8(0u, t.demand_excluded_mask);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -298,5 +322,7 @@ int main(void)
     RUN_TEST(test_vote_step_demand_lost_counts_nothing_still_votes);
     RUN_TEST(test_vote_step_outvoted_pair_saturation_flag_kept);
     RUN_TEST(test_vote_step_null_arguments_rejected_zero_demand);
+    RUN_TEST(test_vote_step_sensor_invalid_excluded_at_once_second_leaves_one_implausible);
+    RUN_TEST(test_vote_step_sensor_invalid_in_lost_frame_not_excluded);
     return UNITY_END();
 }

@@ -33,7 +33,9 @@ VEHICLES = ("ma2020", "yang2020")
 # 0.05 band, and +29 % deceleration had it gone unnoticed. mcp-gain=1.25 is
 # the issue's +25 % drift (+0.09 z at z 0.35).
 SINGLE_FAULTS = ["pedal-a-high", "pedal-b-high", "pedal-a-zero", "pedal-b-zero", "mcp-gain=1.25",
-                 "mcp-offset=1000", "mcp-zero"]
+                 "mcp-offset=1000", "mcp-zero", "pedal-a-open", "pedal-b-open", "mcp-open"]
+LOST = "DIAG_ID_DEMAND_LOST"
+TICK_S = 0.005
 
 
 def diag_bit(name):
@@ -92,6 +94,32 @@ def test_two_sensors_wrong_no_pair_agrees_safe_state_on_the_third(tmp_path, clea
     # A reads full travel, the MCP 0: only B tells the truth, and as the median it decides.
     s = sil(tmp_path, "f", [*STOP, "--fault", f"pedal-a-high@{T_FAULT_S}", "--fault", f"mcp-zero@{T_FAULT_S}"])
     assert_detected_and_braking_kept(s, clean_stop, IMPLAUSIBLE)
+
+
+@pytest.mark.parametrize("link", [None, "inproc"])
+@pytest.mark.parametrize("fault", ["pedal-a-open", "pedal-b-open", "mcp-open"])
+def test_one_sensor_open_left_out_in_the_tick_it_reports_itself(tmp_path, clean_stop, fault, link):
+    """A sensor that reports itself broken (its wire open: "signal not
+    available" on the bus) is left out in the tick it first says so: no
+    debounce, since no chance agreement is possible; over the link the
+    DRIVER_DEMAND frame still comes, so the demand is not lost."""
+    args = [*STOP, "--fault", f"{fault}@{T_FAULT_S}"] + (["--link", link] if link else [])
+    s = sil(tmp_path, "f", args)
+    assert_detected_and_braking_kept(s, clean_stop, SENSOR)
+    assert s["faults"][0]["t_detect_s"] - T_FAULT_S <= TICK_S + 1e-9, s["faults"]
+    assert s["diag_faults_seen"] & (diag_bit(LOST) | diag_bit(IMPLAUSIBLE)) == 0
+
+
+def test_two_sensors_open_over_link_demand_lost_push_through(tmp_path, clean_stop):
+    """Two of three sensors give no reading (a shared supply, say): no vote is
+    possible, so the ECU counts the demand lost at once (firmware/ecu.h):
+    the same reaction as for a lost pedal unit (the last valid demand held,
+    then the driver's pressure pushed through: tests/sim/test_demand_loss.py)."""
+    s = sil(tmp_path, "f", [*STOP, "--link", "inproc", "--fault", f"pedal-a-open@{T_FAULT_S}",
+                            "--fault", f"pedal-b-open@{T_FAULT_S}"])
+    for f in s["faults"]:
+        assert f["detected"] == LOST, f
+        assert f["t_detect_s"] - T_FAULT_S <= TICK_S + 1e-9, f
 
 
 def test_clean_stop_raises_no_demand_diagnostic(clean_stop):
