@@ -85,7 +85,8 @@ static int32_t reported_regen_mN(const brake_calib_t *calib, int32_t torque_mNm,
     return fxp_sat_i32((int64_t)limit_force_from_torque_N(calib, regen_mNm, ratio_milli) * APPLIED_MN_PER_N);
 }
 
-void applied_measure(const brake_calib_t *calib, applied_state_t *a, const brake_inputs_t *in)
+void applied_measure(const brake_calib_t *calib, applied_state_t *a, const brake_inputs_t *in,
+                     int32_t rear_request_model_mNm)
 {
     const uint8_t lost = in->inputs_lost_mask;
     if (!in->motor_fault_front && (lost & BRAKE_LOST_INV_FRONT) == 0u &&
@@ -93,8 +94,17 @@ void applied_measure(const brake_calib_t *calib, applied_state_t *a, const brake
         a->motor_front_mN = fxp_min_i32(a->motor_front_mN, reported_regen_mN(calib, in->motor_torque_actual_front_mNm,
                                                                              calib->gear_ratio_front_milli));
     }
+    a->rear_not_following = false;
+    const int32_t prev_mNm = a->rear_request_model_prev_mNm;
+    a->rear_request_model_prev_mNm = rear_request_model_mNm;
     if (!in->motor_fault_rear && (lost & BRAKE_LOST_INV_REAR) == 0u &&
         in->motor_torque_actual_rear_mNm != BRAKE_TORQUE_UNKNOWN_mNm) {
+        /* Regen as positive torque: the report against the larger of the
+         * requests' responses now and a tick ago (a frame may be late). */
+        const int64_t rep_mNm = -(int64_t)in->motor_torque_actual_rear_mNm;
+        const int64_t allowed_mNm =
+            -(int64_t)fxp_min_i32(rear_request_model_mNm, prev_mNm) + APPLIED_FOLLOW_TOL_mNm;
+        a->rear_not_following = rep_mNm > allowed_mNm;
         a->motor_rear_mN = fxp_max_i32(a->motor_rear_mN, reported_regen_mN(calib, in->motor_torque_actual_rear_mNm,
                                                                            calib->gear_ratio_rear_milli));
     }
@@ -104,7 +114,9 @@ applied_forces_t applied_predict(const brake_calib_t *calib, const applied_state
                                  const brake_tick_t *t)
 {
     const int32_t mf = motor_step_mN(a->motor_front_mN, t->reg_front_N, k->alpha_motor_q15);
-    const int32_t mr = motor_step_mN(a->motor_rear_mN, t->reg_rear_N, k->alpha_motor_q15);
+    /* A rear that is not following keeps at least what it reports. */
+    const int32_t mr_step = motor_step_mN(a->motor_rear_mN, t->reg_rear_N, k->alpha_motor_q15);
+    const int32_t mr = a->rear_not_following ? fxp_max_i32(mr_step, a->motor_rear_mN) : mr_step;
     const int32_t pf = pressure_step_Pa(a->p_front_Pa, t->p_front_kPa, k->alpha_hyd_q15, k->rate_Pa);
     const int32_t pr = pressure_step_Pa(a->p_rear_Pa, t->p_rear_kPa, k->alpha_hyd_q15, k->rate_Pa);
     applied_forces_t f;
@@ -135,7 +147,9 @@ bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *
     const int32_t alpha_q15 = fxp_max_i32(k->alpha_motor_q15, 1);
     const int32_t cut_N = fxp_sat_i32(((int64_t)excess_N * FXP_Q15_ONE + alpha_q15 - 1) / alpha_q15);
     const int32_t ratio_r = calib->gear_ratio_rear_milli;
-    const int32_t keep_N = fxp_max_i32(t->reg_rear_N - cut_N, 0);
+    /* A rear that is not following does not come down with a smaller
+     * request: its whole request goes. */
+    const int32_t keep_N = a->rear_not_following ? 0 : fxp_max_i32(t->reg_rear_N - cut_N, 0);
     t->reg_rear_mNm = fxp_min_i32(limit_torque_from_force_mNm(calib, keep_N, ratio_r), t->reg_rear_mNm);
     t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, ratio_r);
     return true;

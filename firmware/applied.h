@@ -36,7 +36,17 @@ typedef struct {
     int32_t cmd_motor_rear_N;
     int32_t cmd_p_front_kPa;
     int32_t cmd_p_rear_kPa;
+    int32_t rear_request_model_prev_mNm; /* the torque monitor's rear model last tick (shaft, < 0 regen) */
+    bool rear_not_following;   /* the rear reports more regen than its requests allow: it is not
+                                * coming down with its request (applied_measure) */
 } applied_state_t;
+
+/* How far a rear motor's reported regen may lie above its requests' model before it
+ * counts as not following its request: one step of the bus signal
+ * (CAN_MSGS_TORQUE_ACTUAL_STEP_mNm; the report is rounded to half of it),
+ * which also covers the model's own error (its bilinear step is 0.7 % of
+ * one tick's change, at most 2.5 Nm at the regen slew rate: 16 mNm). */
+#define APPLIED_FOLLOW_TOL_mNm 256
 
 /* The model's step factors over one calibrated tick (calib->tick_us),
  * computed once per tick by applied_consts(): the prediction and the trim
@@ -63,8 +73,17 @@ int32_t applied_alpha_q15(uint32_t tau_us, uint32_t dt_us);
  * trusted (no fault, status not lost): the front no higher and the rear no
  * lower than reported, so a motor that gives less at the front or more at
  * the rear than asked is trimmed against at once, before the torque monitor
- * takes it out. Call after applied_advance(). */
-void applied_measure(const brake_calib_t *calib, applied_state_t *a, const brake_inputs_t *in);
+ * takes it out. A rear that reports more regen than both this tick's and the
+ * last tick's response to its requests (the torque monitor's model,
+ * rear_request_model_mNm: shaft torque, regen < 0) by APPLIED_FOLLOW_TOL_mNm
+ * is not following its request (a
+ * motor at its envelope that a gain fault keeps there): then the prediction
+ * does not let it come down (applied_predict), and the trim takes the whole
+ * rear regen request out, which the make-up hands to the hydraulics; a
+ * faulty motor then shows its deviation to the torque monitor at once.
+ * Call after applied_advance(). */
+void applied_measure(const brake_calib_t *calib, applied_state_t *a, const brake_inputs_t *in,
+                     int32_t rear_request_model_mNm);
 
 /* The step factors of calib's tick for applied_predict / _trim_rear_regen. */
 applied_consts_t applied_consts(const brake_calib_t *calib);

@@ -130,7 +130,7 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
     strategy_tick(c, &t);
     regen_slew(c, &st->regen, &t);
     applied_advance(c, &st->applied, t.dt_us);
-    applied_measure(c, &st->applied, in);
+    applied_measure(c, &st->applied, in, t.motor_model_rear_mNm);
     hyd_step(c, &st->hyd, &st->applied, &t);
     abs_tick(c, &st->abs, in, &t);
     bridge_apply(c, in, &st->abs, &t);

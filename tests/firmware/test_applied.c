@@ -64,6 +64,9 @@ static void test_applied_advance_pressure_step_rate_limited(void)
 /* The observer settled at front regen 1000 N and rear regen 850 N (rear
  * within curve I at the total's z 0.136: 1000 x 0.469 / 0.531 = 883 N);
  * this tick moves the front regen to the hydraulics. */
+/* A rear request model that allows any report (1000 Nm of regen). */
+#define ANY_REAR_MODEL_mNm (-1000000)
+
 static brake_tick_t handover_tick(void)
 {
     a.motor_front_mN = 1000000;
@@ -94,14 +97,14 @@ static void test_applied_measure_front_lower_rear_higher_taken(void)
     const int32_t t_rear_mNm = limit_torque_from_force_mNm(&cal, 800, cal.gear_ratio_rear_milli);
     in.motor_torque_actual_front_mNm = -t_front_mNm;
     in.motor_torque_actual_rear_mNm = -t_rear_mNm;
-    applied_measure(&cal, &a, &in);
+    applied_measure(&cal, &a, &in, ANY_REAR_MODEL_mNm);
     TEST_ASSERT_INT32_WITHIN(2000, 600000, a.motor_front_mN);
     TEST_ASSERT_INT32_WITHIN(2000, 800000, a.motor_rear_mN);
     /* Reports the other way round change nothing. */
     in.motor_torque_actual_front_mNm = -2 * t_front_mNm;
     in.motor_torque_actual_rear_mNm = 0;
     const applied_state_t before = a;
-    applied_measure(&cal, &a, &in);
+    applied_measure(&cal, &a, &in, ANY_REAR_MODEL_mNm);
     TEST_ASSERT_EQUAL_INT32(before.motor_front_mN, a.motor_front_mN);
     TEST_ASSERT_EQUAL_INT32(before.motor_rear_mN, a.motor_rear_mN);
     /* An untrusted inverter's report is ignored. */
@@ -109,7 +112,7 @@ static void test_applied_measure_front_lower_rear_higher_taken(void)
     in.motor_torque_actual_rear_mNm = -4 * t_rear_mNm;
     in.motor_fault_front = true;
     in.inputs_lost_mask = BRAKE_LOST_INV_REAR;
-    applied_measure(&cal, &a, &in);
+    applied_measure(&cal, &a, &in, ANY_REAR_MODEL_mNm);
     TEST_ASSERT_EQUAL_INT32(before.motor_front_mN, a.motor_front_mN);
     TEST_ASSERT_EQUAL_INT32(before.motor_rear_mN, a.motor_rear_mN);
 }
@@ -187,6 +190,44 @@ static void test_hyd_step_with_observer_handover_rear_regen_made_up(void)
                                                    guard_z_of_force_q15(&cal, f.front_N + f.rear_N)));
 }
 
+/* A rear reporting more regen than both this and the last tick's request
+ * model allow (beyond one bus step) is not following; within the step, or
+ * a tick late behind a falling request, it is. */
+static void test_applied_measure_rear_above_its_requests_not_following(void)
+{
+    brake_inputs_t in = {0};
+    in.motor_torque_actual_rear_mNm = -55000 - APPLIED_FOLLOW_TOL_mNm;
+    applied_measure(&cal, &a, &in, -55000);
+    applied_measure(&cal, &a, &in, -55000);
+    TEST_ASSERT_FALSE(a.rear_not_following); /* exactly one step above: the report's rounding */
+    in.motor_torque_actual_rear_mNm = -55000 - APPLIED_FOLLOW_TOL_mNm - 1;
+    applied_measure(&cal, &a, &in, -55000);
+    TEST_ASSERT_TRUE(a.rear_not_following);
+    /* The request fell by 5 Nm this tick: a frame a tick old still shows the last one. */
+    in.motor_torque_actual_rear_mNm = -55000;
+    applied_measure(&cal, &a, &in, -50000);
+    TEST_ASSERT_FALSE(a.rear_not_following);
+    /* An untrusted inverter's report says nothing. */
+    in.motor_torque_actual_rear_mNm = -90000;
+    in.motor_fault_rear = true;
+    applied_measure(&cal, &a, &in, -50000);
+    TEST_ASSERT_FALSE(a.rear_not_following);
+}
+
+/* A rear that is not following keeps its reported force in the prediction,
+ * so a smaller request would not bring it down: the trim takes the whole
+ * rear regen request out. */
+static void test_applied_trim_rear_regen_not_following_cuts_all(void)
+{
+    brake_tick_t t = handover_tick();
+    a.rear_not_following = true;
+    TEST_ASSERT_TRUE(applied_trim_rear_regen(&cal, &a, &kc, &t));
+    TEST_ASSERT_EQUAL_INT32(0, t.reg_rear_N);
+    TEST_ASSERT_EQUAL_INT32(0, t.reg_rear_mNm);
+    const applied_forces_t held = applied_predict(&cal, &a, &kc, &t);
+    TEST_ASSERT_TRUE(held.rear_N >= a.motor_rear_mN / 1000); /* the prediction did not let it come down */
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -198,6 +239,8 @@ int main(void)
     RUN_TEST(test_applied_trim_rear_regen_settled_within_guard_no_cut);
     RUN_TEST(test_applied_trim_rear_regen_drive_mode_no_cut);
     RUN_TEST(test_applied_commit_keeps_final_commands);
+    RUN_TEST(test_applied_measure_rear_above_its_requests_not_following);
+    RUN_TEST(test_applied_trim_rear_regen_not_following_cuts_all);
     RUN_TEST(test_hyd_step_with_observer_handover_rear_regen_made_up);
     return UNITY_END();
 }

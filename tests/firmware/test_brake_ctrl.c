@@ -418,12 +418,17 @@ static void test_brake_ctrl_step_now_us_wrap_same_as_no_wrap(void)
 {
     brake_outputs_t ref[6];
     set_inputs(16667, 3277);
+    in.motor_torque_actual_front_mNm = 0; /* both runs start with idle inverters */
+    in.motor_torque_actual_rear_mNm = 0;
     in.now_us = 1000000u;
     for (int i = 0; i < 6; i++) {
         step();
         ref[i] = out;
     }
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
+    /* The same start: the inverters idle again, as at the first run's start. */
+    in.motor_torque_actual_front_mNm = 0;
+    in.motor_torque_actual_rear_mNm = 0;
     in.now_us = UINT32_MAX - 2u * TICK_us + 1u; /* wraps between tick 2 and 3 */
     for (int i = 0; i < 6; i++) {
         step();

@@ -83,6 +83,21 @@ def test_motor_gain_fault_detected_stop_within_5pct_curve_i_held(tmp_path, base,
     assert f["curve_i_violation_actual_after_detect_s"] <= CURVE_I_AFTER_S
 
 
+@pytest.mark.parametrize("veh", ["ma2020", "yang2020"])
+def test_motor_rear_over_delivering_at_envelope_taken_out_before_curve_i(tmp_path, base, veh):
+    """A rear motor at 150 % whose envelope hides the fault (it delivers its
+    envelope, which is the request) shows it only as the request falls below
+    the envelope, and then at first inside the monitor's band. The observer
+    sees it not following its request (applied.h) and hands its regen to the
+    hydraulics at once, so the applied rear force stays under curve I (at
+    most 0.1 s over it in the whole stop, not only after detection), and the
+    request the motor does not follow exposes the fault to the monitor."""
+    s, rows = sil(tmp_path, "f", ["--vehicle", veh, *STOP, "--fault", "motor-rear-gain=1.5@1"], trace=True)
+    (f,) = s["faults"]
+    assert f["detected"] == "DIAG_ID_TORQUE_REAR"
+    assert s["curve_i_violation_actual_s"] <= CURVE_I_AFTER_S, s["curve_i_violation_actual_s"]
+
+
 CLEAN = [(veh, cyc, st) for veh in ("ma2020", "yang2020") for cyc in ("udds", "nycc", "hwfet")
          for st in ("curve_i", "efficiency", "ideal_motor_first")]
 

@@ -73,6 +73,12 @@ def load_source(path: Path) -> dict:
     return src
 
 
+# shows_in: a fault that can be latent (no effect while the actuator's limit
+# hides it) is timed from the tick it first shows in this trace column: the
+# delivered value departs from a healthy actuator's response to the requests.
+SHOWS_IN = ("motor_torque_front", "motor_torque_rear")
+
+
 class Facts:
     """What the rows are checked against and timed with, read from the tree at root."""
 
@@ -111,7 +117,10 @@ def timing(m: dict, facts: Facts) -> tuple[float, str] | None:
         parts.append((d["debounce"] * tick, f"debounce {d['debounce']}"))
     parts.append((tick, "1 tick to the actuators"))
     total = sum(p[0] for p in parts)
-    return total, " + ".join(f"{v:g} ({why})" for v, why in parts)
+    how = " + ".join(f"{v:g} ({why})" for v, why in parts)
+    if m.get("shows_in"):
+        how = f"from the tick the fault first shows in `{m['shows_in']}`: " + how
+    return total, how
 
 
 def problems(src: dict, facts: Facts) -> list[str]:
@@ -151,6 +160,8 @@ def problems(src: dict, facts: Facts) -> list[str]:
             out.append(f"{where}: --link-fault kind '{m['link_fault']}' does not exist in host_sim/link.c")
         if "pre_ticks" in m and m["pre_ticks"] not in facts.monitor:
             out.append(f"{where}: pre_ticks {m['pre_ticks']} is not a #define of firmware/monitor.h")
+        if "shows_in" in m and m["shows_in"] not in SHOWS_IN:
+            out.append(f"{where}: shows_in '{m['shows_in']}' is not one of {', '.join(SHOWS_IN)}")
         if "extra_ms" in m and not m.get("extra_why"):
             out.append(f"{where}: extra_ms without extra_why")
         if st == "implemented" and "diag" not in m and "e2e" not in m:
