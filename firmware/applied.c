@@ -102,8 +102,10 @@ void applied_measure(const brake_calib_t *calib, applied_state_t *a, const brake
         /* Regen as positive torque: the report against the larger of the
          * requests' responses now and a tick ago (a frame may be late). */
         const int64_t rep_mNm = -(int64_t)in->motor_torque_actual_rear_mNm;
-        const int64_t allowed_mNm =
-            -(int64_t)fxp_min_i32(rear_request_model_mNm, prev_mNm) + APPLIED_FOLLOW_TOL_mNm;
+        const int32_t model_regen_mNm = fxp_max_i32(-fxp_max_i32(fxp_min_i32(rear_request_model_mNm, prev_mNm), -INT32_MAX), 0);
+        const int32_t tol_mNm =
+            fxp_max_i32(APPLIED_FOLLOW_ABS_mNm, fxp_q15_mul_sat(model_regen_mNm, APPLIED_FOLLOW_REL_q15));
+        const int64_t allowed_mNm = (int64_t)model_regen_mNm + tol_mNm;
         a->rear_not_following = rep_mNm > allowed_mNm;
         a->motor_rear_mN = fxp_max_i32(a->motor_rear_mN, reported_regen_mN(calib, in->motor_torque_actual_rear_mNm,
                                                                            calib->gear_ratio_rear_milli));

@@ -41,12 +41,15 @@ typedef struct {
                                 * coming down with its request (applied_measure) */
 } applied_state_t;
 
-/* How far a rear motor's reported regen may lie above its requests' model before it
- * counts as not following its request: one step of the bus signal
- * (CAN_MSGS_TORQUE_ACTUAL_STEP_mNm; the report is rounded to half of it),
- * which also covers the model's own error (its bilinear step is 0.7 % of
- * one tick's change, at most 2.5 Nm at the regen slew rate: 16 mNm). */
-#define APPLIED_FOLLOW_TOL_mNm 256
+/* How far a rear motor's reported regen may lie above its requests' model
+ * before it counts as not following its request: the inverter's specified
+ * torque accuracy, +-5 % of the request or +-5 Nm at low torque, whichever
+ * is larger (the torque monitor's band doubles the relative part for its
+ * model's error; here the one-tick skew of a late frame is allowed
+ * separately, and the report's rounding, half a 0.256 Nm bus step, and the
+ * model's bilinear step, 0.7 % of one tick's change, lie inside 5 Nm). */
+#define APPLIED_FOLLOW_ABS_mNm 5000
+#define APPLIED_FOLLOW_REL_q15 1638 /* 0.05 */
 
 /* The model's step factors over one calibrated tick (calib->tick_us),
  * computed once per tick by applied_consts(): the prediction and the trim
@@ -75,7 +78,8 @@ int32_t applied_alpha_q15(uint32_t tau_us, uint32_t dt_us);
  * the rear than asked is trimmed against at once, before the torque monitor
  * takes it out. A rear that reports more regen than both this tick's and the
  * last tick's response to its requests (the torque monitor's model,
- * rear_request_model_mNm: shaft torque, regen < 0) by APPLIED_FOLLOW_TOL_mNm
+ * rear_request_model_mNm: shaft torque, regen < 0) by more than the
+ * inverter's accuracy (APPLIED_FOLLOW_ABS_mNm, APPLIED_FOLLOW_REL_q15)
  * is not following its request (a
  * motor at its envelope that a gain fault keeps there): then the prediction
  * does not let it come down (applied_predict), and the trim takes the whole

@@ -191,20 +191,29 @@ static void test_hyd_step_with_observer_handover_rear_regen_made_up(void)
 }
 
 /* A rear reporting more regen than both this and the last tick's request
- * model allow (beyond one bus step) is not following; within the step, or
- * a tick late behind a falling request, it is. */
+ * model allow (beyond the inverter's accuracy: 5 % or 5 Nm, the larger) is
+ * not following; within it, or a tick late behind a falling request, it is. */
 static void test_applied_measure_rear_above_its_requests_not_following(void)
 {
     brake_inputs_t in = {0};
-    in.motor_torque_actual_rear_mNm = -55000 - APPLIED_FOLLOW_TOL_mNm;
+    in.motor_torque_actual_rear_mNm = -55000 - APPLIED_FOLLOW_ABS_mNm;
     applied_measure(&cal, &a, &in, -55000);
     applied_measure(&cal, &a, &in, -55000);
-    TEST_ASSERT_FALSE(a.rear_not_following); /* exactly one step above: the report's rounding */
-    in.motor_torque_actual_rear_mNm = -55000 - APPLIED_FOLLOW_TOL_mNm - 1;
+    TEST_ASSERT_FALSE(a.rear_not_following); /* at the accuracy's edge: a healthy inverter may do it */
+    in.motor_torque_actual_rear_mNm = -55000 - APPLIED_FOLLOW_ABS_mNm - 1;
     applied_measure(&cal, &a, &in, -55000);
     TEST_ASSERT_TRUE(a.rear_not_following);
-    /* The request fell by 5 Nm this tick: a frame a tick old still shows the last one. */
-    in.motor_torque_actual_rear_mNm = -55000;
+    /* At 200 Nm the relative 5 % (10 Nm) is the larger. */
+    in.motor_torque_actual_rear_mNm = -209000;
+    applied_measure(&cal, &a, &in, -200000);
+    applied_measure(&cal, &a, &in, -200000);
+    TEST_ASSERT_FALSE(a.rear_not_following);
+    in.motor_torque_actual_rear_mNm = -211000;
+    applied_measure(&cal, &a, &in, -200000);
+    TEST_ASSERT_TRUE(a.rear_not_following);
+    /* The request fell by 10 Nm this tick: a frame a tick old still shows the last one. */
+    applied_measure(&cal, &a, &in, -60000);
+    in.motor_torque_actual_rear_mNm = -60000;
     applied_measure(&cal, &a, &in, -50000);
     TEST_ASSERT_FALSE(a.rear_not_following);
     /* An untrusted inverter's report says nothing. */

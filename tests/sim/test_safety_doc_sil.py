@@ -15,7 +15,6 @@ run's times the map-to-caliper force ratio, less 5 %. Planned rows are not run: 
 does not exist yet."""
 import csv
 import json
-import math
 import os
 import subprocess
 
@@ -25,6 +24,8 @@ import pytest
 
 from brakecheck import safety_doc
 from brakesim import fault_matrix
+
+import fault_effect
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SIL = os.path.join(ROOT, "build", "host", "sil")
@@ -48,35 +49,6 @@ def push_through_floor_frac(vehicle: str = "ma2020") -> float:
     dem = src["driver"]
     map_N_per_kPa = mass_kg * 9.81 / (dem["mcp_full_kPa"]["value"] - dem["mcp_zero_kPa"]["value"])
     return map_N_per_kPa / fault_matrix.push_through_params(vehicle)["gain_N_per_kPa"]
-
-
-MOTOR_TAU_S = tomllib.load(open(os.path.join(ROOT, "tables", "ma2020.toml"), "rb"))["motor"]["tau_s"]["value"]
-TICK_S = 0.005
-BUS_STEP_NM = 0.256    # the bus step of the reported torque: a healthy motor's report is within half of it
-
-
-def first_shown_s(trace, ctrl, column):
-    """The first tick from the injection on whose delivered torque (the plant's `column`) leaves a
-    healthy motor's response to the requests (the ctrl trace's commands through the motor's
-    first-order lag, exact over each tick, from the delivered torque at the injection) by more
-    than one bus step: before it the fault has had no effect."""
-    with open(trace, encoding="utf-8") as f:
-        plant = list(csv.DictReader(f))
-    with open(ctrl, encoding="utf-8") as f:
-        cmd = list(csv.DictReader(f))
-    decay = math.exp(-TICK_S / MOTOR_TAU_S)
-    healthy = None
-    for p, c in zip(plant, cmd):
-        t = float(p["time_s"])
-        got = float(p[f"{column}_Nm"])
-        if healthy is not None:
-            healthy = req + (healthy - req) * decay
-            if abs(got - healthy) > BUS_STEP_NM:
-                return t
-        if t >= T_INJECT_S - 1e-9 and healthy is None:
-            healthy = got
-        req = float(c[f"{column}_cmd_Nm"])
-    return None
 
 
 def _id(m):
@@ -116,7 +88,7 @@ def test_safety_doc_row_detected_by_its_diag_within_its_time(m, tmp_path, clean_
         f0 = json.loads(summary.read_text())["faults"][0]
         assert f0["detected"] == m["diag"], f0
     total_ms, how = safety_doc.timing(m, FACTS)
-    t0 = first_shown_s(trace, ctrl, m["shows_in"]) if m.get("shows_in") else T_INJECT_S
+    t0 = fault_effect.first_shown_s(trace, ctrl, m["shows_in"], T_INJECT_S) if m.get("shows_in") else T_INJECT_S
     assert t0 is not None and t0 <= t_det, f"the fault never shows in {m.get('shows_in')} before detection"
     detect_ms = (t_det - t0) * 1000.0
     assert detect_ms <= total_ms - FACTS.tick_ms + 1e-6, f"detected after {detect_ms:.1f} ms; SAFETY.md: {how}"
