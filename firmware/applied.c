@@ -9,6 +9,8 @@
 #define APPLIED_MN_PER_N 1000
 #define APPLIED_PA_PER_KPA 1000
 #define APPLIED_US_PER_S 1000000
+/* 999 Pa times a gain up to this stays within int32_t. */
+#define APPLIED_GAIN_SPLIT_MAX (INT32_MAX / (APPLIED_PA_PER_KPA - 1))
 
 int32_t applied_alpha_q15(uint32_t tau_us, uint32_t dt_us)
 {
@@ -57,13 +59,26 @@ applied_consts_t applied_consts(const brake_calib_t *calib)
     return k;
 }
 
+/* p_Pa * gain / 1000, truncated. The trim passes call it up to 20 times a
+ * tick: for the non-negative pressures and gains of a calibration it splits
+ * p_Pa into kPa and Pa, so the only division is a 32-bit one (a 64-bit
+ * division is a library call on the Cortex-M4), with the same result. */
 static int64_t hyd_mN(int32_t p_Pa, int32_t gain_mN_per_kPa)
 {
+    if (p_Pa >= 0 && gain_mN_per_kPa >= 0 && gain_mN_per_kPa <= APPLIED_GAIN_SPLIT_MAX) {
+        const int32_t kPa = p_Pa / APPLIED_PA_PER_KPA;
+        const int32_t rest_Pa = p_Pa % APPLIED_PA_PER_KPA;
+        return ((int64_t)kPa * gain_mN_per_kPa) + ((rest_Pa * gain_mN_per_kPa) / APPLIED_PA_PER_KPA);
+    }
     return ((int64_t)p_Pa * gain_mN_per_kPa) / APPLIED_PA_PER_KPA;
 }
 
+/* mN to N, rounded half away from zero; a 32-bit division when it fits. */
 static int32_t mN_to_N(int64_t mN)
 {
+    if (mN >= INT32_MIN && mN <= INT32_MAX) {
+        return fxp_div_round_sat((int32_t)mN, APPLIED_MN_PER_N);
+    }
     return fxp_div64_round_sat(mN, APPLIED_MN_PER_N);
 }
 
@@ -147,7 +162,13 @@ bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *
     /* The predicted rear moves by alpha of a command change: cut the
      * command by excess / alpha, rounded up. */
     const int32_t alpha_q15 = fxp_max_i32(k->alpha_motor_q15, 1);
-    const int32_t cut_N = fxp_sat_i32(((int64_t)excess_N * FXP_Q15_ONE + alpha_q15 - 1) / alpha_q15);
+    int32_t cut_N;
+    if (excess_N <= (INT32_MAX - FXP_Q15_ONE) / FXP_Q15_ONE) {
+        /* a 32-bit division with the same result */
+        cut_N = ((excess_N * FXP_Q15_ONE) + alpha_q15 - 1) / alpha_q15;
+    } else {
+        cut_N = fxp_sat_i32(((int64_t)excess_N * FXP_Q15_ONE + alpha_q15 - 1) / alpha_q15);
+    }
     const int32_t ratio_r = calib->gear_ratio_rear_milli;
     /* A rear that is not following does not come down with a smaller
      * request: its whole request goes. */
