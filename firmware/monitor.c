@@ -157,8 +157,13 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
     /* Regen taken out of an axle by the diagnostics (the safe state: both). */
     t->diag_off_front = t->safe_state || (react & DIAG_REACT_REGEN_OFF_FRONT) != 0u;
     t->diag_off_rear = t->safe_state || (react & DIAG_REACT_REGEN_OFF_REAR) != 0u;
+    /* A lost wheel that reads again stays out until the diagnostic has
+     * healed (its heal time of plausible readings), not only while it reads 0. */
+    m->wheel_out_mask = ((t->diag_active_mask & DIAG_BIT(DIAG_ID_WHEEL_SPEED_LOST)) != 0u)
+                            ? (uint8_t)(m->wheel_out_mask | m->wheel_lost_mask)
+                            : 0u;
     t->wheel_ignore_mask =
-        ((react & DIAG_REACT_SPEED_FALLBACK) != 0u) ? (uint8_t)(m->wheel_lost_mask | m->wheel_implausible_mask) : 0u;
+        ((react & DIAG_REACT_SPEED_FALLBACK) != 0u) ? (uint8_t)(m->wheel_out_mask | m->wheel_implausible_mask) : 0u;
 }
 
 void monitor_report(monitor_state_t *m, bool self_check_failed, brake_outputs_t *out)

@@ -67,6 +67,8 @@ typedef struct {
     diag_t diag;                              /* faults, debounce, counters */
     int32_t wheel_prev_mradps[BRAKE_WHEELS];  /* last tick's wheel speeds (0 before the first) */
     uint8_t wheel_lost_mask;                  /* bit BRAKE_WHEEL_*: speed sensor dropped out */
+    uint8_t wheel_out_mask;                   /* bit BRAKE_WHEEL_*: lost since DIAG_ID_WHEEL_SPEED_LOST became
+                                               * active; out of the speed reference until it heals */
     uint8_t wheel_implausible_mask;           /* bit BRAKE_WHEEL_*: failed the axle check (until init) */
     uint8_t frozen_ticks[BRAKE_WHEELS];       /* ticks in a row suspect and frozen */
     uint8_t suspect_ticks[BRAKE_WHEELS];      /* ticks in a row suspect */

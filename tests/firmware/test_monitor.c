@@ -247,6 +247,28 @@ static void test_monitor_step_wheel_jump_to_zero_marks_lost(void)
     TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_RR, m.wheel_lost_mask);
 }
 
+/* A lost wheel that reads again stays out of the speed reference until
+ * WHEEL_SPEED_LOST has healed (40 ticks of plausible readings), not only
+ * while it reads 0. */
+static void test_monitor_step_lost_wheel_back_ignored_until_healed(void)
+{
+    rolling(50000);
+    (void)tick();
+    in.wheel_speed_mradps[BRAKE_WHEEL_FL] = 0;
+    brake_tick_t t = tick();
+    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_FL, t.wheel_ignore_mask);
+    rolling(50000); /* the sensor is back */
+    const uint16_t heal = diag_table[DIAG_ID_WHEEL_SPEED_LOST].heal_ticks;
+    for (uint16_t k = 1u; k < heal; k++) {
+        t = tick();
+        TEST_ASSERT_EQUAL_UINT8(0u, m.wheel_lost_mask);
+        TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_FL, t.wheel_ignore_mask);
+    }
+    t = tick();
+    TEST_ASSERT_EQUAL(0u, t.diag_active_mask & DIAG_BIT(DIAG_ID_WHEEL_SPEED_LOST));
+    TEST_ASSERT_EQUAL_UINT8(0u, t.wheel_ignore_mask);
+}
+
 static void test_monitor_step_lost_wheel_frame_loses_pair(void)
 {
     in.inputs_lost_mask = BRAKE_LOST_WHEELS_FRONT;
@@ -427,6 +449,7 @@ int main(void)
     RUN_TEST(test_monitor_step_inverter_lost_cuts_its_axle);
     RUN_TEST(test_monitor_step_wheel_jump_to_zero_marks_lost);
     RUN_TEST(test_monitor_step_lost_wheel_frame_loses_pair);
+    RUN_TEST(test_monitor_step_lost_wheel_back_ignored_until_healed);
     RUN_TEST(test_monitor_step_demand_source_excluded_raises_demand_sensor_at_once_no_cut);
     RUN_TEST(test_monitor_step_demand_implausible_after_debounce_safe_state_latched);
     RUN_TEST(test_monitor_report_rotates_counter_and_keeps_verdict);
