@@ -77,6 +77,7 @@ void driver_brake_step(driver_t *d, double time_s, double v_mps, sensors_pedals_
     driver_pedal_for_z(d->calib, d->z, &mcp, &pedal);
     out->master_cyl_pressure_kPa = ramp * mcp;
     out->brake_pedal_permille = ramp * pedal;
+    out->z_driver = ramp * d->z;
 }
 
 int driver_init_cycle(driver_t *d, const brake_calib_t *calib, const plant_params_t *p)
@@ -138,4 +139,5 @@ void driver_cycle_step(driver_t *d, double v_target_mps, double a_target_mps2, d
     *out = (sensors_pedals_t){0};
     driver_pedal_for_z(d->calib, d->z_cmd, &out->master_cyl_pressure_kPa, &out->brake_pedal_permille);
     out->accel_pedal_permille = d->accel_cmd_permille;
+    out->z_driver = d->z_cmd;
 }

@@ -263,14 +263,15 @@ int report_ctrl_trace_row(report_trace_t *t, const sil_tick_t *k)
     }
     const brake_inputs_t *in = k->in;
     const brake_outputs_t *o = k->out;
-    fprintf(t->f, "%.4f,%d,%d,%d,%d,%d,%d,%d,%d,%d,%u,%u,%u,%.3f,%.3f,%d,%d,%u\n", k->plant->time_s,
+    fprintf(t->f, "%.4f,%d,%d,%d,%d,%d,%d,%d,%d,%d,%u,%u,%u,%.3f,%.3f,%d,%d,%u,%u\n", k->plant->time_s,
             (int)in->master_cyl_pressure_kPa, (int)in->brake_pedal_permille, (int)in->brake_pedal_b_permille,
             (int)in->accel_pedal_permille,
             (int)in->wheel_speed_mradps[BRAKE_WHEEL_FL], (int)in->wheel_speed_mradps[BRAKE_WHEEL_FR],
             (int)in->wheel_speed_mradps[BRAKE_WHEEL_RL], (int)in->wheel_speed_mradps[BRAKE_WHEEL_RR],
             (int)in->accel_long_mmps2, in->motor_fault_front ? 1u : 0u, in->motor_fault_rear ? 1u : 0u,
             (unsigned)in->inputs_lost_mask, o->motor_torque_front_mNm / 1000.0, o->motor_torque_rear_mNm / 1000.0,
-            (int)o->hyd_pressure_front_kPa, (int)o->hyd_pressure_rear_kPa, (unsigned)o->diag_active_mask);
+            (int)o->hyd_pressure_front_kPa, (int)o->hyd_pressure_rear_kPa, (unsigned)o->diag_active_mask,
+            o->hyd_push_through ? 1u : 0u);
     return ferror(t->f) ? REPORT_ERR_IO : REPORT_OK;
 }
 
@@ -283,14 +284,15 @@ int report_trace_row(report_trace_t *t, const sil_tick_t *k)
     const brake_outputs_t *o = k->out;
     fprintf(t->f,
             "%.4f,%.5f,%.4f,%.5f,%u,%.4f,%.4f,%.2f,%.2f,%d,%d,%d,%d,%d,%.2f,%.2f,%.4f,%.4f,%.2f,%.6f,"
-            "%.5f,%.5f,%.5f,%.5f,%u,%u\n",
+            "%.5f,%.5f,%.5f,%.5f,%u,%u,%.5f\n",
             pl->time_s, pl->v_mps, o->speed_est_mmps / 1000.0, o->z_q15 / 32768.0, (unsigned)o->mode,
             pl->motor_torque_Nm[PLANT_AXLE_FRONT], pl->motor_torque_Nm[PLANT_AXLE_REAR],
             pl->hyd_pressure_kPa[PLANT_AXLE_FRONT], pl->hyd_pressure_kPa[PLANT_AXLE_REAR],
             (int)o->force_regen_front_N, (int)o->force_regen_rear_N, (int)o->force_hyd_front_N,
             (int)o->force_hyd_rear_N, (int)o->force_demand_N, k->brake_force_front_N, k->brake_force_rear_N,
             pl->battery_current_A, pl->battery_voltage_V, pl->e.terminal_in_J, pl->soc, pl->slip[0],
-            pl->slip[1], pl->slip[2], pl->slip[3], (unsigned)o->abs_active_mask, (unsigned)o->diag_active_mask);
+            pl->slip[1], pl->slip[2], pl->slip[3], (unsigned)o->abs_active_mask, (unsigned)o->diag_active_mask,
+            k->z_driver);
     return ferror(t->f) ? REPORT_ERR_IO : REPORT_OK;
 }
 

@@ -21,7 +21,8 @@
     "time_s,speed_mps,speed_est_mps,z_demand,mode,motor_torque_front_Nm,motor_torque_rear_Nm,"               \
     "hyd_pressure_front_kPa,hyd_pressure_rear_kPa,force_regen_front_N,force_regen_rear_N,force_hyd_front_N," \
     "force_hyd_rear_N,force_demand_N,brake_force_front_N,brake_force_rear_N,battery_current_A,"              \
-    "battery_voltage_V,battery_energy_J,soc,slip_fl,slip_fr,slip_rl,slip_rr,abs_active,diag_active"
+    "battery_voltage_V,battery_energy_J,soc,slip_fl,slip_fr,slip_rl,slip_rr,abs_active,diag_active,"     \
+    "z_driver"
 
 /* The controller's side of a tick (sil --ctrl-trace-csv): the inputs it was
  * given (after the injected sensor faults; with --link, what the SIL hands
@@ -33,7 +34,7 @@
     "wheel_speed_fl_mradps,"                                                                                \
     "wheel_speed_fr_mradps,wheel_speed_rl_mradps,wheel_speed_rr_mradps,accel_long_mmps2,motor_fault_front," \
     "motor_fault_rear,inputs_lost_mask,motor_torque_front_cmd_Nm,motor_torque_rear_cmd_Nm,"                  \
-    "hyd_pressure_front_cmd_kPa,hyd_pressure_rear_cmd_kPa,diag_active"
+    "hyd_pressure_front_cmd_kPa,hyd_pressure_rear_cmd_kPa,diag_active,hyd_push_through"
 
 typedef struct {
     FILE *f;

@@ -19,6 +19,8 @@ typedef struct {
     double master_cyl_pressure_kPa; /* >= 0 */
     double brake_pedal_permille;    /* 0..1000 */
     double accel_pedal_permille;    /* 0..1000 */
+    double z_driver;                /* braking strength the driver means, 0..1 (the pedals' z): the
+                                     * independent demand the fault matrix judges against */
 } sensors_pedals_t;
 
 /* Fill *in from the plant and pedals at time now_us. Values are rounded to

@@ -731,6 +731,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
                 .cmd_force_front_N = cmd_front,
                 .cmd_force_rear_N = cmd_rear,
                 .braking = braking,
+                .z_driver = pedals.z_driver,
             };
             if (cb(&t, user) != 0) {
                 snprintf(err, err_len, "callback: stopped the run at %.3f s", now_s);

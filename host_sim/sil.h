@@ -167,6 +167,7 @@ typedef struct {
     double cmd_force_front_N;        /* the actuator requests as tyre forces (plant gains) */
     double cmd_force_rear_N;
     bool braking;                    /* run is in its braking phase (constant-z) or demand > 0 */
+    double z_driver;                 /* the driver's braking strength this tick (sensors_pedals_t) */
 } sil_tick_t;
 
 /* Return 0 to continue, non-zero to stop the run with SIL_ERR_CALLBACK. */
