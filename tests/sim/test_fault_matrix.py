@@ -1,10 +1,15 @@
 # SPDX-License-Identifier: MIT
-"""Fault matrix (tools/fault_matrix.py, also `make fault-matrix`):
-every fault of the diagnostics table (firmware/diag.c) injected at z = 0.1,
-z = 0.35 and during UDDS is reported, the applied braking is back within 5 %
-of the demand within 100 ms of detection (beyond the no-fault run's own
-tracking error), and the commanded distribution never goes above curve I."""
+"""Fault matrix (tools/fault_matrix.py, also `make fault-matrix`): every
+failure mode of the safety concept (docs/safety/failure_modes.toml) the SIL
+can inject is a row, on z = 0.1, z = 0.35, UDDS and an ABS stop on mu 0.3;
+each row is reported within the mode's fault-tolerant time interval, keeps
+the diagnostics table's reaction, brakes within 5 % of the driver's own
+demand (beyond the hydraulics' lag) from 100 ms after detection, stops within
+the no-fault stop + v_f t_r, and in the ABS stop keeps the ABS's promises
+(tools/brakesim/fault_matrix.py derives each bound)."""
+import json
 import os
+import subprocess
 
 import pytest
 
@@ -24,31 +29,147 @@ def matrix(tmp_path_factory):
 def test_fault_matrix_every_fault_injected_or_explained(matrix):
     fm, (table, results) = matrix
     names = {d["name"] for d in table}
-    covered = {r["fault"] for r in results} | set(fm.NOT_INJECTABLE)
-    assert names == covered
-    assert len(results) == len(fm.INJECTIONS) * len(fm.SCENARIOS)
+    covered = {r["fault"] for r in results} | set(fm.NOT_INJECTABLE_DIAG)
+    assert names <= covered
+    # One row per injection and scenario it runs on, and each scenario's clean run as a row.
+    assert len(results) == sum(len(fm.row_scenarios(inj)) for inj in fm.INJECTIONS) + len(fm.SCENARIOS)
+    assert {r["scenario"] for r in results} == set(fm.SCENARIOS)
 
 
-# Rows known to fail, each with its own strict expected-failure test below
-# (tests/expected_skips.txt lists it): (scenario, label).
-KNOWN_FAILING = {("UDDS", "rear motor delivers no torque")}
+def test_coverage_every_failure_mode_row_or_explained_none_missing(matrix):
+    fm, _ = matrix
+    _, modes = fm.safety_concept()
+    covered, planned, problems = fm.coverage(modes)
+    assert not problems
+    # Only a mode whose mechanism is still planned may wait for its row, and only with a SIL fault kind.
+    assert all(m["status"] == "planned" and fm.mode_kind(m) for m in planned)
+    # Every mode with a SIL fault kind that is not planned is a row.
+    for m in modes:
+        if fm.mode_kind(m) and m["status"] != "planned":
+            assert (m["item"], m["what"]) in covered, m["what"]
 
 
-def test_fault_matrix_every_row_reported_recovered_no_curve_i_violation(matrix):
+def test_distance_bound_full_hole_equals_v_times_reaction_time():
+    # A 100 ms FTTI at z 0.35 (4772 N, 2.74 MPa at 40 MPa/s: 69 ms) and the 40 ms lag: t_r = 0.209 s.
+    pt = fault_matrix.vehicle_params()
+    rows = [{"time_s": "3.0", "speed_mps": "10.0"}]
+    v_f, allowed = fault_matrix.distance_bound(3.0, rows, 100, 0.35, pt)
+    force = 0.35 * pt["mass_kg"] * pt["g_mps2"]
+    t_r = 0.100 + pt["tau_s"] + force / pt["gain_N_per_kPa"] / pt["rate_kPa_per_s"]
+    assert v_f == 10.0 and allowed == pytest.approx(10.0 * t_r)
+    assert 0.20 < t_r < 0.22
+
+
+def test_lagged_step_response_slower_than_circuit_alone():
+    pt = fault_matrix.vehicle_params()
+    y = fault_matrix.lagged([1000.0] * 40, 0.0, pt)
+    # One tick of the 40 ms lag alone would give 1 - exp(-5/40) = 11.75 %; the valves in series less.
+    assert 0.0 < y[0] < 1000.0 * (1.0 - 2.718281828 ** (-0.125))
+    assert all(b >= a for a, b in zip(y, y[1:])) and y[-1] < 1000.0
+
+
+# Rows known to fail, each group with its own strict expected-failure test below
+# (tests/expected_skips.txt lists them): (scenario, label).
+BRIDGE_STALL = {(sc, lb) for sc in ("z=0.10",) for lb in (
+    "pedal A at full travel and MCP at 0 (no two agree)", "FL wheel speed sensor drops out", "WHEEL_SPEEDS_F frames stop",
+    "FL wheel speed sensor freezes", "BMS frames stop", "BMS frames with a bad CRC from then on",
+    "BMS frames of a wrong length from then on", "BMS frames repeated (stale counter) from then on")} | {
+    ("UDDS", "FL wheel speed sensor drops out")}
+MCP_GAIN_UNDETECTED = {("z=0.10", "master-cylinder pressure reads 25 % high"),
+                       ("UDDS", "master-cylinder pressure reads 25 % high")}
+BOTH_PEDALS = {(sc, "both pedal-travel sensors stuck at full travel") for sc in ("z=0.10", "z=0.35", "UDDS")}
+TORQUE_REAR_LATE = {("z=0.35", "rear motor delivers 150 % of its request")}
+WHEEL_STUCK_LATE = {("UDDS", "FL wheel speed sensor freezes")}
+ABS_LOCK = {("ABS mu=0.3", lb) for lb in ("FL wheel speed sensor drops out", "WHEEL_SPEEDS_F frames stop",
+                                          "FL wheel speed sensor freezes", "ESC_ACCEL frames stop")}
+UDDS_ONSET = {("UDDS", fault_matrix.NO_FAULT)}
+KNOWN_FAILING = UDDS_ONSET | BRIDGE_STALL | MCP_GAIN_UNDETECTED | BOTH_PEDALS | TORQUE_REAR_LATE | WHEEL_STUCK_LATE | ABS_LOCK
+
+
+def test_fault_matrix_rows_left_out_of_abs_stop_change_nothing_there(tmp_path):
+    # The rows that do not run on the ABS stop (NOT_ON) injected there all the same: no diagnostic, and
+    # the stop to the millimetre of the run without them, which is why they are left out.
+    sc_args = fault_matrix.SCENARIOS["ABS mu=0.3"][0]
+    left_out = [inj for inj in fault_matrix.INJECTIONS if "ABS mu=0.3" not in fault_matrix.row_scenarios(inj)
+                and fault_matrix.NOT_ON[inj[1]] in (fault_matrix.SAME_AT_FULL_PEDAL, fault_matrix.DORMANT)]
+    assert len(left_out) >= 8
+
+    def stop(tag, extra):
+        out = tmp_path / f"{tag}.json"
+        r = subprocess.run([SIL, "--vehicle", fault_matrix.VEHICLE, *sc_args, *extra, "--summary-json", str(out)],
+                           capture_output=True, text=True, timeout=120)
+        assert r.returncode == 0, r.stderr
+        return json.loads(out.read_text())
+
+    base = stop("base", [])
+    for i, inj in enumerate(left_out):
+        s = stop(f"f{i}", [a.replace("{t}", f"{fault_matrix.Z_INJECT_S:g}") for a in inj[2]])
+        assert s["diag_faults_seen"] == 0, inj[1]
+        assert abs(s["stop_distance_m"] - base["stop_distance_m"]) < 1e-3, inj[1]
+
+
+def test_fault_matrix_every_row_reported_reacts_brakes_stops_within_bounds(matrix):
     _, (_, results) = matrix
-    bad = [f"{r['scenario']} {r['label']}: reported {r['reported']}, excess {r['excess_pct']} %, "
-           f"curve-I {r['curve_i_violation_s']} s" for r in results
+    bad = [f"{r['scenario']} {r['label']}: {[k for k, v in r['checks'].items() if not v]}" for r in results
            if not r["ok"] and (r["scenario"], r["label"]) not in KNOWN_FAILING]
     assert not bad, "; ".join(bad)
+    labels = {(r["scenario"], r["label"]) for r in results}
+    assert KNOWN_FAILING <= labels
     for r in results:
-        assert r["judged_ticks"] > 0 and r["occurrences_seen"]
+        if r["scenario"] in ("z=0.10", "z=0.35", "UDDS") and r["fault"] != "-":
+            assert r["judged_ticks"] > 0 or not r["checks"].get("reported", True)
 
 
-@pytest.mark.xfail(strict=True, reason="the front regen taking over the lost rear's share rises faster than the "
-                   "released hydraulics fall (40 ms lag against the motor's 10 ms): 6.2 % over the demand beyond "
-                   "the no-fault run's own onset overshoot; see docs/RESULTS.md")
-def test_fault_matrix_udds_rear_motor_no_torque_within_5pct(matrix):
+def rows_of(results, keys):
+    rows = [r for r in results if (r["scenario"], r["label"]) in keys]
+    assert len(rows) == len(keys)
+    return rows
+
+
+@pytest.mark.xfail(strict=True, reason="the clean controller over-brakes a UDDS braking onset: 10.4 % over the "
+                   "driver's demand beyond the hydraulics' lag, 130 ms after the onset (blending transient)")
+def test_fault_matrix_udds_no_fault_onset_within_5pct_of_driver(matrix):
     _, (_, results) = matrix
-    rows = [r for r in results if (r["scenario"], r["label"]) in KNOWN_FAILING]
-    assert len(rows) == len(KNOWN_FAILING)
-    assert all(r["ok"] for r in rows), [(r["label"], r["excess_pct"]) for r in rows]
+    assert all(r["ok"] for r in rows_of(results, UDDS_ONSET))
+
+
+@pytest.mark.xfail(strict=True, reason="the handover bridge's integer pressure model stalls 1 N short of the "
+                   "demand: 1 N of front regen stays commanded after a healthy motor's regen-off (z 0.10, UDDS)")
+def test_fault_matrix_bridged_regen_off_zero_after_hydraulics_built(matrix):
+    _, (_, results) = matrix
+    assert all(r["ok"] for r in rows_of(results, BRIDGE_STALL))
+
+
+@pytest.mark.xfail(strict=True, reason="below z 0.2 a 25 % gain stays inside the vote's 0.05 agreement band: "
+                   "not detected, and the pressure, the demand source, brakes up to 25 % more")
+def test_fault_matrix_mcp_gain_low_z_detected(matrix):
+    _, (_, results) = matrix
+    assert all(r["ok"] for r in rows_of(results, MCP_GAIN_UNDETECTED))
+
+
+@pytest.mark.xfail(strict=True, reason="gap of the safety concept: two pedal sensors wrong the same way outvote "
+                   "the correct pressure (no mechanism)")
+def test_fault_matrix_both_pedal_sensors_high_brakes_as_driver(matrix):
+    _, (_, results) = matrix
+    assert all(r["ok"] for r in rows_of(results, BOTH_PEDALS))
+
+
+@pytest.mark.xfail(strict=True, reason="gap: a rear motor giving 150 % stays inside the torque monitor's band "
+                   "until the request falls inside its envelope (375 ms at z 0.35, FTTI 100 ms)")
+def test_fault_matrix_rear_motor_150pct_within_ftti(matrix):
+    _, (_, results) = matrix
+    assert all(r["ok"] for r in rows_of(results, TORQUE_REAR_LATE))
+
+
+@pytest.mark.xfail(strict=True, reason="a frozen wheel speed departs from its axle's motor speed slowly at a "
+                   "low deceleration: detected after 125 ms in UDDS (FTTI 100 ms)")
+def test_fault_matrix_wheel_stuck_udds_within_ftti(matrix):
+    _, (_, results) = matrix
+    assert all(r["ok"] for r in rows_of(results, WHEEL_STUCK_LATE))
+
+
+@pytest.mark.xfail(strict=True, reason="in the ABS stop on mu 0.3 a front wheel whose speed is lost or frozen, or "
+                   "the lost accelerometer, lets a wheel lock for seconds (limit 100 ms)")
+def test_fault_matrix_abs_stop_no_wheel_locked(matrix):
+    _, (_, results) = matrix
+    assert all(r["ok"] for r in rows_of(results, ABS_LOCK))
