@@ -141,7 +141,7 @@ def test_fault_matrix_bridged_regen_off_zero_after_hydraulics_built(matrix):
 
 
 @pytest.mark.xfail(strict=True, reason="below z 0.2 a 25 % gain stays inside the vote's 0.05 agreement band: "
-                   "not detected, and the pressure, the demand source, brakes up to 25 % more")
+                   "not detected, and the pressure, the demand source, brakes 28 % over the driver's demand")
 def test_fault_matrix_mcp_gain_low_z_detected(matrix):
     _, (_, results) = matrix
     assert all(r["ok"] for r in rows_of(results, MCP_GAIN_UNDETECTED))
@@ -168,8 +168,10 @@ def test_fault_matrix_wheel_stuck_udds_within_ftti(matrix):
     assert all(r["ok"] for r in rows_of(results, WHEEL_STUCK_LATE))
 
 
-@pytest.mark.xfail(strict=True, reason="in the ABS stop on mu 0.3 a front wheel whose speed is lost or frozen, or "
-                   "the lost accelerometer, lets a wheel lock for seconds (limit 100 ms)")
+@pytest.mark.xfail(strict=True, reason="ABS stop on mu 0.3: the select-low cap abs.c computes for a wheel without "
+                   "a speed is never applied (its slip-control bit stays clear, so the hydraulic unit gives it the "
+                   "circuit pressure) and the wheel locks for 4 s; with both front speeds lost the axle has no cap; "
+                   "with the accelerometer lost a wheel locks for 3.3 s (limit 100 ms)")
 def test_fault_matrix_abs_stop_no_wheel_locked(matrix):
     _, (_, results) = matrix
     assert all(r["ok"] for r in rows_of(results, ABS_LOCK))

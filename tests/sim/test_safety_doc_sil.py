@@ -46,7 +46,7 @@ def push_through_floor_frac(vehicle: str = "ma2020") -> float:
     mass_kg = src["vehicle"]["mass_test_kg"]["value"]
     dem = src["driver"]
     map_N_per_kPa = mass_kg * 9.81 / (dem["mcp_full_kPa"]["value"] - dem["mcp_zero_kPa"]["value"])
-    return map_N_per_kPa / fault_matrix.push_through_params(vehicle)["gain_N_per_kPa"]
+    return map_N_per_kPa / fault_matrix.vehicle_params(vehicle)["gain_N_per_kPa"]
 
 
 def _id(m):

@@ -238,14 +238,17 @@ def test_fault_matrix_main_writes_both_blocks_from_firmware_and_runs(tmp_path: P
     text = (ROOT / "docs" / "FAULT_MATRIX.md").read_text(encoding="utf-8")
     doc.write_text(text.replace("| 0 | `DIAG_ID_DEMAND_LOST`", "| 0 | `DIAG_ID_STALE`", 1), encoding="utf-8")
     result = {"fault": "DIAG_ID_INV_FRONT", "label": "stub run", "scenario": "z=0.35", "detect_ms": 10.0,
-              "excess_pct": 1.0, "curve_i_violation_s": 0.0, "ok": True}
+              "ftti_ms": 100, "excess_pct": 1.0, "curve_i_violation_s": 0.0, "stop_m": 79.1, "stop_allowed_m": 81.6,
+              "abs_limit_m": None, "wheel_lock_max_s": 0.0, "reaction_broken": [],
+              "checks": {"reported": True, "reaction": True}, "ok": True}
     (tmp_path / "out").mkdir()  # matrix() makes it; the stub does not
-    monkeypatch.setattr(fault_matrix, "matrix", lambda sil, out, progress=None: (fault_matrix.diag_table(), [result]))
+    monkeypatch.setattr(fault_matrix, "matrix", lambda sil, out, progress=None, jobs=2: (fault_matrix.diag_table(),
+                                                                                    [result]))
     assert fault_matrix.main(["--sil", "/bin/true", "--out", str(tmp_path / "out"), "--doc", str(doc)]) == 0
     new = doc.read_text(encoding="utf-8")
     assert "DIAG_ID_STALE" not in new
     assert new.split(fault_matrix.TABLE_BEGIN, 1)[1].split(fault_matrix.TABLE_END, 1)[0] == \
         "\n" + fault_matrix.render_table(fault_matrix.diag_table(), firmware.tick_us(ROOT))
     runs = new.split(fault_matrix.BEGIN, 1)[1].split(fault_matrix.END, 1)[0]
-    assert "| `DIAG_ID_INV_FRONT` | stub run | z=0.35 | 10 ms | 1.00 % | 0.000 s | pass |" in runs
+    assert "| `DIAG_ID_INV_FRONT` | stub run | z=0.35 | 10 ms (100 ms) | 1.00 % | 79.1 / 81.6 m | held | pass |" in runs
     assert "### Diagnostics table" not in runs

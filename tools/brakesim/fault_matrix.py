@@ -32,8 +32,10 @@ detection while the fault is active:
 - TRACTION_OFF: neither motor is asked for drive torque (request <= 0);
 - PUSH_THROUGH: hyd_push_through rises controller.demand_hold_s after the
   detection (within one tick) and then stays with no pressure request;
-- SPEED_FALLBACK: the faulted wheel(s) are out of the ABS slip control
-  (their abs_active bits clear; the channel follows its axle partner).
+- SPEED_FALLBACK: a faulted wheel whose axle partner still has its speed
+  follows the partner's channel (abs.h: select-low, the partner's cap): it is
+  under slip control (abs_active bit) whenever the partner is; a wheel
+  without a speed and without a cap would get the whole circuit pressure.
 
 Braking against the driver (scenarios z = 0.10, z = 0.35, UDDS). The
 independent expectation is the driver's own braking strength (the trace's
@@ -203,32 +205,38 @@ NOT_ON = {
     "rear motor delivers no torque": DORMANT,
     "rear motor delivers 150 % of its request": DORMANT,
 }
-# Failure modes without a `fault` / `link_fault` kind that a row injects: (item, what) -> row label.
+# Failure modes without a `fault` / `link_fault` kind that rows inject: (item, what) -> row labels.
 INJECTED_AS = {
-    ("Brake demand (all sources)", "no two sources agree"): "pedal A at full travel and MCP at 0 (no two agree)",
+    ("Brake demand (all sources)", "no two sources agree"):
+        ("pedal A at full travel and MCP at 0 (no two agree)", "pedal A at 0 and MCP at half (no two agree at full pedal)"),
     ("Brake demand (all sources)", "two sources wrong the same way (both pedal sensors at full travel)"):
-        "both pedal-travel sensors stuck at full travel",
+        ("both pedal-travel sensors stuck at full travel",),
     ("Delivered torque (rear)", "the motor delivers another torque than commanded (150 %)"):
-        "rear motor delivers 150 % of its request",
+        ("rear motor delivers 150 % of its request",),
 }
 # Failure modes the SIL cannot inject: (item, what) -> why, and the test that covers it instead.
 NOT_INJECTABLE = {
     ("Pedal travel A", "drift or offset upward beyond 0.05 in z"):
-        "no SIL fault kind drifts a pedal sensor; tests/firmware/test_vote.c outvotes a source 0.05 in z off both others",
+        "no SIL fault kind drifts a pedal sensor; tests/firmware/test_vote.c "
+        "(test_vote_step_band_boundary_agree_at_band_outvoted_one_above) outvotes a source just beyond the band",
     ("Pedal travel A", "spikes or noise"):
-        "no SIL fault kind adds noise; tests/firmware/test_vote.c: a one-tick spike never reaches the demand, four exclude",
+        "no SIL fault kind adds noise; tests/firmware/test_vote.c: a source off for fewer ticks than the debounce "
+        "is not excluded (test_vote_step_odd_for_one_tick_less_than_debounce_not_excluded), one off is outvoted at "
+        "once (test_vote_step_pedal_a_high_outvoted_at_once_excluded_after_debounce_latched)",
     ("Master-cylinder pressure", "frozen at a braking value"):
-        "no SIL fault kind freezes the pressure at its value; tests/firmware/test_vote.c outvotes a frozen source "
-        "once the others move",
+        "no SIL fault kind freezes the pressure at its value; tests/firmware/test_vote.c outvotes the pressure "
+        "off two agreeing pedal sensors (test_vote_step_mcp_outvoted_mean_of_pedals)",
     ("Accelerator pedal", "stuck or reading high"):
         "external: the pedal node's own dual-track check; no SIL fault kind for the accelerator",
     ("Wheel speed (each of FL, FR, RL, RR)", "reads plausibly but wrong (offset, wrong tone wheel)"):
-        "no SIL fault kind offsets a wheel speed; tests/firmware/test_monitor.c checks the axle residual's 200 ms",
+        "no SIL fault kind offsets a wheel speed; tests/firmware/test_monitor.c "
+        "(test_monitor_step_offset_wheel_flagged_after_long_debounce)",
     ("Wheel speed (each of FL, FR, RL, RR)", "noisy reading"):
-        "no SIL fault kind adds noise; tests/firmware/test_monitor.c",
+        "no SIL fault kind adds noise, and no test injects noise (a gap of the concept: not detected)",
     ("Motor speed (front, rear)", "frozen or wrong"):
-        "no SIL fault kind freezes a motor speed; tests/firmware/test_monitor.c checks both wheels against a frozen "
-        "motor speed",
+        "no SIL fault kind freezes a motor speed, and no test freezes one: tests/firmware/test_monitor.c only "
+        "checks that an untrusted motor speed blames no wheel (test_monitor_step_untrusted_or_common_motor_speed_"
+        "blames_no_wheel)",
     ("Delivered torque signal (front, rear)", "the report itself stuck at the command (hides a motor fault)"):
         "planned deceleration monitor; no SIL fault kind makes the report copy the command",
     ("BMS limits and state", "charge limits too high"):
@@ -236,27 +244,36 @@ NOT_INJECTABLE = {
     ("Accelerometer", "offset or drift"):
         "planned deceleration monitor; no SIL fault kind offsets the accelerometer",
     ("Every received message", "frames delayed or out of order"):
-        "the in-process link sends every frame in its tick; tests/firmware/test_e2e.c checks the counter's "
-        "sequence errors and tests/sim/test_link_faults.py the loss",
+        "the in-process link delivers every frame in its tick; tests/firmware/test_e2e.c "
+        "(test_e2e_rx_check_stale_counter_rejected_then_resyncs) checks the sequence errors",
     ("VCU_MOTOR_REQ, VCU_HYD_REQ, VCU_ABS_REQ", "requests lost or corrupted on the way"):
         "external: the inverters' and the ESC's own E2E checks; the plant takes the requests unchecked",
-    ("CAN bus", "bus-off"): "a HAL flag, not a SIL fault: tests/firmware/test_app.c checks regen off and the heal",
+    ("CAN bus", "bus-off"): "a HAL flag, not a SIL fault: tests/firmware/test_app.c "
+                           "(test_app_tick_bus_off_regen_off_kicks_heals_after_clean_bus)",
     ("CAN bus", "receive overflow (frames dropped by the driver or ring)"):
-        "a HAL count: tests/firmware/test_app.c and tests/sim/test_can_raw.c",
-    ("CAN bus", "transmit errors (a frame not sent)"): "a HAL error: tests/firmware/test_app.c, tests/sim/test_can_raw.c",
+        "a HAL count: tests/firmware/test_app.c (test_app_tick_each_bus_fault_raises_can_bus)",
+    ("CAN bus", "transmit errors (a frame not sent)"):
+        "a HAL error: tests/firmware/test_app.c (test_app_tick_frame_not_sent_tx_error_next_tick), "
+        "tests/sim/test_can_raw.c",
     ("Control tick", "tick overrun, missed ticks"):
-        "the application loop's tick timer, not the SIL: tests/firmware/test_app.c checks the latched safe state",
+        "the application loop's tick timer, not the SIL: tests/firmware/test_app.c "
+        "(test_app_tick_overrun_before_step_no_kick_exec_latched_safe_state)",
     ("Calibration", "calibration in flash corrupted while running"):
-        "the application loop's CRC scan: tests/firmware/test_app.c and test_calib_check.c",
-    ("Watchdog", "serviced although the step failed"): "tests/firmware/test_app.c checks the kicks",
+        "the application loop's CRC scan: tests/firmware/test_app.c "
+        "(test_app_tick_calib_changed_in_flash_exec_latched_within_one_scan_no_kick), test_calib_check.c",
+    ("Watchdog", "serviced although the step failed"):
+        "tests/firmware/test_app.c (test_app_tick_step_failed_not_kicked)",
     ("Sensor supplies (VCU image)", "supply or sensor voltage out of range"):
-        "the board's range check (hal_stm32f4.c), not the SIL: tests/firmware/test_app.c",
+        "the board's range check (hal_stm32f4.c), not the SIL: tests/firmware/test_app.c "
+        "(test_app_tick_demand_sensor_out_of_range_demand_times_out_after_timeout_periods)",
     ("Controller output (distribution)", "commanded rear share above curve I"):
-        "self-check of the firmware's own output, no outside fault makes it: tests/firmware/test_diag.c forces it",
+        "self-check of the firmware's own output, no outside fault makes it: tests/firmware/test_brake_ctrl.c "
+        "(test_brake_ctrl_step_curve_i_self_check_latches_safe_state) and test_diag.c",
 }
 # Diagnostics no row can raise in the SIL (as the modes above), with the test that covers each.
 NOT_INJECTABLE_DIAG = {"DIAG_ID_CURVE_I": "self-check of the firmware's own output: no outside fault makes it; "
-                                          "tests/firmware/test_diag.c forces it and checks the latched safe state",
+                                          "tests/firmware/test_brake_ctrl.c and test_diag.c force it and check the "
+                                          "latched safe state",
                        "DIAG_ID_EXEC": "a VCU execution fault (tick overrun, calibration CRC), raised by the "
                                        "application loop, not the SIL: tests/firmware/test_app.c and test_monitor.c "
                                        "check the latched safe state and the stopped watchdog kicks",
@@ -268,6 +285,7 @@ NO_BRIDGE = {"DIAG_ID_INV_FRONT", "DIAG_ID_INV_REAR", "DIAG_ID_TORQUE_FRONT", "D
 # The label of each scenario's clean run, judged as a row from its braking onset.
 NO_FAULT = "no fault (from the braking onset)"
 # Wheels a row's fault takes out of the speed reference (bit BRAKE_WHEEL_*: FL 0, FR 1, RL 2, RR 3).
+WHEEL_NAMES = ("FL", "FR", "RL", "RR")
 FAULT_WHEELS = {"wheel-fl-": (0,), "wheel-fr-": (1,), "wheel-rl-": (2,), "wheel-rr-": (3,), "wheels-front-": (0, 1)}
 
 
@@ -310,7 +328,7 @@ def row_modes(inj: tuple, modes: list[dict]) -> list[dict]:
     kinds = fault_kinds(inj[2])
     out = []
     for m in modes:
-        if INJECTED_AS.get((m["item"], m["what"])) == inj[1]:
+        if inj[1] in INJECTED_AS.get((m["item"], m["what"]), ()):
             out.append(m)
         elif (m["item"], m["what"]) not in INJECTED_AS and mode_kind(m) and kinds == {mode_kind(m)}:
             out.append(m)
@@ -475,9 +493,12 @@ def check_reaction(reaction: list[str], bit: int, det_i: int, rows: list[dict], 
             if float(c["motor_torque_front_cmd_Nm"]) > 0.0 or float(c["motor_torque_rear_cmd_Nm"]) > 0.0:
                 bad.append(f"traction at {r['time_s']} s")
         if "speed_fallback" in reaction:
+            act = int(r["abs_active"])
             for w in wheels:
-                if int(r["abs_active"]) & (1 << w):
-                    bad.append(f"wheel {w} still under slip control at {r['time_s']} s")
+                partner = w ^ 1
+                if partner not in wheels and act & (1 << partner) and not act & (1 << w):
+                    bad.append(f"wheel {WHEEL_NAMES[w]} not following {WHEEL_NAMES[partner]}'s slip control at "
+                               f"{r['time_s']} s")
         if "push_through" in reaction:
             on = int(c["hyd_push_through"]) != 0
             if on and push_i is None:
@@ -520,10 +541,11 @@ def judge(job: dict, fault: tuple, base: tuple) -> dict:
             res["reaction_broken"] = check_reaction(reaction, bit, det_i, rows, crows, job["wheels"], pt,
                                                    job["name"] not in NO_BRIDGE)
             checks["reaction"] = not res["reaction_broken"]
-    # Judged from 100 ms after detection; a row with no diagnostic from 100 ms after the injection.
+    # Judged from 100 ms after detection; a row with no diagnostic, or not reported, from 100 ms after the
+    # injection.
     t_det = float(rows[det_i]["time_s"]) if det_i is not None else t_inj
-    if kind in ("demand", "cycle") and (bit is None or det_i is not None):
-        push = "push_through" in reaction
+    if kind in ("demand", "cycle"):
+        push = "push_through" in reaction and det_i is not None
         demand = [float(r["z_driver"]) * pt["mass_kg"] * pt["g_mps2"] for r in rows]
         if push:
             push_i = next((i for i in range(det_i, len(rows)) if int(crows[i]["hyd_push_through"])), None)
@@ -681,7 +703,7 @@ def render(results: list[dict]) -> str:
              "|---|---|---|---|---|---|---|---|"]
     for r in results:
         det = (f"{r['detect_ms']:.0f} ms" if r["detect_ms"] is not None else
-               ("not reported" if r["fault"] != "-" else "no diagnostic"))
+               ("not reported" if r["fault"] != "-" else ("-" if r["label"] == NO_FAULT else "no diagnostic")))
         det += f" ({r['ftti_ms']} ms)" if r["ftti_ms"] is not None else ""
         exc = f"{r['excess_pct']:.2f} %" if r["excess_pct"] is not None else "-"
         stop = "-"
@@ -690,7 +712,7 @@ def render(results: list[dict]) -> str:
             if r["abs_limit_m"] is not None:
                 stop += f", {r['abs_limit_m']:.1f} m; lock {1000 * r['wheel_lock_max_s']:.0f} ms"
         react = "held" if r["checks"].get("reaction") else ("-" if "reaction" not in r["checks"] else
-                                                            "**" + "; ".join(r["reaction_broken"][:2]) + "**")
+                                                            "**" + r["reaction_broken"][0] + "**")
         why = ", ".join(CHECK_TEXT[k] for k, v in r["checks"].items() if not v)
         lines.append(f"| `{r['fault']}` | {r['label']} | {r['scenario']} | {det} | {exc} | {stop} | {react} | "
                      f"{'pass' if r['ok'] else '**FAIL**: ' + why} |")
