@@ -71,7 +71,8 @@ def test_lagged_step_response_slower_than_circuit_alone():
 # Rows known to fail, each group with its own strict expected-failure test below
 # (tests/expected_skips.txt lists them): (scenario, label).
 BRIDGE_STALL = {(sc, lb) for sc in ("z=0.10",) for lb in (
-    "pedal A at full travel and MCP at 0 (no two agree)", "FL wheel speed sensor drops out", "WHEEL_SPEEDS_F frames stop",
+    "pedal A at full travel and MCP at 0 (no two agree)", "FL wheel speed sensor drops out",
+    "WHEEL_SPEEDS_F frames stop",
     "FL wheel speed sensor freezes", "BMS frames stop", "BMS frames with a bad CRC from then on",
     "BMS frames of a wrong length from then on", "BMS frames repeated (stale counter) from then on")} | {
     ("UDDS", "FL wheel speed sensor drops out")}
@@ -83,7 +84,8 @@ WHEEL_STUCK_LATE = {("UDDS", "FL wheel speed sensor freezes")}
 ABS_LOCK = {("ABS mu=0.3", lb) for lb in ("FL wheel speed sensor drops out", "WHEEL_SPEEDS_F frames stop",
                                           "FL wheel speed sensor freezes", "ESC_ACCEL frames stop")}
 UDDS_ONSET = {("UDDS", fault_matrix.NO_FAULT)}
-KNOWN_FAILING = UDDS_ONSET | BRIDGE_STALL | MCP_GAIN_UNDETECTED | BOTH_PEDALS | TORQUE_REAR_LATE | WHEEL_STUCK_LATE | ABS_LOCK
+KNOWN_FAILING = (UDDS_ONSET | BRIDGE_STALL | MCP_GAIN_UNDETECTED | BOTH_PEDALS | TORQUE_REAR_LATE | WHEEL_STUCK_LATE |
+                 ABS_LOCK)
 
 
 def test_fault_matrix_rows_left_out_of_abs_stop_change_nothing_there(tmp_path):

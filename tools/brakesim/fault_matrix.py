@@ -50,10 +50,11 @@ of hydraulic.rate_kPa_per_s (as a force: times the calipers' N/kPa of both
 circuits). No actuator set whose fastest part is a motor (motor.tau_s, 10 ms)
 and slowest a hydraulic unit can follow a changing demand closer than that;
 in a steady demand the term is 0 and the 5 % is the whole band. 5 % and
-100 ms are the requirement (hazards H2, H3, H6: 100 ms). Regen fading out at
-low speed is handed to the hydraulics inside the same band (the controller's
-handover bridge); below 1 m/s the brakes only hold. Road load acts outside
-the applied brake force and is not in it.
+100 ms are the requirement (hazards H2, H3, H6: 100 ms). Every judged window
+ends above the regen cut-off (500 rpm at the motor, 9.7 km/h), so no regen
+fade-out is in it; below 1 m/s the brakes only hold. Road load acts outside
+the applied brake force and is not in it; the drivetrain's own drag is (under 0.5 %
+at z 0.35 in the clean run, inside the 5 %).
 A row that pushes the hydraulics through promises the driver's own brakes
 instead: from 100 ms after the push-through the applied force is judged
 against the driver's master-cylinder pressure through the same lag and rate
@@ -61,7 +62,7 @@ limit, times the calipers' gains, within 5 % + 1 N.
 
 ABS stop on mu 0.3. The demand exceeds adhesion, so the promise is the
 ABS's (tests/sim/test_abs.py): the stop within 110 % of v0^2 / (2 mu g), no
-wheel locked (below 90 % of the car's speed above 1 m/s) for more than
+wheel locked (turning below 10 % of the car's speed above 1 m/s) for more than
 100 ms, the reaction bits above (a faulted wheel's channel leaves the slip
 control).
 
@@ -145,9 +146,10 @@ Z_INJECT_S = 3.0             # constant-z runs: well inside the stop, pedal sett
 # How each failure mode is injected: (DIAG_ID_* name the table should report, or None when the safety
 # concept has no diagnostic for it; label; sil options with {t}) and optionally the scenarios it runs
 # on (default: all). A mode of failure_modes.toml is covered by the row whose options carry its
-# `fault` / `link_fault` kind, or by INJECTED_AS. Keep this a plain list: one row per line.
+# `fault` / `link_fault` kind, or by INJECTED_AS. Keep this a plain list of tuples, one entry per row.
 INJECTIONS = [
-    ("DIAG_ID_DEMAND_LOST", "DRIVER_DEMAND frames stop", ["--link", "inproc", "--link-fault", "demand-stop@{t}:100000"]),
+    ("DIAG_ID_DEMAND_LOST", "DRIVER_DEMAND frames stop",
+     ["--link", "inproc", "--link-fault", "demand-stop@{t}:100000"]),
     ("DIAG_ID_DEMAND_SENSOR", "master-cylinder pressure sensor reads 0", ["--fault", "mcp-zero@{t}"]),
     ("DIAG_ID_DEMAND_SENSOR", "master-cylinder pressure reads 25 % high", ["--fault", "mcp-gain=1.25@{t}"], PARTIAL),
     ("DIAG_ID_DEMAND_SENSOR", "master-cylinder pressure reads 1000 kPa high", ["--fault", "mcp-offset=1000@{t}"],
@@ -160,8 +162,8 @@ INJECTIONS = [
      ["--fault", "pedal-a-high@{t}", "--fault", "mcp-zero@{t}"], PARTIAL),
     ("DIAG_ID_DEMAND_IMPLAUSIBLE", "pedal A at 0 and MCP at half (no two agree at full pedal)",
      ["--fault", "pedal-a-zero@{t}", "--fault", "mcp-gain=0.5@{t}"], ("ABS mu=0.3",)),
-    (None, "both pedal-travel sensors stuck at full travel", ["--fault", "pedal-a-high@{t}", "--fault", "pedal-b-high@{t}"],
-     PARTIAL),
+    (None, "both pedal-travel sensors stuck at full travel",
+     ["--fault", "pedal-a-high@{t}", "--fault", "pedal-b-high@{t}"], PARTIAL),
     ("DIAG_ID_WHEEL_SPEED_LOST", "FL wheel speed sensor drops out", ["--fault", "wheel-fl-zero@{t}"]),
     ("DIAG_ID_WHEEL_SPEED_LOST", "WHEEL_SPEEDS_F frames stop",
      ["--link", "inproc", "--link-fault", "wheels-front-stop@{t}:100000"]),
@@ -170,18 +172,22 @@ INJECTIONS = [
     ("DIAG_ID_INV_FRONT", "INV_FRONT_STATUS frames stop",
      ["--link", "inproc", "--link-fault", "inv-front-stop@{t}:100000"]),
     ("DIAG_ID_INV_REAR", "rear inverter faults (no torque)", ["--fault", "inv-rear@{t}"]),
-    ("DIAG_ID_INV_REAR", "INV_REAR_STATUS frames stop", ["--link", "inproc", "--link-fault", "inv-rear-stop@{t}:100000"]),
-    ("DIAG_ID_TORQUE_FRONT", "front motor delivers 50 % of its request", ["--fault", "motor-front-gain=0.5@{t}"], REGEN),
+    ("DIAG_ID_INV_REAR", "INV_REAR_STATUS frames stop",
+     ["--link", "inproc", "--link-fault", "inv-rear-stop@{t}:100000"]),
+    ("DIAG_ID_TORQUE_FRONT", "front motor delivers 50 % of its request",
+     ["--fault", "motor-front-gain=0.5@{t}"], REGEN),
     ("DIAG_ID_TORQUE_REAR", "rear motor delivers no torque", ["--fault", "motor-rear-gain=0@{t}"], REGEN),
     ("DIAG_ID_TORQUE_REAR", "rear motor delivers 150 % of its request", ["--fault", "motor-rear-gain=1.5@{t}"], REGEN),
     ("DIAG_ID_BMS_LOST", "BMS frames stop", ["--link", "inproc", "--link-fault", "bms-stop@{t}:100000"]),
-    ("DIAG_ID_BMS_LOST", "BMS frames with a bad CRC from then on", ["--link", "inproc", "--link-fault", "bms-crc@{t}:100000"]),
+    ("DIAG_ID_BMS_LOST", "BMS frames with a bad CRC from then on",
+     ["--link", "inproc", "--link-fault", "bms-crc@{t}:100000"]),
     ("DIAG_ID_BMS_LOST", "BMS frames of a wrong length from then on",
      ["--link", "inproc", "--link-fault", "bms-dlc@{t}:100000"]),
     ("DIAG_ID_BMS_LOST", "BMS frames repeated (stale counter) from then on",
      ["--link", "inproc", "--link-fault", "bms-stale@{t}:100000"]),
     ("DIAG_ID_ACCEL_LOST", "ESC_ACCEL frames stop", ["--link", "inproc", "--link-fault", "accel-stop@{t}:100000"]),
-    (None, "frames with identifiers the VCU does not receive", ["--link", "inproc", "--link-fault", "unknown-ids@{t}:100000"]),
+    (None, "frames with identifiers the VCU does not receive",
+     ["--link", "inproc", "--link-fault", "unknown-ids@{t}:100000"]),
 ]
 # Why a row does not run on every scenario: row label -> why. SAME_AT_FULL_PEDAL and DORMANT rows injected
 # into the ABS stop change nothing there (tests/sim/test_fault_matrix.py checks it).
@@ -208,7 +214,8 @@ NOT_ON = {
 # Failure modes without a `fault` / `link_fault` kind that rows inject: (item, what) -> row labels.
 INJECTED_AS = {
     ("Brake demand (all sources)", "no two sources agree"):
-        ("pedal A at full travel and MCP at 0 (no two agree)", "pedal A at 0 and MCP at half (no two agree at full pedal)"),
+        ("pedal A at full travel and MCP at 0 (no two agree)",
+         "pedal A at 0 and MCP at half (no two agree at full pedal)"),
     ("Brake demand (all sources)", "two sources wrong the same way (both pedal sensors at full travel)"):
         ("both pedal-travel sensors stuck at full travel",),
     ("Delivered torque (rear)", "the motor delivers another torque than commanded (150 %)"):
@@ -720,7 +727,8 @@ def render(results: list[dict]) -> str:
               "|---|---|---|"]
     for inj in INJECTIONS:
         if len(row_scenarios(inj)) < len(SCENARIOS):
-            lines.append(f"| {inj[1]} | {', '.join(row_scenarios(inj))} | {NOT_ON.get(inj[1], '**no reason given**')} |")
+            why = NOT_ON.get(inj[1], "**no reason given**")
+            lines.append(f"| {inj[1]} | {', '.join(row_scenarios(inj))} | {why} |")
     lines.append("")
     lines += ["#### Diagnostics no SIL fault raises", "", "| fault | why, and what covers it |", "|---|---|"]
     for name, why in NOT_INJECTABLE_DIAG.items():
