@@ -79,6 +79,8 @@ of t_r at t_f is the no-fault run with the rest of its stop delayed by t_r:
 the car covers v_f t_r more (road load during the hole only shortens it, a
 missing impulse spread later costs less). Bound:
     stop(fault) <= stop(no fault) + v_f t_r.
+A row whose mode has no hazard (the E2E check only drops its frames) may not
+change the braking at all: t_d is one tick there.
 Over-braking shortens the stop: not bounded here (the 5 % band judges it).
 
 Curve I. The commanded distribution is never above curve I
