@@ -72,17 +72,18 @@ def test_lagged_step_response_slower_than_circuit_alone():
 # (tests/expected_skips.txt lists them): (scenario, label).
 BRIDGE_STALL = {(sc, lb) for sc in ("z=0.10",) for lb in (
     "pedal A at full travel and MCP at 0 (no two agree)", "FL wheel speed sensor drops out",
-    "WHEEL_SPEEDS_F frames stop",
+    "WHEEL_SPEEDS_F frames stop", "RR wheel speed sensor drops out", "RR wheel speed sensor freezes",
     "FL wheel speed sensor freezes", "BMS frames stop", "BMS frames with a bad CRC from then on",
     "BMS frames of a wrong length from then on", "BMS frames repeated (stale counter) from then on")} | {
-    ("UDDS", "FL wheel speed sensor drops out")}
+    ("UDDS", "FL wheel speed sensor drops out"), ("UDDS", "RR wheel speed sensor drops out")}
 MCP_GAIN_UNDETECTED = {("z=0.10", "master-cylinder pressure reads 25 % high"),
                        ("UDDS", "master-cylinder pressure reads 25 % high")}
 BOTH_PEDALS = {(sc, "both pedal-travel sensors stuck at full travel") for sc in ("z=0.10", "z=0.35", "UDDS")}
 TORQUE_REAR_LATE = {("z=0.35", "rear motor delivers 150 % of its request")}
-WHEEL_STUCK_LATE = {("UDDS", "FL wheel speed sensor freezes")}
+WHEEL_STUCK_LATE = {("UDDS", "FL wheel speed sensor freezes"), ("UDDS", "RR wheel speed sensor freezes")}
 ABS_LOCK = {("ABS mu=0.3", lb) for lb in ("FL wheel speed sensor drops out", "WHEEL_SPEEDS_F frames stop",
-                                          "FL wheel speed sensor freezes", "ESC_ACCEL frames stop")}
+                                          "FL wheel speed sensor freezes", "RR wheel speed sensor drops out",
+                                          "RR wheel speed sensor freezes", "ESC_ACCEL frames stop")}
 UDDS_ONSET = {("UDDS", fault_matrix.NO_FAULT)}
 KNOWN_FAILING = (UDDS_ONSET | BRIDGE_STALL | MCP_GAIN_UNDETECTED | BOTH_PEDALS | TORQUE_REAR_LATE | WHEEL_STUCK_LATE |
                  ABS_LOCK)
@@ -164,7 +165,7 @@ def test_fault_matrix_rear_motor_150pct_within_ftti(matrix):
 
 
 @pytest.mark.xfail(strict=True, reason="a frozen wheel speed departs from its axle's motor speed slowly at a "
-                   "low deceleration: detected after 125 ms in UDDS (FTTI 100 ms)")
+                   "low deceleration: FL and RR detected after 125 ms in UDDS (FTTI 100 ms)")
 def test_fault_matrix_wheel_stuck_udds_within_ftti(matrix):
     _, (_, results) = matrix
     assert all(r["ok"] for r in rows_of(results, WHEEL_STUCK_LATE))
@@ -172,8 +173,9 @@ def test_fault_matrix_wheel_stuck_udds_within_ftti(matrix):
 
 @pytest.mark.xfail(strict=True, reason="ABS stop on mu 0.3: the select-low cap abs.c computes for a wheel without "
                    "a speed is never applied (its slip-control bit stays clear, so the hydraulic unit gives it the "
-                   "circuit pressure) and the wheel locks for 4 s; with both front speeds lost the axle has no cap; "
-                   "with the accelerometer lost a wheel locks for 3.3 s (limit 100 ms)")
+                   "circuit pressure) and the wheel locks for 3.3-4.0 s (FL, RR; a frozen RR is also found only "
+                   "after 365 ms); with both front speeds lost the axle has no cap; with the accelerometer lost a "
+                   "wheel locks for 3.3 s (limit 100 ms)")
 def test_fault_matrix_abs_stop_no_wheel_locked(matrix):
     _, (_, results) = matrix
     assert all(r["ok"] for r in rows_of(results, ABS_LOCK))

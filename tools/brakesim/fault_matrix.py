@@ -170,6 +170,8 @@ INJECTIONS = [
     ("DIAG_ID_WHEEL_SPEED_LOST", "WHEEL_SPEEDS_F frames stop",
      ["--link", "inproc", "--link-fault", "wheels-front-stop@{t}:100000"]),
     ("DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE", "FL wheel speed sensor freezes", ["--fault", "wheel-fl-stuck@{t}"]),
+    ("DIAG_ID_WHEEL_SPEED_LOST", "RR wheel speed sensor drops out", ["--fault", "wheel-rr-zero@{t}"]),
+    ("DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE", "RR wheel speed sensor freezes", ["--fault", "wheel-rr-stuck@{t}"]),
     ("DIAG_ID_INV_FRONT", "front inverter faults (no torque)", ["--fault", "inv-front@{t}"]),
     ("DIAG_ID_INV_FRONT", "INV_FRONT_STATUS frames stop",
      ["--link", "inproc", "--link-fault", "inv-front-stop@{t}:100000"]),
@@ -222,6 +224,11 @@ INJECTED_AS = {
         ("both pedal-travel sensors stuck at full travel",),
     ("Delivered torque (rear)", "the motor delivers another torque than commanded (150 %)"):
         ("rear motor delivers 150 % of its request",),
+    # One wheel of each axle.
+    ("Wheel speed (each of FL, FR, RL, RR)", "drops to 0 (sensor or wire lost)"):
+        ("FL wheel speed sensor drops out", "RR wheel speed sensor drops out"),
+    ("Wheel speed (each of FL, FR, RL, RR)", "frozen at a non-zero value"):
+        ("FL wheel speed sensor freezes", "RR wheel speed sensor freezes"),
 }
 # Failure modes the SIL cannot inject: (item, what) -> why, and the test that covers it instead.
 NOT_INJECTABLE = {
