@@ -407,6 +407,10 @@ def vehicle_params(vehicle: str = VEHICLE) -> dict:
             "valve_rate_kPa_per_s": src["abs"]["valve_rate_kPa_per_s"]["value"]}
 
 
+# The name the push-through tests know these parameters by.
+push_through_params = vehicle_params
+
+
 def lagged(values: list[float], start: float, pt: dict) -> list[float]:
     """values (N) through the hydraulics, one value per tick, from start: the circuit's first-order
     lag of tau_s behind its pressure rate limit, then the wheel valves' lag of valve_tau_s behind
@@ -672,10 +676,7 @@ def matrix(sil: str, out: Path, progress=None, jobs: int = 2) -> tuple[list[dict
         futs = {pool.submit(_job, w): i for i, w in enumerate(work)}
         done = 0
         for fut, i in futs.items():
-            try:
-                results[i] = fut.result()
-            except Failure:
-                raise
+            results[i] = fut.result()  # a run's Failure ends the matrix (exit 2)
             done += 1
             if progress:
                 r = results[i]
