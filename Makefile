@@ -80,7 +80,7 @@ help:
 	@echo "Measurements (write docs/ or $(BUILD)/):"
 	@echo "  make results       every strategy on both vehicles and three cycles, into docs/RESULTS.md"
 	@echo "  make abs-stops     full-pedal ABS stops and split mu, into docs/RESULTS.md"
-	@echo "  make fault-matrix  every fault of the diagnostics table injected, into docs/FAULT_MATRIX.md"
+	@echo "  make fault-matrix  every injectable failure mode of the safety concept on four scenarios, into docs/FAULT_MATRIX.md"
 	@echo "  make safety-doc    docs/SAFETY.md's tables from docs/safety/failure_modes.toml and firmware/diag.*"
 	@echo "  make maps          loss, CVT and optimal-split maps of the second paper in $(BUILD)/maps"
 	@echo "  make bench         controller step cost, SIL speed, link latency (LCM, vcan in the VM; ~8 min)"
