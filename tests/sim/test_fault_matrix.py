@@ -50,14 +50,14 @@ def test_coverage_every_failure_mode_row_or_explained_none_missing(matrix):
 
 
 def test_distance_bound_full_hole_equals_v_times_reaction_time():
-    # A 100 ms FTTI at z 0.35 (4772 N, 2.74 MPa at 40 MPa/s: 69 ms) and the 40 ms lag: t_r = 0.209 s.
+    # A 100 ms FTTI at z 0.35 (4772 N, 2.74 MPa at 40 MPa/s: 69 ms), the 40 ms and 10 ms lags: t_r = 0.219 s.
     pt = fault_matrix.vehicle_params()
     rows = [{"time_s": "3.0", "speed_mps": "10.0"}]
     v_f, allowed = fault_matrix.distance_bound(3.0, rows, 100, 0.35, pt)
     force = 0.35 * pt["mass_kg"] * pt["g_mps2"]
-    t_r = 0.100 + pt["tau_s"] + force / pt["gain_N_per_kPa"] / pt["rate_kPa_per_s"]
+    t_r = 0.100 + pt["tau_s"] + pt["valve_tau_s"] + force / pt["gain_N_per_kPa"] / pt["rate_kPa_per_s"]
     assert v_f == 10.0 and allowed == pytest.approx(10.0 * t_r)
-    assert 0.20 < t_r < 0.22
+    assert 0.21 < t_r < 0.23
 
 
 def test_lagged_step_response_slower_than_circuit_alone():

@@ -71,9 +71,12 @@ fault, the only use of that run. A fault at t_f, with the car at v_f,
 removes at most the whole braking force F (z m g, or mu m g where the road
 limits it) until detected, at most the fault-tolerant interval t_d; then the
 hydraulics, asked for the whole demand, build its pressure P = F / gain at
-the rate r behind the lag tau. The braking impulse missing is at most
-F (t_d + tau + P / r): equivalent to no braking at all for
-    t_r = t_d + tau_s + P / rate.
+the circuit's rate r, behind the circuit's lag tau and the valves' lag
+tau_v. A first-order lag behind a step of F misses F x its time constant
+of impulse, a ramp up to F over P / r at most F P / r, so the braking
+impulse missing is at most
+F (t_d + tau + tau_v + P / r): equivalent to no braking at all for
+    t_r = t_d + tau + tau_v + P / r.
 The plant does not depend on time, only on its state, so a run with a hole
 of t_r at t_f is the no-fault run with the rest of its stop delayed by t_r:
 the car covers v_f t_r more (road load during the hole only shortens it, a
@@ -467,11 +470,11 @@ def udds_onset(rows: list[dict]) -> float:
 
 
 def distance_bound(t_inj: float, rows: list[dict], ftti_ms: int | None, z: float, pt: dict) -> tuple[float, float]:
-    """(v_f m/s, allowed extra stop distance m): v_f t_r, t_r = t_d + tau + P / rate (module docstring)."""
+    """(v_f m/s, allowed extra stop distance m): v_f t_r, t_r = t_d + tau + tau_v + P / rate (module docstring)."""
     v_f = next(float(r["speed_mps"]) for r in rows if float(r["time_s"]) >= t_inj - 1e-9)
     force_N = z * pt["mass_kg"] * pt["g_mps2"]
     t_d = (ftti_ms / 1000.0) if ftti_ms is not None else TICK_S
-    t_r = t_d + pt["tau_s"] + force_N / pt["gain_N_per_kPa"] / pt["rate_kPa_per_s"]
+    t_r = t_d + pt["tau_s"] + pt["valve_tau_s"] + force_N / pt["gain_N_per_kPa"] / pt["rate_kPa_per_s"]
     return v_f, v_f * t_r
 
 
