@@ -31,8 +31,8 @@ def test_fault_matrix_every_fault_injected_or_explained(matrix):
     names = {d["name"] for d in table}
     covered = {r["fault"] for r in results} | set(fm.NOT_INJECTABLE_DIAG)
     assert names <= covered
-    # One row per injection and scenario it runs on, and each scenario's clean run as a row.
-    assert len(results) == sum(len(fm.row_scenarios(inj)) for inj in fm.INJECTIONS) + len(fm.SCENARIOS)
+    # One row per injection and scenario it runs on, and each braking scenario's clean run as a row.
+    assert len(results) == sum(len(fm.row_scenarios(inj)) for inj in fm.INJECTIONS) + len(fm.BRAKING)
     assert {r["scenario"] for r in results} == set(fm.SCENARIOS)
 
 
@@ -109,6 +109,14 @@ def test_fault_matrix_rows_left_out_of_abs_stop_change_nothing_there(tmp_path):
         s = stop(f"f{i}", [a.replace("{t}", f"{fault_matrix.Z_INJECT_S:g}") for a in inj[2]])
         assert s["diag_faults_seen"] == 0, inj[1]
         assert abs(s["stop_distance_m"] - base["stop_distance_m"]) < 1e-3, inj[1]
+
+
+def test_fault_matrix_demand_lost_while_accelerating_row_judged_traction_off(matrix):
+    fm, (table, results) = matrix
+    rows = [r for r in results if r["scenario"] == "UDDS accelerating"]
+    assert [r["fault"] for r in rows] == ["DIAG_ID_DEMAND_LOST"]
+    react = {d["name"]: d["reaction"] for d in table}["DIAG_ID_DEMAND_LOST"]
+    assert "traction_off" in react and rows[0]["checks"]["reaction"] and rows[0]["ok"]
 
 
 def test_fault_matrix_every_row_reported_reacts_brakes_stops_within_bounds(matrix):

@@ -2,7 +2,8 @@
 docs/safety/failure_modes.toml that the SIL can inject, at z = 0.1 and
 z = 0.35 (from 80 km/h), during UDDS and in an ABS stop on mu 0.3 (full pedal
 from 80 km/h), each judged against what the driver demands and what the
-diagnostics table (firmware/diag.c) promises.
+diagnostics table (firmware/diag.c) promises; the rows whose reaction takes
+the drive away also while accelerating in UDDS.
 
   tools/fault_matrix.py [--sil build/host/sil] [--out build/fault_matrix] [--doc docs/FAULT_MATRIX.md]
                         [--table-only] [--jobs 2]
@@ -137,13 +138,18 @@ ABS_MU = 0.3
 V0_KMH = 80.0
 
 # name -> (sil options, kind): "demand" judges the force against the driver,
-# "abs" the ABS's promises; "cycle" has no stop distance.
+# "abs" the ABS's promises; "cycle" has no stop distance; "drive" (UDDS while
+# accelerating) only the detection and the reaction, for the rows whose
+# reaction is about the drive (TRACTION_OFF): in the braking scenarios there
+# is no drive to take away.
 SCENARIOS = {
     "z=0.10": (["--brake-z", "0.1", "--v0-kmh", "80"], "demand"),
     "z=0.35": (["--brake-z", "0.35", "--v0-kmh", "80"], "demand"),
     "UDDS": (["--cycle", str(CYCLES_DIR / "udds.csv")], "cycle"),
     "ABS mu=0.3": (["--brake-z", "1.0", "--mu", str(ABS_MU), "--v0-kmh", "80", "--ramp-s", "0"], "abs"),
+    "UDDS accelerating": (["--cycle", str(CYCLES_DIR / "udds.csv")], "drive"),
 }
+BRAKING = ("z=0.10", "z=0.35", "UDDS", "ABS mu=0.3")   # a row's scenarios unless it names its own
 PARTIAL = ("z=0.10", "z=0.35", "UDDS")   # scenarios below full pedal
 REGEN = PARTIAL                          # scenarios that ask the motors for regen (the ABS stop does not)
 Z_INJECT_S = 3.0             # constant-z runs: well inside the stop, pedal settled (ABS: 13 m/s, under control)
@@ -154,7 +160,7 @@ Z_INJECT_S = 3.0             # constant-z runs: well inside the stop, pedal sett
 # `fault` / `link_fault` kind, or by INJECTED_AS. Keep this a plain list of tuples, one entry per row.
 INJECTIONS = [
     ("DIAG_ID_DEMAND_LOST", "DRIVER_DEMAND frames stop",
-     ["--link", "inproc", "--link-fault", "demand-stop@{t}:100000"]),
+     ["--link", "inproc", "--link-fault", "demand-stop@{t}:100000"], BRAKING + ("UDDS accelerating",)),
     ("DIAG_ID_DEMAND_SENSOR", "master-cylinder pressure sensor reads 0", ["--fault", "mcp-zero@{t}"]),
     ("DIAG_ID_DEMAND_SENSOR", "master-cylinder pressure reads 25 % high", ["--fault", "mcp-gain=1.25@{t}"], PARTIAL),
     ("DIAG_ID_DEMAND_SENSOR", "master-cylinder pressure reads 1000 kPa high", ["--fault", "mcp-offset=1000@{t}"],
@@ -218,6 +224,7 @@ NOT_ON = {
     "rear motor delivers no torque": DORMANT,
     "rear motor delivers 150 % of its request": DORMANT,
 }
+# Rows that run on every braking scenario and also while accelerating need no reason.
 # Failure modes without a `fault` / `link_fault` kind that rows inject: (item, what) -> row labels.
 INJECTED_AS = {
     ("Brake demand (all sources)", "no two sources agree"):
@@ -330,7 +337,7 @@ def safety_concept() -> tuple[dict, list[dict]]:
 
 
 def row_scenarios(inj: tuple) -> tuple:
-    return tuple(inj[3]) if len(inj) > 3 else tuple(SCENARIOS)
+    return tuple(inj[3]) if len(inj) > 3 else BRAKING
 
 
 def fault_kinds(args: list[str]) -> set[str]:
@@ -467,6 +474,20 @@ def udds_onset(rows: list[dict]) -> float:
         elif float(r["z_driver"]) <= 0.0:
             onset = None
     raise Failure("UDDS: no braking with z >= 0.08 above 8 m/s after 100 s long enough to judge")
+
+
+DRIVE_ACCEL_PERMILLE = 300   # a real drive request: 30 % accelerator
+DRIVE_V_MIN_MPS = 5.0
+
+
+def udds_drive_time(rows: list[dict], crows: list[dict]) -> float:
+    """The first tick after 20 s of the baseline UDDS run with the driver at >= 30 % accelerator above
+    5 m/s and the motors asked for drive torque (the first acceleration of the cycle)."""
+    for r, c in zip(rows, crows):
+        if float(r["time_s"]) > 20.0 and int(c["accel_pedal_permille"]) >= DRIVE_ACCEL_PERMILLE and \
+                float(r["speed_mps"]) > DRIVE_V_MIN_MPS and float(c["motor_torque_front_cmd_Nm"]) > 0.0:
+            return round(float(r["time_s"]) - TICK_S, 3)
+    raise Failure("UDDS: no acceleration with >= 30 % accelerator above 5 m/s after 20 s")
 
 
 def distance_bound(t_inj: float, rows: list[dict], ftti_ms: int | None, z: float, pt: dict) -> tuple[float, float]:
@@ -635,7 +656,7 @@ def matrix(sil: str, out: Path, progress=None, jobs: int = 2) -> tuple[list[dict
     unknown = {inj[0] for inj in INJECTIONS if inj[0] is not None} - set(bits)
     if unknown:
         raise Failure(f"tools/fault_matrix.py: rows name faults the table does not have: {', '.join(sorted(unknown))}")
-    why_not = [inj[1] for inj in INJECTIONS if len(row_scenarios(inj)) < len(SCENARIOS) and inj[1] not in NOT_ON]
+    why_not = [inj[1] for inj in INJECTIONS if not set(BRAKING) <= set(row_scenarios(inj)) and inj[1] not in NOT_ON]
     if why_not:
         raise Failure(f"tools/fault_matrix.py: rows left out of a scenario without a reason in NOT_ON: "
                       f"{', '.join(why_not)}")
@@ -652,17 +673,21 @@ def matrix(sil: str, out: Path, progress=None, jobs: int = 2) -> tuple[list[dict
             onset = udds_onset(run(sil, out, f"find_{tag}", sc_args + ["--max-time", "400"])[1])
             t = round(onset + UDDS_SETTLE_S, 3)
             sc_args = sc_args + ["--max-time", f"{t + RECOVERY_S + WINDOW_S + 1.0:g}"]
+        elif kind == "drive":
+            onset = t = udds_drive_time(*run(sil, out, f"find_{tag}", sc_args + ["--max-time", "60"])[1:])
+            sc_args = sc_args + ["--max-time", f"{t + RECOVERY_S + WINDOW_S + 1.0:g}"]
         else:
             onset, t = 0.0, Z_INJECT_S
         run(sil, out, f"base_{tag}", sc_args)
         run(sil, out, f"base_{tag}_inproc", sc_args + ["--link", "inproc"])
         z = sc_args[sc_args.index("--brake-z") + 1] if "--brake-z" in sc_args else None
         # The clean run itself, judged from its braking onset against the driver (no distance: it is
-        # the reference).
-        work.append({"sil": sil, "out": str(out), "tag": f"{tag}_no_fault", "args": sc_args, "baseline": True,
-                     "base_summary": str(out / f"base_{tag}.json"), "name": None, "label": NO_FAULT,
-                     "scenario": sc, "kind": kind, "t_inject_s": onset, "z": z, "bit": None, "reaction": [],
-                     "wheels": (), "ftti_ms": None, "table": table})
+        # the reference); while accelerating there is no braking to judge.
+        if kind != "drive":
+            work.append({"sil": sil, "out": str(out), "tag": f"{tag}_no_fault", "args": sc_args, "baseline": True,
+                         "base_summary": str(out / f"base_{tag}.json"), "name": None, "label": NO_FAULT,
+                         "scenario": sc, "kind": kind, "t_inject_s": onset, "z": z, "bit": None, "reaction": [],
+                         "wheels": (), "ftti_ms": None, "table": table})
         for inj in INJECTIONS:
             if sc not in row_scenarios(inj):
                 continue
@@ -739,7 +764,7 @@ def render(results: list[dict]) -> str:
     lines += ["", "#### Rows left out of a scenario", "", "| injected as | runs on | why not the others |",
               "|---|---|---|"]
     for inj in INJECTIONS:
-        if len(row_scenarios(inj)) < len(SCENARIOS):
+        if not set(BRAKING) <= set(row_scenarios(inj)):
             why = NOT_ON.get(inj[1], "**no reason given**")
             lines.append(f"| {inj[1]} | {', '.join(row_scenarios(inj))} | {why} |")
     lines.append("")
