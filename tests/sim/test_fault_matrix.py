@@ -144,8 +144,9 @@ def test_fault_matrix_udds_no_fault_onset_within_5pct_of_driver(matrix):
     assert all(r["ok"] for r in rows_of(results, UDDS_ONSET))
 
 
-@pytest.mark.xfail(strict=True, reason="the handover bridge's integer pressure model stalls 1 N short of the "
-                   "demand: 1 N of front regen stays commanded after a healthy motor's regen-off (z 0.10, UDDS)")
+@pytest.mark.xfail(strict=True, reason="the hydraulics are asked in whole kPa, so their force stays 1 N short "
+                   "of the demand and the handover bridge keeps 1 N of front regen commanded after a healthy "
+                   "motor's regen-off (z 0.10, UDDS)")
 def test_fault_matrix_bridged_regen_off_zero_after_hydraulics_built(matrix):
     _, (_, results) = matrix
     assert all(r["ok"] for r in rows_of(results, BRIDGE_STALL))
