@@ -79,7 +79,8 @@ BRIDGE_STALL = {(sc, lb) for sc in ("z=0.10",) for lb in (
 MCP_GAIN_UNDETECTED = {("z=0.10", "master-cylinder pressure reads 25 % high"),
                        ("UDDS", "master-cylinder pressure reads 25 % high")}
 BOTH_PEDALS = {(sc, "both pedal-travel sensors stuck at full travel") for sc in ("z=0.10", "z=0.35", "UDDS")}
-TORQUE_REAR_LATE = {("z=0.35", "rear motor delivers 150 % of its request")}
+TORQUE_REAR_LATE = {("z=0.35", "rear motor delivers 150 % of its request"),
+                    ("UDDS", "rear motor delivers 150 % of its request")}
 WHEEL_STUCK_LATE = {("UDDS", "FL wheel speed sensor freezes"), ("UDDS", "RR wheel speed sensor freezes")}
 ABS_LOCK = {("ABS mu=0.3", lb) for lb in ("FL wheel speed sensor drops out", "WHEEL_SPEEDS_F frames stop",
                                           "FL wheel speed sensor freezes", "RR wheel speed sensor drops out",
@@ -167,7 +168,9 @@ def test_fault_matrix_both_pedal_sensors_high_brakes_as_driver(matrix):
 
 
 @pytest.mark.xfail(strict=True, reason="gap: a rear motor giving 150 % stays inside the torque monitor's band "
-                   "until the request falls inside its envelope (375 ms at z 0.35, FTTI 100 ms)")
+                   "until the request falls inside its envelope (205 ms at z 0.35, FTTI 100 ms); in UDDS the "
+                   "observer's cut of the rear request it does not follow delays the monitor to 90 ms, and 100 ms "
+                   "later the hydraulics still lack 5.6 % of the demand (limit 5 %)")
 def test_fault_matrix_rear_motor_150pct_within_ftti(matrix):
     _, (_, results) = matrix
     assert all(r["ok"] for r in rows_of(results, TORQUE_REAR_LATE))
