@@ -260,13 +260,20 @@ int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, ui
             continue;
         }
         /* Select-low: a wheel without a trusted speed gets its axle
-         * partner's cap (the partner's slip stands for the axle's road; a
-         * released anchor partner stands for the cap it resumes at). With
+         * partner's cap (the partner's slip stands for the axle's road),
+         * and is released with it while the partner anchors the speed
+         * reference: held at the partner's resume cap instead, it would
+         * never recover the slip the partner sheds there, and locks. With
          * both speeds of the axle untrusted it gets its axle's pressure. */
         const size_t j = i ^ 1u;
         int32_t cap = c->hyd_pressure_max_kPa;
         if ((in->ignore_mask & (1u << j)) == 0u) {
-            cap = (j == st->anchor_wheel) ? st->cap_kPa[j] : out->cap_kPa[j];
+            cap = out->cap_kPa[j];
+            /* Under control while its partner is: the valves apply a cap
+             * only to wheels in the active mask. */
+            if ((mask & (1u << j)) != 0u) {
+                mask |= (uint8_t)(1u << i);
+            }
         }
         out->cap_kPa[i] = cap;
         const int32_t req = fxp_clamp_i32(in->p_req_kPa[i], 0, c->hyd_pressure_max_kPa);

@@ -8,6 +8,8 @@
 #include "limit.h"
 #include "mode.h"
 
+#define BRIDGE_MN_PER_N 1000
+
 void bridge_apply(const brake_calib_t *calib, const brake_inputs_t *in, const abs_state_t *abs, brake_tick_t *t)
 {
     /* A motor that failed the torque monitor is not healthy: it does not
@@ -26,7 +28,12 @@ void bridge_apply(const brake_calib_t *calib, const brake_inputs_t *in, const ab
     const int32_t prev_r_mNm = off_r ? t->prev_rear_mNm : 0;
     const int32_t prev_N =
         limit_force_from_torque_N(calib, prev_f_mNm, ratio_f) + limit_force_from_torque_N(calib, prev_r_mNm, ratio_r);
-    if (prev_N <= 0 || gap_N <= 0) {
+    /* The hydraulics are asked in whole kPa: a gap within one kPa of both
+     * circuits' force is theirs to round, not the motors' to bridge (else a
+     * newton of regen stays on for the rest of the stop). */
+    const int32_t kpa_step_N =
+        (calib->hyd_gain_front_mN_per_kPa + calib->hyd_gain_rear_mN_per_kPa + BRIDGE_MN_PER_N - 1) / BRIDGE_MN_PER_N;
+    if (prev_N <= 0 || gap_N <= kpa_step_N) {
         return;
     }
     /* The bridge only shrinks, on each axle in the split it had, so the

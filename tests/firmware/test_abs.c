@@ -287,7 +287,8 @@ static void test_abs_tick_no_slip_gives_axle_requests_uncapped(void)
 }
 
 /* Select-low: the front left speed is not trusted, the front right slips
- * deep: FL gets FR's cap without being under control itself. */
+ * deep: FL gets FR's cap and is under control with it (the valves apply a
+ * cap only to wheels in the active mask). */
 static void test_abs_step_ignored_wheel_follows_partner_cap(void)
 {
     all_wheels(20000);
@@ -304,7 +305,7 @@ static void test_abs_step_ignored_wheel_follows_partner_cap(void)
     in.wheel_speed_mradps[BRAKE_WHEEL_FL] = w_of(5000); /* untrusted: no effect */
     in.wheel_speed_mradps[BRAKE_WHEEL_FR] = w_of(14000);
     tick();
-    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_FR, out.active_mask);
+    TEST_ASSERT_EQUAL_UINT8((1u << BRAKE_WHEEL_FR) | (1u << BRAKE_WHEEL_FL), out.active_mask);
     TEST_ASSERT_TRUE(out.cap_kPa[BRAKE_WHEEL_FR] < 6000);
     TEST_ASSERT_EQUAL_INT32(out.cap_kPa[BRAKE_WHEEL_FR], out.cap_kPa[BRAKE_WHEEL_FL]);
     TEST_ASSERT_EQUAL_INT32(0, out.slip_q15[BRAKE_WHEEL_FL]);
@@ -331,8 +332,9 @@ static void test_abs_step_ignored_axle_uncapped(void)
 }
 
 /* The trusted rear partner is released to anchor the reference: the
- * untrusted wheel keeps the cap the anchor resumes at, not the release. */
-static void test_abs_step_ignored_wheel_beside_anchor_keeps_resume_cap(void)
+ * untrusted wheel is released with it (held at the resume cap it would
+ * never shed the slip its partner sheds, and lock). */
+static void test_abs_step_ignored_wheel_beside_anchor_released_with_it(void)
 {
     all_wheels(20000);
     in.braking = true;
@@ -348,7 +350,8 @@ static void test_abs_step_ignored_wheel_beside_anchor_keeps_resume_cap(void)
     tick();
     TEST_ASSERT_EQUAL_UINT8(BRAKE_WHEEL_RL, st.anchor_wheel);
     TEST_ASSERT_EQUAL_INT32(0, out.cap_kPa[BRAKE_WHEEL_RL]);
-    TEST_ASSERT_EQUAL_INT32(3000, out.cap_kPa[BRAKE_WHEEL_RR]);
+    TEST_ASSERT_EQUAL_INT32(0, out.cap_kPa[BRAKE_WHEEL_RR]);
+    TEST_ASSERT_EQUAL_UINT8((1u << BRAKE_WHEEL_RL) | (1u << BRAKE_WHEEL_RR), out.active_mask);
 }
 
 int main(void)
@@ -369,6 +372,6 @@ int main(void)
     RUN_TEST(test_abs_tick_no_slip_gives_axle_requests_uncapped);
     RUN_TEST(test_abs_step_ignored_wheel_follows_partner_cap);
     RUN_TEST(test_abs_step_ignored_axle_uncapped);
-    RUN_TEST(test_abs_step_ignored_wheel_beside_anchor_keeps_resume_cap);
+    RUN_TEST(test_abs_step_ignored_wheel_beside_anchor_released_with_it);
     return UNITY_END();
 }

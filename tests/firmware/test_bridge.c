@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 #include "../fakes/calib_fixture.h"
 #include "bridge.h"
+#include "hyd.h"
 #include "limit.h"
 #include "mode.h"
 #include "unity.h"
@@ -50,6 +51,23 @@ static void test_bridge_apply_pressure_built_shrinks_bridge(void)
     TEST_ASSERT_TRUE(t.reg_front_mNm > 0 && t.reg_front_mNm < 50000);
 }
 
+/* The hydraulics, asked in whole kPa, leave less than one kPa of both
+ * circuits' force to the demand: the bridge ends instead of keeping that
+ * newton of regen for the rest of the stop. */
+static void test_bridge_apply_gap_within_one_kpa_ends_bridge(void)
+{
+    const int32_t step_N = (cal.hyd_gain_front_mN_per_kPa + cal.hyd_gain_rear_mN_per_kPa + 999) / 1000;
+    brake_tick_t t = cut_tick();
+    const int32_t built_N = hyd_model_N(&cal, abs_st.p_est_kPa);
+    t.dem.force_N = built_N + step_N; /* within the rounding of one kPa */
+    bridge_apply(&cal, &in, &abs_st, &t);
+    TEST_ASSERT_EQUAL_INT32(0, t.reg_front_mNm);
+    t = cut_tick();
+    t.dem.force_N = built_N + step_N + 1; /* beyond it: bridged */
+    bridge_apply(&cal, &in, &abs_st, &t);
+    TEST_ASSERT_TRUE(t.reg_front_mNm > 0);
+}
+
 static void test_bridge_apply_faulty_motor_gives_nothing(void)
 {
     in.motor_fault_front = true;
@@ -88,6 +106,7 @@ int main(void)
     RUN_TEST(test_bridge_apply_no_pressure_yet_keeps_last_torque);
     RUN_TEST(test_bridge_apply_pressure_built_shrinks_bridge);
     RUN_TEST(test_bridge_apply_faulty_motor_gives_nothing);
+    RUN_TEST(test_bridge_apply_gap_within_one_kpa_ends_bridge);
     RUN_TEST(test_bridge_apply_emergency_or_abs_gives_nothing);
     RUN_TEST(test_bridge_apply_rear_bridge_trimmed_to_guard);
     return UNITY_END();

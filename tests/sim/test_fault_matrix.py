@@ -70,23 +70,17 @@ def test_lagged_step_response_slower_than_circuit_alone():
 
 # Rows known to fail, each group with its own strict expected-failure test below
 # (tests/expected_skips.txt lists them): (scenario, label).
-BRIDGE_STALL = {(sc, lb) for sc in ("z=0.10",) for lb in (
-    "pedal A at full travel and MCP at 0 (no two agree)", "FL wheel speed sensor drops out",
-    "WHEEL_SPEEDS_F frames stop", "RR wheel speed sensor drops out", "RR wheel speed sensor freezes",
-    "FL wheel speed sensor freezes", "BMS frames stop", "BMS frames with a bad CRC from then on",
-    "BMS frames of a wrong length from then on", "BMS frames repeated (stale counter) from then on")} | {
-    ("UDDS", "FL wheel speed sensor drops out"), ("UDDS", "RR wheel speed sensor drops out")}
 MCP_GAIN_UNDETECTED = {("z=0.10", "master-cylinder pressure reads 25 % high"),
                        ("UDDS", "master-cylinder pressure reads 25 % high")}
 BOTH_PEDALS = {(sc, "both pedal-travel sensors stuck at full travel") for sc in ("z=0.10", "z=0.35", "UDDS")}
 TORQUE_REAR_LATE = {("z=0.35", "rear motor delivers 150 % of its request"),
                     ("UDDS", "rear motor delivers 150 % of its request")}
-WHEEL_STUCK_LATE = {("UDDS", "FL wheel speed sensor freezes"), ("UDDS", "RR wheel speed sensor freezes")}
-ABS_LOCK = {("ABS mu=0.3", lb) for lb in ("FL wheel speed sensor drops out", "WHEEL_SPEEDS_F frames stop",
-                                          "FL wheel speed sensor freezes", "RR wheel speed sensor drops out",
-                                          "RR wheel speed sensor freezes", "ESC_ACCEL frames stop")}
+WHEEL_STUCK_LATE = {(sc, lb) for sc in ("z=0.10", "UDDS") for lb in ("FL wheel speed sensor freezes",
+                                                                   "RR wheel speed sensor freezes")} | {
+    ("ABS mu=0.3", "RR wheel speed sensor freezes")}
+ABS_LOCK = {("ABS mu=0.3", lb) for lb in ("WHEEL_SPEEDS_F frames stop", "ESC_ACCEL frames stop")}
 UDDS_ONSET = {("UDDS", fault_matrix.NO_FAULT)}
-KNOWN_FAILING = (UDDS_ONSET | BRIDGE_STALL | MCP_GAIN_UNDETECTED | BOTH_PEDALS | TORQUE_REAR_LATE | WHEEL_STUCK_LATE |
+KNOWN_FAILING = (UDDS_ONSET | MCP_GAIN_UNDETECTED | BOTH_PEDALS | TORQUE_REAR_LATE | WHEEL_STUCK_LATE |
                  ABS_LOCK)
 
 
@@ -145,14 +139,6 @@ def test_fault_matrix_udds_no_fault_onset_within_5pct_of_driver(matrix):
     assert all(r["ok"] for r in rows_of(results, UDDS_ONSET))
 
 
-@pytest.mark.xfail(strict=True, reason="the hydraulics are asked in whole kPa, so their force stays 1 N short "
-                   "of the demand and the handover bridge keeps 1 N of front regen commanded after a healthy "
-                   "motor's regen-off (z 0.10, UDDS)")
-def test_fault_matrix_bridged_regen_off_zero_after_hydraulics_built(matrix):
-    _, (_, results) = matrix
-    assert all(r["ok"] for r in rows_of(results, BRIDGE_STALL))
-
-
 @pytest.mark.xfail(strict=True, reason="below z 0.2 a 25 % gain stays inside the vote's 0.05 agreement band: "
                    "not detected, and the pressure, the demand source, brakes 28 % over the driver's demand")
 def test_fault_matrix_mcp_gain_low_z_detected(matrix):
@@ -177,17 +163,17 @@ def test_fault_matrix_rear_motor_150pct_within_ftti(matrix):
 
 
 @pytest.mark.xfail(strict=True, reason="a frozen wheel speed departs from its axle's motor speed slowly at a "
-                   "low deceleration: FL and RR detected after 125 ms in UDDS (FTTI 100 ms)")
+                   "low deceleration: FL and RR detected after 150-160 ms at z 0.10 and 125 ms in UDDS, a frozen "
+                   "RR after 365 ms in the ABS stop (FTTI 100 ms)")
 def test_fault_matrix_wheel_stuck_udds_within_ftti(matrix):
     _, (_, results) = matrix
     assert all(r["ok"] for r in rows_of(results, WHEEL_STUCK_LATE))
 
 
-@pytest.mark.xfail(strict=True, reason="ABS stop on mu 0.3: the select-low cap abs.c computes for a wheel without "
-                   "a speed is never applied (its slip-control bit stays clear, so the hydraulic unit gives it the "
-                   "circuit pressure) and the wheel locks for 3.3-4.0 s (FL, RR; a frozen RR is also found only "
-                   "after 365 ms); with both front speeds lost the axle has no cap; with the accelerometer lost a "
-                   "wheel locks for 3.3 s (limit 100 ms)")
+@pytest.mark.xfail(strict=True, reason="ABS stop on mu 0.3: with both front speeds lost (WHEEL_SPEEDS_F stops) "
+                   "the front axle has no wheel to take a cap from and locks for 4.1 s; with the accelerometer lost "
+                   "the speed reference cannot see all four wheels sliding together and a wheel locks for 3.3 s "
+                   "(limit 100 ms)")
 def test_fault_matrix_abs_stop_no_wheel_locked(matrix):
     _, (_, results) = matrix
     assert all(r["ok"] for r in rows_of(results, ABS_LOCK))
