@@ -37,6 +37,12 @@
 #define CALIB_HYD_FIXED 0u
 #define CALIB_HYD_INDEPENDENT 1u
 
+/* What the ESC reports of its brake circuits (ESC_HYD_PRESSURE): nothing,
+ * or the measured pressure of the front and the rear circuit (upstream of
+ * the ABS inlet valves), which the hydraulic monitor (hyd_mon.h) judges. */
+#define CALIB_HYD_FEEDBACK_NONE 0u
+#define CALIB_HYD_FEEDBACK_CIRCUIT 1u
+
 /* How far the rear axle may be braked. CURVE_I: never above curve I (the
  * product's rule). R13H: below z = 0.15, where UN ECE R13-H sets no
  * front-before-rear order, the efficiency strategy may brake the rear above
@@ -86,6 +92,7 @@ typedef struct {
 
     /* Hydraulics: axle braking force at the tyres per kPa of wheel pressure */
     uint8_t hyd_mode;                /* CALIB_HYD_* */
+    uint8_t hyd_feedback;            /* CALIB_HYD_FEEDBACK_* */
     uint16_t beta_b_q15;             /* F_hyF / (F_hyF + F_hyR) in fixed mode */
     int32_t hyd_gain_front_mN_per_kPa;
     int32_t hyd_gain_rear_mN_per_kPa;

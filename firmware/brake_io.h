@@ -59,6 +59,10 @@
  * frame) but not yet timed out: its values are still held and braked on,
  * but the accelerator travel drives no more (traction.h). */
 #define BRAKE_LOST_DEMAND_OVERDUE (1u << 7)
+/* hyd_circuit_*_kPa when the ESC gave no new pressure frame since the last
+ * tick (late, timed out, or a vehicle whose ESC does not report its circuit
+ * pressures): the hydraulic monitor does not judge it (hyd_mon.h). */
+#define BRAKE_PRESSURE_UNKNOWN_kPa (-INT32_MAX)
 
 /* Execution faults of the board and the application
  * (brake_inputs_t.exec_fault_mask): set by the application loop
@@ -94,6 +98,9 @@ typedef struct {
     int32_t bms_soc_permille;
     int32_t accel_long_mmps2;                 /* longitudinal accelerometer (ESC sensor cluster): specific
                                                * force, + forward; reads -F_brake/m while braking */
+    int32_t hyd_circuit_front_kPa;            /* brake circuit pressures the ESC measures (ESC_HYD_PRESSURE),
+                                               * >= 0, or BRAKE_PRESSURE_UNKNOWN_kPa */
+    int32_t hyd_circuit_rear_kPa;
     uint8_t inputs_lost_mask;                 /* BRAKE_LOST_* */
     uint8_t exec_fault_mask;                  /* BRAKE_EXEC_* */
 } brake_inputs_t;

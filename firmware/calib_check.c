@@ -139,6 +139,9 @@ static bool calib_valid(const brake_calib_t *c)
     if (c->hyd_mode != CALIB_HYD_FIXED && c->hyd_mode != CALIB_HYD_INDEPENDENT) {
         return false;
     }
+    if (c->hyd_feedback != CALIB_HYD_FEEDBACK_NONE && c->hyd_feedback != CALIB_HYD_FEEDBACK_CIRCUIT) {
+        return false;
+    }
     if (c->beta_b_q15 == 0u || c->beta_b_q15 >= FXP_Q15_ONE || !beta_below_curve_i_ok(c)) {
         return false;
     }

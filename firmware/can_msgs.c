@@ -8,7 +8,7 @@
 
 _Static_assert(BRAKE_DIAG_ABOVE_CURVE_I <= 0x80u, "VCU_STATUS.diag_flags carries BRAKE_DIAG_* bits 0..7");
 _Static_assert(CAN_MSGS_DLC <= HAL_CAN_DLC_MAX, "classic CAN frames");
-_Static_assert(CAN_MSGS_RX_COUNT <= 8u, "rx_timeout_mask is 8 bits");
+_Static_assert(CAN_MSGS_RX_COUNT <= 9u, "rx_timeout_mask is 9 bits");
 _Static_assert(BRAKE_WHEELS == 4, "VCU_ABS_REQ carries four caps");
 
 static const uint32_t rx_ids[CAN_MSGS_RX_COUNT] = {
@@ -20,6 +20,7 @@ static const uint32_t rx_ids[CAN_MSGS_RX_COUNT] = {
     [CAN_MSGS_RX_WHEEL_SPEEDS_F] = CAN_MSGS_ID_WHEEL_SPEEDS_F,
     [CAN_MSGS_RX_WHEEL_SPEEDS_R] = CAN_MSGS_ID_WHEEL_SPEEDS_R,
     [CAN_MSGS_RX_ESC_ACCEL] = CAN_MSGS_ID_ESC_ACCEL,
+    [CAN_MSGS_RX_ESC_HYD_PRESSURE] = CAN_MSGS_ID_ESC_HYD_PRESSURE,
 };
 
 static const uint32_t tx_ids[CAN_MSGS_TX_COUNT] = {
@@ -189,6 +190,10 @@ int can_msgs_pack_rx(unsigned idx, const brake_inputs_t *in, uint8_t counter, ha
     case CAN_MSGS_RX_ESC_ACCEL:
         put_s(&v, s, 20u, in->accel_long_mmps2);
         break;
+    case CAN_MSGS_RX_ESC_HYD_PRESSURE:
+        put_u(&v, s, 16u, in->hyd_circuit_front_kPa, 65535);
+        put_u(&v, s + 16u, 16u, in->hyd_circuit_rear_kPa, 65535);
+        break;
     default: { /* wheel speeds, front or rear pair */
         const unsigned w = (idx == CAN_MSGS_RX_WHEEL_SPEEDS_F) ? BRAKE_WHEEL_FL : BRAKE_WHEEL_RL;
         put_s(&v, s, 24u, in->wheel_speed_mradps[w]);
@@ -244,6 +249,10 @@ int can_msgs_unpack_rx(unsigned idx, const hal_can_frame_t *f, brake_inputs_t *i
         break;
     case CAN_MSGS_RX_ESC_ACCEL:
         in->accel_long_mmps2 = get_s(v, s, 20u);
+        break;
+    case CAN_MSGS_RX_ESC_HYD_PRESSURE:
+        in->hyd_circuit_front_kPa = get_u(v, s, 16u);
+        in->hyd_circuit_rear_kPa = get_u(v, s + 16u, 16u);
         break;
     default: {
         const unsigned w = (idx == CAN_MSGS_RX_WHEEL_SPEEDS_F) ? BRAKE_WHEEL_FL : BRAKE_WHEEL_RL;
@@ -313,8 +322,8 @@ int can_msgs_pack_tx(unsigned idx, const brake_outputs_t *out, const can_msgs_e2
         put_u(&v, 12u, 12u, sat_u32(cnt->counter_errors, 4095u), 4095);
         put_u(&v, 24u, 12u, sat_u32(cnt->dlc_errors, 4095u), 4095);
         put_u(&v, 36u, 12u, sat_u32(cnt->timeouts, 4095u), 4095);
-        put_u(&v, 48u, 8u, sat_u32(cnt->unknown_ids, 255u), 255);
-        put_u(&v, 56u, 8u, cnt->timeout_mask, 255);
+        put_u(&v, 48u, 7u, sat_u32(cnt->unknown_ids, 127u), 127);
+        put_u(&v, 55u, 9u, cnt->timeout_mask, 511);
         break;
     }
     store(f->data, v);
@@ -384,8 +393,8 @@ int can_msgs_unpack_tx(unsigned idx, const hal_can_frame_t *f, brake_outputs_t *
         cnt->counter_errors = (uint32_t)get_u(v, 12u, 12u);
         cnt->dlc_errors = (uint32_t)get_u(v, 24u, 12u);
         cnt->timeouts = (uint32_t)get_u(v, 36u, 12u);
-        cnt->unknown_ids = (uint32_t)get_u(v, 48u, 8u);
-        cnt->timeout_mask = (uint8_t)get_u(v, 56u, 8u);
+        cnt->unknown_ids = (uint32_t)get_u(v, 48u, 7u);
+        cnt->timeout_mask = (uint16_t)get_u(v, 55u, 9u);
         break;
     }
     return BRAKE_OK;

@@ -39,6 +39,7 @@
 #define CAN_MSGS_ID_WHEEL_SPEEDS_F 0x210u
 #define CAN_MSGS_ID_WHEEL_SPEEDS_R 0x211u
 #define CAN_MSGS_ID_ESC_ACCEL 0x212u
+#define CAN_MSGS_ID_ESC_HYD_PRESSURE 0x213u
 
 #define CAN_MSGS_DLC 8u            /* every message is 8 bytes */
 #define CAN_MSGS_PERIOD_US 5000u   /* every message's cycle time (GenMsgCycleTime 5 ms) */
@@ -55,7 +56,8 @@
 #define CAN_MSGS_RX_WHEEL_SPEEDS_F 5u
 #define CAN_MSGS_RX_WHEEL_SPEEDS_R 6u
 #define CAN_MSGS_RX_ESC_ACCEL 7u
-#define CAN_MSGS_RX_COUNT 8u
+#define CAN_MSGS_RX_ESC_HYD_PRESSURE 8u
+#define CAN_MSGS_RX_COUNT 9u
 
 /* Messages the VCU sends, by index. The first CAN_MSGS_TX_PROTECTED carry E2E. */
 #define CAN_MSGS_TX_VCU_MOTOR_REQ 0u
@@ -78,7 +80,7 @@ typedef struct {
     uint32_t dlc_errors;
     uint32_t timeouts;
     uint32_t unknown_ids;
-    uint8_t timeout_mask;         /* bit CAN_MSGS_RX_* set: that message is timed out now */
+    uint16_t timeout_mask;        /* bit CAN_MSGS_RX_* set: that message is timed out now */
 } can_msgs_e2e_counters_t;
 
 /* Identifier of receive / transmit message idx, or 0 for an unknown index. */

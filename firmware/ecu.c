@@ -25,7 +25,7 @@ int ecu_init(ecu_t *e, const brake_calib_t *calib)
     for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
         (void)e2e_rx_init(&e->rx[i], CAN_MSGS_PERIOD_US, (uint8_t)CAN_MSGS_DLC);
     }
-    e->timeout_mask = (uint8_t)((1u << CAN_MSGS_RX_COUNT) - 1u);
+    e->timeout_mask = (uint16_t)((1u << CAN_MSGS_RX_COUNT) - 1u);
     return BRAKE_OK;
 }
 
@@ -46,7 +46,7 @@ int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us)
     }
     /* Same identifier and DLC as checked: cannot fail. */
     (void)can_msgs_unpack_rx(i, f, &e->last);
-    e->received_mask = (uint8_t)(e->received_mask | (1u << i));
+    e->received_mask = (uint16_t)(e->received_mask | (1u << i));
     return BRAKE_OK;
 }
 
@@ -55,10 +55,10 @@ int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
     if (e == NULL || in == NULL) {
         return BRAKE_ERR_NULL;
     }
-    uint8_t m = 0u;
+    uint16_t m = 0u;
     for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
         if (e2e_rx_timed_out(&e->rx[i], now_us)) {
-            m = (uint8_t)(m | (1u << i));
+            m = (uint16_t)(m | (1u << i));
         }
     }
     e->timeout_mask = m;
@@ -75,6 +75,14 @@ int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
         }
         e->inv_ok_frames[a] = ok;
     }
+    /* The same for the circuit pressures: a timed-out message brings no
+     * new frame either. */
+    const uint32_t hyd_ok = e->rx[CAN_MSGS_RX_ESC_HYD_PRESSURE].ok_frames;
+    if (hyd_ok == e->hyd_ok_frames) {
+        in->hyd_circuit_front_kPa = BRAKE_PRESSURE_UNKNOWN_kPa;
+        in->hyd_circuit_rear_kPa = BRAKE_PRESSURE_UNKNOWN_kPa;
+    }
+    e->hyd_ok_frames = hyd_ok;
     if ((m & (1u << CAN_MSGS_RX_INV_FRONT_STATUS)) != 0u) {
         in->motor_fault_front = true;
         in->motor_regen_avail_front_mNm = 0;
@@ -104,6 +112,7 @@ int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
         [CAN_MSGS_RX_WHEEL_SPEEDS_F] = BRAKE_LOST_WHEELS_FRONT,
         [CAN_MSGS_RX_WHEEL_SPEEDS_R] = BRAKE_LOST_WHEELS_REAR,
         [CAN_MSGS_RX_ESC_ACCEL] = BRAKE_LOST_ACCEL,
+        [CAN_MSGS_RX_ESC_HYD_PRESSURE] = 0u, /* unknown pressures say it (above) */
     };
     uint8_t lost = 0u;
     for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {

@@ -25,6 +25,12 @@
  *   ABS speed reference may fall as fast as abs_decel_max (the fastest
  *   wheel leads it: slip control then cannot see four wheels sliding
  *   together, but never releases the brakes of a car that is not sliding).
+ * - ESC_HYD_PRESSURE: the circuit pressures are BRAKE_PRESSURE_UNKNOWN_kPa
+ *   in every tick no new frame came (late, timed out, or never sent by an
+ *   ESC without circuit pressure sensors): the hydraulic monitor then does
+ *   not judge (hyd_mon.h). The message only monitors the modulator, so its
+ *   loss takes nothing else out; its timeout is counted and reported in
+ *   VCU_E2E_COUNTERS like the others'.
  * Regen is then off, and the controller's hydraulic make-up of whatever regen
  * does not deliver (brake_ctrl.h) takes over at beta_b without a deceleration
  * hole. Before the first valid frame every message counts as timed out
@@ -66,11 +72,12 @@ typedef struct {
     brake_inputs_t last;                  /* last valid values of every received signal */
     uint8_t tx_counter[CAN_MSGS_TX_COUNT];
     uint32_t unknown_ids;                 /* frames with an identifier the VCU does not receive */
-    uint8_t timeout_mask;                 /* bit CAN_MSGS_RX_*: timed out at the last ecu_step */
-    uint8_t received_mask;                /* bit CAN_MSGS_RX_*: a valid frame came at least once */
+    uint16_t timeout_mask;                /* bit CAN_MSGS_RX_*: timed out at the last ecu_step */
+    uint16_t received_mask;               /* bit CAN_MSGS_RX_*: a valid frame came at least once */
     can_msgs_e2e_counters_t counters;     /* as last sent in VCU_E2E_COUNTERS */
     uint8_t exec_fault_mask;              /* BRAKE_EXEC_*, set by the application before ecu_step */
     uint32_t inv_ok_frames[2];            /* INV_FRONT/REAR_STATUS valid frames at the last ecu_inputs */
+    uint32_t hyd_ok_frames;               /* ESC_HYD_PRESSURE valid frames at the last ecu_inputs */
 } ecu_t;
 
 /* Reset e and the controller with calib. Returns BRAKE_OK, BRAKE_ERR_NULL or

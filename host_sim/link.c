@@ -10,7 +10,8 @@ int link_fault_kind(const char *name)
 {
     static const char *const names[] = {"",           "inv-front-stop", "bms-crc",    "bms-stale",
                                         "bms-dlc",    "unknown-ids",    "demand-stop", "bms-stop",
-                                        "accel-stop", "wheels-front-stop", "inv-rear-stop"};
+                                        "accel-stop", "wheels-front-stop", "inv-rear-stop",
+                                        "hyd-pressure-stop"};
     for (int i = 1; name != NULL && i < (int)(sizeof names / sizeof names[0]); i++) {
         if (strcmp(name, names[i]) == 0) {
             return i;
@@ -31,7 +32,13 @@ size_t link_plant_pack(link_plant_t *lp, uint64_t tick, const brake_inputs_t *in
             (kind == LINK_FAULT_DEMAND_STOP && i == CAN_MSGS_RX_DRIVER_DEMAND) ||
             (kind == LINK_FAULT_BMS_STOP && (i == CAN_MSGS_RX_BMS_LIMITS || i == CAN_MSGS_RX_BMS_STATE)) ||
             (kind == LINK_FAULT_ACCEL_STOP && i == CAN_MSGS_RX_ESC_ACCEL) ||
-            (kind == LINK_FAULT_WHEELS_FRONT_STOP && i == CAN_MSGS_RX_WHEEL_SPEEDS_F)) {
+            (kind == LINK_FAULT_WHEELS_FRONT_STOP && i == CAN_MSGS_RX_WHEEL_SPEEDS_F) ||
+            (kind == LINK_FAULT_HYD_PRESSURE_STOP && i == CAN_MSGS_RX_ESC_HYD_PRESSURE)) {
+            continue;
+        }
+        /* An ESC without circuit pressure sensors (sensors.c) sends no
+         * pressure frame. */
+        if (i == CAN_MSGS_RX_ESC_HYD_PRESSURE && in->hyd_circuit_front_kPa == BRAKE_PRESSURE_UNKNOWN_kPa) {
             continue;
         }
         hal_can_frame_t *f = &frames[n++];

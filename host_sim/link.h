@@ -35,9 +35,10 @@
 #define LINK_FAULT_ACCEL_STOP 8      /* ESC_ACCEL not sent */
 #define LINK_FAULT_WHEELS_FRONT_STOP 9 /* WHEEL_SPEEDS_F not sent */
 #define LINK_FAULT_INV_REAR_STOP 10  /* INV_REAR_STATUS not sent */
+#define LINK_FAULT_HYD_PRESSURE_STOP 11 /* ESC_HYD_PRESSURE not sent */
 #define LINK_FAULT_NAMES                                                                                 \
     "inv-front-stop, bms-crc, bms-stale, bms-dlc, unknown-ids, demand-stop, bms-stop, accel-stop, "     \
-    "wheels-front-stop, inv-rear-stop"
+    "wheels-front-stop, inv-rear-stop, hyd-pressure-stop"
 #define LINK_FLOOD_FRAMES 8u
 #define LINK_PLANT_MAX_FRAMES (CAN_MSGS_RX_COUNT + LINK_FLOOD_FRAMES)
 

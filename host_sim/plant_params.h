@@ -14,6 +14,10 @@
 
 #define PLANT_HYD_FIXED 0      /* one circuit pressure (the front request) on both axles */
 #define PLANT_HYD_INDEPENDENT 1
+/* The ESC's circuit pressure sensors: none, or one per axle circuit
+ * (sensors.c reports them in ESC_HYD_PRESSURE). */
+#define PLANT_HYD_FEEDBACK_NONE 0
+#define PLANT_HYD_FEEDBACK_CIRCUIT 1
 
 #define PLANT_LOSS_EMPIRICAL 0 /* motor_k_* map, the same for both motors */
 #define PLANT_LOSS_PMSM 1      /* Yang 2020 eqs. 5-9 per motor (pmsm_* fields) */
@@ -63,6 +67,7 @@ typedef struct {
 
     /* Hydraulics */
     int hyd_mode;                 /* PLANT_HYD_* */
+    int hyd_feedback;             /* PLANT_HYD_FEEDBACK_* */
     double hyd_gain_front_N_per_kPa;  /* axle force at the tyres per kPa */
     double hyd_gain_rear_N_per_kPa;
     double hyd_tau_s;             /* first-order pressure lag */

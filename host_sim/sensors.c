@@ -67,6 +67,14 @@ void sensors_measure(const plant_t *pl, const sensors_pedals_t *pedals, uint32_t
     in->bms_charge_current_limit_mA = (int32_t)floor(i_lim_A * 1000.0);
     in->bms_pack_voltage_mV = sensors_round_sat_i32(pl->battery_voltage_V * 1000.0);
     in->bms_soc_permille = sensors_round_sat_i32(pl->soc * 1000.0);
+    /* The ESC's circuit pressure sensors read each axle's circuit (after an
+     * injected hyd-*-gain fault: the pressure the modulator really built),
+     * in the bus's 1 kPa steps; an ESC without them sends nothing. */
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        int32_t *const p_kPa = (a == PLANT_AXLE_FRONT) ? &in->hyd_circuit_front_kPa : &in->hyd_circuit_rear_kPa;
+        *p_kPa = (pl->p->hyd_feedback == PLANT_HYD_FEEDBACK_CIRCUIT) ? sensors_round_sat_i32(pl->hyd_pressure_kPa[a])
+                                                                      : BRAKE_PRESSURE_UNKNOWN_kPa;
+    }
     /* A body-fixed accelerometer reads the specific force: dv/dt + g sin(grade). */
     in->accel_long_mmps2 = sensors_round_sat_i32((pl->accel_mps2 + pl->p->gravity_mps2 * sin(pl->grade_rad)) * 1000.0);
 }

@@ -77,7 +77,8 @@ static const char usage[] =
     "                      (0 <= G <= 10; docs/FAULT_MATRIX.md)\n"
     "  --link-fault K@T:D  with --link: inject fault K from T s for D s into the frames the\n"
     "                      plant sends (inv-front-stop, inv-rear-stop, bms-crc, bms-stale, bms-dlc,\n"
-    "                      bms-stop, demand-stop, accel-stop, wheels-front-stop, unknown-ids)\n"
+    "                      bms-stop, demand-stop, accel-stop, wheels-front-stop, hyd-pressure-stop,\n"
+    "                      unknown-ids)\n"
     "  --help              this text\n"
     "Errors: one line on stderr, exit status 2, no output files.\n";
 

@@ -34,13 +34,14 @@
 #define CAN_ID_WHEEL_SPEEDS_F CAN_MSGS_ID_WHEEL_SPEEDS_F     /* front wheel speeds (ABS unit) */
 #define CAN_ID_WHEEL_SPEEDS_R CAN_MSGS_ID_WHEEL_SPEEDS_R     /* rear wheel speeds */
 #define CAN_ID_ESC_ACCEL CAN_MSGS_ID_ESC_ACCEL               /* longitudinal accelerometer (ESC) */
+#define CAN_ID_ESC_HYD_PRESSURE CAN_MSGS_ID_ESC_HYD_PRESSURE /* brake circuit pressures (ESC) */
 
-#define CAN_RX_ID_COUNT 7u
+#define CAN_RX_ID_COUNT 8u
 /* List initialiser for a const uint32_t array of the received identifiers. */
 #define CAN_RX_ID_LIST                                                                                 \
     {                                                                                                  \
         CAN_ID_INV_FRONT_STATUS, CAN_ID_INV_REAR_STATUS, CAN_ID_BMS_LIMITS, CAN_ID_BMS_STATE,          \
-            CAN_ID_WHEEL_SPEEDS_F, CAN_ID_WHEEL_SPEEDS_R, CAN_ID_ESC_ACCEL                             \
+            CAN_ID_WHEEL_SPEEDS_F, CAN_ID_WHEEL_SPEEDS_R, CAN_ID_ESC_ACCEL, CAN_ID_ESC_HYD_PRESSURE    \
     }
 
 #endif /* CAN_IDS_H */

@@ -140,7 +140,7 @@ static void test_app_tick_every_received_frame_reaches_ecu(void)
         TEST_ASSERT_EQUAL_UINT32(1u, app.ecu.rx[i].ok_frames);
     }
     TEST_ASSERT_EQUAL_HEX8(0xFFu, app.ecu.received_mask);
-    TEST_ASSERT_EQUAL_HEX8(0u, app.ecu.timeout_mask);
+    TEST_ASSERT_EQUAL_HEX16(0u, app.ecu.timeout_mask);
     TEST_ASSERT_EQUAL_INT32(bus.bms_soc_permille, app.ecu.last.bms_soc_permille);
     TEST_ASSERT_EQUAL_UINT32(0u, app.now_us);
 }
@@ -166,7 +166,7 @@ static void test_app_tick_local_demand_packed_and_accepted_counter_advances(void
     TEST_ASSERT_EQUAL_INT32(1234, app.ecu.last.master_cyl_pressure_kPa);
     TEST_ASSERT_EQUAL_UINT32(0u, app.rx_frames); /* the local frame is not a received one */
     TEST_ASSERT_EQUAL_UINT32(20u, fake_hal.demand_calls);
-    TEST_ASSERT_EQUAL_HEX8(0u, app.ecu.timeout_mask & DEMAND_BIT);
+    TEST_ASSERT_EQUAL_HEX16(0u, app.ecu.timeout_mask & DEMAND_BIT);
 }
 
 /* One accepted local demand frame at 0, then the board's answer is rc: the
@@ -177,14 +177,14 @@ static void demand_absent_times_out(int rc)
     fake_hal.demand_rc = HAL_OK;
     fake_hal.demand_pedal_permille = 300;
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, 0u));
-    TEST_ASSERT_EQUAL_HEX8(0u, app.ecu.timeout_mask & DEMAND_BIT);
+    TEST_ASSERT_EQUAL_HEX16(0u, app.ecu.timeout_mask & DEMAND_BIT);
     fake_hal.demand_rc = rc;
     for (uint32_t k = 1u; k < E2E_TIMEOUT_PERIODS; k++) {
         TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, k * TICK_US));
-        TEST_ASSERT_EQUAL_HEX8(0u, app.ecu.timeout_mask & DEMAND_BIT);
+        TEST_ASSERT_EQUAL_HEX16(0u, app.ecu.timeout_mask & DEMAND_BIT);
     }
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, E2E_TIMEOUT_PERIODS * TICK_US));
-    TEST_ASSERT_EQUAL_HEX8(DEMAND_BIT, app.ecu.timeout_mask & DEMAND_BIT);
+    TEST_ASSERT_EQUAL_HEX16(DEMAND_BIT, app.ecu.timeout_mask & DEMAND_BIT);
     TEST_ASSERT_EQUAL_UINT32(1u, app.ecu.rx[CAN_MSGS_RX_DRIVER_DEMAND].ok_frames);
     TEST_ASSERT_EQUAL_UINT32(1u, app.ecu.rx[CAN_MSGS_RX_DRIVER_DEMAND].timeouts);
     TEST_ASSERT_EQUAL_UINT8(1u, app.demand_counter); /* no frame was built after the first */

@@ -169,7 +169,7 @@ static void test_can_msgs_pack_tx_every_message_round_trips_exactly(void)
 {
     const brake_outputs_t o = sample_outputs();
     const can_msgs_e2e_counters_t c = {.crc_errors = 1, .counter_errors = 4095, .dlc_errors = 3, .timeouts = 17,
-                                       .unknown_ids = 255, .timeout_mask = 0x41};
+                                       .unknown_ids = 127, .timeout_mask = 0x141};
     brake_outputs_t back = {0};
     can_msgs_e2e_counters_t cb = {0};
     for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
@@ -188,7 +188,7 @@ static void test_can_msgs_pack_tx_every_message_round_trips_exactly(void)
     TEST_ASSERT_EQUAL_UINT32(c.dlc_errors, cb.dlc_errors);
     TEST_ASSERT_EQUAL_UINT32(c.timeouts, cb.timeouts);
     TEST_ASSERT_EQUAL_UINT32(c.unknown_ids, cb.unknown_ids);
-    TEST_ASSERT_EQUAL_UINT8(c.timeout_mask, cb.timeout_mask);
+    TEST_ASSERT_EQUAL_HEX16(c.timeout_mask, cb.timeout_mask);
 }
 
 static void test_can_msgs_pack_tx_counters_above_field_saturate(void)
@@ -201,7 +201,7 @@ static void test_can_msgs_pack_tx_counters_above_field_saturate(void)
     (void)can_msgs_pack_tx(CAN_MSGS_TX_VCU_E2E_COUNTERS, &o, &c, 0u, &f);
     (void)can_msgs_unpack_tx(CAN_MSGS_TX_VCU_E2E_COUNTERS, &f, &back, &cb);
     TEST_ASSERT_EQUAL_UINT32(4095u, cb.crc_errors);
-    TEST_ASSERT_EQUAL_UINT32(255u, cb.unknown_ids);
+    TEST_ASSERT_EQUAL_UINT32(127u, cb.unknown_ids);
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, can_msgs_pack_tx(CAN_MSGS_TX_VCU_E2E_COUNTERS, &o, NULL, 0u, &f));
 }
 

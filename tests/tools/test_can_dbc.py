@@ -88,7 +88,7 @@ def test_dbc_every_message_8_bytes_5_ms_and_e2e_layout(db):
             crc = msg.get_signal_by_name("crc8")
             ctr = msg.get_signal_by_name("alive_counter")
             assert (crc.start, crc.length, ctr.start, ctr.length) == (0, 8, 8, 4), msg.name
-    assert sum(protected(m) for m in db.messages) == 13
+    assert sum(protected(m) for m in db.messages) == 14
 
 
 def test_firmware_ids_match_dbc(db):
@@ -104,7 +104,7 @@ def test_firmware_ids_match_dbc(db):
 
 @pytest.mark.parametrize("name", [
     "DRIVER_DEMAND", "INV_FRONT_STATUS", "INV_REAR_STATUS", "BMS_LIMITS", "BMS_STATE", "WHEEL_SPEEDS_F",
-    "WHEEL_SPEEDS_R", "ESC_ACCEL", "VCU_MOTOR_REQ", "VCU_HYD_REQ", "VCU_STATUS", "VCU_BRAKE_LAMP",
+    "WHEEL_SPEEDS_R", "ESC_ACCEL", "ESC_HYD_PRESSURE", "VCU_MOTOR_REQ", "VCU_HYD_REQ", "VCU_STATUS", "VCU_BRAKE_LAMP",
     "VCU_ABS_REQ", "VCU_DIAG_FORCES", "VCU_DIAG_SPEED", "VCU_E2E_COUNTERS", "VCU_DIAG_FAULTS"])
 def test_firmware_pack_unpack_equals_cantools_both_directions(db, tool, name):
     msg = db.get_message_by_name(name)

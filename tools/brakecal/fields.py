@@ -36,12 +36,16 @@ CALIB_ENUMS = {
     ("strategy", "ideal_motor_first"): Enum("CALIB_STRATEGY_IDEAL_MOTOR_FIRST", 2),
     ("hyd_mode", "fixed"): Enum("CALIB_HYD_FIXED", 0),
     ("hyd_mode", "independent"): Enum("CALIB_HYD_INDEPENDENT", 1),
+    ("hyd_feedback", "none"): Enum("CALIB_HYD_FEEDBACK_NONE", 0),
+    ("hyd_feedback", "circuit"): Enum("CALIB_HYD_FEEDBACK_CIRCUIT", 1),
     ("rear_limit", "curve_i"): Enum("CALIB_REAR_LIMIT_CURVE_I", 0),
     ("rear_limit", "r13h"): Enum("CALIB_REAR_LIMIT_R13H", 1),
 }
 PLANT_ENUMS = {
     ("hyd_mode", "fixed"): Enum("PLANT_HYD_FIXED", 0),
     ("hyd_mode", "independent"): Enum("PLANT_HYD_INDEPENDENT", 1),
+    ("hyd_feedback", "none"): Enum("PLANT_HYD_FEEDBACK_NONE", 0),
+    ("hyd_feedback", "circuit"): Enum("PLANT_HYD_FEEDBACK_CIRCUIT", 1),
     ("loss", "empirical"): Enum("PLANT_LOSS_EMPIRICAL", 0),
     ("loss", "pmsm"): Enum("PLANT_LOSS_PMSM", 1),
 }
@@ -88,6 +92,7 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "regen_torque_rate_mNm_per_s": V(to_fixed(s["controller.regen_torque_rate_Nm_per_s"], 1000), "controller.regen_torque_rate_Nm_per_s"),
         "regen_chain_eff_q15": V(q15(s["controller.regen_chain_eff"]), "controller.regen_chain_eff"),
         "hyd_mode": V(CALIB_ENUMS[("hyd_mode", s["hydraulic.mode"])], "hydraulic.mode"),
+        "hyd_feedback": V(CALIB_ENUMS[("hyd_feedback", s["hydraulic.pressure_feedback"])], "hydraulic.pressure_feedback"),
         "beta_b_q15": V(q15(s["hydraulic.beta_b"]), "hydraulic.beta_b"),
         "hyd_gain_front_mN_per_kPa": V(to_fixed(s["hydraulic.gain_front_N_per_kPa"], 1000), "hydraulic.gain_front_N_per_kPa"),
         "hyd_gain_rear_mN_per_kPa": V(to_fixed(hyd_gain_rear_N_per_kPa(s), 1000), "hydraulic.gain_front_N_per_kPa"),
@@ -150,6 +155,7 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "inverter_k_cond_W_per_A2": V(s["inverter.k_cond_W_per_A2"], "inverter.k_cond_W_per_A2"),
         "inverter_regen_current_max_A": V(s["inverter.regen_current_max_A"], "inverter.regen_current_max_A"),
         "hyd_mode": V(PLANT_ENUMS[("hyd_mode", s["hydraulic.mode"])], "hydraulic.mode"),
+        "hyd_feedback": V(PLANT_ENUMS[("hyd_feedback", s["hydraulic.pressure_feedback"])], "hydraulic.pressure_feedback"),
         "hyd_gain_front_N_per_kPa": V(s["hydraulic.gain_front_N_per_kPa"], "hydraulic.gain_front_N_per_kPa"),
         "hyd_gain_rear_N_per_kPa": V(hyd_gain_rear_N_per_kPa(s), "hydraulic.gain_front_N_per_kPa"),
         "hyd_tau_s": V(s["hydraulic.tau_s"], "hydraulic.tau_s"),

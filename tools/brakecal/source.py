@@ -150,6 +150,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
     },
     "hydraulic": {
         "mode": ("str", one_of("fixed", "independent"), None),
+        "pressure_feedback": ("str", one_of("none", "circuit"), None),
         "beta_b": ("float", open_unit, None),
         "gain_front_N_per_kPa": ("float", POS, None),
         "tau_s": ("float", POS, None),
