@@ -29,6 +29,7 @@ typedef struct {
     bool safe_state;              /* DIAG_REACT_SAFE_STATE: hydraulic only at beta_b */
     bool traction_off;            /* DIAG_REACT_TRACTION_OFF: no drive torque */
     bool push_through_armed;      /* DIAG_REACT_PUSH_THROUGH: push through after the hold (pushthru.h) */
+    bool push_through_now;        /* DIAG_REACT_PUSH_THROUGH_NOW: push through at once (pushthru.h) */
     bool push_through;            /* the hold is over: driver's pressure through, no requests */
     bool diag_off_front;          /* regen taken out of the axle by the diagnostics */
     bool diag_off_rear;

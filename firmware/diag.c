@@ -67,6 +67,23 @@ const diag_def_t diag_table[DIAG_ID_COUNT] = {
      * DEMAND_LOST, so a bus that recovers gives regen back. */
     [DIAG_ID_CAN_BUS] = {DIAG_ID_CAN_BUS, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_FRONT | DIAG_REACT_REGEN_OFF_REAR,
                          false, 1u, 40u},
+    /* A modulator that builds another pressure than asked breaks the blend
+     * (the make-up is wrong by the difference) and may brake one axle too
+     * much or too little, shifting the split toward curve I or past it.
+     * Push-through opens the isolation valves, past the modulator: the
+     * driver's master-cylinder pressure reaches both circuits and the
+     * calipers split it at beta_b, below curve I, so braking follows the
+     * pedal by the brake's own mechanical path and no regen is left whose
+     * split could go wrong (safe state). At once: the demand is valid, so
+     * there is nothing to hold (DEMAND_LOST's hold is for a demand that is
+     * not known), and every tick of waiting brakes with the wrong pressure.
+     * Debounced over 4 ticks (20 ms, four pressure frames: one late or
+     * repeated frame is not a fault), as the torque monitor. Latched: once
+     * pushed through, the modulator no longer acts, so nothing could show
+     * it healed, and a modulator that once disobeyed cannot be trusted to
+     * blend in this ignition cycle. */
+    [DIAG_ID_HYD_PRESSURE] = {DIAG_ID_HYD_PRESSURE, DIAG_SEV_SAFE, DIAG_REACT_SAFE_STATE | DIAG_REACT_PUSH_THROUGH_NOW,
+                              true, 4u, 0u},
 };
 /* The table's literal (tools read it) is the vote's debounce. */
 _Static_assert(VOTE_DEBOUNCE_TICKS == 4u, "DEMAND_IMPLAUSIBLE debounces as the vote (vote.h)");

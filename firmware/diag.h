@@ -33,6 +33,9 @@
  * - DIAG_REACT_PUSH_THROUGH: after the calibrated hold of the last brake
  *   demand, the hydraulic unit pushes the driver's master-cylinder pressure
  *   through at beta_b and the VCU requests nothing (pushthru.h).
+ * - DIAG_REACT_PUSH_THROUGH_NOW: the same push-through at once, without a
+ *   hold: for a fault of the modulator itself, while the driver's demand is
+ *   known (pushthru.h).
  * The execution faults (DIAG_ID_EXEC, DIAG_ID_CAN_BUS) come from the board
  * through brake_inputs_t.exec_fault_mask; on the VCU a latched EXEC also
  * stops the watchdog kicks (firmware/app/app.h), so the board resets.
@@ -65,7 +68,11 @@
 #define DIAG_ID_TORQUE_REAR 11u  /* rear motor delivers a torque other than its request */
 #define DIAG_ID_EXEC 12u    /* the execution cannot be trusted: a tick overran, or the calibration CRC failed */
 #define DIAG_ID_CAN_BUS 13u /* the CAN bus lost frames: receive overflow, bus-off or transmit errors */
-#define DIAG_ID_COUNT 14u
+/* A brake circuit's measured pressure leaves the band around what the
+ * requests should give (hyd_mon.h): the modulator builds too much or too
+ * little. */
+#define DIAG_ID_HYD_PRESSURE 14u /* a circuit pressure the ESC measures contradicts the requests */
+#define DIAG_ID_COUNT 15u
 
 /* The bit of fault id (DIAG_ID_*) in the 16-bit condition, active and
  * latched masks: a 16-bit one, since the ids reach past bit 7. */
@@ -85,6 +92,7 @@ _Static_assert(DIAG_ID_COUNT <= 16u, "the fault masks are 16 bits");
 #define DIAG_REACT_SPEED_FALLBACK (1u << 4)
 #define DIAG_REACT_TRACTION_OFF (1u << 5)
 #define DIAG_REACT_PUSH_THROUGH (1u << 6)
+#define DIAG_REACT_PUSH_THROUGH_NOW (1u << 3)
 
 typedef struct {
     uint8_t id;              /* DIAG_ID_*, equal to its index */

@@ -10,6 +10,7 @@ void monitor_init(monitor_state_t *m)
     *m = (monitor_state_t){0};
     diag_init(&m->diag);
     torque_mon_init(&m->torque);
+    hyd_mon_init(&m->hyd);
 }
 
 /* Wheel speed dropout: a wheel falls to zero from above
@@ -134,6 +135,9 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
     if ((torque_bad & TORQUE_MON_REAR) != 0u) {
         cond |= DIAG_BIT(DIAG_ID_TORQUE_REAR);
     }
+    if (hyd_mon_check(calib, &m->hyd, in, t->dt_us) != 0u) {
+        cond |= DIAG_BIT(DIAG_ID_HYD_PRESSURE);
+    }
     if ((lost & BRAKE_LOST_BMS) != 0u) {
         cond |= DIAG_BIT(DIAG_ID_BMS_LOST);
     }
@@ -154,6 +158,7 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
     t->safe_state = (react & DIAG_REACT_SAFE_STATE) != 0u;
     t->traction_off = (react & DIAG_REACT_TRACTION_OFF) != 0u;
     t->push_through_armed = (react & DIAG_REACT_PUSH_THROUGH) != 0u;
+    t->push_through_now = (react & DIAG_REACT_PUSH_THROUGH_NOW) != 0u;
     /* Regen taken out of an axle by the diagnostics (the safe state: both). */
     t->diag_off_front = t->safe_state || (react & DIAG_REACT_REGEN_OFF_FRONT) != 0u;
     t->diag_off_rear = t->safe_state || (react & DIAG_REACT_REGEN_OFF_REAR) != 0u;
@@ -165,6 +170,7 @@ void monitor_report(monitor_state_t *m, bool self_check_failed, brake_outputs_t 
 {
     m->self_check_failed = self_check_failed;
     torque_mon_commit(&m->torque, out->motor_torque_front_mNm, out->motor_torque_rear_mNm);
+    hyd_mon_commit(&m->hyd, out);
     out->diag_active_mask = m->diag.active_mask;
     out->diag_latched_mask = m->diag.latched_mask;
     out->diag_occ_id = m->occ_next;

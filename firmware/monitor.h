@@ -13,7 +13,8 @@
  * suspect, and a suspect that keeps its residual (faster: that does not
  * change at all, a frozen sensor) is implausible for the rest of the
  * ignition cycle. The torque each inverter reports delivering is checked
- * against the controller's requests (torque_mon.h).
+ * against the controller's requests (torque_mon.h), and so are the brake
+ * circuit pressures the ESC measures, where it reports them (hyd_mon.h).
  * Called by brake_ctrl_step() right after the demand vote (monitor_step) and at
  * the end of the tick (monitor_report).
  */
@@ -27,6 +28,7 @@
 #include "brake_io.h"
 #include "brake_tick.h"
 #include "diag.h"
+#include "hyd_mon.h"
 #include "torque_mon.h"
 
 /* A wheel that falls by 3.3 rad/s in one 5 ms tick (~200 m/s^2 on a 0.3 m
@@ -73,6 +75,7 @@ typedef struct {
     uint8_t occ_next;                         /* next DIAG_ID_* to report its counter */
     bool self_check_failed;                   /* last tick's curve-I self-check (guard.h) */
     torque_mon_t torque;                      /* delivered-torque monitor (requests and their model) */
+    hyd_mon_t hyd;                            /* circuit-pressure monitor (requests and their model) */
 } monitor_state_t;
 
 /* Reset m: no fault, no wheel lost. */
@@ -82,8 +85,8 @@ void monitor_init(monitor_state_t *m);
  * t->diag_off_* and t->wheel_ignore_mask. */
 void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_inputs_t *in, brake_tick_t *t);
 
-/* End of the tick: keep the self-check's verdict and the motor requests of
- * out for the next tick's monitors and write the diagnostic outputs of out (masks and one fault's
+/* End of the tick: keep the self-check's verdict and the motor and pressure
+ * requests of out for the next tick's monitors and write the diagnostic outputs of out (masks and one fault's
  * occurrence counter per tick in turn). */
 void monitor_report(monitor_state_t *m, bool self_check_failed, brake_outputs_t *out);
 

@@ -32,7 +32,7 @@ void pushthru_tick(const brake_calib_t *calib, pushthru_state_t *s, hyd_state_t 
                    brake_tick_t *t)
 {
     const bool timed_out = (in->inputs_lost_mask & BRAKE_LOST_DEMAND) != 0u;
-    t->push_through = pushthru_due(calib, s, t->push_through_armed, timed_out, t->dt_us);
+    t->push_through = pushthru_due(calib, s, t->push_through_armed, timed_out, t->dt_us) || t->push_through_now;
     if (t->push_through) {
         /* The driver's master-cylinder pressure brakes through the open
          * isolation valves: the VCU asks for nothing. */

@@ -6,8 +6,12 @@
  * to push the driver's master-cylinder pressure through to the wheel brakes
  * (brake_outputs_t.hyd_push_through, VCU_HYD_REQ): no pressure request, no
  * regen; traction is off from before the timeout (traction.h). Push-through
- * stays until DEMAND_LOST has healed. Called by brake_ctrl_step() after the
- * bridge, before the regen state is committed.
+ * stays until DEMAND_LOST has healed. A fault of the modulator itself
+ * (DIAG_REACT_PUSH_THROUGH_NOW: DIAG_ID_HYD_PRESSURE) pushes through at
+ * once and for as long as it is active: the demand is then valid, so there
+ * is nothing to hold, and the modulator's pressure is the one not to trust.
+ * Called by brake_ctrl_step() after the bridge, before the regen state is
+ * committed.
  *
  * Why this is the safe state:
  * - Hold first. A timeout says nothing about what the driver does now. For
@@ -62,7 +66,8 @@ void pushthru_init(pushthru_state_t *s);
 bool pushthru_due(const brake_calib_t *calib, pushthru_state_t *s, bool armed, bool demand_timed_out,
                   uint32_t dt_us);
 
-/* t->push_through from pushthru_due(in's BRAKE_LOST_DEMAND); while set, the
+/* t->push_through from pushthru_due(in's BRAKE_LOST_DEMAND) or
+ * t->push_through_now; while set, the
  * tick's pressure requests, hydraulic and regen forces and torques are 0
  * and the hydraulic slew state h holds in's master-cylinder pressure (the
  * circuits' pressure), so the VCU's requests take over from it. */

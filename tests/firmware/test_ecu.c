@@ -3,6 +3,7 @@
 #include "diag.h"
 #include "ecu.h"
 #include "fxp.h"
+#include "hyd_mon.h"
 #include "torque_mon.h"
 #include "unity.h"
 
@@ -90,7 +91,7 @@ static void test_ecu_inputs_before_any_frame_regen_off_and_limits_zero(void)
     TEST_ASSERT_TRUE(in.motor_fault_rear);
     TEST_ASSERT_EQUAL_INT32(0, in.bms_charge_power_limit_W);
     TEST_ASSERT_EQUAL_INT32(0, in.master_cyl_pressure_kPa);
-    TEST_ASSERT_EQUAL_HEX8(0xFFu, ecu.timeout_mask); /* all eight received messages */
+    TEST_ASSERT_EQUAL_HEX16(0x1FFu, ecu.timeout_mask); /* all nine received messages */
     /* No accelerometer: the ABS reference may fall at abs_decel_max. */
     TEST_ASSERT_EQUAL_INT32(ECU_ACCEL_UNKNOWN_mmps2, in.accel_long_mmps2);
 }
@@ -108,7 +109,7 @@ static void test_ecu_inputs_all_frames_valid_equals_sent(void)
     TEST_ASSERT_EQUAL_INT32(sent.motor_regen_avail_rear_mNm, in.motor_regen_avail_rear_mNm);
     TEST_ASSERT_FALSE(in.motor_fault_front);
     TEST_ASSERT_EQUAL_INT32(sent.bms_soc_permille, in.bms_soc_permille);
-    TEST_ASSERT_EQUAL_HEX8(0u, ecu.timeout_mask);
+    TEST_ASSERT_EQUAL_HEX16(0u, ecu.timeout_mask);
 }
 
 /* A step without a new inverter status frame (late on a loaded link) reports
@@ -129,7 +130,83 @@ static void test_ecu_inputs_no_new_inverter_frame_torque_unknown(void)
     (void)ecu_inputs(&ecu, 6000u, &in);
     TEST_ASSERT_EQUAL_INT32(BRAKE_TORQUE_UNKNOWN_mNm, in.motor_torque_actual_front_mNm);
     TEST_ASSERT_EQUAL_INT32(-10240, in.motor_torque_actual_rear_mNm);
-    TEST_ASSERT_EQUAL_HEX8(0u, ecu.timeout_mask);
+    TEST_ASSERT_EQUAL_HEX16(0u, ecu.timeout_mask);
+}
+
+/* The circuit pressures are judged only in the tick their frame came: a
+ * step without a new ESC_HYD_PRESSURE frame reports both unknown. */
+static void test_ecu_inputs_no_new_pressure_frame_pressures_unknown(void)
+{
+    sent.hyd_circuit_front_kPa = 1500;
+    sent.hyd_circuit_rear_kPa = 1400;
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        send(i);
+    }
+    brake_inputs_t in;
+    (void)ecu_inputs(&ecu, 1000u, &in);
+    TEST_ASSERT_EQUAL_INT32(1500, in.hyd_circuit_front_kPa);
+    TEST_ASSERT_EQUAL_INT32(1400, in.hyd_circuit_rear_kPa);
+    send(CAN_MSGS_RX_INV_REAR_STATUS);
+    (void)ecu_inputs(&ecu, 6000u, &in);
+    TEST_ASSERT_EQUAL_INT32(BRAKE_PRESSURE_UNKNOWN_kPa, in.hyd_circuit_front_kPa);
+    TEST_ASSERT_EQUAL_INT32(BRAKE_PRESSURE_UNKNOWN_kPa, in.hyd_circuit_rear_kPa);
+}
+
+/* ESC_HYD_PRESSURE stops: it times out after E2E_TIMEOUT_PERIODS like every
+ * message (counted, its bit in the timeout mask), the pressures stay
+ * unknown, and no other input is taken for lost (the message only monitors
+ * the modulator). */
+static void test_ecu_step_pressure_timeout_unknown_counted_nothing_lost(void)
+{
+    const uint32_t skip = 1u << CAN_MSGS_RX_ESC_HYD_PRESSURE;
+    for (int k = 0; k < 10; k++) {
+        tick(0u);
+    }
+    for (uint32_t k = 1u; k < E2E_TIMEOUT_PERIODS; k++) {
+        tick(skip);
+        TEST_ASSERT_EQUAL_HEX16(0u, ecu.timeout_mask);
+    }
+    tick(skip);
+    TEST_ASSERT_EQUAL_HEX16(skip, ecu.timeout_mask);
+    TEST_ASSERT_EQUAL_UINT32(1u, ecu.counters.timeouts);
+    brake_inputs_t in;
+    (void)ecu_inputs(&ecu, now, &in);
+    TEST_ASSERT_EQUAL_INT32(BRAKE_PRESSURE_UNKNOWN_kPa, in.hyd_circuit_front_kPa);
+    TEST_ASSERT_EQUAL_INT32(BRAKE_PRESSURE_UNKNOWN_kPa, in.hyd_circuit_rear_kPa);
+    TEST_ASSERT_EQUAL_HEX8(0u, in.inputs_lost_mask);
+    TEST_ASSERT_EQUAL_HEX16(0u, out.diag_active_mask);
+}
+
+/* Over the bus, on a vehicle whose ESC reports its circuits: pressures that
+ * follow the requests raise nothing; half the requested pressure from then
+ * on is DIAG_ID_HYD_PRESSURE, and VCU_HYD_REQ pushes the driver's pressure
+ * through with no regen (the request is 0: the valves are open). */
+static void test_ecu_step_pressure_half_of_request_push_through(void)
+{
+    cal.hyd_feedback = CALIB_HYD_FEEDBACK_CIRCUIT;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_init(&ecu, &cal));
+    /* No regen: the hydraulics brake the whole z 0.2. */
+    sent.motor_regen_avail_front_mNm = 0;
+    sent.motor_regen_avail_rear_mNm = 0;
+    int32_t model_kPa = 0;
+    for (int k = 0; k < 100; k++) {
+        sent.hyd_circuit_front_kPa = model_kPa;
+        sent.hyd_circuit_rear_kPa = model_kPa;
+        tick(0u);
+        model_kPa = hyd_mon_lag_kPa(&cal, model_kPa, out.hyd_pressure_front_kPa, TICK_US);
+    }
+    TEST_ASSERT_EQUAL_HEX16(0u, out.diag_active_mask);
+    TEST_ASSERT_GREATER_THAN_INT32(2 * (HYD_MON_BAND_ABS_kPa + HYD_MON_BAND_ABS_kPa / 2), out.hyd_pressure_front_kPa);
+    TEST_ASSERT_FALSE(out.hyd_push_through);
+    for (uint16_t k = 0u; k < diag_table[DIAG_ID_HYD_PRESSURE].debounce_ticks; k++) {
+        sent.hyd_circuit_front_kPa = out.hyd_pressure_front_kPa / 2;
+        tick(0u);
+    }
+    TEST_ASSERT_EQUAL_HEX16(DIAG_BIT(DIAG_ID_HYD_PRESSURE), out.diag_active_mask);
+    TEST_ASSERT_TRUE(out.hyd_push_through);
+    TEST_ASSERT_EQUAL_INT32(0, out.hyd_pressure_front_kPa);
+    TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_rear_mNm);
 }
 
 static void test_ecu_rx_frame_unknown_id_counted(void)
@@ -186,7 +263,7 @@ static void test_ecu_step_inverter_front_timeout_regen_front_off_no_hole(void)
     }
     /* ...the fourth times out: regen front off at once, hydraulic covers. */
     tick(1u << CAN_MSGS_RX_INV_FRONT_STATUS);
-    TEST_ASSERT_EQUAL_HEX8(1u << CAN_MSGS_RX_INV_FRONT_STATUS, ecu.timeout_mask);
+    TEST_ASSERT_EQUAL_HEX16(1u << CAN_MSGS_RX_INV_FRONT_STATUS, ecu.timeout_mask);
     TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N);
     TEST_ASSERT_TRUE(out.force_regen_rear_N > 0);
     TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
@@ -197,7 +274,7 @@ static void test_ecu_step_inverter_front_timeout_regen_front_off_no_hole(void)
         tick(0u);
     }
     TEST_ASSERT_TRUE(out.force_regen_front_N > 0);
-    TEST_ASSERT_EQUAL_HEX8(0u, ecu.timeout_mask);
+    TEST_ASSERT_EQUAL_HEX16(0u, ecu.timeout_mask);
 }
 
 static void test_ecu_step_bms_timeout_all_regen_off_no_hole(void)
@@ -274,12 +351,12 @@ static void test_ecu_step_demand_timeout_traction_zero_until_healed(void)
      * so the inverters' lag has decayed when the timeout comes... */
     for (unsigned k = ECU_DEMAND_OVERDUE_PERIODS; k < E2E_TIMEOUT_PERIODS; k++) {
         tick(skip);
-        TEST_ASSERT_EQUAL_HEX8(0u, ecu.timeout_mask);
+        TEST_ASSERT_EQUAL_HEX16(0u, ecu.timeout_mask);
         TEST_ASSERT_EQUAL_INT32(0, drive_mNm(&out));
     }
     /* ...and the timeout keeps it cut. */
     tick(skip);
-    TEST_ASSERT_EQUAL_HEX8(skip, ecu.timeout_mask);
+    TEST_ASSERT_EQUAL_HEX16(skip, ecu.timeout_mask);
     TEST_ASSERT_EQUAL_INT32(0, drive_mNm(&out));
     /* A flapping link (one frame back, then lost again) gives no pulse. */
     tick(0u);
@@ -398,6 +475,9 @@ int main(void)
     RUN_TEST(test_ecu_inputs_before_any_frame_regen_off_and_limits_zero);
     RUN_TEST(test_ecu_inputs_all_frames_valid_equals_sent);
     RUN_TEST(test_ecu_inputs_no_new_inverter_frame_torque_unknown);
+    RUN_TEST(test_ecu_inputs_no_new_pressure_frame_pressures_unknown);
+    RUN_TEST(test_ecu_step_pressure_timeout_unknown_counted_nothing_lost);
+    RUN_TEST(test_ecu_step_pressure_half_of_request_push_through);
     RUN_TEST(test_ecu_rx_frame_unknown_id_counted);
     RUN_TEST(test_ecu_rx_frame_bad_crc_dropped_last_value_held);
     RUN_TEST(test_ecu_rx_frame_repeated_counter_counted);

@@ -377,6 +377,85 @@ static void test_monitor_step_torque_rear_over_drive_flagged_short_blip_not(void
     TEST_ASSERT_FALSE(t.diag_off_front);
 }
 
+/* Settle the circuit-pressure model on out's requests, the ESC measuring
+ * what the model predicts. */
+static void settle_pressures(brake_outputs_t *out)
+{
+    for (int k = 0; k < 100; k++) {
+        in.hyd_circuit_front_kPa = m.hyd.model_kPa[0];
+        in.hyd_circuit_rear_kPa = m.hyd.model_kPa[1];
+        TEST_ASSERT_EQUAL_UINT16(0u, tick().diag_active_mask);
+        monitor_report(&m, false, out);
+    }
+}
+
+/* 2000 kPa asked, the front circuit builds half: DIAG_ID_HYD_PRESSURE on
+ * the 4th tick in a row, not the 3rd, with the safe state and push-through
+ * at once (no hold: push_through_armed stays off); latched when the
+ * pressure is right again, until init. */
+static void test_monitor_step_hyd_pressure_debounced_4_ticks_push_through_now_latched(void)
+{
+    cal.hyd_feedback = CALIB_HYD_FEEDBACK_CIRCUIT;
+    brake_outputs_t out = {0};
+    out.hyd_pressure_front_kPa = 2000;
+    out.hyd_pressure_rear_kPa = 2000;
+    settle_pressures(&out);
+    in.hyd_circuit_front_kPa = 1000;
+    for (int k = 0; k < 3; k++) {
+        brake_tick_t t = tick();
+        monitor_report(&m, false, &out);
+        TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+        TEST_ASSERT_FALSE(t.push_through_now);
+        TEST_ASSERT_FALSE(t.safe_state);
+    }
+    brake_tick_t t = tick();
+    monitor_report(&m, false, &out);
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_HYD_PRESSURE), t.diag_active_mask);
+    TEST_ASSERT_TRUE(t.safe_state);
+    TEST_ASSERT_TRUE(t.push_through_now);
+    TEST_ASSERT_FALSE(t.push_through_armed);
+    TEST_ASSERT_TRUE(t.diag_off_front && t.diag_off_rear);
+    in.hyd_circuit_front_kPa = 2000;
+    for (int k = 0; k < 100; k++) {
+        t = tick();
+        monitor_report(&m, false, &out);
+    }
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_HYD_PRESSURE), t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_HYD_PRESSURE), m.diag.latched_mask);
+    TEST_ASSERT_TRUE(t.push_through_now);
+    monitor_init(&m);
+    TEST_ASSERT_EQUAL_UINT16(0u, tick().diag_active_mask);
+}
+
+/* The rear circuit at 1.5 times its request for 3 ticks, then right again,
+ * twice: nothing; for 4 ticks: the fault. */
+static void test_monitor_step_hyd_pressure_rear_over_short_blip_not_flagged(void)
+{
+    cal.hyd_feedback = CALIB_HYD_FEEDBACK_CIRCUIT;
+    cal.hyd_mode = CALIB_HYD_INDEPENDENT;
+    brake_outputs_t out = {0};
+    out.hyd_pressure_front_kPa = 1500;
+    out.hyd_pressure_rear_kPa = 2000;
+    settle_pressures(&out);
+    for (int r = 0; r < 2; r++) {
+        in.hyd_circuit_rear_kPa = 3000;
+        for (int k = 0; k < 3; k++) {
+            TEST_ASSERT_EQUAL_UINT16(0u, tick().diag_active_mask);
+            monitor_report(&m, false, &out);
+        }
+        in.hyd_circuit_rear_kPa = 2000;
+        TEST_ASSERT_EQUAL_UINT16(0u, tick().diag_active_mask);
+        monitor_report(&m, false, &out);
+    }
+    in.hyd_circuit_rear_kPa = 3000;
+    brake_tick_t t = {0};
+    for (int k = 0; k < 4; k++) {
+        t = tick();
+        monitor_report(&m, false, &out);
+    }
+    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_HYD_PRESSURE), t.diag_active_mask);
+}
+
 static void test_monitor_step_each_exec_fault_raises_exec_latched_safe_state(void)
 {
     const uint8_t bits[] = {BRAKE_EXEC_TICK_OVERRUN, BRAKE_EXEC_CALIB_CRC};
@@ -438,5 +517,7 @@ int main(void)
     RUN_TEST(test_monitor_step_untrusted_or_common_motor_speed_blames_no_wheel);
     RUN_TEST(test_monitor_step_torque_front_debounced_4_ticks_latched_regen_off);
     RUN_TEST(test_monitor_step_torque_rear_over_drive_flagged_short_blip_not);
+    RUN_TEST(test_monitor_step_hyd_pressure_debounced_4_ticks_push_through_now_latched);
+    RUN_TEST(test_monitor_step_hyd_pressure_rear_over_short_blip_not_flagged);
     return UNITY_END();
 }

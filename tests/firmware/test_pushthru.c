@@ -135,6 +135,31 @@ static void test_pushthru_tick_holding_keeps_requests(void)
     TEST_ASSERT_EQUAL_INT32(2000, h.p_front_kPa);
 }
 
+/* A modulator fault (DIAG_REACT_PUSH_THROUGH_NOW) pushes through at once
+ * with the demand valid and no hold running; it ends with the fault. */
+static void test_pushthru_tick_push_through_now_at_once_without_hold(void)
+{
+    brake_inputs_t in = {0};
+    brake_tick_t t = {0};
+    t.dt_us = TICK_US;
+    t.push_through_now = true;
+    t.p_front_kPa = 2000;
+    t.hyd_front_N = 2500;
+    t.reg_front_N = 300;
+    in.master_cyl_pressure_kPa = 3600;
+    hyd_state_t h = {.p_front_kPa = 2000};
+    pushthru_tick(&cal, &st, &h, &in, &t);
+    TEST_ASSERT_TRUE(t.push_through);
+    TEST_ASSERT_EQUAL_INT32(0, t.p_front_kPa + t.hyd_front_N + t.reg_front_N);
+    TEST_ASSERT_EQUAL_INT32(3600, h.p_front_kPa);
+    TEST_ASSERT_FALSE(st.timing);
+    t.push_through_now = false;
+    t.p_front_kPa = 2000;
+    pushthru_tick(&cal, &st, &h, &in, &t);
+    TEST_ASSERT_FALSE(t.push_through);
+    TEST_ASSERT_EQUAL_INT32(2000, t.p_front_kPa);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -147,5 +172,6 @@ int main(void)
     RUN_TEST(test_pushthru_due_long_loss_saturates);
     RUN_TEST(test_pushthru_tick_push_through_zeroes_requests);
     RUN_TEST(test_pushthru_tick_holding_keeps_requests);
+    RUN_TEST(test_pushthru_tick_push_through_now_at_once_without_hold);
     return UNITY_END();
 }

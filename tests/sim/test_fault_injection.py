@@ -6,8 +6,10 @@ plant columns against the commands) in the intended direction, repeated faults
 combine, the summary lists one `faults` entry per fault, and bad input is one
 line on stderr, exit status 2 and no output files. Detection and reaction are
 the monitors' tests (test_demand_vote, test_torque_monitor,
-test_wheel_plausibility); here only the motor gains look at the torque
-monitor, which ends the window their delivered torque can be judged in."""
+test_wheel_plausibility, test_hyd_monitor); here only the motor gains look at
+the torque monitor, which ends the window their delivered torque can be judged
+in, and the hydraulic gains run on a vehicle without pressure feedback, whose
+monitor would end theirs."""
 import csv
 import json
 import os
@@ -28,6 +30,7 @@ DIAG_NAMES = {
     "DIAG_ID_DEMAND_LOST", "DIAG_ID_DEMAND_SENSOR", "DIAG_ID_WHEEL_SPEED_LOST", "DIAG_ID_INV_FRONT",
     "DIAG_ID_INV_REAR", "DIAG_ID_BMS_LOST", "DIAG_ID_ACCEL_LOST", "DIAG_ID_CURVE_I",
     "DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE", "DIAG_ID_DEMAND_IMPLAUSIBLE", "DIAG_ID_TORQUE_FRONT", "DIAG_ID_TORQUE_REAR",
+    "DIAG_ID_HYD_PRESSURE",
 }
 WHEELS = ("fl", "fr", "rl", "rr")
 
@@ -180,10 +183,23 @@ def test_fault_motor_gain_delivered_torque_is_g_times_command(tmp_path, axle, ga
     assert run.summary["faults"][0]["detected"] == f"DIAG_ID_TORQUE_{axle.upper()}"
 
 
+def no_pressure_feedback(tmp_path, vehicle="ma2020"):
+    """A copy of the vehicle's calibration source whose ESC reports no circuit pressures."""
+    text = open(os.path.join(ROOT, "tables", f"{vehicle}.toml"), encoding="utf-8").read()
+    key = 'pressure_feedback = { value = "circuit"'
+    assert text.count(key) == 1
+    path = tmp_path / f"{vehicle}_nofb.toml"
+    path.write_text(text.replace(key, 'pressure_feedback = { value = "none"'), encoding="utf-8")
+    return str(path)
+
+
 @pytest.mark.parametrize("hydraulic", ["fixed", "independent"])
 @pytest.mark.parametrize("axle,gain", [("front", 0.5), ("rear", 2.0)])
 def test_fault_hyd_gain_delivered_pressure_is_g_times_request(tmp_path, hydraulic, axle, gain):
-    run = Run(tmp_path, f"{hydraulic}{axle}", [*STOP, "--hydraulic", hydraulic,
+    """On a vehicle without circuit pressure feedback: the hydraulic monitor (test_hyd_monitor)
+    would push the driver's pressure through within 100 ms and end the window."""
+    run = Run(tmp_path, f"{hydraulic}{axle}", [*STOP, "--vehicle", no_pressure_feedback(tmp_path),
+                                               "--hydraulic", hydraulic,
                                                "--fault", f"hyd-{axle}-gain={gain:g}@1"])
     # In the fixed mode one circuit request (the front's) feeds both axles.
     request = f"hyd_pressure_{axle if hydraulic == 'independent' else 'front'}_cmd_kPa"
