@@ -7,7 +7,8 @@ less the tick the reaction needs to reach the actuators (the SIL reports
 the tick the diagnostic became active); a row that changes the
 deceleration keeps the stop within 5 % of the no-fault run (the issue's
 bound for single-point faults). A row whose diagnostic pushes the
-hydraulics through (the demand lost) brakes after its hold with the driver's
+hydraulics through (the demand lost, after its hold; a modulator fault, at
+once) brakes with the driver's
 master-cylinder pressure times the calipers' gains, which for the same
 pressure give more force than the demand map: its stop may not be longer
 than the no-fault run's plus 5 % (no loss of braking) nor shorter than that
@@ -90,7 +91,7 @@ def test_safety_doc_row_detected_by_its_diag_within_its_time(m, tmp_path, clean_
     assert detect_ms <= total_ms - FACTS.tick_ms + 1e-6, f"detected after {detect_ms:.1f} ms; SAFETY.md: {how}"
     if m["decel"]:
         stop_m = json.loads(summary.read_text())["stop_distance_m"]
-        if "push_through" in FACTS.diag[m["diag"]]["reaction"].split(" + "):
+        if {"push_through", "push_through_now"} & set(FACTS.diag[m["diag"]]["reaction"].split(" + ")):
             floor = push_through_floor_frac() * (1.0 - STOP_TOL_FRAC) * clean_stop_m
             assert floor <= stop_m <= (1.0 + STOP_TOL_FRAC) * clean_stop_m, (stop_m, floor, clean_stop_m)
         else:

@@ -83,6 +83,8 @@ INJECTIONS = [
     ("DIAG_ID_TORQUE_REAR", "rear motor delivers no torque", ["--fault", "motor-rear-gain=0@{t}"]),
     ("DIAG_ID_BMS_LOST", "BMS frames stop", ["--link", "inproc", "--link-fault", "bms-stop@{t}:100000"]),
     ("DIAG_ID_ACCEL_LOST", "ESC_ACCEL frames stop", ["--link", "inproc", "--link-fault", "accel-stop@{t}:100000"]),
+    ("DIAG_ID_HYD_PRESSURE", "front circuit builds 50 % of its request", ["--fault", "hyd-front-gain=0.5@{t}"]),
+    ("DIAG_ID_HYD_PRESSURE", "rear circuit builds 150 % of its request", ["--fault", "hyd-rear-gain=1.5@{t}"]),
 ]
 NOT_INJECTABLE = {"DIAG_ID_CURVE_I": "self-check of the firmware's own output: no outside fault makes it; "
                                      "tests/firmware/test_diag.c forces it and checks the latched safe state",
@@ -164,7 +166,10 @@ def udds_inject_time(rows: list[dict]) -> float:
     raise Failure("UDDS: no braking phase with z >= 0.08 above 8 m/s after 100 s")
 
 
-def judge(bit: int, t_inj: float, fault: tuple, base: tuple, push_through: bool = False) -> dict:
+def judge(bit: int, t_inj: float, fault: tuple, base: tuple, push_through: bool = False,
+          at_once: bool = False) -> dict:
+    """One injected run against its baseline; push_through: the fault's reaction pushes the
+    driver's pressure through, after the demand hold or, at_once, from detection on."""
     s, rows, crows = fault
     _, brows, _ = base
     det = next((float(r["time_s"]) for r in rows
@@ -175,7 +180,7 @@ def judge(bit: int, t_inj: float, fault: tuple, base: tuple, push_through: bool 
         res.update(ok=False, detect_ms=None, excess_pct=None, judged_ticks=0)
         return res
     res["detect_ms"] = round((det - t_inj) * 1000.0 + TICK_S * 1000.0, 1)
-    t_push = det + push_through_params()["hold_s"]
+    t_push = det + (0.0 if at_once else push_through_params()["hold_s"])
     t_from = (t_push if push_through else det) + RECOVERY_S
     expect = push_through_expected_N(rows, crows, t_push) if push_through else [None] * len(rows)
     worst = 0.0
@@ -235,7 +240,8 @@ def render(results: list[dict]) -> str:
 def matrix(sil: str, out: Path, progress=None) -> tuple[list[dict], list[dict]]:
     table = diag_table()
     bits = {d["name"]: d["id"] for d in table}
-    pushes = {d["name"] for d in table if "push_through" in d["reaction"].split(" + ")}
+    pushes = {d["name"] for d in table if {"push_through", "push_through_now"} & set(d["reaction"].split(" + "))}
+    at_once = {d["name"] for d in table if "push_through_now" in d["reaction"].split(" + ")}
     injected = {name for name, _, _ in INJECTIONS} | set(NOT_INJECTABLE)
     missing = set(bits) - injected
     if missing:
@@ -259,7 +265,7 @@ def matrix(sil: str, out: Path, progress=None) -> tuple[list[dict], list[dict]]:
                 link_base = run(sil, out, f"base_{tag}_inproc", sc_args + ["--link", "inproc"])
             ftag = f"{tag}_{re.sub(r'[^a-z0-9]+', '_', label.lower())}"
             res = judge(bits[name], t, run(sil, out, ftag, sc_args + args), link_base if "--link" in args else base,
-                        name in pushes)
+                        name in pushes, name in at_once)
             res.update(fault=name, label=label, scenario=sc)
             results.append(res)
             if progress:
