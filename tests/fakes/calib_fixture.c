@@ -39,6 +39,9 @@ static const brake_calib_t fixture = {
     .regen_torque_rate_mNm_per_s = 300000,
     .regen_chain_eff_q15 = CALIB_FIXTURE_CHAIN_EFF_q15,
     .hyd_mode = CALIB_HYD_FIXED,
+    /* No circuit pressures: the monitor's tests and the ECU's feedback test
+     * set CALIB_HYD_FEEDBACK_CIRCUIT where they feed pressures. */
+    .hyd_feedback = CALIB_HYD_FEEDBACK_NONE,
     .beta_b_q15 = CALIB_FIXTURE_BETA_B_q15,
     .hyd_gain_front_mN_per_kPa = 1270,
     .hyd_gain_rear_mN_per_kPa = 423,

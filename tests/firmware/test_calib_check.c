@@ -35,6 +35,14 @@ static void test_calib_check_gains_off_beta_gives_err_calib(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, calib_check(&cal));
 }
 
+static void test_calib_check_hyd_feedback_unknown_gives_err_calib(void)
+{
+    cal.hyd_feedback = CALIB_HYD_FEEDBACK_CIRCUIT;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, calib_check(&cal));
+    cal.hyd_feedback = CALIB_HYD_FEEDBACK_CIRCUIT + 1u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calib_check(&cal));
+}
+
 static void test_calib_check_lag_above_max_gives_err_calib(void)
 {
     cal.hyd_lag_comp_us = CALIB_CHECK_LAG_MAX_us + 1u;
@@ -182,6 +190,7 @@ int main(void)
     RUN_TEST(test_calib_check_fixture_gives_ok);
     RUN_TEST(test_calib_check_null_gives_err_null);
     RUN_TEST(test_calib_check_gains_off_beta_gives_err_calib);
+    RUN_TEST(test_calib_check_hyd_feedback_unknown_gives_err_calib);
     RUN_TEST(test_calib_check_lag_above_max_gives_err_calib);
     RUN_TEST(test_calib_check_demand_hold_boundary);
     RUN_TEST(test_calib_check_motor_tau_above_max_gives_err_calib);

@@ -40,6 +40,12 @@ static void test_hyd_mon_lag_kPa_large_step_rate_limited(void)
     TEST_ASSERT_EQUAL_INT32(3800, hyd_mon_lag_kPa(&cal, 4000, 0, TICK_US));
     TEST_ASSERT_EQUAL_INT32(4000, hyd_mon_lag_kPa(&cal, 0, 4000, 1000000u));
     TEST_ASSERT_EQUAL_INT32(700, hyd_mon_lag_kPa(&cal, 700, 4000, 0u));
+    /* No lag calibrated: the step is the whole gap, the rate still bounds it;
+     * no time, no step. */
+    cal.hyd_tau_us = 0u;
+    TEST_ASSERT_EQUAL_INT32(150, hyd_mon_lag_kPa(&cal, 0, 150, TICK_US));
+    TEST_ASSERT_EQUAL_INT32(200, hyd_mon_lag_kPa(&cal, 0, 4000, TICK_US));
+    TEST_ASSERT_EQUAL_INT32(700, hyd_mon_lag_kPa(&cal, 700, 4000, 0u));
 }
 
 /* 1500 kPa predicted: band 300 kPa + 10 % = 450 kPa either way. */
