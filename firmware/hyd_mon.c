@@ -44,12 +44,13 @@ bool hyd_mon_deviates(int32_t lo_kPa, int32_t hi_kPa, int32_t measured_kPa)
     return over || under;
 }
 
-uint8_t hyd_mon_check(const brake_calib_t *calib, hyd_mon_t *s, const brake_inputs_t *in, uint32_t dt_us)
+uint8_t hyd_mon_check(const brake_calib_t *calib, hyd_mon_t *s, const brake_inputs_t *in, bool mcp_trusted,
+                      uint32_t dt_us)
 {
     const int32_t measured[HYD_MON_CIRCUITS] = {in->hyd_circuit_front_kPa, in->hyd_circuit_rear_kPa};
     /* Pushed through, the circuits follow the driver's pressure, which a
-     * timed-out demand frame no longer tells. */
-    const bool mcp_stale = s->push_through && (in->inputs_lost_mask & BRAKE_LOST_DEMAND) != 0u;
+     * timed-out demand frame or an outvoted sensor no longer tells. */
+    const bool mcp_stale = s->push_through && (!mcp_trusted || (in->inputs_lost_mask & BRAKE_LOST_DEMAND) != 0u);
     const int32_t mcp_kPa = fxp_clamp_i32(in->master_cyl_pressure_kPa, 0, calib->hyd_pressure_max_kPa);
     /* One circuit pressure (CALIB_HYD_FIXED): the front request acts on both. */
     const int32_t cmd[HYD_MON_CIRCUITS] = {

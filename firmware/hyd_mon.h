@@ -12,8 +12,9 @@
  * only lowers a wheel's pressure below its circuit's, is not seen and needs
  * no model. Under push-through the circuits follow the driver's
  * master-cylinder pressure (the request is then that pressure); while the
- * demand frame is timed out that pressure is stale, so nothing is judged
- * and the model restarts from the measurement. A frame of transport skew is
+ * demand frame is timed out, or the pressure sensor is outvoted, that
+ * reading is not the circuits', so nothing is judged and the model restarts
+ * from the measurement. A frame of transport skew is
  * allowed (the prediction of this tick or of the last one may hold); a tick
  * without a new pressure frame is not judged (BRAKE_PRESSURE_UNKNOWN_kPa).
  * Called by monitor_step() (the check) and monitor_report() (the requests
@@ -70,8 +71,11 @@ bool hyd_mon_deviates(int32_t lo_kPa, int32_t hi_kPa, int32_t measured_kPa);
 
 /* Advance the model by dt_us and judge this tick's measured circuit
  * pressures: HYD_MON_FRONT / _REAR bits of the circuits outside the band;
- * 0 on a vehicle without feedback. */
-uint8_t hyd_mon_check(const brake_calib_t *calib, hyd_mon_t *s, const brake_inputs_t *in, uint32_t dt_us);
+ * 0 on a vehicle without feedback. mcp_trusted: the master-cylinder
+ * pressure sensor is not outvoted (vote.h); pushed through, an untrusted
+ * one is not judged against. */
+uint8_t hyd_mon_check(const brake_calib_t *calib, hyd_mon_t *s, const brake_inputs_t *in, bool mcp_trusted,
+                      uint32_t dt_us);
 
 /* Keep the pressure requests this tick sends (out's; with one circuit,
  * CALIB_HYD_FIXED, the check takes the front one for both) and whether

@@ -4,6 +4,7 @@
 #include <stddef.h>
 
 #include "fxp.h"
+#include "vote.h"
 
 void monitor_init(monitor_state_t *m)
 {
@@ -135,7 +136,8 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
     if ((torque_bad & TORQUE_MON_REAR) != 0u) {
         cond |= DIAG_BIT(DIAG_ID_TORQUE_REAR);
     }
-    if (hyd_mon_check(calib, &m->hyd, in, t->dt_us) != 0u) {
+    const bool mcp_trusted = (t->demand_excluded_mask & (1u << VOTE_SRC_MCP)) == 0u && !t->demand_implausible;
+    if (hyd_mon_check(calib, &m->hyd, in, mcp_trusted, t->dt_us) != 0u) {
         cond |= DIAG_BIT(DIAG_ID_HYD_PRESSURE);
     }
     if ((lost & BRAKE_LOST_BMS) != 0u) {

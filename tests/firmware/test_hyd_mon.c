@@ -9,6 +9,7 @@ static brake_calib_t cal;
 static hyd_mon_t s;
 static brake_inputs_t in;
 static brake_outputs_t out;
+static bool mcp_trusted;
 
 void setUp(void)
 {
@@ -17,6 +18,7 @@ void setUp(void)
     hyd_mon_init(&s);
     in = (brake_inputs_t){0};
     out = (brake_outputs_t){0};
+    mcp_trusted = true;
 }
 void tearDown(void) {}
 
@@ -79,7 +81,7 @@ static uint8_t check_at(int32_t front_kPa, int32_t rear_kPa)
 {
     in.hyd_circuit_front_kPa = front_kPa;
     in.hyd_circuit_rear_kPa = rear_kPa;
-    return hyd_mon_check(&cal, &s, &in, TICK_US);
+    return hyd_mon_check(&cal, &s, &in, mcp_trusted, TICK_US);
 }
 
 static void test_hyd_mon_check_follows_committed_request(void)
@@ -183,6 +185,26 @@ static void test_hyd_mon_check_push_through_demand_lost_not_judged_model_reseede
     TEST_ASSERT_EQUAL_INT32(5000, s.model_kPa[1]);
 }
 
+/* Pushed through with the pressure sensor outvoted (vote.h): its reading is
+ * not the circuits', so nothing is judged and the model takes the
+ * measurement. */
+static void test_hyd_mon_check_push_through_mcp_outvoted_not_judged(void)
+{
+    out.hyd_push_through = true;
+    hyd_mon_commit(&s, &out);
+    in.master_cyl_pressure_kPa = 0; /* the outvoted sensor reads 0 */
+    mcp_trusted = false;
+    TEST_ASSERT_EQUAL_UINT8(0u, check_at(3600, 3600));
+    TEST_ASSERT_EQUAL_INT32(3600, s.model_kPa[0]);
+    /* Trusted again, at 0: the model falls at 200 kPa a tick from 3600, and
+     * circuits still at 3600 leave the band (300 + 10 %) in the 5th tick. */
+    mcp_trusted = true;
+    for (int k = 0; k < 4; k++) {
+        TEST_ASSERT_EQUAL_UINT8(0u, check_at(3600, 3600));
+    }
+    TEST_ASSERT_EQUAL_UINT8(HYD_MON_FRONT | HYD_MON_REAR, check_at(3600, 3600));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -198,5 +220,6 @@ int main(void)
     RUN_TEST(test_hyd_mon_check_fixed_mode_rear_follows_front_request);
     RUN_TEST(test_hyd_mon_check_push_through_follows_mcp);
     RUN_TEST(test_hyd_mon_check_push_through_demand_lost_not_judged_model_reseeded);
+    RUN_TEST(test_hyd_mon_check_push_through_mcp_outvoted_not_judged);
     return UNITY_END();
 }
