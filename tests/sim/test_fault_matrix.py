@@ -80,7 +80,9 @@ WHEEL_STUCK_LATE = {(sc, lb) for sc in ("z=0.10", "UDDS") for lb in ("FL wheel s
     ("ABS mu=0.3", "RR wheel speed sensor freezes")}
 ABS_LOCK = {("ABS mu=0.3", lb) for lb in ("WHEEL_SPEEDS_F frames stop", "ESC_ACCEL frames stop")}
 UDDS_ONSET = {("UDDS", fault_matrix.NO_FAULT)}
-KNOWN_FAILING = (UDDS_ONSET | MCP_GAIN_UNDETECTED | BOTH_PEDALS | TORQUE_REAR_LATE | WHEEL_STUCK_LATE |
+HYD_GAIN_LATE = {(sc, f"{c} circuit builds {g} % of its request") for sc in ("z=0.10", "z=0.35", "UDDS")
+                 for c in ("front", "rear") for g in (50, 150)}
+KNOWN_FAILING = (UDDS_ONSET | HYD_GAIN_LATE | MCP_GAIN_UNDETECTED | BOTH_PEDALS | TORQUE_REAR_LATE | WHEEL_STUCK_LATE |
                  ABS_LOCK)
 
 
@@ -137,6 +139,15 @@ def rows_of(results, keys):
 def test_fault_matrix_udds_no_fault_onset_within_5pct_of_driver(matrix):
     _, (_, results) = matrix
     assert all(r["ok"] for r in rows_of(results, UDDS_ONSET))
+
+
+@pytest.mark.xfail(strict=True, reason="a modulator at 50 % or 150 % of its request leaves the circuit-pressure band "
+                   "(300 kPa of sensor accuracy + 10 %, firmware/hyd_mon.h) only at high pressures: at the matrix's "
+                   "injection points (about 870 kPa at z 0.35, less at z 0.10 and in UDDS) it is found after "
+                   "135-140 ms, near the end of the stop or not at all (FTTI 100 ms)")
+def test_fault_matrix_hyd_gain_within_ftti(matrix):
+    _, (_, results) = matrix
+    assert all(r["ok"] for r in rows_of(results, HYD_GAIN_LATE))
 
 
 @pytest.mark.xfail(strict=True, reason="below z 0.2 a 25 % gain stays inside the vote's 0.05 agreement band: "

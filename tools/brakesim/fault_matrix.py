@@ -202,6 +202,11 @@ INJECTIONS = [
     ("DIAG_ID_BMS_LOST", "BMS frames repeated (stale counter) from then on",
      ["--link", "inproc", "--link-fault", "bms-stale@{t}:100000"]),
     ("DIAG_ID_ACCEL_LOST", "ESC_ACCEL frames stop", ["--link", "inproc", "--link-fault", "accel-stop@{t}:100000"]),
+    ("DIAG_ID_HYD_PRESSURE", "front circuit builds 50 % of its request", ["--fault", "hyd-front-gain=0.5@{t}"]),
+    ("DIAG_ID_HYD_PRESSURE", "front circuit builds 150 % of its request", ["--fault", "hyd-front-gain=1.5@{t}"]),
+    ("DIAG_ID_HYD_PRESSURE", "rear circuit builds 50 % of its request", ["--fault", "hyd-rear-gain=0.5@{t}"]),
+    ("DIAG_ID_HYD_PRESSURE", "rear circuit builds 150 % of its request", ["--fault", "hyd-rear-gain=1.5@{t}"]),
+    (None, "ESC_HYD_PRESSURE frames stop", ["--link", "inproc", "--link-fault", "hyd-pressure-stop@{t}:100000"]),
     (None, "frames with identifiers the VCU does not receive",
      ["--link", "inproc", "--link-fault", "unknown-ids@{t}:100000"]),
 ]
@@ -512,7 +517,9 @@ def check_reaction(reaction: list[str], bit: int, det_i: int, rows: list[dict], 
     built = lagged([demand_N] * (len(rows) - det_i), 0.0, pt)
     bridge_i = det_i + next((k + 1 for k, y in enumerate(built) if demand_N - y <= TOL_ABS_N), len(built))
     prev = {a: int(rows[det_i - 1][f"force_regen_{a}_N"]) for a in ("front", "rear")}
-    hold_ticks = round(pt["hold_s"] / TICK_S)
+    # push_through_now (a fault of the modulator while the demand is valid): at once, no hold
+    pushes = "push_through" in reaction or "push_through_now" in reaction
+    hold_ticks = 0 if "push_through_now" in reaction else round(pt["hold_s"] / TICK_S)
     push_i = None
     for i in range(det_i + 1, len(rows)):
         r, c = rows[i], crows[i]
@@ -546,7 +553,7 @@ def check_reaction(reaction: list[str], bit: int, det_i: int, rows: list[dict], 
                 if partner not in wheels and act & (1 << partner) and not act & (1 << w):
                     bad.append(f"wheel {WHEEL_NAMES[w]} not following {WHEEL_NAMES[partner]}'s slip control at "
                                f"{r['time_s']} s")
-        if "push_through" in reaction:
+        if pushes:
             on = int(c["hyd_push_through"]) != 0
             if on and push_i is None:
                 push_i = i
@@ -555,7 +562,7 @@ def check_reaction(reaction: list[str], bit: int, det_i: int, rows: list[dict], 
                 bad.append(f"push-through left or a pressure requested at {r['time_s']} s")
         if len(bad) > 3:
             break
-    if "push_through" in reaction:
+    if pushes:
         if push_i is None:
             bad.append("no push-through")
         elif abs((push_i - det_i) - hold_ticks) > 1:
@@ -592,7 +599,7 @@ def judge(job: dict, fault: tuple, base: tuple) -> dict:
     # injection.
     t_det = float(rows[det_i]["time_s"]) if det_i is not None else t_inj
     if kind in ("demand", "cycle"):
-        push = "push_through" in reaction and det_i is not None
+        push = ("push_through" in reaction or "push_through_now" in reaction) and det_i is not None
         demand = [float(r["z_driver"]) * pt["mass_kg"] * pt["g_mps2"] for r in rows]
         if push:
             push_i = next((i for i in range(det_i, len(rows)) if int(crows[i]["hyd_push_through"])), None)
