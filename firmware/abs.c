@@ -112,8 +112,12 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
         }
         return;
     }
+    /* Without the accelerometer the reference falls as fast as the wheels
+     * (abs_decel_bound_mmps2): a wheel near it proves nothing, so every
+     * unsupported interval anchors. */
+    const bool blind = in->accel_long_mmps2 == ABS_ACCEL_UNKNOWN_mmps2;
     bool supported = false;
-    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
+    for (size_t i = 0u; !blind && i < BRAKE_WHEELS; i++) {
         if ((in->ignore_mask & (1u << i)) == 0u &&
             -abs_slip_q15(c, in->wheel_speed_mradps[i], abs_v_ref_mmps(st)) < near) {
             supported = true;
@@ -124,7 +128,7 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
         return;
     }
     st->unsupported_us += dt_us;
-    if (st->unsupported_us >= ABS_ANCHOR_AFTER_us) {
+    if (st->unsupported_us >= (blind ? ABS_ANCHOR_BLIND_us : ABS_ANCHOR_AFTER_us)) {
         const uint8_t other = (st->anchor_next == ABS_WHEEL_RL_IDX) ? ABS_WHEEL_RR_IDX : ABS_WHEEL_RL_IDX;
         if ((in->ignore_mask & (1u << st->anchor_next)) != 0u) {
             st->anchor_next = other;

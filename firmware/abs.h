@@ -68,7 +68,17 @@
 #define ABS_ANCHOR_AFTER_us 300000u  /* reference unsupported by any wheel this long: release a rear wheel */
 #define ABS_ANCHOR_MIN_us 20000u     /* shortest release: the valves' lag and a tick */
 #define ABS_ANCHOR_MAX_us 150000u    /* longest release; then that wheel's speed is the car's */
+/* Without the accelerometer the reference may fall at abs_decel_max (about
+ * 1.2 g) while the car on ice falls at 0.1-0.3 g: in 100 ms that drifts
+ * 1 m/s, a slip error the slip band still catches at motorway speeds;
+ * 300 ms (ABS_ANCHOR_AFTER_us) lets all four wheels slide together. */
+#define ABS_ANCHOR_BLIND_us 100000u
 #define ABS_NO_ANCHOR 0xFFu
+/* The acceleration the ECU reports when ESC_ACCEL is lost (ecu.h's
+ * ECU_ACCEL_UNKNOWN_mmps2): the reference then falls as fast as
+ * abs_decel_max allows and is anchored every ABS_ANCHOR_BLIND_us while
+ * slip control is on, wheels near it or not. */
+#define ABS_ACCEL_UNKNOWN_mmps2 (-INT32_MAX)
 #define ABS_V_FLOOR_mmps 500         /* slip denominator floor (as the plant's 0.5 m/s) */
 
 /* Inputs of one tick. */

@@ -68,7 +68,8 @@ static int64_t hyd_mN(int32_t p_Pa, int32_t gain_mN_per_kPa)
     if (p_Pa >= 0 && gain_mN_per_kPa >= 0 && gain_mN_per_kPa <= APPLIED_GAIN_SPLIT_MAX) {
         const int32_t kPa = p_Pa / APPLIED_PA_PER_KPA;
         const int32_t rest_Pa = p_Pa % APPLIED_PA_PER_KPA;
-        return ((int64_t)kPa * gain_mN_per_kPa) + ((rest_Pa * gain_mN_per_kPa) / APPLIED_PA_PER_KPA);
+        const int32_t rest_mN = (rest_Pa * gain_mN_per_kPa) / APPLIED_PA_PER_KPA;
+        return ((int64_t)kPa * gain_mN_per_kPa) + rest_mN;
     }
     return ((int64_t)p_Pa * gain_mN_per_kPa) / APPLIED_PA_PER_KPA;
 }

@@ -258,6 +258,33 @@ static void test_abs_step_unsupported_reference_releases_rear_wheel_and_anchors(
     TEST_ASSERT_TRUE(out.cap_kPa[BRAKE_WHEEL_RL] > 0);
 }
 
+/* Without the accelerometer the reference falls with the wheels, so wheels
+ * near it prove nothing: all four sliding together at the reference's pace,
+ * a rear wheel is released after ABS_ANCHOR_BLIND_us all the same. */
+static void test_abs_step_accelerometer_unknown_anchors_though_wheels_near(void)
+{
+    all_wheels(20000);
+    in.braking = true;
+    in.accel_long_mmps2 = ABS_ACCEL_UNKNOWN_mmps2;
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        in.p_req_kPa[i] = 6000;
+    }
+    int32_t v_wheels = 20000;
+    tick();
+    int ticks = 0;
+    while (st.anchor_wheel == ABS_NO_ANCHOR) {
+        v_wheels -= 600; /* 12 m/s^2: the wheels lock up, the reference follows them */
+        all_wheels(v_wheels);
+        /* one deep wheel keeps slip control on */
+        in.wheel_speed_mradps[BRAKE_WHEEL_FL] = w_of(fxp_muldiv_round_sat(v_wheels, 60, 100));
+        tick();
+        ticks++;
+        TEST_ASSERT_TRUE(ticks < 60);
+    }
+    TEST_ASSERT_TRUE(st.anchor_wheel == BRAKE_WHEEL_RL || st.anchor_wheel == BRAKE_WHEEL_RR);
+    TEST_ASSERT_TRUE(ticks <= (int)(ABS_ANCHOR_BLIND_us / TICK_us) + 2);
+}
+
 static void test_abs_step_null_arguments_all_inactive(void)
 {
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, abs_step(&cal, NULL, &in, TICK_us, &out));
@@ -368,6 +395,7 @@ int main(void)
     RUN_TEST(test_abs_step_standstill_no_decel_disabled);
     RUN_TEST(test_abs_step_sliding_locked_low_reference_still_enabled);
     RUN_TEST(test_abs_step_unsupported_reference_releases_rear_wheel_and_anchors);
+    RUN_TEST(test_abs_step_accelerometer_unknown_anchors_though_wheels_near);
     RUN_TEST(test_abs_step_null_arguments_all_inactive);
     RUN_TEST(test_abs_tick_no_slip_gives_axle_requests_uncapped);
     RUN_TEST(test_abs_step_ignored_wheel_follows_partner_cap);
