@@ -391,8 +391,12 @@ $(BUILD)/host/brake_ecu: $(ECU_OBJS)
 $(BUILD)/host/can_msgs_tool: $(BUILD)/host/obj/host_sim/can_msgs_tool_main.o $(call obj,host,$(FW_SRCS))
 	$(call step,LD,$@)$(CC) $^ -o $@
 
+# The firmware's AES-128 CMAC on stdin/stdout, for tests/tools/test_cmac_cross.py.
+$(BUILD)/host/cmac_tool: $(BUILD)/host/obj/host_sim/cmac_tool_main.o $(call obj,host,$(FW_SRCS))
+	$(call step,LD,$@)$(CC) $^ -o $@
+
 all: $(BUILD)/host/brake_ecu
-test-build: $(BUILD)/host/brake_ecu $(BUILD)/host/can_msgs_tool
+test-build: $(BUILD)/host/brake_ecu $(BUILD)/host/can_msgs_tool $(BUILD)/host/cmac_tool
 
 # SocketCAN link: this machine's kernel has no AF_CAN, so tools/vcan_vm.py boots
 # Debian's kernel under virtme-ng (PyPI, in requirements.txt) / qemu without KVM,

@@ -22,7 +22,10 @@ typedef enum {
     BRAKE_ERR_E2E_SEQUENCE = -10,   /* counter jumped by more than E2E_MAX_DELTA (stale or out of order) */
     BRAKE_ERR_UNKNOWN_ID = -11,     /* not a received message of the DBC */
     BRAKE_ERR_TICK = -12,           /* the board refused the calibration's tick period */
-    BRAKE_ERR_IO = -13              /* the board could not finish the tick (its frames did not go out) */
+    BRAKE_ERR_IO = -13,             /* the board could not finish the tick (its frames did not go out) */
+    BRAKE_ERR_CRYPTO_KEY = -14,     /* an AES or CMAC context used before its key was set, or after its wipe */
+    BRAKE_ERR_CRYPTO_LENGTH = -15,  /* a MAC truncation length outside CMAC_TAG_MIN_bits..CMAC_TAG_MAX_bits */
+    BRAKE_ERR_CRYPTO_MAC = -16      /* a received MAC does not match the one computed */
 } brake_err_t;
 
 #endif /* BRAKE_ERR_H */
