@@ -71,9 +71,10 @@ help:
 	@echo "  make tables        regenerate tables/generated from tables/*.toml"
 	@echo "  make tables-check  fail if tables/generated is stale (part of make test)"
 	@echo "Cortex-M4 target:"
-	@echo "  make target        VCU image vcu.elf/.hex/.bin and pil.elf in $(BUILD)/cortexm"
+	@echo "  make target        VCU image vcu.elf/.hex/.bin, pil.elf and cmac_pil.elf in $(BUILD)/cortexm"
 	@echo "  make pil           processor-in-the-loop in qemu, bitwise against the host, every strategy"
 	@echo "  make target-report make pil, then flash, RAM, stack, float-helper and instruction budgets"
+	@echo "  make cmac-pil      the firmware's AES-128 CMAC in qemu against Python cryptography and the host"
 	@echo "  make flash         write vcu.bin with st-flash, else openocd (ST-LINK; not run in CI)"
 	@echo "Links:"
 	@echo "  make test-vcan     the vcan link inside a qemu Linux VM (equivalence, outside readers, faults)"
@@ -259,7 +260,10 @@ VCU_HAL_SRCS := hal/cortexm/startup.c hal/cortexm/hal_stm32f4.c hal/cortexm/can_
 PIL_SRCS     := hal/cortexm/startup.c hal/cortexm/semihost.c tests/target/pil_main.c hal/cortexm/pil_pack.c
 VCU_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(GEN_CALIB_SRCS) $(VCU_APP_SRCS) $(VCU_HAL_SRCS))
 PIL_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(PIL_SRCS))
-.PHONY: target pil target-report flash target-apt
+# The CMAC check image: the firmware's AES / CMAC objects on the PIL start-up and semihosting.
+CMAC_PIL_SRCS := firmware/aes.c firmware/cmac.c hal/cortexm/startup.c hal/cortexm/semihost.c tests/target/cmac_pil_main.c
+CMAC_PIL_OBJS := $(patsubst %.c,$(TGT)/obj/%.o,$(CMAC_PIL_SRCS))
+.PHONY: target pil target-report flash target-apt cmac-pil
 
 $(BUILD)/.tgt-apt-stamp: tools/setup/install_debs.sh
 	@mkdir -p $(BUILD)
@@ -278,6 +282,9 @@ $(TGT)/vcu.elf: $(VCU_OBJS) hal/cortexm/stm32f405.ld
 $(TGT)/pil.elf: $(PIL_OBJS) hal/cortexm/mps2_an386.ld
 	$(call step,LD,$@)$(ARM_CC) $(TGT_LDFLAGS) -T hal/cortexm/mps2_an386.ld -Wl,-Map=$(TGT)/pil.map $(PIL_OBJS) -o $@
 
+$(TGT)/cmac_pil.elf: $(CMAC_PIL_OBJS) hal/cortexm/mps2_an386.ld
+	$(call step,LD,$@)$(ARM_CC) $(TGT_LDFLAGS) -T hal/cortexm/mps2_an386.ld -Wl,-Map=$(TGT)/cmac_pil.map $(CMAC_PIL_OBJS) -o $@
+
 $(TGT)/%.hex: $(TGT)/%.elf
 	$(call step,OBJCOPY,$@)$(ARM_PREFIX)objcopy -O ihex $< $@
 $(TGT)/%.bin: $(TGT)/%.elf
@@ -290,8 +297,14 @@ $(BUILD)/host/obj/host_sim/pil_record_main.o: host_sim/pil_record_main.c
 $(BUILD)/host/pil_record: $(BUILD)/host/obj/host_sim/pil_record_main.o $(BUILD)/host/obj/hal/cortexm/pil_pack.o $(HOST_OBJS)
 	$(call step,LD,$@)$(CC) $^ -lm -o $@
 
-target: $(TGT)/vcu.elf $(TGT)/vcu.hex $(TGT)/vcu.bin $(TGT)/pil.elf
-	@$(ARM_PREFIX)size $(TGT)/vcu.elf $(TGT)/pil.elf
+target: $(TGT)/vcu.elf $(TGT)/vcu.hex $(TGT)/vcu.bin $(TGT)/pil.elf $(TGT)/cmac_pil.elf
+	@$(ARM_PREFIX)size $(TGT)/vcu.elf $(TGT)/pil.elf $(TGT)/cmac_pil.elf
+
+# The firmware's CMAC on the Cortex-M4 (qemu) against Python cryptography and
+# the host (build/host/cmac_tool) on the cases of tests/tools/test_cmac_cross.py.
+cmac-pil: $(VENV)/.stamp $(TGT)/cmac_pil.elf $(BUILD)/host/cmac_tool
+	@$(PY) tools/cmac_pil.py --elf $(TGT)/cmac_pil.elf --tool $(BUILD)/host/cmac_tool --out $(TGT)/cmac_pil \
+	    --qemu $(QEMU_ARM)
 
 pil: $(BUILD)/.apt-stamp target $(BUILD)/host/pil_record
 	@$(SYS_PY) tools/pil.py --elf $(TGT)/pil.elf --recorder $(BUILD)/host/pil_record --out $(TGT)/pil \

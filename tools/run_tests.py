@@ -133,7 +133,8 @@ CONDITIONAL = re.compile(r"^\s*#\s*(if|ifdef|ifndef|elif|elifdef|elifndef)\b")
 def check_target(tally, build, python):
     """Cortex-M4 target: firmware/ has no #if but include guards; the target builds the host's
     firmware sources (controller and application loop) plus the VCU image's main; PIL bitwise over
-    every tick (tools/pil.py); budgets (tools/target_report.py)."""
+    every tick (tools/pil.py); the CMAC on the target (tools/cmac_pil.py); budgets
+    (tools/target_report.py)."""
     bad = []
     for path in source_files("firmware", (".c", ".h")):
         name = os.path.basename(path)
@@ -183,6 +184,20 @@ def check_target(tally, build, python):
                 detail = res.get("error", "") or ("" if ok else json.dumps(res.get("first_difference")))
                 tally.add(f"pil {res['strategy']} {res['case']}: target outputs bitwise equal to host at every tick",
                           1 if ok else 0, 0 if ok else 1, detail)
+    # The firmware's CMAC on the Cortex-M4 against Python cryptography and the host (tools/cmac_pil.py).
+    r = subprocess.run([python, "tools/cmac_pil.py", "--elf", os.path.join(tgt, "cmac_pil.elf"),
+                        "--tool", os.path.join(build, "host", "cmac_tool"), "--out", os.path.join(tgt, "cmac_pil")],
+                       capture_output=True, text=True)
+    print(r.stdout.strip(), flush=True)
+    cmac_res = os.path.join(tgt, "cmac_pil", "results.json")
+    if r.returncode not in (0, 1) or not os.path.exists(cmac_res):
+        tally.add("cmac pil", 0, 1, (r.stdout + r.stderr).strip()[-300:])
+    else:
+        with open(cmac_res, encoding="utf-8") as f:
+            res = json.load(f)
+        ok = bool(res["identical"])
+        tally.add(f"cmac pil: {res['cases']} target MACs equal to host and Python cryptography", 1 if ok else 0,
+                  0 if ok else 1, "" if ok else json.dumps(res["first_differences"][:1]))
     with open(os.path.join(tgt, "vcu.su.txt"), encoding="utf-8") as f:
         su = f.read().split()
     r = subprocess.run([python, "tools/target_report.py", "--elf", os.path.join(tgt, "vcu.elf"),

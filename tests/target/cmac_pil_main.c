@@ -1,0 +1,244 @@
+/* SPDX-License-Identifier: MIT */
+/*
+ * CMAC check image for qemu mps2-an386 (Cortex-M4): the firmware's AES-128
+ * CMAC (firmware/aes.c, cmac.c, the same objects as the VCU's) on cases read
+ * over semihosting, for tools/cmac_pil.py to compare with Python cryptography
+ * and the host. Command line (qemu arg= items):
+ *
+ *   mac IN OUT   for each case of IN (key, length, message): its 16-byte MAC
+ *                to OUT, and cmac_verify() of that MAC (whole, and with its
+ *                first bit flipped) checked on the target; then the cost of
+ *                an 8-byte message's MAC, verification and a key set-up
+ *                with IN's first key, CMAC_PIL_COST_CALLS calls each, as
+ *                SysTick counts on the console (instructions under -icount
+ *                shift=0: one count per 40)
+ *
+ * IN: header {magic CMAC_PIL_IN_MAGIC, version, count, record size}, then
+ * count records {key[16], length (u32, <= CMAC_PIL_MSG_MAX), message
+ * [CMAC_PIL_MSG_MAX]}; OUT: {magic CMAC_PIL_OUT_MAGIC, count}, then the MACs.
+ * All little endian.
+ */
+#include <stddef.h>
+#include <string.h>
+
+#include "cmac.h"
+#include "cortexm_regs.h"
+#include "semihost.h"
+#include "startup.h"
+
+#define CMAC_PIL_IN_MAGIC 0x43414D43u  /* "CMAC" */
+#define CMAC_PIL_OUT_MAGIC 0x4F414D43u /* "CMAO" */
+#define CMAC_PIL_VERSION 1u
+#define CMAC_PIL_MSG_MAX 112u
+#define CMAC_PIL_BLOCK 64u             /* records per semihosting read */
+#define CMAC_PIL_COST_CALLS 1000u
+#define CMAC_PIL_FRAME_BYTES 8u        /* one classic CAN payload */
+#define CMAC_PIL_COST_TAG_bits 24u
+#define CMAC_PIL_CMDLINE_LEN 512u
+#define CMAC_PIL_ARGS_MAX 3u
+
+typedef struct {
+    uint8_t key[AES_KEY_BYTES];
+    uint32_t len;
+    uint8_t msg[CMAC_PIL_MSG_MAX];
+} cmac_pil_case_t;
+
+_Static_assert(sizeof(cmac_pil_case_t) == 132u, "record layout of tools/cmac_pil.py");
+
+static cmac_pil_case_t cases[CMAC_PIL_BLOCK];
+static uint8_t macs[CMAC_PIL_BLOCK][CMAC_MAC_BYTES];
+static cmac_ctx_t ctx;
+static char cmdline[CMAC_PIL_CMDLINE_LEN];
+
+static void fail(const char *what, const char *detail) __attribute__((noreturn));
+static void fail(const char *what, const char *detail)
+{
+    semihost_puts("cmac-pil: ");
+    semihost_puts(what);
+    if (detail != NULL) {
+        semihost_puts(": ");
+        semihost_puts(detail);
+    }
+    semihost_puts("\n");
+    semihost_exit(false);
+}
+
+void startup_isr_hard_fault(void)
+{
+    fail("hard fault", NULL);
+}
+
+static void put_u32(uint32_t v)
+{
+    char buf[11];
+    uint32_t i = sizeof buf - 1u;
+    buf[i] = '\0';
+    do {
+        i--;
+        buf[i] = (char)('0' + (char)(v % 10u));
+        v /= 10u;
+    } while (v != 0u && i > 0u);
+    semihost_puts(&buf[i]);
+}
+
+static void read_all(int32_t h, void *buf, uint32_t len, const char *path)
+{
+    if (semihost_read(h, buf, len) != (int32_t)len) {
+        fail("short read", path);
+    }
+}
+
+static void write_all(int32_t h, const void *buf, uint32_t len, const char *path)
+{
+    if (semihost_write(h, buf, len) != SEMIHOST_OK) {
+        fail("write failed", path);
+    }
+}
+
+static void systick_free_run(void)
+{
+    CM_SYST_RVR = CM_SYST_MAX;
+    CM_SYST_CVR = 0u;
+    CM_SYST_CSR = CM_SYST_CSR_ENABLE | CM_SYST_CSR_CLKSOURCE;
+}
+
+/* SysTick counts since t0 (a down counter, wraps at 2^24). */
+static uint32_t elapsed(uint32_t t0)
+{
+    return (t0 - CM_SYST_CVR) & CM_SYST_MAX;
+}
+
+static void report(const char *name, uint32_t systick)
+{
+    semihost_puts("cost ");
+    semihost_puts(name);
+    semihost_puts(" ");
+    put_u32(CMAC_PIL_COST_CALLS);
+    semihost_puts(" ");
+    put_u32(systick);
+    semihost_puts("\n");
+}
+
+/* MAC, verification and key set-up of one 8-byte frame, CMAC_PIL_COST_CALLS
+ * times each; kept out of line so the compiler cannot fold the calls. */
+__attribute__((noinline)) static void measure_costs(const uint8_t key[AES_KEY_BYTES], const uint8_t *frame)
+{
+    uint8_t mac[CMAC_MAC_BYTES];
+    uint8_t tag[CMAC_MAC_BYTES];
+    (void)cmac_init(&ctx, key);
+    (void)cmac_compute(&ctx, frame, CMAC_PIL_FRAME_BYTES, mac);
+    (void)cmac_truncate(mac, CMAC_PIL_COST_TAG_bits, tag);
+    systick_free_run();
+    uint32_t t0 = CM_SYST_CVR;
+    for (uint32_t i = 0u; i < CMAC_PIL_COST_CALLS; i++) {
+        (void)cmac_compute(&ctx, frame, CMAC_PIL_FRAME_BYTES, mac);
+    }
+    report("mac_8_bytes", elapsed(t0));
+    t0 = CM_SYST_CVR;
+    uint32_t bad = 0u;
+    for (uint32_t i = 0u; i < CMAC_PIL_COST_CALLS; i++) {
+        if (cmac_verify(&ctx, frame, CMAC_PIL_FRAME_BYTES, tag, CMAC_PIL_COST_TAG_bits) != BRAKE_OK) {
+            bad++;
+        }
+    }
+    report("verify_8_bytes_24_bits", elapsed(t0));
+    t0 = CM_SYST_CVR;
+    for (uint32_t i = 0u; i < CMAC_PIL_COST_CALLS; i++) {
+        (void)cmac_init(&ctx, key);
+    }
+    report("init", elapsed(t0));
+    if (bad != 0u) {
+        fail("cost loop: verification failed", NULL);
+    }
+}
+
+static void cmd_mac(const char *in_path, const char *out_path)
+{
+    const int32_t hin = semihost_open(in_path, SEMIHOST_MODE_RB);
+    if (hin < 0) {
+        fail("cannot open", in_path);
+    }
+    uint32_t hdr[4];
+    read_all(hin, hdr, sizeof hdr, in_path);
+    if (hdr[0] != CMAC_PIL_IN_MAGIC || hdr[1] != CMAC_PIL_VERSION || hdr[3] != sizeof(cmac_pil_case_t)) {
+        fail("not a CMAC cases file of this version", in_path);
+    }
+    const uint32_t count = hdr[2];
+    const int32_t hout = semihost_open(out_path, SEMIHOST_MODE_WB);
+    if (hout < 0) {
+        fail("cannot create", out_path);
+    }
+    const uint32_t oh[2] = {CMAC_PIL_OUT_MAGIC, count};
+    write_all(hout, oh, sizeof oh, out_path);
+    uint8_t first_key[AES_KEY_BYTES];
+    uint8_t frame[CMAC_PIL_FRAME_BYTES];
+    for (uint32_t done = 0u; done < count;) {
+        const uint32_t n = (count - done < CMAC_PIL_BLOCK) ? count - done : CMAC_PIL_BLOCK;
+        read_all(hin, cases, n * (uint32_t)sizeof(cmac_pil_case_t), in_path);
+        if (done == 0u) {
+            memcpy(first_key, cases[0].key, sizeof first_key);
+            for (uint32_t i = 0u; i < CMAC_PIL_FRAME_BYTES; i++) {
+                frame[i] = (uint8_t)(cases[0].key[i] ^ 0x5Au);
+            }
+        }
+        for (uint32_t k = 0u; k < n; k++) {
+            const cmac_pil_case_t *c = &cases[k];
+            if (c->len > CMAC_PIL_MSG_MAX) {
+                fail("message too long", in_path);
+            }
+            if (cmac_init(&ctx, c->key) != BRAKE_OK || cmac_compute(&ctx, c->msg, c->len, macs[k]) != BRAKE_OK) {
+                fail("cmac failed", NULL);
+            }
+            uint8_t flipped[CMAC_MAC_BYTES];
+            memcpy(flipped, macs[k], sizeof flipped);
+            flipped[0] ^= 0x80u;
+            if (cmac_verify(&ctx, c->msg, c->len, macs[k], CMAC_TAG_MAX_bits) != BRAKE_OK ||
+                cmac_verify(&ctx, c->msg, c->len, flipped, CMAC_TAG_MIN_bits) != BRAKE_ERR_CRYPTO_MAC) {
+                fail("cmac_verify disagrees with cmac_compute", NULL);
+            }
+        }
+        write_all(hout, macs, n * (uint32_t)CMAC_MAC_BYTES, out_path);
+        done += n;
+    }
+    semihost_close(hin);
+    semihost_close(hout);
+    if (count > 0u) {
+        measure_costs(first_key, frame);
+    }
+}
+
+/* Split cmdline in place at spaces; returns the number of words. */
+static uint32_t split_args(char *s, const char *argv[], uint32_t max)
+{
+    uint32_t n = 0u;
+    while (*s != '\0' && n < max) {
+        while (*s == ' ') {
+            *s = '\0';
+            s++;
+        }
+        if (*s == '\0') {
+            break;
+        }
+        argv[n] = s;
+        n++;
+        while (*s != '\0' && *s != ' ') {
+            s++;
+        }
+    }
+    return n;
+}
+
+int main(void)
+{
+    const char *argv[CMAC_PIL_ARGS_MAX] = {NULL, NULL, NULL};
+    if (semihost_cmdline(cmdline, sizeof cmdline) != SEMIHOST_OK) {
+        fail("no semihosting command line", NULL);
+    }
+    const uint32_t argc = split_args(cmdline, argv, CMAC_PIL_ARGS_MAX);
+    if (argc == 3u && strcmp(argv[0], "mac") == 0) {
+        cmd_mac(argv[1], argv[2]);
+    } else {
+        fail("usage", "mac IN OUT");
+    }
+    semihost_exit(true);
+}
