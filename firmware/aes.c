@@ -51,14 +51,15 @@ static void add_round_key(uint8_t s[AES_BLOCK_BYTES], const uint8_t *rk)
 }
 
 /* SubBytes and ShiftRows in one pass: row r of column c takes the
- * substituted byte of column (c + r) mod 4 (FIPS-197 5.1.2). */
+ * substituted byte of column (c + r) mod 4 (FIPS-197 5.1.2), i.e. output byte
+ * i = r + 4c reads byte shift_src[i] = r + 4 ((c + r) mod 4). */
 static void sub_shift(uint8_t s[AES_BLOCK_BYTES])
 {
+    static const uint8_t shift_src[AES_BLOCK_BYTES] = {0u, 5u, 10u, 15u, 4u, 9u, 14u, 3u,
+                                                       8u, 13u, 2u, 7u, 12u, 1u, 6u, 11u};
     uint8_t t[AES_BLOCK_BYTES];
-    for (uint32_t c = 0u; c < WORD_BYTES; c++) {
-        for (uint32_t r = 0u; r < WORD_BYTES; r++) {
-            t[r + (WORD_BYTES * c)] = sbox[s[r + (WORD_BYTES * ((c + r) % WORD_BYTES))]];
-        }
+    for (uint32_t i = 0u; i < AES_BLOCK_BYTES; i++) {
+        t[i] = sbox[s[shift_src[i]]];
     }
     for (uint32_t i = 0u; i < AES_BLOCK_BYTES; i++) {
         s[i] = t[i];
