@@ -23,7 +23,7 @@ typedef enum {
     BRAKE_ERR_UNKNOWN_ID = -11,     /* not a received message of the DBC */
     BRAKE_ERR_TICK = -12,           /* the board refused the calibration's tick period */
     BRAKE_ERR_IO = -13,             /* the board could not finish the tick (its frames did not go out) */
-    BRAKE_ERR_CRYPTO_KEY = -14,     /* an AES or CMAC context used before its key was set, or after its wipe */
+    BRAKE_ERR_CRYPTO_KEY = -14,     /* an AES or CMAC context used before its key was set, after its wipe, or corrupted */
     BRAKE_ERR_CRYPTO_LENGTH = -15,  /* a MAC truncation length outside CMAC_TAG_MIN_bits..CMAC_TAG_MAX_bits */
     BRAKE_ERR_CRYPTO_MAC = -16      /* a received MAC does not match the one computed */
 } brake_err_t;

@@ -33,6 +33,13 @@ static void xor_into(uint8_t dst[AES_BLOCK_BYTES], const uint8_t src[AES_BLOCK_B
     }
 }
 
+/* Keyed, and tail_len in range: a context overwritten by a stray write must
+ * not make cmac_update / cmac_final index past tail. */
+static bool usable(const cmac_ctx_t *ctx)
+{
+    return ctx->aes.ready && (ctx->tail_len <= AES_BLOCK_BYTES);
+}
+
 static void reset_message(cmac_ctx_t *ctx)
 {
     wipe(ctx->x, sizeof ctx->x);
@@ -64,7 +71,7 @@ int cmac_start(cmac_ctx_t *ctx)
     if (ctx == NULL) {
         return BRAKE_ERR_NULL;
     }
-    if (!ctx->aes.ready) {
+    if (!usable(ctx)) {
         return BRAKE_ERR_CRYPTO_KEY;
     }
     reset_message(ctx);
@@ -76,7 +83,7 @@ int cmac_update(cmac_ctx_t *ctx, const uint8_t *msg, size_t len)
     if ((ctx == NULL) || ((msg == NULL) && (len > 0u))) {
         return BRAKE_ERR_NULL;
     }
-    if (!ctx->aes.ready) {
+    if (!usable(ctx)) {
         return BRAKE_ERR_CRYPTO_KEY;
     }
     for (size_t i = 0u; i < len; i++) {
@@ -98,7 +105,7 @@ int cmac_final(cmac_ctx_t *ctx, uint8_t mac[CMAC_MAC_BYTES])
     if ((ctx == NULL) || (mac == NULL)) {
         return BRAKE_ERR_NULL;
     }
-    if (!ctx->aes.ready) {
+    if (!usable(ctx)) {
         return BRAKE_ERR_CRYPTO_KEY;
     }
     /* RFC 4493 2.4 steps 3-6: a complete last block takes K1; an incomplete

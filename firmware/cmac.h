@@ -47,7 +47,8 @@ typedef struct {
 int cmac_init(cmac_ctx_t *ctx, const uint8_t key[AES_KEY_BYTES]);
 
 /* Start a new message with ctx's key, dropping any message in progress.
- * Returns BRAKE_OK, BRAKE_ERR_NULL or BRAKE_ERR_CRYPTO_KEY (not keyed). */
+ * Returns BRAKE_OK, BRAKE_ERR_NULL or BRAKE_ERR_CRYPTO_KEY (not keyed, or
+ * tail_len out of range: a corrupted context; as for every call below). */
 int cmac_start(cmac_ctx_t *ctx);
 
 /* Append len bytes of msg (msg may be NULL when len is 0) to the message.

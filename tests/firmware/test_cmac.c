@@ -257,6 +257,17 @@ static void test_cmac_unkeyed_context_returns_err_key(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_KEY, cmac_update(&fresh, msg, 16u));
 }
 
+static void test_cmac_update_tail_len_out_of_range_returns_err_key(void)
+{
+    uint8_t mac[16];
+    ctx.tail_len = AES_BLOCK_BYTES + 1u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_KEY, cmac_update(&ctx, msg, 1u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_KEY, cmac_final(&ctx, mac));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_KEY, cmac_start(&ctx));
+    ctx.tail_len = AES_BLOCK_BYTES;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, cmac_start(&ctx));
+}
+
 static void test_cmac_null_arguments_return_err_null(void)
 {
     uint8_t mac[16];
@@ -305,6 +316,7 @@ int main(void)
     RUN_TEST(test_cmac_verify_length_out_of_range_returns_err_length);
     RUN_TEST(test_cmac_wipe_keyed_zeroes_keys_and_unkeys);
     RUN_TEST(test_cmac_unkeyed_context_returns_err_key);
+    RUN_TEST(test_cmac_update_tail_len_out_of_range_returns_err_key);
     RUN_TEST(test_cmac_null_arguments_return_err_null);
     return UNITY_END();
 }
