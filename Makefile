@@ -304,7 +304,7 @@ target: $(TGT)/vcu.elf $(TGT)/vcu.hex $(TGT)/vcu.bin $(TGT)/pil.elf $(TGT)/cmac_
 # the host (build/host/cmac_tool) on the cases of tests/tools/test_cmac_cross.py.
 cmac-pil: $(VENV)/.stamp $(TGT)/cmac_pil.elf $(BUILD)/host/cmac_tool
 	@$(PY) tools/cmac_pil.py --elf $(TGT)/cmac_pil.elf --tool $(BUILD)/host/cmac_tool --out $(TGT)/cmac_pil \
-	    --qemu $(QEMU_ARM)
+	    --qemu $(QEMU_ARM) --nm $(ARM_PREFIX)nm
 
 pil: $(BUILD)/.apt-stamp target $(BUILD)/host/pil_record
 	@$(SYS_PY) tools/pil.py --elf $(TGT)/pil.elf --recorder $(BUILD)/host/pil_record --out $(TGT)/pil \

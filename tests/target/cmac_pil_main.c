@@ -12,6 +12,10 @@
  *                with IN's first key, CMAC_PIL_COST_CALLS calls each, as
  *                SysTick counts on the console (instructions under -icount
  *                shift=0: one count per 40)
+ *   once IN      one key set-up, one 8-byte MAC and one verification with
+ *                IN's first key, each called from its own out-of-line
+ *                function: run under an instruction trace, it gives their
+ *                exact instruction counts (tools/cmac_pil.py)
  *
  * IN: header {magic CMAC_PIL_IN_MAGIC, version, count, record size}, then
  * count records {key[16], length (u32, <= CMAC_PIL_MSG_MAX), message
@@ -152,7 +156,8 @@ __attribute__((noinline)) static void measure_costs(const uint8_t key[AES_KEY_BY
     }
 }
 
-static void cmd_mac(const char *in_path, const char *out_path)
+/* Open a cases file and check its header; returns the handle, count in *count. */
+static int32_t open_cases(const char *in_path, uint32_t *count)
 {
     const int32_t hin = semihost_open(in_path, SEMIHOST_MODE_RB);
     if (hin < 0) {
@@ -163,7 +168,62 @@ static void cmd_mac(const char *in_path, const char *out_path)
     if (hdr[0] != CMAC_PIL_IN_MAGIC || hdr[1] != CMAC_PIL_VERSION || hdr[3] != sizeof(cmac_pil_case_t)) {
         fail("not a CMAC cases file of this version", in_path);
     }
-    const uint32_t count = hdr[2];
+    *count = hdr[2];
+    return hin;
+}
+
+/* The 8-byte frame of the cost measurements, from the first case's key. */
+static void cost_frame(const uint8_t key[AES_KEY_BYTES], uint8_t frame[CMAC_PIL_FRAME_BYTES])
+{
+    for (uint32_t i = 0u; i < CMAC_PIL_FRAME_BYTES; i++) {
+        frame[i] = (uint8_t)(key[i] ^ 0x5Au);
+    }
+}
+
+/* One call each, out of line: tools/cmac_pil.py counts the instructions from
+ * the callee's entry to its return into these functions. The store to a
+ * volatile after the call keeps the compiler from turning it into a tail
+ * call, which would return past them. */
+static volatile int measured_rc;
+__attribute__((noinline)) static int measured_init(const uint8_t key[AES_KEY_BYTES])
+{
+    measured_rc = cmac_init(&ctx, key);
+    return measured_rc;
+}
+__attribute__((noinline)) static int measured_mac(const uint8_t *frame, uint8_t mac[CMAC_MAC_BYTES])
+{
+    measured_rc = cmac_compute(&ctx, frame, CMAC_PIL_FRAME_BYTES, mac);
+    return measured_rc;
+}
+__attribute__((noinline)) static int measured_verify(const uint8_t *frame, const uint8_t *tag)
+{
+    measured_rc = cmac_verify(&ctx, frame, CMAC_PIL_FRAME_BYTES, tag, CMAC_PIL_COST_TAG_bits);
+    return measured_rc;
+}
+
+static void cmd_once(const char *in_path)
+{
+    uint32_t count = 0u;
+    const int32_t hin = open_cases(in_path, &count);
+    if (count == 0u) {
+        fail("no cases", in_path);
+    }
+    read_all(hin, cases, (uint32_t)sizeof(cmac_pil_case_t), in_path);
+    semihost_close(hin);
+    uint8_t frame[CMAC_PIL_FRAME_BYTES];
+    uint8_t mac[CMAC_MAC_BYTES];
+    uint8_t tag[CMAC_MAC_BYTES];
+    cost_frame(cases[0].key, frame);
+    if (measured_init(cases[0].key) != BRAKE_OK || measured_mac(frame, mac) != BRAKE_OK ||
+        cmac_truncate(mac, CMAC_PIL_COST_TAG_bits, tag) != BRAKE_OK || measured_verify(frame, tag) != BRAKE_OK) {
+        fail("once: cmac failed", NULL);
+    }
+}
+
+static void cmd_mac(const char *in_path, const char *out_path)
+{
+    uint32_t count = 0u;
+    const int32_t hin = open_cases(in_path, &count);
     const int32_t hout = semihost_open(out_path, SEMIHOST_MODE_WB);
     if (hout < 0) {
         fail("cannot create", out_path);
@@ -177,9 +237,7 @@ static void cmd_mac(const char *in_path, const char *out_path)
         read_all(hin, cases, n * (uint32_t)sizeof(cmac_pil_case_t), in_path);
         if (done == 0u) {
             memcpy(first_key, cases[0].key, sizeof first_key);
-            for (uint32_t i = 0u; i < CMAC_PIL_FRAME_BYTES; i++) {
-                frame[i] = (uint8_t)(cases[0].key[i] ^ 0x5Au);
-            }
+            cost_frame(first_key, frame);
         }
         for (uint32_t k = 0u; k < n; k++) {
             const cmac_pil_case_t *c = &cases[k];
@@ -237,8 +295,10 @@ int main(void)
     const uint32_t argc = split_args(cmdline, argv, CMAC_PIL_ARGS_MAX);
     if (argc == 3u && strcmp(argv[0], "mac") == 0) {
         cmd_mac(argv[1], argv[2]);
+    } else if (argc == 2u && strcmp(argv[0], "once") == 0) {
+        cmd_once(argv[1]);
     } else {
-        fail("usage", "mac IN OUT");
+        fail("usage", "mac IN OUT | once IN");
     }
     semihost_exit(true);
 }

@@ -9,7 +9,9 @@
 3. reads the target's cost lines: SysTick counts for CMAC_PIL_COST_CALLS calls,
    40 instructions per count under -icount shift=0 (as tools/pil.py), so the
    instructions per call of an 8-byte frame's MAC, its verification (24-bit
-   tag) and a key set-up, each including the call and loop of the harness.
+   tag) and a key set-up, each including the call and loop of the harness;
+4. runs the image once more (`once IN`) under qemu's instruction trace and counts
+   the instructions of one call of each from its entry to its return (exact).
 Writes OUT/results.json; exit 0 when every MAC agrees, 1 when one differs, 2 on a
 harness error."""
 from __future__ import annotations
@@ -23,7 +25,7 @@ import sys
 from pathlib import Path
 
 from brakecheck import cmac_cases
-from brakecheck.pil import SYSTICK_INSTR, qemu
+from brakecheck.pil import SYSTICK_INSTR, count_trace, qemu, symbols
 from brakeutil.files import write_atomic
 
 IN_MAGIC = 0x43414D43
@@ -62,6 +64,29 @@ def parse_costs(console: str) -> dict[str, dict]:
     return costs
 
 
+# Callee and the harness function that calls it once in `once` mode.
+EXACT = {"init": ("cmac_init", "measured_init"), "mac_8_bytes": ("cmac_compute", "measured_mac"),
+         "verify_8_bytes_24_bits": ("cmac_verify", "measured_verify")}
+
+
+def exact_counts(args, in_path) -> dict[str, int]:
+    """Instructions of one call of each EXACT callee, from an instruction trace of `once`."""
+    syms = symbols(args.nm, args.elf)
+    trace = os.path.join(args.out, "once.trace")
+    qemu(args, args.elf, ["once", in_path], ["-singlestep", "-d", "exec,nochain", "-D", trace],
+         os.path.join(args.out, "once.log"))
+    out = {}
+    for name, (callee, caller_prefix) in EXACT.items():
+        caller = next(v for k, v in syms.items() if k.startswith(caller_prefix))
+        lo = caller[0] & ~1
+        counts = count_trace(trace, syms[callee][0] & ~1, lo, lo + caller[1])
+        if len(counts) != 1:
+            raise RuntimeError(f"{callee}: {len(counts)} counted calls in the trace, expected 1")
+        out[name] = counts[0]
+    os.remove(trace)
+    return out
+
+
 def first_differences(cases, target, host, limit=3):
     bad = []
     for i, (key, msg) in enumerate(cases):
@@ -78,6 +103,7 @@ def main():
     ap.add_argument("--tool", required=True, help="build/host/cmac_tool")
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--qemu", default="qemu-system-arm")
+    ap.add_argument("--nm", default="arm-none-eabi-nm")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     cases = cmac_cases.cases()
@@ -95,7 +121,8 @@ def main():
         if r.returncode != 0:
             raise RuntimeError(f"{args.tool}: exit {r.returncode}: {r.stdout[-300:]}{r.stderr[-300:]}")
         host = [bytes.fromhex(h) for h in r.stdout.split()]
-    except (RuntimeError, ValueError, OSError, subprocess.TimeoutExpired) as e:
+        exact = exact_counts(args, in_path)
+    except (RuntimeError, ValueError, OSError, StopIteration, KeyError, subprocess.TimeoutExpired) as e:
         print(f"cmac-pil: error: {e}", file=sys.stderr)
         return 2
     if len(target) != len(cases) or len(host) != len(cases):
@@ -104,11 +131,14 @@ def main():
         return 2
     n_bad, bad = first_differences(cases, target, host)
     costs = parse_costs(console)
+    for name, n in exact.items():
+        costs.setdefault(name, {})["exact_instr"] = n
     summary = {"cases": len(cases), "seed": cmac_cases.SEED, "max_len": cmac_cases.MAX_LEN,
                "differ": n_bad, "first_differences": bad, "costs": costs,
                "identical": n_bad == 0}
     write_atomic(Path(args.out) / "results.json", json.dumps(summary, indent=1, sort_keys=True) + "\n")
-    cost_txt = ", ".join(f"{k} {v['instr_per_call']} instructions" for k, v in sorted(costs.items()))
+    cost_txt = ", ".join(f"{k} {v.get('exact_instr')} instructions exact ({v.get('instr_per_call')} in the loop)"
+                         for k, v in sorted(costs.items()))
     print(f"cmac-pil: {len(cases) - n_bad} of {len(cases)} target MACs equal to host and Python cryptography; "
           f"per call: {cost_txt}")
     return 0 if n_bad == 0 else 1
