@@ -3,6 +3,7 @@
 
 #include <stddef.h>
 
+#include "distrib.h"
 #include "fxp.h"
 
 #define NMPS_PER_MMPS 1000000
@@ -173,6 +174,44 @@ int32_t abs_speed_ref_update(const brake_calib_t *calib, abs_state_t *st, const 
     return abs_v_ref_mmps(st);
 }
 
+/* The cap for wheel i of an axle with no trusted speed from the other
+ * axle's wheels under slip control (not the one released as anchor): they
+ * brake at the road's adhesion, and the same adhesion on this axle takes
+ * the pressure p_other x (load_this / load_other) x (gain_other / gain_this),
+ * the loads split as curve I does at the deceleration the accelerometer
+ * reads (static when it is unknown). Returns false, *cap_kPa untouched, if
+ * none of them is under control. */
+static bool other_axle_cap_kPa(const brake_calib_t *c, const abs_state_t *st, const abs_in_t *in,
+                               const abs_out_t *out, uint8_t mask, size_t i, int32_t *cap_kPa)
+{
+    const bool front = i < BRAKE_WHEEL_RL;
+    const size_t first = front ? BRAKE_WHEEL_RL : BRAKE_WHEEL_FL;
+    int32_t p_other = INT32_MAX;
+    for (size_t k = first; k < first + 2u; k++) {
+        if ((mask & (1u << k)) != 0u && (in->ignore_mask & (1u << k)) == 0u && k != st->anchor_wheel) {
+            p_other = fxp_min_i32(p_other, out->cap_kPa[k]);
+        }
+    }
+    if (p_other == INT32_MAX) {
+        return false;
+    }
+    int32_t z_q15 = 0;
+    if (in->accel_long_mmps2 != ABS_ACCEL_UNKNOWN_mmps2 && in->accel_long_mmps2 < 0) {
+        z_q15 = fxp_clamp_i32(fxp_muldiv_round_sat(-in->accel_long_mmps2, FXP_Q15_ONE, ABS_G_mmps2), 0, FXP_Q15_ONE);
+    }
+    const int64_t share_f = distrib_curve_i_front_share_q15(c, z_q15);
+    const int64_t share_r = FXP_Q15_ONE - share_f;
+    const int64_t gain_f = c->hyd_gain_front_mN_per_kPa;
+    const int64_t gain_r = c->hyd_gain_rear_mN_per_kPa;
+    const int64_t num = front ? (gain_r * share_f) : (gain_f * share_r);
+    const int64_t den = front ? (gain_f * share_r) : (gain_r * share_f);
+    if (den <= 0) {
+        return false;
+    }
+    *cap_kPa = fxp_clamp_i32(fxp_div64_round_sat((int64_t)p_other * num, den), 0, c->hyd_pressure_max_kPa);
+    return true;
+}
+
 int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, uint32_t dt_us, abs_out_t *out)
 {
     if (out == NULL) {
@@ -268,16 +307,23 @@ int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, ui
          * and is released with it while the partner anchors the speed
          * reference: held at the partner's resume cap instead, it would
          * never recover the slip the partner sheds there, and locks. With
-         * both speeds of the axle untrusted it gets its axle's pressure. */
+         * both speeds of the axle untrusted (their frame lost) it gets the
+         * other axle's cap carried over by the axles' loads and caliper
+         * gains (other_axle_cap_kPa), or its axle's pressure while the
+         * other axle is not under control. */
         const size_t j = i ^ 1u;
         int32_t cap = c->hyd_pressure_max_kPa;
+        bool controlled = false;
         if ((in->ignore_mask & (1u << j)) == 0u) {
             cap = out->cap_kPa[j];
             /* Under control while its partner is: the valves apply a cap
              * only to wheels in the active mask. */
-            if ((mask & (1u << j)) != 0u) {
-                mask |= (uint8_t)(1u << i);
-            }
+            controlled = (mask & (1u << j)) != 0u;
+        } else {
+            controlled = other_axle_cap_kPa(c, st, in, out, mask, i, &cap);
+        }
+        if (controlled) {
+            mask |= (uint8_t)(1u << i);
         }
         out->cap_kPa[i] = cap;
         const int32_t req = fxp_clamp_i32(in->p_req_kPa[i], 0, c->hyd_pressure_max_kPa);

@@ -79,6 +79,8 @@
  * abs_decel_max allows and is anchored every ABS_ANCHOR_BLIND_us while
  * slip control is on, wheels near it or not. */
 #define ABS_ACCEL_UNKNOWN_mmps2 (-INT32_MAX)
+/* Standard gravity (mm/s^2): the accelerometer's deceleration as a braking strength z. */
+#define ABS_G_mmps2 9807
 #define ABS_V_FLOOR_mmps 500         /* slip denominator floor (as the plant's 0.5 m/s) */
 
 /* Inputs of one tick. */
@@ -145,7 +147,8 @@ int32_t abs_slip_q15(const brake_calib_t *calib, int32_t wheel_mradps, int32_t v
 
 /* Slip-control stage of brake_ctrl_step(): abs_step() with each wheel's
  * request its axle's pressure of the tick (t->p_*), braking while there is
- * a demand, the wheels of t->wheel_ignore_mask never under control; writes
+ * a demand, the wheels of t->wheel_ignore_mask never under control of their
+ * own (they follow their partner's, or the other axle's, select-low); writes
  * t->abs_active_mask and t->abs_cap_kPa. */
 void abs_tick(const brake_calib_t *calib, abs_state_t *st, const brake_inputs_t *in, brake_tick_t *t);
 

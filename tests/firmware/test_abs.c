@@ -3,6 +3,7 @@
  * slip 0.180, on 0.20, band 0.04, dump 100 MPa/s, build 20 MPa/s, 5 ms
  * ticks, prediction 20 ms, 40 ms hydraulic model). */
 #include "abs.h"
+#include "distrib.h"
 
 #include "brake_ctrl.h"
 #include "calib_fixture.h"
@@ -340,7 +341,8 @@ static void test_abs_step_ignored_wheel_follows_partner_cap(void)
     TEST_ASSERT_EQUAL_INT32(st.p_est_kPa[BRAKE_WHEEL_FR], st.p_est_kPa[BRAKE_WHEEL_FL]);
 }
 
-/* Both speeds of an axle untrusted: that axle's wheels get its pressure. */
+/* Both speeds of an axle untrusted, the other axle not under control:
+ * that axle's wheels get its pressure. */
 static void test_abs_step_ignored_axle_uncapped(void)
 {
     all_wheels(20000);
@@ -356,6 +358,34 @@ static void test_abs_step_ignored_axle_uncapped(void)
     TEST_ASSERT_EQUAL_UINT8(0u, out.active_mask);
     TEST_ASSERT_EQUAL_INT32(cal.hyd_pressure_max_kPa, out.cap_kPa[BRAKE_WHEEL_RL]);
     TEST_ASSERT_EQUAL_INT32(cal.hyd_pressure_max_kPa, out.cap_kPa[BRAKE_WHEEL_RR]);
+}
+
+/* Both front speeds lost while the rear wheels are under slip control: the
+ * fronts get the rear cap carried over by the axles' loads (curve I's split
+ * at the measured deceleration) and the caliper gains, under control too. */
+static void test_abs_step_ignored_axle_takes_other_axle_cap_by_loads_and_gains(void)
+{
+    all_wheels(20000);
+    in.braking = true;
+    in.accel_long_mmps2 = -3000;
+    in.ignore_mask = BRAKE_WHEELS_FRONT_MASK;
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        in.p_req_kPa[i] = 6000;
+    }
+    tick();
+    in.wheel_speed_mradps[BRAKE_WHEEL_RL] = w_of(14000);
+    in.wheel_speed_mradps[BRAKE_WHEEL_RR] = w_of(14000);
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(0x0Fu, out.active_mask);
+    const int32_t p_r = out.cap_kPa[BRAKE_WHEEL_RL];
+    TEST_ASSERT_TRUE(p_r < 6000);
+    const int32_t z_q15 = fxp_muldiv_round_sat(3000, FXP_Q15_ONE, ABS_G_mmps2);
+    const int64_t share_f = distrib_curve_i_front_share_q15(&cal, z_q15);
+    const int64_t expect = ((int64_t)p_r * cal.hyd_gain_rear_mN_per_kPa * share_f +
+                            (cal.hyd_gain_front_mN_per_kPa * (FXP_Q15_ONE - share_f)) / 2) /
+                           (cal.hyd_gain_front_mN_per_kPa * (FXP_Q15_ONE - share_f));
+    TEST_ASSERT_INT32_WITHIN(1, (int32_t)expect, out.cap_kPa[BRAKE_WHEEL_FL]);
+    TEST_ASSERT_EQUAL_INT32(out.cap_kPa[BRAKE_WHEEL_FL], out.cap_kPa[BRAKE_WHEEL_FR]);
 }
 
 /* The trusted rear partner is released to anchor the reference: the
@@ -400,6 +430,7 @@ int main(void)
     RUN_TEST(test_abs_tick_no_slip_gives_axle_requests_uncapped);
     RUN_TEST(test_abs_step_ignored_wheel_follows_partner_cap);
     RUN_TEST(test_abs_step_ignored_axle_uncapped);
+    RUN_TEST(test_abs_step_ignored_axle_takes_other_axle_cap_by_loads_and_gains);
     RUN_TEST(test_abs_step_ignored_wheel_beside_anchor_released_with_it);
     return UNITY_END();
 }
