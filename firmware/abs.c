@@ -280,7 +280,7 @@ int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, ui
 
 void abs_tick(const brake_calib_t *calib, abs_state_t *st, const brake_inputs_t *in, brake_tick_t *t)
 {
-    abs_in_t abs_in = {.braking = t->dem.z_q15 > 0, .accel_long_mmps2 = in->accel_long_mmps2,
+    abs_in_t abs_in = {.braking = t->dem.z_q15 > 0, .accel_long_mmps2 = t->accel_mmps2,
                        .ignore_mask = t->wheel_ignore_mask};
     for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
         abs_in.wheel_speed_mradps[i] = in->wheel_speed_mradps[i];

@@ -141,6 +141,15 @@ bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *
     return true;
 }
 
+applied_total_t applied_total(const brake_calib_t *calib, const applied_state_t *a)
+{
+    applied_total_t f;
+    f.motor_N = mN_to_N((int64_t)a->motor_front_mN + a->motor_rear_mN);
+    f.hyd_N = mN_to_N(hyd_mN(a->p_front_Pa, calib->hyd_gain_front_mN_per_kPa) +
+                      hyd_mN(a->p_rear_Pa, calib->hyd_gain_rear_mN_per_kPa));
+    return f;
+}
+
 void applied_commit(applied_state_t *a, const brake_tick_t *t)
 {
     a->cmd_motor_front_N = t->reg_front_N;

@@ -53,6 +53,14 @@ typedef struct {
     int32_t rear_N;
 } applied_forces_t;
 
+/* The braking force the model says the wheels apply now, both axles
+ * together (N, >= 0 while braking), split into the motors' regen and the
+ * hydraulics' part: their tolerances differ (decel_mon.h). */
+typedef struct {
+    int32_t motor_N;
+    int32_t hyd_N;
+} applied_total_t;
+
 /* Step factor of a first-order lag of tau_us over dt_us, Q15: the bilinear
  * 2 dt / (2 tau + dt), which is never below the exact 1 - exp(-dt / tau),
  * so a rising rear is never predicted short. 1.0 for tau_us = 0. */
@@ -86,6 +94,10 @@ applied_forces_t applied_predict(const brake_calib_t *calib, const applied_state
  * BRAKE_MODE_DRIVE. */
 bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *a, const applied_consts_t *k,
                              brake_tick_t *t);
+
+/* The modelled applied force of a now (regen and hydraulic parts, N;
+ * each saturates at the int32 range). */
+applied_total_t applied_total(const brake_calib_t *calib, const applied_state_t *a);
 
 /* Keep the tick's final regen forces and pressures for the next advance. */
 void applied_commit(applied_state_t *a, const brake_tick_t *t);

@@ -30,6 +30,7 @@ int brake_ctrl_init(brake_ctrl_t *st, const brake_calib_t *calib)
     st->calib = calib;
     abs_init(&st->abs);
     vote_init(&st->vote);
+    decel_mon_init(&st->decel);
     monitor_init(&st->monitor);
     pushthru_init(&st->pushthru);
     return BRAKE_OK;
@@ -102,6 +103,23 @@ static void write_outputs(const brake_calib_t *c, const brake_inputs_t *in, cons
     }
 }
 
+/* The deceleration monitor's view of the last tick: the observer's force,
+ * drive torque asked for or still acting, ABS, wheel faults, push-through. */
+static decel_mon_ctx_t decel_ctx(const brake_ctrl_t *st, const brake_inputs_t *in)
+{
+    const torque_mon_t *tq = &st->monitor.torque;
+    const uint16_t active = st->monitor.diag.active_mask;
+    const uint16_t wheel_faults = DIAG_BIT(DIAG_ID_WHEEL_SPEED_LOST) | DIAG_BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE);
+    decel_mon_ctx_t x;
+    x.force = applied_total(st->calib, &st->applied);
+    x.drive = tq->cmd_mNm[0] > 0 || tq->cmd_mNm[1] > 0 || tq->model_mNm[0] > 0 || tq->model_mNm[1] > 0;
+    x.abs_active_mask = st->abs.active_mask;
+    x.wheels_trusted = (active & wheel_faults) == 0u &&
+                       (in->inputs_lost_mask & (BRAKE_LOST_WHEELS_FRONT | BRAKE_LOST_WHEELS_REAR)) == 0u;
+    x.push_through = (diag_reactions(active) & DIAG_REACT_PUSH_THROUGH) != 0u;
+    return x;
+}
+
 int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t *out)
 {
     if (out == NULL) {
@@ -121,10 +139,12 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
 
     t.dt_us = tick_dt_us(st, in->now_us);
     (void)vote_step(c, &st->vote, in, &t);
+    const decel_mon_ctx_t dctx = decel_ctx(st, in);
+    decel_mon_step(c, &st->decel, in, &dctx, &t);
     monitor_step(c, &st->monitor, in, &t);
     t.mode = mode_next(c, st->mode, t.dem.z_q15);
     t.v_est_mmps = abs_speed_ref_update(c, &st->abs, in->wheel_speed_mradps, t.wheel_ignore_mask,
-                                        in->accel_long_mmps2, t.dt_us);
+                                        t.accel_mmps2, t.dt_us);
     t.abs_prev_mask = st->abs.active_mask;
     regen_available(c, in, &t);
     strategy_tick(c, &t);

@@ -4,7 +4,7 @@
  * control tick (calib->tick_us, 5 ms for the shipped vehicles). It turns the
  * driver's demand and what the VCU can measure (brake_io.h) into front/rear
  * motor torque requests and front/rear hydraulic pressure requests, as a
- * fixed sequence of stages (calib_check, demand vote, monitor, mode, abs, regen,
+ * fixed sequence of stages (calib_check, demand vote, decel monitor, monitor, mode, abs, regen,
  * strategy, hyd, guard, bridge, traction, lamp), each with its own slice of
  * brake_ctrl_t. Pure: all state is in brake_ctrl_t, time comes in with the
  * inputs, calibration is the const struct given to brake_ctrl_init().
@@ -20,6 +20,7 @@
 #include "brake_calib.h"
 #include "brake_err.h"
 #include "brake_io.h"
+#include "decel_mon.h"
 #include "diag.h"
 #include "hyd.h"
 #include "mode.h"
@@ -38,6 +39,7 @@ typedef struct {
     bool started;                     /* a tick has run: last_us is valid */
     uint32_t last_us;
     vote_state_t vote;                /* 2oo3 demand vote: excluded source, debounce */
+    decel_mon_t decel;                /* deceleration monitor, accelerometer plausibility */
     monitor_state_t monitor;          /* diagnostics, wheel dropout, self-check verdict */
     regen_state_t regen;              /* commanded regen torques */
     hyd_state_t hyd;                  /* commanded pressures, ramp-out lead filter */

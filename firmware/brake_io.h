@@ -55,6 +55,11 @@
  * the applied-force observer does not take it; a frame that stays away
  * times out (BRAKE_LOST_INV_*). */
 #define BRAKE_TORQUE_UNKNOWN_mNm (-INT32_MAX)
+/* accel_long_mmps2 when the acceleration is not known: ESC_ACCEL timed out
+ * (the ECU sets it, ecu.h), or, inside the controller, the accelerometer
+ * found implausible (decel_mon.h). A deceleration beyond any car's: the ABS
+ * reference may then fall as fast as calib->abs_decel_max_mmps2 (abs.h). */
+#define BRAKE_ACCEL_UNKNOWN_mmps2 (-INT32_MAX)
 /* DRIVER_DEMAND is overdue (ECU_DEMAND_OVERDUE_PERIODS without a valid
  * frame) but not yet timed out: its values are still held and braked on,
  * but the accelerator travel drives no more (traction.h). */

@@ -1,7 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 /*
  * Firmware-internal: the record of one control tick that brake_ctrl_step()
- * passes by pointer along its stages (vote, monitor, mode, regen, strategy, hyd,
+ * passes by pointer along its stages (vote, decel monitor, monitor, mode, regen, strategy, hyd,
  * guard, abs, bridge, traction, lamp). Each stage reads what the earlier
  * ones wrote and fills its own fields; nothing in it outlives the tick (the
  * state that does is in brake_ctrl_t's slices). Not for callers of
@@ -34,6 +34,10 @@ typedef struct {
     bool diag_off_rear;
     uint8_t wheel_ignore_mask;    /* bit BRAKE_WHEEL_*: speed not trusted (speed fallback) */
     uint8_t mode;                 /* BRAKE_MODE_* of this tick */
+    int32_t accel_mmps2;          /* the acceleration the controller trusts: in's, or
+                                   * BRAKE_ACCEL_UNKNOWN_mmps2 once implausible (decel_mon.h) */
+    bool accel_implausible;       /* the accelerometer contradicts the wheels (decel_mon.h, until init) */
+    bool decel_implausible;       /* the deceleration contradicts the modelled forces (DIAG_ID_DECEL's condition) */
     int32_t v_est_mmps;           /* vehicle speed reference (abs.h) */
     uint8_t abs_prev_mask;        /* wheels under slip control since the last tick */
 

@@ -28,7 +28,9 @@ const diag_def_t diag_table[DIAG_ID_COUNT] = {
     [DIAG_ID_INV_REAR] = {DIAG_ID_INV_REAR, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_REAR, false, 1u, 20u},
     [DIAG_ID_BMS_LOST] = {DIAG_ID_BMS_LOST, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_FRONT | DIAG_REACT_REGEN_OFF_REAR,
                           false, 1u, 20u},
-    /* The ECU reports the acceleration unknown (ecu.h); the ABS reference
+    /* The ECU reports the acceleration unknown (ecu.h), or the deceleration
+     * monitor found it contradicting the wheel speeds (decel_mon.h: it
+     * debounces and keeps the verdict until init itself); the ABS reference
      * then follows the fastest wheel. */
     [DIAG_ID_ACCEL_LOST] = {DIAG_ID_ACCEL_LOST, DIAG_SEV_DEGRADED, DIAG_REACT_NONE, false, 1u, 20u},
     [DIAG_ID_CURVE_I] = {DIAG_ID_CURVE_I, DIAG_SEV_SAFE, DIAG_REACT_SAFE_STATE, true, 1u, 0u},
@@ -67,6 +69,22 @@ const diag_def_t diag_table[DIAG_ID_COUNT] = {
      * DEMAND_LOST, so a bus that recovers gives regen back. */
     [DIAG_ID_CAN_BUS] = {DIAG_ID_CAN_BUS, DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_FRONT | DIAG_REACT_REGEN_OFF_REAR,
                          false, 1u, 40u},
+    /* Placeholder of the hydraulic pressure monitor's row (diag.h): never
+     * raised, no reaction. */
+    [DIAG_ID_HYD_PRESSURE] = {DIAG_ID_HYD_PRESSURE, DIAG_SEV_INFO, DIAG_REACT_NONE, false, 1u, 1u},
+    /* The car decelerates outside the band the modelled brake forces allow
+     * (decel_mon.h) for 4 ticks (20 ms: four accelerometer frames, one
+     * late frame is not a fault). Which actuator is wrong is not known
+     * (the motors' own reports agree, or the torque monitor would have
+     * taken them out), so no blend of them can be trusted: push-through
+     * after the calibrated hold, the driver's pedal braking on the
+     * brake's mechanical path at beta_b, the one way of braking that needs
+     * neither the pressure control nor the motors; no traction. Regen is
+     * not cut during the hold: if the hydraulics are what fails, the
+     * motors are the braking that is left. Latched: an actuator that
+     * braked other than it was told once (a sticking valve, a leaking
+     * circuit) cannot be trusted to blend again in this ignition cycle. */
+    [DIAG_ID_DECEL] = {DIAG_ID_DECEL, DIAG_SEV_SAFE, DIAG_REACT_TRACTION_OFF | DIAG_REACT_PUSH_THROUGH, true, 4u, 0u},
 };
 /* The table's literal (tools read it) is the vote's debounce. */
 _Static_assert(VOTE_DEBOUNCE_TICKS == 4u, "DEMAND_IMPLAUSIBLE debounces as the vote (vote.h)");

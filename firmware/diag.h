@@ -33,6 +33,10 @@
  * - DIAG_REACT_PUSH_THROUGH: after the calibrated hold of the last brake
  *   demand, the hydraulic unit pushes the driver's master-cylinder pressure
  *   through at beta_b and the VCU requests nothing (pushthru.h).
+ * - DIAG_ID_DECEL reacts with DIAG_REACT_PUSH_THROUGH as well: the
+ *   brakes do not do what the controller tells them, so after the same
+ *   hold the driver's master-cylinder pressure brakes through the open
+ *   isolation valves (pushthru.h), and no traction.
  * The execution faults (DIAG_ID_EXEC, DIAG_ID_CAN_BUS) come from the board
  * through brake_inputs_t.exec_fault_mask; on the VCU a latched EXEC also
  * stops the watchdog kicks (firmware/app/app.h), so the board resets.
@@ -50,7 +54,7 @@
 #define DIAG_ID_INV_FRONT 3u        /* front inverter reports a fault or its status timed out */
 #define DIAG_ID_INV_REAR 4u         /* rear inverter reports a fault or its status timed out */
 #define DIAG_ID_BMS_LOST 5u         /* BMS limits or state timed out (charge limits 0) */
-#define DIAG_ID_ACCEL_LOST 6u       /* ESC_ACCEL timed out */
+#define DIAG_ID_ACCEL_LOST 6u       /* ESC_ACCEL timed out or implausible (decel_mon.h) */
 #define DIAG_ID_CURVE_I 7u          /* self-check: commanded rear share above curve I */
 /* A wheel speed that contradicts its axle's motor speed (monitor.h). Its own
  * identifier, not an extension of WHEEL_SPEED_LOST: it needs a debounce and
@@ -65,7 +69,15 @@
 #define DIAG_ID_TORQUE_REAR 11u  /* rear motor delivers a torque other than its request */
 #define DIAG_ID_EXEC 12u    /* the execution cannot be trusted: a tick overran, or the calibration CRC failed */
 #define DIAG_ID_CAN_BUS 13u /* the CAN bus lost frames: receive overflow, bus-off or transmit errors */
-#define DIAG_ID_COUNT 14u
+/* Identifier 14 belongs to the hydraulic pressure monitor, which is merged
+ * separately; until then its row is a placeholder that nothing raises (the
+ * ids must be contiguous: the masks, diag_update's loop and the tools that
+ * read the table index by id). */
+#define DIAG_ID_HYD_PRESSURE 14u /* placeholder for the hydraulic pressure monitor: never raised */
+/* The car decelerates other than the forces the controller applies should
+ * make it (decel_mon.h): over- or under-braking. */
+#define DIAG_ID_DECEL 15u /* the deceleration contradicts the modelled brake forces (over- or under-braking) */
+#define DIAG_ID_COUNT 16u
 
 /* The bit of fault id (DIAG_ID_*) in the 16-bit condition, active and
  * latched masks: a 16-bit one, since the ids reach past bit 7. */

@@ -58,7 +58,7 @@
 _Static_assert(ECU_DEMAND_OVERDUE_PERIODS < E2E_TIMEOUT_PERIODS, "traction is cut before the demand times out");
 
 /* Acceleration reported to the controller while ESC_ACCEL is timed out. */
-#define ECU_ACCEL_UNKNOWN_mmps2 (-INT32_MAX)
+#define ECU_ACCEL_UNKNOWN_mmps2 BRAKE_ACCEL_UNKNOWN_mmps2
 
 typedef struct {
     brake_ctrl_t ctrl;

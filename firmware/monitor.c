@@ -137,8 +137,11 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
     if ((lost & BRAKE_LOST_BMS) != 0u) {
         cond |= DIAG_BIT(DIAG_ID_BMS_LOST);
     }
-    if ((lost & BRAKE_LOST_ACCEL) != 0u) {
+    if ((lost & BRAKE_LOST_ACCEL) != 0u || t->accel_implausible) {
         cond |= DIAG_BIT(DIAG_ID_ACCEL_LOST);
+    }
+    if (t->decel_implausible) {
+        cond |= DIAG_BIT(DIAG_ID_DECEL);
     }
     if (m->self_check_failed) {
         cond |= DIAG_BIT(DIAG_ID_CURVE_I);

@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 #include "pushthru.h"
 
+#include "diag.h"
 #include "fxp.h"
 
 void pushthru_init(pushthru_state_t *s)
@@ -31,7 +32,10 @@ bool pushthru_due(const brake_calib_t *calib, pushthru_state_t *s, bool armed, b
 void pushthru_tick(const brake_calib_t *calib, pushthru_state_t *s, hyd_state_t *h, const brake_inputs_t *in,
                    brake_tick_t *t)
 {
-    const bool timed_out = (in->inputs_lost_mask & BRAKE_LOST_DEMAND) != 0u;
+    /* The hold starts when the demand times out, or when the deceleration
+     * monitor's fault is active (latched: the hold then runs on). */
+    const bool timed_out = (in->inputs_lost_mask & BRAKE_LOST_DEMAND) != 0u ||
+                           (t->diag_active_mask & DIAG_BIT(DIAG_ID_DECEL)) != 0u;
     t->push_through = pushthru_due(calib, s, t->push_through_armed, timed_out, t->dt_us);
     if (t->push_through) {
         /* The driver's master-cylinder pressure brakes through the open

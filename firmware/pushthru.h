@@ -62,7 +62,9 @@ void pushthru_init(pushthru_state_t *s);
 bool pushthru_due(const brake_calib_t *calib, pushthru_state_t *s, bool armed, bool demand_timed_out,
                   uint32_t dt_us);
 
-/* t->push_through from pushthru_due(in's BRAKE_LOST_DEMAND); while set, the
+/* t->push_through from pushthru_due(in's BRAKE_LOST_DEMAND, or
+ * DIAG_ID_DECEL active in t->diag_active_mask: the brakes do not do what
+ * they are told, decel_mon.h); while set, the
  * tick's pressure requests, hydraulic and regen forces and torques are 0
  * and the hydraulic slew state h holds in's master-cylinder pressure (the
  * circuits' pressure), so the VCU's requests take over from it. */

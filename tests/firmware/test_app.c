@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "../fakes/calib_fixture.h"
+#include "../fakes/fake_car.h"
 #include "../fakes/fake_hal.h"
 #include "app.h"
 #include "calib_check.h"
@@ -335,6 +336,8 @@ static uint32_t run_ticks(uint32_t n, uint32_t *now)
         queue_all_rx(0u);
         TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, *now));
         *now += TICK_US;
+        /* The car slows as braked (the deceleration monitor checks it). */
+        fake_car_follow(&cal, &app.out, TICK_US, &bus);
     }
     return fake_hal.kicks - k0;
 }

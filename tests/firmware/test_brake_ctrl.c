@@ -1,6 +1,7 @@
 /* SPDX-License-Identifier: MIT */
 #include "brake_ctrl.h"
 #include "../fakes/calib_fixture.h"
+#include "../fakes/fake_car.h"
 #include "distrib.h"
 #include "fxp.h"
 #include "limit.h"
@@ -101,6 +102,8 @@ static void step(void)
 {
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_step(&st, &in, &out));
     in.now_us += TICK_us;
+    /* The car slows as braked (the deceleration monitor checks it). */
+    fake_car_follow(&cal, &out, TICK_us, &in);
     /* Healthy inverters: they deliver their requests with the response the
      * torque monitor expects (torque_mon.h). */
     in.motor_torque_actual_front_mNm = torque_mon_lag_mNm(in.motor_torque_actual_front_mNm, out.motor_torque_front_mNm, TICK_us);
@@ -562,7 +565,21 @@ static void test_brake_ctrl_step_sweep_never_above_curve_i_settles_to_demand(voi
                 TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
                 set_inputs(speeds_mmps[s], z);
                 in.bms_charge_power_limit_W = batt_W[b];
-                run_ticks(150);
+                /* Held at the speed (a roller bench): the accelerometer
+                 * reads the braking, the wheels do not slow, and the
+                 * deceleration monitor finds the accelerometer, not the
+                 * brakes, implausible, which changes no force. */
+                const brake_inputs_t held = in;
+                for (int k = 0; k < 150; k++) {
+                    step();
+                    assert_not_above_curve_i(&out);
+                    for (int i = 0; i < BRAKE_WHEELS; i++) {
+                        in.wheel_speed_mradps[i] = held.wheel_speed_mradps[i];
+                    }
+                    in.motor_speed_front_rpm = held.motor_speed_front_rpm;
+                    in.motor_speed_rear_rpm = held.motor_speed_rear_rpm;
+                }
+                TEST_ASSERT_EQUAL_UINT16(0u, out.diag_active_mask & DIAG_BIT(DIAG_ID_DECEL));
                 TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
                 if (out.mode == BRAKE_MODE_EMERGENCY) {
                     TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N + out.force_regen_rear_N);

@@ -5,6 +5,7 @@
 
 #include "brake_ctrl.h"
 #include "calib_fixture.h"
+#include "fake_car.h"
 #include "fxp.h"
 #include "torque_mon.h"
 #include "unity.h"
@@ -17,12 +18,19 @@ static brake_ctrl_t st;
 static brake_inputs_t in;
 static brake_outputs_t out;
 
+/* The car the tests drive: it starts at 60 km/h and slows as braked
+ * (fake_car.h). */
+static brake_inputs_t car;
+static bool car_started;
+
 void setUp(void)
 {
     diag_init(&d);
     cal = calib_fixture_ma2020();
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
     in = (brake_inputs_t){0};
+    car = (brake_inputs_t){0};
+    car_started = false;
 }
 
 void tearDown(void) {}
@@ -100,7 +108,7 @@ static void test_diag_reactions_or_of_active_faults(void)
     TEST_ASSERT_EQUAL_UINT8(DIAG_REACT_NONE, diag_reactions(BIT(DIAG_ID_DEMAND_SENSOR)));
 }
 
-/* Healthy car at 60 km/h, z 0.2 on both pedal sensors (fixture maps:
+/* Healthy car (from 60 km/h), z 0.2 on both pedal sensors (fixture maps:
  * 2100 kPa and 300 permille), ample battery. */
 static void healthy(void)
 {
@@ -114,13 +122,22 @@ static void healthy(void)
     in.master_cyl_pressure_kPa = 100 + 2000;
     in.brake_pedal_permille = 300;
     in.brake_pedal_b_permille = 300;
-    const int32_t w = fxp_muldiv_round_sat(16667, 1000000, CALIB_FIXTURE_RADIUS_um);
-    for (int i = 0; i < BRAKE_WHEELS; i++) {
-        in.wheel_speed_mradps[i] = w;
+    if (!car_started) {
+        car_started = true;
+        const int32_t w = fxp_muldiv_round_sat(16667, 1000000, CALIB_FIXTURE_RADIUS_um);
+        for (int i = 0; i < BRAKE_WHEELS; i++) {
+            car.wheel_speed_mradps[i] = w;
+        }
+        const int32_t rpm = fxp_muldiv_round_sat(w, 60 * CALIB_FIXTURE_RATIO_milli, 6283 * 1000);
+        car.motor_speed_front_rpm = rpm;
+        car.motor_speed_rear_rpm = rpm;
     }
-    const int32_t rpm = fxp_muldiv_round_sat(w, 60 * CALIB_FIXTURE_RATIO_milli, 6283 * 1000);
-    in.motor_speed_front_rpm = rpm;
-    in.motor_speed_rear_rpm = rpm;
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        in.wheel_speed_mradps[i] = car.wheel_speed_mradps[i];
+    }
+    in.motor_speed_front_rpm = car.motor_speed_front_rpm;
+    in.motor_speed_rear_rpm = car.motor_speed_rear_rpm;
+    in.accel_long_mmps2 = car.accel_long_mmps2;
     in.motor_regen_avail_front_mNm = 200000;
     in.motor_regen_avail_rear_mNm = 200000;
     in.bms_charge_power_limit_W = 100000;
@@ -133,6 +150,13 @@ static void step(void)
 {
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_step(&st, &in, &out));
     in.now_us += TICK_us;
+    fake_car_follow(&cal, &out, TICK_us, &car);
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        in.wheel_speed_mradps[i] = car.wheel_speed_mradps[i];
+    }
+    in.motor_speed_front_rpm = car.motor_speed_front_rpm;
+    in.motor_speed_rear_rpm = car.motor_speed_rear_rpm;
+    in.accel_long_mmps2 = car.accel_long_mmps2;
     /* Healthy inverters: they deliver their requests with the response the
      * torque monitor expects (torque_mon.h). */
     in.motor_torque_actual_front_mNm = torque_mon_lag_mNm(in.motor_torque_actual_front_mNm, out.motor_torque_front_mNm, TICK_us);
@@ -196,11 +220,15 @@ static void test_brake_ctrl_step_wheel_dropout_excluded_from_reference(void)
     const int32_t v = out.speed_est_mmps;
     healthy();
     in.wheel_speed_mradps[BRAKE_WHEEL_FL] = 0; /* 16.7 m/s to 0 in one tick: a dropout */
+    const int32_t v_fr = fxp_muldiv_round_sat(in.wheel_speed_mradps[BRAKE_WHEEL_FR], CALIB_FIXTURE_RADIUS_um, 1000000);
     step();
     TEST_ASSERT_TRUE((out.diag_active_mask & BIT(DIAG_ID_WHEEL_SPEED_LOST)) != 0u);
     TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_FL, st.monitor.wheel_lost_mask);
     TEST_ASSERT_EQUAL_UINT8(0u, out.abs_active_mask); /* no slip control on a wheel without speed */
-    TEST_ASSERT_INT32_WITHIN(5, v, out.speed_est_mmps);
+    /* The reference is the other wheels' speed (the car slows meanwhile),
+     * not the lost one's 0. */
+    TEST_ASSERT_INT32_WITHIN(5, v_fr, out.speed_est_mmps);
+    TEST_ASSERT_TRUE(v - out.speed_est_mmps < 20); /* one tick of a z 0.2 stop: 10 mm/s */
     /* Back and plausible: heals after 40 ticks. */
     for (int k = 0; k < 41; k++) {
         healthy();

@@ -1,5 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include "../fakes/calib_fixture.h"
+#include "../fakes/fake_car.h"
 #include "diag.h"
 #include "ecu.h"
 #include "fxp.h"
@@ -63,6 +64,8 @@ static void tick(uint32_t skip_mask)
     }
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_step(&ecu, now, &out, tx));
     now += TICK_US;
+    /* The car slows as braked (the deceleration monitor checks it). */
+    fake_car_follow(&cal, &out, TICK_US, &sent);
     /* Healthy inverters deliver their requests with the response the torque
      * monitor expects (torque_mon.h). */
     sent.motor_torque_actual_front_mNm = torque_mon_lag_mNm(sent.motor_torque_actual_front_mNm, out.motor_torque_front_mNm, TICK_US);

@@ -34,7 +34,7 @@ EXTERNAL = {"unity.h": "<unity>"}
 FW_SYSTEM = {"stdint.h", "stdbool.h", "stddef.h"}
 # The pipeline's stages: below brake_ctrl.h, which composes them, and below the CAN side.
 STAGES = ("demand", "vote", "monitor", "diag", "mode", "abs", "regen", "limit", "strategy", "distrib", "hyd",
-          "applied", "guard", "bridge", "traction", "lamp", "calib_check", "fxp", "torque_mon", "pushthru")
+          "applied", "guard", "bridge", "traction", "lamp", "calib_check", "fxp", "torque_mon", "pushthru", "decel_mon")
 ABOVE_STAGES = {"firmware/brake_ctrl.h", "firmware/ecu.h", "firmware/can_msgs.h", "firmware/e2e.h",
                 "firmware/app/app.h"}
 # hal/cortexm/ reaches into firmware/ at exactly these two places: the bus identifiers of the
