@@ -23,12 +23,12 @@ static int64_t abs64(int64_t x)
     return (x < 0) ? -x : x;
 }
 
-/* Deceleration (mm/s^2) force_N gives the design full-load mass, scaled by
- * pct / 100. */
-static int64_t decel_of_force(const brake_calib_t *calib, int64_t force_N, int64_t pct)
+/* Deceleration (mm/s^2) force_N gives a car of mass_pct of the design
+ * full-load mass (a = F g / (G mass_pct / 100)). */
+static int64_t decel_of_force(const brake_calib_t *calib, int64_t force_N, int64_t mass_pct)
 {
     const int64_t w_N = (calib->weight_N > 0) ? calib->weight_N : 1;
-    return (force_N * DECEL_MON_G_mmps2 * pct) / (w_N * PCT);
+    return (force_N * DECEL_MON_G_mmps2 * PCT) / (w_N * mass_pct);
 }
 
 decel_mon_band_t decel_mon_band(const brake_calib_t *calib, applied_total_t f, int32_t v_mmps)
@@ -38,12 +38,12 @@ decel_mon_band_t decel_mon_band(const brake_calib_t *calib, applied_total_t f, i
     const int64_t lo_N = ((hyd * (PCT - DECEL_MON_HYD_TOL_PCT)) + (mot * (PCT - DECEL_MON_MOTOR_TOL_PCT))) / PCT;
     const int64_t hi_N = ((hyd * (PCT + DECEL_MON_HYD_TOL_PCT)) + (mot * (PCT + DECEL_MON_MOTOR_TOL_PCT))) / PCT;
     /* The heaviest car decelerates least, the lightest most: a = F / m. */
-    const int64_t lo_car = decel_of_force(calib, lo_N, (int64_t)PCT * PCT / DECEL_MON_MASS_MAX_PCT);
-    const int64_t hi_brake = decel_of_force(calib, hi_N, (int64_t)PCT * PCT / DECEL_MON_MASS_MIN_PCT);
+    const int64_t lo_car = decel_of_force(calib, lo_N, DECEL_MON_MASS_MAX_PCT);
+    const int64_t hi_brake = decel_of_force(calib, hi_N, DECEL_MON_MASS_MIN_PCT);
     /* Drag in mN: 0.65 N per (m/s)^2 x v^2, v in mm/s. */
     const int64_t v = fxp_max_i32(v_mmps, 0);
     const int64_t drag_mN = (DECEL_MON_DRAG_mN_per_m2ps2 * v * v) / ((int64_t)MMPS_PER_MPS * MMPS_PER_MPS);
-    const int64_t drag = decel_of_force(calib, drag_mN, (int64_t)PCT * PCT / DECEL_MON_MASS_MIN_PCT) / MN_PER_N;
+    const int64_t drag = decel_of_force(calib, drag_mN, DECEL_MON_MASS_MIN_PCT) / MN_PER_N;
     const int64_t hi_car = hi_brake + DECEL_MON_ROLL_mmps2 + drag;
     decel_mon_band_t b;
     b.lo_mmps2 = fxp_sat_i32(((lo_car * (PCT - DECEL_MON_ACCEL_REL_PCT)) / PCT) - DECEL_MON_ACCEL_OFFSET_mmps2);
