@@ -302,6 +302,30 @@ static void test_decel_mon_step_forward_reading_without_drive_implausible_any_ti
     TEST_ASSERT_FALSE(t.decel_implausible);
 }
 
+static void test_decel_mon_step_forward_reading_3_ticks_not_implausible(void)
+{
+    ctx.force.hyd_N = force_for_decel_N(3000);
+    ctx.abs_active_mask = 0x0Fu;
+    ticks_clean(20, 3000, 3000);
+    for (int k = 0; k < 3; k++) {
+        tick(3000, -2000); /* a glitch of three frames */
+        TEST_ASSERT_FALSE(t.accel_implausible);
+    }
+    ticks_clean(50, 3000, 3000);
+}
+
+static void test_decel_mon_step_forward_0_6_mps2_implausible(void)
+{
+    ctx.abs_active_mask = 0x0Fu;
+    ticks_clean(20, 1000, 1000);
+    for (int k = 0; k < 3; k++) {
+        tick(1000, -600);
+        TEST_ASSERT_FALSE(t.accel_implausible);
+    }
+    tick(1000, -600);
+    TEST_ASSERT_TRUE(t.accel_implausible);
+}
+
 static void test_decel_mon_step_forward_reading_within_allowance_accepted(void)
 {
     /* +0.5 m/s^2 (offset, misalignment, tailwind) is accepted, more is not */
@@ -362,6 +386,8 @@ int main(void)
     RUN_TEST(test_decel_mon_step_accel_stuck_outvoted_after_4_quiet_ticks_latched);
     RUN_TEST(test_decel_mon_step_accel_off_3_ticks_not_implausible);
     RUN_TEST(test_decel_mon_step_forward_reading_without_drive_implausible_any_tick);
+    RUN_TEST(test_decel_mon_step_forward_reading_3_ticks_not_implausible);
+    RUN_TEST(test_decel_mon_step_forward_0_6_mps2_implausible);
     RUN_TEST(test_decel_mon_step_forward_reading_within_allowance_accepted);
     RUN_TEST(test_diag_decel_debounced_4_ticks_latched_push_through_no_traction);
     RUN_TEST(test_diag_hyd_pressure_placeholder_no_reaction);

@@ -129,10 +129,10 @@ def test_problems_fault_kinds_read_from_sil_source(fw: Path, source):
 
 
 def test_problems_planned_id_that_exists_must_switch(fw: Path, source):
-    """A planned row naming an id that then appears in diag.h must switch (a
-    deceleration monitor's id, which no row or firmware has yet)."""
+    """A planned row naming an id that then appears in diag.h must switch (an
+    accelerometer offset monitor's id, which no row or firmware has yet)."""
     src = copy.deepcopy(source)
-    planned = row(src, status="planned", item="Delivered torque signal (front, rear)")
+    planned = row(src, status="planned", item="Accelerometer")
     planned["planned_diag"] = "DIAG_ID_DECEL_MON"
     assert not any("DIAG_ID_DECEL_MON" in b for b in safety_doc.problems(src, safety_doc.Facts(fw)))
     add_diag(fw, "DIAG_ID_DECEL_MON", "DIAG_SEV_DEGRADED, DIAG_REACT_REGEN_OFF_FRONT, false, 4u, 20u")

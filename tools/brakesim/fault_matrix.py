@@ -83,12 +83,16 @@ INJECTIONS = [
     ("DIAG_ID_TORQUE_REAR", "rear motor delivers no torque", ["--fault", "motor-rear-gain=0@{t}"]),
     ("DIAG_ID_BMS_LOST", "BMS frames stop", ["--link", "inproc", "--link-fault", "bms-stop@{t}:100000"]),
     ("DIAG_ID_ACCEL_LOST", "ESC_ACCEL frames stop", ["--link", "inproc", "--link-fault", "accel-stop@{t}:100000"]),
+    ("DIAG_ID_DECEL", "rear motor gives nothing, both hydraulic circuits no pressure (nothing makes up)",
+     ["--fault", "motor-rear-gain=0@{t}", "--fault", "hyd-front-gain=0@{t}", "--fault", "hyd-rear-gain=0@{t}"]),
 ]
 NOT_INJECTABLE = {"DIAG_ID_CURVE_I": "self-check of the firmware's own output: no outside fault makes it; "
                                      "tests/firmware/test_diag.c forces it and checks the latched safe state",
                  "DIAG_ID_EXEC": "a VCU execution fault (tick overrun, calibration CRC), raised by the application "
                                  "loop, not the SIL: tests/firmware/test_app.c and test_monitor.c check the latched "
                                  "safe state and the stopped watchdog kicks",
+                 "DIAG_ID_HYD_PRESSURE": "placeholder of the hydraulic pressure monitor's row (merged separately, "
+                                         "with its own injection); nothing raises it on this branch",
                  "DIAG_ID_CAN_BUS": "a VCU bus fault (receive overflow, bus-off, transmit errors) from the HAL, not "
                                     "the SIL: tests/firmware/test_app.c and test_monitor.c check regen off while "
                                     "present and the heal"}
