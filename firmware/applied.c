@@ -143,10 +143,20 @@ bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *
 
 applied_total_t applied_total(const brake_calib_t *calib, const applied_state_t *a)
 {
+    /* Each tick, for a monitor with a band of tens of percent: the pressure
+     * in whole kPa (at most 2 N less per circuit) and 32-bit divisions by
+     * constants, which need no division routine on the target. */
+    const int32_t pf_kPa = fxp_max_i32(a->p_front_Pa, 0) / APPLIED_PA_PER_KPA;
+    const int32_t pr_kPa = fxp_max_i32(a->p_rear_Pa, 0) / APPLIED_PA_PER_KPA;
+    const int32_t hf_mN = fxp_sat_i32((int64_t)pf_kPa * calib->hyd_gain_front_mN_per_kPa);
+    const int32_t hr_mN = fxp_sat_i32((int64_t)pr_kPa * calib->hyd_gain_rear_mN_per_kPa);
+    const int32_t mf_N = a->motor_front_mN / APPLIED_MN_PER_N;
+    const int32_t mr_N = a->motor_rear_mN / APPLIED_MN_PER_N;
+    const int32_t hf_N = hf_mN / APPLIED_MN_PER_N;
+    const int32_t hr_N = hr_mN / APPLIED_MN_PER_N;
     applied_total_t f;
-    f.motor_N = mN_to_N((int64_t)a->motor_front_mN + a->motor_rear_mN);
-    f.hyd_N = mN_to_N(hyd_mN(a->p_front_Pa, calib->hyd_gain_front_mN_per_kPa) +
-                      hyd_mN(a->p_rear_Pa, calib->hyd_gain_rear_mN_per_kPa));
+    f.motor_N = fxp_sat_i32((int64_t)mf_N + (int64_t)mr_N);
+    f.hyd_N = fxp_sat_i32((int64_t)hf_N + (int64_t)hr_N);
     return f;
 }
 

@@ -95,8 +95,8 @@ applied_forces_t applied_predict(const brake_calib_t *calib, const applied_state
 bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *a, const applied_consts_t *k,
                              brake_tick_t *t);
 
-/* The modelled applied force of a now (regen and hydraulic parts, N;
- * each saturates at the int32 range). */
+/* The modelled applied force of a now (regen and hydraulic parts, N,
+ * truncated: pressures in whole kPa; each saturates at the int32 range). */
 applied_total_t applied_total(const brake_calib_t *calib, const applied_state_t *a);
 
 /* Keep the tick's final regen forces and pressures for the next advance. */

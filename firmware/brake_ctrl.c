@@ -116,7 +116,7 @@ static decel_mon_ctx_t decel_ctx(const brake_ctrl_t *st, const brake_inputs_t *i
     x.abs_active_mask = st->abs.active_mask;
     x.wheels_trusted = (active & wheel_faults) == 0u &&
                        (in->inputs_lost_mask & (BRAKE_LOST_WHEELS_FRONT | BRAKE_LOST_WHEELS_REAR)) == 0u;
-    x.push_through = (diag_reactions(active) & DIAG_REACT_PUSH_THROUGH) != 0u;
+    x.push_through = st->pushthru.timing; /* a push-through reaction's hold or push-through */
     return x;
 }
 

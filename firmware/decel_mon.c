@@ -6,12 +6,22 @@
 #include "fxp.h"
 
 #define PCT 100
-#define NMPS_PER_MMPS 1000000
 #define US_PER_S 1000000
-#define MN_PER_N 1000
-#define MMPS_PER_MPS 1000
+#define UM_PER_MM 1000
+#define MMPS_PER_DMPS 100
+#define DRAG_MN_PER_N 1000
+#define DMPS2_PER_MPS2 100 /* (dm/s)^2 per (m/s)^2 */
+#define RING (DECEL_MON_WINDOW + 1u)
+#define DT_MAX_us 100000u /* a sample's tick time at most, as brake_ctrl.h's BRAKE_DT_MAX_us */
 
-_Static_assert(DECEL_MON_WINDOW + 1u <= UINT8_MAX, "the ring index is a uint8_t");
+_Static_assert(RING <= UINT8_MAX, "the ring index is a uint8_t");
+/* The running sums cannot overflow: RING clamped accelerations, RING ticks
+ * of at most BRAKE_DT_MAX_us (100 ms). */
+_Static_assert((((int64_t)DECEL_MON_WINDOW + 1) * DECEL_MON_ACCEL_CLAMP_mmps2) <= INT32_MAX,
+               "the acceleration sum fits an int32");
+_Static_assert((((uint64_t)DECEL_MON_WINDOW + 1u) * DT_MAX_us) <= UINT32_MAX, "the window time fits a uint32");
+/* Band arithmetic in int32: the largest force times the largest factor. */
+_Static_assert((int64_t)DECEL_MON_FORCE_MAX_N * (PCT + DECEL_MON_HYD_TOL_PCT) <= INT32_MAX, "forces x pct fit");
 
 void decel_mon_init(decel_mon_t *s)
 {
@@ -23,31 +33,48 @@ static int64_t abs64(int64_t x)
     return (x < 0) ? -x : x;
 }
 
-/* Deceleration (mm/s^2) force_N gives a car of mass_pct of the design
- * full-load mass (a = F g / (G mass_pct / 100)). */
-static int64_t decel_of_force(const brake_calib_t *calib, int64_t force_N, int64_t mass_pct)
+static int32_t force_part(int32_t f_N)
 {
+    return fxp_clamp_i32(f_N, 0, DECEL_MON_FORCE_MAX_N);
+}
+
+decel_mon_band_x_t decel_mon_band_x(const brake_calib_t *calib, applied_total_t f, int32_t v_mmps)
+{
+    const int32_t hyd = force_part(f.hyd_N);
+    const int32_t mot = force_part(f.motor_N);
     const int64_t w_N = (calib->weight_N > 0) ? calib->weight_N : 1;
-    return (force_N * DECEL_MON_G_mmps2 * PCT) / (w_N * mass_pct);
+    /* Lowest: the pads' and motors' low ends on the heaviest car, the
+     * sensor's low scale, less its offset (forces floored: toward the
+     * outside). a = F / m, m = weight / g: in the unit decel x weight that
+     * is F x g. */
+    const int32_t lo_brake_N = ((hyd * (PCT - DECEL_MON_HYD_TOL_PCT)) / PCT) +
+                               ((mot * (PCT - DECEL_MON_MOTOR_TOL_PCT)) / PCT);
+    const int32_t lo_N = (lo_brake_N * (PCT - DECEL_MON_ACCEL_REL_PCT)) / DECEL_MON_MASS_MAX_PCT;
+    /* Highest: the high ends on the lightest car, with the road load, the
+     * sensor's high scale, plus its offset (rounded up). */
+    const int32_t hi_brake_N = ((hyd * (PCT + DECEL_MON_HYD_TOL_PCT)) + (mot * (PCT + DECEL_MON_MOTOR_TOL_PCT)) +
+                                (PCT - 1)) / PCT;
+    const int32_t v_dmps = (fxp_max_i32(v_mmps, 0) + (MMPS_PER_DMPS - 1)) / MMPS_PER_DMPS;
+    const int32_t v_c = fxp_min_i32(v_dmps, 1000); /* 100 m/s: drag's int32 headroom */
+    /* 0.65 N per (m/s)^2: DRAG_mN x v_dmps^2 / 100 mN, in N rounded up */
+    const int32_t drag_N =
+        (((DECEL_MON_DRAG_mN_per_m2ps2 * v_c * v_c) / DMPS2_PER_MPS2) + (DRAG_MN_PER_N - 1)) / DRAG_MN_PER_N;
+    const int32_t hi_N = (((hi_brake_N + drag_N) * (PCT + DECEL_MON_ACCEL_REL_PCT)) + (DECEL_MON_MASS_MIN_PCT - 1)) /
+                         DECEL_MON_MASS_MIN_PCT;
+    const int32_t roll_mmps2 = ((DECEL_MON_ROLL_mmps2 * (PCT + DECEL_MON_ACCEL_REL_PCT)) + (PCT - 1)) / PCT;
+    decel_mon_band_x_t b;
+    b.lo = ((int64_t)lo_N * DECEL_MON_G_mmps2) - ((int64_t)DECEL_MON_ACCEL_OFFSET_mmps2 * w_N);
+    b.hi = ((int64_t)hi_N * DECEL_MON_G_mmps2) + (((int64_t)roll_mmps2 + DECEL_MON_ACCEL_OFFSET_mmps2) * w_N);
+    return b;
 }
 
 decel_mon_band_t decel_mon_band(const brake_calib_t *calib, applied_total_t f, int32_t v_mmps)
 {
-    const int64_t hyd = fxp_max_i32(f.hyd_N, 0);
-    const int64_t mot = fxp_max_i32(f.motor_N, 0);
-    const int64_t lo_N = ((hyd * (PCT - DECEL_MON_HYD_TOL_PCT)) + (mot * (PCT - DECEL_MON_MOTOR_TOL_PCT))) / PCT;
-    const int64_t hi_N = ((hyd * (PCT + DECEL_MON_HYD_TOL_PCT)) + (mot * (PCT + DECEL_MON_MOTOR_TOL_PCT))) / PCT;
-    /* The heaviest car decelerates least, the lightest most: a = F / m. */
-    const int64_t lo_car = decel_of_force(calib, lo_N, DECEL_MON_MASS_MAX_PCT);
-    const int64_t hi_brake = decel_of_force(calib, hi_N, DECEL_MON_MASS_MIN_PCT);
-    /* Drag in mN: 0.65 N per (m/s)^2 x v^2, v in mm/s. */
-    const int64_t v = fxp_max_i32(v_mmps, 0);
-    const int64_t drag_mN = (DECEL_MON_DRAG_mN_per_m2ps2 * v * v) / ((int64_t)MMPS_PER_MPS * MMPS_PER_MPS);
-    const int64_t drag = decel_of_force(calib, drag_mN, DECEL_MON_MASS_MIN_PCT) / MN_PER_N;
-    const int64_t hi_car = hi_brake + DECEL_MON_ROLL_mmps2 + drag;
+    const decel_mon_band_x_t x = decel_mon_band_x(calib, f, v_mmps);
+    const int64_t w_N = (calib->weight_N > 0) ? calib->weight_N : 1;
     decel_mon_band_t b;
-    b.lo_mmps2 = fxp_sat_i32(((lo_car * (PCT - DECEL_MON_ACCEL_REL_PCT)) / PCT) - DECEL_MON_ACCEL_OFFSET_mmps2);
-    b.hi_mmps2 = fxp_sat_i32(((hi_car * (PCT + DECEL_MON_ACCEL_REL_PCT)) / PCT) + DECEL_MON_ACCEL_OFFSET_mmps2);
+    b.lo_mmps2 = fxp_sat_i32(x.lo / w_N);
+    b.hi_mmps2 = fxp_sat_i32(x.hi / w_N);
     return b;
 }
 
@@ -57,30 +84,23 @@ int32_t decel_mon_accel_band(int32_t accel_mmps2, int32_t wheel_mmps2, int32_t v
     /* speed x (steady share of the weight / stiffness) / window */
     const int64_t slip = ((int64_t)fxp_max_i32(v_mmps, 0) * DECEL_MON_STEADY_q15 * US_PER_S) /
                          ((int64_t)FXP_Q15_ONE * DECEL_MON_TYRE_STIFFNESS * win_us);
+    const int32_t a = fxp_clamp_i32(fxp_abs_sat_i32(accel_mmps2), 0, DECEL_MON_ACCEL_CLAMP_mmps2);
+    const int32_t w = fxp_clamp_i32(fxp_abs_sat_i32(wheel_mmps2), 0, DECEL_MON_ACCEL_CLAMP_mmps2);
+    const int32_t scale = (a * DECEL_MON_ACCEL_REL_PCT) / PCT;
+    const int32_t radius = (w * DECEL_MON_RADIUS_PCT) / PCT;
     const int64_t band = (int64_t)DECEL_MON_GRADE_mmps2 + DECEL_MON_ACCEL_OFFSET_mmps2 + DECEL_MON_QUANT_mmps2 +
-                         ((abs64(accel_mmps2) * DECEL_MON_ACCEL_REL_PCT) / PCT) +
-                         ((abs64(wheel_mmps2) * DECEL_MON_RADIUS_PCT) / PCT) + slip;
+                         (int64_t)scale + (int64_t)radius + slip;
     return fxp_sat_i32(band);
 }
 
-/* Mean of the four wheel speeds (mm/s). */
-static int32_t mean_wheel_mmps(const brake_calib_t *calib, const int32_t w_mradps[BRAKE_WHEELS])
-{
-    int64_t sum = 0;
-    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
-        sum += w_mradps[i];
-    }
-    return fxp_div64_round_sat((sum * calib->wheel_radius_um) / BRAKE_WHEELS, NMPS_PER_MMPS);
-}
-
-/* Distance (mm/s^2) of d from [lo, hi], 0 inside. */
-static int64_t outside(int64_t d, const decel_mon_band_t *b)
+/* Distance of x from [lo, hi] (the band's unit), 0 inside. */
+static int64_t outside(int64_t x, const decel_mon_band_x_t *b)
 {
     int64_t e = 0;
-    if (d < b->lo_mmps2) {
-        e = (int64_t)b->lo_mmps2 - d;
-    } else if (d > b->hi_mmps2) {
-        e = d - b->hi_mmps2;
+    if (x < b->lo) {
+        e = b->lo - x;
+    } else if (x > b->hi) {
+        e = x - b->hi;
     } else {
         /* inside */
     }
@@ -93,19 +113,32 @@ static bool accel_known(const decel_mon_t *s, const brake_inputs_t *in)
            in->accel_long_mmps2 != BRAKE_ACCEL_UNKNOWN_mmps2;
 }
 
-/* Keep this tick's sample, and count it quiet or restart the phase. */
-static void track(const brake_calib_t *calib, decel_mon_t *s, const brake_inputs_t *in, const decel_mon_ctx_t *ctx,
-                  uint32_t dt_us, int32_t v_mmps)
+/* w_sum (four wheel speeds added, mrad/s) faster than v_mmps. */
+static bool faster_than(const brake_calib_t *calib, int32_t w_sum_mradps, int32_t v_mmps)
 {
-    s->head = (uint8_t)((s->head + 1u) % (DECEL_MON_WINDOW + 1u));
-    s->v_mmps[s->head] = v_mmps;
-    s->accel_mmps2[s->head] = in->accel_long_mmps2;
-    s->dt_us[s->head] = dt_us;
+    return (int64_t)w_sum_mradps * calib->wheel_radius_um >
+           (int64_t)v_mmps * BRAKE_WHEELS * UM_PER_MM * UM_PER_MM;
+}
+
+/* Keep this tick's sample (the running sums drop the oldest), and count it
+ * quiet or restart the phase. */
+static void track(const brake_calib_t *calib, decel_mon_t *s, const brake_inputs_t *in, const decel_mon_ctx_t *ctx,
+                  uint32_t dt_us, int32_t w_sum)
+{
+    const uint8_t next = (uint8_t)((s->head + 1u) % RING);
+    const int32_t a = fxp_clamp_i32(in->accel_long_mmps2, -DECEL_MON_ACCEL_CLAMP_mmps2, DECEL_MON_ACCEL_CLAMP_mmps2);
+    const uint32_t dt = (dt_us < DT_MAX_us) ? dt_us : DT_MAX_us;
+    s->accel_sum_mmps2 = (s->accel_sum_mmps2 - s->accel_mmps2[next]) + a;
+    s->dt_sum_us = (s->dt_sum_us - s->dt_us[next]) + dt;
+    s->head = next;
+    s->w_sum_mradps[next] = w_sum;
+    s->accel_mmps2[next] = a;
+    s->dt_us[next] = dt;
     const int32_t force_N = fxp_sat_i32((int64_t)ctx->force.motor_N + ctx->force.hyd_N);
     const int64_t steady_N = ((int64_t)calib->weight_N * DECEL_MON_STEADY_q15) / FXP_Q15_ONE;
     const bool steady = abs64((int64_t)force_N - s->force_ref_N) <= steady_N;
     const bool quiet = steady && !ctx->drive && ctx->abs_active_mask == 0u && ctx->wheels_trusted &&
-                       !ctx->push_through && accel_known(s, in) && v_mmps > DECEL_MON_V_MIN_mmps;
+                       !ctx->push_through && accel_known(s, in) && faster_than(calib, w_sum, DECEL_MON_V_MIN_mmps);
     if (quiet) {
         s->quiet_ticks = (s->quiet_ticks < UINT16_MAX) ? (uint16_t)(s->quiet_ticks + 1u) : s->quiet_ticks;
     } else {
@@ -123,41 +156,56 @@ static void track(const brake_calib_t *calib, decel_mon_t *s, const brake_inputs
 
 /* Without drive torque a car rolling forward has only rearward forces on
  * it (brakes, road load): its specific force cannot point forward. */
-static bool reads_forward(const decel_mon_t *s, const brake_inputs_t *in, int32_t v_mmps)
+static bool reads_forward(const brake_calib_t *calib, const decel_mon_t *s, const brake_inputs_t *in, int32_t w_sum)
 {
-    return s->drive_free_ticks >= DECEL_MON_DRIVE_SETTLE_TICKS && v_mmps > DECEL_MON_V_MIN_mmps &&
+    return s->drive_free_ticks >= DECEL_MON_DRIVE_SETTLE_TICKS && faster_than(calib, w_sum, DECEL_MON_V_MIN_mmps) &&
            accel_known(s, in) && in->accel_long_mmps2 > DECEL_MON_FORWARD_mmps2;
+}
+
+/* The quiet tick's verdicts: *accel_bad when the accelerometer is not
+ * confirmed, *decel_bad when a confirmed one is outside the band. */
+static void judge(const brake_calib_t *calib, const decel_mon_t *s, const brake_inputs_t *in,
+                  const decel_mon_ctx_t *ctx, bool *accel_bad, bool *decel_bad)
+{
+    /* The window: the oldest sample to the newest; the mean acceleration
+     * over the samples after the oldest. */
+    const size_t oldest = (s->head + 1u) % RING;
+    const uint32_t win_raw_us = s->dt_sum_us - s->dt_us[oldest];
+    const uint32_t win_us = (win_raw_us > 0u) ? win_raw_us : 1u;
+    const int32_t d_accel = -(s->accel_sum_mmps2 - s->accel_mmps2[oldest]) / (int32_t)DECEL_MON_WINDOW;
+    const int32_t w_now = s->w_sum_mradps[s->head];
+    const int64_t r_um = calib->wheel_radius_um;
+    /* The mean wheel's speed change dw_sum / 4 x r over the window:
+     * mrad/s x um / us is mm/s^2. */
+    const int32_t d_wheel = fxp_sat_i32((((int64_t)s->w_sum_mradps[oldest] - w_now) * r_um) /
+                                        ((int64_t)BRAKE_WHEELS * (int64_t)win_us));
+    const int32_t v_mmps = fxp_sat_i32(((int64_t)w_now * r_um) / ((int64_t)BRAKE_WHEELS * UM_PER_MM * UM_PER_MM));
+    const decel_mon_band_x_t b = decel_mon_band_x(calib, ctx->force, v_mmps);
+    const int64_t w_N = (calib->weight_N > 0) ? calib->weight_N : 1;
+    const int64_t gap = abs64((int64_t)d_accel - d_wheel);
+    const bool confirmed = gap <= decel_mon_accel_band(d_accel, d_wheel, v_mmps, win_us) ||
+                           outside((int64_t)d_wheel * w_N, &b) >= gap * w_N;
+    const int32_t d_now = -fxp_clamp_i32(in->accel_long_mmps2, -DECEL_MON_ACCEL_CLAMP_mmps2,
+                                         DECEL_MON_ACCEL_CLAMP_mmps2);
+    *accel_bad = !confirmed;
+    *decel_bad = confirmed && outside((int64_t)d_now * w_N, &b) > 0;
 }
 
 void decel_mon_step(const brake_calib_t *calib, decel_mon_t *s, const brake_inputs_t *in,
                     const decel_mon_ctx_t *ctx, brake_tick_t *t)
 {
-    const int32_t v_mmps = mean_wheel_mmps(calib, in->wheel_speed_mradps);
-    track(calib, s, in, ctx, t->dt_us, v_mmps);
+    int64_t w_sum = 0;
+    for (size_t i = 0u; i < (size_t)BRAKE_WHEELS; i++) {
+        w_sum += in->wheel_speed_mradps[i];
+    }
+    const int32_t w = fxp_sat_i32(w_sum);
+    track(calib, s, in, ctx, t->dt_us, w);
     bool decel_bad = false;
-    bool accel_bad = reads_forward(s, in, v_mmps);
+    bool accel_bad = reads_forward(calib, s, in, w);
     if (s->quiet_ticks >= DECEL_MON_QUIET_TICKS) {
-        /* The window: the oldest sample to the newest; the mean
-         * acceleration over the samples after the oldest. */
-        const size_t oldest = (s->head + 1u) % (DECEL_MON_WINDOW + 1u);
-        int64_t win_us = 0;
-        int64_t accel_sum = 0;
-        for (size_t k = 0u; k <= DECEL_MON_WINDOW; k++) {
-            if (k != oldest) {
-                win_us += s->dt_us[k];
-                accel_sum += s->accel_mmps2[k];
-            }
-        }
-        win_us = (win_us > 0) ? win_us : 1;
-        const int64_t d_accel = -accel_sum / (int64_t)DECEL_MON_WINDOW;
-        const int64_t d_wheel = (((int64_t)s->v_mmps[oldest] - v_mmps) * US_PER_S) / win_us;
-        const decel_mon_band_t b = decel_mon_band(calib, ctx->force, v_mmps);
-        const int64_t gap = abs64(d_accel - d_wheel);
-        const bool confirmed =
-            gap <= decel_mon_accel_band(fxp_sat_i32(d_accel), fxp_sat_i32(d_wheel), v_mmps, (uint32_t)win_us) ||
-            outside(d_wheel, &b) >= gap;
-        accel_bad = accel_bad || !confirmed;
-        decel_bad = confirmed && outside(-(int64_t)in->accel_long_mmps2, &b) > 0;
+        bool quiet_accel_bad = false;
+        judge(calib, s, in, ctx, &quiet_accel_bad, &decel_bad);
+        accel_bad = accel_bad || quiet_accel_bad;
     }
     s->accel_bad_ticks = accel_bad ? (uint8_t)(s->accel_bad_ticks + ((s->accel_bad_ticks < UINT8_MAX) ? 1u : 0u)) : 0u;
     if (s->accel_bad_ticks >= DECEL_MON_ACCEL_TICKS) {

@@ -96,6 +96,7 @@ _Static_assert(DECEL_MON_QUIET_TICKS > DECEL_MON_WINDOW, "the whole window lies 
  * - accelerometer: 0.1 m/s^2 offset after zero-point calibration (as
  *   ABS_DECEL_FLOOR_mmps2), 2 % scale, and 5 % for the body's pitch under
  *   braking (3 degrees per g tilts the sensor by g sin 3 deg = 0.05 g per g). */
+#define DECEL_MON_FORCE_MAX_N 1000000 /* modelled forces are taken up to 1 MN (int32 headroom) */
 #define DECEL_MON_MASS_MAX_PCT 110
 #define DECEL_MON_MASS_MIN_PCT 70
 #define DECEL_MON_HYD_TOL_PCT 20
@@ -149,12 +150,26 @@ typedef struct {
     int32_t hi_mmps2;
 } decel_mon_band_t;
 
-/* State slice of brake_ctrl_t: the last DECEL_MON_WINDOW + 1 ticks' mean
- * wheel speed, acceleration and tick time, and the quiet phase. */
+/* The same band times the calibration's weight_N (mm/s^2 x N, the unit of
+ * a force times g): the stage compares in it, with no division per tick. */
 typedef struct {
-    int32_t v_mmps[DECEL_MON_WINDOW + 1u];
-    int32_t accel_mmps2[DECEL_MON_WINDOW + 1u];
-    uint32_t dt_us[DECEL_MON_WINDOW + 1u];
+    int64_t lo;
+    int64_t hi;
+} decel_mon_band_x_t;
+
+/* Acceleration samples are kept within +-DECEL_MON_ACCEL_CLAMP_mmps2 (20 g,
+ * beyond any car; the unknown value too), so the window's sum fits an int32. */
+#define DECEL_MON_ACCEL_CLAMP_mmps2 200000
+
+/* State slice of brake_ctrl_t: the last DECEL_MON_WINDOW + 1 ticks' wheel
+ * speed sum, acceleration and tick time with their running sums, and the
+ * quiet phase. */
+typedef struct {
+    int32_t w_sum_mradps[DECEL_MON_WINDOW + 1u]; /* the four wheel speeds added */
+    int32_t accel_mmps2[DECEL_MON_WINDOW + 1u];  /* clamped */
+    uint32_t dt_us[DECEL_MON_WINDOW + 1u];       /* at most BRAKE_DT_MAX_us each */
+    int32_t accel_sum_mmps2;   /* of all DECEL_MON_WINDOW + 1 samples */
+    uint32_t dt_sum_us;        /* of all DECEL_MON_WINDOW + 1 samples */
     uint8_t head;              /* index of the newest sample */
     uint16_t quiet_ticks;      /* quiet ticks in a row (saturating) */
     int32_t force_ref_N;       /* modelled force the quiet phase began at */
@@ -166,14 +181,20 @@ typedef struct {
 /* Reset s: no history, accelerometer trusted. */
 void decel_mon_init(decel_mon_t *s);
 
-/* The accelerometer's band for force f (N, both parts >= 0 while braking)
- * at v_mmps (>= 0) with calib's weight; see the constants. Saturates at the
- * int32 range. */
+/* The accelerometer's band for force f (N, both parts >= 0 while braking,
+ * each taken within 0..DECEL_MON_FORCE_MAX_N) at v_mmps (>= 0) with calib's
+ * weight, times the weight (decel_mon_band_x_t); see the constants.
+ * Integer steps: forces and drag in whole N (rounded toward the outside of
+ * the band), the speed rounded up to 0.1 m/s. */
+decel_mon_band_x_t decel_mon_band_x(const brake_calib_t *calib, applied_total_t f, int32_t v_mmps);
+
+/* decel_mon_band_x() divided by the weight (mm/s^2, rounded toward zero). */
 decel_mon_band_t decel_mon_band(const brake_calib_t *calib, applied_total_t f, int32_t v_mmps);
 
 /* Largest |accelerometer - wheels| deceleration difference (mm/s^2) a
- * healthy accelerometer shows at decelerations accel_mmps2 and wheel_mmps2,
- * speed v_mmps, over a window of window_us (> 0); see the constants. */
+ * healthy accelerometer shows at decelerations accel_mmps2 and wheel_mmps2
+ * (each taken within +-DECEL_MON_ACCEL_CLAMP_mmps2), speed v_mmps, over a
+ * window of window_us (> 0); see the constants. */
 int32_t decel_mon_accel_band(int32_t accel_mmps2, int32_t wheel_mmps2, int32_t v_mmps, uint32_t window_us);
 
 /* One tick: sets t->accel_mmps2 (in's, or BRAKE_ACCEL_UNKNOWN_mmps2 once

@@ -70,21 +70,21 @@ static void test_decel_mon_band_no_force_road_load_and_offset_only(void)
     const applied_total_t f = {0, 0};
     const decel_mon_band_t b = decel_mon_band(&cal, f, 0);
     /* lo: no force, minus the 100 mm/s^2 offset; hi: rolling 147 x 1.07 =
-     * 157 (floor), + 100 */
+     * 157.3, rounded up to 158, + 100 */
     TEST_ASSERT_EQUAL_INT32(-100, b.lo_mmps2);
-    TEST_ASSERT_EQUAL_INT32(257, b.hi_mmps2);
+    TEST_ASSERT_EQUAL_INT32(258, b.hi_mmps2);
 }
 
 static void test_decel_mon_band_drag_at_30_mps_at_lightest_mass(void)
 {
     const applied_total_t f = {0, 0};
     const decel_mon_band_t b = decel_mon_band(&cal, f, 30000);
-    /* 0.65 x 900 = 585 N = 585000 mN; / (0.7 x 13633 / 9.807 kg) =
-     * 585000 x 9807 x 100 / (13633 x 70) / 1000 = 601 mm/s^2 (floor);
-     * (147 + 601) x 1.07 = 800 (floor) + 100 */
-    TEST_ASSERT_EQUAL_INT32(900, b.hi_mmps2);
+    /* 0.65 x 30^2 = 585 N; x 1.07 / 0.7 = 894.2, up to 895 N; on the design
+     * weight 895 x 9.807 / 13633 N = 643.8 mm/s^2, + 258 (rolling and
+     * offset as without drag) = 901.8, floor 901 */
+    TEST_ASSERT_EQUAL_INT32(901, b.hi_mmps2);
     /* none at rest */
-    TEST_ASSERT_EQUAL_INT32(257, decel_mon_band(&cal, f, 0).hi_mmps2);
+    TEST_ASSERT_EQUAL_INT32(258, decel_mon_band(&cal, f, 0).hi_mmps2);
     TEST_ASSERT_EQUAL_INT32(-100, b.lo_mmps2);
 }
 
@@ -94,12 +94,12 @@ static void test_decel_mon_band_hydraulic_and_regen_tolerances_and_mass(void)
      * hi 1.2 x 3000 + 1.1 x 1000 = 4700 N. */
     const applied_total_t f = {1000, 3000};
     const decel_mon_band_t b = decel_mon_band(&cal, f, 0);
-    /* lo: 3300 x 9807 x 100 / (13633 x 110) = 2158 (floor), x 0.93 = 2006
-     * (floor), - 100 */
-    TEST_ASSERT_EQUAL_INT32(1906, b.lo_mmps2);
-    /* hi: 4700 x 9807 x 100 / (13633 x 70) = 4829 (floor), + 147 = 4976,
-     * x 1.07 = 5324 (floor), + 100 */
-    TEST_ASSERT_EQUAL_INT32(5424, b.hi_mmps2);
+    /* lo: 3300 x 0.93 / 1.10 = 2790 N; 2790 x 9807 / 13633 = 2007.0
+     * mm/s^2, - 100 */
+    TEST_ASSERT_EQUAL_INT32(1907, b.lo_mmps2);
+    /* hi: 4700 x 1.07 / 0.70 = 7184.3, up to 7185 N; 7185 x 9807 / 13633
+     * = 5168.6 mm/s^2, + 258 = 5426.6, floor */
+    TEST_ASSERT_EQUAL_INT32(5426, b.hi_mmps2);
 }
 
 static void test_decel_mon_band_negative_parts_count_as_none(void)
@@ -107,7 +107,7 @@ static void test_decel_mon_band_negative_parts_count_as_none(void)
     const applied_total_t f = {-5000, -5000};
     const decel_mon_band_t b = decel_mon_band(&cal, f, 0);
     TEST_ASSERT_EQUAL_INT32(-100, b.lo_mmps2);
-    TEST_ASSERT_EQUAL_INT32(257, b.hi_mmps2);
+    TEST_ASSERT_EQUAL_INT32(258, b.hi_mmps2);
 }
 
 static void test_decel_mon_accel_band_grade_offset_scale_radius_slip(void)
