@@ -123,9 +123,9 @@ def test_problems_unknown_fault_kind_reported(source, facts):
 
 def test_problems_fault_kinds_read_from_sil_source(fw: Path, source):
     sil = fw / "host_sim" / "sil.c"
-    sil.write_text(sil.read_text().replace('{"accel-stuck", false}', '{"accel-frozen", false}'))
+    sil.write_text(sil.read_text().replace('{"pedal-a-high", false}', '{"pedal-a-full", false}'))
     bad = safety_doc.problems(source, safety_doc.Facts(fw))
-    assert any("'accel-stuck' does not exist" in b for b in bad), bad
+    assert any("'pedal-a-high' does not exist" in b for b in bad), bad
 
 
 def test_problems_planned_id_that_exists_must_switch(fw: Path, source):
