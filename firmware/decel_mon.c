@@ -182,13 +182,22 @@ static void judge(const brake_calib_t *calib, const decel_mon_t *s, const brake_
     const int32_t v_mmps = fxp_sat_i32(((int64_t)w_now * r_um) / ((int64_t)BRAKE_WHEELS * UM_PER_MM * UM_PER_MM));
     const decel_mon_band_x_t b = decel_mon_band_x(calib, ctx->force, v_mmps);
     const int64_t w_N = (calib->weight_N > 0) ? calib->weight_N : 1;
-    const int64_t gap = abs64((int64_t)d_accel - d_wheel);
-    const bool confirmed = gap <= decel_mon_accel_band(d_accel, d_wheel, v_mmps, win_us) ||
-                           outside((int64_t)d_wheel * w_N, &b) >= gap * w_N;
+    const int64_t band_x = (int64_t)decel_mon_accel_band(d_accel, d_wheel, v_mmps, win_us) * w_N;
+    const int64_t gap_x = abs64((int64_t)d_accel - d_wheel) * w_N;
+    const int64_t wheel_off_x = outside((int64_t)d_wheel * w_N, &b);
+    /* Two against one: the accelerometer off the wheels and off the model,
+     * the wheels with the model (within the grade they may add, and nearer
+     * to it than to the accelerometer). */
+    const bool outvoted = gap_x > band_x && outside((int64_t)d_accel * w_N, &b) > 0 &&
+                          wheel_off_x <= (int64_t)DECEL_MON_GRADE_mmps2 * w_N && wheel_off_x < gap_x;
+    /* Wheels slowing faster than the car reads by more than the band: the
+     * slip is growing (the adhesion's limit before slip control takes over),
+     * so neither the wheels nor the force the model asks for are the car's. */
+    const bool sliding = ((int64_t)d_wheel - d_accel) * w_N > band_x;
     const int32_t d_now = -fxp_clamp_i32(in->accel_long_mmps2, -DECEL_MON_ACCEL_CLAMP_mmps2,
                                          DECEL_MON_ACCEL_CLAMP_mmps2);
-    *accel_bad = !confirmed;
-    *decel_bad = confirmed && outside((int64_t)d_now * w_N, &b) > 0;
+    *accel_bad = outvoted;
+    *decel_bad = !outvoted && !sliding && outside((int64_t)d_now * w_N, &b) > 0;
 }
 
 void decel_mon_step(const brake_calib_t *calib, decel_mon_t *s, const brake_inputs_t *in,

@@ -30,18 +30,23 @@
  * as soon as the driver brakes.
  * Verdicts of a quiet tick, the accelerometer being the one measurement
  * that two others can confirm or outvote:
- * - the accelerometer is confirmed if it agrees with the wheels within
- *   decel_mon_accel_band(), or if the wheels lie further from the model's
- *   band than from it (the wheels side with the accelerometer against the
- *   model: a brake that lets go reduces the slip, so the wheels then read
- *   even less deceleration than the car);
- * - an accelerometer that is not confirmed for DECEL_MON_ACCEL_TICKS in a
+ * - the accelerometer is outvoted when it is off the wheels by more than
+ *   decel_mon_accel_band() and outside the model's band, while the wheels
+ *   are within the model's band widened by the grade bound and nearer to it
+ *   than to the accelerometer (two against one; a brake that lets go
+ *   reduces the slip, so the wheels then read even less deceleration than
+ *   the car and side with the accelerometer);
+ * - wheels slowing faster than the accelerometer reads by more than that
+ *   band are sliding (the slip grows at the adhesion's limit before slip
+ *   control takes over): no deceleration verdict, the road limits the force;
+ * - an accelerometer outvoted for DECEL_MON_ACCEL_TICKS in a
  *   row is implausible for the rest of the ignition cycle (a stuck sensor
  *   agrees again whenever the true value passes its reading): the tick's
  *   acceleration is then BRAKE_ACCEL_UNKNOWN_mmps2, as for a lost ESC_ACCEL
  *   (ecu.h, abs.h), and DIAG_ID_ACCEL_LOST's condition is raised;
- * - a confirmed accelerometer outside the model's band raises
- *   DIAG_ID_DECEL's condition (debounced and latched by the table).
+ * - an accelerometer that is not outvoted, with wheels not sliding, outside
+ *   the model's band raises DIAG_ID_DECEL's condition (debounced and
+ *   latched by the table).
  * A stuck accelerometer whose value equals the true one is harmless and
  * unseen until they differ by the accelerometer band; none is seen outside
  * quiet ticks (under ABS, while driving, during a change of braking).

@@ -197,6 +197,32 @@ static void test_decel_mon_step_brake_lets_go_wheels_beyond_accel_blames_brakes(
     TEST_ASSERT_FALSE(t.accel_implausible);
 }
 
+static void test_decel_mon_step_wheels_locking_at_adhesion_limit_no_verdict(void)
+{
+    /* z 0.9 asked on a road that gives 0.8 g: the wheels slow at 13 m/s^2
+     * (the slip grows before slip control takes over) while the car, and
+     * its accelerometer, decelerate at 7.8: neither is blamed. */
+    ctx.force.hyd_N = force_for_decel_N(8826);
+    ticks_clean(100, 13000, 7800);
+    /* z 0.3 on ice (0.1 g): the accelerometer is below the model's band,
+     * but the wheels lock (20 m/s^2, beyond the model's band by more than
+     * a grade): no deceleration fault, and the accelerometer is not
+     * outvoted either. */
+    setUp();
+    ctx.force.hyd_N = force_for_decel_N(2942);
+    v_umps = 40000000;
+    ticks_clean(100, 20000, 980);
+}
+
+static void test_decel_mon_step_accel_within_model_band_not_outvoted_by_wheels(void)
+{
+    /* The wheels read 4.9 m/s^2 off the accelerometer but the accelerometer
+     * agrees with the model (2.6 m/s^2 within 0.68 .. 1.83 of 3 m/s^2): no
+     * two-against-one. */
+    ctx.force.hyd_N = force_for_decel_N(3000);
+    ticks_clean(100, 7500, 2600);
+}
+
 static void test_decel_mon_step_force_change_restarts_quiet_phase(void)
 {
     ctx.force.hyd_N = force_for_decel_N(1716);
@@ -380,6 +406,8 @@ int main(void)
     RUN_TEST(test_decel_mon_step_half_the_modelled_braking_raises_decel_when_quiet);
     RUN_TEST(test_decel_mon_step_more_than_modelled_braking_raises_decel);
     RUN_TEST(test_decel_mon_step_brake_lets_go_wheels_beyond_accel_blames_brakes);
+    RUN_TEST(test_decel_mon_step_wheels_locking_at_adhesion_limit_no_verdict);
+    RUN_TEST(test_decel_mon_step_accel_within_model_band_not_outvoted_by_wheels);
     RUN_TEST(test_decel_mon_step_force_change_restarts_quiet_phase);
     RUN_TEST(test_decel_mon_step_not_judged_under_abs_drive_push_through_or_slow);
     RUN_TEST(test_decel_mon_step_accel_lost_not_judged_unknown_passed_on);
