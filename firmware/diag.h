@@ -36,6 +36,10 @@
  * - DIAG_REACT_PUSH_THROUGH_NOW: the same push-through at once, without a
  *   hold: for a fault of the modulator itself, while the driver's demand is
  *   known (pushthru.h).
+ * - DIAG_ID_DECEL reacts with DIAG_REACT_PUSH_THROUGH as well: the
+ *   brakes do not do what the controller tells them, so after the same
+ *   hold the driver's master-cylinder pressure brakes through the open
+ *   isolation valves (pushthru.h), and no traction.
  * The execution faults (DIAG_ID_EXEC, DIAG_ID_CAN_BUS) come from the board
  * through brake_inputs_t.exec_fault_mask; on the VCU a latched EXEC also
  * stops the watchdog kicks (firmware/app/app.h), so the board resets.
@@ -53,7 +57,7 @@
 #define DIAG_ID_INV_FRONT 3u        /* front inverter reports a fault or its status timed out */
 #define DIAG_ID_INV_REAR 4u         /* rear inverter reports a fault or its status timed out */
 #define DIAG_ID_BMS_LOST 5u         /* BMS limits or state timed out (charge limits 0) */
-#define DIAG_ID_ACCEL_LOST 6u       /* ESC_ACCEL timed out */
+#define DIAG_ID_ACCEL_LOST 6u       /* ESC_ACCEL timed out or implausible (decel_mon.h) */
 #define DIAG_ID_CURVE_I 7u          /* self-check: commanded rear share above curve I */
 /* A wheel speed that contradicts its axle's motor speed (monitor.h). Its own
  * identifier, not an extension of WHEEL_SPEED_LOST: it needs a debounce and
@@ -72,7 +76,10 @@
  * requests should give (hyd_mon.h): the modulator builds too much or too
  * little. */
 #define DIAG_ID_HYD_PRESSURE 14u /* a circuit pressure the ESC measures contradicts the requests */
-#define DIAG_ID_COUNT 15u
+/* The car decelerates other than the forces the controller applies should
+ * make it (decel_mon.h): over- or under-braking. */
+#define DIAG_ID_DECEL 15u /* the deceleration contradicts the modelled brake forces (over- or under-braking) */
+#define DIAG_ID_COUNT 16u
 
 /* The bit of fault id (DIAG_ID_*) in the 16-bit condition, active and
  * latched masks: a 16-bit one, since the ids reach past bit 7. */

@@ -82,7 +82,9 @@ ABS_BLIND = {("ABS mu=0.3", "ESC_ACCEL frames stop")}
 UDDS_ONSET = {("UDDS", fault_matrix.NO_FAULT)}
 HYD_GAIN_LATE = {(sc, f"{c} circuit builds {g} % of its request") for sc in ("z=0.10", "z=0.35", "UDDS")
                  for c in ("front", "rear") for g in (50, 150)}
-KNOWN_FAILING = (UDDS_ONSET | HYD_GAIN_LATE | MCP_GAIN_UNDETECTED | BOTH_PEDALS | TORQUE_REAR_LATE | WHEEL_STUCK_LATE |
+DECEL_SUPERSEDED = {(sc, "rear motor gives nothing, both hydraulic circuits no pressure (nothing makes up)")
+                    for sc in ("z=0.10", "z=0.35", "UDDS", "ABS mu=0.3")}
+KNOWN_FAILING = (UDDS_ONSET | HYD_GAIN_LATE | DECEL_SUPERSEDED | MCP_GAIN_UNDETECTED | BOTH_PEDALS | TORQUE_REAR_LATE | WHEEL_STUCK_LATE |
                  ABS_BLIND)
 
 
@@ -148,6 +150,16 @@ def test_fault_matrix_udds_no_fault_onset_within_5pct_of_driver(matrix):
 def test_fault_matrix_hyd_gain_within_ftti(matrix):
     _, (_, results) = matrix
     assert all(r["ok"] for r in rows_of(results, HYD_GAIN_LATE))
+
+
+@pytest.mark.xfail(strict=True, reason="with the ESC's circuit pressures (both shipped vehicles) lost hydraulics are "
+                   "found first by DIAG_ID_HYD_PRESSURE (late at the low pressures of z 0.10 and UDDS), which pushes "
+                   "through at once, so the deceleration monitor's own hold is not what happens; under ABS nothing "
+                   "is judged. tests/sim/test_decel_monitor.py checks DIAG_ID_DECEL on a vehicle without the "
+                   "pressures")
+def test_fault_matrix_applied_force_row_by_decel(matrix):
+    _, (_, results) = matrix
+    assert all(r["ok"] for r in rows_of(results, DECEL_SUPERSEDED))
 
 
 @pytest.mark.xfail(strict=True, reason="below z 0.2 a 25 % gain stays inside the vote's 0.05 agreement band: "

@@ -20,6 +20,8 @@ import tomllib
 
 import pytest
 
+from vehicle_sources import no_feedback_source
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SIL = os.path.join(ROOT, "build", "host", "sil")
 UDDS = os.path.join(ROOT, "tables", "cycles", "udds.csv")
@@ -35,16 +37,6 @@ VEHICLES = ("ma2020", "yang2020")
 def table(vehicle):
     with open(os.path.join(ROOT, "tables", f"{vehicle}.toml"), "rb") as f:
         return tomllib.load(f)
-
-
-def no_feedback_source(tmp_path, vehicle):
-    """A copy of the vehicle's calibration source whose ESC reports no circuit pressures."""
-    text = open(os.path.join(ROOT, "tables", f"{vehicle}.toml"), encoding="utf-8").read()
-    key = 'pressure_feedback = { value = "circuit"'
-    assert text.count(key) == 1
-    path = tmp_path / f"{vehicle}_nofb.toml"
-    path.write_text(text.replace(key, 'pressure_feedback = { value = "none"'), encoding="utf-8")
-    return str(path)
 
 
 def push_through_floor_frac(vehicle):
@@ -115,9 +107,12 @@ def test_hyd_gain_fault_detected_pushed_through_stop_held(tmp_path, base, vehicl
 
 @pytest.mark.parametrize("link", [[], ["--link", "inproc"]], ids=["direct", "inproc"])
 def test_hyd_gain_fault_no_feedback_vehicle_not_judged(tmp_path, link):
+    """Without the ESC's circuit pressures the hydraulic monitor judges nothing;
+    what the lost front pressure does to the car is the deceleration
+    monitor's to find (tests/sim/test_decel_monitor.py)."""
     s, rows, _ = sil(tmp_path, "n", [*STOP, *link, "--vehicle", no_feedback_source(tmp_path, "ma2020"),
                                      "--fault", f"hyd-front-gain=0.5@{T_INJECT_S:g}"])
-    assert s["faults"][0]["detected"] is None
+    assert s["faults"][0]["detected"] != "DIAG_ID_HYD_PRESSURE"
     assert s["diag_faults_seen"] & HYD_BIT == 0
     assert all(int(r["diag_active"]) & HYD_BIT == 0 for r in rows)
 

@@ -206,6 +206,8 @@ INJECTIONS = [
     ("DIAG_ID_HYD_PRESSURE", "front circuit builds 150 % of its request", ["--fault", "hyd-front-gain=1.5@{t}"]),
     ("DIAG_ID_HYD_PRESSURE", "rear circuit builds 50 % of its request", ["--fault", "hyd-rear-gain=0.5@{t}"]),
     ("DIAG_ID_HYD_PRESSURE", "rear circuit builds 150 % of its request", ["--fault", "hyd-rear-gain=1.5@{t}"]),
+    ("DIAG_ID_DECEL", "rear motor gives nothing, both hydraulic circuits no pressure (nothing makes up)",
+     ["--fault", "motor-rear-gain=0@{t}", "--fault", "hyd-front-gain=0@{t}", "--fault", "hyd-rear-gain=0@{t}"]),
     (None, "ESC_HYD_PRESSURE frames stop", ["--link", "inproc", "--link-fault", "hyd-pressure-stop@{t}:100000"]),
     (None, "frames with identifiers the VCU does not receive",
      ["--link", "inproc", "--link-fault", "unknown-ids@{t}:100000"]),
@@ -247,6 +249,10 @@ INJECTED_AS = {
         ("FL wheel speed sensor drops out", "RR wheel speed sensor drops out"),
     ("Wheel speed (each of FL, FR, RL, RR)", "frozen at a non-zero value"):
         ("FL wheel speed sensor freezes", "RR wheel speed sensor freezes"),
+    ("Applied braking force (hydraulics and motors together)",
+     "the wheels brake much less or much more than the controller's applied-force observer says, unseen by the "
+     "actuators' own reports"):
+        ("rear motor gives nothing, both hydraulic circuits no pressure (nothing makes up)",),
 }
 # Failure modes the SIL cannot inject: (item, what) -> why, and the test that covers it instead.
 NOT_INJECTABLE = {
@@ -272,11 +278,16 @@ NOT_INJECTABLE = {
         "checks that an untrusted motor speed blames no wheel (test_monitor_step_untrusted_or_common_motor_speed_"
         "blames_no_wheel)",
     ("Delivered torque signal (front, rear)", "the report itself stuck at the command (hides a motor fault)"):
-        "planned deceleration monitor; no SIL fault kind makes the report copy the command",
+        "no SIL fault kind makes the report copy the command; the deceleration monitor sees what such a motor "
+        "does to the car (the applied-force row: rear motor and both circuits giving nothing)",
     ("BMS limits and state", "charge limits too high"):
         "external: the BMS's own cell protection; no SIL fault kind",
     ("Accelerometer", "offset or drift"):
-        "planned deceleration monitor; no SIL fault kind offsets the accelerometer",
+        "no SIL fault kind offsets the accelerometer (a gap below the grade bound; the row is planned)",
+    ("Accelerometer", "frozen at its reading"):
+        "frozen 3 s into a stop it reads the true deceleration and stays harmless until the two differ, which "
+        "these scenarios never show; tests/sim/test_decel_monitor.py freezes it before the braking (a launch "
+        "stop) and checks DIAG_ID_ACCEL_LOST within 90 ms of the brake demand and the clean stop",
     ("Every received message", "frames delayed or out of order"):
         "the in-process link delivers every frame in its tick; tests/firmware/test_e2e.c "
         "(test_e2e_rx_check_stale_counter_rejected_then_resyncs) checks the sequence errors",
