@@ -185,7 +185,7 @@ static bool other_axle_cap_kPa(const brake_calib_t *c, const abs_state_t *st, co
                                const abs_out_t *out, uint8_t mask, size_t i, int32_t *cap_kPa)
 {
     const bool front = i < BRAKE_WHEEL_RL;
-    const size_t first = front ? BRAKE_WHEEL_RL : BRAKE_WHEEL_FL;
+    const size_t first = front ? (size_t)BRAKE_WHEEL_RL : (size_t)BRAKE_WHEEL_FL;
     int32_t p_other = INT32_MAX;
     for (size_t k = first; k < first + 2u; k++) {
         if ((mask & (1u << k)) != 0u && (in->ignore_mask & (1u << k)) == 0u && k != st->anchor_wheel) {
