@@ -257,11 +257,12 @@ CORTEXM_INC  := $(FW_INC) -Ihal/cortexm
 APP_SRCS     := firmware/app/app.c
 VCU_APP_SRCS := $(APP_SRCS) firmware/app/vcu_main.c
 VCU_HAL_SRCS := hal/cortexm/startup.c hal/cortexm/hal_stm32f4.c hal/cortexm/can_ring.c
-PIL_SRCS     := hal/cortexm/startup.c hal/cortexm/semihost.c tests/target/pil_main.c hal/cortexm/pil_pack.c
+PIL_SRCS     := hal/cortexm/startup.c hal/cortexm/semihost.c tests/target/pil_io.c tests/target/pil_main.c hal/cortexm/pil_pack.c
 VCU_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(GEN_CALIB_SRCS) $(VCU_APP_SRCS) $(VCU_HAL_SRCS))
 PIL_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(PIL_SRCS))
 # The CMAC check image: the firmware's AES / CMAC objects on the PIL start-up and semihosting.
-CMAC_PIL_SRCS := firmware/aes.c firmware/cmac.c hal/cortexm/startup.c hal/cortexm/semihost.c tests/target/cmac_pil_main.c
+CMAC_PIL_SRCS := firmware/aes.c firmware/cmac.c hal/cortexm/startup.c hal/cortexm/semihost.c tests/target/pil_io.c \
+                 tests/target/cmac_pil_main.c
 CMAC_PIL_OBJS := $(patsubst %.c,$(TGT)/obj/%.o,$(CMAC_PIL_SRCS))
 .PHONY: target pil target-report flash target-apt cmac-pil
 
@@ -499,7 +500,7 @@ fuzz: $(VENV)/.stamp fuzz-build
 
 # MISRA C:2012 with cppcheck's addon over firmware/ (with firmware/app/), hal/,
 # the generated calibrations linked into the VCU image and the PIL harness
-# tests/target/pil_main.c; deviations in tools/misra_deviations.txt (documented
+# tests/target/pil_main.c with pil_io.c; deviations in tools/misra_deviations.txt (documented
 # in docs/MISRA.md). The file list is the tool's default.
 misra: $(VENV)/.stamp $(BUILD)/.hard-apt-stamp $(LCM_GEN)/.stamp
 	@$(PY) tools/misra_check.py --build $(BUILD) --deviations tools/misra_deviations.txt

@@ -27,8 +27,11 @@
 
 #include "cmac.h"
 #include "cortexm_regs.h"
+#include "pil_io.h"
 #include "semihost.h"
 #include "startup.h"
+
+const char *const pil_io_name = "cmac-pil";
 
 #define CMAC_PIL_IN_MAGIC 0x43414D43u  /* "CMAC" */
 #define CMAC_PIL_OUT_MAGIC 0x4F414D43u /* "CMAO" */
@@ -54,58 +57,6 @@ static uint8_t macs[CMAC_PIL_BLOCK][CMAC_MAC_BYTES];
 static cmac_ctx_t ctx;
 static char cmdline[CMAC_PIL_CMDLINE_LEN];
 
-static void fail(const char *what, const char *detail) __attribute__((noreturn));
-static void fail(const char *what, const char *detail)
-{
-    semihost_puts("cmac-pil: ");
-    semihost_puts(what);
-    if (detail != NULL) {
-        semihost_puts(": ");
-        semihost_puts(detail);
-    }
-    semihost_puts("\n");
-    semihost_exit(false);
-}
-
-void startup_isr_hard_fault(void)
-{
-    fail("hard fault", NULL);
-}
-
-static void put_u32(uint32_t v)
-{
-    char buf[11];
-    uint32_t i = sizeof buf - 1u;
-    buf[i] = '\0';
-    do {
-        i--;
-        buf[i] = (char)('0' + (char)(v % 10u));
-        v /= 10u;
-    } while (v != 0u && i > 0u);
-    semihost_puts(&buf[i]);
-}
-
-static void read_all(int32_t h, void *buf, uint32_t len, const char *path)
-{
-    if (semihost_read(h, buf, len) != (int32_t)len) {
-        fail("short read", path);
-    }
-}
-
-static void write_all(int32_t h, const void *buf, uint32_t len, const char *path)
-{
-    if (semihost_write(h, buf, len) != SEMIHOST_OK) {
-        fail("write failed", path);
-    }
-}
-
-static void systick_free_run(void)
-{
-    CM_SYST_RVR = CM_SYST_MAX;
-    CM_SYST_CVR = 0u;
-    CM_SYST_CSR = CM_SYST_CSR_ENABLE | CM_SYST_CSR_CLKSOURCE;
-}
-
 /* SysTick counts since t0 (a down counter, wraps at 2^24). */
 static uint32_t elapsed(uint32_t t0)
 {
@@ -117,9 +68,9 @@ static void report(const char *name, uint32_t systick)
     semihost_puts("cost ");
     semihost_puts(name);
     semihost_puts(" ");
-    put_u32(CMAC_PIL_COST_CALLS);
+    pil_io_put_u32(CMAC_PIL_COST_CALLS);
     semihost_puts(" ");
-    put_u32(systick);
+    pil_io_put_u32(systick);
     semihost_puts("\n");
 }
 
@@ -132,7 +83,7 @@ __attribute__((noinline)) static void measure_costs(const uint8_t key[AES_KEY_BY
     (void)cmac_init(&ctx, key);
     (void)cmac_compute(&ctx, frame, CMAC_PIL_FRAME_BYTES, mac);
     (void)cmac_truncate(mac, CMAC_PIL_COST_TAG_bits, tag);
-    systick_free_run();
+    pil_io_systick_free_run();
     uint32_t t0 = CM_SYST_CVR;
     for (uint32_t i = 0u; i < CMAC_PIL_COST_CALLS; i++) {
         (void)cmac_compute(&ctx, frame, CMAC_PIL_FRAME_BYTES, mac);
@@ -152,7 +103,7 @@ __attribute__((noinline)) static void measure_costs(const uint8_t key[AES_KEY_BY
     }
     report("init", elapsed(t0));
     if (bad != 0u) {
-        fail("cost loop: verification failed", NULL);
+        pil_io_fail("cost loop: verification failed", NULL);
     }
 }
 
@@ -161,12 +112,12 @@ static int32_t open_cases(const char *in_path, uint32_t *count)
 {
     const int32_t hin = semihost_open(in_path, SEMIHOST_MODE_RB);
     if (hin < 0) {
-        fail("cannot open", in_path);
+        pil_io_fail("cannot open", in_path);
     }
     uint32_t hdr[4];
-    read_all(hin, hdr, sizeof hdr, in_path);
+    pil_io_read_all(hin, hdr, sizeof hdr, in_path);
     if (hdr[0] != CMAC_PIL_IN_MAGIC || hdr[1] != CMAC_PIL_VERSION || hdr[3] != sizeof(cmac_pil_case_t)) {
-        fail("not a CMAC cases file of this version", in_path);
+        pil_io_fail("not a CMAC cases file of this version", in_path);
     }
     *count = hdr[2];
     return hin;
@@ -206,9 +157,9 @@ static void cmd_once(const char *in_path)
     uint32_t count = 0u;
     const int32_t hin = open_cases(in_path, &count);
     if (count == 0u) {
-        fail("no cases", in_path);
+        pil_io_fail("no cases", in_path);
     }
-    read_all(hin, cases, (uint32_t)sizeof(cmac_pil_case_t), in_path);
+    pil_io_read_all(hin, cases, (uint32_t)sizeof(cmac_pil_case_t), in_path);
     semihost_close(hin);
     uint8_t frame[CMAC_PIL_FRAME_BYTES];
     uint8_t mac[CMAC_MAC_BYTES];
@@ -216,7 +167,7 @@ static void cmd_once(const char *in_path)
     cost_frame(cases[0].key, frame);
     if (measured_init(cases[0].key) != BRAKE_OK || measured_mac(frame, mac) != BRAKE_OK ||
         cmac_truncate(mac, CMAC_PIL_COST_TAG_bits, tag) != BRAKE_OK || measured_verify(frame, tag) != BRAKE_OK) {
-        fail("once: cmac failed", NULL);
+        pil_io_fail("once: cmac failed", NULL);
     }
 }
 
@@ -226,15 +177,15 @@ static void cmd_mac(const char *in_path, const char *out_path)
     const int32_t hin = open_cases(in_path, &count);
     const int32_t hout = semihost_open(out_path, SEMIHOST_MODE_WB);
     if (hout < 0) {
-        fail("cannot create", out_path);
+        pil_io_fail("cannot create", out_path);
     }
     const uint32_t oh[2] = {CMAC_PIL_OUT_MAGIC, count};
-    write_all(hout, oh, sizeof oh, out_path);
+    pil_io_write_all(hout, oh, sizeof oh, out_path);
     uint8_t first_key[AES_KEY_BYTES];
     uint8_t frame[CMAC_PIL_FRAME_BYTES];
     for (uint32_t done = 0u; done < count;) {
         const uint32_t n = (count - done < CMAC_PIL_BLOCK) ? count - done : CMAC_PIL_BLOCK;
-        read_all(hin, cases, n * (uint32_t)sizeof(cmac_pil_case_t), in_path);
+        pil_io_read_all(hin, cases, n * (uint32_t)sizeof(cmac_pil_case_t), in_path);
         if (done == 0u) {
             memcpy(first_key, cases[0].key, sizeof first_key);
             cost_frame(first_key, frame);
@@ -242,20 +193,20 @@ static void cmd_mac(const char *in_path, const char *out_path)
         for (uint32_t k = 0u; k < n; k++) {
             const cmac_pil_case_t *c = &cases[k];
             if (c->len > CMAC_PIL_MSG_MAX) {
-                fail("message too long", in_path);
+                pil_io_fail("message too long", in_path);
             }
             if (cmac_init(&ctx, c->key) != BRAKE_OK || cmac_compute(&ctx, c->msg, c->len, macs[k]) != BRAKE_OK) {
-                fail("cmac failed", NULL);
+                pil_io_fail("cmac failed", NULL);
             }
             uint8_t flipped[CMAC_MAC_BYTES];
             memcpy(flipped, macs[k], sizeof flipped);
             flipped[0] ^= 0x80u;
             if (cmac_verify(&ctx, c->msg, c->len, macs[k], CMAC_TAG_MAX_bits) != BRAKE_OK ||
                 cmac_verify(&ctx, c->msg, c->len, flipped, CMAC_TAG_MIN_bits) != BRAKE_ERR_CRYPTO_MAC) {
-                fail("cmac_verify disagrees with cmac_compute", NULL);
+                pil_io_fail("cmac_verify disagrees with cmac_compute", NULL);
             }
         }
-        write_all(hout, macs, n * (uint32_t)CMAC_MAC_BYTES, out_path);
+        pil_io_write_all(hout, macs, n * (uint32_t)CMAC_MAC_BYTES, out_path);
         done += n;
     }
     semihost_close(hin);
@@ -266,39 +217,19 @@ static void cmd_mac(const char *in_path, const char *out_path)
 }
 
 /* Split cmdline in place at spaces; returns the number of words. */
-static uint32_t split_args(char *s, const char *argv[], uint32_t max)
-{
-    uint32_t n = 0u;
-    while (*s != '\0' && n < max) {
-        while (*s == ' ') {
-            *s = '\0';
-            s++;
-        }
-        if (*s == '\0') {
-            break;
-        }
-        argv[n] = s;
-        n++;
-        while (*s != '\0' && *s != ' ') {
-            s++;
-        }
-    }
-    return n;
-}
-
 int main(void)
 {
     const char *argv[CMAC_PIL_ARGS_MAX] = {NULL, NULL, NULL};
     if (semihost_cmdline(cmdline, sizeof cmdline) != SEMIHOST_OK) {
-        fail("no semihosting command line", NULL);
+        pil_io_fail("no semihosting command line", NULL);
     }
-    const uint32_t argc = split_args(cmdline, argv, CMAC_PIL_ARGS_MAX);
+    const uint32_t argc = pil_io_split_args(cmdline, argv, CMAC_PIL_ARGS_MAX);
     if (argc == 3u && strcmp(argv[0], "mac") == 0) {
         cmd_mac(argv[1], argv[2]);
     } else if (argc == 2u && strcmp(argv[0], "once") == 0) {
         cmd_once(argv[1]);
     } else {
-        fail("usage", "mac IN OUT | once IN");
+        pil_io_fail("usage", "mac IN OUT | once IN");
     }
     semihost_exit(true);
 }

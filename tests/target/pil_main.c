@@ -22,8 +22,11 @@
 #include "brake_ctrl.h"
 #include "cortexm_regs.h"
 #include "pil_format.h"
+#include "pil_io.h"
 #include "semihost.h"
 #include "startup.h"
+
+const char *const pil_io_name = "pil";
 
 #define PIL_BLOCK_TICKS 512u
 #define PIL_INPUT_MAX 128u  /* bytes per input record accepted */
@@ -47,50 +50,6 @@ static char cmdline[PIL_CMDLINE_LEN];
 
 _Static_assert(sizeof(brake_inputs_t) <= PIL_INPUT_MAX, "input record too large");
 
-static void fail(const char *what, const char *detail) __attribute__((noreturn));
-static void fail(const char *what, const char *detail)
-{
-    semihost_puts("pil: ");
-    semihost_puts(what);
-    if (detail != NULL) {
-        semihost_puts(": ");
-        semihost_puts(detail);
-    }
-    semihost_puts("\n");
-    semihost_exit(false);
-}
-
-void startup_isr_hard_fault(void)
-{
-    fail("hard fault", NULL);
-}
-
-static void put_u32(uint32_t v)
-{
-    char buf[11];
-    unsigned i = sizeof buf - 1u;
-    buf[i] = '\0';
-    do {
-        buf[--i] = (char)('0' + (char)(v % 10u));
-        v /= 10u;
-    } while (v != 0u && i > 0u);
-    semihost_puts(&buf[i]);
-}
-
-static void read_all(int32_t h, void *buf, uint32_t len, const char *path)
-{
-    if (semihost_read(h, buf, len) != (int32_t)len) {
-        fail("short read", path);
-    }
-}
-
-static void write_all(int32_t h, const void *buf, uint32_t len, const char *path)
-{
-    if (semihost_write(h, buf, len) != SEMIHOST_OK) {
-        fail("write failed", path);
-    }
-}
-
 /* Kept out of line so the caller's address range brackets the step in an
  * instruction trace (tools/pil.py counts from the entry of brake_ctrl_step
  * to the return into this function). */
@@ -102,15 +61,8 @@ __attribute__((noinline)) static void measured_step(brake_ctrl_t *st, const brak
     const uint32_t t1 = CM_SYST_CVR;
     *cost = (t0 - t1) & CM_SYST_MAX; /* down counter, wraps at 2^24 */
     if (rc != BRAKE_OK) {
-        fail("brake_ctrl_step failed", NULL);
+        pil_io_fail("brake_ctrl_step failed", NULL);
     }
-}
-
-static void systick_free_run(void)
-{
-    CM_SYST_RVR = CM_SYST_MAX;
-    CM_SYST_CVR = 0u;
-    CM_SYST_CSR = CM_SYST_CSR_ENABLE | CM_SYST_CSR_CLKSOURCE; /* no interrupt: it only counts */
 }
 
 /* Header and calibration of an inputs file; leaves h at the first record. */
@@ -118,23 +70,23 @@ static int32_t open_inputs(const char *path, pil_in_header_t *hdr)
 {
     const int32_t h = semihost_open(path, SEMIHOST_MODE_RB);
     if (h < 0) {
-        fail("cannot open", path);
+        pil_io_fail("cannot open", path);
     }
-    read_all(h, hdr, sizeof *hdr, path);
+    pil_io_read_all(h, hdr, sizeof *hdr, path);
     if (hdr->magic != PIL_IN_MAGIC || hdr->version != PIL_VERSION) {
-        fail("not a PIL inputs file of this version", path);
+        pil_io_fail("not a PIL inputs file of this version", path);
     }
     if (hdr->calib_size != sizeof(brake_calib_t) || hdr->input_size != sizeof(brake_inputs_t)) {
-        fail("struct sizes differ from the host's (layout mismatch)", path);
+        pil_io_fail("struct sizes differ from the host's (layout mismatch)", path);
     }
-    read_all(h, &calib, sizeof calib, path);
+    pil_io_read_all(h, &calib, sizeof calib, path);
     const uint32_t pad = (4u - (uint32_t)(sizeof calib % 4u)) % 4u;
     if (pad != 0u) {
         uint8_t skip[4];
-        read_all(h, skip, pad, path);
+        pil_io_read_all(h, skip, pad, path);
     }
     if (brake_ctrl_init(&ctrl, &calib) != BRAKE_OK) {
-        fail("calibration rejected by brake_ctrl_init", path);
+        pil_io_fail("calibration rejected by brake_ctrl_init", path);
     }
     return h;
 }
@@ -164,7 +116,7 @@ static void keep_worst(uint32_t tick, uint32_t cost, const brake_ctrl_t *before,
 static void write_out_header(int32_t h, uint32_t ticks, const char *path)
 {
     const pil_out_header_t oh = {PIL_OUT_MAGIC, PIL_VERSION, PIL_OUT_WORDS, ticks};
-    write_all(h, &oh, sizeof oh, path);
+    pil_io_write_all(h, &oh, sizeof oh, path);
 }
 
 static void cmd_run(const char *in_path, const char *out_path, const char *worst_path)
@@ -173,14 +125,14 @@ static void cmd_run(const char *in_path, const char *out_path, const char *worst
     const int32_t hin = open_inputs(in_path, &hdr);
     const int32_t hout = semihost_open(out_path, SEMIHOST_MODE_WB);
     if (hout < 0) {
-        fail("cannot create", out_path);
+        pil_io_fail("cannot create", out_path);
     }
     write_out_header(hout, hdr.ticks, out_path);
-    systick_free_run();
+    pil_io_systick_free_run();
     uint32_t max_cost = 0u;
     for (uint32_t done = 0u; done < hdr.ticks;) {
         const uint32_t n = hdr.ticks - done < PIL_BLOCK_TICKS ? hdr.ticks - done : PIL_BLOCK_TICKS;
-        read_all(hin, in_block, n * (uint32_t)sizeof(brake_inputs_t), in_path);
+        pil_io_read_all(hin, in_block, n * (uint32_t)sizeof(brake_inputs_t), in_path);
         for (uint32_t k = 0u; k < n; k++) {
             brake_inputs_t in;
             brake_outputs_t out;
@@ -194,25 +146,25 @@ static void cmd_run(const char *in_path, const char *out_path, const char *worst
                 max_cost = cost;
             }
         }
-        write_all(hout, out_block, n * PIL_OUT_WORDS * (uint32_t)sizeof(int32_t), out_path);
+        pil_io_write_all(hout, out_block, n * PIL_OUT_WORDS * (uint32_t)sizeof(int32_t), out_path);
         done += n;
     }
     semihost_close(hin);
     semihost_close(hout);
     const int32_t hw = semihost_open(worst_path, SEMIHOST_MODE_WB);
     if (hw < 0) {
-        fail("cannot create", worst_path);
+        pil_io_fail("cannot create", worst_path);
     }
     const uint32_t wh[4] = {PIL_WORST_MAGIC, PIL_VERSION, worst_n, (uint32_t)sizeof(pil_worst_t)};
-    write_all(hw, wh, sizeof wh, worst_path);
-    write_all(hw, worst, worst_n * (uint32_t)sizeof(pil_worst_t), worst_path);
+    pil_io_write_all(hw, wh, sizeof wh, worst_path);
+    pil_io_write_all(hw, worst, worst_n * (uint32_t)sizeof(pil_worst_t), worst_path);
     semihost_close(hw);
     semihost_puts("pil: ");
     semihost_puts(hdr.label);
     semihost_puts(": ");
-    put_u32(hdr.ticks);
+    pil_io_put_u32(hdr.ticks);
     semihost_puts(" ticks stepped, max step cost ");
-    put_u32(max_cost);
+    pil_io_put_u32(max_cost);
     semihost_puts(" SysTick counts\n");
 }
 
@@ -222,23 +174,23 @@ static void cmd_replay(const char *in_path, const char *worst_path, const char *
     semihost_close(open_inputs(in_path, &hdr));
     const int32_t hw = semihost_open(worst_path, SEMIHOST_MODE_RB);
     if (hw < 0) {
-        fail("cannot open", worst_path);
+        pil_io_fail("cannot open", worst_path);
     }
     uint32_t wh[4];
-    read_all(hw, wh, sizeof wh, worst_path);
+    pil_io_read_all(hw, wh, sizeof wh, worst_path);
     if (wh[0] != PIL_WORST_MAGIC || wh[1] != PIL_VERSION || wh[2] > PIL_WORST_MAX ||
         wh[3] != sizeof(pil_worst_t)) {
-        fail("not a worst-tick file of this image", worst_path);
+        pil_io_fail("not a worst-tick file of this image", worst_path);
     }
     worst_n = wh[2];
-    read_all(hw, worst, worst_n * (uint32_t)sizeof(pil_worst_t), worst_path);
+    pil_io_read_all(hw, worst, worst_n * (uint32_t)sizeof(pil_worst_t), worst_path);
     semihost_close(hw);
     const int32_t hout = semihost_open(out_path, SEMIHOST_MODE_WB);
     if (hout < 0) {
-        fail("cannot create", out_path);
+        pil_io_fail("cannot create", out_path);
     }
     write_out_header(hout, worst_n, out_path);
-    systick_free_run();
+    pil_io_systick_free_run();
     for (uint32_t i = 0u; i < worst_n; i++) {
         brake_outputs_t out;
         uint32_t cost = 0u;
@@ -246,42 +198,24 @@ static void cmd_replay(const char *in_path, const char *worst_path, const char *
         measured_step(&ctrl, &worst[i].in, &out, &cost);
         pil_pack_outputs(&out, &out_block[i * PIL_OUT_WORDS]);
     }
-    write_all(hout, out_block, worst_n * PIL_OUT_WORDS * (uint32_t)sizeof(int32_t), out_path);
+    pil_io_write_all(hout, out_block, worst_n * PIL_OUT_WORDS * (uint32_t)sizeof(int32_t), out_path);
     semihost_close(hout);
 }
 
 /* Split cmdline in place at spaces; returns the number of words. */
-static uint32_t split_args(char *s, const char *argv[], uint32_t max)
-{
-    uint32_t n = 0u;
-    while (*s != '\0' && n < max) {
-        while (*s == ' ') {
-            *s++ = '\0';
-        }
-        if (*s == '\0') {
-            break;
-        }
-        argv[n++] = s;
-        while (*s != '\0' && *s != ' ') {
-            s++;
-        }
-    }
-    return n;
-}
-
 int main(void)
 {
     const char *argv[PIL_ARGS_MAX] = {NULL, NULL, NULL, NULL};
     if (semihost_cmdline(cmdline, sizeof cmdline) != SEMIHOST_OK) {
-        fail("no semihosting command line", NULL);
+        pil_io_fail("no semihosting command line", NULL);
     }
-    const uint32_t argc = split_args(cmdline, argv, PIL_ARGS_MAX);
+    const uint32_t argc = pil_io_split_args(cmdline, argv, PIL_ARGS_MAX);
     if (argc == 4u && strcmp(argv[0], "run") == 0) {
         cmd_run(argv[1], argv[2], argv[3]);
     } else if (argc == 4u && strcmp(argv[0], "replay") == 0) {
         cmd_replay(argv[1], argv[2], argv[3]);
     } else {
-        fail("usage", "run IN OUT WORST | replay IN WORST OUT");
+        pil_io_fail("usage", "run IN OUT WORST | replay IN WORST OUT");
     }
     semihost_exit(true);
 }

@@ -34,10 +34,10 @@ def fail(msg):
 
 def default_sources():
     """The C files of the VCU and PIL images (the Makefile's FW_SRCS and GEN_CALIB_SRCS, the
-    application loop firmware/app/, the PIL harness tests/target/pil_main.c) and both HALs."""
+    application loop firmware/app/, the PIL harness tests/target/pil_main.c with pil_io.c) and both HALs."""
     gen = [p for p in glob.glob("tables/generated/calib_*.c") if not p.endswith("calib_fields.c")]
     return (sorted(glob.glob("firmware/*.c")) + sorted(glob.glob("firmware/app/*.c")) + sorted(gen) +
-            sorted(glob.glob("hal/linux/*.c")) + sorted(glob.glob("hal/cortexm/*.c")) + ["tests/target/pil_main.c"])
+            sorted(glob.glob("hal/linux/*.c")) + sorted(glob.glob("hal/cortexm/*.c")) + ["tests/target/pil_io.c", "tests/target/pil_main.c"])
 
 
 def read_deviations(path):
