@@ -96,7 +96,8 @@ static void make_up(const brake_calib_t *c, const hyd_state_t *h, brake_tick_t *
             /* The apply ramp is for the driver's demand; regen that dropped
              * out since the last tick (fault, battery, fade) is taken over at
              * once, so losing it never leaves a deceleration hole. */
-            const int32_t extra = hyd_pressure_kPa(fxp_max_i32(regen_prev_N - reg_N, 0), g_sum, HYD_ROUND_UP);
+            const int32_t extra = hyd_pressure_kPa(
+                fxp_max_i32(fxp_min_i32(regen_prev_N, t->dem.force_N) - reg_N, 0), g_sum, HYD_ROUND_UP);
             p = fxp_min_i32(p_target, fxp_sat_i32((int64_t)p + extra));
         }
     }
@@ -167,7 +168,11 @@ void hyd_step(const brake_calib_t *calib, hyd_state_t *h, const applied_state_t 
 {
     const int32_t regen_prev_N = limit_force_from_torque_N(calib, t->prev_front_mNm, calib->gear_ratio_front_milli) +
                                  limit_force_from_torque_N(calib, t->prev_rear_mNm, calib->gear_ratio_rear_milli);
-    const int32_t drop_N = fxp_max_i32(regen_prev_N - t->reg_front_N - t->reg_rear_N, 0);
+    /* Only regen the demand still asks for needs the hydraulics' lead: a
+     * regen drop that follows a falling demand (a released pedal) is not
+     * taken over. */
+    const int32_t drop_N =
+        fxp_max_i32(fxp_min_i32(regen_prev_N, t->dem.force_N) - t->reg_front_N - t->reg_rear_N, 0);
     /* A diagnostic regen cut hands over through the bridge (its own model
      * of the hydraulics), not through the ramp-out lead. */
     const uint8_t lead_mode = (t->diag_off_front || t->diag_off_rear) ? BRAKE_MODE_DRIVE : t->mode;

@@ -49,6 +49,19 @@ void regen_slew(const brake_calib_t *calib, const regen_state_t *r, brake_tick_t
     }
     t->reg_front_N = limit_force_from_torque_N(calib, t->reg_front_mNm, calib->gear_ratio_front_milli);
     t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, calib->gear_ratio_rear_milli);
+    /* The ramp down is for the hydraulics to take over; regen the driver no
+     * longer asks for at all (a released pedal) only over-brakes: never more
+     * than the demand, both axles cut by one factor (a lower strength moves
+     * curve I's share to the rear, so the split stays below it). */
+    const int32_t reg_N = t->reg_front_N + t->reg_rear_N;
+    const int32_t dem_N = fxp_max_i32(t->dem.force_N, 0);
+    if (reg_N > dem_N) {
+        const int32_t k_q15 = fxp_muldiv_round_sat(dem_N, FXP_Q15_ONE, reg_N);
+        t->reg_front_mNm = fxp_q15_mul_floor_pos(t->reg_front_mNm, k_q15);
+        t->reg_rear_mNm = fxp_q15_mul_floor_pos(t->reg_rear_mNm, k_q15);
+        t->reg_front_N = limit_force_from_torque_N(calib, t->reg_front_mNm, calib->gear_ratio_front_milli);
+        t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, calib->gear_ratio_rear_milli);
+    }
 }
 
 void regen_commit(regen_state_t *r, const brake_tick_t *t)

@@ -7,7 +7,6 @@
 #include "limit.h"
 #include "torque_mon.h"
 #include "unity.h"
-#define MOTOR_TAU_us 10000u /* the motors' torque lag: calib_fixture.c's and both vehicles' motor_tau_us */
 
 #define TICK_us 5000u
 #define G_N CALIB_FIXTURE_WEIGHT_N
@@ -105,10 +104,10 @@ static void step(void)
     in.now_us += TICK_us;
     /* The car slows as braked (the deceleration monitor checks it). */
     fake_car_follow(&cal, &out, TICK_us, &in);
-    /* Healthy inverters: they deliver their requests with the response the
-     * torque monitor expects (torque_mon.h). */
-    in.motor_torque_actual_front_mNm = torque_mon_lag_mNm(in.motor_torque_actual_front_mNm, out.motor_torque_front_mNm, MOTOR_TAU_us, TICK_us);
-    in.motor_torque_actual_rear_mNm = torque_mon_lag_mNm(in.motor_torque_actual_rear_mNm, out.motor_torque_rear_mNm, MOTOR_TAU_us, TICK_us);
+    /* Healthy inverters: they deliver their requests with the calibrated
+     * response the torque monitor expects (torque_mon.h). */
+    in.motor_torque_actual_front_mNm = torque_mon_lag_mNm(in.motor_torque_actual_front_mNm, out.motor_torque_front_mNm, cal.motor_tau_us, TICK_us);
+    in.motor_torque_actual_rear_mNm = torque_mon_lag_mNm(in.motor_torque_actual_rear_mNm, out.motor_torque_rear_mNm, cal.motor_tau_us, TICK_us);
 }
 
 static void run_ticks(int n)
@@ -451,7 +450,7 @@ static void test_brake_ctrl_step_long_gap_limits_slew_to_dt_max(void)
     TEST_ASSERT_EQUAL_INT32(-(1500 + 30000), out.motor_torque_front_mNm);
 }
 
-static void test_brake_ctrl_step_regen_lamp_hysteresis_after_release(void)
+static void test_brake_ctrl_step_release_regen_and_lamp_off_at_once(void)
 {
     /* 1500 rpm (~8 m/s): 1920 N per motor, z = 0.2 all regen: 2727 N, a =
      * 2727 * 9807 / 13633 = 1962 mm/s^2 > 1.0 m/s^2 */
@@ -459,27 +458,17 @@ static void test_brake_ctrl_step_regen_lamp_hysteresis_after_release(void)
     run_ticks(300);
     TEST_ASSERT_EQUAL_INT32(0, out.hyd_pressure_front_kPa);
     TEST_ASSERT_TRUE(out.brake_lamp_on);
-    /* release: regen ramps out at 30 N per motor per tick; lamp stays on
-     * while the regen deceleration is >= 0.7 m/s^2 (973 N) */
+    /* released: the regen follows the demand down at once (it only
+     * over-braked), so the regen deceleration is gone and the lamp goes off
+     * with the demand and never relights */
     set_inputs(8060, 0);
-    bool was_on = true;
-    int ticks_on = 0;
+    step();
+    TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N + out.force_regen_rear_N);
     for (int i = 0; i < 100; i++) {
         step();
-        assert_not_above_curve_i(&out);
-        const int32_t regen_N = out.force_regen_front_N + out.force_regen_rear_N;
-        const int32_t a = fxp_muldiv_round_sat(regen_N, 9807, G_N);
-        if (out.brake_lamp_on) {
-            TEST_ASSERT_TRUE(was_on); /* never relights */
-            TEST_ASSERT_TRUE(a >= 700);
-            ticks_on++;
-        } else {
-            TEST_ASSERT_TRUE(a < 1000);
-        }
-        was_on = out.brake_lamp_on;
+        TEST_ASSERT_FALSE(out.brake_lamp_on);
+        TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N + out.force_regen_rear_N);
     }
-    TEST_ASSERT_TRUE(ticks_on > 0);
-    TEST_ASSERT_FALSE(out.brake_lamp_on);
     TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_front_mNm);
 }
 
@@ -695,7 +684,7 @@ int main(void)
     RUN_TEST(test_brake_ctrl_step_speed_est_uses_fastest_wheel);
     RUN_TEST(test_brake_ctrl_step_now_us_wrap_same_as_no_wrap);
     RUN_TEST(test_brake_ctrl_step_long_gap_limits_slew_to_dt_max);
-    RUN_TEST(test_brake_ctrl_step_regen_lamp_hysteresis_after_release);
+    RUN_TEST(test_brake_ctrl_step_release_regen_and_lamp_off_at_once);
     RUN_TEST(test_brake_ctrl_step_fade_out_leads_hydraulic_no_hole);
     RUN_TEST(test_brake_ctrl_step_fade_out_no_lag_comp_total_is_demand);
     RUN_TEST(test_brake_ctrl_init_lag_comp_too_long_rejected);

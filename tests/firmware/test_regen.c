@@ -54,6 +54,7 @@ static brake_tick_t planned_tick(uint8_t mode)
     t.lim.torque_rear_mNm = 95500;
     t.target_front_mNm = 50000;
     t.target_rear_mNm = 20000;
+    t.dem.force_N = 20000; /* far above what the regen gives: the cap to the demand does not act */
     return t;
 }
 
@@ -95,6 +96,29 @@ static void test_regen_slew_less_available_drops_at_once(void)
     TEST_ASSERT_EQUAL_INT32(30000, t.reg_front_mNm);
 }
 
+/* A released pedal: the slew would keep regen the driver no longer asks
+ * for; it is cut to the demand at once, both axles by one factor. */
+static void test_regen_slew_regen_above_demand_cut_to_demand(void)
+{
+    const regen_state_t r = {.front_mNm = 50000, .rear_mNm = 20000};
+    brake_tick_t t = planned_tick(BRAKE_MODE_NORMAL);
+    const int32_t full_N = limit_force_from_torque_N(&cal, 50000, cal.gear_ratio_front_milli) +
+                           limit_force_from_torque_N(&cal, 20000, cal.gear_ratio_rear_milli);
+    t.dem.force_N = full_N / 2;
+    regen_slew(&cal, &r, &t);
+    TEST_ASSERT_TRUE(t.reg_front_N + t.reg_rear_N <= t.dem.force_N);
+    TEST_ASSERT_TRUE(t.reg_front_N + t.reg_rear_N >= t.dem.force_N - 2); /* floors of the factor */
+    /* one factor on both axles: their torques keep the 5 : 2 of before, to
+     * the rounding of the Q15 factor (0.1 %) */
+    TEST_ASSERT_INT32_WITHIN(25, 25000, t.reg_front_mNm);
+    TEST_ASSERT_INT32_WITHIN(10, 10000, t.reg_rear_mNm);
+    t = planned_tick(BRAKE_MODE_NORMAL);
+    t.dem.force_N = 0;
+    regen_slew(&cal, &r, &t);
+    TEST_ASSERT_EQUAL_INT32(0, t.reg_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, t.reg_rear_mNm);
+}
+
 static void test_regen_commit_keeps_commanded_torques(void)
 {
     regen_state_t r = {0};
@@ -115,6 +139,7 @@ int main(void)
     RUN_TEST(test_regen_slew_emergency_gives_zero);
     RUN_TEST(test_regen_slew_rear_inverter_fault_front_never_rises);
     RUN_TEST(test_regen_slew_less_available_drops_at_once);
+    RUN_TEST(test_regen_slew_regen_above_demand_cut_to_demand);
     RUN_TEST(test_regen_commit_keeps_commanded_torques);
     return UNITY_END();
 }
