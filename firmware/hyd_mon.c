@@ -14,18 +14,15 @@ void hyd_mon_init(hyd_mon_t *s)
 
 int32_t hyd_mon_lag_kPa(const brake_calib_t *calib, int32_t model_kPa, int32_t cmd_kPa, uint32_t dt_us)
 {
-    /* 1 - exp(-dt/tau) as 2 dt / (2 tau + dt), held at 1 from dt = 2 tau
-     * on, as torque_mon_lag_mNm; the modulator's rate bounds the step
-     * (rate x dt rounded up). */
-    const int64_t den = (2 * (int64_t)calib->hyd_tau_us) + (int64_t)dt_us;
-    const int64_t two_dt = 2 * (int64_t)dt_us;
-    const int64_t num = (two_dt < den) ? two_dt : den;
-    if (den <= 0) {
+    /* The first-order step of every lag model (fxp_lag); the modulator's
+     * rate bounds it (rate x dt rounded up). */
+    const fxp_lag_t l = fxp_lag(calib->hyd_tau_us, dt_us);
+    if (l.den <= 0) {
         return model_kPa;
     }
     /* Rounded away from zero, so the model never stalls short of its request. */
-    const int64_t gap = ((int64_t)cmd_kPa - model_kPa) * num;
-    const int64_t step = (gap >= 0) ? ((gap + den - 1) / den) : -((-gap + den - 1) / den);
+    const int64_t gap = ((int64_t)cmd_kPa - model_kPa) * l.num;
+    const int64_t step = (gap >= 0) ? ((gap + l.den - 1) / l.den) : -((-gap + l.den - 1) / l.den);
     const int64_t rate = (((int64_t)fxp_max_i32(calib->hyd_pressure_rate_kPa_per_s, 0) * (int64_t)dt_us) +
                           HYD_MON_US_PER_S - 1) /
                          HYD_MON_US_PER_S;
