@@ -116,7 +116,7 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
     /* Without the accelerometer the reference falls as fast as the wheels
      * (abs_decel_bound_mmps2): a wheel near it proves nothing, so every
      * unsupported interval anchors. */
-    const bool blind = in->accel_long_mmps2 == ABS_ACCEL_UNKNOWN_mmps2;
+    const bool blind = in->accel_long_mmps2 == BRAKE_ACCEL_UNKNOWN_mmps2;
     bool supported = false;
     for (size_t i = 0u; !blind && i < BRAKE_WHEELS; i++) {
         if ((in->ignore_mask & (1u << i)) == 0u &&
@@ -196,8 +196,8 @@ static bool other_axle_cap_kPa(const brake_calib_t *c, const abs_state_t *st, co
         return false;
     }
     int32_t z_q15 = 0;
-    if (in->accel_long_mmps2 != ABS_ACCEL_UNKNOWN_mmps2 && in->accel_long_mmps2 < 0) {
-        z_q15 = fxp_clamp_i32(fxp_muldiv_round_sat(-in->accel_long_mmps2, FXP_Q15_ONE, ABS_G_mmps2), 0, FXP_Q15_ONE);
+    if (in->accel_long_mmps2 != BRAKE_ACCEL_UNKNOWN_mmps2 && in->accel_long_mmps2 < 0) {
+        z_q15 = fxp_clamp_i32(fxp_muldiv_round_sat(-in->accel_long_mmps2, FXP_Q15_ONE, BRAKE_GRAVITY_mmps2), 0, FXP_Q15_ONE);
     }
     const int64_t share_f = distrib_curve_i_front_share_q15(c, z_q15);
     const int64_t share_r = FXP_Q15_ONE - share_f;

@@ -74,13 +74,10 @@
  * 300 ms (ABS_ANCHOR_AFTER_us) lets all four wheels slide together. */
 #define ABS_ANCHOR_BLIND_us 100000u
 #define ABS_NO_ANCHOR 0xFFu
-/* The acceleration the ECU reports when ESC_ACCEL is lost (ecu.h's
- * ECU_ACCEL_UNKNOWN_mmps2): the reference then falls as fast as
+/* With the acceleration unknown (BRAKE_ACCEL_UNKNOWN_mmps2: ESC_ACCEL lost,
+ * or the accelerometer found implausible) the reference falls as fast as
  * abs_decel_max allows and is anchored every ABS_ANCHOR_BLIND_us while
  * slip control is on, wheels near it or not. */
-#define ABS_ACCEL_UNKNOWN_mmps2 (-INT32_MAX)
-/* Standard gravity (mm/s^2): the accelerometer's deceleration as a braking strength z. */
-#define ABS_G_mmps2 9807
 #define ABS_V_FLOOR_mmps 500         /* slip denominator floor (as the plant's 0.5 m/s) */
 
 /* Inputs of one tick. */

@@ -18,6 +18,12 @@
 #define CALIB_ENV_POINTS 16      /* motor envelope breakpoints over speed */
 #define CALIB_DEMAND_POINTS 8    /* pedal/pressure -> z breakpoints */
 
+/* Standard gravity: decelerations from forces and weight_N (which the
+ * generator computes with the vehicle table's gravity_mps2, 9.8 for both
+ * vehicles: 0.07 % less) and braking strengths from a measured
+ * deceleration. */
+#define BRAKE_GRAVITY_mmps2 9807
+
 /* Where the driver's braking demand is read from. */
 #define CALIB_DEMAND_SRC_MCP 0u   /* master-cylinder (pedal simulator) pressure */
 #define CALIB_DEMAND_SRC_PEDAL 1u /* pedal travel sensor */

@@ -63,8 +63,8 @@ decel_mon_band_x_t decel_mon_band_x(const brake_calib_t *calib, applied_total_t 
                          DECEL_MON_MASS_MIN_PCT;
     const int32_t roll_mmps2 = ((DECEL_MON_ROLL_mmps2 * (PCT + DECEL_MON_ACCEL_REL_PCT)) + (PCT - 1)) / PCT;
     decel_mon_band_x_t b;
-    b.lo = ((int64_t)lo_N * DECEL_MON_G_mmps2) - ((int64_t)DECEL_MON_ACCEL_OFFSET_mmps2 * w_N);
-    b.hi = ((int64_t)hi_N * DECEL_MON_G_mmps2) + (((int64_t)roll_mmps2 + DECEL_MON_ACCEL_OFFSET_mmps2) * w_N);
+    b.lo = ((int64_t)lo_N * BRAKE_GRAVITY_mmps2) - ((int64_t)DECEL_MON_ACCEL_OFFSET_mmps2 * w_N);
+    b.hi = ((int64_t)hi_N * BRAKE_GRAVITY_mmps2) + (((int64_t)roll_mmps2 + DECEL_MON_ACCEL_OFFSET_mmps2) * w_N);
     return b;
 }
 

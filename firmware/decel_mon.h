@@ -74,9 +74,6 @@
  * is 40 ms; a real unit's may be slower). */
 #define DECEL_MON_QUIET_TICKS 30u
 _Static_assert(DECEL_MON_QUIET_TICKS > DECEL_MON_WINDOW, "the whole window lies in quiet ticks");
-/* Standard gravity: the decelerations the forces give (the calibrations'
- * weight_N uses 9.8, 0.07 % less: far inside the bands). */
-#define DECEL_MON_G_mmps2 9807
 /* Steady modelled force: within 0.02 G of the force the quiet phase began
  * at. */
 #define DECEL_MON_STEADY_q15 655

@@ -1,8 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include "ecu.h"
 
-_Static_assert(ECU_ACCEL_UNKNOWN_mmps2 == ABS_ACCEL_UNKNOWN_mmps2, "the ABS knows the ECU's unknown acceleration");
-
 static void count(uint32_t *c)
 {
     if (*c < UINT32_MAX) {

@@ -15,8 +15,6 @@
 #include "brake_calib.h"
 #include "brake_tick.h"
 
-/* Standard gravity, for deceleration estimates from force and weight. */
-#define LAMP_GRAVITY_mmps2 9807
 
 /* Update the regen hysteresis *regen_lit from the tick's regen forces;
  * returns whether the lamp is on (demand or regen). */

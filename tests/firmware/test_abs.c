@@ -266,7 +266,7 @@ static void test_abs_step_accelerometer_unknown_anchors_though_wheels_near(void)
 {
     all_wheels(20000);
     in.braking = true;
-    in.accel_long_mmps2 = ABS_ACCEL_UNKNOWN_mmps2;
+    in.accel_long_mmps2 = BRAKE_ACCEL_UNKNOWN_mmps2;
     for (int i = 0; i < BRAKE_WHEELS; i++) {
         in.p_req_kPa[i] = 6000;
     }
@@ -379,7 +379,7 @@ static void test_abs_step_ignored_axle_takes_other_axle_cap_by_loads_and_gains(v
     TEST_ASSERT_EQUAL_UINT8(0x0Fu, out.active_mask);
     const int32_t p_r = out.cap_kPa[BRAKE_WHEEL_RL];
     TEST_ASSERT_TRUE(p_r < 6000);
-    const int32_t z_q15 = fxp_muldiv_round_sat(3000, FXP_Q15_ONE, ABS_G_mmps2);
+    const int32_t z_q15 = fxp_muldiv_round_sat(3000, FXP_Q15_ONE, BRAKE_GRAVITY_mmps2);
     const int64_t share_f = distrib_curve_i_front_share_q15(&cal, z_q15);
     const int64_t expect = ((int64_t)p_r * cal.hyd_gain_rear_mN_per_kPa * share_f +
                             (cal.hyd_gain_front_mN_per_kPa * (FXP_Q15_ONE - share_f)) / 2) /
