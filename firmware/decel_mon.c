@@ -11,15 +11,15 @@
 #define MMPS_PER_DMPS 100
 #define DRAG_MN_PER_N 1000
 #define DMPS2_PER_MPS2 100 /* (dm/s)^2 per (m/s)^2 */
-#define RING (DECEL_MON_WINDOW + 1u)
+#define RING (DECEL_MON_WINDOW_TICKS + 1u)
 #define DT_MAX_us 100000u /* a sample's tick time at most, as brake_ctrl.h's BRAKE_DT_MAX_us */
 
 _Static_assert(RING <= UINT8_MAX, "the ring index is a uint8_t");
 /* The running sums cannot overflow: RING clamped accelerations, RING ticks
  * of at most BRAKE_DT_MAX_us (100 ms). */
-_Static_assert((((int64_t)DECEL_MON_WINDOW + 1) * DECEL_MON_ACCEL_CLAMP_mmps2) <= INT32_MAX,
+_Static_assert((((int64_t)DECEL_MON_WINDOW_TICKS + 1) * DECEL_MON_ACCEL_CLAMP_mmps2) <= INT32_MAX,
                "the acceleration sum fits an int32");
-_Static_assert((((uint64_t)DECEL_MON_WINDOW + 1u) * DT_MAX_us) <= UINT32_MAX, "the window time fits a uint32");
+_Static_assert((((uint64_t)DECEL_MON_WINDOW_TICKS + 1u) * DT_MAX_us) <= UINT32_MAX, "the window time fits a uint32");
 /* Band arithmetic in int32: the largest force times the largest factor. */
 _Static_assert((int64_t)DECEL_MON_FORCE_MAX_N * (PCT + DECEL_MON_HYD_TOL_PCT) <= INT32_MAX, "forces x pct fit");
 
@@ -83,7 +83,7 @@ int32_t decel_mon_accel_band(int32_t accel_mmps2, int32_t wheel_mmps2, int32_t v
     const int64_t win_us = (window_us > 0u) ? (int64_t)window_us : 1;
     /* speed x (steady share of the weight / stiffness) / window */
     const int64_t slip = ((int64_t)fxp_max_i32(v_mmps, 0) * DECEL_MON_STEADY_q15 * US_PER_S) /
-                         ((int64_t)FXP_Q15_ONE * DECEL_MON_TYRE_STIFFNESS * win_us);
+                         ((int64_t)FXP_Q15_ONE * DECEL_MON_TYRE_STIFFNESS_per_slip * win_us);
     const int32_t a = fxp_clamp_i32(fxp_abs_sat_i32(accel_mmps2), 0, DECEL_MON_ACCEL_CLAMP_mmps2);
     const int32_t w = fxp_clamp_i32(fxp_abs_sat_i32(wheel_mmps2), 0, DECEL_MON_ACCEL_CLAMP_mmps2);
     const int32_t scale = (a * DECEL_MON_ACCEL_REL_PCT) / PCT;
@@ -172,7 +172,7 @@ static void judge(const brake_calib_t *calib, const decel_mon_t *s, const brake_
     const size_t oldest = (s->head + 1u) % RING;
     const uint32_t win_raw_us = s->dt_sum_us - s->dt_us[oldest];
     const uint32_t win_us = (win_raw_us > 0u) ? win_raw_us : 1u;
-    const int32_t d_accel = -(s->accel_sum_mmps2 - s->accel_mmps2[oldest]) / (int32_t)DECEL_MON_WINDOW;
+    const int32_t d_accel = -(s->accel_sum_mmps2 - s->accel_mmps2[oldest]) / (int32_t)DECEL_MON_WINDOW_TICKS;
     const int32_t w_now = s->w_sum_mradps[s->head];
     const int64_t r_um = calib->wheel_radius_um;
     /* The mean wheel's speed change dw_sum / 4 x r over the window:

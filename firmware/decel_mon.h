@@ -10,7 +10,7 @@
  *   modelled force directly, within the band decel_mon_band() draws from
  *   the payload, the brakes' and motors' tolerances, the road load the
  *   controller does not know and the sensor's accuracy.
- * - The wheel speeds' derivative over DECEL_MON_WINDOW ticks is the
+ * - The wheel speeds' derivative over DECEL_MON_WINDOW_TICKS ticks is the
  *   kinematic deceleration; it differs from the accelerometer's by
  *   g sin(grade) (at most DECEL_MON_GRADE_mmps2) and, while the tyre slip
  *   changes, by the speed times the slip's rate.
@@ -68,12 +68,12 @@
 /* Window of the wheel-speed derivative and of the mean acceleration
  * compared with it (20 ticks, 100 ms): the wheel speeds' 1 mrad/s step
  * then adds at most 0.335 m x 1 mrad/s / 0.1 s = 3.4 mm/s^2. */
-#define DECEL_MON_WINDOW 20u
+#define DECEL_MON_WINDOW_TICKS 20u
 /* Quiet ticks before the first verdict: the window, plus 10 ticks (50 ms)
  * for the hydraulics to settle on a model that has (the model's own lag
  * is 40 ms; a real unit's may be slower). */
 #define DECEL_MON_QUIET_TICKS 30u
-_Static_assert(DECEL_MON_QUIET_TICKS > DECEL_MON_WINDOW, "the whole window lies in quiet ticks");
+_Static_assert(DECEL_MON_QUIET_TICKS > DECEL_MON_WINDOW_TICKS, "the whole window lies in quiet ticks");
 /* Steady modelled force: within 0.02 G of the force the quiet phase began
  * at. */
 #define DECEL_MON_STEADY_q15 655
@@ -121,7 +121,7 @@ _Static_assert(DECEL_MON_QUIET_TICKS > DECEL_MON_WINDOW, "the whole window lies 
  * - the wheel speeds' quantisation, 10 mm/s^2 (3.4 at most, see the window). */
 #define DECEL_MON_GRADE_mmps2 2818
 #define DECEL_MON_RADIUS_PCT 3
-#define DECEL_MON_TYRE_STIFFNESS 10
+#define DECEL_MON_TYRE_STIFFNESS_per_slip 10
 #define DECEL_MON_QUANT_mmps2 10
 /* Forward specific force a healthy accelerometer may show on a car without
  * drive torque: its 0.1 m/s^2 offset, 2 degrees of mounting misalignment
@@ -163,15 +163,15 @@ typedef struct {
  * beyond any car; the unknown value too), so the window's sum fits an int32. */
 #define DECEL_MON_ACCEL_CLAMP_mmps2 200000
 
-/* State slice of brake_ctrl_t: the last DECEL_MON_WINDOW + 1 ticks' wheel
+/* State slice of brake_ctrl_t: the last DECEL_MON_WINDOW_TICKS + 1 ticks' wheel
  * speed sum, acceleration and tick time with their running sums, and the
  * quiet phase. */
 typedef struct {
-    int32_t w_sum_mradps[DECEL_MON_WINDOW + 1u]; /* the four wheel speeds added */
-    int32_t accel_mmps2[DECEL_MON_WINDOW + 1u];  /* clamped */
-    uint32_t dt_us[DECEL_MON_WINDOW + 1u];       /* at most BRAKE_DT_MAX_us each */
-    int32_t accel_sum_mmps2;   /* of all DECEL_MON_WINDOW + 1 samples */
-    uint32_t dt_sum_us;        /* of all DECEL_MON_WINDOW + 1 samples */
+    int32_t w_sum_mradps[DECEL_MON_WINDOW_TICKS + 1u]; /* the four wheel speeds added */
+    int32_t accel_mmps2[DECEL_MON_WINDOW_TICKS + 1u];  /* clamped */
+    uint32_t dt_us[DECEL_MON_WINDOW_TICKS + 1u];       /* at most BRAKE_DT_MAX_us each */
+    int32_t accel_sum_mmps2;   /* of all DECEL_MON_WINDOW_TICKS + 1 samples */
+    uint32_t dt_sum_us;        /* of all DECEL_MON_WINDOW_TICKS + 1 samples */
     uint8_t head;              /* index of the newest sample */
     uint16_t quiet_ticks;      /* quiet ticks in a row (saturating) */
     int32_t force_ref_N;       /* modelled force the quiet phase began at */
