@@ -52,11 +52,7 @@ int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us)
 
 unsigned ecu_demand_sources_valid(const brake_inputs_t *in)
 {
-    unsigned n = 0u;
-    n += (in->master_cyl_pressure_kPa != BRAKE_SENSOR_INVALID) ? 1u : 0u;
-    n += (in->brake_pedal_permille != BRAKE_SENSOR_INVALID) ? 1u : 0u;
-    n += (in->brake_pedal_b_permille != BRAKE_SENSOR_INVALID) ? 1u : 0u;
-    return n;
+    return (unsigned)(VOTE_SOURCES - vote_source_count(vote_invalid_sources(in)));
 }
 
 int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)

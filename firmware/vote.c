@@ -98,8 +98,7 @@ static demand_t vote_three(const brake_calib_t *calib, const demand_t d[VOTE_SOU
     return r;
 }
 
-/* VOTE_SRC_* bits of the sensors that read BRAKE_SENSOR_INVALID. */
-static uint8_t invalid_sources(const brake_inputs_t *in)
+uint8_t vote_invalid_sources(const brake_inputs_t *in)
 {
     uint8_t m = 0u;
     m |= (in->master_cyl_pressure_kPa == BRAKE_SENSOR_INVALID) ? (uint8_t)(1u << VOTE_SRC_MCP) : 0u;
@@ -108,7 +107,7 @@ static uint8_t invalid_sources(const brake_inputs_t *in)
     return m;
 }
 
-static size_t excluded_count(uint8_t mask)
+size_t vote_source_count(uint8_t mask)
 {
     size_t n = 0u;
     for (size_t s = 0u; s < VOTE_SOURCES; s++) {
@@ -141,11 +140,11 @@ int vote_step(const brake_calib_t *calib, vote_state_t *v, const brake_inputs_t 
     if (fresh) {
         /* A sensor that reports itself broken is out at once: that is no
          * disagreement that chance could make. */
-        v->excluded_mask = (uint8_t)(v->excluded_mask | invalid_sources(in));
+        v->excluded_mask = (uint8_t)(v->excluded_mask | vote_invalid_sources(in));
     }
     size_t odd = VOTE_SOURCES;
     bool none_agree = false;
-    const size_t out = excluded_count(v->excluded_mask);
+    const size_t out = vote_source_count(v->excluded_mask);
     if (out == 0u) {
         *dem = vote_three(calib, d, primary, &odd, &none_agree);
     } else if (out >= 2u) {

@@ -24,6 +24,7 @@
 #define VOTE_H
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "brake_calib.h"
@@ -61,6 +62,12 @@ typedef struct {
     uint8_t excluded_mask;             /* bit VOTE_SRC_*: outvoted and debounced, until init */
     uint8_t odd_ticks[VOTE_SOURCES];   /* ticks in a row this source alone disagreed */
 } vote_state_t;
+
+/* VOTE_SRC_* bits of in's sensors that read BRAKE_SENSOR_INVALID. */
+uint8_t vote_invalid_sources(const brake_inputs_t *in);
+
+/* How many VOTE_SRC_* bits mask has (0..VOTE_SOURCES). */
+size_t vote_source_count(uint8_t mask);
 
 /* Reset v: every source trusted. */
 void vote_init(vote_state_t *v);
