@@ -94,10 +94,16 @@ void applied_advance(const brake_calib_t *calib, applied_state_t *a, uint32_t dt
     a->p_rear_Pa = pressure_step_Pa(a->p_rear_Pa, a->cmd_p_rear_kPa, alpha_hyd_q15, step_Pa);
 }
 
+/* The regen of a shaft torque (regen < 0) as a positive torque, 0 for drive. */
+static int32_t regen_of_mNm(int32_t torque_mNm)
+{
+    return fxp_max_i32(-fxp_max_i32(torque_mNm, -INT32_MAX), 0);
+}
+
 /* The regen tyre force (mN) a reported shaft torque gives (regen < 0). */
 static int32_t reported_regen_mN(const brake_calib_t *calib, int32_t torque_mNm, int32_t ratio_milli)
 {
-    const int32_t regen_mNm = fxp_max_i32(-fxp_max_i32(torque_mNm, -INT32_MAX), 0);
+    const int32_t regen_mNm = regen_of_mNm(torque_mNm);
     return fxp_sat_i32((int64_t)limit_force_from_torque_N(calib, regen_mNm, ratio_milli) * APPLIED_MN_PER_N);
 }
 
@@ -118,7 +124,7 @@ void applied_measure(const brake_calib_t *calib, applied_state_t *a, const brake
         /* Regen as positive torque: the report against the larger of the
          * requests' responses now and a tick ago (a frame may be late). */
         const int64_t rep_mNm = -(int64_t)in->motor_torque_actual_rear_mNm;
-        const int32_t model_regen_mNm = fxp_max_i32(-fxp_max_i32(fxp_min_i32(rear_request_model_mNm, prev_mNm), -INT32_MAX), 0);
+        const int32_t model_regen_mNm = regen_of_mNm(fxp_min_i32(rear_request_model_mNm, prev_mNm));
         const int32_t tol_mNm =
             fxp_max_i32(APPLIED_FOLLOW_ABS_mNm, fxp_q15_mul_sat(model_regen_mNm, APPLIED_FOLLOW_REL_q15));
         const int64_t allowed_mNm = (int64_t)model_regen_mNm + tol_mNm;
