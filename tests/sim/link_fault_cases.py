@@ -27,10 +27,13 @@ lines (empty: passed), so pytest asserts on them and the VM records them.
    the controller sees the timeout (DIAG_ID_DEMAND_LOST) at most two ticks
    after the 20 ms; both motors' commanded traction is 0 from two ticks
    before it (the frame overdue by one period, firmware/ecu.h
-   ECU_DEMAND_OVERDUE_PERIODS) until the frames are back, so at the timeout
-   the inverters' torque has decayed to e^-1 of the drive torque (first-order
-   lag motor.tau_s, 10 ms, over those 10 ms); the speed rises only by what
-   that decaying torque gives and not at all from 5 lags after the cut.
+   ECU_DEMAND_OVERDUE_PERIODS) until the frames are back (a request of the
+   opposite sign takes the inverters' lagging torque to 0 in one tick,
+   firmware/traction.h), so at the timeout the inverters' torque is at most
+   e^-1 of the drive torque (first-order lag motor.tau_s, 10 ms, over those
+   10 ms); the body's speed rises only by what that decaying torque and the
+   wheels' traction slip give, not at all from 5 lags after the cut, and the
+   car's momentum (body, wheels and rotors) never rises from the timeout on.
 """
 import csv
 import math
@@ -142,6 +145,39 @@ CUT_LEAD_TICKS = 2           # traction cut before the timeout: E2E_TIMEOUT_PERI
 TORQUE_TRACE_REL = 0.01      # the plant trace's motor torque (4 decimals of ~64 Nm) and the lag's discretisation
 DEMAND_LOST_BIT = 1 << 0     # DIAG_ID_DEMAND_LOST in the diag_active columns
 SPEED_EPS_MPS = 1e-6         # trace rounding of speed_mps
+SLIP_EPS = 0.5e-5            # trace rounding of slip_* (5 decimals)
+WHEELS = ("fl", "fr", "rl", "rr")
+
+
+def _drivetrain(vehicle="ma2020"):
+    """(mass kg, dynamic radius m, inertia of one wheel with its half of the axle's rotor reflected
+    through the gear kg m^2, per axle) from tables/<vehicle>.toml, as the plant counts them."""
+    with open(os.path.join(ROOT, "tables", f"{vehicle}.toml"), "rb") as f:
+        v = tomllib.load(f)
+    j_w = v["tyre"]["wheel_inertia_kgm2"]["value"]
+    j_m = v["motor"]["inertia_kgm2"]["value"]
+    ratios = (v["drivetrain"]["gear_ratio_front"]["value"], v["drivetrain"]["gear_ratio_rear"]["value"])
+    return (v["vehicle"]["mass_test_kg"]["value"], v["tyre"]["radius_dynamic_m"]["value"],
+            tuple(j_w + 0.5 * j_m * g * g for g in ratios))
+
+
+MASS_KG, RADIUS_M, WHEEL_J_KGM2 = _drivetrain()
+
+
+def momentum_Ns(r):
+    """The car's forward momentum in a plant trace row: the body's m v and the wheels' and rotors'
+    angular momentum J w / r, w from the row's slip ((w r - v) / v)."""
+    v = float(r["speed_mps"])
+    spin = sum(WHEEL_J_KGM2[i // 2] * v * (1.0 + float(r[f"slip_{w}"])) / RADIUS_M ** 2
+               for i, w in enumerate(WHEELS))
+    return MASS_KG * v + spin
+
+
+def momentum_eps_Ns(r):
+    """What the trace's rounding can hide of momentum_Ns: speed and each slip to half their last digit."""
+    v = float(r["speed_mps"])
+    j_sum = sum(WHEEL_J_KGM2[i // 2] for i in range(len(WHEELS)))
+    return (MASS_KG + j_sum / RADIUS_M ** 2) * SPEED_EPS_MPS + j_sum * v * SLIP_EPS / RADIUS_M ** 2
 # (sil arguments, demand-stop start s): a full-pedal launch, 1.5 s in; flat road.
 DEMAND_CASES = [
     (["--brake-z", "0.2", "--v0-kmh", "80", "--launch", "--ramp-s", "0", "--grade-pct", "0", "--max-time", "2.5"], 1.5),
@@ -218,6 +254,17 @@ def demand_loss_failures(ctrl, trace, t_stop_s, t_back_s, fig=None):
     for prev, r in zip(trace[k_settled:k_back], trace[k_settled + 1:k_back]):
         if float(r["speed_mps"]) > float(prev["speed_mps"]) + SPEED_EPS_MPS:
             fails.append(f"{r['time_s']} s: speed rises ({prev['speed_mps']} -> {r['speed_mps']} m/s)")
+            break
+    # The car as a whole (body, wheels and rotors) never gains momentum from
+    # the tick before the timeout is seen: what still lifts the body's speed
+    # there is the wheels' and rotors' traction slip handed over by the tyres,
+    # not drive torque.
+    fig["momentum_rise_max_Ns"] = max(momentum_Ns(r) - momentum_Ns(prev)
+                                      for prev, r in zip(trace[k_lost - 1:k_back], trace[k_lost:k_back]))
+    for prev, r in zip(trace[k_lost - 1:k_back], trace[k_lost:k_back]):
+        if momentum_Ns(r) > momentum_Ns(prev) + momentum_eps_Ns(r) + momentum_eps_Ns(prev):
+            fails.append(f"{r['time_s']} s: the car's momentum rises ({momentum_Ns(prev):.3f} -> "
+                         f"{momentum_Ns(r):.3f} N s)")
             break
     return fails
 

@@ -8,9 +8,11 @@ periods (20 ms) later (firmware/ecu.h); both motors' commanded traction torque
 is 0 from the tick the frame is overdue (two ticks before the controller sees
 the timeout, DIAG_ID_DEMAND_LOST in the diag_active column of
 --ctrl-trace-csv), and stays 0 after the frames come back until the
-diagnostic has healed (200 ms of valid frames). The speed stops rising once
-the inverters' torque has decayed (motor.tau_s, 10 ms) and does not rise
-again until the frames are back. The summary's
+diagnostic has healed (200 ms of valid frames). The car's momentum (body,
+wheels and rotors) never rises from the timeout on; the body's speed stops
+rising once the inverters' torque (motor.tau_s, 10 ms) and the wheels'
+traction slip have gone and does not rise again until the frames are back.
+The summary's
 traction_after_demand_loss_max_Nm, counted from the tick the controller
 reports the loss, is 0 when the frames never return. The checks are
 tests/sim/link_fault_cases.py's (demand_loss_failures).
