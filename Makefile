@@ -199,7 +199,15 @@ test: test-build
 demo: setup all
 	@$(PY) tools/demo.py --sil $(BUILD)/host/sil --out $(BUILD)/demo
 
-bench: setup $(BUILD)/host/bench $(BUILD)/host/sil $(BUILD)/host/brake_ecu $(BUILD)/.vcan-apt-stamp
+# cyclictest (Debian rt-tests) measures the host's own real-time floor beside the link bench.
+BENCH_APT_PKGS := rt-tests
+$(BUILD)/.bench-apt-stamp: tools/setup/install_debs.sh
+	@mkdir -p $(BUILD)
+	@sh tools/setup/install_debs.sh $(BENCH_APT_PKGS)
+	@touch $@
+
+bench: setup $(BUILD)/host/bench $(BUILD)/host/sil $(BUILD)/host/brake_ecu $(BUILD)/.vcan-apt-stamp \
+       $(BUILD)/.bench-apt-stamp
 	@$(BUILD)/host/bench
 	@$(PY) tools/link_bench.py --sil $(BUILD)/host/sil --bench $(BUILD)/host/bench --vm --vm-out $(BUILD)/bench/vcan \
 	    --json $(BUILD)/bench/links.json
@@ -357,11 +365,13 @@ LINK_INC      := $(HOST_INC) -Ihost_sim/lcm -Ihost_sim/vcan -I$(LCM_GEN)
 HAL_LINUX_INC := -Ihal -Ihal/linux -I$(LCM_GEN)
 SIL_LDLIBS    := -llcm
 SIL_LINK_OBJS := $(BUILD)/host/obj/host_sim/lcm/link_lcm.o $(LCM_GEN_OBJS) \
-                 $(BUILD)/host/obj/host_sim/vcan/link_vcan.o $(BUILD)/host/obj/hal/linux/can_raw.o
+                 $(BUILD)/host/obj/host_sim/vcan/link_vcan.o $(BUILD)/host/obj/hal/linux/can_raw.o \
+                 $(BUILD)/host/obj/hal/linux/rt_sched.o
 ECU_OBJS      := $(BUILD)/host/obj/host_sim/ecu/brake_ecu_main.o $(call obj,host,$(APP_SRCS)) \
                  $(BUILD)/host/obj/hal/linux/hal_linux.o \
                  $(BUILD)/host/obj/hal/linux/hal_lcm.o $(BUILD)/host/obj/hal/linux/hal_socketcan.o \
-                 $(BUILD)/host/obj/hal/linux/can_raw.o $(LCM_GEN_OBJS) $(HOST_OBJS)
+                 $(BUILD)/host/obj/hal/linux/can_raw.o $(BUILD)/host/obj/hal/linux/rt_sched.o \
+                 $(LCM_GEN_OBJS) $(HOST_OBJS)
 .PHONY: link-apt
 
 $(BUILD)/.link-apt-stamp: tools/setup/install_debs.sh

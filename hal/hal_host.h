@@ -67,4 +67,22 @@ int hal_host_stop_reason(void);
 /* Real time: periods that began a period or more late (the schedule skipped ahead). */
 uint64_t hal_host_overruns(void);
 
+/* Real time: the start-up tells whether the process got SCHED_FIFO
+ * (hal/rt_sched.h). Only then is the host a real-time target: a period
+ * that ends after its deadline is then an execution fault
+ * (HAL_EXEC_TICK_OVERRUN, the same diagnostic as the VCU's); without it a
+ * loaded machine's late periods are counted, not acted on. */
+void hal_host_rt_granted(bool fifo);
+
+/* Real time, checked in every period: periods whose step and reply ended
+ * after the period's end (its deadline), periods that began a period or
+ * more late, and the latest end seen, from the start of its period. */
+typedef struct {
+    bool fifo;
+    uint64_t deadline_misses;
+    uint64_t overruns;
+    uint64_t worst_end_us;
+} hal_host_rt_stats_t;
+void hal_host_rt_stats(hal_host_rt_stats_t *out);
+
 #endif /* HAL_HOST_H */

@@ -16,3 +16,15 @@ bool cli_parse_double(const char *s, double *out)
     *out = x;
     return true;
 }
+
+bool cli_parse_long(const char *s, long lo, long hi, long *out)
+{
+    char *end = NULL;
+    errno = 0;
+    const long x = strtol(s, &end, 10);
+    if (end == s || *end != '\0' || errno == ERANGE || x < lo || x > hi) {
+        return false;
+    }
+    *out = x;
+    return true;
+}

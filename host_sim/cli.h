@@ -13,4 +13,8 @@
  * for an empty string, trailing characters, overflow, inf or nan. */
 bool cli_parse_double(const char *s, double *out);
 
+/* Parse all of s as a whole decimal number in lo .. hi into *out; false
+ * (and *out untouched) otherwise. */
+bool cli_parse_long(const char *s, long lo, long hi, long *out);
+
 #endif /* CLI_H */

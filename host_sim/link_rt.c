@@ -158,6 +158,10 @@ int link_rt_stats(const link_rt_t *rt, link_rt_stats_t *s)
                            .max_us = -1};
     const uint64_t ticks = rt->started ? rt->next_tick - rt->first_tick : 0u;
     s->ticks = ticks;
+    for (size_t i = 0; i < rt->n_latency; i++) {
+        const uint32_t bin = rt->latency_us[i] / LINK_RT_HIST_BIN_US;
+        s->hist[bin < LINK_RT_HIST_BINS ? bin : LINK_RT_HIST_BINS - 1u]++;
+    }
     s->answered = rt->n_latency;
     s->misses = rt->misses;
     s->unanswered = rt->unanswered + (rt->started ? rt->next_tick - rt->oldest_open : 0u);

@@ -46,6 +46,9 @@ typedef struct {
     bool nomem;                     /* a latency could not be stored */
 } link_rt_t;
 
+#define LINK_RT_HIST_BIN_US 250u
+#define LINK_RT_HIST_BINS 41u      /* 0 .. 10 ms in 250 us bins, then 10 ms and more */
+
 typedef struct {
     uint32_t tick_us;
     uint64_t ticks;                 /* ticks begun */
@@ -57,6 +60,10 @@ typedef struct {
     int64_t p50_us;
     int64_t p99_us;
     int64_t max_us;
+    /* Answered ticks by latency: hist[i] those in [i, i + 1) x
+     * LINK_RT_HIST_BIN_US, the last bin everything from
+     * (LINK_RT_HIST_BINS - 1) x LINK_RT_HIST_BIN_US on. */
+    uint64_t hist[LINK_RT_HIST_BINS];
 } link_rt_stats_t;
 
 /* LINK_TIMING_* of a name, or -1 (NULL too). */

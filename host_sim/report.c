@@ -103,15 +103,20 @@ static void write_realtime(FILE *f, const report_realtime_t *rt)
     const link_rt_stats_t *st = &rt->stats;
     fputs("  \"realtime\": {\n    \"link\": ", f);
     json_string(f, rt->link);
-    fprintf(f, ",\n    \"tick_us\": %u,\n", (unsigned)st->tick_us);
+    fprintf(f, ",\n    \"plant_sched_fifo\": %s,\n", rt->plant_fifo ? "true" : "false");
+    fprintf(f, "    \"tick_us\": %u,\n", (unsigned)st->tick_us);
     fprintf(f, "    \"ticks\": %llu,\n", (unsigned long long)st->ticks);
     fprintf(f, "    \"answered\": %llu,\n", (unsigned long long)st->answered);
     fprintf(f, "    \"deadline_misses\": %llu,\n", (unsigned long long)st->misses);
     fprintf(f, "    \"unanswered\": %llu,\n", (unsigned long long)st->unanswered);
     json_latency(f, "latency_p50_us", st->p50_us, false);
     json_latency(f, "latency_p99_us", st->p99_us, false);
-    json_latency(f, "latency_max_us", st->max_us, true);
-    fputs("  },\n", f);
+    json_latency(f, "latency_max_us", st->max_us, false);
+    fprintf(f, "    \"latency_histogram\": {\"bin_us\": %u, \"counts\": [", (unsigned)LINK_RT_HIST_BIN_US);
+    for (size_t i = 0; i < LINK_RT_HIST_BINS; i++) {
+        fprintf(f, "%s%llu", i == 0u ? "" : ", ", (unsigned long long)st->hist[i]);
+    }
+    fputs("]}\n  },\n", f);
 }
 
 int report_write_summary_json(const char *path, const sil_config_t *cfg, const sil_summary_t *s, char *err,

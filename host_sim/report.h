@@ -55,13 +55,15 @@ int report_write_summary_json(const char *path, const sil_config_t *cfg, const s
 /* The figures of a --timing realtime run (sil --link lcm|vcan). */
 typedef struct {
     const char *link;            /* "lcm" or "vcan" */
+    bool plant_fifo;             /* the plant side got SCHED_FIFO (hal/rt_sched.h) */
     link_rt_stats_t stats;
 } report_realtime_t;
 
 /* As report_write_summary_json, plus a "realtime" object (before "energy")
- * when rt is not NULL: link, tick_us, ticks, answered, deadline_misses,
- * unanswered, latency_p50_us, latency_p99_us, latency_max_us (null when the
- * rank falls on an unanswered tick). */
+ * when rt is not NULL: link, plant_sched_fifo, tick_us, ticks, answered,
+ * deadline_misses, unanswered, latency_p50_us, latency_p99_us,
+ * latency_max_us (null when the rank falls on an unanswered tick) and
+ * latency_histogram ({bin_us, counts}: link_rt_stats_t's hist). */
 int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, const sil_summary_t *s,
                                  const report_realtime_t *rt, char *err, size_t err_len);
 

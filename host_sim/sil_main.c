@@ -21,6 +21,7 @@
 #include "link_lcm.h"
 #include "link_vcan.h"
 #include "report.h"
+#include "rt_sched.h"
 #include "sil.h"
 #include "vehicle_load.h"
 
@@ -63,6 +64,10 @@ static const char usage[] =
     "  --timing T          for --link lcm|vcan: lockstep (default; deterministic) or realtime\n"
     "                      (paced at 1x wall clock; prints and records latency p50/p99/max and\n"
     "                      deadline misses; a late reply keeps the last actuator outputs)\n"
+    "  --rt-priority N     for --timing realtime: SCHED_FIFO at priority N (1..99, default 80)\n"
+    "                      with locked memory, for this plant and the ECU; 0: neither. What the\n"
+    "                      system refuses is named on stderr and the run goes on without it\n"
+    "  --ecu-cpu K         for --timing realtime: run the ECU on CPU K only (default: any)\n"
     "  --ecu-trace-csv F   for --link lcm|vcan: the ECU's own per-step record (brake_ecu\n"
     "                      --trace-csv: F.tmp flushed per row, F when the ECU ends)\n"
     "  --ecu PATH          ECU program for --link lcm|vcan (default: brake_ecu beside sil)\n"
@@ -157,6 +162,8 @@ int main(int argc, char **argv)
     const char *summary_path = NULL;
     const char *trace_path = NULL;
     const char *ctrl_trace_path = NULL;
+    const char *rt_priority_s = NULL;
+    const char *ecu_cpu_s = NULL;
     const char *link = NULL;
     const char *ecu_path = NULL;
     const char *lcm_url = NULL;
@@ -207,10 +214,11 @@ int main(int argc, char **argv)
         }
         const char *str_opts[] = {"--vehicle", "--strategy", "--cycle", "--summary-json", "--trace-csv",
                                   "--hydraulic", "--link", "--ecu", "--lcm-url", "--link-fault",
-                                  "--can-if", "--rear-limit", "--timing", "--ecu-trace-csv", "--ctrl-trace-csv"};
+                                  "--can-if", "--rear-limit", "--timing", "--ecu-trace-csv", "--ctrl-trace-csv",
+                                  "--rt-priority", "--ecu-cpu"};
         const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path, &hydraulic,
                                   &link, &ecu_path, &lcm_url, &fault_spec, &can_if, &rear_limit, &timing_name,
-                                  &ecu_trace, &ctrl_trace_path};
+                                  &ecu_trace, &ctrl_trace_path, &rt_priority_s, &ecu_cpu_s};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
                                   "--trace-every", "--ramp-s", "--mu-left", "--mu-right"};
         double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s, &mu_left, &mu_right};
@@ -292,6 +300,29 @@ int main(int argc, char **argv)
     }
     if (ecu_trace != NULL && !ecu_link) {
         return fail("--ecu-trace-csv: needs --link lcm or --link vcan");
+    }
+    long rt_priority = RT_SCHED_PRIO_DEFAULT;
+    long ecu_cpu = RT_SCHED_NO_CPU;
+    if ((rt_priority_s != NULL || ecu_cpu_s != NULL) && timing != LINK_TIMING_REALTIME) {
+        return fail(rt_priority_s != NULL ? "--rt-priority: needs --timing realtime"
+                                          : "--ecu-cpu: needs --timing realtime");
+    }
+    if (rt_priority_s != NULL && !cli_parse_long(rt_priority_s, 0, RT_SCHED_PRIO_MAX, &rt_priority)) {
+        return fail("--rt-priority: not a whole number in 0..99");
+    }
+    if (ecu_cpu_s != NULL && !cli_parse_long(ecu_cpu_s, 0, 1023, &ecu_cpu)) {
+        return fail("--ecu-cpu: not a whole number in 0..1023");
+    }
+    bool plant_fifo = false;
+    if (timing == LINK_TIMING_REALTIME) {
+        /* The plant paces the bench: it asks for the same scheduling as the
+         * ECU, before the link opens, so the link library's receive thread
+         * inherits it. */
+        char why[512];
+        plant_fifo = (rt_sched_setup((int)rt_priority, RT_SCHED_NO_CPU, why, sizeof why) & RT_SCHED_FIFO) != 0u;
+        if (why[0] != '\0') {
+            fprintf(stderr, "sil: real time: %s; running without it\n", why);
+        }
     }
     if (ecu_trace != NULL && ((summary_path != NULL && strcmp(ecu_trace, summary_path) == 0) ||
                               (trace_path != NULL && strcmp(ecu_trace, trace_path) == 0))) {
@@ -455,6 +486,18 @@ int main(int argc, char **argv)
             extra[ne++] = "--trace-csv";
             extra[ne++] = ecu_trace;
         }
+        char prio_arg[24];
+        char cpu_arg[24];
+        if (timing == LINK_TIMING_REALTIME) {
+            snprintf(prio_arg, sizeof prio_arg, "%ld", rt_priority);
+            extra[ne++] = "--rt-priority";
+            extra[ne++] = prio_arg;
+            if (ecu_cpu >= 0) {
+                snprintf(cpu_arg, sizeof cpu_arg, "%ld", ecu_cpu);
+                extra[ne++] = "--cpu";
+                extra[ne++] = cpu_arg;
+            }
+        }
         extra[ne] = NULL;
         if (vcan) {
             vcan_link = link_vcan_open(can_if, ecu_path, extra, timing, cfg.calib->tick_us, err, sizeof err);
@@ -488,7 +531,7 @@ int main(int argc, char **argv)
     if (realtime && rc == SIL_OK) {
         (void)(vcan ? link_vcan_rt_finish(vcan_link) : link_lcm_rt_finish(lcm_link));
     }
-    report_realtime_t rt = {.link = link};
+    report_realtime_t rt = {.link = link, .plant_fifo = plant_fifo};
     const int rt_rc = !realtime ? LINK_RT_OK
                                 : (vcan ? link_vcan_rt_stats(vcan_link, &rt.stats)
                                         : link_lcm_rt_stats(lcm_link, &rt.stats));

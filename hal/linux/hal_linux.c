@@ -54,6 +54,10 @@ static uint64_t tick_ns;
 static uint64_t next_ns;          /* real time: start of the next period */
 static uint64_t last_plant_ns;    /* real time: when plant ticks last came */
 static uint64_t overruns;
+static uint64_t deadline_misses;  /* real time: periods that ended after their deadline */
+static uint64_t worst_end_ns;     /* real time: latest end of a period's work, from its start */
+static bool rt_fifo;              /* real time with SCHED_FIFO: a deadline miss is an execution fault */
+static bool tick_late;            /* a deadline miss not yet reported by hal_exec_faults */
 static bool rx_lost;              /* a received frame found the receive queue full */
 static bool tx_lost;              /* a frame to send found the transmit queue full */
 
@@ -142,13 +146,18 @@ int hal_linux_rx_push(const hal_can_frame_t *f)
     return rc;
 }
 
-/* The queues' losses and the SocketCAN counters. The host is no real-time
- * target: a real-time period it misses is counted (hal_host_overruns) but is
- * no execution fault, or a loaded build machine would put every real-time
- * run into the safe state. */
+/* The queues' losses, the SocketCAN counters and, with SCHED_FIFO, a
+ * period that ended after its deadline. Without SCHED_FIFO the host is no
+ * real-time target: its late periods are counted (hal_host_rt_stats) but
+ * are no execution fault, or a loaded build machine would put every
+ * real-time run into the safe state. */
 uint32_t hal_exec_faults(void)
 {
     uint32_t f = 0u;
+    if (tick_late) {
+        f |= HAL_EXEC_TICK_OVERRUN;
+        tick_late = false;
+    }
     if (rx_lost) {
         f |= HAL_EXEC_RX_OVERFLOW;
     }
@@ -261,6 +270,21 @@ int hal_host_stop_reason(void)
 uint64_t hal_host_overruns(void)
 {
     return overruns;
+}
+
+void hal_host_rt_granted(bool fifo)
+{
+    rt_fifo = fifo;
+}
+
+void hal_host_rt_stats(hal_host_rt_stats_t *out)
+{
+    if (out != NULL) {
+        *out = (hal_host_rt_stats_t){.fifo = rt_fifo,
+                                     .deadline_misses = deadline_misses,
+                                     .overruns = overruns,
+                                     .worst_end_us = worst_end_ns / NS_PER_US};
+    }
 }
 
 /* The opened transport, as one set of calls. */
@@ -416,8 +440,15 @@ int hal_tick_done(void)
     }
     if (timing_realtime) {
         new_ticks = 0u;
-        next_ns += tick_ns;
         const uint64_t after_ns = mono_ns();
+        /* This period's work, from its start: past the period's end is a missed deadline. */
+        const uint64_t end_ns = after_ns > next_ns ? after_ns - next_ns : 0u;
+        worst_end_ns = end_ns > worst_end_ns ? end_ns : worst_end_ns;
+        next_ns += tick_ns;
+        if (after_ns > next_ns) {
+            deadline_misses++;
+            tick_late = tick_late || rt_fifo;
+        }
         if (after_ns >= next_ns + tick_ns) {
             overruns++;
             next_ns += ((after_ns - next_ns) / tick_ns) * tick_ns;

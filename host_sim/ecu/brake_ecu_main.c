@@ -26,6 +26,7 @@
 #include "app.h"
 #include "hal.h"
 #include "hal_host.h"
+#include "rt_sched.h"
 #include "sil.h"
 #include "vehicle_load.h"
 
@@ -42,11 +43,15 @@
 static const char usage[] =
     "usage: brake_ecu [--link lcm|vcan] (--lcm-url URL | --can-if NAME) --session N [--vehicle NAME|FILE]\n"
     "                 [--strategy S] [--hydraulic M] [--rear-limit L] [--idle-s S]\n"
-    "                 [--timing lockstep|realtime] [--trace-csv FILE]\n"
+    "                 [--timing lockstep|realtime] [--rt-priority N] [--cpu K] [--trace-csv FILE]\n"
     "The brake controller as a separate ECU process over LCM or SocketCAN (started by\n"
     "sil --link lcm|vcan). Lockstep: one step per plant tick at tick x tick_us. Real time: its own\n"
     "periodic loop at tick_us on the monotonic clock, stepping with or without plant frames.\n"
     "  --idle-s S       exit (status 1) after S s without plant frames (default 10)\n"
+    "  --rt-priority N  real time: SCHED_FIFO at priority N (1..99, default 80) with the memory\n"
+    "                   locked; 0: neither. What the system refuses is named on stderr and the\n"
+    "                   ECU runs on without it\n"
+    "  --cpu K          real time: run on CPU K only (default: any)\n"
     "  --trace-csv FILE every step: ECU time, plant tick, error counters, timeout mask, commanded\n"
     "                   forces and actuator requests; FILE.tmp flushed per row, renamed to FILE\n"
     "                   when the ECU ends (end of run, --idle-s, SIGTERM or SIGINT)\n";
@@ -195,6 +200,8 @@ int main(int argc, char **argv)
     const char *trace_path = NULL;
     long long session = -1;
     long long idle_s = 10;
+    long long rt_priority = RT_SCHED_PRIO_DEFAULT;
+    long long cpu = RT_SCHED_NO_CPU;
     char err[ERR_LEN];
     for (int i = 1; i < argc; i++) {
         const char *opt = argv[i];
@@ -228,6 +235,14 @@ int main(int argc, char **argv)
         } else if (strcmp(opt, "--session") == 0) {
             if (!parse_ll(val, 0, INT64_MAX, &session)) {
                 return fail("--session: not a whole number >= 0");
+            }
+        } else if (strcmp(opt, "--rt-priority") == 0) {
+            if (!parse_ll(val, 0, RT_SCHED_PRIO_MAX, &rt_priority)) {
+                return fail("--rt-priority: not a whole number in 0..99");
+            }
+        } else if (strcmp(opt, "--cpu") == 0) {
+            if (!parse_ll(val, 0, 1023, &cpu)) {
+                return fail("--cpu: not a whole number in 0..1023");
             }
         } else if (strcmp(opt, "--idle-s") == 0) {
             if (!parse_ll(val, 1, 3600, &idle_s)) {
@@ -283,6 +298,16 @@ int main(int argc, char **argv)
     if (app_init(&run.app, &veh.calib) != (int)BRAKE_OK) {
         return fail("calib: rejected (CRC or brake_ctrl_init)");
     }
+    if (realtime) {
+        /* Before the transport opens: threads it starts (LCM's receive
+         * thread) inherit the scheduling, and the pages are locked from here on. */
+        char why[ERR_LEN];
+        const unsigned granted = rt_sched_setup((int)rt_priority, (int)cpu, why, sizeof why);
+        if (why[0] != '\0') {
+            fprintf(stderr, "brake_ecu: real time: %s; running without it\n", why);
+        }
+        hal_host_rt_granted((granted & RT_SCHED_FIFO) != 0u);
+    }
     if (vcan && hal_host_open_can(can_if, (uint32_t)session) != HAL_OK) {
         snprintf(err, sizeof err, "--can-if: cannot open SocketCAN interface '%.40s'", can_if);
         return fail(err);
@@ -314,8 +339,14 @@ int main(int argc, char **argv)
             realtime ? "periods" : "ticks", (unsigned)c->crc_errors, (unsigned)c->counter_errors,
             (unsigned)c->dlc_errors, (unsigned)c->timeouts, (unsigned)c->unknown_ids);
     if (realtime) {
-        fprintf(stderr, "brake_ecu: real time: %llu periods began a period or more late%s\n",
-                (unsigned long long)hal_host_overruns(), stop_signal != 0 ? "; stopped by a signal" : "");
+        hal_host_rt_stats_t rs;
+        hal_host_rt_stats(&rs);
+        fprintf(stderr,
+                "brake_ecu: real time%s: %llu periods ended after their deadline, %llu began a period or more "
+                "late; worst end %llu us after its period began%s\n",
+                rs.fifo ? " (SCHED_FIFO)" : "", (unsigned long long)rs.deadline_misses,
+                (unsigned long long)rs.overruns, (unsigned long long)rs.worst_end_us,
+                stop_signal != 0 ? "; stopped by a signal" : "");
     }
     if (trace_close(&run.trace) != 0) {
         status = 1;

@@ -10,6 +10,7 @@ realtime): a run completes and reports latency and deadline misses
 consistently, while lockstep summaries carry no real-time fields."""
 import csv
 import json
+import re
 import os
 import subprocess
 
@@ -68,6 +69,10 @@ def test_links_direct_inproc_lcm_identical_every_tick(tmp_path, name):
     (["--link", "inproc", "--timing", "realtime"], "--timing: realtime needs --link lcm or --link vcan"),
     (["--link", "inproc", "--ecu-trace-csv", "/tmp/ecu.csv"], "--ecu-trace-csv: needs --link lcm or --link vcan"),
     (["--link", "lcm", "--ecu-trace-csv", "/nonexistent/dir/ecu.csv"], "/nonexistent/dir/ecu.csv.tmp: cannot create"),
+    (["--link", "lcm", "--rt-priority", "80"], "--rt-priority: needs --timing realtime"),
+    (["--link", "lcm", "--ecu-cpu", "1"], "--ecu-cpu: needs --timing realtime"),
+    (["--link", "lcm", "--timing", "realtime", "--rt-priority", "100"], "--rt-priority: not a whole number in 0..99"),
+    (["--link", "lcm", "--timing", "realtime", "--ecu-cpu", "one"], "--ecu-cpu: not a whole number in 0..1023"),
 ])
 def test_links_bad_option_one_line_exit_2_no_output(tmp_path, args, needle):
     out = tmp_path / "s.json"
@@ -92,6 +97,8 @@ def test_brake_ecu_bad_option_one_line_exit_2():
     (["--timing", "fast"], "brake_ecu: --timing: unknown timing 'fast' (known: lockstep, realtime)"),
     (["--trace-csv", "/nonexistent/dir/e.csv"],
      "brake_ecu: --trace-csv: /nonexistent/dir/e.csv.tmp: cannot create (No such file or directory)"),
+    (["--rt-priority", "-1"], "brake_ecu: --rt-priority: not a whole number in 0..99"),
+    (["--cpu", "2048"], "brake_ecu: --cpu: not a whole number in 0..1023"),
 ])
 def test_brake_ecu_bad_timing_or_trace_one_line_exit_2(args, line):
     r = subprocess.run([ECU, "--session", "1", "--lcm-url", "udpm://239.255.76.67:7667?ttl=0", *args],
@@ -124,6 +131,16 @@ def test_links_realtime_lcm_completes_reports_latency_and_misses(tmp_path):
     if rt["unanswered"] == 0:
         assert 0 < lat[0] <= lat[1] <= lat[2], lat
     assert f"sil: realtime lcm: {rt['ticks']} ticks of 5000 us" in r.stdout
+    # The histogram holds every answered tick once, in bins that cover the percentiles.
+    h = rt["latency_histogram"]
+    assert h["bin_us"] > 0 and sum(h["counts"]) == rt["answered"]
+    if rt["unanswered"] == 0:
+        top = len(h["counts"]) - 1
+        assert h["counts"][min(lat[2] // h["bin_us"], top)] > 0
+        assert not any(h["counts"][min(lat[2] // h["bin_us"], top) + 1:])
+    assert isinstance(rt["plant_sched_fifo"], bool)
+    # The ECU checks every period against its deadline and says how it was scheduled.
+    assert re.search(r"brake_ecu: real time( \(SCHED_FIFO\))?: \d+ periods ended after their deadline", r.stderr)
     # The ECU stepped on its own clock (not tick x 5 ms) and recorded every step.
     with open(ecu_trace, encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
@@ -131,6 +148,20 @@ def test_links_realtime_lcm_completes_reports_latency_and_misses(tmp_path):
     t = [int(x["ecu_time_us"]) for x in rows]
     assert t == sorted(t) and any(b - a != 5000 for a, b in zip(t, t[1:]))
     assert max(int(x["plant_tick"]) for x in rows) == s["ticks"] - 1
+
+
+def test_links_realtime_cpu_refused_named_on_stderr_run_goes_on(tmp_path):
+    """A part of the real-time scheduling the system refuses (here a CPU this machine does not
+    have) is named in one line by the ECU, which runs on without it."""
+    summary = tmp_path / "rt.json"
+    r = subprocess.run([SIL, *RT_ARGS, "--max-time", "0.5", "--link", "lcm", "--timing", "realtime",
+                        "--ecu-cpu", "1023", "--summary-json", str(summary)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    refused = [ln for ln in r.stderr.splitlines() if "no CPU affinity" in ln]
+    assert len(refused) == 1 and refused[0].startswith("brake_ecu: real time: ") and \
+        refused[0].endswith("; running without it"), r.stderr
+    assert json.loads(summary.read_text())["realtime"]["ticks"] == 100
 
 
 def test_links_lockstep_summary_has_no_realtime_fields_ecu_trace_on_tick_clock(tmp_path):
