@@ -367,7 +367,8 @@ SIL_LDLIBS    := -llcm
 SIL_LINK_OBJS := $(BUILD)/host/obj/host_sim/lcm/link_lcm.o $(LCM_GEN_OBJS) \
                  $(BUILD)/host/obj/host_sim/vcan/link_vcan.o $(BUILD)/host/obj/hal/linux/can_raw.o \
                  $(BUILD)/host/obj/hal/linux/rt_sched.o
-ECU_OBJS      := $(BUILD)/host/obj/host_sim/ecu/brake_ecu_main.o $(call obj,host,$(APP_SRCS)) \
+ECU_OBJS      := $(BUILD)/host/obj/host_sim/ecu/brake_ecu_main.o $(BUILD)/host/obj/host_sim/ecu/ecu_trace.o \
+                 $(call obj,host,$(APP_SRCS)) \
                  $(BUILD)/host/obj/hal/linux/hal_linux.o \
                  $(BUILD)/host/obj/hal/linux/hal_lcm.o $(BUILD)/host/obj/hal/linux/hal_socketcan.o \
                  $(BUILD)/host/obj/hal/linux/can_raw.o $(BUILD)/host/obj/hal/linux/rt_sched.o \
@@ -410,7 +411,7 @@ $(BUILD)/host/obj/host_sim/sil_main.o: host_sim/sil_main.c $(LCM_GEN)/.stamp
 $(BUILD)/host/sil: $(SIL_LINK_OBJS)
 
 $(BUILD)/host/brake_ecu: $(ECU_OBJS)
-	$(call step,LD,$@)$(CC) $^ -lm -llcm -o $@
+	$(call step,LD,$@)$(CC) $^ -lm -llcm -pthread -o $@
 
 $(BUILD)/host/can_msgs_tool: $(BUILD)/host/obj/host_sim/can_msgs_tool_main.o $(call obj,host,$(FW_SRCS))
 	$(call step,LD,$@)$(CC) $^ -o $@

@@ -12,7 +12,8 @@
  * whatever frames arrived, steps at hal_time_now_us() and sends its frames
  * tagged with the newest plant tick it took. It keeps running without plant
  * frames (the timeouts of firmware/ecu.h fire) until --idle-s. --trace-csv
- * records every step (TRACE_HEADER). The calibration comes from --vehicle
+ * records every step (ECU_TRACE_HEADER; ecu_trace.h writes it from a thread
+ * of its own). The calibration comes from --vehicle
  * like the SIL's (host loader; the control path is firmware only). Bad
  * options: one line on stderr, exit status 2.
  */
@@ -24,6 +25,7 @@
 #include <string.h>
 
 #include "app.h"
+#include "ecu_trace.h"
 #include "hal.h"
 #include "hal_host.h"
 #include "rt_sched.h"
@@ -33,12 +35,6 @@
 #define EXIT_USAGE 2
 #define ERR_LEN 1024
 #define PATH_LEN 4096
-
-#define TRACE_HEADER                                                                                          \
-    "ecu_time_us,plant_tick,plant_ticks_new,rx_frames,timeout_mask,crc_errors,counter_errors,dlc_errors,"      \
-    "timeouts,unknown_ids,mode,force_demand_N,force_regen_front_N,force_regen_rear_N,force_hyd_front_N,"      \
-    "force_hyd_rear_N,motor_torque_front_mNm,motor_torque_rear_mNm,hyd_pressure_front_kPa,"                   \
-    "hyd_pressure_rear_kPa,hyd_push_through,rx_ok_mask"
 
 static const char usage[] =
     "usage: brake_ecu [--link lcm|vcan] (--lcm-url URL | --can-if NAME) --session N [--vehicle NAME|FILE]\n"
@@ -53,21 +49,15 @@ static const char usage[] =
     "                   ECU runs on without it\n"
     "  --cpu K          real time: run on CPU K only (default: any)\n"
     "  --trace-csv FILE every step: ECU time, plant tick, error counters, timeout mask, commanded\n"
-    "                   forces and actuator requests; FILE.tmp flushed per row, renamed to FILE\n"
-    "                   when the ECU ends (end of run, --idle-s, SIGTERM or SIGINT)\n";
+    "                   forces and actuator requests, written by a thread of its own (no I/O in\n"
+    "                   the control loop) into FILE.tmp within milliseconds, renamed to FILE when\n"
+    "                   the ECU ends (end of run, --idle-s, SIGTERM or SIGINT) with every row in it\n";
 
 static vehicle_load_t veh;
 static volatile sig_atomic_t stop_signal;
 
 typedef struct {
-    FILE *f;
-    char path[PATH_LEN];
-    char tmp[PATH_LEN + 8];
-} trace_t;
-
-typedef struct {
     app_t app;
-    trace_t trace;
     bool started;
     uint32_t first_us;               /* ECU clock of the first step */
     unsigned long long steps;
@@ -82,39 +72,6 @@ static void on_signal(int sig)
 static bool stop_asked(void)
 {
     return stop_signal != 0;
-}
-
-static int trace_open(trace_t *t, const char *path, char *err, size_t err_len)
-{
-    if (strlen(path) >= PATH_LEN) {
-        snprintf(err, err_len, "--trace-csv: path too long");
-        return -1;
-    }
-    snprintf(t->path, sizeof t->path, "%s", path);
-    snprintf(t->tmp, sizeof t->tmp, "%s.tmp", path);
-    t->f = fopen(t->tmp, "w");
-    if (t->f == NULL) {
-        snprintf(err, err_len, "--trace-csv: %.900s: cannot create (%s)", t->tmp, strerror(errno));
-        return -1;
-    }
-    /* Line buffered: every row is in the file when its step ends, whatever ends the process later. */
-    (void)setvbuf(t->f, NULL, _IOLBF, 0);
-    fputs(TRACE_HEADER "\n", t->f);
-    return 0;
-}
-
-static int trace_close(trace_t *t)
-{
-    if (t->f == NULL) {
-        return 0;
-    }
-    const int bad = ferror(t->f) || fclose(t->f) != 0;
-    t->f = NULL;
-    if (bad || rename(t->tmp, t->path) != 0) {
-        fprintf(stderr, "brake_ecu: --trace-csv: %s: cannot write\n", t->path);
-        return -1;
-    }
-    return 0;
 }
 
 /* hal_tick_done's hook, after each application tick and before its reply
@@ -137,18 +94,28 @@ static void on_tick(void *user, int64_t plant_tick, uint32_t new_ticks)
             r->ok_frames[i] = a->ecu.rx[i].ok_frames;
         }
     }
-    if (r->trace.f != NULL) {
-        const can_msgs_e2e_counters_t *c = &a->ecu.counters;
-        const brake_outputs_t *out = &a->out;
-        fprintf(r->trace.f, "%lu,%lld,%u,%u,%u,%u,%u,%u,%u,%u,%u,%d,%d,%d,%d,%d,%d,%d,%d,%d,%u,%u\n",
-                (unsigned long)(uint32_t)(a->now_us - r->first_us), (long long)plant_tick, (unsigned)new_ticks,
-                (unsigned)a->rx_frames, (unsigned)c->timeout_mask, (unsigned)c->crc_errors,
-                (unsigned)c->counter_errors, (unsigned)c->dlc_errors, (unsigned)c->timeouts, (unsigned)c->unknown_ids,
-                (unsigned)out->mode, (int)out->force_demand_N, (int)out->force_regen_front_N,
-                (int)out->force_regen_rear_N, (int)out->force_hyd_front_N, (int)out->force_hyd_rear_N,
-                (int)out->motor_torque_front_mNm, (int)out->motor_torque_rear_mNm, (int)out->hyd_pressure_front_kPa,
-                (int)out->hyd_pressure_rear_kPa, out->hyd_push_through ? 1u : 0u, rx_ok_mask);
-    }
+    const can_msgs_e2e_counters_t *c = &a->ecu.counters;
+    const brake_outputs_t *out = &a->out;
+    const ecu_trace_row_t row = {
+        .ecu_time_us = (uint32_t)(a->now_us - r->first_us),
+        .plant_tick = plant_tick,
+        .plant_ticks_new = new_ticks,
+        .rx_frames = (uint32_t)a->rx_frames,
+        .timeout_mask = (uint32_t)c->timeout_mask,
+        .crc_errors = (uint32_t)c->crc_errors,
+        .counter_errors = (uint32_t)c->counter_errors,
+        .dlc_errors = (uint32_t)c->dlc_errors,
+        .timeouts = (uint32_t)c->timeouts,
+        .unknown_ids = (uint32_t)c->unknown_ids,
+        .mode = (uint32_t)out->mode,
+        .force_N = {out->force_demand_N, out->force_regen_front_N, out->force_regen_rear_N, out->force_hyd_front_N,
+                    out->force_hyd_rear_N},
+        .motor_torque_mNm = {out->motor_torque_front_mNm, out->motor_torque_rear_mNm},
+        .hyd_pressure_kPa = {out->hyd_pressure_front_kPa, out->hyd_pressure_rear_kPa},
+        .hyd_push_through = out->hyd_push_through ? 1u : 0u,
+        .rx_ok_mask = rx_ok_mask,
+    };
+    ecu_trace_push(&row); /* no I/O here: the trace writer thread formats it */
 }
 
 /* The exit status for why the loop ended, with its one line on stderr. */
@@ -316,7 +283,7 @@ int main(int argc, char **argv)
         snprintf(err, sizeof err, "--lcm-url: cannot open LCM at '%.200s'", url);
         return fail(err);
     }
-    if (trace_path != NULL && trace_open(&run.trace, trace_path, err, sizeof err) != 0) {
+    if (trace_path != NULL && ecu_trace_open(trace_path, !realtime, err, sizeof err) != ECU_TRACE_OK) {
         hal_host_close();
         return fail(err);
     }
@@ -348,7 +315,8 @@ int main(int argc, char **argv)
                 (unsigned long long)rs.overruns, (unsigned long long)rs.worst_end_us,
                 stop_signal != 0 ? "; stopped by a signal" : "");
     }
-    if (trace_close(&run.trace) != 0) {
+    if (ecu_trace_close(err, sizeof err) != ECU_TRACE_OK) {
+        fprintf(stderr, "brake_ecu: %s\n", err);
         status = 1;
     }
     hal_host_close();

@@ -10,9 +10,11 @@ realtime): a run completes and reports latency and deadline misses
 consistently, while lockstep summaries carry no real-time fields."""
 import csv
 import json
-import re
 import os
+import re
+import signal
 import subprocess
+import time
 
 import pytest
 
@@ -177,3 +179,61 @@ def test_links_lockstep_summary_has_no_realtime_fields_ecu_trace_on_tick_clock(t
     assert len(rows) == s["ticks"]
     assert [int(x["ecu_time_us"]) for x in rows] == [5000 * k for k in range(len(rows))]
     assert [int(x["plant_tick"]) for x in rows] == list(range(len(rows)))
+
+
+def _children(pid):
+    """PIDs whose parent is pid (from /proc)."""
+    kids = []
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat", encoding="utf-8") as f:
+                    fields = f.read().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                kids.append(int(d))
+    return kids
+
+
+def test_links_realtime_ecu_stalled_past_deadline_miss_counted_exec_safe_state_under_fifo(tmp_path):
+    """The ECU is stopped (SIGSTOP) for 30 ms, as a preempted or stalled loop would be: that period
+    ends after its deadline and is counted. With SCHED_FIFO the host is a real-time target and the
+    miss is DIAG_ID_EXEC, whose latched safe state takes regen off both axles and brakes with the
+    hydraulics alone; without SCHED_FIFO it is only counted and regen goes on."""
+    summary = tmp_path / "rt.json"
+    ecu_trace = tmp_path / "ecu.csv"
+    p = subprocess.Popen([SIL, "--brake-z", "0.2", "--v0-kmh", "60", "--ramp-s", "0", "--max-time", "3",
+                          "--link", "lcm", "--timing", "realtime", "--summary-json", str(summary),
+                          "--ecu-trace-csv", str(ecu_trace)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True)
+    try:
+        time.sleep(1.5)
+        ecus = _children(p.pid)
+        assert len(ecus) == 1, ecus
+        os.kill(ecus[0], signal.SIGSTOP)
+        time.sleep(0.03)
+        os.kill(ecus[0], signal.SIGCONT)
+        out, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 0, err
+    m = re.search(r"brake_ecu: real time( \(SCHED_FIFO\))?: (\d+) periods ended after their deadline", err)
+    assert m and int(m.group(2)) >= 1, err
+    with open(ecu_trace, encoding="utf-8") as f:
+        rows = list(csv.DictReader(f))
+    def regen_N(r):
+        return int(r["force_regen_front_N"]) + int(r["force_regen_rear_N"])
+
+    assert all(int(r["force_demand_N"]) > 0 for r in rows[10:]), "braking from the start to the end"
+    assert regen_N(rows[100]) > 0, "regen brakes before the stall"
+    if m.group(1):
+        k = next(i for i, r in enumerate(rows) if i > 100 and regen_N(r) == 0)
+        assert 1.0 < int(rows[k]["ecu_time_us"]) / 1e6 < 2.5, "regen goes when the stall came"
+        # Within the 1 N of the split's rounding (firmware/ecu.h).
+        assert all(regen_N(r) == 0 and abs(int(r["force_hyd_front_N"]) + int(r["force_hyd_rear_N"]) -
+                                           int(r["force_demand_N"])) <= 1 for r in rows[k:]), \
+            "latched: the hydraulics brake alone"
+    else:
+        assert all(regen_N(r) > 0 for r in rows[100:]), "without SCHED_FIFO a late period is counted, not acted on"
