@@ -29,6 +29,49 @@ int ecu_init(ecu_t *e, const brake_calib_t *calib)
     return BRAKE_OK;
 }
 
+int ecu_secoc_setup(ecu_t *e, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
+                    const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES], uint32_t fv_base)
+{
+    if (e == NULL || rx_keys == NULL || tx_keys == NULL) {
+        return BRAKE_ERR_NULL;
+    }
+    ecu_secoc_t *a = &e->secoc;
+    *a = (ecu_secoc_t){0};
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        if (cmac_init(&a->rx_key[i], rx_keys[i]) != (int)BRAKE_OK) {
+            *a = (ecu_secoc_t){0};
+            return BRAKE_ERR_CRYPTO_KEY;
+        }
+        secoc_rx_sync(&a->rx[i], fv_base);
+    }
+    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+        if (cmac_init(&a->tx_key[i], tx_keys[i]) != (int)BRAKE_OK) {
+            *a = (ecu_secoc_t){0};
+            return BRAKE_ERR_CRYPTO_KEY;
+        }
+        secoc_tx_sync(&a->tx[i], fv_base);
+    }
+    a->enabled = true;
+    return BRAKE_OK;
+}
+
+/* The secured frame's check of received message i: BRAKE_OK and the
+ * authentic payload's length in *dlc, or the counted rejection. */
+static int rx_authenticate(ecu_t *e, unsigned i, const hal_can_frame_t *f, uint8_t *dlc)
+{
+    ecu_secoc_t *a = &e->secoc;
+    int rc = (int)BRAKE_ERR_CRYPTO_MAC;
+    if (f->dlc == (uint8_t)SECOC_FRAME_BYTES) {
+        rc = secoc_verify(&a->rx_key[i], &a->rx[i], (uint16_t)f->id, f->data, &f->data[SECOC_PAYLOAD_BYTES]);
+    }
+    if (rc != (int)BRAKE_OK) {
+        count(&a->auth_errors);
+        return rc;
+    }
+    *dlc = (uint8_t)SECOC_PAYLOAD_BYTES;
+    return BRAKE_OK;
+}
+
 int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us)
 {
     if (e == NULL || f == NULL) {
@@ -40,12 +83,27 @@ int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us)
         return BRAKE_ERR_UNKNOWN_ID;
     }
     const unsigned i = (unsigned)idx;
-    const int rc = e2e_rx_check(&e->rx[i], f->id, f->data, f->dlc, now_us);
+    uint8_t dlc = f->dlc;
+    if (e->secoc.enabled) {
+        const int auth = rx_authenticate(e, i, f, &dlc);
+        if (auth != (int)BRAKE_OK) {
+            return auth;
+        }
+    }
+    const int rc = e2e_rx_check(&e->rx[i], f->id, f->data, dlc, now_us);
     if (rc != (int)BRAKE_OK) {
         return rc;
     }
-    /* Same identifier and DLC as checked: cannot fail. */
-    (void)can_msgs_unpack_rx(i, f, &e->last);
+    /* Same identifier and DLC as checked: cannot fail. An authenticated
+     * frame's signals are in its payload, before the trailer. */
+    const hal_can_frame_t *src = f;
+    hal_can_frame_t payload;
+    if (dlc != f->dlc) {
+        payload = *f;
+        payload.dlc = dlc;
+        src = &payload;
+    }
+    (void)can_msgs_unpack_rx(i, src, &e->last);
     e->received_mask = (uint16_t)(e->received_mask | (1u << i));
     return BRAKE_OK;
 }
@@ -166,6 +224,13 @@ int ecu_step(ecu_t *e, uint32_t now_us, brake_outputs_t *out, hal_can_frame_t tx
     for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
         (void)can_msgs_pack_tx(i, &o, &c, e->tx_counter[i], &tx[i]);
         e->tx_counter[i] = e2e_counter_next(e->tx_counter[i]);
+        /* A frame whose trailer cannot be made (freshness exhausted) goes
+         * out unauthenticated: every receiver drops it. */
+        if (e->secoc.enabled &&
+            secoc_protect(&e->secoc.tx_key[i], &e->secoc.tx[i], (uint16_t)tx[i].id, tx[i].data,
+                          &tx[i].data[SECOC_PAYLOAD_BYTES]) == (int)BRAKE_OK) {
+            tx[i].dlc = (uint8_t)SECOC_FRAME_BYTES;
+        }
     }
     if (out != NULL) {
         *out = o;

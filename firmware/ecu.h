@@ -56,6 +56,7 @@
 #include "can_msgs.h"
 #include "e2e.h"
 #include "hal.h"
+#include "secoc.h"
 
 /* Errors are brake_err.h's (ecu_rx_frame returns the E2E or CAN code of a
  * rejected frame). */
@@ -69,6 +70,17 @@ _Static_assert(ECU_DEMAND_OVERDUE_PERIODS < E2E_TIMEOUT_PERIODS, "traction is cu
 /* Acceleration reported to the controller while ESC_ACCEL is timed out. */
 #define ECU_ACCEL_UNKNOWN_mmps2 BRAKE_ACCEL_UNKNOWN_mmps2
 
+/* Frame authentication (secoc.h), off until ecu_secoc_setup: one key,
+ * freshness state and count per message in each direction. */
+typedef struct {
+    bool enabled;
+    cmac_ctx_t rx_key[CAN_MSGS_RX_COUNT];
+    cmac_ctx_t tx_key[CAN_MSGS_TX_COUNT];
+    secoc_rx_t rx[CAN_MSGS_RX_COUNT];
+    secoc_tx_t tx[CAN_MSGS_TX_COUNT];
+    uint32_t auth_errors; /* frames dropped unauthenticated: wrong length, MAC or freshness (saturating) */
+} ecu_secoc_t;
+
 typedef struct {
     brake_ctrl_t ctrl;
     e2e_rx_t rx[CAN_MSGS_RX_COUNT];
@@ -81,14 +93,29 @@ typedef struct {
     uint8_t exec_fault_mask;              /* BRAKE_EXEC_*, set by the application before ecu_step */
     uint32_t inv_ok_frames[2];            /* INV_FRONT/REAR_STATUS valid frames at the last ecu_inputs */
     uint32_t hyd_ok_frames;               /* ESC_HYD_PRESSURE valid frames at the last ecu_inputs */
+    ecu_secoc_t secoc;
 } ecu_t;
 
 /* Reset e and the controller with calib. Returns BRAKE_OK, BRAKE_ERR_NULL or
  * BRAKE_ERR_CALIB (rejected by brake_ctrl_init). */
 int ecu_init(ecu_t *e, const brake_calib_t *calib);
 
-/* Take one received frame at now_us: E2E check, then its signals. Returns
- * BRAKE_OK, BRAKE_ERR_UNKNOWN_ID, a BRAKE_ERR_E2E_* or BRAKE_ERR_CAN_DLC (counted), or BRAKE_ERR_NULL. */
+/* Authenticate every frame from now on: each received message's key
+ * (rx_keys, index CAN_MSGS_RX_*) and each sent one's (tx_keys, CAN_MSGS_TX_*),
+ * both directions' freshness synchronised to fv_base. A received frame must
+ * then be a secured frame (SECOC_FRAME_BYTES, secoc.h) that verifies before
+ * its E2E check; a sent frame carries its trailer. Returns BRAKE_OK,
+ * BRAKE_ERR_NULL or BRAKE_ERR_CRYPTO_KEY (e is then left without
+ * authentication). */
+int ecu_secoc_setup(ecu_t *e, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
+                    const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES], uint32_t fv_base);
+
+/* Take one received frame at now_us: with authentication, the secured
+ * frame's check first (a frame that fails it is dropped and counted in
+ * e->secoc.auth_errors and never reaches the E2E check or the signals);
+ * then the E2E check, then its signals. Returns BRAKE_OK,
+ * BRAKE_ERR_UNKNOWN_ID, a BRAKE_ERR_E2E_* or BRAKE_ERR_CAN_DLC (counted), a
+ * BRAKE_ERR_CRYPTO_* (counted), or BRAKE_ERR_NULL. */
 int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us);
 
 /* One control tick at now_us: timeouts and reaction, brake_ctrl_step, and all

@@ -15,7 +15,8 @@
 #include <stdbool.h>
 #include <stdint.h>
 
-#define HAL_CAN_DLC_MAX 8u /* classic CAN payload, bytes */
+#define HAL_CAN_DLC_MAX 8u     /* classic CAN payload, bytes */
+#define HAL_CAN_FD_LEN_MAX 16u /* the longest CAN FD frame the bus uses (an authenticated frame), bytes */
 
 /* Error codes */
 #define HAL_OK 0
@@ -30,8 +31,8 @@
 typedef struct {
     uint32_t id;                   /* 11-bit or 29-bit identifier */
     bool extended;                 /* 29-bit identifier */
-    uint8_t dlc;                   /* payload length, 0 .. HAL_CAN_DLC_MAX */
-    uint8_t data[HAL_CAN_DLC_MAX];
+    uint8_t dlc;                   /* payload length in bytes: 0 .. HAL_CAN_DLC_MAX, or HAL_CAN_FD_LEN_MAX (CAN FD) */
+    uint8_t data[HAL_CAN_FD_LEN_MAX];
 } hal_can_frame_t;
 
 /* Monotonic time since start-up, us; wraps at 2^32 (about 71.6 min). */

@@ -63,9 +63,12 @@ int can_raw_send(int fd, const hal_can_frame_t *f)
         return HAL_ERR_NULL;
     }
     struct can_frame cf;
+    if (f->dlc > sizeof cf.data) {
+        return HAL_ERR_IO; /* a CAN FD frame: the raw socket here is classic CAN only */
+    }
     memset(&cf, 0, sizeof cf);
     cf.can_id = f->extended ? ((f->id & CAN_EFF_MASK) | CAN_EFF_FLAG) : (f->id & CAN_SFF_MASK);
-    cf.can_dlc = f->dlc > 8u ? 8u : f->dlc;
+    cf.can_dlc = f->dlc;
     memcpy(cf.data, f->data, sizeof cf.data);
     const int64_t deadline_ms = mono_ms() + CAN_RAW_SEND_WAIT_MS;
     for (;;) {
@@ -166,8 +169,8 @@ int can_raw_recv(int fd, int timeout_ms, hal_can_frame_t *f)
     memset(f, 0, sizeof *f);
     f->extended = (cf.can_id & CAN_EFF_FLAG) != 0u;
     f->id = f->extended ? (cf.can_id & CAN_EFF_MASK) : (cf.can_id & CAN_SFF_MASK);
-    f->dlc = cf.can_dlc;
-    memcpy(f->data, cf.data, sizeof f->data);
+    f->dlc = cf.can_dlc > sizeof cf.data ? (uint8_t)sizeof cf.data : cf.can_dlc;
+    memcpy(f->data, cf.data, sizeof cf.data);
     return HAL_OK;
 }
 

@@ -70,6 +70,7 @@ static void on_bundle(const lcm_recv_buf_t *rbuf, const char *channel, const bra
         const brakelink_can_frame_t *m = &msg->frames[i];
         hal_can_frame_t f = {.id = (uint32_t)m->id, .extended = false,
                              .dlc = (uint8_t)(m->dlc < 0 ? 0 : m->dlc)};
+        _Static_assert(sizeof f.data == sizeof m->data, "the LCM frame carries the HAL frame's bytes");
         memcpy(f.data, m->data, sizeof f.data);
         (void)hal_linux_rx_push(&f);
     }

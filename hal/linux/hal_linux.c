@@ -119,7 +119,7 @@ int hal_can_send(const hal_can_frame_t *frame)
     if (frame == NULL) {
         return HAL_ERR_NULL;
     }
-    if (frame->dlc > HAL_CAN_DLC_MAX) {
+    if (frame->dlc > HAL_CAN_DLC_MAX && frame->dlc != HAL_CAN_FD_LEN_MAX) {
         return HAL_ERR_IO;
     }
     const int rc = push(&txq, frame);
