@@ -82,10 +82,26 @@ static double cell_ocv(const plant_params_t *p, double soc)
     return p->cell_ocv_V[i] + f * (p->cell_ocv_V[i + 1] - p->cell_ocv_V[i]);
 }
 
-static double pack_resistance(const plant_params_t *p, double current_A)
+double plant_cell_resistance_ohm(const plant_params_t *p, double temp_C, double current_A)
 {
     double r = current_A > 0.0 ? p->cell_r_charge_ohm : p->cell_r_discharge_ohm;
-    return r * (double)p->cells_series / (double)p->cells_parallel;
+    double t_K = temp_C + PLANT_KELVIN_OFFSET;
+    double t_ref_K = p->cell_r_ref_temp_C + PLANT_KELVIN_OFFSET;
+    return r * exp(p->cell_r_activation_K * (1.0 / t_K - 1.0 / t_ref_K));
+}
+
+static double pack_resistance(const plant_t *pl, double current_A)
+{
+    const plant_params_t *p = pl->p;
+    return plant_cell_resistance_ohm(p, pl->battery_temp_C, current_A) * (double)p->cells_series /
+           (double)p->cells_parallel;
+}
+
+double plant_charge_derate(const plant_params_t *p, double soc, double temp_C)
+{
+    double k_soc = clamp((1.0 - soc) / (1.0 - p->charge_taper_soc), 0.0, 1.0);
+    double k_temp = clamp((temp_C - p->charge_temp_min_C) / (p->charge_temp_full_C - p->charge_temp_min_C), 0.0, 1.0);
+    return k_soc * k_temp;
 }
 
 /* Copper + iron + mechanical loss (W) of axle a's PMSM at shaft torque
@@ -230,7 +246,7 @@ static bool params_ok(const plant_params_t *p)
                           p->wheel_radius_m, p->wheel_inertia_kgm2, p->tyre_B, p->tyre_C,
                           p->gear_ratio_front, p->gear_ratio_rear, p->gear_eff, p->cell_capacity_Ah,
                           p->cell_r_charge_ohm, p->cell_r_discharge_ohm, p->abs_valve_tau_s,
-                          p->abs_valve_rate_kPa_per_s};
+                          p->abs_valve_rate_kPa_per_s, p->cell_v_charge_max, p->cell_heat_capacity_J_per_K};
     for (size_t i = 0; i < sizeof pos / sizeof pos[0]; i++) {
         if (!(pos[i] > 0.0) || !isfinite(pos[i])) {
             return false;
@@ -242,7 +258,8 @@ static bool params_ok(const plant_params_t *p)
                              p->hyd_gain_rear_N_per_kPa, p->motor_k_cu_W_per_Nm2,
                              p->motor_k_fe_W_per_radps15, p->motor_k_mech_W_per_radps,
                              p->inverter_k_sw_W_per_A, p->inverter_k_cond_W_per_A2,
-                             p->inverter_regen_current_max_A};
+                             p->inverter_regen_current_max_A, p->cell_r_activation_K,
+                             p->cell_conductance_W_per_K};
     for (size_t i = 0; i < sizeof nonneg / sizeof nonneg[0]; i++) {
         if (!(nonneg[i] >= 0.0) || !isfinite(nonneg[i])) {
             return false;
@@ -264,6 +281,12 @@ static bool params_ok(const plant_params_t *p)
           p->cvt_drop_underdrive >= 0.0 && p->cvt_drop_overdrive >= 0.0 && p->cvt_drag_torque_Nm >= 0.0)) {
         return false;
     }
+    if (!(p->charge_taper_soc > 0.0 && p->charge_taper_soc < 1.0 &&
+          p->charge_temp_full_C > p->charge_temp_min_C && isfinite(p->charge_temp_full_C) &&
+          isfinite(p->charge_temp_min_C) && p->cell_r_ref_temp_C >= PLANT_BATTERY_TEMP_MIN_C &&
+          p->cell_r_ref_temp_C <= PLANT_BATTERY_TEMP_MAX_C)) {
+        return false;
+    }
     return p->gear_eff <= 1.0 && p->cells_series > 0 && p->cells_parallel > 0 &&
            (p->hyd_mode == PLANT_HYD_FIXED || p->hyd_mode == PLANT_HYD_INDEPENDENT);
 }
@@ -272,7 +295,7 @@ static void update_battery_report(plant_t *pl)
 {
     const plant_params_t *p = pl->p;
     pl->battery_ocv_V = cell_ocv(p, pl->soc) * (double)p->cells_series;
-    pl->battery_voltage_V = pl->battery_ocv_V + pl->battery_current_A * pack_resistance(p, pl->battery_current_A);
+    pl->battery_voltage_V = pl->battery_ocv_V + pl->battery_current_A * pack_resistance(pl, pl->battery_current_A);
     for (int a = 0; a < PLANT_AXLES; a++) {
         pl->regen_avail_Nm[a] = regen_avail(pl, a);
     }
@@ -297,6 +320,8 @@ int plant_init(plant_t *pl, const plant_params_t *p, double v0_mps, double soc0,
     pl->grade_rad = atan(grade_pct / 100.0);
     pl->v_mps = v0_mps;
     pl->soc = soc0;
+    pl->battery_temp_C = PLANT_BATTERY_TEMP_DEFAULT_C;
+    pl->ambient_temp_C = PLANT_BATTERY_TEMP_DEFAULT_C;
     for (int a = 0; a < PLANT_AXLES; a++) {
         pl->motor_speed_radps[a] = gear_ratio(p, a) * v0_mps / p->wheel_radius_m;
         pl->motor_torque_gain[a] = 1.0;
@@ -507,7 +532,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
             i_inv[a] = inverter_current_A(p, p_e[a], v_bus);
             i_batt -= i_inv[a];
         }
-        double v_next = ocv + i_batt * pack_resistance(p, i_batt);
+        double v_next = ocv + i_batt * pack_resistance(pl, i_batt);
         if (it == BATTERY_ITERATIONS - 1) {
             break; /* keep the voltage the currents were solved with: exact accounting */
         }
@@ -530,7 +555,13 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         e->terminal_charge_J += p_term_in * dt;
     }
     pl->battery_current_A = i_batt;
-    pl->soc += i_batt * dt / (p->cell_capacity_Ah * 3600.0 * (double)p->cells_parallel);
+    /* The clamp is a backstop: the BMS's acceptance is 0 at full, so only a
+     * controller ignoring it could push the charge past 1. */
+    pl->soc = clamp(pl->soc + i_batt * dt / (p->cell_capacity_Ah * 3600.0 * (double)p->cells_parallel), 0.0, 1.0);
+    /* Lumped pack: all the I^2 R loss heats it, conductance to ambient cools it. */
+    double cells = (double)p->cells_series * (double)p->cells_parallel;
+    pl->battery_temp_C += ((p_term_in - p_chem_in) - cells * p->cell_conductance_W_per_K *
+                           (pl->battery_temp_C - pl->ambient_temp_C)) * dt / (cells * p->cell_heat_capacity_J_per_K);
     pl->battery_voltage_V = v_bus;
     pl->time_s += dt;
 
@@ -581,19 +612,36 @@ int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s)
     return PLANT_OK;
 }
 
+int plant_set_battery_temp(plant_t *pl, double temp_C)
+{
+    if (pl == NULL || pl->p == NULL) {
+        return PLANT_ERR_NULL;
+    }
+    if (!(temp_C >= PLANT_BATTERY_TEMP_MIN_C && temp_C <= PLANT_BATTERY_TEMP_MAX_C)) {
+        return PLANT_ERR_PARAM;
+    }
+    pl->battery_temp_C = temp_C;
+    pl->ambient_temp_C = temp_C;
+    update_battery_report(pl);
+    return PLANT_OK;
+}
+
 void plant_bms_limits(const plant_t *pl, double *current_A, double *power_W)
 {
     const plant_params_t *p = pl->p;
     double ocv_cell = cell_ocv(p, pl->soc);
-    double i_cell = (p->cell_v_max - ocv_cell) / p->cell_r_charge_ohm;
-    if (i_cell > p->cell_charge_current_max_A) {
-        i_cell = p->cell_charge_current_max_A;
+    /* The current at which the cell reaches its charge cut-off, and the
+     * derated current cap: whichever is lower. */
+    double i_cell = (p->cell_v_charge_max - ocv_cell) / plant_cell_resistance_ohm(p, pl->battery_temp_C, 1.0);
+    double i_cap = p->cell_charge_current_max_A * plant_charge_derate(p, pl->soc, pl->battery_temp_C);
+    if (i_cell > i_cap) {
+        i_cell = i_cap;
     }
     if (i_cell < 0.0) {
         i_cell = 0.0;
     }
     double i_pack = i_cell * (double)p->cells_parallel;
-    double v_at_limit = pl->battery_ocv_V + i_pack * pack_resistance(p, 1.0);
+    double v_at_limit = pl->battery_ocv_V + i_pack * pack_resistance(pl, 1.0);
     *current_A = i_pack;
     *power_W = i_pack * v_at_limit;
 }

@@ -49,6 +49,13 @@
 #define PLANT_SUBSTEP_S 0.001     /* default integration substep (plant_set_substep) */
 #define PLANT_V_FLOOR_MPS 0.5     /* slip denominator floor */
 #define PLANT_V_ROLL_MPS 0.05     /* rolling resistance fades in linearly below this speed */
+/* Pack temperature range the model accepts (sil --battery-temp-c): the
+ * automotive -40 .. 60 degC ambient range; the default is the temperature
+ * the resistances are quoted at in the shipped calibrations. */
+#define PLANT_BATTERY_TEMP_MIN_C (-40.0)
+#define PLANT_BATTERY_TEMP_MAX_C 60.0
+#define PLANT_BATTERY_TEMP_DEFAULT_C 25.0
+#define PLANT_KELVIN_OFFSET 273.15
 #define PLANT_CLUTCH_OPEN_NM 0.05 /* front clutch of a CVT path opens below this torque with none asked */
 
 /* Actuator requests for one tick, SI. */
@@ -110,6 +117,8 @@ typedef struct {
     double battery_current_A;            /* + charging */
     double battery_voltage_V;            /* terminal */
     double battery_ocv_V;
+    double battery_temp_C;               /* lumped pack temperature */
+    double ambient_temp_C;               /* what the pack exchanges heat with */
     double inverter_current_A[PLANT_AXLES]; /* DC, + drawn from the battery */
 
     /* Actuator faults (sil --fault): delivered / requested, 1 when healthy
@@ -134,6 +143,11 @@ int plant_set_substep(plant_t *pl, double substep_s);
 int plant_init(plant_t *pl, const plant_params_t *p, double v0_mps, double soc0, double mu,
                double grade_pct);
 
+/* Set the pack and the ambient to temp_C (PLANT_BATTERY_TEMP_MIN_C ..
+ * PLANT_BATTERY_TEMP_MAX_C; plant_init sets PLANT_BATTERY_TEMP_DEFAULT_C),
+ * before the first step. Returns PLANT_OK, PLANT_ERR_NULL or PLANT_ERR_PARAM. */
+int plant_set_battery_temp(plant_t *pl, double temp_C);
+
 /* Advance dt_s (> 0, a controller tick) under cmd, in whole substeps of at
  * most PLANT_SUBSTEP_S. Returns PLANT_OK or PLANT_ERR_NULL. */
 int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s);
@@ -143,8 +157,19 @@ int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s);
 double plant_env_torque_Nm(const plant_params_t *p, int axle, double speed_rpm);
 
 /* Battery acceptance the BMS reports: charge current limit (A, >= 0) and
- * charge power limit (W) at that current. */
+ * charge power limit (W) at that current: the lower of the current that
+ * takes a cell to cell_v_charge_max and the cap derated by SOC and
+ * temperature (plant_charge_derate). */
 void plant_bms_limits(const plant_t *pl, double *current_A, double *power_W);
+
+/* Factor 0..1 on the cell charge current cap at soc (0..1) and pack
+ * temperature temp_C: linear from 1 at charge_taper_soc to 0 at SOC 1, times
+ * linear from 0 at charge_temp_min_C to 1 at charge_temp_full_C. */
+double plant_charge_derate(const plant_params_t *p, double soc, double temp_C);
+
+/* Cell resistance (ohm) at temp_C (> -273.15), charging when current_A > 0:
+ * the cell_r_* figures scaled by exp(cell_r_activation_K (1/T - 1/T_ref)). */
+double plant_cell_resistance_ohm(const plant_params_t *p, double temp_C, double current_A);
 
 /* Magic Formula longitudinal force per unit peak (D = 1) at slip k. */
 double plant_magic_formula(const plant_params_t *p, double k);

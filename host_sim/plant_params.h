@@ -86,6 +86,21 @@ typedef struct {
     double cell_v_min;
     double cell_charge_current_max_A;   /* per cell */
     double cell_ocv_V[PLANT_OCV_POINTS];
+    /* BMS charge acceptance: the cell charge voltage cut-off (above the OCV
+     * at full), the current cap cell_charge_current_max_A tapered linearly
+     * from 1 at charge_taper_soc to 0 at SOC 1, and by temperature from 0 at
+     * charge_temp_min_C to 1 at charge_temp_full_C (no charge below). */
+    double cell_v_charge_max;
+    double charge_taper_soc;
+    double charge_temp_min_C;
+    double charge_temp_full_C;
+    /* Cell resistance R(T) = R_ref exp(k (1/T - 1/T_ref)), T in K: both
+     * cell_r_* are at cell_r_ref_temp_C, k = E_a / R_gas. */
+    double cell_r_ref_temp_C;
+    double cell_r_activation_K;
+    /* Lumped pack thermal model, per cell: C dT/dt = I^2 R - G (T - T_amb). */
+    double cell_heat_capacity_J_per_K;
+    double cell_conductance_W_per_K;
 
     /* Motor losses from the PMSM model with iron-loss resistance (Yang 2020
      * eqs. 5-9), per axle [front, rear], when motor_loss_model is

@@ -3,7 +3,9 @@
  * Open-loop checks of the plant (host_sim/plant.c) on the ma2020 parameters:
  * envelope interpolation, inverter generating-current limit, stability at
  * standstill under a held brake, locked-wheel stop without reversing, and
- * the energy balance with every power path active.
+ * the energy balance with every power path active; the battery's BMS
+ * limits (SOC taper, cold derating, charge cut-off), SOC clamp, resistance
+ * against temperature and lumped thermal model.
  */
 #include <math.h>
 #include <string.h>
@@ -135,6 +137,127 @@ static void test_plant_init_bad_params_rejected(void)
     TEST_ASSERT_EQUAL_INT(PLANT_ERR_NULL, plant_init(NULL, params(), 0.0, 0.4, 0.85, 0.0));
 }
 
+static void test_plant_charge_derate_soc_taper_linear_to_zero_at_full(void)
+{
+    const plant_params_t *p = params();
+    double s0 = p->charge_taper_soc;
+    TEST_ASSERT_EQUAL_DOUBLE(1.0, plant_charge_derate(p, 0.5 * s0, 25.0));
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 1.0, plant_charge_derate(p, s0, 25.0));
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.5, plant_charge_derate(p, 0.5 * (s0 + 1.0), 25.0));
+    TEST_ASSERT_EQUAL_DOUBLE(0.0, plant_charge_derate(p, 1.0, 25.0));
+}
+
+static void test_plant_charge_derate_cold_zero_below_min_linear_to_full(void)
+{
+    const plant_params_t *p = params();
+    double t0 = p->charge_temp_min_C;
+    double t1 = p->charge_temp_full_C;
+    TEST_ASSERT_EQUAL_DOUBLE(0.0, plant_charge_derate(p, 0.4, t0 - 5.0));
+    TEST_ASSERT_EQUAL_DOUBLE(0.0, plant_charge_derate(p, 0.4, t0));
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.5, plant_charge_derate(p, 0.4, 0.5 * (t0 + t1)));
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 1.0, plant_charge_derate(p, 0.4, t1));
+    TEST_ASSERT_EQUAL_DOUBLE(1.0, plant_charge_derate(p, 0.4, t1 + 20.0));
+}
+
+static void test_plant_cell_resistance_ohm_cold_follows_arrhenius(void)
+{
+    const plant_params_t *p = params();
+    double t_ref = p->cell_r_ref_temp_C;
+    TEST_ASSERT_DOUBLE_WITHIN(1e-15, p->cell_r_charge_ohm, plant_cell_resistance_ohm(p, t_ref, 10.0));
+    TEST_ASSERT_DOUBLE_WITHIN(1e-15, p->cell_r_discharge_ohm, plant_cell_resistance_ohm(p, t_ref, -10.0));
+    double k = exp(p->cell_r_activation_K * (1.0 / 273.15 - 1.0 / (t_ref + 273.15)));
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, p->cell_r_charge_ohm * k, plant_cell_resistance_ohm(p, 0.0, 10.0));
+    TEST_ASSERT_TRUE(plant_cell_resistance_ohm(p, -20.0, 10.0) > plant_cell_resistance_ohm(p, 0.0, 10.0));
+}
+
+static void test_plant_bms_limits_full_or_cold_gives_zero(void)
+{
+    static plant_t pl;
+    const plant_params_t *p = params();
+    double i_A = -1.0;
+    double p_W = -1.0;
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, p, 20.0, 0.4, 0.85, 0.0));
+    plant_bms_limits(&pl, &i_A, &p_W);
+    /* Mid SOC, 25 degC: the plain cap (the cut-off voltage is far). */
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, p->cell_charge_current_max_A * p->cells_parallel, i_A);
+    TEST_ASSERT_TRUE(p_W > i_A * pl.battery_ocv_V);
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_set_battery_temp(&pl, p->charge_temp_min_C - 0.5));
+    plant_bms_limits(&pl, &i_A, &p_W);
+    TEST_ASSERT_EQUAL_DOUBLE(0.0, i_A);
+    TEST_ASSERT_EQUAL_DOUBLE(0.0, p_W);
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, p, 20.0, 1.0, 0.85, 0.0));
+    plant_bms_limits(&pl, &i_A, &p_W);
+    TEST_ASSERT_EQUAL_DOUBLE(0.0, i_A);
+    TEST_ASSERT_EQUAL_DOUBLE(0.0, p_W);
+}
+
+static void test_plant_bms_limits_cut_off_near_gives_voltage_limit(void)
+{
+    static plant_t pl;
+    plant_params_t p = *params();
+    /* OCV(0.4) + 10 mV cut-off: the voltage limit, 10 mV / R_charge per cell, binds. */
+    p.cell_v_charge_max = p.cell_ocv_V[4] + 0.010;
+    double i_A = 0.0;
+    double p_W = 0.0;
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, &p, 20.0, 0.4, 0.85, 0.0));
+    plant_bms_limits(&pl, &i_A, &p_W);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-6, 0.010 / p.cell_r_charge_ohm * p.cells_parallel, i_A);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-6, i_A * p.cell_v_charge_max * p.cells_series, p_W);
+}
+
+static void test_plant_step_regen_at_full_soc_stays_at_one(void)
+{
+    static plant_t pl;
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, params(), 20.0, 1.0, 0.85, 0.0));
+    plant_cmd_t regen = {.motor_torque_req_Nm = {-60.0, -60.0}};
+    for (int k = 0; k < 400; k++) {
+        (void)plant_step(&pl, &regen, TICK_S);
+        TEST_ASSERT_TRUE(pl.soc <= 1.0);
+    }
+    TEST_ASSERT_TRUE(pl.e.chem_in_J > 0.0); /* it did push charge (a controller would not) */
+    TEST_ASSERT_EQUAL_DOUBLE(1.0, pl.soc);
+}
+
+static void test_plant_step_current_heats_pack_ambient_cools_it(void)
+{
+    static plant_t pl;
+    const plant_params_t *p = params();
+    double cells = (double)p->cells_series * p->cells_parallel;
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, p, 0.0, 0.4, 0.85, 0.0));
+    plant_cmd_t drive = {.motor_torque_req_Nm = {80.0, 80.0}};
+    for (int k = 0; k < 2000; k++) {
+        (void)plant_step(&pl, &drive, TICK_S);
+    }
+    /* 10 s against a 6000 s time constant: the rise is the I^2 R heat over
+     * the heat capacity, the cooling by less than 10 s / tau of it. */
+    double rise = pl.e.battery_loss_J / (cells * p->cell_heat_capacity_J_per_K);
+    double tau_s = p->cell_heat_capacity_J_per_K / p->cell_conductance_W_per_K;
+    TEST_ASSERT_TRUE(rise > 0.0);
+    TEST_ASSERT_DOUBLE_WITHIN(rise * 10.0 / tau_s, 25.0 + rise, pl.battery_temp_C);
+
+    /* At rest, no current: exponential decay toward ambient over 100 s. */
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, p, 0.0, 0.4, 0.85, 0.0));
+    pl.battery_temp_C = 35.0;
+    plant_cmd_t idle = {0};
+    for (int k = 0; k < 20000; k++) {
+        (void)plant_step(&pl, &idle, TICK_S);
+    }
+    TEST_ASSERT_DOUBLE_WITHIN(1e-3, 25.0 + 10.0 * exp(-100.0 / tau_s), pl.battery_temp_C);
+}
+
+static void test_plant_set_battery_temp_out_of_range_rejected(void)
+{
+    static plant_t pl;
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, params(), 0.0, 0.4, 0.85, 0.0));
+    TEST_ASSERT_EQUAL_DOUBLE(PLANT_BATTERY_TEMP_DEFAULT_C, pl.battery_temp_C);
+    TEST_ASSERT_EQUAL_INT(PLANT_ERR_PARAM, plant_set_battery_temp(&pl, PLANT_BATTERY_TEMP_MIN_C - 0.1));
+    TEST_ASSERT_EQUAL_INT(PLANT_ERR_PARAM, plant_set_battery_temp(&pl, PLANT_BATTERY_TEMP_MAX_C + 0.1));
+    TEST_ASSERT_EQUAL_INT(PLANT_ERR_PARAM, plant_set_battery_temp(&pl, NAN));
+    TEST_ASSERT_EQUAL_INT(PLANT_ERR_NULL, plant_set_battery_temp(NULL, 0.0));
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_set_battery_temp(&pl, -10.0));
+    TEST_ASSERT_EQUAL_DOUBLE(-10.0, pl.ambient_temp_C);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -144,5 +267,13 @@ int main(void)
     RUN_TEST(test_plant_step_hard_brake_locks_without_reversing_balance_closes);
     RUN_TEST(test_plant_step_drive_then_regen_energy_balance_closes);
     RUN_TEST(test_plant_init_bad_params_rejected);
+    RUN_TEST(test_plant_charge_derate_soc_taper_linear_to_zero_at_full);
+    RUN_TEST(test_plant_charge_derate_cold_zero_below_min_linear_to_full);
+    RUN_TEST(test_plant_cell_resistance_ohm_cold_follows_arrhenius);
+    RUN_TEST(test_plant_bms_limits_full_or_cold_gives_zero);
+    RUN_TEST(test_plant_bms_limits_cut_off_near_gives_voltage_limit);
+    RUN_TEST(test_plant_step_regen_at_full_soc_stays_at_one);
+    RUN_TEST(test_plant_step_current_heats_pack_ambient_cools_it);
+    RUN_TEST(test_plant_set_battery_temp_out_of_range_rejected);
     return UNITY_END();
 }

@@ -172,6 +172,14 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "cell_v_min": V(s["battery.cell_v_min_V"], "battery.cell_v_min_V"),
         "cell_charge_current_max_A": V(s["battery.cell_charge_current_max_A"], "battery.cell_charge_current_max_A"),
         "cell_ocv_V": V(list(s["battery.cell_ocv_V"]), "battery.cell_ocv_V"),
+        "cell_v_charge_max": V(s["battery.cell_v_charge_max_V"], "battery.cell_v_charge_max_V"),
+        "charge_taper_soc": V(s["battery.charge_taper_soc"], "battery.charge_taper_soc"),
+        "charge_temp_min_C": V(s["battery.charge_temp_min_C"], "battery.charge_temp_min_C"),
+        "charge_temp_full_C": V(s["battery.charge_temp_full_C"], "battery.charge_temp_full_C"),
+        "cell_r_ref_temp_C": V(s["battery.cell_r_ref_temp_C"], "battery.cell_r_ref_temp_C"),
+        "cell_r_activation_K": V(s["battery.cell_r_activation_K"], "battery.cell_r_activation_K"),
+        "cell_heat_capacity_J_per_K": V(s["battery.cell_heat_capacity_J_per_K"], "battery.cell_heat_capacity_J_per_K"),
+        "cell_conductance_W_per_K": V(s["battery.cell_conductance_W_per_K"], "battery.cell_conductance_W_per_K"),
     }
     plant.update(_plant_pmsm_cvt(s))
     return calib, plant

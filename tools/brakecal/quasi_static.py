@@ -4,7 +4,8 @@ Integrates one straight-line stop at constant braking demand z G from v0 to
 standstill, with no tyre slip: every tick the demand is split by the paper's
 curve-I strategy (Ma & Sun 2020, eqs. 7-20) between front/rear motors and the
 fixed-ratio hydraulics, using the motor envelope with the regen fade band and
-cut-off, the inverter/battery current limits, and the road loads. Regen force
+cut-off, the inverter/battery current limits (the BMS's SOC taper and
+charge cut-off voltage), and the road loads. Regen force
 at the tyres passes through gear, motor and inverter losses into a battery
 with OCV(SOC) and charge resistance. Rotational inertia (4 wheels + 2 rotors)
 adds to the translating mass. Regen torque slew and hydraulic lag are not
@@ -122,7 +123,8 @@ class Model:
         self.cap_As = s["battery.cell_capacity_Ah"] * 3600.0 * self.np
         self.ocv = list(s["battery.cell_ocv_V"])
         self.soc_grid = [i / (len(self.ocv) - 1) for i in range(len(self.ocv))]
-        self.v_max = s["battery.cell_v_max_V"] * self.ns
+        self.v_charge_max = s["battery.cell_v_charge_max_V"] * self.ns
+        self.taper_soc = s["battery.charge_taper_soc"]
         self.I_inv_max = s["inverter.regen_current_max_A"]
         self.I_pack_max = s["battery.cell_charge_current_max_A"] * self.np
         if conversion_losses:
@@ -189,14 +191,20 @@ def run(s: Source, brake_z: float, v0_kmh: float, soc0: float = 0.40, dt_s: floa
     F_z = brake_z * M.G
     share_I = curve_i_front_share(s, brake_z)
     emergency = brake_z >= M.z_on
-    # Each inverter gets its own limit and half of the pack's charge limit.
-    I_lim = min(M.I_inv_max, 0.5 * M.I_pack_max)
 
     E = dict(b=0.0, stored=0.0, road=0.0, fric=0.0, gear=0.0, mot=0.0, inv=0.0, bat=0.0, regen=0.0, brake=0.0)
     v, t, x, soc, I_peak = v0, 0.0, 0.0, soc0, 0.0
     while v > 0.0:
         V_oc = _interp(soc, M.soc_grid, M.ocv) * M.ns
         V = V_oc
+        # Each inverter gets its own limit and half of the BMS's charge limit:
+        # the cap tapered by SOC (at the 25 degC the resistances are quoted at,
+        # so no temperature derating) and the current reaching the charge
+        # cut-off voltage (the plant's plant_bms_limits).
+        I_bms = M.I_pack_max * min(max((1.0 - soc) / (1.0 - M.taper_soc), 0.0), 1.0)
+        if M.R_pack > 0.0:
+            I_bms = min(I_bms, max((M.v_charge_max - V_oc) / M.R_pack, 0.0))
+        I_lim = min(M.I_inv_max, 0.5 * I_bms)
         F_road = M.aero * v * v + M.F_roll
         if emergency:
             F1 = F2 = 0.0

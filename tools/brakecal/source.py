@@ -179,6 +179,14 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "cell_r_discharge_ohm": ("float", POS, None),
         "cell_charge_current_max_A": ("float", POS, None),
         "cell_ocv_V": ("float_list", all_of(each(POS), strictly_increasing), ("plant", "cell_ocv_V")),
+        "cell_v_charge_max_V": ("float", POS, None),
+        "charge_taper_soc": ("float", open_unit, None),
+        "charge_temp_min_C": ("float", ge(-40.0), None),
+        "charge_temp_full_C": ("float", ge(-40.0), None),
+        "cell_r_ref_temp_C": ("float", ge(-40.0), None),
+        "cell_r_activation_K": ("float", NONNEG, None),
+        "cell_heat_capacity_J_per_K": ("float", POS, None),
+        "cell_conductance_W_per_K": ("float", NONNEG, None),
     },
     "controller": {
         "tick_us": ("int", gt(0), None),
@@ -434,6 +442,11 @@ def _cross_checks(s: Source) -> None:
     ocv = s["battery.cell_ocv_V"]
     req(vmin <= ocv[0] and ocv[-1] <= vmax, "battery.cell_ocv_V",
         f"must stay inside [cell_v_min_V {vmin!r}, cell_v_max_V {vmax!r}] (got {ocv[0]!r} .. {ocv[-1]!r})")
+    vchg = s["battery.cell_v_charge_max_V"]
+    req(ocv[-1] < vchg <= vmax, "battery.cell_v_charge_max_V",
+        f"must be above the OCV at full {ocv[-1]!r} and at most cell_v_max_V {vmax!r} (got {vchg!r})")
+    req(s["battery.charge_temp_full_C"] > s["battery.charge_temp_min_C"], "battery.charge_temp_full_C",
+        f"must be > charge_temp_min_C {s['battery.charge_temp_min_C']!r} (got {s['battery.charge_temp_full_C']!r})")
     req(s["controller.regen_fade_start_rpm"] > s["controller.regen_cutoff_rpm"], "controller.regen_fade_start_rpm",
         f"must be > regen_cutoff_rpm {s['controller.regen_cutoff_rpm']!r} (got {s['controller.regen_fade_start_rpm']!r})")
     req(s["controller.eff_z_split"] < s["controller.eff_z_fade"] < s["controller.z_emergency_on"], "controller.eff_z_fade",
