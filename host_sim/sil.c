@@ -385,6 +385,12 @@ static int check_config(const sil_config_t *c, char *err, size_t n)
         snprintf(err, n, "--soc0: must be in [0, 1] (got %g)", c->soc0);
         return SIL_ERR_PARAM;
     }
+    if (c->battery_temp_set &&
+        !(c->battery_temp_C >= PLANT_BATTERY_TEMP_MIN_C && c->battery_temp_C <= PLANT_BATTERY_TEMP_MAX_C)) {
+        snprintf(err, n, "--battery-temp-c: must be in [%g, %g] degC (got %g)", PLANT_BATTERY_TEMP_MIN_C,
+                 PLANT_BATTERY_TEMP_MAX_C, c->battery_temp_C);
+        return SIL_ERR_PARAM;
+    }
     if (!(fabs(c->grade_pct) <= 50.0)) {
         snprintf(err, n, "--grade-pct: must be within +-50 (got %g)", c->grade_pct);
         return SIL_ERR_PARAM;
@@ -492,6 +498,10 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     if (plant_init(&pl, p, v_start, cfg->soc0, cfg->mu, cfg->grade_pct) != PLANT_OK) {
         snprintf(err, err_len, "plant: parameters rejected by plant_init");
         return SIL_ERR_CALIB;
+    }
+    if (cfg->battery_temp_set && plant_set_battery_temp(&pl, cfg->battery_temp_C) != PLANT_OK) {
+        snprintf(err, err_len, "--battery-temp-c: rejected by the plant (got %g)", cfg->battery_temp_C);
+        return SIL_ERR_PARAM;
     }
     /* Split mu: the left wheels (FL, RL) and the right wheels (FR, RR). */
     const double mu_side[2] = {cfg->mu_left > 0.0 ? cfg->mu_left : cfg->mu,

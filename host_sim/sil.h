@@ -146,6 +146,8 @@ typedef struct {
     double mu_left;                  /* > 0: adhesion of the left wheels (FL, RL) instead of mu */
     double mu_right;                 /* > 0: adhesion of the right wheels (FR, RR) instead of mu */
     double soc0;                     /* 0..1 */
+    bool battery_temp_set;           /* battery_temp_C given; else PLANT_BATTERY_TEMP_DEFAULT_C */
+    double battery_temp_C;           /* initial pack and ambient temperature (plant_set_battery_temp) */
     double grade_pct;
     double max_time_s;               /* <= 0: default (cycle length, or SIL_MAX_TIME_BRAKE_S) */
     double plant_substep_s;          /* <= 0: PLANT_SUBSTEP_S; set for convergence checks */

@@ -50,6 +50,9 @@ static const char usage[] =
     "  --mu-left MU        adhesion of the left wheels (split mu; default --mu)\n"
     "  --mu-right MU       adhesion of the right wheels (split mu; default --mu)\n"
     "  --soc0 SOC          initial state of charge 0..1 (default 0.40)\n"
+    "  --battery-temp-c T  initial pack and ambient temperature in degC, -40..60 (default 25);\n"
+    "                      the BMS derates charge when cold and accepts none below the\n"
+    "                      calibration's charge_temp_min_C\n"
     "  --grade-pct G       road grade in percent, + uphill (default 0)\n"
     "  --max-time S        stop after S simulated seconds (default: cycle length, or 600)\n"
     "  --summary-json FILE write the run summary (atomic)\n"
@@ -177,6 +180,7 @@ int main(int argc, char **argv)
     double v0_kmh = 80.0;
     double mu = 0.85;
     double mu_left = NAN;
+    double battery_temp_C = NAN;
     double mu_right = NAN;
     double soc0 = 0.40;
     double grade = 0.0;
@@ -220,8 +224,9 @@ int main(int argc, char **argv)
                                   &link, &ecu_path, &lcm_url, &fault_spec, &can_if, &rear_limit, &timing_name,
                                   &ecu_trace, &ctrl_trace_path, &rt_priority_s, &ecu_cpu_s};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
-                                  "--trace-every", "--ramp-s", "--mu-left", "--mu-right"};
-        double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s, &mu_left, &mu_right};
+                                  "--trace-every", "--ramp-s", "--mu-left", "--mu-right", "--battery-temp-c"};
+        double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s, &mu_left, &mu_right,
+                             &battery_temp_C};
         bool known = false;
         for (size_t k = 0; k < sizeof str_opts / sizeof str_opts[0] && !known; k++) {
             if (strcmp(opt, str_opts[k]) == 0) {
@@ -412,6 +417,8 @@ int main(int argc, char **argv)
         .mu_left = isnan(mu_left) ? 0.0 : mu_left,
         .mu_right = isnan(mu_right) ? 0.0 : mu_right,
         .soc0 = soc0,
+        .battery_temp_set = !isnan(battery_temp_C),
+        .battery_temp_C = isnan(battery_temp_C) ? 0.0 : battery_temp_C,
         .grade_pct = grade,
         .max_time_s = max_time,
         .with_bound = true,
