@@ -104,10 +104,14 @@ typedef struct {
     int32_t motor_torque_actual_rear_mNm;
     bool motor_fault_front;                   /* inverter reports a fault: no torque */
     bool motor_fault_rear;
+    /* The BMS's charge limits are all the controller knows of the battery:
+     * they already hold its SOC taper and temperature derating (0 when full
+     * or too cold is no regen), so the controller keeps no second battery
+     * model; the SOC is carried for logging only (docs/ARCHITECTURE.md). */
     int32_t bms_charge_power_limit_W;         /* charge power the battery accepts now, >= 0 */
     int32_t bms_charge_current_limit_mA;      /* charge current the battery accepts now, >= 0 */
     int32_t bms_pack_voltage_mV;
-    int32_t bms_soc_permille;
+    int32_t bms_soc_permille;                 /* read by no stage */
     int32_t accel_long_mmps2;                 /* longitudinal accelerometer (ESC sensor cluster): specific
                                                * force, + forward; reads -F_brake/m while braking */
     int32_t hyd_circuit_front_kPa;            /* brake circuit pressures the ESC measures (ESC_HYD_PRESSURE),

@@ -547,6 +547,35 @@ static void test_brake_ctrl_init_lag_comp_too_long_rejected(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, brake_ctrl_init(&st, &cal));
 }
 
+/* The BMS's limits are the controller's only view of the battery (full, cold
+ * or faulty alike): either charge limit at 0, at speed under a mid-z demand,
+ * means no regen torque on any tick, and the hydraulics brake the demand. */
+static void test_brake_ctrl_step_bms_limit_zero_never_regens_hydraulics_meet_demand(void)
+{
+    static const int32_t power_W[] = {0, 100000};
+    static const int32_t current_mA[] = {500000, 0};
+    for (size_t c = 0u; c < sizeof power_W / sizeof power_W[0]; c++) {
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_init(&st, &cal));
+        set_inputs(22222, FXP_Q15_ONE * 15 / 100);
+        in.bms_charge_power_limit_W = power_W[c];
+        in.bms_charge_current_limit_mA = current_mA[c];
+        const brake_inputs_t held = in;
+        for (int k = 0; k < 150; k++) {
+            step();
+            TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_front_mNm);
+            TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_rear_mNm);
+            TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N + out.force_regen_rear_N);
+            for (int i = 0; i < BRAKE_WHEELS; i++) {
+                in.wheel_speed_mradps[i] = held.wheel_speed_mradps[i];
+            }
+            in.motor_speed_front_rpm = held.motor_speed_front_rpm;
+            in.motor_speed_rear_rpm = held.motor_speed_rear_rpm;
+        }
+        TEST_ASSERT_TRUE(out.force_demand_N > 0);
+        TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
+    }
+}
+
 /* Closed-loop-free sweep: for z over 0..1 and a range of speeds and battery
  * limits, from rest of the controller, every tick is at or below curve I and
  * after settling the total equals the demand within 2 % (1 N here). */
@@ -689,6 +718,7 @@ int main(void)
     RUN_TEST(test_brake_ctrl_step_fade_out_no_lag_comp_total_is_demand);
     RUN_TEST(test_brake_ctrl_init_lag_comp_too_long_rejected);
     RUN_TEST(test_brake_ctrl_step_sweep_never_above_curve_i_settles_to_demand);
+    RUN_TEST(test_brake_ctrl_step_bms_limit_zero_never_regens_hydraulics_meet_demand);
     RUN_TEST(test_brake_ctrl_step_random_transients_never_above_curve_i);
     RUN_TEST(test_brake_ctrl_step_extreme_inputs_stay_in_range);
     return UNITY_END();
