@@ -99,7 +99,7 @@ static double pack_resistance(const plant_t *pl, double current_A)
 
 double plant_charge_derate(const plant_params_t *p, double soc, double temp_C)
 {
-    double k_soc = clamp((1.0 - soc) / (1.0 - p->charge_taper_soc), 0.0, 1.0);
+    double k_soc = clamp((p->charge_full_soc - soc) / (p->charge_full_soc - p->charge_taper_soc), 0.0, 1.0);
     double k_temp = clamp((temp_C - p->charge_temp_min_C) / (p->charge_temp_full_C - p->charge_temp_min_C), 0.0, 1.0);
     return k_soc * k_temp;
 }
@@ -281,7 +281,7 @@ static bool params_ok(const plant_params_t *p)
           p->cvt_drop_underdrive >= 0.0 && p->cvt_drop_overdrive >= 0.0 && p->cvt_drag_torque_Nm >= 0.0)) {
         return false;
     }
-    if (!(p->charge_taper_soc > 0.0 && p->charge_taper_soc < 1.0 &&
+    if (!(p->charge_taper_soc > 0.0 && p->charge_taper_soc < p->charge_full_soc && p->charge_full_soc <= 1.0 &&
           p->charge_temp_full_C > p->charge_temp_min_C && isfinite(p->charge_temp_full_C) &&
           isfinite(p->charge_temp_min_C) && p->cell_r_ref_temp_C >= PLANT_BATTERY_TEMP_MIN_C &&
           p->cell_r_ref_temp_C <= PLANT_BATTERY_TEMP_MAX_C)) {

@@ -163,7 +163,7 @@ double plant_env_torque_Nm(const plant_params_t *p, int axle, double speed_rpm);
 void plant_bms_limits(const plant_t *pl, double *current_A, double *power_W);
 
 /* Factor 0..1 on the cell charge current cap at soc (0..1) and pack
- * temperature temp_C: linear from 1 at charge_taper_soc to 0 at SOC 1, times
+ * temperature temp_C: linear from 1 at charge_taper_soc to 0 at charge_full_soc, times
  * linear from 0 at charge_temp_min_C to 1 at charge_temp_full_C. */
 double plant_charge_derate(const plant_params_t *p, double soc, double temp_C);
 

@@ -88,10 +88,12 @@ typedef struct {
     double cell_ocv_V[PLANT_OCV_POINTS];
     /* BMS charge acceptance: the cell charge voltage cut-off (above the OCV
      * at full), the current cap cell_charge_current_max_A tapered linearly
-     * from 1 at charge_taper_soc to 0 at SOC 1, and by temperature from 0 at
-     * charge_temp_min_C to 1 at charge_temp_full_C (no charge below). */
+     * from 1 at charge_taper_soc to 0 at charge_full_soc (none above), and by
+     * temperature from 0 at charge_temp_min_C to 1 at charge_temp_full_C (no
+     * charge below). */
     double cell_v_charge_max;
     double charge_taper_soc;
+    double charge_full_soc;
     double charge_temp_min_C;
     double charge_temp_full_C;
     /* Cell resistance R(T) = R_ref exp(k (1/T - 1/T_ref)), T in K: both

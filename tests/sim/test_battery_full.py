@@ -4,19 +4,19 @@ host_sim/plant.c plant_bms_limits, honoured by the controller through
 BMS_LIMITS), on the real SIL: z 0.15 stops from 80 km/h.
 
 - From SOC 0.985 a stop recovers at most 10 % of what it recovers from SOC
-  0.40 (the project's requirement for the BMS's SOC taper), both vehicles;
+  0.40 (the requirement), both vehicles (the BMS accepts nothing above
+  charge_full_soc, 0.95);
   the SOC never exceeds 1, from SOC 0.985 or 1.0 (every traced tick).
 - Below the calibration's charge_temp_min_C the BMS accepts no charge: the
   stop puts no energy into the battery (the summary's terminal charge energy
   is 0 and the trace's battery energy never rises by more than its
   rounding), through the in-process CAN link too.
 - Those stops, braked by the hydraulics instead, stay within 2 % of the SOC
-  0.40 stop distance (the requirement) on ma2020. yang2020 is not held to
-  it: its regen stop brakes about 5 % above the demand (its front path's
-  drag the controller's regen force does not count), so its friction stops,
-  which meet the demand, are 3-5 % longer; there the full and cold stops are
-  only required to keep the demanded deceleration (mean deceleration at
-  least z g, road loads helping).
+  0.40 stop distance (the requirement), both vehicles. yang2020 does not
+  meet it (a strict expected failure, tests/expected_skips.txt): its regen
+  stop at SOC 0.40 brakes about 5 % above the demand (its front path's drag,
+  which the controller's regen force does not count), so the friction stops,
+  which meet the demand, are 3-5 % longer than that over-braked stop.
 """
 import csv
 import json
@@ -54,12 +54,14 @@ def run(tmp_path, tag: str, *args: str) -> tuple[dict, list[dict]]:
     return summary, rows
 
 
-def check_distance(vehicle: str, base: dict, s: dict) -> None:
-    if vehicle == "ma2020":
-        assert abs(s["stop_distance_m"] / base["stop_distance_m"] - 1.0) <= DIST_TOL, (s["stop_distance_m"], base["stop_distance_m"])
-    else:
-        assert s["decel_mean_mps2"] >= Z * G, s["decel_mean_mps2"]
+YANG_OVERBRAKE = pytest.mark.xfail(strict=True, reason="yang2020's regen stop over-brakes by about 5 % (front "
+                                   "path drag), so its friction stops are 3-5 % longer than it")
+DIST_VEHICLES = ["ma2020", pytest.param("yang2020", marks=YANG_OVERBRAKE)]
+
+
+def check_distance(base: dict, s: dict) -> None:
     assert s["stopped"] and s["diag_faults_seen"] == 0
+    assert abs(s["stop_distance_m"] / base["stop_distance_m"] - 1.0) <= DIST_TOL, (s["stop_distance_m"], base["stop_distance_m"])
 
 
 @pytest.mark.parametrize("vehicle", VEHICLES)
@@ -71,7 +73,15 @@ def test_sil_full_battery_soc_taper_recovers_little_soc_at_most_one(tmp_path, ve
         assert s["recovered_energy_J"] <= RECOVERY_MAX * base["recovered_energy_J"], (soc0, s["recovered_energy_J"])
         assert max(float(r["soc"]) for r in rows) <= SOC_PRINT_MAX
         assert s["soc_end"] <= 1.0
-        check_distance(vehicle, base, s)
+        assert s["stopped"] and s["diag_faults_seen"] == 0
+
+
+@pytest.mark.parametrize("vehicle", DIST_VEHICLES)
+def test_sil_full_battery_stop_distance_within_2_pct(tmp_path, vehicle):
+    base, _ = run(tmp_path, "base", "--vehicle", vehicle, *STOP, "--soc0", "0.40")
+    for soc0 in ("0.985", "1.0"):
+        s, _ = run(tmp_path, "soc" + soc0, "--vehicle", vehicle, *STOP, "--soc0", soc0)
+        check_distance(base, s)
 
 
 @pytest.mark.parametrize("vehicle", VEHICLES)
@@ -85,7 +95,15 @@ def test_sil_cold_battery_below_charge_min_recovers_nothing(tmp_path, vehicle, l
     e = [float(r["battery_energy_J"]) for r in rows]
     assert max(b - a for a, b in zip(e, e[1:])) <= ENERGY_ROUND_J
     assert s["recovered_energy_J"] <= 0.0
-    check_distance(vehicle, base, s)
+    assert s["stopped"] and s["diag_faults_seen"] == 0
+
+
+@pytest.mark.parametrize("vehicle", DIST_VEHICLES)
+def test_sil_cold_battery_stop_distance_within_2_pct(tmp_path, vehicle):
+    base, _ = run(tmp_path, "base", "--vehicle", vehicle, *STOP)
+    cold = f"{charge_temp_min_C(vehicle) - 5.0:g}"
+    s, _ = run(tmp_path, "cold", "--vehicle", vehicle, *STOP, "--battery-temp-c", cold)
+    check_distance(base, s)
 
 
 @pytest.mark.parametrize("value", ["-40.5", "60.5", "nan", "warm"])

@@ -141,9 +141,12 @@ static void test_plant_charge_derate_soc_taper_linear_to_zero_at_full(void)
 {
     const plant_params_t *p = params();
     double s0 = p->charge_taper_soc;
+    double s1 = p->charge_full_soc;
     TEST_ASSERT_EQUAL_DOUBLE(1.0, plant_charge_derate(p, 0.5 * s0, 25.0));
     TEST_ASSERT_DOUBLE_WITHIN(1e-12, 1.0, plant_charge_derate(p, s0, 25.0));
-    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.5, plant_charge_derate(p, 0.5 * (s0 + 1.0), 25.0));
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 0.5, plant_charge_derate(p, 0.5 * (s0 + s1), 25.0));
+    TEST_ASSERT_EQUAL_DOUBLE(0.0, plant_charge_derate(p, s1, 25.0));
+    TEST_ASSERT_EQUAL_DOUBLE(0.0, plant_charge_derate(p, 0.5 * (s1 + 1.0), 25.0));
     TEST_ASSERT_EQUAL_DOUBLE(0.0, plant_charge_derate(p, 1.0, 25.0));
 }
 

@@ -174,6 +174,7 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "cell_ocv_V": V(list(s["battery.cell_ocv_V"]), "battery.cell_ocv_V"),
         "cell_v_charge_max": V(s["battery.cell_v_charge_max_V"], "battery.cell_v_charge_max_V"),
         "charge_taper_soc": V(s["battery.charge_taper_soc"], "battery.charge_taper_soc"),
+        "charge_full_soc": V(s["battery.charge_full_soc"], "battery.charge_full_soc"),
         "charge_temp_min_C": V(s["battery.charge_temp_min_C"], "battery.charge_temp_min_C"),
         "charge_temp_full_C": V(s["battery.charge_temp_full_C"], "battery.charge_temp_full_C"),
         "cell_r_ref_temp_C": V(s["battery.cell_r_ref_temp_C"], "battery.cell_r_ref_temp_C"),

@@ -125,6 +125,7 @@ class Model:
         self.soc_grid = [i / (len(self.ocv) - 1) for i in range(len(self.ocv))]
         self.v_charge_max = s["battery.cell_v_charge_max_V"] * self.ns
         self.taper_soc = s["battery.charge_taper_soc"]
+        self.full_soc = s["battery.charge_full_soc"]
         self.I_inv_max = s["inverter.regen_current_max_A"]
         self.I_pack_max = s["battery.cell_charge_current_max_A"] * self.np
         if conversion_losses:
@@ -201,7 +202,7 @@ def run(s: Source, brake_z: float, v0_kmh: float, soc0: float = 0.40, dt_s: floa
         # the cap tapered by SOC (at the 25 degC the resistances are quoted at,
         # so no temperature derating) and the current reaching the charge
         # cut-off voltage (the plant's plant_bms_limits).
-        I_bms = M.I_pack_max * min(max((1.0 - soc) / (1.0 - M.taper_soc), 0.0), 1.0)
+        I_bms = M.I_pack_max * min(max((M.full_soc - soc) / (M.full_soc - M.taper_soc), 0.0), 1.0)
         if M.R_pack > 0.0:
             I_bms = min(I_bms, max((M.v_charge_max - V_oc) / M.R_pack, 0.0))
         I_lim = min(M.I_inv_max, 0.5 * I_bms)

@@ -181,6 +181,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "cell_ocv_V": ("float_list", all_of(each(POS), strictly_increasing), ("plant", "cell_ocv_V")),
         "cell_v_charge_max_V": ("float", POS, None),
         "charge_taper_soc": ("float", open_unit, None),
+        "charge_full_soc": ("float", half_open_unit, None),
         "charge_temp_min_C": ("float", ge(-40.0), None),
         "charge_temp_full_C": ("float", ge(-40.0), None),
         "cell_r_ref_temp_C": ("float", ge(-40.0), None),
