@@ -158,3 +158,36 @@ void cycle_target(const cycle_t *c, double time_s, double *speed_mps, double *ac
     *speed_mps = c->speed_mps[lo] + slope * (time_s - c->time_s[lo]);
     *accel_mps2 = slope;
 }
+
+double cycle_distance_m(const cycle_t *c, double from_s, double to_s)
+{
+    if (c->count == 0 || !(to_s > from_s)) {
+        return 0.0;
+    }
+    /* Breakpoints of the piecewise-linear target inside (from_s, to_s), with
+     * the ends: the trapezoid rule is exact between them (outside the trace
+     * the speed is held, also linear). */
+    double d = 0.0;
+    double t_prev = from_s;
+    double v_prev = 0.0;
+    double a_unused = 0.0;
+    cycle_target(c, from_s, &v_prev, &a_unused);
+    for (size_t i = 0; i <= c->count; i++) {
+        double t = i < c->count ? c->time_s[i] : to_s;
+        if (t <= t_prev) {
+            continue;
+        }
+        if (t > to_s) {
+            t = to_s;
+        }
+        double v = 0.0;
+        cycle_target(c, t, &v, &a_unused);
+        d += 0.5 * (v_prev + v) * (t - t_prev);
+        t_prev = t;
+        v_prev = v;
+        if (t >= to_s) {
+            break;
+        }
+    }
+    return d;
+}

@@ -31,4 +31,8 @@ int cycle_load(const char *path, cycle_t *c, char *err, size_t err_len);
  * 0) outside the trace. */
 void cycle_target(const cycle_t *c, double time_s, double *speed_mps, double *accel_mps2);
 
+/* Distance (m, >= 0) the target speed of cycle_target covers from from_s to
+ * to_s (>= from_s; 0 otherwise): the exact integral of the interpolated trace. */
+double cycle_distance_m(const cycle_t *c, double from_s, double to_s);
+
 #endif /* CYCLE_H */

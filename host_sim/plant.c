@@ -435,6 +435,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     double vd = fabs(v) > PLANT_V_FLOOR_MPS ? fabs(v) : PLANT_V_FLOOR_MPS;
     double w_mid[PLANT_WHEELS];
     double fx_sum = 0.0;
+    double d_ke_rot = 0.0; /* J over this substep */
     double t_drv[PLANT_WHEELS];
     for (int i = 0; i < PLANT_WHEELS; i++) {
         int a = axle_of(i);
@@ -456,6 +457,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         t_drv[i] = 0.5 * t_axle_wheel[a];
         wheel_update(w, t_drv[i], cap, fx0, k_w, a_coef, r, &wn, &tf, &fx);
         w_mid[i] = 0.5 * (w + wn);
+        d_ke_rot += 0.5 * jw * (wn * wn - w * w);
         pl->w_radps[i] = wn;
         pl->brake_torque_Nm[i] = tf;
         pl->fx_N[i] = fx;
@@ -481,6 +483,9 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     for (int i = 0; i < PLANT_WHEELS; i++) {
         e->tyre_slip_J += pl->fx_N[i] * (r * w_mid[i] - v_mid) * dt;
     }
+    const double w_patch = fx_sum * v_mid * dt;
+    e->patch_braking_J += fmax(0.0, -w_patch);
+    e->wheel_braking_J += fmax(0.0, -(w_patch + d_ke_rot));
 
     /* Motors, gears and inverters with the mid-substep motor speed. */
     double p_e[PLANT_AXLES];

@@ -80,6 +80,17 @@ typedef struct {
     double grade_J;              /* potential energy gained (negative downhill) */
     double terminal_in_J;        /* net battery terminal energy in (V I, I > 0 charging) */
     double terminal_charge_J;    /* gross: only the charging part */
+    /* Braking at the wheels, for the conventional recovery figure; not terms
+     * of the balance. Per substep, with P_patch = sum of tyre fx x v_mid (the
+     * tractive power at the contact patches, + propelling) and P_rot the rate
+     * of change of the rotating kinetic energy (wheels and lumped rotors):
+     * patch_braking_J integrates max(0, -P_patch), wheel_braking_J
+     * max(0, -(P_patch + P_rot)), the braking the wheel assemblies must take
+     * (as NREL FASTSim's wheel power, which adds the tyre inertia power to the
+     * tractive power). P_patch + P_rot = hub power - tyre slip loss, so a
+     * coasting wheel with no torque counts nothing. */
+    double patch_braking_J;
+    double wheel_braking_J;
 } plant_energy_t;
 
 typedef struct {

@@ -176,6 +176,14 @@ int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, cons
     field_num(f, "bound_energy_J", cfg->with_bound ? s->bound_energy_J : NAN, false);
     field_num(f, "recovery_vs_bound_pct", cfg->with_bound ? s->recovery_vs_bound_pct : NAN, false);
     field_num(f, "recovery_pct", s->recovery_pct, false);
+    field_num(f, "wheel_braking_energy_J", s->wheel_braking_energy_J, false);
+    field_num(f, "patch_braking_energy_J", s->patch_braking_energy_J, false);
+    field_num(f, "recovery_of_wheel_braking_pct", s->recovery_of_wheel_braking_pct, false);
+    field_num(f, "trace_miss_rms_mps", cycle ? s->trace_miss_rms_mps : NAN, false);
+    field_num(f, "trace_miss_max_mps", cycle ? s->trace_miss_max_mps : NAN, false);
+    field_num(f, "distance_target_m", cycle ? s->distance_target_m : NAN, false);
+    field_num(f, "distance_shortfall_pct", cycle ? s->distance_shortfall_pct : NAN, false);
+    fprintf(f, "  \"cycle_followed\": %s,\n", cycle ? (s->cycle_followed ? "true" : "false") : "null");
     field_num(f, "friction_energy_J", s->friction_energy_J, false);
     field_num(f, "stop_distance_m", s->stop_distance_m, false);
     field_num(f, "duration_s", s->duration_s, false);

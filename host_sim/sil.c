@@ -542,6 +542,8 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     double lock_run_s[PLANT_WHEELS] = {0.0, 0.0, 0.0, 0.0};
     double x_brake_start = 0.0;
     double ke_avail = 0.0;
+    double miss_sq_s = 0.0; /* integral of (target - actual speed)^2, m^2/s */
+    double miss_max = 0.0;
     brake_inputs_t in;
     brake_outputs_t out;
     for (uint64_t k = 0; k < max_ticks; k++) {
@@ -616,6 +618,14 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         }
         if (is_cycle && pl.v_mps < v_prev) {
             ke_avail += 0.5 * p->mass_kg * (v_prev * v_prev - pl.v_mps * pl.v_mps);
+        }
+        if (is_cycle) {
+            double v_target = 0.0;
+            double a_unused = 0.0;
+            cycle_target(cfg->cycle, t0_cycle + t_end, &v_target, &a_unused);
+            const double miss = v_target - pl.v_mps;
+            miss_sq_s += miss * miss * dt;
+            miss_max = fmax(miss_max, fabs(miss));
         }
         /* While the ABS holds a wheel at its adhesion limit, the distribution
          * is the road's, not the strategy's: curve I is judged without it. */
@@ -760,10 +770,21 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         }
     }
 
+    s->trace_miss_rms_mps = NAN;
+    s->trace_miss_max_mps = NAN;
+    s->distance_target_m = NAN;
+    s->distance_shortfall_pct = NAN;
     if (is_cycle) {
         s->kinetic_energy_J = ke_avail;
         s->stop_distance_m = pl.x_m;
         s->duration_s = s->end_time_s;
+        s->trace_miss_rms_mps = s->end_time_s > 0.0 ? sqrt(miss_sq_s / s->end_time_s) : 0.0;
+        s->trace_miss_max_mps = miss_max;
+        s->distance_target_m = cycle_distance_m(cfg->cycle, t0_cycle, t0_cycle + s->end_time_s);
+        s->distance_shortfall_pct =
+            s->distance_target_m > 0.0 ? 100.0 * (s->distance_target_m - pl.x_m) / s->distance_target_m : 0.0;
+        s->cycle_followed = s->distance_shortfall_pct <= SIL_TRACE_SHORTFALL_MAX_PCT &&
+                            s->trace_miss_rms_mps <= SIL_TRACE_MISS_RMS_MAX_MPS;
     } else {
         s->stop_distance_m = brake_phase_seen ? pl.x_m - x_brake_start : 0.0;
         s->duration_s = brake_phase_seen ? s->end_time_s - s->brake_start_s : 0.0;
@@ -772,6 +793,10 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     s->recovery_pct = s->kinetic_energy_J > 0.0 ? 100.0 * s->recovered_energy_J / s->kinetic_energy_J : 0.0;
     s->recovery_vs_bound_pct = s->bound_energy_J > 0.0 ? 100.0 * s->recovered_energy_J / s->bound_energy_J : 0.0;
     s->energy = pl.e;
+    s->wheel_braking_energy_J = pl.e.wheel_braking_J;
+    s->patch_braking_energy_J = pl.e.patch_braking_J;
+    s->recovery_of_wheel_braking_pct =
+        s->wheel_braking_energy_J > 0.0 ? 100.0 * s->recovered_energy_J / s->wheel_braking_energy_J : 0.0;
     s->energy_residual_J = plant_energy_residual_J(&pl);
     double ref = s->kinetic_energy_J > 0.0 ? s->kinetic_energy_J : pl.e.ke_trans_init_J + pl.e.ke_rot_init_J;
     s->energy_balance_error_pct = ref > 0.0 ? 100.0 * fabs(s->energy_residual_J) / ref : 0.0;

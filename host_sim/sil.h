@@ -45,6 +45,13 @@
 #define SIL_R13H_Z_MIN 0.10
 #define SIL_R13H_K_COEFF 0.7
 #define SIL_NAME_LEN 256
+/* A cycle run did not follow its cycle when it drove more than
+ * SIL_TRACE_SHORTFALL_MAX_PCT of the target distance short, or its speed
+ * missed the target by more than SIL_TRACE_MISS_RMS_MAX_MPS RMS: both limits
+ * are the product owner's, so that a run whose car cannot drive its cycle
+ * is not presented as a result for that cycle. */
+#define SIL_TRACE_SHORTFALL_MAX_PCT 2.0
+#define SIL_TRACE_MISS_RMS_MAX_MPS 1.0
 
 /* Optional replacement of the in-process brake_ctrl_step call (the CAN links,
  * link.h): tick k's inputs in, the controller's outputs out. Returns 0, or
@@ -194,7 +201,20 @@ typedef struct {
     double kinetic_energy_J;         /* constant-z: 0.5 m v^2 at brake start; cycle: sum of KE decreases */
     double recovered_energy_J;       /* net battery terminal energy in while braking */
     double recovered_charge_J;       /* gross: charging part only */
-    double recovery_pct;
+    double recovery_pct;             /* recovered / kinetic_energy_J x 100 (the paper's figure on a stop) */
+    /* Braking at the wheels (plant_energy_t wheel_braking_J / patch_braking_J,
+     * whole run): the conventional (NREL FASTSim) recovery denominator, with
+     * the rotating kinetic energy in it as it is in recovered_energy_J. */
+    double wheel_braking_energy_J;
+    double patch_braking_energy_J;   /* contact patches only, without the rotating part */
+    double recovery_of_wheel_braking_pct; /* recovered_energy_J / wheel_braking_energy_J x 100 */
+    /* Cycle runs only (NAN on constant-z runs), sampled at the end of every
+     * tick, target from cycle_target at the same time: */
+    double trace_miss_rms_mps;       /* RMS of (target - actual speed) over the run's duration */
+    double trace_miss_max_mps;       /* largest |target - actual speed| */
+    double distance_target_m;        /* cycle_distance_m over the run's duration */
+    double distance_shortfall_pct;   /* 100 (target - driven) / target */
+    bool cycle_followed;             /* within both SIL_TRACE_* limits (false on constant-z runs) */
     double bound_energy_J;           /* recovery bound (bound.h) integrated over the braking ticks */
     double recovery_vs_bound_pct;    /* recovered / bound x 100 */
     double friction_energy_J;        /* while braking */

@@ -575,6 +575,13 @@ int main(int argc, char **argv)
         }
         return fail(err);
     }
+    if (s.scenario == SIL_SCENARIO_CYCLE && !s.cycle_followed) {
+        fprintf(stderr,
+                "sil: warning: %s did not follow %s: %.2f %% of the distance short (limit %.0f %%), speed miss %.2f m/s "
+                "RMS (limit %.0f), %.2f m/s max\n",
+                cfg.vehicle, cycle_path, s.distance_shortfall_pct, SIL_TRACE_SHORTFALL_MAX_PCT, s.trace_miss_rms_mps,
+                SIL_TRACE_MISS_RMS_MAX_MPS, s.trace_miss_max_mps);
+    }
     printf("sil: %s %s: E_k %.2f kJ, recovered %.2f kJ (%.2f %%), friction %.2f kJ, curve-I violation %.3f s, "
            "energy balance error %.4f %%\n",
            cfg.vehicle, cycle_path != NULL ? cycle_path : "brake_z", s.kinetic_energy_J / 1e3,
