@@ -31,11 +31,17 @@ def write_atomic(path: Path, text: str) -> None:
 
 def replace_block(doc: Path, begin: str, end: str, text: str) -> bool:
     """Replace what lies between the marker lines begin and end of doc with
-    text (atomically). Returns False, leaving doc alone, when a marker is missing."""
+    text (atomically). A marker counts only as a line of its own, so prose
+    that names the markers is left alone. Returns False, leaving doc alone,
+    when a marker line is missing."""
     body = Path(doc).read_text(encoding="utf-8")
-    if begin not in body or end not in body:
+    lines = body.split("\n")
+    try:
+        b = lines.index(begin)
+        e = lines.index(end, b + 1)
+    except ValueError:
         return False
-    head, rest = body.split(begin, 1)
-    _, tail = rest.split(end, 1)
-    write_atomic(doc, f"{head}{begin}\n{text}{end}{tail}")
+    head = "\n".join(lines[:b + 1])
+    tail = "\n".join(lines[e:])
+    write_atomic(doc, f"{head}\n{text}{tail}")
     return True
