@@ -1,6 +1,7 @@
 """Strategy results: every strategy and hydraulic variant of both vehicles on
-UDDS, NYCC and WLTC class 3, the second paper's braking cases, and fixed
-against independent hydraulics at z = 0.35 (what `make results` runs).
+UDDS, NYCC and WLTC class 3, trace following and braking energy of both
+vehicles on six cycles, the second paper's braking cases, and fixed against
+independent hydraulics at z = 0.35 (what `make results` runs).
 
   tools/results.py [--sil build/host/sil] [--out build/results] [--doc docs/RESULTS.md] [--jobs N]
 
@@ -27,6 +28,13 @@ ROOT = paths.ROOT
 CYCLES_DIR = paths.CYCLES
 VEHICLES = {"ma2020": "0.40", "yang2020": "0.70"}   # paper's initial SOC of each vehicle
 CYCLES = {"UDDS": "udds.csv", "NYCC": "nycc.csv", "WLTC 3": "wltc_class3.csv"}
+# Trace following of each vehicle with its calibration's own strategy.
+TRACE_CYCLES = {"UDDS": "udds.csv", "NYCC": "nycc.csv", "HWFET": "hwfet.csv", "WLTC 3": "wltc_class3.csv",
+                "US06": "us06.csv", "NEDC": "nedc.csv"}
+NOT_FOLLOWED = "†"   # marks the figures of a run whose car did not follow its cycle (summary cycle_followed)
+NOT_FOLLOWED_NOTE = (f"{NOT_FOLLOWED} The car did not follow the cycle (more than 2 % of its distance short or more "
+                     "than 1 m/s RMS off its speed, the SIL's SIL_TRACE_* limits): its figures are for the slower "
+                     "trace it drove, not for the cycle, and are not comparable with other vehicles' on that cycle.")
 # Strategy variants: name in the tables and file names -> sil options. The rear
 # limit r13h only changes the efficiency strategy's plan (the others never plan
 # the rear above curve I), so only that one gets an r13h variant.
@@ -58,6 +66,10 @@ def jobs_list() -> list[tuple[str, list[str]]]:
                     jobs.append((f"{veh}_{fname[:-4]}_{st}_{hyd}",
                                  ["--vehicle", veh, "--cycle", str(CYCLES_DIR / fname), "--soc0", soc,
                                   *STRATEGIES[st], "--hydraulic", hyd]))
+    for veh, soc in VEHICLES.items():
+        for fname in TRACE_CYCLES.values():
+            jobs.append((f"{veh}_{fname[:-4]}_trace",
+                         ["--vehicle", veh, "--cycle", str(CYCLES_DIR / fname), "--soc0", soc]))
     for z in PAPER:
         for st in STRATEGIES:
             for hyd in HYDRAULICS:
@@ -77,24 +89,62 @@ def pct(x: float) -> str:
     return f"{x:.2f} %"
 
 
+def followed(s: dict) -> str:
+    return "yes" if s["cycle_followed"] else f"no {NOT_FOLLOWED}"
+
+
+def mark(s: dict) -> str:
+    return "" if s["cycle_followed"] else f" {NOT_FOLLOWED}"
+
+
+def render_trace(r: dict[str, dict]) -> list[str]:
+    lines = ["### Trace following and braking energy (`make results`)", "",
+             "Each vehicle with its calibration's strategy, SOC 0.40 (ma2020) and 0.70 (yang2020), road load on.",
+             "Speed miss: target minus actual speed, RMS over the cycle and largest; distance short: 100 (target -",
+             "driven) / target. Braking at the wheels: `wheel_braking_energy_J`, the negative tractive work at the",
+             "contact patches plus the rotating kinetic energy (wheels, rotors) the brakes and motors take, of which",
+             "the contact patches alone (`patch_braking_energy_J`, FASTSim's definition without rotor inertia).",
+             "Recovery: battery energy in while braking (`recovered_energy_J`) over the braking at the wheels",
+             "(`recovery_of_wheel_braking_pct`, the conventional figure), and over the sum of the drops of",
+             "1/2 m v^2 (`recovery_pct`, the older figure).", "",
+             "| vehicle | cycle | followed | speed miss RMS / max | distance short | braking at the wheels (patches) "
+             "| recovered | recovery of wheel braking | recovery of 1/2 m v^2 drops |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for veh in VEHICLES:
+        for cyc, fname in TRACE_CYCLES.items():
+            s = r[f"{veh}_{fname[:-4]}_trace"]
+            lines.append(f"| {veh} | {cyc} | {followed(s)} | {s['trace_miss_rms_mps']:.3f} / "
+                         f"{s['trace_miss_max_mps']:.2f} m/s | {pct(s['distance_shortfall_pct'])} | "
+                         f"{s['wheel_braking_energy_J'] / 1e3:.1f} kJ ({s['patch_braking_energy_J'] / 1e3:.1f} kJ) | "
+                         f"{s['recovered_energy_J'] / 1e3:.1f} kJ | {pct(s['recovery_of_wheel_braking_pct'])}{mark(s)} | "
+                         f"{pct(s['recovery_pct'])}{mark(s)} |")
+    return lines + ["", NOT_FOLLOWED_NOTE, ""]
+
+
 def render(r: dict[str, dict]) -> str:
-    lines = ["### Drive cycles (`make results`)", "",
-             "Recovered energy at the battery terminals over the braking kinetic energy, and over the recovery",
-             "bound (`recovery_vs_bound_pct`); commanded curve-I violation time / applied-force violation time;",
-             "commanded time above both curve I and the R13-H rear allowance. SOC 0.40 (ma2020) and 0.70 (yang2020),",
-             "road load on. `efficiency_r13h` is `--strategy efficiency --rear-limit r13h`: below z = 0.15 the rear",
-             "may be braked above curve I within R13-H (the paper's rear-alone mode); its bound allows the same.", "",
-             "| vehicle | cycle | strategy | hydraulic | recovery | vs bound | curve-I violation (commanded / applied) "
-             "| R13-H violation |",
-             "|---|---|---|---|---|---|---|---|"]
+    lines = render_trace(r)
+    lines += ["### Drive cycles (`make results`)", "",
+              "Whether the car followed the cycle (above); recovered energy at the battery terminals while braking",
+              "over the braking at the wheels (the conventional figure), over the sum of the drops of 1/2 m v^2, and",
+              "over the recovery bound (`recovery_vs_bound_pct`); commanded curve-I violation time / applied-force",
+              "violation time; commanded time above both curve I and the R13-H rear allowance. SOC 0.40 (ma2020) and",
+              "0.70 (yang2020), road load on. `efficiency_r13h` is `--strategy efficiency --rear-limit r13h`: below",
+              "z = 0.15 the rear may be braked above curve I within R13-H (the paper's rear-alone mode); its bound",
+              "allows the same.", "",
+              "| vehicle | cycle | strategy | hydraulic | followed | recovery of wheel braking | recovery of 1/2 m v^2 "
+              "drops | vs bound | curve-I violation (commanded / applied) | R13-H violation |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for veh in VEHICLES:
         for cyc, fname in CYCLES.items():
             for st in STRATEGIES:
                 for hyd in HYDRAULICS:
                     s = r[f"{veh}_{fname[:-4]}_{st}_{hyd}"]
-                    lines.append(f"| {veh} | {cyc} | {st} | {hyd} | {pct(s['recovery_pct'])} | "
-                                 f"{pct(s['recovery_vs_bound_pct'])} | {s['curve_i_violation_s']:.3f} s / "
+                    lines.append(f"| {veh} | {cyc} | {st} | {hyd} | {followed(s)} | "
+                                 f"{pct(s['recovery_of_wheel_braking_pct'])}{mark(s)} | "
+                                 f"{pct(s['recovery_pct'])}{mark(s)} | "
+                                 f"{pct(s['recovery_vs_bound_pct'])}{mark(s)} | {s['curve_i_violation_s']:.3f} s / "
                                  f"{s['curve_i_violation_actual_s']:.3f} s | {s['r13h_violation_s']:.3f} s |")
+    lines += ["", NOT_FOLLOWED_NOTE]
     lines += ["", "### NYCC: efficiency against ideal_motor_first (paper: +1.18 %)", "",
               "| vehicle | hydraulic | rear limit | efficiency | ideal_motor_first | gain (recovery) | gain (relative) |",
               "|---|---|---|---|---|---|---|"]
@@ -137,7 +187,7 @@ def main(argv: list[str] | None = None) -> int:
     if not os.access(args.sil, os.X_OK):
         print(f"results: {args.sil}: not built (run make)", file=sys.stderr)
         return 2
-    for fname in CYCLES.values():
+    for fname in sorted(set(CYCLES.values()) | set(TRACE_CYCLES.values())):
         if not (CYCLES_DIR / fname).is_file():
             print(f"results: {CYCLES_DIR / fname}: missing cycle", file=sys.stderr)
             return 2
