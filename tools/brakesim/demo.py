@@ -84,8 +84,12 @@ def main() -> int:
             f"| {s['recovery_pct'] - eta_p:+.2f} | {qs['recovery_pct']:.2f} "
             f"| {s['curve_i_violation_s']:.3f} | {s['energy_balance_error_pct']:.3f} |")
     u = udds_summary
-    udds_line = (f"UDDS: braking energy {u['kinetic_energy_J'] / 1e3:.1f} kJ, recovered "
-                 f"{u['recovered_energy_J'] / 1e3:.1f} kJ ({u['recovery_pct']:.1f} %), friction "
+    followed = "followed" if u["cycle_followed"] else "NOT followed (the figures are not the cycle's)"
+    udds_line = (f"UDDS ({followed}: {u['trace_miss_rms_mps']:.3f} m/s RMS speed miss, "
+                 f"{u['distance_shortfall_pct']:.2f} % of the distance short): recovered "
+                 f"{u['recovered_energy_J'] / 1e3:.1f} kJ, {u['recovery_of_wheel_braking_pct']:.1f} % of the braking "
+                 f"at the wheels ({u['wheel_braking_energy_J'] / 1e3:.1f} kJ) and {u['recovery_pct']:.1f} % of the "
+                 f"sum of the drops of 1/2 m v^2 ({u['kinetic_energy_J'] / 1e3:.1f} kJ), friction "
                  f"{u['friction_energy_J'] / 1e3:.1f} kJ, curve-I violation {u['curve_i_violation_s']:.3f} s, "
                  f"energy balance error {u['energy_balance_error_pct']:.3f} %")
     table = "\n".join(lines)
