@@ -582,11 +582,19 @@ int main(int argc, char **argv)
                 cfg.vehicle, cycle_path, s.distance_shortfall_pct, SIL_TRACE_SHORTFALL_MAX_PCT, s.trace_miss_rms_mps,
                 SIL_TRACE_MISS_RMS_MAX_MPS, s.trace_miss_max_mps);
     }
-    printf("sil: %s %s: E_k %.2f kJ, recovered %.2f kJ (%.2f %%), friction %.2f kJ, curve-I violation %.3f s, "
-           "energy balance error %.4f %%\n",
-           cfg.vehicle, cycle_path != NULL ? cycle_path : "brake_z", s.kinetic_energy_J / 1e3,
-           s.recovered_energy_J / 1e3, s.recovery_pct, s.friction_energy_J / 1e3, s.curve_i_violation_s,
-           s.energy_balance_error_pct);
+    if (s.scenario == SIL_SCENARIO_CYCLE) {
+        /* On a cycle the conventional figure leads: recovered over the braking at the wheels. */
+        printf("sil: %s %s: recovered %.2f kJ, %.2f %% of the braking at the wheels (%.2f kJ), %.2f %% of the "
+               "1/2 m v^2 drops (%.2f kJ), friction %.2f kJ, curve-I violation %.3f s, energy balance error %.4f %%\n",
+               cfg.vehicle, cycle_path, s.recovered_energy_J / 1e3, s.recovery_of_wheel_braking_pct,
+               s.wheel_braking_energy_J / 1e3, s.recovery_pct, s.kinetic_energy_J / 1e3, s.friction_energy_J / 1e3,
+               s.curve_i_violation_s, s.energy_balance_error_pct);
+    } else {
+        printf("sil: %s brake_z: E_k %.2f kJ, recovered %.2f kJ (%.2f %%), friction %.2f kJ, curve-I violation "
+               "%.3f s, energy balance error %.4f %%\n",
+               cfg.vehicle, s.kinetic_energy_J / 1e3, s.recovered_energy_J / 1e3, s.recovery_pct,
+               s.friction_energy_J / 1e3, s.curve_i_violation_s, s.energy_balance_error_pct);
+    }
     if (plant_side != NULL) {
         printf("sil: link %s: ECU rx errors crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", link,
                (unsigned)ecu_cnt.crc_errors, (unsigned)ecu_cnt.counter_errors, (unsigned)ecu_cnt.dlc_errors,
