@@ -162,13 +162,62 @@ def test_wheel_braking_energy_from_trace_brake_forces_agrees(runs):
         100.0 * s["recovered_energy_J"] / s["wheel_braking_energy_J"], rel=1e-9)
 
 
+def road_load_params(vehicle="ma2020"):
+    with open(os.path.join(ROOT, "tables", f"{vehicle}.toml"), "rb") as f:
+        t = tomllib.load(f)
+    v = t["vehicle"]
+    return (v["mass_test_kg"]["value"], t["environment"]["gravity_mps2"]["value"],
+            t["environment"]["air_density_kgpm3"]["value"] * v["drag_coeff"]["value"] * v["frontal_area_m2"]["value"],
+            v["rolling_coeff"]["value"])
+
+
+def tractive_work_J(m, g, rho_cda, crr, v0, v1, dt):
+    """FASTSim's tractive work over one step: 1/2 m (v1^2 - v0^2) plus aero and
+    rolling resistance at the step's mean speed (flat road; the plant fades
+    rolling resistance in below 0.05 m/s, PLANT_V_ROLL_MPS)."""
+    va = 0.5 * (v0 + v1)
+    return 0.5 * m * (v1 * v1 - v0 * v0) + (0.5 * rho_cda * va * va + crr * m * g * min(1.0, va / 0.05)) * va * dt
+
+
+def test_patch_braking_energy_from_trace_speeds_agrees(runs):
+    # Contact-patch power is sum fx v = m a v + road load x v (no rotating
+    # part), so the patch braking follows from the traced speeds and the
+    # vehicle's road-load data alone. Per tick against the plant's 1 ms
+    # substeps, the two differ only where the power changes sign inside a
+    # tick: bounded by the |work| of the ticks next to a sign change, plus the
+    # speed rounding (1e-5 m/s: m v 1e-5 J per sign change, the sums
+    # telescope in between).
+    s, _, trace_path, cyc = runs["udds"]
+    m, g, rho_cda, crr = road_load_params()
+    ts, vs = read_cycle(cyc)
+    speeds = [vs[0]] + [r[1] for r in read_trace(trace_path)]
+    w = [tractive_work_J(m, g, rho_cda, crr, a, b, TICK_S) for a, b in zip(speeds, speeds[1:])]
+    energy = sum(max(0.0, -x) for x in w)
+    edges = [k for k in range(1, len(w) - 1) if (w[k - 1] < 0) != (w[k] < 0) or (w[k + 1] < 0) != (w[k] < 0)]
+    tol = sum(abs(w[k]) for k in edges) + len(edges) * m * max(speeds) * 1e-5
+    assert energy == pytest.approx(s["patch_braking_energy_J"], abs=tol)
+
+
+def test_fastsim_formula_udds_ma2020_gives_documented_figure():
+    # FASTSim's braking energy at the wheels: sum of max(0, -tractive work)
+    # over the cycle's own 1 s steps, followed exactly. Recomputed here from
+    # the cycle CSV and ma2020's TOML it must give the documented 546.7 Wh
+    # (printed to 0.1 Wh).
+    m, g, rho_cda, crr = road_load_params()
+    ts, vs = read_cycle("udds.csv")
+    energy = sum(max(0.0, -tractive_work_J(m, g, rho_cda, crr, vs[i - 1], vs[i], ts[i] - ts[i - 1]))
+                 for i in range(1, len(ts)))
+    assert energy / 3600.0 == pytest.approx(FASTSIM_UDDS_MA2020_BRAKING_WH, abs=0.05)
+
+
 def test_wheel_braking_energy_udds_ma2020_matches_fastsim(runs):
     # FASTSim's wheel power is the contact patches' (no motor rotor inertia):
-    # compare the patch figure. Tolerance 1 %: FASTSim steps 1 s and follows
-    # the trace exactly, the SIL steps 1 ms and misses UDDS by ~0.01 m/s RMS
-    # (0.2 m/s at worst), which moves a deceleration's 1/2 m v^2 drop by
-    # 2 dv / v of itself: ~0.3 % at the cycle's 8.8 m/s mean speed with the
-    # worst-case miss sustained for a tenth of it, more than the RMS allows.
+    # compare the patch figure. The formula is the same (the two tests above),
+    # so the gap is the SIL's own speed against FASTSim's exact 1 s trace: the
+    # driver model misses UDDS by ~0.01 m/s RMS, and each correction is a
+    # little braking the cycle does not have. 1 % is a judgement, not a bound
+    # (measured 0.15 % on 2026-12-24): tight enough to tell the patch figure
+    # from the one with the rotating part (14 % above it on ma2020).
     s, _, _, _ = runs["udds"]
     assert s["patch_braking_energy_J"] / 3600.0 == pytest.approx(FASTSIM_UDDS_MA2020_BRAKING_WH, rel=0.01)
 
