@@ -104,6 +104,43 @@ def test_sil_fast_cycle_ma2020_not_followed_warns_past_limits(runs, name):
     assert "did not follow" in warnings[0] and os.path.basename(runs[name][3]) in warnings[0]
 
 
+def write_cycle(path, points, end_s):
+    """A 1 Hz cycle CSV, linear between (time_s, speed_mps) points."""
+    rows = ["time_s,speed_mps"]
+    for t in range(0, end_s + 1):
+        for (t0, v0), (t1, v1) in zip(points, points[1:]):
+            if t0 <= t <= t1:
+                rows.append(f"{t},{v0 + (v1 - v0) * (t - t0) / (t1 - t0):.3f}")
+                break
+    path.write_text("\n".join(rows) + "\n", encoding="utf-8")
+    return str(path)
+
+
+# Each exceeds one limit only, so each limit is tested on its own:
+# "cruise": 27.5 m/s held for 600 s, above ma2020's top speed (its envelope
+# falls to 0 at 5000 rpm = 26.9 m/s; the car settles ~0.7 m/s below the
+# target): about 2.6 % short at about 0.7 m/s RMS.
+# "burst": 15 m/s for 40 min with one minute at 35 m/s: about 8 m/s missed
+# for a minute: about 1.4 m/s RMS, but about 1.5 % short over the whole cycle.
+SYNTHETIC = {
+    "cruise": ([(0, 27.5), (600, 27.5)], 600, "shortfall"),
+    "burst": ([(0, 15.0), (2100, 15.0), (2120, 35.0), (2180, 35.0), (2200, 15.0), (2400, 15.0)], 2400, "rms"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(SYNTHETIC))
+def test_sil_cycle_one_limit_exceeded_warns(tmp_path, name):
+    points, end_s, which = SYNTHETIC[name]
+    cyc = write_cycle(tmp_path / f"{name}.csv", points, end_s)
+    s, err = run_sil(tmp_path, name, ["--vehicle", "ma2020", "--cycle", cyc])
+    if which == "shortfall":
+        assert s["distance_shortfall_pct"] > SHORTFALL_MAX_PCT and s["trace_miss_rms_mps"] < MISS_RMS_MAX_MPS
+    else:
+        assert s["distance_shortfall_pct"] < SHORTFALL_MAX_PCT and s["trace_miss_rms_mps"] > MISS_RMS_MAX_MPS
+    assert s["cycle_followed"] is False
+    assert sum(ln.startswith("sil: warning:") for ln in err.splitlines()) == 1, err
+
+
 @pytest.mark.parametrize("name", ["udds", "wltc"])
 def test_trace_miss_from_trace_csv_matches_summary(runs, name):
     s, _, trace_path, cyc = runs[name]
