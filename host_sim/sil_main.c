@@ -86,7 +86,8 @@ static const char usage[] =
     "                      bms-stop, demand-stop, accel-stop, wheels-front-stop, hyd-pressure-stop,\n"
     "                      unknown-ids)\n"
     "  --help              this text\n"
-    "Errors: one line on stderr, exit status 2, no output files.\n";
+    "Errors: one line on stderr, exit status 2, no output files. A cycle the car did not follow\n"
+    "(more than 2 % of its distance short or 1 m/s RMS off) gives one 'sil: warning:' line (exit 0).\n";
 
 static cycle_t cycle_store;       /* large: static, not on the stack */
 static vehicle_load_t vehicle_store;
@@ -577,8 +578,8 @@ int main(int argc, char **argv)
     }
     if (s.scenario == SIL_SCENARIO_CYCLE && !s.cycle_followed) {
         fprintf(stderr,
-                "sil: warning: %s did not follow %s: %.2f %% of the distance short (limit %.0f %%), speed miss %.2f m/s "
-                "RMS (limit %.0f), %.2f m/s max\n",
+                "sil: warning: %s did not follow %s: %.2f %% of the distance short (limit %.1f %%), speed miss %.2f m/s "
+                "RMS (limit %.1f m/s), %.2f m/s max\n",
                 cfg.vehicle, cycle_path, s.distance_shortfall_pct, SIL_TRACE_SHORTFALL_MAX_PCT, s.trace_miss_rms_mps,
                 SIL_TRACE_MISS_RMS_MAX_MPS, s.trace_miss_max_mps);
     }
