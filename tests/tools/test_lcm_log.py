@@ -48,12 +48,15 @@ def lcmgen_py(tmp_path_factory):
     return mod
 
 
+FRAME_BYTES = 16   # lcm/brake_link.lcm can_frame_t.data: room for an authenticated CAN FD frame
+
+
 def bundle(gen, session: int, tick: int, frames) -> bytes:
     b = gen.can_bundle_t()
     b.session, b.tick, b.nframes = session, tick, len(frames)
     for fid, dlc, data in frames:
         f = gen.can_frame_t()
-        f.id, f.dlc, f.data = fid, dlc, bytes(data).ljust(8, b"\0")
+        f.id, f.dlc, f.data = fid, dlc, bytes(data).ljust(FRAME_BYTES, b"\0")
         b.frames.append(f)
     return b.encode()
 
@@ -77,7 +80,7 @@ def test_bundle_decoder_reads_lcm_gen_encoding(lcmgen_py):
     got = lcmlog.bundle_decoder().decode(lcmlog.BUNDLE_TYPE, data)
     assert (got["session"], got["tick"], got["nframes"]) == (-5, 2**40, 3)
     assert [(f["id"], f["dlc"], f["data"]) for f in got["frames"]] == [
-        (fid, dlc, bytes(d).ljust(8, b"\0")) for fid, dlc, d in frames]
+        (fid, dlc, bytes(d).ljust(FRAME_BYTES, b"\0")) for fid, dlc, d in frames]
     with pytest.raises(ValueError, match="fingerprint"):
         lcmlog.bundle_decoder().decode(lcmlog.BUNDLE_TYPE, b"\0" * 8 + data[8:])
     with pytest.raises(ValueError, match="truncated"):
