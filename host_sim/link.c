@@ -11,13 +11,89 @@ int link_fault_kind(const char *name)
     static const char *const names[] = {"",           "inv-front-stop", "bms-crc",    "bms-stale",
                                         "bms-dlc",    "unknown-ids",    "demand-stop", "bms-stop",
                                         "accel-stop", "wheels-front-stop", "inv-rear-stop",
-                                        "hyd-pressure-stop"};
+                                        "hyd-pressure-stop", "forge-nokey", "forge-wrongkey",
+                                        "forge-unsecured", "replay"};
     for (int i = 1; name != NULL && i < (int)(sizeof names / sizeof names[0]); i++) {
         if (strcmp(name, names[i]) == 0) {
             return i;
         }
     }
     return -1;
+}
+
+bool link_fault_forges(int kind)
+{
+    return kind == LINK_FAULT_FORGE_NOKEY || kind == LINK_FAULT_FORGE_WRONGKEY ||
+           kind == LINK_FAULT_FORGE_UNSECURED || kind == LINK_FAULT_REPLAY;
+}
+
+int link_plant_auth(link_plant_t *lp, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
+                    const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES], uint32_t fv_base)
+{
+    if (lp == NULL || rx_keys == NULL || tx_keys == NULL) {
+        return LINK_ERR_PARAM;
+    }
+    link_auth_t *a = &lp->auth;
+    *a = (link_auth_t){0};
+    for (unsigned i = 0; i < CAN_MSGS_RX_COUNT; i++) {
+        if (cmac_init(&a->send_key[i], rx_keys[i]) != BRAKE_OK) {
+            return LINK_ERR_PARAM;
+        }
+        secoc_tx_sync(&a->send[i], fv_base);
+    }
+    for (unsigned i = 0; i < CAN_MSGS_TX_COUNT; i++) {
+        if (cmac_init(&a->recv_key[i], tx_keys[i]) != BRAKE_OK) {
+            return LINK_ERR_PARAM;
+        }
+        secoc_rx_sync(&a->recv[i], fv_base);
+    }
+    /* Another key: the first message's with every bit flipped. */
+    uint8_t other[AES_KEY_BYTES];
+    for (unsigned b = 0; b < AES_KEY_BYTES; b++) {
+        other[b] = (uint8_t)~rx_keys[0][b];
+    }
+    (void)cmac_init(&a->wrong_key, other);
+    a->enabled = true;
+    return LINK_OK;
+}
+
+/* An attacker's frame of message i (kind LINK_FAULT_FORGE_*), with the alive
+ * counter the genuine frame of this tick carries, or the recorded genuine
+ * frame (LINK_FAULT_REPLAY). */
+static hal_can_frame_t forgery(link_auth_t *a, unsigned i, int kind, const brake_inputs_t *in, uint8_t counter)
+{
+    a->forged++;
+    if (kind == LINK_FAULT_REPLAY) {
+        return a->recorded[i];
+    }
+    brake_inputs_t evil = *in;
+    evil.master_cyl_pressure_kPa = 15000;
+    evil.brake_pedal_permille = 1000;
+    evil.brake_pedal_b_permille = 1000;
+    evil.accel_pedal_permille = 1000;
+    for (int w = 0; w < BRAKE_WHEELS; w++) {
+        evil.wheel_speed_mradps[w] = 0;
+    }
+    evil.motor_regen_avail_front_mNm = 250000;
+    evil.motor_regen_avail_rear_mNm = 250000;
+    evil.bms_charge_power_limit_W = 1000000;
+    hal_can_frame_t f;
+    (void)can_msgs_pack_rx(i, &evil, counter, &f);
+    if (kind == LINK_FAULT_FORGE_WRONGKEY) {
+        (void)secoc_trailer(&a->wrong_key, (uint16_t)f.id, f.data, a->send[i].fv + 1u, &f.data[SECOC_PAYLOAD_BYTES]);
+        f.dlc = (uint8_t)SECOC_FRAME_BYTES;
+    } else if (kind == LINK_FAULT_FORGE_NOKEY) {
+        const uint32_t fv = a->send[i].fv + 1u;
+        f.data[SECOC_PAYLOAD_BYTES] = (uint8_t)(fv >> 8);
+        f.data[SECOC_PAYLOAD_BYTES + 1u] = (uint8_t)fv;
+        for (unsigned b = SECOC_PAYLOAD_BYTES + 2u; b < SECOC_FRAME_BYTES; b++) {
+            f.data[b] = (uint8_t)(0xA5u ^ (b * 29u) ^ (unsigned)counter);
+        }
+        f.dlc = (uint8_t)SECOC_FRAME_BYTES;
+    } else {
+        /* LINK_FAULT_FORGE_UNSECURED: the classic frame as it is. */
+    }
+    return f;
 }
 
 size_t link_plant_pack(link_plant_t *lp, uint64_t tick, const brake_inputs_t *in,
@@ -41,6 +117,10 @@ size_t link_plant_pack(link_plant_t *lp, uint64_t tick, const brake_inputs_t *in
         if (i == CAN_MSGS_RX_ESC_HYD_PRESSURE && in->hyd_circuit_front_kPa == BRAKE_PRESSURE_UNKNOWN_kPa) {
             continue;
         }
+        link_auth_t *a = &lp->auth;
+        if (a->enabled && link_fault_forges(kind)) {
+            frames[n++] = forgery(a, i, kind, in, lp->counter[i]);
+        }
         hal_can_frame_t *f = &frames[n++];
         const bool bms = i == CAN_MSGS_RX_BMS_LIMITS;
         if (bms && kind == LINK_FAULT_BMS_STALE) {
@@ -54,6 +134,14 @@ size_t link_plant_pack(link_plant_t *lp, uint64_t tick, const brake_inputs_t *in
             f->data[4] ^= 0x01u;
         } else if (bms && kind == LINK_FAULT_BMS_DLC) {
             f->dlc = (uint8_t)(CAN_MSGS_DLC - 1u);
+        }
+        if (a->enabled && f->dlc == CAN_MSGS_DLC &&
+            secoc_protect(&a->send_key[i], &a->send[i], (uint16_t)f->id, f->data, &f->data[SECOC_PAYLOAD_BYTES]) ==
+                BRAKE_OK) {
+            f->dlc = (uint8_t)SECOC_FRAME_BYTES;
+        }
+        if (a->enabled && tick == LINK_REPLAY_TICK) {
+            a->recorded[i] = *f;
         }
     }
     for (unsigned k = 0; kind == LINK_FAULT_UNKNOWN_IDS && k < LINK_FLOOD_FRAMES; k++) {
@@ -76,6 +164,18 @@ int link_plant_unpack(link_plant_t *lp, const hal_can_frame_t *frames, size_t n,
             return LINK_ERR_FRAME;
         }
         seen[idx] = true;
+        hal_can_frame_t payload = *f;
+        if (lp->auth.enabled) {
+            link_auth_t *a = &lp->auth;
+            if (f->dlc != SECOC_FRAME_BYTES ||
+                secoc_verify(&a->recv_key[idx], &a->recv[idx], (uint16_t)f->id, f->data,
+                             &f->data[SECOC_PAYLOAD_BYTES]) != BRAKE_OK) {
+                snprintf(err, err_len, "link: ECU frame 0x%03x fails its authentication", (unsigned)f->id);
+                return LINK_ERR_FRAME;
+            }
+            payload.dlc = (uint8_t)SECOC_PAYLOAD_BYTES;
+        }
+        f = &payload;
         if ((unsigned)idx < CAN_MSGS_TX_PROTECTED && f->dlc == CAN_MSGS_DLC &&
             f->data[E2E_BYTE_CRC] != e2e_frame_crc(f->id, f->data, f->dlc)) {
             snprintf(err, err_len, "link: ECU frame 0x%03x fails its CRC", (unsigned)f->id);
@@ -104,6 +204,15 @@ int link_inproc_init(link_inproc_t *l, const brake_calib_t *calib)
     *l = (link_inproc_t){0};
     l->tick_us = calib->tick_us;
     return ecu_init(&l->ecu, calib) == (int)BRAKE_OK ? LINK_OK : LINK_ERR_PARAM;
+}
+
+int link_inproc_auth(link_inproc_t *l, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
+                     const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES])
+{
+    if (l == NULL || ecu_secoc_setup(&l->ecu, rx_keys, tx_keys, 0u) != BRAKE_OK) {
+        return LINK_ERR_PARAM;
+    }
+    return link_plant_auth(&l->plant, rx_keys, tx_keys, 0u);
 }
 
 int link_inproc_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,

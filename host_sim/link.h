@@ -10,6 +10,7 @@
 #ifndef LINK_H
 #define LINK_H
 
+#include <stdbool.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -17,6 +18,7 @@
 #include "can_msgs.h"
 #include "ecu.h"
 #include "hal.h"
+#include "secoc.h"
 
 #define LINK_OK 0
 #define LINK_ERR_PARAM (-2)
@@ -36,11 +38,25 @@
 #define LINK_FAULT_WHEELS_FRONT_STOP 9 /* WHEEL_SPEEDS_F not sent */
 #define LINK_FAULT_INV_REAR_STOP 10  /* INV_REAR_STATUS not sent */
 #define LINK_FAULT_HYD_PRESSURE_STOP 11 /* ESC_HYD_PRESSURE not sent */
+/* Forgeries an attacker on the bus could send, with authentication on
+ * (link_plant_auth): before each genuine frame of every received message,
+ * one more of the same message carrying an emergency brake demand, full
+ * accelerator, stopped wheels and no regen limit (its E2E CRC and counter
+ * right: anyone can compute them), */
+#define LINK_FAULT_FORGE_NOKEY 12    /* ... with a guessed MAC */
+#define LINK_FAULT_FORGE_WRONGKEY 13 /* ... authenticated with another key */
+#define LINK_FAULT_FORGE_UNSECURED 14 /* ... as an unauthenticated 8-byte frame */
+#define LINK_FAULT_REPLAY 15         /* or, instead, a replay of that message's genuine frame of LINK_REPLAY_TICK */
 #define LINK_FAULT_NAMES                                                                                 \
     "inv-front-stop, bms-crc, bms-stale, bms-dlc, unknown-ids, demand-stop, bms-stop, accel-stop, "     \
-    "wheels-front-stop, inv-rear-stop, hyd-pressure-stop"
+    "wheels-front-stop, inv-rear-stop, hyd-pressure-stop, forge-nokey, forge-wrongkey, forge-unsecured, " \
+    "replay"
 #define LINK_FLOOD_FRAMES 8u
-#define LINK_PLANT_MAX_FRAMES (CAN_MSGS_RX_COUNT + LINK_FLOOD_FRAMES)
+#define LINK_PLANT_MAX_FRAMES (2u * CAN_MSGS_RX_COUNT + LINK_FLOOD_FRAMES)
+#define LINK_REPLAY_TICK 10u         /* the tick whose genuine frames a replay sends again */
+
+/* True for the faults that forge authenticated traffic (they need keys). */
+bool link_fault_forges(int kind);
 
 typedef struct {
     int kind;                           /* LINK_FAULT_* */
@@ -48,11 +64,32 @@ typedef struct {
     uint64_t tick_to;                   /* first tick without it again */
 } link_fault_t;
 
+/* The plant side's frame authentication (firmware/secoc.h): it sends the
+ * frames the VCU receives and receives the ones it sends. */
+typedef struct {
+    bool enabled;
+    cmac_ctx_t send_key[CAN_MSGS_RX_COUNT];
+    cmac_ctx_t recv_key[CAN_MSGS_TX_COUNT];
+    secoc_tx_t send[CAN_MSGS_RX_COUNT];
+    secoc_rx_t recv[CAN_MSGS_TX_COUNT];
+    cmac_ctx_t wrong_key;                        /* for LINK_FAULT_FORGE_WRONGKEY */
+    hal_can_frame_t recorded[CAN_MSGS_RX_COUNT]; /* genuine frames of LINK_REPLAY_TICK */
+    uint64_t forged;                             /* forged or replayed frames sent */
+} link_auth_t;
+
 typedef struct {
     uint8_t counter[CAN_MSGS_RX_COUNT]; /* alive counter of each frame the plant sends */
     link_fault_t fault;
     can_msgs_e2e_counters_t ecu_counters; /* the ECU's last VCU_E2E_COUNTERS */
+    link_auth_t auth;
 } link_plant_t;
+
+/* Authenticate the plant side's frames with the VCU's keys (rx_keys: the
+ * messages the VCU receives, index CAN_MSGS_RX_*; tx_keys: those it sends),
+ * freshness synchronised to fv_base as the ECU's (ecu_secoc_setup). Returns
+ * LINK_OK or LINK_ERR_PARAM. */
+int link_plant_auth(link_plant_t *lp, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
+                    const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES], uint32_t fv_base);
 
 /* LINK_FAULT_* of a name, or -1. */
 int link_fault_kind(const char *name);
@@ -76,6 +113,11 @@ typedef struct {
 
 /* ECU application with calib in this process. Returns LINK_OK or LINK_ERR_PARAM. */
 int link_inproc_init(link_inproc_t *l, const brake_calib_t *calib);
+
+/* Both ends of the in-process link authenticate their frames with keys,
+ * freshness from 0. Returns LINK_OK or LINK_ERR_PARAM. */
+int link_inproc_auth(link_inproc_t *l, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
+                     const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES]);
 
 /* One tick over in-process frames (user is a link_inproc_t). */
 int link_inproc_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,

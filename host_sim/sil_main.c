@@ -15,6 +15,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "keyfile.h"
 #include "cycle.h"
 #include "driver.h"
 #include "link.h"
@@ -71,6 +72,8 @@ static const char usage[] =
     "                      with locked memory, for this plant and the ECU; 0: neither. What the\n"
     "                      system refuses is named on stderr and the run goes on without it\n"
     "  --ecu-cpu K         for --timing realtime: run the ECU on CPU K only (default: any)\n"
+    "  --key-file K        for --link inproc|lcm: authenticate every frame both ways with the\n"
+    "                      SecOC keys of K (tools/secoc_keys.py generate K; docs/SECURITY.md)\n"
     "  --ecu-trace-csv F   for --link lcm|vcan: the ECU's own per-step record (brake_ecu\n"
     "                      --trace-csv: F.tmp flushed per row, F when the ECU ends)\n"
     "  --ecu PATH          ECU program for --link lcm|vcan (default: brake_ecu beside sil)\n"
@@ -167,6 +170,7 @@ int main(int argc, char **argv)
     const char *trace_path = NULL;
     const char *ctrl_trace_path = NULL;
     const char *rt_priority_s = NULL;
+    const char *key_file = NULL;
     const char *ecu_cpu_s = NULL;
     const char *link = NULL;
     const char *ecu_path = NULL;
@@ -220,10 +224,10 @@ int main(int argc, char **argv)
         const char *str_opts[] = {"--vehicle", "--strategy", "--cycle", "--summary-json", "--trace-csv",
                                   "--hydraulic", "--link", "--ecu", "--lcm-url", "--link-fault",
                                   "--can-if", "--rear-limit", "--timing", "--ecu-trace-csv", "--ctrl-trace-csv",
-                                  "--rt-priority", "--ecu-cpu"};
+                                  "--rt-priority", "--ecu-cpu", "--key-file"};
         const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path, &hydraulic,
                                   &link, &ecu_path, &lcm_url, &fault_spec, &can_if, &rear_limit, &timing_name,
-                                  &ecu_trace, &ctrl_trace_path, &rt_priority_s, &ecu_cpu_s};
+                                  &ecu_trace, &ctrl_trace_path, &rt_priority_s, &ecu_cpu_s, &key_file};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
                                   "--trace-every", "--ramp-s", "--mu-left", "--mu-right", "--battery-temp-c"};
         double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s, &mu_left, &mu_right,
@@ -353,6 +357,21 @@ int main(int argc, char **argv)
             snprintf(err, sizeof err, "--link-fault: unknown fault '%.40s' (known: %s)", kind, LINK_FAULT_NAMES);
             return fail(err);
         }
+        if (link_fault_forges(fault.kind) && key_file == NULL) {
+            snprintf(err, sizeof err, "--link-fault: %s forges authenticated frames: it needs --key-file", kind);
+            return fail(err);
+        }
+    }
+    static keyfile_keys_t keys;
+    if (key_file != NULL) {
+        if (link == NULL || (strcmp(link, "inproc") != 0 && strcmp(link, "lcm") != 0)) {
+            return fail("--key-file: needs --link inproc or lcm (the vcan link carries classic CAN frames only)");
+        }
+        if (keyfile_load(key_file, &keys, err, sizeof err) != KEYFILE_OK) {
+            char line[ERR_LEN];
+            snprintf(line, sizeof line, "--key-file: %.1000s", err);
+            return fail(line);
+        }
     }
     static sil_fault_t sensor_faults[SIL_FAULTS_MAX];
     for (size_t k = 0; k < sensor_fault_count; k++) {
@@ -466,6 +485,9 @@ int main(int argc, char **argv)
         if (link_inproc_init(&inproc, cfg.calib) != LINK_OK) {
             return fail("calib: rejected by the ECU application");
         }
+        if (key_file != NULL && link_inproc_auth(&inproc, keys.rx, keys.tx) != LINK_OK) {
+            return fail("--key-file: the keys were refused");
+        }
         cfg.ctrl = link_inproc_step;
         cfg.ctrl_user = &inproc;
         plant_side = &inproc.plant;
@@ -476,7 +498,7 @@ int main(int argc, char **argv)
                      argv[0]);
             ecu_path = ecu_default;
         }
-        const char *extra[16] = {"--vehicle", vehicle};
+        const char *extra[20] = {"--vehicle", vehicle};
         size_t ne = 2;
         if (strategy != NULL) {
             extra[ne++] = "--strategy";
@@ -506,6 +528,10 @@ int main(int argc, char **argv)
                 extra[ne++] = cpu_arg;
             }
         }
+        if (key_file != NULL) {
+            extra[ne++] = "--key-file";
+            extra[ne++] = key_file;
+        }
         extra[ne] = NULL;
         if (vcan) {
             vcan_link = link_vcan_open(can_if, ecu_path, extra, timing, cfg.calib->tick_us, err, sizeof err);
@@ -524,6 +550,10 @@ int main(int argc, char **argv)
             cfg.ctrl = link_lcm_step;
             cfg.ctrl_user = lcm_link;
             plant_side = link_lcm_plant(lcm_link);
+        }
+        if (key_file != NULL && link_plant_auth(plant_side, keys.rx, keys.tx, 0u) != LINK_OK) {
+            abort_traces(&ctx);
+            return fail("--key-file: the keys were refused");
         }
     }
     if (plant_side != NULL) {
@@ -607,6 +637,16 @@ int main(int argc, char **argv)
         printf("sil: link %s: ECU rx errors crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", link,
                (unsigned)ecu_cnt.crc_errors, (unsigned)ecu_cnt.counter_errors, (unsigned)ecu_cnt.dlc_errors,
                (unsigned)ecu_cnt.timeouts, (unsigned)ecu_cnt.unknown_ids);
+        if (plant_side->auth.enabled) {
+            /* In process the ECU's own count; over LCM the ECU prints its count when it ends. */
+            if (strcmp(link, "inproc") == 0) {
+                printf("sil: link %s: authenticated; forged or replayed frames sent %llu, dropped by the ECU %u\n",
+                       link, (unsigned long long)plant_side->auth.forged, (unsigned)inproc.ecu.secoc.auth_errors);
+            } else {
+                printf("sil: link %s: authenticated; forged or replayed frames sent %llu\n", link,
+                       (unsigned long long)plant_side->auth.forged);
+            }
+        }
     }
     if (realtime) {
         const link_rt_stats_t *st = &rt.stats;

@@ -26,6 +26,7 @@
 
 #include "app.h"
 #include "ecu_trace.h"
+#include "keyfile.h"
 #include "hal.h"
 #include "hal_host.h"
 #include "rt_sched.h"
@@ -40,6 +41,7 @@ static const char usage[] =
     "usage: brake_ecu [--link lcm|vcan] (--lcm-url URL | --can-if NAME) --session N [--vehicle NAME|FILE]\n"
     "                 [--strategy S] [--hydraulic M] [--rear-limit L] [--idle-s S]\n"
     "                 [--timing lockstep|realtime] [--rt-priority N] [--cpu K] [--trace-csv FILE]\n"
+    "                 [--key-file K]\n"
     "The brake controller as a separate ECU process over LCM or SocketCAN (started by\n"
     "sil --link lcm|vcan). Lockstep: one step per plant tick at tick x tick_us. Real time: its own\n"
     "periodic loop at tick_us on the monotonic clock, stepping with or without plant frames.\n"
@@ -48,6 +50,8 @@ static const char usage[] =
     "                   locked; 0: neither. What the system refuses is named on stderr and the\n"
     "                   ECU runs on without it\n"
     "  --cpu K          real time: run on CPU K only (default: any)\n"
+    "  --key-file K     authenticate every frame both ways with the SecOC keys of K\n"
+    "                   (docs/SECURITY.md); a missing or malformed K: one line, exit 2\n"
     "  --trace-csv FILE every step: ECU time, plant tick, error counters, timeout mask, commanded\n"
     "                   forces and actuator requests, written by a thread of its own (no I/O in\n"
     "                   the control loop) into FILE.tmp within milliseconds, renamed to FILE when\n"
@@ -165,6 +169,7 @@ int main(int argc, char **argv)
     const char *rear_limit = NULL;
     const char *timing = "lockstep";
     const char *trace_path = NULL;
+    const char *key_file = NULL;
     long long session = -1;
     long long idle_s = 10;
     long long rt_priority = RT_SCHED_PRIO_DEFAULT;
@@ -199,6 +204,8 @@ int main(int argc, char **argv)
             timing = val;
         } else if (strcmp(opt, "--trace-csv") == 0) {
             trace_path = val;
+        } else if (strcmp(opt, "--key-file") == 0) {
+            key_file = val;
         } else if (strcmp(opt, "--session") == 0) {
             if (!parse_ll(val, 0, INT64_MAX, &session)) {
                 return fail("--session: not a whole number >= 0");
@@ -265,6 +272,19 @@ int main(int argc, char **argv)
     if (app_init(&run.app, &veh.calib) != (int)BRAKE_OK) {
         return fail("calib: rejected (CRC or brake_ctrl_init)");
     }
+    if (key_file != NULL) {
+        static keyfile_keys_t keys;
+        char why[ERR_LEN];
+        if (keyfile_load(key_file, &keys, why, sizeof why) != KEYFILE_OK) {
+            snprintf(err, sizeof err, "--key-file: %.1000s", why);
+            return fail(err);
+        }
+        const int rc = ecu_secoc_setup(&run.app.ecu, keys.rx, keys.tx, 0u);
+        memset(&keys, 0, sizeof keys);
+        if (rc != (int)BRAKE_OK) {
+            return fail("--key-file: the keys were refused");
+        }
+    }
     if (realtime) {
         /* Before the transport opens: threads it starts (LCM's receive
          * thread) inherit the scheduling, and the pages are locked from here on. */
@@ -305,6 +325,10 @@ int main(int argc, char **argv)
             "brake_ecu: %llu %s; rx errors: crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", run.steps,
             realtime ? "periods" : "ticks", (unsigned)c->crc_errors, (unsigned)c->counter_errors,
             (unsigned)c->dlc_errors, (unsigned)c->timeouts, (unsigned)c->unknown_ids);
+    if (run.app.ecu.secoc.enabled) {
+        fprintf(stderr, "brake_ecu: authenticated; frames dropped unauthenticated %u\n",
+                (unsigned)run.app.ecu.secoc.auth_errors);
+    }
     if (realtime) {
         hal_host_rt_stats_t rs;
         hal_host_rt_stats(&rs);
