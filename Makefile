@@ -269,7 +269,7 @@ PIL_SRCS     := hal/cortexm/startup.c hal/cortexm/semihost.c tests/target/pil_io
 VCU_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(GEN_CALIB_SRCS) $(VCU_APP_SRCS) $(VCU_HAL_SRCS))
 PIL_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(PIL_SRCS))
 # The CMAC check image: the firmware's AES / CMAC objects on the PIL start-up and semihosting.
-CMAC_PIL_SRCS := firmware/aes.c firmware/cmac.c hal/cortexm/startup.c hal/cortexm/semihost.c tests/target/pil_io.c \
+CMAC_PIL_SRCS := firmware/aes.c firmware/cmac.c firmware/secoc.c hal/cortexm/startup.c hal/cortexm/semihost.c tests/target/pil_io.c \
                  tests/target/cmac_pil_main.c
 CMAC_PIL_OBJS := $(patsubst %.c,$(TGT)/obj/%.o,$(CMAC_PIL_SRCS))
 .PHONY: target pil target-report flash target-apt cmac-pil

@@ -26,6 +26,7 @@
 #include <string.h>
 
 #include "cmac.h"
+#include "secoc.h"
 #include "cortexm_regs.h"
 #include "pil_io.h"
 #include "semihost.h"
@@ -40,6 +41,8 @@ const char *const pil_io_name = "cmac-pil";
 #define CMAC_PIL_BLOCK 64u             /* records per semihosting read */
 #define CMAC_PIL_COST_CALLS 1000u
 #define CMAC_PIL_FRAME_BYTES 8u        /* one classic CAN payload */
+#define CMAC_PIL_SECOC_ID 0x080u       /* DRIVER_DEMAND's identifier, for the SecOC cost */
+_Static_assert(CMAC_PIL_FRAME_BYTES == SECOC_PAYLOAD_BYTES, "the SecOC payload is one classic frame");
 #define CMAC_PIL_COST_TAG_bits 24u
 #define CMAC_PIL_CMDLINE_LEN 512u
 #define CMAC_PIL_ARGS_MAX 3u
@@ -152,6 +155,23 @@ __attribute__((noinline)) static int measured_verify(const uint8_t *frame, const
     return measured_rc;
 }
 
+/* The SecOC layer on the same key and 8-byte payload: one secured frame's
+ * trailer made (secoc_protect) and checked (secoc_verify), what the ECU does
+ * per sent and per received frame with authentication on. */
+static secoc_tx_t measured_tx;
+static secoc_rx_t measured_rx;
+__attribute__((noinline)) static int measured_protect(const uint8_t *payload, uint8_t trailer[SECOC_TRAILER_BYTES])
+{
+    measured_rc = secoc_protect(&ctx, &measured_tx, CMAC_PIL_SECOC_ID, payload, trailer);
+    return measured_rc;
+}
+__attribute__((noinline)) static int measured_secoc_verify(const uint8_t *payload,
+                                                           const uint8_t trailer[SECOC_TRAILER_BYTES])
+{
+    measured_rc = secoc_verify(&ctx, &measured_rx, CMAC_PIL_SECOC_ID, payload, trailer);
+    return measured_rc;
+}
+
 static void cmd_once(const char *in_path)
 {
     uint32_t count = 0u;
@@ -168,6 +188,12 @@ static void cmd_once(const char *in_path)
     if (measured_init(cases[0].key) != BRAKE_OK || measured_mac(frame, mac) != BRAKE_OK ||
         cmac_truncate(mac, CMAC_PIL_COST_TAG_bits, tag) != BRAKE_OK || measured_verify(frame, tag) != BRAKE_OK) {
         pil_io_fail("once: cmac failed", NULL);
+    }
+    uint8_t trailer[SECOC_TRAILER_BYTES];
+    secoc_tx_sync(&measured_tx, 0u);
+    secoc_rx_sync(&measured_rx, 0u);
+    if (measured_protect(frame, trailer) != BRAKE_OK || measured_secoc_verify(frame, trailer) != BRAKE_OK) {
+        pil_io_fail("once: secoc failed", NULL);
     }
 }
 

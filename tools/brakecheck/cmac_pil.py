@@ -66,7 +66,9 @@ def parse_costs(console: str) -> dict[str, dict]:
 
 # Callee and the harness function that calls it once in `once` mode.
 EXACT = {"init": ("cmac_init", "measured_init"), "mac_8_bytes": ("cmac_compute", "measured_mac"),
-         "verify_8_bytes_24_bits": ("cmac_verify", "measured_verify")}
+         "verify_8_bytes_24_bits": ("cmac_verify", "measured_verify"),
+         "secoc_protect_frame": ("secoc_protect", "measured_protect"),
+         "secoc_verify_frame": ("secoc_verify", "measured_secoc_verify")}
 
 
 def exact_counts(args, in_path) -> dict[str, int]:
@@ -137,7 +139,8 @@ def main():
                "differ": n_bad, "first_differences": bad, "costs": costs,
                "identical": n_bad == 0}
     write_atomic(Path(args.out) / "results.json", json.dumps(summary, indent=1, sort_keys=True) + "\n")
-    cost_txt = ", ".join(f"{k} {v.get('exact_instr')} instructions exact ({v.get('instr_per_call')} in the loop)"
+    cost_txt = ", ".join(f"{k} {v.get('exact_instr')} instructions exact"
+                         + (f" ({v['instr_per_call']} in the loop)" if v.get("instr_per_call") is not None else "")
                          for k, v in sorted(costs.items()))
     print(f"cmac-pil: {len(cases) - n_bad} of {len(cases)} target MACs equal to host and Python cryptography; "
           f"per call: {cost_txt}")
