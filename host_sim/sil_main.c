@@ -72,7 +72,7 @@ static const char usage[] =
     "                      with locked memory, for this plant and the ECU; 0: neither. What the\n"
     "                      system refuses is named on stderr and the run goes on without it\n"
     "  --ecu-cpu K         for --timing realtime: run the ECU on CPU K only (default: any)\n"
-    "  --key-file K        for --link inproc|lcm: authenticate every frame both ways with the\n"
+    "  --key-file K        for --link inproc|lcm|vcan: authenticate every frame both ways with the\n"
     "                      SecOC keys of K (tools/secoc_keys.py generate K; docs/SECURITY.md)\n"
     "  --ecu-trace-csv F   for --link lcm|vcan: the ECU's own per-step record (brake_ecu\n"
     "                      --trace-csv: F.tmp flushed per row, F when the ECU ends)\n"
@@ -364,8 +364,8 @@ int main(int argc, char **argv)
     }
     static keyfile_keys_t keys;
     if (key_file != NULL) {
-        if (link == NULL || (strcmp(link, "inproc") != 0 && strcmp(link, "lcm") != 0)) {
-            return fail("--key-file: needs --link inproc or lcm (the vcan link carries classic CAN frames only)");
+        if (link == NULL) {
+            return fail("--key-file: needs --link inproc, lcm or vcan");
         }
         if (keyfile_load(key_file, &keys, err, sizeof err) != KEYFILE_OK) {
             char line[ERR_LEN];

@@ -45,6 +45,10 @@ int can_raw_open(const char *ifname)
     const can_err_mask_t err_mask = CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_BUSOFF | CAN_ERR_BUSERROR |
                                     CAN_ERR_RESTARTED;
     (void)setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask);
+    /* CAN FD frames too (the authenticated frames are 16 bytes); on an
+     * interface without CAN FD (MTU 16) they then fail to send, classic
+     * frames work as before. */
+    (void)setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FD_FRAMES, &on, sizeof on);
     struct sockaddr_can addr;
     memset(&addr, 0, sizeof addr);
     addr.can_family = AF_CAN;
@@ -62,18 +66,24 @@ int can_raw_send(int fd, const hal_can_frame_t *f)
     if (f == NULL) {
         return HAL_ERR_NULL;
     }
-    struct can_frame cf;
-    if (f->dlc > sizeof cf.data) {
-        return HAL_ERR_IO; /* a CAN FD frame: the raw socket here is classic CAN only */
+    /* A classic frame up to 8 bytes, a CAN FD frame (bit-rate switched) above. */
+    struct canfd_frame cf;
+    if (f->dlc > sizeof f->data) {
+        return HAL_ERR_IO;
     }
     memset(&cf, 0, sizeof cf);
     cf.can_id = f->extended ? ((f->id & CAN_EFF_MASK) | CAN_EFF_FLAG) : (f->id & CAN_SFF_MASK);
-    cf.can_dlc = f->dlc;
-    memcpy(cf.data, f->data, sizeof cf.data);
+    cf.len = f->dlc;
+    const bool fd_frame = f->dlc > CAN_MAX_DLEN;
+    if (fd_frame) {
+        cf.flags = CANFD_BRS;
+    }
+    memcpy(cf.data, f->data, f->dlc);
+    const size_t size = fd_frame ? CANFD_MTU : CAN_MTU; /* struct can_frame is the first CAN_MTU bytes */
     const int64_t deadline_ms = mono_ms() + CAN_RAW_SEND_WAIT_MS;
     for (;;) {
-        const ssize_t n = send(fd, &cf, sizeof cf, MSG_DONTWAIT);
-        if (n == (ssize_t)sizeof cf) {
+        const ssize_t n = send(fd, &cf, size, MSG_DONTWAIT);
+        if (n == (ssize_t)size) {
             return HAL_OK;
         }
         if (n < 0 && (errno == ENOBUFS || errno == EAGAIN)) {
@@ -132,7 +142,7 @@ int can_raw_recv(int fd, int timeout_ms, hal_can_frame_t *f)
     if (rc < 0) {
         return HAL_ERR_IO;
     }
-    struct can_frame cf;
+    struct canfd_frame cf;
     static uint32_t rxq_dropped_last; /* the kernel's SO_RXQ_OVFL count at the last read */
     struct iovec iov = {.iov_base = &cf, .iov_len = sizeof cf};
     /* Ancillary data buffer, 8-byte aligned as struct cmsghdr needs. */
@@ -148,7 +158,7 @@ int can_raw_recv(int fd, int timeout_ms, hal_can_frame_t *f)
     if (n < 0 && (errno == EAGAIN || errno == EINTR)) {
         return HAL_ERR_EMPTY;
     }
-    if (n != (ssize_t)sizeof cf) {
+    if (n != (ssize_t)CAN_MTU && n != (ssize_t)CANFD_MTU) {
         return HAL_ERR_IO;
     }
     for (struct cmsghdr *c = CMSG_FIRSTHDR(&msg); c != NULL; c = CMSG_NXTHDR(&msg, c)) {
@@ -160,7 +170,9 @@ int can_raw_recv(int fd, int timeout_ms, hal_can_frame_t *f)
         }
     }
     if ((cf.can_id & CAN_ERR_FLAG) != 0u) {
-        count_error_frame(&cf);
+        struct can_frame ef; /* error frames are classic frames */
+        memcpy(&ef, &cf, sizeof ef);
+        count_error_frame(&ef);
         return HAL_ERR_EMPTY;
     }
     if ((cf.can_id & CAN_RTR_FLAG) != 0u) {
@@ -169,8 +181,12 @@ int can_raw_recv(int fd, int timeout_ms, hal_can_frame_t *f)
     memset(f, 0, sizeof *f);
     f->extended = (cf.can_id & CAN_EFF_FLAG) != 0u;
     f->id = f->extended ? (cf.can_id & CAN_EFF_MASK) : (cf.can_id & CAN_SFF_MASK);
-    f->dlc = cf.can_dlc > sizeof cf.data ? (uint8_t)sizeof cf.data : cf.can_dlc;
-    memcpy(f->data, cf.data, sizeof cf.data);
+    /* A CAN FD frame longer than any message of the bus is dropped. */
+    if (cf.len > sizeof f->data) {
+        return HAL_ERR_EMPTY;
+    }
+    f->dlc = cf.len;
+    memcpy(f->data, cf.data, cf.len);
     return HAL_OK;
 }
 

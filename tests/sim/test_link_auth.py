@@ -109,8 +109,7 @@ def test_key_file_bad_key_names_field(tmp_path, key_file):
 
 @pytest.mark.parametrize("args,needle", [
     (["--link", "inproc", "--link-fault", "forge-nokey@1:1"], "--link-fault: forge-nokey forges authenticated frames: it needs --key-file"),
-    (["--link", "vcan", "--key-file", "k.toml"], "--key-file: needs --link inproc or lcm"),
-    (["--key-file", "k.toml"], "--key-file: needs --link inproc or lcm"),
+    (["--key-file", "k.toml"], "--key-file: needs --link inproc, lcm or vcan"),
 ])
 def test_key_file_options_misused_one_line_exit_2(args, needle):
     r = subprocess.run([SIL, *STOP, *args], capture_output=True, text=True, timeout=60)

@@ -24,6 +24,7 @@ import glob
 import importlib.util
 import json
 import os
+import re
 import shutil
 import signal
 import socket
@@ -232,6 +233,7 @@ def guest_main(out):
                                     f"{len(a)} frames in the same order", "ok": a == b and len(a) > 0,
                             "detail": "" if a == b else f"{len(a)} vs {len(b)} frames"})
     results += fault_checks(out)
+    results += auth_checks(out)
     with open(os.path.join(out, "results.json"), "w", encoding="utf-8") as f:
         json.dump({"results": results}, f, indent=1, sort_keys=True)
     return 0
@@ -271,6 +273,49 @@ def fault_checks(out):
     results.append({"name": "plant killed mid-brake over vcan (realtime): the ECU keeps stepping, times out and "
                             "counts every message, regen off, hydraulic holds the demand",
                     "ok": not fails, "detail": "; ".join(fails[:3]), "figures": fig})
+    return results
+
+
+AUTH_STOP = ["--brake-z", "0.35", "--v0-kmh", "80"]
+AUTH_FORGED = 9 * 400      # every received message's forgery, each 5 ms tick of the 2 s attack
+
+
+def auth_checks(out):
+    """Authenticated CAN FD frames over vcan (sil --key-file, docs/SECURITY.md): the run stays
+    byte-identical to the direct call, and under a forgery and a replay attack of every received
+    message the ECU drops and counts every forged frame and the trace does not move."""
+    adir = os.path.join(out, "auth")
+    os.makedirs(adir, exist_ok=True)
+    keys = os.path.join(adir, "vm.keys.toml")
+    r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "secoc_keys.py"), "generate", keys, "--force"],
+                       capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
+    if r.returncode != 0:
+        return [{"name": "authenticated vcan: key file", "ok": False, "detail": r.stderr.strip()[-300:]}]
+    d_sum, d_trace, _, err = run_sil(AUTH_STOP, None, adir, "direct")
+    if err:
+        return [{"name": "authenticated vcan: direct run", "ok": False, "detail": err}]
+    results = []
+    for fault in (None, "forge-wrongkey@1:2", "replay@1:2"):
+        args = [*AUTH_STOP, "--key-file", keys] + (["--link-fault", fault] if fault else [])
+        tag = fault.split("@")[0] if fault else "keyed"
+        summary, trace = os.path.join(adir, f"{tag}.json"), os.path.join(adir, f"{tag}.csv")
+        cmd = [SIL, *args, "--summary-json", summary, "--trace-csv", trace, "--link", "vcan", "--can-if", CAN_IF]
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
+        if p.returncode != 0:
+            results.append({"name": f"authenticated vcan {tag}", "ok": False,
+                            "detail": (p.stderr.strip().splitlines() or [f"exit {p.returncode}"])[-1]})
+            continue
+        with open(trace, "rb") as f:
+            same_t = f.read() == d_trace
+        with open(summary, "rb") as f:
+            same_s = f.read() == d_sum
+        want = AUTH_FORGED if fault else 0
+        m = re.search(r"brake_ecu: authenticated; frames dropped unauthenticated (\d+)", p.stderr)
+        dropped = int(m.group(1)) if m else None
+        ok = same_t and (same_s or fault is not None) and dropped == want
+        what = "byte-identical to the direct call" if fault is None else "trace byte-identical to the direct call"
+        results.append({"name": f"authenticated vcan ({tag}): {what}, the ECU dropped {want} frames", "ok": ok,
+                        "detail": "" if ok else f"trace same {same_t}, summary same {same_s}, dropped {dropped}"})
     return results
 
 
@@ -344,7 +389,8 @@ def host_main(out, kernel, guest_args="--guest", results="results.json"):
     out = os.path.abspath(out)
     shutil.rmtree(out, ignore_errors=True)
     os.makedirs(out)
-    guest = (f"modprobe vcan && ip link add dev {CAN_IF} type vcan && ip link set up {CAN_IF} && "
+    guest = (f"modprobe vcan && ip link add dev {CAN_IF} type vcan && ip link set {CAN_IF} mtu 72 && "
+             f"ip link set up {CAN_IF} && "
              f"cd {ROOT} && {sys.executable} {ENTRY} {guest_args} --out {out}")
     env = dict(os.environ)
     env["PATH"] = os.path.dirname(vng) + os.pathsep + env.get("PATH", "")   # vng calls virtme-run beside it
