@@ -108,8 +108,8 @@ static void write_outputs(const brake_calib_t *c, const brake_inputs_t *in, cons
 static decel_mon_ctx_t decel_ctx(const brake_ctrl_t *st, const brake_inputs_t *in)
 {
     const torque_mon_t *tq = &st->monitor.torque;
-    const uint16_t active = st->monitor.diag.active_mask;
-    const uint16_t wheel_faults = DIAG_BIT(DIAG_ID_WHEEL_SPEED_LOST) | DIAG_BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE);
+    const uint32_t active = st->monitor.diag.active_mask;
+    const uint32_t wheel_faults = DIAG_BIT(DIAG_ID_WHEEL_SPEED_LOST) | DIAG_BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE);
     decel_mon_ctx_t x;
     x.force = applied_total(st->calib, &st->applied);
     x.drive = tq->cmd_mNm[0] > 0 || tq->cmd_mNm[1] > 0 || tq->model_mNm[0] > 0 || tq->model_mNm[1] > 0;

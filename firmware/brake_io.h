@@ -149,8 +149,8 @@ typedef struct {
 
     /* Diagnostics (diag.h): faults active and latched, and one fault's
      * occurrence counter per tick in turn (all of them over DIAG_ID_COUNT ticks) */
-    uint16_t diag_active_mask;        /* bit DIAG_ID_* */
-    uint16_t diag_latched_mask;
+    uint32_t diag_active_mask;        /* bit DIAG_ID_* (DIAG_BIT); VCU_DIAG_FAULTS carries CAN_MSGS_DIAG_MASK_BITS */
+    uint32_t diag_latched_mask;
     uint8_t diag_occ_id;              /* DIAG_ID_* whose counter diag_occ_count is */
     uint16_t diag_occ_count;
     uint8_t demand_excluded_mask;     /* bit VOTE_SRC_* (vote.h): demand source outvoted, until init */

@@ -25,7 +25,7 @@ typedef struct {
     demand_t dem;                 /* braking strength and force, after the 2oo3 vote (vote.h) */
     uint8_t demand_excluded_mask; /* bit VOTE_SRC_*: demand source outvoted and excluded */
     bool demand_implausible;      /* no two demand sources agree this tick (vote.h) */
-    uint16_t diag_active_mask;    /* bit DIAG_ID_*: faults active this tick */
+    uint32_t diag_active_mask;    /* bit DIAG_ID_*: faults active this tick */
     bool safe_state;              /* DIAG_REACT_SAFE_STATE: hydraulic only at beta_b */
     bool traction_off;            /* DIAG_REACT_TRACTION_OFF: no drive torque */
     bool push_through_armed;      /* DIAG_REACT_PUSH_THROUGH: push through after the hold (pushthru.h) */

@@ -115,37 +115,37 @@ static uint16_t inc_sat(uint16_t x)
     return (x < UINT16_MAX) ? (uint16_t)(x + 1u) : x;
 }
 
-uint16_t diag_update(diag_t *d, uint16_t cond_mask)
+uint32_t diag_update(diag_t *d, uint32_t cond_mask)
 {
     if (d == NULL) {
         return 0u;
     }
     for (size_t i = 0u; i < DIAG_ID_COUNT; i++) {
         const diag_def_t *def = &diag_table[i];
-        const uint16_t bit = DIAG_BIT(i);
+        const uint32_t bit = DIAG_BIT(i);
         const bool active = (d->active_mask & bit) != 0u;
         if ((cond_mask & bit) != 0u) {
             d->absent_ticks[i] = 0u;
             d->present_ticks[i] = inc_sat(d->present_ticks[i]);
             if (!active && d->present_ticks[i] >= def->debounce_ticks) {
-                d->active_mask = (uint16_t)(d->active_mask | bit);
+                d->active_mask = d->active_mask | bit;
                 d->occurrences[i] = inc_sat(d->occurrences[i]);
                 if (def->latched) {
-                    d->latched_mask = (uint16_t)(d->latched_mask | bit);
+                    d->latched_mask = d->latched_mask | bit;
                 }
             }
         } else {
             d->present_ticks[i] = 0u;
             d->absent_ticks[i] = inc_sat(d->absent_ticks[i]);
             if (active && !def->latched && d->absent_ticks[i] >= def->heal_ticks) {
-                d->active_mask = (uint16_t)(d->active_mask & (uint16_t)~bit);
+                d->active_mask = d->active_mask & ~bit;
             }
         }
     }
     return d->active_mask;
 }
 
-uint8_t diag_reactions(uint16_t active_mask)
+uint8_t diag_reactions(uint32_t active_mask)
 {
     uint8_t r = DIAG_REACT_NONE;
     for (size_t i = 0u; i < DIAG_ID_COUNT; i++) {

@@ -81,10 +81,13 @@
 #define DIAG_ID_DECEL 15u /* the deceleration contradicts the modelled brake forces (over- or under-braking) */
 #define DIAG_ID_COUNT 16u
 
-/* The bit of fault id (DIAG_ID_*) in the 16-bit condition, active and
- * latched masks: a 16-bit one, since the ids reach past bit 7. */
-#define DIAG_BIT(id) ((uint16_t)((uint16_t)1u << (id)))
-_Static_assert(DIAG_ID_COUNT <= 16u, "the fault masks are 16 bits");
+/* The bit of fault id (DIAG_ID_*) in the 32-bit condition, active and
+ * latched masks. The masks have room for 32 ids; VCU_DIAG_FAULTS carries
+ * fewer bits (CAN_MSGS_DIAG_MASK_BITS, can_msgs.h, which asserts the table
+ * fits). */
+#define DIAG_MASK_BITS 32u
+#define DIAG_BIT(id) ((uint32_t)((uint32_t)1u << (id)))
+_Static_assert(DIAG_ID_COUNT <= DIAG_MASK_BITS, "the fault masks are 32 bits");
 
 /* Severities */
 #define DIAG_SEV_INFO 0u      /* reported only */
@@ -117,8 +120,8 @@ typedef struct {
     uint16_t present_ticks[DIAG_ID_COUNT];
     uint16_t absent_ticks[DIAG_ID_COUNT];
     uint16_t occurrences[DIAG_ID_COUNT];  /* rising edges, only go up */
-    uint16_t active_mask;                 /* bit DIAG_ID_*: active now (latched ones included) */
-    uint16_t latched_mask;                /* bit DIAG_ID_*: latched */
+    uint32_t active_mask;                 /* bit DIAG_ID_*: active now (latched ones included) */
+    uint32_t latched_mask;                /* bit DIAG_ID_*: latched */
 } diag_t;
 
 /* Reset d: nothing active, counters 0. */
@@ -126,9 +129,9 @@ void diag_init(diag_t *d);
 
 /* One tick with the monitors' conditions cond_mask (bit DIAG_ID_*).
  * Returns the active mask, or 0 for NULL. */
-uint16_t diag_update(diag_t *d, uint16_t cond_mask);
+uint32_t diag_update(diag_t *d, uint32_t cond_mask);
 
 /* OR of the reactions of the faults in active_mask. */
-uint8_t diag_reactions(uint16_t active_mask);
+uint8_t diag_reactions(uint32_t active_mask);
 
 #endif /* DIAG_H */

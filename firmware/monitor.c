@@ -102,7 +102,7 @@ static uint8_t wheels_implausible(const brake_calib_t *calib, monitor_state_t *m
 void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_inputs_t *in, brake_tick_t *t)
 {
     const uint8_t lost = in->inputs_lost_mask;
-    uint16_t cond = 0u;
+    uint32_t cond = 0u;
     if ((lost & BRAKE_LOST_DEMAND) != 0u) {
         cond |= DIAG_BIT(DIAG_ID_DEMAND_LOST);
     }

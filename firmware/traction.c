@@ -7,7 +7,7 @@
 #include "mode.h"
 #include "torque_mon.h"
 
-bool traction_demand_lost(const brake_inputs_t *in, uint16_t diag_active_mask)
+bool traction_demand_lost(const brake_inputs_t *in, uint32_t diag_active_mask)
 {
     return (in->inputs_lost_mask & (BRAKE_LOST_DEMAND | BRAKE_LOST_DEMAND_OVERDUE)) != 0u ||
            (diag_reactions(diag_active_mask) & DIAG_REACT_TRACTION_OFF) != 0u;

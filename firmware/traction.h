@@ -29,7 +29,7 @@ int32_t traction_torque_mNm(int32_t accel_permille, int32_t envelope_mNm, bool f
 /* True while the accelerator travel in in is not the driver's: in's
  * BRAKE_LOST_DEMAND or BRAKE_LOST_DEMAND_OVERDUE set, or an active fault of
  * diag_active_mask (the tick's) has DIAG_REACT_TRACTION_OFF. */
-bool traction_demand_lost(const brake_inputs_t *in, uint16_t diag_active_mask);
+bool traction_demand_lost(const brake_inputs_t *in, uint32_t diag_active_mask);
 
 /* t->trac_*_mNm: traction_torque_mNm of each motor in BRAKE_MODE_DRIVE, 0
  * while braking or while traction_demand_lost(in, t->diag_active_mask). */

@@ -111,8 +111,8 @@ static const sig_ref_t sigs[] = {
     {"VCU_E2E_COUNTERS", "rx_timeouts", K_U32, &cnt.timeouts},
     {"VCU_E2E_COUNTERS", "rx_unknown_ids", K_U32, &cnt.unknown_ids},
     {"VCU_E2E_COUNTERS", "rx_timeout_mask", K_U16, &cnt.timeout_mask},
-    {"VCU_DIAG_FAULTS", "diag_active_mask", K_U16, &out.diag_active_mask},
-    {"VCU_DIAG_FAULTS", "diag_latched_mask", K_U16, &out.diag_latched_mask},
+    {"VCU_DIAG_FAULTS", "diag_active_mask", K_U32, &out.diag_active_mask},
+    {"VCU_DIAG_FAULTS", "diag_latched_mask", K_U32, &out.diag_latched_mask},
     {"VCU_DIAG_FAULTS", "diag_occ_id", K_U8, &out.diag_occ_id},
     {"VCU_DIAG_FAULTS", "diag_occ_count", K_U16, &out.diag_occ_count},
 };

@@ -537,7 +537,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
                                             .curve_i_violation_actual_after_detect_s = 0.0};
     }
     fault_hold_t holds[SIL_FAULTS_MAX] = {{0}};
-    uint16_t diag_prev_mask = 0u;
+    uint32_t diag_prev_mask = 0u;
     bool demand_lost = false;
     bool demand_loss_seen = false; /* the controller reports it: BRAKE_LOST_DEMAND or DIAG_ID_DEMAND_LOST */
 
@@ -716,7 +716,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         s->diag_flags_seen |= out.diag_flags;
         /* A fault counts as detected by the first diagnostic that becomes
          * active at or after its start (the lowest id of a tick's rises). */
-        const uint16_t rose = (uint16_t)(out.diag_active_mask & (uint16_t)~diag_prev_mask);
+        const uint32_t rose = out.diag_active_mask & ~diag_prev_mask;
         diag_prev_mask = out.diag_active_mask;
         for (size_t i = 0; rose != 0u && i < cfg->fault_count; i++) {
             if (s->faults[i].detected_id >= 0 || now_s < cfg->faults[i].from_s) {

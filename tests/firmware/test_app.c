@@ -348,7 +348,7 @@ static void test_app_tick_good_tick_kicks_no_exec_fault(void)
     uint32_t now = 0u;
     TEST_ASSERT_EQUAL_UINT32(1u, run_ticks(1u, &now));
     TEST_ASSERT_TRUE(app.kicked);
-    TEST_ASSERT_EQUAL_HEX16(0u, app.out.diag_active_mask & (DIAG_BIT(DIAG_ID_EXEC) | DIAG_BIT(DIAG_ID_CAN_BUS)));
+    TEST_ASSERT_EQUAL_HEX32(0u, app.out.diag_active_mask & (DIAG_BIT(DIAG_ID_EXEC) | DIAG_BIT(DIAG_ID_CAN_BUS)));
 }
 
 static void test_app_tick_overrun_before_step_no_kick_exec_latched_safe_state(void)
@@ -376,7 +376,7 @@ static void test_app_tick_overrun_during_step_this_tick_not_kicked_next_tick_exe
     fake_hal.exec_events_late = HAL_EXEC_TICK_OVERRUN; /* comes while the step runs */
     TEST_ASSERT_EQUAL_UINT32(0u, run_ticks(1u, &now));
     TEST_ASSERT_FALSE(app.kicked);
-    TEST_ASSERT_EQUAL_HEX16(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_EXEC)); /* not known to this step */
+    TEST_ASSERT_EQUAL_HEX32(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_EXEC)); /* not known to this step */
     TEST_ASSERT_EQUAL_UINT32(0u, run_ticks(1u, &now));
     TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_latched_mask & DIAG_BIT(DIAG_ID_EXEC));
 }
@@ -455,7 +455,7 @@ static void test_app_tick_bus_off_regen_off_kicks_heals_after_clean_bus(void)
     TEST_ASSERT_EQUAL_HEX8(0u, app.ecu.exec_fault_mask);
     TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_CAN_BUS));
     (void)run_ticks(1u, &now);
-    TEST_ASSERT_EQUAL_HEX16(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_CAN_BUS));
+    TEST_ASSERT_EQUAL_HEX32(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_CAN_BUS));
 }
 
 static void test_app_tick_each_bus_fault_raises_can_bus(void)
@@ -468,7 +468,7 @@ static void test_app_tick_each_bus_fault_raises_can_bus(void)
         fake_hal.exec_events = faults[i];
         (void)run_ticks(1u, &now);
         TEST_ASSERT_NOT_EQUAL(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_CAN_BUS));
-        TEST_ASSERT_EQUAL_HEX16(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_EXEC));
+        TEST_ASSERT_EQUAL_HEX32(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_EXEC));
     }
 }
 
@@ -478,7 +478,7 @@ static void test_app_tick_frame_not_sent_tx_error_next_tick(void)
     uint32_t now = 0u;
     fake_hal.send_rc = HAL_ERR_BUSY;
     (void)run_ticks(1u, &now);
-    TEST_ASSERT_EQUAL_HEX16(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_CAN_BUS));
+    TEST_ASSERT_EQUAL_HEX32(0u, app.out.diag_active_mask & DIAG_BIT(DIAG_ID_CAN_BUS));
     fake_hal.send_rc = HAL_OK;
     (void)run_ticks(1u, &now);
     TEST_ASSERT_NOT_EQUAL(0u, app.ecu.exec_fault_mask & BRAKE_EXEC_TX_ERROR);

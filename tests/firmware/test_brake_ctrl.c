@@ -603,7 +603,7 @@ static void test_brake_ctrl_step_sweep_never_above_curve_i_settles_to_demand(voi
                     in.motor_speed_front_rpm = held.motor_speed_front_rpm;
                     in.motor_speed_rear_rpm = held.motor_speed_rear_rpm;
                 }
-                TEST_ASSERT_EQUAL_UINT16(0u, out.diag_active_mask & DIAG_BIT(DIAG_ID_DECEL));
+                TEST_ASSERT_EQUAL_UINT32(0u, out.diag_active_mask & DIAG_BIT(DIAG_ID_DECEL));
                 TEST_ASSERT_INT32_WITHIN(1, out.force_demand_N, total_N(&out));
                 if (out.mode == BRAKE_MODE_EMERGENCY) {
                     TEST_ASSERT_EQUAL_INT32(0, out.force_regen_front_N + out.force_regen_rear_N);

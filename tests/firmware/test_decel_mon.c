@@ -370,19 +370,19 @@ static void test_diag_decel_debounced_4_ticks_latched_push_through_no_traction(v
 {
     diag_t d;
     diag_init(&d);
-    const uint16_t bit = DIAG_BIT(DIAG_ID_DECEL);
+    const uint32_t bit = DIAG_BIT(DIAG_ID_DECEL);
     for (int k = 0; k < 3; k++) {
-        TEST_ASSERT_EQUAL_UINT16(0u, diag_update(&d, bit));
+        TEST_ASSERT_EQUAL_UINT32(0u, diag_update(&d, bit));
     }
-    TEST_ASSERT_EQUAL_UINT16(0u, diag_update(&d, 0u)); /* a 3-tick glitch is none */
+    TEST_ASSERT_EQUAL_UINT32(0u, diag_update(&d, 0u)); /* a 3-tick glitch is none */
     for (int k = 0; k < 3; k++) {
-        TEST_ASSERT_EQUAL_UINT16(0u, diag_update(&d, bit));
+        TEST_ASSERT_EQUAL_UINT32(0u, diag_update(&d, bit));
     }
-    TEST_ASSERT_EQUAL_UINT16(bit, diag_update(&d, bit));
+    TEST_ASSERT_EQUAL_UINT32(bit, diag_update(&d, bit));
     for (int k = 0; k < 500; k++) {
-        TEST_ASSERT_EQUAL_UINT16(bit, diag_update(&d, 0u));
+        TEST_ASSERT_EQUAL_UINT32(bit, diag_update(&d, 0u));
     }
-    TEST_ASSERT_EQUAL_UINT16(bit, d.latched_mask);
+    TEST_ASSERT_EQUAL_UINT32(bit, d.latched_mask);
     TEST_ASSERT_EQUAL_UINT8(DIAG_REACT_PUSH_THROUGH | DIAG_REACT_TRACTION_OFF, diag_reactions(bit));
     TEST_ASSERT_EQUAL_UINT8(DIAG_SEV_SAFE, diag_table[DIAG_ID_DECEL].severity);
 }

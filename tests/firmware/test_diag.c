@@ -36,7 +36,7 @@ void setUp(void)
 
 void tearDown(void) {}
 
-#define BIT(id) ((uint16_t)(1u << (id)))
+#define BIT(id) ((uint32_t)(1u << (id)))
 
 static void test_diag_table_ids_equal_their_index(void)
 {
@@ -51,31 +51,31 @@ static void test_diag_table_ids_equal_their_index(void)
 static void test_diag_update_demand_implausible_after_4_ticks_latched_counted_once(void)
 {
     for (int k = 0; k < 3; k++) {
-        TEST_ASSERT_EQUAL_UINT16(0u, diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE)));
+        TEST_ASSERT_EQUAL_UINT32(0u, diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE)));
     }
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE)));
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE)));
     for (int k = 0; k < 100; k++) {
         (void)diag_update(&d, 0u);
     }
     /* latched: stays until diag_init */
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), d.active_mask);
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), d.latched_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), d.active_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), d.latched_mask);
     TEST_ASSERT_EQUAL_UINT16(1u, d.occurrences[DIAG_ID_DEMAND_IMPLAUSIBLE]);
 }
 
 static void test_diag_update_inverter_heals_after_20_ticks_counts_each_edge(void)
 {
     (void)diag_update(&d, BIT(DIAG_ID_INV_FRONT));
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_INV_FRONT), d.active_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_INV_FRONT), d.active_mask);
     for (int k = 0; k < 19; k++) {
         (void)diag_update(&d, 0u);
     }
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_INV_FRONT), d.active_mask); /* 19 < 20 */
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_INV_FRONT), d.active_mask); /* 19 < 20 */
     (void)diag_update(&d, 0u);
-    TEST_ASSERT_EQUAL_UINT16(0u, d.active_mask);
+    TEST_ASSERT_EQUAL_UINT32(0u, d.active_mask);
     (void)diag_update(&d, BIT(DIAG_ID_INV_FRONT));
     TEST_ASSERT_EQUAL_UINT16(2u, d.occurrences[DIAG_ID_INV_FRONT]);
-    TEST_ASSERT_EQUAL_UINT16(0u, d.latched_mask);
+    TEST_ASSERT_EQUAL_UINT32(0u, d.latched_mask);
 }
 
 static void test_diag_update_interrupted_condition_restarts_debounce(void)
@@ -84,9 +84,9 @@ static void test_diag_update_interrupted_condition_restarts_debounce(void)
     (void)diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE));
     (void)diag_update(&d, 0u);
     for (int k = 0; k < 3; k++) {
-        TEST_ASSERT_EQUAL_UINT16(0u, diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE)));
+        TEST_ASSERT_EQUAL_UINT32(0u, diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE)));
     }
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE)));
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), diag_update(&d, BIT(DIAG_ID_DEMAND_IMPLAUSIBLE)));
 }
 
 static void test_diag_update_occurrences_saturate_never_wrap(void)
@@ -94,7 +94,7 @@ static void test_diag_update_occurrences_saturate_never_wrap(void)
     d.occurrences[DIAG_ID_INV_REAR] = UINT16_MAX;
     (void)diag_update(&d, BIT(DIAG_ID_INV_REAR));
     TEST_ASSERT_EQUAL_UINT16(UINT16_MAX, d.occurrences[DIAG_ID_INV_REAR]);
-    TEST_ASSERT_EQUAL_UINT16(0u, diag_update(NULL, 0xFFFFu));
+    TEST_ASSERT_EQUAL_UINT32(0u, diag_update(NULL, UINT32_MAX));
 }
 
 static void test_diag_reactions_or_of_active_faults(void)
@@ -171,12 +171,12 @@ static void test_brake_ctrl_step_curve_i_self_check_latches_safe_state(void)
         step();
     }
     TEST_ASSERT_TRUE(out.force_regen_front_N + out.force_regen_rear_N > 0);
-    TEST_ASSERT_EQUAL_UINT16(0u, out.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(0u, out.diag_active_mask);
     /* No valid calibration lets the controller command above curve I, so the
      * self-check's input is forced here (white box). */
     st.monitor.self_check_failed = true;
     step();
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_CURVE_I), out.diag_latched_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_CURVE_I), out.diag_latched_mask);
     for (int k = 0; k < 200; k++) {
         healthy();
         step();
@@ -185,7 +185,7 @@ static void test_brake_ctrl_step_curve_i_self_check_latches_safe_state(void)
     TEST_ASSERT_TRUE(out.force_regen_front_N + out.force_regen_rear_N <= 2);
     TEST_ASSERT_INT32_WITHIN(3, out.force_demand_N, out.force_hyd_front_N + out.force_hyd_rear_N);
     TEST_ASSERT_EQUAL_INT32(out.hyd_pressure_front_kPa, out.hyd_pressure_rear_kPa); /* fixed: one circuit */
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_CURVE_I), out.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_CURVE_I), out.diag_active_mask);
 }
 
 static void test_brake_ctrl_step_mcp_reads_zero_outvoted_by_pedals_demand_kept(void)
@@ -205,7 +205,7 @@ static void test_brake_ctrl_step_mcp_reads_zero_outvoted_by_pedals_demand_kept(v
         in.master_cyl_pressure_kPa = 0;
         step();
         TEST_ASSERT_INT32_WITHIN(CALIB_FIXTURE_WEIGHT_N / 32768 + 1, demand, out.force_demand_N);
-        TEST_ASSERT_EQUAL_UINT16((k < 3) ? 0u : BIT(DIAG_ID_DEMAND_SENSOR), out.diag_active_mask);
+        TEST_ASSERT_EQUAL_UINT32((k < 3) ? 0u : BIT(DIAG_ID_DEMAND_SENSOR), out.diag_active_mask);
     }
     TEST_ASSERT_EQUAL_UINT8(1u << VOTE_SRC_MCP, out.demand_excluded_mask);
     TEST_ASSERT_EQUAL_UINT8(BRAKE_MODE_NORMAL, out.mode);
@@ -235,7 +235,7 @@ static void test_brake_ctrl_step_wheel_dropout_excluded_from_reference(void)
         healthy();
         step();
     }
-    TEST_ASSERT_EQUAL_UINT16(0u, out.diag_active_mask & BIT(DIAG_ID_WHEEL_SPEED_LOST));
+    TEST_ASSERT_EQUAL_UINT32(0u, out.diag_active_mask & BIT(DIAG_ID_WHEEL_SPEED_LOST));
 }
 
 static void test_brake_ctrl_step_slow_wheel_is_no_dropout(void)
@@ -249,7 +249,7 @@ static void test_brake_ctrl_step_slow_wheel_is_no_dropout(void)
         in.wheel_speed_mradps[BRAKE_WHEEL_FL] = w0 - (w0 * k) / 40;
         step();
     }
-    TEST_ASSERT_EQUAL_UINT16(0u, out.diag_active_mask & BIT(DIAG_ID_WHEEL_SPEED_LOST));
+    TEST_ASSERT_EQUAL_UINT32(0u, out.diag_active_mask & BIT(DIAG_ID_WHEEL_SPEED_LOST));
 }
 
 static void test_diag_table_wheel_implausible_latched_speed_fallback_regen_off(void)
@@ -262,8 +262,8 @@ static void test_diag_table_wheel_implausible_latched_speed_fallback_regen_off(v
     for (int k = 0; k < 100; k++) {
         (void)diag_update(&d, 0u);
     }
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE), d.active_mask);
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE), d.latched_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE), d.active_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE), d.latched_mask);
 }
 
 int main(void)

@@ -178,7 +178,7 @@ static void test_ecu_step_pressure_timeout_unknown_counted_nothing_lost(void)
     TEST_ASSERT_EQUAL_INT32(BRAKE_PRESSURE_UNKNOWN_kPa, in.hyd_circuit_front_kPa);
     TEST_ASSERT_EQUAL_INT32(BRAKE_PRESSURE_UNKNOWN_kPa, in.hyd_circuit_rear_kPa);
     TEST_ASSERT_EQUAL_HEX8(0u, in.inputs_lost_mask);
-    TEST_ASSERT_EQUAL_HEX16(0u, out.diag_active_mask);
+    TEST_ASSERT_EQUAL_HEX32(0u, out.diag_active_mask);
 }
 
 /* Over the bus, on a vehicle whose ESC reports its circuits: pressures that
@@ -199,14 +199,14 @@ static void test_ecu_step_pressure_half_of_request_push_through(void)
         tick(0u);
         model_kPa = hyd_mon_lag_kPa(&cal, model_kPa, out.hyd_pressure_front_kPa, TICK_US);
     }
-    TEST_ASSERT_EQUAL_HEX16(0u, out.diag_active_mask);
+    TEST_ASSERT_EQUAL_HEX32(0u, out.diag_active_mask);
     TEST_ASSERT_GREATER_THAN_INT32(2 * (HYD_MON_BAND_ABS_kPa + HYD_MON_BAND_ABS_kPa / 2), out.hyd_pressure_front_kPa);
     TEST_ASSERT_FALSE(out.hyd_push_through);
     for (uint16_t k = 0u; k < diag_table[DIAG_ID_HYD_PRESSURE].debounce_ticks; k++) {
         sent.hyd_circuit_front_kPa = out.hyd_pressure_front_kPa / 2;
         tick(0u);
     }
-    TEST_ASSERT_EQUAL_HEX16(DIAG_BIT(DIAG_ID_HYD_PRESSURE), out.diag_active_mask);
+    TEST_ASSERT_EQUAL_HEX32(DIAG_BIT(DIAG_ID_HYD_PRESSURE), out.diag_active_mask);
     TEST_ASSERT_TRUE(out.hyd_push_through);
     TEST_ASSERT_EQUAL_INT32(0, out.hyd_pressure_front_kPa);
     TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_front_mNm);
@@ -376,7 +376,7 @@ static void test_ecu_step_demand_timeout_traction_zero_until_healed(void)
         TEST_ASSERT_EQUAL_INT32(0, drive_mNm(&out));
     }
     tick(0u);
-    TEST_ASSERT_EQUAL_UINT16(0u, (uint16_t)(out.diag_active_mask & (1u << DIAG_ID_DEMAND_LOST)));
+    TEST_ASSERT_EQUAL_UINT32(0u, (uint32_t)(out.diag_active_mask & (1u << DIAG_ID_DEMAND_LOST)));
     TEST_ASSERT_TRUE(out.motor_torque_front_mNm > 0 && out.motor_torque_rear_mNm > 0);
 }
 

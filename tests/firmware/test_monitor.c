@@ -5,7 +5,7 @@
 #include "vote.h"
 #include "unity.h"
 
-#define BIT(id) ((uint16_t)(1u << (id)))
+#define BIT(id) ((uint32_t)(1u << (id)))
 
 static brake_calib_t cal;
 static monitor_state_t m;
@@ -57,14 +57,14 @@ static void test_monitor_step_frozen_wheel_flagged_after_debounce_not_before(voi
         rolling(w);
         in.wheel_speed_mradps[BRAKE_WHEEL_FL] = frozen;
         t = tick();
-        TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+        TEST_ASSERT_EQUAL_UINT32(0u, t.diag_active_mask);
         TEST_ASSERT_EQUAL_UINT8(0u, t.wheel_ignore_mask);
     }
     w -= DECEL_mradps_PER_TICK;
     rolling(w);
     in.wheel_speed_mradps[BRAKE_WHEEL_FL] = frozen;
     t = tick();
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE), t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE), t.diag_active_mask);
     TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_FL, t.wheel_ignore_mask);
     TEST_ASSERT_TRUE(t.diag_off_front);
     TEST_ASSERT_TRUE(t.diag_off_rear);
@@ -91,11 +91,11 @@ static void test_monitor_step_implausible_wheel_latched_until_init(void)
         t = tick();
     }
     TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_RR, t.wheel_ignore_mask);
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE), m.diag.latched_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE), m.diag.latched_mask);
     TEST_ASSERT_EQUAL_UINT16(1u, m.diag.occurrences[DIAG_ID_WHEEL_SPEED_IMPLAUSIBLE]);
     monitor_init(&m);
     t = tick();
-    TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(0u, t.diag_active_mask);
     TEST_ASSERT_EQUAL_UINT8(0u, t.wheel_ignore_mask);
 }
 
@@ -131,7 +131,7 @@ static void test_monitor_step_slipping_wheel_under_abs_not_flagged(void)
         in.motor_speed_rear_rpm = fxp_muldiv_round_sat(v, cal.gear_ratio_rear_milli, MONITOR_MRADPS_PER_RPM_MILLI);
         mean_prev = (fl + v) / 2;
         t = tick();
-        TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+        TEST_ASSERT_EQUAL_UINT32(0u, t.diag_active_mask);
     }
     TEST_ASSERT_EQUAL_UINT8(0u, m.wheel_implausible_mask);
 }
@@ -215,7 +215,7 @@ static void test_monitor_step_untrusted_or_common_motor_speed_blames_no_wheel(vo
 static void test_monitor_step_healthy_gives_no_fault(void)
 {
     const brake_tick_t t = tick();
-    TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(0u, t.diag_active_mask);
     TEST_ASSERT_FALSE(t.safe_state);
     TEST_ASSERT_FALSE(t.diag_off_front);
     TEST_ASSERT_FALSE(t.diag_off_rear);
@@ -289,11 +289,11 @@ static brake_tick_t tick_vote(uint8_t excluded_mask, bool implausible)
 static void test_monitor_step_demand_source_excluded_raises_demand_sensor_at_once_no_cut(void)
 {
     const brake_tick_t t = tick_vote(1u << VOTE_SRC_PEDAL_A, false);
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_DEMAND_SENSOR), t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_DEMAND_SENSOR), t.diag_active_mask);
     TEST_ASSERT_FALSE(t.safe_state);
     TEST_ASSERT_FALSE(t.diag_off_front);
     TEST_ASSERT_FALSE(t.diag_off_rear);
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_DEMAND_SENSOR), m.diag.latched_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_DEMAND_SENSOR), m.diag.latched_mask);
 }
 
 static void test_monitor_step_demand_implausible_after_debounce_safe_state_latched(void)
@@ -301,11 +301,11 @@ static void test_monitor_step_demand_implausible_after_debounce_safe_state_latch
     brake_tick_t t = {0};
     for (unsigned k = 1u; k < VOTE_DEBOUNCE_TICKS; k++) {
         t = tick_vote(0u, true);
-        TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+        TEST_ASSERT_EQUAL_UINT32(0u, t.diag_active_mask);
         TEST_ASSERT_FALSE(t.safe_state);
     }
     t = tick_vote(0u, true);
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_DEMAND_IMPLAUSIBLE), t.diag_active_mask);
     TEST_ASSERT_TRUE(t.safe_state);
     TEST_ASSERT_TRUE(t.diag_off_front && t.diag_off_rear);
     /* The sources agreeing again does not clear it (two sensors were wrong). */
@@ -339,18 +339,18 @@ static void test_monitor_step_torque_front_debounced_4_ticks_latched_regen_off(v
         in.motor_torque_actual_front_mNm = m.torque.model_mNm[0];
         brake_tick_t t = tick();
         monitor_report(&m, false, &out);
-        TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+        TEST_ASSERT_EQUAL_UINT32(0u, t.diag_active_mask);
     }
     in.motor_torque_actual_front_mNm = 0;
     for (int k = 0; k < 3; k++) {
         brake_tick_t t = tick();
         monitor_report(&m, false, &out);
-        TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask & BIT(DIAG_ID_TORQUE_FRONT));
+        TEST_ASSERT_EQUAL_UINT32(0u, t.diag_active_mask & BIT(DIAG_ID_TORQUE_FRONT));
         TEST_ASSERT_FALSE(t.diag_off_front);
     }
     brake_tick_t t = tick();
     monitor_report(&m, false, &out);
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_TORQUE_FRONT), t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_TORQUE_FRONT), t.diag_active_mask);
     TEST_ASSERT_TRUE(t.diag_off_front);
     TEST_ASSERT_FALSE(t.diag_off_rear);
     TEST_ASSERT_FALSE(t.safe_state);
@@ -359,12 +359,12 @@ static void test_monitor_step_torque_front_debounced_4_ticks_latched_regen_off(v
         t = tick();
         monitor_report(&m, false, &out);
     }
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_TORQUE_FRONT), t.diag_active_mask);
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_TORQUE_FRONT), m.diag.latched_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_TORQUE_FRONT), t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_TORQUE_FRONT), m.diag.latched_mask);
     TEST_ASSERT_TRUE(t.diag_off_front);
     monitor_init(&m);
     t = tick();
-    TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(0u, t.diag_active_mask);
 }
 
 /* Rear motor driving 50 % harder than asked: DIAG_ID_TORQUE_REAR, regen
@@ -375,17 +375,17 @@ static void test_monitor_step_torque_rear_over_drive_flagged_short_blip_not(void
     out.motor_torque_rear_mNm = 60000;
     for (int k = 0; k < 20; k++) {
         in.motor_torque_actual_rear_mNm = m.torque.model_mNm[1];
-        TEST_ASSERT_EQUAL_UINT16(0u, tick().diag_active_mask);
+        TEST_ASSERT_EQUAL_UINT32(0u, tick().diag_active_mask);
         monitor_report(&m, false, &out);
     }
     for (int r = 0; r < 2; r++) {
         in.motor_torque_actual_rear_mNm = 90000;
         for (int k = 0; k < 3; k++) {
-            TEST_ASSERT_EQUAL_UINT16(0u, tick().diag_active_mask);
+            TEST_ASSERT_EQUAL_UINT32(0u, tick().diag_active_mask);
             monitor_report(&m, false, &out);
         }
         in.motor_torque_actual_rear_mNm = 60000;
-        TEST_ASSERT_EQUAL_UINT16(0u, tick().diag_active_mask);
+        TEST_ASSERT_EQUAL_UINT32(0u, tick().diag_active_mask);
         monitor_report(&m, false, &out);
     }
     in.motor_torque_actual_rear_mNm = 90000;
@@ -394,7 +394,7 @@ static void test_monitor_step_torque_rear_over_drive_flagged_short_blip_not(void
         t = tick();
         monitor_report(&m, false, &out);
     }
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_TORQUE_REAR), t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_TORQUE_REAR), t.diag_active_mask);
     TEST_ASSERT_TRUE(t.diag_off_rear);
     TEST_ASSERT_FALSE(t.diag_off_front);
 }
@@ -406,7 +406,7 @@ static void settle_pressures(brake_outputs_t *out)
     for (int k = 0; k < 100; k++) {
         in.hyd_circuit_front_kPa = m.hyd.model_kPa[0];
         in.hyd_circuit_rear_kPa = m.hyd.model_kPa[1];
-        TEST_ASSERT_EQUAL_UINT16(0u, tick().diag_active_mask);
+        TEST_ASSERT_EQUAL_UINT32(0u, tick().diag_active_mask);
         monitor_report(&m, false, out);
     }
 }
@@ -426,13 +426,13 @@ static void test_monitor_step_hyd_pressure_debounced_4_ticks_push_through_now_la
     for (int k = 0; k < 3; k++) {
         brake_tick_t t = tick();
         monitor_report(&m, false, &out);
-        TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+        TEST_ASSERT_EQUAL_UINT32(0u, t.diag_active_mask);
         TEST_ASSERT_FALSE(t.push_through_now);
         TEST_ASSERT_FALSE(t.safe_state);
     }
     brake_tick_t t = tick();
     monitor_report(&m, false, &out);
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_HYD_PRESSURE), t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_HYD_PRESSURE), t.diag_active_mask);
     TEST_ASSERT_TRUE(t.safe_state);
     TEST_ASSERT_TRUE(t.push_through_now);
     TEST_ASSERT_FALSE(t.push_through_armed);
@@ -442,11 +442,11 @@ static void test_monitor_step_hyd_pressure_debounced_4_ticks_push_through_now_la
         t = tick();
         monitor_report(&m, false, &out);
     }
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_HYD_PRESSURE), t.diag_active_mask);
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_HYD_PRESSURE), m.diag.latched_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_HYD_PRESSURE), t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_HYD_PRESSURE), m.diag.latched_mask);
     TEST_ASSERT_TRUE(t.push_through_now);
     monitor_init(&m);
-    TEST_ASSERT_EQUAL_UINT16(0u, tick().diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(0u, tick().diag_active_mask);
 }
 
 /* The rear circuit at 1.5 times its request for 3 ticks, then right again,
@@ -462,11 +462,11 @@ static void test_monitor_step_hyd_pressure_rear_over_short_blip_not_flagged(void
     for (int r = 0; r < 2; r++) {
         in.hyd_circuit_rear_kPa = 3000;
         for (int k = 0; k < 3; k++) {
-            TEST_ASSERT_EQUAL_UINT16(0u, tick().diag_active_mask);
+            TEST_ASSERT_EQUAL_UINT32(0u, tick().diag_active_mask);
             monitor_report(&m, false, &out);
         }
         in.hyd_circuit_rear_kPa = 2000;
-        TEST_ASSERT_EQUAL_UINT16(0u, tick().diag_active_mask);
+        TEST_ASSERT_EQUAL_UINT32(0u, tick().diag_active_mask);
         monitor_report(&m, false, &out);
     }
     in.hyd_circuit_rear_kPa = 3000;
@@ -475,7 +475,7 @@ static void test_monitor_step_hyd_pressure_rear_over_short_blip_not_flagged(void
         t = tick();
         monitor_report(&m, false, &out);
     }
-    TEST_ASSERT_EQUAL_UINT16(BIT(DIAG_ID_HYD_PRESSURE), t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(BIT(DIAG_ID_HYD_PRESSURE), t.diag_active_mask);
 }
 
 static void test_monitor_step_each_exec_fault_raises_exec_latched_safe_state(void)
@@ -486,13 +486,13 @@ static void test_monitor_step_each_exec_fault_raises_exec_latched_safe_state(voi
         rolling(20000);
         in.exec_fault_mask = bits[i];
         brake_tick_t t = tick();
-        TEST_ASSERT_EQUAL_HEX16(BIT(DIAG_ID_EXEC), t.diag_active_mask); /* at once */
+        TEST_ASSERT_EQUAL_HEX32(BIT(DIAG_ID_EXEC), t.diag_active_mask); /* at once */
         TEST_ASSERT_TRUE(t.safe_state && t.diag_off_front && t.diag_off_rear);
         in.exec_fault_mask = 0u;
         for (int k = 0; k < 1000; k++) {
             t = tick();
         }
-        TEST_ASSERT_EQUAL_HEX16(BIT(DIAG_ID_EXEC), t.diag_active_mask & BIT(DIAG_ID_EXEC)); /* latched */
+        TEST_ASSERT_EQUAL_HEX32(BIT(DIAG_ID_EXEC), t.diag_active_mask & BIT(DIAG_ID_EXEC)); /* latched */
         TEST_ASSERT_TRUE(t.safe_state);
     }
 }
@@ -505,7 +505,7 @@ static void test_monitor_step_each_bus_fault_raises_can_bus_regen_off_heals(void
         rolling(20000);
         in.exec_fault_mask = bits[i];
         brake_tick_t t = tick();
-        TEST_ASSERT_EQUAL_HEX16(BIT(DIAG_ID_CAN_BUS), t.diag_active_mask);
+        TEST_ASSERT_EQUAL_HEX32(BIT(DIAG_ID_CAN_BUS), t.diag_active_mask);
         TEST_ASSERT_TRUE(t.diag_off_front && t.diag_off_rear);
         TEST_ASSERT_FALSE(t.safe_state);
         in.exec_fault_mask = 0u;
@@ -514,7 +514,7 @@ static void test_monitor_step_each_bus_fault_raises_can_bus_regen_off_heals(void
             TEST_ASSERT_TRUE(t.diag_off_front && t.diag_off_rear);
         }
         t = tick();
-        TEST_ASSERT_EQUAL_HEX16(0u, t.diag_active_mask);
+        TEST_ASSERT_EQUAL_HEX32(0u, t.diag_active_mask);
         TEST_ASSERT_FALSE(t.diag_off_front || t.diag_off_rear);
     }
 }

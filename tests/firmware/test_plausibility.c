@@ -48,7 +48,7 @@ static void test_monitor_step_wheel_drops_to_zero_at_walking_pace_lost(void)
 {
     rolling(4000);
     brake_tick_t t = tick();
-    TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(0u, t.diag_active_mask);
     in.wheel_speed_mradps[BRAKE_WHEEL_FR] = 0;
     t = tick();
     TEST_ASSERT_TRUE((t.diag_active_mask & DIAG_BIT(DIAG_ID_WHEEL_SPEED_LOST)) != 0u);
@@ -65,7 +65,7 @@ static void test_monitor_step_all_wheels_stop_together_no_fault(void)
     (void)tick();
     rolling(0);
     const brake_tick_t t = tick();
-    TEST_ASSERT_EQUAL_UINT16(0u, t.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(0u, t.diag_active_mask);
 }
 
 /* A z 0.35 stop on the fixture's 0.28 m tyre: 3.43 m/s^2 / 0.28 m x 5 ms

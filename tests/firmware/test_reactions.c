@@ -168,7 +168,7 @@ static void test_monitor_step_cleared_input_restores_within_1s(void)
         for (int k = 1; k < RESTORE_WITHIN_TICKS && t.diag_active_mask != 0u; k++) {
             t = tick();
         }
-        TEST_ASSERT_EQUAL_UINT16_MESSAGE(0u, t.diag_active_mask, cases[c].name);
+        TEST_ASSERT_EQUAL_UINT32_MESSAGE(0u, t.diag_active_mask, cases[c].name);
         TEST_ASSERT_FALSE_MESSAGE(t.diag_off_front || t.diag_off_rear || t.safe_state, cases[c].name);
         TEST_ASSERT_EQUAL_UINT8_MESSAGE(0u, t.wheel_ignore_mask, cases[c].name);
     }

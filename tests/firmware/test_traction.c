@@ -53,13 +53,13 @@ static void test_traction_demand_lost_lost_input_or_diag_active_gives_true(void)
     TEST_ASSERT_FALSE(traction_demand_lost(&in, 0u));
     /* Other lost inputs and other faults leave traction to the driver. */
     in.inputs_lost_mask = (uint8_t)(BRAKE_LOST_BMS | BRAKE_LOST_ACCEL);
-    TEST_ASSERT_FALSE(traction_demand_lost(&in, (uint16_t)(1u << DIAG_ID_BMS_LOST)));
+    TEST_ASSERT_FALSE(traction_demand_lost(&in, DIAG_BIT(DIAG_ID_BMS_LOST)));
     in.inputs_lost_mask = BRAKE_LOST_DEMAND;
     TEST_ASSERT_TRUE(traction_demand_lost(&in, 0u));
     in.inputs_lost_mask = BRAKE_LOST_DEMAND_OVERDUE;
     TEST_ASSERT_TRUE(traction_demand_lost(&in, 0u));
     in.inputs_lost_mask = 0u;
-    TEST_ASSERT_TRUE(traction_demand_lost(&in, (uint16_t)(1u << DIAG_ID_DEMAND_LOST)));
+    TEST_ASSERT_TRUE(traction_demand_lost(&in, DIAG_BIT(DIAG_ID_DEMAND_LOST)));
 }
 
 static void test_traction_tick_demand_overdue_gives_zero(void)
@@ -127,7 +127,7 @@ static void test_traction_tick_frames_back_diag_not_healed_gives_zero(void)
     brake_tick_t t = {0};
     t.mode = BRAKE_MODE_DRIVE;
     /* Frames are back (no lost input) but DEMAND_LOST is still active. */
-    t.diag_active_mask = (uint16_t)(1u << DIAG_ID_DEMAND_LOST);
+    t.diag_active_mask = (uint32_t)(1u << DIAG_ID_DEMAND_LOST);
     traction_tick(&cal, &in, &t);
     TEST_ASSERT_EQUAL_INT32(0, t.trac_front_mNm);
     TEST_ASSERT_EQUAL_INT32(0, t.trac_rear_mNm);
