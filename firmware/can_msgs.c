@@ -5,6 +5,10 @@
 
 /* Signal start bits and lengths: Intel (little-endian) layout of dbc/brake.dbc. */
 #define SIG_PAYLOAD_START 16u      /* after the CRC byte and the counter byte */
+/* VCU_DIAG_FAULTS (unprotected): active mask at bit 0, then these. */
+#define DIAG_FAULTS_LATCHED_START CAN_MSGS_DIAG_MASK_BITS
+#define DIAG_FAULTS_OCC_ID_START (2u * CAN_MSGS_DIAG_MASK_BITS)
+#define DIAG_FAULTS_OCC_COUNT_START (DIAG_FAULTS_OCC_ID_START + 8u)
 
 _Static_assert(BRAKE_DIAG_ABOVE_CURVE_I <= 0x80u, "VCU_STATUS.diag_flags carries BRAKE_DIAG_* bits 0..7");
 _Static_assert(CAN_MSGS_DLC <= HAL_CAN_DLC_MAX, "classic CAN frames");
@@ -339,10 +343,10 @@ int can_msgs_pack_tx(unsigned idx, const brake_outputs_t *out, const can_msgs_e2
         put_u(&v, 24u, 16u, out->curve_i_front_share_q15, 65535);
         break;
     case CAN_MSGS_TX_VCU_DIAG_FAULTS:
-        put_u(&v, 0u, 16u, out->diag_active_mask, 65535);
-        put_u(&v, 16u, 16u, out->diag_latched_mask, 65535);
-        put_u(&v, 32u, 8u, out->diag_occ_id, 255);
-        put_u(&v, 40u, 16u, out->diag_occ_count, 65535);
+        put_u(&v, 0u, CAN_MSGS_DIAG_MASK_BITS, out->diag_active_mask, CAN_MSGS_DIAG_MASK_MAX);
+        put_u(&v, DIAG_FAULTS_LATCHED_START, CAN_MSGS_DIAG_MASK_BITS, out->diag_latched_mask, CAN_MSGS_DIAG_MASK_MAX);
+        put_u(&v, DIAG_FAULTS_OCC_ID_START, 8u, out->diag_occ_id, 255);
+        put_u(&v, DIAG_FAULTS_OCC_COUNT_START, 16u, out->diag_occ_count, 65535);
         break;
     default: /* VCU_E2E_COUNTERS */
         put_u(&v, 0u, 12u, sat_u32(cnt->crc_errors, 4095u), 4095);
@@ -410,10 +414,10 @@ int can_msgs_unpack_tx(unsigned idx, const hal_can_frame_t *f, brake_outputs_t *
         out->curve_i_front_share_q15 = get_u(v, 24u, 16u);
         break;
     case CAN_MSGS_TX_VCU_DIAG_FAULTS:
-        out->diag_active_mask = (uint16_t)get_u(v, 0u, 16u);
-        out->diag_latched_mask = (uint16_t)get_u(v, 16u, 16u);
-        out->diag_occ_id = (uint8_t)get_u(v, 32u, 8u);
-        out->diag_occ_count = (uint16_t)get_u(v, 40u, 16u);
+        out->diag_active_mask = (uint32_t)get_u(v, 0u, CAN_MSGS_DIAG_MASK_BITS);
+        out->diag_latched_mask = (uint32_t)get_u(v, DIAG_FAULTS_LATCHED_START, CAN_MSGS_DIAG_MASK_BITS);
+        out->diag_occ_id = (uint8_t)get_u(v, DIAG_FAULTS_OCC_ID_START, 8u);
+        out->diag_occ_count = (uint16_t)get_u(v, DIAG_FAULTS_OCC_COUNT_START, 16u);
         break;
     default:
         cnt->crc_errors = (uint32_t)get_u(v, 0u, 12u);

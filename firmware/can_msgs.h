@@ -17,6 +17,7 @@
 
 #include "brake_err.h"
 #include "brake_ctrl.h"
+#include "diag.h"
 #include "hal.h"
 
 /* Errors are brake_err.h's. */
@@ -52,6 +53,16 @@
  * therefore stop at 65534 kPa, and 2047 / 1023 for pedal A / B (readings
  * 0..1000). */
 #define CAN_MSGS_MCP_MAX_kPa 65534
+/* VCU_DIAG_FAULTS carries the active and the latched fault masks (bit
+ * DIAG_ID_*) in this many bits each, then diag_occ_id (8 bits) and
+ * diag_occ_count (16 bits): 64 bits, the whole classic frame. The table
+ * must fit the frame; the in-memory masks (diag.h) are wider. */
+#define CAN_MSGS_DIAG_MASK_BITS 20u
+#define CAN_MSGS_DIAG_MASK_MAX 1048575 /* all CAN_MSGS_DIAG_MASK_BITS ones: the DBC range */
+_Static_assert((uint32_t)CAN_MSGS_DIAG_MASK_MAX == (((uint32_t)1u << CAN_MSGS_DIAG_MASK_BITS) - 1u), "all mask bits");
+_Static_assert(DIAG_ID_COUNT <= CAN_MSGS_DIAG_MASK_BITS, "VCU_DIAG_FAULTS carries every diagnostic's bit");
+_Static_assert(CAN_MSGS_DIAG_MASK_BITS <= DIAG_MASK_BITS, "the frame's masks fit the firmware's");
+_Static_assert(((2u * CAN_MSGS_DIAG_MASK_BITS) + 8u + 16u) <= (8u * CAN_MSGS_DLC), "VCU_DIAG_FAULTS fits its frame");
 
 /* Messages the VCU receives, by index (also the bit of rx_timeout_mask). */
 #define CAN_MSGS_RX_DRIVER_DEMAND 0u

@@ -205,6 +205,35 @@ static void test_can_msgs_pack_tx_counters_above_field_saturate(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, can_msgs_pack_tx(CAN_MSGS_TX_VCU_E2E_COUNTERS, &o, NULL, 0u, &f));
 }
 
+/* VCU_DIAG_FAULTS: 20-bit masks at bits 0 and 20, occ id at byte 5, count
+ * at bytes 6-7 (dbc/brake.dbc); a mask beyond 20 bits saturates, as every
+ * signal does, to the DBC range. */
+static void test_can_msgs_pack_tx_diag_faults_20_bit_masks_round_trip_wider_saturate(void)
+{
+    brake_outputs_t o = sample_outputs();
+    o.diag_active_mask = (uint32_t)CAN_MSGS_DIAG_MASK_MAX;
+    o.diag_latched_mask = DIAG_BIT(0u) | DIAG_BIT(CAN_MSGS_DIAG_MASK_BITS - 1u);
+    o.diag_occ_id = (uint8_t)(DIAG_ID_COUNT - 1u);
+    o.diag_occ_count = 0xBEEFu;
+    brake_outputs_t back = {0};
+    hal_can_frame_t f;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_pack_tx(CAN_MSGS_TX_VCU_DIAG_FAULTS, &o, NULL, 0u, &f));
+    const uint8_t want[8] = {0xFFu, 0xFFu, 0x1Fu, 0x00u, 0x80u, (uint8_t)(DIAG_ID_COUNT - 1u), 0xEFu, 0xBEu};
+    TEST_ASSERT_EQUAL_HEX8_ARRAY(want, f.data, 8);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_unpack_tx(CAN_MSGS_TX_VCU_DIAG_FAULTS, &f, &back, NULL));
+    TEST_ASSERT_EQUAL_HEX32(o.diag_active_mask, back.diag_active_mask);
+    TEST_ASSERT_EQUAL_HEX32(o.diag_latched_mask, back.diag_latched_mask);
+    TEST_ASSERT_EQUAL_UINT8(o.diag_occ_id, back.diag_occ_id);
+    TEST_ASSERT_EQUAL_UINT16(o.diag_occ_count, back.diag_occ_count);
+
+    o.diag_active_mask = DIAG_BIT(CAN_MSGS_DIAG_MASK_BITS);
+    o.diag_latched_mask = DIAG_BIT(DIAG_ID_COUNT - 1u);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_pack_tx(CAN_MSGS_TX_VCU_DIAG_FAULTS, &o, NULL, 0u, &f));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_unpack_tx(CAN_MSGS_TX_VCU_DIAG_FAULTS, &f, &back, NULL));
+    TEST_ASSERT_EQUAL_HEX32((uint32_t)CAN_MSGS_DIAG_MASK_MAX, back.diag_active_mask);
+    TEST_ASSERT_EQUAL_HEX32(DIAG_BIT(DIAG_ID_COUNT - 1u), back.diag_latched_mask);
+}
+
 static void test_can_msgs_rx_index_known_and_unknown_ids(void)
 {
     for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
@@ -274,6 +303,7 @@ int main(void)
     RUN_TEST(test_can_msgs_unpack_rx_wrong_id_dlc_or_extended_rejected);
     RUN_TEST(test_can_msgs_pack_tx_every_message_round_trips_exactly);
     RUN_TEST(test_can_msgs_pack_tx_counters_above_field_saturate);
+    RUN_TEST(test_can_msgs_pack_tx_diag_faults_20_bit_masks_round_trip_wider_saturate);
     RUN_TEST(test_can_msgs_rx_index_known_and_unknown_ids);
     RUN_TEST(test_can_msgs_torque_report_mNm_any_torque_equals_bus_round_trip);
     RUN_TEST(test_can_msgs_pack_rx_sensor_invalid_is_all_ones_round_trips);

@@ -91,6 +91,21 @@ def test_dbc_every_message_8_bytes_5_ms_and_e2e_layout(db):
     assert sum(protected(m) for m in db.messages) == 14
 
 
+def test_diag_faults_masks_width_matches_firmware_and_table(db):
+    """VCU_DIAG_FAULTS' masks are CAN_MSGS_DIAG_MASK_BITS wide (can_msgs.h),
+    unsigned over their whole width, and hold every DIAG_ID_* of diag.h."""
+    text = open(CAN_MSGS_H, encoding="utf-8").read()
+    bits = int(re.search(r"^#define CAN_MSGS_DIAG_MASK_BITS (\d+)u", text, re.M).group(1))
+    diag_h = open(os.path.join(ROOT, "firmware", "diag.h"), encoding="utf-8").read()
+    count = int(re.search(r"^#define DIAG_ID_COUNT (\d+)u", diag_h, re.M).group(1))
+    msg = db.get_message_by_name("VCU_DIAG_FAULTS")
+    for name in ("diag_active_mask", "diag_latched_mask"):
+        s = msg.get_signal_by_name(name)
+        assert (s.length, s.is_signed, s.minimum, s.maximum) == (bits, False, 0, (1 << bits) - 1), name
+    assert count <= bits
+    assert sum(s.length for s in msg.signals) == 8 * msg.length
+
+
 def test_firmware_ids_match_dbc(db):
     text = open(CAN_MSGS_H, encoding="utf-8").read()
     fw = {m.group(1): int(m.group(2), 16) for m in re.finditer(r"#define CAN_MSGS_ID_(\w+) (0x[0-9A-Fa-f]+)u", text)}
