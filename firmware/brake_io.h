@@ -119,6 +119,7 @@ typedef struct {
     int32_t hyd_circuit_rear_kPa;
     uint8_t inputs_lost_mask;                 /* BRAKE_LOST_* */
     uint8_t exec_fault_mask;                  /* BRAKE_EXEC_* */
+    bool auth_rejected;                       /* a received frame failed its authentication since the last tick */
 } brake_inputs_t;
 
 /* Actuator requests and diagnostics, once per tick. */

@@ -98,6 +98,12 @@ const diag_def_t diag_table[DIAG_ID_COUNT] = {
      * motors are the braking that is left. Latched: an actuator that
      * braked other than it was told once (a sticking valve, a leaking
      * circuit) cannot be trusted to blend again in this ignition cycle. */
+    /* Forged frames are dropped before anything reads them (ecu.h): the
+     * outputs do not change, the fault is reported. A single corrupted
+     * frame does not raise it (4 ticks in a row: sustained); it heals 1 s
+     * after the last failure. A message whose genuine frames stop times out
+     * with its own reaction. */
+    [DIAG_ID_AUTH] = {DIAG_ID_AUTH, DIAG_SEV_INFO, DIAG_REACT_NONE, false, 4u, 200u},
     [DIAG_ID_DECEL] = {DIAG_ID_DECEL, DIAG_SEV_SAFE, DIAG_REACT_TRACTION_OFF | DIAG_REACT_PUSH_THROUGH, true, 4u, 0u},
 };
 /* The table's literal (tools read it) is the vote's debounce. */

@@ -79,7 +79,11 @@
 /* The car decelerates other than the forces the controller applies should
  * make it (decel_mon.h): over- or under-braking. */
 #define DIAG_ID_DECEL 15u /* the deceleration contradicts the modelled brake forces (over- or under-braking) */
-#define DIAG_ID_COUNT 16u
+/* Received frames fail their authentication (secoc.h, ecu.h) in consecutive
+ * ticks: someone without the key is sending on the bus, or a node's key or
+ * freshness is wrong. The frames themselves are already dropped. */
+#define DIAG_ID_AUTH 16u /* received frames fail their authentication tick after tick (forged or replayed) */
+#define DIAG_ID_COUNT 17u
 
 /* The bit of fault id (DIAG_ID_*) in the 32-bit condition, active and
  * latched masks. The masks have room for 32 ids; VCU_DIAG_FAULTS carries

@@ -197,6 +197,7 @@ int ecu_inputs(ecu_t *e, uint32_t now_us, brake_inputs_t *in)
     }
     in->inputs_lost_mask = lost;
     in->exec_fault_mask = e->exec_fault_mask;
+    in->auth_rejected = e->secoc.auth_errors != e->secoc.auth_errors_stepped;
     return BRAKE_OK;
 }
 
@@ -207,6 +208,7 @@ int ecu_step(ecu_t *e, uint32_t now_us, brake_outputs_t *out, hal_can_frame_t tx
     }
     brake_inputs_t in;
     (void)ecu_inputs(e, now_us, &in);
+    e->secoc.auth_errors_stepped = e->secoc.auth_errors;
     brake_outputs_t o;
     const int rc = brake_ctrl_step(&e->ctrl, &in, &o);
 

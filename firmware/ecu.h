@@ -79,6 +79,7 @@ typedef struct {
     secoc_rx_t rx[CAN_MSGS_RX_COUNT];
     secoc_tx_t tx[CAN_MSGS_TX_COUNT];
     uint32_t auth_errors; /* frames dropped unauthenticated: wrong length, MAC or freshness (saturating) */
+    uint32_t auth_errors_stepped; /* auth_errors at the last ecu_step: more since is brake_inputs_t.auth_rejected */
 } ecu_secoc_t;
 
 typedef struct {

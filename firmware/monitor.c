@@ -158,6 +158,9 @@ void monitor_step(const brake_calib_t *calib, monitor_state_t *m, const brake_in
     if ((in->exec_fault_mask & (BRAKE_EXEC_RX_OVERFLOW | BRAKE_EXEC_BUS_OFF | BRAKE_EXEC_TX_ERROR)) != 0u) {
         cond |= DIAG_BIT(DIAG_ID_CAN_BUS);
     }
+    if (in->auth_rejected) {
+        cond |= DIAG_BIT(DIAG_ID_AUTH);
+    }
     t->diag_active_mask = diag_update(&m->diag, cond);
     const uint8_t react = diag_reactions(t->diag_active_mask);
     t->safe_state = (react & DIAG_REACT_SAFE_STATE) != 0u;

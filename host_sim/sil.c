@@ -198,6 +198,7 @@ static const char *const diag_names[] = {
     [DIAG_ID_CAN_BUS] = "DIAG_ID_CAN_BUS",
     [DIAG_ID_HYD_PRESSURE] = "DIAG_ID_HYD_PRESSURE",
     [DIAG_ID_DECEL] = "DIAG_ID_DECEL",
+    [DIAG_ID_AUTH] = "DIAG_ID_AUTH",
 };
 _Static_assert(sizeof diag_names / sizeof diag_names[0] == DIAG_ID_COUNT, "one name per DIAG_ID_*");
 

@@ -5,12 +5,14 @@
  * an unsecured 8-byte frame, a replay of a recorded genuine frame) of every
  * received message, each carrying an emergency demand or full traction. The
  * forged frames are dropped and counted, and the two ECUs' outputs and sent
- * frames stay the same tick by tick: no forged frame has any effect, and the
- * genuine traffic goes on without a timeout. */
+ * frames stay the same tick by tick but for the report of the attack
+ * (DIAG_ID_AUTH after 4 ticks of it): no forged frame has any other effect,
+ * and the genuine traffic goes on without a timeout. */
 #include <string.h>
 
 #include "../fakes/calib_fixture.h"
 #include "../fakes/fake_car.h"
+#include "diag.h"
 #include "ecu.h"
 #include "fxp.h"
 #include "torque_mon.h"
@@ -163,8 +165,23 @@ static void test_ecu_rx_frame_forgeries_of_every_message_dropped_counted_no_effe
             recorded[i] = g;
         }
         step_both(tx_c, tx_f, &oc, &of);
-        TEST_ASSERT_EQUAL_MEMORY(&oc, &of, sizeof oc);
-        TEST_ASSERT_EQUAL_MEMORY(tx_c, tx_f, sizeof tx_c);
+        /* The attack is reported from its fourth tick (debounce 4 ticks): */
+        const bool reported = (of.diag_active_mask & DIAG_BIT(DIAG_ID_AUTH)) != 0u;
+        TEST_ASSERT_EQUAL(n >= 23u, reported);
+        TEST_ASSERT_EQUAL_UINT32(0u, oc.diag_active_mask);
+        /* ... and nothing else differs: the outputs but the diagnostics, and
+         * every sent frame but VCU_DIAG_FAULTS. */
+        brake_outputs_t ofd = of;
+        ofd.diag_active_mask = oc.diag_active_mask;
+        ofd.diag_latched_mask = oc.diag_latched_mask;
+        ofd.diag_occ_id = oc.diag_occ_id;
+        ofd.diag_occ_count = oc.diag_occ_count;
+        TEST_ASSERT_EQUAL_MEMORY(&oc, &ofd, sizeof oc);
+        for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+            if (i != CAN_MSGS_TX_VCU_DIAG_FAULTS) {
+                TEST_ASSERT_EQUAL_MEMORY(&tx_c[i], &tx_f[i], sizeof tx_c[i]);
+            }
+        }
     }
     TEST_ASSERT_EQUAL_UINT32(0u, clean.secoc.auth_errors);
     TEST_ASSERT_EQUAL_UINT32(forgeries, forged.secoc.auth_errors);
@@ -228,6 +245,47 @@ static void test_ecu_rx_frame_only_forgeries_message_times_out(void)
     TEST_ASSERT_EQUAL_UINT32(30u, clean.secoc.auth_errors);
 }
 
+/* n ticks of genuine frames, with one forged DRIVER_DEMAND before them in the
+ * ticks where forge_from <= k < forge_to; the last outputs into *o. */
+static void run_ticks(unsigned n, unsigned forge_from, unsigned forge_to, brake_outputs_t *o)
+{
+    hal_can_frame_t tx[CAN_MSGS_TX_COUNT];
+    for (unsigned k = 0u; k < n; k++) {
+        for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+            if (i == CAN_MSGS_RX_DRIVER_DEMAND && k >= forge_from && k < forge_to) {
+                const hal_can_frame_t bad = forgery(i, 0u);
+                (void)ecu_rx_frame(&clean, &bad, now);
+            }
+            const hal_can_frame_t g = genuine(i, &sent);
+            TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&clean, &g, now));
+        }
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_step(&clean, now, o, tx));
+        now += TICK_US;
+    }
+}
+
+static void test_ecu_step_three_ticks_of_forgeries_not_reported_four_reported(void)
+{
+    brake_outputs_t o;
+    run_ticks(13u, 10u, 13u, &o); /* three ticks of it: a burst, not sustained */
+    TEST_ASSERT_EQUAL_UINT32(3u, clean.secoc.auth_errors);
+    run_ticks(1u, 0u, 0u, &o);
+    TEST_ASSERT_EQUAL_UINT32(0u, o.diag_active_mask & DIAG_BIT(DIAG_ID_AUTH));
+    run_ticks(4u, 0u, 4u, &o); /* four in a row */
+    TEST_ASSERT_NOT_EQUAL_UINT32(0u, o.diag_active_mask & DIAG_BIT(DIAG_ID_AUTH));
+}
+
+static void test_ecu_step_auth_fault_heals_one_second_after_the_attack(void)
+{
+    brake_outputs_t o;
+    run_ticks(10u, 0u, 10u, &o);
+    TEST_ASSERT_NOT_EQUAL_UINT32(0u, o.diag_active_mask & DIAG_BIT(DIAG_ID_AUTH));
+    run_ticks(199u, 0u, 0u, &o); /* 199 ticks (995 ms) without a failure: still reported */
+    TEST_ASSERT_NOT_EQUAL_UINT32(0u, o.diag_active_mask & DIAG_BIT(DIAG_ID_AUTH));
+    run_ticks(2u, 0u, 0u, &o);
+    TEST_ASSERT_EQUAL_UINT32(0u, o.diag_active_mask & DIAG_BIT(DIAG_ID_AUTH));
+}
+
 static void test_ecu_secoc_setup_null_returns_err_null_stays_off(void)
 {
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_init(&clean, &cal));
@@ -247,6 +305,8 @@ int main(void)
     RUN_TEST(test_ecu_rx_frame_forgeries_of_every_message_dropped_counted_no_effect);
     RUN_TEST(test_ecu_step_secured_frames_sent_verify_with_tx_keys);
     RUN_TEST(test_ecu_rx_frame_only_forgeries_message_times_out);
+    RUN_TEST(test_ecu_step_three_ticks_of_forgeries_not_reported_four_reported);
+    RUN_TEST(test_ecu_step_auth_fault_heals_one_second_after_the_attack);
     RUN_TEST(test_ecu_secoc_setup_null_returns_err_null_stays_off);
     return UNITY_END();
 }

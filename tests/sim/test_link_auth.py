@@ -7,8 +7,12 @@ direct call (traces and summary). Forged frames of every received message (sil -
 forge-nokey, forge-wrongkey, forge-unsecured: an emergency brake demand, full accelerator,
 stopped wheels, each with a right E2E CRC and counter; replay: the genuine frames of
 LINK_REPLAY_TICK again), sent before every genuine frame for 2 s, are all dropped and counted
-by the ECU, change no output (the trace is byte-identical to the run without them) and
-desynchronise nothing (no message times out, no E2E error)."""
+by the ECU, change no output but the report of the attack (the trace is byte-identical to the
+run without them in every column but diag_active, which has DIAG_ID_AUTH from the fourth tick of
+the attack, within 100 ms, to 1 s after it) and desynchronise nothing (no message times out, no
+E2E error)."""
+import csv
+import io
 import os
 import re
 import subprocess
@@ -22,6 +26,10 @@ ECU = os.path.join(ROOT, "build", "host", "brake_ecu")
 STOP = ["--brake-z", "0.35", "--v0-kmh", "80"]
 RX_MESSAGES = 9              # the messages the VCU receives (firmware/can_msgs.h CAN_MSGS_RX_COUNT)
 TICK_S = 0.005
+AUTH_BIT = 1 << 16           # DIAG_ID_AUTH (firmware/diag.h)
+AUTH_DEBOUNCE_TICKS = 4      # its debounce (firmware/diag.c)
+AUTH_HEAL_S = 1.0            # its heal: 200 ticks (firmware/diag.c)
+DETECT_MAX_S = 0.100         # the requirement: a diagnostic within 100 ms
 COUNTS = re.compile(r"ECU rx errors crc (\d+), counter (\d+), dlc (\d+), timeouts (\d+), unknown ids (\d+)")
 
 
@@ -62,8 +70,20 @@ def test_link_key_file_authenticated_run_byte_identical_to_direct(tmp_path, key_
 def test_link_fault_forgeries_every_message_dropped_counted_no_effect(tmp_path, key_file, direct, link, kind):
     t0, dur = 1.0, 2.0
     trace, _, out = run(tmp_path, kind, ["--link", link, "--key-file", key_file, "--link-fault", f"{kind}@{t0}:{dur}"])
-    # No output moved: the plant saw the same controller, tick by tick.
-    assert trace == direct[0]
+    rows = list(csv.DictReader(io.StringIO(trace.decode())))
+    base = list(csv.DictReader(io.StringIO(direct[0].decode())))
+    assert len(rows) == len(base)
+    # No output moved but the report: the plant saw the same controller, tick by tick.
+    cols = [c for c in base[0] if c != "diag_active"]
+    assert all([r[c] for c in cols] == [b[c] for c in cols] for r, b in zip(rows, base))
+    assert all(int(b["diag_active"]) & AUTH_BIT == 0 for b in base)
+    on = [float(r["time_s"]) for r in rows if int(r["diag_active"]) & AUTH_BIT]
+    assert on, "DIAG_ID_AUTH never raised"
+    # Raised from the debounce's last tick of the attack (the trace's time_s ends its tick), within
+    # 100 ms, held through it and healed 1 s after its last forged frame.
+    assert on[0] == pytest.approx(t0 + AUTH_DEBOUNCE_TICKS * TICK_S, abs=1e-9) and on[0] - t0 <= DETECT_MAX_S
+    assert on[-1] == pytest.approx(t0 + dur + AUTH_HEAL_S - TICK_S, abs=TICK_S + 1e-9)
+    assert len(on) == round((on[-1] - on[0]) / TICK_S) + 1
     forged = RX_MESSAGES * round(dur / TICK_S)
     dropped = re.search(r"dropped by the ECU (\d+)|frames dropped unauthenticated (\d+)", out)
     assert dropped and int(next(g for g in dropped.groups() if g is not None)) == forged, out

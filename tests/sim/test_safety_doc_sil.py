@@ -18,6 +18,7 @@ import csv
 import json
 import os
 import subprocess
+import sys
 
 import tomllib
 
@@ -67,14 +68,29 @@ def clean_stop_m(tmp_path_factory):
     return json.loads(summary.read_text())["stop_distance_m"]
 
 
+@pytest.fixture(scope="module")
+def key_file(tmp_path_factory):
+    """A key file of the test's own (the attack rows need authentication on)."""
+    path = tmp_path_factory.mktemp("keys") / "rows.keys.toml"
+    r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "secoc_keys.py"), "generate", str(path)],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    return str(path)
+
+
+ATTACKS = {"forge-nokey", "forge-wrongkey", "forge-unsecured", "replay"}   # host_sim/link.h: they need keys
+
+
 @pytest.mark.parametrize("m", ROWS, ids=[_id(m) for m in ROWS])
-def test_safety_doc_row_detected_by_its_diag_within_its_time(m, tmp_path, clean_stop_m):
+def test_safety_doc_row_detected_by_its_diag_within_its_time(m, tmp_path, clean_stop_m, key_file):
     if not os.access(SIL, os.X_OK):
         pytest.fail(f"{SIL} is not built (run make)")
     if m.get("fault"):
         inj = ["--fault", f"{m['fault']}@{T_INJECT_S:g}"]
     else:
         inj = ["--link", "inproc", "--link-fault", f"{m['link_fault']}@{T_INJECT_S:g}:100000"]
+        if m["link_fault"] in ATTACKS:
+            inj += ["--key-file", key_file]
     summary, trace, ctrl = tmp_path / "s.json", tmp_path / "t.csv", tmp_path / "c.csv"
     r = subprocess.run([SIL, *SCENARIO, *inj, "--summary-json", str(summary), "--trace-csv", str(trace),
                         "--ctrl-trace-csv", str(ctrl)], capture_output=True, text=True, timeout=120)

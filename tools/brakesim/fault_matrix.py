@@ -114,7 +114,7 @@ import tomllib
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from brakeutil import firmware, paths
+from brakeutil import firmware, paths, secoc_keys
 from brakeutil.files import replace_block, write_atomic
 
 ROOT = paths.ROOT
@@ -209,6 +209,11 @@ INJECTIONS = [
     ("DIAG_ID_DECEL", "rear motor gives nothing, both hydraulic circuits no pressure (nothing makes up)",
      ["--fault", "motor-rear-gain=0@{t}", "--fault", "hyd-front-gain=0@{t}", "--fault", "hyd-rear-gain=0@{t}"]),
     (None, "ESC_HYD_PRESSURE frames stop", ["--link", "inproc", "--link-fault", "hyd-pressure-stop@{t}:100000"]),
+    # Attacks on the bus, with authentication on ({keys}: the matrix's own key file).
+    ("DIAG_ID_AUTH", "forged frames of every received message (another key)",
+     ["--link", "inproc", "--key-file", "{keys}", "--link-fault", "forge-wrongkey@{t}:100000"]),
+    ("DIAG_ID_AUTH", "replays of every received message's genuine frames",
+     ["--link", "inproc", "--key-file", "{keys}", "--link-fault", "replay@{t}:100000"]),
     (None, "frames with identifiers the VCU does not receive",
      ["--link", "inproc", "--link-fault", "unknown-ids@{t}:100000"]),
 ]
@@ -686,6 +691,8 @@ def matrix(sil: str, out: Path, progress=None, jobs: int = 2) -> tuple[list[dict
     if problems:
         raise Failure(f"{MODES_TOML}: failure modes neither injected nor explained: {'; '.join(problems)}")
     out.mkdir(parents=True, exist_ok=True)
+    keys = out / "matrix.keys.toml"
+    secoc_keys.generate(keys, overwrite=True)
     work = []
     for sc, (sc_args, kind) in SCENARIOS.items():
         tag = _tag(sc)
@@ -713,7 +720,7 @@ def matrix(sil: str, out: Path, progress=None, jobs: int = 2) -> tuple[list[dict
             if sc not in row_scenarios(inj):
                 continue
             name, label, inj_args = inj[0], inj[1], inj[2]
-            args = [a.replace("{t}", f"{t:g}") for a in inj_args]
+            args = [a.replace("{t}", f"{t:g}").replace("{keys}", str(keys)) for a in inj_args]
             wheels = tuple(w for a in args for p, ws in FAULT_WHEELS.items() if a.startswith(p) for w in ws)
             work.append({"sil": sil, "out": str(out), "tag": f"{tag}_{_tag(label)}", "args": sc_args + args,
                          "base_summary": str(out / f"base_{tag}{'_inproc' if '--link' in args else ''}.json"),

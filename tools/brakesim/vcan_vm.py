@@ -20,8 +20,10 @@ With --bench the guest runs the link bench instead (tools/link_bench.py): lockst
 second over vcan and real-time latency and deadline misses, RUNS repeats, into OUT/bench.json.
 """
 import argparse
+import csv
 import glob
 import importlib.util
+import io
 import json
 import os
 import re
@@ -278,12 +280,20 @@ def fault_checks(out):
 
 AUTH_STOP = ["--brake-z", "0.35", "--v0-kmh", "80"]
 AUTH_FORGED = 9 * 400      # every received message's forgery, each 5 ms tick of the 2 s attack
+AUTH_BIT = 1 << 16         # DIAG_ID_AUTH (firmware/diag.h)
+
+
+def trace_but_diag(data):
+    """The trace's rows without the diag_active column, and the diag_active values."""
+    rows = list(csv.DictReader(io.StringIO(data.decode())))
+    return [[v for k, v in r.items() if k != "diag_active"] for r in rows], [int(r["diag_active"]) for r in rows]
 
 
 def auth_checks(out):
     """Authenticated CAN FD frames over vcan (sil --key-file, docs/SECURITY.md): the run stays
     byte-identical to the direct call, and under a forgery and a replay attack of every received
-    message the ECU drops and counts every forged frame and the trace does not move."""
+    message the ECU drops and counts every forged frame and the trace does not move but for
+    DIAG_ID_AUTH (bit AUTH_BIT of diag_active) reporting the attack."""
     adir = os.path.join(out, "auth")
     os.makedirs(adir, exist_ok=True)
     keys = os.path.join(adir, "vm.keys.toml")
@@ -306,14 +316,20 @@ def auth_checks(out):
                             "detail": (p.stderr.strip().splitlines() or [f"exit {p.returncode}"])[-1]})
             continue
         with open(trace, "rb") as f:
-            same_t = f.read() == d_trace
+            t = f.read()
         with open(summary, "rb") as f:
             same_s = f.read() == d_sum
+        if fault is None:
+            same_t = t == d_trace
+        else:
+            (rows, diag), (base_rows, base_diag) = trace_but_diag(t), trace_but_diag(d_trace)
+            same_t = rows == base_rows and not any(d & AUTH_BIT for d in base_diag) and any(d & AUTH_BIT for d in diag)
         want = AUTH_FORGED if fault else 0
         m = re.search(r"brake_ecu: authenticated; frames dropped unauthenticated (\d+)", p.stderr)
         dropped = int(m.group(1)) if m else None
         ok = same_t and (same_s or fault is not None) and dropped == want
-        what = "byte-identical to the direct call" if fault is None else "trace byte-identical to the direct call"
+        what = ("byte-identical to the direct call" if fault is None else
+                "trace identical to the direct call but for DIAG_ID_AUTH reporting the attack")
         results.append({"name": f"authenticated vcan ({tag}): {what}, the ECU dropped {want} frames", "ok": ok,
                         "detail": "" if ok else f"trace same {same_t}, summary same {same_s}, dropped {dropped}"})
     return results
