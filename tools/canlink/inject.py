@@ -1,6 +1,7 @@
 """Send dbc/brake.dbc frames onto a CAN bus, correct or with a fault, for fault tests.
 
   tools/can_inject.py --msg NAME [--set SIGNAL=VALUE ...] [--fault KIND]
+                      [--key-file K [--fv-start F] [--attack MODE [--attack-only]]]
                       [--period-ms P] [--count N] [--interface socketcan --channel vcan0]
 
 A message is given by its DBC name and its signals by physical value (a VAL_ name such as
@@ -15,6 +16,21 @@ unless a fault is asked for:
                     the IDs of `sil --link-fault unknown-ids`), plus the good --msg frame if given
 --count N frames (periods) are sent, --period-ms apart (default: the message's DBC cycle time);
 --count 0 sends until Ctrl-C. --echo prints each frame sent as a `candump -L` line.
+
+With --key-file K (tools/secoc_keys.py generate K writes one) every frame of a DBC message is
+sent secured, as the SIL's links send them with `sil --key-file K` (docs/SECURITY.md): 16 bytes
+(payload, freshness low 16 bits, 48-bit CMAC with the message's key) in a CAN FD frame with bit
+rate switch; freshness counts from --fv-start F (default 0, the SIL's base: first frame F + 1).
+A --fault wrong-dlc frame and the --flood-ids frames go unsecured. Attacker modes (--attack,
+need --key-file and --msg, no --fault), each frame of the attacker just before the genuine frame
+of every period, so a receiver is seen to drop the one and stay synchronised for the other:
+  nokey     a guessed MAC (48 random bits) with the freshness value the genuine frame carries
+  wrongkey  secured with another key (the message's with every bit flipped), same freshness
+  replay    the first genuine frame sent, recorded, sent again after every genuine frame
+The attacker's payload is the genuine one (the --set values, same alive counter), so its E2E is
+right and only authentication can tell it. --attack-only leaves the genuine frames out (replay
+still sends its first one, to record it); the nokey/wrongkey freshness stays F + 1 then, the value
+a receiver that dropped every forgery expects.
 A bad option, an unknown message or signal, or a value outside the DBC range: one line on
 stderr naming it, exit status 2, nothing sent.
 """
@@ -22,10 +38,13 @@ stderr naming it, exit status 2, nothing sent.
 from __future__ import annotations
 
 import math
+import secrets
 import sys
 import time
 
-from . import e2e
+from brakeutil import secoc
+
+from . import auth, e2e
 from .bus import add_bus_args, open_bus
 from .cli import OneLineParser
 from .dbc import DEFAULT_DBC, SYNC_IDS, Codec, is_protected
@@ -33,6 +52,7 @@ from .errors import ToolError
 
 PROG = "can_inject"
 FAULTS = ("none", "bad-crc", "stale-counter", "wrong-dlc", "unknown-id-flood")
+ATTACKS = ("nokey", "wrongkey", "replay")
 DEFAULT_FLOOD_IDS = tuple(range(0x700, 0x708))
 DEFAULT_PERIOD_MS = 5.0
 EXAMPLES = """
@@ -41,6 +61,10 @@ examples:
                       --set bms_charge_current_limit_mA=150000 --count 200
   tools/can_inject.py --msg BMS_LIMITS --fault bad-crc --count 3 --period-ms 5
   tools/can_inject.py --fault unknown-id-flood --count 100 --period-ms 1
+  tools/secoc_keys.py generate my.keys.toml
+  tools/can_inject.py --msg DRIVER_DEMAND --set brake_pedal_permille=300 --key-file my.keys.toml --count 200
+  tools/can_inject.py --msg DRIVER_DEMAND --key-file my.keys.toml --attack wrongkey --count 200
+  tools/can_inject.py --msg BMS_LIMITS --key-file my.keys.toml --fv-start 1000 --attack replay --count 50
 """
 
 
@@ -60,6 +84,11 @@ def build_parser() -> OneLineParser:
     ap.add_argument("--dlc", type=int, default=7, metavar="N", help="payload length for --fault wrong-dlc (7)")
     ap.add_argument("--flood-ids", metavar="ID,...",
                     help="IDs for --fault unknown-id-flood, comma separated (default 0x700-0x707)")
+    ap.add_argument("--key-file", metavar="K", help="send secured 16-byte CAN FD frames with the keys of K")
+    ap.add_argument("--fv-start", type=int, default=0, metavar="F",
+                    help="freshness base with --key-file: the first frame carries F + 1 (default 0)")
+    ap.add_argument("--attack", choices=ATTACKS, help="attacker's frame before every genuine one (needs --key-file)")
+    ap.add_argument("--attack-only", action="store_true", help="with --attack: leave the genuine frames out")
     ap.add_argument("--echo", action="store_true", help="print each frame sent as a candump -L line")
     return ap
 
@@ -127,9 +156,41 @@ class Plan:
         self.notes: list[str] = []
         if self.msg is not None:
             self.notes = codec.encode(self.msg, self.values, 0).notes   # range errors before sending
+        self.attack = args.attack
+        self.attack_only = args.attack_only
+        if self.attack is not None:
+            if args.key_file is None:
+                raise ToolError(f"--attack {self.attack}: needs --key-file (the genuine receivers' keys)")
+            if self.msg is None:
+                raise ToolError(f"--attack {self.attack}: needs --msg")
+            if self.fault != "none":
+                raise ToolError(f"--attack {self.attack}: not with --fault {self.fault}")
+        elif self.attack_only:
+            raise ToolError("--attack-only: needs --attack")
+        self.fv_start = auth.check_fv_start(args.fv_start, args.key_file, args.count)
+        self.sender = None          # the genuine sender of --msg with --key-file
+        self.key = None
+        self.recorded = None        # --attack replay: the first genuine frame
+        if args.key_file is not None:
+            keys = auth.load_keys(args.key_file, codec.path)
+            if self.msg is not None:
+                self.key = keys[self.msg.frame_id]
+                self.sender = secoc.Sender(self.key)
+                self.sender.sync(self.fv_start)
+        self.forged = 0
+
+    def _forgery(self, frame_id: int, payload: bytes) -> bytes:
+        """The attacker's frame of this period (--attack nokey / wrongkey / replay)."""
+        fv = self.sender.last_fv + 1                 # what the next genuine frame carries
+        if self.attack == "nokey":
+            return payload + (fv & secoc.FV_TX_MASK).to_bytes(secoc.FV_TX_BITS // 8, "big") + \
+                secrets.token_bytes(secoc.MAC_TX_BITS // 8)
+        if self.attack == "wrongkey":
+            return secoc.protect(auth.wrong_key(self.key), frame_id, payload, fv)
+        return self.recorded
 
     def frames(self, k: int) -> list[tuple[int, bytes]]:
-        """(id, payload) of period k."""
+        """(id, data) of period k: the payload, or with --key-file the secured frame, and the attacker's."""
         out = []
         if self.msg is not None:
             counter = self.counter_start if self.fault == "stale-counter" else (self.counter_start + k) % 16
@@ -138,10 +199,33 @@ class Plan:
                 data = bytes([data[e2e.BYTE_CRC] ^ 0xFF]) + data[1:]
             elif self.fault == "wrong-dlc":
                 data = data[:self.dlc]
-            out.append((self.msg.frame_id, data))
+            fid = self.msg.frame_id
+            if self.sender is None or len(data) != secoc.PAYLOAD_BYTES:
+                out.append((fid, data))
+            elif self.attack in ("nokey", "wrongkey"):
+                out.append((fid, self._forgery(fid, data)))
+                self.forged += 1
+                if not self.attack_only:
+                    out.append((fid, self._protect(fid, data)))
+            elif self.attack == "replay":
+                if self.recorded is None:
+                    self.recorded = self._protect(fid, data)
+                    out.append((fid, self.recorded))
+                elif not self.attack_only:
+                    out.append((fid, self._protect(fid, data)))
+                out.append((fid, self._forgery(fid, data)))
+                self.forged += 1
+            else:
+                out.append((fid, self._protect(fid, data)))
         for fid in self.flood_ids:
             out.append((fid, bytes([k & 0xFF, (k >> 8) & 0xFF, 0, 0, 0, 0, 0, 0])))
         return out
+
+    def _protect(self, frame_id: int, payload: bytes) -> bytes:
+        try:
+            return self.sender.protect(frame_id, payload)
+        except ValueError as exc:           # freshness exhausted (--count 0 from a high --fv-start)
+            raise ToolError(f"--fv-start {self.fv_start}: {exc}", exit_code=1) from None
 
 
 def run(args) -> int:
@@ -162,7 +246,9 @@ def run(args) -> int:
             if delay > 0:
                 time.sleep(delay)
             for fid, data in plan.frames(k):
-                msg = can.Message(arbitration_id=fid, data=data, is_extended_id=False, dlc=len(data))
+                fd = len(data) > secoc.PAYLOAD_BYTES
+                msg = can.Message(arbitration_id=fid, data=data, is_extended_id=False, dlc=len(data), is_fd=fd,
+                                  bitrate_switch=fd)
                 try:
                     bus.send(msg, timeout=1.0)
                 except can.CanError as exc:
@@ -170,7 +256,7 @@ def run(args) -> int:
                                     f"0x{fid:03X} in period {k} failed ({exc})", exit_code=1) from None
                 sent += 1
                 if args.echo:
-                    print(f"({time.time():.6f}) {args.channel} {fid:03X}#{data.hex().upper()}", flush=True)
+                    print(auth.candump_line(time.time(), args.channel, fid, data), flush=True)
             k += 1
             periods = k
     except KeyboardInterrupt:
@@ -178,7 +264,12 @@ def run(args) -> int:
     finally:
         bus.shutdown()
     what = plan.msg.name if plan.msg is not None else "flood"
-    print(f"{PROG}: sent {sent} frames in {periods} periods ({what}, fault {plan.fault}) "
+    keyed = ""
+    if plan.sender is not None:
+        keyed = f", secured, last freshness {plan.sender.last_fv}"
+        if plan.attack:
+            keyed += f", attack {plan.attack}: {plan.forged} forged"
+    print(f"{PROG}: sent {sent} frames in {periods} periods ({what}, fault {plan.fault}{keyed}) "
           f"on {args.interface}:{args.channel}", file=sys.stderr)
     return 0
 

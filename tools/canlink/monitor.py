@@ -1,6 +1,7 @@
 """Live decoded monitor of a CAN bus carrying dbc/brake.dbc.
 
   tools/can_monitor.py [--interface socketcan --channel vcan0 | --candump FILE]
+                       [--key-file K [--fv-start F]]
                        [--lines] [--duration S] [--count N] [--summary-json FILE]
 
 Every frame is decoded with cantools. A DBC message's DLC is checked; a protected one's CRC-8
@@ -13,6 +14,16 @@ one line per frame with --lines. It ends after --count frames, --duration second
 a candump file), at the end of a candump file, or on Ctrl-C; --summary-json then gets per
 message the frame count, the error counts and the last valid decoded values (written atomically).
 A bad option or input file: one line on stderr, exit status 2.
+
+With --key-file K every frame of a DBC message is first authenticated, as the keyed ECU does
+(docs/SECURITY.md): one SecOC receiver per message, synchronised to --fv-start F (default 0, the
+SIL's base), gives the verdict `auth` = ok, mac (a forgery: another key or a guessed MAC),
+freshness (a replay of a genuine frame, or freshness exhausted) or unsecured (not a 16-byte
+secured frame, e.g. a classic 8-byte one), counted per message. Only a frame that is ok goes on to
+the E2E checks and the signal decode, over its 8-byte payload; a rejected one is dropped before
+them, as the firmware drops it (its E2E verdict is `-`), so forgeries and replays move neither the
+freshness nor the alive counter state. CAN FD frames (`ID##<flags><data>`) of a candump -L log
+are read like classic ones.
 """
 
 from __future__ import annotations
@@ -21,13 +32,14 @@ import json
 import math
 import os
 import signal
+import string
 import sys
 import threading
 import time
 from pathlib import Path
 
 from brakeutil.files import write_atomic
-from . import e2e
+from . import auth, e2e
 from .bus import add_bus_args, open_bus
 from .cli import OneLineParser
 from .dbc import DEFAULT_DBC, SYNC_IDS, Codec, FrameChecker, decode_sync, is_protected
@@ -42,13 +54,15 @@ examples:
   tools/can_monitor.py                                   # vcan0, live table, Ctrl-C ends
   tools/can_monitor.py --lines --count 100 --hide-sync   # 100 frames, one line each
   tools/can_monitor.py --candump dump.log --summary-json summary.json
+  tools/can_monitor.py --key-file my.keys.toml --lines --hide-sync   # auth verdicts beside E2E
 """
+NOT_CHECKED = "-"              # the E2E verdict of a frame dropped by authentication
 
 
 class Entry:
     """What the monitor knows about one identifier."""
 
-    def __init__(self, key: str, frame_id: int, name: str, kind: str, protected: bool):
+    def __init__(self, key: str, frame_id: int, name: str, kind: str, protected: bool, keyed: bool = False):
         self.key = key
         self.frame_id = frame_id
         self.name = name
@@ -56,6 +70,7 @@ class Entry:
         self.protected = protected
         self.count = 0
         self.errors = {k: 0 for k in ERROR_KINDS}
+        self.auth = {k: 0 for k in auth.VERDICTS} if keyed else None   # --key-file's verdicts
         self.last: dict | None = None          # last valid frame's decoded values
         self.last_bad: dict | None = None      # last rejected frame: verdict and payload
         self.first_t: float | None = None
@@ -74,6 +89,8 @@ class Entry:
             out["errors"]["counter"] = self.errors[e2e.ERR_REPEATED] + self.errors[e2e.ERR_SEQUENCE]
             out["errors"]["total"] = sum(self.errors.values())
             out["last_bad"] = self.last_bad
+            if self.auth is not None:
+                out["auth"] = dict(self.auth)
         out["last"] = self.last
         rate = self.rate_hz()
         out["rate_hz"] = round(rate, 3) if rate is not None else None
@@ -89,9 +106,10 @@ def _fmt_value(v) -> str:
 class Monitor:
     """Counts and decodes frames; independent of where they come from."""
 
-    def __init__(self, codec: Codec, hide_sync: bool = False):
+    def __init__(self, codec: Codec, hide_sync: bool = False, authenticator: auth.AuthChecker | None = None):
         self.codec = codec
         self.checker = FrameChecker(codec)
+        self.auth = authenticator
         self.hide_sync = hide_sync
         self.entries: dict[str, Entry] = {}
         self.frames = 0
@@ -106,7 +124,8 @@ class Monitor:
         if ent is None:
             msg = None if extended else self.codec.by_id.get(frame_id)
             if msg is not None:
-                ent = Entry(key, frame_id, msg.name, "dbc", is_protected(msg))
+                ent = Entry(key, frame_id, msg.name, "dbc", is_protected(msg),
+                            self.auth is not None and self.auth.keyed(frame_id))
             elif not extended and frame_id in SYNC_IDS:
                 ent = Entry(key, frame_id, SYNC_IDS[frame_id], "sync", False)
             else:
@@ -115,39 +134,51 @@ class Monitor:
         return ent
 
     def feed(self, t: float, frame_id: int, data: bytes, extended: bool = False, remote: bool = False,
-             error: bool = False) -> tuple[Entry | None, str]:
-        """Count one frame; returns its entry (None for error/remote/hidden frames) and verdict."""
+             error: bool = False) -> tuple[Entry | None, str, str | None]:
+        """Count one frame; returns its entry (None for error/remote/hidden frames), its E2E verdict
+        and its authentication verdict (None when the frame is not authenticated)."""
         if self.t0 is None:
             self.t0 = t
         self.frames += 1
         if error:
             self.error_frames += 1
-            return None, "error-frame"
+            return None, "error-frame", None
         if remote:
             self.remote_frames += 1
-            return None, "remote"
+            return None, "remote", None
         if self.hide_sync and not extended and frame_id in SYNC_IDS:
             self.hidden_sync += 1
-            return None, FrameChecker.SYNC
+            return None, FrameChecker.SYNC, None
         ent = self._entry(frame_id, extended)
         ent.count += 1
         ent.first_t = t if ent.first_t is None else ent.first_t
         ent.last_t = t
         if ent.kind == "sync":
             ent.last = decode_sync(data)
-            return ent, FrameChecker.SYNC
+            return ent, FrameChecker.SYNC, None
         if ent.kind == "unknown":
             ent.last = {"data": bytes(data).hex()}
-            return ent, FrameChecker.UNKNOWN
+            return ent, FrameChecker.UNKNOWN, None
+        verdict_auth = None
+        if ent.auth is not None:
+            verdict_auth, payload = self.auth.check(frame_id, data)
+            ent.auth[verdict_auth] += 1
+            if verdict_auth != auth.OK:
+                ent.last_bad = {"auth": verdict_auth, "data": bytes(data).hex()}
+                return ent, NOT_CHECKED, verdict_auth
+            data = payload
         verdict = self.checker.verdict(frame_id, data)
         if verdict == e2e.OK:
             ent.last = self.codec.decode(self.codec.by_id[frame_id], data)
         else:
             ent.errors[verdict] += 1
             ent.last_bad = {"verdict": verdict, "data": bytes(data).hex()}
-        return ent, verdict
+            if verdict_auth is not None:
+                ent.last_bad["auth"] = verdict_auth
+        return ent, verdict, verdict_auth
 
-    def line(self, t: float, ent: Entry, verdict: str, data: bytes) -> str:
+    def line(self, t: float, ent: Entry, verdict: str, data: bytes, verdict_auth: str | None = None) -> str:
+        """One frame's line: time, id, name, E2E verdict, with --key-file the auth verdict, values."""
         rel = t - (self.t0 or t)
         if ent.kind == "dbc" and verdict == e2e.OK:
             vals = " ".join(f"{k}={_fmt_value(v)}" for k, v in ent.last.items() if k != "crc8")
@@ -155,16 +186,23 @@ class Monitor:
             vals = " ".join(f"{k}={v}" for k, v in ent.last.items())
         else:
             vals = f"data={bytes(data).hex()}"
+        if self.auth is not None:
+            return f"{rel:12.6f} {ent.key:>6} {ent.name:<18} {verdict:<8} {verdict_auth or '-':<9} {vals}"
         return f"{rel:12.6f} {ent.key:>6} {ent.name:<18} {verdict:<8} {vals}"
 
     def table(self, width: int = 160) -> str:
+        keyed = self.auth is not None
+        auth_head = f" {'mac':>5} {'fresh':>5} {'unsec':>5}" if keyed else ""
         head = (f"{'id':>6} {'message':<18} {'count':>8} {'Hz':>7} {'dlc':>5} {'crc':>5} {'rep':>5} {'seq':>5}"
-                f"  last values")
+                f"{auth_head}  last values")
         rows = [head, "-" * min(width, len(head) + 40)]
         for ent in sorted(self.entries.values(), key=lambda e: (e.kind != "dbc", e.frame_id)):
             rate = ent.rate_hz()
             errs = ("".join(f" {ent.errors[k]:>5}" for k in ERROR_KINDS) if ent.kind == "dbc"
                     else " " + f"{'-':>5} " * 3 + f"{'-':>5}")
+            if keyed:
+                errs += ("".join(f" {ent.auth[k]:>5}" for k in auth.VERDICTS if k != auth.OK) if ent.auth is not None
+                         else f" {'-':>5}" * 3)
             last = ""
             if ent.last:
                 last = " ".join(f"{k}={_fmt_value(v)}" for k, v in ent.last.items() if k != "crc8")
@@ -179,11 +217,14 @@ class Monitor:
         sync = {e.name: e.summary() for e in self.entries.values() if e.kind == "sync"}
         unknown = {e.key: e.count for e in self.entries.values() if e.kind == "unknown"}
         totals = {k: sum(m["errors"][k] for m in dbc.values()) for k in ERROR_KINDS}
-        return {"source": source, "dbc": self.codec.path, "frames": self.frames, "error_frames": self.error_frames,
-                "remote_frames": self.remote_frames, "errors": totals,
-                "messages": dict(sorted(dbc.items(), key=lambda kv: kv[1]["id"])),
-                "sync": sync, "sync_hidden": self.hidden_sync, "unknown_ids": dict(sorted(unknown.items())),
-                "unknown_frames": sum(unknown.values())}
+        out = {"source": source, "dbc": self.codec.path, "frames": self.frames, "error_frames": self.error_frames,
+               "remote_frames": self.remote_frames, "errors": totals}
+        if self.auth is not None:
+            out["auth"] = {k: sum(m["auth"][k] for m in dbc.values() if "auth" in m) for k in auth.VERDICTS}
+        out.update({"messages": dict(sorted(dbc.items(), key=lambda kv: kv[1]["id"])),
+                    "sync": sync, "sync_hidden": self.hidden_sync, "unknown_ids": dict(sorted(unknown.items())),
+                    "unknown_frames": sum(unknown.values())})
+        return out
 
 
 def parse_candump_line(path: str, lineno: int, line: str):
@@ -206,6 +247,8 @@ def parse_candump_line(path: str, lineno: int, line: str):
     error = extended and bool(raw_id & CAN_ERR_FLAG)
     remote = data_s.upper().startswith("R")
     if data_s.startswith("#"):            # CAN FD: ID##<flags nibble><data>
+        if len(data_s) < 2 or data_s[1] not in string.hexdigits:
+            raise ToolError(f"{path}:{lineno}: CAN FD frame without its flags digit ({parts[2][:60]!r})")
         data_s = data_s[2:]
     data = b""
     if not remote:
@@ -232,6 +275,9 @@ def build_parser() -> OneLineParser:
     ap.add_argument("--count", type=int, metavar="N", help="stop after N frames")
     ap.add_argument("--refresh-s", type=float, default=0.5, metavar="S", help="table refresh period (0.5)")
     ap.add_argument("--summary-json", metavar="FILE", help="write the summary at the end (atomic)")
+    ap.add_argument("--key-file", metavar="K", help="authenticate every DBC frame with the keys of K (SecOC)")
+    ap.add_argument("--fv-start", type=int, default=0, metavar="F",
+                    help="freshness base with --key-file: the first frame accepted is above F (default 0)")
     return ap
 
 
@@ -252,15 +298,19 @@ def run(args, out=sys.stdout, on_ready=None, stop: threading.Event | None = None
     """The monitor; on_ready() is called once the bus is open (tests start injecting then)."""
     _check_args(args)
     codec = Codec.open(args.dbc)
-    mon = Monitor(codec, hide_sync=args.hide_sync)
+    fv_start = auth.check_fv_start(args.fv_start, args.key_file)
+    authenticator = None
+    if args.key_file is not None:
+        authenticator = auth.AuthChecker(auth.load_keys(args.key_file, codec.path), fv_start)
+    mon = Monitor(codec, hide_sync=args.hide_sync, authenticator=authenticator)
     stop = stop or threading.Event()
     live_table = not args.lines and out.isatty()
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, lambda *_: stop.set())
 
-    def show(t, ent, verdict, data):
+    def show(t, ent, verdict, verdict_auth, data):
         if args.lines and ent is not None:
-            print(mon.line(t, ent, verdict, data), file=out, flush=True)
+            print(mon.line(t, ent, verdict, data, verdict_auth), file=out, flush=True)
 
     source = args.candump or f"{args.interface}:{args.channel}"
     try:
@@ -279,8 +329,8 @@ def run(args, out=sys.stdout, on_ready=None, stop: threading.Event | None = None
                     t, fid, data, ext, rem, err = fr
                     if args.duration is not None and mon.t0 is not None and t - mon.t0 >= args.duration:
                         break
-                    ent, verdict = mon.feed(t, fid, data, ext, rem, err)
-                    show(t, ent, verdict, data)
+                    ent, verdict, verdict_auth = mon.feed(t, fid, data, ext, rem, err)
+                    show(t, ent, verdict, verdict_auth, data)
                     if (args.count is not None and mon.frames >= args.count) or stop.is_set():
                         break
         else:
@@ -298,9 +348,10 @@ def run(args, out=sys.stdout, on_ready=None, stop: threading.Event | None = None
                     wait = 0.1 if args.duration is None else max(0.0, min(0.1, start + args.duration - now))
                     msg = bus.recv(timeout=wait)
                     if msg is not None:
-                        ent, verdict = mon.feed(msg.timestamp, msg.arbitration_id, bytes(msg.data),
-                                                msg.is_extended_id, msg.is_remote_frame, msg.is_error_frame)
-                        show(msg.timestamp, ent, verdict, bytes(msg.data))
+                        ent, verdict, verdict_auth = mon.feed(msg.timestamp, msg.arbitration_id, bytes(msg.data),
+                                                              msg.is_extended_id, msg.is_remote_frame,
+                                                              msg.is_error_frame)
+                        show(msg.timestamp, ent, verdict, verdict_auth, bytes(msg.data))
                         if args.count is not None and mon.frames >= args.count:
                             break
                     if live_table and time.monotonic() >= next_draw:
@@ -321,7 +372,9 @@ def run(args, out=sys.stdout, on_ready=None, stop: threading.Event | None = None
     e = summary["errors"]
     print(f"{PROG}: {summary['frames']} frames, {len(summary['messages'])} DBC messages, "
           f"errors dlc {e['dlc']} crc {e['crc']} repeated {e['repeated']} sequence {e['sequence']}, "
-          f"unknown {summary['unknown_frames']}", file=sys.stderr)
+          f"unknown {summary['unknown_frames']}"
+          + (", auth ok {ok} mac {mac} freshness {freshness} unsecured {unsecured}".format(**summary["auth"])
+             if "auth" in summary else ""), file=sys.stderr)
     return 0
 
 
