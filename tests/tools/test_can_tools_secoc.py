@@ -336,7 +336,7 @@ def test_inject_fv_start_below_last_value_sends_one_frame_and_refuses_two(channe
 def _trailers(out: str) -> list[tuple[int, bytes]]:
     frames = []
     for line in out.splitlines():
-        t, fid, data, *_ = can_monitor.parse_candump_line("echo", 1, line)
+        _, fid, data, *_ = can_monitor.parse_candump_line("echo", 1, line)
         frames.append((fid, data))
     return frames
 
