@@ -362,3 +362,22 @@ def test_inject_trailers_equal_firmware_cmac_tool_protect(channel, key_file, cap
     r = subprocess.run([CMAC_TOOL], input="\n".join(lines) + "\n", capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert r.stdout.split() == expected
+
+
+def test_auth_checker_verdict_edges_exhausted_freshness_and_old_replay(key_file):
+    keys = secoc_keys.load(key_file)
+    key = keys[BMS_ID]
+    payload = bytes(8)
+    end = auth.AuthChecker(keys, secoc.FV_MAX - 1)
+    assert end.check(BMS_ID, secoc.protect(key, BMS_ID, payload, secoc.FV_MAX)) == (auth.OK, payload)
+    assert end.check(BMS_ID, secoc.protect(key, BMS_ID, payload, 5))[0] == auth.FRESHNESS, "nothing above FV_MAX"
+    rx = auth.AuthChecker(keys, 0)
+    first = secoc.protect(key, BMS_ID, payload, 1)
+    assert rx.check(BMS_ID, first)[0] == auth.OK
+    assert rx.check(BMS_ID, secoc.protect(key, BMS_ID, payload, 0x10000))[0] == auth.OK   # 65 535 lost frames
+    assert rx.check(BMS_ID, secoc.protect(key, BMS_ID, payload, 0x10000))[0] == auth.FRESHNESS  # replay at once
+    assert rx.check(BMS_ID, first)[0] == auth.FRESHNESS, "FV 1 is within 65 536 below L = 0x10000"
+    assert rx.check(BMS_ID, secoc.protect(key, BMS_ID, payload, 0x10001))[0] == auth.OK
+    assert rx.check(BMS_ID, first)[0] == auth.MAC, "a replay from 65 536 values or more back reads as mac"
+    assert rx.check(BMS_ID, payload)[0] == auth.UNSECURED
+    assert rx.check(BMS_ID, secoc.protect(key, BMS_ID, payload, 0x10002)) == (auth.OK, payload), "still in step"

@@ -10,8 +10,9 @@ F + 1.
 Verdicts of a received frame of a keyed message, in the order they are decided:
   unsecured  not a 16-byte frame (a classic 8-byte frame, or any other length)
   freshness  the receiver has no value to rebuild from (freshness exhausted), or the frame is a
-             replay: its MAC is right for the value 65 536 below the one rebuilt, a value at or
-             below the last accepted one (a frame recorded more than 65 536 frames back shows as mac)
+             replay: its MAC is right for the value 65 536 below the one rebuilt, one of the
+             65 536 values up to the last accepted one (a frame whose value is 65 536 or more
+             below the last accepted one shows as mac)
   mac        the MAC is wrong for the rebuilt value (a forgery: another key, a guessed MAC)
   ok         authentic and fresh; the receiver's last value moves to the frame's
 Only ok moves the receiver, so forgeries and replays cannot desynchronise it.
