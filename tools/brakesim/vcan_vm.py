@@ -310,7 +310,31 @@ def auth_checks(out):
         tag = fault.split("@")[0] if fault else "keyed"
         summary, trace = os.path.join(adir, f"{tag}.json"), os.path.join(adir, f"{tag}.csv")
         cmd = [SIL, *args, "--summary-json", summary, "--trace-csv", trace, "--link", "vcan", "--can-if", CAN_IF]
+        # An outside client on the bus beside the run: can_monitor (python-can) verifying every frame
+        # with the same key file, stopped by SIGINT once the run is over.
+        mon_json = os.path.join(adir, f"{tag}.monitor.json")
+        mon_lines = os.path.join(adir, f"{tag}.monitor.lines")
+        with open(mon_lines, "w", encoding="utf-8") as mon_out:
+            mon = subprocess.Popen([sys.executable, os.path.join(ROOT, "tools", "can_monitor.py"), "--interface",
+                                    "socketcan", "--channel", CAN_IF, "--key-file", keys, "--hide-sync", "--lines",
+                                    "--summary-json", mon_json], stdout=mon_out, stderr=subprocess.PIPE, text=True)
+        # Probe frames until the monitor prints one: its socket is open before the run's first frame.
+        t_end = time.monotonic() + READER_READY_S
+        while time.monotonic() < t_end and mon.poll() is None:
+            subprocess.run(["cansend", CAN_IF, f"{START_ID:03X}#"], check=False)
+            time.sleep(0.2)
+            if os.path.getsize(mon_lines) > 0:
+                break
         p = subprocess.run(cmd, capture_output=True, text=True, timeout=RUN_TIMEOUT_S)
+        mon.send_signal(signal.SIGINT)
+        try:
+            mon.wait(timeout=60)
+        except subprocess.TimeoutExpired:
+            mon.kill()
+        mon_auth = None
+        if os.path.exists(mon_json):
+            with open(mon_json, encoding="utf-8") as f:
+                mon_auth = json.load(f).get("auth")
         if p.returncode != 0:
             results.append({"name": f"authenticated vcan {tag}", "ok": False,
                             "detail": (p.stderr.strip().splitlines() or [f"exit {p.returncode}"])[-1]})
@@ -332,6 +356,19 @@ def auth_checks(out):
                 "trace identical to the direct call but for DIAG_ID_AUTH reporting the attack")
         results.append({"name": f"authenticated vcan ({tag}): {what}, the ECU dropped {want} frames", "ok": ok,
                         "detail": "" if ok else f"trace same {same_t}, summary same {same_s}, dropped {dropped}"})
+        # The monitor saw the genuine frames of both directions verify and only the attack's frames fail,
+        # each with the attack's verdict (a replay it reports as stale freshness, a wrong key as a bad MAC).
+        # A Python monitor in the emulated guest keeps up with only part of the bus (its socket drops
+        # frames it has no time for), so it is held to what it saw, not to the ECU's exact count.
+        kind = "freshness" if tag == "replay" else "mac"
+        other = "mac" if kind == "freshness" else "freshness"
+        a = mon_auth or {}
+        mon_ok = (mon_auth is not None and a.get("ok", 0) > 1000 and a.get("unsecured", -1) == 0 and
+                  (a.get(kind, -1) == 0 if not fault else 0 < a.get(kind, 0) <= want) and a.get(other, -1) == 0)
+        results.append({"name": f"authenticated vcan ({tag}): can_monitor --key-file on the bus verifies the genuine "
+                                f"frames{' and fails only the attack frames, as ' + kind if fault else ''}",
+                        "ok": mon_ok, "monitor": a,
+                        "detail": "" if mon_ok else f"monitor auth counts {mon_auth} ({mon.stderr.read()[-200:]})"})
     return results
 
 

@@ -18,10 +18,12 @@ def add_bus_args(ap: argparse.ArgumentParser) -> None:
 
 
 def open_bus(interface: str, channel: str):
-    """A python-can bus; ToolError naming the options when it cannot be opened."""
+    """A python-can bus, open for CAN FD frames too (the authenticated frames are 16-byte CAN FD:
+    a SocketCAN socket gets them only when it asks for them); ToolError naming the options when it
+    cannot be opened."""
     import can
     try:
-        return can.Bus(interface=interface, channel=channel)
+        return can.Bus(interface=interface, channel=channel, fd=True)
     except (can.CanError, OSError, ValueError, ImportError, NotImplementedError) as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise ToolError(f"--interface {interface} --channel {channel}: cannot open the CAN bus ({reason})") from None
