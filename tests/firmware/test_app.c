@@ -28,24 +28,7 @@ void setUp(void)
     cal.crc32 = calib_check_crc32(&cal); /* over this copy's bytes */
     (void)memset(&app, 0xA5, sizeof app); /* app_init must not rely on a zeroed record */
     (void)memset(counter, 0, sizeof counter);
-    /* 60 km/h, z about 0.2 by pedal and MCP, healthy motors and battery (as test_ecu). */
-    bus = (brake_inputs_t){0};
-    bus.master_cyl_pressure_kPa = 100 + fxp_muldiv_round_sat(6554, 10000, FXP_Q15_ONE);
-    bus.brake_pedal_permille = 300;
-    bus.brake_pedal_b_permille = 300;
-    const int32_t w = fxp_muldiv_round_sat(16667, 1000000, CALIB_FIXTURE_RADIUS_um);
-    for (int i = 0; i < BRAKE_WHEELS; i++) {
-        bus.wheel_speed_mradps[i] = w;
-    }
-    const int32_t rpm = fxp_muldiv_round_sat(w, 60 * CALIB_FIXTURE_RATIO_milli, 6283 * 1000);
-    bus.motor_speed_front_rpm = rpm;
-    bus.motor_speed_rear_rpm = rpm;
-    bus.motor_regen_avail_front_mNm = 200000;
-    bus.motor_regen_avail_rear_mNm = 200000;
-    bus.bms_charge_power_limit_W = 100000;
-    bus.bms_charge_current_limit_mA = 500000;
-    bus.bms_pack_voltage_mV = 144000;
-    bus.bms_soc_permille = 400;
+    bus = fake_car_braking_60kmh(); /* 60 km/h, z about 0.2, healthy motors and battery */
 }
 void tearDown(void) {}
 

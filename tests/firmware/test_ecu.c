@@ -27,24 +27,7 @@ void setUp(void)
         counter[i] = 0u;
     }
     now = 0u;
-    /* 60 km/h, z about 0.2 by MCP, healthy motors and battery (as test_brake_ctrl). */
-    sent = (brake_inputs_t){0};
-    sent.master_cyl_pressure_kPa = 100 + fxp_muldiv_round_sat(6554, 10000, FXP_Q15_ONE);
-    sent.brake_pedal_permille = 300; /* z 0.2 on the fixture's pedal map too (0.1 at 200, 0.3 at 400) */
-    sent.brake_pedal_b_permille = 300;
-    const int32_t w = fxp_muldiv_round_sat(16667, 1000000, CALIB_FIXTURE_RADIUS_um);
-    for (int i = 0; i < BRAKE_WHEELS; i++) {
-        sent.wheel_speed_mradps[i] = w;
-    }
-    const int32_t rpm = fxp_muldiv_round_sat(w, 60 * CALIB_FIXTURE_RATIO_milli, 6283 * 1000);
-    sent.motor_speed_front_rpm = rpm;
-    sent.motor_speed_rear_rpm = rpm;
-    sent.motor_regen_avail_front_mNm = 200000;
-    sent.motor_regen_avail_rear_mNm = 200000;
-    sent.bms_charge_power_limit_W = 100000;
-    sent.bms_charge_current_limit_mA = 500000;
-    sent.bms_pack_voltage_mV = 144000;
-    sent.bms_soc_permille = 400;
+    sent = fake_car_braking_60kmh(); /* 60 km/h, z about 0.2, healthy motors and battery */
 }
 void tearDown(void) {}
 

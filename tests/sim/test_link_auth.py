@@ -16,9 +16,10 @@ import io
 import os
 import re
 import subprocess
-import sys
 
 import pytest
+
+from brakeutil import secoc_keys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SIL = os.path.join(ROOT, "build", "host", "sil")
@@ -36,9 +37,7 @@ COUNTS = re.compile(r"ECU rx errors crc (\d+), counter (\d+), dlc (\d+), timeout
 @pytest.fixture(scope="module")
 def key_file(tmp_path_factory):
     path = tmp_path_factory.mktemp("keys") / "test.keys.toml"
-    r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "secoc_keys.py"), "generate", str(path)],
-                       capture_output=True, text=True, timeout=60)
-    assert r.returncode == 0, r.stderr
+    secoc_keys.generate(path)
     return str(path)
 
 

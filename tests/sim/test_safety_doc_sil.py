@@ -18,14 +18,13 @@ import csv
 import json
 import os
 import subprocess
-import sys
-
 import tomllib
 
 import pytest
 
 from brakecheck import safety_doc
 from brakesim import fault_matrix
+from brakeutil import secoc_keys
 
 import fault_effect
 
@@ -72,9 +71,7 @@ def clean_stop_m(tmp_path_factory):
 def key_file(tmp_path_factory):
     """A key file of the test's own (the attack rows need authentication on)."""
     path = tmp_path_factory.mktemp("keys") / "rows.keys.toml"
-    r = subprocess.run([sys.executable, os.path.join(ROOT, "tools", "secoc_keys.py"), "generate", str(path)],
-                       capture_output=True, text=True, timeout=60)
-    assert r.returncode == 0, r.stderr
+    secoc_keys.generate(path)
     return str(path)
 
 

@@ -41,7 +41,8 @@ class MonitorThread:
                      "--lines", "--summary-json", str(self.summary_path), *extra]
         self.ready = threading.Event()
         self.rc = None
-        self.out = open(tmp_path / f"lines-{channel}.txt", "w+", encoding="utf-8")
+        self.out_path = tmp_path / f"lines-{channel}.txt"
+        self.out = open(self.out_path, "w+", encoding="utf-8")
         self.thread = threading.Thread(target=self._run)
 
     def _run(self):
@@ -60,6 +61,9 @@ class MonitorThread:
         assert self.rc == 0
         with open(self.summary_path, encoding="utf-8") as f:
             return json.load(f)
+
+    def lines(self):
+        return self.out_path.read_text(encoding="utf-8").splitlines()
 
 
 def inject(channel, *args):

@@ -9,7 +9,6 @@ are the firmware's (build/host/cmac_tool protect)."""
 import json
 import os
 import subprocess
-import threading
 import uuid
 
 import can
@@ -20,13 +19,13 @@ from canlink import auth
 from canlink import inject as can_inject
 from canlink import monitor as can_monitor
 from canlink.dbc import Codec
+from test_can_tools import MonitorThread, inject
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 CMAC_TOOL = os.path.join(ROOT, "build", "host", "cmac_tool")
 NO_ERRORS = {"dlc": 0, "crc": 0, "repeated": 0, "sequence": 0}
 NO_AUTH = {"ok": 0, "mac": 0, "freshness": 0, "unsecured": 0}
 BMS_GOOD = ["--set", "bms_charge_power_limit_W=16777215", "--set", "bms_charge_current_limit_mA=150000"]
-SAFETY_S = "30"     # the monitor ends on --count; this only keeps a broken run from hanging
 CODEC = Codec.open()
 BMS_ID = CODEC.by_name["BMS_LIMITS"].frame_id
 
@@ -43,44 +42,11 @@ def key_file(tmp_path):
     return str(path)
 
 
-class KeyedMonitor:
+class KeyedMonitor(MonitorThread):
     """can_monitor.main --key-file in a thread on a virtual channel, ended by --count frames."""
 
     def __init__(self, channel, count, tmp_path, key_file, extra=()):
-        self.summary_path = tmp_path / f"summary-{channel}.json"
-        self.argv = ["--interface", "virtual", "--channel", channel, "--count", str(count), "--duration", SAFETY_S,
-                     "--lines", "--summary-json", str(self.summary_path), "--key-file", key_file, *extra]
-        self.ready = threading.Event()
-        self.rc = None
-        self.out_path = tmp_path / f"lines-{channel}.txt"
-        self.out = open(self.out_path, "w+", encoding="utf-8")
-        self.thread = threading.Thread(target=self._run)
-
-    def _run(self):
-        self.rc = can_monitor.main(self.argv, out=self.out, on_ready=self.ready.set)
-
-    def __enter__(self):
-        self.thread.start()
-        assert self.ready.wait(10), "monitor did not open the bus"
-        return self
-
-    def __exit__(self, *exc):
-        self.thread.join(float(SAFETY_S) + 10)
-        self.out.close()
-
-    def summary(self):
-        assert self.rc == 0
-        with open(self.summary_path, encoding="utf-8") as f:
-            return json.load(f)
-
-    def lines(self):
-        return self.out_path.read_text(encoding="utf-8").splitlines()
-
-
-def inject(channel, *args):
-    rc = can_inject.main(["--interface", "virtual", "--channel", channel, "--period-ms", "0", *args])
-    assert rc == 0
-    return rc
+        super().__init__(channel, count, tmp_path, ["--key-file", key_file, *extra])
 
 
 def msg_of(summary, name):
