@@ -55,15 +55,38 @@ int ecu_secoc_setup(ecu_t *e, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_B
     return BRAKE_OK;
 }
 
+int ecu_frame_protect(cmac_ctx_t *key, secoc_tx_t *tx, hal_can_frame_t *f)
+{
+    if (f == NULL) {
+        return BRAKE_ERR_NULL;
+    }
+    if (f->dlc != (uint8_t)SECOC_PAYLOAD_BYTES) {
+        return BRAKE_ERR_CAN_DLC;
+    }
+    const int rc = secoc_protect(key, tx, (uint16_t)f->id, f->data, &f->data[SECOC_PAYLOAD_BYTES]);
+    if (rc == (int)BRAKE_OK) {
+        f->dlc = (uint8_t)SECOC_FRAME_BYTES;
+    }
+    return rc;
+}
+
+int ecu_frame_verify(cmac_ctx_t *key, secoc_rx_t *rx, const hal_can_frame_t *f)
+{
+    if (f == NULL) {
+        return BRAKE_ERR_NULL;
+    }
+    if (f->dlc != (uint8_t)SECOC_FRAME_BYTES) {
+        return BRAKE_ERR_CRYPTO_MAC;
+    }
+    return secoc_verify(key, rx, (uint16_t)f->id, f->data, &f->data[SECOC_PAYLOAD_BYTES]);
+}
+
 /* The secured frame's check of received message i: BRAKE_OK and the
  * authentic payload's length in *dlc, or the counted rejection. */
 static int rx_authenticate(ecu_t *e, unsigned i, const hal_can_frame_t *f, uint8_t *dlc)
 {
     ecu_secoc_t *a = &e->secoc;
-    int rc = (int)BRAKE_ERR_CRYPTO_MAC;
-    if (f->dlc == (uint8_t)SECOC_FRAME_BYTES) {
-        rc = secoc_verify(&a->rx_key[i], &a->rx[i], (uint16_t)f->id, f->data, &f->data[SECOC_PAYLOAD_BYTES]);
-    }
+    const int rc = ecu_frame_verify(&a->rx_key[i], &a->rx[i], f);
     if (rc != (int)BRAKE_OK) {
         count(&a->auth_errors);
         return rc;
@@ -228,10 +251,8 @@ int ecu_step(ecu_t *e, uint32_t now_us, brake_outputs_t *out, hal_can_frame_t tx
         e->tx_counter[i] = e2e_counter_next(e->tx_counter[i]);
         /* A frame whose trailer cannot be made (freshness exhausted) goes
          * out unauthenticated: every receiver drops it. */
-        if (e->secoc.enabled &&
-            secoc_protect(&e->secoc.tx_key[i], &e->secoc.tx[i], (uint16_t)tx[i].id, tx[i].data,
-                          &tx[i].data[SECOC_PAYLOAD_BYTES]) == (int)BRAKE_OK) {
-            tx[i].dlc = (uint8_t)SECOC_FRAME_BYTES;
+        if (e->secoc.enabled) {
+            (void)ecu_frame_protect(&e->secoc.tx_key[i], &e->secoc.tx[i], &tx[i]);
         }
     }
     if (out != NULL) {

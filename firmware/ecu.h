@@ -111,6 +111,19 @@ int ecu_init(ecu_t *e, const brake_calib_t *calib);
 int ecu_secoc_setup(ecu_t *e, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
                     const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES], uint32_t fv_base);
 
+/* Secure frame f in place with key and sender state tx: its payload
+ * (SECOC_PAYLOAD_BYTES) gets the trailer after it and f the DLC
+ * SECOC_FRAME_BYTES. Returns BRAKE_OK, or BRAKE_ERR_CAN_DLC (f is not one
+ * payload long) or secoc_protect's error, f then unchanged (unauthenticated).
+ * Used by both ends of a link (the plant side too). */
+int ecu_frame_protect(cmac_ctx_t *key, secoc_tx_t *tx, hal_can_frame_t *f);
+
+/* Whether f is a secured frame that authenticates with key and receiver
+ * state rx (its payload is then f's first SECOC_PAYLOAD_BYTES): BRAKE_OK,
+ * BRAKE_ERR_CRYPTO_MAC for a frame of another length, or secoc_verify's
+ * error (counted in rx). */
+int ecu_frame_verify(cmac_ctx_t *key, secoc_rx_t *rx, const hal_can_frame_t *f);
+
 /* Take one received frame at now_us: with authentication, the secured
  * frame's check first (a frame that fails it is dropped and counted in
  * e->secoc.auth_errors and never reaches the E2E check or the signals);

@@ -57,6 +57,14 @@ int link_plant_auth(link_plant_t *lp, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][A
     return LINK_OK;
 }
 
+/* What the attacker's frames say: an emergency brake demand by every demand
+ * sensor, full accelerator, stopped wheels, and more regen than any motor or
+ * battery of the calibrations can take. */
+#define EVIL_MCP_kPa 15000
+#define EVIL_PEDAL_permille 1000
+#define EVIL_REGEN_AVAIL_mNm 250000
+#define EVIL_CHARGE_POWER_W 1000000
+
 /* An attacker's frame of message i (kind LINK_FAULT_FORGE_*), with the alive
  * counter the genuine frame of this tick carries, or the recorded genuine
  * frame (LINK_FAULT_REPLAY). */
@@ -67,16 +75,16 @@ static hal_can_frame_t forgery(link_auth_t *a, unsigned i, int kind, const brake
         return a->recorded[i];
     }
     brake_inputs_t evil = *in;
-    evil.master_cyl_pressure_kPa = 15000;
-    evil.brake_pedal_permille = 1000;
-    evil.brake_pedal_b_permille = 1000;
-    evil.accel_pedal_permille = 1000;
+    evil.master_cyl_pressure_kPa = EVIL_MCP_kPa;
+    evil.brake_pedal_permille = EVIL_PEDAL_permille;
+    evil.brake_pedal_b_permille = EVIL_PEDAL_permille;
+    evil.accel_pedal_permille = EVIL_PEDAL_permille;
     for (int w = 0; w < BRAKE_WHEELS; w++) {
         evil.wheel_speed_mradps[w] = 0;
     }
-    evil.motor_regen_avail_front_mNm = 250000;
-    evil.motor_regen_avail_rear_mNm = 250000;
-    evil.bms_charge_power_limit_W = 1000000;
+    evil.motor_regen_avail_front_mNm = EVIL_REGEN_AVAIL_mNm;
+    evil.motor_regen_avail_rear_mNm = EVIL_REGEN_AVAIL_mNm;
+    evil.bms_charge_power_limit_W = EVIL_CHARGE_POWER_W;
     hal_can_frame_t f;
     (void)can_msgs_pack_rx(i, &evil, counter, &f);
     if (kind == LINK_FAULT_FORGE_WRONGKEY) {
@@ -84,9 +92,11 @@ static hal_can_frame_t forgery(link_auth_t *a, unsigned i, int kind, const brake
         f.dlc = (uint8_t)SECOC_FRAME_BYTES;
     } else if (kind == LINK_FAULT_FORGE_NOKEY) {
         const uint32_t fv = a->send[i].fv + 1u;
-        f.data[SECOC_PAYLOAD_BYTES] = (uint8_t)(fv >> 8);
+        f.data[SECOC_PAYLOAD_BYTES] = (uint8_t)(fv >> 8); /* the freshness value's low 16 bits, big-endian */
         f.data[SECOC_PAYLOAD_BYTES + 1u] = (uint8_t)fv;
-        for (unsigned b = SECOC_PAYLOAD_BYTES + 2u; b < SECOC_FRAME_BYTES; b++) {
+        /* The guessed MAC: an arbitrary pattern that changes with the counter
+         * (any guess passes with a chance of 2^-48). */
+        for (unsigned b = SECOC_PAYLOAD_BYTES + SECOC_FV_TX_BYTES; b < SECOC_FRAME_BYTES; b++) {
             f.data[b] = (uint8_t)(0xA5u ^ (b * 29u) ^ (unsigned)counter);
         }
         f.dlc = (uint8_t)SECOC_FRAME_BYTES;
@@ -135,10 +145,8 @@ size_t link_plant_pack(link_plant_t *lp, uint64_t tick, const brake_inputs_t *in
         } else if (bms && kind == LINK_FAULT_BMS_DLC) {
             f->dlc = (uint8_t)(CAN_MSGS_DLC - 1u);
         }
-        if (a->enabled && f->dlc == CAN_MSGS_DLC &&
-            secoc_protect(&a->send_key[i], &a->send[i], (uint16_t)f->id, f->data, &f->data[SECOC_PAYLOAD_BYTES]) ==
-                BRAKE_OK) {
-            f->dlc = (uint8_t)SECOC_FRAME_BYTES;
+        if (a->enabled) {
+            (void)ecu_frame_protect(&a->send_key[i], &a->send[i], f); /* a shortened (bms-dlc) frame stays as it is */
         }
         if (a->enabled && tick == LINK_REPLAY_TICK) {
             a->recorded[i] = *f;
@@ -167,9 +175,7 @@ int link_plant_unpack(link_plant_t *lp, const hal_can_frame_t *frames, size_t n,
         hal_can_frame_t payload = *f;
         if (lp->auth.enabled) {
             link_auth_t *a = &lp->auth;
-            if (f->dlc != SECOC_FRAME_BYTES ||
-                secoc_verify(&a->recv_key[idx], &a->recv[idx], (uint16_t)f->id, f->data,
-                             &f->data[SECOC_PAYLOAD_BYTES]) != BRAKE_OK) {
+            if (ecu_frame_verify(&a->recv_key[idx], &a->recv[idx], f) != BRAKE_OK) {
                 snprintf(err, err_len, "link: ECU frame 0x%03x fails its authentication", (unsigned)f->id);
                 return LINK_ERR_FRAME;
             }

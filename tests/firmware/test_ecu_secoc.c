@@ -62,24 +62,7 @@ void setUp(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_secoc_setup(&clean, rx_keys, tx_keys, FV_BASE));
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_secoc_setup(&forged, rx_keys, tx_keys, FV_BASE));
     now = 0u;
-    /* 60 km/h, z about 0.2 by MCP and both pedal sensors, healthy motors and battery (as test_ecu.c). */
-    sent = (brake_inputs_t){0};
-    sent.master_cyl_pressure_kPa = 100 + fxp_muldiv_round_sat(6554, 10000, FXP_Q15_ONE);
-    sent.brake_pedal_permille = 300;
-    sent.brake_pedal_b_permille = 300;
-    const int32_t w = fxp_muldiv_round_sat(16667, 1000000, CALIB_FIXTURE_RADIUS_um);
-    for (int i = 0; i < BRAKE_WHEELS; i++) {
-        sent.wheel_speed_mradps[i] = w;
-    }
-    const int32_t rpm = fxp_muldiv_round_sat(w, 60 * CALIB_FIXTURE_RATIO_milli, 6283 * 1000);
-    sent.motor_speed_front_rpm = rpm;
-    sent.motor_speed_rear_rpm = rpm;
-    sent.motor_regen_avail_front_mNm = 200000;
-    sent.motor_regen_avail_rear_mNm = 200000;
-    sent.bms_charge_power_limit_W = 100000;
-    sent.bms_charge_current_limit_mA = 500000;
-    sent.bms_pack_voltage_mV = 144000;
-    sent.bms_soc_permille = 400;
+    sent = fake_car_braking_60kmh(); /* 60 km/h, z about 0.2, healthy motors and battery */
 }
 void tearDown(void) {}
 
@@ -286,6 +269,24 @@ static void test_ecu_step_auth_fault_heals_one_second_after_the_attack(void)
     TEST_ASSERT_EQUAL_UINT32(0u, o.diag_active_mask & DIAG_BIT(DIAG_ID_AUTH));
 }
 
+static void test_ecu_frame_protect_not_one_payload_long_unchanged_verify_needs_secured_length(void)
+{
+    hal_can_frame_t f;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_pack_rx(CAN_MSGS_RX_DRIVER_DEMAND, &sent, 0u, &f));
+    f.dlc = (uint8_t)(CAN_MSGS_DLC - 1u);
+    const hal_can_frame_t before = f;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CAN_DLC, ecu_frame_protect(&plant_key[0], &plant_tx[0], &f));
+    TEST_ASSERT_EQUAL_MEMORY(&before, &f, sizeof f);
+    TEST_ASSERT_EQUAL_UINT32(FV_BASE, plant_tx[0].fv);
+    f.dlc = CAN_MSGS_DLC;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_MAC, ecu_frame_verify(&plant_key[0], &clean.secoc.rx[0], &f));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_frame_protect(&plant_key[0], &plant_tx[0], &f));
+    TEST_ASSERT_EQUAL_UINT8(SECOC_FRAME_BYTES, f.dlc);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_frame_verify(&plant_key[0], &clean.secoc.rx[0], &f));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, ecu_frame_protect(&plant_key[0], &plant_tx[0], NULL));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, ecu_frame_verify(&plant_key[0], &clean.secoc.rx[0], NULL));
+}
+
 static void test_ecu_secoc_setup_null_returns_err_null_stays_off(void)
 {
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_init(&clean, &cal));
@@ -307,6 +308,7 @@ int main(void)
     RUN_TEST(test_ecu_rx_frame_only_forgeries_message_times_out);
     RUN_TEST(test_ecu_step_three_ticks_of_forgeries_not_reported_four_reported);
     RUN_TEST(test_ecu_step_auth_fault_heals_one_second_after_the_attack);
+    RUN_TEST(test_ecu_frame_protect_not_one_payload_long_unchanged_verify_needs_secured_length);
     RUN_TEST(test_ecu_secoc_setup_null_returns_err_null_stays_off);
     return UNITY_END();
 }
