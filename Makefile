@@ -417,7 +417,8 @@ $(BUILD)/host/can_msgs_tool: $(BUILD)/host/obj/host_sim/can_msgs_tool_main.o $(c
 	$(call step,LD,$@)$(CC) $^ -o $@
 
 # The firmware's AES-128 CMAC on stdin/stdout, for tests/tools/test_cmac_cross.py.
-$(BUILD)/host/cmac_tool: $(BUILD)/host/obj/host_sim/cmac_tool_main.o $(call obj,host,$(FW_SRCS))
+$(BUILD)/host/cmac_tool: $(BUILD)/host/obj/host_sim/cmac_tool_main.o $(BUILD)/host/obj/host_sim/cli.o \
+                         $(call obj,host,$(FW_SRCS))
 	$(call step,LD,$@)$(CC) $^ -o $@
 
 all: $(BUILD)/host/brake_ecu

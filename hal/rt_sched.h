@@ -17,6 +17,7 @@
 #define RT_SCHED_PRIO_MAX 99
 #define RT_SCHED_PRIO_DEFAULT 80 /* above the kernel's threaded IRQs (50), below its watchdogs (99) */
 #define RT_SCHED_NO_CPU (-1)
+#define RT_SCHED_CPU_MAX 1023 /* the highest CPU number an option accepts (glibc's CPU_SETSIZE is 1024) */
 
 #define RT_SCHED_LOCKED (1u << 0) /* mlockall(MCL_CURRENT | MCL_FUTURE) granted */
 #define RT_SCHED_FIFO (1u << 1)   /* SCHED_FIFO at the asked priority granted */

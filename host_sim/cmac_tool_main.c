@@ -19,44 +19,13 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "cli.h"
 #include "cmac.h"
 #include "secoc.h"
 
 #define LINE_MAX_LEN 1024
 #define CMAC_TOOL_MSG_MAX 256u
 #define EXIT_BAD 2
-
-static int hex_nibble(char c)
-{
-    if (c >= '0' && c <= '9') {
-        return c - '0';
-    }
-    if (c >= 'a' && c <= 'f') {
-        return c - 'a' + 10;
-    }
-    if (c >= 'A' && c <= 'F') {
-        return c - 'A' + 10;
-    }
-    return -1;
-}
-
-/* Parse the hex string s into at most max bytes of out; the byte count, or -1. */
-static long parse_hex(const char *s, uint8_t *out, size_t max)
-{
-    const size_t n = strlen(s);
-    if ((n % 2u) != 0u || n / 2u > max) {
-        return -1;
-    }
-    for (size_t i = 0u; i < n / 2u; i++) {
-        const int hi = hex_nibble(s[2u * i]);
-        const int lo = hex_nibble(s[2u * i + 1u]);
-        if (hi < 0 || lo < 0) {
-            return -1;
-        }
-        out[i] = (uint8_t)((hi << 4) | lo);
-    }
-    return (long)(n / 2u);
-}
 
 /* A whole hex number of at most 8 digits into *out; false otherwise. */
 static bool parse_u32_hex(const char *s, uint32_t *out)
@@ -99,9 +68,9 @@ static int secoc_line(cmac_ctx_t *ctx, bool verify, char **w, size_t n)
     const char *id_hex = verify ? w[2] : w[1];
     const char *payload_hex = verify ? w[3] : w[2];
     const char *fv_hex = verify ? w[1] : w[3];
-    if (parse_hex(w[0], key, sizeof key) != (long)AES_KEY_BYTES || !parse_u32_hex(id_hex, &id) || id > 0x7FFu ||
-        parse_hex(payload_hex, payload, sizeof payload) != (long)SECOC_PAYLOAD_BYTES || !parse_u32_hex(fv_hex, &fv) ||
-        (verify && parse_hex(w[4], trailer, sizeof trailer) != (long)SECOC_TRAILER_BYTES)) {
+    if (cli_parse_hex(w[0], key, sizeof key) != (long)AES_KEY_BYTES || !parse_u32_hex(id_hex, &id) || id > 0x7FFu ||
+        cli_parse_hex(payload_hex, payload, sizeof payload) != (long)SECOC_PAYLOAD_BYTES || !parse_u32_hex(fv_hex, &fv) ||
+        (verify && cli_parse_hex(w[4], trailer, sizeof trailer) != (long)SECOC_TRAILER_BYTES)) {
         printf("error: bad hex\n");
         return EXIT_BAD;
     }
@@ -149,7 +118,8 @@ int main(void)
                 }
                 n++;
             }
-            if (secoc_line(&ctx, verify, &w[1], n > 6u ? 7u : n - 1u) != 0) {
+            /* More words than w holds: secoc_line refuses the count before reading any. */
+            if (secoc_line(&ctx, verify, &w[1], n - 1u) != 0) {
                 status = EXIT_BAD;
             }
             continue;
@@ -163,8 +133,8 @@ int main(void)
         }
         uint8_t key[AES_KEY_BYTES];
         uint8_t msg[CMAC_TOOL_MSG_MAX];
-        const long msg_len = (strcmp(msg_hex, "-") == 0) ? 0 : parse_hex(msg_hex, msg, sizeof msg);
-        if (parse_hex(key_hex, key, sizeof key) != (long)AES_KEY_BYTES || msg_len < 0) {
+        const long msg_len = (strcmp(msg_hex, "-") == 0) ? 0 : cli_parse_hex(msg_hex, msg, sizeof msg);
+        if (cli_parse_hex(key_hex, key, sizeof key) != (long)AES_KEY_BYTES || msg_len < 0) {
             printf("error: bad hex\n");
             status = EXIT_BAD;
             continue;

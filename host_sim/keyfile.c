@@ -7,6 +7,8 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "cli.h"
+
 #define LINE_LEN 512
 #define FORMAT "brake-secoc-keys"
 #define VERSION 1
@@ -61,15 +63,6 @@ static void strip_comment(char *s)
     }
 }
 
-static int hexval(char c)
-{
-    if (c >= '0' && c <= '9') {
-        return c - '0';
-    }
-    c = (char)tolower((unsigned char)c);
-    return (c >= 'a' && c <= 'f') ? c - 'a' + 10 : -1;
-}
-
 /* A "..." string value: its contents into *out (in place), or NULL. */
 static char *quoted(char *v)
 {
@@ -87,27 +80,31 @@ static int fail(char *err, size_t err_len, const char *path, const char *field, 
     return KEYFILE_ERR;
 }
 
-/* Where the key of message name goes, or NULL. */
-static uint8_t *slot(keyfile_keys_t *k, const char *name, bool **seen, bool rx_seen[], bool tx_seen[])
+/* The messages as one list j: the received ones, then the sent ones. */
+#define MESSAGES (CAN_MSGS_RX_COUNT + CAN_MSGS_TX_COUNT)
+
+static const char *name_of(unsigned j)
 {
-    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
-        if (strcmp(name, rx_names[i]) == 0) {
-            *seen = &rx_seen[i];
-            return k->rx[i];
-        }
+    return j < CAN_MSGS_RX_COUNT ? rx_names[j] : tx_names[j - CAN_MSGS_RX_COUNT];
+}
+
+static uint8_t *key_of(keyfile_keys_t *k, unsigned j)
+{
+    return j < CAN_MSGS_RX_COUNT ? k->rx[j] : k->tx[j - CAN_MSGS_RX_COUNT];
+}
+
+/* The message j called name, or MESSAGES. */
+static unsigned message_of(const char *name)
+{
+    unsigned j = 0u;
+    while (j < MESSAGES && strcmp(name, name_of(j)) != 0) {
+        j++;
     }
-    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
-        if (strcmp(name, tx_names[i]) == 0) {
-            *seen = &tx_seen[i];
-            return k->tx[i];
-        }
-    }
-    return NULL;
+    return j;
 }
 
 static int parse_line(char *line, const char *path, unsigned lineno, keyfile_keys_t *out, bool *in_keys,
-                      bool *have_format, bool *have_version, bool rx_seen[], bool tx_seen[], char *err,
-                      size_t err_len)
+                      bool *have_format, bool *have_version, bool seen[MESSAGES], char *err, size_t err_len)
 {
     char field[96];
     strip_comment(line);
@@ -151,27 +148,19 @@ static int parse_line(char *line, const char *path, unsigned lineno, keyfile_key
         return fail(err, err_len, path, field, "unknown field");
     }
     snprintf(field, sizeof field, "keys.%.80s", name);
-    bool *seen = NULL;
-    uint8_t *k = slot(out, name, &seen, rx_seen, tx_seen);
-    if (k == NULL) {
+    const unsigned j = message_of(name);
+    if (j == MESSAGES) {
         return fail(err, err_len, path, field, "not a message of dbc/brake.dbc");
     }
-    if (*seen) {
+    if (seen[j]) {
         return fail(err, err_len, path, field, "given more than once");
     }
+    uint8_t *k = key_of(out, j);
     const char *hex = quoted(value);
-    if (hex == NULL || strlen(hex) != (size_t)HEX_DIGITS) {
+    if (hex == NULL || strlen(hex) != (size_t)HEX_DIGITS || cli_parse_hex(hex, k, AES_KEY_BYTES) != (long)AES_KEY_BYTES) {
         return fail(err, err_len, path, field, "expected 32 hex digits in quotes");
     }
-    for (unsigned b = 0u; b < AES_KEY_BYTES; b++) {
-        const int hi = hexval(hex[2u * b]);
-        const int lo = hexval(hex[2u * b + 1u]);
-        if (hi < 0 || lo < 0) {
-            return fail(err, err_len, path, field, "expected 32 hex digits in quotes");
-        }
-        k[b] = (uint8_t)((hi << 4) | lo);
-    }
-    *seen = true;
+    seen[j] = true;
     return KEYFILE_OK;
 }
 
@@ -185,38 +174,24 @@ static bool all_zero(const uint8_t *k)
 }
 
 /* The checks across messages: none missing, no zero key, no key shared. */
-static int check_all(const keyfile_keys_t *k, const bool rx_seen[], const bool tx_seen[], const char *path, char *err,
-                     size_t err_len)
+static int check_all(keyfile_keys_t *k, const bool seen[MESSAGES], const char *path, char *err, size_t err_len)
 {
     char field[96];
-    const uint8_t *all[CAN_MSGS_RX_COUNT + CAN_MSGS_TX_COUNT];
-    const char *names[CAN_MSGS_RX_COUNT + CAN_MSGS_TX_COUNT];
-    unsigned n = 0u;
-    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
-        snprintf(field, sizeof field, "keys.%s", rx_names[i]);
-        if (!rx_seen[i]) {
+    for (unsigned j = 0u; j < MESSAGES; j++) {
+        if (!seen[j]) {
+            snprintf(field, sizeof field, "keys.%s", name_of(j));
             return fail(err, err_len, path, field, "missing");
         }
-        all[n] = k->rx[i];
-        names[n++] = rx_names[i];
     }
-    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
-        snprintf(field, sizeof field, "keys.%s", tx_names[i]);
-        if (!tx_seen[i]) {
-            return fail(err, err_len, path, field, "missing");
-        }
-        all[n] = k->tx[i];
-        names[n++] = tx_names[i];
-    }
-    for (unsigned i = 0u; i < n; i++) {
-        snprintf(field, sizeof field, "keys.%s", names[i]);
-        if (all_zero(all[i])) {
+    for (unsigned j = 0u; j < MESSAGES; j++) {
+        snprintf(field, sizeof field, "keys.%s", name_of(j));
+        if (all_zero(key_of(k, j))) {
             return fail(err, err_len, path, field, "an all-zero key");
         }
-        for (unsigned j = 0u; j < i; j++) {
-            if (memcmp(all[i], all[j], AES_KEY_BYTES) == 0) {
+        for (unsigned i = 0u; i < j; i++) {
+            if (memcmp(key_of(k, j), key_of(k, i), AES_KEY_BYTES) == 0) {
                 char what[96];
-                snprintf(what, sizeof what, "the same key as keys.%s", names[j]);
+                snprintf(what, sizeof what, "the same key as keys.%s", name_of(i));
                 return fail(err, err_len, path, field, what);
             }
         }
@@ -237,8 +212,7 @@ int keyfile_load(const char *path, keyfile_keys_t *out, char *err, size_t err_le
     }
     keyfile_keys_t k;
     memset(&k, 0, sizeof k);
-    bool rx_seen[CAN_MSGS_RX_COUNT] = {false};
-    bool tx_seen[CAN_MSGS_TX_COUNT] = {false};
+    bool seen[MESSAGES] = {false};
     bool in_keys = false;
     bool have_format = false;
     bool have_version = false;
@@ -253,8 +227,7 @@ int keyfile_load(const char *path, keyfile_keys_t *out, char *err, size_t err_le
             rc = fail(err, err_len, path, field, "too long");
             break;
         }
-        rc = parse_line(line, path, lineno, &k, &in_keys, &have_format, &have_version, rx_seen, tx_seen, err,
-                        err_len);
+        rc = parse_line(line, path, lineno, &k, &in_keys, &have_format, &have_version, seen, err, err_len);
     }
     const bool read_error = ferror(f) != 0;
     (void)fclose(f);
@@ -271,7 +244,7 @@ int keyfile_load(const char *path, keyfile_keys_t *out, char *err, size_t err_le
         rc = fail(err, err_len, path, "keys", "missing");
     }
     if (rc == KEYFILE_OK) {
-        rc = check_all(&k, rx_seen, tx_seen, path, err, err_len);
+        rc = check_all(&k, seen, path, err, err_len);
     }
     if (rc == KEYFILE_OK) {
         *out = k;

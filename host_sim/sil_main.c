@@ -320,7 +320,7 @@ int main(int argc, char **argv)
     if (rt_priority_s != NULL && !cli_parse_long(rt_priority_s, 0, RT_SCHED_PRIO_MAX, &rt_priority)) {
         return fail("--rt-priority: not a whole number in 0..99");
     }
-    if (ecu_cpu_s != NULL && !cli_parse_long(ecu_cpu_s, 0, 1023, &ecu_cpu)) {
+    if (ecu_cpu_s != NULL && !cli_parse_long(ecu_cpu_s, 0, RT_SCHED_CPU_MAX, &ecu_cpu)) {
         return fail("--ecu-cpu: not a whole number in 0..1023");
     }
     bool plant_fifo = false;

@@ -215,7 +215,7 @@ int main(int argc, char **argv)
                 return fail("--rt-priority: not a whole number in 0..99");
             }
         } else if (strcmp(opt, "--cpu") == 0) {
-            if (!parse_ll(val, 0, 1023, &cpu)) {
+            if (!parse_ll(val, 0, RT_SCHED_CPU_MAX, &cpu)) {
                 return fail("--cpu: not a whole number in 0..1023");
             }
         } else if (strcmp(opt, "--idle-s") == 0) {

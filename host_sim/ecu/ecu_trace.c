@@ -18,7 +18,7 @@ static atomic_size_t head; /* rows pushed (written by the loop only) */
 static atomic_size_t tail; /* rows written out (written by the writer only) */
 static atomic_bool stopping;
 static atomic_ullong dropped;
-static bool open_;
+static bool is_open;
 static bool wait_full;
 static FILE *file;
 static bool write_failed;
@@ -113,13 +113,13 @@ int ecu_trace_open(const char *path, bool wait_when_full, char *err, size_t err_
         snprintf(err, err_len, "--trace-csv: cannot start the trace writer (%s)", strerror(rc));
         return ECU_TRACE_ERR_OPEN;
     }
-    open_ = true;
+    is_open = true;
     return ECU_TRACE_OK;
 }
 
 void ecu_trace_push(const ecu_trace_row_t *row)
 {
-    if (!open_) {
+    if (!is_open) {
         return;
     }
     const size_t h = atomic_load_explicit(&head, memory_order_relaxed);
@@ -141,10 +141,10 @@ uint64_t ecu_trace_dropped(void)
 
 int ecu_trace_close(char *err, size_t err_len)
 {
-    if (!open_) {
+    if (!is_open) {
         return ECU_TRACE_OK;
     }
-    open_ = false;
+    is_open = false;
     atomic_store_explicit(&stopping, true, memory_order_release);
     (void)pthread_join(writer, NULL);
     const bool bad = write_failed || ferror(file) != 0;
