@@ -41,6 +41,12 @@
 #define CAN_MSGS_ID_WHEEL_SPEEDS_R 0x211u
 #define CAN_MSGS_ID_ESC_ACCEL 0x212u
 #define CAN_MSGS_ID_ESC_HYD_PRESSURE 0x213u
+/* Freshness synchronisation (secoc.h): the VCU's request to the nodes and
+ * their answers, the nodes' request to the VCU and its answers. */
+#define CAN_MSGS_ID_SECOC_SYNC_REQ_VCU 0x7E0u
+#define CAN_MSGS_ID_SECOC_SYNC_RESP_NODES 0x7E1u
+#define CAN_MSGS_ID_SECOC_SYNC_REQ_NODES 0x7E8u
+#define CAN_MSGS_ID_SECOC_SYNC_RESP_VCU 0x7E9u
 
 #define CAN_MSGS_DLC 8u            /* every message is 8 bytes */
 #define CAN_MSGS_PERIOD_US 5000u   /* every message's cycle time (GenMsgCycleTime 5 ms) */

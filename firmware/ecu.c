@@ -42,16 +42,124 @@ int ecu_secoc_setup(ecu_t *e, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_B
             *a = (ecu_secoc_t){0};
             return BRAKE_ERR_CRYPTO_KEY;
         }
-        secoc_rx_sync(&a->rx[i], fv_base);
     }
+    a->fv_stored = add_sat(fv_base, SECOC_FV_RESERVE_BLOCK);
     for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
         if (cmac_init(&a->tx_key[i], tx_keys[i]) != (int)BRAKE_OK) {
             *a = (ecu_secoc_t){0};
             return BRAKE_ERR_CRYPTO_KEY;
         }
         secoc_tx_sync(&a->tx[i], fv_base);
+        secoc_tx_limit(&a->tx[i], a->fv_stored);
     }
     a->enabled = true;
+    return BRAKE_OK;
+}
+
+bool ecu_sync_wanted(const ecu_t *e, uint32_t now_us)
+{
+    if (e == NULL || !e->secoc.enabled) {
+        return false;
+    }
+    const ecu_secoc_t *a = &e->secoc;
+    bool lost = false;
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        lost = lost || !a->rx[i].synced || a->rx[i].reject_run >= ECU_SYNC_REJECT_RUN;
+    }
+    return lost && (!a->req_open || (uint32_t)(now_us - a->req_us) >= ECU_SYNC_RETRY_US);
+}
+
+uint32_t ecu_sync_frames(ecu_t *e, uint32_t now_us, const uint8_t *nonce, hal_can_frame_t out[ECU_SYNC_FRAMES_MAX])
+{
+    if (e == NULL || out == NULL || !e->secoc.enabled) {
+        return 0u;
+    }
+    ecu_secoc_t *a = &e->secoc;
+    uint32_t n = 0u;
+    if (a->ans_due) {
+        a->ans_due = false;
+        for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+            hal_can_frame_t *f = &out[n];
+            *f = (hal_can_frame_t){.id = CAN_MSGS_ID_SECOC_SYNC_RESP_VCU, .dlc = (uint8_t)SECOC_SYNC_RESP_BYTES};
+            if (secoc_sync_answer(&a->tx_key[i], (uint16_t)CAN_MSGS_ID_SECOC_SYNC_RESP_VCU,
+                                  (uint16_t)can_msgs_tx_id(i), a->tx[i].fv, a->ans_nonce, f->data) == (int)BRAKE_OK) {
+                n++;
+            }
+        }
+    }
+    if (nonce != NULL && ecu_sync_wanted(e, now_us)) {
+        hal_can_frame_t *f = &out[n];
+        *f = (hal_can_frame_t){.id = CAN_MSGS_ID_SECOC_SYNC_REQ_VCU, .dlc = (uint8_t)SECOC_SYNC_REQ_BYTES};
+        for (unsigned b = 0u; b < SECOC_NONCE_BYTES; b++) {
+            f->data[b] = nonce[b];
+            a->req_nonce[b] = nonce[b];
+        }
+        a->req_open = true;
+        a->req_us = now_us;
+        count(&a->requests);
+        n++;
+    }
+    return n;
+}
+
+bool ecu_secoc_reserve_due(const ecu_t *e, uint32_t *fv_store)
+{
+    if (e == NULL || fv_store == NULL || !e->secoc.enabled || e->secoc.fv_stored == SECOC_FV_MAX) {
+        return false;
+    }
+    const ecu_secoc_t *a = &e->secoc;
+    bool due = false;
+    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+        due = due || add_sat(a->tx[i].fv, SECOC_FV_RESERVE_AHEAD) >= a->fv_stored;
+    }
+    if (due) {
+        *fv_store = add_sat(a->fv_stored, SECOC_FV_RESERVE_BLOCK);
+    }
+    return due;
+}
+
+void ecu_secoc_reserved(ecu_t *e, uint32_t fv_stored)
+{
+    if (e == NULL || !e->secoc.enabled || fv_stored <= e->secoc.fv_stored) {
+        return;
+    }
+    e->secoc.fv_stored = fv_stored;
+    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+        secoc_tx_limit(&e->secoc.tx[i], fv_stored);
+    }
+}
+
+/* A synchronisation frame from the nodes (the ECU is keyed): BRAKE_OK, a
+ * rejected answer's error (counted), or BRAKE_ERR_UNKNOWN_ID for any other
+ * frame. */
+static int rx_sync(ecu_t *e, const hal_can_frame_t *f)
+{
+    ecu_secoc_t *a = &e->secoc;
+    if (f->id == CAN_MSGS_ID_SECOC_SYNC_REQ_NODES) {
+        if (f->dlc != (uint8_t)SECOC_SYNC_REQ_BYTES) {
+            count(&a->auth_errors);
+            return BRAKE_ERR_CAN_DLC;
+        }
+        for (unsigned b = 0u; b < SECOC_NONCE_BYTES; b++) {
+            a->ans_nonce[b] = f->data[b];
+        }
+        a->ans_due = true;
+        return BRAKE_OK;
+    }
+    if (f->id != CAN_MSGS_ID_SECOC_SYNC_RESP_NODES) {
+        return BRAKE_ERR_UNKNOWN_ID;
+    }
+    const int idx = can_msgs_rx_index((uint32_t)secoc_sync_data_id(f->data));
+    int rc = (int)BRAKE_ERR_CRYPTO_MAC;
+    if (f->dlc == (uint8_t)SECOC_SYNC_RESP_BYTES && idx >= 0 && a->req_open) {
+        rc = secoc_sync_accept(&a->rx_key[idx], &a->rx[idx], (uint16_t)CAN_MSGS_ID_SECOC_SYNC_RESP_NODES,
+                               a->req_nonce, f->data);
+    }
+    if (rc != (int)BRAKE_OK) {
+        count(&a->auth_errors);
+        return rc;
+    }
+    count(&a->synced_answers);
     return BRAKE_OK;
 }
 
@@ -86,6 +194,10 @@ int ecu_frame_verify(cmac_ctx_t *key, secoc_rx_t *rx, const hal_can_frame_t *f)
 static int rx_authenticate(ecu_t *e, unsigned i, const hal_can_frame_t *f, uint8_t *dlc)
 {
     ecu_secoc_t *a = &e->secoc;
+    if (!a->rx[i].synced) {
+        count(&a->unsynced_drops);
+        return BRAKE_ERR_CRYPTO_FRESHNESS;
+    }
     const int rc = ecu_frame_verify(&a->rx_key[i], &a->rx[i], f);
     if (rc != (int)BRAKE_OK) {
         count(&a->auth_errors);
@@ -99,6 +211,12 @@ int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us)
 {
     if (e == NULL || f == NULL) {
         return BRAKE_ERR_NULL;
+    }
+    if (e->secoc.enabled && !f->extended) {
+        const int sync = rx_sync(e, f);
+        if (sync != (int)BRAKE_ERR_UNKNOWN_ID) {
+            return sync;
+        }
     }
     const int idx = f->extended ? (int)BRAKE_ERR_CAN_ID : can_msgs_rx_index(f->id);
     if (idx < 0) {

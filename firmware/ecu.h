@@ -70,6 +70,15 @@ _Static_assert(ECU_DEMAND_OVERDUE_PERIODS < E2E_TIMEOUT_PERIODS, "traction is cu
 /* Acceleration reported to the controller while ESC_ACCEL is timed out. */
 #define ECU_ACCEL_UNKNOWN_mmps2 BRAKE_ACCEL_UNKNOWN_mmps2
 
+/* Freshness synchronisation (secoc.h): a request goes out while a received
+ * message is unsynchronised, or after ECU_SYNC_REJECT_RUN rejected frames
+ * in a row (more than 2^16 - 1 lost, a sender restarted higher), at most
+ * once per ECU_SYNC_RETRY_US; a forgery between genuine frames starts no
+ * request (the genuine frame ends the run). */
+#define ECU_SYNC_REJECT_RUN 4u
+#define ECU_SYNC_RETRY_US 100000u
+#define ECU_SYNC_FRAMES_MAX (CAN_MSGS_TX_COUNT + 1u) /* the answers and a request */
+
 /* Frame authentication (secoc.h), off until ecu_secoc_setup: one key,
  * freshness state and count per message in each direction. */
 typedef struct {
@@ -78,8 +87,17 @@ typedef struct {
     cmac_ctx_t tx_key[CAN_MSGS_TX_COUNT];
     secoc_rx_t rx[CAN_MSGS_RX_COUNT];
     secoc_tx_t tx[CAN_MSGS_TX_COUNT];
-    uint32_t auth_errors; /* frames dropped unauthenticated: wrong length, MAC or freshness (saturating) */
+    uint32_t auth_errors; /* frames dropped unauthenticated: wrong length, MAC or freshness, forged answers (saturating) */
     uint32_t auth_errors_stepped; /* auth_errors at the last ecu_step: more since is brake_inputs_t.auth_rejected */
+    uint32_t unsynced_drops;  /* frames dropped because their receiver was not yet synchronised (saturating) */
+    uint32_t fv_stored;       /* the senders' stored freshness reservation: their limit */
+    uint8_t req_nonce[SECOC_NONCE_BYTES]; /* the nonce of the latest request */
+    bool req_open;            /* a request went out: answers to req_nonce are taken */
+    uint32_t req_us;          /* when it went out */
+    uint32_t requests;        /* requests sent (saturating) */
+    uint8_t ans_nonce[SECOC_NONCE_BYTES]; /* the nodes' latest request */
+    bool ans_due;             /* ... not answered yet */
+    uint32_t synced_answers;  /* answers taken (saturating) */
 } ecu_secoc_t;
 
 typedef struct {
@@ -102,14 +120,38 @@ typedef struct {
 int ecu_init(ecu_t *e, const brake_calib_t *calib);
 
 /* Authenticate every frame from now on: each received message's key
- * (rx_keys, index CAN_MSGS_RX_*) and each sent one's (tx_keys, CAN_MSGS_TX_*),
- * both directions' freshness synchronised to fv_base. A received frame must
- * then be a secured frame (SECOC_FRAME_BYTES, secoc.h) that verifies before
- * its E2E check; a sent frame carries its trailer. Returns BRAKE_OK,
- * BRAKE_ERR_NULL or BRAKE_ERR_CRYPTO_KEY (e is then left without
- * authentication). */
+ * (rx_keys, index CAN_MSGS_RX_*) and each sent one's (tx_keys, CAN_MSGS_TX_*).
+ * The senders start at fv_base, the node's stored freshness reservation
+ * (secoc.h), and may use values up to fv_base + SECOC_FV_RESERVE_BLOCK: the
+ * caller stores that value before the first frame goes out. The receivers
+ * start unsynchronised: their frames are dropped (unsynced_drops, not an
+ * authentication failure) until an answer to the ECU's request
+ * (ecu_sync_frames) synchronises them. A received frame must then be a
+ * secured frame (SECOC_FRAME_BYTES) that verifies before its E2E check; a
+ * sent frame carries its trailer. Returns BRAKE_OK, BRAKE_ERR_NULL or
+ * BRAKE_ERR_CRYPTO_KEY (e is then left without authentication). */
 int ecu_secoc_setup(ecu_t *e, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
                     const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES], uint32_t fv_base);
+
+/* Whether the ECU wants to send a synchronisation request at now_us: a
+ * received message unsynchronised or rejecting ECU_SYNC_REJECT_RUN frames
+ * in a row, and no request within ECU_SYNC_RETRY_US. */
+bool ecu_sync_wanted(const ecu_t *e, uint32_t now_us);
+
+/* The synchronisation frames to send at now_us, before this tick's
+ * ecu_step (an answer carries the last freshness value used, so it must go
+ * out before the frames that use the next): the answers to the nodes'
+ * latest request (one SECOC_SYNC_RESP_VCU per sent message) if one is due,
+ * then, if nonce is not NULL and ecu_sync_wanted, a request carrying nonce
+ * (SECOC_NONCE_BYTES fresh random bytes from the board). Returns how many
+ * frames it wrote into out (0 without authentication). */
+uint32_t ecu_sync_frames(ecu_t *e, uint32_t now_us, const uint8_t *nonce, hal_can_frame_t out[ECU_SYNC_FRAMES_MAX]);
+
+/* Whether the senders need the next reservation stored: one is within
+ * SECOC_FV_RESERVE_AHEAD of its limit. *fv_store is then the value to store;
+ * once it is stored, ecu_secoc_reserved(e, *fv_store) raises the limits. */
+bool ecu_secoc_reserve_due(const ecu_t *e, uint32_t *fv_store);
+void ecu_secoc_reserved(ecu_t *e, uint32_t fv_stored);
 
 /* Secure frame f in place with key and sender state tx: its payload
  * (SECOC_PAYLOAD_BYTES) gets the trailer after it and f the DLC
@@ -124,8 +166,11 @@ int ecu_frame_protect(cmac_ctx_t *key, secoc_tx_t *tx, hal_can_frame_t *f);
  * error (counted in rx). */
 int ecu_frame_verify(cmac_ctx_t *key, secoc_rx_t *rx, const hal_can_frame_t *f);
 
-/* Take one received frame at now_us: with authentication, the secured
- * frame's check first (a frame that fails it is dropped and counted in
+/* Take one received frame at now_us: with authentication, a
+ * synchronisation request from the nodes is kept for ecu_sync_frames to
+ * answer, an answer to the ECU's request synchronises its message's
+ * receiver (a forged one is dropped and counted in auth_errors), and
+ * for the other frames the secured frame's check comes first (a frame that fails it is dropped and counted in
  * e->secoc.auth_errors and never reaches the E2E check or the signals);
  * then the E2E check, then its signals. Returns BRAKE_OK,
  * BRAKE_ERR_UNKNOWN_ID, a BRAKE_ERR_E2E_* or BRAKE_ERR_CAN_DLC (counted), a

@@ -35,7 +35,15 @@ void secoc_tx_sync(secoc_tx_t *tx, uint32_t fv)
 {
     if (tx != NULL) {
         tx->fv = fv;
+        tx->fv_limit = SECOC_FV_MAX;
         tx->synced = true;
+    }
+}
+
+void secoc_tx_limit(secoc_tx_t *tx, uint32_t fv_limit)
+{
+    if (tx != NULL) {
+        tx->fv_limit = fv_limit;
     }
 }
 
@@ -98,7 +106,7 @@ int secoc_protect(cmac_ctx_t *key, secoc_tx_t *tx, uint16_t data_id, const uint8
     if (tx == NULL) {
         return BRAKE_ERR_NULL;
     }
-    if (!tx->synced || tx->fv == SECOC_FV_MAX) {
+    if (!tx->synced || tx->fv >= tx->fv_limit || tx->fv == SECOC_FV_MAX) {
         return BRAKE_ERR_CRYPTO_FRESHNESS;
     }
     const uint32_t fv = tx->fv + 1u;
@@ -140,5 +148,69 @@ int secoc_verify(cmac_ctx_t *key, secoc_rx_t *rx, uint16_t data_id, const uint8_
     rx->fv = fv;
     rx->accepted = add_sat_u32(rx->accepted, 1u);
     rx->reject_run = 0u;
+    return BRAKE_OK;
+}
+
+/* The answer's authenticator (one block) and its MAC. */
+static int sync_mac(cmac_ctx_t *key, uint16_t resp_id, uint16_t data_id, uint32_t fv,
+                    const uint8_t nonce[SECOC_NONCE_BYTES], uint8_t mac[CMAC_MAC_BYTES])
+{
+    uint8_t auth[SECOC_SYNC_AUTH_BYTES];
+    put_be(auth, (uint32_t)resp_id, SECOC_DATA_ID_BYTES);
+    put_be(&auth[SECOC_DATA_ID_BYTES], (uint32_t)data_id, SECOC_DATA_ID_BYTES);
+    put_be(&auth[2u * SECOC_DATA_ID_BYTES], fv, SECOC_FV_BYTES);
+    for (uint32_t i = 0u; i < SECOC_NONCE_BYTES; i++) {
+        auth[(2u * SECOC_DATA_ID_BYTES) + SECOC_FV_BYTES + i] = nonce[i];
+    }
+    return cmac_compute(key, auth, SECOC_SYNC_AUTH_BYTES, mac);
+}
+
+int secoc_sync_answer(cmac_ctx_t *key, uint16_t resp_id, uint16_t data_id, uint32_t fv,
+                      const uint8_t nonce[SECOC_NONCE_BYTES], uint8_t out[SECOC_SYNC_RESP_BYTES])
+{
+    if (key == NULL || nonce == NULL || out == NULL) {
+        return BRAKE_ERR_NULL;
+    }
+    uint8_t mac[CMAC_MAC_BYTES];
+    const int rc = sync_mac(key, resp_id, data_id, fv, nonce, mac);
+    if (rc != (int)BRAKE_OK) {
+        return rc;
+    }
+    for (uint32_t i = 0u; i < SECOC_SYNC_RESP_BYTES; i++) {
+        out[i] = 0u;
+    }
+    put_be(out, (uint32_t)data_id, SECOC_DATA_ID_BYTES);
+    put_be(&out[SECOC_SYNC_FV_OFFSET], fv, SECOC_FV_BYTES);
+    for (uint32_t i = 0u; i < SECOC_SYNC_MAC_BYTES; i++) {
+        out[SECOC_SYNC_MAC_OFFSET + i] = mac[i];
+    }
+    return BRAKE_OK;
+}
+
+uint16_t secoc_sync_data_id(const uint8_t answer[SECOC_SYNC_RESP_BYTES])
+{
+    return (answer == NULL) ? 0u : (uint16_t)get_be(answer, SECOC_DATA_ID_BYTES);
+}
+
+int secoc_sync_accept(cmac_ctx_t *key, secoc_rx_t *rx, uint16_t resp_id, const uint8_t nonce[SECOC_NONCE_BYTES],
+                      const uint8_t answer[SECOC_SYNC_RESP_BYTES])
+{
+    if (key == NULL || rx == NULL || nonce == NULL || answer == NULL) {
+        return BRAKE_ERR_NULL;
+    }
+    const uint16_t data_id = secoc_sync_data_id(answer);
+    const uint32_t fv = get_be(&answer[SECOC_SYNC_FV_OFFSET], SECOC_FV_BYTES);
+    uint8_t mac[CMAC_MAC_BYTES];
+    const int rc = sync_mac(key, resp_id, data_id, fv, nonce, mac);
+    if (rc != (int)BRAKE_OK) {
+        return rc;
+    }
+    if (cmac_tag_equal(mac, &answer[SECOC_SYNC_MAC_OFFSET], SECOC_SYNC_MAC_BYTES * BITS_PER_BYTE) != (int)BRAKE_OK) {
+        return BRAKE_ERR_CRYPTO_MAC;
+    }
+    if (rx->synced && fv < rx->fv) {
+        return BRAKE_ERR_CRYPTO_FRESHNESS;
+    }
+    secoc_rx_sync(rx, fv);
     return BRAKE_OK;
 }

@@ -47,9 +47,46 @@ _Static_assert(SECOC_MAC_TX_bits >= CMAC_TAG_MIN_bits, "a MAC no shorter than cm
 _Static_assert((SECOC_PAYLOAD_BYTES + SECOC_TRAILER_BYTES) == SECOC_FRAME_BYTES, "one frame");
 _Static_assert((SECOC_DATA_ID_BYTES + SECOC_PAYLOAD_BYTES + SECOC_FV_BYTES) == SECOC_AUTH_BYTES, "authenticator");
 
-/* A sender of one message: the last freshness value it used. */
+/* Freshness synchronisation (a challenge and its answers): a receiver that
+ * knows no last value (at start, after a reset) or has lost track (more
+ * than 2^16 - 1 frames lost, a sender restarted higher) sends a request
+ * with a fresh random nonce; each sender answers for each message it sends
+ * with its last used freshness value FV and a MAC over
+ *     resp_id (2 bytes) | data_id (2 bytes) | FV (4 bytes) | nonce (8 bytes)
+ * with that message's key (one CMAC block), first SECOC_SYNC_MAC_BYTES
+ * bytes. Answer frame (SECOC_SYNC_RESP_BYTES): data_id (2, big-endian), FV
+ * (4, big-endian), MAC (8), 2 zero bytes. A receiver takes an answer only
+ * to its latest request and never moves back: an old answer's MAC is over
+ * another nonce, so a recorded answer cannot be replayed. */
+#define SECOC_NONCE_BYTES 8u
+#define SECOC_SYNC_REQ_BYTES 8u     /* the request frame: the nonce */
+#define SECOC_SYNC_RESP_BYTES 16u   /* the answer frame */
+#define SECOC_SYNC_MAC_BYTES 8u     /* MAC bytes in an answer */
+#define SECOC_SYNC_AUTH_BYTES 16u   /* resp_id, data_id, FV, nonce */
+#define SECOC_SYNC_FV_OFFSET 2u     /* byte of the FV in an answer */
+#define SECOC_SYNC_MAC_OFFSET 6u    /* byte of the MAC in an answer */
+
+_Static_assert((SECOC_SYNC_MAC_OFFSET + SECOC_SYNC_MAC_BYTES) <= SECOC_SYNC_RESP_BYTES, "the answer fits its frame");
+_Static_assert((SECOC_DATA_ID_BYTES * 2u + SECOC_FV_BYTES + SECOC_NONCE_BYTES) == SECOC_SYNC_AUTH_BYTES,
+               "the answer's authenticator is one block");
+
+/* Non-volatile reservation of a sender's freshness: a node's senders never
+ * use a value above the one it last stored, so after a reset (which
+ * restarts them at the stored value) every frame is newer than any sent
+ * before. A node stores base + SECOC_FV_RESERVE_BLOCK before its first
+ * frame, and the next block once a sender is within SECOC_FV_RESERVE_AHEAD
+ * of the stored value (about every 2.7 min at 200 Hz). A reset costs at
+ * most one block: the 32-bit counter lasts 2^16 resets, or 5 965 h of
+ * sending at 200 Hz, after which the keys (and counters) are renewed. */
+#define SECOC_FV_RESERVE_BLOCK 0x10000u
+#define SECOC_FV_RESERVE_AHEAD 0x8000u
+_Static_assert(SECOC_FV_RESERVE_AHEAD < SECOC_FV_RESERVE_BLOCK, "the next block is stored before this one ends");
+
+/* A sender of one message: the last freshness value it used, and the
+ * highest it may use (its node's stored reservation). */
 typedef struct {
     uint32_t fv;
+    uint32_t fv_limit;
     bool synced;
 } secoc_tx_t;
 
@@ -64,9 +101,13 @@ typedef struct {
 
 /* Set the sender's or receiver's freshness base to fv (from the start-up or
  * an authenticated synchronisation): the next frame sent carries fv + 1;
- * the receiver accepts only values above fv. The receiver's counters stay. */
+ * the receiver accepts only values above fv. The receiver's counters stay.
+ * The sender's limit becomes SECOC_FV_MAX (secoc_tx_limit lowers it). */
 void secoc_tx_sync(secoc_tx_t *tx, uint32_t fv);
 void secoc_rx_sync(secoc_rx_t *rx, uint32_t fv);
+
+/* The highest freshness value tx may use (its node's stored reservation). */
+void secoc_tx_limit(secoc_tx_t *tx, uint32_t fv_limit);
 
 /* The full freshness value a receiver that last accepted last_fv rebuilds
  * from the received low SECOC_FV_TX_bits fv_tx: the smallest value above
@@ -82,8 +123,8 @@ int secoc_trailer(cmac_ctx_t *key, uint16_t data_id, const uint8_t *payload, uin
 
 /* Sender: the next freshness value and the trailer for payload. BRAKE_OK,
  * BRAKE_ERR_NULL, BRAKE_ERR_CRYPTO_FRESHNESS (not synchronised, or the
- * counter is at SECOC_FV_MAX: nothing is sent and tx is unchanged) or
- * cmac.h's errors. */
+ * counter is at its limit or SECOC_FV_MAX: nothing is sent and tx is
+ * unchanged) or cmac.h's errors. */
 int secoc_protect(cmac_ctx_t *key, secoc_tx_t *tx, uint16_t data_id, const uint8_t *payload,
                   uint8_t trailer[SECOC_TRAILER_BYTES]);
 
@@ -94,5 +135,23 @@ int secoc_protect(cmac_ctx_t *key, secoc_tx_t *tx, uint16_t data_id, const uint8
  * is counted and leaves rx->fv as it was. */
 int secoc_verify(cmac_ctx_t *key, secoc_rx_t *rx, uint16_t data_id, const uint8_t *payload,
                  const uint8_t trailer[SECOC_TRAILER_BYTES]);
+
+/* Sender: the answer (SECOC_SYNC_RESP_BYTES into out) for message data_id
+ * whose last used freshness value is fv, to the request carrying nonce,
+ * sent as resp_id. BRAKE_OK, BRAKE_ERR_NULL or cmac.h's errors. */
+int secoc_sync_answer(cmac_ctx_t *key, uint16_t resp_id, uint16_t data_id, uint32_t fv,
+                      const uint8_t nonce[SECOC_NONCE_BYTES], uint8_t out[SECOC_SYNC_RESP_BYTES]);
+
+/* The message an answer is for (its data_id field). */
+uint16_t secoc_sync_data_id(const uint8_t answer[SECOC_SYNC_RESP_BYTES]);
+
+/* Receiver: take answer (received as resp_id) to the request that carried
+ * nonce, with the key of the message it names. BRAKE_OK (rx synchronised to
+ * the answer's FV), BRAKE_ERR_CRYPTO_MAC (forged, or an answer to another
+ * request), BRAKE_ERR_CRYPTO_FRESHNESS (a synchronised rx would move back:
+ * the answer's FV is below the last value it accepted) or BRAKE_ERR_NULL /
+ * cmac.h's errors. A rejected answer changes nothing in rx. */
+int secoc_sync_accept(cmac_ctx_t *key, secoc_rx_t *rx, uint16_t resp_id, const uint8_t nonce[SECOC_NONCE_BYTES],
+                      const uint8_t answer[SECOC_SYNC_RESP_BYTES]);
 
 #endif /* SECOC_H */

@@ -94,4 +94,25 @@ int hal_demand_read(int32_t *pedal_permille, int32_t *pedal_b_permille, int32_t 
  * reported again while they last. Never blocks. */
 uint32_t hal_exec_faults(void);
 
+/* Frame authentication's board services (firmware/secoc.h, app.h). */
+
+/* n bytes from the board's random source into out (a synchronisation
+ * request's nonce). HAL_OK, HAL_ERR_NULL, HAL_ERR_IO (no entropy: no
+ * request goes out this tick) or HAL_ERR_CHANNEL (the board has none). */
+int hal_random_fill(uint8_t *out, uint32_t n);
+
+/* The node's stored freshness reservation (secoc.h) into *fv, 0 when none
+ * was ever stored. HAL_OK, HAL_ERR_NULL, HAL_ERR_IO (the store cannot be
+ * read: authentication must not start) or HAL_ERR_CHANNEL (no store). */
+int hal_fv_load(uint32_t *fv);
+
+/* Store fv as the reservation; HAL_OK only once it would survive a reset.
+ * HAL_ERR_IO or HAL_ERR_CHANNEL otherwise (the senders then stop at the
+ * old one). */
+int hal_fv_store(uint32_t fv);
+
+/* Send the frames queued with hal_can_send now, outside a tick (the
+ * start-up's synchronisation request). HAL_OK or HAL_ERR_IO. */
+int hal_can_flush(void);
+
 #endif /* HAL_H */

@@ -19,6 +19,7 @@
 #define HAL_HOST_H
 
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 
 #include "hal.h"
@@ -45,7 +46,14 @@ int hal_host_open_lcm(const char *url, int64_t session);
  * announce the ECU (HOST_LINK_CAN_TICK_READY, host_link.h). HAL_OK, HAL_ERR_NULL or HAL_ERR_IO. */
 int hal_host_open_can(const char *ifname, uint32_t session);
 
-/* Close the transport opened by hal_host_open_*; harmless if none. */
+/* The node's freshness reservation (hal_fv_load / hal_fv_store) lives in
+ * the file path (hal/linux/fv_file.h), locked for this run. HAL_OK, or
+ * HAL_ERR_IO with one line naming the file in err. Without it the ECU has
+ * no store (HAL_ERR_CHANNEL) and cannot authenticate. */
+int hal_host_fv_file_open(const char *path, char *err, size_t err_len);
+
+/* Close the transport opened by hal_host_open_* (and the freshness file);
+ * harmless if none. */
 void hal_host_close(void);
 
 /* Timing of the ticks: real time or lockstep (the default), and the idle

@@ -1,8 +1,10 @@
 /* SPDX-License-Identifier: MIT */
 #include "link.h"
 
+#define _DEFAULT_SOURCE
 #include <stdio.h>
 #include <string.h>
+#include <sys/random.h>
 
 #include "e2e.h"
 
@@ -27,25 +29,56 @@ bool link_fault_forges(int kind)
            kind == LINK_FAULT_FORGE_UNSECURED || kind == LINK_FAULT_REPLAY;
 }
 
+static uint32_t add_sat_u32(uint32_t a, uint32_t b)
+{
+    return (a > UINT32_MAX - b) ? UINT32_MAX : a + b;
+}
+
+int link_random(uint8_t *out, size_t n)
+{
+    if (out == NULL) {
+        return LINK_ERR_PARAM;
+    }
+    size_t got = 0;
+    while (got < n) {
+        const ssize_t r = getrandom(&out[got], n - got, 0);
+        if (r <= 0) {
+            return LINK_ERR_PARAM;
+        }
+        got += (size_t)r;
+    }
+    return LINK_OK;
+}
+
 int link_plant_auth(link_plant_t *lp, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
-                    const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES], uint32_t fv_base)
+                    const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES], uint32_t fv_base, fv_file_t *store)
 {
     if (lp == NULL || rx_keys == NULL || tx_keys == NULL) {
         return LINK_ERR_PARAM;
     }
     link_auth_t *a = &lp->auth;
     *a = (link_auth_t){0};
+    a->store = store;
+    a->fv_stored = SECOC_FV_MAX;
+    if (store != NULL) {
+        char why[256];
+        a->fv_stored = add_sat_u32(fv_base, SECOC_FV_RESERVE_BLOCK);
+        if (fv_file_store(store, a->fv_stored, why, sizeof why) != FV_FILE_OK) {
+            return LINK_ERR_PARAM;
+        }
+    }
     for (unsigned i = 0; i < CAN_MSGS_RX_COUNT; i++) {
         if (cmac_init(&a->send_key[i], rx_keys[i]) != BRAKE_OK) {
             return LINK_ERR_PARAM;
         }
         secoc_tx_sync(&a->send[i], fv_base);
+        secoc_tx_limit(&a->send[i], a->fv_stored);
     }
     for (unsigned i = 0; i < CAN_MSGS_TX_COUNT; i++) {
         if (cmac_init(&a->recv_key[i], tx_keys[i]) != BRAKE_OK) {
             return LINK_ERR_PARAM;
         }
-        secoc_rx_sync(&a->recv[i], fv_base);
+        /* unsynchronised until the VCU answers the plant's request */
     }
     /* Another key: the first message's with every bit flipped. */
     uint8_t other[AES_KEY_BYTES];
@@ -55,6 +88,109 @@ int link_plant_auth(link_plant_t *lp, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][A
     (void)cmac_init(&a->wrong_key, other);
     a->enabled = true;
     return LINK_OK;
+}
+
+/* One of the ECU's frames, if it is a synchronisation frame: its request
+ * is kept for the next tick's answers, its answer synchronises a receiver.
+ * 1 (taken), 0 (not a synchronisation frame) or LINK_ERR_FRAME. */
+static int plant_sync_frame(link_plant_t *lp, const hal_can_frame_t *f, char *err, size_t err_len)
+{
+    link_auth_t *a = &lp->auth;
+    if (!a->enabled || f->extended) {
+        return 0;
+    }
+    if (f->id == CAN_MSGS_ID_SECOC_SYNC_REQ_VCU) {
+        if (f->dlc != (uint8_t)SECOC_SYNC_REQ_BYTES) {
+            snprintf(err, err_len, "link: ECU synchronisation request with DLC %u", (unsigned)f->dlc);
+            return LINK_ERR_FRAME;
+        }
+        memcpy(a->ans_nonce, f->data, SECOC_NONCE_BYTES);
+        a->ans_due = true;
+        return 1;
+    }
+    if (f->id != CAN_MSGS_ID_SECOC_SYNC_RESP_VCU) {
+        return 0;
+    }
+    const int idx = can_msgs_tx_index(secoc_sync_data_id(f->data));
+    if (f->dlc != (uint8_t)SECOC_SYNC_RESP_BYTES || idx < 0 || !a->req_open ||
+        secoc_sync_accept(&a->recv_key[idx], &a->recv[idx], (uint16_t)CAN_MSGS_ID_SECOC_SYNC_RESP_VCU, a->req_nonce,
+                          f->data) != BRAKE_OK) {
+        snprintf(err, err_len, "link: ECU synchronisation answer for 0x%03x fails its authentication",
+                 (unsigned)secoc_sync_data_id(f->data));
+        return LINK_ERR_FRAME;
+    }
+    return 1;
+}
+
+int link_plant_take_sync(link_plant_t *lp, const hal_can_frame_t *frames, size_t n, char *err, size_t err_len)
+{
+    for (size_t k = 0; lp != NULL && k < n; k++) {
+        if (plant_sync_frame(lp, &frames[k], err, err_len) < 0) {
+            return LINK_ERR_FRAME;
+        }
+    }
+    return LINK_OK;
+}
+
+bool link_frames_have_sync_request(const hal_can_frame_t *frames, size_t n)
+{
+    for (size_t k = 0; frames != NULL && k < n; k++) {
+        if (!frames[k].extended && frames[k].id == CAN_MSGS_ID_SECOC_SYNC_REQ_VCU) {
+            return true;
+        }
+    }
+    return false;
+}
+
+/* The plant's synchronisation frames of tick, before its data frames: the
+ * answers to the VCU's request (each sender's last used value, so before
+ * this tick's frames use the next), then its own request while a receiver
+ * is unsynchronised; the next reservation is stored once it is due. */
+static size_t plant_sync_pack(link_plant_t *lp, uint64_t tick, hal_can_frame_t *frames)
+{
+    link_auth_t *a = &lp->auth;
+    size_t n = 0;
+    if (!a->enabled) {
+        return 0;
+    }
+    bool due = false;
+    for (unsigned i = 0; a->store != NULL && i < CAN_MSGS_RX_COUNT; i++) {
+        due = due || add_sat_u32(a->send[i].fv, SECOC_FV_RESERVE_AHEAD) >= a->fv_stored;
+    }
+    char why[256];
+    if (due && a->fv_stored < SECOC_FV_MAX &&
+        fv_file_store(a->store, add_sat_u32(a->fv_stored, SECOC_FV_RESERVE_BLOCK), why, sizeof why) == FV_FILE_OK) {
+        a->fv_stored = add_sat_u32(a->fv_stored, SECOC_FV_RESERVE_BLOCK);
+        for (unsigned i = 0; i < CAN_MSGS_RX_COUNT; i++) {
+            secoc_tx_limit(&a->send[i], a->fv_stored);
+        }
+    }
+    if (a->ans_due) {
+        a->ans_due = false;
+        for (unsigned i = 0; i < CAN_MSGS_RX_COUNT; i++) {
+            hal_can_frame_t *f = &frames[n];
+            *f = (hal_can_frame_t){.id = CAN_MSGS_ID_SECOC_SYNC_RESP_NODES, .dlc = (uint8_t)SECOC_SYNC_RESP_BYTES};
+            if (secoc_sync_answer(&a->send_key[i], (uint16_t)CAN_MSGS_ID_SECOC_SYNC_RESP_NODES,
+                                  (uint16_t)can_msgs_rx_id(i), a->send[i].fv, a->ans_nonce, f->data) == BRAKE_OK) {
+                n++;
+                a->sync_answers++;
+            }
+        }
+    }
+    bool unsynced = false;
+    for (unsigned i = 0; i < CAN_MSGS_TX_COUNT; i++) {
+        unsynced = unsynced || !a->recv[i].synced;
+    }
+    if (unsynced && (!a->req_open || tick - a->req_tick >= LINK_SYNC_RETRY_TICKS) &&
+        link_random(a->req_nonce, SECOC_NONCE_BYTES) == LINK_OK) {
+        hal_can_frame_t *f = &frames[n++];
+        *f = (hal_can_frame_t){.id = CAN_MSGS_ID_SECOC_SYNC_REQ_NODES, .dlc = (uint8_t)SECOC_SYNC_REQ_BYTES};
+        memcpy(f->data, a->req_nonce, SECOC_NONCE_BYTES);
+        a->req_open = true;
+        a->req_tick = tick;
+        a->sync_requests++;
+    }
+    return n;
 }
 
 /* What the attacker's frames say: an emergency brake demand by every demand
@@ -111,7 +247,7 @@ size_t link_plant_pack(link_plant_t *lp, uint64_t tick, const brake_inputs_t *in
 {
     const bool on = lp->fault.kind != LINK_FAULT_NONE && tick >= lp->fault.tick_from && tick < lp->fault.tick_to;
     const int kind = on ? lp->fault.kind : LINK_FAULT_NONE;
-    size_t n = 0;
+    size_t n = plant_sync_pack(lp, tick, frames);
     for (unsigned i = 0; i < CAN_MSGS_RX_COUNT; i++) {
         if ((kind == LINK_FAULT_INV_FRONT_STOP && i == CAN_MSGS_RX_INV_FRONT_STATUS) ||
             (kind == LINK_FAULT_INV_REAR_STOP && i == CAN_MSGS_RX_INV_REAR_STATUS) ||
@@ -166,6 +302,13 @@ int link_plant_unpack(link_plant_t *lp, const hal_can_frame_t *frames, size_t n,
     can_msgs_e2e_counters_t cnt = {0};
     for (size_t k = 0; k < n; k++) {
         const hal_can_frame_t *f = &frames[k];
+        const int sync = plant_sync_frame(lp, f, err, err_len);
+        if (sync < 0) {
+            return LINK_ERR_FRAME;
+        }
+        if (sync > 0) {
+            continue;
+        }
         const int idx = can_msgs_tx_index(f->id);
         if (idx < 0 || seen[idx]) {
             snprintf(err, err_len, "link: ECU frame 0x%03x %s", (unsigned)f->id, idx < 0 ? "unknown" : "repeated");
@@ -213,12 +356,35 @@ int link_inproc_init(link_inproc_t *l, const brake_calib_t *calib)
 }
 
 int link_inproc_auth(link_inproc_t *l, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
-                     const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES])
+                     const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES], uint32_t ecu_fv_base,
+                     fv_file_t *ecu_store, uint32_t nodes_fv_base, fv_file_t *nodes_store)
 {
-    if (l == NULL || ecu_secoc_setup(&l->ecu, rx_keys, tx_keys, 0u) != BRAKE_OK) {
+    if (l == NULL) {
         return LINK_ERR_PARAM;
     }
-    return link_plant_auth(&l->plant, rx_keys, tx_keys, 0u);
+    char why[256];
+    if (ecu_store != NULL &&
+        fv_file_store(ecu_store, add_sat_u32(ecu_fv_base, SECOC_FV_RESERVE_BLOCK), why, sizeof why) != FV_FILE_OK) {
+        return LINK_ERR_PARAM;
+    }
+    if (ecu_secoc_setup(&l->ecu, rx_keys, tx_keys, ecu_fv_base) != BRAKE_OK) {
+        return LINK_ERR_PARAM;
+    }
+    if (ecu_store == NULL) {
+        ecu_secoc_reserved(&l->ecu, SECOC_FV_MAX);
+    }
+    l->ecu_store = ecu_store;
+    if (link_plant_auth(&l->plant, rx_keys, tx_keys, nodes_fv_base, nodes_store) != LINK_OK) {
+        return LINK_ERR_PARAM;
+    }
+    /* The ECU's start-up request, before the first tick (app_secoc_start). */
+    uint8_t nonce[SECOC_NONCE_BYTES];
+    hal_can_frame_t sync[ECU_SYNC_FRAMES_MAX];
+    if (link_random(nonce, sizeof nonce) != LINK_OK) {
+        return LINK_ERR_PARAM;
+    }
+    const uint32_t n = ecu_sync_frames(&l->ecu, 0u, nonce, sync);
+    return link_plant_take_sync(&l->plant, sync, n, why, sizeof why);
 }
 
 int link_inproc_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,
@@ -226,18 +392,29 @@ int link_inproc_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_
 {
     link_inproc_t *l = user;
     hal_can_frame_t rx[LINK_PLANT_MAX_FRAMES];
-    hal_can_frame_t tx[CAN_MSGS_TX_COUNT];
+    hal_can_frame_t tx[LINK_ECU_MAX_FRAMES];
     /* The ECU's own clock in lockstep: tick x tick_us, wrapping as on the VCU. */
     const uint32_t now_us = (uint32_t)(tick * (uint64_t)l->tick_us);
     const size_t n = link_plant_pack(&l->plant, tick, in, rx);
     for (size_t i = 0; i < n; i++) {
         (void)ecu_rx_frame(&l->ecu, &rx[i], now_us);
     }
+    /* As the application loop (app.c): the reservation when due, then the
+     * synchronisation frames before the step's. */
+    uint32_t reserve = 0;
+    char why[256];
+    if (l->ecu_store != NULL && ecu_secoc_reserve_due(&l->ecu, &reserve) &&
+        fv_file_store(l->ecu_store, reserve, why, sizeof why) == FV_FILE_OK) {
+        ecu_secoc_reserved(&l->ecu, reserve);
+    }
+    uint8_t nonce[SECOC_NONCE_BYTES];
+    const bool want = ecu_sync_wanted(&l->ecu, now_us) && link_random(nonce, sizeof nonce) == LINK_OK;
+    const uint32_t nsync = ecu_sync_frames(&l->ecu, now_us, want ? nonce : NULL, tx);
     brake_outputs_t ecu_out;
-    const int rc = ecu_step(&l->ecu, now_us, &ecu_out, tx);
+    const int rc = ecu_step(&l->ecu, now_us, &ecu_out, &tx[nsync]);
     if (rc != BRAKE_OK) {
         snprintf(err, err_len, "link: ECU step returned %d", rc);
         return LINK_ERR_PARAM;
     }
-    return link_plant_unpack(&l->plant, tx, CAN_MSGS_TX_COUNT, out, err, err_len);
+    return link_plant_unpack(&l->plant, tx, nsync + CAN_MSGS_TX_COUNT, out, err, err_len);
 }

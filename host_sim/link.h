@@ -17,6 +17,7 @@
 #include "brake_ctrl.h"
 #include "can_msgs.h"
 #include "ecu.h"
+#include "fv_file.h"
 #include "hal.h"
 #include "secoc.h"
 
@@ -52,7 +53,10 @@
     "wheels-front-stop, inv-rear-stop, hyd-pressure-stop, forge-nokey, forge-wrongkey, forge-unsecured, " \
     "replay"
 #define LINK_FLOOD_FRAMES 8u
-#define LINK_PLANT_MAX_FRAMES (2u * CAN_MSGS_RX_COUNT + LINK_FLOOD_FRAMES)
+#define LINK_PLANT_SYNC_FRAMES (CAN_MSGS_RX_COUNT + 1u) /* the answers to the VCU and a request */
+#define LINK_PLANT_MAX_FRAMES (2u * CAN_MSGS_RX_COUNT + LINK_FLOOD_FRAMES + LINK_PLANT_SYNC_FRAMES)
+#define LINK_ECU_MAX_FRAMES (CAN_MSGS_TX_COUNT + ECU_SYNC_FRAMES_MAX) /* what the ECU sends in a tick */
+#define LINK_SYNC_RETRY_TICKS 20u    /* the plant's request again after 100 ms unanswered */
 #define LINK_REPLAY_TICK 10u         /* the tick whose genuine frames a replay sends again */
 
 /* True for the faults that forge authenticated traffic (they need keys). */
@@ -65,9 +69,20 @@ typedef struct {
 } link_fault_t;
 
 /* The plant side's frame authentication (firmware/secoc.h): it sends the
- * frames the VCU receives and receives the ones it sends. */
+ * frames the VCU receives and receives the ones it sends, as the nodes do:
+ * its senders answer the VCU's synchronisation requests, its receivers
+ * start unsynchronised and send their own request with the first tick. */
 typedef struct {
     bool enabled;
+    fv_file_t *store;                            /* the nodes' freshness reservation, or NULL (none kept) */
+    uint32_t fv_stored;                          /* the senders' limit */
+    uint8_t req_nonce[SECOC_NONCE_BYTES];        /* the plant's latest request */
+    bool req_open;
+    uint64_t req_tick;
+    uint8_t ans_nonce[SECOC_NONCE_BYTES];        /* the VCU's latest request */
+    bool ans_due;
+    uint64_t sync_requests;                      /* requests the plant sent */
+    uint64_t sync_answers;                       /* answers the plant sent */
     cmac_ctx_t send_key[CAN_MSGS_RX_COUNT];
     cmac_ctx_t recv_key[CAN_MSGS_TX_COUNT];
     secoc_tx_t send[CAN_MSGS_RX_COUNT];
@@ -85,11 +100,25 @@ typedef struct {
 } link_plant_t;
 
 /* Authenticate the plant side's frames with the VCU's keys (rx_keys: the
- * messages the VCU receives, index CAN_MSGS_RX_*; tx_keys: those it sends),
- * freshness synchronised to fv_base as the ECU's (ecu_secoc_setup). Returns
- * LINK_OK or LINK_ERR_PARAM. */
+ * messages the VCU receives, index CAN_MSGS_RX_*; tx_keys: those it sends).
+ * Its senders start at fv_base; with a store (the nodes' reservation, read
+ * by fv_file_open) fv_base + SECOC_FV_RESERVE_BLOCK is stored first and
+ * the next block whenever it is due; without one nothing is kept across
+ * runs (tests only). Returns LINK_OK or LINK_ERR_PARAM (bad keys, or the
+ * store cannot be written). */
 int link_plant_auth(link_plant_t *lp, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
-                    const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES], uint32_t fv_base);
+                    const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES], uint32_t fv_base, fv_file_t *store);
+
+/* Take the ECU's synchronisation frames among frames (the start-up
+ * request it sends before the first tick): LINK_OK, or LINK_ERR_FRAME with
+ * a line in err for an answer that fails. Other frames are ignored. */
+int link_plant_take_sync(link_plant_t *lp, const hal_can_frame_t *frames, size_t n, char *err, size_t err_len);
+
+/* Whether frames hold the VCU's synchronisation request. */
+bool link_frames_have_sync_request(const hal_can_frame_t *frames, size_t n);
+
+/* n random bytes from the host (getrandom). LINK_OK or LINK_ERR_PARAM. */
+int link_random(uint8_t *out, size_t n);
 
 /* LINK_FAULT_* of a name, or -1. */
 int link_fault_kind(const char *name);
@@ -99,7 +128,8 @@ int link_fault_kind(const char *name);
 size_t link_plant_pack(link_plant_t *lp, uint64_t tick, const brake_inputs_t *in,
                        hal_can_frame_t frames[LINK_PLANT_MAX_FRAMES]);
 
-/* brake_outputs_t from the ECU's n frames: every CAN_MSGS_TX_* message exactly
+/* brake_outputs_t from the ECU's n frames: its synchronisation frames first
+ * (taken as link_plant_take_sync does), then every CAN_MSGS_TX_* message exactly
  * once, protected ones with a good CRC; keeps the ECU's error counters in lp.
  * Returns LINK_OK or LINK_ERR_FRAME with a one-line reason in err. */
 int link_plant_unpack(link_plant_t *lp, const hal_can_frame_t *frames, size_t n, brake_outputs_t *out, char *err,
@@ -109,15 +139,20 @@ typedef struct {
     link_plant_t plant;
     ecu_t ecu;
     uint32_t tick_us;
+    fv_file_t *ecu_store;   /* the VCU's freshness reservation, or NULL */
 } link_inproc_t;
 
 /* ECU application with calib in this process. Returns LINK_OK or LINK_ERR_PARAM. */
 int link_inproc_init(link_inproc_t *l, const brake_calib_t *calib);
 
-/* Both ends of the in-process link authenticate their frames with keys,
- * freshness from 0. Returns LINK_OK or LINK_ERR_PARAM. */
+/* Both ends of the in-process link authenticate their frames with keys:
+ * the ECU as app_secoc_start does (senders from ecu_fv_base, its
+ * reservation kept in ecu_store), the plant as link_plant_auth (nodes_fv_base,
+ * nodes_store); the ECU's start-up request goes to the plant at once.
+ * Stores may be NULL (nothing kept across runs). Returns LINK_OK or LINK_ERR_PARAM. */
 int link_inproc_auth(link_inproc_t *l, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
-                     const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES]);
+                     const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES], uint32_t ecu_fv_base,
+                     fv_file_t *ecu_store, uint32_t nodes_fv_base, fv_file_t *nodes_store);
 
 /* One tick over in-process frames (user is a link_inproc_t). */
 int link_inproc_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,

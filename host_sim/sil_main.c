@@ -12,6 +12,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "cli.h"
@@ -74,6 +75,10 @@ static const char usage[] =
     "  --ecu-cpu K         for --timing realtime: run the ECU on CPU K only (default: any)\n"
     "  --key-file K        for --link inproc|lcm|vcan: authenticate every frame both ways with the\n"
     "                      SecOC keys of K (tools/secoc_keys.py generate K; docs/SECURITY.md)\n"
+    "  --freshness-dir D   with --key-file: the folder that keeps the senders' freshness\n"
+    "                      reservations across runs, D/nodes.fv (the plant's) and D/vcu.fv (the\n"
+    "                      ECU's); created if missing; default K.freshness beside the key file.\n"
+    "                      One run at a time per folder\n"
     "  --ecu-trace-csv F   for --link lcm|vcan: the ECU's own per-step record (brake_ecu\n"
     "                      --trace-csv: F.tmp flushed per row, F when the ECU ends)\n"
     "  --ecu PATH          ECU program for --link lcm|vcan (default: brake_ecu beside sil)\n"
@@ -171,6 +176,7 @@ int main(int argc, char **argv)
     const char *ctrl_trace_path = NULL;
     const char *rt_priority_s = NULL;
     const char *key_file = NULL;
+    const char *fv_dir = NULL;
     const char *ecu_cpu_s = NULL;
     const char *link = NULL;
     const char *ecu_path = NULL;
@@ -224,10 +230,11 @@ int main(int argc, char **argv)
         const char *str_opts[] = {"--vehicle", "--strategy", "--cycle", "--summary-json", "--trace-csv",
                                   "--hydraulic", "--link", "--ecu", "--lcm-url", "--link-fault",
                                   "--can-if", "--rear-limit", "--timing", "--ecu-trace-csv", "--ctrl-trace-csv",
-                                  "--rt-priority", "--ecu-cpu", "--key-file"};
+                                  "--rt-priority", "--ecu-cpu", "--key-file", "--freshness-dir"};
         const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path, &hydraulic,
                                   &link, &ecu_path, &lcm_url, &fault_spec, &can_if, &rear_limit, &timing_name,
-                                  &ecu_trace, &ctrl_trace_path, &rt_priority_s, &ecu_cpu_s, &key_file};
+                                  &ecu_trace, &ctrl_trace_path, &rt_priority_s, &ecu_cpu_s, &key_file,
+                                  &fv_dir};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
                                   "--trace-every", "--ramp-s", "--mu-left", "--mu-right", "--battery-temp-c"};
         double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s, &mu_left, &mu_right,
@@ -363,6 +370,15 @@ int main(int argc, char **argv)
         }
     }
     static keyfile_keys_t keys;
+    static fv_file_t nodes_fv = {.lock_fd = -1};
+    static fv_file_t vcu_fv = {.lock_fd = -1};
+    uint32_t nodes_fv_base = 0;
+    uint32_t vcu_fv_base = 0;
+    char fv_dir_buf[REPORT_PATH_MAX];
+    char vcu_fv_path[REPORT_PATH_MAX + 16];
+    if (fv_dir != NULL && key_file == NULL) {
+        return fail("--freshness-dir: needs --key-file");
+    }
     if (key_file != NULL) {
         if (link == NULL) {
             return fail("--key-file: needs --link inproc, lcm or vcan");
@@ -371,6 +387,27 @@ int main(int argc, char **argv)
             char line[ERR_LEN];
             snprintf(line, sizeof line, "--key-file: %.1000s", err);
             return fail(line);
+        }
+        if (fv_dir == NULL) {
+            snprintf(fv_dir_buf, sizeof fv_dir_buf, "%.*s.freshness", (int)(sizeof fv_dir_buf - 16u), key_file);
+            fv_dir = fv_dir_buf;
+        }
+        if (mkdir(fv_dir, 0700) != 0 && errno != EEXIST) {
+            snprintf(err, sizeof err, "--freshness-dir: %.1000s: %s", fv_dir, strerror(errno));
+            return fail(err);
+        }
+        char path[REPORT_PATH_MAX + 16];
+        char why[ERR_LEN / 2];
+        snprintf(path, sizeof path, "%.*s/nodes.fv", REPORT_PATH_MAX - 1, fv_dir);
+        snprintf(vcu_fv_path, sizeof vcu_fv_path, "%.*s/vcu.fv", REPORT_PATH_MAX - 1, fv_dir);
+        if (fv_file_open(&nodes_fv, path, &nodes_fv_base, why, sizeof why) != FV_FILE_OK) {
+            snprintf(err, sizeof err, "--freshness-dir: %s", why);
+            return fail(err);
+        }
+        /* The ECU process locks its own file; in-process, this one does. */
+        if (strcmp(link, "inproc") == 0 && fv_file_open(&vcu_fv, vcu_fv_path, &vcu_fv_base, why, sizeof why) != FV_FILE_OK) {
+            snprintf(err, sizeof err, "--freshness-dir: %s", why);
+            return fail(err);
         }
     }
     static sil_fault_t sensor_faults[SIL_FAULTS_MAX];
@@ -485,8 +522,9 @@ int main(int argc, char **argv)
         if (link_inproc_init(&inproc, cfg.calib) != LINK_OK) {
             return fail("calib: rejected by the ECU application");
         }
-        if (key_file != NULL && link_inproc_auth(&inproc, keys.rx, keys.tx) != LINK_OK) {
-            return fail("--key-file: the keys were refused");
+        if (key_file != NULL && link_inproc_auth(&inproc, keys.rx, keys.tx, vcu_fv_base, &vcu_fv, nodes_fv_base,
+                                                 &nodes_fv) != LINK_OK) {
+            return fail("--key-file: the keys were refused, or the freshness reservation cannot be stored");
         }
         cfg.ctrl = link_inproc_step;
         cfg.ctrl_user = &inproc;
@@ -498,7 +536,7 @@ int main(int argc, char **argv)
                      argv[0]);
             ecu_path = ecu_default;
         }
-        const char *extra[20] = {"--vehicle", vehicle};
+        const char *extra[24] = {"--vehicle", vehicle};
         size_t ne = 2;
         if (strategy != NULL) {
             extra[ne++] = "--strategy";
@@ -531,6 +569,8 @@ int main(int argc, char **argv)
         if (key_file != NULL) {
             extra[ne++] = "--key-file";
             extra[ne++] = key_file;
+            extra[ne++] = "--freshness-file";
+            extra[ne++] = vcu_fv_path;
         }
         extra[ne] = NULL;
         if (vcan) {
@@ -551,9 +591,9 @@ int main(int argc, char **argv)
             cfg.ctrl_user = lcm_link;
             plant_side = link_lcm_plant(lcm_link);
         }
-        if (key_file != NULL && link_plant_auth(plant_side, keys.rx, keys.tx, 0u) != LINK_OK) {
+        if (key_file != NULL && link_plant_auth(plant_side, keys.rx, keys.tx, nodes_fv_base, &nodes_fv) != LINK_OK) {
             abort_traces(&ctx);
-            return fail("--key-file: the keys were refused");
+            return fail("--key-file: the keys were refused, or the freshness reservation cannot be stored");
         }
     }
     if (plant_side != NULL) {

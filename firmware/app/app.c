@@ -34,6 +34,47 @@ int app_init(app_t *app, const brake_calib_t *calib)
     return (ecu_init(&app->ecu, calib) == (int)BRAKE_OK) ? (int)BRAKE_OK : (int)BRAKE_ERR_CALIB;
 }
 
+/* The synchronisation frames of this tick (ecu_sync_frames): a fresh
+ * nonce from the board only when a request is wanted. */
+static uint32_t sync_frames(app_t *app, uint32_t now_us, hal_can_frame_t out[ECU_SYNC_FRAMES_MAX])
+{
+    uint8_t nonce[SECOC_NONCE_BYTES];
+    const uint8_t *use = NULL;
+    if (ecu_sync_wanted(&app->ecu, now_us) && hal_random_fill(nonce, SECOC_NONCE_BYTES) == HAL_OK) {
+        use = nonce;
+    }
+    return ecu_sync_frames(&app->ecu, now_us, use, out);
+}
+
+int app_secoc_start(app_t *app, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
+                    const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES])
+{
+    if (app == NULL || rx_keys == NULL || tx_keys == NULL) {
+        return (int)BRAKE_ERR_NULL;
+    }
+    uint32_t fv_base = 0u;
+    if (hal_fv_load(&fv_base) != HAL_OK) {
+        return (int)BRAKE_ERR_IO;
+    }
+    /* The reservation is stored before any frame uses it. */
+    const uint32_t reserve = (fv_base > (SECOC_FV_MAX - SECOC_FV_RESERVE_BLOCK)) ? SECOC_FV_MAX
+                                                                                : (fv_base + SECOC_FV_RESERVE_BLOCK);
+    if (hal_fv_store(reserve) != HAL_OK) {
+        return (int)BRAKE_ERR_IO;
+    }
+    if (ecu_secoc_setup(&app->ecu, rx_keys, tx_keys, fv_base) != (int)BRAKE_OK) {
+        return (int)BRAKE_ERR_CRYPTO_KEY;
+    }
+    /* The first request goes out now, so the answers can come before the
+     * first tick's frames. */
+    hal_can_frame_t sync[ECU_SYNC_FRAMES_MAX];
+    const uint32_t n = sync_frames(app, app->now_us, sync);
+    for (uint32_t i = 0u; i < n; i++) {
+        (void)hal_can_send(&sync[i]);
+    }
+    return (hal_can_flush() == HAL_OK) ? (int)BRAKE_OK : (int)BRAKE_ERR_IO;
+}
+
 /* The board's execution faults as the controller's BRAKE_EXEC_* bits (a
  * sensor out of range reaches it as an invalid reading instead: local_demand). */
 static uint8_t exec_bits(uint32_t hal_faults)
@@ -110,9 +151,23 @@ int app_tick(app_t *app, uint32_t now_us)
         exec |= (uint8_t)BRAKE_EXEC_CALIB_CRC;
     }
     app->ecu.exec_fault_mask = exec;
+    /* Authentication: the next freshness reservation once it is due (the
+     * senders stop at the stored one), and the synchronisation frames,
+     * made before the step and sent before its frames (ecu.h). */
+    uint32_t reserve = 0u;
+    if (ecu_secoc_reserve_due(&app->ecu, &reserve) && hal_fv_store(reserve) == HAL_OK) {
+        ecu_secoc_reserved(&app->ecu, reserve);
+    }
+    hal_can_frame_t sync[ECU_SYNC_FRAMES_MAX];
+    const uint32_t nsync = sync_frames(app, now_us, sync);
     hal_can_frame_t tx[CAN_MSGS_TX_COUNT];
     const int rc = ecu_step(&app->ecu, now_us, &app->out, tx); /* always writes safe outputs and frames */
     bool sent_all = true;
+    for (uint32_t i = 0u; i < nsync; i++) {
+        if (hal_can_send(&sync[i]) != HAL_OK) {
+            sent_all = false;
+        }
+    }
     for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
         if (hal_can_send(&tx[i]) != HAL_OK) {
             sent_all = false; /* a full mailbox drops this tick's frame; the next tick resends */

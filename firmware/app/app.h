@@ -62,6 +62,19 @@ typedef struct {
  * BRAKE_ERR_CALIB (CRC failed, nothing started; or rejected by ecu_init). */
 int app_init(app_t *app, const brake_calib_t *calib);
 
+/* Authenticate the bus (ecu_secoc_setup) with the message keys: the
+ * board's stored freshness reservation (hal_fv_load) is the senders' base,
+ * the next one is stored (hal_fv_store) before any frame uses it, and the
+ * first synchronisation request goes out at once (hal_can_flush). Each
+ * tick then stores the next reservation when due and sends the
+ * synchronisation frames (answers, requests with a nonce from
+ * hal_random_fill) before the step's frames. Call after app_init, before
+ * the first tick. BRAKE_OK, BRAKE_ERR_NULL, BRAKE_ERR_IO (the store cannot
+ * be read or written, or the request cannot be sent: the caller must not
+ * start unauthenticated) or BRAKE_ERR_CRYPTO_KEY. */
+int app_secoc_start(app_t *app, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
+                    const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES]);
+
 /* One control tick at now_us (the board's time of this tick). BRAKE_OK,
  * BRAKE_ERR_NULL or BRAKE_ERR_IO (hal_tick_done failed). */
 int app_tick(app_t *app, uint32_t now_us);

@@ -399,3 +399,28 @@ int hal_demand_read(int32_t *pedal_permille, int32_t *pedal_b_permille, int32_t 
         mcp_ok ? scale_sensor(mcp_mV, BOARD_MCP_ZERO_mV, BOARD_MCP_FULL_mV, BOARD_MCP_FULL_kPa) : HAL_SENSOR_INVALID;
     return HAL_OK;
 }
+
+/* Frame authentication: this board has no key slot or freshness store yet
+ * (docs/SECURITY.md), so the VCU image runs unauthenticated and these say
+ * so; frames go out at hal_can_send, so there is nothing to flush. */
+int hal_random_fill(uint8_t *out, uint32_t n)
+{
+    (void)n;
+    return (out == NULL) ? HAL_ERR_NULL : HAL_ERR_CHANNEL;
+}
+
+int hal_fv_load(uint32_t *fv)
+{
+    return (fv == NULL) ? HAL_ERR_NULL : HAL_ERR_CHANNEL;
+}
+
+int hal_fv_store(uint32_t fv)
+{
+    (void)fv;
+    return HAL_ERR_CHANNEL;
+}
+
+int hal_can_flush(void)
+{
+    return HAL_OK;
+}

@@ -28,6 +28,8 @@ static bool ended;
 static brakelink_can_frame_t reply[MAX_FRAMES];
 static int32_t reply_n;
 static bool have_reply;
+static brakelink_can_frame_t hello[MAX_FRAMES]; /* the start-up frames READY carries (hal_linux_lcm_hello) */
+static int32_t hello_n;
 static bool draining;                   /* hal_linux_lcm_take: every newer bundle is taken */
 static uint32_t taken;                  /* bundles taken by the current drain */
 
@@ -136,8 +138,27 @@ int hal_linux_lcm_ready(void)
     if (lcm == NULL) {
         return HAL_ERR_NULL;
     }
-    brakelink_can_bundle_t b = {.session = session, .tick = HOST_LINK_LCM_TICK_READY, .nframes = 0, .frames = reply};
+    brakelink_can_bundle_t b = {.session = session, .tick = HOST_LINK_LCM_TICK_READY, .nframes = hello_n,
+                                .frames = hello};
     return brakelink_can_bundle_t_publish(lcm, HOST_LINK_LCM_CH_ECU, &b) == 0 ? HAL_OK : HAL_ERR_IO;
+}
+
+int hal_linux_lcm_hello(void)
+{
+    if (lcm == NULL) {
+        return HAL_ERR_NULL;
+    }
+    hal_can_frame_t f;
+    hello_n = 0;
+    while (hello_n < (int32_t)MAX_FRAMES && hal_linux_tx_take(&f) == HAL_OK) {
+        to_lcm(&f, &hello[hello_n++]);
+    }
+    return hal_linux_lcm_ready();
+}
+
+bool hal_linux_lcm_has_hello(void)
+{
+    return hello_n > 0;
 }
 
 int hal_linux_lcm_take(int64_t *tick, uint32_t *new_ticks)

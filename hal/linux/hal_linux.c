@@ -10,7 +10,11 @@
 #define _POSIX_C_SOURCE 200809L
 
 #include <stddef.h>
+#include <stdio.h>
+#include <sys/random.h>
 #include <time.h>
+
+#include "fv_file.h"
 
 #include "hal.h"
 #include "hal_host.h"
@@ -200,6 +204,65 @@ void hal_watchdog_kick(void)
     watchdog_kicks++;
 }
 
+/* Frame authentication's services: the freshness file (hal_host.h) and the
+ * kernel's random source. */
+static fv_file_t fv_store = {.lock_fd = -1};
+static uint32_t fv_loaded;
+
+int hal_host_fv_file_open(const char *path, char *err, size_t err_len)
+{
+    return fv_file_open(&fv_store, path, &fv_loaded, err, err_len) == FV_FILE_OK ? HAL_OK : HAL_ERR_IO;
+}
+
+int hal_fv_load(uint32_t *fv)
+{
+    if (fv == NULL) {
+        return HAL_ERR_NULL;
+    }
+    if (fv_store.lock_fd < 0) {
+        return HAL_ERR_CHANNEL;
+    }
+    *fv = fv_loaded;
+    return HAL_OK;
+}
+
+int hal_fv_store(uint32_t fv)
+{
+    if (fv_store.lock_fd < 0) {
+        return HAL_ERR_CHANNEL;
+    }
+    char err[256];
+    if (fv_file_store(&fv_store, fv, err, sizeof err) != FV_FILE_OK) {
+        return HAL_ERR_IO;
+    }
+    fv_loaded = fv;
+    return HAL_OK;
+}
+
+int hal_random_fill(uint8_t *out, uint32_t n)
+{
+    if (out == NULL) {
+        return HAL_ERR_NULL;
+    }
+    size_t got = 0u;
+    while (got < n) {
+        const ssize_t r = getrandom(&out[got], (size_t)n - got, 0);
+        if (r <= 0) {
+            return HAL_ERR_IO;
+        }
+        got += (size_t)r;
+    }
+    return HAL_OK;
+}
+
+int hal_can_flush(void)
+{
+    if (transport == LINK_CAN) {
+        return hal_linux_can_hello();
+    }
+    return transport == LINK_LCM ? hal_linux_lcm_hello() : HAL_ERR_IO;
+}
+
 int hal_host_open_lcm(const char *url, int64_t session)
 {
     if (url == NULL) {
@@ -234,6 +297,7 @@ void hal_host_close(void)
         /* nothing open */
     }
     transport = LINK_NONE;
+    fv_file_close(&fv_store);
 }
 
 int hal_host_timing_set(bool realtime, uint32_t idle_s)
@@ -339,6 +403,10 @@ static int wait_lockstep(void)
             return stop(HAL_HOST_STOP_END);
         }
         if (rc == HAL_ERR_EMPTY) {
+            /* Before the first tick the start-up frames go out again, in case the plant missed them. */
+            if (plant_tick < 0 && transport == LINK_LCM && hal_linux_lcm_has_hello()) {
+                (void)hal_linux_lcm_ready();
+            }
             idle_ms += (uint64_t)WAIT_MS;
             if (idle_ms >= (uint64_t)idle_limit_s * MS_PER_S) {
                 return stop(HAL_HOST_STOP_IDLE);

@@ -48,6 +48,13 @@ int hal_linux_lcm_publish(int64_t tick);
 /* Real time: publish HOST_LINK_LCM_TICK_READY. HAL_OK or HAL_ERR_IO. */
 int hal_linux_lcm_ready(void);
 
+/* Publish the frames hal_can_send queued before the first tick (the
+ * start-up's synchronisation request) in a READY bundle; every later READY
+ * (hal_linux_lcm_ready) carries them again until the first tick. HAL_OK or
+ * HAL_ERR_IO. hal_linux_lcm_has_hello: whether there are such frames. */
+int hal_linux_lcm_hello(void);
+bool hal_linux_lcm_has_hello(void);
+
 /* Real time: without waiting, queue the frames of every plant bundle that
  * arrived since the last call (newer ticks only); *new_ticks gets their
  * number and *tick the newest (untouched if none). HAL_OK, HAL_LINUX_END or
@@ -55,6 +62,10 @@ int hal_linux_lcm_ready(void);
 int hal_linux_lcm_take(int64_t *tick, uint32_t *new_ticks);
 
 void hal_linux_lcm_close(void);
+
+/* Send the frames hal_can_send queued before the first tick, then the
+ * READY sync again. HAL_OK or HAL_ERR_IO. */
+int hal_linux_can_hello(void);
 
 /* Open a CAN_RAW socket on interface ifname for run session and announce
  * HOST_LINK_CAN_TICK_READY. Returns HAL_OK or HAL_ERR_IO. */

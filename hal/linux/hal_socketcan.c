@@ -139,6 +139,20 @@ int hal_linux_can_publish(int64_t tick)
     return send_sync((uint32_t)tick);
 }
 
+int hal_linux_can_hello(void)
+{
+    if (fd < 0) {
+        return HAL_ERR_NULL;
+    }
+    hal_can_frame_t f;
+    while (hal_linux_tx_take(&f) == HAL_OK) {
+        if (can_raw_send(fd, &f) == HAL_ERR_IO) {
+            return HAL_ERR_IO;
+        }
+    }
+    return send_sync(HOST_LINK_CAN_TICK_READY);
+}
+
 uint32_t hal_linux_can_exec_faults(void)
 {
     static can_raw_counters_t seen;

@@ -41,7 +41,7 @@ static const char usage[] =
     "usage: brake_ecu [--link lcm|vcan] (--lcm-url URL | --can-if NAME) --session N [--vehicle NAME|FILE]\n"
     "                 [--strategy S] [--hydraulic M] [--rear-limit L] [--idle-s S]\n"
     "                 [--timing lockstep|realtime] [--rt-priority N] [--cpu K] [--trace-csv FILE]\n"
-    "                 [--key-file K]\n"
+    "                 [--key-file K --freshness-file F]\n"
     "The brake controller as a separate ECU process over LCM or SocketCAN (started by\n"
     "sil --link lcm|vcan). Lockstep: one step per plant tick at tick x tick_us. Real time: its own\n"
     "periodic loop at tick_us on the monotonic clock, stepping with or without plant frames.\n"
@@ -51,6 +51,8 @@ static const char usage[] =
     "                   ECU runs on without it\n"
     "  --cpu K          real time: run on CPU K only (default: any)\n"
     "  --key-file K     authenticate every frame both ways with the SecOC keys of K\n"
+    "  --freshness-file F  with --key-file: the senders' freshness reservation, kept across runs\n"
+    "                   (created if missing, locked while the ECU runs; docs/SECURITY.md)\n"
     "                   (docs/SECURITY.md); a missing or malformed K: one line, exit 2\n"
     "  --trace-csv FILE every step: ECU time, plant tick, error counters, timeout mask, commanded\n"
     "                   forces and actuator requests, written by a thread of its own (no I/O in\n"
@@ -170,6 +172,7 @@ int main(int argc, char **argv)
     const char *timing = "lockstep";
     const char *trace_path = NULL;
     const char *key_file = NULL;
+    const char *fv_path = NULL;
     long long session = -1;
     long long idle_s = 10;
     long long rt_priority = RT_SCHED_PRIO_DEFAULT;
@@ -206,6 +209,8 @@ int main(int argc, char **argv)
             trace_path = val;
         } else if (strcmp(opt, "--key-file") == 0) {
             key_file = val;
+        } else if (strcmp(opt, "--freshness-file") == 0) {
+            fv_path = val;
         } else if (strcmp(opt, "--session") == 0) {
             if (!parse_ll(val, 0, INT64_MAX, &session)) {
                 return fail("--session: not a whole number >= 0");
@@ -272,17 +277,24 @@ int main(int argc, char **argv)
     if (app_init(&run.app, &veh.calib) != (int)BRAKE_OK) {
         return fail("calib: rejected (CRC or brake_ctrl_init)");
     }
+    if (key_file == NULL && fv_path != NULL) {
+        return fail("--freshness-file: needs --key-file");
+    }
+    static keyfile_keys_t keys;
     if (key_file != NULL) {
-        static keyfile_keys_t keys;
         char why[ERR_LEN];
         if (keyfile_load(key_file, &keys, why, sizeof why) != KEYFILE_OK) {
             snprintf(err, sizeof err, "--key-file: %.1000s", why);
             return fail(err);
         }
-        const int rc = ecu_secoc_setup(&run.app.ecu, keys.rx, keys.tx, 0u);
-        memset(&keys, 0, sizeof keys);
-        if (rc != (int)BRAKE_OK) {
-            return fail("--key-file: the keys were refused");
+        if (fv_path == NULL) {
+            memset(&keys, 0, sizeof keys);
+            return fail("--freshness-file: needed with --key-file (the senders' freshness, kept across runs)");
+        }
+        if (hal_host_fv_file_open(fv_path, why, sizeof why) != HAL_OK) {
+            memset(&keys, 0, sizeof keys);
+            snprintf(err, sizeof err, "--freshness-file: %.1000s", why);
+            return fail(err);
         }
     }
     if (realtime) {
@@ -302,6 +314,17 @@ int main(int argc, char **argv)
     if (!vcan && hal_host_open_lcm(url, (int64_t)session) != HAL_OK) {
         snprintf(err, sizeof err, "--lcm-url: cannot open LCM at '%.200s'", url);
         return fail(err);
+    }
+    if (key_file != NULL) {
+        /* Authentication starts once the transport is open: its first
+         * synchronisation request goes out now. */
+        const int rc = app_secoc_start(&run.app, keys.rx, keys.tx);
+        memset(&keys, 0, sizeof keys);
+        if (rc != (int)BRAKE_OK) {
+            hal_host_close();
+            return fail(rc == (int)BRAKE_ERR_IO ? "--freshness-file: the reservation cannot be stored"
+                                                : "--key-file: the keys were refused");
+        }
     }
     if (trace_path != NULL && ecu_trace_open(trace_path, !realtime, err, sizeof err) != ECU_TRACE_OK) {
         hal_host_close();

@@ -28,6 +28,9 @@ struct link_lcm {
     /* Real time (link_rt.h) */
     bool realtime;
     bool ready;                 /* the ECU announced HOST_LINK_LCM_TICK_READY */
+    hal_can_frame_t hello[MAX_FRAMES]; /* the frames its READY carried: its start-up synchronisation request */
+    size_t nhello;
+    bool hello_taken;           /* given to the plant side (authenticated runs) */
     link_rt_t rt;
     bool fresh;                 /* reply holds a reply not unpacked yet */
     int64_t reply_tag;          /* newest plant tick the reply covers */
@@ -45,6 +48,15 @@ static void on_reply(const lcm_recv_buf_t *rbuf, const char *channel, const brak
     }
     if (msg->tick == HOST_LINK_LCM_TICK_READY) {
         l->ready = true;
+        for (int32_t i = 0; i < msg->nframes && l->nhello == 0 && i < MAX_FRAMES; i++) {
+            const brakelink_can_frame_t *m = &msg->frames[i];
+            hal_can_frame_t *f = &l->hello[i];
+            *f = (hal_can_frame_t){.id = (uint32_t)m->id, .dlc = (uint8_t)(m->dlc < 0 ? 0 : m->dlc)};
+            memcpy(f->data, m->data, sizeof f->data);
+            if (i + 1 == msg->nframes || i + 1 == MAX_FRAMES) {
+                l->nhello = (size_t)(i + 1);
+            }
+        }
         return;
     }
     if (l->realtime) {
@@ -126,11 +138,14 @@ static void publish(link_lcm_t *l, int64_t tick, const hal_can_frame_t *frames, 
     (void)brakelink_can_bundle_t_publish(l->lcm, HOST_LINK_LCM_CH_PLANT, &b);
 }
 
-/* Real time: wait (before tick 0) for the ECU's READY. */
+/* Before tick 0: wait for the ECU's READY (real time), and in an
+ * authenticated run for the one carrying its synchronisation request,
+ * which the plant side then takes. */
 static int await_ready(link_lcm_t *l, char *err, size_t err_len)
 {
     int waited_ms = 0;
-    while (!l->ready) {
+    const bool keyed = l->plant.auth.enabled;
+    while (keyed ? !link_frames_have_sync_request(l->hello, l->nhello) : !l->ready) {
         const int rc = lcm_handle_timeout(l->lcm, LINK_LCM_RESEND_MS);
         if (rc < 0) {
             snprintf(err, err_len, "link: LCM receive failed before tick 0");
@@ -143,10 +158,15 @@ static int await_ready(link_lcm_t *l, char *err, size_t err_len)
                 return LINK_ERR_PEER;
             }
             if (waited_ms >= LINK_LCM_GIVE_UP_MS) {
-                snprintf(err, err_len, "link: brake_ecu not ready in %d ms", LINK_LCM_GIVE_UP_MS);
+                snprintf(err, err_len, "link: brake_ecu not ready in %d ms%s", LINK_LCM_GIVE_UP_MS,
+                         keyed ? " (no synchronisation request)" : "");
                 return LINK_ERR_PEER;
             }
         }
+    }
+    if (keyed && !l->hello_taken) {
+        l->hello_taken = true;
+        return link_plant_take_sync(&l->plant, l->hello, l->nhello, err, err_len);
     }
     return LINK_OK;
 }
@@ -156,7 +176,7 @@ static int await_ready(link_lcm_t *l, char *err, size_t err_len)
 static int step_realtime(link_lcm_t *l, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,
                          size_t err_len)
 {
-    if (!l->ready && await_ready(l, err, err_len) != LINK_OK) {
+    if ((!l->ready || (l->plant.auth.enabled && !l->hello_taken)) && await_ready(l, err, err_len) != LINK_OK) {
         return LINK_ERR_PEER;
     }
     hal_can_frame_t rx[LINK_PLANT_MAX_FRAMES];
@@ -211,6 +231,9 @@ int link_lcm_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_out
     link_lcm_t *l = user;
     if (l->realtime) {
         return step_realtime(l, tick, in, out, err, err_len);
+    }
+    if (l->plant.auth.enabled && !l->hello_taken && await_ready(l, err, err_len) != LINK_OK) {
+        return LINK_ERR_PEER;
     }
     hal_can_frame_t rx[LINK_PLANT_MAX_FRAMES];
     const size_t nrx = link_plant_pack(&l->plant, tick, in, rx);

@@ -140,8 +140,8 @@ static int collect(link_vcan_t *l, uint32_t want, uint64_t tick, char *err, size
             }
             continue;
         }
-        if (want != HOST_LINK_CAN_TICK_READY && l->nreply < MAX_FRAMES) {
-            l->reply[l->nreply++] = f;
+        if (l->nreply < MAX_FRAMES) {
+            l->reply[l->nreply++] = f; /* before READY: the ECU's start-up frames */
         }
     }
 }
@@ -257,8 +257,14 @@ int link_vcan_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_ou
 {
     link_vcan_t *l = user;
     if (!l->ready) {
-        if (collect(l, HOST_LINK_CAN_TICK_READY, tick, err, err_len) != LINK_OK) {
-            return LINK_ERR_PEER;
+        /* An authenticated ECU's second READY follows its synchronisation request. */
+        do {
+            if (collect(l, HOST_LINK_CAN_TICK_READY, tick, err, err_len) != LINK_OK) {
+                return LINK_ERR_PEER;
+            }
+        } while (l->plant.auth.enabled && !link_frames_have_sync_request(l->reply, l->nreply));
+        if (l->plant.auth.enabled && link_plant_take_sync(&l->plant, l->reply, l->nreply, err, err_len) != LINK_OK) {
+            return LINK_ERR_FRAME;
         }
         l->ready = true;
     }

@@ -18,6 +18,45 @@ void fake_hal_reset(void)
     fake_hal.tick_done_rc = HAL_OK;
     fake_hal.send_rc = HAL_OK;
     fake_hal.demand_rc = HAL_ERR_CHANNEL;
+    fake_hal.fv_load_rc = HAL_OK;
+    fake_hal.fv_store_rc = HAL_OK;
+    fake_hal.random_rc = HAL_OK;
+}
+
+int hal_random_fill(uint8_t *out, uint32_t n)
+{
+    if (out == NULL) {
+        return HAL_ERR_NULL;
+    }
+    for (uint32_t i = 0u; i < n; i++) {
+        out[i] = fake_hal.random_next++;
+    }
+    return fake_hal.random_rc;
+}
+
+int hal_fv_load(uint32_t *fv)
+{
+    if (fv == NULL) {
+        return HAL_ERR_NULL;
+    }
+    *fv = fake_hal.fv_stored;
+    return fake_hal.fv_load_rc;
+}
+
+int hal_fv_store(uint32_t fv)
+{
+    fake_hal.fv_store_calls++;
+    if (fake_hal.fv_store_rc == HAL_OK) {
+        fake_hal.fv_stored = fv;
+    }
+    return fake_hal.fv_store_rc;
+}
+
+int hal_can_flush(void)
+{
+    fake_hal.flush_calls++;
+    fake_hal.flushed_at_send = fake_hal.send_calls;
+    return HAL_OK;
 }
 
 int fake_hal_rx_push(const hal_can_frame_t *f)

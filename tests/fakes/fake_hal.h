@@ -69,6 +69,14 @@ typedef struct {
     uint32_t demand_calls;
     uint32_t exec_calls;                 /* hal_exec_faults calls */
     fake_hal_call_t log[FAKE_HAL_LOG_MAX];
+    uint32_t fv_stored;                  /* the freshness store (hal_fv_load / hal_fv_store) */
+    int fv_load_rc;                      /* hal_fv_load's return (HAL_OK after reset) */
+    int fv_store_rc;                     /* hal_fv_store's return (HAL_OK after reset) */
+    uint32_t fv_store_calls;
+    int random_rc;                       /* hal_random_fill's return (HAL_OK after reset) */
+    uint8_t random_next;                 /* the next byte hal_random_fill gives (counts up) */
+    uint32_t flush_calls;                /* hal_can_flush calls */
+    uint32_t flushed_at_send;            /* send_calls at the last hal_can_flush */
     uint32_t log_count;                  /* every call, also beyond FAKE_HAL_LOG_MAX */
 } fake_hal_t;
 

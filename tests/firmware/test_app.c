@@ -569,6 +569,86 @@ static void test_app_run_tick_done_failed_returns_err_io_loop_ends(void)
     TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.kicks);
 }
 
+
+static uint8_t test_keys_rx[CAN_MSGS_RX_COUNT][AES_KEY_BYTES];
+static uint8_t test_keys_tx[CAN_MSGS_TX_COUNT][AES_KEY_BYTES];
+
+static void fill_test_keys(void)
+{
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        for (unsigned b = 0u; b < AES_KEY_BYTES; b++) {
+            test_keys_rx[i][b] = (uint8_t)(i * 31u + b + 1u);
+        }
+    }
+    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+        for (unsigned b = 0u; b < AES_KEY_BYTES; b++) {
+            test_keys_tx[i][b] = (uint8_t)(i * 17u + b + 101u);
+        }
+    }
+}
+
+static void test_app_secoc_start_reserves_before_any_frame_sends_request_flushes(void)
+{
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_init(&app, &cal));
+    fake_hal_reset();
+    fill_test_keys();
+    fake_hal.fv_stored = 3u * SECOC_FV_RESERVE_BLOCK;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_secoc_start(&app, test_keys_rx, test_keys_tx));
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.fv_store_calls);
+    TEST_ASSERT_EQUAL_UINT32(4u * SECOC_FV_RESERVE_BLOCK, fake_hal.fv_stored);
+    TEST_ASSERT_EQUAL_UINT32(3u * SECOC_FV_RESERVE_BLOCK, app.ecu.secoc.tx[0].fv); /* the first frame: +1 */
+    TEST_ASSERT_EQUAL_UINT32(4u * SECOC_FV_RESERVE_BLOCK, app.ecu.secoc.tx[0].fv_limit);
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.send_calls);
+    TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_ID_SECOC_SYNC_REQ_VCU, fake_hal.sent[0].id);
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.flush_calls);
+    TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.flushed_at_send);
+    /* The next tick: no new request within the retry time; the sync
+     * frames (none) before the step's. */
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, TICK_US));
+    TEST_ASSERT_EQUAL_UINT32(1u + CAN_MSGS_TX_COUNT, fake_hal.send_calls);
+    TEST_ASSERT_EQUAL_UINT8(SECOC_FRAME_BYTES, fake_hal.sent[1].dlc);
+    /* A request from the nodes is answered in the next tick, before its frames. */
+    hal_can_frame_t req = {.id = CAN_MSGS_ID_SECOC_SYNC_REQ_NODES, .dlc = (uint8_t)SECOC_SYNC_REQ_BYTES};
+    TEST_ASSERT_EQUAL_INT(HAL_OK, fake_hal_rx_push(&req));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, 2u * TICK_US));
+    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+        TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_ID_SECOC_SYNC_RESP_VCU, fake_hal.sent[1u + CAN_MSGS_TX_COUNT + i].id);
+    }
+    TEST_ASSERT_EQUAL_UINT32(can_msgs_tx_id(0u), fake_hal.sent[1u + 2u * CAN_MSGS_TX_COUNT].id);
+}
+
+static void test_app_secoc_start_store_fails_returns_err_io_unauthenticated_nothing_sent(void)
+{
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_init(&app, &cal));
+    fake_hal_reset();
+    fill_test_keys();
+    fake_hal.fv_store_rc = HAL_ERR_IO;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_IO, app_secoc_start(&app, test_keys_rx, test_keys_tx));
+    TEST_ASSERT_FALSE(app.ecu.secoc.enabled);
+    TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.send_calls);
+    fake_hal_reset();
+    fake_hal.fv_load_rc = HAL_ERR_CHANNEL; /* a board without a store */
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_IO, app_secoc_start(&app, test_keys_rx, test_keys_tx));
+    TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.fv_store_calls);
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, app_secoc_start(&app, NULL, test_keys_tx));
+}
+
+static void test_app_tick_reservation_due_stored_then_limit_raised(void)
+{
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_init(&app, &cal));
+    fake_hal_reset();
+    fill_test_keys();
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_secoc_start(&app, test_keys_rx, test_keys_tx));
+    app.ecu.secoc.tx[2].fv = SECOC_FV_RESERVE_BLOCK - SECOC_FV_RESERVE_AHEAD;
+    fake_hal.fv_store_rc = HAL_ERR_IO; /* not stored: the limit stays */
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, TICK_US));
+    TEST_ASSERT_EQUAL_UINT32(SECOC_FV_RESERVE_BLOCK, app.ecu.secoc.fv_stored);
+    fake_hal.fv_store_rc = HAL_OK;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, 2u * TICK_US));
+    TEST_ASSERT_EQUAL_UINT32(2u * SECOC_FV_RESERVE_BLOCK, fake_hal.fv_stored);
+    TEST_ASSERT_EQUAL_UINT32(2u * SECOC_FV_RESERVE_BLOCK, app.ecu.secoc.tx[2].fv_limit);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -606,5 +686,8 @@ int main(void)
     RUN_TEST(test_app_run_stopped_before_first_tick_returns_ok_no_tick);
     RUN_TEST(test_app_run_clock_across_wrap_ticks_at_hal_time_now_us);
     RUN_TEST(test_app_run_tick_done_failed_returns_err_io_loop_ends);
+    RUN_TEST(test_app_secoc_start_reserves_before_any_frame_sends_request_flushes);
+    RUN_TEST(test_app_secoc_start_store_fails_returns_err_io_unauthenticated_nothing_sent);
+    RUN_TEST(test_app_tick_reservation_due_stored_then_limit_raised);
     return UNITY_END();
 }

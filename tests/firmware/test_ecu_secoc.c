@@ -66,6 +66,50 @@ void setUp(void)
 }
 void tearDown(void) {}
 
+static uint8_t nonce_seed;
+
+/* The nodes' answer to a request carrying nonce, for received message i
+ * (its sender's last used freshness value). */
+static hal_can_frame_t answer(unsigned i, const uint8_t *nonce)
+{
+    hal_can_frame_t f = {.id = CAN_MSGS_ID_SECOC_SYNC_RESP_NODES, .dlc = (uint8_t)SECOC_SYNC_RESP_BYTES};
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_answer(&plant_key[i], (uint16_t)CAN_MSGS_ID_SECOC_SYNC_RESP_NODES,
+                                                      (uint16_t)can_msgs_rx_id(i), plant_tx[i].fv, nonce, f.data));
+    return f;
+}
+
+/* e's request (it must want one now) and the nodes' answers to it: every
+ * received message synchronised. Returns the request's nonce in nonce. */
+static void sync_ecu(ecu_t *e, uint8_t nonce[SECOC_NONCE_BYTES])
+{
+    uint8_t fresh[SECOC_NONCE_BYTES];
+    for (unsigned b = 0u; b < SECOC_NONCE_BYTES; b++) {
+        fresh[b] = (uint8_t)(nonce_seed * 13u + b);
+    }
+    nonce_seed++;
+    TEST_ASSERT_TRUE(ecu_sync_wanted(e, now));
+    hal_can_frame_t out[ECU_SYNC_FRAMES_MAX];
+    TEST_ASSERT_EQUAL_UINT32(1u, ecu_sync_frames(e, now, fresh, out));
+    TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_ID_SECOC_SYNC_REQ_VCU, out[0].id);
+    TEST_ASSERT_EQUAL_UINT8(SECOC_SYNC_REQ_BYTES, out[0].dlc);
+    TEST_ASSERT_EQUAL_MEMORY(fresh, out[0].data, SECOC_NONCE_BYTES);
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        const hal_can_frame_t a = answer(i, out[0].data);
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(e, &a, now));
+        TEST_ASSERT_TRUE(e->secoc.rx[i].synced);
+    }
+    TEST_ASSERT_FALSE(ecu_sync_wanted(e, now + ECU_SYNC_RETRY_US));
+    if (nonce != NULL) {
+        memcpy(nonce, out[0].data, SECOC_NONCE_BYTES);
+    }
+}
+
+static void sync_both(void)
+{
+    sync_ecu(&clean, NULL);
+    sync_ecu(&forged, NULL);
+}
+
 /* The genuine secured frame of message i with in's values. */
 static hal_can_frame_t genuine(unsigned i, const brake_inputs_t *in)
 {
@@ -128,6 +172,7 @@ static void step_both(hal_can_frame_t tx_clean[CAN_MSGS_TX_COUNT], hal_can_frame
 
 static void test_ecu_rx_frame_forgeries_of_every_message_dropped_counted_no_effect(void)
 {
+    sync_both();
     hal_can_frame_t tx_c[CAN_MSGS_TX_COUNT];
     hal_can_frame_t tx_f[CAN_MSGS_TX_COUNT];
     brake_outputs_t oc;
@@ -175,15 +220,28 @@ static void test_ecu_rx_frame_forgeries_of_every_message_dropped_counted_no_effe
 
 static void test_ecu_step_secured_frames_sent_verify_with_tx_keys(void)
 {
+    sync_both();
     hal_can_frame_t tx[CAN_MSGS_TX_COUNT];
     brake_outputs_t o;
     secoc_rx_t rx[CAN_MSGS_TX_COUNT];
     cmac_ctx_t k[CAN_MSGS_TX_COUNT];
+    /* The nodes' receivers synchronise from the ECU's answers to their request. */
+    const uint8_t nodes_nonce[SECOC_NONCE_BYTES] = {9, 8, 7, 6, 5, 4, 3, 2};
+    hal_can_frame_t req = {.id = CAN_MSGS_ID_SECOC_SYNC_REQ_NODES, .dlc = (uint8_t)SECOC_SYNC_REQ_BYTES};
+    memcpy(req.data, nodes_nonce, sizeof nodes_nonce);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&clean, &req, now));
+    hal_can_frame_t ans[ECU_SYNC_FRAMES_MAX];
+    TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_TX_COUNT, ecu_sync_frames(&clean, now, NULL, ans));
     for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
         TEST_ASSERT_EQUAL_INT(BRAKE_OK, cmac_init(&k[i], tx_keys[i]));
         memset(&rx[i], 0, sizeof rx[i]);
-        secoc_rx_sync(&rx[i], FV_BASE);
+        TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_ID_SECOC_SYNC_RESP_VCU, ans[i].id);
+        TEST_ASSERT_EQUAL_UINT32(can_msgs_tx_id(i), secoc_sync_data_id(ans[i].data));
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_accept(&k[i], &rx[i], (uint16_t)CAN_MSGS_ID_SECOC_SYNC_RESP_VCU,
+                                                          nodes_nonce, ans[i].data));
+        TEST_ASSERT_EQUAL_UINT32(FV_BASE, rx[i].fv);
     }
+    TEST_ASSERT_EQUAL_UINT32(0u, ecu_sync_frames(&clean, now, NULL, ans)); /* answered once */
     for (unsigned n = 0u; n < 5u; n++) {
         for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
             const hal_can_frame_t g = genuine(i, &sent);
@@ -209,6 +267,7 @@ static void test_ecu_step_secured_frames_sent_verify_with_tx_keys(void)
 
 static void test_ecu_rx_frame_only_forgeries_message_times_out(void)
 {
+    sync_both();
     /* The genuine DRIVER_DEMAND frames stop; forgeries keep coming: the
      * demand times out as if the wire were cut (hold, then push-through),
      * and no forged value is ever taken. */
@@ -249,6 +308,7 @@ static void run_ticks(unsigned n, unsigned forge_from, unsigned forge_to, brake_
 
 static void test_ecu_step_three_ticks_of_forgeries_not_reported_four_reported(void)
 {
+    sync_both();
     brake_outputs_t o;
     run_ticks(13u, 10u, 13u, &o); /* three ticks of it: a burst, not sustained */
     TEST_ASSERT_EQUAL_UINT32(3u, clean.secoc.auth_errors);
@@ -260,6 +320,7 @@ static void test_ecu_step_three_ticks_of_forgeries_not_reported_four_reported(vo
 
 static void test_ecu_step_auth_fault_heals_one_second_after_the_attack(void)
 {
+    sync_both();
     brake_outputs_t o;
     run_ticks(10u, 0u, 10u, &o);
     TEST_ASSERT_NOT_EQUAL_UINT32(0u, o.diag_active_mask & DIAG_BIT(DIAG_ID_AUTH));
@@ -271,6 +332,7 @@ static void test_ecu_step_auth_fault_heals_one_second_after_the_attack(void)
 
 static void test_ecu_frame_protect_not_one_payload_long_unchanged_verify_needs_secured_length(void)
 {
+    sync_both();
     hal_can_frame_t f;
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_pack_rx(CAN_MSGS_RX_DRIVER_DEMAND, &sent, 0u, &f));
     f.dlc = (uint8_t)(CAN_MSGS_DLC - 1u);
@@ -300,6 +362,190 @@ static void test_ecu_secoc_setup_null_returns_err_null_stays_off(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&clean, &f, 0u));
 }
 
+
+static void test_ecu_rx_frame_before_synchronisation_dropped_not_an_attack(void)
+{
+    const hal_can_frame_t g = genuine(CAN_MSGS_RX_DRIVER_DEMAND, &sent);
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_FRESHNESS, ecu_rx_frame(&clean, &g, now));
+    TEST_ASSERT_EQUAL_UINT32(1u, clean.secoc.unsynced_drops);
+    TEST_ASSERT_EQUAL_UINT32(0u, clean.secoc.auth_errors);
+    TEST_ASSERT_EQUAL_UINT16(0u, clean.received_mask);
+}
+
+static void test_ecu_sync_frames_request_repeated_after_retry_time_only(void)
+{
+    uint8_t nonce[SECOC_NONCE_BYTES] = {1, 2, 3, 4, 5, 6, 7, 8};
+    hal_can_frame_t out[ECU_SYNC_FRAMES_MAX];
+    TEST_ASSERT_EQUAL_UINT32(0u, ecu_sync_frames(&clean, now, NULL, out)); /* no nonce: no request */
+    TEST_ASSERT_EQUAL_UINT32(1u, ecu_sync_frames(&clean, now, nonce, out));
+    TEST_ASSERT_FALSE(ecu_sync_wanted(&clean, now + ECU_SYNC_RETRY_US - 1u));
+    TEST_ASSERT_EQUAL_UINT32(0u, ecu_sync_frames(&clean, now + ECU_SYNC_RETRY_US - 1u, nonce, out));
+    TEST_ASSERT_TRUE(ecu_sync_wanted(&clean, now + ECU_SYNC_RETRY_US));
+    TEST_ASSERT_EQUAL_UINT32(1u, ecu_sync_frames(&clean, now + ECU_SYNC_RETRY_US, nonce, out));
+    TEST_ASSERT_EQUAL_UINT32(2u, clean.secoc.requests);
+}
+
+static void test_ecu_rx_frame_forged_or_old_answer_rejected_nothing_changes(void)
+{
+    uint8_t old_nonce[SECOC_NONCE_BYTES];
+    sync_ecu(&clean, old_nonce);
+    const hal_can_frame_t old = answer(CAN_MSGS_RX_DRIVER_DEMAND, old_nonce); /* recorded by an attacker */
+    /* The ECU starts again (a reset): unsynchronised, a new request. */
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_init(&clean, &cal));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_secoc_setup(&clean, rx_keys, tx_keys, FV_BASE + SECOC_FV_RESERVE_BLOCK));
+    uint8_t nonce[SECOC_NONCE_BYTES] = {0xA0, 1, 2, 3, 4, 5, 6, 7};
+    hal_can_frame_t out[ECU_SYNC_FRAMES_MAX];
+    TEST_ASSERT_EQUAL_UINT32(1u, ecu_sync_frames(&clean, now, nonce, out));
+    /* The old answer is over another nonce. */
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_MAC, ecu_rx_frame(&clean, &old, now));
+    /* An answer made with another key. */
+    hal_can_frame_t forged_ans = {.id = CAN_MSGS_ID_SECOC_SYNC_RESP_NODES, .dlc = (uint8_t)SECOC_SYNC_RESP_BYTES};
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_answer(&wrong_key, (uint16_t)CAN_MSGS_ID_SECOC_SYNC_RESP_NODES,
+                                                      (uint16_t)CAN_MSGS_ID_DRIVER_DEMAND, 0u, nonce, forged_ans.data));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_MAC, ecu_rx_frame(&clean, &forged_ans, now));
+    /* An answer for a message the VCU does not receive, and a short one. */
+    hal_can_frame_t other = answer(CAN_MSGS_RX_DRIVER_DEMAND, nonce);
+    other.data[1] = 0x55u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_MAC, ecu_rx_frame(&clean, &other, now));
+    hal_can_frame_t shorter = answer(CAN_MSGS_RX_DRIVER_DEMAND, nonce);
+    shorter.dlc = 8u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_MAC, ecu_rx_frame(&clean, &shorter, now));
+    TEST_ASSERT_FALSE(clean.secoc.rx[CAN_MSGS_RX_DRIVER_DEMAND].synced);
+    TEST_ASSERT_EQUAL_UINT32(4u, clean.secoc.auth_errors);
+    /* The genuine answer still synchronises. */
+    const hal_can_frame_t good = answer(CAN_MSGS_RX_DRIVER_DEMAND, nonce);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&clean, &good, now));
+    TEST_ASSERT_TRUE(clean.secoc.rx[CAN_MSGS_RX_DRIVER_DEMAND].synced);
+}
+
+static void test_ecu_reset_replays_of_frames_from_before_rejected_both_ways(void)
+{
+    sync_ecu(&clean, NULL);
+    /* The nodes' receivers of the ECU's frames, synchronised by its answers. */
+    cmac_ctx_t k[CAN_MSGS_TX_COUNT];
+    secoc_rx_t nodes_rx[CAN_MSGS_TX_COUNT];
+    const uint8_t nn[SECOC_NONCE_BYTES] = {3, 1, 4, 1, 5, 9, 2, 6};
+    hal_can_frame_t req = {.id = CAN_MSGS_ID_SECOC_SYNC_REQ_NODES, .dlc = (uint8_t)SECOC_SYNC_REQ_BYTES};
+    memcpy(req.data, nn, sizeof nn);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&clean, &req, now));
+    hal_can_frame_t ans[ECU_SYNC_FRAMES_MAX];
+    TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_TX_COUNT, ecu_sync_frames(&clean, now, NULL, ans));
+    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, cmac_init(&k[i], tx_keys[i]));
+        memset(&nodes_rx[i], 0, sizeof nodes_rx[i]);
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_accept(&k[i], &nodes_rx[i], (uint16_t)CAN_MSGS_ID_SECOC_SYNC_RESP_VCU,
+                                                          nn, ans[i].data));
+    }
+    /* 50 ticks; an attacker records every frame both ways. */
+    static hal_can_frame_t rec_rx[50][CAN_MSGS_RX_COUNT];
+    static hal_can_frame_t rec_tx[50][CAN_MSGS_TX_COUNT];
+    brake_outputs_t o;
+    for (unsigned n = 0u; n < 50u; n++) {
+        for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+            rec_rx[n][i] = genuine(i, &sent);
+            TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&clean, &rec_rx[n][i], now));
+        }
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_step(&clean, now, &o, rec_tx[n]));
+        for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+            TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_frame_verify(&k[i], &nodes_rx[i], &rec_tx[n][i]));
+        }
+        now += TICK_US;
+    }
+    /* The ECU resets: its senders start at the reservation it stored at
+     * start-up (ecu_secoc_setup's limit), above everything it sent. */
+    const uint32_t stored = clean.secoc.fv_stored;
+    TEST_ASSERT_EQUAL_UINT32(FV_BASE + SECOC_FV_RESERVE_BLOCK, stored);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_init(&clean, &cal));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_secoc_setup(&clean, rx_keys, tx_keys, stored));
+    /* Before it is synchronised, replays are not taken. */
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        TEST_ASSERT_NOT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&clean, &rec_rx[49][i], now));
+    }
+    sync_ecu(&clean, NULL);
+    /* After it: every recorded frame of every message is rejected, the
+     * genuine traffic goes on. */
+    for (unsigned n = 0u; n < 50u; n++) {
+        for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+            TEST_ASSERT_NOT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&clean, &rec_rx[n][i], now));
+        }
+    }
+    TEST_ASSERT_EQUAL_UINT16(0u, clean.received_mask);
+    hal_can_frame_t tx[CAN_MSGS_TX_COUNT];
+    for (unsigned i = 0u; i < CAN_MSGS_RX_COUNT; i++) {
+        const hal_can_frame_t g = genuine(i, &sent);
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&clean, &g, now));
+    }
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_step(&clean, now, &o, tx));
+    /* The other way: the nodes (not reset) take the new frames as they
+     * are (the jump is within the 16-bit window), and the ECU's frames from
+     * before its reset, replayed, are rejected. */
+    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_frame_verify(&k[i], &nodes_rx[i], &tx[i]));
+        TEST_ASSERT_EQUAL_UINT32(stored + 1u, nodes_rx[i].fv);
+        for (unsigned n = 0u; n < 50u; n++) {
+            TEST_ASSERT_NOT_EQUAL_INT(BRAKE_OK, ecu_frame_verify(&k[i], &nodes_rx[i], &rec_tx[n][i]));
+        }
+    }
+}
+
+static void test_ecu_rx_frame_sender_70000_ahead_resynchronised_by_request(void)
+{
+    sync_ecu(&clean, NULL);
+    const hal_can_frame_t before = genuine(CAN_MSGS_RX_WHEEL_SPEEDS_F, &sent);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&clean, &before, now));
+    /* 70 000 frames lost (or a sender restarted that far ahead). */
+    plant_tx[CAN_MSGS_RX_WHEEL_SPEEDS_F].fv += 70000u;
+    for (unsigned n = 0u; n < ECU_SYNC_REJECT_RUN; n++) {
+        TEST_ASSERT_FALSE(ecu_sync_wanted(&clean, now + ECU_SYNC_RETRY_US));
+        const hal_can_frame_t g = genuine(CAN_MSGS_RX_WHEEL_SPEEDS_F, &sent);
+        TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_MAC, ecu_rx_frame(&clean, &g, now));
+    }
+    now += ECU_SYNC_RETRY_US;
+    sync_ecu(&clean, NULL);
+    /* Authenticated again at once; the E2E check counts the gap in the
+     * alive counter once (the frames it missed), as for any lost frames. */
+    const uint32_t accepted = clean.secoc.rx[CAN_MSGS_RX_WHEEL_SPEEDS_F].accepted;
+    const hal_can_frame_t first = genuine(CAN_MSGS_RX_WHEEL_SPEEDS_F, &sent);
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_E2E_SEQUENCE, ecu_rx_frame(&clean, &first, now));
+    TEST_ASSERT_EQUAL_UINT32(accepted + 1u, clean.secoc.rx[CAN_MSGS_RX_WHEEL_SPEEDS_F].accepted);
+    const hal_can_frame_t after = genuine(CAN_MSGS_RX_WHEEL_SPEEDS_F, &sent);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&clean, &after, now));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_MAC, ecu_rx_frame(&clean, &before, now)); /* the old one, replayed */
+}
+
+static void test_ecu_secoc_reserve_due_next_block_else_senders_stop_at_the_limit(void)
+{
+    sync_ecu(&clean, NULL);
+    uint32_t store = 0u;
+    TEST_ASSERT_FALSE(ecu_secoc_reserve_due(&clean, &store));
+    const uint32_t limit = clean.secoc.fv_stored;
+    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+        clean.secoc.tx[i].fv = limit - SECOC_FV_RESERVE_AHEAD - 1u;
+    }
+    TEST_ASSERT_FALSE(ecu_secoc_reserve_due(&clean, &store));
+    clean.secoc.tx[3].fv++;
+    TEST_ASSERT_TRUE(ecu_secoc_reserve_due(&clean, &store));
+    TEST_ASSERT_EQUAL_UINT32(limit + SECOC_FV_RESERVE_BLOCK, store);
+    /* Not stored: the senders go up to the limit and then send nothing
+     * authenticated. */
+    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+        clean.secoc.tx[i].fv = limit - 1u;
+    }
+    hal_can_frame_t tx[CAN_MSGS_TX_COUNT];
+    brake_outputs_t o;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_step(&clean, now, &o, tx));
+    TEST_ASSERT_EQUAL_UINT8(SECOC_FRAME_BYTES, tx[0].dlc);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_step(&clean, now, &o, tx));
+    TEST_ASSERT_EQUAL_UINT8(CAN_MSGS_DLC, tx[0].dlc);
+    TEST_ASSERT_EQUAL_UINT32(limit, clean.secoc.tx[0].fv);
+    /* Stored: on they go. */
+    ecu_secoc_reserved(&clean, store);
+    ecu_secoc_reserved(&clean, limit); /* never lowered */
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_step(&clean, now, &o, tx));
+    TEST_ASSERT_EQUAL_UINT8(SECOC_FRAME_BYTES, tx[0].dlc);
+    TEST_ASSERT_EQUAL_UINT32(limit + 1u, clean.secoc.tx[0].fv);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -310,5 +556,11 @@ int main(void)
     RUN_TEST(test_ecu_step_auth_fault_heals_one_second_after_the_attack);
     RUN_TEST(test_ecu_frame_protect_not_one_payload_long_unchanged_verify_needs_secured_length);
     RUN_TEST(test_ecu_secoc_setup_null_returns_err_null_stays_off);
+    RUN_TEST(test_ecu_rx_frame_before_synchronisation_dropped_not_an_attack);
+    RUN_TEST(test_ecu_sync_frames_request_repeated_after_retry_time_only);
+    RUN_TEST(test_ecu_rx_frame_forged_or_old_answer_rejected_nothing_changes);
+    RUN_TEST(test_ecu_reset_replays_of_frames_from_before_rejected_both_ways);
+    RUN_TEST(test_ecu_rx_frame_sender_70000_ahead_resynchronised_by_request);
+    RUN_TEST(test_ecu_secoc_reserve_due_next_block_else_senders_stop_at_the_limit);
     return UNITY_END();
 }

@@ -250,6 +250,77 @@ static void test_secoc_null_arguments_return_err_null(void)
     secoc_rx_sync(NULL, 1u);
 }
 
+
+/* Expected answers computed independently with Python cryptography 51.0.1
+ * (CMAC over resp_id, data_id, FV and the nonce, big-endian; data_id, FV,
+ * the MAC's first 8 bytes, two zero bytes). */
+static void test_secoc_sync_answer_known_answers_match_python_cryptography(void)
+{
+    static const uint8_t n1[SECOC_NONCE_BYTES] = {1, 2, 3, 4, 5, 6, 7, 8};
+    static const uint8_t n2[SECOC_NONCE_BYTES] = {0xa5, 0xa5, 0xa5, 0xa5, 0x5a, 0x5a, 0x5a, 0x5a};
+    static const uint8_t a1[SECOC_SYNC_RESP_BYTES] = {0x00, 0x80, 0x00, 0x01, 0x23, 0x45, 0x0d, 0xfa,
+                                                      0x19, 0xdd, 0x67, 0x00, 0x93, 0x8f, 0x00, 0x00};
+    static const uint8_t a2[SECOC_SYNC_RESP_BYTES] = {0x01, 0x01, 0xff, 0xff, 0xff, 0xfe, 0xa8, 0xd1,
+                                                      0x38, 0x15, 0x44, 0x53, 0xc5, 0x56, 0x00, 0x00};
+    uint8_t out[SECOC_SYNC_RESP_BYTES];
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_answer(&key, 0x7E1u, ID_DEMAND, 0x00012345u, n1, out));
+    TEST_ASSERT_EQUAL_HEX8_ARRAY(a1, out, SECOC_SYNC_RESP_BYTES);
+    TEST_ASSERT_EQUAL_UINT16(ID_DEMAND, secoc_sync_data_id(out));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_answer(&key, 0x7E9u, 0x101u, 0xfffffffeu, n2, out));
+    TEST_ASSERT_EQUAL_HEX8_ARRAY(a2, out, SECOC_SYNC_RESP_BYTES);
+}
+
+static void test_secoc_sync_accept_genuine_synchronises_forged_old_or_backwards_rejected(void)
+{
+    static const uint8_t nonce[SECOC_NONCE_BYTES] = {8, 7, 6, 5, 4, 3, 2, 1};
+    static const uint8_t old_nonce[SECOC_NONCE_BYTES] = {8, 7, 6, 5, 4, 3, 2, 0};
+    uint8_t a[SECOC_SYNC_RESP_BYTES];
+    /* Another request's answer, another key's, another resp_id's: rejected, rx unchanged. */
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_answer(&key, 0x7E1u, ID_DEMAND, 5000u, old_nonce, a));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_MAC, secoc_sync_accept(&key, &rx, 0x7E1u, nonce, a));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_answer(&other_key, 0x7E1u, ID_DEMAND, 5000u, nonce, a));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_MAC, secoc_sync_accept(&key, &rx, 0x7E1u, nonce, a));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_answer(&key, 0x7E9u, ID_DEMAND, 5000u, nonce, a));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_MAC, secoc_sync_accept(&key, &rx, 0x7E1u, nonce, a));
+    /* A changed FV breaks the MAC. */
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_answer(&key, 0x7E1u, ID_DEMAND, 5000u, nonce, a));
+    a[SECOC_SYNC_FV_OFFSET + 3u] ^= 1u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_MAC, secoc_sync_accept(&key, &rx, 0x7E1u, nonce, a));
+    TEST_ASSERT_FALSE(rx.synced);
+    /* The genuine answer: synchronised to its FV; the next frame is FV + 1. */
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_answer(&key, 0x7E1u, ID_DEMAND, 5000u, nonce, a));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_accept(&key, &rx, 0x7E1u, nonce, a));
+    TEST_ASSERT_TRUE(rx.synced);
+    TEST_ASSERT_EQUAL_UINT32(5000u, rx.fv);
+    secoc_tx_sync(&tx, 5000u);
+    uint8_t t[SECOC_TRAILER_BYTES];
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_protect(&key, &tx, ID_DEMAND, payload, t));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_verify(&key, &rx, ID_DEMAND, payload, t));
+    /* A synchronised receiver never moves back; forward is fine. */
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_answer(&key, 0x7E1u, ID_DEMAND, 4999u, nonce, a));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_FRESHNESS, secoc_sync_accept(&key, &rx, 0x7E1u, nonce, a));
+    TEST_ASSERT_EQUAL_UINT32(5001u, rx.fv);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_answer(&key, 0x7E1u, ID_DEMAND, 90000u, nonce, a));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_sync_accept(&key, &rx, 0x7E1u, nonce, a));
+    TEST_ASSERT_EQUAL_UINT32(90000u, rx.fv);
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, secoc_sync_accept(&key, NULL, 0x7E1u, nonce, a));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, secoc_sync_answer(&key, 0x7E1u, ID_DEMAND, 1u, NULL, a));
+    TEST_ASSERT_EQUAL_UINT16(0u, secoc_sync_data_id(NULL));
+}
+
+static void test_secoc_protect_at_the_limit_returns_err_freshness_until_raised(void)
+{
+    secoc_tx_sync(&tx, 10u);
+    secoc_tx_limit(&tx, 11u);
+    uint8_t t[SECOC_TRAILER_BYTES];
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_protect(&key, &tx, ID_DEMAND, payload, t));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_FRESHNESS, secoc_protect(&key, &tx, ID_DEMAND, payload, t));
+    TEST_ASSERT_EQUAL_UINT32(11u, tx.fv);
+    secoc_tx_limit(&tx, 12u);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, secoc_protect(&key, &tx, ID_DEMAND, payload, t));
+    TEST_ASSERT_EQUAL_UINT32(12u, tx.fv);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -265,5 +336,8 @@ int main(void)
     RUN_TEST(test_secoc_unkeyed_context_returns_err_key_counted);
     RUN_TEST(test_secoc_counters_saturate);
     RUN_TEST(test_secoc_null_arguments_return_err_null);
+    RUN_TEST(test_secoc_sync_answer_known_answers_match_python_cryptography);
+    RUN_TEST(test_secoc_sync_accept_genuine_synchronises_forged_old_or_backwards_rejected);
+    RUN_TEST(test_secoc_protect_at_the_limit_returns_err_freshness_until_raised);
     return UNITY_END();
 }

@@ -135,3 +135,96 @@ def test_key_file_options_misused_one_line_exit_2(args, needle):
     assert r.returncode == 2
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], r.stderr
+
+
+FV_BLOCK = 0x10000           # SECOC_FV_RESERVE_BLOCK (firmware/secoc.h)
+FV_HEADER = "brake-secoc-freshness-reservation"
+
+
+def fv_value(path):
+    text = path.read_text(encoding="ascii")
+    m = re.fullmatch(FV_HEADER + r" (\d+)\n", text)
+    assert m, text
+    return int(m.group(1))
+
+
+@pytest.mark.parametrize("link", ["inproc", "lcm"])
+def test_freshness_dir_each_run_starts_above_the_last_still_byte_identical(tmp_path, key_file, direct, link):
+    """A new run's senders start at the reservation the last one stored, above every value it used
+    (a stop is 1 392 frames per message, within one block): recorded frames of an earlier run are
+    older than anything the receivers take. Both runs stay byte-identical to the direct call."""
+    fv = tmp_path / "fv"
+    for k in (1, 2):
+        trace, summ, out = run(tmp_path, f"{link}{k}", ["--link", link, "--key-file", key_file,
+                                                        "--freshness-dir", str(fv)])
+        assert trace == direct[0] and summ == direct[1]
+        assert fv_value(fv / "nodes.fv") == k * FV_BLOCK
+        assert fv_value(fv / "vcu.fv") == k * FV_BLOCK
+    assert oct((fv / "nodes.fv").stat().st_mode & 0o777) == "0o600"
+
+
+def test_freshness_dir_default_beside_the_key_file(tmp_path):
+    keys = tmp_path / "car.keys.toml"
+    secoc_keys.generate(keys)
+    run(tmp_path, "default", ["--link", "inproc", "--key-file", str(keys)])
+    assert fv_value(tmp_path / "car.keys.toml.freshness" / "nodes.fv") == FV_BLOCK
+
+
+def test_freshness_reservation_refreshed_on_a_long_run(tmp_path, key_file):
+    """UDDS: 273 800 frames per message, so the senders store the next block four times (each when
+    within half a block of the stored one) and never run past what is stored."""
+    fv = tmp_path / "fv"
+    cycle = os.path.join(ROOT, "tables", "cycles", "udds.csv")
+    r = subprocess.run([SIL, "--cycle", cycle, "--link", "inproc", "--key-file", key_file, "--freshness-dir",
+                        str(fv)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    frames = 273_800 + 1   # ticks of the cycle (1 369 s at 5 ms) and the last
+    stored = fv_value(fv / "nodes.fv")
+    assert stored >= frames and stored - frames <= FV_BLOCK
+    assert fv_value(fv / "vcu.fv") == stored
+
+
+@pytest.mark.parametrize("text,field", [
+    ("nonsense\n", "not a freshness reservation file"),
+    (FV_HEADER + " 12x\n", "reservation: not a whole number"),
+    (FV_HEADER + " 4294967296\n", "reservation: not a whole number"),
+    (FV_HEADER + " 7", "reservation: not a whole number"),
+])
+def test_freshness_file_malformed_one_line_exit_2_nothing_written(tmp_path, key_file, text, field):
+    fv = tmp_path / "fv"
+    fv.mkdir()
+    (fv / "nodes.fv").write_text(text, encoding="ascii")
+    summ = tmp_path / "s.json"
+    r = subprocess.run([SIL, *STOP, "--link", "inproc", "--key-file", key_file, "--freshness-dir", str(fv),
+                        "--summary-json", str(summ)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and str(fv / "nodes.fv") in lines[0] and field in lines[0], r.stderr
+    assert not summ.exists()
+    assert (fv / "nodes.fv").read_text(encoding="ascii") == text
+
+
+def test_freshness_dir_in_use_by_another_run_refused(tmp_path, key_file):
+    import fcntl
+    fv = tmp_path / "fv"
+    fv.mkdir()
+    with open(fv / "nodes.fv.lock", "w", encoding="ascii") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        r = subprocess.run([SIL, *STOP, "--link", "inproc", "--key-file", key_file, "--freshness-dir", str(fv)],
+                           capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and "in use by another run" in r.stderr, r.stderr
+    assert not (fv / "nodes.fv").exists()
+
+
+@pytest.mark.parametrize("args,needle", [
+    (["--key-file", "KEY"], "--freshness-file: needed with --key-file"),
+    (["--freshness-file", "F"], "--freshness-file: needs --key-file"),
+])
+def test_brake_ecu_freshness_file_options_one_line_exit_2(tmp_path, key_file, args, needle):
+    args = [key_file if a == "KEY" else str(tmp_path / "f.fv") if a == "F" else a for a in args]
+    r = subprocess.run([ECU, "--session", "1", "--lcm-url", "udpm://239.255.76.67:7667?ttl=0", *args],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1 and needle in r.stderr, r.stderr
+    assert not (tmp_path / "f.fv").exists()
