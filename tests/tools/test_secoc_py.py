@@ -3,10 +3,13 @@
 the CMAC it uses against RFC 4493's examples, the frame layout against an
 independent construction and fixed vectors (which the C side must reproduce),
 sender/receiver round trips, rejection of forged, wrong-key and replayed frames
-with L unchanged, lost frames, the 16-bit FV boundary and FV exhaustion."""
+with L unchanged, lost frames, the 16-bit FV boundary and FV exhaustion; the
+freshness synchronisation's request, answer and acceptance against answers built
+here with cryptography's CMAC."""
 from __future__ import annotations
 
 import random
+import struct
 
 import pytest
 from cryptography.hazmat.primitives.ciphers import algorithms
@@ -223,3 +226,115 @@ def test_verify_exhausted_receiver_rejects_everything():
         frame = secoc.protect(KEY, CAN_ID, PAYLOAD, 0xFFFF0000 | fv_tx)
         assert not rx.verify(CAN_ID, frame)
     assert (rx.last_fv, rx.rejected) == (0xFFFFFFFF, 3)
+
+
+# Freshness synchronisation: the expected answers are built here with struct and cryptography's
+# CMAC over the layout docs/SECURITY.md gives, not with brakeutil.secoc.
+NONCE = bytes.fromhex("0123456789abcdef")
+OTHER_NONCE = bytes.fromhex("fedcba9876543210")
+
+
+def answer_of(key: bytes, resp_id: int, data_id: int, fv: int, nonce: bytes) -> bytes:
+    mac = cmac(key, struct.pack(">HHI", resp_id, data_id, fv) + nonce)[:8]
+    return struct.pack(">HI", data_id, fv) + mac + b"\x00\x00"
+
+
+def test_sync_request_given_nonce_is_its_8_bytes():
+    assert secoc.sync_request(NONCE) == NONCE
+
+
+def test_sync_request_without_nonce_fresh_8_random_bytes():
+    got = {secoc.sync_request() for _ in range(64)}
+    assert len(got) == 64 and all(len(n) == 8 for n in got)
+
+
+@pytest.mark.parametrize("bad", [b"\x00" * 7, b"\x00" * 9, "01234567"])
+def test_sync_request_nonce_not_8_bytes_raises(bad):
+    with pytest.raises(ValueError):
+        secoc.sync_request(bad)
+
+
+@pytest.mark.parametrize("resp_id,data_id,fv", [(0x7E1, 0x080, 0), (0x7E1, 0x213, 0x12345678),
+                                                (0x7E9, 0x100, 0xFFFFFFFF), (0x7E9, 0x133, 65536)])
+def test_sync_answer_equals_independent_cmac_layout(resp_id, data_id, fv):
+    got = secoc.sync_answer(resp_id, data_id, fv, NONCE, KEY)
+    assert len(got) == 16 and got[14:] == b"\x00\x00"
+    assert got == answer_of(KEY, resp_id, data_id, fv, NONCE)
+
+
+def test_sync_answer_mac_covers_resp_id_data_id_fv_and_nonce():
+    base = secoc.sync_answer(0x7E1, 0x200, 1000, NONCE, KEY)
+    others = [secoc.sync_answer(0x7E9, 0x200, 1000, NONCE, KEY), secoc.sync_answer(0x7E1, 0x201, 1000, NONCE, KEY),
+              secoc.sync_answer(0x7E1, 0x200, 1001, NONCE, KEY), secoc.sync_answer(0x7E1, 0x200, 1000, OTHER_NONCE, KEY),
+              secoc.sync_answer(0x7E1, 0x200, 1000, NONCE, OTHER_KEY)]
+    assert len({a[6:14] for a in [base, *others]}) == 6
+
+
+@pytest.mark.parametrize("resp_id", [0x7E0, 0x7E8, 0x080, -1])
+def test_sync_answer_resp_id_not_an_answer_id_raises(resp_id):
+    with pytest.raises(ValueError):
+        secoc.sync_answer(resp_id, 0x080, 1, NONCE, KEY)
+
+
+def test_sync_accept_genuine_answer_unsynced_receiver_takes_its_fv():
+    ans = answer_of(KEY, 0x7E1, 0x200, 5, NONCE)
+    assert secoc.sync_accept(KEY, 0x7E1, ans, NONCE, 70000, False) == (5, None)
+
+
+@pytest.mark.parametrize("last", [0, 199999, 200000])
+def test_sync_accept_genuine_answer_synced_at_or_below_fv_accepted(last):
+    ans = answer_of(KEY, 0x7E9, 0x100, 200000, NONCE)
+    assert secoc.sync_accept(KEY, 0x7E9, ans, NONCE, last, True) == (200000, None)
+
+
+def test_sync_accept_synced_receiver_fv_below_last_rejected_stale():
+    ans = answer_of(KEY, 0x7E9, 0x100, 199999, NONCE)
+    assert secoc.sync_accept(KEY, 0x7E9, ans, NONCE, 200000, True) == (None, "stale")
+
+
+def test_sync_accept_no_outstanding_request_rejected_no_request():
+    ans = answer_of(KEY, 0x7E1, 0x200, 5, NONCE)
+    assert secoc.sync_accept(KEY, 0x7E1, ans, None, 0, True) == (None, "no-request")
+
+
+def test_sync_accept_answer_to_older_nonce_rejected_mac():
+    replay = answer_of(KEY, 0x7E1, 0x200, 5, OTHER_NONCE)
+    assert secoc.sync_accept(KEY, 0x7E1, replay, NONCE, 0, True) == (None, "mac")
+
+
+def test_sync_accept_wrong_key_rejected_mac():
+    forged = answer_of(OTHER_KEY, 0x7E1, 0x200, 5, NONCE)
+    assert secoc.sync_accept(KEY, 0x7E1, forged, NONCE, 0, False) == (None, "mac")
+
+
+def test_sync_accept_answer_of_the_other_direction_rejected_mac():
+    ans = answer_of(KEY, 0x7E9, 0x200, 5, NONCE)
+    assert secoc.sync_accept(KEY, 0x7E1, ans, NONCE, 0, True) == (None, "mac")
+
+
+@pytest.mark.parametrize("where", [0, 2, 5, 6, 13])
+def test_sync_accept_flipped_bit_rejected_mac(where):
+    ans = bytearray(answer_of(KEY, 0x7E1, 0x200, 5, NONCE))
+    ans[where] ^= 0x01
+    assert secoc.sync_accept(KEY, 0x7E1, bytes(ans), NONCE, 0, False) == (None, "mac")
+
+
+@pytest.mark.parametrize("length", [8, 15, 17])
+def test_sync_accept_answer_not_16_bytes_raises(length):
+    with pytest.raises(ValueError):
+        secoc.sync_accept(KEY, 0x7E1, bytes(length), NONCE, 0, True)
+
+
+def test_sync_accept_then_receiver_takes_next_frame_of_restarted_sender():
+    """A sender restarted at base 200000 (first frame 200001) is out of a receiver's reach at L=2;
+    after the accepted answer (L := 200000) its frames verify."""
+    tx = secoc.Sender(KEY)
+    tx.sync(200000)
+    rx = secoc.Receiver(KEY)
+    rx.sync(2)
+    assert not rx.verify(CAN_ID, tx.protect(CAN_ID, PAYLOAD))
+    fv, reason = secoc.sync_accept(KEY, 0x7E1, answer_of(KEY, 0x7E1, CAN_ID, tx.last_fv, NONCE), NONCE,
+                                   rx.last_fv, True)
+    assert reason is None
+    rx.sync(fv)
+    assert rx.verify(CAN_ID, tx.protect(CAN_ID, PAYLOAD)) and rx.last_fv == 200002

@@ -165,3 +165,85 @@ class Receiver:
         self.rejected += 1
         self.reject_run += 1
         return False
+
+
+# Freshness synchronisation (docs/SECURITY.md): a receiver that knows no last value, or has lost
+# track, asks with a request carrying a fresh random nonce; each sender of the other side answers
+# for every message it sends with the last freshness value it used, MACed over the nonce with the
+# key of that message. Answers travel on their own IDs, in one 16-byte CAN FD frame each:
+#     data_id (2 B BE) | FV (4 B BE) | MAC: first 64 bits of AES-128-CMAC(key of data_id,
+#     resp_id (2 B BE) | data_id (2 B BE) | FV (4 B BE) | nonce (8 B)) | 2 zero bytes
+SYNC_REQ_VCU = 0x7E0                    # the VCU asks, the nodes answer on SYNC_RESP_NODES
+SYNC_RESP_NODES = 0x7E1
+SYNC_REQ_NODES = 0x7E8                  # the nodes ask, the VCU answers on SYNC_RESP_VCU
+SYNC_RESP_VCU = 0x7E9
+SYNC_RESP_OF_REQ = {SYNC_REQ_VCU: SYNC_RESP_NODES, SYNC_REQ_NODES: SYNC_RESP_VCU}
+SYNC_REQ_OF_RESP = {resp: req for req, resp in SYNC_RESP_OF_REQ.items()}
+NONCE_BYTES = 8
+SYNC_MAC_BYTES = 8
+SYNC_ANSWER_BYTES = DATA_ID_BYTES + FV_BYTES + SYNC_MAC_BYTES + 2
+SYNC_AUTH_BYTES = DATA_ID_BYTES + DATA_ID_BYTES + FV_BYTES + NONCE_BYTES   # one CMAC block
+SYNC_REJECT_NO_REQUEST = "no-request"   # no request of this receiver outstanding
+SYNC_REJECT_MAC = "mac"                 # wrong MAC: another key, a forgery, an answer to another nonce
+SYNC_REJECT_STALE = "stale"             # a synchronised receiver offered an FV below its last value
+
+
+def _resp_id(resp_id: int) -> int:
+    if resp_id not in SYNC_REQ_OF_RESP:
+        raise ValueError(f"resp_id: expected {SYNC_RESP_NODES:#05x} or {SYNC_RESP_VCU:#05x}, got {resp_id!r}")
+    return resp_id
+
+
+def sync_request(nonce: bytes | None = None) -> bytes:
+    """The 8 data bytes of a synchronisation request: nonce, or NONCE_BYTES fresh random bytes."""
+    if nonce is None:
+        import secrets
+        return secrets.token_bytes(NONCE_BYTES)
+    return _bytes_of("nonce", nonce, NONCE_BYTES)
+
+
+def sync_answer_mac(key: bytes, resp_id: int, data_id: int, fv: int, nonce: bytes) -> bytes:
+    """The first 64 bits of AES-128-CMAC(key, resp_id | data_id | fv | nonce), all big-endian."""
+    key = _bytes_of("key", key, KEY_BYTES)
+    msg = (_resp_id(resp_id).to_bytes(DATA_ID_BYTES, "big") + _int_in("data_id", data_id, CAN_ID_MAX)
+           .to_bytes(DATA_ID_BYTES, "big") + _int_in("fv", fv, FV_MAX).to_bytes(FV_BYTES, "big")
+           + _bytes_of("nonce", nonce, NONCE_BYTES))
+    c = CMAC(algorithms.AES(key))
+    c.update(msg)
+    return c.finalize()[:SYNC_MAC_BYTES]
+
+
+def sync_answer(resp_id: int, data_id: int, fv: int, nonce: bytes, key: bytes) -> bytes:
+    """The 16 data bytes of the answer on resp_id for message data_id, whose sender last used fv
+    (its next data frame carries fv + 1), to the request that carried nonce; key: data_id's."""
+    mac = sync_answer_mac(key, resp_id, data_id, fv, nonce)
+    return data_id.to_bytes(DATA_ID_BYTES, "big") + fv.to_bytes(FV_BYTES, "big") + mac + bytes(2)
+
+
+def sync_answer_fields(answer: bytes) -> tuple[int, int, bytes]:
+    """(data_id, fv, mac) of a 16-byte answer."""
+    answer = _bytes_of("answer", answer, SYNC_ANSWER_BYTES)
+    fv_at = DATA_ID_BYTES
+    mac_at = fv_at + FV_BYTES
+    return (int.from_bytes(answer[:fv_at], "big"), int.from_bytes(answer[fv_at:mac_at], "big"),
+            answer[mac_at:mac_at + SYNC_MAC_BYTES])
+
+
+def sync_accept(key: bytes, resp_id: int, answer: bytes, nonce: bytes | None, last_fv: int,
+                synced: bool) -> tuple[int | None, str | None]:
+    """A receiver's decision on an answer received on resp_id: (the new L, None) when accepted,
+    (None, reason) when not. nonce: the nonce of the receiver's latest request (None: none is
+    outstanding); last_fv, synced: its L and whether it was synchronised; key: the key of the
+    message the answer is for. Accepted iff a request is outstanding, the MAC over that nonce
+    matches (constant-time comparison) and, if synchronised, the answer's FV >= last_fv; then L
+    becomes the FV. The caller leaves its state as it was on a rejection."""
+    _resp_id(resp_id)
+    last_fv = _int_in("last_fv", last_fv, FV_MAX)
+    data_id, fv, mac = sync_answer_fields(answer)
+    if nonce is None:
+        return None, SYNC_REJECT_NO_REQUEST
+    if data_id > CAN_ID_MAX or not hmac.compare_digest(mac, sync_answer_mac(key, resp_id, data_id, fv, nonce)):
+        return None, SYNC_REJECT_MAC
+    if synced and fv < last_fv:
+        return None, SYNC_REJECT_STALE
+    return fv, None
