@@ -285,7 +285,8 @@ def rx_messages():
     """How many messages the VCU receives (CAN_MSGS_RX_COUNT), from dbc/brake.dbc, the source of truth."""
     import cantools
     db = cantools.database.load_file(os.path.join(ROOT, "dbc", "brake.dbc"))
-    return sum(1 for m in db.messages if "VCU" in m.receivers)
+    return sum(1 for m in db.messages if "VCU" in m.receivers       # data messages, not SECOC_SYNC_*
+               and "secoc_mac" in {s.name for s in m.signals})
 
 
 def hyd_gains_N_per_kPa(vehicle="ma2020"):

@@ -37,12 +37,14 @@ DBC = os.path.join(ROOT, "dbc", "brake.dbc")
 
 
 def dbc_messages():
-    """(ECU messages, plant messages, {protected message: frame id}) of dbc/brake.dbc: the ECU
-    (node VCU) sends on BRAKE_ECU_TX, the plant sends every other message on BRAKE_PLANT_TX."""
+    """(ECU messages, plant messages, {protected message: frame id}) of dbc/brake.dbc's data
+    messages (the secured ones, not the freshness synchronisation messages): the ECU (node VCU)
+    sends on BRAKE_ECU_TX, the plant sends every other message on BRAKE_PLANT_TX."""
     import cantools
     db = cantools.database.load_file(DBC)
-    ecu = tuple(m.name for m in db.messages if "VCU" in m.senders)
-    plant = tuple(m.name for m in db.messages if "VCU" not in m.senders)
+    data = [m for m in db.messages if "secoc_mac" in {s.name for s in m.signals}]   # not the SECOC_SYNC_* ones
+    ecu = tuple(m.name for m in data if "VCU" in m.senders)
+    plant = tuple(m.name for m in data if "VCU" not in m.senders)
     prot = {m.name: m.frame_id for m in db.messages
             if {"crc8", "alive_counter"} <= {s.name for s in m.signals}}
     return ecu, plant, prot

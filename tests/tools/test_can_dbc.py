@@ -5,7 +5,11 @@ frame (build/host/can_msgs_tool) must equal cantools' encode of the same
 physical values with the E2E fields computed here, and the firmware's unpack
 of cantools' frame must give the values back. Also: the CRC-8 SAE J1850 check
 value, the identifiers, DLCs and cycle times of firmware/can_msgs.h, and the
-CAN_ID_* aliases of hal/cortexm/can_ids.h."""
+CAN_ID_* aliases of hal/cortexm/can_ids.h. The DBC describes the SecOC secured
+CAN FD frames: the firmware's messages are its payload signals (CAN_MSGS_DLC
+bytes), the trailer signals and the FD attributes are checked against
+firmware/secoc.h's constants; the four freshness synchronisation messages
+against the layout of docs/SECURITY.md."""
 import os
 import random
 import re
@@ -19,7 +23,12 @@ DBC = os.path.join(ROOT, "dbc", "brake.dbc")
 TOOL = os.path.join(ROOT, "build", "host", "can_msgs_tool")
 CAN_MSGS_H = os.path.join(ROOT, "firmware", "can_msgs.h")
 CAN_IDS_H = os.path.join(ROOT, "hal", "cortexm", "can_ids.h")
+SECOC_H = os.path.join(ROOT, "firmware", "secoc.h")
 E2E_SIGNALS = ("crc8", "alive_counter")
+TRAILER_SIGNALS = ("secoc_freshness", "secoc_mac")
+SYNC_MSGS = {0x7E0: "SECOC_SYNC_REQ_VCU", 0x7E1: "SECOC_SYNC_RESP_NODES", 0x7E8: "SECOC_SYNC_REQ_NODES",
+             0x7E9: "SECOC_SYNC_RESP_VCU"}
+NODES_TO_VCU = ["PEDAL", "ABS", "INV_F", "INV_R", "BMS"]          # the nodes that send to the VCU
 SAMPLES = 200
 
 
@@ -61,34 +70,115 @@ def raw_range(sig):
     return round((lo - sig.offset) / sig.scale), round((hi - sig.offset) / sig.scale)
 
 
+def secoc_h(name):
+    text = open(SECOC_H, encoding="utf-8").read()
+    return int(re.search(rf"^#define {name} (\d+)u", text, re.M).group(1))
+
+
+def data_messages(db):
+    """The firmware's messages: every DBC message but the synchronisation ones."""
+    return [m for m in db.messages if m.frame_id not in SYNC_MSGS]
+
+
+def payload_signals(msg):
+    return [s for s in msg.signals if s.name not in TRAILER_SIGNALS]
+
+
 def protected(msg):
     return all(any(s.name == n for s in msg.signals) for n in E2E_SIGNALS)
 
 
 def cantools_frame(msg, raw, counter):
-    phys = {s.name: raw[s.name] * s.scale + s.offset for s in msg.signals if s.name not in E2E_SIGNALS}
+    """The payload (the first CAN_MSGS_DLC bytes of cantools' frame, trailer signals 0) and the
+    physical values."""
+    n = secoc_h("SECOC_PAYLOAD_BYTES")
+    phys = {s.name: raw[s.name] * s.scale + s.offset for s in payload_signals(msg) if s.name not in E2E_SIGNALS}
+    trailer = {s: 0 for s in TRAILER_SIGNALS}
     if protected(msg):
         phys.update(crc8=0, alive_counter=counter)
-        data = bytearray(msg.encode(phys))
+        data = bytearray(msg.encode({**phys, **trailer}))[:n]
         phys["crc8"] = frame_crc(msg.frame_id, bytes(data))
-    return bytes(msg.encode(phys)), phys
+    return bytes(msg.encode({**phys, **trailer}))[:n], phys
 
 
 def test_crc8_j1850_check_value_is_0x4b():
     assert crc8_j1850(b"123456789") == 0x4B
 
 
-def test_dbc_every_message_8_bytes_5_ms_and_e2e_layout(db):
-    for msg in db.messages:
-        assert msg.length == 8, msg.name
+def test_dbc_every_data_message_8_byte_payload_5_ms_and_e2e_layout(db):
+    payload_bits = 8 * secoc_h("SECOC_PAYLOAD_BYTES")
+    for msg in data_messages(db):
         assert msg.cycle_time == 5, msg.name
-        for s in msg.signals:
+        for s in payload_signals(msg):
             assert s.byte_order == "little_endian", (msg.name, s.name)
+            assert s.start + s.length <= payload_bits, (msg.name, s.name)
         if protected(msg):
             crc = msg.get_signal_by_name("crc8")
             ctr = msg.get_signal_by_name("alive_counter")
             assert (crc.start, crc.length, ctr.start, ctr.length) == (0, 8, 8, 4), msg.name
     assert sum(protected(m) for m in db.messages) == 14
+
+
+def test_dbc_data_messages_secured_can_fd_frames_as_secoc_h(db):
+    """Every data message: SECOC_FRAME_BYTES long, CAN FD with bit rate switch, the freshness's
+    SECOC_FV_TX_bits then the MAC's SECOC_MAC_TX_bits big-endian right after the payload."""
+    payload = secoc_h("SECOC_PAYLOAD_BYTES")
+    fv_bits, mac_bits = secoc_h("SECOC_FV_TX_bits"), secoc_h("SECOC_MAC_TX_bits")
+    assert (payload, fv_bits, mac_bits, secoc_h("SECOC_FRAME_BYTES")) == (8, 16, 48, 16)
+    assert db.dbc.attributes["BusType"].value == "CAN FD"
+    for msg in data_messages(db):
+        assert msg.length == secoc_h("SECOC_FRAME_BYTES") and msg.is_fd, msg.name
+        assert msg.dbc.attributes["CANFD_BRS"].value == 1, msg.name
+        fv, mac = (msg.get_signal_by_name(n) for n in TRAILER_SIGNALS)
+        assert (fv.byte_order, fv.start, fv.length, fv.is_signed) == ("big_endian", 8 * payload + 7, fv_bits, False)
+        mac_byte = payload + fv_bits // 8
+        assert (mac.byte_order, mac.start, mac.length, mac.is_signed) == ("big_endian", 8 * mac_byte + 7, mac_bits,
+                                                                          False)
+        assert mac_byte + mac_bits // 8 == msg.length
+        data = bytes(range(1, 17))
+        got = msg.decode(data, decode_choices=False)
+        assert got["secoc_freshness"] == int.from_bytes(data[8:10], "big"), msg.name
+        assert got["secoc_mac"] == int.from_bytes(data[10:16], "big"), msg.name
+        assert fv.comment and mac.comment, msg.name
+        assert set(fv.receivers) == set(mac.receivers) == {r for s in payload_signals(msg) for r in s.receivers}, \
+            msg.name
+
+
+def test_dbc_data_message_payload_alone_decodes_truncated(db):
+    """A run without a key file sends the 8-byte payload alone: it decodes to the payload signals."""
+    msg = db.get_message_by_name("BMS_LIMITS")
+    got = msg.decode(bytes(range(8)), decode_choices=False, allow_truncated=True)
+    assert set(got) == {s.name for s in payload_signals(msg)}
+
+
+def test_dbc_sync_messages_layout_senders_receivers(db):
+    """The four freshness synchronisation messages of docs/SECURITY.md: requests of an 8-byte nonce,
+    answers of data_id (2 B), FV (4 B), MAC (8 B), 2 zero bytes, all big-endian, CAN FD."""
+    assert {m.frame_id: m.name for m in db.messages if m.frame_id in SYNC_MSGS} == SYNC_MSGS
+    for fid in (0x7E0, 0x7E8):
+        msg = db.get_message_by_frame_id(fid)
+        (nonce,) = msg.signals
+        assert (msg.length, msg.is_fd, nonce.name, nonce.byte_order, nonce.start, nonce.length) == \
+            (8, True, "secoc_sync_nonce", "big_endian", 7, 64)
+    for fid in (0x7E1, 0x7E9):
+        msg = db.get_message_by_frame_id(fid)
+        assert msg.length == 16 and msg.is_fd
+        layout = [(s.name, s.byte_order, s.start, s.length, s.is_signed) for s in msg.signals]
+        assert layout == [("secoc_sync_data_id", "big_endian", 7, 16, False),
+                          ("secoc_sync_fv", "big_endian", 23, 32, False),
+                          ("secoc_sync_mac", "big_endian", 55, 64, False),
+                          ("secoc_sync_reserved", "big_endian", 119, 16, False)]
+        data = bytes.fromhex("0213" "12345678" "0011223344556677" "0000")
+        assert msg.decode(data) == {"secoc_sync_data_id": 0x213, "secoc_sync_fv": 0x12345678,
+                                    "secoc_sync_mac": 0x0011223344556677, "secoc_sync_reserved": 0}
+    req_vcu, resp_nodes, req_nodes, resp_vcu = (db.get_message_by_frame_id(i) for i in SYNC_MSGS)
+    vcu_rx_senders = sorted({n for m in data_messages(db) if "VCU" in m.receivers for n in m.senders})
+    vcu_tx_receivers = sorted({n for m in data_messages(db) if "VCU" in m.senders for n in m.receivers})
+    assert sorted(NODES_TO_VCU) == vcu_rx_senders
+    assert req_vcu.senders == ["VCU"] and sorted(req_vcu.receivers) == vcu_rx_senders
+    assert sorted(resp_nodes.senders) == vcu_rx_senders and resp_nodes.receivers == {"VCU"}
+    assert sorted(req_nodes.senders) == vcu_tx_receivers and req_nodes.receivers == {"VCU"}
+    assert resp_vcu.senders == ["VCU"] and sorted(resp_vcu.receivers) == vcu_tx_receivers
 
 
 def test_diag_faults_masks_width_matches_firmware_and_table(db):
@@ -103,13 +193,14 @@ def test_diag_faults_masks_width_matches_firmware_and_table(db):
         s = msg.get_signal_by_name(name)
         assert (s.length, s.is_signed, s.minimum, s.maximum) == (bits, False, 0, (1 << bits) - 1), name
     assert count <= bits
-    assert sum(s.length for s in msg.signals) == 8 * msg.length
+    assert sum(s.length for s in payload_signals(msg)) == 8 * secoc_h("SECOC_PAYLOAD_BYTES")
 
 
 def test_firmware_ids_match_dbc(db):
     text = open(CAN_MSGS_H, encoding="utf-8").read()
     fw = {m.group(1): int(m.group(2), 16) for m in re.finditer(r"#define CAN_MSGS_ID_(\w+) (0x[0-9A-Fa-f]+)u", text)}
-    assert fw == {m.name: m.frame_id for m in db.messages}
+    assert {n: i for n, i in fw.items() if i not in SYNC_MSGS} == {m.name: m.frame_id for m in data_messages(db)}
+    assert all(SYNC_MSGS[i] == n for n, i in fw.items() if i in SYNC_MSGS)   # if the firmware names them
     ids = open(CAN_IDS_H, encoding="utf-8").read()
     for name, alias in re.findall(r"#define CAN_ID_(\w+) CAN_MSGS_ID_(\w+)", ids):
         assert name == alias and name in fw
@@ -127,7 +218,7 @@ def test_firmware_pack_unpack_equals_cantools_both_directions(db, tool, name):
     cases = []
     for k in range(SAMPLES):
         raw = {}
-        for s in msg.signals:
+        for s in payload_signals(msg):
             if s.name in E2E_SIGNALS:
                 continue
             lo, hi = raw_range(s)
@@ -143,7 +234,7 @@ def test_firmware_pack_unpack_equals_cantools_both_directions(db, tool, name):
         vals = dict(kv.split("=") for kv in line.split())
         for n, v in raw.items():
             assert int(vals[n]) == v, f"{name}.{n}: firmware {vals[n]}, sent {v}"
-        decoded = msg.decode(want, decode_choices=False)
+        decoded = msg.decode(want, decode_choices=False, allow_truncated=True)
         for n in raw:
             assert decoded[n] == pytest.approx(phys[n], abs=0), (name, n)
         if protected(msg):

@@ -18,7 +18,7 @@ import pytest
 from canlink import e2e
 from canlink import inject as can_inject
 from canlink import monitor as can_monitor
-from canlink.dbc import Codec, is_protected
+from canlink.dbc import Codec, is_protected, is_secured, payload_signals
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 TOOL = os.path.join(ROOT, "build", "host", "can_msgs_tool")
@@ -255,9 +255,11 @@ def test_codec_encode_equals_firmware_pack_for_every_message():
     assert os.access(TOOL, os.X_OK), f"{TOOL} not built (make builds it)"
     codec = Codec.open()
     lines, expected = [], []
-    for k, msg in enumerate(codec.db.messages):
+    secured = [m for m in codec.db.messages if is_secured(m)]       # the firmware's messages (not SECOC_SYNC_*)
+    assert len(secured) == 18
+    for k, msg in enumerate(secured):
         raw = {}
-        for s in msg.signals:
+        for s in payload_signals(msg):
             if s.name in ("crc8", "alive_counter"):
                 continue
             lo = int(round(((s.minimum if s.minimum is not None else 0) - s.offset) / s.scale))

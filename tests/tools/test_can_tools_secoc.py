@@ -4,7 +4,7 @@ python-can's in-process `virtual` interface, with key files generated in tmp_pat
 frames (16-byte CAN FD) all verify in the monitor; every frame of each attack mode is rejected with
 its verdict while the genuine frames around it still verify (the receivers stay synchronised);
 a candump -L log with CAN FD frames gives the same verdicts offline; a bad key file or an attack
-without one ends with one line and exit status 2, nothing sent; and the trailers can_inject sends
+without one ends with one line and exit status 2, nothing sent; the trailers can_inject sends
 are the firmware's (build/host/cmac_tool protect)."""
 import json
 import os
@@ -47,6 +47,10 @@ class KeyedMonitor(MonitorThread):
 
     def __init__(self, channel, count, tmp_path, key_file, extra=()):
         super().__init__(channel, count, tmp_path, ["--key-file", key_file, *extra])
+
+
+def msg_of_errors(summary, name):
+    return {k: summary["messages"][name]["errors"][k] for k in NO_ERRORS}
 
 
 def msg_of(summary, name):
@@ -209,11 +213,13 @@ def test_monitor_candump_log_of_attacks_gives_the_same_verdicts(channel, tmp_pat
     assert s["frames"] == 2 + 4 + 4 + 1
     assert msg_of(s, "BMS_LIMITS") == (NO_ERRORS, dict(NO_AUTH, ok=2 + 2 + 2, mac=2, freshness=2, unsecured=1))
     assert s["messages"]["BMS_LIMITS"]["last"]["alive_counter"] == 5
-    # without --key-file the log reads as before: 16-byte frames are DLC errors, no auth fields
+    # without --key-file no auth fields: the DBC's 16-byte frames are E2E-checked over their payload,
+    # not authenticated, so only E2E sees the attack: alive counters 0 1 2 2' 3 3' 4 4' 5 4' 6 (' the
+    # attacker's, with the genuine counter): three repeated counters and the replay's jump back
     rc = can_monitor.main(["--candump", str(dump), "--summary-json", str(summary)], out=open(os.devnull, "w"))
     s = json.loads(summary.read_text(encoding="utf-8"))
     assert rc == 0 and "auth" not in s and "auth" not in s["messages"]["BMS_LIMITS"]
-    assert s["messages"]["BMS_LIMITS"]["errors"]["dlc"] == 10
+    assert msg_of_errors(s, "BMS_LIMITS") == dict(NO_ERRORS, repeated=3, sequence=1)
 
 
 def _bad_key_files(tmp_path):
@@ -347,3 +353,4 @@ def test_auth_checker_verdict_edges_exhausted_freshness_and_old_replay(key_file)
     assert rx.check(BMS_ID, first)[0] == auth.MAC, "a replay from 65 536 values or more back reads as mac"
     assert rx.check(BMS_ID, payload)[0] == auth.UNSECURED
     assert rx.check(BMS_ID, secoc.protect(key, BMS_ID, payload, 0x10002)) == (auth.OK, payload), "still in step"
+

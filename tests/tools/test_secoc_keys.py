@@ -18,15 +18,21 @@ from conftest import ROOT, run_tool
 
 DBC = ROOT / "dbc" / "brake.dbc"
 TOOL = ROOT / "tools" / "secoc_keys.py"
-NAMES = [m.name for m in cantools.database.load_file(str(DBC)).messages]
+MESSAGES = cantools.database.load_file(str(DBC)).messages
+NAMES = [m.name for m in MESSAGES if {"secoc_freshness", "secoc_mac"} <= {s.name for s in m.signals}]
+TRAILER = """ SG_ secoc_freshness : 71|16@0+ (1,0) [0|65535] "" A
+ SG_ secoc_mac : 87|48@0+ (1,0) [0|281474976710655] "" A
+"""
 SMALL_DBC = """VERSION ""
 NS_ :
 BS_:
 BU_: A
-BO_ 16 ONE: 8 A
+BO_ 16 ONE: 16 A
  SG_ x : 0|8@1+ (1,0) [0|255] "" A
-BO_ 17 TWO: 8 A
+""" + TRAILER + """BO_ 17 TWO: 16 A
  SG_ y : 0|8@1+ (1,0) [0|255] "" A
+""" + TRAILER + """BO_ 18 NOT_SECURED: 8 A
+ SG_ z : 0|8@1+ (1,0) [0|255] "" A
 """
 
 
@@ -51,8 +57,44 @@ def load_error(path: Path) -> str:
     return str(exc.value)
 
 
-def test_dbc_has_18_messages_all_protected():
+def test_dbc_has_18_secured_messages_sync_messages_not_keyed():
     assert len(NAMES) == 18 and "DRIVER_DEMAND" in NAMES and "ESC_HYD_PRESSURE" in NAMES
+    assert list(secoc_keys.messages(DBC)) == NAMES
+    assert {m.name for m in MESSAGES} - set(NAMES) == {"SECOC_SYNC_REQ_VCU", "SECOC_SYNC_RESP_NODES",
+                                                        "SECOC_SYNC_REQ_NODES", "SECOC_SYNC_RESP_VCU"}
+
+
+@pytest.mark.parametrize("what,edits,error", [
+    ("24 bytes", [("BO_ 16 ONE: 16 A", "BO_ 16 ONE: 24 A")], "ONE: 24 data bytes, secured messages have 16"),
+    ("FV little-endian", [(" SG_ secoc_freshness : 71|16@0+", " SG_ secoc_freshness : 64|16@1+")],
+     "ONE: secoc_freshness: expected unsigned big-endian 16 bits from byte 8 (start bit 71@0+)"),
+    ("FV in bytes 6..7", [(" SG_ secoc_freshness : 71|16@0+", " SG_ secoc_freshness : 55|16@0+")],
+     "ONE: secoc_freshness: expected unsigned big-endian 16 bits from byte 8 (start bit 71@0+)"),
+    ("MAC 40 bits", [(" SG_ secoc_mac : 87|48@0+", " SG_ secoc_mac : 87|40@0+")],
+     "ONE: secoc_mac: expected unsigned big-endian 48 bits from byte 10 (start bit 87@0+)"),
+    ("payload signal after the trailer", [("BO_ 16 ONE: 16 A", "BO_ 16 ONE: 24 A"), (" SG_ x : 0|8@1+", " SG_ x : 128|8@1+")],
+     "ONE: 24 data bytes, secured messages have 16"),
+])
+def test_messages_secured_message_laid_out_wrong_one_line_naming_dbc(tmp_path, what, edits, error):
+    text = SMALL_DBC
+    for old, new in edits:
+        text = text.replace(old, new, 1)
+    dbc = write(tmp_path, text, "small.dbc")
+    with pytest.raises(KeyFileError) as exc:
+        secoc_keys.messages(dbc)
+    assert str(exc.value) == f"{dbc}: {error}", what
+
+
+def test_messages_big_endian_payload_signal_inside_payload_accepted(tmp_path):
+    dbc = write(tmp_path, SMALL_DBC.replace(" SG_ x : 0|8@1+", " SG_ x : 15|16@0+", 1), "small.dbc")
+    assert secoc_keys.messages(dbc) == {"ONE": 16, "TWO": 17}
+
+
+def test_messages_no_secured_message_one_line_naming_dbc(tmp_path):
+    dbc = write(tmp_path, SMALL_DBC.split("BO_ 18")[0].split("BO_ 16")[0] + "BO_ 18 NOT_SECURED: 8 A\n"
+                " SG_ z : 0|8@1+ (1,0) [0|255] \"\" A\n", "none.dbc")
+    with pytest.raises(KeyFileError, match=f"^{dbc}: no secured messages"):
+        secoc_keys.messages(dbc)
 
 
 def test_load_good_file_returns_key_per_can_id(tmp_path):

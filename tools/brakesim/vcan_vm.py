@@ -124,7 +124,9 @@ def parse_candump(path):
 def check_frames(tool, frames, db, ticks):
     """Checks of one outside client's frames: (name, ok, detail) tuples."""
     import cantools  # noqa: F401  (db is a cantools database)
-    ecu_msgs = {m.frame_id: m for m in db.messages if ECU_SENDER in m.senders}
+    from brakeutil.secoc import PAYLOAD_BYTES
+    from brakeutil.secoc_keys import is_secured
+    ecu_msgs = {m.frame_id: m for m in db.messages if ECU_SENDER in m.senders and is_secured(m)}   # not SECOC_SYNC_*
     by_id = {i: [] for i in ecu_msgs}
     for fr in frames:
         if fr["id"] in by_id:
@@ -143,7 +145,8 @@ def check_frames(tool, frames, db, ticks):
         last_alive = None
         for k, p in enumerate(payloads):
             try:
-                vals = msg.decode(p, decode_choices=False, scaling=False)
+                # an unkeyed run sends the secured messages' 8-byte payload alone
+                vals = msg.decode(p, decode_choices=False, scaling=False, allow_truncated=len(p) == PAYLOAD_BYTES)
             except Exception as e:  # cantools raises several types on bad frames
                 errors.append(f"{msg.name} frame {k}: decode failed ({e})")
                 continue

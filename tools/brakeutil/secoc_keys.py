@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: MIT
-"""The SecOC key file (brakeutil.secoc): one AES-128 key per message of the DBC.
+"""The SecOC key file (brakeutil.secoc): one AES-128 key per secured message of the DBC.
 
 A TOML file, secret (mode 0600, never committed: .gitignore holds *.keys.toml and
 secoc_keys.toml):
@@ -8,11 +8,13 @@ secoc_keys.toml):
     format = "brake-secoc-keys"
     version = 1
     [keys]
-    DRIVER_DEMAND = "<32 hex digits>"   # one line per DBC message, by its DBC name
+    DRIVER_DEMAND = "<32 hex digits>"   # one line per secured DBC message, by its DBC name
     ...
 
-The protected messages are all messages of the DBC, read with cantools, so the
-list follows the DBC. load() is strict: exactly these three fields, exactly one
+The protected messages are the DBC's secured messages (those with the trailer
+signals secoc_freshness and secoc_mac; not the SECOC_SYNC_* messages, whose
+answers are MACed with the key of the message they answer for), read with
+cantools, so the list follows the DBC. load() is strict: exactly these three fields, exactly one
 key per message, 32 hex digits each, no all-zero key, no key used for two
 messages. Every error is a KeyFileError of one line `FILE: FIELD: what`.
 
@@ -31,7 +33,7 @@ from pathlib import Path
 
 from .files import write_atomic
 from .paths import ROOT
-from .secoc import CAN_ID_MAX, KEY_BYTES, PAYLOAD_BYTES
+from .secoc import CAN_ID_MAX, FV_TX_BITS, KEY_BYTES, MAC_TX_BITS, PAYLOAD_BYTES, SECURED_BYTES
 
 FORMAT = "brake-secoc-keys"
 VERSION = 1
@@ -43,16 +45,54 @@ TOOL = "secoc_keys"
 _HEX = re.compile(r"[0-9a-fA-F]*")
 _TABLE_LINE = re.compile(r"\s*\[\s*([A-Za-z0-9_.-]+)\s*\]")
 _KEY_LINE = re.compile(r"\s*([A-Za-z0-9_-]+)\s*=")
+FV_SIGNAL = "secoc_freshness"           # the DBC's trailer signals of a secured message
+MAC_SIGNAL = "secoc_mac"
+TRAILER_SIGNALS = (FV_SIGNAL, MAC_SIGNAL)
 
 
 class KeyFileError(Exception):
     """What is wrong with a key file (or the DBC it is checked against), on one line."""
 
 
+def is_secured(msg) -> bool:
+    """Whether a cantools message of the DBC is a SecOC secured one: it carries the trailer's
+    signals (TRAILER_SIGNALS); the synchronisation messages and any other do not."""
+    names = {s.name for s in msg.signals}
+    return all(n in names for n in TRAILER_SIGNALS)
+
+
+def layout_error(msg) -> str | None:
+    """What is wrong with a secured message's layout in the DBC (None if nothing): an 11-bit ID,
+    SECURED_BYTES data bytes, the freshness's low FV_TX_BITS big-endian in the bytes after the
+    payload, the MAC_TX_BITS of the MAC big-endian after them, every other signal inside the
+    PAYLOAD_BYTES of the payload."""
+    if msg.is_extended_frame or msg.frame_id > CAN_ID_MAX:
+        return f"extended ID {msg.frame_id:#x}, only 11-bit IDs are secured"
+    if msg.length != SECURED_BYTES:
+        return f"{msg.length} data bytes, secured messages have {SECURED_BYTES}"
+    want = {FV_SIGNAL: (PAYLOAD_BYTES, FV_TX_BITS), MAC_SIGNAL: (PAYLOAD_BYTES + FV_TX_BITS // 8, MAC_TX_BITS)}
+    for sig in msg.signals:
+        if sig.name in want:
+            first_byte, bits = want[sig.name]
+            # a big-endian signal starts at the most significant bit of its first byte
+            if (sig.byte_order, sig.start, sig.length, sig.is_signed) != ("big_endian", 8 * first_byte + 7, bits,
+                                                                          False):
+                return (f"{sig.name}: expected unsigned big-endian {bits} bits from byte {first_byte} "
+                        f"(start bit {8 * first_byte + 7}@0+)")
+        else:
+            if sig.byte_order == "little_endian":
+                last_bit = sig.start + sig.length - 1
+            else:       # the start bit numbers the MSB; count on in big-endian bit order
+                last_bit = 8 * (sig.start // 8) + 7 - sig.start % 8 + sig.length - 1
+            if last_bit >= 8 * PAYLOAD_BYTES:
+                return f"{sig.name}: outside the {PAYLOAD_BYTES}-byte authentic payload"
+    return None
+
+
 def messages(dbc_path) -> dict[str, int]:
-    """The protected messages of the DBC: name -> 11-bit CAN ID, in the DBC's order.
-    KeyFileError naming the DBC when it cannot be read or a message cannot be secured
-    (an extended ID or a payload other than 8 bytes)."""
+    """The secured messages of the DBC (is_secured): name -> 11-bit CAN ID, in the DBC's order.
+    KeyFileError naming the DBC when it cannot be read, has no secured message, or one is laid
+    out otherwise than layout_error() wants."""
     import cantools
     try:
         db = cantools.database.load_file(str(dbc_path), database_format="dbc", strict=True)
@@ -63,14 +103,14 @@ def messages(dbc_path) -> dict[str, int]:
         raise KeyFileError(f"{dbc_path}: not a valid DBC ({first})") from None
     out = {}
     for msg in db.messages:
-        if msg.is_extended_frame or msg.frame_id > CAN_ID_MAX:
-            raise KeyFileError(f"{dbc_path}: {msg.name}: extended ID {msg.frame_id:#x}, only 11-bit IDs are secured")
-        if msg.length != PAYLOAD_BYTES:
-            raise KeyFileError(f"{dbc_path}: {msg.name}: {msg.length} data bytes, secured messages have "
-                               f"{PAYLOAD_BYTES}")
+        if not is_secured(msg):
+            continue
+        err = layout_error(msg)
+        if err:
+            raise KeyFileError(f"{dbc_path}: {msg.name}: {err}")
         out[msg.name] = msg.frame_id
     if not out:
-        raise KeyFileError(f"{dbc_path}: no messages")
+        raise KeyFileError(f"{dbc_path}: no secured messages (signals {', '.join(TRAILER_SIGNALS)})")
     return out
 
 
@@ -175,7 +215,7 @@ def render(keys_by_name: dict[str, bytes], ids: dict[str, int]) -> str:
 
 def generate(path, dbc_path=DEFAULT_DBC, rng=None, overwrite: bool = False) -> dict[int, bytes]:
     """Write a fresh key file at path (atomically, mode 0600): one random key per
-    DBC message, from secrets.token_bytes unless rng (a random.Random, for tests) is
+    secured DBC message, from secrets.token_bytes unless rng (a random.Random, for tests) is
     given. KeyFileError when path exists and overwrite is False, or it cannot be
     written. Returns the keys as load() would."""
     path = Path(path)
@@ -212,7 +252,7 @@ def main(argv=None) -> int:
                         "and secoc_keys.toml).")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND", parser_class=_Parser)
     gen = sub.add_parser("generate", help="write a fresh key file (random keys, mode 0600)",
-                         description="Write a fresh key file OUT: one random AES-128 key per DBC message, "
+                         description="Write a fresh key file OUT: one random AES-128 key per secured DBC message, "
                                      "written atomically with mode 0600.")
     gen.add_argument("out", metavar="OUT", help="the key file to write")
     gen.add_argument("--force", action="store_true", help="replace OUT if it exists")

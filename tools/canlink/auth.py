@@ -62,9 +62,11 @@ def wrong_key(key: bytes) -> bytes:
     return bytes(b ^ 0xFF for b in key)
 
 
-def candump_line(t: float, channel: str, frame_id: int, data: bytes) -> str:
-    """A `candump -L` line; frames longer than 8 bytes as CAN FD (`ID##<flags><data>`, BRS set)."""
-    sep = f"##{BRS_FLAG:X}" if len(data) > secoc.PAYLOAD_BYTES else "#"
+def candump_line(t: float, channel: str, frame_id: int, data: bytes, fd: bool | None = None) -> str:
+    """A `candump -L` line; a CAN FD frame (fd, by default: longer than 8 bytes) as
+    `ID##<flags><data>`, BRS set."""
+    fd = len(data) > secoc.PAYLOAD_BYTES if fd is None else fd
+    sep = f"##{BRS_FLAG:X}" if fd else "#"
     return f"({t:.6f}) {channel} {frame_id:03X}{sep}{bytes(data).hex().upper()}"
 
 

@@ -5,6 +5,14 @@ Signals are physical values (cantools scaling); every signal of this DBC is an i
 (scale 1) except the Q15 ratios (scale 2^-15). The lockstep sync frames 0x7F0 / 0x7F1 of the
 SocketCAN link (hal/linux/hal_linux.h) are outside the DBC; sync_name() and decode_sync() name
 and decode them.
+
+The DBC describes the SecOC secured CAN FD frames (docs/SECURITY.md): a secured message is 16
+bytes, its 8-byte authentic payload (every signal but the trailer's, E2E fields included) then
+the trailer signals secoc_freshness (bytes 8..9) and secoc_mac (bytes 10..15). A run without a
+key file sends the payload alone, 8 bytes: encode() gives the payload, decode() and FrameChecker
+take either the payload or the whole secured frame (the trailer is decoded, not verified: that is
+canlink.auth's). The SecOC freshness synchronisation messages SECOC_SYNC_* (0x7E0, 0x7E1, 0x7E8,
+0x7E9) are ordinary DBC messages, not secured (their answers carry their own MAC).
 """
 
 from __future__ import annotations
@@ -13,6 +21,9 @@ import math
 import os
 import struct
 from dataclasses import dataclass, field
+
+from brakeutil.secoc import PAYLOAD_BYTES
+from brakeutil.secoc_keys import TRAILER_SIGNALS, is_secured
 
 from . import e2e
 from .errors import ToolError
@@ -23,6 +34,8 @@ E2E_SIGNALS = ("crc8", "alive_counter")
 SYNC_IDS = {0x7F0: "LINK_SYNC_PLANT", 0x7F1: "LINK_SYNC_ECU"}
 SYNC_TICK_END = 0xFFFFFFFF
 SYNC_TICK_READY = 0xFFFFFFFE
+SECOC_SYNC_IDS = {0x7E0: "SECOC_SYNC_REQ_VCU", 0x7E1: "SECOC_SYNC_RESP_NODES",
+                  0x7E8: "SECOC_SYNC_REQ_NODES", 0x7E9: "SECOC_SYNC_RESP_VCU"}   # docs/SECURITY.md
 
 
 def load(path: str = DEFAULT_DBC):
@@ -39,6 +52,23 @@ def load(path: str = DEFAULT_DBC):
 def is_protected(msg) -> bool:
     names = {s.name for s in msg.signals}
     return all(n in names for n in E2E_SIGNALS)
+
+
+def payload_length(msg) -> int:
+    """The bytes the E2E protection and an unauthenticated run cover: a secured message's payload
+    (PAYLOAD_BYTES), any other message's whole length."""
+    return PAYLOAD_BYTES if is_secured(msg) else msg.length
+
+
+def payload_signals(msg) -> list:
+    """The message's signals but the SecOC trailer's."""
+    return [s for s in msg.signals if s.name not in TRAILER_SIGNALS]
+
+
+def lengths(msg) -> tuple[int, ...]:
+    """The data lengths a frame of msg may have: a secured message's payload alone (a run without
+    a key file) or its whole secured frame; any other message's length."""
+    return (PAYLOAD_BYTES, msg.length) if is_secured(msg) else (msg.length,)
 
 
 def sync_name(frame_id: int) -> str | None:
@@ -133,20 +163,23 @@ class Codec:
         return raw, note
 
     def encode(self, msg, values: dict, counter: int = 0, where: str = "--set") -> Encoded:
-        """The 8-byte frame of msg from physical values (missing signals: 0, or the range minimum if 0
-        is outside), with the E2E fields set for a protected message."""
+        """The payload of msg from physical values (missing signals: 0, or the range minimum if 0 is
+        outside), with the E2E fields set for a protected message: a secured message's 8 bytes
+        without the trailer (canlink.auth / brakeutil.secoc adds it), any other message's frame."""
         names = {s.name for s in msg.signals}
         for name in values:
             if name not in names:
                 raise ToolError(f"{where} {name}: {msg.name} has no such signal "
-                                f"(signals: {', '.join(s.name for s in msg.signals if s.name not in E2E_SIGNALS)})")
+                                f"(signals: {', '.join(s.name for s in payload_signals(msg) if s.name not in E2E_SIGNALS)})")
+            if is_secured(msg) and name in TRAILER_SIGNALS:
+                raise ToolError(f"{where} {name}: {msg.name}.{name} is the SecOC trailer, set by --key-file")
             if is_protected(msg) and name in E2E_SIGNALS:
                 raise ToolError(f"{where} {name}: {msg.name}.{name} is set by the E2E protection "
                                 f"(use --fault to corrupt it)")
         raw = {}
         notes = []
         for sig in msg.signals:
-            if sig.name in E2E_SIGNALS and is_protected(msg):
+            if (sig.name in E2E_SIGNALS and is_protected(msg)) or (sig.name in TRAILER_SIGNALS and is_secured(msg)):
                 raw[sig.name] = 0
                 continue
             if sig.name in values:
@@ -157,26 +190,31 @@ class Codec:
                 lo, hi = phys_limits(sig)
                 default = 0.0 if lo <= 0.0 <= hi else lo
                 raw[sig.name] = int(round((default - sig.offset) / sig.scale))
-        data = bytes(msg.encode(raw, scaling=False, strict=True))
+        data = bytes(msg.encode(raw, scaling=False, strict=True))[:payload_length(msg)]
         if is_protected(msg):
             data = e2e.protect(msg.frame_id, counter, data)
         return Encoded(data, notes)
 
     def decode(self, msg, data: bytes) -> dict:
-        """Physical values of every signal (E2E fields as raw integers)."""
-        return dict(msg.decode(bytes(data), decode_choices=False, scaling=True))
+        """Physical values of every signal in data (E2E fields as raw integers): of a secured
+        message's payload alone, its payload signals; of its whole frame, the trailer's too."""
+        data = bytes(data)
+        return dict(msg.decode(data, decode_choices=False, scaling=True,
+                               allow_truncated=is_secured(msg) and len(data) == PAYLOAD_BYTES))
 
 
 class FrameChecker:
     """Per-message frame verdicts: for a DBC message the firmware's receive checks (DLC, then CRC and
-    alive counter for protected ones); sync frames and unknown IDs are classified, not checked."""
+    alive counter for protected ones, over the payload); sync frames and unknown IDs are classified,
+    not checked. A secured message's frame may be its payload alone or the whole secured frame
+    (lengths()): the E2E check covers the payload, the trailer is left to canlink.auth."""
 
     SYNC = "sync"
     UNKNOWN = "unknown"
 
     def __init__(self, codec: Codec):
         self.codec = codec
-        self.rx = {m.frame_id: e2e.RxCheck(m.length) for m in codec.db.messages if is_protected(m)}
+        self.rx = {m.frame_id: e2e.RxCheck(payload_length(m)) for m in codec.db.messages if is_protected(m)}
 
     def reset(self) -> None:
         for rx in self.rx.values():
@@ -186,7 +224,9 @@ class FrameChecker:
         msg = self.codec.by_id.get(frame_id)
         if msg is None:
             return self.SYNC if frame_id in SYNC_IDS else self.UNKNOWN
+        if len(data) not in lengths(msg):
+            return e2e.ERR_DLC
         rx = self.rx.get(frame_id)
         if rx is not None:
-            return rx.check(frame_id, bytes(data))
-        return e2e.OK if len(data) == msg.length else e2e.ERR_DLC
+            return rx.check(frame_id, bytes(data)[:payload_length(msg)])
+        return e2e.OK

@@ -21,7 +21,8 @@ With --key-file K (tools/secoc_keys.py generate K writes one) every frame of a D
 sent secured, as the SIL's links send them with `sil --key-file K` (docs/SECURITY.md): 16 bytes
 (payload, freshness low 16 bits, 48-bit CMAC with the message's key) in a CAN FD frame with bit
 rate switch; freshness counts from --fv-start F (default 0, the SIL's base: first frame F + 1).
-A --fault wrong-dlc frame and the --flood-ids frames go unsecured. Attacker modes (--attack,
+A --fault wrong-dlc frame and the --flood-ids frames go unsecured, and so do the freshness
+synchronisation messages SECOC_SYNC_* (CAN FD, not keyed: an answer's MAC is in its signals). Attacker modes (--attack,
 need --key-file and --msg, no --fault), each frame of the attacker just before the genuine frame
 of every period, so a receiver is seen to drop the one and stay synchronised for the other:
   nokey     a guessed MAC (48 random bits) with the freshness value the genuine frame carries
@@ -47,7 +48,7 @@ from brakeutil import secoc
 from . import auth, e2e
 from .bus import add_bus_args, open_bus
 from .cli import OneLineParser
-from .dbc import DEFAULT_DBC, SYNC_IDS, Codec, is_protected
+from .dbc import DEFAULT_DBC, SECOC_SYNC_IDS, SYNC_IDS, Codec, is_protected, payload_length
 from .errors import ToolError
 
 PROG = "can_inject"
@@ -139,8 +140,8 @@ class Plan:
             raise ToolError(f"--fault {self.fault}: {self.msg.name} carries no CRC and alive counter")
         if not 0 <= args.counter_start <= 15:
             raise ToolError(f"--counter-start: must be 0..15 (got {args.counter_start})")
-        if self.fault == "wrong-dlc" and not (0 <= args.dlc <= 8 and args.dlc != self.msg.length):
-            raise ToolError(f"--dlc: must be 0..8 and not {self.msg.name}'s {self.msg.length} (got {args.dlc})")
+        if self.fault == "wrong-dlc" and not (0 <= args.dlc <= 8 and args.dlc != payload_length(self.msg)):
+            raise ToolError(f"--dlc: must be 0..8 and not {self.msg.name}'s {payload_length(self.msg)} (got {args.dlc})")
         if args.count < 0:
             raise ToolError(f"--count: must be >= 0 (got {args.count})")
         self.values = parse_sets(args.set)
@@ -165,6 +166,8 @@ class Plan:
                 raise ToolError(f"--attack {self.attack}: needs --msg")
             if self.fault != "none":
                 raise ToolError(f"--attack {self.attack}: not with --fault {self.fault}")
+            if self.msg.frame_id in SECOC_SYNC_IDS:
+                raise ToolError(f"--attack {self.attack}: {self.msg.name} is not a secured message")
         elif self.attack_only:
             raise ToolError("--attack-only: needs --attack")
         self.fv_start = auth.check_fv_start(args.fv_start, args.key_file, args.count)
@@ -173,7 +176,7 @@ class Plan:
         self.recorded = None        # --attack replay: the first genuine frame
         if args.key_file is not None:
             keys = auth.load_keys(args.key_file, codec.path)
-            if self.msg is not None:
+            if self.msg is not None and self.msg.frame_id in keys:     # not the SECOC_SYNC_* messages
                 self.key = keys[self.msg.frame_id]
                 self.sender = secoc.Sender(self.key)
                 self.sender.sync(self.fv_start)
@@ -246,7 +249,7 @@ def run(args) -> int:
             if delay > 0:
                 time.sleep(delay)
             for fid, data in plan.frames(k):
-                fd = len(data) > secoc.PAYLOAD_BYTES
+                fd = len(data) > secoc.PAYLOAD_BYTES or fid in SECOC_SYNC_IDS   # the sync messages are CAN FD
                 msg = can.Message(arbitration_id=fid, data=data, is_extended_id=False, dlc=len(data), is_fd=fd,
                                   bitrate_switch=fd)
                 try:
@@ -256,7 +259,7 @@ def run(args) -> int:
                                     f"0x{fid:03X} in period {k} failed ({exc})", exit_code=1) from None
                 sent += 1
                 if args.echo:
-                    print(auth.candump_line(time.time(), args.channel, fid, data), flush=True)
+                    print(auth.candump_line(time.time(), args.channel, fid, data, fd), flush=True)
             k += 1
             periods = k
     except KeyboardInterrupt:

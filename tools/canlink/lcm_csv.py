@@ -9,7 +9,8 @@ fingerprint come from lcm/brake_link.lcm), and decodes each CAN frame with dbc/b
 Every frame becomes one row: time_s (log time since the first event), tick, session, channel,
 id, message, dlc, e2e, data_hex and the signal values (physical units). e2e is the firmware
 receiver's verdict: ok, dlc, crc, repeated or sequence for a DBC message (ok or dlc for the
-unprotected diagnostics), unknown for an ID outside the DBC; each (session, channel) is checked
+unprotected diagnostics; over the 8-byte payload of a 16-byte secured frame, whose SecOC trailer
+is in data_hex but not verified), unknown for an ID outside the DBC; each (session, channel) is checked
 as its own sequence. A bundle that repeats the previous tick of its channel (the plant re-sends
 after 200 ms, the ECU answers a repeat again) is dropped unless --keep-repeats; the end marker
 (tick -1) and other channels (LCM_SELF_TEST ...) are skipped.
@@ -35,7 +36,7 @@ import tempfile
 
 from . import e2e
 from .cli import OneLineParser
-from .dbc import DEFAULT_DBC, Codec, FrameChecker, is_protected
+from .dbc import DEFAULT_DBC, Codec, FrameChecker, is_protected, lengths, payload_signals
 from .errors import ToolError
 from .lcmlog import BUNDLE_TYPE, CH_ECU, CH_PLANT, DEFAULT_LCM_TYPES, bundle_decoder, read_events
 
@@ -188,7 +189,7 @@ def convert(args, outputs: Outputs) -> dict:
     channels = args.channel or [CH_PLANT, CH_ECU]
     all_signals: list[str] = []
     for m in codec.db.messages:
-        for s in m.signals:
+        for s in payload_signals(m):          # the SecOC trailer is in data_hex
             if s.name not in all_signals:
                 all_signals.append(s.name)
     if args.out_dir:
@@ -205,7 +206,7 @@ def convert(args, outputs: Outputs) -> dict:
                 w.writerow(list(FIXED) + all_signals)
             else:
                 w = outputs.open_csv(os.path.join(args.out_dir, f"{key}.csv"))
-                cols = [s.name for s in msg.signals] if msg is not None else ["id"]
+                cols = [s.name for s in payload_signals(msg)] if msg is not None else ["id"]
                 w.writerow(list(PER_MSG_FIXED) + cols)
             writers[key] = w
         return w
@@ -254,14 +255,14 @@ def convert(args, outputs: Outputs) -> dict:
         for fr in b["frames"]:
             stats["frames"] += 1
             fid, dlc = fr["id"], fr["dlc"]
-            payload = fr["data"][:max(0, min(8, dlc))]
+            payload = fr["data"][:max(0, min(len(fr["data"]), dlc))]   # 0..8, or 16: a secured frame
             msg = codec.by_id.get(fid)
-            verdict = chk.verdict(fid, payload) if 0 <= dlc <= 8 else e2e.ERR_DLC
+            verdict = chk.verdict(fid, payload) if 0 <= dlc <= len(fr["data"]) else e2e.ERR_DLC
             if verdict == FrameChecker.SYNC:
                 verdict = FrameChecker.UNKNOWN        # sync frames never travel over LCM
             stats["e2e"][verdict] = stats["e2e"].get(verdict, 0) + 1
             values = {}
-            if msg is not None and len(payload) == msg.length:
+            if msg is not None and len(payload) in lengths(msg):
                 values = codec.decode(msg, payload)
             head = [f"{time_s:.6f}", tick, session, ev.channel]
             tail = [dlc, verdict, payload.hex()]
@@ -272,7 +273,7 @@ def convert(args, outputs: Outputs) -> dict:
             else:
                 row = head + tail
                 if msg is not None:
-                    row += [_cell(values[s.name]) if s.name in values else "" for s in msg.signals]
+                    row += [_cell(values[s.name]) if s.name in values else "" for s in payload_signals(msg)]
                 else:
                     row.append(f"0x{fid:03X}")
                 writer(msg).writerow(row)

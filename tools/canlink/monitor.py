@@ -24,6 +24,11 @@ the E2E checks and the signal decode, over its 8-byte payload; a rejected one is
 them, as the firmware drops it (its E2E verdict is `-`), so forgeries and replays move neither the
 freshness nor the alive counter state. CAN FD frames (`ID##<flags><data>`) of a candump -L log
 are read like classic ones.
+
+The DBC describes the secured frames (16 bytes: payload, secoc_freshness, secoc_mac). Without
+--key-file a 16-byte frame of a secured message is E2E-checked over its payload and decoded, its
+trailer shown but not verified; an 8-byte frame (a run without a key file) is decoded as before.
+The freshness synchronisation messages SECOC_SYNC_* are decoded like the others.
 """
 
 from __future__ import annotations
