@@ -5,7 +5,10 @@ frames (16-byte CAN FD) all verify in the monitor; every frame of each attack mo
 its verdict while the genuine frames around it still verify (the receivers stay synchronised);
 a candump -L log with CAN FD frames gives the same verdicts offline; a bad key file or an attack
 without one ends with one line and exit status 2, nothing sent; the trailers can_inject sends
-are the firmware's (build/host/cmac_tool protect)."""
+are the firmware's (build/host/cmac_tool protect); and the freshness synchronisation: a sender
+restarted at a higher freshness fails until its answer to the latest request is seen, then
+verifies; forged answers, answers to an older request or without one, and stale ones are
+rejected and change nothing."""
 import json
 import os
 import subprocess
@@ -354,3 +357,99 @@ def test_auth_checker_verdict_edges_exhausted_freshness_and_old_replay(key_file)
     assert rx.check(BMS_ID, payload)[0] == auth.UNSECURED
     assert rx.check(BMS_ID, secoc.protect(key, BMS_ID, payload, 0x10002)) == (auth.OK, payload), "still in step"
 
+
+# Freshness synchronisation in the monitor: requests and answers sent here over the virtual bus;
+# the answers are built with brakeutil.secoc.sync_answer (checked against cryptography's CMAC in
+# test_secoc_py.py).
+REQ_VCU, RESP_NODES, REQ_NODES, RESP_VCU = 0x7E0, 0x7E1, 0x7E8, 0x7E9
+NONCE_1 = bytes.fromhex("0102030405060708")
+NONCE_2 = bytes.fromhex("a1a2a3a4a5a6a7a8")
+NO_SYNC = {"ok": 0, "mac": 0, "no-request": 0, "stale": 0, "format": 0, "unknown": 0}
+
+
+def send(channel, frame_id, data):
+    with can.Bus(interface="virtual", channel=channel) as bus:
+        bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False, is_fd=True,
+                             bitrate_switch=True))
+
+
+def bms(channel, key_file, fv_start, counter, count=1):
+    """count genuine BMS_LIMITS frames of a sender whose last used FV is fv_start (first FV + 1)."""
+    inject(channel, "--msg", "BMS_LIMITS", *BMS_GOOD, "--key-file", key_file, "--fv-start", str(fv_start),
+           "--counter-start", str(counter), "--count", str(count))
+
+
+def sync_of(summary, name):
+    return summary["messages"][name]["sync_auth"]
+
+
+def test_monitor_sender_restarted_higher_fv_fails_until_answer_then_verifies(channel, tmp_path, key_file):
+    key = secoc_keys.load(key_file)[BMS_ID]
+    with KeyedMonitor(channel, 2 + 2 + 1 + 1 + 2, tmp_path, key_file) as mon:
+        bms(channel, key_file, 0, 0, 2)                    # FV 1, 2: the monitor's L = 2
+        bms(channel, key_file, 200000, 2, 2)               # restarted at base 200000: FV 200001, 200002
+        send(channel, REQ_VCU, NONCE_1)
+        send(channel, RESP_NODES, secoc.sync_answer(RESP_NODES, BMS_ID, 200002, NONCE_1, key))
+        bms(channel, key_file, 200002, 4, 2)               # FV 200003, 200004
+    s = mon.summary()
+    assert msg_of(s, "BMS_LIMITS") == (NO_ERRORS, dict(NO_AUTH, ok=2 + 2, mac=2))
+    assert sync_of(s, "SECOC_SYNC_RESP_NODES") == dict(NO_SYNC, ok=1)
+    assert s["sync_auth"] == dict(NO_SYNC, ok=1)
+    assert s["messages"]["SECOC_SYNC_REQ_VCU"]["last"] == {"secoc_sync_nonce": int.from_bytes(NONCE_1, "big")}
+    assert s["messages"]["SECOC_SYNC_RESP_NODES"]["last"] == {
+        "secoc_sync_data_id": BMS_ID, "secoc_sync_fv": 200002,
+        "secoc_sync_mac": int.from_bytes(secoc.sync_answer_mac(key, RESP_NODES, BMS_ID, 200002, NONCE_1), "big"),
+        "secoc_sync_reserved": 0}
+    verdicts = [ln.split()[4] for ln in mon.lines() if "BMS_LIMITS" in ln or "SECOC_SYNC_RESP" in ln]
+    assert verdicts == ["ok", "ok", "mac", "mac", "ok", "ok", "ok"]
+
+
+def test_monitor_forged_and_old_nonce_answers_rejected_change_nothing(channel, tmp_path, key_file):
+    key = secoc_keys.load(key_file)[BMS_ID]
+    frames = 2 + 1 + 2 + 2 + 1 + 1 + 1 + 2
+    with KeyedMonitor(channel, frames, tmp_path, key_file) as mon:
+        bms(channel, key_file, 0, 0, 2)                                    # ok, ok: L = 2
+        bms(channel, key_file, 200000, 2)                                  # FV 200001: mac
+        send(channel, REQ_VCU, NONCE_1)
+        send(channel, REQ_VCU, NONCE_2)                                    # the latest request
+        send(channel, RESP_NODES, secoc.sync_answer(RESP_NODES, BMS_ID, 200001, NONCE_2, auth.wrong_key(key)))
+        send(channel, RESP_NODES, secoc.sync_answer(RESP_NODES, BMS_ID, 200001, NONCE_1, key))   # old nonce
+        bms(channel, key_file, 200001, 3)                                  # FV 200002: still mac
+        send(channel, RESP_NODES, secoc.sync_answer(RESP_NODES, BMS_ID, 200002, NONCE_2, key))   # ok: L = 200002
+        bms(channel, key_file, 200002, 4)                                  # FV 200003: ok
+        send(channel, RESP_NODES, secoc.sync_answer(RESP_NODES, BMS_ID, 5, NONCE_2, key))        # stale
+        bms(channel, key_file, 200003, 5)                                  # FV 200004: ok, L was kept
+    s = mon.summary()
+    assert msg_of(s, "BMS_LIMITS") == (NO_ERRORS, dict(NO_AUTH, ok=2 + 1 + 1, mac=2))
+    assert sync_of(s, "SECOC_SYNC_RESP_NODES") == dict(NO_SYNC, ok=1, mac=2, stale=1)
+    bad = s["messages"]["SECOC_SYNC_RESP_NODES"]["last_bad"]
+    assert bad["auth"] == "stale"
+
+
+def test_monitor_answer_without_request_of_other_side_rejected_no_request(channel, tmp_path, key_file):
+    keys = secoc_keys.load(key_file)
+    vcu_id = CODEC.by_name["VCU_STATUS"].frame_id
+    with KeyedMonitor(channel, 1 + 1 + 1 + 1 + 1 + 1, tmp_path, key_file) as mon:
+        bms(channel, key_file, 0, 0)                                       # ok: L = 1
+        send(channel, RESP_NODES, secoc.sync_answer(RESP_NODES, BMS_ID, 70000, NONCE_1, keys[BMS_ID]))
+        send(channel, REQ_VCU, NONCE_1)                # the VCU's request: answered on 0x7E1, not 0x7E9
+        send(channel, RESP_VCU, secoc.sync_answer(RESP_VCU, vcu_id, 70000, NONCE_1, keys[vcu_id]))
+        bms(channel, key_file, 70000, 1)                                   # FV 70001: mac, L not moved
+        bms(channel, key_file, 1, 2)                                       # FV 2: ok
+    s = mon.summary()
+    assert sync_of(s, "SECOC_SYNC_RESP_NODES") == dict(NO_SYNC, **{"no-request": 1})
+    assert sync_of(s, "SECOC_SYNC_RESP_VCU") == dict(NO_SYNC, **{"no-request": 1})
+    assert msg_of(s, "BMS_LIMITS") == (NO_ERRORS, dict(NO_AUTH, ok=2, mac=1))
+
+
+def test_monitor_without_key_file_decodes_sync_messages_no_verdicts(channel, tmp_path):
+    with MonitorThread(channel, 2, tmp_path) as mon:
+        send(channel, REQ_NODES, NONCE_2)
+        send(channel, RESP_VCU, bytes.fromhex("0120" "0001e240" "1122334455667788" "0000"))
+    s = mon.summary()
+    assert "sync_auth" not in s and "sync_auth" not in s["messages"]["SECOC_SYNC_RESP_VCU"]
+    assert s["messages"]["SECOC_SYNC_REQ_NODES"]["last"] == {"secoc_sync_nonce": int.from_bytes(NONCE_2, "big")}
+    assert s["messages"]["SECOC_SYNC_RESP_VCU"]["last"] == {
+        "secoc_sync_data_id": 0x120, "secoc_sync_fv": 123456, "secoc_sync_mac": 0x1122334455667788,
+        "secoc_sync_reserved": 0}
+    assert s["errors"] == NO_ERRORS

@@ -16,6 +16,21 @@ Verdicts of a received frame of a keyed message, in the order they are decided:
   mac        the MAC is wrong for the rebuilt value (a forgery: another key, a guessed MAC)
   ok         authentic and fresh; the receiver's last value moves to the frame's
 Only ok moves the receiver, so forgeries and replays cannot desynchronise it.
+
+Freshness synchronisation (brakeutil.secoc's sync_*): the latest request of each side
+(SECOC_SYNC_REQ_VCU 0x7E0, SECOC_SYNC_REQ_NODES 0x7E8) is remembered; each answer of the other
+side (SECOC_SYNC_RESP_NODES 0x7E1, SECOC_SYNC_RESP_VCU 0x7E9) is checked against it, as the
+receiver that asked checks it. Verdicts of an answer:
+  no-request  no request of the other side seen yet
+  format      not 16 bytes
+  unknown     its data_id is not a keyed message
+  mac         the MAC over the latest request's nonce is wrong (another key, a forgery, an answer
+              to an older request)
+  stale       its FV is below the value the message's receiver last accepted
+  ok          the message's receiver moves to the answered FV (the next data frame carries FV + 1),
+              as the ECU's does: so a monitor started mid-run, or a sender restarted at a higher
+              base, is followed from the answers on
+A rejected answer changes nothing.
 """
 
 from __future__ import annotations
@@ -32,6 +47,11 @@ MAC = "mac"
 FRESHNESS = "freshness"
 UNSECURED = "unsecured"
 VERDICTS = (OK, MAC, FRESHNESS, UNSECURED)
+SYNC_NO_REQUEST = secoc.SYNC_REJECT_NO_REQUEST
+SYNC_STALE = secoc.SYNC_REJECT_STALE
+SYNC_FORMAT = "format"
+SYNC_UNKNOWN = "unknown"
+SYNC_VERDICTS = (OK, MAC, SYNC_NO_REQUEST, SYNC_STALE, SYNC_FORMAT, SYNC_UNKNOWN)
 BRS_FLAG = 0x1               # candump -L's CAN FD flags nibble: CANFD_BRS (<linux/can.h>)
 
 
@@ -71,10 +91,12 @@ def candump_line(t: float, channel: str, frame_id: int, data: bytes, fd: bool | 
 
 
 class AuthChecker:
-    """One SecOC receiver per keyed message, synchronised to fv_start, and the verdicts above."""
+    """One SecOC receiver per keyed message, synchronised to fv_start, the verdicts above, and the
+    synchronisation answers' verdicts."""
 
     def __init__(self, keys: dict[int, bytes], fv_start: int = 0):
         self.keys = dict(keys)
+        self.nonces: dict[int, bytes] = {}      # request ID -> the nonce of the latest request seen
         self.rx = {}
         for can_id, key in self.keys.items():
             rx = secoc.Receiver(key)
@@ -103,3 +125,33 @@ class AuthChecker:
         if older >= 0 and hmac.compare_digest(mac, secoc.mac48(self.keys[frame_id], frame_id, payload, older)):
             return FRESHNESS, None
         return MAC, None
+
+    def sync_request(self, frame_id: int, data: bytes) -> bool:
+        """Remember the nonce of a request (SYNC_REQ_*) seen on the bus; False (nothing
+        remembered) when it is not NONCE_BYTES long."""
+        data = bytes(data)
+        if len(data) != secoc.NONCE_BYTES:
+            return False
+        self.nonces[frame_id] = data
+        return True
+
+    def sync_answer(self, frame_id: int, data: bytes) -> tuple[str, int | None, int | None]:
+        """(verdict, data_id, fv) of an answer (SYNC_RESP_*) against the latest request of the other
+        side; on ok the receiver of data_id is synchronised to fv. data_id and fv are None when the
+        frame has none (format)."""
+        data = bytes(data)
+        if len(data) != secoc.SYNC_ANSWER_BYTES:
+            return SYNC_FORMAT, None, None
+        data_id, fv, _ = secoc.sync_answer_fields(data)
+        nonce = self.nonces.get(secoc.SYNC_REQ_OF_RESP[frame_id])
+        if nonce is None:
+            return SYNC_NO_REQUEST, data_id, fv
+        rx = self.rx.get(data_id)
+        if rx is None:
+            return SYNC_UNKNOWN, data_id, fv
+        new_fv, reason = secoc.sync_accept(self.keys[data_id], frame_id, data, nonce,
+                                           rx.last_fv if rx.last_fv is not None else 0, rx.last_fv is not None)
+        if reason is not None:
+            return reason, data_id, fv
+        rx.sync(new_fv)
+        return OK, data_id, fv

@@ -28,7 +28,13 @@ are read like classic ones.
 The DBC describes the secured frames (16 bytes: payload, secoc_freshness, secoc_mac). Without
 --key-file a 16-byte frame of a secured message is E2E-checked over its payload and decoded, its
 trailer shown but not verified; an 8-byte frame (a run without a key file) is decoded as before.
-The freshness synchronisation messages SECOC_SYNC_* are decoded like the others.
+The freshness synchronisation messages SECOC_SYNC_* are decoded like the others; with --key-file
+each answer (SECOC_SYNC_RESP_NODES, SECOC_SYNC_RESP_VCU) is also verified against the latest
+request of the other side seen on the bus (SECOC_SYNC_REQ_VCU, SECOC_SYNC_REQ_NODES), verdict
+`auth` = ok, mac, no-request, stale, format or unknown (canlink.auth); an answer that is ok moves
+that message's receiver to the answered freshness value, as the ECU's does, so the monitor
+follows senders from their answers (started mid-run, or after a sender restarted with a higher
+freshness) instead of failing every frame; a rejected answer changes nothing.
 """
 
 from __future__ import annotations
@@ -43,6 +49,7 @@ import threading
 import time
 from pathlib import Path
 
+from brakeutil import secoc
 from brakeutil.files import write_atomic
 from . import auth, e2e
 from .bus import add_bus_args, open_bus
@@ -76,6 +83,7 @@ class Entry:
         self.count = 0
         self.errors = {k: 0 for k in ERROR_KINDS}
         self.auth = {k: 0 for k in auth.VERDICTS} if keyed else None   # --key-file's verdicts
+        self.sync_auth: dict | None = None     # --key-file's verdicts of a synchronisation answer
         self.last: dict | None = None          # last valid frame's decoded values
         self.last_bad: dict | None = None      # last rejected frame: verdict and payload
         self.first_t: float | None = None
@@ -96,6 +104,8 @@ class Entry:
             out["last_bad"] = self.last_bad
             if self.auth is not None:
                 out["auth"] = dict(self.auth)
+            if self.sync_auth is not None:
+                out["sync_auth"] = dict(self.sync_auth)
         out["last"] = self.last
         rate = self.rate_hz()
         out["rate_hz"] = round(rate, 3) if rate is not None else None
@@ -131,6 +141,8 @@ class Monitor:
             if msg is not None:
                 ent = Entry(key, frame_id, msg.name, "dbc", is_protected(msg),
                             self.auth is not None and self.auth.keyed(frame_id))
+                if self.auth is not None and frame_id in secoc.SYNC_REQ_OF_RESP:
+                    ent.sync_auth = {k: 0 for k in auth.SYNC_VERDICTS}
             elif not extended and frame_id in SYNC_IDS:
                 ent = Entry(key, frame_id, SYNC_IDS[frame_id], "sync", False)
             else:
@@ -165,7 +177,14 @@ class Monitor:
             ent.last = {"data": bytes(data).hex()}
             return ent, FrameChecker.UNKNOWN, None
         verdict_auth = None
-        if ent.auth is not None:
+        if self.auth is not None and frame_id in secoc.SYNC_RESP_OF_REQ:
+            self.auth.sync_request(frame_id, data)
+        elif ent.sync_auth is not None:
+            verdict_auth, _, _ = self.auth.sync_answer(frame_id, data)
+            ent.sync_auth[verdict_auth] += 1
+            if verdict_auth != auth.OK:
+                ent.last_bad = {"auth": verdict_auth, "data": bytes(data).hex()}
+        elif ent.auth is not None:
             verdict_auth, payload = self.auth.check(frame_id, data)
             ent.auth[verdict_auth] += 1
             if verdict_auth != auth.OK:
@@ -226,6 +245,8 @@ class Monitor:
                "remote_frames": self.remote_frames, "errors": totals}
         if self.auth is not None:
             out["auth"] = {k: sum(m["auth"][k] for m in dbc.values() if "auth" in m) for k in auth.VERDICTS}
+            out["sync_auth"] = {k: sum(m["sync_auth"][k] for m in dbc.values() if "sync_auth" in m)
+                                for k in auth.SYNC_VERDICTS}
         out.update({"messages": dict(sorted(dbc.items(), key=lambda kv: kv[1]["id"])),
                     "sync": sync, "sync_hidden": self.hidden_sync, "unknown_ids": dict(sorted(unknown.items())),
                     "unknown_frames": sum(unknown.values())})
@@ -379,7 +400,9 @@ def run(args, out=sys.stdout, on_ready=None, stop: threading.Event | None = None
           f"errors dlc {e['dlc']} crc {e['crc']} repeated {e['repeated']} sequence {e['sequence']}, "
           f"unknown {summary['unknown_frames']}"
           + (", auth ok {ok} mac {mac} freshness {freshness} unsecured {unsecured}".format(**summary["auth"])
-             if "auth" in summary else ""), file=sys.stderr)
+             if "auth" in summary else "")
+          + (", sync answers ok {ok} mac {mac} no-request {no-request} stale {stale}".format(**summary["sync_auth"])
+             if "sync_auth" in summary else ""), file=sys.stderr)
     return 0
 
 
