@@ -72,7 +72,8 @@ def test_dbc_has_18_secured_messages_sync_messages_not_keyed():
      "ONE: secoc_freshness: expected unsigned big-endian 16 bits from byte 8 (start bit 71@0+)"),
     ("MAC 40 bits", [(" SG_ secoc_mac : 87|48@0+", " SG_ secoc_mac : 87|40@0+")],
      "ONE: secoc_mac: expected unsigned big-endian 48 bits from byte 10 (start bit 87@0+)"),
-    ("payload signal after the trailer", [("BO_ 16 ONE: 16 A", "BO_ 16 ONE: 24 A"), (" SG_ x : 0|8@1+", " SG_ x : 128|8@1+")],
+    ("payload signal after the trailer",
+     [("BO_ 16 ONE: 16 A", "BO_ 16 ONE: 24 A"), (" SG_ x : 0|8@1+", " SG_ x : 128|8@1+")],
      "ONE: 24 data bytes, secured messages have 16"),
 ])
 def test_messages_secured_message_laid_out_wrong_one_line_naming_dbc(tmp_path, what, edits, error):

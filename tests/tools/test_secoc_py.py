@@ -265,7 +265,8 @@ def test_sync_answer_equals_independent_cmac_layout(resp_id, data_id, fv):
 def test_sync_answer_mac_covers_resp_id_data_id_fv_and_nonce():
     base = secoc.sync_answer(0x7E1, 0x200, 1000, NONCE, KEY)
     others = [secoc.sync_answer(0x7E9, 0x200, 1000, NONCE, KEY), secoc.sync_answer(0x7E1, 0x201, 1000, NONCE, KEY),
-              secoc.sync_answer(0x7E1, 0x200, 1001, NONCE, KEY), secoc.sync_answer(0x7E1, 0x200, 1000, OTHER_NONCE, KEY),
+              secoc.sync_answer(0x7E1, 0x200, 1001, NONCE, KEY),
+              secoc.sync_answer(0x7E1, 0x200, 1000, OTHER_NONCE, KEY),
               secoc.sync_answer(0x7E1, 0x200, 1000, NONCE, OTHER_KEY)]
     assert len({a[6:14] for a in [base, *others]}) == 6
 

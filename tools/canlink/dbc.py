@@ -169,8 +169,8 @@ class Codec:
         names = {s.name for s in msg.signals}
         for name in values:
             if name not in names:
-                raise ToolError(f"{where} {name}: {msg.name} has no such signal "
-                                f"(signals: {', '.join(s.name for s in payload_signals(msg) if s.name not in E2E_SIGNALS)})")
+                settable = [s.name for s in payload_signals(msg) if s.name not in E2E_SIGNALS]
+                raise ToolError(f"{where} {name}: {msg.name} has no such signal (signals: {', '.join(settable)})")
             if is_secured(msg) and name in TRAILER_SIGNALS:
                 raise ToolError(f"{where} {name}: {msg.name}.{name} is the SecOC trailer, set by --key-file")
             if is_protected(msg) and name in E2E_SIGNALS:

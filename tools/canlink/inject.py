@@ -141,7 +141,8 @@ class Plan:
         if not 0 <= args.counter_start <= 15:
             raise ToolError(f"--counter-start: must be 0..15 (got {args.counter_start})")
         if self.fault == "wrong-dlc" and not (0 <= args.dlc <= 8 and args.dlc != payload_length(self.msg)):
-            raise ToolError(f"--dlc: must be 0..8 and not {self.msg.name}'s {payload_length(self.msg)} (got {args.dlc})")
+            raise ToolError(f"--dlc: must be 0..8 and not {self.msg.name}'s {payload_length(self.msg)} "
+                            f"(got {args.dlc})")
         if args.count < 0:
             raise ToolError(f"--count: must be >= 0 (got {args.count})")
         self.values = parse_sets(args.set)
