@@ -67,7 +67,7 @@ _Static_assert((SECOC_DATA_ID_BYTES + SECOC_PAYLOAD_BYTES + SECOC_FV_BYTES) == S
 #define SECOC_SYNC_MAC_OFFSET 6u    /* byte of the MAC in an answer */
 
 _Static_assert((SECOC_SYNC_MAC_OFFSET + SECOC_SYNC_MAC_BYTES) <= SECOC_SYNC_RESP_BYTES, "the answer fits its frame");
-_Static_assert((SECOC_DATA_ID_BYTES * 2u + SECOC_FV_BYTES + SECOC_NONCE_BYTES) == SECOC_SYNC_AUTH_BYTES,
+_Static_assert(((SECOC_DATA_ID_BYTES * 2u) + SECOC_FV_BYTES + SECOC_NONCE_BYTES) == SECOC_SYNC_AUTH_BYTES,
                "the answer's authenticator is one block");
 
 /* Non-volatile reservation of a sender's freshness: a node's senders never

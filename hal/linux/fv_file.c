@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #define FV_LINE_MAX 64u /* the header, a space, 10 digits and the newline, with room */
@@ -33,7 +34,7 @@ static int parse(const char *text, size_t n, uint32_t *fv, const char **why)
     size_t i = h + 1u;
     size_t digits = 0u;
     for (; i < n && text[i] >= '0' && text[i] <= '9'; i++) {
-        v = v * 10u + (uint64_t)(text[i] - '0');
+        v = (v * 10u) + ((uint64_t)(unsigned char)text[i] - (uint64_t)(unsigned char)'0');
         digits++;
         if (digits > 10u || v > UINT32_MAX) {
             *why = "reservation: not a whole number in 0..4294967295";
@@ -61,7 +62,7 @@ int fv_file_open(fv_file_t *f, const char *path, uint32_t *fv, char *err, size_t
     snprintf(f->path, sizeof f->path, "%s", path);
     char lock_path[FV_FILE_PATH_LEN + 8u];
     snprintf(lock_path, sizeof lock_path, "%s.lock", path);
-    const int lfd = open(lock_path, O_RDWR | O_CREAT | O_CLOEXEC, 0600);
+    const int lfd = open(lock_path, O_RDWR | O_CREAT | O_CLOEXEC, S_IRUSR | S_IWUSR);
     if (lfd < 0) {
         say(err, err_len, lock_path, strerror(errno));
         return FV_FILE_ERR;
@@ -102,7 +103,7 @@ int fv_file_store(fv_file_t *f, uint32_t fv, char *err, size_t err_len)
     }
     char tmp[FV_FILE_PATH_LEN + 32u];
     snprintf(tmp, sizeof tmp, "%s.tmp.%ld", f->path, (long)getpid());
-    const int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+    const int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, S_IRUSR | S_IWUSR);
     if (fd < 0) {
         say(err, err_len, tmp, strerror(errno));
         return FV_FILE_ERR;

@@ -10,7 +10,6 @@
 #define _POSIX_C_SOURCE 200809L
 
 #include <stddef.h>
-#include <stdio.h>
 #include <sys/random.h>
 #include <time.h>
 

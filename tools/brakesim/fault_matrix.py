@@ -721,6 +721,9 @@ def matrix(sil: str, out: Path, progress=None, jobs: int = 2) -> tuple[list[dict
                 continue
             name, label, inj_args = inj[0], inj[1], inj[2]
             args = [a.replace("{t}", f"{t:g}").replace("{keys}", str(keys)) for a in inj_args]
+            if "--key-file" in args:
+                # Runs go in parallel: each keeps its senders' freshness in its own folder.
+                args += ["--freshness-dir", str(out / f"freshness_{tag}_{_tag(label)}")]
             wheels = tuple(w for a in args for p, ws in FAULT_WHEELS.items() if a.startswith(p) for w in ws)
             work.append({"sil": sil, "out": str(out), "tag": f"{tag}_{_tag(label)}", "args": sc_args + args,
                          "base_summary": str(out / f"base_{tag}{'_inproc' if '--link' in args else ''}.json"),
