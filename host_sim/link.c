@@ -14,7 +14,8 @@ int link_fault_kind(const char *name)
                                         "bms-dlc",    "unknown-ids",    "demand-stop", "bms-stop",
                                         "accel-stop", "wheels-front-stop", "inv-rear-stop",
                                         "hyd-pressure-stop", "forge-nokey", "forge-wrongkey",
-                                        "forge-unsecured", "replay"};
+                                        "forge-unsecured", "replay", "forge-vcu-nokey", "forge-vcu-wrongkey",
+                                        "forge-vcu-unsecured", "replay-vcu"};
     for (int i = 1; name != NULL && i < (int)(sizeof names / sizeof names[0]); i++) {
         if (strcmp(name, names[i]) == 0) {
             return i;
@@ -23,10 +24,16 @@ int link_fault_kind(const char *name)
     return -1;
 }
 
+bool link_fault_forges_vcu(int kind)
+{
+    return kind == LINK_FAULT_FORGE_VCU_NOKEY || kind == LINK_FAULT_FORGE_VCU_WRONGKEY ||
+           kind == LINK_FAULT_FORGE_VCU_UNSECURED || kind == LINK_FAULT_REPLAY_VCU;
+}
+
 bool link_fault_forges(int kind)
 {
     return kind == LINK_FAULT_FORGE_NOKEY || kind == LINK_FAULT_FORGE_WRONGKEY ||
-           kind == LINK_FAULT_FORGE_UNSECURED || kind == LINK_FAULT_REPLAY;
+           kind == LINK_FAULT_FORGE_UNSECURED || kind == LINK_FAULT_REPLAY || link_fault_forges_vcu(kind);
 }
 
 static uint32_t add_sat_u32(uint32_t a, uint32_t b)
@@ -86,6 +93,7 @@ int link_plant_auth(link_plant_t *lp, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][A
         other[b] = (uint8_t)~rx_keys[0][b];
     }
     (void)cmac_init(&a->wrong_key, other);
+    a->nodes_auth_first_tick = -1;
     a->enabled = true;
     return LINK_OK;
 }
@@ -242,11 +250,49 @@ static hal_can_frame_t forgery(link_auth_t *a, unsigned i, int kind, const brake
     return f;
 }
 
+/* What the attacker's VCU frames command: full drive torque on both
+ * motors, no hydraulic pressure, no ABS, the stop lamp off. */
+#define EVIL_DRIVE_mNm 250000
+
+/* An attacker's frame of the VCU's message idx (kind LINK_FAULT_FORGE_VCU_*),
+ * with the alive counter of the genuine frame g it goes before, or the
+ * recorded genuine frame (LINK_FAULT_REPLAY_VCU). */
+static hal_can_frame_t forgery_vcu(link_auth_t *a, unsigned idx, int kind, const hal_can_frame_t *g)
+{
+    a->forged++;
+    if (kind == LINK_FAULT_REPLAY_VCU) {
+        return a->recorded_vcu[idx];
+    }
+    brake_outputs_t evil = {0};
+    evil.motor_torque_front_mNm = EVIL_DRIVE_mNm;
+    evil.motor_torque_rear_mNm = EVIL_DRIVE_mNm;
+    const can_msgs_e2e_counters_t cnt = {0};
+    hal_can_frame_t f;
+    (void)can_msgs_pack_tx(idx, &evil, &cnt, (uint8_t)(g->data[E2E_BYTE_COUNTER] & E2E_COUNTER_MASK), &f);
+    const uint32_t fv = a->recv[idx].fv + 1u;
+    if (kind == LINK_FAULT_FORGE_VCU_WRONGKEY) {
+        (void)secoc_trailer(&a->wrong_key, (uint16_t)f.id, f.data, fv, &f.data[SECOC_PAYLOAD_BYTES]);
+        f.dlc = (uint8_t)SECOC_FRAME_BYTES;
+    } else if (kind == LINK_FAULT_FORGE_VCU_NOKEY) {
+        f.data[SECOC_PAYLOAD_BYTES] = (uint8_t)(fv >> 8);
+        f.data[SECOC_PAYLOAD_BYTES + 1u] = (uint8_t)fv;
+        for (unsigned b = SECOC_PAYLOAD_BYTES + SECOC_FV_TX_BYTES; b < SECOC_FRAME_BYTES; b++) {
+            f.data[b] = (uint8_t)(0x3Cu ^ (b * 41u) ^ (unsigned)fv);
+        }
+        f.dlc = (uint8_t)SECOC_FRAME_BYTES;
+    } else {
+        /* LINK_FAULT_FORGE_VCU_UNSECURED: the classic frame as it is. */
+    }
+    return f;
+}
+
 size_t link_plant_pack(link_plant_t *lp, uint64_t tick, const brake_inputs_t *in,
                        hal_can_frame_t frames[LINK_PLANT_MAX_FRAMES])
 {
     const bool on = lp->fault.kind != LINK_FAULT_NONE && tick >= lp->fault.tick_from && tick < lp->fault.tick_to;
     const int kind = on ? lp->fault.kind : LINK_FAULT_NONE;
+    lp->tick = tick;
+    lp->kind = kind;
     size_t n = plant_sync_pack(lp, tick, frames);
     for (unsigned i = 0; i < CAN_MSGS_RX_COUNT; i++) {
         if ((kind == LINK_FAULT_INV_FRONT_STOP && i == CAN_MSGS_RX_INV_FRONT_STATUS) ||
@@ -264,7 +310,7 @@ size_t link_plant_pack(link_plant_t *lp, uint64_t tick, const brake_inputs_t *in
             continue;
         }
         link_auth_t *a = &lp->auth;
-        if (a->enabled && link_fault_forges(kind)) {
+        if (a->enabled && link_fault_forges(kind) && !link_fault_forges_vcu(kind)) {
             frames[n++] = forgery(a, i, kind, in, lp->counter[i]);
         }
         hal_can_frame_t *f = &frames[n++];
@@ -294,12 +340,56 @@ size_t link_plant_pack(link_plant_t *lp, uint64_t tick, const brake_inputs_t *in
     return n;
 }
 
-int link_plant_unpack(link_plant_t *lp, const hal_can_frame_t *frames, size_t n, brake_outputs_t *out, char *err,
-                      size_t err_len)
+/* The nodes' report of an attack on the VCU's frames after this tick. */
+static void nodes_auth_update(link_plant_t *lp, bool rejected)
+{
+    link_auth_t *a = &lp->auth;
+    if (rejected) {
+        a->nodes_quiet_ticks = 0;
+        if (a->nodes_reject_ticks < UINT32_MAX) {
+            a->nodes_reject_ticks++;
+        }
+        if (a->nodes_reject_ticks >= LINK_NODES_AUTH_DEBOUNCE_TICKS && !a->nodes_auth_fault) {
+            a->nodes_auth_fault = true;
+            if (a->nodes_auth_first_tick < 0) {
+                a->nodes_auth_first_tick = (int64_t)lp->tick;
+            }
+        }
+    } else {
+        a->nodes_reject_ticks = 0;
+        if (a->nodes_auth_fault && ++a->nodes_quiet_ticks >= LINK_NODES_AUTH_HEAL_TICKS) {
+            a->nodes_auth_fault = false;
+        }
+    }
+    if (a->nodes_auth_fault) {
+        a->nodes_auth_ticks++;
+    }
+}
+
+int link_plant_unpack(link_plant_t *lp, const hal_can_frame_t *in_frames, size_t n_in, brake_outputs_t *out,
+                      char *err, size_t err_len)
 {
     bool seen[CAN_MSGS_TX_COUNT] = {false};
+    bool dropped[CAN_MSGS_TX_COUNT] = {false};
     *out = (brake_outputs_t){0};
     can_msgs_e2e_counters_t cnt = {0};
+    link_auth_t *a = &lp->auth;
+    /* An attack on the VCU's frames: the attacker's frame before each genuine one. */
+    hal_can_frame_t with_attack[2u * LINK_ECU_MAX_FRAMES];
+    const hal_can_frame_t *frames = in_frames;
+    size_t n = n_in;
+    if (a->enabled && link_fault_forges_vcu(lp->kind) && n_in <= LINK_ECU_MAX_FRAMES) {
+        n = 0;
+        for (size_t k = 0; k < n_in; k++) {
+            const int idx = can_msgs_tx_index(in_frames[k].id);
+            if (idx >= 0) {
+                with_attack[n++] = forgery_vcu(a, (unsigned)idx, lp->kind, &in_frames[k]);
+            }
+            with_attack[n++] = in_frames[k];
+        }
+        frames = with_attack;
+    }
+    bool rejected = false;
     for (size_t k = 0; k < n; k++) {
         const hal_can_frame_t *f = &frames[k];
         const int sync = plant_sync_frame(lp, f, err, err_len);
@@ -314,16 +404,21 @@ int link_plant_unpack(link_plant_t *lp, const hal_can_frame_t *frames, size_t n,
             snprintf(err, err_len, "link: ECU frame 0x%03x %s", (unsigned)f->id, idx < 0 ? "unknown" : "repeated");
             return LINK_ERR_FRAME;
         }
-        seen[idx] = true;
         hal_can_frame_t payload = *f;
-        if (lp->auth.enabled) {
-            link_auth_t *a = &lp->auth;
+        if (a->enabled) {
+            /* The nodes drop and count a frame that fails, as the VCU does. */
             if (ecu_frame_verify(&a->recv_key[idx], &a->recv[idx], f) != BRAKE_OK) {
-                snprintf(err, err_len, "link: ECU frame 0x%03x fails its authentication", (unsigned)f->id);
-                return LINK_ERR_FRAME;
+                a->nodes_rejected++;
+                rejected = true;
+                dropped[idx] = true;
+                continue;
             }
             payload.dlc = (uint8_t)SECOC_PAYLOAD_BYTES;
+            if (lp->tick == LINK_REPLAY_TICK) {
+                a->recorded_vcu[idx] = *f;
+            }
         }
+        seen[idx] = true;
         f = &payload;
         if ((unsigned)idx < CAN_MSGS_TX_PROTECTED && f->dlc == CAN_MSGS_DLC &&
             f->data[E2E_BYTE_CRC] != e2e_frame_crc(f->id, f->data, f->dlc)) {
@@ -337,9 +432,13 @@ int link_plant_unpack(link_plant_t *lp, const hal_can_frame_t *frames, size_t n,
     }
     for (unsigned i = 0; i < CAN_MSGS_TX_COUNT; i++) {
         if (!seen[i]) {
-            snprintf(err, err_len, "link: ECU frame 0x%03x missing", (unsigned)can_msgs_tx_id(i));
+            snprintf(err, err_len, "link: ECU frame 0x%03x missing%s", (unsigned)can_msgs_tx_id(i),
+                     dropped[i] ? " (its frames failed their authentication)" : "");
             return LINK_ERR_FRAME;
         }
+    }
+    if (a->enabled) {
+        nodes_auth_update(lp, rejected);
     }
     lp->ecu_counters = cnt;
     return LINK_OK;

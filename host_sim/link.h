@@ -48,10 +48,23 @@
 #define LINK_FAULT_FORGE_WRONGKEY 13 /* ... authenticated with another key */
 #define LINK_FAULT_FORGE_UNSECURED 14 /* ... as an unauthenticated 8-byte frame */
 #define LINK_FAULT_REPLAY 15         /* or, instead, a replay of that message's genuine frame of LINK_REPLAY_TICK */
+/* The same against the frames the VCU sends (its torque, pressure and ABS
+ * requests, status, lamp and diagnostics), as the nodes receive them: before
+ * each genuine one, one more of the same message commanding full drive
+ * torque on both motors, no hydraulic pressure, no ABS and the lamp off, */
+#define LINK_FAULT_FORGE_VCU_NOKEY 16    /* ... with a guessed MAC */
+#define LINK_FAULT_FORGE_VCU_WRONGKEY 17 /* ... authenticated with another key */
+#define LINK_FAULT_FORGE_VCU_UNSECURED 18 /* ... as an unauthenticated 8-byte frame */
+#define LINK_FAULT_REPLAY_VCU 19         /* or a replay of that message's genuine frame of LINK_REPLAY_TICK */
 #define LINK_FAULT_NAMES                                                                                 \
     "inv-front-stop, bms-crc, bms-stale, bms-dlc, unknown-ids, demand-stop, bms-stop, accel-stop, "     \
     "wheels-front-stop, inv-rear-stop, hyd-pressure-stop, forge-nokey, forge-wrongkey, forge-unsecured, " \
-    "replay"
+    "replay, forge-vcu-nokey, forge-vcu-wrongkey, forge-vcu-unsecured, replay-vcu"
+/* The nodes' report of an attack on the VCU's frames, as the VCU's own
+ * DIAG_ID_AUTH (firmware/diag.c): rejected frames in this many ticks in a
+ * row raise it, this many ticks without one heal it. */
+#define LINK_NODES_AUTH_DEBOUNCE_TICKS 4u
+#define LINK_NODES_AUTH_HEAL_TICKS 200u
 #define LINK_FLOOD_FRAMES 8u
 #define LINK_PLANT_SYNC_FRAMES (CAN_MSGS_RX_COUNT + 1u) /* the answers to the VCU and a request */
 #define LINK_PLANT_MAX_FRAMES (2u * CAN_MSGS_RX_COUNT + LINK_FLOOD_FRAMES + LINK_PLANT_SYNC_FRAMES)
@@ -59,8 +72,10 @@
 #define LINK_SYNC_RETRY_TICKS 20u    /* the plant's request again after 100 ms unanswered */
 #define LINK_REPLAY_TICK 10u         /* the tick whose genuine frames a replay sends again */
 
-/* True for the faults that forge authenticated traffic (they need keys). */
+/* True for the faults that forge authenticated traffic (they need keys);
+ * link_fault_forges_vcu: those against the frames the VCU sends. */
 bool link_fault_forges(int kind);
+bool link_fault_forges_vcu(int kind);
 
 typedef struct {
     int kind;                           /* LINK_FAULT_* */
@@ -89,12 +104,21 @@ typedef struct {
     secoc_rx_t recv[CAN_MSGS_TX_COUNT];
     cmac_ctx_t wrong_key;                        /* for LINK_FAULT_FORGE_WRONGKEY */
     hal_can_frame_t recorded[CAN_MSGS_RX_COUNT]; /* genuine frames of LINK_REPLAY_TICK */
+    hal_can_frame_t recorded_vcu[CAN_MSGS_TX_COUNT]; /* the VCU's genuine frames of LINK_REPLAY_TICK */
     uint64_t forged;                             /* forged or replayed frames sent */
+    uint64_t nodes_rejected;                     /* the VCU's frames the nodes dropped unauthenticated */
+    uint32_t nodes_reject_ticks;                 /* ticks in a row with one; then without one */
+    uint32_t nodes_quiet_ticks;
+    bool nodes_auth_fault;                       /* the nodes report an attack on the VCU's frames */
+    int64_t nodes_auth_first_tick;               /* the tick it was first raised, -1 never */
+    uint64_t nodes_auth_ticks;                   /* ticks it was reported */
 } link_auth_t;
 
 typedef struct {
     uint8_t counter[CAN_MSGS_RX_COUNT]; /* alive counter of each frame the plant sends */
     link_fault_t fault;
+    uint64_t tick;                      /* the tick of the last link_plant_pack */
+    int kind;                           /* the fault active in it (LINK_FAULT_*) */
     can_msgs_e2e_counters_t ecu_counters; /* the ECU's last VCU_E2E_COUNTERS */
     link_auth_t auth;
 } link_plant_t;

@@ -686,6 +686,14 @@ int main(int argc, char **argv)
                 printf("sil: link %s: authenticated; forged or replayed frames sent %llu\n", link,
                        (unsigned long long)plant_side->auth.forged);
             }
+            const link_auth_t *pa = &plant_side->auth;
+            printf("sil: link %s: the nodes dropped %llu of the VCU's frames unauthenticated", link,
+                   (unsigned long long)pa->nodes_rejected);
+            if (pa->nodes_auth_first_tick >= 0) {
+                printf("; they reported the attack from %.3f s for %llu ticks",
+                       (double)(pa->nodes_auth_first_tick + 1) * tick_s, (unsigned long long)pa->nodes_auth_ticks);
+            }
+            printf("\n");
         }
     }
     if (realtime) {

@@ -93,6 +93,38 @@ def test_link_fault_forgeries_every_message_dropped_counted_no_effect(tmp_path, 
     assert m and [int(x) for x in m.groups()] == [0, 0, 0, 0, 0], out
 
 
+TX_MESSAGES = 9              # the messages the VCU sends (CAN_MSGS_TX_COUNT)
+NODES = re.compile(r"the nodes dropped (\d+) of the VCU's frames unauthenticated(?:; they reported the attack "
+                   r"from ([0-9.]+) s for (\d+) ticks)?")
+
+
+@pytest.mark.parametrize("kind", ["forge-vcu-nokey", "forge-vcu-wrongkey", "forge-vcu-unsecured", "replay-vcu"])
+@pytest.mark.parametrize("link", ["inproc", "lcm"])
+def test_link_fault_forgeries_of_every_vcu_message_dropped_by_the_nodes_no_effect(tmp_path, key_file, direct, link,
+                                                                                  kind):
+    """The VCU's own frames forged on their way to the nodes (full drive torque on both motors, no
+    hydraulic pressure, no ABS, lamp off; or its recorded frames replayed), one before every
+    genuine frame of each of its nine messages for 2 s: the nodes drop every one, act on the
+    genuine frames only (the run is byte-identical to the direct call: the car neither
+    accelerates nor brakes differently), report the attack from its fourth tick (within 100 ms)
+    to 1 s after it, and the VCU itself sees nothing."""
+    t0, dur = 1.0, 2.0
+    trace, summ, out = run(tmp_path, kind, ["--link", link, "--key-file", key_file,
+                                            "--link-fault", f"{kind}@{t0}:{dur}"])
+    assert trace == direct[0] and summ == direct[1]
+    m = NODES.search(out)
+    forged = TX_MESSAGES * round(dur / TICK_S)
+    assert m and int(m.group(1)) == forged, out
+    first = float(m.group(2))
+    assert first == pytest.approx(t0 + AUTH_DEBOUNCE_TICKS * TICK_S, abs=1e-9) and first - t0 <= DETECT_MAX_S
+    # Reported from the fourth tick of the attack to 1 s (200 ticks) after its last.
+    assert int(m.group(3)) == round(dur / TICK_S) - (AUTH_DEBOUNCE_TICKS - 1) + round(AUTH_HEAL_S / TICK_S) - 1
+    counts = COUNTS.search(out)
+    assert counts and [int(x) for x in counts.groups()] == [0, 0, 0, 0, 0], out
+    if link == "lcm":
+        assert "brake_ecu: authenticated; frames dropped unauthenticated 0" in out
+
+
 @pytest.mark.parametrize("content,field", [
     (None, "cannot read"),
     ("format = \"brake-secoc-keys\"\nversion = 1\n[keys]\n", "keys.DRIVER_DEMAND: missing"),

@@ -214,6 +214,12 @@ INJECTIONS = [
      ["--link", "inproc", "--key-file", "{keys}", "--link-fault", "forge-wrongkey@{t}:100000"]),
     ("DIAG_ID_AUTH", "replays of every received message's genuine frames",
      ["--link", "inproc", "--key-file", "{keys}", "--link-fault", "replay@{t}:100000"]),
+    # ... and on the VCU's own frames on their way to the nodes (full drive torque, no pressure): the
+    # nodes drop them (their report is the SIL's line, not a VCU diagnostic).
+    (None, "forged frames of every message the VCU sends (another key), at the nodes",
+     ["--link", "inproc", "--key-file", "{keys}", "--link-fault", "forge-vcu-wrongkey@{t}:100000"]),
+    (None, "replays of every message the VCU sends, at the nodes",
+     ["--link", "inproc", "--key-file", "{keys}", "--link-fault", "replay-vcu@{t}:100000"]),
     (None, "frames with identifiers the VCU does not receive",
      ["--link", "inproc", "--link-fault", "unknown-ids@{t}:100000"]),
 ]
