@@ -393,6 +393,12 @@ static void test_ecu_rx_frame_forged_or_old_answer_rejected_nothing_changes(void
     /* The ECU starts again (a reset): unsynchronised, a new request. */
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_init(&clean, &cal));
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_secoc_setup(&clean, rx_keys, tx_keys, FV_BASE + SECOC_FV_RESERVE_BLOCK));
+    /* Before its request, no answer is taken: not even a genuine node's answer
+     * to a request anyone could have sent (requests are not authenticated),
+     * here with the nonce a freshly reset ECU holds. */
+    const uint8_t zero[SECOC_NONCE_BYTES] = {0};
+    const hal_can_frame_t unasked = answer(CAN_MSGS_RX_DRIVER_DEMAND, zero);
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_MAC, ecu_rx_frame(&clean, &unasked, now));
     uint8_t nonce[SECOC_NONCE_BYTES] = {0xA0, 1, 2, 3, 4, 5, 6, 7};
     hal_can_frame_t out[ECU_SYNC_FRAMES_MAX];
     TEST_ASSERT_EQUAL_UINT32(1u, ecu_sync_frames(&clean, now, nonce, out));
@@ -411,7 +417,7 @@ static void test_ecu_rx_frame_forged_or_old_answer_rejected_nothing_changes(void
     shorter.dlc = 8u;
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CRYPTO_MAC, ecu_rx_frame(&clean, &shorter, now));
     TEST_ASSERT_FALSE(clean.secoc.rx[CAN_MSGS_RX_DRIVER_DEMAND].synced);
-    TEST_ASSERT_EQUAL_UINT32(4u, clean.secoc.auth_errors);
+    TEST_ASSERT_EQUAL_UINT32(5u, clean.secoc.auth_errors);
     /* The genuine answer still synchronises. */
     const hal_can_frame_t good = answer(CAN_MSGS_RX_DRIVER_DEMAND, nonce);
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_rx_frame(&clean, &good, now));
