@@ -115,3 +115,41 @@ def test_sil_battery_temp_bad_value_one_line_exit_2(tmp_path, value):
     assert p.stdout == "" and len(p.stderr.strip().splitlines()) == 1
     assert "--battery-temp-c" in p.stderr
     assert not js.exists()
+
+
+YANG_BMS_OVER = pytest.mark.xfail(strict=True, reason="yang2020's regen takes up to 3 % more battery current than the "
+                                  "BMS limit while the limit binds (the controller's estimate of the charge its regen "
+                                  "gives is below the plant's)")
+
+
+@pytest.mark.parametrize("vehicle", ["ma2020", pytest.param("yang2020", marks=YANG_BMS_OVER)])
+def test_bms_sweep_cold_battery_regen_limited_as_the_bms_table_says(tmp_path, vehicle):
+    """tools/bms_sweep.py's stops: at -10 degC the battery takes nothing; at every temperature the
+    stop's peak charge current stays within the BMS table's limit (the pack's cap, derated from 0 at
+    charge_temp_min_C to full at charge_temp_full_C, computed here from the TOML), and where that
+    limit is below what the stop takes warm, the peak rises with it: it is the table that limits it.
+    The figure and the CSV are written."""
+    import tomllib as _toml
+    out = tmp_path / "bms"
+    r = subprocess.run([os.path.join(ROOT, "build", "venv", "bin", "python"), os.path.join(ROOT, "tools", "bms_sweep.py"),
+                        "--vehicle", vehicle, "--out", str(out), "--temps=-10,0,3,5,8,10,25", "--sil", SIL],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    with open(os.path.join(ROOT, "tables", vehicle + ".toml"), "rb") as f:
+        bat = _toml.load(f)["battery"]
+    cap = bat["cells_parallel"]["value"] * bat["cell_charge_current_max_A"]["value"]
+    t_min, t_full = bat["charge_temp_min_C"]["value"], bat["charge_temp_full_C"]["value"]
+    with open(out / "bms_sweep.csv", encoding="utf-8", newline="") as f:
+        rows = [{k: float(v) for k, v in row.items()} for row in csv.DictReader(f)]
+    warm = next(r for r in rows if r["battery_temp_C"] == 25.0)["peak_charge_A"]
+    limited = []
+    for row in rows:
+        limit = cap * min(1.0, max(0.0, (row["battery_temp_C"] - t_min) / (t_full - t_min)))
+        assert row["bms_charge_limit_A"] == pytest.approx(limit, abs=0.05)
+        assert row["peak_charge_A"] <= limit + 0.05          # the CSV's 1-decimal rounding
+        if row["battery_temp_C"] == -10.0:
+            assert row["peak_charge_A"] == 0.0 and row["charge_in_J"] == 0.0
+        if 0.0 < limit < warm:
+            limited.append(row["peak_charge_A"])
+    assert len(limited) >= 3 and limited == sorted(limited) and limited[0] > 0.0
+    assert (out / "bms_temperature.png").stat().st_size > 10_000

@@ -108,6 +108,9 @@ def main() -> int:
                 f"plots {tag}")
         run([py, str(paths.tool("plot_run.py")), csv, "--out",
              os.path.join(args.out, "plots", "udds"), "--title", "UDDS"], "plots UDDS")
+        if not os.path.isfile(args.vehicle):
+            run([py, str(paths.tool("bms_sweep.py")), "--sil", args.sil, "--vehicle", args.vehicle, "--out",
+                 os.path.join(args.out, "plots", "bms")], "plots of a cold battery against the BMS table")
     print(f"\ndemo: wrote {os.path.abspath(args.out)} (summary.md, *.json, *.csv, plots/)")
     return 0
 
