@@ -118,8 +118,7 @@ def test_sil_battery_temp_bad_value_one_line_exit_2(tmp_path, value):
 
 
 YANG_BMS_OVER = pytest.mark.xfail(strict=True, reason="yang2020's regen takes up to 3 % more battery current than the "
-                                  "BMS limit while the limit binds (the controller's estimate of the charge its regen "
-                                  "gives is below the plant's)")
+                                  "BMS limit while the limit binds (cause not yet isolated)")
 
 
 @pytest.mark.parametrize("vehicle", ["ma2020", pytest.param("yang2020", marks=YANG_BMS_OVER)])
