@@ -246,7 +246,7 @@ static bool params_ok(const plant_params_t *p)
                           p->wheel_radius_m, p->wheel_inertia_kgm2, p->tyre_B, p->tyre_C,
                           p->gear_ratio_front, p->gear_ratio_rear, p->gear_eff, p->cell_capacity_Ah,
                           p->cell_r_charge_ohm, p->cell_r_discharge_ohm, p->abs_valve_tau_s,
-                          p->abs_valve_rate_kPa_per_s, p->cell_v_charge_max, p->cell_heat_capacity_J_per_K};
+                          p->abs_valve_apply_rate_kPa_per_s, p->abs_valve_release_rate_kPa_per_s, p->cell_v_charge_max, p->cell_heat_capacity_J_per_K};
     for (size_t i = 0; i < sizeof pos / sizeof pos[0]; i++) {
         if (!(pos[i] > 0.0) || !isfinite(pos[i])) {
             return false;
@@ -402,20 +402,27 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
                           p->hyd_rate_kPa_per_s * dt);
         pl->hyd_pressure_kPa[a] = clamp(pl->hyd_pressure_kPa[a] + dp, 0.0, p->hyd_pressure_max_kPa);
     }
-    /* ABS valves: a wheel under slip control starts from its current
-     * pressure and follows its cap with the valves' lag and rate, never above
-     * its axle's circuit; a released wheel takes the circuit pressure again. */
+    /* Wheel pressures through the ABS valves. A wheel under slip control
+     * follows its cap with the valves' lag, never above its axle's circuit
+     * (the inlet valve only admits the circuit's pressure); any other wheel
+     * follows its circuit (inlet open). Either way the pressure moves at most
+     * the valves' apply rate up and their release rate down per second: no
+     * path (ABS entry or exit, push-through, a falling circuit) jumps. */
+    const double up_max = p->abs_valve_apply_rate_kPa_per_s * dt;
+    const double down_max = p->abs_valve_release_rate_kPa_per_s * dt;
     for (int i = 0; i < PLANT_WHEELS; i++) {
         const double p_axle = pl->hyd_pressure_kPa[axle_of(i)];
+        const double p_old = pl->wheel_pressure_kPa[i];
+        double p_new;
         if ((cmd->abs_active_mask & (1u << (unsigned)i)) != 0u) {
-            double v = fmin(pl->abs_valve_kPa[i], p_axle);
-            double cap = clamp(cmd->abs_cap_kPa[i], 0.0, p->hyd_pressure_max_kPa);
-            double dv = clamp((cap - v) * sk->alpha_v, -p->abs_valve_rate_kPa_per_s * dt, p->abs_valve_rate_kPa_per_s * dt);
-            pl->abs_valve_kPa[i] = clamp(v + dv, 0.0, p_axle);
+            double goal = fmin(clamp(cmd->abs_cap_kPa[i], 0.0, p->hyd_pressure_max_kPa), p_axle);
+            p_new = p_old + clamp((goal - p_old) * sk->alpha_v, -down_max, up_max);
         } else {
-            pl->abs_valve_kPa[i] = p_axle;
+            double dp = p_axle - p_old;
+            /* Within the valves' rate the wheel is at its circuit exactly. */
+            p_new = dp <= up_max && dp >= -down_max ? p_axle : p_old + clamp(dp, -down_max, up_max);
         }
-        pl->wheel_pressure_kPa[i] = pl->abs_valve_kPa[i];
+        pl->wheel_pressure_kPa[i] = clamp(p_new, 0.0, p->hyd_pressure_max_kPa);
     }
 
     /* Motors: lag toward the request, clamped to the envelope and the inverter's regen limit. */

@@ -120,8 +120,8 @@ typedef struct {
     double motor_power_W[PLANT_AXLES];   /* electrical, + drawn */
     double regen_avail_Nm[PLANT_AXLES];  /* inverter's report: envelope and current limit */
     double hyd_pressure_kPa[PLANT_AXLES];   /* circuit pressure of each axle */
-    double abs_valve_kPa[PLANT_WHEELS];     /* ABS valve state: a wheel's pressure under slip control */
-    double wheel_pressure_kPa[PLANT_WHEELS];/* min(axle circuit, valve) when its ABS acts, else the axle's */
+    double wheel_pressure_kPa[PLANT_WHEELS];/* toward min(circuit, cap) when its ABS acts, else toward the circuit,
+                                               at most the valves' apply / release rate */
     double axle_brake_force_N[PLANT_AXLES]; /* brakes + drivetrain at the wheels, + braking */
 
     double soc;

@@ -74,7 +74,12 @@ typedef struct {
     double hyd_rate_kPa_per_s;    /* pressure build/release rate limit */
     double hyd_pressure_max_kPa;
     double abs_valve_tau_s;       /* ABS valves: first-order lag of a wheel's pressure toward its cap */
-    double abs_valve_rate_kPa_per_s; /* and their rate limit */
+    /* The most a wheel's pressure can change through its valves, in every
+     * mode (ABS or not): rising through the inlet valve, falling through the
+     * outlet valve (ABS release) or back through the inlet and its check
+     * valve (the circuit falling). */
+    double abs_valve_apply_rate_kPa_per_s;
+    double abs_valve_release_rate_kPa_per_s;
 
     /* Battery: cells in series x parallel */
     int cells_series;

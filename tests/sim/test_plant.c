@@ -261,6 +261,93 @@ static void test_plant_set_battery_temp_out_of_range_rejected(void)
     TEST_ASSERT_EQUAL_DOUBLE(-10.0, pl.ambient_temp_C);
 }
 
+/* Drive the circuit to p_kPa with the wheels following it (no ABS), 2 s. */
+static void settle_circuit(plant_t *pl, plant_cmd_t *cmd, double p_kPa)
+{
+    cmd->hyd_pressure_req_kPa[0] = p_kPa;
+    cmd->hyd_pressure_req_kPa[1] = p_kPa;
+    for (int k = 0; k < 400; k++) {
+        TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_step(pl, cmd, TICK_S));
+    }
+}
+
+/* Largest rise and fall (kPa) of any wheel pressure over one tick under cmd, for ticks ticks. */
+static void wheel_steps(plant_t *pl, const plant_cmd_t *cmd, int ticks, double *rise, double *fall)
+{
+    *rise = 0.0;
+    *fall = 0.0;
+    for (int k = 0; k < ticks; k++) {
+        double before[PLANT_WHEELS];
+        memcpy(before, pl->wheel_pressure_kPa, sizeof before);
+        TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_step(pl, cmd, TICK_S));
+        for (int i = 0; i < PLANT_WHEELS; i++) {
+            double d = pl->wheel_pressure_kPa[i] - before[i];
+            *rise = fmax(*rise, d);
+            *fall = fmax(*fall, -d);
+        }
+    }
+}
+
+static void test_plant_step_abs_release_then_exit_wheel_pressure_within_valve_rates(void)
+{
+    const plant_params_t *p = params();
+    static plant_t pl;
+    plant_cmd_t cmd = {0};
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, p, 0.0, 0.5, 0.85, 0.0));
+    settle_circuit(&pl, &cmd, 8000.0);
+    TEST_ASSERT_DOUBLE_WITHIN(1.0, 8000.0, pl.wheel_pressure_kPa[2]);
+    /* ABS on every wheel, cap 0: the outlet valves release at most at their rate. */
+    cmd.abs_active_mask = 0xFu;
+    double rise, fall;
+    wheel_steps(&pl, &cmd, 200, &rise, &fall);
+    TEST_ASSERT_TRUE(fall > 0.5 * p->abs_valve_release_rate_kPa_per_s * TICK_S); /* it did release fast */
+    TEST_ASSERT_TRUE(fall <= p->abs_valve_release_rate_kPa_per_s * TICK_S * (1.0 + 1e-12));
+    TEST_ASSERT_DOUBLE_WITHIN(1.0, 0.0, pl.wheel_pressure_kPa[2]);
+    /* ABS exit with the circuit at 8 MPa: the wheels come back through the inlets at the apply rate, no jump. */
+    cmd.abs_active_mask = 0u;
+    wheel_steps(&pl, &cmd, 200, &rise, &fall);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, p->abs_valve_apply_rate_kPa_per_s * TICK_S, rise);
+    TEST_ASSERT_EQUAL_DOUBLE(pl.hyd_pressure_kPa[PLANT_AXLE_REAR], pl.wheel_pressure_kPa[2]);
+}
+
+static void test_plant_step_abs_cap_above_circuit_wheel_never_above_circuit(void)
+{
+    const plant_params_t *p = params();
+    static plant_t pl;
+    plant_cmd_t cmd = {0};
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, p, 0.0, 0.5, 0.85, 0.0));
+    settle_circuit(&pl, &cmd, 3000.0);
+    cmd.abs_active_mask = 0xFu;
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        cmd.abs_cap_kPa[i] = 12000.0;
+    }
+    for (int k = 0; k < 100; k++) {
+        TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_step(&pl, &cmd, TICK_S));
+        for (int i = 0; i < PLANT_WHEELS; i++) {
+            TEST_ASSERT_TRUE(pl.wheel_pressure_kPa[i] <= pl.hyd_pressure_kPa[i / 2] + 1e-9);
+        }
+    }
+}
+
+static void test_plant_step_push_through_falling_circuit_wheel_follows_within_release_rate(void)
+{
+    const plant_params_t *p = params();
+    static plant_t pl;
+    plant_cmd_t cmd = {0};
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, p, 0.0, 0.5, 0.85, 0.0));
+    cmd.hyd_push_through = true;
+    cmd.driver_mcp_kPa = 10000.0;
+    double rise, fall;
+    wheel_steps(&pl, &cmd, 400, &rise, &fall);
+    TEST_ASSERT_TRUE(rise <= p->abs_valve_apply_rate_kPa_per_s * TICK_S * (1.0 + 1e-12));
+    cmd.driver_mcp_kPa = 0.0;
+    wheel_steps(&pl, &cmd, 400, &rise, &fall);
+    TEST_ASSERT_TRUE(fall <= p->abs_valve_release_rate_kPa_per_s * TICK_S * (1.0 + 1e-12));
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        TEST_ASSERT_EQUAL_DOUBLE(pl.hyd_pressure_kPa[i / 2], pl.wheel_pressure_kPa[i]);
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -278,5 +365,8 @@ int main(void)
     RUN_TEST(test_plant_step_regen_at_full_soc_stays_at_one);
     RUN_TEST(test_plant_step_current_heats_pack_ambient_cools_it);
     RUN_TEST(test_plant_set_battery_temp_out_of_range_rejected);
+    RUN_TEST(test_plant_step_abs_release_then_exit_wheel_pressure_within_valve_rates);
+    RUN_TEST(test_plant_step_abs_cap_above_circuit_wheel_never_above_circuit);
+    RUN_TEST(test_plant_step_push_through_falling_circuit_wheel_follows_within_release_rate);
     return UNITY_END();
 }

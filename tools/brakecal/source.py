@@ -156,6 +156,8 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "tau_s": ("float", POS, None),
         "rate_kPa_per_s": ("float", POS, None),
         "pressure_max_kPa": ("float", POS, None),
+        "abs_valve_apply_rate_kPa_per_s": ("float", POS, None),
+        "abs_valve_release_rate_kPa_per_s": ("float", POS, None),
     },
     "abs": {
         "slip_on": ("float", lambda v: None if 0.0 < v <= 0.5 else f"must be in (0, 0.5] (got {v!r})", None),
@@ -166,7 +168,6 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "decel_max_mps2": ("float", POS, None),
         "predict_s": ("float", lambda v: None if 0.0 <= v <= 0.1 else f"must be in [0, 0.1] s (got {v!r})", None),
         "valve_tau_s": ("float", POS, None),
-        "valve_rate_kPa_per_s": ("float", POS, None),
     },
     "battery": {
         "cells_series": ("int", gt(0), None),

@@ -444,7 +444,8 @@ def vehicle_params(vehicle: str = VEHICLE) -> dict:
             "gain_N_per_kPa": front + front * (1.0 - beta) / beta,
             "tau_s": hyd["tau_s"]["value"], "rate_kPa_per_s": hyd["rate_kPa_per_s"]["value"],
             "valve_tau_s": src["abs"]["valve_tau_s"]["value"],
-            "valve_rate_kPa_per_s": src["abs"]["valve_rate_kPa_per_s"]["value"]}
+            "valve_apply_rate_kPa_per_s": hyd["abs_valve_apply_rate_kPa_per_s"]["value"],
+            "valve_release_rate_kPa_per_s": hyd["abs_valve_release_rate_kPa_per_s"]["value"]}
 
 
 # The name the push-through tests know these parameters by.
@@ -454,14 +455,17 @@ push_through_params = vehicle_params
 def lagged(values: list[float], start: float, pt: dict) -> list[float]:
     """values (N) through the hydraulics, one value per tick, from start: the circuit's first-order
     lag of tau_s behind its pressure rate limit, then the wheel valves' lag of valve_tau_s behind
-    theirs (the plant's two stages; rates as forces: times the calipers' gain)."""
-    stages = [(1.0 - math.exp(-TICK_S / pt[tau]), pt[rate] * pt["gain_N_per_kPa"] * TICK_S)
-              for tau, rate in (("tau_s", "rate_kPa_per_s"), ("valve_tau_s", "valve_rate_kPa_per_s"))]
+    theirs, apply rate up and release rate down (the plant's two stages; rates as forces: times the
+    calipers' gain)."""
+    g = pt["gain_N_per_kPa"] * TICK_S
+    stages = [(1.0 - math.exp(-TICK_S / pt[tau]), pt[up] * g, pt[down] * g)
+              for tau, up, down in (("tau_s", "rate_kPa_per_s", "rate_kPa_per_s"),
+                                    ("valve_tau_s", "valve_apply_rate_kPa_per_s", "valve_release_rate_kPa_per_s"))]
     out, ys = [], [start, start]
     for v in values:
         x = v
-        for k, (alpha, step_max) in enumerate(stages):
-            ys[k] += max(min((x - ys[k]) * alpha, step_max), -step_max)
+        for k, (alpha, up_max, down_max) in enumerate(stages):
+            ys[k] += max(min((x - ys[k]) * alpha, up_max), -down_max)
             x = ys[k]
         out.append(x)
     return out
