@@ -297,7 +297,7 @@ int report_trace_row(report_trace_t *t, const sil_tick_t *k)
     const brake_outputs_t *o = k->out;
     fprintf(t->f,
             "%.4f,%.5f,%.4f,%.5f,%u,%.4f,%.4f,%.2f,%.2f,%d,%d,%d,%d,%d,%.2f,%.2f,%.4f,%.4f,%.2f,%.6f,"
-            "%.5f,%.5f,%.5f,%.5f,%u,%u,%.5f\n",
+            "%.5f,%.5f,%.5f,%.5f,%u,%u,%.5f,%.2f,%.2f,%.2f,%.2f\n",
             pl->time_s, pl->v_mps, o->speed_est_mmps / 1000.0, o->z_q15 / 32768.0, (unsigned)o->mode,
             pl->motor_torque_Nm[PLANT_AXLE_FRONT], pl->motor_torque_Nm[PLANT_AXLE_REAR],
             pl->hyd_pressure_kPa[PLANT_AXLE_FRONT], pl->hyd_pressure_kPa[PLANT_AXLE_REAR],
@@ -305,7 +305,8 @@ int report_trace_row(report_trace_t *t, const sil_tick_t *k)
             (int)o->force_hyd_rear_N, (int)o->force_demand_N, k->brake_force_front_N, k->brake_force_rear_N,
             pl->battery_current_A, pl->battery_voltage_V, pl->e.terminal_in_J, pl->soc, pl->slip[0],
             pl->slip[1], pl->slip[2], pl->slip[3], (unsigned)o->abs_active_mask, (unsigned)o->diag_active_mask,
-            k->z_driver);
+            k->z_driver, pl->wheel_pressure_kPa[0], pl->wheel_pressure_kPa[1], pl->wheel_pressure_kPa[2],
+            pl->wheel_pressure_kPa[3]);
     return ferror(t->f) ? REPORT_ERR_IO : REPORT_OK;
 }
 
