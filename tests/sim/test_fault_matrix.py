@@ -195,7 +195,7 @@ def test_fault_matrix_wheel_stuck_udds_within_ftti(matrix):
 
 @pytest.mark.xfail(strict=True, reason="ABS stop on mu 0.3 without the accelerometer: the speed reference falls "
                    "with the wheels and is re-anchored every 100 ms, so no wheel locks, but it brakes below the "
-                   "road's adhesion for the rest of the stop: 85.4 m against the 85.0 m the reaction-time bound "
+                   "road's adhesion for the rest of the stop: 84.7 m against the 84.4 m the reaction-time bound "
                    "allows (within 110 % of v0^2 / (2 mu g), 92.4 m)")
 def test_fault_matrix_abs_stop_without_accelerometer_within_reaction_bound(matrix):
     _, (_, results) = matrix
