@@ -6,6 +6,7 @@ recovery bound, and the new options' CLI contract."""
 import json
 import os
 import subprocess
+import tomllib
 
 import pytest
 
@@ -45,11 +46,38 @@ def test_yang2020_paper_case_physics_holds(tmp_path, z):
     assert s["stopped"] is True
 
 
-@pytest.mark.xfail(strict=True, reason="honest physics: our plant recovers about 60.7 % at z = 0.2 "
-                   "(docs/RESULTS.md explains why it is not the paper's 43.02 %); not tuned")
-def test_yang2020_z020_recovery_within_3pp_of_paper(tmp_path):
-    s = paper_case(tmp_path, 0.2)
-    assert abs(s["recovery_pct"] - 43.02) <= 3.0
+# yang2020 with the motors' rated power as their envelope (not a product
+# calibration; its header says why it exists).
+RATED_VARIANT = os.path.join(ROOT, "tables", "variants", "yang2020_rated.toml")
+PAPER_Z020_PCT = 43.02   # Yang et al. 2020, recovery at z = 0.2 in the table of recovery by strategy
+PAPER_TOL_PP = 3.0       # the project's tolerance for reproducing the paper's figures
+
+
+def test_paper_case_rated_power_variant_z020_within_3pp_of_paper(tmp_path):
+    """The paper's z = 0.2 stop under the assumption its figure fits: the motors limited to their
+    rated power. The product's peak envelope recovers more (docs/RESULTS.md); so does this variant
+    with the rated torque derived from rated power too, less."""
+    s = sil(tmp_path, "--vehicle", RATED_VARIANT, "--strategy", "efficiency", "--hydraulic", "fixed",
+            "--brake-z", "0.2", "--v0-kmh", "100", "--soc0", "0.7", "--ramp-s", "0", "--no-road-load")
+    assert s["vehicle"] == "yang2020_rated"
+    assert s["stopped"] is True and s["curve_i_violation_s"] == 0
+    assert s["energy_balance_error_pct"] < 1e-6
+    assert abs(s["recovery_pct"] - PAPER_Z020_PCT) <= PAPER_TOL_PP, s["recovery_pct"]
+
+
+def test_yang2020_rated_variant_differs_only_in_envelope_power():
+    """The variant is yang2020 but for its name and the two motors' power_peak_W (rated instead)."""
+    with open(os.path.join(ROOT, "tables", "yang2020.toml"), "rb") as f:
+        base = tomllib.load(f)
+    with open(RATED_VARIANT, "rb") as f:
+        var = tomllib.load(f)
+    assert var["vehicle"].pop("name")["value"] == "yang2020_rated"
+    base["vehicle"].pop("name")
+    for sec in ("motor", "motor_rear"):
+        assert var[sec]["power_peak_W"]["value"] == base[sec]["power_rated_W"]["value"]
+        assert var[sec]["power_peak_W"]["value"] < base[sec]["power_peak_W"]["value"]
+        del var[sec]["power_peak_W"], base[sec]["power_peak_W"]
+    assert var == base
 
 
 @pytest.mark.parametrize("hydraulic", ["fixed", "independent"])
