@@ -3,6 +3,7 @@
 
 #include "fxp.h"
 #include "guard.h"
+#include "strategy.h"
 #include "limit.h"
 #include "mode.h"
 
@@ -160,9 +161,16 @@ bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *
      * (not monotonic in z) at the lower of the commanded one and the others,
      * as the commanded trim judges it. */
     const applied_forces_t f = applied_predict(calib, a, k, t);
-    const int32_t z_pred_q15 = fxp_max_i32(t->dem.z_q15, guard_z_of_force_q15(calib, f.front_N + f.rear_N));
-    const int32_t z_cmd_q15 = guard_z_of_force_q15(calib, brake_tick_front_N(t) + brake_tick_rear_N(t));
-    const int32_t excess_N = guard_rear_excess_N(calib, f.front_N, f.rear_N, z_pred_q15, z_cmd_q15);
+    const int32_t z_app_q15 = guard_z_of_force_q15(calib, f.front_N + f.rear_N);
+    const int32_t z_pred_q15 = fxp_max_i32(t->dem.z_q15, z_app_q15);
+    int32_t z_cmd_q15 = guard_z_of_force_q15(calib, brake_tick_front_N(t) + brake_tick_rear_N(t));
+    /* With the R13-H allowance (which grows with z) the lowest strength
+     * counts: the predicted applied one when the front's hydraulics still
+     * build. */
+    if (strategy_r13h_allowed(calib) && !t->rear_curve_i) {
+        z_cmd_q15 = fxp_min_i32(z_cmd_q15, z_app_q15);
+    }
+    const int32_t excess_N = guard_rear_excess_N(calib, f.front_N, f.rear_N, z_pred_q15, z_cmd_q15, t->rear_curve_i);
     if (excess_N <= 0) {
         return false;
     }

@@ -119,7 +119,10 @@ typedef struct {
     uint16_t eff_z_split_q15;        /* q split (no hydraulic) at or below this z, curve I above */
     uint16_t eff_z_fade_q15;         /* motors fade linearly from here to out at z_emergency_on */
     uint16_t r13h_k_coeff_q15;       /* R13-H minimum braking z >= 0.10 + coeff (k - 0.20), 0.7 for M1 */
-    uint8_t rear_limit;              /* CALIB_REAR_LIMIT_* (checked for every strategy) */
+    uint16_t r13h_z_end_q15;         /* the rear allowance ends here, at or below R13-H's 0.15 (strategy.h) */
+    uint8_t rear_limit;              /* CALIB_REAR_LIMIT_* (checked for every strategy; R13-H applies to the efficiency strategy only) */
+    uint16_t stab_slip_margin_q15;   /* stability guard (stab.h): rear slip beyond the front's by this, rear back to curve I */
+    uint16_t stab_slip_low_mu_q15;   /* stability guard: any wheel's |slip| beyond this (low adhesion), rear back to curve I */
 
     /* ABS slip control (abs.h) */
     uint16_t abs_slip_target_q15;    /* |slip| tracked: the optimum of the tyre's mu-slip curve */

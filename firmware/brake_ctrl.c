@@ -68,7 +68,8 @@ static uint32_t tick_flags(const brake_calib_t *c, const brake_inputs_t *in, con
     uint32_t flags = 0u;
     flags |= (t->abs_active_mask != 0u) ? BRAKE_DIAG_ABS_ACTIVE : 0u;
     const int32_t z_cmd_q15 = fxp_max_i32(t->z_eval_q15, guard_z_of_force_q15(c, front_N + rear_N));
-    flags |= guard_rear_above(c, front_N, rear_N, t->dem.z_q15, z_cmd_q15) ? BRAKE_DIAG_ABOVE_CURVE_I : 0u;
+    flags |= guard_rear_above(c, front_N, rear_N, t->dem.z_q15, z_cmd_q15, t->rear_curve_i) ? BRAKE_DIAG_ABOVE_CURVE_I
+                                                                                          : 0u;
     flags |= in->motor_fault_front ? BRAKE_DIAG_MOTOR_FRONT_FAULT : 0u;
     flags |= in->motor_fault_rear ? BRAKE_DIAG_MOTOR_REAR_FAULT : 0u;
     flags |= ((t->dem.flags & DEMAND_SATURATED) != 0u) ? BRAKE_DIAG_DEMAND_SATURATED : 0u;
@@ -148,6 +149,7 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
     t.v_est_mmps = abs_speed_ref_update(c, &st->abs, in->wheel_speed_mradps, t.wheel_ignore_mask,
                                         t.accel_mmps2, t.dt_us);
     t.abs_prev_mask = st->abs.active_mask;
+    stab_tick(c, &st->stab, in, &t);
     regen_available(c, in, &t);
     strategy_tick(c, &t);
     regen_slew(c, &st->regen, &t);
@@ -169,7 +171,7 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
      * SIL judges it). BRAKE_DIAG_ABOVE_CURVE_I also judges the commanded
      * strength, which a hydraulic lead raises, and is only reported. */
     const bool self_check_failed =
-        guard_rear_above(c, brake_tick_front_N(&t), brake_tick_rear_N(&t), t.dem.z_q15, t.dem.z_q15);
+        guard_rear_above(c, brake_tick_front_N(&t), brake_tick_rear_N(&t), t.dem.z_q15, t.dem.z_q15, t.rear_curve_i);
     monitor_report(&st->monitor, self_check_failed, out);
     return BRAKE_OK;
 }

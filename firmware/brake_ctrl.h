@@ -27,6 +27,7 @@
 #include "monitor.h"
 #include "pushthru.h"
 #include "regen.h"
+#include "stab.h"
 #include "vote.h"
 
 /* A late tick may move the actuators by at most this much time's worth of
@@ -46,6 +47,7 @@ typedef struct {
     pushthru_state_t pushthru;        /* hold of a lost demand (pushthru.h) */
     applied_state_t applied;          /* modelled applied forces and the commands acting on them */
     abs_state_t abs;                  /* slip control and speed reference */
+    stab_state_t stab;                /* stability guard of the rear allowance */
     bool lamp_regen_lit;              /* stop lamp hysteresis on regen deceleration (lamp.c) */
 } brake_ctrl_t;
 

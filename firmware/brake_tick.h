@@ -41,6 +41,7 @@ typedef struct {
     bool decel_implausible;       /* the deceleration contradicts the modelled forces (DIAG_ID_DECEL's condition) */
     int32_t v_est_mmps;           /* vehicle speed reference (abs.h) */
     uint8_t abs_prev_mask;        /* wheels under slip control since the last tick */
+    bool rear_curve_i;            /* the stability guard took the R13-H rear allowance away (stab.h) */
 
     /* Regen */
     limit_regen_t lim;            /* regen available this tick, after the cuts */

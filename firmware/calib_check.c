@@ -8,6 +8,7 @@
 #include "distrib.h"
 #include "fxp.h"
 #include "limit.h"
+#include "strategy.h"
 
 _Static_assert(CALIB_CURVE_I_POINTS >= 2, "curve I needs a segment");
 _Static_assert(CALIB_ENV_POINTS >= 2, "envelope needs a segment");
@@ -178,7 +179,15 @@ static bool calib_valid(const brake_calib_t *c)
         return false;
     }
     if (c->rear_limit == CALIB_REAR_LIMIT_R13H &&
-        (c->r13h_k_coeff_q15 == 0u || c->r13h_k_coeff_q15 > FXP_Q15_ONE)) {
+        (c->r13h_k_coeff_q15 == 0u || c->r13h_k_coeff_q15 > FXP_Q15_ONE || c->r13h_z_end_q15 == 0u ||
+         c->r13h_z_end_q15 > STRATEGY_R13H_Z_ORDER_q15)) {
+        return false;
+    }
+    /* The stability guard of the allowance (stab.h): a margin and a
+     * low-adhesion slip inside the tyre's working range. */
+    if (c->rear_limit == CALIB_REAR_LIMIT_R13H &&
+        (c->stab_slip_margin_q15 == 0u || c->stab_slip_margin_q15 > CALIB_CHECK_ABS_SLIP_MAX_q15 ||
+         c->stab_slip_low_mu_q15 == 0u || c->stab_slip_low_mu_q15 > CALIB_CHECK_ABS_SLIP_MAX_q15)) {
         return false;
     }
     if (c->lamp_off_decel_mmps2 < 0 || c->lamp_off_decel_mmps2 > c->lamp_on_decel_mmps2) {

@@ -12,11 +12,11 @@ int32_t guard_z_of_force_q15(const brake_calib_t *calib, int32_t force_N)
 }
 
 int32_t guard_rear_max_N(const brake_calib_t *calib, int32_t front_N, int32_t z_dem_q15,
-                         int32_t z_cmd_q15)
+                         int32_t z_cmd_q15, bool curve_i_only)
 {
     const int32_t z_hi = fxp_max_i32(z_dem_q15, z_cmd_q15);
     const int32_t curve_i_N = distrib_rear_max_N(front_N, distrib_curve_i_front_share_q15(calib, z_hi), 0);
-    if (calib->rear_limit != CALIB_REAR_LIMIT_R13H) {
+    if (curve_i_only || !strategy_r13h_allowed(calib)) {
         return curve_i_N;
     }
     /* The R13-H allowance is not monotonic in z (it ends at z 0.15): the
@@ -33,10 +33,10 @@ int32_t guard_rear_max_N(const brake_calib_t *calib, int32_t front_N, int32_t z_
  * divide): rear - tol > floor(front (1 - s) / s) holds exactly when
  * (rear - tol) s > front (1 - s), rear - tol being an integer. */
 static bool rear_above_by(const brake_calib_t *calib, int32_t front_N, int32_t rear_N, int32_t z_dem_q15,
-                          int32_t z_cmd_q15, int32_t tol_N)
+                          int32_t z_cmd_q15, int32_t tol_N, bool curve_i_only)
 {
     const int64_t excess_N = (int64_t)rear_N - tol_N;
-    if (calib->rear_limit == CALIB_REAR_LIMIT_R13H) {
+    if (!curve_i_only && strategy_r13h_allowed(calib)) {
         int32_t r13h_N = strategy_rear_r13h_max_N(calib, z_dem_q15);
         if (z_cmd_q15 != z_dem_q15) {
             r13h_N = fxp_min_i32(r13h_N, strategy_rear_r13h_max_N(calib, z_cmd_q15));
@@ -54,18 +54,18 @@ static bool rear_above_by(const brake_calib_t *calib, int32_t front_N, int32_t r
 }
 
 bool guard_rear_above(const brake_calib_t *calib, int32_t front_N, int32_t rear_N, int32_t z_dem_q15,
-                      int32_t z_cmd_q15)
+                      int32_t z_cmd_q15, bool curve_i_only)
 {
-    return rear_above_by(calib, front_N, rear_N, z_dem_q15, z_cmd_q15, GUARD_TOL_N);
+    return rear_above_by(calib, front_N, rear_N, z_dem_q15, z_cmd_q15, GUARD_TOL_N, curve_i_only);
 }
 
 int32_t guard_rear_excess_N(const brake_calib_t *calib, int32_t front_N, int32_t rear_N, int32_t z_dem_q15,
-                            int32_t z_cmd_q15)
+                            int32_t z_cmd_q15, bool curve_i_only)
 {
-    if (!rear_above_by(calib, front_N, rear_N, z_dem_q15, z_cmd_q15, 0)) {
+    if (!rear_above_by(calib, front_N, rear_N, z_dem_q15, z_cmd_q15, 0, curve_i_only)) {
         return 0;
     }
-    return rear_N - guard_rear_max_N(calib, front_N, z_dem_q15, z_cmd_q15);
+    return rear_N - guard_rear_max_N(calib, front_N, z_dem_q15, z_cmd_q15, curve_i_only);
 }
 
 bool guard_trim_rear_regen(const brake_calib_t *calib, brake_tick_t *t, int32_t z_cmd_q15)
@@ -74,7 +74,7 @@ bool guard_trim_rear_regen(const brake_calib_t *calib, brake_tick_t *t, int32_t 
         return false;
     }
     const int32_t excess_N =
-        guard_rear_excess_N(calib, brake_tick_front_N(t), brake_tick_rear_N(t), t->dem.z_q15, z_cmd_q15);
+        guard_rear_excess_N(calib, brake_tick_front_N(t), brake_tick_rear_N(t), t->dem.z_q15, z_cmd_q15, t->rear_curve_i);
     if (excess_N <= 0) {
         return false;
     }

@@ -123,7 +123,8 @@ static void shift_rear_to_front(const brake_calib_t *c, brake_tick_t *t)
         const int32_t front_N = brake_tick_front_N(t);
         const int32_t rear_N = brake_tick_rear_N(t);
         const int32_t excess_N =
-            guard_rear_excess_N(c, front_N, rear_N, t->dem.z_q15, guard_z_of_force_q15(c, front_N + rear_N));
+            guard_rear_excess_N(c, front_N, rear_N, t->dem.z_q15, guard_z_of_force_q15(c, front_N + rear_N),
+                                t->rear_curve_i);
         if (excess_N <= 0 || t->p_rear_kPa <= 0) {
             break;
         }

@@ -31,15 +31,24 @@ int32_t strategy_front_max_N(const brake_calib_t *calib, int32_t z_q15)
     return fxp_sat_i32(((int64_t)calib->weight_N * r13h_k_max_q15(calib, z) * s_q15) >> (2 * FXP_Q15_SHIFT));
 }
 
+bool strategy_r13h_allowed(const brake_calib_t *calib)
+{
+    return calib->rear_limit == CALIB_REAR_LIMIT_R13H && calib->strategy == CALIB_STRATEGY_EFFICIENCY;
+}
+
 int32_t strategy_rear_r13h_max_N(const brake_calib_t *calib, int32_t z_q15)
 {
     const int32_t z = fxp_clamp_i32(z_q15, 0, FXP_Q15_ONE);
-    if (calib->rear_limit != CALIB_REAR_LIMIT_R13H || z >= STRATEGY_R13H_Z_ORDER_q15) {
+    if (!strategy_r13h_allowed(calib) || z >= STRATEGY_R13H_Z_ORDER_q15 || z >= (int32_t)calib->r13h_z_end_q15) {
         return 0;
     }
     const int64_t rear_load_q15 = FXP_Q15_ONE - distrib_curve_i_front_share_q15(calib, z);
-    return fxp_sat_i32(((int64_t)calib->weight_N * r13h_k_max_q15(calib, z) * rear_load_q15) >>
-                       (2 * FXP_Q15_SHIFT));
+    const int32_t line_N = fxp_sat_i32(((int64_t)calib->weight_N * r13h_k_max_q15(calib, z) * rear_load_q15) >>
+                                       (2 * FXP_Q15_SHIFT));
+    /* Planned inside the line by STRATEGY_R13H_MARGIN_PCT, so the applied
+     * rear stays within it despite the applied-force observer's model of
+     * the actuators (applied.h). */
+    return line_N - (int32_t)(((int64_t)line_N * STRATEGY_R13H_MARGIN_PCT + 99) / 100);
 }
 
 int32_t strategy_fade_q15(const brake_calib_t *calib, int32_t z_q15)
@@ -96,7 +105,7 @@ static int32_t hyd_rear_share_q15(const distrib_t *d)
  * by its availability with the shortfall moved to the other motor inside
  * its own guard, the rest hydraulic (front only when independent). */
 static void efficiency_split(const brake_calib_t *c, int32_t z_q15, int32_t f, int32_t s, int32_t speed_mmps,
-                             int32_t avail_f, int32_t avail_r, distrib_t *out)
+                             int32_t avail_f, int32_t avail_r, bool rear_curve_i, distrib_t *out)
 {
     *out = (distrib_t){0};
     const int32_t f_ri = fxp_q15_mul_floor_pos(f, FXP_Q15_ONE - s);
@@ -104,7 +113,8 @@ static void efficiency_split(const brake_calib_t *c, int32_t z_q15, int32_t f, i
     out->curve_i_rear_N = f_ri;
     const int32_t front_max = strategy_front_max_N(c, z_q15);
     const int32_t q = strategy_q_rear_q15(c, speed_mmps, f);
-    const int32_t rear_max = fxp_max_i32(f_ri, fxp_min_i32(f, strategy_rear_r13h_max_N(c, z_q15)));
+    const int32_t allowance = rear_curve_i ? 0 : strategy_rear_r13h_max_N(c, z_q15);
+    const int32_t rear_max = fxp_max_i32(f_ri, fxp_min_i32(f, allowance));
     int32_t rear = fxp_q15_mul_floor_pos(f, q);
     rear = fxp_max_i32(rear, fxp_max_i32(f - front_max, 0));
     rear = fxp_min_i32(rear, rear_max);
@@ -147,6 +157,12 @@ static void ideal_split(const brake_calib_t *c, int32_t f, int32_t s, int32_t av
 int strategy_plan(const brake_calib_t *calib, int32_t z_q15, int32_t force_N, int32_t speed_mmps,
                   int32_t reg_max_front_N, int32_t reg_max_rear_N, strategy_plan_t *out)
 {
+    return strategy_plan_guarded(calib, z_q15, force_N, speed_mmps, reg_max_front_N, reg_max_rear_N, false, out);
+}
+
+int strategy_plan_guarded(const brake_calib_t *calib, int32_t z_q15, int32_t force_N, int32_t speed_mmps,
+                          int32_t reg_max_front_N, int32_t reg_max_rear_N, bool rear_curve_i, strategy_plan_t *out)
+{
     if (out == NULL) {
         return BRAKE_ERR_NULL;
     }
@@ -169,7 +185,7 @@ int strategy_plan(const brake_calib_t *calib, int32_t z_q15, int32_t force_N, in
         break;
     case CALIB_STRATEGY_EFFICIENCY:
         if (z_q15 <= (int32_t)calib->eff_z_split_q15) {
-            efficiency_split(calib, z_q15, f, s, speed_mmps, avail_f, avail_r, &out->split);
+            efficiency_split(calib, z_q15, f, s, speed_mmps, avail_f, avail_r, rear_curve_i, &out->split);
         } else {
             const int32_t fade = strategy_fade_q15(calib, z_q15);
             ideal_split(calib, f, s, fxp_q15_mul_floor_pos(avail_f, fade), fxp_q15_mul_floor_pos(avail_r, fade), &out->split);
@@ -200,8 +216,8 @@ void strategy_tick(const brake_calib_t *calib, brake_tick_t *t)
     /* The safe state brakes like point C: hydraulic only, at beta_b. */
     if (mode_regen_allowed(t->mode) && !t->safe_state) {
         strategy_plan_t plan;
-        (void)strategy_plan(calib, t->dem.z_q15, t->dem.force_N, t->v_est_mmps, t->lim.force_front_N,
-                            t->lim.force_rear_N, &plan);
+        (void)strategy_plan_guarded(calib, t->dem.z_q15, t->dem.force_N, t->v_est_mmps, t->lim.force_front_N,
+                                    t->lim.force_rear_N, t->rear_curve_i, &plan);
         t->hyd_rear_share_q15 = plan.hyd_rear_share_q15;
         t->target_front_mNm = fxp_min_i32(
             limit_torque_from_force_mNm(calib, plan.split.reg_front_N, calib->gear_ratio_front_milli),

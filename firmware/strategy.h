@@ -22,6 +22,7 @@
 #ifndef STRATEGY_H
 #define STRATEGY_H
 
+#include <stdbool.h>
 #include <stdint.h>
 
 #include "brake_err.h"
@@ -35,6 +36,10 @@
 #define STRATEGY_R13H_Z_MIN_q15 3277 /* 0.10 */
 /* R13-H front-before-rear lock order holds for 0.15 <= z <= 0.8. */
 #define STRATEGY_R13H_Z_ORDER_q15 4915 /* 0.15 */
+/* The rear allowance is planned this far (percent) inside the R13-H line:
+ * a design margin for the applied-force observer's model of the actuators,
+ * whose predicted rear the plant's can exceed by a few newtons. */
+#define STRATEGY_R13H_MARGIN_PCT 1
 
 typedef struct {
     distrib_t split;              /* regen and hydraulic forces per axle, N */
@@ -48,6 +53,17 @@ typedef struct {
 int strategy_plan(const brake_calib_t *calib, int32_t z_q15, int32_t force_N, int32_t speed_mmps,
                   int32_t reg_max_front_N, int32_t reg_max_rear_N, strategy_plan_t *out);
 
+/* strategy_plan with the stability guard's verdict (stab.h): with
+ * rear_curve_i the efficiency strategy keeps the rear at or below curve I
+ * even where R13-H would allow more. */
+int strategy_plan_guarded(const brake_calib_t *calib, int32_t z_q15, int32_t force_N, int32_t speed_mmps,
+                          int32_t reg_max_front_N, int32_t reg_max_rear_N, bool rear_curve_i, strategy_plan_t *out);
+
+/* Whether the calibration lets the rear above curve I within R13-H: its
+ * rear_limit is CALIB_REAR_LIMIT_R13H and its strategy the efficiency one
+ * (curve_i and ideal_motor_first keep curve I as a hard limit). */
+bool strategy_r13h_allowed(const brake_calib_t *calib);
+
 /* Optimal rear share q (Q15, 0 .. 1.0) at speed_mmps and total regen force
  * force_N: bilinear in the calibrated map, clamped at its edges, rounding
  * as fxp_interp2d_i32 (error below 1 LSB). */
@@ -60,8 +76,10 @@ int32_t strategy_q_rear_q15(const brake_calib_t *calib, int32_t speed_mmps, int3
 int32_t strategy_front_max_N(const brake_calib_t *calib, int32_t z_q15);
 
 /* Rear axle force (N, >= 0) calib->rear_limit allows regardless of curve I
- * at z_q15: 0 with CALIB_REAR_LIMIT_CURVE_I or at z >= 0.15 (R13-H's
- * front-before-rear band); with CALIB_REAR_LIMIT_R13H below it, rear
+ * at z_q15: 0 unless strategy_r13h_allowed(calib), or at z >= 0.15 (R13-H's
+ * front-before-rear band) or at z >= calib->r13h_z_end_q15 (the allowance
+ * ends early enough that a hand-over's over-braking stays below 0.15); below
+ * it, rear
  * adhesion utilisation k_r = F_r / F_z2 <= 0.20 + max(0, z - 0.10) / coeff
  * (the minimum-braking line, as strategy_front_max_N), F_z2 = G (1 - s(z));
  * rounded down, saturated. */

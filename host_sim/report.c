@@ -2,6 +2,8 @@
 #define _POSIX_C_SOURCE 200809L
 #include "report.h"
 
+#include "strategy.h"
+
 #include <errno.h>
 #include <math.h>
 #include <string.h>
@@ -148,7 +150,8 @@ int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, cons
     fputs(",\n  \"hydraulic\": ", f);
     json_string(f, cfg->calib->hyd_mode == CALIB_HYD_INDEPENDENT ? "independent" : "fixed");
     fputs(",\n  \"rear_limit\": ", f);
-    json_string(f, cfg->calib->rear_limit == CALIB_REAR_LIMIT_R13H ? "r13h" : "curve-i");
+    /* The limit in force: R13-H's allowance is the efficiency strategy's only (strategy.h). */
+    json_string(f, strategy_r13h_allowed(cfg->calib) ? "r13h" : "curve-i");
     fprintf(f, ",\n  \"road_load\": %s", (cfg->plant->drag_coeff > 0.0 || cfg->plant->rolling_coeff > 0.0) ? "true" : "false");
     fputs(",\n  \"scenario\": ", f);
     json_string(f, cycle ? "cycle" : "brake_z");
@@ -189,6 +192,7 @@ int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, cons
     field_num(f, "duration_s", s->duration_s, false);
     field_num(f, "curve_i_violation_s", s->curve_i_violation_s, false);
     field_num(f, "curve_i_violation_actual_s", s->curve_i_violation_actual_s, false);
+    field_num(f, "r13h_violation_actual_s", s->r13h_violation_actual_s, false);
     field_num(f, "r13h_violation_s", s->r13h_violation_s, false);
     field_num(f, "curve_i_excess_actual_max_N", s->curve_i_excess_actual_max_N, false);
     field_num(f, "max_abs_slip_front", s->max_abs_slip_front, false);

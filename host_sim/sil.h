@@ -225,6 +225,7 @@ typedef struct {
     double curve_i_violation_s;      /* commanded rear above curve I; ticks with a wheel under ABS
                                       * slip control are not judged (the road sets the split) */
     double curve_i_violation_actual_s; /* applied forces (after lags), moving, sil_curve_i_tol_N */
+    double r13h_violation_actual_s;  /* ... and the applied rear beyond the R13-H allowance too */
     double curve_i_excess_actual_max_N; /* largest applied rear force above curve I, moving */
     double r13h_violation_s;         /* commanded rear above both curve I and the R13-H rear
                                       * allowance (sil_r13h_rear_max_N): 0 for every rear limit */

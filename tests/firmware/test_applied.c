@@ -122,17 +122,17 @@ static void test_applied_trim_rear_regen_handover_cuts_to_guard(void)
     brake_tick_t t = handover_tick();
     const applied_forces_t before = applied_predict(&cal, &a, &kc, &t);
     TEST_ASSERT_TRUE(guard_rear_excess_N(&cal, before.front_N, before.rear_N, t.dem.z_q15,
-                                         guard_z_of_force_q15(&cal, before.front_N + before.rear_N)) > 0);
+                                         guard_z_of_force_q15(&cal, before.front_N + before.rear_N), false) > 0);
     TEST_ASSERT_TRUE(applied_trim_rear_regen(&cal, &a, &kc, &t));
     TEST_ASSERT_TRUE(t.reg_rear_N < 850 && t.reg_rear_N >= 0);
     TEST_ASSERT_EQUAL_INT32(t.reg_rear_N, limit_force_from_torque_N(&cal, t.reg_rear_mNm, cal.gear_ratio_rear_milli));
     const applied_forces_t after = applied_predict(&cal, &a, &kc, &t);
     TEST_ASSERT_EQUAL_INT32(0, guard_rear_excess_N(&cal, after.front_N, after.rear_N, t.dem.z_q15,
-                                                   guard_z_of_force_q15(&cal, after.front_N + after.rear_N)));
+                                                   guard_z_of_force_q15(&cal, after.front_N + after.rear_N), false));
     /* The cut is no deeper than the excess over alpha plus a newton of rounding. */
     const applied_forces_t f = before;
     const int32_t excess = guard_rear_excess_N(&cal, f.front_N, f.rear_N, t.dem.z_q15,
-                                               guard_z_of_force_q15(&cal, f.front_N + f.rear_N));
+                                               guard_z_of_force_q15(&cal, f.front_N + f.rear_N), false);
     TEST_ASSERT_TRUE(850 - t.reg_rear_N <= (excess * 32768 + 13106) / 13107 + 1);
 }
 
@@ -187,7 +187,7 @@ static void test_hyd_step_with_observer_handover_rear_regen_made_up(void)
     TEST_ASSERT_TRUE(brake_tick_front_N(&t1) + brake_tick_rear_N(&t1) >= t1.dem.force_N - 1);
     const applied_forces_t f = applied_predict(&cal, &a, &kc, &t1);
     TEST_ASSERT_EQUAL_INT32(0, guard_rear_excess_N(&cal, f.front_N, f.rear_N, t1.dem.z_q15,
-                                                   guard_z_of_force_q15(&cal, f.front_N + f.rear_N)));
+                                                   guard_z_of_force_q15(&cal, f.front_N + f.rear_N), false));
 }
 
 /* A rear reporting more regen than both this and the last tick's request

@@ -129,9 +129,9 @@ static void test_guard_rear_above_excess_beyond_rounding_detected(void)
 {
     const int32_t z = 11469; /* z 0.35 */
     for (int32_t front = 500; front <= 6000; front += 500) {
-        const int32_t rear_max = guard_rear_max_N(&cal, front, z, z);
-        TEST_ASSERT_TRUE(guard_rear_above(&cal, front, rear_max + 3, z, z));
-        TEST_ASSERT_FALSE(guard_rear_above(&cal, front, rear_max + 2, z, z));
+        const int32_t rear_max = guard_rear_max_N(&cal, front, z, z, false);
+        TEST_ASSERT_TRUE(guard_rear_above(&cal, front, rear_max + 3, z, z, false));
+        TEST_ASSERT_FALSE(guard_rear_above(&cal, front, rear_max + 2, z, z, false));
     }
 }
 

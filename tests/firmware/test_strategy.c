@@ -143,16 +143,22 @@ static void test_strategy_rear_r13h_max_N_low_z_uses_k_min(void)
 {
     cal.rear_limit = CALIB_REAR_LIMIT_R13H;
     /* z = 0.05: k = 0.20; F_z2 = G (1 - s) = 13633 x (32768 - 16753) / 32768;
-     * 13633 x 6554 x 16015 >> 30 = 1332 */
-    TEST_ASSERT_EQUAL_INT32(1332, strategy_rear_r13h_max_N(&cal, 1638));
-    /* z = 0.10: 1 - s = 32768 - 17121 = 15647: 13633 x 6554 x 15647 >> 30 = 1302 */
-    TEST_ASSERT_EQUAL_INT32(1302, strategy_rear_r13h_max_N(&cal, 3277));
+     * 13633 x 6554 x 16015 >> 30 = 1332 on the line, less the 1 % design
+     * margin rounded up (14 N): 1318 */
+    TEST_ASSERT_EQUAL_INT32(1332 - 14, strategy_rear_r13h_max_N(&cal, 1638));
+    /* z = 0.10: 1 - s = 32768 - 17121 = 15647: 13633 x 6554 x 15647 >> 30 = 1302, less 14 */
+    TEST_ASSERT_EQUAL_INT32(1302 - 14, strategy_rear_r13h_max_N(&cal, 3277));
 }
 
 static void test_strategy_rear_r13h_max_N_order_band_returns_zero(void)
 {
     cal.rear_limit = CALIB_REAR_LIMIT_R13H;
-    /* From z = 0.15 R13-H wants the front to lock first: curve I only. */
+    /* The allowance ends at the calibration's r13h_z_end (0.135)... */
+    TEST_ASSERT_EQUAL_INT32(0, strategy_rear_r13h_max_N(&cal, (int32_t)cal.r13h_z_end_q15));
+    TEST_ASSERT_NOT_EQUAL_INT32(0, strategy_rear_r13h_max_N(&cal, (int32_t)cal.r13h_z_end_q15 - 1));
+    /* ... and from z = 0.15 R13-H wants the front to lock first: curve I
+     * only, whatever the calibration says. */
+    cal.r13h_z_end_q15 = 4916u;
     TEST_ASSERT_EQUAL_INT32(0, strategy_rear_r13h_max_N(&cal, 4915));
     TEST_ASSERT_NOT_EQUAL_INT32(0, strategy_rear_r13h_max_N(&cal, 4914));
 }
@@ -162,7 +168,7 @@ static void test_strategy_plan_efficiency_r13h_q_above_curve_i_applied(void)
     strategy_plan_t p;
     cal.rear_limit = CALIB_REAR_LIMIT_R13H;
     /* As the clamped case: z = 0.1, F = 1363 N, q = 0.637 -> 868 N rear,
-     * now inside the R13-H rear allowance of 1302 N (above curve I's 650 N). */
+     * now inside the R13-H rear allowance of 1288 N (above curve I's 650 N). */
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&cal, 3277, 1363, 12000, 5000, 5000, &p));
     TEST_ASSERT_EQUAL_INT32(868, p.split.reg_rear_N);
     TEST_ASSERT_EQUAL_INT32(495, p.split.reg_front_N);
@@ -184,14 +190,14 @@ static void test_strategy_plan_efficiency_r13h_rear_beyond_allowance_capped(void
 {
     strategy_plan_t p;
     cal.rear_limit = CALIB_REAR_LIMIT_R13H;
-    /* z = 0.10, F = 1363 N with q = 1.0 everywhere: rear capped at 1302 N, front 61 N. */
+    /* z = 0.10, F = 1363 N with q = 1.0 everywhere: rear capped at the allowance, 1288 N, front 75 N. */
     fill_q_map(32768);
     for (int i = 0; i < CALIB_Q_POINTS; i++) {
         cal.eff_q_rear_q15[i] = 32768;
     }
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, strategy_plan(&cal, 3277, 1363, 12000, 5000, 5000, &p));
-    TEST_ASSERT_EQUAL_INT32(1302, p.split.reg_rear_N);
-    TEST_ASSERT_EQUAL_INT32(61, p.split.reg_front_N);
+    TEST_ASSERT_EQUAL_INT32(1288, p.split.reg_rear_N);
+    TEST_ASSERT_EQUAL_INT32(75, p.split.reg_front_N);
 }
 
 static void test_brake_ctrl_init_unknown_rear_limit_rejected(void)

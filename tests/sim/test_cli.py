@@ -113,7 +113,7 @@ def test_sil_unknown_rear_limit_exit2_names_option(out_dir):
 
 
 def test_sil_calibration_rear_limit_unknown_exit2_names_file_and_key(out_dir, tmp_path):
-    src = edited_source(tmp_path, lambda t: t.replace('rear_limit = { value = "curve_i"',
+    src = edited_source(tmp_path, lambda t: t.replace('rear_limit = { value = "r13h"',
                                                       'rear_limit = { value = "rear_only"'))
     r = run_sil(["--vehicle", src, "--brake-z", "0.1"], out_dir)
     assert_clean_error(r, out_dir, src, "rear_limit")

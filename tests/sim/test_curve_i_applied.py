@@ -49,6 +49,13 @@ def scenario_args(scenario):
 @pytest.mark.parametrize("vehicle", ["ma2020", "yang2020"])
 def test_curve_i_applied_clean_run_never_above(tmp_path, vehicle, strategy, scenario):
     s = sil(tmp_path, "--vehicle", vehicle, "--strategy", strategy, *scenario_args(scenario))
+    if strategy == "efficiency":
+        # Its rule is R13-H's allowance below z 0.15 (rear_limit r13h, firmware/stab.h): above curve I
+        # only within it, commanded and applied.
+        assert s["rear_limit"] == "r13h"
+        assert s["r13h_violation_s"] == 0
+        assert s["r13h_violation_actual_s"] == 0, s["curve_i_excess_actual_max_N"]
+        return
     assert s["curve_i_violation_s"] == 0
     assert s["curve_i_violation_actual_s"] == 0, s["curve_i_excess_actual_max_N"]
 

@@ -84,7 +84,7 @@ def test_yang2020_rated_variant_differs_only_in_envelope_power():
 def test_nycc_efficiency_not_below_ideal_motor_first(tmp_path, hydraulic):
     cyc = os.path.join(CYCLES, "nycc.csv")
     runs = {st: sil(tmp_path, "--vehicle", "yang2020", "--strategy", st, "--hydraulic", hydraulic,
-                    "--cycle", cyc, "--soc0", "0.7")
+                    "--cycle", cyc, "--soc0", "0.7", "--rear-limit", "curve-i")
             for st in ("efficiency", "ideal_motor_first")}
     gain = runs["efficiency"]["recovery_pct"] - runs["ideal_motor_first"]["recovery_pct"]
     assert gain >= -RESOLUTION_PP

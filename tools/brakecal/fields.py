@@ -14,7 +14,7 @@ from typing import Any
 
 from .motors import q_map
 from .source import (Source, curve_i_front_share, demand_z, envelope_torque_Nm, hyd_gain_rear_N_per_kPa,
-                     motor_loss_params, optimal_slip, q15, to_fixed)
+                     motor_loss_params, optimal_slip, q15, slip_at_adhesion_share, to_fixed)
 
 @dataclass
 class Value:
@@ -106,6 +106,10 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "eff_z_fade_q15": V(q15(s["controller.eff_z_fade"]), "controller.eff_z_fade"),
         "r13h_k_coeff_q15": V(q15(s["controller.r13h_k_coeff"]), "controller.r13h_k_coeff"),
         "rear_limit": V(CALIB_ENUMS[("rear_limit", s["controller.rear_limit"])], "controller.rear_limit"),
+        "r13h_z_end_q15": V(q15(s["controller.r13h_z_end"]), "controller.r13h_z_end"),
+        "stab_slip_margin_q15": V(q15(s["controller.stab_slip_margin"]), "controller.stab_slip_margin"),
+        "stab_slip_low_mu_q15": V(q15(slip_at_adhesion_share(s, s["controller.stab_adhesion_share"])),
+                                  "controller.stab_adhesion_share"),
         "abs_slip_target_q15": V(q15(optimal_slip(s)), "tyre.mf_B"),
         "abs_slip_on_q15": V(q15(s["abs.slip_on"]), "abs.slip_on"),
         "abs_slip_band_q15": V(q15(s["abs.slip_band"]), "abs.slip_band"),

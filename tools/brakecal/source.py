@@ -197,6 +197,9 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "eff_z_fade": ("float", open_unit, None),
         "r13h_k_coeff": ("float", half_open_unit, None),
         "rear_limit": ("str", one_of("curve_i", "r13h"), None),
+        "r13h_z_end": ("float", open_unit, None),
+        "stab_slip_margin": ("float", open_unit, None),
+        "stab_adhesion_share": ("float", open_unit, None),
         "eff_q_speed_mps": ("float_list", all_of(each(NONNEG), strictly_increasing), ("calib", "eff_q_speed_mmps")),
         "eff_q_force_N": ("float_list", all_of(each(NONNEG), strictly_increasing), ("calib", "eff_q_force_N")),
         "curve_i_z": ("float_list", all_of(each(closed_unit), strictly_increasing), ("calib", "curve_i_z_q15")),
@@ -539,6 +542,25 @@ def optimal_slip(s: Source) -> float:
     for _ in range(200):
         mid = 0.5 * (lo + hi)
         if x_of(mid) < x_star:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def slip_at_adhesion_share(s: Source, share: float) -> float:
+    """|slip| at which the Magic Formula reaches share (0 < share < 1) of its peak, below the
+    peak (where it rises monotonically): bisection on k in [0, optimal_slip]."""
+    b, c, e = s["tyre.mf_B"], s["tyre.mf_C"], s["tyre.mf_E"]
+
+    def mf(k: float) -> float:
+        bk = b * k
+        return math.sin(c * math.atan(bk - e * (bk - math.atan(bk))))
+
+    lo, hi = 0.0, optimal_slip(s)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mf(mid) < share:
             lo = mid
         else:
             hi = mid
