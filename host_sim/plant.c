@@ -4,6 +4,8 @@
 #include <math.h>
 #include <stddef.h>
 
+#include "thermal.h"
+
 #define TWO_PI 6.283185307179586
 #define RPM_PER_RADPS (60.0 / TWO_PI)
 #define BATTERY_ITERATIONS 4 /* terminal voltage fixed point; R is milliohms, converges in 2 */
@@ -287,8 +289,30 @@ static bool params_ok(const plant_params_t *p)
           p->cell_r_ref_temp_C <= PLANT_BATTERY_TEMP_MAX_C)) {
         return false;
     }
+    for (int a = 0; a < PLANT_THERMAL_AXLES; a++) {
+        if (!(p->motor_heat_capacity_J_per_K[a] > 0.0 && p->motor_thermal_resistance_K_per_W[a] > 0.0 &&
+              isfinite(p->motor_heat_capacity_J_per_K[a]) && isfinite(p->motor_thermal_resistance_K_per_W[a]))) {
+            return false;
+        }
+    }
+    if (!(p->inverter_heat_capacity_J_per_K > 0.0 && p->inverter_thermal_resistance_K_per_W > 0.0 &&
+          isfinite(p->inverter_heat_capacity_J_per_K) && isfinite(p->inverter_thermal_resistance_K_per_W) &&
+          p->coolant_temp_C >= PLANT_MOTOR_TEMP_MIN_C && p->coolant_temp_C < p->motor_derate_start_C &&
+          p->coolant_temp_C < p->inverter_derate_start_C && p->motor_derate_limit_C > p->motor_derate_start_C &&
+          p->inverter_derate_limit_C > p->inverter_derate_start_C && isfinite(p->motor_derate_limit_C) &&
+          isfinite(p->inverter_derate_limit_C))) {
+        return false;
+    }
     return p->gear_eff <= 1.0 && p->cells_series > 0 && p->cells_parallel > 0 &&
            (p->hyd_mode == PLANT_HYD_FIXED || p->hyd_mode == PLANT_HYD_INDEPENDENT);
+}
+
+static double thermal_factor(const plant_t *pl, int axle)
+{
+    const plant_params_t *p = pl->p;
+    double fm = thermal_derate(pl->motor_temp_C[axle], p->motor_derate_start_C, p->motor_derate_limit_C);
+    double fi = thermal_derate(pl->inverter_temp_C[axle], p->inverter_derate_start_C, p->inverter_derate_limit_C);
+    return fm < fi ? fm : fi;
 }
 
 static void update_battery_report(plant_t *pl)
@@ -297,7 +321,9 @@ static void update_battery_report(plant_t *pl)
     pl->battery_ocv_V = cell_ocv(p, pl->soc) * (double)p->cells_series;
     pl->battery_voltage_V = pl->battery_ocv_V + pl->battery_current_A * pack_resistance(pl, pl->battery_current_A);
     for (int a = 0; a < PLANT_AXLES; a++) {
-        pl->regen_avail_Nm[a] = regen_avail(pl, a);
+        pl->thermal_derate[a] = thermal_factor(pl, a);
+        pl->regen_avail_Nm[a] = pl->thermal_derate[a] < 1.0 ? regen_avail(pl, a) * pl->thermal_derate[a]
+                                                             : regen_avail(pl, a);
     }
 }
 
@@ -326,6 +352,8 @@ int plant_init(plant_t *pl, const plant_params_t *p, double v0_mps, double soc0,
         pl->motor_speed_radps[a] = gear_ratio(p, a) * v0_mps / p->wheel_radius_m;
         pl->motor_torque_gain[a] = 1.0;
         pl->hyd_pressure_gain[a] = 1.0;
+        pl->motor_temp_C[a] = p->coolant_temp_C;
+        pl->inverter_temp_C[a] = p->coolant_temp_C;
     }
     double fz_total = p->mass_kg * p->gravity_mps2 * cos(pl->grade_rad);
     for (int i = 0; i < PLANT_WHEELS; i++) {
@@ -376,6 +404,8 @@ typedef struct {
     double alpha_m;  /* motor torque lag factor */
     double cos_t;    /* road grade */
     double sin_t;
+    double decay_motor[PLANT_AXLES]; /* thermal nodes' step decay (thermal_decay) */
+    double decay_inverter;
 } substep_k_t;
 
 static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
@@ -433,6 +463,12 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         req = clamp(req * pl->motor_torque_gain[a], -env, env);
         double t = pl->motor_torque_Nm[a] + (req - pl->motor_torque_Nm[a]) * alpha_m;
         pl->motor_torque_Nm[a] = clamp(t, -env, env);
+        /* A hot inverter limits its generating current whatever it is asked
+         * (a motor gain fault included): regen stays within the derated envelope. */
+        if (pl->thermal_derate[a] < 1.0 && pl->motor_torque_Nm[a] * wm < 0.0) {
+            double cap = env * pl->thermal_derate[a];
+            pl->motor_torque_Nm[a] = clamp(pl->motor_torque_Nm[a], -cap, cap);
+        }
         /* The CVT path has a clutch (Yang 2020 Fig. 5): with no torque asked
          * and the torque decayed, it opens and the idle ISG and CVT cost nothing. */
         declutched[a] = a == PLANT_AXLE_FRONT && p->cvt_ratio > 0.0 && req == 0.0 &&
@@ -514,6 +550,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
 
     /* Motors, gears and inverters with the mid-substep motor speed. */
     double p_e[PLANT_AXLES];
+    double motor_loss[PLANT_AXLES];
     for (int a = 0; a < PLANT_AXLES; a++) {
         double wm_mid = gear_ratio(p, a) * 0.5 * (w_mid[2 * a] + w_mid[2 * a + 1]);
         double t = pl->motor_torque_Nm[a];
@@ -521,6 +558,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         double loss = declutched[a] ? 0.0 : motor_loss_W(p, a, t, wm_mid);
         e->gear_loss_J += p_shaft * (1.0 - factor[a]) * dt;
         e->motor_loss_J += loss * dt;
+        motor_loss[a] = loss;
         p_e[a] = p_shaft + loss;
         pl->motor_power_W[a] = p_e[a];
         pl->motor_speed_radps[a] = gear_ratio(p, a) * 0.5 * (pl->w_radps[2 * a] + pl->w_radps[2 * a + 1]);
@@ -546,8 +584,13 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     double p_term_in = v_bus * i_batt;
     double p_chem_in = ocv * i_batt;
     for (int a = 0; a < PLANT_AXLES; a++) {
-        e->inverter_loss_J += (v_bus * i_inv[a] - p_e[a]) * dt;
+        const double inv_loss_W = v_bus * i_inv[a] - p_e[a];
+        e->inverter_loss_J += inv_loss_W * dt;
         pl->inverter_current_A[a] = i_inv[a];
+        pl->motor_temp_C[a] = thermal_step_C(pl->motor_temp_C[a], motor_loss[a], p->coolant_temp_C,
+                                             p->motor_thermal_resistance_K_per_W[a], sk->decay_motor[a]);
+        pl->inverter_temp_C[a] = thermal_step_C(pl->inverter_temp_C[a], inv_loss_W, p->coolant_temp_C,
+                                                p->inverter_thermal_resistance_K_per_W, sk->decay_inverter);
     }
     e->battery_loss_J += (p_term_in - p_chem_in) * dt;
     if (p_chem_in >= 0.0) {
@@ -608,6 +651,10 @@ int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s)
     sk.alpha_m = p->motor_tau_s > 0.0 ? 1.0 - exp(-sk.dt / p->motor_tau_s) : 1.0;
     sk.cos_t = cos(pl->grade_rad);
     sk.sin_t = sin(pl->grade_rad);
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        sk.decay_motor[a] = thermal_decay(sk.dt, p->motor_thermal_resistance_K_per_W[a], p->motor_heat_capacity_J_per_K[a]);
+    }
+    sk.decay_inverter = thermal_decay(sk.dt, p->inverter_thermal_resistance_K_per_W, p->inverter_heat_capacity_J_per_K);
     for (int i = 0; i < n; i++) {
         substep(pl, cmd, &sk);
     }
@@ -627,6 +674,22 @@ int plant_set_battery_temp(plant_t *pl, double temp_C)
     }
     pl->battery_temp_C = temp_C;
     pl->ambient_temp_C = temp_C;
+    update_battery_report(pl);
+    return PLANT_OK;
+}
+
+int plant_set_motor_temp(plant_t *pl, double temp_C)
+{
+    if (pl == NULL || pl->p == NULL) {
+        return PLANT_ERR_NULL;
+    }
+    if (!(temp_C >= PLANT_MOTOR_TEMP_MIN_C && temp_C <= PLANT_MOTOR_TEMP_MAX_C)) {
+        return PLANT_ERR_PARAM;
+    }
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        pl->motor_temp_C[a] = temp_C;
+        pl->inverter_temp_C[a] = temp_C;
+    }
     update_battery_report(pl);
     return PLANT_OK;
 }

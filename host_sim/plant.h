@@ -29,6 +29,12 @@
  * shaft torque follows the request and the motor's iron and mechanical
  * losses are drawn from the battery, P_e = T w + losses, so a run without
  * regen ends with a small net battery discharge.
+ * Heat: each motor (winding and stator) and each inverter (power module) is
+ * one lumped node over a thermal resistance to the coolant (thermal.h),
+ * heated by exactly the motor and inverter losses of the energy account;
+ * the losses themselves do not depend on temperature. Each inverter derates
+ * its available regen torque (its report and what its motor delivers) by the
+ * lower of its motor's and its own factor; drive torque is not derated.
  */
 #ifndef PLANT_H
 #define PLANT_H
@@ -56,6 +62,11 @@
 #define PLANT_BATTERY_TEMP_MAX_C 60.0
 #define PLANT_BATTERY_TEMP_DEFAULT_C 25.0
 #define PLANT_KELVIN_OFFSET 273.15
+/* Initial motor and inverter temperatures the model accepts (sil
+ * --motor-temp-c): from the automotive -40 degC cold soak to 200 degC, above
+ * every derating limit (such a part gives no regen until it cools). */
+#define PLANT_MOTOR_TEMP_MIN_C (-40.0)
+#define PLANT_MOTOR_TEMP_MAX_C 200.0
 #define PLANT_CLUTCH_OPEN_NM 0.05 /* front clutch of a CVT path opens below this torque with none asked */
 
 /* Actuator requests for one tick, SI. */
@@ -118,7 +129,12 @@ typedef struct {
     double motor_torque_Nm[PLANT_AXLES]; /* actual shaft torque */
     double motor_speed_radps[PLANT_AXLES];
     double motor_power_W[PLANT_AXLES];   /* electrical, + drawn */
-    double regen_avail_Nm[PLANT_AXLES];  /* inverter's report: envelope and current limit */
+    double regen_avail_Nm[PLANT_AXLES];  /* inverter's report: envelope and current limit, x thermal_derate */
+    /* Lumped thermal nodes (host_sim/thermal.h), heated by the motor loss and
+     * the inverter loss of the energy account, cooled to p->coolant_temp_C. */
+    double motor_temp_C[PLANT_AXLES];    /* winding and stator */
+    double inverter_temp_C[PLANT_AXLES]; /* power module */
+    double thermal_derate[PLANT_AXLES];  /* 0..1: the lower of motor's and inverter's derating */
     double hyd_pressure_kPa[PLANT_AXLES];   /* circuit pressure of each axle */
     double abs_valve_kPa[PLANT_WHEELS];     /* ABS valve state: a wheel's pressure under slip control */
     double wheel_pressure_kPa[PLANT_WHEELS];/* min(axle circuit, valve) when its ABS acts, else the axle's */
@@ -158,6 +174,11 @@ int plant_init(plant_t *pl, const plant_params_t *p, double v0_mps, double soc0,
  * PLANT_BATTERY_TEMP_MAX_C; plant_init sets PLANT_BATTERY_TEMP_DEFAULT_C),
  * before the first step. Returns PLANT_OK, PLANT_ERR_NULL or PLANT_ERR_PARAM. */
 int plant_set_battery_temp(plant_t *pl, double temp_C);
+
+/* Set both motors and both inverters to temp_C (PLANT_MOTOR_TEMP_MIN_C ..
+ * PLANT_MOTOR_TEMP_MAX_C; plant_init sets p->coolant_temp_C), before the
+ * first step. Returns PLANT_OK, PLANT_ERR_NULL or PLANT_ERR_PARAM. */
+int plant_set_motor_temp(plant_t *pl, double temp_C);
 
 /* Advance dt_s (> 0, a controller tick) under cmd, in whole substeps of at
  * most PLANT_SUBSTEP_S. Returns PLANT_OK or PLANT_ERR_NULL. */

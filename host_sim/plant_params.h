@@ -22,6 +22,7 @@
 #define PLANT_LOSS_EMPIRICAL 0 /* motor_k_* map, the same for both motors */
 #define PLANT_LOSS_PMSM 1      /* Yang 2020 eqs. 5-9 per motor (pmsm_* fields) */
 #define PLANT_PMSM_AXLES 2     /* front, rear */
+#define PLANT_THERMAL_AXLES 2  /* motor thermal nodes: front, rear */
 
 typedef struct {
     char name[PLANT_NAME_LEN];
@@ -126,6 +127,22 @@ typedef struct {
     double cvt_drop_underdrive;   /* drop for i < 1 */
     double cvt_drop_overdrive;    /* drop for i >= 1 */
     double cvt_drag_torque_Nm;
+
+    /* Lumped thermal nodes (host_sim/thermal.h): each motor's winding and
+     * stator [front, rear] and each inverter's power module (both axles
+     * alike), C dT/dt = P_loss - (T - coolant_temp_C) / R. An inverter's
+     * available regen torque is derated linearly from full at a part's
+     * *_derate_start_C to 0 at its *_derate_limit_C, the lower of its motor
+     * and itself. */
+    double coolant_temp_C;
+    double motor_heat_capacity_J_per_K[PLANT_THERMAL_AXLES];
+    double motor_thermal_resistance_K_per_W[PLANT_THERMAL_AXLES];
+    double motor_derate_start_C;
+    double motor_derate_limit_C;
+    double inverter_heat_capacity_J_per_K;
+    double inverter_thermal_resistance_K_per_W;
+    double inverter_derate_start_C;
+    double inverter_derate_limit_C;
 } plant_params_t;
 
 #endif /* PLANT_PARAMS_H */

@@ -181,6 +181,21 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "cell_r_activation_K": V(s["battery.cell_r_activation_K"], "battery.cell_r_activation_K"),
         "cell_heat_capacity_J_per_K": V(s["battery.cell_heat_capacity_J_per_K"], "battery.cell_heat_capacity_J_per_K"),
         "cell_conductance_W_per_K": V(s["battery.cell_conductance_W_per_K"], "battery.cell_conductance_W_per_K"),
+        "coolant_temp_C": V(s["thermal.coolant_temp_C"], "thermal.coolant_temp_C"),
+        "motor_heat_capacity_J_per_K": V([s["thermal.motor_front_heat_capacity_J_per_K"],
+                                          s["thermal.motor_rear_heat_capacity_J_per_K"]],
+                                         "thermal.motor_front_heat_capacity_J_per_K"),
+        "motor_thermal_resistance_K_per_W": V([s["thermal.motor_front_thermal_resistance_K_per_W"],
+                                               s["thermal.motor_rear_thermal_resistance_K_per_W"]],
+                                              "thermal.motor_front_thermal_resistance_K_per_W"),
+        "motor_derate_start_C": V(s["thermal.motor_derate_start_C"], "thermal.motor_derate_start_C"),
+        "motor_derate_limit_C": V(s["thermal.motor_derate_limit_C"], "thermal.motor_derate_limit_C"),
+        "inverter_heat_capacity_J_per_K": V(s["thermal.inverter_heat_capacity_J_per_K"],
+                                            "thermal.inverter_heat_capacity_J_per_K"),
+        "inverter_thermal_resistance_K_per_W": V(s["thermal.inverter_thermal_resistance_K_per_W"],
+                                                 "thermal.inverter_thermal_resistance_K_per_W"),
+        "inverter_derate_start_C": V(s["thermal.inverter_derate_start_C"], "thermal.inverter_derate_start_C"),
+        "inverter_derate_limit_C": V(s["thermal.inverter_derate_limit_C"], "thermal.inverter_derate_limit_C"),
     }
     plant.update(_plant_pmsm_cvt(s))
     return calib, plant

@@ -189,6 +189,19 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "cell_heat_capacity_J_per_K": ("float", POS, None),
         "cell_conductance_W_per_K": ("float", NONNEG, None),
     },
+    "thermal": {
+        "coolant_temp_C": ("float", ge(-40.0), None),
+        "motor_front_heat_capacity_J_per_K": ("float", POS, None),
+        "motor_front_thermal_resistance_K_per_W": ("float", POS, None),
+        "motor_rear_heat_capacity_J_per_K": ("float", POS, None),
+        "motor_rear_thermal_resistance_K_per_W": ("float", POS, None),
+        "motor_derate_start_C": ("float", ge(-40.0), None),
+        "motor_derate_limit_C": ("float", ge(-40.0), None),
+        "inverter_heat_capacity_J_per_K": ("float", POS, None),
+        "inverter_thermal_resistance_K_per_W": ("float", POS, None),
+        "inverter_derate_start_C": ("float", ge(-40.0), None),
+        "inverter_derate_limit_C": ("float", ge(-40.0), None),
+    },
     "controller": {
         "tick_us": ("int", gt(0), None),
         "strategy": ("str", one_of("curve_i", "efficiency", "ideal_motor_first"), None),
@@ -448,6 +461,12 @@ def _cross_checks(s: Source) -> None:
         f"must be above the OCV at full {ocv[-1]!r} and at most cell_v_max_V {vmax!r} (got {vchg!r})")
     req(s["battery.charge_temp_full_C"] > s["battery.charge_temp_min_C"], "battery.charge_temp_full_C",
         f"must be > charge_temp_min_C {s['battery.charge_temp_min_C']!r} (got {s['battery.charge_temp_full_C']!r})")
+    for part in ("motor", "inverter"):
+        start, limit = s[f"thermal.{part}_derate_start_C"], s[f"thermal.{part}_derate_limit_C"]
+        req(start > s["thermal.coolant_temp_C"], f"thermal.{part}_derate_start_C",
+            f"must be > coolant_temp_C {s['thermal.coolant_temp_C']!r} (got {start!r})")
+        req(limit > start, f"thermal.{part}_derate_limit_C",
+            f"must be > {part}_derate_start_C {start!r} (got {limit!r})")
     req(s["controller.regen_fade_start_rpm"] > s["controller.regen_cutoff_rpm"], "controller.regen_fade_start_rpm",
         f"must be > regen_cutoff_rpm {s['controller.regen_cutoff_rpm']!r} (got {s['controller.regen_fade_start_rpm']!r})")
     req(s["controller.eff_z_split"] < s["controller.eff_z_fade"] < s["controller.z_emergency_on"], "controller.eff_z_fade",
