@@ -208,6 +208,12 @@ int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, cons
     fprintf(f, "  \"ticks\": %llu,\n", (unsigned long long)s->ticks);
     field_num(f, "t_demand_lost_s", s->t_demand_lost_s, false);
     field_num(f, "traction_after_demand_loss_max_Nm", s->traction_after_demand_loss_max_Nm, false);
+    field_num(f, "motor_temp0_C", cfg->motor_temp_set ? cfg->motor_temp_C : cfg->plant->coolant_temp_C, false);
+    field_num(f, "motor_temp_max_front_C", s->motor_temp_max_C[PLANT_AXLE_FRONT], false);
+    field_num(f, "motor_temp_max_rear_C", s->motor_temp_max_C[PLANT_AXLE_REAR], false);
+    field_num(f, "inverter_temp_max_front_C", s->inverter_temp_max_C[PLANT_AXLE_FRONT], false);
+    field_num(f, "inverter_temp_max_rear_C", s->inverter_temp_max_C[PLANT_AXLE_REAR], false);
+    field_num(f, "regen_derated_s", s->regen_derated_s, false);
     write_faults(f, cfg, s);
     if (rt != NULL) {
         write_realtime(f, rt);
@@ -297,7 +303,7 @@ int report_trace_row(report_trace_t *t, const sil_tick_t *k)
     const brake_outputs_t *o = k->out;
     fprintf(t->f,
             "%.4f,%.5f,%.4f,%.5f,%u,%.4f,%.4f,%.2f,%.2f,%d,%d,%d,%d,%d,%.2f,%.2f,%.4f,%.4f,%.2f,%.6f,"
-            "%.5f,%.5f,%.5f,%.5f,%u,%u,%.5f\n",
+            "%.5f,%.5f,%.5f,%.5f,%u,%u,%.5f,%.4f,%.4f,%.5f,%.5f,%.3f,%.3f,%.3f,%.3f\n",
             pl->time_s, pl->v_mps, o->speed_est_mmps / 1000.0, o->z_q15 / 32768.0, (unsigned)o->mode,
             pl->motor_torque_Nm[PLANT_AXLE_FRONT], pl->motor_torque_Nm[PLANT_AXLE_REAR],
             pl->hyd_pressure_kPa[PLANT_AXLE_FRONT], pl->hyd_pressure_kPa[PLANT_AXLE_REAR],
@@ -305,7 +311,10 @@ int report_trace_row(report_trace_t *t, const sil_tick_t *k)
             (int)o->force_hyd_rear_N, (int)o->force_demand_N, k->brake_force_front_N, k->brake_force_rear_N,
             pl->battery_current_A, pl->battery_voltage_V, pl->e.terminal_in_J, pl->soc, pl->slip[0],
             pl->slip[1], pl->slip[2], pl->slip[3], (unsigned)o->abs_active_mask, (unsigned)o->diag_active_mask,
-            k->z_driver);
+            k->z_driver, pl->regen_avail_Nm[PLANT_AXLE_FRONT], pl->regen_avail_Nm[PLANT_AXLE_REAR],
+            pl->thermal_derate[PLANT_AXLE_FRONT], pl->thermal_derate[PLANT_AXLE_REAR],
+            pl->motor_temp_C[PLANT_AXLE_FRONT], pl->motor_temp_C[PLANT_AXLE_REAR],
+            pl->inverter_temp_C[PLANT_AXLE_FRONT], pl->inverter_temp_C[PLANT_AXLE_REAR]);
     return ferror(t->f) ? REPORT_ERR_IO : REPORT_OK;
 }
 

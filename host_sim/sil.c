@@ -392,6 +392,12 @@ static int check_config(const sil_config_t *c, char *err, size_t n)
                  PLANT_BATTERY_TEMP_MAX_C, c->battery_temp_C);
         return SIL_ERR_PARAM;
     }
+    if (c->motor_temp_set &&
+        !(c->motor_temp_C >= PLANT_MOTOR_TEMP_MIN_C && c->motor_temp_C <= PLANT_MOTOR_TEMP_MAX_C)) {
+        snprintf(err, n, "--motor-temp-c: must be in [%g, %g] degC (got %g)", PLANT_MOTOR_TEMP_MIN_C,
+                 PLANT_MOTOR_TEMP_MAX_C, c->motor_temp_C);
+        return SIL_ERR_PARAM;
+    }
     if (!(fabs(c->grade_pct) <= 50.0)) {
         snprintf(err, n, "--grade-pct: must be within +-50 (got %g)", c->grade_pct);
         return SIL_ERR_PARAM;
@@ -504,6 +510,10 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         snprintf(err, err_len, "--battery-temp-c: rejected by the plant (got %g)", cfg->battery_temp_C);
         return SIL_ERR_PARAM;
     }
+    if (cfg->motor_temp_set && plant_set_motor_temp(&pl, cfg->motor_temp_C) != PLANT_OK) {
+        snprintf(err, err_len, "--motor-temp-c: rejected by the plant (got %g)", cfg->motor_temp_C);
+        return SIL_ERR_PARAM;
+    }
     /* Split mu: the left wheels (FL, RL) and the right wheels (FR, RR). */
     const double mu_side[2] = {cfg->mu_left > 0.0 ? cfg->mu_left : cfg->mu,
                                cfg->mu_right > 0.0 ? cfg->mu_right : cfg->mu};
@@ -533,6 +543,10 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     s->launch = cfg->launch;
     s->regen_off_time_s = -1.0;
     s->t_demand_lost_s = NAN;
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        s->motor_temp_max_C[a] = pl.motor_temp_C[a];
+        s->inverter_temp_max_C[a] = pl.inverter_temp_C[a];
+    }
     for (size_t i = 0; i < SIL_FAULTS_MAX; i++) {
         s->faults[i] = (sil_fault_result_t){.detected_id = -1, .t_detect_s = NAN,
                                             .curve_i_violation_actual_after_detect_s = 0.0};
@@ -695,6 +709,13 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         }
         if (out.mode == BRAKE_MODE_EMERGENCY) {
             s->emergency_s += dt;
+        }
+        for (int a = 0; a < PLANT_AXLES; a++) {
+            s->motor_temp_max_C[a] = fmax(s->motor_temp_max_C[a], pl.motor_temp_C[a]);
+            s->inverter_temp_max_C[a] = fmax(s->inverter_temp_max_C[a], pl.inverter_temp_C[a]);
+        }
+        if (pl.thermal_derate[PLANT_AXLE_FRONT] < 1.0 || pl.thermal_derate[PLANT_AXLE_REAR] < 1.0) {
+            s->regen_derated_s += dt;
         }
         if (out.abs_active_mask != 0u) {
             s->abs_active_s += dt;

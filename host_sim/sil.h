@@ -155,6 +155,8 @@ typedef struct {
     double soc0;                     /* 0..1 */
     bool battery_temp_set;           /* battery_temp_C given; else PLANT_BATTERY_TEMP_DEFAULT_C */
     double battery_temp_C;           /* initial pack and ambient temperature (plant_set_battery_temp) */
+    bool motor_temp_set;             /* motor_temp_C given; else the coolant temperature */
+    double motor_temp_C;             /* initial motor and inverter temperature (plant_set_motor_temp) */
     double grade_pct;
     double max_time_s;               /* <= 0: default (cycle length, or SIL_MAX_TIME_BRAKE_S) */
     double plant_substep_s;          /* <= 0: PLANT_SUBSTEP_S; set for convergence checks */
@@ -233,6 +235,12 @@ typedef struct {
     double energy_balance_error_pct;
     double energy_residual_J;
     double soc_end;
+    /* Thermal nodes (plant_t motor_temp_C, inverter_temp_C), [front, rear]:
+     * the highest temperature of the run, the initial one included, and the
+     * time with either inverter's regen torque thermally derated. */
+    double motor_temp_max_C[PLANT_AXLES];
+    double inverter_temp_max_C[PLANT_AXLES];
+    double regen_derated_s;
     double regen_off_time_s;         /* last tick with regen torque commanded (-1: never) */
     double emergency_s;              /* time in BRAKE_MODE_EMERGENCY */
     double abs_active_s;             /* time with a wheel under ABS slip control */

@@ -55,6 +55,9 @@ static const char usage[] =
     "  --battery-temp-c T  initial pack and ambient temperature in degC, -40..60 (default 25);\n"
     "                      the BMS derates charge when cold and accepts none below the\n"
     "                      calibration's charge_temp_min_C\n"
+    "  --motor-temp-c T    initial temperature of both motors and both inverters in degC,\n"
+    "                      -40..200 (default: the calibration's coolant_temp_C); a hot part\n"
+    "                      derates its regen torque (thermal.* in the vehicle file)\n"
     "  --grade-pct G       road grade in percent, + uphill (default 0)\n"
     "  --max-time S        stop after S simulated seconds (default: cycle length, or 600)\n"
     "  --summary-json FILE write the run summary (atomic)\n"
@@ -192,6 +195,7 @@ int main(int argc, char **argv)
     double mu = 0.85;
     double mu_left = NAN;
     double battery_temp_C = NAN;
+    double motor_temp_C = NAN;
     double mu_right = NAN;
     double soc0 = 0.40;
     double grade = 0.0;
@@ -236,9 +240,10 @@ int main(int argc, char **argv)
                                   &ecu_trace, &ctrl_trace_path, &rt_priority_s, &ecu_cpu_s, &key_file,
                                   &fv_dir};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
-                                  "--trace-every", "--ramp-s", "--mu-left", "--mu-right", "--battery-temp-c"};
+                                  "--trace-every", "--ramp-s", "--mu-left", "--mu-right", "--battery-temp-c",
+                                  "--motor-temp-c"};
         double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s, &mu_left, &mu_right,
-                             &battery_temp_C};
+                             &battery_temp_C, &motor_temp_C};
         bool known = false;
         for (size_t k = 0; k < sizeof str_opts / sizeof str_opts[0] && !known; k++) {
             if (strcmp(opt, str_opts[k]) == 0) {
@@ -476,6 +481,8 @@ int main(int argc, char **argv)
         .soc0 = soc0,
         .battery_temp_set = !isnan(battery_temp_C),
         .battery_temp_C = isnan(battery_temp_C) ? 0.0 : battery_temp_C,
+        .motor_temp_set = !isnan(motor_temp_C),
+        .motor_temp_C = isnan(motor_temp_C) ? 0.0 : motor_temp_C,
         .grade_pct = grade,
         .max_time_s = max_time,
         .with_bound = true,

@@ -19,7 +19,8 @@ TRACE_COLUMNS = (
     "hyd_pressure_front_kPa,hyd_pressure_rear_kPa,force_regen_front_N,force_regen_rear_N,"
     "force_hyd_front_N,force_hyd_rear_N,force_demand_N,brake_force_front_N,brake_force_rear_N,"
     "battery_current_A,battery_voltage_V,battery_energy_J,soc,slip_fl,slip_fr,slip_rl,slip_rr,abs_active,"
-    "diag_active,z_driver"
+    "diag_active,z_driver,regen_avail_front_Nm,regen_avail_rear_Nm,thermal_derate_front,thermal_derate_rear,"
+    "motor_temp_front_C,motor_temp_rear_C,inverter_temp_front_C,inverter_temp_rear_C"
 ).split(",")
 SUMMARY_KEYS = [
     "vehicle", "strategy", "scenario", "z", "v0_kmh", "mu", "soc0", "kinetic_energy_J",
