@@ -11,7 +11,7 @@ each inverter reports its temperature-derated regen torque
 Finding with the shipped parameters (tables/*.toml [thermal]): the descent
 needs about 9 kW of braking (ma2020; 12 kW for yang2020), below the
 continuous rating of one of the car's two motors, so from the coolant
-temperature the windings level off near 122 degC (yang2020: 108 and 120),
+temperature the windings level off near 102 degC (yang2020: 97 and 100),
 below the 140 degC derating start: no derating. The derating
 and the friction brake taking over are shown with the motors hot at the top
 of the descent (--motor-temp-c at the winding's derating limit, as after a
@@ -118,11 +118,14 @@ def test_descent_hot_start_regen_derated_below_envelope(runs):
     derated = [i for i, f in enumerate(h["thermal_derate_front"]) if f < 1.0]
     assert derated
     # The inverter's report is the derated one: below the cold run's (envelope
-    # and current limit) on every derated tick, by the factor.
+    # and current limit) on every derated tick, by the factor. 1 %: the
+    # envelope is constant power here (torque ~ 1 / speed) and the two runs'
+    # speeds may differ by SPEED_DIFF_MAX_MPS, 0.3 % of 16.7 m/s.
     for i in derated[::200]:
         cold_avail = c["regen_avail_front_Nm"][i]
-        assert h["regen_avail_front_Nm"][i] <= cold_avail * h["thermal_derate_front"][i] + 0.01
-        assert h["regen_avail_front_Nm"][i] < cold_avail
+        assert h["regen_avail_front_Nm"][i] <= cold_avail * h["thermal_derate_front"][i] * 1.01 + 0.01
+        if h["thermal_derate_front"][i] < 0.99:
+            assert h["regen_avail_front_Nm"][i] < cold_avail
     # The regen torque itself falls below what the cold motor delivers (a
     # tenth of a newton metre: the trace's torque resolution is 1e-4).
     below = [i for i in derated if abs(h["motor_torque_front_Nm"][i]) < abs(c["motor_torque_front_Nm"][i]) - 0.1]
@@ -160,12 +163,12 @@ def test_descent_hot_start_temps_never_exceed_limits(runs):
 def test_descent_hot_start_friction_takes_over_speed_unchanged(runs):
     _, (sc, c), (s, h) = runs
     assert s["cycle_followed"] is True
-    assert s["diag_faults_seen"] == 0
     # Friction takes over what regen cannot: more friction energy, the same
-    # speed and the same total braking force as from the coolant temperature.
-    assert s["friction_energy_J"] > sc["friction_energy_J"] + 50e3
+    # speed as from the coolant temperature, and nothing the monitors notice.
     dv = max(abs(a - b) for a, b in zip(h["speed_mps"], c["speed_mps"]))
     assert dv <= SPEED_DIFF_MAX_MPS, f"speed differs from the cold run by {dv:.4f} m/s"
+    assert s["friction_energy_J"] > sc["friction_energy_J"] + 50e3
+    assert s["diag_faults_seen"] == 0
     took_over = [i for i in range(len(h["time_s"]))
                  if h["thermal_derate_front"][i] < 1.0
                  and abs(h["motor_torque_front_Nm"][i]) < abs(c["motor_torque_front_Nm"][i]) - 0.1]
