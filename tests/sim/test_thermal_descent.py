@@ -211,3 +211,19 @@ def test_sil_motor_temp_at_coolant_stop_identical_to_default(tmp_path, vehicle):
         out.append(json.loads(js.read_text()))
     assert out[0] == out[1]
     assert out[0]["regen_derated_s"] == 0.0
+
+
+@pytest.mark.parametrize("vehicle", VEHICLES)
+@pytest.mark.parametrize("cycle", ["hwfet", "us06", "wltc_class3"])
+def test_sil_fast_cycle_from_coolant_never_derated(tmp_path, vehicle, cycle):
+    """The clean runs stay what they were: a winding's continuous rating holds
+    at every speed, so even the fastest shipped cycles never derate regen."""
+    th = thermal_params(vehicle)
+    js = tmp_path / "s.json"
+    p = subprocess.run([SIL, "--vehicle", vehicle, "--cycle", os.path.join(ROOT, "tables", "cycles", f"{cycle}.csv"),
+                        "--summary-json", str(js)], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    s = json.loads(js.read_text())
+    assert s["regen_derated_s"] == 0.0
+    assert max(s["motor_temp_max_front_C"], s["motor_temp_max_rear_C"]) < th["motor_derate_start_C"]
+    assert max(s["inverter_temp_max_front_C"], s["inverter_temp_max_rear_C"]) < th["inverter_derate_start_C"]
