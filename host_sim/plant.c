@@ -6,6 +6,8 @@
 
 #include "thermal.h"
 
+_Static_assert(PLANT_THERMAL_AXLES == PLANT_AXLES, "one motor thermal node per axle");
+
 #define TWO_PI 6.283185307179586
 #define RPM_PER_RADPS (60.0 / TWO_PI)
 #define BATTERY_ITERATIONS 4 /* terminal voltage fixed point; R is milliohms, converges in 2 */
