@@ -45,10 +45,10 @@ int32_t strategy_rear_r13h_max_N(const brake_calib_t *calib, int32_t z_q15)
     const int64_t rear_load_q15 = FXP_Q15_ONE - distrib_curve_i_front_share_q15(calib, z);
     const int32_t line_N = fxp_sat_i32(((int64_t)calib->weight_N * r13h_k_max_q15(calib, z) * rear_load_q15) >>
                                        (2 * FXP_Q15_SHIFT));
-    /* Planned inside the line by STRATEGY_R13H_MARGIN_PCT, so the applied
-     * rear stays within it despite the applied-force observer's model of
-     * the actuators (applied.h). */
-    return line_N - (int32_t)(((int64_t)line_N * STRATEGY_R13H_MARGIN_PCT + 99) / 100);
+    /* Planned inside the line by STRATEGY_R13H_MARGIN_PERMILLE (rounded up),
+     * so the applied rear stays within it despite the applied-force
+     * observer's model of the actuators (applied.h). */
+    return line_N - (int32_t)((((int64_t)line_N * STRATEGY_R13H_MARGIN_PERMILLE) + 999) / 1000);
 }
 
 int32_t strategy_fade_q15(const brake_calib_t *calib, int32_t z_q15)

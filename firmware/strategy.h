@@ -36,10 +36,10 @@
 #define STRATEGY_R13H_Z_MIN_q15 3277 /* 0.10 */
 /* R13-H front-before-rear lock order holds for 0.15 <= z <= 0.8. */
 #define STRATEGY_R13H_Z_ORDER_q15 4915 /* 0.15 */
-/* The rear allowance is planned this far (percent) inside the R13-H line:
- * a design margin for the applied-force observer's model of the actuators,
- * whose predicted rear the plant's can exceed by a few newtons. */
-#define STRATEGY_R13H_MARGIN_PCT 1
+/* The rear allowance is planned this far (per mille: 1 %) inside the R13-H
+ * line: a design margin for the applied-force observer's model of the
+ * actuators, whose predicted rear the plant's can exceed by a few newtons. */
+#define STRATEGY_R13H_MARGIN_PERMILLE 10
 
 typedef struct {
     distrib_t split;              /* regen and hydraulic forces per axle, N */

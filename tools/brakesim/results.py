@@ -35,14 +35,15 @@ NOT_FOLLOWED = "†"   # marks the figures of a run whose car did not follow its
 NOT_FOLLOWED_NOTE = (f"{NOT_FOLLOWED} The car did not follow the cycle (more than 2 % of its distance short or more "
                      "than 1 m/s RMS off its speed, the SIL's SIL_TRACE_* limits): its figures are for the slower "
                      "trace it drove, not for the cycle, and are not comparable with other vehicles' on that cycle.")
-# Strategy variants: name in the tables and file names -> sil options. The rear
-# limit r13h only changes the efficiency strategy's plan (the others never plan
-# the rear above curve I), so only that one gets an r13h variant.
+# Strategy variants: name in the tables and file names -> sil options. The
+# efficiency strategy uses the calibrations' R13-H rear allowance behind the
+# stability guard (the others keep curve I whatever the rear limit says), so it
+# also gets a variant held to curve I.
 STRATEGIES = {
     "curve_i": ["--strategy", "curve_i"],
     "ideal_motor_first": ["--strategy", "ideal_motor_first"],
     "efficiency": ["--strategy", "efficiency"],
-    "efficiency_r13h": ["--strategy", "efficiency", "--rear-limit", "r13h"],
+    "efficiency_curve_i": ["--strategy", "efficiency", "--rear-limit", "curve-i"],
 }
 HYDRAULICS = ("fixed", "independent")
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
@@ -127,12 +128,14 @@ def render(r: dict[str, dict]) -> str:
               "Whether the car followed the cycle (above); recovered energy at the battery terminals while braking",
               "over the braking at the wheels (the conventional figure), over the sum of the drops of 1/2 m v^2, and",
               "over the recovery bound (`recovery_vs_bound_pct`); commanded curve-I violation time / applied-force",
-              "violation time; commanded time above both curve I and the R13-H rear allowance. SOC 0.40 (ma2020) and",
-              "0.70 (yang2020), road load on. `efficiency_r13h` is `--strategy efficiency --rear-limit r13h`: below",
-              "z = 0.15 the rear may be braked above curve I within R13-H (the paper's rear-alone mode); its bound",
-              "allows the same.", "",
+              "violation time; commanded / applied time above both curve I and the R13-H rear allowance. SOC 0.40",
+              "(ma2020) and 0.70 (yang2020), road load on. `efficiency` brakes the rear above curve I within R13-H below",
+              "z 0.135 (the paper's rear-alone mode, the calibrations' `rear_limit` r13h) behind the stability guard;",
+              "`efficiency_curve_i` is the same with `--rear-limit curve-i`. A run's bound allows what its rear limit does:",
+              "the R13-H room with the calibrations' r13h (for curve_i and ideal_motor_first too, which keep curve I",
+              "themselves), curve I with `--rear-limit curve-i`.", "",
               "| vehicle | cycle | strategy | hydraulic | followed | recovery of wheel braking | recovery of 1/2 m v^2 "
-              "drops | vs bound | curve-I violation (commanded / applied) | R13-H violation |",
+              "drops | vs bound | curve-I violation (commanded / applied) | R13-H violation (commanded / applied) |",
               "|---|---|---|---|---|---|---|---|---|---|"]
     for veh in VEHICLES:
         for cyc, fname in CYCLES.items():
@@ -143,7 +146,8 @@ def render(r: dict[str, dict]) -> str:
                                  f"{pct(s['recovery_of_wheel_braking_pct'])}{mark(s)} | "
                                  f"{pct(s['recovery_pct'])}{mark(s)} | "
                                  f"{pct(s['recovery_vs_bound_pct'])}{mark(s)} | {s['curve_i_violation_s']:.3f} s / "
-                                 f"{s['curve_i_violation_actual_s']:.3f} s | {s['r13h_violation_s']:.3f} s |")
+                                 f"{s['curve_i_violation_actual_s']:.3f} s | {s['r13h_violation_s']:.3f} s / "
+                                 f"{s['r13h_violation_actual_s']:.3f} s |")
     lines += ["", NOT_FOLLOWED_NOTE]
     lines += ["", "### NYCC: efficiency against ideal_motor_first (paper: +1.18 %)", "",
               "| vehicle | hydraulic | rear limit | efficiency | ideal_motor_first | gain (recovery) | gain (relative) |",
@@ -151,7 +155,7 @@ def render(r: dict[str, dict]) -> str:
     for veh in VEHICLES:
         for hyd in HYDRAULICS:
             i_s = r[f"{veh}_nycc_ideal_motor_first_{hyd}"]
-            for st, limit in (("efficiency", "curve I"), ("efficiency_r13h", "R13-H")):
+            for st, limit in (("efficiency_curve_i", "curve I"), ("efficiency", "R13-H, guarded")):
                 e_s = r[f"{veh}_nycc_{st}_{hyd}"]
                 e, i = e_s["recovered_energy_J"], i_s["recovered_energy_J"]
                 lines.append(f"| {veh} | {hyd} | {limit} | {e / 1e3:.2f} kJ | {i / 1e3:.2f} kJ | "
