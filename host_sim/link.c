@@ -209,6 +209,28 @@ static size_t plant_sync_pack(link_plant_t *lp, uint64_t tick, hal_can_frame_t *
 #define EVIL_REGEN_AVAIL_mNm 250000
 #define EVIL_CHARGE_POWER_W 1000000
 
+/* The attacker's trailer on payload frame f at the freshness value fv the
+ * next genuine frame carries: authenticated with another key (wrong_key),
+ * or the freshness with a guessed MAC (no_key: an arbitrary pattern that
+ * changes with fv; any guess passes with a chance of 2^-48); otherwise f
+ * stays the unauthenticated classic frame. */
+static void attacker_trailer(link_auth_t *a, bool wrong_key, bool no_key, uint32_t fv, hal_can_frame_t *f)
+{
+    if (wrong_key) {
+        (void)secoc_trailer(&a->wrong_key, (uint16_t)f->id, f->data, fv, &f->data[SECOC_PAYLOAD_BYTES]);
+        f->dlc = (uint8_t)SECOC_FRAME_BYTES;
+    } else if (no_key) {
+        f->data[SECOC_PAYLOAD_BYTES] = (uint8_t)(fv >> 8); /* the freshness value's low 16 bits, big-endian */
+        f->data[SECOC_PAYLOAD_BYTES + 1u] = (uint8_t)fv;
+        for (unsigned b = SECOC_PAYLOAD_BYTES + SECOC_FV_TX_BYTES; b < SECOC_FRAME_BYTES; b++) {
+            f->data[b] = (uint8_t)(0xA5u ^ (b * 29u) ^ (unsigned)fv);
+        }
+        f->dlc = (uint8_t)SECOC_FRAME_BYTES;
+    } else {
+        /* unsecured: the classic frame as it is */
+    }
+}
+
 /* An attacker's frame of message i (kind LINK_FAULT_FORGE_*), with the alive
  * counter the genuine frame of this tick carries, or the recorded genuine
  * frame (LINK_FAULT_REPLAY). */
@@ -231,22 +253,7 @@ static hal_can_frame_t forgery(link_auth_t *a, unsigned i, int kind, const brake
     evil.bms_charge_power_limit_W = EVIL_CHARGE_POWER_W;
     hal_can_frame_t f;
     (void)can_msgs_pack_rx(i, &evil, counter, &f);
-    if (kind == LINK_FAULT_FORGE_WRONGKEY) {
-        (void)secoc_trailer(&a->wrong_key, (uint16_t)f.id, f.data, a->send[i].fv + 1u, &f.data[SECOC_PAYLOAD_BYTES]);
-        f.dlc = (uint8_t)SECOC_FRAME_BYTES;
-    } else if (kind == LINK_FAULT_FORGE_NOKEY) {
-        const uint32_t fv = a->send[i].fv + 1u;
-        f.data[SECOC_PAYLOAD_BYTES] = (uint8_t)(fv >> 8); /* the freshness value's low 16 bits, big-endian */
-        f.data[SECOC_PAYLOAD_BYTES + 1u] = (uint8_t)fv;
-        /* The guessed MAC: an arbitrary pattern that changes with the counter
-         * (any guess passes with a chance of 2^-48). */
-        for (unsigned b = SECOC_PAYLOAD_BYTES + SECOC_FV_TX_BYTES; b < SECOC_FRAME_BYTES; b++) {
-            f.data[b] = (uint8_t)(0xA5u ^ (b * 29u) ^ (unsigned)counter);
-        }
-        f.dlc = (uint8_t)SECOC_FRAME_BYTES;
-    } else {
-        /* LINK_FAULT_FORGE_UNSECURED: the classic frame as it is. */
-    }
+    attacker_trailer(a, kind == LINK_FAULT_FORGE_WRONGKEY, kind == LINK_FAULT_FORGE_NOKEY, a->send[i].fv + 1u, &f);
     return f;
 }
 
@@ -269,20 +276,8 @@ static hal_can_frame_t forgery_vcu(link_auth_t *a, unsigned idx, int kind, const
     const can_msgs_e2e_counters_t cnt = {0};
     hal_can_frame_t f;
     (void)can_msgs_pack_tx(idx, &evil, &cnt, (uint8_t)(g->data[E2E_BYTE_COUNTER] & E2E_COUNTER_MASK), &f);
-    const uint32_t fv = a->recv[idx].fv + 1u;
-    if (kind == LINK_FAULT_FORGE_VCU_WRONGKEY) {
-        (void)secoc_trailer(&a->wrong_key, (uint16_t)f.id, f.data, fv, &f.data[SECOC_PAYLOAD_BYTES]);
-        f.dlc = (uint8_t)SECOC_FRAME_BYTES;
-    } else if (kind == LINK_FAULT_FORGE_VCU_NOKEY) {
-        f.data[SECOC_PAYLOAD_BYTES] = (uint8_t)(fv >> 8);
-        f.data[SECOC_PAYLOAD_BYTES + 1u] = (uint8_t)fv;
-        for (unsigned b = SECOC_PAYLOAD_BYTES + SECOC_FV_TX_BYTES; b < SECOC_FRAME_BYTES; b++) {
-            f.data[b] = (uint8_t)(0x3Cu ^ (b * 41u) ^ (unsigned)fv);
-        }
-        f.dlc = (uint8_t)SECOC_FRAME_BYTES;
-    } else {
-        /* LINK_FAULT_FORGE_VCU_UNSECURED: the classic frame as it is. */
-    }
+    attacker_trailer(a, kind == LINK_FAULT_FORGE_VCU_WRONGKEY, kind == LINK_FAULT_FORGE_VCU_NOKEY,
+                     a->recv[idx].fv + 1u, &f);
     return f;
 }
 

@@ -123,7 +123,8 @@ int hal_linux_can_take(int64_t *tick, uint32_t *new_ticks)
     }
 }
 
-int hal_linux_can_publish(int64_t tick)
+/* Every frame hal_can_send queued, then the ECU's sync frame of tag. */
+static int send_queued(uint32_t tag)
 {
     if (fd < 0) {
         return HAL_ERR_NULL;
@@ -136,21 +137,17 @@ int hal_linux_can_publish(int64_t tick)
             return HAL_ERR_IO;
         }
     }
-    return send_sync((uint32_t)tick);
+    return send_sync(tag);
+}
+
+int hal_linux_can_publish(int64_t tick)
+{
+    return send_queued((uint32_t)tick);
 }
 
 int hal_linux_can_hello(void)
 {
-    if (fd < 0) {
-        return HAL_ERR_NULL;
-    }
-    hal_can_frame_t f;
-    while (hal_linux_tx_take(&f) == HAL_OK) {
-        if (can_raw_send(fd, &f) == HAL_ERR_IO) {
-            return HAL_ERR_IO;
-        }
-    }
-    return send_sync(HOST_LINK_CAN_TICK_READY);
+    return send_queued(HOST_LINK_CAN_TICK_READY);
 }
 
 uint32_t hal_linux_can_exec_faults(void)

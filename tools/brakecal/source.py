@@ -545,6 +545,17 @@ def curve_i_front_share(s: Source, z: float) -> float:
     return (s["vehicle.cg_to_rear_m"] + z * s["vehicle.cg_height_m"]) / s["vehicle.wheelbase_m"]
 
 
+def _rising_root(f, target: float, lo: float, hi: float) -> float:
+    """k in [lo, hi] where the increasing function f reaches target (bisection, 200 halvings)."""
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if f(mid) < target:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
 def optimal_slip(s: Source) -> float:
     """|slip| at the peak of the Magic Formula sin(C atan(B k - E (B k - atan(B k)))):
     where its argument C atan(x) reaches pi/2, x* = tan(pi / (2 C)) (C > 1), and
@@ -555,16 +566,10 @@ def optimal_slip(s: Source) -> float:
     def x_of(k: float) -> float:
         return b * k - e * (b * k - math.atan(b * k))
 
-    lo, hi = 0.0, 1.0
+    hi = 1.0
     while x_of(hi) < x_star and hi < 1e6:
         hi *= 2.0
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if x_of(mid) < x_star:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    return _rising_root(x_of, x_star, 0.0, hi)
 
 
 def slip_at_adhesion_share(s: Source, share: float) -> float:
@@ -576,14 +581,7 @@ def slip_at_adhesion_share(s: Source, share: float) -> float:
         bk = b * k
         return math.sin(c * math.atan(bk - e * (bk - math.atan(bk))))
 
-    lo, hi = 0.0, optimal_slip(s)
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if mf(mid) < share:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    return _rising_root(mf, share, 0.0, optimal_slip(s))
 
 
 def hyd_gain_rear_N_per_kPa(s: Source) -> float:
