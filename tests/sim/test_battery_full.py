@@ -117,11 +117,7 @@ def test_sil_battery_temp_bad_value_one_line_exit_2(tmp_path, value):
     assert not js.exists()
 
 
-YANG_BMS_OVER = pytest.mark.xfail(strict=True, reason="yang2020's regen takes up to 3 % more battery current than the "
-                                  "BMS limit while the limit binds (cause not yet isolated)")
-
-
-@pytest.mark.parametrize("vehicle", ["ma2020", pytest.param("yang2020", marks=YANG_BMS_OVER)])
+@pytest.mark.parametrize("vehicle", VEHICLES)
 def test_bms_sweep_cold_battery_regen_limited_as_the_bms_table_says(tmp_path, vehicle):
     """tools/bms_sweep.py's stops: at -10 degC the battery takes nothing; at every temperature the
     stop's peak charge current stays within the BMS table's limit (the pack's cap, derated from 0 at

@@ -86,7 +86,26 @@ def test_motor_gain_fault_detected_stop_within_5pct_curve_i_held(tmp_path, base,
     assert f["curve_i_violation_actual_after_detect_s"] <= CURVE_I_AFTER_S
 
 
-@pytest.mark.parametrize("veh", ["ma2020", "yang2020"])
+def test_motor_rear_over_delivering_below_envelope_yang2020_detected_regen_out(tmp_path):
+    """yang2020's rear request in this stop is below its envelope (the BMS's power limit binds first,
+    with the controller's chain efficiency 0.95 bounding the real one), so a rear motor at 150 % shows
+    at once: the torque monitor takes it out within its detection time of the first deviation beyond a
+    healthy inverter's accuracy, the rear regen request is 0 from that tick, and the stop stays within
+    5 % of the no-fault one."""
+    base_s, _ = sil(tmp_path, "b", ["--vehicle", "yang2020", *STOP], trace=False)
+    s, rows = sil(tmp_path, "f", ["--vehicle", "yang2020", *STOP, "--fault", "motor-rear-gain=1.5@1"], trace=True)
+    (f,) = s["faults"]
+    assert f["detected"] == "DIAG_ID_TORQUE_REAR"
+    t_show = fault_effect.first_shown_s(tmp_path / "f.csv", tmp_path / "f_c.csv", "motor_torque_rear", 1.0, "yang2020")
+    assert t_show is not None and t_show <= 1.0 + 2 * TICK_S + 1e-9
+    assert f["t_detect_s"] - t_show <= DETECT_S + 1e-9
+    _, ctrl = rows
+    after = [float(r["motor_torque_rear_cmd_Nm"]) for t, r in ctrl.items() if float(t) >= f["t_detect_s"] + TICK_S - 1e-9]
+    assert after and all(x == 0.0 for x in after[:20])
+    assert abs(s["stop_distance_m"] - base_s["stop_distance_m"]) <= DIST_FRAC * base_s["stop_distance_m"]
+
+
+@pytest.mark.parametrize("veh", ["ma2020"])
 def test_motor_rear_over_delivering_at_envelope_request_out_when_beyond_accuracy(tmp_path, base, veh):
     """A rear motor at 150 % whose envelope hides the fault (it delivers its
     envelope, which is the request) shows it only as the request falls below
