@@ -6,7 +6,6 @@
 #include "distrib.h"
 #include "fxp.h"
 
-#define NMPS_PER_MMPS 1000000
 #define US_PER_S 1000000
 #define US_PER_MS 1000
 #define UM_PER_MM 1000
@@ -36,7 +35,7 @@ int32_t abs_decel_bound_mmps2(const brake_calib_t *calib, int32_t accel_long_mmp
 
 static int32_t wheel_mmps(const brake_calib_t *calib, int32_t wheel_mradps)
 {
-    return fxp_div64_round_sat((int64_t)wheel_mradps * calib->wheel_radius_um, NMPS_PER_MMPS);
+    return fxp_div64_round_sat((int64_t)wheel_mradps * calib->wheel_radius_um, ABS_NMPS_PER_MMPS);
 }
 
 /* Fastest trusted wheel (mm/s), 0 if none. */

@@ -78,6 +78,7 @@
  * or the accelerometer found implausible) the reference falls as fast as
  * abs_decel_max allows and is anchored every ABS_ANCHOR_BLIND_us while
  * slip control is on, wheels near it or not. */
+#define ABS_NMPS_PER_MMPS 1000000   /* a wheel's speed: mrad/s x um radius = nm/s */
 #define ABS_V_FLOOR_mmps 500         /* slip denominator floor (as the plant's 0.5 m/s) */
 
 /* Inputs of one tick. */

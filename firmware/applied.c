@@ -167,7 +167,7 @@ bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *
     /* With the R13-H allowance (which grows with z) the lowest strength
      * counts: the predicted applied one when the front's hydraulics still
      * build. */
-    if (strategy_r13h_allowed(calib) && !t->rear_curve_i) {
+    if (strategy_r13h_in_force(calib, t->rear_curve_i)) {
         z_cmd_q15 = fxp_min_i32(z_cmd_q15, z_app_q15);
     }
     const int32_t excess_N = guard_rear_excess_N(calib, f.front_N, f.rear_N, z_pred_q15, z_cmd_q15, t->rear_curve_i);

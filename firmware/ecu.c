@@ -43,15 +43,15 @@ int ecu_secoc_setup(ecu_t *e, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_B
             return BRAKE_ERR_CRYPTO_KEY;
         }
     }
-    a->fv_stored = add_sat(fv_base, SECOC_FV_RESERVE_BLOCK);
     for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
         if (cmac_init(&a->tx_key[i], tx_keys[i]) != (int)BRAKE_OK) {
             *a = (ecu_secoc_t){0};
             return BRAKE_ERR_CRYPTO_KEY;
         }
         secoc_tx_sync(&a->tx[i], fv_base);
-        secoc_tx_limit(&a->tx[i], a->fv_stored);
     }
+    a->fv_stored = secoc_fv_reservation(fv_base);
+    secoc_tx_limit_all(a->tx, CAN_MSGS_TX_COUNT, a->fv_stored);
     a->enabled = true;
     return BRAKE_OK;
 }
@@ -104,18 +104,12 @@ uint32_t ecu_sync_frames(ecu_t *e, uint32_t now_us, const uint8_t *nonce, hal_ca
 
 bool ecu_secoc_reserve_due(const ecu_t *e, uint32_t *fv_store)
 {
-    if (e == NULL || fv_store == NULL || !e->secoc.enabled || e->secoc.fv_stored == SECOC_FV_MAX) {
+    if (e == NULL || fv_store == NULL || !e->secoc.enabled ||
+        !secoc_reserve_due(e->secoc.tx, CAN_MSGS_TX_COUNT, e->secoc.fv_stored)) {
         return false;
     }
-    const ecu_secoc_t *a = &e->secoc;
-    bool due = false;
-    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
-        due = due || add_sat(a->tx[i].fv, SECOC_FV_RESERVE_AHEAD) >= a->fv_stored;
-    }
-    if (due) {
-        *fv_store = add_sat(a->fv_stored, SECOC_FV_RESERVE_BLOCK);
-    }
-    return due;
+    *fv_store = secoc_fv_reservation(e->secoc.fv_stored);
+    return true;
 }
 
 void ecu_secoc_reserved(ecu_t *e, uint32_t fv_stored)
@@ -124,9 +118,7 @@ void ecu_secoc_reserved(ecu_t *e, uint32_t fv_stored)
         return;
     }
     e->secoc.fv_stored = fv_stored;
-    for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
-        secoc_tx_limit(&e->secoc.tx[i], fv_stored);
-    }
+    secoc_tx_limit_all(e->secoc.tx, CAN_MSGS_TX_COUNT, fv_stored);
 }
 
 /* A synchronisation frame from the nodes (the ECU is keyed): BRAKE_OK, a
@@ -157,10 +149,8 @@ static int rx_sync(ecu_t *e, const hal_can_frame_t *f)
     }
     if (rc != (int)BRAKE_OK) {
         count(&a->auth_errors);
-        return rc;
     }
-    count(&a->synced_answers);
-    return BRAKE_OK;
+    return rc;
 }
 
 int ecu_frame_protect(cmac_ctx_t *key, secoc_tx_t *tx, hal_can_frame_t *f)

@@ -97,7 +97,6 @@ typedef struct {
     uint32_t requests;        /* requests sent (saturating) */
     uint8_t ans_nonce[SECOC_NONCE_BYTES]; /* the nodes' latest request */
     bool ans_due;             /* ... not answered yet */
-    uint32_t synced_answers;  /* answers taken (saturating) */
 } ecu_secoc_t;
 
 typedef struct {

@@ -16,7 +16,7 @@ int32_t guard_rear_max_N(const brake_calib_t *calib, int32_t front_N, int32_t z_
 {
     const int32_t z_hi = fxp_max_i32(z_dem_q15, z_cmd_q15);
     const int32_t curve_i_N = distrib_rear_max_N(front_N, distrib_curve_i_front_share_q15(calib, z_hi), 0);
-    if (curve_i_only || !strategy_r13h_allowed(calib)) {
+    if (!strategy_r13h_in_force(calib, curve_i_only)) {
         return curve_i_N;
     }
     /* The R13-H allowance is not monotonic in z (it ends at z 0.15): the
@@ -36,7 +36,7 @@ static bool rear_above_by(const brake_calib_t *calib, int32_t front_N, int32_t r
                           int32_t z_cmd_q15, int32_t tol_N, bool curve_i_only)
 {
     const int64_t excess_N = (int64_t)rear_N - tol_N;
-    if (!curve_i_only && strategy_r13h_allowed(calib)) {
+    if (strategy_r13h_in_force(calib, curve_i_only)) {
         int32_t r13h_N = strategy_rear_r13h_max_N(calib, z_dem_q15);
         if (z_cmd_q15 != z_dem_q15) {
             r13h_N = fxp_min_i32(r13h_N, strategy_rear_r13h_max_N(calib, z_cmd_q15));

@@ -47,6 +47,27 @@ void secoc_tx_limit(secoc_tx_t *tx, uint32_t fv_limit)
     }
 }
 
+uint32_t secoc_fv_reservation(uint32_t fv)
+{
+    return add_sat_u32(fv, SECOC_FV_RESERVE_BLOCK);
+}
+
+bool secoc_reserve_due(const secoc_tx_t *tx, uint32_t n, uint32_t fv_stored)
+{
+    bool due = false;
+    for (uint32_t i = 0u; tx != NULL && i < n && fv_stored != SECOC_FV_MAX; i++) {
+        due = due || add_sat_u32(tx[i].fv, SECOC_FV_RESERVE_AHEAD) >= fv_stored;
+    }
+    return due;
+}
+
+void secoc_tx_limit_all(secoc_tx_t *tx, uint32_t n, uint32_t fv_limit)
+{
+    for (uint32_t i = 0u; tx != NULL && i < n; i++) {
+        secoc_tx_limit(&tx[i], fv_limit);
+    }
+}
+
 void secoc_rx_sync(secoc_rx_t *rx, uint32_t fv)
 {
     if (rx != NULL) {

@@ -99,6 +99,18 @@ typedef struct {
     uint16_t reject_run;  /* frames rejected since the last accepted one (saturating) */
 } secoc_rx_t;
 
+/* The reservation a node stores after fv: fv + SECOC_FV_RESERVE_BLOCK,
+ * saturated at SECOC_FV_MAX. */
+uint32_t secoc_fv_reservation(uint32_t fv);
+
+/* Whether one of the n senders tx is within SECOC_FV_RESERVE_AHEAD of the
+ * stored reservation fv_stored (false once it is SECOC_FV_MAX): the next
+ * reservation, secoc_fv_reservation(fv_stored), is due. */
+bool secoc_reserve_due(const secoc_tx_t *tx, uint32_t n, uint32_t fv_stored);
+
+/* secoc_tx_limit for each of the n senders tx. */
+void secoc_tx_limit_all(secoc_tx_t *tx, uint32_t n, uint32_t fv_limit);
+
 /* Set the sender's or receiver's freshness base to fv (from the start-up or
  * an authenticated synchronisation): the next frame sent carries fv + 1;
  * the receiver accepts only values above fv. The receiver's counters stay.

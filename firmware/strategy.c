@@ -36,6 +36,11 @@ bool strategy_r13h_allowed(const brake_calib_t *calib)
     return calib->rear_limit == CALIB_REAR_LIMIT_R13H && calib->strategy == CALIB_STRATEGY_EFFICIENCY;
 }
 
+bool strategy_r13h_in_force(const brake_calib_t *calib, bool rear_curve_i)
+{
+    return !rear_curve_i && strategy_r13h_allowed(calib);
+}
+
 int32_t strategy_rear_r13h_max_N(const brake_calib_t *calib, int32_t z_q15)
 {
     const int32_t z = fxp_clamp_i32(z_q15, 0, FXP_Q15_ONE);
@@ -48,7 +53,8 @@ int32_t strategy_rear_r13h_max_N(const brake_calib_t *calib, int32_t z_q15)
     /* Planned inside the line by STRATEGY_R13H_MARGIN_PERMILLE (rounded up),
      * so the applied rear stays within it despite the applied-force
      * observer's model of the actuators (applied.h). */
-    return line_N - (int32_t)((((int64_t)line_N * STRATEGY_R13H_MARGIN_PERMILLE) + 999) / 1000);
+    return line_N - (int32_t)((((int64_t)line_N * STRATEGY_R13H_MARGIN_PERMILLE) + (STRATEGY_PERMILLE - 1)) /
+                              STRATEGY_PERMILLE);
 }
 
 int32_t strategy_fade_q15(const brake_calib_t *calib, int32_t z_q15)
@@ -113,7 +119,7 @@ static void efficiency_split(const brake_calib_t *c, int32_t z_q15, int32_t f, i
     out->curve_i_rear_N = f_ri;
     const int32_t front_max = strategy_front_max_N(c, z_q15);
     const int32_t q = strategy_q_rear_q15(c, speed_mmps, f);
-    const int32_t allowance = rear_curve_i ? 0 : strategy_rear_r13h_max_N(c, z_q15);
+    const int32_t allowance = strategy_r13h_in_force(c, rear_curve_i) ? strategy_rear_r13h_max_N(c, z_q15) : 0;
     const int32_t rear_max = fxp_max_i32(f_ri, fxp_min_i32(f, allowance));
     int32_t rear = fxp_q15_mul_floor_pos(f, q);
     rear = fxp_max_i32(rear, fxp_max_i32(f - front_max, 0));

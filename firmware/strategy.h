@@ -40,6 +40,7 @@
  * line: a design margin for the applied-force observer's model of the
  * actuators, whose predicted rear the plant's can exceed by a few newtons. */
 #define STRATEGY_R13H_MARGIN_PERMILLE 10
+#define STRATEGY_PERMILLE 1000
 
 typedef struct {
     distrib_t split;              /* regen and hydraulic forces per axle, N */
@@ -63,6 +64,10 @@ int strategy_plan_guarded(const brake_calib_t *calib, int32_t z_q15, int32_t for
  * rear_limit is CALIB_REAR_LIMIT_R13H and its strategy the efficiency one
  * (curve_i and ideal_motor_first keep curve I as a hard limit). */
 bool strategy_r13h_allowed(const brake_calib_t *calib);
+
+/* Whether the allowance is in force this tick: allowed, and the stability
+ * guard has not taken it away (rear_curve_i, brake_tick_t.rear_curve_i). */
+bool strategy_r13h_in_force(const brake_calib_t *calib, bool rear_curve_i);
 
 /* Optimal rear share q (Q15, 0 .. 1.0) at speed_mmps and total regen force
  * force_N: bilinear in the calibrated map, clamped at its edges, rounding

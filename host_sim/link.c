@@ -36,11 +36,6 @@ bool link_fault_forges(int kind)
            kind == LINK_FAULT_FORGE_UNSECURED || kind == LINK_FAULT_REPLAY || link_fault_forges_vcu(kind);
 }
 
-static uint32_t add_sat_u32(uint32_t a, uint32_t b)
-{
-    return (a > UINT32_MAX - b) ? UINT32_MAX : a + b;
-}
-
 int link_random(uint8_t *out, size_t n)
 {
     if (out == NULL) {
@@ -69,7 +64,7 @@ int link_plant_auth(link_plant_t *lp, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][A
     a->fv_stored = SECOC_FV_MAX;
     if (store != NULL) {
         char why[256];
-        a->fv_stored = add_sat_u32(fv_base, SECOC_FV_RESERVE_BLOCK);
+        a->fv_stored = secoc_fv_reservation(fv_base);
         if (fv_file_store(store, a->fv_stored, why, sizeof why) != FV_FILE_OK) {
             return LINK_ERR_PARAM;
         }
@@ -161,17 +156,12 @@ static size_t plant_sync_pack(link_plant_t *lp, uint64_t tick, hal_can_frame_t *
     if (!a->enabled) {
         return 0;
     }
-    bool due = false;
-    for (unsigned i = 0; a->store != NULL && i < CAN_MSGS_RX_COUNT; i++) {
-        due = due || add_sat_u32(a->send[i].fv, SECOC_FV_RESERVE_AHEAD) >= a->fv_stored;
-    }
     char why[256];
-    if (due && a->fv_stored < SECOC_FV_MAX &&
-        fv_file_store(a->store, add_sat_u32(a->fv_stored, SECOC_FV_RESERVE_BLOCK), why, sizeof why) == FV_FILE_OK) {
-        a->fv_stored = add_sat_u32(a->fv_stored, SECOC_FV_RESERVE_BLOCK);
-        for (unsigned i = 0; i < CAN_MSGS_RX_COUNT; i++) {
-            secoc_tx_limit(&a->send[i], a->fv_stored);
-        }
+    const uint32_t next = secoc_fv_reservation(a->fv_stored);
+    if (a->store != NULL && secoc_reserve_due(a->send, CAN_MSGS_RX_COUNT, a->fv_stored) &&
+        fv_file_store(a->store, next, why, sizeof why) == FV_FILE_OK) {
+        a->fv_stored = next;
+        secoc_tx_limit_all(a->send, CAN_MSGS_RX_COUNT, next);
     }
     if (a->ans_due) {
         a->ans_due = false;
@@ -181,7 +171,6 @@ static size_t plant_sync_pack(link_plant_t *lp, uint64_t tick, hal_can_frame_t *
             if (secoc_sync_answer(&a->send_key[i], (uint16_t)CAN_MSGS_ID_SECOC_SYNC_RESP_NODES,
                                   (uint16_t)can_msgs_rx_id(i), a->send[i].fv, a->ans_nonce, f->data) == BRAKE_OK) {
                 n++;
-                a->sync_answers++;
             }
         }
     }
@@ -196,7 +185,6 @@ static size_t plant_sync_pack(link_plant_t *lp, uint64_t tick, hal_can_frame_t *
         memcpy(f->data, a->req_nonce, SECOC_NONCE_BYTES);
         a->req_open = true;
         a->req_tick = tick;
-        a->sync_requests++;
     }
     return n;
 }
@@ -458,7 +446,7 @@ int link_inproc_auth(link_inproc_t *l, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][
     }
     char why[256];
     if (ecu_store != NULL &&
-        fv_file_store(ecu_store, add_sat_u32(ecu_fv_base, SECOC_FV_RESERVE_BLOCK), why, sizeof why) != FV_FILE_OK) {
+        fv_file_store(ecu_store, secoc_fv_reservation(ecu_fv_base), why, sizeof why) != FV_FILE_OK) {
         return LINK_ERR_PARAM;
     }
     if (ecu_secoc_setup(&l->ecu, rx_keys, tx_keys, ecu_fv_base) != BRAKE_OK) {

@@ -96,8 +96,6 @@ typedef struct {
     uint64_t req_tick;
     uint8_t ans_nonce[SECOC_NONCE_BYTES];        /* the VCU's latest request */
     bool ans_due;
-    uint64_t sync_requests;                      /* requests the plant sent */
-    uint64_t sync_answers;                       /* answers the plant sent */
     cmac_ctx_t send_key[CAN_MSGS_RX_COUNT];
     cmac_ctx_t recv_key[CAN_MSGS_TX_COUNT];
     secoc_tx_t send[CAN_MSGS_RX_COUNT];

@@ -57,9 +57,7 @@ int app_secoc_start(app_t *app, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY
         return (int)BRAKE_ERR_IO;
     }
     /* The reservation is stored before any frame uses it. */
-    const uint32_t reserve = (fv_base > (SECOC_FV_MAX - SECOC_FV_RESERVE_BLOCK)) ? SECOC_FV_MAX
-                                                                                : (fv_base + SECOC_FV_RESERVE_BLOCK);
-    if (hal_fv_store(reserve) != HAL_OK) {
+    if (hal_fv_store(secoc_fv_reservation(fv_base)) != HAL_OK) {
         return (int)BRAKE_ERR_IO;
     }
     if (ecu_secoc_setup(&app->ecu, rx_keys, tx_keys, fv_base) != (int)BRAKE_OK) {
