@@ -34,8 +34,8 @@ TEST_INC := $(HOST_INC) -Itests/fakes -I$(UNITY_DIR) -DUNITY_INCLUDE_DOUBLE
 FW_SRCS        := $(sort $(wildcard firmware/*.c))
 GEN_CALIB_SRCS := $(sort $(filter-out tables/generated/calib_fields.c,$(wildcard tables/generated/calib_*.c)))
 GEN_HOST_SRCS  := $(sort $(filter-out $(GEN_CALIB_SRCS),$(wildcard tables/generated/*.c)))
-# fv_file.c: the freshness file, used by both ends of the links (hal/fv_file.h).
-HOST_LIB_SRCS  := $(sort $(filter-out %_main.c,$(wildcard host_sim/*.c))) hal/linux/fv_file.c
+# fv_file.c, host_random.c: the freshness file and the nonces, used by both ends of the links (hal/fv_file.h, hal/host_random.h).
+HOST_LIB_SRCS  := $(sort $(filter-out %_main.c,$(wildcard host_sim/*.c))) hal/linux/fv_file.c hal/linux/host_random.c
 FAKE_SRCS      := $(sort $(wildcard tests/fakes/*.c))
 FW_TEST_SRCS   := $(sort $(wildcard tests/firmware/test_*.c))
 SIM_TEST_SRCS  := $(sort $(wildcard tests/sim/test_*.c))

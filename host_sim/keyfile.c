@@ -29,14 +29,6 @@ static const char *const tx_names[CAN_MSGS_TX_COUNT] = {
     [CAN_MSGS_TX_VCU_DIAG_FAULTS] = "VCU_DIAG_FAULTS",
 };
 
-const char *keyfile_message_name(int tx, unsigned idx)
-{
-    if (tx != 0) {
-        return idx < CAN_MSGS_TX_COUNT ? tx_names[idx] : NULL;
-    }
-    return idx < CAN_MSGS_RX_COUNT ? rx_names[idx] : NULL;
-}
-
 static char *trim(char *s)
 {
     while (isspace((unsigned char)*s)) {

@@ -30,9 +30,6 @@ typedef struct {
     uint8_t tx[CAN_MSGS_TX_COUNT][AES_KEY_BYTES]; /* the messages the VCU sends */
 } keyfile_keys_t;
 
-/* The DBC name of received (tx false) or sent message idx, or NULL. */
-const char *keyfile_message_name(int tx, unsigned idx);
-
 /* Load path into *out. KEYFILE_OK, or KEYFILE_ERR with one line in err. */
 int keyfile_load(const char *path, keyfile_keys_t *out, char *err, size_t err_len);
 

@@ -4,9 +4,9 @@
 #define _DEFAULT_SOURCE
 #include <stdio.h>
 #include <string.h>
-#include <sys/random.h>
 
 #include "e2e.h"
+#include "host_random.h"
 
 int link_fault_kind(const char *name)
 {
@@ -38,18 +38,7 @@ bool link_fault_forges(int kind)
 
 int link_random(uint8_t *out, size_t n)
 {
-    if (out == NULL) {
-        return LINK_ERR_PARAM;
-    }
-    size_t got = 0;
-    while (got < n) {
-        const ssize_t r = getrandom(&out[got], n - got, 0);
-        if (r <= 0) {
-            return LINK_ERR_PARAM;
-        }
-        got += (size_t)r;
-    }
-    return LINK_OK;
+    return host_random_fill(out, n) == HOST_RANDOM_OK ? LINK_OK : LINK_ERR_PARAM;
 }
 
 int link_plant_auth(link_plant_t *lp, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
@@ -63,9 +52,8 @@ int link_plant_auth(link_plant_t *lp, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][A
     a->store = store;
     a->fv_stored = SECOC_FV_MAX;
     if (store != NULL) {
-        char why[256];
         a->fv_stored = secoc_fv_reservation(fv_base);
-        if (fv_file_store(store, a->fv_stored, why, sizeof why) != FV_FILE_OK) {
+        if (fv_file_store(store, a->fv_stored, NULL, 0u) != FV_FILE_OK) {
             return LINK_ERR_PARAM;
         }
     }
@@ -156,10 +144,9 @@ static size_t plant_sync_pack(link_plant_t *lp, uint64_t tick, hal_can_frame_t *
     if (!a->enabled) {
         return 0;
     }
-    char why[256];
     const uint32_t next = secoc_fv_reservation(a->fv_stored);
     if (a->store != NULL && secoc_reserve_due(a->send, CAN_MSGS_RX_COUNT, a->fv_stored) &&
-        fv_file_store(a->store, next, why, sizeof why) == FV_FILE_OK) {
+        fv_file_store(a->store, next, NULL, 0u) == FV_FILE_OK) {
         a->fv_stored = next;
         secoc_tx_limit_all(a->send, CAN_MSGS_RX_COUNT, next);
     }
@@ -197,6 +184,11 @@ static size_t plant_sync_pack(link_plant_t *lp, uint64_t tick, hal_can_frame_t *
 #define EVIL_REGEN_AVAIL_mNm 250000
 #define EVIL_CHARGE_POWER_W 1000000
 
+/* The guessed MAC of a forgery without the key: an arbitrary byte pattern
+ * that changes with the freshness value. */
+#define LINK_GUESS_MAC_SEED 0xA5u
+#define LINK_GUESS_MAC_STRIDE 29u
+
 /* The attacker's trailer on payload frame f at the freshness value fv the
  * next genuine frame carries: authenticated with another key (wrong_key),
  * or the freshness with a guessed MAC (no_key: an arbitrary pattern that
@@ -204,18 +196,13 @@ static size_t plant_sync_pack(link_plant_t *lp, uint64_t tick, hal_can_frame_t *
  * stays the unauthenticated classic frame. */
 static void attacker_trailer(link_auth_t *a, bool wrong_key, bool no_key, uint32_t fv, hal_can_frame_t *f)
 {
-    if (wrong_key) {
-        (void)secoc_trailer(&a->wrong_key, (uint16_t)f->id, f->data, fv, &f->data[SECOC_PAYLOAD_BYTES]);
-        f->dlc = (uint8_t)SECOC_FRAME_BYTES;
-    } else if (no_key) {
-        f->data[SECOC_PAYLOAD_BYTES] = (uint8_t)(fv >> 8); /* the freshness value's low 16 bits, big-endian */
-        f->data[SECOC_PAYLOAD_BYTES + 1u] = (uint8_t)fv;
-        for (unsigned b = SECOC_PAYLOAD_BYTES + SECOC_FV_TX_BYTES; b < SECOC_FRAME_BYTES; b++) {
-            f->data[b] = (uint8_t)(0xA5u ^ (b * 29u) ^ (unsigned)fv);
-        }
-        f->dlc = (uint8_t)SECOC_FRAME_BYTES;
-    } else {
-        /* unsecured: the classic frame as it is */
+    if (!wrong_key && !no_key) {
+        return; /* unsecured: the classic frame as it is */
+    }
+    (void)secoc_trailer(&a->wrong_key, (uint16_t)f->id, f->data, fv, &f->data[SECOC_PAYLOAD_BYTES]);
+    f->dlc = (uint8_t)SECOC_FRAME_BYTES;
+    for (unsigned b = SECOC_PAYLOAD_BYTES + SECOC_FV_TX_BYTES; no_key && b < SECOC_FRAME_BYTES; b++) {
+        f->data[b] = (uint8_t)(LINK_GUESS_MAC_SEED ^ (b * LINK_GUESS_MAC_STRIDE) ^ (unsigned)fv);
     }
 }
 
@@ -444,9 +431,7 @@ int link_inproc_auth(link_inproc_t *l, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][
     if (l == NULL) {
         return LINK_ERR_PARAM;
     }
-    char why[256];
-    if (ecu_store != NULL &&
-        fv_file_store(ecu_store, secoc_fv_reservation(ecu_fv_base), why, sizeof why) != FV_FILE_OK) {
+    if (ecu_store != NULL && fv_file_store(ecu_store, secoc_fv_reservation(ecu_fv_base), NULL, 0u) != FV_FILE_OK) {
         return LINK_ERR_PARAM;
     }
     if (ecu_secoc_setup(&l->ecu, rx_keys, tx_keys, ecu_fv_base) != BRAKE_OK) {
@@ -466,7 +451,7 @@ int link_inproc_auth(link_inproc_t *l, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][
         return LINK_ERR_PARAM;
     }
     const uint32_t n = ecu_sync_frames(&l->ecu, 0u, nonce, sync);
-    return link_plant_take_sync(&l->plant, sync, n, why, sizeof why);
+    return link_plant_take_sync(&l->plant, sync, n, NULL, 0u);
 }
 
 int link_inproc_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_outputs_t *out, char *err,
@@ -484,9 +469,8 @@ int link_inproc_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_
     /* As the application loop (app.c): the reservation when due, then the
      * synchronisation frames before the step's. */
     uint32_t reserve = 0;
-    char why[256];
     if (l->ecu_store != NULL && ecu_secoc_reserve_due(&l->ecu, &reserve) &&
-        fv_file_store(l->ecu_store, reserve, why, sizeof why) == FV_FILE_OK) {
+        fv_file_store(l->ecu_store, reserve, NULL, 0u) == FV_FILE_OK) {
         ecu_secoc_reserved(&l->ecu, reserve);
     }
     uint8_t nonce[SECOC_NONCE_BYTES];

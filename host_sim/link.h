@@ -69,7 +69,7 @@
 #define LINK_PLANT_SYNC_FRAMES (CAN_MSGS_RX_COUNT + 1u) /* the answers to the VCU and a request */
 #define LINK_PLANT_MAX_FRAMES (2u * CAN_MSGS_RX_COUNT + LINK_FLOOD_FRAMES + LINK_PLANT_SYNC_FRAMES)
 #define LINK_ECU_MAX_FRAMES (CAN_MSGS_TX_COUNT + ECU_SYNC_FRAMES_MAX) /* what the ECU sends in a tick */
-#define LINK_SYNC_RETRY_TICKS 20u    /* the plant's request again after 100 ms unanswered */
+#define LINK_SYNC_RETRY_TICKS (ECU_SYNC_RETRY_US / CAN_MSGS_PERIOD_US) /* the plant's request again, as the ECU's */
 #define LINK_REPLAY_TICK 10u         /* the tick whose genuine frames a replay sends again */
 
 /* True for the faults that forge authenticated traffic (they need keys);

@@ -324,8 +324,7 @@ static void update_battery_report(plant_t *pl)
     pl->battery_voltage_V = pl->battery_ocv_V + pl->battery_current_A * pack_resistance(pl, pl->battery_current_A);
     for (int a = 0; a < PLANT_AXLES; a++) {
         pl->thermal_derate[a] = thermal_factor(pl, a);
-        pl->regen_avail_Nm[a] = pl->thermal_derate[a] < 1.0 ? regen_avail(pl, a) * pl->thermal_derate[a]
-                                                             : regen_avail(pl, a);
+        pl->regen_avail_Nm[a] = regen_avail(pl, a) * pl->thermal_derate[a];
     }
 }
 

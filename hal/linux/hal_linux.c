@@ -10,10 +10,10 @@
 #define _POSIX_C_SOURCE 200809L
 
 #include <stddef.h>
-#include <sys/random.h>
 #include <time.h>
 
 #include "fv_file.h"
+#include "host_random.h"
 
 #include "hal.h"
 #include "hal_host.h"
@@ -230,8 +230,7 @@ int hal_fv_store(uint32_t fv)
     if (fv_store.lock_fd < 0) {
         return HAL_ERR_CHANNEL;
     }
-    char err[256];
-    if (fv_file_store(&fv_store, fv, err, sizeof err) != FV_FILE_OK) {
+    if (fv_file_store(&fv_store, fv, NULL, 0u) != FV_FILE_OK) {
         return HAL_ERR_IO;
     }
     fv_loaded = fv;
@@ -243,15 +242,7 @@ int hal_random_fill(uint8_t *out, uint32_t n)
     if (out == NULL) {
         return HAL_ERR_NULL;
     }
-    size_t got = 0u;
-    while (got < n) {
-        const ssize_t r = getrandom(&out[got], (size_t)n - got, 0);
-        if (r <= 0) {
-            return HAL_ERR_IO;
-        }
-        got += (size_t)r;
-    }
-    return HAL_OK;
+    return host_random_fill(out, n) == HOST_RANDOM_OK ? HAL_OK : HAL_ERR_IO;
 }
 
 int hal_can_flush(void)

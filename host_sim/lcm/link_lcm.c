@@ -38,6 +38,14 @@ struct link_lcm {
     uint64_t missed_in_row;
 };
 
+/* The HAL frame of an LCM frame. */
+static hal_can_frame_t from_lcm(const brakelink_can_frame_t *m)
+{
+    hal_can_frame_t f = {.id = (uint32_t)m->id, .dlc = (uint8_t)(m->dlc < 0 ? 0 : m->dlc)};
+    memcpy(f.data, m->data, sizeof f.data);
+    return f;
+}
+
 static void on_reply(const lcm_recv_buf_t *rbuf, const char *channel, const brakelink_can_bundle_t *msg, void *user)
 {
     (void)rbuf;
@@ -48,14 +56,12 @@ static void on_reply(const lcm_recv_buf_t *rbuf, const char *channel, const brak
     }
     if (msg->tick == HOST_LINK_LCM_TICK_READY) {
         l->ready = true;
-        for (int32_t i = 0; i < msg->nframes && l->nhello == 0 && i < MAX_FRAMES; i++) {
-            const brakelink_can_frame_t *m = &msg->frames[i];
-            hal_can_frame_t *f = &l->hello[i];
-            *f = (hal_can_frame_t){.id = (uint32_t)m->id, .dlc = (uint8_t)(m->dlc < 0 ? 0 : m->dlc)};
-            memcpy(f->data, m->data, sizeof f->data);
-            if (i + 1 == msg->nframes || i + 1 == MAX_FRAMES) {
-                l->nhello = (size_t)(i + 1);
+        if (l->nhello == 0) { /* the first READY with frames is kept; repeats carry the same */
+            const size_t n = msg->nframes < MAX_FRAMES ? (size_t)(msg->nframes > 0 ? msg->nframes : 0) : MAX_FRAMES;
+            for (size_t i = 0; i < n; i++) {
+                l->hello[i] = from_lcm(&msg->frames[i]);
             }
+            l->nhello = n;
         }
         return;
     }
@@ -72,10 +78,7 @@ static void on_reply(const lcm_recv_buf_t *rbuf, const char *channel, const brak
     }
     l->nreply = 0;
     for (int32_t i = 0; i < msg->nframes && l->nreply < MAX_FRAMES; i++) {
-        const brakelink_can_frame_t *m = &msg->frames[i];
-        hal_can_frame_t *f = &l->reply[l->nreply++];
-        *f = (hal_can_frame_t){.id = (uint32_t)m->id, .dlc = (uint8_t)(m->dlc < 0 ? 0 : m->dlc)};
-        memcpy(f->data, m->data, sizeof f->data);
+        l->reply[l->nreply++] = from_lcm(&msg->frames[i]);
     }
     l->got = true;
 }

@@ -282,7 +282,10 @@ def fault_checks(out):
 
 
 AUTH_STOP = ["--brake-z", "0.35", "--v0-kmh", "80"]
-AUTH_FORGED = 9 * 400      # every received message's forgery, each 5 ms tick of the 2 s attack
+AUTH_RX_MESSAGES = 9       # the messages the VCU receives (firmware/can_msgs.h CAN_MSGS_RX_COUNT)
+AUTH_ATTACK_S = 2          # the attacks below run from 1 s for 2 s
+AUTH_TICK_S = 0.005        # the controller tick (calib tick_us 5000)
+AUTH_FORGED = AUTH_RX_MESSAGES * round(AUTH_ATTACK_S / AUTH_TICK_S)  # one forgery per message and tick
 AUTH_BIT = 1 << 16         # DIAG_ID_AUTH (firmware/diag.h)
 
 
@@ -308,7 +311,7 @@ def auth_checks(out):
     if err:
         return [{"name": "authenticated vcan: direct run", "ok": False, "detail": err}]
     results = []
-    for fault in (None, "forge-wrongkey@1:2", "replay@1:2"):
+    for fault in (None, f"forge-wrongkey@1:{AUTH_ATTACK_S}", f"replay@1:{AUTH_ATTACK_S}"):
         args = [*AUTH_STOP, "--key-file", keys] + (["--link-fault", fault] if fault else [])
         tag = fault.split("@")[0] if fault else "keyed"
         summary, trace = os.path.join(adir, f"{tag}.json"), os.path.join(adir, f"{tag}.csv")

@@ -22,7 +22,7 @@ import os
 import struct
 from dataclasses import dataclass, field
 
-from brakeutil.secoc import PAYLOAD_BYTES
+from brakeutil.secoc import PAYLOAD_BYTES, SYNC_REQ_NODES, SYNC_REQ_VCU, SYNC_RESP_NODES, SYNC_RESP_VCU
 from brakeutil.secoc_keys import TRAILER_SIGNALS, is_secured
 
 from . import e2e
@@ -34,8 +34,8 @@ E2E_SIGNALS = ("crc8", "alive_counter")
 SYNC_IDS = {0x7F0: "LINK_SYNC_PLANT", 0x7F1: "LINK_SYNC_ECU"}
 SYNC_TICK_END = 0xFFFFFFFF
 SYNC_TICK_READY = 0xFFFFFFFE
-SECOC_SYNC_IDS = {0x7E0: "SECOC_SYNC_REQ_VCU", 0x7E1: "SECOC_SYNC_RESP_NODES",
-                  0x7E8: "SECOC_SYNC_REQ_NODES", 0x7E9: "SECOC_SYNC_RESP_VCU"}   # docs/SECURITY.md
+SECOC_SYNC_IDS = {SYNC_REQ_VCU: "SECOC_SYNC_REQ_VCU", SYNC_RESP_NODES: "SECOC_SYNC_RESP_NODES",
+                  SYNC_REQ_NODES: "SECOC_SYNC_REQ_NODES", SYNC_RESP_VCU: "SECOC_SYNC_RESP_VCU"}   # docs/SECURITY.md
 
 
 def load(path: str = DEFAULT_DBC):
