@@ -51,12 +51,18 @@ static int32_t fastest_wheel_mmps(const brake_calib_t *calib, const int32_t whee
     return v_max;
 }
 
-int32_t abs_slip_q15(const brake_calib_t *calib, int32_t wheel_mradps, int32_t v_ref_mmps)
+/* abs_slip_q15 of a wheel whose speed is already in mm/s. */
+static int32_t slip_of_mmps_q15(int32_t wheel_mmps_v, int32_t v_ref_mmps)
 {
     const int64_t den = fxp_max_i32(v_ref_mmps, ABS_V_FLOOR_mmps);
-    const int64_t num = ((int64_t)wheel_mmps(calib, wheel_mradps) - v_ref_mmps) * FXP_Q15_ONE;
-    const int64_t s = num / den;
+    const int64_t num = ((int64_t)wheel_mmps_v - v_ref_mmps) * FXP_Q15_ONE;
+    const int64_t s = fxp_div_trunc_i64(num, den);
     return (int32_t)(s < -FXP_Q15_ONE ? -FXP_Q15_ONE : (s > FXP_Q15_ONE - 1 ? FXP_Q15_ONE - 1 : s));
+}
+
+int32_t abs_slip_q15(const brake_calib_t *calib, int32_t wheel_mradps, int32_t v_ref_mmps)
+{
+    return slip_of_mmps_q15(wheel_mmps(calib, wheel_mradps), v_ref_mmps);
 }
 
 /* x rounded down to a multiple of ABS_CAP_STEP_kPa, x >= 0. */
@@ -72,7 +78,7 @@ static int32_t rate_step_kPa(int32_t rate_per_s, uint32_t dt_us)
     if (rate_per_s <= 0) {
         return 0;
     }
-    const int32_t d = fxp_sat_i32(((int64_t)rate_per_s * (int64_t)dt_us) / US_PER_S);
+    const int32_t d = fxp_sat_i32(fxp_div_trunc_i64((int64_t)rate_per_s * (int64_t)dt_us, US_PER_S));
     return fxp_max_i32(d, ABS_CAP_STEP_kPa);
 }
 
@@ -82,7 +88,7 @@ static int32_t pressure_model_kPa(const brake_calib_t *c, int32_t p_est, int32_t
 {
     const int64_t den = (int64_t)c->hyd_tau_us + (int64_t)dt_us;
     const int32_t diff = target - p_est;
-    int32_t step = fxp_sat_i32(((int64_t)diff * (int64_t)dt_us) / den);
+    int32_t step = fxp_sat_i32(fxp_div_trunc_i64((int64_t)diff * (int64_t)dt_us, den));
     if (step == 0 && diff != 0) {
         step = (diff > 0) ? (int32_t)1 : (int32_t)-1; /* truncation must not leave the model short of its target */
     }
@@ -92,7 +98,8 @@ static int32_t pressure_model_kPa(const brake_calib_t *c, int32_t p_est, int32_t
 
 /* Reference anchoring (abs.h): start, follow and end the release of a rear
  * wheel; may set the reference to the released wheel's speed. */
-static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_t *in, bool enabled, uint32_t dt_us)
+static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_t *in, const int32_t v_w[BRAKE_WHEELS],
+                          bool enabled, uint32_t dt_us)
 {
     const int32_t near = (int32_t)c->abs_slip_target_q15 - (int32_t)c->abs_slip_band_q15;
     if (!enabled) {
@@ -102,7 +109,7 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
     }
     if (st->anchor_wheel < BRAKE_WHEELS) {
         const unsigned w = st->anchor_wheel;
-        const int32_t v = wheel_mmps(c, in->wheel_speed_mradps[w]);
+        const int32_t v = v_w[w];
         st->anchor_us += dt_us;
         const bool spun_up = st->anchor_us >= ABS_ANCHOR_MIN_us && v <= st->anchor_prev_mmps;
         st->anchor_prev_mmps = v;
@@ -119,7 +126,7 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
     bool supported = false;
     for (size_t i = 0u; !blind && i < BRAKE_WHEELS; i++) {
         if ((in->ignore_mask & (1u << i)) == 0u &&
-            -abs_slip_q15(c, in->wheel_speed_mradps[i], abs_v_ref_mmps(st)) < near) {
+            -slip_of_mmps_q15(v_w[i], abs_v_ref_mmps(st)) < near) {
             supported = true;
         }
     }
@@ -140,7 +147,7 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
         st->anchor_wheel = st->anchor_next;
         st->anchor_next = (st->anchor_next == ABS_WHEEL_RL_IDX) ? ABS_WHEEL_RR_IDX : ABS_WHEEL_RL_IDX;
         st->anchor_us = 0u;
-        st->anchor_prev_mmps = wheel_mmps(c, in->wheel_speed_mradps[st->anchor_wheel]);
+        st->anchor_prev_mmps = v_w[st->anchor_wheel];
         st->unsupported_us = 0u;
     }
 }
@@ -222,25 +229,34 @@ int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, ui
     }
     const brake_calib_t *c = calib;
 
-    const int32_t v_max = fastest_wheel_mmps(c, in->wheel_speed_mradps, in->ignore_mask);
+    /* Each wheel's speed once (a 64-bit division each on the target). */
+    int32_t v_w[BRAKE_WHEELS];
+    int32_t v_max = 0;
+    for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
+        v_w[i] = wheel_mmps(c, in->wheel_speed_mradps[i]);
+        if ((in->ignore_mask & (1u << i)) == 0u) {
+            v_max = fxp_max_i32(v_max, v_w[i]);
+        }
+    }
     const bool sliding = in->accel_long_mmps2 < -ABS_MOVING_DECEL_mmps2;
     const bool enabled =
         in->braking && ((abs_v_ref_mmps(st) > c->abs_speed_min_mmps && v_max > c->abs_speed_min_mmps) || sliding);
     const int32_t target = c->abs_slip_target_q15;
     const int32_t band = c->abs_slip_band_q15;
-    anchor_update(c, st, in, enabled, dt_us);
+    anchor_update(c, st, in, v_w, enabled, dt_us);
     const int32_t v_ref = abs_v_ref_mmps(st);
     const int32_t dump = rate_step_kPa(c->abs_dump_rate_kPa_per_s, dt_us);
     const int32_t build = rate_step_kPa(c->abs_build_rate_kPa_per_s, dt_us);
     uint8_t mask = 0u;
     for (size_t i = 0u; i < BRAKE_WHEELS; i++) {
         const uint8_t bit = (uint8_t)(1u << i);
-        const int32_t slip = abs_slip_q15(c, in->wheel_speed_mradps[i], v_ref);
+        const int32_t slip = slip_of_mmps_q15(v_w[i], v_ref);
         const int32_t depth_now = -slip; /* > 0: wheel slower than the car */
         const int64_t rate = st->started_wheels ? (int64_t)depth_now - st->depth_prev_q15[i] : 0;
         st->depth_prev_q15[i] = depth_now;
         const int32_t depth = fxp_clamp_i32(
-            fxp_sat_i32((int64_t)depth_now + (rate * (int64_t)c->abs_predict_us) / (int64_t)fxp_max_i32((int32_t)dt_us, 1)),
+            fxp_sat_i32((int64_t)depth_now + fxp_div_trunc_i64(rate * (int64_t)c->abs_predict_us,
+                                                                 (int64_t)fxp_max_i32((int32_t)dt_us, 1))),
             -FXP_Q15_ONE, FXP_Q15_ONE);
         const int32_t req = fxp_clamp_i32(in->p_req_kPa[i], 0, c->hyd_pressure_max_kPa);
         out->slip_q15[i] = slip;

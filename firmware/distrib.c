@@ -128,7 +128,9 @@ int32_t distrib_rear_max_N(int32_t force_front_N, int32_t front_share_q15, int32
      * floor drops out because rear - tol is an integer). */
     const int64_t front = fxp_max_i32(force_front_N, 0);
     const int64_t tol = fxp_max_i32(tol_N, 0);
-    const int64_t r = ((front + tol) * (FXP_Q15_ONE - s)) / s;
+    const int64_t num = (front + tol) * (FXP_Q15_ONE - s);
+    /* a 32-bit division when it fits (judged many times a tick): the same quotient */
+    const int64_t r = (num <= (int64_t)INT32_MAX) ? (int64_t)((int32_t)num / s) : (num / s);
     return fxp_sat_i32(r + tol);
 }
 

@@ -84,6 +84,11 @@ static int32_t signed_sat(uint64_t mag, bool negative)
 
 int32_t fxp_div64_round_sat(int64_t num, int64_t den)
 {
+    if (num >= (int64_t)INT32_MIN && num <= (int64_t)INT32_MAX && den >= (int64_t)INT32_MIN &&
+        den <= (int64_t)INT32_MAX) {
+        /* the same rounding in one 32-bit division (see fxp_muldiv_round_sat) */
+        return fxp_div_round_sat((int32_t)num, (int32_t)den);
+    }
     if (den == 0) {
         if (num > 0) {
             return FXP_DIV0_POS;
@@ -95,6 +100,15 @@ int32_t fxp_div64_round_sat(int64_t num, int64_t den)
     /* an <= 2^63 and ad / 2 <= 2^62, so the sum cannot wrap. */
     const uint64_t q = (an + ad / 2u) / ad;
     return signed_sat(q, (num < 0) != (den < 0));
+}
+
+int64_t fxp_div_trunc_i64(int64_t num, int64_t den)
+{
+    if (num >= (int64_t)INT32_MIN && num <= (int64_t)INT32_MAX && den >= (int64_t)INT32_MIN &&
+        den <= (int64_t)INT32_MAX && !(num == (int64_t)INT32_MIN && den == -1)) {
+        return (int64_t)((int32_t)num / (int32_t)den);
+    }
+    return num / den;
 }
 
 int32_t fxp_div_round_sat(int32_t num, int32_t den)
@@ -126,7 +140,14 @@ int32_t fxp_q15_mul_sat(int32_t a, int32_t b_q15)
 
 int32_t fxp_muldiv_round_sat(int32_t a, int32_t b, int32_t c)
 {
-    return fxp_div64_round_sat((int64_t)a * (int64_t)b, (int64_t)c);
+    const int64_t p = (int64_t)a * (int64_t)b;
+    if (p >= (int64_t)INT32_MIN && p <= (int64_t)INT32_MAX) {
+        /* The same rounding in one 32-bit division: the Cortex-M4 has it in
+         * hardware, a 64-bit one costs a library routine of some fifty
+         * instructions, and most products here are small. */
+        return fxp_div_round_sat((int32_t)p, c);
+    }
+    return fxp_div64_round_sat(p, (int64_t)c);
 }
 
 int32_t fxp_lerp_i32(int32_t x0, int32_t x1, int32_t y0, int32_t y1, int32_t x)

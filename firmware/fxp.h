@@ -80,6 +80,11 @@ static inline fxp_lag_t fxp_lag(uint32_t tau_us, uint32_t dt_us)
 /* num / den rounded half away from zero, int32 only; den == 0 gives
  * FXP_DIV0_POS / FXP_DIV0_NEG / 0 by the sign of num; INT32_MIN / -1
  * saturates to INT32_MAX. */
+/* num / den truncated toward zero, as C's 64-bit division (den != 0), in
+ * one 32-bit division when both fit: the Cortex-M4 divides 32 bits in
+ * hardware and 64 bits in a library routine of some fifty instructions. */
+int64_t fxp_div_trunc_i64(int64_t num, int64_t den);
+
 int32_t fxp_div_round_sat(int32_t num, int32_t den);
 
 /* As fxp_div_round_sat for 64-bit operands, result saturated to int32_t.

@@ -45,10 +45,14 @@ int32_t hyd_lead_N(const brake_calib_t *calib, hyd_state_t *h, uint8_t mode, int
          * new sample, no lead. */
         return 0;
     }
-    const int32_t slew_mNm = limit_slew_torque_mNm(calib, 0, INT32_MAX, dt_us);
-    const int32_t ramp_max_N = limit_force_from_torque_N(calib, slew_mNm, calib->gear_ratio_front_milli) +
-                               limit_force_from_torque_N(calib, slew_mNm, calib->gear_ratio_rear_milli);
-    const bool ramp = regen_drop_N > 0 && regen_drop_N <= HYD_LEAD_RAMP_SLEW_MULT * ramp_max_N;
+    bool ramp = false;
+    if (regen_drop_N > 0) {
+        /* the slew's force per tick, only when there is a drop to judge */
+        const int32_t slew_mNm = limit_slew_torque_mNm(calib, 0, INT32_MAX, dt_us);
+        const int32_t ramp_max_N = limit_force_from_torque_N(calib, slew_mNm, calib->gear_ratio_front_milli) +
+                                   limit_force_from_torque_N(calib, slew_mNm, calib->gear_ratio_rear_milli);
+        ramp = regen_drop_N <= HYD_LEAD_RAMP_SLEW_MULT * ramp_max_N;
+    }
     const int64_t x_mN = ramp ? (int64_t)regen_drop_N * HYD_MN_PER_N : 0;
     const int64_t f_mN = h->regen_drop_filt_mN;
     const int64_t den = (int64_t)calib->hyd_lag_comp_us + (int64_t)dt_us;
