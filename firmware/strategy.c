@@ -6,6 +6,9 @@
 #include "fxp.h"
 #include "limit.h"
 #include "mode.h"
+#ifndef TAPER0
+#define TAPER0 3932
+#endif
 
 int32_t strategy_q_rear_q15(const brake_calib_t *calib, int32_t speed_mmps, int32_t force_N)
 {
@@ -19,8 +22,10 @@ int32_t strategy_q_rear_q15(const brake_calib_t *calib, int32_t speed_mmps, int3
 static int64_t r13h_k_max_q15(const brake_calib_t *calib, int32_t z)
 {
     const int32_t coeff = fxp_max_i32((int32_t)calib->r13h_k_coeff_q15, 1);
-    const int64_t over = (int64_t)fxp_max_i32(z - STRATEGY_R13H_Z_MIN_q15, 0);
-    return STRATEGY_R13H_K_MIN_q15 + (over * FXP_Q15_ONE) / coeff;
+    /* z <= 1.0, so over x 1.0 <= 2^30: a 32-bit division (called many
+     * times a tick through the guard) */
+    const int32_t over = fxp_clamp_i32(z - STRATEGY_R13H_Z_MIN_q15, 0, FXP_Q15_ONE);
+    return STRATEGY_R13H_K_MIN_q15 + (int64_t)((over * FXP_Q15_ONE) / coeff);
 }
 
 int32_t strategy_front_max_N(const brake_calib_t *calib, int32_t z_q15)
@@ -41,6 +46,35 @@ bool strategy_r13h_in_force(const brake_calib_t *calib, bool rear_curve_i)
     return !rear_curve_i && strategy_r13h_allowed(calib);
 }
 
+/* The planned line at z (z < 0.15), without the taper: G k (1 - s) less
+ * the design margin; rear_load_q15 = 1 - s(z). */
+static int32_t planned_line_N(const brake_calib_t *calib, int32_t z, int64_t rear_load_q15)
+{
+    const int32_t line_N = fxp_sat_i32(((int64_t)calib->weight_N * r13h_k_max_q15(calib, z) * rear_load_q15) >>
+                                       (2 * FXP_Q15_SHIFT));
+    /* Planned inside the line by STRATEGY_R13H_MARGIN_PERMILLE (rounded up),
+     * so the applied rear stays within it despite the applied-force
+     * observer's model of the actuators (applied.h). */
+    int32_t margin_N;
+    if (line_N <= (INT32_MAX - STRATEGY_PERMILLE) / STRATEGY_R13H_MARGIN_PERMILLE) {
+        /* the same quotient in 32 bits (a division by a constant) */
+        margin_N = ((line_N * STRATEGY_R13H_MARGIN_PERMILLE) + (STRATEGY_PERMILLE - 1)) / STRATEGY_PERMILLE;
+    } else {
+        margin_N = (int32_t)((((int64_t)line_N * STRATEGY_R13H_MARGIN_PERMILLE) + (STRATEGY_PERMILLE - 1)) /
+                             STRATEGY_PERMILLE);
+    }
+    return line_N - margin_N;
+}
+
+int32_t strategy_rear_r13h_line_N(const brake_calib_t *calib, int32_t z_q15)
+{
+    const int32_t z = fxp_clamp_i32(z_q15, 0, FXP_Q15_ONE);
+    if (!strategy_r13h_allowed(calib) || z >= STRATEGY_R13H_Z_ORDER_q15) {
+        return 0;
+    }
+    return planned_line_N(calib, z, (int64_t)FXP_Q15_ONE - distrib_curve_i_front_share_q15(calib, z));
+}
+
 int32_t strategy_rear_r13h_max_N(const brake_calib_t *calib, int32_t z_q15)
 {
     const int32_t z = fxp_clamp_i32(z_q15, 0, FXP_Q15_ONE);
@@ -48,13 +82,19 @@ int32_t strategy_rear_r13h_max_N(const brake_calib_t *calib, int32_t z_q15)
         return 0;
     }
     const int64_t rear_load_q15 = FXP_Q15_ONE - distrib_curve_i_front_share_q15(calib, z);
-    const int32_t line_N = fxp_sat_i32(((int64_t)calib->weight_N * r13h_k_max_q15(calib, z) * rear_load_q15) >>
-                                       (2 * FXP_Q15_SHIFT));
-    /* Planned inside the line by STRATEGY_R13H_MARGIN_PERMILLE (rounded up),
-     * so the applied rear stays within it despite the applied-force
-     * observer's model of the actuators (applied.h). */
-    return line_N - (int32_t)((((int64_t)line_N * STRATEGY_R13H_MARGIN_PERMILLE) + (STRATEGY_PERMILLE - 1)) /
-                              STRATEGY_PERMILLE);
+    const int32_t planned_N = planned_line_N(calib, z, rear_load_q15);
+    /* From the line's knee (z 0.10) to the allowance's end the part above
+     * curve I tapers linearly to nothing, so a strength that moves a little
+     * (a hand-over's over-braking) moves the allowance a little: a cliff at
+     * the end would cut the rear at once and hand it back, over and over. */
+    const int32_t z_end = (int32_t)calib->r13h_z_end_q15;
+    if (z <= STRATEGY_R13H_Z_MIN_q15) {
+        return planned_N;
+    }
+    const int32_t curve_i_N = fxp_sat_i32(((int64_t)calib->weight_N * z * rear_load_q15) >> (2 * FXP_Q15_SHIFT));
+    const int32_t above_N = fxp_clamp_i32(planned_N - curve_i_N, 0, STRATEGY_R13H_ABOVE_MAX_N);
+    /* above_N < 2^16 and z_end - z < 2^15: a 32-bit product and division */
+    return curve_i_N + ((above_N * (z_end - z)) / (z_end - STRATEGY_R13H_Z_MIN_q15));
 }
 
 int32_t strategy_fade_q15(const brake_calib_t *calib, int32_t z_q15)

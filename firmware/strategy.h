@@ -40,6 +40,10 @@
  * line: a design margin for the applied-force observer's model of the
  * actuators, whose predicted rear the plant's can exceed by a few newtons. */
 #define STRATEGY_R13H_MARGIN_PERMILLE 10
+/* The allowance above curve I is at most this (N) in the taper's 32-bit
+ * product: far above any car's (a 3.5 t car's rear load times the
+ * line's k at z 0.15 is about 2 kN above curve I). */
+#define STRATEGY_R13H_ABOVE_MAX_N 65535
 #define STRATEGY_PERMILLE 1000
 
 typedef struct {
@@ -89,6 +93,14 @@ int32_t strategy_front_max_N(const brake_calib_t *calib, int32_t z_q15);
  * (the minimum-braking line, as strategy_front_max_N), F_z2 = G (1 - s(z));
  * rounded down, saturated. */
 int32_t strategy_rear_r13h_max_N(const brake_calib_t *calib, int32_t z_q15);
+
+/* The R13-H minimum-braking line itself as the guard holds the rear to it
+ * at a commanded or predicted strength (N, >= 0): as
+ * strategy_rear_r13h_max_N's line with its design margin, up to R13-H's
+ * z 0.15, without the plan's taper and early end (those are the plan's
+ * margin for the strength the actuators may yet add). 0 unless
+ * strategy_r13h_allowed(calib). */
+int32_t strategy_rear_r13h_line_N(const brake_calib_t *calib, int32_t z_q15);
 
 /* Motor fade factor of the efficiency strategy (Q15): 1.0 up to eff_z_fade,
  * linear to 0 at z_emergency_on, 0 beyond; rounded as fxp_lerp_i32. */

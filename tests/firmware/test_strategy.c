@@ -163,6 +163,38 @@ static void test_strategy_rear_r13h_max_N_order_band_returns_zero(void)
     TEST_ASSERT_NOT_EQUAL_INT32(0, strategy_rear_r13h_max_N(&cal, 4914));
 }
 
+/* Above the line's knee (z 0.10) the part above curve I tapers linearly to
+ * nothing at r13h_z_end: continuous there (no cliff for a strength that
+ * moves a little), and halfway it is half. */
+static void test_strategy_rear_r13h_max_N_above_knee_tapers_to_curve_i(void)
+{
+    cal.rear_limit = CALIB_REAR_LIMIT_R13H;
+    const int32_t z_end = (int32_t)cal.r13h_z_end_q15;
+    const int32_t z_mid = (3277 + z_end) / 2;
+    /* curve I's rear force at z: G z (1 - s(z)) */
+    const int32_t ci_end = (int32_t)(((int64_t)cal.weight_N * (z_end - 1) *
+                                      (FXP_Q15_ONE - distrib_curve_i_front_share_q15(&cal, z_end - 1))) >> 30);
+    TEST_ASSERT_INT32_WITHIN(2, ci_end, strategy_rear_r13h_max_N(&cal, z_end - 1));
+    const int32_t ci_mid = (int32_t)(((int64_t)cal.weight_N * z_mid *
+                                      (FXP_Q15_ONE - distrib_curve_i_front_share_q15(&cal, z_mid))) >> 30);
+    /* the planned line at z_mid, as test_strategy_rear_r13h_max_N_low_z_uses_k_min computes it */
+    const int64_t k = 6554 + ((int64_t)(z_mid - 3277) * FXP_Q15_ONE) / cal.r13h_k_coeff_q15;
+    const int32_t line = (int32_t)(((int64_t)cal.weight_N * k *
+                                    (FXP_Q15_ONE - distrib_curve_i_front_share_q15(&cal, z_mid))) >> 30);
+    const int32_t planned = line - (line * 10 + 999) / 1000;
+    const int32_t got = strategy_rear_r13h_max_N(&cal, z_mid);
+    TEST_ASSERT_TRUE(planned > ci_mid);
+    TEST_ASSERT_INT32_WITHIN(2, ci_mid + (planned - ci_mid) / 2, got);
+    /* no cliff anywhere up to the end: one Q15 step of z moves it by less
+     * than 1 % of what the line allows above curve I at z_mid (the cliff
+     * this replaces moved it by all of it) */
+    const int32_t step_max = (planned - ci_mid) / 100;
+    for (int32_t z = 3277; z + 1 < z_end; z++) {
+        const int32_t d = strategy_rear_r13h_max_N(&cal, z + 1) - strategy_rear_r13h_max_N(&cal, z);
+        TEST_ASSERT_TRUE(d <= step_max && d >= -step_max);
+    }
+}
+
 static void test_strategy_plan_efficiency_r13h_q_above_curve_i_applied(void)
 {
     strategy_plan_t p;
@@ -388,6 +420,7 @@ int main(void)
     RUN_TEST(test_strategy_rear_r13h_max_N_curve_i_limit_returns_zero);
     RUN_TEST(test_strategy_rear_r13h_max_N_low_z_uses_k_min);
     RUN_TEST(test_strategy_rear_r13h_max_N_order_band_returns_zero);
+    RUN_TEST(test_strategy_rear_r13h_max_N_above_knee_tapers_to_curve_i);
     RUN_TEST(test_strategy_plan_efficiency_r13h_q_above_curve_i_applied);
     RUN_TEST(test_strategy_plan_efficiency_r13h_q_one_rear_alone);
     RUN_TEST(test_strategy_plan_efficiency_r13h_rear_beyond_allowance_capped);
