@@ -33,6 +33,7 @@ int brake_ctrl_init(brake_ctrl_t *st, const brake_calib_t *calib)
     decel_mon_init(&st->decel);
     monitor_init(&st->monitor);
     pushthru_init(&st->pushthru);
+    regen_init(calib, &st->regen);
     return BRAKE_OK;
 }
 
@@ -150,7 +151,7 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
                                         t.accel_mmps2, t.dt_us);
     t.abs_prev_mask = st->abs.active_mask;
     stab_tick(c, &st->stab, in, &t);
-    regen_available(c, in, &t);
+    regen_available(c, &st->regen, in, &t);
     strategy_tick(c, &t);
     regen_slew(c, &st->regen, &t);
     applied_advance(c, &st->applied, t.dt_us);

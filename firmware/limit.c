@@ -9,6 +9,7 @@
 #define US_PER_S 1000000
 #define UW_PER_W 1000000
 #define MNM_PER_NM 1000
+#define MS_PER_S 1000
 
 static int32_t clamp_mag(int32_t x, int32_t max_mag)
 {
@@ -156,6 +157,40 @@ int32_t limit_step_for_dt(int32_t rate_per_s, uint32_t dt_us)
         return 0;
     }
     return fxp_div64_round_sat((int64_t)rate_per_s * (int64_t)dt_us, US_PER_S);
+}
+
+int32_t limit_rampout_k(const brake_calib_t *calib, int32_t gear_ratio_milli)
+{
+    if (gear_ratio_milli <= 0) {
+        return 0;
+    }
+    const int64_t r = fxp_clamp_i32(calib->wheel_radius_um, 0, LIMIT_RADIUS_MAX_um);
+    const int64_t ratio = fxp_min_i32(gear_ratio_milli, LIMIT_RATIO_MAX_milli);
+    /* t = dn (NUM / DEN) r / (ratio a): with r in um, the ratio in milli
+     * and a in mm/s^2 the powers of ten cancel, and x 1000 gives ms:
+     * k = 1000 NUM r_um / (DEN ratio_milli); num <= 1000 x 355 x 2e6 < 2^40 */
+    const int64_t k = ((int64_t)MS_PER_S * LIMIT_RPM_TO_RADPS_NUM * r) / ((int64_t)LIMIT_RPM_TO_RADPS_DEN * ratio);
+    return fxp_max_i32(fxp_sat_i32(k), 1);
+}
+
+int32_t limit_rampout_cap_mNm(const brake_calib_t *calib, int32_t rampout_k, int32_t speed_rpm,
+                              int32_t decel_mmps2)
+{
+    if (decel_mmps2 <= 0 || rampout_k <= 0) {
+        return LIMIT_TORQUE_MAX_mNm;
+    }
+    if (speed_rpm <= calib->regen_cutoff_rpm) {
+        return 0;
+    }
+    const int32_t a = fxp_min_i32(decel_mmps2, LIMIT_RAMPOUT_DECEL_MAX_mmps2);
+    const int64_t dn_k = (int64_t)fxp_min_i32(speed_rpm - calib->regen_cutoff_rpm, LIMIT_SPEED_MAX_rpm) * rampout_k;
+    if (dn_k >= (int64_t)a * LIMIT_RAMPOUT_T_MAX_ms) {
+        return LIMIT_TORQUE_MAX_mNm;
+    }
+    /* dn_k < a t_max <= 3e8: a 32-bit division */
+    const int32_t t_ms = (int32_t)dn_k / a;
+    const int32_t rate_mNm_per_ms = fxp_max_i32(calib->regen_torque_rate_mNm_per_s, 0) / MS_PER_S;
+    return fxp_min_i32(fxp_sat_i32((int64_t)t_ms * rate_mNm_per_ms), LIMIT_TORQUE_MAX_mNm);
 }
 
 int32_t limit_slew_torque_mNm(const brake_calib_t *calib, int32_t cur_mNm, int32_t target_mNm,

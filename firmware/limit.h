@@ -27,6 +27,12 @@
  * 2 pi / 60 approximated as 355 / 3390 (error 8e-8). */
 #define LIMIT_RPM_TO_RADPS_NUM 355
 #define LIMIT_RPM_TO_RADPS_DEN 3390
+/* Ramp-out cap (limit_rampout_cap_mNm): times past 10 s leave regen
+ * uncapped (10 s at any calibrated slew ramps out far more than a motor's
+ * peak); decelerations past 3 g are taken as 3 g, which keeps
+ * t_max x a within 32 bits. */
+#define LIMIT_RAMPOUT_T_MAX_ms 10000
+#define LIMIT_RAMPOUT_DECEL_MAX_mmps2 30000
 
 /* Flags (limit_regen_t.flags) */
 #define LIMIT_FLAG_FAULT_FRONT (1u << 0)
@@ -85,6 +91,22 @@ int32_t limit_torque_from_force_mNm(const brake_calib_t *calib, int32_t force_N,
 int limit_regen(const brake_calib_t *calib, int32_t speed_front_rpm, int32_t speed_rear_rpm,
                  int32_t avail_front_mNm, int32_t avail_rear_mNm, bool fault_front, bool fault_rear,
                  int32_t battery_power_W, limit_regen_t *out);
+
+/* Ramp-out factor of an axle (ms mm/s^2 per rpm): the time a motor at
+ * n rpm takes to reach regen_cutoff_rpm at a deceleration of a mm/s^2 is
+ * (n - n_cut) k / a ms, k = (2 pi / 60) r / ratio. Rounded down, at least 1,
+ * saturated; 0 for a ratio <= 0. Computed once (regen_init). */
+int32_t limit_rampout_k(const brake_calib_t *calib, int32_t gear_ratio_milli);
+
+/* Largest regen torque (mNm, >= 0) the slew (regen_torque_rate_mNm_per_s)
+ * can still ramp out before the motor at speed_rpm reaches
+ * regen_cutoff_rpm at decel_mmps2: rate x time to cut-off (whole ms, rate
+ * in whole mNm/ms), 0 at or below cut-off. LIMIT_TORQUE_MAX_mNm (no cap)
+ * when not decelerating or when the time exceeds LIMIT_RAMPOUT_T_MAX_ms;
+ * decelerations above LIMIT_RAMPOUT_DECEL_MAX_mmps2 count as that. 32-bit
+ * division only (each tick). */
+int32_t limit_rampout_cap_mNm(const brake_calib_t *calib, int32_t rampout_k, int32_t speed_rpm,
+                              int32_t decel_mmps2);
 
 /* Largest change allowed in one tick of dt_us for a rate in units per
  * second: rate * dt / 1e6, rounded, negative rate or dt gives 0; 64-bit

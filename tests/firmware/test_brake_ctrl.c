@@ -239,18 +239,49 @@ static void test_brake_ctrl_step_low_z_at_speed_settles_to_pure_regen(void)
     TEST_ASSERT_TRUE(out.brake_lamp_on);
 }
 
-static void test_brake_ctrl_step_first_tick_regen_slewed_hydraulic_makes_up(void)
+/* One tick with the inverters offering no regen: the hydraulics take the
+ * whole demand, so regen that comes back after it hands over (slewed). */
+static void step_without_regen(void)
+{
+    in.motor_regen_avail_front_mNm = 0;
+    in.motor_regen_avail_rear_mNm = 0;
+    step();
+    in.motor_regen_avail_front_mNm = 200000;
+    in.motor_regen_avail_rear_mNm = 200000;
+}
+
+static void test_brake_ctrl_step_first_tick_regen_follows_demand_no_hydraulics(void)
 {
     set_inputs(16667, 3277);
     step();
-    /* ramp 300 Nm/s * 5 ms = 1.5 Nm per motor on the first tick (dt = tick_us) */
-    TEST_ASSERT_EQUAL_INT32(-1500, out.motor_torque_front_mNm);
+    /* The pedal's first tick: regen follows the demand's rise at once
+     * (nothing to take over from the hydraulics), the slew's 1.5 Nm does
+     * not hold it back: the front motor gives its whole curve-I share
+     * (713 N of z 0.1's 1363 N); the rear waits for the front's motor lag
+     * (the applied-force trim), the hydraulics make that up at their apply
+     * ramp. */
+    TEST_ASSERT_EQUAL_INT32(-limit_torque_from_force_mNm(&cal, 713, CALIB_FIXTURE_RATIO_milli),
+                            out.motor_torque_front_mNm);
+    assert_not_above_curve_i(&out);
+    run_ticks(3);
+    TEST_ASSERT_INT32_WITHIN(1, 1363, total_N(&out));
+}
+
+static void test_brake_ctrl_step_regen_after_hydraulics_slewed_hydraulic_makes_up(void)
+{
+    set_inputs(16667, 3277);
+    step_without_regen();
     /* the hydraulic apply ramp (40 MPa/s) gives 200 kPa on the first tick */
     TEST_ASSERT_EQUAL_INT32(200, out.hyd_pressure_front_kPa);
+    TEST_ASSERT_EQUAL_INT32(0, out.motor_torque_front_mNm);
+    step();
+    /* regen back with the demand steady: it takes over from the hydraulics
+     * at the ramp, 300 Nm/s * 5 ms = 1.5 Nm per motor */
+    TEST_ASSERT_EQUAL_INT32(-1500, out.motor_torque_front_mNm);
     TEST_ASSERT_TRUE(out.force_hyd_front_N > 0);
     assert_not_above_curve_i(&out);
-    /* three ticks later hydraulic and regen together meet the demand */
-    run_ticks(3);
+    /* two ticks later hydraulic and regen together meet the demand */
+    run_ticks(2);
     TEST_ASSERT_INT32_WITHIN(1, 1363, total_N(&out));
 }
 
@@ -423,6 +454,7 @@ static void test_brake_ctrl_step_now_us_wrap_same_as_no_wrap(void)
     in.motor_torque_actual_front_mNm = 0; /* both runs start with idle inverters */
     in.motor_torque_actual_rear_mNm = 0;
     in.now_us = 1000000u;
+    step_without_regen(); /* then regen hands over at the slew */
     for (int i = 0; i < 6; i++) {
         step();
         ref[i] = out;
@@ -432,6 +464,7 @@ static void test_brake_ctrl_step_now_us_wrap_same_as_no_wrap(void)
     in.motor_torque_actual_front_mNm = 0;
     in.motor_torque_actual_rear_mNm = 0;
     in.now_us = UINT32_MAX - 2u * TICK_us + 1u; /* wraps between tick 2 and 3 */
+    step_without_regen();
     for (int i = 0; i < 6; i++) {
         step();
         TEST_ASSERT_EQUAL_INT32(ref[i].motor_torque_front_mNm, out.motor_torque_front_mNm);
@@ -444,6 +477,7 @@ static void test_brake_ctrl_step_now_us_wrap_same_as_no_wrap(void)
 static void test_brake_ctrl_step_long_gap_limits_slew_to_dt_max(void)
 {
     set_inputs(16667, 3277);
+    step_without_regen();
     step();
     in.now_us += 10000000u; /* 10 s late: slew as for 100 ms at most */
     step();
@@ -700,7 +734,8 @@ int main(void)
     RUN_TEST(test_brake_ctrl_step_after_failed_init_gives_safe_outputs);
     RUN_TEST(test_brake_ctrl_step_null_args_give_safe_outputs);
     RUN_TEST(test_brake_ctrl_step_low_z_at_speed_settles_to_pure_regen);
-    RUN_TEST(test_brake_ctrl_step_first_tick_regen_slewed_hydraulic_makes_up);
+    RUN_TEST(test_brake_ctrl_step_first_tick_regen_follows_demand_no_hydraulics);
+    RUN_TEST(test_brake_ctrl_step_regen_after_hydraulics_slewed_hydraulic_makes_up);
     RUN_TEST(test_brake_ctrl_step_emergency_zero_regen_beta_split_at_once);
     RUN_TEST(test_brake_ctrl_step_emergency_hysteresis_keeps_regen_off);
     RUN_TEST(test_brake_ctrl_step_independent_hydraulics_pressures_per_axle);

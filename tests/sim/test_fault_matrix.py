@@ -136,8 +136,6 @@ def rows_of(results, keys):
     return rows
 
 
-@pytest.mark.xfail(strict=True, reason="the clean controller over-brakes a UDDS braking onset: 10.4 % over the "
-                   "driver's demand beyond the hydraulics' lag, 130 ms after the onset (blending transient)")
 def test_fault_matrix_udds_no_fault_onset_within_5pct_of_driver(matrix):
     _, (_, results) = matrix
     assert all(r["ok"] for r in rows_of(results, UDDS_ONSET))

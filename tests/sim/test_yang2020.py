@@ -53,16 +53,31 @@ PAPER_Z020_PCT = 43.02   # Yang et al. 2020, recovery at z = 0.2 in the table of
 PAPER_TOL_PP = 3.0       # the project's tolerance for reproducing the paper's figures
 
 
+def stored_pct_of_ek(s):
+    """The paper's recovery: the energy stored in the battery over E_k. Its loss accounting counts
+    the battery's own loss (section 4: the energy loss rates of the motor, the CVT and the battery;
+    z = 0.2: 298.745 kJ recovered + 395.71 kJ lost = E_k, 43.02 %), so what it recovered is the
+    chemical energy (OCV x I), the terminal energy less I^2 R."""
+    e = s["energy"]
+    return 100.0 * (e["chem_in_J"] - e["chem_out_J"]) / s["kinetic_energy_J"]
+
+
 def test_paper_case_rated_power_variant_z020_within_3pp_of_paper(tmp_path):
     """The paper's z = 0.2 stop under the assumption its figure fits: the motors limited to their
-    rated power. The product's peak envelope recovers more (docs/RESULTS.md); so does this variant
-    with the rated torque derived from rated power too, less."""
+    rated power, and recovery as the paper counts it (stored_pct_of_ek). The product's peak
+    envelope recovers more (docs/RESULTS.md); so does this variant with the rated torque derived
+    from rated power too, less."""
     s = sil(tmp_path, "--vehicle", RATED_VARIANT, "--strategy", "efficiency", "--hydraulic", "fixed",
             "--brake-z", "0.2", "--v0-kmh", "100", "--soc0", "0.7", "--ramp-s", "0", "--no-road-load")
     assert s["vehicle"] == "yang2020_rated"
     assert s["stopped"] is True and s["curve_i_violation_s"] == 0
     assert s["energy_balance_error_pct"] < 1e-6
-    assert abs(s["recovery_pct"] - PAPER_Z020_PCT) <= PAPER_TOL_PP, s["recovery_pct"]
+    stored = stored_pct_of_ek(s)
+    # the stored energy is the terminal energy less the battery's I^2 R, never more
+    assert stored < s["recovery_pct"]
+    assert abs(s["energy"]["battery_terminal_in_J"] - s["energy"]["battery_loss_J"] -
+               (s["energy"]["chem_in_J"] - s["energy"]["chem_out_J"])) < 1e-6 * s["kinetic_energy_J"]
+    assert abs(stored - PAPER_Z020_PCT) <= PAPER_TOL_PP, (stored, s["recovery_pct"])
 
 
 def test_yang2020_rated_variant_differs_only_in_envelope_power():
