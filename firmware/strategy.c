@@ -6,9 +6,6 @@
 #include "fxp.h"
 #include "limit.h"
 #include "mode.h"
-#ifndef TAPER0
-#define TAPER0 3932
-#endif
 
 int32_t strategy_q_rear_q15(const brake_calib_t *calib, int32_t speed_mmps, int32_t force_N)
 {
