@@ -1,4 +1,5 @@
 /* SPDX-License-Identifier: MIT */
+#define _POSIX_C_SOURCE 200809L /* getline */
 #include "cycle.h"
 
 #include <errno.h>
@@ -8,10 +9,15 @@
 #include <stdlib.h>
 #include <string.h>
 
+#define COL_NONE (-1)
+#define FIELDS_MAX 64              /* columns of a cycle file */
+#define UTF8_BOM "\xEF\xBB\xBF"
+
+/* All of s (blanks already trimmed) as a finite double. */
 static bool parse_number(const char *s, double *out)
 {
     char *end = NULL;
-    if (*s == '\0' || *s == ' ' || *s == '\t') {
+    if (*s == '\0') {
         return false;
     }
     errno = 0;
@@ -23,6 +29,11 @@ static bool parse_number(const char *s, double *out)
     return true;
 }
 
+static bool is_blank(char ch)
+{
+    return ch == ' ' || ch == '\t';
+}
+
 static void strip_eol(char *s)
 {
     size_t n = strlen(s);
@@ -31,84 +42,226 @@ static void strip_eol(char *s)
     }
 }
 
+/* Split line in place at commas into at most max fields with the blanks
+ * around each removed; the number of fields, or max + 1 when there are more. */
+static size_t split_fields(char *line, char **fields, size_t max)
+{
+    size_t n = 0;
+    char *p = line;
+    for (;;) {
+        char *comma = strchr(p, ',');
+        if (comma != NULL) {
+            *comma = '\0';
+        }
+        if (n == max) {
+            return max + 1u;
+        }
+        while (is_blank(*p)) {
+            p++;
+        }
+        size_t len = strlen(p);
+        while (len > 0 && is_blank(p[len - 1])) {
+            p[--len] = '\0';
+        }
+        fields[n++] = p;
+        if (comma == NULL) {
+            return n;
+        }
+        p = comma + 1;
+    }
+}
+
+typedef struct {
+    int time;
+    int speed;
+    bool speed_kmh;
+    int grade;
+    size_t n;            /* fields per row */
+} columns_t;
+
+static int parse_header(const char *path, char *line, columns_t *col, char *err, size_t err_len)
+{
+    char *fields[FIELDS_MAX];
+    char copy[128];
+    snprintf(copy, sizeof copy, "%s", line);
+    const size_t n = split_fields(line, fields, FIELDS_MAX);
+    if (n > FIELDS_MAX) {
+        snprintf(err, err_len, "%s:1: header: more than %d columns", path, FIELDS_MAX);
+        return CYCLE_ERR_FORMAT;
+    }
+    *col = (columns_t){.time = COL_NONE, .speed = COL_NONE, .grade = COL_NONE, .n = n};
+    for (size_t i = 0; i < n; i++) {
+        int *slot = NULL;
+        if (strcmp(fields[i], "time_s") == 0) {
+            slot = &col->time;
+        } else if (strcmp(fields[i], "speed_mps") == 0 || strcmp(fields[i], "speed_kmh") == 0) {
+            slot = &col->speed;
+            col->speed_kmh = strcmp(fields[i], "speed_kmh") == 0;
+        } else if (strcmp(fields[i], "grade_pct") == 0) {
+            slot = &col->grade;
+        } else {
+            continue; /* another column: ignored */
+        }
+        if (*slot != COL_NONE) {
+            snprintf(err, err_len, "%s:1: %s: column given twice (speed_mps and speed_kmh count as one)", path,
+                     fields[i]);
+            return CYCLE_ERR_FORMAT;
+        }
+        *slot = (int)i;
+    }
+    if (col->time == COL_NONE || col->speed == COL_NONE) {
+        snprintf(err, err_len, "%s:1: %s: header has no such column (expected time_s and speed_mps or speed_kmh, "
+                 "optional grade_pct; got '%.60s')", path, col->time == COL_NONE ? "time_s" : "speed_mps", copy);
+        return CYCLE_ERR_FORMAT;
+    }
+    return CYCLE_OK;
+}
+
+static int grow(cycle_t *c)
+{
+    size_t cap = c->cap == 0u ? 1024u : 2u * c->cap;
+    if (cap > CYCLE_MAX_POINTS) {
+        cap = CYCLE_MAX_POINTS;
+    }
+    double *arrays[3] = {c->time_s, c->speed_mps, c->grade_pct};
+    const size_t used = c->has_grade ? 3u : 2u;
+    for (size_t k = 0; k < used; k++) {
+        double *p = realloc(arrays[k], cap * sizeof *p);
+        if (p == NULL) {
+            return CYCLE_ERR_NOMEM;
+        }
+        arrays[k] = p;
+        if (k == 0u) {
+            c->time_s = p;
+        } else if (k == 1u) {
+            c->speed_mps = p;
+        } else {
+            c->grade_pct = p;
+        }
+    }
+    c->cap = cap;
+    return CYCLE_OK;
+}
+
+void cycle_free(cycle_t *c)
+{
+    free(c->time_s);
+    free(c->speed_mps);
+    free(c->grade_pct);
+    *c = (cycle_t){0};
+}
+
+/* One data row into the next sample; CYCLE_OK or an error in err. */
+static int parse_row(const char *path, unsigned long lineno, char *line, const columns_t *col, cycle_t *c,
+                     char *err, size_t err_len)
+{
+    char *fields[FIELDS_MAX];
+    const size_t n = split_fields(line, fields, FIELDS_MAX);
+    if (n != col->n) {
+        snprintf(err, err_len, "%s:%lu: row: expected %zu comma-separated fields (as the header), got %s%zu", path,
+                 lineno, col->n, n > FIELDS_MAX ? "more than " : "", n > FIELDS_MAX ? (size_t)FIELDS_MAX : n);
+        return CYCLE_ERR_FORMAT;
+    }
+    const char *speed_name = col->speed_kmh ? "speed_kmh" : "speed_mps";
+    double t = 0.0;
+    double v = 0.0;
+    double g = 0.0;
+    if (!parse_number(fields[col->time], &t)) {
+        snprintf(err, err_len, "%s:%lu: time_s: not a finite number ('%.40s')", path, lineno, fields[col->time]);
+        return CYCLE_ERR_FORMAT;
+    }
+    if (!parse_number(fields[col->speed], &v)) {
+        snprintf(err, err_len, "%s:%lu: %s: not a finite number ('%.40s')", path, lineno, speed_name,
+                 fields[col->speed]);
+        return CYCLE_ERR_FORMAT;
+    }
+    if (col->grade != COL_NONE && !parse_number(fields[col->grade], &g)) {
+        snprintf(err, err_len, "%s:%lu: grade_pct: not a finite number ('%.40s')", path, lineno, fields[col->grade]);
+        return CYCLE_ERR_FORMAT;
+    }
+    if (c->count > 0 && !(t > c->time_s[c->count - 1])) {
+        snprintf(err, err_len, "%s:%lu: time_s: not strictly increasing (%g after %g)", path, lineno, t,
+                 c->time_s[c->count - 1]);
+        return CYCLE_ERR_FORMAT;
+    }
+    if (c->count > 0 && t - c->time_s[0] > CYCLE_DURATION_MAX_S) {
+        snprintf(err, err_len, "%s:%lu: time_s: the cycle would last %g s, longer than %g s (the --max-time bound)",
+                 path, lineno, t - c->time_s[0], CYCLE_DURATION_MAX_S);
+        return CYCLE_ERR_FORMAT;
+    }
+    if (v < 0.0) {
+        snprintf(err, err_len, "%s:%lu: %s: negative (%g)", path, lineno, speed_name, v);
+        return CYCLE_ERR_FORMAT;
+    }
+    if (!(fabs(g) <= CYCLE_GRADE_MAX_PCT)) {
+        snprintf(err, err_len, "%s:%lu: grade_pct: must be within +-%g (got %g)", path, lineno, CYCLE_GRADE_MAX_PCT, g);
+        return CYCLE_ERR_FORMAT;
+    }
+    if (c->count >= CYCLE_MAX_POINTS) {
+        snprintf(err, err_len, "%s:%lu: row: more than %u samples", path, lineno, CYCLE_MAX_POINTS);
+        return CYCLE_ERR_FORMAT;
+    }
+    if (c->count == c->cap && grow(c) != CYCLE_OK) {
+        snprintf(err, err_len, "%s:%lu: row: out of memory for %zu samples", path, lineno, c->count + 1u);
+        return CYCLE_ERR_NOMEM;
+    }
+    c->time_s[c->count] = t;
+    c->speed_mps[c->count] = col->speed_kmh ? v / CYCLE_KMH_PER_MPS : v;
+    if (c->has_grade) {
+        c->grade_pct[c->count] = g;
+    }
+    c->count++;
+    return CYCLE_OK;
+}
+
+static bool blank_line(const char *s)
+{
+    while (is_blank(*s)) {
+        s++;
+    }
+    return *s == '\0';
+}
+
 int cycle_load(const char *path, cycle_t *c, char *err, size_t err_len)
 {
+    cycle_free(c);
     FILE *f = fopen(path, "r");
     if (f == NULL) {
         snprintf(err, err_len, "%s: cycle: cannot open (%s)", path, strerror(errno));
         return CYCLE_ERR_IO;
     }
-    char line[CYCLE_LINE_MAX];
+    char *line = NULL;
+    size_t line_cap = 0;
     unsigned long lineno = 0;
-    unsigned long blank_line = 0;
+    unsigned long blank_at = 0;
     int rc = CYCLE_OK;
-    c->count = 0;
-    while (fgets(line, sizeof line, f) != NULL) {
+    columns_t col = {0};
+    while (rc == CYCLE_OK && getline(&line, &line_cap, f) >= 0) {
         lineno++;
-        if (strchr(line, '\n') == NULL && !feof(f)) {
-            snprintf(err, err_len, "%s:%lu: row: line longer than %d characters", path, lineno, CYCLE_LINE_MAX - 2);
-            rc = CYCLE_ERR_FORMAT;
-            break;
-        }
         strip_eol(line);
+        char *text = line;
         if (lineno == 1) {
-            if (strcmp(line, CYCLE_HEADER) != 0) {
-                snprintf(err, err_len, "%s:1: header: expected '%s', got '%.60s'", path, CYCLE_HEADER, line);
-                rc = CYCLE_ERR_FORMAT;
-                break;
+            if (strncmp(text, UTF8_BOM, strlen(UTF8_BOM)) == 0) {
+                text += strlen(UTF8_BOM);
+            }
+            rc = parse_header(path, text, &col, err, err_len);
+            c->has_grade = col.grade != COL_NONE;
+            continue;
+        }
+        if (blank_line(text)) {
+            if (blank_at == 0) {
+                blank_at = lineno; /* allowed only as trailing lines */
             }
             continue;
         }
-        if (line[0] == '\0') {
-            if (blank_line == 0) {
-                blank_line = lineno; /* allowed only as trailing lines */
-            }
-            continue;
-        }
-        if (blank_line != 0) {
-            snprintf(err, err_len, "%s:%lu: row: empty line inside the data", path, blank_line);
+        if (blank_at != 0) {
+            snprintf(err, err_len, "%s:%lu: row: empty line inside the data", path, blank_at);
             rc = CYCLE_ERR_FORMAT;
             break;
         }
-        char *comma = strchr(line, ',');
-        if (comma == NULL || strchr(comma + 1, ',') != NULL) {
-            snprintf(err, err_len, "%s:%lu: row: expected 2 comma-separated fields", path, lineno);
-            rc = CYCLE_ERR_FORMAT;
-            break;
-        }
-        *comma = '\0';
-        double t = 0.0;
-        double v = 0.0;
-        if (!parse_number(line, &t)) {
-            snprintf(err, err_len, "%s:%lu: time_s: not a finite number ('%.40s')", path, lineno, line);
-            rc = CYCLE_ERR_FORMAT;
-            break;
-        }
-        if (!parse_number(comma + 1, &v)) {
-            snprintf(err, err_len, "%s:%lu: speed_mps: not a finite number ('%.40s')", path, lineno, comma + 1);
-            rc = CYCLE_ERR_FORMAT;
-            break;
-        }
-        if (c->count > 0 && !(t > c->time_s[c->count - 1])) {
-            snprintf(err, err_len, "%s:%lu: time_s: not strictly increasing (%g after %g)", path, lineno, t,
-                     c->time_s[c->count - 1]);
-            rc = CYCLE_ERR_FORMAT;
-            break;
-        }
-        if (v < 0.0) {
-            snprintf(err, err_len, "%s:%lu: speed_mps: negative (%g)", path, lineno, v);
-            rc = CYCLE_ERR_FORMAT;
-            break;
-        }
-        if (c->count >= CYCLE_MAX_POINTS) {
-            snprintf(err, err_len, "%s:%lu: row: more than %d samples", path, lineno, CYCLE_MAX_POINTS);
-            rc = CYCLE_ERR_FORMAT;
-            break;
-        }
-        c->time_s[c->count] = t;
-        c->speed_mps[c->count] = v;
-        c->count++;
+        rc = parse_row(path, lineno, text, &col, c, err, err_len);
     }
+    free(line);
     if (rc == CYCLE_OK && ferror(f)) {
         snprintf(err, err_len, "%s: cycle: read error", path);
         rc = CYCLE_ERR_IO;
@@ -122,7 +275,46 @@ int cycle_load(const char *path, cycle_t *c, char *err, size_t err_len)
         rc = CYCLE_ERR_FORMAT;
     }
     fclose(f);
+    if (rc != CYCLE_OK) {
+        cycle_free(c);
+    }
     return rc;
+}
+
+/* The segment [lo, hi] of the trace holding time_s (count >= 2, inside). */
+static void segment(const cycle_t *c, double time_s, size_t *lo_out, size_t *hi_out)
+{
+    size_t lo = 0;
+    size_t hi = c->count - 1;
+    while (hi - lo > 1) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (c->time_s[mid] <= time_s) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    *lo_out = lo;
+    *hi_out = hi;
+}
+
+double cycle_grade_pct(const cycle_t *c, double time_s)
+{
+    const size_t n = c->count;
+    if (!c->has_grade || n == 0) {
+        return 0.0;
+    }
+    if (time_s <= c->time_s[0] || n == 1) {
+        return c->grade_pct[0];
+    }
+    if (time_s >= c->time_s[n - 1]) {
+        return c->grade_pct[n - 1];
+    }
+    size_t lo = 0;
+    size_t hi = 0;
+    segment(c, time_s, &lo, &hi);
+    const double w = (time_s - c->time_s[lo]) / (c->time_s[hi] - c->time_s[lo]);
+    return c->grade_pct[lo] + w * (c->grade_pct[hi] - c->grade_pct[lo]);
 }
 
 void cycle_target(const cycle_t *c, double time_s, double *speed_mps, double *accel_mps2)
@@ -144,15 +336,8 @@ void cycle_target(const cycle_t *c, double time_s, double *speed_mps, double *ac
         return;
     }
     size_t lo = 0;
-    size_t hi = n - 1;
-    while (hi - lo > 1) {
-        size_t mid = lo + (hi - lo) / 2;
-        if (c->time_s[mid] <= time_s) {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
+    size_t hi = 0;
+    segment(c, time_s, &lo, &hi);
     double span = c->time_s[hi] - c->time_s[lo];
     double slope = (c->speed_mps[hi] - c->speed_mps[lo]) / span;
     *speed_mps = c->speed_mps[lo] + slope * (time_s - c->time_s[lo]);

@@ -754,3 +754,8 @@ double plant_energy_residual_J(const plant_t *pl)
            e->inverter_loss_J - e->motor_loss_J - e->gear_loss_J - e->friction_brake_J - e->tyre_slip_J -
            e->aero_J - e->rolling_J - e->grade_J - e->ke_trans_J - e->ke_rot_J;
 }
+
+void plant_set_grade_pct(plant_t *pl, double grade_pct)
+{
+    pl->grade_rad = atan(grade_pct / 100.0);
+}

@@ -170,6 +170,10 @@ int plant_set_substep(plant_t *pl, double substep_s);
 int plant_init(plant_t *pl, const plant_params_t *p, double v0_mps, double soc0, double mu,
                double grade_pct);
 
+/* Set the road grade (%, + uphill, finite) from the next plant_step on, as
+ * plant_init does: a drive cycle with a grade_pct column, every tick. */
+void plant_set_grade_pct(plant_t *pl, double grade_pct);
+
 /* Set the pack and the ambient to temp_C (PLANT_BATTERY_TEMP_MIN_C ..
  * PLANT_BATTERY_TEMP_MAX_C; plant_init sets PLANT_BATTERY_TEMP_DEFAULT_C),
  * before the first step. Returns PLANT_OK, PLANT_ERR_NULL or PLANT_ERR_PARAM. */

@@ -40,26 +40,6 @@ static void field_num(FILE *f, const char *key, double x, bool last)
     fputs(last ? "\n" : ",\n", f);
 }
 
-static int finish_file(FILE *f, const char *tmp, const char *path, char *err, size_t err_len)
-{
-    int bad = ferror(f) || fflush(f) != 0 || fsync(fileno(f)) != 0;
-    int saved = errno;
-    if (fclose(f) != 0) {
-        bad = 1;
-        saved = errno;
-    }
-    if (!bad && rename(tmp, path) != 0) {
-        bad = 1;
-        saved = errno;
-    }
-    if (bad) {
-        (void)unlink(tmp);
-        snprintf(err, err_len, "%s: cannot write (%s)", path, strerror(saved));
-        return REPORT_ERR_IO;
-    }
-    return REPORT_OK;
-}
-
 /* The injected faults in command-line order with what the SIL saw of them. */
 static void write_faults(FILE *f, const sil_config_t *cfg, const sil_summary_t *s)
 {
@@ -130,17 +110,11 @@ int report_write_summary_json(const char *path, const sil_config_t *cfg, const s
 int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, const sil_summary_t *s,
                                  const report_realtime_t *rt, char *err, size_t err_len)
 {
-    char tmp[REPORT_PATH_MAX + 8];
-    if (strlen(path) >= REPORT_PATH_MAX) {
-        snprintf(err, err_len, "%.64s...: path too long", path);
+    outfile_t out;
+    if (outfile_open(&out, path, err, err_len) != OUTFILE_OK) {
         return REPORT_ERR_IO;
     }
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    FILE *f = fopen(tmp, "w");
-    if (f == NULL) {
-        snprintf(err, err_len, "%s: cannot create (%s)", tmp, strerror(errno));
-        return REPORT_ERR_IO;
-    }
+    FILE *f = out.f;
     bool cycle = s->scenario == SIL_SCENARIO_CYCLE;
     fputs("{\n  \"vehicle\": ", f);
     json_string(f, cfg->vehicle);
@@ -245,27 +219,19 @@ int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, cons
         fputs(i + 1 < nt ? ",\n" : "\n", f);
     }
     fputs("  }\n}\n", f);
-    return finish_file(f, tmp, path, err, err_len);
+    return outfile_commit(&out, err, err_len) == OUTFILE_OK ? REPORT_OK : REPORT_ERR_IO;
 }
 
 static int trace_open(report_trace_t *t, const char *path, unsigned every, const char *header, char *err,
                       size_t err_len)
 {
     *t = (report_trace_t){0};
-    if (strlen(path) >= REPORT_PATH_MAX) {
-        snprintf(err, err_len, "%.64s...: path too long", path);
-        return REPORT_ERR_IO;
-    }
     t->every = every == 0u ? 1u : every;
-    snprintf(t->path, sizeof t->path, "%s", path);
-    snprintf(t->tmp, sizeof t->tmp, "%s.tmp", path);
-    t->f = fopen(t->tmp, "w");
-    if (t->f == NULL) {
-        snprintf(err, err_len, "%s: cannot create (%s)", t->tmp, strerror(errno));
+    if (outfile_open(&t->out, path, err, err_len) != OUTFILE_OK) {
         return REPORT_ERR_IO;
     }
-    fputs(header, t->f);
-    fputc('\n', t->f);
+    fputs(header, t->out.f);
+    fputc('\n', t->out.f);
     return REPORT_OK;
 }
 
@@ -281,12 +247,13 @@ int report_ctrl_trace_open(report_trace_t *t, const char *path, unsigned every, 
 
 int report_ctrl_trace_row(report_trace_t *t, const sil_tick_t *k)
 {
-    if (t->f == NULL || k->tick % t->every != 0u) {
+    FILE *f = t->out.f;
+    if (f == NULL || k->tick % t->every != 0u) {
         return REPORT_OK;
     }
     const brake_inputs_t *in = k->in;
     const brake_outputs_t *o = k->out;
-    fprintf(t->f, "%.4f,%d,%d,%d,%d,%d,%d,%d,%d,%d,%u,%u,%u,%.3f,%.3f,%d,%d,%u,%u\n", k->plant->time_s,
+    fprintf(f, "%.4f,%d,%d,%d,%d,%d,%d,%d,%d,%d,%u,%u,%u,%.3f,%.3f,%d,%d,%u,%u\n", k->plant->time_s,
             (int)in->master_cyl_pressure_kPa, (int)in->brake_pedal_permille, (int)in->brake_pedal_b_permille,
             (int)in->accel_pedal_permille,
             (int)in->wheel_speed_mradps[BRAKE_WHEEL_FL], (int)in->wheel_speed_mradps[BRAKE_WHEEL_FR],
@@ -295,17 +262,18 @@ int report_ctrl_trace_row(report_trace_t *t, const sil_tick_t *k)
             (unsigned)in->inputs_lost_mask, o->motor_torque_front_mNm / 1000.0, o->motor_torque_rear_mNm / 1000.0,
             (int)o->hyd_pressure_front_kPa, (int)o->hyd_pressure_rear_kPa, (unsigned)o->diag_active_mask,
             o->hyd_push_through ? 1u : 0u);
-    return ferror(t->f) ? REPORT_ERR_IO : REPORT_OK;
+    return ferror(f) ? REPORT_ERR_IO : REPORT_OK;
 }
 
 int report_trace_row(report_trace_t *t, const sil_tick_t *k)
 {
-    if (t->f == NULL || k->tick % t->every != 0u) {
+    FILE *f = t->out.f;
+    if (f == NULL || k->tick % t->every != 0u) {
         return REPORT_OK;
     }
     const plant_t *pl = k->plant;
     const brake_outputs_t *o = k->out;
-    fprintf(t->f,
+    fprintf(f,
             "%.4f,%.5f,%.4f,%.5f,%u,%.4f,%.4f,%.2f,%.2f,%d,%d,%d,%d,%d,%.2f,%.2f,%.4f,%.4f,%.2f,%.6f,"
             "%.5f,%.5f,%.5f,%.5f,%u,%u,%.5f,%.2f,%.2f,%.2f,%.2f,%.4f,%.4f,%.5f,%.5f,%.3f,%.3f,%.3f,%.3f\n",
             pl->time_s, pl->v_mps, o->speed_est_mmps / 1000.0, o->z_q15 / 32768.0, (unsigned)o->mode,
@@ -320,24 +288,15 @@ int report_trace_row(report_trace_t *t, const sil_tick_t *k)
             pl->thermal_derate[PLANT_AXLE_FRONT], pl->thermal_derate[PLANT_AXLE_REAR],
             pl->motor_temp_C[PLANT_AXLE_FRONT], pl->motor_temp_C[PLANT_AXLE_REAR],
             pl->inverter_temp_C[PLANT_AXLE_FRONT], pl->inverter_temp_C[PLANT_AXLE_REAR]);
-    return ferror(t->f) ? REPORT_ERR_IO : REPORT_OK;
+    return ferror(f) ? REPORT_ERR_IO : REPORT_OK;
 }
 
 int report_trace_commit(report_trace_t *t, char *err, size_t err_len)
 {
-    if (t->f == NULL) {
-        return REPORT_OK;
-    }
-    FILE *f = t->f;
-    t->f = NULL;
-    return finish_file(f, t->tmp, t->path, err, err_len);
+    return outfile_commit(&t->out, err, err_len) == OUTFILE_OK ? REPORT_OK : REPORT_ERR_IO;
 }
 
 void report_trace_abort(report_trace_t *t)
 {
-    if (t->f != NULL) {
-        fclose(t->f);
-        t->f = NULL;
-        (void)unlink(t->tmp);
-    }
+    outfile_abort(&t->out);
 }

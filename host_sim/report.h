@@ -2,8 +2,10 @@
 /*
  * Output files of a SIL run: the summary JSON (once, at the end) and the
  * per-tick trace CSV (one row every N ticks, from the tick callback). Both
- * are written to `<path>.tmp`, flushed, fsync'ed and renamed, so a reader
- * never sees a partial file and a failed run leaves nothing behind.
+ * are written through outfile.h: a regular file to `<path>.tmp`, flushed,
+ * fsync'ed and renamed, so a reader never sees a partial file and a failed
+ * run leaves nothing behind; a device, FIFO or symlink target in place;
+ * "-" to standard output.
  */
 #ifndef REPORT_H
 #define REPORT_H
@@ -11,11 +13,12 @@
 #include <stdio.h>
 
 #include "link_rt.h"
+#include "outfile.h"
 #include "sil.h"
 
 #define REPORT_OK 0
 #define REPORT_ERR_IO (-1)
-#define REPORT_PATH_MAX 4096
+#define REPORT_PATH_MAX OUTFILE_PATH_MAX
 
 #define REPORT_TRACE_HEADER                                                                                  \
     "time_s,speed_mps,speed_est_mps,z_demand,mode,motor_torque_front_Nm,motor_torque_rear_Nm,"               \
@@ -39,10 +42,8 @@
     "hyd_pressure_front_cmd_kPa,hyd_pressure_rear_cmd_kPa,diag_active,hyd_push_through"
 
 typedef struct {
-    FILE *f;
+    outfile_t out;                /* out.f NULL: not open */
     unsigned every;               /* ticks between rows, >= 1 */
-    char path[REPORT_PATH_MAX];
-    char tmp[REPORT_PATH_MAX + 8];
 } report_trace_t;
 
 /* Write the summary of a finished run to path atomically. Returns REPORT_OK
@@ -69,20 +70,20 @@ typedef struct {
 int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, const sil_summary_t *s,
                                  const report_realtime_t *rt, char *err, size_t err_len);
 
-/* Create `<path>.tmp` and write the header; every >= 1. */
+/* Open path (outfile_open) and write the header; every >= 1. */
 int report_trace_open(report_trace_t *t, const char *path, unsigned every, char *err, size_t err_len);
 
 /* Append the tick as a row if tick % every == 0. */
 int report_trace_row(report_trace_t *t, const sil_tick_t *tick);
 
-/* Create `<path>.tmp` with REPORT_CTRL_TRACE_HEADER; every >= 1. Commit and
+/* Open path with REPORT_CTRL_TRACE_HEADER; every >= 1. Commit and
  * abort as for the trace. */
 int report_ctrl_trace_open(report_trace_t *t, const char *path, unsigned every, char *err, size_t err_len);
 
 /* Append the tick's controller inputs and commands if tick % every == 0. */
 int report_ctrl_trace_row(report_trace_t *t, const sil_tick_t *tick);
 
-/* Flush, fsync and rename into place. On failure the temporary is removed. */
+/* Flush and put in place (outfile_commit). On failure the temporary is removed. */
 int report_trace_commit(report_trace_t *t, char *err, size_t err_len);
 
 /* Close and remove the temporary (error paths). Safe to call twice. */

@@ -398,12 +398,12 @@ static int check_config(const sil_config_t *c, char *err, size_t n)
                  PLANT_MOTOR_TEMP_MAX_C, c->motor_temp_C);
         return SIL_ERR_PARAM;
     }
-    if (!(fabs(c->grade_pct) <= 50.0)) {
-        snprintf(err, n, "--grade-pct: must be within +-50 (got %g)", c->grade_pct);
+    if (!(fabs(c->grade_pct) <= CYCLE_GRADE_MAX_PCT)) {
+        snprintf(err, n, "--grade-pct: must be within +-%g (got %g)", CYCLE_GRADE_MAX_PCT, c->grade_pct);
         return SIL_ERR_PARAM;
     }
-    if (!(c->max_time_s <= 1e6) || isnan(c->max_time_s)) {
-        snprintf(err, n, "--max-time: must be <= 1e6 s (got %g)", c->max_time_s);
+    if (!(c->max_time_s <= CYCLE_DURATION_MAX_S) || isnan(c->max_time_s)) {
+        snprintf(err, n, "--max-time: must be <= %g s (got %g)", CYCLE_DURATION_MAX_S, c->max_time_s);
         return SIL_ERR_PARAM;
     }
     if (c->fault_count > SIL_FAULTS_MAX) {
@@ -502,7 +502,10 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     double t0_cycle = is_cycle ? cfg->cycle->time_s[0] : 0.0;
     double v_start = is_cycle ? cfg->cycle->speed_mps[0] : (cfg->launch ? 0.0 : v0_mps);
     plant_t pl;
-    if (plant_init(&pl, p, v_start, cfg->soc0, cfg->mu, cfg->grade_pct) != PLANT_OK) {
+    /* A cycle with a grade_pct column sets the grade every tick; --grade-pct is then not given. */
+    const bool cycle_grade = is_cycle && cfg->cycle->has_grade;
+    const double grade0_pct = cycle_grade ? cycle_grade_pct(cfg->cycle, t0_cycle) : cfg->grade_pct;
+    if (plant_init(&pl, p, v_start, cfg->soc0, cfg->mu, grade0_pct) != PLANT_OK) {
         snprintf(err, err_len, "plant: parameters rejected by plant_init");
         return SIL_ERR_CALIB;
     }
@@ -539,7 +542,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     s->mu_left = mu_side[0];
     s->mu_right = mu_side[1];
     s->soc0 = cfg->soc0;
-    s->grade_pct = cfg->grade_pct;
+    s->grade_pct = cycle_grade ? NAN : cfg->grade_pct; /* null in the summary: the cycle's own grades */
     s->launch = cfg->launch;
     s->regen_off_time_s = -1.0;
     s->t_demand_lost_s = NAN;
@@ -581,6 +584,9 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
             double at = 0.0;
             cycle_target(cfg->cycle, t0_cycle + now_s, &vt, &at);
             driver_cycle_step(&drv, vt, at, pl.v_mps, dt, &pedals);
+            if (cycle_grade) {
+                plant_set_grade_pct(&pl, cycle_grade_pct(cfg->cycle, t0_cycle + now_s));
+            }
         } else {
             driver_brake_step(&drv, now_s, pl.v_mps, &pedals);
         }

@@ -13,6 +13,8 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "cli.h"
@@ -22,6 +24,8 @@
 #include "link.h"
 #include "link_lcm.h"
 #include "link_vcan.h"
+#include "mf4_export.h"
+#include "outfile.h"
 #include "report.h"
 #include "rt_sched.h"
 #include "sil.h"
@@ -29,7 +33,10 @@
 
 #define EXIT_USAGE 2
 #define ERR_LEN 1024
-#define PROGRESS_EVERY_S 10.0
+#define PROGRESS_AFTER_S 2.0     /* wall clock: a shorter run prints no progress */
+#define PROGRESS_PERIOD_S 0.5    /* wall clock between progress lines */
+#define PROGRESS_POLL_TICKS 256u /* ticks between clock reads */
+#define OPT_TABLE_MAX 40         /* single-valued options of the tables in main */
 
 static const char usage[] =
     "usage: sil [options] (--brake-z Z [--v0-kmh V] [--launch] | --cycle FILE)\n"
@@ -38,7 +45,10 @@ static const char usage[] =
     "  --v0-kmh V          speed at brake start (default 80)\n"
     "  --launch            accelerate from rest with full pedal to V first (paper's test)\n"
     "  --ramp-s S          brake pedal apply time (default 0.3; 0 = step, as the paper)\n"
-    "  --cycle FILE        drive cycle CSV, header time_s,speed_mps\n"
+    "  --cycle FILE        drive cycle CSV: header time_s,speed_mps (or speed_kmh), optional\n"
+    "                      grade_pct (road grade per sample, interpolated; then no --grade-pct);\n"
+    "                      more columns are ignored, a UTF-8 BOM and blanks after commas are\n"
+    "                      accepted; at most 1e6 s long (as --max-time), any number of rows\n"
     "  --vehicle NAME|FILE vehicle name, .cal image or calibration source (default ma2020)\n"
     "  --strategy NAME     braking strategy: curve_i, efficiency, ideal_motor_first\n"
     "                      (default: the calibration's)\n"
@@ -60,8 +70,12 @@ static const char usage[] =
     "                      derates its regen torque (thermal.* in the vehicle file)\n"
     "  --grade-pct G       road grade in percent, + uphill (default 0)\n"
     "  --max-time S        stop after S simulated seconds (default: cycle length, or 600)\n"
-    "  --summary-json FILE write the run summary (atomic)\n"
-    "  --trace-csv FILE    write a per-tick trace (atomic)\n"
+    "  --summary-json FILE write the run summary (atomic: temp file + rename; a device, FIFO or\n"
+    "                      symlink target is written in place, never replaced; - is stdout)\n"
+    "  --trace-csv FILE    write a per-tick trace (as --summary-json)\n"
+    "  --trace-mf4 FILE    write the per-tick trace as ASAM MDF 4 (tools/trace_mf4.py, asammdf:\n"
+    "                      units from the column names, vehicle and calibration in the header)\n"
+    "  --quiet             no progress line (shown on a terminal when a run takes over 2 s)\n"
     "  --trace-every N     trace every N-th tick (default 1)\n"
     "  --ctrl-trace-csv F  write the controller's inputs (after --fault) and commands per traced\n"
     "                      tick (atomic; rows join the trace's on time_s)\n"
@@ -100,6 +114,9 @@ static const char usage[] =
     "                      bms-stop, demand-stop, accel-stop, wheels-front-stop, hyd-pressure-stop,\n"
     "                      unknown-ids)\n"
     "  --help              this text\n"
+    "An option that takes one value may be given once (--fault repeats).\n"
+    "With an output on stdout (-) the report lines go to stderr. SIGINT, SIGTERM and SIGHUP\n"
+    "remove the temporary files of the outputs.\n"
     "Errors: one line on stderr, exit status 2, no output files. A cycle the car did not follow\n"
     "(more than 2 % of its distance short or 1 m/s RMS off) gives one 'sil: warning:' line (exit 0).\n";
 
@@ -110,10 +127,36 @@ typedef struct {
     report_trace_t trace;
     bool tracing;
     report_trace_t ctrl_trace;   /* --ctrl-trace-csv (f NULL: none) */
+    report_trace_t mf4_trace;    /* the CSV --trace-mf4 is converted from, when --trace-csv is not a file */
     bool progress;
-    double next_progress_s;
+    double total_s;              /* simulated seconds of the run, for the progress line */
+    double wall0_s;              /* monotonic clock at the run's start */
+    double next_progress_wall_s;
+    bool progress_shown;
     int io_error;
 } run_ctx_t;
+
+static double wall_s(void)
+{
+    struct timespec ts;
+    (void)clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+/* Simulated time of total, % and speed over real time, on one updated line. */
+static void show_progress(run_ctx_t *c, double now_s)
+{
+    const double wall = wall_s();
+    if (wall < c->next_progress_wall_s) {
+        return;
+    }
+    c->next_progress_wall_s = wall + PROGRESS_PERIOD_S;
+    const double elapsed = wall - c->wall0_s;
+    const double pct = c->total_s > 0.0 ? 100.0 * now_s / c->total_s : 0.0;
+    fprintf(stderr, "\rsil: %.0f / %.0f s simulated, %3.0f %%, %.1fx real time ", now_s, c->total_s, pct,
+            elapsed > 0.0 ? now_s / elapsed : 0.0);
+    c->progress_shown = true;
+}
 
 static int fail(const char *msg)
 {
@@ -132,9 +175,12 @@ static int on_tick(const sil_tick_t *t, void *user)
         c->io_error = 2;
         return 1;
     }
-    if (c->progress && t->now_s >= c->next_progress_s) {
-        fprintf(stderr, "\rsil: t = %.0f s, v = %.1f km/h ", t->now_s, t->speed_mps * 3.6);
-        c->next_progress_s += PROGRESS_EVERY_S;
+    if (report_trace_row(&c->mf4_trace, t) != REPORT_OK) {
+        c->io_error = 3;
+        return 1;
+    }
+    if (c->progress && t->tick % PROGRESS_POLL_TICKS == 0u) {
+        show_progress(c, t->now_s);
     }
     return 0;
 }
@@ -144,6 +190,7 @@ static void abort_traces(run_ctx_t *c)
 {
     report_trace_abort(&c->trace);
     report_trace_abort(&c->ctrl_trace);
+    report_trace_abort(&c->mf4_trace);
 }
 
 /* Fail early, before a long run, if a file cannot be created there. */
@@ -203,7 +250,16 @@ int main(int argc, char **argv)
     double every = 1.0;
     double ramp_s = DRIVER_RAMP_S;
     bool launch = false;
+    bool quiet = false;
+    const char *mf4_path = NULL;
+    /* Which single-valued options were given: a second one is an error. A
+     * new option in str_opts or num_opts gets the check by being there; a
+     * repeatable one is parsed before the tables, as --fault is. */
+    bool str_seen[OPT_TABLE_MAX] = {false};
+    bool num_seen[OPT_TABLE_MAX] = {false};
+    bool grade_given = false;
 
+    outfile_cleanup_on_signal();
     for (int i = 1; i < argc; i++) {
         const char *opt = argv[i];
         if (strcmp(opt, "--help") == 0 || strcmp(opt, "-h") == 0) {
@@ -216,6 +272,10 @@ int main(int argc, char **argv)
         }
         if (strcmp(opt, "--no-road-load") == 0) {
             no_road_load = true;
+            continue;
+        }
+        if (strcmp(opt, "--quiet") == 0) {
+            quiet = true;
             continue;
         }
         /* --fault repeats: every one given is injected. */
@@ -234,16 +294,21 @@ int main(int argc, char **argv)
         const char *str_opts[] = {"--vehicle", "--strategy", "--cycle", "--summary-json", "--trace-csv",
                                   "--hydraulic", "--link", "--ecu", "--lcm-url", "--link-fault",
                                   "--can-if", "--rear-limit", "--timing", "--ecu-trace-csv", "--ctrl-trace-csv",
-                                  "--rt-priority", "--ecu-cpu", "--key-file", "--freshness-dir"};
+                                  "--rt-priority", "--ecu-cpu", "--key-file", "--freshness-dir",
+                                  "--trace-mf4"};
         const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path, &hydraulic,
                                   &link, &ecu_path, &lcm_url, &fault_spec, &can_if, &rear_limit, &timing_name,
                                   &ecu_trace, &ctrl_trace_path, &rt_priority_s, &ecu_cpu_s, &key_file,
-                                  &fv_dir};
+                                  &fv_dir, &mf4_path};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
                                   "--trace-every", "--ramp-s", "--mu-left", "--mu-right", "--battery-temp-c",
                                   "--motor-temp-c"};
         double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s, &mu_left, &mu_right,
                              &battery_temp_C, &motor_temp_C};
+        _Static_assert(sizeof str_opts / sizeof str_opts[0] <= OPT_TABLE_MAX, "str_seen too small");
+        _Static_assert(sizeof num_opts / sizeof num_opts[0] <= OPT_TABLE_MAX, "num_seen too small");
+        _Static_assert(sizeof str_opts / sizeof str_opts[0] == sizeof str_dst / sizeof str_dst[0], "str tables");
+        _Static_assert(sizeof num_opts / sizeof num_opts[0] == sizeof num_dst / sizeof num_dst[0], "num tables");
         bool known = false;
         for (size_t k = 0; k < sizeof str_opts / sizeof str_opts[0] && !known; k++) {
             if (strcmp(opt, str_opts[k]) == 0) {
@@ -251,6 +316,11 @@ int main(int argc, char **argv)
                     snprintf(err, sizeof err, "%s: needs a value", opt);
                     return fail(err);
                 }
+                if (str_seen[k]) {
+                    snprintf(err, sizeof err, "%s: given twice (it takes one value)", opt);
+                    return fail(err);
+                }
+                str_seen[k] = true;
                 *str_dst[k] = argv[++i];
                 known = true;
             }
@@ -261,6 +331,12 @@ int main(int argc, char **argv)
                     snprintf(err, sizeof err, "%s: needs a value", opt);
                     return fail(err);
                 }
+                if (num_seen[k]) {
+                    snprintf(err, sizeof err, "%s: given twice (it takes one value)", opt);
+                    return fail(err);
+                }
+                num_seen[k] = true;
+                grade_given = grade_given || num_dst[k] == &grade;
                 if (!cli_parse_double(argv[i + 1], num_dst[k])) {
                     snprintf(err, sizeof err, "%s: not a finite number '%.40s'", opt, argv[i + 1]);
                     return fail(err);
@@ -440,6 +516,12 @@ int main(int argc, char **argv)
                                     (ecu_trace != NULL && strcmp(ctrl_trace_path, ecu_trace) == 0))) {
         return fail("--ctrl-trace-csv: same file as --summary-json, --trace-csv or --ecu-trace-csv");
     }
+    if (mf4_path != NULL && ((summary_path != NULL && strcmp(mf4_path, summary_path) == 0) ||
+                             (trace_path != NULL && strcmp(mf4_path, trace_path) == 0) ||
+                             (ctrl_trace_path != NULL && strcmp(mf4_path, ctrl_trace_path) == 0) ||
+                             (ecu_trace != NULL && strcmp(mf4_path, ecu_trace) == 0))) {
+        return fail("--trace-mf4: same file as another output");
+    }
 
     if (vehicle_load(vehicle, &vehicle_store, err, sizeof err) != VEHICLE_LOAD_OK) {
         return fail(err);
@@ -493,22 +575,62 @@ int main(int argc, char **argv)
             return fail(err);
         }
         cfg.cycle = &cycle_store;
+        if (cycle_store.has_grade && grade_given) {
+            snprintf(err, sizeof err, "--grade-pct: %.900s has its own grade_pct column", cycle_path);
+            return fail(err);
+        }
     }
-    if (summary_path != NULL && !can_create(summary_path, err, sizeof err)) {
+    if (summary_path != NULL && outfile_check(summary_path, err, sizeof err) != OUTFILE_OK) {
+        return fail(err);
+    }
+    if (mf4_path != NULL && outfile_check(mf4_path, err, sizeof err) != OUTFILE_OK) {
         return fail(err);
     }
     if (ecu_trace != NULL && !can_create(ecu_trace, err, sizeof err)) {
         return fail(err);
     }
 
-    run_ctx_t ctx = {0};
-    ctx.progress = isatty(STDERR_FILENO) != 0;
-    ctx.next_progress_s = PROGRESS_EVERY_S;
+    static run_ctx_t ctx;
+    ctx.progress = !quiet && isatty(STDERR_FILENO) != 0;
+    ctx.total_s = max_time > 0.0 ? max_time
+                                 : (cycle_path != NULL ? cycle_store.time_s[cycle_store.count - 1u] - cycle_store.time_s[0]
+                                                       : SIL_MAX_TIME_BRAKE_S);
+    ctx.wall0_s = wall_s();
+    ctx.next_progress_wall_s = ctx.wall0_s + PROGRESS_AFTER_S;
     if (trace_path != NULL) {
         if (report_trace_open(&ctx.trace, trace_path, (unsigned)every, err, sizeof err) != REPORT_OK) {
             return fail(err);
         }
         ctx.tracing = true;
+    }
+    /* --trace-mf4 converts the trace CSV after the run: --trace-csv's file
+     * when it is one, else a private temporary CSV. */
+    char mf4_csv[REPORT_PATH_MAX + 64];
+    int mf4_csv_slot = -1;
+    mf4_csv[0] = '\0';
+    if (mf4_path != NULL) {
+        if (ctx.tracing && ctx.trace.out.kind == OUTFILE_KIND_ATOMIC) {
+            snprintf(mf4_csv, sizeof mf4_csv, "%s", ctx.trace.out.path);
+        } else {
+            const char *tmpdir = getenv("TMPDIR");
+            snprintf(mf4_csv, sizeof mf4_csv, "%.*s/sil_mf4_XXXXXX", REPORT_PATH_MAX - 1,
+                     (tmpdir != NULL && *tmpdir != '\0') ? tmpdir : "/tmp");
+            mf4_csv_slot = outfile_register_tmp(mf4_csv);
+            const int fd = mkstemp(mf4_csv);
+            outfile_unregister_tmp(mf4_csv_slot);
+            mf4_csv_slot = fd >= 0 ? outfile_register_tmp(mf4_csv) : -1;
+            if (fd < 0) {
+                abort_traces(&ctx);
+                snprintf(err, sizeof err, "--trace-mf4: cannot create a temporary trace (%s)", strerror(errno));
+                return fail(err);
+            }
+            (void)close(fd);
+            if (report_trace_open(&ctx.mf4_trace, mf4_csv, (unsigned)every, err, sizeof err) != REPORT_OK) {
+                (void)unlink(mf4_csv);
+                abort_traces(&ctx);
+                return fail(err);
+            }
+        }
     }
     if (ctrl_trace_path != NULL &&
         report_ctrl_trace_open(&ctx.ctrl_trace, ctrl_trace_path, (unsigned)every, err, sizeof err) != REPORT_OK) {
@@ -626,40 +748,65 @@ int main(int argc, char **argv)
     if (vcan_link != NULL) {
         (void)link_vcan_close(vcan_link);
     }
-    if (ctx.progress && ctx.next_progress_s > PROGRESS_EVERY_S) {
+    if (ctx.progress_shown) {
         fputc('\n', stderr);
     }
-    if (rc != SIL_OK) {
+    if (rc != SIL_OK || rt_rc != LINK_RT_OK) {
         abort_traces(&ctx);
+        if (mf4_csv_slot >= 0) {
+            (void)unlink(mf4_csv);
+        }
+        if (rc == SIL_OK) {
+            return fail("--timing: out of memory for the latency record");
+        }
         if (ctx.io_error != 0) {
-            snprintf(err, sizeof err, "%s: cannot write the trace", ctx.io_error == 1 ? trace_path : ctrl_trace_path);
+            const char *which = ctx.io_error == 1 ? trace_path : (ctx.io_error == 2 ? ctrl_trace_path : mf4_csv);
+            snprintf(err, sizeof err, "%.900s: cannot write the trace", which);
         }
         return fail(err);
     }
-    if (rt_rc != LINK_RT_OK) {
+    /* Outputs in order; when one fails, those already in place are removed
+     * again (files only: a device or stdout keeps what it was given). */
+    int out_rc = REPORT_OK;
+    if (ctx.tracing) {
+        out_rc = report_trace_commit(&ctx.trace, err, sizeof err);
+    }
+    if (out_rc == REPORT_OK) {
+        out_rc = report_trace_commit(&ctx.ctrl_trace, err, sizeof err);
+    }
+    if (out_rc == REPORT_OK) {
+        out_rc = report_trace_commit(&ctx.mf4_trace, err, sizeof err);
+    }
+    if (out_rc == REPORT_OK && mf4_path != NULL) {
+        char scenario[REPORT_PATH_MAX + 32];
+        if (cycle_path != NULL) {
+            snprintf(scenario, sizeof scenario, "cycle %.*s", REPORT_PATH_MAX - 1, cycle_path);
+        } else {
+            snprintf(scenario, sizeof scenario, "brake_z %g from %g km/h", z, v0_kmh);
+        }
+        const mf4_export_meta_t meta = {.vehicle = cfg.vehicle, .source_hash = cfg.calib->source_hash,
+                                        .calib_crc32 = cfg.calib->crc32, .scenario = scenario};
+        out_rc = mf4_export_run(mf4_csv, mf4_path, &meta, err, sizeof err) == MF4_EXPORT_OK ? REPORT_OK : REPORT_ERR_IO;
+    }
+    if (mf4_csv_slot >= 0) {
+        (void)unlink(mf4_csv);
+        outfile_unregister_tmp(mf4_csv_slot);
+    }
+    if (out_rc == REPORT_OK && summary_path != NULL) {
+        out_rc = report_write_summary_json_rt(summary_path, &cfg, &s, realtime ? &rt : NULL, err, sizeof err);
+    }
+    if (out_rc != REPORT_OK) {
         abort_traces(&ctx);
-        return fail("--timing: out of memory for the latency record");
-    }
-    if (ctx.tracing && report_trace_commit(&ctx.trace, err, sizeof err) != REPORT_OK) {
-        report_trace_abort(&ctx.ctrl_trace);
+        outfile_unlink_committed(&ctx.trace.out);
+        outfile_unlink_committed(&ctx.ctrl_trace.out);
         return fail(err);
     }
-    if (report_trace_commit(&ctx.ctrl_trace, err, sizeof err) != REPORT_OK) {
-        if (trace_path != NULL) {
-            (void)unlink(trace_path);
-        }
-        return fail(err);
-    }
-    if (summary_path != NULL &&
-        report_write_summary_json_rt(summary_path, &cfg, &s, realtime ? &rt : NULL, err, sizeof err) != REPORT_OK) {
-        if (trace_path != NULL) {
-            (void)unlink(trace_path);
-        }
-        if (ctrl_trace_path != NULL) {
-            (void)unlink(ctrl_trace_path);
-        }
-        return fail(err);
-    }
+    /* The report lines go where no output does. */
+    const bool out_on_stdout = (summary_path != NULL && outfile_is_stdout(summary_path)) ||
+                               (trace_path != NULL && outfile_is_stdout(trace_path)) ||
+                               (ctrl_trace_path != NULL && outfile_is_stdout(ctrl_trace_path)) ||
+                               (mf4_path != NULL && outfile_is_stdout(mf4_path));
+    FILE *msg = out_on_stdout ? stderr : stdout;
     if (s.scenario == SIL_SCENARIO_CYCLE && !s.cycle_followed) {
         fprintf(stderr,
                 "sil: warning: %s did not follow %s: %.2f %% of the distance short (limit %.1f %%), speed miss %.2f m/s "
@@ -669,43 +816,43 @@ int main(int argc, char **argv)
     }
     if (s.scenario == SIL_SCENARIO_CYCLE) {
         /* On a cycle the conventional figure leads: recovered over the braking at the wheels. */
-        printf("sil: %s %s: recovered %.2f kJ, %.2f %% of the braking at the wheels (%.2f kJ), %.2f %% of the "
+        fprintf(msg, "sil: %s %s: recovered %.2f kJ, %.2f %% of the braking at the wheels (%.2f kJ), %.2f %% of the "
                "1/2 m v^2 drops (%.2f kJ), friction %.2f kJ, curve-I violation %.3f s, energy balance error %.4f %%\n",
                cfg.vehicle, cycle_path, s.recovered_energy_J / 1e3, s.recovery_of_wheel_braking_pct,
                s.wheel_braking_energy_J / 1e3, s.recovery_pct, s.kinetic_energy_J / 1e3, s.friction_energy_J / 1e3,
                s.curve_i_violation_s, s.energy_balance_error_pct);
     } else {
-        printf("sil: %s brake_z: E_k %.2f kJ, recovered %.2f kJ (%.2f %%), friction %.2f kJ, curve-I violation "
+        fprintf(msg, "sil: %s brake_z: E_k %.2f kJ, recovered %.2f kJ (%.2f %%), friction %.2f kJ, curve-I violation "
                "%.3f s, energy balance error %.4f %%\n",
                cfg.vehicle, s.kinetic_energy_J / 1e3, s.recovered_energy_J / 1e3, s.recovery_pct,
                s.friction_energy_J / 1e3, s.curve_i_violation_s, s.energy_balance_error_pct);
     }
     if (plant_side != NULL) {
-        printf("sil: link %s: ECU rx errors crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", link,
+        fprintf(msg, "sil: link %s: ECU rx errors crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", link,
                (unsigned)ecu_cnt.crc_errors, (unsigned)ecu_cnt.counter_errors, (unsigned)ecu_cnt.dlc_errors,
                (unsigned)ecu_cnt.timeouts, (unsigned)ecu_cnt.unknown_ids);
         if (plant_side->auth.enabled) {
             /* In process the ECU's own count; over LCM the ECU prints its count when it ends. */
             if (strcmp(link, "inproc") == 0) {
-                printf("sil: link %s: authenticated; forged or replayed frames sent %llu, dropped by the ECU %u\n",
+                fprintf(msg, "sil: link %s: authenticated; forged or replayed frames sent %llu, dropped by the ECU %u\n",
                        link, (unsigned long long)plant_side->auth.forged, (unsigned)inproc.ecu.secoc.auth_errors);
             } else {
-                printf("sil: link %s: authenticated; forged or replayed frames sent %llu\n", link,
+                fprintf(msg, "sil: link %s: authenticated; forged or replayed frames sent %llu\n", link,
                        (unsigned long long)plant_side->auth.forged);
             }
             const link_auth_t *pa = &plant_side->auth;
-            printf("sil: link %s: the nodes dropped %llu of the VCU's frames unauthenticated", link,
+            fprintf(msg, "sil: link %s: the nodes dropped %llu of the VCU's frames unauthenticated", link,
                    (unsigned long long)pa->nodes_rejected);
             if (pa->nodes_auth_first_tick >= 0) {
-                printf("; they reported the attack from %.3f s for %llu ticks",
+                fprintf(msg, "; they reported the attack from %.3f s for %llu ticks",
                        (double)(pa->nodes_auth_first_tick + 1) * tick_s, (unsigned long long)pa->nodes_auth_ticks);
             }
-            printf("\n");
+            fprintf(msg, "\n");
         }
     }
     if (realtime) {
         const link_rt_stats_t *st = &rt.stats;
-        printf("sil: realtime %s: %llu ticks of %u us, latency p50 %lld us, p99 %lld us, max %lld us "
+        fprintf(msg, "sil: realtime %s: %llu ticks of %u us, latency p50 %lld us, p99 %lld us, max %lld us "
                "(-1: an unanswered tick), deadline misses %llu, unanswered %llu\n",
                link, (unsigned long long)st->ticks, (unsigned)st->tick_us, (long long)st->p50_us,
                (long long)st->p99_us, (long long)st->max_us, (unsigned long long)st->misses,

@@ -479,3 +479,8 @@ void vehicle_load_reseal(vehicle_load_t *v)
         v->calib.crc32 = calib_check_crc32(&v->calib);
     }
 }
+
+const char *vehicle_load_python(const char *root, char *buf, size_t n)
+{
+    return pick_python(root, buf, n);
+}

@@ -45,6 +45,11 @@ int vehicle_load(const char *name_or_path, vehicle_load_t *v, char *err, size_t 
  * tools/gen_tables.py. Returns VEHICLE_LOAD_OK or VEHICLE_LOAD_ERR_NOT_FOUND. */
 int vehicle_load_root(char *buf, size_t n);
 
+/* The Python the host programs run their tools with (the generator, the
+ * MDF 4 converter): $BRAKE_PYTHON, else <root>/build/venv/bin/python3 when
+ * present (written into buf[n]), else "python3". */
+const char *vehicle_load_python(const char *root, char *buf, size_t n);
+
 /* Parse a calibration image at image_path; errors name shown_path (the
  * source the image came from). Every field exactly once, counts and ranges
  * checked against calib_field_table. */
