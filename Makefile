@@ -121,8 +121,26 @@ $(VENV)/.stamp: requirements.txt $(BUILD)/.apt-stamp
 $(BUILD)/unity/unity.c: tools/setup/fetch_unity.py $(VENV)/.stamp
 	@$(PY) tools/setup/fetch_unity.py --dest $(BUILD)/unity --download-dir $(BUILD)/dl
 
+# python-can's "lcm" interface (tools/canlink/pycan_lcm.py) needs an installed distribution for
+# its can.interface entry point: tools/canlink staged with lcm/brake_link.lcm and installed into
+# the venv (built by tools/setup/canlink_wheel.py: the venv has no wheel package). A stamp of its
+# own, after the venv's: a change here never rebuilds the venv.
+CANLINK_PLUGIN_SRCS := $(sort $(wildcard tools/canlink/*.py)) tools/canlink/pyproject.toml lcm/brake_link.lcm \
+                       tools/setup/canlink_wheel.py
+$(VENV)/.canlink-plugin-stamp: $(VENV)/.stamp $(CANLINK_PLUGIN_SRCS)
+	@echo "canlink-plugin: python-can interface lcm into $(VENV)"
+	@rm -rf $(BUILD)/canlink-plugin && mkdir -p $(BUILD)/canlink-plugin/canlink
+	@cp tools/canlink/*.py lcm/brake_link.lcm $(BUILD)/canlink-plugin/canlink/
+	@cp tools/canlink/pyproject.toml tools/setup/canlink_wheel.py $(BUILD)/canlink-plugin/
+	@$(VENV)/bin/pip install --quiet --disable-pip-version-check --no-input --no-deps --no-build-isolation \
+	    --no-index $(BUILD)/canlink-plugin
+	@touch $@
+
 apt: $(BUILD)/.apt-stamp
 venv: $(VENV)/.stamp
+.PHONY: canlink-plugin
+canlink-plugin: $(VENV)/.canlink-plugin-stamp
+setup: canlink-plugin
 unity: $(UNITY_SRC)
 setup: apt venv unity
 

@@ -32,7 +32,8 @@ import math
 import os
 import re
 import sys
-import tempfile
+
+from brakeutil.files import OutputSet, cleanup_on_signal, is_stdout
 
 from . import e2e
 from .cli import OneLineParser
@@ -41,8 +42,6 @@ from .errors import ToolError
 from .lcmlog import BUNDLE_TYPE, CH_ECU, CH_PLANT, DEFAULT_LCM_TYPES, bundle_decoder, read_events
 
 PROG = "lcm_log_csv"
-UMASK = os.umask(0o022)
-os.umask(UMASK)
 FIXED = ("time_s", "tick", "session", "channel", "id", "message", "dlc", "e2e", "data_hex")
 PER_MSG_FIXED = ("time_s", "tick", "session", "channel", "dlc", "e2e", "data_hex")
 DEFAULT_PLOTS = (
@@ -82,43 +81,12 @@ def build_parser() -> OneLineParser:
     return ap
 
 
-class Outputs:
-    """Files written to temporary names in their folder and renamed together at the end."""
-
-    def __init__(self):
-        self.files: list[tuple[str, str, object]] = []   # (final, tmp, handle or None)
-
-    def tmp_for(self, final: str) -> str:
-        folder = os.path.dirname(os.path.abspath(final))
-        fd, tmp = tempfile.mkstemp(prefix=f".{os.path.basename(final)}.", suffix=".tmp", dir=folder)
-        os.close(fd)
-        os.chmod(tmp, 0o666 & ~UMASK)      # mkstemp's 0600 is for the temporary name only
-        self.files.append((final, tmp, None))
-        return tmp
+class Outputs(OutputSet):
+    """The converter's files, put in place together at the end (brakeutil.files: a file
+    atomically, a device, FIFO or "-" in place)."""
 
     def open_csv(self, final: str):
-        tmp = self.tmp_for(final)
-        fh = open(tmp, "w", newline="", encoding="utf-8")
-        self.files[-1] = (final, tmp, fh)
-        return csv.writer(fh)
-
-    def commit(self) -> list[str]:
-        for _, _, fh in self.files:
-            if fh is not None:
-                fh.close()
-        for final, tmp, _ in self.files:
-            os.replace(tmp, final)
-        done = [f for f, _, _ in self.files]
-        self.files = []
-        return done
-
-    def abort(self) -> None:
-        for _, tmp, fh in self.files:
-            if fh is not None:
-                fh.close()
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-        self.files = []
+        return csv.writer(self.open_text(final, newline=""))
 
 
 def resolve_signal(codec: Codec, spec: str, where: str):

@@ -27,6 +27,8 @@ from .errors import ToolError
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DEFAULT_LCM_TYPES = os.path.join(ROOT, "lcm", "brake_link.lcm")
+if not os.path.exists(DEFAULT_LCM_TYPES):   # the installed copy (tools/canlink/pyproject.toml) carries its own
+    DEFAULT_LCM_TYPES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "brake_link.lcm")
 BUNDLE_TYPE = "brakelink.can_bundle_t"
 CH_PLANT = "BRAKE_PLANT_TX"    # plant -> ECU (hal/linux/hal_linux.h)
 CH_ECU = "BRAKE_ECU_TX"        # ECU -> plant
