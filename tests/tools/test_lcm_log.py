@@ -230,5 +230,5 @@ def test_convert_help_and_missing_output_option(tmp_path):
     r = run_tool(TOOL, "--help")
     assert r.returncode == 0 and "--out-dir" in r.stdout and "lcm-logger" in r.stdout
     line = one_line_error(run_tool(TOOL, str(tmp_path / "x.lcmlog")))
-    assert "one of the arguments --out --out-dir is required" in line
+    assert "give --out FILE.csv, --out-dir DIR or --mf4 FILE.mf4" in line
     assert os.path.exists(TOOL)

@@ -43,11 +43,12 @@ def _on_signal(sig, _frame) -> None:
     os.kill(os.getpid(), sig)
 
 
-def cleanup_on_signal() -> None:
-    """Remove the registered temporaries on SIGINT, SIGTERM or SIGHUP, then die of the signal
-    (exit status 128 + N, as a program without a handler). A signal the parent ignores stays
-    ignored. Only from the main thread (Python's rule); called by the tools at start-up."""
-    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+def cleanup_on_signal(signals=(signal.SIGINT, signal.SIGTERM, signal.SIGHUP)) -> None:
+    """Remove the registered temporaries on these signals, then die of the signal (exit status
+    128 + N, as a program without a handler). A signal the parent ignores stays ignored. Only from
+    the main thread (Python's rule); called by the tools at start-up (a tool for which a signal is
+    a normal end, as Ctrl-C for the monitor, leaves that one out and commits)."""
+    for sig in signals:
         if sig in _handled:
             continue
         try:

@@ -46,7 +46,7 @@ import time
 from brakeutil import secoc
 
 from . import auth, e2e
-from .bus import add_bus_args, open_bus
+from .bus import add_bus_args, open_bus, default_channel
 from .cli import OneLineParser
 from .dbc import DEFAULT_DBC, SECOC_SYNC_IDS, SYNC_IDS, Codec, is_protected, payload_length
 from .errors import ToolError
@@ -280,6 +280,7 @@ def run(args) -> int:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    args.channel = default_channel(args.interface, args.channel)
     try:
         return run(args)
     except ToolError as exc:

@@ -63,9 +63,15 @@ def build_parser() -> OneLineParser:
     ap = OneLineParser(prog="lcm_log_csv.py", tool=PROG, description=__doc__.split("\n\n")[0],
                        epilog=__doc__.split("\n\n", 1)[1] + EXAMPLES)
     ap.add_argument("log", help="lcm-logger event log")
-    out = ap.add_mutually_exclusive_group(required=True)
-    out.add_argument("--out", metavar="FILE.csv", help="one CSV of every frame")
+    out = ap.add_mutually_exclusive_group()
+    out.add_argument("--out", metavar="FILE.csv", help="one CSV of every frame (- : stdout)")
     out.add_argument("--out-dir", metavar="DIR", help="one CSV per message in DIR")
+    ap.add_argument("--mf4", metavar="FILE.mf4",
+                    help="ASAM MDF 4 (asammdf): one channel group per DBC message, its signals with the DBC's "
+                         "units, time_s as the CSV's (with or without --out / --out-dir)")
+    ap.add_argument("--calib", metavar="FILE.toml",
+                    help="with --mf4: the calibration source the run used, named in the MDF header (vehicle "
+                         "name and source hash, the first 32 bits of the file's SHA-256, as brake_calib_t)")
     ap.add_argument("--plot", action="append", metavar="SIGNAL[,SIGNAL...]",
                     help="one figure of these signals (repeatable; default: demand, torque and pressure requests)")
     ap.add_argument("--plot-dir", metavar="DIR", help="folder of the plots (default: beside the CSV / --out-dir)")
@@ -133,7 +139,13 @@ def _cell(v) -> str:
 
 
 def _check_paths(args) -> None:
-    if args.out:
+    if not (args.out or args.out_dir or args.mf4):
+        raise ToolError("--out: give --out FILE.csv, --out-dir DIR or --mf4 FILE.mf4")
+    if args.calib and not args.mf4:
+        raise ToolError("--calib: needs --mf4")
+    if args.mf4 and args.out and args.mf4 == args.out:
+        raise ToolError("--mf4: same file as --out")
+    if args.out and not is_stdout(args.out):
         folder = os.path.dirname(os.path.abspath(args.out))
         if not os.path.isdir(folder):
             raise ToolError(f"--out {args.out}: folder {folder} does not exist")
@@ -163,6 +175,24 @@ def convert(args, outputs: Outputs) -> dict:
     if args.out_dir:
         os.makedirs(args.out_dir, exist_ok=True)
     writers: dict[str, object] = {}
+    # --mf4: per DBC message, time_s, tick, session and its payload signals, rows in log order
+    mf4_groups: dict[str, tuple[list, dict[str, list]]] = {}
+    mf4_units: dict[str, str] = {}
+
+    def mf4_row(msg, time_s: float, tick: int, session: int, values: dict) -> None:
+        group = mf4_groups.get(msg.name)
+        if group is None:
+            names = [f"{msg.name}.tick", f"{msg.name}.session"] + [f"{msg.name}.{s.name}" for s in payload_signals(msg)]
+            group = mf4_groups[msg.name] = ([], {n: [] for n in names})
+            for sig in payload_signals(msg):
+                mf4_units[f"{msg.name}.{sig.name}"] = sig.unit or ""
+            mf4_units[f"{msg.name}.tick"] = mf4_units[f"{msg.name}.session"] = ""
+        times, cols = group
+        times.append(time_s)
+        cols[f"{msg.name}.tick"].append(tick)
+        cols[f"{msg.name}.session"].append(session)
+        for sig in payload_signals(msg):
+            cols[f"{msg.name}.{sig.name}"].append(float(values[sig.name]) if sig.name in values else math.nan)
 
     def writer(msg):
         """The CSV writer of msg's rows (None: an ID outside the DBC), header written on first use."""
@@ -234,7 +264,11 @@ def convert(args, outputs: Outputs) -> dict:
                 values = codec.decode(msg, payload)
             head = [f"{time_s:.6f}", tick, session, ev.channel]
             tail = [dlc, verdict, payload.hex()]
-            if args.out:
+            if args.mf4 and values:
+                mf4_row(msg, float(head[0]), tick, session, values)
+            if not (args.out or args.out_dir):
+                pass
+            elif args.out:
                 row = head + [f"0x{fid:03X}", msg.name if msg is not None else "unknown"] + tail
                 row += [_cell(values[n]) if n in values else "" for n in all_signals]
                 writer(msg).writerow(row)
@@ -257,11 +291,44 @@ def convert(args, outputs: Outputs) -> dict:
                         f"({stats['events']} events)")
     stats["sessions"] = len(sessions)
     stats["plots"] = write_plots(args, plots, series, sessions, outputs)
+    if args.mf4:
+        write_mf4(args, mf4_groups, mf4_units, len(sessions), outputs)
     return stats
+
+
+def _calib_identity(path: str) -> dict[str, str]:
+    """Vehicle name and source hash of a calibration source (the generator's rule: the first 32 bits
+    of the file's SHA-256, brake_calib_t.source_hash)."""
+    import hashlib
+    import tomllib
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read()
+    except OSError as exc:
+        raise ToolError(f"--calib {path}: cannot read ({exc.strerror})") from None
+    try:
+        name = tomllib.loads(raw.decode("utf-8"))["vehicle"]["name"]
+    except (UnicodeDecodeError, tomllib.TOMLDecodeError, KeyError, TypeError):
+        raise ToolError(f"--calib {path}: vehicle.name: not a calibration source (TOML with [vehicle] name)") from None
+    return {"vehicle": str(name), "calib_source_hash": hashlib.sha256(raw).hexdigest()[:8], "calib_source": path}
+
+
+def write_mf4(args, groups, units, n_sessions: int, outputs: Outputs) -> None:
+    from brakeutil.mf4 import write_groups
+    props = {"tool": PROG, "lcm_log": args.log, "dbc": args.dbc, "sessions": str(n_sessions)}
+    if args.calib:
+        props.update(_calib_identity(args.calib))
+    tmp = outputs.tmp_for(args.mf4, suffix=".mf4")
+    write_groups(tmp, [(name, times, cols) for name, (times, cols) in groups.items()],
+                 f"LCM link frames of {os.path.basename(args.log)}", props, units=units)
 
 
 def write_plots(args, plots, series, sessions, outputs: Outputs) -> list[str]:
     if not plots:
+        return []
+    if not args.plot_dir and (not (args.out or args.out_dir) or (args.out and is_stdout(args.out))):
+        if args.plot:
+            raise ToolError("--plot: with no CSV file to put them beside, give --plot-dir")
         return []
     import matplotlib
     matplotlib.use("Agg")
@@ -311,6 +378,7 @@ def write_plots(args, plots, series, sessions, outputs: Outputs) -> list[str]:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    cleanup_on_signal()
     outputs = Outputs()
     try:
         stats = convert(args, outputs)

@@ -50,14 +50,15 @@ import time
 from pathlib import Path
 
 from brakeutil import secoc
-from brakeutil.files import write_atomic
+from brakeutil.files import OutputSet, cleanup_on_signal, write_atomic
 from . import auth, e2e
-from .bus import add_bus_args, open_bus
+from .bus import add_bus_args, open_bus, default_channel
 from .cli import OneLineParser
 from .dbc import DEFAULT_DBC, SYNC_IDS, Codec, FrameChecker, decode_sync, is_protected
 from .errors import ToolError
 
 PROG = "can_monitor"
+LOG_SUFFIXES = (".asc", ".blf", ".csv", ".log")   # python-can writers (can.Logger picks by suffix)
 ERROR_KINDS = (e2e.ERR_DLC, e2e.ERR_CRC, e2e.ERR_REPEATED, e2e.ERR_SEQUENCE)
 CAN_ERR_FLAG = 0x20000000      # <linux/can.h>: error frame bit of a candump ID
 EFF_MASK = 0x1FFFFFFF
@@ -301,6 +302,9 @@ def build_parser() -> OneLineParser:
     ap.add_argument("--count", type=int, metavar="N", help="stop after N frames")
     ap.add_argument("--refresh-s", type=float, default=0.5, metavar="S", help="table refresh period (0.5)")
     ap.add_argument("--summary-json", metavar="FILE", help="write the summary at the end (atomic)")
+    ap.add_argument("--log", metavar="FILE.asc|FILE.blf",
+                    help="also log every frame with python-can's writer for the suffix (.asc Vector ASCII, .blf "
+                         "Vector binary, .csv, .log candump), put in place at the end (atomic)")
     ap.add_argument("--key-file", metavar="K", help="authenticate every DBC frame with the keys of K (SecOC)")
     ap.add_argument("--fv-start", type=int, default=0, metavar="F",
                     help="freshness base with --key-file: the first frame accepted is above F (default 0)")
@@ -318,11 +322,58 @@ def _check_args(args) -> None:
         folder = os.path.dirname(os.path.abspath(args.summary_json))
         if not os.path.isdir(folder):
             raise ToolError(f"--summary-json {args.summary_json}: folder {folder} does not exist")
+    if args.log:
+        suffix = os.path.splitext(args.log)[1].lower()
+        if suffix not in LOG_SUFFIXES:
+            raise ToolError(f"--log {args.log}: unknown log format {suffix or '(no suffix)'} "
+                            f"(known: {', '.join(LOG_SUFFIXES)})")
+        folder = os.path.dirname(os.path.abspath(args.log))
+        if not os.path.isdir(folder):
+            raise ToolError(f"--log {args.log}: folder {folder} does not exist")
+
+
+class FrameLog:
+    """--log: python-can's writer for the file's suffix, on a temporary put in place by close()."""
+
+    def __init__(self, path: str):
+        import can
+        self.outputs = OutputSet()
+        self.tmp = self.outputs.tmp_for(path, suffix=os.path.splitext(path)[1].lower())
+        self.writer = can.Logger(self.tmp)
+
+    def add(self, t: float, fid: int, data: bytes, ext: bool, rem: bool, err: bool, channel=None) -> None:
+        import can
+        self.writer.on_message_received(can.Message(
+            timestamp=t, arbitration_id=fid, is_extended_id=ext, is_remote_frame=rem, is_error_frame=err,
+            data=data, dlc=len(data), is_fd=len(data) > 8, channel=channel))
+
+    def close(self, keep: bool) -> None:
+        self.writer.stop()
+        if keep:
+            self.outputs.commit()
+        else:
+            self.outputs.abort()
 
 
 def run(args, out=sys.stdout, on_ready=None, stop: threading.Event | None = None) -> int:
     """The monitor; on_ready() is called once the bus is open (tests start injecting then)."""
     _check_args(args)
+    args.channel = default_channel(args.interface, args.channel)
+    flog = None
+    try:
+        if args.log:
+            flog = FrameLog(args.log)
+        rc = _run(args, out, on_ready, stop, flog)
+    except BaseException:
+        if flog is not None:
+            flog.close(keep=False)
+        raise
+    if flog is not None:
+        flog.close(keep=True)
+    return rc
+
+
+def _run(args, out, on_ready, stop, flog) -> int:
     codec = Codec.open(args.dbc)
     fv_start = auth.check_fv_start(args.fv_start, args.key_file)
     authenticator = None
@@ -357,6 +408,8 @@ def run(args, out=sys.stdout, on_ready=None, stop: threading.Event | None = None
                         break
                     ent, verdict, verdict_auth = mon.feed(t, fid, data, ext, rem, err)
                     show(t, ent, verdict, verdict_auth, data)
+                    if flog is not None:
+                        flog.add(t, fid, data, ext, rem, err)
                     if (args.count is not None and mon.frames >= args.count) or stop.is_set():
                         break
         else:
@@ -378,6 +431,9 @@ def run(args, out=sys.stdout, on_ready=None, stop: threading.Event | None = None
                                                               msg.is_extended_id, msg.is_remote_frame,
                                                               msg.is_error_frame)
                         show(msg.timestamp, ent, verdict, verdict_auth, bytes(msg.data))
+                        if flog is not None:
+                            flog.add(msg.timestamp, msg.arbitration_id, bytes(msg.data), msg.is_extended_id,
+                                     msg.is_remote_frame, msg.is_error_frame, msg.channel)
                         if args.count is not None and mon.frames >= args.count:
                             break
                     if live_table and time.monotonic() >= next_draw:
@@ -409,6 +465,8 @@ def run(args, out=sys.stdout, on_ready=None, stop: threading.Event | None = None
 def main(argv=None, out=sys.stdout, on_ready=None, stop=None) -> int:
     ap = build_parser()
     args = ap.parse_args(argv)
+    if threading.current_thread() is threading.main_thread():
+        cleanup_on_signal((signal.SIGHUP,))     # Ctrl-C and SIGTERM end the run normally: outputs committed
     try:
         return run(args, out=out, on_ready=on_ready, stop=stop)
     except ToolError as exc:
