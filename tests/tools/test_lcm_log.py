@@ -232,3 +232,44 @@ def test_convert_help_and_missing_output_option(tmp_path):
     line = one_line_error(run_tool(TOOL, str(tmp_path / "x.lcmlog")))
     assert "give --out FILE.csv, --out-dir DIR or --mf4 FILE.mf4" in line
     assert os.path.exists(TOOL)
+
+
+def test_bundle_codec_encode_equals_lcm_gen_encoding(lcmgen_py):
+    from canlink.pycan_lcm import BundleCodec
+    frames = [(0x100, bytes(range(8))), (0x201, b"\xff" * 7), (0x7FF, b""), (0x130, bytes(range(16)))]
+    assert BundleCodec().encode(-5, 2**40, frames) == bundle(lcmgen_py, -5, 2**40,
+                                                              [(f, len(d), d) for f, d in frames])
+
+
+def test_convert_mf4_channels_equal_per_message_csv_units_and_calib_header(lcmgen_py, tmp_path):
+    import hashlib
+
+    import numpy as np
+    from asammdf import MDF
+
+    from brakeutil.mf4 import read_header
+    log = tmp_path / "run.lcmlog"
+    make_log(lcmgen_py, log)
+    calib = ROOT / "tables" / "ma2020.toml"
+    r = run_tool(TOOL, str(log), "--out-dir", str(tmp_path / "csv"), "--mf4", str(tmp_path / "run.mf4"),
+                 "--calib", str(calib), "--no-plot")
+    assert r.returncode == 0, r.stderr
+    codec = Codec.open()
+    with MDF(str(tmp_path / "run.mf4")) as mdf:
+        props = read_header(mdf)
+        assert props["vehicle"] == "ma2020"
+        assert props["calib_source_hash"] == hashlib.sha256(calib.read_bytes()).hexdigest()[:8]
+        checked = 0
+        for name in ("BMS_LIMITS", "BMS_STATE", "VCU_MOTOR_REQ"):
+            msg = codec.message(name)
+            rows = [row for row in read_csv(tmp_path / "csv" / f"{name}.csv")
+                    if row[msg.signals[0].name] != ""]           # frames whose signals were decoded
+            assert rows, name
+            for sig in (s for s in msg.signals if s.name in rows[0]):
+                ch = mdf.get(f"{name}.{sig.name}")
+                assert np.array_equal(ch.timestamps, [float(row["time_s"]) for row in rows]), sig.name
+                assert np.array_equal(ch.samples, [float(row[sig.name]) for row in rows]), sig.name
+                assert ch.unit == (sig.unit or ""), sig.name
+                checked += 1
+            assert np.array_equal(mdf.get(f"{name}.tick").samples, [int(row["tick"]) for row in rows])
+    assert checked >= 5

@@ -308,6 +308,8 @@ def _calib_identity(path: str) -> dict[str, str]:
         raise ToolError(f"--calib {path}: cannot read ({exc.strerror})") from None
     try:
         name = tomllib.loads(raw.decode("utf-8"))["vehicle"]["name"]
+        if isinstance(name, dict):          # the sources' {value = ..., why = ...} form
+            name = name["value"]
     except (UnicodeDecodeError, tomllib.TOMLDecodeError, KeyError, TypeError):
         raise ToolError(f"--calib {path}: vehicle.name: not a calibration source (TOML with [vehicle] name)") from None
     return {"vehicle": str(name), "calib_source_hash": hashlib.sha256(raw).hexdigest()[:8], "calib_source": path}
