@@ -65,6 +65,7 @@ help:
 	@echo "  make venv          Python venv $(VENV) from requirements.txt"
 	@echo "  make unity         Unity from its pinned wheel into $(BUILD)/unity"
 	@echo "  make link-apt      Debian liblcm-dev + liblcm-bin (LCM link)"
+	@echo "  make canlink-plugin python-can interface lcm (the SIL's LCM link) into the venv; part of setup"
 	@echo "  make vcan-apt      Debian kernel, qemu-system-x86, busybox-static, can-utils (vcan VM)"
 	@echo "  make target-apt    Debian arm-none-eabi toolchain + qemu-system-arm (Cortex-M4)"
 	@echo "  make hard-apt      Debian clang-14, llvm-14, cppcheck, lcov (fuzz, MISRA, coverage)"

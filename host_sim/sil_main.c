@@ -48,7 +48,7 @@ static const char usage[] =
     "  --cycle FILE        drive cycle CSV: header time_s,speed_mps (or speed_kmh), optional\n"
     "                      grade_pct (road grade per sample, interpolated; then no --grade-pct);\n"
     "                      more columns are ignored, a UTF-8 BOM and blanks after commas are\n"
-    "                      accepted; at most 1e6 s long (as --max-time), any number of rows\n"
+    "                      accepted; at most 1e6 s long (as --max-time) and 1e7 rows\n"
     "  --vehicle NAME|FILE vehicle name, .cal image or calibration source (default ma2020)\n"
     "  --strategy NAME     braking strategy: curve_i, efficiency, ideal_motor_first\n"
     "                      (default: the calibration's)\n"
