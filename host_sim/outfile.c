@@ -277,3 +277,14 @@ void outfile_unlink_committed(const outfile_t *o)
         (void)unlink(o->path);
     }
 }
+
+void outfile_unlink_path(const char *path)
+{
+    int kind = OUTFILE_KIND_IN_PLACE;
+    char resolved[OUTFILE_PATH_MAX];
+    char unused[8];
+    if (classify(path, &kind, resolved, sizeof resolved, unused, sizeof unused) == OUTFILE_OK &&
+        kind == OUTFILE_KIND_ATOMIC) {
+        (void)unlink(resolved);
+    }
+}

@@ -60,6 +60,11 @@ void outfile_abort(outfile_t *o);
  * failed after it was committed); in-place and stdout outputs are left. */
 void outfile_unlink_committed(const outfile_t *o);
 
+/* The same for an output another program wrote to path (sil --trace-mf4's
+ * converter): removed when it is a regular file (a symlink's target), left
+ * when it is a device, FIFO or "-". */
+void outfile_unlink_path(const char *path);
+
 /* Register a temporary path of the caller's (e.g. a file a child program
  * writes) for removal on a signal; returns the slot or -1 when all are in
  * use or the path is too long. */

@@ -768,6 +768,7 @@ int main(int argc, char **argv)
     /* Outputs in order; when one fails, those already in place are removed
      * again (files only: a device or stdout keeps what it was given). */
     int out_rc = REPORT_OK;
+    bool mf4_written = false;
     if (ctx.tracing) {
         out_rc = report_trace_commit(&ctx.trace, err, sizeof err);
     }
@@ -787,6 +788,7 @@ int main(int argc, char **argv)
         const mf4_export_meta_t meta = {.vehicle = cfg.vehicle, .source_hash = cfg.calib->source_hash,
                                         .calib_crc32 = cfg.calib->crc32, .scenario = scenario};
         out_rc = mf4_export_run(mf4_csv, mf4_path, &meta, err, sizeof err) == MF4_EXPORT_OK ? REPORT_OK : REPORT_ERR_IO;
+        mf4_written = out_rc == REPORT_OK;
     }
     if (mf4_csv_slot >= 0) {
         (void)unlink(mf4_csv);
@@ -799,6 +801,9 @@ int main(int argc, char **argv)
         abort_traces(&ctx);
         outfile_unlink_committed(&ctx.trace.out);
         outfile_unlink_committed(&ctx.ctrl_trace.out);
+        if (mf4_written) {
+            outfile_unlink_path(mf4_path);
+        }
         return fail(err);
     }
     /* The report lines go where no output does. */

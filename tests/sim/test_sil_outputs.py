@@ -63,10 +63,12 @@ def test_outputs_full_device_one_line_exit_2_device_kept_no_other_output(tmp_pat
     full = tmp_path / "full"
     os.mknod(full, stat.S_IFCHR | 0o666, os.makedev(1, 7))      # /dev/full: every write fails ENOSPC
     trace = tmp_path / "t.csv"
-    line = one_line_error(sil(*SHORT, "--summary-json", str(full), "--trace-csv", str(trace)))
+    mf4 = tmp_path / "t.mf4"
+    line = one_line_error(sil(*SHORT, "--summary-json", str(full), "--trace-csv", str(trace), "--trace-mf4", str(mf4)))
     assert line.startswith(f"sil: {full}: cannot write") and "No space left" in line
     assert stat.S_ISCHR(os.lstat(full).st_mode)
-    assert not trace.exists() and no_tmp(tmp_path) == []      # the trace committed before is removed again
+    # the trace and the MDF 4 file, in place before the summary failed, are removed again
+    assert sorted(os.listdir(tmp_path)) == ["full"]
 
 
 def test_outputs_fifo_written_in_place_reader_gets_the_summary(tmp_path):
