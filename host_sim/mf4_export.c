@@ -8,6 +8,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "outfile.h"
 #include "vehicle_load.h"
 
 #define ROOT_LEN 4096
@@ -75,6 +76,7 @@ int mf4_export_run(const char *csv_path, const char *mf4_path, const mf4_export_
         _exit(127);
     }
     close(pipefd[1]);
+    outfile_forward_signal_to((long)pid);
     char out[4096];
     size_t used = 0u;
     for (;;) {
@@ -106,6 +108,7 @@ int mf4_export_run(const char *csv_path, const char *mf4_path, const mf4_export_
     int status = 0;
     while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
     }
+    outfile_forward_signal_to(0);
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
         char line[MF4_EXPORT_ERR_MAX];
         last_line(out, line, sizeof line);

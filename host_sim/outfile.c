@@ -20,9 +20,13 @@ static char reg_path[OUTFILE_SLOTS][OUTFILE_PATH_MAX + sizeof OUTFILE_TMP_SUFFIX
 static volatile sig_atomic_t reg_used[OUTFILE_SLOTS];
 
 static const int cleanup_signals[] = {SIGINT, SIGTERM, SIGHUP};
+static volatile sig_atomic_t forward_pid; /* 0: none; pid_t fits (Linux: int) */
 
 static void on_signal(int sig)
 {
+    if (forward_pid > 0) {
+        (void)kill((pid_t)forward_pid, sig); /* async-signal-safe */
+    }
     for (size_t i = 0u; i < OUTFILE_SLOTS; i++) {
         if (reg_used[i] != 0) {
             (void)unlink(reg_path[i]); /* async-signal-safe */
@@ -30,6 +34,11 @@ static void on_signal(int sig)
     }
     (void)signal(sig, SIG_DFL);
     (void)raise(sig); /* delivered when the handler returns: the program ends of the signal */
+}
+
+void outfile_forward_signal_to(long pid)
+{
+    forward_pid = (sig_atomic_t)pid;
 }
 
 void outfile_cleanup_on_signal(void)

@@ -16,6 +16,7 @@
 #include <stdbool.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <sys/types.h>
 
 #define OUTFILE_OK 0
 #define OUTFILE_ERR_IO (-1)
@@ -72,6 +73,11 @@ int outfile_register_tmp(const char *path);
 
 /* Forget a slot of outfile_register_tmp (the file was renamed or removed). */
 void outfile_unregister_tmp(int slot);
+
+/* While a child writes one of the outputs (sil --trace-mf4's converter),
+ * the handler passes the signal on to it (pid > 0), so that it removes its
+ * own temporary and does not finish after this program died; 0: none. */
+void outfile_forward_signal_to(long pid);
 
 /* Install the handler for SIGINT, SIGTERM and SIGHUP that unlinks every
  * registered temporary (async-signal-safe) and re-raises the signal with

@@ -211,3 +211,40 @@ def test_progress_on_terminal_after_2_s_quiet_or_file_silent(tmp_path):
     with open(tmp_path / "err.txt", "w") as err:
         r = subprocess.run([SIL, "--cycle", str(cycle)], stdout=subprocess.PIPE, stderr=err, timeout=120)
     assert r.returncode == 0 and "simulated" not in (tmp_path / "err.txt").read_text()
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        with open(f"/proc/{pid}/task/{pid}/children") as f:
+            return [int(x) for x in f.read().split()]
+    except OSError:
+        return []
+
+
+def test_outputs_sigterm_during_mf4_conversion_ends_converter_leaves_nothing(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    p = subprocess.Popen([SIL, *SHORT, "--trace-csv", str(out / "t.csv"), "--trace-mf4", str(out / "t.mf4")],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, env={**os.environ, "TMPDIR": str(tmp_path)})
+    deadline = time.monotonic() + 30
+    child = []
+    while not child and time.monotonic() < deadline and p.poll() is None:
+        child = _children(p.pid)
+        time.sleep(0.01)
+    assert child, "the converter never started"
+    p.send_signal(signal.SIGTERM)
+    p.communicate(timeout=30)
+    assert p.returncode == -signal.SIGTERM
+    deadline = time.monotonic() + 30                     # the converter is gone (or a zombie) soon after
+    while time.monotonic() < deadline:
+        try:
+            with open(f"/proc/{child[0]}/stat") as f:
+                if f.read().rsplit(")", 1)[1].split()[0] == "Z":
+                    break
+        except OSError:
+            break
+        time.sleep(0.05)
+    assert time.monotonic() < deadline, "the converter went on after the sil died"
+    time.sleep(0.2)
+    assert sorted(os.listdir(out)) == ["t.csv"]          # the trace was complete before the conversion
+    assert [n for n in os.listdir(tmp_path) if n != "out"] == []
