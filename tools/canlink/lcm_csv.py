@@ -1,6 +1,7 @@
 """Convert an lcm-logger log of the SIL's LCM link to CSV and PNG plots.
 
-  tools/lcm_log_csv.py LOG (--out FILE.csv | --out-dir DIR) [--plot SIGNAL[,SIGNAL...] ...]
+  tools/lcm_log_csv.py LOG [--out FILE.csv | --out-dir DIR] [--mf4 FILE.mf4 [--calib FILE.toml]]
+                       [--plot SIGNAL[,SIGNAL...] ...]
 
 Reads the event log (recorded with `lcm-logger --lcm-url=URL LOG` while `sil --link lcm
 --lcm-url URL` runs), decodes every brakelink_can_bundle_t on BRAKE_PLANT_TX (plant -> ECU) and
@@ -21,8 +22,14 @@ master_cyl_pressure_kPa, VCU_STATUS force_demand_N), motor torque requests and h
 pressure requests; each --plot gives one figure of the listed signals instead (NAME or
 MESSAGE.NAME), one panel per unit. They go beside the CSV (FILE_<plot>.png) or into DIR
 (<plot>.png), or into --plot-dir; --no-plot skips them.
+--mf4 FILE.mf4 writes ASAM MDF 4 through asammdf: one channel group per DBC message with
+MESSAGE.tick, MESSAGE.session and MESSAGE.<signal> channels (the DBC's units) over the CSV's
+time_s, for every frame whose signals decode; --calib names the calibration source of the run in
+the header (vehicle name and source hash).
 A bad or truncated log: one line naming the file, the event and its byte offset, exit status
-2, and no output at all (everything is written to temporary files and renamed at the end).
+2, and no output at all (everything is written to temporary files and put in place at the end:
+a file renamed, a device, FIFO or symlink target written in place; --out - is stdout, without
+plots unless --plot-dir; SIGINT, SIGTERM and SIGHUP remove the temporaries).
 """
 
 from __future__ import annotations

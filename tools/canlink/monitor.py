@@ -1,8 +1,8 @@
 """Live decoded monitor of a CAN bus carrying dbc/brake.dbc.
 
-  tools/can_monitor.py [--interface socketcan --channel vcan0 | --candump FILE]
+  tools/can_monitor.py [-i socketcan -c vcan0 | -i lcm -c LCM_URL | --candump FILE]
                        [--key-file K [--fv-start F]]
-                       [--lines] [--duration S] [--count N] [--summary-json FILE]
+                       [--lines] [--duration S] [--count N] [--summary-json FILE] [--log FILE.asc|.blf]
 
 Every frame is decoded with cantools. A DBC message's DLC is checked; a protected one's CRC-8
 and alive counter are checked like the firmware receiver does (firmware/e2e.c: wrong DLC, bad
@@ -13,6 +13,10 @@ Output: a table redrawn every --refresh-s on a terminal (printed once at the end
 one line per frame with --lines. It ends after --count frames, --duration seconds (bus time for
 a candump file), at the end of a candump file, or on Ctrl-C; --summary-json then gets per
 message the frame count, the error counts and the last valid decoded values (written atomically).
+-i lcm reads the SIL's `--link lcm` bus on any host, without vcan (canlink.pycan_lcm; -c is
+the URL given to sil --lcm-url). --log FILE writes every frame with python-can's writer for the
+suffix (.asc, .blf, .csv, .log), put in place at the end like --summary-json (a device, FIFO or
+symlink target in place, - for the summary is stdout).
 A bad option or input file: one line on stderr, exit status 2.
 
 With --key-file K every frame of a DBC message is first authenticated, as the keyed ECU does
