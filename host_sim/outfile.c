@@ -82,9 +82,45 @@ void outfile_unregister_tmp(int slot)
     }
 }
 
+/* The descriptor a path names by itself: /dev/stdout, /dev/stderr,
+ * /dev/fd/N, /proc/self/fd/N; -1 for any other path. Written through a
+ * duplicate of it, so a redirected file keeps one offset with this program. */
+static int fd_alias(const char *path)
+{
+    if (strcmp(path, "/dev/stdout") == 0) {
+        return STDOUT_FILENO;
+    }
+    if (strcmp(path, "/dev/stderr") == 0) {
+        return STDERR_FILENO;
+    }
+    const char *digits = NULL;
+    if (strncmp(path, "/dev/fd/", 8u) == 0) {
+        digits = path + 8;
+    } else if (strncmp(path, "/proc/self/fd/", 14u) == 0) {
+        digits = path + 14;
+    } else {
+        return -1;
+    }
+    char *end = NULL;
+    errno = 0;
+    const long n = strtol(digits, &end, 10);
+    if (end == digits || *end != '\0' || errno != 0 || n < 0 || n > 65535) {
+        return -1;
+    }
+    return (int)n;
+}
+
 bool outfile_is_stdout(const char *path)
 {
-    return strcmp(path, "-") == 0;
+    return strcmp(path, "-") == 0 || fd_alias(path) == STDOUT_FILENO;
+}
+
+/* /dev and /proc hold devices and the kernel's magic links (/dev/fd/N,
+ * /proc/self/fd/N, resolving to whatever the descriptor is): never renamed
+ * over, whatever they resolve to. */
+static bool system_path(const char *path)
+{
+    return strncmp(path, "/dev/", 5u) == 0 || strncmp(path, "/proc/", 6u) == 0;
 }
 
 /* What to do with path: OUTFILE_KIND_* into *kind, the file to write
@@ -111,6 +147,10 @@ static int classify(const char *path, int *kind, char *resolved, size_t n, char 
         return OUTFILE_ERR_IO;
     }
     struct stat st = ls;
+    if (system_path(path) && !S_ISDIR(ls.st_mode)) {
+        *kind = OUTFILE_KIND_IN_PLACE;
+        return OUTFILE_OK;
+    }
     if (S_ISLNK(ls.st_mode)) {
         if (stat(path, &st) != 0) {
             /* Dangling: written through the link, which creates its target. */
@@ -183,6 +223,18 @@ int outfile_open(outfile_t *o, const char *path, char *err, size_t err_len)
     }
     if (o->kind == OUTFILE_KIND_STDOUT) {
         o->f = stdout;
+        return OUTFILE_OK;
+    }
+    if (o->kind == OUTFILE_KIND_IN_PLACE && fd_alias(o->path) >= 0) {
+        const int fd = fcntl(fd_alias(o->path), F_DUPFD_CLOEXEC, 3);
+        o->f = fd >= 0 ? fdopen(fd, "w") : NULL;
+        if (o->f == NULL) {
+            snprintf(err, err_len, "%.900s: cannot write (%s)", o->path, strerror(errno));
+            if (fd >= 0) {
+                (void)close(fd);
+            }
+            return OUTFILE_ERR_IO;
+        }
         return OUTFILE_OK;
     }
     if (o->kind == OUTFILE_KIND_IN_PLACE) {

@@ -5,7 +5,9 @@
  * over the target when complete, so a reader never sees half a file and a
  * failed run leaves the old one; a device or FIFO, or a symlink to one, is
  * written in place (never replaced); a symlink to a regular file is followed
- * and its target replaced atomically, so the link stays; "-" is standard
+ * and its target replaced atomically, so the link stays; anything under
+ * /dev or /proc is written in place, /dev/fd/N (/dev/stderr, /proc/self/fd/N)
+ * through descriptor N itself; "-", /dev/stdout and /dev/fd/1 are standard
  * output. Opened once before a run, committed or aborted once after it. The
  * temporaries in use are registered for outfile_cleanup_on_signal(): SIGINT,
  * SIGTERM or SIGHUP removes them and the program dies of the signal.
@@ -36,7 +38,8 @@ typedef struct {
     char tmp[OUTFILE_PATH_MAX + sizeof OUTFILE_TMP_SUFFIX];
 } outfile_t;
 
-/* True for "-", standard output. */
+/* True for "-" and the names of descriptor 1 (/dev/stdout, /dev/fd/1,
+ * /proc/self/fd/1): standard output. */
 bool outfile_is_stdout(const char *path);
 
 /* Would outfile_open(path) succeed? Checked before a long run, leaves

@@ -248,3 +248,22 @@ def test_outputs_sigterm_during_mf4_conversion_ends_converter_leaves_nothing(tmp
     time.sleep(0.2)
     assert sorted(os.listdir(out)) == ["t.csv"]          # the trace was complete before the conversion
     assert [n for n in os.listdir(tmp_path) if n != "out"] == []
+
+
+def test_outputs_dev_stdout_and_dev_fd_redirected_to_a_file_written_through_the_descriptor(tmp_path):
+    """As root, /dev/stdout used to be replaced by a regular file; redirected to a file, the rename
+    went over that file. Now the descriptor itself is written: same inode, whole JSON."""
+    out = tmp_path / "out.json"
+    with open(out, "w") as fh:
+        ino = os.fstat(fh.fileno()).st_ino
+        r = subprocess.run([SIL, *SHORT, "--summary-json", "/dev/stdout"], stdout=fh, stderr=subprocess.PIPE,
+                           text=True, timeout=60)
+    assert r.returncode == 0 and "sil: ma2020 brake_z:" in r.stderr       # report lines moved to stderr
+    assert os.stat(out).st_ino == ino and json.loads(out.read_text())["vehicle"] == "ma2020"
+    assert os.path.islink("/dev/stdout") or stat.S_ISCHR(os.lstat("/dev/stdout").st_mode)
+    fd3 = tmp_path / "fd3.csv"
+    with open(fd3, "w") as fh:
+        r = subprocess.run([SIL, *SHORT, "--trace-csv", f"/dev/fd/{fh.fileno()}"], pass_fds=(fh.fileno(),),
+                           capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert fd3.read_text().startswith("time_s,speed_mps,") and no_tmp(tmp_path) == []

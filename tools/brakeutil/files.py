@@ -4,7 +4,8 @@ The rule is the SIL's (host_sim/outfile.h): a regular file, or one that is not t
 written to a temporary name in its folder and renamed over the target when complete, so a reader
 never sees half a file and a failed run leaves the old one; a device or FIFO, or a symlink to one,
 is written in place (never replaced); a symlink to a regular file is followed and its target
-replaced, so the link stays; "-" is standard output. The temporaries in use are registered:
+replaced, so the link stays; anything under /dev or /proc (/dev/fd/1 redirected to a file) is
+written in place; "-" and /dev/stdout (/dev/fd/1) are standard output. The temporaries in use are registered:
 cleanup_on_signal() makes SIGINT, SIGTERM and SIGHUP remove them before the program dies of the
 signal.
 """
@@ -61,7 +62,12 @@ def cleanup_on_signal(signals=(signal.SIGINT, signal.SIGTERM, signal.SIGHUP)) ->
 
 
 def is_stdout(path) -> bool:
-    return str(path) == "-"
+    return str(path) in ("-", "/dev/stdout", "/dev/fd/1", "/proc/self/fd/1")
+
+
+def _system_path(p: str) -> bool:
+    """/dev and /proc: devices and the kernel's magic links (/dev/fd/N), never renamed over."""
+    return p.startswith(("/dev/", "/proc/"))
 
 
 def classify(path) -> tuple[str, str]:
@@ -75,6 +81,8 @@ def classify(path) -> tuple[str, str]:
     except FileNotFoundError:
         return ATOMIC, p
     st = ls
+    if _system_path(p) and not stat.S_ISDIR(ls.st_mode):
+        return IN_PLACE, p
     if stat.S_ISLNK(ls.st_mode):
         try:
             st = os.stat(p)
