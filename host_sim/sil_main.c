@@ -133,6 +133,7 @@ typedef struct {
     double wall0_s;              /* monotonic clock at the run's start */
     double next_progress_wall_s;
     bool progress_shown;
+    double now_s;                /* simulated time of the last tick */
     int io_error;
 } run_ctx_t;
 
@@ -144,10 +145,10 @@ static double wall_s(void)
 }
 
 /* Simulated time of total, % and speed over real time, on one updated line. */
-static void show_progress(run_ctx_t *c, double now_s)
+static void show_progress(run_ctx_t *c, double now_s, bool final)
 {
     const double wall = wall_s();
-    if (wall < c->next_progress_wall_s) {
+    if (wall < c->next_progress_wall_s && !final) {
         return;
     }
     c->next_progress_wall_s = wall + PROGRESS_PERIOD_S;
@@ -179,8 +180,9 @@ static int on_tick(const sil_tick_t *t, void *user)
         c->io_error = 3;
         return 1;
     }
+    c->now_s = t->now_s;
     if (c->progress && t->tick % PROGRESS_POLL_TICKS == 0u) {
-        show_progress(c, t->now_s);
+        show_progress(c, t->now_s, false);
     }
     return 0;
 }
@@ -749,6 +751,7 @@ int main(int argc, char **argv)
         (void)link_vcan_close(vcan_link);
     }
     if (ctx.progress_shown) {
+        show_progress(&ctx, ctx.now_s, true); /* where the run ended */
         fputc('\n', stderr);
     }
     if (rc != SIL_OK || rt_rc != LINK_RT_OK) {
