@@ -25,6 +25,16 @@ PY = sys.executable
 RUN = ["--brake-z", "0.3", "--v0-kmh", "20", "--link", "lcm"]
 
 
+# As tests/sim/test_lcm_log_sil.py does for lcm-logger: lockstep over LCM runs at thousands of ticks/s;
+# with the SIL (and its ECU) at nice 19 on the receiver's CPU the producers run only while the receiver
+# is idle, so a loaded machine cannot make it fall behind its socket buffer and drop datagrams.
+CPU = min(os.sched_getaffinity(0))
+
+
+def pin():
+    os.sched_setaffinity(0, {CPU})
+
+
 def url_for(k: int) -> str:
     return f"udpm://239.255.76.67:{40000 + (os.getpid() * 7 + k) % 20000}?ttl=0"
 
@@ -32,7 +42,7 @@ def url_for(k: int) -> str:
 def sil_run(url: str, tmp_path) -> dict:
     out = tmp_path / "s.json"
     r = subprocess.run([SIL, *RUN, "--lcm-url", url, "--summary-json", str(out)], capture_output=True, text=True,
-                       timeout=120)
+                       timeout=120, preexec_fn=lambda: (pin(), os.nice(19)))
     assert r.returncode == 0, r.stderr
     return json.loads(out.read_text())
 
@@ -61,9 +71,14 @@ def receive_during(bus, action) -> list[can.Message]:
 
 def test_pycan_lcm_entry_point_bus_gets_every_frame_of_a_sil_run_once(tmp_path):
     url = url_for(1)
+    mask = os.sched_getaffinity(0)
     with can.Bus(interface="lcm", channel=url) as bus:         # found through the can.interface entry point
         assert type(bus).__module__ == "canlink.pycan_lcm"
-        got, summary = receive_during(bus, lambda: sil_run(url, tmp_path))
+        pin()
+        try:
+            got, summary = receive_during(bus, lambda: sil_run(url, tmp_path))
+        finally:
+            os.sched_setaffinity(0, mask)
         stats = dict(bus.stats)
     ticks = summary["ticks"]
     per_id = Counter(m.arbitration_id for m in got)
@@ -109,7 +124,7 @@ def test_can_monitor_lcm_log_read_back_by_python_can(tmp_path, suffix):
     log = tmp_path / f"run{suffix}"
     mon = subprocess.Popen([PY, os.path.join(ROOT, "tools", "can_monitor.py"), "-i", "lcm", "-c", url, "--log",
                             str(log), "--summary-json", str(tmp_path / "mon.json")],
-                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, preexec_fn=pin)
     try:
         _wait_for(mon, "listening on lcm:")
         summary = sil_run(url, tmp_path)
@@ -130,7 +145,8 @@ def test_python_can_logger_module_over_lcm_writes_blf(tmp_path):
     url = url_for(5)
     log = tmp_path / "logger.blf"
     logger = subprocess.Popen([PY, "-m", "can.logger", "-i", "lcm", "-c", url, "-f", str(log)],
-                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp_path)
+                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=tmp_path,
+                              preexec_fn=pin)
     try:
         line = logger.stdout.readline()           # "Connected to LcmBus: ..." once the bus is open
         assert "LcmBus" in line, line
