@@ -217,7 +217,7 @@ int outfile_check(const char *path, char *err, size_t err_len)
 
 int outfile_open(outfile_t *o, const char *path, char *err, size_t err_len)
 {
-    *o = (outfile_t){.f = NULL, .kind = OUTFILE_KIND_ATOMIC, .slot = -1};
+    *o = (outfile_t){.f = NULL, .kind = OUTFILE_KIND_ATOMIC, .slot = -1, .committed = false};
     if (classify(path, &o->kind, o->path, sizeof o->path, err, err_len) != OUTFILE_OK) {
         return OUTFILE_ERR_IO;
     }
@@ -311,6 +311,7 @@ int outfile_commit(outfile_t *o, char *err, size_t err_len)
         snprintf(err, err_len, "%.900s: cannot write (%s)", o->path, strerror(saved));
         return OUTFILE_ERR_IO;
     }
+    o->committed = true;
     return OUTFILE_OK;
 }
 
@@ -334,7 +335,7 @@ void outfile_abort(outfile_t *o)
 
 void outfile_unlink_committed(const outfile_t *o)
 {
-    if (o->kind == OUTFILE_KIND_ATOMIC && o->path[0] != '\0') {
+    if (o->committed && o->kind == OUTFILE_KIND_ATOMIC) {
         (void)unlink(o->path);
     }
 }

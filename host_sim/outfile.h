@@ -34,6 +34,7 @@ typedef struct {
     FILE *f;                         /* NULL: not open */
     int kind;                        /* OUTFILE_KIND_* */
     int slot;                        /* registry slot of tmp, -1: none */
+    bool committed;                  /* outfile_commit put it in place */
     char path[OUTFILE_PATH_MAX];     /* the file written at commit (a symlink's target when ATOMIC) */
     char tmp[OUTFILE_PATH_MAX + sizeof OUTFILE_TMP_SUFFIX];
 } outfile_t;
@@ -60,8 +61,8 @@ int outfile_commit(outfile_t *o, char *err, size_t err_len);
 /* Close and remove the temporary (error paths). Safe when not open and twice. */
 void outfile_abort(outfile_t *o);
 
-/* Remove a finished atomic output again (another output of the same run
- * failed after it was committed); in-place and stdout outputs are left. */
+/* Remove a committed atomic output again (another output of the same run
+ * failed after it); one not committed, in place or on stdout is left. */
 void outfile_unlink_committed(const outfile_t *o);
 
 /* The same for an output another program wrote to path (sil --trace-mf4's
