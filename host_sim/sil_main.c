@@ -195,25 +195,6 @@ static void abort_traces(run_ctx_t *c)
     report_trace_abort(&c->mf4_trace);
 }
 
-/* Fail early, before a long run, if a file cannot be created there. */
-static bool can_create(const char *path, char *err, size_t n)
-{
-    char tmp[REPORT_PATH_MAX + 8];
-    if (strlen(path) >= REPORT_PATH_MAX) {
-        snprintf(err, n, "%.64s...: path too long", path);
-        return false;
-    }
-    snprintf(tmp, sizeof tmp, "%s.tmp", path);
-    FILE *f = fopen(tmp, "w");
-    if (f == NULL) {
-        snprintf(err, n, "%.900s: cannot create (%s)", tmp, strerror(errno));
-        return false;
-    }
-    fclose(f);
-    (void)unlink(tmp);
-    return true;
-}
-
 int main(int argc, char **argv)
 {
     char err[ERR_LEN];
@@ -588,7 +569,7 @@ int main(int argc, char **argv)
     if (mf4_path != NULL && outfile_check(mf4_path, err, sizeof err) != OUTFILE_OK) {
         return fail(err);
     }
-    if (ecu_trace != NULL && !can_create(ecu_trace, err, sizeof err)) {
+    if (ecu_trace != NULL && outfile_check(ecu_trace, err, sizeof err) != OUTFILE_OK) {
         return fail(err);
     }
 

@@ -2,6 +2,8 @@
 #define _GNU_SOURCE
 #include "ecu_trace.h"
 
+#include "outfile.h"
+
 #include <errno.h>
 #include <pthread.h>
 #include <sched.h>
@@ -20,7 +22,8 @@ static atomic_bool stopping;
 static atomic_ullong dropped;
 static bool is_open;
 static bool wait_full;
-static FILE *file;
+static FILE *file;      /* out.f while open */
+static outfile_t out;   /* a file: FILE.tmp renamed; a device, FIFO or symlink target in place (outfile.h) */
 static bool write_failed;
 static pthread_t writer;
 static char final_path[ECU_TRACE_PATH_LEN];
@@ -81,12 +84,13 @@ int ecu_trace_open(const char *path, bool wait_when_full, char *err, size_t err_
         return ECU_TRACE_ERR_OPEN;
     }
     snprintf(final_path, sizeof final_path, "%s", path);
-    snprintf(tmp_path, sizeof tmp_path, "%s.tmp", path);
-    file = fopen(tmp_path, "w");
-    if (file == NULL) {
-        snprintf(err, err_len, "--trace-csv: %.900s: cannot create (%s)", tmp_path, strerror(errno));
+    char why[ECU_TRACE_PATH_LEN + 64];
+    if (outfile_open(&out, path, why, sizeof why) != OUTFILE_OK) {
+        snprintf(err, err_len, "--trace-csv: %.900s", why);
         return ECU_TRACE_ERR_OPEN;
     }
+    file = out.f;
+    snprintf(tmp_path, sizeof tmp_path, "%s", out.kind == OUTFILE_KIND_ATOMIC ? out.tmp : out.path);
     fputs(ECU_TRACE_HEADER "\n", file);
     atomic_store(&head, 0u);
     atomic_store(&tail, 0u);
@@ -107,9 +111,8 @@ int ecu_trace_open(const char *path, bool wait_when_full, char *err, size_t err_
         (void)pthread_attr_destroy(&attr);
     }
     if (rc != 0) {
-        (void)fclose(file);
+        outfile_abort(&out);
         file = NULL;
-        (void)remove(tmp_path);
         snprintf(err, err_len, "--trace-csv: cannot start the trace writer (%s)", strerror(rc));
         return ECU_TRACE_ERR_OPEN;
     }
@@ -147,22 +150,25 @@ int ecu_trace_close(char *err, size_t err_len)
     is_open = false;
     atomic_store_explicit(&stopping, true, memory_order_release);
     (void)pthread_join(writer, NULL);
-    const bool bad = write_failed || ferror(file) != 0;
-    const bool closed = fclose(file) == 0;
     file = NULL;
-    if (bad || !closed) {
-        snprintf(err, err_len, "--trace-csv: %.900s: cannot write", final_path);
-        return ECU_TRACE_ERR_WRITE;
-    }
     const unsigned long long lost = atomic_load(&dropped);
-    if (lost > 0u) {
+    if (write_failed || ferror(out.f) != 0 || lost > 0u) {
+        /* Not put in place; a file's rows so far stay in FILE.tmp for the dropped case. */
+        const bool closed = fflush(out.f) == 0 && (out.kind == OUTFILE_KIND_STDOUT || fclose(out.f) == 0);
+        outfile_unregister_tmp(out.slot);
+        out.f = NULL;
+        if (write_failed || !closed || lost == 0u) {
+            snprintf(err, err_len, "--trace-csv: %.900s: cannot write", final_path);
+            return ECU_TRACE_ERR_WRITE;
+        }
         snprintf(err, err_len,
                  "--trace-csv: %llu rows dropped (the trace writer fell behind); the rows kept are in %.900s",
                  lost, tmp_path);
         return ECU_TRACE_ERR_DROPPED;
     }
-    if (rename(tmp_path, final_path) != 0) {
-        snprintf(err, err_len, "--trace-csv: %.900s: cannot write (%s)", final_path, strerror(errno));
+    char why[ECU_TRACE_PATH_LEN + 64];
+    if (outfile_commit(&out, why, sizeof why) != OUTFILE_OK) {
+        snprintf(err, err_len, "--trace-csv: %.900s", why);
         return ECU_TRACE_ERR_WRITE;
     }
     return ECU_TRACE_OK;

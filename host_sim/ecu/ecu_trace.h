@@ -8,7 +8,9 @@
  * lockstep the loop waits for room when the ring is full (nothing is
  * dropped); in real time it never waits: a row that finds the ring full is
  * dropped and counted, and the trace then fails to close (FILE.tmp kept,
- * FILE not written), so no incomplete trace passes as a whole one.
+ * FILE not written), so no incomplete trace passes as a whole one. FILE is
+ * opened through outfile.h: a device, FIFO or symlink target is written in
+ * place (never replaced), "-" is stdout.
  */
 #ifndef ECU_TRACE_H
 #define ECU_TRACE_H

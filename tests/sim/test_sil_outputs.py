@@ -267,3 +267,14 @@ def test_outputs_dev_stdout_and_dev_fd_redirected_to_a_file_written_through_the_
                            capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert fd3.read_text().startswith("time_s,speed_mps,") and no_tmp(tmp_path) == []
+
+
+def test_outputs_ecu_trace_to_char_device_stays_char_device(tmp_path):
+    """sil --ecu-trace-csv is written by build/host/brake_ecu (host_sim/ecu/ecu_trace.c): same rule."""
+    dev = tmp_path / "null"
+    os.mknod(dev, stat.S_IFCHR | 0o666, os.makedev(1, 3))
+    r = sil(*SHORT, "--link", "lcm", "--ecu-trace-csv", str(dev))
+    assert r.returncode == 0, r.stderr
+    assert stat.S_ISCHR(os.lstat(dev).st_mode) and no_tmp(tmp_path) == []
+    r = sil(*SHORT, "--link", "lcm", "--ecu-trace-csv", str(tmp_path / "e.csv"))
+    assert r.returncode == 0 and (tmp_path / "e.csv").read_text().startswith("ecu_time_us,")
