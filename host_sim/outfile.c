@@ -217,7 +217,7 @@ int outfile_check(const char *path, char *err, size_t err_len)
 
 int outfile_open(outfile_t *o, const char *path, char *err, size_t err_len)
 {
-    *o = (outfile_t){.f = NULL, .kind = OUTFILE_KIND_ATOMIC, .slot = -1, .committed = false};
+    *o = (outfile_t){.f = NULL, .kind = OUTFILE_KIND_ATOMIC, .slot = -1, .finished = false, .committed = false};
     if (classify(path, &o->kind, o->path, sizeof o->path, err, err_len) != OUTFILE_OK) {
         return OUTFILE_ERR_IO;
     }
@@ -272,7 +272,28 @@ int outfile_open(outfile_t *o, const char *path, char *err, size_t err_len)
     return OUTFILE_OK;
 }
 
-int outfile_commit(outfile_t *o, char *err, size_t err_len)
+int outfile_open_for_child(outfile_t *o, const char *path, char *err, size_t err_len)
+{
+    *o = (outfile_t){.f = NULL, .kind = OUTFILE_KIND_ATOMIC, .slot = -1, .finished = false, .committed = false};
+    if (classify(path, &o->kind, o->path, sizeof o->path, err, err_len) != OUTFILE_OK) {
+        return OUTFILE_ERR_IO;
+    }
+    if (o->kind == OUTFILE_KIND_ATOMIC) {
+        snprintf(o->tmp, sizeof o->tmp, "%s%s", o->path, OUTFILE_TMP_SUFFIX);
+        o->slot = outfile_register_tmp(o->tmp);
+        o->finished = true; /* placed by outfile_place once the child wrote it */
+    } else {
+        o->committed = true; /* the child writes the target itself */
+    }
+    return OUTFILE_OK;
+}
+
+const char *outfile_child_path(const outfile_t *o)
+{
+    return o->kind == OUTFILE_KIND_ATOMIC ? o->tmp : o->path;
+}
+
+int outfile_finish(outfile_t *o, char *err, size_t err_len)
 {
     if (o->f == NULL) {
         return OUTFILE_OK;
@@ -286,6 +307,8 @@ int outfile_commit(outfile_t *o, char *err, size_t err_len)
             snprintf(err, err_len, "-: cannot write standard output (%s)", strerror(saved));
             return OUTFILE_ERR_IO;
         }
+        o->finished = true;
+        o->committed = true;
         return OUTFILE_OK;
     }
     if (!bad && o->kind == OUTFILE_KIND_ATOMIC && fsync(fileno(f)) != 0) {
@@ -296,18 +319,34 @@ int outfile_commit(outfile_t *o, char *err, size_t err_len)
         bad = 1;
         saved = errno;
     }
-    if (o->kind == OUTFILE_KIND_ATOMIC) {
-        if (!bad && rename(o->tmp, o->path) != 0) {
-            bad = 1;
-            saved = errno;
-        }
-        if (bad) {
-            (void)unlink(o->tmp);
-        }
-        outfile_unregister_tmp(o->slot);
-        o->slot = -1;
-    }
     if (bad) {
+        if (o->kind == OUTFILE_KIND_ATOMIC) {
+            (void)unlink(o->tmp);
+            outfile_unregister_tmp(o->slot);
+            o->slot = -1;
+        }
+        snprintf(err, err_len, "%.900s: cannot write (%s)", o->path, strerror(saved));
+        return OUTFILE_ERR_IO;
+    }
+    o->finished = true;
+    o->committed = o->kind != OUTFILE_KIND_ATOMIC;
+    return OUTFILE_OK;
+}
+
+int outfile_place(outfile_t *o, char *err, size_t err_len)
+{
+    if (!o->finished || o->committed) {
+        return OUTFILE_OK;
+    }
+    const int rc = rename(o->tmp, o->path);
+    const int saved = errno;
+    if (rc != 0) {
+        (void)unlink(o->tmp);
+    }
+    outfile_unregister_tmp(o->slot);
+    o->slot = -1;
+    if (rc != 0) {
+        o->finished = false;
         snprintf(err, err_len, "%.900s: cannot write (%s)", o->path, strerror(saved));
         return OUTFILE_ERR_IO;
     }
@@ -315,17 +354,27 @@ int outfile_commit(outfile_t *o, char *err, size_t err_len)
     return OUTFILE_OK;
 }
 
+int outfile_commit(outfile_t *o, char *err, size_t err_len)
+{
+    if (outfile_finish(o, err, err_len) != OUTFILE_OK) {
+        return OUTFILE_ERR_IO;
+    }
+    return outfile_place(o, err, err_len);
+}
+
 void outfile_abort(outfile_t *o)
 {
-    if (o->f == NULL) {
+    const bool tmp_left = o->kind == OUTFILE_KIND_ATOMIC && o->finished && !o->committed;
+    if (o->f == NULL && !tmp_left) {
         return;
     }
-    if (o->kind == OUTFILE_KIND_STDOUT) {
+    if (o->f != NULL && o->kind == OUTFILE_KIND_STDOUT) {
         (void)fflush(o->f);
-    } else {
+    } else if (o->f != NULL) {
         (void)fclose(o->f);
     }
     o->f = NULL;
+    o->finished = false;
     if (o->kind == OUTFILE_KIND_ATOMIC) {
         (void)unlink(o->tmp);
         outfile_unregister_tmp(o->slot);
@@ -337,16 +386,5 @@ void outfile_unlink_committed(const outfile_t *o)
 {
     if (o->committed && o->kind == OUTFILE_KIND_ATOMIC) {
         (void)unlink(o->path);
-    }
-}
-
-void outfile_unlink_path(const char *path)
-{
-    int kind = OUTFILE_KIND_IN_PLACE;
-    char resolved[OUTFILE_PATH_MAX];
-    char unused[8];
-    if (classify(path, &kind, resolved, sizeof resolved, unused, sizeof unused) == OUTFILE_OK &&
-        kind == OUTFILE_KIND_ATOMIC) {
-        (void)unlink(resolved);
     }
 }

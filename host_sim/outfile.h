@@ -34,7 +34,8 @@ typedef struct {
     FILE *f;                         /* NULL: not open */
     int kind;                        /* OUTFILE_KIND_* */
     int slot;                        /* registry slot of tmp, -1: none */
-    bool committed;                  /* outfile_commit put it in place */
+    bool finished;                   /* outfile_finish done: written whole, tmp closed */
+    bool committed;                  /* in place (renamed, or complete in place) */
     char path[OUTFILE_PATH_MAX];     /* the file written at commit (a symlink's target when ATOMIC) */
     char tmp[OUTFILE_PATH_MAX + sizeof OUTFILE_TMP_SUFFIX];
 } outfile_t;
@@ -53,10 +54,32 @@ int outfile_check(const char *path, char *err, size_t err_len);
  * with `<path>: <problem>` in err (a directory, a socket, no permission). */
 int outfile_open(outfile_t *o, const char *path, char *err, size_t err_len);
 
-/* Flush (and fsync a regular file) and put the file in place. On failure
- * the temporary is removed and err names the path; an in-place target may
- * then hold part of the output (a device cannot be rolled back). */
+/* Flush (and fsync a regular file) and put the file in place:
+ * outfile_finish, then outfile_place. On failure the temporary is removed
+ * and err names the path; an in-place target may then hold part of the
+ * output (a device cannot be rolled back). */
 int outfile_commit(outfile_t *o, char *err, size_t err_len);
+
+/* The first half of outfile_commit: everything written, flushed and (a
+ * file's temporary) fsync'ed and closed, not yet renamed; an in-place or
+ * stdout output is complete. On failure as outfile_commit. Several outputs
+ * finished first and placed after fail or succeed together: a failed run
+ * leaves the old files. */
+int outfile_finish(outfile_t *o, char *err, size_t err_len);
+
+/* The second half: rename a finished temporary over the target (nothing to
+ * do for an in-place output). On failure the temporary is removed. */
+int outfile_place(outfile_t *o, char *err, size_t err_len);
+
+/* For an output another program writes (sil --trace-mf4's converter):
+ * classify path as outfile_open does, without opening it. A file's
+ * temporary is registered and counts as finished: the child writes the
+ * path outfile_child_path() gives, then outfile_place renames it (or
+ * outfile_abort removes it). OUTFILE_OK or OUTFILE_ERR_IO as outfile_open. */
+int outfile_open_for_child(outfile_t *o, const char *path, char *err, size_t err_len);
+
+/* Where the child is to write: the temporary of a file, else the target. */
+const char *outfile_child_path(const outfile_t *o);
 
 /* Close and remove the temporary (error paths). Safe when not open and twice. */
 void outfile_abort(outfile_t *o);
@@ -65,10 +88,6 @@ void outfile_abort(outfile_t *o);
  * failed after it); one not committed, in place or on stdout is left. */
 void outfile_unlink_committed(const outfile_t *o);
 
-/* The same for an output another program wrote to path (sil --trace-mf4's
- * converter): removed when it is a regular file (a symlink's target), left
- * when it is a device, FIFO or "-". */
-void outfile_unlink_path(const char *path);
 
 /* Register a temporary path of the caller's (e.g. a file a child program
  * writes) for removal on a signal; returns the slot or -1 when all are in

@@ -114,7 +114,12 @@ int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, cons
     if (outfile_open(&out, path, err, err_len) != OUTFILE_OK) {
         return REPORT_ERR_IO;
     }
-    FILE *f = out.f;
+    report_summary_json_to(out.f, cfg, s, rt);
+    return outfile_commit(&out, err, err_len) == OUTFILE_OK ? REPORT_OK : REPORT_ERR_IO;
+}
+
+void report_summary_json_to(FILE *f, const sil_config_t *cfg, const sil_summary_t *s, const report_realtime_t *rt)
+{
     bool cycle = s->scenario == SIL_SCENARIO_CYCLE;
     fputs("{\n  \"vehicle\": ", f);
     json_string(f, cfg->vehicle);
@@ -219,7 +224,6 @@ int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, cons
         fputs(i + 1 < nt ? ",\n" : "\n", f);
     }
     fputs("  }\n}\n", f);
-    return outfile_commit(&out, err, err_len) == OUTFILE_OK ? REPORT_OK : REPORT_ERR_IO;
 }
 
 static int trace_open(report_trace_t *t, const char *path, unsigned every, const char *header, char *err,

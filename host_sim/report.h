@@ -70,6 +70,10 @@ typedef struct {
 int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, const sil_summary_t *s,
                                  const report_realtime_t *rt, char *err, size_t err_len);
 
+/* The same summary written to an open file f (its write errors show in
+ * ferror(f)): for a caller that puts several outputs in place together. */
+void report_summary_json_to(FILE *f, const sil_config_t *cfg, const sil_summary_t *s, const report_realtime_t *rt);
+
 /* Open path (outfile_open) and write the header; every >= 1. */
 int report_trace_open(report_trace_t *t, const char *path, unsigned every, char *err, size_t err_len);
 

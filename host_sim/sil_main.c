@@ -749,18 +749,15 @@ int main(int argc, char **argv)
         }
         return fail(err);
     }
-    /* Outputs in order; when one fails, those already in place are removed
-     * again (files only: a device or stdout keeps what it was given). */
+    /* Every output written whole first (a file into its temporary), then
+     * all put in place: when one fails, none is, and files keep their old
+     * contents (a device, FIFO or stdout keeps what it was given). */
+    static outfile_t summary_out;
+    static outfile_t mf4_out;
     int out_rc = REPORT_OK;
-    bool mf4_written = false;
-    if (ctx.tracing) {
-        out_rc = report_trace_commit(&ctx.trace, err, sizeof err);
-    }
-    if (out_rc == REPORT_OK) {
-        out_rc = report_trace_commit(&ctx.ctrl_trace, err, sizeof err);
-    }
-    if (out_rc == REPORT_OK) {
-        out_rc = report_trace_commit(&ctx.mf4_trace, err, sizeof err);
+    outfile_t *const traces[] = {&ctx.trace.out, &ctx.ctrl_trace.out, &ctx.mf4_trace.out};
+    for (size_t k = 0; k < sizeof traces / sizeof traces[0] && out_rc == REPORT_OK; k++) {
+        out_rc = outfile_finish(traces[k], err, sizeof err) == OUTFILE_OK ? REPORT_OK : REPORT_ERR_IO;
     }
     if (out_rc == REPORT_OK && mf4_path != NULL) {
         char scenario[REPORT_PATH_MAX + 32];
@@ -771,22 +768,33 @@ int main(int argc, char **argv)
         }
         const mf4_export_meta_t meta = {.vehicle = cfg.vehicle, .source_hash = cfg.calib->source_hash,
                                         .calib_crc32 = cfg.calib->crc32, .scenario = scenario};
-        out_rc = mf4_export_run(mf4_csv, mf4_path, &meta, err, sizeof err) == MF4_EXPORT_OK ? REPORT_OK : REPORT_ERR_IO;
-        mf4_written = out_rc == REPORT_OK;
+        /* The trace CSV, complete in its (not yet renamed) temporary. */
+        const char *csv = mf4_csv_slot >= 0 ? ctx.mf4_trace.out.tmp : ctx.trace.out.tmp;
+        out_rc = outfile_open_for_child(&mf4_out, mf4_path, err, sizeof err) == OUTFILE_OK &&
+                         mf4_export_run(csv, outfile_child_path(&mf4_out), &meta, err, sizeof err) == MF4_EXPORT_OK
+                     ? REPORT_OK
+                     : REPORT_ERR_IO;
     }
+    report_trace_abort(&ctx.mf4_trace); /* the private CSV's temporary, done with */
     if (mf4_csv_slot >= 0) {
         (void)unlink(mf4_csv);
         outfile_unregister_tmp(mf4_csv_slot);
     }
     if (out_rc == REPORT_OK && summary_path != NULL) {
-        out_rc = report_write_summary_json_rt(summary_path, &cfg, &s, realtime ? &rt : NULL, err, sizeof err);
+        out_rc = outfile_open(&summary_out, summary_path, err, sizeof err) == OUTFILE_OK ? REPORT_OK : REPORT_ERR_IO;
+        if (out_rc == REPORT_OK) {
+            report_summary_json_to(summary_out.f, &cfg, &s, realtime ? &rt : NULL);
+            out_rc = outfile_finish(&summary_out, err, sizeof err) == OUTFILE_OK ? REPORT_OK : REPORT_ERR_IO;
+        }
+    }
+    outfile_t *const placed[] = {&ctx.trace.out, &ctx.ctrl_trace.out, &mf4_out, &summary_out};
+    for (size_t k = 0; k < sizeof placed / sizeof placed[0] && out_rc == REPORT_OK; k++) {
+        out_rc = outfile_place(placed[k], err, sizeof err) == OUTFILE_OK ? REPORT_OK : REPORT_ERR_IO;
     }
     if (out_rc != REPORT_OK) {
-        abort_traces(&ctx);
-        outfile_unlink_committed(&ctx.trace.out);
-        outfile_unlink_committed(&ctx.ctrl_trace.out);
-        if (mf4_written) {
-            outfile_unlink_path(mf4_path);
+        for (size_t k = 0; k < sizeof placed / sizeof placed[0]; k++) {
+            outfile_abort(placed[k]);
+            outfile_unlink_committed(placed[k]); /* placed before a later rename failed */
         }
         return fail(err);
     }

@@ -67,8 +67,13 @@ def test_outputs_full_device_one_line_exit_2_device_kept_no_other_output(tmp_pat
     line = one_line_error(sil(*SHORT, "--summary-json", str(full), "--trace-csv", str(trace), "--trace-mf4", str(mf4)))
     assert line.startswith(f"sil: {full}: cannot write") and "No space left" in line
     assert stat.S_ISCHR(os.lstat(full).st_mode)
-    # the trace and the MDF 4 file, in place before the summary failed, are removed again
-    assert sorted(os.listdir(tmp_path)) == ["full"]
+    assert sorted(os.listdir(tmp_path)) == ["full"]       # neither the trace nor the MDF 4 file was put in place
+    # a failed run leaves the old files as they were
+    trace.write_text("old trace\n")
+    mf4.write_text("old mf4\n")
+    one_line_error(sil(*SHORT, "--summary-json", str(full), "--trace-csv", str(trace), "--trace-mf4", str(mf4)))
+    assert trace.read_text() == "old trace\n" and mf4.read_text() == "old mf4\n"
+    assert sorted(os.listdir(tmp_path)) == ["full", "t.csv", "t.mf4"]
 
 
 def test_outputs_fifo_written_in_place_reader_gets_the_summary(tmp_path):
@@ -246,7 +251,7 @@ def test_outputs_sigterm_during_mf4_conversion_ends_converter_leaves_nothing(tmp
         time.sleep(0.05)
     assert time.monotonic() < deadline, "the converter went on after the sil died"
     time.sleep(0.2)
-    assert sorted(os.listdir(out)) == ["t.csv"]          # the trace was complete before the conversion
+    assert os.listdir(out) == []          # the outputs are put in place together, after the conversion
     assert [n for n in os.listdir(tmp_path) if n != "out"] == []
 
 
