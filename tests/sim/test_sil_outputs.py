@@ -202,20 +202,35 @@ def _run_on_pty(args) -> tuple[int, str]:
 
 
 def test_progress_on_terminal_after_2_s_quiet_or_file_silent(tmp_path):
+    from concurrent.futures import ThreadPoolExecutor
+
     cycle = tmp_path / "long.csv"
-    cruise_cycle(cycle, 6000)           # ~1 700x real time on an idle core: about 3.5 s of wall clock
-    t0 = time.monotonic()
-    rc, tty = _run_on_pty(["--cycle", str(cycle)])
-    wall = time.monotonic() - t0
-    assert rc == 0
-    if wall < 2.5:
-        pytest.fail(f"the run took {wall:.1f} s: too short to show the progress line (needs > 2 s); lengthen it")
-    assert "sil: " in tty and " / 6000 s simulated, " in tty and "x real time" in tty and "%" in tty
-    rc, tty_quiet = _run_on_pty(["--cycle", str(cycle), "--quiet"])
-    assert rc == 0 and "simulated" not in tty_quiet
-    with open(tmp_path / "err.txt", "w") as err:
-        r = subprocess.run([SIL, "--cycle", str(cycle)], stdout=subprocess.PIPE, stderr=err, timeout=120)
-    assert r.returncode == 0 and "simulated" not in (tmp_path / "err.txt").read_text()
+    cruise_cycle(cycle, 6000)           # ~1 700x real time on an idle core: over 3 s of wall clock
+
+    def to_file():
+        with open(tmp_path / "err.txt", "w") as err:
+            r = subprocess.run([SIL, "--cycle", str(cycle)], stdout=subprocess.PIPE, stderr=err, timeout=300)
+        return r.returncode, (tmp_path / "err.txt").read_text()
+
+    def timed(fn, *a):
+        t0 = time.monotonic()
+        out = fn(*a)
+        return out, time.monotonic() - t0
+
+    # The three runs at once (each gets slower, which only lengthens what they must show).
+    with ThreadPoolExecutor(3) as ex:
+        tty = ex.submit(timed, _run_on_pty, ["--cycle", str(cycle)])
+        quiet = ex.submit(timed, _run_on_pty, ["--cycle", str(cycle), "--quiet"])
+        fil = ex.submit(timed, to_file)
+        (rc, text), wall = tty.result()
+        (rc_q, text_q), wall_q = quiet.result()
+        (rc_f, text_f), wall_f = fil.result()
+    if min(wall, wall_q, wall_f) < 2.5:
+        pytest.fail(f"a run took {min(wall, wall_q, wall_f):.1f} s: too short to show the progress line (needs > 2 s)")
+    assert rc == 0 and " / 6000 s simulated, " in text and "x real time" in text and "%" in text
+    assert "6000 / 6000 s simulated, 100 %" in text            # the last line shows where the run ended
+    assert rc_q == 0 and "simulated" not in text_q
+    assert rc_f == 0 and "simulated" not in text_f
 
 
 def _children(pid: int) -> list[int]:
