@@ -141,6 +141,12 @@ int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, cons
         snprintf(err, err_len, "%s: cannot create (%s)", tmp, strerror(errno));
         return REPORT_ERR_IO;
     }
+    report_summary_json_stream(f, cfg, s, rt);
+    return finish_file(f, tmp, path, err, err_len);
+}
+
+void report_summary_json_stream(FILE *f, const sil_config_t *cfg, const sil_summary_t *s, const report_realtime_t *rt)
+{
     bool cycle = s->scenario == SIL_SCENARIO_CYCLE;
     fputs("{\n  \"vehicle\": ", f);
     json_string(f, cfg->vehicle);
@@ -245,7 +251,6 @@ int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, cons
         fputs(i + 1 < nt ? ",\n" : "\n", f);
     }
     fputs("  }\n}\n", f);
-    return finish_file(f, tmp, path, err, err_len);
 }
 
 static int trace_open(report_trace_t *t, const char *path, unsigned every, const char *header, char *err,
@@ -267,6 +272,15 @@ static int trace_open(report_trace_t *t, const char *path, unsigned every, const
     fputs(header, t->f);
     fputc('\n', t->f);
     return REPORT_OK;
+}
+
+void report_trace_attach(report_trace_t *t, FILE *f, unsigned every)
+{
+    *t = (report_trace_t){0}; /* path "": a stream, not a file */
+    t->every = every == 0u ? 1u : every;
+    t->f = f;
+    fputs(REPORT_TRACE_HEADER, f);
+    fputc('\n', f);
 }
 
 int report_trace_open(report_trace_t *t, const char *path, unsigned every, char *err, size_t err_len)
@@ -330,12 +344,22 @@ int report_trace_commit(report_trace_t *t, char *err, size_t err_len)
     }
     FILE *f = t->f;
     t->f = NULL;
+    if (t->path[0] == '\0') {
+        /* An attached stream: its owner closes it. */
+        if (ferror(f) || fflush(f) != 0) {
+            snprintf(err, err_len, "trace: cannot write (%s)", strerror(errno));
+            return REPORT_ERR_IO;
+        }
+        return REPORT_OK;
+    }
     return finish_file(f, t->tmp, t->path, err, err_len);
 }
 
 void report_trace_abort(report_trace_t *t)
 {
-    if (t->f != NULL) {
+    if (t->f != NULL && t->path[0] == '\0') {
+        t->f = NULL; /* an attached stream: its owner closes it */
+    } else if (t->f != NULL) {
         fclose(t->f);
         t->f = NULL;
         (void)unlink(t->tmp);

@@ -69,6 +69,14 @@ typedef struct {
 int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, const sil_summary_t *s,
                                  const report_realtime_t *rt, char *err, size_t err_len);
 
+/* The summary JSON of report_write_summary_json_rt, the same bytes, to the
+ * open stream f (not closed; sil_cli.h's io->summary). */
+void report_summary_json_stream(FILE *f, const sil_config_t *cfg, const sil_summary_t *s, const report_realtime_t *rt);
+
+/* Write the trace (header, then report_trace_row's rows) to the open stream
+ * f instead of a file: commit flushes it, neither commit nor abort closes it. */
+void report_trace_attach(report_trace_t *t, FILE *f, unsigned every);
+
 /* Create `<path>.tmp` and write the header; every >= 1. */
 int report_trace_open(report_trace_t *t, const char *path, unsigned every, char *err, size_t err_len);
 

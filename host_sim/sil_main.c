@@ -4,9 +4,12 @@
  * options, loads the vehicle and the cycle, runs, writes the summary JSON and
  * the trace CSV. Every error is one line `sil: <file>: <field>: <problem>`
  * or `sil: --option: <problem>` on stderr, exit status 2, no output files.
+ * main() is a thin wrapper of sil_cli_run (sil_cli.h), which the shared
+ * library (host_sim/sil_lib.c, build/host/libbrakesim.so) calls as well.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
+#include <stdarg.h>
 #include <math.h>
 #include <stdbool.h>
 #include <stdio.h>
@@ -16,6 +19,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "sil_cli.h"
 #include "keyfile.h"
 #include "cycle.h"
 #include "driver.h"
@@ -105,6 +109,11 @@ static const char usage[] =
 
 static cycle_t cycle_store;       /* large: static, not on the stack */
 static vehicle_load_t vehicle_store;
+/* The run's outputs: set by sil_cli_run on every call, before anything else. */
+static const sil_cli_io_t *cli_io;
+/* The freshness reservations' locks (--key-file), released when a run ends. */
+static fv_file_t nodes_fv = {.lock_fd = -1};
+static fv_file_t vcu_fv = {.lock_fd = -1};
 
 typedef struct {
     report_trace_t trace;
@@ -117,8 +126,34 @@ typedef struct {
 
 static int fail(const char *msg)
 {
-    fprintf(stderr, "sil: %s\n", msg);
+    if (cli_io->err != NULL) {
+        snprintf(cli_io->err, cli_io->err_len, "sil: %s", msg);
+    } else {
+        fprintf(stderr, "sil: %s\n", msg);
+    }
     return EXIT_USAGE;
+}
+
+/* The results' lines (stdout for the CLI; dropped when cli_io->out is NULL). */
+static void say(const char *fmt, ...)
+{
+    if (cli_io->out != NULL) {
+        va_list ap;
+        va_start(ap, fmt);
+        (void)vfprintf(cli_io->out, fmt, ap);
+        va_end(ap);
+    }
+}
+
+/* Warnings (stderr for the CLI; dropped when cli_io->diag is NULL). */
+static void note(const char *fmt, ...)
+{
+    if (cli_io->diag != NULL) {
+        va_list ap;
+        va_start(ap, fmt);
+        (void)vfprintf(cli_io->diag, fmt, ap);
+        va_end(ap);
+    }
 }
 
 static int on_tick(const sil_tick_t *t, void *user)
@@ -165,7 +200,7 @@ static bool can_create(const char *path, char *err, size_t n)
     return true;
 }
 
-int main(int argc, char **argv)
+static int cli_body(int argc, char **argv)
 {
     char err[ERR_LEN];
     const char *vehicle = "ma2020";
@@ -343,7 +378,7 @@ int main(int argc, char **argv)
         char why[512];
         plant_fifo = (rt_sched_setup((int)rt_priority, RT_SCHED_NO_CPU, why, sizeof why) & RT_SCHED_FIFO) != 0u;
         if (why[0] != '\0') {
-            fprintf(stderr, "sil: real time: %s; running without it\n", why);
+            note("sil: real time: %s; running without it\n", why);
         }
     }
     if (ecu_trace != NULL && ((summary_path != NULL && strcmp(ecu_trace, summary_path) == 0) ||
@@ -375,8 +410,6 @@ int main(int argc, char **argv)
         }
     }
     static keyfile_keys_t keys;
-    static fv_file_t nodes_fv = {.lock_fd = -1};
-    static fv_file_t vcu_fv = {.lock_fd = -1};
     uint32_t nodes_fv_base = 0;
     uint32_t vcu_fv_base = 0;
     char fv_dir_buf[REPORT_PATH_MAX];
@@ -502,12 +535,16 @@ int main(int argc, char **argv)
     }
 
     run_ctx_t ctx = {0};
-    ctx.progress = isatty(STDERR_FILENO) != 0;
+    ctx.progress = cli_io->progress && isatty(STDERR_FILENO) != 0;
     ctx.next_progress_s = PROGRESS_EVERY_S;
     if (trace_path != NULL) {
         if (report_trace_open(&ctx.trace, trace_path, (unsigned)every, err, sizeof err) != REPORT_OK) {
             return fail(err);
         }
+        ctx.tracing = true;
+    }
+    if (trace_path == NULL && cli_io->trace != NULL) {
+        report_trace_attach(&ctx.trace, cli_io->trace, (unsigned)every);
         ctx.tracing = true;
     }
     if (ctrl_trace_path != NULL &&
@@ -660,52 +697,54 @@ int main(int argc, char **argv)
         }
         return fail(err);
     }
+    if (cli_io->summary != NULL) {
+        report_summary_json_stream(cli_io->summary, &cfg, &s, realtime ? &rt : NULL);
+    }
     if (s.scenario == SIL_SCENARIO_CYCLE && !s.cycle_followed) {
-        fprintf(stderr,
-                "sil: warning: %s did not follow %s: %.2f %% of the distance short (limit %.1f %%), speed miss %.2f m/s "
-                "RMS (limit %.1f m/s), %.2f m/s max\n",
-                cfg.vehicle, cycle_path, s.distance_shortfall_pct, SIL_TRACE_SHORTFALL_MAX_PCT, s.trace_miss_rms_mps,
-                SIL_TRACE_MISS_RMS_MAX_MPS, s.trace_miss_max_mps);
+        note("sil: warning: %s did not follow %s: %.2f %% of the distance short (limit %.1f %%), speed miss %.2f m/s "
+             "RMS (limit %.1f m/s), %.2f m/s max\n",
+             cfg.vehicle, cycle_path, s.distance_shortfall_pct, SIL_TRACE_SHORTFALL_MAX_PCT, s.trace_miss_rms_mps,
+             SIL_TRACE_MISS_RMS_MAX_MPS, s.trace_miss_max_mps);
     }
     if (s.scenario == SIL_SCENARIO_CYCLE) {
         /* On a cycle the conventional figure leads: recovered over the braking at the wheels. */
-        printf("sil: %s %s: recovered %.2f kJ, %.2f %% of the braking at the wheels (%.2f kJ), %.2f %% of the "
+        say("sil: %s %s: recovered %.2f kJ, %.2f %% of the braking at the wheels (%.2f kJ), %.2f %% of the "
                "1/2 m v^2 drops (%.2f kJ), friction %.2f kJ, curve-I violation %.3f s, energy balance error %.4f %%\n",
                cfg.vehicle, cycle_path, s.recovered_energy_J / 1e3, s.recovery_of_wheel_braking_pct,
                s.wheel_braking_energy_J / 1e3, s.recovery_pct, s.kinetic_energy_J / 1e3, s.friction_energy_J / 1e3,
                s.curve_i_violation_s, s.energy_balance_error_pct);
     } else {
-        printf("sil: %s brake_z: E_k %.2f kJ, recovered %.2f kJ (%.2f %%), friction %.2f kJ, curve-I violation "
+        say("sil: %s brake_z: E_k %.2f kJ, recovered %.2f kJ (%.2f %%), friction %.2f kJ, curve-I violation "
                "%.3f s, energy balance error %.4f %%\n",
                cfg.vehicle, s.kinetic_energy_J / 1e3, s.recovered_energy_J / 1e3, s.recovery_pct,
                s.friction_energy_J / 1e3, s.curve_i_violation_s, s.energy_balance_error_pct);
     }
     if (plant_side != NULL) {
-        printf("sil: link %s: ECU rx errors crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", link,
+        say("sil: link %s: ECU rx errors crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", link,
                (unsigned)ecu_cnt.crc_errors, (unsigned)ecu_cnt.counter_errors, (unsigned)ecu_cnt.dlc_errors,
                (unsigned)ecu_cnt.timeouts, (unsigned)ecu_cnt.unknown_ids);
         if (plant_side->auth.enabled) {
             /* In process the ECU's own count; over LCM the ECU prints its count when it ends. */
             if (strcmp(link, "inproc") == 0) {
-                printf("sil: link %s: authenticated; forged or replayed frames sent %llu, dropped by the ECU %u\n",
+                say("sil: link %s: authenticated; forged or replayed frames sent %llu, dropped by the ECU %u\n",
                        link, (unsigned long long)plant_side->auth.forged, (unsigned)inproc.ecu.secoc.auth_errors);
             } else {
-                printf("sil: link %s: authenticated; forged or replayed frames sent %llu\n", link,
+                say("sil: link %s: authenticated; forged or replayed frames sent %llu\n", link,
                        (unsigned long long)plant_side->auth.forged);
             }
             const link_auth_t *pa = &plant_side->auth;
-            printf("sil: link %s: the nodes dropped %llu of the VCU's frames unauthenticated", link,
+            say("sil: link %s: the nodes dropped %llu of the VCU's frames unauthenticated", link,
                    (unsigned long long)pa->nodes_rejected);
             if (pa->nodes_auth_first_tick >= 0) {
-                printf("; they reported the attack from %.3f s for %llu ticks",
+                say("; they reported the attack from %.3f s for %llu ticks",
                        (double)(pa->nodes_auth_first_tick + 1) * tick_s, (unsigned long long)pa->nodes_auth_ticks);
             }
-            printf("\n");
+            say("\n");
         }
     }
     if (realtime) {
         const link_rt_stats_t *st = &rt.stats;
-        printf("sil: realtime %s: %llu ticks of %u us, latency p50 %lld us, p99 %lld us, max %lld us "
+        say("sil: realtime %s: %llu ticks of %u us, latency p50 %lld us, p99 %lld us, max %lld us "
                "(-1: an unanswered tick), deadline misses %llu, unanswered %llu\n",
                link, (unsigned long long)st->ticks, (unsigned)st->tick_us, (long long)st->p50_us,
                (long long)st->p99_us, (long long)st->max_us, (unsigned long long)st->misses,
@@ -713,3 +752,21 @@ int main(int argc, char **argv)
     }
     return 0;
 }
+
+int sil_cli_run(int argc, char **argv, const sil_cli_io_t *io)
+{
+    cli_io = io;
+    const int rc = cli_body(argc, argv);
+    fv_file_close(&nodes_fv);
+    fv_file_close(&vcu_fv);
+    cli_io = NULL;
+    return rc;
+}
+
+#ifndef SIL_CLI_NO_MAIN
+int main(int argc, char **argv)
+{
+    const sil_cli_io_t io = {.out = stdout, .diag = stderr, .progress = true};
+    return sil_cli_run(argc, argv, &io);
+}
+#endif
