@@ -550,3 +550,52 @@ clean-hardening:
 # ---- end hardening
 
 -include $(shell find $(BUILD)/host/obj $(BUILD)/asan/obj -name '*.d' 2>/dev/null)
+
+# ---- libbrakesim: the sil command line as a shared library (host_sim/lib/,
+# host_sim/sil_cli.h) for tools/brakesim/sim.py and the sweeps (tools/sweep.py).
+# The same sources as build/host/sil, compiled once more with -fPIC into their
+# own object folder $(PIC) (the executables' objects are untouched).
+PIC          := $(BUILD)/host/pic
+LIB_SO       := $(BUILD)/host/libbrakesim.so
+LIB_PIC_SRCS := $(FW_SRCS) $(GEN_CALIB_SRCS) $(GEN_HOST_SRCS) $(HOST_LIB_SRCS)
+LIB_OBJS     := $(patsubst %.c,$(PIC)/%.o,$(LIB_PIC_SRCS)) $(PIC)/host_sim/sil_main.o $(PIC)/host_sim/lib/sil_lib.o \
+                $(PIC)/host_sim/lcm/link_lcm.o $(PIC)/host_sim/vcan/link_vcan.o $(PIC)/hal/linux/can_raw.o \
+                $(PIC)/hal/linux/rt_sched.o $(patsubst %,$(PIC)/lcm/%.o,$(LCM_TYPES))
+PIC_FLAGS    := -fPIC -fno-semantic-interposition
+LIB_VERSION_H := $(PIC)/brakesim_version.h
+.PHONY: lib FORCE
+lib: $(LIB_SO)
+all: $(LIB_SO)
+
+$(PIC)/%.o: %.c
+	@mkdir -p $(@D)
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(call inc_for,$<) -MMD -MP -c $< -o $@
+$(PIC)/host_sim/sil_main.o: host_sim/sil_main.c $(LCM_GEN)/.stamp
+	@mkdir -p $(@D)
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) -DSIL_CLI_NO_MAIN $(LINK_INC) -MMD -MP -c $< -o $@
+$(PIC)/host_sim/lcm/%.o: host_sim/lcm/%.c $(LCM_GEN)/.stamp
+	@mkdir -p $(@D)
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(LINK_INC) -MMD -MP -c $< -o $@
+$(PIC)/host_sim/vcan/%.o: host_sim/vcan/%.c $(LCM_GEN)/.stamp
+	@mkdir -p $(@D)
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(LINK_INC) -MMD -MP -c $< -o $@
+$(PIC)/hal/linux/%.o: hal/linux/%.c $(LCM_GEN)/.stamp
+	@mkdir -p $(@D)
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(HAL_LINUX_INC) -MMD -MP -c $< -o $@
+$(PIC)/lcm/%.o: $(LCM_GEN)/%.c
+	@mkdir -p $(@D)
+	$(call step,CC,$@)$(CC) $(CSTD) $(LCM_WARN) $(OPT_host) $(PIC_FLAGS) -I$(LCM_GEN) -c $< -o $@
+# The version the library reports (git describe), rewritten only when it changes.
+$(LIB_VERSION_H): FORCE
+	@mkdir -p $(@D)
+	@v=$$(git describe --always --dirty 2>/dev/null || echo unknown); \
+	 printf '#define BRAKESIM_VERSION "%s"\n' "$$v" > $@.new; \
+	 if cmp -s $@.new $@; then rm -f $@.new; else mv $@.new $@; fi
+$(PIC)/host_sim/lib/sil_lib.o: host_sim/lib/sil_lib.c $(LIB_VERSION_H)
+	@mkdir -p $(@D)
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(HOST_INC) -Ihost_sim/lib \
+	    -include $(LIB_VERSION_H) -MMD -MP -c $< -o $@
+$(LIB_SO): $(LIB_OBJS) host_sim/lib/brakesim.map
+	$(call step,LD,$@)$(CC) -shared -Wl,--version-script=host_sim/lib/brakesim.map $(LIB_OBJS) -lm -llcm -o $@
+-include $(shell find $(PIC) -name '*.d' 2>/dev/null)
+# ---- end libbrakesim

@@ -11,6 +11,7 @@
 
 #include <stdbool.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 
 typedef struct {
@@ -21,6 +22,7 @@ typedef struct {
     FILE *summary;  /* also write the summary JSON here, the same bytes as --summary-json; NULL: none */
     FILE *trace;    /* write the trace CSV here when there is no --trace-csv; NULL: none */
     bool progress;  /* the progress line on stderr when it is a terminal */
+    uint32_t *calib_crc32; /* out: the CRC-32 of the calibration the run used; NULL: not asked */
 } sil_cli_io_t;
 
 /* Run `sil argv[1] .. argv[argc-1]`; returns the CLI's exit status (0, or 2

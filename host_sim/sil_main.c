@@ -63,6 +63,8 @@ static const char usage[] =
     "                      -40..200 (default: the calibration's coolant_temp_C); a hot part\n"
     "                      derates its regen torque (thermal.* in the vehicle file)\n"
     "  --grade-pct G       road grade in percent, + uphill (default 0)\n"
+    "  --mass-scale S      the plant's mass times S, 0.5..2 (a laden or light car); the\n"
+    "                      calibration, its mass included, stays as it is (default 1)\n"
     "  --max-time S        stop after S simulated seconds (default: cycle length, or 600)\n"
     "  --summary-json FILE write the run summary (atomic)\n"
     "  --trace-csv FILE    write a per-tick trace (atomic)\n"
@@ -237,6 +239,7 @@ static int cli_body(int argc, char **argv)
     double max_time = 0.0;
     double every = 1.0;
     double ramp_s = DRIVER_RAMP_S;
+    double mass_scale = NAN;
     bool launch = false;
 
     for (int i = 1; i < argc; i++) {
@@ -276,9 +279,9 @@ static int cli_body(int argc, char **argv)
                                   &fv_dir};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
                                   "--trace-every", "--ramp-s", "--mu-left", "--mu-right", "--battery-temp-c",
-                                  "--motor-temp-c"};
+                                  "--motor-temp-c", "--mass-scale"};
         double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s, &mu_left, &mu_right,
-                             &battery_temp_C, &motor_temp_C};
+                             &battery_temp_C, &motor_temp_C, &mass_scale};
         bool known = false;
         for (size_t k = 0; k < sizeof str_opts / sizeof str_opts[0] && !known; k++) {
             if (strcmp(opt, str_opts[k]) == 0) {
@@ -319,6 +322,10 @@ static int cli_body(int argc, char **argv)
     }
     if (!isnan(mu_left) && !(mu_left > 0.0 && mu_left <= 2.0)) {
         snprintf(err, sizeof err, "--mu-left: must be in (0, 2] (got %g)", mu_left);
+        return fail(err);
+    }
+    if (!isnan(mass_scale) && !(mass_scale >= 0.5 && mass_scale <= 2.0)) {
+        snprintf(err, sizeof err, "--mass-scale: must be in [0.5, 2] (got %g)", mass_scale);
         return fail(err);
     }
     if (!isnan(mu_right) && !(mu_right > 0.0 && mu_right <= 2.0)) {
@@ -494,6 +501,9 @@ static int cli_body(int argc, char **argv)
     if (no_road_load) {
         vehicle_store.plant.drag_coeff = 0.0;
         vehicle_store.plant.rolling_coeff = 0.0;
+    }
+    if (!isnan(mass_scale)) {
+        vehicle_store.plant.mass_kg *= mass_scale; /* the plant's only: the controller keeps its calibration */
     }
     sil_config_t cfg = {
         .calib = &vehicle_store.calib,
@@ -757,6 +767,9 @@ int sil_cli_run(int argc, char **argv, const sil_cli_io_t *io)
 {
     cli_io = io;
     const int rc = cli_body(argc, argv);
+    if (io->calib_crc32 != NULL) {
+        *io->calib_crc32 = vehicle_store.calib.crc32;
+    }
     fv_file_close(&nodes_fv);
     fv_file_close(&vcu_fv);
     cli_io = NULL;

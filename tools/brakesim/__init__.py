@@ -7,4 +7,8 @@ fault_matrix -- tools/fault_matrix.py: every diagnostic injected, docs/FAULT_MAT
 plot_run     -- tools/plot_run.py: PNG plots of one SIL trace
 link_bench   -- tools/link_bench.py: link throughput and latency figures (make bench)
 vcan_vm      -- tools/vcan_vm.py: the SocketCAN link inside a qemu VM (make test-vcan)
+sim          -- the SIL in this process (build/host/libbrakesim.so): brakesim.run(...), SimError
+sweep        -- tools/sweep.py: scenario grids and Monte Carlo studies on Dask (make sweep)
 """
+
+from .sim import RunResult, SimError, run, run_full  # noqa: F401
