@@ -57,6 +57,7 @@ help:
 	@echo "  make test          every test (tools/run_tests.py, ~6 min); ends with 'N passed, N failed'"
 	@echo "Build:"
 	@echo "  make / make all    $(BUILD)/host/sil, $(BUILD)/host/bench and $(BUILD)/host/brake_ecu"
+	@echo "  make lib           $(BUILD)/host/libbrakesim.so (the sil CLI in-process: brakesim.run, sweeps)"
 	@echo "  make test-build    everything make test runs, without running it"
 	@echo "  make fp-check      compile firmware/ with FPU/SSE registers forbidden (integer-only check)"
 	@echo "Set-up (done by demo and test when needed):"
@@ -85,6 +86,8 @@ help:
 	@echo "  make fault-matrix  every injectable failure mode of the safety concept on four scenarios, into docs/FAULT_MATRIX.md"
 	@echo "  make safety-doc    docs/SAFETY.md's tables from docs/safety/failure_modes.toml and firmware/diag.*"
 	@echo "  make maps          loss, CVT and optimal-split maps of the second paper in $(BUILD)/maps"
+	@echo "  make sweep         a scenario sweep on Dask (SWEEP_SPEC=tools/sweeps/X.toml; tools/sweep.py) in $(BUILD)/sweeps"
+	@echo "  make robustness    the 10 000-stop robustness study into docs/ROBUSTNESS.md (~2 min on 2 cores)"
 	@echo "  make bench         controller step cost, SIL speed, link latency (LCM, vcan in the VM; ~8 min)"
 	@echo "Hardening:"
 	@echo "  make fuzz-build    libFuzzer targets and their generated seed corpora in $(BUILD)/fuzz"
@@ -599,3 +602,19 @@ $(LIB_SO): $(LIB_OBJS) host_sim/lib/brakesim.map
 	$(call step,LD,$@)$(CC) -shared -Wl,--version-script=host_sim/lib/brakesim.map $(LIB_OBJS) -lm -llcm -o $@
 -include $(shell find $(PIC) -name '*.d' 2>/dev/null)
 # ---- end libbrakesim
+
+# ---- sweeps: scenario grids and Monte Carlo studies on Dask (tools/sweep.py, brakesim.sweep)
+SWEEP_SPEC ?= tools/sweeps/robustness.toml
+SWEEP_OUT  ?= $(BUILD)/sweeps/$(basename $(notdir $(SWEEP_SPEC)))
+SWEEP_ARGS ?=
+.PHONY: sweep robustness
+sweep: $(VENV)/.stamp $(LIB_SO) $(BUILD)/host/sil
+	@$(PY) tools/sweep.py $(SWEEP_SPEC) --out $(SWEEP_OUT) $(SWEEP_ARGS)
+# The robustness study, computed afresh (its time goes into the doc). The tool's
+# exit status 1 (an invariant fails on some rows) is the study's finding, which
+# the doc reports; 2 (bad spec), 3 (stopped early) and 130 (interrupted) fail.
+ROBUSTNESS_ARGS ?= --fresh
+robustness: $(VENV)/.stamp $(LIB_SO) $(BUILD)/host/sil
+	@$(PY) tools/sweep.py tools/sweeps/robustness.toml --out $(BUILD)/sweeps/robustness --doc docs/ROBUSTNESS.md \
+	    --figures docs/robustness --title "Robustness study" $(ROBUSTNESS_ARGS); rc=$$?; [ $$rc -le 1 ]
+# ---- end sweeps

@@ -2,6 +2,7 @@
 
   tools/sweep.py SPEC.toml [--out DIR] [--scheduler tcp://HOST:PORT] [--workers N]
                  [--quiet] [--fresh] [--max-batches N] [--doc FILE.md] [--figures DIR]
+                 [--title T] [--no-report]
 
 SPEC describes the scenario space (docs in README.md, "Sweeps"):
 
@@ -724,6 +725,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--max-batches", type=int, help="compute at most N batches now, then stop (exit 3)")
     ap.add_argument("--doc", type=Path, help="write the report's markdown here (default OUT/report/REPORT.md)")
     ap.add_argument("--figures", type=Path, help="the report's PNGs (default: beside the markdown)")
+    ap.add_argument("--title", help="the report's title")
     ap.add_argument("--no-report", action="store_true")
     args = ap.parse_args(argv)
     signal.signal(signal.SIGTERM, _sigterm)
@@ -796,7 +798,7 @@ def main(argv: list[str] | None = None) -> int:
         figs = args.figures or doc.parent
         holds = sweep_report.write_report(out / RESULTS_NAME, doc, figs, spec_path=args.spec,
                                           elapsed_s=elapsed if todo else None, workers=args.workers,
-                                          scheduler=args.scheduler)
+                                          scheduler=args.scheduler, title=args.title)
         ok = ok and holds
         if not args.quiet:
             print(f"sweep: report {doc}")

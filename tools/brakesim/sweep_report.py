@@ -156,15 +156,26 @@ def plots(df, figs_dir: Path, stem: str) -> list[tuple[str, str]]:
     vcol = "v0_kmh"
     bz, bv = _edges(ok[zcol], 19), _edges(ok[vcol], 11)
 
-    def heat(val, agg, title, cbar, name, cmap, caption):
-        grid = _binned(ok, zcol, vcol, val, bz, bv, agg)
-        fig, ax = plt.subplots(figsize=(7.5, 4.8))
-        im = ax.pcolormesh(bz, bv, grid, cmap=cmap, shading="flat")
-        fig.colorbar(im, ax=ax, label=cbar)
-        ax.set_xlabel("braking strength z")
-        ax.set_ylabel("v0 [km/h]")
-        ax.set_title(title, fontsize=10)
-        fig.tight_layout()
+    def heat(val, agg, title, cbar, name, cmap, caption, panels=None):
+        panels = panels or [("", ok)]
+        grids = [(label, _binned(part, zcol, vcol, val, bz, bv, agg)) for label, part in panels]
+        vals = [g for _, g in grids]
+        import numpy as np
+
+        lo = min(float(np.nanmin(g)) for g in vals if np.isfinite(g).any())
+        hi = max(float(np.nanmax(g)) for g in vals if np.isfinite(g).any())
+        fig, axes = plt.subplots(1, len(grids), figsize=(7.5 if len(grids) == 1 else 12.5, 4.8), squeeze=False)
+        for ax, (label, grid) in zip(axes[0], grids):
+            im = ax.pcolormesh(bz, bv, grid, cmap=cmap, shading="flat", vmin=lo, vmax=hi)
+            ax.set_xlabel("braking strength z")
+            ax.set_ylabel("v0 [km/h]")
+            ax.set_title(label or title, fontsize=10)
+        if len(grids) > 1:
+            fig.colorbar(im, ax=list(axes[0]), label=cbar)
+            fig.suptitle(title, fontsize=10)
+        else:
+            fig.colorbar(im, ax=axes[0][0], label=cbar)
+            fig.tight_layout()
         path = figs_dir / f"{stem}_{name}.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)
@@ -175,12 +186,18 @@ def plots(df, figs_dir: Path, stem: str) -> list[tuple[str, str]]:
          "Recovery (recovered energy at the battery terminals over the kinetic energy at brake start), "
          "mean over the other inputs in each z x v0 cell.")
     ok = ok.assign(curve_i_margin_N=-ok["curve_i_excess_actual_max_N"])
+    panels = None
+    split = ""
+    if "in.mass_scale" in ok and ok["in.mass_scale"].nunique() > 1:
+        panels = [("plant at or above the calibration's mass (mass_scale >= 1)", ok[ok["in.mass_scale"] >= 1.0]),
+                  ("plant lighter than the calibration's mass (mass_scale < 1)", ok[ok["in.mass_scale"] < 1.0])]
+        split = " Left the rows with the plant at or above the calibration's mass, right the lighter ones."
     heat("curve_i_margin_N", "min", "Curve-I margin of the applied rear force (worst per cell; < 0: above curve I)",
          "margin [N]", "curve_i_margin", "coolwarm_r",
          "Curve-I margin: minus the largest applied rear force above curve I in the stop "
-         "(curve_i_excess_actual_max_N; 0 when never above), the worst row of each cell. Where the rear "
+         "(curve_i_excess_actual_max_N; 0 when never above), the worst row of each cell." + split + " Where the rear "
          "limit in force is r13h (the efficiency strategy), the rear may be above curve I below z 0.15 "
-         "within R13-H by design: the distribution invariant judges those rows against R13-H.")
+         "within R13-H by design: the distribution invariant judges those rows against R13-H.", panels)
     fig, ax = plt.subplots(figsize=(6.5, 5.2))
     stopped = ok[ok["stopped"] == True]  # noqa: E712
     sc = ax.scatter(stopped["stop_ideal_m"], stopped["stop_distance_m"], c=stopped[zcol], s=4, cmap="plasma",
@@ -206,6 +223,28 @@ def plots(df, figs_dir: Path, stem: str) -> list[tuple[str, str]]:
     return out
 
 
+def breakdown(df, col: str, name: str, bins: int = 5) -> list[str]:
+    """Where an invariant fails: its failure rate per equal-width bin of every varied numeric input."""
+    import pandas as pd
+
+    checked = df[df[col].notna()]
+    if checked.empty or not (checked[col] == 0).any():
+        return []
+    ins = [c for c in checked.columns if c.startswith("in.") and pd.api.types.is_numeric_dtype(checked[c])
+           and checked[c].nunique() > 1]
+    if not ins:
+        return []
+    lines = ["", f"### Where the {name} invariant fails (share of the checked rows failing, per bin of each input)",
+             "", "| input | " + " | ".join(f"bin {i + 1}" for i in range(bins)) + " |",
+             "|---|" + "---|" * bins]
+    for c in ins:
+        cut = pd.cut(checked[c], bins)
+        rate = (checked[col] == 0).groupby(cut, observed=False).mean()
+        cells = [f"{iv.left:.3g}..{iv.right:.3g}: {100 * v:.0f} %" for iv, v in rate.items()]
+        lines.append(f"| {c[3:]} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def _fmt(x, spec=".4g"):
     return "-" if x is None or x != x else format(x, spec)
 
@@ -225,13 +264,14 @@ def write_report(results: Path, doc: Path, figs_dir: Path, spec_path: Path | Non
     figs = plots(df, Path(figs_dir), stem)
     ran = df["error"].isna()
     n, n_ok = len(df), int(ran.sum())
-    lines = [f"# {title or 'Sweep report'}: {Path(spec_path).name if spec_path else results.name}", "",
+    head = title or f"Sweep report: {Path(spec_path).name if spec_path else results.name}"
+    lines = [f"# {head}", "",
              "<!-- Generated by tools/sweep.py (brakesim.sweep_report); do not edit by hand. -->", ""]
     lines.append(f"- scenarios: {n}; ran: {n_ok}; refused or failed: {n - n_ok}")
     if spec_path:
         lines.append(f"- spec: `{spec_path}`")
-    versions = sorted(df.loc[ran, "software_version"].dropna().unique())
-    crcs = sorted(df.loc[ran, "calib_crc32"].dropna().astype("int64").unique())
+    versions = sorted(df.loc[ran, "software_version"].dropna().unique()) if "software_version" in df else []
+    crcs = sorted(df.loc[ran, "calib_crc32"].dropna().astype("int64").unique()) if "calib_crc32" in df else []
     lines.append(f"- software: {', '.join(f'`{v}`' for v in versions) or '-'}; calibration CRC-32: "
                  f"{', '.join(f'0x{c:08x}' for c in crcs) or '-'}")
     if elapsed_s is not None:
@@ -274,6 +314,19 @@ def write_report(results: Path, doc: Path, figs_dir: Path, spec_path: Path | Non
         if ids:
             lines.append(f"- {name} fails at scenario_id {', '.join(map(str, ids[:20]))}"
                          f"{' ...' if len(ids) > 20 else ''}")
+    for name, col in (("distribution", "inv_distribution"), ("energy balance", "inv_energy"),
+                      ("stop distance", "inv_stop")):
+        lines += breakdown(df[ran], col, name)
+    neg = r[r["recovery_pct"] < 0]
+    if len(neg):
+        lines += ["", f"Rows recovering less than nothing (the battery gave more than it took while braking): "
+                  f"{len(neg)}; of them {int((neg['abs_active_s'] > 0).sum())} with ABS active, "
+                  f"{int((neg['emergency_s'] > 0).sum())} with time in the emergency mode (regen off), lowest "
+                  f"{neg['recovery_pct'].min():.2f} % of E_k."]
+    if "in.grade_pct" in df and df["in.grade_pct"].nunique() > 1:
+        lines += ["", "recovery_pct is over the kinetic energy at brake start only: on a descent the grade's "
+                  "potential energy feeds the battery too (above 100 % where the demand is light), on a climb "
+                  "the grade does part of the braking."]
     if n_ok < n:
         errs = df.loc[~ran, "error"].value_counts().head(5)
         lines += ["", "## Refused or failed scenarios", ""]
