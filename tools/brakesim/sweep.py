@@ -427,10 +427,13 @@ def flatten_summary(s: dict) -> dict:
     return row
 
 
-def run_batch(items: list[tuple[int, dict]]) -> list[dict]:
-    """Run (scenario_id, options) pairs in this process; one row each (error rows included)."""
+def run_batch(items: list[tuple[int, dict]]) -> dict:
+    """Run (scenario_id, options) pairs in this process: {"rows": one row each (error rows
+    included), "cpu_s": the process CPU time the batch took (kept out of the rows, which must
+    not depend on where or when they ran)}."""
     from brakesim import sim
 
+    cpu0 = time.process_time()
     rows = []
     for sid, opts in items:
         row: dict = {"scenario_id": sid}
@@ -445,7 +448,7 @@ def run_batch(items: list[tuple[int, dict]]) -> list[dict]:
         except Exception as e:  # a broken scenario must not lose the batch
             row["error"] = f"sweep: {type(e).__name__}: {e}"
         rows.append(row)
-    return rows
+    return {"rows": rows, "cpu_s": time.process_time() - cpu0}
 
 
 # ---------------------------------------------------------------- output files
@@ -677,14 +680,15 @@ def _start_client(args):
     return Client(cluster), cluster
 
 
-def compute(spec: Spec, out: Path, args, todo: list[int], progress: Progress) -> int:
-    """Run the batches todo on the cluster; part file per finished batch. Returns how many ran."""
+def compute(spec: Spec, out: Path, args, todo: list[int], progress: Progress) -> float:
+    """Run the batches todo on the cluster; part file per finished batch. Returns the workers'
+    CPU seconds."""
     from distributed import as_completed
 
     client, cluster = _start_client(args)
     sha_by_vehicle = {str(v): source_sha256(str(v)) for v in
                       {sc.get("vehicle", "ma2020") for sc in spec.scenarios}}
-    ran = 0
+    cpu_s = 0.0
     try:
         limit = len(todo) if args.max_batches is None else min(args.max_batches, len(todo))
         futs = {}
@@ -695,19 +699,20 @@ def compute(spec: Spec, out: Path, args, todo: list[int], progress: Progress) ->
         for f in as_completed(futs):
             k = futs[f]
             try:
-                rows = f.result()
+                res = f.result()
+                rows = res["rows"]
+                cpu_s += res["cpu_s"]
             except Exception as e:  # the batch's task failed on every try (e.g. workers lost running it)
                 why = f"sweep: batch {k} failed on the cluster: {type(e).__name__}: {e}".splitlines()[0]
                 rows = [{"scenario_id": sid, "error": why} for sid, _ in batch_items(spec, k)]
             write_part(out, k, rows, spec, sha_by_vehicle)
             f.release()
-            ran += 1
             progress.add(len(rows))
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
-    return ran
+    return cpu_s
 
 
 def _sigterm(signum, frame):
@@ -768,8 +773,8 @@ def main(argv: list[str] | None = None) -> int:
         n_done = sum(len(batch_items(spec, k)) for k in done)
         progress = Progress(len(spec.scenarios), n_done, sys.stderr.isatty() and not args.quiet)
         t0 = time.monotonic()
-        if todo:
-            compute(spec, out, args, todo, progress)
+        load0 = os.getloadavg()[0]
+        cpu_s = compute(spec, out, args, todo, progress) if todo else 0.0
         progress.end()
         elapsed = time.monotonic() - t0
         left = [k for k in range(batch_count(spec)) if not part_path(out, k).exists()]
@@ -789,7 +794,8 @@ def main(argv: list[str] | None = None) -> int:
     errors = sum(1 for e in table.column("error").to_pylist() if e is not None)
     if not args.quiet:
         print(f"sweep: {len(spec.scenarios)} scenarios ({len(todo)} batches computed in {elapsed:.1f} s, "
-              f"{errors} failed) -> {out / RESULTS_NAME}")
+              f"{cpu_s:.1f} s of worker CPU, load average {load0:.2f} at the start; {errors} failed) -> "
+              f"{out / RESULTS_NAME}")
     ok = errors == 0
     if not args.no_report:
         from brakesim import sweep_report
@@ -797,7 +803,8 @@ def main(argv: list[str] | None = None) -> int:
         doc = args.doc or (out / "report" / "REPORT.md")
         figs = args.figures or doc.parent
         holds = sweep_report.write_report(out / RESULTS_NAME, doc, figs, spec_path=args.spec,
-                                          elapsed_s=elapsed if todo else None, workers=args.workers,
+                                          elapsed_s=elapsed if todo else None, cpu_s=cpu_s, load=load0,
+                                          workers=args.workers,
                                           scheduler=args.scheduler, title=args.title)
         ok = ok and holds
         if not args.quiet:

@@ -251,7 +251,7 @@ def _fmt(x, spec=".4g"):
 
 def write_report(results: Path, doc: Path, figs_dir: Path, spec_path: Path | None = None,
                  elapsed_s: float | None = None, workers: int | None = None, scheduler: str | None = None,
-                 title: str | None = None) -> bool:
+                 title: str | None = None, cpu_s: float | None = None, load: float | None = None) -> bool:
     """Write the markdown report and its figures; True when every row ran and every invariant holds."""
     import os
 
@@ -276,7 +276,9 @@ def write_report(results: Path, doc: Path, figs_dir: Path, spec_path: Path | Non
                  f"{', '.join(f'0x{c:08x}' for c in crcs) or '-'}")
     if elapsed_s is not None:
         where = scheduler or f"LocalCluster, {workers or os.cpu_count()} workers x 1 thread"
-        lines.append(f"- computed in {elapsed_s:.1f} s ({where}, {os.cpu_count()} cores; "
+        cpu = f", {cpu_s:.1f} s of worker CPU" if cpu_s else ""
+        ld = f", load average {load:.2f} at the start (the machine is shared)" if load is not None else ""
+        lines.append(f"- computed in {elapsed_s:.1f} s wall{cpu} ({where}, {os.cpu_count()} cores{ld}; "
                      f"{datetime.now(timezone.utc).strftime('%Y-%m-%d')})")
     if "in.mass_scale" in df:
         lines.append("- mass: the plant's only (`--mass-scale`), the controller keeps the nominal calibration")
