@@ -138,3 +138,24 @@ def test_sweep_command_bad_spec_exit_2_one_line(tmp_path):
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 2 and r.stdout == ""
     assert r.stderr == f"{spec}: vary.brakez: unknown option (not in sil --help)\n"
+
+
+def test_run_batch_refused_scenario_error_row_others_kept(tmp_path):
+    """A scenario the SIL refuses is a row with the CLI's line; its neighbours run; the part
+    and the merge keep all three."""
+    spec = sweep.load_spec(write(tmp_path, "[fixed]\nmax_time = 60\n[vary]\nbrake_z = [0.2, 0.4, 0.6]\n"))
+    items = sweep.batch_items(spec, 0)
+    items[1] = (1, dict(items[1][1], mu=-1.0))
+    res = sweep.run_batch(items)
+    rows = res["rows"]
+    assert [r["scenario_id"] for r in rows] == [0, 1, 2] and res["cpu_s"] > 0.0
+    cli = subprocess.run([str(paths.SIL), "--max-time", "60", "--brake-z", "0.4", "--mu", "-1.0"],
+                         capture_output=True, text=True, timeout=60)
+    assert cli.returncode == 2 and rows[1]["error"] == cli.stderr.strip()
+    assert rows[0]["error"] is None and rows[2]["error"] is None and rows[2]["z"] == 0.6
+    out = tmp_path / "out"
+    (out / sweep.PARTS_DIR).mkdir(parents=True)
+    sweep.write_part(out, 0, rows, spec, {})
+    t = sweep.merge(out, spec, out / sweep.RESULTS_NAME).to_pylist()
+    assert [r["scenario_id"] for r in t] == [0, 1, 2]
+    assert t[1]["recovery_pct"] is None and t[0]["recovery_pct"] > 0.0 and t[1]["in.brake_z"] == 0.4

@@ -177,7 +177,7 @@ def plots(df, figs_dir: Path, stem: str) -> list[tuple[str, str]]:
             fig.colorbar(im, ax=axes[0][0], label=cbar)
             fig.tight_layout()
         path = figs_dir / f"{stem}_{name}.png"
-        fig.savefig(path, dpi=110)
+        _save(fig, path)
         plt.close(fig)
         out.append((path.name, caption))
 
@@ -215,7 +215,7 @@ def plots(df, figs_dir: Path, stem: str) -> list[tuple[str, str]]:
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     path = figs_dir / f"{stem}_stop_distance.png"
-    fig.savefig(path, dpi=110)
+    _save(fig, path)
     plt.close(fig)
     out.append((path.name, "Stop distance from brake start against v_b^2 / (2 mu g) (v_b the speed at brake "
                             "start; flat road, no road load), coloured by z. Below the line only grade and road "
@@ -243,6 +243,24 @@ def breakdown(df, col: str, name: str, bins: int = 5) -> list[str]:
         cells = [f"{iv.left:.3g}..{iv.right:.3g}: {100 * v:.0f} %" for iv, v in rate.items()]
         lines.append(f"| {c[3:]} | " + " | ".join(cells) + " |")
     return lines
+
+
+def _save(fig, path: Path) -> None:
+    """A figure written whole or not at all (temporary beside it, then a rename)."""
+    import os
+    import tempfile
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=110, format="png")
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
 
 
 def _fmt(x, spec=".4g"):
