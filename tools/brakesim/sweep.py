@@ -675,7 +675,7 @@ def _start_client(args):
     if args.scheduler:
         return Client(args.scheduler, timeout="20s"), None
     n = args.workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
                            silence_logs=logging.ERROR)
     return Client(cluster), cluster
 
