@@ -343,6 +343,14 @@ def write_report(results: Path, doc: Path, figs_dir: Path, spec_path: Path | Non
                   f"{len(neg)}; of them {int((neg['abs_active_s'] > 0).sum())} with ABS active, "
                   f"{int((neg['emergency_s'] > 0).sum())} with time in the emergency mode (regen off), lowest "
                   f"{neg['recovery_pct'].min():.2f} % of E_k."]
+    above = r[r["recovery_vs_bound_pct"] > 100.0] if "recovery_vs_bound_pct" in r else r.iloc[:0]
+    if len(above):
+        grade = (f"; grade {above['in.grade_pct'].min():.2f} to {above['in.grade_pct'].max():.2f} %"
+                 if "in.grade_pct" in above else "")
+        lines += ["", f"Rows recovering more than the recovery bound (recovery_vs_bound_pct > 100, the bound of "
+                  f"host_sim/bound.c is meant to be an upper bound): {len(above)}, up to "
+                  f"{above['recovery_vs_bound_pct'].max():.2f} %{grade}. Not an invariant of this report; "
+                  f"left to the bound's owners."]
     if "in.grade_pct" in df and df["in.grade_pct"].nunique() > 1:
         lines += ["", "recovery_pct is over the kinetic energy at brake start only: on a descent the grade's "
                   "potential energy feeds the battery too (above 100 % where the demand is light), on a climb "
