@@ -159,3 +159,13 @@ def test_run_batch_refused_scenario_error_row_others_kept(tmp_path):
     t = sweep.merge(out, spec, out / sweep.RESULTS_NAME).to_pylist()
     assert [r["scenario_id"] for r in t] == [0, 1, 2]
     assert t[1]["recovery_pct"] is None and t[0]["recovery_pct"] > 0.0 and t[1]["in.brake_z"] == 0.4
+
+
+def test_main_set_key_cli_refuses_names_set_field(tmp_path, capsys):
+    """Calibration keys go to sil as --set KEY=VALUE; what the CLI refuses (an unknown key, or
+    --set itself where the CLI has no such option) names the spec's set table."""
+    spec = write(tmp_path, '[fixed]\nbrake_z = 0.3\n[fixed.set]\n"no_such.key" = 1.0\n')
+    rc = sweep.main([str(spec), "--out", str(tmp_path / "o"), "--quiet"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1, err
+    assert err.startswith((f'{spec}: fixed.set."no_such.key": sil: ', f"{spec}: fixed.set: sil: --set")), err

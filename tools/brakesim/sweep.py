@@ -633,12 +633,20 @@ def preflight(spec: Spec) -> None:
             probes.append((a.field, sc))
     where = {sim.option_name(k): f"fixed.{k}" for k in spec.fixed}
     where.update({sim.option_name(a.option): a.field for a in spec.axes if not a.option.startswith("set:")})
+    set_fields = (["fixed.set"] if spec.fixed_set else []) + [a.field for a in spec.axes if a.option.startswith("set:")]
+    if set_fields:
+        where["--set"] = set_fields[0]
     for fld, sc in probes:
         try:
             sim.run_full(**sc)
         except sim.SimError as e:
             m = re.match(r"sil: (--[a-z0-9-]+):", str(e))
             named = where.get(m.group(1)) if m else None
+            for key, f in [(k, f'fixed.set."{k}"') for k in spec.fixed_set] + \
+                    [(a.option[4:], a.field) for a in spec.axes if a.option.startswith("set:")]:
+                if key in str(e):   # the CLI names the calibration key it refuses
+                    named = f
+                    break
             raise SpecError(f"{spec.path}: {named or fld}: {e}") from None
 
 
