@@ -5,7 +5,7 @@
  * the trace CSV. Every error is one line `sil: <file>: <field>: <problem>`
  * or `sil: --option: <problem>` on stderr, exit status 2, no output files.
  * main() is a thin wrapper of sil_cli_run (sil_cli.h), which the shared
- * library (host_sim/sil_lib.c, build/host/libbrakesim.so) calls as well.
+ * library (host_sim/lib/sil_lib.c, build/host/libbrakesim.so) calls as well.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
