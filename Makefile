@@ -87,7 +87,7 @@ help:
 	@echo "  make safety-doc    docs/SAFETY.md's tables from docs/safety/failure_modes.toml and firmware/diag.*"
 	@echo "  make maps          loss, CVT and optimal-split maps of the second paper in $(BUILD)/maps"
 	@echo "  make sweep         a scenario sweep on Dask (SWEEP_SPEC=tools/sweeps/X.toml; tools/sweep.py) in $(BUILD)/sweeps"
-	@echo "  make robustness    the 10 000-stop robustness study into docs/ROBUSTNESS.md (~2 min on 2 cores)"
+	@echo "  make robustness    the 10 000-stop robustness study into docs/ROBUSTNESS.md (~130 s of CPU, 2 workers)"
 	@echo "  make bench         controller step cost, SIL speed, link latency (LCM, vcan in the VM; ~8 min)"
 	@echo "Hardening:"
 	@echo "  make fuzz-build    libFuzzer targets and their generated seed corpora in $(BUILD)/fuzz"
