@@ -209,15 +209,25 @@ def test_sweep_worker_killed_mid_sweep_no_row_lost_or_doubled(spec_file, referen
         out = tmp_path / "killed"
         p = subprocess.Popen(sweep_cmd(spec_file, out, "--scheduler", addr), stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True)
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline and len(list((out / "parts").glob("*.parquet"))) < 4:
-            time.sleep(0.005)
-        done_at_kill = len(list((out / "parts").glob("*.parquet")))
-        assert ws[0].poll() is None, "the worker must still be running when it is killed"
-        ws[0].kill()
+        from distributed import Client
+
+        with Client(addr, timeout="30s") as c:
+            deadline = time.monotonic() + 120
+            busy = []
+            while time.monotonic() < deadline and not busy:
+                if len(list((out / "parts").glob("*.parquet"))) >= 4:
+                    # A worker with a batch in progress: its loss must cost that batch nothing.
+                    names = {a: w["name"] for a, w in c.scheduler_info()["workers"].items()}
+                    busy = [names[a] for a, keys in c.processing().items() if keys and a in names]
+                time.sleep(0.005)
+            done_at_kill = len(list((out / "parts").glob("*.parquet")))
+            assert busy, "no worker was running a batch"
+            victim = ws[int(str(busy[0])[1:])]
+            assert victim.poll() is None, "the worker must still be running when it is killed"
+            victim.kill()
         _, err = p.communicate(timeout=240)
         assert p.returncode == 0, err
-        assert ws[0].wait(timeout=10) == -signal.SIGKILL
+        assert victim.wait(timeout=10) == -signal.SIGKILL
     assert done_at_kill < BATCHES, "the sweep ended before the kill: make the spec longer"
     t = pq.read_table(out / sweep.RESULTS_NAME)
     ids = t.column("scenario_id").to_pylist()
