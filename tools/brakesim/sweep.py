@@ -759,7 +759,8 @@ def main(argv: list[str] | None = None) -> int:
         out.mkdir(parents=True, exist_ok=True)
         (out / PARTS_DIR).mkdir(exist_ok=True)
         manifest = {"spec": str(args.spec), "scenarios": len(spec.scenarios), "batch": spec.batch,
-                    "scenarios_sha256": spec.sha256}
+                    "scenarios_sha256": spec.sha256, "software_version": sim.version()}
+        same = ("scenarios", "batch", "scenarios_sha256", "software_version")
         mpath = out / MANIFEST_NAME
         if args.fresh:
             for p in (out / PARTS_DIR).glob("*.parquet"):
@@ -767,10 +768,11 @@ def main(argv: list[str] | None = None) -> int:
             (out / RESULTS_NAME).unlink(missing_ok=True)
         elif mpath.exists():
             old = json.loads(mpath.read_text())
-            if {k: old.get(k) for k in ("scenarios", "batch", "scenarios_sha256")} != \
-                    {k: manifest[k] for k in ("scenarios", "batch", "scenarios_sha256")}:
-                print(f"sweep: {out}: holds the results of other scenarios (another spec, seed or batch); "
-                      f"use another --out or --fresh", file=sys.stderr)
+            if {k: old.get(k) for k in same} != {k: manifest[k] for k in same}:
+                what = ("another software version" if old.get("software_version") != manifest["software_version"]
+                        and old.get("scenarios_sha256") == spec.sha256 else "other scenarios (another spec, seed "
+                        "or batch)")
+                print(f"sweep: {out}: holds the results of {what}; use another --out or --fresh", file=sys.stderr)
                 return EXIT_USAGE
         from brakeutil.files import write_atomic
 
