@@ -169,3 +169,15 @@ def test_main_set_key_cli_refuses_names_set_field(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 2 and err.count("\n") == 1, err
     assert err.startswith((f'{spec}: fixed.set."no_such.key": sil: ', f"{spec}: fixed.set: sil: --set")), err
+
+
+@pytest.mark.parametrize("name", sorted(p.name for p in (paths.TOOLS / "sweeps").glob("*.toml")))
+def test_load_spec_shipped_specs_valid(name):
+    spec = sweep.load_spec(paths.TOOLS / "sweeps" / name)
+    assert spec.scenarios and spec.batch >= 1
+    if name == "robustness.toml":
+        assert len(spec.scenarios) == 10_000
+        lo_hi = {a.option: (min(a.values), max(a.values)) for a in spec.axes}
+        assert lo_hi["brake_z"][0] >= 0.05 and lo_hi["brake_z"][1] <= 1.0
+        assert lo_hi["mass_scale"][0] >= 0.85 and lo_hi["mass_scale"][1] <= 1.15
+        assert lo_hi["grade_pct"][0] >= -8.0 and lo_hi["grade_pct"][1] <= 8.0
