@@ -381,13 +381,6 @@ def _flatten_keys(d: dict, axis: bool = False, prefix: str = ""):
             yield key, v
 
 
-def input_columns(spec: Spec) -> list[str]:
-    cols = [spec.column(k) for k in spec.fixed]
-    cols += [spec.column("set:" + k) for k in spec.fixed_set]
-    cols += [spec.column(a.option) for a in spec.axes]
-    return cols
-
-
 def scenario_inputs(spec: Spec, sc: dict) -> dict:
     row = {}
     for k, v in sc.items():
