@@ -57,6 +57,7 @@ help:
 	@echo "  make test          every test (tools/run_tests.py, ~6 min); ends with 'N passed, N failed'"
 	@echo "Build:"
 	@echo "  make / make all    $(BUILD)/host/sil, $(BUILD)/host/bench and $(BUILD)/host/brake_ecu"
+	@echo "  make lib           $(BUILD)/host/libbrakesim.so (the sil CLI in-process: brakesim.run, sweeps)"
 	@echo "  make test-build    everything make test runs, without running it"
 	@echo "  make fp-check      compile firmware/ with FPU/SSE registers forbidden (integer-only check)"
 	@echo "Set-up (done by demo and test when needed):"
@@ -86,6 +87,8 @@ help:
 	@echo "  make fault-matrix  every injectable failure mode of the safety concept on four scenarios, into docs/FAULT_MATRIX.md"
 	@echo "  make safety-doc    docs/SAFETY.md's tables from docs/safety/failure_modes.toml and firmware/diag.*"
 	@echo "  make maps          loss, CVT and optimal-split maps of the second paper in $(BUILD)/maps"
+	@echo "  make sweep         a scenario sweep on Dask (SWEEP_SPEC=tools/sweeps/X.toml; tools/sweep.py) in $(BUILD)/sweeps"
+	@echo "  make robustness    the 10 000-stop robustness study into docs/ROBUSTNESS.md (~130 s of CPU, 2 workers)"
 	@echo "  make bench         controller step cost, SIL speed, link latency (LCM, vcan in the VM; ~8 min)"
 	@echo "Hardening:"
 	@echo "  make fuzz-build    libFuzzer targets and their generated seed corpora in $(BUILD)/fuzz"
@@ -569,3 +572,68 @@ clean-hardening:
 # ---- end hardening
 
 -include $(shell find $(BUILD)/host/obj $(BUILD)/asan/obj -name '*.d' 2>/dev/null)
+
+# ---- libbrakesim: the sil command line as a shared library (host_sim/lib/,
+# host_sim/sil_cli.h) for tools/brakesim/sim.py and the sweeps (tools/sweep.py).
+# The same sources as build/host/sil, compiled once more with -fPIC into their
+# own object folder $(PIC) (the executables' objects are untouched).
+PIC          := $(BUILD)/host/pic
+LIB_SO       := $(BUILD)/host/libbrakesim.so
+LIB_PIC_SRCS := $(FW_SRCS) $(GEN_CALIB_SRCS) $(GEN_HOST_SRCS) $(HOST_LIB_SRCS)
+LIB_OBJS     := $(patsubst %.c,$(PIC)/%.o,$(LIB_PIC_SRCS)) $(PIC)/host_sim/sil_main.o $(PIC)/host_sim/lib/sil_lib.o \
+                $(PIC)/host_sim/lcm/link_lcm.o $(PIC)/host_sim/vcan/link_vcan.o $(PIC)/hal/linux/can_raw.o \
+                $(PIC)/hal/linux/rt_sched.o $(patsubst %,$(PIC)/lcm/%.o,$(LCM_TYPES))
+PIC_FLAGS    := -fPIC -fno-semantic-interposition
+LIB_VERSION_H := $(PIC)/brakesim_version.h
+.PHONY: lib FORCE
+lib: $(LIB_SO)
+all: $(LIB_SO)
+
+$(PIC)/%.o: %.c
+	@mkdir -p $(@D)
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(call inc_for,$<) -MMD -MP -c $< -o $@
+$(PIC)/host_sim/sil_main.o: host_sim/sil_main.c $(LCM_GEN)/.stamp
+	@mkdir -p $(@D)
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) -DSIL_CLI_NO_MAIN $(LINK_INC) -MMD -MP -c $< -o $@
+$(PIC)/host_sim/lcm/%.o: host_sim/lcm/%.c $(LCM_GEN)/.stamp
+	@mkdir -p $(@D)
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(LINK_INC) -MMD -MP -c $< -o $@
+$(PIC)/host_sim/vcan/%.o: host_sim/vcan/%.c $(LCM_GEN)/.stamp
+	@mkdir -p $(@D)
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(LINK_INC) -MMD -MP -c $< -o $@
+$(PIC)/hal/linux/%.o: hal/linux/%.c $(LCM_GEN)/.stamp
+	@mkdir -p $(@D)
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(HAL_LINUX_INC) -MMD -MP -c $< -o $@
+$(PIC)/lcm/%.o: $(LCM_GEN)/%.c
+	@mkdir -p $(@D)
+	$(call step,CC,$@)$(CC) $(CSTD) $(LCM_WARN) $(OPT_host) $(PIC_FLAGS) -I$(LCM_GEN) -c $< -o $@
+# The version the library reports (git describe), rewritten only when it changes.
+$(LIB_VERSION_H): FORCE
+	@mkdir -p $(@D)
+	@v=$$(git describe --always --dirty 2>/dev/null || echo unknown); \
+	 printf '#define BRAKESIM_VERSION "%s"\n' "$$v" > $@.new; \
+	 if cmp -s $@.new $@; then rm -f $@.new; else mv $@.new $@; fi
+$(PIC)/host_sim/lib/sil_lib.o: host_sim/lib/sil_lib.c $(LIB_VERSION_H)
+	@mkdir -p $(@D)
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(HOST_INC) -Ihost_sim/lib \
+	    -include $(LIB_VERSION_H) -MMD -MP -c $< -o $@
+$(LIB_SO): $(LIB_OBJS) host_sim/lib/brakesim.map
+	$(call step,LD,$@)$(CC) -shared -Wl,--version-script=host_sim/lib/brakesim.map $(LIB_OBJS) -lm -llcm -o $@
+-include $(shell find $(PIC) -name '*.d' 2>/dev/null)
+# ---- end libbrakesim
+
+# ---- sweeps: scenario grids and Monte Carlo studies on Dask (tools/sweep.py, brakesim.sweep)
+SWEEP_SPEC ?= tools/sweeps/robustness.toml
+SWEEP_OUT  ?= $(BUILD)/sweeps/$(basename $(notdir $(SWEEP_SPEC)))
+SWEEP_ARGS ?=
+.PHONY: sweep robustness
+sweep: $(VENV)/.stamp $(LIB_SO) $(BUILD)/host/sil
+	@$(PY) tools/sweep.py $(SWEEP_SPEC) --out $(SWEEP_OUT) $(SWEEP_ARGS)
+# The robustness study, computed afresh (its time goes into the doc). The tool's
+# exit status 1 (an invariant fails on some rows) is the study's finding, which
+# the doc reports; 2 (bad spec), 3 (stopped early) and 130 (interrupted) fail.
+ROBUSTNESS_ARGS ?= --fresh
+robustness: $(VENV)/.stamp $(LIB_SO) $(BUILD)/host/sil
+	@$(PY) tools/sweep.py tools/sweeps/robustness.toml --out $(BUILD)/sweeps/robustness --doc docs/ROBUSTNESS.md \
+	    --figures docs/robustness --title "Robustness study" $(ROBUSTNESS_ARGS); rc=$$?; [ $$rc -le 1 ]
+# ---- end sweeps

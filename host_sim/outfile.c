@@ -293,6 +293,12 @@ const char *outfile_child_path(const outfile_t *o)
     return o->kind == OUTFILE_KIND_ATOMIC ? o->tmp : o->path;
 }
 
+void outfile_attach(outfile_t *o, FILE *f)
+{
+    *o = (outfile_t){.f = f, .kind = OUTFILE_KIND_STDOUT, .slot = -1, .finished = false, .committed = false};
+    snprintf(o->path, sizeof o->path, "-");
+}
+
 int outfile_finish(outfile_t *o, char *err, size_t err_len)
 {
     if (o->f == NULL) {

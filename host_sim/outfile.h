@@ -54,6 +54,10 @@ int outfile_check(const char *path, char *err, size_t err_len);
  * with `<path>: <problem>` in err (a directory, a socket, no permission). */
 int outfile_open(outfile_t *o, const char *path, char *err, size_t err_len);
 
+/* An open stream of the caller's as an output (the library's trace): kept
+ * as standard output is, flushed at finish, never closed nor renamed. */
+void outfile_attach(outfile_t *o, FILE *f);
+
 /* Flush (and fsync a regular file) and put the file in place:
  * outfile_finish, then outfile_place. On failure the temporary is removed
  * and err names the path; an in-place target may then hold part of the

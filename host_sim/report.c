@@ -239,6 +239,15 @@ static int trace_open(report_trace_t *t, const char *path, unsigned every, const
     return REPORT_OK;
 }
 
+void report_trace_attach(report_trace_t *t, FILE *f, unsigned every)
+{
+    *t = (report_trace_t){0};
+    t->every = every == 0u ? 1u : every;
+    outfile_attach(&t->out, f);
+    fputs(REPORT_TRACE_HEADER, t->out.f);
+    fputc('\n', t->out.f);
+}
+
 int report_trace_open(report_trace_t *t, const char *path, unsigned every, char *err, size_t err_len)
 {
     return trace_open(t, path, every, REPORT_TRACE_HEADER, err, err_len);

@@ -74,6 +74,11 @@ int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, cons
  * ferror(f)): for a caller that puts several outputs in place together. */
 void report_summary_json_to(FILE *f, const sil_config_t *cfg, const sil_summary_t *s, const report_realtime_t *rt);
 
+/* Write the trace (header, then report_trace_row's rows) to the open stream
+ * f instead of a file: commit flushes it, neither commit nor abort closes it
+ * (outfile_attach; the library's io->trace). */
+void report_trace_attach(report_trace_t *t, FILE *f, unsigned every);
+
 /* Open path (outfile_open) and write the header; every >= 1. */
 int report_trace_open(report_trace_t *t, const char *path, unsigned every, char *err, size_t err_len);
 

@@ -4,9 +4,12 @@
  * options, loads the vehicle and the cycle, runs, writes the summary JSON and
  * the trace CSV. Every error is one line `sil: <file>: <field>: <problem>`
  * or `sil: --option: <problem>` on stderr, exit status 2, no output files.
+ * main() is a thin wrapper of sil_cli_run (sil_cli.h), which the shared
+ * library (host_sim/lib/sil_lib.c, build/host/libbrakesim.so) calls as well.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
+#include <stdarg.h>
 #include <math.h>
 #include <stdbool.h>
 #include <stdio.h>
@@ -18,6 +21,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "sil_cli.h"
 #include "keyfile.h"
 #include "cycle.h"
 #include "driver.h"
@@ -69,6 +73,8 @@ static const char usage[] =
     "                      -40..200 (default: the calibration's coolant_temp_C); a hot part\n"
     "                      derates its regen torque (thermal.* in the vehicle file)\n"
     "  --grade-pct G       road grade in percent, + uphill (default 0)\n"
+    "  --mass-scale S      the plant's mass times S, 0.5..2 (a laden or light car); the\n"
+    "                      calibration, its mass included, stays as it is (default 1)\n"
     "  --max-time S        stop after S simulated seconds (default: cycle length, or 600)\n"
     "  --summary-json FILE write the run summary (atomic: temp file + rename; a device, FIFO or\n"
     "                      symlink target is written in place, never replaced; - is stdout)\n"
@@ -122,6 +128,11 @@ static const char usage[] =
 
 static cycle_t cycle_store;       /* large: static, not on the stack */
 static vehicle_load_t vehicle_store;
+/* The run's outputs: set by sil_cli_run on every call, before anything else. */
+static const sil_cli_io_t *cli_io;
+/* The freshness reservations' locks (--key-file), released when a run ends. */
+static fv_file_t nodes_fv = {.lock_fd = -1};
+static fv_file_t vcu_fv = {.lock_fd = -1};
 
 typedef struct {
     report_trace_t trace;
@@ -161,8 +172,35 @@ static void show_progress(run_ctx_t *c, double now_s, bool final)
 
 static int fail(const char *msg)
 {
-    fprintf(stderr, "sil: %s\n", msg);
+    if (cli_io->err != NULL) {
+        snprintf(cli_io->err, cli_io->err_len, "sil: %s", msg);
+    } else {
+        fprintf(stderr, "sil: %s\n", msg);
+    }
     return EXIT_USAGE;
+}
+
+/* The results' lines to f (stdout for the CLI, stderr when an output is on
+ * stdout); dropped when f is NULL (the library without io->out). */
+static void say(FILE *f, const char *fmt, ...)
+{
+    if (f != NULL) {
+        va_list ap;
+        va_start(ap, fmt);
+        (void)vfprintf(f, fmt, ap);
+        va_end(ap);
+    }
+}
+
+/* Warnings (stderr for the CLI; dropped when cli_io->diag is NULL). */
+static void note(const char *fmt, ...)
+{
+    if (cli_io->diag != NULL) {
+        va_list ap;
+        va_start(ap, fmt);
+        (void)vfprintf(cli_io->diag, fmt, ap);
+        va_end(ap);
+    }
 }
 
 static int on_tick(const sil_tick_t *t, void *user)
@@ -195,7 +233,7 @@ static void abort_traces(run_ctx_t *c)
     report_trace_abort(&c->mf4_trace);
 }
 
-int main(int argc, char **argv)
+static int cli_body(int argc, char **argv)
 {
     char err[ERR_LEN];
     const char *vehicle = "ma2020";
@@ -226,6 +264,7 @@ int main(int argc, char **argv)
     double mu_left = NAN;
     double battery_temp_C = NAN;
     double motor_temp_C = NAN;
+    double mass_scale = NAN;
     double mu_right = NAN;
     double soc0 = 0.40;
     double grade = 0.0;
@@ -285,9 +324,9 @@ int main(int argc, char **argv)
                                   &fv_dir, &mf4_path};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
                                   "--trace-every", "--ramp-s", "--mu-left", "--mu-right", "--battery-temp-c",
-                                  "--motor-temp-c"};
+                                  "--motor-temp-c", "--mass-scale"};
         double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s, &mu_left, &mu_right,
-                             &battery_temp_C, &motor_temp_C};
+                             &battery_temp_C, &motor_temp_C, &mass_scale};
         _Static_assert(sizeof str_opts / sizeof str_opts[0] <= OPT_TABLE_MAX, "str_seen too small");
         _Static_assert(sizeof num_opts / sizeof num_opts[0] <= OPT_TABLE_MAX, "num_seen too small");
         _Static_assert(sizeof str_opts / sizeof str_opts[0] == sizeof str_dst / sizeof str_dst[0], "str tables");
@@ -343,6 +382,10 @@ int main(int argc, char **argv)
     }
     if (!isnan(mu_left) && !(mu_left > 0.0 && mu_left <= 2.0)) {
         snprintf(err, sizeof err, "--mu-left: must be in (0, 2] (got %g)", mu_left);
+        return fail(err);
+    }
+    if (!isnan(mass_scale) && !(mass_scale >= 0.5 && mass_scale <= 2.0)) {
+        snprintf(err, sizeof err, "--mass-scale: must be in [0.5, 2] (got %g)", mass_scale);
         return fail(err);
     }
     if (!isnan(mu_right) && !(mu_right > 0.0 && mu_right <= 2.0)) {
@@ -402,7 +445,7 @@ int main(int argc, char **argv)
         char why[512];
         plant_fifo = (rt_sched_setup((int)rt_priority, RT_SCHED_NO_CPU, why, sizeof why) & RT_SCHED_FIFO) != 0u;
         if (why[0] != '\0') {
-            fprintf(stderr, "sil: real time: %s; running without it\n", why);
+            note("sil: real time: %s; running without it\n", why);
         }
     }
     if (ecu_trace != NULL && ((summary_path != NULL && strcmp(ecu_trace, summary_path) == 0) ||
@@ -434,8 +477,6 @@ int main(int argc, char **argv)
         }
     }
     static keyfile_keys_t keys;
-    static fv_file_t nodes_fv = {.lock_fd = -1};
-    static fv_file_t vcu_fv = {.lock_fd = -1};
     uint32_t nodes_fv_base = 0;
     uint32_t vcu_fv_base = 0;
     char fv_dir_buf[REPORT_PATH_MAX];
@@ -527,6 +568,9 @@ int main(int argc, char **argv)
         vehicle_store.plant.drag_coeff = 0.0;
         vehicle_store.plant.rolling_coeff = 0.0;
     }
+    if (!isnan(mass_scale)) {
+        vehicle_store.plant.mass_kg *= mass_scale; /* the plant's only: the controller keeps its calibration */
+    }
     sil_config_t cfg = {
         .calib = &vehicle_store.calib,
         .plant = &vehicle_store.plant,
@@ -574,7 +618,7 @@ int main(int argc, char **argv)
     }
 
     static run_ctx_t ctx;
-    ctx.progress = !quiet && isatty(STDERR_FILENO) != 0;
+    ctx.progress = !quiet && cli_io->progress && isatty(STDERR_FILENO) != 0;
     ctx.total_s = max_time > 0.0 ? max_time
                                  : (cycle_path != NULL ? cycle_store.time_s[cycle_store.count - 1u] - cycle_store.time_s[0]
                                                        : SIL_MAX_TIME_BRAKE_S);
@@ -584,6 +628,10 @@ int main(int argc, char **argv)
         if (report_trace_open(&ctx.trace, trace_path, (unsigned)every, err, sizeof err) != REPORT_OK) {
             return fail(err);
         }
+        ctx.tracing = true;
+    }
+    if (trace_path == NULL && cli_io->trace != NULL) {
+        report_trace_attach(&ctx.trace, cli_io->trace, (unsigned)every); /* the library's stream */
         ctx.tracing = true;
     }
     /* --trace-mf4 converts the trace CSV after the run: --trace-csv's file
@@ -798,58 +846,60 @@ int main(int argc, char **argv)
         }
         return fail(err);
     }
+    if (cli_io->summary != NULL) {
+        report_summary_json_to(cli_io->summary, &cfg, &s, realtime ? &rt : NULL);
+    }
     /* The report lines go where no output does. */
     const bool out_on_stdout = (summary_path != NULL && outfile_is_stdout(summary_path)) ||
                                (trace_path != NULL && outfile_is_stdout(trace_path)) ||
                                (ctrl_trace_path != NULL && outfile_is_stdout(ctrl_trace_path)) ||
                                (mf4_path != NULL && outfile_is_stdout(mf4_path));
-    FILE *msg = out_on_stdout ? stderr : stdout;
+    FILE *msg = out_on_stdout ? cli_io->diag : cli_io->out;
     if (s.scenario == SIL_SCENARIO_CYCLE && !s.cycle_followed) {
-        fprintf(stderr,
-                "sil: warning: %s did not follow %s: %.2f %% of the distance short (limit %.1f %%), speed miss %.2f m/s "
-                "RMS (limit %.1f m/s), %.2f m/s max\n",
-                cfg.vehicle, cycle_path, s.distance_shortfall_pct, SIL_TRACE_SHORTFALL_MAX_PCT, s.trace_miss_rms_mps,
-                SIL_TRACE_MISS_RMS_MAX_MPS, s.trace_miss_max_mps);
+        note("sil: warning: %s did not follow %s: %.2f %% of the distance short (limit %.1f %%), speed miss %.2f m/s "
+             "RMS (limit %.1f m/s), %.2f m/s max\n",
+             cfg.vehicle, cycle_path, s.distance_shortfall_pct, SIL_TRACE_SHORTFALL_MAX_PCT, s.trace_miss_rms_mps,
+             SIL_TRACE_MISS_RMS_MAX_MPS, s.trace_miss_max_mps);
     }
     if (s.scenario == SIL_SCENARIO_CYCLE) {
         /* On a cycle the conventional figure leads: recovered over the braking at the wheels. */
-        fprintf(msg, "sil: %s %s: recovered %.2f kJ, %.2f %% of the braking at the wheels (%.2f kJ), %.2f %% of the "
+        say(msg, "sil: %s %s: recovered %.2f kJ, %.2f %% of the braking at the wheels (%.2f kJ), %.2f %% of the "
                "1/2 m v^2 drops (%.2f kJ), friction %.2f kJ, curve-I violation %.3f s, energy balance error %.4f %%\n",
                cfg.vehicle, cycle_path, s.recovered_energy_J / 1e3, s.recovery_of_wheel_braking_pct,
                s.wheel_braking_energy_J / 1e3, s.recovery_pct, s.kinetic_energy_J / 1e3, s.friction_energy_J / 1e3,
                s.curve_i_violation_s, s.energy_balance_error_pct);
     } else {
-        fprintf(msg, "sil: %s brake_z: E_k %.2f kJ, recovered %.2f kJ (%.2f %%), friction %.2f kJ, curve-I violation "
+        say(msg, "sil: %s brake_z: E_k %.2f kJ, recovered %.2f kJ (%.2f %%), friction %.2f kJ, curve-I violation "
                "%.3f s, energy balance error %.4f %%\n",
                cfg.vehicle, s.kinetic_energy_J / 1e3, s.recovered_energy_J / 1e3, s.recovery_pct,
                s.friction_energy_J / 1e3, s.curve_i_violation_s, s.energy_balance_error_pct);
     }
     if (plant_side != NULL) {
-        fprintf(msg, "sil: link %s: ECU rx errors crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", link,
+        say(msg, "sil: link %s: ECU rx errors crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", link,
                (unsigned)ecu_cnt.crc_errors, (unsigned)ecu_cnt.counter_errors, (unsigned)ecu_cnt.dlc_errors,
                (unsigned)ecu_cnt.timeouts, (unsigned)ecu_cnt.unknown_ids);
         if (plant_side->auth.enabled) {
             /* In process the ECU's own count; over LCM the ECU prints its count when it ends. */
             if (strcmp(link, "inproc") == 0) {
-                fprintf(msg, "sil: link %s: authenticated; forged or replayed frames sent %llu, dropped by the ECU %u\n",
+                say(msg, "sil: link %s: authenticated; forged or replayed frames sent %llu, dropped by the ECU %u\n",
                        link, (unsigned long long)plant_side->auth.forged, (unsigned)inproc.ecu.secoc.auth_errors);
             } else {
-                fprintf(msg, "sil: link %s: authenticated; forged or replayed frames sent %llu\n", link,
+                say(msg, "sil: link %s: authenticated; forged or replayed frames sent %llu\n", link,
                        (unsigned long long)plant_side->auth.forged);
             }
             const link_auth_t *pa = &plant_side->auth;
-            fprintf(msg, "sil: link %s: the nodes dropped %llu of the VCU's frames unauthenticated", link,
+            say(msg, "sil: link %s: the nodes dropped %llu of the VCU's frames unauthenticated", link,
                    (unsigned long long)pa->nodes_rejected);
             if (pa->nodes_auth_first_tick >= 0) {
-                fprintf(msg, "; they reported the attack from %.3f s for %llu ticks",
+                say(msg, "; they reported the attack from %.3f s for %llu ticks",
                        (double)(pa->nodes_auth_first_tick + 1) * tick_s, (unsigned long long)pa->nodes_auth_ticks);
             }
-            fprintf(msg, "\n");
+            say(msg, "\n");
         }
     }
     if (realtime) {
         const link_rt_stats_t *st = &rt.stats;
-        fprintf(msg, "sil: realtime %s: %llu ticks of %u us, latency p50 %lld us, p99 %lld us, max %lld us "
+        say(msg, "sil: realtime %s: %llu ticks of %u us, latency p50 %lld us, p99 %lld us, max %lld us "
                "(-1: an unanswered tick), deadline misses %llu, unanswered %llu\n",
                link, (unsigned long long)st->ticks, (unsigned)st->tick_us, (long long)st->p50_us,
                (long long)st->p99_us, (long long)st->max_us, (unsigned long long)st->misses,
@@ -857,3 +907,24 @@ int main(int argc, char **argv)
     }
     return 0;
 }
+
+int sil_cli_run(int argc, char **argv, const sil_cli_io_t *io)
+{
+    cli_io = io;
+    const int rc = cli_body(argc, argv);
+    if (io->calib_crc32 != NULL) {
+        *io->calib_crc32 = vehicle_store.calib.crc32;
+    }
+    fv_file_close(&nodes_fv);
+    fv_file_close(&vcu_fv);
+    cli_io = NULL;
+    return rc;
+}
+
+#ifndef SIL_CLI_NO_MAIN
+int main(int argc, char **argv)
+{
+    const sil_cli_io_t io = {.out = stdout, .diag = stderr, .progress = true};
+    return sil_cli_run(argc, argv, &io);
+}
+#endif
