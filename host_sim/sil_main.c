@@ -281,7 +281,6 @@ static int cli_body(int argc, char **argv)
     bool num_seen[OPT_TABLE_MAX] = {false};
     bool grade_given = false;
 
-    outfile_cleanup_on_signal();
     for (int i = 1; i < argc; i++) {
         const char *opt = argv[i];
         if (strcmp(opt, "--help") == 0 || strcmp(opt, "-h") == 0) {
@@ -925,6 +924,8 @@ int sil_cli_run(int argc, char **argv, const sil_cli_io_t *io)
 int main(int argc, char **argv)
 {
     const sil_cli_io_t io = {.out = stdout, .diag = stderr, .progress = true};
+    /* The program's own signal handling (the library's host keeps its own). */
+    outfile_cleanup_on_signal();
     return sil_cli_run(argc, argv, &io);
 }
 #endif
