@@ -71,6 +71,7 @@ help:
 	@echo "Calibration:"
 	@echo "  make tables        regenerate tables/generated from tables/*.toml"
 	@echo "  make tables-check  fail if tables/generated is stale (part of make test)"
+	@echo "  make a2l           the A2Ls of build/host/brake_ecu and the VCU image (calibration tools over XCP)"
 	@echo "Cortex-M4 target:"
 	@echo "  make target        VCU image vcu.elf/.hex/.bin, pil.elf and cmac_pil.elf in $(BUILD)/cortexm"
 	@echo "  make pil           processor-in-the-loop in qemu, bitwise against the host, every strategy"
@@ -164,6 +165,11 @@ $(foreach v,host asan cov,$(call obj,$(v),$(TEST_OBJ_SRCS))): | $(UNITY_SRC)
 APP_TEST_VARIANTS := host asan cov
 $(foreach v,$(APP_TEST_VARIANTS),$(BUILD)/$(v)/obj/tests/firmware/test_app.o): TEST_INC += -Ifirmware/app
 $(foreach v,$(APP_TEST_VARIANTS),$(BUILD)/$(v)/test/firmware/test_app): $(BUILD)/%/test/firmware/test_app: $(BUILD)/%/obj/firmware/app/app.o
+
+# The XCP slave's test also covers the application's service of it and the VCU's XCP on CAN framing.
+$(foreach v,$(APP_TEST_VARIANTS),$(BUILD)/$(v)/obj/tests/firmware/test_xcp.o): TEST_INC += -Ihal/cortexm -Ifirmware/app
+$(foreach v,$(APP_TEST_VARIANTS),$(BUILD)/$(v)/test/firmware/test_xcp): $(BUILD)/%/test/firmware/test_xcp: $(BUILD)/%/obj/hal/cortexm/xcp_can.o \
+    $(BUILD)/%/obj/firmware/app/app.o
 
 # hal/linux/can_raw.c's bounded send, on a socket pair (no CAN interface needed).
 $(foreach v,$(APP_TEST_VARIANTS),$(BUILD)/$(v)/test/sim/test_can_raw): $(BUILD)/%/test/sim/test_can_raw: $(BUILD)/%/obj/hal/linux/can_raw.o
@@ -265,7 +271,7 @@ TGT_LDFLAGS  := $(TGT_ARCH) --specs=nano.specs -nostartfiles -Wl,--gc-sections
 CORTEXM_INC  := $(FW_INC) -Ihal/cortexm
 APP_SRCS     := firmware/app/app.c
 VCU_APP_SRCS := $(APP_SRCS) firmware/app/vcu_main.c
-VCU_HAL_SRCS := hal/cortexm/startup.c hal/cortexm/hal_stm32f4.c hal/cortexm/can_ring.c
+VCU_HAL_SRCS := hal/cortexm/startup.c hal/cortexm/hal_stm32f4.c hal/cortexm/can_ring.c hal/cortexm/xcp_can.c
 PIL_SRCS     := hal/cortexm/startup.c hal/cortexm/semihost.c tests/target/pil_io.c tests/target/pil_main.c hal/cortexm/pil_pack.c
 VCU_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(GEN_CALIB_SRCS) $(VCU_APP_SRCS) $(VCU_HAL_SRCS))
 PIL_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(PIL_SRCS))
@@ -342,6 +348,17 @@ clean-cortexm:
 .PHONY: clean-cortexm
 
 -include $(shell find $(TGT)/obj -name '*.d' 2>/dev/null)
+# A2L of each ECU image (tools/gen_a2l.py): addresses from the linked ELF,
+# member offsets from the image's own compiler (the venv's Python: make setup).
+A2L_DEPS := tools/gen_a2l.py tools/brakecal/a2l.py tables/generated/calib_fields.c firmware/brake_calib.h firmware/brake_io.h
+.PHONY: a2l
+$(BUILD)/host/brake_ecu.a2l: $(BUILD)/host/brake_ecu $(A2L_DEPS)
+	$(call step,A2L,$@)$(PY) tools/gen_a2l.py --elf $< --symbol ecu_run --name brake_ecu --cc "$(CC)" --nm nm --out $@
+$(TGT)/vcu.a2l: $(TGT)/vcu.elf $(A2L_DEPS)
+	$(call step,A2L,$@)$(PY) tools/gen_a2l.py --elf $< --symbol vcu_app --name vcu --cc "$(ARM_CC) $(TGT_ARCH)" \
+	    --nm $(ARM_PREFIX)nm --out $@
+a2l: $(BUILD)/host/brake_ecu.a2l $(TGT)/vcu.a2l
+test-build: a2l
 # ---- end Cortex-M4 target
 
 # ---- links: CAN database, LCM link, host ECU process
@@ -373,6 +390,7 @@ ECU_OBJS      := $(BUILD)/host/obj/host_sim/ecu/brake_ecu_main.o $(BUILD)/host/o
                  $(BUILD)/host/obj/hal/linux/hal_linux.o \
                  $(BUILD)/host/obj/hal/linux/hal_lcm.o $(BUILD)/host/obj/hal/linux/hal_socketcan.o \
                  $(BUILD)/host/obj/hal/linux/can_raw.o $(BUILD)/host/obj/hal/linux/rt_sched.o \
+                 $(BUILD)/host/obj/hal/linux/hal_xcp_udp.o \
                  $(LCM_GEN_OBJS) $(HOST_OBJS)
 .PHONY: link-apt
 

@@ -36,6 +36,19 @@ int brake_ctrl_init(brake_ctrl_t *st, const brake_calib_t *calib)
     return BRAKE_OK;
 }
 
+int brake_ctrl_calib_set(brake_ctrl_t *st, const brake_calib_t *calib)
+{
+    if (st == NULL) {
+        return BRAKE_ERR_NULL;
+    }
+    const brake_err_t rc = calib_check(calib);
+    if (rc != BRAKE_OK) {
+        return (int)rc;
+    }
+    st->calib = calib;
+    return BRAKE_OK;
+}
+
 static void safe_outputs(brake_outputs_t *out)
 {
     *out = (brake_outputs_t){0};

@@ -55,6 +55,12 @@ typedef struct {
  * BRAKE_ERR_NULL or BRAKE_ERR_CALIB. */
 int brake_ctrl_init(brake_ctrl_t *st, const brake_calib_t *calib);
 
+/* Run on calib from the next step on, st's state kept (a calibration tool
+ * changed the calibration or its page, calpage.h). Checked like
+ * brake_ctrl_init: BRAKE_OK, BRAKE_ERR_NULL or BRAKE_ERR_CALIB (st keeps the
+ * calibration it had). */
+int brake_ctrl_calib_set(brake_ctrl_t *st, const brake_calib_t *calib);
+
 /* One control tick. in->now_us must not go backwards. Always writes *out
  * (safe outputs if st was not initialised). Returns BRAKE_OK or an error. */
 int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t *out);

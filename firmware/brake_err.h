@@ -26,7 +26,8 @@ typedef enum {
     BRAKE_ERR_CRYPTO_KEY = -14,     /* an AES or CMAC context used before its key was set, after its wipe, or corrupted */
     BRAKE_ERR_CRYPTO_LENGTH = -15,  /* a MAC truncation length outside CMAC_TAG_MIN_bits..CMAC_TAG_MAX_bits */
     BRAKE_ERR_CRYPTO_MAC = -16,     /* a received MAC does not match the one computed */
-    BRAKE_ERR_CRYPTO_FRESHNESS = -17 /* freshness not synchronised, or its counter would wrap */
+    BRAKE_ERR_CRYPTO_FRESHNESS = -17, /* freshness not synchronised, or its counter would wrap */
+    BRAKE_ERR_ACCESS = -18          /* memory a calibration tool may not reach, or a read-only page */
 } brake_err_t;
 
 #endif /* BRAKE_ERR_H */

@@ -115,4 +115,29 @@ int hal_fv_store(uint32_t fv);
  * start-up's synchronisation request). HAL_OK or HAL_ERR_IO. */
 int hal_can_flush(void);
 
+/* XCP transport (firmware/xcp.h, app.h): XCP packets without the
+ * transport's own header (XCP on UDP on the host ECU, XCP on CAN on the VCU). */
+
+/* The largest packet the transport carries, bytes; 0 when the board runs
+ * without one (no calibration tool can connect: app.h then leaves the
+ * controller on the linked calibration). */
+uint32_t hal_xcp_packet_max(void);
+
+/* Take one received command packet (at most cap bytes) into pkt, its length
+ * into *len. HAL_OK, HAL_ERR_NULL, HAL_ERR_EMPTY or HAL_ERR_CHANNEL (no
+ * transport). Never blocks. */
+int hal_xcp_receive(uint8_t *pkt, uint32_t cap, uint32_t *len);
+
+/* Send one response or DTO packet of len bytes to the tool. HAL_OK,
+ * HAL_ERR_NULL, HAL_ERR_BUSY (transmit queue full: a DAQ sample is cut),
+ * HAL_ERR_RANGE (longer than hal_xcp_packet_max), HAL_ERR_IO or
+ * HAL_ERR_CHANNEL. Never blocks. */
+int hal_xcp_send(const uint8_t *pkt, uint32_t len);
+
+/* The address of object p as the linked ELF (and so the A2L) has it, into
+ * *addr: p itself on the VCU, p less the load offset of a position-
+ * independent host executable. HAL_OK, HAL_ERR_NULL or HAL_ERR_RANGE (not
+ * representable in 32 bits). */
+int hal_xcp_address(const void *p, uint32_t *addr);
+
 #endif /* HAL_H */

@@ -52,6 +52,12 @@ int hal_host_open_can(const char *ifname, uint32_t session);
  * no store (HAL_ERR_CHANNEL) and cannot authenticate. */
 int hal_host_fv_file_open(const char *path, char *err, size_t err_len);
 
+/* Serve XCP on UDP at host:port (an IPv4 address, 127.0.0.1 in tests): the
+ * socket is bound now, and each datagram from the tool (XCP on Ethernet:
+ * 2-byte length, 2-byte counter, packet) reaches hal_xcp_receive; replies go
+ * to the latest sender. HAL_OK or HAL_ERR_IO (with a reason in err). */
+int hal_host_open_xcp_udp(const char *host, uint16_t port, char *err, size_t err_len);
+
 /* Close the transport opened by hal_host_open_* (and the freshness file);
  * harmless if none. */
 void hal_host_close(void);

@@ -84,6 +84,8 @@ static const char usage[] =
     "                      One run at a time per folder\n"
     "  --ecu-trace-csv F   for --link lcm|vcan: the ECU's own per-step record (brake_ecu\n"
     "                      --trace-csv: F.tmp flushed per row, F when the ECU ends)\n"
+    "  --xcp-udp HOST:PORT for --link lcm|vcan: the ECU serves a calibration tool there (brake_ecu\n"
+    "                      --xcp-udp: XCP on UDP, A2L build/host/brake_ecu.a2l)\n"
     "  --ecu PATH          ECU program for --link lcm|vcan (default: brake_ecu beside sil)\n"
     "  --lcm-url URL       LCM URL for --link lcm (default udpm://239.255.76.67:PORT?ttl=0)\n"
     "  --can-if NAME       SocketCAN interface for --link vcan (default vcan0)\n"
@@ -203,6 +205,7 @@ int main(int argc, char **argv)
     double every = 1.0;
     double ramp_s = DRIVER_RAMP_S;
     bool launch = false;
+    const char *xcp_udp = NULL;
 
     for (int i = 1; i < argc; i++) {
         const char *opt = argv[i];
@@ -216,6 +219,13 @@ int main(int argc, char **argv)
         }
         if (strcmp(opt, "--no-road-load") == 0) {
             no_road_load = true;
+            continue;
+        }
+        if (strcmp(opt, "--xcp-udp") == 0) {
+            if (i + 1 >= argc) {
+                return fail("--xcp-udp: needs a value");
+            }
+            xcp_udp = argv[++i];
             continue;
         }
         /* --fault repeats: every one given is injected. */
@@ -322,6 +332,9 @@ int main(int argc, char **argv)
     }
     if (ecu_trace != NULL && !ecu_link) {
         return fail("--ecu-trace-csv: needs --link lcm or --link vcan");
+    }
+    if (xcp_udp != NULL && !ecu_link) {
+        return fail("--xcp-udp: needs --link lcm or --link vcan (the ECU process serves it)");
     }
     long rt_priority = RT_SCHED_PRIO_DEFAULT;
     long ecu_cpu = RT_SCHED_NO_CPU;
@@ -572,6 +585,10 @@ int main(int argc, char **argv)
                 extra[ne++] = "--cpu";
                 extra[ne++] = cpu_arg;
             }
+        }
+        if (xcp_udp != NULL) {
+            extra[ne++] = "--xcp-udp";
+            extra[ne++] = xcp_udp;
         }
         if (key_file != NULL) {
             extra[ne++] = "--key-file";

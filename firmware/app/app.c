@@ -21,6 +21,9 @@ int app_init(app_t *app, const brake_calib_t *calib)
     app->exec_late = 0u;
     app->calib_crc_failed = false;
     app->kicked = false;
+    app->ticks = 0u;
+    app->xcp_on = false;
+    app->cal_commits = 0u;
     calib_check_scan_init(&app->crc_scan);
     /* A calibration that fails its CRC is never used: nothing is started, so
      * on the VCU the actuators stay off and no watchdog runs. */
@@ -124,12 +127,98 @@ static void local_demand(app_t *app, uint32_t now_us)
     }
 }
 
+/* A region of the tool at object p's ELF address. */
+static int xcp_region(app_t *app, const void *p, uint32_t size)
+{
+    uint32_t addr = 0u;
+    if (hal_xcp_address(p, &addr) != HAL_OK) {
+        return (int)BRAKE_ERR_ACCESS;
+    }
+    return xcp_region_add(&app->xcp, addr, p, size);
+}
+
+int app_xcp_start(app_t *app, const char *id, uint32_t id_len)
+{
+    if (app == NULL || id == NULL || app->calib == NULL) {
+        return (int)BRAKE_ERR_NULL;
+    }
+    const uint32_t packet_max = hal_xcp_packet_max();
+    if (packet_max == 0u) {
+        return (int)BRAKE_ERR_IO;
+    }
+    if (calpage_init(&app->cal, app->calib) != (int)BRAKE_OK) {
+        return (int)BRAKE_ERR_CALIB;
+    }
+    xcp_init(&app->xcp, packet_max, app->calib->tick_us);
+    uint32_t cal_addr = 0u;
+    uint32_t id_addr = 0u;
+    if (hal_xcp_address(&app->cal.working, &cal_addr) != HAL_OK || hal_xcp_address(id, &id_addr) != HAL_OK ||
+        xcp_cal_add(&app->xcp, cal_addr, &app->cal) != (int)BRAKE_OK ||
+        xcp_id_set(&app->xcp, id_addr, id, id_len) != (int)BRAKE_OK ||
+        xcp_region(app, &app->out, (uint32_t)sizeof app->out) != (int)BRAKE_OK ||
+        xcp_region(app, &app->ecu.last, (uint32_t)sizeof app->ecu.last) != (int)BRAKE_OK ||
+        xcp_region(app, &app->ecu.ctrl, (uint32_t)sizeof app->ecu.ctrl) != (int)BRAKE_OK ||
+        xcp_region(app, &app->ticks, (uint32_t)sizeof app->ticks) != (int)BRAKE_OK ||
+        xcp_region(app, &app->now_us, (uint32_t)sizeof app->now_us) != (int)BRAKE_OK) {
+        return (int)BRAKE_ERR_ACCESS;
+    }
+    /* The working page is a byte-for-byte copy, so the controller carries
+     * on unchanged; the scan starts over on it. */
+    if (brake_ctrl_calib_set(&app->ecu.ctrl, calpage_active(&app->cal)) != (int)BRAKE_OK) {
+        return (int)BRAKE_ERR_CALIB;
+    }
+    app->calib = calpage_active(&app->cal);
+    app->cal_commits = app->cal.commits;
+    calib_check_scan_init(&app->crc_scan);
+    app->xcp_on = true;
+    return (int)BRAKE_OK;
+}
+
+/* After the tick: this tick's DAQ sample out, then the tool's commands. A
+ * write accepted or a page switched restarts the CRC scan on the page the
+ * controller runs on from the next step (a scan half over the old bytes
+ * would otherwise report a failure that is none). */
+static void xcp_service(app_t *app, uint32_t now_us)
+{
+    if (!app->xcp_on) {
+        return;
+    }
+    uint8_t pkt[XCP_PACKET_MAX];
+    uint8_t res[XCP_PACKET_MAX];
+    xcp_daq_event(&app->xcp, now_us);
+    for (uint32_t n = xcp_daq_next(&app->xcp, pkt); n != 0u; n = xcp_daq_next(&app->xcp, pkt)) {
+        if (hal_xcp_send(pkt, n) != HAL_OK) {
+            xcp_daq_abort(&app->xcp);
+            break;
+        }
+    }
+    for (uint32_t i = 0u; i < APP_XCP_COMMANDS_PER_TICK; i++) {
+        uint32_t len = 0u;
+        if (hal_xcp_receive(pkt, XCP_PACKET_MAX, &len) != HAL_OK) {
+            break;
+        }
+        const uint32_t n = xcp_command(&app->xcp, pkt, len, now_us, res);
+        if (n != 0u) {
+            (void)hal_xcp_send(res, n); /* a lost response: the tool times out and repeats */
+        }
+    }
+    const brake_calib_t *active = calpage_active(&app->cal);
+    if (active != app->calib || app->cal.commits != app->cal_commits) {
+        if (brake_ctrl_calib_set(&app->ecu.ctrl, active) == (int)BRAKE_OK) {
+            app->calib = active;
+        }
+        app->cal_commits = app->cal.commits;
+        calib_check_scan_init(&app->crc_scan);
+    }
+}
+
 int app_tick(app_t *app, uint32_t now_us)
 {
     if (app == NULL) {
         return (int)BRAKE_ERR_NULL;
     }
     app->now_us = now_us;
+    app->ticks++;
     app->rx_frames = 0u;
     app->kicked = false;
     hal_can_frame_t f;
@@ -188,7 +277,10 @@ int app_tick(app_t *app, uint32_t now_us)
         hal_watchdog_kick();
         app->kicked = true;
     }
-    return (hal_tick_done() == HAL_OK) ? (int)BRAKE_OK : (int)BRAKE_ERR_IO;
+    const int done = hal_tick_done();
+    /* The tool's work comes after the tick's reply, off the control path. */
+    xcp_service(app, now_us);
+    return (done == HAL_OK) ? (int)BRAKE_OK : (int)BRAKE_ERR_IO;
 }
 
 int app_run(app_t *app)

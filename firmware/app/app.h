@@ -41,7 +41,13 @@
 #include "brake_err.h"
 #include "brake_ctrl.h"
 #include "calib_check.h"
+#include "calpage.h"
 #include "ecu.h"
+#include "xcp.h"
+
+/* Commands from a calibration tool served per tick at most (app_xcp_start):
+ * bounds the work after the step (a DOWNLOAD checks the whole page). */
+#define APP_XCP_COMMANDS_PER_TICK 4u
 
 typedef struct {
     ecu_t ecu;
@@ -54,6 +60,11 @@ typedef struct {
     bool calib_crc_failed;            /* a scan found *calib changed: stays until app_init */
     uint8_t exec_late;                /* BRAKE_EXEC_* found after the last step, for the next one */
     bool kicked;                      /* the last tick kicked the watchdog */
+    uint32_t ticks;                   /* ticks since app_init (measured: a gap in a DAQ record is a lost sample) */
+    bool xcp_on;                      /* app_xcp_start ran: the controller runs on cal's ECU page */
+    uint32_t cal_commits;             /* cal.commits when the CRC scan last restarted */
+    calpage_t cal;                    /* calibration pages for the tool (calpage.h) */
+    xcp_t xcp;                        /* the XCP slave (xcp.h) */
 } app_t;
 
 /* Check calib's CRC, start the board's tick at calib->tick_us, then reset the
@@ -74,6 +85,22 @@ int app_init(app_t *app, const brake_calib_t *calib);
  * start unauthenticated) or BRAKE_ERR_CRYPTO_KEY. */
 int app_secoc_start(app_t *app, const uint8_t rx_keys[CAN_MSGS_RX_COUNT][AES_KEY_BYTES],
                     const uint8_t tx_keys[CAN_MSGS_TX_COUNT][AES_KEY_BYTES]);
+
+/* Serve a calibration tool over the board's XCP transport (hal_xcp_*):
+ * the controller moves to a RAM working copy of the calibration
+ * (calpage.h), which the tool reads and writes, each write checked by
+ * calib_check as a whole before it takes effect; the measurement regions
+ * are the outputs (out), the received inputs (ecu.last), the controller's
+ * state (ecu.ctrl), ticks and now_us, at the addresses hal_xcp_address
+ * gives (the linked ELF's, those of the A2L). id (id_len bytes) is the
+ * GET_ID answer, the A2L's name, and must outlive app. Each tick, after its
+ * step and reply (hal_tick_done): the DAQ lists are sampled and sent, then
+ * up to APP_XCP_COMMANDS_PER_TICK commands served; a write or a page switch
+ * restarts the CRC scan over the page the controller then runs on. Call
+ * after app_init, before the first tick. BRAKE_OK, BRAKE_ERR_NULL,
+ * BRAKE_ERR_IO (the board has no XCP transport; nothing changed) or
+ * BRAKE_ERR_ACCESS (an address not representable). */
+int app_xcp_start(app_t *app, const char *id, uint32_t id_len);
 
 /* One control tick at now_us (the board's time of this tick). BRAKE_OK,
  * BRAKE_ERR_NULL or BRAKE_ERR_IO (hal_tick_done failed). */

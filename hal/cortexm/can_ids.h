@@ -36,6 +36,13 @@
 #define CAN_ID_ESC_ACCEL CAN_MSGS_ID_ESC_ACCEL               /* longitudinal accelerometer (ESC) */
 #define CAN_ID_ESC_HYD_PRESSURE CAN_MSGS_ID_ESC_HYD_PRESSURE /* brake circuit pressures (ESC) */
 
+/* XCP on CAN (hal/cortexm/xcp_can.h; dbc/brake.dbc XCP_CMD, XCP_RES):
+ * classic 8-byte frames, above every control message so a calibration tool
+ * never delays one, and apart from the host links' lockstep sync frames
+ * 0x7F0 / 0x7F1 (hal/host_link.h). */
+#define CAN_ID_XCP_CMD 0x7F2u /* tool -> VCU: commands */
+#define CAN_ID_XCP_RES 0x7F3u /* VCU -> tool: responses, errors, DAQ */
+
 #define CAN_RX_ID_COUNT 8u
 /* List initialiser for a const uint32_t array of the received identifiers. */
 #define CAN_RX_ID_LIST                                                                                 \

@@ -15,6 +15,7 @@
 #include "hal.h"
 #include "startup.h"
 #include "stm32f4_regs.h"
+#include "xcp_can.h"
 
 #define CLOCK_READY_LOOPS 1000000u /* HSE and PLL lock take < 2 ms */
 #define CAN_INIT_LOOPS 1000000u    /* initialisation-mode handshake */
@@ -23,6 +24,7 @@
 #define PERMILLE_FULL 1000
 
 static can_ring_t can_rx;
+static can_ring_t xcp_rx;             /* XCP command frames (xcp_can.h), kept apart from the bus's */
 static volatile uint32_t tick_count;  /* SysTick interrupts since start */
 static uint32_t tick_seen;            /* last tick_count the loop acted on */
 static bool ticks_missed;             /* hal_tick_wait found more than one tick elapsed */
@@ -109,6 +111,11 @@ static void can_filters_init(void)
         CAN_FR2(bank) = id_b;
         used |= 1u << bank;
     }
+    /* The calibration tool's commands in a bank of their own. */
+    const uint32_t xcp_bank = (CAN_RX_ID_COUNT + 1u) / 2u;
+    CAN_FR1(xcp_bank) = CAN_ID_XCP_CMD << CAN_XIR_STID_SHIFT;
+    CAN_FR2(xcp_bank) = CAN_ID_XCP_CMD << CAN_XIR_STID_SHIFT;
+    used |= 1u << xcp_bank;
     CAN_FS1R = used;  /* 32-bit scale */
     CAN_FM1R = used;  /* identifier list, not mask */
     CAN_FFA1R = 0u;   /* FIFO 0 */
@@ -119,6 +126,7 @@ static void can_filters_init(void)
 static void can_init(void)
 {
     can_ring_init(&can_rx);
+    can_ring_init(&xcp_rx);
     RCC_APB1ENR |= RCC_APB1ENR_CAN1EN;
     CAN_MCR = CAN_MCR_INRQ | CAN_MCR_TXFP | CAN_MCR_ABOM | CAN_MCR_DBF; /* also leaves sleep */
     if (!wait_set(&CAN_MSR, CAN_MSR_INAK | CAN_MSR_SLAK, CAN_MSR_INAK, CAN_INIT_LOOPS)) {
@@ -218,7 +226,8 @@ void startup_isr_can1_rx0(void)
             f.data[i] = (uint8_t)(lo >> (8u * i));
             f.data[i + 4u] = (uint8_t)(hi >> (8u * i));
         }
-        (void)can_ring_push(&can_rx, &f); /* a full ring counts the loss */
+        /* a full ring counts the loss */
+        (void)can_ring_push(xcp_can_is_cmd(&f) ? &xcp_rx : &can_rx, &f);
         CAN_RF0R = CAN_RF0R_RFOM0;
     }
     if ((CAN_RF0R & CAN_RF0R_FOVR0) != 0u) {
@@ -422,5 +431,39 @@ int hal_fv_store(uint32_t fv)
 
 int hal_can_flush(void)
 {
+    return HAL_OK;
+}
+
+uint32_t hal_xcp_packet_max(void)
+{
+    return XCP_CAN_PACKET_MAX;
+}
+
+int hal_xcp_receive(uint8_t *pkt, uint32_t cap, uint32_t *len)
+{
+    if (pkt == NULL || len == NULL) {
+        return HAL_ERR_NULL;
+    }
+    hal_can_frame_t f;
+    if (can_ring_pop(&xcp_rx, &f) != CAN_RING_OK) {
+        return HAL_ERR_EMPTY;
+    }
+    return xcp_can_unpack(&f, pkt, cap, len);
+}
+
+int hal_xcp_send(const uint8_t *pkt, uint32_t len)
+{
+    hal_can_frame_t f;
+    const int rc = xcp_can_pack(pkt, len, &f);
+    return (rc == HAL_OK) ? hal_can_send(&f) : rc;
+}
+
+/* The VCU runs where it is linked: an object's address is its ELF address. */
+int hal_xcp_address(const void *p, uint32_t *addr)
+{
+    if (p == NULL || addr == NULL) {
+        return HAL_ERR_NULL;
+    }
+    *addr = (uint32_t)(uintptr_t)p;
     return HAL_OK;
 }

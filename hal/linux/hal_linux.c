@@ -287,6 +287,7 @@ void hal_host_close(void)
         /* nothing open */
     }
     transport = LINK_NONE;
+    hal_linux_xcp_close();
     fv_file_close(&fv_store);
 }
 

@@ -63,6 +63,9 @@ int hal_linux_lcm_take(int64_t *tick, uint32_t *new_ticks);
 
 void hal_linux_lcm_close(void);
 
+/* Close the XCP socket (hal_xcp_udp.c); harmless if none. */
+void hal_linux_xcp_close(void);
+
 /* Send the frames hal_can_send queued before the first tick, then the
  * READY sync again. HAL_OK or HAL_ERR_IO. */
 int hal_linux_can_hello(void);

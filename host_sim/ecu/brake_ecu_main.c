@@ -20,6 +20,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include <errno.h>
 #include <signal.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -41,7 +42,7 @@ static const char usage[] =
     "usage: brake_ecu [--link lcm|vcan] (--lcm-url URL | --can-if NAME) --session N [--vehicle NAME|FILE]\n"
     "                 [--strategy S] [--hydraulic M] [--rear-limit L] [--idle-s S]\n"
     "                 [--timing lockstep|realtime] [--rt-priority N] [--cpu K] [--trace-csv FILE]\n"
-    "                 [--key-file K --freshness-file F]\n"
+    "                 [--key-file K --freshness-file F] [--xcp-udp HOST:PORT]\n"
     "The brake controller as a separate ECU process over LCM or SocketCAN (started by\n"
     "sil --link lcm|vcan). Lockstep: one step per plant tick at tick x tick_us. Real time: its own\n"
     "periodic loop at tick_us on the monotonic clock, stepping with or without plant frames.\n"
@@ -54,6 +55,9 @@ static const char usage[] =
     "  --freshness-file F  with --key-file: the senders' freshness reservation, kept across runs\n"
     "                   (created if missing, locked while the ECU runs; docs/SECURITY.md);\n"
     "                   a missing or malformed K or F: one line, exit 2\n"
+    "  --xcp-udp HOST:PORT  serve a calibration tool (XCP on UDP, e.g. 127.0.0.1:5555): the controller\n"
+    "                   runs on a RAM working copy of the calibration the tool may change (each change\n"
+    "                   checked as a whole first), DAQ on the control tick; A2L: build/host/brake_ecu.a2l\n"
     "  --trace-csv FILE every step: ECU time, plant tick, error counters, timeout mask, commanded\n"
     "                   forces and actuator requests, written by a thread of its own (no I/O in\n"
     "                   the control loop) into FILE.tmp within milliseconds, renamed to FILE when\n"
@@ -62,6 +66,9 @@ static const char usage[] =
 static vehicle_load_t veh;
 static volatile sig_atomic_t stop_signal;
 
+/* The GET_ID answer: the A2L's name (tools/gen_a2l.py, build/host/brake_ecu.a2l). */
+static const char ecu_a2l_name[] = "brake_ecu";
+
 typedef struct {
     app_t app;
     bool started;
@@ -69,6 +76,11 @@ typedef struct {
     unsigned long long steps;
     uint32_t ok_frames[CAN_MSGS_RX_COUNT]; /* each received message's accepted frames at the last step */
 } run_t;
+
+/* File scope: its name is the A2L's symbol for every calibration and
+ * measurement address (the application is its first member). */
+static run_t ecu_run;
+_Static_assert(offsetof(run_t, app) == 0u, "the A2L's addresses start at ecu_run.app");
 
 static void on_signal(int sig)
 {
@@ -173,6 +185,7 @@ int main(int argc, char **argv)
     const char *trace_path = NULL;
     const char *key_file = NULL;
     const char *fv_path = NULL;
+    const char *xcp_udp = NULL;
     long long session = -1;
     long long idle_s = 10;
     long long rt_priority = RT_SCHED_PRIO_DEFAULT;
@@ -211,6 +224,8 @@ int main(int argc, char **argv)
             key_file = val;
         } else if (strcmp(opt, "--freshness-file") == 0) {
             fv_path = val;
+        } else if (strcmp(opt, "--xcp-udp") == 0) {
+            xcp_udp = val;
         } else if (strcmp(opt, "--session") == 0) {
             if (!parse_ll(val, 0, INT64_MAX, &session)) {
                 return fail("--session: not a whole number >= 0");
@@ -273,8 +288,8 @@ int main(int argc, char **argv)
     if (strategy != NULL || hydraulic != NULL || rear_limit != NULL) {
         vehicle_load_reseal(&veh);
     }
-    static run_t run;
-    if (app_init(&run.app, &veh.calib) != (int)BRAKE_OK) {
+    run_t *const run_p = &ecu_run;
+    if (app_init(&run_p->app, &veh.calib) != (int)BRAKE_OK) {
         return fail("calib: rejected (CRC or brake_ctrl_init)");
     }
     if (key_file == NULL && fv_path != NULL) {
@@ -315,10 +330,30 @@ int main(int argc, char **argv)
         snprintf(err, sizeof err, "--lcm-url: cannot open LCM at '%.200s'", url);
         return fail(err);
     }
+    if (xcp_udp != NULL) {
+        /* HOST:PORT: the last colon splits them. */
+        char host[64];
+        const char *colon = strrchr(xcp_udp, ':');
+        long long port = 0;
+        if (colon == NULL || (size_t)(colon - xcp_udp) >= sizeof host || !parse_ll(colon + 1, 1, 65535, &port)) {
+            hal_host_close();
+            return fail("--xcp-udp: not HOST:PORT (an IPv4 address and a port 1..65535)");
+        }
+        memcpy(host, xcp_udp, (size_t)(colon - xcp_udp));
+        host[colon - xcp_udp] = '\0';
+        if (hal_host_open_xcp_udp(host, (uint16_t)port, err, sizeof err) != HAL_OK) {
+            hal_host_close();
+            return fail(err);
+        }
+        if (app_xcp_start(&run_p->app, ecu_a2l_name, (uint32_t)(sizeof ecu_a2l_name - 1u)) != (int)BRAKE_OK) {
+            hal_host_close();
+            return fail("--xcp-udp: the calibration tool's pages or regions could not be set up");
+        }
+    }
     if (key_file != NULL) {
         /* Authentication starts once the transport is open: its first
          * synchronisation request goes out now. */
-        const int rc = app_secoc_start(&run.app, keys.rx, keys.tx);
+        const int rc = app_secoc_start(&run_p->app, keys.rx, keys.tx);
         memset(&keys, 0, sizeof keys);
         if (rc != (int)BRAKE_OK) {
             hal_host_close();
@@ -331,7 +366,7 @@ int main(int argc, char **argv)
         return fail(err);
     }
     (void)hal_host_timing_set(realtime, (uint32_t)idle_s); /* idle_s checked above: 1..3600 */
-    hal_host_tick_hook_set(on_tick, &run);
+    hal_host_tick_hook_set(on_tick, run_p);
     hal_host_stop_query_set(stop_asked);
     /* No SA_RESTART: a signal ends the sleep or the wait, and the loop ends cleanly. */
     struct sigaction sa;
@@ -341,16 +376,16 @@ int main(int argc, char **argv)
     (void)sigaction(SIGTERM, &sa, NULL);
     (void)sigaction(SIGINT, &sa, NULL);
 
-    (void)app_run(&run.app); /* ends with the reason in hal_host_stop_reason() */
+    (void)app_run(&run_p->app); /* ends with the reason in hal_host_stop_reason() */
     int status = run_status(idle_s);
-    const can_msgs_e2e_counters_t *c = &run.app.ecu.counters;
+    const can_msgs_e2e_counters_t *c = &run_p->app.ecu.counters;
     fprintf(stderr,
-            "brake_ecu: %llu %s; rx errors: crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", run.steps,
+            "brake_ecu: %llu %s; rx errors: crc %u, counter %u, dlc %u, timeouts %u, unknown ids %u\n", run_p->steps,
             realtime ? "periods" : "ticks", (unsigned)c->crc_errors, (unsigned)c->counter_errors,
             (unsigned)c->dlc_errors, (unsigned)c->timeouts, (unsigned)c->unknown_ids);
-    if (run.app.ecu.secoc.enabled) {
+    if (run_p->app.ecu.secoc.enabled) {
         fprintf(stderr, "brake_ecu: authenticated; frames dropped unauthenticated %u\n",
-                (unsigned)run.app.ecu.secoc.auth_errors);
+                (unsigned)run_p->app.ecu.secoc.auth_errors);
     }
     if (realtime) {
         hal_host_rt_stats_t rs;

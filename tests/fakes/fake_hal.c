@@ -21,6 +21,75 @@ void fake_hal_reset(void)
     fake_hal.fv_load_rc = HAL_OK;
     fake_hal.fv_store_rc = HAL_OK;
     fake_hal.random_rc = HAL_OK;
+    fake_hal.xcp_send_rc = HAL_OK;
+}
+
+int fake_hal_xcp_push(const uint8_t *pkt, uint32_t len)
+{
+    if (pkt == NULL) {
+        return HAL_ERR_NULL;
+    }
+    if (fake_hal.xcp_rx_count >= FAKE_HAL_XCP_MAX || len > FAKE_HAL_XCP_LEN) {
+        return HAL_ERR_BUSY;
+    }
+    for (uint32_t i = 0u; i < len; i++) {
+        fake_hal.xcp_rx[fake_hal.xcp_rx_count][i] = pkt[i];
+    }
+    fake_hal.xcp_rx_len[fake_hal.xcp_rx_count] = len;
+    fake_hal.xcp_rx_count++;
+    return HAL_OK;
+}
+
+uint32_t hal_xcp_packet_max(void)
+{
+    return fake_hal.xcp_packet_max;
+}
+
+int hal_xcp_receive(uint8_t *pkt, uint32_t cap, uint32_t *len)
+{
+    if (pkt == NULL || len == NULL) {
+        return HAL_ERR_NULL;
+    }
+    if (fake_hal.xcp_packet_max == 0u) {
+        return HAL_ERR_CHANNEL;
+    }
+    if (fake_hal.xcp_rx_next >= fake_hal.xcp_rx_count) {
+        return HAL_ERR_EMPTY;
+    }
+    const uint32_t k = fake_hal.xcp_rx_next++;
+    const uint32_t n = (fake_hal.xcp_rx_len[k] < cap) ? fake_hal.xcp_rx_len[k] : cap;
+    for (uint32_t i = 0u; i < n; i++) {
+        pkt[i] = fake_hal.xcp_rx[k][i];
+    }
+    *len = n;
+    return HAL_OK;
+}
+
+int hal_xcp_send(const uint8_t *pkt, uint32_t len)
+{
+    if (pkt == NULL) {
+        return HAL_ERR_NULL;
+    }
+    if (fake_hal.xcp_send_rc != HAL_OK) {
+        return fake_hal.xcp_send_rc;
+    }
+    if (fake_hal.xcp_tx_count < FAKE_HAL_XCP_MAX) {
+        for (uint32_t i = 0u; i < len && i < FAKE_HAL_XCP_LEN; i++) {
+            fake_hal.xcp_tx[fake_hal.xcp_tx_count][i] = pkt[i];
+        }
+        fake_hal.xcp_tx_len[fake_hal.xcp_tx_count] = len;
+    }
+    fake_hal.xcp_tx_count++;
+    return HAL_OK;
+}
+
+int hal_xcp_address(const void *p, uint32_t *addr)
+{
+    if (p == NULL || addr == NULL) {
+        return HAL_ERR_NULL;
+    }
+    *addr = (uint32_t)((uintptr_t)p & 0xFFFFFFFFu);
+    return HAL_OK;
 }
 
 int hal_random_fill(uint8_t *out, uint32_t n)

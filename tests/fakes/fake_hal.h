@@ -20,6 +20,8 @@
 #define FAKE_HAL_RX_MAX 32u   /* frames a test can queue for hal_can_receive */
 #define FAKE_HAL_TX_MAX 64u   /* frames hal_can_send records (later ones only counted) */
 #define FAKE_HAL_LOG_MAX 256u /* calls recorded in order (later ones only counted) */
+#define FAKE_HAL_XCP_MAX 16u  /* XCP packets queued for hal_xcp_receive / recorded from hal_xcp_send */
+#define FAKE_HAL_XCP_LEN 64u  /* bytes of a queued or recorded XCP packet */
 
 /* What hal_* call came, in order (fake_hal.log). */
 typedef enum {
@@ -78,6 +80,18 @@ typedef struct {
     uint32_t flush_calls;                /* hal_can_flush calls */
     uint32_t flushed_at_send;            /* send_calls at the last hal_can_flush */
     uint32_t log_count;                  /* every call, also beyond FAKE_HAL_LOG_MAX */
+    /* XCP transport: packet size (0 after reset: no transport), packets to
+     * receive (script) and sent (record, later ones only counted), and
+     * hal_xcp_address as the pointer's low 32 bits. */
+    uint32_t xcp_packet_max;
+    uint8_t xcp_rx[FAKE_HAL_XCP_MAX][FAKE_HAL_XCP_LEN];
+    uint32_t xcp_rx_len[FAKE_HAL_XCP_MAX];
+    uint32_t xcp_rx_count;
+    uint32_t xcp_rx_next;
+    int xcp_send_rc;                     /* hal_xcp_send's return (HAL_OK after reset) */
+    uint8_t xcp_tx[FAKE_HAL_XCP_MAX][FAKE_HAL_XCP_LEN];
+    uint32_t xcp_tx_len[FAKE_HAL_XCP_MAX];
+    uint32_t xcp_tx_count;               /* every hal_xcp_send that returned HAL_OK */
 } fake_hal_t;
 
 /* The one fake board (defined in fake_hal.c). */
@@ -92,6 +106,10 @@ void fake_hal_reset(void);
  * rx[0]). Returns HAL_OK, HAL_ERR_NULL or HAL_ERR_BUSY (FAKE_HAL_RX_MAX
  * frames waiting). */
 int fake_hal_rx_push(const hal_can_frame_t *f);
+
+/* Queue one XCP command packet for hal_xcp_receive. HAL_OK, HAL_ERR_NULL
+ * or HAL_ERR_BUSY (queue full or packet too long). */
+int fake_hal_xcp_push(const uint8_t *pkt, uint32_t len);
 
 /* Number of calls of kind c recorded in log (the first FAKE_HAL_LOG_MAX). */
 uint32_t fake_hal_calls(fake_hal_call_t c);

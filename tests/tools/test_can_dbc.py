@@ -28,6 +28,7 @@ E2E_SIGNALS = ("crc8", "alive_counter")
 TRAILER_SIGNALS = ("secoc_freshness", "secoc_mac")
 SYNC_MSGS = {0x7E0: "SECOC_SYNC_REQ_VCU", 0x7E1: "SECOC_SYNC_RESP_NODES", 0x7E8: "SECOC_SYNC_REQ_NODES",
              0x7E9: "SECOC_SYNC_RESP_VCU"}
+XCP_MSGS = {0x7F2: "XCP_CMD", 0x7F3: "XCP_RES"}                   # a calibration tool's XCP on CAN
 NODES_TO_VCU = ["PEDAL", "ABS", "INV_F", "INV_R", "BMS"]          # the nodes that send to the VCU
 SAMPLES = 200
 
@@ -76,8 +77,8 @@ def secoc_h(name):
 
 
 def data_messages(db):
-    """The firmware's messages: every DBC message but the synchronisation ones."""
-    return [m for m in db.messages if m.frame_id not in SYNC_MSGS]
+    """The firmware's messages: every DBC message but the synchronisation and XCP ones."""
+    return [m for m in db.messages if m.frame_id not in SYNC_MSGS and m.frame_id not in XCP_MSGS]
 
 
 def payload_signals(msg):
@@ -179,6 +180,20 @@ def test_dbc_sync_messages_layout_senders_receivers(db):
     assert sorted(resp_nodes.senders) == vcu_rx_senders and resp_nodes.receivers == {"VCU"}
     assert sorted(req_nodes.senders) == vcu_tx_receivers and req_nodes.receivers == {"VCU"}
     assert resp_vcu.senders == ["VCU"] and sorted(resp_vcu.receivers) == vcu_tx_receivers
+
+
+def test_dbc_xcp_messages_classic_8_byte_frames_at_can_ids_h(db):
+    """XCP on CAN: the tool's commands and the VCU's responses, classic frames of one packet,
+    at hal/cortexm/can_ids.h's identifiers, above every other message."""
+    assert {m.frame_id: m.name for m in db.messages if m.frame_id in XCP_MSGS} == XCP_MSGS
+    cmd, res = db.get_message_by_frame_id(0x7F2), db.get_message_by_frame_id(0x7F3)
+    assert (cmd.length, res.length) == (8, 8)
+    assert not cmd.is_fd and not res.is_fd
+    assert cmd.senders == ["XCP_TOOL"] and res.senders == ["VCU"]
+    assert max(m.frame_id for m in db.messages if m.frame_id not in XCP_MSGS) < min(XCP_MSGS)
+    ids = open(CAN_IDS_H, encoding="utf-8").read()
+    assert int(re.search(r"#define CAN_ID_XCP_CMD (0x[0-9A-F]+)u", ids).group(1), 16) == 0x7F2
+    assert int(re.search(r"#define CAN_ID_XCP_RES (0x[0-9A-F]+)u", ids).group(1), 16) == 0x7F3
 
 
 def test_diag_faults_masks_width_matches_firmware_and_table(db):

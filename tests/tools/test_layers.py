@@ -252,12 +252,17 @@ def generated_calib_outside_firmware(files):
             and not (under(i.target, "firmware") or fw_calib(i.target))]
 
 
+# The XCP slave's test also covers the VCU's XCP on CAN framing (pure, no registers).
+XCP_CAN_TEST = ("tests/firmware/test_xcp.c", {"hal/cortexm/xcp_can.h", "hal/cortexm/can_ids.h"})
+
+
 def firmware_tests_outside_layer(files):
     """Unity tests of firmware/ see firmware/ (firmware/app/ for the application loop's test),
-    tests/fakes/ and Unity: no host_sim/, no generated tables."""
+    tests/fakes/ and Unity: no host_sim/, no generated tables (XCP_CAN_TEST: one exception)."""
     return [str(i) for i in includes(files) if under(i.src, "tests/firmware") and not i.system
             and not (under(i.target, "firmware") or under(i.target, "firmware/app")
-                     or under(i.target, "tests/fakes") or i.target == "<unity>")]
+                     or under(i.target, "tests/fakes") or i.target == "<unity>"
+                     or (i.src == XCP_CAN_TEST[0] and i.target in XCP_CAN_TEST[1]))]
 
 
 def firmware_internal_outside_firmware(files):
