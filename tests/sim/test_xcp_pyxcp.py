@@ -1,0 +1,231 @@
+# SPDX-License-Identifier: MIT
+"""A calibration engineer's session against the running ECU: pyxcp (the
+master, XCP on UDP at 127.0.0.1) and the A2L tools/gen_a2l.py makes for
+build/host/brake_ecu (parsed with pya2l for every address used here), while
+`sil --link lcm --timing realtime --xcp-udp 127.0.0.1:PORT` brakes at z = 0.35
+from 80 km/h after a launch (about 20 s of real time; hydraulic mode
+independent, so the make-up is split at beta_b and the trace shows it):
+
+- GET_ID answers the A2L's name; SHORT_UPLOAD of beta_b is the calibration's
+  value (tables/ma2020.toml's 0.75);
+- DAQ on the control tick: 2 000 consecutive samples at 200 Hz, none lost
+  (the tick counter app.ticks goes up by one from sample to sample, the
+  slave's packet counter has no gap), time stamps 5 ms apart on average;
+- during the braking, a DOWNLOAD of beta_b = 0.80 (valid: above curve I's
+  front share over normal braking, 0.66 for this geometry, calib_check.c) is
+  accepted, and the ECU's own trace splits the hydraulic force at 0.80 from
+  the next step on and at 0.75 before;
+- a DOWNLOAD of beta_b = 0.60 (below curve I: calib_check refuses it) is
+  refused with ERR_OUT_OF_RANGE and nothing changes (beta_b reads 0.80, the
+  split stays 0.80 to the end);
+- an UPLOAD outside the A2L's ranges (the secret SecOC key contexts next to
+  the measured state, and address 0) is refused with ERR_ACCESS_DENIED.
+
+The hydraulic rear force is rounded up to a whole newton by the controller
+(hyd.c), so a row's split is within 1 N / (front + rear) of beta_b; rows with
+less than 200 N of hydraulic force are not judged."""
+
+from __future__ import annotations
+
+import csv
+import socket
+import struct
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from pya2l.parser import A2lParser
+from pyxcp import Master
+from pyxcp.config import create_application_from_config
+from pyxcp.transport.transport_ext import FrameCategory
+from pyxcp.types import XcpResponseError
+
+ROOT = Path(__file__).resolve().parents[2]
+SIL = ROOT / "build" / "host" / "sil"
+ECU = ROOT / "build" / "host" / "brake_ecu"
+TICK_US = 5000
+SAMPLES = 2000
+BETA_OLD = 24576   # 0.75 in Q15 (tables/ma2020.toml hydraulic.beta_b)
+BETA_NEW = 26214   # 0.80
+BETA_BAD = 19661   # 0.60, below curve I
+HYD_MIN_N = 200
+ERR_OUT_OF_RANGE = 0x22
+ERR_ACCESS_DENIED = 0x24
+# (A2L name, struct format) of each DAQ entry, in the one ODT.
+DAQ_ENTRIES = [("app.ticks", "I"), ("out.mode", "B"), ("out.force_hyd_front_N", "i"), ("out.force_hyd_rear_N", "i")]
+
+
+class DaqCollector:
+    """A pyxcp frame policy keeping the DAQ packets (and their transport counters)."""
+
+    def __init__(self) -> None:
+        self.xcp_master = None
+        self.lock = threading.Lock()
+        self.frames: list[tuple[int, bytes]] = []
+
+    def feed(self, category, counter, timestamp, payload) -> None:
+        if category == FrameCategory.DAQ:
+            with self.lock:
+                self.frames.append((int(counter), bytes(payload)))
+
+    def finalize(self) -> None:
+        pass
+
+    def count(self) -> int:
+        with self.lock:
+            return len(self.frames)
+
+
+def free_udp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def a2l_for_ecu(tmp: Path) -> tuple[str, dict[str, int], object]:
+    out = tmp / "brake_ecu.a2l"
+    r = subprocess.run([sys.executable, str(ROOT / "tools/gen_a2l.py"), "--elf", str(ECU), "--symbol", "ecu_run",
+                        "--name", "brake_ecu", "--cc", "gcc", "--out", str(out)], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    with A2lParser() as p:
+        mod = p.tree_from_a2l(out.read_bytes(), enforce_version_check=True).PROJECT.MODULE[0]
+    addr = {c.Name.Value: c.Address.Value for c in mod.CHARACTERISTIC}
+    addr |= {m.Name.Value: m.ECU_ADDRESS.Address.Value for m in mod.MEASUREMENT}
+    return mod.Name.Value, addr, mod
+
+
+def u16(b: bytes) -> int:
+    return struct.unpack("<H", b)[0]
+
+
+def connect(app, policy, deadline_s: float) -> Master:
+    end = time.monotonic() + deadline_s
+    while True:
+        x = Master("eth", config=app, policy=policy)
+        x.__enter__()
+        try:
+            x.connect()
+            return x
+        except Exception:  # the ECU is not up yet (its socket opens after start-up)
+            x.__exit__(None, None, None)
+            if time.monotonic() > end:
+                raise
+            time.sleep(0.2)
+
+
+def refused(fn, *args) -> int:
+    with pytest.raises(XcpResponseError) as e:
+        fn(*args)
+    code = e.value.get_error_code()
+    return int(getattr(code, 'value', code))
+
+
+def split(row) -> float | None:
+    f, r = int(row["force_hyd_front_N"]), int(row["force_hyd_rear_N"])
+    return f / (f + r) if f + r >= HYD_MIN_N else None
+
+
+def test_xcp_pyxcp_session_during_realtime_stop(tmp_path):
+    assert SIL.is_file() and ECU.is_file(), "build/host/sil and brake_ecu not built (make test builds them)"
+    name, addr, _ = a2l_for_ecu(tmp_path)
+    port = free_udp_port()
+    ecu_trace = tmp_path / "ecu.csv"
+    sil = subprocess.Popen([str(SIL), "--link", "lcm", "--timing", "realtime", "--rt-priority", "0", "--xcp-udp",
+                            f"127.0.0.1:{port}", "--hydraulic", "independent", "--brake-z", "0.35", "--v0-kmh", "80",
+                            "--launch", "--ramp-s", "0", "--ecu-trace-csv", str(ecu_trace),
+                            "--summary-json", str(tmp_path / "summary.json")],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    policy = DaqCollector()
+    # pyxcp's error handler off: a negative response is an XcpResponseError to check, not a retry
+    app = create_application_from_config({"General": {"disable_error_handling": True, "connect_retries": 0},
+                                           "Transport": {"Eth": {"host": "127.0.0.1", "port": port,
+                                                                 "protocol": "UDP"}}})
+    x = None
+    try:
+        x = connect(app, policy, 10.0)
+        # GET_ID: the A2L's name, uploaded from the MTA the slave sets
+        gid = x.getId(1)
+        assert x.upload(gid.length).decode() == name == "brake_ecu"
+        beta = addr["calib.beta_b_q15"]
+        assert u16(x.shortUpload(2, beta)) == BETA_OLD
+        # outside the A2L's ranges: the SecOC contexts beside the controller's state, address 0
+        assert refused(x.shortUpload, 4, addr["ctrl.mode"] - 64) in (ERR_ACCESS_DENIED,)
+        assert refused(x.shortUpload, 4, 0) == ERR_ACCESS_DENIED
+        x.setMta(addr["app.now_us"] + 4)
+        assert refused(x.upload, 4) == ERR_ACCESS_DENIED
+
+        # DAQ: one list, one ODT, time stamped, on the tick (event 0)
+        x.freeDaq()
+        x.allocDaq(1)
+        x.allocOdt(0, 1)
+        x.allocOdtEntry(0, 0, len(DAQ_ENTRIES))
+        x.setDaqPtr(0, 0, 0)
+        for n, fmt in DAQ_ENTRIES:
+            x.writeDaq(0xFF, struct.calcsize(fmt), 0, addr[n])
+        x.setDaqListMode(0x10, 0, 0, 1, 0)
+        x.startStopDaqList(0x02, 0)
+        x.startStopSynch(0x01)
+        end = time.monotonic() + 30.0
+        while policy.count() < SAMPLES + 10 and time.monotonic() < end:
+            time.sleep(0.05)
+        x.startStopSynch(0x00)
+        time.sleep(0.05)
+        frames = list(policy.frames)
+        assert len(frames) >= SAMPLES, f"{len(frames)} DAQ packets in 30 s"
+        fmt = "<BI" + "".join(f for _, f in DAQ_ENTRIES)
+        samples = [struct.unpack(fmt, p[:struct.calcsize(fmt)]) + (c,) for c, p in frames[:SAMPLES]]
+        assert all(s[0] == 0 for s in samples)                                    # ODT 0
+        ticks = [s[2] for s in samples]
+        assert ticks == list(range(ticks[0], ticks[0] + SAMPLES)), "a control tick without its sample"
+        ctrs = [s[-1] for s in samples]
+        assert all((b - a) % 65536 == 1 for a, b in zip(ctrs, ctrs[1:])), "a DAQ packet lost"
+        ts = [s[1] for s in samples]
+        diffs = [(b - a) % (1 << 32) for a, b in zip(ts, ts[1:])]
+        assert all(0 < d <= 3 * TICK_US for d in diffs), sorted(diffs)[:5] + sorted(diffs)[-5:]
+        mean = sum(diffs) / len(diffs)
+        assert abs(mean - TICK_US) <= 0.01 * TICK_US, f"mean period {mean:.1f} us"
+
+        # wait for the hydraulic make-up of the stop, then calibrate beta_b
+        end = time.monotonic() + 30.0
+        while time.monotonic() < end:
+            f = struct.unpack("<i", x.shortUpload(4, addr["out.force_hyd_front_N"]))[0]
+            r = struct.unpack("<i", x.shortUpload(4, addr["out.force_hyd_rear_N"]))[0]
+            if f + r >= 4 * HYD_MIN_N:
+                break
+            time.sleep(0.02)
+        else:
+            pytest.fail("no hydraulic braking within 30 s")
+        time.sleep(0.5)  # about 100 steps split at the old beta_b first
+        ticks_before = struct.unpack("<I", x.shortUpload(4, addr["app.ticks"]))[0]
+        x.setMta(beta)
+        x.download(struct.pack("<H", BETA_NEW))
+        ticks_after = struct.unpack("<I", x.shortUpload(4, addr["app.ticks"]))[0]
+        assert u16(x.shortUpload(2, beta)) == BETA_NEW
+        time.sleep(0.3)
+        x.setMta(beta)
+        assert refused(x.download, struct.pack("<H", BETA_BAD)) == ERR_OUT_OF_RANGE
+        assert u16(x.shortUpload(2, beta)) == BETA_NEW
+        x.disconnect()
+    finally:
+        if x is not None:
+            x.__exit__(None, None, None)
+        try:
+            out, err = sil.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            sil.kill()
+            out, err = sil.communicate()
+    assert sil.returncode == 0, err[-2000:]
+    rows = list(csv.DictReader(ecu_trace.open()))
+    # row n is the step of tick n + 1 (app.ticks counts the ticks, one trace row each)
+    before = [split(r) for r in rows[:ticks_before]]
+    after = [split(r) for r in rows[ticks_after:]]
+    before = [s for s in before if s is not None]
+    after = [s for s in after if s is not None]
+    assert len(before) > 20 and len(after) > 200
+    tol = lambda row_total: 1.0 / HYD_MIN_N  # noqa: E731  the rear's 1 N rounding over >= 200 N
+    assert all(abs(s - BETA_OLD / 32768) <= tol(0) for s in before), min(before)
+    assert all(abs(s - BETA_NEW / 32768) <= tol(0) for s in after), (min(after), max(after))
