@@ -30,7 +30,6 @@ int calpage_init(calpage_t *cp, const brake_calib_t *reference)
     }
     cp->reference = reference;
     cp->working = *reference;
-    cp->candidate = *reference;
     cp->ecu_page = CALPAGE_WORKING;
     cp->tool_page = CALPAGE_WORKING;
     cp->commits = 0u;
@@ -64,7 +63,7 @@ int calpage_write(calpage_t *cp, uint32_t off, const uint8_t *src, uint32_t n)
         return (int)BRAKE_ERR_NULL;
     }
     if (cp->tool_page != CALPAGE_WORKING || off < CALPAGE_WRITE_FIRST || off > CALPAGE_WRITE_END ||
-        n > CALPAGE_WRITE_END - off) {
+        n > CALPAGE_WRITE_END - off || n > CALPAGE_WRITE_MAX) {
         return (int)BRAKE_ERR_ACCESS;
     }
     /* A working page that no longer matches its CRC (a RAM fault) is not
@@ -73,20 +72,23 @@ int calpage_write(calpage_t *cp, uint32_t off, const uint8_t *src, uint32_t n)
         cp->refusals++;
         return (int)BRAKE_ERR_CALIB;
     }
-    cp->candidate = cp->working;
-    uint8_t *p = page_bytes_rw(&cp->candidate);
+    uint8_t old[CALPAGE_WRITE_MAX];
+    uint8_t *p = page_bytes_rw(&cp->working);
     for (uint32_t i = 0u; i < n; i++) {
+        old[i] = p[off + i];
         p[off + i] = src[i];
     }
     /* The whole page is checked, not the bytes written: a value is only
      * valid together with the others (beta_b with curve I and the caliper
      * gains, a table with its axis). */
-    if (calib_check(&cp->candidate) != BRAKE_OK) {
+    if (calib_check(&cp->working) != BRAKE_OK) {
+        for (uint32_t i = 0u; i < n; i++) {
+            p[off + i] = old[i];
+        }
         cp->refusals++;
         return (int)BRAKE_ERR_CALIB;
     }
-    cp->candidate.crc32 = calib_check_crc32(&cp->candidate);
-    cp->working = cp->candidate;
+    cp->working.crc32 = calib_check_crc32(&cp->working);
     cp->commits++;
     return (int)BRAKE_OK;
 }

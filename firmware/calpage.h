@@ -4,13 +4,15 @@
  * (the linked calibration, flash on the VCU, page CALPAGE_REFERENCE) and a
  * working page in RAM (page CALPAGE_WORKING), a copy of it made by
  * calpage_init. The controller runs on the page selected for the ECU
- * (calpage_active); the tool reads the page selected for it. A write to the
- * working page is applied to a candidate copy first, which must pass the
- * controller's own check (calib_check, as brake_ctrl_init would apply it) as
- * a whole; only then does it replace the working page, with its crc32
- * recomputed, so the application's CRC scan (app.h) keeps agreeing with it.
- * A refused write leaves the working page as it was. Called by the XCP slave
- * between control ticks, never by the step.
+ * (calpage_active); the tool reads the page selected for it. After a write
+ * to the working page the whole page must pass the controller's own check
+ * (calib_check, as brake_ctrl_init would apply it); only a page it accepts
+ * is kept, with its crc32 recomputed, so the application's CRC scan (app.h)
+ * keeps agreeing with it. A refused write leaves the working page as it was
+ * (the written bytes are put back from a copy of at most CALPAGE_WRITE_MAX
+ * bytes, instead of a second page in RAM).
+ * Called by the XCP slave between control ticks, never during a step (no
+ * interrupt reads the calibration).
  */
 #ifndef CALPAGE_H
 #define CALPAGE_H
@@ -32,11 +34,11 @@
 #define CALPAGE_WRITE_FIRST ((uint32_t)offsetof(brake_calib_t, weight_N))
 #define CALPAGE_WRITE_END ((uint32_t)offsetof(brake_calib_t, crc32))
 #define CALPAGE_BYTES ((uint32_t)sizeof(brake_calib_t))
+#define CALPAGE_WRITE_MAX 64u /* bytes one write may change (an XCP DOWNLOAD carries fewer) */
 
 typedef struct {
     const brake_calib_t *reference; /* page CALPAGE_REFERENCE */
     brake_calib_t working;          /* page CALPAGE_WORKING */
-    brake_calib_t candidate;        /* the working page with a write applied, while it is checked */
     uint8_t ecu_page;               /* CALPAGE_*: the page the controller runs on */
     uint8_t tool_page;              /* CALPAGE_*: the page the tool reads and writes */
     uint32_t commits;               /* writes accepted; only goes up */
@@ -59,8 +61,9 @@ int calpage_read(const calpage_t *cp, uint32_t off, uint8_t *dst, uint32_t n);
  * page must be the working one), checked as described above. BRAKE_OK
  * (written, crc32 recomputed), BRAKE_ERR_NULL, BRAKE_ERR_ACCESS (the tool's
  * page is the reference, or bytes outside CALPAGE_WRITE_FIRST ..
- * CALPAGE_WRITE_END: write protected) or BRAKE_ERR_CALIB (calib_check
- * refused the result; nothing changed). */
+ * CALPAGE_WRITE_END, or more than CALPAGE_WRITE_MAX: write protected) or
+ * BRAKE_ERR_CALIB (calib_check refused the result, or the working page had
+ * lost its CRC; nothing changed). */
 int calpage_write(calpage_t *cp, uint32_t off, const uint8_t *src, uint32_t n);
 
 /* Select page (CALPAGE_*) for the ECU (ecu true) and/or the tool (tool

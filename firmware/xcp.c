@@ -99,12 +99,12 @@ static int add_region(xcp_t *x, uint32_t addr, const uint8_t *ptr, uint32_t size
     return (int)BRAKE_OK;
 }
 
-int xcp_region_add(xcp_t *x, uint32_t addr, const void *ptr, uint32_t size)
+int xcp_region_add(xcp_t *x, uint32_t addr, const uint8_t *ptr, uint32_t size)
 {
     if (x == NULL || ptr == NULL) {
         return (int)BRAKE_ERR_NULL;
     }
-    return add_region(x, addr, (const uint8_t *)ptr, size, false);
+    return add_region(x, addr, ptr, size, false);
 }
 
 int xcp_cal_add(xcp_t *x, uint32_t addr, calpage_t *cp)

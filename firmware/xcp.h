@@ -162,7 +162,7 @@ void xcp_init(xcp_t *x, uint32_t packet_max, uint32_t tick_us);
 /* A read-only measurement region of size bytes at ELF address addr, the
  * bytes at ptr. BRAKE_OK, BRAKE_ERR_NULL or BRAKE_ERR_ACCESS (table full,
  * empty, or wrapping past 2^32). */
-int xcp_region_add(xcp_t *x, uint32_t addr, const void *ptr, uint32_t size);
+int xcp_region_add(xcp_t *x, uint32_t addr, const uint8_t *ptr, uint32_t size);
 
 /* The calibration region: the pages of cp at ELF address addr
  * (CALPAGE_BYTES long). BRAKE_OK, BRAKE_ERR_NULL or BRAKE_ERR_ACCESS. */

@@ -127,8 +127,9 @@ static void local_demand(app_t *app, uint32_t now_us)
     }
 }
 
-/* A region of the tool at object p's ELF address. */
-static int xcp_region(app_t *app, const void *p, uint32_t size)
+/* A region of the tool at object p's ELF address (p: a character-type view
+ * of the object, which C and MISRA rule 11.3 allow). */
+static int xcp_region(app_t *app, const uint8_t *p, uint32_t size)
 {
     uint32_t addr = 0u;
     if (hal_xcp_address(p, &addr) != HAL_OK) {
@@ -155,11 +156,11 @@ int app_xcp_start(app_t *app, const char *id, uint32_t id_len)
     if (hal_xcp_address(&app->cal.working, &cal_addr) != HAL_OK || hal_xcp_address(id, &id_addr) != HAL_OK ||
         xcp_cal_add(&app->xcp, cal_addr, &app->cal) != (int)BRAKE_OK ||
         xcp_id_set(&app->xcp, id_addr, id, id_len) != (int)BRAKE_OK ||
-        xcp_region(app, &app->out, (uint32_t)sizeof app->out) != (int)BRAKE_OK ||
-        xcp_region(app, &app->ecu.last, (uint32_t)sizeof app->ecu.last) != (int)BRAKE_OK ||
-        xcp_region(app, &app->ecu.ctrl, (uint32_t)sizeof app->ecu.ctrl) != (int)BRAKE_OK ||
-        xcp_region(app, &app->ticks, (uint32_t)sizeof app->ticks) != (int)BRAKE_OK ||
-        xcp_region(app, &app->now_us, (uint32_t)sizeof app->now_us) != (int)BRAKE_OK) {
+        xcp_region(app, (const uint8_t *)&app->out, (uint32_t)sizeof app->out) != (int)BRAKE_OK ||
+        xcp_region(app, (const uint8_t *)&app->ecu.last, (uint32_t)sizeof app->ecu.last) != (int)BRAKE_OK ||
+        xcp_region(app, (const uint8_t *)&app->ecu.ctrl, (uint32_t)sizeof app->ecu.ctrl) != (int)BRAKE_OK ||
+        xcp_region(app, (const uint8_t *)&app->ticks, (uint32_t)sizeof app->ticks) != (int)BRAKE_OK ||
+        xcp_region(app, (const uint8_t *)&app->now_us, (uint32_t)sizeof app->now_us) != (int)BRAKE_OK) {
         return (int)BRAKE_ERR_ACCESS;
     }
     /* The working page is a byte-for-byte copy, so the controller carries

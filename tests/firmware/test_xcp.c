@@ -97,7 +97,7 @@ void setUp(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, calpage_init(&cp, &ref));
     xcp_init(&x, 8u, TICK_US);
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, xcp_cal_add(&x, CAL_ADDR, &cp));
-    TEST_ASSERT_EQUAL_INT(BRAKE_OK, xcp_region_add(&x, MEAS_ADDR, meas, (uint32_t)sizeof meas));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, xcp_region_add(&x, MEAS_ADDR, (const uint8_t *)meas, (uint32_t)sizeof meas));
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, xcp_id_set(&x, ID_ADDR, id, (uint32_t)(sizeof id - 1u)));
     fake_hal_reset();
 }
@@ -284,6 +284,15 @@ static void test_calpage_write_working_crc_broken_gives_err_calib_not_resealed(v
     const uint8_t v[2] = {(uint8_t)BETA_VALID_q15, (uint8_t)(BETA_VALID_q15 >> 8)};
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calpage_write(&cp, BETA_OFF, v, 2u));
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calib_check_crc(&cp.working));
+}
+
+static void test_calpage_write_longer_than_write_max_gives_err_access_unchanged(void)
+{
+    uint8_t v[CALPAGE_WRITE_MAX + 1u];
+    (void)memcpy(v, &((const uint8_t *)&cp.working)[CALPAGE_WRITE_FIRST], sizeof v);
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_ACCESS, calpage_write(&cp, CALPAGE_WRITE_FIRST, v, (uint32_t)sizeof v));
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, calpage_write(&cp, CALPAGE_WRITE_FIRST, v, CALPAGE_WRITE_MAX));
+    TEST_ASSERT_EQUAL_MEMORY(&ref, &cp.working, sizeof ref); /* the same bytes: the same page */
 }
 
 /* ---------------------------------------------------------------- pages */
@@ -679,6 +688,7 @@ int main(void)
     RUN_TEST(test_xcp_command_download_read_only_fields_gives_write_protected);
     RUN_TEST(test_xcp_command_download_tool_on_reference_gives_write_protected);
     RUN_TEST(test_calpage_write_working_crc_broken_gives_err_calib_not_resealed);
+    RUN_TEST(test_calpage_write_longer_than_write_max_gives_err_access_unchanged);
     RUN_TEST(test_xcp_command_set_cal_page_reference_reads_reference_and_ecu_moves);
     RUN_TEST(test_xcp_command_set_cal_page_bad_page_gives_page_not_valid);
     RUN_TEST(test_xcp_command_copy_cal_page_reference_over_working_restores);

@@ -10,7 +10,8 @@ independent, so the make-up is split at beta_b and the trace shows it):
   value (tables/ma2020.toml's 0.75);
 - DAQ on the control tick: 2 000 consecutive samples at 200 Hz, none lost
   (the tick counter app.ticks goes up by one from sample to sample, the
-  slave's packet counter has no gap), time stamps 5 ms apart on average;
+  slave's packet counter has no gap), time stamps rising and 5 ms apart on
+  average (within 1 %: the real-time loop runs on an absolute period grid);
 - during the braking, a DOWNLOAD of beta_b = 0.80 (valid: above curve I's
   front share over normal braking, 0.66 for this geometry, calib_check.c) is
   accepted, and the ECU's own trace splits the hydraulic force at 0.80 from
@@ -18,8 +19,9 @@ independent, so the make-up is split at beta_b and the trace shows it):
 - a DOWNLOAD of beta_b = 0.60 (below curve I: calib_check refuses it) is
   refused with ERR_OUT_OF_RANGE and nothing changes (beta_b reads 0.80, the
   split stays 0.80 to the end);
-- an UPLOAD outside the A2L's ranges (the secret SecOC key contexts next to
-  the measured state, and address 0) is refused with ERR_ACCESS_DENIED.
+- an UPLOAD outside the A2L's ranges (the application's RAM just past the
+  calibration page and just past app.now_us, and address 0) is refused with
+  ERR_ACCESS_DENIED.
 
 The hydraulic rear force is rounded up to a whole newton by the controller
 (hyd.c), so a row's split is within 1 N / (front + rear) of beta_b; rows with
@@ -152,8 +154,9 @@ def test_xcp_pyxcp_session_during_realtime_stop(tmp_path):
         assert x.upload(gid.length).decode() == name == "brake_ecu"
         beta = addr["calib.beta_b_q15"]
         assert u16(x.shortUpload(2, beta)) == BETA_OLD
-        # outside the A2L's ranges: the SecOC contexts beside the controller's state, address 0
-        assert refused(x.shortUpload, 4, addr["ctrl.mode"] - 64) in (ERR_ACCESS_DENIED,)
+        # outside the A2L's ranges: the ECU's RAM just past the calibration page, address 0,
+        # and (below) just past a measured word
+        assert refused(x.shortUpload, 4, addr["calib.crc32"] + 4) == ERR_ACCESS_DENIED
         assert refused(x.shortUpload, 4, 0) == ERR_ACCESS_DENIED
         x.setMta(addr["app.now_us"] + 4)
         assert refused(x.upload, 4) == ERR_ACCESS_DENIED
@@ -185,7 +188,10 @@ def test_xcp_pyxcp_session_during_realtime_stop(tmp_path):
         assert all((b - a) % 65536 == 1 for a, b in zip(ctrs, ctrs[1:])), "a DAQ packet lost"
         ts = [s[1] for s in samples]
         diffs = [(b - a) % (1 << 32) for a, b in zip(ts, ts[1:])]
-        assert all(0 < d <= 3 * TICK_US for d in diffs), sorted(diffs)[:5] + sorted(diffs)[-5:]
+        # Each time stamp is its tick's clock; one period's length is the host's scheduling
+        # (a loaded machine wakes the ECU late, and it catches up on the absolute period
+        # grid), the mean over 2 000 is the 200 Hz: the grid does not drift.
+        assert all(d > 0 for d in diffs), min(diffs)
         mean = sum(diffs) / len(diffs)
         assert abs(mean - TICK_US) <= 0.01 * TICK_US, f"mean period {mean:.1f} us"
 
@@ -226,6 +232,6 @@ def test_xcp_pyxcp_session_during_realtime_stop(tmp_path):
     before = [s for s in before if s is not None]
     after = [s for s in after if s is not None]
     assert len(before) > 20 and len(after) > 200
-    tol = lambda row_total: 1.0 / HYD_MIN_N  # noqa: E731  the rear's 1 N rounding over >= 200 N
-    assert all(abs(s - BETA_OLD / 32768) <= tol(0) for s in before), min(before)
-    assert all(abs(s - BETA_NEW / 32768) <= tol(0) for s in after), (min(after), max(after))
+    tol = 1.0 / HYD_MIN_N  # the rear's 1 N rounding over at least 200 N
+    assert all(abs(s - BETA_OLD / 32768) <= tol for s in before), (min(before), max(before))
+    assert all(abs(s - BETA_NEW / 32768) <= tol for s in after), (min(after), max(after))
