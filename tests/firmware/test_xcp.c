@@ -504,6 +504,240 @@ static void test_xcp_command_get_daq_processor_info_gives_dynamic_lists(void)
     TEST_ASSERT_EQUAL_UINT8(6u, res[5]); /* unit 1 ms */
 }
 
+
+/* ---------------------------------------------------------------- the other commands and their errors */
+
+static void test_xcp_command_info_commands_give_their_fixed_answers(void)
+{
+    connect();
+    const uint8_t cm[] = {XCP_CMD_GET_COMM_MODE_INFO};
+    TEST_ASSERT_EQUAL_UINT32(8u, cmd(cm, sizeof cm));
+    TEST_ASSERT_EQUAL_HEX8(0x10u, res[7]);
+    const uint8_t sy[] = {XCP_CMD_SYNCH};
+    TEST_ASSERT_EQUAL_UINT32(2u, cmd(sy, sizeof sy));
+    assert_error(XCP_ERR_CMD_SYNCH);
+    const uint8_t pg[] = {XCP_CMD_GET_PAG_PROCESSOR_INFO};
+    TEST_ASSERT_EQUAL_UINT32(3u, cmd(pg, sizeof pg));
+    TEST_ASSERT_EQUAL_UINT8(1u, res[1]);
+    const uint8_t rs[] = {XCP_CMD_GET_DAQ_RESOLUTION_INFO};
+    TEST_ASSERT_EQUAL_UINT32(8u, cmd(rs, sizeof rs));
+    TEST_ASSERT_EQUAL_UINT8(7u, res[2]);
+    TEST_ASSERT_EQUAL_HEX8(0x34u, res[5]); /* 4-byte time stamp, 1 us */
+    const uint8_t ck[] = {XCP_CMD_GET_DAQ_CLOCK};
+    TEST_ASSERT_EQUAL_UINT32(8u, cmd(ck, sizeof ck));
+    TEST_ASSERT_EQUAL_UINT32(1234u, rd32(&res[4]));
+    const uint8_t ev[] = {XCP_CMD_GET_DAQ_EVENT_INFO, 0u, 1u, 0u};
+    (void)cmd(ev, sizeof ev);
+    assert_error(XCP_ERR_OUT_OF_RANGE);
+}
+
+static void test_xcp_command_get_segment_info_gives_page_address_size_and_pages(void)
+{
+    connect();
+    const uint8_t a[] = {XCP_CMD_GET_SEGMENT_INFO, 0u, 0u, 0u, 0u};
+    TEST_ASSERT_EQUAL_UINT32(8u, cmd(a, sizeof a));
+    TEST_ASSERT_EQUAL_HEX32(CAL_ADDR, rd32(&res[4]));
+    const uint8_t n[] = {XCP_CMD_GET_SEGMENT_INFO, 0u, 0u, 1u, 0u};
+    TEST_ASSERT_EQUAL_UINT32(8u, cmd(n, sizeof n));
+    TEST_ASSERT_EQUAL_UINT32(CALPAGE_BYTES, rd32(&res[4]));
+    const uint8_t st[] = {XCP_CMD_GET_SEGMENT_INFO, 1u, 0u, 0u, 0u};
+    TEST_ASSERT_EQUAL_UINT32(6u, cmd(st, sizeof st));
+    TEST_ASSERT_EQUAL_UINT8(CALPAGE_COUNT, res[1]);
+    const uint8_t bad_mode[] = {XCP_CMD_GET_SEGMENT_INFO, 2u, 0u, 0u, 0u};
+    (void)cmd(bad_mode, sizeof bad_mode);
+    assert_error(XCP_ERR_MODE_NOT_VALID);
+    const uint8_t bad_seg[] = {XCP_CMD_GET_SEGMENT_INFO, 0u, 1u, 0u, 0u};
+    (void)cmd(bad_seg, sizeof bad_seg);
+    assert_error(XCP_ERR_SEGMENT_NOT_VALID);
+}
+
+static void test_xcp_command_address_extension_or_bad_page_args_refused(void)
+{
+    connect();
+    const uint8_t m[8] = {XCP_CMD_SET_MTA, 0u, 0u, 1u};
+    (void)cmd(m, sizeof m);
+    assert_error(XCP_ERR_OUT_OF_RANGE);
+    const uint8_t u[8] = {XCP_CMD_SHORT_UPLOAD, 1u, 0u, 1u};
+    (void)cmd(u, sizeof u);
+    assert_error(XCP_ERR_OUT_OF_RANGE);
+    const uint8_t seg[] = {XCP_CMD_SET_CAL_PAGE, 0x01u, 1u, 0u};
+    (void)cmd(seg, sizeof seg);
+    assert_error(XCP_ERR_SEGMENT_NOT_VALID);
+    const uint8_t g1[] = {XCP_CMD_GET_CAL_PAGE, 0x01u, 1u};
+    (void)cmd(g1, sizeof g1);
+    assert_error(XCP_ERR_SEGMENT_NOT_VALID);
+    const uint8_t g2[] = {XCP_CMD_GET_CAL_PAGE, 0x03u, 0u};
+    (void)cmd(g2, sizeof g2);
+    assert_error(XCP_ERR_MODE_NOT_VALID);
+    const uint8_t cc[] = {XCP_CMD_COPY_CAL_PAGE, 1u, 1u, 0u, 0u};
+    (void)cmd(cc, sizeof cc);
+    assert_error(XCP_ERR_SEGMENT_NOT_VALID);
+    const uint8_t d[] = {XCP_CMD_DOWNLOAD, 7u, 1u, 2u, 3u, 4u, 5u, 6u}; /* 7 > MAX_CTO - 2 */
+    (void)cmd(d, sizeof d);
+    assert_error(XCP_ERR_OUT_OF_RANGE);
+}
+
+static void test_xcp_command_daq_sequence_and_range_errors(void)
+{
+    connect();
+    TEST_ASSERT_EQUAL_UINT32(1u, send3(XCP_CMD_ALLOC_DAQ, 0u, 2u, 0u, 0u));
+    (void)send3(XCP_CMD_ALLOC_DAQ, 0u, 1u, 0u, 0u); /* again without FREE_DAQ */
+    assert_error(XCP_ERR_SEQUENCE);
+    TEST_ASSERT_EQUAL_UINT32(1u, send3(XCP_CMD_ALLOC_ODT, 0u, 0u, 1u, 0u));
+    (void)send3(XCP_CMD_ALLOC_ODT, 0u, 0u, 1u, 0u); /* the same list twice */
+    assert_error(XCP_ERR_SEQUENCE);
+    (void)send3(XCP_CMD_ALLOC_ODT_ENTRY, 0u, 0u, 1u, 1u); /* no ODT 1 */
+    assert_error(XCP_ERR_OUT_OF_RANGE);
+    (void)send3(XCP_CMD_ALLOC_ODT_ENTRY, 0u, 0u, 0u, (uint8_t)(XCP_ENTRIES_MAX + 1u));
+    assert_error(XCP_ERR_MEMORY_OVERFLOW);
+    TEST_ASSERT_EQUAL_UINT32(1u, send3(XCP_CMD_ALLOC_ODT_ENTRY, 0u, 0u, 0u, 1u));
+    (void)send3(XCP_CMD_ALLOC_ODT_ENTRY, 0u, 0u, 0u, 1u); /* the same ODT twice */
+    assert_error(XCP_ERR_SEQUENCE);
+    (void)send3(XCP_CMD_ALLOC_ODT, 0u, 1u, 1u, 0u); /* ODTs after entries */
+    assert_error(XCP_ERR_SEQUENCE);
+    (void)write_daq(1u, MEAS_ADDR); /* no SET_DAQ_PTR yet */
+    assert_error(XCP_ERR_SEQUENCE);
+    (void)send3(XCP_CMD_SET_DAQ_PTR, 0u, 0u, 0u, 1u); /* no entry 1 */
+    assert_error(XCP_ERR_OUT_OF_RANGE);
+    TEST_ASSERT_EQUAL_UINT32(1u, send3(XCP_CMD_SET_DAQ_PTR, 0u, 0u, 0u, 0u));
+    uint8_t w[8] = {XCP_CMD_WRITE_DAQ, 0u, 1u, 0u}; /* a bit offset: no bit entries */
+    wr32(&w[4], MEAS_ADDR);
+    (void)cmd(w, sizeof w);
+    assert_error(XCP_ERR_OUT_OF_RANGE);
+    const uint8_t mm[8] = {XCP_CMD_SET_DAQ_LIST_MODE, 0x20u, 0u, 0u, 0u, 0u, 1u, 0u}; /* PID_OFF */
+    (void)cmd(mm, sizeof mm);
+    assert_error(XCP_ERR_MODE_NOT_VALID);
+    (void)send3(XCP_CMD_START_STOP_DAQ_LIST, 1u, 0u, 0u, 0u); /* no mode set, entry not written */
+    assert_error(XCP_ERR_DAQ_CONFIG);
+    (void)send3(XCP_CMD_START_STOP_DAQ_LIST, 3u, 0u, 0u, 0u);
+    assert_error(XCP_ERR_MODE_NOT_VALID);
+    (void)send3(XCP_CMD_START_STOP_DAQ_LIST, 1u, 5u, 0u, 0u);
+    assert_error(XCP_ERR_OUT_OF_RANGE);
+    const uint8_t sy[] = {XCP_CMD_START_STOP_SYNCH, 3u};
+    (void)cmd(sy, sizeof sy);
+    assert_error(XCP_ERR_MODE_NOT_VALID);
+    const uint8_t gm[] = {XCP_CMD_GET_DAQ_LIST_MODE, 0u, 9u, 0u};
+    (void)cmd(gm, sizeof gm);
+    assert_error(XCP_ERR_OUT_OF_RANGE);
+    const uint8_t cl[] = {XCP_CMD_CLEAR_DAQ_LIST, 0u, 9u, 0u};
+    (void)cmd(cl, sizeof cl);
+    assert_error(XCP_ERR_OUT_OF_RANGE);
+}
+
+static void test_xcp_command_running_list_refuses_reconfiguration_until_stopped(void)
+{
+    connect();
+    daq_setup(0x10u, 1u);
+    (void)send3(XCP_CMD_START_STOP_DAQ_LIST, 1u, 0u, 0u, 0u);
+    const uint8_t gm[] = {XCP_CMD_GET_DAQ_LIST_MODE, 0u, 0u, 0u};
+    TEST_ASSERT_EQUAL_UINT32(8u, cmd(gm, sizeof gm));
+    TEST_ASSERT_EQUAL_HEX8(0x50u, res[1]); /* running, time stamped */
+    (void)send3(XCP_CMD_ALLOC_DAQ, 0u, 1u, 0u, 0u);
+    assert_error(XCP_ERR_DAQ_ACTIVE);
+    (void)send3(XCP_CMD_ALLOC_ODT, 0u, 0u, 1u, 0u);
+    assert_error(XCP_ERR_DAQ_ACTIVE);
+    (void)send3(XCP_CMD_ALLOC_ODT_ENTRY, 0u, 0u, 0u, 1u);
+    assert_error(XCP_ERR_DAQ_ACTIVE);
+    (void)send3(XCP_CMD_SET_DAQ_PTR, 0u, 0u, 0u, 0u);
+    assert_error(XCP_ERR_DAQ_ACTIVE);
+    const uint8_t m[8] = {XCP_CMD_SET_DAQ_LIST_MODE, 0u, 0u, 0u, 0u, 0u, 1u, 0u};
+    (void)cmd(m, sizeof m);
+    assert_error(XCP_ERR_DAQ_ACTIVE);
+    TEST_ASSERT_EQUAL_UINT32(2u, send3(XCP_CMD_START_STOP_DAQ_LIST, 0u, 0u, 0u, 0u)); /* stop */
+    TEST_ASSERT_FALSE(xcp_daq_running(&x));
+    (void)send3(XCP_CMD_START_STOP_DAQ_LIST, 1u, 0u, 0u, 0u);
+    const uint8_t stop_all[] = {XCP_CMD_START_STOP_SYNCH, 0u};
+    TEST_ASSERT_EQUAL_UINT32(1u, cmd(stop_all, sizeof stop_all));
+    TEST_ASSERT_FALSE(xcp_daq_running(&x));
+    (void)send3(XCP_CMD_START_STOP_DAQ_LIST, 2u, 0u, 0u, 0u);
+    const uint8_t stop_sel[] = {XCP_CMD_START_STOP_SYNCH, 2u};
+    TEST_ASSERT_EQUAL_UINT32(1u, cmd(stop_sel, sizeof stop_sel));
+    TEST_ASSERT_FALSE(xcp_daq_running(&x));
+    const uint8_t cl[] = {XCP_CMD_CLEAR_DAQ_LIST, 0u, 0u, 0u};
+    TEST_ASSERT_EQUAL_UINT32(1u, cmd(cl, sizeof cl));
+    (void)send3(XCP_CMD_START_STOP_DAQ_LIST, 1u, 0u, 0u, 0u); /* cleared entries: nothing to send */
+    assert_error(XCP_ERR_DAQ_CONFIG);
+}
+
+static void test_xcp_daq_event_two_lists_and_unsent_sample_counted(void)
+{
+    connect();
+    TEST_ASSERT_EQUAL_UINT32(1u, send3(XCP_CMD_ALLOC_DAQ, 0u, 2u, 0u, 0u));
+    TEST_ASSERT_EQUAL_UINT32(1u, send3(XCP_CMD_ALLOC_ODT, 0u, 0u, 1u, 0u));
+    TEST_ASSERT_EQUAL_UINT32(1u, send3(XCP_CMD_ALLOC_ODT, 0u, 1u, 1u, 0u));
+    TEST_ASSERT_EQUAL_UINT32(1u, send3(XCP_CMD_ALLOC_ODT_ENTRY, 0u, 0u, 0u, 1u));
+    TEST_ASSERT_EQUAL_UINT32(1u, send3(XCP_CMD_ALLOC_ODT_ENTRY, 0u, 1u, 0u, 1u));
+    (void)send3(XCP_CMD_SET_DAQ_PTR, 0u, 0u, 0u, 0u);
+    TEST_ASSERT_EQUAL_UINT32(1u, write_daq(4u, MEAS_ADDR));
+    (void)send3(XCP_CMD_SET_DAQ_PTR, 0u, 1u, 0u, 0u);
+    TEST_ASSERT_EQUAL_UINT32(1u, write_daq(4u, MEAS_ADDR + 8u));
+    for (uint8_t d = 0u; d < 2u; d++) {
+        const uint8_t m[8] = {XCP_CMD_SET_DAQ_LIST_MODE, 0u, d, 0u, 0u, 0u, 1u, 0u};
+        TEST_ASSERT_EQUAL_UINT32(1u, cmd(m, sizeof m));
+        TEST_ASSERT_EQUAL_UINT32(2u, send3(XCP_CMD_START_STOP_DAQ_LIST, 1u, d, 0u, 0u));
+        TEST_ASSERT_EQUAL_UINT8(d, res[1]); /* FIRST_PID: the list's absolute ODT number */
+    }
+    uint8_t dto[XCP_PACKET_MAX];
+    xcp_daq_event(&x, 0u);
+    TEST_ASSERT_EQUAL_UINT32(5u, xcp_daq_next(&x, dto));
+    TEST_ASSERT_EQUAL_UINT8(0u, dto[0]);
+    TEST_ASSERT_EQUAL_UINT32(11u, rd32(&dto[1]));
+    xcp_daq_event(&x, TICK_US); /* list 1's DTO of the first sample never went */
+    TEST_ASSERT_EQUAL_UINT32(1u, x.overruns);
+    TEST_ASSERT_EQUAL_UINT32(5u, xcp_daq_next(&x, dto));
+    TEST_ASSERT_EQUAL_UINT32(5u, xcp_daq_next(&x, dto));
+    TEST_ASSERT_EQUAL_UINT8(1u, dto[0]);
+    TEST_ASSERT_EQUAL_UINT32(33u, rd32(&dto[1]));
+    TEST_ASSERT_EQUAL_UINT32(0u, xcp_daq_next(&x, dto));
+}
+
+static void test_xcp_region_and_null_arguments_refused(void)
+{
+    xcp_t y;
+    xcp_init(&y, 8u, TICK_US);
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_ACCESS, xcp_region_add(&y, 0u, (const uint8_t *)meas, 0u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_ACCESS, xcp_region_add(&y, 0xFFFFFFF0u, (const uint8_t *)meas, 16u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, xcp_region_add(&y, 0u, NULL, 4u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, xcp_region_add(NULL, 0u, (const uint8_t *)meas, 4u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, xcp_cal_add(&y, 0u, NULL));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, xcp_id_set(&y, 0u, NULL, 1u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_ACCESS, xcp_cal_add(&x, CAL_ADDR + 0x100000u, &cp)); /* a second one */
+    for (uint32_t i = 0u; i < XCP_REGIONS_MAX; i++) {
+        TEST_ASSERT_EQUAL_INT(BRAKE_OK, xcp_region_add(&y, i * 16u, (const uint8_t *)meas, 16u));
+    }
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_ACCESS, xcp_region_add(&y, 0x1000u, (const uint8_t *)meas, 16u));
+    xcp_init(NULL, 8u, TICK_US);
+    xcp_daq_event(NULL, 0u);
+    xcp_daq_abort(NULL);
+    TEST_ASSERT_FALSE(xcp_daq_running(NULL));
+    uint8_t dto[XCP_PACKET_MAX];
+    TEST_ASSERT_EQUAL_UINT32(0u, xcp_daq_next(NULL, dto));
+    const uint8_t c[] = {XCP_CMD_CONNECT, 0u};
+    TEST_ASSERT_EQUAL_UINT32(0u, xcp_command(NULL, c, sizeof c, 0u, res));
+    TEST_ASSERT_EQUAL_UINT32(0u, xcp_command(&x, c, 0u, 0u, res));
+    TEST_ASSERT_EQUAL_UINT32(0u, xcp_command(&x, c, 9u, 0u, res)); /* longer than MAX_CTO */
+    TEST_ASSERT_NULL(calpage_active(NULL));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, calpage_init(NULL, &ref));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, calpage_read(&cp, 0u, NULL, 1u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, calpage_write(&cp, 0u, NULL, 1u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, calpage_select(NULL, true, true, 0u));
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, calpage_copy(NULL, 1u, 0u));
+}
+
+static void test_calpage_init_bad_reference_gives_err_calib(void)
+{
+    calpage_t c2;
+    brake_calib_t bad = ref;
+    bad.crc32 ^= 1u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calpage_init(&c2, &bad));
+    bad = ref;
+    bad.beta_b_q15 = 0u;
+    bad.crc32 = calib_check_crc32(&bad);
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calpage_init(&c2, &bad));
+    uint8_t b[2];
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calpage_read(&cp, CALPAGE_BYTES - 1u, b, 2u));
+}
+
 /* ---------------------------------------------------------------- the application */
 
 static void app_started(void)
@@ -702,6 +936,14 @@ int main(void)
     RUN_TEST(test_xcp_command_alloc_odt_before_alloc_daq_gives_out_of_range);
     RUN_TEST(test_xcp_command_set_daq_list_mode_other_event_gives_out_of_range);
     RUN_TEST(test_xcp_command_get_daq_processor_info_gives_dynamic_lists);
+    RUN_TEST(test_xcp_command_info_commands_give_their_fixed_answers);
+    RUN_TEST(test_xcp_command_get_segment_info_gives_page_address_size_and_pages);
+    RUN_TEST(test_xcp_command_address_extension_or_bad_page_args_refused);
+    RUN_TEST(test_xcp_command_daq_sequence_and_range_errors);
+    RUN_TEST(test_xcp_command_running_list_refuses_reconfiguration_until_stopped);
+    RUN_TEST(test_xcp_daq_event_two_lists_and_unsent_sample_counted);
+    RUN_TEST(test_xcp_region_and_null_arguments_refused);
+    RUN_TEST(test_calpage_init_bad_reference_gives_err_calib);
     RUN_TEST(test_app_xcp_start_no_transport_gives_err_io_calib_unchanged);
     RUN_TEST(test_app_xcp_start_controller_runs_on_working_page);
     RUN_TEST(test_app_tick_xcp_download_takes_effect_scan_stays_good);
