@@ -235,3 +235,32 @@ def test_xcp_pyxcp_session_during_realtime_stop(tmp_path):
     tol = 1.0 / HYD_MIN_N  # the rear's 1 N rounding over at least 200 N
     assert all(abs(s - BETA_OLD / 32768) <= tol for s in before), (min(before), max(before))
     assert all(abs(s - BETA_NEW / 32768) <= tol for s in after), (min(after), max(after))
+
+
+@pytest.mark.parametrize("value,line", [
+    ("127.0.0.1", "brake_ecu: --xcp-udp: not HOST:PORT (an IPv4 address and a port 1..65535)"),
+    ("127.0.0.1:0", "brake_ecu: --xcp-udp: not HOST:PORT (an IPv4 address and a port 1..65535)"),
+    ("localhost:5555", "brake_ecu: --xcp-udp: 'localhost' is not an IPv4 address"),
+])
+def test_brake_ecu_bad_xcp_udp_one_line_exit_2(value, line):
+    r = subprocess.run([str(ECU), "--session", "1", "--lcm-url", "udpm://239.255.76.67:7667?ttl=0", "--xcp-udp", value],
+                       capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines() == [line]
+
+
+def test_brake_ecu_xcp_udp_port_in_use_one_line_exit_2():
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+        r = subprocess.run([str(ECU), "--session", "1", "--lcm-url", "udpm://239.255.76.67:7667?ttl=0", "--xcp-udp",
+                            f"127.0.0.1:{port}"], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"brake_ecu: --xcp-udp: bind 127.0.0.1:{port}: "), lines
+
+
+def test_sil_xcp_udp_without_ecu_link_one_line_exit_2():
+    r = subprocess.run([str(SIL), "--xcp-udp", "127.0.0.1:5555"], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines() == ["sil: --xcp-udp: needs --link lcm or --link vcan (the ECU process serves it)"]
