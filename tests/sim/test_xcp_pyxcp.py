@@ -8,10 +8,12 @@ independent, so the make-up is split at beta_b and the trace shows it):
 
 - GET_ID answers the A2L's name; SHORT_UPLOAD of beta_b is the calibration's
   value (tables/ma2020.toml's 0.75);
-- DAQ on the control tick: 2 000 consecutive samples at 200 Hz, none lost
-  (the tick counter app.ticks goes up by one from sample to sample, the
-  slave's packet counter has no gap), time stamps rising and 5 ms apart on
-  average (within 1 %: the real-time loop runs on an absolute period grid);
+- DAQ on the control tick, set up and decoded by pyxcp's own DAQ processor
+  (DaqOnlinePolicy, as its recorders use it): 2 000 consecutive samples at
+  200 Hz, none lost (the tick counter app.ticks goes up by one from sample
+  to sample, the slave's packet counter has no gap), time stamps rising and
+  5 ms apart on average (within 1 %: the real-time loop runs on an absolute
+  period grid);
 - during the braking, a DOWNLOAD of beta_b = 0.80 (valid: above curve I's
   front share over normal braking, 0.66 for this geometry, calib_check.c) is
   accepted, and the ECU's own trace splits the hydraulic force at 0.80 from
@@ -41,7 +43,8 @@ from pathlib import Path
 import pytest
 from pya2l.parser import A2lParser
 from pyxcp import Master
-from pyxcp.config import create_application_from_config
+from pyxcp.config import create_application_from_config, reset_application, set_application
+from pyxcp.daq_stim import DaqList, DaqOnlinePolicy
 from pyxcp.transport.transport_ext import FrameCategory
 from pyxcp.types import XcpResponseError
 
@@ -56,29 +59,57 @@ BETA_BAD = 19661   # 0.60, below curve I
 HYD_MIN_N = 200
 ERR_OUT_OF_RANGE = 0x22
 ERR_ACCESS_DENIED = 0x24
-# (A2L name, struct format) of each DAQ entry, in the one ODT.
-DAQ_ENTRIES = [("app.ticks", "I"), ("out.mode", "B"), ("out.force_hyd_front_N", "i"), ("out.force_hyd_rear_N", "i")]
+# (A2L name, pyxcp type) of each measured signal of the one DAQ list.
+DAQ_SIGNALS = [("app.ticks", "U32"), ("out.mode", "U8"), ("out.force_hyd_front_N", "I32"),
+               ("out.force_hyd_rear_N", "I32"), ("out.z_q15", "I32"), ("ctrl.regen.front_mNm", "I32")]
 
 
-class DaqCollector:
-    """A pyxcp frame policy keeping the DAQ packets (and their transport counters)."""
+class TickRecorder(DaqOnlinePolicy):
+    """pyxcp's own DAQ processor (the one its recorders use): it lays the list out in ODTs,
+    programs the slave (FREE_DAQ .. START_STOP_SYNCH) and decodes every sample."""
 
-    def __init__(self) -> None:
-        self.xcp_master = None
+    def __init__(self, daq_lists) -> None:
+        super().__init__(daq_lists)
         self.lock = threading.Lock()
-        self.frames: list[tuple[int, bytes]] = []
+        self.rows: list[tuple[int, dict[str, int]]] = []
+
+    def on_daq_list(self, daq_list, timestamp0, timestamp1, payload) -> None:
+        names = [h[0] for h in self.daq_lists[daq_list].headers]
+        with self.lock:
+            self.rows.append((int(timestamp1), dict(zip(names, payload))))
+
+    def count(self) -> int:
+        with self.lock:
+            return len(self.rows)
+
+
+class CounterTap:
+    """The transport's frame policy: records each DAQ packet's XCP on Ethernet counter (a gap
+    is a lost packet) and hands every frame on to pyxcp's DAQ processor."""
+
+    def __init__(self, delegate) -> None:
+        self.delegate = delegate
+        self.lock = threading.Lock()
+        self.daq_counters: list[int] = []
+        self._master = None
+
+    @property
+    def xcp_master(self):
+        return self._master
+
+    @xcp_master.setter
+    def xcp_master(self, value) -> None:
+        self._master = value
+        self.delegate.xcp_master = value
 
     def feed(self, category, counter, timestamp, payload) -> None:
         if category == FrameCategory.DAQ:
             with self.lock:
-                self.frames.append((int(counter), bytes(payload)))
+                self.daq_counters.append(int(counter))
+        self.delegate.feed(category, counter, timestamp, payload)
 
     def finalize(self) -> None:
-        pass
-
-    def count(self) -> int:
-        with self.lock:
-            return len(self.frames)
+        self.delegate.finalize()
 
 
 def free_udp_port() -> int:
@@ -123,7 +154,7 @@ def refused(fn, *args) -> int:
     with pytest.raises(XcpResponseError) as e:
         fn(*args)
     code = e.value.get_error_code()
-    return int(getattr(code, 'value', code))
+    return int(getattr(code, "value", code))
 
 
 def split(row) -> float | None:
@@ -141,14 +172,18 @@ def test_xcp_pyxcp_session_during_realtime_stop(tmp_path):
                             "--launch", "--ramp-s", "0", "--ecu-trace-csv", str(ecu_trace),
                             "--summary-json", str(tmp_path / "summary.json")],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    policy = DaqCollector()
     # pyxcp's error handler off: a negative response is an XcpResponseError to check, not a retry
     app = create_application_from_config({"General": {"disable_error_handling": True, "connect_retries": 0},
                                            "Transport": {"Eth": {"host": "127.0.0.1", "port": port,
                                                                  "protocol": "UDP"}}})
+    set_application(app)  # pyxcp's DAQ processor takes its settings from the application
+    recorder = TickRecorder([DaqList(name="tick", event_num=0, stim=False, enable_timestamps=True,
+                                     measurements=[(n, addr[n], 0, t) for n, t in DAQ_SIGNALS],
+                                     priority=0, prescaler=1)])
+    tap = CounterTap(recorder)
     x = None
     try:
-        x = connect(app, policy, 10.0)
+        x = connect(app, tap, 10.0)
         # GET_ID: the A2L's name, uploaded from the MTA the slave sets
         gid = x.getId(1)
         assert x.upload(gid.length).decode() == name == "brake_ecu"
@@ -161,39 +196,30 @@ def test_xcp_pyxcp_session_during_realtime_stop(tmp_path):
         x.setMta(addr["app.now_us"] + 4)
         assert refused(x.upload, 4) == ERR_ACCESS_DENIED
 
-        # DAQ: one list, one ODT, time stamped, on the tick (event 0)
-        x.freeDaq()
-        x.allocDaq(1)
-        x.allocOdt(0, 1)
-        x.allocOdtEntry(0, 0, len(DAQ_ENTRIES))
-        x.setDaqPtr(0, 0, 0)
-        for n, fmt in DAQ_ENTRIES:
-            x.writeDaq(0xFF, struct.calcsize(fmt), 0, addr[n])
-        x.setDaqListMode(0x10, 0, 0, 1, 0)
-        x.startStopDaqList(0x02, 0)
-        x.startStopSynch(0x01)
+        # DAQ with pyxcp's own processor: one time-stamped list on the tick (event 0)
+        recorder.setup(write_multiple=False)
+        recorder.start()
         end = time.monotonic() + 30.0
-        while policy.count() < SAMPLES + 10 and time.monotonic() < end:
+        while recorder.count() < SAMPLES + 10 and time.monotonic() < end:
             time.sleep(0.05)
-        x.startStopSynch(0x00)
+        recorder.stop()
         time.sleep(0.05)
-        frames = list(policy.frames)
-        assert len(frames) >= SAMPLES, f"{len(frames)} DAQ packets in 30 s"
-        fmt = "<BI" + "".join(f for _, f in DAQ_ENTRIES)
-        samples = [struct.unpack(fmt, p[:struct.calcsize(fmt)]) + (c,) for c, p in frames[:SAMPLES]]
-        assert all(s[0] == 0 for s in samples)                                    # ODT 0
-        ticks = [s[2] for s in samples]
+        rows = list(recorder.rows)
+        assert len(rows) >= SAMPLES, f"{len(rows)} DAQ samples in 30 s"
+        rows = rows[:SAMPLES]
+        ticks = [r[1]["app.ticks"] for r in rows]
         assert ticks == list(range(ticks[0], ticks[0] + SAMPLES)), "a control tick without its sample"
-        ctrs = [s[-1] for s in samples]
-        assert all((b - a) % 65536 == 1 for a, b in zip(ctrs, ctrs[1:])), "a DAQ packet lost"
-        ts = [s[1] for s in samples]
-        diffs = [(b - a) % (1 << 32) for a, b in zip(ts, ts[1:])]
-        # Each time stamp is its tick's clock; one period's length is the host's scheduling
-        # (a loaded machine wakes the ECU late, and it catches up on the absolute period
-        # grid), the mean over 2 000 is the 200 Hz: the grid does not drift.
+        ctrs = tap.daq_counters[:SAMPLES]
+        assert len(ctrs) == SAMPLES and all((b - a) % 65536 == 1 for a, b in zip(ctrs, ctrs[1:])), \
+            "a DAQ packet lost"
+        # The slave's time stamps (pyxcp gives them in ns): each its tick's clock. One period's
+        # length is the host's scheduling (a loaded machine wakes the ECU late, and it catches up
+        # on the absolute period grid); the mean over 2 000 is the 200 Hz: the grid does not drift.
+        ts = [r[0] for r in rows]
+        diffs = [b - a for a, b in zip(ts, ts[1:])]
         assert all(d > 0 for d in diffs), min(diffs)
-        mean = sum(diffs) / len(diffs)
-        assert abs(mean - TICK_US) <= 0.01 * TICK_US, f"mean period {mean:.1f} us"
+        mean_us = sum(diffs) / len(diffs) / 1000.0
+        assert abs(mean_us - TICK_US) <= 0.01 * TICK_US, f"mean period {mean_us:.1f} us"
 
         # wait for the hydraulic make-up of the stop, then calibrate beta_b
         end = time.monotonic() + 30.0
@@ -216,9 +242,11 @@ def test_xcp_pyxcp_session_during_realtime_stop(tmp_path):
         assert refused(x.download, struct.pack("<H", BETA_BAD)) == ERR_OUT_OF_RANGE
         assert u16(x.shortUpload(2, beta)) == BETA_NEW
         x.disconnect()
+        recorder.finalize()
     finally:
         if x is not None:
             x.__exit__(None, None, None)
+        reset_application()
         try:
             out, err = sil.communicate(timeout=60)
         except subprocess.TimeoutExpired:
