@@ -61,7 +61,8 @@ def test_dbc_has_18_secured_messages_sync_messages_not_keyed():
     assert len(NAMES) == 18 and "DRIVER_DEMAND" in NAMES and "ESC_HYD_PRESSURE" in NAMES
     assert list(secoc_keys.messages(DBC)) == NAMES
     assert {m.name for m in MESSAGES} - set(NAMES) == {"SECOC_SYNC_REQ_VCU", "SECOC_SYNC_RESP_NODES",
-                                                        "SECOC_SYNC_REQ_NODES", "SECOC_SYNC_RESP_VCU"}
+                                                        "SECOC_SYNC_REQ_NODES", "SECOC_SYNC_RESP_VCU",
+                                                        "XCP_CMD", "XCP_RES"}  # a calibration tool's, classic
 
 
 @pytest.mark.parametrize("what,edits,error", [
