@@ -14,6 +14,11 @@
 void regen_init(const brake_calib_t *calib, regen_state_t *r)
 {
     *r = (regen_state_t){0};
+    regen_set_calib(calib, r);
+}
+
+void regen_set_calib(const brake_calib_t *calib, regen_state_t *r)
+{
     r->rampout_k_front = limit_rampout_k(calib, calib->gear_ratio_front_milli);
     r->rampout_k_rear = limit_rampout_k(calib, calib->gear_ratio_rear_milli);
 }

@@ -29,6 +29,10 @@ typedef struct {
  * state starts at zero. Called by brake_ctrl_init() after calib_check(). */
 void regen_init(const brake_calib_t *calib, regen_state_t *r);
 
+/* Only r's per-calibration constants, the slew state kept: a calibration
+ * changed while running (brake_ctrl_calib_set, a calibration tool's write). */
+void regen_set_calib(const brake_calib_t *calib, regen_state_t *r);
+
 /* t->lim from the inputs: limit_regen() with the battery's charge power,
  * capped per axle by what the slew can still ramp out before regen cut-off
  * at the tick's deceleration (limit_rampout_cap_mNm: the larger of the

@@ -104,6 +104,8 @@ static const char usage[] =
     "                      One run at a time per folder\n"
     "  --ecu-trace-csv F   for --link lcm|vcan: the ECU's own per-step record (brake_ecu\n"
     "                      --trace-csv: F.tmp flushed per row, F when the ECU ends)\n"
+    "  --xcp-udp HOST:PORT for --link lcm|vcan: the ECU serves a calibration tool there (brake_ecu\n"
+    "                      --xcp-udp: XCP on UDP, A2L build/host/brake_ecu.a2l)\n"
     "  --ecu PATH          ECU program for --link lcm|vcan (default: brake_ecu beside sil)\n"
     "  --lcm-url URL       LCM URL for --link lcm (default udpm://239.255.76.67:PORT?ttl=0)\n"
     "  --can-if NAME       SocketCAN interface for --link vcan (default vcan0)\n"
@@ -280,6 +282,7 @@ static int cli_body(int argc, char **argv)
     bool str_seen[OPT_TABLE_MAX] = {false};
     bool num_seen[OPT_TABLE_MAX] = {false};
     bool grade_given = false;
+    const char *xcp_udp = NULL;
 
     for (int i = 1; i < argc; i++) {
         const char *opt = argv[i];
@@ -316,11 +319,11 @@ static int cli_body(int argc, char **argv)
                                   "--hydraulic", "--link", "--ecu", "--lcm-url", "--link-fault",
                                   "--can-if", "--rear-limit", "--timing", "--ecu-trace-csv", "--ctrl-trace-csv",
                                   "--rt-priority", "--ecu-cpu", "--key-file", "--freshness-dir",
-                                  "--trace-mf4"};
+                                  "--trace-mf4", "--xcp-udp"};
         const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path, &hydraulic,
                                   &link, &ecu_path, &lcm_url, &fault_spec, &can_if, &rear_limit, &timing_name,
                                   &ecu_trace, &ctrl_trace_path, &rt_priority_s, &ecu_cpu_s, &key_file,
-                                  &fv_dir, &mf4_path};
+                                  &fv_dir, &mf4_path, &xcp_udp};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
                                   "--trace-every", "--ramp-s", "--mu-left", "--mu-right", "--battery-temp-c",
                                   "--motor-temp-c", "--mass-scale"};
@@ -423,6 +426,9 @@ static int cli_body(int argc, char **argv)
     }
     if (ecu_trace != NULL && !ecu_link) {
         return fail("--ecu-trace-csv: needs --link lcm or --link vcan");
+    }
+    if (xcp_udp != NULL && !ecu_link) {
+        return fail("--xcp-udp: needs --link lcm or --link vcan (the ECU process serves it)");
     }
     long rt_priority = RT_SCHED_PRIO_DEFAULT;
     long ecu_cpu = RT_SCHED_NO_CPU;
@@ -724,6 +730,10 @@ static int cli_body(int argc, char **argv)
                 extra[ne++] = "--cpu";
                 extra[ne++] = cpu_arg;
             }
+        }
+        if (xcp_udp != NULL) {
+            extra[ne++] = "--xcp-udp";
+            extra[ne++] = xcp_udp;
         }
         if (key_file != NULL) {
             extra[ne++] = "--key-file";

@@ -724,6 +724,23 @@ static void test_brake_ctrl_step_extreme_inputs_stay_in_range(void)
     }
 }
 
+/* A calibration changed while running (a calibration tool's write): the
+ * regen stage's ramp-out factors follow its ratios, the slew state stays. */
+static void test_brake_ctrl_calib_set_new_ratio_updates_rampout_keeps_slew(void)
+{
+    set_inputs(16667, 3277);
+    run_ticks(3);
+    const int32_t slew_front_mNm = st.regen.front_mNm;
+    static brake_calib_t cal2;
+    cal2 = cal;
+    cal2.gear_ratio_front_milli = cal.gear_ratio_front_milli + 500;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_calib_set(&st, &cal2));
+    TEST_ASSERT_EQUAL_INT32(limit_rampout_k(&cal2, cal2.gear_ratio_front_milli), st.regen.rampout_k_front);
+    TEST_ASSERT_TRUE(st.regen.rampout_k_front != limit_rampout_k(&cal, cal.gear_ratio_front_milli));
+    TEST_ASSERT_EQUAL_INT32(slew_front_mNm, st.regen.front_mNm);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_calib_set(&st, &cal));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -735,6 +752,7 @@ int main(void)
     RUN_TEST(test_brake_ctrl_step_null_args_give_safe_outputs);
     RUN_TEST(test_brake_ctrl_step_low_z_at_speed_settles_to_pure_regen);
     RUN_TEST(test_brake_ctrl_step_first_tick_regen_follows_demand_no_hydraulics);
+    RUN_TEST(test_brake_ctrl_calib_set_new_ratio_updates_rampout_keeps_slew);
     RUN_TEST(test_brake_ctrl_step_regen_after_hydraulics_slewed_hydraulic_makes_up);
     RUN_TEST(test_brake_ctrl_step_emergency_zero_regen_beta_split_at_once);
     RUN_TEST(test_brake_ctrl_step_emergency_hysteresis_keeps_regen_off);
