@@ -130,7 +130,13 @@ int32_t distrib_rear_max_N(int32_t force_front_N, int32_t front_share_q15, int32
     const int64_t tol = fxp_max_i32(tol_N, 0);
     const int64_t num = (front + tol) * (FXP_Q15_ONE - s);
     /* a 32-bit division when it fits (judged many times a tick): the same quotient */
-    const int64_t r = (num <= (int64_t)INT32_MAX) ? (int64_t)((int32_t)num / s) : (num / s);
+    int64_t r;
+    if (num <= (int64_t)INT32_MAX) {
+        const int32_t q = (int32_t)num / s;
+        r = q;
+    } else {
+        r = num / s;
+    }
     return fxp_sat_i32(r + tol);
 }
 

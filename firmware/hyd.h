@@ -53,8 +53,8 @@ static inline int32_t hyd_force_N(int32_t p_kPa, int32_t gain_mN_per_kPa, hyd_ro
         const int64_t up_mN = (round == HYD_ROUND_UP) ? ((int64_t)HYD_MN_PER_N - 1) : 0;
         const int64_t num = ((int64_t)p_kPa * gain_mN_per_kPa) + up_mN;
         /* a 32-bit division (by a constant) when it fits: the same quotient */
-        force_N = (num >= (int64_t)INT32_MIN && num <= (int64_t)INT32_MAX) ? ((int32_t)num / HYD_MN_PER_N)
-                                                                            : fxp_sat_i32(num / HYD_MN_PER_N);
+        force_N = ((num >= (int64_t)INT32_MIN) && (num <= (int64_t)INT32_MAX)) ? ((int32_t)num / HYD_MN_PER_N)
+                                                                                : fxp_sat_i32(num / HYD_MN_PER_N);
     }
     return force_N;
 }
@@ -70,8 +70,8 @@ static inline int32_t hyd_pressure_kPa(int32_t force_N, int32_t gain_mN_per_kPa,
         const int64_t up = (round == HYD_ROUND_UP) ? ((int64_t)gain_mN_per_kPa - 1) : 0;
         const int64_t num = ((int64_t)force_N * HYD_MN_PER_N) + up;
         /* a 32-bit division when it fits: the same quotient */
-        p_kPa = (num >= (int64_t)INT32_MIN && num <= (int64_t)INT32_MAX) ? ((int32_t)num / gain_mN_per_kPa)
-                                                                          : fxp_sat_i32(num / gain_mN_per_kPa);
+        p_kPa = ((num >= (int64_t)INT32_MIN) && (num <= (int64_t)INT32_MAX)) ? ((int32_t)num / gain_mN_per_kPa)
+                                                                              : fxp_sat_i32(num / gain_mN_per_kPa);
     }
     return p_kPa;
 }

@@ -28,8 +28,7 @@ void regen_set_calib(const brake_calib_t *calib, regen_state_t *r)
  * friction brake). */
 static int32_t rampout_decel_mmps2(const brake_tick_t *t)
 {
-    const int32_t demanded_mmps2 =
-        (int32_t)(((int64_t)fxp_max_i32(t->dem.z_q15, 0) * BRAKE_GRAVITY_mmps2) >> FXP_Q15_SHIFT);
+    const int32_t demanded_mmps2 = fxp_q15_mul_floor_pos(BRAKE_GRAVITY_mmps2, fxp_max_i32(t->dem.z_q15, 0));
     const int32_t measured_mmps2 =
         (t->accel_mmps2 == BRAKE_ACCEL_UNKNOWN_mmps2) ? 0 : fxp_sat_i32(-(int64_t)t->accel_mmps2);
     return fxp_max_i32(demanded_mmps2, measured_mmps2);

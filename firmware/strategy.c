@@ -22,7 +22,8 @@ static int64_t r13h_k_max_q15(const brake_calib_t *calib, int32_t z)
     /* z <= 1.0, so over x 1.0 <= 2^30: a 32-bit division (called many
      * times a tick through the guard) */
     const int32_t over = fxp_clamp_i32(z - STRATEGY_R13H_Z_MIN_q15, 0, FXP_Q15_ONE);
-    return STRATEGY_R13H_K_MIN_q15 + (int64_t)((over * FXP_Q15_ONE) / coeff);
+    const int32_t above_q15 = (over * FXP_Q15_ONE) / coeff;
+    return STRATEGY_R13H_K_MIN_q15 + (int64_t)above_q15;
 }
 
 int32_t strategy_front_max_N(const brake_calib_t *calib, int32_t z_q15)
