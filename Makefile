@@ -19,7 +19,11 @@ UNITY_DIR  ?= $(BUILD)/unity
 
 CSTD   := -std=c11
 WARN   := -Wall -Wextra -Werror -Wconversion -Wsign-conversion -Wshadow -Wstrict-prototypes
-OPT_host := -O2 -g
+# Host objects carry both machine code and GCC's LTO form (-ffat-lto-objects):
+# every link works as before, and sil and bench link with LTO (HOST_LTO_LINK)
+# so the controller's small fixed-point helpers inline into the SIL's loop.
+OPT_host := -O2 -g -flto=auto -ffat-lto-objects
+HOST_LTO_LINK := -flto=auto -O2
 OPT_asan := -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
 LDFLAGS_host :=
 LDFLAGS_asan := -fsanitize=address,undefined
@@ -171,10 +175,10 @@ $(foreach v,$(APP_TEST_VARIANTS),$(BUILD)/$(v)/test/sim/test_can_raw): $(BUILD)/
 HOST_OBJS := $(call obj,host,$(FW_SRCS) $(GEN_CALIB_SRCS) $(GEN_HOST_SRCS) $(HOST_LIB_SRCS))
 
 $(BUILD)/host/sil: $(BUILD)/host/obj/host_sim/sil_main.o $(HOST_OBJS)
-	$(call step,LD,$@)$(CC) $^ -lm $(SIL_LDLIBS) -o $@
+	$(call step,LD,$@)$(CC) $(HOST_LTO_LINK) $^ -lm $(SIL_LDLIBS) -o $@
 
 $(BUILD)/host/bench: $(BUILD)/host/obj/host_sim/bench_main.o $(HOST_OBJS)
-	$(call step,LD,$@)$(CC) $^ -lm -o $@
+	$(call step,LD,$@)$(CC) $(HOST_LTO_LINK) $^ -lm -o $@
 
 HAL_LINUX_OBJS := $(call obj,host,$(wildcard hal/linux/*.c))
 

@@ -58,6 +58,39 @@ static void magic_formula_with_slope(const plant_params_t *p, double k, double *
     *slope = cos(arg) * p->tyre_C / (1.0 + phi * phi) * dphi;
 }
 
+static bool mf_memo_hit(const plant_memo_t *mo, const plant_params_t *p, int wheel, double k)
+{
+    const double *key = mo->mf_key[wheel];
+    return mo->mf_valid[wheel] && key[0] == k && key[1] == p->tyre_B && key[2] == p->tyre_C && key[3] == p->tyre_E;
+}
+
+/* magic_formula_with_slope, reused when the slip is bitwise the one last
+ * computed for this wheel or for the other wheel of its axle (on a uniform
+ * road both wheels of an axle turn alike, and a car at rest keeps every
+ * wheel at slip 0). */
+static void magic_formula_memo(plant_t *pl, int wheel, double k, double *mf, double *slope)
+{
+    const plant_params_t *p = pl->p;
+    plant_memo_t *mo = &pl->memo;
+    const int other = wheel ^ 1;
+    if (!mf_memo_hit(mo, p, wheel, k)) {
+        if (mf_memo_hit(mo, p, other, k)) {
+            mo->mf[wheel] = mo->mf[other];
+            mo->mf_slope[wheel] = mo->mf_slope[other];
+        } else {
+            magic_formula_with_slope(p, k, &mo->mf[wheel], &mo->mf_slope[wheel]);
+        }
+        double *key = mo->mf_key[wheel];
+        key[0] = k;
+        key[1] = p->tyre_B;
+        key[2] = p->tyre_C;
+        key[3] = p->tyre_E;
+        mo->mf_valid[wheel] = true;
+    }
+    *mf = mo->mf[wheel];
+    *slope = mo->mf_slope[wheel];
+}
+
 double plant_env_torque_Nm(const plant_params_t *p, int axle, double speed_rpm)
 {
     const double *t = axle == PLANT_AXLE_FRONT ? p->env_torque_front_Nm : p->env_torque_rear_Nm;
@@ -66,13 +99,22 @@ double plant_env_torque_Nm(const plant_params_t *p, int axle, double speed_rpm)
     if (n <= s[0]) {
         return t[0];
     }
-    for (int i = 1; i < PLANT_ENV_POINTS; i++) {
-        if (n <= s[i]) {
-            double f = (n - s[i - 1]) / (s[i] - s[i - 1]);
-            return t[i - 1] + f * (t[i] - t[i - 1]);
+    if (!(n <= s[PLANT_ENV_POINTS - 1])) {
+        return 0.0;
+    }
+    /* The first breakpoint at or above n (the speeds rise strictly), by bisection. */
+    int lo = 0;
+    int hi = PLANT_ENV_POINTS - 1;
+    while (hi - lo > 1) {
+        const int mid = (lo + hi) / 2;
+        if (n <= s[mid]) {
+            hi = mid;
+        } else {
+            lo = mid;
         }
     }
-    return 0.0;
+    double f = (n - s[hi - 1]) / (s[hi] - s[hi - 1]);
+    return t[hi - 1] + f * (t[hi] - t[hi - 1]);
 }
 
 static double cell_ocv(const plant_params_t *p, double soc)
@@ -86,19 +128,58 @@ static double cell_ocv(const plant_params_t *p, double soc)
     return p->cell_ocv_V[i] + f * (p->cell_ocv_V[i + 1] - p->cell_ocv_V[i]);
 }
 
+/* The cell resistances' temperature factor exp(cell_r_activation_K (1/T - 1/T_ref)). */
+static double r_temp_factor(const plant_params_t *p, double temp_C)
+{
+    double t_K = temp_C + PLANT_KELVIN_OFFSET;
+    double t_ref_K = p->cell_r_ref_temp_C + PLANT_KELVIN_OFFSET;
+    return exp(p->cell_r_activation_K * (1.0 / t_K - 1.0 / t_ref_K));
+}
+
 double plant_cell_resistance_ohm(const plant_params_t *p, double temp_C, double current_A)
 {
     double r = current_A > 0.0 ? p->cell_r_charge_ohm : p->cell_r_discharge_ohm;
-    double t_K = temp_C + PLANT_KELVIN_OFFSET;
-    double t_ref_K = p->cell_r_ref_temp_C + PLANT_KELVIN_OFFSET;
-    return r * exp(p->cell_r_activation_K * (1.0 / t_K - 1.0 / t_ref_K));
+    return r * r_temp_factor(p, temp_C);
 }
 
-static double pack_resistance(const plant_t *pl, double current_A)
+static bool r_memo_hit(const plant_t *pl)
 {
-    const plant_params_t *p = pl->p;
-    return plant_cell_resistance_ohm(p, pl->battery_temp_C, current_A) * (double)p->cells_series /
-           (double)p->cells_parallel;
+    const plant_memo_t *mo = &pl->memo;
+    return mo->r_valid && mo->r_temp_C == pl->battery_temp_C && mo->r_activation_K == pl->p->cell_r_activation_K &&
+           mo->r_ref_temp_C == pl->p->cell_r_ref_temp_C;
+}
+
+/* r_temp_factor at the pack's temperature, kept for the next calls at it. */
+static double pack_r_factor(plant_t *pl)
+{
+    plant_memo_t *mo = &pl->memo;
+    if (!r_memo_hit(pl)) {
+        mo->r_factor = r_temp_factor(pl->p, pl->battery_temp_C);
+        mo->r_temp_C = pl->battery_temp_C;
+        mo->r_activation_K = pl->p->cell_r_activation_K;
+        mo->r_ref_temp_C = pl->p->cell_r_ref_temp_C;
+        mo->r_valid = true;
+    }
+    return mo->r_factor;
+}
+
+/* Pack resistance (ohm) with the temperature factor r_factor, the product
+ * in the order of plant_cell_resistance_ohm x series / parallel. */
+static double pack_resistance_f(const plant_params_t *p, double r_factor, double current_A)
+{
+    double r = current_A > 0.0 ? p->cell_r_charge_ohm : p->cell_r_discharge_ohm;
+    return r * r_factor * (double)p->cells_series / (double)p->cells_parallel;
+}
+
+static double pack_resistance(plant_t *pl, double current_A)
+{
+    return pack_resistance_f(pl->p, pack_r_factor(pl), current_A);
+}
+
+/* For a const plant: the memo if it holds this temperature, else computed. */
+static double pack_r_factor_const(const plant_t *pl)
+{
+    return r_memo_hit(pl) ? pl->memo.r_factor : r_temp_factor(pl->p, pl->battery_temp_C);
 }
 
 double plant_charge_derate(const plant_params_t *p, double soc, double temp_C)
@@ -149,11 +230,34 @@ static double motor_loss_W(const plant_params_t *p, int a, double torque_Nm, dou
  * (eff_peak - drop ln(i)^2) T_in / (T_in + drag) is taken at the CVT input
  * (wheel side) torque, which in regen solves e T_in^2 = T_mi (T_in + drag)
  * for the motor-side torque T_mi = |T_m| i. */
-static double front_path_factor(const plant_params_t *p, double torque_Nm, bool motoring)
+static double cvt_efficiency(const plant_params_t *p)
 {
     const double i = p->cvt_ratio;
     const double li = log(i);
-    const double e = p->cvt_eff_peak - (i < 1.0 ? p->cvt_drop_underdrive : p->cvt_drop_overdrive) * li * li;
+    return p->cvt_eff_peak - (i < 1.0 ? p->cvt_drop_underdrive : p->cvt_drop_overdrive) * li * li;
+}
+
+/* cvt_efficiency, from the memo while the CVT's parameters are unchanged. */
+static double cvt_efficiency_memo(plant_t *pl)
+{
+    const plant_params_t *p = pl->p;
+    plant_memo_t *mo = &pl->memo;
+    const double key[4] = {p->cvt_ratio, p->cvt_eff_peak, p->cvt_drop_underdrive, p->cvt_drop_overdrive};
+    if (!(mo->cvt_valid && mo->cvt_key[0] == key[0] && mo->cvt_key[1] == key[1] && mo->cvt_key[2] == key[2] &&
+          mo->cvt_key[3] == key[3])) {
+        mo->cvt_e = cvt_efficiency(p);
+        for (int k = 0; k < 4; k++) {
+            mo->cvt_key[k] = key[k];
+        }
+        mo->cvt_valid = true;
+    }
+    return mo->cvt_e;
+}
+
+/* e: cvt_efficiency(p). */
+static double front_path_factor(const plant_params_t *p, double e, double torque_Nm, bool motoring)
+{
+    const double i = p->cvt_ratio;
     const double t_mi = fabs(torque_Nm) * i;
     const double d = p->cvt_drag_torque_Nm;
     if (motoring) {
@@ -172,6 +276,9 @@ static double front_path_factor(const plant_params_t *p, double torque_Nm, bool 
 static double inverter_current_A(const plant_params_t *p, double p_e_W, double v_V)
 {
     double b = p_e_W >= 0.0 ? v_V - p->inverter_k_sw_W_per_A : v_V + p->inverter_k_sw_W_per_A;
+    if (p_e_W == 0.0) {
+        return b > 0.0 ? p_e_W : 0.0; /* what the general form gives (its signed zero included), without the root */
+    }
     double disc = b * b - 4.0 * p->inverter_k_cond_W_per_A2 * p_e_W;
     if (disc < 0.0) {
         disc = 0.0; /* more power than the bus can deliver: accounting keeps the balance */
@@ -397,17 +504,7 @@ static void wheel_update(double w, double t_drive, double t_brake_cap, double fx
     *fx_eff = fx0 + k_w * (wn - w);
 }
 
-/* Factors that depend only on the substep length, computed once per tick. */
-typedef struct {
-    double dt;
-    double alpha_h;  /* hydraulic first-order lag factor */
-    double alpha_v;  /* ABS valve first-order lag factor */
-    double alpha_m;  /* motor torque lag factor */
-    double cos_t;    /* road grade */
-    double sin_t;
-    double decay_motor[PLANT_AXLES]; /* thermal nodes' step decay (thermal_decay) */
-    double decay_inverter;
-} substep_k_t;
+typedef plant_substep_k_t substep_k_t;
 
 static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
 {
@@ -487,7 +584,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         /* Gear loss sides with the power flow: motoring loses on the way out, regen on the way in. */
         const bool motoring = pl->motor_torque_Nm[a] * wm >= 0.0;
         if (a == PLANT_AXLE_FRONT && p->cvt_ratio > 0.0) {
-            factor[a] = front_path_factor(p, pl->motor_torque_Nm[a], motoring);
+            factor[a] = front_path_factor(p, cvt_efficiency_memo(pl), pl->motor_torque_Nm[a], motoring);
         } else {
             factor[a] = motoring ? p->gear_eff : 1.0 / p->gear_eff;
         }
@@ -513,14 +610,14 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         double d = pl->mu[i] * fz;
         double k = (w * r - v) / vd;
         double mf, mf_slope;
-        magic_formula_with_slope(p, k, &mf, &mf_slope);
+        magic_formula_memo(pl, i, k, &mf, &mf_slope);
         double fx0 = d * mf;
         double k_w = d * mf_slope * r / vd;
         if (k_w < 0.0) {
             k_w = 0.0; /* past the peak the slope is destabilising: keep that part explicit */
         }
         double jw = wheel_inertia(p, i);
-        double a_coef = jw / dt + r * k_w;
+        double a_coef = sk->jw_per_dt[i] + r * k_w;
         double cap = 0.5 * pl->wheel_pressure_kPa[i] * hyd_gain(p, a) * r;
         double wn, tf, fx;
         t_drv[i] = 0.5 * t_axle_wheel[a];
@@ -577,13 +674,16 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     double v_bus = pl->battery_voltage_V;
     double i_inv[PLANT_AXLES] = {0.0, 0.0};
     double i_batt = 0.0;
+    const double r_factor = pack_r_factor(pl);
+    const double r_pack_charge_ohm = pack_resistance_f(p, r_factor, 1.0);
+    const double r_pack_discharge_ohm = pack_resistance_f(p, r_factor, -1.0);
     for (int it = 0; it < BATTERY_ITERATIONS; it++) {
         i_batt = 0.0;
         for (int a = 0; a < PLANT_AXLES; a++) {
             i_inv[a] = inverter_current_A(p, p_e[a], v_bus);
             i_batt -= i_inv[a];
         }
-        double v_next = ocv + i_batt * pack_resistance(pl, i_batt);
+        double v_next = ocv + i_batt * (i_batt > 0.0 ? r_pack_charge_ohm : r_pack_discharge_ohm);
         if (it == BATTERY_ITERATIONS - 1) {
             break; /* keep the voltage the currents were solved with: exact accounting */
         }
@@ -642,6 +742,56 @@ int plant_set_substep(plant_t *pl, double substep_s)
     return PLANT_OK;
 }
 
+/* The substep factors for substep dt, from the memo while dt and the
+ * parameters they depend on are unchanged. */
+static const substep_k_t *substep_constants(plant_t *pl, double dt)
+{
+    const plant_params_t *p = pl->p;
+    plant_memo_t *mo = &pl->memo;
+    const double key[PLANT_MEMO_K_KEYS] = {dt,
+                                           p->hyd_tau_s,
+                                           p->abs_valve_tau_s,
+                                           p->motor_tau_s,
+                                           pl->grade_rad,
+                                           p->motor_thermal_resistance_K_per_W[0],
+                                           p->motor_heat_capacity_J_per_K[0],
+                                           p->motor_thermal_resistance_K_per_W[1],
+                                           p->motor_heat_capacity_J_per_K[1],
+                                           p->inverter_thermal_resistance_K_per_W,
+                                           p->inverter_heat_capacity_J_per_K,
+                                           p->wheel_inertia_kgm2,
+                                           p->motor_inertia_kgm2,
+                                           p->gear_ratio_front,
+                                           p->gear_ratio_rear};
+    _Static_assert(PLANT_AXLES == 2, "one key pair per motor");
+    bool hit = mo->k_valid;
+    for (int i = 0; i < PLANT_MEMO_K_KEYS && hit; i++) {
+        hit = mo->k_key[i] == key[i];
+    }
+    if (hit) {
+        return &mo->k;
+    }
+    substep_k_t *sk = &mo->k;
+    sk->dt = dt;
+    sk->alpha_h = p->hyd_tau_s > 0.0 ? 1.0 - exp(-sk->dt / p->hyd_tau_s) : 1.0;
+    sk->alpha_v = 1.0 - exp(-sk->dt / p->abs_valve_tau_s);
+    sk->alpha_m = p->motor_tau_s > 0.0 ? 1.0 - exp(-sk->dt / p->motor_tau_s) : 1.0;
+    sk->cos_t = cos(pl->grade_rad);
+    sk->sin_t = sin(pl->grade_rad);
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        sk->decay_motor[a] = thermal_decay(sk->dt, p->motor_thermal_resistance_K_per_W[a], p->motor_heat_capacity_J_per_K[a]);
+    }
+    sk->decay_inverter = thermal_decay(sk->dt, p->inverter_thermal_resistance_K_per_W, p->inverter_heat_capacity_J_per_K);
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        sk->jw_per_dt[i] = wheel_inertia(p, i) / dt;
+    }
+    for (int i = 0; i < PLANT_MEMO_K_KEYS; i++) {
+        mo->k_key[i] = key[i];
+    }
+    mo->k_valid = true;
+    return sk;
+}
+
 int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s)
 {
     if (pl == NULL || cmd == NULL || pl->p == NULL) {
@@ -651,20 +801,9 @@ int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s)
     if (n < 1) {
         n = 1;
     }
-    const plant_params_t *p = pl->p;
-    substep_k_t sk;
-    sk.dt = dt_s / (double)n;
-    sk.alpha_h = p->hyd_tau_s > 0.0 ? 1.0 - exp(-sk.dt / p->hyd_tau_s) : 1.0;
-    sk.alpha_v = 1.0 - exp(-sk.dt / p->abs_valve_tau_s);
-    sk.alpha_m = p->motor_tau_s > 0.0 ? 1.0 - exp(-sk.dt / p->motor_tau_s) : 1.0;
-    sk.cos_t = cos(pl->grade_rad);
-    sk.sin_t = sin(pl->grade_rad);
-    for (int a = 0; a < PLANT_AXLES; a++) {
-        sk.decay_motor[a] = thermal_decay(sk.dt, p->motor_thermal_resistance_K_per_W[a], p->motor_heat_capacity_J_per_K[a]);
-    }
-    sk.decay_inverter = thermal_decay(sk.dt, p->inverter_thermal_resistance_K_per_W, p->inverter_heat_capacity_J_per_K);
+    const substep_k_t *sk = substep_constants(pl, dt_s / (double)n);
     for (int i = 0; i < n; i++) {
-        substep(pl, cmd, &sk);
+        substep(pl, cmd, sk);
     }
     pl->e.ke_trans_J = 0.5 * pl->p->mass_kg * pl->v_mps * pl->v_mps;
     pl->e.ke_rot_J = kinetic_rot_J(pl);
@@ -708,7 +847,8 @@ void plant_bms_limits(const plant_t *pl, double *current_A, double *power_W)
     double ocv_cell = cell_ocv(p, pl->soc);
     /* The current at which the cell reaches its charge cut-off, and the
      * derated current cap: whichever is lower. */
-    double i_cell = (p->cell_v_charge_max - ocv_cell) / plant_cell_resistance_ohm(p, pl->battery_temp_C, 1.0);
+    const double r_factor = pack_r_factor_const(pl);
+    double i_cell = (p->cell_v_charge_max - ocv_cell) / (p->cell_r_charge_ohm * r_factor);
     double i_cap = p->cell_charge_current_max_A * plant_charge_derate(p, pl->soc, pl->battery_temp_C);
     if (i_cell > i_cap) {
         i_cell = i_cap;
@@ -717,7 +857,7 @@ void plant_bms_limits(const plant_t *pl, double *current_A, double *power_W)
         i_cell = 0.0;
     }
     double i_pack = i_cell * (double)p->cells_parallel;
-    double v_at_limit = pl->battery_ocv_V + i_pack * pack_resistance(pl, 1.0);
+    double v_at_limit = pl->battery_ocv_V + i_pack * pack_resistance_f(p, r_factor, 1.0);
     *current_A = i_pack;
     *power_W = i_pack * v_at_limit;
 }

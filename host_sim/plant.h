@@ -111,6 +111,44 @@ typedef struct {
     double wheel_braking_J;
 } plant_energy_t;
 
+/* Factors of plant_step that depend only on the substep length and a few
+ * parameters: computed once per tick, or reused from the last tick. */
+typedef struct {
+    double dt;
+    double alpha_h;  /* hydraulic first-order lag factor */
+    double alpha_v;  /* ABS valve first-order lag factor */
+    double alpha_m;  /* motor torque lag factor */
+    double cos_t;    /* road grade */
+    double sin_t;
+    double decay_motor[PLANT_AXLES]; /* thermal nodes' step decay (thermal_decay) */
+    double decay_inverter;
+    double jw_per_dt[PLANT_WHEELS];  /* wheel inertia (rotor lumped) / dt */
+} plant_substep_k_t;
+
+#define PLANT_MEMO_K_KEYS 15 /* inputs of plant_substep_k_t: dt, 3 time constants, grade, 3 x (R, C),
+                                wheel and rotor inertia, 2 gear ratios */
+
+/* Memos of the hot path (plant.c): each value depends only on its keys and
+ * is reused while the keys are bitwise the same, so a run gives the very
+ * numbers it gives when everything is recomputed. plant_init clears them. */
+typedef struct {
+    bool k_valid;
+    double k_key[PLANT_MEMO_K_KEYS];
+    plant_substep_k_t k;
+    bool r_valid;                        /* cell resistance temperature factor */
+    double r_temp_C;
+    double r_activation_K;
+    double r_ref_temp_C;
+    double r_factor;
+    bool cvt_valid;                      /* CVT efficiency at its ratio (front_path_factor) */
+    double cvt_key[4];                   /* ratio, peak, underdrive and overdrive drops */
+    double cvt_e;
+    bool mf_valid[PLANT_WHEELS];         /* Magic Formula and its slope at the wheel's last slip */
+    double mf_key[PLANT_WHEELS][4];      /* slip, B, C, E */
+    double mf[PLANT_WHEELS];
+    double mf_slope[PLANT_WHEELS];
+} plant_memo_t;
+
 typedef struct {
     const plant_params_t *p;
     double mu[PLANT_WHEELS];             /* per-wheel adhesion (split-mu ready) */
@@ -158,6 +196,7 @@ typedef struct {
 
     plant_energy_t e;
     double substep_s;                    /* integration substep, PLANT_SUBSTEP_S unless set */
+    plant_memo_t memo;
 } plant_t;
 
 /* Check params and set the vehicle rolling at v0_mps (wheels and rotors

@@ -5,6 +5,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
@@ -15,6 +16,9 @@
 #define KMH_PER_MPS 3.6
 #define Q15_ONE 32768.0
 #define V0_MAX_KMH 300.0
+
+/* The recovery bound's table, set up again by each sil_run (bound.h). */
+static bound_table_t bound_tab;
 
 double sil_curve_i_rear_share(const plant_params_t *p, double z)
 {
@@ -556,6 +560,16 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     bool demand_lost = false;
     bool demand_loss_seen = false; /* the controller reports it: BRAKE_LOST_DEMAND or DIAG_ID_DEMAND_LOST */
 
+    /* The recovery bound: tabulated (bound.h), or the exact optimisation per
+     * tick when the config or SIL_BOUND=exact in the environment asks. */
+    const bool r13h_bound = calib->rear_limit == CALIB_REAR_LIMIT_R13H;
+    const char *bound_env = getenv(SIL_BOUND_ENV);
+    const bool bound_exact = cfg->bound_exact || (bound_env != NULL && strcmp(bound_env, "exact") == 0);
+    if (cfg->with_bound && !bound_exact) {
+        (void)bound_table_init(&bound_tab, p, (double)calib->regen_cutoff_rpm,
+                               r13h_bound ? sil_r13h_rear_max_N : NULL, SIL_R13H_Z_ORDER);
+    }
+
     const double dt = (double)calib->tick_us * 1e-6;
     double max_time = cfg->max_time_s;
     if (max_time <= 0.0) {
@@ -691,12 +705,16 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
             double accept_A = 0.0;
             double accept_W = 0.0;
             plant_bms_limits(&pl, &accept_A, &accept_W);
-            const double rear_allow_N = calib->rear_limit == CALIB_REAR_LIMIT_R13H
-                                            ? sil_r13h_rear_max_N(p, f_app / (p->mass_kg * p->gravity_mps2))
-                                            : 0.0;
-            s->bound_energy_J += bound_power_W(p, (double)calib->regen_cutoff_rpm, 0.5 * (v_prev + pl.v_mps), f_app,
-                                               pl.battery_voltage_V, accept_W, rear_allow_N) *
-                                 dt;
+            const double v_bound = 0.5 * (v_prev + pl.v_mps);
+            if (bound_exact) {
+                const double rear_allow_N = r13h_bound ? sil_r13h_rear_max_N(p, f_app / (p->mass_kg * p->gravity_mps2))
+                                                       : 0.0;
+                s->bound_energy_J += bound_power_W(p, (double)calib->regen_cutoff_rpm, v_bound, f_app,
+                                                   pl.battery_voltage_V, accept_W, rear_allow_N) *
+                                     dt;
+            } else {
+                s->bound_energy_J += bound_table_power_W(&bound_tab, v_bound, f_app, pl.battery_voltage_V, accept_W) * dt;
+            }
         }
         if (braking && pl.v_mps > PLANT_V_FLOOR_MPS) {
             for (int i = 0; i < PLANT_WHEELS; i++) {

@@ -28,6 +28,7 @@
 #define SIL_SCENARIO_CYCLE 1
 
 #define SIL_MAX_TIME_BRAKE_S 600.0   /* default cap of a constant-z run */
+#define SIL_BOUND_ENV "SIL_BOUND"    /* =exact: the bound by bound_power_W every tick (sil_config_t.bound_exact) */
 /* The rear force above curve I the judges tolerate is one step of the
  * pressure request (VCU_HYD_REQ carries whole kPa) on the larger axle gain
  * (sil_curve_i_tol_N): the controller cannot place the split finer than
@@ -160,7 +161,9 @@ typedef struct {
     double grade_pct;
     double max_time_s;               /* <= 0: default (cycle length, or SIL_MAX_TIME_BRAKE_S) */
     double plant_substep_s;          /* <= 0: PLANT_SUBSTEP_S; set for convergence checks */
-    bool with_bound;                 /* integrate the recovery bound (bound.h; ~2x the run time) */
+    bool with_bound;                 /* integrate the recovery bound (bound.h) */
+    bool bound_exact;                /* the bound by the exact optimisation every tick, not the table
+                                        (also with SIL_BOUND_ENV=exact in the environment; for checks) */
     sil_fault_t faults[SIL_FAULTS_MAX]; /* sensor/actuator faults to inject, in command-line order */
     size_t fault_count;              /* 0..SIL_FAULTS_MAX */
     bool link_demand_stop;           /* a demand-stop link fault (link.h) starts at link_demand_stop_tick */
