@@ -58,10 +58,25 @@ static void magic_formula_with_slope(const plant_params_t *p, double k, double *
     *slope = cos(arg) * p->tyre_C / (1.0 + phi * phi) * dphi;
 }
 
-static bool mf_memo_hit(const plant_memo_t *mo, const plant_params_t *p, int wheel, double k)
+static bool mf_memo_hit(const plant_memo_t *mo, int wheel, double k)
 {
-    const double *key = mo->mf_key[wheel];
-    return mo->mf_valid[wheel] && key[0] == k && key[1] == p->tyre_B && key[2] == p->tyre_C && key[3] == p->tyre_E;
+    return mo->mf_valid[wheel] && mo->mf_slip[wheel] == k;
+}
+
+/* Forget the Magic Formula entries when the tyre's coefficients are not the
+ * ones they were computed with (once per plant_step). */
+static void mf_memo_check_tyre(plant_t *pl)
+{
+    const plant_params_t *p = pl->p;
+    plant_memo_t *mo = &pl->memo;
+    if (!(mo->mf_tyre[0] == p->tyre_B && mo->mf_tyre[1] == p->tyre_C && mo->mf_tyre[2] == p->tyre_E)) {
+        for (int i = 0; i < PLANT_WHEELS; i++) {
+            mo->mf_valid[i] = false;
+        }
+        mo->mf_tyre[0] = p->tyre_B;
+        mo->mf_tyre[1] = p->tyre_C;
+        mo->mf_tyre[2] = p->tyre_E;
+    }
 }
 
 /* magic_formula_with_slope, reused when the slip is bitwise the one last
@@ -70,25 +85,42 @@ static bool mf_memo_hit(const plant_memo_t *mo, const plant_params_t *p, int whe
  * wheel at slip 0). */
 static void magic_formula_memo(plant_t *pl, int wheel, double k, double *mf, double *slope)
 {
-    const plant_params_t *p = pl->p;
     plant_memo_t *mo = &pl->memo;
     const int other = wheel ^ 1;
-    if (!mf_memo_hit(mo, p, wheel, k)) {
-        if (mf_memo_hit(mo, p, other, k)) {
+    if (!mf_memo_hit(mo, wheel, k)) {
+        if (mf_memo_hit(mo, other, k)) {
             mo->mf[wheel] = mo->mf[other];
             mo->mf_slope[wheel] = mo->mf_slope[other];
         } else {
-            magic_formula_with_slope(p, k, &mo->mf[wheel], &mo->mf_slope[wheel]);
+            magic_formula_with_slope(pl->p, k, &mo->mf[wheel], &mo->mf_slope[wheel]);
         }
-        double *key = mo->mf_key[wheel];
-        key[0] = k;
-        key[1] = p->tyre_B;
-        key[2] = p->tyre_C;
-        key[3] = p->tyre_E;
+        mo->mf_slip[wheel] = k;
         mo->mf_valid[wheel] = true;
     }
     *mf = mo->mf[wheel];
     *slope = mo->mf_slope[wheel];
+}
+
+/* plant_env_torque_Nm, trying the segment of the last call first (*hint:
+ * 1 .. PLANT_ENV_POINTS - 1, else none): the same segment, the same numbers. */
+static double env_torque_hint_Nm(const plant_params_t *p, int axle, double speed_rpm, int *hint)
+{
+    const double *s = p->env_speed_rpm;
+    const double n = fabs(speed_rpm);
+    const int h = *hint;
+    if (h >= 1 && h < PLANT_ENV_POINTS && n > s[h - 1] && n <= s[h]) {
+        const double *t = axle == PLANT_AXLE_FRONT ? p->env_torque_front_Nm : p->env_torque_rear_Nm;
+        double f = (n - s[h - 1]) / (s[h] - s[h - 1]);
+        return t[h - 1] + f * (t[h] - t[h - 1]);
+    }
+    *hint = 0;
+    for (int i = 1; i < PLANT_ENV_POINTS; i++) {
+        if (n > s[i - 1] && n <= s[i]) {
+            *hint = i;
+            break;
+        }
+    }
+    return plant_env_torque_Nm(p, axle, speed_rpm);
 }
 
 double plant_env_torque_Nm(const plant_params_t *p, int axle, double speed_rpm)
@@ -560,7 +592,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     bool declutched[PLANT_AXLES];
     for (int a = 0; a < PLANT_AXLES; a++) {
         double wm = pl->motor_speed_radps[a];
-        double env = plant_env_torque_Nm(p, a, wm * RPM_PER_RADPS);
+        double env = env_torque_hint_Nm(p, a, wm * RPM_PER_RADPS, &pl->memo.env_segment[a]);
         double req = clamp(cmd->motor_torque_req_Nm[a], -env, env);
         if (req * wm < 0.0 && fabs(req) > pl->regen_avail_Nm[a]) {
             req = req < 0.0 ? -pl->regen_avail_Nm[a] : pl->regen_avail_Nm[a];
@@ -616,7 +648,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         if (k_w < 0.0) {
             k_w = 0.0; /* past the peak the slope is destabilising: keep that part explicit */
         }
-        double jw = wheel_inertia(p, i);
+        double jw = sk->jw[i];
         double a_coef = sk->jw_per_dt[i] + r * k_w;
         double cap = 0.5 * pl->wheel_pressure_kPa[i] * hyd_gain(p, a) * r;
         double wn, tf, fx;
@@ -783,7 +815,8 @@ static const substep_k_t *substep_constants(plant_t *pl, double dt)
     }
     sk->decay_inverter = thermal_decay(sk->dt, p->inverter_thermal_resistance_K_per_W, p->inverter_heat_capacity_J_per_K);
     for (int i = 0; i < PLANT_WHEELS; i++) {
-        sk->jw_per_dt[i] = wheel_inertia(p, i) / dt;
+        sk->jw[i] = wheel_inertia(p, i);
+        sk->jw_per_dt[i] = sk->jw[i] / dt;
     }
     for (int i = 0; i < PLANT_MEMO_K_KEYS; i++) {
         mo->k_key[i] = key[i];
@@ -802,6 +835,7 @@ int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s)
         n = 1;
     }
     const substep_k_t *sk = substep_constants(pl, dt_s / (double)n);
+    mf_memo_check_tyre(pl);
     for (int i = 0; i < n; i++) {
         substep(pl, cmd, sk);
     }

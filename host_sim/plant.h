@@ -122,7 +122,8 @@ typedef struct {
     double sin_t;
     double decay_motor[PLANT_AXLES]; /* thermal nodes' step decay (thermal_decay) */
     double decay_inverter;
-    double jw_per_dt[PLANT_WHEELS];  /* wheel inertia (rotor lumped) / dt */
+    double jw[PLANT_WHEELS];         /* wheel inertia with the rotor lumped (wheel_inertia) */
+    double jw_per_dt[PLANT_WHEELS];  /* jw / dt */
 } plant_substep_k_t;
 
 #define PLANT_MEMO_K_KEYS 15 /* inputs of plant_substep_k_t: dt, 3 time constants, grade, 3 x (R, C),
@@ -143,10 +144,12 @@ typedef struct {
     bool cvt_valid;                      /* CVT efficiency at its ratio (front_path_factor) */
     double cvt_key[4];                   /* ratio, peak, underdrive and overdrive drops */
     double cvt_e;
+    double mf_tyre[3];                   /* B, C, E the Magic Formula entries below were computed with */
     bool mf_valid[PLANT_WHEELS];         /* Magic Formula and its slope at the wheel's last slip */
-    double mf_key[PLANT_WHEELS][4];      /* slip, B, C, E */
+    double mf_slip[PLANT_WHEELS];
     double mf[PLANT_WHEELS];
     double mf_slope[PLANT_WHEELS];
+    int env_segment[PLANT_AXLES];        /* envelope segment of the axle's last motor speed (a search hint) */
 } plant_memo_t;
 
 typedef struct {
