@@ -89,7 +89,7 @@ help:
 	@echo "  make fault-matrix  every injectable failure mode of the safety concept on four scenarios, into docs/FAULT_MATRIX.md"
 	@echo "  make safety-doc    docs/SAFETY.md's tables from docs/safety/failure_modes.toml and firmware/diag.*"
 	@echo "  make maps          loss, CVT and optimal-split maps of the second paper in $(BUILD)/maps"
-	@echo "  make bench         controller step cost, SIL speed, link latency (LCM, vcan in the VM; ~8 min)"
+	@echo "  make bench         controller step cost, SIL speed (whole sil process per cycle and vehicle), link latency (LCM, vcan in the VM; ~9 min)"
 	@echo "Hardening:"
 	@echo "  make fuzz-build    libFuzzer targets and their generated seed corpora in $(BUILD)/fuzz"
 	@echo "  make fuzz-smoke    200 000 executions per fuzz target (part of make test)"

@@ -270,7 +270,8 @@ typedef struct {
 } sil_summary_t;
 
 /* Run cfg to the end. Returns SIL_OK, or a negative SIL_ERR_* with a one-line
- * `<field>: <problem>` message in err. The summary is valid only on SIL_OK. */
+ * `<field>: <problem>` message in err. The summary is valid only on SIL_OK.
+ * One run at a time per process: the bound's table (bound.h) is static. */
 int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *summary, char *err,
             size_t err_len);
 
