@@ -75,6 +75,7 @@ typedef struct {
     double force_N;
     double v_bus_V;
     double front_max_N;
+    double front_idle_dc_W;          /* the front with no force: the same for every rear force */
 } ctx_t;
 
 /* Both axles with rear force fr: the front takes the rest of the braking
@@ -87,8 +88,7 @@ static double total_dc_W(const ctx_t *c, double fr)
     }
     double ff = fmin(c->force_N - fr, c->front_max_N);
     double dc_f = 0.0;
-    double dc_f0 = 0.0;
-    (void)axle_dc_W(c->p, PLANT_AXLE_FRONT, c->cutoff_rpm, c->v_mps, 0.0, c->v_bus_V, &dc_f0);
+    double dc_f0 = c->front_idle_dc_W;
     if (ff > 0.0 && axle_dc_W(c->p, PLANT_AXLE_FRONT, c->cutoff_rpm, c->v_mps, ff, c->v_bus_V, &dc_f)) {
         dc_f0 = fmax(dc_f0, dc_f);
     }
@@ -104,8 +104,9 @@ double bound_power_W(const plant_params_t *p, double regen_cutoff_rpm, double v_
     const double z = force_N / (p->mass_kg * p->gravity_mps2);
     const double rear_share = (p->cg_to_front_m - z * p->cg_height_m) / p->wheelbase_m;
     const double rear_i = fmin(force_N, fmax(fmax(0.0, force_N * rear_share), rear_allow_N));
-    ctx_t c = {p, regen_cutoff_rpm, v_mps, force_N, v_bus_V, 0.0};
+    ctx_t c = {p, regen_cutoff_rpm, v_mps, force_N, v_bus_V, 0.0, 0.0};
     c.front_max_N = axle_force_max_N(p, PLANT_AXLE_FRONT, regen_cutoff_rpm, v_mps, force_N, v_bus_V);
+    (void)axle_dc_W(p, PLANT_AXLE_FRONT, regen_cutoff_rpm, v_mps, 0.0, v_bus_V, &c.front_idle_dc_W);
     const double rear_max = axle_force_max_N(p, PLANT_AXLE_REAR, regen_cutoff_rpm, v_mps, rear_i, v_bus_V);
 
     double best_x = 0.0;
