@@ -17,6 +17,13 @@ static double clamp(double x, double lo, double hi)
     return x < lo ? lo : (x > hi ? hi : x);
 }
 
+/* fmax(0, x) without the library call (NaN gives 0 as with fmax; a zero
+ * comes back +0, which adds to a sum as fmax's would). */
+static double positive_part(double x)
+{
+    return x > 0.0 ? x : 0.0;
+}
+
 static int axle_of(int wheel)
 {
     return wheel / 2;
@@ -305,7 +312,7 @@ static double front_path_factor(const plant_params_t *p, double e, double torque
 /* DC current (A, + drawn) of an inverter whose motor side takes p_e_W, at
  * bus voltage v_V: root of k_cond I^2 + k_sw |I| - V I + P_e = 0 in the
  * cancellation-free form 2 P / (b + sqrt(b^2 - 4 k_cond P)). */
-static double inverter_current_A(const plant_params_t *p, double p_e_W, double v_V)
+static inline double inverter_current_A(const plant_params_t *p, double p_e_W, double v_V)
 {
     double b = p_e_W >= 0.0 ? v_V - p->inverter_k_sw_W_per_A : v_V + p->inverter_k_sw_W_per_A;
     if (p_e_W == 0.0) {
@@ -682,8 +689,8 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         e->tyre_slip_J += pl->fx_N[i] * (r * w_mid[i] - v_mid) * dt;
     }
     const double w_patch = fx_sum * v_mid * dt;
-    e->patch_braking_J += fmax(0.0, -w_patch);
-    e->wheel_braking_J += fmax(0.0, -(w_patch + d_ke_rot));
+    e->patch_braking_J += positive_part(-w_patch);
+    e->wheel_braking_J += positive_part(-(w_patch + d_ke_rot));
 
     /* Motors, gears and inverters with the mid-substep motor speed. */
     double p_e[PLANT_AXLES];
