@@ -19,7 +19,11 @@ UNITY_DIR  ?= $(BUILD)/unity
 
 CSTD   := -std=c11
 WARN   := -Wall -Wextra -Werror -Wconversion -Wsign-conversion -Wshadow -Wstrict-prototypes
-OPT_host := -O2 -g
+# Host objects carry both machine code and GCC's LTO form (-ffat-lto-objects):
+# every link works as before, and sil and bench link with LTO (HOST_LTO_LINK)
+# so the controller's small fixed-point helpers inline into the SIL's loop.
+OPT_host := -O2 -g -flto=auto -ffat-lto-objects
+HOST_LTO_LINK := -flto=auto -O2
 OPT_asan := -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
 LDFLAGS_host :=
 LDFLAGS_asan := -fsanitize=address,undefined
@@ -90,7 +94,7 @@ help:
 	@echo "  make maps          loss, CVT and optimal-split maps of the second paper in $(BUILD)/maps"
 	@echo "  make sweep         a scenario sweep on Dask (SWEEP_SPEC=tools/sweeps/X.toml; tools/sweep.py) in $(BUILD)/sweeps"
 	@echo "  make robustness    the 10 000-stop robustness study into docs/ROBUSTNESS.md (~130 s of CPU, 2 workers)"
-	@echo "  make bench         controller step cost, SIL speed, link latency (LCM, vcan in the VM; ~8 min)"
+	@echo "  make bench         controller step cost, SIL speed (whole sil process per cycle and vehicle), link latency (LCM, vcan in the VM; ~9 min)"
 	@echo "Hardening:"
 	@echo "  make fuzz-build    libFuzzer targets and their generated seed corpora in $(BUILD)/fuzz"
 	@echo "  make fuzz-smoke    200 000 executions per fuzz target (part of make test)"
@@ -199,10 +203,10 @@ $(foreach v,$(APP_TEST_VARIANTS),$(BUILD)/$(v)/test/sim/test_can_raw): $(BUILD)/
 HOST_OBJS := $(call obj,host,$(FW_SRCS) $(GEN_CALIB_SRCS) $(GEN_HOST_SRCS) $(HOST_LIB_SRCS))
 
 $(BUILD)/host/sil: $(BUILD)/host/obj/host_sim/sil_main.o $(HOST_OBJS)
-	$(call step,LD,$@)$(CC) $^ -lm $(SIL_LDLIBS) -o $@
+	$(call step,LD,$@)$(CC) $(HOST_LTO_LINK) $^ -lm $(SIL_LDLIBS) -o $@
 
 $(BUILD)/host/bench: $(BUILD)/host/obj/host_sim/bench_main.o $(HOST_OBJS)
-	$(call step,LD,$@)$(CC) $^ -lm -o $@
+	$(call step,LD,$@)$(CC) $(HOST_LTO_LINK) $^ -lm -o $@
 
 HAL_LINUX_OBJS := $(call obj,host,$(wildcard hal/linux/*.c))
 
