@@ -41,7 +41,7 @@ FW_TEST_SRCS   := $(sort $(wildcard tests/firmware/test_*.c))
 SIM_TEST_SRCS  := $(sort $(wildcard tests/sim/test_*.c))
 UNITY_SRC      := $(UNITY_DIR)/unity.c
 
-fw_like = $(filter firmware/% $(GEN_CALIB_SRCS),$(1))
+fw_like = $(filter-out tables/generated/calib_fields.c,$(filter firmware/% tables/generated/calib_%,$(1)))
 inc_for = $(if $(call fw_like,$(1)),$(FW_INC),$(if $(filter tests/%,$(1)),$(TEST_INC),$(HOST_INC)))
 
 obj = $(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(2))
@@ -72,11 +72,13 @@ help:
 	@echo "  make tables        regenerate tables/generated from tables/*.toml"
 	@echo "  make tables-check  fail if tables/generated is stale (part of make test)"
 	@echo "Cortex-M4 target:"
-	@echo "  make target        VCU image vcu.elf/.hex/.bin, pil.elf and cmac_pil.elf in $(BUILD)/cortexm"
+	@echo "  make target        VCU image vcu.elf/.hex/.bin + vcu_cal.bin, pil.elf, cmac_pil.elf in $(BUILD)/cortexm"
+	@echo "                     (VEHICLE=NAME: the calibration tables/NAME.toml in its sector; default ma2020)"
 	@echo "  make pil           processor-in-the-loop in qemu, bitwise against the host, every strategy"
 	@echo "  make target-report make pil, then flash, RAM, stack, float-helper and instruction budgets"
 	@echo "  make cmac-pil      the firmware's AES-128 CMAC in qemu against Python cryptography and the host"
-	@echo "  make flash         write vcu.bin with st-flash, else openocd (ST-LINK; not run in CI)"
+	@echo "  make flash         write vcu.bin and vcu_cal.bin with st-flash, else openocd (ST-LINK; not run in CI)"
+	@echo "  make flash-cal     write only the calibration sector vcu_cal.bin (VEHICLE=NAME, default ma2020)"
 	@echo "Links:"
 	@echo "  make test-vcan     the vcan link inside a qemu Linux VM (equivalence, outside readers, faults)"
 	@echo "Measurements (write docs/ or $(BUILD)/):"
@@ -127,11 +129,33 @@ unity: $(UNITY_SRC)
 setup: apt venv unity
 
 # ---------------------------------------------------------------- tables
-tables: $(VENV)/.stamp
-	$(call step,GEN,$@)$(PY) tools/gen_tables.py
+# The generator runs the firmware's own calib_check on every calibration it
+# compiles (build/host/calib_check_tool), so it needs that tool built first.
+CALIB_CHECK_TOOL := $(BUILD)/host/calib_check_tool
+GEN_TABLES_ARGS  := --calib-check-tool $(CALIB_CHECK_TOOL)
+tables: $(VENV)/.stamp $(CALIB_CHECK_TOOL)
+	$(call step,GEN,$@)$(PY) tools/gen_tables.py $(GEN_TABLES_ARGS)
 
-tables-check: $(VENV)/.stamp
-	$(call step,GEN,$@)$(PY) tools/gen_tables.py --check
+tables-check: $(VENV)/.stamp $(CALIB_CHECK_TOOL)
+	$(call step,GEN,$@)$(PY) tools/gen_tables.py --check $(GEN_TABLES_ARGS)
+
+# An edited tables/*.toml (or generator, or struct header) regenerates
+# tables/generated/ through ordinary dependencies: every generated file
+# depends on one stamp, remade by one generator run, which rewrites only the
+# files whose text changed (so only their objects are rebuilt).
+TABLES_STAMP := $(BUILD)/tables.stamp
+TABLES_DEPS  := $(wildcard tables/*.toml) tools/gen_tables.py $(wildcard tools/brakecal/*.py) \
+                firmware/brake_calib.h host_sim/plant_params.h $(CALIB_CHECK_TOOL)
+$(TABLES_STAMP): $(TABLES_DEPS) | $(VENV)/.stamp
+	$(call step,GEN,tables/generated)$(PY) tools/gen_tables.py $(GEN_TABLES_ARGS) >/dev/null
+	@touch $@
+# The generated files: those there and those every source names (file
+# name = vehicle name, which the generator checks).
+TABLES_NAMES := $(basename $(notdir $(wildcard tables/*.toml)))
+TABLES_GEN   := $(sort $(wildcard tables/generated/*.c tables/generated/*.h) \
+                  $(foreach n,$(TABLES_NAMES),$(foreach k,calib plant,tables/generated/$(k)_$(n).c tables/generated/$(k)_$(n).h)) \
+                  $(foreach f,vehicles calib_fields,tables/generated/$(f).c tables/generated/$(f).h))
+$(TABLES_GEN): $(TABLES_STAMP) ;
 
 # ---------------------------------------------------------------- objects
 define variant_rules
@@ -267,13 +291,19 @@ APP_SRCS     := firmware/app/app.c
 VCU_APP_SRCS := $(APP_SRCS) firmware/app/vcu_main.c
 VCU_HAL_SRCS := hal/cortexm/startup.c hal/cortexm/hal_stm32f4.c hal/cortexm/can_ring.c
 PIL_SRCS     := hal/cortexm/startup.c hal/cortexm/semihost.c tests/target/pil_io.c tests/target/pil_main.c hal/cortexm/pil_pack.c
-VCU_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(GEN_CALIB_SRCS) $(VCU_APP_SRCS) $(VCU_HAL_SRCS))
+# The VCU image's calibration: VEHICLE=NAME builds tables/NAME.toml's into
+# its calibration sector (default ma2020); the code is the same for all.
+VEHICLE      ?= ma2020
+VCU_CALIB_SRC := tables/generated/calib_$(VEHICLE).c
+VCU_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(VCU_CALIB_SRC) $(VCU_APP_SRCS) $(VCU_HAL_SRCS))
+# The calibration sector's address (hal/cortexm/stm32f405.ld, sector 4).
+VCU_CALIB_ADDR := 0x08010000
 PIL_OBJS     := $(patsubst %.c,$(TGT)/obj/%.o,$(FW_SRCS) $(PIL_SRCS))
 # The CMAC check image: the firmware's AES / CMAC objects on the PIL start-up and semihosting.
 CMAC_PIL_SRCS := firmware/aes.c firmware/cmac.c firmware/secoc.c hal/cortexm/startup.c hal/cortexm/semihost.c tests/target/pil_io.c \
                  tests/target/cmac_pil_main.c
 CMAC_PIL_OBJS := $(patsubst %.c,$(TGT)/obj/%.o,$(CMAC_PIL_SRCS))
-.PHONY: target pil target-report flash target-apt cmac-pil
+.PHONY: target pil target-report flash flash-cal target-apt cmac-pil FORCE
 
 $(BUILD)/.tgt-apt-stamp: tools/setup/install_debs.sh
 	@mkdir -p $(BUILD)
@@ -285,9 +315,25 @@ $(TGT)/obj/%.o: %.c | $(BUILD)/.tgt-apt-stamp
 	@mkdir -p $(@D)
 	$(call step,CC,$@)$(ARM_CC) $(TGT_CFLAGS) $(if $(call fw_like,$<),$(FW_INC),$(CORTEXM_INC)) -MMD -MP -c $< -o $@
 
-$(TGT)/vcu.elf: $(VCU_OBJS) hal/cortexm/stm32f405.ld
-	$(call step,LD,$@)$(ARM_CC) $(TGT_LDFLAGS) -T hal/cortexm/stm32f405.ld -Wl,-Map=$(TGT)/vcu.map $(VCU_OBJS) -o $@
+# The vehicle the last image was linked for: rewritten only when VEHICLE
+# changes, so that changing it relinks.
+$(TGT)/vehicle.txt: FORCE
+	@mkdir -p $(@D)
+	@test -f tables/$(VEHICLE).toml || { echo "VEHICLE=$(VEHICLE): no tables/$(VEHICLE).toml" \
+	    "(calibrations: $(basename $(notdir $(wildcard tables/*.toml))))" >&2; exit 2; }
+	@echo '$(VEHICLE)' | cmp -s - $@ || echo '$(VEHICLE)' > $@
+
+$(TGT)/vcu.elf: $(VCU_OBJS) hal/cortexm/stm32f405.ld $(TGT)/vehicle.txt
+	$(call step,LD,$@ [$(VEHICLE)])$(ARM_CC) $(TGT_LDFLAGS) -T hal/cortexm/stm32f405.ld -Wl,-Map=$(TGT)/vcu.map \
+	    -Wl,--defsym=vcu_calib=calib_$(VEHICLE) $(VCU_OBJS) -o $@
 	@printf '%s\n' $(VCU_OBJS:.o=.su) > $(TGT)/vcu.su.txt
+
+# The code and the calibration sector as separate binaries (make flash-cal
+# writes the second alone); vcu.hex and vcu.elf hold both.
+$(TGT)/vcu.bin: $(TGT)/vcu.elf
+	$(call step,OBJCOPY,$@)$(ARM_PREFIX)objcopy -O binary -R .calib $< $@
+$(TGT)/vcu_cal.bin: $(TGT)/vcu.elf
+	$(call step,OBJCOPY,$@)$(ARM_PREFIX)objcopy -O binary -j .calib $< $@
 
 $(TGT)/pil.elf: $(PIL_OBJS) hal/cortexm/mps2_an386.ld
 	$(call step,LD,$@)$(ARM_CC) $(TGT_LDFLAGS) -T hal/cortexm/mps2_an386.ld -Wl,-Map=$(TGT)/pil.map $(PIL_OBJS) -o $@
@@ -307,7 +353,7 @@ $(BUILD)/host/obj/host_sim/pil_record_main.o: host_sim/pil_record_main.c
 $(BUILD)/host/pil_record: $(BUILD)/host/obj/host_sim/pil_record_main.o $(BUILD)/host/obj/hal/cortexm/pil_pack.o $(HOST_OBJS)
 	$(call step,LD,$@)$(CC) $^ -lm -o $@
 
-target: $(TGT)/vcu.elf $(TGT)/vcu.hex $(TGT)/vcu.bin $(TGT)/pil.elf $(TGT)/cmac_pil.elf
+target: $(TGT)/vcu.elf $(TGT)/vcu.hex $(TGT)/vcu.bin $(TGT)/vcu_cal.bin $(TGT)/pil.elf $(TGT)/cmac_pil.elf
 	@$(ARM_PREFIX)size $(TGT)/vcu.elf $(TGT)/pil.elf $(TGT)/cmac_pil.elf
 
 # The firmware's CMAC on the Cortex-M4 (qemu) against Python cryptography and
@@ -326,12 +372,24 @@ target-report: pil
 
 flash: target
 	@if command -v st-flash >/dev/null 2>&1; then \
-	    st-flash --reset write $(TGT)/vcu.bin 0x08000000; \
+	    st-flash write $(TGT)/vcu.bin 0x08000000 && st-flash --reset write $(TGT)/vcu_cal.bin $(VCU_CALIB_ADDR); \
 	elif command -v openocd >/dev/null 2>&1; then \
 	    openocd -f interface/stlink.cfg -f target/stm32f4x.cfg -c "program $(TGT)/vcu.elf verify reset exit"; \
 	else \
 	    echo "flash: neither st-flash (Debian package stlink-tools) nor openocd (package openocd) is installed;" \
 	         "install one, connect the ST-LINK and run make flash again" >&2; exit 1; \
+	fi
+
+# The calibration sector alone (VEHICLE=NAME): the code stays as flashed.
+flash-cal: $(TGT)/vcu_cal.bin
+	@if command -v st-flash >/dev/null 2>&1; then \
+	    st-flash --reset write $(TGT)/vcu_cal.bin $(VCU_CALIB_ADDR); \
+	elif command -v openocd >/dev/null 2>&1; then \
+	    openocd -f interface/stlink.cfg -f target/stm32f4x.cfg \
+	        -c "program $(TGT)/vcu_cal.bin $(VCU_CALIB_ADDR) verify reset exit"; \
+	else \
+	    echo "flash-cal: neither st-flash (Debian package stlink-tools) nor openocd (package openocd) is installed;" \
+	         "install one, connect the ST-LINK and run make flash-cal again" >&2; exit 1; \
 	fi
 
 # make test runs the PIL comparison and the budget checks (tools/run_tests.py).
@@ -422,8 +480,17 @@ $(BUILD)/host/cmac_tool: $(BUILD)/host/obj/host_sim/cmac_tool_main.o $(BUILD)/ho
                          $(call obj,host,$(FW_SRCS))
 	$(call step,LD,$@)$(CC) $^ -o $@
 
-all: $(BUILD)/host/brake_ecu
-test-build: $(BUILD)/host/brake_ecu $(BUILD)/host/can_msgs_tool $(BUILD)/host/cmac_tool
+# The firmware's calib_check on the bytes of one calibration, for the generator.
+$(CALIB_CHECK_TOOL): $(BUILD)/host/obj/host_sim/calib_check_tool_main.o $(call obj,host,$(FW_SRCS))
+	$(call step,LD,$@)$(CC) $^ -o $@
+# The VCU's start-up check (app_init) on a calibration sector's bytes, on the fake board.
+$(BUILD)/host/obj/tests/target/calib_boot_main.o: TEST_INC += -Ifirmware/app
+$(BUILD)/host/calib_boot: $(BUILD)/host/obj/tests/target/calib_boot_main.o $(call obj,host,$(APP_SRCS) $(FW_SRCS)) \
+                          $(BUILD)/host/obj/tests/fakes/fake_hal.o
+	$(call step,LD,$@)$(CC) $^ -o $@
+
+all: $(BUILD)/host/brake_ecu $(CALIB_CHECK_TOOL)
+test-build: $(BUILD)/host/brake_ecu $(BUILD)/host/can_msgs_tool $(BUILD)/host/cmac_tool $(BUILD)/host/calib_boot
 
 # SocketCAN link: this machine's kernel has no AF_CAN, so tools/vcan_vm.py boots
 # Debian's kernel under virtme-ng (PyPI, in requirements.txt) / qemu without KVM,

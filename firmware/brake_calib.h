@@ -58,9 +58,21 @@
 #define CALIB_REAR_LIMIT_CURVE_I 0u
 #define CALIB_REAR_LIMIT_R13H 1u
 
+/* The calibration's header (its first members, so that a flash sector of
+ * calibration is recognised at its start): CALIB_MAGIC, the layout version
+ * of this struct, its length in bytes and the source hash. The layout
+ * version goes up with every change of the members below (order, type,
+ * count); the generator reads both values from this header. The CRC-32
+ * over the header and the rest is the struct's last member (crc32). */
+#define CALIB_MAGIC 0x4C414342u       /* "BCAL" as little-endian bytes */
+#define CALIB_LAYOUT_VERSION 1u
+
 typedef struct {
-    char name[CALIB_NAME_LEN];      /* vehicle name, NUL terminated */
+    uint32_t magic;                 /* CALIB_MAGIC */
+    uint16_t layout_version;        /* CALIB_LAYOUT_VERSION of the generator that wrote it */
+    uint16_t length_bytes;          /* sizeof(brake_calib_t), crc32 included */
     uint32_t source_hash;           /* first 32 bits of the source file's SHA-256 */
+    char name[CALIB_NAME_LEN];      /* vehicle name, NUL terminated */
 
     /* Timing */
     uint32_t tick_us;               /* controller period the calibration is made for */

@@ -32,9 +32,33 @@
 /* ABS slips above 0.5 are past any tyre's optimum: a calibration typo. */
 #define CALIB_CHECK_ABS_SLIP_MAX_q15 16384u
 
+/* The controller's period: 1 ms to 50 ms. Faster leaves the step's 20 000
+ * Cortex-M4 instructions no room at 168 MHz beside the CAN work; slower
+ * than 50 ms is half the 100 ms a change of deceleration may take, and
+ * every lag model (hydraulic 40 ms, motor 10 ms) would be under-sampled. */
+#define CALIB_CHECK_TICK_MIN_us 1000u
+#define CALIB_CHECK_TICK_MAX_us 50000u
+
+/* No member refused (calib_check_field). */
+#define CALIB_CHECK_FIELD_NONE 0xFFFFFFFFu
+
 /* BRAKE_OK if calib is usable, BRAKE_ERR_CALIB if not, BRAKE_ERR_NULL for
  * NULL. */
 brake_err_t calib_check(const brake_calib_t *calib);
+
+/* As calib_check, and the member refused into *field_offset (may be NULL):
+ * its offsetof in brake_calib_t, CALIB_CHECK_FIELD_NONE if none (usable or
+ * NULL). The host tools name the field from the offset (calib_fields.h). */
+brake_err_t calib_check_field(const brake_calib_t *calib, uint32_t *field_offset);
+
+/* The start-up check of a calibration image (a flash sector on the VCU):
+ * what is wrong first, header before CRC. */
+#define CALIB_IMAGE_OK 0u
+#define CALIB_IMAGE_MAGIC 1u   /* no CALIB_MAGIC: no calibration there (or NULL) */
+#define CALIB_IMAGE_LAYOUT 2u  /* layout_version is not this firmware's CALIB_LAYOUT_VERSION */
+#define CALIB_IMAGE_LENGTH 3u  /* length_bytes is not sizeof(brake_calib_t) */
+#define CALIB_IMAGE_CRC 4u     /* crc32 does not match the bytes */
+uint8_t calib_check_image(const brake_calib_t *calib);
 
 /* Bytes of the calibration one calib_check_scan_step covers: 128 bytes cost
  * about 1 500 Cortex-M4 instructions (11 a byte, beside the step's 20 000

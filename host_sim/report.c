@@ -144,6 +144,18 @@ int report_write_summary_json_rt(const char *path, const sil_config_t *cfg, cons
     bool cycle = s->scenario == SIL_SCENARIO_CYCLE;
     fputs("{\n  \"vehicle\": ", f);
     json_string(f, cfg->vehicle);
+    /* The calibration's ID: which source (and overrides) it was built from,
+     * the generator's source hash, the layout, and the CRC-32 of the bytes
+     * the controller ran on (after the SIL's own --strategy and similar). */
+    fprintf(f, ",\n  \"calibration\": {\"source_hash\": \"0x%08x\", \"layout_version\": %u, \"crc32\": \"0x%08x\", "
+               "\"source\": ",
+            (unsigned)cfg->calib->source_hash, (unsigned)cfg->calib->layout_version, (unsigned)cfg->calib->crc32);
+    if (cfg->calib_source != NULL) {
+        json_string(f, cfg->calib_source);
+    } else {
+        fputs("null", f);
+    }
+    fputs("}", f);
     fputs(",\n  \"strategy\": ", f);
     const char *strategy = cfg->strategy != NULL ? cfg->strategy : sil_strategy_name(cfg->calib->strategy);
     json_string(f, strategy != NULL ? strategy : "unknown");
@@ -257,6 +269,8 @@ static int trace_open(report_trace_t *t, const char *path, unsigned every, const
         return REPORT_ERR_IO;
     }
     t->every = every == 0u ? 1u : every;
+    t->calib_source_hash = 0u;
+    t->calib_layout_version = 0u;
     snprintf(t->path, sizeof t->path, "%s", path);
     snprintf(t->tmp, sizeof t->tmp, "%s.tmp", path);
     t->f = fopen(t->tmp, "w");
@@ -286,7 +300,7 @@ int report_ctrl_trace_row(report_trace_t *t, const sil_tick_t *k)
     }
     const brake_inputs_t *in = k->in;
     const brake_outputs_t *o = k->out;
-    fprintf(t->f, "%.4f,%d,%d,%d,%d,%d,%d,%d,%d,%d,%u,%u,%u,%.3f,%.3f,%d,%d,%u,%u\n", k->plant->time_s,
+    fprintf(t->f, "%.4f,%d,%d,%d,%d,%d,%d,%d,%d,%d,%u,%u,%u,%.3f,%.3f,%d,%d,%u,%u,%u,%u\n", k->plant->time_s,
             (int)in->master_cyl_pressure_kPa, (int)in->brake_pedal_permille, (int)in->brake_pedal_b_permille,
             (int)in->accel_pedal_permille,
             (int)in->wheel_speed_mradps[BRAKE_WHEEL_FL], (int)in->wheel_speed_mradps[BRAKE_WHEEL_FR],
@@ -294,7 +308,7 @@ int report_ctrl_trace_row(report_trace_t *t, const sil_tick_t *k)
             (int)in->accel_long_mmps2, in->motor_fault_front ? 1u : 0u, in->motor_fault_rear ? 1u : 0u,
             (unsigned)in->inputs_lost_mask, o->motor_torque_front_mNm / 1000.0, o->motor_torque_rear_mNm / 1000.0,
             (int)o->hyd_pressure_front_kPa, (int)o->hyd_pressure_rear_kPa, (unsigned)o->diag_active_mask,
-            o->hyd_push_through ? 1u : 0u);
+            o->hyd_push_through ? 1u : 0u, (unsigned)t->calib_source_hash, (unsigned)t->calib_layout_version);
     return ferror(t->f) ? REPORT_ERR_IO : REPORT_OK;
 }
 
@@ -307,7 +321,7 @@ int report_trace_row(report_trace_t *t, const sil_tick_t *k)
     const brake_outputs_t *o = k->out;
     fprintf(t->f,
             "%.4f,%.5f,%.4f,%.5f,%u,%.4f,%.4f,%.2f,%.2f,%d,%d,%d,%d,%d,%.2f,%.2f,%.4f,%.4f,%.2f,%.6f,"
-            "%.5f,%.5f,%.5f,%.5f,%u,%u,%.5f,%.2f,%.2f,%.2f,%.2f,%.4f,%.4f,%.5f,%.5f,%.3f,%.3f,%.3f,%.3f\n",
+            "%.5f,%.5f,%.5f,%.5f,%u,%u,%.5f,%.2f,%.2f,%.2f,%.2f,%.4f,%.4f,%.5f,%.5f,%.3f,%.3f,%.3f,%.3f",
             pl->time_s, pl->v_mps, o->speed_est_mmps / 1000.0, o->z_q15 / 32768.0, (unsigned)o->mode,
             pl->motor_torque_Nm[PLANT_AXLE_FRONT], pl->motor_torque_Nm[PLANT_AXLE_REAR],
             pl->hyd_pressure_kPa[PLANT_AXLE_FRONT], pl->hyd_pressure_kPa[PLANT_AXLE_REAR],
@@ -320,6 +334,7 @@ int report_trace_row(report_trace_t *t, const sil_tick_t *k)
             pl->thermal_derate[PLANT_AXLE_FRONT], pl->thermal_derate[PLANT_AXLE_REAR],
             pl->motor_temp_C[PLANT_AXLE_FRONT], pl->motor_temp_C[PLANT_AXLE_REAR],
             pl->inverter_temp_C[PLANT_AXLE_FRONT], pl->inverter_temp_C[PLANT_AXLE_REAR]);
+    fprintf(t->f, ",%u,%u\n", (unsigned)t->calib_source_hash, (unsigned)t->calib_layout_version);
     return ferror(t->f) ? REPORT_ERR_IO : REPORT_OK;
 }
 
@@ -331,6 +346,14 @@ int report_trace_commit(report_trace_t *t, char *err, size_t err_len)
     FILE *f = t->f;
     t->f = NULL;
     return finish_file(f, t->tmp, t->path, err, err_len);
+}
+
+void report_trace_set_calib(report_trace_t *t, const brake_calib_t *calib)
+{
+    if (t != NULL && calib != NULL) {
+        t->calib_source_hash = calib->source_hash;
+        t->calib_layout_version = calib->layout_version;
+    }
 }
 
 void report_trace_abort(report_trace_t *t)

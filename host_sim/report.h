@@ -17,6 +17,12 @@
 #define REPORT_ERR_IO (-1)
 #define REPORT_PATH_MAX 4096
 
+/* Both traces end with the calibration's ID (report_trace_set_calib): its
+ * source hash (decimal) and layout version, the same on every row, so that
+ * readers that take columns by name keep working and a trace cut out of a
+ * file still says which calibration it ran on. */
+#define REPORT_TRACE_CALIB_COLUMNS "calib_source_hash,calib_layout_version"
+
 #define REPORT_TRACE_HEADER                                                                                  \
     "time_s,speed_mps,speed_est_mps,z_demand,mode,motor_torque_front_Nm,motor_torque_rear_Nm,"               \
     "hyd_pressure_front_kPa,hyd_pressure_rear_kPa,force_regen_front_N,force_regen_rear_N,force_hyd_front_N," \
@@ -24,7 +30,8 @@
     "battery_voltage_V,battery_energy_J,soc,slip_fl,slip_fr,slip_rl,slip_rr,abs_active,diag_active,"     \
     "z_driver,wheel_pressure_fl_kPa,wheel_pressure_fr_kPa,wheel_pressure_rl_kPa,wheel_pressure_rr_kPa,"    \
     "regen_avail_front_Nm,regen_avail_rear_Nm,thermal_derate_front,thermal_derate_rear,"                 \
-    "motor_temp_front_C,motor_temp_rear_C,inverter_temp_front_C,inverter_temp_rear_C"
+    "motor_temp_front_C,motor_temp_rear_C,inverter_temp_front_C,inverter_temp_rear_C,"                     \
+    REPORT_TRACE_CALIB_COLUMNS
 
 /* The controller's side of a tick (sil --ctrl-trace-csv): the inputs it was
  * given (after the injected sensor faults; with --link, what the SIL hands
@@ -36,14 +43,20 @@
     "wheel_speed_fl_mradps,"                                                                                \
     "wheel_speed_fr_mradps,wheel_speed_rl_mradps,wheel_speed_rr_mradps,accel_long_mmps2,motor_fault_front," \
     "motor_fault_rear,inputs_lost_mask,motor_torque_front_cmd_Nm,motor_torque_rear_cmd_Nm,"                  \
-    "hyd_pressure_front_cmd_kPa,hyd_pressure_rear_cmd_kPa,diag_active,hyd_push_through"
+    "hyd_pressure_front_cmd_kPa,hyd_pressure_rear_cmd_kPa,diag_active,hyd_push_through,"                   \
+    REPORT_TRACE_CALIB_COLUMNS
 
 typedef struct {
     FILE *f;
     unsigned every;               /* ticks between rows, >= 1 */
     char path[REPORT_PATH_MAX];
     char tmp[REPORT_PATH_MAX + 8];
+    uint32_t calib_source_hash;   /* REPORT_TRACE_CALIB_COLUMNS (0 until report_trace_set_calib) */
+    uint16_t calib_layout_version;
 } report_trace_t;
+
+/* The calibration ID the rows of t carry (call after opening). */
+void report_trace_set_calib(report_trace_t *t, const brake_calib_t *calib);
 
 /* Write the summary of a finished run to path atomically. Returns REPORT_OK
  * or REPORT_ERR_IO with `<path>: <problem>` in err. After "ticks":

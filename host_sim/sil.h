@@ -141,6 +141,7 @@ typedef struct {
     const brake_calib_t *calib;      /* controller calibration (validated by brake_ctrl_init) */
     const plant_params_t *plant;     /* the plant's truth */
     const char *vehicle;             /* name for the summary */
+    const char *calib_source;        /* the calibration's source for the summary (vehicle_load_t.source), or NULL */
     const char *strategy;            /* name of calib->strategy (SIL_STRATEGY_NAMES), or NULL */
     int scenario;                    /* SIL_SCENARIO_* */
     double z;                        /* constant-z: braking strength 0..1 */

@@ -40,6 +40,9 @@ static const char usage[] =
     "  --ramp-s S          brake pedal apply time (default 0.3; 0 = step, as the paper)\n"
     "  --cycle FILE        drive cycle CSV, header time_s,speed_mps\n"
     "  --vehicle NAME|FILE vehicle name, .cal image or calibration source (default ma2020)\n"
+    "  --set KEY=VALUE     replace a calibration source value (keys as in the TOML, e.g.\n"
+    "                      hydraulic.beta_b=0.78; repeatable): the generator compiles and checks\n"
+    "                      the source (a NAME: tables/NAME.toml) with it\n"
     "  --strategy NAME     braking strategy: curve_i, efficiency, ideal_motor_first\n"
     "                      (default: the calibration's)\n"
     "  --hydraulic MODE    fixed (one circuit, beta_b) or independent (front and rear\n"
@@ -187,6 +190,8 @@ int main(int argc, char **argv)
     const char *can_if = NULL;
     const char *fault_spec = NULL;
     const char *sensor_fault_specs[SIL_FAULTS_MAX];
+    const char *calib_sets[VEHICLE_LOAD_SETS_MAX];
+    size_t calib_set_count = 0u;
     size_t sensor_fault_count = 0;
     const char *timing_name = NULL;
     const char *ecu_trace = NULL;
@@ -229,6 +234,18 @@ int main(int argc, char **argv)
                 return fail(err);
             }
             sensor_fault_specs[sensor_fault_count++] = argv[++i];
+            continue;
+        }
+        /* --set repeats: every override goes to the generator (vehicle_load_with). */
+        if (strcmp(opt, "--set") == 0) {
+            if (i + 1 >= argc) {
+                return fail("--set: needs KEY=VALUE");
+            }
+            if (calib_set_count == VEHICLE_LOAD_SETS_MAX) {
+                snprintf(err, sizeof err, "--set: at most %d overrides", VEHICLE_LOAD_SETS_MAX);
+                return fail(err);
+            }
+            calib_sets[calib_set_count++] = argv[++i];
             continue;
         }
         const char *str_opts[] = {"--vehicle", "--strategy", "--cycle", "--summary-json", "--trace-csv",
@@ -441,7 +458,11 @@ int main(int argc, char **argv)
         return fail("--ctrl-trace-csv: same file as --summary-json, --trace-csv or --ecu-trace-csv");
     }
 
-    if (vehicle_load(vehicle, &vehicle_store, err, sizeof err) != VEHICLE_LOAD_OK) {
+    if (calib_set_count > 0u && ecu_link) {
+        return fail("--set: not with an ECU link (the ECU process loads --vehicle itself): write an image with "
+                    "tools/gen_tables.py --image OUT SRC --set ... and pass it as --vehicle");
+    }
+    if (vehicle_load_with(vehicle, calib_sets, calib_set_count, &vehicle_store, err, sizeof err) != VEHICLE_LOAD_OK) {
         return fail(err);
     }
     /* Options act on the SIL's copy of the calibration and plant. */
@@ -466,6 +487,7 @@ int main(int argc, char **argv)
         .calib = &vehicle_store.calib,
         .plant = &vehicle_store.plant,
         .vehicle = vehicle_store.calib.name[0] != '\0' ? vehicle_store.calib.name : vehicle,
+        .calib_source = vehicle_store.source,
         .strategy = strategy,
         .scenario = cycle_path != NULL ? SIL_SCENARIO_CYCLE : SIL_SCENARIO_BRAKE_Z,
         .z = z,
@@ -515,6 +537,8 @@ int main(int argc, char **argv)
         abort_traces(&ctx);
         return fail(err);
     }
+    report_trace_set_calib(&ctx.trace, cfg.calib); /* the calibration ID on every row */
+    report_trace_set_calib(&ctx.ctrl_trace, cfg.calib);
     static link_inproc_t inproc;
     link_lcm_t *lcm_link = NULL;
     link_vcan_t *vcan_link = NULL;

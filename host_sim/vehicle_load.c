@@ -172,12 +172,60 @@ static int parse_value(const calib_field_t *fd, char *val, unsigned char *dst, c
     return VEHICLE_LOAD_OK;
 }
 
+/* The calib.* key of the member at byte offset at of brake_calib_t, or NULL. */
+static const char *calib_key_at(uint32_t at)
+{
+    for (unsigned i = 0; i < calib_field_count; i++) {
+        if (calib_field_table[i].which == CALIB_FIELD_IN_CALIB && calib_field_table[i].offset == (size_t)at) {
+            return calib_field_table[i].key;
+        }
+    }
+    return NULL;
+}
+
+/* The VCU's start-up check of the calibration (calib_check_image). */
+static int check_image(const char *shown, const vehicle_load_t *v, char *err, size_t err_len)
+{
+    const brake_calib_t *c = &v->calib;
+    switch (calib_check_image(c)) {
+    case CALIB_IMAGE_OK:
+        return VEHICLE_LOAD_OK;
+    case CALIB_IMAGE_MAGIC:
+        snprintf(err, err_len, "%s: calib.magic: 0x%08x is not CALIB_MAGIC 0x%08x", shown, (unsigned)c->magic,
+                 (unsigned)CALIB_MAGIC);
+        break;
+    case CALIB_IMAGE_LAYOUT:
+        snprintf(err, err_len, "%s: calib.layout_version: %u, this build reads layout %u: regenerate the image",
+                 shown, (unsigned)c->layout_version, (unsigned)CALIB_LAYOUT_VERSION);
+        break;
+    case CALIB_IMAGE_LENGTH:
+        snprintf(err, err_len, "%s: calib.length_bytes: %u, sizeof(brake_calib_t) is %u", shown,
+                 (unsigned)c->length_bytes, (unsigned)sizeof(brake_calib_t));
+        break;
+    default:
+        snprintf(err, err_len,
+                 "%s: calib.crc32: 0x%08x does not match the calibration's bytes (CRC-32 0x%08x): edited by hand? "
+                 "regenerate it with tools/gen_tables.py --image",
+                 shown, (unsigned)c->crc32, (unsigned)calib_check_crc32(c));
+        break;
+    }
+    return VEHICLE_LOAD_ERR_REJECTED;
+}
+
 static int check_accepted(const char *shown, vehicle_load_t *v, char *err, size_t err_len)
 {
+    int rc = check_image(shown, v, err, err_len);
+    if (rc != VEHICLE_LOAD_OK) {
+        return rc;
+    }
     brake_ctrl_t st;
-    int rc = brake_ctrl_init(&st, &v->calib);
+    rc = brake_ctrl_init(&st, &v->calib);
     if (rc != BRAKE_OK) {
-        snprintf(err, err_len, "%s: calib: rejected by brake_ctrl_init (error %d)", shown, rc);
+        uint32_t at = CALIB_CHECK_FIELD_NONE;
+        (void)calib_check_field(&v->calib, &at);
+        const char *key = calib_key_at(at);
+        snprintf(err, err_len, "%s: %s: refused by the firmware's calib_check (brake_ctrl_init error %d)", shown,
+                 key != NULL ? key : "calib", rc);
         return VEHICLE_LOAD_ERR_REJECTED;
     }
     plant_t pl;
@@ -276,6 +324,7 @@ int vehicle_load_image_stream(FILE *f, const char *shown, vehicle_load_t *v, cha
         }
     }
     snprintf(v->name, sizeof v->name, "%s", shown);
+    snprintf(v->source, sizeof v->source, "%s", shown);
     return check_accepted(shown, v, err, err_len);
 }
 
@@ -345,8 +394,23 @@ static void last_line(char *text, char *out, size_t n)
     snprintf(out, n, "%s", best != NULL ? best : "");
 }
 
-static int run_generator(const char *src, vehicle_load_t *v, char *err, size_t err_len)
+/* v->source: the source, then " --set K=V" per override (cut at the buffer's end). */
+static void set_source(vehicle_load_t *v, const char *source, const char *const *sets, size_t n)
 {
+    snprintf(v->source, sizeof v->source, "%s", source);
+    for (size_t i = 0u; i < n; i++) {
+        const size_t used = strlen(v->source);
+        snprintf(v->source + used, sizeof v->source - used, " --set %s", sets[i]);
+    }
+}
+
+static int run_generator(const char *src, const char *const *sets, size_t nsets, vehicle_load_t *v, char *err,
+                         size_t err_len)
+{
+    if (nsets > VEHICLE_LOAD_SETS_MAX) {
+        snprintf(err, err_len, "--set: at most %d overrides", VEHICLE_LOAD_SETS_MAX);
+        return VEHICLE_LOAD_ERR_FORMAT;
+    }
     char root[VEHICLE_LOAD_PATH_LEN];
     char pybuf[VEHICLE_LOAD_PATH_LEN + 64];
     char script[VEHICLE_LOAD_PATH_LEN + 64];
@@ -390,7 +454,18 @@ static int run_generator(const char *src, vehicle_load_t *v, char *err, size_t e
         (void)dup2(pipefd[1], STDERR_FILENO);
         (void)dup2(pipefd[1], STDOUT_FILENO);
         close(pipefd[1]);
-        char *const argv[] = {(char *)py, script, (char *)"--image", image, (char *)src, NULL};
+        char *argv[6 + 2 * VEHICLE_LOAD_SETS_MAX];
+        size_t na = 0u;
+        argv[na++] = (char *)py;
+        argv[na++] = script;
+        argv[na++] = (char *)"--image";
+        argv[na++] = image;
+        argv[na++] = (char *)src;
+        for (size_t i = 0u; i < nsets; i++) {
+            argv[na++] = (char *)"--set";
+            argv[na++] = (char *)sets[i];
+        }
+        argv[na] = NULL;
         execvp(py, argv);
         fprintf(stderr, "%s: vehicle: cannot run %s (%s)\n", src, py, strerror(errno));
         _exit(127);
@@ -440,11 +515,23 @@ static int run_generator(const char *src, vehicle_load_t *v, char *err, size_t e
     }
     int rc = vehicle_load_image(image, src, v, err, err_len);
     (void)unlink(image);
+    if (rc == VEHICLE_LOAD_OK) {
+        set_source(v, src, sets, nsets);
+    }
     return rc;
 }
 
 int vehicle_load(const char *name_or_path, vehicle_load_t *v, char *err, size_t err_len)
 {
+    return vehicle_load_with(name_or_path, NULL, 0u, v, err, err_len);
+}
+
+int vehicle_load_with(const char *name_or_path, const char *const *sets, size_t n, vehicle_load_t *v, char *err,
+                      size_t err_len)
+{
+    if (n > 0u && sets == NULL) {
+        n = 0u;
+    }
     if (name_or_path == NULL || *name_or_path == '\0') {
         snprintf(err, err_len, "--vehicle: empty name");
         return VEHICLE_LOAD_ERR_NOT_FOUND;
@@ -453,12 +540,32 @@ int vehicle_load(const char *name_or_path, vehicle_load_t *v, char *err, size_t 
         snprintf(err, err_len, "--vehicle: name or path longer than %d characters", VEHICLE_LOAD_NAME_LEN - 1);
         return VEHICLE_LOAD_ERR_NOT_FOUND;
     }
+    char table_src[VEHICLE_LOAD_PATH_LEN + VEHICLE_LOAD_NAME_LEN + 16];
+    char reg_src[VEHICLE_LOAD_NAME_LEN + 16];
     for (unsigned i = 0; i < vehicle_table_count; i++) {
         if (strcmp(vehicle_table[i].name, name_or_path) == 0) {
+            if (n > 0u) {
+                /* Overrides: compile the registry vehicle's source with them. */
+                char root[VEHICLE_LOAD_PATH_LEN];
+                if (vehicle_load_root(root, sizeof root) != VEHICLE_LOAD_OK) {
+                    snprintf(err, err_len, "%s: --set: the checkout's tables/ not found (set BRAKE_ROOT)", name_or_path);
+                    return VEHICLE_LOAD_ERR_NOT_FOUND;
+                }
+                snprintf(table_src, sizeof table_src, "%s/tables/%s.toml", root, name_or_path);
+                const int rc = run_generator(table_src, sets, n, v, err, err_len);
+                if (rc == VEHICLE_LOAD_OK) {
+                    snprintf(v->name, sizeof v->name, "%s", name_or_path);
+                    snprintf(reg_src, sizeof reg_src, "tables/%s.toml", name_or_path);
+                    set_source(v, reg_src, sets, n);
+                }
+                return rc;
+            }
             /* Byte for byte, padding included: the CRC covers the bytes. */
             memcpy(&v->calib, vehicle_table[i].calib, sizeof v->calib);
             v->plant = *vehicle_table[i].plant;
             snprintf(v->name, sizeof v->name, "%s", name_or_path);
+            snprintf(reg_src, sizeof reg_src, "tables/%s.toml", name_or_path);
+            set_source(v, reg_src, NULL, 0u);
             return check_accepted(name_or_path, v, err, err_len);
         }
     }
@@ -467,10 +574,21 @@ int vehicle_load(const char *name_or_path, vehicle_load_t *v, char *err, size_t 
                  strerror(errno));
         return VEHICLE_LOAD_ERR_NOT_FOUND;
     }
+    int rc;
     if (ends_with(name_or_path, ".cal")) {
-        return vehicle_load_image(name_or_path, name_or_path, v, err, err_len);
+        if (n > 0u) {
+            snprintf(err, err_len, "%s: --set: needs a calibration source (.toml) or a vehicle name, not an image",
+                     name_or_path);
+            return VEHICLE_LOAD_ERR_FORMAT;
+        }
+        rc = vehicle_load_image(name_or_path, name_or_path, v, err, err_len);
+    } else {
+        rc = run_generator(name_or_path, sets, n, v, err, err_len);
     }
-    return run_generator(name_or_path, v, err, err_len);
+    if (rc == VEHICLE_LOAD_OK) {
+        set_source(v, name_or_path, sets, n);
+    }
+    return rc;
 }
 
 void vehicle_load_reseal(vehicle_load_t *v)

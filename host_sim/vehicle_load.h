@@ -30,15 +30,30 @@
 #define VEHICLE_LOAD_GEN_ERR_MAX 2048 /* generator stderr kept */
 #define VEHICLE_LOAD_PATH_LEN 4096    /* checkout root and the paths built on it */
 
+#define VEHICLE_LOAD_SETS_MAX 32       /* --set overrides passed to the generator */
+#define VEHICLE_LOAD_SOURCE_LEN 1024   /* vehicle_load_t.source, overrides included */
+
 typedef struct {
     brake_calib_t calib;
     plant_params_t plant;
     char name[VEHICLE_LOAD_NAME_LEN]; /* registry name or the path given */
+    char source[VEHICLE_LOAD_SOURCE_LEN]; /* the calibration's source: tables/NAME.toml for a registry name,
+                                         * else the path given; " --set K=V" appended per override */
 } vehicle_load_t;
 
 /* Resolve name_or_path into *v. Returns VEHICLE_LOAD_OK or a negative
- * VEHICLE_LOAD_ERR_* with one line `<file>[:<line>]: <key>: <problem>` in err. */
+ * VEHICLE_LOAD_ERR_* with one line `<file>[:<line>]: <key>: <problem>` in err.
+ * Every route checks the result as the VCU does at start (calib_check_image:
+ * magic, layout version, length, CRC-32: a hand-edited image is refused)
+ * and with brake_ctrl_init; a refusal names the field (calib_check_field). */
 int vehicle_load(const char *name_or_path, vehicle_load_t *v, char *err, size_t err_len);
+
+/* As vehicle_load with n overrides sets[i] = "section.key=VALUE" (sil --set;
+ * keys as in the TOML), which the generator applies and checks: a registry
+ * NAME is compiled from <root>/tables/NAME.toml, a source path as given; a
+ * .cal image takes none (VEHICLE_LOAD_ERR_FORMAT). n = 0 is vehicle_load. */
+int vehicle_load_with(const char *name_or_path, const char *const *sets, size_t n, vehicle_load_t *v, char *err,
+                      size_t err_len);
 
 /* The checkout's root folder into buf[n]: $BRAKE_ROOT if set, else the
  * nearest folder above the running executable (/proc/self/exe) holding

@@ -8,6 +8,21 @@
 #include "diag.h"
 #include "e2e.h"
 #include "hal.h"
+#include "mode.h"
+
+/* The start-up safe state of a calibration that failed its image check
+ * (app.h): nothing of it is used. */
+static void calib_fault_outputs(brake_outputs_t *out)
+{
+    *out = (brake_outputs_t){0};
+    out->mode = BRAKE_MODE_DRIVE;
+    out->hyd_push_through = true;
+    out->diag_flags = BRAKE_DIAG_CALIB_INVALID;
+    out->diag_active_mask = DIAG_BIT(DIAG_ID_EXEC);
+    out->diag_latched_mask = DIAG_BIT(DIAG_ID_EXEC);
+    out->diag_occ_id = (uint8_t)DIAG_ID_EXEC;
+    out->diag_occ_count = 1u;
+}
 
 int app_init(app_t *app, const brake_calib_t *calib)
 {
@@ -21,10 +36,14 @@ int app_init(app_t *app, const brake_calib_t *calib)
     app->exec_late = 0u;
     app->calib_crc_failed = false;
     app->kicked = false;
+    app->calib_fault = CALIB_IMAGE_OK;
     calib_check_scan_init(&app->crc_scan);
-    /* A calibration that fails its CRC is never used: nothing is started, so
-     * on the VCU the actuators stay off and no watchdog runs. */
-    if (calib_check_crc(calib) != BRAKE_OK) {
+    /* A calibration that fails its image check is never used: nothing is
+     * started, so on the VCU the actuators stay off and no watchdog runs. */
+    const uint8_t fault = calib_check_image(calib);
+    if (fault != CALIB_IMAGE_OK) {
+        app->calib_fault = fault;
+        calib_fault_outputs(&app->out);
         return (int)BRAKE_ERR_CALIB;
     }
     /* Board first: on the VCU a refused period leaves everything off, watchdog included. */

@@ -52,14 +52,23 @@ typedef struct {
     const brake_calib_t *calib;       /* the calibration in use (its CRC is scanned) */
     calib_check_scan_t crc_scan;      /* the periodic CRC scan over *calib */
     bool calib_crc_failed;            /* a scan found *calib changed: stays until app_init */
+    uint8_t calib_fault;              /* CALIB_IMAGE_* of app_init's start-up check (CALIB_IMAGE_OK: passed) */
     uint8_t exec_late;                /* BRAKE_EXEC_* found after the last step, for the next one */
     bool kicked;                      /* the last tick kicked the watchdog */
 } app_t;
 
-/* Check calib's CRC, start the board's tick at calib->tick_us, then reset the
+/* Check calib as an image (calib_check_image: magic, layout version,
+ * length, CRC), start the board's tick at calib->tick_us, then reset the
  * ECU with calib (which must outlive app). BRAKE_OK, BRAKE_ERR_NULL,
  * BRAKE_ERR_TICK (the board refused calib->tick_us; nothing started) or
- * BRAKE_ERR_CALIB (CRC failed, nothing started; or rejected by ecu_init). */
+ * BRAKE_ERR_CALIB (the image check failed, or ecu_init rejected it).
+ * A failed image check is the start-up safe state: nothing is started (no
+ * tick, no frames, no watchdog: the actuator nodes time the VCU out and
+ * brake on their own), app->calib_fault says what failed and app->out
+ * holds the safe outputs with the diagnostic: no torque, no pressure
+ * request, hydraulic push-through (the driver's pressure, which needs no
+ * calibration), BRAKE_DIAG_CALIB_INVALID, and DIAG_ID_EXEC active and
+ * latched with one occurrence. */
 int app_init(app_t *app, const brake_calib_t *calib);
 
 /* Authenticate the bus (ecu_secoc_setup) with the message keys: the

@@ -6,8 +6,11 @@
 #include "calib_ma2020.h"
 
 const brake_calib_t calib_ma2020 = {
-    .name = "ma2020",
+    .magic = 0x4c414342u,
+    .layout_version = 1u,
+    .length_bytes = 856u,
     .source_hash = 0x657d3c16u,
+    .name = "ma2020",
     .tick_us = 5000u,
     .weight_N = 13633,
     .wheel_radius_um = 280000,
@@ -84,5 +87,5 @@ const brake_calib_t calib_ma2020 = {
     .motor_tau_us = 10000u,
     .lamp_on_decel_mmps2 = 1000,
     .lamp_off_decel_mmps2 = 700,
-    .crc32 = 0x2a2bc088u,
+    .crc32 = 0x3a3e3473u,
 };

@@ -6,8 +6,11 @@
 #include "calib_yang2020.h"
 
 const brake_calib_t calib_yang2020 = {
-    .name = "yang2020",
+    .magic = 0x4c414342u,
+    .layout_version = 1u,
+    .length_bytes = 856u,
     .source_hash = 0x0fc36e7du,
+    .name = "yang2020",
     .tick_us = 5000u,
     .weight_N = 17640,
     .wheel_radius_um = 335000,
@@ -84,5 +87,5 @@ const brake_calib_t calib_yang2020 = {
     .motor_tau_us = 10000u,
     .lamp_on_decel_mmps2 = 1000,
     .lamp_off_decel_mmps2 = 700,
-    .crc32 = 0x20a9d920u,
+    .crc32 = 0xcfff5aa6u,
 };

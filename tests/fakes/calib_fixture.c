@@ -8,6 +8,9 @@
  * n to 5000 rpm (T = P / w, w = n 2 pi / 60); curve I share (1.2 + 0.54 z) /
  * 2.4 = 0.5 + 0.225 z; MCP map z = (p - 100 kPa) / 10000 kPa. */
 static const brake_calib_t fixture = {
+    .magic = CALIB_MAGIC,
+    .layout_version = CALIB_LAYOUT_VERSION,
+    .length_bytes = (uint16_t)sizeof(brake_calib_t),
     .name = "ma2020-fixture",
     .source_hash = 0u,
     .tick_us = 5000u,

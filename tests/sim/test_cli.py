@@ -21,7 +21,8 @@ TRACE_COLUMNS = (
     "battery_current_A,battery_voltage_V,battery_energy_J,soc,slip_fl,slip_fr,slip_rl,slip_rr,abs_active,"
     "diag_active,z_driver,wheel_pressure_fl_kPa,wheel_pressure_fr_kPa,wheel_pressure_rl_kPa,wheel_pressure_rr_kPa,"
     "regen_avail_front_Nm,regen_avail_rear_Nm,thermal_derate_front,thermal_derate_rear,"
-    "motor_temp_front_C,motor_temp_rear_C,inverter_temp_front_C,inverter_temp_rear_C"
+    "motor_temp_front_C,motor_temp_rear_C,inverter_temp_front_C,inverter_temp_rear_C,"
+    "calib_source_hash,calib_layout_version"
 ).split(",")
 SUMMARY_KEYS = [
     "vehicle", "strategy", "scenario", "z", "v0_kmh", "mu", "soc0", "kinetic_energy_J",

@@ -3,6 +3,7 @@ the parts of the tree the generator reads, and a runner for the CLI tools."""
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -14,6 +15,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 
 SOURCE = "tables/ma2020.toml"
+
+# The generator runs the firmware's calib_check through this program (make
+# builds it before the tests); scratch copies of the tree have no build/.
+os.environ.setdefault("BRAKE_CALIB_CHECK_TOOL", str(ROOT / "build/host/calib_check_tool"))
 
 
 def run_tool(script: Path, *args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:

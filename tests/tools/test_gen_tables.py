@@ -132,7 +132,7 @@ BAD = [
     ("wrong_type", lambda t: _set_value(t, "mass_test_kg", '"heavy"'), "vehicle.mass_test_kg", "must be a number"),
     ("bool_not_number", lambda t: _set_value(t, "mass_test_kg", "true"), "vehicle.mass_test_kg", "must be a number"),
     ("int_expected", lambda t: _set_value(t, "cells_series", "45.5"), "battery.cells_series", "must be an integer"),
-    ("mass_negative", lambda t: _set_value(t, "mass_test_kg", "-5"), "vehicle.mass_test_kg", "must be > 0 (got -5)"),
+    ("mass_negative", lambda t: _set_value(t, "mass_test_kg", "-5"), "vehicle.mass_test_kg", "-5 outside [400, 3500] kg"),
     ("beta_b_one", lambda t: _set_value(t, "beta_b", "1.0"), "hydraulic.beta_b", "must be inside (0, 1)"),
     ("beta_b_zero", lambda t: _set_value(t, "beta_b", "0"), "hydraulic.beta_b", "must be inside (0, 1)"),
     ("radius_zero", lambda t: _set_value(t, "radius_dynamic_m", "0.0"), "tyre.radius_dynamic_m", "must be > 0"),
@@ -177,7 +177,7 @@ def test_gen_tables_bad_input_keeps_existing_outputs(tree: Path):
     p.write_text(_set_value(p.read_text(), "mass_test_kg", "-5"))
     res = run_tool(tree / GEN, cwd=tree)
     assert res.returncode == 2
-    assert res.stderr.strip() == f"{SOURCE}: vehicle.mass_test_kg: must be > 0 (got -5)"
+    assert res.stderr.strip() == f"{SOURCE}: vehicle.mass_test_kg: -5 outside [400, 3500] kg (UN R13-H M1/N1 vehicles)"
     assert snapshot(tree / OUT) == before
     assert not [q for q in (tree / OUT).iterdir() if q.name.startswith(".")]
 

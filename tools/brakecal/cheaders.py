@@ -25,7 +25,7 @@ C_TYPES = {
     "int": ("CALIB_FIELD_INT", -2147483648, 2147483647),
 }
 
-_DEFINE_RE = re.compile(r"^\s*#\s*define\s+([A-Za-z_]\w*)\s+\(?\s*(\d+)[uU]?\s*\)?\s*(?:/\*.*)?$")
+_DEFINE_RE = re.compile(r"^\s*#\s*define\s+([A-Za-z_]\w*)\s+\(?\s*(0[xX][0-9A-Fa-f]+|\d+)[uU]?\s*\)?\s*(?:/\*.*)?$")
 _MEMBER_RE = re.compile(
     r"^\s*(?:const\s+)?([A-Za-z_]\w*)\s+([A-Za-z_]\w*)\s*(?:\[\s*([A-Za-z_]\w*|\d+)\s*\])?\s*;"
 )
@@ -45,6 +45,13 @@ class Struct:
     typedef: str
     header: str         # path relative to the repository root, for messages
     fields: tuple[Field, ...]
+    defines: tuple[tuple[str, int], ...] = ()   # the header's numeric #defines
+
+    def define(self, name: str) -> int:
+        for k, v in self.defines:
+            if k == name:
+                return v
+        raise CalibError(self.header, name, "#define not found in the header")
 
     def field(self, name: str) -> Field | None:
         for f in self.fields:
@@ -68,7 +75,7 @@ def parse_struct(path: Path, rel: str, typedef: str) -> Struct:
     for line in raw.splitlines():
         m = _DEFINE_RE.match(line)
         if m:
-            defines[m.group(1)] = int(m.group(2))
+            defines[m.group(1)] = int(m.group(2), 0)
     text = _strip_comments(raw)
     m = re.search(r"typedef\s+struct\s*(?:\w+\s*)?\{(.*?)\}\s*" + re.escape(typedef) + r"\s*;", text, flags=re.S)
     if not m:
@@ -92,7 +99,7 @@ def parse_struct(path: Path, rel: str, typedef: str) -> Struct:
         else:
             raise CalibError(rel, f"{typedef}.{name}", f"array size {size} is not a #define in this header")
         fields.append(Field(name, ctype, count, expr, is_array))
-    return Struct(typedef, rel, tuple(fields))
+    return Struct(typedef, rel, tuple(fields), tuple(sorted(defines.items())))
 
 
 def parse_defines(path: Path) -> dict[str, int]:
@@ -100,5 +107,5 @@ def parse_defines(path: Path) -> dict[str, int]:
     for line in path.read_text(encoding="utf-8").splitlines():
         m = _DEFINE_RE.match(line)
         if m:
-            out[m.group(1)] = int(m.group(2))
+            out[m.group(1)] = int(m.group(2), 0)
     return out

@@ -46,7 +46,21 @@ def layout(calib: Struct, values: dict[str, Value]) -> bytes:
     return bytes(out)
 
 
+HEADER_FIELDS = (("magic", "CALIB_MAGIC"), ("layout_version", "CALIB_LAYOUT_VERSION"))
+LENGTH_FIELD = "length_bytes"
+
+
+def image_bytes(calib: Struct, values: dict[str, Value]) -> bytes:
+    """The whole brake_calib_t as the firmware holds it (crc32 included)."""
+    return layout(calib, values) + pystruct.pack("<I", values[CRC_FIELD].value)
+
+
 def seal(calib: Struct, values: dict[str, Value]) -> None:
-    """Set values['crc32'] to the CRC of the other fields."""
+    """Fill the header (magic and layout version from the header's #defines,
+    the struct's length) and set values['crc32'] to the CRC of the rest."""
+    for field, macro in HEADER_FIELDS:
+        values[field] = Value(calib.define(macro), "vehicle.name")
     values[CRC_FIELD] = Value(0, "vehicle.name")
+    values[LENGTH_FIELD] = Value(0, "vehicle.name")
+    values[LENGTH_FIELD] = Value(len(layout(calib, values)) + 4, "vehicle.name")
     values[CRC_FIELD] = Value(zlib.crc32(layout(calib, values)) & 0xFFFFFFFF, "vehicle.name")

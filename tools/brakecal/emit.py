@@ -91,7 +91,7 @@ def _c_scalar(f: Field, x) -> str:
         return x.macro
     if f.ctype == "double":
         return repr(float(x))
-    if f.ctype == "uint32_t" and f.name in ("source_hash", "crc32"):
+    if f.ctype == "uint32_t" and f.name in ("magic", "source_hash", "crc32"):
         return f"0x{x:08x}u"
     if f.ctype.startswith("uint"):
         return f"{x}u"

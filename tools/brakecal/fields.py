@@ -67,6 +67,11 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         return [q15(demand_z(zero, full, x)) for x in s[f"driver.{kind}_breakpoints_{unit}"]]
 
     calib = {
+        # The header: magic, layout version and length are set by
+        # brakecal.crc.seal from firmware/brake_calib.h.
+        "magic": V(0, "vehicle.name"),
+        "layout_version": V(0, "vehicle.name"),
+        "length_bytes": V(0, "vehicle.name"),
         "name": V(s.name, "vehicle.name"),
         "source_hash": V(int(s.sha256[:8], 16), "vehicle.name"),
         "tick_us": V(s["controller.tick_us"], "controller.tick_us"),

@@ -3,6 +3,13 @@
   tools/gen_tables.py                    write tables/generated/ (atomic, only if every source is valid)
   tools/gen_tables.py --check            exit 1 listing stale, missing or extra generated files
   tools/gen_tables.py --image OUT SRC    compile one source into a text image for `sil --vehicle SRC`
+  tools/gen_tables.py --image OUT SRC --set hydraulic.beta_b=0.78 [--set ...]
+                                         the same with values replaced (keys as in the TOML)
+  tools/gen_tables.py --check-image FILE verify a .cal image (its CRC-32, the firmware's checks)
+
+Every calibration compiled is also run through the firmware's own checks
+(firmware/calib_check.c, as build/host/calib_check_tool), so a value the
+firmware would refuse is refused here, naming its key.
 
 Exit codes: 0 ok, 1 generated files stale (--check), 2 invalid input (one line
 `file: key: message` on stderr, nothing written).
@@ -14,9 +21,11 @@ import argparse
 import sys
 from pathlib import Path
 
-from . import emit
+from . import crc, emit, fwcheck
+from .cheaders import Struct
 from .errors import CalibError
-from .source import Source
+from .fields import Enum, Value
+from .source import Source, parse_override
 from .vehicle import compile_source, load_headers, repo_root
 from brakeutil.files import write_atomic
 
@@ -29,7 +38,7 @@ def default_root() -> Path:
     return repo_root()
 
 
-def build(root: Path) -> dict[str, str]:
+def build(root: Path, fw: tuple[Path, Path] | None = None) -> dict[str, str]:
     """Every generated file (name -> text), or CalibError on the first bad input."""
     calib, plant, header_prov = load_headers(root)
     paths = sorted((root / TABLES_DIR).glob("*.toml"))
@@ -40,7 +49,10 @@ def build(root: Path) -> dict[str, str]:
     seen: dict[str, str] = {}
     for path in paths:
         display = path.relative_to(root).as_posix()
-        src, cvals, pvals = compile_source(path, display, calib, plant)
+        src, cvals, pvals = compile_source(path, display, calib, plant, fw=fw)
+        if src.name != path.stem:
+            raise src.err("vehicle.name", f"{src.name!r} must equal the file name {path.stem!r} "
+                          "(make target VEHICLE=NAME finds tables/NAME.toml)")
         if src.name in seen:
             raise src.err("vehicle.name", f"{src.name!r} already used by {seen[src.name]}")
         seen[src.name] = display
@@ -67,8 +79,8 @@ def existing_generated(out: Path) -> dict[str, str]:
     return found
 
 
-def cmd_generate(root: Path) -> int:
-    files = build(root)
+def cmd_generate(root: Path, fw) -> int:
+    files = build(root, fw)
     out = root / OUT_DIR
     out.mkdir(parents=True, exist_ok=True)
     old = existing_generated(out)
@@ -87,8 +99,8 @@ def cmd_generate(root: Path) -> int:
     return 0
 
 
-def cmd_check(root: Path) -> int:
-    files = build(root)
+def cmd_check(root: Path, fw) -> int:
+    files = build(root, fw)
     old = existing_generated(root / OUT_DIR)
     problems = []
     for name, text in files.items():
@@ -108,14 +120,72 @@ def cmd_check(root: Path) -> int:
     return 0
 
 
-def cmd_image(root: Path, out_arg: str, src_arg: str) -> int:
+def cmd_image(root: Path, out_arg: str, src_arg: str, overrides, fw) -> int:
     calib, plant, _ = load_headers(root)
-    src, cvals, pvals = compile_source(Path(src_arg), src_arg, calib, plant)
+    src, cvals, pvals = compile_source(Path(src_arg), src_arg, calib, plant, overrides, fw)
     text = emit.render_image(calib, plant, cvals, pvals, src)
     out = Path(out_arg)
     if not out.parent.is_dir():
         raise CalibError(out_arg, "(output)", "directory does not exist")
     write_atomic(out, text)
+    return 0
+
+
+def _image_values(path: str, calib: Struct) -> dict[str, Value]:
+    """The calib.* lines of a .cal image as field values (CalibError if malformed)."""
+    try:
+        lines = Path(path).read_text(encoding="utf-8").splitlines()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CalibError(path, "(file)", f"cannot read ({getattr(exc, 'strerror', None) or exc})") from None
+    vals: dict[str, Value] = {}
+    for n, line in enumerate(lines, 1):
+        if not line.startswith("calib."):
+            continue
+        key, _, text = line.partition(" = ")
+        f = calib.field(key[6:])
+        if f is None:
+            raise CalibError(f"{path}:{n}", key, "unknown key")
+        try:
+            if f.ctype == "char":
+                v = text.strip().strip('"')
+            else:
+                items = [int(t, 0) for t in text.split()]
+                v = items if f.is_array else items[0]
+        except (ValueError, IndexError):
+            raise CalibError(f"{path}:{n}", key, "not integers") from None
+        vals[f.name] = Value(v, key)
+    for f in calib.fields:
+        if f.name not in vals:
+            raise CalibError(path, f"calib.{f.name}", "missing")
+    return vals
+
+
+def cmd_check_image(root: Path, path: str, fw) -> int:
+    """A .cal image's CRC-32 against its calib.* values, then the firmware's checks."""
+    calib, _, _ = load_headers(root)
+    vals = _image_values(path, calib)
+    try:
+        body = crc.layout(calib, vals)
+    except Exception:  # struct.error on an out-of-range value: report it as the image's fault
+        raise CalibError(path, "calib", "a value does not fit its C type") from None
+    import zlib
+    want = zlib.crc32(body) & 0xFFFFFFFF
+    got = vals[crc.CRC_FIELD].value
+    if got != want:
+        raise CalibError(path, "calib.crc32", f"0x{got:08x} does not match the image's calib values (CRC-32 "
+                         f"0x{want:08x}): edited by hand? regenerate it with tools/gen_tables.py --image")
+    if fw is not None:
+        data = body + got.to_bytes(4, "little")
+        import subprocess
+        r = subprocess.run([str(fw[1]), "-"], input=data, capture_output=True, timeout=60)
+        out = r.stdout.decode("utf-8", "replace").strip()
+        if out != "ok":
+            if out.startswith("field "):
+                member = fwcheck.member_at(calib, int(out.split()[1]))
+                raise CalibError(path, f"calib.{member}", "refused by the firmware's calib_check")
+            raise CalibError(path, "calib", f"firmware check: {out[:80]}")
+    print(f"{path}: ok (source_hash 0x{vals['source_hash'].value:08x}, layout_version "
+          f"{vals['layout_version'].value}, crc32 0x{got:08x})")
     return 0
 
 
@@ -125,15 +195,30 @@ def main(argv: list[str] | None = None) -> int:
     mode = ap.add_mutually_exclusive_group()
     mode.add_argument("--check", action="store_true", help="compare tables/generated/ with a fresh build")
     mode.add_argument("--image", nargs=2, metavar=("OUT", "SRC"), help="write the calibration image of SRC.toml to OUT")
+    mode.add_argument("--check-image", metavar="FILE", help="verify a .cal image: CRC-32 and the firmware's checks")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="with --image: replace a source value (keys as in the TOML, e.g. hydraulic.beta_b=0.78); repeatable")
+    ap.add_argument("--calib-check-tool", default=None, metavar="PATH",
+                    help=f"the firmware check program (default: ${fwcheck.TOOL_ENV}, else <root>/{fwcheck.TOOL_REL})")
     ap.add_argument("--root", type=Path, default=None, help="repository root (default: parent of tools/)")
     args = ap.parse_args(argv)
     root = (args.root or default_root()).resolve()
     try:
+        overrides = [parse_override(t) for t in args.set]
+        if overrides and not args.image:
+            raise CalibError("--set", args.set[0][:60], "applies to --image only (tables/generated is built from the files as they are)")
+        keys = [k for k, _ in overrides]
+        for k in keys:
+            if keys.count(k) > 1:
+                raise CalibError("--set", k, "given twice")
+        fw = (root, fwcheck.find_tool(root, args.calib_check_tool))
         if args.check:
-            return cmd_check(root)
+            return cmd_check(root, fw)
         if args.image:
-            return cmd_image(root, args.image[0], args.image[1])
-        return cmd_generate(root)
+            return cmd_image(root, args.image[0], args.image[1], overrides, fw)
+        if args.check_image:
+            return cmd_check_image(root, args.check_image, fw)
+        return cmd_generate(root, fw)
     except CalibError as exc:
         print(exc.line(), file=sys.stderr)
         return 2

@@ -15,7 +15,7 @@ import math
 import re
 import tomllib
 from dataclasses import dataclass
-from decimal import ROUND_HALF_UP, Decimal
+from decimal import ROUND_HALF_UP, Decimal, localcontext
 from pathlib import Path
 from typing import Any, Callable
 
@@ -38,6 +38,18 @@ def gt(lo: float) -> Check:
 
 def ge(lo: float) -> Check:
     return lambda v: None if v >= lo else f"must be >= {lo:g} (got {v!r})"
+
+
+def between(lo: float, hi: float, unit: str, basis: str) -> Check:
+    """A physical range: lo <= v <= hi, the message naming the range and its basis."""
+    return lambda v: None if lo <= v <= hi else f"{v!r} outside [{lo:g}, {hi:g}] {unit} ({basis})"
+
+
+# Physical plausibility of the vehicle (UN ECE R13-H covers M1 and N1:
+# N1 ends at 3.5 t maximum mass; no series M1 car is below 400 kg; wheelbases
+# run from 1.5 m (city cars) to 4.5 m (long-wheelbase N1 vans)).
+MASS_RANGE_kg = between(400.0, 3500.0, "kg", "UN R13-H M1/N1 vehicles")
+WHEELBASE_RANGE_m = between(1.5, 4.5, "m", "M1/N1 vehicles")
 
 
 def open_unit(v: float) -> str | None:
@@ -97,9 +109,9 @@ NONNEG = ge(0)
 SCHEMA: dict[str, dict[str, tuple]] = {
     "vehicle": {
         "name": ("str", ident, None),
-        "mass_curb_kg": ("float", POS, None),
-        "mass_test_kg": ("float", POS, None),
-        "wheelbase_m": ("float", POS, None),
+        "mass_curb_kg": ("float", MASS_RANGE_kg, None),
+        "mass_test_kg": ("float", MASS_RANGE_kg, None),
+        "wheelbase_m": ("float", WHEELBASE_RANGE_m, None),
         "cg_to_front_m": ("float", POS, None),
         "cg_to_rear_m": ("float", POS, None),
         "cg_height_m": ("float", POS, None),
@@ -351,21 +363,51 @@ def _coerce(kind: str, v: Any) -> tuple[Any, str | None]:
     raise AssertionError(kind)
 
 
-def load(path: Path, display: str, counts: dict[tuple[str, str], tuple[int, str]]) -> Source:
+def parse_override(text: str) -> tuple[str, Any]:
+    """`section.key=VALUE` of --set: VALUE as a TOML value (0.78, 5000,
+    [1, 2], "curve_i"), a bare word as a string. CalibError if malformed."""
+    key, eq, val = text.partition("=")
+    key = key.strip()
+    if not eq or not re.fullmatch(r"[a-z_][A-Za-z0-9_]*\.[a-z_][A-Za-z0-9_]*", key):
+        raise CalibError("--set", text[:60], "expected SECTION.KEY=VALUE, keys as in the TOML (e.g. hydraulic.beta_b=0.78)")
+    val = val.strip()
+    try:
+        return key, tomllib.loads(f"v = {val}")["v"]
+    except tomllib.TOMLDecodeError:
+        if re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", val):
+            return key, val
+        raise CalibError("--set", key, f"not a TOML value: {val[:40]!r}") from None
+
+
+def override_text(overrides: list[tuple[str, Any]] | None) -> str:
+    """The overrides as the lines hashed after the file's bytes ('' for none)."""
+    return "".join(f"--set {k}={v!r}\n" for k, v in overrides or [])
+
+
+def load(path: Path, display: str, counts: dict[tuple[str, str], tuple[int, str]],
+         overrides: list[tuple[str, Any]] | None = None) -> Source:
     """Read and validate one source. counts maps (which, field) -> (count,
     'brake_calib_t.x in firmware/brake_calib.h') for the list lengths.
+    overrides (--set, parse_override) replace values before any check, and
+    enter the source hash: SHA-256 of the file's bytes, then one line
+    `--set key=value` each (so an overridden calibration has its own ID).
     Raises CalibError naming the file and the first bad key."""
     try:
         raw = path.read_bytes()
     except OSError as exc:
         raise CalibError(display, "(file)", f"cannot read ({exc.strerror})") from None
-    sha = hashlib.sha256(raw).hexdigest()
+    sha = hashlib.sha256(raw + override_text(overrides).encode("utf-8")).hexdigest()
     try:
         doc = tomllib.loads(raw.decode("utf-8"))
     except UnicodeDecodeError:
         raise CalibError(display, "(file)", "not UTF-8 text") from None
     except tomllib.TOMLDecodeError as exc:
         raise CalibError(display, "(toml)", f"syntax error: {exc}") from None
+    for key, value in overrides or []:
+        sec, name = key.split(".")
+        if not isinstance(doc.get(sec), dict) or not isinstance(doc[sec].get(name), dict):
+            raise CalibError(display, key, "--set: no such key in the source")
+        doc[sec][name] = {**doc[sec][name], "value": value}
 
     schema = {**SCHEMA, **{k: v for k, v in OPTIONAL_SCHEMA.items() if k in doc}}
     for sec in sorted(doc):
@@ -455,6 +497,14 @@ def _cross_checks(s: Source) -> None:
             f"must equal cvt.final_drive x cvt.ratio_braking = {g!r} (got {s['drivetrain.gear_ratio_front']!r})")
     vmin, vmax = s["battery.cell_v_min_V"], s["battery.cell_v_max_V"]
     req(vmax > vmin, "battery.cell_v_max_V", f"must be > cell_v_min_V {vmin!r} (got {vmax!r})")
+    # The inverters run on the pack: each motor's nominal voltage must lie
+    # inside the pack's range, cells_series x [cell_v_min_V, cell_v_max_V].
+    ns = s["battery.cells_series"]
+    for sec in ("motor", "motor_rear") if s.has("motor_rear") else ("motor",):
+        vnom = s[f"{sec}.voltage_nominal_V"]
+        req(ns * vmin <= vnom <= ns * vmax, "battery.cells_series",
+            f"{ns} cells give {ns * vmin:g} .. {ns * vmax:g} V, outside which {sec}.voltage_nominal_V {vnom:g} V lies "
+            f"(need {math.ceil(vnom / vmax)} .. {math.floor(vnom / vmin)} cells)")
     req(vmin <= s["battery.cell_v_nominal_V"] <= vmax, "battery.cell_v_nominal_V",
         f"must be inside [cell_v_min_V, cell_v_max_V] (got {s['battery.cell_v_nominal_V']!r})")
     ocv = s["battery.cell_ocv_V"]
@@ -593,17 +643,27 @@ def demand_z(zero: float, full: float, x: float) -> float:
     return min(1.0, max(0.0, (x - zero) / (full - zero)))
 
 
+# Digits enough for any finite double times any scale: an absurd value
+# becomes a huge integer that the struct check then names (it does not fit
+# its C type), never a decimal.InvalidOperation.
+_DECIMAL_DIGITS = 800
+
+
 def round_half_away(x: float) -> int:
     """Round to the nearest integer, ties away from zero, on the shortest
     decimal form of x (so 0.5-ties typed in a source are ties)."""
-    return int(Decimal(repr(float(x))).quantize(Decimal(1), rounding=ROUND_HALF_UP))
+    with localcontext() as ctx:
+        ctx.prec = _DECIMAL_DIGITS
+        return int(Decimal(repr(float(x))).quantize(Decimal(1), rounding=ROUND_HALF_UP))
 
 
 def to_fixed(x: float, scale: float) -> int:
     """round_half_away(x * scale), with the product formed in decimal so a
     typed 0.15 x 32768 is the exact 4915.2 and not its binary neighbour."""
-    d = Decimal(repr(float(x))) * Decimal(repr(float(scale)))
-    return int(d.quantize(Decimal(1), rounding=ROUND_HALF_UP))
+    with localcontext() as ctx:
+        ctx.prec = _DECIMAL_DIGITS
+        d = Decimal(repr(float(x))) * Decimal(repr(float(scale)))
+        return int(d.quantize(Decimal(1), rounding=ROUND_HALF_UP))
 
 
 def q15(x: float) -> int:

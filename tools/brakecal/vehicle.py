@@ -6,7 +6,9 @@ from __future__ import annotations
 import hashlib
 from pathlib import Path
 
-from . import crc, emit
+from typing import Any
+
+from . import crc, emit, fwcheck
 from .cheaders import Struct, parse_struct
 from .fields import Value, derive
 from .source import Source, load
@@ -36,14 +38,19 @@ def list_counts(calib: Struct, plant: Struct) -> dict[tuple[str, str], tuple[int
     return out
 
 
-def compile_source(path: Path, display: str, calib: Struct, plant: Struct
-                   ) -> tuple[Source, dict[str, Value], dict[str, Value]]:
-    """Validated source and the values of every calib and plant field (CalibError otherwise)."""
-    src = load(path, display, list_counts(calib, plant))
+def compile_source(path: Path, display: str, calib: Struct, plant: Struct,
+                   overrides: list[tuple[str, Any]] | None = None,
+                   fw: tuple[Path, Path] | None = None) -> tuple[Source, dict[str, Value], dict[str, Value]]:
+    """Validated source and the values of every calib and plant field
+    (CalibError otherwise). overrides: --set pairs (source.parse_override).
+    fw: (root, calib_check_tool) to run the firmware's own check on the result."""
+    src = load(path, display, list_counts(calib, plant), overrides)
     cvals, pvals = derive(src)
     emit.check_against_struct({**cvals, crc.CRC_FIELD: Value(0, "vehicle.name")}, calib, src, "calib")
     crc.seal(calib, cvals)
     emit.check_against_struct(pvals, plant, src, "plant")
+    if fw is not None:
+        fwcheck.check(fw[0], fw[1], calib, cvals, src)
     return src, cvals, pvals
 
 
