@@ -311,6 +311,56 @@ static void test_app_init_calib_one_byte_flipped_returns_err_calib(void)
     TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.tick_start_calls);
 }
 
+
+/* The start-up safe state (app.h): nothing started, and the outputs the
+ * diagnostic and the push-through. */
+static void assert_calib_safe_state(uint8_t fault)
+{
+    TEST_ASSERT_EQUAL_UINT8(fault, app.calib_fault);
+    TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.tick_start_calls);
+    TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.kicks);
+    TEST_ASSERT_TRUE(app.out.hyd_push_through);
+    TEST_ASSERT_EQUAL_INT32(0, app.out.motor_torque_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, app.out.motor_torque_rear_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, app.out.hyd_pressure_front_kPa);
+    TEST_ASSERT_EQUAL_INT32(0, app.out.hyd_pressure_rear_kPa);
+    TEST_ASSERT_EQUAL_UINT32(DIAG_BIT(DIAG_ID_EXEC), app.out.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(DIAG_BIT(DIAG_ID_EXEC), app.out.diag_latched_mask);
+    TEST_ASSERT_EQUAL_UINT8(DIAG_ID_EXEC, app.out.diag_occ_id);
+    TEST_ASSERT_EQUAL_UINT16(1u, app.out.diag_occ_count);
+    TEST_ASSERT_TRUE((app.out.diag_flags & BRAKE_DIAG_CALIB_INVALID) != 0u);
+    /* The table's reaction of the fault it reports is the safe state. */
+    TEST_ASSERT_TRUE((diag_reactions(app.out.diag_active_mask) & DIAG_REACT_SAFE_STATE) != 0u);
+}
+
+static void test_app_init_calib_crc_wrong_safe_state_exec_diag(void)
+{
+    ((uint8_t *)&cal)[offsetof(brake_calib_t, beta_b_q15)] ^= 0x04u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, app_init(&app, &cal));
+    assert_calib_safe_state(CALIB_IMAGE_CRC);
+}
+
+static void test_app_init_calib_layout_other_safe_state_exec_diag(void)
+{
+    cal.layout_version = (uint16_t)(CALIB_LAYOUT_VERSION + 1u);
+    cal.crc32 = calib_check_crc32(&cal); /* sealed, but not this firmware's layout */
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, app_init(&app, &cal));
+    assert_calib_safe_state(CALIB_IMAGE_LAYOUT);
+}
+
+static void test_app_init_calib_no_magic_safe_state_exec_diag(void)
+{
+    (void)memset(&cal, 0xFF, sizeof cal); /* an erased flash sector */
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, app_init(&app, &cal));
+    assert_calib_safe_state(CALIB_IMAGE_MAGIC);
+}
+
+static void test_app_init_good_calib_fault_ok(void)
+{
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_init(&app, &cal));
+    TEST_ASSERT_EQUAL_UINT8(CALIB_IMAGE_OK, app.calib_fault);
+}
+
 /* Ticks with the bus healthy, returning the kicks they made. */
 static uint32_t run_ticks(uint32_t n, uint32_t *now)
 {
@@ -653,6 +703,10 @@ int main(void)
 {
     UNITY_BEGIN();
     RUN_TEST(test_app_init_null_returns_err_null);
+    RUN_TEST(test_app_init_calib_crc_wrong_safe_state_exec_diag);
+    RUN_TEST(test_app_init_calib_layout_other_safe_state_exec_diag);
+    RUN_TEST(test_app_init_calib_no_magic_safe_state_exec_diag);
+    RUN_TEST(test_app_init_good_calib_fault_ok);
     RUN_TEST(test_app_init_tick_refused_returns_err_tick_nothing_started);
     RUN_TEST(test_app_init_bad_calib_returns_err_calib);
     RUN_TEST(test_app_init_good_calib_starts_tick_at_calib_period_returns_ok);

@@ -184,6 +184,94 @@ static void test_calib_check_scan_null_gives_err_null(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, calib_check_scan_step(&s, NULL));
 }
 
+
+/* ------------------------------------------- the refused member, by offset */
+
+static void test_calib_check_field_fixture_gives_ok_field_none(void)
+{
+    uint32_t at = 0u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, calib_check_field(&cal, &at));
+    TEST_ASSERT_EQUAL_UINT32(CALIB_CHECK_FIELD_NONE, at);
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, calib_check_field(&cal, NULL));
+}
+
+static void test_calib_check_field_null_gives_err_null_field_none(void)
+{
+    uint32_t at = 0u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, calib_check_field(NULL, &at));
+    TEST_ASSERT_EQUAL_UINT32(CALIB_CHECK_FIELD_NONE, at);
+}
+
+/* beta_b 0.55 below the fixture's curve-I front share at z_emergency_on
+ * (0.5 + 0.225 x 0.70 = 0.6575): the hydraulic line would brake the rear
+ * above curve I. The gains are made to agree, so only beta_b is wrong. */
+static void test_calib_check_field_beta_below_curve_i_names_beta_b(void)
+{
+    cal.beta_b_q15 = 18022u; /* 0.55 */
+    cal.hyd_gain_rear_mN_per_kPa = 1039; /* 1270 / (1270 + 1039) = 0.550 */
+    uint32_t at = 0u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calib_check_field(&cal, &at));
+    TEST_ASSERT_EQUAL_UINT32((uint32_t)offsetof(brake_calib_t, beta_b_q15), at);
+    cal.beta_b_q15 = 21627u; /* 0.66: just above 0.6575 */
+    cal.hyd_gain_rear_mN_per_kPa = 654; /* 1270 / 1924 = 0.660 */
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, calib_check_field(&cal, &at));
+}
+
+/* The tick: 1 ms .. 50 ms, both ends included. */
+static void test_calib_check_field_tick_outside_1_to_50ms_names_tick(void)
+{
+    const uint32_t bad[] = {0u, CALIB_CHECK_TICK_MIN_us - 1u, CALIB_CHECK_TICK_MAX_us + 1u, 4000000000u};
+    for (size_t i = 0u; i < sizeof bad / sizeof bad[0]; i++) {
+        cal.tick_us = bad[i];
+        uint32_t at = 0u;
+        TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calib_check_field(&cal, &at));
+        TEST_ASSERT_EQUAL_UINT32((uint32_t)offsetof(brake_calib_t, tick_us), at);
+    }
+    cal.tick_us = CALIB_CHECK_TICK_MIN_us;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, calib_check(&cal));
+    cal.tick_us = CALIB_CHECK_TICK_MAX_us;
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, calib_check(&cal));
+}
+
+static void test_calib_check_field_lag_and_pressure_name_their_member(void)
+{
+    uint32_t at = 0u;
+    cal.hyd_tau_us = CALIB_CHECK_LAG_MAX_us + 1u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calib_check_field(&cal, &at));
+    TEST_ASSERT_EQUAL_UINT32((uint32_t)offsetof(brake_calib_t, hyd_tau_us), at);
+    cal = calib_fixture_ma2020();
+    cal.hyd_pressure_max_kPa = 16002; /* not a whole ABS_CAP_STEP_kPa */
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, calib_check_field(&cal, &at));
+    TEST_ASSERT_EQUAL_UINT32((uint32_t)offsetof(brake_calib_t, hyd_pressure_max_kPa), at);
+}
+
+/* ----------------------------------------------- the start-up image check */
+
+static void test_calib_check_image_fixture_sealed_gives_ok(void)
+{
+    TEST_ASSERT_EQUAL_UINT8(CALIB_IMAGE_OK, calib_check_image(&cal));
+}
+
+static void test_calib_check_image_header_faults_named_before_crc(void)
+{
+    TEST_ASSERT_EQUAL_UINT8(CALIB_IMAGE_MAGIC, calib_check_image(NULL));
+    brake_calib_t c = cal;
+    c.magic ^= 1u;
+    TEST_ASSERT_EQUAL_UINT8(CALIB_IMAGE_MAGIC, calib_check_image(&c));
+    c = cal;
+    c.layout_version = (uint16_t)(CALIB_LAYOUT_VERSION + 1u);
+    TEST_ASSERT_EQUAL_UINT8(CALIB_IMAGE_LAYOUT, calib_check_image(&c));
+    c.crc32 = calib_check_crc32(&c); /* a sealed image of another layout is still refused */
+    TEST_ASSERT_EQUAL_UINT8(CALIB_IMAGE_LAYOUT, calib_check_image(&c));
+    c = cal;
+    c.length_bytes = (uint16_t)(sizeof(brake_calib_t) - 4u);
+    c.crc32 = calib_check_crc32(&c);
+    TEST_ASSERT_EQUAL_UINT8(CALIB_IMAGE_LENGTH, calib_check_image(&c));
+    c = cal;
+    ((uint8_t *)&c)[offsetof(brake_calib_t, beta_b_q15)] ^= 0x04u;
+    TEST_ASSERT_EQUAL_UINT8(CALIB_IMAGE_CRC, calib_check_image(&c));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -204,5 +292,12 @@ int main(void)
     RUN_TEST(test_calib_check_scan_flipped_byte_err_calib_at_end_of_image);
     RUN_TEST(test_calib_check_scan_corrupted_offset_restarts_never_reads_past);
     RUN_TEST(test_calib_check_scan_null_gives_err_null);
+    RUN_TEST(test_calib_check_field_fixture_gives_ok_field_none);
+    RUN_TEST(test_calib_check_field_null_gives_err_null_field_none);
+    RUN_TEST(test_calib_check_field_beta_below_curve_i_names_beta_b);
+    RUN_TEST(test_calib_check_field_tick_outside_1_to_50ms_names_tick);
+    RUN_TEST(test_calib_check_field_lag_and_pressure_name_their_member);
+    RUN_TEST(test_calib_check_image_fixture_sealed_gives_ok);
+    RUN_TEST(test_calib_check_image_header_faults_named_before_crc);
     return UNITY_END();
 }
