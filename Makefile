@@ -564,9 +564,9 @@ $(FUZZ)/seeds/fuzz_can_rx/.stamp: $(BUILD)/host/fuzz_seeds
 	@$(BUILD)/host/fuzz_seeds $(@D)
 	@touch $@
 # Seeds: the real images; dictionary: their keys, so mutations stay near the format.
-$(FUZZ)/seeds/fuzz_calib_image/.stamp: $(CALIB_TOMLS) tools/gen_tables.py $(VENV)/.stamp
+$(FUZZ)/seeds/fuzz_calib_image/.stamp: $(CALIB_TOMLS) tools/gen_tables.py $(VENV)/.stamp $(CALIB_CHECK_TOOL)
 	@rm -rf $(@D) && mkdir -p $(@D)
-	@for t in $(CALIB_TOMLS); do $(PY) tools/gen_tables.py --image $(@D)/$$(basename $$t .toml).cal $$t || exit 1; done
+	@for t in $(CALIB_TOMLS); do $(PY) tools/gen_tables.py $(GEN_TABLES_ARGS) --image $(@D)/$$(basename $$t .toml).cal $$t || exit 1; done
 	@sed -n 's/^\([a-z]*\.[a-z_0-9]*\) = .*/"\1 = "/p' $(@D)/*.cal | sort -u > $(FUZZ)/fuzz_calib_image.dict
 	@touch $@
 

@@ -22,6 +22,7 @@ PARTS = ("tools", "tables/ma2020.toml", "firmware/brake_calib.h", "host_sim/plan
 def env_without_root():
     env = dict(os.environ, BRAKE_PYTHON=sys.executable)
     env.pop("BRAKE_ROOT", None)
+    env.pop("BRAKE_CALIB_CHECK_TOOL", None)  # the copy's own build/host/calib_check_tool
     return env
 
 
@@ -44,6 +45,8 @@ def moved(tmp_path):
             shutil.copy(src, dst / rel)
     (dst / "build" / "host").mkdir(parents=True)
     shutil.copy(SIL, dst / "build" / "host" / "sil")
+    # The generator runs the firmware's calib_check through the built tool beside the SIL.
+    shutil.copy(os.path.join(ROOT, "build", "host", "calib_check_tool"), dst / "build" / "host" / "calib_check_tool")
     return dst
 
 

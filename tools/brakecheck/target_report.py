@@ -140,7 +140,8 @@ def main():
     args = ap.parse_args()
     p = args.prefix
     sec = sections(p + "readelf", args.elf)
-    flash = sum(sec[s][2] for s in (".isr_vector", ".text", ".ARM.exidx", ".rodata", ".data") if s in sec)
+    # The calibration sector (.calib, hal/cortexm/stm32f405.ld) counts too: code and calibration together.
+    flash = sum(sec[s][2] for s in (".isr_vector", ".text", ".ARM.exidx", ".rodata", ".data", ".calib") if s in sec)
     ram_data = sum(sec[s][2] for s in (".data", ".bss") if s in sec)
     stack_res = sec.get(".stack", ("", 0, 0))[2]
     ram = ram_data + stack_res
@@ -179,7 +180,7 @@ def main():
     print(f"target-report: {args.elf}")
     print(f"  flash  {flash:6d} B  (vectors {sec.get('.isr_vector', (0, 0, 0))[2]}, text+rodata "
           f"{sec.get('.text', (0, 0, 0))[2]}, exidx {sec.get('.ARM.exidx', (0, 0, 0))[2]}, "
-          f"data {sec.get('.data', (0, 0, 0))[2]})")
+          f"data {sec.get('.data', (0, 0, 0))[2]}, calibration sector {sec.get('.calib', (0, 0, 0))[2]})")
     print(f"  RAM    {ram:6d} B  (data+bss {ram_data}, stack reservation {stack_res})")
     print(f"  stack  {stack:6d} B worst case: loop {main_depth} ({' > '.join(main_chain)})")
     for name, d, chain in isr:
