@@ -138,6 +138,8 @@ int brake_ctrl_step(brake_ctrl_t *st, const brake_inputs_t *in, brake_outputs_t 
     }
     const brake_calib_t *c = st->calib;
     *out = (brake_outputs_t){0};
+    out->calib_source_hash = c->source_hash;
+    out->calib_layout_version = c->layout_version;
     brake_tick_t t = {0};
 
     t.dt_us = tick_dt_us(st, in->now_us);

@@ -155,6 +155,10 @@ typedef struct {
     uint8_t diag_occ_id;              /* DIAG_ID_* whose counter diag_occ_count is */
     uint16_t diag_occ_count;
     uint8_t demand_excluded_mask;     /* bit VOTE_SRC_* (vote.h): demand source outvoted, until init */
+    /* The calibration in use (VCU_CALIB_ID): its source hash and layout
+     * version, 0 when there is none (safe outputs). */
+    uint16_t calib_layout_version;
+    uint32_t calib_source_hash;
 } brake_outputs_t;
 
 #endif /* BRAKE_IO_H */

@@ -37,6 +37,7 @@ static const uint32_t tx_ids[CAN_MSGS_TX_COUNT] = {
     [CAN_MSGS_TX_VCU_DIAG_SPEED] = CAN_MSGS_ID_VCU_DIAG_SPEED,
     [CAN_MSGS_TX_VCU_E2E_COUNTERS] = CAN_MSGS_ID_VCU_E2E_COUNTERS,
     [CAN_MSGS_TX_VCU_DIAG_FAULTS] = CAN_MSGS_ID_VCU_DIAG_FAULTS,
+    [CAN_MSGS_TX_VCU_CALIB_ID] = CAN_MSGS_ID_VCU_CALIB_ID,
 };
 
 static uint64_t load(const uint8_t *d)
@@ -348,6 +349,10 @@ int can_msgs_pack_tx(unsigned idx, const brake_outputs_t *out, const can_msgs_e2
         put_u(&v, DIAG_FAULTS_OCC_ID_START, 8u, out->diag_occ_id, 255);
         put_u(&v, DIAG_FAULTS_OCC_COUNT_START, 16u, out->diag_occ_count, 65535);
         break;
+    case CAN_MSGS_TX_VCU_CALIB_ID:
+        put_u(&v, 0u, 32u, out->calib_source_hash, (int64_t)UINT32_MAX);
+        put_u(&v, 32u, 16u, out->calib_layout_version, 65535);
+        break;
     default: /* VCU_E2E_COUNTERS */
         put_u(&v, 0u, 12u, sat_u32(cnt->crc_errors, 4095u), 4095);
         put_u(&v, 12u, 12u, sat_u32(cnt->counter_errors, 4095u), 4095);
@@ -418,6 +423,10 @@ int can_msgs_unpack_tx(unsigned idx, const hal_can_frame_t *f, brake_outputs_t *
         out->diag_latched_mask = (uint32_t)get_u(v, DIAG_FAULTS_LATCHED_START, CAN_MSGS_DIAG_MASK_BITS);
         out->diag_occ_id = (uint8_t)get_u(v, DIAG_FAULTS_OCC_ID_START, 8u);
         out->diag_occ_count = (uint16_t)get_u(v, DIAG_FAULTS_OCC_COUNT_START, 16u);
+        break;
+    case CAN_MSGS_TX_VCU_CALIB_ID:
+        out->calib_source_hash = (uint32_t)(v & mask(32u));
+        out->calib_layout_version = (uint16_t)get_u(v, 32u, 16u);
         break;
     default:
         cnt->crc_errors = (uint32_t)get_u(v, 0u, 12u);

@@ -33,6 +33,7 @@
 #define CAN_MSGS_ID_VCU_DIAG_SPEED 0x131u
 #define CAN_MSGS_ID_VCU_E2E_COUNTERS 0x132u
 #define CAN_MSGS_ID_VCU_DIAG_FAULTS 0x133u
+#define CAN_MSGS_ID_VCU_CALIB_ID 0x134u
 #define CAN_MSGS_ID_INV_FRONT_STATUS 0x180u
 #define CAN_MSGS_ID_INV_REAR_STATUS 0x181u
 #define CAN_MSGS_ID_BMS_LIMITS 0x200u
@@ -92,7 +93,11 @@ _Static_assert(((2u * CAN_MSGS_DIAG_MASK_BITS) + 8u + 16u) <= (8u * CAN_MSGS_DLC
 #define CAN_MSGS_TX_VCU_DIAG_SPEED 6u
 #define CAN_MSGS_TX_VCU_E2E_COUNTERS 7u
 #define CAN_MSGS_TX_VCU_DIAG_FAULTS 8u
-#define CAN_MSGS_TX_COUNT 9u
+/* The calibration's ID (source hash, layout version), every tick like every
+ * VCU frame: the links and the freshness bookkeeping take every VCU frame
+ * in every tick. */
+#define CAN_MSGS_TX_VCU_CALIB_ID 9u
+#define CAN_MSGS_TX_COUNT 10u
 #define CAN_MSGS_TX_PROTECTED 5u
 
 /* The receive-side figures VCU_E2E_COUNTERS carries (each saturates on the

@@ -56,6 +56,7 @@ static const msg_ref_t msgs[] = {
     {"VCU_ABS_REQ", true, CAN_MSGS_TX_VCU_ABS_REQ},
     {"VCU_DIAG_FORCES", true, CAN_MSGS_TX_VCU_DIAG_FORCES},
     {"VCU_DIAG_SPEED", true, CAN_MSGS_TX_VCU_DIAG_SPEED},
+    {"VCU_CALIB_ID", true, CAN_MSGS_TX_VCU_CALIB_ID},
     {"VCU_E2E_COUNTERS", true, CAN_MSGS_TX_VCU_E2E_COUNTERS},
     {"VCU_DIAG_FAULTS", true, CAN_MSGS_TX_VCU_DIAG_FAULTS},
 };
@@ -115,6 +116,8 @@ static const sig_ref_t sigs[] = {
     {"VCU_DIAG_FAULTS", "diag_latched_mask", K_U32, &out.diag_latched_mask},
     {"VCU_DIAG_FAULTS", "diag_occ_id", K_U8, &out.diag_occ_id},
     {"VCU_DIAG_FAULTS", "diag_occ_count", K_U16, &out.diag_occ_count},
+    {"VCU_CALIB_ID", "calib_source_hash", K_U32, &out.calib_source_hash},
+    {"VCU_CALIB_ID", "calib_layout_version", K_U16, &out.calib_layout_version},
 };
 
 #define N_MSGS (sizeof msgs / sizeof msgs[0])

@@ -27,6 +27,7 @@ static const char *const tx_names[CAN_MSGS_TX_COUNT] = {
     [CAN_MSGS_TX_VCU_ABS_REQ] = "VCU_ABS_REQ",           [CAN_MSGS_TX_VCU_DIAG_FORCES] = "VCU_DIAG_FORCES",
     [CAN_MSGS_TX_VCU_DIAG_SPEED] = "VCU_DIAG_SPEED",     [CAN_MSGS_TX_VCU_E2E_COUNTERS] = "VCU_E2E_COUNTERS",
     [CAN_MSGS_TX_VCU_DIAG_FAULTS] = "VCU_DIAG_FAULTS",
+    [CAN_MSGS_TX_VCU_CALIB_ID] = "VCU_CALIB_ID",
 };
 
 static char *trim(char *s)

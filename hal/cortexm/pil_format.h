@@ -58,7 +58,9 @@
     X(diag_latched_mask)                                                                               \
     X(diag_occ_id)                                                                                     \
     X(diag_occ_count)                                                                                  \
-    X(demand_excluded_mask)
+    X(demand_excluded_mask)                                                                            \
+    X(calib_layout_version)                                                                            \
+    X(calib_source_hash)
 
 #define PIL_COUNT_FIELD(f) +1
 #define PIL_OUT_WORDS (0 PIL_OUT_FIELDS(PIL_COUNT_FIELD))

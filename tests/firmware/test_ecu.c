@@ -455,6 +455,22 @@ static void test_ecu_step_tx_frames_in_index_order_counters_advance(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_ERR_NULL, ecu_step(&ecu, now, &out, NULL));
 }
 
+/* VCU_CALIB_ID carries the calibration the ECU runs: its source hash and layout version. */
+static void test_ecu_step_calib_id_frame_carries_source_hash_and_layout(void)
+{
+    cal.source_hash = 0xC0FFEE42u; /* above INT32_MAX: all 32 bits go out */
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_init(&ecu, &cal));
+    tick(0u);
+    TEST_ASSERT_EQUAL_UINT32(0xC0FFEE42u, out.calib_source_hash);
+    TEST_ASSERT_EQUAL_UINT16(CALIB_LAYOUT_VERSION, out.calib_layout_version);
+    brake_outputs_t back = {0};
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, can_msgs_unpack_tx(CAN_MSGS_TX_VCU_CALIB_ID, &tx[CAN_MSGS_TX_VCU_CALIB_ID], &back,
+                                                       NULL));
+    TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_ID_VCU_CALIB_ID, tx[CAN_MSGS_TX_VCU_CALIB_ID].id);
+    TEST_ASSERT_EQUAL_UINT32(0xC0FFEE42u, back.calib_source_hash);
+    TEST_ASSERT_EQUAL_UINT16(CALIB_LAYOUT_VERSION, back.calib_layout_version);
+}
+
 static void test_ecu_inputs_fewer_than_two_brake_sensors_valid_demand_lost(void)
 {
     brake_inputs_t in;
@@ -490,6 +506,7 @@ int main(void)
     RUN_TEST(test_ecu_inputs_one_demand_frame_lost_overdue_until_next_frame);
     RUN_TEST(test_ecu_step_demand_timeout_braking_held_then_push_through);
     RUN_TEST(test_ecu_step_tx_frames_in_index_order_counters_advance);
+    RUN_TEST(test_ecu_step_calib_id_frame_carries_source_hash_and_layout);
     RUN_TEST(test_ecu_inputs_fewer_than_two_brake_sensors_valid_demand_lost);
     return UNITY_END();
 }

@@ -93,7 +93,7 @@ def test_link_fault_forgeries_every_message_dropped_counted_no_effect(tmp_path, 
     assert m and [int(x) for x in m.groups()] == [0, 0, 0, 0, 0], out
 
 
-TX_MESSAGES = 9              # the messages the VCU sends (CAN_MSGS_TX_COUNT)
+TX_MESSAGES = 10             # the messages the VCU sends (CAN_MSGS_TX_COUNT)
 NODES = re.compile(r"the nodes dropped (\d+) of the VCU's frames unauthenticated(?:; they reported the attack "
                    r"from ([0-9.]+) s for (\d+) ticks)?")
 
@@ -104,7 +104,7 @@ def test_link_fault_forgeries_of_every_vcu_message_dropped_by_the_nodes_no_effec
                                                                                   kind):
     """The VCU's own frames forged on their way to the nodes (full drive torque on both motors, no
     hydraulic pressure, no ABS, lamp off; or its recorded frames replayed), one before every
-    genuine frame of each of its nine messages for 2 s: the nodes drop every one, act on the
+    genuine frame of each of its ten messages for 2 s: the nodes drop every one, act on the
     genuine frames only (the run is byte-identical to the direct call: the car neither
     accelerates nor brakes differently), report the attack from its fourth tick (within 100 ms)
     to 1 s after it, and the VCU itself sees nothing."""

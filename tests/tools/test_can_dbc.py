@@ -211,7 +211,8 @@ def test_firmware_ids_match_dbc(db):
 @pytest.mark.parametrize("name", [
     "DRIVER_DEMAND", "INV_FRONT_STATUS", "INV_REAR_STATUS", "BMS_LIMITS", "BMS_STATE", "WHEEL_SPEEDS_F",
     "WHEEL_SPEEDS_R", "ESC_ACCEL", "ESC_HYD_PRESSURE", "VCU_MOTOR_REQ", "VCU_HYD_REQ", "VCU_STATUS", "VCU_BRAKE_LAMP",
-    "VCU_ABS_REQ", "VCU_DIAG_FORCES", "VCU_DIAG_SPEED", "VCU_E2E_COUNTERS", "VCU_DIAG_FAULTS"])
+    "VCU_ABS_REQ", "VCU_DIAG_FORCES", "VCU_DIAG_SPEED", "VCU_E2E_COUNTERS", "VCU_DIAG_FAULTS",
+    "VCU_CALIB_ID"])
 def test_firmware_pack_unpack_equals_cantools_both_directions(db, tool, name):
     msg = db.get_message_by_name(name)
     rng = random.Random(name)

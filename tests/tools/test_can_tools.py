@@ -256,7 +256,7 @@ def test_codec_encode_equals_firmware_pack_for_every_message():
     codec = Codec.open()
     lines, expected = [], []
     secured = [m for m in codec.db.messages if is_secured(m)]       # the firmware's messages (not SECOC_SYNC_*)
-    assert len(secured) == 18
+    assert len(secured) == 19
     for k, msg in enumerate(secured):
         raw = {}
         for s in payload_signals(msg):

@@ -57,8 +57,8 @@ def load_error(path: Path) -> str:
     return str(exc.value)
 
 
-def test_dbc_has_18_secured_messages_sync_messages_not_keyed():
-    assert len(NAMES) == 18 and "DRIVER_DEMAND" in NAMES and "ESC_HYD_PRESSURE" in NAMES
+def test_dbc_has_19_secured_messages_sync_messages_not_keyed():
+    assert len(NAMES) == 19 and "DRIVER_DEMAND" in NAMES and "ESC_HYD_PRESSURE" in NAMES
     assert list(secoc_keys.messages(DBC)) == NAMES
     assert {m.name for m in MESSAGES} - set(NAMES) == {"SECOC_SYNC_REQ_VCU", "SECOC_SYNC_RESP_NODES",
                                                         "SECOC_SYNC_REQ_NODES", "SECOC_SYNC_RESP_VCU"}
@@ -107,7 +107,7 @@ def test_load_good_file_returns_key_per_can_id(tmp_path):
 
 def test_load_upper_case_hex_accepted(tmp_path):
     keys = {n: v.upper() for n, v in good_keys().items()}
-    assert len(secoc_keys.load(write(tmp_path, keys_text(keys)), DBC)) == 18
+    assert len(secoc_keys.load(write(tmp_path, keys_text(keys)), DBC)) == 19
 
 
 def test_load_names_follow_the_dbc(tmp_path):
@@ -190,7 +190,7 @@ def test_generate_file_loads_mode_0600(tmp_path):
     keys = secoc_keys.generate(path, DBC, rng=random.Random(5))
     assert stat.S_IMODE(path.stat().st_mode) == 0o600
     assert secoc_keys.load(path, DBC) == keys
-    assert len(keys) == 18 and len(set(keys.values())) == 18
+    assert len(keys) == 19 and len(set(keys.values())) == 19
     text = path.read_text()
     assert text.startswith("# brake SecOC keys: secret, never commit this file\n")
     assert [p.name for p in tmp_path.iterdir()] == ["secoc_keys.toml"]   # no temporary left
@@ -209,7 +209,7 @@ def test_generate_existing_file_refused_unchanged(tmp_path):
         secoc_keys.generate(path, DBC)
     assert path.read_text() == "keep me\n"
     secoc_keys.generate(path, DBC, overwrite=True)
-    assert len(secoc_keys.load(path, DBC)) == 18
+    assert len(secoc_keys.load(path, DBC)) == 19
 
 
 def test_generate_missing_folder_error_nothing_written(tmp_path):
@@ -224,7 +224,7 @@ def test_cli_generate_then_check_exit_0(tmp_path):
     assert r.returncode == 0, r.stderr
     assert stat.S_IMODE(path.stat().st_mode) == 0o600
     r = run_tool(TOOL, "check", str(path))
-    assert (r.returncode, r.stdout, r.stderr) == (0, f"secoc_keys: {path}: 18 keys, ok\n", "")
+    assert (r.returncode, r.stdout, r.stderr) == (0, f"secoc_keys: {path}: 19 keys, ok\n", "")
 
 
 def test_cli_generate_existing_exit_2_unchanged_force_replaces(tmp_path):
