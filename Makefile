@@ -146,8 +146,10 @@ tables-check: $(VENV)/.stamp $(CALIB_CHECK_TOOL)
 TABLES_STAMP := $(BUILD)/tables.stamp
 TABLES_DEPS  := $(wildcard tables/*.toml) tools/gen_tables.py $(wildcard tools/brakecal/*.py) \
                 firmware/brake_calib.h host_sim/plant_params.h $(CALIB_CHECK_TOOL)
-$(TABLES_STAMP): $(TABLES_DEPS) | $(VENV)/.stamp
-	$(call step,GEN,tables/generated)$(PY) tools/gen_tables.py $(GEN_TABLES_ARGS) >/dev/null
+# The generator needs only Python's standard library (3.11: tomllib), so a
+# plain `make` runs it with the system Python and needs no venv.
+$(TABLES_STAMP): $(TABLES_DEPS)
+	$(call step,GEN,tables/generated)$(SYS_PY) tools/gen_tables.py $(GEN_TABLES_ARGS) >/dev/null
 	@touch $@
 # The generated files: those there and those every source names (file
 # name = vehicle name, which the generator checks).
