@@ -272,6 +272,70 @@ static void test_calib_check_image_header_faults_named_before_crc(void)
     TEST_ASSERT_EQUAL_UINT8(CALIB_IMAGE_CRC, calib_check_image(&c));
 }
 
+
+/* Each rule names the member it bounds: one bad value at a time on the
+ * fixture, the offset calib_check_field reports against offsetof. */
+#define BAD_CASES 27u
+static uint32_t bad_case(brake_calib_t *c, unsigned k)
+{
+    const uint16_t k_07_q15 = 22938u; /* R13-H coefficient 0.7 (M1) */
+    switch (k) {
+    case 0u: c->weight_N = 0; return (uint32_t)offsetof(brake_calib_t, weight_N);
+    case 1u: c->wheel_radius_um = 0; return (uint32_t)offsetof(brake_calib_t, wheel_radius_um);
+    case 2u: c->gear_ratio_front_milli = 0; return (uint32_t)offsetof(brake_calib_t, gear_ratio_front_milli);
+    case 3u: c->gear_ratio_rear_milli = 0; return (uint32_t)offsetof(brake_calib_t, gear_ratio_rear_milli);
+    case 4u: c->gear_eff_q15 = 0u; return (uint32_t)offsetof(brake_calib_t, gear_eff_q15);
+    case 5u: c->regen_chain_eff_q15 = 0u; return (uint32_t)offsetof(brake_calib_t, regen_chain_eff_q15);
+    case 6u: c->demand_mcp_z_q15[3] = 40000u; return (uint32_t)offsetof(brake_calib_t, demand_mcp_z_q15);
+    case 7u: c->demand_pedal_z_q15[3] = 40000u; return (uint32_t)offsetof(brake_calib_t, demand_pedal_z_q15);
+    case 8u: c->env_torque_front_mNm[2] = -1; return (uint32_t)offsetof(brake_calib_t, env_torque_front_mNm);
+    case 9u: c->env_torque_rear_mNm[2] = -1; return (uint32_t)offsetof(brake_calib_t, env_torque_rear_mNm);
+    case 10u: c->regen_cutoff_rpm = -1; return (uint32_t)offsetof(brake_calib_t, regen_cutoff_rpm);
+    case 11u: c->regen_fade_start_rpm = c->regen_cutoff_rpm; return (uint32_t)offsetof(brake_calib_t, regen_fade_start_rpm);
+    case 12u: c->hyd_gain_rear_mN_per_kPa = 0; return (uint32_t)offsetof(brake_calib_t, hyd_gain_rear_mN_per_kPa);
+    case 13u:
+        c->rear_limit = CALIB_REAR_LIMIT_R13H;
+        c->r13h_k_coeff_q15 = 0u;
+        return (uint32_t)offsetof(brake_calib_t, r13h_k_coeff_q15);
+    case 14u:
+        c->rear_limit = CALIB_REAR_LIMIT_R13H;
+        c->r13h_k_coeff_q15 = k_07_q15;
+        c->r13h_z_end_q15 = 0u;
+        return (uint32_t)offsetof(brake_calib_t, r13h_z_end_q15);
+    case 15u:
+        c->rear_limit = CALIB_REAR_LIMIT_R13H;
+        c->r13h_k_coeff_q15 = k_07_q15;
+        c->stab_slip_margin_q15 = 0u;
+        return (uint32_t)offsetof(brake_calib_t, stab_slip_margin_q15);
+    case 16u:
+        c->rear_limit = CALIB_REAR_LIMIT_R13H;
+        c->r13h_k_coeff_q15 = k_07_q15;
+        c->stab_slip_low_mu_q15 = 0u;
+        return (uint32_t)offsetof(brake_calib_t, stab_slip_low_mu_q15);
+    case 17u: c->hyd_lag_comp_us = CALIB_CHECK_LAG_MAX_us + 1u; return (uint32_t)offsetof(brake_calib_t, hyd_lag_comp_us);
+    case 18u: c->motor_tau_us = CALIB_CHECK_LAG_MAX_us + 1u; return (uint32_t)offsetof(brake_calib_t, motor_tau_us);
+    case 19u: c->abs_predict_us = CALIB_CHECK_LAG_MAX_us + 1u; return (uint32_t)offsetof(brake_calib_t, abs_predict_us);
+    case 20u: c->demand_hold_us = CALIB_CHECK_DEMAND_HOLD_MAX_us + 1u; return (uint32_t)offsetof(brake_calib_t, demand_hold_us);
+    case 21u: c->abs_slip_target_q15 = 0u; return (uint32_t)offsetof(brake_calib_t, abs_slip_target_q15);
+    case 22u: c->abs_slip_band_q15 = c->abs_slip_target_q15; return (uint32_t)offsetof(brake_calib_t, abs_slip_band_q15);
+    case 23u: c->abs_dump_rate_kPa_per_s = 0; return (uint32_t)offsetof(brake_calib_t, abs_dump_rate_kPa_per_s);
+    case 24u: c->abs_build_rate_kPa_per_s = 0; return (uint32_t)offsetof(brake_calib_t, abs_build_rate_kPa_per_s);
+    case 25u: c->abs_speed_min_mmps = -1; return (uint32_t)offsetof(brake_calib_t, abs_speed_min_mmps);
+    default: c->abs_decel_max_mmps2 = 0; return (uint32_t)offsetof(brake_calib_t, abs_decel_max_mmps2);
+    }
+}
+
+static void test_calib_check_field_each_rule_names_its_member(void)
+{
+    for (unsigned k = 0u; k < BAD_CASES; k++) {
+        brake_calib_t c = calib_fixture_ma2020();
+        const uint32_t want = bad_case(&c, k);
+        uint32_t at = CALIB_CHECK_FIELD_NONE;
+        TEST_ASSERT_EQUAL_INT_MESSAGE(BRAKE_ERR_CALIB, calib_check_field(&c, &at), "case refused");
+        TEST_ASSERT_EQUAL_UINT32_MESSAGE(want, at, "case names its member");
+    }
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -299,5 +363,6 @@ int main(void)
     RUN_TEST(test_calib_check_field_lag_and_pressure_name_their_member);
     RUN_TEST(test_calib_check_image_fixture_sealed_gives_ok);
     RUN_TEST(test_calib_check_image_header_faults_named_before_crc);
+    RUN_TEST(test_calib_check_field_each_rule_names_its_member);
     return UNITY_END();
 }

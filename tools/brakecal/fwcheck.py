@@ -90,15 +90,20 @@ def _why(member: str, cvals: dict[str, Value], lim: dict[str, int]) -> str:
     return f"-> {member} = {_short(v)}"
 
 
-def check(root: Path, tool: Path, calib: Struct, cvals: dict[str, Value], src: Source) -> None:
-    """CalibError (one line, naming the source key) unless the firmware accepts cvals."""
-    data = crc.image_bytes(calib, cvals)
+def answer(tool: Path, data: bytes) -> tuple[int, str]:
+    """(exit status, answer line) of the tool on the bytes of one brake_calib_t."""
     try:
         r = subprocess.run([str(tool), "-"], input=data, capture_output=True, timeout=60)
     except OSError as exc:
         raise CalibError(WHERE, str(tool), f"cannot run ({exc.strerror})") from None
-    out = r.stdout.decode("utf-8", "replace").strip()
-    if r.returncode == 0 and out == "ok":
+    return r.returncode, r.stdout.decode("utf-8", "replace").strip()
+
+
+def check(root: Path, tool: Path, calib: Struct, cvals: dict[str, Value], src: Source) -> None:
+    """CalibError (one line, naming the source key) unless the firmware accepts cvals."""
+    data = crc.image_bytes(calib, cvals)
+    status, out = answer(tool, data)
+    if status == 0 and out == "ok":
         return
     if out.startswith("error: expected"):
         raise CalibError(WHERE, str(tool), f"built for another brake_calib_t ({out[7:]}; this header's is "
@@ -112,7 +117,7 @@ def check(root: Path, tool: Path, calib: Struct, cvals: dict[str, Value], src: S
         raise src.err(v.key, f"{typed}{_why(member, cvals, _limits(root))}: refused by the firmware's calib_check")
     if out.startswith("image "):
         raise CalibError(src.display, f"calib.{out.split()[1]}", "the compiled image fails the firmware's image check")
-    raise CalibError(WHERE, str(tool), f"unexpected answer {out[:80]!r} (status {r.returncode})")
+    raise CalibError(WHERE, str(tool), f"unexpected answer {out[:80]!r} (status {status})")
 
 
 def _source_value(src: Source, key: str) -> str:

@@ -18,13 +18,15 @@ Exit codes: 0 ok, 1 generated files stale (--check), 2 invalid input (one line
 from __future__ import annotations
 
 import argparse
+import struct as pystruct
 import sys
+import zlib
 from pathlib import Path
 
 from . import crc, emit, fwcheck
 from .cheaders import Struct
 from .errors import CalibError
-from .fields import Enum, Value
+from .fields import Value
 from .source import Source, parse_override
 from .vehicle import compile_source, load_headers, repo_root
 from brakeutil.files import write_atomic
@@ -166,24 +168,19 @@ def cmd_check_image(root: Path, path: str, fw) -> int:
     vals = _image_values(path, calib)
     try:
         body = crc.layout(calib, vals)
-    except Exception:  # struct.error on an out-of-range value: report it as the image's fault
+    except pystruct.error:
         raise CalibError(path, "calib", "a value does not fit its C type") from None
-    import zlib
     want = zlib.crc32(body) & 0xFFFFFFFF
     got = vals[crc.CRC_FIELD].value
     if got != want:
         raise CalibError(path, "calib.crc32", f"0x{got:08x} does not match the image's calib values (CRC-32 "
                          f"0x{want:08x}): edited by hand? regenerate it with tools/gen_tables.py --image")
-    if fw is not None:
-        data = body + got.to_bytes(4, "little")
-        import subprocess
-        r = subprocess.run([str(fw[1]), "-"], input=data, capture_output=True, timeout=60)
-        out = r.stdout.decode("utf-8", "replace").strip()
-        if out != "ok":
-            if out.startswith("field "):
-                member = fwcheck.member_at(calib, int(out.split()[1]))
-                raise CalibError(path, f"calib.{member}", "refused by the firmware's calib_check")
-            raise CalibError(path, "calib", f"firmware check: {out[:80]}")
+    _, out = fwcheck.answer(fw[1], body + got.to_bytes(4, "little"))
+    if out.startswith("field "):
+        member = fwcheck.member_at(calib, int(out.split()[1]))
+        raise CalibError(path, f"calib.{member}", "refused by the firmware's calib_check")
+    if out != "ok":
+        raise CalibError(path, "calib", f"firmware check: {out[:80]}")
     print(f"{path}: ok (source_hash 0x{vals['source_hash'].value:08x}, layout_version "
           f"{vals['layout_version'].value}, crc32 0x{got:08x})")
     return 0
