@@ -145,3 +145,36 @@ def test_sil_set_on_image_refused(tmp_path: Path):
     res = subprocess.run([str(SIL), "--vehicle", str(img), "--set", "hydraulic.beta_b=0.78", "--brake-z", "0.3"],
                          capture_output=True, text=True, timeout=120)
     assert res.returncode != 0 and "--set: needs a calibration source" in res.stderr
+
+
+ABSURD = ["1e200", "1e308", "-1e308", "0", "-1", "1e30", "x", "[]", "4000000000", "0.5", "true"]
+
+
+def test_gen_tables_absurd_value_on_every_key_one_line_or_accepted_never_traceback(tmp_path: Path):
+    """Every key of the source with values far outside any range (huge, negative, zero, the wrong
+    type): the generator either accepts the value or refuses it in exactly one line naming that key
+    (or the key the value reaches through a derived field); no exception escapes."""
+    import contextlib
+    import io
+    import tomllib
+
+    from brakecal.gen_tables import main
+
+    doc = tomllib.loads((ROOT / SOURCE).read_text())
+    keys = [f"{s}.{k}" for s in doc for k in doc[s]]
+    problems = []
+    for key in keys:
+        for value in ABSURD:
+            err = io.StringIO()
+            with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+                rc = main(["--image", str(tmp_path / "x.cal"), str(ROOT / SOURCE), "--set", f"{key}={value}"])
+            lines = err.getvalue().strip().splitlines()
+            if rc not in (0, 2) or (rc == 2 and (len(lines) != 1 or not re_key(lines[0]))):
+                problems.append((key, value, rc, lines[:2]))
+    assert len(keys) > 100 and not problems, problems[:5]
+
+
+def re_key(line: str) -> bool:
+    """`<file>: <section.key>: <message>`: the refusal names a source key."""
+    parts = line.split(": ", 2)
+    return len(parts) == 3 and "." in parts[1] and " " not in parts[1]

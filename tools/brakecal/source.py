@@ -122,7 +122,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "rolling_coeff": ("float", all_of(NONNEG, lambda v: None if v < 0.1 else f"must be < 0.1 (got {v!r})"), None),
     },
     "environment": {
-        "gravity_mps2": ("float", POS, None),
+        "gravity_mps2": ("float", between(9.78, 9.84, "m/s^2", "normal gravity on Earth: 9.780 at the equator, 9.832 at the poles"), None),
         "air_density_kgpm3": ("float", NONNEG, None),
     },
     "tyre": {
@@ -660,6 +660,9 @@ def round_half_away(x: float) -> int:
 def to_fixed(x: float, scale: float) -> int:
     """round_half_away(x * scale), with the product formed in decimal so a
     typed 0.15 x 32768 is the exact 4915.2 and not its binary neighbour."""
+    p = float(x) * float(scale)
+    if not math.isfinite(p):
+        return (1 << 1100) if p > 0 else -(1 << 1100)  # beyond every C type: the struct check names it
     with localcontext() as ctx:
         ctx.prec = _DECIMAL_DIGITS
         d = Decimal(repr(float(x))) * Decimal(repr(float(scale)))
