@@ -50,7 +50,7 @@
 #define CAN_MSGS_ID_SECOC_SYNC_RESP_VCU 0x7E9u
 
 #define CAN_MSGS_DLC 8u            /* every message is 8 bytes */
-#define CAN_MSGS_PERIOD_US 5000u   /* every message's cycle time (GenMsgCycleTime 5 ms) */
+#define CAN_MSGS_PERIOD_US 5000u   /* every message's cycle time (GenMsgCycleTime 5 ms) but VCU_CALIB_ID's */
 /* INV_*_STATUS.motor_torque_actual_mNm counts this many mNm (DBC scale 256):
  * 11 signed bits hold +-262 Nm; packing rounds to the nearest step. */
 #define CAN_MSGS_TORQUE_ACTUAL_STEP_mNm 256
@@ -93,10 +93,11 @@ _Static_assert(((2u * CAN_MSGS_DIAG_MASK_BITS) + 8u + 16u) <= (8u * CAN_MSGS_DLC
 #define CAN_MSGS_TX_VCU_DIAG_SPEED 6u
 #define CAN_MSGS_TX_VCU_E2E_COUNTERS 7u
 #define CAN_MSGS_TX_VCU_DIAG_FAULTS 8u
-/* The calibration's ID (source hash, layout version), every tick like every
- * VCU frame: the links and the freshness bookkeeping take every VCU frame
- * in every tick. */
+/* The calibration's ID (source hash, layout version): low rate, once every
+ * CAN_MSGS_CALIB_ID_PERIOD_US (GenMsgCycleTime 1000), the first at the first
+ * tick. In the other ticks ecu_step leaves its frame with dlc 0: not sent. */
 #define CAN_MSGS_TX_VCU_CALIB_ID 9u
+#define CAN_MSGS_CALIB_ID_PERIOD_US 1000000u
 #define CAN_MSGS_TX_COUNT 10u
 #define CAN_MSGS_TX_PROTECTED 5u
 

@@ -354,7 +354,15 @@ int ecu_step(ecu_t *e, uint32_t now_us, brake_outputs_t *out, hal_can_frame_t tx
     c.unknown_ids = e->unknown_ids;
     c.timeout_mask = e->timeout_mask;
     e->counters = c;
+    /* The calibration's ID at its low rate: the first tick, then once a
+     * period (unsigned time difference: right across a wrap of now_us). */
+    const bool calib_id_due = !e->calib_id_sent || (uint32_t)(now_us - e->calib_id_us) >= CAN_MSGS_CALIB_ID_PERIOD_US;
     for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+        if (i == CAN_MSGS_TX_VCU_CALIB_ID && !calib_id_due) {
+            tx[i] = (hal_can_frame_t){0};
+            tx[i].id = can_msgs_tx_id(i); /* dlc 0: not due, not sent */
+            continue;
+        }
         (void)can_msgs_pack_tx(i, &o, &c, e->tx_counter[i], &tx[i]);
         e->tx_counter[i] = e2e_counter_next(e->tx_counter[i]);
         /* A frame whose trailer cannot be made (freshness exhausted) goes
@@ -363,8 +371,17 @@ int ecu_step(ecu_t *e, uint32_t now_us, brake_outputs_t *out, hal_can_frame_t tx
             (void)ecu_frame_protect(&e->secoc.tx_key[i], &e->secoc.tx[i], &tx[i]);
         }
     }
+    if (calib_id_due) {
+        e->calib_id_sent = true;
+        e->calib_id_us = now_us;
+    }
     if (out != NULL) {
         *out = o;
     }
     return rc;
+}
+
+bool ecu_tx_due(const hal_can_frame_t *f)
+{
+    return f != NULL && f->dlc != 0u;
 }

@@ -104,6 +104,8 @@ typedef struct {
     e2e_rx_t rx[CAN_MSGS_RX_COUNT];
     brake_inputs_t last;                  /* last valid values of every received signal */
     uint8_t tx_counter[CAN_MSGS_TX_COUNT];
+    bool calib_id_sent;                   /* VCU_CALIB_ID went out since ecu_init */
+    uint32_t calib_id_us;                 /* when it went out last */
     uint32_t unknown_ids;                 /* frames with an identifier the VCU does not receive */
     uint16_t timeout_mask;                /* bit CAN_MSGS_RX_*: timed out at the last ecu_step */
     uint16_t received_mask;               /* bit CAN_MSGS_RX_*: a valid frame came at least once */
@@ -177,10 +179,15 @@ int ecu_frame_verify(cmac_ctx_t *key, secoc_rx_t *rx, const hal_can_frame_t *f);
 int ecu_rx_frame(ecu_t *e, const hal_can_frame_t *f, uint32_t now_us);
 
 /* One control tick at now_us: timeouts and reaction, brake_ctrl_step, and all
- * CAN_MSGS_TX_COUNT transmit frames into tx (index CAN_MSGS_TX_*). out (may
- * be NULL) gets the controller's outputs. Returns BRAKE_OK, BRAKE_ERR_NULL or the
+ * CAN_MSGS_TX_COUNT transmit frames into tx (index CAN_MSGS_TX_*). A frame
+ * not due this tick (VCU_CALIB_ID between its CAN_MSGS_CALIB_ID_PERIOD_US)
+ * has dlc 0 and must not be sent (ecu_tx_due). out (may be NULL) gets the
+ * controller's outputs. Returns BRAKE_OK, BRAKE_ERR_NULL or the
  * controller's error. */
 int ecu_step(ecu_t *e, uint32_t now_us, brake_outputs_t *out, hal_can_frame_t tx[CAN_MSGS_TX_COUNT]);
+
+/* Whether a frame ecu_step wrote goes out this tick (dlc not 0); false for NULL. */
+bool ecu_tx_due(const hal_can_frame_t *f);
 
 /* How many of in's three brake-demand sensors give a reading (are not
  * BRAKE_SENSOR_INVALID): 0..3. */

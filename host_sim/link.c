@@ -384,7 +384,9 @@ int link_plant_unpack(link_plant_t *lp, const hal_can_frame_t *in_frames, size_t
                 continue;
             }
             payload.dlc = (uint8_t)SECOC_PAYLOAD_BYTES;
-            if (lp->tick == LINK_REPLAY_TICK) {
+            /* The last genuine frame up to LINK_REPLAY_TICK: that tick's, or
+             * for the low-rate VCU_CALIB_ID the one before it. */
+            if (lp->tick <= LINK_REPLAY_TICK) {
                 a->recorded_vcu[idx] = *f;
             }
         }
@@ -401,7 +403,7 @@ int link_plant_unpack(link_plant_t *lp, const hal_can_frame_t *in_frames, size_t
         }
     }
     for (unsigned i = 0; i < CAN_MSGS_TX_COUNT; i++) {
-        if (!seen[i]) {
+        if (!seen[i] && i != CAN_MSGS_TX_VCU_CALIB_ID) { /* the low-rate frame: in some ticks only */
             snprintf(err, err_len, "link: ECU frame 0x%03x missing%s", (unsigned)can_msgs_tx_id(i),
                      dropped[i] ? " (its frames failed their authentication)" : "");
             return LINK_ERR_FRAME;
@@ -482,5 +484,12 @@ int link_inproc_step(void *user, uint64_t tick, const brake_inputs_t *in, brake_
         snprintf(err, err_len, "link: ECU step returned %d", rc);
         return LINK_ERR_PARAM;
     }
-    return link_plant_unpack(&l->plant, tx, nsync + CAN_MSGS_TX_COUNT, out, err, err_len);
+    /* As the application loop: only the frames due this tick go out. */
+    size_t nsent = nsync;
+    for (size_t i = nsync; i < nsync + CAN_MSGS_TX_COUNT; i++) {
+        if (ecu_tx_due(&tx[i])) {
+            tx[nsent++] = tx[i];
+        }
+    }
+    return link_plant_unpack(&l->plant, tx, nsent, out, err, err_len);
 }

@@ -102,7 +102,8 @@ typedef struct {
     secoc_rx_t recv[CAN_MSGS_TX_COUNT];
     cmac_ctx_t wrong_key;                        /* for LINK_FAULT_FORGE_WRONGKEY */
     hal_can_frame_t recorded[CAN_MSGS_RX_COUNT]; /* genuine frames of LINK_REPLAY_TICK */
-    hal_can_frame_t recorded_vcu[CAN_MSGS_TX_COUNT]; /* the VCU's genuine frames of LINK_REPLAY_TICK */
+    hal_can_frame_t recorded_vcu[CAN_MSGS_TX_COUNT]; /* the VCU's genuine frames of LINK_REPLAY_TICK (the last
+                                                      * before it for the low-rate VCU_CALIB_ID) */
     uint64_t forged;                             /* forged or replayed frames sent */
     uint64_t nodes_rejected;                     /* the VCU's frames the nodes dropped unauthenticated */
     uint32_t nodes_reject_ticks;                 /* ticks in a row with one; then without one */

@@ -186,6 +186,9 @@ int app_tick(app_t *app, uint32_t now_us)
         }
     }
     for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+        if (!ecu_tx_due(&tx[i])) {
+            continue; /* a low-rate frame between its periods */
+        }
         if (hal_can_send(&tx[i]) != HAL_OK) {
             sent_all = false; /* a full mailbox drops this tick's frame; the next tick resends */
         }

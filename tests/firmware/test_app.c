@@ -201,11 +201,19 @@ static void test_app_tick_all_frames_received_every_tx_frame_sent_once_in_tx_ord
         }
         TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_step(&ref, now, NULL, ref_tx));
         TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, now));
-        TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_TX_COUNT, fake_hal.send_calls);
+        /* Every frame due this tick (VCU_CALIB_ID only at the first: once a second). */
+        uint32_t sent = 0u;
         for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
-            TEST_ASSERT_EQUAL_INT(i, can_msgs_tx_index(fake_hal.sent[i].id));
-            TEST_ASSERT_EQUAL_MEMORY(&ref_tx[i], &fake_hal.sent[i], sizeof ref_tx[i]);
+            if (!ecu_tx_due(&ref_tx[i])) {
+                TEST_ASSERT_EQUAL_UINT(CAN_MSGS_TX_VCU_CALIB_ID, i);
+                continue;
+            }
+            TEST_ASSERT_EQUAL_INT(i, can_msgs_tx_index(fake_hal.sent[sent].id));
+            TEST_ASSERT_EQUAL_MEMORY(&ref_tx[i], &fake_hal.sent[sent], sizeof ref_tx[i]);
+            sent++;
         }
+        TEST_ASSERT_EQUAL_UINT32(k == 0u ? CAN_MSGS_TX_COUNT : CAN_MSGS_TX_COUNT - 1u, sent);
+        TEST_ASSERT_EQUAL_UINT32(sent, fake_hal.send_calls);
     }
 }
 
@@ -424,7 +432,8 @@ static void test_app_tick_step_failed_not_kicked(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, now));
     TEST_ASSERT_FALSE(app.kicked);
     TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.kicks);
-    TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_TX_COUNT * 2u, fake_hal.send_calls); /* safe frames still go out */
+    /* safe frames still go out (VCU_CALIB_ID in the first tick only: once a second) */
+    TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_TX_COUNT * 2u - 1u, fake_hal.send_calls);
 }
 
 static void test_app_tick_calib_changed_in_flash_exec_latched_within_one_scan_no_kick(void)
@@ -584,7 +593,7 @@ static void test_app_run_board_stops_returns_ok_after_its_ticks(void)
     TEST_ASSERT_EQUAL_UINT32(7u, fake_hal.tick_wait_calls); /* six ticks, then the stop */
     TEST_ASSERT_EQUAL_UINT32(6u, fake_hal.kicks);
     TEST_ASSERT_EQUAL_UINT32(6u, fake_hal.tick_done_calls);
-    TEST_ASSERT_EQUAL_UINT32(6u * CAN_MSGS_TX_COUNT, fake_hal.send_calls);
+    TEST_ASSERT_EQUAL_UINT32(6u * (CAN_MSGS_TX_COUNT - 1u) + 1u, fake_hal.send_calls); /* VCU_CALIB_ID once */
 }
 
 static void test_app_run_stopped_before_first_tick_returns_ok_no_tick(void)

@@ -471,6 +471,34 @@ static void test_ecu_step_calib_id_frame_carries_source_hash_and_layout(void)
     TEST_ASSERT_EQUAL_UINT16(CALIB_LAYOUT_VERSION, back.calib_layout_version);
 }
 
+/* VCU_CALIB_ID at its low rate: the first tick, then once every
+ * CAN_MSGS_CALIB_ID_PERIOD_US; dlc 0 (not due) in between; every other frame every tick. */
+static void test_ecu_step_calib_id_once_a_second_others_every_tick(void)
+{
+    const uint32_t period_ticks = CAN_MSGS_CALIB_ID_PERIOD_US / TICK_US;
+    uint32_t due_ticks[3] = {0u};
+    uint32_t n_due = 0u;
+    for (uint32_t k = 0u; k <= 2u * period_ticks; k++) {
+        tick(0u);
+        for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+            if (i != CAN_MSGS_TX_VCU_CALIB_ID) {
+                TEST_ASSERT_TRUE(ecu_tx_due(&tx[i]));
+            }
+        }
+        if (ecu_tx_due(&tx[CAN_MSGS_TX_VCU_CALIB_ID])) {
+            TEST_ASSERT_TRUE(n_due < 3u);
+            due_ticks[n_due++] = k;
+        } else {
+            TEST_ASSERT_EQUAL_UINT8(0u, tx[CAN_MSGS_TX_VCU_CALIB_ID].dlc);
+        }
+    }
+    TEST_ASSERT_EQUAL_UINT32(3u, n_due);
+    TEST_ASSERT_EQUAL_UINT32(0u, due_ticks[0]);
+    TEST_ASSERT_EQUAL_UINT32(period_ticks, due_ticks[1]);
+    TEST_ASSERT_EQUAL_UINT32(2u * period_ticks, due_ticks[2]);
+    TEST_ASSERT_FALSE(ecu_tx_due(NULL));
+}
+
 static void test_ecu_inputs_fewer_than_two_brake_sensors_valid_demand_lost(void)
 {
     brake_inputs_t in;
@@ -507,6 +535,7 @@ int main(void)
     RUN_TEST(test_ecu_step_demand_timeout_braking_held_then_push_through);
     RUN_TEST(test_ecu_step_tx_frames_in_index_order_counters_advance);
     RUN_TEST(test_ecu_step_calib_id_frame_carries_source_hash_and_layout);
+    RUN_TEST(test_ecu_step_calib_id_once_a_second_others_every_tick);
     RUN_TEST(test_ecu_inputs_fewer_than_two_brake_sensors_valid_demand_lost);
     return UNITY_END();
 }

@@ -250,6 +250,10 @@ static void test_ecu_step_secured_frames_sent_verify_with_tx_keys(void)
         TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_step(&clean, now, &o, tx));
         now += TICK_US;
         for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
+            if (i == CAN_MSGS_TX_VCU_CALIB_ID && n > 0u) {
+                TEST_ASSERT_FALSE(ecu_tx_due(&tx[i])); /* once a second: the first tick only */
+                continue;
+            }
             TEST_ASSERT_EQUAL_UINT8(SECOC_FRAME_BYTES, tx[i].dlc);
             TEST_ASSERT_EQUAL_INT(BRAKE_OK,
                                   secoc_verify(&k[i], &rx[i], (uint16_t)tx[i].id, tx[i].data, &tx[i].data[SECOC_PAYLOAD_BYTES]));
@@ -453,7 +457,9 @@ static void test_ecu_reset_replays_of_frames_from_before_rejected_both_ways(void
         }
         TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_step(&clean, now, &o, rec_tx[n]));
         for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
-            TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_frame_verify(&k[i], &nodes_rx[i], &rec_tx[n][i]));
+            if (ecu_tx_due(&rec_tx[n][i])) { /* VCU_CALIB_ID: the first tick only */
+                TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_frame_verify(&k[i], &nodes_rx[i], &rec_tx[n][i]));
+            }
         }
         now += TICK_US;
     }

@@ -216,6 +216,11 @@ static void step(uint32_t dt_us)
 
     for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
         const hal_can_frame_t *f = &tx[i];
+        if (i == CAN_MSGS_TX_VCU_CALIB_ID && !ecu_tx_due(f)) {
+            /* The low-rate frame between its periods: an empty, unsent frame. */
+            CHECK(f->id == can_msgs_tx_id(i) && f->dlc == 0u && !f->extended);
+            continue;
+        }
         CHECK(f->id == can_msgs_tx_id(i) && f->dlc == CAN_MSGS_DLC && !f->extended);
         if (i < CAN_MSGS_TX_PROTECTED) {
             CHECK(e2e_frame_crc(f->id, f->data, f->dlc) == f->data[E2E_BYTE_CRC]);

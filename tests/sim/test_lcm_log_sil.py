@@ -47,10 +47,12 @@ def dbc_messages():
     plant = tuple(m.name for m in data if "VCU" not in m.senders)
     prot = {m.name: m.frame_id for m in db.messages
             if {"crc8", "alive_counter"} <= {s.name for s in m.signals}}
-    return ecu, plant, prot
+    # Ticks between frames: GenMsgCycleTime over the 5 ms tick (VCU_CALIB_ID: once a second).
+    every = {m.name: m.cycle_time // 5 for m in data}
+    return ecu, plant, prot, every
 
 
-ECU_MSGS, PLANT_MSGS, PROTECTED_IDS = dbc_messages()
+ECU_MSGS, PLANT_MSGS, PROTECTED_IDS, EVERY_TICKS = dbc_messages()
 
 
 def crc8_j1850(data: bytes) -> int:
@@ -191,7 +193,7 @@ def test_lcm_log_ecu_commands_equal_trace_every_tick(clean_run):
     assert n > 1000
     ecu = {m: by_tick(tables[m]) for m in ECU_MSGS}
     for m in ECU_MSGS:
-        assert sorted(ecu[m]) == list(range(n)), f"{m}: ticks in the log are not the trace's 0..{n - 1}"
+        assert sorted(ecu[m]) == list(range(0, n, EVERY_TICKS[m])), f"{m}: ticks in the log are not the trace's 0..{n - 1}"
     q15 = 2.0 ** -15
     for k, row in enumerate(trace):
         st, fo, sp = ecu["VCU_STATUS"][k], ecu["VCU_DIAG_FORCES"][k], ecu["VCU_DIAG_SPEED"][k]
@@ -233,7 +235,7 @@ def test_lcm_log_every_protected_frame_good_crc_and_counter_step(clean_run):
     for m in PLANT_MSGS + ECU_MSGS:
         rows = tables[m]
         ticks = by_tick(rows)
-        assert sorted(ticks) == list(range(n)), m
+        assert sorted(ticks) == list(range(0, n, EVERY_TICKS[m])), m
         assert {r["e2e"] for r in rows} == {"ok"}, f"{m}: {sorted({r['e2e'] for r in rows})}"
         assert {r["channel"] for r in rows} == {"BRAKE_ECU_TX" if m in ECU_MSGS else "BRAKE_PLANT_TX"}
         if m not in PROTECTED_IDS:

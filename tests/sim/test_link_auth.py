@@ -94,6 +94,7 @@ def test_link_fault_forgeries_every_message_dropped_counted_no_effect(tmp_path, 
 
 
 TX_MESSAGES = 10             # the messages the VCU sends (CAN_MSGS_TX_COUNT)
+CALIB_ID_EVERY_TICKS = 200   # VCU_CALIB_ID: once a second (CAN_MSGS_CALIB_ID_PERIOD_US), the others every tick
 NODES = re.compile(r"the nodes dropped (\d+) of the VCU's frames unauthenticated(?:; they reported the attack "
                    r"from ([0-9.]+) s for (\d+) ticks)?")
 
@@ -104,7 +105,8 @@ def test_link_fault_forgeries_of_every_vcu_message_dropped_by_the_nodes_no_effec
                                                                                   kind):
     """The VCU's own frames forged on their way to the nodes (full drive torque on both motors, no
     hydraulic pressure, no ABS, lamp off; or its recorded frames replayed), one before every
-    genuine frame of each of its ten messages for 2 s: the nodes drop every one, act on the
+    genuine frame of each of its ten messages for 2 s (VCU_CALIB_ID once a second, the others
+    every tick): the nodes drop every one, act on the
     genuine frames only (the run is byte-identical to the direct call: the car neither
     accelerates nor brakes differently), report the attack from its fourth tick (within 100 ms)
     to 1 s after it, and the VCU itself sees nothing."""
@@ -113,7 +115,9 @@ def test_link_fault_forgeries_of_every_vcu_message_dropped_by_the_nodes_no_effec
                                             "--link-fault", f"{kind}@{t0}:{dur}"])
     assert trace == direct[0] and summ == direct[1]
     m = NODES.search(out)
-    forged = TX_MESSAGES * round(dur / TICK_S)
+    # One forgery before each genuine frame: every tick's nine, and VCU_CALIB_ID's at 1 s and 2 s.
+    ticks = range(round(t0 / TICK_S), round((t0 + dur) / TICK_S))
+    forged = (TX_MESSAGES - 1) * len(ticks) + sum(1 for k in ticks if k % CALIB_ID_EVERY_TICKS == 0)
     assert m and int(m.group(1)) == forged, out
     first = float(m.group(2))
     assert first == pytest.approx(t0 + AUTH_DEBOUNCE_TICKS * TICK_S, abs=1e-9) and first - t0 <= DETECT_MAX_S

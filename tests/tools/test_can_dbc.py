@@ -105,10 +105,18 @@ def test_crc8_j1850_check_value_is_0x4b():
     assert crc8_j1850(b"123456789") == 0x4B
 
 
+def period_us(name):
+    """CAN_MSGS_<name> of firmware/can_msgs.h."""
+    text = open(CAN_MSGS_H, encoding="utf-8").read()
+    return int(re.search(rf"#define CAN_MSGS_{name} (\d+)u", text).group(1))
+
+
 def test_dbc_every_data_message_8_byte_payload_5_ms_and_e2e_layout(db):
     payload_bits = 8 * secoc_h("SECOC_PAYLOAD_BYTES")
     for msg in data_messages(db):
-        assert msg.cycle_time == 5, msg.name
+        # Every message at 5 ms but the calibration's ID, once a second (the firmware's period).
+        want = period_us("CALIB_ID_PERIOD_US") // 1000 if msg.name == "VCU_CALIB_ID" else 5
+        assert msg.cycle_time == want, msg.name
         for s in payload_signals(msg):
             assert s.byte_order == "little_endian", (msg.name, s.name)
             assert s.start + s.length <= payload_bits, (msg.name, s.name)
