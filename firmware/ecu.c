@@ -356,9 +356,10 @@ int ecu_step(ecu_t *e, uint32_t now_us, brake_outputs_t *out, hal_can_frame_t tx
     e->counters = c;
     /* The calibration's ID at its low rate: the first tick, then once a
      * period (unsigned time difference: right across a wrap of now_us). */
-    const bool calib_id_due = !e->calib_id_sent || (uint32_t)(now_us - e->calib_id_us) >= CAN_MSGS_CALIB_ID_PERIOD_US;
+    const bool calib_id_due =
+        (!e->calib_id_sent) || ((uint32_t)(now_us - e->calib_id_us) >= CAN_MSGS_CALIB_ID_PERIOD_US);
     for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
-        if (i == CAN_MSGS_TX_VCU_CALIB_ID && !calib_id_due) {
+        if ((i == CAN_MSGS_TX_VCU_CALIB_ID) && (!calib_id_due)) {
             tx[i] = (hal_can_frame_t){0};
             tx[i].id = can_msgs_tx_id(i); /* dlc 0: not due, not sent */
             continue;
@@ -383,5 +384,5 @@ int ecu_step(ecu_t *e, uint32_t now_us, brake_outputs_t *out, hal_can_frame_t tx
 
 bool ecu_tx_due(const hal_can_frame_t *f)
 {
-    return f != NULL && f->dlc != 0u;
+    return (f != NULL) && (f->dlc != 0u);
 }
