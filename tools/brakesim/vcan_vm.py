@@ -121,6 +121,9 @@ def parse_candump(path):
     return frames
 
 
+TICK_MS = 5  # the controller tick (calib tick_us 5000) and every message's cycle time but VCU_CALIB_ID's
+
+
 def check_frames(tool, frames, db, ticks):
     """Checks of one outside client's frames: (name, ok, detail) tuples."""
     import cantools  # noqa: F401  (db is a cantools database)
@@ -133,9 +136,12 @@ def check_frames(tool, frames, db, ticks):
             by_id[fr["id"]].append(bytes.fromhex(fr["data"]))
     res = []
     counts = {ecu_msgs[i].name: len(v) for i, v in by_id.items()}
-    bad_count = {n: c for n, c in counts.items() if c != ticks}
-    res.append((f"{tool} sees every ECU message once per tick ({len(ecu_msgs)} messages x {ticks} ticks)",
-                not bad_count, f"counts {bad_count}" if bad_count else ""))
+    # Once per tick, or once per its cycle time (VCU_CALIB_ID: 1 s), the first at the first tick.
+    every = {ecu_msgs[i].name: max(1, (ecu_msgs[i].cycle_time or TICK_MS) // TICK_MS) for i in ecu_msgs}
+    want = {n: -(-ticks // every[n]) for n in counts}
+    bad_count = {n: c for n, c in counts.items() if c != want[n]}
+    res.append((f"{tool} sees every ECU message once per tick or per its cycle time ({len(ecu_msgs)} messages, "
+                f"{ticks} ticks)", not bad_count, f"counts {bad_count}" if bad_count else ""))
     errors = []
     decoded = 0
     nonzero_hyd = False
