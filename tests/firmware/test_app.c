@@ -201,11 +201,19 @@ static void test_app_tick_all_frames_received_every_tx_frame_sent_once_in_tx_ord
         }
         TEST_ASSERT_EQUAL_INT(BRAKE_OK, ecu_step(&ref, now, NULL, ref_tx));
         TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, now));
-        TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_TX_COUNT, fake_hal.send_calls);
+        /* Every frame due this tick (VCU_CALIB_ID only at the first: once a second). */
+        uint32_t sent = 0u;
         for (unsigned i = 0u; i < CAN_MSGS_TX_COUNT; i++) {
-            TEST_ASSERT_EQUAL_INT(i, can_msgs_tx_index(fake_hal.sent[i].id));
-            TEST_ASSERT_EQUAL_MEMORY(&ref_tx[i], &fake_hal.sent[i], sizeof ref_tx[i]);
+            if (!ecu_tx_due(&ref_tx[i])) {
+                TEST_ASSERT_EQUAL_UINT(CAN_MSGS_TX_VCU_CALIB_ID, i);
+                continue;
+            }
+            TEST_ASSERT_EQUAL_INT(i, can_msgs_tx_index(fake_hal.sent[sent].id));
+            TEST_ASSERT_EQUAL_MEMORY(&ref_tx[i], &fake_hal.sent[sent], sizeof ref_tx[i]);
+            sent++;
         }
+        TEST_ASSERT_EQUAL_UINT32(k == 0u ? CAN_MSGS_TX_COUNT : CAN_MSGS_TX_COUNT - 1u, sent);
+        TEST_ASSERT_EQUAL_UINT32(sent, fake_hal.send_calls);
     }
 }
 
@@ -311,6 +319,56 @@ static void test_app_init_calib_one_byte_flipped_returns_err_calib(void)
     TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.tick_start_calls);
 }
 
+
+/* The start-up safe state (app.h): nothing started, and the outputs the
+ * diagnostic and the push-through. */
+static void assert_calib_safe_state(uint8_t fault)
+{
+    TEST_ASSERT_EQUAL_UINT8(fault, app.calib_fault);
+    TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.tick_start_calls);
+    TEST_ASSERT_EQUAL_UINT32(0u, fake_hal.kicks);
+    TEST_ASSERT_TRUE(app.out.hyd_push_through);
+    TEST_ASSERT_EQUAL_INT32(0, app.out.motor_torque_front_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, app.out.motor_torque_rear_mNm);
+    TEST_ASSERT_EQUAL_INT32(0, app.out.hyd_pressure_front_kPa);
+    TEST_ASSERT_EQUAL_INT32(0, app.out.hyd_pressure_rear_kPa);
+    TEST_ASSERT_EQUAL_UINT32(DIAG_BIT(DIAG_ID_EXEC), app.out.diag_active_mask);
+    TEST_ASSERT_EQUAL_UINT32(DIAG_BIT(DIAG_ID_EXEC), app.out.diag_latched_mask);
+    TEST_ASSERT_EQUAL_UINT8(DIAG_ID_EXEC, app.out.diag_occ_id);
+    TEST_ASSERT_EQUAL_UINT16(1u, app.out.diag_occ_count);
+    TEST_ASSERT_TRUE((app.out.diag_flags & BRAKE_DIAG_CALIB_INVALID) != 0u);
+    /* The table's reaction of the fault it reports is the safe state. */
+    TEST_ASSERT_TRUE((diag_reactions(app.out.diag_active_mask) & DIAG_REACT_SAFE_STATE) != 0u);
+}
+
+static void test_app_init_calib_crc_wrong_safe_state_exec_diag(void)
+{
+    ((uint8_t *)&cal)[offsetof(brake_calib_t, beta_b_q15)] ^= 0x04u;
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, app_init(&app, &cal));
+    assert_calib_safe_state(CALIB_IMAGE_CRC);
+}
+
+static void test_app_init_calib_layout_other_safe_state_exec_diag(void)
+{
+    cal.layout_version = (uint16_t)(CALIB_LAYOUT_VERSION + 1u);
+    cal.crc32 = calib_check_crc32(&cal); /* sealed, but not this firmware's layout */
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, app_init(&app, &cal));
+    assert_calib_safe_state(CALIB_IMAGE_LAYOUT);
+}
+
+static void test_app_init_calib_no_magic_safe_state_exec_diag(void)
+{
+    (void)memset(&cal, 0xFF, sizeof cal); /* an erased flash sector */
+    TEST_ASSERT_EQUAL_INT(BRAKE_ERR_CALIB, app_init(&app, &cal));
+    assert_calib_safe_state(CALIB_IMAGE_MAGIC);
+}
+
+static void test_app_init_good_calib_fault_ok(void)
+{
+    TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_init(&app, &cal));
+    TEST_ASSERT_EQUAL_UINT8(CALIB_IMAGE_OK, app.calib_fault);
+}
+
 /* Ticks with the bus healthy, returning the kicks they made. */
 static uint32_t run_ticks(uint32_t n, uint32_t *now)
 {
@@ -374,7 +432,8 @@ static void test_app_tick_step_failed_not_kicked(void)
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, app_tick(&app, now));
     TEST_ASSERT_FALSE(app.kicked);
     TEST_ASSERT_EQUAL_UINT32(1u, fake_hal.kicks);
-    TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_TX_COUNT * 2u, fake_hal.send_calls); /* safe frames still go out */
+    /* safe frames still go out (VCU_CALIB_ID in the first tick only: once a second) */
+    TEST_ASSERT_EQUAL_UINT32(CAN_MSGS_TX_COUNT * 2u - 1u, fake_hal.send_calls);
 }
 
 static void test_app_tick_calib_changed_in_flash_exec_latched_within_one_scan_no_kick(void)
@@ -534,7 +593,7 @@ static void test_app_run_board_stops_returns_ok_after_its_ticks(void)
     TEST_ASSERT_EQUAL_UINT32(7u, fake_hal.tick_wait_calls); /* six ticks, then the stop */
     TEST_ASSERT_EQUAL_UINT32(6u, fake_hal.kicks);
     TEST_ASSERT_EQUAL_UINT32(6u, fake_hal.tick_done_calls);
-    TEST_ASSERT_EQUAL_UINT32(6u * CAN_MSGS_TX_COUNT, fake_hal.send_calls);
+    TEST_ASSERT_EQUAL_UINT32(6u * (CAN_MSGS_TX_COUNT - 1u) + 1u, fake_hal.send_calls); /* VCU_CALIB_ID once */
 }
 
 static void test_app_run_stopped_before_first_tick_returns_ok_no_tick(void)
@@ -653,6 +712,10 @@ int main(void)
 {
     UNITY_BEGIN();
     RUN_TEST(test_app_init_null_returns_err_null);
+    RUN_TEST(test_app_init_calib_crc_wrong_safe_state_exec_diag);
+    RUN_TEST(test_app_init_calib_layout_other_safe_state_exec_diag);
+    RUN_TEST(test_app_init_calib_no_magic_safe_state_exec_diag);
+    RUN_TEST(test_app_init_good_calib_fault_ok);
     RUN_TEST(test_app_init_tick_refused_returns_err_tick_nothing_started);
     RUN_TEST(test_app_init_bad_calib_returns_err_calib);
     RUN_TEST(test_app_init_good_calib_starts_tick_at_calib_period_returns_ok);
