@@ -31,6 +31,19 @@ RUN = ["--brake-z", "0.3", "--v0-kmh", "20", "--link", "lcm"]
 CPU = min(os.sched_getaffinity(0))
 
 
+
+def expected_counts(per_id, ticks):
+    """Each message once per tick, or once per its DBC cycle time (VCU_CALIB_ID: 1 s), the first at
+    the first tick: ceil(ticks / (cycle / tick))."""
+    codec = Codec.open()
+    tick_ms = 5
+    want = {}
+    for fid in per_id:
+        msg = codec.by_id.get(fid)
+        every = max(1, ((msg.cycle_time if msg is not None else None) or tick_ms) // tick_ms)
+        want[fid] = -(-ticks // every)
+    return want
+
 def pin():
     os.sched_setaffinity(0, {CPU})
 
@@ -82,7 +95,7 @@ def test_pycan_lcm_entry_point_bus_gets_every_frame_of_a_sil_run_once(tmp_path):
         stats = dict(bus.stats)
     ticks = summary["ticks"]
     per_id = Counter(m.arbitration_id for m in got)
-    assert len(per_id) >= 10 and set(per_id.values()) == {ticks}, (per_id, stats)
+    assert len(per_id) >= 10 and dict(per_id) == expected_counts(per_id, ticks), (per_id, stats)
     assert {m.channel for m in got} == {"BRAKE_PLANT_TX", "BRAKE_ECU_TX"}
     codec = Codec.open()
     checkers = {ch: FrameChecker(codec) for ch in ("BRAKE_PLANT_TX", "BRAKE_ECU_TX")}
@@ -135,7 +148,7 @@ def test_can_monitor_lcm_log_read_back_by_python_can(tmp_path, suffix):
     assert mon.returncode == 0
     frames = _read_log(log)
     per_id = Counter(m.arbitration_id for m in frames)
-    assert len(per_id) >= 10 and set(per_id.values()) == {summary["ticks"]}, per_id
+    assert len(per_id) >= 10 and dict(per_id) == expected_counts(per_id, summary["ticks"]), per_id
     mon_summary = json.loads((tmp_path / "mon.json").read_text())
     assert mon_summary["frames"] == len(frames)
     assert [n for n in os.listdir(tmp_path) if n.startswith(".")] == []      # no temporary left
@@ -156,4 +169,4 @@ def test_python_can_logger_module_over_lcm_writes_blf(tmp_path):
         logger.send_signal(signal.SIGINT)
         logger.communicate(timeout=60)
     per_id = Counter(m.arbitration_id for m in _read_log(log))
-    assert len(per_id) >= 10 and set(per_id.values()) == {summary["ticks"]}, per_id
+    assert len(per_id) >= 10 and dict(per_id) == expected_counts(per_id, summary["ticks"]), per_id
