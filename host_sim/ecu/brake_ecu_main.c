@@ -77,9 +77,11 @@ typedef struct {
     uint32_t ok_frames[CAN_MSGS_RX_COUNT]; /* each received message's accepted frames at the last step */
 } run_t;
 
-/* File scope: its name is the A2L's symbol for every calibration and
- * measurement address (the application is its first member). */
-static run_t ecu_run;
+/* File scope and external linkage: its name is the A2L's symbol for every
+ * calibration and measurement address (the application is its first
+ * member); a static one would be renamed by the link-time optimiser
+ * (ecu_run.lto_priv.0) and the A2L generator would not find it. */
+run_t ecu_run;
 _Static_assert(offsetof(run_t, app) == 0u, "the A2L's addresses start at ecu_run.app");
 
 static void on_signal(int sig)
