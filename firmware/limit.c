@@ -159,7 +159,7 @@ int32_t limit_step_for_dt(int32_t rate_per_s, uint32_t dt_us)
     return fxp_div64_round_sat((int64_t)rate_per_s * (int64_t)dt_us, US_PER_S);
 }
 
-int32_t limit_rampout_k(const brake_calib_t *calib, int32_t gear_ratio_milli)
+int32_t limit_rampout_ms_mmps2_per_rpm(const brake_calib_t *calib, int32_t gear_ratio_milli)
 {
     if (gear_ratio_milli <= 0) {
         return 0;
@@ -173,17 +173,17 @@ int32_t limit_rampout_k(const brake_calib_t *calib, int32_t gear_ratio_milli)
     return fxp_max_i32(fxp_sat_i32(k), 1);
 }
 
-int32_t limit_rampout_cap_mNm(const brake_calib_t *calib, int32_t rampout_k, int32_t speed_rpm,
+int32_t limit_rampout_cap_mNm(const brake_calib_t *calib, int32_t rampout_ms_mmps2_per_rpm, int32_t speed_rpm,
                               int32_t decel_mmps2)
 {
-    if (decel_mmps2 <= 0 || rampout_k <= 0) {
+    if (decel_mmps2 <= 0 || rampout_ms_mmps2_per_rpm <= 0) {
         return LIMIT_TORQUE_MAX_mNm;
     }
     if (speed_rpm <= calib->regen_cutoff_rpm) {
         return 0;
     }
     const int32_t a = fxp_min_i32(decel_mmps2, LIMIT_RAMPOUT_DECEL_MAX_mmps2);
-    const int64_t dn_k = (int64_t)fxp_min_i32(speed_rpm - calib->regen_cutoff_rpm, LIMIT_SPEED_MAX_rpm) * rampout_k;
+    const int64_t dn_k = (int64_t)fxp_min_i32(speed_rpm - calib->regen_cutoff_rpm, LIMIT_SPEED_MAX_rpm) * rampout_ms_mmps2_per_rpm;
     if (dn_k >= (int64_t)a * LIMIT_RAMPOUT_T_MAX_ms) {
         return LIMIT_TORQUE_MAX_mNm;
     }

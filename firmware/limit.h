@@ -96,7 +96,7 @@ int limit_regen(const brake_calib_t *calib, int32_t speed_front_rpm, int32_t spe
  * n rpm takes to reach regen_cutoff_rpm at a deceleration of a mm/s^2 is
  * (n - n_cut) k / a ms, k = (2 pi / 60) r / ratio. Rounded down, at least 1,
  * saturated; 0 for a ratio <= 0. Computed once (regen_init). */
-int32_t limit_rampout_k(const brake_calib_t *calib, int32_t gear_ratio_milli);
+int32_t limit_rampout_ms_mmps2_per_rpm(const brake_calib_t *calib, int32_t gear_ratio_milli);
 
 /* Largest regen torque (mNm, >= 0) the slew (regen_torque_rate_mNm_per_s)
  * can still ramp out before the motor at speed_rpm reaches
@@ -105,7 +105,7 @@ int32_t limit_rampout_k(const brake_calib_t *calib, int32_t gear_ratio_milli);
  * when not decelerating or when the time exceeds LIMIT_RAMPOUT_T_MAX_ms;
  * decelerations above LIMIT_RAMPOUT_DECEL_MAX_mmps2 count as that. 32-bit
  * division only (each tick). */
-int32_t limit_rampout_cap_mNm(const brake_calib_t *calib, int32_t rampout_k, int32_t speed_rpm,
+int32_t limit_rampout_cap_mNm(const brake_calib_t *calib, int32_t rampout_ms_mmps2_per_rpm, int32_t speed_rpm,
                               int32_t decel_mmps2);
 
 /* Largest change allowed in one tick of dt_us for a rate in units per

@@ -19,8 +19,8 @@ void regen_init(const brake_calib_t *calib, regen_state_t *r)
 
 void regen_set_calib(const brake_calib_t *calib, regen_state_t *r)
 {
-    r->rampout_k_front = limit_rampout_k(calib, calib->gear_ratio_front_milli);
-    r->rampout_k_rear = limit_rampout_k(calib, calib->gear_ratio_rear_milli);
+    r->rampout_front_ms_mmps2_per_rpm = limit_rampout_ms_mmps2_per_rpm(calib, calib->gear_ratio_front_milli);
+    r->rampout_rear_ms_mmps2_per_rpm = limit_rampout_ms_mmps2_per_rpm(calib, calib->gear_ratio_rear_milli);
 }
 
 /* The tick's deceleration for the ramp-out (mm/s^2, >= 0): the demanded
@@ -35,10 +35,10 @@ static int32_t rampout_decel_mmps2(const brake_tick_t *t)
 }
 
 /* One axle's availability capped at what its slew can still ramp out. */
-static void cap_rampout(const brake_calib_t *calib, int32_t k, int32_t speed_rpm, int32_t decel_mmps2,
+static void cap_rampout(const brake_calib_t *calib, int32_t k_ms_mmps2_per_rpm, int32_t speed_rpm, int32_t decel_mmps2,
                         int32_t ratio_milli, int32_t *torque_mNm, int32_t *force_N, uint32_t *flags)
 {
-    const int32_t cap_mNm = limit_rampout_cap_mNm(calib, k, speed_rpm, decel_mmps2);
+    const int32_t cap_mNm = limit_rampout_cap_mNm(calib, k_ms_mmps2_per_rpm, speed_rpm, decel_mmps2);
     if (cap_mNm < *torque_mNm) {
         *torque_mNm = cap_mNm;
         *force_N = limit_force_from_torque_N(calib, cap_mNm, ratio_milli);
@@ -56,9 +56,9 @@ void regen_available(const brake_calib_t *calib, const regen_state_t *r, const b
     /* The slew ramps regen out before the cut-off drops it: the hydraulics
      * take it over at the rate they are built for, not in one tick. */
     const int32_t decel_mmps2 = rampout_decel_mmps2(t);
-    cap_rampout(calib, r->rampout_k_front, in->motor_speed_front_rpm, decel_mmps2, calib->gear_ratio_front_milli,
+    cap_rampout(calib, r->rampout_front_ms_mmps2_per_rpm, in->motor_speed_front_rpm, decel_mmps2, calib->gear_ratio_front_milli,
                 &t->lim.torque_front_mNm, &t->lim.force_front_N, &t->lim.flags);
-    cap_rampout(calib, r->rampout_k_rear, in->motor_speed_rear_rpm, decel_mmps2, calib->gear_ratio_rear_milli,
+    cap_rampout(calib, r->rampout_rear_ms_mmps2_per_rpm, in->motor_speed_rear_rpm, decel_mmps2, calib->gear_ratio_rear_milli,
                 &t->lim.torque_rear_mNm, &t->lim.force_rear_N, &t->lim.flags);
     /* So does a wheel under slip control, at once (the motor would work
      * against the valves through the differential); the hydraulic make-up

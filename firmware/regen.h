@@ -21,8 +21,8 @@ typedef struct {
     int32_t front_mNm;            /* last commanded regen torque magnitude (slew state) */
     int32_t rear_mNm;
     int32_t dem_prev_N;           /* last tick's demanded force: a rise of the demand is followed, not slewed */
-    int32_t rampout_k_front;      /* limit_rampout_k() of each axle (regen_init) */
-    int32_t rampout_k_rear;
+    int32_t rampout_front_ms_mmps2_per_rpm;      /* limit_rampout_ms_mmps2_per_rpm() of each axle (regen_init) */
+    int32_t rampout_rear_ms_mmps2_per_rpm;
 } regen_state_t;
 
 /* r's per-calibration constants (the axles' ramp-out factors); the slew

@@ -735,8 +735,8 @@ static void test_brake_ctrl_calib_set_new_ratio_updates_rampout_keeps_slew(void)
     cal2 = cal;
     cal2.gear_ratio_front_milli = cal.gear_ratio_front_milli + 500;
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_calib_set(&st, &cal2));
-    TEST_ASSERT_EQUAL_INT32(limit_rampout_k(&cal2, cal2.gear_ratio_front_milli), st.regen.rampout_k_front);
-    TEST_ASSERT_TRUE(st.regen.rampout_k_front != limit_rampout_k(&cal, cal.gear_ratio_front_milli));
+    TEST_ASSERT_EQUAL_INT32(limit_rampout_ms_mmps2_per_rpm(&cal2, cal2.gear_ratio_front_milli), st.regen.rampout_front_ms_mmps2_per_rpm);
+    TEST_ASSERT_TRUE(st.regen.rampout_front_ms_mmps2_per_rpm != limit_rampout_ms_mmps2_per_rpm(&cal, cal.gear_ratio_front_milli));
     TEST_ASSERT_EQUAL_INT32(slew_front_mNm, st.regen.front_mNm);
     TEST_ASSERT_EQUAL_INT(BRAKE_OK, brake_ctrl_calib_set(&st, &cal));
 }

@@ -138,8 +138,8 @@ static void test_regen_commit_keeps_commanded_torques(void)
  * per rpm, to the rounding of 355 / 3390 (2 pi / 60 within 0.01 %). */
 static void test_regen_init_rampout_k_from_wheel_and_ratio(void)
 {
-    TEST_ASSERT_INT32_WITHIN(2, 5370, st.rampout_k_front);
-    TEST_ASSERT_EQUAL_INT32(st.rampout_k_front, st.rampout_k_rear);
+    TEST_ASSERT_INT32_WITHIN(2, 5370, st.rampout_front_ms_mmps2_per_rpm);
+    TEST_ASSERT_EQUAL_INT32(st.rampout_front_ms_mmps2_per_rpm, st.rampout_rear_ms_mmps2_per_rpm);
     TEST_ASSERT_EQUAL_INT32(0, st.front_mNm);
     TEST_ASSERT_EQUAL_INT32(0, st.dem_prev_N);
 }
@@ -155,7 +155,7 @@ static void test_regen_available_near_cutoff_decelerating_caps_to_rampout(void)
     t.dem.z_q15 = 29491; /* 0.90 */
     t.accel_mmps2 = BRAKE_ACCEL_UNKNOWN_mmps2;
     regen_available(&cal, &st, &in, &t);
-    const int32_t t_ms = (500 * st.rampout_k_front) / 8826;
+    const int32_t t_ms = (500 * st.rampout_front_ms_mmps2_per_rpm) / 8826;
     TEST_ASSERT_EQUAL_INT32(t_ms * 300, t.lim.torque_front_mNm);
     TEST_ASSERT_INT32_WITHIN(300, 91300, t.lim.torque_front_mNm);
     TEST_ASSERT_EQUAL_INT32(limit_force_from_torque_N(&cal, t.lim.torque_front_mNm, cal.gear_ratio_front_milli),
@@ -189,7 +189,7 @@ static void test_regen_available_not_decelerating_or_fast_no_cap(void)
 
 static void test_limit_rampout_cap_mNm_edges(void)
 {
-    const int32_t k = st.rampout_k_front;
+    const int32_t k = st.rampout_front_ms_mmps2_per_rpm;
     TEST_ASSERT_EQUAL_INT32(0, limit_rampout_cap_mNm(&cal, k, 500, 1000));
     TEST_ASSERT_EQUAL_INT32(0, limit_rampout_cap_mNm(&cal, k, -900, 1000));
     TEST_ASSERT_EQUAL_INT32(LIMIT_TORQUE_MAX_mNm, limit_rampout_cap_mNm(&cal, k, 600, 0));
@@ -202,7 +202,7 @@ static void test_limit_rampout_cap_mNm_edges(void)
     /* decelerations past 3 g count as 3 g */
     TEST_ASSERT_EQUAL_INT32(limit_rampout_cap_mNm(&cal, k, 700, LIMIT_RAMPOUT_DECEL_MAX_mmps2),
                             limit_rampout_cap_mNm(&cal, k, 700, INT32_MAX));
-    TEST_ASSERT_EQUAL_INT32(0, limit_rampout_k(&cal, 0));
+    TEST_ASSERT_EQUAL_INT32(0, limit_rampout_ms_mmps2_per_rpm(&cal, 0));
 }
 
 /* The demand rises by 1000 N in a tick (1000 to 2000 N); regen follows
