@@ -351,6 +351,19 @@ def _wait(cond, limit_s, step_s=0.02):
     return cond()
 
 
+NO_KILL_POINT = "no kill point"
+
+
+def healthy_braking(r, min_regen_N):
+    """An ECU step that brakes as asked: no message timed out, no push-through, the commanded forces
+    meet the demand, with at least min_regen_N N of regen. The plant is killed only from such a step,
+    so what follows is the kill's doing (a late plant can make the monitors push through before it)."""
+    total = r["force_regen_front_N"] + r["force_regen_rear_N"] + r["force_hyd_front_N"] + r["force_hyd_rear_N"]
+    return r["timeout_mask"] == 0 and r["hyd_push_through"] == 0 and r["force_demand_N"] > 0 and \
+        total >= r["force_demand_N"] - CTRL_TOL_N and \
+        r["force_regen_front_N"] + r["force_regen_rear_N"] >= min_regen_N
+
+
 def plant_kill(sil, link_args, out_dir, limit_s=30.0, min_regen_N=KILL_MIN_REGEN_N):
     """Realtime run, SIGKILL the plant mid-brake, watch the ECU, SIGTERM it.
     Returns (failures, figures)."""
@@ -372,11 +385,10 @@ def plant_kill(sil, link_args, out_dir, limit_s=30.0, min_regen_N=KILL_MIN_REGEN
 
         def kill_point():
             rows = read_rows(trace + ".tmp")
-            return bool(rows) and rows[-1]["plant_tick"] >= KILL_AFTER_TICK and rows[-1]["timeout_mask"] == 0 and \
-                rows[-1]["force_regen_front_N"] + rows[-1]["force_regen_rear_N"] >= min_regen_N
+            return bool(rows) and rows[-1]["plant_tick"] >= KILL_AFTER_TICK and healthy_braking(rows[-1], min_regen_N)
         if not _wait(lambda: kill_point() or sil_p.poll() is not None, limit_s, 0.005) or sil_p.poll() is not None:
-            return [f"no kill point (plant tick >= {KILL_AFTER_TICK} with >= {min_regen_N} N regen) "
-                    f"before sil ended (exit {sil_p.returncode})"], fig
+            return [f"{NO_KILL_POINT} (plant tick >= {KILL_AFTER_TICK}, no timeout, no push-through, the demand "
+                    f"commanded with >= {min_regen_N} N regen) before sil ended (exit {sil_p.returncode})"], fig
         sil_p.send_signal(signal.SIGKILL)
         sil_p.wait()
 
@@ -431,6 +443,8 @@ def plant_kill_failures(rows, fig, min_regen_N=KILL_MIN_REGEN_N):
     fails = []
     if regen < min_regen_N or ref["mode"] != 1:
         fails.append(f"the plant must die while regen brakes (mode {ref['mode']}, {regen} N regen)")
+    if ref["hyd_push_through"] != 0:
+        fails.append("the plant must die while the ECU brakes, not in push-through")
     timed = [r for r in after if r["ecu_time_us"] - t_any >= TIMEOUT_US]
     # No message may time out before TIMEOUT_US after its own last valid
     # frame: the ECU stamps a frame with the step's time and times it out at

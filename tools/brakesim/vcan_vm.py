@@ -250,6 +250,9 @@ def guest_main(out):
     return 0
 
 
+KILL_ATTEMPTS = 3          # realtime runs tried for a kill point in the emulated guest
+
+
 def fault_checks(out):
     """The fault table of tests/sim/link_fault_cases.py over --link vcan, and the plant killed mid-brake."""
     fc = load_module("link_fault_cases")
@@ -280,7 +283,14 @@ def fault_checks(out):
     # delivered torque off its model and rightly takes regen out, so the plant may die with no
     # regen left. The case still checks the timeouts, the held demand and the push-through; the
     # host's LCM case (tests/sim/test_link_faults.py) keeps the >= KILL_MIN_REGEN_N N condition.
-    fails, fig = fc.plant_kill(SIL, link, fdir, limit_s=120.0, min_regen_N=0)
+    # The kill waits for a step that brakes as asked; when the late plant has made the monitors push
+    # through before one came, the run is started again (at most KILL_ATTEMPTS runs; the count is
+    # in the figures). The checks after the kill are the host's, unchanged.
+    for attempt in range(1, KILL_ATTEMPTS + 1):
+        fails, fig = fc.plant_kill(SIL, link, fdir, limit_s=120.0, min_regen_N=0)
+        if not (fails and fails[0].startswith(fc.NO_KILL_POINT)):
+            break
+    fig["attempts"] = attempt
     results.append({"name": "plant killed mid-brake over vcan (realtime): the ECU keeps stepping, times out and "
                             "counts every message, regen off, hydraulic holds the demand",
                     "ok": not fails, "detail": "; ".join(fails[:3]), "figures": fig})
@@ -439,6 +449,27 @@ def find_kernel(explicit):
     return kernels[-1] if kernels else None
 
 
+GUEST_SITE = "guest_site"
+# `import can` loads python-can's MF4 log writer, which imports asammdf when it is installed (the
+# venv has it for --trace-mf4); in the emulated guest, reading asammdf and numpy over 9p takes
+# ~40 s per Python process (measured with -X importtime). No guest process writes MF4, so the
+# guest's Python processes (this script, the python-can reader, can_monitor) run with asammdf
+# marked absent: python-can then leaves its MF4 writer out, as on a machine without asammdf.
+GUEST_SITECUSTOMIZE = (
+    "# Written by tools/brakesim/vcan_vm.py for the emulated guest's Python processes only.\n"
+    "import sys\n"
+    "sys.modules.setdefault('asammdf', None)\n")
+
+
+def write_guest_site(out):
+    """OUT/guest_site/sitecustomize.py (GUEST_SITECUSTOMIZE); returns the folder, for PYTHONPATH."""
+    site = os.path.join(out, GUEST_SITE)
+    os.makedirs(site, exist_ok=True)
+    with open(os.path.join(site, "sitecustomize.py"), "w", encoding="utf-8") as f:
+        f.write(GUEST_SITECUSTOMIZE)
+    return site
+
+
 def host_main(out, kernel, guest_args="--guest", results="results.json"):
     kernel = find_kernel(kernel)
     beside = os.path.join(os.path.dirname(sys.executable), "vng")   # the venv's, as make installs it
@@ -454,9 +485,10 @@ def host_main(out, kernel, guest_args="--guest", results="results.json"):
     out = os.path.abspath(out)
     shutil.rmtree(out, ignore_errors=True)
     os.makedirs(out)
+    site = write_guest_site(out)
     guest = (f"modprobe vcan && ip link add dev {CAN_IF} type vcan && ip link set {CAN_IF} mtu 72 && "
              f"ip link set up {CAN_IF} && "
-             f"cd {ROOT} && {sys.executable} {ENTRY} {guest_args} --out {out}")
+             f"cd {ROOT} && PYTHONPATH={site} {sys.executable} {ENTRY} {guest_args} --out {out}")
     env = dict(os.environ)
     env["PATH"] = os.path.dirname(vng) + os.pathsep + env.get("PATH", "")   # vng calls virtme-run beside it
     t0 = time.monotonic()
