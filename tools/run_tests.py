@@ -24,6 +24,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 import xml.etree.ElementTree as ET
 
 UNITY_SUMMARY = re.compile(r"^(\d+) Tests (\d+) Failures (\d+) Ignored", re.M)
@@ -414,13 +415,19 @@ def main() -> int:
     results = os.path.join(args.build, "test-results")
     os.makedirs(results, exist_ok=True)
     tally = Tally(load_skip_list(SKIP_LIST))
-    check_no_float(tally, args.build)
-    run_tables_check(tally, args.python)
-    run_unity(tally, args.build, results)
-    run_pytest(tally, args.python, results)
-    check_target(tally, args.build, args.python)
-    check_vcan(tally, args.build, args.python)
-    check_hardening(tally, args.build, args.python)
+    t_start = time.monotonic()
+    times = []
+    for name, suite, suite_args in (("integer-only", check_no_float, (tally, args.build)),
+                                    ("tables-check", run_tables_check, (tally, args.python)),
+                                    ("unity", run_unity, (tally, args.build, results)),
+                                    ("pytest", run_pytest, (tally, args.python, results)),
+                                    ("cortex-m4", check_target, (tally, args.build, args.python)),
+                                    ("vcan vm", check_vcan, (tally, args.build, args.python)),
+                                    ("hardening", check_hardening, (tally, args.build, args.python))):
+        t0 = time.monotonic()
+        suite(*suite_args)
+        times.append(f"{name} {time.monotonic() - t0:.0f}")
+    print(f"suite times, s: {', '.join(times)}; total {time.monotonic() - t_start:.0f}")
     print(f"logs: {results}")
     if tally.seen_skips:
         print(f"skipped, as {SKIP_LIST} allows:")
