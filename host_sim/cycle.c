@@ -282,8 +282,23 @@ int cycle_load(const char *path, cycle_t *c, char *err, size_t err_len)
 }
 
 /* The segment [lo, hi] of the trace holding time_s (count >= 2, inside). */
-static void segment(const cycle_t *c, double time_s, size_t *lo_out, size_t *hi_out)
+/* The segment [lo, hi = lo + 1] holding time_s (time_s[0] < time_s <
+ * time_s[count - 1]), the one bisection finds: the times rise strictly, so
+ * it is the only lo with time_s[lo] <= time_s < time_s[lo + 1]. *cursor (or
+ * NULL) is the last answer: a caller that walks forward in time finds its
+ * segment there or in the next one without the bisection. */
+static void segment(const cycle_t *c, double time_s, size_t *cursor, size_t *lo_out, size_t *hi_out)
 {
+    if (cursor != NULL) {
+        for (size_t lo = *cursor; lo < *cursor + 2u && lo + 1u < c->count; lo++) {
+            if (c->time_s[lo] <= time_s && time_s < c->time_s[lo + 1u]) {
+                *cursor = lo;
+                *lo_out = lo;
+                *hi_out = lo + 1u;
+                return;
+            }
+        }
+    }
     size_t lo = 0;
     size_t hi = c->count - 1;
     while (hi - lo > 1) {
@@ -296,9 +311,17 @@ static void segment(const cycle_t *c, double time_s, size_t *lo_out, size_t *hi_
     }
     *lo_out = lo;
     *hi_out = hi;
+    if (cursor != NULL) {
+        *cursor = lo;
+    }
 }
 
 double cycle_grade_pct(const cycle_t *c, double time_s)
+{
+    return cycle_grade_pct_at(c, time_s, NULL);
+}
+
+double cycle_grade_pct_at(const cycle_t *c, double time_s, size_t *cursor)
 {
     const size_t n = c->count;
     if (!c->has_grade || n == 0) {
@@ -312,12 +335,17 @@ double cycle_grade_pct(const cycle_t *c, double time_s)
     }
     size_t lo = 0;
     size_t hi = 0;
-    segment(c, time_s, &lo, &hi);
+    segment(c, time_s, cursor, &lo, &hi);
     const double w = (time_s - c->time_s[lo]) / (c->time_s[hi] - c->time_s[lo]);
     return c->grade_pct[lo] + w * (c->grade_pct[hi] - c->grade_pct[lo]);
 }
 
 void cycle_target(const cycle_t *c, double time_s, double *speed_mps, double *accel_mps2)
+{
+    cycle_target_at(c, time_s, NULL, speed_mps, accel_mps2);
+}
+
+void cycle_target_at(const cycle_t *c, double time_s, size_t *cursor, double *speed_mps, double *accel_mps2)
 {
     size_t n = c->count;
     if (n == 0) {
@@ -337,7 +365,7 @@ void cycle_target(const cycle_t *c, double time_s, double *speed_mps, double *ac
     }
     size_t lo = 0;
     size_t hi = 0;
-    segment(c, time_s, &lo, &hi);
+    segment(c, time_s, cursor, &lo, &hi);
     double span = c->time_s[hi] - c->time_s[lo];
     double slope = (c->speed_mps[hi] - c->speed_mps[lo]) / span;
     *speed_mps = c->speed_mps[lo] + slope * (time_s - c->time_s[lo]);

@@ -51,9 +51,16 @@ void cycle_free(cycle_t *c);
  * 0) outside the trace. */
 void cycle_target(const cycle_t *c, double time_s, double *speed_mps, double *accel_mps2);
 
+/* cycle_target with *cursor (0 at first) kept between calls: the same
+ * answer, found at once when time_s moves forward by less than a sample. */
+void cycle_target_at(const cycle_t *c, double time_s, size_t *cursor, double *speed_mps, double *accel_mps2);
+
 /* Road grade (%) at time_s, interpolated as the speed, held outside the
  * trace; 0 for a cycle without grade_pct. */
 double cycle_grade_pct(const cycle_t *c, double time_s);
+
+/* cycle_grade_pct with a cursor, as cycle_target_at. */
+double cycle_grade_pct_at(const cycle_t *c, double time_s, size_t *cursor);
 
 /* Distance (m, >= 0) the target speed of cycle_target covers from from_s to
  * to_s (>= from_s; 0 otherwise): the exact integral of the interpolated trace. */

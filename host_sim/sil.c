@@ -110,7 +110,7 @@ int sil_fault_parse(const char *spec, sil_fault_t *f, char *err, size_t err_len)
     if (spec == NULL || f == NULL || err == NULL) {
         return SIL_ERR_PARAM;
     }
-    char head[SIL_FAULT_SPEC_MAX + 1];
+    char head[SIL_FAULT_SPEC_MAX + 1] = {0};
     char num[SIL_FAULT_SPEC_MAX + 1];
     const size_t len = strlen(spec);
     const char *at = strchr(spec, '@');
@@ -588,6 +588,9 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     double miss_max = 0.0;
     brake_inputs_t in;
     brake_outputs_t out;
+    size_t cycle_cursor = 0u; /* the trace's segment of the tick's start, of its grade and of its end */
+    size_t grade_cursor = 0u;
+    size_t miss_cursor = 0u;
     for (uint64_t k = 0; k < max_ticks; k++) {
         double now_s = (double)k * dt;
         /* uint32 microsecond clock wraps after ~71 min, as on the VCU: deliberate. */
@@ -596,10 +599,10 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         if (is_cycle) {
             double vt = 0.0;
             double at = 0.0;
-            cycle_target(cfg->cycle, t0_cycle + now_s, &vt, &at);
+            cycle_target_at(cfg->cycle, t0_cycle + now_s, &cycle_cursor, &vt, &at);
             driver_cycle_step(&drv, vt, at, pl.v_mps, dt, &pedals);
             if (cycle_grade) {
-                plant_set_grade_pct(&pl, cycle_grade_pct(cfg->cycle, t0_cycle + now_s));
+                plant_set_grade_pct(&pl, cycle_grade_pct_at(cfg->cycle, t0_cycle + now_s, &grade_cursor));
             }
         } else {
             driver_brake_step(&drv, now_s, pl.v_mps, &pedals);
@@ -667,7 +670,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
         if (is_cycle) {
             double v_target = 0.0;
             double a_unused = 0.0;
-            cycle_target(cfg->cycle, t0_cycle + t_end, &v_target, &a_unused);
+            cycle_target_at(cfg->cycle, t0_cycle + t_end, &miss_cursor, &v_target, &a_unused);
             const double miss = v_target - pl.v_mps;
             miss_sq_s += miss * miss * dt;
             miss_max = fmax(miss_max, fabs(miss));

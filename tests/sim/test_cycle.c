@@ -63,6 +63,39 @@ static void test_cycle_grade_pct_interpolated_and_held_outside(void)
     TEST_ASSERT_EQUAL_DOUBLE(6.0, cycle_grade_pct(&cyc, 99.0));
 }
 
+/* The cursor variants give cycle_target's and cycle_grade_pct's answers
+ * bit for bit, walking forward by less than a sample, by several samples,
+ * backwards, and outside the trace. */
+static void test_cycle_target_at_any_walk_same_as_bisection(void)
+{
+    write_file("time_s,speed_kmh,grade_pct\n0,0,0\n1,3.6,1\n2.5,7.2,-2\n3,7.2,0\n7,0,4\n8,10,4\n");
+    TEST_ASSERT_EQUAL_INT(CYCLE_OK, cycle_load(path, &cyc, err, sizeof err));
+    const double times[] = {-1.0, 0.0, 0.001, 0.5, 0.999, 1.0, 1.2, 2.5, 2.9, 6.99, 7.0, 7.5, 8.0, 9.0,
+                            0.2, 3.0, 2.0, 7.9, 0.0, 1.5};
+    size_t cur = 0u;
+    size_t grade_cur = 0u;
+    for (size_t i = 0; i < sizeof times / sizeof times[0]; i++) {
+        double v0 = 0.0, a0 = 0.0, v1 = -1.0, a1 = -1.0;
+        cycle_target(&cyc, times[i], &v0, &a0);
+        cycle_target_at(&cyc, times[i], &cur, &v1, &a1);
+        TEST_ASSERT_EQUAL_MEMORY(&v0, &v1, sizeof v0);
+        TEST_ASSERT_EQUAL_MEMORY(&a0, &a1, sizeof a0);
+        const double g0 = cycle_grade_pct(&cyc, times[i]);
+        const double g1 = cycle_grade_pct_at(&cyc, times[i], &grade_cur);
+        TEST_ASSERT_EQUAL_MEMORY(&g0, &g1, sizeof g0);
+    }
+    /* A 5 ms walk over the whole trace. */
+    cur = 0u;
+    for (int k = -10; k < 1810; k++) {
+        const double t = (double)k * 0.005;
+        double v0 = 0.0, a0 = 0.0, v1 = -1.0, a1 = -1.0;
+        cycle_target(&cyc, t, &v0, &a0);
+        cycle_target_at(&cyc, t, &cur, &v1, &a1);
+        TEST_ASSERT_EQUAL_MEMORY(&v0, &v1, sizeof v0);
+        TEST_ASSERT_EQUAL_MEMORY(&a0, &a1, sizeof a0);
+    }
+}
+
 static void test_cycle_grade_pct_without_column_is_zero(void)
 {
     write_file("time_s,speed_mps\n0,0\n10,5\n");
@@ -122,6 +155,7 @@ int main(void)
     UNITY_BEGIN();
     RUN_TEST(test_cycle_load_bom_blanks_extra_columns_reads_by_name);
     RUN_TEST(test_cycle_grade_pct_interpolated_and_held_outside);
+    RUN_TEST(test_cycle_target_at_any_walk_same_as_bisection);
     RUN_TEST(test_cycle_grade_pct_without_column_is_zero);
     RUN_TEST(test_cycle_load_many_rows_all_kept_in_order);
     RUN_TEST(test_cycle_load_longer_than_max_time_bound_rejected_with_line);
