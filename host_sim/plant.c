@@ -3,6 +3,8 @@
 
 #include <math.h>
 #include <stddef.h>
+#include <stdint.h>
+#include <string.h>
 
 #include "thermal.h"
 
@@ -11,6 +13,16 @@ _Static_assert(PLANT_THERMAL_AXLES == PLANT_AXLES, "one motor thermal node per a
 #define TWO_PI 6.283185307179586
 #define RPM_PER_RADPS (60.0 / TWO_PI)
 #define BATTERY_ITERATIONS 4 /* terminal voltage fixed point; R is milliohms, converges in 2 */
+
+/* a and b are the same double, bit for bit (a signed zero or a NaN included). */
+static bool same_bits(double a, double b)
+{
+    uint64_t ua;
+    uint64_t ub;
+    memcpy(&ua, &a, sizeof ua);
+    memcpy(&ub, &b, sizeof ub);
+    return ua == ub;
+}
 
 static double clamp(double x, double lo, double hi)
 {
@@ -725,6 +737,9 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         double v_next = ocv + i_batt * (i_batt > 0.0 ? r_pack_charge_ohm : r_pack_discharge_ohm);
         if (it == BATTERY_ITERATIONS - 1) {
             break; /* keep the voltage the currents were solved with: exact accounting */
+        }
+        if (same_bits(v_next, v_bus)) {
+            break; /* a fixed point: every further iteration would give these same bits */
         }
         v_bus = v_next;
     }
