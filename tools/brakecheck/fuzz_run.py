@@ -1,6 +1,6 @@
 """Run the libFuzzer targets of tests/fuzz/ and count their executions.
 
-  tools/fuzz_run.py --fuzz-dir build/fuzz --runs 200000 --mode smoke fuzz_can_rx fuzz_calib_image
+  tools/fuzz_run.py --fuzz-dir build/fuzz --runs 200000 --mode smoke --jobs 2 fuzz_can_rx fuzz_calib_image
 
 Each target runs for --runs executions (libFuzzer -runs) from its generated
 seed corpus (FUZZ_DIR/seeds/TARGET) into a working corpus
@@ -12,6 +12,7 @@ or sanitizer report. Results go to FUZZ_DIR/MODE/results.json (long: merged
 with the other targets' last runs); exit 1 if a target failed, 2 on bad usage.
 """
 import argparse
+import concurrent.futures
 import datetime
 import json
 import os
@@ -113,17 +114,21 @@ def main():
     ap.add_argument("--seed", type=int, help="libFuzzer -seed (default: 1 for smoke, random for long)")
     ap.add_argument("--max-total-time", type=int, default=0,
                     help="stop a target after this many seconds (a target stopped early fails)")
+    ap.add_argument("--jobs", type=int, default=1, help="targets run side by side (default 1)")
     args = ap.parse_args()
+    if args.jobs <= 0:
+        fail(f"--jobs: must be > 0, got {args.jobs}")
     if args.runs <= 0:
         fail(f"--runs: must be > 0, got {args.runs}")
     if args.seed is None and args.mode == "smoke":
         args.seed = 1
     out_dir = os.path.join(args.fuzz_dir, args.mode)
     os.makedirs(out_dir, exist_ok=True)
-    results = []
-    for name in args.targets:
-        res = run_target(name, args, out_dir)
-        results.append(res)
+    # Each target is its own libFuzzer process (one thread): --jobs of them run side by side, the
+    # lines and results in the targets' order.
+    with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        results = list(pool.map(lambda name: run_target(name, args, out_dir), args.targets))
+    for name, res in zip(args.targets, results):
         status = "ok  " if res["ok"] else "FAIL"
         print(f"[{status}] fuzz {name}: {res['executions']} executions in {res.get('seconds', 0)} s"
               f"{(' - ' + res['detail']) if res['detail'] else ''}", flush=True)
