@@ -22,8 +22,32 @@ WARN   := -Wall -Wextra -Werror -Wconversion -Wsign-conversion -Wshadow -Wstrict
 # Host objects carry both machine code and GCC's LTO form (-ffat-lto-objects):
 # every link works as before, and sil and bench link with LTO (HOST_LTO_LINK)
 # so the controller's small fixed-point helpers inline into the SIL's loop.
-OPT_host := -O2 -g -flto=auto -ffat-lto-objects
-HOST_LTO_LINK := -flto=auto -O2
+OPT_host_base := -O2 -g -flto=auto -ffat-lto-objects
+# Profile-guided optimisation of the host build (PGO=0 turns it off): the SIL
+# is built once instrumented ($(BUILD)/pgogen, -fprofile-generate), run on a
+# training set that leaves out UDDS, the bench's headline cycle (PGO_TRAIN
+# below), and every host object is then compiled with that profile. The
+# results are the same bit for bit (no floating-point option changes); the
+# code is laid out and inlined for the paths the runs take. Objects the
+# training does not reach keep -O2's speed (-fprofile-partial-training).
+PGO ?= 1
+PGO_STAMP := $(BUILD)/pgo/.trained
+# The instrumented objects name their auxiliary files after the host objects
+# (-dumpdir/-dumpbase): the counts land beside them (X.gcda next to X.o), where
+# the profile-use compile looks, and GCC's keys of static functions, made from
+# that name, agree between the two builds.
+OPT_pgogen = -O2 -g -fprofile-generate -fprofile-update=single \
+             -dumpdir $(patsubst $(BUILD)/pgogen/%,$(BUILD)/host/%,$(@D))/ -dumpbase $(basename $(@F))
+ifeq ($(PGO),1)
+PGO_USE       := -fprofile-use -fprofile-partial-training -Wno-missing-profile
+PGO_DEP_host  := $(PGO_STAMP)
+else
+PGO_USE       :=
+PGO_DEP_host  :=
+endif
+OPT_host := $(OPT_host_base) $(PGO_USE)
+OPT_tool := -O2 -g
+HOST_LTO_LINK := -flto=auto -O2 $(PGO_USE)
 OPT_asan := -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
 LDFLAGS_host :=
 LDFLAGS_asan := -fsanitize=address,undefined
@@ -60,7 +84,8 @@ help:
 	@echo "  make demo          Table 4 cases + UDDS beside the paper's figures, plots, in $(BUILD)/demo"
 	@echo "  make test          every test (tools/run_tests.py, ~6 min); ends with 'N passed, N failed'"
 	@echo "Build:"
-	@echo "  make / make all    $(BUILD)/host/sil, $(BUILD)/host/bench and $(BUILD)/host/brake_ecu"
+	@echo "  make / make all    $(BUILD)/host/sil, $(BUILD)/host/bench and $(BUILD)/host/brake_ecu (profile-guided)"
+	@echo "  make PGO=0 ...     the same without the profile build (quicker rebuilds while editing; same results)"
 	@echo "  make lib           $(BUILD)/host/libbrakesim.so (the sil CLI in-process: brakesim.run, sweeps)"
 	@echo "  make test-build    everything make test runs, without running it"
 	@echo "  make fp-check      compile firmware/ with FPU/SSE registers forbidden (integer-only check)"
@@ -188,7 +213,7 @@ $(TABLES_GEN): $(TABLES_STAMP) ;
 
 # ---------------------------------------------------------------- objects
 define variant_rules
-$(BUILD)/$(1)/obj/%.o: %.c
+$(BUILD)/$(1)/obj/%.o: %.c $$(PGO_DEP_$(1))
 	@mkdir -p $$(@D)
 	$$(call step,CC,$$@)$$(CC) $$(CSTD) $$(WARN) $$(OPT_$(1)) $$(call inc_for,$$<) -MMD -MP -c $$< -o $$@
 
@@ -206,6 +231,8 @@ $(BUILD)/$(1)/test/sim/%: $(BUILD)/$(1)/obj/tests/sim/%.o $(call obj,$(1),$(FW_S
 endef
 $(eval $(call variant_rules,host))
 $(eval $(call variant_rules,asan))
+$(eval $(call variant_rules,pgogen))
+$(eval $(call variant_rules,tool))
 
 # tests/ objects need Unity's header to exist first. Named explicitly: a
 # pattern rule without a recipe adds no prerequisite to another pattern rule,
@@ -301,7 +328,7 @@ maps: $(VENV)/.stamp
 	@$(PY) tools/effmaps.py --out $(BUILD)/maps
 
 clean:
-	$(call step,RM,$(BUILD)/host $(BUILD)/asan $(BUILD)/fpcheck $(BUILD)/demo $(BUILD)/test-results)rm -rf $(BUILD)/host $(BUILD)/asan $(BUILD)/fpcheck $(BUILD)/demo $(BUILD)/test-results
+	$(call step,RM,$(BUILD)/host $(BUILD)/asan $(BUILD)/pgogen $(BUILD)/pgo $(BUILD)/tool $(BUILD)/fpcheck $(BUILD)/demo $(BUILD)/test-results)rm -rf $(BUILD)/host $(BUILD)/asan $(BUILD)/pgogen $(BUILD)/pgo $(BUILD)/tool $(BUILD)/fpcheck $(BUILD)/demo $(BUILD)/test-results
 
 distclean:
 	$(call step,RM,$(BUILD))rm -rf $(BUILD)
@@ -492,28 +519,49 @@ $(LCM_GEN)/.stamp: $(LCM_SRCS_IDL) | $(BUILD)/.link-apt-stamp
 	@touch $@
 $(LCM_GEN_C): $(LCM_GEN)/.stamp
 
-$(BUILD)/host/obj/lcm/%.o: $(LCM_GEN)/%.c
-	@mkdir -p $(@D)
-	$(call step,CC,$@)$(CC) $(CSTD) $(LCM_WARN) $(OPT_host) -I$(LCM_GEN) -c $< -o $@
-
-# Objects that see LCM, hal/linux or the link headers.
-$(BUILD)/host/obj/hal/linux/%.o: hal/linux/%.c $(LCM_GEN)/.stamp
-	@mkdir -p $(@D)
-	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(HAL_LINUX_INC) -MMD -MP -c $< -o $@
-$(BUILD)/host/obj/host_sim/lcm/%.o: host_sim/lcm/%.c $(LCM_GEN)/.stamp
-	@mkdir -p $(@D)
-	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
-$(BUILD)/host/obj/host_sim/vcan/%.o: host_sim/vcan/%.c $(LCM_GEN)/.stamp
-	@mkdir -p $(@D)
-	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
-$(BUILD)/host/obj/host_sim/ecu/%.o: host_sim/ecu/%.c $(LCM_GEN)/.stamp
+# Objects that see LCM, hal/linux or the link headers (the host build and the
+# instrumented one the profile is trained with).
+define link_obj_rules
+$(BUILD)/$(1)/obj/lcm/%.o: $(LCM_GEN)/%.c $$(PGO_DEP_$(1))
+	@mkdir -p $$(@D)
+	$$(call step,CC,$$@)$$(CC) $$(CSTD) $$(LCM_WARN) $$(OPT_$(1)) -I$$(LCM_GEN) -c $$< -o $$@
+$(BUILD)/$(1)/obj/hal/linux/%.o: hal/linux/%.c $(LCM_GEN)/.stamp $$(PGO_DEP_$(1))
+	@mkdir -p $$(@D)
+	$$(call step,CC,$$@)$$(CC) $$(CSTD) $$(WARN) $$(OPT_$(1)) $$(HAL_LINUX_INC) -MMD -MP -c $$< -o $$@
+$(BUILD)/$(1)/obj/host_sim/lcm/%.o: host_sim/lcm/%.c $(LCM_GEN)/.stamp $$(PGO_DEP_$(1))
+	@mkdir -p $$(@D)
+	$$(call step,CC,$$@)$$(CC) $$(CSTD) $$(WARN) $$(OPT_$(1)) $$(LINK_INC) -MMD -MP -c $$< -o $$@
+$(BUILD)/$(1)/obj/host_sim/vcan/%.o: host_sim/vcan/%.c $(LCM_GEN)/.stamp $$(PGO_DEP_$(1))
+	@mkdir -p $$(@D)
+	$$(call step,CC,$$@)$$(CC) $$(CSTD) $$(WARN) $$(OPT_$(1)) $$(LINK_INC) -MMD -MP -c $$< -o $$@
+$(BUILD)/$(1)/obj/host_sim/sil_main.o: host_sim/sil_main.c $(LCM_GEN)/.stamp $$(PGO_DEP_$(1))
+	@mkdir -p $$(@D)
+	$$(call step,CC,$$@)$$(CC) $$(CSTD) $$(WARN) $$(OPT_$(1)) $$(LINK_INC) -MMD -MP -c $$< -o $$@
+endef
+$(eval $(call link_obj_rules,host))
+$(eval $(call link_obj_rules,pgogen))
+$(BUILD)/host/obj/host_sim/ecu/%.o: host_sim/ecu/%.c $(LCM_GEN)/.stamp $(PGO_DEP_host)
 	@mkdir -p $(@D)
 	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -Ifirmware/app -MMD -MP -c $< -o $@
-$(BUILD)/host/obj/host_sim/sil_main.o: host_sim/sil_main.c $(LCM_GEN)/.stamp
-	@mkdir -p $(@D)
-	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(LINK_INC) -MMD -MP -c $< -o $@
 
 $(BUILD)/host/sil: $(SIL_LINK_OBJS)
+
+# The profile: the instrumented SIL on PGO_TRAIN (both vehicles; NYCC and
+# HWFET, a z 0.35 stop and a full-pedal ABS stop on mu 0.3).
+PGO_TRAIN := --cycle tables/cycles/nycc.csv|--cycle tables/cycles/hwfet.csv|--brake-z 0.35|--brake-z 1.0 --mu 0.3
+PGOGEN_SIL_OBJS := $(patsubst $(BUILD)/host/%,$(BUILD)/pgogen/%,$(BUILD)/host/obj/host_sim/sil_main.o $(HOST_OBJS) \
+                   $(SIL_LINK_OBJS))
+$(BUILD)/pgogen/sil: $(PGOGEN_SIL_OBJS)
+	$(call step,LD,$@)$(CC) -fprofile-generate $^ -lm $(SIL_LDLIBS) -o $@
+$(PGO_STAMP): $(BUILD)/pgogen/sil
+	@mkdir -p $(@D) $(BUILD)/host/obj && find $(BUILD)/host/obj -name '*.gcda' -delete
+	$(call step,PGO,$(BUILD)/host/obj/*.gcda)set -e; runs='$(PGO_TRAIN)'; IFS='|'; for run in $$runs; do IFS=' '; \
+	    for v in ma2020 yang2020; do \
+	        $(BUILD)/pgogen/sil --vehicle $$v $$run --quiet --summary-json $(BUILD)/pgo/train.json >/dev/null; \
+	    done; IFS='|'; done
+	@touch $@
+.PHONY: pgo-profile
+pgo-profile: $(PGO_STAMP)
 
 $(BUILD)/host/brake_ecu: $(ECU_OBJS)
 	$(call step,LD,$@)$(CC) $^ -lm -llcm -pthread -o $@
@@ -527,7 +575,10 @@ $(BUILD)/host/cmac_tool: $(BUILD)/host/obj/host_sim/cmac_tool_main.o $(BUILD)/ho
 	$(call step,LD,$@)$(CC) $^ -o $@
 
 # The firmware's calib_check on the bytes of one calibration, for the generator.
-$(CALIB_CHECK_TOOL): $(BUILD)/host/obj/host_sim/calib_check_tool_main.o $(call obj,host,$(FW_SRCS))
+# Built from its own objects (-O2, no profile): the generator runs it to make
+# the tables the profiled host objects are compiled from.
+$(CALIB_CHECK_TOOL): $(BUILD)/tool/obj/host_sim/calib_check_tool_main.o $(call obj,tool,$(FW_SRCS))
+	@mkdir -p $(@D)
 	$(call step,LD,$@)$(CC) $^ -o $@
 # The VCU's start-up check (app_init) on a calibration sector's bytes, on the fake board.
 $(BUILD)/host/obj/tests/target/calib_boot_main.o: TEST_INC += -Ifirmware/app
@@ -619,7 +670,7 @@ $(FUZZ)/seeds/fuzz_calib_image/.stamp: $(CALIB_TOMLS) tools/gen_tables.py $(VENV
 fuzz-build: $(FUZZ_BINS) $(FUZZ_SEEDS)
 # Short run (make test runs the same through tools/run_tests.py).
 fuzz-smoke: $(VENV)/.stamp fuzz-build
-	@$(FUZZ_RUN) --runs $(FUZZ_SMOKE_RUNS) --mode smoke --max-total-time 300
+	@$(FUZZ_RUN) --runs $(FUZZ_SMOKE_RUNS) --mode smoke --jobs 2 --max-total-time 300
 # Long run: FUZZ_LONG_RUNS executions per target, one core each in turn.
 fuzz: $(VENV)/.stamp fuzz-build
 	@$(FUZZ_RUN) --runs $(FUZZ_LONG_RUNS) --mode long
@@ -662,7 +713,7 @@ clean-hardening:
 -include $(shell find $(FUZZ)/obj $(BUILD)/cov/obj -name '*.d' 2>/dev/null)
 # ---- end hardening
 
--include $(shell find $(BUILD)/host/obj $(BUILD)/asan/obj -name '*.d' 2>/dev/null)
+-include $(shell find $(BUILD)/host/obj $(BUILD)/asan/obj $(BUILD)/pgogen/obj $(BUILD)/tool/obj -name '*.d' 2>/dev/null)
 
 # ---- libbrakesim: the sil command line as a shared library (host_sim/lib/,
 # host_sim/sil_cli.h) for tools/brakesim/sim.py and the sweeps (tools/sweep.py).
@@ -682,22 +733,22 @@ all: $(LIB_SO)
 
 $(PIC)/%.o: %.c
 	@mkdir -p $(@D)
-	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(call inc_for,$<) -MMD -MP -c $< -o $@
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host_base) $(PIC_FLAGS) $(call inc_for,$<) -MMD -MP -c $< -o $@
 $(PIC)/host_sim/sil_main.o: host_sim/sil_main.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
-	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) -DSIL_CLI_NO_MAIN $(LINK_INC) -MMD -MP -c $< -o $@
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host_base) $(PIC_FLAGS) -DSIL_CLI_NO_MAIN $(LINK_INC) -MMD -MP -c $< -o $@
 $(PIC)/host_sim/lcm/%.o: host_sim/lcm/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
-	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(LINK_INC) -MMD -MP -c $< -o $@
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host_base) $(PIC_FLAGS) $(LINK_INC) -MMD -MP -c $< -o $@
 $(PIC)/host_sim/vcan/%.o: host_sim/vcan/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
-	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(LINK_INC) -MMD -MP -c $< -o $@
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host_base) $(PIC_FLAGS) $(LINK_INC) -MMD -MP -c $< -o $@
 $(PIC)/hal/linux/%.o: hal/linux/%.c $(LCM_GEN)/.stamp
 	@mkdir -p $(@D)
-	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(HAL_LINUX_INC) -MMD -MP -c $< -o $@
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host_base) $(PIC_FLAGS) $(HAL_LINUX_INC) -MMD -MP -c $< -o $@
 $(PIC)/lcm/%.o: $(LCM_GEN)/%.c
 	@mkdir -p $(@D)
-	$(call step,CC,$@)$(CC) $(CSTD) $(LCM_WARN) $(OPT_host) $(PIC_FLAGS) -I$(LCM_GEN) -c $< -o $@
+	$(call step,CC,$@)$(CC) $(CSTD) $(LCM_WARN) $(OPT_host_base) $(PIC_FLAGS) -I$(LCM_GEN) -c $< -o $@
 # The version the library reports (git describe), rewritten only when it changes.
 $(LIB_VERSION_H): FORCE
 	@mkdir -p $(@D)
@@ -706,7 +757,7 @@ $(LIB_VERSION_H): FORCE
 	 if cmp -s $@.new $@; then rm -f $@.new; else mv $@.new $@; fi
 $(PIC)/host_sim/lib/sil_lib.o: host_sim/lib/sil_lib.c $(LIB_VERSION_H)
 	@mkdir -p $(@D)
-	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host) $(PIC_FLAGS) $(HOST_INC) -Ihost_sim/lib \
+	$(call step,CC,$@)$(CC) $(CSTD) $(WARN) $(OPT_host_base) $(PIC_FLAGS) $(HOST_INC) -Ihost_sim/lib \
 	    -include $(LIB_VERSION_H) -MMD -MP -c $< -o $@
 $(LIB_SO): $(LIB_OBJS) host_sim/lib/brakesim.map
 	$(call step,LD,$@)$(CC) -shared -Wl,--version-script=host_sim/lib/brakesim.map $(LIB_OBJS) -lm -llcm -o $@

@@ -29,7 +29,8 @@ ARM_NM = "arm-none-eabi-nm"
 # Set-up stamps make must not remake in the copy (the venv is the shared one).
 KEEP_OLD = ["-o", "build/venv/.stamp", "-o", "build/.apt-stamp", "-o", "build/.link-apt-stamp",
             "-o", "build/.tgt-apt-stamp", "-o", "build/lcm/gen/.stamp"]
-BUILD_PARTS = ["build/host/obj", "build/cortexm/obj", "build/lcm", "build/unity", "build/host/calib_check_tool",
+BUILD_PARTS = ["build/host/obj", "build/tool/obj", "build/cortexm/obj", "build/lcm", "build/unity",
+               "build/host/calib_check_tool",
                "build/.apt-stamp", "build/.link-apt-stamp", "build/.tgt-apt-stamp", "build/tables.stamp"]
 Z35 = ["--brake-z", "0.35", "--v0-kmh", "80", "--launch", "--ramp-s", "0"]
 
@@ -37,8 +38,10 @@ Z35 = ["--brake-z", "0.35", "--v0-kmh", "80", "--launch", "--ramp-s", "0"]
 def make(tree: Path, *targets: str, timeout: float = 600) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items() if not k.startswith(("MAKE", "MFLAGS"))}
     env.pop("BRAKE_ROOT", None)
-    return subprocess.run(["make", "-j2", *KEEP_OLD, *targets], cwd=tree, env=env, capture_output=True, text=True,
-                          timeout=timeout)
+    # PGO=0: the chain from a TOML to the binaries is the same with the profile build, which adds the
+    # instrumented SIL's re-training and every host object's rebuild to it (tens of seconds more).
+    return subprocess.run(["make", "-j2", *KEEP_OLD, "PGO=0", *targets], cwd=tree, env=env, capture_output=True,
+                          text=True, timeout=timeout)
 
 
 @pytest.fixture(scope="module")

@@ -166,7 +166,8 @@ def make(tree: Path, build: Path, jobs: int) -> subprocess.CompletedProcess:
     unity = build / "unity"
     if not (unity / "unity.c").is_file():
         raise ListError(f"{unity}/unity.c missing (run make unity)")
-    return run_tree(["make", f"-j{jobs}", "--no-print-directory", f"UNITY_DIR={unity}", *build_targets(tree)], tree,
+    # PGO=0: a mutant is judged by what it computes, and the profile build would rebuild every object per mutant.
+    return run_tree(["make", f"-j{jobs}", "--no-print-directory", "PGO=0", f"UNITY_DIR={unity}", *build_targets(tree)], tree,
                     PYTEST_TIMEOUT_S)
 
 
