@@ -82,7 +82,7 @@ obj = $(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(2))
 help:
 	@echo "The two commands (each does its own set-up on a fresh Debian 12 machine):"
 	@echo "  make demo          Table 4 cases + UDDS beside the paper's figures, plots, in $(BUILD)/demo"
-	@echo "  make test          every test (tools/run_tests.py, ~6 min); ends with 'N passed, N failed'"
+	@echo "  make test          every test (tools/run_tests.py, ~20 min); ends with 'N passed, N failed'"
 	@echo "Build:"
 	@echo "  make / make all    $(BUILD)/host/sil, $(BUILD)/host/bench and $(BUILD)/host/brake_ecu (profile-guided)"
 	@echo "  make PGO=0 ...     the same without the profile build (quicker rebuilds while editing; same results)"

@@ -12,14 +12,20 @@ int32_t sensors_round_sat_i32(double x)
     if (isnan(x)) {
         return 0;
     }
-    double r = round(x);
-    if (r >= 2147483647.0) {
+    /* round(x) >= INT32_MAX exactly when x >= INT32_MAX - 0.5, and <= INT32_MIN
+     * when x <= INT32_MIN + 0.5 (halves away from zero). */
+    if (x >= 2147483646.5) {
         return INT32_MAX;
     }
-    if (r <= -2147483648.0) {
+    if (x <= -2147483647.5) {
         return INT32_MIN;
     }
-    return (int32_t)r;
+    /* Inside, round without the library call: truncate, then step away from
+     * zero when the dropped part is at least a half. Both are exact here
+     * (|x| < 2^31, so x - t has no rounding error): round(x)'s integer. */
+    const int64_t t = (int64_t)x;
+    const double frac = x - (double)t;
+    return (int32_t)(t + (int64_t)(frac >= 0.5) - (int64_t)(frac <= -0.5));
 }
 
 /* The inverter reports its torque in the steps the bus carries

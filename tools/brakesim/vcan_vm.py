@@ -9,7 +9,7 @@ writable, creates vcan0 and runs this script again inside (`--guest`). In the gu
 2. outside clients: during the first scenario's vcan run, `candump -L vcan0` (can-utils) and a
    python-can socketcan reader listen; both must see every ECU message of dbc/brake.dbc once per
    tick, decode it with cantools, find a good CRC-8 and alive counter on protected frames and
-   agree with each other frame for frame;
+   agree with each other frame for frame (their recordings are judged on the host after the VM);
 3. faults over vcan: the injected-fault cases of tests/sim/link_fault_cases.py (the table
    tests/sim/test_link_faults.py runs over LCM) over `sil --link vcan`: same expected ECU
    counts and hydraulic take-over checks; and the plant (sil, --timing realtime) killed
@@ -190,11 +190,28 @@ def run_sil(args, link, out, tag):
     return s, t, dt, ""
 
 
-def guest_main(out):
+def client_checks(out, deferred):
+    """The outside clients' checks of one run (check_frames for each, and the two against each other),
+    from the recordings the guest left in OUT."""
     import cantools
+    db = cantools.database.load_file(DBC)
+    name, ticks = deferred["clients_of"], deferred["ticks"]
+    cd_log, pc_log = os.path.join(out, deferred["candump"]), os.path.join(out, deferred["python_can"])
+    results = []
+    for tool, frames in (("candump", parse_candump(cd_log)), ("python-can", read_jsonl(pc_log))):
+        for cname, ok, det in check_frames(tool, frames, db, ticks):
+            results.append({"name": f"outside client {name}: {cname}", "ok": ok, "detail": det})
+    a = [(f["id"], f["data"]) for f in parse_candump(cd_log) if f["id"] not in SYNC_IDS | {END_ID}]
+    b = [(f["id"], f["data"]) for f in read_jsonl(pc_log) if f["id"] not in SYNC_IDS | {END_ID}]
+    results.append({"name": f"outside client {name}: candump and python-can saw the same "
+                            f"{len(a)} frames in the same order", "ok": a == b and len(a) > 0,
+                    "detail": "" if a == b else f"{len(a)} vs {len(b)} frames"})
+    return results
+
+
+def guest_main(out):
     results = []
     cases = load_cases()
-    db = cantools.database.load_file(DBC)
     first = sorted(cases)[0]
     with open("/proc/sys/net/core/rmem_max", "w", encoding="utf-8") as f:
         f.write(f"{READER_RCVBUF_BYTES}\n")
@@ -235,14 +252,10 @@ def guest_main(out):
         if reader_err:
             results.append({"name": f"outside client {name}: readers", "ok": False, "detail": reader_err})
         elif readers:
-            for tool, frames in (("candump", parse_candump(cd_log)), ("python-can", read_jsonl(pc_log))):
-                for cname, ok, det in check_frames(tool, frames, db, ticks):
-                    results.append({"name": f"outside client {name}: {cname}", "ok": ok, "detail": det})
-            a = [(f["id"], f["data"]) for f in parse_candump(cd_log) if f["id"] not in SYNC_IDS | {END_ID}]
-            b = [(f["id"], f["data"]) for f in read_jsonl(pc_log) if f["id"] not in SYNC_IDS | {END_ID}]
-            results.append({"name": f"outside client {name}: candump and python-can saw the same "
-                                    f"{len(a)} frames in the same order", "ok": a == b and len(a) > 0,
-                            "detail": "" if a == b else f"{len(a)} vs {len(b)} frames"})
+            # The two clients' recordings are judged on the host once the VM is done (client_checks):
+            # decoding ~74 000 frames with cantools takes the emulated guest about 20 s.
+            results.append({"clients_of": name, "ticks": ticks, "candump": os.path.basename(cd_log),
+                            "python_can": os.path.basename(pc_log)})
     results += fault_checks(out)
     results += auth_checks(out)
     with open(os.path.join(out, "results.json"), "w", encoding="utf-8") as f:
@@ -510,6 +523,9 @@ def host_main(out, kernel, guest_args="--guest", results="results.json"):
         return 0
     with open(res_path, encoding="utf-8") as f:
         results = json.load(f)["results"]
+    results = [r for res in results for r in (client_checks(out, res) if "clients_of" in res else [res])]
+    with open(res_path, "w", encoding="utf-8") as f:
+        json.dump({"results": results}, f, indent=1, sort_keys=True)
     failed = 0
     for res in results:
         extra = f" [{res['ticks_per_s']} ticks/s in the VM]" if "ticks_per_s" in res else ""
