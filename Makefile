@@ -278,7 +278,14 @@ fp-check: $(FP_CHECK_OBJS)
 
 test-build: setup all $(FW_TEST_BINS) $(SIM_TEST_BINS) $(FP_CHECK_OBJS)
 
-test: test-build
+# make test builds with one job per core (JOBS) once the set-up is done: the
+# Debian packages of every part first, one apt-get at a time, then the build.
+JOBS       ?= $(shell nproc 2>/dev/null || echo 1)
+APT_STAMPS := $(BUILD)/.apt-stamp $(BUILD)/.link-apt-stamp $(BUILD)/.tgt-apt-stamp $(BUILD)/.vcan-apt-stamp \
+              $(BUILD)/.hard-apt-stamp
+test:
+	@$(MAKE) --no-print-directory setup $(APT_STAMPS)
+	@$(MAKE) --no-print-directory -j$(JOBS) test-build
 	@$(PY) tools/run_tests.py --build $(BUILD) --python $(PY)
 
 # ---------------------------------------------------------------- demo, bench
