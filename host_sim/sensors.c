@@ -14,10 +14,10 @@ int32_t sensors_round_sat_i32(double x)
     }
     /* round(x) >= INT32_MAX exactly when x >= INT32_MAX - 0.5, and <= INT32_MIN
      * when x <= INT32_MIN + 0.5 (halves away from zero). */
-    if (x >= 2147483646.5) {
+    if (x >= (double)INT32_MAX - 0.5) {
         return INT32_MAX;
     }
-    if (x <= -2147483647.5) {
+    if (x <= (double)INT32_MIN + 0.5) {
         return INT32_MIN;
     }
     /* Inside, round without the library call: truncate, then step away from

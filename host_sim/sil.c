@@ -588,9 +588,8 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     double miss_max = 0.0;
     brake_inputs_t in;
     brake_outputs_t out;
-    size_t cycle_cursor = 0u; /* the trace's segment of the tick's start, of its grade and of its end */
-    size_t grade_cursor = 0u;
-    size_t miss_cursor = 0u;
+    size_t cycle_cursor = 0u; /* the trace's segment at the tick's start (speed and grade) */
+    size_t miss_cursor = 0u;  /* and at its end */
     for (uint64_t k = 0; k < max_ticks; k++) {
         double now_s = (double)k * dt;
         /* uint32 microsecond clock wraps after ~71 min, as on the VCU: deliberate. */
@@ -602,7 +601,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
             cycle_target_at(cfg->cycle, t0_cycle + now_s, &cycle_cursor, &vt, &at);
             driver_cycle_step(&drv, vt, at, pl.v_mps, dt, &pedals);
             if (cycle_grade) {
-                plant_set_grade_pct(&pl, cycle_grade_pct_at(cfg->cycle, t0_cycle + now_s, &grade_cursor));
+                plant_set_grade_pct(&pl, cycle_grade_pct_at(cfg->cycle, t0_cycle + now_s, &cycle_cursor));
             }
         } else {
             driver_brake_step(&drv, now_s, pl.v_mps, &pedals);
