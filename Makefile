@@ -82,7 +82,7 @@ obj = $(patsubst %.c,$(BUILD)/$(1)/obj/%.o,$(2))
 help:
 	@echo "The two commands (each does its own set-up on a fresh Debian 12 machine):"
 	@echo "  make demo          Table 4 cases + UDDS beside the paper's figures, plots, in $(BUILD)/demo"
-	@echo "  make test          every test (tools/run_tests.py, ~20 min); ends with 'N passed, N failed'"
+	@echo "  make test          every test (tools/run_tests.py); ends with 'N passed, N failed'"
 	@echo "Build:"
 	@echo "  make / make all    $(BUILD)/host/sil, $(BUILD)/host/bench and $(BUILD)/host/brake_ecu (profile-guided)"
 	@echo "  make PGO=0 ...     the same without the profile build (quicker rebuilds while editing; same results)"
@@ -555,17 +555,17 @@ $(BUILD)/host/sil: $(SIL_LINK_OBJS)
 
 # The profile: the instrumented SIL on PGO_TRAIN (both vehicles; NYCC and
 # HWFET, a z 0.35 stop and a full-pedal ABS stop on mu 0.3).
-PGO_TRAIN := --cycle tables/cycles/nycc.csv|--cycle tables/cycles/hwfet.csv|--brake-z 0.35|--brake-z 1.0 --mu 0.3
+# One run per word, its options joined by ':'.
+PGO_TRAIN := --cycle:tables/cycles/nycc.csv --cycle:tables/cycles/hwfet.csv --brake-z:0.35 --brake-z:1.0:--mu:0.3
 PGOGEN_SIL_OBJS := $(patsubst $(BUILD)/host/%,$(BUILD)/pgogen/%,$(BUILD)/host/obj/host_sim/sil_main.o $(HOST_OBJS) \
                    $(SIL_LINK_OBJS))
 $(BUILD)/pgogen/sil: $(PGOGEN_SIL_OBJS)
 	$(call step,LD,$@)$(CC) -fprofile-generate $^ -lm $(SIL_LDLIBS) -o $@
 $(PGO_STAMP): $(BUILD)/pgogen/sil
 	@mkdir -p $(@D) $(BUILD)/host/obj && find $(BUILD)/host/obj -name '*.gcda' -delete
-	$(call step,PGO,$(BUILD)/host/obj/*.gcda)set -e; runs='$(PGO_TRAIN)'; IFS='|'; for run in $$runs; do IFS=' '; \
-	    for v in ma2020 yang2020; do \
-	        $(BUILD)/pgogen/sil --vehicle $$v $$run --quiet --summary-json $(BUILD)/pgo/train.json >/dev/null; \
-	    done; IFS='|'; done
+	$(call step,PGO,$(BUILD)/host/obj/*.gcda)$(foreach run,$(PGO_TRAIN),$(foreach v,ma2020 yang2020,\
+	    $(BUILD)/pgogen/sil --vehicle $(v) $(subst :, ,$(run)) --quiet --summary-json $(BUILD)/pgo/train.json \
+	    >/dev/null &&)) true
 	@touch $@
 .PHONY: pgo-profile
 pgo-profile: $(PGO_STAMP)
@@ -677,7 +677,7 @@ $(FUZZ)/seeds/fuzz_calib_image/.stamp: $(CALIB_TOMLS) tools/gen_tables.py $(VENV
 fuzz-build: $(FUZZ_BINS) $(FUZZ_SEEDS)
 # Short run (make test runs the same through tools/run_tests.py).
 fuzz-smoke: $(VENV)/.stamp fuzz-build
-	@$(FUZZ_RUN) --runs $(FUZZ_SMOKE_RUNS) --mode smoke --jobs 2 --max-total-time 300
+	@$(FUZZ_RUN) --runs $(FUZZ_SMOKE_RUNS) --mode smoke --jobs $(words $(FUZZ_TARGETS)) --max-total-time 300
 # Long run: FUZZ_LONG_RUNS executions per target, one core each in turn.
 fuzz: $(VENV)/.stamp fuzz-build
 	@$(FUZZ_RUN) --runs $(FUZZ_LONG_RUNS) --mode long

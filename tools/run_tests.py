@@ -245,7 +245,8 @@ def check_hardening(tally, build, python):
     misra) and coverage of firmware/ (tools/coverage.py, make coverage)."""
     fuzz_dir = os.path.join(build, "fuzz")
     r = subprocess.run([python, "tools/fuzz_run.py", "--fuzz-dir", fuzz_dir, "--runs", str(FUZZ_SMOKE_RUNS),
-                        "--mode", "smoke", "--jobs", "2", "--max-total-time", "300", *FUZZ_TARGETS], capture_output=True, text=True)
+                        "--mode", "smoke", "--jobs", str(len(FUZZ_TARGETS)), "--max-total-time", "300",
+                        *FUZZ_TARGETS], capture_output=True, text=True)
     res_path = os.path.join(fuzz_dir, "smoke", "results.json")
     if r.returncode not in (0, 1) or not os.path.exists(res_path):
         tally.add("fuzz smoke", 0, 1, (r.stdout + r.stderr).strip()[-300:])
