@@ -351,9 +351,6 @@ def _wait(cond, limit_s, step_s=0.02):
     return cond()
 
 
-NO_KILL_POINT = "no kill point"
-
-
 def healthy_braking(r, min_regen_N):
     """An ECU step that brakes as asked: no message timed out, no push-through, the commanded forces
     meet the demand, with at least min_regen_N N of regen. The plant is killed only from such a step,
@@ -364,9 +361,20 @@ def healthy_braking(r, min_regen_N):
         r["force_regen_front_N"] + r["force_regen_rear_N"] >= min_regen_N
 
 
-def plant_kill(sil, link_args, out_dir, limit_s=30.0, min_regen_N=KILL_MIN_REGEN_N):
-    """Realtime run, SIGKILL the plant mid-brake, watch the ECU, SIGTERM it.
-    Returns (failures, figures)."""
+def plant_kill(sil, link_args, out_dir, limit_s=30.0, min_regen_N=KILL_MIN_REGEN_N, attempts=1):
+    """Realtime run, SIGKILL the plant mid-brake, watch the ECU, SIGTERM it. A run that never reaches
+    a kill point (a step braking as asked, healthy_braking) is started again, at most `attempts`
+    runs in all; the runs made are figure "attempts". Returns (failures, figures)."""
+    for attempt in range(1, attempts + 1):
+        fails, fig, no_kill_point = _plant_kill_run(sil, link_args, out_dir, limit_s, min_regen_N)
+        if not no_kill_point:
+            break
+    fig["attempts"] = attempt
+    return fails, fig
+
+
+def _plant_kill_run(sil, link_args, out_dir, limit_s, min_regen_N):
+    """One run of plant_kill: (failures, figures, whether it ended for want of a kill point)."""
     trace = os.path.join(out_dir, "plant_kill_ecu.csv")
     log_path = os.path.join(out_dir, "plant_kill.log")
     fails, fig = [], {}
@@ -377,18 +385,18 @@ def plant_kill(sil, link_args, out_dir, limit_s=30.0, min_regen_N=KILL_MIN_REGEN
     try:
         if not _wait(lambda: any(c == "brake_ecu" for _, c in _children(sil_p.pid)) or sil_p.poll() is not None,
                      limit_s):
-            return ["brake_ecu did not start"], fig
+            return ["brake_ecu did not start"], fig, False
         kids = [p for p, c in _children(sil_p.pid) if c == "brake_ecu"]
         if not kids:
-            return [f"sil ended (exit {sil_p.returncode}) before brake_ecu was seen"], fig
+            return [f"sil ended (exit {sil_p.returncode}) before brake_ecu was seen"], fig, False
         ecu_pid = kids[0]
 
         def kill_point():
             rows = read_rows(trace + ".tmp")
             return bool(rows) and rows[-1]["plant_tick"] >= KILL_AFTER_TICK and healthy_braking(rows[-1], min_regen_N)
         if not _wait(lambda: kill_point() or sil_p.poll() is not None, limit_s, 0.005) or sil_p.poll() is not None:
-            return [f"{NO_KILL_POINT} (plant tick >= {KILL_AFTER_TICK}, no timeout, no push-through, the demand "
-                    f"commanded with >= {min_regen_N} N regen) before sil ended (exit {sil_p.returncode})"], fig
+            return [f"no kill point (plant tick >= {KILL_AFTER_TICK}, no timeout, no push-through, the demand "
+                    f"commanded with >= {min_regen_N} N regen) before sil ended (exit {sil_p.returncode})"], fig, True
         sil_p.send_signal(signal.SIGKILL)
         sil_p.wait()
 
@@ -406,7 +414,7 @@ def plant_kill(sil, link_args, out_dir, limit_s=30.0, min_regen_N=KILL_MIN_REGEN
         os.kill(ecu_pid, signal.SIGTERM)
         if not _wait(lambda: os.path.exists(trace) and not _running(ecu_pid), 10.0):
             fails.append("the ECU did not end cleanly on SIGTERM (trace not renamed into place)")
-            return fails, fig
+            return fails, fig, False
     finally:
         if sil_p.poll() is None:
             sil_p.kill()
@@ -418,7 +426,7 @@ def plant_kill(sil, link_args, out_dir, limit_s=30.0, min_regen_N=KILL_MIN_REGEN
     if "stopped by a signal" not in log_text:
         fails.append("the ECU's closing line does not say it stopped on the signal")
     fails += plant_kill_failures(read_rows(trace), fig, min_regen_N)
-    return fails, fig
+    return fails, fig, False
 
 
 def plant_kill_failures(rows, fig, min_regen_N=KILL_MIN_REGEN_N):

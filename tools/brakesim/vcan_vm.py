@@ -299,11 +299,7 @@ def fault_checks(out):
     # The kill waits for a step that brakes as asked; when the late plant has made the monitors push
     # through before one came, the run is started again (at most KILL_ATTEMPTS runs; the count is
     # in the figures). The checks after the kill are the host's, unchanged.
-    for attempt in range(1, KILL_ATTEMPTS + 1):
-        fails, fig = fc.plant_kill(SIL, link, fdir, limit_s=120.0, min_regen_N=0)
-        if not (fails and fails[0].startswith(fc.NO_KILL_POINT)):
-            break
-    fig["attempts"] = attempt
+    fails, fig = fc.plant_kill(SIL, link, fdir, limit_s=120.0, min_regen_N=0, attempts=KILL_ATTEMPTS)
     results.append({"name": "plant killed mid-brake over vcan (realtime): the ECU keeps stepping, times out and "
                             "counts every message, regen off, hydraulic holds the demand",
                     "ok": not fails, "detail": "; ".join(fails[:3]), "figures": fig})
