@@ -498,6 +498,7 @@ int plant_init(plant_t *pl, const plant_params_t *p, double v0_mps, double soc0,
     *pl = (plant_t){0};
     pl->p = p;
     pl->substep_s = PLANT_SUBSTEP_S;
+    pl->calm_substep_s = PLANT_CALM_SUBSTEP_S;
     for (int i = 0; i < PLANT_WHEELS; i++) {
         pl->mu[i] = mu;
         pl->w_radps[i] = v0_mps / p->wheel_radius_m;
@@ -528,8 +529,9 @@ int plant_init(plant_t *pl, const plant_params_t *p, double v0_mps, double soc0,
 }
 
 /* Wheel spin update with the semi-implicit tyre and sticking friction brake.
- * Writes the new speed, the friction torque used and the effective tyre force. */
-static void wheel_update(double w, double t_drive, double t_brake_cap, double fx0, double k_w, double a_coef,
+ * Writes the new speed, the friction torque used and the effective tyre
+ * force; returns true when the brake holds the wheel at 0. */
+static bool wheel_update(double w, double t_drive, double t_brake_cap, double fx0, double k_w, double a_coef,
                          double r, double *w_new, double *t_fric, double *fx_eff)
 {
     double s = w > 0.0 ? 1.0 : (w < 0.0 ? -1.0 : 0.0);
@@ -540,11 +542,13 @@ static void wheel_update(double w, double t_drive, double t_brake_cap, double fx
         wn = w + (t_drive - tf - r * fx0) / a_coef;
         solved = wn * s >= 0.0;
     }
+    bool held = false;
     if (!solved) {
         double need = t_drive - r * fx0 + a_coef * w; /* friction torque that holds the wheel at 0 */
         if (fabs(need) <= t_brake_cap) {
             wn = 0.0;
             tf = need;
+            held = true;
         } else {
             tf = need > 0.0 ? t_brake_cap : -t_brake_cap;
             wn = w + (t_drive - tf - r * fx0) / a_coef;
@@ -553,6 +557,7 @@ static void wheel_update(double w, double t_drive, double t_brake_cap, double fx
     *w_new = wn;
     *t_fric = tf;
     *fx_eff = fx0 + k_w * (wn - w);
+    return held;
 }
 
 typedef plant_substep_k_t substep_k_t;
@@ -587,6 +592,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
      * follows its circuit (inlet open). Either way the pressure moves at most
      * the valves' apply rate up and their release rate down per second: no
      * path (ABS entry or exit, push-through, a falling circuit) jumps. */
+    double p_app[PLANT_WHEELS];
     const double up_max = p->abs_valve_apply_rate_kPa_per_s * dt;
     const double down_max = p->abs_valve_release_rate_kPa_per_s * dt;
     for (int i = 0; i < PLANT_WHEELS; i++) {
@@ -602,6 +608,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
             p_new = dp <= up_max && dp >= -down_max ? p_axle : p_old + clamp(dp, -down_max, up_max);
         }
         pl->wheel_pressure_kPa[i] = clamp(p_new, 0.0, p->hyd_pressure_max_kPa);
+        p_app[i] = 0.5 * (p_old + pl->wheel_pressure_kPa[i]);
     }
 
     /* Motors: lag toward the request, clamped to the envelope and the inverter's regen limit. */
@@ -609,6 +616,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     double t_axle_wheel[PLANT_AXLES];
     double factor[PLANT_AXLES];
     bool declutched[PLANT_AXLES];
+    double t_app[PLANT_AXLES];
     for (int a = 0; a < PLANT_AXLES; a++) {
         double wm = pl->motor_speed_radps[a];
         double env = env_torque_hint_Nm(p, a, wm * RPM_PER_RADPS, &pl->memo.env_segment[a]);
@@ -617,6 +625,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
             req = req < 0.0 ? -pl->regen_avail_Nm[a] : pl->regen_avail_Nm[a];
         }
         req = clamp(req * pl->motor_torque_gain[a], -env, env);
+        const double t_start = pl->motor_torque_Nm[a];
         double t = pl->motor_torque_Nm[a] + (req - pl->motor_torque_Nm[a]) * alpha_m;
         pl->motor_torque_Nm[a] = clamp(t, -env, env);
         /* A hot inverter limits its generating current whatever it is asked
@@ -633,13 +642,14 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
             pl->motor_torque_Nm[a] = 0.0;
         }
         /* Gear loss sides with the power flow: motoring loses on the way out, regen on the way in. */
-        const bool motoring = pl->motor_torque_Nm[a] * wm >= 0.0;
+        t_app[a] = 0.5 * (t_start + pl->motor_torque_Nm[a]);
+        const bool motoring = t_app[a] * wm >= 0.0;
         if (a == PLANT_AXLE_FRONT && p->cvt_ratio > 0.0) {
-            factor[a] = front_path_factor(p, cvt_efficiency_memo(pl), pl->motor_torque_Nm[a], motoring);
+            factor[a] = front_path_factor(p, cvt_efficiency_memo(pl), t_app[a], motoring);
         } else {
             factor[a] = motoring ? p->gear_eff : 1.0 / p->gear_eff;
         }
-        t_axle_wheel[a] = pl->motor_torque_Nm[a] * gear_ratio(p, a) * factor[a];
+        t_axle_wheel[a] = t_app[a] * gear_ratio(p, a) * factor[a];
     }
 
     /* Normal loads with the last substep's acceleration (eq. 4, plus grade). */
@@ -654,40 +664,68 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     double fx_sum = 0.0;
     double d_ke_rot = 0.0; /* J over this substep */
     double t_drv[PLANT_WHEELS];
+    /* The tyre force is linearised in the body speed too: each wheel is
+     * first solved at the body speed v, then the body's change dv over the
+     * substep is solved implicitly with the wheels' response to it (a free
+     * wheel follows part of it, a held one none), and the wheels are solved
+     * again with their tyre force at v + dv. Without this the slip lags the
+     * body by a substep (a car braking at 2 m/s^2 in 5 ms substeps loses 15 %
+     * of its slip loss) and, at low speed, the body's tyre feedback is
+     * explicit. */
+    double fx0_w[PLANT_WHEELS];
+    double k_w_w[PLANT_WHEELS];
+    double a_coef_w[PLANT_WHEELS];
+    double cap_w[PLANT_WHEELS];
+    double k[PLANT_WHEELS];
+    double fx1_sum = 0.0;
+    double dv_stiff = 0.0; /* d(sum fx)/d(dv), N per m/s, with the wheels' response */
     for (int i = 0; i < PLANT_WHEELS; i++) {
         int a = axle_of(i);
         double w = pl->w_radps[i];
         double fz = 0.5 * fz_axle[a];
         double d = pl->mu[i] * fz;
-        double k = (w * r - v) / vd;
+        k[i] = (w * r - v) / vd;
         double mf, mf_slope;
-        magic_formula_memo(pl, i, k, &mf, &mf_slope);
-        double fx0 = d * mf;
+        magic_formula_memo(pl, i, k[i], &mf, &mf_slope);
+        fx0_w[i] = d * mf;
         double k_w = d * mf_slope * r / vd;
         if (k_w < 0.0) {
             k_w = 0.0; /* past the peak the slope is destabilising: keep that part explicit */
         }
-        double jw = sk->jw[i];
-        double a_coef = sk->jw_per_dt[i] + r * k_w;
-        double cap = 0.5 * pl->wheel_pressure_kPa[i] * hyd_gain(p, a) * r;
-        double wn, tf, fx;
+        k_w_w[i] = k_w;
+        a_coef_w[i] = sk->jw_per_dt[i] + r * k_w;
+        cap_w[i] = 0.5 * p_app[i] * hyd_gain(p, a) * r;
         t_drv[i] = 0.5 * t_axle_wheel[a];
-        wheel_update(w, t_drv[i], cap, fx0, k_w, a_coef, r, &wn, &tf, &fx);
+        double wn, tf, fx;
+        const bool held = wheel_update(w, t_drv[i], cap_w[i], fx0_w[i], k_w, a_coef_w[i], r, &wn, &tf, &fx);
+        fx1_sum += fx;
+        dv_stiff += (k_w / r) * (held ? 1.0 : sk->jw_per_dt[i] / a_coef_w[i]);
+    }
+    const double f_aero = 0.5 * p->air_density_kgpm3 * p->drag_coeff * p->frontal_area_m2 * v * fabs(v);
+    const double f_roll = p->rolling_coeff * m * g * cos_t * clamp(v / PLANT_V_ROLL_MPS, -1.0, 1.0);
+    const double f_grade = m * g * sin_t;
+    const double dv = (fx1_sum - f_aero - f_roll - f_grade) * dt / (m + dv_stiff * dt);
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        int a = axle_of(i);
+        double w = pl->w_radps[i];
+        double fz = 0.5 * fz_axle[a];
+        double k_w = k_w_w[i];
+        double jw = sk->jw[i];
+        double wn, tf, fx;
+        wheel_update(w, t_drv[i], cap_w[i], fx0_w[i] - (k_w / r) * dv, k_w, a_coef_w[i], r, &wn, &tf, &fx);
         w_mid[i] = 0.5 * (w + wn);
         d_ke_rot += 0.5 * jw * (wn * wn - w * w);
         pl->w_radps[i] = wn;
         pl->brake_torque_Nm[i] = tf;
         pl->fx_N[i] = fx;
         pl->fz_N[i] = fz;
-        pl->slip[i] = k;
+        pl->slip[i] = k[i];
         fx_sum += fx;
         e->friction_brake_J += tf * w_mid[i] * dt;
     }
 
-    /* Body. */
-    double f_aero = 0.5 * p->air_density_kgpm3 * p->drag_coeff * p->frontal_area_m2 * v * fabs(v);
-    double f_roll = p->rolling_coeff * m * g * cos_t * clamp(v / PLANT_V_ROLL_MPS, -1.0, 1.0);
-    double f_grade = m * g * sin_t;
+    /* Body: with the forces the wheels were solved with (dv again unless a
+     * wheel changed between rolling and held in the second solve). */
     double acc = (fx_sum - f_aero - f_roll - f_grade) / m;
     double v_new = v + acc * dt;
     double v_mid = 0.5 * (v + v_new);
@@ -709,7 +747,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     double motor_loss[PLANT_AXLES];
     for (int a = 0; a < PLANT_AXLES; a++) {
         double wm_mid = gear_ratio(p, a) * 0.5 * (w_mid[2 * a] + w_mid[2 * a + 1]);
-        double t = pl->motor_torque_Nm[a];
+        double t = t_app[a];
         double p_shaft = t * wm_mid;
         double loss = declutched[a] ? 0.0 : motor_loss_W(p, a, t, wm_mid);
         e->gear_loss_J += p_shaft * (1.0 - factor[a]) * dt;
@@ -793,12 +831,14 @@ int plant_set_substep(plant_t *pl, double substep_s)
         return PLANT_ERR_PARAM;
     }
     pl->substep_s = substep_s;
+    pl->calm_substep_s = substep_s;
     return PLANT_OK;
 }
 
-/* The substep factors for substep dt, from the memo while dt and the
- * parameters they depend on are unchanged. */
-static const substep_k_t *substep_constants(plant_t *pl, double dt)
+/* The substep factors for substep dt, from the memo's slot (0 for the
+ * substep, 1 for the calm one) while dt and the parameters they depend on
+ * are unchanged. */
+static const substep_k_t *substep_constants(plant_t *pl, double dt, int slot)
 {
     const plant_params_t *p = pl->p;
     plant_memo_t *mo = &pl->memo;
@@ -818,14 +858,14 @@ static const substep_k_t *substep_constants(plant_t *pl, double dt)
                                            p->gear_ratio_front,
                                            p->gear_ratio_rear};
     _Static_assert(PLANT_AXLES == 2, "one key pair per motor");
-    bool hit = mo->k_valid;
+    bool hit = mo->k_valid[slot];
     for (int i = 0; i < PLANT_MEMO_K_KEYS && hit; i++) {
-        hit = mo->k_key[i] == key[i];
+        hit = mo->k_key[slot][i] == key[i];
     }
     if (hit) {
-        return &mo->k;
+        return &mo->k[slot];
     }
-    substep_k_t *sk = &mo->k;
+    substep_k_t *sk = &mo->k[slot];
     sk->dt = dt;
     sk->alpha_h = p->hyd_tau_s > 0.0 ? 1.0 - exp(-sk->dt / p->hyd_tau_s) : 1.0;
     sk->alpha_v = 1.0 - exp(-sk->dt / p->abs_valve_tau_s);
@@ -841,10 +881,50 @@ static const substep_k_t *substep_constants(plant_t *pl, double dt)
         sk->jw_per_dt[i] = sk->jw[i] / dt;
     }
     for (int i = 0; i < PLANT_MEMO_K_KEYS; i++) {
-        mo->k_key[i] = key[i];
+        mo->k_key[slot][i] = key[i];
     }
-    mo->k_valid = true;
+    mo->k_valid[slot] = true;
     return sk;
+}
+
+/* The state's part of a calm tick: every wheel's slip within
+ * PLANT_CALM_SLIP, no motor near the envelope's cut-off. */
+static bool state_is_calm(const plant_t *pl)
+{
+    const double vd = fmax(fabs(pl->v_mps), PLANT_V_FLOOR_MPS);
+    const double slip_max = PLANT_CALM_SLIP * vd; /* |w r - v| <= slip x vd, without a division */
+    bool calm = true;
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        calm = calm && fabs(pl->w_radps[i] * pl->p->wheel_radius_m - pl->v_mps) <= slip_max;
+    }
+    /* The envelope ends in a cut (no torque above its last speed): a motor
+     * near it is a speed limiter, stepped finely. */
+    const double rpm_max = PLANT_CALM_ENV_END_SHARE * pl->p->env_speed_rpm[PLANT_ENV_POINTS - 1];
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        calm = calm && fabs(pl->motor_speed_radps[a]) * RPM_PER_RADPS <= rpm_max;
+    }
+    return calm;
+}
+
+bool plant_tick_is_calm(const plant_t *pl, const plant_cmd_t *cmd)
+{
+    if (cmd->abs_active_mask != 0u || !state_is_calm(pl)) {
+        return false;
+    }
+    /* A brake being applied or released changes the wheels' torque faster
+     * than their slip settles (a few ms): only settled hydraulics are calm. */
+    const plant_params_t *p = pl->p;
+    bool settled = true;
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        double req = p->hyd_mode == PLANT_HYD_FIXED ? cmd->hyd_pressure_req_kPa[0] : cmd->hyd_pressure_req_kPa[a];
+        req = cmd->hyd_push_through ? clamp(cmd->driver_mcp_kPa, 0.0, p->hyd_pressure_max_kPa)
+                                    : clamp(req * pl->hyd_pressure_gain[a], 0.0, p->hyd_pressure_max_kPa);
+        settled = settled && fabs(req - pl->hyd_pressure_kPa[a]) <= PLANT_CALM_DP_KPA;
+    }
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        settled = settled && fabs(pl->wheel_pressure_kPa[i] - pl->hyd_pressure_kPa[axle_of(i)]) <= PLANT_CALM_DP_KPA;
+    }
+    return settled;
 }
 
 int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s)
@@ -852,14 +932,33 @@ int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s)
     if (pl == NULL || cmd == NULL || pl->p == NULL) {
         return PLANT_ERR_NULL;
     }
-    int n = (int)ceil(dt_s / pl->substep_s - 1e-9);
-    if (n < 1) {
-        n = 1;
-    }
-    const substep_k_t *sk = substep_constants(pl, dt_s / (double)n);
     mf_memo_check_tyre(pl);
-    for (int i = 0; i < n; i++) {
-        substep(pl, cmd, sk);
+    bool done = false;
+    if (pl->calm_substep_s > pl->substep_s && plant_tick_is_calm(pl, cmd)) {
+        /* One calm substep, kept only if the tick ends calm too (a brake
+         * applied hard enough to pass the slip limit within the tick, a motor
+         * reaching its cut-off): else the tick is taken again finely. */
+        const int n = (int)fmax(1.0, ceil(dt_s / pl->calm_substep_s - 1e-9));
+        const plant_t before = *pl; /* to roll back to */
+        const substep_k_t *sk = substep_constants(pl, dt_s / (double)n, 1);
+        for (int i = 0; i < n; i++) {
+            substep(pl, cmd, sk);
+        }
+        done = state_is_calm(pl);
+        if (!done) {
+            const plant_memo_t memo = pl->memo; /* keep the calm factors just computed */
+            *pl = before;
+            pl->memo.k[1] = memo.k[1];
+            pl->memo.k_valid[1] = memo.k_valid[1];
+            memcpy(pl->memo.k_key[1], memo.k_key[1], sizeof memo.k_key[1]);
+        }
+    }
+    if (!done) {
+        const int n = (int)fmax(1.0, ceil(dt_s / pl->substep_s - 1e-9));
+        const substep_k_t *sk = substep_constants(pl, dt_s / (double)n, 0);
+        for (int i = 0; i < n; i++) {
+            substep(pl, cmd, sk);
+        }
     }
     pl->e.ke_trans_J = 0.5 * pl->p->mass_kg * pl->v_mps * pl->v_mps;
     pl->e.ke_rot_J = kinetic_rot_J(pl);

@@ -5,19 +5,28 @@
  * differential, inverters, a hydraulic friction brake and the battery pack,
  * in SI doubles from plant_params_t. The SIL calls plant_step() once per
  * controller tick with the actuator requests; the plant integrates
- * PLANT_SUBSTEP_S substeps inside it and keeps a full energy account.
+ * substeps inside it and keeps a full energy account.
  *
- * Numerics: substep 1 ms by default (5 per 5 ms controller tick); results
- * agree with 0.125 ms to well under 0.1 % (tests/sim/test_plant.c checks it). The wheel spin equation is stiff at low speed
+ * Numerics: substep 1 ms by default (5 per 5 ms controller tick), and one
+ * substep of the whole tick (PLANT_CALM_SUBSTEP_S) when the tick is calm: no
+ * wheel under ABS and every wheel's slip within PLANT_CALM_SLIP, far below
+ * the tyre's peak, where the tyre slope is positive and the wheel's
+ * semi-implicit update below is stable and smooth at any step (lags and
+ * thermal decays are exact exponentials of the step). Recovery, stopping
+ * distance and the energy figures agree with a uniform 0.125 ms substep to
+ * within 0.1 pp and 0.2 % (tests/sim/test_sil_table4.c checks a stop and
+ * UDDS). The wheel spin equation is stiff at low speed
  * (tyre slip stiffness B C D r^2 / (v J) grows as 1/v), so each wheel is
  * advanced semi-implicitly: the tyre force is linearised in the wheel speed
  * (positive slope only; a falling slope past the peak stays explicit) and
- * the linear part is solved implicitly, which is unconditionally stable.
+ * the linear part is solved implicitly, which is unconditionally stable. The
+ * force is linearised in the body speed too, and the body's change over the
+ * substep is solved implicitly with the wheels' response to it: the slip
+ * does not lag the body by a substep.
  * Slip uses max(|v|, PLANT_V_FLOOR_MPS) as denominator so it stays finite at
  * standstill. The friction brake never reverses a wheel: when a wheel would
  * cross zero it is held at 0 with the friction torque needed (static
- * friction up to the brake's capacity). The body is explicit (its tyre
- * stiffness per unit mass is small, lambda dt < 0.1 at the floor speed).
+ * friction up to the brake's capacity).
  * Every power term is integrated with the mid-substep velocities and the
  * very forces used in the update, so the energy balance closes to rounding.
  * The rotor inertia J_m ratio^2 is lumped onto the axle's two wheels, half
@@ -53,6 +62,13 @@
 #define PLANT_WHEELS 4            /* FL, FR, RL, RR as in brake_ctrl.h */
 
 #define PLANT_SUBSTEP_S 0.001     /* default integration substep (plant_set_substep) */
+#define PLANT_CALM_SUBSTEP_S 0.005 /* substep of a calm tick (plant_tick_is_calm): the whole 5 ms tick */
+#define PLANT_CALM_SLIP 0.05      /* a calm tick's largest |slip|: under a third of the dry tyre's peak
+                                     slip (0.18 for mf_B 10, mf_C 1.9, mf_E 0.97), past which ABS acts */
+#define PLANT_CALM_DP_KPA 200.0   /* a calm tick's hydraulics: every circuit within this of its request
+                                     and every wheel of its circuit (a 40 ms lag then moves < 25 kPa) */
+#define PLANT_CALM_ENV_END_SHARE 0.99 /* a calm tick's motors turn at most this share of the envelope's
+                                         last speed, where its torque cuts to 0 */
 #define PLANT_V_FLOOR_MPS 0.5     /* slip denominator floor */
 #define PLANT_V_ROLL_MPS 0.05     /* rolling resistance fades in linearly below this speed */
 /* Pack temperature range the model accepts (sil --battery-temp-c): the
@@ -133,9 +149,9 @@ typedef struct {
  * is reused while the keys are bitwise the same, so a run gives the very
  * numbers it gives when everything is recomputed. plant_init clears them. */
 typedef struct {
-    bool k_valid;
-    double k_key[PLANT_MEMO_K_KEYS];
-    plant_substep_k_t k;
+    bool k_valid[2];                     /* [0] for the substep, [1] for the calm substep */
+    double k_key[2][PLANT_MEMO_K_KEYS];
+    plant_substep_k_t k[2];
     bool r_valid;                        /* cell resistance temperature factor */
     double r_temp_C;
     double r_activation_K;
@@ -199,15 +215,24 @@ typedef struct {
 
     plant_energy_t e;
     double substep_s;                    /* integration substep, PLANT_SUBSTEP_S unless set */
+    double calm_substep_s;               /* of a calm tick: PLANT_CALM_SUBSTEP_S, or substep_s once set */
     plant_memo_t memo;
 } plant_t;
 
 /* Check params and set the vehicle rolling at v0_mps (wheels and rotors
  * matching, no torque), battery at soc0 (0..1), uniform mu, grade in %.
  * Returns PLANT_OK, PLANT_ERR_NULL or PLANT_ERR_PARAM. */
-/* Change the integration substep (0 < substep_s <= 0.005 s), for convergence
- * checks. Returns PLANT_OK, PLANT_ERR_NULL or PLANT_ERR_PARAM. */
+/* Change the integration substep (0 < substep_s <= 0.005 s) of every tick,
+ * calm or not, for convergence checks: the run is integrated uniformly.
+ * Returns PLANT_OK, PLANT_ERR_NULL or PLANT_ERR_PARAM. */
 int plant_set_substep(plant_t *pl, double substep_s);
+
+/* True when the next plant_step under cmd may take the calm substep: no
+ * wheel under ABS, every wheel's slip (as the plant defines it) within
+ * PLANT_CALM_SLIP, no motor within 1 % of its envelope's last speed, and the
+ * hydraulics settled (PLANT_CALM_DP_KPA). plant_step keeps the calm substep
+ * only if the tick ends calm as well. */
+bool plant_tick_is_calm(const plant_t *pl, const plant_cmd_t *cmd);
 
 int plant_init(plant_t *pl, const plant_params_t *p, double v0_mps, double soc0, double mu,
                double grade_pct);

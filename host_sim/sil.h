@@ -161,7 +161,8 @@ typedef struct {
     double motor_temp_C;             /* initial motor and inverter temperature (plant_set_motor_temp) */
     double grade_pct;
     double max_time_s;               /* <= 0: default (cycle length, or SIL_MAX_TIME_BRAKE_S) */
-    double plant_substep_s;          /* <= 0: PLANT_SUBSTEP_S; set for convergence checks */
+    double plant_substep_s;          /* <= 0: the plant's (PLANT_SUBSTEP_S, calm ticks PLANT_CALM_SUBSTEP_S);
+                                        > 0: every tick in substeps of it (plant_set_substep) */
     bool with_bound;                 /* integrate the recovery bound (bound.h) */
     bool bound_exact;                /* the bound by the exact optimisation every tick, not the table
                                         (also with SIL_BOUND_ENV=exact in the environment; for checks) */

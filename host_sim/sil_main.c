@@ -79,6 +79,9 @@ static const char usage[] =
     "  --mass-scale S      the plant's mass times S, 0.5..2 (a laden or light car); the\n"
     "                      calibration, its mass included, stays as it is (default 1)\n"
     "  --max-time S        stop after S simulated seconds (default: cycle length, or 600)\n"
+    "  --substep-s S       integrate every tick in plant substeps of S s, 0 < S <= 0.005, for\n"
+    "                      convergence checks (default: 1 ms, and a calm tick, no ABS and every\n"
+    "                      wheel's slip under 0.05, in one 5 ms substep)\n"
     "  --summary-json FILE write the run summary (atomic: temp file + rename; a device, FIFO or\n"
     "                      symlink target is written in place, never replaced; - is stdout)\n"
     "  --trace-csv FILE    write a per-tick trace (as --summary-json)\n"
@@ -278,6 +281,7 @@ static int cli_body(int argc, char **argv)
     double max_time = 0.0;
     double every = 1.0;
     double ramp_s = DRIVER_RAMP_S;
+    double substep_s = NAN;
     bool launch = false;
     bool quiet = false;
     const char *mf4_path = NULL;
@@ -343,9 +347,9 @@ static int cli_body(int argc, char **argv)
                                   &fv_dir, &mf4_path, &xcp_udp};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
                                   "--trace-every", "--ramp-s", "--mu-left", "--mu-right", "--battery-temp-c",
-                                  "--motor-temp-c", "--mass-scale"};
+                                  "--motor-temp-c", "--mass-scale", "--substep-s"};
         double *num_dst[] = {&z, &v0_kmh, &mu, &soc0, &grade, &max_time, &every, &ramp_s, &mu_left, &mu_right,
-                             &battery_temp_C, &motor_temp_C, &mass_scale};
+                             &battery_temp_C, &motor_temp_C, &mass_scale, &substep_s};
         _Static_assert(sizeof str_opts / sizeof str_opts[0] <= OPT_TABLE_MAX, "str_seen too small");
         _Static_assert(sizeof num_opts / sizeof num_opts[0] <= OPT_TABLE_MAX, "num_seen too small");
         _Static_assert(sizeof str_opts / sizeof str_opts[0] == sizeof str_dst / sizeof str_dst[0], "str tables");
@@ -405,6 +409,10 @@ static int cli_body(int argc, char **argv)
     }
     if (!isnan(mass_scale) && !(mass_scale >= 0.5 && mass_scale <= 2.0)) {
         snprintf(err, sizeof err, "--mass-scale: must be in [0.5, 2] (got %g)", mass_scale);
+        return fail(err);
+    }
+    if (!isnan(substep_s) && !(substep_s > 0.0 && substep_s <= 0.005)) {
+        snprintf(err, sizeof err, "--substep-s: must be in (0, 0.005] (got %g)", substep_s);
         return fail(err);
     }
     if (!isnan(mu_right) && !(mu_right > 0.0 && mu_right <= 2.0)) {
@@ -621,6 +629,7 @@ static int cli_body(int argc, char **argv)
         .motor_temp_C = isnan(motor_temp_C) ? 0.0 : motor_temp_C,
         .grade_pct = grade,
         .max_time_s = max_time,
+        .plant_substep_s = isnan(substep_s) ? 0.0 : substep_s,
         .with_bound = true,
     };
     memcpy(cfg.faults, sensor_faults, sensor_fault_count * sizeof sensor_faults[0]);

@@ -5,7 +5,7 @@
  * standstill under a held brake, locked-wheel stop without reversing, and
  * the energy balance with every power path active; the battery's BMS
  * limits (SOC taper, cold derating, charge cut-off), SOC clamp, resistance
- * against temperature and lumped thermal model.
+ * against temperature and lumped thermal model; which ticks are calm.
  */
 #include <math.h>
 #include <string.h>
@@ -348,6 +348,56 @@ static void test_plant_step_push_through_falling_circuit_wheel_follows_within_re
     }
 }
 
+/* Calm ticks (one 5 ms substep): cruising, gentle braking and standstill;
+ * not under ABS, past PLANT_CALM_SLIP, nor near the envelope's cut-off. */
+static void test_plant_tick_is_calm_cruise_and_standstill_true_abs_slip_envelope_end_false(void)
+{
+    const plant_params_t *p = params();
+    static plant_t pl;
+    plant_cmd_t cmd = {0};
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, p, 50.0 / 3.6, 0.4, 0.85, 0.0));
+    TEST_ASSERT_TRUE(plant_tick_is_calm(&pl, &cmd));
+    cmd.abs_active_mask = 1u << 2;
+    TEST_ASSERT_FALSE(plant_tick_is_calm(&pl, &cmd));
+    cmd.abs_active_mask = 0u;
+    /* One wheel just inside, then just outside the slip limit. */
+    const double v = pl.v_mps;
+    pl.w_radps[3] = v * (1.0 - 0.99 * PLANT_CALM_SLIP) / p->wheel_radius_m;
+    TEST_ASSERT_TRUE(plant_tick_is_calm(&pl, &cmd));
+    pl.w_radps[3] = v * (1.0 - 1.01 * PLANT_CALM_SLIP) / p->wheel_radius_m;
+    TEST_ASSERT_FALSE(plant_tick_is_calm(&pl, &cmd));
+    /* A motor at the envelope's last speed. */
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, p, 50.0 / 3.6, 0.4, 0.85, 0.0));
+    pl.motor_speed_radps[PLANT_AXLE_REAR] = p->env_speed_rpm[PLANT_ENV_POINTS - 1] * 6.283185307179586 / 60.0;
+    TEST_ASSERT_FALSE(plant_tick_is_calm(&pl, &cmd));
+    /* Standstill: the slip floor keeps it calm. */
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, p, 0.0, 0.4, 0.85, 0.0));
+    TEST_ASSERT_TRUE(plant_tick_is_calm(&pl, &cmd));
+}
+
+/* A uniform substep set for a convergence check applies to calm ticks too:
+ * a calm cruise tick then gives the same bits as with the calm substep
+ * equal to it. */
+static void test_plant_set_substep_calm_tick_integrated_at_that_substep(void)
+{
+    const plant_params_t *p = params();
+    static plant_t a;
+    static plant_t b;
+    plant_cmd_t cmd = {0};
+    cmd.motor_torque_req_Nm[PLANT_AXLE_FRONT] = 20.0;
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&a, p, 50.0 / 3.6, 0.4, 0.85, 0.0));
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&b, p, 50.0 / 3.6, 0.4, 0.85, 0.0));
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_set_substep(&b, PLANT_SUBSTEP_S));
+    TEST_ASSERT_TRUE(plant_tick_is_calm(&a, &cmd));
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_step(&a, &cmd, TICK_S));
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_step(&b, &cmd, TICK_S));
+    /* Five 1 ms substeps against one of 5 ms: close (a smooth tick), not equal. */
+    TEST_ASSERT_TRUE(a.v_mps != b.v_mps);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-4 * b.v_mps, b.v_mps, a.v_mps);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-3 * fabs(b.motor_torque_Nm[0]), b.motor_torque_Nm[0], a.motor_torque_Nm[0]);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-6, 0.0, plant_energy_residual_J(&a));
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -368,5 +418,7 @@ int main(void)
     RUN_TEST(test_plant_step_abs_release_then_exit_wheel_pressure_within_valve_rates);
     RUN_TEST(test_plant_step_abs_cap_above_circuit_wheel_never_above_circuit);
     RUN_TEST(test_plant_step_push_through_falling_circuit_wheel_follows_within_release_rate);
+    RUN_TEST(test_plant_tick_is_calm_cruise_and_standstill_true_abs_slip_envelope_end_false);
+    RUN_TEST(test_plant_set_substep_calm_tick_integrated_at_that_substep);
     return UNITY_END();
 }

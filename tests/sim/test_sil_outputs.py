@@ -205,7 +205,7 @@ def test_progress_on_terminal_after_2_s_quiet_or_file_silent(tmp_path):
     from concurrent.futures import ThreadPoolExecutor
 
     cycle = tmp_path / "long.csv"
-    cruise_cycle(cycle, 6000)           # ~1 700x real time on an idle core: over 3 s of wall clock
+    cruise_cycle(cycle, 30000)          # cruising is calm (5 ms substeps): 3 000-10 000x real time, 3-10 s
 
     def to_file():
         with open(tmp_path / "err.txt", "w") as err:
@@ -227,8 +227,8 @@ def test_progress_on_terminal_after_2_s_quiet_or_file_silent(tmp_path):
         (rc_f, text_f), wall_f = fil.result()
     if min(wall, wall_q, wall_f) < 2.5:
         pytest.fail(f"a run took {min(wall, wall_q, wall_f):.1f} s: too short to show the progress line (needs > 2 s)")
-    assert rc == 0 and " / 6000 s simulated, " in text and "x real time" in text and "%" in text
-    assert "6000 / 6000 s simulated, 100 %" in text            # the last line shows where the run ended
+    assert rc == 0 and " / 30000 s simulated, " in text and "x real time" in text and "%" in text
+    assert "30000 / 30000 s simulated, 100 %" in text            # the last line shows where the run ended
     assert rc_q == 0 and "simulated" not in text_q
     assert rc_f == 0 and "simulated" not in text_f
 
