@@ -4,7 +4,7 @@ per-tick optimisation it replaces (bound_power_W, selected with SIL_BOUND=exact)
 drive cycle on both vehicles, each run twice, the tabulated and the exact run side by side.
 
 The tolerance is the SIL's numerical resolution: an eightfold finer plant substep moves the
-energies by well under 0.1 % (tests/sim/test_plant.c, the plant's convergence check), so a
+energies by under 0.1 % (tests/sim/test_plant_convergence.py, the plant's convergence check), so a
 tabulation within 0.1 % of the exact bound is as good a reference as the plant itself.
 Everything else in the summary must be the same bit for bit: the table only computes the bound."""
 import json

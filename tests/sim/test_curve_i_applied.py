@@ -18,7 +18,7 @@ SIL = os.path.join(ROOT, "build", "host", "sil")
 UDDS = os.path.join(ROOT, "tables", "cycles", "udds.csv")
 
 # The SIL's numerical resolution: an eightfold finer plant substep moves
-# recovery by < 0.1 pp (tests/sim/test_plant.c). The observer only delays
+# recovery by < 0.1 pp (tests/sim/test_plant_convergence.py). The observer only delays
 # rear regen for a few hydraulic lags per transient, so it may cost no more.
 RESOLUTION_PP = 0.1
 

@@ -15,7 +15,7 @@ SIL = os.path.join(ROOT, "build", "host", "sil")
 CYCLES = os.path.join(ROOT, "tables", "cycles")
 
 # The SIL's numerical resolution: an eightfold finer plant substep moves
-# recovery by < 0.1 pp (tests/sim/test_plant.c); differences below it are noise.
+# recovery by < 0.1 pp (tests/sim/test_plant_convergence.py); differences below it are noise.
 RESOLUTION_PP = 0.1
 
 
