@@ -1,17 +1,6 @@
 /* SPDX-License-Identifier: MIT */
 #include "fxp.h"
 
-int32_t fxp_sat_i32(int64_t x)
-{
-    if (x > (int64_t)INT32_MAX) {
-        return INT32_MAX;
-    }
-    if (x < (int64_t)INT32_MIN) {
-        return INT32_MIN;
-    }
-    return (int32_t)x;
-}
-
 int16_t fxp_sat_i16(int32_t x)
 {
     if (x > (int32_t)INT16_MAX) {
@@ -32,28 +21,6 @@ uint16_t fxp_sat_u16(int32_t x)
         return 0u;
     }
     return (uint16_t)x;
-}
-
-int32_t fxp_clamp_i32(int32_t x, int32_t lo, int32_t hi)
-{
-    int32_t r = x;
-    if (r > hi) {
-        r = hi;
-    }
-    if (r < lo) {
-        r = lo;
-    }
-    return r;
-}
-
-int32_t fxp_min_i32(int32_t a, int32_t b)
-{
-    return (a < b) ? a : b;
-}
-
-int32_t fxp_max_i32(int32_t a, int32_t b)
-{
-    return (a > b) ? a : b;
 }
 
 int32_t fxp_abs_sat_i32(int32_t x)

@@ -25,8 +25,15 @@
 #define FXP_DIV0_POS INT32_MAX
 #define FXP_DIV0_NEG INT32_MIN
 
-/* Saturate a 64-bit value to int32_t range. */
-int32_t fxp_sat_i32(int64_t x);
+/* Saturate a 64-bit value to int32_t range. Inline, as the other
+ * one-comparison helpers below: the controller calls them hundreds of times
+ * a step, and on the target a call costs more than the comparison. */
+static inline int32_t fxp_sat_i32(int64_t x)
+{
+    const int64_t hi = (int64_t)INT32_MAX;
+    const int64_t lo = (int64_t)INT32_MIN;
+    return (int32_t)((x > hi) ? hi : ((x < lo) ? lo : x));
+}
 
 /* Saturate an int32_t to int16_t range. */
 int16_t fxp_sat_i16(int32_t x);
@@ -35,11 +42,28 @@ int16_t fxp_sat_i16(int32_t x);
 uint16_t fxp_sat_u16(int32_t x);
 
 /* Clamp x to [lo, hi]; if lo > hi the result is lo. */
-int32_t fxp_clamp_i32(int32_t x, int32_t lo, int32_t hi);
+static inline int32_t fxp_clamp_i32(int32_t x, int32_t lo, int32_t hi)
+{
+    int32_t r = x;
+    if (r > hi) {
+        r = hi;
+    }
+    if (r < lo) {
+        r = lo;
+    }
+    return r;
+}
 
 /* Smaller / larger of a and b (exact, cannot overflow). */
-int32_t fxp_min_i32(int32_t a, int32_t b);
-int32_t fxp_max_i32(int32_t a, int32_t b);
+static inline int32_t fxp_min_i32(int32_t a, int32_t b)
+{
+    return (a < b) ? a : b;
+}
+
+static inline int32_t fxp_max_i32(int32_t a, int32_t b)
+{
+    return (a > b) ? a : b;
+}
 
 /* |x|, saturating: |INT32_MIN| gives INT32_MAX. */
 int32_t fxp_abs_sat_i32(int32_t x);
