@@ -562,6 +562,17 @@ static bool wheel_update(double w, double t_drive, double t_brake_cap, double fx
 
 typedef plant_substep_k_t substep_k_t;
 
+/* The pressure circuit a (PLANT_AXLE_*) is asked for, kPa: its request
+ * (the front one for both in PLANT_HYD_FIXED) through its gain fault, or the
+ * driver's master-cylinder pressure in push-through; within 0..max. */
+static double circuit_request_kPa(const plant_t *pl, const plant_cmd_t *cmd, int a)
+{
+    const plant_params_t *p = pl->p;
+    const double req = p->hyd_mode == PLANT_HYD_FIXED ? cmd->hyd_pressure_req_kPa[0] : cmd->hyd_pressure_req_kPa[a];
+    return cmd->hyd_push_through ? clamp(cmd->driver_mcp_kPa, 0.0, p->hyd_pressure_max_kPa)
+                                 : clamp(req * pl->hyd_pressure_gain[a], 0.0, p->hyd_pressure_max_kPa);
+}
+
 static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
 {
     const double dt = sk->dt;
@@ -579,9 +590,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
      * and the calipers split the force at beta_b. */
     const double alpha_h = sk->alpha_h;
     for (int a = 0; a < PLANT_AXLES; a++) {
-        double req = p->hyd_mode == PLANT_HYD_FIXED ? cmd->hyd_pressure_req_kPa[0] : cmd->hyd_pressure_req_kPa[a];
-        req = cmd->hyd_push_through ? clamp(cmd->driver_mcp_kPa, 0.0, p->hyd_pressure_max_kPa)
-                                    : clamp(req * pl->hyd_pressure_gain[a], 0.0, p->hyd_pressure_max_kPa);
+        const double req = circuit_request_kPa(pl, cmd, a);
         double dp = clamp((req - pl->hyd_pressure_kPa[a]) * alpha_h, -p->hyd_rate_kPa_per_s * dt,
                           p->hyd_rate_kPa_per_s * dt);
         pl->hyd_pressure_kPa[a] = clamp(pl->hyd_pressure_kPa[a] + dp, 0.0, p->hyd_pressure_max_kPa);
@@ -677,8 +686,8 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     double a_coef_w[PLANT_WHEELS];
     double cap_w[PLANT_WHEELS];
     double k[PLANT_WHEELS];
-    double fx1_sum = 0.0;
-    double dv_stiff = 0.0; /* d(sum fx)/d(dv), N per m/s, with the wheels' response */
+    double fx1_sum_N = 0.0;
+    double dfx_ddv_N_per_mps = 0.0; /* d(sum fx)/d(dv) with the wheels' response */
     for (int i = 0; i < PLANT_WHEELS; i++) {
         int a = axle_of(i);
         double w = pl->w_radps[i];
@@ -698,13 +707,13 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         t_drv[i] = 0.5 * t_axle_wheel[a];
         double wn, tf, fx;
         const bool held = wheel_update(w, t_drv[i], cap_w[i], fx0_w[i], k_w, a_coef_w[i], r, &wn, &tf, &fx);
-        fx1_sum += fx;
-        dv_stiff += (k_w / r) * (held ? 1.0 : sk->jw_per_dt[i] / a_coef_w[i]);
+        fx1_sum_N += fx;
+        dfx_ddv_N_per_mps += (k_w / r) * (held ? 1.0 : sk->jw_per_dt[i] / a_coef_w[i]);
     }
     const double f_aero = 0.5 * p->air_density_kgpm3 * p->drag_coeff * p->frontal_area_m2 * v * fabs(v);
     const double f_roll = p->rolling_coeff * m * g * cos_t * clamp(v / PLANT_V_ROLL_MPS, -1.0, 1.0);
     const double f_grade = m * g * sin_t;
-    const double dv = (fx1_sum - f_aero - f_roll - f_grade) * dt / (m + dv_stiff * dt);
+    const double dv_mps = (fx1_sum_N - f_aero - f_roll - f_grade) * dt / (m + dfx_ddv_N_per_mps * dt);
     for (int i = 0; i < PLANT_WHEELS; i++) {
         int a = axle_of(i);
         double w = pl->w_radps[i];
@@ -712,7 +721,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         double k_w = k_w_w[i];
         double jw = sk->jw[i];
         double wn, tf, fx;
-        wheel_update(w, t_drv[i], cap_w[i], fx0_w[i] - (k_w / r) * dv, k_w, a_coef_w[i], r, &wn, &tf, &fx);
+        wheel_update(w, t_drv[i], cap_w[i], fx0_w[i] - (k_w / r) * dv_mps, k_w, a_coef_w[i], r, &wn, &tf, &fx);
         w_mid[i] = 0.5 * (w + wn);
         d_ke_rot += 0.5 * jw * (wn * wn - w * w);
         pl->w_radps[i] = wn;
@@ -827,7 +836,7 @@ int plant_set_substep(plant_t *pl, double substep_s)
     if (pl == NULL) {
         return PLANT_ERR_NULL;
     }
-    if (!(substep_s > 0.0 && substep_s <= 0.005)) {
+    if (!(substep_s > 0.0 && substep_s <= PLANT_SUBSTEP_MAX_S)) {
         return PLANT_ERR_PARAM;
     }
     pl->substep_s = substep_s;
@@ -835,9 +844,9 @@ int plant_set_substep(plant_t *pl, double substep_s)
     return PLANT_OK;
 }
 
-/* The substep factors for substep dt, from the memo's slot (0 for the
- * substep, 1 for the calm one) while dt and the parameters they depend on
- * are unchanged. */
+/* The substep factors for substep dt, from the memo's slot (PLANT_MEMO_K_FINE
+ * or PLANT_MEMO_K_CALM) while dt and the parameters they depend on are
+ * unchanged. */
 static const substep_k_t *substep_constants(plant_t *pl, double dt, int slot)
 {
     const plant_params_t *p = pl->p;
@@ -892,10 +901,10 @@ static const substep_k_t *substep_constants(plant_t *pl, double dt, int slot)
 static bool state_is_calm(const plant_t *pl)
 {
     const double vd = fmax(fabs(pl->v_mps), PLANT_V_FLOOR_MPS);
-    const double slip_max = PLANT_CALM_SLIP * vd; /* |w r - v| <= slip x vd, without a division */
+    const double slip_speed_max_mps = PLANT_CALM_SLIP * vd; /* |w r - v| <= slip x vd, without a division */
     bool calm = true;
     for (int i = 0; i < PLANT_WHEELS; i++) {
-        calm = calm && fabs(pl->w_radps[i] * pl->p->wheel_radius_m - pl->v_mps) <= slip_max;
+        calm = calm && fabs(pl->w_radps[i] * pl->p->wheel_radius_m - pl->v_mps) <= slip_speed_max_mps;
     }
     /* The envelope ends in a cut (no torque above its last speed): a motor
      * near it is a speed limiter, stepped finely. */
@@ -913,18 +922,24 @@ bool plant_tick_is_calm(const plant_t *pl, const plant_cmd_t *cmd)
     }
     /* A brake being applied or released changes the wheels' torque faster
      * than their slip settles (a few ms): only settled hydraulics are calm. */
-    const plant_params_t *p = pl->p;
     bool settled = true;
     for (int a = 0; a < PLANT_AXLES; a++) {
-        double req = p->hyd_mode == PLANT_HYD_FIXED ? cmd->hyd_pressure_req_kPa[0] : cmd->hyd_pressure_req_kPa[a];
-        req = cmd->hyd_push_through ? clamp(cmd->driver_mcp_kPa, 0.0, p->hyd_pressure_max_kPa)
-                                    : clamp(req * pl->hyd_pressure_gain[a], 0.0, p->hyd_pressure_max_kPa);
-        settled = settled && fabs(req - pl->hyd_pressure_kPa[a]) <= PLANT_CALM_DP_KPA;
+        settled = settled && fabs(circuit_request_kPa(pl, cmd, a) - pl->hyd_pressure_kPa[a]) <= PLANT_CALM_DP_KPA;
     }
     for (int i = 0; i < PLANT_WHEELS; i++) {
         settled = settled && fabs(pl->wheel_pressure_kPa[i] - pl->hyd_pressure_kPa[axle_of(i)]) <= PLANT_CALM_DP_KPA;
     }
     return settled;
+}
+
+/* Advance dt_s in whole substeps of at most substep_s, with the factors of memo slot. */
+static void substeps(plant_t *pl, const plant_cmd_t *cmd, double dt_s, double substep_s, int slot)
+{
+    const int n = (int)fmax(1.0, ceil(dt_s / substep_s - 1e-9));
+    const substep_k_t *sk = substep_constants(pl, dt_s / (double)n, slot);
+    for (int i = 0; i < n; i++) {
+        substep(pl, cmd, sk);
+    }
 }
 
 int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s)
@@ -938,27 +953,15 @@ int plant_step(plant_t *pl, const plant_cmd_t *cmd, double dt_s)
         /* One calm substep, kept only if the tick ends calm too (a brake
          * applied hard enough to pass the slip limit within the tick, a motor
          * reaching its cut-off): else the tick is taken again finely. */
-        const int n = (int)fmax(1.0, ceil(dt_s / pl->calm_substep_s - 1e-9));
         const plant_t before = *pl; /* to roll back to */
-        const substep_k_t *sk = substep_constants(pl, dt_s / (double)n, 1);
-        for (int i = 0; i < n; i++) {
-            substep(pl, cmd, sk);
-        }
+        substeps(pl, cmd, dt_s, pl->calm_substep_s, PLANT_MEMO_K_CALM);
         done = state_is_calm(pl);
         if (!done) {
-            const plant_memo_t memo = pl->memo; /* keep the calm factors just computed */
-            *pl = before;
-            pl->memo.k[1] = memo.k[1];
-            pl->memo.k_valid[1] = memo.k_valid[1];
-            memcpy(pl->memo.k_key[1], memo.k_key[1], sizeof memo.k_key[1]);
+            *pl = before; /* memos included: they only ever hold what their keys give */
         }
     }
     if (!done) {
-        const int n = (int)fmax(1.0, ceil(dt_s / pl->substep_s - 1e-9));
-        const substep_k_t *sk = substep_constants(pl, dt_s / (double)n, 0);
-        for (int i = 0; i < n; i++) {
-            substep(pl, cmd, sk);
-        }
+        substeps(pl, cmd, dt_s, pl->substep_s, PLANT_MEMO_K_FINE);
     }
     pl->e.ke_trans_J = 0.5 * pl->p->mass_kg * pl->v_mps * pl->v_mps;
     pl->e.ke_rot_J = kinetic_rot_J(pl);

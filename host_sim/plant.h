@@ -8,14 +8,15 @@
  * substeps inside it and keeps a full energy account.
  *
  * Numerics: substep 1 ms by default (5 per 5 ms controller tick), and one
- * substep of the whole tick (PLANT_CALM_SUBSTEP_S) when the tick is calm: no
- * wheel under ABS and every wheel's slip within PLANT_CALM_SLIP, far below
- * the tyre's peak, where the tyre slope is positive and the wheel's
- * semi-implicit update below is stable and smooth at any step (lags and
- * thermal decays are exact exponentials of the step). Recovery, stopping
- * distance and the energy figures agree with a uniform 0.125 ms substep to
- * within 0.1 pp and 0.2 % (tests/sim/test_sil_table4.c checks a stop and
- * UDDS). The wheel spin equation is stiff at low speed
+ * substep of the whole tick (PLANT_CALM_SUBSTEP_S) when the tick is calm
+ * (plant_tick_is_calm): no wheel under ABS, every wheel's slip within
+ * PLANT_CALM_SLIP, far below the tyre's peak, where the tyre slope is
+ * positive and the wheel's semi-implicit update below is stable and smooth
+ * at any step, settled hydraulics and no motor at its envelope's cut-off
+ * (lags and thermal decays are exact exponentials of the step). Recovery,
+ * stopping distance and the energy figures agree with a uniform 0.125 ms
+ * substep to within 0.1 pp and 0.2 % (tests/sim/test_sil_table4.c checks a
+ * stop, tests/sim/test_plant_convergence.py UDDS and NYCC). The wheel spin equation is stiff at low speed
  * (tyre slip stiffness B C D r^2 / (v J) grows as 1/v), so each wheel is
  * advanced semi-implicitly: the tyre force is linearised in the wheel speed
  * (positive slope only; a falling slope past the peak stays explicit) and
@@ -62,6 +63,7 @@
 #define PLANT_WHEELS 4            /* FL, FR, RL, RR as in brake_ctrl.h */
 
 #define PLANT_SUBSTEP_S 0.001     /* default integration substep (plant_set_substep) */
+#define PLANT_SUBSTEP_MAX_S 0.005 /* the longest substep plant_set_substep takes: one 5 ms tick */
 #define PLANT_CALM_SUBSTEP_S 0.005 /* substep of a calm tick (plant_tick_is_calm): the whole 5 ms tick */
 #define PLANT_CALM_SLIP 0.05      /* a calm tick's largest |slip|: under a third of the dry tyre's peak
                                      slip (0.18 for mf_B 10, mf_C 1.9, mf_E 0.97), past which ABS acts */
@@ -142,6 +144,9 @@ typedef struct {
     double jw_per_dt[PLANT_WHEELS];  /* jw / dt */
 } plant_substep_k_t;
 
+#define PLANT_MEMO_K_FINE 0  /* memo slot of the substep's factors */
+#define PLANT_MEMO_K_CALM 1  /* and of the calm substep's */
+#define PLANT_MEMO_K_SLOTS 2
 #define PLANT_MEMO_K_KEYS 15 /* inputs of plant_substep_k_t: dt, 3 time constants, grade, 3 x (R, C),
                                 wheel and rotor inertia, 2 gear ratios */
 
@@ -149,9 +154,9 @@ typedef struct {
  * is reused while the keys are bitwise the same, so a run gives the very
  * numbers it gives when everything is recomputed. plant_init clears them. */
 typedef struct {
-    bool k_valid[2];                     /* [0] for the substep, [1] for the calm substep */
-    double k_key[2][PLANT_MEMO_K_KEYS];
-    plant_substep_k_t k[2];
+    bool k_valid[PLANT_MEMO_K_SLOTS];    /* [PLANT_MEMO_K_FINE] for the substep, [PLANT_MEMO_K_CALM] the calm one */
+    double k_key[PLANT_MEMO_K_SLOTS][PLANT_MEMO_K_KEYS];
+    plant_substep_k_t k[PLANT_MEMO_K_SLOTS];
     bool r_valid;                        /* cell resistance temperature factor */
     double r_temp_C;
     double r_activation_K;
@@ -222,7 +227,7 @@ typedef struct {
 /* Check params and set the vehicle rolling at v0_mps (wheels and rotors
  * matching, no torque), battery at soc0 (0..1), uniform mu, grade in %.
  * Returns PLANT_OK, PLANT_ERR_NULL or PLANT_ERR_PARAM. */
-/* Change the integration substep (0 < substep_s <= 0.005 s) of every tick,
+/* Change the integration substep (0 < substep_s <= PLANT_SUBSTEP_MAX_S) of every tick,
  * calm or not, for convergence checks: the run is integrated uniformly.
  * Returns PLANT_OK, PLANT_ERR_NULL or PLANT_ERR_PARAM. */
 int plant_set_substep(plant_t *pl, double substep_s);

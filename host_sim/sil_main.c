@@ -80,8 +80,9 @@ static const char usage[] =
     "                      calibration, its mass included, stays as it is (default 1)\n"
     "  --max-time S        stop after S simulated seconds (default: cycle length, or 600)\n"
     "  --substep-s S       integrate every tick in plant substeps of S s, 0 < S <= 0.005, for\n"
-    "                      convergence checks (default: 1 ms, and a calm tick, no ABS and every\n"
-    "                      wheel's slip under 0.05, in one 5 ms substep)\n"
+    "                      convergence checks (default: 1 ms, and a calm tick, with no ABS, every\n"
+    "                      wheel's slip under 0.05, the hydraulics settled and no motor at its\n"
+    "                      envelope's cut-off, in one 5 ms substep)\n"
     "  --summary-json FILE write the run summary (atomic: temp file + rename; a device, FIFO or\n"
     "                      symlink target is written in place, never replaced; - is stdout)\n"
     "  --trace-csv FILE    write a per-tick trace (as --summary-json)\n"
@@ -411,8 +412,8 @@ static int cli_body(int argc, char **argv)
         snprintf(err, sizeof err, "--mass-scale: must be in [0.5, 2] (got %g)", mass_scale);
         return fail(err);
     }
-    if (!isnan(substep_s) && !(substep_s > 0.0 && substep_s <= 0.005)) {
-        snprintf(err, sizeof err, "--substep-s: must be in (0, 0.005] (got %g)", substep_s);
+    if (!isnan(substep_s) && !(substep_s > 0.0 && substep_s <= PLANT_SUBSTEP_MAX_S)) {
+        snprintf(err, sizeof err, "--substep-s: must be in (0, %g] (got %g)", PLANT_SUBSTEP_MAX_S, substep_s);
         return fail(err);
     }
     if (!isnan(mu_right) && !(mu_right > 0.0 && mu_right <= 2.0)) {
