@@ -186,6 +186,7 @@ void report_summary_json_to(FILE *f, const sil_config_t *cfg, const sil_summary_
     field_num(f, "r13h_violation_actual_s", s->r13h_violation_actual_s, false);
     field_num(f, "r13h_violation_s", s->r13h_violation_s, false);
     field_num(f, "curve_i_excess_actual_max_N", s->curve_i_excess_actual_max_N, false);
+    field_num(f, "curve_i_above_z_actual_max", s->curve_i_above_z_actual_max, false);
     field_num(f, "max_abs_slip_front", s->max_abs_slip_front, false);
     field_num(f, "max_abs_slip_rear", s->max_abs_slip_rear, false);
     field_num(f, "energy_balance_error_pct", s->energy_balance_error_pct, false);

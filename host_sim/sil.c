@@ -695,6 +695,7 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
             double z_app = f_app / (p->mass_kg * p->gravity_mps2);
             if (rear_above_curve_i(p, z_app, f_app_front, f_app_rear)) {
                 s->curve_i_violation_actual_s += dt;
+                s->curve_i_above_z_actual_max = fmax(s->curve_i_above_z_actual_max, z_app);
                 if (f_app_rear > sil_r13h_rear_max_N(p, z_app) + sil_curve_i_tol_N(p)) {
                     s->r13h_violation_actual_s += dt;
                 }

@@ -234,6 +234,9 @@ typedef struct {
     double curve_i_violation_actual_s; /* applied forces (after lags), moving, sil_curve_i_tol_N */
     double r13h_violation_actual_s;  /* ... and the applied rear beyond the R13-H allowance too */
     double curve_i_excess_actual_max_N; /* largest applied rear force above curve I, moving */
+    double curve_i_above_z_actual_max; /* highest applied strength (applied total / m g) with
+                                        * the applied rear above curve I, moving, no ABS; 0 when
+                                        * never above. R13-H allows above only below 0.15 */
     double r13h_violation_s;         /* commanded rear above both curve I and the R13-H rear
                                       * allowance (sil_r13h_rear_max_N): 0 for every rear limit */
     double max_abs_slip_front;
