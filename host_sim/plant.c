@@ -65,21 +65,52 @@ double plant_magic_formula(const plant_params_t *p, double k)
     return sin(p->tyre_C * atan(phi));
 }
 
-/* Magic Formula and its slope d(MF)/dk together (one atan pair, one sincos),
- * for the semi-implicit wheel update: this is the plant's hottest code. */
-static void magic_formula_with_slope(const plant_params_t *p, double k, double *mf, double *slope)
+/* Magic Formula with stiffness factor b (the load's, tyre_at_load) and its
+ * slope d(MF)/dk together (one atan pair, one sincos), for the semi-implicit
+ * wheel update: this is the plant's hottest code. */
+static void magic_formula_with_slope(const plant_params_t *p, double b, double k, double *mf, double *slope)
 {
-    double bk = p->tyre_B * k;
+    double bk = b * k;
     double phi = bk - p->tyre_E * (bk - atan(bk));
-    double dphi = p->tyre_B * (1.0 - p->tyre_E + p->tyre_E / (1.0 + bk * bk));
+    double dphi = b * (1.0 - p->tyre_E + p->tyre_E / (1.0 + bk * bk));
     double arg = p->tyre_C * atan(phi);
     *mf = sin(arg);
     *slope = cos(arg) * p->tyre_C / (1.0 + phi * phi) * dphi;
 }
 
-static bool mf_memo_hit(const plant_memo_t *mo, int wheel, double k)
+/* plant_tyre_at_load (plant.h) under PLANT_TYRE_MF52 (plant_params.h): the
+ * share of the step is vd dt / (sigma + vd dt), the relaxation's first-order
+ * lag sigma dk'/dt = vd (k - k') stepped implicitly. */
+void plant_tyre_at_load(const plant_params_t *p, int model, double fz_N, double vd, double dt, double *peak_share,
+                        double *b, double *lam)
 {
-    return mo->mf_valid[wheel] && mo->mf_slip[wheel] == k;
+    if (model != PLANT_TYRE_MF52) {
+        *peak_share = 1.0;
+        *b = p->tyre_B;
+        *lam = 1.0;
+        return;
+    }
+    const double load = p->tyre_fz_nominal_N > 0.0 ? fz_N / p->tyre_fz_nominal_N : 1.0;
+    const double dfz = load - 1.0;
+    if (dfz == 0.0) {
+        *peak_share = 1.0;
+        *b = p->tyre_B;
+    } else {
+        *peak_share = fmax(1.0 + p->tyre_mu_load_slope * dfz, PLANT_TYRE_SHARE_MIN);
+        const double stiffness_share = fmax((1.0 + p->tyre_k_load_slope * dfz) * exp(p->tyre_k_load_exp * dfz),
+                                            PLANT_TYRE_SHARE_MIN);
+        *b = p->tyre_B * stiffness_share / *peak_share; /* B C D is the slip stiffness */
+    }
+    const double sigma_m = p->tyre_relax_length_m <= 0.0
+                               ? 0.0
+                               : p->tyre_relax_length_m * load * (1.0 + p->tyre_relax_load_slope * dfz) *
+                                     exp(-p->tyre_relax_load_exp * dfz);
+    *lam = sigma_m > 0.0 ? vd * dt / (sigma_m + vd * dt) : 1.0;
+}
+
+static bool mf_memo_hit(const plant_memo_t *mo, int wheel, double k, double b)
+{
+    return mo->mf_valid[wheel] && mo->mf_slip[wheel] == k && mo->mf_b[wheel] == b;
 }
 
 /* Forget the Magic Formula entries when the tyre's coefficients are not the
@@ -98,22 +129,23 @@ static void mf_memo_check_tyre(plant_t *pl)
     }
 }
 
-/* magic_formula_with_slope, reused when the slip is bitwise the one last
+/* magic_formula_with_slope, reused when the slip and the stiffness factor are bitwise the ones last
  * computed for this wheel or for the other wheel of its axle (on a uniform
  * road both wheels of an axle turn alike, and a car at rest keeps every
  * wheel at slip 0). */
-static void magic_formula_memo(plant_t *pl, int wheel, double k, double *mf, double *slope)
+static void magic_formula_memo(plant_t *pl, int wheel, double k, double b, double *mf, double *slope)
 {
     plant_memo_t *mo = &pl->memo;
     const int other = wheel ^ 1;
-    if (!mf_memo_hit(mo, wheel, k)) {
-        if (mf_memo_hit(mo, other, k)) {
+    if (!mf_memo_hit(mo, wheel, k, b)) {
+        if (mf_memo_hit(mo, other, k, b)) {
             mo->mf[wheel] = mo->mf[other];
             mo->mf_slope[wheel] = mo->mf_slope[other];
         } else {
-            magic_formula_with_slope(pl->p, k, &mo->mf[wheel], &mo->mf_slope[wheel]);
+            magic_formula_with_slope(pl->p, b, k, &mo->mf[wheel], &mo->mf_slope[wheel]);
         }
         mo->mf_slip[wheel] = k;
+        mo->mf_b[wheel] = b;
         mo->mf_valid[wheel] = true;
     }
     *mf = mo->mf[wheel];
@@ -421,9 +453,16 @@ static bool params_ok(const plant_params_t *p)
                              p->motor_k_fe_W_per_radps15, p->motor_k_mech_W_per_radps,
                              p->inverter_k_sw_W_per_A, p->inverter_k_cond_W_per_A2,
                              p->inverter_regen_current_max_A, p->cell_r_activation_K,
-                             p->cell_conductance_W_per_K};
+                             p->cell_conductance_W_per_K, p->tyre_fz_nominal_N, p->tyre_relax_length_m};
     for (size_t i = 0; i < sizeof nonneg / sizeof nonneg[0]; i++) {
         if (!(nonneg[i] >= 0.0) || !isfinite(nonneg[i])) {
+            return false;
+        }
+    }
+    const double finite[] = {p->tyre_mu_load_slope, p->tyre_k_load_slope, p->tyre_k_load_exp,
+                             p->tyre_relax_load_slope, p->tyre_relax_load_exp};
+    for (size_t i = 0; i < sizeof finite / sizeof finite[0]; i++) {
+        if (!isfinite(finite[i])) {
             return false;
         }
     }
@@ -688,16 +727,27 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     double k[PLANT_WHEELS];
     double fx1_sum_N = 0.0;
     double dfx_ddv_N_per_mps = 0.0; /* d(sum fx)/d(dv) with the wheels' response */
+    /* The tyre at each axle's wheel load (both wheels of an axle carry half
+     * of it): the force follows the transient slip k', which moves the share
+     * lam of the way to the wheel's slip k over the substep, so the force's
+     * sensitivity to the wheel's and the body's speed is lam times the slip's. */
+    double peak_share[PLANT_AXLES];
+    double b_load[PLANT_AXLES];
+    double lam[PLANT_AXLES];
+    for (int a = 0; a < PLANT_AXLES; a++) {
+        plant_tyre_at_load(p, pl->tyre_model, 0.5 * fz_axle[a], vd, dt, &peak_share[a], &b_load[a], &lam[a]);
+    }
     for (int i = 0; i < PLANT_WHEELS; i++) {
         int a = axle_of(i);
         double w = pl->w_radps[i];
         double fz = 0.5 * fz_axle[a];
-        double d = pl->mu[i] * fz;
+        double d = pl->mu[i] * fz * peak_share[a];
         k[i] = (w * r - v) / vd;
+        const double k_tyre = lam[a] == 1.0 ? k[i] : pl->slip_tyre[i] + lam[a] * (k[i] - pl->slip_tyre[i]);
         double mf, mf_slope;
-        magic_formula_memo(pl, i, k[i], &mf, &mf_slope);
+        magic_formula_memo(pl, i, k_tyre, b_load[a], &mf, &mf_slope);
         fx0_w[i] = d * mf;
-        double k_w = d * mf_slope * r / vd;
+        double k_w = d * mf_slope * lam[a] * r / vd;
         if (k_w < 0.0) {
             k_w = 0.0; /* past the peak the slope is destabilising: keep that part explicit */
         }
@@ -745,7 +795,12 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     e->rolling_J += f_roll * v_mid * dt;
     e->grade_J += f_grade * v_mid * dt;
     for (int i = 0; i < PLANT_WHEELS; i++) {
+        /* the patch force's work on the slip speed: the tyre's slip loss and
+         * the change of its carcass's elastic energy (the relaxation's) */
         e->tyre_slip_J += pl->fx_N[i] * (r * w_mid[i] - v_mid) * dt;
+        const int a = axle_of(i);
+        const double k_end = (pl->w_radps[i] * r - v_new) / vd;
+        pl->slip_tyre[i] = lam[a] == 1.0 ? k_end : pl->slip_tyre[i] + lam[a] * (k_end - pl->slip_tyre[i]);
     }
     const double w_patch = fx_sum * v_mid * dt;
     e->patch_braking_J += positive_part(-w_patch);
@@ -831,6 +886,22 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     }
 }
 
+int plant_set_tyre_model(plant_t *pl, int model)
+{
+    if (pl == NULL || pl->p == NULL) {
+        return PLANT_ERR_NULL;
+    }
+    if (model == PLANT_TYRE_MAGIC) {
+        pl->tyre_model = model;
+        return PLANT_OK;
+    }
+    if (model != PLANT_TYRE_MF52 || !(pl->p->tyre_fz_nominal_N > 0.0) || !(pl->p->tyre_relax_length_m > 0.0)) {
+        return PLANT_ERR_PARAM;
+    }
+    pl->tyre_model = model;
+    return PLANT_OK;
+}
+
 int plant_set_substep(plant_t *pl, double substep_s)
 {
     if (pl == NULL) {
@@ -904,7 +975,8 @@ static bool state_is_calm(const plant_t *pl)
     const double slip_speed_max_mps = PLANT_CALM_SLIP * vd; /* |w r - v| <= slip x vd, without a division */
     bool calm = true;
     for (int i = 0; i < PLANT_WHEELS; i++) {
-        calm = calm && fabs(pl->w_radps[i] * pl->p->wheel_radius_m - pl->v_mps) <= slip_speed_max_mps;
+        calm = calm && fabs(pl->w_radps[i] * pl->p->wheel_radius_m - pl->v_mps) <= slip_speed_max_mps &&
+               (pl->tyre_model != PLANT_TYRE_MF52 || fabs(pl->slip_tyre[i]) <= PLANT_CALM_SLIP);
     }
     /* The envelope ends in a cut (no torque above its last speed): a motor
      * near it is a speed limiter, stepped finely. */

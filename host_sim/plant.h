@@ -72,6 +72,10 @@
 #define PLANT_CALM_ENV_END_SHARE 0.99 /* a calm tick's motors turn at most this share of the envelope's
                                          last speed, where its torque cuts to 0 */
 #define PLANT_V_FLOOR_MPS 0.5     /* slip denominator floor */
+#define PLANT_TYRE_MAGIC 0        /* plant_set_tyre_model: the Magic Formula at mu F_z (the default) */
+#define PLANT_TYRE_MF52 1         /* ... with MF 5.2's load sensitivity and relaxation length */
+#define PLANT_TYRE_SHARE_MIN 0.05 /* floor of the load sensitivity's peak and stiffness shares (a backstop
+                                     for loads far off the tyre's nominal one) */
 #define PLANT_V_ROLL_MPS 0.05     /* rolling resistance fades in linearly below this speed */
 /* Pack temperature range the model accepts (sil --battery-temp-c): the
  * automotive -40 .. 60 degC ambient range; the default is the temperature
@@ -168,6 +172,7 @@ typedef struct {
     double mf_tyre[3];                   /* B, C, E the Magic Formula entries below were computed with */
     bool mf_valid[PLANT_WHEELS];         /* Magic Formula and its slope at the wheel's last slip */
     double mf_slip[PLANT_WHEELS];
+    double mf_b[PLANT_WHEELS];           /* ... and stiffness factor (the wheel load's) */
     double mf[PLANT_WHEELS];
     double mf_slope[PLANT_WHEELS];
     int env_segment[PLANT_AXLES];        /* envelope segment of the axle's last motor speed (a search hint) */
@@ -184,6 +189,9 @@ typedef struct {
     double accel_mps2;                   /* last substep's dv/dt */
     double w_radps[PLANT_WHEELS];
     double slip[PLANT_WHEELS];           /* (w r - v) / max(|v|, floor) */
+    int tyre_model;                      /* PLANT_TYRE_MAGIC or PLANT_TYRE_MF52 (plant_set_tyre_model) */
+    double slip_tyre[PLANT_WHEELS];      /* the transient slip the tyre force follows: lags slip over the
+                                          * relaxation length (plant_params.h); = slip without one */
     double fx_N[PLANT_WHEELS];           /* tyre force on the body, + forward */
     double fz_N[PLANT_WHEELS];
     double brake_torque_Nm[PLANT_WHEELS];/* friction torque actually applied, + opposes forward */
@@ -231,6 +239,21 @@ typedef struct {
  * calm or not, for convergence checks: the run is integrated uniformly.
  * Returns PLANT_OK, PLANT_ERR_NULL or PLANT_ERR_PARAM. */
 int plant_set_substep(plant_t *pl, double substep_s);
+
+/* The tyre model of the run (plant_init: PLANT_TYRE_MAGIC): PLANT_TYRE_MAGIC,
+ * the Magic Formula of tyre_B, _C, _E with peak mu F_z and the force at the
+ * wheel's slip, or PLANT_TYRE_MF52, which adds MF 5.2's load sensitivity and
+ * longitudinal relaxation length (plant_params.h). Returns PLANT_OK,
+ * PLANT_ERR_NULL or PLANT_ERR_PARAM (an unknown model, or MF 5.2 without a
+ * nominal load or a relaxation length in the parameters). */
+int plant_set_tyre_model(plant_t *pl, int model);
+
+/* The tyre of params p at wheel load fz_N under model (PLANT_TYRE_*): its
+ * peak as a share of mu F_z, its Magic Formula stiffness factor, and the
+ * share of the way from the transient slip to the wheel's slip that a
+ * substep of dt_s at speed vd_mps takes (1: no relaxation). */
+void plant_tyre_at_load(const plant_params_t *p, int model, double fz_N, double vd_mps, double dt_s,
+                        double *peak_share, double *b, double *lam);
 
 /* True when the next plant_step under cmd may take the calm substep: no
  * wheel under ABS, every wheel's slip (as the plant defines it) within

@@ -46,7 +46,31 @@ typedef struct {
     double wheel_inertia_kgm2;    /* one wheel incl. brake disc and hub */
     double tyre_B;                /* Magic Formula stiffness factor */
     double tyre_C;                /* shape factor */
-    double tyre_E;                /* curvature factor; peak D = mu F_z */
+    double tyre_E;                /* curvature factor; peak D = mu F_z at the nominal load */
+    /* Load sensitivity and relaxation, as MF 5.2 has them (Pacejka, Tire and
+     * Vehicle Dynamics, sec. 4.3.2 and ch. 7), with dfz = F_z / F_z0 - 1:
+     * peak D = mu F_z (1 + tyre_mu_load_slope dfz); slip stiffness B C D =
+     * (B C mu F_z)(1 + tyre_k_load_slope dfz) exp(tyre_k_load_exp dfz); the
+     * force follows a transient slip that lags the wheel's slip over the
+     * relaxation length tyre_relax_length_m (F_z / F_z0)
+     * (1 + tyre_relax_load_slope dfz) exp(-tyre_relax_load_exp dfz). */
+    double tyre_fz_nominal_N;     /* F_z0 */
+    double tyre_mu_load_slope;    /* pDx2 / pDx1 */
+    double tyre_k_load_slope;     /* pKx2 / pKx1 */
+    double tyre_k_load_exp;       /* pKx3 */
+    double tyre_relax_length_m;   /* pTx1 R0: at the nominal load; 0 = none (the force follows the slip) */
+    double tyre_relax_load_slope; /* pTx2 / pTx1 */
+    double tyre_relax_load_exp;   /* pTx3 */
+    /* Other road surfaces' Magic Formula shapes and peak adhesions (sil
+     * --surface puts one in tyre_B, _C, _E; dry is tyre_B, _C, _E as given). */
+    double tyre_wet_B;
+    double tyre_wet_C;
+    double tyre_wet_E;
+    double tyre_wet_mu;
+    double tyre_snow_B;
+    double tyre_snow_C;
+    double tyre_snow_E;
+    double tyre_snow_mu;
 
     /* Drivetrain: one motor per axle through a fixed gear and a differential */
     double gear_ratio_front;

@@ -143,6 +143,10 @@ void report_summary_json_to(FILE *f, const sil_config_t *cfg, const sil_summary_
     fputs(",\n  \"rear_limit\": ", f);
     /* The limit in force: R13-H's allowance is the efficiency strategy's only (strategy.h). */
     json_string(f, strategy_r13h_allowed(cfg->calib) ? "r13h" : "curve-i");
+    fputs(",\n  \"tyre\": ", f);
+    json_string(f, cfg->tyre_model == PLANT_TYRE_MF52 ? "mf52" : "magic");
+    fputs(",\n  \"surface\": ", f);
+    json_string(f, cfg->surface != NULL ? cfg->surface : "dry");
     fprintf(f, ",\n  \"road_load\": %s", (cfg->plant->drag_coeff > 0.0 || cfg->plant->rolling_coeff > 0.0) ? "true" : "false");
     fputs(",\n  \"scenario\": ", f);
     json_string(f, cycle ? "cycle" : "brake_z");

@@ -527,6 +527,10 @@ int sil_run(const sil_config_t *cfg, sil_tick_fn cb, void *user, sil_summary_t *
     for (int i = 0; i < PLANT_WHEELS; i++) {
         pl.mu[i] = mu_side[i % 2];
     }
+    if (plant_set_tyre_model(&pl, cfg->tyre_model) != PLANT_OK) {
+        snprintf(err, err_len, "--tyre: the vehicle's parameters have no MF 5.2 nominal load or relaxation length");
+        return SIL_ERR_PARAM;
+    }
     if (cfg->plant_substep_s > 0.0 && plant_set_substep(&pl, cfg->plant_substep_s) != PLANT_OK) {
         snprintf(err, err_len, "plant: substep %g s rejected", cfg->plant_substep_s);
         return SIL_ERR_PARAM;

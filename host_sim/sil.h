@@ -28,6 +28,7 @@
 #define SIL_SCENARIO_CYCLE 1
 
 #define SIL_MAX_TIME_BRAKE_S 600.0   /* default cap of a constant-z run */
+#define SIL_MU_DRY_DEFAULT 0.85      /* the papers' dry road (Ma 2020 Table 4 runs on 0.85): --mu's default on dry */
 #define SIL_BOUND_ENV "SIL_BOUND"    /* =exact: the bound by bound_power_W every tick (sil_config_t.bound_exact) */
 /* The rear force above curve I the judges tolerate is one step of the
  * pressure request (VCU_HYD_REQ carries whole kPa) on the larger axle gain
@@ -152,6 +153,9 @@ typedef struct {
     const cycle_t *cycle;            /* cycle scenario */
     const char *cycle_name;
     double mu;
+    int tyre_model;                  /* PLANT_TYRE_MAGIC (0, the default) or PLANT_TYRE_MF52 */
+    const char *surface;             /* road surface of the tyre's Magic Formula shape: "dry", "wet", "snow"
+                                      * (sil_main puts its shape in the plant's tyre_B, _C, _E); NULL: dry */
     double mu_left;                  /* > 0: adhesion of the left wheels (FL, RL) instead of mu */
     double mu_right;                 /* > 0: adhesion of the right wheels (FR, RR) instead of mu */
     double soc0;                     /* 0..1 */

@@ -65,7 +65,13 @@ static const char usage[] =
     "                      efficiency strategy may brake the rear above curve I within\n"
     "                      R13-H; default: the calibration's)\n"
     "  --no-road-load      no aerodynamic drag nor rolling resistance (Yang 2020 section 5.1)\n"
-    "  --mu MU             tyre-road adhesion (default 0.85)\n"
+    "  --tyre MODEL        magic (default: the Magic Formula at mu F_z, the force at the wheel's\n"
+    "                      slip) or mf52 (adds MF 5.2's load sensitivity and longitudinal\n"
+    "                      relaxation length, [tyre] mf_p*; not yet what the results rest on)\n"
+    "  --surface S         road surface: dry, wet or snow, the tyre's Magic Formula shape for it\n"
+    "                      ([tyre] mf_* for dry, wet_mf_* and snow_mf_*; default dry)\n"
+    "  --mu MU             tyre-road peak adhesion at the tyre's nominal load (default: 0.85 on\n"
+    "                      dry, the surface's wet_mu or snow_mu on the others)\n"
     "  --mu-left MU        adhesion of the left wheels (split mu; default --mu)\n"
     "  --mu-right MU       adhesion of the right wheels (split mu; default --mu)\n"
     "  --soc0 SOC          initial state of charge 0..1 (default 0.40)\n"
@@ -271,7 +277,9 @@ static int cli_body(int argc, char **argv)
     const char *ecu_trace = NULL;
     double z = NAN;
     double v0_kmh = 80.0;
-    double mu = 0.85;
+    double mu = NAN;
+    const char *surface = NULL;
+    const char *tyre_name = NULL;
     double mu_left = NAN;
     double battery_temp_C = NAN;
     double motor_temp_C = NAN;
@@ -341,11 +349,11 @@ static int cli_body(int argc, char **argv)
                                   "--hydraulic", "--link", "--ecu", "--lcm-url", "--link-fault",
                                   "--can-if", "--rear-limit", "--timing", "--ecu-trace-csv", "--ctrl-trace-csv",
                                   "--rt-priority", "--ecu-cpu", "--key-file", "--freshness-dir",
-                                  "--trace-mf4", "--xcp-udp"};
+                                  "--trace-mf4", "--xcp-udp", "--surface", "--tyre"};
         const char **str_dst[] = {&vehicle, &strategy, &cycle_path, &summary_path, &trace_path, &hydraulic,
                                   &link, &ecu_path, &lcm_url, &fault_spec, &can_if, &rear_limit, &timing_name,
                                   &ecu_trace, &ctrl_trace_path, &rt_priority_s, &ecu_cpu_s, &key_file,
-                                  &fv_dir, &mf4_path, &xcp_udp};
+                                  &fv_dir, &mf4_path, &xcp_udp, &surface, &tyre_name};
         const char *num_opts[] = {"--brake-z", "--v0-kmh", "--mu", "--soc0", "--grade-pct", "--max-time",
                                   "--trace-every", "--ramp-s", "--mu-left", "--mu-right", "--battery-temp-c",
                                   "--motor-temp-c", "--mass-scale", "--substep-s"};
@@ -418,6 +426,15 @@ static int cli_body(int argc, char **argv)
     }
     if (!isnan(mu_right) && !(mu_right > 0.0 && mu_right <= 2.0)) {
         snprintf(err, sizeof err, "--mu-right: must be in (0, 2] (got %g)", mu_right);
+        return fail(err);
+    }
+    if (tyre_name != NULL && strcmp(tyre_name, "magic") != 0 && strcmp(tyre_name, "mf52") != 0) {
+        snprintf(err, sizeof err, "--tyre: unknown model '%.40s' (known: magic, mf52)", tyre_name);
+        return fail(err);
+    }
+    if (surface != NULL && strcmp(surface, "dry") != 0 && strcmp(surface, "wet") != 0 &&
+        strcmp(surface, "snow") != 0) {
+        snprintf(err, sizeof err, "--surface: unknown surface '%.40s' (known: dry, wet, snow)", surface);
         return fail(err);
     }
     if (rear_limit != NULL && strcmp(rear_limit, "curve-i") != 0 && strcmp(rear_limit, "r13h") != 0) {
@@ -606,6 +623,22 @@ static int cli_body(int argc, char **argv)
     if (!isnan(mass_scale)) {
         vehicle_store.plant.mass_kg *= mass_scale; /* the plant's only: the controller keeps its calibration */
     }
+    /* The road: its Magic Formula shape in the plant's tyre, its adhesion the default mu. */
+    double mu_surface = SIL_MU_DRY_DEFAULT;
+    if (surface != NULL && strcmp(surface, "wet") == 0) {
+        vehicle_store.plant.tyre_B = vehicle_store.plant.tyre_wet_B;
+        vehicle_store.plant.tyre_C = vehicle_store.plant.tyre_wet_C;
+        vehicle_store.plant.tyre_E = vehicle_store.plant.tyre_wet_E;
+        mu_surface = vehicle_store.plant.tyre_wet_mu;
+    } else if (surface != NULL && strcmp(surface, "snow") == 0) {
+        vehicle_store.plant.tyre_B = vehicle_store.plant.tyre_snow_B;
+        vehicle_store.plant.tyre_C = vehicle_store.plant.tyre_snow_C;
+        vehicle_store.plant.tyre_E = vehicle_store.plant.tyre_snow_E;
+        mu_surface = vehicle_store.plant.tyre_snow_mu;
+    }
+    if (isnan(mu)) {
+        mu = mu_surface;
+    }
     sil_config_t cfg = {
         .calib = &vehicle_store.calib,
         .plant = &vehicle_store.plant,
@@ -620,6 +653,8 @@ static int cli_body(int argc, char **argv)
         .cycle = NULL,
         .cycle_name = cycle_path,
         .mu = mu,
+        .surface = surface != NULL ? surface : "dry",
+        .tyre_model = tyre_name != NULL && strcmp(tyre_name, "mf52") == 0 ? PLANT_TYRE_MF52 : PLANT_TYRE_MAGIC,
         .fault_count = sensor_fault_count,
         .mu_left = isnan(mu_left) ? 0.0 : mu_left,
         .mu_right = isnan(mu_right) ? 0.0 : mu_right,

@@ -5,7 +5,8 @@
  * standstill under a held brake, locked-wheel stop without reversing, and
  * the energy balance with every power path active; the battery's BMS
  * limits (SOC taper, cold derating, charge cut-off), SOC clamp, resistance
- * against temperature and lumped thermal model; which ticks are calm.
+ * against temperature and lumped thermal model; which ticks are calm; the
+ * MF 5.2 tyre's load sensitivity and relaxation (--tyre mf52).
  */
 #include <math.h>
 #include <string.h>
@@ -398,6 +399,110 @@ static void test_plant_set_substep_calm_tick_integrated_at_that_substep(void)
     TEST_ASSERT_DOUBLE_WITHIN(1e-6, 0.0, plant_energy_residual_J(&a));
 }
 
+/* The MF 5.2 coefficients of tables/ma2020.toml [tyre] (TUM FTM's passenger-car
+ * tyre file) and its unloaded radius, restated here as the reference. */
+#define MF_PDX1 1.5
+#define MF_PDX2 (-0.04)
+#define MF_PKX1 30.7
+#define MF_PKX2 0.27
+#define MF_PKX3 0.13
+#define MF_PTX1 0.75
+#define MA2020_R0_M 0.2876
+
+static void test_plant_tyre_at_load_magic_any_load_nominal_shape_no_lag(void)
+{
+    const plant_params_t *p = params();
+    const double loads[] = {0.3, 1.0, 1.7};
+    for (size_t i = 0; i < sizeof loads / sizeof loads[0]; i++) {
+        double peak, b, lam;
+        plant_tyre_at_load(p, PLANT_TYRE_MAGIC, loads[i] * p->tyre_fz_nominal_N, 20.0, 0.001, &peak, &b, &lam);
+        TEST_ASSERT_EQUAL_DOUBLE(1.0, peak);
+        TEST_ASSERT_EQUAL_DOUBLE(p->tyre_B, b);
+        TEST_ASSERT_EQUAL_DOUBLE(1.0, lam);
+    }
+}
+
+static void test_plant_tyre_at_load_mf52_heavier_wheel_lower_adhesion_stiffness_per_mf52(void)
+{
+    const plant_params_t *p = params();
+    const double fz0 = p->tyre_fz_nominal_N;
+    double peak, b, lam;
+    /* At the nominal load the shape is the dry one exactly. */
+    plant_tyre_at_load(p, PLANT_TYRE_MF52, fz0, 20.0, 0.001, &peak, &b, &lam);
+    TEST_ASSERT_EQUAL_DOUBLE(1.0, peak);
+    TEST_ASSERT_EQUAL_DOUBLE(p->tyre_B, b);
+    /* Relaxation length pTx1 R0 there: lam = v dt / (sigma + v dt). */
+    const double sigma0 = MF_PTX1 * MA2020_R0_M;
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, 20.0 * 0.001 / (sigma0 + 20.0 * 0.001), lam);
+    /* 50 % more load: the adhesion coefficient falls by pDx2 / pDx1 x 0.5 and
+     * the slip stiffness per newton of load (B C D / F_z) follows pKx. */
+    double peak_hi, b_hi, lam_hi;
+    plant_tyre_at_load(p, PLANT_TYRE_MF52, 1.5 * fz0, 20.0, 0.001, &peak_hi, &b_hi, &lam_hi);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-12, 1.0 + MF_PDX2 / MF_PDX1 * 0.5, peak_hi);
+    const double stiffness_share = (1.0 + MF_PKX2 / MF_PKX1 * 0.5) * exp(MF_PKX3 * 0.5);
+    TEST_ASSERT_DOUBLE_WITHIN(1e-9, stiffness_share, b_hi * peak_hi / p->tyre_B);
+    /* A heavier wheel grips less per newton but more in all; a lighter one the reverse. */
+    double peak_lo, b_lo, lam_lo;
+    plant_tyre_at_load(p, PLANT_TYRE_MF52, 0.5 * fz0, 20.0, 0.001, &peak_lo, &b_lo, &lam_lo);
+    TEST_ASSERT_TRUE(peak_hi < 1.0 && peak_lo > 1.0);
+    TEST_ASSERT_TRUE(1.5 * peak_hi > 1.0 && 0.5 * peak_lo < 1.0);
+    /* The relaxation length grows with the load: the heavier tyre lags more. */
+    TEST_ASSERT_TRUE(lam_hi < lam && lam < lam_lo);
+}
+
+static void test_plant_set_tyre_model_unknown_or_without_params_rejected(void)
+{
+    static plant_t pl;
+    static plant_params_t bare;
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, params(), 20.0, 0.4, 0.85, 0.0));
+    TEST_ASSERT_EQUAL_INT(PLANT_TYRE_MAGIC, pl.tyre_model);
+    TEST_ASSERT_EQUAL_INT(PLANT_ERR_PARAM, plant_set_tyre_model(&pl, 7));
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_set_tyre_model(&pl, PLANT_TYRE_MF52));
+    bare = *params();
+    bare.tyre_relax_length_m = 0.0;
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, &bare, 20.0, 0.4, 0.85, 0.0));
+    TEST_ASSERT_EQUAL_INT(PLANT_ERR_PARAM, plant_set_tyre_model(&pl, PLANT_TYRE_MF52));
+    TEST_ASSERT_EQUAL_INT(PLANT_ERR_NULL, plant_set_tyre_model(NULL, PLANT_TYRE_MAGIC));
+}
+
+/* The car's tyre force (braking +) one step of dt_s after every wheel is
+ * given a braking slip of 0.02 at 20 m/s, and after 0.3 s of a 2000 kPa brake. */
+static void tyre_force_after(int model, double dt_s, double *first_N, double *settled_N)
+{
+    static plant_t pl;
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, params(), 20.0, 0.4, 0.85, 0.0));
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_set_tyre_model(&pl, model));
+    for (int i = 0; i < PLANT_WHEELS; i++) {
+        pl.w_radps[i] = 0.98 * 20.0 / params()->wheel_radius_m;
+    }
+    plant_cmd_t none = {0};
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_step(&pl, &none, dt_s));
+    *first_N = -(pl.fx_N[0] + pl.fx_N[1] + pl.fx_N[2] + pl.fx_N[3]);
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_init(&pl, params(), 20.0, 0.4, 0.85, 0.0));
+    TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_set_tyre_model(&pl, model));
+    plant_cmd_t brake = {.hyd_pressure_req_kPa = {2000.0, 2000.0}};
+    for (int k = 0; k < 60; k++) {
+        TEST_ASSERT_EQUAL_INT(PLANT_OK, plant_step(&pl, &brake, TICK_S));
+    }
+    *settled_N = -(pl.fx_N[0] + pl.fx_N[1] + pl.fx_N[2] + pl.fx_N[3]);
+}
+
+static void test_plant_step_mf52_slip_step_force_follows_over_relaxation_length(void)
+{
+    /* A slip step: the magic tyre's force is there at once, the MF 5.2 tyre's
+     * has moved v dt / (sigma + v dt) of the way (sigma = pTx1 R0 at the
+     * nominal load, which every ma2020 wheel carries at rest: a = b). Once
+     * settled the two carry the same force: the lag changes when, not what. */
+    const double dt = 1e-4;
+    const double lam = 20.0 * dt / (MF_PTX1 * MA2020_R0_M + 20.0 * dt);
+    double magic_first, magic_settled, mf52_first, mf52_settled;
+    tyre_force_after(PLANT_TYRE_MAGIC, dt, &magic_first, &magic_settled);
+    tyre_force_after(PLANT_TYRE_MF52, dt, &mf52_first, &mf52_settled);
+    TEST_ASSERT_TRUE(magic_first > 0.0);
+    TEST_ASSERT_DOUBLE_WITHIN(0.1 * lam, lam, mf52_first / magic_first);
+    TEST_ASSERT_DOUBLE_WITHIN(0.01 * magic_settled, magic_settled, mf52_settled);
+}
+
 int main(void)
 {
     UNITY_BEGIN();
@@ -420,5 +525,9 @@ int main(void)
     RUN_TEST(test_plant_step_push_through_falling_circuit_wheel_follows_within_release_rate);
     RUN_TEST(test_plant_tick_is_calm_cruise_and_standstill_true_abs_slip_envelope_end_false);
     RUN_TEST(test_plant_set_substep_calm_tick_integrated_at_that_substep);
+    RUN_TEST(test_plant_tyre_at_load_magic_any_load_nominal_shape_no_lag);
+    RUN_TEST(test_plant_tyre_at_load_mf52_heavier_wheel_lower_adhesion_stiffness_per_mf52);
+    RUN_TEST(test_plant_set_tyre_model_unknown_or_without_params_rejected);
+    RUN_TEST(test_plant_step_mf52_slip_step_force_follows_over_relaxation_length);
     return UNITY_END();
 }

@@ -104,6 +104,7 @@ def all_of(*checks: Check) -> Check:
 
 
 POS = gt(0)
+MF_LOAD_COEFF = between(-2.0, 2.0, "", "a plausibility bound on an MF 5.2 load-variation coefficient")
 NONNEG = ge(0)
 
 SCHEMA: dict[str, dict[str, tuple]] = {
@@ -132,6 +133,23 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "mf_B": ("float", POS, None),
         "mf_C": ("float", POS, None),
         "mf_E": ("float", lambda v: None if v <= 1.0 else f"must be <= 1 (got {v!r})", None),
+        "fz_nominal_N": ("float", POS, None),
+        "mf_pDx1": ("float", POS, None),
+        "mf_pDx2": ("float", MF_LOAD_COEFF, None),
+        "mf_pKx1": ("float", POS, None),
+        "mf_pKx2": ("float", MF_LOAD_COEFF, None),
+        "mf_pKx3": ("float", MF_LOAD_COEFF, None),
+        "mf_pTx1": ("float", POS, None),
+        "mf_pTx2": ("float", MF_LOAD_COEFF, None),
+        "mf_pTx3": ("float", MF_LOAD_COEFF, None),
+        "wet_mf_B": ("float", POS, None),
+        "wet_mf_C": ("float", gt(1.0), None),
+        "wet_mf_E": ("float", lambda v: None if v <= 1.0 else f"must be <= 1 (got {v!r})", None),
+        "wet_mu": ("float", between(0.05, 1.5, "", "tyre-road adhesion"), None),
+        "snow_mf_B": ("float", POS, None),
+        "snow_mf_C": ("float", gt(1.0), None),
+        "snow_mf_E": ("float", lambda v: None if v <= 1.0 else f"must be <= 1 (got {v!r})", None),
+        "snow_mu": ("float", between(0.05, 1.5, "", "tyre-road adhesion"), None),
     },
     "drivetrain": {
         "gear_ratio_front": ("float", POS, None),

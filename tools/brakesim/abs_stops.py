@@ -1,5 +1,6 @@
 """Emergency stops with ABS: full-pedal stops from 80 and 120 km/h
-on mu 0.85, 0.5 and 0.3 and on split mu 0.8 / 0.2, for both vehicles.
+on mu 0.85, 0.5 and 0.3 and on split mu 0.8 / 0.2, for both vehicles; the
+same on the wet and snow tyre shapes, and with the MF 5.2 tyre.
 
   tools/abs_stops.py [--sil build/host/sil] [--out build/abs_stops] [--doc docs/RESULTS.md]
 
@@ -75,6 +76,44 @@ def render(sil: str, out: Path) -> tuple[str, bool]:
             lines.append(f"| {veh} | {v0} km/h | {sp['decel_mean_mps2']:.2f} m/s^2 | {hi['decel_mean_mps2']:.2f} m/s^2 | "
                          f"{100 * ratio:.1f} %{'' if good else ' **FAIL**'} | {sp['yaw_moment_max_Nm']:.0f} Nm | "
                          f"{bound:.0f} Nm | {1000 * sp['wheel_lock_max_s']:.0f} ms |")
+    lines += ["", "### Wet and snow: the surfaces' own Magic Formula shapes (`--surface`)", "",
+              "The same full-pedal stops on the wet and snow shapes of the vehicle files' [tyre] (wet_mf_*, "
+              "snow_mf_*; MathWorks' typical coefficients after Pacejka), the dry shape above being the "
+              "default. The ABS's slip target is the dry curve's optimum (0.18); the wet curve peaks at "
+              "0.089 and gives about 93 % of its peak at 0.18, the snow curve peaks at 0.31. The rows at "
+              "the wet shape's own mu 0.82 are not within the limit (a known gap, `not met`: the ABS does "
+              "not yet find the road's peak); the others are required.", "",
+              "| vehicle | v0 | surface | mu | distance | v0^2/(2 mu g) | ratio | longest lock |",
+              "|---|---|---|---|---|---|---|---|"]
+    for veh in VEHICLES:
+        for v0 in (80, 120):
+            for surface, mu, required in (("wet", 0.82, False), ("wet", 0.5, True), ("snow", 0.3, True)):
+                s = run(sil, out, f"{veh}_{v0}_{surface}_{mu}", ["--vehicle", veh, "--v0-kmh", str(v0),
+                                                                   "--surface", surface, "--mu", str(mu)])
+                ideal = (v0 / 3.6) ** 2 / (2 * mu * G)
+                ratio = s["stop_distance_m"] / ideal
+                good = ratio <= 1.10 and s["wheel_lock_max_s"] <= 0.100
+                if required:
+                    ok &= good
+                mark = "" if good else (" **FAIL**" if required else " (not met)")
+                lines.append(f"| {veh} | {v0} km/h | {surface} | {mu} | {s['stop_distance_m']:.1f} m | {ideal:.1f} m | "
+                             f"{100 * ratio:.1f} %{mark} | {1000 * s['wheel_lock_max_s']:.0f} ms |")
+    lines += ["", "### The MF 5.2 tyre (`--tyre mf52`; not what the results rest on yet)", "",
+              "The dry stops above with MF 5.2's load sensitivity and longitudinal relaxation length ([tyre] "
+              "mf_p*, TUM FTM's passenger-car tyre file) added to the plant's tyre. Informative: the ABS and "
+              "the stability guard are calibrated on the default tyre (docs/RESULTS.md, the tyre section).", "",
+              "| vehicle | v0 | mu | distance | ratio | default tyre | longest lock |", "|---|---|---|---|---|---|---|"]
+    for veh in VEHICLES:
+        for v0 in (80, 120):
+            for mu in (0.85, 0.5, 0.3):
+                s = run(sil, out, f"{veh}_{v0}_{mu}_mf52", ["--vehicle", veh, "--v0-kmh", str(v0), "--mu", str(mu),
+                                                            "--tyre", "mf52"])
+                base = json.loads((out / f"{veh}_{v0}_{mu}.json").read_text())
+                ideal = (v0 / 3.6) ** 2 / (2 * mu * G)
+                ratio = s["stop_distance_m"] / ideal
+                over = "" if ratio <= 1.10 and s["wheel_lock_max_s"] <= 0.100 else " (over)"
+                lines.append(f"| {veh} | {v0} km/h | {mu} | {s['stop_distance_m']:.1f} m | {100 * ratio:.1f} %{over} | "
+                             f"{100 * base['stop_distance_m'] / ideal:.1f} % | {1000 * s['wheel_lock_max_s']:.0f} ms |")
     return "\n".join(lines) + "\n", ok
 
 
