@@ -81,8 +81,8 @@ static void magic_formula_with_slope(const plant_params_t *p, double b, double k
 /* plant_tyre_at_load (plant.h) under PLANT_TYRE_MF52 (plant_params.h): the
  * share of the step is vd dt / (sigma + vd dt), the relaxation's first-order
  * lag sigma dk'/dt = vd (k - k') stepped implicitly. */
-void plant_tyre_at_load(const plant_params_t *p, int model, double fz_N, double vd, double dt, double *peak_share,
-                        double *b, double *lam)
+static inline void tyre_at_load(const plant_params_t *p, int model, double fz_N, double vd, double dt,
+                                double *peak_share, double *b, double *lam)
 {
     if (model != PLANT_TYRE_MF52) {
         *peak_share = 1.0;
@@ -106,6 +106,12 @@ void plant_tyre_at_load(const plant_params_t *p, int model, double fz_N, double 
                                : p->tyre_relax_length_m * load * (1.0 + p->tyre_relax_load_slope * dfz) *
                                      exp(-p->tyre_relax_load_exp * dfz);
     *lam = sigma_m > 0.0 ? vd * dt / (sigma_m + vd * dt) : 1.0;
+}
+
+void plant_tyre_at_load(const plant_params_t *p, int model, double fz_N, double vd, double dt, double *peak_share,
+                        double *b, double *lam)
+{
+    tyre_at_load(p, model, fz_N, vd, dt, peak_share, b, lam);
 }
 
 static bool mf_memo_hit(const plant_memo_t *mo, int wheel, double k, double b)
@@ -735,7 +741,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     double b_load[PLANT_AXLES];
     double lam[PLANT_AXLES];
     for (int a = 0; a < PLANT_AXLES; a++) {
-        plant_tyre_at_load(p, pl->tyre_model, 0.5 * fz_axle[a], vd, dt, &peak_share[a], &b_load[a], &lam[a]);
+        tyre_at_load(p, pl->tyre_model, 0.5 * fz_axle[a], vd, dt, &peak_share[a], &b_load[a], &lam[a]);
     }
     for (int i = 0; i < PLANT_WHEELS; i++) {
         int a = axle_of(i);
@@ -798,9 +804,10 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         /* the patch force's work on the slip speed: the tyre's slip loss and
          * the change of its carcass's elastic energy (the relaxation's) */
         e->tyre_slip_J += pl->fx_N[i] * (r * w_mid[i] - v_mid) * dt;
-        const int a = axle_of(i);
-        const double k_end = (pl->w_radps[i] * r - v_new) / vd;
-        pl->slip_tyre[i] = lam[a] == 1.0 ? k_end : pl->slip_tyre[i] + lam[a] * (k_end - pl->slip_tyre[i]);
+        if (pl->tyre_model == PLANT_TYRE_MF52) {
+            const double k_end = (pl->w_radps[i] * r - v_new) / vd;
+            pl->slip_tyre[i] += lam[axle_of(i)] * (k_end - pl->slip_tyre[i]);
+        }
     }
     const double w_patch = fx_sum * v_mid * dt;
     e->patch_braking_J += positive_part(-w_patch);

@@ -190,8 +190,8 @@ typedef struct {
     double w_radps[PLANT_WHEELS];
     double slip[PLANT_WHEELS];           /* (w r - v) / max(|v|, floor) */
     int tyre_model;                      /* PLANT_TYRE_MAGIC or PLANT_TYRE_MF52 (plant_set_tyre_model) */
-    double slip_tyre[PLANT_WHEELS];      /* the transient slip the tyre force follows: lags slip over the
-                                          * relaxation length (plant_params.h); = slip without one */
+    double slip_tyre[PLANT_WHEELS];      /* PLANT_TYRE_MF52: the transient slip the tyre force follows,
+                                          * lagging slip over the relaxation length (plant_params.h) */
     double fx_N[PLANT_WHEELS];           /* tyre force on the body, + forward */
     double fz_N[PLANT_WHEELS];
     double brake_torque_Nm[PLANT_WHEELS];/* friction torque actually applied, + opposes forward */
