@@ -102,10 +102,10 @@ static int32_t regen_of_mNm(int32_t torque_mNm)
 }
 
 /* The regen tyre force (mN) a reported shaft torque gives (regen < 0). */
-static int32_t reported_regen_mN(const brake_calib_t *calib, int32_t torque_mNm, int32_t ratio_milli)
+static int32_t reported_regen_mN(const brake_calib_t *calib, int32_t torque_mNm, int axle)
 {
     const int32_t regen_mNm = regen_of_mNm(torque_mNm);
-    return fxp_sat_i32((int64_t)limit_force_from_torque_N(calib, regen_mNm, ratio_milli) * APPLIED_MN_PER_N);
+    return fxp_sat_i32((int64_t)limit_force_from_torque_N(calib, regen_mNm, axle) * APPLIED_MN_PER_N);
 }
 
 void applied_measure(const brake_calib_t *calib, applied_state_t *a, const brake_inputs_t *in,
@@ -115,7 +115,7 @@ void applied_measure(const brake_calib_t *calib, applied_state_t *a, const brake
     if (!in->motor_fault_front && (lost & BRAKE_LOST_INV_FRONT) == 0u &&
         in->motor_torque_actual_front_mNm != BRAKE_TORQUE_UNKNOWN_mNm) {
         a->motor_front_mN = fxp_min_i32(a->motor_front_mN, reported_regen_mN(calib, in->motor_torque_actual_front_mNm,
-                                                                             calib->gear_ratio_front_milli));
+                                                                             LIMIT_AXLE_FRONT));
     }
     a->rear_not_following = false;
     const int32_t prev_mNm = a->rear_request_model_prev_mNm;
@@ -131,7 +131,7 @@ void applied_measure(const brake_calib_t *calib, applied_state_t *a, const brake
         const int64_t allowed_mNm = (int64_t)model_regen_mNm + tol_mNm;
         a->rear_not_following = rep_mNm > allowed_mNm;
         a->motor_rear_mN = fxp_max_i32(a->motor_rear_mN, reported_regen_mN(calib, in->motor_torque_actual_rear_mNm,
-                                                                           calib->gear_ratio_rear_milli));
+                                                                           LIMIT_AXLE_REAR));
     }
 }
 
@@ -184,12 +184,11 @@ bool applied_trim_rear_regen(const brake_calib_t *calib, const applied_state_t *
     } else {
         cut_N = fxp_sat_i32(((int64_t)excess_N * FXP_Q15_ONE + alpha_q15 - 1) / alpha_q15);
     }
-    const int32_t ratio_r = calib->gear_ratio_rear_milli;
     /* A rear that is not following does not come down with a smaller
      * request: its whole request goes. */
     const int32_t keep_N = a->rear_not_following ? 0 : fxp_max_i32(t->reg_rear_N - cut_N, 0);
-    t->reg_rear_mNm = fxp_min_i32(limit_torque_from_force_mNm(calib, keep_N, ratio_r), t->reg_rear_mNm);
-    t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, ratio_r);
+    t->reg_rear_mNm = fxp_min_i32(limit_torque_from_force_mNm(calib, keep_N, LIMIT_AXLE_REAR), t->reg_rear_mNm);
+    t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, LIMIT_AXLE_REAR);
     return true;
 }
 

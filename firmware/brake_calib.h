@@ -65,7 +65,7 @@
  * count); the generator reads both values from this header. The CRC-32
  * over the header and the rest is the struct's last member (crc32). */
 #define CALIB_MAGIC 0x4C414342u       /* "BCAL" as little-endian bytes */
-#define CALIB_LAYOUT_VERSION 1u
+#define CALIB_LAYOUT_VERSION 2u
 
 typedef struct {
     uint32_t magic;                 /* CALIB_MAGIC */
@@ -83,6 +83,8 @@ typedef struct {
     int32_t gear_ratio_front_milli; /* motor rev per wheel rev, x1000 */
     int32_t gear_ratio_rear_milli;
     uint16_t gear_eff_q15;          /* gear + differential efficiency; wheel torque = motor torque x ratio / eff in regen */
+    uint16_t regen_eff_front_q15;   /* the front path's in regen: its gear, and a CVT at the ratio it brakes at
+                                     * (gear_eff when there is none); the rear's is gear_eff_q15 (limit.h) */
 
     /* Curve I: ideal front share of the total braking force versus z */
     uint16_t curve_i_z_q15[CALIB_CURVE_I_POINTS];           /* strictly increasing */

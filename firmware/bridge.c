@@ -21,13 +21,12 @@ void bridge_apply(const brake_calib_t *calib, const brake_inputs_t *in, const ab
     if ((!off_f && !off_r) || t->mode == BRAKE_MODE_EMERGENCY || t->abs_active_mask != 0u) {
         return;
     }
-    const int32_t ratio_f = calib->gear_ratio_front_milli;
-    const int32_t ratio_r = calib->gear_ratio_rear_milli;
     const int32_t gap_N = fxp_max_i32(t->dem.force_N - hyd_model_N(calib, abs->p_est_kPa), 0);
     const int32_t prev_f_mNm = off_f ? t->prev_front_mNm : 0;
     const int32_t prev_r_mNm = off_r ? t->prev_rear_mNm : 0;
     const int32_t prev_N =
-        limit_force_from_torque_N(calib, prev_f_mNm, ratio_f) + limit_force_from_torque_N(calib, prev_r_mNm, ratio_r);
+        limit_force_from_torque_N(calib, prev_f_mNm, LIMIT_AXLE_FRONT) +
+        limit_force_from_torque_N(calib, prev_r_mNm, LIMIT_AXLE_REAR);
     /* The hydraulics are asked in whole kPa: a gap within one kPa of both
      * circuits' force is theirs to round, not the motors' to bridge (else a
      * newton of regen stays on for the rest of the stop). */
@@ -41,8 +40,8 @@ void bridge_apply(const brake_calib_t *calib, const brake_inputs_t *in, const ab
     const int32_t k_q15 = (gap_N >= prev_N) ? FXP_Q15_ONE : fxp_muldiv_round_sat(gap_N, FXP_Q15_ONE, prev_N);
     t->reg_front_mNm = fxp_max_i32(t->reg_front_mNm, fxp_q15_mul_floor_pos(prev_f_mNm, k_q15));
     t->reg_rear_mNm = fxp_max_i32(t->reg_rear_mNm, fxp_q15_mul_floor_pos(prev_r_mNm, k_q15));
-    t->reg_front_N = limit_force_from_torque_N(calib, t->reg_front_mNm, ratio_f);
-    t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, ratio_r);
+    t->reg_front_N = limit_force_from_torque_N(calib, t->reg_front_mNm, LIMIT_AXLE_FRONT);
+    t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, LIMIT_AXLE_REAR);
     /* The bridge is regen of an earlier split: never let it put the rear
      * above the guard at this tick's strength (as the trim), judged at the
      * strength of the total with the bridge (the stricter: a cut only

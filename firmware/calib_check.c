@@ -129,6 +129,9 @@ static uint32_t calib_first_bad(const brake_calib_t *c)
     if (c->gear_eff_q15 == 0u || c->gear_eff_q15 > FXP_Q15_ONE) {
         return CALIB_AT(gear_eff_q15);
     }
+    if (c->regen_eff_front_q15 == 0u || c->regen_eff_front_q15 > c->gear_eff_q15) {
+        return CALIB_AT(regen_eff_front_q15); /* a CVT only adds losses to the gear's */
+    }
     if (c->regen_chain_eff_q15 == 0u || c->regen_chain_eff_q15 > FXP_Q15_ONE) {
         return CALIB_AT(regen_chain_eff_q15);
     }

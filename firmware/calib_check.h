@@ -62,7 +62,7 @@ uint8_t calib_check_image(const brake_calib_t *calib);
 
 /* Bytes of the calibration one calib_check_scan_step covers: 128 bytes cost
  * about 1 500 Cortex-M4 instructions (11 a byte, beside the step's 20 000
- * budget) and cover the 856-byte image in 7 ticks (35 ms at 5 ms ticks). A
+ * budget) and cover the 860-byte image in 7 ticks (35 ms at 5 ms ticks). A
  * byte that changes just after the scan passed it is found at the end of the
  * next pass, at most 13 ticks (65 ms) later: with the safe state in the next
  * tick that is within the 100 ms a change of deceleration may take. */

@@ -88,9 +88,8 @@ bool guard_trim_rear_regen(const brake_calib_t *calib, brake_tick_t *t, int32_t 
     if (excess_N <= 0) {
         return false;
     }
-    const int32_t ratio_r = calib->gear_ratio_rear_milli;
     const int32_t keep_N = fxp_max_i32(t->reg_rear_N - excess_N, 0);
-    t->reg_rear_mNm = fxp_min_i32(limit_torque_from_force_mNm(calib, keep_N, ratio_r), t->reg_rear_mNm);
-    t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, ratio_r);
+    t->reg_rear_mNm = fxp_min_i32(limit_torque_from_force_mNm(calib, keep_N, LIMIT_AXLE_REAR), t->reg_rear_mNm);
+    t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, LIMIT_AXLE_REAR);
     return true;
 }

@@ -49,8 +49,8 @@ int32_t hyd_lead_N(const brake_calib_t *calib, hyd_state_t *h, uint8_t mode, int
     if (regen_drop_N > 0) {
         /* the slew's force per tick, only when there is a drop to judge */
         const int32_t slew_mNm = limit_slew_torque_mNm(calib, 0, INT32_MAX, dt_us);
-        const int32_t ramp_max_N = limit_force_from_torque_N(calib, slew_mNm, calib->gear_ratio_front_milli) +
-                                   limit_force_from_torque_N(calib, slew_mNm, calib->gear_ratio_rear_milli);
+        const int32_t ramp_max_N = limit_force_from_torque_N(calib, slew_mNm, LIMIT_AXLE_FRONT) +
+                                   limit_force_from_torque_N(calib, slew_mNm, LIMIT_AXLE_REAR);
         ramp = regen_drop_N <= HYD_LEAD_RAMP_SLEW_MULT * ramp_max_N;
     }
     const int64_t x_mN = ramp ? (int64_t)regen_drop_N * HYD_MN_PER_N : 0;
@@ -171,8 +171,8 @@ static void brake_force_distribution(const brake_calib_t *c, const hyd_state_t *
 
 void hyd_step(const brake_calib_t *calib, hyd_state_t *h, const applied_state_t *applied, brake_tick_t *t)
 {
-    const int32_t regen_prev_N = limit_force_from_torque_N(calib, t->prev_front_mNm, calib->gear_ratio_front_milli) +
-                                 limit_force_from_torque_N(calib, t->prev_rear_mNm, calib->gear_ratio_rear_milli);
+    const int32_t regen_prev_N = limit_force_from_torque_N(calib, t->prev_front_mNm, LIMIT_AXLE_FRONT) +
+                                 limit_force_from_torque_N(calib, t->prev_rear_mNm, LIMIT_AXLE_REAR);
     /* Only regen the demand still asks for needs the hydraulics' lead: a
      * regen drop that follows a falling demand (a released pedal) is not
      * taken over. */

@@ -65,24 +65,34 @@ int32_t limit_battery_power_W(int32_t bms_charge_power_limit_W,
     return fxp_sat_i32((p_bms < p_vi) ? p_bms : p_vi);
 }
 
-int32_t limit_force_from_torque_N(const brake_calib_t *calib, int32_t torque_mNm,
-                                   int32_t gear_ratio_milli)
+/* The axle's gear ratio and its path's regen efficiency. */
+static int64_t axle_ratio_milli(const brake_calib_t *calib, int axle)
+{
+    return fxp_clamp_i32(axle == LIMIT_AXLE_FRONT ? calib->gear_ratio_front_milli : calib->gear_ratio_rear_milli, 0,
+                         LIMIT_RATIO_MAX_milli);
+}
+
+static int64_t axle_eff_q15(const brake_calib_t *calib, int axle)
+{
+    return axle == LIMIT_AXLE_FRONT ? (int64_t)calib->regen_eff_front_q15 : (int64_t)calib->gear_eff_q15;
+}
+
+int32_t limit_force_from_torque_N(const brake_calib_t *calib, int32_t torque_mNm, int axle)
 {
     const int64_t t = clamp_mag(torque_mNm, LIMIT_TORQUE_MAX_mNm);
-    const int64_t ratio = fxp_clamp_i32(gear_ratio_milli, 0, LIMIT_RATIO_MAX_milli);
+    const int64_t ratio = axle_ratio_milli(calib, axle);
     const int64_t r = fxp_clamp_i32(calib->wheel_radius_um, 0, LIMIT_RADIUS_MAX_um);
-    const int64_t eff = calib->gear_eff_q15;
+    const int64_t eff = axle_eff_q15(calib, axle);
     /* |num| <= 1e7 * 1e5 * 2^15 < 2^55 */
     return fxp_div64_round_sat(t * ratio * FXP_Q15_ONE, eff * r);
 }
 
-int32_t limit_torque_from_force_mNm(const brake_calib_t *calib, int32_t force_N,
-                                     int32_t gear_ratio_milli)
+int32_t limit_torque_from_force_mNm(const brake_calib_t *calib, int32_t force_N, int axle)
 {
     const int64_t f = clamp_mag(force_N, LIMIT_FORCE_MAX_N);
-    const int64_t ratio = fxp_clamp_i32(gear_ratio_milli, 0, LIMIT_RATIO_MAX_milli);
+    const int64_t ratio = axle_ratio_milli(calib, axle);
     const int64_t r = fxp_clamp_i32(calib->wheel_radius_um, 0, LIMIT_RADIUS_MAX_um);
-    const int64_t eff = calib->gear_eff_q15;
+    const int64_t eff = axle_eff_q15(calib, axle);
     /* |num| <= 1e6 * 2e6 * 2^16 < 2^57 */
     return fxp_div64_round_sat(f * r * eff, (int64_t)FXP_Q15_ONE * ratio);
 }
@@ -146,8 +156,8 @@ int limit_regen(const brake_calib_t *calib, int32_t speed_front_rpm, int32_t spe
 
     out->torque_front_mNm = tf;
     out->torque_rear_mNm = tr;
-    out->force_front_N = limit_force_from_torque_N(calib, tf, calib->gear_ratio_front_milli);
-    out->force_rear_N = limit_force_from_torque_N(calib, tr, calib->gear_ratio_rear_milli);
+    out->force_front_N = limit_force_from_torque_N(calib, tf, LIMIT_AXLE_FRONT);
+    out->force_rear_N = limit_force_from_torque_N(calib, tr, LIMIT_AXLE_REAR);
     return BRAKE_OK;
 }
 

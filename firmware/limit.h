@@ -70,17 +70,22 @@ int32_t limit_shaft_power_W(int32_t torque_mNm, int32_t speed_rpm);
 int32_t limit_battery_power_W(int32_t bms_charge_power_limit_W,
                                int32_t bms_pack_voltage_mV, int32_t bms_charge_current_limit_mA);
 
-/* Tyre force for a regen motor torque: F_N = T * ratio / (eff * r), i.e.
- * T_mNm * ratio_milli * 32768 / (eff_q15 * r_um); |T| clamped to
- * LIMIT_TORQUE_MAX_mNm so the 64-bit product cannot overflow; rounded. */
-int32_t limit_force_from_torque_N(const brake_calib_t *calib, int32_t torque_mNm,
-                                   int32_t gear_ratio_milli);
+/* Axles of limit_force_from_torque_N and limit_torque_from_force_mNm. */
+#define LIMIT_AXLE_FRONT 0
+#define LIMIT_AXLE_REAR 1
 
-/* Motor torque for a regen tyre force: T = F * r * eff / ratio, i.e.
- * F_N * r_um * eff_q15 / (32768 * ratio_milli); |F| clamped to
+/* Tyre force for a regen motor torque of axle (LIMIT_AXLE_*): F_N = T *
+ * ratio / (eff * r), i.e. T_mNm * ratio_milli * 32768 / (eff_q15 * r_um),
+ * with the axle's gear ratio and its path's regen efficiency
+ * (calib->regen_eff_front_q15 at the front, gear_eff_q15 at the rear); |T|
+ * clamped to LIMIT_TORQUE_MAX_mNm so the 64-bit product cannot overflow;
+ * rounded. */
+int32_t limit_force_from_torque_N(const brake_calib_t *calib, int32_t torque_mNm, int axle);
+
+/* Motor torque of axle for a regen tyre force: T = F * r * eff / ratio,
+ * i.e. F_N * r_um * eff_q15 / (32768 * ratio_milli); |F| clamped to
  * LIMIT_FORCE_MAX_N so the 64-bit product cannot overflow; rounded. */
-int32_t limit_torque_from_force_mNm(const brake_calib_t *calib, int32_t force_N,
-                                     int32_t gear_ratio_milli);
+int32_t limit_torque_from_force_mNm(const brake_calib_t *calib, int32_t force_N, int axle);
 
 /* Available regen per axle this tick. Per motor: min(envelope(|rpm|),
  * inverter's reported availability) times the fade, 0 on a fault. Then if

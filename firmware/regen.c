@@ -36,12 +36,12 @@ static int32_t rampout_decel_mmps2(const brake_tick_t *t)
 
 /* One axle's availability capped at what its slew can still ramp out. */
 static void cap_rampout(const brake_calib_t *calib, int32_t k_ms_mmps2_per_rpm, int32_t speed_rpm, int32_t decel_mmps2,
-                        int32_t ratio_milli, int32_t *torque_mNm, int32_t *force_N, uint32_t *flags)
+                        int axle, int32_t *torque_mNm, int32_t *force_N, uint32_t *flags)
 {
     const int32_t cap_mNm = limit_rampout_cap_mNm(calib, k_ms_mmps2_per_rpm, speed_rpm, decel_mmps2);
     if (cap_mNm < *torque_mNm) {
         *torque_mNm = cap_mNm;
-        *force_N = limit_force_from_torque_N(calib, cap_mNm, ratio_milli);
+        *force_N = limit_force_from_torque_N(calib, cap_mNm, axle);
         *flags |= LIMIT_FLAG_SPEED_FADE;
     }
 }
@@ -56,9 +56,9 @@ void regen_available(const brake_calib_t *calib, const regen_state_t *r, const b
     /* The slew ramps regen out before the cut-off drops it: the hydraulics
      * take it over at the rate they are built for, not in one tick. */
     const int32_t decel_mmps2 = rampout_decel_mmps2(t);
-    cap_rampout(calib, r->rampout_front_ms_mmps2_per_rpm, in->motor_speed_front_rpm, decel_mmps2, calib->gear_ratio_front_milli,
+    cap_rampout(calib, r->rampout_front_ms_mmps2_per_rpm, in->motor_speed_front_rpm, decel_mmps2, LIMIT_AXLE_FRONT,
                 &t->lim.torque_front_mNm, &t->lim.force_front_N, &t->lim.flags);
-    cap_rampout(calib, r->rampout_rear_ms_mmps2_per_rpm, in->motor_speed_rear_rpm, decel_mmps2, calib->gear_ratio_rear_milli,
+    cap_rampout(calib, r->rampout_rear_ms_mmps2_per_rpm, in->motor_speed_rear_rpm, decel_mmps2, LIMIT_AXLE_REAR,
                 &t->lim.torque_rear_mNm, &t->lim.force_rear_N, &t->lim.flags);
     /* So does a wheel under slip control, at once (the motor would work
      * against the valves through the differential); the hydraulic make-up
@@ -95,8 +95,8 @@ static void follow_demand(const brake_calib_t *calib, const regen_state_t *r, co
         return;
     }
     const int32_t rise_front_N = (int32_t)(((int64_t)rise_N * wf) / (wf + wr));
-    *up_front_mNm += limit_torque_from_force_mNm(calib, rise_front_N, calib->gear_ratio_front_milli);
-    *up_rear_mNm += limit_torque_from_force_mNm(calib, rise_N - rise_front_N, calib->gear_ratio_rear_milli);
+    *up_front_mNm += limit_torque_from_force_mNm(calib, rise_front_N, LIMIT_AXLE_FRONT);
+    *up_rear_mNm += limit_torque_from_force_mNm(calib, rise_N - rise_front_N, LIMIT_AXLE_REAR);
 }
 
 void regen_slew(const brake_calib_t *calib, const regen_state_t *r, brake_tick_t *t)
@@ -124,8 +124,8 @@ void regen_slew(const brake_calib_t *calib, const regen_state_t *r, brake_tick_t
         t->reg_rear_mNm =
             fxp_min_i32(slew_up_down(r->rear_mNm, t->target_rear_mNm, up_rear_mNm, step_mNm), t->lim.torque_rear_mNm);
     }
-    t->reg_front_N = limit_force_from_torque_N(calib, t->reg_front_mNm, calib->gear_ratio_front_milli);
-    t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, calib->gear_ratio_rear_milli);
+    t->reg_front_N = limit_force_from_torque_N(calib, t->reg_front_mNm, LIMIT_AXLE_FRONT);
+    t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, LIMIT_AXLE_REAR);
     /* The ramp down is for the hydraulics to take over; regen the driver no
      * longer asks for at all (a released pedal) only over-brakes: never more
      * than the demand, both axles cut by one factor (a lower strength moves
@@ -136,8 +136,8 @@ void regen_slew(const brake_calib_t *calib, const regen_state_t *r, brake_tick_t
         const int32_t k_q15 = fxp_muldiv_round_sat(dem_N, FXP_Q15_ONE, reg_N);
         t->reg_front_mNm = fxp_q15_mul_floor_pos(t->reg_front_mNm, k_q15);
         t->reg_rear_mNm = fxp_q15_mul_floor_pos(t->reg_rear_mNm, k_q15);
-        t->reg_front_N = limit_force_from_torque_N(calib, t->reg_front_mNm, calib->gear_ratio_front_milli);
-        t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, calib->gear_ratio_rear_milli);
+        t->reg_front_N = limit_force_from_torque_N(calib, t->reg_front_mNm, LIMIT_AXLE_FRONT);
+        t->reg_rear_N = limit_force_from_torque_N(calib, t->reg_rear_mNm, LIMIT_AXLE_REAR);
     }
 }
 

@@ -264,10 +264,10 @@ void strategy_tick(const brake_calib_t *calib, brake_tick_t *t)
                                     t->lim.force_rear_N, t->rear_curve_i, &plan);
         t->hyd_rear_share_q15 = plan.hyd_rear_share_q15;
         t->target_front_mNm = fxp_min_i32(
-            limit_torque_from_force_mNm(calib, plan.split.reg_front_N, calib->gear_ratio_front_milli),
+            limit_torque_from_force_mNm(calib, plan.split.reg_front_N, LIMIT_AXLE_FRONT),
             t->lim.torque_front_mNm);
         t->target_rear_mNm = fxp_min_i32(
-            limit_torque_from_force_mNm(calib, plan.split.reg_rear_N, calib->gear_ratio_rear_milli),
+            limit_torque_from_force_mNm(calib, plan.split.reg_rear_N, LIMIT_AXLE_REAR),
             t->lim.torque_rear_mNm);
     }
 }

@@ -1109,6 +1109,14 @@ double plant_inverter_current_A(const plant_params_t *p, double p_e_W, double v_
     return inverter_current_A(p, p_e_W, v_V);
 }
 
+double plant_path_factor(const plant_params_t *p, int axle, double torque_Nm, bool motoring)
+{
+    if (axle == PLANT_AXLE_FRONT && p->cvt_ratio > 0.0) {
+        return front_path_factor(p, cvt_efficiency(p), torque_Nm, motoring);
+    }
+    return motoring ? p->gear_eff : 1.0 / p->gear_eff;
+}
+
 double plant_regen_torque_for_wheel_Nm(const plant_params_t *p, int axle, double wheel_torque_Nm)
 {
     const double tw = fabs(wheel_torque_Nm);

@@ -316,6 +316,11 @@ double plant_inverter_current_A(const plant_params_t *p, double p_e_W, double v_
  * with wheel_torque_Nm, through the gear (and the front CVT at cvt_ratio). */
 double plant_regen_torque_for_wheel_Nm(const plant_params_t *p, int axle, double wheel_torque_Nm);
 
+/* Wheel-side torque over motor torque x ratio of axle's path for a motor
+ * torque torque_Nm, motoring or in regen: the gear's efficiency, and at a
+ * CVT front its efficiency and drag (the plant's own model of the path). */
+double plant_path_factor(const plant_params_t *p, int axle, double torque_Nm, bool motoring);
+
 /* Energy balance residual (J): initial KE + chemical out - chemical in -
  * every loss - grade potential - current KE. Ideally 0. */
 double plant_energy_residual_J(const plant_t *pl);

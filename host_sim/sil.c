@@ -450,8 +450,8 @@ static int check_config(const sil_config_t *c, char *err, size_t n)
 }
 
 /* Tyre force (N, + braking) the actuator requests ask for, with the plant's
- * own gear efficiency and hydraulic gains: the independent view of what the
- * controller commanded. */
+ * own path efficiencies (the gear's, and a CVT front's with its drag) and
+ * hydraulic gains: the independent view of what the controller commanded. */
 static void commanded_forces(const plant_t *pl, const brake_outputs_t *out, double *front_N, double *rear_N)
 {
     const plant_params_t *p = pl->p;
@@ -459,7 +459,7 @@ static void commanded_forces(const plant_t *pl, const brake_outputs_t *out, doub
     double ratio[PLANT_AXLES] = {p->gear_ratio_front, p->gear_ratio_rear};
     double f[PLANT_AXLES];
     for (int a = 0; a < PLANT_AXLES; a++) {
-        double factor = t_req[a] * pl->motor_speed_radps[a] >= 0.0 ? p->gear_eff : 1.0 / p->gear_eff;
+        const double factor = plant_path_factor(p, a, t_req[a], t_req[a] * pl->motor_speed_radps[a] >= 0.0);
         f[a] = -t_req[a] * ratio[a] * factor / p->wheel_radius_m;
     }
     double p_front = out->hyd_pressure_front_kPa;

@@ -19,6 +19,7 @@ static const brake_calib_t fixture = {
     .gear_ratio_front_milli = CALIB_FIXTURE_RATIO_milli,
     .gear_ratio_rear_milli = CALIB_FIXTURE_RATIO_milli,
     .gear_eff_q15 = CALIB_FIXTURE_GEAR_EFF_q15,
+    .regen_eff_front_q15 = CALIB_FIXTURE_GEAR_EFF_q15, /* no CVT (tables/ma2020.toml) */
     .curve_i_z_q15 = {0, 1638, 3277, 4915, 6554, 8192, 9830, 11469, 13107, 14746, 16384,
                       18022, 19661, 21299, 22938, 24576, 26214, 27853, 29491, 31130, 32768},
     .curve_i_front_share_q15 = {16384, 16753, 17121, 17490, 17859, 18227, 18596,
@@ -56,7 +57,7 @@ static const brake_calib_t fixture = {
     .hyd_lag_comp_us = 30000u,
     .demand_hold_us = 100000u,
     .abs_slip_target_q15 = 5905u,  /* 0.180: optimum of mf_B 10, mf_C 1.9, mf_E 0.97 */
-    .r13h_z_end_q15 = 4588u,       /* 0.14 (tables/ma2020.toml) */
+    .r13h_z_end_q15 = 4751u,       /* 0.145 (tables/ma2020.toml) */
     .stab_slip_margin_q15 = 492u,  /* 0.015 (tables/ma2020.toml) */
     .stab_slip_low_mu_q15 = 951u,  /* 0.029: mf_B 10, mf_C 1.9, mf_E 0.97 at half its peak */
     .abs_slip_on_q15 = 6554u,      /* 0.20 */

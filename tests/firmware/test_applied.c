@@ -78,8 +78,8 @@ static brake_tick_t handover_tick(void)
     t.mode = BRAKE_MODE_NORMAL;
     t.dem.z_q15 = 3277;
     t.dem.force_N = 1850;
-    t.reg_rear_mNm = limit_torque_from_force_mNm(&cal, 850, cal.gear_ratio_rear_milli);
-    t.reg_rear_N = limit_force_from_torque_N(&cal, t.reg_rear_mNm, cal.gear_ratio_rear_milli);
+    t.reg_rear_mNm = limit_torque_from_force_mNm(&cal, 850, LIMIT_AXLE_REAR);
+    t.reg_rear_N = limit_force_from_torque_N(&cal, t.reg_rear_mNm, LIMIT_AXLE_REAR);
     t.p_front_kPa = 800;
     t.p_rear_kPa = 800;
     return t;
@@ -93,8 +93,8 @@ static void test_applied_measure_front_lower_rear_higher_taken(void)
     a.motor_front_mN = 1000000;
     a.motor_rear_mN = 500000;
     brake_inputs_t in = {0};
-    const int32_t t_front_mNm = limit_torque_from_force_mNm(&cal, 600, cal.gear_ratio_front_milli);
-    const int32_t t_rear_mNm = limit_torque_from_force_mNm(&cal, 800, cal.gear_ratio_rear_milli);
+    const int32_t t_front_mNm = limit_torque_from_force_mNm(&cal, 600, LIMIT_AXLE_FRONT);
+    const int32_t t_rear_mNm = limit_torque_from_force_mNm(&cal, 800, LIMIT_AXLE_REAR);
     in.motor_torque_actual_front_mNm = -t_front_mNm;
     in.motor_torque_actual_rear_mNm = -t_rear_mNm;
     applied_measure(&cal, &a, &in, ANY_REAR_MODEL_mNm);
@@ -125,7 +125,7 @@ static void test_applied_trim_rear_regen_handover_cuts_to_guard(void)
                                          guard_z_of_force_q15(&cal, before.front_N + before.rear_N), false) > 0);
     TEST_ASSERT_TRUE(applied_trim_rear_regen(&cal, &a, &kc, &t));
     TEST_ASSERT_TRUE(t.reg_rear_N < 850 && t.reg_rear_N >= 0);
-    TEST_ASSERT_EQUAL_INT32(t.reg_rear_N, limit_force_from_torque_N(&cal, t.reg_rear_mNm, cal.gear_ratio_rear_milli));
+    TEST_ASSERT_EQUAL_INT32(t.reg_rear_N, limit_force_from_torque_N(&cal, t.reg_rear_mNm, LIMIT_AXLE_REAR));
     const applied_forces_t after = applied_predict(&cal, &a, &kc, &t);
     TEST_ASSERT_EQUAL_INT32(0, guard_rear_excess_N(&cal, after.front_N, after.rear_N, t.dem.z_q15,
                                                    guard_z_of_force_q15(&cal, after.front_N + after.rear_N), false));
@@ -174,7 +174,7 @@ static void test_hyd_step_with_observer_handover_rear_regen_made_up(void)
     brake_tick_t t0 = handover_tick();
     t0.p_front_kPa = 0;
     t0.p_rear_kPa = 0;
-    t0.prev_front_mNm = limit_torque_from_force_mNm(&cal, 1000, cal.gear_ratio_front_milli);
+    t0.prev_front_mNm = limit_torque_from_force_mNm(&cal, 1000, LIMIT_AXLE_FRONT);
     t0.prev_rear_mNm = t0.reg_rear_mNm;
     t0.hyd_rear_share_q15 = 8192;
     brake_tick_t t1 = t0;

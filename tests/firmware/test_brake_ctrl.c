@@ -232,7 +232,7 @@ static void test_brake_ctrl_step_low_z_at_speed_settles_to_pure_regen(void)
     TEST_ASSERT_EQUAL_INT32(0, out.force_hyd_front_N + out.force_hyd_rear_N);
     TEST_ASSERT_EQUAL_INT32(0, out.hyd_pressure_front_kPa);
     TEST_ASSERT_EQUAL_INT32(0, out.hyd_pressure_rear_kPa);
-    TEST_ASSERT_EQUAL_INT32(-limit_torque_from_force_mNm(&cal, 713, CALIB_FIXTURE_RATIO_milli),
+    TEST_ASSERT_EQUAL_INT32(-limit_torque_from_force_mNm(&cal, 713, LIMIT_AXLE_FRONT),
                             out.motor_torque_front_mNm);
     TEST_ASSERT_TRUE(out.motor_torque_rear_mNm < 0);
     TEST_ASSERT_EQUAL_INT32(17121, out.curve_i_front_share_q15);
@@ -260,7 +260,7 @@ static void test_brake_ctrl_step_first_tick_regen_follows_demand_no_hydraulics(v
      * (713 N of z 0.1's 1363 N); the rear waits for the front's motor lag
      * (the applied-force trim), the hydraulics make that up at their apply
      * ramp. */
-    TEST_ASSERT_EQUAL_INT32(-limit_torque_from_force_mNm(&cal, 713, CALIB_FIXTURE_RATIO_milli),
+    TEST_ASSERT_EQUAL_INT32(-limit_torque_from_force_mNm(&cal, 713, LIMIT_AXLE_FRONT),
                             out.motor_torque_front_mNm);
     assert_not_above_curve_i(&out);
     run_ticks(3);

@@ -37,7 +37,7 @@ static void test_bridge_apply_no_pressure_yet_keeps_last_torque(void)
     brake_tick_t t = cut_tick();
     bridge_apply(&cal, &in, &abs_st, &t);
     TEST_ASSERT_EQUAL_INT32(50000, t.reg_front_mNm);
-    TEST_ASSERT_EQUAL_INT32(limit_force_from_torque_N(&cal, 50000, cal.gear_ratio_front_milli), t.reg_front_N);
+    TEST_ASSERT_EQUAL_INT32(limit_force_from_torque_N(&cal, 50000, LIMIT_AXLE_FRONT), t.reg_front_N);
     TEST_ASSERT_EQUAL_INT32(0, t.reg_rear_mNm);
 }
 

@@ -105,8 +105,8 @@ static brake_tick_t tick_with_rear_regen(int32_t reg_rear_N)
     brake_tick_t t = {0};
     t.hyd_front_N = 1000;
     t.hyd_rear_N = 500;
-    t.reg_rear_mNm = limit_torque_from_force_mNm(&cal, reg_rear_N, cal.gear_ratio_rear_milli);
-    t.reg_rear_N = limit_force_from_torque_N(&cal, t.reg_rear_mNm, cal.gear_ratio_rear_milli);
+    t.reg_rear_mNm = limit_torque_from_force_mNm(&cal, reg_rear_N, LIMIT_AXLE_REAR);
+    t.reg_rear_N = limit_force_from_torque_N(&cal, t.reg_rear_mNm, LIMIT_AXLE_REAR);
     return t;
 }
 
@@ -116,7 +116,7 @@ static void test_guard_trim_rear_regen_above_cuts_to_limit(void)
     TEST_ASSERT_TRUE(guard_trim_rear_regen(&cal, &t, 0));
     TEST_ASSERT_TRUE(brake_tick_rear_N(&t) <= guard_rear_max_N(&cal, brake_tick_front_N(&t), 0, 0, false));
     TEST_ASSERT_TRUE(t.reg_rear_N >= 450);
-    TEST_ASSERT_EQUAL_INT32(limit_force_from_torque_N(&cal, t.reg_rear_mNm, cal.gear_ratio_rear_milli), t.reg_rear_N);
+    TEST_ASSERT_EQUAL_INT32(limit_force_from_torque_N(&cal, t.reg_rear_mNm, LIMIT_AXLE_REAR), t.reg_rear_N);
 }
 
 static void test_guard_trim_rear_regen_below_limit_leaves_regen(void)

@@ -51,32 +51,47 @@ static void test_limit_force_from_torque_N_peak_torque_hand_value(void)
 {
     /* 95.5 Nm * 5.46 / (0.97 * 0.280 m): 95500 * 5460 * 32768 / (31785 *
      * 280000) = 1919.84 -> 1920 N */
-    TEST_ASSERT_EQUAL_INT32(1920, limit_force_from_torque_N(&cal, 95500, 5460));
+    TEST_ASSERT_EQUAL_INT32(1920, limit_force_from_torque_N(&cal, 95500, LIMIT_AXLE_FRONT));
     /* 10 Nm -> 201.03 -> 201 N; sign kept */
-    TEST_ASSERT_EQUAL_INT32(201, limit_force_from_torque_N(&cal, 10000, 5460));
-    TEST_ASSERT_EQUAL_INT32(-201, limit_force_from_torque_N(&cal, -10000, 5460));
-    TEST_ASSERT_EQUAL_INT32(0, limit_force_from_torque_N(&cal, 0, 5460));
+    TEST_ASSERT_EQUAL_INT32(201, limit_force_from_torque_N(&cal, 10000, LIMIT_AXLE_REAR));
+    TEST_ASSERT_EQUAL_INT32(-201, limit_force_from_torque_N(&cal, -10000, LIMIT_AXLE_REAR));
+    TEST_ASSERT_EQUAL_INT32(0, limit_force_from_torque_N(&cal, 0, LIMIT_AXLE_FRONT));
 }
 
 static void test_limit_torque_from_force_mNm_hand_value_and_round_trip(void)
 {
     /* 2000 N * 0.280 m * 0.97 / 5.46: 2000 * 280000 * 31785 / (32768 * 5460)
      * = 99487.3 -> 99487 mNm */
-    TEST_ASSERT_EQUAL_INT32(99487, limit_torque_from_force_mNm(&cal, 2000, 5460));
+    TEST_ASSERT_EQUAL_INT32(99487, limit_torque_from_force_mNm(&cal, 2000, LIMIT_AXLE_FRONT));
     /* 1920 N -> 95507.8 -> 95508 mNm */
-    TEST_ASSERT_EQUAL_INT32(95508, limit_torque_from_force_mNm(&cal, 1920, 5460));
+    TEST_ASSERT_EQUAL_INT32(95508, limit_torque_from_force_mNm(&cal, 1920, LIMIT_AXLE_FRONT));
     for (int32_t f = 0; f <= 3000; f += 7) {
-        const int32_t t = limit_torque_from_force_mNm(&cal, f, 5460);
-        TEST_ASSERT_EQUAL_INT32(f, limit_force_from_torque_N(&cal, t, 5460));
+        const int32_t t = limit_torque_from_force_mNm(&cal, f, LIMIT_AXLE_FRONT);
+        TEST_ASSERT_EQUAL_INT32(f, limit_force_from_torque_N(&cal, t, LIMIT_AXLE_FRONT));
     }
 }
 
 static void test_limit_force_from_torque_N_extreme_inputs_no_overflow(void)
 {
-    const int32_t f = limit_force_from_torque_N(&cal, INT32_MAX, INT32_MAX);
+    cal.gear_ratio_front_milli = INT32_MAX;
+    const int32_t f = limit_force_from_torque_N(&cal, INT32_MAX, LIMIT_AXLE_FRONT);
     TEST_ASSERT_TRUE(f > 0);
-    const int32_t t = limit_torque_from_force_mNm(&cal, INT32_MIN, 5460);
+    const int32_t t = limit_torque_from_force_mNm(&cal, INT32_MIN, LIMIT_AXLE_REAR);
     TEST_ASSERT_TRUE(t < 0);
+}
+
+/* A front path with a CVT loses more than the gear alone: the same regen
+ * torque brakes the front wheels harder, by gear_eff / regen_eff_front, and
+ * the rear keeps the gear's efficiency. */
+static void test_limit_force_from_torque_N_front_path_eff_front_only(void)
+{
+    cal.regen_eff_front_q15 = 29403u; /* 0.97 x a CVT at 0.925 (tables/yang2020.toml) */
+    /* 95.5 Nm * 5.46 / (0.8973 * 0.280 m): 95500 * 5460 * 32768 / (29403 * 280000) = 2075.4 -> 2075 N */
+    TEST_ASSERT_EQUAL_INT32(2075, limit_force_from_torque_N(&cal, 95500, LIMIT_AXLE_FRONT));
+    TEST_ASSERT_EQUAL_INT32(1920, limit_force_from_torque_N(&cal, 95500, LIMIT_AXLE_REAR));
+    /* and a front force needs less motor torque: 2000 * 280000 * 29403 / (32768 * 5460) = 92031.6 */
+    TEST_ASSERT_EQUAL_INT32(92032, limit_torque_from_force_mNm(&cal, 2000, LIMIT_AXLE_FRONT));
+    TEST_ASSERT_EQUAL_INT32(99487, limit_torque_from_force_mNm(&cal, 2000, LIMIT_AXLE_REAR));
 }
 
 static void test_limit_shaft_power_W_rated_point_hand_value(void)
@@ -219,6 +234,7 @@ int main(void)
     RUN_TEST(test_limit_force_from_torque_N_peak_torque_hand_value);
     RUN_TEST(test_limit_torque_from_force_mNm_hand_value_and_round_trip);
     RUN_TEST(test_limit_force_from_torque_N_extreme_inputs_no_overflow);
+    RUN_TEST(test_limit_force_from_torque_N_front_path_eff_front_only);
     RUN_TEST(test_limit_shaft_power_W_rated_point_hand_value);
     RUN_TEST(test_limit_battery_power_W_min_of_power_and_vi);
     RUN_TEST(test_limit_regen_ample_battery_gives_envelope);

@@ -68,7 +68,7 @@ static void test_regen_slew_normal_moves_by_slew(void)
     TEST_ASSERT_EQUAL_INT32(11500, t.reg_front_mNm);
     TEST_ASSERT_EQUAL_INT32(20000, t.reg_rear_mNm);
     TEST_ASSERT_EQUAL_INT32(10000, t.prev_front_mNm);
-    TEST_ASSERT_EQUAL_INT32(limit_force_from_torque_N(&cal, 11500, cal.gear_ratio_front_milli), t.reg_front_N);
+    TEST_ASSERT_EQUAL_INT32(limit_force_from_torque_N(&cal, 11500, LIMIT_AXLE_FRONT), t.reg_front_N);
 }
 
 static void test_regen_slew_emergency_gives_zero(void)
@@ -104,8 +104,8 @@ static void test_regen_slew_regen_above_demand_cut_to_demand(void)
 {
     const regen_state_t r = {.front_mNm = 50000, .rear_mNm = 20000};
     brake_tick_t t = planned_tick(BRAKE_MODE_NORMAL);
-    const int32_t full_N = limit_force_from_torque_N(&cal, 50000, cal.gear_ratio_front_milli) +
-                           limit_force_from_torque_N(&cal, 20000, cal.gear_ratio_rear_milli);
+    const int32_t full_N = limit_force_from_torque_N(&cal, 50000, LIMIT_AXLE_FRONT) +
+                           limit_force_from_torque_N(&cal, 20000, LIMIT_AXLE_REAR);
     t.dem.force_N = full_N / 2;
     regen_slew(&cal, &r, &t);
     TEST_ASSERT_TRUE(t.reg_front_N + t.reg_rear_N <= t.dem.force_N);
@@ -158,7 +158,7 @@ static void test_regen_available_near_cutoff_decelerating_caps_to_rampout(void)
     const int32_t t_ms = (500 * st.rampout_front_ms_mmps2_per_rpm) / 8826;
     TEST_ASSERT_EQUAL_INT32(t_ms * 300, t.lim.torque_front_mNm);
     TEST_ASSERT_INT32_WITHIN(300, 91300, t.lim.torque_front_mNm);
-    TEST_ASSERT_EQUAL_INT32(limit_force_from_torque_N(&cal, t.lim.torque_front_mNm, cal.gear_ratio_front_milli),
+    TEST_ASSERT_EQUAL_INT32(limit_force_from_torque_N(&cal, t.lim.torque_front_mNm, LIMIT_AXLE_FRONT),
                             t.lim.force_front_N);
     TEST_ASSERT_TRUE((t.lim.flags & LIMIT_FLAG_SPEED_FADE) != 0u);
     /* the accelerometer showing more deceleration (2 g) caps harder */
@@ -214,8 +214,8 @@ static void test_regen_slew_demand_rise_followed_beyond_slew(void)
     brake_tick_t t = planned_tick(BRAKE_MODE_NORMAL);
     t.dem.force_N = 2000;
     regen_slew(&cal, &r, &t);
-    const int32_t f_share = limit_torque_from_force_mNm(&cal, (1000 * 50) / 70, cal.gear_ratio_front_milli);
-    const int32_t r_share = limit_torque_from_force_mNm(&cal, 1000 - (1000 * 50) / 70, cal.gear_ratio_rear_milli);
+    const int32_t f_share = limit_torque_from_force_mNm(&cal, (1000 * 50) / 70, LIMIT_AXLE_FRONT);
+    const int32_t r_share = limit_torque_from_force_mNm(&cal, 1000 - (1000 * 50) / 70, LIMIT_AXLE_REAR);
     TEST_ASSERT_EQUAL_INT32(1500 + f_share, t.reg_front_mNm);
     TEST_ASSERT_EQUAL_INT32(1500 + r_share, t.reg_rear_mNm);
     TEST_ASSERT_TRUE(t.reg_front_mNm > 10000);

@@ -153,7 +153,7 @@ static void test_strategy_rear_r13h_max_N_low_z_uses_k_min(void)
 static void test_strategy_rear_r13h_max_N_order_band_returns_zero(void)
 {
     cal.rear_limit = CALIB_REAR_LIMIT_R13H;
-    /* The allowance ends at the calibration's r13h_z_end (0.14)... */
+    /* The allowance ends at the calibration's r13h_z_end (0.145)... */
     TEST_ASSERT_EQUAL_INT32(0, strategy_rear_r13h_max_N(&cal, (int32_t)cal.r13h_z_end_q15));
     TEST_ASSERT_NOT_EQUAL_INT32(0, strategy_rear_r13h_max_N(&cal, (int32_t)cal.r13h_z_end_q15 - 1));
     /* ... and from z = 0.15 R13-H wants the front to lock first: curve I

@@ -12,11 +12,10 @@ BMS_LIMITS), on the real SIL: z 0.15 stops from 80 km/h.
   is 0 and the trace's battery energy never rises by more than its
   rounding), through the in-process CAN link too.
 - Those stops, braked by the hydraulics instead, stay within 2 % of the SOC
-  0.40 stop distance (the requirement), both vehicles. yang2020 does not
-  meet it (a strict expected failure, tests/expected_skips.txt): its regen
-  stop at SOC 0.40 brakes about 5 % above the demand (its front path's drag,
-  which the controller's regen force does not count), so the friction stops,
-  which meet the demand, are 3-5 % longer than that over-braked stop.
+  0.40 stop distance (the requirement), both vehicles (yang2020's since the
+  controller takes its front CVT path's efficiency for its regen force,
+  calib.regen_eff_front_q15: before, that stop braked about 5 % above the
+  demand and the friction stops were 3-5 % longer than it).
 """
 import csv
 import json
@@ -54,9 +53,7 @@ def run(tmp_path, tag: str, *args: str) -> tuple[dict, list[dict]]:
     return summary, rows
 
 
-YANG_OVERBRAKE = pytest.mark.xfail(strict=True, reason="yang2020's regen stop over-brakes by about 5 % (front "
-                                   "path drag), so its friction stops are 3-5 % longer than it")
-DIST_VEHICLES = ["ma2020", pytest.param("yang2020", marks=YANG_OVERBRAKE)]
+DIST_VEHICLES = ["ma2020", "yang2020"]
 
 
 def check_distance(base: dict, s: dict) -> None:

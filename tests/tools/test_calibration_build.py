@@ -35,6 +35,12 @@ BUILD_PARTS = ["build/host/obj", "build/tool/obj", "build/cortexm/obj", "build/l
 Z35 = ["--brake-z", "0.35", "--v0-kmh", "80", "--launch", "--ramp-s", "0"]
 
 
+def layout_version(tree: Path) -> int:
+    """CALIB_LAYOUT_VERSION of the tree's firmware/brake_calib.h."""
+    text = (tree / "firmware" / "brake_calib.h").read_text(encoding="utf-8")
+    return int(re.search(r"#define CALIB_LAYOUT_VERSION (\d+)u", text).group(1))
+
+
 def make(tree: Path, *targets: str, timeout: float = 600) -> subprocess.CompletedProcess:
     env = {k: v for k, v in os.environ.items() if not k.startswith(("MAKE", "MFLAGS"))}
     env.pop("BRAKE_ROOT", None)
@@ -121,7 +127,7 @@ def test_make_target_vehicle_yang2020_sector_holds_its_hash(tree: Path, tmp_path
     assert data == (tree / "build/cortexm/vcu_cal.bin").read_bytes()
     magic, version, length, source_hash = int.from_bytes(data[0:4], "little"), int.from_bytes(data[4:6], "little"), \
         int.from_bytes(data[6:8], "little"), int.from_bytes(data[8:12], "little")
-    assert (magic, version, length, source_hash) == (0x4C414342, 1, len(data), want)
+    assert (magic, version, length, source_hash) == (0x4C414342, layout_version(tree), len(data), want)
     assert data[12:20] == b"yang2020"
     # The sector is where the linker script puts it, and vcu_calib (what the code reads) is it.
     nm = subprocess.run([ARM_NM, str(elf)], capture_output=True, text=True, check=True).stdout
@@ -164,7 +170,7 @@ def test_calib_sector_one_byte_corrupted_start_up_reports_crc_safe_state(tree: P
     assert (tool.returncode, tool.stdout.strip()) == (1, "image crc")
     # A layout version this firmware does not read: the layout fault, same safe state.
     data[at] ^= 0x04
-    data[4] = 2
+    data[4] = layout_version(tree) + 1
     (tmp_path / "layout.bin").write_bytes(bytes(data))
     lay = subprocess.run([str(boot), str(tmp_path / "layout.bin")], capture_output=True, text=True, check=True).stdout
     assert lay.startswith("fault=layout rc=-2 push_through=1 exec_active=1 exec_latched=1"), lay

@@ -9,6 +9,8 @@ needs the motor models), so neither of them imports it.
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 from typing import Any
 
@@ -51,6 +53,18 @@ PLANT_ENUMS = {
 }
 
 
+def regen_eff_front(s: Source) -> float:
+    """The front path's efficiency in regen as the controller models it: the gear's, times a CVT's at the
+    ratio it brakes at (eff_peak - drop ln(i)^2, as the plant has it; its load-independent drag is left
+    out: a force the controller does not command)."""
+    eff = s["drivetrain.gear_eff"]
+    if not s.has("cvt"):
+        return eff
+    i = s["cvt.ratio_braking"]
+    drop = s["cvt.drop_underdrive"] if i < 1.0 else s["cvt.drop_overdrive"]
+    return eff * (s["cvt.eff_peak"] - drop * math.log(i) ** 2)
+
+
 def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
     """Values of every brake_calib_t and plant_params_t field."""
     g = s["environment.gravity_mps2"]
@@ -80,6 +94,7 @@ def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:
         "gear_ratio_front_milli": V(to_fixed(s["drivetrain.gear_ratio_front"], 1000), "drivetrain.gear_ratio_front"),
         "gear_ratio_rear_milli": V(to_fixed(s["drivetrain.gear_ratio_rear"], 1000), "drivetrain.gear_ratio_rear"),
         "gear_eff_q15": V(q15(s["drivetrain.gear_eff"]), "drivetrain.gear_eff"),
+        "regen_eff_front_q15": V(q15(regen_eff_front(s)), "cvt.ratio_braking" if s.has("cvt") else "drivetrain.gear_eff"),
         "curve_i_z_q15": V([q15(z) for z in zs], "controller.curve_i_z"),
         "curve_i_front_share_q15": V([q15(curve_i_front_share(s, z)) for z in zs], "controller.curve_i_z"),
         "demand_source": V(CALIB_ENUMS[("demand_source", s["driver.demand_source"])], "driver.demand_source"),
