@@ -130,7 +130,7 @@ def render(r: dict[str, dict]) -> str:
               "over the recovery bound (`recovery_vs_bound_pct`); commanded curve-I violation time / applied-force",
               "violation time; commanded / applied time above both curve I and the R13-H rear allowance. SOC 0.40",
               "(ma2020) and 0.70 (yang2020), road load on. `efficiency` brakes the rear above curve I within R13-H below",
-              "z 0.14 (the paper's rear-alone mode, the calibrations' `rear_limit` r13h) behind the stability guard;",
+              "z 0.145 (the paper's rear-alone mode, the calibrations' `rear_limit` r13h) behind the stability guard;",
               "`efficiency_curve_i` is the same with `--rear-limit curve-i`. A run's bound allows what its rear limit does:",
               "the R13-H room with the calibrations' r13h (for curve_i and ideal_motor_first too, which keep curve I",
               "themselves), curve I with `--rear-limit curve-i`.", "",
