@@ -81,7 +81,7 @@ static void magic_formula_with_slope(const plant_params_t *p, double b, double k
 /* plant_tyre_at_load (plant.h) under PLANT_TYRE_MF52 (plant_params.h): the
  * share of the step is vd dt / (sigma + vd dt), the relaxation's first-order
  * lag sigma dk'/dt = vd (k - k') stepped implicitly. */
-static inline void tyre_at_load(const plant_params_t *p, int model, double fz_N, double vd, double dt,
+static inline void tyre_at_load(const plant_params_t *p, int model, double fz_N, double vd_mps, double dt_s,
                                 double *peak_share, double *b, double *lam)
 {
     if (model != PLANT_TYRE_MF52) {
@@ -90,28 +90,22 @@ static inline void tyre_at_load(const plant_params_t *p, int model, double fz_N,
         *lam = 1.0;
         return;
     }
+    /* At the nominal load (dfz 0) every share below is 1 exactly. */
     const double load = p->tyre_fz_nominal_N > 0.0 ? fz_N / p->tyre_fz_nominal_N : 1.0;
     const double dfz = load - 1.0;
-    if (dfz == 0.0) {
-        *peak_share = 1.0;
-        *b = p->tyre_B;
-    } else {
-        *peak_share = fmax(1.0 + p->tyre_mu_load_slope * dfz, PLANT_TYRE_SHARE_MIN);
-        const double stiffness_share = fmax((1.0 + p->tyre_k_load_slope * dfz) * exp(p->tyre_k_load_exp * dfz),
-                                            PLANT_TYRE_SHARE_MIN);
-        *b = p->tyre_B * stiffness_share / *peak_share; /* B C D is the slip stiffness */
-    }
-    const double sigma_m = p->tyre_relax_length_m <= 0.0
-                               ? 0.0
-                               : p->tyre_relax_length_m * load * (1.0 + p->tyre_relax_load_slope * dfz) *
-                                     exp(-p->tyre_relax_load_exp * dfz);
-    *lam = sigma_m > 0.0 ? vd * dt / (sigma_m + vd * dt) : 1.0;
+    *peak_share = fmax(1.0 + p->tyre_mu_load_slope * dfz, PLANT_TYRE_SHARE_MIN);
+    const double stiffness_share =
+        fmax((1.0 + p->tyre_k_load_slope * dfz) * exp(p->tyre_k_load_exp * dfz), PLANT_TYRE_SHARE_MIN);
+    *b = p->tyre_B * stiffness_share / *peak_share; /* B C D is the slip stiffness */
+    const double sigma_m =
+        p->tyre_relax_length_m * load * (1.0 + p->tyre_relax_load_slope * dfz) * exp(-p->tyre_relax_load_exp * dfz);
+    *lam = sigma_m > 0.0 ? vd_mps * dt_s / (sigma_m + vd_mps * dt_s) : 1.0;
 }
 
-void plant_tyre_at_load(const plant_params_t *p, int model, double fz_N, double vd, double dt, double *peak_share,
-                        double *b, double *lam)
+void plant_tyre_at_load(const plant_params_t *p, int model, double fz_N, double vd_mps, double dt_s,
+                        double *peak_share, double *b, double *lam)
 {
-    tyre_at_load(p, model, fz_N, vd, dt, peak_share, b, lam);
+    tyre_at_load(p, model, fz_N, vd_mps, dt_s, peak_share, b, lam);
 }
 
 static bool mf_memo_hit(const plant_memo_t *mo, int wheel, double k, double b)

@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from .motors import q_map
+from .motors import cvt_of, q_map
 from .source import (Source, curve_i_front_share, demand_z, envelope_torque_Nm, hyd_gain_rear_N_per_kPa,
                      motor_loss_params, optimal_slip, q15, slip_at_adhesion_share, to_fixed)
 
@@ -58,11 +58,7 @@ def regen_eff_front(s: Source) -> float:
     ratio it brakes at (eff_peak - drop ln(i)^2, as the plant has it; its load-independent drag is left
     out: a force the controller does not command)."""
     eff = s["drivetrain.gear_eff"]
-    if not s.has("cvt"):
-        return eff
-    i = s["cvt.ratio_braking"]
-    drop = s["cvt.drop_underdrive"] if i < 1.0 else s["cvt.drop_overdrive"]
-    return eff * (s["cvt.eff_peak"] - drop * math.log(i) ** 2)
+    return eff * cvt_of(s).ratio_eff(s["cvt.ratio_braking"]) if s.has("cvt") else eff
 
 
 def derive(s: Source) -> tuple[dict[str, Value], dict[str, Value]]:

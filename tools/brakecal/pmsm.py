@@ -150,13 +150,16 @@ class Cvt:
     drop_overdrive: float      # ... and for i > 1 (gentle)
     drag_torque_Nm: float      # load-independent loss torque at the CVT input (pump, clamping)
 
+    def ratio_eff(self, ratio: float) -> float:
+        """The ratio term of eff: eff_peak - drop ln(ratio)^2."""
+        drop = self.drop_underdrive if ratio < 1.0 else self.drop_overdrive
+        return self.eff_peak - drop * math.log(ratio) ** 2
+
     def eff(self, ratio: float, torque_in_Nm: float) -> float:
         """Efficiency from the CVT input (wheel side) to the output (motor
         side) at input torque magnitude torque_in_Nm: ratio term x load term.
         The load term T / (T + T_drag) makes low torque inefficient (Fig. 7)."""
-        li = math.log(ratio)
-        drop = self.drop_underdrive if ratio < 1.0 else self.drop_overdrive
-        e_ratio = self.eff_peak - drop * li * li
+        e_ratio = self.ratio_eff(ratio)
         t = abs(torque_in_Nm)
         if t <= 0.0:
             return 0.0
