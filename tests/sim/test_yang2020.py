@@ -53,21 +53,33 @@ PAPER_Z020_PCT = 43.02   # Yang et al. 2020, recovery at z = 0.2 in the table of
 PAPER_TOL_PP = 3.0       # the project's tolerance for reproducing the paper's figures
 
 
-def stored_pct_of_ek(s):
-    """The paper's recovery: the energy stored in the battery over E_k. Its loss accounting counts
-    the battery's own loss (section 4: the energy loss rates of the motor, the CVT and the battery;
-    z = 0.2: 298.745 kJ recovered + 395.71 kJ lost = E_k, 43.02 %), so what it recovered is the
-    chemical energy (OCV x I), the terminal energy less I^2 R."""
+# What the SIL counts as lost on a stop: every sink of the energy balance but the battery's store.
+LOSS_KEYS = ("battery_loss_J", "inverter_loss_J", "motor_loss_J", "gear_loss_J", "friction_brake_J",
+             "tyre_slip_J", "aero_J", "rolling_J", "grade_J")
+
+
+def stored_J(s):
+    """What the paper counts as recovered: the chemical energy stored (OCV x I), the battery's
+    terminal energy less its I^2 R. Its loss accounting counts the battery's own loss (section 4:
+    the energy loss rates of the motor, the CVT and the battery)."""
     e = s["energy"]
-    return 100.0 * (e["chem_in_J"] - e["chem_out_J"]) / s["kinetic_energy_J"]
+    return e["chem_in_J"] - e["chem_out_J"]
 
 
-@pytest.mark.xfail(strict=True, reason="46.35 % stored, 3.33 pp above the paper's 43.02 %: with the front CVT "
-                                       "path's efficiency in the controller's regen force (regen_eff_front) the stop "
-                                       "no longer over-brakes with its front regen, which had made it 44.92 %")
+def paper_recovery_rate_pct(s):
+    """The paper's recovery rate: recovered over recovered plus lost (section 5.1.1, z = 0.2:
+    298.745 kJ recovered, 395.71 kJ lost, 43.02 %). The paper's car has no rotating kinetic
+    energy (its balance closes on E_k = 1/2 m v^2 = 694.45 kJ); the SIL's has the wheels' and
+    rotors' too, which the battery also recovers, so the same ratio divides by all the energy the
+    stop took, not by 1/2 m v^2 alone."""
+    e = s["energy"]
+    lost = sum(e[k] for k in LOSS_KEYS)
+    return 100.0 * stored_J(s) / (stored_J(s) + lost)
+
+
 def test_paper_case_rated_power_variant_z020_within_3pp_of_paper(tmp_path):
     """The paper's z = 0.2 stop under the assumption its figure fits: the motors limited to their
-    rated power, and recovery as the paper counts it (stored_pct_of_ek). The product's peak
+    rated power, and recovery as the paper counts it (paper_recovery_rate_pct). The product's peak
     envelope recovers more (docs/RESULTS.md); so does this variant with the rated torque derived
     from rated power too, less."""
     s = sil(tmp_path, "--vehicle", RATED_VARIANT, "--strategy", "efficiency", "--hydraulic", "fixed",
@@ -75,12 +87,16 @@ def test_paper_case_rated_power_variant_z020_within_3pp_of_paper(tmp_path):
     assert s["vehicle"] == "yang2020_rated"
     assert s["stopped"] is True and s["curve_i_violation_s"] == 0
     assert s["energy_balance_error_pct"] < 1e-6
-    stored = stored_pct_of_ek(s)
+    e = s["energy"]
     # the stored energy is the terminal energy less the battery's I^2 R, never more
-    assert stored < s["recovery_pct"]
-    assert abs(s["energy"]["battery_terminal_in_J"] - s["energy"]["battery_loss_J"] -
-               (s["energy"]["chem_in_J"] - s["energy"]["chem_out_J"])) < 1e-6 * s["kinetic_energy_J"]
-    assert abs(stored - PAPER_Z020_PCT) <= PAPER_TOL_PP, (stored, s["recovery_pct"])
+    assert stored_J(s) < e["battery_terminal_in_J"]
+    assert abs(e["battery_terminal_in_J"] - e["battery_loss_J"] - stored_J(s)) < 1e-6 * s["kinetic_energy_J"]
+    # recovered + lost is all the kinetic energy the stop took: translational and rotating, from
+    # the start to standstill (the balance closes, so no sink is left out of LOSS_KEYS)
+    took = e["ke_trans_init_J"] + e["ke_rot_init_J"] - e["ke_trans_end_J"] - e["ke_rot_end_J"]
+    assert stored_J(s) + sum(e[k] for k in LOSS_KEYS) == pytest.approx(took, rel=1e-6)
+    rate = paper_recovery_rate_pct(s)
+    assert abs(rate - PAPER_Z020_PCT) <= PAPER_TOL_PP, (rate, 100.0 * stored_J(s) / s["kinetic_energy_J"])
 
 
 def test_yang2020_rated_variant_differs_only_in_envelope_power():
