@@ -9,15 +9,14 @@
 #define US_PER_S 1000000
 #define US_PER_MS 1000
 #define UM_PER_MM 1000
-#define ABS_WHEEL_RL_IDX 2u
-#define ABS_WHEEL_RR_IDX 3u
+#define ABS_REAR_MASK ((uint8_t)((1u << BRAKE_WHEEL_RL) | (1u << BRAKE_WHEEL_RR)))
+#define ABS_FRONT_MASK ((uint8_t)((1u << BRAKE_WHEEL_FL) | (1u << BRAKE_WHEEL_FR)))
 
 void abs_init(abs_state_t *st)
 {
     if (st != NULL) {
         *st = (abs_state_t){0};
-        st->anchor_wheel = ABS_NO_ANCHOR;
-        st->anchor_next = ABS_WHEEL_RL_IDX;
+        st->anchor_next = (uint8_t)BRAKE_WHEEL_RL;
     }
 }
 
@@ -96,28 +95,71 @@ static int32_t pressure_model_kPa(const brake_calib_t *c, int32_t p_est, int32_t
     return fxp_clamp_i32(p_est + fxp_clamp_i32(step, -max_step, max_step), 0, c->hyd_pressure_max_kPa);
 }
 
-/* Reference anchoring (abs.h): start, follow and end the release of a rear
- * wheel; may set the reference to the released wheel's speed. */
+/* The fastest of the wheels of mask (mm/s); 0 for none. */
+static int32_t fastest_of_mmps(const int32_t v_w[BRAKE_WHEELS], uint8_t mask)
+{
+    int32_t v = 0;
+    for (size_t k = 0u; k < BRAKE_WHEELS; k++) {
+        if ((mask & (1u << k)) != 0u) {
+            v = fxp_max_i32(v, v_w[k]);
+        }
+    }
+    return v;
+}
+
+/* Reference anchoring (abs.h): start, follow and end the release of the rear
+ * wheels; may set the reference to the faster released wheel's speed. */
 static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_t *in, const int32_t v_w[BRAKE_WHEELS],
                           bool enabled, uint32_t dt_us)
 {
     const int32_t near = (int32_t)c->abs_slip_target_q15 - (int32_t)c->abs_slip_band_q15;
     if (!enabled) {
-        st->anchor_wheel = ABS_NO_ANCHOR;
+        st->anchor_mask = 0u;
+        st->unsupported_us = 0u;
+        st->since_anchor_us = 0u;
+        return;
+    }
+    if (st->anchor_mask != 0u) {
+        const uint8_t trusted = (uint8_t)(st->anchor_mask & (uint8_t)~in->ignore_mask);
+        if (trusted == 0u) {
+            st->anchor_mask = 0u; /* both rear speeds lost while released: dead reckoning only */
+            return;
+        }
+        const int32_t v = fastest_of_mmps(v_w, trusted);
+        st->anchor_us += dt_us;
+        /* Spun up once it no longer gains on the car: its speed falls by at
+         * least half what the accelerometer says the car's did this tick (a
+         * wheel still catching up on a low-adhesion road falls slower than the
+         * car); without the accelerometer, once its speed no longer rises. */
+        int64_t car_change_um = 0;
+        if (in->accel_long_mmps2 != BRAKE_ACCEL_UNKNOWN_mmps2 && in->accel_long_mmps2 < 0) {
+            car_change_um = ((int64_t)in->accel_long_mmps2 * (int64_t)dt_us) / US_PER_MS;
+        }
+        const bool spun_up = st->anchor_us >= ABS_ANCHOR_MIN_us &&
+                             2 * ((int64_t)v - (int64_t)st->anchor_prev_mmps) * UM_PER_MM <= car_change_um;
+        st->anchor_prev_mmps = v;
+        if (spun_up || st->anchor_us >= ABS_ANCHOR_MAX_us) {
+            /* A wheel that has spun up turns at the car's speed: the reference,
+             * whichever way it had drifted. One still catching up at the
+             * longest release is slower than the car: it may raise the
+             * reference, never lower it. */
+            const int32_t v_um = fxp_sat_i32((int64_t)v * UM_PER_MM);
+            st->v_ref_umps = spun_up ? v_um : fxp_max_i32(v_um, st->v_ref_umps);
+            st->anchor_mask = 0u;
+            st->since_anchor_us = 0u;
+        }
+        return;
+    }
+    if (st->active_mask == 0u) {
         st->unsupported_us = 0u;
         return;
     }
-    if (st->anchor_wheel < BRAKE_WHEELS) {
-        const unsigned w = st->anchor_wheel;
-        const int32_t v = v_w[w];
-        st->anchor_us += dt_us;
-        const bool spun_up = st->anchor_us >= ABS_ANCHOR_MIN_us && v <= st->anchor_prev_mmps;
-        st->anchor_prev_mmps = v;
-        if (spun_up || st->anchor_us >= ABS_ANCHOR_MAX_us) {
-            st->v_ref_umps = fxp_sat_i32((int64_t)v * UM_PER_MM);
-            st->anchor_wheel = ABS_NO_ANCHOR;
-        }
-        return;
+    /* A wheel outside slip control rolls at a small slip and holds the
+     * reference up (abs_speed_ref_update takes the fastest wheel): the
+     * reference can drift low only while every trusted wheel is under it. */
+    const uint8_t trusted_all = (uint8_t)((1u << BRAKE_WHEELS) - 1u) & (uint8_t)~in->ignore_mask;
+    if ((st->active_mask & trusted_all) == trusted_all) {
+        st->since_anchor_us += dt_us;
     }
     /* Without the accelerometer the reference falls as fast as the wheels
      * (abs_decel_bound_mmps2): a wheel near it proves nothing, so every
@@ -130,26 +172,28 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
             supported = true;
         }
     }
-    if (st->active_mask == 0u || supported) {
-        st->unsupported_us = 0u;
+    st->unsupported_us = supported ? 0u : st->unsupported_us + dt_us;
+    const bool due = st->unsupported_us >= (blind ? ABS_ANCHOR_BLIND_us : ABS_ANCHOR_AFTER_us) ||
+                     st->since_anchor_us >= ABS_ANCHOR_PERIOD_us;
+    if (!due) {
         return;
     }
-    st->unsupported_us += dt_us;
-    if (st->unsupported_us >= (blind ? ABS_ANCHOR_BLIND_us : ABS_ANCHOR_AFTER_us)) {
-        const uint8_t other = (st->anchor_next == ABS_WHEEL_RL_IDX) ? ABS_WHEEL_RR_IDX : ABS_WHEEL_RL_IDX;
-        if ((in->ignore_mask & (1u << st->anchor_next)) != 0u) {
-            st->anchor_next = other;
-        }
-        if ((in->ignore_mask & (1u << st->anchor_next)) != 0u) {
-            st->unsupported_us = 0u; /* both rear speeds lost: dead reckoning only */
-            return;
-        }
-        st->anchor_wheel = st->anchor_next;
-        st->anchor_next = (st->anchor_next == ABS_WHEEL_RL_IDX) ? ABS_WHEEL_RR_IDX : ABS_WHEEL_RL_IDX;
-        st->anchor_us = 0u;
-        st->anchor_prev_mmps = v_w[st->anchor_wheel];
-        st->unsupported_us = 0u;
+    uint8_t rear = (uint8_t)(ABS_REAR_MASK & (uint8_t)~in->ignore_mask);
+    st->unsupported_us = 0u;
+    st->since_anchor_us = 0u;
+    if (rear == 0u) {
+        return; /* both rear speeds lost: dead reckoning only */
     }
+    if ((in->ignore_mask & ABS_FRONT_MASK) == ABS_FRONT_MASK && rear == ABS_REAR_MASK) {
+        /* Both front speeds lost: the front caps follow the rear wheels under
+         * control (other_axle_cap_kPa), so one rear wheel, alternately RL and
+         * RR, keeps braking while the other anchors. */
+        rear = (uint8_t)(1u << st->anchor_next);
+        st->anchor_next = (st->anchor_next == (uint8_t)BRAKE_WHEEL_RL) ? (uint8_t)BRAKE_WHEEL_RR : (uint8_t)BRAKE_WHEEL_RL;
+    }
+    st->anchor_mask = rear;
+    st->anchor_us = 0u;
+    st->anchor_prev_mmps = fastest_of_mmps(v_w, rear);
 }
 
 static void all_inactive(const brake_calib_t *c, abs_out_t *out)
@@ -194,7 +238,7 @@ static bool other_axle_cap_kPa(const brake_calib_t *c, const abs_state_t *st, co
     const size_t first = front ? (size_t)BRAKE_WHEEL_RL : (size_t)BRAKE_WHEEL_FL;
     int32_t p_other = INT32_MAX;
     for (size_t k = first; k < first + 2u; k++) {
-        if ((mask & (1u << k)) != 0u && (in->ignore_mask & (1u << k)) == 0u && k != st->anchor_wheel) {
+        if ((mask & (1u << k)) != 0u && (in->ignore_mask & (1u << k)) == 0u && (st->anchor_mask & (1u << k)) == 0u) {
             p_other = fxp_min_i32(p_other, out->cap_kPa[k]);
         }
     }
@@ -261,15 +305,14 @@ int abs_step(const brake_calib_t *calib, abs_state_t *st, const abs_in_t *in, ui
         const int32_t req = fxp_clamp_i32(in->p_req_kPa[i], 0, c->hyd_pressure_max_kPa);
         out->slip_q15[i] = slip;
         if ((in->ignore_mask & bit) != 0u) {
-            /* No speed, no slip control of its own: select-low after the loop. */
-            if (i == st->anchor_wheel) {
-                st->anchor_wheel = ABS_NO_ANCHOR;
-            }
+            /* No speed, no slip control of its own: select-low after the loop
+             * (released with its partner while that anchors). */
+            st->anchor_mask &= (uint8_t)~bit;
             st->cap_kPa[i] = c->hyd_pressure_max_kPa;
             out->slip_q15[i] = 0;
             continue;
         }
-        if (i == st->anchor_wheel) {
+        if ((st->anchor_mask & bit) != 0u) {
             /* Released to anchor the reference; resumes at st->cap_kPa[i]. */
             mask |= bit;
             out->cap_kPa[i] = 0;

@@ -27,11 +27,24 @@
  * a stopped car.
  * Anchoring: while wheels are under slip control none of them turns near the
  * reference, which is then dead reckoning; after ABS_ANCHOR_AFTER_us of that,
- * one rear wheel (alternately RL and RR) is released fully until it has spun
- * up (at least ABS_ANCHOR_MIN_us, and its speed no longer rises) or for at
- * most ABS_ANCHOR_MAX_us; the unbraked wheel's speed then becomes the
- * reference, whichever way it had drifted. The wheel resumes at the cap it
- * had.
+ * or ABS_ANCHOR_PERIOD_us of slip control on every wheel since the last anchor (the
+ * reference falls a margin faster than the accelerometer says, so it drifts
+ * low over a long stop and the wheels then seem nearer it than they are),
+ * both rear wheels are released fully until the faster of them has spun up
+ * (at least ABS_ANCHOR_MIN_us, and it no longer gains on the car: its speed
+ * falls by at least half what the accelerometer says the car's does, or,
+ * without the accelerometer, no longer rises) or for at most
+ * ABS_ANCHOR_MAX_us; a spun-up wheel's speed becomes the reference, whichever
+ * way it had drifted. Both, so that the release brakes the car's two sides alike:
+ * one rear wheel released alone on a uniform road turns the car (its lost
+ * braking force times half the track); but with both front speeds lost the
+ * front caps follow the rear wheels under control, so one rear wheel
+ * (alternately RL and RR) is released and the other keeps braking. The
+ * period counts only while every trusted wheel is under slip control: a
+ * wheel outside it rolls at a small slip and holds the reference up. A wheel
+ * that has not spun up by ABS_ANCHOR_MAX_us is still slower than the car: it
+ * may raise the reference, never lower it. The wheels resume at the caps
+ * they had.
  *
  * Slip control (rule based, per wheel, in every braking mode): a wheel
  * enters when its slip passes abs_slip_on while the reference is above
@@ -67,13 +80,17 @@
 #define ABS_MOVING_DECEL_mmps2 1000  /* deceleration that proves the car is still moving */
 #define ABS_ANCHOR_AFTER_us 300000u  /* reference unsupported by any wheel this long: release a rear wheel */
 #define ABS_ANCHOR_MIN_us 20000u     /* shortest release: the valves' lag and a tick */
-#define ABS_ANCHOR_MAX_us 150000u    /* longest release; then that wheel's speed is the car's */
+#define ABS_ANCHOR_MAX_us 150000u    /* longest release; then the faster rear wheel's speed is the car's */
+/* Slip control this long since the last anchor anchors again: with the
+ * reference's margin (ABS_DECEL_MARGIN_PCT, ABS_DECEL_FLOOR_mmps2) it drifts
+ * at most 0.1 m/s^2 + 2 % of the deceleration low, 0.3 m/s at 10 m/s^2 in
+ * this time, while a release costs the rear brakes 20-150 ms of it. */
+#define ABS_ANCHOR_PERIOD_us 1000000u
 /* Without the accelerometer the reference may fall at abs_decel_max (about
  * 1.2 g) while the car on ice falls at 0.1-0.3 g: in 100 ms that drifts
  * 1 m/s, a slip error the slip band still catches at motorway speeds;
  * 300 ms (ABS_ANCHOR_AFTER_us) lets all four wheels slide together. */
 #define ABS_ANCHOR_BLIND_us 100000u
-#define ABS_NO_ANCHOR 0xFFu
 /* With the acceleration unknown (BRAKE_ACCEL_UNKNOWN_mmps2: ESC_ACCEL lost,
  * or the accelerometer found implausible) the reference falls as fast as
  * abs_decel_max allows and is anchored every ABS_ANCHOR_BLIND_us while
@@ -106,11 +123,13 @@ typedef struct {
     int32_t p_est_kPa[BRAKE_WHEELS];   /* modelled wheel pressure */
     int32_t depth_prev_q15[BRAKE_WHEELS]; /* last tick's slip depth (-slip), for its rate */
     uint8_t active_mask;
-    uint8_t anchor_wheel;              /* wheel released to anchor the reference, or ABS_NO_ANCHOR */
-    uint8_t anchor_next;               /* rear wheel to release next time */
+    uint8_t anchor_mask;               /* the rear wheels released to anchor the reference (bit i:
+                                        * wheel i), 0 while not anchoring */
+    uint8_t anchor_next;               /* with both front speeds lost, the rear wheel to release next */
     uint32_t unsupported_us;           /* time no wheel has turned near the reference under control */
-    uint32_t anchor_us;                /* time the anchor wheel has been released */
-    int32_t anchor_prev_mmps;          /* the anchor wheel's speed last tick */
+    uint32_t since_anchor_us;          /* time under slip control since the last anchor */
+    uint32_t anchor_us;                /* time the anchor wheels have been released */
+    int32_t anchor_prev_mmps;          /* the faster anchor wheel's speed last tick */
     bool started;                      /* speed reference initialised */
     bool started_wheels;               /* depth_prev_q15 valid */
 } abs_state_t;

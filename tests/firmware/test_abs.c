@@ -218,50 +218,194 @@ static void test_abs_step_sliding_locked_low_reference_still_enabled(void)
     TEST_ASSERT_EQUAL_UINT8(0x0Fu, out.active_mask);
 }
 
-static void test_abs_step_unsupported_reference_releases_rear_wheel_and_anchors(void)
+#define REAR_PAIR ((uint8_t)((1u << BRAKE_WHEEL_RL) | (1u << BRAKE_WHEEL_RR)))
+
+/* Brake with every wheel at 0.25 slip of a car decelerating at 3 m/s^2 (the
+ * accelerometer says so) until the reference is anchored; returns the ticks
+ * it took and leaves the car's speed in *v_car. */
+static int slide_until_anchor(int32_t *v_car)
 {
-    all_wheels(20000);
+    all_wheels(*v_car);
     in.braking = true;
     in.accel_long_mmps2 = -3000;
     for (int i = 0; i < BRAKE_WHEELS; i++) {
         in.p_req_kPa[i] = 6000;
     }
-    int32_t v_car = 20000;
     for (int k = 0; k < 40; k++) { /* pressures build, no slip */
-        v_car -= 15;
-        all_wheels(v_car);
+        *v_car -= 15;
+        all_wheels(*v_car);
         tick();
     }
-    /* All four wheels at 0.25 slip of a car decelerating at 3 m/s^2: the
-     * reference is dead reckoning (falls 3.16 m/s^2). */
     int ticks = 0;
-    while (st.anchor_wheel != BRAKE_WHEEL_RL) {
-        v_car -= 15;
-        all_wheels(fxp_muldiv_round_sat(v_car, 75, 100));
+    while (st.anchor_mask == 0u) {
+        *v_car -= 15;
+        all_wheels(fxp_muldiv_round_sat(*v_car, 75, 100));
         tick();
         ticks++;
         TEST_ASSERT_TRUE(ticks < 200);
     }
+    return ticks;
+}
+
+static void test_abs_step_unsupported_reference_releases_both_rear_wheels_and_anchors(void)
+{
+    /* All four wheels at 0.25 slip: the reference is dead reckoning (falls 3.16 m/s^2). */
+    int32_t v_car = 20000;
+    const int ticks = slide_until_anchor(&v_car);
     /* Released after ABS_ANCHOR_AFTER_us unsupported (60 ticks) from the entry tick. */
     TEST_ASSERT_INT32_WITHIN(2, (int32_t)(ABS_ANCHOR_AFTER_us / TICK_us), ticks);
+    TEST_ASSERT_EQUAL_UINT8(REAR_PAIR, st.anchor_mask);
     TEST_ASSERT_EQUAL_UINT8(0x0Fu, out.active_mask);
+    /* both rear wheels, so that the two sides brake alike */
     TEST_ASSERT_EQUAL_INT32(0, out.cap_kPa[BRAKE_WHEEL_RL]);
-    /* The released wheel spins up to 0.97 of the car and stays there. */
+    TEST_ASSERT_EQUAL_INT32(0, out.cap_kPa[BRAKE_WHEEL_RR]);
+    /* The released wheels spin up; RR, the faster, to 0.97 of the car, and stays there. */
     for (int k = 0; k < 10; k++) {
         v_car -= 15;
         all_wheels(fxp_muldiv_round_sat(v_car, 75, 100));
-        in.wheel_speed_mradps[BRAKE_WHEEL_RL] = w_of(fxp_muldiv_round_sat(v_car, 97, 100) - (k < 4 ? 2000 : 0));
+        in.wheel_speed_mradps[BRAKE_WHEEL_RL] = w_of(fxp_muldiv_round_sat(v_car, 90, 100) - (k < 4 ? 2000 : 0));
+        in.wheel_speed_mradps[BRAKE_WHEEL_RR] = w_of(fxp_muldiv_round_sat(v_car, 97, 100) - (k < 4 ? 2000 : 0));
         tick();
     }
-    /* Anchored: the reference is that wheel's speed (within the ticks since). */
+    /* Anchored: the reference is the faster wheel's speed (within the ticks since). */
     TEST_ASSERT_INT32_WITHIN(100, fxp_muldiv_round_sat(v_car, 97, 100), abs_v_ref_mmps(&st));
-    TEST_ASSERT_EQUAL_UINT8(ABS_NO_ANCHOR, st.anchor_wheel);
+    TEST_ASSERT_EQUAL_UINT8(0u, st.anchor_mask);
     TEST_ASSERT_TRUE(out.cap_kPa[BRAKE_WHEEL_RL] > 0);
+    TEST_ASSERT_TRUE(out.cap_kPa[BRAKE_WHEEL_RR] > 0);
+}
+
+/* A released wheel whose speed still falls, but slower than the car's, is
+ * still catching up (a low-adhesion road): not spun up. */
+static void test_abs_step_anchor_wheel_falling_slower_than_car_not_spun_up(void)
+{
+    int32_t v_car = 20000;
+    (void)slide_until_anchor(&v_car);
+    int32_t v_wheel = fxp_muldiv_round_sat(v_car, 75, 100);
+    /* The car falls 15 mm/s a tick (3 m/s^2); the wheel 5 mm/s: catching up. */
+    for (int k = 0; k < (int)(ABS_ANCHOR_MAX_us / TICK_us) - 2; k++) {
+        v_car -= 15;
+        v_wheel -= 5;
+        all_wheels(fxp_muldiv_round_sat(v_car, 75, 100));
+        in.wheel_speed_mradps[BRAKE_WHEEL_RL] = w_of(v_wheel);
+        in.wheel_speed_mradps[BRAKE_WHEEL_RR] = w_of(v_wheel);
+        tick();
+        TEST_ASSERT_EQUAL_UINT8(REAR_PAIR, st.anchor_mask);
+    }
+}
+
+/* At the longest release a wheel still catching up is slower than the car:
+ * it raises a reference below it, and never lowers one above it. */
+static void test_abs_step_anchor_timeout_wheel_below_reference_keeps_reference(void)
+{
+    int32_t v_car = 20000;
+    (void)slide_until_anchor(&v_car);
+    const int32_t v_wheel = fxp_muldiv_round_sat(v_car, 60, 100);
+    int32_t v_ref_before = 0;
+    for (int k = 0; k < (int)(ABS_ANCHOR_MAX_us / TICK_us) + 2 && st.anchor_mask != 0u; k++) {
+        v_car -= 15;
+        all_wheels(fxp_muldiv_round_sat(v_car, 75, 100));
+        /* still rising: never spun up */
+        in.wheel_speed_mradps[BRAKE_WHEEL_RL] = w_of(v_wheel + 10 * k);
+        in.wheel_speed_mradps[BRAKE_WHEEL_RR] = w_of(v_wheel + 10 * k);
+        v_ref_before = abs_v_ref_mmps(&st);
+        tick();
+    }
+    TEST_ASSERT_EQUAL_UINT8(0u, st.anchor_mask);
+    /* the reference fell by its dead reckoning only (3.16 m/s^2, 16 mm/s a tick), not to the wheel */
+    TEST_ASSERT_INT32_WITHIN(20, v_ref_before - 16, abs_v_ref_mmps(&st));
+    TEST_ASSERT_TRUE(abs_v_ref_mmps(&st) > fxp_muldiv_round_sat(v_car, 90, 100));
+}
+
+/* Every wheel under slip control, one of them near the reference (so it is
+ * supported): the reference still anchors after ABS_ANCHOR_PERIOD_us, since
+ * it drifts low by its margin while no wheel rolls outside slip control. */
+static void test_abs_step_all_wheels_controlled_supported_anchors_after_period(void)
+{
+    int32_t v_car = 30000;
+    all_wheels(v_car);
+    in.braking = true;
+    in.accel_long_mmps2 = -3000;
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        in.p_req_kPa[i] = cal.hyd_pressure_max_kPa;
+    }
+    tick();
+    /* all four enter slip control at 0.25 slip */
+    v_car -= 15;
+    all_wheels(fxp_muldiv_round_sat(v_car, 75, 100));
+    tick();
+    TEST_ASSERT_EQUAL_UINT8(0x0Fu, out.active_mask);
+    /* then three in the band (0.18) and RR just inside the near limit (target - band - 0.005) */
+    const int32_t near_q15 = (int32_t)cal.abs_slip_target_q15 - (int32_t)cal.abs_slip_band_q15 - 164;
+    int ticks = 1;
+    while (st.anchor_mask == 0u) {
+        v_car -= 15;
+        const int32_t v_ref = abs_v_ref_mmps(&st);
+        all_wheels(fxp_muldiv_round_sat(v_ref, FXP_Q15_ONE - (int32_t)cal.abs_slip_target_q15, FXP_Q15_ONE));
+        in.wheel_speed_mradps[BRAKE_WHEEL_RR] = w_of(fxp_muldiv_round_sat(v_ref, FXP_Q15_ONE - near_q15, FXP_Q15_ONE));
+        tick();
+        ticks++;
+        TEST_ASSERT_TRUE(ticks < 400);
+        TEST_ASSERT_EQUAL_UINT32(0u, st.unsupported_us);
+        if (st.anchor_mask == 0u) {
+            TEST_ASSERT_EQUAL_UINT8(0x0Fu, out.active_mask);
+        }
+    }
+    TEST_ASSERT_INT32_WITHIN(2, (int32_t)(ABS_ANCHOR_PERIOD_us / TICK_us), ticks);
+    TEST_ASSERT_EQUAL_UINT8(REAR_PAIR, st.anchor_mask);
+}
+
+/* A wheel outside slip control holds the reference up: no periodic anchor. */
+static void test_abs_step_wheel_outside_control_no_periodic_anchor(void)
+{
+    int32_t v_car = 30000;
+    all_wheels(v_car);
+    in.braking = true;
+    in.accel_long_mmps2 = -3000;
+    for (int i = 0; i < BRAKE_WHEELS; i++) {
+        in.p_req_kPa[i] = 6000;
+    }
+    tick();
+    for (int k = 0; k < (int)(2u * ABS_ANCHOR_PERIOD_us / TICK_us); k++) {
+        v_car -= 15;
+        all_wheels(fxp_muldiv_round_sat(v_car, 95, 100));
+        /* FL deep under slip control, the others rolling at 0.05 */
+        in.wheel_speed_mradps[BRAKE_WHEEL_FL] = w_of(fxp_muldiv_round_sat(v_car, 70, 100));
+        tick();
+        TEST_ASSERT_EQUAL_UINT8(0u, st.anchor_mask);
+    }
+    TEST_ASSERT_TRUE((out.active_mask & (1u << BRAKE_WHEEL_FL)) != 0u);
+}
+
+/* Both front speeds lost: the front caps follow the rear wheels under
+ * control, so an anchor releases one rear wheel, alternately RL and RR. */
+static void test_abs_step_both_front_speeds_lost_anchor_releases_one_rear_wheel_alternately(void)
+{
+    in.ignore_mask = (uint8_t)((1u << BRAKE_WHEEL_FL) | (1u << BRAKE_WHEEL_FR));
+    int32_t v_car = 20000;
+    (void)slide_until_anchor(&v_car);
+    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_RL, st.anchor_mask);
+    TEST_ASSERT_TRUE(out.cap_kPa[BRAKE_WHEEL_RR] > 0 || (out.active_mask & (1u << BRAKE_WHEEL_RR)) != 0u);
+    /* RL spins up and anchors; the next anchor releases RR */
+    int guard = 0;
+    while (st.anchor_mask != 0u) {
+        v_car -= 15;
+        all_wheels(fxp_muldiv_round_sat(v_car, 75, 100));
+        in.wheel_speed_mradps[BRAKE_WHEEL_RL] = w_of(v_car);
+        tick();
+        TEST_ASSERT_TRUE(++guard < 100);
+    }
+    while (st.anchor_mask == 0u) {
+        v_car -= 15;
+        all_wheels(fxp_muldiv_round_sat(v_car, 75, 100));
+        tick();
+        TEST_ASSERT_TRUE(++guard < 400);
+    }
+    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_RR, st.anchor_mask);
 }
 
 /* Without the accelerometer the reference falls with the wheels, so wheels
  * near it prove nothing: all four sliding together at the reference's pace,
- * a rear wheel is released after ABS_ANCHOR_BLIND_us all the same. */
+ * the rear wheels are released after ABS_ANCHOR_BLIND_us all the same. */
 static void test_abs_step_accelerometer_unknown_anchors_though_wheels_near(void)
 {
     all_wheels(20000);
@@ -273,7 +417,7 @@ static void test_abs_step_accelerometer_unknown_anchors_though_wheels_near(void)
     int32_t v_wheels = 20000;
     tick();
     int ticks = 0;
-    while (st.anchor_wheel == ABS_NO_ANCHOR) {
+    while (st.anchor_mask == 0u) {
         v_wheels -= 600; /* 12 m/s^2: the wheels lock up, the reference follows them */
         all_wheels(v_wheels);
         /* one deep wheel keeps slip control on */
@@ -282,7 +426,7 @@ static void test_abs_step_accelerometer_unknown_anchors_though_wheels_near(void)
         ticks++;
         TEST_ASSERT_TRUE(ticks < 60);
     }
-    TEST_ASSERT_TRUE(st.anchor_wheel == BRAKE_WHEEL_RL || st.anchor_wheel == BRAKE_WHEEL_RR);
+    TEST_ASSERT_EQUAL_UINT8(REAR_PAIR, st.anchor_mask);
     TEST_ASSERT_TRUE(ticks <= (int)(ABS_ANCHOR_BLIND_us / TICK_us) + 2);
 }
 
@@ -401,11 +545,11 @@ static void test_abs_step_ignored_wheel_beside_anchor_released_with_it(void)
         in.p_req_kPa[i] = 6000;
     }
     tick();
-    st.anchor_wheel = BRAKE_WHEEL_RL;
+    st.anchor_mask = 1u << BRAKE_WHEEL_RL; /* the anchor leaves an untrusted wheel out */
     st.anchor_us = 0u;
     st.cap_kPa[BRAKE_WHEEL_RL] = 3000;
     tick();
-    TEST_ASSERT_EQUAL_UINT8(BRAKE_WHEEL_RL, st.anchor_wheel);
+    TEST_ASSERT_EQUAL_UINT8(1u << BRAKE_WHEEL_RL, st.anchor_mask);
     TEST_ASSERT_EQUAL_INT32(0, out.cap_kPa[BRAKE_WHEEL_RL]);
     TEST_ASSERT_EQUAL_INT32(0, out.cap_kPa[BRAKE_WHEEL_RR]);
     TEST_ASSERT_EQUAL_UINT8((1u << BRAKE_WHEEL_RL) | (1u << BRAKE_WHEEL_RR), out.active_mask);
@@ -424,7 +568,12 @@ int main(void)
     RUN_TEST(test_abs_step_no_demand_never_active);
     RUN_TEST(test_abs_step_standstill_no_decel_disabled);
     RUN_TEST(test_abs_step_sliding_locked_low_reference_still_enabled);
-    RUN_TEST(test_abs_step_unsupported_reference_releases_rear_wheel_and_anchors);
+    RUN_TEST(test_abs_step_unsupported_reference_releases_both_rear_wheels_and_anchors);
+    RUN_TEST(test_abs_step_anchor_wheel_falling_slower_than_car_not_spun_up);
+    RUN_TEST(test_abs_step_anchor_timeout_wheel_below_reference_keeps_reference);
+    RUN_TEST(test_abs_step_all_wheels_controlled_supported_anchors_after_period);
+    RUN_TEST(test_abs_step_wheel_outside_control_no_periodic_anchor);
+    RUN_TEST(test_abs_step_both_front_speeds_lost_anchor_releases_one_rear_wheel_alternately);
     RUN_TEST(test_abs_step_accelerometer_unknown_anchors_though_wheels_near);
     RUN_TEST(test_abs_step_null_arguments_all_inactive);
     RUN_TEST(test_abs_tick_no_slip_gives_axle_requests_uncapped);

@@ -53,6 +53,26 @@ def test_sil_full_pedal_stop_within_110pct_no_wheel_locked(tmp_path, vehicle, v0
     # On every one of these surfaces full pedal asks more than the road
     # gives, so the ABS must have acted.
     assert s["abs_active_s"] > 0
+    # A uniform road brakes both sides alike: (almost) no yaw moment, the
+    # re-anchoring of the speed reference included (it releases both rear wheels).
+    mass_kg, track_m = VEHICLES[vehicle]
+    assert s["yaw_moment_max_Nm"] < 0.02 * (0.8 - 0.2) * mass_kg * G / 2.0 * track_m / 2.0
+
+
+@pytest.mark.parametrize("vehicle", sorted(VEHICLES))
+@pytest.mark.parametrize("v0_kmh", [80, 120])
+@pytest.mark.parametrize("grade_pct", [6, -6])
+@pytest.mark.parametrize("mu", [0.5, 0.2])
+def test_sil_full_pedal_on_grade_no_wheel_locked(tmp_path, vehicle, v0_kmh, grade_pct, mu):
+    # On a grade the accelerometer reads g sin(theta) besides the car's
+    # deceleration, so the speed reference drifts (low downhill, high
+    # uphill) and only its re-anchoring holds it to the car: downhill on mu
+    # 0.2 from 80 km/h ma2020's wheels locked for 1.9 s while the reference
+    # was re-anchored only when no wheel turned near it.
+    s = full_pedal(tmp_path, vehicle, v0_kmh, "--mu", str(mu), "--grade-pct", str(grade_pct))
+    assert s["stopped"] is True
+    assert s["wheel_lock_max_s"] <= LOCK_LIMIT_S
+    assert s["abs_active_s"] > 0
 
 
 @pytest.mark.parametrize("vehicle", sorted(VEHICLES))

@@ -78,14 +78,12 @@ TORQUE_REAR_LATE = {("z=0.35", "rear motor delivers 150 % of its request"),
 WHEEL_STUCK_LATE = {(sc, lb) for sc in ("z=0.10", "UDDS") for lb in ("FL wheel speed sensor freezes",
                                                                    "RR wheel speed sensor freezes")} | {
     ("ABS mu=0.3", "RR wheel speed sensor freezes")}
-ABS_BLIND = {("ABS mu=0.3", "ESC_ACCEL frames stop")}
 UDDS_ONSET = {("UDDS", fault_matrix.NO_FAULT)}
 HYD_GAIN_LATE = {(sc, f"{c} circuit builds {g} % of its request") for sc in ("z=0.10", "z=0.35", "UDDS")
                  for c in ("front", "rear") for g in (50, 150)}
 DECEL_SUPERSEDED = {(sc, "rear motor gives nothing, both hydraulic circuits no pressure (nothing makes up)")
                     for sc in ("z=0.10", "z=0.35", "UDDS", "ABS mu=0.3")}
-KNOWN_FAILING = (UDDS_ONSET | HYD_GAIN_LATE | DECEL_SUPERSEDED | MCP_GAIN_UNDETECTED | BOTH_PEDALS | TORQUE_REAR_LATE | WHEEL_STUCK_LATE |
-                 ABS_BLIND)
+KNOWN_FAILING = (UDDS_ONSET | HYD_GAIN_LATE | DECEL_SUPERSEDED | MCP_GAIN_UNDETECTED | BOTH_PEDALS | TORQUE_REAR_LATE | WHEEL_STUCK_LATE)
 
 
 def test_fault_matrix_rows_left_out_of_abs_stop_change_nothing_there(tmp_path):
@@ -189,12 +187,3 @@ def test_fault_matrix_rear_motor_150pct_within_ftti(matrix):
 def test_fault_matrix_wheel_stuck_udds_within_ftti(matrix):
     _, (_, results) = matrix
     assert all(r["ok"] for r in rows_of(results, WHEEL_STUCK_LATE))
-
-
-@pytest.mark.xfail(strict=True, reason="ABS stop on mu 0.3 without the accelerometer: the speed reference falls "
-                   "with the wheels and is re-anchored every 100 ms, so no wheel locks, but it brakes below the "
-                   "road's adhesion for the rest of the stop: 84.7 m against the 84.4 m the reaction-time bound "
-                   "allows (within 110 % of v0^2 / (2 mu g), 92.4 m)")
-def test_fault_matrix_abs_stop_without_accelerometer_within_reaction_bound(matrix):
-    _, (_, results) = matrix
-    assert all(r["ok"] for r in rows_of(results, ABS_BLIND))
