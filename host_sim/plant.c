@@ -51,7 +51,10 @@ static double hyd_gain(const plant_params_t *p, int axle)
     return axle == PLANT_AXLE_FRONT ? p->hyd_gain_front_N_per_kPa : p->hyd_gain_rear_N_per_kPa;
 }
 
-/* Rotor inertia reflected to the wheels, half to each wheel of the axle. */
+/* The wheel's inertia with its half of the axle's rotor reflected through the
+ * gear ratio: the rotating kinetic energy. The rotor sits on the motor side of
+ * the gear, so in the wheel's dynamics its share passes the gear's efficiency
+ * (rotor_path_factor). */
 static double wheel_inertia(const plant_params_t *p, int wheel)
 {
     double g = gear_ratio(p, axle_of(wheel));
@@ -665,6 +668,7 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     double factor[PLANT_AXLES];
     bool declutched[PLANT_AXLES];
     double t_app[PLANT_AXLES];
+    double rotor_factor[PLANT_AXLES]; /* the gear's factor for the rotor's inertia torque, wheel side over motor side */
     for (int a = 0; a < PLANT_AXLES; a++) {
         double wm = pl->motor_speed_radps[a];
         double env = env_torque_hint_Nm(p, a, wm * RPM_PER_RADPS, &pl->memo.env_segment[a]);
@@ -698,6 +702,18 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
             factor[a] = motoring ? p->gear_eff : 1.0 / p->gear_eff;
         }
         t_axle_wheel[a] = t_app[a] * gear_ratio(p, a) * factor[a];
+        /* The rotor sits on the motor side: the gear carries the motor's
+         * torque less the rotor's inertia torque, t_app - J_m G dw/dt, and
+         * that net torque's power direction sets the gear's efficiency for the
+         * rotor's share (judged with the last substep's wheel acceleration).
+         * The rotor's share passes the path's proportional efficiency, not the
+         * CVT's drag, which front_path_factor already charges to the motor's
+         * torque. An open clutch keeps the idle rotor geared, without loss. */
+        const double t_net_Nm =
+            t_app[a] - p->motor_inertia_kgm2 * gear_ratio(p, a) * pl->axle_wheel_accel_radps2[a];
+        const double eff_lin = (a == PLANT_AXLE_FRONT && p->cvt_ratio > 0.0)
+                                   ? p->gear_eff * cvt_efficiency_memo(pl) : p->gear_eff;
+        rotor_factor[a] = declutched[a] ? 1.0 : (t_net_Nm * wm >= 0.0 ? eff_lin : 1.0 / eff_lin);
     }
 
     /* Normal loads with the last substep's acceleration (eq. 4, plus grade). */
@@ -725,6 +741,8 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     double a_coef_w[PLANT_WHEELS];
     double cap_w[PLANT_WHEELS];
     double k[PLANT_WHEELS];
+    double jw_dyn_per_dt[PLANT_WHEELS]; /* the wheel's inertia in its dynamics, the rotor's share behind the gear */
+    double d_ke_rotor_J[PLANT_WHEELS];  /* the change of the wheel's half-rotor's kinetic energy */
     double fx1_sum_N = 0.0;
     double dfx_ddv_N_per_mps = 0.0; /* d(sum fx)/d(dv) with the wheels' response */
     /* The tyre at each axle's wheel load (both wheels of an axle carry half
@@ -752,18 +770,20 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
             k_w = 0.0; /* past the peak the slope is destabilising: keep that part explicit */
         }
         k_w_w[i] = k_w;
-        a_coef_w[i] = sk->jw_per_dt[i] + r * k_w;
+        jw_dyn_per_dt[i] = sk->wheel_per_dt[i] + rotor_factor[a] * sk->rotor_per_dt[i];
+        a_coef_w[i] = jw_dyn_per_dt[i] + r * k_w;
         cap_w[i] = 0.5 * p_app[i] * hyd_gain(p, a) * r;
         t_drv[i] = 0.5 * t_axle_wheel[a];
         double wn, tf, fx;
         const bool held = wheel_update(w, t_drv[i], cap_w[i], fx0_w[i], k_w, a_coef_w[i], r, &wn, &tf, &fx);
         fx1_sum_N += fx;
-        dfx_ddv_N_per_mps += (k_w / r) * (held ? 1.0 : sk->jw_per_dt[i] / a_coef_w[i]);
+        dfx_ddv_N_per_mps += (k_w / r) * (held ? 1.0 : jw_dyn_per_dt[i] / a_coef_w[i]);
     }
     const double f_aero = 0.5 * p->air_density_kgpm3 * p->drag_coeff * p->frontal_area_m2 * v * fabs(v);
     const double f_roll = p->rolling_coeff * m * g * cos_t * clamp(v / PLANT_V_ROLL_MPS, -1.0, 1.0);
     const double f_grade = m * g * sin_t;
     const double dv_mps = (fx1_sum_N - f_aero - f_roll - f_grade) * dt / (m + dfx_ddv_N_per_mps * dt);
+    double dw_sum[PLANT_AXLES] = {0.0, 0.0};
     for (int i = 0; i < PLANT_WHEELS; i++) {
         int a = axle_of(i);
         double w = pl->w_radps[i];
@@ -774,6 +794,8 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         wheel_update(w, t_drv[i], cap_w[i], fx0_w[i] - (k_w / r) * dv_mps, k_w, a_coef_w[i], r, &wn, &tf, &fx);
         w_mid[i] = 0.5 * (w + wn);
         d_ke_rot += 0.5 * jw * (wn * wn - w * w);
+        d_ke_rotor_J[i] = 0.5 * sk->rotor_per_dt[i] * dt * (wn * wn - w * w);
+        dw_sum[a] += wn - w;
         pl->w_radps[i] = wn;
         pl->brake_torque_Nm[i] = tf;
         pl->fx_N[i] = fx;
@@ -815,7 +837,14 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
         double t = t_app[a];
         double p_shaft = t * wm_mid;
         double loss = declutched[a] ? 0.0 : motor_loss_W(p, a, t, wm_mid);
-        e->gear_loss_J += p_shaft * (1.0 - factor[a]) * dt;
+        /* The motor's torque passes the gear with factor[a]; the rotor's
+         * inertia torque with rotor_factor[a]: the wheels took the rotor's
+         * kinetic energy change times rotor_factor, the rotor gave it once. */
+        const double d_ke_rotor_axle_J = d_ke_rotor_J[2 * a] + d_ke_rotor_J[2 * a + 1];
+        const double rotor_gear_loss_J = (rotor_factor[a] - 1.0) * d_ke_rotor_axle_J;
+        e->gear_loss_J += p_shaft * (1.0 - factor[a]) * dt + rotor_gear_loss_J;
+        e->rotor_gear_loss_J += rotor_gear_loss_J;
+        pl->axle_wheel_accel_radps2[a] = 0.5 * dw_sum[a] / dt;
         e->motor_loss_J += loss * dt;
         motor_loss[a] = loss;
         p_e[a] = p_shaft + loss;
@@ -878,6 +907,10 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     pl->battery_voltage_V = v_bus;
     pl->time_s += dt;
 
+    /* The actuators' force at the wheels: the brakes and the motor's torque
+     * through the gear. The rotor's inertia torque, and the gear's loss on it
+     * (e->rotor_gear_loss_J), are the wheel assembly's dynamics, as the
+     * wheel's own inertia is. */
     for (int a = 0; a < PLANT_AXLES; a++) {
         double f = 0.0;
         for (int i = 2 * a; i < 2 * a + 2; i++) {
@@ -958,8 +991,10 @@ static const substep_k_t *substep_constants(plant_t *pl, double dt, int slot)
     }
     sk->decay_inverter = thermal_decay(sk->dt, p->inverter_thermal_resistance_K_per_W, p->inverter_heat_capacity_J_per_K);
     for (int i = 0; i < PLANT_WHEELS; i++) {
+        const double g_ratio = gear_ratio(p, axle_of(i));
         sk->jw[i] = wheel_inertia(p, i);
-        sk->jw_per_dt[i] = sk->jw[i] / dt;
+        sk->wheel_per_dt[i] = p->wheel_inertia_kgm2 / dt;
+        sk->rotor_per_dt[i] = 0.5 * p->motor_inertia_kgm2 * g_ratio * g_ratio / dt;
     }
     for (int i = 0; i < PLANT_MEMO_K_KEYS; i++) {
         mo->k_key[slot][i] = key[i];

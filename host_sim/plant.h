@@ -113,6 +113,9 @@ typedef struct {
     double inverter_loss_J;
     double motor_loss_J;
     double gear_loss_J;
+    double rotor_gear_loss_J;    /* of gear_loss_J, the part on the rotors' inertia torque: not a term of
+                                  * the balance, and negative where the rotor's own energy spares the gear
+                                  * the motor's torque */
     double friction_brake_J;
     double tyre_slip_J;
     double aero_J;
@@ -144,8 +147,11 @@ typedef struct {
     double sin_t;
     double decay_motor[PLANT_AXLES]; /* thermal nodes' step decay (thermal_decay) */
     double decay_inverter;
-    double jw[PLANT_WHEELS];         /* wheel inertia with the rotor lumped (wheel_inertia) */
-    double jw_per_dt[PLANT_WHEELS];  /* jw / dt */
+    double jw[PLANT_WHEELS];         /* wheel inertia with its half of the axle's rotor reflected
+                                      * (wheel_inertia): what the rotating kinetic energy counts */
+    double wheel_per_dt[PLANT_WHEELS]; /* the wheel's own inertia / dt */
+    double rotor_per_dt[PLANT_WHEELS]; /* half the axle's rotor inertia reflected through the gear,
+                                        * 0.5 J_m G^2 / dt: it sits behind the gear's efficiency */
 } plant_substep_k_t;
 
 #define PLANT_MEMO_K_FINE 0  /* memo slot of the substep's factors */
@@ -193,6 +199,9 @@ typedef struct {
     double slip_tyre[PLANT_WHEELS];      /* PLANT_TYRE_MF52: the transient slip the tyre force follows,
                                           * lagging slip over the relaxation length (plant_params.h) */
     double fx_N[PLANT_WHEELS];           /* tyre force on the body, + forward */
+    double axle_wheel_accel_radps2[PLANT_AXLES]; /* mean angular acceleration of the axle's wheels over the
+                                                  * last substep: the direction of the power through the
+                                                  * gear once the rotor's inertia torque is counted */
     double fz_N[PLANT_WHEELS];
     double brake_torque_Nm[PLANT_WHEELS];/* friction torque actually applied, + opposes forward */
 

@@ -229,6 +229,7 @@ void report_summary_json_to(FILE *f, const sil_config_t *cfg, const sil_summary_
         {"chem_out_J", e->chem_out_J},           {"chem_in_J", e->chem_in_J},
         {"battery_loss_J", e->battery_loss_J},   {"inverter_loss_J", e->inverter_loss_J},
         {"motor_loss_J", e->motor_loss_J},       {"gear_loss_J", e->gear_loss_J},
+        {"rotor_gear_loss_J", e->rotor_gear_loss_J},
         {"friction_brake_J", e->friction_brake_J}, {"tyre_slip_J", e->tyre_slip_J},
         {"aero_J", e->aero_J},                   {"rolling_J", e->rolling_J},
         {"grade_J", e->grade_J},                 {"battery_terminal_in_J", e->terminal_in_J},

@@ -181,11 +181,29 @@ def test_trace_miss_from_trace_csv_matches_summary(runs, name):
     assert shortfall == pytest.approx(s["distance_shortfall_pct"], abs=100.0 * tol_m / target)
 
 
+def rotor_gear_bound_J(rows, vehicle="ma2020"):
+    """What the gear's loss on the rotors' inertia torque can move the braking
+    at the wheels by: (1 / eta - 1) of the rotors' kinetic energy the braking
+    takes (the rotor sits on the motor side of the gear, so its inertia torque
+    passes the gear's efficiency eta; the rotors' energy is 1/2 J_m (G v / r)^2
+    on each axle, from the traced speeds)."""
+    with open(os.path.join(ROOT, "tables", f"{vehicle}.toml"), "rb") as f:
+        t = tomllib.load(f)
+    d = t["drivetrain"]
+    r = t["tyre"]["radius_dynamic_m"]["value"]
+    eta = d["gear_eff"]["value"]
+    j_eq = t["motor"]["inertia_kgm2"]["value"] * (d["gear_ratio_front"]["value"] ** 2 +
+                                                  d["gear_ratio_rear"]["value"] ** 2) / (r * r)
+    drops = sum(max(0.0, 0.5 * j_eq * (a[1] ** 2 - b[1] ** 2)) for a, b in zip(rows, rows[1:]))
+    return (1.0 / eta - 1.0) * drops
+
+
 def test_wheel_braking_energy_from_trace_brake_forces_agrees(runs):
-    # The trace's brake_force_*_N are the brakes and the drivetrain at the
+    # The trace's brake_force_*_N are the brakes and the motors' torque at the
     # wheels (+ braking): their power F v is the braking the wheel assemblies
     # take, which per wheel equals wheel_braking power up to the tyre slip
-    # times the wheel's inertia power (second order, below 1e-4 of it here).
+    # times the wheel's inertia power (second order, below 1e-4 of it here)
+    # and the gear's loss on the rotors' inertia torque (rotor_gear_bound_J).
     # Sampled once per tick against the plant's 1 ms substeps: the
     # rectangle sum differs from the integral by at most TICK_S / 2 x the
     # total variation of the braking power.
@@ -193,7 +211,8 @@ def test_wheel_braking_energy_from_trace_brake_forces_agrees(runs):
     rows = read_trace(trace_path)
     p = [max(0.0, (ff + fr) * v) for _, v, ff, fr in rows]
     energy = sum(p) * TICK_S
-    tol = 0.5 * TICK_S * sum(abs(b - a) for a, b in zip(p, p[1:])) + 1e-4 * s["wheel_braking_energy_J"]
+    tol = (0.5 * TICK_S * sum(abs(b - a) for a, b in zip(p, p[1:])) + 1e-4 * s["wheel_braking_energy_J"] +
+           rotor_gear_bound_J(rows))
     assert energy == pytest.approx(s["wheel_braking_energy_J"], abs=tol)
     assert s["recovery_of_wheel_braking_pct"] == pytest.approx(
         100.0 * s["recovered_energy_J"] / s["wheel_braking_energy_J"], rel=1e-9)
