@@ -76,8 +76,7 @@ BOTH_PEDALS = {(sc, "both pedal-travel sensors stuck at full travel") for sc in 
 TORQUE_REAR_LATE = {("z=0.35", "rear motor delivers 150 % of its request"),
                     ("UDDS", "rear motor delivers 150 % of its request")}
 WHEEL_STUCK_LATE = {(sc, lb) for sc in ("z=0.10", "UDDS") for lb in ("FL wheel speed sensor freezes",
-                                                                   "RR wheel speed sensor freezes")} | {
-    ("ABS mu=0.3", "RR wheel speed sensor freezes")}
+                                                                   "RR wheel speed sensor freezes")}
 UDDS_ONSET = {("UDDS", fault_matrix.NO_FAULT)}
 HYD_GAIN_LATE = {(sc, f"{c} circuit builds {g} % of its request") for sc in ("z=0.10", "z=0.35", "UDDS")
                  for c in ("front", "rear") for g in (50, 150)}
@@ -182,8 +181,7 @@ def test_fault_matrix_rear_motor_150pct_within_ftti(matrix):
 
 
 @pytest.mark.xfail(strict=True, reason="a frozen wheel speed departs from its axle's motor speed slowly at a "
-                   "low deceleration: FL and RR detected after 150-160 ms at z 0.10 and 125 ms in UDDS, a frozen "
-                   "RR after 365 ms in the ABS stop (FTTI 100 ms)")
+                   "low deceleration: FL and RR detected after 155-160 ms at z 0.10 and 125-130 ms in UDDS (FTTI 100 ms)")
 def test_fault_matrix_wheel_stuck_udds_within_ftti(matrix):
     _, (_, results) = matrix
     assert all(r["ok"] for r in rows_of(results, WHEEL_STUCK_LATE))
