@@ -1,6 +1,7 @@
 """Emergency stops with ABS: full-pedal stops from 80 and 120 km/h
 on mu 0.85, 0.5 and 0.3 and on split mu 0.8 / 0.2, for both vehicles; the
-same on the wet and snow tyre shapes, and with the MF 5.2 tyre.
+same on the wet and snow tyre shapes, on 6 % up and down, and with the MF
+5.2 tyre.
 
   tools/abs_stops.py [--sil build/host/sil] [--out build/abs_stops] [--doc docs/RESULTS.md]
 
@@ -8,13 +9,15 @@ Writes OUT/abs_stops.md and replaces the block between `<!-- abs:begin -->`
 and `<!-- abs:end -->` of DOC. The limits (tests/sim/test_abs.py checks the
 same): stopping distance within 110 % of v0^2 / (2 mu g), no wheel locked
 for more than 100 ms, split-mu mean deceleration at least 55 % of uniform mu
-0.8, yaw moment within (mu_high - mu_low) m g / 2 x track / 2. Exit 2 with
-one line on stderr if the SIL is missing or a run fails.
+0.8, yaw moment within (mu_high - mu_low) m g / 2 x track / 2, and on a
+uniform road under 2 % of that. Exit 2 with one line on stderr if the SIL is
+missing or a run fails.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import os
 import subprocess
@@ -30,33 +33,54 @@ G = 9.8
 VEHICLES = {"ma2020": (1391.1, 1.49), "yang2020": (1800.0, 1.58)}  # mass_test_kg, largest track (tables/*.toml)
 
 
-def run(sil: str, out: Path, tag: str, args: list[str]) -> dict:
+def run(sil: str, out: Path, tag: str, args: list[str], trace: bool = False) -> dict:
     path = out / f"{tag}.json"
-    r = subprocess.run([sil, "--brake-z", "1.0", "--ramp-s", "0", *args, "--summary-json", str(path)],
+    extra = ["--trace-csv", str(out / f"{tag}.csv")] if trace else []
+    r = subprocess.run([sil, "--brake-z", "1.0", "--ramp-s", "0", *args, "--summary-json", str(path), *extra],
                        capture_output=True, text=True, timeout=300)
     if r.returncode != 0:
         raise RuntimeError(f"{tag}: sil failed: {r.stderr.strip()}")
     return json.loads(path.read_text())
 
 
+def reference_error_mps(trace: Path) -> tuple[float, float]:
+    """How far the ABS's speed reference (speed_est_mps) fell behind and ran ahead of the car
+    while slip control was on above 1 m/s: (behind, ahead), each >= 0."""
+    behind = ahead = 0.0
+    with open(trace, encoding="utf-8") as f:
+        for row in csv.DictReader(f):
+            v = float(row["speed_mps"])
+            if v > 1.0 and int(row["abs_active"]) != 0:
+                d = v - float(row["speed_est_mps"])
+                behind, ahead = max(behind, d), max(ahead, -d)
+    return behind, ahead
+
+
+def yaw_bound_Nm(veh: str) -> float:
+    mass, track = VEHICLES[veh]
+    return (0.8 - 0.2) * mass * G / 2 * track / 2
+
+
 def render(sil: str, out: Path) -> tuple[str, bool]:
     ok = True
     lines = ["### Full-pedal stops (`make abs-stops`)", "",
              "Brake-z 1.0 as a step, road load on, default hydraulics (fixed beta_b). Limit: 110 % of "
-             "v0^2 / (2 mu g); no wheel locked (below 10 % of the car's speed above 1 m/s) over 100 ms.", "",
-             "| vehicle | v0 | mu | distance | v0^2/(2 mu g) | ratio | longest lock | ABS active |",
-             "|---|---|---|---|---|---|---|---|"]
+             "v0^2 / (2 mu g); no wheel locked (below 10 % of the car's speed above 1 m/s) over 100 ms; "
+             "peak yaw moment under 2 % of the split-mu bound below (a uniform road brakes both sides alike).", "",
+             "| vehicle | v0 | mu | distance | v0^2/(2 mu g) | ratio | longest lock | peak yaw moment | ABS active |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for veh in VEHICLES:
         for v0 in (80, 120):
             for mu in (0.85, 0.5, 0.3):
                 s = run(sil, out, f"{veh}_{v0}_{mu}", ["--vehicle", veh, "--v0-kmh", str(v0), "--mu", str(mu)])
                 ideal = (v0 / 3.6) ** 2 / (2 * mu * G)
                 ratio = s["stop_distance_m"] / ideal
-                good = ratio <= 1.10 and s["wheel_lock_max_s"] <= 0.100
+                good = (ratio <= 1.10 and s["wheel_lock_max_s"] <= 0.100 and
+                        s["yaw_moment_max_Nm"] < 0.02 * yaw_bound_Nm(veh))
                 ok &= good
                 lines.append(f"| {veh} | {v0} km/h | {mu} | {s['stop_distance_m']:.1f} m | {ideal:.1f} m | "
                              f"{100 * ratio:.1f} %{'' if good else ' **FAIL**'} | {1000 * s['wheel_lock_max_s']:.0f} ms | "
-                             f"{s['abs_active_s']:.2f} s |")
+                             f"{s['yaw_moment_max_Nm']:.0f} Nm | {s['abs_active_s']:.2f} s |")
     lines += ["", "### Split mu 0.8 (left) / 0.2 (right)", "",
               "Yaw moment: peak |left/right tyre force difference x track / 2| while braking; bound "
               "(mu_high - mu_low) m g / 2 x track / 2, the most the two sides' adhesion can make. The ABS "
@@ -98,6 +122,27 @@ def render(sil: str, out: Path) -> tuple[str, bool]:
                 mark = "" if good else (" **FAIL**" if required else " (not met)")
                 lines.append(f"| {veh} | {v0} km/h | {surface} | {mu} | {s['stop_distance_m']:.1f} m | {ideal:.1f} m | "
                              f"{100 * ratio:.1f} %{mark} | {1000 * s['wheel_lock_max_s']:.0f} ms |")
+    lines += ["", "### On a 6 % grade, up and down", "",
+              "The accelerometer reads g sin(theta) besides the car's deceleration, so the ABS's speed "
+              "reference drifts (behind the car downhill, ahead of it uphill) and only its re-anchoring "
+              "holds it to the car. Required: no wheel locked over 100 ms. Reference behind / ahead: the "
+              "most the trace's `speed_est_mps` trailed or led the car while slip control was on above "
+              "1 m/s (informative).", "",
+              "| vehicle | v0 | grade | mu | distance | longest lock | reference behind / ahead |",
+              "|---|---|---|---|---|---|---|"]
+    for veh in VEHICLES:
+        for v0 in (80, 120):
+            for grade in (6, -6):
+                for mu in (0.5, 0.2):
+                    tag = f"{veh}_{v0}_g{grade}_{mu}"
+                    s = run(sil, out, tag, ["--vehicle", veh, "--v0-kmh", str(v0), "--mu", str(mu),
+                                            "--grade-pct", str(grade)], trace=True)
+                    behind, ahead = reference_error_mps(out / f"{tag}.csv")
+                    good = s["stopped"] and s["wheel_lock_max_s"] <= 0.100
+                    ok &= good
+                    lines.append(f"| {veh} | {v0} km/h | {grade:+d} % | {mu} | {s['stop_distance_m']:.1f} m | "
+                                 f"{1000 * s['wheel_lock_max_s']:.0f} ms{'' if good else ' **FAIL**'} | "
+                                 f"{behind:.2f} / {ahead:.2f} m/s |")
     lines += ["", "### The MF 5.2 tyre (`--tyre mf52`; not what the results rest on yet)", "",
               "The dry stops above with MF 5.2's load sensitivity and longitudinal relaxation length ([tyre] "
               "mf_p*, TUM FTM's passenger-car tyre file) added to the plant's tyre. Informative: the ABS and "
