@@ -8,7 +8,9 @@ locked (turning below 10 % of the car's speed above 1 m/s) for more than
 100 ms. Split mu 0.8 / 0.2: the mean deceleration is at least 55 % of the
 same stop on uniform mu 0.8, and the peak yaw moment of the left/right
 tyre force difference stays within what the two sides' adhesion allows,
-(mu_high - mu_low) m g / 2 x track / 2 (docs/ABS.md)."""
+(mu_high - mu_low) m g / 2 x track / 2 (docs/RESULTS.md, the ABS sections). Every
+uniform road also brakes both sides alike (no yaw moment), and full pedal on
+6 % up and down locks no wheel."""
 import json
 import os
 import subprocess
