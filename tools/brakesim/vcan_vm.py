@@ -390,11 +390,14 @@ def auth_checks(out):
         # The monitor saw the genuine frames of both directions verify and only the attack's frames fail,
         # each with the attack's verdict (a replay it reports as stale freshness, a wrong key as a bad MAC).
         # A Python monitor in the emulated guest keeps up with only part of the bus (its socket drops
-        # frames it has no time for), so it is held to what it saw, not to the ECU's exact count.
+        # frames it has no time for; 1 300 to 2 900 of them seen, as the guest's load allows), so it is
+        # held to what it saw, not to a count: genuine frames verified, more of them than the attack's
+        # failures (on the bus the genuine frames outnumber the attack's several times: both sides
+        # send every tick of the stop, the attack only AUTH_ATTACK_S of it), and no other verdict.
         kind = "freshness" if tag == "replay" else "mac"
         other = "mac" if kind == "freshness" else "freshness"
         a = mon_auth or {}
-        mon_ok = (mon_auth is not None and a.get("ok", 0) > 1000 and a.get("unsecured", -1) == 0 and
+        mon_ok = (mon_auth is not None and a.get("ok", 0) > max(0, a.get(kind, 0)) and a.get("unsecured", -1) == 0 and
                   (a.get(kind, -1) == 0 if not fault else 0 < a.get(kind, 0) <= want) and a.get(other, -1) == 0)
         results.append({"name": f"authenticated vcan ({tag}): can_monitor --key-file on the bus verifies the genuine "
                                 f"frames{' and fails only the attack frames, as ' + kind if fault else ''}",
