@@ -11,6 +11,10 @@
 #define UM_PER_MM 1000
 #define ABS_REAR_MASK ((uint8_t)((1u << BRAKE_WHEEL_RL) | (1u << BRAKE_WHEEL_RR)))
 #define ABS_FRONT_MASK ((uint8_t)((1u << BRAKE_WHEEL_FL) | (1u << BRAKE_WHEEL_FR)))
+#define ABS_ALL_MASK ((uint8_t)((1u << BRAKE_WHEELS) - 1u))
+/* A released wheel has spun up once its speed falls by at least 1 / this of
+ * what the accelerometer says the car's did (abs.h, anchoring). */
+#define ABS_SPUN_UP_DIV 2
 
 void abs_init(abs_state_t *st)
 {
@@ -136,7 +140,7 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
             car_change_um = ((int64_t)in->accel_long_mmps2 * (int64_t)dt_us) / US_PER_MS;
         }
         const bool spun_up = st->anchor_us >= ABS_ANCHOR_MIN_us &&
-                             2 * ((int64_t)v - (int64_t)st->anchor_prev_mmps) * UM_PER_MM <= car_change_um;
+                             ABS_SPUN_UP_DIV * ((int64_t)v - (int64_t)st->anchor_prev_mmps) * UM_PER_MM <= car_change_um;
         st->anchor_prev_mmps = v;
         if (spun_up || st->anchor_us >= ABS_ANCHOR_MAX_us) {
             /* A wheel that has spun up turns at the car's speed: the reference,
@@ -157,7 +161,7 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
     /* A wheel outside slip control rolls at a small slip and holds the
      * reference up (abs_speed_ref_update takes the fastest wheel): the
      * reference can drift low only while every trusted wheel is under it. */
-    const uint8_t trusted_all = (uint8_t)((1u << BRAKE_WHEELS) - 1u) & (uint8_t)~in->ignore_mask;
+    const uint8_t trusted_all = ABS_ALL_MASK & (uint8_t)~in->ignore_mask;
     if ((st->active_mask & trusted_all) == trusted_all) {
         st->since_anchor_us += dt_us;
     }

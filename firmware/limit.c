@@ -65,13 +65,14 @@ int32_t limit_battery_power_W(int32_t bms_charge_power_limit_W,
     return fxp_sat_i32((p_bms < p_vi) ? p_bms : p_vi);
 }
 
-/* The axle's gear ratio and its path's regen efficiency. */
+/* The axle's gear ratio (milli), clamped to LIMIT_RATIO_MAX_milli. */
 static int64_t axle_ratio_milli(const brake_calib_t *calib, int axle)
 {
     return fxp_clamp_i32(axle == LIMIT_AXLE_FRONT ? calib->gear_ratio_front_milli : calib->gear_ratio_rear_milli, 0,
                          LIMIT_RATIO_MAX_milli);
 }
 
+/* The axle's path efficiency in regen (Q15). */
 static int64_t axle_eff_q15(const brake_calib_t *calib, int axle)
 {
     return axle == LIMIT_AXLE_FRONT ? (int64_t)calib->regen_eff_front_q15 : (int64_t)calib->gear_eff_q15;

@@ -54,7 +54,7 @@ static double hyd_gain(const plant_params_t *p, int axle)
 /* The wheel's inertia with its half of the axle's rotor reflected through the
  * gear ratio: the rotating kinetic energy. The rotor sits on the motor side of
  * the gear, so in the wheel's dynamics its share passes the gear's efficiency
- * (rotor_path_factor). */
+ * (rotor_factor in substep). */
 static double wheel_inertia(const plant_params_t *p, int wheel)
 {
     double g = gear_ratio(p, axle_of(wheel));
@@ -741,7 +741,6 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
     double a_coef_w[PLANT_WHEELS];
     double cap_w[PLANT_WHEELS];
     double k[PLANT_WHEELS];
-    double jw_dyn_per_dt[PLANT_WHEELS]; /* the wheel's inertia in its dynamics, the rotor's share behind the gear */
     double d_ke_rotor_J[PLANT_WHEELS];  /* the change of the wheel's half-rotor's kinetic energy */
     double fx1_sum_N = 0.0;
     double dfx_ddv_N_per_mps = 0.0; /* d(sum fx)/d(dv) with the wheels' response */
@@ -770,14 +769,15 @@ static void substep(plant_t *pl, const plant_cmd_t *cmd, const substep_k_t *sk)
             k_w = 0.0; /* past the peak the slope is destabilising: keep that part explicit */
         }
         k_w_w[i] = k_w;
-        jw_dyn_per_dt[i] = sk->wheel_per_dt[i] + rotor_factor[a] * sk->rotor_per_dt[i];
-        a_coef_w[i] = jw_dyn_per_dt[i] + r * k_w;
+        /* the wheel's inertia in its dynamics, the rotor's share behind the gear */
+        const double jw_dyn_per_dt = sk->wheel_per_dt[i] + rotor_factor[a] * sk->rotor_per_dt[i];
+        a_coef_w[i] = jw_dyn_per_dt + r * k_w;
         cap_w[i] = 0.5 * p_app[i] * hyd_gain(p, a) * r;
         t_drv[i] = 0.5 * t_axle_wheel[a];
         double wn, tf, fx;
         const bool held = wheel_update(w, t_drv[i], cap_w[i], fx0_w[i], k_w, a_coef_w[i], r, &wn, &tf, &fx);
         fx1_sum_N += fx;
-        dfx_ddv_N_per_mps += (k_w / r) * (held ? 1.0 : jw_dyn_per_dt[i] / a_coef_w[i]);
+        dfx_ddv_N_per_mps += (k_w / r) * (held ? 1.0 : jw_dyn_per_dt / a_coef_w[i]);
     }
     const double f_aero = 0.5 * p->air_density_kgpm3 * p->drag_coeff * p->frontal_area_m2 * v * fabs(v);
     const double f_roll = p->rolling_coeff * m * g * cos_t * clamp(v / PLANT_V_ROLL_MPS, -1.0, 1.0);

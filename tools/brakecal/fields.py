@@ -9,8 +9,6 @@ needs the motor models), so neither of them imports it.
 
 from __future__ import annotations
 
-import math
-
 from dataclasses import dataclass
 from typing import Any
 

@@ -88,12 +88,12 @@ def render(sil: str, out: Path) -> tuple[str, bool]:
               "this much.", "",
               "| vehicle | v0 | mean decel split | mean decel mu 0.8 | ratio (>= 55 %) | peak yaw moment | bound | "
               "longest lock |", "|---|---|---|---|---|---|---|---|"]
-    for veh, (mass, track) in VEHICLES.items():
+    for veh in VEHICLES:
         for v0 in (80, 120):
             hi = run(sil, out, f"{veh}_{v0}_hi", ["--vehicle", veh, "--v0-kmh", str(v0), "--mu", "0.8"])
             sp = run(sil, out, f"{veh}_{v0}_split", ["--vehicle", veh, "--v0-kmh", str(v0), "--mu-left", "0.8",
                                                    "--mu-right", "0.2"])
-            bound = 0.6 * mass * G / 2 * track / 2
+            bound = yaw_bound_Nm(veh)
             ratio = sp["decel_mean_mps2"] / hi["decel_mean_mps2"]
             good = ratio >= 0.55 and sp["yaw_moment_max_Nm"] <= bound and sp["wheel_lock_max_s"] <= 0.100
             ok &= good

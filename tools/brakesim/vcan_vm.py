@@ -397,7 +397,7 @@ def auth_checks(out):
         kind = "freshness" if tag == "replay" else "mac"
         other = "mac" if kind == "freshness" else "freshness"
         a = mon_auth or {}
-        mon_ok = (mon_auth is not None and a.get("ok", 0) > max(0, a.get(kind, 0)) and a.get("unsecured", -1) == 0 and
+        mon_ok = (mon_auth is not None and a.get("ok", 0) > a.get(kind, 0) and a.get("unsecured", -1) == 0 and
                   (a.get(kind, -1) == 0 if not fault else 0 < a.get(kind, 0) <= want) and a.get(other, -1) == 0)
         results.append({"name": f"authenticated vcan ({tag}): can_monitor --key-file on the bus verifies the genuine "
                                 f"frames{' and fails only the attack frames, as ' + kind if fault else ''}",
