@@ -14,7 +14,8 @@ and count on their own. A skip (pytest skip or xfail, Unity ignore, a skipped PI
 is allowed only when tests/expected_skips.txt lists it with a reason; it is then shown with that
 reason and counted as skipped. Any other skip is a failure.
 
-The line before the last names the configurations that ran (`configurations: ...`); the last line
+Every failed line is printed again under `failed:` near the end, so the tail of a long log names
+what failed. The line before the last names the configurations that ran (`configurations: ...`); the last line
 is `N passed, N failed` (`, N skipped` appended when something was skipped), summed over all
 suites. The exit code is non-zero if anything failed or a suite could not run.
 """
@@ -46,6 +47,7 @@ class Tally:
         self.allowed = allowed_skips        # id -> reason
         self.seen_skips = []                # (id, reason) of allowed skips that happened
         self.configurations = []
+        self.failures = []                  # "[FAIL] ..." lines, repeated at the end of the run
 
     def add(self, name, passed, failed, detail="", skipped=0):
         self.passed += passed
@@ -53,8 +55,10 @@ class Tally:
         self.skipped += skipped
         status = "ok  " if failed == 0 else "FAIL"
         extra = f", {skipped} skipped" if skipped else ""
-        print(f"[{status}] {name}: {passed} passed, {failed} failed{extra}{(' - ' + detail) if detail else ''}",
-              flush=True)
+        line = f"[{status}] {name}: {passed} passed, {failed} failed{extra}{(' - ' + detail) if detail else ''}"
+        print(line, flush=True)
+        if failed:
+            self.failures.append(line)
 
     def skip(self, skip_id, why):
         """A skipped test: allowed (counted as skipped) only if the skip list names it; returns
@@ -62,7 +66,9 @@ class Tally:
         if skip_id in self.allowed:
             self.seen_skips.append((skip_id, self.allowed[skip_id]))
             return 1, 0
-        print(f"[FAIL] unexpected skip {skip_id}: {why} (not in {SKIP_LIST})", flush=True)
+        line = f"[FAIL] unexpected skip {skip_id}: {why} (not in {SKIP_LIST})"
+        print(line, flush=True)
+        self.failures.append(line)
         return 0, 1
 
     def configuration(self, name):
@@ -437,6 +443,11 @@ def main() -> int:
     unused = sorted(set(tally.allowed) - {skip_id for skip_id, _ in tally.seen_skips})
     if unused:
         print(f"listed in {SKIP_LIST} but not skipped this run (remove if gone for good): {', '.join(unused)}")
+    if tally.failures:
+        # Repeated here so that the tail of a long log names what failed.
+        print("failed:")
+        for line in tally.failures:
+            print(f"  {line[:600]}")
     print("configurations: " + (", ".join(tally.configurations) or "none"))
     print(f"{tally.passed} passed, {tally.failed} failed" + (f", {tally.skipped} skipped" if tally.skipped else ""))
     return 0 if tally.failed == 0 else 1
