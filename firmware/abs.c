@@ -135,12 +135,12 @@ static void anchor_update(const brake_calib_t *c, abs_state_t *st, const abs_in_
          * least half what the accelerometer says the car's did this tick (a
          * wheel still catching up on a low-adhesion road falls slower than the
          * car); without the accelerometer, once its speed no longer rises. */
-        int64_t car_change_um = 0;
+        int64_t car_change_umps = 0; /* the car's speed change this tick, um/s (mm/s^2 x us / 1000) */
         if (in->accel_long_mmps2 != BRAKE_ACCEL_UNKNOWN_mmps2 && in->accel_long_mmps2 < 0) {
-            car_change_um = ((int64_t)in->accel_long_mmps2 * (int64_t)dt_us) / US_PER_MS;
+            car_change_umps = ((int64_t)in->accel_long_mmps2 * (int64_t)dt_us) / US_PER_MS;
         }
         const bool spun_up = st->anchor_us >= ABS_ANCHOR_MIN_us &&
-                             ABS_SPUN_UP_DIV * ((int64_t)v - (int64_t)st->anchor_prev_mmps) * UM_PER_MM <= car_change_um;
+                             ABS_SPUN_UP_DIV * ((int64_t)v - (int64_t)st->anchor_prev_mmps) * UM_PER_MM <= car_change_umps;
         st->anchor_prev_mmps = v;
         if (spun_up || st->anchor_us >= ABS_ANCHOR_MAX_us) {
             /* A wheel that has spun up turns at the car's speed: the reference,

@@ -25,6 +25,15 @@ LOCK_LIMIT_S = 0.100         # required: no wheel locked for more than 100 ms
 SPLIT_RATIO_MIN = 0.55       # required: split-mu mean deceleration >= 55 % of high mu
 # Vehicle mass and largest track (tables/*.toml: mass_test_kg, track_*_m).
 VEHICLES = {"ma2020": (1391.1, 1.49), "yang2020": (1800.0, 1.58)}
+# A uniform road brakes both sides alike: its peak yaw moment stays under this share of the
+# split-mu bound (what is left is the wheels' small differences in slip).
+UNIFORM_YAW_SHARE = 0.02
+
+
+def yaw_bound_Nm(vehicle):
+    """The most yaw moment split mu 0.8 / 0.2 can make: (mu_high - mu_low) m g / 2 x track / 2."""
+    mass_kg, track_m = VEHICLES[vehicle]
+    return (0.8 - 0.2) * mass_kg * G / 2.0 * track_m / 2.0
 
 
 def sil(tmp_path, *args):
@@ -57,8 +66,7 @@ def test_sil_full_pedal_stop_within_110pct_no_wheel_locked(tmp_path, vehicle, v0
     assert s["abs_active_s"] > 0
     # A uniform road brakes both sides alike: (almost) no yaw moment, the
     # re-anchoring of the speed reference included (it releases both rear wheels).
-    mass_kg, track_m = VEHICLES[vehicle]
-    assert s["yaw_moment_max_Nm"] < 0.02 * (0.8 - 0.2) * mass_kg * G / 2.0 * track_m / 2.0
+    assert s["yaw_moment_max_Nm"] < UNIFORM_YAW_SHARE * yaw_bound_Nm(vehicle)
 
 
 @pytest.mark.parametrize("vehicle", sorted(VEHICLES))
@@ -85,11 +93,10 @@ def test_sil_split_mu_decel_at_least_55pct_of_high_mu_yaw_bounded(tmp_path, vehi
     assert split["mu_left"] == 0.8 and split["mu_right"] == 0.2
     assert split["decel_mean_mps2"] >= SPLIT_RATIO_MIN * high["decel_mean_mps2"]
     assert split["wheel_lock_max_s"] <= LOCK_LIMIT_S
-    mass_kg, track_m = VEHICLES[vehicle]
-    bound_Nm = (0.8 - 0.2) * mass_kg * G / 2.0 * track_m / 2.0
+    bound_Nm = yaw_bound_Nm(vehicle)
     assert 0.0 < split["yaw_moment_max_Nm"] <= bound_Nm
     # Uniform mu brakes both sides alike: (almost) no yaw moment.
-    assert high["yaw_moment_max_Nm"] < 0.02 * bound_Nm
+    assert high["yaw_moment_max_Nm"] < UNIFORM_YAW_SHARE * bound_Nm
 
 
 def test_sil_mu_left_out_of_range_exit2_names_option(tmp_path):

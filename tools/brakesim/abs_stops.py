@@ -31,6 +31,7 @@ ROOT = paths.ROOT
 BEGIN, END = "<!-- abs:begin -->", "<!-- abs:end -->"
 G = 9.8
 VEHICLES = {"ma2020": (1391.1, 1.49), "yang2020": (1800.0, 1.58)}  # mass_test_kg, largest track (tables/*.toml)
+UNIFORM_YAW_SHARE = 0.02   # a uniform road's peak yaw moment stays under this share of the split-mu bound
 
 
 def run(sil: str, out: Path, tag: str, args: list[str], trace: bool = False) -> dict:
@@ -76,7 +77,7 @@ def render(sil: str, out: Path) -> tuple[str, bool]:
                 ideal = (v0 / 3.6) ** 2 / (2 * mu * G)
                 ratio = s["stop_distance_m"] / ideal
                 good = (ratio <= 1.10 and s["wheel_lock_max_s"] <= 0.100 and
-                        s["yaw_moment_max_Nm"] < 0.02 * yaw_bound_Nm(veh))
+                        s["yaw_moment_max_Nm"] < UNIFORM_YAW_SHARE * yaw_bound_Nm(veh))
                 ok &= good
                 lines.append(f"| {veh} | {v0} km/h | {mu} | {s['stop_distance_m']:.1f} m | {ideal:.1f} m | "
                              f"{100 * ratio:.1f} %{'' if good else ' **FAIL**'} | {1000 * s['wheel_lock_max_s']:.0f} ms | "
