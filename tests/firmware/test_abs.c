@@ -10,6 +10,9 @@
 #include "fxp.h"
 #include "unity.h"
 
+#define ALL_WHEELS ((uint8_t)((1u << BRAKE_WHEELS) - 1u))
+#define REAR_PAIR ((uint8_t)((1u << BRAKE_WHEEL_RL) | (1u << BRAKE_WHEEL_RR)))
+
 #define TICK_us 5000u
 
 static brake_calib_t cal;
@@ -215,10 +218,9 @@ static void test_abs_step_sliding_locked_low_reference_still_enabled(void)
     in.accel_long_mmps2 = -2000;
     tick();
     TEST_ASSERT_TRUE(abs_v_ref_mmps(&st) < cal.abs_speed_min_mmps);
-    TEST_ASSERT_EQUAL_UINT8(0x0Fu, out.active_mask);
+    TEST_ASSERT_EQUAL_UINT8(ALL_WHEELS, out.active_mask);
 }
 
-#define REAR_PAIR ((uint8_t)((1u << BRAKE_WHEEL_RL) | (1u << BRAKE_WHEEL_RR)))
 
 /* Brake with every wheel at 0.25 slip of a car decelerating at 3 m/s^2 (the
  * accelerometer says so) until the reference is anchored; returns the ticks
@@ -255,7 +257,7 @@ static void test_abs_step_unsupported_reference_releases_both_rear_wheels_and_an
     /* Released after ABS_ANCHOR_AFTER_us unsupported (60 ticks) from the entry tick. */
     TEST_ASSERT_INT32_WITHIN(2, (int32_t)(ABS_ANCHOR_AFTER_us / TICK_us), ticks);
     TEST_ASSERT_EQUAL_UINT8(REAR_PAIR, st.anchor_mask);
-    TEST_ASSERT_EQUAL_UINT8(0x0Fu, out.active_mask);
+    TEST_ASSERT_EQUAL_UINT8(ALL_WHEELS, out.active_mask);
     /* both rear wheels, so that the two sides brake alike */
     TEST_ASSERT_EQUAL_INT32(0, out.cap_kPa[BRAKE_WHEEL_RL]);
     TEST_ASSERT_EQUAL_INT32(0, out.cap_kPa[BRAKE_WHEEL_RR]);
@@ -333,7 +335,7 @@ static void test_abs_step_all_wheels_controlled_supported_anchors_after_period(v
     v_car -= 15;
     all_wheels(fxp_muldiv_round_sat(v_car, 75, 100));
     tick();
-    TEST_ASSERT_EQUAL_UINT8(0x0Fu, out.active_mask);
+    TEST_ASSERT_EQUAL_UINT8(ALL_WHEELS, out.active_mask);
     /* then three in the band (0.18) and RR just inside the near limit (target - band - 0.005) */
     const int32_t near_q15 = (int32_t)cal.abs_slip_target_q15 - (int32_t)cal.abs_slip_band_q15 - 164;
     int ticks = 1;
@@ -347,7 +349,7 @@ static void test_abs_step_all_wheels_controlled_supported_anchors_after_period(v
         TEST_ASSERT_TRUE(ticks < 400);
         TEST_ASSERT_EQUAL_UINT32(0u, st.unsupported_us);
         if (st.anchor_mask == 0u) {
-            TEST_ASSERT_EQUAL_UINT8(0x0Fu, out.active_mask);
+            TEST_ASSERT_EQUAL_UINT8(ALL_WHEELS, out.active_mask);
         }
     }
     TEST_ASSERT_INT32_WITHIN(2, (int32_t)(ABS_ANCHOR_PERIOD_us / TICK_us), ticks);
@@ -520,7 +522,7 @@ static void test_abs_step_ignored_axle_takes_other_axle_cap_by_loads_and_gains(v
     in.wheel_speed_mradps[BRAKE_WHEEL_RL] = w_of(14000);
     in.wheel_speed_mradps[BRAKE_WHEEL_RR] = w_of(14000);
     tick();
-    TEST_ASSERT_EQUAL_UINT8(0x0Fu, out.active_mask);
+    TEST_ASSERT_EQUAL_UINT8(ALL_WHEELS, out.active_mask);
     const int32_t p_r = out.cap_kPa[BRAKE_WHEEL_RL];
     TEST_ASSERT_TRUE(p_r < 6000);
     const int32_t z_q15 = fxp_muldiv_round_sat(3000, FXP_Q15_ONE, BRAKE_GRAVITY_mmps2);
